@@ -1,0 +1,49 @@
+# BasinTwin: a numerical twin of a wave-basin campaign on a moored floating wind foundation.
+cmake_minimum_required(VERSION 3.25)
+project(BasinTwin VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Focused-wave harmonic separation campaigns as a service")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BASINTWIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BASINTWIN_BUILD_TESTS "Build the test suite" ON)
+option(BASINTWIN_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(BasinTwinHelpers)
+
+# Every dependency comes from a Debian 12 package (scripts/dev installs them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+
+if(BASINTWIN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests/testing)
+endif()
+
+add_subdirectory(proto)
+add_subdirectory(engine)
+add_subdirectory(server)
+# client-cli/ (the remote CLI, issue 7) and web-dashboard/ (issue 8) join the build when they land.
+
+if(BASINTWIN_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(BASINTWIN_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

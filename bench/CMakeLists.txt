@@ -1,0 +1,11 @@
+# Benchmarks (Google Benchmark). Figures are recorded in bench/RESULTS.md with the machine
+# and the date; no test asserts on wall time. Run: ./scripts/dev bench
+function(basintwin_add_bench name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  add_executable(${name}_bench ${name}_bench.cpp)
+  basintwin_target_defaults(${name}_bench)
+  target_link_libraries(${name}_bench PRIVATE ${ARG_DEPS} benchmark::benchmark_main)
+  set_target_properties(${name}_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endfunction()
+
+basintwin_add_bench(dispersion DEPS basintwin::waves)

@@ -1,0 +1,51 @@
+# Per-target build settings shared by every BasinTwin target. No global flags.
+
+# basintwin_target_defaults(TARGET): C++20, warnings on, sanitizers when asked.
+function(basintwin_target_defaults target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(BASINTWIN_SANITIZE)
+    target_compile_options(${target} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# basintwin_add_library(NAME ALIAS SOURCES ... [DEPS ...]): a static library with the
+# project defaults, its folder's parent as the public include root, and an alias
+# basintwin::ALIAS.
+function(basintwin_add_library name)
+  cmake_parse_arguments(ARG "" "ALIAS" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  add_library(basintwin::${ARG_ALIAS} ALIAS ${name})
+  basintwin_target_defaults(${name})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  if(ARG_DEPS)
+    target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+  endif()
+endfunction()
+
+# basintwin_add_test(foo LABEL unit [DEPS ...]): builds foo_test.cpp in the current
+# folder into the executable foo_test, registers it with CTest under the label and
+# gives it the shared helpers (basintwin::testing) and GoogleTest's main.
+# Labels: unit, integration, browser, reliability (run by default) and soak (skipped by
+# default: long soaks and fuzz runs; see docs/development.md).
+function(basintwin_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "DEPS;SOURCES" ${ARGN})
+  if(NOT BASINTWIN_BUILD_TESTS)
+    return()
+  endif()
+  if(NOT ARG_LABEL)
+    message(FATAL_ERROR "basintwin_add_test(${name}): LABEL is required")
+  endif()
+  add_executable(${name}_test ${name}_test.cpp ${ARG_SOURCES})
+  basintwin_target_defaults(${name}_test)
+  target_link_libraries(${name}_test PRIVATE basintwin::testing ${ARG_DEPS} GTest::gtest_main)
+  set_target_properties(${name}_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME ${name} COMMAND ${name}_test --gtest_color=no)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT}
+                       ENVIRONMENT "BASINTWIN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;BASINTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()

@@ -1,0 +1,7 @@
+# The engine: a pure library (Eigen and the standard library only; no gRPC, SQLite or Asio).
+# One static library per module, each in its own folder; basintwin::engine is all of them.
+add_subdirectory(waves)
+
+add_library(basintwin_engine INTERFACE)
+add_library(basintwin::engine ALIAS basintwin_engine)
+target_link_libraries(basintwin_engine INTERFACE basintwin::waves)

@@ -1,0 +1,7 @@
+# basintwin-server: the long-running service (serve) and its offline tools
+# (simulate, decompose, cases), all in one binary.
+add_executable(basintwin-server main.cpp offline/commands.cpp)
+basintwin_target_defaults(basintwin-server)
+target_include_directories(basintwin-server PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(basintwin-server PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")
+target_link_libraries(basintwin-server PRIVATE basintwin::engine basintwin::proto CLI11::CLI11)

@@ -1,0 +1,13 @@
+// The offline tools of basintwin-server: subcommands that run the engine and the analysis
+// without a server (simulate, decompose, cases). Each lives in its own file and registers
+// itself on the application here.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace basintwin::server {
+
+// Adds every offline subcommand to app.
+void register_offline_commands(CLI::App& app);
+
+}  // namespace basintwin::server

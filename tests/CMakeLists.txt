@@ -1,0 +1,2 @@
+# Integration, end-to-end and browser tests. Unit tests sit beside the code they test.
+add_subdirectory(integration)
