@@ -1,7 +1,8 @@
 # The engine: a pure library (Eigen and the standard library only; no gRPC, SQLite or Asio).
 # One static library per module, each in its own folder; basintwin::engine is all of them.
 add_subdirectory(waves)
+add_subdirectory(io)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)
-target_link_libraries(basintwin_engine INTERFACE basintwin::waves)
+target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io)
