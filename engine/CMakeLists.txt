@@ -1,8 +1,10 @@
-# The engine: a pure library (Eigen and the standard library only; no gRPC, SQLite or Asio).
+# The engine: a pure library (Eigen, the standard library, and nlohmann-json for the case
+# files only; no gRPC, SQLite or Asio).
 # One static library per module, each in its own folder; basintwin::engine is all of them.
 add_subdirectory(waves)
 add_subdirectory(io)
+add_subdirectory(cases)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)
-target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io)
+target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io basintwin::cases)

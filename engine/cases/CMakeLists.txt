@@ -1,0 +1,27 @@
+# basintwin::cases: the case catalogue (basins, gauges, the paper's test matrix) and the
+# case schema shared with user-defined cases (docs/cases.md). The data files in data/ are
+# compiled into the library and installed to share/basintwin/.
+set(BASINTWIN_CASE_DATA
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/basins/dhi-deep-water-basin.json
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json
+)
+set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_case_data.cpp)
+string(REPLACE ";" "|" embed_list "${BASINTWIN_CASE_DATA}")
+add_custom_command(OUTPUT ${embedded}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} -DNAMESPACE=basintwin::cases::data
+          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/data "-DFILES=${embed_list}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
+  DEPENDS ${BASINTWIN_CASE_DATA} ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
+  COMMENT "Embedding the case catalogue"
+  VERBATIM)
+
+basintwin_add_library(basintwin_cases ALIAS cases
+  SOURCES case_parser.cpp derived.cpp catalog.cpp ${embedded}
+  DEPS basintwin::waves nlohmann_json::nlohmann_json)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/basins/dhi-deep-water-basin.json
+        DESTINATION share/basintwin/basins)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json
+        DESTINATION share/basintwin/cases)
+
+basintwin_add_test(case_parser LABEL unit DEPS basintwin::cases)
+basintwin_add_test(catalog LABEL unit DEPS basintwin::cases)

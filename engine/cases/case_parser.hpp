@@ -1,0 +1,68 @@
+// Reading and validating case and basin definitions from JSON. Every problem is reported as
+// a FieldError naming the field (a JSON path such as "wave.tp"), the value found and what
+// is allowed; unknown fields are errors, never ignored. All problems of a document are
+// collected, not just the first.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/cases/case_spec.hpp"
+
+namespace basintwin::cases {
+
+struct FieldError {
+  std::string field;    // JSON path, e.g. "wave.spreading_deg"
+  std::string value;    // the offending value as written (JSON text), empty when missing
+  std::string allowed;  // what is allowed, e.g. "0 <= spreading_deg < 90"
+
+  std::string message() const;  // "wave.tp = -1 is not allowed: must be > 0"
+};
+
+template <typename T>
+struct ParseResult {
+  std::optional<T> value;          // set when errors is empty
+  std::vector<FieldError> errors;  // every problem found
+
+  bool ok() const { return errors.empty() && value.has_value(); }
+  // All errors, one per line.
+  std::string message() const;
+};
+
+// Looks up a basin by id (the catalogue's basins); nullptr when unknown.
+using BasinLookup = std::function<const BasinSpec*(const std::string& id)>;
+
+ParseResult<BasinSpec> parse_basin(const nlohmann::json& doc);
+
+// Parses and validates one case. The "basin" field is either a catalogue id (resolved with
+// lookup) or an inline basin object. Defaults are filled in (docs/cases.md lists them).
+ParseResult<CaseSpec> parse_case(const nlohmann::json& doc, const BasinLookup& lookup);
+
+// Same from JSON text; malformed JSON is reported as an error on field "(document)".
+ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup& lookup);
+
+// Checks a case built in code (or modified after parsing) against the same rules.
+std::vector<FieldError> validate_case(const CaseSpec& spec);
+
+// The canonical JSON of a resolved case: every field explicit (defaults filled in, basin
+// inline, phase in [0, 360)), keys sorted, so equal specs have equal canonical text;
+// parse_case(to_json(spec)) gives spec back.
+nlohmann::json to_json(const CaseSpec& spec);
+nlohmann::json to_json(const BasinSpec& basin);
+std::string canonical_text(const CaseSpec& spec);
+
+template <typename T>
+std::string ParseResult<T>::message() const {
+  std::string out;
+  for (const auto& e : errors) {
+    if (!out.empty()) out += "\n";
+    out += e.message();
+  }
+  return out;
+}
+
+}  // namespace basintwin::cases

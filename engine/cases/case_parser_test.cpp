@@ -1,0 +1,187 @@
+// Case validation: every field's rule gives an error naming the field, the value and what
+// is allowed; unknown fields are errors; defaults are filled in and the canonical JSON
+// round-trips.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "engine/cases/catalog.hpp"
+#include "engine/cases/derived.hpp"
+
+namespace bc = basintwin::cases;
+using nlohmann::json;
+
+namespace {
+
+json minimal_focused() {
+  return json::parse(R"({
+    "name": "my-case",
+    "wave": {"type": "focused", "hs": 0.2, "tp": 2.0, "focus_amplitude": 0.2}
+  })");
+}
+
+bc::ParseResult<bc::CaseSpec> parse(const json& doc) {
+  return bc::Catalog::builtin().parse(doc.dump());
+}
+
+// Expects exactly one error, on field, whose message mentions each of the fragments.
+void expect_error(const json& doc, const std::string& field,
+                  std::initializer_list<std::string> fragments) {
+  const auto result = parse(doc);
+  ASSERT_FALSE(result.ok()) << "accepted: " << doc.dump();
+  bool found = false;
+  for (const auto& e : result.errors) {
+    if (e.field != field) continue;
+    found = true;
+    for (const auto& f : fragments) {
+      EXPECT_NE(e.message().find(f), std::string::npos) << e.message() << " lacks " << f;
+    }
+  }
+  EXPECT_TRUE(found) << "no error on " << field << "; got: " << result.message();
+}
+
+}  // namespace
+
+TEST(CaseParser, MinimalFocusedCaseGetsDocumentedDefaults) {
+  const auto result = parse(minimal_focused());
+  ASSERT_TRUE(result.ok()) << result.message();
+  const bc::CaseSpec& c = *result.value;
+  EXPECT_EQ(c.basin.id, bc::kDefaultBasinId);
+  EXPECT_EQ(c.family, "my-case");
+  EXPECT_DOUBLE_EQ(c.duration, 60.0);
+  EXPECT_DOUBLE_EQ(c.output_rate_hz, 200.0);
+  EXPECT_DOUBLE_EQ(c.wave.gamma, 3.3);
+  EXPECT_DOUBLE_EQ(c.wave.focus_x, 7.73);  // the basin's floater position
+  EXPECT_DOUBLE_EQ(c.wave.focus_y, 15.0);
+  EXPECT_DOUBLE_EQ(c.wave.focus_time, 30.0);  // mid-run
+  EXPECT_DOUBLE_EQ(c.wave.f_min_hz, 0.25);    // fp / 2
+  EXPECT_DOUBLE_EQ(c.wave.f_max_hz, 1.25);    // 2.5 fp
+  EXPECT_EQ(c.wave.n_frequencies, bc::minimum_frequency_count(0.25, 1.25, 120.0));
+  EXPECT_EQ(c.wave.n_directions, 1);
+  EXPECT_EQ(c.wave.generation, bc::Generation::kFlap);
+  EXPECT_TRUE(c.wave.second_order);
+  EXPECT_EQ(c.wave.stretching, bc::Stretching::kWheeler);
+  EXPECT_EQ(c.gauges.size(), 10u);
+}
+
+TEST(CaseParser, CanonicalJsonRoundTripsAndNormalisesPhase) {
+  json doc = minimal_focused();
+  doc["wave"]["phase_deg"] = -180.0;
+  const auto first = parse(doc);
+  ASSERT_TRUE(first.ok()) << first.message();
+  const std::string text = bc::canonical_text(*first.value);
+  EXPECT_NE(text.find("\"phase_deg\":180.0"), std::string::npos) << text;
+  const auto second = bc::Catalog::builtin().parse(text);
+  ASSERT_TRUE(second.ok()) << second.message();
+  EXPECT_EQ(bc::canonical_text(*second.value), text);
+}
+
+TEST(CaseParser, EveryCatalogueCaseRoundTrips) {
+  for (const auto& c : bc::Catalog::builtin().cases()) {
+    const auto again = bc::Catalog::builtin().parse(bc::canonical_text(c));
+    ASSERT_TRUE(again.ok()) << c.name << ": " << again.message();
+    EXPECT_EQ(bc::canonical_text(*again.value), bc::canonical_text(c));
+    EXPECT_TRUE(bc::validate_case(c).empty()) << c.name;
+  }
+}
+
+TEST(CaseParser, RangeErrorsNameFieldValueAndAllowedRange) {
+  auto with = [](const std::string& key, const json& value) {
+    json doc = minimal_focused();
+    doc["wave"][key] = value;
+    return doc;
+  };
+  expect_error(with("tp", -1.0), "wave.tp", {"-1", "0 < tp"});
+  expect_error(with("hs", 0.0), "wave.hs", {"0 < hs"});
+  expect_error(with("spreading_deg", 95.0), "wave.spreading_deg", {"95", "0 <= spreading_deg < 90"});
+  expect_error(with("focus_x", 25.0), "wave.focus_x", {"25", "inside the basin", "20"});
+  expect_error(with("focus_y", -1.0), "wave.focus_y", {"inside the basin"});
+  expect_error(with("gamma", 0.5), "wave.gamma", {"1 <= gamma"});
+  expect_error(with("focus_amplitude", 1.0), "wave.focus_amplitude", {"breaking", "Miche"});
+  expect_error(with("n_frequencies", 10), "wave.n_frequencies", {"10", "does not repeat"});
+  expect_error(with("f_max_hz", 0.4), "wave.f_max_hz", {"0.4", "1/tp"});
+  expect_error(with("generation", "piston"), "wave.generation", {"piston", "\"flap2\""});
+  expect_error(with("focus_time", 100.0), "wave.focus_time", {"100", "duration"});
+  expect_error(with("n_frequencies", 2.5), "wave.n_frequencies", {"integer"});
+  expect_error(with("tp", "long"), "wave.tp", {"\"long\"", "a number"});
+  {
+    json doc = with("spreading_deg", 20.0);
+    doc["wave"]["n_directions"] = 1;
+    expect_error(doc, "wave.n_directions", {"3 <= n_directions"});
+  }
+}
+
+TEST(CaseParser, UnknownFieldsAreErrors) {
+  json doc = minimal_focused();
+  doc["wave"]["spreding_deg"] = 20.0;
+  expect_error(doc, "wave.spreding_deg", {"unknown field", "spreading_deg"});
+  doc = minimal_focused();
+  doc["colour"] = "blue";
+  expect_error(doc, "colour", {"unknown field"});
+}
+
+TEST(CaseParser, MissingAndBadReferences) {
+  json doc = minimal_focused();
+  doc["wave"].erase("tp");
+  expect_error(doc, "wave.tp", {"missing", "required"});
+  doc = minimal_focused();
+  doc["basin"] = "no-such-basin";
+  expect_error(doc, "basin", {"no-such-basin", "dhi-deep-water-basin"});
+  doc = minimal_focused();
+  doc["gauges"] = json::array({"WG9", "WG5", "WG42"});
+  expect_error(doc, "gauges[1]", {"WG5", "has none"});
+  expect_error(doc, "gauges[2]", {"WG42", "WG9"});
+  doc = minimal_focused();
+  doc["name"] = "bad name!";
+  expect_error(doc, "name", {"bad name!"});
+  doc = minimal_focused();
+  doc["floater"] = "tetrasub-1to40";
+  expect_error(doc, "floater", {"tetrasub-1to40", "wave-only"});
+}
+
+TEST(CaseParser, MalformedJsonNamesThePosition) {
+  const auto result = bc::Catalog::builtin().parse("{\"name\": \"x\", \"wave\": ");
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.errors.front().field, "(document)");
+  EXPECT_NE(result.message().find("valid JSON"), std::string::npos) << result.message();
+}
+
+TEST(CaseParser, CollectsEveryErrorAtOnce) {
+  json doc = minimal_focused();
+  doc["wave"]["tp"] = -2.0;
+  doc["duration"] = -5.0;
+  const auto result = parse(doc);
+  ASSERT_FALSE(result.ok());
+  EXPECT_GE(result.errors.size(), 2u) << result.message();
+}
+
+TEST(CaseParser, RegularAndStillWater) {
+  auto regular = json::parse(R"({"name": "reg", "wave": {"type": "regular", "height": 0.1, "period": 2.0}})");
+  const auto r = parse(regular);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_DOUBLE_EQ(bc::derive(*r.value).eta_peak, 0.05);
+  regular["wave"]["height"] = 2.0;
+  expect_error(regular, "wave.height", {"breaking"});
+  const auto still = parse(json::parse(R"({"name": "calm", "wave": {"type": "still"}, "duration": 10})"));
+  ASSERT_TRUE(still.ok()) << still.message();
+  EXPECT_EQ(bc::derive(*still.value).kp_deep, 0.0);
+  // A still-water case has no wave parameters to give.
+  expect_error(json::parse(R"({"name": "calm", "wave": {"type": "still", "tp": 2.0}})"), "wave.tp",
+               {"unknown field"});
+}
+
+TEST(CaseParser, InlineBasin) {
+  json doc = minimal_focused();
+  doc["basin"] = json::parse(R"({"id": "flume", "width": 1.0, "length": 40.0, "depth": 1.0,
+      "gauges": [{"name": "G1", "x": 10.0, "y": 0.5}]})");
+  doc["wave"]["focus_x"] = 20.0;
+  doc["wave"]["focus_y"] = 0.5;
+  doc["wave"]["hs"] = 0.1;
+  doc["wave"]["focus_amplitude"] = 0.1;
+  const auto result = parse(doc);
+  ASSERT_TRUE(result.ok()) << result.message();
+  EXPECT_EQ(result.value->gauges, std::vector<std::string>{"G1"});
+  EXPECT_DOUBLE_EQ(result.value->basin.hinge_height, 0.0);
+  doc["basin"]["hinge_height"] = 1.0;
+  expect_error(doc, "basin.hinge_height", {"< depth"});
+}

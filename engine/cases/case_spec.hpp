@@ -1,0 +1,83 @@
+// A case: the basin, the wave, what to record and for how long. The same schema serves the
+// paper's catalogue and user-defined cases (docs/cases.md). Units are SI at model scale;
+// angles in degrees as in the case files.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace basintwin::cases {
+
+// A wave gauge of the basin. A gauge without a published position (the paper's WG5) is
+// kept with present = false so that numbering stays that of the paper.
+struct Gauge {
+  std::string name;     // channel suffix: the gauge records eta.<name>
+  double x = 0.0;       // distance from the wavemaker [m]
+  double y = 0.0;       // distance along the wavemaker from the side wall [m]
+  bool present = true;  // false: listed in the source without a position
+};
+
+struct BasinSpec {
+  std::string id;                 // catalogue id, e.g. "dhi-deep-water-basin"
+  std::string description;        // free text, with the source of the numbers
+  double width = 0.0;             // along the wavemaker (y) [m]
+  double length = 0.0;            // from the wavemaker to the end wall (x) [m]
+  double depth = 0.0;             // still water depth h [m]
+  double hinge_height = 0.0;      // flap hinge above the bed l [m]; 0 = hinged at the bed
+  double beach_length = 0.0;      // absorbing beach at the far end [m]
+  double floater_x = 0.0;         // mean position of the floater's tower axis [m]
+  double floater_y = 0.0;         // [m]
+  std::vector<Gauge> gauges;
+
+  const Gauge* find_gauge(const std::string& name) const;
+};
+
+enum class WaveType { kFocused, kRegular, kStill };
+enum class Generation { kIdeal, kFlap, kFlap2 };
+enum class Stretching { kWheeler, kVertical, kExtrapolation, kNone };
+
+struct WaveSpec {
+  WaveType type = WaveType::kFocused;
+  // Focused group (NewWave on a JONSWAP spectrum).
+  double hs = 0.0;               // significant wave height Hs [m] (shape of the spectrum)
+  double tp = 0.0;               // peak period Tp [s]
+  double gamma = 3.3;            // JONSWAP peak enhancement [-]
+  double focus_amplitude = 0.0;  // linear focus amplitude A = eta_peak [m]
+  double focus_x = 0.0;          // focus point x0 [m]
+  double focus_y = 0.0;          // focus point y0 [m]
+  double focus_time = 0.0;       // focus time t0 [s]
+  double spreading_deg = 0.0;    // wrapped-normal std. deviation sigma_theta [deg]; 0 = long-crested
+  int n_directions = 1;          // directions of the spreading discretisation
+  double f_min_hz = 0.0;         // lower edge of the component band [Hz]
+  double f_max_hz = 0.0;         // upper edge of the component band [Hz]
+  int n_frequencies = 0;         // frequency components across the band
+  // Regular wave.
+  double height = 0.0;           // linear crest-to-trough height H [m]
+  double period = 0.0;           // wave period T [s]
+  double direction_deg = 0.0;    // propagation direction from +x toward +y [deg]
+  // Both.
+  double phase_deg = 0.0;        // phase shift psi of the run [deg]: 0 crest, 180 trough
+  Generation generation = Generation::kFlap;
+  bool second_order = true;
+  Stretching stretching = Stretching::kWheeler;
+};
+
+struct CaseSpec {
+  std::string name;         // e.g. "F14si"
+  std::string family;       // e.g. "F14"; members of a family differ by phase/spreading
+  std::string description;  // free text
+  std::string source;       // where the numbers come from
+  BasinSpec basin;          // resolved (a case file may name a catalogue basin)
+  WaveSpec wave;
+  double duration = 60.0;        // simulated time [s]
+  double output_rate_hz = 200.0; // output sampling rate [Hz]
+  std::vector<std::string> gauges;  // recorded gauges (every present gauge by default)
+  std::optional<std::string> floater;  // floater id; none = wave-only run
+};
+
+std::string to_string(WaveType type);
+std::string to_string(Generation generation);
+std::string to_string(Stretching stretching);
+
+}  // namespace basintwin::cases
