@@ -1,0 +1,7 @@
+# basintwin::server_storage: the server's SQLite database (runs, batches, chunked channels,
+# decompositions), with schema migrations versioned in code.
+basintwin_add_library(basintwin_server_storage ALIAS server_storage
+  SOURCES sqlite.cpp channel.cpp records.cpp schema.cpp store.cpp
+  DEPS SQLite::SQLite3 nlohmann_json::nlohmann_json)
+
+basintwin_add_test(store LABEL unit DEPS basintwin::server_storage)

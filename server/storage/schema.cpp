@@ -1,0 +1,96 @@
+#include "server/storage/schema.hpp"
+
+#include <array>
+
+namespace basintwin::server {
+
+namespace {
+
+// Version 1: runs, batches, chunked channels, decompositions and their summaries.
+// Timestamps are Unix milliseconds; phases in degrees; channel samples are float64
+// little-endian BLOBs of at most chunk_samples samples each (never a row per sample).
+constexpr std::string_view kVersion1 = R"sql(
+CREATE TABLE batches (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  kind TEXT NOT NULL CHECK (kind IN ('single', 'pair', 'four_phase', 'sweep')),
+  label TEXT NOT NULL DEFAULT '',
+  phases_json TEXT NOT NULL,
+  group_count INTEGER NOT NULL CHECK (group_count >= 0),
+  request_json TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('QUEUED', 'RUNNING', 'SUCCEEDED', 'FAILED', 'CANCELLED')),
+  created_at INTEGER NOT NULL,
+  finished_at INTEGER
+);
+CREATE INDEX batches_by_state ON batches (state, id);
+
+CREATE TABLE runs (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  batch_id INTEGER NOT NULL REFERENCES batches (id),
+  group_index INTEGER NOT NULL CHECK (group_index >= 0),
+  case_name TEXT NOT NULL,
+  phase_deg REAL NOT NULL,
+  source TEXT NOT NULL CHECK (source IN ('SIMULATED', 'MEASURED')),
+  spec_json TEXT NOT NULL,
+  spec_hash TEXT NOT NULL,
+  engine_version TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('QUEUED', 'RUNNING', 'SUCCEEDED', 'FAILED', 'CANCELLED')),
+  progress REAL NOT NULL DEFAULT 0 CHECK (progress >= 0 AND progress <= 1),
+  error TEXT NOT NULL DEFAULT '',
+  created_at INTEGER NOT NULL,
+  started_at INTEGER,
+  finished_at INTEGER,
+  reused_from INTEGER REFERENCES runs (id)
+);
+CREATE INDEX runs_by_state ON runs (state, id);
+CREATE INDEX runs_by_batch ON runs (batch_id, group_index, phase_deg);
+CREATE INDEX runs_by_case ON runs (case_name, id);
+CREATE INDEX runs_by_spec ON runs (spec_hash, engine_version, state);
+
+CREATE TABLE channels (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  owner_kind TEXT NOT NULL CHECK (owner_kind IN ('run', 'decomposition')),
+  owner_id INTEGER NOT NULL,
+  name TEXT NOT NULL,
+  start_time REAL NOT NULL,
+  dt REAL NOT NULL,
+  sample_count INTEGER NOT NULL CHECK (sample_count >= 0),
+  chunk_samples INTEGER NOT NULL CHECK (chunk_samples > 0),
+  chunk_count INTEGER NOT NULL CHECK (chunk_count >= 0),
+  checksum TEXT NOT NULL,
+  UNIQUE (owner_kind, owner_id, name)
+);
+
+CREATE TABLE channel_chunks (
+  channel_id INTEGER NOT NULL REFERENCES channels (id) ON DELETE CASCADE,
+  chunk_index INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  PRIMARY KEY (channel_id, chunk_index)
+);
+
+CREATE TABLE decompositions (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  batch_id INTEGER NOT NULL REFERENCES batches (id),
+  group_index INTEGER NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('PENDING', 'SUCCEEDED', 'FAILED')),
+  run_ids_json TEXT NOT NULL,
+  phases_json TEXT NOT NULL,
+  analyzer_version TEXT NOT NULL DEFAULT '',
+  error TEXT NOT NULL DEFAULT '',
+  created_at INTEGER NOT NULL,
+  finished_at INTEGER,
+  UNIQUE (batch_id, group_index)
+);
+
+CREATE TABLE summaries (
+  decomposition_id INTEGER PRIMARY KEY REFERENCES decompositions (id),
+  summary_json TEXT NOT NULL
+);
+)sql";
+
+constexpr std::array<std::string_view, 1> kMigrations{kVersion1};
+
+}  // namespace
+
+std::span<const std::string_view> schema_migrations() { return kMigrations; }
+
+}  // namespace basintwin::server

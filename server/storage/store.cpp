@@ -1,0 +1,707 @@
+#include "server/storage/store.hpp"
+
+#include <algorithm>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "server/storage/schema.hpp"
+
+namespace basintwin::server {
+
+namespace {
+
+using sqlite::Statement;
+using sqlite::Transaction;
+
+constexpr const char* kRunColumns =
+    "id, batch_id, group_index, case_name, phase_deg, source, spec_json, spec_hash, "
+    "engine_version, state, progress, error, created_at, started_at, finished_at, reused_from";
+
+RunRecord read_run(const Statement& row) {
+  RunRecord run;
+  run.id = row.column_int(0);
+  run.batch_id = row.column_int(1);
+  run.group_index = static_cast<int>(row.column_int(2));
+  run.case_name = row.column_text(3);
+  run.phase_deg = row.column_double(4);
+  run.source = parse_run_source(row.column_text(5)).value_or(RunSource::kSimulated);
+  run.spec_json = row.column_text(6);
+  run.spec_hash = row.column_text(7);
+  run.engine_version = row.column_text(8);
+  run.state = parse_run_state(row.column_text(9)).value_or(RunState::kFailed);
+  run.progress = row.column_double(10);
+  run.error = row.column_text(11);
+  run.created_at = row.column_int(12);
+  run.started_at = row.column_optional_int(13);
+  run.finished_at = row.column_optional_int(14);
+  run.reused_from = row.column_optional_int(15);
+  return run;
+}
+
+std::string_view owner_kind_name(ChannelOwnerKind kind) {
+  return kind == ChannelOwnerKind::kRun ? "run" : "decomposition";
+}
+
+std::string phases_to_json(const std::vector<double>& phases) {
+  return nlohmann::json(phases).dump();
+}
+
+std::vector<double> phases_from_json(const std::string& text) {
+  return nlohmann::json::parse(text).get<std::vector<double>>();
+}
+
+ChannelInfo read_channel_info(const Statement& row) {
+  ChannelInfo info;
+  info.id = row.column_int(0);
+  info.name = row.column_text(1);
+  info.start_time = row.column_double(2);
+  info.dt = row.column_double(3);
+  info.sample_count = row.column_int(4);
+  info.chunk_count = static_cast<int>(row.column_int(5));
+  info.checksum = row.column_text(6);
+  return info;
+}
+
+constexpr const char* kChannelColumns =
+    "id, name, start_time, dt, sample_count, chunk_count, checksum, chunk_samples";
+
+DecompositionRecord read_decomposition(const Statement& row) {
+  DecompositionRecord record;
+  record.id = row.column_int(0);
+  record.batch_id = row.column_int(1);
+  record.group_index = static_cast<int>(row.column_int(2));
+  record.state =
+      parse_decomposition_state(row.column_text(3)).value_or(DecompositionState::kFailed);
+  record.run_ids = nlohmann::json::parse(row.column_text(4)).get<std::vector<std::int64_t>>();
+  record.phases_deg = phases_from_json(row.column_text(5));
+  record.analyzer_version = row.column_text(6);
+  record.error = row.column_text(7);
+  record.created_at = row.column_int(8);
+  record.finished_at = row.column_optional_int(9);
+  record.summary_json = row.column_optional_text(10).value_or("");
+  return record;
+}
+
+constexpr const char* kDecompositionSelect =
+    "SELECT d.id, d.batch_id, d.group_index, d.state, d.run_ids_json, d.phases_json, "
+    "d.analyzer_version, d.error, d.created_at, d.finished_at, s.summary_json "
+    "FROM decompositions d LEFT JOIN summaries s ON s.decomposition_id = d.id ";
+
+bool needs_decomposition(BatchKind kind) { return kind != BatchKind::kSingle; }
+
+}  // namespace
+
+Store::Store(const std::filesystem::path& data_dir, StoreOptions options)
+    : path_(data_dir / kDatabaseFileName), options_(options), connection_(path_) {
+  if (options_.chunk_samples < 1) {
+    throw std::invalid_argument(
+        "StoreOptions.chunk_samples = " + std::to_string(options_.chunk_samples) + " must be >= 1");
+  }
+  // WAL: readers never block the writer and a commit is one append to the log.
+  const std::string mode = connection_.query_text("PRAGMA journal_mode=WAL");
+  if (mode != "wal") throw std::runtime_error("cannot switch " + path_.string() + " to WAL mode");
+  connection_.exec("PRAGMA synchronous=FULL");
+  connection_.exec("PRAGMA foreign_keys=ON");
+
+  const auto migrations = schema_migrations();
+  const int latest = static_cast<int>(migrations.size());
+  Transaction transaction(connection_);
+  const int current = static_cast<int>(connection_.query_int("PRAGMA user_version"));
+  if (current > latest) {
+    throw std::runtime_error("database " + path_.string() + " has schema version " +
+                             std::to_string(current) + " but this build knows versions up to " +
+                             std::to_string(latest) + "; use a newer basintwin-server");
+  }
+  for (int version = current; version < latest; ++version) {
+    connection_.exec(migrations[version]);
+  }
+  if (current != latest) connection_.exec("PRAGMA user_version=" + std::to_string(latest));
+  transaction.commit();
+}
+
+int Store::schema_version() {
+  std::lock_guard lock(mutex_);
+  return static_cast<int>(connection_.query_int("PRAGMA user_version"));
+}
+
+int Store::latest_schema_version() { return static_cast<int>(schema_migrations().size()); }
+
+std::string Store::integrity_check() {
+  std::lock_guard lock(mutex_);
+  return connection_.query_text("PRAGMA integrity_check");
+}
+
+std::optional<BatchRecord> Store::create_batch(const NewBatch& batch,
+                                               const std::vector<NewRun>& runs,
+                                               std::optional<std::int64_t> max_queued) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  if (max_queued) {
+    const std::int64_t queued =
+        connection_.query_int("SELECT COUNT(*) FROM runs WHERE state = 'QUEUED'");
+    const auto fresh =
+        std::count_if(runs.begin(), runs.end(), [](const NewRun& run) { return !run.reused_from; });
+    if (queued + fresh > *max_queued) return std::nullopt;
+  }
+  const TimestampMs now = now_ms();
+  Statement insert_batch(
+      connection_,
+      "INSERT INTO batches (kind, label, phases_json, group_count, request_json, "
+      "state, created_at) VALUES (?, ?, ?, ?, ?, 'QUEUED', ?)");
+  insert_batch.bind(1, to_string(batch.kind))
+      .bind(2, batch.label)
+      .bind(3, phases_to_json(batch.phases_deg))
+      .bind(4, batch.group_count)
+      .bind(5, batch.request_json)
+      .bind(6, now)
+      .run();
+  const std::int64_t batch_id = connection_.last_insert_rowid();
+
+  Statement insert_run(connection_,
+                       "INSERT INTO runs (batch_id, group_index, case_name, phase_deg, source, "
+                       "spec_json, spec_hash, engine_version, state, progress, created_at, "
+                       "started_at, finished_at, reused_from) "
+                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  for (const NewRun& run : runs) {
+    const bool reused = run.reused_from.has_value();
+    insert_run.reset();
+    insert_run.bind(1, batch_id)
+        .bind(2, run.group_index)
+        .bind(3, run.case_name)
+        .bind(4, run.phase_deg)
+        .bind(5, to_string(run.source))
+        .bind(6, run.spec_json)
+        .bind(7, run.spec_hash)
+        .bind(8, run.engine_version)
+        .bind(9, reused ? "SUCCEEDED" : "QUEUED")
+        .bind(10, reused ? 1.0 : 0.0)
+        .bind(11, now)
+        .bind(12, reused ? std::optional<TimestampMs>(now) : std::nullopt)
+        .bind(13, reused ? std::optional<TimestampMs>(now) : std::nullopt)
+        .bind(14, run.reused_from)
+        .run();
+  }
+  refresh_batch_locked(batch_id);
+  auto record = get_batch_locked(batch_id);
+  transaction.commit();
+  return record;
+}
+
+std::optional<std::int64_t> Store::insert_measured_run(std::int64_t batch_id, const NewRun& run,
+                                                       const std::vector<Channel>& channels) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement taken(connection_,
+                  "SELECT COUNT(*) FROM runs WHERE batch_id = ? AND group_index = ? AND "
+                  "phase_deg = ? AND state != 'CANCELLED'");
+  taken.bind(1, batch_id).bind(2, run.group_index).bind(3, run.phase_deg);
+  taken.step();
+  if (taken.column_int(0) > 0) return std::nullopt;
+  const TimestampMs now = now_ms();
+  Statement insert(connection_,
+                   "INSERT INTO runs (batch_id, group_index, case_name, phase_deg, source, "
+                   "spec_json, spec_hash, engine_version, state, progress, created_at, "
+                   "started_at, finished_at) "
+                   "VALUES (?, ?, ?, ?, 'MEASURED', ?, ?, ?, 'SUCCEEDED', 1, ?, ?, ?)");
+  insert.bind(1, batch_id)
+      .bind(2, run.group_index)
+      .bind(3, run.case_name)
+      .bind(4, run.phase_deg)
+      .bind(5, run.spec_json)
+      .bind(6, run.spec_hash)
+      .bind(7, run.engine_version)
+      .bind(8, now)
+      .bind(9, now)
+      .bind(10, now)
+      .run();
+  const std::int64_t run_id = connection_.last_insert_rowid();
+  insert_channels_locked({ChannelOwnerKind::kRun, run_id}, channels);
+  refresh_batch_locked(batch_id);
+  transaction.commit();
+  return run_id;
+}
+
+std::int64_t Store::count_queued() {
+  std::lock_guard lock(mutex_);
+  return connection_.query_int("SELECT COUNT(*) FROM runs WHERE state = 'QUEUED'");
+}
+
+std::vector<std::int64_t> Store::queued_run_ids() {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, "SELECT id FROM runs WHERE state = 'QUEUED' ORDER BY id");
+  std::vector<std::int64_t> ids;
+  while (select.step()) ids.push_back(select.column_int(0));
+  return ids;
+}
+
+int Store::requeue_interrupted() {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  std::vector<std::int64_t> batches;
+  {
+    Statement select(connection_,
+                     "SELECT DISTINCT batch_id FROM runs WHERE state = 'RUNNING' ORDER BY 1");
+    while (select.step()) batches.push_back(select.column_int(0));
+  }
+  connection_.exec(
+      "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL WHERE state = "
+      "'RUNNING'");
+  const int count = connection_.changes();
+  for (const auto batch_id : batches) refresh_batch_locked(batch_id);
+  transaction.commit();
+  return count;
+}
+
+bool Store::transition_locked(std::int64_t run_id, const char* sql_update) {
+  Transaction transaction(connection_);
+  Statement update(connection_, sql_update);
+  update.bind(1, now_ms()).bind(2, run_id).run();
+  if (connection_.changes() == 0) return false;
+  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  transaction.commit();
+  return true;
+}
+
+bool Store::mark_running(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  return transition_locked(
+      run_id,
+      "UPDATE runs SET state = 'RUNNING', started_at = ?, progress = 0 WHERE id = ? AND state = "
+      "'QUEUED'");
+}
+
+bool Store::update_progress(std::int64_t run_id, double fraction) {
+  std::lock_guard lock(mutex_);
+  const double clamped = std::clamp(fraction, 0.0, 1.0);
+  Statement update(connection_, "UPDATE runs SET progress = ? WHERE id = ? AND state = 'RUNNING'");
+  update.bind(1, clamped).bind(2, run_id).run();
+  return connection_.changes() == 1;
+}
+
+bool Store::complete_run(std::int64_t run_id, const std::vector<Channel>& channels,
+                         const std::string& engine_version) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement update(connection_,
+                   "UPDATE runs SET state = 'SUCCEEDED', progress = 1, finished_at = ?, "
+                   "engine_version = CASE WHEN ? = '' THEN engine_version ELSE ? END "
+                   "WHERE id = ? AND state = 'RUNNING'");
+  update.bind(1, now_ms()).bind(2, engine_version).bind(3, engine_version).bind(4, run_id).run();
+  if (connection_.changes() == 0) return false;
+  insert_channels_locked({ChannelOwnerKind::kRun, run_id}, channels);
+  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  transaction.commit();
+  return true;
+}
+
+bool Store::fail_run(std::int64_t run_id, const std::string& error) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement update(connection_,
+                   "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? "
+                   "WHERE id = ? AND state = 'RUNNING'");
+  update.bind(1, error).bind(2, now_ms()).bind(3, run_id).run();
+  if (connection_.changes() == 0) return false;
+  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  transaction.commit();
+  return true;
+}
+
+bool Store::cancel_run(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  return transition_locked(run_id,
+                           "UPDATE runs SET state = 'CANCELLED', finished_at = ? WHERE id = ? "
+                           "AND state IN ('QUEUED', 'RUNNING')");
+}
+
+bool Store::requeue_run(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  // transition_locked binds the time first; a requeue records no time, hence "? IS NOT NULL".
+  return transition_locked(run_id,
+                           "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL "
+                           "WHERE ? IS NOT NULL AND id = ? AND state = 'RUNNING'");
+}
+
+std::optional<RunRecord> Store::get_run(std::int64_t run_id) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
+  select.bind(1, run_id);
+  if (!select.step()) return std::nullopt;
+  return read_run(select);
+}
+
+std::vector<RunRecord> Store::list_runs(const RunFilter& filter, std::int64_t after_id, int limit) {
+  std::lock_guard lock(mutex_);
+  std::string sql = std::string("SELECT ") + kRunColumns + " FROM runs WHERE id > ?1";
+  if (filter.state) sql += " AND state = ?2";
+  if (filter.batch_id) sql += " AND batch_id = ?3";
+  if (filter.case_name) sql += " AND case_name = ?4";
+  sql += " ORDER BY id LIMIT ?5";
+  Statement select(connection_, sql);
+  select.bind(1, after_id).bind(5, limit);
+  if (filter.state) select.bind(2, to_string(*filter.state));
+  if (filter.batch_id) select.bind(3, *filter.batch_id);
+  if (filter.case_name) select.bind(4, *filter.case_name);
+  std::vector<RunRecord> runs;
+  while (select.step()) runs.push_back(read_run(select));
+  return runs;
+}
+
+std::optional<BatchRecord> Store::get_batch(std::int64_t batch_id) {
+  std::lock_guard lock(mutex_);
+  return get_batch_locked(batch_id);
+}
+
+std::optional<BatchRecord> Store::get_batch_locked(std::int64_t batch_id) {
+  Statement select(connection_,
+                   "SELECT id, kind, label, phases_json, group_count, request_json, state, "
+                   "created_at, finished_at FROM batches WHERE id = ?");
+  select.bind(1, batch_id);
+  if (!select.step()) return std::nullopt;
+  BatchRecord batch;
+  batch.id = select.column_int(0);
+  batch.kind = parse_batch_kind(select.column_text(1)).value_or(BatchKind::kSingle);
+  batch.label = select.column_text(2);
+  batch.phases_deg = phases_from_json(select.column_text(3));
+  batch.group_count = static_cast<int>(select.column_int(4));
+  batch.request_json = select.column_text(5);
+  batch.state = parse_run_state(select.column_text(6)).value_or(RunState::kFailed);
+  batch.created_at = select.column_int(7);
+  batch.finished_at = select.column_optional_int(8);
+
+  Statement members(connection_,
+                    "SELECT id, progress FROM runs WHERE batch_id = ? "
+                    "ORDER BY group_index, phase_deg, id");
+  members.bind(1, batch_id);
+  double progress_sum = 0.0;
+  while (members.step()) {
+    batch.run_ids.push_back(members.column_int(0));
+    progress_sum += members.column_double(1);
+  }
+  const auto expected =
+      static_cast<double>(batch.group_count) * static_cast<double>(batch.phases_deg.size());
+  batch.progress = expected > 0 ? std::min(1.0, progress_sum / expected) : 0.0;
+  return batch;
+}
+
+std::vector<BatchRecord> Store::list_batches(const BatchFilter& filter, std::int64_t after_id,
+                                             int limit) {
+  std::lock_guard lock(mutex_);
+  std::string sql = "SELECT id FROM batches WHERE id > ?1";
+  if (filter.state) sql += " AND state = ?2";
+  if (filter.kind) sql += " AND kind = ?3";
+  sql += " ORDER BY id LIMIT ?4";
+  std::vector<std::int64_t> ids;
+  {
+    Statement select(connection_, sql);
+    select.bind(1, after_id).bind(4, limit);
+    if (filter.state) select.bind(2, to_string(*filter.state));
+    if (filter.kind) select.bind(3, to_string(*filter.kind));
+    while (select.step()) ids.push_back(select.column_int(0));
+  }
+  std::vector<BatchRecord> batches;
+  for (const auto id : ids) {
+    if (auto batch = get_batch_locked(id)) batches.push_back(std::move(*batch));
+  }
+  return batches;
+}
+
+std::vector<RunRecord> Store::group_runs(std::int64_t batch_id, int group_index) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string("SELECT ") + kRunColumns +
+                                    " FROM runs WHERE batch_id = ? AND group_index = ? "
+                                    "ORDER BY phase_deg, id");
+  select.bind(1, batch_id).bind(2, group_index);
+  std::vector<RunRecord> runs;
+  while (select.step()) runs.push_back(read_run(select));
+  return runs;
+}
+
+std::optional<std::int64_t> Store::find_reusable_run(const std::string& spec_hash,
+                                                     const std::string& engine_version,
+                                                     const std::string& spec_json) {
+  std::lock_guard lock(mutex_);
+  // The hash narrows the search through the index; comparing the full canonical text as
+  // well makes a hash collision harmless.
+  Statement select(connection_,
+                   "SELECT id FROM runs WHERE spec_hash = ? AND engine_version = ? AND state = "
+                   "'SUCCEEDED' AND source = 'SIMULATED' AND reused_from IS NULL AND spec_json = "
+                   "? ORDER BY id LIMIT 1");
+  select.bind(1, spec_hash).bind(2, engine_version).bind(3, spec_json);
+  if (!select.step()) return std::nullopt;
+  return select.column_int(0);
+}
+
+void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel>& channels) {
+  Statement insert_channel(connection_,
+                           "INSERT INTO channels (owner_kind, owner_id, name, start_time, dt, "
+                           "sample_count, chunk_samples, chunk_count, checksum) "
+                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  Statement insert_chunk(connection_,
+                         "INSERT INTO channel_chunks (channel_id, chunk_index, data) "
+                         "VALUES (?, ?, ?)");
+  const std::int64_t chunk = options_.chunk_samples;
+  for (const Channel& channel : channels) {
+    const auto count = static_cast<std::int64_t>(channel.values.size());
+    const std::int64_t chunk_count = (count + chunk - 1) / chunk;
+    ChannelChecksum checksum;
+    std::vector<std::vector<std::uint8_t>> blobs;
+    blobs.reserve(static_cast<std::size_t>(chunk_count));
+    for (std::int64_t c = 0; c < chunk_count; ++c) {
+      const std::int64_t first = c * chunk;
+      const std::int64_t size = std::min(chunk, count - first);
+      blobs.push_back(encode_float64_le(
+          std::span<const double>(channel.values).subspan(first, static_cast<std::size_t>(size))));
+      checksum.update(blobs.back());
+    }
+    insert_channel.reset();
+    insert_channel.bind(1, owner_kind_name(owner.kind))
+        .bind(2, owner.id)
+        .bind(3, channel.name)
+        .bind(4, channel.start_time)
+        .bind(5, channel.dt)
+        .bind(6, count)
+        .bind(7, chunk)
+        .bind(8, chunk_count)
+        .bind(9, checksum.hex())
+        .run();
+    const std::int64_t channel_id = connection_.last_insert_rowid();
+    for (std::int64_t c = 0; c < chunk_count; ++c) {
+      insert_chunk.reset();
+      insert_chunk.bind(1, channel_id).bind(2, c).bind_blob(3, blobs[c]).run();
+    }
+  }
+}
+
+std::vector<ChannelInfo> Store::list_channels(ChannelOwner owner) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
+                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? "
+                                    "ORDER BY id");
+  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id);
+  std::vector<ChannelInfo> infos;
+  while (select.step()) infos.push_back(read_channel_info(select));
+  return infos;
+}
+
+std::optional<ChannelInfo> Store::find_channel(ChannelOwner owner, const std::string& name) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
+                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? AND "
+                                    "name = ?");
+  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
+  if (!select.step()) return std::nullopt;
+  return read_channel_info(select);
+}
+
+std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string& name) {
+  std::lock_guard lock(mutex_);
+  Transaction snapshot(connection_, Transaction::Mode::kDeferred);
+  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
+                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? AND "
+                                    "name = ?");
+  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
+  if (!select.step()) return std::nullopt;
+  const ChannelInfo info = read_channel_info(select);
+  Channel channel{info.name, info.start_time, info.dt, {}};
+  channel.values.reserve(static_cast<std::size_t>(info.sample_count));
+  Statement chunks(connection_,
+                   "SELECT chunk_index, data FROM channel_chunks WHERE channel_id = ? ORDER BY "
+                   "chunk_index");
+  chunks.bind(1, info.id);
+  ChannelChecksum checksum;
+  int expected_index = 0;
+  while (chunks.step()) {
+    if (chunks.column_int(0) != expected_index++) {
+      throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
+                               ") is missing chunk " + std::to_string(expected_index - 1));
+    }
+    const auto bytes = chunks.column_blob(1);
+    checksum.update(bytes);
+    append_decoded_float64_le(bytes, channel.values);
+  }
+  if (static_cast<std::int64_t>(channel.values.size()) != info.sample_count ||
+      checksum.hex() != info.checksum) {
+    throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
+                             ") is corrupt: " + std::to_string(channel.values.size()) +
+                             " samples with checksum " + checksum.hex() + ", stored " +
+                             std::to_string(info.sample_count) + " with " + info.checksum);
+  }
+  snapshot.commit();
+  return channel;
+}
+
+std::vector<double> Store::read_samples(std::int64_t channel_id, std::int64_t first,
+                                        std::int64_t count) {
+  std::lock_guard lock(mutex_);
+  Transaction snapshot(connection_, Transaction::Mode::kDeferred);
+  Statement info(connection_, "SELECT sample_count, chunk_samples FROM channels WHERE id = ?");
+  info.bind(1, channel_id);
+  if (!info.step()) {
+    throw std::runtime_error("no stored channel with id " + std::to_string(channel_id));
+  }
+  const std::int64_t total = info.column_int(0);
+  const std::int64_t chunk = info.column_int(1);
+  first = std::clamp<std::int64_t>(first, 0, total);
+  const std::int64_t end =
+      std::clamp<std::int64_t>(first + std::max<std::int64_t>(count, 0), first, total);
+  std::vector<double> out;
+  if (end == first) return out;
+  out.reserve(static_cast<std::size_t>(end - first));
+  Statement chunks(connection_,
+                   "SELECT chunk_index, data FROM channel_chunks WHERE channel_id = ? AND "
+                   "chunk_index BETWEEN ? AND ? ORDER BY chunk_index");
+  chunks.bind(1, channel_id).bind(2, first / chunk).bind(3, (end - 1) / chunk);
+  std::vector<double> decoded;
+  while (chunks.step()) {
+    const std::int64_t chunk_first = chunks.column_int(0) * chunk;
+    decoded.clear();
+    append_decoded_float64_le(chunks.column_blob(1), decoded);
+    const std::int64_t from = std::max(first, chunk_first) - chunk_first;
+    const std::int64_t to =
+        std::min(end, chunk_first + static_cast<std::int64_t>(decoded.size())) - chunk_first;
+    if (to > from) out.insert(out.end(), decoded.begin() + from, decoded.begin() + to);
+  }
+  snapshot.commit();
+  if (static_cast<std::int64_t>(out.size()) != end - first) {
+    throw std::runtime_error("channel id " + std::to_string(channel_id) + " is missing chunks");
+  }
+  return out;
+}
+
+bool Store::claim_decomposition(std::int64_t batch_id, int group_index,
+                                const std::vector<std::int64_t>& run_ids,
+                                const std::vector<double>& phases_deg) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement insert(connection_,
+                   "INSERT OR IGNORE INTO decompositions (batch_id, group_index, state, "
+                   "run_ids_json, phases_json, created_at) VALUES (?, ?, 'PENDING', ?, ?, ?)");
+  insert.bind(1, batch_id)
+      .bind(2, group_index)
+      .bind(3, nlohmann::json(run_ids).dump())
+      .bind(4, phases_to_json(phases_deg))
+      .bind(5, now_ms())
+      .run();
+  const bool claimed = connection_.changes() == 1;
+  if (claimed) refresh_batch_locked(batch_id);
+  transaction.commit();
+  return claimed;
+}
+
+void Store::complete_decomposition(std::int64_t batch_id, int group_index,
+                                   const std::vector<Channel>& parts,
+                                   const std::string& summary_json,
+                                   const std::string& analyzer_version) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement select(connection_,
+                   "SELECT id FROM decompositions WHERE batch_id = ? AND group_index = ? AND "
+                   "state = 'PENDING'");
+  select.bind(1, batch_id).bind(2, group_index);
+  if (!select.step()) {
+    throw std::runtime_error("no pending decomposition for batch " + std::to_string(batch_id) +
+                             " group " + std::to_string(group_index));
+  }
+  const std::int64_t id = select.column_int(0);
+  Statement update(connection_,
+                   "UPDATE decompositions SET state = 'SUCCEEDED', analyzer_version = ?, "
+                   "finished_at = ? WHERE id = ?");
+  update.bind(1, analyzer_version).bind(2, now_ms()).bind(3, id).run();
+  Statement summary(connection_,
+                    "INSERT INTO summaries (decomposition_id, summary_json) VALUES (?, ?)");
+  summary.bind(1, id).bind(2, summary_json).run();
+  insert_channels_locked({ChannelOwnerKind::kDecomposition, id}, parts);
+  refresh_batch_locked(batch_id);
+  transaction.commit();
+}
+
+void Store::fail_decomposition(std::int64_t batch_id, int group_index, const std::string& error) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement update(connection_,
+                   "UPDATE decompositions SET state = 'FAILED', error = ?, finished_at = ? "
+                   "WHERE batch_id = ? AND group_index = ? AND state = 'PENDING'");
+  update.bind(1, error).bind(2, now_ms()).bind(3, batch_id).bind(4, group_index).run();
+  refresh_batch_locked(batch_id);
+  transaction.commit();
+}
+
+std::optional<DecompositionRecord> Store::get_decomposition(std::int64_t batch_id,
+                                                            int group_index) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string(kDecompositionSelect) +
+                                    "WHERE d.batch_id = ? AND d.group_index = ?");
+  select.bind(1, batch_id).bind(2, group_index);
+  if (!select.step()) return std::nullopt;
+  return read_decomposition(select);
+}
+
+std::vector<DecompositionRecord> Store::list_decompositions(std::int64_t batch_id) {
+  std::lock_guard lock(mutex_);
+  Statement select(connection_, std::string(kDecompositionSelect) +
+                                    "WHERE d.batch_id = ? ORDER BY d.group_index");
+  select.bind(1, batch_id);
+  std::vector<DecompositionRecord> records;
+  while (select.step()) records.push_back(read_decomposition(select));
+  return records;
+}
+
+std::optional<std::int64_t> Store::batch_of_run_locked(std::int64_t run_id) {
+  Statement select(connection_, "SELECT batch_id FROM runs WHERE id = ?");
+  select.bind(1, run_id);
+  if (!select.step()) return std::nullopt;
+  return select.column_int(0);
+}
+
+void Store::refresh_batch_locked(std::int64_t batch_id) {
+  // A batch's state follows its members: QUEUED until any member starts or ends, RUNNING
+  // while members are active or missing (an upload still to come) or a pair's
+  // decomposition is pending, then FAILED if any member or decomposition failed, CANCELLED
+  // if any was cancelled, SUCCEEDED otherwise.
+  Statement batch(connection_, "SELECT kind, phases_json, group_count FROM batches WHERE id = ?");
+  batch.bind(1, batch_id);
+  if (!batch.step()) return;
+  const BatchKind kind = parse_batch_kind(batch.column_text(0)).value_or(BatchKind::kSingle);
+  const std::int64_t groups = batch.column_int(2);
+  const auto expected =
+      static_cast<std::int64_t>(phases_from_json(batch.column_text(1)).size()) * groups;
+
+  std::map<std::string, std::int64_t> runs;
+  {
+    Statement counts(connection_,
+                     "SELECT state, COUNT(*) FROM runs WHERE batch_id = ? GROUP BY state");
+    counts.bind(1, batch_id);
+    while (counts.step()) runs[counts.column_text(0)] = counts.column_int(1);
+  }
+  std::map<std::string, std::int64_t> decompositions;
+  {
+    Statement counts(connection_,
+                     "SELECT state, COUNT(*) FROM decompositions WHERE batch_id = ? GROUP BY "
+                     "state");
+    counts.bind(1, batch_id);
+    while (counts.step()) decompositions[counts.column_text(0)] = counts.column_int(1);
+  }
+  const std::int64_t active = runs["QUEUED"] + runs["RUNNING"];
+  const std::int64_t terminal = runs["SUCCEEDED"] + runs["FAILED"] + runs["CANCELLED"];
+  std::string state;
+  if (active > 0 || terminal < expected) {
+    state = (runs["RUNNING"] > 0 || terminal > 0) ? "RUNNING" : "QUEUED";
+  } else if (runs["FAILED"] > 0 || decompositions["FAILED"] > 0) {
+    state = "FAILED";
+  } else if (runs["CANCELLED"] > 0) {
+    state = "CANCELLED";
+  } else if (needs_decomposition(kind) && decompositions["SUCCEEDED"] < groups) {
+    state = "RUNNING";
+  } else {
+    state = "SUCCEEDED";
+  }
+  const bool done = state == "SUCCEEDED" || state == "FAILED" || state == "CANCELLED";
+  Statement update(connection_,
+                   "UPDATE batches SET state = ?, finished_at = CASE WHEN ? THEN "
+                   "COALESCE(finished_at, ?) ELSE NULL END WHERE id = ?");
+  update.bind(1, state).bind(2, done ? 1 : 0).bind(3, now_ms()).bind(4, batch_id).run();
+}
+
+}  // namespace basintwin::server

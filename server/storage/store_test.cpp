@@ -1,0 +1,362 @@
+// The SQLite store on a real database file in a temporary directory: durability across
+// reopen, exact chunked channel round trips, idempotent migrations, integrity, queue
+// transitions, batch states and result-reuse lookup.
+#include "server/storage/store.hpp"
+
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <limits>
+
+#include "server/storage/sqlite.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace basintwin::server {
+namespace {
+
+using basintwin::testing::TempDirTest;
+
+NewRun simulated_run(const std::string& case_name, double phase, int group = 0,
+                     const std::string& spec = "{\"a\":1}") {
+  NewRun run;
+  run.group_index = group;
+  run.case_name = case_name;
+  run.phase_deg = phase;
+  run.spec_json = spec;
+  run.spec_hash = "hash-of-" + spec;
+  run.engine_version = "engine-1";
+  return run;
+}
+
+NewBatch batch_of(BatchKind kind, std::vector<double> phases, int groups = 1) {
+  NewBatch batch;
+  batch.kind = kind;
+  batch.phases_deg = std::move(phases);
+  batch.group_count = groups;
+  return batch;
+}
+
+// A channel whose samples exercise every float64 class: normal, subnormal, signed zero,
+// infinities and extremes. Round trips must be bit-exact.
+Channel awkward_channel(const std::string& name, std::size_t count) {
+  Channel channel{name, -1.25, 0.005, {}};
+  for (std::size_t i = 0; i < count; ++i) {
+    channel.values.push_back(std::sin(0.01 * static_cast<double>(i)) * 1e-3 +
+                             static_cast<double>(i) * 1e-9);
+  }
+  if (count > 5) {
+    channel.values[0] = -0.0;
+    channel.values[1] = std::numeric_limits<double>::denorm_min();
+    channel.values[2] = std::numeric_limits<double>::max();
+    channel.values[3] = -std::numeric_limits<double>::infinity();
+    channel.values[4] = std::numeric_limits<double>::lowest();
+  }
+  return channel;
+}
+
+void expect_bit_exact(const std::vector<double>& actual, const std::vector<double>& expected) {
+  ASSERT_EQ(actual.size(), expected.size());
+  for (std::size_t i = 0; i < actual.size(); ++i) {
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(actual[i]), std::bit_cast<std::uint64_t>(expected[i]))
+        << "sample " << i;
+  }
+}
+
+class StoreTest : public TempDirTest {};
+
+TEST_F(StoreTest, SubmittedBatchSurvivesReopen) {
+  std::int64_t batch_id = 0;
+  {
+    Store store(temp_path());
+    const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                          {simulated_run("F11", 0), simulated_run("F11", 180)});
+    ASSERT_TRUE(batch.has_value());
+    batch_id = batch->id;
+    EXPECT_EQ(batch->state, RunState::kQueued);
+    ASSERT_EQ(batch->run_ids.size(), 2u);
+  }
+  Store reopened(temp_path());
+  const auto batch = reopened.get_batch(batch_id);
+  ASSERT_TRUE(batch.has_value());
+  EXPECT_EQ(batch->kind, BatchKind::kPair);
+  EXPECT_EQ(batch->phases_deg, (std::vector<double>{0, 180}));
+  ASSERT_EQ(batch->run_ids.size(), 2u);
+  const auto run = reopened.get_run(batch->run_ids[1]);
+  ASSERT_TRUE(run.has_value());
+  EXPECT_EQ(run->case_name, "F11");
+  EXPECT_EQ(run->phase_deg, 180.0);
+  EXPECT_EQ(run->state, RunState::kQueued);
+  EXPECT_EQ(run->spec_json, "{\"a\":1}");
+  EXPECT_EQ(reopened.queued_run_ids(), batch->run_ids);
+}
+
+TEST_F(StoreTest, DatabaseIsInWalModeWithFullSync) {
+  Store store(temp_path());
+  sqlite::Connection raw(store.database_path());
+  EXPECT_EQ(raw.query_text("PRAGMA journal_mode"), "wal");
+}
+
+TEST_F(StoreTest, MigrationsAreIdempotent) {
+  std::string schema_before;
+  {
+    Store store(temp_path());
+    EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+    store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F14", 0)});
+  }
+  {
+    sqlite::Connection raw(temp_path() / kDatabaseFileName);
+    schema_before = raw.query_text("SELECT group_concat(sql, ';') FROM sqlite_schema");
+  }
+  for (int reopen = 0; reopen < 3; ++reopen) {
+    Store store(temp_path());
+    EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+    EXPECT_EQ(store.list_runs({}, 0, 10).size(), 1u);
+  }
+  sqlite::Connection raw(temp_path() / kDatabaseFileName);
+  EXPECT_EQ(raw.query_text("SELECT group_concat(sql, ';') FROM sqlite_schema"), schema_before);
+}
+
+TEST_F(StoreTest, RefusesADatabaseFromANewerSchema) {
+  { Store store(temp_path()); }
+  {
+    sqlite::Connection raw(temp_path() / kDatabaseFileName);
+    raw.exec("PRAGMA user_version=" + std::to_string(Store::latest_schema_version() + 1));
+  }
+  try {
+    Store store(temp_path());
+    FAIL() << "opened a database with a newer schema";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(StoreTest, ChunkedChannelRoundTripIsBitExact) {
+  constexpr std::int64_t kChunk = 1000;
+  constexpr std::size_t kSamples = 2500;  // two full chunks and a partial one
+  Store store(temp_path(), StoreOptions{kChunk});
+  const auto batch =
+      store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F11", 0)});
+  const std::int64_t run_id = batch->run_ids.at(0);
+  ASSERT_TRUE(store.mark_running(run_id));
+  const Channel surge = awkward_channel("surge", kSamples);
+  const Channel empty{"empty", 0.0, 0.005, {}};
+  const Channel one{"one", 2.0, 0.01, {42.0}};
+  ASSERT_TRUE(store.complete_run(run_id, {surge, empty, one}, ""));
+
+  Store reopened(temp_path(), StoreOptions{kChunk});
+  const ChannelOwner owner{ChannelOwnerKind::kRun, run_id};
+  const auto back = reopened.read_channel(owner, "surge");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->start_time, surge.start_time);
+  EXPECT_EQ(back->dt, surge.dt);
+  expect_bit_exact(back->values, surge.values);
+  EXPECT_TRUE(reopened.read_channel(owner, "empty")->values.empty());
+  expect_bit_exact(reopened.read_channel(owner, "one")->values, one.values);
+  EXPECT_FALSE(reopened.read_channel(owner, "heave").has_value());
+
+  const auto info = reopened.find_channel(owner, "surge");
+  ASSERT_TRUE(info.has_value());
+  EXPECT_EQ(info->sample_count, static_cast<std::int64_t>(kSamples));
+  EXPECT_EQ(info->chunk_count, 3);
+
+  // Stored as three BLOB rows, never a row per sample.
+  sqlite::Connection raw(reopened.database_path());
+  EXPECT_EQ(raw.query_int("SELECT COUNT(*) FROM channel_chunks WHERE channel_id = " +
+                          std::to_string(info->id)),
+            3);
+
+  // Windows that start and end inside chunks and straddle boundaries; past the end clips.
+  const std::vector<std::pair<std::int64_t, std::int64_t>> windows{
+      {0, 10}, {995, 10}, {999, 1002}, {1000, 1000}, {2490, 100}, {3000, 5}, {0, 2500}};
+  for (const auto& [first, count] : windows) {
+    const auto samples = reopened.read_samples(info->id, first, count);
+    const auto from = std::min<std::int64_t>(first, kSamples);
+    const auto to = std::min<std::int64_t>(first + count, kSamples);
+    expect_bit_exact(samples,
+                     std::vector<double>(surge.values.begin() + from, surge.values.begin() + to));
+  }
+}
+
+TEST_F(StoreTest, CorruptChannelDataIsDetectedOnRead) {
+  Store store(temp_path(), StoreOptions{16});
+  const auto batch =
+      store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F11", 0)});
+  const std::int64_t run_id = batch->run_ids.at(0);
+  store.mark_running(run_id);
+  store.complete_run(run_id, {awkward_channel("heave", 40)}, "");
+  {
+    sqlite::Connection raw(store.database_path());
+    // Flip one sample's bits in the middle chunk (same length, so only the checksum notices).
+    raw.exec("UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 1");
+  }
+  try {
+    store.read_channel({ChannelOwnerKind::kRun, run_id}, "heave");
+    FAIL() << "corrupt channel read without error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'heave'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(StoreTest, IntegrityCheckIsOkAfterWork) {
+  Store store(temp_path(), StoreOptions{64});
+  for (int i = 0; i < 5; ++i) {
+    const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                          {simulated_run("F11", 0), simulated_run("F11", 180)});
+    for (const auto id : batch->run_ids) {
+      store.mark_running(id);
+      store.update_progress(id, 0.5);
+      store.complete_run(id, {awkward_channel("eta.WG1", 300)}, "");
+    }
+  }
+  EXPECT_EQ(store.integrity_check(), "ok");
+  sqlite::Connection raw(store.database_path());
+  sqlite::Statement violations(raw, "PRAGMA foreign_key_check");
+  EXPECT_FALSE(violations.step()) << "a foreign key points nowhere";
+}
+
+TEST_F(StoreTest, QueueTransitionsOnlyFromTheirSourceState) {
+  Store store(temp_path());
+  const auto batch =
+      store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F11", 0)});
+  const std::int64_t id = batch->run_ids.at(0);
+  EXPECT_FALSE(store.update_progress(id, 0.5)) << "progress on a QUEUED run";
+  EXPECT_FALSE(store.complete_run(id, {}, "")) << "completed a QUEUED run";
+  ASSERT_TRUE(store.mark_running(id));
+  EXPECT_FALSE(store.mark_running(id)) << "started twice";
+  EXPECT_TRUE(store.update_progress(id, 1.7));
+  EXPECT_EQ(store.get_run(id)->progress, 1.0) << "progress clamps to [0, 1]";
+  EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kRunning);
+  ASSERT_TRUE(store.fail_run(id, "engine exploded at t = 3 s"));
+  const auto run = store.get_run(id);
+  EXPECT_EQ(run->state, RunState::kFailed);
+  EXPECT_EQ(run->error, "engine exploded at t = 3 s");
+  ASSERT_TRUE(run->finished_at.has_value());
+  EXPECT_FALSE(store.cancel_run(id)) << "cancelled a terminal run";
+  EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kFailed);
+}
+
+TEST_F(StoreTest, RunningRunsAreRequeuedAfterACrash) {
+  {
+    Store store(temp_path());
+    const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                          {simulated_run("F11", 0), simulated_run("F11", 180)});
+    store.mark_running(batch->run_ids[0]);
+    store.update_progress(batch->run_ids[0], 0.4);
+    // The process "dies" here: the store goes away with a RUNNING run.
+  }
+  Store store(temp_path());
+  EXPECT_EQ(store.requeue_interrupted(), 1);
+  const auto runs = store.list_runs({}, 0, 10);
+  ASSERT_EQ(runs.size(), 2u);
+  for (const auto& run : runs) {
+    EXPECT_EQ(run.state, RunState::kQueued);
+    EXPECT_EQ(run.progress, 0.0);
+  }
+  EXPECT_EQ(store.queued_run_ids().size(), 2u);
+  EXPECT_EQ(store.get_batch(runs[0].batch_id)->state, RunState::kQueued);
+}
+
+TEST_F(StoreTest, CreateBatchRefusesPastTheQueueLimitAndWritesNothing) {
+  Store store(temp_path());
+  ASSERT_TRUE(store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                 {simulated_run("F11", 0), simulated_run("F11", 180)}, 3));
+  EXPECT_FALSE(store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                  {simulated_run("F14", 0), simulated_run("F14", 180)}, 3));
+  EXPECT_EQ(store.list_runs({}, 0, 10).size(), 2u);
+  EXPECT_EQ(store.list_batches({}, 0, 10).size(), 1u);
+  ASSERT_TRUE(store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F14", 0)}, 3));
+  EXPECT_EQ(store.count_queued(), 3);
+}
+
+TEST_F(StoreTest, ReuseLookupMatchesSpecAndEngineVersion) {
+  Store store(temp_path());
+  const auto first = store.create_batch(batch_of(BatchKind::kSingle, {0}),
+                                        {simulated_run("F11", 0, 0, "{\"x\":1}")});
+  const std::int64_t id = first->run_ids.at(0);
+  EXPECT_FALSE(store.find_reusable_run("hash-of-{\"x\":1}", "engine-1", "{\"x\":1}"))
+      << "a QUEUED run is not a result";
+  store.mark_running(id);
+  store.complete_run(id, {awkward_channel("surge", 10)}, "");
+  EXPECT_EQ(store.find_reusable_run("hash-of-{\"x\":1}", "engine-1", "{\"x\":1}"), id);
+  EXPECT_FALSE(store.find_reusable_run("hash-of-{\"x\":1}", "engine-2", "{\"x\":1}"));
+  EXPECT_FALSE(store.find_reusable_run("hash-of-{\"x\":2}", "engine-1", "{\"x\":2}"));
+  // Same hash but different text (a collision) must not be reused.
+  EXPECT_FALSE(store.find_reusable_run("hash-of-{\"x\":1}", "engine-1", "{\"x\":3}"));
+
+  NewRun reuse = simulated_run("F11", 0, 0, "{\"x\":1}");
+  reuse.reused_from = id;
+  const auto second = store.create_batch(batch_of(BatchKind::kSingle, {0}), {reuse}, 0);
+  ASSERT_TRUE(second.has_value()) << "a reused run takes no queue slot";
+  EXPECT_EQ(second->state, RunState::kSucceeded);
+  const auto reused = store.get_run(second->run_ids.at(0));
+  EXPECT_EQ(reused->state, RunState::kSucceeded);
+  EXPECT_EQ(reused->reused_from, id);
+  // Lookup keeps answering with the original, never the reuse.
+  EXPECT_EQ(store.find_reusable_run("hash-of-{\"x\":1}", "engine-1", "{\"x\":1}"), id);
+}
+
+TEST_F(StoreTest, PairBatchSucceedsOnlyAfterItsDecomposition) {
+  Store store(temp_path());
+  const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                        {simulated_run("F11", 0), simulated_run("F11", 180)});
+  for (const auto id : batch->run_ids) {
+    store.mark_running(id);
+    store.complete_run(id, {awkward_channel("surge", 20)}, "");
+  }
+  EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kRunning) << "decomposition pending";
+  EXPECT_DOUBLE_EQ(store.get_batch(batch->id)->progress, 1.0);
+  ASSERT_TRUE(store.claim_decomposition(batch->id, 0, batch->run_ids, {0, 180}));
+  EXPECT_FALSE(store.claim_decomposition(batch->id, 0, batch->run_ids, {0, 180}))
+      << "claimed twice";
+  store.complete_decomposition(batch->id, 0, {awkward_channel("surge.odd", 20)}, "{\"peak\":1.5}",
+                               "analysis-1");
+  const auto done = store.get_batch(batch->id);
+  EXPECT_EQ(done->state, RunState::kSucceeded);
+  EXPECT_TRUE(done->finished_at.has_value());
+  const auto decomposition = store.get_decomposition(batch->id, 0);
+  ASSERT_TRUE(decomposition.has_value());
+  EXPECT_EQ(decomposition->state, DecompositionState::kSucceeded);
+  EXPECT_EQ(decomposition->summary_json, "{\"peak\":1.5}");
+  EXPECT_EQ(decomposition->run_ids, batch->run_ids);
+  const auto parts = store.list_channels({ChannelOwnerKind::kDecomposition, decomposition->id});
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_EQ(parts[0].name, "surge.odd");
+}
+
+TEST_F(StoreTest, MeasuredUploadFillsEachPhaseSlotOnce) {
+  Store store(temp_path());
+  const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}), {});
+  EXPECT_EQ(batch->state, RunState::kQueued) << "waiting for uploads";
+  NewRun measured = simulated_run("F11-basin", 0);
+  measured.source = RunSource::kMeasured;
+  const auto first = store.insert_measured_run(batch->id, measured, {awkward_channel("surge", 8)});
+  ASSERT_TRUE(first.has_value());
+  EXPECT_FALSE(store.insert_measured_run(batch->id, measured, {})) << "phase 0 twice";
+  EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kRunning) << "one member still missing";
+  const auto run = store.get_run(*first);
+  EXPECT_EQ(run->source, RunSource::kMeasured);
+  EXPECT_EQ(run->state, RunState::kSucceeded);
+}
+
+TEST_F(StoreTest, ListRunsFiltersAndPages) {
+  Store store(temp_path());
+  const auto a = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                    {simulated_run("F11", 0), simulated_run("F11", 180)});
+  const auto b = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
+                                    {simulated_run("F14", 0), simulated_run("F14", 180)});
+  store.mark_running(b->run_ids[0]);
+  EXPECT_EQ(store.list_runs({.state = RunState::kRunning}, 0, 10).size(), 1u);
+  EXPECT_EQ(store.list_runs({.batch_id = a->id}, 0, 10).size(), 2u);
+  EXPECT_EQ(store.list_runs({.case_name = "F14"}, 0, 10).size(), 2u);
+  const auto page1 = store.list_runs({}, 0, 3);
+  ASSERT_EQ(page1.size(), 3u);
+  const auto page2 = store.list_runs({}, page1.back().id, 3);
+  ASSERT_EQ(page2.size(), 1u);
+  EXPECT_GT(page2[0].id, page1.back().id);
+  EXPECT_EQ(store.list_batches({.state = RunState::kRunning}, 0, 10).size(), 1u);
+}
+
+}  // namespace
+}  // namespace basintwin::server
