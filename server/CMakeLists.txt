@@ -1,7 +1,8 @@
 # basintwin-server: the long-running service (serve) and its offline tools
 # (simulate, decompose, cases), all in one binary.
 add_subdirectory(storage)
-add_executable(basintwin-server main.cpp offline/commands.cpp)
+add_executable(basintwin-server main.cpp offline/commands.cpp
+  offline/cases_command.cpp)
 basintwin_target_defaults(basintwin-server)
 target_include_directories(basintwin-server PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(basintwin-server PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")

@@ -4,7 +4,7 @@ namespace basintwin::server {
 
 void register_offline_commands(CLI::App& app) {
   // Offline subcommands register here as they land (one line each).
-  (void)app;
+  register_cases_command(app);
 }
 
 }  // namespace basintwin::server

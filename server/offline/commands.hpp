@@ -10,4 +10,7 @@ namespace basintwin::server {
 // Adds every offline subcommand to app.
 void register_offline_commands(CLI::App& app);
 
+// One per offline tool, each in its own file.
+void register_cases_command(CLI::App& app);
+
 }  // namespace basintwin::server

@@ -1,3 +1,5 @@
 # Tests that run the real binaries as a user would.
 basintwin_add_test(server_binary LABEL integration)
 add_dependencies(server_binary_test basintwin-server)
+basintwin_add_test(cases_cli LABEL integration DEPS nlohmann_json::nlohmann_json)
+add_dependencies(cases_cli_test basintwin-server)
