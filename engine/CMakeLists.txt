@@ -3,8 +3,9 @@
 # One static library per module, each in its own folder; basintwin::engine is all of them.
 add_subdirectory(waves)
 add_subdirectory(io)
+add_subdirectory(analysis)
 add_subdirectory(cases)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)
-target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io basintwin::cases)
+target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io basintwin::analysis basintwin::cases)

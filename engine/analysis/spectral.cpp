@@ -1,0 +1,229 @@
+#include "engine/analysis/spectral.hpp"
+
+#include <unsupported/Eigen/FFT>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "engine/analysis/fft_detail.hpp"
+
+namespace basintwin::analysis {
+
+namespace detail {
+
+Fft& thread_fft() {
+  thread_local Fft fft;
+  return fft;
+}
+
+Fft::Fft() { impl_.SetFlag(Eigen::FFT<double>::HalfSpectrum); }
+
+void Fft::forward(std::span<const double> x, std::vector<std::complex<double>>& spectrum) {
+  spectrum.resize(x.size() / 2 + 1);
+  impl_.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(x.size()));
+}
+
+void Fft::inverse(const std::vector<std::complex<double>>& spectrum, std::span<double> x) {
+  impl_.inv(x.data(), spectrum.data(), static_cast<Eigen::Index>(x.size()));
+}
+
+std::span<const double> padded(std::span<const double> x, std::vector<double>& buffer) {
+  const std::size_t n = x.size();
+  const std::size_t m = fft_length_for(n);
+  if (m == n) return x;
+  buffer.assign(x.begin(), x.end());
+  buffer.resize(m);
+  // Straight line from x[n-1] back to x[0], end points excluded: a continuous periodic extension.
+  const double from = x[n - 1], to = x[0];
+  const double steps = static_cast<double>(m - n + 1);
+  for (std::size_t j = 0; j < m - n; ++j) {
+    buffer[n + j] = from + (to - from) * static_cast<double>(j + 1) / steps;
+  }
+  return buffer;
+}
+
+}  // namespace detail
+
+namespace {
+
+void require_dt(double dt, const char* function) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw std::invalid_argument(std::string(function) + ": dt = " + std::to_string(dt) +
+                                " s; the sampling interval must be a positive finite number");
+  }
+}
+
+void require_no_nan(std::span<const double> x, const char* function) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::isnan(x[i])) {
+      throw std::invalid_argument(std::string(function) + ": sample " + std::to_string(i) +
+                                  " is NaN; remove or fill gaps before spectral analysis");
+    }
+  }
+}
+
+// Multiplies the spectrum of x by gain(f) and transforms back: a zero-phase filter.
+template <typename Gain>
+std::vector<double> apply_real_gain(std::span<const double> x, double dt, const Gain& gain) {
+  std::vector<double> out(x.size());
+  if (x.empty()) return out;
+  std::vector<double> pad;
+  const auto padded = detail::padded(x, pad);
+  const std::size_t m = padded.size();
+  auto& fft = detail::thread_fft();
+  std::vector<std::complex<double>> spectrum;
+  fft.forward(padded, spectrum);
+  const double df = 1.0 / (static_cast<double>(m) * dt);
+  for (std::size_t k = 0; k < spectrum.size(); ++k)
+    spectrum[k] *= gain(static_cast<double>(k) * df);
+  std::vector<double> result(m);
+  fft.inverse(spectrum, result);
+  std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  return out;
+}
+
+}  // namespace
+
+bool is_fast_fft_length(std::size_t n) {
+  if (n == 0) return false;
+  for (std::size_t p : {2u, 3u, 5u}) {
+    while (n % p == 0) n /= p;
+  }
+  return n == 1;
+}
+
+std::size_t fft_length_for(std::size_t n) {
+  if (n == 0 || is_fast_fft_length(n)) return n;
+  std::size_t m = (n / 4 + 1) * 4;
+  while (!is_fast_fft_length(m)) m += 4;
+  return m;
+}
+
+AmplitudeSpectrum amplitude_spectrum(std::span<const double> x, double dt, Window window) {
+  require_dt(dt, "amplitude_spectrum");
+  if (x.empty()) throw std::invalid_argument("amplitude_spectrum: the record is empty");
+  require_no_nan(x, "amplitude_spectrum");
+  const std::size_t n = x.size();
+  std::vector<double> windowed(x.begin(), x.end());
+  double coherent_sum = static_cast<double>(n);
+  if (window == Window::kHann) {
+    coherent_sum = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double w = 0.5 * (1.0 - std::cos(2.0 * std::numbers::pi * static_cast<double>(j) /
+                                             static_cast<double>(n)));
+      windowed[j] *= w;
+      coherent_sum += w;
+    }
+  }
+  std::vector<std::complex<double>> spectrum;
+  detail::thread_fft().forward(windowed, spectrum);
+  AmplitudeSpectrum out;
+  out.record_length = n;
+  out.df = 1.0 / (static_cast<double>(n) * dt);
+  out.frequency_hz.resize(spectrum.size());
+  out.amplitude.resize(spectrum.size());
+  for (std::size_t k = 0; k < spectrum.size(); ++k) {
+    const bool single = k == 0 || (n % 2 == 0 && k == n / 2);  // DC and Nyquist have no twin
+    out.frequency_hz[k] = static_cast<double>(k) * out.df;
+    out.amplitude[k] = (single ? 1.0 : 2.0) * std::abs(spectrum[k]) / coherent_sum;
+  }
+  return out;
+}
+
+double mean_square_from_spectrum(const AmplitudeSpectrum& s) {
+  double sum = 0.0;
+  const std::size_t n = s.record_length;
+  for (std::size_t k = 0; k < s.amplitude.size(); ++k) {
+    const bool single = k == 0 || (n % 2 == 0 && k == n / 2);
+    sum += (single ? 1.0 : 0.5) * s.amplitude[k] * s.amplitude[k];
+  }
+  return sum;
+}
+
+double peak_frequency(const AmplitudeSpectrum& s) {
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < s.amplitude.size(); ++k) {
+    if (best == 0 || s.amplitude[k] > s.amplitude[best]) best = k;
+  }
+  return best == 0 ? 0.0 : s.frequency_hz[best];
+}
+
+std::vector<double> hilbert_transform(std::span<const double> x) {
+  std::vector<double> out(x.size());
+  if (x.size() < 2) return out;
+  std::vector<double> pad;
+  const auto padded = detail::padded(x, pad);
+  const std::size_t m = padded.size();
+  auto& fft = detail::thread_fft();
+  std::vector<std::complex<double>> spectrum;
+  fft.forward(padded, spectrum);
+  // Bins 1 .. ceil(m/2)-1 hold positive frequencies; their negative twins are implied by the
+  // half-spectrum inverse, so multiplying by -i here gives +i on the twins.
+  spectrum[0] = 0.0;
+  if (m % 2 == 0) spectrum[m / 2] = 0.0;
+  const std::complex<double> minus_i(0.0, -1.0);
+  for (std::size_t k = 1; k < spectrum.size(); ++k) {
+    if (m % 2 == 0 && k == m / 2) break;
+    spectrum[k] *= minus_i;
+  }
+  std::vector<double> result(m);
+  fft.inverse(spectrum, result);
+  std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  return out;
+}
+
+std::vector<double> envelope(std::span<const double> x) {
+  auto h = hilbert_transform(x);
+  for (std::size_t i = 0; i < x.size(); ++i) h[i] = std::hypot(x[i], h[i]);
+  return h;
+}
+
+double LowPassGain::operator()(double f) const {
+  const double half = 0.5 * transition_width_hz;
+  if (half <= 0.0) return f <= cutoff_hz ? 1.0 : 0.0;
+  if (f <= cutoff_hz - half) return 1.0;
+  if (f >= cutoff_hz + half) return 0.0;
+  return 0.5 * (1.0 + std::cos(std::numbers::pi * (f - (cutoff_hz - half)) / transition_width_hz));
+}
+
+namespace {
+void require_gain(const LowPassGain& g, const char* function) {
+  if (!(g.cutoff_hz >= 0.0) || !std::isfinite(g.cutoff_hz)) {
+    throw std::invalid_argument(std::string(function) + ": cutoff_hz = " +
+                                std::to_string(g.cutoff_hz) + "; must be a finite number >= 0");
+  }
+  if (!(g.transition_width_hz >= 0.0) || !std::isfinite(g.transition_width_hz)) {
+    throw std::invalid_argument(std::string(function) +
+                                ": transition_width_hz = " + std::to_string(g.transition_width_hz) +
+                                "; must be a finite number >= 0");
+  }
+}
+}  // namespace
+
+std::vector<double> low_pass(std::span<const double> x, double dt, LowPassGain gain) {
+  require_dt(dt, "low_pass");
+  require_gain(gain, "low_pass");
+  require_no_nan(x, "low_pass");
+  return apply_real_gain(x, dt, gain);
+}
+
+std::vector<double> band_pass(std::span<const double> x, double dt, double low_edge_hz,
+                              double high_edge_hz, double transition_width_hz) {
+  require_dt(dt, "band_pass");
+  const LowPassGain high{high_edge_hz, transition_width_hz};
+  const LowPassGain low{low_edge_hz, transition_width_hz};
+  require_gain(high, "band_pass (high edge)");
+  require_gain(low, "band_pass (low edge)");
+  if (!(high_edge_hz > low_edge_hz)) {
+    throw std::invalid_argument("band_pass: high_edge_hz = " + std::to_string(high_edge_hz) +
+                                " must exceed low_edge_hz = " + std::to_string(low_edge_hz));
+  }
+  require_no_nan(x, "band_pass");
+  const bool keep_mean = low_edge_hz == 0.0;
+  return apply_real_gain(x, dt, [&](double f) { return high(f) - (keep_mean ? 0.0 : low(f)); });
+}
+
+}  // namespace basintwin::analysis
