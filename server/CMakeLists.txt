@@ -1,6 +1,7 @@
 # basintwin-server: the long-running service (serve) and its offline tools
 # (simulate, decompose, cases), all in one binary.
 add_subdirectory(storage)
+add_subdirectory(executor)
 add_executable(basintwin-server main.cpp offline/commands.cpp
   offline/cases_command.cpp)
 basintwin_target_defaults(basintwin-server)

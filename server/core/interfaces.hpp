@@ -1,0 +1,76 @@
+// What the service core asks of the engine and the analysis library, as injected
+// interfaces: the server runs whatever RunEngine and PairAnalyzer it is given (the real
+// engine in the shipped binary, small deterministic doubles in tests).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "server/storage/channel.hpp"
+#include "server/storage/records.hpp"
+
+namespace basintwin::server {
+
+// What one run produced: its channels (DESIGN.md section 2 names) and the version of the
+// engine that made them (empty: the version given at submission stands).
+struct RunOutput {
+  std::vector<Channel> channels;
+  std::string engine_version;
+};
+
+// Given to RunEngine::run by the executor.
+struct RunContext {
+  // Fraction of simulated time done, in [0, 1]. Call as often as convenient: the executor
+  // throttles what it stores and publishes.
+  std::function<void(double fraction)> report_progress;
+  // True once the run should stop (a user cancelled it, or the server is draining). The
+  // engine checks it at least every few tenths of a second of wall time and then throws or
+  // returns; whatever it returns after cancellation is discarded.
+  std::function<bool()> cancelled;
+};
+
+// Runs one canonical spec (JSON text: sorted keys, no whitespace). Called concurrently
+// from every executor worker, so implementations must be safe for concurrent calls.
+class RunEngine {
+ public:
+  virtual ~RunEngine() = default;
+  // Checks a spec before it is queued. Throws std::invalid_argument whose message names the
+  // field, its value and what is allowed; returns normally when the spec can run.
+  virtual void validate(const std::string& canonical_spec_json) const = 0;
+  // Runs the spec. Throws (any exception) on failure: the run is FAILED with the message.
+  virtual RunOutput run(const std::string& canonical_spec_json, const RunContext& context) = 0;
+  // Version of the engine's physics; part of the result-reuse key with the spec.
+  virtual std::string version() const = 0;
+};
+
+// One member of a completed pair or four-phase set, as handed to the analyzer.
+struct PhaseMember {
+  std::int64_t run_id = 0;
+  // Phase shift psi [deg]: 0, 180 for pairs; 0, 90, 180, 270 for four-phase sets.
+  double phase_deg = 0.0;
+  RunSource source = RunSource::kSimulated;
+  std::string spec_json;
+  std::vector<Channel> channels;
+};
+
+// What a decomposition produced: the parts as channels ("surge.odd", "eta.WG3.h2", ...)
+// and the summary metrics as a JSON object.
+struct DecompositionOutput {
+  std::vector<Channel> parts;
+  std::string summary_json = "{}";
+};
+
+// Decomposes a completed pair ([0, 180]) or four-phase set ([0, 90, 180, 270]) into its
+// harmonic parts (DESIGN.md section 5). Members arrive sorted by phase. Called from
+// executor workers, possibly concurrently. Throws on failure (the decomposition is then
+// FAILED with the message).
+class PairAnalyzer {
+ public:
+  virtual ~PairAnalyzer() = default;
+  virtual DecompositionOutput analyze(const std::vector<PhaseMember>& members) = 0;
+  virtual std::string version() const = 0;
+};
+
+}  // namespace basintwin::server

@@ -1,0 +1,90 @@
+// The executor: a Boost.Asio thread pool of N workers that takes QUEUED runs from the
+// store, runs them on the injected RunEngine and stores what they produce.
+//
+// The queue itself is the database (runs in state QUEUED, in id order), so it is as
+// durable as the store: the executor only holds run ids in flight. Its guarantees:
+// - progress is stored and published at most every progress_interval and only after a
+//   change of at least progress_step (and always at completion);
+// - a cancelled run stops at the engine's next cancellation check and ends CANCELLED;
+// - a run whose engine throws, or whose output cannot be stored, ends FAILED with the
+//   message; nothing a run does takes the process down;
+// - at start-up, runs left RUNNING by a crash or kill are queued again (recover());
+// - shutdown(grace) stops taking runs, lets running runs finish within the grace period,
+//   then interrupts the rest and puts them back to QUEUED for the next start.
+#pragma once
+
+#include <atomic>
+#include <boost/asio/thread_pool.hpp>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+
+#include "server/core/interfaces.hpp"
+#include "server/storage/store.hpp"
+
+namespace basintwin::server {
+
+struct ExecutorOptions {
+  // Worker threads, each running one run at a time. Must be in [1, 256].
+  int workers = 2;
+  // Smallest wall-time interval between two stored progress updates of one run.
+  std::chrono::milliseconds progress_interval{250};
+  // Smallest change of the progress fraction worth storing, in (0, 1].
+  double progress_step = 0.01;
+};
+
+// Throws std::invalid_argument naming the field, its value and the allowed range.
+void validate(const ExecutorOptions& options);
+
+class Executor {
+ public:
+  // Called on a worker thread after every stored change of a run (state or progress).
+  // It must not block for long: it holds up that worker.
+  using RunListener = std::function<void(std::int64_t run_id)>;
+
+  Executor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener);
+  // Shuts down with no grace period.
+  ~Executor();
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  // Queues again every run left RUNNING (by a crash) and posts every QUEUED run. Returns how
+  // many runs were requeued.
+  int recover();
+  // Posts a QUEUED run to the pool. Ignored once shutdown has begun (the run stays QUEUED in
+  // the store and runs after the next start).
+  void enqueue(std::int64_t run_id);
+  // Asks a running run to stop. False when the run is not running here.
+  bool request_cancel(std::int64_t run_id);
+  // Stops taking runs; waits up to grace for running runs; interrupts the others (back to
+  // QUEUED) and joins the workers. Idempotent.
+  void shutdown(std::chrono::milliseconds grace);
+  // Runs currently executing.
+  int running_count() const;
+
+ private:
+  struct Job {
+    std::atomic<bool> cancel{false};
+    std::atomic<bool> interrupt{false};
+  };
+  void execute(std::int64_t run_id);
+  void run_claimed(std::int64_t run_id, Job& job);
+  void notify(std::int64_t run_id);
+
+  Store& store_;
+  RunEngine& engine_;
+  ExecutorOptions options_;
+  RunListener listener_;
+  boost::asio::thread_pool pool_;
+  std::atomic<bool> stopping_{false};
+  bool joined_ = false;
+  mutable std::mutex mutex_;
+  std::condition_variable idle_;
+  std::map<std::int64_t, std::shared_ptr<Job>> jobs_;
+};
+
+}  // namespace basintwin::server
