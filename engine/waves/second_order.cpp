@@ -1,0 +1,424 @@
+#include "engine/waves/second_order.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <utility>
+
+#include "engine/waves/pair_table.hpp"
+#include "engine/waves/validation.hpp"
+#include "engine/waves/wavemaker.hpp"
+
+namespace basintwin::waves {
+namespace {
+
+using Complex = std::complex<double>;
+constexpr Complex kI(0.0, 1.0);
+
+// First-order quantities at z = 0 per unit complex amplitude (linear potential
+// phi1 = Re[-i g A / omega cosh(k(z+h))/cosh(kh) e^{i(k.x - omega t)}]).
+struct SurfaceFields {
+  Complex eta, phi_tz, u, v, w, eta_x, eta_y, phi_zz;
+};
+
+SurfaceFields surface_fields(double omega, double k, double theta, double g) {
+  SurfaceFields f;
+  f.eta = 1.0;
+  f.phi_tz = -omega * omega;
+  f.u = g * k * std::cos(theta) / omega;
+  f.v = g * k * std::sin(theta) / omega;
+  f.w = -kI * omega;
+  f.eta_x = kI * k * std::cos(theta);
+  f.eta_y = kI * k * std::sin(theta);
+  f.phi_zz = -kI * g * k * k / omega;
+  return f;
+}
+
+// Coefficient of a product of two real first-order fields F and G (each Re sum_n F_n
+// e^{i theta_n}) for the unordered pair: sum frequency and difference frequency (n the
+// higher). Re F Re G = 1/2 Re sum_nm [F_n G_m e^{i(theta_n + theta_m)} + F_n G_m* e^{i(...-...)}].
+struct PairProduct {
+  bool same;
+  Complex sum(Complex fn, Complex gn, Complex fm, Complex gm) const {
+    return same ? 0.5 * fn * gn : 0.5 * (fn * gm + fm * gn);
+  }
+  Complex diff(Complex fn, Complex gn, Complex fm, Complex gm) const {
+    return 0.5 * (fn * std::conj(gm) + std::conj(fm) * gn);
+  }
+};
+
+}  // namespace
+
+BoundPairKernel bound_pair_kernel(double omega_n, double k_n, double theta_n, double omega_m,
+                                  double k_m, double theta_m, double depth, bool same_component,
+                                  double g) {
+  const SurfaceFields a = surface_fields(omega_n, k_n, theta_n, g);
+  const SurfaceFields b = surface_fields(omega_m, k_m, theta_m, g);
+  const PairProduct pp{same_component};
+  const double cos_gamma = std::cos(theta_n - theta_m);
+
+  // Second-order combined free-surface condition (z = 0), forcing Q:
+  //   phi2_tt + g phi2_z = -d/dt(eta1 phi1_tz) - 1/2 d/dt |grad phi1|^2
+  //                        + g grad_h phi1 . grad_h eta1 - g eta1 phi1_zz,
+  // and the dynamic condition eta2 = -(1/g) (phi2_t + eta1 phi1_tz + 1/2 |grad phi1|^2).
+  // For a term e^{i(K.x - Omega t)}: d/dt -> -i Omega; phi2 = Phi cosh(K(z+h))/cosh(Kh), so the
+  // left side is (g K tanh(K h) - Omega^2) Phi.
+  auto term = [&](bool sum) -> SecondOrderTerm {
+    auto prod = [&](Complex SurfaceFields::* f, Complex SurfaceFields::* h) {
+      return sum ? pp.sum(a.*f, a.*h, b.*f, b.*h) : pp.diff(a.*f, a.*h, b.*f, b.*h);
+    };
+    const double omega = sum ? omega_n + omega_m : omega_n - omega_m;
+    const double k2 = k_n * k_n + k_m * k_m + (sum ? 2.0 : -2.0) * k_n * k_m * cos_gamma;
+    const double big_k = std::sqrt(std::max(0.0, k2));
+    SecondOrderTerm out;
+    out.wave_number = big_k;
+    if (!sum && same_component) return out;
+    const double lhs = g * big_k * std::tanh(big_k * depth) - omega * omega;
+    // Only a component with itself (or an exact duplicate) has K = 0 and Omega = 0.
+    if (std::abs(lhs) <= 1e-300 || (big_k < 1e-12 && std::abs(omega) < 1e-12)) return out;
+    const Complex eta_phitz = prod(&SurfaceFields::eta, &SurfaceFields::phi_tz);
+    const Complex grad2 = prod(&SurfaceFields::u, &SurfaceFields::u) +
+                          prod(&SurfaceFields::v, &SurfaceFields::v) +
+                          prod(&SurfaceFields::w, &SurfaceFields::w);
+    const Complex ugrad = prod(&SurfaceFields::u, &SurfaceFields::eta_x) +
+                          prod(&SurfaceFields::v, &SurfaceFields::eta_y);
+    const Complex eta_phizz = prod(&SurfaceFields::eta, &SurfaceFields::phi_zz);
+    const Complex q =
+        kI * omega * eta_phitz + kI * omega * 0.5 * grad2 + g * ugrad - g * eta_phizz;
+    out.potential = q / lhs;
+    out.eta = -(1.0 / g) * (-kI * omega * out.potential + eta_phitz + 0.5 * grad2);
+    return out;
+  };
+  BoundPairKernel kernel;
+  kernel.sum = term(true);
+  kernel.difference = term(false);
+  return kernel;
+}
+
+std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
+                                                 const Basin& basin, double g) {
+  basin.validate();
+  std::vector<LinearComponent> sorted = components;
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const LinearComponent& x, const LinearComponent& y) {
+                     return x.omega < y.omega;
+                   });
+  const detail::FrequencyGrid grid = detail::frequency_grid(sorted);
+  const detail::PairTable table(sorted, grid.bins, basin.depth, g);
+  return detail::spurious_free_waves(sorted, grid, table, basin.depth, basin.hinge_height, g);
+}
+
+namespace detail {
+namespace {
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n, Abramowitz & Stegun 25.4.29).
+struct GaussLegendre {
+  std::vector<double> x, w;
+  explicit GaussLegendre(int n) : x(n), w(n) {
+    for (int i = 0; i < n; ++i) {
+      double z = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5));
+      double dp = 0.0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1.0, p1 = z;
+        for (int j = 2; j <= n; ++j) {
+          const double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
+          p0 = p1;
+          p1 = p2;
+        }
+        dp = n * (z * p1 - p0) / (z * z - 1.0);
+        const double step = p1 / dp;
+        z -= step;
+        if (std::abs(step) < 1e-16) break;
+      }
+      x[i] = z;
+      w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+  }
+};
+
+// integral over s in [s_lo, s_hi] of f(s) for integrands that grow like e^{rate s} toward
+// s_hi (the free surface): panels graded geometrically away from s_hi, 12 points each.
+template <class F>
+double graded_integral(F&& f, double s_lo, double s_hi, double rate) {
+  static const GaussLegendre gl(12);
+  if (!(s_hi > s_lo)) return 0.0;
+  const double length = s_hi - s_lo;
+  double delta = rate > 0.0 ? std::min(length, 1.0 / rate) : length;
+  double total = 0.0;
+  double top = s_hi;
+  while (top > s_lo) {
+    const double bottom = std::max(s_lo, top - delta);
+    const double half = 0.5 * (top - bottom), mid = 0.5 * (top + bottom);
+    for (std::size_t i = 0; i < gl.x.size(); ++i) total += gl.w[i] * half * f(mid + half * gl.x[i]);
+    top = bottom;
+    delta *= 2.0;
+  }
+  return total;
+}
+
+}  // namespace
+
+double cosh_profile(double k, double z, double depth) {
+  if (k == 0.0) return 1.0;
+  return (std::exp(k * z) + std::exp(-k * (z + 2.0 * depth))) / (1.0 + std::exp(-2.0 * k * depth));
+}
+
+double sinh_profile(double k, double z, double depth) {
+  if (k == 0.0) return 0.0;
+  return (std::exp(k * z) - std::exp(-k * (z + 2.0 * depth))) / (1.0 + std::exp(-2.0 * k * depth));
+}
+
+double cosh_cosh_integral(double a, double b, double depth) {
+  if (a < b) std::swap(a, b);
+  const double h = depth;
+  auto e_over = [h](double c) {  // (1 - e^{-2 c h}) / (2 c), -> h as c -> 0
+    return c * h < 1e-9 ? h * (1.0 - c * h) : -std::expm1(-2.0 * c * h) / (2.0 * c);
+  };
+  const double numerator = e_over(a + b) + std::exp(-2.0 * b * h) * e_over(a - b);
+  return 2.0 * numerator / ((1.0 + std::exp(-2.0 * a * h)) * (1.0 + std::exp(-2.0 * b * h)));
+}
+
+FrequencyGrid frequency_grid(const std::vector<LinearComponent>& components) {
+  FrequencyGrid grid;
+  if (components.empty()) return grid;
+  double f_min = components[0].omega, min_gap = 0.0;
+  std::vector<double> f;
+  for (const auto& c : components) f.push_back(c.omega / (2.0 * std::numbers::pi));
+  std::vector<double> sorted = f;
+  std::sort(sorted.begin(), sorted.end());
+  f_min = sorted.front();
+  for (std::size_t i = 1; i < sorted.size(); ++i) {
+    const double gap = sorted[i] - sorted[i - 1];
+    if (gap > 1e-9 * sorted[i] && (min_gap == 0.0 || gap < min_gap)) min_gap = gap;
+  }
+  double df = min_gap > 0.0 ? std::min(min_gap, f_min) : f_min;
+  // A lowest frequency slightly below the gap (rounding) still defines the same grid.
+  if (min_gap > 0.0 && f_min < min_gap) {
+    const double ratio = min_gap / f_min;
+    if (std::abs(ratio - std::round(ratio)) < 1e-6) df = f_min;
+  }
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double bin = f[i] / df;
+    const long long rounded = std::llround(bin);
+    if (rounded < 1 || std::abs(bin - static_cast<double>(rounded)) > 1e-6) {
+      fail("components[" + std::to_string(i) + "].omega [rad/s]", components[i].omega,
+           "every frequency must be an integer multiple of one step df (here df = " +
+               std::to_string(df) +
+               " Hz) so that sum and difference frequencies fall on a uniform grid");
+    }
+    grid.bins.push_back(static_cast<int>(rounded));
+    grid.max_bin = std::max(grid.max_bin, static_cast<int>(rounded));
+  }
+  grid.df_hz = df;
+  return grid;
+}
+
+PairTable::PairTable(const std::vector<LinearComponent>& components, const std::vector<int>& bins,
+                     double depth, double g) {
+  // Unique frequencies (by bin) and directions.
+  std::map<int, int> freq_of_bin;
+  std::vector<double> omegas, ks;
+  std::vector<double> dirs;
+  freq_.resize(components.size());
+  dir_.resize(components.size());
+  for (std::size_t n = 0; n < components.size(); ++n) {
+    auto [it, inserted] = freq_of_bin.emplace(bins[n], static_cast<int>(omegas.size()));
+    if (inserted) {
+      omegas.push_back(components[n].omega);
+      ks.push_back(components[n].k);
+    }
+    freq_[n] = it->second;
+    int d = -1;
+    for (std::size_t j = 0; j < dirs.size(); ++j) {
+      if (std::abs(dirs[j] - components[n].direction) < 1e-12) d = static_cast<int>(j);
+    }
+    if (d < 0) {
+      d = static_cast<int>(dirs.size());
+      dirs.push_back(components[n].direction);
+    }
+    dir_[n] = d;
+  }
+  n_freq_ = static_cast<int>(omegas.size());
+  n_dir_ = static_cast<int>(dirs.size());
+  // Frequencies must be non-decreasing in the component order for index(fa <= fb).
+  std::vector<double> deltas;
+  delta_.resize(static_cast<std::size_t>(n_dir_) * n_dir_);
+  for (int i = 0; i < n_dir_; ++i) {
+    for (int j = 0; j < n_dir_; ++j) {
+      const double d = std::abs(dirs[i] - dirs[j]);
+      int idx = -1;
+      for (std::size_t q = 0; q < deltas.size(); ++q) {
+        if (std::abs(deltas[q] - d) < 1e-12) idx = static_cast<int>(q);
+      }
+      if (idx < 0) {
+        idx = static_cast<int>(deltas.size());
+        deltas.push_back(d);
+      }
+      delta_[i * n_dir_ + j] = idx;
+    }
+  }
+  n_delta_ = static_cast<int>(deltas.size());
+  table_.resize(static_cast<std::size_t>(index(n_freq_ - 1, n_freq_ - 1) + 1) * n_delta_);
+  for (int fa = 0; fa < n_freq_; ++fa) {
+    for (int fb = fa; fb < n_freq_; ++fb) {
+      for (int q = 0; q < n_delta_; ++q) {
+        table_[index(fa, fb) * n_delta_ + q] =
+            bound_pair_kernel(omegas[fb], ks[fb], deltas[q], omegas[fa], ks[fa], 0.0, depth,
+                              false, g);
+      }
+    }
+  }
+  self_.resize(n_freq_);
+  for (int f = 0; f < n_freq_; ++f) {
+    self_[f] = bound_pair_kernel(omegas[f], ks[f], 0.0, omegas[f], ks[f], 0.0, depth, true, g);
+  }
+}
+
+std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
+                                                 const FrequencyGrid& grid,
+                                                 const PairTable& table, double depth,
+                                                 double hinge_height, double g) {
+  const double h = depth, l = hinge_height, d = depth - hinge_height;
+  const std::size_t n_comp = components.size();
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    if (!(std::cos(components[n].direction) > 1e-6)) {
+      fail("components[" + std::to_string(n) + "].direction [rad]", components[n].direction,
+           "a flap wavemaker needs |direction| < 90 deg");
+    }
+  }
+  const Basin basin{depth, hinge_height, 1.0, 1.0};
+  // Per component: the paddle stroke per unit amplitude and the velocity-side coefficients
+  // u_x = alpha C_k, v = beta C_k, w = gamma S_k (C, S the cosh and sinh depth profiles).
+  std::vector<Complex> sigma(n_comp), alpha(n_comp), gamma(n_comp), amp(n_comp);
+  std::vector<double> beta(n_comp), kx(n_comp), ky(n_comp);
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    const auto& c = components[n];
+    sigma[n] = flap_stroke_per_amplitude(c.k, c.direction, basin);
+    const double cs = std::cos(c.direction), sn = std::sin(c.direction);
+    alpha[n] = kI * g * c.k * c.k * cs * cs / c.omega;
+    beta[n] = g * c.k * sn / c.omega;
+    gamma[n] = -kI * g * c.k / c.omega;
+    kx[n] = c.k * cs;
+    ky[n] = c.k * sn;
+    amp[n] = std::polar(c.amplitude, c.phase);
+  }
+  // Free-wave wave numbers per bin, and the paddle integrals per (component frequency, bin):
+  //   J1 = int_l^h ((s - l)/d) C_k(s) C_K(s) ds,  J2 = int_l^h (1/d) S_k(s) C_K(s) ds,
+  // with s = z + h (the flap displacement is X(z) = S (1 + z/d) above the hinge).
+  std::unordered_map<int, double> free_k;
+  auto wave_number_of_bin = [&](int bin) {
+    auto it = free_k.find(bin);
+    if (it != free_k.end()) return it->second;
+    const double k = wave_number(2.0 * std::numbers::pi * grid.df_hz * bin, depth, g);
+    free_k.emplace(bin, k);
+    return k;
+  };
+  std::unordered_map<long long, std::pair<double, double>> j_cache;
+  auto paddle_integrals = [&](int n, int bin, double big_k) {
+    const long long key = static_cast<long long>(table.frequency_index(n)) * 1000003LL + bin;
+    auto it = j_cache.find(key);
+    if (it != j_cache.end()) return it->second;
+    const double k = components[n].k;
+    const double j1 = graded_integral(
+        [&](double s) {
+          return (s - l) / d * cosh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h);
+        },
+        l, h, k + big_k);
+    const double j2 = graded_integral(
+        [&](double s) { return sinh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h) / d; },
+        l, h, k + big_k);
+    return j_cache.emplace(key, std::make_pair(j1, j2)).first->second;
+  };
+
+  struct Key {
+    int bin;
+    long long ky;
+    bool operator<(const Key& o) const { return bin != o.bin ? bin < o.bin : ky < o.ky; }
+  };
+  struct Accumulated {
+    double k_y;
+    Complex amplitude;
+  };
+  std::map<Key, Accumulated> waves;
+
+  auto add_wave = [&](int bin, double k_y, double bound_kx, const Complex& paddle_int,
+                      const Complex& potential, double bound_k, const Complex& amp_product) {
+    if (bin <= 0) return;
+    const double omega = 2.0 * std::numbers::pi * grid.df_hz * bin;
+    const double big_k = wave_number_of_bin(bin);
+    if (big_k * big_k <= k_y * k_y) return;  // cannot propagate: neglected
+    const double k_x = std::sqrt(big_k * big_k - k_y * k_y);
+    const Complex remainder =
+        paddle_int - kI * bound_kx * potential * cosh_cosh_integral(bound_k, big_k, h);
+    const double kh = big_k * h;
+    const double mode = 2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
+    const Complex a = (omega / g) * mode * (big_k / k_x) * remainder * amp_product;
+    auto [it, inserted] = waves.emplace(Key{bin, std::llround(k_y * 1e9)}, Accumulated{k_y, a});
+    if (!inserted) it->second.amplitude += a;
+  };
+
+  for (std::size_t m = 0; m < n_comp; ++m) {
+    for (std::size_t n = 0; n <= m; ++n) {
+      // hi = m (higher or equal frequency), lo = n.
+      const std::size_t hi = m, lo = n;
+      const bool same = hi == lo;
+      const BoundPairKernel& kern = table.kernel(static_cast<int>(lo), static_cast<int>(hi));
+      // Paddle remainder terms -X u_x + X_y v + X_z w for (F from a, G from b), integrated
+      // against C_K: sum uses F_a G_b, difference F_a conj(G_b) / conj(F_a) G_b.
+      auto paddle_sum = [&](int bin, double big_k) {
+        auto fg = [&](std::size_t a, std::size_t b) {
+          const auto [j1, j2] = paddle_integrals(static_cast<int>(b), bin, big_k);
+          return sigma[a] * ((-alpha[b] + kI * ky[a] * beta[b]) * j1 + gamma[b] * j2);
+        };
+        return same ? 0.5 * fg(hi, hi) : 0.5 * (fg(hi, lo) + fg(lo, hi));
+      };
+      auto paddle_diff = [&](int bin, double big_k) {
+        const auto [j1_lo, j2_lo] = paddle_integrals(static_cast<int>(lo), bin, big_k);
+        const auto [j1_hi, j2_hi] = paddle_integrals(static_cast<int>(hi), bin, big_k);
+        const Complex f_hi_g_lo =
+            sigma[hi] * ((-std::conj(alpha[lo]) + kI * ky[hi] * beta[lo]) * j1_lo +
+                         std::conj(gamma[lo]) * j2_lo);
+        const Complex f_lo_g_hi =
+            std::conj(sigma[lo]) * ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi +
+                                    gamma[hi] * j2_hi);
+        return 0.5 * (f_hi_g_lo + f_lo_g_hi);
+      };
+      {
+        const int bin = grid.bins[hi] + grid.bins[lo];
+        const double big_k = wave_number_of_bin(bin);
+        add_wave(bin, ky[hi] + ky[lo], kx[hi] + kx[lo], paddle_sum(bin, big_k), kern.sum.potential,
+                 kern.sum.wave_number, amp[hi] * amp[lo]);
+      }
+      if (!same) {
+        const int bin = grid.bins[hi] - grid.bins[lo];
+        if (bin > 0) {
+          const double big_k = wave_number_of_bin(bin);
+          add_wave(bin, ky[hi] - ky[lo], kx[hi] - kx[lo], paddle_diff(bin, big_k),
+                   kern.difference.potential, kern.difference.wave_number,
+                   amp[hi] * std::conj(amp[lo]));
+        }
+      }
+    }
+  }
+  std::vector<LinearComponent> out;
+  out.reserve(waves.size());
+  for (const auto& [key, acc] : waves) {
+    if (std::abs(acc.amplitude) == 0.0) continue;
+    const double omega = 2.0 * std::numbers::pi * grid.df_hz * key.bin;
+    const double big_k = wave_number_of_bin(key.bin);
+    LinearComponent c;
+    c.omega = omega;
+    c.k = big_k;
+    c.amplitude = std::abs(acc.amplitude);
+    c.direction = std::atan2(acc.k_y, std::sqrt(big_k * big_k - acc.k_y * acc.k_y));
+    c.phase = std::arg(acc.amplitude);
+    out.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace detail
+}  // namespace basintwin::waves

@@ -1,0 +1,471 @@
+#include "engine/waves/wave_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "engine/waves/dispersion.hpp"
+#include "engine/waves/pair_table.hpp"
+#include "engine/waves/validation.hpp"
+#include "engine/waves/wavemaker.hpp"
+
+namespace basintwin::waves {
+namespace {
+
+using Complex = std::complex<double>;
+constexpr Complex kI(0.0, 1.0);
+// Rotating phasors accumulate ~1 ulp of phase per step; re-anchor them to exact values this
+// often so that long series stay at round-off.
+constexpr std::size_t kResyncInterval = 1024;
+
+// Real part of sum_j x_j w_j.
+double real_dot(const std::vector<Complex>& x, const std::vector<Complex>& w) {
+  double s = 0.0;
+  for (std::size_t j = 0; j < x.size(); ++j) s += x[j].real() * w[j].real() - x[j].imag() * w[j].imag();
+  return s;
+}
+
+// Series Re sum_j b_j e^{-i 2 pi j df (t0 + i dt)} for i < n, O(nonzero bins) per sample.
+std::vector<double> bin_series(const std::vector<Complex>& bins, double df, double t0, double dt,
+                               std::size_t n) {
+  std::vector<int> index;
+  for (std::size_t j = 0; j < bins.size(); ++j) {
+    if (bins[j] != Complex(0.0, 0.0)) index.push_back(static_cast<int>(j));
+  }
+  std::vector<Complex> c(index.size()), r(index.size());
+  for (std::size_t q = 0; q < index.size(); ++q) {
+    r[q] = std::polar(1.0, -2.0 * std::numbers::pi * df * index[q] * dt);
+  }
+  std::vector<double> out(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i % kResyncInterval == 0) {
+      const double t = t0 + static_cast<double>(i) * dt;
+      for (std::size_t q = 0; q < index.size(); ++q) {
+        c[q] = bins[index[q]] * std::polar(1.0, -2.0 * std::numbers::pi * df * index[q] * t);
+      }
+    }
+    double s = 0.0;
+    for (std::size_t q = 0; q < index.size(); ++q) {
+      s += c[q].real();
+      c[q] *= r[q];
+    }
+    out[i] = s;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string_view to_string(Generation generation) {
+  switch (generation) {
+    case Generation::kIdeal: return "ideal";
+    case Generation::kFlap: return "flap";
+    case Generation::kFlap2: return "flap2";
+  }
+  return "?";
+}
+
+std::string_view to_string(Stretching stretching) {
+  switch (stretching) {
+    case Stretching::kWheeler: return "wheeler";
+    case Stretching::kVertical: return "vertical";
+    case Stretching::kLinearExtrapolation: return "linear";
+    case Stretching::kNone: return "none";
+  }
+  return "?";
+}
+
+Generation parse_generation(std::string_view name) {
+  for (Generation g : {Generation::kIdeal, Generation::kFlap, Generation::kFlap2}) {
+    if (name == to_string(g)) return g;
+  }
+  throw std::invalid_argument("generation = \"" + std::string(name) +
+                              "\" is not allowed: it must be one of ideal, flap, flap2");
+}
+
+Stretching parse_stretching(std::string_view name) {
+  for (Stretching s : {Stretching::kWheeler, Stretching::kVertical,
+                       Stretching::kLinearExtrapolation, Stretching::kNone}) {
+    if (name == to_string(s)) return s;
+  }
+  throw std::invalid_argument("stretching = \"" + std::string(name) +
+                              "\" is not allowed: it must be one of wheeler, vertical, linear, none");
+}
+
+void WaveModelOptions::validate() const {
+  detail::require_range("water_density [kg/m^3]", water_density, 0.0, 2000.0, true, false);
+  detail::require_positive("gravity [m/s^2]", gravity);
+  detail::require_range("anchor_radius [m]", anchor_radius, 0.0, 1e6, false, false);
+}
+
+// Second-order (and free-wave) complex amplitudes per frequency bin at one point.
+struct WaveField::PointBins {
+  std::vector<Complex> eta;
+  std::vector<Complex> phi, u, v, w;  // potential and velocity at the point's depth
+  bool kinematics = false;
+  double z = 0.0;
+};
+
+struct WaveField::PairTable {
+  detail::PairTable table;
+};
+
+WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin,
+                     const WaveModelOptions& options)
+    : components_(std::move(components)), basin_(basin), options_(options) {
+  basin_.validate();
+  options_.validate();
+  if (components_.empty()) {
+    throw std::invalid_argument("components: the wave field needs at least one component");
+  }
+  const double g = options_.gravity;
+  for (std::size_t n = 0; n < components_.size(); ++n) {
+    const auto& c = components_[n];
+    const std::string name = "components[" + std::to_string(n) + "]";
+    detail::require_positive(name + ".omega [rad/s]", c.omega);
+    detail::require_positive(name + ".k [rad/m]", c.k);
+    detail::require_range(name + ".amplitude [m]", c.amplitude, 0.0, 1e3, false, false);
+    detail::require_finite(name + ".direction [rad]", c.direction);
+    detail::require_finite(name + ".phase [rad]", c.phase);
+    const double residual = c.omega * c.omega - g * c.k * std::tanh(c.k * basin_.depth);
+    if (std::abs(residual) > 1e-8 * c.omega * c.omega) {
+      detail::fail(name + ".k [rad/m]", c.k,
+                   "it must satisfy omega^2 = g k tanh(k h) for h = " +
+                       std::to_string(basin_.depth) + " m (use wave_number(omega, depth))");
+    }
+    if (options_.generation != Generation::kIdeal && !(std::cos(c.direction) > 1e-6)) {
+      detail::fail(name + ".direction [rad]", c.direction,
+                   "a flap wavemaker (generation flap or flap2) needs |direction| < pi/2");
+    }
+  }
+  std::stable_sort(components_.begin(), components_.end(),
+                   [](const LinearComponent& a, const LinearComponent& b) {
+                     return a.omega < b.omega;
+                   });
+  const detail::FrequencyGrid grid = detail::frequency_grid(components_);
+  df_ = grid.df_hz;
+  bin_ = grid.bins;
+  max_bin_ = grid.max_bin;
+  for (std::size_t n = 0; n < components_.size(); ++n) {
+    const auto& c = components_[n];
+    amp_.push_back(std::polar(c.amplitude, c.phase));
+    kx_.push_back(c.k * std::cos(c.direction));
+    ky_.push_back(c.k * std::sin(c.direction));
+    if (unique_bin_.empty() || unique_bin_.back() != bin_[n]) {
+      unique_bin_.push_back(bin_[n]);
+      unique_omega_.push_back(c.omega);
+      unique_k_.push_back(c.k);
+    }
+    freq_index_.push_back(static_cast<int>(unique_bin_.size()) - 1);
+  }
+  if (options_.second_order) {
+    pairs_ = std::make_unique<PairTable>(
+        PairTable{detail::PairTable(components_, bin_, basin_.depth, g)});
+    if (options_.generation != Generation::kIdeal) {
+      free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_.depth,
+                                                basin_.hinge_height, g);
+      for (const auto& f : free_waves_) {
+        free_bin_.push_back(static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
+      }
+      free_in_field_ = options_.generation == Generation::kFlap;
+    }
+  }
+}
+
+WaveField::~WaveField() = default;
+
+std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y, double z,
+                                                              bool kinematics,
+                                                              bool include_linear) const {
+  auto bins = std::make_shared<PointBins>();
+  const std::size_t nb = static_cast<std::size_t>(2 * max_bin_ + 1);
+  bins->eta.assign(nb, Complex(0.0, 0.0));
+  bins->kinematics = kinematics;
+  bins->z = z;
+  if (kinematics) {
+    bins->phi.assign(nb, Complex(0.0, 0.0));
+    bins->u = bins->v = bins->w = bins->phi;
+  }
+  const std::size_t n_comp = components_.size();
+  std::vector<Complex> zc(n_comp);
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    zc[n] = amp_[n] * std::polar(1.0, kx_[n] * x + ky_[n] * y);
+    if (include_linear) bins->eta[bin_[n]] += zc[n];
+  }
+  const double h = basin_.depth, g = options_.gravity;
+  const double z_eval = std::min(z, 0.0);
+  if (pairs_) {
+    const detail::PairTable& table = pairs_->table;
+    std::vector<double> fc_sum, fs_sum, fc_diff, fs_diff;
+    if (kinematics) {
+      const std::size_t ne = table.n_entries();
+      fc_sum.resize(ne);
+      fs_sum.resize(ne);
+      fc_diff.resize(ne);
+      fs_diff.resize(ne);
+      for (std::size_t e = 0; e < ne; ++e) {
+        const BoundPairKernel& k = table.entry(e);
+        fc_sum[e] = detail::cosh_profile(k.sum.wave_number, z_eval, h);
+        fs_sum[e] = k.sum.wave_number * detail::sinh_profile(k.sum.wave_number, z_eval, h);
+        fc_diff[e] = detail::cosh_profile(k.difference.wave_number, z_eval, h);
+        fs_diff[e] = k.difference.wave_number *
+                     detail::sinh_profile(k.difference.wave_number, z_eval, h);
+      }
+    }
+    Complex* eta = bins->eta.data();
+    for (std::size_t m = 0; m < n_comp; ++m) {
+      for (std::size_t n = 0; n <= m; ++n) {
+        const int e = table.entry_index(static_cast<int>(n), static_cast<int>(m));
+        const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+        const Complex zs = zc[m] * zc[n];
+        const int bs = bin_[m] + bin_[n];
+        eta[bs] += kern.sum.eta * zs;
+        if (kinematics) {
+          const Complex c = kern.sum.potential * zs;
+          const Complex cf = c * fc_sum[e];
+          bins->phi[bs] += cf;
+          bins->u[bs] += kI * (kx_[m] + kx_[n]) * cf;
+          bins->v[bs] += kI * (ky_[m] + ky_[n]) * cf;
+          bins->w[bs] += c * fs_sum[e];
+        }
+        if (n == m) continue;
+        const Complex zd = zc[m] * std::conj(zc[n]);
+        const int bd = bin_[m] - bin_[n];
+        eta[bd] += kern.difference.eta * zd;
+        if (kinematics) {
+          const Complex c = kern.difference.potential * zd;
+          const Complex cf = c * fc_diff[e];
+          bins->phi[bd] += cf;
+          bins->u[bd] += kI * (kx_[m] - kx_[n]) * cf;
+          bins->v[bd] += kI * (ky_[m] - ky_[n]) * cf;
+          bins->w[bd] += c * fs_diff[e];
+        }
+      }
+    }
+  }
+  if (free_in_field_) {
+    for (std::size_t q = 0; q < free_waves_.size(); ++q) {
+      const auto& f = free_waves_[q];
+      const double fkx = f.k * std::cos(f.direction), fky = f.k * std::sin(f.direction);
+      const Complex zf = std::polar(f.amplitude, f.phase + fkx * x + fky * y);
+      const int b = free_bin_[q];
+      bins->eta[b] += zf;
+      if (kinematics) {
+        const double cz = detail::cosh_profile(f.k, z_eval, h);
+        const double sz = detail::sinh_profile(f.k, z_eval, h);
+        const Complex phi = -kI * g / f.omega * zf;  // linear potential at z = 0
+        bins->phi[b] += phi * cz;
+        bins->u[b] += kI * fkx * phi * cz;
+        bins->v[b] += kI * fky * phi * cz;
+        bins->w[b] += f.k * phi * sz;
+      }
+    }
+  }
+  return bins;
+}
+
+void WaveField::prepare_points(std::span<const Eigen::Vector3d> points) {
+  std::vector<Anchor> anchors;
+  anchors.reserve(points.size());
+  for (const auto& p : points) {
+    anchors.push_back(Anchor{p, compute_bins(p.x(), p.y(), p.z(), true, false)});
+  }
+  anchors_ = std::move(anchors);
+}
+
+std::shared_ptr<const WaveField::PointBins> WaveField::second_order_bins(
+    const Eigen::Vector3d& p) const {
+  const bool kinematics = std::isfinite(p.z());
+  const Anchor* best = nullptr;
+  double best_d2 = options_.anchor_radius * options_.anchor_radius;
+  for (const auto& a : anchors_) {
+    const double d2 = kinematics ? (a.p - p).squaredNorm() : (a.p - p).head<2>().squaredNorm();
+    if (d2 <= best_d2) {
+      best_d2 = d2;
+      best = &a;
+    }
+  }
+  if (best) return best->bins;
+  const auto key = std::make_tuple(p.x(), p.y(), kinematics ? p.z() : std::numeric_limits<double>::infinity());
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    auto it = cache_.find(key);
+    if (it != cache_.end()) return it->second;
+  }
+  std::shared_ptr<const PointBins> bins = compute_bins(p.x(), p.y(), kinematics ? p.z() : 0.0,
+                                                       kinematics, false);
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (cache_.size() < kMaxCachedPoints) cache_.emplace(key, bins);
+  return bins;
+}
+
+void WaveField::time_factors(double t, std::vector<Complex>* w) const {
+  const std::size_t nb = static_cast<std::size_t>(2 * max_bin_ + 1);
+  w->resize(nb);
+  const Complex w1 = std::polar(1.0, -2.0 * std::numbers::pi * df_ * t);
+  Complex acc(1.0, 0.0);
+  for (std::size_t j = 0; j < nb; ++j) {
+    // Re-anchor every 64 bins to keep the power at round-off.
+    if (j % 64 == 0) acc = std::polar(1.0, -2.0 * std::numbers::pi * df_ * t * static_cast<double>(j));
+    (*w)[j] = acc;
+    acc *= w1;
+  }
+}
+
+double WaveField::linear_elevation(double x, double y, double t) const {
+  double s = 0.0;
+  for (std::size_t n = 0; n < components_.size(); ++n) {
+    const auto& c = components_[n];
+    s += c.amplitude * std::cos(kx_[n] * x + ky_[n] * y - c.omega * t + c.phase);
+  }
+  return s;
+}
+
+double WaveField::second_order_elevation(double x, double y, double t) const {
+  if (!pairs_) return 0.0;
+  const auto bins =
+      second_order_bins(Eigen::Vector3d(x, y, std::numeric_limits<double>::infinity()));
+  std::vector<Complex> w;
+  time_factors(t, &w);
+  return real_dot(bins->eta, w);
+}
+
+double WaveField::elevation(double x, double y, double t) const {
+  return linear_elevation(x, y, t) + second_order_elevation(x, y, t);
+}
+
+KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
+  KinematicsSample s;
+  const double h = basin_.depth, g = options_.gravity, rho = options_.water_density;
+  std::vector<Complex> w;
+  time_factors(t, &w);
+  const std::size_t n_comp = components_.size();
+  thread_local std::vector<Complex> c;
+  c.resize(n_comp);
+  double eta1 = 0.0;
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    c[n] = amp_[n] * std::polar(1.0, kx_[n] * p.x() + ky_[n] * p.y()) * w[bin_[n]];
+    eta1 += c[n].real();
+  }
+  std::shared_ptr<const PointBins> bins;
+  double eta2 = 0.0;
+  if (pairs_) {
+    bins = second_order_bins(p);
+    eta2 = real_dot(bins->eta, w);
+  }
+  s.elevation = eta1 + eta2;
+  const double z = p.z();
+  if (z > s.elevation) return s;  // dry: all kinematics zero
+  s.wet = true;
+  const Stretching mode = options_.stretching;
+  if (mode == Stretching::kNone && z > 0.0) return s;
+
+  // First order, exact at p with the chosen stretching: depth profiles per frequency.
+  thread_local std::vector<double> cz, sz;
+  cz.resize(unique_k_.size());
+  sz.resize(unique_k_.size());
+  for (std::size_t f = 0; f < unique_k_.size(); ++f) {
+    const double k = unique_k_[f];
+    if (mode == Stretching::kLinearExtrapolation && z > 0.0) {
+      const double th = std::tanh(k * h);
+      cz[f] = 1.0 + z * k * th;
+      sz[f] = th + z * k;
+      continue;
+    }
+    double ze = z;
+    if (mode == Stretching::kWheeler) {
+      ze = (z - s.elevation) * h / (h + s.elevation);
+    } else if (mode == Stretching::kVertical) {
+      ze = std::min(z, 0.0);
+    }
+    cz[f] = detail::cosh_profile(k, ze, h);
+    sz[f] = detail::sinh_profile(k, ze, h);
+  }
+  Eigen::Vector3d u1 = Eigen::Vector3d::Zero(), a1 = Eigen::Vector3d::Zero();
+  double p1 = 0.0;
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    const auto& comp = components_[n];
+    const int f = freq_index_[n];
+    const Complex hor = c[n] * (g * cz[f] / comp.omega);  // times k_x, k_y -> u, v
+    const Complex ver = c[n] * (-kI * g * comp.k * sz[f] / comp.omega);
+    const Complex dt = Complex(0.0, -comp.omega);
+    u1.x() += (hor * kx_[n]).real();
+    u1.y() += (hor * ky_[n]).real();
+    u1.z() += ver.real();
+    a1.x() += (dt * hor * kx_[n]).real();
+    a1.y() += (dt * hor * ky_[n]).real();
+    a1.z() += (dt * ver).real();
+    p1 += rho * g * (c[n] * cz[f]).real();
+  }
+  s.velocity = u1;
+  s.acceleration = a1;
+  s.dynamic_pressure = p1;
+  if (bins && bins->kinematics) {
+    Eigen::Vector3d u2 = Eigen::Vector3d::Zero(), a2 = Eigen::Vector3d::Zero();
+    double phit = 0.0;
+    const double two_pi_df = 2.0 * std::numbers::pi * df_;
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      const Complex d = Complex(0.0, -two_pi_df * static_cast<double>(j)) * w[j];
+      u2.x() += (bins->u[j] * w[j]).real();
+      u2.y() += (bins->v[j] * w[j]).real();
+      u2.z() += (bins->w[j] * w[j]).real();
+      a2.x() += (bins->u[j] * d).real();
+      a2.y() += (bins->v[j] * d).real();
+      a2.z() += (bins->w[j] * d).real();
+      phit += (bins->phi[j] * d).real();
+    }
+    s.velocity += u2;
+    s.acceleration += a2;
+    s.dynamic_pressure += -rho * phit - 0.5 * rho * u1.squaredNorm();
+  }
+  return s;
+}
+
+Eigen::Vector3d WaveField::velocity(const Eigen::Vector3d& p, double t) const {
+  return sample(p, t).velocity;
+}
+
+Eigen::Vector3d WaveField::acceleration(const Eigen::Vector3d& p, double t) const {
+  return sample(p, t).acceleration;
+}
+
+double WaveField::dynamic_pressure(const Eigen::Vector3d& p, double t) const {
+  return sample(p, t).dynamic_pressure;
+}
+
+std::vector<double> WaveField::elevation_series(double x, double y, double t_start, double dt,
+                                                std::size_t n) const {
+  detail::require_finite("x [m]", x);
+  detail::require_finite("y [m]", y);
+  detail::require_finite("t_start [s]", t_start);
+  detail::require_positive("dt [s]", dt);
+  const auto bins = compute_bins(x, y, 0.0, false, true);
+  return bin_series(bins->eta, df_, t_start, dt, n);
+}
+
+std::vector<double> WaveField::paddle_stroke_series(double t_start, double dt,
+                                                    std::size_t n) const {
+  detail::require_finite("t_start [s]", t_start);
+  detail::require_positive("dt [s]", dt);
+  if (options_.generation == Generation::kIdeal) return std::vector<double>(n, 0.0);
+  const double y_c = 0.5 * basin_.width;
+  std::vector<Complex> bins(static_cast<std::size_t>(2 * max_bin_ + 1), Complex(0.0, 0.0));
+  for (std::size_t m = 0; m < components_.size(); ++m) {
+    const auto& c = components_[m];
+    bins[bin_[m]] += flap_stroke_per_amplitude(c.k, c.direction, basin_) * amp_[m] *
+                     std::polar(1.0, ky_[m] * y_c);
+  }
+  if (options_.generation == Generation::kFlap2) {
+    // The second-order stroke whose propagating wave is minus the spurious free wave.
+    for (std::size_t q = 0; q < free_waves_.size(); ++q) {
+      const auto& f = free_waves_[q];
+      const Complex a = std::polar(f.amplitude, f.phase + f.k * std::sin(f.direction) * y_c);
+      bins[free_bin_[q]] += -flap_stroke_per_amplitude(f.k, f.direction, basin_) * a;
+    }
+  }
+  return bin_series(bins, df_, t_start, dt, n);
+}
+
+}  // namespace basintwin::waves

@@ -1,0 +1,160 @@
+// The wave field of a run: linear components (first order), their second-order bound waves
+// and, in `flap` generation, the spurious free waves of the first-order paddle; kinematics
+// with the chosen stretching. See docs/waves.md for the physics and what is neglected.
+#pragma once
+
+#include <Eigen/Core>
+#include <complex>
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include "engine/waves/basin.hpp"
+#include "engine/waves/kinematics.hpp"
+#include "engine/waves/linear_component.hpp"
+
+namespace basintwin::waves {
+
+// How the waves are made (DESIGN.md section 3).
+enum class Generation {
+  kIdeal,  // the target field itself, no paddle (paddle.stroke is all zeros)
+  kFlap,   // first-order flap signal: bound waves plus spurious free waves (the paper's basin)
+  kFlap2,  // flap with the second-order correction: bound waves, no spurious free waves
+};
+
+// Kinematics above the still water level (z > 0) and, for Wheeler, everywhere.
+enum class Stretching {
+  kWheeler,              // evaluate at z' = h (z - eta) / (h + eta) (Wheeler 1970)
+  kVertical,             // constant above the SWL: the value at z = 0
+  kLinearExtrapolation,  // value at z = 0 plus z times the vertical gradient at z = 0
+  kNone,                 // cut at the SWL: zero above z = 0
+};
+
+// Names used in case files and on the command line: "ideal", "flap", "flap2";
+// "wheeler", "vertical", "linear", "none". parse_* throws std::invalid_argument naming the
+// value and the allowed names.
+std::string_view to_string(Generation generation);
+std::string_view to_string(Stretching stretching);
+Generation parse_generation(std::string_view name);
+Stretching parse_stretching(std::string_view name);
+
+struct WaveModelOptions {
+  // Second-order bound waves (and, in kFlap, spurious free waves). Off: linear field only.
+  bool second_order = true;
+  Generation generation = Generation::kFlap;
+  Stretching stretching = Stretching::kWheeler;
+  // Water density rho [kg/m^3] for the dynamic pressure; fresh water in the basin. (0, 2000].
+  double water_density = 1000.0;
+  // Gravity g [m/s^2].
+  double gravity = 9.81;
+  // Moving points: the second-order part at a query point is taken from the nearest
+  // precomputed anchor (prepare_points) within this horizontal-and-vertical distance [m];
+  // >= 0. Farther points get their own exact precomputation (cached, see WaveField).
+  double anchor_radius = 0.25;
+
+  // Throws std::invalid_argument naming the field, its value and the allowed range.
+  void validate() const;
+};
+
+// Evaluation strategy (the per-time-step cost does not grow with N^2, N components):
+//  - All frequencies are integer multiples of one step df (checked), so every sum and
+//    difference frequency is a bin j df, j <= 2 max. At a fixed point the second-order pair
+//    sums are precomputed once per point into complex amplitudes per bin (O(N^2), once);
+//    after that one time sample costs O(number of bins) (elevation_series, anchors).
+//  - First order is always evaluated exactly at the query point (O(N) per call).
+//  - Second order at a query point (x, y, z) comes from the nearest anchor (prepare_points)
+//    within anchor_radius, else from an exact precomputation at that point, cached (up to
+//    kMaxCachedPoints points; beyond that it is computed and discarded, O(N^2) per call).
+//    Second-order velocity, acceleration and potential are evaluated at min(z, 0): their
+//    stretching above the SWL would be a third-order correction (with kNone they are zero
+//    above the SWL). Using the anchor for a displaced point neglects displacement times the
+//    gradient of the second-order field (third order for wave-frequency motion).
+class WaveField final : public WaveKinematics {
+ public:
+  static constexpr std::size_t kMaxCachedPoints = 4096;
+
+  // Validates the components (omega > 0, k on the dispersion relation of basin.depth to
+  // 1e-8, amplitude >= 0, finite phase, |direction| < 90 deg unless kIdeal), the basin and
+  // the options; throws std::invalid_argument naming the component index and field.
+  WaveField(std::vector<LinearComponent> components, const Basin& basin,
+            const WaveModelOptions& options = {});
+  ~WaveField() override;
+  WaveField(const WaveField&) = delete;
+  WaveField& operator=(const WaveField&) = delete;
+
+  double elevation(double x, double y, double t) const override;
+  Eigen::Vector3d velocity(const Eigen::Vector3d& p, double t) const override;
+  Eigen::Vector3d acceleration(const Eigen::Vector3d& p, double t) const override;
+  double dynamic_pressure(const Eigen::Vector3d& p, double t) const override;
+  KinematicsSample sample(const Eigen::Vector3d& p, double t) const override;
+
+  // Linear and second-order parts separately (elevation = sum of the two).
+  double linear_elevation(double x, double y, double t) const;
+  double second_order_elevation(double x, double y, double t) const;
+
+  // The elevation at (x, y) sampled at t_start + i dt, i < n [m]: first order, second order
+  // and free waves from one per-point precomputation; O(number of bins) per sample.
+  std::vector<double> elevation_series(double x, double y, double t_start, double dt,
+                                       std::size_t n) const;
+
+  // The paddle stroke at the still water level of the centre segment (y = width / 2) [m],
+  // positive toward +x (the `paddle.stroke` channel): the first-order snake signal; in kFlap2
+  // plus the second-order correction that cancels the spurious free waves; all zeros in
+  // kIdeal (no paddle).
+  std::vector<double> paddle_stroke_series(double t_start, double dt, std::size_t n) const;
+
+  // Precompute the second-order kinematics at fixed anchor points (e.g. the mean positions of
+  // the floater's Morison strips and fairleads); replaces earlier anchors. O(N^2) per point.
+  void prepare_points(std::span<const Eigen::Vector3d> points);
+
+  const std::vector<LinearComponent>& components() const { return components_; }
+  // The spurious free waves in the field (kFlap with second order), or the ones that the
+  // kFlap2 correction cancels; empty otherwise.
+  const std::vector<LinearComponent>& free_waves() const { return free_waves_; }
+  const Basin& basin() const { return basin_; }
+  const WaveModelOptions& options() const { return options_; }
+  // The frequency step df [Hz] of the bin grid and the highest bin index.
+  double frequency_step_hz() const { return df_; }
+  int max_bin() const { return max_bin_; }
+
+ private:
+  struct PointBins;
+  struct PairTable;
+
+  std::shared_ptr<const PointBins> second_order_bins(const Eigen::Vector3d& p) const;
+  std::shared_ptr<PointBins> compute_bins(double x, double y, double z, bool kinematics,
+                                          bool include_linear) const;
+  void time_factors(double t, std::vector<std::complex<double>>* w) const;
+
+  std::vector<LinearComponent> components_;  // sorted by frequency
+  Basin basin_;
+  WaveModelOptions options_;
+  double df_ = 0.0;
+  int max_bin_ = 0;
+  std::vector<int> bin_;                        // per component
+  std::vector<std::complex<double>> amp_;       // a e^{i phase}
+  std::vector<double> kx_, ky_;                 // wave vector per component
+  std::vector<int> freq_index_;                 // unique-frequency index per component
+  std::vector<double> unique_omega_, unique_k_;
+  std::vector<int> unique_bin_;
+  std::unique_ptr<PairTable> pairs_;
+  std::vector<LinearComponent> free_waves_;
+  std::vector<int> free_bin_;
+  bool free_in_field_ = false;
+
+  struct Anchor {
+    Eigen::Vector3d p;
+    std::shared_ptr<const PointBins> bins;
+  };
+  std::vector<Anchor> anchors_;
+  mutable std::mutex cache_mutex_;
+  mutable std::map<std::tuple<double, double, double>, std::shared_ptr<const PointBins>> cache_;
+};
+
+}  // namespace basintwin::waves
