@@ -1,7 +1,10 @@
 # basintwin::analysis: harmonic separation, spectra, decay and comparison (DESIGN.md section 5).
 basintwin_add_library(basintwin_analysis ALIAS analysis
-  SOURCES spectral.cpp separation.cpp
+  SOURCES spectral.cpp separation.cpp decomposition.cpp metrics.cpp decay.cpp
   DEPS Eigen3::Eigen basintwin::io)
 
 basintwin_add_test(spectral LABEL unit DEPS basintwin::analysis)
 basintwin_add_test(separation LABEL unit DEPS basintwin::analysis)
+basintwin_add_test(decomposition LABEL unit DEPS basintwin::analysis)
+basintwin_add_test(metrics LABEL unit DEPS basintwin::analysis)
+basintwin_add_test(decay LABEL unit DEPS basintwin::analysis)

@@ -1,0 +1,282 @@
+#include "engine/analysis/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <stdexcept>
+
+#include "engine/analysis/fft_detail.hpp"
+#include "engine/analysis/spectral.hpp"
+
+namespace basintwin::analysis {
+
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+double rms(std::span<const double> x) {
+  double s = 0.0;
+  for (double v : x) s += v * v;
+  return x.empty() ? 0.0 : std::sqrt(s / static_cast<double>(x.size()));
+}
+
+void require_no_nan(std::span<const double> x, const std::string& what) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::isnan(x[i])) {
+      throw std::invalid_argument(what + ": sample " + std::to_string(i) + " is NaN");
+    }
+  }
+}
+
+// Pearson correlation of a[i] and b[i] over i in [0, n).
+double pearson(const double* a, const double* b, std::size_t n) {
+  if (n < 2) return 0.0;
+  double ma = 0.0, mb = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= static_cast<double>(n);
+  mb /= static_cast<double>(n);
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : 0.0;
+}
+
+}  // namespace
+
+PartPeak find_peak(std::span<const double> x, std::span<const double> time) {
+  if (x.size() != time.size()) {
+    throw std::invalid_argument("find_peak: " + std::to_string(x.size()) + " samples but " +
+                                std::to_string(time.size()) + " times");
+  }
+  PartPeak p;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (std::isnan(x[i])) {
+      ++p.nan_count;
+      continue;
+    }
+    if (!p.valid || std::abs(x[i]) > p.peak) {
+      p.valid = true;
+      p.peak = std::abs(x[i]);
+      p.value = x[i];
+      p.time = time[i];
+      p.index = i;
+    }
+  }
+  return p;
+}
+
+void FreePacketOptions::validate() const {
+  if (!(group_end_fraction > 0.0 && group_end_fraction < 1.0)) {
+    throw std::invalid_argument("FreePacketOptions.group_end_fraction = " +
+                                num(group_end_fraction) + "; must be in (0, 1)");
+  }
+  if (!(min_relative_height >= 0.0 && min_relative_height < 1.0)) {
+    throw std::invalid_argument("FreePacketOptions.min_relative_height = " +
+                                num(min_relative_height) + "; must be in [0, 1)");
+  }
+}
+
+FreePacket free_superharmonic_packet(std::span<const double> odd,
+                                     std::span<const double> even_super,
+                                     std::span<const double> time,
+                                     const FreePacketOptions& options) {
+  options.validate();
+  if (odd.size() != even_super.size() || odd.size() != time.size()) {
+    throw std::invalid_argument(
+        "free_superharmonic_packet: odd, even_super and time differ in length");
+  }
+  require_no_nan(odd, "free_superharmonic_packet (odd)");
+  require_no_nan(even_super, "free_superharmonic_packet (even_super)");
+  FreePacket f;
+  const std::size_t n = odd.size();
+  if (n < 3) return f;
+  const auto env_odd = envelope(odd);
+  const auto env_super = envelope(even_super);
+  const std::size_t group =
+      static_cast<std::size_t>(std::max_element(env_odd.begin(), env_odd.end()) - env_odd.begin());
+  f.group_time = time[group];
+  std::size_t start = group;
+  while (start < n && env_odd[start] >= options.group_end_fraction * env_odd[group]) ++start;
+  if (start >= n - 1) return f;
+  f.search_from = time[start];
+  const double floor =
+      options.min_relative_height * *std::max_element(env_super.begin(), env_super.end());
+  for (std::size_t i = std::max<std::size_t>(start, 1); i + 1 < n; ++i) {
+    if (env_super[i] > floor && env_super[i] >= env_super[i - 1] &&
+        env_super[i] > env_super[i + 1] && (!f.found || env_super[i] > f.envelope_peak)) {
+      f.found = true;
+      f.envelope_peak = env_super[i];
+      f.arrival_time = time[i];
+    }
+  }
+  return f;
+}
+
+std::vector<ChannelSummary> summarize(const Decomposition& d, const FreePacketOptions& options) {
+  options.validate();
+  std::vector<ChannelSummary> out;
+  for (const auto& c : d.channels) {
+    ChannelSummary s;
+    s.channel = c.channel;
+    s.complete = c.complete;
+    s.message = c.message;
+    std::vector<std::pair<const char*, const std::vector<double>*>> parts = {
+        {"odd", &c.odd},
+        {"even", &c.even},
+        {"even_sub", &c.even_sub},
+        {"even_super", &c.even_super}};
+    if (d.four_phase) {
+      parts.insert(parts.end(), {{"h0", &c.h0}, {"h1", &c.h1}, {"h2", &c.h2}, {"h3", &c.h3}});
+    }
+    for (const auto& [name, values] : parts) s.parts.push_back({name, find_peak(*values, d.time)});
+    const double odd_peak = s.parts[0].peak.peak;
+    for (auto& p : s.parts) p.peak.ratio_to_odd = odd_peak > 0.0 ? p.peak.peak / odd_peak : 0.0;
+    if (c.complete) s.free_packet = free_superharmonic_packet(c.odd, c.even_super, d.time, options);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+ScalingResult steepness_scaling(std::span<const ScalingRun> runs) {
+  if (runs.size() < 2) {
+    throw std::invalid_argument("steepness_scaling: " + std::to_string(runs.size()) +
+                                " runs; a series needs at least 2");
+  }
+  const std::size_t n = runs[0].odd.size();
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    const auto& r = runs[j];
+    if (!(r.focus_amplitude > 0.0)) {
+      throw std::invalid_argument("steepness_scaling: run " + std::to_string(j) +
+                                  " focus_amplitude = " + num(r.focus_amplitude) + "; must be > 0");
+    }
+    if (r.odd.size() != n || r.even.size() != n) {
+      throw std::invalid_argument("steepness_scaling: run " + std::to_string(j) +
+                                  " has parts of a different length than run 0 (" +
+                                  std::to_string(n) + " samples)");
+    }
+    require_no_nan(r.odd, "steepness_scaling: run " + std::to_string(j) + " odd");
+    require_no_nan(r.even, "steepness_scaling: run " + std::to_string(j) + " even");
+  }
+  ScalingResult out;
+  out.odd_mean_scaled.assign(n, 0.0);
+  out.even_mean_scaled.assign(n, 0.0);
+  const double inv_runs = 1.0 / static_cast<double>(runs.size());
+  for (const auto& r : runs) {
+    const double a = r.focus_amplitude;
+    double po = 0.0, pe = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      out.odd_mean_scaled[i] += inv_runs * r.odd[i] / a;
+      out.even_mean_scaled[i] += inv_runs * r.even[i] / (a * a);
+      po = std::max(po, std::abs(r.odd[i]));
+      pe = std::max(pe, std::abs(r.even[i]));
+    }
+    out.odd_peak_scaled.push_back(po / a);
+    out.even_peak_scaled.push_back(pe / (a * a));
+  }
+  double so = 0.0, se = 0.0;
+  for (const auto& r : runs) {
+    const double a = r.focus_amplitude;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dodd = r.odd[i] / a - out.odd_mean_scaled[i];
+      const double deven = r.even[i] / (a * a) - out.even_mean_scaled[i];
+      so += dodd * dodd;
+      se += deven * deven;
+    }
+  }
+  const double count = static_cast<double>(n * runs.size());
+  const double ro = rms(out.odd_mean_scaled), re = rms(out.even_mean_scaled);
+  out.odd_collapse = ro > 0.0 ? std::sqrt(so / count) / ro : 0.0;
+  out.even_collapse = re > 0.0 ? std::sqrt(se / count) / re : 0.0;
+  return out;
+}
+
+void ComparisonOptions::validate() const {
+  if (!(max_lag_s >= 0.0) || !std::isfinite(max_lag_s)) {
+    throw std::invalid_argument("ComparisonOptions.max_lag_s = " + num(max_lag_s) +
+                                "; must be >= 0 (0: a quarter of the record)");
+  }
+}
+
+Comparison compare_series(std::span<const double> sim, std::span<const double> ref, double dt,
+                          const ComparisonOptions& options) {
+  options.validate();
+  if (sim.size() != ref.size()) {
+    throw std::invalid_argument("compare_series: simulated has " + std::to_string(sim.size()) +
+                                " samples, reference " + std::to_string(ref.size()));
+  }
+  if (!(dt > 0.0)) throw std::invalid_argument("compare_series: dt = " + num(dt) + "; must be > 0");
+  require_no_nan(sim, "compare_series (simulated)");
+  require_no_nan(ref, "compare_series (reference)");
+  const std::size_t n = sim.size();
+  const double ref_rms = rms(ref);
+  if (n < 2 || !(ref_rms > 0.0)) {
+    throw std::invalid_argument("compare_series: the reference has zero RMS (or < 2 samples)");
+  }
+  Comparison c;
+  double se = 0.0, ps = 0.0, pr = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    se += (sim[i] - ref[i]) * (sim[i] - ref[i]);
+    ps = std::max(ps, std::abs(sim[i]));
+    pr = std::max(pr, std::abs(ref[i]));
+  }
+  c.nrmse = std::sqrt(se / static_cast<double>(n)) / ref_rms;
+  c.correlation = pearson(sim.data(), ref.data(), n);
+  c.peak_ratio = ps / pr;
+
+  // Cross-correlation c[k] = sum_j s[j + k] r[j] by FFT with zero padding (no wrap-around).
+  const std::size_t max_lag = std::min<std::size_t>(
+      n - 2, options.max_lag_s > 0.0 ? static_cast<std::size_t>(options.max_lag_s / dt) : n / 4);
+  std::size_t m = 2 * n;
+  while (!is_fast_fft_length(m) || m % 2 != 0) ++m;
+  std::vector<double> s(m, 0.0), r(m, 0.0);
+  double ms = 0.0, mr = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ms += sim[i];
+    mr += ref[i];
+  }
+  ms /= static_cast<double>(n);
+  mr /= static_cast<double>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s[i] = sim[i] - ms;
+    r[i] = ref[i] - mr;
+  }
+  auto& fft = detail::thread_fft();
+  std::vector<std::complex<double>> fs, fr;
+  fft.forward(s, fs);
+  fft.forward(r, fr);
+  for (std::size_t k = 0; k < fs.size(); ++k) fs[k] *= std::conj(fr[k]);
+  std::vector<double> cc(m);
+  fft.inverse(fs, cc);
+  auto at = [&](long k) {
+    return cc[static_cast<std::size_t>(k >= 0 ? k : static_cast<long>(m) + k)];
+  };
+  long best = 0;
+  const long lim = static_cast<long>(max_lag);
+  for (long k = -lim; k <= lim; ++k) {
+    if (at(k) > at(best)) best = k;
+  }
+  double refined = static_cast<double>(best);
+  if (best > -lim && best < lim) {
+    const double y0 = at(best - 1), y1 = at(best), y2 = at(best + 1);
+    const double denom = y0 - 2.0 * y1 + y2;
+    if (denom < 0.0) refined += 0.5 * (y0 - y2) / denom;
+  }
+  c.lag_s = refined * dt;
+  const std::size_t shift = static_cast<std::size_t>(std::abs(best));
+  c.correlation_at_lag = best >= 0 ? pearson(sim.data() + shift, ref.data(), n - shift)
+                                   : pearson(sim.data(), ref.data() + shift, n - shift);
+  return c;
+}
+
+}  // namespace basintwin::analysis

@@ -1,0 +1,108 @@
+// The figures a researcher quotes from a decomposition (DESIGN.md section 5; the reference
+// paper sections 5, 7-10): the peak of every part and its ratio to the odd peak, the arrival
+// of the free (spurious) superharmonic packet, the collapse of a steepness series, and the
+// comparison of two series (experiment against simulation).
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/analysis/decomposition.hpp"
+
+namespace basintwin::analysis {
+
+// Largest |x| of a part. NaN samples are skipped (and counted).
+struct PartPeak {
+  bool valid = false;         // false when every sample is NaN (or the part is empty)
+  double peak = 0.0;          // max |x| [unit of the channel]
+  double value = 0.0;         // the signed sample there
+  double time = 0.0;          // its time [s]
+  std::size_t index = 0;      // its sample index
+  std::size_t nan_count = 0;  // NaN samples skipped
+  double ratio_to_odd = 0.0;  // peak / peak of the odd part [-] (0 when the odd peak is 0)
+};
+PartPeak find_peak(std::span<const double> x, std::span<const double> time);
+
+struct FreePacketOptions {
+  // The group ends where the odd envelope, after its peak, first drops below this fraction of
+  // its peak [-]; the free packet is searched after that. Must be in (0, 1).
+  double group_end_fraction = 0.5;
+  // A hump counts only if its envelope exceeds this fraction of the largest even_super
+  // envelope (which is usually the bound part at the group) [-], so that ripples of the
+  // envelope's tail are not reported as a packet. Must be in [0, 1).
+  double min_relative_height = 0.02;
+  void validate() const;
+};
+
+// The free superharmonic packet: the largest local maximum of the envelope of even_super
+// after the group (after the odd envelope's peak, once it has fallen below
+// group_end_fraction of it). The bound superharmonics ride with the group; a spurious free
+// packet from a first-order paddle travels at the group speed of the double frequency and
+// shows up as a second, later hump of the even_super envelope (about 5 s after the group at
+// the paper's floater).
+struct FreePacket {
+  bool found = false;
+  double arrival_time = 0.0;   // time of the envelope maximum [s]
+  double envelope_peak = 0.0;  // envelope there [unit of the channel]
+  double group_time = 0.0;     // time of the odd envelope peak [s]
+  double search_from = 0.0;    // start of the search window [s]
+};
+FreePacket free_superharmonic_packet(std::span<const double> odd,
+                                     std::span<const double> even_super,
+                                     std::span<const double> time,
+                                     const FreePacketOptions& options = {});
+
+struct NamedPeak {
+  std::string part;  // "odd", "even", "even_sub", "even_super", "h0" .. "h3"
+  PartPeak peak;
+};
+struct ChannelSummary {
+  std::string channel;
+  bool complete = true;
+  std::string message;           // the NaN report when incomplete
+  std::vector<NamedPeak> parts;  // in the order above
+  FreePacket free_packet;        // not searched for an incomplete channel
+};
+std::vector<ChannelSummary> summarize(const Decomposition& d,
+                                      const FreePacketOptions& options = {});
+
+// Steepness series (DESIGN.md section 5): runs at focus amplitudes A_j; odd parts scaled by
+// 1/A, even parts by 1/A^2 should collapse onto one curve if the response is weakly nonlinear.
+struct ScalingRun {
+  double focus_amplitude = 0.0;  // A [m], > 0
+  std::span<const double> odd;   // odd part of the run
+  std::span<const double> even;  // even part (or even_sub / even_super) of the run
+};
+struct ScalingResult {
+  std::vector<double> odd_peak_scaled;   // max|odd| / A per run
+  std::vector<double> even_peak_scaled;  // max|even| / A^2 per run
+  std::vector<double> odd_mean_scaled;   // mean curve of odd / A
+  std::vector<double> even_mean_scaled;  // mean curve of even / A^2
+  // Collapse measure: RMS over runs and samples of (scaled_j - mean) divided by the RMS of the
+  // mean curve [-]. 0 is a perfect collapse; 0.1 is a 10 % spread.
+  double odd_collapse = 0.0;
+  double even_collapse = 0.0;
+};
+// Throws std::invalid_argument for fewer than 2 runs, A <= 0, unequal lengths or NaN.
+ScalingResult steepness_scaling(std::span<const ScalingRun> runs);
+
+struct ComparisonOptions {
+  // Largest lag searched [s]; 0: a quarter of the record.
+  double max_lag_s = 0.0;
+  void validate() const;
+};
+// Simulation against a reference (experiment), same sampling.
+struct Comparison {
+  double nrmse = 0.0;        // rms(sim - ref) / rms(ref) [-], at zero lag
+  double correlation = 0.0;  // Pearson correlation at zero lag [-]
+  double peak_ratio = 0.0;   // max|sim| / max|ref| [-]
+  double lag_s = 0.0;  // lag of best correlation [s]; > 0 when sim is late: sim(t) ~ ref(t - lag)
+  double correlation_at_lag = 0.0;  // Pearson correlation of the overlap at that lag [-]
+};
+// Throws std::invalid_argument for unequal lengths, dt <= 0, NaN or a reference of zero RMS.
+Comparison compare_series(std::span<const double> simulated, std::span<const double> reference,
+                          double dt, const ComparisonOptions& options = {});
+
+}  // namespace basintwin::analysis

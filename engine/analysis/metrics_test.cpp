@@ -1,0 +1,140 @@
+// Summary metrics, free-packet arrival, steepness scaling and comparison of two series.
+// Sources: constructed signals with known answers (a packet placed at a known time, a copy
+// shifted by a known lag and scaled by a known factor, a cubic response whose spread across
+// amplitudes follows analytically from its coefficients).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "engine/analysis/metrics.hpp"
+#include "tests/testing/closeness.hpp"
+
+namespace ba = basintwin::analysis;
+using std::numbers::pi;
+
+namespace {
+
+std::vector<double> times(std::size_t n, double dt) {
+  std::vector<double> t(n);
+  for (std::size_t j = 0; j < n; ++j) t[j] = j * dt;
+  return t;
+}
+
+double packet(double t, double t0, double width, double f) {
+  return std::exp(-0.5 * (t - t0) * (t - t0) / (width * width)) * std::cos(2 * pi * f * (t - t0));
+}
+
+}  // namespace
+
+TEST(Metrics, FindPeakSkipsNan) {
+  const std::vector<double> x = {0.1, -0.7, std::nan(""), 0.5};
+  const auto p = ba::find_peak(x, times(4, 0.5));
+  EXPECT_TRUE(p.valid);
+  EXPECT_EQ(p.peak, 0.7);
+  EXPECT_EQ(p.value, -0.7);
+  EXPECT_EQ(p.time, 0.5);
+  EXPECT_EQ(p.nan_count, 1u);
+  const std::vector<double> all_nan = {std::nan(""), std::nan("")};
+  EXPECT_FALSE(ba::find_peak(all_nan, times(2, 0.5)).valid);
+}
+
+TEST(Metrics, FreeSuperharmonicPacketArrival) {
+  // Group at 30 s (envelope width 2 s, 0.5 Hz); bound superharmonic 0.1 env^2 at 1 Hz with the
+  // group; a free 1 Hz packet of 0.03 at 35 s (width 2 s). The bound envelope's slope at 35 s,
+  // -0.1 * 2.5 * exp(-6.25) = -4.8e-4 per s, over the free hump's curvature 0.03 / 4 per s^2,
+  // pulls the maximum 0.064 s earlier (first order). Tolerance 0.02 s on that estimate covers
+  // the second-order terms and the 0.005 s sampling.
+  constexpr double kExpectedArrival = 35.0 - 0.064, kArrivalTol = 0.02;
+  const double dt = 0.005;
+  const std::size_t n = 12000;
+  const auto t = times(n, dt);
+  std::vector<double> odd(n), bound(n), with_free(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double e = std::exp(-0.5 * (t[j] - 30) * (t[j] - 30) / 4.0);
+    odd[j] = e * std::cos(2 * pi * 0.5 * (t[j] - 30));
+    bound[j] = 0.1 * e * e * std::cos(2 * pi * 1.0 * (t[j] - 30));
+    with_free[j] = bound[j] + 0.03 * packet(t[j], 35.0, 2.0, 1.0);
+  }
+  const auto f = ba::free_superharmonic_packet(odd, with_free, t);
+  ASSERT_TRUE(f.found);
+  EXPECT_NEAR(f.arrival_time, kExpectedArrival, kArrivalTol);
+  EXPECT_NEAR(f.envelope_peak, 0.03, 0.002);
+  EXPECT_NEAR(f.group_time, 30.0, 0.01);
+  EXPECT_GT(f.search_from, 30.0);
+  EXPECT_FALSE(ba::free_superharmonic_packet(odd, bound, t).found);  // bound only: no packet
+}
+
+TEST(Metrics, SteepnessScaling) {
+  // Runs at A = 0.5, 1, 1.5 of odd = A l + beta A^3 l^3, even = A^2 q. Scaled: odd/A =
+  // l + beta A^2 l^3, so the spread is |beta| std(A^2) rms(l^3) / rms(mean curve); even/A^2 = q
+  // collapses exactly.
+  const std::size_t n = 4000;
+  const double dt = 0.01, beta = 0.2;
+  const auto t = times(n, dt);
+  std::vector<double> l(n), q(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    l[j] = packet(t[j], 20, 3, 0.5);
+    q[j] = 0.3 * packet(t[j], 20, 2, 1.0);
+  }
+  const std::vector<double> amplitudes = {0.5, 1.0, 1.5};
+  std::vector<std::vector<double>> odd, even;
+  for (double a : amplitudes) {
+    std::vector<double> o(n), e(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      o[j] = a * l[j] + beta * a * a * a * l[j] * l[j] * l[j];
+      e[j] = a * a * q[j];
+    }
+    odd.push_back(o);
+    even.push_back(e);
+  }
+  std::vector<ba::ScalingRun> runs;
+  for (std::size_t k = 0; k < 3; ++k) runs.push_back({amplitudes[k], odd[k], even[k]});
+  const auto s = ba::steepness_scaling(runs);
+  double mean_a2 = 0.0, var_a2 = 0.0;
+  for (double a : amplitudes) mean_a2 += a * a / 3.0;
+  for (double a : amplitudes) var_a2 += (a * a - mean_a2) * (a * a - mean_a2) / 3.0;
+  double rms_l3 = 0.0, rms_mean = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double l3 = l[j] * l[j] * l[j];
+    rms_l3 += l3 * l3 / n;
+    const double m = l[j] + beta * mean_a2 * l3;
+    rms_mean += m * m / n;
+  }
+  const double expected = beta * std::sqrt(var_a2) * std::sqrt(rms_l3) / std::sqrt(rms_mean);
+  EXPECT_CLOSE(s.odd_collapse, expected, 1e-10, 0.0);
+  EXPECT_LT(s.even_collapse, 1e-14);
+  ASSERT_EQ(s.even_peak_scaled.size(), 3u);
+  EXPECT_CLOSE(s.even_peak_scaled[2], s.even_peak_scaled[0], 1e-14, 0.0);
+  EXPECT_GT(s.odd_peak_scaled[2], s.odd_peak_scaled[0]);  // beta > 0 stiffens the peak
+  const std::vector<ba::ScalingRun> one = {runs[0]};
+  EXPECT_THROW(ba::steepness_scaling(one), std::invalid_argument);
+}
+
+TEST(Metrics, CompareShiftedScaledCopy) {
+  // sim(t) = 1.1 ref(t - 0.3 s): the lag is 60 samples, recovered to the sample; the peak
+  // ratio is 1.1 because the packet is whole in both records.
+  const double dt = 0.005;
+  const std::size_t n = 8000;
+  const auto t = times(n, dt);
+  std::vector<double> ref(n), sim(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    ref[j] = packet(t[j], 20.0, 2.0, 0.5);
+    sim[j] = 1.1 * packet(t[j], 20.3, 2.0, 0.5);
+  }
+  const auto c = ba::compare_series(sim, ref, dt);
+  EXPECT_NEAR(c.lag_s, 0.3, dt / 10);
+  EXPECT_CLOSE(c.peak_ratio, 1.1, 1e-3, 0.0);
+  EXPECT_GT(c.correlation_at_lag, 0.99999);
+  EXPECT_LT(c.correlation, c.correlation_at_lag);
+  const auto same = ba::compare_series(ref, ref, dt);
+  EXPECT_EQ(same.nrmse, 0.0);
+  EXPECT_CLOSE(same.correlation, 1.0, 1e-14, 0.0);
+  EXPECT_NEAR(same.lag_s, 0.0, 1e-9);
+  // Early simulation: negative lag.
+  const auto early = ba::compare_series(ref, sim, dt);
+  EXPECT_NEAR(early.lag_s, -0.3, dt / 10);
+  const std::vector<double> zero(n, 0.0);
+  EXPECT_THROW(ba::compare_series(ref, zero, dt), std::invalid_argument);
+}
