@@ -6,3 +6,7 @@ basintwin_add_library(basintwin_waves ALIAS waves
 
 basintwin_add_test(dispersion LABEL unit DEPS basintwin::waves)
 basintwin_add_test(second_order LABEL unit DEPS basintwin::waves)
+basintwin_add_test(spectrum LABEL unit DEPS basintwin::waves)
+basintwin_add_test(wavemaker LABEL unit DEPS basintwin::waves)
+basintwin_add_test(focused_group LABEL unit DEPS basintwin::waves)
+basintwin_add_test(wave_field LABEL unit DEPS basintwin::waves)

@@ -1,0 +1,363 @@
+// WaveField: crest/trough pairs, spurious free waves, kinematics.
+// Sources and tolerances:
+//  - Two-phase separation (Fitzgerald et al. 2014; DESIGN.md section 5): with second order,
+//    (X0 + X180)/2 is the second-order field and (X0 - X180)/2 the linear one. The reference
+//    second-order field is summed here pair by pair from bound_pair_kernel (independent of the
+//    per-bin precomputation): 1e-9 of the range (round-off of ~10^4 pair terms and of the
+//    rotating phasors). With second order off the even part is zero to round-off (1e-13 A).
+//  - Spurious free superharmonics of a first-order flap: the packet leaves the paddle when the
+//    group passes x = 0 (t0 - x0 / cg1) and travels at the group speed cg2 of the free second
+//    harmonic: t = t0 - x0 / cg1 + x_WG9 / cg2 (DESIGN.md section 3 note: the packet reaches
+//    the floater about 5 s after the group). The packet's peak is found on the high-passed
+//    even part; +-0.8 s allows for the dispersion of the packet over the band (its frequencies
+//    1.5 fp..2.5 fp travel at 0.95..0.55 cg2 ... cg2 at 2 fp is used).
+//  - Continuity (Laplace): central differences of the velocity, step 1e-3 m, truncation error
+//    ~ (k dz)^2 / 6 of the largest term: |div u| < 1e-5 of |du/dx| + |dw/dz|.
+//  - Linear free-surface conditions at z = 0 (first order): w = d eta / dt (central difference in
+//    time, dt = 1e-4 s: 1e-6 relative), dynamic pressure = rho g eta (round-off of the
+//    rotated phasors, 1e-10 relative).
+#include "engine/waves/wave_field.hpp"
+
+#include <unsupported/Eigen/FFT>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "engine/waves/dispersion.hpp"
+#include "engine/waves/focused_group.hpp"
+#include "engine/waves/second_order.hpp"
+#include "engine/waves/wavemaker.hpp"
+#include "tests/testing/closeness.hpp"
+
+namespace bw = basintwin::waves;
+using basintwin::testing::ArraysClose;
+
+namespace {
+
+constexpr double kWg9X = 6.98, kWg9Y = 18.8;
+// Superharmonic part of the even part: above 1.5 fp (between the sub- and superharmonic bands).
+constexpr double kSuperCutoffOverFp = 1.5;
+
+struct PaperCase {
+  const char* name;
+  double hs, tp, a;
+};
+constexpr PaperCase kF11{"F11", 0.165, 2.024, 0.196};
+constexpr PaperCase kF14{"F14", 0.218, 2.245, 0.245};
+
+bw::FocusedGroupParams group(const PaperCase& c, double psi, double spread = 0.0, int n_dir = 1,
+                             int n_freq = 161) {
+  bw::FocusedGroupParams p;
+  p.hs = c.hs;
+  p.tp = c.tp;
+  p.focus_amplitude = c.a;
+  p.focus_x = 7.73;
+  p.focus_y = 15.0;
+  p.focus_time = 30.0;
+  p.phase_shift_deg = psi;
+  p.spreading_deg = spread;
+  p.n_directions = n_dir;
+  p.f_min_hz = 0.25;
+  p.f_max_hz = 1.5;
+  p.n_frequencies = n_freq;
+  return p;
+}
+
+bw::WaveModelOptions options(bw::Generation g, bool second = true,
+                             bw::Stretching s = bw::Stretching::kWheeler) {
+  bw::WaveModelOptions o;
+  o.generation = g;
+  o.second_order = second;
+  o.stretching = s;
+  return o;
+}
+
+// Brute-force second-order elevation: every unordered pair from the public kernel.
+double brute_force_eta2(const std::vector<bw::LinearComponent>& comps, double x, double y,
+                        double t, double depth) {
+  double s = 0.0;
+  for (std::size_t m = 0; m < comps.size(); ++m) {
+    for (std::size_t n = 0; n <= m; ++n) {
+      const auto& hi = comps[m].omega >= comps[n].omega ? comps[m] : comps[n];
+      const auto& lo = comps[m].omega >= comps[n].omega ? comps[n] : comps[m];
+      const auto kern = bw::bound_pair_kernel(hi.omega, hi.k, hi.direction, lo.omega, lo.k,
+                                              lo.direction, depth, n == m);
+      auto psi = [&](const bw::LinearComponent& c) {
+        return c.k * (x * std::cos(c.direction) + y * std::sin(c.direction)) - c.omega * t +
+               c.phase;
+      };
+      const std::complex<double> zs = std::polar(hi.amplitude * lo.amplitude, psi(hi) + psi(lo));
+      const std::complex<double> zd = std::polar(hi.amplitude * lo.amplitude, psi(hi) - psi(lo));
+      s += (kern.sum.eta * zs).real();
+      if (n != m) s += (kern.difference.eta * zd).real();
+    }
+  }
+  return s;
+}
+
+std::vector<double> even_part(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> e(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) e[i] = 0.5 * (a[i] + b[i]);
+  return e;
+}
+
+// Zero-phase high pass by FFT of a periodic record (the group repeats every 1/df, and the
+// record spans exactly one repeat period, so there is no leakage).
+std::vector<double> high_pass(const std::vector<double>& x, double dt, double f_cut) {
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> spec;
+  fft.fwd(spec, x);
+  const double df = 1.0 / (dt * static_cast<double>(x.size()));
+  for (std::size_t j = 0; j < spec.size(); ++j) {
+    const double f = df * static_cast<double>(std::min(j, spec.size() - j));
+    if (f < f_cut) spec[j] = 0.0;
+  }
+  std::vector<double> out;
+  fft.inv(out, spec);
+  return out;
+}
+
+// Time and value of max |x| for t in [t_lo, t_hi].
+std::pair<double, double> peak_in(const std::vector<double>& x, double dt, double t_lo,
+                                  double t_hi) {
+  double best = -1.0, t_best = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double t = i * dt;
+    if (t < t_lo || t > t_hi) continue;
+    if (std::abs(x[i]) > best) {
+      best = std::abs(x[i]);
+      t_best = t;
+    }
+  }
+  return {t_best, best};
+}
+
+}  // namespace
+
+TEST(WaveField, IdealPairEvenPartIsTheBoundSecondOrderField) {
+  const bw::Basin basin;
+  const auto c0 = bw::focused_group_components(group(kF11, 0.0), basin);
+  const auto c180 = bw::focused_group_components(group(kF11, 180.0), basin);
+  const bw::WaveField w0(c0, basin, options(bw::Generation::kIdeal));
+  const bw::WaveField w180(c180, basin, options(bw::Generation::kIdeal));
+  const double dt = 0.5, t0 = 20.0;
+  const std::size_t n = 40;
+  const auto x0 = w0.elevation_series(kWg9X, kWg9Y, t0, dt, n);
+  const auto x180 = w180.elevation_series(kWg9X, kWg9Y, t0, dt, n);
+  std::vector<double> even = even_part(x0, x180), odd(n), bound(n), linear(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = t0 + i * dt;
+    odd[i] = 0.5 * (x0[i] - x180[i]);
+    bound[i] = brute_force_eta2(c0, kWg9X, kWg9Y, t, basin.depth);
+    linear[i] = w0.linear_elevation(kWg9X, kWg9Y, t);
+  }
+  EXPECT_TRUE(ArraysClose(even, bound, {0.0, 0.0, 1e-9}));
+  EXPECT_TRUE(ArraysClose(odd, linear, {0.0, 0.0, 1e-9}));
+  // The bound field is a real second-order field: crest-focused, its peak is a few percent of A.
+  const double peak = *std::max_element(bound.begin(), bound.end());
+  EXPECT_GT(peak, 0.02 * kF11.a);
+  EXPECT_LT(peak, 0.3 * kF11.a);
+  // elevation() at a single time agrees with the series.
+  EXPECT_NEAR(w0.elevation(kWg9X, kWg9Y, t0 + 10 * dt), x0[10], 1e-12);
+}
+
+TEST(WaveField, WithoutSecondOrderTheEvenPartIsZero) {
+  const bw::Basin basin;
+  for (auto gen : {bw::Generation::kIdeal, bw::Generation::kFlap}) {
+    const bw::WaveField w0(bw::focused_group_components(group(kF14, 0.0, 20.0, 7), basin), basin,
+                           options(gen, false));
+    const bw::WaveField w180(bw::focused_group_components(group(kF14, 180.0, 20.0, 7), basin),
+                             basin, options(gen, false));
+    const auto x0 = w0.elevation_series(kWg9X, kWg9Y, 0.0, 0.05, 1200);
+    const auto x180 = w180.elevation_series(kWg9X, kWg9Y, 0.0, 0.05, 1200);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < x0.size(); ++i) worst = std::max(worst, std::abs(x0[i] + x180[i]));
+    EXPECT_LT(worst, 1e-13 * kF14.a);
+    EXPECT_TRUE(w0.free_waves().empty());
+  }
+}
+
+// The spurious superharmonic packet of a first-order flap at WG9 (DESIGN.md section 3).
+class SpuriousPacket : public ::testing::TestWithParam<PaperCase> {};
+
+TEST_P(SpuriousPacket, ArrivesAfterTheGroupInFlapAndIsGoneInFlap2) {
+  const PaperCase c = GetParam();
+  const bw::Basin basin;
+  const double dt = 0.05;
+  const std::size_t n = 2560;  // 128 s = one repeat period
+  auto even_super = [&](bw::Generation gen) {
+    const bw::WaveField w0(bw::focused_group_components(group(c, 0.0), basin), basin,
+                           options(gen));
+    const bw::WaveField w180(bw::focused_group_components(group(c, 180.0), basin), basin,
+                             options(gen));
+    const auto even = even_part(w0.elevation_series(kWg9X, kWg9Y, 0.0, dt, n),
+                                w180.elevation_series(kWg9X, kWg9Y, 0.0, dt, n));
+    return high_pass(even, dt, kSuperCutoffOverFp / c.tp);
+  };
+  const auto flap = even_super(bw::Generation::kFlap);
+  const auto flap2 = even_super(bw::Generation::kFlap2);
+  const auto ideal = even_super(bw::Generation::kIdeal);
+
+  const double fp = 1.0 / c.tp;
+  const double cg1 = bw::group_speed(bw::wave_number(2 * std::numbers::pi * fp, basin.depth), basin.depth);
+  const double cg2 = bw::group_speed(bw::wave_number(4 * std::numbers::pi * fp, basin.depth), basin.depth);
+  const double t_group = 30.0 - (7.73 - kWg9X) / cg1;
+  const double t_free = 30.0 - 7.73 / cg1 + kWg9X / cg2;
+  constexpr double kArrivalTol = 0.8;  // [s]
+
+  const auto [t_bound, bound_peak] = peak_in(ideal, dt, 20.0, 45.0);
+  EXPECT_NEAR(t_bound, t_group, kArrivalTol) << c.name;
+  const auto [t_late, late_peak] = peak_in(flap, dt, t_group + 2.5, 50.0);
+  EXPECT_NEAR(t_late, t_free, kArrivalTol) << c.name;
+  EXPECT_GT(t_late - t_group, 3.5) << c.name;  // "about 5 s after the group"
+  // Magnitude: the paper finds the spurious packet of the same order as the bound
+  // superharmonics; require within a factor 3 either way.
+  EXPECT_GT(late_peak, bound_peak / 3.0) << c.name;
+  EXPECT_LT(late_peak, bound_peak * 3.0) << c.name;
+  // flap2 is the ideal field (round-off: 1e-9 of the range), so around the free packet's
+  // arrival only the tail of the bound superharmonics is left: below 30 % of the flap packet.
+  EXPECT_TRUE(ArraysClose(flap2, ideal, {0.0, 0.0, 1e-9}));
+  const auto [t2, late2] = peak_in(flap2, dt, t_free - 1.0, t_free + 1.0);
+  EXPECT_LT(late2, 0.3 * late_peak) << c.name << " at " << t2;
+  std::printf("%s WG9: group %.2f s, bound super peak %.4f m; free packet %.2f s (expected "
+              "%.2f s), peak %.4f m; cg1 %.3f cg2 %.3f m/s\n",
+              c.name, t_bound, bound_peak, t_late, t_free, late_peak, cg1, cg2);
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperCases, SpuriousPacket, ::testing::Values(kF11, kF14),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(WaveField, VelocityIsDivergenceFreeAndIrrotational) {
+  const bw::Basin basin;
+  auto p = group(kF14, 0.0, 20.0, 5, 16);
+  p.f_min_hz = 0.3;
+  p.f_max_hz = 1.05;
+  for (auto gen : {bw::Generation::kIdeal, bw::Generation::kFlap}) {
+    const bw::WaveField w(bw::focused_group_components(p, basin), basin,
+                          options(gen, true, bw::Stretching::kNone));
+    const double d = 1e-3;
+    for (const Eigen::Vector3d& q : {Eigen::Vector3d(7.0, 15.5, -0.3), Eigen::Vector3d(5.0, 13.0, -1.2)}) {
+      for (double t : {28.0, 30.0, 31.5}) {
+        auto vel = [&](const Eigen::Vector3d& r) { return w.velocity(r, t); };
+        Eigen::Matrix3d grad;  // grad(i, j) = d u_i / d x_j
+        for (int j = 0; j < 3; ++j) {
+          Eigen::Vector3d e = Eigen::Vector3d::Zero();
+          e[j] = d;
+          grad.col(j) = (vel(q + e) - vel(q - e)) / (2.0 * d);
+        }
+        const double scale = grad.cwiseAbs().sum();
+        ASSERT_GT(scale, 1e-3);
+        EXPECT_LT(std::abs(grad.trace()), 1e-5 * scale) << q.transpose() << " t " << t;
+        EXPECT_LT(std::abs(grad(0, 2) - grad(2, 0)), 1e-5 * scale);  // irrotational
+        EXPECT_LT(std::abs(grad(1, 2) - grad(2, 1)), 1e-5 * scale);
+        EXPECT_LT(std::abs(grad(0, 1) - grad(1, 0)), 1e-5 * scale);
+      }
+    }
+  }
+}
+
+TEST(WaveField, LinearFreeSurfaceConditions) {
+  const bw::Basin basin;
+  const bw::WaveField w(bw::focused_group_components(group(kF11, 0.0, 20.0, 5, 41), basin), basin,
+                        options(bw::Generation::kIdeal, false, bw::Stretching::kVertical));
+  const double rho = w.options().water_density, g = bw::kGravity, h = 1e-4;
+  int checked = 0;
+  for (double t = 25.0; t < 35.0; t += 0.37) {
+    const double x = 7.0, y = 14.0;
+    const double eta = w.elevation(x, y, t);
+    if (eta < 1e-3) continue;  // z = 0 must be wet
+    ++checked;
+    const Eigen::Vector3d p(x, y, 0.0);
+    const double deta_dt = (w.elevation(x, y, t + h) - w.elevation(x, y, t - h)) / (2.0 * h);
+    EXPECT_CLOSE(w.velocity(p, t).z(), deta_dt, 1e-6, 1e-9);  // kinematic
+    // dynamic; 1e-10: the pressure's phasors are rotated by recurrence, eta's summed directly
+    EXPECT_CLOSE(w.dynamic_pressure(p, t), rho * g * eta, 1e-10, 1e-9);
+    // Acceleration is the time derivative of the velocity.
+    const Eigen::Vector3d du = (w.velocity(p, t + h) - w.velocity(p, t - h)) / (2.0 * h);
+    EXPECT_LT((w.acceleration(p, t) - du).norm(), 1e-6 * du.norm() + 1e-9);
+  }
+  EXPECT_GT(checked, 5);
+}
+
+TEST(WaveField, AnchorsReproduceTheExactSecondOrderKinematics) {
+  const bw::Basin basin;
+  const bw::WaveField exact(bw::focused_group_components(group(kF14, 0.0, 20.0, 5, 31), basin),
+                            basin, options(bw::Generation::kFlap));
+  bw::WaveField anchored(bw::focused_group_components(group(kF14, 0.0, 20.0, 5, 31), basin), basin,
+                         options(bw::Generation::kFlap));
+  const std::vector<Eigen::Vector3d> pts{{7.73, 15.0, -0.5}, {6.5, 15.0, -1.0}};
+  anchored.prepare_points(pts);
+  for (const auto& q : pts) {
+    for (double t : {27.0, 30.0, 33.0}) {
+      const auto a = anchored.sample(q, t), b = exact.sample(q, t);
+      EXPECT_NEAR(a.elevation, b.elevation, 1e-12);
+      EXPECT_LT((a.velocity - b.velocity).norm(), 1e-12);
+      EXPECT_LT((a.acceleration - b.acceleration).norm(), 1e-11);
+      EXPECT_NEAR(a.dynamic_pressure, b.dynamic_pressure, 1e-8);
+    }
+  }
+  // Above the free surface everything is zero.
+  const auto dry = exact.sample(Eigen::Vector3d(7.73, 15.0, 1.0), 30.0);
+  EXPECT_FALSE(dry.wet);
+  EXPECT_EQ(dry.velocity.norm(), 0.0);
+}
+
+TEST(WaveField, WheelerStretchingAtTheCrestEqualsTheSurfaceValueOfLinearTheory) {
+  // With Wheeler stretching, the velocity at z = eta is the linear surface velocity (z' = 0)
+  // and the total pressure -rho g z + p_dyn vanishes there (first order only).
+  const bw::Basin basin;
+  const bw::WaveField w(bw::focused_group_components(group(kF11, 0.0), basin), basin,
+                        options(bw::Generation::kIdeal, false, bw::Stretching::kWheeler));
+  const bw::WaveField v(bw::focused_group_components(group(kF11, 0.0), basin), basin,
+                        options(bw::Generation::kIdeal, false, bw::Stretching::kVertical));
+  const double eta = w.elevation(7.73, 15.0, 30.0);
+  EXPECT_CLOSE(eta, kF11.a, 1e-12, 0.0);
+  const Eigen::Vector3d crest(7.73, 15.0, eta);
+  EXPECT_LT((w.velocity(crest, 30.0) - v.velocity(Eigen::Vector3d(7.73, 15.0, 0.0), 30.0)).norm(),
+            1e-12);
+  EXPECT_CLOSE(w.dynamic_pressure(crest, 30.0), 1000.0 * bw::kGravity * eta, 1e-12, 0.0);
+}
+
+TEST(WaveField, PaddleStroke) {
+  const bw::Basin basin;
+  const auto reg = bw::regular_wave_components(0.1, 2.0, 0.0, 0.0, basin);
+  const bw::WaveField ideal(reg, basin, options(bw::Generation::kIdeal));
+  const auto zero = ideal.paddle_stroke_series(0.0, 0.01, 100);
+  EXPECT_EQ(*std::max_element(zero.begin(), zero.end()), 0.0);
+  const bw::WaveField flap(reg, basin, options(bw::Generation::kFlap, false));
+  // Linear stroke: amplitude a / (H/S), leading the elevation at x = 0 by a quarter period:
+  // X(t) = (a / TF) sin(omega t) while eta(0, t) = a cos(omega t).
+  const double tf = bw::flap_transfer_function(reg[0].k, basin.depth, basin.hinge_height);
+  const auto s = flap.paddle_stroke_series(0.0, 0.01, 400);
+  for (std::size_t i = 0; i < s.size(); i += 37) {
+    EXPECT_NEAR(s[i], 0.05 / tf * std::sin(reg[0].omega * i * 0.01), 1e-13);
+  }
+  // flap2 adds a second-order correction: the even part of a pair of strokes is non-zero.
+  const auto reg180 = bw::regular_wave_components(0.1, 2.0, 0.0, 180.0, basin);
+  const bw::WaveField f2(reg, basin, options(bw::Generation::kFlap2));
+  const bw::WaveField f2i(reg180, basin, options(bw::Generation::kFlap2));
+  const auto e = even_part(f2.paddle_stroke_series(0.0, 0.01, 400),
+                           f2i.paddle_stroke_series(0.0, 0.01, 400));
+  EXPECT_GT(*std::max_element(e.begin(), e.end()), 1e-4 * 0.05 / tf);
+}
+
+TEST(WaveField, RejectsBadInputNamingTheField) {
+  const bw::Basin basin;
+  auto comps = bw::regular_wave_components(0.1, 2.0, 0.0, 0.0, basin);
+  comps[0].k *= 1.01;
+  try {
+    bw::WaveField w(comps, basin);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("components[0].k"), std::string::npos) << e.what();
+  }
+  auto oblique = bw::regular_wave_components(0.1, 2.0, 0.0, 0.0, basin);
+  oblique[0].direction = 2.0;
+  EXPECT_THROW(bw::WaveField(oblique, basin, options(bw::Generation::kFlap)), std::invalid_argument);
+  EXPECT_NO_THROW(bw::WaveField(oblique, basin, options(bw::Generation::kIdeal)));
+  EXPECT_THROW(bw::parse_generation("flap3"), std::invalid_argument);
+  EXPECT_EQ(bw::parse_stretching("wheeler"), bw::Stretching::kWheeler);
+  EXPECT_EQ(bw::to_string(bw::Generation::kFlap2), "flap2");
+}
