@@ -1,0 +1,625 @@
+#include "engine/mooring/line.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "engine/mooring/catenary.hpp"
+
+namespace basintwin::mooring {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+
+std::string bad(const char* field, double value, const char* allowed) {
+  std::ostringstream msg;
+  msg << field << " = " << value << " is invalid; allowed: " << allowed;
+  return msg.str();
+}
+
+bool finite3(const Vector3d& v) { return v.allFinite(); }
+
+// Outer product q q^T of a unit vector.
+Matrix3d outer(const Vector3d& q) { return q * q.transpose(); }
+
+// Solves the symmetric block-tridiagonal system with diagonal blocks d[0..n-1] and
+// off-diagonal blocks b[0..n-2] (b[k] couples unknowns k and k+1, both ways) by block
+// Thomas elimination; rhs is overwritten by the solution. The matrices met here are
+// dominated by their diagonal blocks (mass / beta^2, or the stiffness of taut segments and
+// the pseudo-time term), so no pivoting across blocks is needed.
+void solve_block_tridiagonal(std::vector<Matrix3d>& d, const std::vector<Matrix3d>& b,
+                             std::vector<Vector3d>& rhs) {
+  const int n = static_cast<int>(d.size());
+  // d[k] becomes the inverse of the eliminated diagonal block.
+  d[0] = d[0].inverse().eval();
+  for (int k = 1; k < n; ++k) {
+    const Matrix3d l = b[k - 1] * d[k - 1];  // b^T = b: symmetric coupling blocks
+    d[k] = (d[k] - l * b[k - 1]).inverse().eval();
+    rhs[k] -= l * rhs[k - 1];
+  }
+  rhs[n - 1] = d[n - 1] * rhs[n - 1];
+  for (int k = n - 2; k >= 0; --k) {
+    rhs[k] = d[k] * (rhs[k] - b[k] * rhs[k + 1]);
+  }
+}
+
+}  // namespace
+
+// Jacobian blocks of the node forces: seg_k[j] = d(force of segment j on node j)/d r_{j+1}
+// (symmetric; the other three blocks follow by sign), seg_c[j] likewise for velocities,
+// node_k[i] and node_c[i] the node-local derivatives dF_i/dr_i and dF_i/dv_i (seabed,
+// spring, drag).
+struct Line::Blocks {
+  std::vector<Matrix3d> seg_k, seg_c, node_k, node_c;
+  void reset(int segments) {
+    seg_k.assign(segments, Matrix3d::Zero());
+    seg_c.assign(segments, Matrix3d::Zero());
+    node_k.assign(segments + 1, Matrix3d::Zero());
+    node_c.assign(segments + 1, Matrix3d::Zero());
+  }
+};
+
+std::optional<std::string> validation_error(const LineParams& p) {
+  if (!finite3(p.anchor)) return "anchor must be finite [m]";
+  if (!(std::isfinite(p.length) && p.length > 0.0))
+    return bad("length", p.length, "finite and > 0 [m]");
+  if (!(std::isfinite(p.diameter) && p.diameter > 0.0))
+    return bad("diameter", p.diameter, "finite and > 0 [m]");
+  if (!(std::isfinite(p.mass_per_length) && p.mass_per_length > 0.0))
+    return bad("mass_per_length", p.mass_per_length, "finite and > 0 [kg/m]");
+  if (!(std::isfinite(p.axial_stiffness) && p.axial_stiffness > 0.0))
+    return bad("axial_stiffness", p.axial_stiffness, "finite and > 0 [N]");
+  if (!(std::isfinite(p.internal_damping) && p.internal_damping >= 0.0))
+    return bad("internal_damping", p.internal_damping, "finite and >= 0 [N s]");
+  if (!(std::isfinite(p.internal_damping_ratio) && p.internal_damping_ratio >= 0.0))
+    return bad("internal_damping_ratio", p.internal_damping_ratio, "finite and >= 0 [-]");
+  if (p.internal_damping > 0.0 && p.internal_damping_ratio > 0.0)
+    return bad("internal_damping_ratio", p.internal_damping_ratio,
+               "0 when internal_damping (BA) is given; set one of the two");
+  if (!(std::isfinite(p.drag_normal) && p.drag_normal >= 0.0))
+    return bad("drag_normal", p.drag_normal, "finite and >= 0 [-]");
+  if (!(std::isfinite(p.drag_tangential) && p.drag_tangential >= 0.0))
+    return bad("drag_tangential", p.drag_tangential, "finite and >= 0 [-]");
+  if (!(std::isfinite(p.added_mass_normal) && p.added_mass_normal >= 0.0))
+    return bad("added_mass_normal", p.added_mass_normal, "finite and >= 0 [-]");
+  if (!(std::isfinite(p.added_mass_tangential) && p.added_mass_tangential >= 0.0))
+    return bad("added_mass_tangential", p.added_mass_tangential, "finite and >= 0 [-]");
+  if (!(p.seabed.depth > 0.0))  // +infinity (no seabed) is allowed
+    return bad("seabed.depth", p.seabed.depth, "> 0 [m], or infinity for no seabed");
+  if (!(std::isfinite(p.seabed.stiffness) && p.seabed.stiffness >= 0.0))
+    return bad("seabed.stiffness", p.seabed.stiffness, "finite and >= 0 [Pa/m]");
+  if (!(std::isfinite(p.seabed.damping) && p.seabed.damping >= 0.0))
+    return bad("seabed.damping", p.seabed.damping, "finite and >= 0 [Pa s/m]");
+  if (std::isfinite(p.seabed.depth) && p.anchor.z() < -p.seabed.depth - 1e-9 * p.seabed.depth)
+    return bad("anchor.z", p.anchor.z(), "on or above the seabed z = -seabed.depth [m]");
+  if (!(std::isfinite(p.spring_stiffness) && p.spring_stiffness >= 0.0))
+    return bad("spring_stiffness", p.spring_stiffness, "finite and >= 0 [N/m] (0 = no spring)");
+  if (!(std::isfinite(p.spring_length) && p.spring_length >= 0.0))
+    return bad("spring_length", p.spring_length, "finite and >= 0 [m]");
+  if (p.segments < 1 || p.segments > 1000)
+    return bad("segments", p.segments, "an integer from 1 to 1000");
+  if (p.segments == 1 && p.spring_stiffness == 0.0)
+    return bad("segments", p.segments,
+               ">= 2 without a series spring (a single segment between two fixed ends has "
+               "no free node)");
+  return std::nullopt;
+}
+
+std::optional<std::string> validation_error(const LineSolverOptions& o) {
+  if (o.max_newton_iterations < 1)
+    return bad("max_newton_iterations", o.max_newton_iterations, ">= 1");
+  if (!(std::isfinite(o.newton_tolerance) && o.newton_tolerance > 0.0))
+    return bad("newton_tolerance", o.newton_tolerance, "finite and > 0 [m]");
+  if (o.max_static_iterations < 1)
+    return bad("max_static_iterations", o.max_static_iterations, ">= 1");
+  if (!(std::isfinite(o.static_tolerance) && o.static_tolerance > 0.0))
+    return bad("static_tolerance", o.static_tolerance, "finite and > 0 [-]");
+  return std::nullopt;
+}
+
+Line::Line(LineParams params, Environment environment, LineSolverOptions options)
+    : params_(std::move(params)), environment_(std::move(environment)), options_(options) {
+  if (auto err = validation_error(params_)) throw std::invalid_argument("mooring line: " + *err);
+  if (auto err = validation_error(options_))
+    throw std::invalid_argument("mooring line options: " + *err);
+  if (!(std::isfinite(environment_.water_density) && environment_.water_density >= 0.0))
+    throw std::invalid_argument("mooring line: " + bad("water_density",
+                                                       environment_.water_density,
+                                                       "finite and >= 0 [kg/m^3]"));
+  if (!(std::isfinite(environment_.gravity) && environment_.gravity >= 0.0))
+    throw std::invalid_argument(
+        "mooring line: " + bad("gravity", environment_.gravity, "finite and >= 0 [m/s^2]"));
+  const int n = params_.segments;
+  l0_ = params_.length / n;
+  area_ = std::numbers::pi * params_.diameter * params_.diameter / 4.0;
+  ba_ = params_.internal_damping;
+  if (params_.internal_damping_ratio > 0.0) {
+    ba_ = params_.internal_damping_ratio * 2.0 * l0_ *
+          std::sqrt(params_.axial_stiffness * params_.mass_per_length);
+  }
+  state_.positions.resize(n + 1);
+  state_.velocities.assign(n + 1, Vector3d::Zero());
+  const double reach = params_.length + params_.spring_length;
+  for (int i = 0; i <= n; ++i) {
+    state_.positions[i] = params_.anchor + Vector3d::UnitX() * (reach * i / n);
+  }
+}
+
+double Line::wet_weight_per_length() const {
+  return (params_.mass_per_length - environment_.water_density * area_) * environment_.gravity;
+}
+
+Vector3d Line::tangent(const std::vector<Vector3d>& r, int i) const {
+  const int n = params_.segments;
+  Vector3d e = i == 0 ? r[1] - r[0] : i == n ? r[n] - r[n - 1] : r[i + 1] - r[i - 1];
+  const double len = e.norm();
+  return len > 0.0 ? Vector3d(e / len) : Vector3d::UnitZ();
+}
+
+void Line::node_mass(const std::vector<Vector3d>& r, int i, Matrix3d& m) const {
+  const int n = params_.segments;
+  const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
+  const Vector3d q = tangent(r, i);
+  const Matrix3d qq = outer(q);
+  const double added = environment_.water_density * area_ * ln;
+  m = params_.mass_per_length * ln * Matrix3d::Identity() +
+      added * (params_.added_mass_normal * (Matrix3d::Identity() - qq) +
+               params_.added_mass_tangential * qq);
+}
+
+void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
+                    const Vector3d& fair_r, const Vector3d& fair_v, double t, bool dynamic,
+                    std::vector<Vector3d>& force, Blocks* jac) const {
+  (void)fair_v;
+  const int n = params_.segments;
+  const double ea = params_.axial_stiffness;
+  const double rho = environment_.water_density;
+  const double d = params_.diameter;
+  force.assign(n + 1, Vector3d::Zero());
+  if (jac) jac->reset(n);
+
+  // Segments: elastic tension EA (l - l0) / l0 plus internal damping BA (dl/dt) / l0, both
+  // only while taut (no compression).
+  for (int j = 0; j < n; ++j) {
+    const Vector3d e = r[j + 1] - r[j];
+    const double len = e.norm();
+    if (len <= l0_) continue;
+    const Vector3d q = e / len;
+    double tension = ea * (len - l0_) / l0_;
+    double rate = 0.0;
+    if (dynamic && ba_ > 0.0) {
+      rate = q.dot(v[j + 1] - v[j]);
+      tension += ba_ * rate / l0_;
+    }
+    if (tension <= 0.0) continue;
+    force[j] += tension * q;
+    force[j + 1] -= tension * q;
+    if (jac) {
+      const Matrix3d qq = outer(q);
+      jac->seg_k[j] = (ea / l0_) * qq + (tension / len) * (Matrix3d::Identity() - qq);
+      if (dynamic) jac->seg_c[j] = (ba_ / l0_) * qq;
+    }
+  }
+
+  // Series spring between the rope end (node N) and the body's fairlead point.
+  if (has_spring()) {
+    const double ks = params_.spring_stiffness;
+    const Vector3d e = fair_r - r[n];
+    if (params_.spring_length == 0.0) {
+      force[n] += ks * e;
+      if (jac) jac->node_k[n] -= ks * Matrix3d::Identity();
+    } else {
+      const double len = e.norm();
+      if (len > params_.spring_length) {
+        const Vector3d q = e / len;
+        const double tension = ks * (len - params_.spring_length);
+        force[n] += tension * q;
+        if (jac) {
+          const Matrix3d qq = outer(q);
+          jac->node_k[n] -= ks * qq + (tension / len) * (Matrix3d::Identity() - qq);
+        }
+      }
+    }
+  }
+
+  const double wet = wet_weight_per_length();
+  const bool has_bed = std::isfinite(params_.seabed.depth);
+  const double bed_z = -params_.seabed.depth;
+  const auto& water = environment_.water;
+  for (int i = 0; i <= n; ++i) {
+    const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
+    // Weight in water (w - rho A) g per unit length, lumped on the node.
+    force[i].z() -= wet * ln;
+    // Seabed: vertical spring-damper on the contact area d l.
+    if (has_bed && r[i].z() < bed_z) {
+      const double area = d * ln;
+      double fz = area * params_.seabed.stiffness * (bed_z - r[i].z());
+      if (dynamic) fz -= area * params_.seabed.damping * v[i].z();
+      force[i].z() += fz;
+      if (jac) {
+        jac->node_k[i](2, 2) -= area * params_.seabed.stiffness;
+        if (dynamic) jac->node_c[i](2, 2) -= area * params_.seabed.damping;
+      }
+    }
+    if (!dynamic || rho == 0.0) continue;
+    // Morison loads on the relative velocity, split normal / tangential to the line.
+    const Vector3d q = tangent(r, i);
+    const Vector3d u = water.velocity ? water.velocity(r[i], t) : Vector3d::Zero();
+    const Vector3d vr = u - v[i];
+    const Vector3d vt = q.dot(vr) * q;
+    const Vector3d vn = vr - vt;
+    const double cn = 0.5 * rho * params_.drag_normal * d * ln;
+    const double ct = 0.5 * rho * params_.drag_tangential * std::numbers::pi * d * ln;
+    const double vn_norm = vn.norm();
+    const double vt_norm = vt.norm();
+    force[i] += cn * vn_norm * vn + ct * vt_norm * vt;
+    if (jac) {
+      // d(|x| x)/dx = |x| I + x x^T / |x|, with x = P vr and d vr / d v = -I.
+      const Matrix3d qq = outer(q);
+      Matrix3d dn = vn_norm * (Matrix3d::Identity() - qq);
+      if (vn_norm > 0.0) dn += vn * vn.transpose() / vn_norm;
+      Matrix3d dt = vt_norm * qq;
+      if (vt_norm > 0.0) dt += vt * vt.transpose() / vt_norm;
+      jac->node_c[i] -= cn * dn + ct * dt;
+    }
+    if (water.acceleration) {
+      // Fluid inertia (Froude-Krylov plus added mass) on the flow acceleration.
+      const Vector3d a = water.acceleration(r[i], t);
+      const Vector3d at = q.dot(a) * q;
+      force[i] += rho * area_ * ln *
+                  ((1.0 + params_.added_mass_normal) * (a - at) +
+                   (1.0 + params_.added_mass_tangential) * at);
+    }
+  }
+}
+
+StaticSummary Line::solve_static(const Vector3d& fair) {
+  if (!finite3(fair)) throw std::invalid_argument("mooring line: fairlead position must be finite");
+  const int n = params_.segments;
+  const double ea = params_.axial_stiffness;
+  const double ks = params_.spring_stiffness;
+  const Vector3d& anchor = params_.anchor;
+  std::vector<Vector3d> r(n + 1);
+
+  // Starting shape. Taut chord: straight, stretched by the series tension. Slack: the
+  // analytic catenary of the rope to the spring's unstretched end, where it exists.
+  const Vector3d chord = fair - anchor;
+  const double dist = chord.norm();
+  const Vector3d u = dist > 0.0 ? Vector3d(chord / dist) : Vector3d::UnitZ();
+  const double slack_reach = params_.length + (has_spring() ? params_.spring_length : 0.0);
+  bool shaped = false;
+  if (dist > slack_reach) {
+    const double compliance = params_.length / ea + (has_spring() ? 1.0 / ks : 0.0);
+    const double tension = (dist - slack_reach) / compliance;
+    const double stretch = 1.0 + tension / ea;
+    for (int i = 0; i <= n; ++i) r[i] = anchor + u * (l0_ * i * stretch);
+    shaped = true;
+  } else {
+    const Vector3d end = fair - u * (has_spring() ? params_.spring_length : 0.0);
+    const Vector3d span = end - anchor;
+    const double horizontal = std::hypot(span.x(), span.y());
+    const double wet = wet_weight_per_length();
+    if (horizontal > 1e-6 * params_.length && wet > 0.0) {
+      CatenaryProblem prob;
+      prob.horizontal_span = horizontal;
+      prob.vertical_span = span.z();
+      prob.length = params_.length;
+      prob.weight_per_length = wet;
+      prob.axial_stiffness = ea;
+      prob.seabed = std::isfinite(params_.seabed.depth) &&
+                    anchor.z() <= -params_.seabed.depth + 1e-6 * params_.length &&
+                    span.z() >= 0.0;
+      if (prob.seabed || span.z() >= -params_.length) {
+        try {
+          const CatenarySolution sol = solve_catenary(prob);
+          if (sol.converged) {
+            const Vector3d hdir(span.x() / horizontal, span.y() / horizontal, 0.0);
+            for (int i = 0; i <= n; ++i) {
+              const Eigen::Vector2d p = catenary_point(prob, sol, l0_ * i);
+              r[i] = anchor + hdir * p.x() + Vector3d::UnitZ() * p.y();
+            }
+            shaped = true;
+          }
+        } catch (const std::invalid_argument&) {
+        }
+      }
+    }
+    if (!shaped) {
+      for (int i = 0; i <= n; ++i) r[i] = anchor + (end - anchor) * (static_cast<double>(i) / n);
+    }
+  }
+  r[0] = anchor;
+  if (!has_spring()) r[n] = fair;
+
+  const int first = first_free();
+  const int last = last_free();
+  const int count = last - first + 1;
+  std::vector<Vector3d> zero_v(n + 1, Vector3d::Zero());
+  std::vector<Vector3d> force;
+  Blocks jac;
+  std::vector<Matrix3d> diag(count);
+  std::vector<Matrix3d> off(std::max(count - 1, 0));
+  std::vector<Vector3d> rhs(count);
+
+  auto residual_norm = [&](const std::vector<Vector3d>& f) {
+    double worst = 0.0;
+    for (int i = first; i <= last; ++i) worst = std::max(worst, f[i].lpNorm<Eigen::Infinity>());
+    return worst;
+  };
+  auto force_scale = [&](const std::vector<Vector3d>& pos) {
+    double tmax = 0.0;
+    for (int j = 0; j < n; ++j)
+      tmax = std::max(tmax, ea * std::max((pos[j + 1] - pos[j]).norm() - l0_, 0.0) / l0_);
+    return std::abs(wet_weight_per_length()) * params_.length + tmax + 1e-12;
+  };
+
+  // Pseudo-transient continuation: Newton on F(r) = 0 with a pseudo-mass term mu m I added
+  // to the stiffness, mu shrinking while the residual falls and growing after a rejected
+  // step. It regularises slack segments (no stiffness) and far-off starting shapes.
+  const double node_mass_value = params_.mass_per_length * l0_;
+  const double k_seg = ea / l0_;
+  double mu = 1e-6 * k_seg / node_mass_value;
+  const double mu_floor = 1e-14 * k_seg / node_mass_value;
+  const double max_move = 0.25 * params_.length;
+
+  assemble(r, zero_v, fair, Vector3d::Zero(), state_.time, false, force, &jac);
+  double res = residual_norm(force);
+  StaticSummary summary;
+  for (int it = 1; it <= options_.max_static_iterations; ++it) {
+    summary.iterations = it;
+    if (res <= options_.static_tolerance * force_scale(r)) {
+      summary.converged = true;
+      break;
+    }
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      Matrix3d dk = jac.seg_k[i - 1] - jac.node_k[i];
+      if (i < n) dk += jac.seg_k[i];
+      diag[k] = dk + mu * node_mass_value * Matrix3d::Identity();
+      if (k + 1 < count) off[k] = -jac.seg_k[i];
+      rhs[k] = force[i];
+    }
+    solve_block_tridiagonal(diag, off, rhs);
+    double biggest = 0.0;
+    for (const auto& dr : rhs) biggest = std::max(biggest, dr.norm());
+    const double scale = biggest > max_move ? max_move / biggest : 1.0;
+    std::vector<Vector3d> trial = r;
+    for (int k = 0; k < count; ++k) trial[first + k] += scale * rhs[k];
+    std::vector<Vector3d> trial_force;
+    Blocks trial_jac;
+    assemble(trial, zero_v, fair, Vector3d::Zero(), state_.time, false, trial_force, &trial_jac);
+    const double trial_res = residual_norm(trial_force);
+    if (std::isfinite(trial_res) && trial_res < res) {
+      r = std::move(trial);
+      force = std::move(trial_force);
+      jac = std::move(trial_jac);
+      mu = std::max(mu * std::max(trial_res / res, 1e-3), mu_floor);
+      res = trial_res;
+    } else {
+      mu *= 10.0;
+      if (mu > 1e30) break;
+    }
+  }
+  summary.residual = res;
+  if (!summary.converged) {
+    std::ostringstream msg;
+    msg << "static equilibrium did not converge: largest node force residual " << res
+        << " N after " << summary.iterations << " iterations";
+    summary.message = msg.str();
+  }
+  state_.positions = std::move(r);
+  state_.velocities.assign(n + 1, Vector3d::Zero());
+  state_.previous_positions.clear();
+  state_.previous_velocities.clear();
+  state_.previous_step = 0.0;
+  return summary;
+}
+
+LineOutputs Line::step(const LineInputs& inputs, double dt) {
+  if (!(std::isfinite(dt) && dt > 0.0))
+    throw std::invalid_argument(bad("mooring line step dt", dt, "finite and > 0 [s]"));
+  if (!finite3(inputs.fairlead_position) || !finite3(inputs.fairlead_velocity))
+    throw std::invalid_argument("mooring line step: fairlead position and velocity must be finite");
+  const int n = params_.segments;
+  const int first = first_free();
+  const int last = last_free();
+  const int count = last - first + 1;
+  const auto& r_n = state_.positions;
+  const auto& v_n = state_.velocities;
+
+  // The update r = r_hat + beta v, v = v_hat + beta a:
+  //  backward Euler: beta = dt, r_hat = r^n, v_hat = v^n;
+  //  BDF2 (constant step): beta = 2/3 dt, r_hat = 4/3 r^n - 1/3 r^{n-1}, likewise v_hat.
+  // Both are A-stable: no step limit from the rope. (An explicit scheme would need
+  // dt < 2 / omega_max with omega_max = 2 sqrt(k_seg / m_node), k_seg = EA / l0: about
+  // 4e-5 s for 2 mm Dyneema in 20 segments.)
+  const bool bdf2 = options_.integrator == LineIntegrator::kBdf2 && state_.previous_step > 0.0 &&
+                    std::abs(state_.previous_step - dt) <= 1e-9 * dt &&
+                    state_.previous_positions.size() == r_n.size();
+  const double beta = bdf2 ? 2.0 * dt / 3.0 : dt;
+  std::vector<Vector3d> r_hat(n + 1), v_hat(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    if (bdf2) {
+      r_hat[i] = (4.0 * r_n[i] - state_.previous_positions[i]) / 3.0;
+      v_hat[i] = (4.0 * v_n[i] - state_.previous_velocities[i]) / 3.0;
+    } else {
+      r_hat[i] = r_n[i];
+      v_hat[i] = v_n[i];
+    }
+  }
+
+  // Mass matrices (with added mass) at the start of the step: the line's orientation
+  // changes little in one step.
+  std::vector<Matrix3d> mass(n + 1);
+  for (int i = first; i <= last; ++i) node_mass(r_n, i, mass[i]);
+
+  std::vector<Vector3d> r(n + 1), v(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    r[i] = r_n[i] + dt * v_n[i];
+    v[i] = v_n[i];
+  }
+  r[0] = params_.anchor;
+  v[0].setZero();
+  if (!has_spring()) {
+    r[n] = inputs.fairlead_position;
+    v[n] = inputs.fairlead_velocity;
+  }
+
+  const double t_new = state_.time + dt;
+  std::vector<Vector3d> force;
+  Blocks jac;
+  std::vector<Matrix3d> diag(count);
+  std::vector<Matrix3d> off(std::max(count - 1, 0));
+  std::vector<Vector3d> rhs(count);
+  const double inv_beta = 1.0 / beta;
+  bool converged = false;
+  int it = 0;
+  for (it = 1; it <= options_.max_newton_iterations; ++it) {
+    for (int i = first; i <= last; ++i) v[i] = (r[i] - r_hat[i]) * inv_beta;
+    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, force, &jac);
+    // Residual G = M a - F with a = (v - v_hat) / beta; Jacobian dG/dr =
+    // M / beta^2 - dF/dr - dF/dv / beta (block tridiagonal: segments couple neighbours).
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      Matrix3d dk = jac.seg_k[i - 1] - jac.node_k[i] +
+                    (jac.seg_c[i - 1] - jac.node_c[i]) * inv_beta;
+      if (i < n) dk += jac.seg_k[i] + jac.seg_c[i] * inv_beta;
+      diag[k] = dk + mass[i] * (inv_beta * inv_beta);
+      if (k + 1 < count) off[k] = -(jac.seg_k[i] + jac.seg_c[i] * inv_beta);
+      rhs[k] = force[i] - mass[i] * ((v[i] - v_hat[i]) * inv_beta);
+    }
+    solve_block_tridiagonal(diag, off, rhs);
+    double biggest = 0.0;
+    for (int k = 0; k < count; ++k) {
+      r[first + k] += rhs[k];
+      biggest = std::max(biggest, rhs[k].lpNorm<Eigen::Infinity>());
+    }
+    if (!std::isfinite(biggest)) break;
+    if (biggest <= options_.newton_tolerance) {
+      converged = true;
+      break;
+    }
+  }
+  last_newton_iterations_ = std::min(it, options_.max_newton_iterations);
+  if (!converged) {
+    std::ostringstream msg;
+    msg << "mooring line: implicit step from t = " << state_.time << " s with dt = " << dt
+        << " s did not converge in " << options_.max_newton_iterations << " Newton iterations";
+    throw std::runtime_error(msg.str());
+  }
+  for (int i = first; i <= last; ++i) v[i] = (r[i] - r_hat[i]) * inv_beta;
+
+  state_.previous_positions = state_.positions;
+  state_.previous_velocities = state_.velocities;
+  state_.previous_step = dt;
+  state_.positions = std::move(r);
+  state_.velocities = std::move(v);
+  state_.time = t_new;
+  return outputs(inputs);
+}
+
+LineOutputs Line::outputs(const LineInputs& inputs) const {
+  const int n = params_.segments;
+  LineOutputs out;
+  out.node_positions = state_.positions;
+  if (has_spring()) {
+    const Vector3d e = inputs.fairlead_position - state_.positions[n];
+    if (params_.spring_length == 0.0) {
+      out.fairlead_force = -params_.spring_stiffness * e;
+    } else {
+      const double len = e.norm();
+      if (len > params_.spring_length) {
+        out.fairlead_force =
+            -params_.spring_stiffness * (len - params_.spring_length) * (e / len);
+      }
+    }
+  } else {
+    // The fairlead node rides with the body: the body carries everything acting on it.
+    std::vector<Vector3d> r = state_.positions;
+    std::vector<Vector3d> v = state_.velocities;
+    r[n] = inputs.fairlead_position;
+    v[n] = inputs.fairlead_velocity;
+    std::vector<Vector3d> force;
+    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, state_.time, true, force,
+             nullptr);
+    out.fairlead_force = force[n];
+  }
+  out.fairlead_tension = out.fairlead_force.norm();
+  const auto tensions = segment_tensions();
+  out.anchor_tension = tensions.front();
+  return out;
+}
+
+std::vector<double> Line::segment_tensions() const {
+  const int n = params_.segments;
+  std::vector<double> t(n, 0.0);
+  const auto& r = state_.positions;
+  const auto& v = state_.velocities;
+  for (int j = 0; j < n; ++j) {
+    const Vector3d e = r[j + 1] - r[j];
+    const double len = e.norm();
+    if (len <= l0_) continue;
+    const Vector3d q = e / len;
+    const double tension =
+        params_.axial_stiffness * (len - l0_) / l0_ + ba_ * q.dot(v[j + 1] - v[j]) / l0_;
+    t[j] = std::max(tension, 0.0);
+  }
+  return t;
+}
+
+double Line::mechanical_energy(const Vector3d& fair) const {
+  const int n = params_.segments;
+  const auto& r = state_.positions;
+  const auto& v = state_.velocities;
+  double energy = 0.0;
+  for (int i = first_free(); i <= last_free(); ++i) {
+    Matrix3d m;
+    node_mass(r, i, m);
+    energy += 0.5 * v[i].dot(m * v[i]);
+  }
+  for (int j = 0; j < n; ++j) {
+    const double stretch = (r[j + 1] - r[j]).norm() - l0_;
+    if (stretch > 0.0) energy += 0.5 * params_.axial_stiffness / l0_ * stretch * stretch;
+  }
+  if (has_spring()) {
+    const double len = (fair - r[n]).norm();
+    const double stretch = len - params_.spring_length;
+    if (stretch > 0.0) energy += 0.5 * params_.spring_stiffness * stretch * stretch;
+  }
+  const double wet = wet_weight_per_length();
+  const bool has_bed = std::isfinite(params_.seabed.depth);
+  for (int i = 0; i <= n; ++i) {
+    const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
+    energy += wet * ln * r[i].z();
+    if (has_bed && r[i].z() < -params_.seabed.depth) {
+      const double pen = -params_.seabed.depth - r[i].z();
+      energy += 0.5 * params_.diameter * ln * params_.seabed.stiffness * pen * pen;
+    }
+  }
+  return energy;
+}
+
+void Line::set_state(LineState state) {
+  const size_t nodes = static_cast<size_t>(params_.segments) + 1;
+  if (state.positions.size() != nodes || state.velocities.size() != nodes) {
+    std::ostringstream msg;
+    msg << "mooring line set_state: positions and velocities need " << nodes
+        << " nodes (segments + 1); got " << state.positions.size() << " and "
+        << state.velocities.size();
+    throw std::invalid_argument(msg.str());
+  }
+  if (!state.previous_positions.empty() && (state.previous_positions.size() != nodes ||
+                                            state.previous_velocities.size() != nodes)) {
+    throw std::invalid_argument(
+        "mooring line set_state: previous_positions and previous_velocities must be empty or "
+        "hold segments + 1 nodes");
+  }
+  state_ = std::move(state);
+}
+
+}  // namespace basintwin::mooring
