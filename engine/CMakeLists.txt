@@ -5,7 +5,6 @@ add_subdirectory(waves)
 add_subdirectory(io)
 add_subdirectory(analysis)
 add_subdirectory(cases)
-add_subdirectory(sim)
 add_subdirectory(mooring)
 
 add_library(basintwin_engine INTERFACE)
