@@ -5,8 +5,16 @@ add_subdirectory(waves)
 add_subdirectory(io)
 add_subdirectory(analysis)
 add_subdirectory(cases)
+add_subdirectory(sim)
 add_subdirectory(mooring)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)
-target_link_libraries(basintwin_engine INTERFACE basintwin::waves basintwin::io basintwin::analysis basintwin::cases basintwin::mooring)
+target_link_libraries(basintwin_engine INTERFACE
+  basintwin::waves
+  basintwin::io
+  basintwin::analysis
+  basintwin::cases
+  basintwin::mooring
+  basintwin::sim
+)

@@ -3,7 +3,7 @@
 add_subdirectory(storage)
 add_subdirectory(executor)
 add_executable(basintwin-server main.cpp offline/commands.cpp
-  offline/cases_command.cpp)
+  offline/cases_command.cpp offline/simulate_command.cpp)
 basintwin_target_defaults(basintwin-server)
 target_include_directories(basintwin-server PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(basintwin-server PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")

@@ -5,6 +5,7 @@ namespace basintwin::server {
 void register_offline_commands(CLI::App& app) {
   // Offline subcommands register here as they land (one line each).
   register_cases_command(app);
+  register_simulate_command(app);
 }
 
 }  // namespace basintwin::server

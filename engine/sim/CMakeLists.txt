@@ -1,0 +1,7 @@
+# basintwin::sim: a case's run, from the case spec to sampled channels (DESIGN.md section 1).
+basintwin_add_library(basintwin_sim ALIAS sim
+  SOURCES wave_run.cpp
+  DEPS basintwin::waves basintwin::cases)
+target_compile_definitions(basintwin_sim PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")
+
+basintwin_add_test(wave_run LABEL unit DEPS basintwin::sim)

@@ -1,0 +1,132 @@
+#include "engine/sim/wave_run.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "engine/waves/focused_group.hpp"
+
+namespace basintwin::sim {
+namespace {
+
+waves::Generation to_wave_generation(cases::Generation g) {
+  switch (g) {
+    case cases::Generation::kIdeal: return waves::Generation::kIdeal;
+    case cases::Generation::kFlap: return waves::Generation::kFlap;
+    case cases::Generation::kFlap2: return waves::Generation::kFlap2;
+  }
+  throw std::invalid_argument("wave.generation: unknown value");
+}
+
+waves::Stretching to_wave_stretching(cases::Stretching s) {
+  switch (s) {
+    case cases::Stretching::kWheeler: return waves::Stretching::kWheeler;
+    case cases::Stretching::kVertical: return waves::Stretching::kVertical;
+    case cases::Stretching::kExtrapolation: return waves::Stretching::kLinearExtrapolation;
+    case cases::Stretching::kNone: return waves::Stretching::kNone;
+  }
+  throw std::invalid_argument("wave.stretching: unknown value");
+}
+
+void check_cancelled(const RunControl& control) {
+  if (control.cancelled && control.cancelled()) throw RunCancelled();
+}
+
+}  // namespace
+
+std::string engine_version() {
+#ifdef BASINTWIN_VERSION
+  const std::string version = BASINTWIN_VERSION;
+#else
+  const std::string version = "0.0.0";
+#endif
+  return "basintwin-engine " + version + " physics " + std::to_string(kPhysicsRevision);
+}
+
+const std::vector<double>* RunOutput::find(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return &channels[i];
+  }
+  return nullptr;
+}
+
+WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
+  WaveModelInputs in;
+  in.basin.depth = spec.basin.depth;
+  in.basin.hinge_height = spec.basin.hinge_height;
+  in.basin.width = spec.basin.width;
+  in.basin.length = spec.basin.length;
+  const cases::WaveSpec& w = spec.wave;
+  in.options.second_order = w.second_order;
+  in.options.generation = to_wave_generation(w.generation);
+  in.options.stretching = to_wave_stretching(w.stretching);
+  if (w.type == cases::WaveType::kFocused) {
+    waves::FocusedGroupParams p;
+    p.hs = w.hs;
+    p.tp = w.tp;
+    p.gamma = w.gamma;
+    p.focus_amplitude = w.focus_amplitude;
+    p.focus_x = w.focus_x;
+    p.focus_y = w.focus_y;
+    p.focus_time = w.focus_time;
+    p.phase_shift_deg = w.phase_deg;
+    p.spreading_deg = w.spreading_deg;
+    p.f_min_hz = w.f_min_hz;
+    p.f_max_hz = w.f_max_hz;
+    p.n_frequencies = w.n_frequencies;
+    p.n_directions = w.n_directions;
+    in.components = waves::focused_group_components(p, in.basin);
+  } else if (w.type == cases::WaveType::kRegular) {
+    in.components = waves::regular_wave_components(w.height, w.period, w.direction_deg,
+                                                   w.phase_deg, in.basin);
+  }
+  return in;
+}
+
+std::unique_ptr<waves::WaveField> make_wave_field(const cases::CaseSpec& spec) {
+  WaveModelInputs in = wave_model_inputs(spec);
+  if (in.components.empty()) return nullptr;
+  return std::make_unique<waves::WaveField>(std::move(in.components), in.basin, in.options);
+}
+
+RunOutput run_wave_only(const cases::CaseSpec& spec, const RunControl& control) {
+  RunOutput out;
+  out.engine_version = engine_version();
+  out.start_time = 0.0;
+  out.dt = 1.0 / spec.output_rate_hz;
+  const auto n = static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
+
+  check_cancelled(control);
+  const auto field = make_wave_field(spec);
+  const bool has_paddle =
+      field != nullptr && spec.wave.generation != cases::Generation::kIdeal;
+  // Work units: the precomputation counts as one, then one per gauge and the paddle.
+  const double units = 1.0 + static_cast<double>(spec.gauges.size()) + (has_paddle ? 1.0 : 0.0);
+  double done = 1.0;
+  auto report = [&] {
+    if (control.progress) control.progress(done / units);
+  };
+  report();
+  for (const auto& name : spec.gauges) {
+    check_cancelled(control);
+    const cases::Gauge* gauge = spec.basin.find_gauge(name);
+    if (gauge == nullptr || !gauge->present) {
+      throw std::invalid_argument("gauges: \"" + name + "\" is not a gauge with a position in basin " +
+                                  spec.basin.id);
+    }
+    out.names.push_back("eta." + name);
+    out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, out.dt, n)
+                                 : std::vector<double>(n, 0.0));
+    done += 1.0;
+    report();
+  }
+  if (has_paddle) {
+    check_cancelled(control);
+    out.names.push_back("paddle.stroke");
+    out.channels.push_back(field->paddle_stroke_series(0.0, out.dt, n));
+    done += 1.0;
+    report();
+  }
+  return out;
+}
+
+}  // namespace basintwin::sim

@@ -1,0 +1,134 @@
+// `basintwin-server simulate`: one case run without a server, written as CSV.
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "engine/cases/catalog.hpp"
+#include "engine/io/csv.hpp"
+#include "engine/sim/wave_run.hpp"
+#include "server/offline/commands.hpp"
+
+namespace basintwin::server {
+namespace {
+
+struct SimulateOptions {
+  std::string case_name;
+  std::string spec_file;
+  std::string catalog_dir;
+  std::optional<double> phase_deg;
+  std::optional<double> duration;
+  std::string channels;
+  bool no_floater = false;
+  std::string out;
+};
+
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> items;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("--spec: cannot read " + path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& catalog) {
+  cases::CaseSpec spec;
+  if (!o.spec_file.empty()) {
+    auto parsed = catalog.parse(read_text(o.spec_file));
+    if (!parsed.ok()) throw std::runtime_error(o.spec_file + ":\n" + parsed.message());
+    spec = *parsed.value;
+  } else {
+    const cases::CaseSpec* found = catalog.find_case(o.case_name);
+    if (found == nullptr) {
+      throw std::runtime_error("--case " + o.case_name + " is not in the catalogue; known cases: " +
+                               catalog.case_names());
+    }
+    spec = *found;
+  }
+  if (o.phase_deg) spec.wave.phase_deg = *o.phase_deg;
+  if (o.duration) spec.duration = *o.duration;
+  if (o.no_floater) spec.floater.reset();
+  // Overrides must satisfy the same rules as a case file.
+  if (const auto errors = cases::validate_case(spec); !errors.empty()) {
+    std::string message = "the case with the command-line overrides is not valid:";
+    for (const auto& e : errors) message += "\n  " + e.message();
+    throw std::runtime_error(message);
+  }
+  return spec;
+}
+
+io::TimeSeriesTable to_table(const sim::RunOutput& run, const std::vector<std::string>& wanted) {
+  io::TimeSeriesTable table;
+  table.time.resize(run.samples());
+  for (std::size_t i = 0; i < table.time.size(); ++i) {
+    table.time[i] = run.start_time + static_cast<double>(i) * run.dt;
+  }
+  if (wanted.empty()) {
+    table.channels = run.names;
+    table.columns = run.channels;
+    return table;
+  }
+  for (const auto& name : wanted) {
+    const auto* column = run.find(name);
+    if (column == nullptr) {
+      std::string known;
+      for (const auto& n : run.names) known += (known.empty() ? "" : ", ") + n;
+      throw std::runtime_error("--channels: this run has no channel " + name + "; it has " + known);
+    }
+    table.channels.push_back(name);
+    table.columns.push_back(*column);
+  }
+  return table;
+}
+
+}  // namespace
+
+void register_simulate_command(CLI::App& app) {
+  auto o = std::make_shared<SimulateOptions>();
+  auto* cmd = app.add_subcommand("simulate", "Run one case without a server and write its channels as CSV");
+  cmd->footer(
+      "Examples:\n"
+      "  basintwin-server simulate --case F14 --out F14.csv\n"
+      "  basintwin-server simulate --case F14 --phase 180 --out F14_trough.csv\n"
+      "  basintwin-server simulate --spec my-case.json --channels eta.WG9,paddle.stroke --out my.csv\n"
+      "Until the floater engine lands every run is wave-only: eta.<gauge> for the case's gauges and\n"
+      "paddle.stroke (except in ideal generation, which has no paddle).");
+  auto* case_opt = cmd->add_option("--case", o->case_name, "Catalogue case name (see `cases`)");
+  auto* spec_opt = cmd->add_option("--spec", o->spec_file, "A case JSON file (docs/cases.md)");
+  case_opt->excludes(spec_opt);
+  cmd->add_option("--catalog-dir", o->catalog_dir, "Directory with extra basins/ and cases/ JSON files");
+  cmd->add_option("--phase", o->phase_deg, "Phase shift psi [deg], overriding the case's");
+  cmd->add_option("--duration", o->duration, "Simulated time [s], overriding the case's");
+  cmd->add_option("--channels", o->channels, "Comma-separated channels to write (default: all)");
+  cmd->add_flag("--no-floater", o->no_floater, "Wave-only run even when the case has a floater");
+  cmd->add_option("--out", o->out, "Output CSV file")->required();
+  cmd->callback([o, case_opt, spec_opt] {
+    if (case_opt->count() == 0 && spec_opt->count() == 0) {
+      throw std::runtime_error("give --case NAME or --spec FILE");
+    }
+    const cases::Catalog catalog = o->catalog_dir.empty() ? cases::Catalog::builtin()
+                                                          : cases::Catalog::with_directory(o->catalog_dir);
+    const cases::CaseSpec spec = resolve_case(*o, catalog);
+    const sim::RunOutput run = sim::run_wave_only(spec);
+    io::write_csv(o->out, to_table(run, split_list(o->channels)));
+    std::cerr << "simulate: " << spec.name << " (phase " << spec.wave.phase_deg << " deg, "
+              << spec.duration << " s at " << spec.output_rate_hz << " Hz, "
+              << cases::to_string(spec.wave.generation) << " generation, second order "
+              << (spec.wave.second_order ? "on" : "off") << "): " << run.names.size()
+              << " channels -> " << o->out << "\n";
+  });
+}
+
+}  // namespace basintwin::server
