@@ -5,3 +5,4 @@ basintwin_add_library(basintwin_sim ALIAS sim
 target_compile_definitions(basintwin_sim PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")
 
 basintwin_add_test(wave_run LABEL unit DEPS basintwin::sim)
+basintwin_add_test(wave_only_findings LABEL unit DEPS basintwin::sim basintwin::analysis)
