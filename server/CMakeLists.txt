@@ -2,6 +2,7 @@
 # (simulate, decompose, cases), all in one binary.
 add_subdirectory(storage)
 add_subdirectory(executor)
+add_subdirectory(core)
 add_executable(basintwin-server main.cpp offline/commands.cpp
   offline/cases_command.cpp offline/simulate_command.cpp)
 basintwin_target_defaults(basintwin-server)

@@ -67,13 +67,28 @@ int Executor::recover() {
                              " run(s) interrupted by the last shutdown "
                              "or crash queued again");
   }
+  started_ = true;
   for (const auto run_id : store_.queued_run_ids()) enqueue(run_id);
   return requeued;
 }
 
 void Executor::enqueue(std::int64_t run_id) {
-  if (stopping_) return;
+  if (!started_ || stopping_) return;
   boost::asio::post(pool_, [this, run_id] { execute(run_id); });
+}
+
+void Executor::post(std::function<void()> work) {
+  if (!started_ || stopping_) return;
+  boost::asio::post(pool_, [this, work = std::move(work)] {
+    if (stopping_) return;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      log_line("executor", std::string("background work failed: ") + e.what());
+    } catch (...) {
+      log_line("executor", "background work failed");
+    }
+  });
 }
 
 bool Executor::request_cancel(std::int64_t run_id) {

@@ -52,12 +52,15 @@ class Executor {
   Executor(const Executor&) = delete;
   Executor& operator=(const Executor&) = delete;
 
-  // Queues again every run left RUNNING (by a crash) and posts every QUEUED run. Returns how
-  // many runs were requeued.
+  // Starts the executor: queues again every run left RUNNING (by a crash) and posts every
+  // QUEUED run. Returns how many runs were requeued. Call once.
   int recover();
-  // Posts a QUEUED run to the pool. Ignored once shutdown has begun (the run stays QUEUED in
-  // the store and runs after the next start).
+  // Posts a QUEUED run to the pool. Ignored before recover() (which finds it in the store)
+  // and once shutdown has begun (the run stays QUEUED and runs after the next start).
   void enqueue(std::int64_t run_id);
+  // Runs other work on the pool (a decomposition, say); exceptions are logged. Ignored once
+  // shutdown has begun: such work must be found again at the next start.
+  void post(std::function<void()> work);
   // Asks a running run to stop. False when the run is not running here.
   bool request_cancel(std::int64_t run_id);
   // Stops taking runs; waits up to grace for running runs; interrupts the others (back to
@@ -80,6 +83,7 @@ class Executor {
   ExecutorOptions options_;
   RunListener listener_;
   boost::asio::thread_pool pool_;
+  std::atomic<bool> started_{false};
   std::atomic<bool> stopping_{false};
   bool joined_ = false;
   mutable std::mutex mutex_;

@@ -154,6 +154,7 @@ TEST_F(ExecutorTest, ACancelledRunStopsAndIsCancelled) {
   EXPECT_TRUE(store_.list_channels({ChannelOwnerKind::kRun, id}).empty());
   ASSERT_TRUE(wait_until([&] { return state(next) == RunState::kSucceeded; }))
       << "the worker was not released";
+  ASSERT_TRUE(wait_until([&] { return executor.running_count() == 0; }));
   EXPECT_FALSE(executor.request_cancel(next)) << "cancelled a run that is not running";
 }
 

@@ -628,6 +628,15 @@ void Store::fail_decomposition(std::int64_t batch_id, int group_index, const std
   transaction.commit();
 }
 
+int Store::discard_pending_decompositions() {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  connection_.exec("DELETE FROM decompositions WHERE state = 'PENDING'");
+  const int count = connection_.changes();
+  transaction.commit();
+  return count;
+}
+
 std::optional<DecompositionRecord> Store::get_decomposition(std::int64_t batch_id,
                                                             int group_index) {
   std::lock_guard lock(mutex_);

@@ -38,19 +38,19 @@ struct StoreOptions {
 // progress and timestamps.
 struct NewRun {
   int group_index = 0;
-  std::string case_name;
+  std::string case_name = {};
   double phase_deg = 0.0;
   RunSource source = RunSource::kSimulated;
-  std::string spec_json;
-  std::string spec_hash;
-  std::string engine_version;
-  std::optional<std::int64_t> reused_from;
+  std::string spec_json = {};
+  std::string spec_hash = {};
+  std::string engine_version = {};
+  std::optional<std::int64_t> reused_from = {};
 };
 
 struct NewBatch {
   BatchKind kind = BatchKind::kSingle;
-  std::string label;
-  std::vector<double> phases_deg;
+  std::string label = {};
+  std::vector<double> phases_deg = {};
   int group_count = 1;
   std::string request_json = "{}";
 };
@@ -152,6 +152,9 @@ class Store {
                               const std::vector<Channel>& parts, const std::string& summary_json,
                               const std::string& analyzer_version);
   void fail_decomposition(std::int64_t batch_id, int group_index, const std::string& error);
+  // Start-up: deletes PENDING decompositions (claims of a process that died) so they can be
+  // claimed again. Returns how many.
+  int discard_pending_decompositions();
   std::optional<DecompositionRecord> get_decomposition(std::int64_t batch_id, int group_index);
   std::vector<DecompositionRecord> list_decompositions(std::int64_t batch_id);
 

@@ -1,0 +1,692 @@
+#include "server/core/service.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "server/core/spec.hpp"
+#include "server/executor/log.hpp"
+
+namespace basintwin::server {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr int kMaxDecimation = 1000000;
+// Values per sweep list; a sweep of three full lists is then at most 64^3 combinations
+// before max_runs_per_batch applies.
+constexpr std::size_t kMaxSweepValues = 64;
+// Version recorded for measured runs (they come from no engine).
+constexpr const char* kMeasuredVersion = "measured";
+
+std::string phase_list_text(const std::vector<double>& phases) {
+  std::string text = "[";
+  for (std::size_t i = 0; i < phases.size(); ++i) {
+    text += (i ? ", " : "") + format_number(phases[i]);
+  }
+  return text + "]";
+}
+
+// Sorted copy of a requested phase list, which must be one of the two allowed sets.
+std::vector<double> checked_phases(std::vector<double> phases) {
+  std::sort(phases.begin(), phases.end());
+  if (phases != kPairPhases && phases != kFourPhases) {
+    throw invalid_argument("phases_deg", phase_list_text(phases),
+                           "allowed [0, 180] (a pair) or [0, 90, 180, 270] (a four-phase set)");
+  }
+  return phases;
+}
+
+BatchKind group_kind(const std::vector<double>& phases) {
+  return phases.size() == 4 ? BatchKind::kFourPhase : BatchKind::kPair;
+}
+
+std::string encode_token(char kind, std::int64_t last_id) {
+  return std::string(1, kind) + std::to_string(last_id);
+}
+
+std::int64_t decode_token(const std::string& token, char kind) {
+  if (token.empty()) return 0;
+  const bool well_formed =
+      token.size() > 1 && token.size() < 20 && token[0] == kind &&
+      std::all_of(token.begin() + 1, token.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (!well_formed) {
+    throw invalid_argument("page_token", "'" + token.substr(0, 40) + "'",
+                           "must be empty or a next_page_token returned by the same list call");
+  }
+  return std::stoll(token.substr(1));
+}
+
+}  // namespace
+
+void validate(const ServiceOptions& options) {
+  validate(options.executor);
+  if (options.store.chunk_samples < 1) {
+    throw std::invalid_argument(
+        "store.chunk_samples = " + std::to_string(options.store.chunk_samples) + " must be >= 1");
+  }
+  if (options.max_queued_runs < 1) {
+    throw std::invalid_argument("max_queued_runs = " + std::to_string(options.max_queued_runs) +
+                                " must be >= 1");
+  }
+  if (options.max_runs_per_batch < 1) {
+    throw std::invalid_argument(
+        "max_runs_per_batch = " + std::to_string(options.max_runs_per_batch) + " must be >= 1");
+  }
+  if (options.max_upload_samples < 1) {
+    throw std::invalid_argument(
+        "max_upload_samples = " + std::to_string(options.max_upload_samples) + " must be >= 1");
+  }
+  if (options.max_page_size < 1 || options.default_page_size < 1 ||
+      options.default_page_size > options.max_page_size) {
+    throw std::invalid_argument(
+        "default_page_size = " + std::to_string(options.default_page_size) +
+        " must be in [1, max_page_size = " + std::to_string(options.max_page_size) + "]");
+  }
+}
+
+ServiceCore::ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine,
+                         PairAnalyzer& analyzer, ServiceOptions options)
+    : engine_(engine),
+      analyzer_(analyzer),
+      options_((validate(options), options)),
+      store_((std::filesystem::create_directories(data_dir), data_dir), options.store),
+      executor_(store_, engine_, options.executor,
+                [this](std::int64_t run_id) { on_run_changed(run_id); }) {}
+
+ServiceCore::~ServiceCore() { shutdown(std::chrono::milliseconds(0)); }
+
+void ServiceCore::start() {
+  // A PENDING decomposition was being computed when the process died (its parts and summary
+  // are written in one transaction with its completion, so nothing of it is stored): drop
+  // the claim and compute it again, with every group that completed without one.
+  const int discarded = store_.discard_pending_decompositions();
+  if (discarded > 0) {
+    log_line("core", std::to_string(discarded) + " interrupted decomposition(s) recomputed");
+  }
+  executor_.recover();
+  for (std::int64_t after = 0;;) {
+    const auto batches = store_.list_batches({.state = RunState::kRunning}, after, 200);
+    if (batches.empty()) break;
+    for (const auto& batch : batches) {
+      after = batch.id;
+      if (batch.kind == BatchKind::kSingle) continue;
+      for (int group = 0; group < batch.group_count; ++group) {
+        schedule_decomposition(batch.id, group);
+      }
+    }
+  }
+}
+
+void ServiceCore::shutdown(std::chrono::milliseconds grace) { executor_.shutdown(grace); }
+
+NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::string& case_name,
+                                std::string_view field) {
+  NewRun run;
+  run.group_index = group_index;
+  run.case_name = case_name;
+  run.phase_deg = phase_of(spec);
+  run.spec_json = canonical_json(spec);
+  try {
+    engine_.validate(run.spec_json);
+  } catch (const std::invalid_argument& e) {
+    throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what());
+  } catch (const std::exception& e) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       std::string(field) + ": the engine refused the spec: " + e.what());
+  }
+  run.spec_hash = sha256_hex(run.spec_json);
+  run.engine_version = engine_.version();
+  return run;
+}
+
+SubmitResult ServiceCore::submit(const NewBatch& batch, std::vector<NewRun> runs, bool fresh) {
+  if (static_cast<int>(runs.size()) > options_.max_runs_per_batch) {
+    throw invalid_argument("runs", std::to_string(runs.size()),
+                           "one submission may create at most " +
+                               std::to_string(options_.max_runs_per_batch) + " runs");
+  }
+  int reused = 0;
+  if (!fresh) {
+    for (auto& run : runs) {
+      run.reused_from = store_.find_reusable_run(run.spec_hash, run.engine_version, run.spec_json);
+      if (run.reused_from) ++reused;
+    }
+  }
+  const auto created = store_.create_batch(batch, runs, options_.max_queued_runs);
+  if (!created) {
+    throw resource_exhausted("the queue is full: " + std::to_string(store_.count_queued()) +
+                             " runs are QUEUED and this submission adds " +
+                             std::to_string(runs.size() - reused) + "; the limit is " +
+                             std::to_string(options_.max_queued_runs) +
+                             " (max_queued_runs); retry when runs have finished");
+  }
+  SubmitResult result;
+  result.batch = *created;
+  result.reused_runs = reused;
+  for (const auto id : created->run_ids) {
+    auto run = store_.get_run(id);
+    if (!run) continue;
+    if (run->state == RunState::kQueued) executor_.enqueue(id);
+    result.runs.push_back(std::move(*run));
+  }
+  if (created->kind != BatchKind::kSingle) {
+    for (int group = 0; group < created->group_count; ++group) {
+      schedule_decomposition(created->id, group);
+    }
+  }
+  return result;
+}
+
+SubmitResult ServiceCore::submit_run(const SubmitRunRequest& request) {
+  json spec = parse_spec(request.spec_json, "spec_json");
+  // An absent phase is crest-focused; writing it out makes both the same canonical spec
+  // (and the same as the crest twin of a pair).
+  apply_phase(spec, phase_of(spec));
+  NewBatch batch;
+  batch.kind = BatchKind::kSingle;
+  batch.phases_deg = {phase_of(spec)};
+  batch.group_count = 1;
+  batch.label = request.label.empty() ? case_name_of(spec) : request.label;
+  batch.request_json = json{{"kind", "single"}, {"spec", spec}, {"fresh", request.fresh}}.dump();
+  return submit(batch, {prepare_run(spec, 0, case_name_of(spec), "spec_json")}, request.fresh);
+}
+
+SubmitResult ServiceCore::submit_pair(const SubmitPairRequest& request) {
+  if (request.base_specs_json.empty()) {
+    throw invalid_argument("base_specs_json", "[]", "give at least one base case");
+  }
+  const auto phases = checked_phases(request.phases_deg);
+  NewBatch batch;
+  batch.kind = group_kind(phases);
+  batch.phases_deg = phases;
+  batch.group_count = static_cast<int>(request.base_specs_json.size());
+  std::vector<NewRun> runs;
+  json bases = json::array();
+  std::string names;
+  for (std::size_t g = 0; g < request.base_specs_json.size(); ++g) {
+    const std::string field = "base_specs_json[" + std::to_string(g) + "]";
+    json spec = parse_spec(request.base_specs_json[g], field);
+    bases.push_back(spec);
+    const std::string name = case_name_of(spec);
+    names += (g ? "+" : "") + name;
+    for (const double phase : phases) {
+      apply_phase(spec, phase);
+      runs.push_back(prepare_run(spec, static_cast<int>(g), name, field));
+    }
+  }
+  batch.label =
+      request.label.empty() ? names + " " + std::string(to_string(batch.kind)) : request.label;
+  batch.request_json = json{
+      {"kind", to_string(batch.kind)},
+      {"phases_deg", phases},
+      {"bases", bases},
+      {"fresh",
+       request.fresh}}.dump();
+  return submit(batch, std::move(runs), request.fresh);
+}
+
+SubmitResult ServiceCore::submit_sweep(const SubmitSweepRequest& request) {
+  const json base = parse_spec(request.base_spec_json, "base_spec_json");
+  const auto phases = checked_phases(request.phases_deg);
+  struct Axis {
+    SweepParameter parameter;
+    const char* field;
+    const std::vector<double>* values;
+  };
+  const std::vector<Axis> all_axes{
+      {SweepParameter::kSteepnessScale, "steepness_scales", &request.steepness_scales},
+      {SweepParameter::kSpreadingDeg, "spreading_deg", &request.spreading_deg},
+      {SweepParameter::kTp, "tp_s", &request.tp_s}};
+  std::vector<Axis> axes;
+  std::size_t combinations = 1;
+  for (const auto& axis : all_axes) {
+    if (axis.values->empty()) continue;
+    if (axis.values->size() > kMaxSweepValues) {
+      throw invalid_argument(axis.field, std::to_string(axis.values->size()) + " values",
+                             "at most " + std::to_string(kMaxSweepValues) + " values per list");
+    }
+    axes.push_back(axis);
+    combinations *= axis.values->size();
+  }
+  if (axes.empty()) {
+    throw invalid_argument("steepness_scales, spreading_deg, tp_s", "all empty",
+                           "a sweep needs at least one value to vary");
+  }
+  if (combinations * phases.size() > static_cast<std::size_t>(options_.max_runs_per_batch)) {
+    throw invalid_argument("sweep",
+                           std::to_string(combinations) + " combinations x " +
+                               std::to_string(phases.size()) + " phases",
+                           "one submission may create at most " +
+                               std::to_string(options_.max_runs_per_batch) + " runs");
+  }
+  const std::string base_name = case_name_of(base);
+  std::vector<NewRun> runs;
+  std::vector<std::size_t> index(axes.size(), 0);
+  for (std::size_t c = 0; c < combinations; ++c) {
+    // Mixed-radix counter over the axes: combination c picks index[a] on axis a.
+    std::size_t rest = c;
+    for (std::size_t a = axes.size(); a-- > 0;) {
+      index[a] = rest % axes[a].values->size();
+      rest /= axes[a].values->size();
+    }
+    json variant = base;
+    std::string suffix;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      const double value = (*axes[a].values)[index[a]];
+      const std::string field = std::string(axes[a].field) + "[" + std::to_string(index[a]) + "]";
+      apply_sweep_value(variant, axes[a].parameter, value, field);
+      if (a > 0) suffix += ',';
+      suffix += to_string(axes[a].parameter);
+      suffix += '=';
+      suffix += format_number(value);
+    }
+    const std::string name = base_name + "[" + suffix + "]";
+    for (const double phase : phases) {
+      apply_phase(variant, phase);
+      runs.push_back(prepare_run(variant, static_cast<int>(c), name, "base_spec_json"));
+    }
+  }
+  NewBatch batch;
+  batch.kind = BatchKind::kSweep;
+  batch.phases_deg = phases;
+  batch.group_count = static_cast<int>(combinations);
+  batch.label = request.label.empty() ? base_name + " sweep" : request.label;
+  batch.request_json = json{
+      {"kind", "sweep"},
+      {"base", base},
+      {"steepness_scales", request.steepness_scales},
+      {"spreading_deg", request.spreading_deg},
+      {"tp_s", request.tp_s},
+      {"phases_deg", phases},
+      {"fresh",
+       request.fresh}}.dump();
+  return submit(batch, std::move(runs), request.fresh);
+}
+
+RunRecord ServiceCore::get_run(std::int64_t run_id) {
+  auto run = store_.get_run(run_id);
+  if (!run) throw not_found("run", run_id);
+  return std::move(*run);
+}
+
+BatchRecord ServiceCore::get_batch(std::int64_t batch_id) {
+  auto batch = store_.get_batch(batch_id);
+  if (!batch) throw not_found("batch", batch_id);
+  return std::move(*batch);
+}
+
+int ServiceCore::page_size(int requested) const {
+  if (requested == 0) return options_.default_page_size;
+  if (requested < 0 || requested > options_.max_page_size) {
+    throw invalid_argument("page_size", std::to_string(requested),
+                           "must be in [1, " + std::to_string(options_.max_page_size) +
+                               "], or 0 for the default of " +
+                               std::to_string(options_.default_page_size));
+  }
+  return requested;
+}
+
+RunPage ServiceCore::list_runs(const ListRunsRequest& request) {
+  const int size = page_size(request.page_size);
+  const std::int64_t after = decode_token(request.page_token, 'r');
+  RunPage page;
+  page.runs = store_.list_runs(request.filter, after, size + 1);
+  if (static_cast<int>(page.runs.size()) > size) {
+    page.runs.resize(size);
+    page.next_page_token = encode_token('r', page.runs.back().id);
+  }
+  return page;
+}
+
+BatchPage ServiceCore::list_batches(const ListBatchesRequest& request) {
+  const int size = page_size(request.page_size);
+  const std::int64_t after = decode_token(request.page_token, 'b');
+  BatchPage page;
+  page.batches = store_.list_batches(request.filter, after, size + 1);
+  if (static_cast<int>(page.batches.size()) > size) {
+    page.batches.resize(size);
+    page.next_page_token = encode_token('b', page.batches.back().id);
+  }
+  return page;
+}
+
+RunRecord ServiceCore::cancel_run(std::int64_t run_id) {
+  const RunRecord run = get_run(run_id);
+  if (is_terminal(run.state)) {
+    throw failed_precondition("run " + std::to_string(run_id) + " is " +
+                              std::string(to_string(run.state)) +
+                              "; only QUEUED or RUNNING runs can be cancelled");
+  }
+  // The store transition is what counts (the worker's later writes need RUNNING); the
+  // executor flag stops the engine early.
+  store_.cancel_run(run_id);
+  executor_.request_cancel(run_id);
+  on_run_changed(run_id);
+  return get_run(run_id);
+}
+
+BatchRecord ServiceCore::cancel_batch(std::int64_t batch_id) {
+  const BatchRecord batch = get_batch(batch_id);
+  int cancelled = 0;
+  for (const auto id : batch.run_ids) {
+    if (store_.cancel_run(id)) {
+      executor_.request_cancel(id);
+      on_run_changed(id);
+      ++cancelled;
+    }
+  }
+  if (cancelled == 0) {
+    throw failed_precondition("batch " + std::to_string(batch_id) + " is " +
+                              std::string(to_string(batch.state)) +
+                              " and has no QUEUED or RUNNING run to cancel");
+  }
+  return get_batch(batch_id);
+}
+
+Subscription ServiceCore::watch_run(std::int64_t run_id, WatchHub::RunCallback callback) {
+  std::lock_guard lock(publish_mutex_);
+  const RunRecord current = get_run(run_id);
+  callback(current);
+  return hub_.subscribe_run(run_id, std::move(callback));
+}
+
+Subscription ServiceCore::watch_batch(std::int64_t batch_id, WatchHub::BatchCallback callback) {
+  std::lock_guard lock(publish_mutex_);
+  const BatchRecord current = get_batch(batch_id);
+  callback(current);
+  return hub_.subscribe_batch(batch_id, std::move(callback));
+}
+
+void ServiceCore::on_run_changed(std::int64_t run_id) {
+  std::optional<RunRecord> run;
+  {
+    std::lock_guard lock(publish_mutex_);
+    run = store_.get_run(run_id);
+    if (!run) return;
+    hub_.publish(*run);
+    if (hub_.has_batch_watchers(run->batch_id)) publish_batch(run->batch_id);
+  }
+  // On the pool, so neither a request thread (uploads) nor a run's worker waits for it.
+  if (run->state == RunState::kSucceeded) schedule_decomposition(run->batch_id, run->group_index);
+}
+
+void ServiceCore::publish_batch(std::int64_t batch_id) {
+  std::lock_guard lock(publish_mutex_);
+  if (const auto batch = store_.get_batch(batch_id)) hub_.publish(*batch);
+}
+
+void ServiceCore::schedule_decomposition(std::int64_t batch_id, int group_index) {
+  executor_.post([this, batch_id, group_index] { maybe_decompose(batch_id, group_index); });
+}
+
+void ServiceCore::maybe_decompose(std::int64_t batch_id, int group_index) {
+  const auto batch = store_.get_batch(batch_id);
+  if (!batch || batch->kind == BatchKind::kSingle) return;
+  std::vector<RunRecord> members;
+  for (auto& run : store_.group_runs(batch_id, group_index)) {
+    if (run.state == RunState::kSucceeded) members.push_back(std::move(run));
+  }
+  std::vector<double> phases;
+  for (const auto& run : members) phases.push_back(run.phase_deg);
+  if (phases != batch->phases_deg) return;  // not complete (yet)
+  std::vector<std::int64_t> ids;
+  for (const auto& run : members) ids.push_back(run.id);
+  // Exactly one caller wins the claim; the others see the group as taken.
+  if (!store_.claim_decomposition(batch_id, group_index, ids, phases)) return;
+
+  const std::string where =
+      "batch " + std::to_string(batch_id) + " group " + std::to_string(group_index);
+  try {
+    std::vector<PhaseMember> inputs;
+    for (const auto& run : members) {
+      PhaseMember member{run.id, run.phase_deg, run.source, run.spec_json, {}};
+      const ChannelOwner owner{ChannelOwnerKind::kRun, run.reused_from.value_or(run.id)};
+      for (const auto& info : store_.list_channels(owner)) {
+        if (auto channel = store_.read_channel(owner, info.name)) {
+          member.channels.push_back(std::move(*channel));
+        }
+      }
+      inputs.push_back(std::move(member));
+    }
+    DecompositionOutput output = analyzer_.analyze(inputs);
+    store_.complete_decomposition(batch_id, group_index, output.parts, output.summary_json,
+                                  analyzer_.version());
+    log_line("core",
+             "decomposed " + where + " (" + std::to_string(output.parts.size()) + " parts)");
+  } catch (const std::exception& e) {
+    log_line("core", "decomposition of " + where + " FAILED: " + e.what());
+    store_.fail_decomposition(batch_id, group_index, e.what());
+  }
+  publish_batch(batch_id);
+}
+
+std::vector<ChannelInfo> ServiceCore::run_channels(std::int64_t run_id) {
+  const RunRecord run = get_run(run_id);
+  if (run.state != RunState::kSucceeded) {
+    throw failed_precondition("run " + std::to_string(run_id) + " is " +
+                              std::string(to_string(run.state)) +
+                              "; its channels exist once it has SUCCEEDED");
+  }
+  return store_.list_channels({ChannelOwnerKind::kRun, run.reused_from.value_or(run.id)});
+}
+
+Channel ServiceCore::read_run_channel(std::int64_t run_id, const std::string& name,
+                                      const ChannelWindow& window) {
+  const RunRecord run = get_run(run_id);
+  if (run.state != RunState::kSucceeded) {
+    throw failed_precondition("run " + std::to_string(run_id) + " is " +
+                              std::string(to_string(run.state)) +
+                              "; its channels exist once it has SUCCEEDED");
+  }
+  return read_window({ChannelOwnerKind::kRun, run.reused_from.value_or(run.id)}, name, window,
+                     "run " + std::to_string(run_id));
+}
+
+Channel ServiceCore::read_window(ChannelOwner owner, const std::string& name,
+                                 const ChannelWindow& window, const std::string& what) {
+  if (window.decimation < 1 || window.decimation > kMaxDecimation) {
+    throw invalid_argument("decimation", std::to_string(window.decimation),
+                           "must be in [1, " + std::to_string(kMaxDecimation) + "]");
+  }
+  for (const auto& [field, value] :
+       {std::pair{"start_time", window.start_time}, std::pair{"end_time", window.end_time}}) {
+    if (value && !std::isfinite(*value)) {
+      throw invalid_argument(field, format_number(*value), "must be a finite time [s]");
+    }
+  }
+  if (window.start_time && window.end_time && *window.end_time < *window.start_time) {
+    throw invalid_argument("end_time", format_number(*window.end_time),
+                           "must be >= start_time = " + format_number(*window.start_time));
+  }
+  const auto info = store_.find_channel(owner, name);
+  if (!info) {
+    std::string known;
+    for (const auto& channel : store_.list_channels(owner)) {
+      known += (known.empty() ? "" : ", ") + channel.name;
+    }
+    throw ServiceError(ErrorCode::kNotFound, "channel = '" + name + "': " + what +
+                                                 " has no such channel; it has " +
+                                                 (known.empty() ? "none" : known));
+  }
+  std::int64_t first = 0;
+  std::int64_t last = info->sample_count - 1;  // inclusive
+  if (window.start_time) {
+    first = std::max<std::int64_t>(
+        0, static_cast<std::int64_t>(
+               std::ceil((*window.start_time - info->start_time) / info->dt - 1e-9)));
+  }
+  if (window.end_time) {
+    last = std::min<std::int64_t>(
+        last, static_cast<std::int64_t>(
+                  std::floor((*window.end_time - info->start_time) / info->dt + 1e-9)));
+  }
+  Channel channel{info->name,
+                  info->start_time + static_cast<double>(first) * info->dt,
+                  info->dt * window.decimation,
+                  {}};
+  if (last < first) return channel;
+  if (window.decimation == 1 && !window.start_time && !window.end_time) {
+    return *store_.read_channel(owner, name);  // checksum verified
+  }
+  const auto samples = store_.read_samples(info->id, first, last - first + 1);
+  for (std::size_t i = 0; i < samples.size(); i += static_cast<std::size_t>(window.decimation)) {
+    channel.values.push_back(samples[i]);
+  }
+  return channel;
+}
+
+DecompositionRecord ServiceCore::get_decomposition(std::int64_t batch_id, int group_index) {
+  const BatchRecord batch = get_batch(batch_id);
+  if (batch.kind == BatchKind::kSingle) {
+    throw failed_precondition("batch " + std::to_string(batch_id) +
+                              " is a single run; only pair, four_phase and sweep batches have "
+                              "decompositions");
+  }
+  if (group_index < 0 || group_index >= batch.group_count) {
+    throw invalid_argument("group_index", std::to_string(group_index),
+                           "batch " + std::to_string(batch_id) + " has groups 0 to " +
+                               std::to_string(batch.group_count - 1));
+  }
+  const auto record = store_.get_decomposition(batch_id, group_index);
+  if (record && record->state == DecompositionState::kSucceeded) return *record;
+  if (record && record->state == DecompositionState::kFailed) {
+    throw failed_precondition("the decomposition of batch " + std::to_string(batch_id) + " group " +
+                              std::to_string(group_index) + " failed: " + record->error);
+  }
+  std::string members;
+  const auto runs = store_.group_runs(batch_id, group_index);
+  for (const auto& run : runs) {
+    members += (members.empty() ? "" : ", ") + std::string("run ") + std::to_string(run.id) +
+               " (phase " + format_number(run.phase_deg) + ") is " +
+               std::string(to_string(run.state));
+  }
+  if (runs.size() < batch.phases_deg.size()) {
+    members += (members.empty() ? "" : ", ") +
+               std::to_string(batch.phases_deg.size() - runs.size()) +
+               " member(s) not uploaded yet";
+  }
+  throw failed_precondition("batch " + std::to_string(batch_id) + " group " +
+                            std::to_string(group_index) + " is incomplete: " + members +
+                            (record ? "; the decomposition is being computed" : ""));
+}
+
+std::vector<ChannelInfo> ServiceCore::decomposition_parts(std::int64_t batch_id, int group_index) {
+  const auto record = get_decomposition(batch_id, group_index);
+  return store_.list_channels({ChannelOwnerKind::kDecomposition, record.id});
+}
+
+Channel ServiceCore::read_decomposition_part(std::int64_t batch_id, int group_index,
+                                             const std::string& name, const ChannelWindow& window) {
+  const auto record = get_decomposition(batch_id, group_index);
+  return read_window({ChannelOwnerKind::kDecomposition, record.id}, name, window,
+                     "the decomposition of batch " + std::to_string(batch_id) + " group " +
+                         std::to_string(group_index));
+}
+
+UploadResult ServiceCore::upload_measured(const UploadRequest& request) {
+  if (request.case_name.empty()) {
+    throw invalid_argument("case_name", "''", "a measured run needs a case label");
+  }
+  if (!(request.phase_deg >= 0.0 && request.phase_deg < 360.0)) {
+    throw invalid_argument("phase_deg", format_number(request.phase_deg),
+                           "must be in [0, 360) deg");
+  }
+  if (request.channels.empty()) {
+    throw invalid_argument("channels", "none", "an upload needs at least one channel");
+  }
+  json metadata = parse_spec(request.metadata_json, "metadata_json");
+  std::int64_t total = 0;
+  std::set<std::string> names;
+  for (std::size_t c = 0; c < request.channels.size(); ++c) {
+    const Channel& channel = request.channels[c];
+    const std::string field = "channels[" + std::to_string(c) + "]";
+    if (channel.name.empty()) throw invalid_argument(field + ".name", "''", "must not be empty");
+    if (!names.insert(channel.name).second) {
+      throw invalid_argument(field + ".name", "'" + channel.name + "'", "appears twice");
+    }
+    if (!(channel.dt > 0.0) || !std::isfinite(channel.dt)) {
+      throw invalid_argument(field + ".dt", format_number(channel.dt), "must be > 0 s");
+    }
+    if (!std::isfinite(channel.start_time)) {
+      throw invalid_argument(field + ".start_time", format_number(channel.start_time),
+                             "must be finite");
+    }
+    for (std::size_t i = 0; i < channel.values.size(); ++i) {
+      if (!std::isfinite(channel.values[i])) {
+        throw invalid_argument(field + ".values[" + std::to_string(i) + "]",
+                               format_number(channel.values[i]), "samples must be finite");
+      }
+    }
+    total += static_cast<std::int64_t>(channel.values.size());
+  }
+  if (total > options_.max_upload_samples) {
+    throw resource_exhausted("upload of " + std::to_string(total) + " samples (" +
+                             std::to_string(total * 8 / (1024 * 1024)) +
+                             " MiB) exceeds the limit of " +
+                             std::to_string(options_.max_upload_samples) + " samples");
+  }
+
+  std::int64_t batch_id = 0;
+  if (request.batch_id) {
+    const BatchRecord batch = get_batch(*request.batch_id);
+    if (request.group_index < 0 || request.group_index >= batch.group_count) {
+      throw invalid_argument("group_index", std::to_string(request.group_index),
+                             "batch " + std::to_string(batch.id) + " has groups 0 to " +
+                                 std::to_string(batch.group_count - 1));
+    }
+    if (std::find(batch.phases_deg.begin(), batch.phases_deg.end(), request.phase_deg) ==
+        batch.phases_deg.end()) {
+      throw invalid_argument("phase_deg", format_number(request.phase_deg),
+                             "batch " + std::to_string(batch.id) + " takes phases " +
+                                 phase_list_text(batch.phases_deg));
+    }
+    batch_id = batch.id;
+  } else {
+    NewBatch batch;
+    batch.kind = request.new_batch_kind;
+    if (batch.kind == BatchKind::kSweep) {
+      throw invalid_argument("new_batch_kind", "sweep", "allowed single, pair or four_phase");
+    }
+    batch.phases_deg = batch.kind == BatchKind::kSingle ? std::vector<double>{request.phase_deg}
+                       : batch.kind == BatchKind::kPair ? kPairPhases
+                                                        : kFourPhases;
+    if (std::find(batch.phases_deg.begin(), batch.phases_deg.end(), request.phase_deg) ==
+        batch.phases_deg.end()) {
+      throw invalid_argument("phase_deg", format_number(request.phase_deg),
+                             "a " + std::string(to_string(batch.kind)) + " batch takes phases " +
+                                 phase_list_text(batch.phases_deg));
+    }
+    if (request.group_index != 0) {
+      throw invalid_argument("group_index", std::to_string(request.group_index),
+                             "a new batch has one group, 0");
+    }
+    batch.group_count = 1;
+    batch.label = request.case_name + " measured";
+    batch.request_json = json{{"kind", to_string(batch.kind)}, {"measured", true}}.dump();
+    batch_id = store_.create_batch(batch, {})->id;
+  }
+  metadata["name"] = request.case_name;
+  metadata["phase_deg"] = request.phase_deg;
+  metadata["source"] = "MEASURED";
+  NewRun run;
+  run.group_index = request.group_index;
+  run.case_name = request.case_name;
+  run.phase_deg = request.phase_deg;
+  run.source = RunSource::kMeasured;
+  run.spec_json = canonical_json(metadata);
+  run.spec_hash = sha256_hex(run.spec_json);
+  run.engine_version = kMeasuredVersion;
+  const auto run_id = store_.insert_measured_run(batch_id, run, request.channels);
+  if (!run_id) {
+    throw failed_precondition("batch " + std::to_string(batch_id) + " group " +
+                              std::to_string(request.group_index) + " already has a run at phase " +
+                              format_number(request.phase_deg));
+  }
+  on_run_changed(*run_id);
+  UploadResult result{get_run(*run_id), get_batch(batch_id)};
+  return result;
+}
+
+}  // namespace basintwin::server

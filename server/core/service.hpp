@@ -1,0 +1,221 @@
+// The service core: everything the server does, with no network. The gRPC and HTTP
+// transports convert a request, call one of these methods, and map a ServiceError to their
+// status (DESIGN.md sections 1 and 6).
+//
+// - Submissions are validated (the spec by the injected engine), answered from a stored
+//   result when an identical canonical spec ran on the same engine version (unless fresh),
+//   written durably to the store, then handed to the executor. A full queue is
+//   RESOURCE_EXHAUSTED and writes nothing.
+// - Pairs and four-phase sets are batches whose members differ only by the phase psi; the
+//   core makes the twins itself. Sweeps expand the Cartesian product of their value lists
+//   into one such group per combination.
+// - When every member of a group has SUCCEEDED, the injected PairAnalyzer decomposes it and
+//   the parts and summary are stored, without being asked.
+// - Measured uploads become SUCCEEDED runs with source MEASURED and pair like simulations.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "server/core/errors.hpp"
+#include "server/core/interfaces.hpp"
+#include "server/core/watch.hpp"
+#include "server/executor/executor.hpp"
+#include "server/storage/store.hpp"
+
+namespace basintwin::server {
+
+struct ServiceOptions {
+  ExecutorOptions executor = {};
+  StoreOptions store = {};
+  // Most QUEUED runs at once; a submission that would pass it is RESOURCE_EXHAUSTED. >= 1.
+  std::int64_t max_queued_runs = 10000;
+  // Most runs one submission may create (a sweep's expansion included). >= 1.
+  int max_runs_per_batch = 512;
+  // Most samples, over all channels, in one measured upload (8 bytes each): 2^25 samples
+  // = 256 MiB. Larger uploads are RESOURCE_EXHAUSTED. >= 1.
+  std::int64_t max_upload_samples = std::int64_t{1} << 25;
+  // Page size when a list request gives 0, and the largest allowed.
+  int default_page_size = 50;
+  int max_page_size = 1000;
+};
+
+// Throws std::invalid_argument naming the field, its value and the allowed range.
+void validate(const ServiceOptions& options);
+
+// The two phase sets a group may have [deg].
+inline const std::vector<double> kPairPhases{0.0, 180.0};
+inline const std::vector<double> kFourPhases{0.0, 90.0, 180.0, 270.0};
+
+struct SubmitRunRequest {
+  // The case spec as JSON (the schema of docs/cases.md).
+  std::string spec_json = {};
+  // Run again even when an identical spec has a stored result.
+  bool fresh = false;
+  std::string label = {};
+};
+
+struct SubmitPairRequest {
+  // One or more base cases; each becomes one group of phase twins.
+  std::vector<std::string> base_specs_json = {};
+  // kPairPhases or kFourPhases.
+  std::vector<double> phases_deg = kPairPhases;
+  bool fresh = false;
+  std::string label = {};
+};
+
+struct SubmitSweepRequest {
+  std::string base_spec_json = {};
+  // Factors on the focus amplitude A [-]; spreading angles sigma_theta [deg]; peak periods
+  // Tp [s]. An empty list keeps the base value; at least one list must be non-empty.
+  std::vector<double> steepness_scales = {};
+  std::vector<double> spreading_deg = {};
+  std::vector<double> tp_s = {};
+  std::vector<double> phases_deg = kPairPhases;
+  bool fresh = false;
+  std::string label = {};
+};
+
+struct SubmitResult {
+  BatchRecord batch;
+  // The batch's runs in (group, phase) order.
+  std::vector<RunRecord> runs = {};
+  // How many of them were answered from stored results.
+  int reused_runs = 0;
+};
+
+struct ListRunsRequest {
+  RunFilter filter = {};
+  // 0: the default page size.
+  int page_size = 0;
+  // Empty for the first page, else next_page_token of the previous page.
+  std::string page_token = {};
+};
+struct RunPage {
+  std::vector<RunRecord> runs = {};
+  // Empty on the last page.
+  std::string next_page_token = {};
+};
+
+struct ListBatchesRequest {
+  BatchFilter filter = {};
+  int page_size = 0;
+  std::string page_token = {};
+};
+struct BatchPage {
+  std::vector<BatchRecord> batches = {};
+  std::string next_page_token = {};
+};
+
+// A time window [s] and a decimation factor for reading a channel.
+struct ChannelWindow {
+  std::optional<double> start_time = {};
+  std::optional<double> end_time = {};
+  // Keep every n-th sample, n in [1, 1000000].
+  int decimation = 1;
+};
+
+struct UploadRequest {
+  // Label of the measured case, e.g. "F11-basin-run-42".
+  std::string case_name = {};
+  // Phase shift psi of the measured run [deg], in [0, 360).
+  double phase_deg = 0.0;
+  // Join an existing batch (its group group_index must want this phase), or, when absent,
+  // start a new batch of new_batch_kind (single, pair or four_phase) with this run in it.
+  std::optional<std::int64_t> batch_id = {};
+  int group_index = 0;
+  BatchKind new_batch_kind = BatchKind::kSingle;
+  // Anything else the client says about the record (units, basin, date) as a JSON object.
+  std::string metadata_json = "{}";
+  std::vector<Channel> channels = {};
+};
+struct UploadResult {
+  RunRecord run;
+  BatchRecord batch;
+};
+
+class ServiceCore {
+ public:
+  // Opens the store in data_dir (creating it) and the executor; nothing runs until start().
+  // The engine and analyzer must outlive the core.
+  ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine, PairAnalyzer& analyzer,
+              ServiceOptions options = {});
+  // Shuts down with no grace period.
+  ~ServiceCore();
+  ServiceCore(const ServiceCore&) = delete;
+  ServiceCore& operator=(const ServiceCore&) = delete;
+
+  // Requeues runs interrupted by a crash, queues every QUEUED run, and computes the
+  // decompositions of groups that completed without one (a crash in between).
+  void start();
+  // Stops taking work, gives running runs the grace period, requeues the rest.
+  void shutdown(std::chrono::milliseconds grace);
+
+  SubmitResult submit_run(const SubmitRunRequest& request);
+  SubmitResult submit_pair(const SubmitPairRequest& request);
+  SubmitResult submit_sweep(const SubmitSweepRequest& request);
+
+  RunRecord get_run(std::int64_t run_id);
+  RunPage list_runs(const ListRunsRequest& request);
+  BatchRecord get_batch(std::int64_t batch_id);
+  BatchPage list_batches(const ListBatchesRequest& request);
+
+  // Cancels a QUEUED or RUNNING run (FAILED_PRECONDITION when it already ended).
+  RunRecord cancel_run(std::int64_t run_id);
+  // Cancels every active member of a batch (FAILED_PRECONDITION when none is active).
+  BatchRecord cancel_batch(std::int64_t batch_id);
+
+  // Calls back with the current record at once, then after every change, until the
+  // subscription ends. NOT_FOUND for an unknown id.
+  Subscription watch_run(std::int64_t run_id, WatchHub::RunCallback callback);
+  Subscription watch_batch(std::int64_t batch_id, WatchHub::BatchCallback callback);
+
+  // The stored channels of a SUCCEEDED run (FAILED_PRECONDITION otherwise).
+  std::vector<ChannelInfo> run_channels(std::int64_t run_id);
+  // One channel of a SUCCEEDED run, windowed and decimated.
+  Channel read_run_channel(std::int64_t run_id, const std::string& name,
+                           const ChannelWindow& window = {});
+
+  // The decomposition of group group_index of a pair, four-phase or sweep batch.
+  // FAILED_PRECONDITION while a member is unfinished or failed, or when the analysis failed.
+  DecompositionRecord get_decomposition(std::int64_t batch_id, int group_index = 0);
+  std::vector<ChannelInfo> decomposition_parts(std::int64_t batch_id, int group_index = 0);
+  Channel read_decomposition_part(std::int64_t batch_id, int group_index, const std::string& name,
+                                  const ChannelWindow& window = {});
+
+  // Stores a measured record as a SUCCEEDED MEASURED run.
+  UploadResult upload_measured(const UploadRequest& request);
+
+  const ServiceOptions& options() const { return options_; }
+  RunEngine& engine() { return engine_; }
+
+ private:
+  SubmitResult submit(const NewBatch& batch, std::vector<NewRun> runs, bool fresh);
+  NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
+                     std::string_view field);
+  void on_run_changed(std::int64_t run_id);
+  void publish_batch(std::int64_t batch_id);
+  void maybe_decompose(std::int64_t batch_id, int group_index);
+  void schedule_decomposition(std::int64_t batch_id, int group_index);
+  Channel read_window(ChannelOwner owner, const std::string& name, const ChannelWindow& window,
+                      const std::string& what);
+  int page_size(int requested) const;
+
+  RunEngine& engine_;
+  PairAnalyzer& analyzer_;
+  ServiceOptions options_;
+  Store store_;
+  WatchHub hub_;
+  // Serialises "read the record, publish it" so that watchers see changes in order.
+  std::recursive_mutex publish_mutex_;
+  Executor executor_;
+};
+
+}  // namespace basintwin::server

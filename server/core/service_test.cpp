@@ -1,0 +1,446 @@
+// The service core with no network, on a real store, with the deterministic SineEngine and
+// HalfSumAnalyzer (test_doubles.hpp): submissions, phase twins, sweeps, result reuse,
+// automatic decomposition, errors by code, cancellation, watch, uploads, paging, and
+// recovery at start-up.
+#include "server/core/service.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "server/core/spec.hpp"
+#include "server/core/test_doubles.hpp"
+#include "tests/testing/closeness.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace basintwin::server {
+namespace {
+
+using namespace std::chrono_literals;
+using basintwin::testing::TempDirTest;
+using nlohmann::json;
+using testing::HalfSumAnalyzer;
+using testing::SineEngine;
+
+constexpr auto kWaitLimit = 30s;
+// The half-sum of SineEngine's crest and trough records recovers A cos(w t) exactly but for
+// rounding in cos() of arguments up to ~13 rad and in the sums: a few ulp of 0.05 m.
+constexpr double kSeparationToleranceM = 1e-14;
+
+bool wait_until(const std::function<bool()>& condition) {
+  const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
+  while (!condition()) {
+    if (std::chrono::steady_clock::now() > give_up) return false;
+    std::this_thread::sleep_for(2ms);
+  }
+  return true;
+}
+
+template <typename F>
+ServiceError error_of(F&& call) {
+  try {
+    call();
+  } catch (const ServiceError& e) {
+    return e;
+  }
+  return ServiceError(ErrorCode::kInternal, "no error was raised");
+}
+
+#define EXPECT_SERVICE_ERROR(call, expected_code, fragment)                         \
+  do {                                                                              \
+    const ServiceError error_ = error_of([&] { (void)(call); });                    \
+    EXPECT_EQ(to_string(error_.code()), to_string(expected_code)) << error_.what(); \
+    EXPECT_NE(std::string(error_.what()).find(fragment), std::string::npos)         \
+        << "message: " << error_.what();                                            \
+  } while (0)
+
+std::string f11(double amplitude = 0.05, const std::string& extra = "") {
+  return R"({"name":"F11","focus_amplitude":)" + std::to_string(amplitude) +
+         R"(,"tp":1.0,"duration":2.0,"dt":0.01)" + extra + "}";
+}
+
+class ServiceTest : public TempDirTest {
+ protected:
+  std::unique_ptr<ServiceCore> make_core(ServiceOptions options = {}) {
+    return std::make_unique<ServiceCore>(temp_path() / "data", engine_, analyzer_, options);
+  }
+  void SetUp() override {
+    core_ = make_core();
+    core_->start();
+  }
+  BatchRecord wait_for_batch(ServiceCore& core, std::int64_t id) {
+    EXPECT_TRUE(wait_until([&] { return is_terminal(core.get_batch(id).state); }))
+        << "batch " << id << " never finished";
+    return core.get_batch(id);
+  }
+
+  SineEngine engine_;
+  HalfSumAnalyzer analyzer_;
+  std::unique_ptr<ServiceCore> core_;
+};
+
+TEST_F(ServiceTest, SingleRunSucceedsAndItsChannelReadsWithWindowAndDecimation) {
+  const auto submitted = core_->submit_run({.spec_json = f11()});
+  ASSERT_EQ(submitted.runs.size(), 1u);
+  EXPECT_EQ(submitted.runs[0].state, RunState::kQueued);
+  EXPECT_EQ(submitted.runs[0].spec_hash, sha256_hex(submitted.runs[0].spec_json));
+  EXPECT_EQ(wait_for_batch(*core_, submitted.batch.id).state, RunState::kSucceeded);
+  const auto id = submitted.runs[0].id;
+  const auto channels = core_->run_channels(id);
+  ASSERT_EQ(channels.size(), 1u);
+  EXPECT_EQ(channels[0].sample_count, 201);
+
+  const auto full = core_->read_run_channel(id, "eta.WG1");
+  // Window [0.5, 1.0] s at dt = 0.01 s holds samples 50..100; every 10th gives 6 of them.
+  const auto part = core_->read_run_channel(id, "eta.WG1",
+                                            {.start_time = 0.5, .end_time = 1.0, .decimation = 10});
+  ASSERT_EQ(part.values.size(), 6u);
+  EXPECT_DOUBLE_EQ(part.start_time, 0.5);
+  EXPECT_DOUBLE_EQ(part.dt, 0.1);
+  for (std::size_t i = 0; i < part.values.size(); ++i) {
+    EXPECT_EQ(part.values[i], full.values[50 + 10 * i]);
+  }
+  EXPECT_SERVICE_ERROR(core_->read_run_channel(id, "surge"), ErrorCode::kNotFound,
+                       "channel = 'surge'");
+  EXPECT_SERVICE_ERROR(core_->read_run_channel(id, "eta.WG1", {.decimation = 0}),
+                       ErrorCode::kInvalidArgument, "decimation = 0");
+}
+
+TEST_F(ServiceTest, PairMakesPhaseTwinsAndStoresTheirDecomposition) {
+  constexpr double kAmplitude = 0.05;
+  const auto submitted = core_->submit_pair({.base_specs_json = {f11(kAmplitude)}});
+  EXPECT_EQ(submitted.batch.kind, BatchKind::kPair);
+  ASSERT_EQ(submitted.runs.size(), 2u);
+  EXPECT_EQ(submitted.runs[0].phase_deg, 0.0);
+  EXPECT_EQ(submitted.runs[1].phase_deg, 180.0);
+  // The twins differ only by the phase field.
+  json crest = json::parse(submitted.runs[0].spec_json);
+  json trough = json::parse(submitted.runs[1].spec_json);
+  EXPECT_EQ(trough["phase_deg"], 180);
+  trough["phase_deg"] = 0;
+  EXPECT_EQ(crest, trough);
+
+  const auto batch = wait_for_batch(*core_, submitted.batch.id);
+  ASSERT_EQ(batch.state, RunState::kSucceeded);
+  const auto decomposition = core_->get_decomposition(batch.id, 0);
+  EXPECT_EQ(decomposition.run_ids, batch.run_ids);
+  EXPECT_EQ(decomposition.analyzer_version, "half-sum-1");
+  const auto summary = json::parse(decomposition.summary_json);
+  EXPECT_CLOSE(summary["eta.WG1"]["odd_peak"].get<double>(), kAmplitude, 1e-12, 1e-15);
+
+  // odd = A cos(w t), even = A^2 cos(2 w t), by construction of SineEngine.
+  const auto odd = core_->read_decomposition_part(batch.id, 0, "eta.WG1.odd");
+  const auto even = core_->read_decomposition_part(batch.id, 0, "eta.WG1.even");
+  ASSERT_EQ(odd.values.size(), 201u);
+  for (std::size_t i = 0; i < odd.values.size(); ++i) {
+    const double theta = 2.0 * std::numbers::pi * static_cast<double>(i) * 0.01;
+    ASSERT_NEAR(odd.values[i], kAmplitude * std::cos(theta), kSeparationToleranceM) << i;
+    ASSERT_NEAR(even.values[i], kAmplitude * kAmplitude * std::cos(2 * theta),
+                kSeparationToleranceM)
+        << i;
+  }
+  EXPECT_EQ(analyzer_.calls.load(), 1);
+}
+
+TEST_F(ServiceTest, FourPhaseSetHasFourTwinsAndAnAnalyzerFailureIsReported) {
+  const auto submitted =
+      core_->submit_pair({.base_specs_json = {f11()}, .phases_deg = {270, 0, 180, 90}});
+  EXPECT_EQ(submitted.batch.kind, BatchKind::kFourPhase);
+  ASSERT_EQ(submitted.runs.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(submitted.runs[i].phase_deg, 90.0 * i);
+  // HalfSumAnalyzer refuses four-phase sets: the batch fails and says why.
+  EXPECT_EQ(wait_for_batch(*core_, submitted.batch.id).state, RunState::kFailed);
+  EXPECT_SERVICE_ERROR(core_->get_decomposition(submitted.batch.id, 0),
+                       ErrorCode::kFailedPrecondition, "[0, 180] pairs only");
+}
+
+TEST_F(ServiceTest, SweepExpandsTheCartesianProductIntoPairs) {
+  const auto submitted = core_->submit_sweep(
+      {.base_spec_json = f11(0.04), .steepness_scales = {1.0, 2.0}, .tp_s = {1.0, 1.5}});
+  EXPECT_EQ(submitted.batch.kind, BatchKind::kSweep);
+  EXPECT_EQ(submitted.batch.group_count, 4);
+  ASSERT_EQ(submitted.runs.size(), 8u);
+  std::set<std::pair<double, double>> combinations;
+  for (const auto& run : submitted.runs) {
+    const json spec = json::parse(run.spec_json);
+    combinations.insert({spec["focus_amplitude"].get<double>(), spec["tp"].get<double>()});
+    EXPECT_TRUE(run.case_name.starts_with("F11[steepness_scale=")) << run.case_name;
+  }
+  EXPECT_EQ(combinations, (std::set<std::pair<double, double>>{
+                              {0.04, 1.0}, {0.04, 1.5}, {0.08, 1.0}, {0.08, 1.5}}));
+  const auto batch = wait_for_batch(*core_, submitted.batch.id);
+  EXPECT_EQ(batch.state, RunState::kSucceeded);
+  for (int group = 0; group < 4; ++group) {
+    EXPECT_EQ(core_->get_decomposition(batch.id, group).state, DecompositionState::kSucceeded);
+  }
+  EXPECT_SERVICE_ERROR(core_->submit_sweep({.base_spec_json = f11()}), ErrorCode::kInvalidArgument,
+                       "at least one value");
+  EXPECT_SERVICE_ERROR(core_->submit_sweep({.base_spec_json = f11(), .spreading_deg = {0, 120}}),
+                       ErrorCode::kInvalidArgument, "spreading_deg[1] = 120");
+}
+
+TEST_F(ServiceTest, IdenticalSpecIsAnsweredFromStorageUnlessFresh) {
+  const auto first = core_->submit_run({.spec_json = f11()});
+  wait_for_batch(*core_, first.batch.id);
+  EXPECT_EQ(engine_.runs_started.load(), 1);
+  // Same spec written differently (key order, 1.0 vs 1): same canonical text, reused.
+  const auto again = core_->submit_run(
+      {.spec_json = R"({"tp":1,"dt":0.01,"duration":2,"focus_amplitude":0.05,"name":"F11"})"});
+  EXPECT_EQ(again.reused_runs, 1);
+  EXPECT_EQ(again.runs[0].state, RunState::kSucceeded);
+  EXPECT_EQ(again.runs[0].reused_from, first.runs[0].id);
+  EXPECT_EQ(core_->read_run_channel(again.runs[0].id, "eta.WG1").values,
+            core_->read_run_channel(first.runs[0].id, "eta.WG1").values);
+  const auto fresh = core_->submit_run({.spec_json = f11(), .fresh = true});
+  EXPECT_EQ(fresh.reused_runs, 0);
+  wait_for_batch(*core_, fresh.batch.id);
+  EXPECT_EQ(engine_.runs_started.load(), 2);
+
+  // A pair whose crest twin matches the stored run reuses it and runs only the trough.
+  const auto pair = core_->submit_pair({.base_specs_json = {f11()}});
+  EXPECT_EQ(pair.reused_runs, 1) << "phase 0 explicitly set is the same spec? "
+                                 << pair.runs[0].spec_json;
+}
+
+TEST_F(ServiceTest, ANewEngineVersionDoesNotReuseOldResults) {
+  const auto first = core_->submit_run({.spec_json = f11()});
+  wait_for_batch(*core_, first.batch.id);
+  core_.reset();
+  SineEngine newer("sine-2");
+  ServiceCore core(temp_path() / "data", newer, analyzer_);
+  core.start();
+  const auto again = core.submit_run({.spec_json = f11()});
+  EXPECT_EQ(again.reused_runs, 0);
+  EXPECT_EQ(again.runs[0].engine_version, "sine-2");
+}
+
+TEST_F(ServiceTest, BadRequestsAreInvalidArgumentNamingTheField) {
+  EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = "{oops"}), ErrorCode::kInvalidArgument,
+                       "spec_json = ");
+  EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = f11(-0.1)}), ErrorCode::kInvalidArgument,
+                       "focus_amplitude = -0.1");
+  EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = R"({"phase_deg":360})"}),
+                       ErrorCode::kInvalidArgument, "phase_deg = 360");
+  EXPECT_SERVICE_ERROR(core_->submit_pair({.base_specs_json = {f11(), "[]"}}),
+                       ErrorCode::kInvalidArgument, "base_specs_json[1] = ");
+  EXPECT_SERVICE_ERROR(core_->submit_pair({.base_specs_json = {f11()}, .phases_deg = {0, 90}}),
+                       ErrorCode::kInvalidArgument, "phases_deg = [0, 90]");
+  EXPECT_SERVICE_ERROR(core_->list_runs({.page_token = "zz"}), ErrorCode::kInvalidArgument,
+                       "page_token = 'zz'");
+  EXPECT_SERVICE_ERROR(core_->list_runs({.page_size = 5000}), ErrorCode::kInvalidArgument,
+                       "page_size = 5000");
+  EXPECT_EQ(core_->list_runs({}).runs.size(), 0u) << "a refused submission wrote something";
+}
+
+TEST_F(ServiceTest, UnknownIdsAreNotFound) {
+  EXPECT_SERVICE_ERROR(core_->get_run(999), ErrorCode::kNotFound, "no run with id 999");
+  EXPECT_SERVICE_ERROR(core_->get_batch(7), ErrorCode::kNotFound, "no batch with id 7");
+  EXPECT_SERVICE_ERROR(core_->cancel_run(5), ErrorCode::kNotFound, "no run with id 5");
+  EXPECT_SERVICE_ERROR(core_->watch_run(5, [](const RunRecord&) {}), ErrorCode::kNotFound, "id 5");
+  EXPECT_SERVICE_ERROR(core_->get_decomposition(3, 0), ErrorCode::kNotFound, "no batch");
+}
+
+TEST_F(ServiceTest, IncompletePairAndUnfinishedRunAreFailedPrecondition) {
+  const auto submitted = core_->submit_pair({.base_specs_json = {f11(0.05, R"(,"block":true)")}});
+  const auto crest = submitted.runs[0].id;
+  ASSERT_TRUE(wait_until([&] { return core_->get_run(crest).state == RunState::kRunning; }));
+  EXPECT_SERVICE_ERROR(core_->get_decomposition(submitted.batch.id, 0),
+                       ErrorCode::kFailedPrecondition,
+                       "is incomplete: run " + std::to_string(crest) + " (phase 0) is RUNNING");
+  EXPECT_SERVICE_ERROR(core_->run_channels(crest), ErrorCode::kFailedPrecondition,
+                       "is RUNNING; its channels exist once it has SUCCEEDED");
+  EXPECT_SERVICE_ERROR(core_->get_decomposition(submitted.batch.id, 4), ErrorCode::kInvalidArgument,
+                       "group_index = 4");
+  core_->cancel_batch(submitted.batch.id);
+  EXPECT_EQ(wait_for_batch(*core_, submitted.batch.id).state, RunState::kCancelled);
+}
+
+TEST_F(ServiceTest, AFullQueueIsResourceExhaustedAndWritesNothing) {
+  core_.reset();
+  auto core = make_core({.max_queued_runs = 3});  // not started: nothing leaves the queue
+  core->submit_pair({.base_specs_json = {f11()}});
+  EXPECT_SERVICE_ERROR(core->submit_pair({.base_specs_json = {f11(0.06)}}),
+                       ErrorCode::kResourceExhausted, "the queue is full: 2 runs are QUEUED");
+  EXPECT_EQ(core->list_runs({}).runs.size(), 2u);
+  EXPECT_EQ(core->list_batches({}).batches.size(), 1u);
+  core->submit_run({.spec_json = f11(0.07)});
+  EXPECT_SERVICE_ERROR(core->submit_run({.spec_json = f11(0.08)}), ErrorCode::kResourceExhausted,
+                       "limit is 3");
+}
+
+TEST_F(ServiceTest, CancelStopsARunningRunAndRefusesAFinishedOne) {
+  const auto submitted = core_->submit_run({.spec_json = f11(0.05, R"(,"block":true)")});
+  const auto id = submitted.runs[0].id;
+  ASSERT_TRUE(wait_until([&] { return core_->get_run(id).state == RunState::kRunning; }));
+  EXPECT_EQ(core_->cancel_run(id).state, RunState::kCancelled);
+  EXPECT_EQ(wait_for_batch(*core_, submitted.batch.id).state, RunState::kCancelled);
+  // The worker is free again: a new run completes.
+  const auto next = core_->submit_run({.spec_json = f11(0.02)});
+  EXPECT_EQ(wait_for_batch(*core_, next.batch.id).state, RunState::kSucceeded);
+  EXPECT_SERVICE_ERROR(core_->cancel_run(next.runs[0].id), ErrorCode::kFailedPrecondition,
+                       "is SUCCEEDED; only QUEUED or RUNNING runs can be cancelled");
+}
+
+TEST_F(ServiceTest, WatchSeesTheCurrentStateThenEveryChangeInOrder) {
+  core_.reset();
+  auto core = make_core();  // not started yet, so the run is still QUEUED when watched
+  const auto submitted =
+      core->submit_pair({.base_specs_json = {f11(0.05, R"(,"step_sleep_us":500)")}});
+  std::mutex mutex;
+  std::vector<RunRecord> run_events;
+  std::vector<BatchRecord> batch_events;
+  auto run_watch = core->watch_run(submitted.runs[0].id, [&](const RunRecord& run) {
+    std::lock_guard lock(mutex);
+    run_events.push_back(run);
+  });
+  auto batch_watch = core->watch_batch(submitted.batch.id, [&](const BatchRecord& batch) {
+    std::lock_guard lock(mutex);
+    batch_events.push_back(batch);
+  });
+  core->start();
+  ASSERT_TRUE(wait_until([&] {
+    std::lock_guard lock(mutex);
+    return !batch_events.empty() && batch_events.back().state == RunState::kSucceeded;
+  }));
+  run_watch.reset();
+  batch_watch.reset();
+  std::lock_guard lock(mutex);
+  ASSERT_GE(run_events.size(), 3u);
+  EXPECT_EQ(run_events.front().state, RunState::kQueued);
+  EXPECT_EQ(run_events.back().state, RunState::kSucceeded);
+  for (std::size_t i = 1; i < run_events.size(); ++i) {
+    EXPECT_GE(run_events[i].progress, run_events[i - 1].progress) << "out of order at " << i;
+  }
+  for (std::size_t i = 1; i < batch_events.size(); ++i) {
+    EXPECT_GE(batch_events[i].progress, batch_events[i - 1].progress) << "out of order at " << i;
+  }
+  const std::size_t seen = run_events.size();
+  core->submit_run({.spec_json = f11(0.03)});
+  EXPECT_EQ(run_events.size(), seen) << "a callback after the subscription ended";
+}
+
+Channel measured_eta(double amplitude, double psi_deg) {
+  const double psi = psi_deg * std::numbers::pi / 180.0;
+  Channel channel{"eta.WG1", 0.0, 0.01, {}};
+  for (int i = 0; i <= 200; ++i) {
+    const double theta = 2.0 * std::numbers::pi * i * 0.01 - psi;
+    channel.values.push_back(amplitude * std::cos(theta) +
+                             amplitude * amplitude * std::cos(2 * theta));
+  }
+  return channel;
+}
+
+TEST_F(ServiceTest, MeasuredUploadsPairAndDecomposeLikeSimulations) {
+  const auto crest = core_->upload_measured({.case_name = "F11-basin",
+                                             .phase_deg = 0,
+                                             .new_batch_kind = BatchKind::kPair,
+                                             .metadata_json = R"({"units":{"eta.WG1":"m"}})",
+                                             .channels = {measured_eta(0.05, 0)}});
+  EXPECT_EQ(crest.run.source, RunSource::kMeasured);
+  EXPECT_EQ(crest.run.state, RunState::kSucceeded);
+  EXPECT_EQ(crest.batch.state, RunState::kRunning) << "waiting for the trough upload";
+  EXPECT_SERVICE_ERROR(core_->get_decomposition(crest.batch.id, 0), ErrorCode::kFailedPrecondition,
+                       "1 member(s) not uploaded yet");
+  EXPECT_SERVICE_ERROR(core_->upload_measured({.case_name = "F11-basin",
+                                               .phase_deg = 0,
+                                               .batch_id = crest.batch.id,
+                                               .channels = {measured_eta(0.05, 0)}}),
+                       ErrorCode::kFailedPrecondition, "already has a run at phase 0");
+  EXPECT_SERVICE_ERROR(core_->upload_measured({.case_name = "F11-basin",
+                                               .phase_deg = 90,
+                                               .batch_id = crest.batch.id,
+                                               .channels = {measured_eta(0.05, 90)}}),
+                       ErrorCode::kInvalidArgument, "phase_deg = 90: batch");
+  core_->upload_measured({.case_name = "F11-basin",
+                          .phase_deg = 180,
+                          .batch_id = crest.batch.id,
+                          .channels = {measured_eta(0.05, 180)}});
+  EXPECT_EQ(wait_for_batch(*core_, crest.batch.id).state, RunState::kSucceeded);
+  const auto odd = core_->read_decomposition_part(crest.batch.id, 0, "eta.WG1.odd");
+  EXPECT_NEAR(odd.values[0], 0.05, kSeparationToleranceM);
+}
+
+TEST_F(ServiceTest, BadAndOversizedUploadsAreRefused) {
+  Channel bad = measured_eta(0.05, 0);
+  bad.values[3] = std::nan("");
+  EXPECT_SERVICE_ERROR(core_->upload_measured({.case_name = "x", .channels = {bad}}),
+                       ErrorCode::kInvalidArgument, "channels[0].values[3] = nan");
+  EXPECT_SERVICE_ERROR(core_->upload_measured({.case_name = "x",
+                                               .phase_deg = 90,
+                                               .new_batch_kind = BatchKind::kPair,
+                                               .channels = {measured_eta(0.05, 90)}}),
+                       ErrorCode::kInvalidArgument,
+                       "phase_deg = 90: a pair batch takes phases [0, 180]");
+  Channel twice = measured_eta(0.05, 0);
+  EXPECT_SERVICE_ERROR(core_->upload_measured({.case_name = "x", .channels = {twice, twice}}),
+                       ErrorCode::kInvalidArgument, "channels[1].name = 'eta.WG1': appears twice");
+  core_.reset();
+  auto core = make_core({.max_upload_samples = 100});
+  EXPECT_SERVICE_ERROR(core->upload_measured({.case_name = "x", .channels = {measured_eta(1, 0)}}),
+                       ErrorCode::kResourceExhausted, "201 samples");
+  EXPECT_EQ(core->list_runs({}).runs.size(), 0u);
+}
+
+TEST_F(ServiceTest, ListingPagesThroughEveryRunOnce) {
+  for (int i = 0; i < 5; ++i) core_->submit_run({.spec_json = f11(0.01 * (i + 1))});
+  std::vector<std::int64_t> seen;
+  std::string token;
+  int pages = 0;
+  do {
+    const auto page = core_->list_runs({.page_size = 2, .page_token = token});
+    for (const auto& run : page.runs) seen.push_back(run.id);
+    token = page.next_page_token;
+    ++pages;
+  } while (!token.empty());
+  EXPECT_EQ(pages, 3);
+  EXPECT_EQ(seen.size(), 5u);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+  EXPECT_EQ(core_->list_runs({.filter = {.case_name = "F11"}}).runs.size(), 5u);
+  EXPECT_EQ(core_->list_runs({.filter = {.case_name = "F14"}}).runs.size(), 0u);
+}
+
+TEST_F(ServiceTest, StartRecoversInterruptedRunsAndMissingDecompositions) {
+  core_.reset();
+  std::int64_t interrupted = 0;
+  std::int64_t completed_pair = 0;
+  {
+    // Leave the database as a killed server would: one run RUNNING, and one pair whose
+    // members both SUCCEEDED with its decomposition claimed but never stored.
+    Store store(temp_path() / "data");
+    NewRun run;
+    run.spec_json = canonical_json(json::parse(f11()));
+    run.spec_hash = sha256_hex(run.spec_json);
+    run.engine_version = engine_.version();
+    interrupted = store.create_batch({.phases_deg = {0}}, {run})->run_ids[0];
+    store.mark_running(interrupted);
+    NewRun twin = run;
+    twin.phase_deg = 180;
+    const auto pair =
+        store.create_batch({.kind = BatchKind::kPair, .phases_deg = {0, 180}}, {run, twin});
+    completed_pair = pair->id;
+    SineEngine direct;
+    RunContext context{[](double) {}, [] { return false; }};
+    for (const auto id : pair->run_ids) {
+      store.mark_running(id);
+      json spec = json::parse(f11());
+      spec["phase_deg"] = store.get_run(id)->phase_deg;
+      store.complete_run(id, direct.run(spec.dump(), context).channels, "");
+    }
+    store.claim_decomposition(completed_pair, 0, pair->run_ids, {0, 180});
+  }
+  auto core = make_core();
+  core->start();
+  EXPECT_EQ(wait_for_batch(*core, core->get_run(interrupted).batch_id).state, RunState::kSucceeded);
+  EXPECT_EQ(wait_for_batch(*core, completed_pair).state, RunState::kSucceeded);
+  EXPECT_EQ(core->get_decomposition(completed_pair, 0).state, DecompositionState::kSucceeded);
+}
+
+TEST(ServiceOptionsTest, DefaultsAreValid) {
+  EXPECT_NO_THROW(validate(ServiceOptions{}));
+  EXPECT_THROW(validate(ServiceOptions{.max_queued_runs = 0}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace basintwin::server

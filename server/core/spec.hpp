@@ -1,0 +1,65 @@
+// Case specs as the service handles them: parsing, the canonical text that identifies a
+// spec (for result reuse), its SHA-256, and the few fields the service itself edits to
+// make phase twins and sweep variants.
+//
+// The service knows nothing else of the case schema (docs/cases.md); every field it reads
+// or writes is one JSON pointer in SpecFields, so aligning with the schema is a change in
+// this one place.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <string_view>
+
+namespace basintwin::server {
+
+struct SpecFields {
+  // Catalogue or user name of the case [-], e.g. "F14".
+  static constexpr std::string_view kCaseName = "/name";
+  // Phase shift psi of the paddle signal [deg], 0 = crest-focused, 180 = trough-focused.
+  static constexpr std::string_view kPhase = "/phase_deg";
+  // Linear focus amplitude A [m]; the steepness sweep scales it.
+  static constexpr std::string_view kFocusAmplitude = "/focus_amplitude";
+  // Standard deviation of the directional spreading sigma_theta [deg].
+  static constexpr std::string_view kSpreading = "/spreading_deg";
+  // Spectral peak period Tp [s].
+  static constexpr std::string_view kTp = "/tp";
+};
+
+// Parses a spec; a spec must be a JSON object. Throws ServiceError(kInvalidArgument) naming
+// `field` (the request field that carried it) and where the text is wrong.
+nlohmann::json parse_spec(const std::string& text, std::string_view field);
+
+// The canonical text: object keys sorted, no whitespace, numbers with an integral value
+// written as integers (so 2.0 and 2 are the same spec), everything else as parsed.
+std::string canonical_json(const nlohmann::json& spec);
+
+// SHA-256 of the bytes, as 64 lowercase hex digits (FIPS 180-4).
+std::string sha256_hex(std::string_view bytes);
+
+// The case name at SpecFields::kCaseName, or `fallback` when absent or not a string.
+std::string case_name_of(const nlohmann::json& spec, const std::string& fallback = "custom");
+
+// The phase at SpecFields::kPhase [deg], 0 when absent. Throws kInvalidArgument when it is
+// not a number in [0, 360).
+double phase_of(const nlohmann::json& spec);
+
+// Sets the phase shift psi [deg] of a spec (the phase twin of a base case).
+void apply_phase(nlohmann::json& spec, double phase_deg);
+
+// The quantities a sweep varies.
+enum class SweepParameter {
+  kSteepnessScale,  // multiplies the focus amplitude A by the value [-] (> 0)
+  kSpreadingDeg,    // sets sigma_theta [deg], in [0, 90]
+  kTp,              // sets Tp [s] (> 0)
+};
+std::string_view to_string(SweepParameter parameter);
+
+// Applies one sweep value to a spec. Throws kInvalidArgument naming `field` (e.g.
+// "steepness_scales[2]") when the value is out of range, or when the steepness sweep meets
+// a spec without a numeric focus amplitude.
+void apply_sweep_value(nlohmann::json& spec, SweepParameter parameter, double value,
+                       std::string_view field);
+
+}  // namespace basintwin::server
