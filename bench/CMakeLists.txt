@@ -9,3 +9,6 @@ function(basintwin_add_bench name)
 endfunction()
 
 basintwin_add_bench(dispersion DEPS basintwin::waves)
+basintwin_add_bench(waves DEPS basintwin::waves)
+basintwin_add_bench(mooring DEPS basintwin::mooring)
+basintwin_add_bench(analysis DEPS basintwin::analysis basintwin::io)

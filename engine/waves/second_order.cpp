@@ -114,6 +114,10 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
 namespace detail {
 namespace {
 
+// Free waves are truncated so that the dropped amplitudes sum to at most this fraction of the
+// sum of all free-wave amplitudes (see spurious_free_waves).
+constexpr double kDroppedFreeAmplitude = 1e-3;
+
 // Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n, Abramowitz & Stegun 25.4.29).
 struct GaussLegendre {
   std::vector<double> x, w;
@@ -333,17 +337,13 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     return j_cache.emplace(key, std::make_pair(j1, j2)).first->second;
   };
 
-  struct Key {
+  struct Raw {
     int bin;
-    long long ky;
-    bool operator<(const Key& o) const { return bin != o.bin ? bin < o.bin : ky < o.ky; }
-  };
-  struct Accumulated {
+    long long ky_key;
     double k_y;
     Complex amplitude;
   };
-  std::map<Key, Accumulated> waves;
-
+  std::vector<Raw> raw;
   auto add_wave = [&](int bin, double k_y, double bound_kx, const Complex& paddle_int,
                       const Complex& potential, double bound_k, const Complex& amp_product) {
     if (bin <= 0) return;
@@ -356,8 +356,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     const double kh = big_k * h;
     const double mode = 2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
     const Complex a = (omega / g) * mode * (big_k / k_x) * remainder * amp_product;
-    auto [it, inserted] = waves.emplace(Key{bin, std::llround(k_y * 1e9)}, Accumulated{k_y, a});
-    if (!inserted) it->second.amplitude += a;
+    raw.push_back(Raw{bin, std::llround(k_y * 1e9), k_y, a});
   };
 
   for (std::size_t m = 0; m < n_comp; ++m) {
@@ -403,20 +402,53 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       }
     }
   }
+  // Merge the waves of equal frequency bin and transverse wave number (e.g. all of them in a
+  // unidirectional sea: one free wave per bin).
+  std::sort(raw.begin(), raw.end(), [](const Raw& x, const Raw& y) {
+    return x.bin != y.bin ? x.bin < y.bin : x.ky_key < y.ky_key;
+  });
   std::vector<LinearComponent> out;
-  out.reserve(waves.size());
-  for (const auto& [key, acc] : waves) {
-    if (std::abs(acc.amplitude) == 0.0) continue;
-    const double omega = 2.0 * std::numbers::pi * grid.df_hz * key.bin;
-    const double big_k = wave_number_of_bin(key.bin);
-    LinearComponent c;
-    c.omega = omega;
-    c.k = big_k;
-    c.amplitude = std::abs(acc.amplitude);
-    c.direction = std::atan2(acc.k_y, std::sqrt(big_k * big_k - acc.k_y * acc.k_y));
-    c.phase = std::arg(acc.amplitude);
-    out.push_back(c);
+  for (std::size_t i = 0; i < raw.size();) {
+    std::size_t j = i;
+    Complex total(0.0, 0.0);
+    while (j < raw.size() && raw[j].bin == raw[i].bin && raw[j].ky_key == raw[i].ky_key) {
+      total += raw[j].amplitude;
+      ++j;
+    }
+    if (std::abs(total) > 0.0) {
+      const double big_k = wave_number_of_bin(raw[i].bin);
+      LinearComponent c;
+      c.omega = 2.0 * std::numbers::pi * grid.df_hz * raw[i].bin;
+      c.k = big_k;
+      c.amplitude = std::abs(total);
+      c.direction = std::atan2(raw[i].k_y, std::sqrt(big_k * big_k - raw[i].k_y * raw[i].k_y));
+      c.phase = std::arg(total);
+      out.push_back(c);
+    }
+    i = j;
   }
+  // Drop the smallest free waves while the sum of the dropped amplitudes stays below
+  // kDroppedFreeAmplitude times the sum of all free-wave amplitudes (the bound on the free-wave
+  // elevation anywhere): a strict bound on the relative elevation error at any point and time. In a spread sea most of the (n_f n_d)^2 / 2 pair waves are tiny (tails of
+  // the spectrum), and each costs one complex exponential per evaluation point.
+  std::vector<std::size_t> order(out.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t x, std::size_t y) { return out[x].amplitude < out[y].amplitude; });
+  double largest = 0.0;  // the sum of all amplitudes
+  for (const auto& c : out) largest += c.amplitude;
+  double dropped = 0.0;
+  std::vector<char> keep(out.size(), 1);
+  for (std::size_t i : order) {
+    if (dropped + out[i].amplitude > kDroppedFreeAmplitude * largest) break;
+    dropped += out[i].amplitude;
+    keep[i] = 0;
+  }
+  std::vector<LinearComponent> kept;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (keep[i]) kept.push_back(out[i]);
+  }
+  out.swap(kept);
   return out;
 }
 

@@ -168,6 +168,8 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
                                                 basin_.hinge_height, g);
       for (const auto& f : free_waves_) {
         free_bin_.push_back(static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
+        free_kx_.push_back(f.k * std::cos(f.direction));
+        free_ky_.push_back(f.k * std::sin(f.direction));
       }
       free_in_field_ = options_.generation == Generation::kFlap;
     }
@@ -246,20 +248,33 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
     }
   }
   if (free_in_field_) {
+    // Free waves: linear waves at second-order frequencies; their depth profiles depend on
+    // the bin only.
+    std::vector<double> cz, sz;
+    if (kinematics) {
+      cz.assign(nb, 0.0);
+      sz.assign(nb, 0.0);
+      std::vector<char> done(nb, 0);
+      for (std::size_t q = 0; q < free_waves_.size(); ++q) {
+        const int b = free_bin_[q];
+        if (done[b]) continue;
+        done[b] = 1;
+        cz[b] = detail::cosh_profile(free_waves_[q].k, z_eval, h);
+        sz[b] = free_waves_[q].k * detail::sinh_profile(free_waves_[q].k, z_eval, h);
+      }
+    }
     for (std::size_t q = 0; q < free_waves_.size(); ++q) {
       const auto& f = free_waves_[q];
-      const double fkx = f.k * std::cos(f.direction), fky = f.k * std::sin(f.direction);
-      const Complex zf = std::polar(f.amplitude, f.phase + fkx * x + fky * y);
+      const Complex zf = std::polar(f.amplitude, f.phase + free_kx_[q] * x + free_ky_[q] * y);
       const int b = free_bin_[q];
       bins->eta[b] += zf;
       if (kinematics) {
-        const double cz = detail::cosh_profile(f.k, z_eval, h);
-        const double sz = detail::sinh_profile(f.k, z_eval, h);
-        const Complex phi = -kI * g / f.omega * zf;  // linear potential at z = 0
-        bins->phi[b] += phi * cz;
-        bins->u[b] += kI * fkx * phi * cz;
-        bins->v[b] += kI * fky * phi * cz;
-        bins->w[b] += f.k * phi * sz;
+        const Complex phi = (-kI * g / f.omega) * zf;  // linear potential at z = 0
+        const Complex pc = phi * cz[b];
+        bins->phi[b] += pc;
+        bins->u[b] += kI * free_kx_[q] * pc;
+        bins->v[b] += kI * free_ky_[q] * pc;
+        bins->w[b] += phi * sz[b];
       }
     }
   }

@@ -146,6 +146,7 @@ class WaveField final : public WaveKinematics {
   std::unique_ptr<PairTable> pairs_;
   std::vector<LinearComponent> free_waves_;
   std::vector<int> free_bin_;
+  std::vector<double> free_kx_, free_ky_;
   bool free_in_field_ = false;
 
   struct Anchor {
