@@ -57,8 +57,8 @@ double CatenarySolution::fairlead_tension() const {
 CatenarySolution solve_catenary(const CatenaryProblem& p) {
   require(std::isfinite(p.horizontal_span) && p.horizontal_span > 0.0, "horizontal_span",
           p.horizontal_span, "finite and > 0 [m]");
-  require(std::isfinite(p.vertical_span) && (!p.seabed || p.vertical_span >= 0.0),
-          "vertical_span", p.vertical_span, "finite, and >= 0 with a seabed [m]");
+  require(std::isfinite(p.vertical_span) && (!p.seabed || p.vertical_span >= 0.0), "vertical_span",
+          p.vertical_span, "finite, and >= 0 with a seabed [m]");
   require(std::isfinite(p.length) && p.length > 0.0, "length", p.length, "finite and > 0 [m]");
   require(std::isfinite(p.weight_per_length) && p.weight_per_length > 0.0, "weight_per_length",
           p.weight_per_length, "finite and > 0 [N/m]");
@@ -102,7 +102,8 @@ CatenarySolution solve_catenary(const CatenaryProblem& p) {
       }
       factor *= 0.5;
     }
-    const bool tiny_step = std::abs(h_new - h_t) <= 1e-15 * h_t && std::abs(v_new - v) <= 1e-15 * std::abs(v) + 1e-300;
+    const bool tiny_step =
+        std::abs(h_new - h_t) <= 1e-15 * h_t && std::abs(v_new - v) <= 1e-15 * std::abs(v) + 1e-300;
     if (!(h_new > 0.0) || !f_new.allFinite()) break;
     h_t = h_new;
     v = v_new;
@@ -147,8 +148,9 @@ Eigen::Vector2d catenary_point(const CatenaryProblem& p, const CatenarySolution&
   const double va = sol.fairlead_vertical - w * p.length;
   const double vs = va + w * s;
   return {h_t / w * (std::asinh(vs / h_t) - std::asinh(va / h_t)) + h_t * s / ea,
-          h_t / w * (std::sqrt(1.0 + (vs / h_t) * (vs / h_t)) -
-                     std::sqrt(1.0 + (va / h_t) * (va / h_t))) +
+          h_t / w *
+                  (std::sqrt(1.0 + (vs / h_t) * (vs / h_t)) -
+                   std::sqrt(1.0 + (va / h_t) * (va / h_t))) +
               (va * s + 0.5 * w * s * s) / ea};
 }
 

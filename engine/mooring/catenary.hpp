@@ -30,7 +30,7 @@ struct CatenaryProblem {
 
 struct CatenarySolution {
   bool converged = false;
-  std::string message;           // why not, when not converged
+  std::string message;  // why not, when not converged
   int iterations = 0;
   double horizontal_tension = 0.0;  // H [N], the same all along the line
   double fairlead_vertical = 0.0;   // V_F [N], vertical tension at the fairlead
@@ -51,7 +51,6 @@ Eigen::Vector2d catenary_point(const CatenaryProblem& problem, const CatenarySol
                                double s);
 
 // Axial tension at unstretched arc length s [m] from the anchor [N].
-double catenary_tension(const CatenaryProblem& problem, const CatenarySolution& solution,
-                        double s);
+double catenary_tension(const CatenaryProblem& problem, const CatenarySolution& solution, double s);
 
 }  // namespace basintwin::mooring

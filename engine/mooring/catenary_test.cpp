@@ -71,8 +71,8 @@ TEST(Catenary, NearlyWeightlessTautLineIsAnElasticBar) {
 TEST(Catenary, ShapeEndsAtTheFairleadWithAndWithoutSeabed) {
   const Oc4Line c;
   for (bool seabed : {true, false}) {
-    CatenaryProblem p{c.horizontal_span, c.depth + c.fairlead_z, c.length, wet_weight(c), c.ea,
-                      seabed};
+    CatenaryProblem p{
+        c.horizontal_span, c.depth + c.fairlead_z, c.length, wet_weight(c), c.ea, seabed};
     const CatenarySolution s = solve_catenary(p);
     ASSERT_TRUE(s.converged) << s.message;
     const Eigen::Vector2d end = catenary_point(p, s, c.length);
@@ -119,8 +119,7 @@ Comparison compare(int segments, bool seabed, double horizontal_span) {
   const StaticSummary st = line.solve_static(fair);
   EXPECT_TRUE(st.converged) << st.message;
 
-  CatenaryProblem p{horizontal_span, c.depth + c.fairlead_z, c.length, wet_weight(c), c.ea,
-                    seabed};
+  CatenaryProblem p{horizontal_span, c.depth + c.fairlead_z, c.length, wet_weight(c), c.ea, seabed};
   const CatenarySolution s = solve_catenary(p);
   EXPECT_TRUE(s.converged) << s.message;
   const LineOutputs out = line.outputs({fair, Vector3d::Zero()});
@@ -142,11 +141,11 @@ Comparison compare(int segments, bool seabed, double horizontal_span) {
 // falls as (L/N)^2 (measured: H 4.5e-3, 1.1e-3, 2.8e-4 at N = 10, 20, 40 for the hanging
 // line). The bounds sit at about 1.5 times the errors measured at N = 20; seabed contact adds
 // the error of locating the touchdown point between two nodes.
-constexpr double kHangingTensionRelN20 = 1.7e-3;   // H and V, N = 20
+constexpr double kHangingTensionRelN20 = 1.7e-3;     // H and V, N = 20
 constexpr double kHangingShapeOfLengthN20 = 1.7e-4;  // node distance / L, N = 20
 constexpr double kSeabedTensionRelN20 = 2.6e-3;
 constexpr double kSeabedShapeOfLengthN20 = 1.8e-4;
-constexpr double kSeabedTensionRelN80 = 1e-4;      // convergence: N = 80
+constexpr double kSeabedTensionRelN80 = 1e-4;  // convergence: N = 80
 // Second order: doubling N divides the error by 4; 3 leaves room for round-off.
 constexpr double kSecondOrderRatio = 3.0;
 

@@ -17,9 +17,10 @@ struct WaterKinematics {
 };
 
 struct Environment {
-  double water_density = 1000.0;  // rho [kg/m^3]; 0 runs a line "in air" (no buoyancy, no fluid loads)
-  double gravity = 9.81;          // g [m/s^2], acting along -z; DESIGN.md section 3
-  WaterKinematics water;          // still water by default
+  double water_density =
+      1000.0;             // rho [kg/m^3]; 0 runs a line "in air" (no buoyancy, no fluid loads)
+  double gravity = 9.81;  // g [m/s^2], acting along -z; DESIGN.md section 3
+  WaterKinematics water;  // still water by default
 };
 
 }  // namespace basintwin::mooring

@@ -27,25 +27,41 @@ bool finite3(const Vector3d& v) { return v.allFinite(); }
 // Outer product q q^T of a unit vector.
 Matrix3d outer(const Vector3d& q) { return q * q.transpose(); }
 
-// Solves the symmetric block-tridiagonal system with diagonal blocks d[0..n-1] and
-// off-diagonal blocks b[0..n-2] (b[k] couples unknowns k and k+1, both ways) by block
-// Thomas elimination; rhs is overwritten by the solution. The matrices met here are
-// dominated by their diagonal blocks (mass / beta^2, or the stiffness of taut segments and
-// the pseudo-time term), so no pivoting across blocks is needed.
+// Symmetric block-tridiagonal systems with diagonal blocks d[0..n-1] and off-diagonal
+// blocks b[0..n-2] (b[k] couples unknowns k and k+1, both ways), by block Thomas
+// elimination. The matrices met here are dominated by their diagonal blocks (mass / beta^2,
+// or the stiffness of taut segments plus the pseudo-time term), so no pivoting across blocks
+// is needed. factor() overwrites d with the inverses of the eliminated diagonal blocks and
+// fills l with the elimination multipliers; substitute() then solves for any right-hand side.
+void factor_block_tridiagonal(std::vector<Matrix3d>& d, const std::vector<Matrix3d>& b,
+                              std::vector<Matrix3d>& l) {
+  const size_t n = d.size();
+  l.resize(n > 0 ? n - 1 : 0);
+  d[0] = d[0].inverse().eval();
+  for (size_t k = 1; k < n; ++k) {
+    l[k - 1].noalias() = b[k - 1] * d[k - 1];  // b^T = b: symmetric coupling blocks
+    d[k].noalias() -= l[k - 1] * b[k - 1];
+    d[k] = d[k].inverse().eval();
+  }
+}
+
+void substitute_block_tridiagonal(const std::vector<Matrix3d>& d_inv,
+                                  const std::vector<Matrix3d>& b, const std::vector<Matrix3d>& l,
+                                  std::vector<Vector3d>& rhs) {
+  const int n = static_cast<int>(d_inv.size());
+  for (int k = 1; k < n; ++k) rhs[k].noalias() -= l[k - 1] * rhs[k - 1];
+  rhs[n - 1] = d_inv[n - 1] * rhs[n - 1];
+  for (int k = n - 2; k >= 0; --k) {
+    rhs[k] -= b[k] * rhs[k + 1];
+    rhs[k] = d_inv[k] * rhs[k];
+  }
+}
+
 void solve_block_tridiagonal(std::vector<Matrix3d>& d, const std::vector<Matrix3d>& b,
                              std::vector<Vector3d>& rhs) {
-  const int n = static_cast<int>(d.size());
-  // d[k] becomes the inverse of the eliminated diagonal block.
-  d[0] = d[0].inverse().eval();
-  for (int k = 1; k < n; ++k) {
-    const Matrix3d l = b[k - 1] * d[k - 1];  // b^T = b: symmetric coupling blocks
-    d[k] = (d[k] - l * b[k - 1]).inverse().eval();
-    rhs[k] -= l * rhs[k - 1];
-  }
-  rhs[n - 1] = d[n - 1] * rhs[n - 1];
-  for (int k = n - 2; k >= 0; --k) {
-    rhs[k] = d[k] * (rhs[k] - b[k] * rhs[k + 1]);
-  }
+  std::vector<Matrix3d> l;
+  factor_block_tridiagonal(d, b, l);
+  substitute_block_tridiagonal(d, b, l, rhs);
 }
 
 }  // namespace
@@ -63,6 +79,44 @@ struct Line::Blocks {
     node_c.assign(segments + 1, Matrix3d::Zero());
   }
 };
+
+// Work arrays of a step, kept between steps so that stepping does not allocate.
+struct Line::Scratch {
+  std::vector<Vector3d> r, v, r_hat, v_hat, force, rhs, r_out, v_out, force_out;
+  std::vector<Matrix3d> mass, diag, off, lower;
+  Blocks jac;
+  void resize(int segments, int count) {
+    const size_t nodes = static_cast<size_t>(segments) + 1;
+    for (auto* a : {&r, &v, &r_hat, &v_hat}) a->resize(nodes);
+    mass.resize(nodes);
+    diag.resize(count);
+    off.resize(std::max(count - 1, 0));
+    rhs.resize(count);
+  }
+};
+
+Line::Line(const Line& other)
+    : params_(other.params_),
+      environment_(other.environment_),
+      options_(other.options_),
+      state_(other.state_),
+      l0_(other.l0_),
+      area_(other.area_),
+      ba_(other.ba_),
+      last_newton_iterations_(other.last_newton_iterations_),
+      scratch_(std::make_unique<Scratch>()) {}
+
+Line& Line::operator=(const Line& other) {
+  if (this != &other) {
+    Line copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+
+Line::Line(Line&&) noexcept = default;
+Line& Line::operator=(Line&&) noexcept = default;
+Line::~Line() = default;
 
 std::optional<std::string> validation_error(const LineParams& p) {
   if (!finite3(p.anchor)) return "anchor must be finite [m]";
@@ -123,17 +177,19 @@ std::optional<std::string> validation_error(const LineSolverOptions& o) {
 }
 
 Line::Line(LineParams params, Environment environment, LineSolverOptions options)
-    : params_(std::move(params)), environment_(std::move(environment)), options_(options) {
+    : params_(std::move(params)),
+      environment_(std::move(environment)),
+      options_(options),
+      scratch_(std::make_unique<Scratch>()) {
   if (auto err = validation_error(params_)) throw std::invalid_argument("mooring line: " + *err);
   if (auto err = validation_error(options_))
     throw std::invalid_argument("mooring line options: " + *err);
   if (!(std::isfinite(environment_.water_density) && environment_.water_density >= 0.0))
-    throw std::invalid_argument("mooring line: " + bad("water_density",
-                                                       environment_.water_density,
+    throw std::invalid_argument("mooring line: " + bad("water_density", environment_.water_density,
                                                        "finite and >= 0 [kg/m^3]"));
   if (!(std::isfinite(environment_.gravity) && environment_.gravity >= 0.0))
-    throw std::invalid_argument(
-        "mooring line: " + bad("gravity", environment_.gravity, "finite and >= 0 [m/s^2]"));
+    throw std::invalid_argument("mooring line: " +
+                                bad("gravity", environment_.gravity, "finite and >= 0 [m/s^2]"));
   const int n = params_.segments;
   l0_ = params_.length / n;
   area_ = std::numbers::pi * params_.diameter * params_.diameter / 4.0;
@@ -312,8 +368,7 @@ StaticSummary Line::solve_static(const Vector3d& fair) {
       prob.weight_per_length = wet;
       prob.axial_stiffness = ea;
       prob.seabed = std::isfinite(params_.seabed.depth) &&
-                    anchor.z() <= -params_.seabed.depth + 1e-6 * params_.length &&
-                    span.z() >= 0.0;
+                    anchor.z() <= -params_.seabed.depth + 1e-6 * params_.length && span.z() >= 0.0;
       if (prob.seabed || span.z() >= -params_.length) {
         try {
           const CatenarySolution sol = solve_catenary(prob);
@@ -408,8 +463,8 @@ StaticSummary Line::solve_static(const Vector3d& fair) {
   summary.residual = res;
   if (!summary.converged) {
     std::ostringstream msg;
-    msg << "static equilibrium did not converge: largest node force residual " << res
-        << " N after " << summary.iterations << " iterations";
+    msg << "static equilibrium did not converge: largest node force residual " << res << " N after "
+        << summary.iterations << " iterations";
     summary.message = msg.str();
   }
   state_.positions = std::move(r);
@@ -431,6 +486,8 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
   const int count = last - first + 1;
   const auto& r_n = state_.positions;
   const auto& v_n = state_.velocities;
+  Scratch& sc = *scratch_;
+  sc.resize(n, count);
 
   // The update r = r_hat + beta v, v = v_hat + beta a:
   //  backward Euler: beta = dt, r_hat = r^n, v_hat = v^n;
@@ -442,23 +499,22 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
                     std::abs(state_.previous_step - dt) <= 1e-9 * dt &&
                     state_.previous_positions.size() == r_n.size();
   const double beta = bdf2 ? 2.0 * dt / 3.0 : dt;
-  std::vector<Vector3d> r_hat(n + 1), v_hat(n + 1);
   for (int i = 0; i <= n; ++i) {
     if (bdf2) {
-      r_hat[i] = (4.0 * r_n[i] - state_.previous_positions[i]) / 3.0;
-      v_hat[i] = (4.0 * v_n[i] - state_.previous_velocities[i]) / 3.0;
+      sc.r_hat[i] = (4.0 * r_n[i] - state_.previous_positions[i]) / 3.0;
+      sc.v_hat[i] = (4.0 * v_n[i] - state_.previous_velocities[i]) / 3.0;
     } else {
-      r_hat[i] = r_n[i];
-      v_hat[i] = v_n[i];
+      sc.r_hat[i] = r_n[i];
+      sc.v_hat[i] = v_n[i];
     }
   }
 
   // Mass matrices (with added mass) at the start of the step: the line's orientation
   // changes little in one step.
-  std::vector<Matrix3d> mass(n + 1);
-  for (int i = first; i <= last; ++i) node_mass(r_n, i, mass[i]);
+  for (int i = first; i <= last; ++i) node_mass(r_n, i, sc.mass[i]);
 
-  std::vector<Vector3d> r(n + 1), v(n + 1);
+  auto& r = sc.r;
+  auto& v = sc.v;
   for (int i = 0; i <= n; ++i) {
     r[i] = r_n[i] + dt * v_n[i];
     v[i] = v_n[i];
@@ -471,39 +527,60 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
   }
 
   const double t_new = state_.time + dt;
-  std::vector<Vector3d> force;
-  Blocks jac;
-  std::vector<Matrix3d> diag(count);
-  std::vector<Matrix3d> off(std::max(count - 1, 0));
-  std::vector<Vector3d> rhs(count);
   const double inv_beta = 1.0 / beta;
   bool converged = false;
   int it = 0;
+  double previous_update = 0.0;
+  bool refresh = true;  // build and factor the Jacobian in this iteration
   for (it = 1; it <= options_.max_newton_iterations; ++it) {
-    for (int i = first; i <= last; ++i) v[i] = (r[i] - r_hat[i]) * inv_beta;
-    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, force, &jac);
+    for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, sc.force,
+             refresh ? &sc.jac : nullptr);
     // Residual G = M a - F with a = (v - v_hat) / beta; Jacobian dG/dr =
     // M / beta^2 - dF/dr - dF/dv / beta (block tridiagonal: segments couple neighbours).
+    // Modified Newton: the Jacobian is factored once per step and its factors reused, since
+    // it barely changes over the step's sub-millimetre updates; it is rebuilt only if the
+    // iteration stops contracting fast.
     for (int k = 0; k < count; ++k) {
       const int i = first + k;
-      Matrix3d dk = jac.seg_k[i - 1] - jac.node_k[i] +
-                    (jac.seg_c[i - 1] - jac.node_c[i]) * inv_beta;
-      if (i < n) dk += jac.seg_k[i] + jac.seg_c[i] * inv_beta;
-      diag[k] = dk + mass[i] * (inv_beta * inv_beta);
-      if (k + 1 < count) off[k] = -(jac.seg_k[i] + jac.seg_c[i] * inv_beta);
-      rhs[k] = force[i] - mass[i] * ((v[i] - v_hat[i]) * inv_beta);
+      sc.rhs[k] = sc.force[i] - sc.mass[i] * ((v[i] - sc.v_hat[i]) * inv_beta);
     }
-    solve_block_tridiagonal(diag, off, rhs);
-    double biggest = 0.0;
+    if (refresh) {
+      for (int k = 0; k < count; ++k) {
+        const int i = first + k;
+        Matrix3d dk = sc.jac.seg_k[i - 1] - sc.jac.node_k[i] +
+                      (sc.jac.seg_c[i - 1] - sc.jac.node_c[i]) * inv_beta;
+        if (i < n) dk += sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta;
+        sc.diag[k] = dk + sc.mass[i] * (inv_beta * inv_beta);
+        if (k + 1 < count) sc.off[k] = -(sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta);
+      }
+      factor_block_tridiagonal(sc.diag, sc.off, sc.lower);
+      refresh = false;
+    }
+    substitute_block_tridiagonal(sc.diag, sc.off, sc.lower, sc.rhs);
+    double update = 0.0;
     for (int k = 0; k < count; ++k) {
-      r[first + k] += rhs[k];
-      biggest = std::max(biggest, rhs[k].lpNorm<Eigen::Infinity>());
+      r[first + k] += sc.rhs[k];
+      update = std::max(update, sc.rhs[k].lpNorm<Eigen::Infinity>());
     }
-    if (!std::isfinite(biggest)) break;
-    if (biggest <= options_.newton_tolerance) {
+    if (!std::isfinite(update)) break;
+    // Stop when the update, or the error left after it, is below the tolerance. The error
+    // left is estimated from the contraction of two successive updates,
+    // e ~ q / (1 - q) |dr| with q = |dr_k| / |dr_{k-1}|, which saves the iteration that
+    // would only confirm convergence.
+    if (update <= options_.newton_tolerance) {
       converged = true;
       break;
     }
+    if (it > 1) {
+      const double q = update / previous_update;
+      if (q < 0.5 && q / (1.0 - q) * update <= options_.newton_tolerance) {
+        converged = true;
+        break;
+      }
+      if (q > 0.1) refresh = true;
+    }
+    previous_update = update;
   }
   last_newton_iterations_ = std::min(it, options_.max_newton_iterations);
   if (!converged) {
@@ -512,13 +589,14 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
         << " s did not converge in " << options_.max_newton_iterations << " Newton iterations";
     throw std::runtime_error(msg.str());
   }
-  for (int i = first; i <= last; ++i) v[i] = (r[i] - r_hat[i]) * inv_beta;
+  for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
 
-  state_.previous_positions = state_.positions;
-  state_.previous_velocities = state_.velocities;
+  // Rotate the history without reallocating: previous <- current <- new.
+  std::swap(state_.previous_positions, state_.positions);
+  std::swap(state_.previous_velocities, state_.velocities);
+  std::swap(state_.positions, r);
+  std::swap(state_.velocities, v);
   state_.previous_step = dt;
-  state_.positions = std::move(r);
-  state_.velocities = std::move(v);
   state_.time = t_new;
   return outputs(inputs);
 }
@@ -534,41 +612,40 @@ LineOutputs Line::outputs(const LineInputs& inputs) const {
     } else {
       const double len = e.norm();
       if (len > params_.spring_length) {
-        out.fairlead_force =
-            -params_.spring_stiffness * (len - params_.spring_length) * (e / len);
+        out.fairlead_force = -params_.spring_stiffness * (len - params_.spring_length) * (e / len);
       }
     }
   } else {
     // The fairlead node rides with the body: the body carries everything acting on it.
-    std::vector<Vector3d> r = state_.positions;
-    std::vector<Vector3d> v = state_.velocities;
-    r[n] = inputs.fairlead_position;
-    v[n] = inputs.fairlead_velocity;
-    std::vector<Vector3d> force;
-    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, state_.time, true, force,
-             nullptr);
-    out.fairlead_force = force[n];
+    Scratch& sc = *scratch_;
+    sc.r_out = state_.positions;
+    sc.v_out = state_.velocities;
+    sc.r_out[n] = inputs.fairlead_position;
+    sc.v_out[n] = inputs.fairlead_velocity;
+    assemble(sc.r_out, sc.v_out, inputs.fairlead_position, inputs.fairlead_velocity, state_.time,
+             true, sc.force_out, nullptr);
+    out.fairlead_force = sc.force_out[n];
   }
   out.fairlead_tension = out.fairlead_force.norm();
-  const auto tensions = segment_tensions();
-  out.anchor_tension = tensions.front();
+  out.anchor_tension = segment_tension(0);
   return out;
 }
 
-std::vector<double> Line::segment_tensions() const {
-  const int n = params_.segments;
-  std::vector<double> t(n, 0.0);
+double Line::segment_tension(int j) const {
   const auto& r = state_.positions;
   const auto& v = state_.velocities;
-  for (int j = 0; j < n; ++j) {
-    const Vector3d e = r[j + 1] - r[j];
-    const double len = e.norm();
-    if (len <= l0_) continue;
-    const Vector3d q = e / len;
-    const double tension =
-        params_.axial_stiffness * (len - l0_) / l0_ + ba_ * q.dot(v[j + 1] - v[j]) / l0_;
-    t[j] = std::max(tension, 0.0);
-  }
+  const Vector3d e = r[j + 1] - r[j];
+  const double len = e.norm();
+  if (len <= l0_) return 0.0;
+  const Vector3d q = e / len;
+  const double tension =
+      params_.axial_stiffness * (len - l0_) / l0_ + ba_ * q.dot(v[j + 1] - v[j]) / l0_;
+  return std::max(tension, 0.0);
+}
+
+std::vector<double> Line::segment_tensions() const {
+  std::vector<double> t(params_.segments, 0.0);
+  for (int j = 0; j < params_.segments; ++j) t[j] = segment_tension(j);
   return t;
 }
 
@@ -613,8 +690,8 @@ void Line::set_state(LineState state) {
         << state.velocities.size();
     throw std::invalid_argument(msg.str());
   }
-  if (!state.previous_positions.empty() && (state.previous_positions.size() != nodes ||
-                                            state.previous_velocities.size() != nodes)) {
+  if (!state.previous_positions.empty() &&
+      (state.previous_positions.size() != nodes || state.previous_velocities.size() != nodes)) {
     throw std::invalid_argument(
         "mooring line set_state: previous_positions and previous_velocities must be empty or "
         "hold segments + 1 nodes");

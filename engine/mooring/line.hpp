@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,9 +57,9 @@ struct LineParams {
   // Morison coefficients on the relative velocity (flow minus node), normal and tangential
   // to the line: drag on the areas d l (normal) and pi d l (tangential), added mass on the
   // displaced volume (pi d^2 / 4) l.
-  double drag_normal = 1.2;         // Cdn [-]
-  double drag_tangential = 0.008;   // Cdt [-]
-  double added_mass_normal = 1.0;   // Can [-]
+  double drag_normal = 1.2;            // Cdn [-]
+  double drag_tangential = 0.008;      // Cdt [-]
+  double added_mass_normal = 1.0;      // Can [-]
   double added_mass_tangential = 0.0;  // Cat [-]
   SeabedParams seabed;
   // Series spring at the fairlead: stiffness k_s [N/m], 0 = no spring (the rope ends at
@@ -103,9 +104,9 @@ std::optional<std::string> validation_error(const LineSolverOptions& options);
 
 // Continuous state: every node, anchor (0) to rope end (N), basin frame.
 struct LineState {
-  double time = 0.0;                       // t [s]
-  std::vector<Eigen::Vector3d> positions;  // r_i [m], N + 1 nodes
-  std::vector<Eigen::Vector3d> velocities; // dr_i/dt [m/s], N + 1 nodes
+  double time = 0.0;                        // t [s]
+  std::vector<Eigen::Vector3d> positions;   // r_i [m], N + 1 nodes
+  std::vector<Eigen::Vector3d> velocities;  // dr_i/dt [m/s], N + 1 nodes
   // History for BDF2 (the state one step back); empty before the first step.
   std::vector<Eigen::Vector3d> previous_positions;
   std::vector<Eigen::Vector3d> previous_velocities;
@@ -146,6 +147,11 @@ class Line {
   // The line starts straight from the anchor to anchor + (L + L_s) along +x, at rest;
   // call solve_static before a run.
   explicit Line(LineParams params, Environment environment = {}, LineSolverOptions options = {});
+  Line(const Line& other);
+  Line& operator=(const Line& other);
+  Line(Line&&) noexcept;
+  Line& operator=(Line&&) noexcept;
+  ~Line();
 
   // Static equilibrium (still water, no drag) for the given fairlead position: sets the
   // state to it (velocities zero, time unchanged, history cleared).
@@ -158,7 +164,8 @@ class Line {
 
   // Outputs of the current node state for a fairlead at `inputs`, without advancing the
   // state: the force a body solver sees at its intermediate (Runge-Kutta) stages. With a
-  // spring this carries the spring's full stiffness to the body instantly.
+  // spring this carries the spring's full stiffness to the body instantly. Uses the line's
+  // work arrays: do not call it on the same Line from two threads at once.
   LineOutputs outputs(const LineInputs& inputs) const;
 
   // Mechanical energy [J]: kinetic (with added mass), elastic (rope, spring, seabed) and
@@ -168,6 +175,8 @@ class Line {
 
   // Axial tension of every segment, anchor to rope end [N].
   std::vector<double> segment_tensions() const;
+  // Axial tension of segment j (nodes j and j + 1) [N].
+  double segment_tension(int j) const;
 
   // Newton iterations taken by the last step (for benchmarks and tuning).
   int last_newton_iterations() const { return last_newton_iterations_; }
@@ -186,6 +195,7 @@ class Line {
 
  private:
   struct Blocks;
+  struct Scratch;
   // Net force on every node except inertia; fills Jacobian blocks when jac != nullptr.
   void assemble(const std::vector<Eigen::Vector3d>& r, const std::vector<Eigen::Vector3d>& v,
                 const Eigen::Vector3d& fair_r, const Eigen::Vector3d& fair_v, double t,
@@ -203,6 +213,7 @@ class Line {
   double area_ = 0.0;  // pi d^2 / 4 [m^2]
   double ba_ = 0.0;    // resolved internal damping [N s]
   int last_newton_iterations_ = 0;
+  std::unique_ptr<Scratch> scratch_;  // work arrays of step() and outputs()
 };
 
 }  // namespace basintwin::mooring

@@ -119,9 +119,8 @@ Eigen::Matrix<double, 6, 6> Mooring::stiffness_matrix(const BodyPose& pose, doub
     if (dof < 3) {
       p.position[dof] += sign * dx;
     } else {
-      p.rotation =
-          Eigen::AngleAxisd(sign * dtheta, Vector3d::Unit(dof - 3)).toRotationMatrix() *
-          pose.rotation;
+      p.rotation = Eigen::AngleAxisd(sign * dtheta, Vector3d::Unit(dof - 3)).toRotationMatrix() *
+                   pose.rotation;
     }
     const MooringLoads l = static_loads(p);
     Eigen::Matrix<double, 6, 1> v;

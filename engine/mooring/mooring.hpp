@@ -14,7 +14,7 @@ namespace basintwin::mooring {
 
 // Pose of the body: its reference point in the basin frame and its attitude.
 struct BodyPose {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // reference point [m], basin frame
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();      // reference point [m], basin frame
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // body-to-basin rotation [-]
 };
 
@@ -39,9 +39,9 @@ struct MooringLoads {
 };
 
 struct MooringStaticSummary {
-  bool converged = false;                // every line converged
-  std::vector<StaticSummary> lines;      // per line, in order
-  std::string message;                   // the first failure, naming the line
+  bool converged = false;            // every line converged
+  std::vector<StaticSummary> lines;  // per line, in order
+  std::string message;               // the first failure, naming the line
 };
 
 class Mooring {

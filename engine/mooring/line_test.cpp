@@ -1,0 +1,326 @@
+// Dynamics of the lumped-mass line: parameter validation, analytic periods, energy, and the
+// accuracy of the implicit scheme at a body-sized step.
+//
+// Sources:
+//  - Mass on two springs in series with the ground on both sides: T = 2 pi sqrt(m / k), with
+//    k = EA / l0 + k_s (rope and spring both act on the node) and m the node's mass plus its
+//    tangential added mass rho A (l0 / 2) Cat.
+//  - Simple pendulum of length l: T = 2 pi sqrt(l / g) (1 + theta0^2 / 16 + ...) (e.g.
+//    Landau & Lifshitz, Mechanics, problem 11.1a); in water g becomes the buoyancy-reduced
+//    (m - rho V) g / (m + rho V Can).
+//  - Taut string vibration: energy of an undamped system is conserved; a dissipative
+//    (L-stable) integrator may only lose it.
+//  - Self-convergence: the implicit step at 5 ms against the same scheme at 0.25 ms.
+#include "engine/mooring/line.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "tests/testing/closeness.hpp"
+
+namespace basintwin::mooring {
+namespace {
+
+using Eigen::Vector3d;
+constexpr double kPi = std::numbers::pi;
+
+// Mean period from the upward zero crossings of a sampled signal (linear interpolation).
+double mean_period(const std::vector<double>& t, const std::vector<double>& x) {
+  std::vector<double> crossings;
+  for (size_t i = 1; i < x.size(); ++i) {
+    if (x[i - 1] < 0.0 && x[i] >= 0.0) {
+      crossings.push_back(t[i - 1] + (t[i] - t[i - 1]) * (-x[i - 1]) / (x[i] - x[i - 1]));
+    }
+  }
+  if (crossings.size() < 2) return NAN;
+  return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+}
+
+TEST(LineParams, DefaultsAreValid) {
+  EXPECT_FALSE(validation_error(LineParams{}).has_value());
+  EXPECT_FALSE(validation_error(LineSolverOptions{}).has_value());
+  EXPECT_NO_THROW(Line(LineParams{}));
+}
+
+TEST(LineParams, ErrorsNameTheFieldTheValueAndTheConstraint) {
+  struct Case {
+    void (*mutate)(LineParams&);
+    const char* expected;
+  };
+  const Case cases[] = {
+      {[](LineParams& p) { p.length = -1.0; }, "length = -1"},
+      {[](LineParams& p) { p.diameter = 0.0; }, "diameter = 0"},
+      {[](LineParams& p) { p.mass_per_length = NAN; }, "mass_per_length = nan"},
+      {[](LineParams& p) { p.axial_stiffness = -5.0; }, "axial_stiffness = -5"},
+      {[](LineParams& p) { p.internal_damping = -2.0; }, "internal_damping = -2"},
+      {[](LineParams& p) {
+         p.internal_damping = 1.0;
+         p.internal_damping_ratio = 0.5;
+       },
+       "internal_damping_ratio = 0.5"},
+      {[](LineParams& p) { p.drag_normal = -1.0; }, "drag_normal = -1"},
+      {[](LineParams& p) { p.added_mass_tangential = -1.0; }, "added_mass_tangential = -1"},
+      {[](LineParams& p) { p.seabed.depth = 0.0; }, "seabed.depth = 0"},
+      {[](LineParams& p) { p.seabed.stiffness = -1.0; }, "seabed.stiffness = -1"},
+      {[](LineParams& p) {
+         p.seabed.depth = 3.0;
+         p.anchor.z() = -3.5;
+       },
+       "anchor.z = -3.5"},
+      {[](LineParams& p) { p.spring_stiffness = -10.0; }, "spring_stiffness = -10"},
+      {[](LineParams& p) { p.spring_length = -0.1; }, "spring_length = -0.1"},
+      {[](LineParams& p) { p.segments = 0; }, "segments = 0"},
+      {[](LineParams& p) { p.segments = 1; }, "segments = 1"},
+  };
+  for (const auto& c : cases) {
+    LineParams p;
+    c.mutate(p);
+    const auto err = validation_error(p);
+    ASSERT_TRUE(err.has_value()) << c.expected;
+    EXPECT_NE(err->find(c.expected), std::string::npos) << *err;
+    EXPECT_NE(err->find("allowed"), std::string::npos) << *err;
+    try {
+      Line line(p);
+      FAIL() << "expected std::invalid_argument for " << c.expected;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << e.what();
+    }
+  }
+  Environment env;
+  env.water_density = -1.0;
+  EXPECT_THROW(Line(LineParams{}, env), std::invalid_argument);
+  LineSolverOptions opt;
+  opt.newton_tolerance = 0.0;
+  EXPECT_NE(validation_error(opt)->find("newton_tolerance = 0"), std::string::npos);
+}
+
+TEST(LineParams, DampingRatioResolvesToCriticalDampingOfASegment) {
+  LineParams p;
+  p.internal_damping_ratio = 0.8;
+  const Line line(p);
+  const double l0 = p.length / p.segments;
+  EXPECT_CLOSE(line.damping_ba(), 0.8 * 2.0 * l0 * std::sqrt(p.axial_stiffness * p.mass_per_length),
+               1e-14, 0.0);
+}
+
+TEST(LineStep, RejectsBadStepAndInputs) {
+  Line line(LineParams{});
+  EXPECT_THROW(line.step({Vector3d(1, 0, 0), Vector3d::Zero()}, 0.0), std::invalid_argument);
+  EXPECT_THROW(line.step({Vector3d(NAN, 0, 0), Vector3d::Zero()}, 0.01), std::invalid_argument);
+}
+
+// BDF2's period error is of order (omega dt)^2 / 12 (~4e-6 at 1000 steps per period); the
+// zero-crossing interpolation adds a similar amount. 2e-4 bounds both with margin while a
+// wrong mass (half-segment lumping, added mass) or stiffness term would miss by percents.
+constexpr double kPeriodRel = 2e-4;
+
+TEST(LineDynamics, MassOnRopeAndSeriesSpringMatchesItsPeriod) {
+  // One segment: anchor - rope - node - spring - fixed fairlead, along x, no gravity.
+  LineParams p;
+  p.segments = 1;
+  p.length = 0.5;
+  p.axial_stiffness = 500.0;  // EA / l0 = 1000 N/m
+  p.spring_stiffness = 500.0;
+  p.spring_length = 0.2;
+  p.mass_per_length = 0.2;  // node mass w l0 / 2 = 0.05 kg
+  p.diameter = 0.01;
+  p.drag_normal = 0.0;
+  p.drag_tangential = 0.0;
+  p.added_mass_tangential = 0.5;
+  Environment env;
+  env.gravity = 0.0;
+  Line line(p, env);
+  const Vector3d fair(0.75, 0.0, 0.0);
+  ASSERT_TRUE(line.solve_static(fair).converged);
+  const double x_eq = line.state().positions[1].x();
+  // Equilibrium: EA/l0 (x - l0) = k_s (x_f - x - L_s).
+  EXPECT_CLOSE(x_eq, (1000.0 * 0.5 + 500.0 * (0.75 - 0.2)) / 1500.0, 1e-12, 0.0);
+
+  const double area = kPi * 0.01 * 0.01 / 4.0;
+  const double mass = 0.05 + 1000.0 * area * 0.25 * 0.5;
+  const double period = 2.0 * kPi * std::sqrt(mass / 1500.0);
+  LineState s = line.state();
+  s.positions[1].x() += 1e-3;
+  line.set_state(s);
+  const double dt = period / 1000.0;
+  std::vector<double> t, x;
+  for (int i = 0; i < 10000; ++i) {
+    line.step({fair, Vector3d::Zero()}, dt);
+    t.push_back(line.state().time);
+    x.push_back(line.state().positions[1].x() - x_eq);
+  }
+  EXPECT_CLOSE(mean_period(t, x), period, kPeriodRel, 0.0);
+}
+
+struct PendulumResult {
+  double measured = 0.0;
+  double expected = 0.0;
+};
+
+PendulumResult run_pendulum(double rho) {
+  // One near-inextensible segment from a fixed pivot; the rope-end node carries all the
+  // mobile mass (w l0 / 2). The series spring is tied back to the pivot, so its force is
+  // central and cannot change the period; it is kept a thousand times weaker than gravity.
+  const double length = 1.0;
+  const double theta0 = 5.0 * kPi / 180.0;
+  LineParams p;
+  p.segments = 1;
+  p.length = length;
+  p.mass_per_length = 1.0;  // bob mass 0.5 kg
+  p.diameter = 0.02;
+  p.axial_stiffness = 1e7;
+  p.drag_normal = 0.0;
+  p.drag_tangential = 0.0;
+  p.added_mass_normal = 1.0;
+  p.spring_stiffness = 1e-3 * 0.5 * 9.81 / length;
+  Environment env;
+  env.water_density = rho;
+  Line line(p, env);
+  const double m = 0.5;
+  const double volume = kPi * 0.02 * 0.02 / 4.0 * length / 2.0;
+  const double g_eff = (m - rho * volume) * 9.81 / (m + rho * volume);
+  // Rope stretch under the bob's apparent weight (a relative 5e-7, kept for exactness).
+  const double l_eff = length * (1.0 + (m - rho * volume) * 9.81 / p.axial_stiffness);
+  LineState s = line.state();
+  s.positions[0] = Vector3d::Zero();
+  s.positions[1] = l_eff * Vector3d(std::sin(theta0), 0.0, -std::cos(theta0));
+  s.velocities.assign(2, Vector3d::Zero());
+  line.set_state(s);
+  PendulumResult r;
+  r.expected = 2.0 * kPi * std::sqrt(l_eff / g_eff) * (1.0 + theta0 * theta0 / 16.0);
+  const double dt = r.expected / 1000.0;
+  std::vector<double> t, x;
+  for (int i = 0; i < 6000; ++i) {
+    line.step({Vector3d::Zero(), Vector3d::Zero()}, dt);
+    t.push_back(line.state().time);
+    x.push_back(line.state().positions[1].x());
+  }
+  r.measured = mean_period(t, x);
+  return r;
+}
+
+TEST(LineDynamics, PendulumInAirMatchesItsPeriod) {
+  const PendulumResult r = run_pendulum(0.0);
+  EXPECT_CLOSE(r.measured, r.expected, kPeriodRel, 0.0);
+}
+
+TEST(LineDynamics, PendulumInWaterHasBuoyancyAndNormalAddedMass) {
+  const PendulumResult r = run_pendulum(1000.0);
+  EXPECT_CLOSE(r.measured, r.expected, kPeriodRel, 0.0);
+}
+
+TEST(LineDynamics, EnergyIsNotCreated) {
+  // A pretensioned string (no damping, no drag, Ca = 0, in air, fixed ends) plucked
+  // sideways into its first mode. Vibration energy E - E_eq must not grow, and BDF2 at 100
+  // steps per period may dissipate only a little of it.
+  LineParams p;
+  p.length = 2.0;
+  p.mass_per_length = 0.05;
+  p.axial_stiffness = 1e4;
+  p.segments = 20;
+  p.drag_normal = 0.0;
+  p.drag_tangential = 0.0;
+  p.added_mass_normal = 0.0;
+  Environment env;
+  env.water_density = 0.0;
+  Line line(p, env);
+  const Vector3d fair(2.02, 0.0, 0.0);  // 1 % strain: T = 100 N
+  ASSERT_TRUE(line.solve_static(fair).converged);
+  const double e_eq = line.mechanical_energy(fair);
+  LineState s = line.state();
+  for (int i = 1; i < p.segments; ++i) s.positions[i].y() += 0.01 * std::sin(kPi * i / p.segments);
+  line.set_state(s);
+  const double e_vib = line.mechanical_energy(fair) - e_eq;
+  // First transverse mode of a string, f = sqrt(T / w) / (2 l).
+  const double period = 2.0 * 2.02 / std::sqrt(100.0 / 0.05);
+  const double dt = period / 100.0;
+  double worst_gain = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    line.step({fair, Vector3d::Zero()}, dt);
+    worst_gain = std::max(worst_gain, (line.mechanical_energy(fair) - e_eq - e_vib) / e_vib);
+  }
+  const double kept = (line.mechanical_energy(fair) - e_eq) / e_vib;
+  // Round-off level: energies of order 1 J, vibration energy 1e-2 J, Newton to 1e-10 m.
+  constexpr double kEnergyGainRel = 1e-6;
+  EXPECT_LT(worst_gain, kEnergyGainRel);
+  // BDF2 dissipates at order (omega dt)^4 per step: measured 1.5 % of the vibration energy
+  // over ten periods at 100 steps per period (backward Euler, at 1 / (1 + (omega dt)^2) per
+  // step, would lose 98 %).
+  constexpr double kEnergyKeptAfterTenPeriods = 0.98;
+  EXPECT_GT(kept, kEnergyKeptAfterTenPeriods);
+}
+
+// A 2 mm Dyneema line with its series spring (the basin's back line: EA = 3e5 N, 20
+// segments) following a prescribed sinusoidal fairlead motion.
+LineParams dyneema_back_line() {
+  LineParams p;
+  p.anchor = Vector3d(0.0, 0.0, -3.0);
+  p.length = 3.5;
+  p.diameter = 0.002;
+  p.mass_per_length = 0.00625;
+  p.axial_stiffness = 3e5;
+  p.spring_stiffness = 100.0;
+  p.spring_length = 0.3;
+  p.segments = 20;
+  p.seabed.depth = 3.0;
+  return p;
+}
+
+std::vector<double> run_prescribed(double dt, LineIntegrator scheme, double duration,
+                                   double sample_every, int* max_newton = nullptr) {
+  LineSolverOptions opt;
+  opt.integrator = scheme;
+  Line line(dyneema_back_line(), {}, opt);
+  const Vector3d mean(3.17, 0.0, -0.4);
+  EXPECT_TRUE(line.solve_static(mean).converged);
+  std::vector<double> tension;
+  const int steps = static_cast<int>(std::lround(duration / dt));
+  const int every = static_cast<int>(std::lround(sample_every / dt));
+  const double omega = 2.0 * kPi / 2.0;
+  for (int i = 1; i <= steps; ++i) {
+    const double t = i * dt;
+    LineInputs in;
+    in.fairlead_position =
+        mean + Vector3d(0.05 * std::sin(omega * t), 0.0, 0.02 * std::sin(omega * t));
+    in.fairlead_velocity = omega * std::cos(omega * t) * Vector3d(0.05, 0.0, 0.02);
+    const LineOutputs out = line.step(in, dt);
+    if (max_newton) *max_newton = std::max(*max_newton, line.last_newton_iterations());
+    if (i % every == 0) tension.push_back(out.fairlead_tension);
+  }
+  return tension;
+}
+
+TEST(LineDynamics, ImplicitStepAtTheBodyStepMatchesAFineStep) {
+  // The rope is ~900 times stiffer than its spring: an explicit scheme needs dt < 4e-5 s.
+  // At the body's 5 ms step BDF2 must reproduce a 0.25 ms solution of the same scheme.
+  constexpr double kSample = 0.005;
+  int newton = 0;
+  const auto coarse = run_prescribed(0.005, LineIntegrator::kBdf2, 10.0, kSample, &newton);
+  const auto fine = run_prescribed(0.00025, LineIntegrator::kBdf2, 10.0, kSample);
+  const auto euler = run_prescribed(0.005, LineIntegrator::kBackwardEuler, 10.0, kSample);
+  ASSERT_EQ(coarse.size(), fine.size());
+  const auto [lo, hi] = std::minmax_element(fine.begin(), fine.end());
+  double worst_bdf2 = 0.0, worst_euler = 0.0;
+  for (size_t i = 0; i < fine.size(); ++i) {
+    worst_bdf2 = std::max(worst_bdf2, std::abs(coarse[i] - fine[i]));
+    worst_euler = std::max(worst_euler, std::abs(euler[i] - fine[i]));
+  }
+  // The fairlead tension swings between about 25 and 35 N. Measured: BDF2 at 5 ms is within
+  // 2e-5 N of the 0.25 ms solution (2e-6 of the range), backward Euler within 5e-5 N: at
+  // wave frequencies the rope is quasi-static behind its spring, and an implicit step
+  // resolves that exactly. 1e-4 of the range leaves a factor 50 while a scheme that lagged
+  // or damped the spring's motion would miss by percents.
+  constexpr double kOfRange = 1e-4;
+  EXPECT_LT(worst_bdf2, kOfRange * (*hi - *lo));
+  EXPECT_LT(worst_euler, kOfRange * (*hi - *lo));
+  EXPECT_GT(*hi - *lo, 5.0);  // the case is not trivial
+  // Newton converges in two iterations (the second confirms); allow a few more.
+  constexpr int kMaxNewton = 6;
+  EXPECT_LE(newton, kMaxNewton);
+}
+
+}  // namespace
+}  // namespace basintwin::mooring
