@@ -65,23 +65,31 @@ void require_no_nan(std::span<const double> x, const char* function) {
   }
 }
 
-// Multiplies the spectrum of x by gain(f) and transforms back: a zero-phase filter.
+// Multiplies the spectrum of x by gain(f) and transforms back: a zero-phase filter. The
+// spectrum and padding buffers are per thread and reused, so a run over many channels of one
+// length allocates only its outputs.
 template <typename Gain>
 std::vector<double> apply_real_gain(std::span<const double> x, double dt, const Gain& gain) {
   std::vector<double> out(x.size());
   if (x.empty()) return out;
-  std::vector<double> pad;
+  thread_local std::vector<double> pad, result;
+  thread_local std::vector<std::complex<double>> spectrum;
   const auto padded = detail::padded(x, pad);
   const std::size_t m = padded.size();
   auto& fft = detail::thread_fft();
-  std::vector<std::complex<double>> spectrum;
   fft.forward(padded, spectrum);
   const double df = 1.0 / (static_cast<double>(m) * dt);
-  for (std::size_t k = 0; k < spectrum.size(); ++k)
-    spectrum[k] *= gain(static_cast<double>(k) * df);
-  std::vector<double> result(m);
-  fft.inverse(spectrum, result);
-  std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  for (std::size_t k = 0; k < spectrum.size(); ++k) {
+    const double g = gain(static_cast<double>(k) * df);
+    if (g != 1.0) spectrum[k] *= g;
+  }
+  if (m == x.size()) {
+    fft.inverse(spectrum, out);
+  } else {
+    result.resize(m);
+    fft.inverse(spectrum, result);
+    std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  }
   return out;
 }
 

@@ -1,4 +1,5 @@
 #include "server/offline/commands.hpp"
+#include "server/offline/decompose_command.hpp"
 
 namespace basintwin::server {
 
@@ -6,6 +7,7 @@ void register_offline_commands(CLI::App& app) {
   // Offline subcommands register here as they land (one line each).
   register_cases_command(app);
   register_simulate_command(app);
+  register_decompose_command(app);
 }
 
 }  // namespace basintwin::server
