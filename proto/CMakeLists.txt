@@ -2,6 +2,7 @@
 # (messages and gRPC stubs) from proto/basintwin/v1/*.proto.
 set(BASINTWIN_PROTOS
   basintwin/v1/catalog.proto
+  basintwin/v1/runs.proto
 )
 
 add_library(basintwin_proto STATIC)
