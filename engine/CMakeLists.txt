@@ -7,6 +7,7 @@ add_subdirectory(analysis)
 add_subdirectory(cases)
 add_subdirectory(sim)
 add_subdirectory(mooring)
+add_subdirectory(body)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)
