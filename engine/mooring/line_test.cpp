@@ -322,5 +322,47 @@ TEST(LineDynamics, ImplicitStepAtTheBodyStepMatchesAFineStep) {
   EXPECT_LE(newton, kMaxNewton);
 }
 
+// Steady loads of a uniform flow on a taut straight line across it (both ends held): half of
+// the distributed load per unit length f goes to each end, f = 0.5 rho Cdn d U^2 for a
+// current U (Morison drag) and f = rho A (1 + Can) a for a flow acceleration a (Froude-Krylov
+// plus added mass). The run settles under backward Euler at a 10 ms step, whose numerical
+// damping removes the string's 10 Hz transient; the steady state does not depend on it.
+double steady_lateral_fairlead_force(const WaterKinematics& water) {
+  LineParams p;
+  p.length = 3.5;
+  p.mass_per_length = 1000.0 * kPi * 0.002 * 0.002 / 4.0;  // neutrally buoyant: straight
+  p.drag_tangential = 0.0;
+  Environment env;
+  env.water = water;
+  LineSolverOptions opt;
+  opt.integrator = LineIntegrator::kBackwardEuler;
+  Line line(p, env, opt);
+  const Vector3d fair(3.5 * (1.0 + 30.0 / 3e5), 0.0, 0.0);  // T = 30 N
+  EXPECT_TRUE(line.solve_static(fair).converged);
+  LineOutputs out;
+  for (int i = 0; i < 300; ++i) out = line.step({fair, Vector3d::Zero()}, 0.01);
+  return out.fairlead_force.y();
+}
+
+// The line deflects by f L^2 / (8 T) ~ 2 mm under 30 N, turning the load off the normal by
+// ~3e-3 rad: a 1e-5 relative effect. 1e-3 also covers the settling left after 3 s.
+constexpr double kSteadyFlowRel = 1e-3;
+
+TEST(LineInFlow, UniformCurrentDragSplitsBetweenTheEnds) {
+  const double u = 0.2;
+  WaterKinematics water;
+  water.velocity = [u](const Vector3d&, double) { return Vector3d(0.0, u, 0.0); };
+  const double per_length = 0.5 * 1000.0 * 1.2 * 0.002 * u * u;
+  EXPECT_CLOSE(steady_lateral_fairlead_force(water), 0.5 * per_length * 3.5, kSteadyFlowRel, 0.0);
+}
+
+TEST(LineInFlow, FlowAccelerationGivesFroudeKrylovAndAddedMassLoad) {
+  const double a = 0.5;
+  WaterKinematics water;
+  water.acceleration = [a](const Vector3d&, double) { return Vector3d(0.0, a, 0.0); };
+  const double per_length = 1000.0 * kPi * 0.002 * 0.002 / 4.0 * (1.0 + 1.0) * a;
+  EXPECT_CLOSE(steady_lateral_fairlead_force(water), 0.5 * per_length * 3.5, kSteadyFlowRel, 0.0);
+}
+
 }  // namespace
 }  // namespace basintwin::mooring
