@@ -79,7 +79,8 @@ BENCHMARK(BM_Construct)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iteratio
 void BM_GaugePrecompute(benchmark::State& state) {
   const auto& w = field(state.range(0) != 0);
   for (auto _ : state) {
-    for (const auto& g : kGauges) benchmark::DoNotOptimize(w.elevation_series(g.x, g.y, 0.0, 1.0 / kRate, 1));
+    for (const auto& g : kGauges)
+      benchmark::DoNotOptimize(w.elevation_series(g.x, g.y, 0.0, 1.0 / kRate, 1));
   }
 }
 BENCHMARK(BM_GaugePrecompute)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);

@@ -57,7 +57,8 @@ void FocusedGroupParams::validate() const {
   if (std::llround(f_min_hz / df) < 1) {
     detail::fail("f_min_hz [Hz]", f_min_hz,
                  "it must be at least half the frequency step (f_max_hz - f_min_hz) / "
-                 "(n_frequencies - 1) = " + std::to_string(df) + " Hz");
+                 "(n_frequencies - 1) = " +
+                     std::to_string(df) + " Hz");
   }
 }
 
@@ -138,8 +139,8 @@ std::vector<LinearComponent> focused_group_components(const FocusedGroupParams& 
 }
 
 std::vector<LinearComponent> regular_wave_components(double wave_height, double period,
-                                                     double direction_deg,
-                                                     double phase_shift_deg, const Basin& basin) {
+                                                     double direction_deg, double phase_shift_deg,
+                                                     const Basin& basin) {
   detail::require_positive("wave_height [m]", wave_height);
   detail::require_positive("period [s]", period);
   detail::require_range("direction_deg [deg]", direction_deg, -90.0, 90.0, true, true);

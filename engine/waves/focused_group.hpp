@@ -19,19 +19,19 @@ namespace basintwin::waves {
 // The group repeats with period 1 / df: choose n_frequencies so that repeat_period() is
 // longer than the run (measured from the focus time both ways).
 struct FocusedGroupParams {
-  double hs = 0.0;                 // JONSWAP significant wave height [m], > 0
-  double tp = 0.0;                 // JONSWAP peak period [s], > 0
-  double gamma = 3.3;              // JONSWAP peak enhancement [-], [1, 20]
-  double focus_amplitude = 0.0;    // A: linear focus amplitude [m], > 0
-  double focus_x = 0.0;            // x0 [m]
-  double focus_y = 0.0;            // y0 [m]
-  double focus_time = 0.0;         // t0 [s]
-  double phase_shift_deg = 0.0;    // psi [deg]: 0 crest, 180 trough focused; any finite value
-  double spreading_deg = 0.0;      // sigma_theta of the wrapped normal D(theta) [deg], [0, 90)
-  double mean_direction_deg = 0.0; // mean direction [deg] from +x toward +y, (-90, 90)
-  double f_min_hz = 0.0;           // lowest component frequency [Hz], > 0
-  double f_max_hz = 0.0;           // highest component frequency [Hz], > f_min_hz
-  int n_frequencies = 0;           // number of frequencies, [2, 4096]
+  double hs = 0.0;                  // JONSWAP significant wave height [m], > 0
+  double tp = 0.0;                  // JONSWAP peak period [s], > 0
+  double gamma = 3.3;               // JONSWAP peak enhancement [-], [1, 20]
+  double focus_amplitude = 0.0;     // A: linear focus amplitude [m], > 0
+  double focus_x = 0.0;             // x0 [m]
+  double focus_y = 0.0;             // y0 [m]
+  double focus_time = 0.0;          // t0 [s]
+  double phase_shift_deg = 0.0;     // psi [deg]: 0 crest, 180 trough focused; any finite value
+  double spreading_deg = 0.0;       // sigma_theta of the wrapped normal D(theta) [deg], [0, 90)
+  double mean_direction_deg = 0.0;  // mean direction [deg] from +x toward +y, (-90, 90)
+  double f_min_hz = 0.0;            // lowest component frequency [Hz], > 0
+  double f_max_hz = 0.0;            // highest component frequency [Hz], > f_min_hz
+  int n_frequencies = 0;            // number of frequencies, [2, 4096]
   // Number of directions [1, 181]: 1 when spreading_deg = 0 (unidirectional); >= 3 when
   // spread. Directions are uniform over mean +- min(3 sigma_theta, 85 deg); D is normalised
   // on that truncated range.
@@ -52,8 +52,8 @@ std::vector<LinearComponent> focused_group_components(const FocusedGroupParams& 
 // A regular wave of height H = wave_height [m] (amplitude H / 2) and period [s] travelling in
 // direction_deg; its crest passes x = y = 0 at t = 0 when phase_shift_deg = 0.
 std::vector<LinearComponent> regular_wave_components(double wave_height, double period,
-                                                     double direction_deg,
-                                                     double phase_shift_deg, const Basin& basin);
+                                                     double direction_deg, double phase_shift_deg,
+                                                     const Basin& basin);
 
 // Wrapped-normal directional weights D_j (sum 1) at the directions theta_j [rad] returned in
 // directions; a single weight 1 at the mean when spreading_deg = 0.

@@ -39,9 +39,8 @@ bw::FocusedGroupParams f14(double psi, double spread, int n_dir) {
 double linear_eta(const std::vector<bw::LinearComponent>& comps, double x, double y, double t) {
   double s = 0.0;
   for (const auto& c : comps) {
-    s += c.amplitude *
-         std::cos(c.k * (x * std::cos(c.direction) + y * std::sin(c.direction)) - c.omega * t +
-                  c.phase);
+    s += c.amplitude * std::cos(c.k * (x * std::cos(c.direction) + y * std::sin(c.direction)) -
+                                c.omega * t + c.phase);
   }
   return s;
 }
@@ -132,5 +131,6 @@ TEST(RegularWave, CrestAtOriginAndHalfHeightAmplitude) {
   ASSERT_EQ(comps.size(), 1u);
   EXPECT_CLOSE(comps[0].amplitude, 0.109, 1e-15, 0.0);
   EXPECT_CLOSE(linear_eta(comps, 0.0, 0.0, 0.0), 0.109, 1e-15, 0.0);
-  EXPECT_THROW(bw::regular_wave_components(0.2, -1.0, 0.0, 0.0, bw::Basin{}), std::invalid_argument);
+  EXPECT_THROW(bw::regular_wave_components(0.2, -1.0, 0.0, 0.0, bw::Basin{}),
+               std::invalid_argument);
 }

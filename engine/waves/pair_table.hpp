@@ -59,9 +59,8 @@ class PairTable {
 
 // Spurious free waves (see second_order.hpp) for components sorted by omega with a table.
 std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
-                                                 const FrequencyGrid& grid,
-                                                 const PairTable& table, double depth,
-                                                 double hinge_height, double g);
+                                                 const FrequencyGrid& grid, const PairTable& table,
+                                                 double depth, double hinge_height, double g);
 
 // Depth profiles cosh(k (z + h)) / cosh(k h) and sinh(k (z + h)) / cosh(k h), overflow-free
 // for z <= 0 (and moderate z > 0).

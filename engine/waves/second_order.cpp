@@ -67,7 +67,7 @@ BoundPairKernel bound_pair_kernel(double omega_n, double k_n, double theta_n, do
   // For a term e^{i(K.x - Omega t)}: d/dt -> -i Omega; phi2 = Phi cosh(K(z+h))/cosh(Kh), so the
   // left side is (g K tanh(K h) - Omega^2) Phi.
   auto term = [&](bool sum) -> SecondOrderTerm {
-    auto prod = [&](Complex SurfaceFields::* f, Complex SurfaceFields::* h) {
+    auto prod = [&](Complex SurfaceFields::*f, Complex SurfaceFields::*h) {
       return sum ? pp.sum(a.*f, a.*h, b.*f, b.*h) : pp.diff(a.*f, a.*h, b.*f, b.*h);
     };
     const double omega = sum ? omega_n + omega_m : omega_n - omega_m;
@@ -86,8 +86,7 @@ BoundPairKernel bound_pair_kernel(double omega_n, double k_n, double theta_n, do
     const Complex ugrad = prod(&SurfaceFields::u, &SurfaceFields::eta_x) +
                           prod(&SurfaceFields::v, &SurfaceFields::eta_y);
     const Complex eta_phizz = prod(&SurfaceFields::eta, &SurfaceFields::phi_zz);
-    const Complex q =
-        kI * omega * eta_phitz + kI * omega * 0.5 * grad2 + g * ugrad - g * eta_phizz;
+    const Complex q = kI * omega * eta_phitz + kI * omega * 0.5 * grad2 + g * ugrad - g * eta_phizz;
     out.potential = q / lhs;
     out.eta = -(1.0 / g) * (-kI * omega * out.potential + eta_phitz + 0.5 * grad2);
     return out;
@@ -102,10 +101,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
                                                  const Basin& basin, double g) {
   basin.validate();
   std::vector<LinearComponent> sorted = components;
-  std::stable_sort(sorted.begin(), sorted.end(),
-                   [](const LinearComponent& x, const LinearComponent& y) {
-                     return x.omega < y.omega;
-                   });
+  std::stable_sort(
+      sorted.begin(), sorted.end(),
+      [](const LinearComponent& x, const LinearComponent& y) { return x.omega < y.omega; });
   const detail::FrequencyGrid grid = detail::frequency_grid(sorted);
   const detail::PairTable table(sorted, grid.bins, basin.depth, g);
   return detail::spurious_free_waves(sorted, grid, table, basin.depth, basin.hinge_height, g);
@@ -269,9 +267,8 @@ PairTable::PairTable(const std::vector<LinearComponent>& components, const std::
   for (int fa = 0; fa < n_freq_; ++fa) {
     for (int fb = fa; fb < n_freq_; ++fb) {
       for (int q = 0; q < n_delta_; ++q) {
-        table_[index(fa, fb) * n_delta_ + q] =
-            bound_pair_kernel(omegas[fb], ks[fb], deltas[q], omegas[fa], ks[fa], 0.0, depth,
-                              false, g);
+        table_[index(fa, fb) * n_delta_ + q] = bound_pair_kernel(
+            omegas[fb], ks[fb], deltas[q], omegas[fa], ks[fa], 0.0, depth, false, g);
       }
     }
   }
@@ -282,9 +279,8 @@ PairTable::PairTable(const std::vector<LinearComponent>& components, const std::
 }
 
 std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
-                                                 const FrequencyGrid& grid,
-                                                 const PairTable& table, double depth,
-                                                 double hinge_height, double g) {
+                                                 const FrequencyGrid& grid, const PairTable& table,
+                                                 double depth, double hinge_height, double g) {
   const double h = depth, l = hinge_height, d = depth - hinge_height;
   const std::size_t n_comp = components.size();
   for (std::size_t n = 0; n < n_comp; ++n) {
@@ -332,8 +328,8 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         },
         l, h, k + big_k);
     const double j2 = graded_integral(
-        [&](double s) { return sinh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h) / d; },
-        l, h, k + big_k);
+        [&](double s) { return sinh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h) / d; }, l,
+        h, k + big_k);
     return j_cache.emplace(key, std::make_pair(j1, j2)).first->second;
   };
 
@@ -354,7 +350,8 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     const Complex remainder =
         paddle_int - kI * bound_kx * potential * cosh_cosh_integral(bound_k, big_k, h);
     const double kh = big_k * h;
-    const double mode = 2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
+    const double mode =
+        2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
     const Complex a = (omega / g) * mode * (big_k / k_x) * remainder * amp_product;
     raw.push_back(Raw{bin, std::llround(k_y * 1e9), k_y, a});
   };
@@ -381,8 +378,8 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
             sigma[hi] * ((-std::conj(alpha[lo]) + kI * ky[hi] * beta[lo]) * j1_lo +
                          std::conj(gamma[lo]) * j2_lo);
         const Complex f_lo_g_hi =
-            std::conj(sigma[lo]) * ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi +
-                                    gamma[hi] * j2_hi);
+            std::conj(sigma[lo]) *
+            ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi + gamma[hi] * j2_hi);
         return 0.5 * (f_hi_g_lo + f_lo_g_hi);
       };
       {
@@ -429,8 +426,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   }
   // Drop the smallest free waves while the sum of the dropped amplitudes stays below
   // kDroppedFreeAmplitude times the sum of all free-wave amplitudes (the bound on the free-wave
-  // elevation anywhere): a strict bound on the relative elevation error at any point and time. In a spread sea most of the (n_f n_d)^2 / 2 pair waves are tiny (tails of
-  // the spectrum), and each costs one complex exponential per evaluation point.
+  // elevation anywhere): a strict bound on the relative elevation error at any point and time. In a
+  // spread sea most of the (n_f n_d)^2 / 2 pair waves are tiny (tails of the spectrum), and each
+  // costs one complex exponential per evaluation point.
   std::vector<std::size_t> order(out.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(),

@@ -4,7 +4,8 @@
 //
 // Convention: the linear field is Re sum_n z_n e^{-i omega_n t}, z_n = a_n e^{i(k_n.x + phi_n)}.
 // The second-order field of an unordered pair {n, m} (n of the higher or equal frequency) is
-//   Re[ K+ z_n z_m e^{-i (omega_n + omega_m) t} ] + Re[ K- z_n conj(z_m) e^{-i (omega_n - omega_m) t} ]
+//   Re[ K+ z_n z_m e^{-i (omega_n + omega_m) t} ] + Re[ K- z_n conj(z_m) e^{-i (omega_n - omega_m)
+//   t} ]
 // for the elevation (K = eta) and the velocity potential at the surface (K = potential, the
 // potential below being  potential * cosh(|K| (z + h)) / cosh(|K| h), K the pair's wave vector
 // k_n +- k_m). A component with itself (same_component) has only the sum term (its

@@ -103,7 +103,8 @@ TEST(SecondOrder, CoshCoshIntegralMatchesQuadrature) {
     double sum = 0.0;
     for (int i = 0; i <= n; ++i) {
       const double s = i * ds;
-      const double f = bw::detail::cosh_profile(a, s - h, h) * bw::detail::cosh_profile(b, s - h, h);
+      const double f =
+          bw::detail::cosh_profile(a, s - h, h) * bw::detail::cosh_profile(b, s - h, h);
       sum += (i == 0 || i == n ? 1.0 : (i % 2 ? 4.0 : 2.0)) * f;
     }
     EXPECT_CLOSE(bw::detail::cosh_cosh_integral(a, b, h), sum * ds / 3.0, 1e-10, 0.0)

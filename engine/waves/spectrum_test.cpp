@@ -20,8 +20,9 @@ namespace bw = basintwin::waves;
 
 TEST(Jonswap, RecoversHsFromFourRootM0) {
   constexpr double kHsTol = 1e-5;
-  for (const bw::JonswapSpectrum s : {bw::JonswapSpectrum{0.165, 2.024}, bw::JonswapSpectrum{0.218, 2.245},
-                                      bw::JonswapSpectrum{2.0, 10.0, 1.0}, bw::JonswapSpectrum{1.0, 8.0, 7.0}}) {
+  for (const bw::JonswapSpectrum s :
+       {bw::JonswapSpectrum{0.165, 2.024}, bw::JonswapSpectrum{0.218, 2.245},
+        bw::JonswapSpectrum{2.0, 10.0, 1.0}, bw::JonswapSpectrum{1.0, 8.0, 7.0}}) {
     const double alpha = s.alpha();
     const double fp = 1.0 / s.tp;
     const int n = 200000;
@@ -47,7 +48,10 @@ TEST(Jonswap, PeaksAtOneOverTp) {
     const double r = (std::sqrt(5.0) - 1.0) / 2.0;
     for (int it = 0; it < 200; ++it) {
       const double c = b - r * (b - a), d = a + r * (b - a);
-      if (s.density(c, alpha) > s.density(d, alpha)) b = d; else a = c;
+      if (s.density(c, alpha) > s.density(d, alpha))
+        b = d;
+      else
+        a = c;
     }
     EXPECT_CLOSE(1.0 / (0.5 * (a + b)), s.tp, kPeakTol, 0.0) << "gamma " << gamma;
   }

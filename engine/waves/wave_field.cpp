@@ -23,7 +23,8 @@ constexpr std::size_t kResyncInterval = 1024;
 // Real part of sum_j x_j w_j.
 double real_dot(const std::vector<Complex>& x, const std::vector<Complex>& w) {
   double s = 0.0;
-  for (std::size_t j = 0; j < x.size(); ++j) s += x[j].real() * w[j].real() - x[j].imag() * w[j].imag();
+  for (std::size_t j = 0; j < x.size(); ++j)
+    s += x[j].real() * w[j].real() - x[j].imag() * w[j].imag();
   return s;
 }
 
@@ -60,19 +61,26 @@ std::vector<double> bin_series(const std::vector<Complex>& bins, double df, doub
 
 std::string_view to_string(Generation generation) {
   switch (generation) {
-    case Generation::kIdeal: return "ideal";
-    case Generation::kFlap: return "flap";
-    case Generation::kFlap2: return "flap2";
+    case Generation::kIdeal:
+      return "ideal";
+    case Generation::kFlap:
+      return "flap";
+    case Generation::kFlap2:
+      return "flap2";
   }
   return "?";
 }
 
 std::string_view to_string(Stretching stretching) {
   switch (stretching) {
-    case Stretching::kWheeler: return "wheeler";
-    case Stretching::kVertical: return "vertical";
-    case Stretching::kLinearExtrapolation: return "linear";
-    case Stretching::kNone: return "none";
+    case Stretching::kWheeler:
+      return "wheeler";
+    case Stretching::kVertical:
+      return "vertical";
+    case Stretching::kLinearExtrapolation:
+      return "linear";
+    case Stretching::kNone:
+      return "none";
   }
   return "?";
 }
@@ -90,8 +98,9 @@ Stretching parse_stretching(std::string_view name) {
                        Stretching::kLinearExtrapolation, Stretching::kNone}) {
     if (name == to_string(s)) return s;
   }
-  throw std::invalid_argument("stretching = \"" + std::string(name) +
-                              "\" is not allowed: it must be one of wheeler, vertical, linear, none");
+  throw std::invalid_argument(
+      "stretching = \"" + std::string(name) +
+      "\" is not allowed: it must be one of wheeler, vertical, linear, none");
 }
 
 void WaveModelOptions::validate() const {
@@ -140,10 +149,9 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
                    "a flap wavemaker (generation flap or flap2) needs |direction| < pi/2");
     }
   }
-  std::stable_sort(components_.begin(), components_.end(),
-                   [](const LinearComponent& a, const LinearComponent& b) {
-                     return a.omega < b.omega;
-                   });
+  std::stable_sort(
+      components_.begin(), components_.end(),
+      [](const LinearComponent& a, const LinearComponent& b) { return a.omega < b.omega; });
   const detail::FrequencyGrid grid = detail::frequency_grid(components_);
   df_ = grid.df_hz;
   bin_ = grid.bins;
@@ -167,7 +175,8 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_.depth,
                                                 basin_.hinge_height, g);
       for (const auto& f : free_waves_) {
-        free_bin_.push_back(static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
+        free_bin_.push_back(
+            static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
         free_kx_.push_back(f.k * std::cos(f.direction));
         free_ky_.push_back(f.k * std::sin(f.direction));
       }
@@ -212,8 +221,8 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
         fc_sum[e] = detail::cosh_profile(k.sum.wave_number, z_eval, h);
         fs_sum[e] = k.sum.wave_number * detail::sinh_profile(k.sum.wave_number, z_eval, h);
         fc_diff[e] = detail::cosh_profile(k.difference.wave_number, z_eval, h);
-        fs_diff[e] = k.difference.wave_number *
-                     detail::sinh_profile(k.difference.wave_number, z_eval, h);
+        fs_diff[e] =
+            k.difference.wave_number * detail::sinh_profile(k.difference.wave_number, z_eval, h);
       }
     }
     Complex* eta = bins->eta.data();
@@ -303,14 +312,15 @@ std::shared_ptr<const WaveField::PointBins> WaveField::second_order_bins(
     }
   }
   if (best) return best->bins;
-  const auto key = std::make_tuple(p.x(), p.y(), kinematics ? p.z() : std::numeric_limits<double>::infinity());
+  const auto key =
+      std::make_tuple(p.x(), p.y(), kinematics ? p.z() : std::numeric_limits<double>::infinity());
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     auto it = cache_.find(key);
     if (it != cache_.end()) return it->second;
   }
-  std::shared_ptr<const PointBins> bins = compute_bins(p.x(), p.y(), kinematics ? p.z() : 0.0,
-                                                       kinematics, false);
+  std::shared_ptr<const PointBins> bins =
+      compute_bins(p.x(), p.y(), kinematics ? p.z() : 0.0, kinematics, false);
   std::lock_guard<std::mutex> lock(cache_mutex_);
   if (cache_.size() < kMaxCachedPoints) cache_.emplace(key, bins);
   return bins;
@@ -323,7 +333,8 @@ void WaveField::time_factors(double t, std::vector<Complex>* w) const {
   Complex acc(1.0, 0.0);
   for (std::size_t j = 0; j < nb; ++j) {
     // Re-anchor every 64 bins to keep the power at round-off.
-    if (j % 64 == 0) acc = std::polar(1.0, -2.0 * std::numbers::pi * df_ * t * static_cast<double>(j));
+    if (j % 64 == 0)
+      acc = std::polar(1.0, -2.0 * std::numbers::pi * df_ * t * static_cast<double>(j));
     (*w)[j] = acc;
     acc *= w1;
   }

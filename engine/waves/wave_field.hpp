@@ -137,10 +137,10 @@ class WaveField final : public WaveKinematics {
   WaveModelOptions options_;
   double df_ = 0.0;
   int max_bin_ = 0;
-  std::vector<int> bin_;                        // per component
-  std::vector<std::complex<double>> amp_;       // a e^{i phase}
-  std::vector<double> kx_, ky_;                 // wave vector per component
-  std::vector<int> freq_index_;                 // unique-frequency index per component
+  std::vector<int> bin_;                   // per component
+  std::vector<std::complex<double>> amp_;  // a e^{i phase}
+  std::vector<double> kx_, ky_;            // wave vector per component
+  std::vector<int> freq_index_;            // unique-frequency index per component
   std::vector<double> unique_omega_, unique_k_;
   std::vector<int> unique_bin_;
   std::unique_ptr<PairTable> pairs_;

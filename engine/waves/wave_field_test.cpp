@@ -75,8 +75,8 @@ bw::WaveModelOptions options(bw::Generation g, bool second = true,
 }
 
 // Brute-force second-order elevation: every unordered pair from the public kernel.
-double brute_force_eta2(const std::vector<bw::LinearComponent>& comps, double x, double y,
-                        double t, double depth) {
+double brute_force_eta2(const std::vector<bw::LinearComponent>& comps, double x, double y, double t,
+                        double depth) {
   double s = 0.0;
   for (std::size_t m = 0; m < comps.size(); ++m) {
     for (std::size_t n = 0; n <= m; ++n) {
@@ -188,8 +188,7 @@ TEST_P(SpuriousPacket, ArrivesAfterTheGroupInFlapAndIsGoneInFlap2) {
   const double dt = 0.05;
   const std::size_t n = 2560;  // 128 s = one repeat period
   auto even_super = [&](bw::Generation gen) {
-    const bw::WaveField w0(bw::focused_group_components(group(c, 0.0), basin), basin,
-                           options(gen));
+    const bw::WaveField w0(bw::focused_group_components(group(c, 0.0), basin), basin, options(gen));
     const bw::WaveField w180(bw::focused_group_components(group(c, 180.0), basin), basin,
                              options(gen));
     const auto even = even_part(w0.elevation_series(kWg9X, kWg9Y, 0.0, dt, n),
@@ -201,8 +200,10 @@ TEST_P(SpuriousPacket, ArrivesAfterTheGroupInFlapAndIsGoneInFlap2) {
   const auto ideal = even_super(bw::Generation::kIdeal);
 
   const double fp = 1.0 / c.tp;
-  const double cg1 = bw::group_speed(bw::wave_number(2 * std::numbers::pi * fp, basin.depth), basin.depth);
-  const double cg2 = bw::group_speed(bw::wave_number(4 * std::numbers::pi * fp, basin.depth), basin.depth);
+  const double cg1 =
+      bw::group_speed(bw::wave_number(2 * std::numbers::pi * fp, basin.depth), basin.depth);
+  const double cg2 =
+      bw::group_speed(bw::wave_number(4 * std::numbers::pi * fp, basin.depth), basin.depth);
   const double t_group = 30.0 - (7.73 - kWg9X) / cg1;
   const double t_free = 30.0 - 7.73 / cg1 + kWg9X / cg2;
   constexpr double kArrivalTol = 0.8;  // [s]
@@ -221,9 +222,10 @@ TEST_P(SpuriousPacket, ArrivesAfterTheGroupInFlapAndIsGoneInFlap2) {
   EXPECT_TRUE(ArraysClose(flap2, ideal, {0.0, 0.0, 1e-9}));
   const auto [t2, late2] = peak_in(flap2, dt, t_free - 1.0, t_free + 1.0);
   EXPECT_LT(late2, 0.3 * late_peak) << c.name << " at " << t2;
-  std::printf("%s WG9: group %.2f s, bound super peak %.4f m; free packet %.2f s (expected "
-              "%.2f s), peak %.4f m; cg1 %.3f cg2 %.3f m/s\n",
-              c.name, t_bound, bound_peak, t_late, t_free, late_peak, cg1, cg2);
+  std::printf(
+      "%s WG9: group %.2f s, bound super peak %.4f m; free packet %.2f s (expected "
+      "%.2f s), peak %.4f m; cg1 %.3f cg2 %.3f m/s\n",
+      c.name, t_bound, bound_peak, t_late, t_free, late_peak, cg1, cg2);
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperCases, SpuriousPacket, ::testing::Values(kF11, kF14),
@@ -238,7 +240,8 @@ TEST(WaveField, VelocityIsDivergenceFreeAndIrrotational) {
     const bw::WaveField w(bw::focused_group_components(p, basin), basin,
                           options(gen, true, bw::Stretching::kNone));
     const double d = 1e-3;
-    for (const Eigen::Vector3d& q : {Eigen::Vector3d(7.0, 15.5, -0.3), Eigen::Vector3d(5.0, 13.0, -1.2)}) {
+    for (const Eigen::Vector3d& q :
+         {Eigen::Vector3d(7.0, 15.5, -0.3), Eigen::Vector3d(5.0, 13.0, -1.2)}) {
       for (double t : {28.0, 30.0, 31.5}) {
         auto vel = [&](const Eigen::Vector3d& r) { return w.velocity(r, t); };
         Eigen::Matrix3d grad;  // grad(i, j) = d u_i / d x_j
@@ -338,8 +341,8 @@ TEST(WaveField, PaddleStroke) {
   const auto reg180 = bw::regular_wave_components(0.1, 2.0, 0.0, 180.0, basin);
   const bw::WaveField f2(reg, basin, options(bw::Generation::kFlap2));
   const bw::WaveField f2i(reg180, basin, options(bw::Generation::kFlap2));
-  const auto e = even_part(f2.paddle_stroke_series(0.0, 0.01, 400),
-                           f2i.paddle_stroke_series(0.0, 0.01, 400));
+  const auto e =
+      even_part(f2.paddle_stroke_series(0.0, 0.01, 400), f2i.paddle_stroke_series(0.0, 0.01, 400));
   EXPECT_GT(*std::max_element(e.begin(), e.end()), 1e-4 * 0.05 / tf);
 }
 
@@ -355,7 +358,8 @@ TEST(WaveField, RejectsBadInputNamingTheField) {
   }
   auto oblique = bw::regular_wave_components(0.1, 2.0, 0.0, 0.0, basin);
   oblique[0].direction = 2.0;
-  EXPECT_THROW(bw::WaveField(oblique, basin, options(bw::Generation::kFlap)), std::invalid_argument);
+  EXPECT_THROW(bw::WaveField(oblique, basin, options(bw::Generation::kFlap)),
+               std::invalid_argument);
   EXPECT_NO_THROW(bw::WaveField(oblique, basin, options(bw::Generation::kIdeal)));
   EXPECT_THROW(bw::parse_generation("flap3"), std::invalid_argument);
   EXPECT_EQ(bw::parse_stretching("wheeler"), bw::Stretching::kWheeler);
