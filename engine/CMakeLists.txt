@@ -8,6 +8,7 @@ add_subdirectory(cases)
 add_subdirectory(sim)
 add_subdirectory(mooring)
 add_subdirectory(body)
+add_subdirectory(hydro)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)

@@ -1,0 +1,259 @@
+#include "engine/hydro/morison.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace basintwin::hydro {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
+  if (!(params_.water_density > 0.0) || !std::isfinite(params_.water_density)) {
+    throw std::invalid_argument("hydro.water_density must be finite and > 0 kg/m^3");
+  }
+  if (!(params_.gravity > 0.0) || !std::isfinite(params_.gravity)) {
+    throw std::invalid_argument("hydro.gravity must be finite and > 0 m/s^2");
+  }
+  for (std::size_t i = 0; i < params_.members.size(); ++i) {
+    const MemberParams& m = params_.members[i];
+    const std::string what = "members[" + std::to_string(i) + "]" + (m.name.empty() ? "" : " (" + m.name + ")");
+    if (auto e = validation_error(m, what)) throw std::invalid_argument(*e);
+    const Vector3d ab = m.end_b - m.end_a;
+    const double length = ab.norm();
+    const Vector3d axis = ab / length;
+    const int n = std::max(1, static_cast<int>(std::ceil(length / m.strip_length - 1e-9)));
+    const double area = 0.25 * kPi * m.diameter * m.diameter;
+    for (int j = 0; j < n; ++j) {
+      Strip s;
+      s.a = m.end_a + ab * (static_cast<double>(j) / n);
+      s.b = m.end_a + ab * (static_cast<double>(j + 1) / n);
+      s.axis = axis;
+      s.length = length / n;
+      s.area = area;
+      s.second_moment = kPi * std::pow(m.diameter, 4) / 64.0;
+      s.diameter = m.diameter;
+      s.cd = m.drag;
+      s.ca = m.added_mass;
+      s.cp = m.pressure;
+      strips_.push_back(s);
+    }
+    const double r = 0.5 * m.diameter;
+    for (int end = 0; end < 2; ++end) {
+      if (end == 0 ? !m.cap_a : !m.cap_b) continue;
+      Cap c;
+      c.center = end == 0 ? m.end_a : m.end_b;
+      c.normal = end == 0 ? Vector3d(-axis) : axis;
+      c.area = area;
+      c.end_volume = 2.0 / 3.0 * kPi * r * r * r;
+      c.cd = m.axial_drag;
+      c.ca = m.axial_added_mass;
+      c.cp = m.pressure;
+      caps_.push_back(c);
+    }
+  }
+  for (std::size_t i = 0; i < params_.plates.size(); ++i) {
+    const HeavePlateParams& p = params_.plates[i];
+    const std::string what = "heave_plates[" + std::to_string(i) + "]" + (p.name.empty() ? "" : " (" + p.name + ")");
+    if (auto e = validation_error(p, what)) throw std::invalid_argument(*e);
+    Plate q;
+    q.center = p.center;
+    q.normal = p.axis.normalized();
+    q.area = 0.25 * kPi * p.diameter * p.diameter;
+    q.volume = q.area * p.thickness;
+    q.added_mass = p.axial_added_mass * params_.water_density * std::pow(p.diameter, 3) / 3.0;
+    q.cd = p.axial_drag;
+    plates_.push_back(q);
+  }
+}
+
+double MorisonModel::wet_fraction(double za, double zb, double eta) {
+  if (za < eta && zb < eta) return 1.0;
+  if (za >= eta && zb >= eta) return 0.0;
+  return za < eta ? (eta - za) / (zb - za) : (eta - zb) / (za - zb);
+}
+
+namespace {
+// Wet part of a strip from a to b (basin frame) with wet fraction f: its centroid.
+Vector3d wet_centroid(const Vector3d& a, const Vector3d& b, double f) {
+  if (f >= 1.0) return 0.5 * (a + b);
+  const bool a_low = a.z() < b.z();
+  const Vector3d& low = a_low ? a : b;
+  const Vector3d& high = a_low ? b : a;
+  return low + 0.5 * f * (high - low);
+}
+}  // namespace
+
+std::vector<Vector3d> MorisonModel::sample_points(const body::Pose& pose,
+                                                  const FluidSamples* previous) const {
+  std::vector<Vector3d> pts;
+  pts.reserve(sample_count());
+  const bool have_prev = previous != nullptr && previous->points.size() == sample_count();
+  for (std::size_t i = 0; i < strips_.size(); ++i) {
+    const Vector3d a = pose.to_basin(strips_[i].a);
+    const Vector3d b = pose.to_basin(strips_[i].b);
+    const double eta = have_prev ? previous->points[i].elevation : 0.0;
+    const double f = wet_fraction(a.z(), b.z(), eta);
+    pts.push_back(f > 0.0 && f < 1.0 ? wet_centroid(a, b, f) : Vector3d(0.5 * (a + b)));
+  }
+  for (const Cap& c : caps_) pts.push_back(pose.to_basin(c.center));
+  for (const Plate& p : plates_) pts.push_back(pose.to_basin(p.center));
+  return pts;
+}
+
+FluidSamples MorisonModel::still_water() const {
+  FluidSamples s;
+  s.points.assign(sample_count(), waves::KinematicsSample{});
+  for (auto& p : s.points) p.wet = true;
+  return s;
+}
+
+void MorisonModel::sample(const waves::WaveKinematics* waves, const body::Pose& pose, double t,
+                          FluidSamples& samples) const {
+  if (waves == nullptr) {
+    samples = still_water();
+    samples.time = t;
+    return;
+  }
+  const std::vector<Vector3d> pts = sample_points(pose, &samples);
+  samples.points.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) samples.points[i] = waves->sample(pts[i], t);
+  samples.time = t;
+}
+
+HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
+                               const FluidSamples& fluid, const LoadSelection& which) const {
+  if (fluid.points.size() != sample_count()) {
+    throw std::invalid_argument("hydro loads: " + std::to_string(fluid.points.size()) +
+                                " fluid samples given, the model has " +
+                                std::to_string(sample_count()) + " sample points");
+  }
+  const double rho = params_.water_density;
+  const double g = params_.gravity;
+  const Matrix3d rot = pose.rotation();
+  const Vector3d ez = Vector3d::UnitZ();
+  HydroLoads out;
+  auto add = [&](body::Wrench& w, const Vector3d& point, const Vector3d& f) {
+    w.force += f;
+    w.moment += (point - pose.position).cross(f);
+  };
+  for (std::size_t i = 0; i < strips_.size(); ++i) {
+    const Strip& s = strips_[i];
+    const waves::KinematicsSample& k = fluid.points[i];
+    const Vector3d a = pose.position + rot * s.a;
+    const Vector3d b = pose.position + rot * s.b;
+    const double f = wet_fraction(a.z(), b.z(), k.elevation);
+    if (f <= 0.0) continue;
+    const Vector3d e = rot * s.axis;
+    const Vector3d c = wet_centroid(a, b, f);
+    const double volume = s.area * s.length * f;
+    if (which.hydrostatic) {
+      add(out.hydrostatic, c, rho * g * volume * ez);
+      // A strip cut by the free surface: the oblique cut shifts the centroid of the wetted
+      // volume off the axis by -I z_perp / (|e.z| V) (I = pi D^4 / 64), which gives each
+      // surface-piercing member its own waterplane inertia in the restoring moment.
+      const double ez_axial = e.dot(ez);
+      if (f < 1.0 && std::abs(ez_axial) > 1e-6) {
+        const Vector3d z_perp = ez - ez_axial * e;
+        out.hydrostatic.moment +=
+            -rho * g * s.second_moment / std::abs(ez_axial) * z_perp.cross(ez);
+      }
+    }
+    if (which.fluid_inertia) {
+      const Vector3d an = k.acceleration - k.acceleration.dot(e) * e;
+      add(out.fluid_inertia, c, rho * volume * (s.cp + s.ca) * an);
+    }
+    if (which.drag && s.cd > 0.0) {
+      const Vector3d ur = k.velocity - twist.point_velocity(c - pose.position);
+      const Vector3d un = ur - ur.dot(e) * e;
+      add(out.drag, c, 0.5 * rho * s.cd * s.diameter * s.length * f * un.norm() * un);
+    }
+  }
+  for (std::size_t j = 0; j < caps_.size(); ++j) {
+    const Cap& cap = caps_[j];
+    const waves::KinematicsSample& k = fluid.points[strips_.size() + j];
+    const Vector3d p = pose.to_basin(cap.center);
+    if (p.z() >= k.elevation) continue;
+    const Vector3d n = rot * cap.normal;
+    if (which.fluid_inertia) {
+      // Dynamic pressure pushes on the end inward; axial diffraction inertia on the end volume.
+      const Vector3d f = -cap.cp * k.dynamic_pressure * cap.area * n +
+                         rho * cap.ca * cap.end_volume * k.acceleration.dot(n) * n;
+      add(out.fluid_inertia, p, f);
+    }
+    if (which.drag && cap.cd > 0.0) {
+      const double ua = (k.velocity - twist.point_velocity(p - pose.position)).dot(n);
+      add(out.drag, p, 0.5 * rho * cap.cd * cap.area * std::abs(ua) * ua * n);
+    }
+  }
+  for (std::size_t j = 0; j < plates_.size(); ++j) {
+    const Plate& q = plates_[j];
+    const waves::KinematicsSample& k = fluid.points[strips_.size() + caps_.size() + j];
+    const Vector3d p = pose.to_basin(q.center);
+    if (p.z() >= k.elevation) continue;
+    const Vector3d n = rot * q.normal;
+    if (which.hydrostatic) add(out.hydrostatic, p, rho * g * q.volume * ez);
+    if (which.fluid_inertia) {
+      add(out.fluid_inertia, p, (rho * q.volume + q.added_mass) * k.acceleration.dot(n) * n);
+    }
+    if (which.drag && q.cd > 0.0) {
+      const double ua = (k.velocity - twist.point_velocity(p - pose.position)).dot(n);
+      add(out.drag, p, 0.5 * rho * q.cd * q.area * std::abs(ua) * ua * n);
+    }
+  }
+  return out;
+}
+
+body::Matrix6d MorisonModel::added_mass_matrix(const body::Pose& pose, const Vector3d& about) const {
+  const double rho = params_.water_density;
+  body::Matrix6d a = body::Matrix6d::Zero();
+  for (const Strip& s : strips_) {
+    const double f = wet_fraction(pose.to_basin(s.a).z(), pose.to_basin(s.b).z(), 0.0);
+    if (f <= 0.0 || s.ca == 0.0) continue;
+    // The wet centroid in the body frame (wet_centroid is affine, so map the ends).
+    const Vector3d wa = pose.to_basin(s.a), wb = pose.to_basin(s.b);
+    const Vector3d c_basin = wet_centroid(wa, wb, f);
+    const Vector3d c = pose.attitude.inverse() * (c_basin - pose.position);
+    const Matrix3d mt = rho * s.ca * s.area * s.length * f *
+                        (Matrix3d::Identity() - s.axis * s.axis.transpose());
+    a += body::point_mass_matrix(mt, c - about);
+  }
+  for (const Cap& cap : caps_) {
+    if (pose.to_basin(cap.center).z() >= 0.0 || cap.ca == 0.0) continue;
+    a += body::point_mass_matrix(rho * cap.ca * cap.end_volume * cap.normal * cap.normal.transpose(),
+                                 cap.center - about);
+  }
+  for (const Plate& q : plates_) {
+    if (pose.to_basin(q.center).z() >= 0.0) continue;
+    a += body::point_mass_matrix(q.added_mass * q.normal * q.normal.transpose(), q.center - about);
+  }
+  return 0.5 * (a + a.transpose());
+}
+
+double MorisonModel::displaced_volume(const body::Pose& pose, Vector3d* centroid) const {
+  double v = 0.0;
+  Vector3d moment = Vector3d::Zero();
+  for (const Strip& s : strips_) {
+    const Vector3d a = pose.to_basin(s.a), b = pose.to_basin(s.b);
+    const double f = wet_fraction(a.z(), b.z(), 0.0);
+    if (f <= 0.0) continue;
+    const double dv = s.area * s.length * f;
+    v += dv;
+    moment += dv * wet_centroid(a, b, f);
+  }
+  for (const Plate& q : plates_) {
+    const Vector3d p = pose.to_basin(q.center);
+    if (p.z() >= 0.0) continue;
+    v += q.volume;
+    moment += q.volume * p;
+  }
+  if (centroid != nullptr) *centroid = v > 0.0 ? Vector3d(moment / v) : Vector3d::Zero();
+  return v;
+}
+
+}  // namespace basintwin::hydro

@@ -1,0 +1,121 @@
+// The Morison load model of a floater: strip loads of its members and heave plates, buoyancy
+// and Froude-Krylov up to the instantaneous free surface on the displaced members (nonlinear
+// hydrostatics), and the constant added-mass matrix assembled from the members. See
+// members.hpp for the per-strip formulas and docs/floater.md for the choices.
+//
+// Data kinds: MorisonParams (fixed), FluidSamples (inputs: the wave kinematics at the strips,
+// refreshed by sample()), HydroLoads (outputs). The model has no state of its own.
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "engine/body/pose.hpp"
+#include "engine/hydro/members.hpp"
+#include "engine/waves/kinematics.hpp"
+
+namespace basintwin::hydro {
+
+struct MorisonParams {
+  std::vector<MemberParams> members;
+  std::vector<HeavePlateParams> plates;
+  double water_density = 1000.0;  // rho [kg/m^3] (fresh water in the basin)
+  double gravity = 9.81;          // g [m/s^2]
+};
+
+// Fluid kinematics at every sample point of the model (strips, capped ends, plates, in that
+// order), as returned by the wave model.
+struct FluidSamples {
+  double time = 0.0;
+  std::vector<waves::KinematicsSample> points;
+};
+
+// Loads about the body frame's origin (basin frame), split by physics for tests and outputs.
+struct HydroLoads {
+  body::Wrench hydrostatic;    // buoyancy of the displaced volume below the free surface
+  body::Wrench fluid_inertia;  // Froude-Krylov and diffraction inertia (fluid acceleration)
+  body::Wrench drag;           // quadratic drag on the relative velocity
+  body::Wrench total() const {
+    body::Wrench w = hydrostatic;
+    w += fluid_inertia;
+    w += drag;
+    return w;
+  }
+};
+
+// What loads() evaluates: drag and fluid inertia can be switched off (tests, statics).
+struct LoadSelection {
+  bool hydrostatic = true;
+  bool fluid_inertia = true;
+  bool drag = true;
+};
+
+class MorisonModel {
+ public:
+  // Throws std::invalid_argument naming the member/plate and field when invalid.
+  explicit MorisonModel(MorisonParams params);
+
+  const MorisonParams& params() const { return params_; }
+  std::size_t strip_count() const { return strips_.size(); }
+  std::size_t sample_count() const { return strips_.size() + caps_.size() + plates_.size(); }
+
+  // Basin-frame points where the kinematics are needed for a body at `pose`: the strip
+  // centres (moved below the free surface of `previous` for a strip that crosses it), the
+  // capped ends and the plate centres. Use the mean pose's points as the wave field's
+  // anchors (WaveField::prepare_points).
+  std::vector<Eigen::Vector3d> sample_points(const body::Pose& pose,
+                                             const FluidSamples* previous = nullptr) const;
+
+  // Samples the wave kinematics at sample_points(pose, samples) at time t into `samples`
+  // (in place; the previous contents give the free surface used to place crossing strips).
+  // waves == nullptr is still water.
+  void sample(const waves::WaveKinematics* waves, const body::Pose& pose, double t,
+              FluidSamples& samples) const;
+
+  // Still-water samples (every quantity zero) of the right size.
+  FluidSamples still_water() const;
+
+  // Loads for a body at (pose, twist) in the sampled fluid, about pose.position.
+  HydroLoads loads(const body::Pose& pose, const body::Twist& twist, const FluidSamples& fluid,
+                   const LoadSelection& which = {}) const;
+
+  // Constant added-mass matrix, body axes, about the body-frame point `about` [kg, kg m,
+  // kg m^2], from the strips, ends and plates that are submerged for a body at `pose` in
+  // still water (the static equilibrium: DESIGN.md section 4, constant in the body frame).
+  body::Matrix6d added_mass_matrix(const body::Pose& pose, const Eigen::Vector3d& about) const;
+
+  // Displaced volume [m^3] and its centroid (basin frame) at `pose` in still water.
+  double displaced_volume(const body::Pose& pose, Eigen::Vector3d* centroid = nullptr) const;
+
+ private:
+  struct Strip {
+    Eigen::Vector3d a, b;   // strip end points, body frame
+    Eigen::Vector3d axis;   // unit axis a -> b, body frame
+    double length = 0.0;    // [m]
+    double area = 0.0;      // pi D^2 / 4 [m^2]
+    double second_moment = 0.0;  // pi D^4 / 64 [m^4] (own waterplane inertia)
+    double diameter = 0.0;
+    double cd = 0.0, ca = 0.0, cp = 0.0;
+  };
+  struct Cap {
+    Eigen::Vector3d center;  // body frame
+    Eigen::Vector3d normal;  // outward, body frame
+    double area = 0.0, end_volume = 0.0;  // pi D^2 / 4, (2/3) pi r^3
+    double cd = 0.0, ca = 0.0, cp = 0.0;
+  };
+  struct Plate {
+    Eigen::Vector3d center, normal;
+    double area = 0.0, volume = 0.0, added_mass = 0.0;  // [m^2], [m^3], [kg]
+    double cd = 0.0;
+  };
+  // Wet fraction of a strip with basin-frame ends za, zb below eta, and the wet centroid.
+  static double wet_fraction(double za, double zb, double eta);
+
+  MorisonParams params_;
+  std::vector<Strip> strips_;
+  std::vector<Cap> caps_;
+  std::vector<Plate> plates_;
+};
+
+}  // namespace basintwin::hydro
