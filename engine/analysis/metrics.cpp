@@ -85,6 +85,10 @@ void FreePacketOptions::validate() const {
     throw std::invalid_argument("FreePacketOptions.min_relative_height = " +
                                 num(min_relative_height) + "; must be in [0, 1)");
   }
+  if (!(min_relative_to_odd >= 0.0 && min_relative_to_odd < 1.0)) {
+    throw std::invalid_argument("FreePacketOptions.min_relative_to_odd = " +
+                                num(min_relative_to_odd) + "; must be in [0, 1)");
+  }
 }
 
 FreePacket free_superharmonic_packet(std::span<const double> odd,
@@ -110,8 +114,9 @@ FreePacket free_superharmonic_packet(std::span<const double> odd,
   while (start < n && env_odd[start] >= options.group_end_fraction * env_odd[group]) ++start;
   if (start >= n - 1) return f;
   f.search_from = time[start];
-  const double floor =
-      options.min_relative_height * *std::max_element(env_super.begin(), env_super.end());
+  const double floor = std::max(
+      options.min_relative_height * *std::max_element(env_super.begin(), env_super.end()),
+      options.min_relative_to_odd * env_odd[group]);
   for (std::size_t i = std::max<std::size_t>(start, 1); i + 1 < n; ++i) {
     if (env_super[i] > floor && env_super[i] >= env_super[i - 1] &&
         env_super[i] > env_super[i + 1] && (!f.found || env_super[i] > f.envelope_peak)) {

@@ -33,6 +33,9 @@ struct FreePacketOptions {
   // envelope (which is usually the bound part at the group) [-], so that ripples of the
   // envelope's tail are not reported as a packet. Must be in [0, 1).
   double min_relative_height = 0.02;
+  // ... and this fraction of the odd envelope's peak [-]: an even_super at round-off level
+  // (a purely linear record, such as a first-order paddle signal) has no packet. [0, 1).
+  double min_relative_to_odd = 1e-6;
   void validate() const;
 };
 

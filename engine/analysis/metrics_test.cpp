@@ -64,6 +64,11 @@ TEST(Metrics, FreeSuperharmonicPacketArrival) {
   EXPECT_NEAR(f.group_time, 30.0, 0.01);
   EXPECT_GT(f.search_from, 30.0);
   EXPECT_FALSE(ba::free_superharmonic_packet(odd, bound, t).found);  // bound only: no packet
+  // A linear record (a first-order paddle signal) has an even part at round-off level only:
+  // that is no packet, however its noise is shaped.
+  std::vector<double> noise(n);
+  for (std::size_t j = 0; j < n; ++j) noise[j] = 1e-16 * packet(t[j], 40.0, 2.0, 1.0);
+  EXPECT_FALSE(ba::free_superharmonic_packet(odd, noise, t).found);
 }
 
 TEST(Metrics, SteepnessScaling) {
