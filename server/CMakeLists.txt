@@ -3,6 +3,7 @@
 add_subdirectory(storage)
 add_subdirectory(executor)
 add_subdirectory(core)
+add_subdirectory(grpc)
 add_executable(basintwin-server main.cpp offline/commands.cpp
   offline/cases_command.cpp offline/simulate_command.cpp offline/decompose_command.cpp)
 basintwin_target_defaults(basintwin-server)

@@ -1,0 +1,15 @@
+# basintwin::server_grpc: the gRPC transport (basintwin.v1.Runs with the callback API,
+# health checking, reflection) and the `serve` command.
+basintwin_add_library(basintwin_server_grpc ALIAS server_grpc
+  SOURCES status.cpp convert.cpp runs_service.cpp grpc_server.cpp serve_command.cpp
+  DEPS basintwin::server_core basintwin::proto gRPC::grpc++ gRPC::grpc++_reflection
+       CLI11::CLI11 Boost::headers)
+
+basintwin_add_test(status LABEL unit DEPS basintwin::server_grpc)
+
+if(BASINTWIN_BUILD_TESTS)
+  # The serve command over the test doubles, for integration tests only (not installed).
+  add_executable(basintwin-server-testbed testbed_main.cpp)
+  basintwin_target_defaults(basintwin-server-testbed)
+  target_link_libraries(basintwin-server-testbed PRIVATE basintwin::server_grpc)
+endif()

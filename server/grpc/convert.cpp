@@ -1,0 +1,130 @@
+#include "server/grpc/convert.hpp"
+
+namespace basintwin::server {
+
+v1::RunState to_proto(RunState state) {
+  switch (state) {
+    case RunState::kQueued:
+      return v1::RUN_STATE_QUEUED;
+    case RunState::kRunning:
+      return v1::RUN_STATE_RUNNING;
+    case RunState::kSucceeded:
+      return v1::RUN_STATE_SUCCEEDED;
+    case RunState::kFailed:
+      return v1::RUN_STATE_FAILED;
+    case RunState::kCancelled:
+      return v1::RUN_STATE_CANCELLED;
+  }
+  return v1::RUN_STATE_UNSPECIFIED;
+}
+
+v1::BatchKind to_proto(BatchKind kind) {
+  switch (kind) {
+    case BatchKind::kSingle:
+      return v1::BATCH_KIND_SINGLE;
+    case BatchKind::kPair:
+      return v1::BATCH_KIND_PAIR;
+    case BatchKind::kFourPhase:
+      return v1::BATCH_KIND_FOUR_PHASE;
+    case BatchKind::kSweep:
+      return v1::BATCH_KIND_SWEEP;
+  }
+  return v1::BATCH_KIND_UNSPECIFIED;
+}
+
+std::optional<RunState> from_proto(v1::RunState state) {
+  switch (state) {
+    case v1::RUN_STATE_QUEUED:
+      return RunState::kQueued;
+    case v1::RUN_STATE_RUNNING:
+      return RunState::kRunning;
+    case v1::RUN_STATE_SUCCEEDED:
+      return RunState::kSucceeded;
+    case v1::RUN_STATE_FAILED:
+      return RunState::kFailed;
+    case v1::RUN_STATE_CANCELLED:
+      return RunState::kCancelled;
+    default:
+      return std::nullopt;
+  }
+}
+
+std::optional<BatchKind> from_proto(v1::BatchKind kind) {
+  switch (kind) {
+    case v1::BATCH_KIND_SINGLE:
+      return BatchKind::kSingle;
+    case v1::BATCH_KIND_PAIR:
+      return BatchKind::kPair;
+    case v1::BATCH_KIND_FOUR_PHASE:
+      return BatchKind::kFourPhase;
+    case v1::BATCH_KIND_SWEEP:
+      return BatchKind::kSweep;
+    default:
+      return std::nullopt;
+  }
+}
+
+void to_proto(const RunRecord& run, v1::Run* out) {
+  out->set_id(run.id);
+  out->set_batch_id(run.batch_id);
+  out->set_group_index(run.group_index);
+  out->set_case_name(run.case_name);
+  out->set_phase_deg(run.phase_deg);
+  out->set_source(run.source == RunSource::kMeasured ? v1::RUN_SOURCE_MEASURED
+                                                     : v1::RUN_SOURCE_SIMULATED);
+  out->set_spec_json(run.spec_json);
+  out->set_spec_hash(run.spec_hash);
+  out->set_engine_version(run.engine_version);
+  out->set_state(to_proto(run.state));
+  out->set_progress(run.progress);
+  out->set_error(run.error);
+  out->set_created_at_unix_ms(run.created_at);
+  out->set_started_at_unix_ms(run.started_at.value_or(0));
+  out->set_finished_at_unix_ms(run.finished_at.value_or(0));
+  out->set_reused_from_run_id(run.reused_from.value_or(0));
+}
+
+void to_proto(const BatchRecord& batch, v1::Batch* out) {
+  out->set_id(batch.id);
+  out->set_kind(to_proto(batch.kind));
+  out->set_label(batch.label);
+  for (const double phase : batch.phases_deg) out->add_phases_deg(phase);
+  out->set_group_count(batch.group_count);
+  out->set_state(to_proto(batch.state));
+  out->set_progress(batch.progress);
+  out->set_created_at_unix_ms(batch.created_at);
+  out->set_finished_at_unix_ms(batch.finished_at.value_or(0));
+  for (const auto id : batch.run_ids) out->add_run_ids(id);
+  out->set_request_json(batch.request_json);
+}
+
+void to_proto(const ChannelInfo& info, v1::ChannelInfo* out) {
+  out->set_name(info.name);
+  out->set_start_time_s(info.start_time);
+  out->set_dt_s(info.dt);
+  out->set_sample_count(info.sample_count);
+  out->set_checksum(info.checksum);
+}
+
+void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>& parts,
+              v1::Decomposition* out) {
+  out->set_batch_id(record.batch_id);
+  out->set_group_index(record.group_index);
+  out->set_state(record.state == DecompositionState::kSucceeded ? v1::DECOMPOSITION_STATE_SUCCEEDED
+                 : record.state == DecompositionState::kFailed  ? v1::DECOMPOSITION_STATE_FAILED
+                                                                : v1::DECOMPOSITION_STATE_PENDING);
+  for (const auto id : record.run_ids) out->add_run_ids(id);
+  for (const double phase : record.phases_deg) out->add_phases_deg(phase);
+  out->set_analyzer_version(record.analyzer_version);
+  out->set_summary_json(record.summary_json);
+  for (const auto& part : parts) to_proto(part, out->add_parts());
+  out->set_finished_at_unix_ms(record.finished_at.value_or(0));
+}
+
+void to_proto(const SubmitResult& result, v1::SubmitResponse* out) {
+  to_proto(result.batch, out->mutable_batch());
+  for (const auto& run : result.runs) to_proto(run, out->add_runs());
+  out->set_reused_runs(result.reused_runs);
+}
+
+}  // namespace basintwin::server

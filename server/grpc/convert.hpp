@@ -1,0 +1,22 @@
+// Conversions between the core's records and the basintwin.v1 messages.
+#pragma once
+
+#include "basintwin/v1/runs.pb.h"
+#include "server/core/service.hpp"
+
+namespace basintwin::server {
+
+v1::RunState to_proto(RunState state);
+v1::BatchKind to_proto(BatchKind kind);
+void to_proto(const RunRecord& run, v1::Run* out);
+void to_proto(const BatchRecord& batch, v1::Batch* out);
+void to_proto(const ChannelInfo& info, v1::ChannelInfo* out);
+void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>& parts,
+              v1::Decomposition* out);
+void to_proto(const SubmitResult& result, v1::SubmitResponse* out);
+
+// std::nullopt for the UNSPECIFIED values (a filter that matches everything).
+std::optional<RunState> from_proto(v1::RunState state);
+std::optional<BatchKind> from_proto(v1::BatchKind kind);
+
+}  // namespace basintwin::server

@@ -1,0 +1,57 @@
+#include "server/grpc/grpc_server.hpp"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/security/server_credentials.h>
+#include <grpcpp/server.h>
+#include <grpcpp/server_builder.h>
+
+#include <stdexcept>
+
+#include "server/grpc/runs_service.hpp"
+
+namespace basintwin::server {
+
+bool is_loopback_listen_address(const std::string& listen) {
+  const auto colon = listen.rfind(':');
+  const std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  return host.starts_with("127.") || host == "localhost" || host == "[::1]" ||
+         host == "ipv4:127.0.0.1" || host == "ipv6:[::1]";
+}
+
+GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
+  if (!options.auth_token && !is_loopback_listen_address(options.listen)) {
+    throw std::invalid_argument("grpc-listen = " + options.listen +
+                                ": listening beyond loopback needs --auth-token-file");
+  }
+  service_ = std::make_unique<RunsService>(
+      core, RunsServiceOptions{options.request_threads, options.auth_token});
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port_);
+  builder.SetMaxReceiveMessageSize(options.max_message_bytes);
+  builder.SetMaxSendMessageSize(options.max_message_bytes);
+  builder.RegisterService(service_.get());
+  server_ = builder.BuildAndStart();
+  if (!server_ || port_ == 0) {
+    throw std::runtime_error("grpc-listen = " + options.listen +
+                             ": cannot listen there (in use, or not an address of this host)");
+  }
+  server_->GetHealthCheckService()->SetServingStatus(true);
+}
+
+GrpcServer::~GrpcServer() { shutdown(std::chrono::milliseconds(0)); }
+
+void GrpcServer::shutdown(std::chrono::milliseconds grace) {
+  if (stopped_) return;
+  stopped_ = true;
+  if (server_) {
+    server_->GetHealthCheckService()->SetServingStatus(false);
+    server_->Shutdown(std::chrono::system_clock::now() + grace);
+    server_->Wait();
+  }
+  if (service_) service_->stop();
+}
+
+}  // namespace basintwin::server

@@ -1,0 +1,547 @@
+#include "server/grpc/runs_service.hpp"
+
+#include <boost/asio/post.hpp>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "server/grpc/convert.hpp"
+#include "server/grpc/status.hpp"
+
+namespace basintwin::server {
+
+namespace {
+
+// Samples per streamed chunk by default: 8192 float64 = 64 KiB, far below the message size
+// limit, big enough that a 12000-sample channel takes two messages.
+constexpr int kDefaultChunkSamples = 8192;
+constexpr int kMaxChunkSamples = 65536;
+
+ChannelWindow window_of(const v1::SeriesSelection& selection) {
+  ChannelWindow window;
+  if (selection.start_time_s() != 0.0) window.start_time = selection.start_time_s();
+  if (selection.end_time_s() != 0.0) window.end_time = selection.end_time_s();
+  window.decimation = selection.decimation() == 0 ? 1 : selection.decimation();
+  return window;
+}
+
+int chunk_samples_of(const v1::SeriesSelection& selection) {
+  const int requested = selection.chunk_samples();
+  if (requested == 0) return kDefaultChunkSamples;
+  if (requested < 0 || requested > kMaxChunkSamples) {
+    throw invalid_argument("selection.chunk_samples", std::to_string(requested),
+                           "must be in [1, " + std::to_string(kMaxChunkSamples) +
+                               "], or 0 for the default of " +
+                               std::to_string(kDefaultChunkSamples));
+  }
+  return requested;
+}
+
+void append_chunks(const Channel& channel, int chunk_samples,
+                   std::vector<v1::SeriesChunk>& chunks) {
+  const auto total = static_cast<std::int64_t>(channel.values.size());
+  std::int64_t first = 0;
+  do {
+    const std::int64_t end = std::min<std::int64_t>(total, first + chunk_samples);
+    v1::SeriesChunk& chunk = chunks.emplace_back();
+    chunk.set_channel(channel.name);
+    chunk.set_start_time_s(channel.start_time);
+    chunk.set_dt_s(channel.dt);
+    chunk.set_first_index(first);
+    chunk.set_total_samples(total);
+    chunk.mutable_values()->Add(channel.values.begin() + first, channel.values.begin() + end);
+    chunk.set_last(end == total);
+    first = end;
+  } while (first < total);
+}
+
+bool is_final(v1::RunState state) {
+  return state == v1::RUN_STATE_SUCCEEDED || state == v1::RUN_STATE_FAILED ||
+         state == v1::RUN_STATE_CANCELLED;
+}
+
+// Writes prepared chunks one after the other, then finishes.
+class ChunkWriter final : public grpc::ServerWriteReactor<v1::SeriesChunk> {
+ public:
+  void start(std::vector<v1::SeriesChunk> chunks) {
+    chunks_ = std::move(chunks);
+    write_next();
+  }
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "the client stopped reading"));
+      return;
+    }
+    write_next();
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void write_next() {
+    if (next_ == chunks_.size()) {
+      Finish(grpc::Status::OK);
+      return;
+    }
+    StartWrite(&chunks_[next_++]);
+  }
+  std::vector<v1::SeriesChunk> chunks_;
+  std::size_t next_ = 0;
+};
+
+// Streams a record's snapshots from a core subscription until a final state. A slow
+// client gets the latest snapshot, not a backlog.
+template <typename Record, typename Proto>
+class WatchReactor final : public grpc::ServerWriteReactor<Proto> {
+ public:
+  using Callback = std::function<void(const Record&)>;
+  using Subscribe = std::function<Subscription(Callback)>;
+
+  explicit WatchReactor(const Subscribe& subscribe) {
+    Subscription subscription;
+    const grpc::Status status = status_of(
+        [&] { subscription = subscribe([this](const Record& record) { on_record(record); }); });
+    std::lock_guard lock(mutex_);
+    subscription_ = std::move(subscription);
+    if (!status.ok()) finish_locked(status);
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard lock(mutex_);
+    writing_ = false;
+    if (!ok) {
+      finish_locked(grpc::Status(grpc::StatusCode::CANCELLED, "the client stopped reading"));
+      return;
+    }
+    if (is_final(current_.state())) {
+      finish_locked(grpc::Status::OK);
+      return;
+    }
+    write_pending_locked();
+  }
+
+  void OnCancel() override {
+    std::lock_guard lock(mutex_);
+    if (!writing_) finish_locked(grpc::Status::CANCELLED);
+  }
+
+  void OnDone() override {
+    subscription_.reset();  // waits for a callback in flight
+    delete this;
+  }
+
+ private:
+  void on_record(const Record& record) {
+    std::lock_guard lock(mutex_);
+    if (finished_) return;
+    Proto proto;
+    to_proto(record, &proto);
+    pending_ = std::move(proto);
+    if (!writing_) write_pending_locked();
+  }
+  void write_pending_locked() {
+    if (finished_ || !pending_) return;
+    current_ = std::move(*pending_);
+    pending_.reset();
+    writing_ = true;
+    this->StartWrite(&current_);
+  }
+  void finish_locked(const grpc::Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    this->Finish(status);
+  }
+
+  std::recursive_mutex mutex_;
+  Subscription subscription_;
+  std::optional<Proto> pending_;
+  Proto current_;
+  bool writing_ = false;
+  bool finished_ = false;
+};
+
+// Reads UploadMetadata then UploadData chunks, enforcing the size limit as they arrive, and
+// stores the record on the request pool once the client is done.
+class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
+ public:
+  UploadReactor(ServiceCore& core, boost::asio::thread_pool& pool, v1::UploadResponse* response)
+      : core_(core), pool_(pool), response_(response) {
+    StartRead(&chunk_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      complete();
+      return;
+    }
+    const grpc::Status status = status_of([&] { absorb(); });
+    if (!status.ok()) {
+      Finish(status);
+      return;
+    }
+    StartRead(&chunk_);
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void absorb() {
+    if (chunk_.has_metadata()) {
+      if (have_metadata_) {
+        throw invalid_argument("metadata", "a second metadata message",
+                               "send UploadMetadata once, as the first message");
+      }
+      have_metadata_ = true;
+      const v1::UploadMetadata& metadata = chunk_.metadata();
+      request_.case_name = metadata.case_name();
+      request_.phase_deg = metadata.phase_deg();
+      if (metadata.batch_id() > 0) request_.batch_id = metadata.batch_id();
+      request_.group_index = metadata.group_index();
+      switch (metadata.new_batch_kind()) {
+        case v1::BATCH_KIND_PAIR:
+          request_.new_batch_kind = BatchKind::kPair;
+          break;
+        case v1::BATCH_KIND_FOUR_PHASE:
+          request_.new_batch_kind = BatchKind::kFourPhase;
+          break;
+        case v1::BATCH_KIND_SWEEP:
+          request_.new_batch_kind = BatchKind::kSweep;  // refused by the core, naming it
+          break;
+        default:
+          request_.new_batch_kind = BatchKind::kSingle;
+      }
+      request_.metadata_json = metadata.metadata_json().empty() ? "{}" : metadata.metadata_json();
+      if (!metadata.units().empty()) {
+        auto parsed = nlohmann::json::parse(request_.metadata_json, nullptr, false);
+        if (parsed.is_object()) {
+          for (const auto& [channel, unit] : metadata.units()) parsed["units"][channel] = unit;
+          request_.metadata_json = parsed.dump();
+        }
+      }
+      for (const auto& info : metadata.channels()) {
+        if (index_.count(info.name()) > 0) {
+          throw invalid_argument("metadata.channels.name", "'" + info.name() + "'",
+                                 "each channel is declared once");
+        }
+        index_[info.name()] = request_.channels.size();
+        request_.channels.push_back({info.name(), info.start_time_s(), info.dt_s(), {}});
+      }
+      return;
+    }
+    if (chunk_.has_data()) {
+      if (!have_metadata_) {
+        throw invalid_argument("data", "before metadata", "send UploadMetadata first");
+      }
+      const auto it = index_.find(chunk_.data().channel());
+      if (it == index_.end()) {
+        throw invalid_argument("data.channel", "'" + chunk_.data().channel() + "'",
+                               "not declared in the metadata");
+      }
+      samples_ += chunk_.data().values_size();
+      if (samples_ > core_.options().max_upload_samples) {
+        throw resource_exhausted("upload of more than " +
+                                 std::to_string(core_.options().max_upload_samples) +
+                                 " samples refused (the server's max_upload_samples)");
+      }
+      auto& values = request_.channels[it->second].values;
+      values.insert(values.end(), chunk_.data().values().begin(), chunk_.data().values().end());
+      return;
+    }
+    throw invalid_argument("part", "empty", "an UploadChunk carries metadata or data");
+  }
+
+  void complete() {
+    if (!have_metadata_) {
+      Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "metadata = missing: an upload starts with UploadMetadata"));
+      return;
+    }
+    boost::asio::post(pool_, [this] {
+      Finish(status_of([&] {
+        const UploadResult result = core_.upload_measured(request_);
+        to_proto(result.run, response_->mutable_run());
+        to_proto(result.batch, response_->mutable_batch());
+      }));
+    });
+  }
+
+  ServiceCore& core_;
+  boost::asio::thread_pool& pool_;
+  v1::UploadResponse* response_;
+  v1::UploadChunk chunk_;
+  bool have_metadata_ = false;
+  UploadRequest request_;
+  std::map<std::string, std::size_t> index_;
+  std::int64_t samples_ = 0;
+};
+
+constexpr std::string_view kBearer = "Bearer ";
+
+}  // namespace
+
+RunsService::RunsService(ServiceCore& core, RunsServiceOptions options)
+    : core_(core),
+      options_(std::move(options)),
+      pool_(static_cast<std::size_t>(std::max(1, options_.request_threads))) {}
+
+RunsService::~RunsService() { stop(); }
+
+void RunsService::stop() { pool_.join(); }
+
+std::optional<grpc::Status> RunsService::refuse(grpc::CallbackServerContext* context) const {
+  if (!options_.auth_token) return std::nullopt;
+  const auto& metadata = context->client_metadata();
+  const auto it = metadata.find("authorization");
+  if (it != metadata.end()) {
+    const std::string_view value(it->second.data(), it->second.size());
+    if (value.starts_with(kBearer) && value.substr(kBearer.size()) == *options_.auth_token) {
+      return std::nullopt;
+    }
+  }
+  return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                      "authorization = missing or wrong: this server needs metadata "
+                      "'authorization: Bearer <token>'");
+}
+
+template <typename Work>
+grpc::ServerUnaryReactor* RunsService::unary(grpc::CallbackServerContext* context, Work work) {
+  auto* reactor = context->DefaultReactor();
+  if (auto refused = refuse(context)) {
+    reactor->Finish(*refused);
+    return reactor;
+  }
+  boost::asio::post(pool_, [reactor, context, work = std::move(work)]() mutable {
+    if (context->IsCancelled()) {
+      reactor->Finish(grpc::Status::CANCELLED);
+      return;
+    }
+    reactor->Finish(status_of(work));
+  });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* RunsService::SubmitRun(grpc::CallbackServerContext* context,
+                                                 const v1::SubmitRunRequest* request,
+                                                 v1::SubmitResponse* response) {
+  return unary(context, [this, request, response] {
+    to_proto(core_.submit_run({.spec_json = request->spec_json(),
+                               .fresh = request->fresh(),
+                               .label = request->label()}),
+             response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::SubmitPair(grpc::CallbackServerContext* context,
+                                                  const v1::SubmitPairRequest* request,
+                                                  v1::SubmitResponse* response) {
+  return unary(context, [this, request, response] {
+    SubmitPairRequest core_request;
+    core_request.base_specs_json.assign(request->base_specs_json().begin(),
+                                        request->base_specs_json().end());
+    if (!request->phases_deg().empty()) {
+      core_request.phases_deg.assign(request->phases_deg().begin(), request->phases_deg().end());
+    }
+    core_request.fresh = request->fresh();
+    core_request.label = request->label();
+    to_proto(core_.submit_pair(core_request), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::SubmitSweep(grpc::CallbackServerContext* context,
+                                                   const v1::SubmitSweepRequest* request,
+                                                   v1::SubmitResponse* response) {
+  return unary(context, [this, request, response] {
+    SubmitSweepRequest core_request;
+    core_request.base_spec_json = request->base_spec_json();
+    core_request.steepness_scales.assign(request->steepness_scales().begin(),
+                                         request->steepness_scales().end());
+    core_request.spreading_deg.assign(request->spreading_deg().begin(),
+                                      request->spreading_deg().end());
+    core_request.tp_s.assign(request->tp_s().begin(), request->tp_s().end());
+    if (!request->phases_deg().empty()) {
+      core_request.phases_deg.assign(request->phases_deg().begin(), request->phases_deg().end());
+    }
+    core_request.fresh = request->fresh();
+    core_request.label = request->label();
+    to_proto(core_.submit_sweep(core_request), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::GetRun(grpc::CallbackServerContext* context,
+                                              const v1::GetRunRequest* request, v1::Run* response) {
+  return unary(context,
+               [this, request, response] { to_proto(core_.get_run(request->run_id()), response); });
+}
+
+grpc::ServerUnaryReactor* RunsService::ListRuns(grpc::CallbackServerContext* context,
+                                                const v1::ListRunsRequest* request,
+                                                v1::ListRunsResponse* response) {
+  return unary(context, [this, request, response] {
+    ListRunsRequest core_request;
+    core_request.page_size = request->page_size();
+    core_request.page_token = request->page_token();
+    core_request.filter.state = from_proto(request->state());
+    if (request->batch_id() != 0) core_request.filter.batch_id = request->batch_id();
+    if (!request->case_name().empty()) core_request.filter.case_name = request->case_name();
+    const RunPage page = core_.list_runs(core_request);
+    for (const auto& run : page.runs) to_proto(run, response->add_runs());
+    response->set_next_page_token(page.next_page_token);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::GetBatch(grpc::CallbackServerContext* context,
+                                                const v1::GetBatchRequest* request,
+                                                v1::Batch* response) {
+  return unary(context, [this, request, response] {
+    to_proto(core_.get_batch(request->batch_id()), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::ListBatches(grpc::CallbackServerContext* context,
+                                                   const v1::ListBatchesRequest* request,
+                                                   v1::ListBatchesResponse* response) {
+  return unary(context, [this, request, response] {
+    ListBatchesRequest core_request;
+    core_request.page_size = request->page_size();
+    core_request.page_token = request->page_token();
+    core_request.filter.state = from_proto(request->state());
+    core_request.filter.kind = from_proto(request->kind());
+    const BatchPage page = core_.list_batches(core_request);
+    for (const auto& batch : page.batches) to_proto(batch, response->add_batches());
+    response->set_next_page_token(page.next_page_token);
+  });
+}
+
+grpc::ServerWriteReactor<v1::Run>* RunsService::WatchRun(grpc::CallbackServerContext* context,
+                                                         const v1::WatchRunRequest* request) {
+  const std::int64_t run_id = request->run_id();
+  const auto refused = refuse(context);
+  return new WatchReactor<RunRecord, v1::Run>([&](WatchHub::RunCallback callback) {
+    if (refused) throw ServiceError(ErrorCode::kUnauthenticated, refused->error_message());
+    return core_.watch_run(run_id, std::move(callback));
+  });
+}
+
+grpc::ServerWriteReactor<v1::Batch>* RunsService::WatchBatch(grpc::CallbackServerContext* context,
+                                                             const v1::WatchBatchRequest* request) {
+  const std::int64_t batch_id = request->batch_id();
+  const auto refused = refuse(context);
+  return new WatchReactor<BatchRecord, v1::Batch>([&](WatchHub::BatchCallback callback) {
+    if (refused) throw ServiceError(ErrorCode::kUnauthenticated, refused->error_message());
+    return core_.watch_batch(batch_id, std::move(callback));
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::CancelRun(grpc::CallbackServerContext* context,
+                                                 const v1::CancelRunRequest* request,
+                                                 v1::Run* response) {
+  return unary(context, [this, request, response] {
+    to_proto(core_.cancel_run(request->run_id()), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::CancelBatch(grpc::CallbackServerContext* context,
+                                                   const v1::CancelBatchRequest* request,
+                                                   v1::Batch* response) {
+  return unary(context, [this, request, response] {
+    to_proto(core_.cancel_batch(request->batch_id()), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::ListChannels(grpc::CallbackServerContext* context,
+                                                    const v1::ListChannelsRequest* request,
+                                                    v1::ListChannelsResponse* response) {
+  return unary(context, [this, request, response] {
+    for (const auto& info : core_.run_channels(request->run_id())) {
+      to_proto(info, response->add_channels());
+    }
+  });
+}
+
+grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamSeries(
+    grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) {
+  auto* writer = new ChunkWriter();
+  if (auto refused = refuse(context)) {
+    writer->Finish(*refused);
+    return writer;
+  }
+  boost::asio::post(pool_, [this, writer, request] {
+    std::vector<v1::SeriesChunk> chunks;
+    const grpc::Status status = status_of([&] {
+      const auto& selection = request->selection();
+      const int chunk_samples = chunk_samples_of(selection);
+      std::vector<std::string> names(selection.channels().begin(), selection.channels().end());
+      if (names.empty()) {
+        for (const auto& info : core_.run_channels(request->run_id())) names.push_back(info.name);
+      }
+      for (const auto& name : names) {
+        append_chunks(core_.read_run_channel(request->run_id(), name, window_of(selection)),
+                      chunk_samples, chunks);
+      }
+    });
+    if (status.ok()) {
+      writer->start(std::move(chunks));
+    } else {
+      writer->Finish(status);
+    }
+  });
+  return writer;
+}
+
+grpc::ServerUnaryReactor* RunsService::GetDecomposition(grpc::CallbackServerContext* context,
+                                                        const v1::GetDecompositionRequest* request,
+                                                        v1::Decomposition* response) {
+  return unary(context, [this, request, response] {
+    const auto record = core_.get_decomposition(request->batch_id(), request->group_index());
+    to_proto(record, core_.decomposition_parts(request->batch_id(), request->group_index()),
+             response);
+  });
+}
+
+grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamDecomposition(
+    grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) {
+  auto* writer = new ChunkWriter();
+  if (auto refused = refuse(context)) {
+    writer->Finish(*refused);
+    return writer;
+  }
+  boost::asio::post(pool_, [this, writer, request] {
+    std::vector<v1::SeriesChunk> chunks;
+    const grpc::Status status = status_of([&] {
+      const auto& selection = request->selection();
+      const int chunk_samples = chunk_samples_of(selection);
+      std::vector<std::string> names(selection.channels().begin(), selection.channels().end());
+      if (names.empty()) {
+        for (const auto& info :
+             core_.decomposition_parts(request->batch_id(), request->group_index())) {
+          names.push_back(info.name);
+        }
+      }
+      for (const auto& name : names) {
+        append_chunks(core_.read_decomposition_part(request->batch_id(), request->group_index(),
+                                                    name, window_of(selection)),
+                      chunk_samples, chunks);
+      }
+    });
+    if (status.ok()) {
+      writer->start(std::move(chunks));
+    } else {
+      writer->Finish(status);
+    }
+  });
+  return writer;
+}
+
+grpc::ServerReadReactor<v1::UploadChunk>* RunsService::UploadMeasuredRun(
+    grpc::CallbackServerContext* context, v1::UploadResponse* response) {
+  if (auto refused = refuse(context)) {
+    // A reactor that refuses at once: reads nothing and finishes.
+    class Refusal final : public grpc::ServerReadReactor<v1::UploadChunk> {
+     public:
+      explicit Refusal(const grpc::Status& status) { Finish(status); }
+      void OnDone() override { delete this; }
+    };
+    return new Refusal(*refused);
+  }
+  return new UploadReactor(core_, pool_, response);
+}
+
+}  // namespace basintwin::server

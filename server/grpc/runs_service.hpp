@@ -1,0 +1,85 @@
+// basintwin.v1.Runs over the service core, with gRPC's callback API. Handlers never block
+// a gRPC thread: each converts its request, hands the core call to a small request pool,
+// and finishes with the status from status_of() (server/grpc/status.hpp). Streams are
+// reactors fed by core subscriptions (watch) or by chunks read on the request pool.
+#pragma once
+
+#include <boost/asio/thread_pool.hpp>
+#include <optional>
+#include <string>
+
+#include "basintwin/v1/runs.grpc.pb.h"
+#include "server/core/service.hpp"
+
+namespace basintwin::server {
+
+struct RunsServiceOptions {
+  // Threads that run the core calls of requests (short: database reads and writes).
+  int request_threads = 2;
+  // With a token, every call needs metadata "authorization: Bearer <token>".
+  std::optional<std::string> auth_token;
+};
+
+class RunsService final : public v1::Runs::CallbackService {
+ public:
+  RunsService(ServiceCore& core, RunsServiceOptions options);
+  ~RunsService() override;
+
+  // Finishes calls still waiting for the request pool; call after the gRPC server stopped.
+  void stop();
+
+  grpc::ServerUnaryReactor* SubmitRun(grpc::CallbackServerContext* context,
+                                      const v1::SubmitRunRequest* request,
+                                      v1::SubmitResponse* response) override;
+  grpc::ServerUnaryReactor* SubmitPair(grpc::CallbackServerContext* context,
+                                       const v1::SubmitPairRequest* request,
+                                       v1::SubmitResponse* response) override;
+  grpc::ServerUnaryReactor* SubmitSweep(grpc::CallbackServerContext* context,
+                                        const v1::SubmitSweepRequest* request,
+                                        v1::SubmitResponse* response) override;
+  grpc::ServerUnaryReactor* GetRun(grpc::CallbackServerContext* context,
+                                   const v1::GetRunRequest* request, v1::Run* response) override;
+  grpc::ServerUnaryReactor* ListRuns(grpc::CallbackServerContext* context,
+                                     const v1::ListRunsRequest* request,
+                                     v1::ListRunsResponse* response) override;
+  grpc::ServerUnaryReactor* GetBatch(grpc::CallbackServerContext* context,
+                                     const v1::GetBatchRequest* request,
+                                     v1::Batch* response) override;
+  grpc::ServerUnaryReactor* ListBatches(grpc::CallbackServerContext* context,
+                                        const v1::ListBatchesRequest* request,
+                                        v1::ListBatchesResponse* response) override;
+  grpc::ServerWriteReactor<v1::Run>* WatchRun(grpc::CallbackServerContext* context,
+                                              const v1::WatchRunRequest* request) override;
+  grpc::ServerWriteReactor<v1::Batch>* WatchBatch(grpc::CallbackServerContext* context,
+                                                  const v1::WatchBatchRequest* request) override;
+  grpc::ServerUnaryReactor* CancelRun(grpc::CallbackServerContext* context,
+                                      const v1::CancelRunRequest* request,
+                                      v1::Run* response) override;
+  grpc::ServerUnaryReactor* CancelBatch(grpc::CallbackServerContext* context,
+                                        const v1::CancelBatchRequest* request,
+                                        v1::Batch* response) override;
+  grpc::ServerUnaryReactor* ListChannels(grpc::CallbackServerContext* context,
+                                         const v1::ListChannelsRequest* request,
+                                         v1::ListChannelsResponse* response) override;
+  grpc::ServerWriteReactor<v1::SeriesChunk>* StreamSeries(
+      grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) override;
+  grpc::ServerUnaryReactor* GetDecomposition(grpc::CallbackServerContext* context,
+                                             const v1::GetDecompositionRequest* request,
+                                             v1::Decomposition* response) override;
+  grpc::ServerWriteReactor<v1::SeriesChunk>* StreamDecomposition(
+      grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) override;
+  grpc::ServerReadReactor<v1::UploadChunk>* UploadMeasuredRun(
+      grpc::CallbackServerContext* context, v1::UploadResponse* response) override;
+
+ private:
+  template <typename Work>
+  grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, Work work);
+  // UNAUTHENTICATED when a token is configured and the call does not carry it.
+  std::optional<grpc::Status> refuse(grpc::CallbackServerContext* context) const;
+
+  ServiceCore& core_;
+  RunsServiceOptions options_;
+  boost::asio::thread_pool pool_;
+};
+
+}  // namespace basintwin::server

@@ -1,0 +1,119 @@
+#include "server/grpc/serve_command.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <cmath>
+#include <fstream>
+#include <memory>
+
+#include "server/core/service.hpp"
+#include "server/executor/log.hpp"
+#include "server/grpc/grpc_server.hpp"
+
+namespace basintwin::server {
+
+namespace {
+
+std::string read_token(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::invalid_argument("auth-token-file = " + file.string() + ": cannot read it");
+  std::string token;
+  std::getline(in, token);
+  const auto first = token.find_first_not_of(" \t\r\n");
+  const auto last = token.find_last_not_of(" \t\r\n");
+  token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
+  if (token.size() < 16) {
+    throw std::invalid_argument("auth-token-file = " + file.string() +
+                                ": the token must be at least 16 characters");
+  }
+  return token;
+}
+
+}  // namespace
+
+int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer) {
+  if (!(options.grace_s >= 0.0) || !std::isfinite(options.grace_s)) {
+    throw std::invalid_argument("grace = " + std::to_string(options.grace_s) + ": must be >= 0 s");
+  }
+  // Block the drain signals in every thread (threads inherit the mask), and wait for them
+  // here: no async-signal-safety concerns, and the drain runs on an ordinary thread.
+  sigset_t drain_signals;
+  sigemptyset(&drain_signals);
+  sigaddset(&drain_signals, SIGINT);
+  sigaddset(&drain_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &drain_signals, nullptr);
+
+  ServiceOptions service_options;
+  service_options.executor.workers = options.workers;
+  service_options.max_queued_runs = options.max_queued_runs;
+  service_options.max_upload_samples = options.max_upload_samples;
+  GrpcServerOptions grpc_options;
+  grpc_options.listen = options.grpc_listen;
+  if (!options.auth_token_file.empty())
+    grpc_options.auth_token = read_token(options.auth_token_file);
+  // Refuse a non-loopback address without a token before touching the data directory.
+  if (!grpc_options.auth_token && !is_loopback_listen_address(grpc_options.listen)) {
+    throw std::invalid_argument("grpc-listen = " + grpc_options.listen +
+                                ": listening beyond loopback needs --auth-token-file");
+  }
+
+  ServiceCore core(options.data_dir, engine, analyzer, service_options);
+  core.start();
+  GrpcServer server(core, grpc_options);
+  log_line("serve", "data directory " + options.data_dir.string() + ", " +
+                        std::to_string(options.workers) + " worker(s), engine " + engine.version());
+  log_line("serve", "listening on " +
+                        grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
+                        std::to_string(server.port()) +
+                        (grpc_options.auth_token ? " (token required)" : ""));
+
+  int signal_number = 0;
+  sigwait(&drain_signals, &signal_number);
+  const auto grace = std::chrono::milliseconds(static_cast<long>(options.grace_s * 1000.0));
+  log_line("serve", std::string(signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
+                        ": draining (grace " + std::to_string(grace.count()) + " ms)");
+  server.shutdown(std::chrono::milliseconds(std::min<long>(grace.count(), 2000)));
+  core.shutdown(grace);
+  log_line("serve", "stopped");
+  return 0;
+}
+
+void register_serve_command(CLI::App& app, EngineFactory make_engine,
+                            AnalyzerFactory make_analyzer) {
+  auto options = std::make_shared<ServeOptions>();
+  CLI::App* serve = app.add_subcommand(
+      "serve", "Run the service: durable queue, SQLite store and gRPC API (loopback by default).");
+  serve->add_option("--data-dir", options->data_dir, "Directory of the database (created)")
+      ->required();
+  serve->add_option("--grpc-listen", options->grpc_listen, "host:port for gRPC (port 0: any)")
+      ->capture_default_str();
+  serve->add_option("--workers", options->workers, "Engine worker threads")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  serve->add_option("--auth-token-file", options->auth_token_file,
+                    "File with the bearer token every call must present; required to listen "
+                    "beyond loopback");
+  serve
+      ->add_option("--grace", options->grace_s,
+                   "Seconds running runs get to finish on SIGINT/SIGTERM [s]")
+      ->capture_default_str();
+  serve
+      ->add_option("--max-queued-runs", options->max_queued_runs,
+                   "Queue limit; submissions past it get RESOURCE_EXHAUSTED")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  serve
+      ->add_option("--max-upload-samples", options->max_upload_samples,
+                   "Largest measured upload in samples (8 bytes each)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  serve->callback([options, make_engine, make_analyzer] {
+    const auto engine = make_engine();
+    const auto analyzer = make_analyzer();
+    const int code = run_serve(*options, *engine, *analyzer);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace basintwin::server

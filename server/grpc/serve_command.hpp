@@ -1,0 +1,40 @@
+// `basintwin-server serve`: the long-running service. It opens the data directory, starts
+// the executor and the gRPC server, logs readable lines on stderr, and drains on SIGINT or
+// SIGTERM: stop accepting calls, give running runs a grace period, requeue the rest,
+// exit 0.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "server/core/interfaces.hpp"
+
+namespace basintwin::server {
+
+struct ServeOptions {
+  std::filesystem::path data_dir;
+  std::string grpc_listen = "127.0.0.1:50051";
+  int workers = 2;
+  // File holding the bearer token (first line, surrounding whitespace ignored).
+  std::filesystem::path auth_token_file;
+  // Seconds running runs get to finish on SIGINT/SIGTERM before they are requeued.
+  double grace_s = 10.0;
+  std::int64_t max_queued_runs = 10000;
+  std::int64_t max_upload_samples = std::int64_t{1} << 25;
+};
+
+using EngineFactory = std::function<std::unique_ptr<RunEngine>()>;
+using AnalyzerFactory = std::function<std::unique_ptr<PairAnalyzer>()>;
+
+// Runs the service until SIGINT or SIGTERM. Returns the process exit code.
+int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer);
+
+// Adds `serve` to app; the factories give the engine and analyzer the service runs.
+void register_serve_command(CLI::App& app, EngineFactory make_engine,
+                            AnalyzerFactory make_analyzer);
+
+}  // namespace basintwin::server

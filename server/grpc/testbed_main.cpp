@@ -1,0 +1,28 @@
+// basintwin-server-testbed: the real `serve` command (the same code as basintwin-server
+// serve) over the deterministic SineEngine and HalfSumAnalyzer of server/core/
+// test_doubles.hpp, so integration tests can drive a real process over gRPC without the
+// physics engine. Built with the tests only; never installed or shipped.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "server/core/test_doubles.hpp"
+#include "server/grpc/serve_command.hpp"
+
+int main(int argc, char** argv) {
+  namespace bs = basintwin::server;
+  CLI::App app{"BasinTwin server test bed (tests only): serve over a deterministic sine engine"};
+  app.require_subcommand(1);
+  bs::register_serve_command(
+      app, [] { return std::make_unique<bs::testing::SineEngine>(); },
+      [] { return std::make_unique<bs::testing::HalfSumAnalyzer>(); });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "basintwin-server-testbed: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
