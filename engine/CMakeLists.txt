@@ -9,6 +9,7 @@ add_subdirectory(sim)
 add_subdirectory(mooring)
 add_subdirectory(body)
 add_subdirectory(hydro)
+add_subdirectory(floaters)
 
 add_library(basintwin_engine INTERFACE)
 add_library(basintwin::engine ALIAS basintwin_engine)

@@ -17,7 +17,7 @@ add_custom_command(OUTPUT ${embedded}
 
 basintwin_add_library(basintwin_cases ALIAS cases
   SOURCES case_parser.cpp derived.cpp catalog.cpp ${embedded}
-  DEPS basintwin::waves nlohmann_json::nlohmann_json)
+  DEPS basintwin::waves basintwin::floaters nlohmann_json::nlohmann_json)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/basins/dhi-deep-water-basin.json
         DESTINATION share/basintwin/basins)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json

@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "engine/cases/derived.hpp"
+#include "engine/floaters/catalog.hpp"
+#include "engine/floaters/floater_parser.hpp"
 
 namespace basintwin::cases {
 namespace {
@@ -399,9 +401,46 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup) {
   c.duration = r.number("duration", 60.0, "0 < duration <= 3600 s").value_or(60.0);
   c.output_rate_hz = r.number("output_rate_hz", 200.0, "0 < output_rate_hz <= 2000 Hz").value_or(200.0);
 
+  // Floater: a built-in id or an inline definition (docs/floater.md); none = wave-only.
   if (const json* floater = r.raw("floater")) {
-    errors.push_back({"floater", floater->dump(),
-                      "no floater model is available in this version: omit the field (wave-only run)"});
+    const std::string allowed = "a built-in floater id (" + floaters::builtin_floater_ids() +
+                                ") or an inline floater object (docs/floater.md)";
+    if (floater->is_string()) {
+      if (floaters::find_builtin_floater(floater->get<std::string>()) == nullptr) {
+        errors.push_back({"floater", floater->dump(), allowed});
+      } else {
+        c.floater = floater->get<std::string>();
+      }
+    } else if (floater->is_object()) {
+      const auto parsed = floaters::parse_floater(*floater, "floater");
+      for (const auto& e : parsed.errors) errors.push_back({"floater", "(inline definition)", e});
+      if (parsed.ok()) {
+        c.floater = parsed.value->id.empty() ? std::string("inline") : parsed.value->id;
+        c.floater_definition = floaters::to_json(*parsed.value).dump();
+      }
+    } else {
+      errors.push_back({"floater", floater->dump(), allowed});
+    }
+  }
+  if (const json* off = r.raw("initial_offset")) {
+    ObjectReader o(*off, "initial_offset", errors);
+    InitialOffset& i = c.initial_offset;
+    i.surge = o.number("surge", 0.0, "|surge| <= 1 m").value_or(0.0);
+    i.sway = o.number("sway", 0.0, "|sway| <= 1 m").value_or(0.0);
+    i.heave = o.number("heave", 0.0, "|heave| <= 1 m").value_or(0.0);
+    i.roll_deg = o.number("roll_deg", 0.0, "|roll_deg| <= 30").value_or(0.0);
+    i.pitch_deg = o.number("pitch_deg", 0.0, "|pitch_deg| <= 30").value_or(0.0);
+    i.yaw_deg = o.number("yaw_deg", 0.0, "|yaw_deg| <= 30").value_or(0.0);
+    for (auto [key, v] : {std::pair{"surge", i.surge}, {"sway", i.sway}, {"heave", i.heave}}) {
+      o.check(std::abs(v) <= 1.0, key, v, "|" + std::string(key) + "| <= 1 m");
+    }
+    for (auto [key, v] : {std::pair{"roll_deg", i.roll_deg}, {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}}) {
+      o.check(std::abs(v) <= 30.0, key, v, "|" + std::string(key) + "| <= 30 degrees");
+    }
+    o.finish();
+    if (!c.floater && i.any()) {
+      errors.push_back({"initial_offset", off->dump(), "only with a floater: a decay test needs \"floater\""});
+    }
   }
 
   // Wave.
@@ -544,6 +583,13 @@ json to_json(const CaseSpec& c) {
            {"source", c.source},     {"basin", to_json(c.basin)}, {"wave", wave},
            {"duration", c.duration}, {"output_rate_hz", c.output_rate_hz},
            {"gauges", c.gauges}};
+  if (c.floater) {
+    doc["floater"] = c.floater_definition.empty() ? json(*c.floater) : json::parse(c.floater_definition);
+    const InitialOffset& i = c.initial_offset;
+    doc["initial_offset"] = {{"surge", i.surge},       {"sway", i.sway},
+                             {"heave", i.heave},       {"roll_deg", i.roll_deg},
+                             {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}};
+  }
   return doc;
 }
 

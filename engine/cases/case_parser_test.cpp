@@ -135,8 +135,51 @@ TEST(CaseParser, MissingAndBadReferences) {
   doc["name"] = "bad name!";
   expect_error(doc, "name", {"bad name!"});
   doc = minimal_focused();
+  doc["floater"] = "no-such-floater";
+  expect_error(doc, "floater", {"no-such-floater", "tetrasub-1to40"});
+  doc = minimal_focused();
+  doc["initial_offset"] = {{"pitch_deg", 3.0}};
+  expect_error(doc, "initial_offset", {"only with a floater"});
   doc["floater"] = "tetrasub-1to40";
-  expect_error(doc, "floater", {"tetrasub-1to40", "wave-only"});
+  doc["initial_offset"] = {{"pitch_deg", 45.0}};
+  expect_error(doc, "initial_offset.pitch_deg", {"45", "30 degrees"});
+}
+
+TEST(CaseParser, FloaterAndInitialOffsetRoundTrip) {
+  json doc = json::parse(R"({"name": "decay-pitch", "wave": {"type": "still"},
+    "floater": "tetrasub-1to40", "initial_offset": {"pitch_deg": 3.0, "surge": 0.05}})");
+  const auto result = parse(doc);
+  ASSERT_TRUE(result.ok()) << result.message();
+  const bc::CaseSpec& c = *result.value;
+  ASSERT_TRUE(c.floater.has_value());
+  EXPECT_EQ(*c.floater, "tetrasub-1to40");
+  EXPECT_TRUE(c.floater_definition.empty());
+  EXPECT_DOUBLE_EQ(c.initial_offset.pitch_deg, 3.0);
+  EXPECT_DOUBLE_EQ(c.initial_offset.surge, 0.05);
+  const auto again = bc::Catalog::builtin().parse(bc::canonical_text(c));
+  ASSERT_TRUE(again.ok()) << again.message();
+  EXPECT_EQ(bc::canonical_text(*again.value), bc::canonical_text(c));
+  // A different offset is a different run.
+  doc["initial_offset"]["pitch_deg"] = 4.0;
+  EXPECT_NE(bc::canonical_text(*parse(doc).value), bc::canonical_text(c));
+}
+
+TEST(CaseParser, InlineFloaterIsValidatedAndRoundTrips) {
+  json doc = json::parse(R"({"name": "own-floater", "wave": {"type": "still"},
+    "floater": {"id": "spar", "mass": {"mass": 100, "cog": [0, 0, -0.5], "inertia": [20, 20, 2]},
+                "reference_point": [0, 0, 0],
+                "members": [{"name": "hull", "a": [0, 0, -1.5], "b": [0, 0, 0.3], "diameter": 0.3}]}})");
+  const auto result = parse(doc);
+  ASSERT_TRUE(result.ok()) << result.message();
+  EXPECT_EQ(*result.value->floater, "spar");
+  EXPECT_FALSE(result.value->floater_definition.empty());
+  const auto again = bc::Catalog::builtin().parse(bc::canonical_text(*result.value));
+  ASSERT_TRUE(again.ok()) << again.message();
+  EXPECT_EQ(bc::canonical_text(*again.value), bc::canonical_text(*result.value));
+  doc["floater"]["members"][0]["diameter"] = -0.3;
+  const auto bad = parse(doc);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("floater.members[0].diameter = -0.3"), std::string::npos) << bad.message();
 }
 
 TEST(CaseParser, MalformedJsonNamesThePosition) {

@@ -63,6 +63,18 @@ struct WaveSpec {
   Stretching stretching = Stretching::kWheeler;
 };
 
+// Initial displacement of the floater from its static equilibrium, released at rest at t = 0
+// (decay tests, docs/cases.md): translations of the motion reference point and rotations
+// about it (applied as yaw, then pitch, then roll).
+struct InitialOffset {
+  double surge = 0.0, sway = 0.0, heave = 0.0;           // [m]
+  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;  // [deg]
+  bool any() const {
+    return surge != 0.0 || sway != 0.0 || heave != 0.0 || roll_deg != 0.0 || pitch_deg != 0.0 ||
+           yaw_deg != 0.0;
+  }
+};
+
 struct CaseSpec {
   std::string name;         // e.g. "F14si"
   std::string family;       // e.g. "F14"; members of a family differ by phase/spreading
@@ -74,6 +86,10 @@ struct CaseSpec {
   double output_rate_hz = 200.0; // output sampling rate [Hz]
   std::vector<std::string> gauges;  // recorded gauges (every present gauge by default)
   std::optional<std::string> floater;  // floater id; none = wave-only run
+  // Canonical JSON of an inline floater definition (docs/floater.md); empty when `floater`
+  // names a built-in.
+  std::string floater_definition;
+  InitialOffset initial_offset;  // decay tests; only with a floater
 };
 
 std::string to_string(WaveType type);
