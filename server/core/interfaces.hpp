@@ -31,14 +31,16 @@ struct RunContext {
   std::function<bool()> cancelled;
 };
 
-// Runs one canonical spec (JSON text: sorted keys, no whitespace). Called concurrently
-// from every executor worker, so implementations must be safe for concurrent calls.
+// Runs one canonical spec (JSON text). Called concurrently from every executor worker, so
+// implementations must be safe for concurrent calls.
 class RunEngine {
  public:
   virtual ~RunEngine() = default;
-  // Checks a spec before it is queued. Throws std::invalid_argument whose message names the
-  // field, its value and what is allowed; returns normally when the spec can run.
-  virtual void validate(const std::string& canonical_spec_json) const = 0;
+  // Validates a spec before it is queued and returns the engine's canonical text of it
+  // (defaults explicit, keys sorted: equal cases give equal text, the result-reuse key).
+  // The input already has sorted keys and no whitespace. Throws std::invalid_argument whose
+  // message names the field, its value and what is allowed.
+  virtual std::string canonicalize(const std::string& spec_json) const = 0;
   // Runs the spec. Throws (any exception) on failure: the run is FAILED with the message.
   virtual RunOutput run(const std::string& canonical_spec_json, const RunContext& context) = 0;
   // Version of the engine's physics; part of the result-reuse key with the spec.

@@ -127,9 +127,8 @@ NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::st
   run.group_index = group_index;
   run.case_name = case_name;
   run.phase_deg = phase_of(spec);
-  run.spec_json = canonical_json(spec);
   try {
-    engine_.validate(run.spec_json);
+    run.spec_json = engine_.canonicalize(canonical_json(spec));
   } catch (const std::invalid_argument& e) {
     throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what());
   } catch (const std::exception& e) {

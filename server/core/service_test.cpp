@@ -57,8 +57,8 @@ ServiceError error_of(F&& call) {
   } while (0)
 
 std::string f11(double amplitude = 0.05, const std::string& extra = "") {
-  return R"({"name":"F11","focus_amplitude":)" + std::to_string(amplitude) +
-         R"(,"tp":1.0,"duration":2.0,"dt":0.01)" + extra + "}";
+  return R"({"name":"F11","wave":{"type":"focused","focus_amplitude":)" +
+         std::to_string(amplitude) + R"(,"tp":1.0},"duration":2.0,"dt":0.01)" + extra + "}";
 }
 
 class ServiceTest : public TempDirTest {
@@ -118,8 +118,8 @@ TEST_F(ServiceTest, PairMakesPhaseTwinsAndStoresTheirDecomposition) {
   // The twins differ only by the phase field.
   json crest = json::parse(submitted.runs[0].spec_json);
   json trough = json::parse(submitted.runs[1].spec_json);
-  EXPECT_EQ(trough["phase_deg"], 180);
-  trough["phase_deg"] = 0;
+  EXPECT_EQ(trough["wave"]["phase_deg"], 180);
+  trough["wave"]["phase_deg"] = 0;
   EXPECT_EQ(crest, trough);
 
   const auto batch = wait_for_batch(*core_, submitted.batch.id);
@@ -165,7 +165,8 @@ TEST_F(ServiceTest, SweepExpandsTheCartesianProductIntoPairs) {
   std::set<std::pair<double, double>> combinations;
   for (const auto& run : submitted.runs) {
     const json spec = json::parse(run.spec_json);
-    combinations.insert({spec["focus_amplitude"].get<double>(), spec["tp"].get<double>()});
+    combinations.insert(
+        {spec["wave"]["focus_amplitude"].get<double>(), spec["wave"]["tp"].get<double>()});
     EXPECT_TRUE(run.case_name.starts_with("F11[steepness_scale=")) << run.case_name;
   }
   EXPECT_EQ(combinations, (std::set<std::pair<double, double>>{
@@ -178,7 +179,8 @@ TEST_F(ServiceTest, SweepExpandsTheCartesianProductIntoPairs) {
   EXPECT_SERVICE_ERROR(core_->submit_sweep({.base_spec_json = f11()}), ErrorCode::kInvalidArgument,
                        "at least one value");
   EXPECT_SERVICE_ERROR(core_->submit_sweep({.base_spec_json = f11(), .spreading_deg = {0, 120}}),
-                       ErrorCode::kInvalidArgument, "spreading_deg[1] = 120");
+                       ErrorCode::kInvalidArgument,
+                       "spreading_deg[1] = 120: a spreading angle must be in [0, 90) deg");
 }
 
 TEST_F(ServiceTest, IdenticalSpecIsAnsweredFromStorageUnlessFresh) {
@@ -187,7 +189,8 @@ TEST_F(ServiceTest, IdenticalSpecIsAnsweredFromStorageUnlessFresh) {
   EXPECT_EQ(engine_.runs_started.load(), 1);
   // Same spec written differently (key order, 1.0 vs 1): same canonical text, reused.
   const auto again = core_->submit_run(
-      {.spec_json = R"({"tp":1,"dt":0.01,"duration":2,"focus_amplitude":0.05,"name":"F11"})"});
+      {.spec_json =
+           R"({"wave":{"tp":1,"focus_amplitude":0.05,"type":"focused"},"dt":0.01,"duration":2,"name":"F11"})"});
   EXPECT_EQ(again.reused_runs, 1);
   EXPECT_EQ(again.runs[0].state, RunState::kSucceeded);
   EXPECT_EQ(again.runs[0].reused_from, first.runs[0].id);
@@ -220,9 +223,9 @@ TEST_F(ServiceTest, BadRequestsAreInvalidArgumentNamingTheField) {
   EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = "{oops"}), ErrorCode::kInvalidArgument,
                        "spec_json = ");
   EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = f11(-0.1)}), ErrorCode::kInvalidArgument,
-                       "focus_amplitude = -0.1");
-  EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = R"({"phase_deg":360})"}),
-                       ErrorCode::kInvalidArgument, "phase_deg = 360");
+                       "wave.focus_amplitude = -0.1");
+  EXPECT_SERVICE_ERROR(core_->submit_run({.spec_json = R"({"wave":{"phase_deg":360}})"}),
+                       ErrorCode::kInvalidArgument, "wave.phase_deg = 360");
   EXPECT_SERVICE_ERROR(core_->submit_pair({.base_specs_json = {f11(), "[]"}}),
                        ErrorCode::kInvalidArgument, "base_specs_json[1] = ");
   EXPECT_SERVICE_ERROR(core_->submit_pair({.base_specs_json = {f11()}, .phases_deg = {0, 90}}),
@@ -425,7 +428,7 @@ TEST_F(ServiceTest, StartRecoversInterruptedRunsAndMissingDecompositions) {
     for (const auto id : pair->run_ids) {
       store.mark_running(id);
       json spec = json::parse(f11());
-      spec["phase_deg"] = store.get_run(id)->phase_deg;
+      spec["wave"]["phase_deg"] = store.get_run(id)->phase_deg;
       store.complete_run(id, direct.run(spec.dump(), context).channels, "");
     }
     store.claim_decomposition(completed_pair, 0, pair->run_ids, {0, 180});

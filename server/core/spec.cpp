@@ -37,10 +37,6 @@ json normalised(const json& value) {
 
 json::json_pointer pointer(std::string_view text) { return json::json_pointer(std::string(text)); }
 
-std::string field_name(std::string_view pointer_text) {
-  return std::string(pointer_text.substr(pointer_text.starts_with('/') ? 1 : 0));
-}
-
 // SHA-256 (FIPS 180-4), one block at a time.
 class Sha256 {
  public:
@@ -162,11 +158,12 @@ double phase_of(const json& spec) {
   const auto where = pointer(SpecFields::kPhase);
   if (!spec.contains(where)) return 0.0;
   const json& value = spec.at(where);
-  if (!value.is_number() || !(value.get<double>() >= 0.0 && value.get<double>() < 360.0)) {
-    throw invalid_argument(field_name(SpecFields::kPhase), value.dump(),
-                           "must be a number of degrees in [0, 360)");
+  if (!value.is_number() || !(value.get<double>() > -360.0 && value.get<double>() < 360.0)) {
+    throw invalid_argument(field_path(SpecFields::kPhase), value.dump(),
+                           "must be a number of degrees in (-360, 360)");
   }
-  return value.get<double>();
+  const double phase = value.get<double>();
+  return phase < 0.0 ? phase + 360.0 : phase;
 }
 
 void apply_phase(json& spec, double phase_deg) {
@@ -174,6 +171,14 @@ void apply_phase(json& spec, double phase_deg) {
     throw invalid_argument("phases_deg", format_number(phase_deg), "must be in [0, 360)");
   }
   spec[pointer(SpecFields::kPhase)] = phase_deg;
+}
+
+std::string field_path(std::string_view pointer) {
+  std::string path(pointer.substr(pointer.starts_with('/') ? 1 : 0));
+  for (char& c : path) {
+    if (c == '/') c = '.';
+  }
+  return path;
 }
 
 std::string_view to_string(SweepParameter parameter) {
@@ -196,7 +201,7 @@ void apply_sweep_value(json& spec, SweepParameter parameter, double value, std::
       }
       const auto where = pointer(SpecFields::kFocusAmplitude);
       if (!spec.contains(where) || !spec.at(where).is_number()) {
-        throw invalid_argument(field_name(SpecFields::kFocusAmplitude),
+        throw invalid_argument(field_path(SpecFields::kFocusAmplitude),
                                spec.contains(where) ? spec.at(where).dump() : "missing",
                                "the base spec needs a numeric focus amplitude [m] to sweep "
                                "the steepness");
@@ -205,9 +210,9 @@ void apply_sweep_value(json& spec, SweepParameter parameter, double value, std::
       return;
     }
     case SweepParameter::kSpreadingDeg:
-      if (!(value >= 0.0 && value <= 90.0)) {
+      if (!(value >= 0.0 && value < 90.0)) {
         throw invalid_argument(field, format_number(value),
-                               "a spreading angle must be in [0, 90] deg");
+                               "a spreading angle must be in [0, 90) deg");
       }
       spec[pointer(SpecFields::kSpreading)] = value;
       return;

@@ -48,21 +48,23 @@ TEST(ParseSpec, NamesTheFieldForTextThatIsNotAnObject) {
 }
 
 TEST(SpecEdits, PhaseAndSweepValuesLandInTheirFields) {
-  json spec = parse_spec(R"({"name":"F11","focus_amplitude":0.04,"tp":2.02})", "spec_json");
+  json spec =
+      parse_spec(R"({"name":"F11","wave":{"focus_amplitude":0.04,"tp":2.02}})", "spec_json");
   EXPECT_EQ(phase_of(spec), 0.0) << "absent phase means crest-focused";
   apply_phase(spec, 180.0);
   EXPECT_EQ(phase_of(spec), 180.0);
+  EXPECT_EQ(spec["wave"]["phase_deg"].get<double>(), 180.0) << "the schema's path";
   apply_sweep_value(spec, SweepParameter::kSteepnessScale, 1.5, "steepness_scales[0]");
-  EXPECT_DOUBLE_EQ(spec["focus_amplitude"].get<double>(), 0.06);
+  EXPECT_DOUBLE_EQ(spec["wave"]["focus_amplitude"].get<double>(), 0.06);
   apply_sweep_value(spec, SweepParameter::kSpreadingDeg, 20.0, "spreading_deg[0]");
-  EXPECT_EQ(spec["spreading_deg"].get<double>(), 20.0);
+  EXPECT_EQ(spec["wave"]["spreading_deg"].get<double>(), 20.0);
   apply_sweep_value(spec, SweepParameter::kTp, 2.25, "tp_s[0]");
-  EXPECT_EQ(spec["tp"].get<double>(), 2.25);
+  EXPECT_EQ(spec["wave"]["tp"].get<double>(), 2.25);
   EXPECT_EQ(case_name_of(spec), "F11");
 }
 
 TEST(SpecEdits, OutOfRangeValuesNameFieldAndValue) {
-  json spec = parse_spec(R"({"tp":2.02})", "spec_json");
+  json spec = parse_spec(R"({"wave":{"tp":2.02}})", "spec_json");
   const auto message = [&](SweepParameter parameter, double value, const char* field) {
     try {
       apply_sweep_value(spec, parameter, value, field);
@@ -73,16 +75,18 @@ TEST(SpecEdits, OutOfRangeValuesNameFieldAndValue) {
     return std::string("no error");
   };
   EXPECT_EQ(message(SweepParameter::kSpreadingDeg, 120, "spreading_deg[1]"),
-            "spreading_deg[1] = 120: a spreading angle must be in [0, 90] deg");
+            "spreading_deg[1] = 120: a spreading angle must be in [0, 90) deg");
   EXPECT_EQ(message(SweepParameter::kTp, -2, "tp_s[0]"),
             "tp_s[0] = -2: a peak period must be > 0 s");
   EXPECT_EQ(message(SweepParameter::kSteepnessScale, 0, "steepness_scales[3]"),
             "steepness_scales[3] = 0: a steepness scale must be > 0");
   EXPECT_NE(message(SweepParameter::kSteepnessScale, 2, "steepness_scales[0]")
-                .find("focus_amplitude = missing"),
+                .find("wave.focus_amplitude = missing"),
             std::string::npos);
-  json bad_phase = parse_spec(R"({"phase_deg": 400})", "spec_json");
+  json bad_phase = parse_spec(R"({"wave":{"phase_deg": 400}})", "spec_json");
   EXPECT_THROW(phase_of(bad_phase), ServiceError);
+  json negative = parse_spec(R"({"wave":{"phase_deg": -90}})", "spec_json");
+  EXPECT_EQ(phase_of(negative), 270.0) << "the schema allows -360..360, stored in [0, 360)";
 }
 
 }  // namespace

@@ -22,35 +22,44 @@
 #include <thread>
 
 #include "server/core/interfaces.hpp"
+#include "server/core/spec.hpp"
 
 namespace basintwin::server::testing {
 
-// Spec fields read by SineEngine: focus_amplitude [m] (> 0, default 0.05), tp [s] (> 0,
-// default 1), phase_deg [deg] (default 0), duration [s] (default 2), dt [s] (default 0.01),
-// step_sleep_us (wall-time pause per step, default 0), fail (a message: throw it after
-// half the run), block (run until cancelled), throw_int (throw a non-std exception).
+// Spec fields read by SineEngine: at the SpecFields paths the focus amplitude [m] (> 0,
+// default 0.05), Tp [s] (> 0, default 1) and the phase [deg] (default 0); at the top level
+// duration [s] (default 2), dt [s] (default 0.01), step_sleep_us (wall-time pause per step,
+// default 0), fail (a message: throw it after half the run), block (run until cancelled),
+// throw_int (throw a non-std exception).
 class SineEngine : public RunEngine {
  public:
   explicit SineEngine(std::string version = "sine-1") : version_(std::move(version)) {}
 
-  void validate(const std::string& spec_json) const override {
+  std::string canonicalize(const std::string& spec_json) const override {
     const auto spec = nlohmann::json::parse(spec_json);
-    for (const char* field : {"focus_amplitude", "tp", "duration", "dt"}) {
-      if (!spec.contains(field)) continue;
-      if (!spec[field].is_number() || !(spec[field].get<double>() > 0.0)) {
-        throw std::invalid_argument(std::string(field) + " = " + spec[field].dump() +
+    for (const auto pointer : {SpecFields::kFocusAmplitude, SpecFields::kTp,
+                               std::string_view("/duration"), std::string_view("/dt")}) {
+      const nlohmann::json::json_pointer where{std::string(pointer)};
+      if (!spec.contains(where)) continue;
+      if (!spec.at(where).is_number() || !(spec.at(where).get<double>() > 0.0)) {
+        throw std::invalid_argument(field_path(pointer) + " = " + spec.at(where).dump() +
                                     " is not allowed; it must be a number > 0");
       }
     }
+    return spec_json;
   }
 
   RunOutput run(const std::string& spec_json, const RunContext& context) override {
     runs_started.fetch_add(1);
     if (on_start) on_start(spec_json);
     const auto spec = nlohmann::json::parse(spec_json);
-    const double amplitude = spec.value("focus_amplitude", 0.05);
-    const double omega = 2.0 * std::numbers::pi / spec.value("tp", 1.0);
-    const double psi = spec.value("phase_deg", 0.0) * std::numbers::pi / 180.0;
+    const auto number = [&](std::string_view pointer, double fallback) {
+      const nlohmann::json::json_pointer where{std::string(pointer)};
+      return spec.contains(where) ? spec.at(where).get<double>() : fallback;
+    };
+    const double amplitude = number(SpecFields::kFocusAmplitude, 0.05);
+    const double omega = 2.0 * std::numbers::pi / number(SpecFields::kTp, 1.0);
+    const double psi = number(SpecFields::kPhase, 0.0) * std::numbers::pi / 180.0;
     const double duration = spec.value("duration", 2.0);
     const double dt = spec.value("dt", 0.01);
     const auto pause = std::chrono::microseconds(spec.value("step_sleep_us", 0));

@@ -4,4 +4,5 @@ basintwin_add_library(basintwin_server_executor ALIAS server_executor
   SOURCES executor.cpp log.cpp
   DEPS basintwin::server_storage Boost::headers Threads::Threads)
 
-basintwin_add_test(executor LABEL unit DEPS basintwin::server_executor nlohmann_json::nlohmann_json)
+# The test uses the core's test engine (server/core/test_doubles.hpp), hence server_core.
+basintwin_add_test(executor LABEL unit DEPS basintwin::server_executor basintwin::server_core)

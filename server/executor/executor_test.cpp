@@ -70,8 +70,8 @@ class ExecutorTest : public TempDirTest {
 };
 
 TEST_F(ExecutorTest, RunsQueuedRunsAndStoresTheEngineOutputExactly) {
-  const auto a = submit({{"focus_amplitude", 0.05}, {"tp", 1.0}});
-  const auto b = submit({{"focus_amplitude", 0.08}, {"tp", 1.5}, {"phase_deg", 180}});
+  const auto a = submit({{"wave", {{"focus_amplitude", 0.05}, {"tp", 1.0}}}});
+  const auto b = submit({{"wave", {{"focus_amplitude", 0.08}, {"tp", 1.5}, {"phase_deg", 180}}}});
   Executor executor(store_, engine_, {}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(a) == RunState::kSucceeded; }));
@@ -131,7 +131,7 @@ TEST_F(ExecutorTest, ProgressIsThrottledAndMonotonic) {
 TEST_F(ExecutorTest, AThrowingRunFailsWithItsMessageAndThePoolCarriesOn) {
   const auto failing = submit({{"fail", "mooring line ML3 went slack at t = 1.0 s"}});
   const auto weird = submit({{"throw_int", true}});
-  const auto fine = submit({{"focus_amplitude", 0.02}});
+  const auto fine = submit({{"wave", {{"focus_amplitude", 0.02}}}});
   Executor executor(store_, engine_, {.workers = 1}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(fine) == RunState::kSucceeded; }));
@@ -180,7 +180,7 @@ TEST_F(ExecutorTest, WorkersRunInParallel) {
 }
 
 TEST_F(ExecutorTest, RunsLeftRunningByACrashRunAgainAtStart) {
-  const auto id = submit({{"focus_amplitude", 0.03}});
+  const auto id = submit({{"wave", {{"focus_amplitude", 0.03}}}});
   ASSERT_TRUE(store_.mark_running(id));  // as if the previous process died mid-run
   Executor executor(store_, engine_, {}, {});
   EXPECT_EQ(executor.recover(), 1);

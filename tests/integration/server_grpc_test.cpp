@@ -126,8 +126,8 @@ void set_deadline(grpc::ClientContext& context) {
 }
 
 std::string sine_spec(double amplitude, const std::string& extra = "") {
-  return R"({"name":"F11","focus_amplitude":)" + std::to_string(amplitude) +
-         R"(,"tp":1.0,"duration":2.0,"dt":0.01)" + extra + "}";
+  return R"({"name":"F11","wave":{"type":"focused","focus_amplitude":)" +
+         std::to_string(amplitude) + R"(,"tp":1.0},"duration":2.0,"dt":0.01)" + extra + "}";
 }
 
 // Watches a batch to its final state over the WatchBatch stream.
@@ -253,7 +253,7 @@ TEST_F(ServerGrpcTest, ErrorsArriveWithTheirStatusCodeAndNameTheField) {
     v1::SubmitResponse response;
     const auto status = stub->SubmitRun(&context, request, &response);
     EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_NE(status.error_message().find("focus_amplitude = -0.2"), std::string::npos)
+    EXPECT_NE(status.error_message().find("wave.focus_amplitude = -0.2"), std::string::npos)
         << status.error_message();
   }
   {
