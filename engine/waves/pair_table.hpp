@@ -4,8 +4,10 @@
 // kernels, not (n_f n_d)^2 / 2.
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
+#include "engine/waves/basin.hpp"
 #include "engine/waves/linear_component.hpp"
 #include "engine/waves/second_order.hpp"
 
@@ -46,6 +48,16 @@ class PairTable {
   const BoundPairKernel& entry(std::size_t i) const {
     return i < table_.size() ? table_[i] : self_[i - table_.size()];
   }
+  // The (frequency, direction) grid behind the table: the direction index of a component, the
+  // number of distinct directions and |direction differences|, the delta index of two
+  // direction indices, and the entry of (frequency fa <= fb, delta q) or of a frequency with
+  // itself (self_entry).
+  int direction_index(int n) const { return dir_[n]; }
+  int n_directions() const { return n_dir_; }
+  int n_deltas() const { return n_delta_; }
+  int delta_index(int da, int db) const { return delta_[da * n_dir_ + db]; }
+  int pair_entry(int fa, int fb, int q) const { return index(fa, fb) * n_delta_ + q; }
+  int self_entry(int f) const { return static_cast<int>(table_.size()) + f; }
 
  private:
   int index(int fa, int fb) const { return fa * n_freq_ - fa * (fa - 1) / 2 + (fb - fa); }
@@ -57,10 +69,42 @@ class PairTable {
   std::vector<BoundPairKernel> self_;  // per frequency
 };
 
-// Spurious free waves (see second_order.hpp) for components sorted by omega with a table.
+// How the pair free waves of one frequency bin are combined (docs/waves.md, "Spurious free
+// waves: the direction lattice").
+enum class FreeWaveMerge {
+  // Only waves of equal bin and transverse wave number are merged; nothing is dropped. One
+  // wave per distinct (bin, K_y): millions in a spread sea. The reference for the tests.
+  kExact,
+  // Each pair wave is spread by Lagrange interpolation in its direction onto a uniform lattice
+  // of directions of its bin (kLatticePoints nodes, spacing from the error bound over the
+  // basin), then the smallest lattice waves are truncated (bounded). The default.
+  kLattice,
+};
+
+// What the merge did and its error bounds (elevation; see docs/waves.md for the kinematics).
+struct FreeWaveStats {
+  std::size_t pair_waves = 0;        // propagating pair waves before merging
+  std::size_t lattice_waves = 0;     // of them spread onto a lattice (the others kept exact)
+  double pair_amplitude_sum = 0.0;   // sum of |a| over the pair waves [m]
+  double interpolation_bound = 0.0;  // bound on |merged - exact| anywhere in the basin [m]
+  double truncation_bound = 0.0;     // sum of the dropped amplitudes [m]
+};
+
+// Spurious free waves (see second_order.hpp) for components sorted by omega with a table. The
+// lattice bound holds for 0 <= x <= basin.length, 0 <= y <= basin.width.
 std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
                                                  const FrequencyGrid& grid, const PairTable& table,
-                                                 double depth, double hinge_height, double g);
+                                                 const Basin& basin, double g,
+                                                 FreeWaveMerge merge = FreeWaveMerge::kLattice,
+                                                 FreeWaveStats* stats = nullptr);
+
+// The lattice merge: p = kLatticePoints nodes per wave, relative phase-function error
+// kLatticeTolerance; the direction spacing of a bin of wave number K over a region of radius R
+// about its centre (Lagrange remainder with the Touchard bound on the derivatives of
+// e^{i K r cos(theta - alpha)} times cos or sin theta, z = K R + 1).
+inline constexpr int kLatticePoints = 10;
+inline constexpr double kLatticeTolerance = 1e-5;
+double lattice_spacing(double wave_number, double radius);
 
 // Depth profiles cosh(k (z + h)) / cosh(k h) and sinh(k (z + h)) / cosh(k h), overflow-free
 // for z <= 0 (and moderate z > 0).

@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <string>
-#include <unordered_map>
 #include <utility>
 
 #include "engine/waves/pair_table.hpp"
@@ -106,7 +106,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       [](const LinearComponent& x, const LinearComponent& y) { return x.omega < y.omega; });
   const detail::FrequencyGrid grid = detail::frequency_grid(sorted);
   const detail::PairTable table(sorted, grid.bins, basin.depth, g);
-  return detail::spurious_free_waves(sorted, grid, table, basin.depth, basin.hinge_height, g);
+  return detail::spurious_free_waves(sorted, grid, table, basin, g);
 }
 
 namespace detail {
@@ -278,9 +278,31 @@ PairTable::PairTable(const std::vector<LinearComponent>& components, const std::
   }
 }
 
+double lattice_spacing(double wave_number, double radius) {
+  constexpr int p = kLatticePoints;
+  // Touchard polynomial T_p(z) = sum_k S(p, k) z^k (Stirling numbers of the second kind):
+  // |d^p/dtheta^p e^{i phi(theta)}| <= T_p(z) when every derivative of phi is at most z.
+  const double z = wave_number * radius + 1.0;
+  double stirling[p + 1][p + 1] = {};
+  stirling[0][0] = 1.0;
+  for (int n = 1; n <= p; ++n) {
+    for (int k = 1; k <= n; ++k) stirling[n][k] = k * stirling[n - 1][k] + stirling[n - 1][k - 1];
+  }
+  double touchard = 0.0, zk = 1.0;
+  for (int k = 0; k <= p; ++k, zk *= z) touchard += stirling[p][k] * zk;
+  // max over the central interval of prod |t - t_j| for p equispaced nodes of unit spacing:
+  // at its midpoint, prod_{j=1}^{p/2} (j - 1/2)^2.
+  double node_product = 1.0, factorial = 1.0;
+  for (int j = 1; j <= p / 2; ++j) node_product *= (j - 0.5) * (j - 0.5);
+  for (int j = 2; j <= p; ++j) factorial *= j;
+  return std::pow(kLatticeTolerance * factorial / (node_product * touchard), 1.0 / p);
+}
+
 std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
                                                  const FrequencyGrid& grid, const PairTable& table,
-                                                 double depth, double hinge_height, double g) {
+                                                 const Basin& basin_in, double g,
+                                                 FreeWaveMerge merge, FreeWaveStats* stats) {
+  const double depth = basin_in.depth, hinge_height = basin_in.hinge_height;
   const double h = depth, l = hinge_height, d = depth - hinge_height;
   const std::size_t n_comp = components.size();
   for (std::size_t n = 0; n < n_comp; ++n) {
@@ -289,6 +311,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
            "a flap wavemaker needs |direction| < 90 deg");
     }
   }
+  FreeWaveStats local_stats;
+  FreeWaveStats& st = stats ? *stats : local_stats;
+  st = FreeWaveStats{};
   const Basin basin{depth, hinge_height, 1.0, 1.0};
   // Per component: the paddle stroke per unit amplitude and the velocity-side coefficients
   // u_x = alpha C_k, v = beta C_k, w = gamma S_k (C, S the cosh and sinh depth profiles).
@@ -305,23 +330,26 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     ky[n] = c.k * sn;
     amp[n] = std::polar(c.amplitude, c.phase);
   }
-  // Free-wave wave numbers per bin, and the paddle integrals per (component frequency, bin):
+  // Free-wave wave numbers and propagating-mode factors per bin (dense: bins up to 2 max).
+  const int n_bins = 2 * grid.max_bin + 1;
+  std::vector<double> free_k(n_bins, 0.0), mode_factor(n_bins, 0.0);
+  for (int bin = 1; bin < n_bins; ++bin) {
+    const double omega = 2.0 * std::numbers::pi * grid.df_hz * bin;
+    free_k[bin] = wave_number(omega, depth, g);
+    const double kh = free_k[bin] * h;
+    mode_factor[bin] =
+        (omega / g) * 2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
+  }
+  // The paddle integrals per (component frequency, bin), computed on first use:
   //   J1 = int_l^h ((s - l)/d) C_k(s) C_K(s) ds,  J2 = int_l^h (1/d) S_k(s) C_K(s) ds,
   // with s = z + h (the flap displacement is X(z) = S (1 + z/d) above the hinge).
-  std::unordered_map<int, double> free_k;
-  auto wave_number_of_bin = [&](int bin) {
-    auto it = free_k.find(bin);
-    if (it != free_k.end()) return it->second;
-    const double k = wave_number(2.0 * std::numbers::pi * grid.df_hz * bin, depth, g);
-    free_k.emplace(bin, k);
-    return k;
-  };
-  std::unordered_map<long long, std::pair<double, double>> j_cache;
-  auto paddle_integrals = [&](int n, int bin, double big_k) {
-    const long long key = static_cast<long long>(table.frequency_index(n)) * 1000003LL + bin;
-    auto it = j_cache.find(key);
-    if (it != j_cache.end()) return it->second;
-    const double k = components[n].k;
+  const int n_freq = table.n_frequencies();
+  std::vector<std::pair<double, double>> j_cache(static_cast<std::size_t>(n_freq) * n_bins,
+                                                 {std::numeric_limits<double>::quiet_NaN(), 0.0});
+  auto paddle_integrals = [&](int n, int bin) -> const std::pair<double, double>& {
+    auto& slot = j_cache[static_cast<std::size_t>(table.frequency_index(n)) * n_bins + bin];
+    if (!std::isnan(slot.first)) return slot;
+    const double k = components[n].k, big_k = free_k[bin];
     const double j1 = graded_integral(
         [&](double s) {
           return (s - l) / d * cosh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h);
@@ -330,8 +358,31 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     const double j2 = graded_integral(
         [&](double s) { return sinh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h) / d; }, l,
         h, k + big_k);
-    return j_cache.emplace(key, std::make_pair(j1, j2)).first->second;
+    slot = {j1, j2};
+    return slot;
   };
+
+  // The lattice: per bin, nodes theta_j = j spacing, j in [-half, half]; pair waves are
+  // referred to the centre of the basin (x_c, y_c) before interpolation, so that the bound
+  // holds over the radius R of the basin about it.
+  const double x_c = 0.5 * basin_in.length, y_c = 0.5 * basin_in.width;
+  const double radius = 0.5 * std::hypot(basin_in.length, basin_in.width);
+  constexpr int p = kLatticePoints;
+  // Stencils must stay clear of grazing directions (the node waves are free waves of the field
+  // and of the flap2 paddle correction); waves nearer grazing are kept exact.
+  constexpr double kMaxNodeDirection = 1.4;  // [rad], 80 deg
+  std::vector<double> spacing(n_bins, 0.0);
+  std::vector<int> half(n_bins, 0);
+  std::vector<std::vector<Complex>> nodes(n_bins);
+  double lagrange_w[p];  // barycentric weights 1 / prod_{k != i} (i - k)
+  for (int i = 0; i < p; ++i) {
+    double prod = 1.0;
+    for (int k = 0; k < p; ++k) {
+      if (k != i) prod *= static_cast<double>(i - k);
+    }
+    lagrange_w[i] = 1.0 / prod;
+  }
+  double lattice_amplitude_sum = 0.0;
 
   struct Raw {
     int bin;
@@ -343,16 +394,47 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   auto add_wave = [&](int bin, double k_y, double bound_kx, const Complex& paddle_int,
                       const Complex& potential, double bound_k, const Complex& amp_product) {
     if (bin <= 0) return;
-    const double omega = 2.0 * std::numbers::pi * grid.df_hz * bin;
-    const double big_k = wave_number_of_bin(bin);
+    const double big_k = free_k[bin];
     if (big_k * big_k <= k_y * k_y) return;  // cannot propagate: neglected
     const double k_x = std::sqrt(big_k * big_k - k_y * k_y);
     const Complex remainder =
         paddle_int - kI * bound_kx * potential * cosh_cosh_integral(bound_k, big_k, h);
-    const double kh = big_k * h;
-    const double mode =
-        2.0 / (std::tanh(kh) + (kh > 300.0 ? 0.0 : kh / std::pow(std::cosh(kh), 2)));
-    const Complex a = (omega / g) * mode * (big_k / k_x) * remainder * amp_product;
+    const Complex a = mode_factor[bin] * (big_k / k_x) * remainder * amp_product;
+    ++st.pair_waves;
+    const double abs_a = std::abs(a);
+    st.pair_amplitude_sum += abs_a;
+    if (merge == FreeWaveMerge::kLattice) {
+      if (spacing[bin] == 0.0) {
+        spacing[bin] = lattice_spacing(big_k, radius);
+        half[bin] = static_cast<int>(std::ceil(kMaxNodeDirection / spacing[bin]));
+      }
+      const double theta = std::atan2(k_y, k_x);
+      const double t = theta / spacing[bin];
+      // Nodes base .. base + p - 1 with t in the central interval [base + p/2 - 1, base + p/2].
+      const int base = static_cast<int>(std::floor(t)) - (p / 2 - 1);
+      if (base >= -half[bin] && base + p - 1 <= half[bin]) {
+        auto& lattice = nodes[bin];
+        if (lattice.empty()) lattice.assign(2 * half[bin] + 1, Complex(0.0, 0.0));
+        // Referred to the centre: b = a e^{i K . x_c}.
+        const Complex b = a * std::polar(1.0, k_x * x_c + k_y * y_c);
+        Complex* out = lattice.data() + (base + half[bin]);
+        const double u = t - base;  // in [p/2 - 1, p/2]
+        int exact_node = -1;
+        for (int i = 0; i < p; ++i) {
+          if (u == static_cast<double>(i)) exact_node = i;
+        }
+        if (exact_node >= 0) {
+          out[exact_node] += b;
+        } else {
+          double all = 1.0;
+          for (int i = 0; i < p; ++i) all *= (u - i);
+          for (int i = 0; i < p; ++i) out[i] += b * (all * lagrange_w[i] / (u - i));
+        }
+        ++st.lattice_waves;
+        lattice_amplitude_sum += abs_a;
+        return;
+      }
+    }
     raw.push_back(Raw{bin, std::llround(k_y * 1e9), k_y, a});
   };
 
@@ -364,47 +446,52 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       const BoundPairKernel& kern = table.kernel(static_cast<int>(lo), static_cast<int>(hi));
       // Paddle remainder terms -X u_x + X_y v + X_z w for (F from a, G from b), integrated
       // against C_K: sum uses F_a G_b, difference F_a conj(G_b) / conj(F_a) G_b.
-      auto paddle_sum = [&](int bin, double big_k) {
-        auto fg = [&](std::size_t a, std::size_t b) {
-          const auto [j1, j2] = paddle_integrals(static_cast<int>(b), bin, big_k);
-          return sigma[a] * ((-alpha[b] + kI * ky[a] * beta[b]) * j1 + gamma[b] * j2);
-        };
-        return same ? 0.5 * fg(hi, hi) : 0.5 * (fg(hi, lo) + fg(lo, hi));
-      };
-      auto paddle_diff = [&](int bin, double big_k) {
-        const auto [j1_lo, j2_lo] = paddle_integrals(static_cast<int>(lo), bin, big_k);
-        const auto [j1_hi, j2_hi] = paddle_integrals(static_cast<int>(hi), bin, big_k);
-        const Complex f_hi_g_lo =
-            sigma[hi] * ((-std::conj(alpha[lo]) + kI * ky[hi] * beta[lo]) * j1_lo +
-                         std::conj(gamma[lo]) * j2_lo);
-        const Complex f_lo_g_hi =
-            std::conj(sigma[lo]) *
-            ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi + gamma[hi] * j2_hi);
-        return 0.5 * (f_hi_g_lo + f_lo_g_hi);
-      };
       {
         const int bin = grid.bins[hi] + grid.bins[lo];
-        const double big_k = wave_number_of_bin(bin);
-        add_wave(bin, ky[hi] + ky[lo], kx[hi] + kx[lo], paddle_sum(bin, big_k), kern.sum.potential,
+        auto fg = [&](std::size_t a, std::size_t b) {
+          const auto [j1, j2] = paddle_integrals(static_cast<int>(b), bin);
+          return sigma[a] * ((-alpha[b] + kI * ky[a] * beta[b]) * j1 + gamma[b] * j2);
+        };
+        const Complex paddle = same ? 0.5 * fg(hi, hi) : 0.5 * (fg(hi, lo) + fg(lo, hi));
+        add_wave(bin, ky[hi] + ky[lo], kx[hi] + kx[lo], paddle, kern.sum.potential,
                  kern.sum.wave_number, amp[hi] * amp[lo]);
       }
       if (!same) {
         const int bin = grid.bins[hi] - grid.bins[lo];
         if (bin > 0) {
-          const double big_k = wave_number_of_bin(bin);
-          add_wave(bin, ky[hi] - ky[lo], kx[hi] - kx[lo], paddle_diff(bin, big_k),
+          const auto [j1_lo, j2_lo] = paddle_integrals(static_cast<int>(lo), bin);
+          const auto [j1_hi, j2_hi] = paddle_integrals(static_cast<int>(hi), bin);
+          const Complex f_hi_g_lo =
+              sigma[hi] * ((-std::conj(alpha[lo]) + kI * ky[hi] * beta[lo]) * j1_lo +
+                           std::conj(gamma[lo]) * j2_lo);
+          const Complex f_lo_g_hi =
+              std::conj(sigma[lo]) *
+              ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi + gamma[hi] * j2_hi);
+          add_wave(bin, ky[hi] - ky[lo], kx[hi] - kx[lo], 0.5 * (f_hi_g_lo + f_lo_g_hi),
                    kern.difference.potential, kern.difference.wave_number,
                    amp[hi] * std::conj(amp[lo]));
         }
       }
     }
   }
-  // Merge the waves of equal frequency bin and transverse wave number (e.g. all of them in a
-  // unidirectional sea: one free wave per bin).
+  st.interpolation_bound = kLatticeTolerance * lattice_amplitude_sum;
+  // The waves kept exact: merge those of equal frequency bin and transverse wave number (e.g.
+  // all of them in a unidirectional sea without a lattice: one free wave per bin).
   std::sort(raw.begin(), raw.end(), [](const Raw& x, const Raw& y) {
     return x.bin != y.bin ? x.bin < y.bin : x.ky_key < y.ky_key;
   });
   std::vector<LinearComponent> out;
+  auto emit = [&](int bin, double k_y, const Complex& total) {
+    if (!(std::abs(total) > 0.0)) return;
+    const double big_k = free_k[bin];
+    LinearComponent c;
+    c.omega = 2.0 * std::numbers::pi * grid.df_hz * bin;
+    c.k = big_k;
+    c.amplitude = std::abs(total);
+    c.direction = std::atan2(k_y, std::sqrt(big_k * big_k - k_y * k_y));
+    c.phase = std::arg(total);
+    out.push_back(c);
+  };
   for (std::size_t i = 0; i < raw.size();) {
     std::size_t j = i;
     Complex total(0.0, 0.0);
@@ -412,23 +499,26 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       total += raw[j].amplitude;
       ++j;
     }
-    if (std::abs(total) > 0.0) {
-      const double big_k = wave_number_of_bin(raw[i].bin);
-      LinearComponent c;
-      c.omega = 2.0 * std::numbers::pi * grid.df_hz * raw[i].bin;
-      c.k = big_k;
-      c.amplitude = std::abs(total);
-      c.direction = std::atan2(raw[i].k_y, std::sqrt(big_k * big_k - raw[i].k_y * raw[i].k_y));
-      c.phase = std::arg(total);
-      out.push_back(c);
-    }
+    emit(raw[i].bin, raw[i].k_y, total);
     i = j;
   }
+  // The lattice waves: node j of bin b is the free wave of direction j spacing_b, its amplitude
+  // referred back from the centre (times e^{-i K . x_c}).
+  for (int bin = 1; bin < n_bins; ++bin) {
+    const auto& lattice = nodes[bin];
+    for (std::size_t j = 0; j < lattice.size(); ++j) {
+      if (lattice[j] == Complex(0.0, 0.0)) continue;
+      const double theta = (static_cast<double>(j) - half[bin]) * spacing[bin];
+      const double k_x = free_k[bin] * std::cos(theta), k_y = free_k[bin] * std::sin(theta);
+      emit(bin, k_y, lattice[j] * std::polar(1.0, -(k_x * x_c + k_y * y_c)));
+    }
+  }
+  if (merge == FreeWaveMerge::kExact) return out;
   // Drop the smallest free waves while the sum of the dropped amplitudes stays below
   // kDroppedFreeAmplitude times the sum of all free-wave amplitudes (the bound on the free-wave
-  // elevation anywhere): a strict bound on the relative elevation error at any point and time. In a
-  // spread sea most of the (n_f n_d)^2 / 2 pair waves are tiny (tails of the spectrum), and each
-  // costs one complex exponential per evaluation point.
+  // elevation anywhere): a strict bound on the relative elevation error at any point and time.
+  // In a spread sea many lattice waves are tiny (tails of the spectrum), and each costs one
+  // complex exponential per evaluation point.
   std::vector<std::size_t> order(out.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(),
@@ -442,6 +532,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     dropped += out[i].amplitude;
     keep[i] = 0;
   }
+  st.truncation_bound = dropped;
   std::vector<LinearComponent> kept;
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (keep[i]) kept.push_back(out[i]);

@@ -172,8 +172,7 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
     pairs_ = std::make_unique<PairTable>(
         PairTable{detail::PairTable(components_, bin_, basin_.depth, g)});
     if (options_.generation != Generation::kIdeal) {
-      free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_.depth,
-                                                basin_.hinge_height, g);
+      free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_, g);
       for (const auto& f : free_waves_) {
         free_bin_.push_back(
             static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
