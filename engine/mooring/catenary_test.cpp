@@ -185,5 +185,26 @@ TEST(LumpedLineAtRest, TautCatenaryOffTheBed) {
   EXPECT_LT(c20.shape_error, kHangingShapeOfLengthN20);
 }
 
+TEST(LumpedLineAtRest, StiffRopeAtLowTension) {
+  // The basin's 2 mm Dyneema (EA = 3e5 N) hanging slack under 0.2 N: its stretch, 1e-7 m
+  // per segment, is far below the distance between the catenary starting shape and the
+  // discrete equilibrium, so the static solve must bring every segment out of slack first.
+  LineParams lp;
+  lp.anchor = Vector3d(0.0, 0.0, -3.0);
+  lp.length = 3.5;
+  lp.seabed.depth = 3.0;
+  Line line(lp);
+  const Vector3d fair(2.3, 0.0, -0.4);
+  const StaticSummary st = line.solve_static(fair);
+  ASSERT_TRUE(st.converged) << st.message;
+  CatenaryProblem p{2.3, 2.6, 3.5, line.wet_weight_per_length(), 3e5, true};
+  const CatenarySolution s = solve_catenary(p);
+  ASSERT_TRUE(s.converged) << s.message;
+  ASSERT_LT(s.fairlead_tension(), 0.25);
+  const LineOutputs out = line.outputs({fair, Vector3d::Zero()});
+  EXPECT_CLOSE(-out.fairlead_force.x(), s.horizontal_tension, kHangingTensionRelN20, 0.0);
+  EXPECT_CLOSE(-out.fairlead_force.z(), s.fairlead_vertical, kHangingTensionRelN20, 0.0);
+}
+
 }  // namespace
 }  // namespace basintwin::mooring

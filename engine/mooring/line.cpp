@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -84,6 +85,8 @@ struct Line::Blocks {
 struct Line::Scratch {
   std::vector<Vector3d> r, v, r_hat, v_hat, force, rhs, r_out, v_out, force_out;
   std::vector<Matrix3d> mass, diag, off, lower;
+  std::vector<char> taut;      // segment taut when the factors were built
+  std::vector<char> taut_now;  // segment taut at the current iterate
   Blocks jac;
   void resize(int segments, int count) {
     const size_t nodes = static_cast<size_t>(segments) + 1;
@@ -92,6 +95,8 @@ struct Line::Scratch {
     diag.resize(count);
     off.resize(std::max(count - 1, 0));
     rhs.resize(count);
+    taut.resize(segments);
+    taut_now.resize(segments);
   }
 };
 
@@ -104,6 +109,8 @@ Line::Line(const Line& other)
       area_(other.area_),
       ba_(other.ba_),
       last_newton_iterations_(other.last_newton_iterations_),
+      last_substeps_(other.last_substeps_),
+      last_inputs_(other.last_inputs_),
       scratch_(std::make_unique<Scratch>()) {}
 
 Line& Line::operator=(const Line& other) {
@@ -230,7 +237,7 @@ void Line::node_mass(const std::vector<Vector3d>& r, int i, Matrix3d& m) const {
 
 void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
                     const Vector3d& fair_r, const Vector3d& fair_v, double t, bool dynamic,
-                    std::vector<Vector3d>& force, Blocks* jac) const {
+                    std::vector<Vector3d>& force, Blocks* jac, bool allow_compression) const {
   (void)fair_v;
   const int n = params_.segments;
   const double ea = params_.axial_stiffness;
@@ -240,11 +247,17 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
   if (jac) jac->reset(n);
 
   // Segments: elastic tension EA (l - l0) / l0 plus internal damping BA (dl/dt) / l0, both
-  // only while taut (no compression).
+  // only while taut (no compression). allow_compression continues the elastic law into
+  // compression: the smooth problem the static solve starts with (see solve_static).
   for (int j = 0; j < n; ++j) {
     const Vector3d e = r[j + 1] - r[j];
     const double len = e.norm();
-    if (len <= l0_) continue;
+    if (len <= l0_ && !(allow_compression && len > 0.0)) {
+      // Static solve: a slack segment keeps its axial stiffness in the Jacobian (its force
+      // stays zero), so that Newton aims it back at l0 instead of leaving it free.
+      if (jac && !dynamic && len > 0.0) jac->seg_k[j] = (ea / l0_) * outer(e / len);
+      continue;
+    }
     const Vector3d q = e / len;
     double tension = ea * (len - l0_) / l0_;
     double rate = 0.0;
@@ -252,12 +265,15 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
       rate = q.dot(v[j + 1] - v[j]);
       tension += ba_ * rate / l0_;
     }
-    if (tension <= 0.0) continue;
+    if (tension <= 0.0 && !allow_compression) continue;
     force[j] += tension * q;
     force[j + 1] -= tension * q;
     if (jac) {
       const Matrix3d qq = outer(q);
-      jac->seg_k[j] = (ea / l0_) * qq + (tension / len) * (Matrix3d::Identity() - qq);
+      // A compressed segment's negative geometric stiffness is left out: it would make the
+      // Jacobian indefinite, and an inexact Jacobian only slows Newton.
+      jac->seg_k[j] =
+          (ea / l0_) * qq + (std::max(tension, 0.0) / len) * (Matrix3d::Identity() - qq);
       if (dynamic) jac->seg_c[j] = (ba_ / l0_) * qq;
     }
   }
@@ -401,10 +417,18 @@ StaticSummary Line::solve_static(const Vector3d& fair) {
   std::vector<Matrix3d> off(std::max(count - 1, 0));
   std::vector<Vector3d> rhs(count);
 
+  // Largest node force (the convergence test) and the 2-norm of the node forces (the merit
+  // function of the step acceptance: for a positive-definite stiffness a short enough step
+  // always lowers it, which the largest component need not do).
   auto residual_norm = [&](const std::vector<Vector3d>& f) {
     double worst = 0.0;
     for (int i = first; i <= last; ++i) worst = std::max(worst, f[i].lpNorm<Eigen::Infinity>());
     return worst;
+  };
+  auto merit = [&](const std::vector<Vector3d>& f) {
+    double sum = 0.0;
+    for (int i = first; i <= last; ++i) sum += f[i].squaredNorm();
+    return std::sqrt(sum);
   };
   auto force_scale = [&](const std::vector<Vector3d>& pos) {
     double tmax = 0.0;
@@ -416,48 +440,76 @@ StaticSummary Line::solve_static(const Vector3d& fair) {
   // Pseudo-transient continuation: Newton on F(r) = 0 with a pseudo-mass term mu m I added
   // to the stiffness, mu shrinking while the residual falls and growing after a rejected
   // step. It regularises slack segments (no stiffness) and far-off starting shapes.
+  // Two passes: first with the elastic law continued into compression, a smooth problem on
+  // which Newton converges quadratically, then with the true no-compression law from there.
+  // The first pass matters for a stiff rope at low tension, whose stretch (here 1e-7 m per
+  // segment) is far below the error of any starting shape: from the catenary guess, whose
+  // chords are all shorter than l0, every segment would start slack and no step could
+  // lower the residual. Where every segment ends taut the passes agree and the second
+  // returns at once.
   const double node_mass_value = params_.mass_per_length * l0_;
   const double k_seg = ea / l0_;
-  double mu = 1e-6 * k_seg / node_mass_value;
   const double mu_floor = 1e-14 * k_seg / node_mass_value;
   const double max_move = 0.25 * params_.length;
 
-  assemble(r, zero_v, fair, Vector3d::Zero(), state_.time, false, force, &jac);
-  double res = residual_norm(force);
+  // Round-off floor of the node forces: a position known to a few ulps, times the segment
+  // stiffness. For a stiff rope at low tension it lies above static_tolerance * scale.
+  const double extent = anchor.norm() + fair.norm() + params_.length;
+  const double round_off = 64.0 * std::numeric_limits<double>::epsilon() * k_seg * extent;
   StaticSummary summary;
-  for (int it = 1; it <= options_.max_static_iterations; ++it) {
-    summary.iterations = it;
-    if (res <= options_.static_tolerance * force_scale(r)) {
-      summary.converged = true;
-      break;
-    }
-    for (int k = 0; k < count; ++k) {
-      const int i = first + k;
-      Matrix3d dk = jac.seg_k[i - 1] - jac.node_k[i];
-      if (i < n) dk += jac.seg_k[i];
-      diag[k] = dk + mu * node_mass_value * Matrix3d::Identity();
-      if (k + 1 < count) off[k] = -jac.seg_k[i];
-      rhs[k] = force[i];
-    }
-    solve_block_tridiagonal(diag, off, rhs);
-    double biggest = 0.0;
-    for (const auto& dr : rhs) biggest = std::max(biggest, dr.norm());
-    const double scale = biggest > max_move ? max_move / biggest : 1.0;
-    std::vector<Vector3d> trial = r;
-    for (int k = 0; k < count; ++k) trial[first + k] += scale * rhs[k];
-    std::vector<Vector3d> trial_force;
-    Blocks trial_jac;
-    assemble(trial, zero_v, fair, Vector3d::Zero(), state_.time, false, trial_force, &trial_jac);
-    const double trial_res = residual_norm(trial_force);
-    if (std::isfinite(trial_res) && trial_res < res) {
-      r = std::move(trial);
-      force = std::move(trial_force);
-      jac = std::move(trial_jac);
-      mu = std::max(mu * std::max(trial_res / res, 1e-3), mu_floor);
-      res = trial_res;
-    } else {
-      mu *= 10.0;
-      if (mu > 1e30) break;
+  double res = 0.0;
+  for (const bool bilateral : {true, false}) {
+    double mu = 1e-6 * k_seg / node_mass_value;
+    assemble(r, zero_v, fair, Vector3d::Zero(), state_.time, false, force, &jac, bilateral);
+    res = residual_norm(force);
+    double res2 = merit(force);
+    // The first pass only has to bring every segment out of compression; from there the two
+    // laws are the same and the second pass carries on. It is capped, in case the answer
+    // itself has slack segments.
+    const int budget =
+        summary.iterations + (bilateral ? std::min(200, options_.max_static_iterations)
+                                        : options_.max_static_iterations);
+    while (summary.iterations < budget) {
+      if (bilateral) {
+        bool all_taut = true;
+        for (int j = 0; j < n && all_taut; ++j) all_taut = (r[j + 1] - r[j]).norm() > l0_;
+        if (all_taut) break;
+      }
+      ++summary.iterations;
+      if (res <= std::max(options_.static_tolerance * force_scale(r), round_off)) {
+        summary.converged = !bilateral;
+        break;
+      }
+      for (int k = 0; k < count; ++k) {
+        const int i = first + k;
+        Matrix3d dk = jac.seg_k[i - 1] - jac.node_k[i];
+        if (i < n) dk += jac.seg_k[i];
+        diag[k] = dk + mu * node_mass_value * Matrix3d::Identity();
+        if (k + 1 < count) off[k] = -jac.seg_k[i];
+        rhs[k] = force[i];
+      }
+      solve_block_tridiagonal(diag, off, rhs);
+      double biggest = 0.0;
+      for (const auto& dr : rhs) biggest = std::max(biggest, dr.norm());
+      const double scale = biggest > max_move ? max_move / biggest : 1.0;
+      std::vector<Vector3d> trial = r;
+      for (int k = 0; k < count; ++k) trial[first + k] += scale * rhs[k];
+      std::vector<Vector3d> trial_force;
+      Blocks trial_jac;
+      assemble(trial, zero_v, fair, Vector3d::Zero(), state_.time, false, trial_force, &trial_jac,
+               bilateral);
+      const double trial_res2 = merit(trial_force);
+      if (std::isfinite(trial_res2) && trial_res2 < res2) {
+        r = std::move(trial);
+        force = std::move(trial_force);
+        jac = std::move(trial_jac);
+        mu = std::max(mu * std::max(trial_res2 / res2, 1e-3), mu_floor);
+        res2 = trial_res2;
+        res = residual_norm(force);
+      } else {
+        mu *= 10.0;
+        if (mu > 1e30) break;
+      }
     }
   }
   summary.residual = res;
@@ -469,6 +521,7 @@ StaticSummary Line::solve_static(const Vector3d& fair) {
   }
   state_.positions = std::move(r);
   state_.velocities.assign(n + 1, Vector3d::Zero());
+  last_inputs_ = LineInputs{fair, Vector3d::Zero()};
   state_.previous_positions.clear();
   state_.previous_velocities.clear();
   state_.previous_step = 0.0;
@@ -480,6 +533,42 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
     throw std::invalid_argument(bad("mooring line step dt", dt, "finite and > 0 [s]"));
   if (!finite3(inputs.fairlead_position) || !finite3(inputs.fairlead_velocity))
     throw std::invalid_argument("mooring line step: fairlead position and velocity must be finite");
+  last_newton_iterations_ = 0;
+  last_substeps_ = 1;
+  const LineInputs start = last_inputs_;
+  if (!advance(inputs, dt)) {
+    // Fallback for violent events (a slack rope jerked taut without a spring): split the
+    // step into 2, 4, ... 64 sub-steps with the fairlead interpolated linearly between the
+    // start and the end of the step. The state is only written by a converged sub-step.
+    const LineState saved = state_;
+    bool ok = false;
+    for (int level = 1; level <= 6 && !ok; ++level) {
+      const int parts = 1 << level;
+      state_ = saved;
+      ok = true;
+      for (int k = 1; k <= parts && ok; ++k) {
+        const double f = static_cast<double>(k) / parts;
+        LineInputs in;
+        in.fairlead_position = (1.0 - f) * start.fairlead_position + f * inputs.fairlead_position;
+        in.fairlead_velocity = (1.0 - f) * start.fairlead_velocity + f * inputs.fairlead_velocity;
+        ok = advance(in, dt / parts);
+      }
+      last_substeps_ = parts;
+    }
+    if (!ok) {
+      state_ = saved;
+      std::ostringstream msg;
+      msg << "mooring line: implicit step from t = " << state_.time << " s with dt = " << dt
+          << " s did not converge, even in 64 sub-steps of " << options_.max_newton_iterations
+          << " Newton iterations (fairlead at " << inputs.fairlead_position.transpose() << " m)";
+      throw std::runtime_error(msg.str());
+    }
+  }
+  last_inputs_ = inputs;
+  return outputs(inputs);
+}
+
+bool Line::advance(const LineInputs& inputs, double dt) {
   const int n = params_.segments;
   const int first = first_free();
   const int last = last_free();
@@ -534,13 +623,21 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
   bool refresh = true;  // build and factor the Jacobian in this iteration
   for (it = 1; it <= options_.max_newton_iterations; ++it) {
     for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    // Rebuild the factors when a segment changed between taut and slack since they were
+    // built (the Jacobian jumps by EA / l0 there: semi-smooth Newton).
+    for (int j = 0; j < n; ++j) {
+      const char taut = (r[j + 1] - r[j]).squaredNorm() > l0_ * l0_;
+      if (taut != sc.taut[j]) refresh = true;
+      sc.taut_now[j] = taut;
+    }
     assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, sc.force,
              refresh ? &sc.jac : nullptr);
     // Residual G = M a - F with a = (v - v_hat) / beta; Jacobian dG/dr =
     // M / beta^2 - dF/dr - dF/dv / beta (block tridiagonal: segments couple neighbours).
-    // Modified Newton: the Jacobian is factored once per step and its factors reused, since
-    // it barely changes over the step's sub-millimetre updates; it is rebuilt only if the
-    // iteration stops contracting fast.
+    // Modified Newton: the Jacobian is factored at the first iteration and its factors
+    // reused for the second, since it barely changes over the step's sub-millimetre
+    // updates; it is rebuilt when a segment switches between taut and slack, and at every
+    // iteration from the third on (full Newton, for the rare hard steps).
     for (int k = 0; k < count; ++k) {
       const int i = first + k;
       sc.rhs[k] = sc.force[i] - sc.mass[i] * ((v[i] - sc.v_hat[i]) * inv_beta);
@@ -555,6 +652,7 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
         if (k + 1 < count) sc.off[k] = -(sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta);
       }
       factor_block_tridiagonal(sc.diag, sc.off, sc.lower);
+      sc.taut = sc.taut_now;
       refresh = false;
     }
     substitute_block_tridiagonal(sc.diag, sc.off, sc.lower, sc.rhs);
@@ -578,17 +676,12 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
         converged = true;
         break;
       }
-      if (q > 0.1) refresh = true;
+      refresh = true;  // a third iteration: full Newton from here
     }
     previous_update = update;
   }
-  last_newton_iterations_ = std::min(it, options_.max_newton_iterations);
-  if (!converged) {
-    std::ostringstream msg;
-    msg << "mooring line: implicit step from t = " << state_.time << " s with dt = " << dt
-        << " s did not converge in " << options_.max_newton_iterations << " Newton iterations";
-    throw std::runtime_error(msg.str());
-  }
+  last_newton_iterations_ += std::min(it, options_.max_newton_iterations);
+  if (!converged) return false;
   for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
 
   // Rotate the history without reallocating: previous <- current <- new.
@@ -598,7 +691,7 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
   std::swap(state_.velocities, v);
   state_.previous_step = dt;
   state_.time = t_new;
-  return outputs(inputs);
+  return true;
 }
 
 LineOutputs Line::outputs(const LineInputs& inputs) const {

@@ -92,8 +92,9 @@ struct LineSolverOptions {
   int max_newton_iterations = 20;
   // Newton stops when the largest node position update is below this [m].
   double newton_tolerance = 1e-10;
-  // Static solve: pseudo-transient Newton iterations at most.
-  int max_static_iterations = 400;
+  // Static solve: pseudo-transient Newton iterations at most, per pass (a low-tension
+  // stiff rope can need a few hundred; each costs microseconds).
+  int max_static_iterations = 2000;
   // Static solve: converged when the largest node force residual is below this fraction
   // of the force scale (wet weight of the line plus the largest tension) [-].
   double static_tolerance = 1e-10;
@@ -178,8 +179,10 @@ class Line {
   // Axial tension of segment j (nodes j and j + 1) [N].
   double segment_tension(int j) const;
 
-  // Newton iterations taken by the last step (for benchmarks and tuning).
+  // Newton iterations taken by the last step, over all its sub-steps (for benchmarks and
+  // tuning), and the number of sub-steps it needed (1 unless Newton failed on the whole).
   int last_newton_iterations() const { return last_newton_iterations_; }
+  int last_substeps() const { return last_substeps_; }
 
   const LineParams& params() const { return params_; }
   const Environment& environment() const { return environment_; }
@@ -199,9 +202,12 @@ class Line {
   // Net force on every node except inertia; fills Jacobian blocks when jac != nullptr.
   void assemble(const std::vector<Eigen::Vector3d>& r, const std::vector<Eigen::Vector3d>& v,
                 const Eigen::Vector3d& fair_r, const Eigen::Vector3d& fair_v, double t,
-                bool dynamic, std::vector<Eigen::Vector3d>& force, Blocks* jac) const;
+                bool dynamic, std::vector<Eigen::Vector3d>& force, Blocks* jac,
+                bool allow_compression = false) const;
   void node_mass(const std::vector<Eigen::Vector3d>& r, int i, Eigen::Matrix3d& m) const;
   Eigen::Vector3d tangent(const std::vector<Eigen::Vector3d>& r, int i) const;
+  // One implicit step of dt to `inputs`; false (state untouched) if Newton did not converge.
+  bool advance(const LineInputs& inputs, double dt);
   int first_free() const { return 1; }
   int last_free() const { return has_spring() ? params_.segments : params_.segments - 1; }
 
@@ -213,6 +219,8 @@ class Line {
   double area_ = 0.0;  // pi d^2 / 4 [m^2]
   double ba_ = 0.0;    // resolved internal damping [N s]
   int last_newton_iterations_ = 0;
+  int last_substeps_ = 1;
+  LineInputs last_inputs_;  // fairlead at the current state's time (sub-step interpolation)
   std::unique_ptr<Scratch> scratch_;  // work arrays of step() and outputs()
 };
 

@@ -322,6 +322,60 @@ TEST(LineDynamics, ImplicitStepAtTheBodyStepMatchesAFineStep) {
   EXPECT_LE(newton, kMaxNewton);
 }
 
+// A 2 mm Dyneema line without a spring, hanging slack (chord 3.47 m for 3.5 m of rope) and
+// jerked taut by an 8 cm fairlead motion: snap loads of kN, the case the basin's springs
+// exist to avoid. The step must survive it at body-sized steps.
+struct SnapRun {
+  double t_min = 1e300, t_max = 0.0;
+  int max_substeps = 1;
+  bool finite = true;
+};
+
+SnapRun run_snap(double dt, int max_newton) {
+  LineParams p;
+  p.anchor = Vector3d(0.0, 0.0, -3.0);
+  p.length = 3.5;
+  p.seabed.depth = 3.0;
+  LineSolverOptions opt;
+  opt.max_newton_iterations = max_newton;
+  Line line(p, {}, opt);
+  const Vector3d mean(2.3, 0.0, -0.4);
+  EXPECT_TRUE(line.solve_static(mean).converged);
+  SnapRun run;
+  const double omega = kPi;
+  for (int i = 1; i <= static_cast<int>(std::lround(6.0 / dt)); ++i) {
+    const double t = i * dt;
+    LineInputs in;
+    in.fairlead_position = mean + std::sin(omega * t) * Vector3d(0.08, 0.0, 0.03);
+    in.fairlead_velocity = omega * std::cos(omega * t) * Vector3d(0.08, 0.0, 0.03);
+    const LineOutputs out = line.step(in, dt);
+    run.finite = run.finite && std::isfinite(out.fairlead_tension);
+    run.t_min = std::min(run.t_min, out.fairlead_tension);
+    run.t_max = std::max(run.t_max, out.fairlead_tension);
+    run.max_substeps = std::max(run.max_substeps, line.last_substeps());
+  }
+  return run;
+}
+
+TEST(LineDynamics, SurvivesSlackAndSnapWithoutASpring) {
+  for (double dt : {0.005, 0.01}) {
+    const SnapRun run = run_snap(dt, LineSolverOptions{}.max_newton_iterations);
+    EXPECT_TRUE(run.finite);
+    EXPECT_LT(run.t_min, 1.0) << "goes slack, dt = " << dt;
+    EXPECT_GT(run.t_max, 500.0) << "snaps, dt = " << dt;
+  }
+}
+
+TEST(LineDynamics, FailedStepsFallBackToSubSteps) {
+  // With Newton cut to 5 iterations (ordinary steps take 2 to 4, the snaps up to 17 at this
+  // step) the snaps cannot be taken in one step: the line must split those steps and carry
+  // on.
+  const SnapRun run = run_snap(0.005, 5);
+  EXPECT_TRUE(run.finite);
+  EXPECT_GT(run.max_substeps, 1);
+  EXPECT_GT(run.t_max, 500.0);
+}
+
 // Steady loads of a uniform flow on a taut straight line across it (both ends held): half of
 // the distributed load per unit length f goes to each end, f = 0.5 rho Cdn d U^2 for a
 // current U (Morison drag) and f = rho A (1 + Can) a for a flow acceleration a (Froude-Krylov
