@@ -117,9 +117,80 @@ struct WaveField::PointBins {
   double z = 0.0;
 };
 
+// The pair table and, for the per-point pair sums, the (frequency, direction) grid of the
+// components: at a point the components of one grid cell add up to one complex amplitude
+// Z[d][f], and the pair sums become, for every frequency fa and direction pair (da, db), an
+// element-wise update over the higher frequencies fb (vectorisable) of per-entry sums
+//   S0 = sum Z_a Z_b, SX = sum (k_xa + k_xb) Z_a Z_b, SY (sum);  D0 = sum Z_b conj(Z_a), DX, DY
+// (difference), the kernel and depth factors of the entry (fa, fb, |da - db|) being applied
+// once per entry instead of once per pair. Exact (the same sums in another order).
 struct WaveField::PairTable {
+  explicit PairTable(detail::PairTable t) : table(std::move(t)) {}
   detail::PairTable table;
+  bool use_grid = false;  // false when the grid is sparse (then the pair loop is direct)
+  int nf = 0, nd = 0, nq = 0;
+  std::vector<int> cell;         // per component: d * nf + f
+  std::vector<double> gkx, gky;  // per cell (d * nf + f): wave vector
+  std::vector<int> ubin;         // per frequency index
+  // Per entry: |K| and the point-independent parts of its depth profiles (e^{-2Kh} and
+  // 1 / (1 + e^{-2Kh})), for the sum and the difference term.
+  struct Depth {
+    double k = 0.0, e2 = 1.0, inv = 0.5;
+  };
+  std::vector<Depth> dsum, ddiff;
 };
+
+namespace {
+
+// cosh(k (z + h)) / cosh(k h) and k sinh(k (z + h)) / cosh(k h) from the precomputed parts.
+inline void depth_factors(double k, double e2h, double inv, double z, double depth, double* fc,
+                          double* fs) {
+  const double e1 = std::exp(k * z);
+  if (!(e1 > 0.0)) {
+    *fc = detail::cosh_profile(k, z, depth);
+    *fs = k * detail::sinh_profile(k, z, depth);
+    return;
+  }
+  const double e2 = e2h / e1;
+  *fc = (e1 + e2) * inv;
+  *fs = k * (e1 - e2) * inv;
+}
+
+// One direction pair (da at frequency fa, db at every fb in [fb0, nf)): accumulate the sum and
+// difference products into the per-(delta, fb) sums. acc points at 12 rows of length nf:
+// S0 re/im, D0 re/im, then (kinematics) SX, SY, DX, DY re/im.
+template <bool kKinematics>
+void accumulate_row(double ar, double ai, double kxa, double kya, const double* __restrict zr,
+                    const double* __restrict zi, const double* __restrict kx,
+                    const double* __restrict ky, int fb0, int nf, double* __restrict s0r,
+                    double* __restrict s0i, double* __restrict d0r, double* __restrict d0i,
+                    double* __restrict sxr, double* __restrict sxi, double* __restrict syr,
+                    double* __restrict syi, double* __restrict dxr, double* __restrict dxi,
+                    double* __restrict dyr, double* __restrict dyi) {
+  for (int fb = fb0; fb < nf; ++fb) {
+    const double br = zr[fb], bi = zi[fb];
+    const double sr = ar * br - ai * bi, si = ar * bi + ai * br;  // Z_a Z_b
+    const double dr = br * ar + bi * ai, di = bi * ar - br * ai;  // Z_b conj(Z_a)
+    s0r[fb] += sr;
+    s0i[fb] += si;
+    d0r[fb] += dr;
+    d0i[fb] += di;
+    if constexpr (kKinematics) {
+      const double kxs = kxa + kx[fb], kys = kya + ky[fb];
+      const double kxd = kx[fb] - kxa, kyd = ky[fb] - kya;
+      sxr[fb] += kxs * sr;
+      sxi[fb] += kxs * si;
+      syr[fb] += kys * sr;
+      syi[fb] += kys * si;
+      dxr[fb] += kxd * dr;
+      dxi[fb] += kxd * di;
+      dyr[fb] += kyd * dr;
+      dyi[fb] += kyd * di;
+    }
+  }
+}
+
+}  // namespace
 
 WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin,
                      const WaveModelOptions& options)
@@ -169,8 +240,36 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
     freq_index_.push_back(static_cast<int>(unique_bin_.size()) - 1);
   }
   if (options_.second_order) {
-    pairs_ = std::make_unique<PairTable>(
-        PairTable{detail::PairTable(components_, bin_, basin_.depth, g)});
+    pairs_ = std::make_unique<PairTable>(detail::PairTable(components_, bin_, basin_.depth, g));
+    PairTable& pt = *pairs_;
+    const detail::PairTable& table = pt.table;
+    pt.nf = table.n_frequencies();
+    pt.nd = table.n_directions();
+    pt.nq = table.n_deltas();
+    const std::size_t n_cells = static_cast<std::size_t>(pt.nf) * pt.nd;
+    // A dense grid costs (nf nd)^2 / 2 pair products per point: use it unless it is much larger
+    // than the components (e.g. every component with its own direction).
+    pt.use_grid = n_cells <= 2 * components_.size() + 16;
+    pt.gkx.assign(n_cells, 0.0);
+    pt.gky.assign(n_cells, 0.0);
+    pt.ubin.assign(pt.nf, 0);
+    for (std::size_t n = 0; n < components_.size(); ++n) {
+      const int f = table.frequency_index(static_cast<int>(n));
+      const int c = table.direction_index(static_cast<int>(n)) * pt.nf + f;
+      pt.cell.push_back(c);
+      pt.gkx[c] = kx_[n];
+      pt.gky[c] = ky_[n];
+      pt.ubin[f] = bin_[n];
+    }
+    const double h = basin_.depth;
+    auto depth_parts = [h](double k) {
+      const double e = std::exp(-2.0 * k * h);
+      return PairTable::Depth{k, e, 1.0 / (1.0 + e)};
+    };
+    for (std::size_t e = 0; e < table.n_entries(); ++e) {
+      pt.dsum.push_back(depth_parts(table.entry(e).sum.wave_number));
+      pt.ddiff.push_back(depth_parts(table.entry(e).difference.wave_number));
+    }
     if (options_.generation != Generation::kIdeal) {
       free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_, g);
       for (const auto& f : free_waves_) {
@@ -185,6 +284,107 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
 }
 
 WaveField::~WaveField() = default;
+
+template <bool kKinematics>
+void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, double z,
+                               PointBins* bins) const {
+  const PairTable& pt = *pairs_;
+  const detail::PairTable& table = pt.table;
+  const int nf = pt.nf, nd = pt.nd, nq = pt.nq;
+  const double h = basin_.depth;
+  thread_local std::vector<double> zr, zi, acc;
+  zr.assign(static_cast<std::size_t>(nf) * nd, 0.0);
+  zi.assign(zr.size(), 0.0);
+  for (std::size_t n = 0; n < zc.size(); ++n) {
+    zr[pt.cell[n]] += zc[n].real();
+    zi[pt.cell[n]] += zc[n].imag();
+  }
+  constexpr int kRows = kKinematics ? 12 : 4;
+  const std::size_t row = static_cast<std::size_t>(nf);
+  acc.resize(static_cast<std::size_t>(kRows) * nq * row);
+  auto at = [&](int quantity, int q) { return acc.data() + (quantity * nq + q) * row; };
+  Complex* eta = bins->eta.data();
+  Complex *phi = nullptr, *u = nullptr, *v = nullptr, *w = nullptr;
+  if constexpr (kKinematics) {
+    phi = bins->phi.data();
+    u = bins->u.data();
+    v = bins->v.data();
+    w = bins->w.data();
+  }
+  // Adds kernel term t (sum or difference) of entry e with sums (s0, sx, sy) into bin b.
+  auto apply = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
+                   Complex sx, Complex sy) {
+    eta[b] += t.eta * s0;
+    if constexpr (kKinematics) {
+      double fc = 0.0, fs = 0.0;
+      depth_factors(dp.k, dp.e2, dp.inv, z, h, &fc, &fs);
+      const Complex cf = t.potential * fc;
+      phi[b] += cf * s0;
+      u[b] += kI * cf * sx;
+      v[b] += kI * cf * sy;
+      w[b] += t.potential * fs * s0;
+    }
+  };
+  for (int fa = 0; fa < nf; ++fa) {
+    // Pairs within the frequency fa: cells da <= db (the component with itself on da == db).
+    for (int da = 0; da < nd; ++da) {
+      const Complex a(zr[da * row + fa], zi[da * row + fa]);
+      if (a == Complex(0.0, 0.0)) continue;
+      const double kxa = pt.gkx[da * row + fa], kya = pt.gky[da * row + fa];
+      for (int db = da; db < nd; ++db) {
+        const Complex b(zr[db * row + fa], zi[db * row + fa]);
+        if (b == Complex(0.0, 0.0)) continue;
+        const double kxb = pt.gkx[db * row + fa], kyb = pt.gky[db * row + fa];
+        const int e =
+            da == db ? table.self_entry(fa) : table.pair_entry(fa, fa, table.delta_index(da, db));
+        const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+        const Complex zs = a * b;
+        apply(kern.sum, pt.dsum[e], 2 * pt.ubin[fa], zs, (kxa + kxb) * zs, (kya + kyb) * zs);
+        if (da != db) {
+          const Complex zd = b * std::conj(a);
+          apply(kern.difference, pt.ddiff[e], 0, zd, (kxb - kxa) * zd, (kyb - kya) * zd);
+        }
+      }
+    }
+    if (fa + 1 >= nf) continue;
+    // Pairs with the higher frequencies fb > fa, per direction pair, element-wise over fb.
+    std::fill(acc.begin(), acc.end(), 0.0);
+    for (int da = 0; da < nd; ++da) {
+      const double ar = zr[da * row + fa], ai = zi[da * row + fa];
+      if (ar == 0.0 && ai == 0.0) continue;
+      const double kxa = pt.gkx[da * row + fa], kya = pt.gky[da * row + fa];
+      for (int db = 0; db < nd; ++db) {
+        const int q = table.delta_index(da, db);
+        const std::size_t off = static_cast<std::size_t>(db) * row;
+        accumulate_row<kKinematics>(
+            ar, ai, kxa, kya, zr.data() + off, zi.data() + off, pt.gkx.data() + off,
+            pt.gky.data() + off, fa + 1, nf, at(0, q), at(1, q), at(2, q), at(3, q),
+            kKinematics ? at(4, q) : nullptr, kKinematics ? at(5, q) : nullptr,
+            kKinematics ? at(6, q) : nullptr, kKinematics ? at(7, q) : nullptr,
+            kKinematics ? at(8, q) : nullptr, kKinematics ? at(9, q) : nullptr,
+            kKinematics ? at(10, q) : nullptr, kKinematics ? at(11, q) : nullptr);
+      }
+    }
+    for (int q = 0; q < nq; ++q) {
+      const double *s0r = at(0, q), *s0i = at(1, q), *d0r = at(2, q), *d0i = at(3, q);
+      for (int fb = fa + 1; fb < nf; ++fb) {
+        const Complex s0(s0r[fb], s0i[fb]), d0(d0r[fb], d0i[fb]);
+        if (s0 == Complex(0.0, 0.0) && d0 == Complex(0.0, 0.0)) continue;
+        const int e = table.pair_entry(fa, fb, q);
+        const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+        Complex sx, sy, dx, dy;
+        if constexpr (kKinematics) {
+          sx = Complex(at(4, q)[fb], at(5, q)[fb]);
+          sy = Complex(at(6, q)[fb], at(7, q)[fb]);
+          dx = Complex(at(8, q)[fb], at(9, q)[fb]);
+          dy = Complex(at(10, q)[fb], at(11, q)[fb]);
+        }
+        apply(kern.sum, pt.dsum[e], pt.ubin[fa] + pt.ubin[fb], s0, sx, sy);
+        apply(kern.difference, pt.ddiff[e], pt.ubin[fb] - pt.ubin[fa], d0, dx, dy);
+      }
+    }
+  }
+}
 
 std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y, double z,
                                                               bool kinematics,
@@ -206,7 +406,13 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
   }
   const double h = basin_.depth, g = options_.gravity;
   const double z_eval = std::min(z, 0.0);
-  if (pairs_) {
+  if (pairs_ && pairs_->use_grid) {
+    if (kinematics) {
+      grid_pair_sums<true>(zc, z_eval, bins.get());
+    } else {
+      grid_pair_sums<false>(zc, z_eval, bins.get());
+    }
+  } else if (pairs_) {
     const detail::PairTable& table = pairs_->table;
     std::vector<double> fc_sum, fs_sum, fc_diff, fs_diff;
     if (kinematics) {

@@ -131,6 +131,8 @@ class WaveField final : public WaveKinematics {
   std::shared_ptr<PointBins> compute_bins(double x, double y, double z, bool kinematics,
                                           bool include_linear) const;
   void time_factors(double t, std::vector<std::complex<double>>* w) const;
+  template <bool kKinematics>
+  void grid_pair_sums(const std::vector<std::complex<double>>& zc, double z, PointBins* bins) const;
 
   std::vector<LinearComponent> components_;  // sorted by frequency
   Basin basin_;
