@@ -391,17 +391,22 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     Complex amplitude;
   };
   std::vector<Raw> raw;
+  // integral of the bound potential's depth profile against the mode's, per table entry (it
+  // depends on the entry's |K| and on the bin, both fixed by the entry): sum and difference.
+  std::vector<double> cc_sum(table.n_entries(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> cc_diff(table.n_entries(), std::numeric_limits<double>::quiet_NaN());
   auto add_wave = [&](int bin, double k_y, double bound_kx, const Complex& paddle_int,
-                      const Complex& potential, double bound_k, const Complex& amp_product) {
+                      const Complex& potential, double bound_k, double* cc,
+                      const Complex& amp_product) {
     if (bin <= 0) return;
     const double big_k = free_k[bin];
     if (big_k * big_k <= k_y * k_y) return;  // cannot propagate: neglected
     const double k_x = std::sqrt(big_k * big_k - k_y * k_y);
-    const Complex remainder =
-        paddle_int - kI * bound_kx * potential * cosh_cosh_integral(bound_k, big_k, h);
+    if (std::isnan(*cc)) *cc = cosh_cosh_integral(bound_k, big_k, h);
+    const Complex remainder = paddle_int - kI * bound_kx * potential * (*cc);
     const Complex a = mode_factor[bin] * (big_k / k_x) * remainder * amp_product;
     ++st.pair_waves;
-    const double abs_a = std::abs(a);
+    const double abs_a = std::sqrt(std::norm(a));
     st.pair_amplitude_sum += abs_a;
     if (merge == FreeWaveMerge::kLattice) {
       if (spacing[bin] == 0.0) {
@@ -444,6 +449,8 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       const std::size_t hi = m, lo = n;
       const bool same = hi == lo;
       const BoundPairKernel& kern = table.kernel(static_cast<int>(lo), static_cast<int>(hi));
+      const std::size_t entry =
+          static_cast<std::size_t>(table.entry_index(static_cast<int>(lo), static_cast<int>(hi)));
       // Paddle remainder terms -X u_x + X_y v + X_z w for (F from a, G from b), integrated
       // against C_K: sum uses F_a G_b, difference F_a conj(G_b) / conj(F_a) G_b.
       {
@@ -454,7 +461,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         };
         const Complex paddle = same ? 0.5 * fg(hi, hi) : 0.5 * (fg(hi, lo) + fg(lo, hi));
         add_wave(bin, ky[hi] + ky[lo], kx[hi] + kx[lo], paddle, kern.sum.potential,
-                 kern.sum.wave_number, amp[hi] * amp[lo]);
+                 kern.sum.wave_number, &cc_sum[entry], amp[hi] * amp[lo]);
       }
       if (!same) {
         const int bin = grid.bins[hi] - grid.bins[lo];
@@ -468,7 +475,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
               std::conj(sigma[lo]) *
               ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi + gamma[hi] * j2_hi);
           add_wave(bin, ky[hi] - ky[lo], kx[hi] - kx[lo], 0.5 * (f_hi_g_lo + f_lo_g_hi),
-                   kern.difference.potential, kern.difference.wave_number,
+                   kern.difference.potential, kern.difference.wave_number, &cc_diff[entry],
                    amp[hi] * std::conj(amp[lo]));
         }
       }

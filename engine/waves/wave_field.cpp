@@ -142,6 +142,12 @@ struct WaveField::PairTable {
 
 namespace {
 
+// Complex product without the NaN/Inf recovery of operator* (all operands are finite here).
+inline Complex mul(const Complex& a, const Complex& b) {
+  return Complex(a.real() * b.real() - a.imag() * b.imag(),
+                 a.real() * b.imag() + a.imag() * b.real());
+}
+
 // cosh(k (z + h)) / cosh(k h) and k sinh(k (z + h)) / cosh(k h) from the precomputed parts.
 inline void depth_factors(double k, double e2h, double inv, double z, double depth, double* fc,
                           double* fs) {
@@ -160,13 +166,13 @@ inline void depth_factors(double k, double e2h, double inv, double z, double dep
 // difference products into the per-(delta, fb) sums. acc points at 12 rows of length nf:
 // S0 re/im, D0 re/im, then (kinematics) SX, SY, DX, DY re/im.
 template <bool kKinematics>
-void accumulate_row(double ar, double ai, double kxa, double kya, const double* __restrict zr,
-                    const double* __restrict zi, const double* __restrict kx,
-                    const double* __restrict ky, int fb0, int nf, double* __restrict s0r,
-                    double* __restrict s0i, double* __restrict d0r, double* __restrict d0i,
-                    double* __restrict sxr, double* __restrict sxi, double* __restrict syr,
-                    double* __restrict syi, double* __restrict dxr, double* __restrict dxi,
-                    double* __restrict dyr, double* __restrict dyi) {
+[[gnu::always_inline]] inline void accumulate_row(
+    double ar, double ai, double kxa, double kya, const double* __restrict zr,
+    const double* __restrict zi, const double* __restrict kx, const double* __restrict ky, int fb0,
+    int nf, double* __restrict s0r, double* __restrict s0i, double* __restrict d0r,
+    double* __restrict d0i, double* __restrict sxr, double* __restrict sxi, double* __restrict syr,
+    double* __restrict syi, double* __restrict dxr, double* __restrict dxi, double* __restrict dyr,
+    double* __restrict dyi) {
   for (int fb = fb0; fb < nf; ++fb) {
     const double br = zr[fb], bi = zi[fb];
     const double sr = ar * br - ai * bi, si = ar * bi + ai * br;  // Z_a Z_b
@@ -189,6 +195,33 @@ void accumulate_row(double ar, double ai, double kxa, double kya, const double* 
     }
   }
 }
+
+// The hot loop of the per-point precomputation, also compiled for AVX2 where the platform
+// selects a clone at load time (GCC/Clang on x86-64 Linux); the result is the same sums.
+#if defined(__x86_64__) && defined(__linux__) && (defined(__GNUC__) || defined(__clang__))
+#define BASINTWIN_WAVES_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define BASINTWIN_WAVES_CLONES
+#endif
+
+#define BASINTWIN_ROW_PARAMS                                                                      \
+  double ar, double ai, double kxa, double kya, const double *zr, const double *zi,               \
+      const double *kx, const double *ky, int fb0, int nf, double *s0r, double *s0i, double *d0r, \
+      double *d0i, double *sxr, double *sxi, double *syr, double *syi, double *dxr, double *dxi,  \
+      double *dyr, double *dyi
+#define BASINTWIN_ROW_ARGS                                                                     \
+  ar, ai, kxa, kya, zr, zi, kx, ky, fb0, nf, s0r, s0i, d0r, d0i, sxr, sxi, syr, syi, dxr, dxi, \
+      dyr, dyi
+
+BASINTWIN_WAVES_CLONES void accumulate_row_elevation(BASINTWIN_ROW_PARAMS) {
+  accumulate_row<false>(BASINTWIN_ROW_ARGS);
+}
+BASINTWIN_WAVES_CLONES void accumulate_row_kinematics(BASINTWIN_ROW_PARAMS) {
+  accumulate_row<true>(BASINTWIN_ROW_ARGS);
+}
+#undef BASINTWIN_ROW_PARAMS
+#undef BASINTWIN_ROW_ARGS
+#undef BASINTWIN_WAVES_CLONES
 
 }  // namespace
 
@@ -314,15 +347,16 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
   // Adds kernel term t (sum or difference) of entry e with sums (s0, sx, sy) into bin b.
   auto apply = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
                    Complex sx, Complex sy) {
-    eta[b] += t.eta * s0;
+    eta[b] += mul(t.eta, s0);
     if constexpr (kKinematics) {
       double fc = 0.0, fs = 0.0;
       depth_factors(dp.k, dp.e2, dp.inv, z, h, &fc, &fs);
       const Complex cf = t.potential * fc;
-      phi[b] += cf * s0;
-      u[b] += kI * cf * sx;
-      v[b] += kI * cf * sy;
-      w[b] += t.potential * fs * s0;
+      const Complex cu = mul(cf, sx), cv = mul(cf, sy);
+      phi[b] += mul(cf, s0);
+      u[b] += Complex(-cu.imag(), cu.real());  // i cf sx
+      v[b] += Complex(-cv.imag(), cv.real());
+      w[b] += mul(t.potential * fs, s0);
     }
   };
   for (int fa = 0; fa < nf; ++fa) {
@@ -338,10 +372,10 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
         const int e =
             da == db ? table.self_entry(fa) : table.pair_entry(fa, fa, table.delta_index(da, db));
         const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
-        const Complex zs = a * b;
+        const Complex zs = mul(a, b);
         apply(kern.sum, pt.dsum[e], 2 * pt.ubin[fa], zs, (kxa + kxb) * zs, (kya + kyb) * zs);
         if (da != db) {
-          const Complex zd = b * std::conj(a);
+          const Complex zd = mul(b, std::conj(a));
           apply(kern.difference, pt.ddiff[e], 0, zd, (kxb - kxa) * zd, (kyb - kya) * zd);
         }
       }
@@ -356,7 +390,7 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
       for (int db = 0; db < nd; ++db) {
         const int q = table.delta_index(da, db);
         const std::size_t off = static_cast<std::size_t>(db) * row;
-        accumulate_row<kKinematics>(
+        (kKinematics ? accumulate_row_kinematics : accumulate_row_elevation)(
             ar, ai, kxa, kya, zr.data() + off, zi.data() + off, pt.gkx.data() + off,
             pt.gky.data() + off, fa + 1, nf, at(0, q), at(1, q), at(2, q), at(3, q),
             kKinematics ? at(4, q) : nullptr, kKinematics ? at(5, q) : nullptr,
@@ -365,10 +399,10 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
             kKinematics ? at(10, q) : nullptr, kKinematics ? at(11, q) : nullptr);
       }
     }
-    for (int q = 0; q < nq; ++q) {
-      const double *s0r = at(0, q), *s0i = at(1, q), *d0r = at(2, q), *d0i = at(3, q);
-      for (int fb = fa + 1; fb < nf; ++fb) {
-        const Complex s0(s0r[fb], s0i[fb]), d0(d0r[fb], d0i[fb]);
+    // Entries (fa, fb, q) are contiguous in q.
+    for (int fb = fa + 1; fb < nf; ++fb) {
+      for (int q = 0; q < nq; ++q) {
+        const Complex s0(at(0, q)[fb], at(1, q)[fb]), d0(at(2, q)[fb], at(3, q)[fb]);
         if (s0 == Complex(0.0, 0.0) && d0 == Complex(0.0, 0.0)) continue;
         const int e = table.pair_entry(fa, fb, q);
         const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
