@@ -440,6 +440,63 @@ TEST_F(ServiceTest, StartRecoversInterruptedRunsAndMissingDecompositions) {
   EXPECT_EQ(core->get_decomposition(completed_pair, 0).state, DecompositionState::kSucceeded);
 }
 
+TEST_F(ServiceTest, ConcurrentSubmitCancelAndWatchLeaveAConsistentStore) {
+  // Four clients submit pairs at once while a fifth cancels every third batch and watchers
+  // come and go; afterwards every batch is final, every succeeded pair has exactly one
+  // decomposition, and the database is sound.
+  constexpr int kClients = 4;
+  constexpr int kPairsPerClient = 8;
+  std::mutex mutex;
+  std::vector<std::int64_t> batches;
+  std::vector<std::thread> clients;
+  for (int c = 0; c < kClients; ++c) {
+    clients.emplace_back([&, c] {
+      for (int p = 0; p < kPairsPerClient; ++p) {
+        const double amplitude = 0.01 + 0.001 * (c * kPairsPerClient + p);
+        const auto submitted = core_->submit_pair({.base_specs_json = {f11(amplitude)}});
+        auto watch = core_->watch_batch(submitted.batch.id, [](const BatchRecord&) {});
+        std::lock_guard lock(mutex);
+        batches.push_back(submitted.batch.id);
+      }
+    });
+  }
+  std::thread canceller([&] {
+    for (int round = 0; round < 50; ++round) {
+      std::vector<std::int64_t> snapshot;
+      {
+        std::lock_guard lock(mutex);
+        snapshot = batches;
+      }
+      for (std::size_t i = 0; i < snapshot.size(); i += 3) {
+        try {
+          core_->cancel_batch(snapshot[i]);
+        } catch (const ServiceError& e) {
+          EXPECT_EQ(e.code(), ErrorCode::kFailedPrecondition) << e.what();
+        }
+      }
+      std::this_thread::sleep_for(1ms);
+    }
+  });
+  for (auto& client : clients) client.join();
+  canceller.join();
+  ASSERT_EQ(batches.size(), static_cast<std::size_t>(kClients * kPairsPerClient));
+  int succeeded = 0;
+  for (const auto id : batches) {
+    const auto batch = wait_for_batch(*core_, id);
+    if (batch.state == RunState::kSucceeded) {
+      ++succeeded;
+      EXPECT_EQ(core_->get_decomposition(id, 0).state, DecompositionState::kSucceeded);
+    } else {
+      EXPECT_EQ(batch.state, RunState::kCancelled) << "batch " << id;
+    }
+  }
+  EXPECT_EQ(analyzer_.calls.load(), succeeded) << "a pair decomposed twice or not at all";
+  core_.reset();
+  Store store(temp_path() / "data");
+  EXPECT_EQ(store.integrity_check(), "ok");
+  EXPECT_EQ(store.count_queued(), 0);
+}
+
 TEST(ServiceOptionsTest, DefaultsAreValid) {
   EXPECT_NO_THROW(validate(ServiceOptions{}));
   EXPECT_THROW(validate(ServiceOptions{.max_queued_runs = 0}), std::invalid_argument);
