@@ -18,6 +18,12 @@ namespace {
 using Complex = std::complex<double>;
 constexpr Complex kI(0.0, 1.0);
 
+// Complex product without the NaN/Inf recovery of operator* (all operands are finite here).
+inline Complex mul(const Complex& a, const Complex& b) {
+  return Complex(a.real() * b.real() - a.imag() * b.imag(),
+                 a.real() * b.imag() + a.imag() * b.real());
+}
+
 // First-order quantities at z = 0 per unit complex amplitude (linear potential
 // phi1 = Re[-i g A / omega cosh(k(z+h))/cosh(kh) e^{i(k.x - omega t)}]).
 struct SurfaceFields {
@@ -403,8 +409,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     if (big_k * big_k <= k_y * k_y) return;  // cannot propagate: neglected
     const double k_x = std::sqrt(big_k * big_k - k_y * k_y);
     if (std::isnan(*cc)) *cc = cosh_cosh_integral(bound_k, big_k, h);
-    const Complex remainder = paddle_int - kI * bound_kx * potential * (*cc);
-    const Complex a = mode_factor[bin] * (big_k / k_x) * remainder * amp_product;
+    const Complex bp = potential * (bound_kx * (*cc));
+    const Complex remainder(paddle_int.real() + bp.imag(), paddle_int.imag() - bp.real());
+    const Complex a = mul(remainder * (mode_factor[bin] * big_k / k_x), amp_product);
     ++st.pair_waves;
     const double abs_a = std::sqrt(std::norm(a));
     st.pair_amplitude_sum += abs_a;
@@ -421,19 +428,18 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         auto& lattice = nodes[bin];
         if (lattice.empty()) lattice.assign(2 * half[bin] + 1, Complex(0.0, 0.0));
         // Referred to the centre: b = a e^{i K . x_c}.
-        const Complex b = a * std::polar(1.0, k_x * x_c + k_y * y_c);
+        const Complex b = mul(a, std::polar(1.0, k_x * x_c + k_y * y_c));
         Complex* out = lattice.data() + (base + half[bin]);
         const double u = t - base;  // in [p/2 - 1, p/2]
-        int exact_node = -1;
+        // L_i(u) = w_i prod_{k != i} (u - k), by prefix and suffix products (exact at a node).
+        double prefix[p], suffix[p];
+        prefix[0] = 1.0;
+        suffix[p - 1] = 1.0;
+        for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (u - (i - 1));
+        for (int i = p - 2; i >= 0; --i) suffix[i] = suffix[i + 1] * (u - (i + 1));
         for (int i = 0; i < p; ++i) {
-          if (u == static_cast<double>(i)) exact_node = i;
-        }
-        if (exact_node >= 0) {
-          out[exact_node] += b;
-        } else {
-          double all = 1.0;
-          for (int i = 0; i < p; ++i) all *= (u - i);
-          for (int i = 0; i < p; ++i) out[i] += b * (all * lagrange_w[i] / (u - i));
+          const double weight = lagrange_w[i] * prefix[i] * suffix[i];
+          out[i] += Complex(b.real() * weight, b.imag() * weight);
         }
         ++st.lattice_waves;
         lattice_amplitude_sum += abs_a;
@@ -457,11 +463,13 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         const int bin = grid.bins[hi] + grid.bins[lo];
         auto fg = [&](std::size_t a, std::size_t b) {
           const auto [j1, j2] = paddle_integrals(static_cast<int>(b), bin);
-          return sigma[a] * ((-alpha[b] + kI * ky[a] * beta[b]) * j1 + gamma[b] * j2);
+          return mul(sigma[a], mul(Complex(-alpha[b].real(), ky[a] * beta[b] - alpha[b].imag()),
+                                   Complex(j1, 0.0)) +
+                                   gamma[b] * j2);
         };
         const Complex paddle = same ? 0.5 * fg(hi, hi) : 0.5 * (fg(hi, lo) + fg(lo, hi));
         add_wave(bin, ky[hi] + ky[lo], kx[hi] + kx[lo], paddle, kern.sum.potential,
-                 kern.sum.wave_number, &cc_sum[entry], amp[hi] * amp[lo]);
+                 kern.sum.wave_number, &cc_sum[entry], mul(amp[hi], amp[lo]));
       }
       if (!same) {
         const int bin = grid.bins[hi] - grid.bins[lo];
@@ -476,7 +484,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
               ((-alpha[hi] + std::conj(kI * ky[lo]) * beta[hi]) * j1_hi + gamma[hi] * j2_hi);
           add_wave(bin, ky[hi] - ky[lo], kx[hi] - kx[lo], 0.5 * (f_hi_g_lo + f_lo_g_hi),
                    kern.difference.potential, kern.difference.wave_number, &cc_diff[entry],
-                   amp[hi] * std::conj(amp[lo]));
+                   mul(amp[hi], std::conj(amp[lo])));
         }
       }
     }
