@@ -48,7 +48,9 @@ BoundPairKernel bound_pair_kernel(double omega_n, double k_n, double theta_n, do
 //   a_f = (Omega/g) 4 cosh(K h) / (sinh 2Kh + 2Kh) (K / K_x) integral_{-h}^{0} R cosh K(h+z) dz,
 // K from the linear dispersion relation at Omega, K_x = sqrt(K^2 - K_y^2). Neglected: the
 // evanescent modes of the first-order paddle field; free waves that cannot propagate
-// (K < |K_y|); zero-frequency terms. Waves with the same frequency bin and K_y are merged.
+// (K < |K_y|); zero-frequency terms. The waves of one frequency bin are merged onto a direction
+// lattice with a bounded error over the basin, then the smallest are truncated (bounded); see
+// docs/waves.md.
 // Requires the frequencies on a uniform grid (see WaveField) and |direction| < 90 deg.
 std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearComponent>& components,
                                                  const Basin& basin, double g = kGravity);
