@@ -38,7 +38,8 @@ endif()
 add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(server)
-# client-cli/ (the remote CLI, issue 7) and web-dashboard/ (issue 8) join the build when they land.
+add_subdirectory(client-cli)
+# web-dashboard/ (issue 8) joins the build when it lands.
 
 if(BASINTWIN_BUILD_TESTS)
   add_subdirectory(tests)

@@ -1,0 +1,41 @@
+// `basintwin cases`: the server's case catalogue with its derived columns.
+#include <memory>
+
+#include "client-cli/commands.hpp"
+#include "client-cli/output.hpp"
+
+namespace basintwin::cli {
+
+void register_case_commands(CLI::App& app, Session& session) {
+  auto* cmd = app.add_subcommand("cases", "List the server's case catalogue with derived columns");
+  cmd->footer(
+      "Columns: Hs [m], eta_peak (linear focus amplitude A) [m], Tp [s], phase psi [deg],\n"
+      "sigma_theta spreading [deg], kp deep-water peak wave number (2 pi/Tp)^2/g [rad/m],\n"
+      "kp_fd finite-depth kp, kp*eta, kp*h, Hs/Lp steepness (deep-water kp, as the paper).\n"
+      "Examples:\n"
+      "  basintwin cases\n"
+      "  basintwin cases --output json | jq -r '.[] | select(.phase_deg == 0) | .name'");
+  cmd->callback([&session] {
+    Client client = connect(session);
+    const auto cases = client.list_cases();
+    if (session.options.output == OutputFormat::kJson) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const auto& c : cases) rows.push_back(to_json(c));
+      print_json(session.io.out, rows);
+      return;
+    }
+    Table table({"CASE", "FAMILY", "TYPE", "HS[m]", "ETA[m]", "TP[s]", "PHASE", "SIGMA", "KP",
+                 "KP_FD", "KP*ETA", "KP*H", "HS/LP"},
+                {false, false, false, true, true, true, true, true, true, true, true, true, true});
+    for (const auto& c : cases) {
+      table.add_row({c.name(), c.family(), c.wave_type(), fixed(c.hs_m(), 3),
+                     fixed(c.eta_peak_m(), 3), fixed(c.tp_s(), 3), fixed(c.phase_deg(), 0),
+                     fixed(c.spreading_deg(), 0), fixed(c.kp_deep_rad_per_m(), 4),
+                     fixed(c.kp_finite_rad_per_m(), 4), fixed(c.kp_eta_peak(), 4),
+                     fixed(c.kp_h(), 3), fixed(100.0 * c.steepness(), 2) + "%"});
+    }
+    table.print(session.io.out);
+  });
+}
+
+}  // namespace basintwin::cli

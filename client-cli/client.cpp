@@ -1,0 +1,220 @@
+#include "client-cli/client.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "client-cli/exit_codes.hpp"
+#include "client-cli/status.hpp"
+
+namespace basintwin::cli {
+
+namespace {
+
+// Largest message the CLI accepts [bytes], as the server's default limit.
+constexpr int kMaxMessageBytes = 16 * 1024 * 1024;
+
+std::shared_ptr<grpc::ChannelCredentials> credentials(const GlobalOptions& options) {
+  if (options.tls_ca.empty()) return grpc::InsecureChannelCredentials();
+  std::ifstream in(options.tls_ca);
+  if (!in) throw invalid_input("--tls-ca", options.tls_ca, "cannot read the file");
+  std::stringstream pem;
+  pem << in.rdbuf();
+  if (pem.str().find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
+    throw invalid_input("--tls-ca", options.tls_ca, "must be a PEM file of CA certificates");
+  }
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = pem.str();
+  return grpc::SslCredentials(ssl);
+}
+
+}  // namespace
+
+Client::Client(const GlobalOptions& options) : options_(options) {
+  if (options_.server.empty() || options_.server.find(':') == std::string::npos) {
+    throw invalid_input("--server", "\"" + options_.server + "\"",
+                        "must be HOST:PORT, e.g. 127.0.0.1:50051");
+  }
+  grpc::ChannelArguments arguments;
+  arguments.SetMaxReceiveMessageSize(kMaxMessageBytes);
+  arguments.SetMaxSendMessageSize(kMaxMessageBytes);
+  channel_ = grpc::CreateCustomChannel(options_.server, credentials(options_), arguments);
+  runs_ = v1::Runs::NewStub(channel_);
+  catalog_ = v1::CaseCatalog::NewStub(channel_);
+}
+
+std::unique_ptr<grpc::ClientContext> Client::context(Deadline deadline) const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  if (deadline == Deadline::kRequest) {
+    context->set_deadline(
+        std::chrono::system_clock::now() +
+        std::chrono::microseconds(static_cast<std::int64_t>(options_.timeout_s * 1e6)));
+  }
+  if (!options_.token.empty()) context->AddMetadata("authorization", "Bearer " + options_.token);
+  return context;
+}
+
+void Client::check(const grpc::Status& status, const std::string& what) const {
+  if (status.ok()) return;
+  const StatusReport report = describe_status(status, options_.server, options_.timeout_s, what);
+  throw CliError(report.code, report.message);
+}
+
+std::vector<v1::CaseSummary> Client::list_cases() {
+  v1::ListCasesResponse response;
+  check(catalog_->ListCases(context().get(), v1::ListCasesRequest{}, &response),
+        "listing the case catalogue (basintwin.v1.CaseCatalog)");
+  return {response.cases().begin(), response.cases().end()};
+}
+
+std::string Client::case_spec(const std::string& name) {
+  v1::GetCaseRequest request;
+  request.set_name(name);
+  v1::GetCaseResponse response;
+  const grpc::Status status = catalog_->GetCase(context().get(), request, &response);
+  if (status.error_code() == grpc::StatusCode::NOT_FOUND) {
+    throw CliError(ExitCode::kNotFound, "case " + name +
+                                            " is not in the server's catalogue (`basintwin "
+                                            "cases` lists it; --spec FILE submits your own).");
+  }
+  check(status, "reading case " + name + " (basintwin.v1.CaseCatalog)");
+  return response.spec_json();
+}
+
+v1::Run Client::get_run(std::int64_t run_id) {
+  v1::GetRunRequest request;
+  request.set_run_id(run_id);
+  v1::Run run;
+  check(runs_->GetRun(context().get(), request, &run), "reading run " + std::to_string(run_id));
+  return run;
+}
+
+v1::Batch Client::get_batch(std::int64_t batch_id) {
+  v1::GetBatchRequest request;
+  request.set_batch_id(batch_id);
+  v1::Batch batch;
+  check(runs_->GetBatch(context().get(), request, &batch),
+        "reading batch " + std::to_string(batch_id));
+  return batch;
+}
+
+std::vector<v1::Run> Client::list_runs(const v1::ListRunsRequest& filter) {
+  std::vector<v1::Run> runs;
+  v1::ListRunsRequest request = filter;
+  request.set_page_size(1000);
+  while (true) {
+    v1::ListRunsResponse response;
+    check(runs_->ListRuns(context().get(), request, &response), "listing runs");
+    runs.insert(runs.end(), response.runs().begin(), response.runs().end());
+    if (response.next_page_token().empty()) break;
+    request.set_page_token(response.next_page_token());
+  }
+  return runs;
+}
+
+std::vector<v1::ChannelInfo> Client::list_channels(std::int64_t run_id) {
+  v1::ListChannelsRequest request;
+  request.set_run_id(run_id);
+  v1::ListChannelsResponse response;
+  check(runs_->ListChannels(context().get(), request, &response),
+        "listing the channels of run " + std::to_string(run_id));
+  return {response.channels().begin(), response.channels().end()};
+}
+
+v1::Decomposition Client::get_decomposition(std::int64_t batch_id, int group_index) {
+  v1::GetDecompositionRequest request;
+  request.set_batch_id(batch_id);
+  request.set_group_index(group_index);
+  v1::Decomposition decomposition;
+  check(runs_->GetDecomposition(context().get(), request, &decomposition),
+        "reading the decomposition of batch " + std::to_string(batch_id));
+  return decomposition;
+}
+
+void append_chunk(std::vector<Series>& series, const v1::SeriesChunk& chunk) {
+  if (series.empty() || series.back().name != chunk.channel()) {
+    if (chunk.first_index() != 0) {
+      throw CliError(ExitCode::kError, "the server sent channel " + chunk.channel() +
+                                           " starting at sample " +
+                                           std::to_string(chunk.first_index()) + ", not 0.");
+    }
+    Series next{chunk.channel(), chunk.start_time_s(), chunk.dt_s(), {}};
+    next.values.reserve(static_cast<std::size_t>(std::max<std::int64_t>(chunk.total_samples(), 0)));
+    series.push_back(std::move(next));
+  }
+  Series& current = series.back();
+  if (chunk.first_index() != static_cast<std::int64_t>(current.values.size())) {
+    throw CliError(ExitCode::kError, "the server sent channel " + chunk.channel() +
+                                         " out of order (sample " +
+                                         std::to_string(chunk.first_index()) + " after " +
+                                         std::to_string(current.values.size()) + ").");
+  }
+  current.values.insert(current.values.end(), chunk.values().begin(), chunk.values().end());
+}
+
+namespace {
+
+template <typename Reader>
+std::vector<Series> drain(Reader& reader, const Client& client, const std::string& what) {
+  std::vector<Series> series;
+  v1::SeriesChunk chunk;
+  while (reader->Read(&chunk)) append_chunk(series, chunk);
+  client.check(reader->Finish(), what);
+  return series;
+}
+
+}  // namespace
+
+std::vector<Series> Client::stream_series(std::int64_t run_id,
+                                          const v1::SeriesSelection& selection) {
+  v1::StreamSeriesRequest request;
+  request.set_run_id(run_id);
+  *request.mutable_selection() = selection;
+  auto context = this->context(Deadline::kStream);
+  auto reader = runs_->StreamSeries(context.get(), request);
+  return drain(reader, *this, "downloading the series of run " + std::to_string(run_id));
+}
+
+std::vector<Series> Client::stream_decomposition(std::int64_t batch_id, int group_index,
+                                                 const v1::SeriesSelection& selection) {
+  v1::StreamDecompositionRequest request;
+  request.set_batch_id(batch_id);
+  request.set_group_index(group_index);
+  *request.mutable_selection() = selection;
+  auto context = this->context(Deadline::kStream);
+  auto reader = runs_->StreamDecomposition(context.get(), request);
+  return drain(reader, *this, "downloading the decomposition of batch " + std::to_string(batch_id));
+}
+
+v1::Run Client::watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update) {
+  v1::WatchRunRequest request;
+  request.set_run_id(run_id);
+  auto context = this->context(Deadline::kStream);
+  auto reader = runs_->WatchRun(context.get(), request);
+  v1::Run run;
+  v1::Run last;
+  while (reader->Read(&run)) {
+    update(run);
+    last = run;
+  }
+  check(reader->Finish(), "watching run " + std::to_string(run_id));
+  return last;
+}
+
+v1::Batch Client::watch_batch(std::int64_t batch_id,
+                              const std::function<void(const v1::Batch&)>& update) {
+  v1::WatchBatchRequest request;
+  request.set_batch_id(batch_id);
+  auto context = this->context(Deadline::kStream);
+  auto reader = runs_->WatchBatch(context.get(), request);
+  v1::Batch batch;
+  v1::Batch last;
+  while (reader->Read(&batch)) {
+    update(batch);
+    last = batch;
+  }
+  check(reader->Finish(), "watching batch " + std::to_string(batch_id));
+  return last;
+}
+
+}  // namespace basintwin::cli

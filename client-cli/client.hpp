@@ -1,0 +1,77 @@
+// The CLI's connection to a BasinTwin server: the channel (plain, or TLS with --tls-ca),
+// the bearer token on every call, deadlines from --timeout, and the calls the commands
+// share. Every failed call throws CliError with the sentence from describe_status().
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "basintwin/v1/catalog.grpc.pb.h"
+#include "basintwin/v1/runs.grpc.pb.h"
+#include "client-cli/options.hpp"
+
+namespace basintwin::cli {
+
+// One channel's samples as downloaded: sample i is at start_time_s + i * dt_s.
+struct Series {
+  std::string name;
+  double start_time_s = 0.0;
+  double dt_s = 0.0;
+  std::vector<double> values;
+};
+
+class Client {
+ public:
+  // Reads the CA file when TLS is asked for (CliError when it cannot). Connects lazily.
+  explicit Client(const GlobalOptions& options);
+
+  // A context with the token and, for kRequest, the --timeout deadline. Streams that last
+  // as long as a run (watches, downloads) use kStream: no deadline.
+  enum class Deadline { kRequest, kStream };
+  std::unique_ptr<grpc::ClientContext> context(Deadline deadline = Deadline::kRequest) const;
+
+  v1::Runs::Stub& runs() { return *runs_; }
+  v1::CaseCatalog::Stub& catalog() { return *catalog_; }
+
+  // Throws CliError when status is not OK; `what` names the call for the sentence
+  // ("listing runs").
+  void check(const grpc::Status& status, const std::string& what) const;
+
+  const GlobalOptions& options() const { return options_; }
+
+  // Shared calls.
+  std::vector<v1::CaseSummary> list_cases();
+  // The full spec JSON of a catalogue case (NOT_FOUND: kNotFound naming the case).
+  std::string case_spec(const std::string& name);
+  v1::Run get_run(std::int64_t run_id);
+  v1::Batch get_batch(std::int64_t batch_id);
+  // Every page of ListRuns.
+  std::vector<v1::Run> list_runs(const v1::ListRunsRequest& filter);
+  std::vector<v1::ChannelInfo> list_channels(std::int64_t run_id);
+  v1::Decomposition get_decomposition(std::int64_t batch_id, int group_index);
+  // The whole stream of StreamSeries (run) or StreamDecomposition (parts), assembled per
+  // channel in the order the server sent them; checks that chunks are contiguous.
+  std::vector<Series> stream_series(std::int64_t run_id, const v1::SeriesSelection& selection);
+  std::vector<Series> stream_decomposition(std::int64_t batch_id, int group_index,
+                                           const v1::SeriesSelection& selection);
+  // Follows WatchRun / WatchBatch, calling back with every update; returns the last one.
+  v1::Run watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update);
+  v1::Batch watch_batch(std::int64_t batch_id, const std::function<void(const v1::Batch&)>& update);
+
+ private:
+  GlobalOptions options_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Runs::Stub> runs_;
+  std::unique_ptr<v1::CaseCatalog::Stub> catalog_;
+};
+
+// Adds one chunk to the series being assembled (exposed for the unit tests). Throws
+// CliError(kError) when a chunk is out of order.
+void append_chunk(std::vector<Series>& series, const v1::SeriesChunk& chunk);
+
+}  // namespace basintwin::cli

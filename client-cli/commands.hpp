@@ -1,0 +1,42 @@
+// The command groups of `basintwin`, one file each, and what they share.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include "client-cli/client.hpp"
+#include "client-cli/exit_codes.hpp"
+#include "client-cli/options.hpp"
+
+namespace basintwin::cli {
+
+// What every command gets: the parsed global options and where to write. A command's
+// callback throws CliError on failure and may set `exit` (e.g. a watched run that failed).
+struct Session {
+  GlobalOptions options;
+  Io io;
+  ExitCode exit = ExitCode::kSuccess;
+};
+
+// A client for the session's server, with the token resolved.
+Client connect(Session& session);
+
+void register_case_commands(CLI::App& app, Session& session);    // cases
+void register_submit_commands(CLI::App& app, Session& session);  // submit, batch
+void register_run_commands(CLI::App& app, Session& session);     // runs, show, watch, cancel
+void register_result_commands(CLI::App& app, Session& session);  // series, decomposition
+void register_upload_commands(CLI::App& app, Session& session);  // upload, compare
+
+// Follows a batch to its final state with progress on stderr, reports failed members, and
+// returns the exit code of the outcome (kSuccess, kRunFailed, kRunCancelled).
+ExitCode wait_for_batch(Client& client, Session& session, std::int64_t batch_id);
+// The exit code of a final run or batch state.
+ExitCode outcome_code(v1::RunState state);
+
+// The whole CLI: parses argv, runs the command, maps every failure to a message on
+// session.io.err and an exit code (ExitCode, all below 100).
+int run_cli(int argc, const char* const* argv, Io io);
+
+}  // namespace basintwin::cli

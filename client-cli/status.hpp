@@ -1,0 +1,29 @@
+// The one place where a gRPC status becomes a sentence for a person and an exit code.
+// gRPC internals (resolver messages, subchannel errors) never reach the user: a server that
+// is not running is one clear sentence and kUnavailable.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <string>
+#include <string_view>
+
+#include "client-cli/exit_codes.hpp"
+
+namespace basintwin::cli {
+
+struct StatusReport {
+  ExitCode code = ExitCode::kSuccess;
+  std::string message;  // one sentence, no trailing newline; empty for OK
+};
+
+// `server` is the address the CLI dialled (for the sentence); `timeout_s` the deadline it
+// gave [s]; `what` says what the call was for ("listing runs"), used where the server's own
+// message says nothing of it.
+StatusReport describe_status(const grpc::Status& status, std::string_view server, double timeout_s,
+                             std::string_view what);
+
+// The exit code alone.
+ExitCode exit_code_of(grpc::StatusCode code);
+
+}  // namespace basintwin::cli

@@ -1,0 +1,84 @@
+#include "client-cli/summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "client-cli/output.hpp"
+
+namespace basintwin::cli {
+
+const std::vector<std::string>& part_order() {
+  static const std::vector<std::string> order{"odd", "even", "even_sub", "even_super",
+                                              "h1",  "h0",   "h2",       "h3"};
+  return order;
+}
+
+std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts) {
+  std::vector<ChannelSummary> summary;
+  for (const Series& series : parts) {
+    const auto dot = series.name.rfind('.');
+    if (dot == std::string::npos) continue;
+    const std::string part = series.name.substr(dot + 1);
+    const auto& order = part_order();
+    if (std::find(order.begin(), order.end(), part) == order.end()) continue;
+    const std::string channel = series.name.substr(0, dot);
+    auto it = std::find_if(summary.begin(), summary.end(),
+                           [&](const ChannelSummary& s) { return s.channel == channel; });
+    if (it == summary.end()) {
+      summary.push_back(ChannelSummary{channel, "", {}, {}});
+      it = summary.end() - 1;
+    }
+    double peak = 0.0;
+    for (const double v : series.values) peak = std::max(peak, std::abs(v));
+    it->peaks[part] = peak;
+  }
+  for (ChannelSummary& s : summary) {
+    s.reference = s.peaks.count("odd") != 0 ? "odd" : (s.peaks.count("h1") != 0 ? "h1" : "");
+    if (s.reference.empty()) continue;
+    const double reference = s.peaks.at(s.reference);
+    if (!(reference > 0.0)) continue;
+    for (const auto& [part, peak] : s.peaks) s.relative[part] = peak / reference;
+  }
+  return summary;
+}
+
+nlohmann::json to_json(const std::vector<ChannelSummary>& summary) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const ChannelSummary& s : summary) {
+    rows.push_back({{"channel", s.channel},
+                    {"reference", s.reference},
+                    {"peaks", s.peaks},
+                    {"relative", s.relative}});
+  }
+  return rows;
+}
+
+void print_summary_table(std::ostream& out, const std::vector<ChannelSummary>& summary) {
+  // Columns: the parts present in any channel, reference first.
+  std::vector<std::string> parts;
+  for (const auto& part : part_order()) {
+    for (const auto& s : summary) {
+      if (s.peaks.count(part) != 0) {
+        parts.push_back(part);
+        break;
+      }
+    }
+  }
+  std::vector<std::string> header{"CHANNEL", "REF", "REF PEAK"};
+  for (const auto& part : parts) header.push_back(part + "/ref");
+  std::vector<bool> right(header.size(), true);
+  right[0] = right[1] = false;
+  Table table(header, right);
+  for (const auto& s : summary) {
+    std::vector<std::string> row{s.channel, s.reference,
+                                 s.reference.empty() ? "-" : general(s.peaks.at(s.reference))};
+    for (const auto& part : parts) {
+      const auto it = s.relative.find(part);
+      row.push_back(it == s.relative.end() ? "-" : fixed(it->second, 3));
+    }
+    table.add_row(row);
+  }
+  table.print(out);
+}
+
+}  // namespace basintwin::cli

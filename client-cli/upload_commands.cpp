@@ -1,0 +1,246 @@
+// `basintwin upload` (a measured record as a run that pairs like a simulation) and
+// `basintwin compare` (comparison metrics of two runs, computed from their series).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "client-cli/commands.hpp"
+#include "client-cli/csv.hpp"
+#include "client-cli/output.hpp"
+
+namespace basintwin::cli {
+
+namespace {
+
+// Samples per UploadData message: 8192 float64 = 64 KiB, far below the message limit.
+constexpr std::size_t kUploadChunkSamples = 8192;
+
+struct UploadOptions {
+  std::string file;
+  double phase_deg = 0.0;
+  std::string label;
+  std::string pair_with;
+  std::string kind = "pair";
+};
+
+struct CompareOptions {
+  std::string a;
+  std::string b;
+  std::string channels;
+};
+
+// The unit of a channel named as in DESIGN.md section 2; empty when the name is not one.
+std::string unit_of(const std::string& name) {
+  if (name.starts_with("eta.") || name == "paddle.stroke" || name == "surge" || name == "sway" ||
+      name == "heave") {
+    return "m";
+  }
+  if (name == "roll" || name == "pitch" || name == "yaw") return "deg";
+  if (name.starts_with("tension.") || name.starts_with("force.F")) return "N";
+  if (name.starts_with("force.M")) return "N m";
+  return "";
+}
+
+void run_upload(Session& session, const UploadOptions& o) {
+  if (!(o.phase_deg >= 0.0 && o.phase_deg < 360.0)) {
+    throw invalid_input("--phase", general(o.phase_deg), "must be in [0, 360) deg");
+  }
+  if (o.label.empty()) throw invalid_input("--label", "\"\"", "must name the measured case");
+  const auto series = read_csv(o.file);
+  Client client = connect(session);
+  v1::UploadChunk first;
+  v1::UploadMetadata& metadata = *first.mutable_metadata();
+  metadata.set_case_name(o.label);
+  metadata.set_phase_deg(o.phase_deg);
+  if (!o.pair_with.empty()) {
+    // Join the batch (and group) of the run uploaded first, e.g. the crest of a pair.
+    const v1::Run partner = client.get_run(parse_id("--pair-with", o.pair_with));
+    metadata.set_batch_id(partner.batch_id());
+    metadata.set_group_index(partner.group_index());
+  } else if (o.kind == "single") {
+    metadata.set_new_batch_kind(v1::BATCH_KIND_SINGLE);
+  } else if (o.kind == "pair") {
+    metadata.set_new_batch_kind(v1::BATCH_KIND_PAIR);
+  } else {
+    metadata.set_new_batch_kind(v1::BATCH_KIND_FOUR_PHASE);
+  }
+  for (const auto& s : series) {
+    v1::ChannelInfo& info = *metadata.add_channels();
+    info.set_name(s.name);
+    info.set_start_time_s(s.start_time_s);
+    info.set_dt_s(s.dt_s);
+    info.set_sample_count(static_cast<std::int64_t>(s.values.size()));
+    if (const std::string unit = unit_of(s.name); !unit.empty()) {
+      (*metadata.mutable_units())[s.name] = unit;
+    }
+  }
+  metadata.set_metadata_json(nlohmann::json{{"source_file", o.file}}.dump());
+
+  auto context = client.context(Client::Deadline::kStream);
+  v1::UploadResponse response;
+  auto writer = client.runs().UploadMeasuredRun(context.get(), &response);
+  bool open = writer->Write(first);
+  for (const auto& s : series) {
+    for (std::size_t begin = 0; open && begin < s.values.size(); begin += kUploadChunkSamples) {
+      const std::size_t end = std::min(s.values.size(), begin + kUploadChunkSamples);
+      v1::UploadChunk chunk;
+      chunk.mutable_data()->set_channel(s.name);
+      chunk.mutable_data()->mutable_values()->Add(s.values.begin() + static_cast<long>(begin),
+                                                  s.values.begin() + static_cast<long>(end));
+      open = writer->Write(chunk);
+    }
+  }
+  writer->WritesDone();
+  client.check(writer->Finish(), "uploading " + o.file);
+  session.io.err << "basintwin: uploaded " << series.size() << " channel(s) of " << o.file
+                 << " as run " << response.run().id() << " in batch " << response.batch().id()
+                 << "\n";
+  if (session.options.output == OutputFormat::kJson) {
+    print_json(session.io.out,
+               {{"run", to_json(response.run())}, {"batch", to_json(response.batch())}});
+    return;
+  }
+  session.io.out << batch_line(response.batch()) << "\n";
+  print_runs_table(session.io.out, {response.run()});
+}
+
+// Metrics of channel b against channel a over their common samples.
+struct Comparison {
+  std::string channel;
+  std::size_t samples = 0;
+  double peak_a = 0.0;       // max |a| [channel unit]
+  double peak_b = 0.0;       // max |b|
+  double rms_diff = 0.0;     // sqrt(mean((b - a)^2))
+  double nrmse = 0.0;        // rms_diff / rms(a) [-]
+  double correlation = 0.0;  // Pearson correlation coefficient [-]
+};
+
+// Common samples: both channels must share dt (to 1e-9 of it); the overlap starts at the
+// later start time, which must fall on both grids.
+std::optional<Comparison> compare_channels(const Series& a, const Series& b) {
+  if (std::abs(a.dt_s - b.dt_s) > 1e-9 * a.dt_s || a.values.empty() || b.values.empty()) {
+    return std::nullopt;
+  }
+  const double offset = (b.start_time_s - a.start_time_s) / a.dt_s;
+  const long shift = std::lround(offset);
+  if (std::abs(offset - static_cast<double>(shift)) > 1e-6) return std::nullopt;
+  const long first_a = std::max(0L, shift);
+  const long first_b = std::max(0L, -shift);
+  const long n = std::min(static_cast<long>(a.values.size()) - first_a,
+                          static_cast<long>(b.values.size()) - first_b);
+  if (n < 2) return std::nullopt;
+  Comparison c{a.name, static_cast<std::size_t>(n)};
+  double sum_a = 0, sum_b = 0, sum_aa = 0, sum_bb = 0, sum_ab = 0, sum_dd = 0;
+  for (long i = 0; i < n; ++i) {
+    const double x = a.values[static_cast<std::size_t>(first_a + i)];
+    const double y = b.values[static_cast<std::size_t>(first_b + i)];
+    c.peak_a = std::max(c.peak_a, std::abs(x));
+    c.peak_b = std::max(c.peak_b, std::abs(y));
+    sum_a += x;
+    sum_b += y;
+    sum_aa += x * x;
+    sum_bb += y * y;
+    sum_ab += x * y;
+    sum_dd += (y - x) * (y - x);
+  }
+  const double count = static_cast<double>(n);
+  c.rms_diff = std::sqrt(sum_dd / count);
+  const double rms_a = std::sqrt(sum_aa / count);
+  c.nrmse = rms_a > 0.0 ? c.rms_diff / rms_a : 0.0;
+  const double var_a = sum_aa / count - (sum_a / count) * (sum_a / count);
+  const double var_b = sum_bb / count - (sum_b / count) * (sum_b / count);
+  const double cov = sum_ab / count - (sum_a / count) * (sum_b / count);
+  c.correlation = var_a > 0.0 && var_b > 0.0 ? cov / std::sqrt(var_a * var_b) : 0.0;
+  return c;
+}
+
+void run_compare(Session& session, const CompareOptions& o) {
+  const std::int64_t id_a = parse_id("ID_A", o.a);
+  const std::int64_t id_b = parse_id("ID_B", o.b);
+  v1::SeriesSelection selection;
+  if (!o.channels.empty()) {
+    for (const auto& c : parse_channel_list("--channels", o.channels)) selection.add_channels(c);
+  }
+  Client client = connect(session);
+  const auto a = client.stream_series(id_a, selection);
+  const auto b = client.stream_series(id_b, selection);
+  std::vector<Comparison> rows;
+  for (const auto& sa : a) {
+    const auto sb =
+        std::find_if(b.begin(), b.end(), [&](const Series& s) { return s.name == sa.name; });
+    if (sb == b.end()) continue;
+    if (auto c = compare_channels(sa, *sb)) rows.push_back(*c);
+  }
+  if (rows.empty()) {
+    throw CliError(ExitCode::kInvalidArgument, "runs " + std::to_string(id_a) + " and " +
+                                                   std::to_string(id_b) +
+                                                   " share no channel on a common time grid.");
+  }
+  if (session.options.output == OutputFormat::kJson) {
+    nlohmann::json channels = nlohmann::json::array();
+    for (const auto& c : rows) {
+      channels.push_back({{"channel", c.channel},
+                          {"samples", c.samples},
+                          {"peak_a", c.peak_a},
+                          {"peak_b", c.peak_b},
+                          {"peak_ratio", c.peak_a > 0.0 ? c.peak_b / c.peak_a : 0.0},
+                          {"rms_diff", c.rms_diff},
+                          {"nrmse", c.nrmse},
+                          {"correlation", c.correlation}});
+    }
+    print_json(session.io.out, {{"run_a", id_a}, {"run_b", id_b}, {"channels", channels}});
+    return;
+  }
+  Table table({"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR"},
+              {false, true, true, true, true, true, true, true});
+  for (const auto& c : rows) {
+    table.add_row({c.channel, std::to_string(c.samples), general(c.peak_a), general(c.peak_b),
+                   c.peak_a > 0.0 ? fixed(c.peak_b / c.peak_a, 3) : "-", general(c.rms_diff),
+                   fixed(c.nrmse, 3), fixed(c.correlation, 3)});
+  }
+  table.print(session.io.out);
+}
+
+}  // namespace
+
+void register_upload_commands(CLI::App& app, Session& session) {
+  auto upload_options = std::make_shared<UploadOptions>();
+  auto* upload = app.add_subcommand("upload", "Upload a measured record (CSV) as a run");
+  upload->footer(
+      "The CSV has a time column [s] first and one column per channel (DESIGN.md names:\n"
+      "eta.WG1, surge, pitch, tension.ML1, ...), uniformly sampled. The first record of a\n"
+      "measured pair starts a new pair batch; upload its twin with --pair-with <run id> and\n"
+      "the server decomposes the pair.\n"
+      "Examples:\n"
+      "  basintwin upload crest.csv --phase 0 --label F11-basin-42\n"
+      "  basintwin upload trough.csv --phase 180 --label F11-basin-42 --pair-with 17");
+  upload->add_option("FILE", upload_options->file, "CSV file")->required();
+  upload->add_option("--phase", upload_options->phase_deg, "Phase shift psi of the record [deg]")
+      ->required();
+  upload->add_option("--label", upload_options->label, "Name of the measured case")->required();
+  auto* pair_with = upload->add_option("--pair-with", upload_options->pair_with,
+                                       "Run id of the uploaded twin whose batch this record joins");
+  upload
+      ->add_option("--kind", upload_options->kind,
+                   "Batch a first record starts: single, pair or four-phase")
+      ->check(CLI::IsMember({"single", "pair", "four-phase"}))
+      ->capture_default_str()
+      ->excludes(pair_with);
+  upload->callback([&session, upload_options] { run_upload(session, *upload_options); });
+
+  auto compare_options = std::make_shared<CompareOptions>();
+  auto* compare =
+      app.add_subcommand("compare", "Compare the series of two runs channel by channel");
+  compare->footer(
+      "Per common channel over the common samples (equal dt): peaks max|x| of A and B, their\n"
+      "ratio B/A, the RMS of B - A, that RMS over the RMS of A (NRMSE), and the correlation.\n"
+      "Examples:\n"
+      "  basintwin compare 12 17                       # simulation 12 vs measurement 17\n"
+      "  basintwin compare 12 17 --channels eta.WG9,surge --output json");
+  compare->add_option("ID_A", compare_options->a, "Reference run id")->required();
+  compare->add_option("ID_B", compare_options->b, "Compared run id")->required();
+  compare->add_option("--channels", compare_options->channels, "Comma-separated channel names");
+  compare->callback([&session, compare_options] { run_compare(session, *compare_options); });
+}
+
+}  // namespace basintwin::cli
