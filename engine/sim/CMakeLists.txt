@@ -1,8 +1,9 @@
 # basintwin::sim: a case's run, from the case spec to sampled channels (DESIGN.md section 1).
 basintwin_add_library(basintwin_sim ALIAS sim
-  SOURCES wave_run.cpp
-  DEPS basintwin::waves basintwin::cases)
+  SOURCES wave_run.cpp floater_run.cpp
+  DEPS basintwin::waves basintwin::cases basintwin::floaters basintwin::hydro basintwin::body basintwin::mooring)
 target_compile_definitions(basintwin_sim PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")
 
 basintwin_add_test(wave_run LABEL unit DEPS basintwin::sim)
 basintwin_add_test(wave_only_findings LABEL unit DEPS basintwin::sim basintwin::analysis)
+basintwin_add_test(floater_run LABEL unit DEPS basintwin::sim basintwin::analysis)

@@ -1,0 +1,350 @@
+// The coupled floater run (engine/sim/floater_run.hpp) against analytic results and the
+// reference paper:
+//  - a free spar with a heave plate, no drag: the heave decay has the linear-oscillator
+//    period T = 2 pi sqrt((m + A33) / (rho g A_wp)) (A33 = rho D^3 / 3 of the plate);
+//  - with the plate's quadratic drag the damping ratio grows with amplitude at the slope of
+//    the energy-equivalent linearisation z1 = (4 / (3 pi)) c / (m + A33), c = rho Cd A_p / 2
+//    (engine/analysis/decay.hpp);
+//  - tetrasub-1to40: its restoring stiffness equals the waterplane integrals minus m g z_G,
+//    it stays at its static equilibrium in still water, its decay periods and damping are the
+//    documented ones (docs/floater.md) with surge and pitch below the wave band and pitch
+//    damping at 5-6 % of critical (Aliyar et al. 2024, section 4.5);
+//  - the paper cases (F11 and F14 crest/trough pairs, R14) run with finite, sensible motions,
+//    taut lines, and back lines (ML3/ML4) working harder than the front ones (section 9);
+//  - a capsizing body stops with an error naming the time and the state.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "engine/analysis/decay.hpp"
+#include "engine/cases/catalog.hpp"
+#include "engine/floaters/catalog.hpp"
+#include "engine/sim/floater_run.hpp"
+#include "tests/testing/closeness.hpp"
+
+namespace bs = basintwin::sim;
+namespace bc = basintwin::cases;
+namespace bf = basintwin::floaters;
+namespace ba = basintwin::analysis;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRho = 1000.0, kG = 9.81;
+
+bc::CaseSpec still_case(double duration = 60.0) {
+  auto parsed = bc::Catalog::builtin().parse(
+      R"({"name": "still", "wave": {"type": "still"}, "gauges": ["WG9"], "duration": )" +
+      std::to_string(duration) + "}");
+  EXPECT_TRUE(parsed.ok()) << parsed.message();
+  return *parsed.value;
+}
+
+// A vertical cylinder D 0.4 m with a thin heave plate D 0.8 m at its bottom, ballasted low.
+bf::FloaterSpec spar(double plate_cd) {
+  bf::FloaterSpec f;
+  f.id = "test-spar";
+  f.body.mass = kRho * 0.25 * kPi * 0.16 * 0.8;  // draft 0.8 m
+  f.body.cog = Vector3d(0.0, 0.0, -0.7);
+  f.body.inertia = Eigen::Vector3d(30.0, 30.0, 2.0).asDiagonal();
+  f.body.reference_point = Vector3d(0.0, 0.0, 0.2);
+  basintwin::hydro::MemberParams hull;
+  hull.name = "hull";
+  hull.end_a = Vector3d(0.0, 0.0, -0.8);
+  hull.end_b = Vector3d(0.0, 0.0, 0.5);
+  hull.diameter = 0.4;
+  hull.drag = 0.0;
+  f.members.push_back(hull);
+  basintwin::hydro::HeavePlateParams plate;
+  plate.center = Vector3d(0.0, 0.0, -0.8);
+  plate.diameter = 0.8;
+  plate.thickness = 0.0;
+  plate.axial_drag = plate_cd;
+  f.plates.push_back(plate);
+  return f;
+}
+
+double max_abs(const std::vector<double>& x, std::size_t from = 0) {
+  double m = 0.0;
+  for (std::size_t i = from; i < x.size(); ++i) m = std::max(m, std::abs(x[i]));
+  return m;
+}
+
+double std_dev(const std::vector<double>& x) {
+  const double mean = std::accumulate(x.begin(), x.end(), 0.0) / x.size();
+  double s = 0.0;
+  for (double v : x) s += (v - mean) * (v - mean);
+  return std::sqrt(s / x.size());
+}
+
+bool all_finite(const bs::RunOutput& out) {
+  for (const auto& c : out.channels) {
+    for (double v : c) {
+      if (!std::isfinite(v)) return false;
+    }
+  }
+  return true;
+}
+
+ba::DecayResult decay(const bs::RunOutput& out, const std::string& channel) {
+  ba::DecayOptions o;
+  o.equilibrium = 0.0;
+  const auto* x = out.find(channel);
+  EXPECT_NE(x, nullptr) << channel;
+  return ba::analyse_decay(*x, out.dt, o);
+}
+
+bs::RunOutput tetrasub_decay(const std::string& dof, double amplitude, bs::FloaterRunInfo* info = nullptr) {
+  bc::CaseSpec spec = still_case();
+  spec.floater = "tetrasub-1to40";
+  if (dof == "surge") spec.initial_offset.surge = amplitude;
+  if (dof == "heave") spec.initial_offset.heave = amplitude;
+  if (dof == "pitch") spec.initial_offset.pitch_deg = amplitude;
+  return bs::run_floater(spec, *bf::find_builtin_floater("tetrasub-1to40"), {}, {}, info);
+}
+
+}  // namespace
+
+TEST(FloaterRun, OptionsDefaultsAreValidAndBadOnesNamed) {
+  EXPECT_NO_THROW(bs::CoupledOptions{}.validate());
+  bs::CoupledOptions o;
+  o.time_step = -1.0;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("coupled.time_step = -1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FloaterRun, FreeHeaveDecayWithoutDragHasTheLinearOscillatorPeriod) {
+  const bf::FloaterSpec f = spar(0.0);
+  bc::CaseSpec spec = still_case(40.0);
+  spec.initial_offset.heave = 0.02;
+  bs::FloaterRunInfo info;
+  const auto out = bs::run_floater(spec, f, {}, {}, &info);
+  const double a_wp = 0.25 * kPi * 0.16;
+  const double a33 = kRho * 0.512 / 3.0;
+  EXPECT_CLOSE(info.added_mass(2, 2), a33, 1e-12, 0.0);
+  const double period = 2.0 * kPi * std::sqrt((f.body.mass + a33) / (kRho * kG * a_wp));
+  const auto r = decay(out, "heave");
+  ASSERT_TRUE(r.ok) << r.message;
+  // RK4 at 5 ms (~600 steps per period) and parabolic peak refinement at 200 Hz: the
+  // measured period is good to ~1e-4; 1e-3 leaves margin for the decay analysis.
+  EXPECT_CLOSE(r.natural_period, period, 1e-3, 0.0);
+  // Nothing dissipates energy: the amplitude stays (the wall-sided hull is exactly linear).
+  EXPECT_LT(std::abs(r.mean_damping_ratio), 1e-3);
+  // The axisymmetric body does not leave the heave axis.
+  EXPECT_LT(max_abs(*out.find("surge")), 1e-9);
+  EXPECT_LT(max_abs(*out.find("pitch")), 1e-7);
+}
+
+TEST(FloaterRun, PlateDragMakesTheDampingRatioGrowWithAmplitude) {
+  const double cd = 4.0;
+  const bf::FloaterSpec f = spar(cd);
+  bc::CaseSpec spec = still_case(40.0);
+  spec.initial_offset.heave = 0.08;
+  const auto out = bs::run_floater(spec, f, {});
+  const auto r = decay(out, "heave");
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_GE(r.half_cycles.size(), 6u);
+  EXPECT_GT(r.half_cycles.front().damping_ratio, 2.0 * r.half_cycles.back().damping_ratio);
+  const double a33 = kRho * 0.512 / 3.0;
+  const double c = 0.5 * kRho * cd * 0.25 * kPi * 0.64;
+  const double slope = 4.0 / (3.0 * kPi) * c / (f.body.mass + a33);
+  // The energy-equivalent linearisation assumes the amplitude constant over a half cycle;
+  // at zeta up to ~0.1 the per-half-cycle decrement departs from it by several per cent, and
+  // the fit mixes in a small intercept: 15 %.
+  EXPECT_CLOSE(r.zeta_slope, slope, 0.15, 0.0);
+  EXPECT_LT(std::abs(r.zeta_intercept), 0.01);
+}
+
+TEST(FloaterRun, TetrasubRestoringStiffnessMatchesTheWaterplaneIntegrals) {
+  const bf::FloaterSpec& f = *bf::find_builtin_floater("tetrasub-1to40");
+  basintwin::hydro::MorisonParams hp;
+  hp.members = f.members;
+  hp.plates = f.plates;
+  const basintwin::hydro::MorisonModel model(hp);
+  // Waterplane of the four surface-piercing columns (Newman 1977, section 6.16).
+  double a_wp = 0.0, i_xx = 0.0, i_yy = 0.0;
+  for (const auto& m : f.members) {
+    if (m.end_a.z() < 0.0 && m.end_b.z() > 0.0) {
+      const double a = 0.25 * kPi * m.diameter * m.diameter;
+      const double own = kPi * std::pow(m.diameter, 4) / 64.0;
+      a_wp += a;
+      i_xx += a * m.end_a.y() * m.end_a.y() + own;
+      i_yy += a * m.end_a.x() * m.end_a.x() + own;
+    }
+  }
+  Vector3d c_b;
+  const double volume = model.displaced_volume({}, &c_b);
+  const double weight_term = f.body.mass * kG * f.body.cog.z();
+  auto residual = [&](const basintwin::body::Pose& p) {
+    basintwin::body::Wrench w = model.loads(p, {}, model.still_water(), {true, false, false}).hydrostatic;
+    const Vector3d weight(0.0, 0.0, -f.body.mass * kG);
+    w.force += weight;
+    w.moment += (p.attitude * f.body.cog).cross(weight);
+    return w;
+  };
+  const double h = 1e-5;
+  basintwin::body::Pose up, down, pitch_p, pitch_m, roll_p, roll_m;
+  up.position.z() = h;
+  down.position.z() = -h;
+  pitch_p.attitude = Eigen::AngleAxisd(h, Vector3d::UnitY());
+  pitch_m.attitude = Eigen::AngleAxisd(-h, Vector3d::UnitY());
+  roll_p.attitude = Eigen::AngleAxisd(h, Vector3d::UnitX());
+  roll_m.attitude = Eigen::AngleAxisd(-h, Vector3d::UnitX());
+  // Central differences of a model quadratic in the offsets: round-off only (~1e-9).
+  constexpr double kRel = 1e-6;
+  EXPECT_CLOSE(-(residual(up).force.z() - residual(down).force.z()) / (2 * h), kRho * kG * a_wp, kRel, 0.0);
+  EXPECT_CLOSE(-(residual(roll_p).moment.x() - residual(roll_m).moment.x()) / (2 * h),
+               kRho * kG * (i_xx + volume * c_b.z()) - weight_term, kRel, 0.0);
+  EXPECT_CLOSE(-(residual(pitch_p).moment.y() - residual(pitch_m).moment.y()) / (2 * h),
+               kRho * kG * (i_yy + volume * c_b.z()) - weight_term, kRel, 0.0);
+}
+
+TEST(FloaterRun, TetrasubStaysAtItsStaticEquilibrium) {
+  bs::FloaterRunInfo info;
+  const auto out = tetrasub_decay("none", 0.0, &info);
+  ASSERT_TRUE(info.equilibrium_converged);
+  ASSERT_TRUE(all_finite(out));
+  // Strong pretension (paper section 2): every line well above slack.
+  ASSERT_EQ(info.pretensions.size(), 4u);
+  for (double t : info.pretensions) EXPECT_GT(t, 40.0);
+  // The equilibrium residual is 1e-9 of the weight, and the lines start from their static
+  // state: over 60 s the body may creep by a few micrometres at most.
+  EXPECT_LT(max_abs(*out.find("surge")), 1e-5);
+  EXPECT_LT(max_abs(*out.find("heave")), 1e-5);
+  EXPECT_LT(max_abs(*out.find("pitch")), 1e-3);
+  EXPECT_LT(max_abs(*out.find("roll")), 1e-6);
+  // Lateral symmetry: ML1 = ML2 and ML3 = ML4.
+  EXPECT_CLOSE(info.pretensions[0], info.pretensions[1], 1e-9, 0.0);
+  EXPECT_CLOSE(info.pretensions[2], info.pretensions[3], 1e-9, 0.0);
+}
+
+TEST(FloaterRun, TetrasubDecayPeriodsAndDampingAreTheDocumentedOnes) {
+  // docs/floater.md, "Decay tests": values of this engine version. Periods to 2 % (they
+  // change only with the model); the pitch damping must stay in the paper's 5-6 % band
+  // (section 4.5), widened by 1 point for the amplitude dependence of the plate drag.
+  struct Expect {
+    const char* dof;
+    double amplitude, period;
+  };
+  const Expect cases[] = {{"surge", 0.05, 6.14}, {"heave", 0.02, 3.45}, {"pitch", 2.0, 4.61}};
+  const bc::CaseSpec* f14 = bc::Catalog::builtin().find_case("F14");
+  ASSERT_NE(f14, nullptr);
+  for (const auto& c : cases) {
+    const auto out = tetrasub_decay(c.dof, c.amplitude);
+    const auto r = decay(out, c.dof);
+    ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
+    EXPECT_CLOSE(r.natural_period, c.period, 0.02, 0.0) << c.dof;
+    EXPECT_GT(r.mean_damping_ratio, 0.01) << c.dof;
+    if (std::string(c.dof) != "heave") {
+      // Below the wave band of the focused groups, inside their difference-frequency range
+      // (paper Figure 3).
+      EXPECT_LT(1.0 / r.natural_period, f14->wave.f_min_hz) << c.dof;
+      EXPECT_LT(1.0 / r.natural_period, f14->wave.f_max_hz - f14->wave.f_min_hz) << c.dof;
+    }
+  }
+  for (double amplitude : {1.0, 2.0, 3.0}) {
+    const auto r = decay(tetrasub_decay("pitch", amplitude), "pitch");
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_GE(r.mean_damping_ratio, 0.04) << amplitude << " deg";
+    EXPECT_LE(r.mean_damping_ratio, 0.07) << amplitude << " deg";
+  }
+}
+
+TEST(FloaterRun, PaperPairsAndRegularWaveRunWithSensibleResponses) {
+  const bf::FloaterSpec& tetrasub = *bf::find_builtin_floater("tetrasub-1to40");
+  std::map<std::string, bs::RunOutput> runs;
+  for (const char* name : {"F11", "F11i", "F14", "F14i", "R14"}) {
+    bc::CaseSpec spec = *bc::Catalog::builtin().find_case(name);
+    spec.floater = "tetrasub-1to40";
+    runs[name] = bs::run_floater(spec, tetrasub);
+    const bs::RunOutput& out = runs[name];
+    ASSERT_TRUE(all_finite(out)) << name;
+    ASSERT_NE(out.find("eta.WG9"), nullptr);
+    ASSERT_NE(out.find("paddle.stroke"), nullptr);
+    ASSERT_NE(out.find("force.My"), nullptr);
+    // Sensible for a 1:40 semi in 0.2-0.25 m crests: centimetres and degrees.
+    EXPECT_GT(max_abs(*out.find("surge")), 0.02) << name;
+    EXPECT_LT(max_abs(*out.find("surge")), 0.5) << name;
+    EXPECT_LT(max_abs(*out.find("heave")), 0.2) << name;
+    EXPECT_GT(max_abs(*out.find("pitch")), 0.5) << name;
+    EXPECT_LT(max_abs(*out.find("pitch")), 10.0) << name;
+    // Long-crested head seas: no sway, roll or yaw beyond round-off.
+    EXPECT_LT(max_abs(*out.find("sway")), 1e-6) << name;
+    EXPECT_LT(max_abs(*out.find("roll")), 1e-4) << name;
+    for (const char* line : {"tension.ML1", "tension.ML2", "tension.ML3", "tension.ML4"}) {
+      const auto& t = *out.find(line);
+      EXPECT_GT(*std::min_element(t.begin(), t.end()), 0.0) << name << " " << line << " went slack";
+    }
+    // Paper section 9: the back lines see larger tension fluctuations than the front ones
+    // (about twice the peak); the ratio of standard deviations must exceed 1.3.
+    EXPECT_GT(std_dev(*out.find("tension.ML3")) / std_dev(*out.find("tension.ML1")), 1.3) << name;
+  }
+  // Crest and trough runs differ: the pair is not simply mirrored (the even part is there).
+  for (const auto& [a, b] : {std::pair{"F11", "F11i"}, {"F14", "F14i"}}) {
+    const auto& s0 = *runs[a].find("surge");
+    const auto& s1 = *runs[b].find("surge");
+    std::vector<double> even(s0.size());
+    for (std::size_t i = 0; i < s0.size(); ++i) even[i] = 0.5 * (s0[i] + s1[i]);
+    // The slow drift (even part) is a positive set-down toward the beach after the group.
+    const std::size_t i30 = 30 * 200, i40 = 40 * 200;
+    const double mean_drift = std::accumulate(even.begin() + i30, even.begin() + i40, 0.0) / (i40 - i30);
+    EXPECT_GT(mean_drift, 0.0) << a;
+    EXPECT_GT(max_abs(even), 0.05 * max_abs(s0)) << a;
+  }
+}
+
+TEST(FloaterRun, KinematicsIntervalDoesNotChangeTheResult) {
+  // The cubic interpolation of the kinematics in time (25 ms) against sampling at every step
+  // (5 ms): motions agree to 1 % of their range (the interpolation error is ~1e-4 of smooth
+  // forcing). Loads and tensions get 3 %: the strips that cross the free surface see
+  // kinematics that switch to zero above it as the focused crest passes, and the cubic
+  // smooths that switch.
+  bc::CaseSpec spec = *bc::Catalog::builtin().find_case("F14");
+  spec.duration = 40.0;
+  const bf::FloaterSpec& f = *bf::find_builtin_floater("tetrasub-1to40");
+  bs::CoupledOptions fine;
+  fine.kinematics_interval = 0.005;
+  const auto a = bs::run_floater(spec, f, {}, fine);
+  const auto b = bs::run_floater(spec, f);
+  for (const char* ch : {"surge", "heave", "pitch"}) {
+    EXPECT_TRUE(basintwin::testing::ArraysClose(*b.find(ch), *a.find(ch), {0.0, 0.0, 0.01})) << ch;
+  }
+  for (const char* ch : {"tension.ML3", "force.Fx"}) {
+    EXPECT_TRUE(basintwin::testing::ArraysClose(*b.find(ch), *a.find(ch), {0.0, 0.0, 0.03})) << ch;
+  }
+}
+
+TEST(FloaterRun, ACapsizingBodyStopsWithTheTimeAndState) {
+  bf::FloaterSpec f = spar(0.0);
+  f.body.cog = Vector3d(0.0, 0.0, 1.5);  // top-heavy: negative metacentric height
+  bc::CaseSpec spec = still_case(30.0);
+  spec.initial_offset.pitch_deg = 1.0;
+  try {
+    bs::run_floater(spec, f);
+    FAIL() << "the run did not stop";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("diverged at t = "), std::string::npos) << m;
+    EXPECT_NE(m.find("tilt"), std::string::npos) << m;
+    EXPECT_NE(m.find("pitch"), std::string::npos) << m;
+  }
+}
+
+TEST(FloaterRun, RunCaseDispatchesOnTheFloater) {
+  bc::CaseSpec spec = still_case(2.0);
+  const auto wave_only = bs::run_case(spec);
+  EXPECT_EQ(wave_only.find("surge"), nullptr);
+  ASSERT_NE(wave_only.find("eta.WG9"), nullptr);
+  spec.floater = "tetrasub-1to40";
+  const auto coupled = bs::run_case(spec);
+  ASSERT_NE(coupled.find("surge"), nullptr);
+  ASSERT_NE(coupled.find("tension.ML4"), nullptr);
+  EXPECT_EQ(coupled.samples(), wave_only.samples());
+  spec.floater = "no-such-floater";
+  EXPECT_THROW(bs::run_case(spec), std::invalid_argument);
+}
