@@ -4,10 +4,12 @@ add_subdirectory(storage)
 add_subdirectory(executor)
 add_subdirectory(core)
 add_subdirectory(grpc)
+add_subdirectory(bridge)
 add_executable(basintwin-server main.cpp offline/commands.cpp
   offline/cases_command.cpp offline/simulate_command.cpp offline/decompose_command.cpp)
 basintwin_target_defaults(basintwin-server)
 target_include_directories(basintwin-server PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(basintwin-server PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")
 target_link_libraries(basintwin-server PRIVATE basintwin::engine basintwin::proto CLI11::CLI11)
-target_link_libraries(basintwin-server PRIVATE basintwin::analysis basintwin::io nlohmann_json::nlohmann_json)
+target_link_libraries(basintwin-server PRIVATE basintwin::analysis basintwin::io basintwin::server_bridge
+  nlohmann_json::nlohmann_json)

@@ -3,7 +3,11 @@
 
 #include <exception>
 #include <iostream>
+#include <memory>
 
+#include "engine/cases/catalog.hpp"
+#include "server/bridge/engine_adapter.hpp"
+#include "server/grpc/serve_command.hpp"
 #include "server/offline/commands.hpp"
 
 #ifndef BASINTWIN_VERSION
@@ -15,7 +19,13 @@ int main(int argc, char** argv) {
                "Offline tools run the engine and the analysis without a server."};
   app.set_version_flag("--version", std::string("basintwin-server ") + BASINTWIN_VERSION);
   app.require_subcommand(1);
-  basintwin::server::register_offline_commands(app);
+  namespace bs = basintwin::server;
+  const auto& catalog = basintwin::cases::Catalog::builtin();
+  bs::register_serve_command(
+      app, [&] { return std::make_unique<bs::CaseEngine>(catalog); },
+      [] { return std::make_unique<bs::HarmonicAnalyzer>(); },
+      [&] { return std::make_unique<bs::EngineCatalogSource>(catalog); });
+  bs::register_offline_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

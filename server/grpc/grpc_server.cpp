@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 
+#include "server/grpc/catalog_service.hpp"
 #include "server/grpc/runs_service.hpp"
 
 namespace basintwin::server {
@@ -33,6 +34,10 @@ GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   builder.RegisterService(service_.get());
+  if (options.catalog != nullptr) {
+    catalog_service_ = std::make_unique<CatalogService>(*options.catalog, options.auth_token);
+    builder.RegisterService(catalog_service_.get());
+  }
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0) {
     throw std::runtime_error("grpc-listen = " + options.listen +

@@ -16,6 +16,8 @@ class Server;
 namespace basintwin::server {
 
 class RunsService;
+class CatalogService;
+class CatalogSource;
 
 struct GrpcServerOptions {
   // host:port to listen on; port 0 picks a free port (see GrpcServer::port()).
@@ -27,6 +29,8 @@ struct GrpcServerOptions {
   int max_message_bytes = 16 * 1024 * 1024;
   // Threads running the core calls of requests.
   int request_threads = 2;
+  // The case catalogue to serve as basintwin.v1.CaseCatalog (not owned; none: not served).
+  const CatalogSource* catalog = nullptr;
 };
 
 // True for 127.0.0.0/8, localhost and [::1] listen addresses.
@@ -49,6 +53,7 @@ class GrpcServer {
 
  private:
   std::unique_ptr<RunsService> service_;
+  std::unique_ptr<CatalogService> catalog_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   bool stopped_ = false;

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "server/grpc/auth.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/status.hpp"
 
@@ -273,8 +274,6 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
   std::int64_t samples_ = 0;
 };
 
-constexpr std::string_view kBearer = "Bearer ";
-
 }  // namespace
 
 RunsService::RunsService(ServiceCore& core, RunsServiceOptions options)
@@ -287,18 +286,7 @@ RunsService::~RunsService() { stop(); }
 void RunsService::stop() { pool_.join(); }
 
 std::optional<grpc::Status> RunsService::refuse(grpc::CallbackServerContext* context) const {
-  if (!options_.auth_token) return std::nullopt;
-  const auto& metadata = context->client_metadata();
-  const auto it = metadata.find("authorization");
-  if (it != metadata.end()) {
-    const std::string_view value(it->second.data(), it->second.size());
-    if (value.starts_with(kBearer) && value.substr(kBearer.size()) == *options_.auth_token) {
-      return std::nullopt;
-    }
-  }
-  return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                      "authorization = missing or wrong: this server needs metadata "
-                      "'authorization: Bearer <token>'");
+  return check_bearer(context, options_.auth_token);
 }
 
 template <typename Work>

@@ -32,7 +32,8 @@ std::string read_token(const std::filesystem::path& file) {
 
 }  // namespace
 
-int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer) {
+int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
+              const CatalogSource* catalog) {
   if (!(options.grace_s >= 0.0) || !std::isfinite(options.grace_s)) {
     throw std::invalid_argument("grace = " + std::to_string(options.grace_s) + ": must be >= 0 s");
   }
@@ -50,6 +51,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   service_options.max_upload_samples = options.max_upload_samples;
   GrpcServerOptions grpc_options;
   grpc_options.listen = options.grpc_listen;
+  grpc_options.catalog = catalog;
   if (!options.auth_token_file.empty())
     grpc_options.auth_token = read_token(options.auth_token_file);
   // Refuse a non-loopback address without a token before touching the data directory.
@@ -80,7 +82,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
 }
 
 void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer) {
+                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog) {
   auto options = std::make_shared<ServeOptions>();
   CLI::App* serve = app.add_subcommand(
       "serve", "Run the service: durable queue, SQLite store and gRPC API (loopback by default).");
@@ -108,10 +110,11 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine,
                    "Largest measured upload in samples (8 bytes each)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  serve->callback([options, make_engine, make_analyzer] {
+  serve->callback([options, make_engine, make_analyzer, make_catalog] {
     const auto engine = make_engine();
     const auto analyzer = make_analyzer();
-    const int code = run_serve(*options, *engine, *analyzer);
+    const auto catalog = make_catalog ? make_catalog() : nullptr;
+    const int code = run_serve(*options, *engine, *analyzer, catalog.get());
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }

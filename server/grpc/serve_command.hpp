@@ -12,6 +12,7 @@
 #include <string>
 
 #include "server/core/interfaces.hpp"
+#include "server/grpc/catalog_service.hpp"
 
 namespace basintwin::server {
 
@@ -29,12 +30,16 @@ struct ServeOptions {
 
 using EngineFactory = std::function<std::unique_ptr<RunEngine>()>;
 using AnalyzerFactory = std::function<std::unique_ptr<PairAnalyzer>()>;
+using CatalogFactory = std::function<std::unique_ptr<CatalogSource>()>;
 
-// Runs the service until SIGINT or SIGTERM. Returns the process exit code.
-int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer);
+// Runs the service until SIGINT or SIGTERM. Returns the process exit code. With a catalog
+// the CaseCatalog service is served too.
+int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
+              const CatalogSource* catalog = nullptr);
 
-// Adds `serve` to app; the factories give the engine and analyzer the service runs.
+// Adds `serve` to app; the factories give the engine, analyzer and (optional) catalogue
+// the service runs.
 void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer);
+                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog = {});
 
 }  // namespace basintwin::server

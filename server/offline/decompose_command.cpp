@@ -17,6 +17,7 @@
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/io/csv.hpp"
+#include "server/bridge/summary_json.hpp"
 
 namespace basintwin::server {
 namespace {
@@ -33,74 +34,6 @@ struct DecomposeCliOptions {
   std::string summary;
   bool print_summary = false;
 };
-
-// JSON number, or null for NaN/Inf (JSON has no NaN).
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
-nlohmann::json summary_json(const analysis::Decomposition& d,
-                            const std::vector<analysis::ChannelSummary>& summaries,
-                            const std::vector<std::string>& files) {
-  nlohmann::json j;
-  j["four_phase"] = d.four_phase;
-  j["files"] = files;
-  j["dt_s"] = d.dt;
-  j["samples"] = d.time.size();
-  j["start_time_s"] = d.time.empty() ? 0.0 : d.time.front();
-  j["filter"] = {{"cutoff_hz", d.filter.cutoff_hz},
-                 {"transition_width_hz", d.filter.transition_width_hz},
-                 {"peak_frequency_hz", d.peak_frequency_hz},
-                 {"peak_frequency_source", d.peak_frequency_source},
-                 {"kind", "zero-phase spectral low-pass, raised-cosine transition"}};
-  nlohmann::json members = nlohmann::json::array();
-  for (const auto& m : d.members) {
-    members.push_back({{"file", m.name},
-                       {"start_time_s", m.start_time},
-                       {"samples", m.samples},
-                       {"trimmed_start", m.trimmed_start},
-                       {"trimmed_end", m.trimmed_end}});
-  }
-  j["members"] = members;
-  nlohmann::json channels = nlohmann::json::array();
-  for (std::size_t c = 0; c < summaries.size(); ++c) {
-    const auto& s = summaries[c];
-    nlohmann::json ch;
-    ch["channel"] = s.channel;
-    ch["complete"] = s.complete;
-    if (!s.complete) ch["message"] = s.message;
-    nlohmann::json nans = nlohmann::json::array();
-    for (const auto& r : d.channels[c].nans) {
-      nans.push_back({{"file", r.member},
-                      {"count", r.count},
-                      {"first_index", r.first_index},
-                      {"first_time_s", r.first_time}});
-    }
-    ch["nans"] = nans;
-    nlohmann::json parts;
-    for (const auto& p : s.parts) {
-      if (!p.peak.valid) {
-        parts[p.part] = nullptr;
-        continue;
-      }
-      parts[p.part] = {{"peak", number(p.peak.peak)},
-                       {"value_at_peak", number(p.peak.value)},
-                       {"time_s", number(p.peak.time)},
-                       {"ratio_to_odd", number(p.peak.ratio_to_odd)},
-                       {"nan_count", p.peak.nan_count}};
-    }
-    ch["parts"] = parts;
-    const auto& f = s.free_packet;
-    ch["free_superharmonic_packet"] = {
-        {"found", f.found},
-        {"arrival_time_s", f.found ? number(f.arrival_time) : nlohmann::json()},
-        {"envelope_peak", f.found ? number(f.envelope_peak) : nlohmann::json()},
-        {"group_time_s", number(f.group_time)},
-        {"delay_after_group_s",
-         f.found ? number(f.arrival_time - f.group_time) : nlohmann::json()}};
-    channels.push_back(ch);
-  }
-  j["channels"] = channels;
-  return j;
-}
 
 void print_summary(const analysis::Decomposition& d,
                    const std::vector<analysis::ChannelSummary>& summaries) {
@@ -168,7 +101,7 @@ void run(const DecomposeCliOptions& o) {
   if (!o.summary.empty()) {
     std::ofstream out(o.summary);
     if (!out) throw std::runtime_error(o.summary + ": cannot open the summary file for writing");
-    out << summary_json(d, summaries, files).dump(2) << "\n";
+    out << summary_json(d, summaries).dump(2) << "\n";
     if (!out) throw std::runtime_error(o.summary + ": write error");
   }
   if (o.print_summary) print_summary(d, summaries);

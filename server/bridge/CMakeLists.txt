@@ -1,0 +1,7 @@
+# basintwin::server_bridge: the real engine and analysis behind the service core's
+# interfaces (RunEngine, PairAnalyzer, CatalogSource), and the summary JSON shared with the
+# offline decompose tool.
+basintwin_add_library(basintwin_server_bridge ALIAS server_bridge
+  SOURCES engine_adapter.cpp summary_json.cpp
+  DEPS basintwin::engine basintwin::server_core basintwin::server_grpc basintwin::proto
+       nlohmann_json::nlohmann_json)

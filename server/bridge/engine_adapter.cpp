@@ -1,0 +1,150 @@
+#include "server/bridge/engine_adapter.hpp"
+
+#include <algorithm>
+#include <set>
+#include <stdexcept>
+
+#include "engine/analysis/decomposition.hpp"
+#include "engine/analysis/metrics.hpp"
+#include "engine/cases/derived.hpp"
+#include "engine/sim/wave_run.hpp"
+#include "server/bridge/summary_json.hpp"
+
+namespace basintwin::server {
+namespace {
+
+// Bump when the decomposition's numbers change (part of what a stored decomposition says
+// about how it was made).
+constexpr const char* kAnalysisVersion = "basintwin-analysis 1";
+
+cases::CaseSpec parse_or_throw(const cases::Catalog& catalog, const std::string& json) {
+  auto parsed = catalog.parse(json);
+  if (!parsed.ok()) throw std::invalid_argument(parsed.message());
+  return *parsed.value;
+}
+
+io::TimeSeriesTable to_table(const PhaseMember& member) {
+  io::TimeSeriesTable table;
+  if (member.channels.empty()) {
+    throw std::invalid_argument("run " + std::to_string(member.run_id) + " has no channels");
+  }
+  const Channel& first = member.channels.front();
+  table.time.resize(first.values.size());
+  for (std::size_t i = 0; i < table.time.size(); ++i) {
+    table.time[i] = first.start_time + static_cast<double>(i) * first.dt;
+  }
+  for (const auto& c : member.channels) {
+    if (c.values.size() != first.values.size() || c.dt != first.dt ||
+        c.start_time != first.start_time) {
+      throw std::invalid_argument("run " + std::to_string(member.run_id) + ": channel " + c.name +
+                                  " is sampled differently from " + first.name +
+                                  " (a run's channels must share start time, dt and length)");
+    }
+    table.channels.push_back(c.name);
+    table.columns.push_back(c.values);
+  }
+  return table;
+}
+
+}  // namespace
+
+CaseEngine::CaseEngine(const cases::Catalog& catalog) : catalog_(catalog) {}
+
+std::string CaseEngine::canonicalize(const std::string& spec_json) const {
+  return cases::canonical_text(parse_or_throw(catalog_, spec_json));
+}
+
+RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunContext& context) {
+  const cases::CaseSpec spec = parse_or_throw(catalog_, canonical_spec_json);
+  sim::RunControl control;
+  control.progress = context.report_progress;
+  control.cancelled = context.cancelled;
+  const sim::RunOutput run = sim::run_wave_only(spec, control);
+  RunOutput out;
+  out.engine_version = run.engine_version;
+  for (std::size_t i = 0; i < run.names.size(); ++i) {
+    out.channels.push_back(Channel{run.names[i], run.start_time, run.dt, run.channels[i]});
+  }
+  return out;
+}
+
+std::string CaseEngine::version() const { return sim::engine_version(); }
+
+DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& members) {
+  if (members.size() != 2 && members.size() != 4) {
+    throw std::invalid_argument("a decomposition needs 2 or 4 members, got " +
+                                std::to_string(members.size()));
+  }
+  std::vector<io::TimeSeriesTable> tables;
+  tables.reserve(members.size());
+  for (const auto& m : members) tables.push_back(to_table(m));
+
+  // Channels every member has, in the first member's order (a measured record may carry
+  // channels its simulated twin lacks).
+  analysis::DecomposeOptions options;
+  std::vector<std::string> skipped;
+  for (const auto& name : tables.front().channels) {
+    const bool everywhere = std::all_of(tables.begin(), tables.end(),
+                                        [&](const io::TimeSeriesTable& t) { return t.find(name).has_value(); });
+    (everywhere ? options.channels : skipped).push_back(name);
+  }
+  if (options.channels.empty()) {
+    throw std::invalid_argument("the members share no channel: nothing to decompose");
+  }
+  std::vector<analysis::PhaseMember> phase_members;
+  for (std::size_t i = 0; i < members.size(); ++i) {
+    phase_members.push_back(
+        {"run " + std::to_string(members[i].run_id), &tables[i]});
+  }
+  const analysis::Decomposition d = analysis::decompose(phase_members, options);
+
+  DecompositionOutput out;
+  const io::TimeSeriesTable parts = d.parts_table();
+  const double start = parts.time.empty() ? 0.0 : parts.time.front();
+  for (std::size_t i = 0; i < parts.channels.size(); ++i) {
+    out.parts.push_back(Channel{parts.channels[i], start, d.dt, parts.columns[i]});
+  }
+  nlohmann::json summary = summary_json(d, analysis::summarize(d));
+  summary["skipped_channels"] = skipped;
+  out.summary_json = summary.dump();
+  return out;
+}
+
+std::string HarmonicAnalyzer::version() const { return kAnalysisVersion; }
+
+EngineCatalogSource::EngineCatalogSource(const cases::Catalog& catalog) : catalog_(catalog) {}
+
+void to_proto(const cases::CaseSpec& c, v1::CaseSummary* s) {
+  const auto d = cases::derive(c);
+  s->set_name(c.name);
+  s->set_family(c.family);
+  s->set_wave_type(cases::to_string(c.wave.type));
+  s->set_hs_m(c.wave.type == cases::WaveType::kRegular ? c.wave.height : c.wave.hs);
+  s->set_eta_peak_m(d.eta_peak);
+  s->set_tp_s(d.period);
+  s->set_phase_deg(c.wave.phase_deg);
+  s->set_spreading_deg(c.wave.spreading_deg);
+  s->set_kp_deep_rad_per_m(d.kp_deep);
+  s->set_kp_finite_rad_per_m(d.kp_finite);
+  s->set_kp_eta_peak(d.kp_eta_peak);
+  s->set_kp_h(d.kp_h);
+  s->set_steepness(d.steepness);
+  s->set_depth_m(c.basin.depth);
+  s->set_focus_time_s(c.wave.type == cases::WaveType::kFocused ? c.wave.focus_time : 0.0);
+}
+
+void EngineCatalogSource::list(v1::ListCasesResponse* response) const {
+  for (const auto& c : catalog_.cases()) to_proto(c, response->add_cases());
+}
+
+bool EngineCatalogSource::get(const std::string& name, v1::GetCaseResponse* response) const {
+  const cases::CaseSpec* c = catalog_.find_case(name);
+  if (c == nullptr) return false;
+  to_proto(*c, response->mutable_summary());
+  response->set_spec_json(cases::canonical_text(*c));
+  return true;
+}
+
+std::string EngineCatalogSource::names() const { return catalog_.case_names(); }
+
+}  // namespace basintwin::server

@@ -1,0 +1,53 @@
+// The real engine and analysis behind the service core's injected interfaces: what
+// `basintwin-server serve` runs. The core knows specs only as JSON text; here they become
+// cases (engine/cases), runs (engine/sim) and decompositions (engine/analysis).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/cases/catalog.hpp"
+#include "server/core/interfaces.hpp"
+#include "server/grpc/catalog_service.hpp"
+
+namespace basintwin::server {
+
+// RunEngine over engine/sim: canonicalize validates a spec with the case rules
+// (docs/cases.md) against the catalogue's basins and returns its canonical text; run runs
+// it wave-only (the floater engine joins through sim when it lands).
+class CaseEngine final : public RunEngine {
+ public:
+  explicit CaseEngine(const cases::Catalog& catalog);
+  std::string canonicalize(const std::string& spec_json) const override;
+  RunOutput run(const std::string& canonical_spec_json, const RunContext& context) override;
+  std::string version() const override;
+
+ private:
+  const cases::Catalog& catalog_;
+};
+
+// PairAnalyzer over engine/analysis: two-phase ([0, 180]) or four-phase ([0, 90, 180, 270])
+// decomposition of every channel the members share, default cut-off (fp of the first wave
+// gauge's odd part), summary metrics as the offline `decompose --summary` writes them.
+class HarmonicAnalyzer final : public PairAnalyzer {
+ public:
+  DecompositionOutput analyze(const std::vector<PhaseMember>& members) override;
+  std::string version() const override;
+};
+
+// The engine's catalogue as the CaseCatalog service's source.
+class EngineCatalogSource final : public CatalogSource {
+ public:
+  explicit EngineCatalogSource(const cases::Catalog& catalog);
+  void list(v1::ListCasesResponse* response) const override;
+  bool get(const std::string& name, v1::GetCaseResponse* response) const override;
+  std::string names() const override;
+
+ private:
+  const cases::Catalog& catalog_;
+};
+
+// Fills a CaseSummary from a case (its derived columns computed by engine/cases).
+void to_proto(const cases::CaseSpec& spec, v1::CaseSummary* summary);
+
+}  // namespace basintwin::server

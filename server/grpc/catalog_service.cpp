@@ -1,0 +1,43 @@
+#include "server/grpc/catalog_service.hpp"
+
+#include "server/grpc/auth.hpp"
+#include "server/grpc/status.hpp"
+
+namespace basintwin::server {
+
+CatalogService::CatalogService(const CatalogSource& source, std::optional<std::string> auth_token)
+    : source_(source), auth_token_(std::move(auth_token)) {}
+
+// The catalogue is small and in memory: answering inline does not block the callback
+// threads for longer than a few microseconds.
+grpc::ServerUnaryReactor* CatalogService::ListCases(grpc::CallbackServerContext* context,
+                                                    const v1::ListCasesRequest*,
+                                                    v1::ListCasesResponse* response) {
+  auto* reactor = context->DefaultReactor();
+  if (auto refused = check_bearer(context, auth_token_)) {
+    reactor->Finish(*refused);
+    return reactor;
+  }
+  reactor->Finish(status_of([&] { source_.list(response); }));
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* CatalogService::GetCase(grpc::CallbackServerContext* context,
+                                                  const v1::GetCaseRequest* request,
+                                                  v1::GetCaseResponse* response) {
+  auto* reactor = context->DefaultReactor();
+  if (auto refused = check_bearer(context, auth_token_)) {
+    reactor->Finish(*refused);
+    return reactor;
+  }
+  reactor->Finish(status_of([&] {
+    if (!source_.get(request->name(), response)) {
+      throw ServiceError(ErrorCode::kNotFound, "name = \"" + request->name() +
+                                                   "\" is not a catalogue case; known cases: " +
+                                                   source_.names());
+    }
+  }));
+  return reactor;
+}
+
+}  // namespace basintwin::server
