@@ -6,6 +6,30 @@
 
 namespace basintwin::cli {
 
+namespace {
+
+void show_case(Session& session, Client& client, const std::string& name) {
+  v1::GetCaseRequest request;
+  request.set_name(name);
+  v1::GetCaseResponse response;
+  const grpc::Status status = client.catalog().GetCase(client.context().get(), request, &response);
+  if (status.error_code() == grpc::StatusCode::NOT_FOUND) {
+    throw CliError(ExitCode::kNotFound, "case " + name + " is not in the server's catalogue (" +
+                                            status.error_message() + ").");
+  }
+  client.check(status, "reading case " + name + " (basintwin.v1.CaseCatalog)");
+  const nlohmann::json spec = parse_or_string(response.spec_json());
+  if (session.options.output == OutputFormat::kJson) {
+    nlohmann::json json = to_json(response.summary());
+    json["spec"] = spec;
+    print_json(session.io.out, json);
+    return;
+  }
+  session.io.out << spec.dump(2) << "\n";
+}
+
+}  // namespace
+
 void register_case_commands(CLI::App& app, Session& session) {
   auto* cmd = app.add_subcommand("cases", "List the server's case catalogue with derived columns");
   cmd->footer(
@@ -14,9 +38,16 @@ void register_case_commands(CLI::App& app, Session& session) {
       "kp_fd finite-depth kp, kp*eta, kp*h, Hs/Lp steepness (deep-water kp, as the paper).\n"
       "Examples:\n"
       "  basintwin cases\n"
-      "  basintwin cases --output json | jq -r '.[] | select(.phase_deg == 0) | .name'");
-  cmd->callback([&session] {
+      "  basintwin cases --output json | jq -r '.[] | select(.phase_deg == 0) | .name'\n"
+      "  basintwin cases F14 --output json | jq .spec > my-f14.json   # a spec to edit");
+  auto name = std::make_shared<std::string>();
+  cmd->add_option("NAME", *name, "One case: its row and its full spec (docs/cases.md)");
+  cmd->callback([&session, name] {
     Client client = connect(session);
+    if (!name->empty()) {
+      show_case(session, client, *name);
+      return;
+    }
     const auto cases = client.list_cases();
     if (session.options.output == OutputFormat::kJson) {
       nlohmann::json rows = nlohmann::json::array();

@@ -1,0 +1,319 @@
+// End-to-end tests of the `basintwin` CLI: the real binary against the real
+// `basintwin-server serve` (real engine, real SQLite store in a TempDir) on a free loopback
+// port, driven as a user or a script drives it. Checked: the catalogue, a paired F11 run
+// followed to its end, run listings, a series download checked sample for sample against
+// the server's stored checksum (FNV-1a 64 of the float64 samples, runs.proto ChannelInfo),
+// the decomposition summary checked against the parts and against the two member series,
+// cancellation, and the error paths with their exit codes (docs/cli.md).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+
+#include "engine/io/csv.hpp"
+#include "tests/testing/closeness.hpp"
+#include "tests/testing/process.hpp"
+#include "tests/testing/server_process.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace bt = basintwin::testing;
+using nlohmann::json;
+
+namespace {
+
+// Exit codes of docs/cli.md.
+constexpr int kExitInvalidArgument = 3;
+constexpr int kExitNotFound = 4;
+constexpr int kExitUnavailable = 5;
+constexpr int kExitCancelled = 7;
+constexpr int kExitNotReady = 8;
+
+// The odd part of a pair is (X_0 - X_180) / 2 (DESIGN.md section 5). The server computes
+// it from the same stored doubles the CLI downloads, so only the rounding of one
+// subtraction and one halving separates the two: 1e-12 of the channel's range.
+constexpr double kOddPartRangeTolerance = 1e-12;
+
+// FNV-1a 64 of the samples as float64 little-endian, 16 lowercase hex digits: the checksum
+// runs.proto documents for ChannelInfo.
+std::string fnv1a64(const std::vector<double>& values) {
+  std::uint64_t state = 0xcbf29ce484222325ULL;
+  for (const double v : values) {
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    for (int b = 0; b < 8; ++b) {
+      state ^= (bits >> (8 * b)) & 0xFF;
+      state *= 0x100000001b3ULL;
+    }
+  }
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string hex(16, '0');
+  for (int i = 0; i < 16; ++i) hex[15 - i] = kDigits[(state >> (4 * i)) & 0xF];
+  return hex;
+}
+
+class CliEndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new bt::TempDir("basintwin-cli-e2e");
+    server_ = new bt::ServerProcess(bt::project_binary("basintwin-server"),
+                                    {"serve", "--data-dir", (dir_->path() / "data").string(),
+                                     "--grpc-listen", "127.0.0.1:{port}", "--workers", "2"},
+                                    dir_->path() / "server.log");
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void TearDown() override {
+    if (HasFailure()) std::cerr << "--- server log ---\n" << server_->log() << "\n";
+  }
+
+  // Runs `basintwin --server <the test server> args...`.
+  static bt::ProcessResult cli(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--server", server_->address()});
+    return bt::run_process(bt::project_binary("basintwin"), args);
+  }
+  static json cli_json(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--output", "json"});
+    const auto result = cli(args);
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+    return json::parse(result.out);
+  }
+  static std::filesystem::path path(const std::string& name) { return dir_->path() / name; }
+
+  // The F11 pair, submitted once for the suite and followed to its end.
+  static const json& f11_pair() {
+    static const json pair = [] {
+      const auto result = cli({"--output", "json", "submit", "F11", "--paired", "--wait"});
+      EXPECT_EQ(result.exit_code, 0) << result.err;
+      // Progress goes to stderr as plain lines (stderr is not a terminal here).
+      EXPECT_NE(result.err.find(": succeeded 100%"), std::string::npos) << result.err;
+      return json::parse(result.out);
+    }();
+    return pair;
+  }
+
+  static bt::TempDir* dir_;
+  static bt::ServerProcess* server_;
+};
+
+bt::TempDir* CliEndToEnd::dir_ = nullptr;
+bt::ServerProcess* CliEndToEnd::server_ = nullptr;
+
+TEST_F(CliEndToEnd, CasesListsThePaperMatrixWithDerivedColumns) {
+  const json cases = cli_json({"cases"});
+  ASSERT_TRUE(cases.is_array());
+  auto find = [&](const std::string& name) {
+    const auto it =
+        std::find_if(cases.begin(), cases.end(), [&](const json& c) { return c["name"] == name; });
+    EXPECT_NE(it, cases.end()) << name;
+    return it == cases.end() ? json() : *it;
+  };
+  const json f11 = find("F11");
+  const json f11i = find("F11i");
+  EXPECT_EQ(f11["phase_deg"], 0.0);
+  EXPECT_EQ(f11i["phase_deg"], 180.0);
+  // kp = (2 pi / Tp)^2 / g, the column's definition (docs/cases.md): recomputed here.
+  const double tp = f11["tp_s"].get<double>();
+  EXPECT_CLOSE(f11["kp_deep_rad_per_m"].get<double>(), std::pow(2 * M_PI / tp, 2) / 9.81, 1e-12,
+               0.0);
+  const auto table = cli({"cases"});
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("F14si"), std::string::npos);
+  EXPECT_NE(table.out.find("KP*ETA"), std::string::npos);
+}
+
+TEST_F(CliEndToEnd, SubmitPairedWaitEndsWithBothTwinsSucceeded) {
+  const json& pair = f11_pair();
+  EXPECT_EQ(pair["batch"]["kind"], "pair");
+  EXPECT_EQ(pair["batch"]["state"], "succeeded");
+  ASSERT_EQ(pair["runs"].size(), 2u);
+  EXPECT_EQ(pair["runs"][0]["phase_deg"], 0.0);
+  EXPECT_EQ(pair["runs"][1]["phase_deg"], 180.0);
+  for (const auto& run : pair["runs"]) {
+    EXPECT_EQ(run["state"], "succeeded");
+    EXPECT_EQ(run["case_name"], "F11");
+  }
+  // `runs --batch` lists the same two, and `--state` filters.
+  const auto batch_id = std::to_string(pair["batch"]["id"].get<std::int64_t>());
+  const json listed = cli_json({"runs", "--batch", batch_id});
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[0]["id"], pair["runs"][0]["id"]);
+  const json failed = cli_json({"runs", "--batch", batch_id, "--state", "failed"});
+  EXPECT_TRUE(failed.empty());
+  const auto table = cli({"runs", "--batch", batch_id});
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("succeeded"), std::string::npos);
+}
+
+TEST_F(CliEndToEnd, SeriesCsvHoldsExactlyWhatTheServerStored) {
+  const json& pair = f11_pair();
+  const auto run_id = std::to_string(pair["runs"][0]["id"].get<std::int64_t>());
+  const json shown = cli_json({"show", run_id});
+  ASSERT_FALSE(shown["channels"].empty());
+  EXPECT_EQ(shown["spec"]["name"], "F11");
+
+  const auto csv = path("f11-crest.csv");
+  const auto result = cli({"series", run_id, "--out", csv.string()});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_TRUE(result.out.empty());  // the data went to the file; the message to stderr
+  EXPECT_NE(result.err.find("wrote"), std::string::npos);
+  const auto table = basintwin::io::read_csv(csv);
+  ASSERT_EQ(table.channels.size(), shown["channels"].size());
+  for (const auto& info : shown["channels"]) {
+    const auto column = table.find(info["name"].get<std::string>());
+    ASSERT_TRUE(column) << info["name"];
+    const auto& values = table.columns[*column];
+    EXPECT_EQ(static_cast<std::int64_t>(values.size()), info["sample_count"].get<std::int64_t>());
+    EXPECT_EQ(fnv1a64(values), info["checksum"].get<std::string>()) << info["name"];
+    EXPECT_EQ(table.time.front(), info["start_time_s"].get<double>());
+  }
+  // A window and a channel list: only that channel, only those times.
+  const auto window = path("window.csv");
+  ASSERT_EQ(cli({"series", run_id, "--channels", table.channels.front(), "--from", "25", "--to",
+                 "35", "--out", window.string()})
+                .exit_code,
+            0);
+  const auto part = basintwin::io::read_csv(window);
+  ASSERT_EQ(part.channels.size(), 1u);
+  EXPECT_GE(part.time.front(), 25.0 - 1e-9);
+  EXPECT_LE(part.time.back(), 35.0 + 1e-9);
+}
+
+TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
+  const json& pair = f11_pair();
+  const auto batch_id = std::to_string(pair["batch"]["id"].get<std::int64_t>());
+  const json info = cli_json({"decomposition", batch_id});
+  EXPECT_EQ(info["state"], "succeeded");
+  ASSERT_FALSE(info["parts"].empty());
+
+  const json summary = cli_json({"decomposition", batch_id, "--summary"});
+  ASSERT_FALSE(summary["channels"].empty());
+  const auto parts_csv = path("parts.csv");
+  ASSERT_EQ(cli({"decomposition", batch_id, "--out", parts_csv.string()}).exit_code, 0);
+  const auto parts = basintwin::io::read_csv(parts_csv);
+  for (const auto& row : summary["channels"]) {
+    const std::string channel = row["channel"];
+    EXPECT_EQ(row["reference"], "odd");
+    EXPECT_EQ(row["relative"]["odd"], 1.0);
+    // Each peak is max |x| of the downloaded part.
+    for (const auto& [part, peak] : row["peaks"].items()) {
+      const auto column = parts.find(channel + "." + part);
+      ASSERT_TRUE(column) << channel << "." << part;
+      double max_abs = 0.0;
+      for (const double v : parts.columns[*column]) max_abs = std::max(max_abs, std::abs(v));
+      EXPECT_EQ(peak.get<double>(), max_abs) << channel << "." << part;
+    }
+  }
+  // The odd part of a wave gauge is half the difference of the crest and trough records.
+  const auto crest = path("crest.csv");
+  const auto trough = path("trough.csv");
+  ASSERT_EQ(cli({"series", std::to_string(pair["runs"][0]["id"].get<std::int64_t>()), "--out",
+                 crest.string()})
+                .exit_code,
+            0);
+  ASSERT_EQ(cli({"series", std::to_string(pair["runs"][1]["id"].get<std::int64_t>()), "--out",
+                 trough.string()})
+                .exit_code,
+            0);
+  const auto x0 = basintwin::io::read_csv(crest);
+  const auto x180 = basintwin::io::read_csv(trough);
+  const std::string gauge = x0.channels.front();
+  const auto odd_column = parts.find(gauge + ".odd");
+  ASSERT_TRUE(odd_column) << gauge;
+  const auto& odd = parts.columns[*odd_column];
+  const auto& a = x0.columns[0];
+  const auto& b = x180.columns[*x180.find(gauge)];
+  ASSERT_EQ(odd.size(), a.size());
+  std::vector<double> half_difference(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) half_difference[i] = 0.5 * (a[i] - b[i]);
+  EXPECT_TRUE(bt::ArraysClose(odd, half_difference, {0.0, 0.0, kOddPartRangeTolerance}));
+  // The table form names the reference and the ratio columns.
+  const auto table = cli({"decomposition", batch_id, "--summary"});
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("even/ref"), std::string::npos) << table.out;
+}
+
+TEST_F(CliEndToEnd, CancelStopsALongRunAndWatchReportsIt) {
+  // F14s (spread: 2415 components, seconds of wave-field construction; --fresh so that no
+  // stored result answers it) is still queued or running when the cancel arrives a few
+  // milliseconds after the submission.
+  const auto spec_file = path("long.json");
+  json spec = cli_json({"cases", "F14s"})["spec"];
+  ASSERT_TRUE(spec.is_object());
+  spec["name"] = "F14s-cancel";
+  std::ofstream(spec_file) << spec.dump();
+  const json submitted = cli_json({"submit", "--spec", spec_file.string(), "--fresh"});
+  const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
+  const auto cancelled = cli({"--output", "json", "cancel", run_id});
+  ASSERT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  EXPECT_EQ(json::parse(cancelled.out)["state"], "cancelled");
+  const auto watched = cli({"watch", run_id});
+  EXPECT_EQ(watched.exit_code, kExitCancelled) << watched.err;
+  // Cancelling again: the run already ended.
+  const auto again = cli({"cancel", run_id});
+  EXPECT_EQ(again.exit_code, kExitNotReady) << again.err;
+  EXPECT_NE(again.err.find("cancelled"), std::string::npos);
+  // A cancelled run has no series.
+  EXPECT_EQ(cli({"series", run_id, "--out", path("none.csv").string()}).exit_code, kExitNotReady);
+}
+
+TEST_F(CliEndToEnd, AnInvalidSpecNamesTheField) {
+  const auto spec_file = path("bad.json");
+  std::ofstream(spec_file) << R"({"name": "bad", "wave": {"type": "focused", "hs": 0.1,
+                                  "tp": -1, "focus_amplitude": 0.05}})";
+  const auto result = cli({"submit", "--spec", spec_file.string()});
+  EXPECT_EQ(result.exit_code, kExitInvalidArgument) << result.err;
+  EXPECT_NE(result.err.find("tp"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("-1"), std::string::npos) << result.err;
+  EXPECT_TRUE(result.out.empty());
+  // Not JSON at all is caught before it is sent, naming the file.
+  const auto garbage = path("garbage.json");
+  std::ofstream(garbage) << "{ not json";
+  const auto local = cli({"submit", "--spec", garbage.string()});
+  EXPECT_EQ(local.exit_code, kExitInvalidArgument);
+  EXPECT_NE(local.err.find(garbage.string()), std::string::npos);
+}
+
+TEST_F(CliEndToEnd, UnknownIdsAndCasesAreNotFound) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"show", "987654"},
+        {"watch", "987654"},
+        {"cancel", "987654"},
+        {"series", "987654", "--out", path("x.csv").string()},
+        {"show", "--batch", "987654"},
+        {"decomposition", "987654"},
+        {"submit", "F99"}}) {
+    const auto result = cli(args);
+    EXPECT_EQ(result.exit_code, kExitNotFound) << args[0] << ": " << result.err;
+    EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+  }
+}
+
+TEST(CliWithoutServer, ANotRunningServerIsOneClearSentence) {
+  // A port that was free a moment ago: nothing listens there.
+  const std::string address = "127.0.0.1:" + std::to_string(bt::free_loopback_port());
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"cases"},
+                                               {"runs"},
+                                               {"submit", "F11", "--paired", "--wait"},
+                                               {"watch", "3"},
+                                               {"series", "3"}}) {
+    std::vector<std::string> full{"--server", address};
+    full.insert(full.end(), args.begin(), args.end());
+    const auto result = bt::run_process(bt::project_binary("basintwin"), full);
+    EXPECT_EQ(result.exit_code, kExitUnavailable) << args[0] << ": " << result.err;
+    EXPECT_TRUE(result.out.empty());
+    EXPECT_EQ(result.err, "basintwin: error: no BasinTwin server is answering at " + address +
+                              " (start one with `basintwin-server serve`, or point --server or "
+                              "BASINTWIN_SERVER at a running one).\n");
+  }
+}
+
+}  // namespace

@@ -1,0 +1,50 @@
+// A project server as a background child process for end-to-end tests: started on a free
+// loopback port, ready once that port accepts connections, stopped with SIGTERM (then
+// SIGKILL after a grace period) when the object goes away. Its stdout and stderr go to a
+// log file that a failing test can print.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace basintwin::testing {
+
+// A TCP port on 127.0.0.1 that was free a moment ago (bound to port 0, then released).
+int free_loopback_port();
+
+// True once something accepts TCP connections on 127.0.0.1:port.
+bool loopback_port_open(int port);
+
+class ServerProcess {
+ public:
+  // Runs program with args (no shell); "{port}" in any argument is replaced by a free
+  // loopback port. Waits until the port accepts connections; throws std::runtime_error
+  // (with the log) when the process exits first or is not ready within `ready_timeout`.
+  ServerProcess(const std::filesystem::path& program, std::vector<std::string> args,
+                const std::filesystem::path& log_file,
+                std::chrono::milliseconds ready_timeout = std::chrono::seconds(60));
+  ~ServerProcess();
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  int port() const { return port_; }
+  // "127.0.0.1:<port>".
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  // SIGTERM, then SIGKILL after `grace`; returns the exit code (128 + signal when killed).
+  // Idempotent: later calls return the first result.
+  int stop(std::chrono::milliseconds grace = std::chrono::seconds(15));
+  // Everything the server printed so far.
+  std::string log() const;
+
+ private:
+  pid_t pid_ = -1;
+  int port_ = 0;
+  int exit_code_ = -1;
+  std::filesystem::path log_file_;
+};
+
+}  // namespace basintwin::testing
