@@ -2,6 +2,7 @@
 # its JSON reader with Froude scaling, and the built-in floaters in data/ compiled into the
 # library (docs/floater.md).
 set(BASINTWIN_FLOATER_DATA
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/oc4-deepcwind-1to50.json
   ${CMAKE_CURRENT_SOURCE_DIR}/data/tetrasub-1to40.json
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_floater_data.cpp)

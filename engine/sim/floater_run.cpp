@@ -229,6 +229,14 @@ mooring::Mooring make_mooring(const floaters::FloaterSpec& floater, const cases:
     }
     a.line.anchor = Vector3d(basin.floater_x + l.anchor_offset.x(),
                              basin.floater_y + l.anchor_offset.y(), z);
+    if (a.line.anchor.x() < 0.0 || a.line.anchor.x() > basin.length || a.line.anchor.y() < 0.0 ||
+        a.line.anchor.y() > basin.width) {
+      throw std::invalid_argument("floater " + floater.id + ": line " + l.name + " anchor (" +
+                                  num(a.line.anchor.x()) + ", " + num(a.line.anchor.y()) +
+                                  ") m is outside basin " + basin.id + " (" + num(basin.length) +
+                                  " m x " + num(basin.width) + " m) with the floater at (" +
+                                  num(basin.floater_x) + ", " + num(basin.floater_y) + ")");
+    }
     a.line.seabed.depth = basin.depth;
     a.fairlead = l.fairlead;
     lines.push_back(std::move(a));

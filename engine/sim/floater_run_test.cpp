@@ -348,3 +348,47 @@ TEST(FloaterRun, RunCaseDispatchesOnTheFloater) {
   spec.floater = "no-such-floater";
   EXPECT_THROW(bs::run_case(spec), std::invalid_argument);
 }
+
+namespace {
+
+// A basin of the OC4 model's scaled depth (200 m / 50 = 4 m), long enough for its anchors
+// (837.6 m / 50 = 16.75 m from the column axis).
+bc::CaseSpec oc4_case(const std::string& offset_key, double offset, double duration) {
+  nlohmann::json doc = nlohmann::json::parse(R"({"name": "oc4-decay", "wave": {"type": "still"},
+    "basin": {"id": "oc4-basin", "width": 40, "length": 50, "depth": 4, "hinge_height": 2,
+              "floater_position": {"x": 25, "y": 20}, "gauges": [{"name": "G", "x": 20, "y": 20}]},
+    "floater": "oc4-deepcwind-1to50"})");
+  doc["duration"] = duration;
+  doc["initial_offset"][offset_key] = offset;
+  auto parsed = bc::Catalog::builtin().parse(doc.dump());
+  EXPECT_TRUE(parsed.ok()) << parsed.message();
+  return *parsed.value;
+}
+
+}  // namespace
+
+TEST(FloaterRun, Oc4PeriodsAreThePublishedFullScaleOnesOverSqrt50) {
+  const bf::FloaterSpec& oc4 = *bf::find_builtin_floater("oc4-deepcwind-1to50");
+  // Natural periods reported for the OC4 DeepCwind semi at full scale (Robertson et al. 2014,
+  // NREL/TP-5000-60601, and the DeepCwind 1:50 basin tests): surge about 107 s, heave about
+  // 17.5 s, pitch about 26.8 s. This model gives 114, 17.2 and 25.6 s (docs/floater.md).
+  struct Expect {
+    const char* dof;
+    const char* key;
+    double offset, full_scale_period, tolerance;
+  };
+  // Tolerances: the Morison model replaces WAMIT's frequency-dependent added mass by constant
+  // coefficients (Ca 1 on the columns, rho D^3 / 3 on the base plates): 10 % on heave and
+  // pitch; surge hangs on the catenary's horizontal stiffness in a basin whose lines we
+  // discretise with 20 segments: 15 %.
+  const Expect cases[] = {{"heave", "heave", 0.04, 17.5, 0.10},
+                          {"pitch", "pitch_deg", 3.0, 26.8, 0.10},
+                          {"surge", "surge", 0.2, 107.0, 0.15}};
+  for (const auto& c : cases) {
+    bs::FloaterRunInfo info;
+    const auto out = bs::run_floater(oc4_case(c.key, c.offset, std::string(c.dof) == "surge" ? 120.0 : 40.0), oc4, {}, {}, &info);
+    const auto r = decay(out, c.dof);
+    ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
+    EXPECT_CLOSE(r.natural_period, c.full_scale_period / std::sqrt(50.0), c.tolerance, 0.0) << c.dof;
+  }
+}
