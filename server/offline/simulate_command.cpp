@@ -8,7 +8,7 @@
 
 #include "engine/cases/catalog.hpp"
 #include "engine/io/csv.hpp"
-#include "engine/sim/wave_run.hpp"
+#include "engine/sim/floater_run.hpp"
 #include "server/offline/commands.hpp"
 
 namespace basintwin::server {
@@ -121,7 +121,7 @@ void register_simulate_command(CLI::App& app) {
     const cases::Catalog catalog = o->catalog_dir.empty() ? cases::Catalog::builtin()
                                                           : cases::Catalog::with_directory(o->catalog_dir);
     const cases::CaseSpec spec = resolve_case(*o, catalog);
-    const sim::RunOutput run = sim::run_wave_only(spec);
+    const sim::RunOutput run = sim::run_case(spec);
     io::write_csv(o->out, to_table(run, split_list(o->channels)));
     std::cerr << "simulate: " << spec.name << " (phase " << spec.wave.phase_deg << " deg, "
               << spec.duration << " s at " << spec.output_rate_hz << " Hz, "
