@@ -416,6 +416,7 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   };
 
   record(state);
+  const double waves_before_loop = info.timings.waves;
   const auto t_loop = Clock::now();
   const std::size_t report_every = std::max<std::size_t>(1, n_out / 100);
   for (std::size_t k = 1; k < n_out; ++k) {
@@ -463,7 +464,10 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
     }
   }
   const double loop = seconds_since(t_loop);
-  info.timings.body = std::max(0.0, loop - info.timings.waves - info.timings.hydro - info.timings.mooring);
+  // The loop's time not spent in waves, Morison loads or lines is the body's (RK4, solves);
+  // the waves' time so far includes the two start-up samples taken before the loop.
+  info.timings.body = std::max(0.0, loop - (info.timings.waves - waves_before_loop) -
+                                        info.timings.hydro - info.timings.mooring);
 
   // Gauges and paddle, as in the wave-only run.
   const auto t_gauges = Clock::now();

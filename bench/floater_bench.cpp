@@ -1,0 +1,57 @@
+// Wall time per simulated second of a coupled floater run (engine/sim/floater_run.hpp):
+// tetrasub-1to40 with its four dynamic lines (10 segments each, series springs), split into
+// the wave kinematics (strip sampling and the gauge series), the Morison loads, the mooring
+// (line loads at the RK4 stages and the implicit line steps) and the body (RK4 algebra and
+// the (M + A) solves). The argument selects the case: 0 = F14s (spread, the issue's
+// benchmark), 1 = F14 (long-crested), 2 = a pitch decay in still water. 60 s of each are
+// simulated (the wave field's setup is reported apart, it does not scale with duration).
+#include <benchmark/benchmark.h>
+
+#include "engine/cases/catalog.hpp"
+#include "engine/floaters/catalog.hpp"
+#include "engine/sim/floater_run.hpp"
+
+namespace {
+
+namespace bc = basintwin::cases;
+namespace bs = basintwin::sim;
+
+bc::CaseSpec bench_case(int which) {
+  bc::CaseSpec spec;
+  if (which == 2) {
+    spec = *bc::Catalog::builtin().find_case("F14");
+    spec.wave.type = bc::WaveType::kStill;
+    spec.initial_offset.pitch_deg = 2.0;
+  } else {
+    spec = *bc::Catalog::builtin().find_case(which == 0 ? "F14s" : "F14");
+  }
+  spec.floater = "tetrasub-1to40";
+  spec.duration = 60.0;
+  return spec;
+}
+
+void BM_FloaterRun(benchmark::State& state) {
+  const bc::CaseSpec spec = bench_case(static_cast<int>(state.range(0)));
+  const auto& floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
+  bs::RunTimings sum;
+  for (auto _ : state) {
+    bs::FloaterRunInfo info;
+    auto out = bs::run_floater(spec, floater, {}, {}, &info);
+    benchmark::DoNotOptimize(out);
+    sum.setup += info.timings.setup;
+    sum.waves += info.timings.waves;
+    sum.hydro += info.timings.hydro;
+    sum.mooring += info.timings.mooring;
+    sum.body += info.timings.body;
+  }
+  const double per = 1.0 / (static_cast<double>(state.iterations()) * spec.duration);
+  state.counters["setup_s"] = sum.setup / static_cast<double>(state.iterations());
+  state.counters["waves_s_per_sim_s"] = sum.waves * per;
+  state.counters["hydro_s_per_sim_s"] = sum.hydro * per;
+  state.counters["mooring_s_per_sim_s"] = sum.mooring * per;
+  state.counters["body_s_per_sim_s"] = sum.body * per;
+  state.SetLabel(state.range(0) == 0 ? "F14s" : (state.range(0) == 1 ? "F14" : "pitch decay"));
+}
+BENCHMARK(BM_FloaterRun)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
+
+}  // namespace
