@@ -7,6 +7,7 @@
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/cases/derived.hpp"
+#include "engine/sim/floater_run.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "server/bridge/summary_json.hpp"
 
@@ -59,7 +60,7 @@ RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunConte
   sim::RunControl control;
   control.progress = context.report_progress;
   control.cancelled = context.cancelled;
-  const sim::RunOutput run = sim::run_wave_only(spec, control);
+  const sim::RunOutput run = sim::run_case(spec, control);
   RunOutput out;
   out.engine_version = run.engine_version;
   for (std::size_t i = 0; i < run.names.size(); ++i) {

@@ -14,7 +14,7 @@ namespace basintwin::server {
 
 // RunEngine over engine/sim: canonicalize validates a spec with the case rules
 // (docs/cases.md) against the catalogue's basins and returns its canonical text; run runs
-// it wave-only (the floater engine joins through sim when it lands).
+// it through sim::run_case (wave-only, or coupled with the case's floater).
 class CaseEngine final : public RunEngine {
  public:
   explicit CaseEngine(const cases::Catalog& catalog);
