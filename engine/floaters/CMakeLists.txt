@@ -19,3 +19,4 @@ basintwin_add_library(basintwin_floaters ALIAS floaters
   SOURCES floater_spec.cpp floater_parser.cpp catalog.cpp ${embedded}
   DEPS basintwin::body basintwin::hydro basintwin::mooring nlohmann_json::nlohmann_json)
 install(FILES ${BASINTWIN_FLOATER_DATA} DESTINATION share/basintwin/floaters)
+basintwin_add_test(floater_parser LABEL unit DEPS basintwin::floaters)
