@@ -52,6 +52,12 @@ void BM_FloaterRun(benchmark::State& state) {
   state.counters["body_s_per_sim_s"] = sum.body * per;
   state.SetLabel(state.range(0) == 0 ? "F14s" : (state.range(0) == 1 ? "F14" : "pitch decay"));
 }
-BENCHMARK(BM_FloaterRun)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
+BENCHMARK(BM_FloaterRun)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(1);
 
 }  // namespace

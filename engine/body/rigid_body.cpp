@@ -1,8 +1,8 @@
 #include "engine/body/rigid_body.hpp"
 
 #include <Eigen/Cholesky>
-#include <algorithm>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -70,10 +70,12 @@ bool BodyState::finite() const {
          velocity.allFinite() && angular_velocity.allFinite();
 }
 
-RigidBody::RigidBody(BodyParams params, double gravity) : params_(std::move(params)), gravity_(gravity) {
+RigidBody::RigidBody(BodyParams params, double gravity)
+    : params_(std::move(params)), gravity_(gravity) {
   if (auto e = validation_error(params_)) throw std::invalid_argument(*e);
   if (!(gravity_ > 0.0) || !std::isfinite(gravity_)) {
-    throw std::invalid_argument("body gravity = " + fmt(gravity_) + " is not allowed: must be > 0 m/s^2");
+    throw std::invalid_argument("body gravity = " + fmt(gravity_) +
+                                " is not allowed: must be > 0 m/s^2");
   }
 }
 
@@ -117,8 +119,8 @@ Wrench RigidBody::own_loads(const BodyState& s) const {
   const Vector3d arm_r = s.attitude * (params_.reference_point - params_.cog);  // G to R
   Vector6d q;
   q << s.velocity + s.angular_velocity.cross(arm_r), s.angular_velocity;
-  const Vector6d fd = -params_.linear_damping * q -
-                      params_.quadratic_damping * q.cwiseAbs().cwiseProduct(q);
+  const Vector6d fd =
+      -params_.linear_damping * q - params_.quadratic_damping * q.cwiseAbs().cwiseProduct(q);
   const Vector3d f = fd.head<3>();
   w.force += f;
   w.moment += fd.tail<3>() + arm_r.cross(f);

@@ -41,11 +41,11 @@ std::optional<std::string> validation_error(const BodyParams& params);
 
 // Continuous state, basin frame.
 struct BodyState {
-  double time = 0.0;                                         // t [s]
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();        // of G [m]
+  double time = 0.0;                                             // t [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();            // of G [m]
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body to basin [-]
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();        // of G [m/s]
-  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // omega [rad/s]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();            // of G [m/s]
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();    // omega [rad/s]
 
   bool finite() const;
 };

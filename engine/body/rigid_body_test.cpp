@@ -33,7 +33,8 @@ bb::BodyParams heave_body() {
 std::vector<double> upcrossings(const std::vector<double>& t, const std::vector<double>& z) {
   std::vector<double> out;
   for (std::size_t i = 1; i < z.size(); ++i) {
-    if (z[i - 1] < 0.0 && z[i] >= 0.0) out.push_back(t[i - 1] + (t[i] - t[i - 1]) * (-z[i - 1]) / (z[i] - z[i - 1]));
+    if (z[i - 1] < 0.0 && z[i] >= 0.0)
+      out.push_back(t[i - 1] + (t[i] - t[i - 1]) * (-z[i - 1]) / (z[i] - z[i - 1]));
   }
   return out;
 }
@@ -54,7 +55,7 @@ TEST(RigidBody, DefaultParamsAreValidAndBadOnesNamed) {
 
 TEST(RigidBody, MassOnSpringWithAddedMassHasTheLinearOscillatorPeriod) {
   const bb::RigidBody body(heave_body());
-  const double k = 4000.0;  // [N/m]
+  const double k = 4000.0;                      // [N/m]
   const double z_eq = -150.0 * 9.81 / k + 0.1;  // G's equilibrium balances the weight
   // Spring on G: F = -k (z_G - 0.1) (rest length puts G at 0.1 without gravity).
   auto loads = [&](const bb::BodyState& s) {

@@ -7,9 +7,9 @@
 
 namespace basintwin::floaters {
 
-using nlohmann::json;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using nlohmann::json;
 
 double FroudeScale::time() const { return 1.0 / std::sqrt(lambda); }
 double FroudeScale::velocity() const { return 1.0 / std::sqrt(lambda); }
@@ -40,9 +40,12 @@ class Reader {
       : obj_(obj), path_(std::move(path)), errors_(errors) {
     if (!obj_.is_object()) error("", obj_.dump().substr(0, 60), "an object");
   }
-  std::string field(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string field(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
   void error(const std::string& key, const std::string& value, const std::string& allowed) {
-    errors_.push_back((key.empty() ? path_ : field(key)) + (value.empty() ? " is missing" : " = " + value) +
+    errors_.push_back((key.empty() ? path_ : field(key)) +
+                      (value.empty() ? " is missing" : " = " + value) +
                       (value.empty() ? ": required, " : " is not allowed: must be ") + allowed);
   }
   const json* raw(const std::string& key) {
@@ -69,7 +72,8 @@ class Reader {
     const json* v = raw(key);
     if (v == nullptr) return fallback;
     if (!v->is_number_integer() || v->get<long long>() < lo || v->get<long long>() > hi) {
-      error(key, v->dump(), "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      error(key, v->dump(),
+            "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
       return fallback;
     }
     return v->get<int>();
@@ -96,7 +100,8 @@ class Reader {
     return v->get<std::string>();
   }
   // A fixed-size array of finite numbers.
-  std::optional<Eigen::VectorXd> vector(const std::string& key, int n, bool required, double scale = 1.0) {
+  std::optional<Eigen::VectorXd> vector(const std::string& key, int n, bool required,
+                                        double scale = 1.0) {
     const json* v = raw(key);
     if (v == nullptr) {
       if (required) error(key, "", "an array of " + std::to_string(n) + " numbers");
@@ -117,7 +122,8 @@ class Reader {
     }
     return out;
   }
-  Vector3d vec3(const std::string& key, bool required, const Vector3d& fallback, double scale = 1.0) {
+  Vector3d vec3(const std::string& key, bool required, const Vector3d& fallback,
+                double scale = 1.0) {
     auto v = vector(key, 3, required, scale);
     return v ? Vector3d(*v) : fallback;
   }
@@ -136,7 +142,9 @@ class Reader {
   std::set<std::string> used_;
 };
 
-std::string idx(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
+std::string idx(const std::string& path, std::size_t i) {
+  return path + "[" + std::to_string(i) + "]";
+}
 
 // A 3x3 symmetric inertia: [ixx, iyy, izz], or 6 numbers [ixx, iyy, izz, ixy, ixz, iyz].
 std::optional<Matrix3d> inertia(Reader& r, const std::string& key, double scale, bool required) {
@@ -168,7 +176,9 @@ body::Matrix6d damping(Reader& r, const std::string& key, const FroudeScale& s, 
   body::Matrix6d m = body::Matrix6d::Zero();
   const json* v = r.raw(key);
   if (v == nullptr) return m;
-  auto bad = [&] { r.error(key, v->dump().substr(0, 80), "6 numbers (the diagonal) or 6 rows of 6 numbers"); };
+  auto bad = [&] {
+    r.error(key, v->dump().substr(0, 80), "6 numbers (the diagonal) or 6 rows of 6 numbers");
+  };
   if (!v->is_array() || v->size() != 6) {
     bad();
     return m;
@@ -192,9 +202,12 @@ body::Matrix6d damping(Reader& r, const std::string& key, const FroudeScale& s, 
 }
 
 void read_line_fields(Reader& r, mooring::LineParams& p, const FroudeScale& s) {
-  auto num = [&](const char* key, double& target, const Check& ok, const char* allowed, double scale) {
-    if (r.has(key)) target = r.number(key, target, ok, allowed) * scale;
-    else r.raw(key);
+  auto num = [&](const char* key, double& target, const Check& ok, const char* allowed,
+                 double scale) {
+    if (r.has(key))
+      target = r.number(key, target, ok, allowed) * scale;
+    else
+      r.raw(key);
   };
   num("length", p.length, kPositive, "> 0 m (unstretched rope)", s.length());
   num("diameter", p.diameter, kPositive, "> 0 m", s.length());
@@ -206,11 +219,13 @@ void read_line_fields(Reader& r, mooring::LineParams& p, const FroudeScale& s) {
   num("cdt", p.drag_tangential, kNonNegative, ">= 0", 1.0);
   num("can", p.added_mass_normal, kNonNegative, ">= 0", 1.0);
   num("cat", p.added_mass_tangential, kNonNegative, ">= 0", 1.0);
-  num("spring_stiffness", p.spring_stiffness, kNonNegative, ">= 0 N/m (0 = no spring)", s.stiffness());
+  num("spring_stiffness", p.spring_stiffness, kNonNegative, ">= 0 N/m (0 = no spring)",
+      s.stiffness());
   num("spring_length", p.spring_length, kNonNegative, ">= 0 m", s.length());
   // Pa/m scales as lambda^0 and Pa s/m as lambda^1/2 (times the density ratio).
   num("seabed_stiffness", p.seabed.stiffness, kNonNegative, ">= 0 Pa/m", s.density_ratio);
-  num("seabed_damping", p.seabed.damping, kNonNegative, ">= 0 Pa s/m", s.density_ratio / std::sqrt(s.lambda));
+  num("seabed_damping", p.seabed.damping, kNonNegative, ">= 0 Pa s/m",
+      s.density_ratio / std::sqrt(s.lambda));
   p.segments = r.integer("segments", p.segments, 1, 1000);
 }
 
@@ -228,7 +243,9 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path) {
   FroudeScale s;
   if (const json* sc = r.raw("scale")) {
     Reader sr(*sc, r.field("scale"), errors);
-    s.lambda = sr.number("lambda", std::nullopt, [](double v) { return v >= 1.0; }, ">= 1 (prototype / model length)");
+    s.lambda = sr.number(
+        "lambda", std::nullopt, [](double v) { return v >= 1.0; },
+        ">= 1 (prototype / model length)");
     const double rho_p = sr.number("prototype_water_density", 1025.0, kPositive, "> 0 kg/m^3");
     const double rho_m = sr.number("model_water_density", 1000.0, kPositive, "> 0 kg/m^3");
     if (rho_p > 0.0) s.density_ratio = rho_m / rho_p;
@@ -243,10 +260,15 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path) {
       const json* comps = mr.raw("components");
       double total = 0.0;
       Vector3d moment = Vector3d::Zero();
-      struct Part { double m; Vector3d c; Matrix3d i; };
+      struct Part {
+        double m;
+        Vector3d c;
+        Matrix3d i;
+      };
       std::vector<Part> parts;
       if (!comps->is_array() || comps->empty()) {
-        mr.error("components", comps->dump().substr(0, 60), "a non-empty array of {name, mass, cog, inertia}");
+        mr.error("components", comps->dump().substr(0, 60),
+                 "a non-empty array of {name, mass, cog, inertia}");
       } else {
         for (std::size_t i = 0; i < comps->size(); ++i) {
           Reader cr((*comps)[i], idx(mr.field("components"), i), errors);
@@ -304,7 +326,8 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path) {
       m.axial_added_mass = mr.number("axial_ca", m.axial_added_mass, kNonNegative, ">= 0");
       m.cap_a = mr.boolean("cap_a", true);
       m.cap_b = mr.boolean("cap_b", true);
-      m.strip_length = mr.number("strip_length", m.strip_length / s.length(), kPositive, "> 0 m", s.length());
+      m.strip_length =
+          mr.number("strip_length", m.strip_length / s.length(), kPositive, "> 0 m", s.length());
       mr.finish();
       f.members.push_back(m);
     }
@@ -345,8 +368,11 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path) {
       Reader lr((*lines)[i], idx(mr.field("lines"), i), errors);
       MooringLineSpec l;
       l.name = lr.string("name", "ML" + std::to_string(i + 1));
-      if (!names.insert(l.name).second) lr.error("name", "\"" + l.name + "\"", "a name not used by another line");
-      if (auto a = lr.vector("anchor", lr.has("anchor") && (*lines)[i]["anchor"].size() == 3 ? 3 : 2, true, s.length())) {
+      if (!names.insert(l.name).second)
+        lr.error("name", "\"" + l.name + "\"", "a name not used by another line");
+      if (auto a =
+              lr.vector("anchor", lr.has("anchor") && (*lines)[i]["anchor"].size() == 3 ? 3 : 2,
+                        true, s.length())) {
         l.anchor_offset = a->head<2>();
         if (a->size() == 3) l.anchor_z = (*a)[2];
       }
@@ -382,28 +408,43 @@ json mat6(const body::Matrix6d& m) {
 
 json to_json(const FloaterSpec& f) {
   const Matrix3d& in = f.body.inertia;
-  json doc{{"id", f.id},
-           {"description", f.description},
-           {"source", f.source},
-           {"design_depth", f.design_depth},
-           {"mass", {{"mass", f.body.mass}, {"cog", vec(f.body.cog)},
-                     {"inertia", {in(0, 0), in(1, 1), in(2, 2), in(0, 1), in(0, 2), in(1, 2)}}}},
-           {"reference_point", vec(f.body.reference_point)},
-           {"damping", {{"linear", mat6(f.body.linear_damping)}, {"quadratic", mat6(f.body.quadratic_damping)}}}};
+  json doc{
+      {"id", f.id},
+      {"description", f.description},
+      {"source", f.source},
+      {"design_depth", f.design_depth},
+      {"mass",
+       {{"mass", f.body.mass},
+        {"cog", vec(f.body.cog)},
+        {"inertia", {in(0, 0), in(1, 1), in(2, 2), in(0, 1), in(0, 2), in(1, 2)}}}},
+      {"reference_point", vec(f.body.reference_point)},
+      {"damping",
+       {{"linear", mat6(f.body.linear_damping)}, {"quadratic", mat6(f.body.quadratic_damping)}}}};
   json members = json::array();
   for (const auto& m : f.members) {
-    members.push_back({{"name", m.name}, {"a", vec(m.end_a)}, {"b", vec(m.end_b)},
-                       {"diameter", m.diameter}, {"cd", m.drag}, {"ca", m.added_mass},
-                       {"cp", m.pressure}, {"axial_cd", m.axial_drag},
-                       {"axial_ca", m.axial_added_mass}, {"cap_a", m.cap_a}, {"cap_b", m.cap_b},
+    members.push_back({{"name", m.name},
+                       {"a", vec(m.end_a)},
+                       {"b", vec(m.end_b)},
+                       {"diameter", m.diameter},
+                       {"cd", m.drag},
+                       {"ca", m.added_mass},
+                       {"cp", m.pressure},
+                       {"axial_cd", m.axial_drag},
+                       {"axial_ca", m.axial_added_mass},
+                       {"cap_a", m.cap_a},
+                       {"cap_b", m.cap_b},
                        {"strip_length", m.strip_length}});
   }
   doc["members"] = members;
   json plates = json::array();
   for (const auto& p : f.plates) {
-    plates.push_back({{"name", p.name}, {"center", vec(p.center)}, {"axis", vec(p.axis)},
-                      {"diameter", p.diameter}, {"thickness", p.thickness},
-                      {"axial_cd", p.axial_drag}, {"axial_ca", p.axial_added_mass}});
+    plates.push_back({{"name", p.name},
+                      {"center", vec(p.center)},
+                      {"axis", vec(p.axis)},
+                      {"diameter", p.diameter},
+                      {"thickness", p.thickness},
+                      {"axial_cd", p.axial_drag},
+                      {"axial_ca", p.axial_added_mass}});
   }
   doc["heave_plates"] = plates;
   json lines = json::array();
@@ -411,15 +452,24 @@ json to_json(const FloaterSpec& f) {
     const auto& p = l.line;
     json anchor = json::array({l.anchor_offset.x(), l.anchor_offset.y()});
     if (l.anchor_z) anchor.push_back(*l.anchor_z);
-    lines.push_back({{"name", l.name}, {"anchor", anchor}, {"fairlead", vec(l.fairlead)},
-                     {"length", p.length}, {"diameter", p.diameter},
-                     {"mass_per_length", p.mass_per_length}, {"axial_stiffness", p.axial_stiffness},
+    lines.push_back({{"name", l.name},
+                     {"anchor", anchor},
+                     {"fairlead", vec(l.fairlead)},
+                     {"length", p.length},
+                     {"diameter", p.diameter},
+                     {"mass_per_length", p.mass_per_length},
+                     {"axial_stiffness", p.axial_stiffness},
                      {"internal_damping", p.internal_damping},
-                     {"internal_damping_ratio", p.internal_damping_ratio}, {"cdn", p.drag_normal},
-                     {"cdt", p.drag_tangential}, {"can", p.added_mass_normal},
-                     {"cat", p.added_mass_tangential}, {"spring_stiffness", p.spring_stiffness},
-                     {"spring_length", p.spring_length}, {"seabed_stiffness", p.seabed.stiffness},
-                     {"seabed_damping", p.seabed.damping}, {"segments", p.segments}});
+                     {"internal_damping_ratio", p.internal_damping_ratio},
+                     {"cdn", p.drag_normal},
+                     {"cdt", p.drag_tangential},
+                     {"can", p.added_mass_normal},
+                     {"cat", p.added_mass_tangential},
+                     {"spring_stiffness", p.spring_stiffness},
+                     {"spring_length", p.spring_length},
+                     {"seabed_stiffness", p.seabed.stiffness},
+                     {"seabed_damping", p.seabed.damping},
+                     {"segments", p.segments}});
   }
   doc["mooring"] = {{"lines", lines}};
   return doc;

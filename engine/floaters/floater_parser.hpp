@@ -30,14 +30,14 @@ struct FroudeScale {
   double lambda = 1.0;         // prototype length / model length [-]
   double density_ratio = 1.0;  // rho_model / rho_prototype [-]
   double length() const { return 1.0 / lambda; }
-  double time() const;               // lambda^-1/2
-  double velocity() const;           // lambda^-1/2
-  double mass() const;               // ratio lambda^-3
-  double force() const;              // ratio lambda^-3
-  double moment() const;             // ratio lambda^-4
-  double inertia() const;            // ratio lambda^-5
-  double mass_per_length() const;    // ratio lambda^-2
-  double stiffness() const;          // N/m: ratio lambda^-2
+  double time() const;             // lambda^-1/2
+  double velocity() const;         // lambda^-1/2
+  double mass() const;             // ratio lambda^-3
+  double force() const;            // ratio lambda^-3
+  double moment() const;           // ratio lambda^-4
+  double inertia() const;          // ratio lambda^-5
+  double mass_per_length() const;  // ratio lambda^-2
+  double stiffness() const;        // N/m: ratio lambda^-2
 };
 
 // The canonical JSON of a resolved floater (model scale, every field explicit).

@@ -17,7 +17,8 @@ using nlohmann::json;
 namespace {
 
 json minimal() {
-  return json::parse(R"({"id": "box", "mass": {"mass": 10, "cog": [0, 0, -0.1], "inertia": [1, 1, 1]},
+  return json::parse(
+      R"({"id": "box", "mass": {"mass": 10, "cog": [0, 0, -0.1], "inertia": [1, 1, 1]},
     "reference_point": [0, 0, 0.1],
     "members": [{"name": "hull", "a": [0, 0, -0.5], "b": [0, 0, 0.2], "diameter": 0.2}],
     "mooring": {"lines": [{"name": "ML1", "anchor": [-3, 0], "fairlead": [-0.1, 0, -0.2],
@@ -73,7 +74,7 @@ TEST(FloaterParser, MassComponentsCombineByTheParallelAxisTheorem) {
   const auto& b = r.value->body;
   EXPECT_DOUBLE_EQ(b.mass, 4.0);
   EXPECT_NEAR(b.cog.norm(), 0.0, 1e-15);
-  EXPECT_NEAR(b.inertia(0, 0), 0.1, 1e-12);            // on the x axis: no arm
+  EXPECT_NEAR(b.inertia(0, 0), 0.1, 1e-12);              // on the x axis: no arm
   EXPECT_NEAR(b.inertia(1, 1), 0.2 + 4.0 * 1.0, 1e-12);  // m d^2 for both
   EXPECT_NEAR(b.inertia(2, 2), 0.3 + 4.0 * 1.0, 1e-12);
 }
@@ -93,7 +94,8 @@ TEST(FloaterParser, PrototypeScaleIsFroudeScaled) {
   EXPECT_CLOSE(f.lines[0].anchor_offset.x(), -3.0 / 50.0, kRel, 0.0);
   EXPECT_CLOSE(f.lines[0].line.spring_stiffness, 50.0 * ratio / 2500.0, kRel, 0.0);
   // Untouched defaults stay at model scale (they are not prototype numbers).
-  EXPECT_DOUBLE_EQ(f.lines[0].line.axial_stiffness, basintwin::mooring::LineParams{}.axial_stiffness);
+  EXPECT_DOUBLE_EQ(f.lines[0].line.axial_stiffness,
+                   basintwin::mooring::LineParams{}.axial_stiffness);
   // OC4: 1.3473e7 + 249718 + 350000 kg at full scale.
   const bf::FloaterSpec& oc4 = *bf::find_builtin_floater("oc4-deepcwind-1to50");
   EXPECT_CLOSE(oc4.body.mass, (1.3473e7 + 249718.0 + 350000.0) * ratio / 125000.0, kRel, 0.0);
@@ -105,7 +107,8 @@ TEST(FloaterParser, BadInputNamesTheField) {
   json doc = minimal();
   doc["members"][0]["diameter"] = -1;
   auto r = bf::parse_floater(doc);
-  EXPECT_TRUE(mentions(r, "floater.members[0].diameter = -1 is not allowed: must be > 0 m")) << r.message();
+  EXPECT_TRUE(mentions(r, "floater.members[0].diameter = -1 is not allowed: must be > 0 m"))
+      << r.message();
   doc = minimal();
   doc["members"][0]["colour"] = "red";
   r = bf::parse_floater(doc);

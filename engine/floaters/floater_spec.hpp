@@ -20,7 +20,7 @@ namespace basintwin::floaters {
 // (the basin's floater position) horizontally, and on the bed of the case's basin unless
 // anchor_z is set.
 struct MooringLineSpec {
-  std::string name;  // channel suffix: tension.<name>
+  std::string name;                                         // channel suffix: tension.<name>
   Eigen::Vector2d anchor_offset = Eigen::Vector2d::Zero();  // (dx, dy) from the floater [m]
   std::optional<double> anchor_z;  // anchor height z [m] (basin frame); none = on the bed
   Eigen::Vector3d fairlead = Eigen::Vector3d::Zero();  // floater frame [m]

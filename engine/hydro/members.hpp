@@ -20,15 +20,15 @@ namespace basintwin::hydro {
 // and on the body acceleration, and an axial drag 1/2 rho Cd_ax (pi D^2 / 4) |u_ra| u_ra.
 // Buoyancy is the member's volume below the instantaneous free surface (hydrostatics.md).
 struct MemberParams {
-  std::string name;                                   // for messages and docs
-  Eigen::Vector3d end_a = Eigen::Vector3d::Zero();    // first end, body frame [m]
-  Eigen::Vector3d end_b = Eigen::Vector3d::UnitZ();   // second end, body frame [m]
-  double diameter = 0.1;                              // D [m], > 0
-  double drag = 1.0;                                  // transverse Cd [-], >= 0
-  double added_mass = 1.0;                            // transverse Ca [-], >= 0
-  double pressure = 1.0;                              // Froude-Krylov scale Cp [-], >= 0
-  double axial_drag = 0.0;                            // end Cd_ax [-], >= 0
-  double axial_added_mass = 0.0;                      // end Ca_ax [-], >= 0
+  std::string name;                                  // for messages and docs
+  Eigen::Vector3d end_a = Eigen::Vector3d::Zero();   // first end, body frame [m]
+  Eigen::Vector3d end_b = Eigen::Vector3d::UnitZ();  // second end, body frame [m]
+  double diameter = 0.1;                             // D [m], > 0
+  double drag = 1.0;                                 // transverse Cd [-], >= 0
+  double added_mass = 1.0;                           // transverse Ca [-], >= 0
+  double pressure = 1.0;                             // Froude-Krylov scale Cp [-], >= 0
+  double axial_drag = 0.0;                           // end Cd_ax [-], >= 0
+  double axial_added_mass = 0.0;                     // end Ca_ax [-], >= 0
   // Whether each end is an exposed flat end (a brace ending inside a tank is not): only
   // capped ends carry the end pressure, axial added mass and axial drag.
   bool cap_a = true;

@@ -22,7 +22,8 @@ MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
   }
   for (std::size_t i = 0; i < params_.members.size(); ++i) {
     const MemberParams& m = params_.members[i];
-    const std::string what = "members[" + std::to_string(i) + "]" + (m.name.empty() ? "" : " (" + m.name + ")");
+    const std::string what =
+        "members[" + std::to_string(i) + "]" + (m.name.empty() ? "" : " (" + m.name + ")");
     if (auto e = validation_error(m, what)) throw std::invalid_argument(*e);
     const Vector3d ab = m.end_b - m.end_a;
     const double length = ab.norm();
@@ -59,7 +60,8 @@ MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
   }
   for (std::size_t i = 0; i < params_.plates.size(); ++i) {
     const HeavePlateParams& p = params_.plates[i];
-    const std::string what = "heave_plates[" + std::to_string(i) + "]" + (p.name.empty() ? "" : " (" + p.name + ")");
+    const std::string what =
+        "heave_plates[" + std::to_string(i) + "]" + (p.name.empty() ? "" : " (" + p.name + ")");
     if (auto e = validation_error(p, what)) throw std::invalid_argument(*e);
     Plate q;
     q.center = p.center;
@@ -209,7 +211,8 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
   return out;
 }
 
-body::Matrix6d MorisonModel::added_mass_matrix(const body::Pose& pose, const Vector3d& about) const {
+body::Matrix6d MorisonModel::added_mass_matrix(const body::Pose& pose,
+                                               const Vector3d& about) const {
   const double rho = params_.water_density;
   body::Matrix6d a = body::Matrix6d::Zero();
   for (const Strip& s : strips_) {
@@ -219,14 +222,14 @@ body::Matrix6d MorisonModel::added_mass_matrix(const body::Pose& pose, const Vec
     const Vector3d wa = pose.to_basin(s.a), wb = pose.to_basin(s.b);
     const Vector3d c_basin = wet_centroid(wa, wb, f);
     const Vector3d c = pose.attitude.inverse() * (c_basin - pose.position);
-    const Matrix3d mt = rho * s.ca * s.area * s.length * f *
-                        (Matrix3d::Identity() - s.axis * s.axis.transpose());
+    const Matrix3d mt =
+        rho * s.ca * s.area * s.length * f * (Matrix3d::Identity() - s.axis * s.axis.transpose());
     a += body::point_mass_matrix(mt, c - about);
   }
   for (const Cap& cap : caps_) {
     if (pose.to_basin(cap.center).z() >= 0.0 || cap.ca == 0.0) continue;
-    a += body::point_mass_matrix(rho * cap.ca * cap.end_volume * cap.normal * cap.normal.transpose(),
-                                 cap.center - about);
+    a += body::point_mass_matrix(
+        rho * cap.ca * cap.end_volume * cap.normal * cap.normal.transpose(), cap.center - about);
   }
   for (const Plate& q : plates_) {
     if (pose.to_basin(q.center).z() >= 0.0) continue;

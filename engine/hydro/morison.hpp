@@ -90,17 +90,17 @@ class MorisonModel {
 
  private:
   struct Strip {
-    Eigen::Vector3d a, b;   // strip end points, body frame
-    Eigen::Vector3d axis;   // unit axis a -> b, body frame
-    double length = 0.0;    // [m]
-    double area = 0.0;      // pi D^2 / 4 [m^2]
+    Eigen::Vector3d a, b;        // strip end points, body frame
+    Eigen::Vector3d axis;        // unit axis a -> b, body frame
+    double length = 0.0;         // [m]
+    double area = 0.0;           // pi D^2 / 4 [m^2]
     double second_moment = 0.0;  // pi D^4 / 64 [m^4] (own waterplane inertia)
     double diameter = 0.0;
     double cd = 0.0, ca = 0.0, cp = 0.0;
   };
   struct Cap {
-    Eigen::Vector3d center;  // body frame
-    Eigen::Vector3d normal;  // outward, body frame
+    Eigen::Vector3d center;               // body frame
+    Eigen::Vector3d normal;               // outward, body frame
     double area = 0.0, end_volume = 0.0;  // pi D^2 / 4, (2/3) pi r^3
     double cd = 0.0, ca = 0.0, cp = 0.0;
   };

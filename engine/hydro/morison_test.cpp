@@ -32,7 +32,8 @@ constexpr double kExactRel = 1e-12;
 struct Column {
   double x, y, d;
 };
-const Column kColumns[] = {{-1.6, 0.0, 0.4}, {0.8, 1.3856, 0.4}, {0.8, -1.3856, 0.4}, {0.0, 0.0, 0.25}};
+const Column kColumns[] = {
+    {-1.6, 0.0, 0.4}, {0.8, 1.3856, 0.4}, {0.8, -1.3856, 0.4}, {0.0, 0.0, 0.25}};
 constexpr double kDraft = 0.3, kFreeboard = 0.25, kPlateD = 0.8, kPlateT = 0.02, kBraceD = 0.06;
 
 bh::MorisonParams semi() {
@@ -106,8 +107,12 @@ class UniformFlow final : public basintwin::waves::WaveKinematics {
  public:
   UniformFlow(Vector3d u, Vector3d a) : u_(u), a_(a) {}
   double elevation(double, double, double) const override { return 0.0; }
-  Vector3d velocity(const Vector3d& p, double) const override { return p.z() < 0 ? u_ : Vector3d::Zero(); }
-  Vector3d acceleration(const Vector3d& p, double) const override { return p.z() < 0 ? a_ : Vector3d::Zero(); }
+  Vector3d velocity(const Vector3d& p, double) const override {
+    return p.z() < 0 ? u_ : Vector3d::Zero();
+  }
+  Vector3d acceleration(const Vector3d& p, double) const override {
+    return p.z() < 0 ? a_ : Vector3d::Zero();
+  }
   double dynamic_pressure(const Vector3d&, double) const override { return 0.0; }
 
  private:
@@ -134,16 +139,20 @@ TEST(Morison, RestoringStiffnessMatchesTheWaterplaneIntegrals) {
   bb::Pose up, down;
   up.position.z() = h;
   down.position.z() = -h;
-  const double k33 = -(hydrostatic(model, up).force.z() - hydrostatic(model, down).force.z()) / (2 * h);
+  const double k33 =
+      -(hydrostatic(model, up).force.z() - hydrostatic(model, down).force.z()) / (2 * h);
   EXPECT_CLOSE(k33, kRho * kG * an.a_wp, kStiffnessRel, 0.0);
-  const double k53 = -(hydrostatic(model, up).moment.y() - hydrostatic(model, down).moment.y()) / (2 * h);
+  const double k53 =
+      -(hydrostatic(model, up).moment.y() - hydrostatic(model, down).moment.y()) / (2 * h);
   EXPECT_CLOSE(k53, -kRho * kG * an.sum_ax, kStiffnessRel, 1e-6);
 
   const double k44 = -(hydrostatic(model, rotated(Vector3d::UnitX(), h)).moment.x() -
-                       hydrostatic(model, rotated(Vector3d::UnitX(), -h)).moment.x()) / (2 * h);
+                       hydrostatic(model, rotated(Vector3d::UnitX(), -h)).moment.x()) /
+                     (2 * h);
   EXPECT_CLOSE(k44, kRho * kG * (an.ixx + an.volume * an.z_b), kStiffnessRel, 0.0);
   const double k55 = -(hydrostatic(model, rotated(Vector3d::UnitY(), h)).moment.y() -
-                       hydrostatic(model, rotated(Vector3d::UnitY(), -h)).moment.y()) / (2 * h);
+                       hydrostatic(model, rotated(Vector3d::UnitY(), -h)).moment.y()) /
+                     (2 * h);
   EXPECT_CLOSE(k55, kRho * kG * (an.iyy + an.volume * an.z_b), kStiffnessRel, 0.0);
 }
 
@@ -228,7 +237,8 @@ TEST(Morison, QuadraticDragOnTheRelativeVelocity) {
   EXPECT_CLOSE(model.loads({}, tow, model.still_water()).drag.force.x(), expected, kExactRel, 0.0);
   // Doubling the speed quadruples the drag.
   tow.linear.x() = -0.5;
-  EXPECT_CLOSE(model.loads({}, tow, model.still_water()).drag.force.x(), 4.0 * expected, kExactRel, 0.0);
+  EXPECT_CLOSE(model.loads({}, tow, model.still_water()).drag.force.x(), 4.0 * expected, kExactRel,
+               0.0);
 }
 
 TEST(Morison, InvalidMembersAreNamed) {
@@ -241,6 +251,7 @@ TEST(Morison, InvalidMembersAreNamed) {
     bh::MorisonModel model(p);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("members[0] (tank).diameter = -0.1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("members[0] (tank).diameter = -0.1"), std::string::npos)
+        << e.what();
   }
 }

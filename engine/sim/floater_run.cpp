@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -145,7 +145,8 @@ class KinematicsHistory {
 
 void CoupledOptions::validate() const {
   auto bad = [](const std::string& field, double v, const std::string& allowed) {
-    throw std::invalid_argument("coupled." + field + " = " + num(v) + " is not allowed: " + allowed);
+    throw std::invalid_argument("coupled." + field + " = " + num(v) +
+                                " is not allowed: " + allowed);
   };
   if (!(time_step > 0.0) || time_step > 0.1) bad("time_step", time_step, "0 < time_step <= 0.1 s");
   if (!(kinematics_interval > 0.0) || kinematics_interval > 1.0) {
@@ -180,7 +181,8 @@ Equilibrium solve_equilibrium(const hydro::MorisonModel& model, const body::Body
       Vector6d d = Vector6d::Zero();
       d[j] = h;
       jac.col(j) = (static_residual(model, body, lines, perturbed(eq.pose, d)) -
-                    static_residual(model, body, lines, perturbed(eq.pose, -d))) / (2.0 * h);
+                    static_residual(model, body, lines, perturbed(eq.pose, -d))) /
+                   (2.0 * h);
     }
     // Free DoFs (no stiffness: surge, sway, yaw without lines) get no update: the SVD
     // pseudo-inverse drops directions with a vanishing singular value.
@@ -227,8 +229,8 @@ mooring::Mooring make_mooring(const floaters::FloaterSpec& floater, const cases:
                                   num(z) + " m is outside the water column of basin " + basin.id +
                                   " (depth " + num(basin.depth) + " m)");
     }
-    a.line.anchor = Vector3d(basin.floater_x + l.anchor_offset.x(),
-                             basin.floater_y + l.anchor_offset.y(), z);
+    a.line.anchor =
+        Vector3d(basin.floater_x + l.anchor_offset.x(), basin.floater_y + l.anchor_offset.y(), z);
     if (a.line.anchor.x() < 0.0 || a.line.anchor.x() > basin.length || a.line.anchor.y() < 0.0 ||
         a.line.anchor.y() > basin.width) {
       throw std::invalid_argument("floater " + floater.id + ": line " + l.name + " anchor (" +
@@ -326,20 +328,24 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
                                         Eigen::AngleAxisd(off.roll_deg * kDeg, Vector3d::UnitX()));
     const Vector3d ref = eq.pose.to_basin(bp.reference_point);
     start.attitude = (rot * eq.pose.attitude).normalized();
-    start.position = ref + Vector3d(off.surge, off.sway, off.heave) - start.attitude * bp.reference_point;
+    start.position =
+        ref + Vector3d(off.surge, off.sway, off.heave) - start.attitude * bp.reference_point;
   }
   if (lines) {
     const auto s = lines->solve_static(mooring_pose(eq.pose));
     if (!s.converged) throw std::runtime_error("floater " + floater.id + ": " + s.message);
-    for (const double t : lines->static_loads(mooring_pose(eq.pose)).tensions) info.pretensions.push_back(t);
+    for (const double t : lines->static_loads(mooring_pose(eq.pose)).tensions)
+      info.pretensions.push_back(t);
     const auto s0 = lines->solve_static(mooring_pose(start));
-    if (!s0.converged) throw std::runtime_error("floater " + floater.id + " at the initial offset: " + s0.message);
+    if (!s0.converged)
+      throw std::runtime_error("floater " + floater.id + " at the initial offset: " + s0.message);
   }
 
   // Wave field, with the strips' mean positions as second-order anchors.
   std::unique_ptr<waves::WaveField> field;
   if (!wave_inputs.components.empty()) {
-    field = std::make_unique<waves::WaveField>(wave_inputs.components, wave_inputs.basin, wave_inputs.options);
+    field = std::make_unique<waves::WaveField>(wave_inputs.components, wave_inputs.basin,
+                                               wave_inputs.options);
     const auto anchors = model.sample_points(eq.pose);
     field->prepare_points(anchors);
   }
@@ -350,7 +356,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   const int substeps = std::max(1, static_cast<int>(std::ceil(dt_out / options.time_step - 1e-9)));
   const double dt = dt_out / substeps;
   info.time_step = dt;
-  const auto n_out = static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
+  const auto n_out =
+      static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
 
   RunOutput out;
   out.engine_version = engine_version();
@@ -362,7 +369,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
 
   const waves::WaveKinematics* kin = field.get();
   body::BodyState state = rigid.state_from(start, {}, 0.0);
-  const double interval = dt * std::max(1, static_cast<int>(std::lround(options.kinematics_interval / dt)));
+  const double interval =
+      dt * std::max(1, static_cast<int>(std::lround(options.kinematics_interval / dt)));
   KinematicsHistory history(model, kin, interval, info.timings);
   if (kin != nullptr) history.start(0.0, start);
   const hydro::LoadSelection selection{true, true, options.drag};
@@ -386,7 +394,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
     for (int i = 0; i < 6; ++i) motion[i].push_back(m[i]);
     const auto t1 = Clock::now();
     const Pose p = rigid.pose(s);
-    const Wrench w = model.loads(p, rigid.twist(s), fluid, selection).total()
+    const Wrench w = model.loads(p, rigid.twist(s), fluid, selection)
+                         .total()
                          .about_shifted(p.attitude * bp.reference_point);
     info.timings.hydro += seconds_since(t1);
     const Vector6d v = w.vector();
@@ -440,14 +449,16 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
       };
       body::BodyState next = rigid.step_rk4(state, dt, loads);
       if (const std::string why = diverged(next); !why.empty()) {
-        throw std::runtime_error("floater run diverged at t = " + num(next.time) + " s: " + why +
-                                 " (" + describe(next) + "); last finite state at t = " +
-                                 num(state.time) + " s: " + describe(state));
+        throw std::runtime_error(
+            "floater run diverged at t = " + num(next.time) + " s: " + why + " (" + describe(next) +
+            "); last finite state at t = " + num(state.time) + " s: " + describe(state));
       }
       if (lines) {
         const auto t1 = Clock::now();
         try {
-          last_tensions = lines->step(mooring_pose(rigid.pose(next)), mooring_velocity(rigid.twist(next)), dt).tensions;
+          last_tensions =
+              lines->step(mooring_pose(rigid.pose(next)), mooring_velocity(rigid.twist(next)), dt)
+                  .tensions;
         } catch (const std::exception& e) {
           throw std::runtime_error("floater run: mooring failed at t = " + num(next.time) + " s (" +
                                    describe(next) + "): " + e.what());
@@ -460,7 +471,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
     record(state);
     if (k % report_every == 0) {
       check_cancelled();
-      if (control.progress) control.progress(0.95 * static_cast<double>(k) / static_cast<double>(n_out - 1));
+      if (control.progress)
+        control.progress(0.95 * static_cast<double>(k) / static_cast<double>(n_out - 1));
     }
   }
   const double loop = seconds_since(t_loop);
@@ -474,7 +486,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   for (const auto& name : spec.gauges) {
     const cases::Gauge* gauge = spec.basin.find_gauge(name);
     if (gauge == nullptr || !gauge->present) {
-      throw std::invalid_argument("gauges: \"" + name + "\" is not a gauge with a position in basin " + spec.basin.id);
+      throw std::invalid_argument("gauges: \"" + name +
+                                  "\" is not a gauge with a position in basin " + spec.basin.id);
     }
     out.names.push_back("eta." + name);
     out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt_out, n_out)
@@ -497,7 +510,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
       out.channels.push_back(std::move(tension[i]));
     }
   }
-  const char* force_names[6] = {"force.Fx", "force.Fy", "force.Fz", "force.Mx", "force.My", "force.Mz"};
+  const char* force_names[6] = {"force.Fx", "force.Fy", "force.Fz",
+                                "force.Mx", "force.My", "force.Mz"};
   for (int i = 0; i < 6; ++i) {
     out.names.push_back(force_names[i]);
     out.channels.push_back(std::move(force[i]));

@@ -66,12 +66,12 @@ struct RunTimings {
 
 // What the run found besides its channels.
 struct FloaterRunInfo {
-  body::Pose equilibrium;        // static equilibrium of body and lines (the motions' datum)
+  body::Pose equilibrium;  // static equilibrium of body and lines (the motions' datum)
   bool equilibrium_converged = false;
   int equilibrium_iterations = 0;
-  body::Matrix6d added_mass;     // about G, body axes [kg, kg m, kg m^2]
+  body::Matrix6d added_mass;        // about G, body axes [kg, kg m, kg m^2]
   std::vector<double> pretensions;  // fairlead tensions at equilibrium [N], per line
-  double time_step = 0.0;        // body step used [s]
+  double time_step = 0.0;           // body step used [s]
   RunTimings timings;
 };
 

@@ -95,7 +95,8 @@ ba::DecayResult decay(const bs::RunOutput& out, const std::string& channel) {
   return ba::analyse_decay(*x, out.dt, o);
 }
 
-bs::RunOutput tetrasub_decay(const std::string& dof, double amplitude, bs::FloaterRunInfo* info = nullptr) {
+bs::RunOutput tetrasub_decay(const std::string& dof, double amplitude,
+                             bs::FloaterRunInfo* info = nullptr) {
   bc::CaseSpec spec = still_case();
   spec.floater = "tetrasub-1to40";
   if (dof == "surge") spec.initial_offset.surge = amplitude;
@@ -181,7 +182,8 @@ TEST(FloaterRun, TetrasubRestoringStiffnessMatchesTheWaterplaneIntegrals) {
   const double volume = model.displaced_volume({}, &c_b);
   const double weight_term = f.body.mass * kG * f.body.cog.z();
   auto residual = [&](const basintwin::body::Pose& p) {
-    basintwin::body::Wrench w = model.loads(p, {}, model.still_water(), {true, false, false}).hydrostatic;
+    basintwin::body::Wrench w =
+        model.loads(p, {}, model.still_water(), {true, false, false}).hydrostatic;
     const Vector3d weight(0.0, 0.0, -f.body.mass * kG);
     w.force += weight;
     w.moment += (p.attitude * f.body.cog).cross(weight);
@@ -197,7 +199,8 @@ TEST(FloaterRun, TetrasubRestoringStiffnessMatchesTheWaterplaneIntegrals) {
   roll_m.attitude = Eigen::AngleAxisd(-h, Vector3d::UnitX());
   // Central differences of a model quadratic in the offsets: round-off only (~1e-9).
   constexpr double kRel = 1e-6;
-  EXPECT_CLOSE(-(residual(up).force.z() - residual(down).force.z()) / (2 * h), kRho * kG * a_wp, kRel, 0.0);
+  EXPECT_CLOSE(-(residual(up).force.z() - residual(down).force.z()) / (2 * h), kRho * kG * a_wp,
+               kRel, 0.0);
   EXPECT_CLOSE(-(residual(roll_p).moment.x() - residual(roll_m).moment.x()) / (2 * h),
                kRho * kG * (i_xx + volume * c_b.z()) - weight_term, kRel, 0.0);
   EXPECT_CLOSE(-(residual(pitch_p).moment.y() - residual(pitch_m).moment.y()) / (2 * h),
@@ -292,7 +295,8 @@ TEST(FloaterRun, PaperPairsAndRegularWaveRunWithSensibleResponses) {
     for (std::size_t i = 0; i < s0.size(); ++i) even[i] = 0.5 * (s0[i] + s1[i]);
     // The slow drift (even part) is a positive set-down toward the beach after the group.
     const std::size_t i30 = 30 * 200, i40 = 40 * 200;
-    const double mean_drift = std::accumulate(even.begin() + i30, even.begin() + i40, 0.0) / (i40 - i30);
+    const double mean_drift =
+        std::accumulate(even.begin() + i30, even.begin() + i40, 0.0) / (i40 - i30);
     EXPECT_GT(mean_drift, 0.0) << a;
     EXPECT_GT(max_abs(even), 0.05 * max_abs(s0)) << a;
   }
@@ -386,9 +390,12 @@ TEST(FloaterRun, Oc4PeriodsAreThePublishedFullScaleOnesOverSqrt50) {
                           {"surge", "surge", 0.2, 107.0, 0.15}};
   for (const auto& c : cases) {
     bs::FloaterRunInfo info;
-    const auto out = bs::run_floater(oc4_case(c.key, c.offset, std::string(c.dof) == "surge" ? 120.0 : 40.0), oc4, {}, {}, &info);
+    const auto out =
+        bs::run_floater(oc4_case(c.key, c.offset, std::string(c.dof) == "surge" ? 120.0 : 40.0),
+                        oc4, {}, {}, &info);
     const auto r = decay(out, c.dof);
     ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
-    EXPECT_CLOSE(r.natural_period, c.full_scale_period / std::sqrt(50.0), c.tolerance, 0.0) << c.dof;
+    EXPECT_CLOSE(r.natural_period, c.full_scale_period / std::sqrt(50.0), c.tolerance, 0.0)
+        << c.dof;
   }
 }
