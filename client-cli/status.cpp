@@ -25,7 +25,9 @@ ExitCode exit_code_of(grpc::StatusCode code) {
     case grpc::StatusCode::DEADLINE_EXCEEDED:
       return ExitCode::kTimeout;
     case grpc::StatusCode::CANCELLED:
-      return ExitCode::kRunCancelled;
+      // A call the server ended (it cancels open streams when it shuts down), not a run
+      // that was cancelled.
+      return ExitCode::kUnavailable;
     default:
       return ExitCode::kError;
   }
@@ -90,7 +92,8 @@ StatusReport describe_status(const grpc::Status& status, std::string_view server
     case grpc::StatusCode::DATA_LOSS:
       return {code, "the server failed while " + doing + ": " + sentence(status.error_message())};
     case grpc::StatusCode::CANCELLED:
-      return {code, doing + " was cancelled."};
+      return {code, "the server at " + where + " ended the call while " + doing +
+                        " (it may be shutting down)."};
     default:
       // INVALID_ARGUMENT, NOT_FOUND, FAILED_PRECONDITION, RESOURCE_EXHAUSTED: the server's
       // message already names the field, the value and what is allowed.

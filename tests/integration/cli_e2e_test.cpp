@@ -33,6 +33,7 @@ constexpr int kExitNotFound = 4;
 constexpr int kExitUnavailable = 5;
 constexpr int kExitCancelled = 7;
 constexpr int kExitNotReady = 8;
+constexpr int kExitUnauthenticated = 9;
 
 // The odd part of a pair is (X_0 - X_180) / 2 (DESIGN.md section 5). The server computes
 // it from the same stored doubles the CLI downloads, so only the rounding of one
@@ -241,6 +242,53 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
   EXPECT_NE(table.out.find("even/ref"), std::string::npos) << table.out;
 }
 
+TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
+  // The simulated F11 pair, downloaded and uploaded again as a "measured" pair: the server
+  // must decompose it like the simulation, and compare must find no difference.
+  const json& pair = f11_pair();
+  const auto crest_id = std::to_string(pair["runs"][0]["id"].get<std::int64_t>());
+  const auto trough_id = std::to_string(pair["runs"][1]["id"].get<std::int64_t>());
+  const auto crest = path("measured-crest.csv");
+  const auto trough = path("measured-trough.csv");
+  ASSERT_EQ(cli({"series", crest_id, "--out", crest.string()}).exit_code, 0);
+  ASSERT_EQ(cli({"series", trough_id, "--out", trough.string()}).exit_code, 0);
+
+  const json first =
+      cli_json({"upload", crest.string(), "--phase", "0", "--label", "F11-basin-e2e"});
+  EXPECT_EQ(first["run"]["source"], "measured");
+  EXPECT_EQ(first["batch"]["kind"], "pair");
+  const auto measured_crest = std::to_string(first["run"]["id"].get<std::int64_t>());
+  const json second = cli_json({"upload", trough.string(), "--phase", "180", "--label",
+                                "F11-basin-e2e", "--pair-with", measured_crest});
+  EXPECT_EQ(second["batch"]["id"], first["batch"]["id"]);
+  const auto batch_id = std::to_string(second["batch"]["id"].get<std::int64_t>());
+
+  // The decomposition is computed after the second upload; wait for the batch to end.
+  const auto watched = cli({"watch", "--batch", batch_id});
+  ASSERT_EQ(watched.exit_code, 0) << watched.err;
+  const json measured = cli_json({"decomposition", batch_id, "--summary"});
+  const json simulated = cli_json(
+      {"decomposition", std::to_string(pair["batch"]["id"].get<std::int64_t>()), "--summary"});
+  ASSERT_EQ(measured["channels"].size(), simulated["channels"].size());
+  for (std::size_t i = 0; i < measured["channels"].size(); ++i) {
+    for (const auto& [part, peak] : simulated["channels"][i]["peaks"].items()) {
+      // Same samples in, same analysis: equal but for the uniform-step estimate of the
+      // upload (1e-16 s), far below the 1e-12 allowed here.
+      EXPECT_CLOSE(measured["channels"][i]["peaks"][part].get<double>(), peak.get<double>(), 1e-12,
+                   0.0);
+    }
+  }
+
+  const json compared = cli_json({"compare", crest_id, measured_crest});
+  ASSERT_FALSE(compared["channels"].empty());
+  for (const auto& c : compared["channels"]) {
+    EXPECT_EQ(c["rms_diff"].get<double>(), 0.0) << c["channel"];
+    EXPECT_EQ(c["peak_ratio"].get<double>(), 1.0) << c["channel"];
+    // Pearson correlation of a record with itself, up to the rounding of its sums.
+    EXPECT_CLOSE(c["correlation"].get<double>(), 1.0, 1e-12, 0.0) << c["channel"];
+  }
+}
+
 TEST_F(CliEndToEnd, CancelStopsALongRunAndWatchReportsIt) {
   // F14s (spread: 2415 components, seconds of wave-field construction; --fresh so that no
   // stored result answers it) is still queued or running when the cancel arrives a few
@@ -295,6 +343,23 @@ TEST_F(CliEndToEnd, UnknownIdsAndCasesAreNotFound) {
     EXPECT_EQ(result.exit_code, kExitNotFound) << args[0] << ": " << result.err;
     EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
   }
+}
+
+TEST(CliWithToken, ATokenServerRefusesCallsWithoutTheToken) {
+  bt::TempDir dir("basintwin-cli-token");
+  const std::string token = "0123456789abcdef-cli-e2e";
+  std::ofstream(dir / "token") << token << "\n";
+  bt::ServerProcess server(bt::project_binary("basintwin-server"),
+                           {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen",
+                            "127.0.0.1:{port}", "--auth-token-file", (dir / "token").string()},
+                           dir / "server.log");
+  const auto cli = bt::project_binary("basintwin");
+  const auto refused = bt::run_process(cli, {"--server", server.address(), "runs"});
+  EXPECT_EQ(refused.exit_code, kExitUnauthenticated) << refused.err;
+  EXPECT_NE(refused.err.find("needs a valid token"), std::string::npos) << refused.err;
+  const auto accepted = bt::run_process(
+      cli, {"--server", server.address(), "--token-file", (dir / "token").string(), "runs"});
+  EXPECT_EQ(accepted.exit_code, 0) << accepted.err << server.log();
 }
 
 TEST(CliWithoutServer, ANotRunningServerIsOneClearSentence) {
