@@ -3,12 +3,14 @@
 // sentences for gRPC failures. The one test that dials uses a port nothing listens on.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "client-cli/commands.hpp"
 #include "client-cli/options.hpp"
 #include "client-cli/status.hpp"
+#include "tests/testing/temp_dir.hpp"
 
 namespace basintwin::cli {
 namespace {
@@ -86,6 +88,25 @@ TEST(CliArgs, BadValuesNameTheOptionAndExitInvalidArgument) {
     EXPECT_NE(result.err.find(c.named), std::string::npos) << result.err;
     EXPECT_EQ(result.out, "");
   }
+}
+
+TEST(CliArgs, BatchFilesAreCheckedFieldByField) {
+  basintwin::testing::TempDir dir;
+  auto message_of = [&](const std::string& text) {
+    const auto file = dir / "batch.json";
+    std::ofstream(file) << text;
+    const auto result = run({"--server", "127.0.0.1:1", "batch", "--file", file.string()});
+    EXPECT_EQ(result.code, 3) << result.err;
+    return result.err;
+  };
+  EXPECT_NE(message_of(R"({"cases": ["F11"], "colour": "blue"})").find("colour"),
+            std::string::npos);
+  EXPECT_NE(message_of(R"({"cases": [42]})").find("cases[0] = 42"), std::string::npos);
+  EXPECT_NE(message_of(R"({"cases": []})").find("cases"), std::string::npos);
+  EXPECT_NE(message_of(R"({"cases": [{}], "sweep": {"gamma": [3]}})").find("--sweep"),
+            std::string::npos);
+  EXPECT_NE(message_of("[1, 2").find("is not valid JSON"), std::string::npos);
+  EXPECT_EQ(run({"batch", "--file", "/nonexistent/b.json"}).code, 3);
 }
 
 TEST(CliArgs, ParsersAcceptWhatTheyDocument) {

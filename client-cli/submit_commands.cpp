@@ -191,6 +191,7 @@ BatchPlan read_batch_file(Client& client, const std::string& path) {
   const nlohmann::json file = parse_json_file("--file", path);
   if (!file.is_object()) throw invalid_input("--file", path, "must hold a JSON object");
   BatchPlan plan;
+  nlohmann::json cases;
   for (const auto& [key, value] : file.items()) {
     if (key == "label") {
       if (!value.is_string())
@@ -209,15 +210,12 @@ BatchPlan read_batch_file(Client& client, const std::string& path) {
       }
       for (std::size_t i = 0; i < value.size(); ++i) {
         const auto& item = value[i];
-        if (item.is_string()) {
-          plan.specs.push_back(parse_or_string(client.case_spec(item.get<std::string>())).dump());
-        } else if (item.is_object()) {
-          plan.specs.push_back(item.dump());
-        } else {
+        if (!item.is_string() && !item.is_object()) {
           throw invalid_input(path + ": cases[" + std::to_string(i) + "]", item.dump(),
                               "must be a catalogue case name or a case spec object");
         }
       }
+      cases = value;
     } else if (key == "sweep") {
       if (!value.is_object())
         throw invalid_input(path + ": sweep", value.dump(), "must be an object");
@@ -233,8 +231,13 @@ BatchPlan read_batch_file(Client& client, const std::string& path) {
                           "is not a batch-file field (label, cases, phases_deg, sweep, fresh)");
     }
   }
-  if (plan.specs.empty())
-    throw invalid_input(path + ": cases", "missing", "the file must list cases");
+  if (cases.empty()) throw invalid_input(path + ": cases", "missing", "the file must list cases");
+  // Names are looked up only once the whole file is known to be well-formed.
+  for (const auto& item : cases) {
+    plan.specs.push_back(item.is_string()
+                             ? parse_or_string(client.case_spec(item.get<std::string>())).dump()
+                             : item.dump());
+  }
   return plan;
 }
 
