@@ -4,7 +4,9 @@
 // followed to its end, run listings, a series download checked sample for sample against
 // the server's stored checksum (FNV-1a 64 of the float64 samples, runs.proto ChannelInfo),
 // the decomposition summary checked against the parts and against the two member series,
-// cancellation, and the error paths with their exit codes (docs/cli.md).
+// a measured upload pairing like the simulation, the paper matrix as pairs, a steepness
+// sweep against second-order scaling, cancellation, a token server, and the error paths
+// with their exit codes (docs/cli.md).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -287,6 +289,68 @@ TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
     // Pearson correlation of a record with itself, up to the rounding of its sums.
     EXPECT_CLOSE(c["correlation"].get<double>(), 1.0, 1e-12, 0.0) << c["channel"];
   }
+}
+
+TEST_F(CliEndToEnd, PaperMatrixIsEveryCrestCaseAsAPairAndCancelBatchStopsIt) {
+  std::vector<std::string> crest_cases;
+  for (const auto& c : cli_json({"cases"})) {
+    if (c["phase_deg"] == 0.0 && c["wave_type"] != "still") crest_cases.push_back(c["name"]);
+  }
+  ASSERT_FALSE(crest_cases.empty());
+  const json submitted = cli_json({"batch", "--matrix", "paper", "--fresh"});
+  EXPECT_EQ(submitted["batch"]["kind"], "pair");
+  EXPECT_EQ(submitted["batch"]["label"], "paper-matrix");
+  EXPECT_EQ(submitted["batch"]["group_count"].get<std::size_t>(), crest_cases.size());
+  ASSERT_EQ(submitted["runs"].size(), 2 * crest_cases.size());
+  for (std::size_t g = 0; g < crest_cases.size(); ++g) {
+    const auto& crest = submitted["runs"][2 * g];
+    const auto& trough = submitted["runs"][2 * g + 1];
+    EXPECT_EQ(crest["case_name"], crest_cases[g]);
+    EXPECT_EQ(trough["case_name"], crest_cases[g]);
+    EXPECT_EQ(crest["phase_deg"], 0.0);
+    EXPECT_EQ(trough["phase_deg"], 180.0);
+  }
+  const auto batch_id = std::to_string(submitted["batch"]["id"].get<std::int64_t>());
+  const auto cancelled = cli({"cancel", "--batch", batch_id});
+  ASSERT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  const auto watched = cli({"watch", "--batch", batch_id});
+  EXPECT_EQ(watched.exit_code, kExitCancelled) << watched.err;
+}
+
+TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
+  // Second-order wave theory (Sharma & Dean 1981; DESIGN.md section 5, scaling checks): the
+  // odd (linear) part of an elevation record is proportional to the focus amplitude A and
+  // the even part (bound and spurious free second-order waves) to A^2. Wave-only runs have
+  // no third-order term and the engine truncates tiny free waves relative to the largest
+  // (docs/waves.md), which scales with A as well: the ratios are exact but for rounding
+  // (3e-15 measured on 2026-12-13), so 1e-12 leaves room without hiding a real error.
+  constexpr double kScalingTolerance = 1e-12;
+  const auto file = path("sweep.json");
+  std::ofstream(file) << R"({"label": "f11-steepness", "cases": ["F11"]})";
+  const auto result = cli({"--output", "json", "batch", "--file", file.string(), "--sweep",
+                           "steepness=1,1.2", "--wait"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const json sweep = json::parse(result.out);
+  EXPECT_EQ(sweep["batch"]["kind"], "sweep");
+  ASSERT_EQ(sweep["batch"]["group_count"], 2);
+  const auto batch_id = std::to_string(sweep["batch"]["id"].get<std::int64_t>());
+  const json base = cli_json({"decomposition", batch_id, "--group", "0", "--summary"});
+  const json steeper = cli_json({"decomposition", batch_id, "--group", "1", "--summary"});
+  ASSERT_EQ(base["channels"].size(), steeper["channels"].size());
+  int gauges = 0;
+  for (std::size_t i = 0; i < base["channels"].size(); ++i) {
+    const auto& a = base["channels"][i];
+    const auto& b = steeper["channels"][i];
+    if (!a["channel"].get<std::string>().starts_with("eta.")) continue;
+    ++gauges;
+    EXPECT_CLOSE(b["peaks"]["odd"].get<double>() / a["peaks"]["odd"].get<double>(), 1.2,
+                 kScalingTolerance, 0.0)
+        << a["channel"];
+    EXPECT_CLOSE(b["peaks"]["even"].get<double>() / a["peaks"]["even"].get<double>(), 1.44,
+                 kScalingTolerance, 0.0)
+        << a["channel"];
+  }
+  EXPECT_GT(gauges, 0);
 }
 
 TEST_F(CliEndToEnd, CancelStopsALongRunAndWatchReportsIt) {
