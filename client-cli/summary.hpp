@@ -17,7 +17,7 @@ namespace basintwin::cli {
 
 struct ChannelSummary {
   std::string channel;    // "eta.WG9", "surge"
-  std::string reference;  // "odd" for pairs, "h1" for four-phase sets
+  std::string reference;  // "odd"; "h1" for a set that has h-parts but no odd part
   // Peak of each part, max |x| over the record [channel unit], by part name ("odd", ...).
   std::map<std::string, double> peaks;
   // Each part's peak over the reference part's peak [-] (absent when that peak is 0).

@@ -353,6 +353,43 @@ TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
   EXPECT_GT(gauges, 0);
 }
 
+TEST_F(CliEndToEnd, FourPhaseSetsSummarizeEveryHarmonicRelativeToTheOddPeak) {
+  const auto result = cli({"--output", "json", "submit", "F14", "--four-phase", "--wait"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const json set = json::parse(result.out);
+  EXPECT_EQ(set["batch"]["kind"], "four_phase");
+  ASSERT_EQ(set["runs"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(set["runs"][i]["phase_deg"], 90.0 * i);
+  const auto batch_id = std::to_string(set["batch"]["id"].get<std::int64_t>());
+  const json summary = cli_json({"decomposition", batch_id, "--summary"});
+  ASSERT_FALSE(summary["channels"].empty());
+  for (const auto& row : summary["channels"]) {
+    // The server stores the two-phase parts of the 0/180 twins beside h0..h3, so the
+    // reference stays the odd part, as for pairs.
+    EXPECT_EQ(row["reference"], "odd") << row["channel"];
+    for (const char* part : {"h0", "h1", "h2", "h3"}) {
+      EXPECT_TRUE(row["peaks"].contains(part)) << row["channel"] << " " << part;
+    }
+  }
+}
+
+TEST_F(CliEndToEnd, ResultsOfAnUnfinishedPairAreNotReady) {
+  const json spec = cli_json({"cases", "F14s"})["spec"];
+  const auto spec_file = path("unfinished.json");
+  json named = spec;
+  named["name"] = "F14s-unfinished";
+  std::ofstream(spec_file) << named.dump();
+  const json submitted = cli_json({"submit", "--spec", spec_file.string(), "--paired", "--fresh"});
+  const auto batch_id = std::to_string(submitted["batch"]["id"].get<std::int64_t>());
+  const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
+  const auto decomposition = cli({"decomposition", batch_id, "--summary"});
+  EXPECT_EQ(decomposition.exit_code, kExitNotReady) << decomposition.err;
+  const auto series = cli({"series", run_id});
+  EXPECT_EQ(series.exit_code, kExitNotReady) << series.err;
+  EXPECT_TRUE(series.out.empty());
+  EXPECT_EQ(cli({"cancel", "--batch", batch_id}).exit_code, 0);
+}
+
 TEST_F(CliEndToEnd, CancelStopsALongRunAndWatchReportsIt) {
   // F14s (spread: 2415 components, seconds of wave-field construction; --fresh so that no
   // stored result answers it) is still queued or running when the cancel arrives a few
