@@ -109,6 +109,17 @@ TEST(CliArgs, BatchFilesAreCheckedFieldByField) {
   EXPECT_EQ(run({"batch", "--file", "/nonexistent/b.json"}).code, 3);
 }
 
+TEST(CliArgs, TlsCaMustBeAReadablePemFile) {
+  basintwin::testing::TempDir dir;
+  std::ofstream(dir / "not-pem.txt") << "hello\n";
+  const auto not_pem = run({"--tls-ca", (dir / "not-pem.txt").string(), "runs"});
+  EXPECT_EQ(not_pem.code, 3);
+  EXPECT_NE(not_pem.err.find("must be a PEM file"), std::string::npos) << not_pem.err;
+  const auto missing = run({"--tls-ca", (dir / "missing.pem").string(), "runs"});
+  EXPECT_EQ(missing.code, 3);
+  EXPECT_NE(missing.err.find("cannot read the file"), std::string::npos) << missing.err;
+}
+
 TEST(CliArgs, ParsersAcceptWhatTheyDocument) {
   EXPECT_EQ(parse_channel_list("--channels", "eta.WG1, surge"),
             (std::vector<std::string>{"eta.WG1", "surge"}));

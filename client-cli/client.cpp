@@ -1,6 +1,9 @@
 #include "client-cli/client.hpp"
 
+#include <grpc/support/log.h>
+
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -28,9 +31,14 @@ std::shared_ptr<grpc::ChannelCredentials> credentials(const GlobalOptions& optio
   return grpc::SslCredentials(ssl);
 }
 
+// gRPC's own log lines ("E1213 ... Handshake failed ...") would reach the user beside the
+// CLI's sentence; they are dropped unless GRPC_VERBOSITY asks for them (for debugging).
+void quiet_grpc_log(gpr_log_func_args* /*args*/) {}
+
 }  // namespace
 
 Client::Client(const GlobalOptions& options) : options_(options) {
+  if (std::getenv("GRPC_VERBOSITY") == nullptr) gpr_set_log_function(quiet_grpc_log);
   if (options_.server.empty() || options_.server.find(':') == std::string::npos) {
     throw invalid_input("--server", "\"" + options_.server + "\"",
                         "must be HOST:PORT, e.g. 127.0.0.1:50051");

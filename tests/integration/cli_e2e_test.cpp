@@ -446,6 +446,17 @@ TEST_F(CliEndToEnd, UnknownIdsAndCasesAreNotFound) {
   }
 }
 
+TEST_F(CliEndToEnd, TlsAgainstAPlaintextServerIsOneSentence) {
+  // The test server speaks plaintext gRPC; any CA bundle makes the CLI try TLS. The
+  // message is the CLI's one sentence, with none of gRPC's own log lines.
+  const std::filesystem::path bundle = "/etc/ssl/certs/ca-certificates.crt";
+  if (!std::filesystem::exists(bundle)) GTEST_SKIP() << "no CA bundle at " << bundle;
+  const auto result = cli({"--tls-ca", bundle.string(), "runs"});
+  EXPECT_EQ(result.exit_code, kExitUnavailable);
+  EXPECT_EQ(result.err, "basintwin: error: the TLS handshake with " + server_->address() +
+                            " failed (check --tls-ca and that the server speaks TLS).\n");
+}
+
 TEST(CliWithToken, ATokenServerRefusesCallsWithoutTheToken) {
   bt::TempDir dir("basintwin-cli-token");
   const std::string token = "0123456789abcdef-cli-e2e";
