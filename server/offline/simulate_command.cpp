@@ -59,7 +59,10 @@ cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& cat
   }
   if (o.phase_deg) spec.wave.phase_deg = *o.phase_deg;
   if (o.duration) spec.duration = *o.duration;
-  if (o.no_floater) spec.floater.reset();
+  if (o.no_floater) {
+    spec.floater.reset();
+    spec.floater_definition.clear();
+  }
   // Overrides must satisfy the same rules as a case file.
   if (const auto errors = cases::validate_case(spec); !errors.empty()) {
     std::string message = "the case with the command-line overrides is not valid:";
@@ -103,8 +106,10 @@ void register_simulate_command(CLI::App& app) {
       "  basintwin-server simulate --case F14 --out F14.csv\n"
       "  basintwin-server simulate --case F14 --phase 180 --out F14_trough.csv\n"
       "  basintwin-server simulate --spec my-case.json --channels eta.WG9,paddle.stroke --out my.csv\n"
-      "Until the floater engine lands every run is wave-only: eta.<gauge> for the case's gauges and\n"
-      "paddle.stroke (except in ideal generation, which has no paddle).");
+      "  basintwin-server simulate --case F14 --no-floater --out F14_waves.csv\n"
+      "Channels: eta.<gauge> for the case's gauges, paddle.stroke (not in ideal generation, which\n"
+      "has no paddle) and, with a floater (every catalogue case carries tetrasub-1to40), surge,\n"
+      "sway, heave [m], roll, pitch, yaw [deg], tension.ML1.. [N], force.Fx..force.Mz [N, N m].");
   auto* case_opt = cmd->add_option("--case", o->case_name, "Catalogue case name (see `cases`)");
   auto* spec_opt = cmd->add_option("--spec", o->spec_file, "A case JSON file (docs/cases.md)");
   case_opt->excludes(spec_opt);

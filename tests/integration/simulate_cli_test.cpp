@@ -32,6 +32,25 @@ TEST_F(SimulateCli, WritesTheCaseChannelsAsCsv) {
   EXPECT_TRUE(table.find("paddle.stroke"));
 }
 
+TEST_F(SimulateCli, CatalogueCasesCarryTheFloaterAndNoFloaterDropsIt) {
+  const auto coupled = temp_path() / "coupled.csv";
+  const auto waves = temp_path() / "waves.csv";
+  ASSERT_EQ(simulate({"--case", "F11", "--duration", "40", "--out", coupled.string()}).exit_code, 0);
+  ASSERT_EQ(simulate({"--case", "F11", "--duration", "40", "--no-floater", "--out", waves.string()})
+                .exit_code,
+            0);
+  const auto a = basintwin::io::read_csv(coupled);
+  const auto b = basintwin::io::read_csv(waves);
+  for (const char* name : {"surge", "pitch", "tension.ML1", "tension.ML4", "force.Fx"}) {
+    EXPECT_TRUE(a.find(name)) << name;
+    EXPECT_FALSE(b.find(name)) << name;
+  }
+  // The gauges see the same incident waves either way (no diffraction in the model).
+  const auto ia = *a.find("eta.WG9");
+  const auto ib = *b.find("eta.WG9");
+  for (std::size_t i = 0; i < a.size(); i += 97) EXPECT_EQ(a.columns[ia][i], b.columns[ib][i]);
+}
+
 TEST_F(SimulateCli, PhaseOverrideAndChannelSelection) {
   const auto crest = temp_path() / "c.csv";
   const auto trough = temp_path() / "t.csv";
@@ -66,7 +85,8 @@ TEST_F(SimulateCli, BadInputIsOneClearError) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("wave.focus_time = 30"), std::string::npos) << r.err;
 
-  r = simulate({"--case", "F14", "--channels", "surge", "--out", out});
+  // Wave-only runs have no motions.
+  r = simulate({"--case", "F14", "--no-floater", "--channels", "surge", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("surge"), std::string::npos) << r.err;
 
