@@ -49,3 +49,21 @@ function(basintwin_add_test name)
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT}
                        ENVIRONMENT "BASINTWIN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;BASINTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
+
+# basintwin_embed_files(OUT_VAR NAMESPACE ns FILES a.json b.json): generates a C++ source
+# defining ns::embedded_files() (the text of each file keyed by its path relative to the
+# current folder's data/) and stores its path in OUT_VAR, to be added to a library's sources.
+function(basintwin_embed_files out_var)
+  cmake_parse_arguments(ARG "" "NAMESPACE" "FILES" ${ARGN})
+  string(REPLACE "::" "_" stem "${ARG_NAMESPACE}")
+  set(output ${CMAKE_CURRENT_BINARY_DIR}/embedded_${stem}.cpp)
+  string(REPLACE ";" "|" file_list "${ARG_FILES}")
+  add_custom_command(OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${output} -DNAMESPACE=${ARG_NAMESPACE}
+            -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/data "-DFILES=${file_list}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
+    DEPENDS ${ARG_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
+    COMMENT "Embedding data files for ${ARG_NAMESPACE}"
+    VERBATIM)
+  set(${out_var} ${output} PARENT_SCOPE)
+endfunction()

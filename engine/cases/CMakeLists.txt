@@ -5,15 +5,7 @@ set(BASINTWIN_CASE_DATA
   ${CMAKE_CURRENT_SOURCE_DIR}/data/basins/dhi-deep-water-basin.json
   ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json
 )
-set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_case_data.cpp)
-string(REPLACE ";" "|" embed_list "${BASINTWIN_CASE_DATA}")
-add_custom_command(OUTPUT ${embedded}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} -DNAMESPACE=basintwin::cases::data
-          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/data "-DFILES=${embed_list}"
-          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
-  DEPENDS ${BASINTWIN_CASE_DATA} ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
-  COMMENT "Embedding the case catalogue"
-  VERBATIM)
+basintwin_embed_files(embedded NAMESPACE basintwin::cases::data FILES ${BASINTWIN_CASE_DATA})
 
 basintwin_add_library(basintwin_cases ALIAS cases
   SOURCES case_parser.cpp derived.cpp catalog.cpp ${embedded}

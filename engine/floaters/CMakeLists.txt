@@ -5,15 +5,7 @@ set(BASINTWIN_FLOATER_DATA
   ${CMAKE_CURRENT_SOURCE_DIR}/data/oc4-deepcwind-1to50.json
   ${CMAKE_CURRENT_SOURCE_DIR}/data/tetrasub-1to40.json
 )
-set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_floater_data.cpp)
-string(REPLACE ";" "|" embed_list "${BASINTWIN_FLOATER_DATA}")
-add_custom_command(OUTPUT ${embedded}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} -DNAMESPACE=basintwin::floaters::data
-          -DBASE=${CMAKE_CURRENT_SOURCE_DIR}/data "-DFILES=${embed_list}"
-          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
-  DEPENDS ${BASINTWIN_FLOATER_DATA} ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
-  COMMENT "Embedding the built-in floaters"
-  VERBATIM)
+basintwin_embed_files(embedded NAMESPACE basintwin::floaters::data FILES ${BASINTWIN_FLOATER_DATA})
 
 basintwin_add_library(basintwin_floaters ALIAS floaters
   SOURCES floater_spec.cpp floater_parser.cpp catalog.cpp ${embedded}
