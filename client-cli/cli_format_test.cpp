@@ -217,6 +217,24 @@ TEST(CliSummary, PeaksRelativeToTheOddPeakPerChannel) {
   EXPECT_EQ(to_json(summary)[0]["relative"]["even"], 0.25);
 }
 
+TEST(CliSummary, MeanCarryingPartsAreMeasuredFromTheServersBaseline) {
+  // A line tension with 66.7 N pretension: the even part sits at 66.7 + up to 2 N of drift.
+  const std::vector<Series> parts{{"tension.ML1.odd", 0, 0.1, {0.0, 8.0, -4.0}},
+                                  {"tension.ML1.even", 0, 0.1, {66.7, 68.7, 66.9}},
+                                  {"tension.ML1.even_super", 0, 0.1, {0.0, 0.4, -0.2}}};
+  const auto server = nlohmann::json::parse(
+      R"({"channels": [{"channel": "tension.ML1", "baseline": 66.7}]})");
+  const auto summary = summarize_parts(parts, server);
+  ASSERT_EQ(summary.size(), 1u);
+  EXPECT_EQ(summary[0].baseline, 66.7);
+  EXPECT_NEAR(summary[0].peaks.at("even"), 2.0, 1e-12);  // not 68.7
+  EXPECT_EQ(summary[0].peaks.at("even_super"), 0.4);    // zero-mean parts from 0
+  EXPECT_NEAR(summary[0].relative.at("even"), 0.25, 1e-12);
+  // No summary from the server (or an unreadable one): measured from 0.
+  EXPECT_EQ(summarize_parts(parts, nlohmann::json())[0].peaks.at("even"), 68.7);
+  EXPECT_EQ(to_json(summary)[0]["baseline"], 66.7);
+}
+
 TEST(CliSummary, FourPhaseSetsAreRelativeToH1) {
   const std::vector<Series> parts{
       {"x.h0", 0, 1, {0.1}}, {"x.h1", 0, 1, {-4.0}}, {"x.h2", 0, 1, {1.0}}, {"x.h3", 0, 1, {0.2}}};

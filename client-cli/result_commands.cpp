@@ -189,7 +189,7 @@ void register_result_commands(CLI::App& app, Session& session) {
       report_written(session, o.out, data);
     }
     if (!o.summary) return;
-    const auto summary = summarize_parts(data);
+    const auto summary = summarize_parts(data, nlohmann::json::parse(d.summary_json(), nullptr, false));
     if (session.options.output == OutputFormat::kJson) {
       print_json(session.io.out,
                  {{"batch_id", d.batch_id()},

@@ -13,7 +13,29 @@ const std::vector<std::string>& part_order() {
   return order;
 }
 
-std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts) {
+bool carries_mean(const std::string& part) {
+  return part == "even" || part == "even_sub" || part == "h0";
+}
+
+namespace {
+
+double server_baseline(const nlohmann::json& server_summary, const std::string& channel) {
+  if (!server_summary.is_object() || !server_summary.contains("channels")) return 0.0;
+  const auto& channels = server_summary.at("channels");
+  if (!channels.is_array()) return 0.0;
+  for (const auto& c : channels) {
+    if (c.is_object() && c.value("channel", std::string()) == channel && c.contains("baseline") &&
+        c.at("baseline").is_number()) {
+      return c.at("baseline").get<double>();
+    }
+  }
+  return 0.0;
+}
+
+}  // namespace
+
+std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
+                                            const nlohmann::json& server_summary) {
   std::vector<ChannelSummary> summary;
   for (const Series& series : parts) {
     const auto dot = series.name.rfind('.');
@@ -25,11 +47,12 @@ std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts) {
     auto it = std::find_if(summary.begin(), summary.end(),
                            [&](const ChannelSummary& s) { return s.channel == channel; });
     if (it == summary.end()) {
-      summary.push_back(ChannelSummary{channel, "", {}, {}});
+      summary.push_back(ChannelSummary{channel, "", server_baseline(server_summary, channel), {}, {}});
       it = summary.end() - 1;
     }
+    const double from = carries_mean(part) ? it->baseline : 0.0;
     double peak = 0.0;
-    for (const double v : series.values) peak = std::max(peak, std::abs(v));
+    for (const double v : series.values) peak = std::max(peak, std::abs(v - from));
     it->peaks[part] = peak;
   }
   for (ChannelSummary& s : summary) {
@@ -47,6 +70,7 @@ nlohmann::json to_json(const std::vector<ChannelSummary>& summary) {
   for (const ChannelSummary& s : summary) {
     rows.push_back({{"channel", s.channel},
                     {"reference", s.reference},
+                    {"baseline", s.baseline},
                     {"peaks", s.peaks},
                     {"relative", s.relative}});
   }

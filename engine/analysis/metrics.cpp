@@ -54,20 +54,21 @@ double pearson(const double* a, const double* b, std::size_t n) {
 
 }  // namespace
 
-PartPeak find_peak(std::span<const double> x, std::span<const double> time) {
+PartPeak find_peak(std::span<const double> x, std::span<const double> time, double reference) {
   if (x.size() != time.size()) {
     throw std::invalid_argument("find_peak: " + std::to_string(x.size()) + " samples but " +
                                 std::to_string(time.size()) + " times");
   }
   PartPeak p;
+  p.reference = reference;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (std::isnan(x[i])) {
       ++p.nan_count;
       continue;
     }
-    if (!p.valid || std::abs(x[i]) > p.peak) {
+    if (!p.valid || std::abs(x[i] - reference) > p.peak) {
       p.valid = true;
-      p.peak = std::abs(x[i]);
+      p.peak = std::abs(x[i] - reference);
       p.value = x[i];
       p.time = time[i];
       p.index = i;
@@ -128,7 +129,41 @@ FreePacket free_superharmonic_packet(std::span<const double> odd,
   return f;
 }
 
+void SummaryOptions::validate() const {
+  free_packet.validate();
+  if (!(baseline_window_s >= 0.0) || !std::isfinite(baseline_window_s)) {
+    throw std::invalid_argument("SummaryOptions.baseline_window_s = " + num(baseline_window_s) +
+                                "; must be finite and >= 0");
+  }
+}
+
+namespace {
+
+// Median of the finite samples of the first `window` seconds of x (at most a tenth of it).
+double baseline_of(const std::vector<double>& x, double dt, double window) {
+  if (window <= 0.0 || x.empty() || !(dt > 0.0)) return 0.0;
+  const auto n = std::min<std::size_t>(x.size() / 10 + 1,
+                                       static_cast<std::size_t>(window / dt) + 1);
+  std::vector<double> head;
+  head.reserve(n);
+  for (std::size_t i = 0; i < n && i < x.size(); ++i) {
+    if (std::isfinite(x[i])) head.push_back(x[i]);
+  }
+  if (head.empty()) return 0.0;
+  const auto mid = head.begin() + static_cast<std::ptrdiff_t>(head.size() / 2);
+  std::nth_element(head.begin(), mid, head.end());
+  return *mid;
+}
+
+}  // namespace
+
 std::vector<ChannelSummary> summarize(const Decomposition& d, const FreePacketOptions& options) {
+  SummaryOptions summary_options;
+  summary_options.free_packet = options;
+  return summarize(d, summary_options);
+}
+
+std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptions& options) {
   options.validate();
   std::vector<ChannelSummary> out;
   for (const auto& c : d.channels) {
@@ -136,18 +171,33 @@ std::vector<ChannelSummary> summarize(const Decomposition& d, const FreePacketOp
     s.channel = c.channel;
     s.complete = c.complete;
     s.message = c.message;
-    std::vector<std::pair<const char*, const std::vector<double>*>> parts = {
-        {"odd", &c.odd},
-        {"even", &c.even},
-        {"even_sub", &c.even_sub},
-        {"even_super", &c.even_super}};
+    const std::vector<double>& mean_carrier = d.four_phase && c.even.empty() ? c.h0 : c.even;
+    s.baseline = baseline_of(mean_carrier, d.dt, options.baseline_window_s);
+    // Parts that carry the record's mean are measured from the baseline.
+    struct Part {
+      const char* name;
+      const std::vector<double>* values;
+      bool carries_mean;
+    };
+    std::vector<Part> parts = {{"odd", &c.odd, false},
+                               {"even", &c.even, true},
+                               {"even_sub", &c.even_sub, true},
+                               {"even_super", &c.even_super, false}};
     if (d.four_phase) {
-      parts.insert(parts.end(), {{"h0", &c.h0}, {"h1", &c.h1}, {"h2", &c.h2}, {"h3", &c.h3}});
+      parts.insert(parts.end(), {{"h0", &c.h0, true},
+                                 {"h1", &c.h1, false},
+                                 {"h2", &c.h2, false},
+                                 {"h3", &c.h3, false}});
     }
-    for (const auto& [name, values] : parts) s.parts.push_back({name, find_peak(*values, d.time)});
+    for (const auto& part : parts) {
+      s.parts.push_back(
+          {part.name, find_peak(*part.values, d.time, part.carries_mean ? s.baseline : 0.0)});
+    }
     const double odd_peak = s.parts[0].peak.peak;
     for (auto& p : s.parts) p.peak.ratio_to_odd = odd_peak > 0.0 ? p.peak.peak / odd_peak : 0.0;
-    if (c.complete) s.free_packet = free_superharmonic_packet(c.odd, c.even_super, d.time, options);
+    if (c.complete) {
+      s.free_packet = free_superharmonic_packet(c.odd, c.even_super, d.time, options.free_packet);
+    }
     out.push_back(std::move(s));
   }
   return out;

@@ -13,17 +13,19 @@
 
 namespace basintwin::analysis {
 
-// Largest |x| of a part. NaN samples are skipped (and counted).
+// Largest |x - reference| of a part. NaN samples are skipped (and counted).
 struct PartPeak {
   bool valid = false;         // false when every sample is NaN (or the part is empty)
-  double peak = 0.0;          // max |x| [unit of the channel]
+  double reference = 0.0;     // the level the peak is measured from [unit of the channel]
+  double peak = 0.0;          // max |x - reference| [unit of the channel]
   double value = 0.0;         // the signed sample there
   double time = 0.0;          // its time [s]
   std::size_t index = 0;      // its sample index
   std::size_t nan_count = 0;  // NaN samples skipped
   double ratio_to_odd = 0.0;  // peak / peak of the odd part [-] (0 when the odd peak is 0)
 };
-PartPeak find_peak(std::span<const double> x, std::span<const double> time);
+PartPeak find_peak(std::span<const double> x, std::span<const double> time,
+                   double reference = 0.0);
 
 struct FreePacketOptions {
   // The group ends where the odd envelope, after its peak, first drops below this fraction of
@@ -64,10 +66,23 @@ struct NamedPeak {
 struct ChannelSummary {
   std::string channel;
   bool complete = true;
+  // The static level of the record: the median of the even part over the baseline window
+  // (SummaryOptions). The parts that carry the mean (even, even_sub, h0) have their peaks
+  // measured from it, so a line's pretension or a measured offset does not count as response;
+  // the zero-mean parts (odd, even_super, h1..h3) from 0. [unit of the channel]
+  double baseline = 0.0;
   std::string message;           // the NaN report when incomplete
   std::vector<NamedPeak> parts;  // in the order above
   FreePacket free_packet;        // not searched for an incomplete channel
 };
+struct SummaryOptions {
+  FreePacketOptions free_packet;
+  // Length of the quiet start of the record whose even part gives the baseline [s]; at most
+  // a tenth of the record is used. 0: no baseline (peaks of every part from 0). >= 0.
+  double baseline_window_s = 2.0;
+  void validate() const;
+};
+std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptions& options);
 std::vector<ChannelSummary> summarize(const Decomposition& d,
                                       const FreePacketOptions& options = {});
 

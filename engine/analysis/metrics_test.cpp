@@ -143,3 +143,45 @@ TEST(Metrics, CompareShiftedScaledCopy) {
   const std::vector<double> zero(n, 0.0);
   EXPECT_THROW(ba::compare_series(ref, zero, dt), std::invalid_argument);
 }
+
+TEST(Metrics, SummaryMeasuresMeanCarryingPartsFromTheStaticLevel) {
+  // A line tension: pretension T0 = 66.7 N, a linear response 8 N cos(omega t) under the group
+  // and a slow drift of 2 N. Crest and trough share T0 and the drift (even), the linear part
+  // flips (odd). The even part's peak "about 0" would be T0 + 2 = 68.7 N, 8.6 times the odd
+  // peak; about the static level (the record's quiet start) it is the 2 N drift, 0.25 of it.
+  constexpr double kT0 = 66.7, kLinear = 8.0, kDrift = 2.0;
+  const double dt = 0.01;
+  const std::size_t n = 6000;
+  const auto t = times(n, dt);
+  basintwin::io::TimeSeriesTable crest, trough;
+  crest.time = trough.time = t;
+  crest.channels = trough.channels = {"tension.ML1"};
+  crest.columns.assign(1, std::vector<double>(n));
+  trough.columns.assign(1, std::vector<double>(n));
+  for (std::size_t j = 0; j < n; ++j) {
+    const double e = std::exp(-0.5 * (t[j] - 30) * (t[j] - 30) / 9.0);
+    const double linear = kLinear * e * std::cos(2 * pi * 0.5 * (t[j] - 30));
+    const double drift = kDrift * std::exp(-0.5 * (t[j] - 31) * (t[j] - 31) / 36.0);
+    crest.columns[0][j] = kT0 + drift + linear;
+    trough.columns[0][j] = kT0 + drift - linear;
+  }
+  ba::DecomposeOptions options;
+  options.split.cutoff_hz = 0.25;
+  const auto d = ba::decompose_pair({"crest", &crest}, {"trough", &trough}, options);
+  const auto s = ba::summarize(d).front();
+  // The drift's tail at t <= 2 s is exp(-0.5 * 29^2 / 36) = 9e-6 of it.
+  EXPECT_NEAR(s.baseline, kT0, 1e-4);
+  EXPECT_EQ(s.parts[1].part, "even");
+  EXPECT_NEAR(s.parts[1].peak.peak, kDrift, 1e-3);
+  EXPECT_NEAR(s.parts[1].peak.reference, kT0, 1e-4);
+  EXPECT_NEAR(s.parts[1].peak.value, kT0 + kDrift, 1e-3);  // the signed sample, not shifted
+  EXPECT_NEAR(s.parts[1].peak.ratio_to_odd, kDrift / kLinear, 1e-3);
+  EXPECT_NEAR(s.parts[0].peak.peak, kLinear, 1e-9);  // odd is zero-mean: measured from 0
+  EXPECT_EQ(s.parts[0].peak.reference, 0.0);
+  // Without a baseline window the old definition (from 0) comes back.
+  ba::SummaryOptions from_zero;
+  from_zero.baseline_window_s = 0.0;
+  EXPECT_NEAR(ba::summarize(d, from_zero).front().parts[1].peak.peak, kT0 + kDrift, 1e-3);
+  from_zero.baseline_window_s = -1.0;
+  EXPECT_THROW(ba::summarize(d, from_zero), std::invalid_argument);
+}

@@ -37,6 +37,7 @@ nlohmann::json summary_json(const analysis::Decomposition& d,
     nlohmann::json ch;
     ch["channel"] = s.channel;
     ch["complete"] = s.complete;
+    ch["baseline"] = number(s.baseline);
     if (!s.complete) ch["message"] = s.message;
     nlohmann::json nans = nlohmann::json::array();
     for (const auto& r : d.channels[c].nans) {
@@ -53,6 +54,7 @@ nlohmann::json summary_json(const analysis::Decomposition& d,
         continue;
       }
       parts[p.part] = {{"peak", number(p.peak.peak)},
+                       {"reference", number(p.peak.reference)},
                        {"value_at_peak", number(p.peak.value)},
                        {"time_s", number(p.peak.time)},
                        {"ratio_to_odd", number(p.peak.ratio_to_odd)},

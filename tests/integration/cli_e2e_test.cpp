@@ -206,12 +206,16 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
     const std::string channel = row["channel"];
     EXPECT_EQ(row["reference"], "odd");
     EXPECT_EQ(row["relative"]["odd"], 1.0);
-    // Each peak is max |x| of the downloaded part.
+    // Each peak is max |x| of the downloaded part, measured from the channel's baseline (its
+    // static level) for the parts that carry the mean.
+    const double baseline = row["baseline"].get<double>();
     for (const auto& [part, peak] : row["peaks"].items()) {
       const auto column = parts.find(channel + "." + part);
       ASSERT_TRUE(column) << channel << "." << part;
+      const bool mean_part = part == "even" || part == "even_sub" || part == "h0";
+      const double from = mean_part ? baseline : 0.0;
       double max_abs = 0.0;
-      for (const double v : parts.columns[*column]) max_abs = std::max(max_abs, std::abs(v));
+      for (const double v : parts.columns[*column]) max_abs = std::max(max_abs, std::abs(v - from));
       EXPECT_EQ(peak.get<double>(), max_abs) << channel << "." << part;
     }
   }
