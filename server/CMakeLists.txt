@@ -4,6 +4,9 @@ add_subdirectory(storage)
 add_subdirectory(executor)
 add_subdirectory(core)
 add_subdirectory(grpc)
+add_subdirectory(http)
+# serve (in server_grpc) starts the HTTP gateway, which uses server_grpc's convert functions.
+target_link_libraries(basintwin_server_grpc PUBLIC basintwin::server_http)
 add_subdirectory(bridge)
 add_executable(basintwin-server main.cpp offline/commands.cpp
   offline/cases_command.cpp offline/simulate_command.cpp offline/decompose_command.cpp)

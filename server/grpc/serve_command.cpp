@@ -10,6 +10,7 @@
 #include "server/core/service.hpp"
 #include "server/executor/log.hpp"
 #include "server/grpc/grpc_server.hpp"
+#include "server/http/http_server.hpp"
 
 namespace basintwin::server {
 
@@ -59,6 +60,11 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
     throw std::invalid_argument("grpc-listen = " + grpc_options.listen +
                                 ": listening beyond loopback needs --auth-token-file");
   }
+  if (!options.http_listen.empty() && !grpc_options.auth_token &&
+      !is_loopback_listen_address(options.http_listen)) {
+    throw std::invalid_argument("http-listen = " + options.http_listen +
+                                ": listening beyond loopback needs --auth-token-file");
+  }
 
   ServiceCore core(options.data_dir, engine, analyzer, service_options);
   core.start();
@@ -69,12 +75,23 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                         grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
                         std::to_string(server.port()) +
                         (grpc_options.auth_token ? " (token required)" : ""));
+  std::unique_ptr<HttpServer> http_server;
+  if (!options.http_listen.empty()) {
+    http_server = std::make_unique<HttpServer>(
+        core, HttpServerOptions{.listen = options.http_listen,
+                                .auth_token = grpc_options.auth_token,
+                                .static_dir = options.http_static_dir});
+    log_line("serve", "HTTP gateway on " +
+                          options.http_listen.substr(0, options.http_listen.rfind(':')) + ":" +
+                          std::to_string(http_server->port()));
+  }
 
   int signal_number = 0;
   sigwait(&drain_signals, &signal_number);
   const auto grace = std::chrono::milliseconds(static_cast<long>(options.grace_s * 1000.0));
   log_line("serve", std::string(signal_number == SIGINT ? "SIGINT" : "SIGTERM") +
                         ": draining (grace " + std::to_string(grace.count()) + " ms)");
+  if (http_server) http_server->shutdown();
   server.shutdown(std::chrono::milliseconds(std::min<long>(grace.count(), 2000)));
   core.shutdown(grace);
   log_line("serve", "stopped");
@@ -89,6 +106,13 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine,
   serve->add_option("--data-dir", options->data_dir, "Directory of the database (created)")
       ->required();
   serve->add_option("--grpc-listen", options->grpc_listen, "host:port for gRPC (port 0: any)")
+      ->capture_default_str();
+  serve->add_option("--http-listen", options->http_listen,
+                    "host:port for the HTTP/JSON gateway and events, e.g. 127.0.0.1:8080 "
+                    "(port 0: any; default: no HTTP)");
+  serve
+      ->add_option("--http-static-dir", options->http_static_dir,
+                   "Dashboard files the HTTP gateway serves under / when the directory exists")
       ->capture_default_str();
   serve->add_option("--workers", options->workers, "Engine worker threads")
       ->check(CLI::Range(1, 256))

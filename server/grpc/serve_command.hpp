@@ -19,6 +19,10 @@ namespace basintwin::server {
 struct ServeOptions {
   std::filesystem::path data_dir;
   std::string grpc_listen = "127.0.0.1:50051";
+  // host:port of the HTTP/JSON gateway (server/http); empty: no HTTP server.
+  std::string http_listen;
+  // The dashboard's built files, served by the HTTP gateway when the directory exists.
+  std::filesystem::path http_static_dir = "web-dashboard/dist";
   int workers = 2;
   // File holding the bearer token (first line, surrounding whitespace ignored).
   std::filesystem::path auth_token_file;

@@ -1,0 +1,803 @@
+#include "server/http/http_server.hpp"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <charconv>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <future>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "server/executor/log.hpp"
+#include "server/grpc/convert.hpp"
+#include "server/grpc/grpc_server.hpp"
+
+namespace basintwin::server {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = asio::ip::tcp;
+
+int http_status_of(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kInvalidArgument:
+      return 400;
+    case ErrorCode::kNotFound:
+      return 404;
+    case ErrorCode::kFailedPrecondition:
+      return 409;
+    case ErrorCode::kResourceExhausted:
+      return 429;
+    case ErrorCode::kUnauthenticated:
+      return 401;
+    case ErrorCode::kInternal:
+      return 500;
+  }
+  return 500;
+}
+
+namespace {
+
+using Request = http::request<http::string_body>;
+using Response = http::response<http::string_body>;
+using Query = std::map<std::string, std::string>;
+
+std::string to_json(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  std::string out;
+  const auto status = google::protobuf::util::MessageToJsonString(message, &out, options);
+  if (!status.ok())
+    throw internal_error("JSON of " + message.GetTypeName() + ": " + std::string(status.message()));
+  return out;
+}
+
+void from_json(const std::string& body, google::protobuf::Message* message) {
+  const std::string text = body.empty() ? "{}" : body;
+  const auto status = google::protobuf::util::JsonStringToMessage(text, message);
+  if (!status.ok()) {
+    throw invalid_argument("body",
+                           text.size() > 80 ? "'" + text.substr(0, 77) + "...'" : "'" + text + "'",
+                           "the JSON mapping of " + message->GetTypeName() + " (" +
+                               std::string(status.message()) + ")");
+  }
+}
+
+std::string error_json(std::string_view code, const std::string& message) {
+  nlohmann::json body{{"code", code}, {"message", message}};
+  return body.dump();
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+std::string url_decode(std::string_view text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '+') {
+      out += ' ';
+    } else if (text[i] == '%' && i + 2 < text.size() && hex_digit(text[i + 1]) >= 0 &&
+               hex_digit(text[i + 2]) >= 0) {
+      out += static_cast<char>(hex_digit(text[i + 1]) * 16 + hex_digit(text[i + 2]));
+      i += 2;
+    } else {
+      out += text[i];
+    }
+  }
+  return out;
+}
+
+Query parse_query(std::string_view text) {
+  Query query;
+  while (!text.empty()) {
+    const auto amp = text.find('&');
+    const std::string_view pair = text.substr(0, amp);
+    const auto eq = pair.find('=');
+    if (!pair.empty()) {
+      query[url_decode(pair.substr(0, eq))] =
+          eq == std::string_view::npos ? "" : url_decode(pair.substr(eq + 1));
+    }
+    if (amp == std::string_view::npos) break;
+    text.remove_prefix(amp + 1);
+  }
+  return query;
+}
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::stringstream in(text);
+  std::string part;
+  while (std::getline(in, part, separator)) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+std::int64_t parse_id(std::string_view field, const std::string& text) {
+  std::int64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size() || value <= 0) {
+    throw invalid_argument(field, "'" + text + "'", "must be a positive integer id");
+  }
+  return value;
+}
+
+std::optional<std::string> get(const Query& query, const std::string& name) {
+  const auto it = query.find(name);
+  if (it == query.end() || it->second.empty()) return std::nullopt;
+  return it->second;
+}
+
+int parse_int(const Query& query, const std::string& name, int fallback) {
+  const auto text = get(query, name);
+  if (!text) return fallback;
+  int value = 0;
+  const auto [end, error] = std::from_chars(text->data(), text->data() + text->size(), value);
+  if (error != std::errc() || end != text->data() + text->size()) {
+    throw invalid_argument(name, "'" + *text + "'", "must be an integer");
+  }
+  return value;
+}
+
+std::optional<double> parse_double(const Query& query, const std::string& name) {
+  const auto text = get(query, name);
+  if (!text) return std::nullopt;
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(*text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text->size() || !std::isfinite(value)) {
+    throw invalid_argument(name, "'" + *text + "'", "must be a finite number [s]");
+  }
+  return value;
+}
+
+std::optional<RunState> parse_state(const Query& query) {
+  const auto text = get(query, "state");
+  if (!text) return std::nullopt;
+  std::string upper;
+  for (char c : *text) upper += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::RunState state = v1::RUN_STATE_UNSPECIFIED;
+  if (!v1::RunState_Parse(upper, &state) && !v1::RunState_Parse("RUN_STATE_" + upper, &state)) {
+    throw invalid_argument("state", "'" + *text + "'",
+                           "one of QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED");
+  }
+  return from_proto(state);
+}
+
+std::optional<BatchKind> parse_kind(const Query& query) {
+  const auto text = get(query, "kind");
+  if (!text) return std::nullopt;
+  std::string upper;
+  for (char c : *text) upper += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::BatchKind kind = v1::BATCH_KIND_UNSPECIFIED;
+  if (!v1::BatchKind_Parse(upper, &kind) && !v1::BatchKind_Parse("BATCH_KIND_" + upper, &kind)) {
+    throw invalid_argument("kind", "'" + *text + "'", "one of SINGLE, PAIR, FOUR_PHASE, SWEEP");
+  }
+  return from_proto(kind);
+}
+
+ChannelWindow window_of(const Query& query) {
+  ChannelWindow window;
+  window.start_time = parse_double(query, "from");
+  window.end_time = parse_double(query, "to");
+  window.decimation = parse_int(query, "decimation", 1);
+  return window;
+}
+
+// {"series": [SeriesChunk, ...]}: one chunk per channel holding all its (windowed,
+// decimated) samples, in the JSON mapping of basintwin.v1.SeriesChunk.
+template <typename Read>
+std::string series_json(const std::vector<std::string>& names, Read read) {
+  std::string out = "{\"series\":[";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const Channel channel = read(names[i]);
+    v1::SeriesChunk chunk;
+    chunk.set_channel(channel.name);
+    chunk.set_start_time_s(channel.start_time);
+    chunk.set_dt_s(channel.dt);
+    chunk.set_first_index(0);
+    chunk.set_total_samples(static_cast<std::int64_t>(channel.values.size()));
+    chunk.mutable_values()->Add(channel.values.begin(), channel.values.end());
+    chunk.set_last(true);
+    if (i > 0) out += ',';
+    out += to_json(chunk);
+  }
+  return out + "]}";
+}
+
+std::string_view content_type_of(const std::filesystem::path& file) {
+  static const std::map<std::string, std::string_view> types{{".html", "text/html; charset=utf-8"},
+                                                             {".js", "text/javascript"},
+                                                             {".mjs", "text/javascript"},
+                                                             {".css", "text/css"},
+                                                             {".json", "application/json"},
+                                                             {".svg", "image/svg+xml"},
+                                                             {".png", "image/png"},
+                                                             {".ico", "image/x-icon"},
+                                                             {".woff2", "font/woff2"},
+                                                             {".map", "application/json"},
+                                                             {".txt", "text/plain; charset=utf-8"},
+                                                             {".wasm", "application/wasm"}};
+  const auto it = types.find(file.extension().string());
+  return it == types.end() ? "application/octet-stream" : it->second;
+}
+
+struct Reply {
+  int status = 200;
+  std::string body;
+  std::string content_type = "application/json";
+};
+
+// The JSON API and static files: everything but the event stream. Throws ServiceError.
+class Router {
+ public:
+  Router(ServiceCore& core, const HttpServerOptions& options) : core_(core), options_(options) {}
+
+  Reply handle(http::verb method, const std::string& path, const Query& query,
+               const std::string& body) {
+    static const std::string prefix = "/api/v1/";
+    if (!path.starts_with("/api/")) return static_file(method, path);
+    if (!path.starts_with(prefix)) throw not_found_route(path);
+    const std::vector<std::string> parts = split(path.substr(prefix.size()), '/');
+    if (parts.empty()) throw not_found_route(path);
+    const std::string& collection = parts[0];
+    const bool get = method == http::verb::get;
+    const bool post = method == http::verb::post;
+    if (parts.size() == 1) {
+      if (collection == "runs" && get) return {200, list_runs(query)};
+      if (collection == "runs" && post) return {200, submit_run(body)};
+      if (collection == "pairs" && post) return {200, submit_pair(body)};
+      if (collection == "sweeps" && post) return {200, submit_sweep(body)};
+      if (collection == "batches" && get) return {200, list_batches(query)};
+      if (collection == "runs" || collection == "pairs" || collection == "sweeps" ||
+          collection == "batches") {
+        throw method_not_allowed(method, path);
+      }
+      throw not_found_route(path);
+    }
+    std::string id_text = parts[1];
+    const bool cancel = id_text.ends_with(":cancel");
+    if (cancel) id_text.resize(id_text.size() - 7);
+    if (collection == "runs") {
+      const std::int64_t id = parse_id("run_id", id_text);
+      if (cancel && parts.size() == 2) {
+        if (!post) throw method_not_allowed(method, path);
+        v1::Run run;
+        to_proto(core_.cancel_run(id), &run);
+        return {200, to_json(run)};
+      }
+      if (!get) throw method_not_allowed(method, path);
+      if (parts.size() == 2) {
+        v1::Run run;
+        to_proto(core_.get_run(id), &run);
+        return {200, to_json(run)};
+      }
+      if (parts.size() == 3 && parts[2] == "channels") {
+        v1::ListChannelsResponse response;
+        for (const auto& info : core_.run_channels(id)) to_proto(info, response.add_channels());
+        return {200, to_json(response)};
+      }
+      if (parts.size() == 3 && parts[2] == "series") {
+        const ChannelWindow window = window_of(query);
+        std::vector<std::string> names = split(get_or(query, "channels"), ',');
+        if (names.empty()) {
+          for (const auto& info : core_.run_channels(id)) names.push_back(info.name);
+        }
+        return {200, series_json(names, [&](const std::string& name) {
+                  return core_.read_run_channel(id, name, window);
+                })};
+      }
+    } else if (collection == "batches") {
+      const std::int64_t id = parse_id("batch_id", id_text);
+      if (cancel && parts.size() == 2) {
+        if (!post) throw method_not_allowed(method, path);
+        v1::Batch batch;
+        to_proto(core_.cancel_batch(id), &batch);
+        return {200, to_json(batch)};
+      }
+      if (!get) throw method_not_allowed(method, path);
+      if (parts.size() == 2) {
+        v1::Batch batch;
+        to_proto(core_.get_batch(id), &batch);
+        return {200, to_json(batch)};
+      }
+      if (parts[2] == "decomposition" && parts.size() <= 4) {
+        const int group = parse_int(query, "group", 0);
+        if (parts.size() == 3) {
+          v1::Decomposition decomposition;
+          const auto record = core_.get_decomposition(id, group);
+          to_proto(record, core_.decomposition_parts(id, group), &decomposition);
+          return {200, to_json(decomposition)};
+        }
+        if (parts[3] == "series") {
+          const ChannelWindow window = window_of(query);
+          std::vector<std::string> names = split(get_or(query, "channels"), ',');
+          if (names.empty()) {
+            for (const auto& info : core_.decomposition_parts(id, group)) {
+              names.push_back(info.name);
+            }
+          }
+          return {200, series_json(names, [&](const std::string& name) {
+                    return core_.read_decomposition_part(id, group, name, window);
+                  })};
+        }
+      }
+    }
+    throw not_found_route(path);
+  }
+
+ private:
+  static std::string get_or(const Query& query, const std::string& name) {
+    return get(query, name).value_or("");
+  }
+  static ServiceError not_found_route(const std::string& path) {
+    return ServiceError(ErrorCode::kNotFound,
+                        "path = " + path + ": no such resource (see docs/server.md, HTTP API)");
+  }
+  static ServiceError method_not_allowed(http::verb method, const std::string& path) {
+    // Not a ServiceError code of its own: the client asked for something the API lacks.
+    return ServiceError(ErrorCode::kNotFound, "method = " + std::string(http::to_string(method)) +
+                                                  ": " + path + " does not take it");
+  }
+
+  std::string list_runs(const Query& query) {
+    ListRunsRequest request;
+    request.page_size = parse_int(query, "page_size", 0);
+    request.page_token = get_or(query, "page_token");
+    request.filter.state = parse_state(query);
+    if (auto batch = get(query, "batch")) request.filter.batch_id = parse_id("batch", *batch);
+    request.filter.case_name = get(query, "case");
+    const RunPage page = core_.list_runs(request);
+    v1::ListRunsResponse response;
+    for (const auto& run : page.runs) to_proto(run, response.add_runs());
+    response.set_next_page_token(page.next_page_token);
+    return to_json(response);
+  }
+
+  std::string list_batches(const Query& query) {
+    ListBatchesRequest request;
+    request.page_size = parse_int(query, "page_size", 0);
+    request.page_token = get_or(query, "page_token");
+    request.filter.state = parse_state(query);
+    request.filter.kind = parse_kind(query);
+    const BatchPage page = core_.list_batches(request);
+    v1::ListBatchesResponse response;
+    for (const auto& batch : page.batches) to_proto(batch, response.add_batches());
+    response.set_next_page_token(page.next_page_token);
+    return to_json(response);
+  }
+
+  // The same request-to-core conversions as server/grpc/runs_service.cpp.
+  std::string submit_run(const std::string& body) {
+    v1::SubmitRunRequest request;
+    from_json(body, &request);
+    v1::SubmitResponse response;
+    to_proto(
+        core_.submit_run(
+            {.spec_json = request.spec_json(), .fresh = request.fresh(), .label = request.label()}),
+        &response);
+    return to_json(response);
+  }
+
+  std::string submit_pair(const std::string& body) {
+    v1::SubmitPairRequest request;
+    from_json(body, &request);
+    SubmitPairRequest core_request;
+    core_request.base_specs_json.assign(request.base_specs_json().begin(),
+                                        request.base_specs_json().end());
+    if (!request.phases_deg().empty()) {
+      core_request.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
+    }
+    core_request.fresh = request.fresh();
+    core_request.label = request.label();
+    v1::SubmitResponse response;
+    to_proto(core_.submit_pair(core_request), &response);
+    return to_json(response);
+  }
+
+  std::string submit_sweep(const std::string& body) {
+    v1::SubmitSweepRequest request;
+    from_json(body, &request);
+    SubmitSweepRequest core_request;
+    core_request.base_spec_json = request.base_spec_json();
+    core_request.steepness_scales.assign(request.steepness_scales().begin(),
+                                         request.steepness_scales().end());
+    core_request.spreading_deg.assign(request.spreading_deg().begin(),
+                                      request.spreading_deg().end());
+    core_request.tp_s.assign(request.tp_s().begin(), request.tp_s().end());
+    if (!request.phases_deg().empty()) {
+      core_request.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
+    }
+    core_request.fresh = request.fresh();
+    core_request.label = request.label();
+    v1::SubmitResponse response;
+    to_proto(core_.submit_sweep(core_request), &response);
+    return to_json(response);
+  }
+
+  Reply static_file(http::verb method, const std::string& path) {
+    std::error_code error;
+    if (!std::filesystem::is_directory(options_.static_dir, error)) {
+      throw ServiceError(ErrorCode::kNotFound, "path = " + path + ": no dashboard is installed (" +
+                                                   options_.static_dir.string() +
+                                                   " does not exist); the JSON API is " +
+                                                   "under /api/v1/");
+    }
+    if (method != http::verb::get) {
+      throw method_not_allowed(method, path);
+    }
+    std::filesystem::path relative;
+    for (const auto& part : split(path, '/')) {
+      if (part == "..") {
+        throw invalid_argument("path", "'" + path + "'", "must not contain '..'");
+      }
+      relative /= part;
+    }
+    std::filesystem::path file = options_.static_dir / relative;
+    if (std::filesystem::is_directory(file, error)) file /= "index.html";
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw ServiceError(ErrorCode::kNotFound, "path = " + path + ": no such file");
+    std::stringstream content;
+    content << in.rdbuf();
+    return {200, content.str(), std::string(content_type_of(file))};
+  }
+
+  ServiceCore& core_;
+  const HttpServerOptions& options_;
+};
+
+bool token_matches(std::string_view presented, const std::string& token) {
+  const std::string expected = "Bearer " + token;
+  if (presented.size() != expected.size()) return false;
+  unsigned char difference = 0;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    difference |= static_cast<unsigned char>(presented[i] ^ expected[i]);
+  }
+  return difference == 0;
+}
+
+class Session;
+
+// What the sessions share: the core, the options and the registry of live sessions (used
+// on the io thread only).
+struct Shared {
+  ServiceCore& core;
+  HttpServerOptions options;
+  asio::io_context& io;
+  Router router;
+  std::map<Session*, std::weak_ptr<Session>> sessions;
+};
+
+// One connection: requests answered in turn (keep-alive), or, after GET /api/v1/events,
+// an event stream until the client goes away or the server shuts down.
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(tcp::socket socket, Shared& shared) : socket_(std::move(socket)), shared_(shared) {}
+
+  void start() {
+    shared_.sessions[this] = weak_from_this();
+    read_request();
+  }
+
+  // Ends the subscriptions (no callback runs after this returns) and the connection.
+  void close() {
+    subscriptions_.clear();
+    beast::error_code ignored;
+    socket_.shutdown(tcp::socket::shutdown_both, ignored);
+    socket_.close(ignored);
+  }
+
+  ~Session() {
+    subscriptions_.clear();
+    shared_.sessions.erase(this);
+  }
+
+ private:
+  void read_request() {
+    parser_.emplace();
+    parser_->body_limit(shared_.options.max_body_bytes);
+    http::async_read(socket_, buffer_, *parser_,
+                     [self = shared_from_this()](beast::error_code error, std::size_t) {
+                       self->on_request(error);
+                     });
+  }
+
+  void on_request(beast::error_code error) {
+    if (error == http::error::end_of_stream || error == asio::error::operation_aborted) {
+      close();
+      return;
+    }
+    if (error) {
+      if (error == http::error::body_limit) {
+        respond(Response{}, 413, "RESOURCE_EXHAUSTED",
+                "body = more than " + std::to_string(shared_.options.max_body_bytes) +
+                    " bytes: too large",
+                false);
+      } else {
+        close();
+      }
+      return;
+    }
+    const Request request = parser_->release();
+    const std::string target(request.target());
+    const auto question = target.find('?');
+    const std::string path = url_decode(target.substr(0, question));
+    const Query query =
+        question == std::string::npos ? Query{} : parse_query(target.substr(question + 1));
+    if (shared_.options.auth_token &&
+        !token_matches(std::string(request[http::field::authorization]),
+                       *shared_.options.auth_token)) {
+      respond_error(request, ServiceError(ErrorCode::kUnauthenticated,
+                                          "authorization = missing or wrong: send "
+                                          "'Authorization: Bearer <token>'"));
+      return;
+    }
+    try {
+      if (path == "/api/v1/events") {
+        if (request.method() != http::verb::get) {
+          throw ServiceError(
+              ErrorCode::kNotFound,
+              "method = " + std::string(request.method_string()) + ": /api/v1/events takes GET");
+        }
+        start_events(query);
+        return;
+      }
+      Reply reply = shared_.router.handle(request.method(), path, query, request.body());
+      Response response{http::status::ok, request.version()};
+      response.set(http::field::content_type, reply.content_type);
+      response.body() = std::move(reply.body);
+      response.keep_alive(request.keep_alive());
+      write(std::move(response));
+    } catch (const ServiceError& e) {
+      respond_error(request, e);
+    } catch (const std::exception& e) {
+      log_line("http", std::string("internal error: ") + e.what());
+      respond_error(request, internal_error(std::string("internal error: ") + e.what()));
+    }
+  }
+
+  void respond_error(const Request& request, const ServiceError& error) {
+    Response response{http::status::ok, request.version()};
+    respond(std::move(response), http_status_of(error.code()), to_string(error.code()),
+            error.what(), request.keep_alive());
+  }
+
+  void respond(Response response, int status, std::string_view code, const std::string& message,
+               bool keep_alive) {
+    response.result(static_cast<unsigned>(status));
+    if (response.version() == 0) response.version(11);
+    response.set(http::field::content_type, "application/json");
+    if (status == 401) response.set(http::field::www_authenticate, "Bearer");
+    response.body() = error_json(code, message);
+    response.keep_alive(keep_alive);
+    write(std::move(response));
+  }
+
+  void write(Response response) {
+    response.set(http::field::server, "basintwin-server");
+    response.prepare_payload();
+    auto message = std::make_shared<Response>(std::move(response));
+    http::async_write(socket_, *message,
+                      [self = shared_from_this(), message](beast::error_code error, std::size_t) {
+                        if (error || !message->keep_alive()) {
+                          self->close();
+                          return;
+                        }
+                        self->read_request();
+                      });
+  }
+
+  // GET /api/v1/events?run=ID,ID&batch=ID: the subscriptions, then the stream's header;
+  // each update is one event "run" or "batch" whose data is the JSON mapping of
+  // basintwin.v1.Run or Batch. Throws (before anything is written) for a bad or unknown id.
+  void start_events(const Query& query) {
+    const auto runs = split(get(query, "run").value_or(""), ',');
+    const auto batches = split(get(query, "batch").value_or(""), ',');
+    if (runs.empty() && batches.empty()) {
+      throw invalid_argument("run, batch", "none",
+                             "name at least one id: /api/v1/events?run=ID[,ID...]&batch=ID[,...]");
+    }
+    std::vector<Subscription> subscriptions;
+    for (const auto& text : runs) {
+      subscriptions.push_back(shared_.core.watch_run(
+          parse_id("run", text),
+          [self = weak_from_this(), &io = shared_.io](const RunRecord& record) {
+            v1::Run run;
+            to_proto(record, &run);
+            post_event(io, self, "run", to_json(run));
+          }));
+    }
+    for (const auto& text : batches) {
+      subscriptions.push_back(shared_.core.watch_batch(
+          parse_id("batch", text),
+          [self = weak_from_this(), &io = shared_.io](const BatchRecord& record) {
+            v1::Batch batch;
+            to_proto(record, &batch);
+            post_event(io, self, "batch", to_json(batch));
+          }));
+    }
+    streaming_ = true;
+    // Every id is known: the header goes first (the first events are posted behind it).
+    queue_.push_back(
+        "HTTP/1.1 200 OK\r\nServer: basintwin-server\r\nContent-Type: text/event-stream\r\n"
+        "Cache-Control: no-cache\r\nConnection: close\r\n\r\n");
+    subscriptions_ = std::move(subscriptions);
+    write_next();
+    // Reading detects the client going away (EOF): the stream then ends.
+    socket_.async_read_some(asio::buffer(discard_),
+                            [self = shared_from_this()](beast::error_code error, std::size_t) {
+                              if (error) self->close();
+                            });
+  }
+
+  // On a hub thread: hands the event to the io thread, where the session takes it if it
+  // is still there. Touches nothing of the session itself.
+  static void post_event(asio::io_context& io, const std::weak_ptr<Session>& self, const char* type,
+                         const std::string& data) {
+    std::string event = std::string("event: ") + type + "\ndata: " + data + "\n\n";
+    asio::post(io, [self, event = std::move(event)]() mutable {
+      if (auto session = self.lock()) session->enqueue(std::move(event));
+    });
+  }
+
+  void enqueue(std::string event) {
+    // Not streaming: a later id was refused, and the error response owns the connection.
+    if (!streaming_ || !socket_.is_open()) return;
+    queue_.push_back(std::move(event));
+    if (!writing_) write_next();
+  }
+
+  void write_next() {
+    if (queue_.empty() || writing_) return;
+    writing_ = true;
+    asio::async_write(socket_, asio::buffer(queue_.front()),
+                      [self = shared_from_this()](beast::error_code error, std::size_t) {
+                        self->writing_ = false;
+                        self->queue_.pop_front();
+                        if (error) {
+                          self->close();
+                          return;
+                        }
+                        self->write_next();
+                      });
+  }
+
+  tcp::socket socket_;
+  Shared& shared_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  bool streaming_ = false;
+  bool writing_ = false;
+  std::deque<std::string> queue_;
+  std::vector<Subscription> subscriptions_;
+  char discard_[512] = {};
+};
+
+tcp::endpoint endpoint_of(const std::string& listen) {
+  const auto colon = listen.rfind(':');
+  if (colon == std::string::npos) {
+    throw std::invalid_argument("http-listen = " + listen + ": must be HOST:PORT");
+  }
+  std::string host = listen.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  if (host == "localhost") host = "127.0.0.1";
+  const std::string port_text = listen.substr(colon + 1);
+  int port = -1;
+  const auto [end, error] =
+      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  if (error != std::errc() || end != port_text.data() + port_text.size() || port < 0 ||
+      port > 65535) {
+    throw std::invalid_argument("http-listen = " + listen + ": the port must be in [0, 65535]");
+  }
+  boost::system::error_code parse_error;
+  const auto address = asio::ip::make_address(host, parse_error);
+  if (parse_error) {
+    throw std::invalid_argument("http-listen = " + listen +
+                                ": the host must be an IP address or localhost");
+  }
+  return {address, static_cast<unsigned short>(port)};
+}
+
+}  // namespace
+
+struct HttpServer::Impl {
+  Impl(ServiceCore& core, HttpServerOptions options)
+      : io(std::make_unique<asio::io_context>(1)),
+        shared{core, std::move(options), *io, Router(core, shared.options), {}},
+        acceptor(std::in_place, *io) {}
+  // The acceptor, then the io_context (destroying the handlers still queued, and with them
+  // their sessions) go while `shared` is alive.
+  ~Impl() {
+    acceptor.reset();
+    io.reset();
+  }
+
+  void accept() {
+    acceptor->async_accept([this](beast::error_code error, tcp::socket socket) {
+      if (error) {
+        if (error != asio::error::operation_aborted) {
+          log_line("http", "accept failed: " + error.message());
+          accept();
+        }
+        return;
+      }
+      std::make_shared<Session>(std::move(socket), shared)->start();
+      accept();
+    });
+  }
+
+  std::unique_ptr<asio::io_context> io;
+  Shared shared;
+  std::optional<tcp::acceptor> acceptor;
+  std::thread thread;
+  int port = 0;
+  bool stopped = false;
+};
+
+HttpServer::HttpServer(ServiceCore& core, HttpServerOptions options) {
+  if (!options.auth_token && !is_loopback_listen_address(options.listen)) {
+    throw std::invalid_argument("http-listen = " + options.listen +
+                                ": listening beyond loopback needs --auth-token-file");
+  }
+  const tcp::endpoint endpoint = endpoint_of(options.listen);
+  impl_ = std::make_unique<Impl>(core, std::move(options));
+  beast::error_code error;
+  impl_->acceptor->open(endpoint.protocol(), error);
+  if (!error) impl_->acceptor->set_option(asio::socket_base::reuse_address(true), error);
+  if (!error) impl_->acceptor->bind(endpoint, error);
+  if (!error) impl_->acceptor->listen(asio::socket_base::max_listen_connections, error);
+  if (error) {
+    throw std::runtime_error("http-listen = " + impl_->shared.options.listen +
+                             ": cannot listen there (" + error.message() + ")");
+  }
+  impl_->port = impl_->acceptor->local_endpoint().port();
+  impl_->accept();
+  impl_->thread = std::thread([this] { impl_->io->run(); });
+}
+
+HttpServer::~HttpServer() { shutdown(); }
+
+int HttpServer::port() const { return impl_->port; }
+
+void HttpServer::shutdown() {
+  if (!impl_ || impl_->stopped) return;
+  impl_->stopped = true;
+  // On the io thread (after any core call in flight): stop accepting and close every
+  // connection; their subscriptions end, so no watch callback posts afterwards.
+  std::promise<void> closed;
+  asio::post(*impl_->io, [this, &closed] {
+    beast::error_code ignored;
+    impl_->acceptor->close(ignored);
+    std::vector<std::shared_ptr<Session>> sessions;
+    for (auto& [pointer, weak] : impl_->shared.sessions) {
+      if (auto session = weak.lock()) sessions.push_back(std::move(session));
+    }
+    for (auto& session : sessions) session->close();
+    closed.set_value();
+  });
+  // Bounded, in case the io thread is gone (it never should be).
+  closed.get_future().wait_for(std::chrono::seconds(10));
+  impl_->io->stop();
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+}  // namespace basintwin::server

@@ -1,0 +1,57 @@
+// The HTTP/1.1 gateway of basintwin-server (Boost.Beast): a JSON API over the same
+// ServiceCore as the gRPC transport, server-sent events of run and batch updates, and the
+// dashboard's static files. Bodies and responses are protobuf's JSON mapping of the same
+// basintwin.v1 messages, built with the same convert functions (server/grpc/convert.hpp),
+// so the two transports cannot disagree. Errors map in one place (http_status_of) to an
+// HTTP status and the body {"code": "...", "message": "..."}; see docs/server.md.
+//
+// One thread runs the io_context: it accepts, parses, calls the core and writes. Watch
+// callbacks only post to that thread, so they never block on the network.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "server/core/errors.hpp"
+#include "server/core/service.hpp"
+
+namespace basintwin::server {
+
+struct HttpServerOptions {
+  // host:port to listen on; port 0 picks a free port (see HttpServer::port()).
+  std::string listen = "127.0.0.1:8080";
+  // With a token every request needs "Authorization: Bearer <token>". Without one the
+  // server refuses to listen on anything but loopback.
+  std::optional<std::string> auth_token;
+  // The dashboard's built files; served under / when the directory exists.
+  std::filesystem::path static_dir = "web-dashboard/dist";
+  // Largest request body [bytes].
+  std::size_t max_body_bytes = 16 * 1024 * 1024;
+};
+
+// The one mapping from the core's error codes to HTTP statuses.
+int http_status_of(ErrorCode code);
+
+class HttpServer {
+ public:
+  // Binds and starts serving on its own thread. Throws std::invalid_argument for a bad or
+  // non-loopback address without a token, std::runtime_error when it cannot be bound.
+  HttpServer(ServiceCore& core, HttpServerOptions options);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  // The bound port (useful with port 0).
+  int port() const;
+  // Stops accepting, ends the event streams and closes every connection. Idempotent.
+  void shutdown();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace basintwin::server
