@@ -444,25 +444,27 @@ grpc::ServerUnaryReactor* RunsService::ListChannels(grpc::CallbackServerContext*
   });
 }
 
-grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamSeries(
-    grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) {
+// Both series streams: on a pool thread, the selected channels (all that list_names gives
+// when the selection names none) are read with read_channel and chunked, then written.
+template <typename ListNames, typename ReadChannel>
+grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::stream_chunks(
+    grpc::CallbackServerContext* context, const v1::SeriesSelection* selection,
+    ListNames list_names, ReadChannel read_channel) {
   auto* writer = new ChunkWriter();
   if (auto refused = refuse(context)) {
     writer->Finish(*refused);
     return writer;
   }
-  boost::asio::post(pool_, [this, writer, request] {
+  boost::asio::post(pool_, [writer, selection, list_names, read_channel] {
     std::vector<v1::SeriesChunk> chunks;
     const grpc::Status status = status_of([&] {
-      const auto& selection = request->selection();
-      const int chunk_samples = chunk_samples_of(selection);
-      std::vector<std::string> names(selection.channels().begin(), selection.channels().end());
+      const int chunk_samples = chunk_samples_of(*selection);
+      std::vector<std::string> names(selection->channels().begin(), selection->channels().end());
       if (names.empty()) {
-        for (const auto& info : core_.run_channels(request->run_id())) names.push_back(info.name);
+        for (const auto& info : list_names()) names.push_back(info.name);
       }
       for (const auto& name : names) {
-        append_chunks(core_.read_run_channel(request->run_id(), name, window_of(selection)),
-                      chunk_samples, chunks);
+        append_chunks(read_channel(name, window_of(*selection)), chunk_samples, chunks);
       }
     });
     if (status.ok()) {
@@ -472,6 +474,16 @@ grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamSeries(
     }
   });
   return writer;
+}
+
+grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamSeries(
+    grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) {
+  return stream_chunks(
+      context, &request->selection(),
+      [this, request] { return core_.run_channels(request->run_id()); },
+      [this, request](const std::string& name, const ChannelWindow& window) {
+        return core_.read_run_channel(request->run_id(), name, window);
+      });
 }
 
 grpc::ServerUnaryReactor* RunsService::GetDecomposition(grpc::CallbackServerContext* context,
@@ -486,36 +498,15 @@ grpc::ServerUnaryReactor* RunsService::GetDecomposition(grpc::CallbackServerCont
 
 grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamDecomposition(
     grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) {
-  auto* writer = new ChunkWriter();
-  if (auto refused = refuse(context)) {
-    writer->Finish(*refused);
-    return writer;
-  }
-  boost::asio::post(pool_, [this, writer, request] {
-    std::vector<v1::SeriesChunk> chunks;
-    const grpc::Status status = status_of([&] {
-      const auto& selection = request->selection();
-      const int chunk_samples = chunk_samples_of(selection);
-      std::vector<std::string> names(selection.channels().begin(), selection.channels().end());
-      if (names.empty()) {
-        for (const auto& info :
-             core_.decomposition_parts(request->batch_id(), request->group_index())) {
-          names.push_back(info.name);
-        }
-      }
-      for (const auto& name : names) {
-        append_chunks(core_.read_decomposition_part(request->batch_id(), request->group_index(),
-                                                    name, window_of(selection)),
-                      chunk_samples, chunks);
-      }
-    });
-    if (status.ok()) {
-      writer->start(std::move(chunks));
-    } else {
-      writer->Finish(status);
-    }
-  });
-  return writer;
+  return stream_chunks(
+      context, &request->selection(),
+      [this, request] {
+        return core_.decomposition_parts(request->batch_id(), request->group_index());
+      },
+      [this, request](const std::string& name, const ChannelWindow& window) {
+        return core_.read_decomposition_part(request->batch_id(), request->group_index(), name,
+                                             window);
+      });
 }
 
 grpc::ServerReadReactor<v1::UploadChunk>* RunsService::UploadMeasuredRun(

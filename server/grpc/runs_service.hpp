@@ -74,6 +74,11 @@ class RunsService final : public v1::Runs::CallbackService {
  private:
   template <typename Work>
   grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, Work work);
+  template <typename ListNames, typename ReadChannel>
+  grpc::ServerWriteReactor<v1::SeriesChunk>* stream_chunks(grpc::CallbackServerContext* context,
+                                                           const v1::SeriesSelection* selection,
+                                                           ListNames list_names,
+                                                           ReadChannel read_channel);
   // UNAUTHENTICATED when a token is configured and the call does not carry it.
   std::optional<grpc::Status> refuse(grpc::CallbackServerContext* context) const;
 
