@@ -57,6 +57,22 @@ static void BM_DecomposePair30Channels(benchmark::State& state) {
 }
 BENCHMARK(BM_DecomposePair30Channels)->Arg(12000)->Arg(12001)->Unit(benchmark::kMillisecond);
 
+// The same with DecomposeOptions::threads = arg (wall time is what counts: UseRealTime).
+static void BM_DecomposePair30ChannelsThreads(benchmark::State& state) {
+  const auto& r = records(12000);
+  ba::DecomposeOptions options;
+  options.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    auto d = ba::decompose_pair({"A", &r[0]}, {"B", &r[2]}, options);
+    benchmark::DoNotOptimize(d.channels.data());
+  }
+}
+BENCHMARK(BM_DecomposePair30ChannelsThreads)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 static void BM_DecomposeFourPhase30Channels(benchmark::State& state) {
   const auto& r = records(static_cast<std::size_t>(state.range(0)));
   for (auto _ : state) {

@@ -1,8 +1,9 @@
 # basintwin::analysis: harmonic separation, spectra, decay and comparison (DESIGN.md section 5).
 basintwin_add_library(basintwin_analysis ALIAS analysis
-  SOURCES spectral.cpp separation.cpp decomposition.cpp metrics.cpp decay.cpp
-  DEPS Eigen3::Eigen basintwin::io)
+  SOURCES fft.cpp spectral.cpp separation.cpp decomposition.cpp metrics.cpp decay.cpp
+  DEPS Eigen3::Eigen basintwin::io Threads::Threads)
 
+basintwin_add_test(fft LABEL unit DEPS basintwin::analysis)
 basintwin_add_test(spectral LABEL unit DEPS basintwin::analysis)
 basintwin_add_test(separation LABEL unit DEPS basintwin::analysis)
 basintwin_add_test(decomposition LABEL unit DEPS basintwin::analysis)

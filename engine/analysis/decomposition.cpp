@@ -1,10 +1,14 @@
 #include "engine/analysis/decomposition.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 namespace basintwin::analysis {
 
@@ -83,6 +87,10 @@ void DecomposeOptions::validate() const {
   if (!(start_time_tolerance > 0.0 && start_time_tolerance < 0.5)) {
     throw std::invalid_argument("DecomposeOptions.start_time_tolerance = " +
                                 num(start_time_tolerance) + "; must be in (0, 0.5) (of dt)");
+  }
+  if (!(threads >= 1 && threads <= 64)) {
+    throw std::invalid_argument("DecomposeOptions.threads = " + std::to_string(threads) +
+                                "; must be 1 to 64");
   }
   for (std::size_t i = 0; i < channels.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
@@ -254,7 +262,7 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
   }
   out.filter = resolve_split_filter(split, out.peak_frequency_hz);
 
-  for (const auto& name : names) {
+  auto decompose_channel = [&](const std::string& name) {
     ChannelDecomposition cd;
     cd.channel = name;
     for (std::size_t m = 0; m < members.size(); ++m) {
@@ -302,8 +310,39 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
         for (auto* v : {&cd.h0, &cd.h1, &cd.h2, &cd.h3}) v->assign(length, kNaN);
       }
     }
-    out.channels.push_back(std::move(cd));
+    return cd;
+  };
+
+  out.channels.resize(names.size());
+  const std::size_t workers =
+      std::min<std::size_t>(static_cast<std::size_t>(options.threads), names.size());
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < names.size(); ++i) out.channels[i] = decompose_channel(names[i]);
+    return out;
   }
+  // Channels taken in turn from a shared counter; the first exception stops the others and
+  // is rethrown on the calling thread.
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (std::size_t i = next++; i < names.size() && !failed; i = next++) {
+      try {
+        out.channels[i] = decompose_channel(names[i]);
+      } catch (...) {
+        const std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+    work();
+  }
+  if (error) std::rethrow_exception(error);
   return out;
 }
 

@@ -48,6 +48,12 @@ struct DecomposeOptions {
   // Start times agree (and offsets are whole samples) within this fraction of dt [-].
   double start_time_tolerance = 1e-3;
 
+  // Threads that decompose channels side by side, 1 to 64 (the calling thread is one of
+  // them). Channels are independent, so the result is bit-for-bit the same for any count;
+  // the default 1 keeps the library from adding threads behind a caller that runs its own
+  // pool (the server's workers).
+  int threads = 1;
+
   void validate() const;
 };
 

@@ -167,8 +167,54 @@ TEST(Decomposition, NanChannelsAreReportedNotPropagated) {
   EXPECT_FALSE(std::isnan(surge.odd[299]));
   EXPECT_TRUE(std::isnan(surge.even_sub[0]));
   // The clean wave gauge is unaffected by the NaNs of another channel.
-  const auto clean = ba::decompose_pair({"A.csv", &trough}, {"B.csv", &trough});
-  (void)clean;
+  const auto intact = member(0.0);
+  const auto clean = ba::decompose_pair({"A.csv", &intact}, {"B.csv", &trough});
+  EXPECT_EQ(d.channels[0].odd, clean.channels[0].odd);
+  EXPECT_EQ(d.channels[0].even_sub, clean.channels[0].even_sub);
+  EXPECT_EQ(d.channels[0].even_super, clean.channels[0].even_super);
+}
+
+TEST(Decomposition, ThreadsGiveTheSameResultBitForBit) {
+  // 12 channels (copies of the two with scalings), so that several threads share the work.
+  auto widen = [](bio::TimeSeriesTable t) {
+    const auto base = t.columns;
+    t.channels.clear();
+    t.columns.clear();
+    for (int k = 0; k < 6; ++k) {
+      for (std::size_t c = 0; c < base.size(); ++c) {
+        t.channels.push_back("ch" + std::to_string(k) + "_" + std::to_string(c));
+        auto col = base[c];
+        for (auto& v : col) v *= 1.0 + 0.1 * k;
+        t.columns.push_back(col);
+      }
+    }
+    return t;
+  };
+  auto crest = widen(member(0.0));
+  const auto trough = widen(member(180.0));
+  crest.columns[5][100] = std::numeric_limits<double>::quiet_NaN();  // one incomplete channel
+  ba::DecomposeOptions serial, parallel;
+  parallel.threads = 3;
+  const auto a = ba::decompose_pair({"A", &crest}, {"B", &trough}, serial);
+  const auto b = ba::decompose_pair({"A", &crest}, {"B", &trough}, parallel);
+  ASSERT_EQ(a.channels.size(), b.channels.size());
+  for (std::size_t c = 0; c < a.channels.size(); ++c) {
+    SCOPED_TRACE(a.channels[c].channel);
+    EXPECT_EQ(a.channels[c].channel, b.channels[c].channel);
+    EXPECT_EQ(a.channels[c].complete, b.channels[c].complete);
+    if (a.channels[c].complete) {  // (NaN != NaN: the incomplete one is checked below)
+      EXPECT_EQ(a.channels[c].even, b.channels[c].even);
+      EXPECT_EQ(a.channels[c].even_sub, b.channels[c].even_sub);
+      EXPECT_EQ(a.channels[c].even_super, b.channels[c].even_super);
+    }
+  }
+  EXPECT_FALSE(b.channels[5].complete);
+  EXPECT_TRUE(std::isnan(b.channels[5].even[100]));
+  EXPECT_EQ(b.channels[5].even[99], a.channels[5].even[99]);
+  parallel.threads = 0;
+  EXPECT_NE(error_of([&] { ba::decompose_pair({"A", &crest}, {"B", &trough}, parallel); })
+                .find("DecomposeOptions.threads = 0"),
+            std::string::npos);
 }
 
 TEST(Decomposition, FourPhaseTables) {

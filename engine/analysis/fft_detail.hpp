@@ -5,12 +5,18 @@
 #include <unsupported/Eigen/FFT>
 
 #include <complex>
+#include <memory>
 #include <span>
+#include <unordered_map>
 #include <vector>
+
+#include "engine/analysis/fft.hpp"
 
 namespace basintwin::analysis::detail {
 
-// Real <-> half-spectrum FFT; kissfft keeps one plan per length, reused on every call.
+// Real <-> half-spectrum FFT with one plan per length, reused on every call: the mixed-radix
+// RealFftPlan (fft.hpp) for even lengths whose half has no prime factor above 5 (every
+// length the analysis pads to), Eigen's kissfft for any other length.
 class Fft {
  public:
   Fft();
@@ -20,7 +26,10 @@ class Fft {
   void inverse(const std::vector<std::complex<double>>& spectrum, std::span<double> x);
 
  private:
-  Eigen::FFT<double> impl_;
+  RealFftPlan& plan(std::size_t n);
+
+  Eigen::FFT<double> fallback_;
+  std::unordered_map<std::size_t, std::unique_ptr<RealFftPlan>> plans_;
 };
 
 // The calling thread's FFT.

@@ -19,15 +19,37 @@ Fft& thread_fft() {
   return fft;
 }
 
-Fft::Fft() { impl_.SetFlag(Eigen::FFT<double>::HalfSpectrum); }
+Fft::Fft() { fallback_.SetFlag(Eigen::FFT<double>::HalfSpectrum); }
+
+RealFftPlan& Fft::plan(std::size_t n) {
+  auto& slot = plans_[n];
+  if (!slot) {
+    // A thread meets only a handful of record lengths; keep the cache from growing without
+    // bound on a stream of odd-sized inputs all the same.
+    if (plans_.size() > 16) {
+      plans_.clear();
+      return *plans_.emplace(n, std::make_unique<RealFftPlan>(n)).first->second;
+    }
+    slot = std::make_unique<RealFftPlan>(n);
+  }
+  return *slot;
+}
 
 void Fft::forward(std::span<const double> x, std::vector<std::complex<double>>& spectrum) {
+  if (RealFftPlan::supports(x.size())) {
+    plan(x.size()).forward(x, spectrum);
+    return;
+  }
   spectrum.resize(x.size() / 2 + 1);
-  impl_.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(x.size()));
+  fallback_.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(x.size()));
 }
 
 void Fft::inverse(const std::vector<std::complex<double>>& spectrum, std::span<double> x) {
-  impl_.inv(x.data(), spectrum.data(), static_cast<Eigen::Index>(x.size()));
+  if (RealFftPlan::supports(x.size())) {
+    plan(x.size()).inverse(spectrum, x);
+    return;
+  }
+  fallback_.inv(x.data(), spectrum.data(), static_cast<Eigen::Index>(x.size()));
 }
 
 std::span<const double> padded(std::span<const double> x, std::vector<double>& buffer) {

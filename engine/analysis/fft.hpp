@@ -1,0 +1,68 @@
+// Mixed-radix FFT plans for the analysis library: a Stockham autosort transform with radix
+// 4, 2, 3 and 5 butterflies and precomputed twiddles, and a real-input transform of even
+// length n built on the complex transform of length n/2. Internal to engine/analysis (the
+// public interface is spectral.hpp); kept in its own header so that it is tested directly.
+//
+// Conventions: forward X_k = sum_j x_j e^{-2 pi i jk/n}, unscaled; inverse carries the 1/n.
+// Lengths: the complex plan takes n whose prime factors are 2, 3 and 5 only (supports()); the
+// real plan takes even n with n/2 such a length. Other lengths use the fallback in Fft.
+#pragma once
+
+#include <complex>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+namespace basintwin::analysis::detail {
+
+class ComplexFftPlan {
+ public:
+  // n > 0 with no prime factor above 5; std::invalid_argument otherwise.
+  explicit ComplexFftPlan(std::size_t n);
+  static bool supports(std::size_t n);
+  std::size_t size() const { return n_; }
+
+  // out = DFT(in) (forward, e^{-i}) or the unscaled inverse sum (e^{+i}). in, out and work are
+  // n long; out and work must not overlap in or each other. in is left unchanged.
+  void forward(const std::complex<double>* in, std::complex<double>* out,
+               std::complex<double>* work) const;
+  void backward(const std::complex<double>* in, std::complex<double>* out,
+                std::complex<double>* work) const;
+
+ private:
+  struct Stage {
+    int radix;
+    std::size_t m;  // sub-transform length after this stage (n_stage / radix)
+    std::size_t s;  // stride: number of interleaved sub-transforms before this stage
+    // twiddle[q * (radix - 1) + (r - 1)] = e^{-2 pi i q r / (m * radix)}, q < m, 1 <= r < radix
+    std::vector<std::complex<double>> twiddle;
+  };
+  template <bool Inverse>
+  void run(const std::complex<double>* in, std::complex<double>* out,
+           std::complex<double>* work) const;
+
+  std::size_t n_;
+  std::vector<Stage> stages_;
+};
+
+class RealFftPlan {
+ public:
+  // n even with supports(n / 2); std::invalid_argument otherwise.
+  explicit RealFftPlan(std::size_t n);
+  static bool supports(std::size_t n);
+  std::size_t size() const { return n_; }
+
+  // spectrum gets n/2 + 1 bins, unscaled.
+  void forward(std::span<const double> x, std::vector<std::complex<double>>& spectrum);
+  // Inverse of forward, scaled by 1/n; spectrum holds n/2 + 1 bins, x is n long. The imaginary
+  // parts of the DC and Nyquist bins are ignored (a real signal has none).
+  void inverse(std::span<const std::complex<double>> spectrum, std::span<double> x);
+
+ private:
+  std::size_t n_;
+  ComplexFftPlan half_;
+  std::vector<std::complex<double>> rotation_;  // e^{-2 pi i k / n}, k < n/2
+  std::vector<std::complex<double>> z_, out_, work_;
+};
+
+}  // namespace basintwin::analysis::detail

@@ -1,0 +1,157 @@
+// The mixed-radix FFT against the definition of the DFT, evaluated directly in long double
+// (an independent O(n^2) reference), for lengths that exercise every radix and their
+// combinations, and the real transform against the complex one.
+//
+// Tolerance: the maximum error relative to the largest |X_k| must stay below 1e-14 log2(n),
+// a few units of double round-off per stage (an FFT's error grows as O(eps log n); the
+// direct long double sum is exact to ~1e-18 relative here).
+#include "engine/analysis/fft.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace basintwin::analysis::detail {
+namespace {
+
+using cd = std::complex<double>;
+using cld = std::complex<long double>;
+
+std::vector<cld> naive_dft(const std::vector<cd>& x, int sign) {
+  const std::size_t n = x.size();
+  std::vector<cld> out(n);
+  const long double pi = std::numbers::pi_v<long double>;
+  std::vector<cld> root(n);  // e^{sign 2 pi i r/n}, indexed by (j k) mod n
+  for (std::size_t r = 0; r < n; ++r) {
+    const long double angle = sign * 2 * pi * static_cast<long double>(r) /
+                              static_cast<long double>(n);
+    root[r] = {std::cos(angle), std::sin(angle)};
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    cld sum = 0;
+    for (std::size_t j = 0; j < n; ++j) sum += cld(x[j].real(), x[j].imag()) * root[(j * k) % n];
+    out[k] = sum;
+  }
+  return out;
+}
+
+std::vector<cd> random_signal(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<cd> x(n);
+  for (auto& v : x) v = {u(rng), u(rng)};
+  return x;
+}
+
+double relative_error(const std::vector<cd>& got, const std::vector<cld>& want) {
+  long double scale = 0, err = 0;
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    scale = std::max(scale, std::abs(want[k]));
+    err = std::max(err, std::abs(cld(got[k].real(), got[k].imag()) - want[k]));
+  }
+  return static_cast<double>(err / scale);
+}
+
+double tolerance(std::size_t n) { return 1e-14 * std::max(1.0, std::log2(double(n))); }
+
+const std::size_t kLengths[] = {1,  2,  3,  4,  5,  6,  8,  9,   10,  12,  15,  16,  20,
+                                25, 27, 30, 32, 45, 60, 64, 100, 120, 125, 243, 250, 480, 1000};
+
+TEST(ComplexFftPlan, ForwardAndBackwardMatchTheDirectSum) {
+  for (std::size_t n : kLengths) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const ComplexFftPlan plan(n);
+    const auto x = random_signal(n, static_cast<unsigned>(n));
+    std::vector<cd> out(n), work(n);
+    plan.forward(x.data(), out.data(), work.data());
+    EXPECT_LT(relative_error(out, naive_dft(x, -1)), tolerance(n));
+    plan.backward(x.data(), out.data(), work.data());
+    EXPECT_LT(relative_error(out, naive_dft(x, +1)), tolerance(n));
+  }
+}
+
+TEST(ComplexFftPlan, InputIsLeftUnchangedAndRoundTripIsIdentity) {
+  const std::size_t n = 6000;  // 2^4 3 5^3: the half length of a 60 s, 200 Hz record
+  const ComplexFftPlan plan(n);
+  const auto x = random_signal(n, 7);
+  auto copy = x;
+  std::vector<cd> spectrum(n), back(n), work(n);
+  plan.forward(copy.data(), spectrum.data(), work.data());
+  EXPECT_EQ(copy, x);
+  plan.backward(spectrum.data(), back.data(), work.data());
+  double err = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    err = std::max(err, std::abs(back[j] / static_cast<double>(n) - x[j]));
+  }
+  EXPECT_LT(err, tolerance(n));
+}
+
+TEST(ComplexFftPlan, RefusesLengthsWithLargePrimeFactors) {
+  EXPECT_FALSE(ComplexFftPlan::supports(0));
+  EXPECT_FALSE(ComplexFftPlan::supports(7));
+  EXPECT_FALSE(ComplexFftPlan::supports(12001));
+  EXPECT_TRUE(ComplexFftPlan::supports(12000));
+  EXPECT_THROW(ComplexFftPlan(14), std::invalid_argument);
+}
+
+TEST(RealFftPlan, MatchesTheDirectSumOfARealSignal) {
+  for (std::size_t n : {2u, 4u, 6u, 10u, 12u, 24u, 30u, 50u, 96u, 250u, 720u, 2000u}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    RealFftPlan plan(n);
+    std::vector<double> x(n);
+    std::mt19937 rng(static_cast<unsigned>(n));
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (auto& v : x) v = u(rng);
+    std::vector<cd> spectrum;
+    plan.forward(x, spectrum);
+    ASSERT_EQ(spectrum.size(), n / 2 + 1);
+    std::vector<cd> as_complex(x.begin(), x.end());
+    auto want = naive_dft(as_complex, -1);
+    want.resize(n / 2 + 1);
+    EXPECT_LT(relative_error(spectrum, want), tolerance(n));
+
+    std::vector<double> back(n);
+    plan.inverse(spectrum, back);
+    double err = 0;
+    for (std::size_t j = 0; j < n; ++j) err = std::max(err, std::abs(back[j] - x[j]));
+    EXPECT_LT(err, tolerance(n));
+  }
+}
+
+TEST(RealFftPlan, ASinusoidLandsInItsBinWithAmplitudeHalfN) {
+  const std::size_t n = 12000;
+  RealFftPlan plan(n);
+  std::vector<double> x(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    x[j] = 0.3 * std::cos(2 * std::numbers::pi * 37.0 * double(j) / double(n) + 0.4);
+  }
+  std::vector<cd> spectrum;
+  plan.forward(x, spectrum);
+  EXPECT_NEAR(std::abs(spectrum[37]), 0.3 * n / 2, 1e-9 * n);
+  EXPECT_NEAR(std::arg(spectrum[37]), 0.4, 1e-12);
+  double leak = 0;
+  for (std::size_t k = 0; k < spectrum.size(); ++k) {
+    if (k != 37) leak = std::max(leak, std::abs(spectrum[k]));
+  }
+  EXPECT_LT(leak, 1e-10 * n);
+}
+
+TEST(RealFftPlan, RefusesOddAndUnsupportedLengths) {
+  EXPECT_FALSE(RealFftPlan::supports(1));
+  EXPECT_FALSE(RealFftPlan::supports(15));
+  EXPECT_FALSE(RealFftPlan::supports(28));  // 14 = 2 * 7
+  EXPECT_TRUE(RealFftPlan::supports(12000));
+  EXPECT_THROW(RealFftPlan(15), std::invalid_argument);
+  RealFftPlan plan(8);
+  std::vector<cd> spectrum;
+  std::vector<double> wrong(6);
+  EXPECT_THROW(plan.forward(wrong, spectrum), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace basintwin::analysis::detail
