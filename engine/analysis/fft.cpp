@@ -16,99 +16,155 @@ using cd = std::complex<double>;
 inline cd mul(cd a, cd b) {
   return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
 }
-// a * (-i) for the forward transform, a * (+i) for the inverse.
-template <bool Inverse>
-inline cd rot(cd a) {
-  return Inverse ? cd{-a.imag(), a.real()} : cd{a.imag(), -a.real()};
-}
-template <bool Inverse>
-inline cd tw(cd w) {
-  return Inverse ? std::conj(w) : w;
-}
 
 // One decimation-in-frequency Stockham stage of radix p: for each of the s interleaved
 // sub-transforms t of length n = p m, element q at x[t + s q],
 //   y[t + s (p q + r)] = w^{q r} sum_{r'} x[t + s (q + r' m)] e^{-2 pi i r r'/p},  w = e^{-2 pi i/n},
 // which leaves p s interleaved sub-transforms of length m and, after the last stage, the
-// spectrum in natural order.
+// spectrum in natural order. The inverse uses the conjugate roots. Arrays are split
+// (re, im); the inner loop over t runs over contiguous doubles.
+struct StageArgs {
+  std::size_t m, s;
+  const double* wr;  // twiddles, (r - 1) * m + q
+  const double* wi;
+  const double* xr;
+  const double* xi;
+  double* yr;
+  double* yi;
+};
+
+#define BT_ALWAYS_INLINE inline __attribute__((always_inline))
+
+// (ar + i ai)(br + i bi) into (cr, ci).
+#define BT_CMUL(cr, ci, ar, ai, br, bi) \
+  do {                                  \
+    const double cr_ = (ar) * (br) - (ai) * (bi); \
+    ci = (ar) * (bi) + (ai) * (br);     \
+    cr = cr_;                           \
+  } while (0)
+
 template <bool Inverse>
-void radix2(std::size_t m, std::size_t s, const cd* w, const cd* x, cd* y) {
+BT_ALWAYS_INLINE void radix2(const StageArgs& a) {
+  const std::size_t m = a.m, s = a.s;
   for (std::size_t q = 0; q < m; ++q) {
-    const cd w1 = tw<Inverse>(w[q]);
-    const cd* a = x + s * q;
-    cd* b = y + s * 2 * q;
+    const double w1r = a.wr[q], w1i = Inverse ? -a.wi[q] : a.wi[q];
+    const double *xr = a.xr + s * q, *xi = a.xi + s * q;
+    double *yr = a.yr + 2 * s * q, *yi = a.yi + 2 * s * q;
     for (std::size_t t = 0; t < s; ++t) {
-      const cd a0 = a[t], a1 = a[t + s * m];
-      b[t] = a0 + a1;
-      b[t + s] = mul(a0 - a1, w1);
+      const double r0 = xr[t], i0 = xi[t], r1 = xr[t + s * m], i1 = xi[t + s * m];
+      yr[t] = r0 + r1;
+      yi[t] = i0 + i1;
+      BT_CMUL(yr[t + s], yi[t + s], r0 - r1, i0 - i1, w1r, w1i);
     }
   }
 }
 
 template <bool Inverse>
-void radix3(std::size_t m, std::size_t s, const cd* w, const cd* x, cd* y) {
-  constexpr double kSin = 0.86602540378443864676;  // sin(2 pi / 3)
+BT_ALWAYS_INLINE void radix3(const StageArgs& a) {
+  constexpr double kSin = Inverse ? -0.86602540378443864676 : 0.86602540378443864676;
+  const std::size_t m = a.m, s = a.s;
   for (std::size_t q = 0; q < m; ++q) {
-    const cd w1 = tw<Inverse>(w[2 * q]), w2 = tw<Inverse>(w[2 * q + 1]);
-    const cd* a = x + s * q;
-    cd* b = y + s * 3 * q;
+    const double w1r = a.wr[q], w1i = Inverse ? -a.wi[q] : a.wi[q];
+    const double w2r = a.wr[m + q], w2i = Inverse ? -a.wi[m + q] : a.wi[m + q];
+    const double *xr = a.xr + s * q, *xi = a.xi + s * q;
+    double *yr = a.yr + 3 * s * q, *yi = a.yi + 3 * s * q;
     for (std::size_t t = 0; t < s; ++t) {
-      const cd a0 = a[t], a1 = a[t + s * m], a2 = a[t + 2 * s * m];
-      const cd sum = a1 + a2;
-      const cd mid = a0 - 0.5 * sum;
-      const cd d = kSin * rot<Inverse>(a1 - a2);
-      b[t] = a0 + sum;
-      b[t + s] = mul(mid + d, w1);
-      b[t + 2 * s] = mul(mid - d, w2);
+      const double r0 = xr[t], i0 = xi[t];
+      const double r1 = xr[t + s * m], i1 = xi[t + s * m];
+      const double r2 = xr[t + 2 * s * m], i2 = xi[t + 2 * s * m];
+      const double sr = r1 + r2, si = i1 + i2;
+      const double mr = r0 - 0.5 * sr, mi = i0 - 0.5 * si;
+      // d = (a1 - a2) * (-i sin(2 pi/3)) forward, (+i) inverse
+      const double dr = kSin * (i1 - i2), di = -kSin * (r1 - r2);
+      yr[t] = r0 + sr;
+      yi[t] = i0 + si;
+      BT_CMUL(yr[t + s], yi[t + s], mr + dr, mi + di, w1r, w1i);
+      BT_CMUL(yr[t + 2 * s], yi[t + 2 * s], mr - dr, mi - di, w2r, w2i);
     }
   }
 }
 
 template <bool Inverse>
-void radix4(std::size_t m, std::size_t s, const cd* w, const cd* x, cd* y) {
+BT_ALWAYS_INLINE void radix4(const StageArgs& a) {
+  const std::size_t m = a.m, s = a.s;
   for (std::size_t q = 0; q < m; ++q) {
-    const cd w1 = tw<Inverse>(w[3 * q]), w2 = tw<Inverse>(w[3 * q + 1]),
-             w3 = tw<Inverse>(w[3 * q + 2]);
-    const cd* a = x + s * q;
-    cd* b = y + s * 4 * q;
+    const double w1r = a.wr[q], w1i = Inverse ? -a.wi[q] : a.wi[q];
+    const double w2r = a.wr[m + q], w2i = Inverse ? -a.wi[m + q] : a.wi[m + q];
+    const double w3r = a.wr[2 * m + q], w3i = Inverse ? -a.wi[2 * m + q] : a.wi[2 * m + q];
+    const double *xr = a.xr + s * q, *xi = a.xi + s * q;
+    double *yr = a.yr + 4 * s * q, *yi = a.yi + 4 * s * q;
     for (std::size_t t = 0; t < s; ++t) {
-      const cd a0 = a[t], a1 = a[t + s * m], a2 = a[t + 2 * s * m], a3 = a[t + 3 * s * m];
-      const cd b0 = a0 + a2, b1 = a0 - a2, b2 = a1 + a3, b3 = rot<Inverse>(a1 - a3);
-      b[t] = b0 + b2;
-      b[t + s] = mul(b1 + b3, w1);
-      b[t + 2 * s] = mul(b0 - b2, w2);
-      b[t + 3 * s] = mul(b1 - b3, w3);
+      const double r0 = xr[t], i0 = xi[t];
+      const double r1 = xr[t + s * m], i1 = xi[t + s * m];
+      const double r2 = xr[t + 2 * s * m], i2 = xi[t + 2 * s * m];
+      const double r3 = xr[t + 3 * s * m], i3 = xi[t + 3 * s * m];
+      const double b0r = r0 + r2, b0i = i0 + i2, b1r = r0 - r2, b1i = i0 - i2;
+      const double b2r = r1 + r3, b2i = i1 + i3;
+      // b3 = (a1 - a3) * (-i) forward, (+i) inverse
+      const double b3r = Inverse ? -(i1 - i3) : (i1 - i3);
+      const double b3i = Inverse ? (r1 - r3) : -(r1 - r3);
+      yr[t] = b0r + b2r;
+      yi[t] = b0i + b2i;
+      BT_CMUL(yr[t + s], yi[t + s], b1r + b3r, b1i + b3i, w1r, w1i);
+      BT_CMUL(yr[t + 2 * s], yi[t + 2 * s], b0r - b2r, b0i - b2i, w2r, w2i);
+      BT_CMUL(yr[t + 3 * s], yi[t + 3 * s], b1r - b3r, b1i - b3i, w3r, w3i);
     }
   }
 }
 
 template <bool Inverse>
-void radix5(std::size_t m, std::size_t s, const cd* w, const cd* x, cd* y) {
+BT_ALWAYS_INLINE void radix5(const StageArgs& a) {
   constexpr double kC1 = 0.30901699437494742410;   // cos(2 pi / 5)
   constexpr double kC2 = -0.80901699437494742410;  // cos(4 pi / 5)
-  constexpr double kS1 = 0.95105651629515357212;   // sin(2 pi / 5)
-  constexpr double kS2 = 0.58778525229247312917;   // sin(4 pi / 5)
+  constexpr double kS1 = Inverse ? -0.95105651629515357212 : 0.95105651629515357212;
+  constexpr double kS2 = Inverse ? -0.58778525229247312917 : 0.58778525229247312917;
+  const std::size_t m = a.m, s = a.s;
   for (std::size_t q = 0; q < m; ++q) {
-    const cd w1 = tw<Inverse>(w[4 * q]), w2 = tw<Inverse>(w[4 * q + 1]),
-             w3 = tw<Inverse>(w[4 * q + 2]), w4 = tw<Inverse>(w[4 * q + 3]);
-    const cd* a = x + s * q;
-    cd* b = y + s * 5 * q;
+    double wr[4], wi[4];
+    for (int r = 0; r < 4; ++r) {
+      wr[r] = a.wr[r * m + q];
+      wi[r] = Inverse ? -a.wi[r * m + q] : a.wi[r * m + q];
+    }
+    const double *xr = a.xr + s * q, *xi = a.xi + s * q;
+    double *yr = a.yr + 5 * s * q, *yi = a.yi + 5 * s * q;
     for (std::size_t t = 0; t < s; ++t) {
-      const cd a0 = a[t], a1 = a[t + s * m], a2 = a[t + 2 * s * m], a3 = a[t + 3 * s * m],
-               a4 = a[t + 4 * s * m];
-      const cd t1 = a1 + a4, t2 = a2 + a3, t3 = a1 - a4, t4 = a2 - a3;
-      const cd c1 = a0 + kC1 * t1 + kC2 * t2;
-      const cd c2 = a0 + kC2 * t1 + kC1 * t2;
-      const cd d1 = rot<Inverse>(kS1 * t3 + kS2 * t4);
-      const cd d2 = rot<Inverse>(kS2 * t3 - kS1 * t4);
-      b[t] = a0 + t1 + t2;
-      b[t + s] = mul(c1 + d1, w1);
-      b[t + 2 * s] = mul(c2 + d2, w2);
-      b[t + 3 * s] = mul(c2 - d2, w3);
-      b[t + 4 * s] = mul(c1 - d1, w4);
+      const double r0 = xr[t], i0 = xi[t];
+      const double r1 = xr[t + s * m], i1 = xi[t + s * m];
+      const double r2 = xr[t + 2 * s * m], i2 = xi[t + 2 * s * m];
+      const double r3 = xr[t + 3 * s * m], i3 = xi[t + 3 * s * m];
+      const double r4 = xr[t + 4 * s * m], i4 = xi[t + 4 * s * m];
+      const double t1r = r1 + r4, t1i = i1 + i4, t2r = r2 + r3, t2i = i2 + i3;
+      const double t3r = r1 - r4, t3i = i1 - i4, t4r = r2 - r3, t4i = i2 - i3;
+      const double c1r = r0 + kC1 * t1r + kC2 * t2r, c1i = i0 + kC1 * t1i + kC2 * t2i;
+      const double c2r = r0 + kC2 * t1r + kC1 * t2r, c2i = i0 + kC2 * t1i + kC1 * t2i;
+      // d1 = -i (s1 t3 + s2 t4), d2 = -i (s2 t3 - s1 t4) forward; the signs of s flip inverse
+      const double e1r = kS1 * t3r + kS2 * t4r, e1i = kS1 * t3i + kS2 * t4i;
+      const double e2r = kS2 * t3r - kS1 * t4r, e2i = kS2 * t3i - kS1 * t4i;
+      const double d1r = e1i, d1i = -e1r, d2r = e2i, d2i = -e2r;
+      yr[t] = r0 + t1r + t2r;
+      yi[t] = i0 + t1i + t2i;
+      BT_CMUL(yr[t + s], yi[t + s], c1r + d1r, c1i + d1i, wr[0], wi[0]);
+      BT_CMUL(yr[t + 2 * s], yi[t + 2 * s], c2r + d2r, c2i + d2i, wr[1], wi[1]);
+      BT_CMUL(yr[t + 3 * s], yi[t + 3 * s], c2r - d2r, c2i - d2i, wr[2], wi[2]);
+      BT_CMUL(yr[t + 4 * s], yi[t + 4 * s], c1r - d1r, c1i - d1i, wr[3], wi[3]);
     }
   }
 }
+
+// One entry point per radix and direction, compiled for AVX2 and for baseline x86-64.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define BT_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define BT_CLONES
+#endif
+BT_CLONES void stage2f(const StageArgs& a) { radix2<false>(a); }
+BT_CLONES void stage2b(const StageArgs& a) { radix2<true>(a); }
+BT_CLONES void stage3f(const StageArgs& a) { radix3<false>(a); }
+BT_CLONES void stage3b(const StageArgs& a) { radix3<true>(a); }
+BT_CLONES void stage4f(const StageArgs& a) { radix4<false>(a); }
+BT_CLONES void stage4b(const StageArgs& a) { radix4<true>(a); }
+BT_CLONES void stage5f(const StageArgs& a) { radix5<false>(a); }
+BT_CLONES void stage5b(const StageArgs& a) { radix5<true>(a); }
 
 }  // namespace
 
@@ -135,16 +191,18 @@ ComplexFftPlan::ComplexFftPlan(std::size_t n) : n_(n) {
     } else if (rest % 3 == 0) {
       p = 3;
     }
-    Stage stage{p, rest / static_cast<std::size_t>(p), s, {}};
-    stage.twiddle.resize(stage.m * static_cast<std::size_t>(p - 1));
-    for (std::size_t q = 0; q < stage.m; ++q) {
-      for (int r = 1; r < p; ++r) {
+    Stage stage{p, rest / static_cast<std::size_t>(p), s, {}, {}};
+    stage.twiddle_re.resize(stage.m * static_cast<std::size_t>(p - 1));
+    stage.twiddle_im.resize(stage.twiddle_re.size());
+    for (int r = 1; r < p; ++r) {
+      for (std::size_t q = 0; q < stage.m; ++q) {
         // Reduce q r modulo the stage length first so that the angle stays accurate.
         const std::size_t k = (q * static_cast<std::size_t>(r)) % rest;
         const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) /
                              static_cast<double>(rest);
-        stage.twiddle[q * static_cast<std::size_t>(p - 1) + static_cast<std::size_t>(r - 1)] =
-            {std::cos(angle), std::sin(angle)};
+        const std::size_t at = static_cast<std::size_t>(r - 1) * stage.m + q;
+        stage.twiddle_re[at] = std::cos(angle);
+        stage.twiddle_im[at] = std::sin(angle);
       }
     }
     stages_.push_back(std::move(stage));
@@ -153,30 +211,35 @@ ComplexFftPlan::ComplexFftPlan(std::size_t n) : n_(n) {
   }
 }
 
-template <bool Inverse>
-void ComplexFftPlan::run(const cd* in, cd* out, cd* work) const {
+void ComplexFftPlan::run(bool inverse, ConstSplit in, Split out, Split work) const {
   if (stages_.empty()) {
-    out[0] = in[0];
+    out.re[0] = in.re[0];
+    out.im[0] = in.im[0];
     return;
   }
   // Ping-pong between out and work so that the last stage writes out.
-  const cd* src = in;
-  cd* dst = stages_.size() % 2 == 1 ? out : work;
+  ConstSplit src = in;
+  Split dst = stages_.size() % 2 == 1 ? out : work;
   for (const Stage& st : stages_) {
-    const cd* w = st.twiddle.data();
+    const StageArgs a{st.m, st.s, st.twiddle_re.data(), st.twiddle_im.data(),
+                      src.re, src.im, dst.re, dst.im};
     switch (st.radix) {
-      case 2: radix2<Inverse>(st.m, st.s, w, src, dst); break;
-      case 3: radix3<Inverse>(st.m, st.s, w, src, dst); break;
-      case 4: radix4<Inverse>(st.m, st.s, w, src, dst); break;
-      default: radix5<Inverse>(st.m, st.s, w, src, dst); break;
+      case 2: inverse ? stage2b(a) : stage2f(a); break;
+      case 3: inverse ? stage3b(a) : stage3f(a); break;
+      case 4: inverse ? stage4b(a) : stage4f(a); break;
+      default: inverse ? stage5b(a) : stage5f(a); break;
     }
-    src = dst;
-    dst = dst == out ? work : out;
+    src = {dst.re, dst.im};
+    dst = dst.re == out.re ? work : out;
   }
 }
 
-void ComplexFftPlan::forward(const cd* in, cd* out, cd* work) const { run<false>(in, out, work); }
-void ComplexFftPlan::backward(const cd* in, cd* out, cd* work) const { run<true>(in, out, work); }
+void ComplexFftPlan::forward(ConstSplit in, Split out, Split work) const {
+  run(false, in, out, work);
+}
+void ComplexFftPlan::backward(ConstSplit in, Split out, Split work) const {
+  run(true, in, out, work);
+}
 
 bool RealFftPlan::supports(std::size_t n) {
   return n >= 2 && n % 2 == 0 && ComplexFftPlan::supports(n / 2);
@@ -199,9 +262,7 @@ RealFftPlan::RealFftPlan(std::size_t n) : n_(n), half_(checked_half(n)) {
     const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(n);
     rotation_[k] = {std::cos(angle), std::sin(angle)};
   }
-  z_.resize(h);
-  out_.resize(h);
-  work_.resize(h);
+  for (auto* v : {&z_re_, &z_im_, &out_re_, &out_im_, &work_re_, &work_im_}) v->resize(h);
 }
 
 // z_j = x_{2j} + i x_{2j+1} has Z = E + i O (E, O the spectra of the even and odd samples),
@@ -213,14 +274,17 @@ void RealFftPlan::forward(std::span<const double> x, std::vector<cd>& spectrum) 
                                 " samples for a plan of " + std::to_string(n_));
   }
   const std::size_t h = n_ / 2;
-  for (std::size_t j = 0; j < h; ++j) z_[j] = {x[2 * j], x[2 * j + 1]};
-  half_.forward(z_.data(), out_.data(), work_.data());
+  for (std::size_t j = 0; j < h; ++j) {
+    z_re_[j] = x[2 * j];
+    z_im_[j] = x[2 * j + 1];
+  }
+  half_.forward({z_re_.data(), z_im_.data()}, {out_re_.data(), out_im_.data()},
+                {work_re_.data(), work_im_.data()});
   spectrum.resize(h + 1);
-  const cd z0 = out_[0];
-  spectrum[0] = {z0.real() + z0.imag(), 0.0};
-  spectrum[h] = {z0.real() - z0.imag(), 0.0};
+  spectrum[0] = {out_re_[0] + out_im_[0], 0.0};
+  spectrum[h] = {out_re_[0] - out_im_[0], 0.0};
   for (std::size_t k = 1; k < h; ++k) {
-    const cd a = out_[k], b = std::conj(out_[h - k]);
+    const cd a{out_re_[k], out_im_[k]}, b{out_re_[h - k], -out_im_[h - k]};
     const cd e = 0.5 * (a + b);
     const cd d = 0.5 * (a - b);
     const cd o{d.imag(), -d.real()};  // d / i
@@ -239,19 +303,22 @@ void RealFftPlan::inverse(std::span<const cd> spectrum, std::span<double> x) {
   }
   {
     const double x0 = spectrum[0].real(), xh = spectrum[h].real();
-    z_[0] = {0.5 * (x0 + xh), 0.5 * (x0 - xh)};
+    z_re_[0] = 0.5 * (x0 + xh);
+    z_im_[0] = 0.5 * (x0 - xh);
   }
   for (std::size_t k = 1; k < h; ++k) {
     const cd a = spectrum[k], b = std::conj(spectrum[h - k]);
     const cd e = 0.5 * (a + b);
     const cd o = mul(0.5 * (a - b), std::conj(rotation_[k]));
-    z_[k] = {e.real() - o.imag(), e.imag() + o.real()};  // e + i o
+    z_re_[k] = e.real() - o.imag();  // e + i o
+    z_im_[k] = e.imag() + o.real();
   }
-  half_.backward(z_.data(), out_.data(), work_.data());
+  half_.backward({z_re_.data(), z_im_.data()}, {out_re_.data(), out_im_.data()},
+                 {work_re_.data(), work_im_.data()});
   const double scale = 1.0 / static_cast<double>(h);
   for (std::size_t j = 0; j < h; ++j) {
-    x[2 * j] = out_[j].real() * scale;
-    x[2 * j + 1] = out_[j].imag() * scale;
+    x[2 * j] = out_re_[j] * scale;
+    x[2 * j + 1] = out_im_[j] * scale;
   }
 }
 

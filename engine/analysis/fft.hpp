@@ -15,6 +15,9 @@
 
 namespace basintwin::analysis::detail {
 
+// Data are in split form (real parts in one array, imaginary parts in another) so that the
+// butterflies are plain loops over contiguous doubles, which the compiler vectorises; the
+// stage kernels are built twice (AVX2 and baseline x86-64) and picked at load time.
 class ComplexFftPlan {
  public:
   // n > 0 with no prime factor above 5; std::invalid_argument otherwise.
@@ -22,24 +25,29 @@ class ComplexFftPlan {
   static bool supports(std::size_t n);
   std::size_t size() const { return n_; }
 
-  // out = DFT(in) (forward, e^{-i}) or the unscaled inverse sum (e^{+i}). in, out and work are
-  // n long; out and work must not overlap in or each other. in is left unchanged.
-  void forward(const std::complex<double>* in, std::complex<double>* out,
-               std::complex<double>* work) const;
-  void backward(const std::complex<double>* in, std::complex<double>* out,
-                std::complex<double>* work) const;
+  // Split complex arrays of n values each.
+  struct Split {
+    double* re;
+    double* im;
+  };
+  struct ConstSplit {
+    const double* re;
+    const double* im;
+  };
+  // out = DFT(in) (forward, e^{-i}) or the unscaled inverse sum (e^{+i}). out and work must
+  // not overlap in or each other; in is left unchanged.
+  void forward(ConstSplit in, Split out, Split work) const;
+  void backward(ConstSplit in, Split out, Split work) const;
 
  private:
   struct Stage {
     int radix;
     std::size_t m;  // sub-transform length after this stage (n_stage / radix)
     std::size_t s;  // stride: number of interleaved sub-transforms before this stage
-    // twiddle[q * (radix - 1) + (r - 1)] = e^{-2 pi i q r / (m * radix)}, q < m, 1 <= r < radix
-    std::vector<std::complex<double>> twiddle;
+    // Twiddles e^{-2 pi i q r / (m * radix)} for 1 <= r < radix, q < m, at (r - 1) * m + q.
+    std::vector<double> twiddle_re, twiddle_im;
   };
-  template <bool Inverse>
-  void run(const std::complex<double>* in, std::complex<double>* out,
-           std::complex<double>* work) const;
+  void run(bool inverse, ConstSplit in, Split out, Split work) const;
 
   std::size_t n_;
   std::vector<Stage> stages_;
@@ -62,7 +70,7 @@ class RealFftPlan {
   std::size_t n_;
   ComplexFftPlan half_;
   std::vector<std::complex<double>> rotation_;  // e^{-2 pi i k / n}, k < n/2
-  std::vector<std::complex<double>> z_, out_, work_;
+  std::vector<double> z_re_, z_im_, out_re_, out_im_, work_re_, work_im_;
 };
 
 }  // namespace basintwin::analysis::detail

@@ -57,6 +57,25 @@ double relative_error(const std::vector<cd>& got, const std::vector<cld>& want) 
   return static_cast<double>(err / scale);
 }
 
+// Runs the split-array plan on interleaved complex data.
+std::vector<cd> transform(const ComplexFftPlan& plan, const std::vector<cd>& x, bool inverse) {
+  const std::size_t n = x.size();
+  std::vector<double> re(n), im(n), out_re(n), out_im(n), work_re(n), work_im(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    re[j] = x[j].real();
+    im[j] = x[j].imag();
+  }
+  const auto re_copy = re, im_copy = im;
+  const ComplexFftPlan::ConstSplit in{re.data(), im.data()};
+  const ComplexFftPlan::Split out{out_re.data(), out_im.data()}, work{work_re.data(), work_im.data()};
+  inverse ? plan.backward(in, out, work) : plan.forward(in, out, work);
+  EXPECT_EQ(re, re_copy);  // the input is left unchanged
+  EXPECT_EQ(im, im_copy);
+  std::vector<cd> result(n);
+  for (std::size_t j = 0; j < n; ++j) result[j] = {out_re[j], out_im[j]};
+  return result;
+}
+
 double tolerance(std::size_t n) { return 1e-14 * std::max(1.0, std::log2(double(n))); }
 
 const std::size_t kLengths[] = {1,  2,  3,  4,  5,  6,  8,  9,   10,  12,  15,  16,  20,
@@ -67,23 +86,16 @@ TEST(ComplexFftPlan, ForwardAndBackwardMatchTheDirectSum) {
     SCOPED_TRACE("n = " + std::to_string(n));
     const ComplexFftPlan plan(n);
     const auto x = random_signal(n, static_cast<unsigned>(n));
-    std::vector<cd> out(n), work(n);
-    plan.forward(x.data(), out.data(), work.data());
-    EXPECT_LT(relative_error(out, naive_dft(x, -1)), tolerance(n));
-    plan.backward(x.data(), out.data(), work.data());
-    EXPECT_LT(relative_error(out, naive_dft(x, +1)), tolerance(n));
+    EXPECT_LT(relative_error(transform(plan, x, false), naive_dft(x, -1)), tolerance(n));
+    EXPECT_LT(relative_error(transform(plan, x, true), naive_dft(x, +1)), tolerance(n));
   }
 }
 
-TEST(ComplexFftPlan, InputIsLeftUnchangedAndRoundTripIsIdentity) {
+TEST(ComplexFftPlan, RoundTripIsIdentity) {
   const std::size_t n = 6000;  // 2^4 3 5^3: the half length of a 60 s, 200 Hz record
   const ComplexFftPlan plan(n);
   const auto x = random_signal(n, 7);
-  auto copy = x;
-  std::vector<cd> spectrum(n), back(n), work(n);
-  plan.forward(copy.data(), spectrum.data(), work.data());
-  EXPECT_EQ(copy, x);
-  plan.backward(spectrum.data(), back.data(), work.data());
+  const auto back = transform(plan, transform(plan, x, false), true);
   double err = 0;
   for (std::size_t j = 0; j < n; ++j) {
     err = std::max(err, std::abs(back[j] / static_cast<double>(n) - x[j]));

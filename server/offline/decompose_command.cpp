@@ -30,6 +30,7 @@ struct DecomposeCliOptions {
   std::vector<std::string> channels;
   std::string reference_channel;
   bool align = false;
+  int threads = 1;
   std::string out;
   std::string summary;
   bool print_summary = false;
@@ -85,6 +86,7 @@ void run(const DecomposeCliOptions& o) {
   options.channels = o.channels;
   options.reference_channel = o.reference_channel;
   options.align = o.align;
+  options.threads = o.threads;
   const auto d = analysis::decompose(members, options);
   for (const auto& m : d.members) {
     if (m.trimmed_start + m.trimmed_end > 0) {
@@ -140,6 +142,10 @@ void register_decompose_command(CLI::App& app) {
   cmd->add_option("--reference-channel", o->reference_channel,
                   "Channel whose odd part gives fp (default: first eta.* channel)");
   cmd->add_flag("--align", o->align, "Trim the records to their common time window");
+  cmd->add_option("--threads", o->threads,
+                  "Threads that decompose channels side by side (same result for any count)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Parts CSV to write")->required();
   cmd->add_option("--summary", o->summary, "Summary JSON to write");
   cmd->add_flag("--print-summary", o->print_summary, "Print the summary table on stdout");

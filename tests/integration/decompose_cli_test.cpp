@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <string>
 
@@ -92,6 +93,26 @@ TEST_F(DecomposeCli, PairGoodPath) {
   EXPECT_NE(r.out.find("even_super"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("free superharmonic packet at"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("% odd"), std::string::npos) << r.out;
+}
+
+TEST_F(DecomposeCli, ThreadsWriteTheSameParts) {
+  bio::write_csv(path("A.csv"), record(0.0));
+  bio::write_csv(path("B.csv"), record(180.0));
+  auto r = run({"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--out",
+                path("one.csv")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run({"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--threads", "2",
+           "--out", path("two.csv")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream one(path("one.csv")), two(path("two.csv"));
+  const std::string a((std::istreambuf_iterator<char>(one)), std::istreambuf_iterator<char>());
+  const std::string b((std::istreambuf_iterator<char>(two)), std::istreambuf_iterator<char>());
+  EXPECT_GT(a.size(), 100000u);
+  EXPECT_EQ(a, b);  // byte for byte
+  r = run({"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--threads", "0",
+           "--out", path("zero.csv")});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
 }
 
 TEST_F(DecomposeCli, FourPhaseWritesHarmonics) {
