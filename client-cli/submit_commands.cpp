@@ -27,7 +27,7 @@ nlohmann::json parse_json_file(const std::string& option, const std::string& pat
   const std::string text = read_file(option, path);
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw invalid_input(option, path, std::string("is not valid JSON (") + e.what() + ")");
   }
 }

@@ -520,7 +520,7 @@ ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup
     try {
       const json again = json::parse(text);
       (void)again;
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
       where = e.what();
     }
     result.errors.push_back({"(document)", "", "valid JSON: " + where});

@@ -189,6 +189,15 @@ TEST(CaseParser, MalformedJsonNamesThePosition) {
   EXPECT_NE(result.message().find("valid JSON"), std::string::npos) << result.message();
 }
 
+// Found by fuzz/case_fuzz (fuzz/regressions/case/number-overflow.json): a number beyond
+// double range made the parser throw instead of returning a field error.
+TEST(CaseParser, NumberOverflowIsADocumentError) {
+  const auto result = bc::Catalog::builtin().parse(R"({"name": "x", "wave": {"tp": 1e999}})");
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.errors.front().field, "(document)");
+  EXPECT_NE(result.message().find("number overflow"), std::string::npos) << result.message();
+}
+
 TEST(CaseParser, CollectsEveryErrorAtOnce) {
   json doc = minimal_focused();
   doc["wave"]["tp"] = -2.0;

@@ -34,7 +34,7 @@ std::vector<std::filesystem::path> json_files(const std::filesystem::path& dir) 
 nlohmann::json parse_json(const std::string& text, const std::string& source) {
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw std::runtime_error(source + ": invalid JSON: " + e.what());
   }
 }

@@ -140,6 +140,13 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
         }
       } else {
         if (name.empty()) throw CsvError(source, 1, column, "empty channel name in the header");
+        // The rule validate_table applies, so that a parsed table is always a valid one.
+        if (name.find_first_of(",\"\n\r") != std::string::npos || trim(name) != name) {
+          throw CsvError(source, 1, column,
+                         "channel name " + quoted_cell(name) +
+                             " contains a quote, a carriage return or an edge blank inside "
+                             "its quotes; a name is printable text without those");
+        }
         if (name == "time") {
           throw CsvError(source, 1, column,
                          "a second 'time' column; 'time' must appear once, first");

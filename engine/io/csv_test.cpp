@@ -147,6 +147,14 @@ TEST(Csv, DuplicateChannel) {
   expect_error("time,surge,,heave\n", 1, 3, {"empty channel name"});
 }
 
+// Found by fuzz/csv_fuzz (fuzz/regressions/csv/header-carriage-return.csv): a lone carriage
+// return inside a header cell was kept in the name, giving a table validate_table refuses.
+TEST(Csv, ChannelNamesFollowTheTableRules) {
+  expect_error("time,eta\r1,b\n0,1,2\n", 1, 2, {"channel name", "carriage return"});
+  expect_error("time,\"a\"\"b\"\n0,1\n", 1, 2, {"channel name"});
+  expect_error("time,\" a\"\n0,1\n", 1, 2, {"edge blank"});
+}
+
 TEST(Csv, RaggedRows) {
   expect_error("time,a,b\n0,1,2\n0.1,1\n", 3, 3, {"ragged row", "2 cells", "header has 3", "'b'"});
   expect_error("time,a,b\n0,1,2\n0.1,1,2,3,4\n", 3, 4, {"ragged row", "5 cells", "header has 3"});

@@ -129,7 +129,7 @@ json parse_spec(const std::string& text, std::string_view field) {
   json spec;
   try {
     spec = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     throw invalid_argument(field, "'" + text.substr(0, 60) + (text.size() > 60 ? "...'" : "'"),
                            std::string("must be a JSON object; ") + e.what());
   }

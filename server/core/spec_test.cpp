@@ -36,7 +36,9 @@ TEST(CanonicalJson, IgnoresKeyOrderWhitespaceAndIntegralFloats) {
 }
 
 TEST(ParseSpec, NamesTheFieldForTextThatIsNotAnObject) {
-  for (const std::string text : {"{not json", "[1, 2]", "42"}) {
+  // A number beyond double range (1e999) is nlohmann's out_of_range, not a parse_error; found
+  // by fuzz/case_fuzz, it used to escape as an internal error.
+  for (const std::string text : {"{not json", "[1, 2]", "42", R"({"wave": {"tp": 1e999}})"}) {
     try {
       parse_spec(text, "base_specs_json[1]");
       FAIL() << text;
