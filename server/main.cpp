@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   bs::register_serve_command(
       app, [&] { return std::make_unique<bs::CaseEngine>(catalog); },
       [] { return std::make_unique<bs::HarmonicAnalyzer>(); },
-      [&] { return std::make_unique<bs::EngineCatalogSource>(catalog); });
+      [&] { return std::make_unique<bs::EngineCatalogSource>(catalog); },
+      [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); });
   bs::register_offline_commands(app);
   try {
     app.parse(argc, argv);

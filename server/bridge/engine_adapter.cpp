@@ -1,11 +1,13 @@
 #include "server/bridge/engine_adapter.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
+#include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
 #include "engine/sim/floater_run.hpp"
 #include "engine/sim/wave_run.hpp"
@@ -18,10 +20,33 @@ namespace {
 // about how it was made).
 constexpr const char* kAnalysisVersion = "basintwin-analysis 1";
 
+// The field a form should mark for a parse result's first error: the case parser's dotted
+// path, or "spec_json" when the text as a whole is wrong (not JSON, not an object).
+std::string first_field(const cases::ParseResult<cases::CaseSpec>& parsed) {
+  if (parsed.errors.empty()) return "spec_json";
+  const std::string& field = parsed.errors.front().field;
+  return field.empty() || field == "(document)" ? "spec_json" : field;
+}
+
 cases::CaseSpec parse_or_throw(const cases::Catalog& catalog, const std::string& json) {
   auto parsed = catalog.parse(json);
-  if (!parsed.ok()) throw std::invalid_argument(parsed.message());
+  if (!parsed.ok()) throw SpecError(parsed.message(), first_field(parsed));
   return *parsed.value;
+}
+
+// Beyond this, n * (largest prime factor of n), the FFT of a record is too slow for a
+// request (kissfft is O(n p) for a prime factor p): about 0.1 s on this machine.
+constexpr std::int64_t kMaxFftWork = 50'000'000;
+
+std::int64_t largest_prime_factor(std::int64_t n) {
+  std::int64_t largest = 1;
+  for (std::int64_t p = 2; p * p <= n; ++p) {
+    while (n % p == 0) {
+      largest = p;
+      n /= p;
+    }
+  }
+  return n > 1 ? std::max(largest, n) : largest;
 }
 
 io::TimeSeriesTable to_table(const PhaseMember& member) {
@@ -147,5 +172,48 @@ bool EngineCatalogSource::get(const std::string& name, v1::GetCaseResponse* resp
 }
 
 std::string EngineCatalogSource::names() const { return catalog_.case_names(); }
+
+void EngineCatalogSource::validate(const std::string& spec_json,
+                                   v1::ValidateCaseResponse* response) const {
+  const auto parsed = catalog_.parse(spec_json);
+  if (!parsed.ok()) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       parsed.errors.empty() ? "spec_json: the case could not be read"
+                                             : parsed.message(),
+                       first_field(parsed));
+  }
+  response->set_canonical_spec_json(cases::canonical_text(*parsed.value));
+  response->set_case_name(parsed.value->name);
+  to_proto(*parsed.value, response->mutable_summary());
+}
+
+std::int64_t AnalysisSeriesAnalyzer::spectrum_samples(std::int64_t n) const {
+  if (n < 2 || n * largest_prime_factor(n) <= kMaxFftWork) return n;
+  std::int64_t m = n;
+  while (m > 1 && !analysis::is_fast_fft_length(static_cast<std::size_t>(m))) --m;
+  return m;
+}
+
+SpectrumOutput AnalysisSeriesAnalyzer::spectrum(const Channel& channel,
+                                                double max_frequency_hz) const {
+  const auto n = static_cast<std::size_t>(
+      spectrum_samples(static_cast<std::int64_t>(channel.values.size())));
+  const analysis::AmplitudeSpectrum s = analysis::amplitude_spectrum(
+      std::span<const double>(channel.values.data(), n), channel.dt,
+      analysis::Window::kRectangular);
+  SpectrumOutput out;
+  out.channel = channel.name;
+  out.df_hz = s.df;
+  out.f0_hz = 0.0;
+  out.window = "rectangular";
+  out.record_samples = static_cast<std::int64_t>(s.record_length);
+  std::size_t bins = s.amplitude.size();
+  if (max_frequency_hz > 0.0) {
+    // The same rule as the core's size check: bins k with k df <= max_frequency_hz.
+    bins = std::min(bins, static_cast<std::size_t>(std::floor(max_frequency_hz / s.df + 1e-9)) + 1);
+  }
+  out.amplitude.assign(s.amplitude.begin(), s.amplitude.begin() + static_cast<std::ptrdiff_t>(bins));
+  return out;
+}
 
 }  // namespace basintwin::server

@@ -42,9 +42,20 @@ class EngineCatalogSource final : public CatalogSource {
   void list(v1::ListCasesResponse* response) const override;
   bool get(const std::string& name, v1::GetCaseResponse* response) const override;
   std::string names() const override;
+  void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const override;
 
  private:
   const cases::Catalog& catalog_;
+};
+
+// SeriesAnalyzer over engine/analysis: amplitude_spectrum with the rectangular window
+// (docs/analysis.md; a sinusoid of amplitude a at a bin frequency shows as a). A record
+// whose length n makes the FFT slow (n times its largest prime factor above 5e7) is
+// shortened at its end to the nearest length with no prime factor above 5.
+class AnalysisSeriesAnalyzer final : public SeriesAnalyzer {
+ public:
+  SpectrumOutput spectrum(const Channel& channel, double max_frequency_hz) const override;
+  std::int64_t spectrum_samples(std::int64_t n) const override;
 };
 
 // Fills a CaseSummary from a case (its derived columns computed by engine/cases).

@@ -22,15 +22,22 @@ std::string_view to_string(ErrorCode code);
 
 class ServiceError : public std::runtime_error {
  public:
-  ServiceError(ErrorCode code, const std::string& message)
-      : std::runtime_error(message), code_(code) {}
+  // `field` names the request or spec field at fault when there is one: a request field by
+  // its proto name ("page_size", "phases_deg", "run_id") or a spec field by the dotted path
+  // the case parser uses ("wave.tp"); empty otherwise. Transports that can (the HTTP
+  // gateway) return it beside the message, so a form can show the message at its input.
+  ServiceError(ErrorCode code, const std::string& message, std::string field = {})
+      : std::runtime_error(message), code_(code), field_(std::move(field)) {}
   ErrorCode code() const { return code_; }
+  const std::string& field() const { return field_; }
 
  private:
   ErrorCode code_;
+  std::string field_;
 };
 
-// "FIELD = VALUE: REQUIREMENT", e.g. "phase_deg = 400: must be in [0, 360)".
+// "FIELD = VALUE: REQUIREMENT", e.g. "phase_deg = 400: must be in [0, 360)"; field() is
+// FIELD.
 ServiceError invalid_argument(std::string_view field, std::string_view value,
                               std::string_view requirement);
 ServiceError not_found(std::string_view what, long long id);

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,19 @@ struct RunContext {
   std::function<bool()> cancelled;
 };
 
+// What RunEngine::canonicalize throws for a bad spec: what() is the whole message (every
+// problem, one per line), field() the dotted path of the first field it names ("wave.tp",
+// as the case parser reports it; "spec_json" when the text is not JSON at all).
+class SpecError : public std::invalid_argument {
+ public:
+  SpecError(const std::string& message, std::string field)
+      : std::invalid_argument(message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
 // Runs one canonical spec (JSON text). Called concurrently from every executor worker, so
 // implementations must be safe for concurrent calls.
 class RunEngine {
@@ -39,7 +53,8 @@ class RunEngine {
   // Validates a spec before it is queued and returns the engine's canonical text of it
   // (defaults explicit, keys sorted: equal cases give equal text, the result-reuse key).
   // The input already has sorted keys and no whitespace. Throws std::invalid_argument whose
-  // message names the field, its value and what is allowed.
+  // message names the field, its value and what is allowed (a SpecError when the engine
+  // can say which field).
   virtual std::string canonicalize(const std::string& spec_json) const = 0;
   // Runs the spec. Throws (any exception) on failure: the run is FAILED with the message.
   virtual RunOutput run(const std::string& canonical_spec_json, const RunContext& context) = 0;
@@ -73,6 +88,36 @@ class PairAnalyzer {
   virtual ~PairAnalyzer() = default;
   virtual DecompositionOutput analyze(const std::vector<PhaseMember>& members) = 0;
   virtual std::string version() const = 0;
+};
+
+}  // namespace basintwin::server
+
+namespace basintwin::server {
+
+// A one-sided amplitude spectrum of one channel, bins f0_hz + k df_hz.
+struct SpectrumOutput {
+  std::string channel;
+  double df_hz = 0.0;
+  double f0_hz = 0.0;
+  // [unit of the channel], bins 0 .. up to the requested highest frequency.
+  std::vector<double> amplitude;
+  // The window applied before the transform ("rectangular").
+  std::string window;
+  // Samples transformed.
+  std::int64_t record_samples = 0;
+};
+
+// Signal analysis of stored channels (engine/analysis in the shipped server). Called from
+// request threads, possibly concurrently.
+class SeriesAnalyzer {
+ public:
+  virtual ~SeriesAnalyzer() = default;
+  // The amplitude spectrum of the channel up to max_frequency_hz (0: up to Nyquist),
+  // normalised so that a sinusoid of amplitude a at a bin frequency shows as a. Throws
+  // std::invalid_argument for a channel it cannot transform.
+  virtual SpectrumOutput spectrum(const Channel& channel, double max_frequency_hz) const = 0;
+  // How many samples spectrum() transforms of a record of n samples (<= n).
+  virtual std::int64_t spectrum_samples(std::int64_t n) const = 0;
 };
 
 }  // namespace basintwin::server

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "server/core/spec.hpp"
@@ -87,9 +88,11 @@ void validate(const ServiceOptions& options) {
 }
 
 ServiceCore::ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine,
-                         PairAnalyzer& analyzer, ServiceOptions options)
+                         PairAnalyzer& analyzer, ServiceOptions options,
+                         const SeriesAnalyzer* series)
     : engine_(engine),
       analyzer_(analyzer),
+      series_(series),
       options_((validate(options), options)),
       store_((std::filesystem::create_directories(data_dir), data_dir), options.store),
       executor_(store_, engine_, options.executor,
@@ -129,6 +132,9 @@ NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::st
   run.phase_deg = phase_of(spec);
   try {
     run.spec_json = engine_.canonicalize(canonical_json(spec));
+  } catch (const SpecError& e) {
+    throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what(),
+                       e.field());
   } catch (const std::invalid_argument& e) {
     throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what());
   } catch (const std::exception& e) {
@@ -164,6 +170,9 @@ SubmitResult ServiceCore::submit(const NewBatch& batch, std::vector<NewRun> runs
   SubmitResult result;
   result.batch = *created;
   result.reused_runs = reused;
+  // Watchers of everything see the new records before any worker changes them.
+  for (const auto id : created->run_ids) publish_run(id);
+  if (hub_.has_batch_watchers(created->id)) publish_batch(created->id);
   for (const auto id : created->run_ids) {
     auto run = store_.get_run(id);
     if (!run) continue;
@@ -398,6 +407,17 @@ Subscription ServiceCore::watch_batch(std::int64_t batch_id, WatchHub::BatchCall
   return hub_.subscribe_batch(batch_id, std::move(callback));
 }
 
+Subscription ServiceCore::watch_all(WatchHub::RunCallback on_run,
+                                    WatchHub::BatchCallback on_batch) {
+  return hub_.subscribe_all(std::move(on_run), std::move(on_batch));
+}
+
+void ServiceCore::publish_run(std::int64_t run_id) {
+  std::lock_guard lock(publish_mutex_);
+  if (!hub_.has_run_watchers(run_id)) return;
+  if (const auto run = store_.get_run(run_id)) hub_.publish(*run);
+}
+
 void ServiceCore::on_run_changed(std::int64_t run_id) {
   std::optional<RunRecord> run;
   {
@@ -537,6 +557,15 @@ Channel ServiceCore::read_window(ChannelOwner owner, const std::string& name,
 }
 
 DecompositionRecord ServiceCore::get_decomposition(std::int64_t batch_id, int group_index) {
+  const DecompositionRecord record = decomposition_record(batch_id, group_index);
+  if (record.state == DecompositionState::kFailed) {
+    throw failed_precondition("the decomposition of batch " + std::to_string(batch_id) + " group " +
+                              std::to_string(group_index) + " failed: " + record.error);
+  }
+  return record;
+}
+
+DecompositionRecord ServiceCore::decomposition_record(std::int64_t batch_id, int group_index) {
   const BatchRecord batch = get_batch(batch_id);
   if (batch.kind == BatchKind::kSingle) {
     throw failed_precondition("batch " + std::to_string(batch_id) +
@@ -549,10 +578,9 @@ DecompositionRecord ServiceCore::get_decomposition(std::int64_t batch_id, int gr
                                std::to_string(batch.group_count - 1));
   }
   const auto record = store_.get_decomposition(batch_id, group_index);
-  if (record && record->state == DecompositionState::kSucceeded) return *record;
-  if (record && record->state == DecompositionState::kFailed) {
-    throw failed_precondition("the decomposition of batch " + std::to_string(batch_id) + " group " +
-                              std::to_string(group_index) + " failed: " + record->error);
+  if (record && (record->state == DecompositionState::kSucceeded ||
+                 record->state == DecompositionState::kFailed)) {
+    return *record;
   }
   std::string members;
   const auto runs = store_.group_runs(batch_id, group_index);
@@ -582,6 +610,102 @@ Channel ServiceCore::read_decomposition_part(std::int64_t batch_id, int group_in
   return read_window({ChannelOwnerKind::kDecomposition, record.id}, name, window,
                      "the decomposition of batch " + std::to_string(batch_id) + " group " +
                          std::to_string(group_index));
+}
+
+std::vector<SpectrumOutput> ServiceCore::spectra(const SpectraRequest& request) {
+  if ((request.run_id > 0) == (request.batch_id > 0)) {
+    throw invalid_argument("run_id, batch_id",
+                           std::to_string(request.run_id) + ", " + std::to_string(request.batch_id),
+                           "give exactly one: run_id for a run's channels, batch_id (with "
+                           "group_index) for a decomposition's parts");
+  }
+  if (request.run_id < 0 || request.batch_id < 0) {
+    throw invalid_argument(request.run_id < 0 ? "run_id" : "batch_id",
+                           std::to_string(std::min(request.run_id, request.batch_id)),
+                           "ids are > 0");
+  }
+  if (!(request.max_frequency_hz >= 0.0) || !std::isfinite(request.max_frequency_hz)) {
+    throw invalid_argument("max_frequency_hz", format_number(request.max_frequency_hz),
+                           "must be a finite frequency >= 0 Hz (0: up to Nyquist)");
+  }
+  // The owner of the channels and what to call it in messages; the checks of the record
+  // (SUCCEEDED run, complete group) come from the same calls as series reads.
+  ChannelOwner owner;
+  std::string what;
+  std::vector<ChannelInfo> stored;
+  if (request.run_id > 0) {
+    stored = run_channels(request.run_id);
+    const RunRecord run = get_run(request.run_id);
+    owner = {ChannelOwnerKind::kRun, run.reused_from.value_or(run.id)};
+    what = "run " + std::to_string(request.run_id);
+  } else {
+    const DecompositionRecord record = get_decomposition(request.batch_id, request.group_index);
+    owner = {ChannelOwnerKind::kDecomposition, record.id};
+    stored = store_.list_channels(owner);
+    what = "the decomposition of batch " + std::to_string(request.batch_id) + " group " +
+           std::to_string(request.group_index);
+  }
+  std::vector<ChannelInfo> selected;
+  if (request.channels.empty()) {
+    selected = stored;
+  } else {
+    for (const auto& name : request.channels) {
+      const auto it = std::find_if(stored.begin(), stored.end(),
+                                   [&](const ChannelInfo& info) { return info.name == name; });
+      if (it == stored.end()) {
+        std::string known;
+        for (const auto& info : stored) known += (known.empty() ? "" : ", ") + info.name;
+        throw ServiceError(ErrorCode::kNotFound,
+                           "channel = '" + name + "': " + what + " has no such channel; it has " +
+                               (known.empty() ? "none" : known),
+                           "channels");
+      }
+      selected.push_back(*it);
+    }
+  }
+  if (series_ == nullptr) throw internal_error("this server has no series analyzer");
+  // Bins per channel before reading anything: k = 0 .. floor(fmax / df), capped by Nyquist.
+  std::int64_t total_bins = 0;
+  double tightest_fmax = std::numeric_limits<double>::infinity();
+  for (const auto& info : selected) {
+    const std::int64_t n = series_->spectrum_samples(info.sample_count);
+    const std::int64_t nyquist_bins = n / 2 + 1;
+    const double df = 1.0 / (static_cast<double>(n) * info.dt);
+    std::int64_t bins = nyquist_bins;
+    if (request.max_frequency_hz > 0.0) {
+      bins = std::min<std::int64_t>(
+          nyquist_bins,
+          static_cast<std::int64_t>(std::floor(request.max_frequency_hz / df + 1e-9)) + 1);
+    }
+    if (bins > kMaxSpectrumBins) {
+      tightest_fmax = std::min(tightest_fmax, static_cast<double>(kMaxSpectrumBins - 1) * df);
+      throw invalid_argument(
+          "max_frequency_hz", format_number(request.max_frequency_hz),
+          "channel " + info.name + " of " + what + " would have " + std::to_string(bins) +
+              " bins (df = " + format_number(df) + " Hz); at most " +
+              std::to_string(kMaxSpectrumBins) + " per spectrum: ask for max_frequency_hz <= " +
+              format_number(tightest_fmax));
+    }
+    total_bins += bins;
+  }
+  if (total_bins > kMaxSpectraBins) {
+    throw invalid_argument("channels", std::to_string(selected.size()) + " channels",
+                           "their spectra would have " + std::to_string(total_bins) +
+                               " bins; at most " + std::to_string(kMaxSpectraBins) +
+                               " per request: name fewer channels or lower max_frequency_hz");
+  }
+  std::vector<SpectrumOutput> out;
+  for (const auto& info : selected) {
+    const auto channel = store_.read_channel(owner, info.name);  // checksum verified
+    if (!channel) throw internal_error("channel " + info.name + " of " + what + " vanished");
+    try {
+      out.push_back(series_->spectrum(*channel, request.max_frequency_hz));
+    } catch (const std::invalid_argument& e) {
+      throw failed_precondition("the spectrum of channel " + info.name + " of " + what +
+                                " cannot be computed: " + e.what());
+    }
+  }
+  return out;
 }
 
 UploadResult ServiceCore::upload_measured(const UploadRequest& request) {

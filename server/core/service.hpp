@@ -141,12 +141,29 @@ struct UploadResult {
   BatchRecord batch;
 };
 
+// Amplitude spectra of channels of a run (run_id > 0) or of the parts of a decomposed group
+// (batch_id > 0, group_index); exactly one of the two ids.
+struct SpectraRequest {
+  std::int64_t batch_id = 0;
+  int group_index = 0;
+  std::int64_t run_id = 0;
+  // Empty: every channel (or part).
+  std::vector<std::string> channels = {};
+  // Highest frequency returned [Hz], >= 0; 0: up to Nyquist.
+  double max_frequency_hz = 0.0;
+};
+
+// Response size limits of spectra(): bins per spectrum and over all spectra of a request.
+inline constexpr std::int64_t kMaxSpectrumBins = 32768;
+inline constexpr std::int64_t kMaxSpectraBins = 262144;
+
 class ServiceCore {
  public:
   // Opens the store in data_dir (creating it) and the executor; nothing runs until start().
-  // The engine and analyzer must outlive the core.
+  // The engine and analyzers must outlive the core. Without a series analyzer, spectra()
+  // is INTERNAL (a server built without one).
   ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine, PairAnalyzer& analyzer,
-              ServiceOptions options = {});
+              ServiceOptions options = {}, const SeriesAnalyzer* series = nullptr);
   // Shuts down with no grace period.
   ~ServiceCore();
   ServiceCore(const ServiceCore&) = delete;
@@ -176,6 +193,10 @@ class ServiceCore {
   // subscription ends. NOT_FOUND for an unknown id.
   Subscription watch_run(std::int64_t run_id, WatchHub::RunCallback callback);
   Subscription watch_batch(std::int64_t batch_id, WatchHub::BatchCallback callback);
+  // Every change of state or progress of every run and batch, including the creation of
+  // new ones (QUEUED, or SUCCEEDED when reused or uploaded). No initial snapshot: a client
+  // subscribes first, then lists, so that nothing changes unseen in between.
+  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch);
 
   // The stored channels of a SUCCEEDED run (FAILED_PRECONDITION otherwise).
   std::vector<ChannelInfo> run_channels(std::int64_t run_id);
@@ -186,9 +207,17 @@ class ServiceCore {
   // The decomposition of group group_index of a pair, four-phase or sweep batch.
   // FAILED_PRECONDITION while a member is unfinished or failed, or when the analysis failed.
   DecompositionRecord get_decomposition(std::int64_t batch_id, int group_index = 0);
+  // The same, but a FAILED decomposition is returned (state kFailed, its error) rather than
+  // thrown; FAILED_PRECONDITION only while the group is incomplete or being computed.
+  DecompositionRecord decomposition_record(std::int64_t batch_id, int group_index = 0);
   std::vector<ChannelInfo> decomposition_parts(std::int64_t batch_id, int group_index = 0);
   Channel read_decomposition_part(std::int64_t batch_id, int group_index, const std::string& name,
                                   const ChannelWindow& window = {});
+
+  // Amplitude spectra (SeriesAnalyzer) of whole stored channels, in request order. At most
+  // kMaxSpectrumBins bins per spectrum and kMaxSpectraBins in all (INVALID_ARGUMENT naming
+  // max_frequency_hz or channels, with what would fit).
+  std::vector<SpectrumOutput> spectra(const SpectraRequest& request);
 
   // Stores a measured record as a SUCCEEDED MEASURED run.
   UploadResult upload_measured(const UploadRequest& request);
@@ -201,6 +230,7 @@ class ServiceCore {
   NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
                      std::string_view field);
   void on_run_changed(std::int64_t run_id);
+  void publish_run(std::int64_t run_id);
   void publish_batch(std::int64_t batch_id);
   void maybe_decompose(std::int64_t batch_id, int group_index);
   void schedule_decomposition(std::int64_t batch_id, int group_index);
@@ -210,6 +240,7 @@ class ServiceCore {
 
   RunEngine& engine_;
   PairAnalyzer& analyzer_;
+  const SeriesAnalyzer* series_;
   ServiceOptions options_;
   Store store_;
   WatchHub hub_;

@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 #include <thread>
 
@@ -500,6 +502,80 @@ TEST_F(ServiceTest, ConcurrentSubmitCancelAndWatchLeaveAConsistentStore) {
 TEST(ServiceOptionsTest, DefaultsAreValid) {
   EXPECT_NO_THROW(validate(ServiceOptions{}));
   EXPECT_THROW(validate(ServiceOptions{.max_queued_runs = 0}), std::invalid_argument);
+}
+
+TEST_F(ServiceTest, WatchAllSeesRunsAndBatchesCreatedAfterItInOrder) {
+  std::mutex mutex;
+  std::vector<RunRecord> runs;
+  std::vector<BatchRecord> batches;
+  Subscription all = core_->watch_all(
+      [&](const RunRecord& run) {
+        std::lock_guard lock(mutex);
+        runs.push_back(run);
+      },
+      [&](const BatchRecord& batch) {
+        std::lock_guard lock(mutex);
+        batches.push_back(batch);
+      });
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_TRUE(runs.empty()) << "no snapshot";
+  }
+  const auto submitted = core_->submit_pair({.base_specs_json = {f11()}});
+  EXPECT_EQ(wait_for_batch(*core_, submitted.batch.id).state, RunState::kSucceeded);
+  ASSERT_TRUE(wait_until([&] {
+    std::lock_guard lock(mutex);
+    return !batches.empty() && batches.back().state == RunState::kSucceeded;
+  }));
+  all.reset();
+  std::lock_guard lock(mutex);
+  for (const auto id : submitted.batch.run_ids) {
+    std::vector<RunState> states;
+    for (const auto& run : runs) {
+      if (run.id == id) states.push_back(run.state);
+    }
+    ASSERT_FALSE(states.empty()) << "run " << id;
+    EXPECT_EQ(states.front(), RunState::kQueued) << "the creation comes first";
+    EXPECT_EQ(states.back(), RunState::kSucceeded);
+    // States only move forward (QUEUED, RUNNING..., SUCCEEDED).
+    EXPECT_TRUE(std::is_sorted(states.begin(), states.end(), [](RunState a, RunState b) {
+      const auto rank = [](RunState s) { return s == RunState::kQueued ? 0 : s == RunState::kRunning ? 1 : 2; };
+      return rank(a) < rank(b);
+    }));
+  }
+  EXPECT_EQ(batches.front().state, RunState::kQueued);
+}
+
+TEST_F(ServiceTest, ErrorsNameTheirFieldAndAFailedDecompositionIsARecord) {
+  const ServiceError spec = error_of([&] { core_->submit_run({.spec_json = f11(-1.0)}); });
+  EXPECT_EQ(spec.field(), "wave.focus_amplitude") << spec.what();
+  const ServiceError page = error_of([&] { core_->list_runs({.page_size = -1}); });
+  EXPECT_EQ(page.field(), "page_size") << page.what();
+  EXPECT_EQ(error_of([&] { core_->get_run(4242); }).field(), "");
+
+  // HalfSumAnalyzer refuses four-phase sets.
+  const auto set = core_->submit_pair({.base_specs_json = {f11()}, .phases_deg = kFourPhases});
+  EXPECT_EQ(wait_for_batch(*core_, set.batch.id).state, RunState::kFailed);
+  const DecompositionRecord failed = core_->decomposition_record(set.batch.id, 0);
+  EXPECT_EQ(failed.state, DecompositionState::kFailed);
+  EXPECT_NE(failed.error.find("[0, 180] pairs only"), std::string::npos) << failed.error;
+  EXPECT_SERVICE_ERROR(core_->decomposition_parts(set.batch.id, 0),
+                       ErrorCode::kFailedPrecondition, "failed: ");
+}
+
+TEST_F(ServiceTest, SpectraNeedExactlyOneIdAndASeriesAnalyzer) {
+  const auto submitted = core_->submit_run({.spec_json = f11()});
+  wait_for_batch(*core_, submitted.batch.id);
+  EXPECT_SERVICE_ERROR(core_->spectra({}), ErrorCode::kInvalidArgument, "exactly one");
+  EXPECT_SERVICE_ERROR(core_->spectra({.batch_id = 1, .run_id = 1}), ErrorCode::kInvalidArgument,
+                       "exactly one");
+  EXPECT_SERVICE_ERROR(core_->spectra({.run_id = submitted.runs[0].id, .max_frequency_hz = -2}),
+                       ErrorCode::kInvalidArgument, "max_frequency_hz = -2");
+  EXPECT_SERVICE_ERROR(core_->spectra({.run_id = submitted.runs[0].id, .channels = {"surge"}}),
+                       ErrorCode::kNotFound, "channel = 'surge'");
+  // This core was made without one.
+  EXPECT_SERVICE_ERROR(core_->spectra({.run_id = submitted.runs[0].id}), ErrorCode::kInternal,
+                       "no series analyzer");
 }
 
 }  // namespace

@@ -42,8 +42,9 @@ class SineEngine : public RunEngine {
       const nlohmann::json::json_pointer where{std::string(pointer)};
       if (!spec.contains(where)) continue;
       if (!spec.at(where).is_number() || !(spec.at(where).get<double>() > 0.0)) {
-        throw std::invalid_argument(field_path(pointer) + " = " + spec.at(where).dump() +
-                                    " is not allowed; it must be a number > 0");
+        throw SpecError(field_path(pointer) + " = " + spec.at(where).dump() +
+                            " is not allowed; it must be a number > 0",
+                        field_path(pointer));
       }
     }
     return spec_json;

@@ -64,34 +64,76 @@ Subscription WatchHub::subscribe_batch(std::int64_t batch_id, BatchCallback call
   return Subscription(unsubscriber(state_, &State::batches, batch_id, id, entry));
 }
 
+Subscription WatchHub::subscribe_all(RunCallback on_run, BatchCallback on_batch) {
+  auto entry = std::make_shared<AllEntry>();
+  entry->on_run = std::move(on_run);
+  entry->on_batch = std::move(on_batch);
+  std::lock_guard lock(state_->mutex);
+  const std::uint64_t id = state_->next_id++;
+  state_->all.emplace(id, entry);
+  return Subscription([weak = std::weak_ptr<State>(state_), id, entry] {
+    if (const auto alive = weak.lock()) {
+      std::lock_guard lock(alive->mutex);
+      alive->all.erase(id);
+    }
+    std::lock_guard lock(entry->mutex);  // waits for a callback in flight
+    entry->active = false;
+  });
+}
+
 bool WatchHub::has_run_watchers(std::int64_t run_id) const {
   std::lock_guard lock(state_->mutex);
-  return state_->runs.count(run_id) > 0;
+  return state_->runs.count(run_id) > 0 || !state_->all.empty();
 }
 
 bool WatchHub::has_batch_watchers(std::int64_t batch_id) const {
   std::lock_guard lock(state_->mutex);
-  return state_->batches.count(batch_id) > 0;
+  return state_->batches.count(batch_id) > 0 || !state_->all.empty();
 }
+
+namespace {
+
+template <typename Entries, typename Member, typename Record>
+void deliver_all(const Entries& entries, Member member, const Record& record) {
+  for (const auto& entry : entries) {
+    std::lock_guard lock(entry->mutex);
+    if (!entry->active) continue;
+    try {
+      ((*entry).*member)(record);
+    } catch (const std::exception& e) {
+      log_line("watch", std::string("a watcher's callback failed: ") + e.what());
+    } catch (...) {
+      log_line("watch", "a watcher's callback failed");
+    }
+  }
+}
+
+}  // namespace
 
 void WatchHub::publish(const RunRecord& run) {
   std::vector<std::shared_ptr<RunEntry>> entries;
+  std::vector<std::shared_ptr<AllEntry>> all;
   {
     std::lock_guard lock(state_->mutex);
     const auto [first, last] = state_->runs.equal_range(run.id);
     for (auto it = first; it != last; ++it) entries.push_back(it->second.second);
+    for (const auto& [id, entry] : state_->all) all.push_back(entry);
   }
   deliver(entries, run);
+  deliver_all(all, &AllEntry::on_run, run);
 }
 
 void WatchHub::publish(const BatchRecord& batch) {
   std::vector<std::shared_ptr<BatchEntry>> entries;
+  std::vector<std::shared_ptr<AllEntry>> all;
   {
     std::lock_guard lock(state_->mutex);
     const auto [first, last] = state_->batches.equal_range(batch.id);
     for (auto it = first; it != last; ++it) entries.push_back(it->second.second);
+    for (const auto& [id, entry] : state_->all) all.push_back(entry);
   }
   deliver(entries, batch);
+  deliver_all(all, &AllEntry::on_batch, batch);
 }
 
 }  // namespace basintwin::server

@@ -55,7 +55,11 @@ class WatchHub {
 
   Subscription subscribe_run(std::int64_t run_id, RunCallback callback);
   Subscription subscribe_batch(std::int64_t batch_id, BatchCallback callback);
+  // Every run and every batch, existing or created later: both callbacks get every
+  // publish().
+  Subscription subscribe_all(RunCallback on_run, BatchCallback on_batch);
   bool has_run_watchers(std::int64_t run_id) const;
+  // True when someone watches this batch, or everything.
   bool has_batch_watchers(std::int64_t batch_id) const;
   void publish(const RunRecord& run);
   void publish(const BatchRecord& batch);
@@ -69,6 +73,14 @@ class WatchHub {
   };
   using RunEntry = Entry<RunCallback>;
   using BatchEntry = Entry<BatchCallback>;
+  // A subscriber to everything: its run and batch callbacks share one entry mutex, so they
+  // run one at a time and one reset() ends both.
+  struct AllEntry {
+    std::recursive_mutex mutex;
+    bool active = true;
+    RunCallback on_run;
+    BatchCallback on_batch;
+  };
 
   // Shared with the subscriptions (weakly), so a subscription may outlive the hub.
   struct State {
@@ -76,6 +88,7 @@ class WatchHub {
     std::uint64_t next_id = 1;
     std::multimap<std::int64_t, std::pair<std::uint64_t, std::shared_ptr<RunEntry>>> runs;
     std::multimap<std::int64_t, std::pair<std::uint64_t, std::shared_ptr<BatchEntry>>> batches;
+    std::map<std::uint64_t, std::shared_ptr<AllEntry>> all;
   };
   std::shared_ptr<State> state_ = std::make_shared<State>();
 };

@@ -13,4 +13,6 @@ if(BASINTWIN_BUILD_TESTS)
   add_executable(basintwin-server-testbed testbed_main.cpp)
   basintwin_target_defaults(basintwin-server-testbed)
   target_link_libraries(basintwin-server-testbed PRIVATE basintwin::server_grpc)
+  # The bridge's series analyzer (engine/analysis); the bridge target is defined later.
+  target_link_libraries(basintwin-server-testbed PRIVATE basintwin_server_bridge)
 endif()

@@ -5,6 +5,13 @@
 
 namespace basintwin::server {
 
+ServiceError unknown_case(const CatalogSource& source, const std::string& name) {
+  return ServiceError(ErrorCode::kNotFound,
+                      "name = \"" + name + "\" is not a catalogue case; known cases: " +
+                          source.names(),
+                      "name");
+}
+
 CatalogService::CatalogService(const CatalogSource& source, std::optional<std::string> auth_token)
     : source_(source), auth_token_(std::move(auth_token)) {}
 
@@ -31,12 +38,21 @@ grpc::ServerUnaryReactor* CatalogService::GetCase(grpc::CallbackServerContext* c
     return reactor;
   }
   reactor->Finish(status_of([&] {
-    if (!source_.get(request->name(), response)) {
-      throw ServiceError(ErrorCode::kNotFound, "name = \"" + request->name() +
-                                                   "\" is not a catalogue case; known cases: " +
-                                                   source_.names());
-    }
+    if (!source_.get(request->name(), response)) throw unknown_case(source_, request->name());
   }));
+  return reactor;
+}
+
+// Parsing a case is microseconds to a millisecond (no run): inline like the others.
+grpc::ServerUnaryReactor* CatalogService::ValidateCase(grpc::CallbackServerContext* context,
+                                                       const v1::ValidateCaseRequest* request,
+                                                       v1::ValidateCaseResponse* response) {
+  auto* reactor = context->DefaultReactor();
+  if (auto refused = check_bearer(context, auth_token_)) {
+    reactor->Finish(*refused);
+    return reactor;
+  }
+  reactor->Finish(status_of([&] { source_.validate(request->spec_json(), response); }));
   return reactor;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "basintwin/v1/catalog.grpc.pb.h"
+#include "server/core/errors.hpp"
 
 namespace basintwin::server {
 
@@ -19,7 +20,13 @@ class CatalogSource {
   virtual bool get(const std::string& name, v1::GetCaseResponse* response) const = 0;
   // Known names, for the NOT_FOUND message.
   virtual std::string names() const = 0;
+  // Validates a user case with the engine's case rules. Throws ServiceError
+  // (kInvalidArgument) whose message names every bad field and whose field() is the first.
+  virtual void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const = 0;
 };
+
+// GetCase's NOT_FOUND for an unknown name, shared by both transports.
+ServiceError unknown_case(const CatalogSource& source, const std::string& name);
 
 class CatalogService final : public v1::CaseCatalog::CallbackService {
  public:
@@ -31,6 +38,9 @@ class CatalogService final : public v1::CaseCatalog::CallbackService {
   grpc::ServerUnaryReactor* GetCase(grpc::CallbackServerContext* context,
                                     const v1::GetCaseRequest* request,
                                     v1::GetCaseResponse* response) override;
+  grpc::ServerUnaryReactor* ValidateCase(grpc::CallbackServerContext* context,
+                                         const v1::ValidateCaseRequest* request,
+                                         v1::ValidateCaseResponse* response) override;
 
  private:
   const CatalogSource& source_;

@@ -119,6 +119,25 @@ void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>&
   out->set_summary_json(record.summary_json);
   for (const auto& part : parts) to_proto(part, out->add_parts());
   out->set_finished_at_unix_ms(record.finished_at.value_or(0));
+  out->set_error(record.error);
+}
+
+void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_index,
+                            v1::Decomposition* out) {
+  const DecompositionRecord record = core.decomposition_record(batch_id, group_index);
+  const std::vector<ChannelInfo> parts = record.state == DecompositionState::kSucceeded
+                                             ? core.decomposition_parts(batch_id, group_index)
+                                             : std::vector<ChannelInfo>{};
+  to_proto(record, parts, out);
+}
+
+void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out) {
+  out->set_channel(spectrum.channel);
+  out->set_df_hz(spectrum.df_hz);
+  out->set_f0_hz(spectrum.f0_hz);
+  out->mutable_amplitude()->Add(spectrum.amplitude.begin(), spectrum.amplitude.end());
+  out->set_window(spectrum.window);
+  out->set_record_samples(spectrum.record_samples);
 }
 
 void to_proto(const SubmitResult& result, v1::SubmitResponse* out) {

@@ -14,6 +14,10 @@ void to_proto(const ChannelInfo& info, v1::ChannelInfo* out);
 void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>& parts,
               v1::Decomposition* out);
 void to_proto(const SubmitResult& result, v1::SubmitResponse* out);
+void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out);
+// A decomposition as GetDecomposition answers: its record, and its parts when SUCCEEDED.
+void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_index,
+                            v1::Decomposition* out);
 
 // std::nullopt for the UNSPECIFIED values (a filter that matches everything).
 std::optional<RunState> from_proto(v1::RunState state);

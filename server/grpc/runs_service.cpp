@@ -490,9 +490,23 @@ grpc::ServerUnaryReactor* RunsService::GetDecomposition(grpc::CallbackServerCont
                                                         const v1::GetDecompositionRequest* request,
                                                         v1::Decomposition* response) {
   return unary(context, [this, request, response] {
-    const auto record = core_.get_decomposition(request->batch_id(), request->group_index());
-    to_proto(record, core_.decomposition_parts(request->batch_id(), request->group_index()),
-             response);
+    decomposition_to_proto(core_, request->batch_id(), request->group_index(), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::GetSpectra(grpc::CallbackServerContext* context,
+                                                  const v1::GetSpectraRequest* request,
+                                                  v1::SpectraResponse* response) {
+  return unary(context, [this, request, response] {
+    SpectraRequest core_request;
+    core_request.batch_id = request->batch_id();
+    core_request.group_index = request->group_index();
+    core_request.run_id = request->run_id();
+    core_request.channels.assign(request->channels().begin(), request->channels().end());
+    core_request.max_frequency_hz = request->max_frequency_hz();
+    for (const auto& spectrum : core_.spectra(core_request)) {
+      to_proto(spectrum, response->add_spectra());
+    }
   });
 }
 

@@ -68,6 +68,9 @@ class RunsService final : public v1::Runs::CallbackService {
                                              v1::Decomposition* response) override;
   grpc::ServerWriteReactor<v1::SeriesChunk>* StreamDecomposition(
       grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) override;
+  grpc::ServerUnaryReactor* GetSpectra(grpc::CallbackServerContext* context,
+                                       const v1::GetSpectraRequest* request,
+                                       v1::SpectraResponse* response) override;
   grpc::ServerReadReactor<v1::UploadChunk>* UploadMeasuredRun(
       grpc::CallbackServerContext* context, v1::UploadResponse* response) override;
 

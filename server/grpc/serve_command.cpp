@@ -34,7 +34,7 @@ std::string read_token(const std::filesystem::path& file) {
 }  // namespace
 
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
-              const CatalogSource* catalog) {
+              const CatalogSource* catalog, const SeriesAnalyzer* series) {
   if (!(options.grace_s >= 0.0) || !std::isfinite(options.grace_s)) {
     throw std::invalid_argument("grace = " + std::to_string(options.grace_s) + ": must be >= 0 s");
   }
@@ -66,7 +66,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                                 ": listening beyond loopback needs --auth-token-file");
   }
 
-  ServiceCore core(options.data_dir, engine, analyzer, service_options);
+  ServiceCore core(options.data_dir, engine, analyzer, service_options, series);
   core.start();
   GrpcServer server(core, grpc_options);
   log_line("serve", "data directory " + options.data_dir.string() + ", " +
@@ -80,7 +80,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
     http_server = std::make_unique<HttpServer>(
         core, HttpServerOptions{.listen = options.http_listen,
                                 .auth_token = grpc_options.auth_token,
-                                .static_dir = options.http_static_dir});
+                                .static_dir = options.http_static_dir,
+                                .catalog = catalog});
     log_line("serve", "HTTP gateway on " +
                           options.http_listen.substr(0, options.http_listen.rfind(':')) + ":" +
                           std::to_string(http_server->port()));
@@ -99,7 +100,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
 }
 
 void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog) {
+                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog,
+                            SeriesAnalyzerFactory make_series) {
   auto options = std::make_shared<ServeOptions>();
   CLI::App* serve = app.add_subcommand(
       "serve", "Run the service: durable queue, SQLite store and gRPC API (loopback by default).");
@@ -134,11 +136,12 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine,
                    "Largest measured upload in samples (8 bytes each)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  serve->callback([options, make_engine, make_analyzer, make_catalog] {
+  serve->callback([options, make_engine, make_analyzer, make_catalog, make_series] {
     const auto engine = make_engine();
     const auto analyzer = make_analyzer();
     const auto catalog = make_catalog ? make_catalog() : nullptr;
-    const int code = run_serve(*options, *engine, *analyzer, catalog.get());
+    const auto series = make_series ? make_series() : nullptr;
+    const int code = run_serve(*options, *engine, *analyzer, catalog.get(), series.get());
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }

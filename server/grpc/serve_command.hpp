@@ -35,15 +35,18 @@ struct ServeOptions {
 using EngineFactory = std::function<std::unique_ptr<RunEngine>()>;
 using AnalyzerFactory = std::function<std::unique_ptr<PairAnalyzer>()>;
 using CatalogFactory = std::function<std::unique_ptr<CatalogSource>()>;
+using SeriesAnalyzerFactory = std::function<std::unique_ptr<SeriesAnalyzer>()>;
 
 // Runs the service until SIGINT or SIGTERM. Returns the process exit code. With a catalog
-// the CaseCatalog service is served too.
+// the CaseCatalog service (and /api/v1/cases) is served too; with a series analyzer the
+// spectra.
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
-              const CatalogSource* catalog = nullptr);
+              const CatalogSource* catalog = nullptr, const SeriesAnalyzer* series = nullptr);
 
 // Adds `serve` to app; the factories give the engine, analyzer and (optional) catalogue
-// the service runs.
+// and series analyzer the service runs.
 void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog = {});
+                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog = {},
+                            SeriesAnalyzerFactory make_series = {});
 
 }  // namespace basintwin::server

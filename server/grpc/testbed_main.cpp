@@ -1,11 +1,14 @@
 // basintwin-server-testbed: the real `serve` command (the same code as basintwin-server
 // serve) over the deterministic SineEngine and HalfSumAnalyzer of server/core/
 // test_doubles.hpp, so integration tests can drive a real process over gRPC without the
-// physics engine. Built with the tests only; never installed or shipped.
+// physics engine. Spectra are the shipped ones (engine/analysis through server/bridge), so
+// a test can check them on the sine engine's exactly known records. No case catalogue.
+// Built with the tests only; never installed or shipped.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 
+#include "server/bridge/engine_adapter.hpp"
 #include "server/core/test_doubles.hpp"
 #include "server/grpc/serve_command.hpp"
 
@@ -15,7 +18,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   bs::register_serve_command(
       app, [] { return std::make_unique<bs::testing::SineEngine>(); },
-      [] { return std::make_unique<bs::testing::HalfSumAnalyzer>(); });
+      [] { return std::make_unique<bs::testing::HalfSumAnalyzer>(); }, {},
+      [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,6 +2,8 @@
 # server-sent events and the dashboard's static files. It shares the gRPC transport's
 # convert functions, so the two map records to the same basintwin.v1 messages.
 basintwin_add_library(basintwin_server_http ALIAS server_http
-  SOURCES http_server.cpp
+  SOURCES http_server.cpp event_queue.cpp
   DEPS basintwin::server_core basintwin::server_grpc basintwin::proto Boost::headers
        nlohmann_json::nlohmann_json)
+
+basintwin_add_test(event_queue LABEL unit DEPS basintwin::server_http)

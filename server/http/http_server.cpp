@@ -4,6 +4,7 @@
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <charconv>
@@ -17,6 +18,7 @@
 #include <thread>
 
 #include "server/executor/log.hpp"
+#include "server/http/event_queue.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/grpc_server.hpp"
 
@@ -72,8 +74,10 @@ void from_json(const std::string& body, google::protobuf::Message* message) {
   }
 }
 
-std::string error_json(std::string_view code, const std::string& message) {
+std::string error_json(std::string_view code, const std::string& message,
+                       const std::string& field) {
   nlohmann::json body{{"code", code}, {"message", message}};
+  if (!field.empty()) body["field"] = field;
   return body.dump();
 }
 
@@ -152,7 +156,8 @@ int parse_int(const Query& query, const std::string& name, int fallback) {
   return value;
 }
 
-std::optional<double> parse_double(const Query& query, const std::string& name) {
+std::optional<double> parse_double(const Query& query, const std::string& name,
+                                   std::string_view unit = "[s]") {
   const auto text = get(query, name);
   if (!text) return std::nullopt;
   std::size_t used = 0;
@@ -163,7 +168,7 @@ std::optional<double> parse_double(const Query& query, const std::string& name) 
     used = 0;
   }
   if (used != text->size() || !std::isfinite(value)) {
-    throw invalid_argument(name, "'" + *text + "'", "must be a finite number [s]");
+    throw invalid_argument(name, "'" + *text + "'", "must be a finite number " + std::string(unit));
   }
   return value;
 }
@@ -260,6 +265,9 @@ class Router {
     const std::string& collection = parts[0];
     const bool get = method == http::verb::get;
     const bool post = method == http::verb::post;
+    if (collection == "cases" || collection == "cases:validate") {
+      return cases(method, path, parts, body);
+    }
     if (parts.size() == 1) {
       if (collection == "runs" && get) return {200, list_runs(query)};
       if (collection == "runs" && post) return {200, submit_run(body)};
@@ -294,6 +302,11 @@ class Router {
         for (const auto& info : core_.run_channels(id)) to_proto(info, response.add_channels());
         return {200, to_json(response)};
       }
+      if (parts.size() == 3 && parts[2] == "spectra") {
+        SpectraRequest spectra_request;
+        spectra_request.run_id = id;
+        return {200, spectra(spectra_request, query)};
+      }
       if (parts.size() == 3 && parts[2] == "series") {
         const ChannelWindow window = window_of(query);
         std::vector<std::string> names = split(get_or(query, "channels"), ',');
@@ -322,9 +335,14 @@ class Router {
         const int group = parse_int(query, "group", 0);
         if (parts.size() == 3) {
           v1::Decomposition decomposition;
-          const auto record = core_.get_decomposition(id, group);
-          to_proto(record, core_.decomposition_parts(id, group), &decomposition);
+          decomposition_to_proto(core_, id, group, &decomposition);
           return {200, to_json(decomposition)};
+        }
+        if (parts[3] == "spectra") {
+          SpectraRequest spectra_request;
+          spectra_request.batch_id = id;
+          spectra_request.group_index = group;
+          return {200, spectra(spectra_request, query)};
         }
         if (parts[3] == "series") {
           const ChannelWindow window = window_of(query);
@@ -432,6 +450,43 @@ class Router {
     return to_json(response);
   }
 
+  // GET /api/v1/cases, GET /api/v1/cases/{name}, POST /api/v1/cases:validate.
+  Reply cases(http::verb method, const std::string& path, const std::vector<std::string>& parts,
+              const std::string& body) {
+    if (options_.catalog == nullptr) {
+      throw ServiceError(ErrorCode::kNotFound,
+                         "path = " + path + ": this server has no case catalogue");
+    }
+    const CatalogSource& catalog = *options_.catalog;
+    if (parts.size() == 1 && parts[0] == "cases:validate") {
+      if (method != http::verb::post) throw method_not_allowed(method, path);
+      v1::ValidateCaseRequest request;
+      from_json(body, &request);
+      v1::ValidateCaseResponse response;
+      catalog.validate(request.spec_json(), &response);
+      return {200, to_json(response)};
+    }
+    if (parts[0] != "cases" || parts.size() > 2) throw not_found_route(path);
+    if (method != http::verb::get) throw method_not_allowed(method, path);
+    if (parts.size() == 1) {
+      v1::ListCasesResponse response;
+      catalog.list(&response);
+      return {200, to_json(response)};
+    }
+    v1::GetCaseResponse response;
+    if (!catalog.get(parts[1], &response)) throw unknown_case(catalog, parts[1]);
+    return {200, to_json(response)};
+  }
+
+  // ?channels=a,b&fmax=HZ of the spectra paths.
+  std::string spectra(SpectraRequest request, const Query& query) {
+    request.channels = split(get_or(query, "channels"), ',');
+    request.max_frequency_hz = parse_double(query, "fmax", "[Hz]").value_or(0.0);
+    v1::SpectraResponse response;
+    for (const auto& spectrum : core_.spectra(request)) to_proto(spectrum, response.add_spectra());
+    return to_json(response);
+  }
+
   Reply static_file(http::verb method, const std::string& path) {
     std::error_code error;
     if (!std::filesystem::is_directory(options_.static_dir, error)) {
@@ -499,6 +554,7 @@ class Session : public std::enable_shared_from_this<Session> {
   // Ends the subscriptions (no callback runs after this returns) and the connection.
   void close() {
     subscriptions_.clear();
+    keepalive_timer_.cancel();
     beast::error_code ignored;
     socket_.shutdown(tcp::socket::shutdown_both, ignored);
     socket_.close(ignored);
@@ -529,7 +585,7 @@ class Session : public std::enable_shared_from_this<Session> {
         respond(Response{}, 413, "RESOURCE_EXHAUSTED",
                 "body = more than " + std::to_string(shared_.options.max_body_bytes) +
                     " bytes: too large",
-                false);
+                "body", false);
       } else {
         close();
       }
@@ -576,16 +632,16 @@ class Session : public std::enable_shared_from_this<Session> {
   void respond_error(const Request& request, const ServiceError& error) {
     Response response{http::status::ok, request.version()};
     respond(std::move(response), http_status_of(error.code()), to_string(error.code()),
-            error.what(), request.keep_alive());
+            error.what(), error.field(), request.keep_alive());
   }
 
   void respond(Response response, int status, std::string_view code, const std::string& message,
-               bool keep_alive) {
+               const std::string& field, bool keep_alive) {
     response.result(static_cast<unsigned>(status));
     if (response.version() == 0) response.version(11);
     response.set(http::field::content_type, "application/json");
     if (status == 401) response.set(http::field::www_authenticate, "Bearer");
-    response.body() = error_json(code, message);
+    response.body() = error_json(code, message, field);
     response.keep_alive(keep_alive);
     write(std::move(response));
   }
@@ -607,39 +663,39 @@ class Session : public std::enable_shared_from_this<Session> {
   // GET /api/v1/events?run=ID,ID&batch=ID: the subscriptions, then the stream's header;
   // each update is one event "run" or "batch" whose data is the JSON mapping of
   // basintwin.v1.Run or Batch. Throws (before anything is written) for a bad or unknown id.
+  // With neither run nor batch: every run and batch, with no initial snapshot.
   void start_events(const Query& query) {
     const auto runs = split(get(query, "run").value_or(""), ',');
     const auto batches = split(get(query, "batch").value_or(""), ',');
-    if (runs.empty() && batches.empty()) {
-      throw invalid_argument("run, batch", "none",
-                             "name at least one id: /api/v1/events?run=ID[,ID...]&batch=ID[,...]");
-    }
+    const auto on_run = [self = weak_from_this(), &io = shared_.io](const RunRecord& record) {
+      v1::Run run;
+      to_proto(record, &run);
+      post_event(io, self, "run:" + std::to_string(record.id), "run", to_json(run));
+    };
+    const auto on_batch = [self = weak_from_this(),
+                           &io = shared_.io](const BatchRecord& record) {
+      v1::Batch batch;
+      to_proto(record, &batch);
+      post_event(io, self, "batch:" + std::to_string(record.id), "batch", to_json(batch));
+    };
     std::vector<Subscription> subscriptions;
+    if (runs.empty() && batches.empty()) {
+      subscriptions.push_back(shared_.core.watch_all(on_run, on_batch));
+    }
     for (const auto& text : runs) {
-      subscriptions.push_back(shared_.core.watch_run(
-          parse_id("run", text),
-          [self = weak_from_this(), &io = shared_.io](const RunRecord& record) {
-            v1::Run run;
-            to_proto(record, &run);
-            post_event(io, self, "run", to_json(run));
-          }));
+      subscriptions.push_back(shared_.core.watch_run(parse_id("run", text), on_run));
     }
     for (const auto& text : batches) {
-      subscriptions.push_back(shared_.core.watch_batch(
-          parse_id("batch", text),
-          [self = weak_from_this(), &io = shared_.io](const BatchRecord& record) {
-            v1::Batch batch;
-            to_proto(record, &batch);
-            post_event(io, self, "batch", to_json(batch));
-          }));
+      subscriptions.push_back(shared_.core.watch_batch(parse_id("batch", text), on_batch));
     }
     streaming_ = true;
     // Every id is known: the header goes first (the first events are posted behind it).
-    queue_.push_back(
+    in_flight_ =
         "HTTP/1.1 200 OK\r\nServer: basintwin-server\r\nContent-Type: text/event-stream\r\n"
-        "Cache-Control: no-cache\r\nConnection: close\r\n\r\n");
+        "Cache-Control: no-cache\r\nConnection: close\r\n\r\n";
     subscriptions_ = std::move(subscriptions);
-    write_next();
+    write_in_flight();
+    schedule_keepalive();
     // Reading detects the client going away (EOF): the stream then ends.
     socket_.async_read_some(asio::buffer(discard_),
                             [self = shared_from_this()](beast::error_code error, std::size_t) {
@@ -649,28 +705,50 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // On a hub thread: hands the event to the io thread, where the session takes it if it
   // is still there. Touches nothing of the session itself.
-  static void post_event(asio::io_context& io, const std::weak_ptr<Session>& self, const char* type,
-                         const std::string& data) {
+  static void post_event(asio::io_context& io, const std::weak_ptr<Session>& self, std::string key,
+                         const char* type, const std::string& data) {
     std::string event = std::string("event: ") + type + "\ndata: " + data + "\n\n";
-    asio::post(io, [self, event = std::move(event)]() mutable {
-      if (auto session = self.lock()) session->enqueue(std::move(event));
+    asio::post(io, [self, key = std::move(key), event = std::move(event)]() mutable {
+      if (auto session = self.lock()) session->enqueue(key, std::move(event));
     });
   }
 
-  void enqueue(std::string event) {
+  void enqueue(const std::string& key, std::string event) {
     // Not streaming: a later id was refused, and the error response owns the connection.
     if (!streaming_ || !socket_.is_open()) return;
-    queue_.push_back(std::move(event));
+    if (!pending_.push(key, std::move(event))) {
+      log_line("http", "an event stream fell " + std::to_string(pending_.pending()) +
+                           " runs and batches behind; closing it (the client lists again)");
+      close();
+      return;
+    }
     if (!writing_) write_next();
   }
 
+  // ": keepalive" every keepalive_interval, so proxies and clients see a live stream.
+  void schedule_keepalive() {
+    keepalive_timer_.expires_after(shared_.options.keepalive_interval);
+    keepalive_timer_.async_wait([self = weak_from_this()](beast::error_code error) {
+      const auto session = self.lock();
+      if (error || !session || !session->socket_.is_open()) return;
+      session->enqueue(":keepalive", ": keepalive\n\n");
+      session->schedule_keepalive();
+    });
+  }
+
   void write_next() {
-    if (queue_.empty() || writing_) return;
+    if (writing_) return;
+    auto next = pending_.pop();
+    if (!next) return;
+    in_flight_ = std::move(*next);
+    write_in_flight();
+  }
+
+  void write_in_flight() {
     writing_ = true;
-    asio::async_write(socket_, asio::buffer(queue_.front()),
+    asio::async_write(socket_, asio::buffer(in_flight_),
                       [self = shared_from_this()](beast::error_code error, std::size_t) {
                         self->writing_ = false;
-                        self->queue_.pop_front();
                         if (error) {
                           self->close();
                           return;
@@ -685,7 +763,10 @@ class Session : public std::enable_shared_from_this<Session> {
   std::optional<http::request_parser<http::string_body>> parser_;
   bool streaming_ = false;
   bool writing_ = false;
-  std::deque<std::string> queue_;
+  // The text being written (the header, then one event at a time) and what waits behind it.
+  std::string in_flight_;
+  EventQueue pending_{shared_.options.max_pending_events};
+  asio::steady_timer keepalive_timer_{socket_.get_executor()};
   std::vector<Subscription> subscriptions_;
   char discard_[512] = {};
 };

@@ -3,7 +3,8 @@
 // dashboard's static files. Bodies and responses are protobuf's JSON mapping of the same
 // basintwin.v1 messages, built with the same convert functions (server/grpc/convert.hpp),
 // so the two transports cannot disagree. Errors map in one place (http_status_of) to an
-// HTTP status and the body {"code": "...", "message": "..."}; see docs/server.md.
+// HTTP status and the body {"code": "...", "message": "...", "field": "..."} (field only
+// when the error names one); see docs/server.md.
 //
 // One thread runs the io_context: it accepts, parses, calls the core and writes. Watch
 // callbacks only post to that thread, so they never block on the network.
@@ -17,6 +18,7 @@
 
 #include "server/core/errors.hpp"
 #include "server/core/service.hpp"
+#include "server/grpc/catalog_service.hpp"
 
 namespace basintwin::server {
 
@@ -30,6 +32,12 @@ struct HttpServerOptions {
   std::filesystem::path static_dir = "web-dashboard/dist";
   // Largest request body [bytes].
   std::size_t max_body_bytes = 16 * 1024 * 1024;
+  // The case catalogue behind /api/v1/cases (not owned; none: those paths are 404).
+  const CatalogSource* catalog = nullptr;
+  // An event stream sends the SSE comment ": keepalive" this often.
+  std::chrono::milliseconds keepalive_interval = std::chrono::seconds(15);
+  // Most runs and batches with an unsent event per stream; a stream further behind closes.
+  std::size_t max_pending_events = 4096;
 };
 
 // The one mapping from the core's error codes to HTTP statuses.

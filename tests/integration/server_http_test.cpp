@@ -3,7 +3,11 @@
 // the side: a pair submitted over HTTP runs to completion, and its run, series and
 // decomposition over HTTP equal what gRPC returns for the same ids (compared field by field
 // in protobuf's JSON mapping); errors carry their HTTP status and a JSON body naming the
-// field; the event stream delivers updates of the submitted run; the bearer token rule.
+// field; the event streams (filtered and all-events) deliver updates, the all-events stream
+// of runs submitted after subscribing, and keep alive; spectra of a run and of its parts
+// peak at the sine's frequency with its amplitude and equal the offline analysis of the same
+// samples; a failed decomposition carries its error; the bearer token rule. The catalogue
+// and case validation are checked on the shipped basintwin-server (its engine's case rules).
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -19,7 +23,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "engine/analysis/spectral.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -89,9 +95,61 @@ void expect_same_fields(const json& over_http, const json& over_grpc, const std:
   }
 }
 
-std::string sine_spec(double amplitude) {
+std::string sine_spec(double amplitude, double duration = 2.0) {
   return R"({"name":"F11","wave":{"type":"focused","focus_amplitude":)" +
-         std::to_string(amplitude) + R"(,"tp":1.0},"duration":2.0,"dt":0.01})";
+         std::to_string(amplitude) + R"(,"tp":1.0},"duration":)" + std::to_string(duration) +
+         R"(,"dt":0.01})";
+}
+
+// An open event stream on its own connection, read incrementally.
+class EventStream {
+ public:
+  EventStream(int port, const std::string& target) : socket_(io_) {
+    socket_.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+    // Blocking reads give up after a second, so read_until can honour its limit.
+    timeval timeout{1, 0};
+    setsockopt(socket_.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+    const std::string head = "GET " + target +
+                             " HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
+    asio::write(socket_, asio::buffer(head));
+  }
+  // Reads until `done(text so far)` or the limit; returns whether done.
+  template <typename Done>
+  bool read_until(Done done, std::chrono::seconds limit = kWaitLimit) {
+    const auto give_up = std::chrono::steady_clock::now() + limit;
+    while (!done(text_)) {
+      if (std::chrono::steady_clock::now() > give_up) return false;
+      char chunk[4096];
+      const ssize_t got = ::recv(socket_.native_handle(), chunk, sizeof(chunk), 0);
+      if (got == 0) return done(text_);
+      if (got > 0) text_.append(chunk, static_cast<std::size_t>(got));
+    }
+    return true;
+  }
+  const std::string& text() const { return text_; }
+  // The data of every complete event of `type`, parsed.
+  std::vector<json> events(const std::string& type) const {
+    std::vector<json> out;
+    const std::string marker = "event: " + type + "\ndata: ";
+    for (auto at = text_.find(marker); at != std::string::npos; at = text_.find(marker, at + 1)) {
+      const auto end = text_.find("\n\n", at);
+      if (end == std::string::npos) break;
+      out.push_back(json::parse(text_.substr(at + marker.size(), end - at - marker.size())));
+    }
+    return out;
+  }
+
+ private:
+  asio::io_context io_;
+  asio::ip::tcp::socket socket_;
+  std::string text_;
+};
+
+bool has_event(const std::vector<json>& events, const std::string& id, const std::string& state) {
+  for (const auto& event : events) {
+    if (event.at("id") == id && event.at("state") == state) return true;
+  }
+  return false;
 }
 
 class ServerHttpTest : public testing::TempDirTest {
@@ -118,6 +176,33 @@ class ServerHttpTest : public testing::TempDirTest {
   std::unique_ptr<v1::Runs::Stub> grpc_stub() const {
     return v1::Runs::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(grpc_port_),
                                                  grpc::InsecureChannelCredentials()));
+  }
+  // The shipped basintwin-server (real engine and catalogue) with both transports.
+  std::unique_ptr<testing::ServerProcess> start_shipped() {
+    grpc_port_ = testing::free_loopback_port();
+    auto server = std::make_unique<testing::ServerProcess>(
+        testing::project_binary("basintwin-server"),
+        std::vector<std::string>{"serve", "--data-dir", (temp_path() / "data").string(),
+                                 "--grpc-listen", "127.0.0.1:" + std::to_string(grpc_port_),
+                                 "--http-listen", "127.0.0.1:{port}", "--grace", "0.5"},
+        temp_path() / "server.log");
+    http_port_ = server->port();
+    return server;
+  }
+  std::shared_ptr<grpc::Channel> grpc_channel() const {
+    return grpc::CreateChannel("127.0.0.1:" + std::to_string(grpc_port_),
+                               grpc::InsecureChannelCredentials());
+  }
+  // Polls GET target until it answers 200 (409 meanwhile: not ready yet).
+  HttpReply get_when_ready(const std::string& target) const {
+    const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
+    HttpReply reply;
+    while (std::chrono::steady_clock::now() < give_up) {
+      reply = get(target);
+      if (reply.status != 409) break;
+      std::this_thread::sleep_for(50ms);
+    }
+    return reply;
   }
   HttpReply get(const std::string& target) const {
     return request(http_port_, http::verb::get, target);
@@ -277,6 +362,7 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_EQ(reply.parsed().at("code"), "NOT_FOUND");
     EXPECT_NE(reply.parsed().at("message").get<std::string>().find("4242"), std::string::npos)
         << reply.body;
+    EXPECT_FALSE(reply.parsed().contains("field")) << "an unknown id names no field";
   }
   {
     const HttpReply reply = post("/api/v1/runs", json{{"specJson", sine_spec(-0.2)}}.dump());
@@ -285,12 +371,22 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_NE(reply.parsed().at("message").get<std::string>().find("wave.focus_amplitude = -0.2"),
               std::string::npos)
         << reply.body;
+    // The spec field as the engine names it (a dotted path), for a form to mark.
+    EXPECT_EQ(reply.parsed().value("field", ""), "wave.focus_amplitude") << reply.body;
+  }
+  {  // A request field: its proto name.
+    const HttpReply reply =
+        post("/api/v1/pairs",
+             json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90}}}.dump());
+    EXPECT_EQ(reply.status, 400) << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "phases_deg") << reply.body;
   }
   {
     const HttpReply reply = post("/api/v1/pairs", R"({"baseSpecs": []})");
     EXPECT_EQ(reply.status, 400) << reply.body;
     EXPECT_NE(reply.parsed().at("message").get<std::string>().find("body = "), std::string::npos)
         << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "body") << reply.body;
   }
   {
     const HttpReply reply = get("/api/v1/runs/abc");
@@ -298,6 +394,7 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_NE(reply.parsed().at("message").get<std::string>().find("run_id = 'abc'"),
               std::string::npos)
         << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "run_id") << reply.body;
   }
   {
     const HttpReply reply = get("/api/v1/runs?state=DONE");
@@ -305,6 +402,11 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_NE(reply.parsed().at("message").get<std::string>().find("state = 'DONE'"),
               std::string::npos)
         << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "state") << reply.body;
+  }
+  {  // The test bed serves no catalogue.
+    const HttpReply reply = get("/api/v1/cases");
+    EXPECT_EQ(reply.status, 404) << reply.body;
   }
   {  // The event stream refuses an unknown id before it starts.
     const HttpReply reply = get("/api/v1/events?run=4242");
@@ -338,6 +440,301 @@ TEST_F(ServerHttpTest, HttpBeyondLoopbackWithoutATokenIsRefused) {
                             "127.0.0.1:0", "--http-listen", "0.0.0.0:0"});
   EXPECT_EQ(refused.exit_code, 1);
   EXPECT_NE(refused.err.find("http-listen = 0.0.0.0:0"), std::string::npos) << refused.err;
+}
+
+// The sine engine's record eta = A cos(w t - psi) + A^2 cos(2 (w t - psi)) at f = 1 Hz over
+// 400 samples at dt = 0.01 s: bins of df = 0.25 Hz put 1 Hz and 2 Hz exactly on bins 4 and
+// 8, where the rectangular-window amplitude spectrum shows A and A^2 (the normalisation
+// docs/analysis.md states: a sinusoid of amplitude a shows as a), to round-off.
+TEST_F(ServerHttpTest, SpectraOfARunAndOfItsPartsPeakAtTheSineAndMatchGrpcAndOfflineAnalysis) {
+  auto server = start();
+  constexpr double kAmplitude = 0.2;
+  const HttpReply submitted =
+      post("/api/v1/pairs", json{{"baseSpecsJson", {sine_spec(kAmplitude, 3.99)}}}.dump());
+  ASSERT_EQ(submitted.status, 200) << submitted.body;
+  const std::string batch_id = submitted.parsed().at("batch").at("id");
+  const std::string run_id = submitted.parsed().at("runs").at(0).at("id");
+  const HttpReply decomposition = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
+  ASSERT_EQ(decomposition.status, 200) << decomposition.body << server->log();
+
+  // The run's spectrum over HTTP.
+  const HttpReply over_http = get("/api/v1/runs/" + run_id + "/spectra?channels=eta.WG1");
+  ASSERT_EQ(over_http.status, 200) << over_http.body;
+  const json spectra = over_http.parsed().at("spectra");
+  ASSERT_EQ(spectra.size(), 1u) << over_http.body;
+  const json& spectrum = spectra.at(0);
+  EXPECT_EQ(spectrum.at("channel"), "eta.WG1");
+  EXPECT_EQ(spectrum.at("window"), "rectangular");
+  EXPECT_EQ(spectrum.at("recordSamples"), "400");
+  EXPECT_DOUBLE_EQ(spectrum.at("f0Hz").get<double>(), 0.0);
+  EXPECT_NEAR(spectrum.at("dfHz").get<double>(), 0.25, 1e-12);
+  const auto amplitude = spectrum.at("amplitude").get<std::vector<double>>();
+  ASSERT_EQ(amplitude.size(), 201u);  // 0 .. Nyquist (50 Hz)
+  EXPECT_NEAR(amplitude[4], kAmplitude, 1e-12);
+  EXPECT_NEAR(amplitude[8], kAmplitude * kAmplitude, 1e-12);
+  const auto peak = std::max_element(amplitude.begin() + 1, amplitude.end()) - amplitude.begin();
+  EXPECT_EQ(peak, 4) << "the largest bin above DC is 1 Hz";
+
+  auto stub = grpc_stub();
+  {  // The same over gRPC, field by field.
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::GetSpectraRequest request;
+    request.set_run_id(std::stoll(run_id));
+    request.add_channels("eta.WG1");
+    v1::SpectraResponse response;
+    const auto status = stub->GetSpectra(&context, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    expect_same_fields(over_http.parsed(), json::parse(to_json(response)), "spectra");
+  }
+  {  // The offline analysis of the same stored samples (streamed over gRPC) agrees exactly.
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::StreamSeriesRequest request;
+    request.set_run_id(std::stoll(run_id));
+    request.mutable_selection()->add_channels("eta.WG1");
+    auto reader = stub->StreamSeries(&context, request);
+    std::vector<double> samples;
+    double dt = 0.0;
+    v1::SeriesChunk chunk;
+    while (reader->Read(&chunk)) {
+      samples.insert(samples.end(), chunk.values().begin(), chunk.values().end());
+      dt = chunk.dt_s();
+    }
+    ASSERT_TRUE(reader->Finish().ok());
+    const analysis::AmplitudeSpectrum offline = analysis::amplitude_spectrum(samples, dt);
+    EXPECT_EQ(offline.amplitude, amplitude);
+    EXPECT_EQ(offline.df, spectrum.at("dfHz").get<double>());
+  }
+  {  // The parts: odd carries A at 1 Hz, even A^2 at 2 Hz; fmax keeps bins up to 1.5 Hz.
+    const HttpReply parts = get("/api/v1/batches/" + batch_id +
+                                "/decomposition/spectra?group=0&channels=eta.WG1.odd,eta.WG1.even");
+    ASSERT_EQ(parts.status, 200) << parts.body;
+    const json list = parts.parsed().at("spectra");
+    ASSERT_EQ(list.size(), 2u);
+    const auto odd = list.at(0).at("amplitude").get<std::vector<double>>();
+    const auto even = list.at(1).at("amplitude").get<std::vector<double>>();
+    EXPECT_EQ(list.at(0).at("channel"), "eta.WG1.odd");
+    EXPECT_NEAR(odd[4], kAmplitude, 1e-12);
+    EXPECT_NEAR(odd[8], 0.0, 1e-12);
+    EXPECT_NEAR(even[8], kAmplitude * kAmplitude, 1e-12);
+    EXPECT_NEAR(even[4], 0.0, 1e-12);
+
+    const HttpReply limited = get("/api/v1/batches/" + batch_id +
+                                  "/decomposition/spectra?channels=eta.WG1.odd&fmax=1.5");
+    ASSERT_EQ(limited.status, 200) << limited.body;
+    EXPECT_EQ(limited.parsed().at("spectra").at(0).at("amplitude").size(), 7u)
+        << "bins 0, 0.25, ..., 1.5 Hz";
+
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::GetSpectraRequest request;
+    request.set_batch_id(std::stoll(batch_id));
+    request.add_channels("eta.WG1.odd");
+    request.set_max_frequency_hz(1.5);
+    v1::SpectraResponse response;
+    ASSERT_TRUE(stub->GetSpectra(&context, request, &response).ok());
+    expect_same_fields(limited.parsed(), json::parse(to_json(response)), "part spectra");
+  }
+  {  // Errors: a bad fmax, an unknown channel, both ids over gRPC.
+    const HttpReply negative = get("/api/v1/runs/" + run_id + "/spectra?fmax=-1");
+    EXPECT_EQ(negative.status, 400) << negative.body;
+    EXPECT_EQ(negative.parsed().value("field", ""), "max_frequency_hz") << negative.body;
+    const HttpReply text = get("/api/v1/runs/" + run_id + "/spectra?fmax=high");
+    EXPECT_EQ(text.status, 400) << text.body;
+    EXPECT_EQ(text.parsed().value("field", ""), "fmax") << text.body;
+    const HttpReply unknown = get("/api/v1/runs/" + run_id + "/spectra?channels=surge");
+    EXPECT_EQ(unknown.status, 404) << unknown.body;
+    EXPECT_NE(unknown.parsed().at("message").get<std::string>().find("eta.WG1"),
+              std::string::npos)
+        << "the message lists the channels there are: " << unknown.body;
+
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::GetSpectraRequest request;
+    request.set_batch_id(std::stoll(batch_id));
+    request.set_run_id(std::stoll(run_id));
+    v1::SpectraResponse response;
+    const auto status = stub->GetSpectra(&context, request, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << status.error_message();
+    EXPECT_NE(status.error_message().find("exactly one"), std::string::npos)
+        << status.error_message();
+  }
+}
+
+// Subscribe first, then act: the all-events stream has no snapshot, and delivers every
+// change of runs and batches created after it opened, then keeps the connection alive.
+TEST_F(ServerHttpTest, TheAllEventsStreamDeliversRunsSubmittedAfterSubscribingAndKeepsAlive) {
+  // A run that exists before the stream opens and is finished: the stream must not replay
+  // it. It ran under an earlier server process on the same data directory, so nothing of
+  // its own can still be publishing when the stream opens.
+  std::string earlier_id;
+  {
+    auto first = start();
+    const HttpReply earlier = post("/api/v1/runs", json{{"specJson", sine_spec(0.1)}}.dump());
+    ASSERT_EQ(earlier.status, 200) << earlier.body;
+    earlier_id = earlier.parsed().at("runs").at(0).at("id");
+    ASSERT_EQ(get_when_ready("/api/v1/runs/" + earlier_id + "/channels").status, 200);
+    EXPECT_EQ(first->stop(), 0);
+  }
+  auto server = start();
+
+  const auto opened = std::chrono::steady_clock::now();
+  EventStream stream(http_port_, "/api/v1/events");
+  ASSERT_TRUE(stream.read_until(
+      [](const std::string& text) { return text.find("\r\n\r\n") != std::string::npos; }))
+      << stream.text();
+  EXPECT_NE(stream.text().find("Content-Type: text/event-stream"), std::string::npos);
+
+  // Submitted over gRPC after the stream's header arrived (so after it subscribed).
+  auto stub = grpc_stub();
+  grpc::ClientContext context;
+  set_deadline(context);
+  v1::SubmitPairRequest request;
+  request.add_base_specs_json(sine_spec(0.3));
+  v1::SubmitResponse submitted;
+  ASSERT_TRUE(stub->SubmitPair(&context, request, &submitted).ok());
+  const std::string run_id = std::to_string(submitted.runs(0).id());
+  const std::string batch_id = std::to_string(submitted.batch().id());
+
+  ASSERT_TRUE(stream.read_until([&](const std::string&) {
+    return has_event(stream.events("run"), run_id, "RUN_STATE_SUCCEEDED") &&
+           has_event(stream.events("batch"), batch_id, "RUN_STATE_SUCCEEDED");
+  })) << stream.text()
+      << server->log();
+  const auto runs = stream.events("run");
+  EXPECT_TRUE(has_event(runs, run_id, "RUN_STATE_QUEUED")) << "the creation is an event too";
+  for (const auto& event : runs) {
+    EXPECT_NE(event.at("id"), earlier_id) << "no snapshot of runs that did not change";
+  }
+  // The final record in the stream is the stored one.
+  const HttpReply stored = get("/api/v1/runs/" + run_id);
+  json last;
+  for (const auto& event : runs) {
+    if (event.at("id") == run_id) last = event;
+  }
+  expect_same_fields(last, stored.parsed(), "streamed run");
+
+  // Nothing else happens: within 15 s of opening (plus slack) a keepalive comment arrives.
+  ASSERT_TRUE(stream.read_until(
+      [](const std::string& text) { return text.find("\n: keepalive\n\n") != std::string::npos; },
+      std::chrono::seconds(25)))
+      << stream.text();
+  EXPECT_GE(std::chrono::steady_clock::now() - opened, 14s) << "keepalives are 15 s apart";
+}
+
+TEST_F(ServerHttpTest, AFailedDecompositionIsReturnedWithItsError) {
+  auto server = start();
+  // The test bed's HalfSumAnalyzer refuses four-phase sets: the decomposition FAILS.
+  const HttpReply submitted = post(
+      "/api/v1/pairs",
+      json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90, 180, 270}}}.dump());
+  ASSERT_EQ(submitted.status, 200) << submitted.body;
+  const std::string batch_id = submitted.parsed().at("batch").at("id");
+  const HttpReply over_http = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
+  ASSERT_EQ(over_http.status, 200) << over_http.body << server->log();
+  const json decomposition = over_http.parsed();
+  EXPECT_EQ(decomposition.at("state"), "DECOMPOSITION_STATE_FAILED");
+  EXPECT_NE(decomposition.at("error").get<std::string>().find("[0, 180] pairs only"),
+            std::string::npos)
+      << over_http.body;
+  EXPECT_TRUE(decomposition.at("parts").empty());
+
+  auto stub = grpc_stub();
+  grpc::ClientContext context;
+  set_deadline(context);
+  v1::GetDecompositionRequest request;
+  request.set_batch_id(std::stoll(batch_id));
+  v1::Decomposition over_grpc;
+  ASSERT_TRUE(stub->GetDecomposition(&context, request, &over_grpc).ok());
+  expect_same_fields(decomposition, json::parse(to_json(over_grpc)), "failed decomposition");
+  // Its parts do not exist.
+  const HttpReply series = get("/api/v1/batches/" + batch_id + "/decomposition/series");
+  EXPECT_EQ(series.status, 409) << series.body;
+  const HttpReply spectra = get("/api/v1/batches/" + batch_id + "/decomposition/spectra");
+  EXPECT_EQ(spectra.status, 409) << spectra.body;
+}
+
+// The shipped server: the catalogue over HTTP equals CaseCatalog over gRPC, and a user
+// case is validated by the engine's case rules, errors naming the field.
+TEST_F(ServerHttpTest, TheCatalogueAndCaseValidationOverHttpEqualGrpc) {
+  auto server = start_shipped();
+  auto catalog = v1::CaseCatalog::NewStub(grpc_channel());
+  {
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::ListCasesResponse over_grpc;
+    ASSERT_TRUE(catalog->ListCases(&context, {}, &over_grpc).ok());
+    ASSERT_GT(over_grpc.cases_size(), 10);
+    const HttpReply over_http = get("/api/v1/cases");
+    ASSERT_EQ(over_http.status, 200) << over_http.body;
+    expect_same_fields(over_http.parsed(), json::parse(to_json(over_grpc)), "cases");
+  }
+  v1::GetCaseResponse f11;
+  {
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::GetCaseRequest request;
+    request.set_name("F11");
+    ASSERT_TRUE(catalog->GetCase(&context, request, &f11).ok());
+    const HttpReply over_http = get("/api/v1/cases/F11");
+    ASSERT_EQ(over_http.status, 200) << over_http.body;
+    expect_same_fields(over_http.parsed(), json::parse(to_json(f11)), "case F11");
+    const HttpReply unknown = get("/api/v1/cases/F99");
+    EXPECT_EQ(unknown.status, 404) << unknown.body;
+    EXPECT_EQ(unknown.parsed().value("field", ""), "name") << unknown.body;
+  }
+  {  // The catalogue's own spec validates to itself, with the catalogue's row.
+    const HttpReply over_http =
+        post("/api/v1/cases:validate", json{{"specJson", f11.spec_json()}}.dump());
+    ASSERT_EQ(over_http.status, 200) << over_http.body;
+    const json valid = over_http.parsed();
+    EXPECT_EQ(valid.at("canonicalSpecJson"), f11.spec_json());
+    EXPECT_EQ(valid.at("caseName"), "F11");
+    expect_same_fields(valid.at("summary"), json::parse(to_json(f11.summary())), "summary");
+
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::ValidateCaseRequest request;
+    request.set_spec_json(f11.spec_json());
+    v1::ValidateCaseResponse over_grpc;
+    ASSERT_TRUE(catalog->ValidateCase(&context, request, &over_grpc).ok());
+    expect_same_fields(valid, json::parse(to_json(over_grpc)), "validation");
+  }
+  {  // A negative Tp: 400 naming wave.tp, the same message as gRPC's INVALID_ARGUMENT.
+    json spec = json::parse(f11.spec_json());
+    spec["wave"]["tp"] = -1.0;
+    const HttpReply over_http = post("/api/v1/cases:validate", json{{"specJson", spec.dump()}}.dump());
+    ASSERT_EQ(over_http.status, 400) << over_http.body;
+    const json error = over_http.parsed();
+    EXPECT_EQ(error.at("code"), "INVALID_ARGUMENT");
+    EXPECT_EQ(error.value("field", ""), "wave.tp") << over_http.body;
+    EXPECT_NE(error.at("message").get<std::string>().find("wave.tp = -1"), std::string::npos)
+        << over_http.body;
+
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::ValidateCaseRequest request;
+    request.set_spec_json(spec.dump());
+    v1::ValidateCaseResponse over_grpc;
+    const auto status = catalog->ValidateCase(&context, request, &over_grpc);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(status.error_message(), error.at("message").get<std::string>());
+
+    // Submitting the same spec is refused naming the same field.
+    const HttpReply submit = post("/api/v1/runs", json{{"specJson", spec.dump()}}.dump());
+    EXPECT_EQ(submit.status, 400) << submit.body;
+    EXPECT_EQ(submit.parsed().value("field", ""), "wave.tp") << submit.body;
+  }
+  {  // Text that is not JSON: the request field.
+    const HttpReply reply = post("/api/v1/cases:validate", json{{"specJson", "{\"name\":"}}.dump());
+    EXPECT_EQ(reply.status, 400) << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "spec_json") << reply.body;
+  }
+  {
+    const HttpReply reply = get("/api/v1/cases:validate");
+    EXPECT_EQ(reply.status, 404) << reply.body;
+  }
 }
 
 }  // namespace
