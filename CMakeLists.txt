@@ -39,6 +39,7 @@ add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(server)
 add_subdirectory(client-cli)
+add_subdirectory(clients/python)
 # web-dashboard/ (issue 8) joins the build when it lands.
 
 if(BASINTWIN_BUILD_TESTS)

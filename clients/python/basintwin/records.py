@@ -1,0 +1,203 @@
+"""Plain Python records of what the server returns: runs, batches, cases, channels,
+decompositions. Field names and meanings are those of proto/basintwin/v1/*.proto and of the
+CLI's stable JSON (docs/cli.md): enums as lowercase words ("succeeded", "pair"), JSON text
+fields parsed (``spec_json`` -> ``spec``, ``summary_json`` -> ``summary``), times of day in
+Unix milliseconds (0 when not reached)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+from basintwin._generated import catalog_pb2, runs_pb2
+
+__all__ = [
+    "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload",
+    "RUN_STATES", "FINAL_STATES", "BATCH_KINDS",
+]
+
+# Lowercase names of the proto enums, without their prefix: RUN_STATE_SUCCEEDED -> succeeded.
+RUN_STATES = ("queued", "running", "succeeded", "failed", "cancelled")
+FINAL_STATES = frozenset({"succeeded", "failed", "cancelled"})
+BATCH_KINDS = ("single", "pair", "four_phase", "sweep")
+
+
+def _enum_word(enum_type, value: int, prefix: str) -> str:
+    name = enum_type.Name(value)
+    return name[len(prefix):].lower() if name.startswith(prefix) else name.lower()
+
+
+def _parse_json(text: str) -> Any:
+    if not text:
+        return {}
+    try:
+        return json.loads(text)
+    except ValueError:
+        return text
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulation or one uploaded measurement (``basintwin.v1.Run``)."""
+    id: int
+    batch_id: int
+    group_index: int
+    case_name: str
+    phase_deg: float  # psi [deg]: 0 crest-focused, 180 trough-focused
+    source: str  # "simulated" or "measured"
+    state: str  # one of RUN_STATES
+    progress: float  # fraction of simulated time done [-]
+    error: str
+    spec: Any = field(repr=False)  # the canonical spec (dict); for uploads, their metadata
+    spec_hash: str
+    engine_version: str
+    created_at_unix_ms: int
+    started_at_unix_ms: int
+    finished_at_unix_ms: int
+    reused_from_run_id: int  # > 0: answered from this earlier run's stored result
+
+    @property
+    def done(self) -> bool:
+        """True once the run is SUCCEEDED, FAILED or CANCELLED."""
+        return self.state in FINAL_STATES
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.Run) -> "Run":
+        return cls(
+            id=m.id, batch_id=m.batch_id, group_index=m.group_index, case_name=m.case_name,
+            phase_deg=m.phase_deg,
+            source=_enum_word(runs_pb2.RunSource, m.source, "RUN_SOURCE_"),
+            state=_enum_word(runs_pb2.RunState, m.state, "RUN_STATE_"),
+            progress=m.progress, error=m.error, spec=_parse_json(m.spec_json),
+            spec_hash=m.spec_hash, engine_version=m.engine_version,
+            created_at_unix_ms=m.created_at_unix_ms, started_at_unix_ms=m.started_at_unix_ms,
+            finished_at_unix_ms=m.finished_at_unix_ms, reused_from_run_id=m.reused_from_run_id)
+
+
+@dataclass(frozen=True)
+class Batch:
+    """A group of runs: a single run, pairs, four-phase sets or a sweep (``basintwin.v1.Batch``)."""
+    id: int
+    kind: str  # one of BATCH_KINDS
+    label: str
+    phases_deg: List[float]
+    group_count: int
+    state: str  # one of RUN_STATES; a pair is "succeeded" once its decomposition is stored
+    progress: float
+    created_at_unix_ms: int
+    finished_at_unix_ms: int
+    run_ids: List[int]  # in (group, phase) order
+    request: Any = field(repr=False)  # the submission that made the batch (dict)
+
+    @property
+    def done(self) -> bool:
+        return self.state in FINAL_STATES
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.Batch) -> "Batch":
+        return cls(
+            id=m.id, kind=_enum_word(runs_pb2.BatchKind, m.kind, "BATCH_KIND_"), label=m.label,
+            phases_deg=list(m.phases_deg), group_count=m.group_count,
+            state=_enum_word(runs_pb2.RunState, m.state, "RUN_STATE_"), progress=m.progress,
+            created_at_unix_ms=m.created_at_unix_ms, finished_at_unix_ms=m.finished_at_unix_ms,
+            run_ids=list(m.run_ids), request=_parse_json(m.request_json))
+
+
+@dataclass(frozen=True)
+class Channel:
+    """A stored channel without its samples: sample i is at start_time_s + i * dt_s."""
+    name: str
+    start_time_s: float
+    dt_s: float
+    sample_count: int
+    checksum: str  # FNV-1a 64 of the float64 little-endian samples, 16 hex digits
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.ChannelInfo) -> "Channel":
+        return cls(m.name, m.start_time_s, m.dt_s, m.sample_count, m.checksum)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A catalogue row (``basintwin.v1.CaseSummary``); ``spec`` only from ``Client.case``."""
+    name: str
+    family: str
+    wave_type: str  # "focused", "regular" or "still"
+    hs_m: float
+    eta_peak_m: float  # linear focus amplitude A [m]
+    tp_s: float
+    phase_deg: float
+    spreading_deg: float
+    kp_deep_rad_per_m: float
+    kp_finite_rad_per_m: float
+    kp_eta_peak: float
+    kp_h: float
+    steepness: float  # Hs / Lp [-]
+    depth_m: float
+    focus_time_s: float
+    spec: Optional[Dict[str, Any]] = None
+
+    @classmethod
+    def from_proto(cls, m: catalog_pb2.CaseSummary, spec_json: str = "") -> "Case":
+        return cls(
+            name=m.name, family=m.family, wave_type=m.wave_type, hs_m=m.hs_m,
+            eta_peak_m=m.eta_peak_m, tp_s=m.tp_s, phase_deg=m.phase_deg,
+            spreading_deg=m.spreading_deg, kp_deep_rad_per_m=m.kp_deep_rad_per_m,
+            kp_finite_rad_per_m=m.kp_finite_rad_per_m, kp_eta_peak=m.kp_eta_peak, kp_h=m.kp_h,
+            steepness=m.steepness, depth_m=m.depth_m, focus_time_s=m.focus_time_s,
+            spec=_parse_json(spec_json) if spec_json else None)
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """The harmonic decomposition of one group of a pair, four-phase or sweep batch."""
+    batch_id: int
+    group_index: int
+    state: str  # "pending", "succeeded" or "failed"
+    run_ids: List[int]  # member runs, in phase order
+    phases_deg: List[float]
+    analyzer_version: str
+    summary: Dict[str, Any] = field(repr=False)  # the server's summary_json, parsed
+    parts: List[Channel] = field(repr=False)  # "<channel>.odd", ".even", ".even_sub", ".even_super" (".h0".. ".h3")
+    finished_at_unix_ms: int
+
+    @property
+    def part_names(self) -> List[str]:
+        return [p.name for p in self.parts]
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.Decomposition) -> "Decomposition":
+        summary = _parse_json(m.summary_json)
+        return cls(
+            batch_id=m.batch_id, group_index=m.group_index,
+            state=_enum_word(runs_pb2.DecompositionState, m.state, "DECOMPOSITION_STATE_"),
+            run_ids=list(m.run_ids), phases_deg=list(m.phases_deg),
+            analyzer_version=m.analyzer_version,
+            summary=summary if isinstance(summary, dict) else {"text": summary},
+            parts=[Channel.from_proto(p) for p in m.parts],
+            finished_at_unix_ms=m.finished_at_unix_ms)
+
+
+@dataclass(frozen=True)
+class Submission:
+    """What a submission queued: its batch, the runs in (group, phase) order as stored at
+    acknowledgement, and how many were answered from stored results."""
+    batch: Batch
+    runs: List[Run] = field(default_factory=list)
+    reused_runs: int = 0
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.SubmitResponse) -> "Submission":
+        return cls(Batch.from_proto(m.batch), [Run.from_proto(r) for r in m.runs], m.reused_runs)
+
+
+@dataclass(frozen=True)
+class Upload:
+    """The run a measured upload made and the batch it joined or started."""
+    run: Run
+    batch: Batch
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.UploadResponse) -> "Upload":
+        return cls(Run.from_proto(m.run), Batch.from_proto(m.batch))

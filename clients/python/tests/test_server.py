@@ -1,0 +1,428 @@
+"""The Python client against the real basintwin-server on loopback (issue 12's tests).
+
+References, independent of the client:
+- the C++ CLI's CSV export of the same runs (``basintwin series`` / ``decomposition
+  --out``), which writes every value in the shortest text that reads back to the same
+  double (docs/cli.md): parsed with the csv module, it must equal what the client
+  returns bit for bit, so the comparison is exact;
+- the FNV-1a 64 checksums the server stores per channel (docs/server.md), recomputed here
+  from the downloaded float64 samples;
+- the definition of the two-phase separation (DESIGN.md section 5): odd = (X_0 - X_180)/2,
+  even = (X_0 + X_180)/2, even = even_sub + even_super.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import socket
+import struct
+import tempfile
+import unittest
+from pathlib import Path
+
+import grpc
+import numpy as np
+
+import basintwin
+from server_process import ServerProcess, artifacts_dir, run_cli
+
+# (X_0 - X_180)/2 computed here and by the server's analysis differ by rounding only: the
+# server computes the same two operations in double precision, so the parts agree to a
+# few ulps of the members' magnitude.
+SEPARATION_RTOL = 1e-12
+# even_sub and even_super come from a complementary spectral split of even (FFT, filter,
+# inverse FFT); their sum returns even to FFT round-off, ~1e-15 of the record's peak.
+SPLIT_RTOL = 1e-10
+
+
+def read_cli_csv(path: Path):
+    """The CLI's CSV as (header, columns of floats), read with the csv module only."""
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    header = rows[0]
+    columns = np.array([[float(cell) for cell in row] for row in rows[1:]], dtype=np.float64)
+    return header, columns.T
+
+
+def fnv1a64(values: np.ndarray) -> str:
+    """FNV-1a 64 of float64 little-endian samples, 16 hex digits (as server/storage)."""
+    state = 0xCBF29CE484222325
+    for byte in np.asarray(values, dtype="<f8").tobytes():
+        state = ((state ^ byte) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return f"{state:016x}"
+
+
+def cli_ok(server: str, args):
+    result = run_cli(server, args)
+    if result.returncode != 0:
+        raise AssertionError(f"basintwin {' '.join(args)} exited with {result.returncode}:\n"
+                             f"{result.stderr}")
+    return result
+
+
+class F11PairAgainstCli(unittest.TestCase):
+    """Submit the F11 pair, wait, fetch series and decomposition; compare with the CLI."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = ServerProcess()
+        cls.client = basintwin.Client(cls.server.address, timeout=60)
+        cls.tmp = Path(tempfile.mkdtemp(prefix="basintwin-pytest-csv-"))
+        cls.submission = cls.client.submit_pair("F11")
+        cls.updates = []
+        cls.final = cls.client.wait(cls.submission, progress=cls.updates.append, timeout=500)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        (artifacts_dir("server") / "f11_server.log").write_text(cls.server.log())
+        cls.server.cleanup()
+
+    def test_submission_is_a_pair_of_twins(self):
+        batch = self.submission.batch
+        self.assertEqual(batch.kind, "pair")
+        self.assertEqual(batch.phases_deg, [0.0, 180.0])
+        self.assertEqual([r.phase_deg for r in self.submission.runs], [0.0, 180.0])
+        self.assertEqual([r.case_name for r in self.submission.runs], ["F11", "F11"])
+        self.assertEqual(self.submission.runs[1].spec["wave"]["phase_deg"], 180.0)
+
+    def test_wait_reports_progress_and_ends_succeeded(self):
+        self.assertEqual(self.final.state, "succeeded", self.server.log())
+        self.assertTrue(self.updates, "the progress callback was never called")
+        self.assertIs(self.updates[-1], self.final)
+        self.assertTrue(all(isinstance(u, basintwin.Batch) for u in self.updates))
+        progress = [u.progress for u in self.updates]
+        self.assertTrue(all(b >= a for a, b in zip(progress, progress[1:])), progress)
+        self.assertEqual(progress[-1], 1.0)
+        for run_id in self.final.run_ids:
+            self.assertEqual(self.client.run(run_id).state, "succeeded")
+
+    def test_series_equal_the_cli_export_exactly(self):
+        for run in self.submission.runs:
+            path = self.tmp / f"run{run.id}.csv"
+            cli_ok(self.server.address, ["series", str(run.id), "--out", str(path)])
+            header, columns = read_cli_csv(path)
+            series = self.client.series(run)
+            self.assertEqual(list(series), header)
+            self.assertIn("surge", header)
+            self.assertIn("eta.WG9", header)
+            for name, column in zip(header, columns):
+                self.assertEqual(series[name].dtype, np.float64)
+                np.testing.assert_array_equal(series[name], column, err_msg=f"run {run.id} {name}")
+
+    def test_series_match_the_stored_checksums(self):
+        run = self.submission.runs[1]
+        stored = {c.name: c for c in self.client.channels(run)}
+        for s in self.client.stream_series(run):
+            self.assertEqual(len(s.values), stored[s.name].sample_count, s.name)
+            self.assertEqual(fnv1a64(s.values), stored[s.name].checksum, s.name)
+
+    def test_decomposition_equals_the_cli_export_exactly(self):
+        path = self.tmp / "parts.csv"
+        cli_ok(self.server.address, ["decomposition", str(self.final.id), "--out", str(path)])
+        header, columns = read_cli_csv(path)
+        decomposition = self.client.decomposition(self.submission)
+        self.assertEqual(decomposition.state, "succeeded")
+        self.assertEqual(decomposition.run_ids, self.final.run_ids)
+        parts = self.client.decomposition_series(self.submission)
+        self.assertEqual(list(parts), ["time"] + decomposition.part_names)
+        self.assertEqual(list(parts), header)
+        for name, column in zip(header, columns):
+            np.testing.assert_array_equal(parts[name], column, err_msg=name)
+
+    def test_parts_are_the_half_sum_and_half_difference_of_the_twins(self):
+        crest = self.client.series(self.submission.runs[0])
+        trough = self.client.series(self.submission.runs[1])
+        parts = self.client.decomposition_series(self.submission, channels=["surge", "eta.WG9"])
+        dt = crest["time"][1] - crest["time"][0]
+        first = int(round((parts["time"][0] - crest["time"][0]) / dt))
+        rows = slice(first, first + len(parts["time"]))
+        np.testing.assert_allclose(parts["time"], crest["time"][rows], rtol=0, atol=1e-9 * dt)
+        for channel in ("surge", "eta.WG9"):
+            scale = np.max(np.abs(crest[channel]))
+            self.assertGreater(scale, 0.0, channel)
+            odd = (crest[channel][rows] - trough[channel][rows]) / 2
+            even = (crest[channel][rows] + trough[channel][rows]) / 2
+            np.testing.assert_allclose(parts[f"{channel}.odd"], odd, rtol=0,
+                                       atol=SEPARATION_RTOL * scale, err_msg=channel)
+            np.testing.assert_allclose(parts[f"{channel}.even"], even, rtol=0,
+                                       atol=SEPARATION_RTOL * scale, err_msg=channel)
+            np.testing.assert_allclose(parts[f"{channel}.even_sub"] + parts[f"{channel}.even_super"],
+                                       parts[f"{channel}.even"], rtol=0,
+                                       atol=SPLIT_RTOL * scale, err_msg=channel)
+
+    def test_summary_is_a_dict_consistent_with_the_parts(self):
+        summary = self.client.summary(self.submission)
+        self.assertIsInstance(summary, dict)
+        by_channel = {c["channel"]: c for c in summary["channels"]}
+        parts = self.client.decomposition_series(self.submission, channels="surge")
+        self.assertEqual(sorted(parts), ["surge.even", "surge.even_sub", "surge.even_super",
+                                         "surge.odd", "time"])
+        odd = by_channel["surge"]["parts"]["odd"]
+        self.assertEqual(odd["reference"], 0.0)
+        self.assertEqual(odd["peak"], np.max(np.abs(parts["surge.odd"])))
+        sub = by_channel["surge"]["parts"]["even_sub"]
+        self.assertAlmostEqual(sub["ratio_to_odd"], sub["peak"] / odd["peak"], places=12)
+        self.assertEqual(sub["peak"],
+                         np.max(np.abs(parts["surge.even_sub"] - sub["reference"])))
+
+    def test_window_and_decimation_equal_the_cli(self):
+        run = self.submission.runs[0]
+        path = self.tmp / "window.csv"
+        cli_ok(self.server.address, ["series", str(run.id), "--channels", "eta.WG9,surge",
+                                     "--from", "25", "--to", "35", "--decimation", "4",
+                                     "--out", str(path)])
+        header, columns = read_cli_csv(path)
+        window = self.client.series(run, ["eta.WG9", "surge"], start_s=25, end_s=35, decimation=4)
+        self.assertEqual(list(window), header)
+        for name, column in zip(header, columns):
+            np.testing.assert_array_equal(window[name], column, err_msg=name)
+        self.assertGreaterEqual(window["time"][0], 25.0)
+        self.assertLessEqual(window["time"][-1], 35.0)
+        self.assertAlmostEqual(window["time"][1] - window["time"][0], 4 * 0.005, places=12)
+
+    def test_dataframe_holds_the_same_numbers(self):
+        frame = self.client.series(self.submission.runs[0], ["surge", "pitch"], as_frame=True)
+        arrays = self.client.series(self.submission.runs[0], ["surge", "pitch"])
+        self.assertEqual(list(frame.columns), ["surge", "pitch"])
+        self.assertEqual(frame.index.name, "time")
+        np.testing.assert_array_equal(frame.index.to_numpy(), arrays["time"])
+        np.testing.assert_array_equal(frame["pitch"].to_numpy(), arrays["pitch"])
+
+    def test_listing_finds_the_pair(self):
+        runs = self.client.runs(batch=self.final)
+        self.assertEqual([r.id for r in runs], self.final.run_ids)
+        self.assertEqual([r.id for r in self.client.runs(state="succeeded", case="F11")],
+                         self.final.run_ids)
+        self.assertIn(self.final.id, [b.id for b in self.client.batches(kind="pair")])
+
+    def test_resubmission_is_answered_from_stored_results(self):
+        again = self.client.submit_pair("F11")
+        self.assertEqual(again.reused_runs, 2)
+        self.assertEqual([r.reused_from_run_id for r in again.runs], self.final.run_ids)
+        self.assertEqual(self.client.wait(again, timeout=120).state, "succeeded")
+
+
+class Errors(unittest.TestCase):
+    """Bad input raises BasinTwinError with the gRPC status and the field at fault."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = ServerProcess()
+        cls.client = basintwin.Client(cls.server.address)
+        cls.f11 = cls.client.case("F11").spec
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        cls.server.cleanup()
+
+    def bad_tp_spec(self):
+        spec = json.loads(json.dumps(self.f11))
+        spec["wave"]["tp"] = -1
+        return spec
+
+    def test_invalid_spec_names_the_field(self):
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_run(self.bad_tp_spec())
+        error = caught.exception
+        self.assertEqual(error.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertEqual(error.field, "wave.tp")
+        self.assertIn("wave.tp = -1", error.message)
+        self.assertIn("wave.tp = -1", error.details)
+        self.assertEqual(self.client.runs(case="F11"), [], "a refused spec must queue nothing")
+
+    def test_invalid_pair_and_batch_name_the_field(self):
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_pair(self.bad_tp_spec())
+        self.assertEqual(caught.exception.field, "wave.tp")
+        self.assertTrue(caught.exception.details.startswith("base_specs_json[0]: "))
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_batch(["F11", self.bad_tp_spec()])
+        self.assertEqual(caught.exception.field, "wave.tp")
+        self.assertIn("base_specs_json[1]", caught.exception.details)
+
+    def test_several_problems_name_every_field(self):
+        spec = self.bad_tp_spec()
+        spec["wave"]["hs"] = -0.1
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_run(spec)
+        self.assertIn("wave.tp", caught.exception.fields)
+        self.assertIn("wave.hs", caught.exception.fields)
+
+    def test_invalid_sweep_names_the_field(self):
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_sweep("F11", steepness=[1.0, -1.0])
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertEqual(caught.exception.field, "steepness_scales[1]")
+
+    def test_unknown_ids_and_names_are_not_found(self):
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.run(4242)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        self.assertIsNone(caught.exception.field)
+        self.assertIn("4242", caught.exception.message)
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.submit_pair("F99")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.decomposition(4242)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+
+    def test_unknown_channel_names_the_channel(self):
+        upload = self.client.upload({"time": [0.0, 0.1, 0.2], "surge": [0.0, 1.0, 0.0]}, 0.0,
+                                    "channel-test", kind="single")
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.series(upload.run, "pitch")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        self.assertEqual(caught.exception.field, "channel")
+        self.assertIn("surge", caught.exception.message)
+
+    def test_client_side_checks_name_the_argument(self):
+        cases = [
+            (lambda: self.client.submit_run("F11", phase_deg=400), "phase_deg"),
+            (lambda: self.client.series(0), "run"),
+            (lambda: self.client.series(1, start_s=30, end_s=20), "end_s"),
+            (lambda: self.client.runs(state="done"), "state"),
+            (lambda: self.client.wait(5), "target"),
+            (lambda: self.client.upload({"time": [0, 1, 3], "surge": [0, 1, 2]}, 0, "x"),
+             "data['time']"),
+            (lambda: self.client.upload({"surge": [0, 1, 2]}, 0, "x"), "time"),
+            (lambda: self.client.upload({"time": [0, 1], "surge": [0, 1, 2]}, 0, "x"),
+             "data['time']"),
+            (lambda: basintwin.Client("localhost"), "server"),
+        ]
+        for call, field in cases:
+            with self.subTest(field=field):
+                with self.assertRaises(basintwin.BasinTwinError) as caught:
+                    call()
+                self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+                self.assertEqual(caught.exception.field, field)
+        self.assertEqual(self.client.runs(case="F11"), [])
+
+    def test_no_server_is_one_sentence(self):
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        with basintwin.Client(f"127.0.0.1:{port}", timeout=5) as nowhere:
+            with self.assertRaises(basintwin.BasinTwinError) as caught:
+                nowhere.cases()
+        self.assertEqual(caught.exception.code, grpc.StatusCode.UNAVAILABLE)
+        self.assertIn(f"no BasinTwin server is answering at 127.0.0.1:{port}",
+                      caught.exception.message)
+
+
+class Uploads(unittest.TestCase):
+    """Measured records from arrays and CSV round-trip; uploaded twins pair and decompose."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = ServerProcess()
+        cls.client = basintwin.Client(cls.server.address)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        cls.server.cleanup()
+
+    @staticmethod
+    def record(phase_sign: float):
+        # A focused-group-like record: odd part +-eta, even part 0.3 eta^2 + a slow drift.
+        # 20000 samples so that each channel spans three upload chunks of 8192.
+        t = 5.0 + np.arange(20000) * 0.005
+        eta = 0.08 * np.cos(2 * np.pi * 0.5 * (t - 30.0)) * np.exp(-((t - 30.0) / 6.0) ** 2)
+        drift = 0.01 * np.exp(-((t - 40.0) / 10.0) ** 2)
+        return {"time": t,
+                "eta.WG9": phase_sign * eta + 0.3 * eta ** 2,
+                "surge": phase_sign * 0.5 * eta + drift,
+                "tension.ML1": 40.0 + phase_sign * 3.0 * eta}
+
+    def test_arrays_round_trip_and_twins_decompose(self):
+        crest, trough = self.record(+1.0), self.record(-1.0)
+        first = self.client.upload(crest, 0.0, "basin-run-42", metadata={"basin": "DHI"})
+        self.assertEqual(first.run.source, "measured")
+        self.assertEqual(first.run.state, "succeeded")
+        self.assertEqual(first.batch.kind, "pair")
+        self.assertEqual(first.run.spec["units"],
+                         {"eta.WG9": "m", "surge": "m", "tension.ML1": "N"})
+        back = self.client.series(first.run)
+        self.assertEqual(list(back), list(crest))
+        for name in ("eta.WG9", "surge", "tension.ML1"):
+            np.testing.assert_array_equal(back[name], crest[name], err_msg=name)
+        # Times are rebuilt from start + i * dt with dt = (t[-1] - t[0]) / (n - 1).
+        np.testing.assert_allclose(back["time"], crest["time"], rtol=0, atol=1e-9)
+        stored = {c.name: c for c in self.client.channels(first.run)}
+        self.assertEqual(stored["surge"].sample_count, 20000)
+        self.assertEqual(fnv1a64(crest["surge"]), stored["surge"].checksum)
+
+        second = self.client.upload(trough, 180.0, "basin-run-42", pair_with=first.run)
+        self.assertEqual(second.batch.id, first.batch.id)
+        final = self.client.wait(second, timeout=120)
+        self.assertEqual(final.state, "succeeded")
+        parts = self.client.decomposition_series(final, channels="eta.WG9")
+        scale = np.max(np.abs(crest["eta.WG9"]))
+        np.testing.assert_allclose(parts["eta.WG9.odd"], (crest["eta.WG9"] - trough["eta.WG9"]) / 2,
+                                   rtol=0, atol=SEPARATION_RTOL * scale)
+        np.testing.assert_allclose(parts["eta.WG9.even"], (crest["eta.WG9"] + trough["eta.WG9"]) / 2,
+                                   rtol=0, atol=SEPARATION_RTOL * scale)
+
+    def test_csv_round_trip_and_the_cli_reads_the_same_file(self):
+        data = self.record(+1.0)
+        path = Path(tempfile.mkdtemp(prefix="basintwin-pytest-up-")) / "crest.csv"
+        basintwin.write_csv(path, data)
+        self.assertEqual(basintwin.read_csv(path).keys(), data.keys())
+        uploaded = self.client.upload_csv(path, 0.0, "csv-upload", kind="single")
+        self.assertEqual(uploaded.batch.kind, "single")
+        back = self.client.series(uploaded.run)
+        for name in ("eta.WG9", "surge", "tension.ML1"):
+            np.testing.assert_array_equal(back[name], data[name], err_msg=name)
+        # The CLI uploads the same file to the same numbers.
+        result = cli_ok(self.server.address, ["--output", "json", "upload", str(path),
+                                              "--phase", "0", "--label", "cli-upload",
+                                              "--kind", "single"])
+        cli_run = json.loads(result.stdout)["run"]["id"]
+        cli_channels = {c.name: c.checksum for c in self.client.channels(cli_run)}
+        ours = {c.name: c.checksum for c in self.client.channels(uploaded.run)}
+        self.assertEqual(cli_channels, ours)
+
+    def test_bad_samples_name_the_field(self):
+        data = self.record(+1.0)
+        data["surge"] = data["surge"].copy()
+        data["surge"][7] = math.nan
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.upload(data, 0.0, "nan-upload")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertEqual(caught.exception.field, "channels[1].values[7]")
+
+    def test_explicit_grid(self):
+        uploaded = self.client.upload({"pitch": [0.0, 0.5, 1.0, 0.5]}, 90.0, "grid",
+                                      start_time_s=2.0, dt_s=0.25, kind="four_phase")
+        self.assertEqual(uploaded.batch.kind, "four_phase")
+        [channel] = self.client.channels(uploaded.run)
+        self.assertEqual((channel.start_time_s, channel.dt_s, channel.sample_count), (2.0, 0.25, 4))
+        self.assertEqual(uploaded.run.spec["units"], {"pitch": "deg"})
+
+
+class Token(unittest.TestCase):
+    """A server with a token refuses calls without it (UNAUTHENTICATED)."""
+
+    def test_token_is_sent(self):
+        token_file = Path(tempfile.mkdtemp(prefix="basintwin-pytest-token-")) / "token"
+        token_file.write_text("python-client-test-token-0123456789\n")
+        server = ServerProcess(["--auth-token-file", str(token_file)])
+        try:
+            with basintwin.Client(server.address, token="") as anonymous:
+                with self.assertRaises(basintwin.BasinTwinError) as caught:
+                    anonymous.cases()
+            self.assertEqual(caught.exception.code, grpc.StatusCode.UNAUTHENTICATED)
+            self.assertIsNone(caught.exception.field)
+            with basintwin.Client(server.address, token="python-client-test-token-0123456789") as c:
+                self.assertIn("F14", [case.name for case in c.cases()])
+        finally:
+            server.cleanup()
+
+
+if __name__ == "__main__":
+    unittest.main()
