@@ -29,7 +29,8 @@ FOUR_PHASES = (0.0, 90.0, 180.0, 270.0)
 
 # Largest message either way [bytes], as the server's limit (docs/server.md).
 _MAX_MESSAGE_BYTES = 16 * 1024 * 1024
-# Samples per UploadData message: 8192 float64 = 64 KiB, as the CLI (client-cli/upload_commands.cpp).
+# Samples per UploadData message: 8192 float64 = 64 KiB, as the CLI
+# (client-cli/upload_commands.cpp).
 UPLOAD_CHUNK_SAMPLES = 8192
 
 CaseLike = Union[str, Mapping[str, Any], "os.PathLike[str]"]
@@ -208,7 +209,7 @@ class Client:
     # -- the catalogue -------------------------------------------------------------------
 
     def cases(self) -> List[Case]:
-        """Every catalogue case with its derived columns (kp, steepness, ...), in catalogue order."""
+        """Every catalogue case with its derived columns (kp, steepness, ...), in order."""
         response = self._unary(self._catalog.ListCases, catalog_pb2.ListCasesRequest(),
                                "listing the case catalogue")
         return [Case.from_proto(c) for c in response.cases]
@@ -259,7 +260,8 @@ class Client:
         spec = self._spec(case, "case")
         if phase_deg is not None:
             if not (isinstance(phase_deg, (int, float)) and 0.0 <= phase_deg < 360.0):
-                raise BasinTwinError.invalid("phase_deg", repr(phase_deg), "must be in [0, 360) deg")
+                raise BasinTwinError.invalid("phase_deg", repr(phase_deg),
+                                             "must be in [0, 360) deg")
             _set_phase(spec, float(phase_deg))
         request = runs_pb2.SubmitRunRequest(spec_json=json.dumps(spec), fresh=fresh, label=label)
         return Submission.from_proto(self._unary(self._runs.SubmitRun, request,

@@ -159,7 +159,8 @@ class Decomposition:
     phases_deg: List[float]
     analyzer_version: str
     summary: Dict[str, Any] = field(repr=False)  # the server's summary_json, parsed
-    parts: List[Channel] = field(repr=False)  # "<channel>.odd", ".even", ".even_sub", ".even_super" (".h0".. ".h3")
+    # "<channel>.odd", ".even", ".even_sub", ".even_super"; four-phase sets ".h0" to ".h3"
+    parts: List[Channel] = field(repr=False)
     finished_at_unix_ms: int
 
     @property

@@ -35,7 +35,8 @@ class FieldOfServerMessages(unittest.TestCase):
         ("base_specs_json[0]: wave.tp = -1 is not allowed: 0 < tp <= 30 s", "wave.tp"),
         ("spec_json: wave.focus_amplitude = -0.2 is not allowed: > 0 m", "wave.focus_amplitude"),
         ("spec_json: wave.hs is missing: a focused wave needs hs", "wave.hs"),
-        ("spec_json: gauges[3] = \"WG99\" is not allowed: a gauge of basin b: WG1, WG2", "gauges[3]"),
+        ("spec_json: gauges[3] = \"WG99\" is not allowed: a gauge of basin b: WG1, WG2",
+         "gauges[3]"),
         ("phases_deg = [0, 90]: allowed [0, 180] (a pair) or [0, 90, 180, 270]", "phases_deg"),
         ("steepness_scales[1] = -1: a steepness scale must be > 0", "steepness_scales[1]"),
         ("channels[1].values[7] = nan: samples must be finite", "channels[1].values[7]"),
@@ -174,7 +175,8 @@ class Csv(unittest.TestCase):
         self.assertEqual(caught.exception.field, "path")
 
     def test_dataframe(self):
-        frame = basintwin.to_dataframe({"time": np.array([0.0, 0.5]), "surge": np.array([1.0, 2.0])})
+        frame = basintwin.to_dataframe({"time": np.array([0.0, 0.5]),
+                                        "surge": np.array([1.0, 2.0])})
         self.assertEqual(frame.index.name, "time")
         self.assertEqual(list(frame.columns), ["surge"])
         self.assertEqual(frame.loc[0.5, "surge"], 2.0)
@@ -183,7 +185,8 @@ class Csv(unittest.TestCase):
 class Records(unittest.TestCase):
     def test_enums_are_lowercase_words_and_json_is_parsed(self):
         run = basintwin.Run.from_proto(runs_pb2.Run(
-            id=3, batch_id=2, state=runs_pb2.RUN_STATE_SUCCEEDED, source=runs_pb2.RUN_SOURCE_MEASURED,
+            id=3, batch_id=2, state=runs_pb2.RUN_STATE_SUCCEEDED,
+            source=runs_pb2.RUN_SOURCE_MEASURED,
             spec_json='{"name":"x","units":{"surge":"m"}}'))
         self.assertEqual((run.state, run.source, run.spec["units"]), ("succeeded", "measured",
                                                                       {"surge": "m"}))

@@ -17,7 +17,6 @@ import csv
 import json
 import math
 import socket
-import struct
 import tempfile
 import unittest
 from pathlib import Path
@@ -149,8 +148,8 @@ class F11PairAgainstCli(unittest.TestCase):
                                        atol=SEPARATION_RTOL * scale, err_msg=channel)
             np.testing.assert_allclose(parts[f"{channel}.even"], even, rtol=0,
                                        atol=SEPARATION_RTOL * scale, err_msg=channel)
-            np.testing.assert_allclose(parts[f"{channel}.even_sub"] + parts[f"{channel}.even_super"],
-                                       parts[f"{channel}.even"], rtol=0,
+            split = parts[f"{channel}.even_sub"] + parts[f"{channel}.even_super"]
+            np.testing.assert_allclose(split, parts[f"{channel}.even"], rtol=0,
                                        atol=SPLIT_RTOL * scale, err_msg=channel)
 
     def test_summary_is_a_dict_consistent_with_the_parts(self):
@@ -363,10 +362,11 @@ class Uploads(unittest.TestCase):
         self.assertEqual(final.state, "succeeded")
         parts = self.client.decomposition_series(final, channels="eta.WG9")
         scale = np.max(np.abs(crest["eta.WG9"]))
-        np.testing.assert_allclose(parts["eta.WG9.odd"], (crest["eta.WG9"] - trough["eta.WG9"]) / 2,
-                                   rtol=0, atol=SEPARATION_RTOL * scale)
-        np.testing.assert_allclose(parts["eta.WG9.even"], (crest["eta.WG9"] + trough["eta.WG9"]) / 2,
-                                   rtol=0, atol=SEPARATION_RTOL * scale)
+        odd = (crest["eta.WG9"] - trough["eta.WG9"]) / 2
+        even = (crest["eta.WG9"] + trough["eta.WG9"]) / 2
+        np.testing.assert_allclose(parts["eta.WG9.odd"], odd, rtol=0, atol=SEPARATION_RTOL * scale)
+        np.testing.assert_allclose(parts["eta.WG9.even"], even, rtol=0,
+                                   atol=SEPARATION_RTOL * scale)
 
     def test_csv_round_trip_and_the_cli_reads_the_same_file(self):
         data = self.record(+1.0)
