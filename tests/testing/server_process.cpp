@@ -122,6 +122,17 @@ int ServerProcess::stop(std::chrono::milliseconds grace) {
   return exit_code_;
 }
 
+int ServerProcess::kill_now() {
+  if (pid_ <= 0) return exit_code_;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+  }
+  exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  pid_ = -1;
+  return exit_code_;
+}
+
 std::string ServerProcess::log() const {
   std::ifstream in(log_file_);
   std::stringstream text;

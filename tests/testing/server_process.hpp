@@ -37,6 +37,9 @@ class ServerProcess {
   // SIGTERM, then SIGKILL after `grace`; returns the exit code (128 + signal when killed).
   // Idempotent: later calls return the first result.
   int stop(std::chrono::milliseconds grace = std::chrono::seconds(15));
+  // kill -9 at once (no chance to drain or flush) and reap; returns 128 + 9, or the exit code
+  // if the process had already ended. Idempotent like stop.
+  int kill_now();
   // Everything the server printed so far.
   std::string log() const;
 
