@@ -16,8 +16,8 @@ import numpy as np
 
 from basintwin._generated import catalog_pb2, catalog_pb2_grpc, runs_pb2, runs_pb2_grpc
 from basintwin.errors import BasinTwinError
-from basintwin.records import (BATCH_KINDS, RUN_STATES, Batch, Case, Channel, Decomposition,
-                               Run, Submission, Upload)
+from basintwin.records import (BATCH_KINDS, RUN_STATES, Batch, Case, CaseValidation, Channel,
+                               Decomposition, Run, Spectrum, Submission, Upload)
 from basintwin.series import (Series, assemble_chunks, read_csv, series_dict, to_dataframe,
                               uniform_grid, unit_of)
 
@@ -219,6 +219,15 @@ class Client:
         response = self._unary(self._catalog.GetCase, catalog_pb2.GetCaseRequest(name=name),
                                f"reading case {name}")
         return Case.from_proto(response.summary, response.spec_json)
+
+    def validate_case(self, case: CaseLike) -> CaseValidation:
+        """Checks a spec (a dict, a ``pathlib.Path`` of a JSON file, or a catalogue name) with
+        the engine's case rules without queueing anything: its canonical form (every default
+        explicit), name and catalogue row (kp, steepness, ...). A bad spec raises
+        BasinTwinError(INVALID_ARGUMENT) naming every bad field in ``fields``."""
+        request = catalog_pb2.ValidateCaseRequest(spec_json=json.dumps(self._spec(case, "case")))
+        return CaseValidation.from_proto(self._unary(self._catalog.ValidateCase, request,
+                                                     "validating the case"))
 
     def paper_matrix(self) -> List[str]:
         """Names of the catalogue's crest-focused (phase 0) wave cases: the paper's test
@@ -470,8 +479,10 @@ class Client:
         return to_dataframe(data) if as_frame else data
 
     def decomposition(self, batch: BatchLike, group: int = 0) -> Decomposition:
-        """State, members, summary (a dict) and part list of one group's decomposition.
-        FAILED_PRECONDITION while a member is unfinished."""
+        """State, members, summary (a dict) and part list of one group's decomposition; a
+        failed analysis comes back as a record with state "failed" and its ``error`` (and no
+        parts). FAILED_PRECONDITION while a member is unfinished or failed, or while the
+        decomposition is being computed."""
         batch_id = _id_of(batch, "batch")
         request = runs_pb2.GetDecompositionRequest(batch_id=batch_id, group_index=group)
         return Decomposition.from_proto(self._unary(
@@ -508,6 +519,44 @@ class Client:
         data = series_dict(self.stream_decomposition(batch, group, channels, start_s=start_s,
                                                      end_s=end_s, decimation=decimation))
         return to_dataframe(data) if as_frame else data
+
+    def spectra(self, run: RunLike, channels: Channels = None, *,
+                max_frequency_hz: Optional[float] = None) -> Dict[str, Spectrum]:
+        """Amplitude spectra of a SUCCEEDED run's channels (default: all), computed by the
+        server over the whole record with a rectangular window, as ``{channel: Spectrum}``
+        in the server's order. ``max_frequency_hz`` keeps bins up to that frequency
+        (default: up to Nyquist; the server caps a response at 32768 bins per spectrum)."""
+        run_id = _id_of(run, "run")
+        request = runs_pb2.GetSpectraRequest(
+            run_id=run_id, channels=_channel_list(channels),
+            max_frequency_hz=self._max_frequency(max_frequency_hz))
+        return self._spectra(request, f"computing the spectra of run {run_id}")
+
+    def decomposition_spectra(self, batch: BatchLike, group: int = 0, channels: Channels = None,
+                              *, max_frequency_hz: Optional[float] = None) -> Dict[str, Spectrum]:
+        """Amplitude spectra of a decomposition's parts; ``channels`` take part names or bare
+        channels (every part of them), as :meth:`decomposition_series`."""
+        batch_id = _id_of(batch, "batch")
+        names = _channel_list(channels)
+        if names:
+            names = self._expand_parts(names, self.decomposition(batch_id, group))
+        request = runs_pb2.GetSpectraRequest(
+            batch_id=batch_id, group_index=group, channels=names,
+            max_frequency_hz=self._max_frequency(max_frequency_hz))
+        return self._spectra(request, f"computing the spectra of batch {batch_id} group {group}")
+
+    @staticmethod
+    def _max_frequency(value: Optional[float]) -> float:
+        if value is None:
+            return 0.0
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise BasinTwinError.invalid("max_frequency_hz", repr(value), "must be > 0 Hz (or "
+                                         "None for every bin up to Nyquist)")
+        return float(value)
+
+    def _spectra(self, request, doing: str) -> Dict[str, Spectrum]:
+        response = self._unary(self._runs.GetSpectra, request, doing)
+        return {s.channel: Spectrum.from_proto(s) for s in response.spectra}
 
     @staticmethod
     def _expand_parts(names: List[str], decomposition: Decomposition) -> List[str]:

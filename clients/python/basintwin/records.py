@@ -10,10 +10,13 @@ import json
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
+import numpy as np
+
 from basintwin._generated import catalog_pb2, runs_pb2
 
 __all__ = [
-    "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload",
+    "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload", "Spectrum",
+    "CaseValidation",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS",
 ]
 
@@ -136,7 +139,7 @@ class Case:
     steepness: float  # Hs / Lp [-]
     depth_m: float
     focus_time_s: float
-    spec: Optional[Dict[str, Any]] = None
+    spec: Optional[Dict[str, Any]] = field(default=None, repr=False)
 
     @classmethod
     def from_proto(cls, m: catalog_pb2.CaseSummary, spec_json: str = "") -> "Case":
@@ -162,6 +165,7 @@ class Decomposition:
     # "<channel>.odd", ".even", ".even_sub", ".even_super"; four-phase sets ".h0" to ".h3"
     parts: List[Channel] = field(repr=False)
     finished_at_unix_ms: int
+    error: str = ""  # why the decomposition FAILED (it then has no parts)
 
     @property
     def part_names(self) -> List[str]:
@@ -177,7 +181,39 @@ class Decomposition:
             analyzer_version=m.analyzer_version,
             summary=summary if isinstance(summary, dict) else {"text": summary},
             parts=[Channel.from_proto(p) for p in m.parts],
-            finished_at_unix_ms=m.finished_at_unix_ms)
+            finished_at_unix_ms=m.finished_at_unix_ms, error=m.error)
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """The one-sided amplitude spectrum of one channel or part (engine/analysis
+    amplitude_spectrum, docs/analysis.md): a sinusoid of amplitude a at a bin frequency
+    shows as a, in the channel's unit; ``amplitude[0]`` is the mean."""
+    channel: str
+    frequency_hz: np.ndarray = field(repr=False)  # bin k at f0 + k df [Hz]
+    amplitude: np.ndarray = field(repr=False)  # [unit of the channel]
+    df_hz: float  # 1 / (n dt) [Hz]
+    window: str  # "rectangular"
+    record_samples: int  # n, the samples transformed
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.Spectrum) -> "Spectrum":
+        amplitude = np.asarray(m.amplitude, dtype=np.float64)
+        frequency = m.f0_hz + np.arange(len(amplitude), dtype=np.float64) * m.df_hz
+        return cls(m.channel, frequency, amplitude, m.df_hz, m.window, m.record_samples)
+
+
+@dataclass(frozen=True)
+class CaseValidation:
+    """A user case as the server would run it, checked without queueing anything."""
+    canonical_spec: Dict[str, Any] = field(repr=False)  # every default explicit, basin inline
+    case_name: str
+    summary: "Case"  # the catalogue row of the case, with the derived columns
+
+    @classmethod
+    def from_proto(cls, m: catalog_pb2.ValidateCaseResponse) -> "CaseValidation":
+        return cls(_parse_json(m.canonical_spec_json), m.case_name,
+                   Case.from_proto(m.summary, m.canonical_spec_json))
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ References, independent of the client:
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import socket
@@ -34,6 +35,20 @@ SEPARATION_RTOL = 1e-12
 # even_sub and even_super come from a complementary spectral split of even (FFT, filter,
 # inverse FFT); their sum returns even to FFT round-off, ~1e-15 of the record's peak.
 SPLIT_RTOL = 1e-10
+# The server's spectra (engine/analysis's own FFT) against numpy's pocketfft of the same
+# samples: two FFTs of 12001 points differ by round-off, ~1e-14 of the largest amplitude.
+SPECTRUM_RTOL = 1e-10
+
+
+def reference_spectrum(x: np.ndarray) -> np.ndarray:
+    """One-sided amplitude spectrum with numpy (docs/analysis.md's definition, rectangular
+    window): |X_k| 2/n, the mean (k = 0) and the Nyquist bin (even n) as themselves."""
+    n = len(x)
+    amplitude = np.abs(np.fft.rfft(x)) * 2.0 / n
+    amplitude[0] /= 2.0
+    if n % 2 == 0:
+        amplitude[-1] /= 2.0
+    return amplitude
 
 
 def read_cli_csv(path: Path):
@@ -182,6 +197,42 @@ class F11PairAgainstCli(unittest.TestCase):
         self.assertLessEqual(window["time"][-1], 35.0)
         self.assertAlmostEqual(window["time"][1] - window["time"][0], 4 * 0.005, places=12)
 
+    def test_spectra_equal_numpy_of_the_series(self):
+        run = self.submission.runs[0]
+        series = self.client.series(run, ["eta.WG9", "surge"])
+        spectra = self.client.spectra(run, ["eta.WG9", "surge"])
+        self.assertEqual(list(spectra), ["eta.WG9", "surge"])
+        dt = series["time"][1] - series["time"][0]
+        for name, spectrum in spectra.items():
+            n = len(series[name])
+            self.assertEqual(spectrum.record_samples, n)
+            self.assertEqual(spectrum.window, "rectangular")
+            self.assertAlmostEqual(spectrum.df_hz * n * dt, 1.0, places=9)
+            expected = reference_spectrum(series[name])
+            self.assertEqual(len(spectrum.amplitude), len(expected))
+            np.testing.assert_allclose(spectrum.amplitude, expected, rtol=0,
+                                       atol=SPECTRUM_RTOL * expected.max(), err_msg=name)
+            np.testing.assert_allclose(spectrum.frequency_hz,
+                                       np.arange(len(expected)) * spectrum.df_hz, rtol=1e-15)
+
+    def test_part_spectra_up_to_a_frequency(self):
+        spectra = self.client.decomposition_spectra(self.submission, channels="surge",
+                                                    max_frequency_hz=2.0)
+        self.assertEqual(sorted(spectra), ["surge.even", "surge.even_sub", "surge.even_super",
+                                           "surge.odd"])
+        odd = spectra["surge.odd"]
+        self.assertLessEqual(odd.frequency_hz[-1], 2.0)
+        self.assertGreater(odd.frequency_hz[-1] + odd.df_hz, 2.0)
+        parts = self.client.decomposition_series(self.submission, channels="surge.odd")
+        expected = reference_spectrum(parts["surge.odd"])[:len(odd.amplitude)]
+        np.testing.assert_allclose(odd.amplitude, expected, rtol=0,
+                                   atol=SPECTRUM_RTOL * expected.max())
+        # The odd part of surge lives at the wave frequencies (fp = 1/Tp = 0.49 Hz for F11),
+        # its even sub part below them.
+        self.assertAlmostEqual(odd.frequency_hz[np.argmax(odd.amplitude)], 1 / 2.024, delta=0.15)
+        sub = spectra["surge.even_sub"]
+        self.assertLess(sub.frequency_hz[np.argmax(sub.amplitude)], 0.3)
+
     def test_dataframe_holds_the_same_numbers(self):
         frame = self.client.series(self.submission.runs[0], ["surge", "pitch"], as_frame=True)
         arrays = self.client.series(self.submission.runs[0], ["surge", "pitch"])
@@ -256,6 +307,45 @@ class Errors(unittest.TestCase):
             self.client.submit_sweep("F11", steepness=[1.0, -1.0])
         self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
         self.assertEqual(caught.exception.field, "steepness_scales[1]")
+
+    def test_validate_case_reproduces_the_catalogue_row(self):
+        validation = self.client.validate_case("F11")
+        row = next(c for c in self.client.cases() if c.name == "F11")
+        self.assertEqual(validation.case_name, "F11")
+        self.assertEqual(dataclasses.replace(validation.summary, spec=None), row)
+        self.assertEqual(validation.canonical_spec, self.f11)
+        mine = json.loads(json.dumps(self.f11))
+        mine["name"] = "my-f11"
+        mine["wave"]["tp"] = 2.2
+        del mine["wave"]["gamma"]
+        validation = self.client.validate_case(mine)
+        self.assertEqual(validation.case_name, "my-f11")
+        self.assertEqual(validation.summary.tp_s, 2.2)
+        self.assertEqual(validation.canonical_spec["wave"]["gamma"], 3.3)  # the default
+        self.assertEqual(self.client.runs(case="my-f11"), [], "validation queues nothing")
+
+    def test_validate_case_names_every_bad_field(self):
+        spec = self.bad_tp_spec()
+        spec["wave"]["hs"] = -0.1
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.validate_case(spec)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("wave.tp", caught.exception.fields)
+        self.assertIn("wave.hs", caught.exception.fields)
+
+    def test_failed_decomposition_is_a_record_with_its_error(self):
+        first = self.client.upload({"surge": np.sin(np.arange(400) * 0.1)}, 0.0, "mismatched",
+                                   start_time_s=0.0, dt_s=0.01)
+        second = self.client.upload({"surge": np.sin(np.arange(300) * 0.1)}, 180.0, "mismatched",
+                                    start_time_s=0.0, dt_s=0.02, pair_with=first.run)
+        self.assertEqual(self.client.wait(second, timeout=120).state, "failed")
+        decomposition = self.client.decomposition(second)
+        self.assertEqual(decomposition.state, "failed")
+        self.assertIn("sampling rate differs", decomposition.error)
+        self.assertEqual(decomposition.parts, [])
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.decomposition_series(second)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
 
     def test_unknown_ids_and_names_are_not_found(self):
         with self.assertRaises(basintwin.BasinTwinError) as caught:
@@ -395,6 +485,21 @@ class Uploads(unittest.TestCase):
             self.client.upload(data, 0.0, "nan-upload")
         self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
         self.assertEqual(caught.exception.field, "channels[1].values[7]")
+
+    def test_spectrum_of_sinusoids_on_bins(self):
+        # Analytic reference: 400 samples at 0.01 s put 1 Hz and 2.5 Hz on bins 4 and 10
+        # (df = 0.25 Hz); a sinusoid of amplitude a on a bin shows as a, the mean as itself
+        # (docs/analysis.md), every other bin as round-off.
+        t = np.arange(400) * 0.01
+        x = 0.05 + 0.3 * np.cos(2 * np.pi * 1.0 * t + 0.4) + 0.02 * np.cos(2 * np.pi * 2.5 * t)
+        uploaded = self.client.upload({"heave": x}, 0.0, "sines", start_time_s=0.0, dt_s=0.01,
+                                      kind="single")
+        spectrum = self.client.spectra(uploaded.run)["heave"]
+        self.assertEqual(spectrum.df_hz, 0.25)
+        expected = np.zeros(201)
+        expected[[0, 4, 10]] = [0.05, 0.3, 0.02]
+        np.testing.assert_allclose(spectrum.amplitude, expected, rtol=0, atol=1e-12)
+        self.assertEqual(spectrum.frequency_hz[4], 1.0)
 
     def test_explicit_grid(self):
         uploaded = self.client.upload({"pitch": [0.0, 0.5, 1.0, 0.5]}, 90.0, "grid",
