@@ -71,6 +71,7 @@ basintwin_add_python_test(python_client_unit LABEL unit TIMEOUT 60 MODULES test_
 # uploads, tokens.
 basintwin_add_python_test(python_client_server LABEL integration TIMEOUT 600
                           MODULES test_server)
-# The worked example (F14 surge figure) writes its PNG.
+# The worked examples (F14 surge figure): the script writes its PNG, the notebook runs in a
+# real Jupyter kernel.
 basintwin_add_python_test(python_client_example LABEL integration TIMEOUT 600
                           MODULES test_example)
