@@ -14,3 +14,11 @@ basintwin_add_bench(mooring DEPS basintwin::mooring)
 basintwin_add_bench(analysis DEPS basintwin::analysis basintwin::io)
 basintwin_add_bench(server_store DEPS basintwin::server_storage)
 basintwin_add_bench(floater DEPS basintwin::sim)
+
+# server_load_bench has its own main (a load generator against the server test bed process);
+# it prints a markdown table rather than Google Benchmark output.
+add_executable(server_load_bench server_load_bench.cpp)
+basintwin_target_defaults(server_load_bench)
+target_link_libraries(server_load_bench PRIVATE basintwin::proto basintwin::testing gRPC::grpc++)
+set_target_properties(server_load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_dependencies(server_load_bench basintwin-server-testbed)

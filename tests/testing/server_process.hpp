@@ -32,6 +32,8 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   int port() const { return port_; }
+  // The child's process id while it runs (-1 after stop or kill_now).
+  pid_t pid() const { return pid_; }
   // "127.0.0.1:<port>".
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   // SIGTERM, then SIGKILL after `grace`; returns the exit code (128 + signal when killed).
