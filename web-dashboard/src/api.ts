@@ -1,0 +1,358 @@
+// Client of the server's HTTP/JSON API (docs/server.md). Messages are protobuf's JSON
+// mapping of basintwin.v1 (proto/basintwin/v1): lowerCamelCase names, int64 as strings,
+// enums by name. Every call goes to the page's own origin: the server serves the
+// dashboard and the API together, so nothing leaves it.
+
+export type RunState =
+  | "RUN_STATE_UNSPECIFIED"
+  | "RUN_STATE_QUEUED"
+  | "RUN_STATE_RUNNING"
+  | "RUN_STATE_SUCCEEDED"
+  | "RUN_STATE_FAILED"
+  | "RUN_STATE_CANCELLED";
+
+export type BatchKind =
+  | "BATCH_KIND_UNSPECIFIED"
+  | "BATCH_KIND_SINGLE"
+  | "BATCH_KIND_PAIR"
+  | "BATCH_KIND_FOUR_PHASE"
+  | "BATCH_KIND_SWEEP";
+
+export interface Run {
+  id: string;
+  batchId: string;
+  groupIndex: number;
+  caseName: string;
+  phaseDeg: number;
+  source: string;
+  specJson: string;
+  specHash: string;
+  engineVersion: string;
+  state: RunState;
+  progress: number;
+  error: string;
+  createdAtUnixMs: string;
+  startedAtUnixMs: string;
+  finishedAtUnixMs: string;
+  reusedFromRunId: string;
+}
+
+export interface Batch {
+  id: string;
+  kind: BatchKind;
+  label: string;
+  phasesDeg: number[];
+  groupCount: number;
+  state: RunState;
+  progress: number;
+  createdAtUnixMs: string;
+  finishedAtUnixMs: string;
+  runIds: string[];
+  requestJson: string;
+}
+
+export interface ChannelInfo {
+  name: string;
+  startTimeS: number;
+  dtS: number;
+  sampleCount: string;
+  checksum: string;
+}
+
+export interface SeriesChunk {
+  channel: string;
+  startTimeS: number;
+  dtS: number;
+  firstIndex: string;
+  values: number[];
+  last: boolean;
+  totalSamples: string;
+}
+
+export interface Decomposition {
+  batchId: string;
+  groupIndex: number;
+  state: string;
+  runIds: string[];
+  phasesDeg: number[];
+  analyzerVersion: string;
+  summaryJson: string;
+  parts: ChannelInfo[];
+  finishedAtUnixMs: string;
+  // Why a decomposition FAILED (newer servers); absent or empty otherwise.
+  error?: string;
+}
+
+export interface CaseSummary {
+  name: string;
+  family: string;
+  waveType: string;
+  hsM: number;
+  etaPeakM: number;
+  tpS: number;
+  phaseDeg: number;
+  spreadingDeg: number;
+  kpDeepRadPerM: number;
+  kpFiniteRadPerM: number;
+  kpEtaPeak: number;
+  kpH: number;
+  steepness: number;
+  depthM: number;
+  focusTimeS: number;
+}
+
+export interface GetCaseResponse {
+  summary: CaseSummary;
+  specJson: string;
+}
+
+export interface Spectrum {
+  channel: string;
+  dfHz: number;
+  f0Hz: number;
+  amplitude: number[];
+  window: string;
+}
+
+export interface Comparison {
+  channel: string;
+  nrmse: number;
+  correlation: number;
+  peakRatio: number;
+  lagS: number;
+  samples: string;
+}
+
+export interface SubmitResponse {
+  batch: Batch;
+  runs: Run[];
+  reusedRuns: number;
+}
+
+// A series as the dashboard plots it: uniformly sampled from startTimeS at dtS.
+export interface Series {
+  channel: string;
+  startTimeS: number;
+  dtS: number;
+  values: number[];
+}
+
+// An error answer of the API: {"code": "INVALID_ARGUMENT", "message": "...", "field": "..."}.
+export class ApiError extends Error {
+  constructor(
+    readonly status: number,
+    readonly code: string,
+    message: string,
+    readonly field: string | undefined,
+  ) {
+    super(message);
+    this.name = "ApiError";
+  }
+}
+
+export const FINAL_STATES: ReadonlySet<RunState> = new Set<RunState>([
+  "RUN_STATE_SUCCEEDED",
+  "RUN_STATE_FAILED",
+  "RUN_STATE_CANCELLED",
+]);
+
+export function isFinal(state: RunState): boolean {
+  return FINAL_STATES.has(state);
+}
+
+async function errorOf(response: Response): Promise<ApiError> {
+  const text = await response.text();
+  try {
+    const body = JSON.parse(text) as { code?: string; message?: string; field?: string };
+    return new ApiError(
+      response.status,
+      body.code ?? `HTTP_${response.status}`,
+      body.message ?? text,
+      body.field || undefined,
+    );
+  } catch {
+    return new ApiError(response.status, `HTTP_${response.status}`, text || response.statusText, undefined);
+  }
+}
+
+async function request<T>(method: "GET" | "POST", path: string, body?: unknown): Promise<T> {
+  const init: RequestInit = { method, headers: { Accept: "application/json" } };
+  if (body !== undefined) {
+    init.body = typeof body === "string" ? body : JSON.stringify(body);
+    (init.headers as Record<string, string>)["Content-Type"] = "application/json";
+  }
+  let response: Response;
+  try {
+    response = await fetch(path, init);
+  } catch (e) {
+    throw new ApiError(0, "UNAVAILABLE", `the server did not answer ${method} ${path}: ${String(e)}`, undefined);
+  }
+  if (!response.ok) throw await errorOf(response);
+  return (await response.json()) as T;
+}
+
+function query(params: Record<string, string | number | undefined>): string {
+  const parts: string[] = [];
+  for (const [key, value] of Object.entries(params)) {
+    if (value === undefined || value === "") continue;
+    parts.push(`${encodeURIComponent(key)}=${encodeURIComponent(String(value))}`);
+  }
+  return parts.length ? `?${parts.join("&")}` : "";
+}
+
+export interface RunFilter {
+  state?: string;
+  batch?: string;
+  caseName?: string;
+}
+
+// Pages of runs in id order until the last page or `limit` runs.
+export async function listRuns(filter: RunFilter, limit = 5000): Promise<Run[]> {
+  const out: Run[] = [];
+  let token = "";
+  do {
+    const page = await request<{ runs: Run[]; nextPageToken: string }>(
+      "GET",
+      `/api/v1/runs${query({
+        state: filter.state,
+        batch: filter.batch,
+        case: filter.caseName,
+        page_size: 1000,
+        page_token: token,
+      })}`,
+    );
+    out.push(...page.runs);
+    token = page.nextPageToken;
+  } while (token && out.length < limit);
+  return out;
+}
+
+export async function listBatches(filter: { state?: string; kind?: string }, limit = 5000): Promise<Batch[]> {
+  const out: Batch[] = [];
+  let token = "";
+  do {
+    const page = await request<{ batches: Batch[]; nextPageToken: string }>(
+      "GET",
+      `/api/v1/batches${query({ state: filter.state, kind: filter.kind, page_size: 1000, page_token: token })}`,
+    );
+    out.push(...page.batches);
+    token = page.nextPageToken;
+  } while (token && out.length < limit);
+  return out;
+}
+
+export const getRun = (id: string) => request<Run>("GET", `/api/v1/runs/${encodeURIComponent(id)}`);
+export const getBatch = (id: string) => request<Batch>("GET", `/api/v1/batches/${encodeURIComponent(id)}`);
+export const cancelRun = (id: string) => request<Run>("POST", `/api/v1/runs/${encodeURIComponent(id)}:cancel`, "{}");
+export const cancelBatch = (id: string) =>
+  request<Batch>("POST", `/api/v1/batches/${encodeURIComponent(id)}:cancel`, "{}");
+
+export async function listChannels(runId: string): Promise<ChannelInfo[]> {
+  const r = await request<{ channels: ChannelInfo[] }>("GET", `/api/v1/runs/${encodeURIComponent(runId)}/channels`);
+  return r.channels;
+}
+
+function seriesOf(chunks: SeriesChunk[]): Series[] {
+  // The HTTP API sends one chunk per channel with all its samples; join any split anyway.
+  const byName = new Map<string, Series>();
+  for (const c of chunks) {
+    const s = byName.get(c.channel);
+    if (s) s.values.push(...c.values);
+    else byName.set(c.channel, { channel: c.channel, startTimeS: c.startTimeS, dtS: c.dtS, values: [...c.values] });
+  }
+  return [...byName.values()];
+}
+
+export interface Window {
+  from?: number;
+  to?: number;
+  decimation?: number;
+}
+
+export async function runSeries(runId: string, channels: string[], window: Window = {}): Promise<Series[]> {
+  const r = await request<{ series: SeriesChunk[] }>(
+    "GET",
+    `/api/v1/runs/${encodeURIComponent(runId)}/series${query({
+      channels: channels.join(","),
+      from: window.from,
+      to: window.to,
+      decimation: window.decimation,
+    })}`,
+  );
+  return seriesOf(r.series);
+}
+
+export const getDecomposition = (batchId: string, group: number) =>
+  request<Decomposition>("GET", `/api/v1/batches/${encodeURIComponent(batchId)}/decomposition${query({ group })}`);
+
+export async function decompositionSeries(
+  batchId: string,
+  group: number,
+  channels: string[],
+  window: Window = {},
+): Promise<Series[]> {
+  const r = await request<{ series: SeriesChunk[] }>(
+    "GET",
+    `/api/v1/batches/${encodeURIComponent(batchId)}/decomposition/series${query({
+      group,
+      channels: channels.join(","),
+      from: window.from,
+      to: window.to,
+      decimation: window.decimation,
+    })}`,
+  );
+  return seriesOf(r.series);
+}
+
+export async function decompositionSpectra(
+  batchId: string,
+  group: number,
+  channels: string[],
+  fmaxHz?: number,
+): Promise<Spectrum[]> {
+  const r = await request<{ spectra: Spectrum[] }>(
+    "GET",
+    `/api/v1/batches/${encodeURIComponent(batchId)}/decomposition/spectra${query({
+      group,
+      channels: channels.join(","),
+      fmax: fmaxHz,
+    })}`,
+  );
+  return r.spectra;
+}
+
+export async function runSpectra(runId: string, channels: string[], fmaxHz?: number): Promise<Spectrum[]> {
+  const r = await request<{ spectra: Spectrum[] }>(
+    "GET",
+    `/api/v1/runs/${encodeURIComponent(runId)}/spectra${query({ channels: channels.join(","), fmax: fmaxHz })}`,
+  );
+  return r.spectra;
+}
+
+export async function compareRuns(a: string, b: string, channels: string[]): Promise<Comparison[]> {
+  const r = await request<{ comparisons: Comparison[] }>(
+    "GET",
+    `/api/v1/compare${query({ a, b, channels: channels.join(",") })}`,
+  );
+  return r.comparisons;
+}
+
+export async function listCases(): Promise<CaseSummary[]> {
+  const r = await request<{ cases: CaseSummary[] }>("GET", "/api/v1/cases");
+  return r.cases;
+}
+
+export const getCase = (name: string) => request<GetCaseResponse>("GET", `/api/v1/cases/${encodeURIComponent(name)}`);
+
+export const validateSpec = (specJson: string) => request<unknown>("POST", "/api/v1/cases:validate", { specJson });
+
+export const submitRun = (specJson: string, options: { fresh: boolean; label: string }) =>
+  request<SubmitResponse>("POST", "/api/v1/runs", { specJson, fresh: options.fresh, label: options.label });
+
+export const submitPair = (specJson: string, phasesDeg: number[], options: { fresh: boolean; label: string }) =>
+  request<SubmitResponse>("POST", "/api/v1/pairs", {
+    baseSpecsJson: [specJson],
+    phasesDeg,
+    fresh: options.fresh,
+    label: options.label,
+  });

@@ -1,0 +1,112 @@
+// Merging a listed snapshot of runs or batches with the live events of /api/v1/events.
+// The server sends no snapshot on the all-changes stream, so a page subscribes first,
+// then lists, then applies the events: those that arrived before the list came back are
+// held and applied only where they are newer than the listed record (the list may already
+// include them, or be older than them).
+
+import type { Batch, Run, RunState } from "./api";
+
+export interface Record {
+  id: string;
+  state: RunState;
+  progress: number;
+  finishedAtUnixMs: string;
+}
+
+// Order of a record's life: queued < running (by progress) < final. Events of one record
+// only move forward along it, so "newer" is "further along"; an equal position is not
+// newer (a repeated event changes nothing).
+const STATE_RANK: { [S in RunState]: number } = {
+  RUN_STATE_UNSPECIFIED: 0,
+  RUN_STATE_QUEUED: 1,
+  RUN_STATE_RUNNING: 2,
+  RUN_STATE_SUCCEEDED: 3,
+  RUN_STATE_FAILED: 3,
+  RUN_STATE_CANCELLED: 3,
+};
+
+export function isNewer(candidate: Record, current: Record): boolean {
+  const a = STATE_RANK[candidate.state] ?? 0;
+  const b = STATE_RANK[current.state] ?? 0;
+  if (a !== b) return a > b;
+  if (candidate.progress !== current.progress) return candidate.progress > current.progress;
+  return Number(candidate.finishedAtUnixMs || 0) > Number(current.finishedAtUnixMs || 0);
+}
+
+export interface RunFilter {
+  state?: RunState | undefined;
+  batch?: string | undefined;
+  caseName?: string | undefined;
+}
+
+export function runMatches(run: Run, filter: RunFilter): boolean {
+  if (filter.state && run.state !== filter.state) return false;
+  if (filter.batch && run.batchId !== filter.batch) return false;
+  if (filter.caseName && run.caseName !== filter.caseName) return false;
+  return true;
+}
+
+export interface BatchFilter {
+  state?: RunState | undefined;
+}
+
+export function batchMatches(batch: Batch, filter: BatchFilter): boolean {
+  return !filter.state || batch.state === filter.state;
+}
+
+// The records a list shows, keyed by id, newest id first.
+export class LiveCollection<T extends Record> {
+  private readonly items = new Map<string, T>();
+  private pending: T[] | undefined = [];
+
+  constructor(private readonly matches: (item: T) => boolean) {}
+
+  // Forget everything and hold events until the next snapshot (a (re)connection).
+  reset(): void {
+    this.items.clear();
+    this.pending = [];
+  }
+
+  // The list came back: it replaces the items, then the held events are applied.
+  setSnapshot(items: T[]): void {
+    this.items.clear();
+    for (const item of items) if (this.matches(item)) this.items.set(item.id, item);
+    const held = this.pending ?? [];
+    this.pending = undefined;
+    for (const event of held) this.apply(event);
+  }
+
+  // One event. Returns whether the shown items changed.
+  apply(event: T): boolean {
+    if (this.pending) {
+      this.pending.push(event);
+      return false;
+    }
+    const current = this.items.get(event.id);
+    if (current && !isNewer(event, current)) return false;
+    if (!this.matches(event)) {
+      // It left the filter (e.g. it finished while the list shows RUNNING runs).
+      return this.items.delete(event.id);
+    }
+    this.items.set(event.id, event);
+    return true;
+  }
+
+  get snapshotTaken(): boolean {
+    return this.pending === undefined;
+  }
+
+  get(id: string): T | undefined {
+    return this.items.get(id);
+  }
+
+  // Newest (highest id) first; ids are decimal int64 strings.
+  list(): T[] {
+    return [...this.items.values()].sort((a, b) => compareIds(b.id, a.id));
+  }
+}
+
+export function compareIds(a: string, b: string): number {
+  if (a.length !== b.length) return a.length - b.length;
+  return a < b ? -1 : a > b ? 1 : 0;
+}

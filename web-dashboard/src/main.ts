@@ -1,0 +1,75 @@
+// The dashboard's entry: the URL is the state (url.ts); each view is a page module that
+// builds its DOM, streams what it shows live and cleans up when the view changes.
+
+import "./style.css";
+import { clear } from "./dom";
+import type { Navigator, Page } from "./page";
+import { comparePage } from "./pages/compare";
+import { pairPage } from "./pages/pair";
+import { runPage } from "./pages/run";
+import { runsPage } from "./pages/runs";
+import { submitPage } from "./pages/submit";
+import { formatView, parseView, type ViewState } from "./url";
+
+const main = document.getElementById("main")!;
+let current: Page | undefined;
+
+const nav: Navigator = {
+  go(state: ViewState) {
+    history.pushState(null, "", formatView(state));
+    render();
+  },
+  replace(state: ViewState) {
+    history.replaceState(null, "", formatView(state));
+  },
+  href(state: ViewState) {
+    return formatView(state);
+  },
+};
+
+function pageFor(state: ViewState): Page {
+  switch (state.view) {
+    case "runs":
+      return runsPage(state, nav);
+    case "run":
+      return runPage(state, nav);
+    case "pair":
+      return pairPage(state, nav);
+    case "compare":
+      return comparePage(state, nav);
+    case "submit":
+      return submitPage(state, nav);
+  }
+}
+
+function render(): void {
+  current?.destroy();
+  clear(main);
+  document.getElementById("live")!.textContent = "";
+  const state = parseView(location.search);
+  for (const link of document.querySelectorAll<HTMLAnchorElement>("nav a[data-view]")) {
+    if (link.dataset.view === state.view || (link.dataset.view === "runs" && ["run", "pair"].includes(state.view))) {
+      link.setAttribute("aria-current", "page");
+    } else {
+      link.removeAttribute("aria-current");
+    }
+  }
+  current = pageFor(state);
+  main.append(current.element);
+}
+
+// Links marked data-nav change the view without reloading the page; others (and
+// modified clicks, to open a view in a new tab) behave as links do.
+document.addEventListener("click", (event) => {
+  const link = (event.target as Element | null)?.closest?.("a[data-nav]") as HTMLAnchorElement | null;
+  if (!link || event.defaultPrevented || event.button !== 0) return;
+  if (event.metaKey || event.ctrlKey || event.shiftKey || event.altKey) return;
+  const url = new URL(link.href);
+  if (url.origin !== location.origin) return;
+  event.preventDefault();
+  history.pushState(null, "", url.search || "?view=runs");
+  render();
+});
+
+window.addEventListener("popstate", render);
+render();

@@ -1,0 +1,325 @@
+// Compare: runs overlaid channel by channel (experiment against simulation), or pairs
+// overlaid part by part (spread against unspread; F11 against m1F11 and m2F11, with the
+// odd parts and the total divided by A and the even parts by A^2, as the paper's
+// steepness figure). Two runs also get the server's comparison metrics when it has them.
+
+import {
+  ApiError,
+  compareRuns,
+  decompositionSeries,
+  getBatch,
+  getDecomposition,
+  getRun,
+  listChannels,
+  listRuns,
+  runSeries,
+  type Batch,
+  type Comparison,
+  type Run,
+  type Series,
+} from "../api";
+import { PALETTE, TimeAxis, createChart } from "../charts";
+import {
+  amplitudePower,
+  defaultGauge,
+  defaultResponse,
+  focusAmplitude,
+  gaugesOf,
+  pairRows,
+  responsesOf,
+  unitOf,
+} from "../channels";
+import { h, notice } from "../dom";
+import { formatValue } from "../format";
+import { Resources, type Navigator, type Page } from "../page";
+import { joinSeries, type LabelledSeries } from "../table";
+import type { CompareView } from "../url";
+import { downloadAll, downloadFigure } from "./common";
+import { defaultRunChannels } from "./run";
+
+function parseIds(text: string): string[] {
+  return text
+    .split(/[\s,]+/)
+    .map((t) => t.trim())
+    .filter((t) => /^[1-9][0-9]*$/.test(t));
+}
+
+function metricsTable(rows: Comparison[], a: Run, b: Run): HTMLElement {
+  return h(
+    "div",
+    { class: "table-wrap" },
+    h(
+      "table",
+      { class: "list", id: "compare-metrics" },
+      h("caption", {}, `Run ${b.id} (${b.caseName}) against run ${a.id} (${a.caseName})`),
+      h(
+        "thead",
+        {},
+        h(
+          "tr",
+          {},
+          ...["Channel", "NRMSE", "Correlation", "Peak ratio", "Lag [s]", "Samples"].map((t) => h("th", { scope: "col" }, t)),
+        ),
+      ),
+      h(
+        "tbody",
+        {},
+        ...rows.map((r) =>
+          h(
+            "tr",
+            {},
+            h("th", { scope: "row" }, r.channel),
+            h("td", { class: "num" }, formatValue(r.nrmse)),
+            h("td", { class: "num" }, formatValue(r.correlation)),
+            h("td", { class: "num" }, formatValue(r.peakRatio)),
+            h("td", { class: "num" }, formatValue(r.lagS)),
+            h("td", { class: "num" }, r.samples),
+          ),
+        ),
+      ),
+    ),
+  );
+}
+
+export function comparePage(state: CompareView, nav: Navigator): Page {
+  const root = h("section", { class: "page page-compare", "aria-labelledby": "compare-title" });
+  const res = new Resources();
+  const mode: "runs" | "pairs" = state.pairs.length > 0 ? "pairs" : "runs";
+
+  const modeSelect = h(
+    "select",
+    { id: "compare-mode", name: "mode" },
+    h("option", { value: "runs", selected: mode === "runs" }, "runs, channel by channel"),
+    h("option", { value: "pairs", selected: mode === "pairs" }, "pairs, part by part"),
+  );
+  const idsInput = h("input", {
+    id: "compare-ids",
+    name: "ids",
+    size: 20,
+    placeholder: "e.g. 3, 5, 7",
+    value: (mode === "pairs" ? state.pairs : state.runs).join(", "),
+  });
+  const channelsInput = h("input", {
+    id: "compare-channels",
+    name: "channels",
+    size: 28,
+    placeholder: "eta.WG9, surge, pitch",
+    value: state.channels.join(", "),
+  });
+  const responseInput = h("input", {
+    id: "compare-response",
+    name: "response",
+    size: 14,
+    placeholder: "surge",
+    value: state.response ?? "",
+  });
+  const normSelect = h(
+    "select",
+    { id: "compare-norm", name: "norm" },
+    h("option", { value: "none", selected: state.norm === "none" }, "as recorded"),
+    h("option", { value: "amplitude", selected: state.norm === "amplitude" }, "odd and total / A, even / A²"),
+  );
+  const groupInput = h("input", { id: "compare-group", name: "group", type: "number", min: 0, step: 1, size: 3, value: state.group });
+  const form = h(
+    "form",
+    {
+      class: "controls",
+      "aria-label": "what to compare",
+      onsubmit: (e: Event) => {
+        e.preventDefault();
+        const ids = parseIds(idsInput.value);
+        const pairs = modeSelect.value === "pairs";
+        const group = Number(groupInput.value);
+        nav.go({
+          view: "compare",
+          runs: pairs ? [] : ids,
+          pairs: pairs ? ids : [],
+          channels: pairs ? [] : channelsInput.value.split(/[\s,]+/).filter((c) => c !== ""),
+          response: pairs ? responseInput.value.trim() || undefined : undefined,
+          group: Number.isInteger(group) && group >= 0 ? group : 0,
+          norm: pairs && normSelect.value === "amplitude" ? "amplitude" : "none",
+        });
+      },
+    },
+    h("label", { for: "compare-mode" }, "Compare"),
+    modeSelect,
+    h("label", { for: "compare-ids" }, mode === "pairs" ? "Batch ids" : "Run ids"),
+    idsInput,
+    h("span", { class: "runs-only" }, h("label", { for: "compare-channels" }, "Channels"), channelsInput),
+    h(
+      "span",
+      { class: "pairs-only" },
+      h("label", { for: "compare-response" }, "Response"),
+      responseInput,
+      h("label", { for: "compare-group" }, "Group"),
+      groupInput,
+      h("label", { for: "compare-norm" }, "Scale"),
+      normSelect,
+    ),
+    h("button", { type: "submit" }, "Compare"),
+  );
+  const syncMode = () => {
+    const pairs = modeSelect.value === "pairs";
+    form.querySelector<HTMLElement>(".runs-only")!.hidden = pairs;
+    form.querySelector<HTMLElement>(".pairs-only")!.hidden = !pairs;
+    form.querySelector<HTMLLabelElement>("label[for=compare-ids]")!.textContent = pairs ? "Batch ids" : "Run ids";
+  };
+  modeSelect.addEventListener("change", syncMode);
+  syncMode();
+
+  const problem = h("div", { class: "messages" });
+  const tools = h("div", { class: "page-tools" });
+  const plots = h("div", { class: "plots", id: "compare-plots" });
+  const metrics = h("section", { class: "metrics" });
+  root.append(h("h1", { id: "compare-title" }, "Compare"), form, problem, tools, plots, metrics);
+
+  const axis = new TimeAxis({ from: state.from, to: state.to });
+  let view: CompareView = { ...state };
+  axis.onChange((w) => {
+    view = { ...view, from: w.from, to: w.to };
+    nav.replace(view);
+  });
+  const addTools = (name: string) =>
+    tools.replaceChildren(
+      h("button", { type: "button", onclick: () => downloadAll(res.charts, name, axis.current) }, "CSV of all plots"),
+      h("button", { type: "button", onclick: () => void downloadFigure(res.charts, name) }, "PNG of the figure"),
+    );
+
+  const compareRunsView = async () => {
+    const runs = await Promise.all(state.runs.map((id) => getRun(id)));
+    const notDone = runs.filter((r) => r.state !== "RUN_STATE_SUCCEEDED");
+    if (notDone.length) {
+      problem.replaceChildren(
+        notice("warning", `only finished runs have series: ${notDone.map((r) => `run ${r.id} is ${r.state.replace("RUN_STATE_", "")}`).join(", ")}`),
+      );
+    }
+    const done = runs.filter((r) => r.state === "RUN_STATE_SUCCEEDED");
+    if (done.length === 0) return;
+    const channelLists = await Promise.all(done.map((r) => listChannels(r.id)));
+    const shared = channelLists
+      .map((l) => l.map((c) => c.name))
+      .reduce((a, b) => a.filter((c) => b.includes(c)));
+    let channels = state.channels.filter((c) => shared.includes(c));
+    const missing = state.channels.filter((c) => !shared.includes(c));
+    if (missing.length) problem.append(notice("warning", `not in every run: ${missing.join(", ")}`));
+    if (channels.length === 0) channels = defaultRunChannels(shared);
+    if (channels.length === 0) {
+      problem.append(notice("error", "the runs share no channel"));
+      return;
+    }
+    channelsInput.value = channels.join(", ");
+    const series = await Promise.all(done.map((r) => runSeries(r.id, channels)));
+    for (const c of channels) {
+      const items: LabelledSeries[] = [];
+      done.forEach((r, i) => {
+        const s = series[i]!.find((x) => x.channel === c);
+        if (s) items.push({ label: `run ${r.id} ${r.caseName} ${c}`, series: s });
+      });
+      const unit = unitOf(c);
+      res.chart(
+        createChart(plots, {
+          title: c,
+          yLabel: unit ? `${c} [${unit}]` : c,
+          table: joinSeries(items),
+          colors: PALETTE,
+          axis,
+          height: 170,
+          csvName: `compare_runs_${done.map((r) => r.id).join("-")}_${c}`,
+        }),
+      );
+    }
+    addTools(`compare_runs_${done.map((r) => r.id).join("-")}`);
+    if (done.length === 2) {
+      try {
+        const rows = await compareRuns(done[0]!.id, done[1]!.id, channels);
+        metrics.replaceChildren(h("h2", {}, "Metrics"), metricsTable(rows, done[0]!, done[1]!));
+      } catch (e) {
+        const why = e instanceof ApiError && e.status === 404 ? "this server has no compare endpoint" : (e as Error).message;
+        metrics.replaceChildren(notice("info", `comparison metrics are not available: ${why}`));
+      }
+    }
+  };
+
+  const comparePairsView = async () => {
+    const group = state.group;
+    const batches: Batch[] = await Promise.all(state.pairs.map((id) => getBatch(id)));
+    const singles = batches.filter((b) => b.kind === "BATCH_KIND_SINGLE");
+    if (singles.length) {
+      problem.replaceChildren(notice("error", `not pairs: ${singles.map((b) => `batch ${b.id}`).join(", ")} (compare them as runs)`));
+      return;
+    }
+    const decompositions = await Promise.all(batches.map((b) => getDecomposition(b.id, group)));
+    const members = await Promise.all(batches.map((b) => listRuns({ batch: b.id })));
+    const partLists = decompositions.map((d) => d.parts.map((p) => p.name));
+    const shared = partLists.reduce((a, b) => a.filter((c) => b.includes(c)));
+    const responses = responsesOf(shared);
+    const response = state.response && responses.includes(state.response) ? state.response : defaultResponse(responses);
+    if (!response) {
+      problem.replaceChildren(notice("error", "the pairs share no decomposed channel"));
+      return;
+    }
+    if (state.response && state.response !== response) {
+      problem.append(notice("warning", `response = ${state.response}: not decomposed in every pair; one of ${responses.join(", ")}`));
+    }
+    responseInput.value = response;
+    const gauge = defaultGauge(gaugesOf(responses));
+    const crest = members.map((rs) => rs.filter((r) => r.groupIndex === group).sort((a, b) => a.phaseDeg - b.phaseDeg)[0]);
+    const amplitudes = crest.map((r) => (r ? focusAmplitude(r.specJson) : undefined));
+    const normalise = state.norm === "amplitude";
+    if (normalise && amplitudes.some((a) => a === undefined)) {
+      problem.append(
+        notice(
+          "warning",
+          `no focus amplitude A in the spec of ${batches.filter((_, i) => amplitudes[i] === undefined).map((b) => `batch ${b.id}`).join(", ")}: shown as recorded`,
+        ),
+      );
+    }
+    const rows = pairRows(response, gauge, false);
+    const partNames = rows.filter((r) => r.kind === "part").map((r) => r.channel);
+    const [parts, totals] = await Promise.all([
+      Promise.all(batches.map((b) => decompositionSeries(b.id, group, partNames))),
+      Promise.all(crest.map((r) => (r ? runSeries(r.id, [gauge, response].filter((c): c is string => !!c)) : Promise.resolve([] as Series[])))),
+    ]);
+    const label = (i: number) => {
+      const a = amplitudes[i];
+      return `batch ${batches[i]!.id} ${crest[i]?.caseName ?? ""}${a !== undefined ? ` (A = ${formatValue(a)} m)` : ""}`;
+    };
+    for (const row of rows) {
+      const power = amplitudePower(row.kind, row.part);
+      const items: LabelledSeries[] = [];
+      batches.forEach((_, i) => {
+        const source = row.kind === "part" ? parts[i]! : totals[i]!;
+        const s = source.find((x) => x.channel === row.channel);
+        const a = amplitudes[i];
+        if (s) items.push({ label: label(i), series: s, scale: normalise && a !== undefined ? 1 / a ** power : 1 });
+      });
+      const unit = unitOf(row.channel);
+      const scaled = normalise && amplitudes.every((a) => a !== undefined);
+      const yUnit = scaled ? (power === 1 ? `${unit}/m` : `${unit}/m²`) : unit;
+      const rowTitle = row.kind === "elevation" ? `${row.channel} crest` : row.kind === "total" ? `${row.channel} total (crest)` : row.title;
+      res.chart(
+        createChart(plots, {
+          title: scaled ? `${rowTitle} / A${power === 2 ? "²" : ""}` : rowTitle,
+          yLabel: `${row.kind === "elevation" ? "η" : row.kind === "part" ? (row.part ?? "") : response} [${yUnit}]`,
+          table: joinSeries(items),
+          colors: PALETTE,
+          axis,
+          height: 150,
+          csvName: `compare_pairs_${batches.map((b) => b.id).join("-")}_${row.channel}${scaled ? "_scaled" : ""}`,
+        }),
+      );
+    }
+    addTools(`compare_pairs_${batches.map((b) => b.id).join("-")}_${response}`);
+  };
+
+  if (mode === "runs" && state.runs.length < 2) {
+    problem.append(notice("info", "Give two or more run ids (or switch to pairs and give batch ids)."));
+    if (state.runs.length === 1) idsInput.value = `${state.runs[0]}, `;
+  } else {
+    (mode === "pairs" ? comparePairsView() : compareRunsView())
+      .then(() => (root.dataset.drawn = "true"))
+      .catch((e: Error) => problem.append(notice("error", e.message)));
+  }
+
+  return { element: root, destroy: () => res.destroy() };
+}

@@ -1,0 +1,316 @@
+// Runs and batches: a live list. It subscribes to every change (/api/v1/events with no
+// ids), then lists, then applies the events newer than the list (events.ts); the rows
+// update in place as runs progress and finish, with no reload.
+
+import {
+  cancelBatch,
+  cancelRun,
+  isFinal,
+  listBatches,
+  listRuns,
+  type Batch,
+  type Run,
+  type RunState,
+} from "../api";
+import { clear, h, notice } from "../dom";
+import { batchMatches, LiveCollection, runMatches } from "../events";
+import { formatPhase, formatTime, runDuration } from "../format";
+import type { Navigator, Page } from "../page";
+import { EventStream } from "../sse";
+import { shortState, type RunsView, type ViewState } from "../url";
+
+const STATES: RunState[] = [
+  "RUN_STATE_QUEUED",
+  "RUN_STATE_RUNNING",
+  "RUN_STATE_SUCCEEDED",
+  "RUN_STATE_FAILED",
+  "RUN_STATE_CANCELLED",
+];
+
+const KIND_NAMES: { [k: string]: string } = {
+  BATCH_KIND_SINGLE: "single",
+  BATCH_KIND_PAIR: "pair",
+  BATCH_KIND_FOUR_PHASE: "four-phase",
+  BATCH_KIND_SWEEP: "sweep",
+};
+
+export function stateBadge(state: RunState): HTMLElement {
+  const s = shortState(state);
+  return h("span", { class: `state state-${s.toLowerCase()}` }, s);
+}
+
+export function progressBar(progress: number, label: string): HTMLElement {
+  const pct = Math.round(Math.max(0, Math.min(1, progress)) * 100);
+  return h(
+    "span",
+    { class: "progress" },
+    h("progress", { max: 100, value: pct, "aria-label": label }),
+    h("span", { class: "progress-text" }, `${pct} %`),
+  );
+}
+
+// The page of a batch: its pair page when it has decomposed groups, else its runs.
+export function batchView(batch: Batch): ViewState {
+  return batch.kind === "BATCH_KIND_SINGLE" ? { view: "runs", batch: batch.id } : { view: "pair", batch: batch.id, group: 0 };
+}
+
+export function runsPage(state: RunsView, nav: Navigator): Page {
+  const root = h("section", { class: "page page-runs", "aria-labelledby": "runs-title" });
+  const live = document.getElementById("live")!;
+  const runs = new LiveCollection<Run>((r) => runMatches(r, state));
+  const batches = new LiveCollection<Batch>(
+    (b) => batchMatches(b, state) && (!state.batch || b.id === state.batch),
+  );
+
+  // Filters: each change is a new view (and URL), so a filtered list is a link.
+  const stateSelect = h(
+    "select",
+    { id: "filter-state", name: "state" },
+    h("option", { value: "" }, "any"),
+    ...STATES.map((s) => h("option", { value: shortState(s), selected: state.state === s }, shortState(s).toLowerCase())),
+  );
+  const batchInput = h("input", {
+    id: "filter-batch",
+    name: "batch",
+    inputmode: "numeric",
+    placeholder: "id",
+    size: 6,
+    value: state.batch ?? "",
+  });
+  const caseInput = h("input", {
+    id: "filter-case",
+    name: "case",
+    list: "case-names",
+    placeholder: "e.g. F14",
+    size: 12,
+    value: state.caseName ?? "",
+  });
+  const caseNames = h("datalist", { id: "case-names" });
+  const apply = () => {
+    const batch = batchInput.value.trim();
+    nav.go({
+      view: "runs",
+      state: STATES.find((s) => shortState(s) === stateSelect.value),
+      batch: /^[1-9][0-9]*$/.test(batch) ? batch : undefined,
+      caseName: caseInput.value.trim() || undefined,
+    });
+  };
+  stateSelect.addEventListener("change", apply);
+  const filters = h(
+    "form",
+    {
+      class: "filters",
+      role: "search",
+      "aria-label": "filter runs",
+      onsubmit: (e: Event) => {
+        e.preventDefault();
+        apply();
+      },
+    },
+    h("label", { for: "filter-state" }, "State"),
+    stateSelect,
+    h("label", { for: "filter-batch" }, "Batch"),
+    batchInput,
+    h("label", { for: "filter-case" }, "Case"),
+    caseInput,
+    caseNames,
+    h("button", { type: "submit" }, "Filter"),
+    state.state || state.batch || state.caseName
+      ? h("a", { href: nav.href({ view: "runs" }), "data-nav": true, class: "clear-filter" }, "clear filters")
+      : null,
+  );
+
+  const message = h("div", { class: "messages" });
+  const batchBody = h("tbody");
+  const runBody = h("tbody");
+  const batchCount = h("span", { class: "count" });
+  const runCount = h("span", { class: "count" });
+  root.append(
+    h("h1", { id: "runs-title" }, "Runs and batches"),
+    filters,
+    message,
+    h(
+      "section",
+      { "aria-labelledby": "batches-title" },
+      h("h2", { id: "batches-title" }, "Batches ", batchCount),
+      h(
+        "div",
+        { class: "table-wrap" },
+        h(
+          "table",
+          { class: "list", id: "batches" },
+          h(
+            "thead",
+            {},
+            h(
+              "tr",
+              {},
+              ...["Batch", "Kind", "Label", "Groups", "State", "Progress", "Created", "Finished", "Duration", ""].map((t) =>
+                h("th", { scope: "col" }, t),
+              ),
+            ),
+          ),
+          batchBody,
+        ),
+      ),
+    ),
+    h(
+      "section",
+      { "aria-labelledby": "runs-list-title" },
+      h("h2", { id: "runs-list-title" }, "Runs ", runCount),
+      h(
+        "div",
+        { class: "table-wrap" },
+        h(
+          "table",
+          { class: "list", id: "runs" },
+          h(
+            "thead",
+            {},
+            h(
+              "tr",
+              {},
+              ...["Run", "Batch", "Case", "Phase", "Source", "State", "Progress", "Created", "Finished", "Duration", ""].map(
+                (t) => h("th", { scope: "col" }, t),
+              ),
+            ),
+          ),
+          runBody,
+        ),
+      ),
+    ),
+  );
+
+  const cancelButton = (label: string, action: () => Promise<unknown>) =>
+    h(
+      "button",
+      {
+        type: "button",
+        class: "small",
+        "aria-label": label,
+        onclick: (e: Event) => {
+          const b = e.currentTarget as HTMLButtonElement;
+          b.disabled = true;
+          action().catch((err: Error) => {
+            message.replaceChildren(notice("error", err.message));
+            b.disabled = false;
+          });
+        },
+      },
+      "cancel",
+    );
+
+  const runRow = (r: Run, now: number) =>
+    h(
+      "tr",
+      { "data-run-id": r.id, "data-state": shortState(r.state) },
+      h("td", {}, h("a", { href: nav.href({ view: "run", id: r.id, channels: [] }), "data-nav": true }, r.id)),
+      h("td", {}, h("a", { href: nav.href({ view: "runs", batch: r.batchId }), "data-nav": true }, r.batchId)),
+      h("td", {}, r.caseName),
+      h("td", { class: "num" }, formatPhase(r.phaseDeg)),
+      h(
+        "td",
+        {},
+        r.source === "RUN_SOURCE_MEASURED" ? "measured" : "simulated",
+        r.reusedFromRunId && r.reusedFromRunId !== "0" ? h("span", { class: "reused", title: `answered from run ${r.reusedFromRunId}` }, " (reused)") : null,
+      ),
+      h("td", {}, stateBadge(r.state)),
+      h("td", {}, progressBar(r.progress, `progress of run ${r.id}`)),
+      h("td", { class: "time" }, formatTime(r.createdAtUnixMs)),
+      h("td", { class: "time" }, formatTime(r.finishedAtUnixMs)),
+      h("td", { class: "num" }, runDuration(r, now)),
+      h("td", {}, isFinal(r.state) ? null : cancelButton(`cancel run ${r.id}`, () => cancelRun(r.id))),
+    );
+
+  const batchRow = (b: Batch, now: number) =>
+    h(
+      "tr",
+      { "data-batch-id": b.id, "data-state": shortState(b.state) },
+      h("td", {}, h("a", { href: nav.href(batchView(b)), "data-nav": true }, b.id)),
+      h("td", {}, KIND_NAMES[b.kind] ?? b.kind),
+      h("td", {}, b.label),
+      h("td", { class: "num" }, b.groupCount),
+      h("td", {}, stateBadge(b.state)),
+      h("td", {}, progressBar(b.progress, `progress of batch ${b.id}`)),
+      h("td", { class: "time" }, formatTime(b.createdAtUnixMs)),
+      h("td", { class: "time" }, formatTime(b.finishedAtUnixMs)),
+      h("td", { class: "num" }, runDuration(b, now)),
+      h("td", {}, isFinal(b.state) ? null : cancelButton(`cancel batch ${b.id}`, () => cancelBatch(b.id))),
+    );
+
+  let frame = 0;
+  const render = () => {
+    frame = 0;
+    if (!runs.snapshotTaken) return;
+    const now = Date.now();
+    const rs = runs.list();
+    const bs = batches.list();
+    runBody.replaceChildren(
+      ...(rs.length ? rs.map((r) => runRow(r, now)) : [h("tr", {}, h("td", { colspan: 11, class: "empty" }, "no runs"))]),
+    );
+    batchBody.replaceChildren(
+      ...(bs.length ? bs.map((b) => batchRow(b, now)) : [h("tr", {}, h("td", { colspan: 10, class: "empty" }, "no batches"))]),
+    );
+    runCount.textContent = `(${rs.length})`;
+    batchCount.textContent = `(${bs.length})`;
+    const names = [...new Set(rs.map((r) => r.caseName))].sort();
+    clear(caseNames);
+    for (const n of names) caseNames.append(h("option", { value: n }));
+  };
+  const schedule = () => {
+    if (!frame) frame = requestAnimationFrame(render);
+  };
+
+  let generation = 0;
+  const stream = new EventStream("/api/v1/events", {
+    onOpen() {
+      live.textContent = "live";
+      live.className = "live live-on";
+      runs.reset();
+      batches.reset();
+      const mine = ++generation;
+      Promise.all([
+        listRuns({ state: state.state, batch: state.batch, caseName: state.caseName }),
+        listBatches({ state: state.state }),
+      ])
+        .then(([rs, bs]) => {
+          if (mine !== generation) return;
+          runs.setSnapshot(rs);
+          batches.setSnapshot(bs);
+          message.replaceChildren();
+          schedule();
+        })
+        .catch((err: Error) => message.replaceChildren(notice("error", `could not list runs: ${err.message}`)));
+    },
+    onEvent(event) {
+      try {
+        if (event.type === "run") {
+          if (runs.apply(JSON.parse(event.data) as Run)) schedule();
+        } else if (event.type === "batch") {
+          if (batches.apply(JSON.parse(event.data) as Batch)) schedule();
+        }
+      } catch {
+        // a malformed event: ignore it, the next one carries the full record
+      }
+    },
+    onProblem(text, retrying) {
+      live.textContent = retrying ? "reconnecting" : "not live";
+      live.className = "live live-off";
+      message.replaceChildren(notice(retrying ? "warning" : "error", text));
+    },
+  }).start();
+
+  // Durations of running records grow: refresh them every second.
+  const tick = setInterval(() => {
+    if (runs.list().some((r) => !isFinal(r.state)) || batches.list().some((b) => !isFinal(b.state))) schedule();
+  }, 1000);
+
+  return {
+    element: root,
+    destroy() {
+      stream.stop();
+      clearInterval(tick);
+      if (frame) cancelAnimationFrame(frame);
+    },
+  };
+}
