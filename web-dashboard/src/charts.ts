@@ -6,6 +6,7 @@
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import { download, h } from "./dom";
+import { tickLabels } from "./format";
 import { fileName, toCsv, type Table } from "./table";
 
 export const CREST_COLOR = "#1d5bbf";
@@ -15,6 +16,10 @@ export const PALETTE = ["#1d5bbf", "#c8361d", "#2a8a3a", "#8a3fb0", "#c98a00", "
 // Pixels reserved for the y axis, the same on every chart so the plotting areas of a
 // stacked column line up exactly (the shared time axis).
 const Y_AXIS_SIZE = 78;
+// Axes in grey, lighter than any series colour, so a series is the only thing drawn in
+// its colour (the browser tests count its pixels).
+const AXIS_COLOR = "#5b6270";
+const GRID = { stroke: "#e4e7ec", width: 1 };
 
 export interface TimeWindow {
   from?: number | undefined;
@@ -108,7 +113,9 @@ export interface ChartSpec {
   colors?: string[];
   widths?: number[]; // line widths [px]
   axis?: TimeAxis; // time charts of one page; none for spectra
-  height?: number;
+  height?: number; // of the plotting canvas [CSS px], axes included
+  xAxisTitle?: boolean; // the x axis' title under its ticks; default true (a stacked
+  // column shows it under its last row only)
   csvName: string; // download name without extension
 }
 
@@ -123,25 +130,54 @@ export interface Chart {
 // check that each chart has drawn series with points (window.basintwin.charts()).
 const live = new Set<Chart>();
 
+export interface SeriesReport {
+  label: string;
+  color: string;
+  points: number; // samples in the chart's data
+  finite: number; // of which finite (drawn)
+  sum: number; // of the finite samples
+  maxAbs: number;
+}
+
 export interface ChartReport {
   title: string;
-  width: number;
+  width: number; // [CSS px]
   height: number;
-  series: { label: string; points: number; finite: number; color: string }[];
+  x: { min: number | null; max: number | null; first: number | null; last: number | null };
+  y: { min: number | null; max: number | null; ticks: string[] };
+  series: SeriesReport[];
 }
 
 export function chartReports(): ChartReport[] {
-  return [...live].map((c) => ({
-    title: c.spec.title,
-    width: c.plot.width,
-    height: c.plot.height,
-    series: c.plot.series.slice(1).map((s, i) => {
-      const values = (c.plot.data[i + 1] ?? []) as (number | null)[];
-      let finite = 0;
-      for (const v of values) if (v !== null && Number.isFinite(v)) ++finite;
-      return { label: String(s.label ?? ""), points: values.length, finite, color: String(c.spec.colors?.[i] ?? "") };
-    }),
-  }));
+  return [...live].map((c) => {
+    const x = c.plot.data[0] as number[];
+    const yAxis = c.plot.root.querySelectorAll(".u-axis")[1];
+    return {
+      title: c.spec.title,
+      width: c.plot.width,
+      height: c.plot.height,
+      x: { min: c.plot.scales.x?.min ?? null, max: c.plot.scales.x?.max ?? null, first: x[0] ?? null, last: x[x.length - 1] ?? null },
+      y: {
+        min: c.plot.scales.y?.min ?? null,
+        max: c.plot.scales.y?.max ?? null,
+        ticks: yAxis ? [...yAxis.querySelectorAll(".u-value")].map((e) => e.textContent ?? "") : [],
+      },
+      series: c.plot.series.slice(1).map((s, i) => {
+        const values = (c.plot.data[i + 1] ?? []) as (number | null)[];
+        let finite = 0;
+        let sum = 0;
+        let maxAbs = 0;
+        for (const v of values) {
+          if (v === null || !Number.isFinite(v)) continue;
+          ++finite;
+          sum += v;
+          maxAbs = Math.max(maxAbs, Math.abs(v));
+        }
+        const colors = c.spec.colors ?? PALETTE;
+        return { label: String(s.label ?? ""), color: colors[i % colors.length]!, points: values.length, finite, sum, maxAbs };
+      }),
+    };
+  });
 }
 
 declare global {
@@ -174,8 +210,19 @@ export function createChart(container: HTMLElement, spec: ChartSpec): Chart {
     },
     legend: { live: true },
     axes: [
-      { label: spec.xLabel ?? "time [s]", labelSize: 18, size: 40 },
-      { label: spec.yLabel, labelSize: 18, size: Y_AXIS_SIZE },
+      spec.xAxisTitle === false
+        ? { size: 26, stroke: AXIS_COLOR, grid: GRID, ticks: GRID }
+        : { label: spec.xLabel ?? "time [s]", labelSize: 18, size: 44, stroke: AXIS_COLOR, grid: GRID, ticks: GRID },
+      {
+        label: spec.yLabel,
+        labelSize: 18,
+        size: Y_AXIS_SIZE,
+        space: 18,
+        stroke: AXIS_COLOR,
+        grid: GRID,
+        ticks: GRID,
+        values: (_u, splits, _axis, _space, incr) => tickLabels(splits, incr),
+      },
     ],
     series: [
       { label: spec.xLabel ?? "time [s]", value: (_u, v) => (v === null ? "—" : v.toFixed(3)) },

@@ -36,6 +36,11 @@ export function clear(el: Element): void {
   while (el.firstChild) el.removeChild(el.firstChild);
 }
 
+// A record's facts as label/value pairs that wrap along the line.
+export function facts(items: [string, ...Child[]][]): HTMLElement {
+  return h("dl", { class: "facts" }, ...items.map(([label, ...value]) => h("div", { class: "fact" }, h("dt", {}, label), h("dd", {}, ...value))));
+}
+
 // A message box: role "alert" for errors so screen readers announce them.
 export function notice(kind: "error" | "info" | "warning", text: string): HTMLElement {
   return h("p", { class: `notice notice-${kind}`, role: kind === "error" ? "alert" : "status" }, text);

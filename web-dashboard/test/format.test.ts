@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { formatDuration, formatPercent, formatValue, runDuration } from "../src/format";
+import { formatDuration, formatPercent, formatValue, runDuration, tickLabels } from "../src/format";
 
 describe("formats", () => {
   it("writes durations a reader takes in at a glance", () => {
@@ -22,5 +22,15 @@ describe("formats", () => {
     expect(formatPercent(null)).toBe("—");
     expect(formatValue(0.0123456, "m")).toBe("0.01235 m");
     expect(formatValue(NaN)).toBe("—");
+  });
+
+  it("labels ticks with the decimals their spacing needs", () => {
+    expect(tickLabels([-0.0025, 0, 0.0025], 0.0025)).toEqual(["-0.0025", "0", "0.0025"]);
+    expect(tickLabels([-5, -2.5, 0, 2.5], 2.5)).toEqual(["-5.0", "-2.5", "0", "2.5"]);
+    expect(tickLabels([0, 10, 20], 10)).toEqual(["0", "10", "20"]);
+    // Float noise at zero reads "0", not "-0.000" or 1e-17.
+    expect(tickLabels([-0.1, 1e-17, 0.1], 0.1)).toEqual(["-0.1", "0", "0.1"]);
+    expect(tickLabels([-2e-14, 0, 2e-14], 1e-14)).toEqual(["-2e-14", "0", "2e-14"]);
+    expect(tickLabels([0, 5e5, 1e6], 5e5)).toEqual(["0", "5.0e+5", "1.0e+6"]);
   });
 });

@@ -210,6 +210,7 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
     channelsInput.value = channels.join(", ");
     const series = await Promise.all(done.map((r) => runSeries(r.id, channels)));
     for (const c of channels) {
+      const isLast = c === channels[channels.length - 1];
       const items: LabelledSeries[] = [];
       done.forEach((r, i) => {
         const s = series[i]!.find((x) => x.channel === c);
@@ -223,7 +224,8 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
           table: joinSeries(items),
           colors: PALETTE,
           axis,
-          height: 170,
+          height: isLast ? 190 : 170,
+          xAxisTitle: isLast,
           csvName: `compare_runs_${done.map((r) => r.id).join("-")}_${c}`,
         }),
       );
@@ -284,6 +286,7 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
       const a = amplitudes[i];
       return `batch ${batches[i]!.id} ${crest[i]?.caseName ?? ""}${a !== undefined ? ` (A = ${formatValue(a)} m)` : ""}`;
     };
+    const last = rows[rows.length - 1];
     for (const row of rows) {
       const power = amplitudePower(row.kind, row.part);
       const items: LabelledSeries[] = [];
@@ -304,7 +307,8 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
           table: joinSeries(items),
           colors: PALETTE,
           axis,
-          height: 150,
+          height: row === last ? 170 : 150,
+          xAxisTitle: row === last,
           csvName: `compare_pairs_${batches.map((b) => b.id).join("-")}_${row.channel}${scaled ? "_scaled" : ""}`,
         }),
       );

@@ -30,7 +30,7 @@ import {
   unitOf,
   type PartName,
 } from "../channels";
-import { h, notice } from "../dom";
+import { facts, h, notice } from "../dom";
 import { formatPercent, formatValue } from "../format";
 import { Resources, type Navigator, type Page } from "../page";
 import { EventStream } from "../sse";
@@ -163,27 +163,20 @@ export function pairPage(state: PairView, nav: Navigator): Page {
     const group = members.filter((r) => r.groupIndex === view.group).sort((a, c) => a.phaseDeg - c.phaseDeg);
     title.textContent = `${b.kind === "BATCH_KIND_FOUR_PHASE" ? "Four-phase set" : "Pair"} ${b.id}: ${group[0]?.caseName ?? b.label}`;
     status.replaceChildren(
-      h(
-        "dl",
-        { class: "facts" },
-        h("dt", {}, "State"),
-        h("dd", { "data-state": shortState(b.state) }, stateBadge(b.state)),
-        h("dt", {}, "Progress"),
-        h("dd", {}, progressBar(b.progress, `progress of batch ${b.id}`)),
-        h("dt", {}, "Label"),
-        h("dd", {}, b.label),
-        h("dt", {}, "Members"),
-        h(
-          "dd",
-          {},
+      facts([
+        ["State", h("span", { "data-state": shortState(b.state) }, stateBadge(b.state))],
+        ["Progress", progressBar(b.progress, `progress of batch ${b.id}`)],
+        ["Label", b.label],
+        [
+          "Members",
           ...group.flatMap((r, i) => [
-            i ? ", " : "",
+            i ? " · " : "",
             h("a", { href: nav.href({ view: "run", id: r.id, channels: [] }), "data-nav": true }, `run ${r.id}`),
             ` ${phaseLabel(r.phaseDeg)} `,
             stateBadge(r.state),
           ]),
-        ),
-      ),
+        ],
+      ]),
     );
   };
 
@@ -311,6 +304,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
         ),
       ]);
       plots.replaceChildren();
+      const last = rows[rows.length - 1];
       for (const row of rows) {
         const unit = unitOf(row.channel);
         const base = splitPart(row.channel).base;
@@ -324,7 +318,8 @@ export function pairPage(state: PairView, nav: Navigator): Page {
               table: joinSeries([{ label: row.channel, series: s }]),
               colors: [PART_COLOR],
               axis,
-              height: 150,
+              height: row === last ? 170 : 150,
+              xAxisTitle: row === last,
               csvName: `batch${batchId}_g${view.group}_${row.channel}`,
             }),
           );
@@ -341,6 +336,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
               colors: items.map((i) => i.color),
               axis,
               height: 150,
+              xAxisTitle: false,
               csvName: `batch${batchId}_g${view.group}_${row.channel}_members`,
             }),
           );

@@ -4,7 +4,7 @@
 import { cancelRun, getRun, isFinal, listChannels, runSeries, type ChannelInfo, type Run } from "../api";
 import { TimeAxis, createChart, type Chart } from "../charts";
 import { unitOf } from "../channels";
-import { h, notice } from "../dom";
+import { facts, h, notice } from "../dom";
 import { formatPhase, formatTime, runDuration } from "../format";
 import { Resources, type Navigator, type Page } from "../page";
 import { EventStream } from "../sse";
@@ -66,35 +66,25 @@ export function runPage(state: RunView, nav: Navigator): Page {
     run = r;
     title.textContent = `Run ${r.id}: ${r.caseName}`;
     header.replaceChildren(
-      h(
-        "dl",
-        { class: "facts" },
-        h("dt", {}, "State"),
-        h("dd", { "data-state": shortState(r.state) }, stateBadge(r.state)),
-        h("dt", {}, "Progress"),
-        h("dd", {}, progressBar(r.progress, `progress of run ${r.id}`)),
-        h("dt", {}, "Batch"),
-        h("dd", {}, h("a", { href: nav.href({ view: "runs", batch: r.batchId }), "data-nav": true }, r.batchId), ` group ${r.groupIndex}`),
-        h("dt", {}, "Phase"),
-        h("dd", {}, formatPhase(r.phaseDeg)),
-        h("dt", {}, "Source"),
-        h("dd", {}, r.source === "RUN_SOURCE_MEASURED" ? "measured (upload)" : `simulated, engine ${r.engineVersion}`),
-        h("dt", {}, "Created"),
-        h("dd", {}, formatTime(r.createdAtUnixMs)),
-        h("dt", {}, "Finished"),
-        h("dd", {}, formatTime(r.finishedAtUnixMs) || "—"),
-        h("dt", {}, "Duration"),
-        h("dd", {}, runDuration(r, Date.now()) || "—"),
-        r.reusedFromRunId && r.reusedFromRunId !== "0" ? h("dt", {}, "Reused") : null,
-        r.reusedFromRunId && r.reusedFromRunId !== "0"
-          ? h(
-              "dd",
-              {},
-              "answered from run ",
-              h("a", { href: nav.href({ view: "run", id: r.reusedFromRunId, channels: [] }), "data-nav": true }, r.reusedFromRunId),
-            )
-          : null,
-      ),
+      facts([
+        ["State", h("span", { "data-state": shortState(r.state) }, stateBadge(r.state))],
+        ["Progress", progressBar(r.progress, `progress of run ${r.id}`)],
+        ["Batch", h("a", { href: nav.href({ view: "runs", batch: r.batchId }), "data-nav": true }, r.batchId), ` group ${r.groupIndex}`],
+        ["Phase", formatPhase(r.phaseDeg)],
+        ["Source", r.source === "RUN_SOURCE_MEASURED" ? "measured (upload)" : `simulated, ${r.engineVersion}`],
+        ["Created", formatTime(r.createdAtUnixMs)],
+        ["Finished", formatTime(r.finishedAtUnixMs) || "—"],
+        ["Duration", runDuration(r, Date.now()) || "—"],
+        ...(r.reusedFromRunId && r.reusedFromRunId !== "0"
+          ? [
+              [
+                "Reused",
+                "answered from run ",
+                h("a", { href: nav.href({ view: "run", id: r.reusedFromRunId, channels: [] }), "data-nav": true }, r.reusedFromRunId),
+              ] as [string, ...(Node | string)[]],
+            ]
+          : []),
+      ]),
       h(
         "p",
         { class: "actions" },
@@ -143,12 +133,15 @@ export function runPage(state: RunView, nav: Navigator): Page {
       plots.replaceChildren();
       for (const s of series) {
         const unit = unitOf(s.channel);
+        const isLast = s === series[series.length - 1];
         res.chart(
           createChart(plots, {
             title: s.channel,
             yLabel: unit ? `${s.channel} [${unit}]` : s.channel,
             table: joinSeries([{ label: s.channel, series: s }]),
             axis,
+            height: isLast ? 190 : 170,
+            xAxisTitle: isLast,
             csvName: `run${r.id}_${s.channel}`,
           }),
         );

@@ -262,25 +262,28 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
   };
 
   let generation = 0;
+  const list = () => {
+    runs.reset();
+    batches.reset();
+    const mine = ++generation;
+    Promise.all([
+      listRuns({ state: state.state, batch: state.batch, caseName: state.caseName }),
+      listBatches({ state: state.state }),
+    ])
+      .then(([rs, bs]) => {
+        if (mine !== generation) return;
+        runs.setSnapshot(rs);
+        batches.setSnapshot(bs);
+        schedule();
+      })
+      .catch((err: Error) => message.append(notice("error", `could not list runs: ${err.message}`)));
+  };
   const stream = new EventStream("/api/v1/events", {
     onOpen() {
       live.textContent = "live";
       live.className = "live live-on";
-      runs.reset();
-      batches.reset();
-      const mine = ++generation;
-      Promise.all([
-        listRuns({ state: state.state, batch: state.batch, caseName: state.caseName }),
-        listBatches({ state: state.state }),
-      ])
-        .then(([rs, bs]) => {
-          if (mine !== generation) return;
-          runs.setSnapshot(rs);
-          batches.setSnapshot(bs);
-          message.replaceChildren();
-          schedule();
-        })
-        .catch((err: Error) => message.replaceChildren(notice("error", `could not list runs: ${err.message}`)));
+      message.replaceChildren();
+      list();
     },
     onEvent(event) {
       try {
@@ -296,7 +299,10 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
     onProblem(text, retrying) {
       live.textContent = retrying ? "reconnecting" : "not live";
       live.className = "live live-off";
-      message.replaceChildren(notice(retrying ? "warning" : "error", text));
+      // Refused (a server without the all-changes stream): the list as it is now, with
+      // the reason it will not update.
+      message.replaceChildren(notice(retrying ? "warning" : "error", retrying ? text : `${text} (reload to refresh)`));
+      if (!retrying) list();
     },
   }).start();
 

@@ -46,7 +46,7 @@ const FIELDS: FieldDef[] = [
     path: "wave.generation",
     label: "Generation",
     kind: "select",
-    options: ["flap", "flap2", "ideal"],
+    options: ["", "flap", "flap2", "ideal"],
     waveTypes: ["focused", "regular"],
     help: "flap: first-order paddle (spurious free waves, as the basin ran); flap2: second-order correction; ideal: no paddle",
   },
@@ -107,7 +107,7 @@ export function submitPage(state: SubmitView, nav: Navigator): Page {
     const id = `field-${f.path.replace(/\./g, "-")}`;
     const input =
       f.kind === "select"
-        ? h("select", { id, name: f.path, "data-field": f.path }, ...f.options!.map((o) => h("option", { value: o }, o || "none")))
+        ? h("select", { id, name: f.path, "data-field": f.path }, ...f.options!.map((o) => h("option", { value: o }, o || (f.path === "floater" ? "none" : "default"))))
         : h("input", {
             id,
             name: f.path,
