@@ -14,8 +14,7 @@ export interface Record {
 }
 
 // Order of a record's life: queued < running (by progress) < final. Events of one record
-// only move forward along it, so "newer" is "further along"; an equal position is not
-// newer (a repeated event changes nothing).
+// only move forward along it, so "newer" is "further along".
 const STATE_RANK: { [S in RunState]: number } = {
   RUN_STATE_UNSPECIFIED: 0,
   RUN_STATE_QUEUED: 1,
@@ -82,8 +81,10 @@ export class LiveCollection<T extends Record> {
       this.pending.push(event);
       return false;
     }
+    // The server's rule (docs/server.md, Events): the later state is current, and the
+    // event when the two are level.
     const current = this.items.get(event.id);
-    if (current && !isNewer(event, current)) return false;
+    if (current && isNewer(current, event)) return false;
     if (!this.matches(event)) {
       // It left the filter (e.g. it finished while the list shows RUNNING runs).
       return this.items.delete(event.id);

@@ -47,8 +47,12 @@ describe("merging the list with live events", () => {
     expect(c.get("2")!.progress).toBe(0.2);
     expect(c.list().map((r) => r.id)).toEqual(["3", "2", "1"]); // newest first
     // Live from now on.
-    expect(c.apply(run("2", "RUN_STATE_SUCCEEDED", 1))).toBe(true);
-    expect(c.apply(run("2", "RUN_STATE_SUCCEEDED", 1))).toBe(false); // a repeat changes nothing
+    expect(c.apply(run("2", "RUN_STATE_SUCCEEDED", 1, { finishedAtUnixMs: "5000" }))).toBe(true);
+    // Level with the shown record: the event is current (the server's rule).
+    expect(c.apply(run("2", "RUN_STATE_SUCCEEDED", 1, { finishedAtUnixMs: "5000", error: "x" }))).toBe(true);
+    expect(c.get("2")!.error).toBe("x");
+    // A late event of an earlier state never undoes a later one.
+    expect(c.apply(run("2", "RUN_STATE_RUNNING", 0.9))).toBe(false);
     expect(c.get("2")!.state).toBe("RUN_STATE_SUCCEEDED");
   });
 
