@@ -9,6 +9,10 @@
 #include "engine/cases/derived.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
+#include "engine/io/csv.hpp"
+#include "engine/waves/dispersion.hpp"
+#include "engine/waves/pair_table.hpp"
+#include "engine/waves/record_components.hpp"
 
 namespace basintwin::cases {
 namespace {
@@ -141,7 +145,10 @@ std::optional<Enum> parse_enum(ObjectReader& r, const std::string& key, Enum fal
 }
 
 const std::vector<std::pair<std::string, WaveType>> kWaveTypes{
-    {"focused", WaveType::kFocused}, {"regular", WaveType::kRegular}, {"still", WaveType::kStill}};
+    {"focused", WaveType::kFocused},
+    {"regular", WaveType::kRegular},
+    {"still", WaveType::kStill},
+    {"components", WaveType::kComponents}};
 const std::vector<std::pair<std::string, Generation>> kGenerations{
     {"ideal", Generation::kIdeal}, {"flap", Generation::kFlap}, {"flap2", Generation::kFlap2}};
 const std::vector<std::pair<std::string, Stretching>> kStretchings{
@@ -149,6 +156,385 @@ const std::vector<std::pair<std::string, Stretching>> kStretchings{
     {"vertical", Stretching::kVertical},
     {"extrapolation", Stretching::kExtrapolation},
     {"none", Stretching::kNone}};
+
+const std::vector<std::pair<std::string, DriverMode>> kDriverModes{
+    {"free", DriverMode::kFree},
+    {"prescribed", DriverMode::kPrescribed},
+    {"fixed", DriverMode::kFixed},
+    {"mooring_only", DriverMode::kMooringOnly}};
+const std::vector<std::pair<std::string, MotionDatum>> kDatums{
+    {"equilibrium", MotionDatum::kEquilibrium}, {"design", MotionDatum::kDesign}};
+const std::vector<std::pair<std::string, MotionType>> kMotionTypes{
+    {"sinusoid", MotionType::kSinusoid}, {"table", MotionType::kTable}};
+const std::vector<std::pair<std::string, int>> kDofs{{"surge", 0}, {"sway", 1}, {"heave", 2},
+                                                     {"roll", 3},  {"pitch", 4}, {"yaw", 5}};
+
+constexpr double kPi = 3.14159265358979323846;
+// The components' frequency limit, as for the focused groups' f_max_hz [Hz].
+constexpr double kMaxComponentHz = 5.0;
+constexpr std::size_t kMaxComponents = 4096;
+constexpr std::size_t kMaxMotionRows = 1'000'000;
+
+// Reads the text of a file field with the caller's reader (none: the table must be inline).
+std::optional<std::string> read_named_file(const FileReader& files, const std::string& field,
+                                           const json& value, const std::string& inline_form,
+                                           std::vector<FieldError>& errors) {
+  if (!value.is_string() || value.get<std::string>().empty()) {
+    errors.push_back({field, value.dump(), "a file path (a non-empty string)"});
+    return std::nullopt;
+  }
+  if (!files) {
+    errors.push_back({field, value.dump(),
+                      "a file path only in a case file read by `basintwin-server simulate --spec` "
+                      "(relative to the case file); a spec sent to the server cannot name a file: "
+                      "give " + inline_form + " inline"});
+    return std::nullopt;
+  }
+  try {
+    return files(value.get<std::string>());
+  } catch (const std::exception& e) {
+    errors.push_back({field, value.dump(), std::string("a readable file: ") + e.what()});
+    return std::nullopt;
+  }
+}
+
+// A header row of names and rows of numbers, comma separated (the components file).
+struct NumericTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+};
+
+std::string trimmed(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+std::optional<NumericTable> parse_numeric_csv(const std::string& text, std::string& error) {
+  NumericTable t;
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line = line.substr(3);
+    if (trimmed(line).empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    std::string cell;
+    while (std::getline(cs, cell, ',')) cells.push_back(trimmed(cell));
+    if (t.columns.empty()) {
+      t.columns = cells;
+      continue;
+    }
+    if (cells.size() != t.columns.size()) {
+      error = "line " + std::to_string(number) + ": " + std::to_string(cells.size()) +
+              " cells where the header has " + std::to_string(t.columns.size());
+      return std::nullopt;
+    }
+    std::vector<double> row;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      char* end = nullptr;
+      const double v = std::strtod(cells[i].c_str(), &end);
+      if (cells[i].empty() || end != cells[i].c_str() + cells[i].size() || !std::isfinite(v)) {
+        error = "line " + std::to_string(number) + ", column " + t.columns[i] + ": \"" + cells[i] +
+                "\" is not a finite number";
+        return std::nullopt;
+      }
+      row.push_back(v);
+    }
+    t.rows.push_back(std::move(row));
+  }
+  if (t.columns.empty()) {
+    error = "no header row";
+    return std::nullopt;
+  }
+  return t;
+}
+
+// wave.components: [{frequency_hz | omega, amplitude, direction_deg, phase_deg}, ...]
+void read_component_list(const json& list, std::vector<WaveComponentSpec>& out,
+                         std::vector<FieldError>& errors) {
+  if (!list.is_array() || list.empty()) {
+    errors.push_back({"wave.components", list.dump().substr(0, 80),
+                      "a non-empty array of {frequency_hz or omega, amplitude, direction_deg, phase_deg}"});
+    return;
+  }
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string path = "wave.components[" + std::to_string(i) + "]";
+    if (!list[i].is_object()) {
+      errors.push_back({path, list[i].dump(), "an object {frequency_hz or omega, amplitude, ...}"});
+      continue;
+    }
+    ObjectReader cr(list[i], path, errors);
+    const bool hz = cr.has("frequency_hz"), rad = cr.has("omega");
+    const double f = cr.number("frequency_hz", 0.0, "0 < frequency_hz <= 5 Hz").value_or(0.0);
+    const double w = cr.number("omega", 0.0, "0 < omega <= 10 pi rad/s").value_or(0.0);
+    WaveComponentSpec c;
+    if (hz == rad) {
+      errors.push_back({cr.field(hz ? "omega" : "frequency_hz"), hz ? list[i]["omega"].dump() : "",
+                        "exactly one of frequency_hz [Hz] or omega [rad/s]"});
+    } else if (hz) {
+      cr.check(f > 0.0 && f <= kMaxComponentHz, "frequency_hz", f, "0 < frequency_hz <= 5 Hz");
+      c.omega = 2.0 * kPi * f;
+    } else {
+      cr.check(w > 0.0 && w <= 2.0 * kPi * kMaxComponentHz, "omega", w,
+               "0 < omega <= 10 pi rad/s (5 Hz)");
+      c.omega = w;
+    }
+    c.amplitude = cr.number("amplitude", std::nullopt, "amplitude >= 0 m").value_or(0.0);
+    c.direction_deg = cr.number("direction_deg", 0.0, "-90 < direction_deg < 90").value_or(0.0);
+    c.phase_deg = cr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
+    cr.finish();
+    out.push_back(c);
+  }
+}
+
+// wave.components_file: CSV with a header of frequency_hz or omega, amplitude and optionally
+// direction_deg, phase_deg.
+void read_component_file(const std::string& text, const std::string& path,
+                         std::vector<WaveComponentSpec>& out, std::vector<FieldError>& errors) {
+  const std::string field = "wave.components_file";
+  const std::string value = "\"" + path + "\"";
+  std::string problem;
+  const auto table = parse_numeric_csv(text, problem);
+  if (!table) {
+    errors.push_back({field, value, "a CSV file of components: " + problem});
+    return;
+  }
+  int col_hz = -1, col_omega = -1, col_amp = -1, col_dir = -1, col_phase = -1;
+  for (std::size_t i = 0; i < table->columns.size(); ++i) {
+    const std::string& n = table->columns[i];
+    int* slot = n == "frequency_hz" ? &col_hz
+                : n == "omega"      ? &col_omega
+                : n == "amplitude"  ? &col_amp
+                : n == "direction_deg" ? &col_dir
+                : n == "phase_deg"  ? &col_phase
+                                    : nullptr;
+    if (slot == nullptr || *slot >= 0) {
+      errors.push_back({field, value, "header column \"" + n + "\" is " +
+                                          (slot ? "repeated" : "unknown") +
+                                          ": columns frequency_hz or omega, amplitude, direction_deg, phase_deg"});
+      return;
+    }
+    *slot = static_cast<int>(i);
+  }
+  if ((col_hz >= 0) == (col_omega >= 0) || col_amp < 0) {
+    errors.push_back({field, value,
+                      "a header with exactly one of frequency_hz [Hz] or omega [rad/s], and amplitude [m]"});
+    return;
+  }
+  if (table->rows.empty()) {
+    errors.push_back({field, value, "at least one component row"});
+    return;
+  }
+  for (std::size_t r = 0; r < table->rows.size(); ++r) {
+    const auto& row = table->rows[r];
+    WaveComponentSpec c;
+    c.omega = col_hz >= 0 ? 2.0 * kPi * row[col_hz] : row[col_omega];
+    c.amplitude = row[col_amp];
+    c.direction_deg = col_dir >= 0 ? row[col_dir] : 0.0;
+    c.phase_deg = col_phase >= 0 ? row[col_phase] : 0.0;
+    if (!(c.omega > 0.0 && c.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
+      errors.push_back({field, value, "line " + std::to_string(r + 2) +
+                                          ": the frequency must be > 0 and <= 5 Hz (10 pi rad/s)"});
+      return;
+    }
+    out.push_back(c);
+  }
+}
+
+// wave.record: a measured elevation record turned into components by FFT.
+void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
+                 std::vector<WaveComponentSpec>& out, std::vector<FieldError>& errors) {
+  ObjectReader rr(rec, "wave.record", errors);
+  if (!rec.is_object()) {
+    errors.push_back({"wave.record", rec.dump().substr(0, 80),
+                      "an object {file, channel} or {dt, elevation}, with x, y, f_min_hz, f_max_hz"});
+    return;
+  }
+  std::vector<double> eta;
+  double dt = 0.0;
+  double first_time = 0.0;
+  const json* file = rr.raw("file");
+  const json* inline_eta = rr.raw("elevation");
+  const std::optional<std::string> channel = rr.string("channel", std::string(), "a column of the file");
+  const double given_dt = rr.number("dt", 0.0, "dt > 0 s").value_or(0.0);
+  if ((file != nullptr) == (inline_eta != nullptr)) {
+    errors.push_back({"wave.record", rec.dump().substr(0, 80),
+                      "exactly one of file (a CSV: time, then the elevation column) or elevation "
+                      "(an array of samples [m], with dt)"});
+    rr.finish();
+    return;
+  }
+  if (file != nullptr && rr.has("dt")) {
+    errors.push_back({"wave.record.dt", rec["dt"].dump(), "only with elevation: a file's time column gives the step"});
+  }
+  if (file != nullptr) {
+    const auto text = read_named_file(files, "wave.record.file", *file,
+                                      "the record as \"elevation\" [m] with \"dt\" [s]", errors);
+    if (!text) {
+      rr.finish();
+      return;
+    }
+    try {
+      const io::TimeSeriesTable t = io::parse_csv(*text, file->get<std::string>());
+      dt = io::uniform_step(t, file->get<std::string>());
+      std::size_t col = 0;
+      if (channel && !channel->empty()) {
+        const auto found = t.find(*channel);
+        if (!found) throw std::runtime_error("it has no column " + *channel);
+        col = *found;
+      } else if (t.channels.size() != 1) {
+        throw std::runtime_error("it has " + std::to_string(t.channels.size()) +
+                                 " channels: name one with wave.record.channel");
+      }
+      eta = t.columns[col];
+      first_time = t.time.front();
+    } catch (const std::exception& e) {
+      errors.push_back({"wave.record.file", file->dump(), std::string("a uniformly sampled CSV record: ") + e.what()});
+      rr.finish();
+      return;
+    }
+  } else {
+    if (!inline_eta->is_array()) {
+      errors.push_back({"wave.record.elevation", inline_eta->dump().substr(0, 80), "an array of numbers [m]"});
+    } else {
+      for (std::size_t i = 0; i < inline_eta->size(); ++i) {
+        const json& v = (*inline_eta)[i];
+        if (!v.is_number() || !std::isfinite(v.get<double>())) {
+          errors.push_back({"wave.record.elevation[" + std::to_string(i) + "]", v.dump(), "a finite number [m]"});
+          break;
+        }
+        eta.push_back(v.get<double>());
+      }
+    }
+    dt = given_dt;
+    rr.check(dt > 0.0, "dt", dt, "dt > 0 s (required with elevation)");
+  }
+  waves::RecordComponentsOptions o;
+  o.x = rr.number("x", c.basin.floater_x, "the record's point x [m]").value_or(0.0);
+  o.y = rr.number("y", c.basin.floater_y, "the record's point y [m]").value_or(0.0);
+  o.direction_deg = rr.number("direction_deg", 0.0, "-90 < direction_deg < 90").value_or(0.0);
+  o.start_time = rr.number("start_time", first_time, "the run time of the first sample [s]").value_or(0.0);
+  o.f_min_hz = rr.number("f_min_hz", 0.0, "0 <= f_min_hz < f_max_hz").value_or(0.0);
+  o.f_max_hz = rr.number("f_max_hz", kMaxComponentHz, "f_min_hz < f_max_hz <= 5 Hz").value_or(kMaxComponentHz);
+  rr.check(o.f_max_hz > o.f_min_hz && o.f_max_hz <= kMaxComponentHz, "f_max_hz", o.f_max_hz,
+           "f_min_hz < f_max_hz <= 5 Hz");
+  o.depth = c.basin.depth;
+  rr.finish();
+  if (eta.size() < 4 || !(dt > 0.0)) {
+    if (eta.size() < 4) errors.push_back({"wave.record", "", "at least 4 samples"});
+    return;
+  }
+  const double span = dt * static_cast<double>(eta.size());
+  if (span < c.duration * (1.0 - 1e-9)) {
+    errors.push_back({"wave.record", std::to_string(eta.size()) + " samples at dt = " + format_number(dt) + " s",
+                      "a record at least as long as the run (" + format_number(c.duration) +
+                          " s): its components repeat with the record's length " + format_number(span) + " s"});
+    return;
+  }
+  try {
+    for (const auto& l : waves::components_from_record(eta, dt, o)) {
+      out.push_back({l.omega, l.amplitude, l.direction * 180.0 / kPi, l.phase * 180.0 / kPi});
+    }
+  } catch (const std::invalid_argument& e) {
+    errors.push_back({"wave.record", "", e.what()});
+  }
+  if (out.empty() && errors.empty()) {
+    errors.push_back({"wave.record", "", "a band f_min_hz..f_max_hz that holds at least one frequency bin j / (N dt)"});
+  }
+}
+
+// driver.motion: {type: sinusoid, dof, amplitude, period, phase_deg, ramp} or
+// {type: table, table: [[t, surge, sway, heave, roll, pitch, yaw], ...] | file}.
+void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
+                 std::vector<FieldError>& errors) {
+  ObjectReader mr(m, "driver.motion", errors);
+  if (!m.is_object()) {
+    errors.push_back({"driver.motion", m.dump().substr(0, 80),
+                      "an object with \"type\": \"sinusoid\" or \"table\""});
+    return;
+  }
+  if (!mr.has("type")) errors.push_back({"driver.motion.type", "", "required: \"sinusoid\" or \"table\""});
+  motion.type = parse_enum(mr, "type", MotionType::kNone, kMotionTypes, errors).value_or(MotionType::kNone);
+  if (motion.type == MotionType::kSinusoid) {
+    const json* dof = mr.raw("dof");
+    bool found = false;
+    if (dof != nullptr && dof->is_string()) {
+      for (const auto& [n, i] : kDofs) {
+        if (n == dof->get<std::string>()) {
+          motion.dof = i;
+          found = true;
+        }
+      }
+    }
+    if (!found) {
+      errors.push_back({"driver.motion.dof", dof ? dof->dump() : "",
+                        "one of \"surge\" \"sway\" \"heave\" \"roll\" \"pitch\" \"yaw\""});
+    }
+    motion.amplitude = mr.number("amplitude", std::nullopt, "[m] for surge, sway, heave; [deg] for roll, pitch, yaw").value_or(0.0);
+    motion.period = mr.number("period", std::nullopt, "0 < period <= 100 s").value_or(0.0);
+    motion.phase_deg = mr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
+    motion.ramp = mr.number("ramp", 0.0, "0 <= ramp <= duration").value_or(0.0);
+  } else if (motion.type == MotionType::kTable) {
+    const json* table = mr.raw("table");
+    const json* file = mr.raw("file");
+    if ((table != nullptr) == (file != nullptr)) {
+      errors.push_back({"driver.motion", m.dump().substr(0, 80),
+                        "exactly one of table ([[time, surge, sway, heave, roll, pitch, yaw], ...]) or "
+                        "file (a CSV: time, then any of surge, sway, heave [m], roll, pitch, yaw [deg])"});
+    } else if (table != nullptr) {
+      if (!table->is_array()) {
+        errors.push_back({"driver.motion.table", table->dump().substr(0, 80),
+                          "an array of rows [time, surge, sway, heave, roll, pitch, yaw]"});
+      } else {
+        for (std::size_t i = 0; i < table->size(); ++i) {
+          const json& row = (*table)[i];
+          bool ok = row.is_array() && row.size() == 7;
+          for (std::size_t j = 0; ok && j < 7; ++j) ok = row[j].is_number() && std::isfinite(row[j].get<double>());
+          if (!ok) {
+            errors.push_back({"driver.motion.table[" + std::to_string(i) + "]", row.dump().substr(0, 80),
+                              "a row of 7 finite numbers [time s, surge, sway, heave m, roll, pitch, yaw deg]"});
+            break;
+          }
+          motion.time.push_back(row[0].get<double>());
+          for (int j = 0; j < 6; ++j) motion.values[j].push_back(row[j + 1].get<double>());
+        }
+      }
+    } else {
+      const auto text = read_named_file(files, "driver.motion.file", *file,
+                                        "the motion as \"table\" rows", errors);
+      if (text) {
+        try {
+          const io::TimeSeriesTable t = io::parse_csv(*text, file->get<std::string>());
+          motion.time = t.time;
+          for (auto& v : motion.values) v.assign(t.time.size(), 0.0);
+          for (std::size_t c = 0; c < t.channels.size(); ++c) {
+            int dof_index = -1;
+            for (const auto& [n, i] : kDofs) {
+              if (n == t.channels[c]) dof_index = i;
+            }
+            if (dof_index < 0) {
+              throw std::runtime_error("column " + t.channels[c] +
+                                       " is not one of surge, sway, heave, roll, pitch, yaw");
+            }
+            for (std::size_t r = 0; r < t.time.size(); ++r) {
+              if (!std::isfinite(t.columns[c][r])) {
+                throw std::runtime_error("column " + t.channels[c] + ", line " + std::to_string(r + 2) +
+                                         ": a gap (a motion table must be complete)");
+              }
+            }
+            motion.values[dof_index] = t.columns[c];
+          }
+        } catch (const std::exception& e) {
+          errors.push_back({"driver.motion.file", file->dump(), std::string("a motion CSV: ") + e.what()});
+        }
+      }
+    }
+  }
+  mr.finish();
+}
 
 bool valid_name(const std::string& name) {
   static const std::regex pattern("[A-Za-z0-9][A-Za-z0-9_.-]{0,63}");
@@ -240,6 +626,122 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       fail("wave.direction_deg", w.direction_deg, "-90 < direction_deg < 90 degrees (toward the beach)");
     }
   }
+  if (w.type == WaveType::kComponents) {
+    if (w.components.empty() || w.components.size() > kMaxComponents) {
+      fail("wave.components", static_cast<double>(w.components.size()), "1 to 4096 components");
+    }
+    bool each_ok = true;
+    for (std::size_t i = 0; i < w.components.size(); ++i) {
+      const WaveComponentSpec& k = w.components[i];
+      const std::string f = "wave.components[" + std::to_string(i) + "]";
+      const std::size_t before = errors.size();
+      if (!(k.omega > 0.0 && k.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
+        fail(f + ".omega", k.omega, "0 < omega <= 10 pi rad/s (5 Hz)");
+      }
+      if (!(k.amplitude >= 0.0) || !std::isfinite(k.amplitude)) {
+        fail(f + ".amplitude", k.amplitude, "amplitude >= 0 m");
+      } else if (k.omega > 0.0 && h > 0.0) {
+        const double limit = 0.5 * breaking_height(2.0 * kPi / k.omega, h);
+        if (k.amplitude > limit) {
+          fail(f + ".amplitude", k.amplitude,
+               "below breaking: amplitude <= " + format_number(limit) + " m (Miche limit H <= 0.142 L tanh(kh))");
+        }
+      }
+      if (!(k.direction_deg > -90.0 && k.direction_deg < 90.0)) {
+        fail(f + ".direction_deg", k.direction_deg, "-90 < direction_deg < 90 degrees (toward the beach)");
+      }
+      if (!(k.phase_deg >= -360.0 && k.phase_deg <= 360.0)) {
+        fail(f + ".phase_deg", k.phase_deg, "-360 <= phase_deg <= 360 degrees");
+      }
+      if (errors.size() != before) each_ok = false;
+    }
+    if (each_ok && !w.components.empty() && h > 0.0) {
+      // The wave field needs every frequency on one grid j df (sum and difference frequencies
+      // then fall on it too): wave_field.hpp.
+      std::vector<waves::LinearComponent> lin;
+      for (const auto& k : w.components) lin.push_back({k.omega, waves::wave_number(k.omega, h), k.amplitude, 0.0, 0.0});
+      try {
+        (void)waves::detail::frequency_grid(lin);
+      } catch (const std::invalid_argument& e) {
+        std::string what = e.what();
+        errors.push_back({"wave.components", std::to_string(w.components.size()) + " components",
+                          "frequencies that are integer multiples of one step df (the lowest frequency or "
+                          "the smallest difference), as a record's FFT bins j / T are: " + what});
+      }
+    }
+  }
+
+  // Driver modes (docs/drivers.md).
+  const DriverSpec& d = c.driver;
+  if (d.mode != DriverMode::kFree) {
+    const std::string mode = "\"" + to_string(d.mode) + "\"";
+    if (!c.floater) {
+      errors.push_back({"driver.mode", mode, "a driver other than \"free\" needs a floater (\"floater\")"});
+    }
+    if ((d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly) && c.initial_offset.any()) {
+      errors.push_back({"initial_offset", "(set)",
+                        "only with driver \"free\" or \"fixed\": a prescribed motion starts where it says"});
+    }
+    const bool needs_motion = d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly;
+    if (needs_motion && d.motion.type == MotionType::kNone) {
+      errors.push_back({"driver.motion", "", "required for driver " + mode + ": a sinusoid or a table"});
+    }
+    if (!needs_motion && d.motion.type != MotionType::kNone) {
+      errors.push_back({"driver.motion", "(set)", "only with driver \"prescribed\" or \"mooring_only\""});
+    }
+    if (d.node_positions && d.mode != DriverMode::kMooringOnly) {
+      errors.push_back({"driver.node_positions", "true", "only with driver \"mooring_only\""});
+    }
+    const MotionSpec& m = d.motion;
+    auto limit_of = [](int dof) { return dof < 3 ? 1.0 : 30.0; };
+    auto unit_of = [](int dof) { return std::string(dof < 3 ? " m" : " degrees"); };
+    if (m.type == MotionType::kSinusoid) {
+      if (!(m.dof >= 0 && m.dof < 6)) fail("driver.motion.dof", m.dof, "0..5 (surge .. yaw)");
+      const double lim = limit_of(m.dof);
+      if (!(std::abs(m.amplitude) <= lim)) {
+        fail("driver.motion.amplitude", m.amplitude,
+             "|amplitude| <= " + format_number(lim) + unit_of(m.dof) + " for " + dof_name(m.dof));
+      }
+      if (!(m.period > 0.0 && m.period <= 100.0)) fail("driver.motion.period", m.period, "0 < period <= 100 s");
+      if (!(m.phase_deg >= -360.0 && m.phase_deg <= 360.0)) {
+        fail("driver.motion.phase_deg", m.phase_deg, "-360 <= phase_deg <= 360 degrees");
+      }
+      if (!(m.ramp >= 0.0 && m.ramp <= c.duration)) {
+        fail("driver.motion.ramp", m.ramp, "0 <= ramp <= duration (" + format_number(c.duration) + " s)");
+      }
+    } else if (m.type == MotionType::kTable) {
+      const std::size_t n = m.time.size();
+      if (n < 2 || n > kMaxMotionRows) {
+        fail("driver.motion.table", static_cast<double>(n), "2 to 1000000 rows");
+      } else {
+        for (std::size_t i = 1; i < n; ++i) {
+          if (!(m.time[i] > m.time[i - 1])) {
+            fail("driver.motion.table[" + std::to_string(i) + "].time", m.time[i],
+                 "> the previous row's time (" + format_number(m.time[i - 1]) + " s): times must increase");
+            break;
+          }
+        }
+        if (!(m.time.front() <= 0.0)) {
+          fail("driver.motion.table[0].time", m.time.front(), "<= 0 s: the table must cover the run from t = 0");
+        }
+        if (!(m.time.back() >= c.duration)) {
+          fail("driver.motion.table[" + std::to_string(n - 1) + "].time", m.time.back(),
+               ">= duration (" + format_number(c.duration) + " s): the table must cover the run");
+        }
+        for (int j = 0; j < 6; ++j) {
+          for (std::size_t i = 0; i < n && i < m.values[j].size(); ++i) {
+            if (!(std::abs(m.values[j][i]) <= limit_of(j))) {
+              fail("driver.motion.table[" + std::to_string(i) + "]." + dof_name(j), m.values[j][i],
+                   "|" + dof_name(j) + "| <= " + format_number(limit_of(j)) + unit_of(j));
+              break;
+            }
+          }
+          if (m.values[j].size() != n) fail("driver.motion.table", static_cast<double>(m.values[j].size()), "6 columns of the rows' length");
+        }
+      }
+    }
+  }
+
   for (std::size_t i = 0; i < c.gauges.size(); ++i) {
     const Gauge* g = b.find_gauge(c.gauges[i]);
     const std::string field = "gauges[" + std::to_string(i) + "]";
@@ -285,6 +787,25 @@ std::string to_string(Generation generation) {
 std::string to_string(Stretching stretching) {
   for (const auto& [n, e] : kStretchings) {
     if (e == stretching) return n;
+  }
+  return "?";
+}
+
+std::string to_string(DriverMode mode) {
+  for (const auto& [n, e] : kDriverModes) {
+    if (e == mode) return n;
+  }
+  return "?";
+}
+std::string to_string(MotionDatum datum) {
+  for (const auto& [n, e] : kDatums) {
+    if (e == datum) return n;
+  }
+  return "?";
+}
+std::string dof_name(int dof) {
+  for (const auto& [n, i] : kDofs) {
+    if (i == dof) return n;
   }
   return "?";
 }
@@ -357,7 +878,7 @@ ParseResult<BasinSpec> parse_basin(const json& doc) {
   return result;
 }
 
-ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup) {
+ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, const FileReader& files) {
   ParseResult<CaseSpec> result;
   auto& errors = result.errors;
   if (!doc.is_object()) {
@@ -443,16 +964,37 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup) {
     }
   }
 
+  // Driver (docs/drivers.md); absent = free.
+  if (const json* drv = r.raw("driver")) {
+    ObjectReader dr(*drv, "driver", errors);
+    if (!drv->is_object()) {
+      errors.push_back({"driver", drv->dump().substr(0, 80),
+                        "an object with \"mode\": \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
+    } else {
+      DriverSpec& d = c.driver;
+      if (!dr.has("mode")) {
+        errors.push_back({"driver.mode", "", "required: \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
+      }
+      d.mode = parse_enum(dr, "mode", DriverMode::kFree, kDriverModes, errors).value_or(DriverMode::kFree);
+      d.datum = parse_enum(dr, "datum", MotionDatum::kEquilibrium, kDatums, errors).value_or(MotionDatum::kEquilibrium);
+      if (const json* m = dr.raw("motion")) read_motion(*m, files, d.motion, errors);
+      d.node_positions = dr.boolean("node_positions", false).value_or(false);
+      dr.finish();
+    }
+  }
+
   // Wave.
   const json* wave = r.raw("wave");
   if (wave == nullptr || !wave->is_object()) {
     errors.push_back({"wave", wave == nullptr ? "" : wave->dump(),
-                      "an object with \"type\": \"focused\", \"regular\" or \"still\""});
+                      "an object with \"type\": \"focused\", \"regular\", \"components\" or \"still\""});
   } else {
     ObjectReader wr(*wave, "wave", errors);
     WaveSpec w;
     w.type = parse_enum(wr, "type", WaveType::kFocused, kWaveTypes, errors).value_or(WaveType::kFocused);
-    if (!wr.has("type")) errors.push_back({"wave.type", "", "required: \"focused\", \"regular\" or \"still\""});
+    if (!wr.has("type")) {
+      errors.push_back({"wave.type", "", "required: \"focused\", \"regular\", \"components\" or \"still\""});
+    }
     w.phase_deg = wr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
     if (w.type == WaveType::kFocused) {
       w.hs = wr.number("hs", std::nullopt, "hs > 0 m").value_or(0.0);
@@ -475,6 +1017,23 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup) {
       w.height = wr.number("height", std::nullopt, "height > 0 m").value_or(0.0);
       w.period = wr.number("period", std::nullopt, "period > 0 s").value_or(0.0);
       w.direction_deg = wr.number("direction_deg", 0.0, "-90 < direction_deg < 90").value_or(0.0);
+    } else if (w.type == WaveType::kComponents) {
+      const json* list = wr.raw("components");
+      const json* file = wr.raw("components_file");
+      const json* record = wr.raw("record");
+      const int sources = (list != nullptr) + (file != nullptr) + (record != nullptr);
+      if (sources != 1) {
+        errors.push_back({"wave", wave->dump().substr(0, 80),
+                          "exactly one of components (a list), components_file (a CSV) or record (a "
+                          "measured elevation record, turned into components by FFT)"});
+      } else if (list != nullptr) {
+        read_component_list(*list, w.components, errors);
+      } else if (file != nullptr) {
+        const auto text = read_named_file(files, "wave.components_file", *file, "the list as \"components\"", errors);
+        if (text) read_component_file(*text, file->get<std::string>(), w.components, errors);
+      } else {
+        read_record(*record, c, files, w.components, errors);
+      }
     }
     if (w.type != WaveType::kStill) {
       w.generation = parse_enum(wr, "generation", Generation::kFlap, kGenerations, errors).value_or(Generation::kFlap);
@@ -511,7 +1070,8 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup) {
   return result;
 }
 
-ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup& lookup) {
+ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup& lookup,
+                                      const FileReader& files) {
   json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) {
     ParseResult<CaseSpec> result;
@@ -526,7 +1086,7 @@ ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup
     result.errors.push_back({"(document)", "", "valid JSON: " + where});
     return result;
   }
-  return parse_case(doc, lookup);
+  return parse_case(doc, lookup, files);
 }
 
 std::vector<FieldError> validate_case(const CaseSpec& spec) {
@@ -573,6 +1133,15 @@ json to_json(const CaseSpec& c) {
                  {"n_frequencies", w.n_frequencies}});
   } else if (w.type == WaveType::kRegular) {
     wave.update({{"height", w.height}, {"period", w.period}, {"direction_deg", w.direction_deg}});
+  } else if (w.type == WaveType::kComponents) {
+    json list = json::array();
+    for (const auto& k : w.components) {
+      list.push_back({{"omega", k.omega},
+                      {"amplitude", k.amplitude},
+                      {"direction_deg", k.direction_deg},
+                      {"phase_deg", k.phase_deg}});
+    }
+    wave["components"] = list;
   }
   if (w.type != WaveType::kStill) {
     wave.update({{"generation", to_string(w.generation)},
@@ -589,6 +1158,27 @@ json to_json(const CaseSpec& c) {
     doc["initial_offset"] = {{"surge", i.surge},       {"sway", i.sway},
                              {"heave", i.heave},       {"roll_deg", i.roll_deg},
                              {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}};
+  }
+  // Only a driver other than free is written: every free case keeps the canonical text it
+  // had before driver modes existed (the server's reuse key).
+  if (c.driver.mode != DriverMode::kFree) {
+    const DriverSpec& d = c.driver;
+    json drv{{"mode", to_string(d.mode)}, {"datum", to_string(d.datum)}};
+    const MotionSpec& m = d.motion;
+    if (m.type == MotionType::kSinusoid) {
+      drv["motion"] = {{"type", "sinusoid"},       {"dof", dof_name(m.dof)}, {"amplitude", m.amplitude},
+                       {"period", m.period},       {"phase_deg", m.phase_deg}, {"ramp", m.ramp}};
+    } else if (m.type == MotionType::kTable) {
+      json rows = json::array();
+      for (std::size_t i = 0; i < m.time.size(); ++i) {
+        json row = json::array({m.time[i]});
+        for (int j = 0; j < 6; ++j) row.push_back(m.values[j][i]);
+        rows.push_back(std::move(row));
+      }
+      drv["motion"] = {{"type", "table"}, {"table", std::move(rows)}};
+    }
+    if (d.mode == DriverMode::kMooringOnly) drv["node_positions"] = d.node_positions;
+    doc["driver"] = std::move(drv);
   }
   return doc;
 }

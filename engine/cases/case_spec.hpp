@@ -3,6 +3,8 @@
 // angles in degrees as in the case files.
 #pragma once
 
+#include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,9 +35,19 @@ struct BasinSpec {
   const Gauge* find_gauge(const std::string& name) const;
 };
 
-enum class WaveType { kFocused, kRegular, kStill };
+enum class WaveType { kFocused, kRegular, kStill, kComponents };
 enum class Generation { kIdeal, kFlap, kFlap2 };
 enum class Stretching { kWheeler, kVertical, kExtrapolation, kNone };
+
+// One user-given linear wave component (wave type "components", docs/drivers.md): elevation
+// amplitude cos(k (x cos(direction) + y sin(direction)) - omega t + phase + psi), phase
+// referred to the basin origin x = y = 0 and t = 0, psi the run's phase shift.
+struct WaveComponentSpec {
+  double omega = 0.0;          // angular frequency [rad/s] (case files may give frequency_hz)
+  double amplitude = 0.0;      // [m]
+  double direction_deg = 0.0;  // from +x toward +y [deg]
+  double phase_deg = 0.0;      // [deg]
+};
 
 struct WaveSpec {
   WaveType type = WaveType::kFocused;
@@ -56,7 +68,10 @@ struct WaveSpec {
   double height = 0.0;           // linear crest-to-trough height H [m]
   double period = 0.0;           // wave period T [s]
   double direction_deg = 0.0;    // propagation direction from +x toward +y [deg]
-  // Both.
+  // User components (a list, a CSV file or a measured record turned into components by FFT
+  // when the case is read; the spec always holds the resolved list).
+  std::vector<WaveComponentSpec> components;
+  // All types.
   double phase_deg = 0.0;        // phase shift psi of the run [deg]: 0 crest, 180 trough
   Generation generation = Generation::kFlap;
   bool second_order = true;
@@ -75,6 +90,39 @@ struct InitialOffset {
   }
 };
 
+// How the floater moves (docs/drivers.md). kFree is the coupled run (the body integrates its
+// equations of motion); the others impose the motion and report the loads.
+enum class DriverMode { kFree, kPrescribed, kFixed, kMooringOnly };
+// The pose the prescribed motion (or a fixed body) is measured from: the static equilibrium of
+// body and lines (what the basin's tracker zeroes on), or the floater definition's design pose
+// at the basin's floater position (a model held by a rig at its drawn draft).
+enum class MotionDatum { kEquilibrium, kDesign };
+enum class MotionType { kNone, kSinusoid, kTable };
+
+// Prescribed 6-DoF motion of the motion reference point, relative to the datum: translations
+// [m] and rotations [deg] (applied as yaw, then pitch, then roll, about the reference point).
+struct MotionSpec {
+  MotionType type = MotionType::kNone;
+  // Sinusoid in one degree of freedom: amplitude * r(t) * sin(2 pi t / period + phase), with
+  // the ramp r(t) = (1 - cos(pi t / ramp)) / 2 for t < ramp, 1 after.
+  int dof = 0;              // 0 surge, 1 sway, 2 heave, 3 roll, 4 pitch, 5 yaw
+  double amplitude = 0.0;   // [m] or [deg]
+  double period = 0.0;      // [s]
+  double phase_deg = 0.0;   // [deg]
+  double ramp = 0.0;        // [s], 0 = none
+  // Table: sample times [s] (increasing, covering the run) and the six columns (surge, sway,
+  // heave [m], roll, pitch, yaw [deg]), interpolated by natural cubic splines.
+  std::vector<double> time;
+  std::array<std::vector<double>, 6> values;
+};
+
+struct DriverSpec {
+  DriverMode mode = DriverMode::kFree;
+  MotionDatum datum = MotionDatum::kEquilibrium;
+  MotionSpec motion;            // kPrescribed and kMooringOnly
+  bool node_positions = false;  // kMooringOnly: also record every line node's position
+};
+
 struct CaseSpec {
   std::string name;         // e.g. "F14si"
   std::string family;       // e.g. "F14"; members of a family differ by phase/spreading
@@ -90,10 +138,15 @@ struct CaseSpec {
   // names a built-in.
   std::string floater_definition;
   InitialOffset initial_offset;  // decay tests; only with a floater
+  DriverSpec driver;             // free (the default), prescribed, fixed or mooring_only
 };
 
 std::string to_string(WaveType type);
 std::string to_string(Generation generation);
 std::string to_string(Stretching stretching);
+std::string to_string(DriverMode mode);
+std::string to_string(MotionDatum datum);
+// "surge", "sway", "heave", "roll", "pitch", "yaw" for 0..5.
+std::string dof_name(int dof);
 
 }  // namespace basintwin::cases

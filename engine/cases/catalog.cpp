@@ -117,8 +117,8 @@ const CaseSpec* Catalog::find_case(const std::string& name) const {
   return nullptr;
 }
 
-ParseResult<CaseSpec> Catalog::parse(const std::string& json_text) const {
-  return parse_case_text(json_text, [this](const std::string& id) { return find_basin(id); });
+ParseResult<CaseSpec> Catalog::parse(const std::string& json_text, const FileReader& files) const {
+  return parse_case_text(json_text, [this](const std::string& id) { return find_basin(id); }, files);
 }
 
 std::string Catalog::case_names() const {

@@ -28,7 +28,8 @@ class Catalog {
   const CaseSpec* find_case(const std::string& name) const;
 
   // Parses a user case against this catalogue's basins.
-  ParseResult<CaseSpec> parse(const std::string& json_text) const;
+  // Files the case names are read with `files` (none: file fields are errors).
+  ParseResult<CaseSpec> parse(const std::string& json_text, const FileReader& files = {}) const;
 
   // Comma-separated case names, for error messages.
   std::string case_names() const;

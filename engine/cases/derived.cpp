@@ -30,6 +30,18 @@ DerivedQuantities derive(const CaseSpec& spec) {
     d.eta_peak = 0.5 * w.height;
     d.period = w.period;
     hs = w.height;
+  } else if (w.type == WaveType::kComponents && !w.components.empty()) {
+    // User components: the largest one sets the period, the linear crest bound is the sum of
+    // the amplitudes, Hs = 4 sqrt(m0) with m0 = sum a^2 / 2.
+    const WaveComponentSpec* largest = &w.components.front();
+    double m0 = 0.0;
+    for (const auto& k : w.components) {
+      d.eta_peak += k.amplitude;
+      m0 += 0.5 * k.amplitude * k.amplitude;
+      if (k.amplitude > largest->amplitude) largest = &k;
+    }
+    d.period = 2.0 * std::numbers::pi / largest->omega;
+    hs = 4.0 * std::sqrt(m0);
   } else {
     return d;
   }

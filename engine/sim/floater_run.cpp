@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "engine/floaters/catalog.hpp"
+#include "engine/sim/driver_run.hpp"
 #include "engine/floaters/floater_parser.hpp"
 
 namespace basintwin::sim {
@@ -267,7 +268,14 @@ std::optional<floaters::FloaterSpec> case_floater(const cases::CaseSpec& spec) {
 
 RunOutput run_case(const cases::CaseSpec& spec, const RunControl& control) {
   const auto f = case_floater(spec);
-  if (!f) return run_wave_only(spec, control);
+  if (!f) {
+    if (spec.driver.mode != cases::DriverMode::kFree) {
+      throw std::invalid_argument("driver.mode = \"" + cases::to_string(spec.driver.mode) +
+                                  "\" is not allowed without a floater");
+    }
+    return run_wave_only(spec, control);
+  }
+  if (spec.driver.mode != cases::DriverMode::kFree) return run_driven(spec, *f, control);
   return run_floater(spec, *f, control);
 }
 

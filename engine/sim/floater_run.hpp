@@ -109,7 +109,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
 // none. Throws std::invalid_argument for an unknown id or an invalid inline definition.
 std::optional<floaters::FloaterSpec> case_floater(const cases::CaseSpec& spec);
 
-// The one entry point for a case: wave-only when the case has no floater, coupled otherwise.
+// The one entry point for a case: wave-only when the case has no floater, coupled when its
+// driver is free (the default), driven (driver_run.hpp) for prescribed, fixed, mooring_only.
 RunOutput run_case(const cases::CaseSpec& spec, const RunControl& control = {});
 
 }  // namespace basintwin::sim

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/waves/dispersion.hpp"
 #include "engine/waves/focused_group.hpp"
 
 namespace basintwin::sim {
@@ -78,6 +79,18 @@ WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
   } else if (w.type == cases::WaveType::kRegular) {
     in.components = waves::regular_wave_components(w.height, w.period, w.direction_deg,
                                                    w.phase_deg, in.basin);
+  } else if (w.type == cases::WaveType::kComponents) {
+    // User components, each shifted by the run's phase psi (DESIGN.md section 2).
+    constexpr double kDeg = 3.14159265358979323846 / 180.0;
+    for (const auto& c : w.components) {
+      waves::LinearComponent l;
+      l.omega = c.omega;
+      l.k = waves::wave_number(c.omega, in.basin.depth);
+      l.amplitude = c.amplitude;
+      l.direction = c.direction_deg * kDeg;
+      l.phase = (c.phase_deg + w.phase_deg) * kDeg;
+      in.components.push_back(l);
+    }
   }
   return in;
 }
