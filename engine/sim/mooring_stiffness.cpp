@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "engine/hydro/morison.hpp"
+#include "engine/sim/driver_run.hpp"
 
 namespace basintwin::sim {
 
@@ -67,6 +68,12 @@ void OffsetSweepOptions::validate() const {
   if (!(fd_step_rad > 0.0 && fd_step_rad <= 0.1)) bad("fd_step_rad", fd_step_rad, "0 < fd_step_rad <= 0.1 rad");
 }
 
+body::Matrix6d symmetric_stiffness(const MooringStiffness& k) {
+  body::Matrix6d s = k.stiffness;
+  s.bottomRightCorner<3, 3>() -= 0.5 * body::skew(k.datum_load.tail<3>());
+  return s;
+}
+
 MooringStiffness mooring_stiffness(const cases::CaseSpec& spec, const floaters::FloaterSpec& floater,
                                    const OffsetSweepOptions& options, const CoupledOptions& coupled) {
   options.validate();
@@ -79,10 +86,8 @@ MooringStiffness mooring_stiffness(const cases::CaseSpec& spec, const floaters::
   hp.plates = floater.plates;
   const hydro::MorisonModel model(hp);
   mooring::Mooring lines = make_mooring(floater, spec.basin, hp.water_density, hp.gravity);
-  cases::CaseSpec at_equilibrium = spec;
-  at_equilibrium.driver.datum = cases::MotionDatum::kEquilibrium;
   MooringStiffness out;
-  out.datum = driver_datum(at_equilibrium, model, floater, &lines, coupled);
+  out.datum = driver_datum(spec, model, floater, &lines, coupled);
   out.lines = lines.names();
   const Vector3d ref = floater.body.reference_point;
   out.datum_load = line_load(lines, out.datum, ref, &out.pretensions, "the datum");

@@ -3,13 +3,20 @@
 // stiffness matrix about the static equilibrium, as a basin does it by pulling the model
 // to measured offsets and reading the load cells.
 //
-// Datum: the static equilibrium of body and lines in the case's basin (the motions' zero).
+// Datum: the static equilibrium of body and lines in the case's basin (the motions' zero), or
+// the design pose when the case's driver.datum says "design" (driver_datum).
 // An offset moves the motion reference point P by d along a basin axis (surge, sway, heave)
 // or turns the body by an angle about a basin axis through P (roll, pitch, yaw); the lines
 // are solved statically at each pose (Mooring::static_loads). Loads are the lines' total
 // force on the body and its moment about the displaced P [N, N m], basin axes; the restoring
 // load is that minus the datum's. The stiffness K_ij = -d load_i / d q_j is taken by central
 // differences with steps fd_step_m and fd_step_rad.
+//
+// Symmetry: the lines are conservative, so K is symmetric except where rotations meet
+// rotations: turning a body about fixed basin axes while its lines alone are not in
+// equilibrium (their moment M0 about P at the datum is held by buoyancy) adds, per fairlead
+// with arm r and force F, the load-stiffness term -[F]x [r]x, whose antisymmetric part sums
+// to [M0]x / 2. symmetric_stiffness() removes it: the Hessian of the lines' potential.
 #pragma once
 
 #include <string>
@@ -43,7 +50,7 @@ struct StaticOffset {
 };
 
 struct MooringStiffness {
-  body::Pose datum;                  // static equilibrium of body and lines
+  body::Pose datum;                  // static equilibrium of body and lines (or the design pose)
   body::Vector6d datum_load = body::Vector6d::Zero();
   std::vector<std::string> lines;    // line names, in tension order
   std::vector<double> pretensions;   // at the datum [N]
@@ -51,6 +58,9 @@ struct MooringStiffness {
   // K [N/m, N/rad; N m/m, N m/rad] about P, basin axes: rows Fx..Mz, columns surge..yaw.
   body::Matrix6d stiffness = body::Matrix6d::Zero();
 };
+
+// K minus [M0]x / 2 in the rotational block (see above): symmetric to the differencing error.
+body::Matrix6d symmetric_stiffness(const MooringStiffness& k);
 
 // The offset test of the case's floater (which must have lines). Throws
 // std::invalid_argument for bad options or a floater without lines, std::runtime_error when
