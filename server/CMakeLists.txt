@@ -9,7 +9,8 @@ add_subdirectory(http)
 target_link_libraries(basintwin_server_grpc PUBLIC basintwin::server_http)
 add_subdirectory(bridge)
 add_executable(basintwin-server main.cpp offline/commands.cpp
-  offline/cases_command.cpp offline/simulate_command.cpp offline/decompose_command.cpp)
+  offline/cases_command.cpp offline/simulate_command.cpp offline/decompose_command.cpp
+  offline/mooring_stiffness_command.cpp)
 basintwin_target_defaults(basintwin-server)
 target_include_directories(basintwin-server PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(basintwin-server PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")

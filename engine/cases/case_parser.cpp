@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -759,6 +761,18 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
 }
 
 }  // namespace
+
+FileReader files_relative_to(const std::string& base_dir) {
+  return [base = std::filesystem::path(base_dir)](const std::string& path) {
+    std::filesystem::path p(path);
+    if (p.is_relative()) p = base / p;
+    std::ifstream in(p, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + p.string());
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+}
 
 std::string FieldError::message() const {
   if (value.empty()) return field + " is missing: " + allowed;

@@ -43,6 +43,11 @@ using BasinLookup = std::function<const BasinSpec*(const std::string& id)>;
 // table inline (specs submitted to the server: the server cannot read a client's files).
 using FileReader = std::function<std::string(const std::string& path)>;
 
+// A reader for callers that do I/O (the offline tools): a relative path is taken relative to
+// `base_dir` (the case file's folder), an absolute one as it is. Throws std::runtime_error
+// naming the resolved path when the file cannot be read.
+FileReader files_relative_to(const std::string& base_dir);
+
 ParseResult<BasinSpec> parse_basin(const nlohmann::json& doc);
 
 // Parses and validates one case. The "basin" field is either a catalogue id (resolved with

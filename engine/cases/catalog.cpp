@@ -67,7 +67,12 @@ void Catalog::add_cases_document(const std::string& text, const std::string& sou
   }
   const BasinLookup lookup = [this](const std::string& id) { return find_basin(id); };
   for (std::size_t i = 0; i < entries.size(); ++i) {
-    auto parsed = parse_case(entries[i], lookup);
+    // A case file in a catalogue directory may name data files relative to itself; the
+    // built-in catalogue names none.
+    const FileReader files = source.rfind("builtin ", 0) == 0
+                                 ? FileReader{}
+                                 : files_relative_to(std::filesystem::path(source).parent_path().string());
+    auto parsed = parse_case(entries[i], lookup, files);
     if (!parsed.ok()) {
       throw std::runtime_error(source + ": case " + std::to_string(i) + ": " + parsed.message());
     }

@@ -13,5 +13,6 @@ void register_offline_commands(CLI::App& app);
 // One per offline tool, each in its own file.
 void register_cases_command(CLI::App& app);
 void register_simulate_command(CLI::App& app);
+void register_mooring_stiffness_command(CLI::App& app);
 
 }  // namespace basintwin::server

@@ -1,4 +1,5 @@
 // `basintwin-server simulate`: one case run without a server, written as CSV.
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -46,7 +47,10 @@ std::string read_text(const std::string& path) {
 cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& catalog) {
   cases::CaseSpec spec;
   if (!o.spec_file.empty()) {
-    auto parsed = catalog.parse(read_text(o.spec_file));
+    // Data files the case names (a motion table, wave components, a measured record) are read
+    // relative to the case file; their contents go into the spec (docs/drivers.md).
+    const std::string base = std::filesystem::path(o.spec_file).parent_path().string();
+    auto parsed = catalog.parse(read_text(o.spec_file), cases::files_relative_to(base.empty() ? "." : base));
     if (!parsed.ok()) throw std::runtime_error(o.spec_file + ":\n" + parsed.message());
     spec = *parsed.value;
   } else {
@@ -109,7 +113,10 @@ void register_simulate_command(CLI::App& app) {
       "  basintwin-server simulate --case F14 --no-floater --out F14_waves.csv\n"
       "Channels: eta.<gauge> for the case's gauges, paddle.stroke (not in ideal generation, which\n"
       "has no paddle) and, with a floater (every catalogue case carries tetrasub-1to40), surge,\n"
-      "sway, heave [m], roll, pitch, yaw [deg], tension.ML1.. [N], force.Fx..force.Mz [N, N m].");
+      "sway, heave [m], roll, pitch, yaw [deg], tension.ML1.. [N], force.Fx..force.Mz [N, N m].\n"
+      "A case with a driver (prescribed, fixed, mooring_only; docs/drivers.md) adds the load\n"
+      "parts force.<c>.hydrostatic/.inertia/.added_mass/.drag and mooring.Fx..Mz; files that a\n"
+      "--spec case names are read relative to the case file.");
   auto* case_opt = cmd->add_option("--case", o->case_name, "Catalogue case name (see `cases`)");
   auto* spec_opt = cmd->add_option("--spec", o->spec_file, "A case JSON file (docs/cases.md)");
   case_opt->excludes(spec_opt);

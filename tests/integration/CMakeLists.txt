@@ -15,3 +15,6 @@ basintwin_add_test(cli_e2e LABEL integration TIMEOUT 900 DEPS basintwin::io nloh
 add_dependencies(cli_e2e_test basintwin basintwin-server)
 basintwin_add_test(server_engine LABEL integration DEPS basintwin::proto basintwin::io gRPC::grpc++ nlohmann_json::nlohmann_json)
 add_dependencies(server_engine_test basintwin-server)
+basintwin_add_test(drivers_cli LABEL integration DEPS basintwin::io nlohmann_json::nlohmann_json)
+add_dependencies(drivers_cli_test basintwin-server)
+basintwin_add_test(drivers_server LABEL integration DEPS basintwin::server_bridge nlohmann_json::nlohmann_json)
