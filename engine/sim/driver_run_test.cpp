@@ -285,3 +285,23 @@ TEST(DrivenRun, PaperFloaterHeldFixedAndDrivenInSurge) {
   EXPECT_NEAR(channel(surge, "surge").front(), 0.05, 1e-12);
   EXPECT_NEAR(channel(surge, "surge")[half], -0.05, 1e-9);
 }
+
+TEST(WaveComponents, OneComponentIsTheRegularWaveWithItsSecondOrderAndPaddle) {
+  // Reference: the catalogue's regular wave (engine/waves/focused_group.hpp): one component
+  // of amplitude H/2 with phase psi at the origin. The same component given as a user
+  // component, second order and flap generation on, must give the same field to the bit,
+  // for the crest and the trough run.
+  for (const char* psi : {"0", "180"}) {
+    const std::string common = std::string(R"("duration": 20, "gauges": ["WG3", "WG9"], "wave": {"phase_deg": )") + psi;
+    const bc::CaseSpec regular = parse_case(
+        R"({"name": "reg", )" + common + R"(, "type": "regular", "height": 0.12, "period": 2.0}})");
+    const bc::CaseSpec comp = parse_case(
+        R"({"name": "comp", )" + common +
+        R"(, "type": "components", "components": [{"frequency_hz": 0.5, "amplitude": 0.06}]}})");
+    ASSERT_TRUE(comp.wave.second_order);
+    const bs::RunOutput a = bs::run_wave_only(regular);
+    const bs::RunOutput b = bs::run_wave_only(comp);
+    ASSERT_EQ(a.names, b.names);
+    for (std::size_t i = 0; i < a.names.size(); ++i) EXPECT_EQ(a.channels[i], b.channels[i]) << a.names[i];
+  }
+}
