@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "engine/sim/kinematics_history.hpp"
 #include "engine/sim/prescribed_motion.hpp"
 
 namespace basintwin::sim {
@@ -158,9 +159,17 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
     }
   }
 
-  hydro::FluidSamples fluid = model.still_water();
   const hydro::LoadSelection selection{true, true, options.drag};
   const waves::WaveKinematics* kin = field.get();
+  // The kinematics at the strips on a grid of kinematics_interval (a whole number of output
+  // intervals), at the prescribed pose of each grid time, interpolated by a cubic in time as
+  // in the coupled run (floater_run.hpp): the pose is known exactly, so only the cubic's
+  // error, ~(omega interval)^4 / 40, remains.
+  const double interval =
+      dt_out * std::max(1, static_cast<int>(std::lround(options.kinematics_interval / dt_out)));
+  detail::KinematicsHistory history(model, kin, interval, info.timings);
+  if (kin != nullptr && hydro_loads) history.start(0.0, start.pose);
+  const auto exact_pose = [&](double t_grid) { return body_at(t_grid).pose; };
   mooring::MooringLoads line_loads;
   if (lines) line_loads = lines->loads(mooring_pose(start.pose), mooring_velocity(start.twist));
 
@@ -186,13 +195,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
     for (int i = 0; i < 6; ++i) motion_columns[i].push_back(i < 3 ? ms.q[i] : ms.q[i] / kDeg);
     const Vector3d to_ref = bm.pose.attitude * ref;  // body origin -> reference point
     if (hydro_loads) {
-      const auto t1 = Clock::now();
-      if (kin != nullptr) {
-        model.sample(kin, bm.pose, t, fluid);
-        if (k == 0) model.sample(kin, bm.pose, t, fluid);  // place crossing strips at eta
-      }
+      const hydro::FluidSamples& fluid = history.at(t, exact_pose);
       const auto t2 = Clock::now();
-      info.timings.waves += std::chrono::duration<double>(t2 - t1).count();
       const hydro::HydroLoads h = model.loads(bm.pose, bm.twist, fluid, selection);
       const Vector6d hs = h.hydrostatic.about_shifted(to_ref).vector();
       const Vector6d in = h.fluid_inertia.about_shifted(to_ref).vector();

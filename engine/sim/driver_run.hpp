@@ -4,8 +4,9 @@
 // integrated for the body; the loads on it are what comes out.
 //
 // At every output time t the body's pose, twist and accelerations come from the motion
-// (prescribed_motion.hpp); the wave kinematics are sampled exactly at the strips of that
-// pose (no time interpolation: there is no body step to save), the Morison model gives its
+// (prescribed_motion.hpp); the wave kinematics are sampled at the strips of the prescribed
+// pose every CoupledOptions::kinematics_interval (rounded to whole output intervals) and
+// interpolated in time by a cubic, as in the coupled run; the Morison model gives its
 // parts, and the lines are advanced implicitly (Mooring::step) on sub-steps of at most
 // CoupledOptions::time_step with their fairleads at the prescribed poses. Before the run the
 // lines are solved statically at the pose of t = 0.

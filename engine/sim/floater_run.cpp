@@ -12,6 +12,7 @@
 
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/driver_run.hpp"
+#include "engine/sim/kinematics_history.hpp"
 #include "engine/floaters/floater_parser.hpp"
 
 namespace basintwin::sim {
@@ -71,76 +72,6 @@ Vector6d static_residual(const hydro::MorisonModel& model, const body::BodyParam
   return w.vector();
 }
 
-// Wave kinematics at the strips on a coarse time grid t_j = j * interval, sampled at the
-// strips of the pose predicted for t_j, and interpolated in time by the cubic Lagrange
-// polynomial through t_{j-1} .. t_{j+2} (interpolation error ~ (omega interval)^4 / 40: 1e-5
-// at the second harmonic of a 2 s wave for a 25 ms interval). This is what makes the cost of
-// the wave model independent of the body's step.
-class KinematicsHistory {
- public:
-  using Predictor = std::function<body::Pose(double t)>;
-  KinematicsHistory(const hydro::MorisonModel& model, const waves::WaveKinematics* waves,
-                    double interval, RunTimings& timings)
-      : model_(model), waves_(waves), interval_(interval), timings_(timings) {}
-
-  // Fills the four nodes around t0 (the start of the run) for a body held at `pose`.
-  void start(double t0, const body::Pose& pose) {
-    base_ = t0;
-    for (int i = 0; i < 4; ++i) {
-      nodes_[i] = model_.still_water();
-      take(nodes_[i], base_ + (i - 1) * interval_, pose);
-      take(nodes_[i], base_ + (i - 1) * interval_, pose);  // second pass: crossing strips at eta
-    }
-  }
-
-  // The kinematics at time t, advancing the grid as needed with the predictor.
-  const hydro::FluidSamples& at(double t, const Predictor& predict) {
-    if (waves_ == nullptr) {
-      if (result_.points.empty()) result_ = model_.still_water();
-      return result_;
-    }
-    while (t > base_ + interval_ * (1.0 + 1e-9)) {
-      std::rotate(nodes_.begin(), nodes_.begin() + 1, nodes_.end());
-      base_ += interval_;
-      nodes_[3] = nodes_[2];
-      const double t_new = base_ + 2.0 * interval_;
-      take(nodes_[3], t_new, predict(t_new));
-    }
-    const double u = (t - base_) / interval_;
-    const double w[4] = {-u * (u - 1.0) * (u - 2.0) / 6.0, (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0,
-                         -(u + 1.0) * u * (u - 2.0) / 2.0, (u + 1.0) * u * (u - 1.0) / 6.0};
-    result_.time = t;
-    result_.points.resize(nodes_[0].points.size());
-    for (std::size_t i = 0; i < result_.points.size(); ++i) {
-      waves::KinematicsSample& r = result_.points[i];
-      r = waves::KinematicsSample{};
-      for (int j = 0; j < 4; ++j) {
-        const waves::KinematicsSample& n = nodes_[j].points[i];
-        r.elevation += w[j] * n.elevation;
-        r.velocity += w[j] * n.velocity;
-        r.acceleration += w[j] * n.acceleration;
-        r.dynamic_pressure += w[j] * n.dynamic_pressure;
-        r.wet = r.wet || n.wet;
-      }
-    }
-    return result_;
-  }
-
- private:
-  void take(hydro::FluidSamples& s, double t, const body::Pose& pose) {
-    const auto t0 = Clock::now();
-    model_.sample(waves_, pose, t, s);
-    timings_.waves += seconds_since(t0);
-  }
-
-  const hydro::MorisonModel& model_;
-  const waves::WaveKinematics* waves_;
-  double interval_;
-  RunTimings& timings_;
-  double base_ = 0.0;  // t_j: time of nodes_[1]
-  std::array<hydro::FluidSamples, 4> nodes_;
-  hydro::FluidSamples result_;
-};
 
 }  // namespace
 
@@ -379,7 +310,7 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   body::BodyState state = rigid.state_from(start, {}, 0.0);
   const double interval =
       dt * std::max(1, static_cast<int>(std::lround(options.kinematics_interval / dt)));
-  KinematicsHistory history(model, kin, interval, info.timings);
+  detail::KinematicsHistory history(model, kin, interval, info.timings);
   if (kin != nullptr) history.start(0.0, start);
   const hydro::LoadSelection selection{true, true, options.drag};
   // Pose predicted for a later time from the current state (constant velocities).
