@@ -136,12 +136,6 @@ v1::Decomposition Client::get_decomposition(std::int64_t batch_id, int group_ind
   v1::Decomposition decomposition;
   check(runs_->GetDecomposition(context().get(), request, &decomposition),
         "reading the decomposition of batch " + std::to_string(batch_id));
-  // A failed analysis comes back as a record (state FAILED, its error): it has no parts.
-  if (decomposition.state() == v1::DECOMPOSITION_STATE_FAILED) {
-    throw CliError(ExitCode::kNotReady, "the decomposition of batch " + std::to_string(batch_id) +
-                                            " group " + std::to_string(group_index) +
-                                            " failed: " + decomposition.error());
-  }
   return decomposition;
 }
 

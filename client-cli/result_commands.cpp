@@ -147,7 +147,8 @@ void register_result_commands(CLI::App& app, Session& session) {
       ".even_super; four-phase sets .h0 to .h3. --summary: per channel the peak of each part\n"
       "relative to the peak of the odd part (h1 when there is no odd part), as the paper quotes\n"
       "them.\n"
-      "Exit code 8 while a member is unfinished.\n"
+      "Exit code 8 while a member is unfinished, 6 when the analysis failed (its error is\n"
+      "printed).\n"
       "Examples:\n"
       "  basintwin decomposition 3 --summary\n"
       "  basintwin decomposition 3 --channels eta.WG9,surge.odd --out parts.csv\n"
@@ -173,8 +174,10 @@ void register_result_commands(CLI::App& app, Session& session) {
                                               " is still being computed; try again shortly.");
     }
     if (d.state() == v1::DECOMPOSITION_STATE_FAILED) {
-      throw CliError(ExitCode::kRunFailed,
-                     "the decomposition of batch " + std::to_string(batch_id) + " failed.");
+      // The server returns a failed analysis as a record with its error (and no parts).
+      throw CliError(ExitCode::kRunFailed, "the decomposition of batch " +
+                                               std::to_string(batch_id) + " failed: " +
+                                               d.error());
     }
     if (o.out.empty() && !o.summary) {
       print_decomposition(session, d);

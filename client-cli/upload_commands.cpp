@@ -1,8 +1,9 @@
 // `basintwin upload` (a measured record as a run that pairs like a simulation) and
-// `basintwin compare` (comparison metrics of two runs, computed from their series).
+// `basintwin compare` (comparison metrics of two runs, from the server's CompareRuns).
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include "client-cli/commands.hpp"
 #include "client-cli/csv.hpp"
@@ -27,6 +28,8 @@ struct CompareOptions {
   std::string a;
   std::string b;
   std::string channels;
+  std::optional<double> from;
+  std::optional<double> to;
 };
 
 // The unit of a channel named as in DESIGN.md section 2; empty when the name is not one.
@@ -104,99 +107,51 @@ void run_upload(Session& session, const UploadOptions& o) {
   print_runs_table(session.io.out, {response.run()});
 }
 
-// Metrics of channel b against channel a over their common samples.
-struct Comparison {
-  std::string channel;
-  std::size_t samples = 0;
-  double peak_a = 0.0;       // max |a| [channel unit]
-  double peak_b = 0.0;       // max |b|
-  double rms_diff = 0.0;     // sqrt(mean((b - a)^2))
-  double nrmse = 0.0;        // rms_diff / rms(a) [-]
-  double correlation = 0.0;  // Pearson correlation coefficient [-]
-};
-
-// Common samples: both channels must share dt (to 1e-9 of it); the overlap starts at the
-// later start time, which must fall on both grids.
-std::optional<Comparison> compare_channels(const Series& a, const Series& b) {
-  if (std::abs(a.dt_s - b.dt_s) > 1e-9 * a.dt_s || a.values.empty() || b.values.empty()) {
-    return std::nullopt;
-  }
-  const double offset = (b.start_time_s - a.start_time_s) / a.dt_s;
-  const long shift = std::lround(offset);
-  if (std::abs(offset - static_cast<double>(shift)) > 1e-6) return std::nullopt;
-  const long first_a = std::max(0L, shift);
-  const long first_b = std::max(0L, -shift);
-  const long n = std::min(static_cast<long>(a.values.size()) - first_a,
-                          static_cast<long>(b.values.size()) - first_b);
-  if (n < 2) return std::nullopt;
-  Comparison c{a.name, static_cast<std::size_t>(n)};
-  double sum_a = 0, sum_b = 0, sum_aa = 0, sum_bb = 0, sum_ab = 0, sum_dd = 0;
-  for (long i = 0; i < n; ++i) {
-    const double x = a.values[static_cast<std::size_t>(first_a + i)];
-    const double y = b.values[static_cast<std::size_t>(first_b + i)];
-    c.peak_a = std::max(c.peak_a, std::abs(x));
-    c.peak_b = std::max(c.peak_b, std::abs(y));
-    sum_a += x;
-    sum_b += y;
-    sum_aa += x * x;
-    sum_bb += y * y;
-    sum_ab += x * y;
-    sum_dd += (y - x) * (y - x);
-  }
-  const double count = static_cast<double>(n);
-  c.rms_diff = std::sqrt(sum_dd / count);
-  const double rms_a = std::sqrt(sum_aa / count);
-  c.nrmse = rms_a > 0.0 ? c.rms_diff / rms_a : 0.0;
-  const double var_a = sum_aa / count - (sum_a / count) * (sum_a / count);
-  const double var_b = sum_bb / count - (sum_b / count) * (sum_b / count);
-  const double cov = sum_ab / count - (sum_a / count) * (sum_b / count);
-  c.correlation = var_a > 0.0 && var_b > 0.0 ? cov / std::sqrt(var_a * var_b) : 0.0;
-  return c;
-}
-
+// CompareRuns on the server: run B against run A (the reference) per channel.
 void run_compare(Session& session, const CompareOptions& o) {
   const std::int64_t id_a = parse_id("ID_A", o.a);
   const std::int64_t id_b = parse_id("ID_B", o.b);
-  v1::SeriesSelection selection;
+  if (o.from && o.to && *o.to <= *o.from) {
+    throw invalid_input("--to", general(*o.to), "must be after --from = " + general(*o.from));
+  }
+  v1::CompareRunsRequest request;
+  request.set_run_a(id_a);
+  request.set_run_b(id_b);
   if (!o.channels.empty()) {
-    for (const auto& c : parse_channel_list("--channels", o.channels)) selection.add_channels(c);
+    for (const auto& c : parse_channel_list("--channels", o.channels)) request.add_channels(c);
   }
+  if (o.from) request.set_from_s(*o.from);
+  if (o.to) request.set_to_s(*o.to);
   Client client = connect(session);
-  const auto a = client.stream_series(id_a, selection);
-  const auto b = client.stream_series(id_b, selection);
-  std::vector<Comparison> rows;
-  for (const auto& sa : a) {
-    const auto sb =
-        std::find_if(b.begin(), b.end(), [&](const Series& s) { return s.name == sa.name; });
-    if (sb == b.end()) continue;
-    if (auto c = compare_channels(sa, *sb)) rows.push_back(*c);
-  }
-  if (rows.empty()) {
-    throw CliError(ExitCode::kInvalidArgument, "runs " + std::to_string(id_a) + " and " +
-                                                   std::to_string(id_b) +
-                                                   " share no channel on a common time grid.");
-  }
+  v1::CompareRunsResponse response;
+  client.check(client.runs().CompareRuns(client.context().get(), request, &response),
+               "comparing runs " + std::to_string(id_a) + " and " + std::to_string(id_b));
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json channels = nlohmann::json::array();
-    for (const auto& c : rows) {
-      channels.push_back({{"channel", c.channel},
-                          {"samples", c.samples},
-                          {"peak_a", c.peak_a},
-                          {"peak_b", c.peak_b},
-                          {"peak_ratio", c.peak_a > 0.0 ? c.peak_b / c.peak_a : 0.0},
-                          {"rms_diff", c.rms_diff},
-                          {"nrmse", c.nrmse},
-                          {"correlation", c.correlation}});
+    for (const auto& c : response.comparisons()) {
+      channels.push_back({{"channel", c.channel()},
+                          {"samples", c.samples()},
+                          {"peak_a", c.peak_a()},
+                          {"peak_b", c.peak_b()},
+                          {"peak_ratio", c.peak_ratio()},
+                          {"rms_diff", c.rms_diff()},
+                          {"nrmse", c.nrmse()},
+                          {"correlation", c.correlation()},
+                          {"lag_s", c.lag_s()},
+                          {"correlation_at_lag", c.correlation_at_lag()},
+                          {"start_time_s", c.start_time_s()},
+                          {"end_time_s", c.end_time_s()}});
     }
     print_json(session.io.out, {{"run_a", id_a}, {"run_b", id_b}, {"channels", channels}});
     return;
   }
-  Table table({"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR"},
-              {false, true, true, true, true, true, true, true});
-  for (const auto& c : rows) {
-    table.add_row({c.channel, std::to_string(c.samples), general(c.peak_a), general(c.peak_b),
-                   c.peak_a > 0.0 ? fixed(c.peak_b / c.peak_a, 3) : "-", general(c.rms_diff),
-                   fixed(c.nrmse, 3), fixed(c.correlation, 3)});
+  Table table({"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR",
+               "LAG[s]"},
+              {false, true, true, true, true, true, true, true, true});
+  for (const auto& c : response.comparisons()) {
+    table.add_row({c.channel(), std::to_string(c.samples()), general(c.peak_a()),
+                   general(c.peak_b()), fixed(c.peak_ratio(), 3), general(c.rms_diff()),
+                   fixed(c.nrmse(), 3), fixed(c.correlation(), 3), general(c.lag_s())});
   }
   table.print(session.io.out);
 }
@@ -232,14 +187,20 @@ void register_upload_commands(CLI::App& app, Session& session) {
   auto* compare =
       app.add_subcommand("compare", "Compare the series of two runs channel by channel");
   compare->footer(
-      "Per common channel over the common samples (equal dt): peaks max|x| of A and B, their\n"
-      "ratio B/A, the RMS of B - A, that RMS over the RMS of A (NRMSE), and the correlation.\n"
+      "The server compares run B with run A (the reference, e.g. the basin record) per channel\n"
+      "over their common time span: B is linearly interpolated at A's sample times. Columns:\n"
+      "peaks max|x| of A and B, B/A, the RMS of B - A, that RMS over the RMS of A (NRMSE), the\n"
+      "correlation, and the lag of the best cross-correlation (> 0: B is late).\n"
+      "Exit code 8 when the runs share no time span or no channel.\n"
       "Examples:\n"
-      "  basintwin compare 12 17                       # simulation 12 vs measurement 17\n"
-      "  basintwin compare 12 17 --channels eta.WG9,surge --output json");
+      "  basintwin compare 17 12                       # measurement 17 vs simulation 12\n"
+      "  basintwin compare 17 12 --channels eta.WG9,surge --from 20 --to 50 --output json");
   compare->add_option("ID_A", compare_options->a, "Reference run id")->required();
   compare->add_option("ID_B", compare_options->b, "Compared run id")->required();
-  compare->add_option("--channels", compare_options->channels, "Comma-separated channel names");
+  compare->add_option("--channels", compare_options->channels,
+                      "Comma-separated channel names (default: every channel both runs have)");
+  compare->add_option("--from", compare_options->from, "Start of the compared window [s]");
+  compare->add_option("--to", compare_options->to, "End of the compared window [s]");
   compare->callback([&session, compare_options] { run_compare(session, *compare_options); });
 }
 

@@ -9,6 +9,7 @@
 #include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
+#include "engine/io/csv.hpp"
 #include "engine/sim/floater_run.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "server/bridge/summary_json.hpp"
@@ -185,6 +186,49 @@ void EngineCatalogSource::validate(const std::string& spec_json,
   response->set_canonical_spec_json(cases::canonical_text(*parsed.value));
   response->set_case_name(parsed.value->name);
   to_proto(*parsed.value, response->mutable_summary());
+}
+
+ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,
+                                                  std::span<const double> reference,
+                                                  double dt) const {
+  const analysis::Comparison c = analysis::compare_series(other, reference, dt);
+  ComparisonOutput out{c.nrmse, c.correlation, c.peak_ratio, c.lag_s, c.correlation_at_lag};
+  // The figures behind the ratios, for a table a researcher reads.
+  double sum_squares = 0.0;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    out.reference_peak = std::max(out.reference_peak, std::abs(reference[i]));
+    out.other_peak = std::max(out.other_peak, std::abs(other[i]));
+    sum_squares += (other[i] - reference[i]) * (other[i] - reference[i]);
+  }
+  out.rms_difference = std::sqrt(sum_squares / static_cast<double>(reference.size()));
+  return out;
+}
+
+std::vector<Channel> AnalysisSeriesAnalyzer::read_csv(std::string_view text) const {
+  constexpr std::string_view kSource = "upload";
+  try {
+    const io::TimeSeriesTable table = io::parse_csv(text, kSource);
+    const double dt = io::uniform_step(table, kSource);
+    std::vector<Channel> channels;
+    for (std::size_t c = 0; c < table.channels.size(); ++c) {
+      const auto& column = table.columns[c];
+      for (std::size_t i = 0; i < column.size(); ++i) {
+        if (!std::isfinite(column[i])) {
+          // Lines and columns as parse_csv counts them: header on line 1, time in column 1.
+          throw io::CsvError(std::string(kSource), i + 2, c + 2,
+                             "channel " + table.channels[c] +
+                                 ": an empty or nan cell; an upload needs every sample finite");
+        }
+      }
+      channels.push_back(Channel{table.channels[c], table.time.front(), dt, column});
+    }
+    if (channels.empty()) {
+      throw io::CsvError(std::string(kSource), 1, 0, "no channel column after time");
+    }
+    return channels;
+  } catch (const io::CsvError& e) {
+    throw std::invalid_argument(e.what());
+  }
 }
 
 std::int64_t AnalysisSeriesAnalyzer::spectrum_samples(std::int64_t n) const {

@@ -48,12 +48,17 @@ class EngineCatalogSource final : public CatalogSource {
   const cases::Catalog& catalog_;
 };
 
-// SeriesAnalyzer over engine/analysis: amplitude_spectrum with the rectangular window
-// (docs/analysis.md; a sinusoid of amplitude a at a bin frequency shows as a). A record
-// whose length n makes the FFT slow (n times its largest prime factor above 5e7) is
-// shortened at its end to the nearest length with no prime factor above 5.
+// SeriesAnalyzer over engine/analysis and engine/io: amplitude_spectrum with the
+// rectangular window (docs/analysis.md; a sinusoid of amplitude a at a bin frequency shows
+// as a); a record whose length n makes the FFT slow (n times its largest prime factor above
+// 5e7) is shortened at its end to the nearest length with no prime factor above 5.
+// compare_series for comparisons; parse_csv and uniform_step for CSV records, whose every
+// sample must be finite (as the gRPC upload requires).
 class AnalysisSeriesAnalyzer final : public SeriesAnalyzer {
  public:
+  ComparisonOutput compare(std::span<const double> other, std::span<const double> reference,
+                           double dt) const override;
+  std::vector<Channel> read_csv(std::string_view text) const override;
   SpectrumOutput spectrum(const Channel& channel, double max_frequency_hz) const override;
   std::int64_t spectrum_samples(std::int64_t n) const override;
 };

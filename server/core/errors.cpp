@@ -15,6 +15,7 @@ std::string_view to_string(ErrorCode code) {
     case ErrorCode::kFailedPrecondition:
       return "FAILED_PRECONDITION";
     case ErrorCode::kResourceExhausted:
+    case ErrorCode::kTooLarge:
       return "RESOURCE_EXHAUSTED";
     case ErrorCode::kUnauthenticated:
       return "UNAUTHENTICATED";
@@ -43,6 +44,10 @@ ServiceError failed_precondition(const std::string& message) {
 
 ServiceError resource_exhausted(const std::string& message) {
   return ServiceError(ErrorCode::kResourceExhausted, message);
+}
+
+ServiceError too_large(const std::string& message, std::string field) {
+  return ServiceError(ErrorCode::kTooLarge, message, std::move(field));
 }
 
 ServiceError internal_error(const std::string& message) {

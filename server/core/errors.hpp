@@ -13,7 +13,8 @@ enum class ErrorCode {
   kInvalidArgument,     // a bad request: spec, page token, phase list, upload contents
   kNotFound,            // an unknown run, batch or channel id
   kFailedPrecondition,  // results of an unfinished run, decomposition of an incomplete pair
-  kResourceExhausted,   // the queue is full, an upload is too large
+  kResourceExhausted,   // the queue is full
+  kTooLarge,            // an upload is too large (RESOURCE_EXHAUSTED over gRPC, 413 over HTTP)
   kUnauthenticated,     // missing or wrong token (transports only)
   kInternal,            // a bug or a storage failure; never the client's fault
 };
@@ -43,6 +44,7 @@ ServiceError invalid_argument(std::string_view field, std::string_view value,
 ServiceError not_found(std::string_view what, long long id);
 ServiceError failed_precondition(const std::string& message);
 ServiceError resource_exhausted(const std::string& message);
+ServiceError too_large(const std::string& message, std::string field = {});
 ServiceError internal_error(const std::string& message);
 
 // A number as it appears in messages: shortest round-trip form ("0.1", "400", "nan").

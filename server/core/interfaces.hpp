@@ -5,8 +5,10 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "server/storage/channel.hpp"
@@ -107,11 +109,30 @@ struct SpectrumOutput {
   std::int64_t record_samples = 0;
 };
 
-// Signal analysis of stored channels (engine/analysis in the shipped server). Called from
-// request threads, possibly concurrently.
+// How a compared series differs from its reference (same sampling, same length).
+struct ComparisonOutput {
+  double nrmse = 0.0;               // rms(other - reference) / rms(reference) at zero lag [-]
+  double correlation = 0.0;         // Pearson correlation at zero lag [-]
+  double peak_ratio = 0.0;          // max|other| / max|reference| [-]
+  double lag_s = 0.0;               // lag of best correlation [s]; > 0 when other is late
+  double correlation_at_lag = 0.0;  // Pearson correlation of the overlap at that lag [-]
+  double reference_peak = 0.0;      // max|reference| [unit of the channel]
+  double other_peak = 0.0;          // max|other| [unit of the channel]
+  double rms_difference = 0.0;      // rms(other - reference) at zero lag [unit of the channel]
+};
+
+// Signal analysis and the CSV format of stored channels (engine/analysis and engine/io in
+// the shipped server). Called from request threads, possibly concurrently.
 class SeriesAnalyzer {
  public:
   virtual ~SeriesAnalyzer() = default;
+  // Compares `other` with `reference`, sampled alike at dt [s]. Throws std::invalid_argument
+  // when they cannot be compared (a reference of zero RMS, a non-finite sample).
+  virtual ComparisonOutput compare(std::span<const double> other,
+                                   std::span<const double> reference, double dt) const = 0;
+  // A record in the project's CSV format (time first, uniformly sampled; docs/cases.md) as
+  // channels. Throws std::invalid_argument naming the line and column of what is wrong.
+  virtual std::vector<Channel> read_csv(std::string_view text) const = 0;
   // The amplitude spectrum of the channel up to max_frequency_hz (0: up to Nyquist),
   // normalised so that a sinusoid of amplitude a at a bin frequency shows as a. Throws
   // std::invalid_argument for a channel it cannot transform.

@@ -708,6 +708,145 @@ std::vector<SpectrumOutput> ServiceCore::spectra(const SpectraRequest& request) 
   return out;
 }
 
+namespace {
+
+std::string span_text(const Channel& channel) {
+  const double end = channel.start_time +
+                     static_cast<double>(channel.values.empty() ? 0 : channel.values.size() - 1) *
+                         channel.dt;
+  return "[" + format_number(channel.start_time) + ", " + format_number(end) + "] s";
+}
+
+double last_time(const Channel& channel) {
+  return channel.start_time + static_cast<double>(channel.values.size() - 1) * channel.dt;
+}
+
+// Value of `channel` at time t within its span, linear between samples; a t on a sample
+// (to 1e-9 of a step) takes that sample exactly, so equal grids compare sample for sample.
+double interpolate(const Channel& channel, double t) {
+  const double position = (t - channel.start_time) / channel.dt;
+  const auto last = static_cast<std::int64_t>(channel.values.size()) - 1;
+  const auto nearest = static_cast<std::int64_t>(std::llround(position));
+  if (std::abs(position - static_cast<double>(nearest)) < 1e-9 && nearest >= 0 &&
+      nearest <= last) {
+    return channel.values[static_cast<std::size_t>(nearest)];
+  }
+  const auto below = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(position)), 0,
+                                              std::max<std::int64_t>(last - 1, 0));
+  const double fraction = position - static_cast<double>(below);
+  const double a = channel.values[static_cast<std::size_t>(below)];
+  const double b = channel.values[static_cast<std::size_t>(std::min(below + 1, last))];
+  return a + (b - a) * fraction;
+}
+
+}  // namespace
+
+std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& request) {
+  for (const auto& [field, value] :
+       {std::pair{"from_s", request.from_s}, std::pair{"to_s", request.to_s}}) {
+    if (value && !std::isfinite(*value)) {
+      throw invalid_argument(field, format_number(*value), "must be a finite time [s]");
+    }
+  }
+  if (request.from_s && request.to_s && *request.to_s <= *request.from_s) {
+    throw invalid_argument("to_s", format_number(*request.to_s),
+                           "must be > from_s = " + format_number(*request.from_s));
+  }
+  const std::vector<ChannelInfo> channels_a = run_channels(request.run_a);
+  const std::vector<ChannelInfo> channels_b = run_channels(request.run_b);
+  const auto has = [](const std::vector<ChannelInfo>& list, const std::string& name) {
+    return std::any_of(list.begin(), list.end(),
+                       [&](const ChannelInfo& info) { return info.name == name; });
+  };
+  const std::string a_name = "run " + std::to_string(request.run_a);
+  const std::string b_name = "run " + std::to_string(request.run_b);
+  std::vector<std::string> names = request.channels;
+  if (names.empty()) {
+    for (const auto& info : channels_a) {
+      if (has(channels_b, info.name)) names.push_back(info.name);
+    }
+    if (names.empty()) {
+      throw failed_precondition(a_name + " and " + b_name + " share no channel");
+    }
+  }
+  if (series_ == nullptr) throw internal_error("this server has no series analyzer");
+  std::vector<ChannelComparison> out;
+  for (const auto& name : names) {
+    for (const auto& [list, who] : {std::pair{&channels_a, &a_name}, std::pair{&channels_b, &b_name}}) {
+      if (!has(*list, name)) {
+        std::string known;
+        for (const auto& info : *list) known += (known.empty() ? "" : ", ") + info.name;
+        throw ServiceError(ErrorCode::kNotFound,
+                           "channel = '" + name + "': " + *who + " has no such channel; it has " +
+                               (known.empty() ? "none" : known),
+                           "channels");
+      }
+    }
+    const Channel a = read_run_channel(request.run_a, name);
+    const Channel b = read_run_channel(request.run_b, name);
+    if (a.values.size() < 2 || b.values.size() < 2) {
+      throw failed_precondition("channel " + name + ": " + (a.values.size() < 2 ? a_name : b_name) +
+                                " has fewer than 2 samples; nothing to compare");
+    }
+    double from = std::max(a.start_time, b.start_time);
+    double to = std::min(last_time(a), last_time(b));
+    if (request.from_s) from = std::max(from, *request.from_s);
+    if (request.to_s) to = std::min(to, *request.to_s);
+    // run_a's samples in [from, to].
+    const auto first = static_cast<std::int64_t>(std::ceil((from - a.start_time) / a.dt - 1e-9));
+    const auto last = std::min<std::int64_t>(
+        static_cast<std::int64_t>(a.values.size()) - 1,
+        static_cast<std::int64_t>(std::floor((to - a.start_time) / a.dt + 1e-9)));
+    if (to < from || last - first + 1 < 2) {
+      const std::string window =
+          request.from_s || request.to_s
+              ? " within the window [" +
+                    (request.from_s ? format_number(*request.from_s) : std::string("-inf")) +
+                    ", " + (request.to_s ? format_number(*request.to_s) : std::string("inf")) +
+                    "] s"
+              : "";
+      throw failed_precondition("channel " + name + ": " + a_name + " spans " + span_text(a) +
+                                " and " + b_name + " spans " + span_text(b) +
+                                "; they share no time span (of 2 samples or more)" + window);
+    }
+    std::vector<double> reference;
+    std::vector<double> other;
+    reference.reserve(static_cast<std::size_t>(last - first + 1));
+    other.reserve(reference.capacity());
+    for (std::int64_t i = first; i <= last; ++i) {
+      const double t = a.start_time + static_cast<double>(i) * a.dt;
+      reference.push_back(a.values[static_cast<std::size_t>(i)]);
+      other.push_back(interpolate(b, std::clamp(t, b.start_time, last_time(b))));
+    }
+    ChannelComparison comparison;
+    comparison.channel = name;
+    comparison.samples = last - first + 1;
+    comparison.start_time_s = a.start_time + static_cast<double>(first) * a.dt;
+    comparison.end_time_s = a.start_time + static_cast<double>(last) * a.dt;
+    try {
+      comparison.metrics = series_->compare(other, reference, a.dt);
+    } catch (const std::invalid_argument& e) {
+      throw failed_precondition("channel " + name + " of " + b_name + " against " + a_name +
+                                " cannot be compared: " + e.what());
+    }
+    out.push_back(std::move(comparison));
+  }
+  return out;
+}
+
+UploadResult ServiceCore::upload_measured_csv(UploadRequest request, std::string_view csv) {
+  if (series_ == nullptr) throw internal_error("this server has no CSV reader");
+  // The transport bounds the text (the HTTP body limit); upload_measured then applies the
+  // sample limit to what it holds, as for gRPC uploads.
+  try {
+    request.channels = series_->read_csv(csv);
+  } catch (const std::invalid_argument& e) {
+    throw ServiceError(ErrorCode::kInvalidArgument, std::string("body = CSV: ") + e.what(),
+                       "body");
+  }
+  return upload_measured(request);
+}
+
 UploadResult ServiceCore::upload_measured(const UploadRequest& request) {
   if (request.case_name.empty()) {
     throw invalid_argument("case_name", "''", "a measured run needs a case label");
@@ -745,7 +884,7 @@ UploadResult ServiceCore::upload_measured(const UploadRequest& request) {
     total += static_cast<std::int64_t>(channel.values.size());
   }
   if (total > options_.max_upload_samples) {
-    throw resource_exhausted("upload of " + std::to_string(total) + " samples (" +
+    throw too_large("upload of " + std::to_string(total) + " samples (" +
                              std::to_string(total * 8 / (1024 * 1024)) +
                              " MiB) exceeds the limit of " +
                              std::to_string(options_.max_upload_samples) + " samples");

@@ -153,6 +153,27 @@ struct SpectraRequest {
   double max_frequency_hz = 0.0;
 };
 
+// Two runs compared channel by channel over their common time span (CompareRuns).
+struct CompareRequest {
+  // The reference (e.g. the measured run) and the run compared with it (e.g. a simulation).
+  std::int64_t run_a = 0;
+  std::int64_t run_b = 0;
+  // Empty: every channel both runs have, in run_a's order.
+  std::vector<std::string> channels = {};
+  // Window [s] within the common span; unset: the whole common span.
+  std::optional<double> from_s = {};
+  std::optional<double> to_s = {};
+};
+struct ChannelComparison {
+  std::string channel;
+  ComparisonOutput metrics;
+  // Samples compared (run_a's samples in the window) and the window's first and last
+  // sample times [s].
+  std::int64_t samples = 0;
+  double start_time_s = 0.0;
+  double end_time_s = 0.0;
+};
+
 // Response size limits of spectra(): bins per spectrum and over all spectra of a request.
 inline constexpr std::int64_t kMaxSpectrumBins = 32768;
 inline constexpr std::int64_t kMaxSpectraBins = 262144;
@@ -219,8 +240,16 @@ class ServiceCore {
   // max_frequency_hz or channels, with what would fit).
   std::vector<SpectrumOutput> spectra(const SpectraRequest& request);
 
+  // Compares run_b with run_a (the reference) per channel on run_a's sampling grid: run_b
+  // is linearly interpolated at run_a's sample times within the common time span (and the
+  // window). FAILED_PRECONDITION when the runs share no time span or no channel.
+  std::vector<ChannelComparison> compare_runs(const CompareRequest& request);
+
   // Stores a measured record as a SUCCEEDED MEASURED run.
   UploadResult upload_measured(const UploadRequest& request);
+  // The same from a CSV record (request.channels is ignored): errors name the line and
+  // column, field "body".
+  UploadResult upload_measured_csv(UploadRequest request, std::string_view csv);
 
   const ServiceOptions& options() const { return options_; }
   RunEngine& engine() { return engine_; }

@@ -131,6 +131,31 @@ void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_
   to_proto(record, parts, out);
 }
 
+void to_proto(const ChannelComparison& comparison, v1::ChannelComparison* out) {
+  out->set_channel(comparison.channel);
+  out->set_nrmse(comparison.metrics.nrmse);
+  out->set_correlation(comparison.metrics.correlation);
+  out->set_peak_ratio(comparison.metrics.peak_ratio);
+  out->set_lag_s(comparison.metrics.lag_s);
+  out->set_samples(comparison.samples);
+  out->set_correlation_at_lag(comparison.metrics.correlation_at_lag);
+  out->set_start_time_s(comparison.start_time_s);
+  out->set_end_time_s(comparison.end_time_s);
+  out->set_peak_a(comparison.metrics.reference_peak);
+  out->set_peak_b(comparison.metrics.other_peak);
+  out->set_rms_diff(comparison.metrics.rms_difference);
+}
+
+CompareRequest from_proto(const v1::CompareRunsRequest& request) {
+  CompareRequest out;
+  out.run_a = request.run_a();
+  out.run_b = request.run_b();
+  out.channels.assign(request.channels().begin(), request.channels().end());
+  if (request.from_s() != 0.0) out.from_s = request.from_s();
+  if (request.to_s() != 0.0) out.to_s = request.to_s();
+  return out;
+}
+
 void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out) {
   out->set_channel(spectrum.channel);
   out->set_df_hz(spectrum.df_hz);

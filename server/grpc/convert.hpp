@@ -15,6 +15,9 @@ void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>&
               v1::Decomposition* out);
 void to_proto(const SubmitResult& result, v1::SubmitResponse* out);
 void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out);
+void to_proto(const ChannelComparison& comparison, v1::ChannelComparison* out);
+// The core's request from CompareRunsRequest (0 for unset from_s / to_s).
+CompareRequest from_proto(const v1::CompareRunsRequest& request);
 // A decomposition as GetDecomposition answers: its record, and its parts when SUCCEEDED.
 void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_index,
                             v1::Decomposition* out);

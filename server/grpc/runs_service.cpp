@@ -238,9 +238,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
       }
       samples_ += chunk_.data().values_size();
       if (samples_ > core_.options().max_upload_samples) {
-        throw resource_exhausted("upload of more than " +
-                                 std::to_string(core_.options().max_upload_samples) +
-                                 " samples refused (the server's max_upload_samples)");
+        throw too_large("upload of more than " +
+                            std::to_string(core_.options().max_upload_samples) +
+                            " samples refused (the server's max_upload_samples)");
       }
       auto& values = request_.channels[it->second].values;
       values.insert(values.end(), chunk_.data().values().begin(), chunk_.data().values().end());
@@ -491,6 +491,16 @@ grpc::ServerUnaryReactor* RunsService::GetDecomposition(grpc::CallbackServerCont
                                                         v1::Decomposition* response) {
   return unary(context, [this, request, response] {
     decomposition_to_proto(core_, request->batch_id(), request->group_index(), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::CompareRuns(grpc::CallbackServerContext* context,
+                                                   const v1::CompareRunsRequest* request,
+                                                   v1::CompareRunsResponse* response) {
+  return unary(context, [this, request, response] {
+    for (const auto& comparison : core_.compare_runs(from_proto(*request))) {
+      to_proto(comparison, response->add_comparisons());
+    }
   });
 }
 

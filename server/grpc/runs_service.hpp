@@ -71,6 +71,9 @@ class RunsService final : public v1::Runs::CallbackService {
   grpc::ServerUnaryReactor* GetSpectra(grpc::CallbackServerContext* context,
                                        const v1::GetSpectraRequest* request,
                                        v1::SpectraResponse* response) override;
+  grpc::ServerUnaryReactor* CompareRuns(grpc::CallbackServerContext* context,
+                                        const v1::CompareRunsRequest* request,
+                                        v1::CompareRunsResponse* response) override;
   grpc::ServerReadReactor<v1::UploadChunk>* UploadMeasuredRun(
       grpc::CallbackServerContext* context, v1::UploadResponse* response) override;
 

@@ -15,6 +15,7 @@ grpc::StatusCode to_grpc_code(ErrorCode code) {
     case ErrorCode::kFailedPrecondition:
       return grpc::StatusCode::FAILED_PRECONDITION;
     case ErrorCode::kResourceExhausted:
+    case ErrorCode::kTooLarge:
       return grpc::StatusCode::RESOURCE_EXHAUSTED;
     case ErrorCode::kUnauthenticated:
       return grpc::StatusCode::UNAUTHENTICATED;

@@ -39,6 +39,8 @@ int http_status_of(ErrorCode code) {
       return 409;
     case ErrorCode::kResourceExhausted:
       return 429;
+    case ErrorCode::kTooLarge:
+      return 413;
     case ErrorCode::kUnauthenticated:
       return 401;
     case ErrorCode::kInternal:
@@ -269,6 +271,11 @@ class Router {
       return cases(method, path, parts, body);
     }
     if (parts.size() == 1) {
+      if (collection == "compare" && get) return {200, compare(query)};
+      if (collection == "uploads" && post) return {200, upload(query, body)};
+      if (collection == "compare" || collection == "uploads") {
+        throw method_not_allowed(method, path);
+      }
       if (collection == "runs" && get) return {200, list_runs(query)};
       if (collection == "runs" && post) return {200, submit_run(body)};
       if (collection == "pairs" && post) return {200, submit_pair(body)};
@@ -476,6 +483,42 @@ class Router {
     v1::GetCaseResponse response;
     if (!catalog.get(parts[1], &response)) throw unknown_case(catalog, parts[1]);
     return {200, to_json(response)};
+  }
+
+  // GET /api/v1/compare?a=ID&b=ID&channels=a,b&from=&to=
+  std::string compare(const Query& query) {
+    CompareRequest request;
+    const auto a = get(query, "a");
+    const auto b = get(query, "b");
+    if (!a || !b) {
+      throw invalid_argument(a ? "b" : "a", "missing",
+                             "give both runs: /api/v1/compare?a=REFERENCE_ID&b=ID");
+    }
+    request.run_a = parse_id("a", *a);
+    request.run_b = parse_id("b", *b);
+    request.channels = split(get_or(query, "channels"), ',');
+    request.from_s = parse_double(query, "from");
+    request.to_s = parse_double(query, "to");
+    v1::CompareRunsResponse response;
+    for (const auto& comparison : core_.compare_runs(request)) {
+      to_proto(comparison, response.add_comparisons());
+    }
+    return to_json(response);
+  }
+
+  // POST /api/v1/uploads?case=LABEL&phase=DEG&batch=ID&group=N&kind=PAIR with a CSV body.
+  std::string upload(const Query& query, const std::string& body) {
+    UploadRequest request;
+    request.case_name = get_or(query, "case");
+    request.phase_deg = parse_double(query, "phase", "[deg]").value_or(0.0);
+    if (const auto batch = get(query, "batch")) request.batch_id = parse_id("batch", *batch);
+    request.group_index = parse_int(query, "group", 0);
+    request.new_batch_kind = parse_kind(query).value_or(BatchKind::kSingle);
+    const UploadResult result = core_.upload_measured_csv(std::move(request), body);
+    v1::UploadResponse response;
+    to_proto(result.run, response.mutable_run());
+    to_proto(result.batch, response.mutable_batch());
+    return to_json(response);
   }
 
   // ?channels=a,b&fmax=HZ of the spectra paths.

@@ -19,12 +19,17 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
 #include <thread>
 
 #include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
@@ -734,6 +739,185 @@ TEST_F(ServerHttpTest, TheCatalogueAndCaseValidationOverHttpEqualGrpc) {
   {
     const HttpReply reply = get("/api/v1/cases:validate");
     EXPECT_EQ(reply.status, 404) << reply.body;
+  }
+}
+
+// The test bed's sine, A cos(2 pi t) + A^2 cos(4 pi t) (psi = 0, Tp = 1 s), as a CSV record
+// of `rows` samples every dt seconds from t0, with shortest round-trip numbers.
+std::string sine_csv(double amplitude, double t0, double dt, int rows) {
+  std::string text = "time,eta.WG1\n";
+  for (int i = 0; i < rows; ++i) {
+    const double t = t0 + i * dt;
+    const double theta = 2.0 * std::numbers::pi * t;
+    char line[96];
+    std::snprintf(line, sizeof line, "%.17g,%.17g\n", t,
+                  amplitude * std::cos(theta) + amplitude * amplitude * std::cos(2.0 * theta));
+    text += line;
+  }
+  return text;
+}
+
+std::vector<double> values_of(const std::string& csv) {
+  std::vector<double> values;
+  std::stringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) values.push_back(std::stod(line.substr(line.find(',') + 1)));
+  return values;
+}
+
+// Measured against simulated: a CSV upload over HTTP becomes a MEASURED run that pairs like
+// a simulation and compares with one sampled differently; HTTP equals gRPC; the metrics
+// equal engine/analysis compare_series of the same samples resampled in the test; errors
+// name the CSV line, the size limit is 413, runs without a common span are 409.
+TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAnalysis) {
+  auto server = start({"--max-upload-samples", "500"});
+  constexpr double kAmplitude = 0.2;
+  // The simulation: 400 samples at 0.01 s.
+  const HttpReply simulated = post("/api/v1/runs", json{{"specJson", sine_spec(kAmplitude, 3.99)}}.dump());
+  ASSERT_EQ(simulated.status, 200) << simulated.body;
+  const std::string sim_id = simulated.parsed().at("runs").at(0).at("id");
+  ASSERT_EQ(get_when_ready("/api/v1/runs/" + sim_id + "/channels").status, 200);
+
+  // The "basin record": the same sine at 0.02 s, 200 samples.
+  const std::string record = sine_csv(kAmplitude, 0.0, 0.02, 200);
+  const HttpReply uploaded = post("/api/v1/uploads?case=basin-42&phase=0", record);
+  ASSERT_EQ(uploaded.status, 200) << uploaded.body;
+  const json upload = uploaded.parsed();
+  EXPECT_EQ(upload.at("run").at("source"), "RUN_SOURCE_MEASURED");
+  EXPECT_EQ(upload.at("run").at("state"), "RUN_STATE_SUCCEEDED");
+  EXPECT_EQ(upload.at("run").at("caseName"), "basin-42");
+  EXPECT_EQ(upload.at("batch").at("kind"), "BATCH_KIND_SINGLE");
+  const std::string measured_id = upload.at("run").at("id");
+  const HttpReply stored = get("/api/v1/runs/" + measured_id + "/series");
+  ASSERT_EQ(stored.status, 200) << stored.body;
+  EXPECT_EQ(stored.parsed().at("series").at(0).at("values").get<std::vector<double>>(),
+            values_of(record))
+      << "the CSV's values are stored exactly";
+
+  // The simulation's samples, fetched over gRPC, for the offline reference.
+  auto stub = grpc_stub();
+  std::vector<double> sim;
+  {
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::StreamSeriesRequest request;
+    request.set_run_id(std::stoll(sim_id));
+    auto reader = stub->StreamSeries(&context, request);
+    v1::SeriesChunk chunk;
+    while (reader->Read(&chunk)) sim.insert(sim.end(), chunk.values().begin(), chunk.values().end());
+    ASSERT_TRUE(reader->Finish().ok());
+  }
+  ASSERT_EQ(sim.size(), 400u);
+  const std::vector<double> measured = values_of(record);
+
+  const auto compare_both = [&](const std::string& query, v1::CompareRunsRequest request) {
+    const HttpReply over_http = get("/api/v1/compare?" + query);
+    EXPECT_EQ(over_http.status, 200) << over_http.body;
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::CompareRunsResponse over_grpc;
+    const auto status = stub->CompareRuns(&context, request, &over_grpc);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    expect_same_fields(over_http.parsed(), json::parse(to_json(over_grpc)), "comparison");
+    return over_grpc;
+  };
+  v1::CompareRunsRequest request;
+  request.set_run_a(std::stoll(measured_id));
+  request.set_run_b(std::stoll(sim_id));
+  {  // Measured (reference) against simulated: the simulation's samples at the record's
+     // times are its every other sample, so the runs agree but for rounding.
+    const auto response = compare_both("a=" + measured_id + "&b=" + sim_id, request);
+    ASSERT_EQ(response.comparisons_size(), 1);
+    const auto& c = response.comparisons(0);
+    EXPECT_EQ(c.channel(), "eta.WG1");
+    EXPECT_EQ(c.samples(), 200);
+    std::vector<double> every_other;
+    for (std::size_t i = 0; i < sim.size(); i += 2) every_other.push_back(sim[i]);
+    const analysis::Comparison offline = analysis::compare_series(every_other, measured, 0.02);
+    EXPECT_NEAR(c.nrmse(), offline.nrmse, 1e-12);
+    EXPECT_NEAR(c.correlation(), offline.correlation, 1e-12);
+    EXPECT_NEAR(c.peak_ratio(), offline.peak_ratio, 1e-12);
+    EXPECT_NEAR(c.lag_s(), offline.lag_s, 1e-12);
+    EXPECT_LT(c.nrmse(), 1e-12) << "the same sine";
+    EXPECT_NEAR(c.correlation(), 1.0, 1e-12);
+    EXPECT_NEAR(c.peak_a(), kAmplitude + kAmplitude * kAmplitude, 1e-12) << "at t = 0";
+  }
+  {  // Simulated (reference) against measured: the record is interpolated linearly at the
+     // simulation's odd samples, which a test-side interpolation reproduces.
+    v1::CompareRunsRequest reverse;
+    reverse.set_run_a(std::stoll(sim_id));
+    reverse.set_run_b(std::stoll(measured_id));
+    const auto response = compare_both("a=" + sim_id + "&b=" + measured_id, reverse);
+    ASSERT_EQ(response.comparisons_size(), 1);
+    const auto& c = response.comparisons(0);
+    // The common span is [0, 3.98] s: the simulation's samples 0 .. 398.
+    EXPECT_EQ(c.samples(), 399);
+    EXPECT_NEAR(c.end_time_s(), 3.98, 1e-12);
+    std::vector<double> reference(sim.begin(), sim.begin() + 399);
+    std::vector<double> interpolated;
+    for (std::size_t i = 0; i < 399; ++i) {
+      interpolated.push_back(i % 2 == 0 ? measured[i / 2]
+                                        : 0.5 * (measured[i / 2] + measured[i / 2 + 1]));
+    }
+    const analysis::Comparison offline = analysis::compare_series(interpolated, reference, 0.01);
+    EXPECT_NEAR(c.nrmse(), offline.nrmse, 1e-12);
+    EXPECT_NEAR(c.correlation(), offline.correlation, 1e-12);
+    EXPECT_NEAR(c.peak_ratio(), offline.peak_ratio, 1e-12);
+    EXPECT_GT(c.nrmse(), 1e-4) << "linear interpolation of a 25-points-per-period sine is not exact";
+  }
+  {  // A window.
+    v1::CompareRunsRequest windowed = request;
+    windowed.set_from_s(1.0);
+    windowed.set_to_s(2.0);
+    const auto response =
+        compare_both("a=" + measured_id + "&b=" + sim_id + "&channels=eta.WG1&from=1&to=2", windowed);
+    ASSERT_EQ(response.comparisons_size(), 1);
+    EXPECT_EQ(response.comparisons(0).samples(), 51);
+    EXPECT_NEAR(response.comparisons(0).start_time_s(), 1.0, 1e-12);
+  }
+  {  // A record 100 s later shares no time span with the simulation: 409 naming both.
+    const HttpReply later = post("/api/v1/uploads?case=later&phase=0", sine_csv(0.1, 100.0, 0.02, 50));
+    ASSERT_EQ(later.status, 200) << later.body;
+    const std::string later_id = later.parsed().at("run").at("id");
+    const HttpReply refused = get("/api/v1/compare?a=" + sim_id + "&b=" + later_id);
+    EXPECT_EQ(refused.status, 409) << refused.body;
+    const std::string message = refused.parsed().at("message");
+    EXPECT_NE(message.find("run " + sim_id), std::string::npos) << message;
+    EXPECT_NE(message.find("run " + later_id), std::string::npos) << message;
+    EXPECT_NE(message.find("no time span"), std::string::npos) << message;
+    const HttpReply missing = get("/api/v1/compare?a=" + sim_id);
+    EXPECT_EQ(missing.status, 400) << missing.body;
+    EXPECT_EQ(missing.parsed().value("field", ""), "b") << missing.body;
+  }
+  {  // Measured twins uploaded over HTTP pair and decompose.
+    const HttpReply crest = post("/api/v1/uploads?case=basin-pair&phase=0&kind=pair", record);
+    ASSERT_EQ(crest.status, 200) << crest.body;
+    EXPECT_EQ(crest.parsed().at("batch").at("kind"), "BATCH_KIND_PAIR");
+    const std::string batch_id = crest.parsed().at("batch").at("id");
+    const HttpReply trough = post("/api/v1/uploads?case=basin-pair&phase=180&batch=" + batch_id,
+                                  sine_csv(-kAmplitude, 0.0, 0.02, 200));
+    ASSERT_EQ(trough.status, 200) << trough.body;
+    EXPECT_EQ(trough.parsed().at("batch").at("id"), batch_id);
+    const HttpReply decomposition = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
+    ASSERT_EQ(decomposition.status, 200) << decomposition.body;
+    EXPECT_EQ(decomposition.parsed().at("state"), "DECOMPOSITION_STATE_SUCCEEDED");
+  }
+  {  // A ragged row names its line; an empty cell its line and column; both field "body".
+    const HttpReply ragged = post("/api/v1/uploads?case=bad", "time,eta.WG1\n0,1\n0.02\n");
+    EXPECT_EQ(ragged.status, 400) << ragged.body;
+    EXPECT_EQ(ragged.parsed().value("field", ""), "body");
+    EXPECT_NE(ragged.body.find("upload:3"), std::string::npos) << ragged.body;
+    const HttpReply gap = post("/api/v1/uploads?case=bad", "time,eta.WG1\n0,1\n0.02,\n0.04,3\n");
+    EXPECT_EQ(gap.status, 400) << gap.body;
+    EXPECT_NE(gap.body.find("upload:3: column 2"), std::string::npos) << gap.body;
+    const HttpReply phase = post("/api/v1/uploads?case=bad&phase=400", record);
+    EXPECT_EQ(phase.status, 400) << phase.body;
+    EXPECT_EQ(phase.parsed().value("field", ""), "phase_deg");
+    // Over the server's --max-upload-samples 500: 413, as the gRPC upload is refused.
+    const HttpReply large = post("/api/v1/uploads?case=big", sine_csv(0.1, 0.0, 0.01, 501));
+    EXPECT_EQ(large.status, 413) << large.body;
+    EXPECT_EQ(large.parsed().at("code"), "RESOURCE_EXHAUSTED");
   }
 }
 
