@@ -168,8 +168,10 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   const double interval =
       dt_out * std::max(1, static_cast<int>(std::lround(options.kinematics_interval / dt_out)));
   detail::KinematicsHistory history(model, kin, interval, info.timings);
-  if (kin != nullptr && hydro_loads) history.start(0.0, start.pose);
-  const auto exact_pose = [&](double t_grid) { return body_at(t_grid).pose; };
+  const detail::KinematicsHistory::Predictor exact_pose = [&](double t_grid) {
+    return body_at(t_grid).pose;
+  };
+  if (kin != nullptr && hydro_loads) history.start(0.0, exact_pose);
   mooring::MooringLoads line_loads;
   if (lines) line_loads = lines->loads(mooring_pose(start.pose), mooring_velocity(start.twist));
 

@@ -10,6 +10,7 @@
 //  - the motion channels give the prescribed motion back, a fixed body holds still and the
 //    lines of the paper's floater follow a prescribed motion.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -303,5 +304,62 @@ TEST(WaveComponents, OneComponentIsTheRegularWaveWithItsSecondOrderAndPaddle) {
     const bs::RunOutput b = bs::run_wave_only(comp);
     ASSERT_EQ(a.names, b.names);
     for (std::size_t i = 0; i < a.names.size(); ++i) EXPECT_EQ(a.channels[i], b.channels[i]) << a.names[i];
+  }
+}
+
+TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
+  // Consistency of the two paths: the paper floater's coupled run in R14 (free), its six
+  // motion channels fed back as a prescribed table, gives the same hydrodynamic load (the
+  // free run's force.* has no added-mass part, so compare with force.* minus .added_mass).
+  // Differences come from the spline through the 200 Hz motion samples and the free run's
+  // predicted (not exact) poses at its kinematics grid: the free run samples each 25 ms node
+  // at the pose extrapolated 50 ms ahead at constant velocity. Measured: a median difference
+  // of 1e-4 of each channel's range, rms 5e-4 to 1.1e-3, and a largest one of 1.6e-2 (Fz) where a
+  // strip crosses the surface at a node and the extrapolated pose puts its sample point
+  // elsewhere (a 50 ms hat: one node). The table runs 1 s past the replayed run, so the
+  // spline's free end (zero curvature) stays out of the comparison.
+  constexpr double kReplayRmsOfRange = 5e-3;
+  constexpr double kReplayMaxOfRange = 2.5e-2;
+  const bf::FloaterSpec* f = bf::find_builtin_floater("tetrasub-1to40");
+  ASSERT_NE(f, nullptr);
+  bc::CaseSpec spec = *bc::Catalog::builtin().find_case("R14");
+  spec.duration = 13.0;
+  spec.gauges = {"WG9"};
+  const bs::RunOutput free_run = bs::run_floater(spec, *f);
+  spec.duration = 12.0;
+  bc::MotionSpec& m = spec.driver.motion;
+  spec.driver.mode = bc::DriverMode::kPrescribed;
+  m.type = bc::MotionType::kTable;
+  const char* dofs[6] = {"surge", "sway", "heave", "roll", "pitch", "yaw"};
+  for (std::size_t i = 0; i < free_run.samples(); ++i) m.time.push_back(i * free_run.dt);
+  for (int j = 0; j < 6; ++j) m.values[j] = channel(free_run, dofs[j]);
+  const bs::RunOutput replay = bs::run_driven(spec, *f);
+  for (const char* c : {"force.Fx", "force.Fz", "force.My"}) {
+    const auto& want = channel(free_run, c);
+    const auto& total = channel(replay, c);
+    const auto& am = channel(replay, std::string(c) + ".added_mass");
+    const auto [lo, hi] = std::minmax_element(want.begin(), want.end());
+    const double range = *hi - *lo;
+    double worst = 0.0;
+    double sum2 = 0.0;
+    for (std::size_t i = 0; i < total.size(); ++i) {
+      const double e = total[i] - am[i] - want[i];
+      worst = std::max(worst, std::abs(e));
+      sum2 += e * e;
+    }
+    const double rms = std::sqrt(sum2 / static_cast<double>(total.size()));
+    std::cout << "measured: " << c << " replay rms " << rms / range << ", max " << worst / range << " of the range "
+              << range << "\n";
+    EXPECT_LT(rms, kReplayRmsOfRange * range) << c;
+    EXPECT_LT(worst, kReplayMaxOfRange * range) << c;
+  }
+  for (const char* c : {"tension.ML1", "tension.ML3"}) {
+    const auto& want = channel(free_run, c);
+    const auto& got = channel(replay, c);
+    const auto [lo, hi] = std::minmax_element(want.begin(), want.end());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - want[i]));
+    std::cout << "measured: " << c << " replay error " << worst / (*hi - *lo) << " of the range\n";
+    EXPECT_LT(worst, 1e-12 * (*hi - *lo)) << c;  // the same fairlead poses, the same line steps
   }
 }

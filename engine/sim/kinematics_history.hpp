@@ -36,6 +36,18 @@ class KinematicsHistory {
     }
   }
 
+  // The same for a body whose pose at each node time is known (a prescribed motion).
+  void start(double t0, const Predictor& pose_at) {
+    base_ = t0;
+    for (int i = 0; i < 4; ++i) {
+      const double t = base_ + (i - 1) * interval_;
+      const body::Pose pose = pose_at(t);
+      nodes_[i] = model_.still_water();
+      take(nodes_[i], t, pose);
+      take(nodes_[i], t, pose);  // second pass: crossing strips at eta
+    }
+  }
+
   // The kinematics at time t, advancing the grid as needed with the predictor.
   const hydro::FluidSamples& at(double t, const Predictor& predict) {
     if (waves_ == nullptr) {
