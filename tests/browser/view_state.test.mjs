@@ -60,6 +60,21 @@ test("views are links: reloads keep them, zooming writes them", async () => {
       close(r.x.max, to, 0, 1e-9, `${r.title} end after reload`);
     }
 
+    // One cursor through every row: hovering one row moves the time readout of all.
+    const hover = await page.locator("figure.chart[aria-label='pitch even sub'] .u-over").boundingBox();
+    await page.mouse.move(hover.x + hover.width * 0.5, hover.y + hover.height / 2);
+    await page.waitForFunction(() =>
+      [...document.querySelectorAll(".plots figure.chart .u-legend .u-series:first-child .u-value")].every((e) =>
+        /^\d/.test(e.textContent),
+      ),
+    );
+    const readouts = await page.$$eval(".plots figure.chart .u-legend .u-series:first-child .u-value", (els) =>
+      els.map((e) => Number(e.textContent)),
+    );
+    assert.equal(readouts.length, 5);
+    for (const t of readouts) close(t, readouts[0], 0, 0.0051, "cursor time in every row [s]");
+    close(readouts[0], (from + to) / 2, 0, (to - from) / 50, "cursor time at the middle of the window [s]");
+
     // A double click shows the whole record again and takes the window out of the URL.
     await page.locator("figure.chart[aria-label='pitch odd'] .u-over").dblclick();
     await page.waitForFunction(() => !/[?&]from=/.test(location.search));

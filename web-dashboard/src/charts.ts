@@ -116,6 +116,7 @@ export interface ChartSpec {
   height?: number; // of the plotting canvas [CSS px], axes included
   xAxisTitle?: boolean; // the x axis' title under its ticks; default true (a stacked
   // column shows it under its last row only)
+  yLog?: boolean; // logarithmic y axis (values <= 0 are not drawn)
   csvName: string; // download name without extension
 }
 
@@ -197,13 +198,14 @@ export function createChart(container: HTMLElement, spec: ChartSpec): Chart {
   figure.append(caption, body);
   container.append(figure);
 
-  const data: uPlot.AlignedData = [spec.table.time, ...spec.table.columns.map((c) => c.values)];
+  const columns = spec.table.columns.map((c) => (spec.yLog ? c.values.map((v) => (v !== null && v > 0 ? v : null)) : c.values));
+  const data: uPlot.AlignedData = [spec.table.time, ...columns];
   const axis = spec.axis;
   const opts: uPlot.Options = {
     width: Math.max(320, body.clientWidth || container.clientWidth || 800),
     height: spec.height ?? 170,
     pxAlign: false,
-    scales: { x: { time: false } },
+    scales: spec.yLog ? { x: { time: false }, y: { distr: 3, log: 10 } } : { x: { time: false } },
     cursor: {
       drag: { x: true, y: false, setScale: true },
       ...(axis ? { sync: { key: axis.key, setSeries: false } } : {}),
@@ -221,7 +223,9 @@ export function createChart(container: HTMLElement, spec: ChartSpec): Chart {
         stroke: AXIS_COLOR,
         grid: GRID,
         ticks: GRID,
-        values: (_u, splits, _axis, _space, incr) => tickLabels(splits, incr),
+        values: spec.yLog
+          ? (_u: uPlot, splits: number[]) => splits.map((v) => (v === 0 ? "" : v.toExponential(0)))
+          : (_u: uPlot, splits: number[], _axis: number, _space: number, incr: number) => tickLabels(splits, incr),
       },
     ],
     series: [

@@ -32,6 +32,7 @@ export interface PairView extends TimeWindow {
   response?: string | undefined; // e.g. "surge"; default: surge, else the first channel
   gauge?: string | undefined; // e.g. "eta.WG9"
   fmax?: number | undefined; // spectra up to [Hz]
+  specLog?: boolean | undefined; // spectra on a logarithmic amplitude axis
 }
 
 export type Normalisation = "none" | "amplitude";
@@ -136,6 +137,7 @@ export function parseView(search: string): ViewState {
         response: channelName(params.get("response")),
         gauge: channelName(params.get("gauge")),
         fmax: fmax !== undefined && fmax > 0 && fmax <= 1000 ? fmax : undefined,
+        specLog: params.get("slog") === "1" ? true : undefined,
         ...window(params),
       };
     }
@@ -206,6 +208,7 @@ export function formatView(state: ViewState): string {
       put("response", state.response);
       put("gauge", state.gauge);
       put("fmax", state.fmax);
+      if (state.specLog) put("slog", "1");
       putWindow(state);
       break;
     case "compare":

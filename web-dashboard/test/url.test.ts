@@ -7,7 +7,7 @@ describe("view state in the URL", () => {
     { view: "runs", state: "RUN_STATE_RUNNING", batch: "12", caseName: "F14[steepness_scale=1.5,tp_s=2.1]" },
     { view: "run", id: "7", channels: ["eta.WG9", "surge"], from: 25.5, to: 40.125 },
     { view: "run", id: "7", channels: [] },
-    { view: "pair", batch: "3", group: 0, response: "pitch", gauge: "eta.WG3", fmax: 2.5, from: 20, to: 45 },
+    { view: "pair", batch: "3", group: 0, response: "pitch", gauge: "eta.WG3", fmax: 2.5, specLog: true, from: 20, to: 45 },
     { view: "pair", batch: "3", group: 2 },
     { view: "compare", runs: ["4", "9"], pairs: [], channels: ["surge"], group: 0, norm: "none" },
     { view: "compare", runs: [], pairs: ["3", "5", "7"], channels: [], response: "surge", group: 1, norm: "amplitude", from: 28, to: 38 },

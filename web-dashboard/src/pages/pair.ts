@@ -214,6 +214,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
       step: 0.1,
       value: view.fmax ?? DEFAULT_FMAX_HZ,
     });
+    const logBox = h("input", { id: "pair-slog", name: "slog", type: "checkbox", checked: !!view.specLog });
     const changed = () => {
       const fmax = Number(fmaxInput.value);
       const next: PairView = {
@@ -222,6 +223,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
         response: responseSelect.value,
         gauge: gaugeSelect.value,
         fmax: Number.isFinite(fmax) && fmax > 0 && fmax !== DEFAULT_FMAX_HZ ? fmax : undefined,
+        specLog: logBox.checked || undefined,
         ...axis.current,
       };
       if (next.group !== view.group) {
@@ -232,7 +234,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
       nav.replace(view);
       void draw();
     };
-    for (const el of [groupSelect, responseSelect, gaugeSelect, fmaxInput]) el?.addEventListener("change", changed);
+    for (const el of [groupSelect, responseSelect, gaugeSelect, fmaxInput, logBox]) el?.addEventListener("change", changed);
     controls.replaceChildren(
       ...(groupSelect ? [h("label", { for: "pair-group" }, "Group"), groupSelect] : []),
       h("label", { for: "pair-response" }, "Response"),
@@ -241,6 +243,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
       gaugeSelect,
       h("label", { for: "pair-fmax" }, "Spectra up to [Hz]"),
       fmaxInput,
+      h("span", { class: "check" }, logBox, h("label", { for: "pair-slog" }, "log amplitude")),
     );
     tools.replaceChildren(
       h("button", { type: "button", onclick: () => downloadAll(res.charts, `batch${batchId}_g${view.group}_${view.response ?? ""}`, axis.current) }, "CSV of all rows"),
@@ -275,6 +278,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
           table: joinSeries(series.map((s) => ({ label: s.channel, series: s }))),
           colors: ["#202020", "#1d5bbf", "#c8361d"],
           height: 200,
+          yLog: !!view.specLog,
           csvName: `batch${batchId}_g${view.group}_${response}_spectra`,
         }),
       );
