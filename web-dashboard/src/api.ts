@@ -114,13 +114,20 @@ export interface Spectrum {
   window: string;
 }
 
+// Run b against run a (the reference) on one channel (basintwin.v1.ChannelComparison).
 export interface Comparison {
   channel: string;
-  nrmse: number;
-  correlation: number;
-  peakRatio: number;
-  lagS: number;
+  nrmse: number; // rms(b - a) / rms(a) [-]
+  correlation: number; // at zero lag [-]
+  peakRatio: number; // max|b| / max|a| [-]
+  lagS: number; // of the best cross-correlation [s]; > 0 when b is late
   samples: string;
+  correlationAtLag?: number;
+  startTimeS?: number;
+  endTimeS?: number;
+  peakA?: number;
+  peakB?: number;
+  rmsDiff?: number;
 }
 
 export interface SubmitResponse {
@@ -329,10 +336,10 @@ export async function runSpectra(runId: string, channels: string[], fmaxHz?: num
   return r.spectra;
 }
 
-export async function compareRuns(a: string, b: string, channels: string[]): Promise<Comparison[]> {
+export async function compareRuns(a: string, b: string, channels: string[], window: Window = {}): Promise<Comparison[]> {
   const r = await request<{ comparisons: Comparison[] }>(
     "GET",
-    `/api/v1/compare${query({ a, b, channels: channels.join(",") })}`,
+    `/api/v1/compare${query({ a, b, channels: channels.join(","), from: window.from, to: window.to })}`,
   );
   return r.comparisons;
 }
@@ -348,6 +355,38 @@ export const validateSpec = (specJson: string) => request<unknown>("POST", "/api
 
 export const submitRun = (specJson: string, options: { fresh: boolean; label: string }) =>
   request<SubmitResponse>("POST", "/api/v1/runs", { specJson, fresh: options.fresh, label: options.label });
+
+export interface UploadResponse {
+  run: Run;
+  batch: Batch;
+}
+
+export interface UploadTarget {
+  caseName: string; // label of the measured case
+  phaseDeg: number; // [deg], in [0, 360)
+  batch?: string | undefined; // join this batch ...
+  group?: number | undefined; // ... at this group
+  kind?: "SINGLE" | "PAIR" | "FOUR_PHASE" | undefined; // else start a batch of this kind
+}
+
+// A measured record in the project's CSV format (time first, one column per channel).
+export async function uploadCsv(target: UploadTarget, csv: Blob | string): Promise<UploadResponse> {
+  const path = `/api/v1/uploads${query({
+    case: target.caseName,
+    phase: target.phaseDeg,
+    batch: target.batch,
+    group: target.batch ? target.group : undefined,
+    kind: target.batch ? undefined : target.kind,
+  })}`;
+  let response: Response;
+  try {
+    response = await fetch(path, { method: "POST", headers: { "Content-Type": "text/csv", Accept: "application/json" }, body: csv });
+  } catch (e) {
+    throw new ApiError(0, "UNAVAILABLE", `the server did not answer POST ${path}: ${String(e)}`, undefined);
+  }
+  if (!response.ok) throw await errorOf(response);
+  return (await response.json()) as UploadResponse;
+}
 
 export const submitPair = (specJson: string, phasesDeg: number[], options: { fresh: boolean; label: string }) =>
   request<SubmitResponse>("POST", "/api/v1/pairs", {

@@ -44,21 +44,29 @@ function parseIds(text: string): string[] {
     .filter((t) => /^[1-9][0-9]*$/.test(t));
 }
 
-function metricsTable(rows: Comparison[], a: Run, b: Run): HTMLElement {
+function metricsTable(rows: Comparison[], a: Run, b: Run, window: { from?: number | undefined; to?: number | undefined }): HTMLElement {
+  const span = rows[0] && rows[0].startTimeS !== undefined ? ` over ${formatValue(rows[0].startTimeS)} to ${formatValue(rows[0].endTimeS)} s` : "";
   return h(
     "div",
     { class: "table-wrap" },
     h(
       "table",
       { class: "list", id: "compare-metrics" },
-      h("caption", {}, `Run ${b.id} (${b.caseName}) against run ${a.id} (${a.caseName})`),
+      h(
+        "caption",
+        {},
+        `Run ${b.id} (${b.caseName}) against run ${a.id} (${a.caseName}, the reference)${span}`,
+        window.from !== undefined ? " (the zoomed window)" : "",
+      ),
       h(
         "thead",
         {},
         h(
           "tr",
           {},
-          ...["Channel", "NRMSE", "Correlation", "Peak ratio", "Lag [s]", "Samples"].map((t) => h("th", { scope: "col" }, t)),
+          ...["Channel", "NRMSE", "Correlation", "Peak ratio", "Lag [s]", "Correlation at lag", "Samples"].map((t) =>
+            h("th", { scope: "col" }, t),
+          ),
         ),
       ),
       h(
@@ -73,6 +81,7 @@ function metricsTable(rows: Comparison[], a: Run, b: Run): HTMLElement {
             h("td", { class: "num" }, formatValue(r.correlation)),
             h("td", { class: "num" }, formatValue(r.peakRatio)),
             h("td", { class: "num" }, formatValue(r.lagS)),
+            h("td", { class: "num" }, formatValue(r.correlationAtLag)),
             h("td", { class: "num" }, r.samples),
           ),
         ),
@@ -232,13 +241,26 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
     }
     addTools(`compare_runs_${done.map((r) => r.id).join("-")}`);
     if (done.length === 2) {
-      try {
-        const rows = await compareRuns(done[0]!.id, done[1]!.id, channels);
-        metrics.replaceChildren(h("h2", {}, "Metrics"), metricsTable(rows, done[0]!, done[1]!));
-      } catch (e) {
-        const why = e instanceof ApiError && e.status === 404 ? "this server has no compare endpoint" : (e as Error).message;
-        metrics.replaceChildren(notice("info", `comparison metrics are not available: ${why}`));
-      }
+      // The server's metrics over what the plots show; a zoom asks again.
+      let asked = 0;
+      const ask = async () => {
+        const mine = ++asked;
+        const window = axis.current;
+        try {
+          const rows = await compareRuns(done[0]!.id, done[1]!.id, channels, window);
+          if (mine === asked) metrics.replaceChildren(h("h2", {}, "Metrics"), metricsTable(rows, done[0]!, done[1]!, window));
+        } catch (e) {
+          const why = e instanceof ApiError && e.status === 404 ? "this server has no compare endpoint" : (e as Error).message;
+          if (mine === asked) metrics.replaceChildren(notice("info", `comparison metrics are not available: ${why}`));
+        }
+      };
+      let timer: ReturnType<typeof setTimeout> | undefined;
+      axis.onChange(() => {
+        clearTimeout(timer);
+        timer = setTimeout(() => void ask(), 250);
+      });
+      res.onDestroy(() => clearTimeout(timer));
+      await ask();
     }
   };
 

@@ -17,6 +17,7 @@ import { h, notice } from "../dom";
 import { errorField, inputFor } from "../fielderror";
 import type { Navigator, Page } from "../page";
 import type { SubmitView } from "../url";
+import { uploadSection } from "./upload";
 
 type Json = { [key: string]: unknown };
 
@@ -171,7 +172,7 @@ export function submitPage(state: SubmitView, nav: Navigator): Page {
     h("p", { class: "actions" }, validateButton, submitButton),
     result,
   );
-  root.append(h("h1", { id: "submit-title" }, "Submit"), form);
+  root.append(h("h1", { id: "submit-title" }, "Submit"), form, uploadSection(nav));
 
   const clearErrors = () => {
     for (const [path, el] of errors) {
