@@ -173,7 +173,11 @@ export async function startBrowser() {
     if (!url.startsWith("http://127.0.0.1:") && !url.startsWith("data:") && !url.startsWith("blob:")) outside.push(url);
   });
   const problems = [];
-  page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
+  const pageErrors = [];
+  page.on("pageerror", (e) => {
+    problems.push(`page error: ${e.message}`);
+    pageErrors.push(e.message);
+  });
   page.on("console", (m) => {
     if (m.type() === "error") problems.push(`console error: ${m.text()}`);
   });
@@ -182,6 +186,7 @@ export async function startBrowser() {
     page,
     outside,
     problems,
+    pageErrors,
     async stop() {
       await context.close();
       rmSync(profile, { recursive: true, force: true });
@@ -203,6 +208,8 @@ export async function withServerAndBrowser(name, body) {
     browser = await startBrowser();
     await body({ server, browser, page: browser.page });
     if (browser.outside.length) fail(`the page reached outside the server: ${browser.outside.join(", ")}`);
+    // An uncaught exception in the page is a failure even when the checks passed.
+    if (browser.pageErrors.length) fail(`the page threw: ${browser.pageErrors.join("; ")}`);
   } catch (e) {
     if (browser) {
       try {

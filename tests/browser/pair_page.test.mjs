@@ -107,6 +107,14 @@ test("the pair page draws the paper's rows with data, spectra and summary", asyn
     assert.deepEqual([...png.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
     assert.ok(png.length > 5000, `PNG of ${png.length} bytes`);
 
+    // The spectra on a log amplitude axis: redrawn, the choice in the URL.
+    await page.check("#pair-slog");
+    await page.waitForURL(/[?&]slog=1(&|$)/);
+    await page.waitForFunction(() => {
+      const s = window.basintwin.charts().find((c) => c.title.includes("spectra"));
+      return s && s.y.min !== null && s.y.min > 0;
+    });
+
     // Another response: the rows follow, and so does the URL.
     await page.selectOption("#pair-response", "pitch");
     await page.waitForFunction(() => window.basintwin.charts().some((c) => c.title === "pitch even super"));

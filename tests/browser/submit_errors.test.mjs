@@ -37,8 +37,14 @@ test("validation errors appear at the field they name", async () => {
     assert.match(await page.textContent("#field-wave-tp-error"), /wave\.tp/);
     assert.equal(await page.locator("#field-wave-focus_amplitude-error").isVisible(), false);
 
-    // A field the form has no input for: the message is shown at the JSON editor.
+    // Corrected, Validate says so with the case's derived steepness (the catalogue's 0.193).
     await page.fill("#field-wave-tp", "2.024");
+    await page.click("text=Validate");
+    await page.waitForFunction(() => document.getElementById("submit-result")?.textContent.includes("The spec is valid"));
+    assert.match(await page.textContent("#submit-result"), /F11: focused, kp·A 0\.193/);
+    assert.equal(await page.locator(".field-error:visible").count(), 0);
+
+    // A field the form has no input for: the message is shown at the JSON editor.
     const json = JSON.parse(await page.inputValue("#submit-json"));
     json.wave.gamma = 50;
     await page.fill("#submit-json", JSON.stringify(json, null, 2));

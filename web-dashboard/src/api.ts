@@ -351,7 +351,14 @@ export async function listCases(): Promise<CaseSummary[]> {
 
 export const getCase = (name: string) => request<GetCaseResponse>("GET", `/api/v1/cases/${encodeURIComponent(name)}`);
 
-export const validateSpec = (specJson: string) => request<unknown>("POST", "/api/v1/cases:validate", { specJson });
+export interface ValidateCaseResponse {
+  canonicalSpecJson: string;
+  caseName: string;
+  summary?: CaseSummary;
+}
+
+export const validateSpec = (specJson: string) =>
+  request<ValidateCaseResponse>("POST", "/api/v1/cases:validate", { specJson });
 
 export const submitRun = (specJson: string, options: { fresh: boolean; label: string }) =>
   request<SubmitResponse>("POST", "/api/v1/runs", { specJson, fresh: options.fresh, label: options.label });

@@ -224,7 +224,7 @@ export function createChart(container: HTMLElement, spec: ChartSpec): Chart {
         grid: GRID,
         ticks: GRID,
         values: spec.yLog
-          ? (_u: uPlot, splits: number[]) => splits.map((v) => (v === 0 ? "" : v.toExponential(0)))
+          ? (_u: uPlot, splits: (number | null)[]) => splits.map((v) => (v == null || v === 0 ? "" : v.toExponential(0)))
           : (_u: uPlot, splits: number[], _axis: number, _space: number, incr: number) => tickLabels(splits, incr),
       },
     ],

@@ -59,15 +59,17 @@ export function formatPhase(deg: number): string {
 // Axis tick labels with as many decimals as the tick spacing `incr` has (uPlot's default
 // keeps three, so the ticks of a part of a few millimetres would all read "0.003"); very
 // small or very large values in exponent form.
-export function tickLabels(splits: number[], incr: number): string[] {
-  const largest = Math.max(0, ...splits.map((v) => Math.abs(v)));
+export function tickLabels(splits: (number | null)[], incr: number): string[] {
+  // uPlot leaves a null where a tick gets no label.
+  const label = (v: number | null, text: (v: number) => string) => (v == null ? "" : Math.abs(v) < incr / 1e6 ? "0" : text(v));
+  const largest = Math.max(0, ...splits.map((v) => Math.abs(v ?? 0)));
   if (largest !== 0 && (largest < 1e-3 || largest >= 1e6)) {
     // Decimals of the spacing in units of the largest label's power of ten.
     const mantissa = String(Number((incr / 10 ** Math.floor(Math.log10(largest))).toPrecision(6)));
     const digits = mantissa.includes("e") ? 6 : Math.min(6, (mantissa.split(".")[1] ?? "").length);
-    return splits.map((v) => (Math.abs(v) < incr / 1e6 ? "0" : v.toExponential(digits)));
+    return splits.map((v) => label(v, (x) => x.toExponential(digits)));
   }
   const step = String(Number(incr.toPrecision(6)));
   const decimals = step.includes("e") ? 12 : Math.min(12, (step.split(".")[1] ?? "").length);
-  return splits.map((v) => (Math.abs(v) < incr / 1e6 ? "0" : v.toFixed(decimals)));
+  return splits.map((v) => label(v, (x) => x.toFixed(decimals)));
 }

@@ -32,5 +32,6 @@ describe("formats", () => {
     expect(tickLabels([-0.1, 1e-17, 0.1], 0.1)).toEqual(["-0.1", "0", "0.1"]);
     expect(tickLabels([-2e-14, 0, 2e-14], 1e-14)).toEqual(["-2e-14", "0", "2e-14"]);
     expect(tickLabels([0, 5e5, 1e6], 5e5)).toEqual(["0", "5.0e+5", "1.0e+6"]);
+    expect(tickLabels([null, 0.5, null], 0.5)).toEqual(["", "0.5", ""]);
   });
 });

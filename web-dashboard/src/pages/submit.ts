@@ -297,7 +297,14 @@ export function submitPage(state: SubmitView, nav: Navigator): Page {
     const text = specText();
     if (text === undefined) return;
     validateSpec(text)
-      .then(() => result.replaceChildren(notice("info", "The spec is valid.")))
+      .then((v) => {
+        const c = v.summary;
+        const derived =
+          c && c.waveType !== "still"
+            ? `: ${c.waveType}, kp·A ${c.kpEtaPeak.toFixed(3)}, kp·h ${c.kpH.toFixed(3)}, Hs/Lp ${(c.steepness * 100).toFixed(2)} %`
+            : "";
+        result.replaceChildren(notice("info", `The spec is valid (${v.caseName || "unnamed"}${derived}).`));
+      })
       .catch((e: unknown) => {
         if (e instanceof ApiError && e.status === 404 && e.code === "NOT_FOUND" && !e.field) {
           result.replaceChildren(notice("warning", "this server cannot validate without submitting; submit to check the spec"));
