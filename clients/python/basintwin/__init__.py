@@ -20,8 +20,8 @@ __path__ = extend_path(__path__, __name__)
 
 from basintwin.errors import BasinTwinError, field_of, fields_of  # noqa: E402
 from basintwin.records import (  # noqa: E402
-    BATCH_KINDS, FINAL_STATES, RUN_STATES, Batch, Case, CaseValidation, Channel, Decomposition,
-    Run, Spectrum, Submission, Upload)
+    BATCH_KINDS, FINAL_STATES, RUN_STATES, Batch, Case, CaseValidation, Channel, Comparison,
+    Decomposition, Run, Spectrum, Submission, Upload)
 from basintwin.series import Series, read_csv, to_dataframe, unit_of, write_csv  # noqa: E402
 from basintwin.client import DEFAULT_SERVER, FOUR_PHASES, PAIR_PHASES, Client  # noqa: E402
 
@@ -29,7 +29,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Client", "BasinTwinError", "field_of", "fields_of",
-    "Run", "Batch", "Case", "CaseValidation", "Channel", "Decomposition", "Spectrum",
+    "Run", "Batch", "Case", "CaseValidation", "Channel", "Comparison", "Decomposition",
+    "Spectrum",
     "Submission", "Upload", "Series",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS", "DEFAULT_SERVER", "PAIR_PHASES", "FOUR_PHASES",
     "read_csv", "write_csv", "to_dataframe", "unit_of",

@@ -6,6 +6,7 @@ docs/python.md is the reference. Failed calls raise :class:`basintwin.BasinTwinE
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -17,7 +18,7 @@ import numpy as np
 from basintwin._generated import catalog_pb2, catalog_pb2_grpc, runs_pb2, runs_pb2_grpc
 from basintwin.errors import BasinTwinError
 from basintwin.records import (BATCH_KINDS, RUN_STATES, Batch, Case, CaseValidation, Channel,
-                               Decomposition, Run, Spectrum, Submission, Upload)
+                               Comparison, Decomposition, Run, Spectrum, Submission, Upload)
 from basintwin.series import (Series, assemble_chunks, read_csv, series_dict, to_dataframe,
                               uniform_grid, unit_of)
 
@@ -544,6 +545,42 @@ class Client:
             batch_id=batch_id, group_index=group, channels=names,
             max_frequency_hz=self._max_frequency(max_frequency_hz))
         return self._spectra(request, f"computing the spectra of batch {batch_id} group {group}")
+
+    def compare(self, run_a: RunLike, run_b: RunLike, channels: Channels = None, *,
+                from_s: Optional[float] = None, to_s: Optional[float] = None,
+                as_frame: bool = False):
+        """Compares run B with run A, the reference (e.g. a simulation against the basin
+        record uploaded as A), channel by channel, computed by the server (CompareRuns):
+        ``{channel: Comparison}`` with NRMSE, correlation, peak ratio, RMS difference and the
+        lag of the best cross-correlation, or with ``as_frame`` a DataFrame, one row per
+        channel. Over the runs' common time span, narrowed to [``from_s``, ``to_s``] [s],
+        on A's grid with B interpolated linearly (runs on one grid compare sample for
+        sample). ``channels``: default every channel both runs have."""
+        id_a, id_b = _id_of(run_a, "run_a"), _id_of(run_b, "run_b")
+        request = runs_pb2.CompareRunsRequest(run_a=id_a, run_b=id_b,
+                                              channels=_channel_list(channels))
+        for field, value in (("from_s", from_s), ("to_s", to_s)):
+            if value is not None and not (isinstance(value, (int, float))
+                                          and math.isfinite(value)):
+                raise BasinTwinError.invalid(field, repr(value), "a finite time [s]")
+        if from_s is not None and to_s is not None and not to_s > from_s:
+            raise BasinTwinError.invalid("to_s", to_s, f"must be after from_s = {from_s}")
+        if from_s is not None:
+            request.from_s = float(from_s)
+        if to_s is not None:
+            request.to_s = float(to_s)
+        response = self._unary(self._runs.CompareRuns, request,
+                               f"comparing run {id_b} with run {id_a}")
+        comparisons = {c.channel: Comparison.from_proto(c) for c in response.comparisons}
+        if not as_frame:
+            return comparisons
+        try:
+            import pandas as pd
+        except ImportError as error:
+            raise ImportError("basintwin: DataFrames need pandas (Debian: apt-get install "
+                              "python3-pandas)") from error
+        rows = [dataclasses.asdict(c) for c in comparisons.values()]
+        return pd.DataFrame(rows).set_index("channel") if rows else pd.DataFrame()
 
     @staticmethod
     def _max_frequency(value: Optional[float]) -> float:

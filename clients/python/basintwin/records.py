@@ -16,7 +16,7 @@ from basintwin._generated import catalog_pb2, runs_pb2
 
 __all__ = [
     "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload", "Spectrum",
-    "CaseValidation",
+    "CaseValidation", "Comparison",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS",
 ]
 
@@ -201,6 +201,33 @@ class Spectrum:
         amplitude = np.asarray(m.amplitude, dtype=np.float64)
         frequency = m.f0_hz + np.arange(len(amplitude), dtype=np.float64) * m.df_hz
         return cls(m.channel, frequency, amplitude, m.df_hz, m.window, m.record_samples)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Run B against run A (the reference) on one channel, over their common time span on
+    A's grid, B interpolated linearly at A's times (the server's CompareRuns,
+    docs/server.md)."""
+    channel: str
+    samples: int  # A's samples compared
+    start_time_s: float  # first and last compared sample [s]
+    end_time_s: float
+    peak_a: float  # max |a|, max |b| [unit of the channel]
+    peak_b: float
+    peak_ratio: float  # max|b| / max|a| [-]
+    rms_diff: float  # rms(b - a) at zero lag [unit of the channel]
+    nrmse: float  # rms(b - a) / rms(a) at zero lag [-]
+    correlation: float  # Pearson correlation at zero lag [-]
+    lag_s: float  # lag of the best cross-correlation [s]; > 0 when b is late
+    correlation_at_lag: float  # Pearson correlation of the overlap at lag_s [-]
+
+    @classmethod
+    def from_proto(cls, m: runs_pb2.ChannelComparison) -> "Comparison":
+        return cls(channel=m.channel, samples=m.samples, start_time_s=m.start_time_s,
+                   end_time_s=m.end_time_s, peak_a=m.peak_a, peak_b=m.peak_b,
+                   peak_ratio=m.peak_ratio, rms_diff=m.rms_diff, nrmse=m.nrmse,
+                   correlation=m.correlation, lag_s=m.lag_s,
+                   correlation_at_lag=m.correlation_at_lag)
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,12 @@ SEPARATION_RTOL = 1e-12
 # even_sub and even_super come from a complementary spectral split of even (FFT, filter,
 # inverse FFT); their sum returns even to FFT round-off, ~1e-15 of the record's peak.
 SPLIT_RTOL = 1e-10
+# Comparison metrics of runs on one grid are sums over the same samples, computed here with
+# numpy in another order: they agree to round-off of sums of ~1000 terms.
+COMPARE_RTOL = 1e-12
+# The server refines the cross-correlation peak between samples; the true lag below is a
+# whole number of samples, so a correct refinement lands far within a tenth of a step.
+LAG_TOLERANCE_STEPS = 0.1
 # The server's spectra (engine/analysis's own FFT) against numpy's pocketfft of the same
 # samples: two FFTs of 12001 points differ by round-off, ~1e-14 of the largest amplitude.
 SPECTRUM_RTOL = 1e-10
@@ -500,6 +506,84 @@ class Uploads(unittest.TestCase):
         expected[[0, 4, 10]] = [0.05, 0.3, 0.02]
         np.testing.assert_allclose(spectrum.amplitude, expected, rtol=0, atol=1e-12)
         self.assertEqual(spectrum.frequency_hz[4], 1.0)
+
+    def test_compare_equals_the_metrics_computed_here(self):
+        # Reference: the metrics' definitions (docs/server.md, proto ChannelComparison)
+        # evaluated with numpy on the uploaded arrays; B is A scaled by 1.1 and delayed by
+        # 0.25 s (25 samples) on surge, A plus 0.01 on pitch.
+        dt = 0.01
+        t = np.arange(2000) * dt
+        group = lambda tt: np.cos(2 * np.pi * 0.5 * (tt - 8)) * np.exp(-((tt - 8) / 3) ** 2)
+        a = {"time": t, "surge": group(t), "pitch": 2 * group(t)}
+        b = {"time": t, "surge": 1.1 * group(t - 0.25), "pitch": 2 * group(t) + 0.01}
+        run_a = self.client.upload(a, 0.0, "compare-a", kind="single").run
+        run_b = self.client.upload(b, 0.0, "compare-b", kind="single").run
+        comparisons = self.client.compare(run_a, run_b)
+        self.assertEqual(list(comparisons), ["surge", "pitch"])
+        for name, c in comparisons.items():
+            x, y = a[name], b[name]
+            rms_diff = np.sqrt(np.mean((y - x) ** 2))
+            expected = {"peak_a": np.max(np.abs(x)), "peak_b": np.max(np.abs(y)),
+                        "peak_ratio": np.max(np.abs(y)) / np.max(np.abs(x)),
+                        "rms_diff": rms_diff, "nrmse": rms_diff / np.sqrt(np.mean(x ** 2)),
+                        "correlation": np.corrcoef(x, y)[0, 1]}
+            for metric, value in expected.items():
+                self.assertAlmostEqual(getattr(c, metric) / value, 1.0,
+                                       delta=COMPARE_RTOL, msg=f"{name} {metric}")
+            self.assertEqual((c.samples, c.start_time_s), (2000, 0.0))
+            self.assertAlmostEqual(c.end_time_s, t[-1], places=12)
+        self.assertAlmostEqual(comparisons["surge"].lag_s, 0.25, delta=LAG_TOLERANCE_STEPS * dt)
+        self.assertAlmostEqual(comparisons["surge"].correlation_at_lag, 1.0, places=9)
+        self.assertAlmostEqual(comparisons["pitch"].lag_s, 0.0, delta=LAG_TOLERANCE_STEPS * dt)
+
+        # A window: A's samples in [5, 12] s; the DataFrame holds the same numbers.
+        window = self.client.compare(run_a, run_b, "surge", from_s=5.0, to_s=12.0)["surge"]
+        self.assertEqual(window.samples, int(np.sum((t >= 5.0 - 1e-9) & (t <= 12.0 + 1e-9))))
+        self.assertAlmostEqual(window.start_time_s, 5.0, places=12)
+        frame = self.client.compare(run_a, run_b, as_frame=True)
+        self.assertEqual(list(frame.index), ["surge", "pitch"])
+        self.assertEqual(frame.loc["surge", "nrmse"], comparisons["surge"].nrmse)
+
+        # The CLI's compare asks the same rpc: the same numbers.
+        result = cli_ok(self.server.address, ["--output", "json", "compare", str(run_a.id),
+                                              str(run_b.id)])
+        for row in json.loads(result.stdout)["channels"]:
+            ours = comparisons[row["channel"]]
+            for metric in ("nrmse", "correlation", "peak_ratio", "lag_s", "rms_diff"):
+                self.assertEqual(row[metric], getattr(ours, metric), f"{row['channel']} {metric}")
+
+    def test_compare_on_the_reference_grid(self):
+        # B sampled twice as fast as A: A's times are B's even samples, so B is taken at
+        # them exactly (no interpolation) and the two agree to the rounding of the times.
+        slow = np.arange(1000) * 0.01
+        fast = np.arange(2000) * 0.005
+        signal = lambda tt: 0.1 * np.sin(2 * np.pi * 0.7 * tt)
+        run_a = self.client.upload({"time": slow, "heave": signal(slow)}, 0.0, "grid-a",
+                                   kind="single").run
+        run_b = self.client.upload({"time": fast, "heave": signal(fast)}, 0.0, "grid-b",
+                                   kind="single").run
+        c = self.client.compare(run_a, run_b)["heave"]
+        self.assertEqual(c.samples, 1000)
+        self.assertLess(c.nrmse, 1e-12)
+        self.assertAlmostEqual(c.correlation, 1.0, places=12)
+
+    def test_compare_errors(self):
+        t = np.arange(100) * 0.01
+        run_a = self.client.upload({"time": t, "surge": np.sin(t)}, 0.0, "err-a",
+                                   kind="single").run
+        run_b = self.client.upload({"time": t, "surge": np.cos(t)}, 0.0, "err-b",
+                                   kind="single").run
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.compare(run_a, run_b, "heave")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        self.assertEqual(caught.exception.field, "channel")
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.compare(run_a, run_b, from_s=30.0, to_s=40.0)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+        self.assertIn("share no time span", caught.exception.message)
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.compare(run_a, run_b, from_s=0.5, to_s=0.5)
+        self.assertEqual(caught.exception.field, "to_s")
 
     def test_explicit_grid(self):
         uploaded = self.client.upload({"pitch": [0.0, 0.5, 1.0, 0.5]}, 90.0, "grid",
