@@ -7,3 +7,5 @@ basintwin_add_test(security LABEL reliability DEPS basintwin::proto gRPC::grpc++
 add_dependencies(security_test basintwin-server-testbed)
 basintwin_add_test(faults LABEL reliability DEPS basintwin::proto basintwin::server_storage gRPC::grpc++)
 add_dependencies(faults_test basintwin-server-testbed)
+basintwin_add_test(load LABEL reliability DEPS basintwin::proto gRPC::grpc++)
+add_dependencies(load_test basintwin-server-testbed)
