@@ -3,7 +3,7 @@
 // server-sent events, with no reload.
 import assert from "node:assert/strict";
 import { test } from "node:test";
-import { RUN_FINISH_MS, catalogueSpec, submitPair, withServerAndBrowser } from "./harness.mjs";
+import { RUN_FINISH_MS, api, catalogueSpec, submitPair, withServerAndBrowser } from "./harness.mjs";
 
 test("the run list shows a pair appear, run and finish without a reload", async () => {
   await withServerAndBrowser("runs_live", async ({ server, page }) => {
@@ -64,5 +64,24 @@ test("the run list shows a pair appear, run and finish without a reload", async 
     }
     assert.deepEqual(rows.map((c) => c[3]).sort(), ["0°", "180°"]);
     assert.equal(await page.evaluate(() => performance.timeOrigin), origin, "the page reloaded");
+
+    // Cancelling from the list: a long run (600 s simulated) is cancelled by its row's
+    // button while it runs, and the row says so, still without a reload.
+    const long = { ...spec, name: "F11-long", duration: 600, wave: { ...spec.wave } };
+    delete long.wave.n_frequencies; // the default keeps the group from repeating in 600 s
+    const single = await api(server.base, "POST", "/api/v1/runs", { specJson: JSON.stringify(long) });
+    const longId = single.runs[0].id;
+    await page.waitForSelector(`#runs tr[data-run-id="${longId}"][data-state="RUNNING"]`, { timeout: RUN_FINISH_MS });
+    await page.click(`#runs tr[data-run-id="${longId}"] button[aria-label="cancel run ${longId}"]`);
+    await page.waitForSelector(`#runs tr[data-run-id="${longId}"][data-state="CANCELLED"]`, { timeout: 60_000 });
+    const cancelled = await api(server.base, "GET", `/api/v1/runs/${longId}`);
+    assert.equal(cancelled.state, "RUN_STATE_CANCELLED");
+    assert.ok(cancelled.progress < 1, `the cancelled run reached progress ${cancelled.progress}`);
+    assert.equal(await page.evaluate(() => performance.timeOrigin), origin, "the page reloaded");
+
+    // Its run page says it was cancelled.
+    await page.click(`#runs tr[data-run-id="${longId}"] td:first-child a`);
+    await page.waitForSelector(".page-run [data-state=CANCELLED]");
+    assert.match(await page.textContent(".page-run .messages"), /cancelled/);
   });
 });
