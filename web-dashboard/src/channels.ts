@@ -27,6 +27,18 @@ export function unitOf(channel: string): string {
   return "";
 }
 
+// Short names for axis labels and table headers.
+export const PART_SHORT: { [P in PartName]: string } = {
+  odd: "odd",
+  even: "even",
+  even_sub: "even sub",
+  even_super: "even super",
+  h0: "h0",
+  h1: "h1",
+  h2: "h2",
+  h3: "h3",
+};
+
 export const PART_TITLES: { [P in PartName]: string } = {
   odd: "odd",
   even: "even",

@@ -20,6 +20,7 @@ import {
 } from "../api";
 import { PALETTE, TimeAxis, createChart } from "../charts";
 import {
+  PART_SHORT,
   amplitudePower,
   defaultGauge,
   defaultResponse,
@@ -325,7 +326,7 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
       res.chart(
         createChart(plots, {
           title: scaled ? `${rowTitle} / A${power === 2 ? "²" : ""}` : rowTitle,
-          yLabel: `${row.kind === "elevation" ? "η" : row.kind === "part" ? (row.part ?? "") : response} [${yUnit}]`,
+          yLabel: `${row.kind === "elevation" ? "η" : row.kind === "part" && row.part ? PART_SHORT[row.part] : response} [${yUnit}]`,
           table: joinSeries(items),
           colors: PALETTE,
           axis,

@@ -19,6 +19,7 @@ import {
 } from "../api";
 import { CREST_COLOR, PALETTE, TROUGH_COLOR, TimeAxis, createChart } from "../charts";
 import {
+  PART_SHORT,
   PART_TITLES,
   defaultGauge,
   defaultResponse,
@@ -87,7 +88,7 @@ function summaryTable(summary: Summary, highlight: string[]): HTMLElement {
     h("th", { scope: "col" }, "Channel"),
     h("th", { scope: "col" }, "Odd peak"),
     h("th", { scope: "col" }, "at [s]"),
-    ...parts.map((p) => h("th", { scope: "col", title: `peak of the ${PART_TITLES[p]} part relative to the odd peak` }, `${PART_TITLES[p]} / odd`)),
+    ...parts.map((p) => h("th", { scope: "col", title: `peak of the ${PART_TITLES[p]} part relative to the odd peak` }, `${PART_SHORT[p]} / odd`)),
     h("th", { scope: "col", title: "arrival of the free (spurious) superharmonic packet and its delay after the group" }, "Free super packet [s]"),
   );
   const rows = channels.map((c) => {
@@ -318,7 +319,7 @@ export function pairPage(state: PairView, nav: Navigator): Page {
           res.chart(
             createChart(plots, {
               title: row.title,
-              yLabel: `${row.part ? PART_TITLES[row.part] : base} [${unit}]`,
+              yLabel: `${row.part ? PART_SHORT[row.part] : base} [${unit}]`,
               table: joinSeries([{ label: row.channel, series: s }]),
               colors: [PART_COLOR],
               axis,
