@@ -8,6 +8,7 @@
 #include <string>
 
 #include "server/core/service.hpp"
+#include "server/grpc/tls.hpp"
 
 namespace grpc {
 class Server;
@@ -31,6 +32,9 @@ struct GrpcServerOptions {
   int request_threads = 2;
   // The case catalogue to serve as basintwin.v1.CaseCatalog (not owned; none: not served).
   const CatalogSource* catalog = nullptr;
+  // TLS (grpc::SslServerCredentials with this certificate and key; no client
+  // certificates); none: plaintext.
+  std::optional<TlsFiles> tls;
 };
 
 // True for 127.0.0.0/8, localhost and [::1] listen addresses.

@@ -55,6 +55,17 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   grpc_options.catalog = catalog;
   if (!options.auth_token_file.empty())
     grpc_options.auth_token = read_token(options.auth_token_file);
+  if (options.tls_cert_file.empty() != options.tls_key_file.empty()) {
+    throw std::invalid_argument(
+        options.tls_cert_file.empty()
+            ? "tls-cert = (missing): --tls-key " + options.tls_key_file.string() +
+                  " needs --tls-cert FILE too (both or neither)"
+            : "tls-key = (missing): --tls-cert " + options.tls_cert_file.string() +
+                  " needs --tls-key FILE too (both or neither)");
+  }
+  if (!options.tls_cert_file.empty()) {
+    grpc_options.tls = load_tls_files(options.tls_cert_file, options.tls_key_file);
+  }
   // Refuse a non-loopback address without a token before touching the data directory.
   if (!grpc_options.auth_token && !is_loopback_listen_address(grpc_options.listen)) {
     throw std::invalid_argument("grpc-listen = " + grpc_options.listen +
@@ -73,7 +84,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                         std::to_string(options.workers) + " worker(s), engine " + engine.version());
   log_line("serve", "listening on " +
                         grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
-                        std::to_string(server.port()) +
+                        std::to_string(server.port()) + (grpc_options.tls ? " (TLS)" : "") +
                         (grpc_options.auth_token ? " (token required)" : ""));
   std::unique_ptr<HttpServer> http_server;
   if (!options.http_listen.empty()) {
@@ -81,8 +92,9 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
         core, HttpServerOptions{.listen = options.http_listen,
                                 .auth_token = grpc_options.auth_token,
                                 .static_dir = options.http_static_dir,
-                                .catalog = catalog});
-    log_line("serve", "HTTP gateway on " +
+                                .catalog = catalog,
+                                .tls = grpc_options.tls});
+    log_line("serve", std::string(grpc_options.tls ? "HTTPS" : "HTTP") + " gateway on " +
                           options.http_listen.substr(0, options.http_listen.rfind(':')) + ":" +
                           std::to_string(http_server->port()));
   }
@@ -122,6 +134,10 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine,
   serve->add_option("--auth-token-file", options->auth_token_file,
                     "File with the bearer token every call must present; required to listen "
                     "beyond loopback");
+  serve->add_option("--tls-cert", options->tls_cert_file,
+                    "PEM certificate (chain) for TLS on gRPC; needs --tls-key");
+  serve->add_option("--tls-key", options->tls_key_file,
+                    "Unencrypted PEM private key of --tls-cert");
   serve
       ->add_option("--grace", options->grace_s,
                    "Seconds running runs get to finish on SIGINT/SIGTERM [s]")

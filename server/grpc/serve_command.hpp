@@ -26,6 +26,9 @@ struct ServeOptions {
   int workers = 2;
   // File holding the bearer token (first line, surrounding whitespace ignored).
   std::filesystem::path auth_token_file;
+  // PEM certificate (chain) and private key for TLS on gRPC; both or neither.
+  std::filesystem::path tls_cert_file;
+  std::filesystem::path tls_key_file;
   // Seconds running runs get to finish on SIGINT/SIGTERM before they are requeued.
   double grace_s = 10.0;
   std::int64_t max_queued_runs = 10000;

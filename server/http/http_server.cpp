@@ -4,6 +4,7 @@
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -571,7 +572,12 @@ bool token_matches(std::string_view presented, const std::string& token) {
   return difference == 0;
 }
 
-class Session;
+// What the server's shutdown needs of a session, whatever its stream (plain or TLS).
+class SessionBase {
+ public:
+  virtual ~SessionBase() = default;
+  virtual void close() = 0;
+};
 
 // What the sessions share: the core, the options and the registry of live sessions (used
 // on the io thread only).
@@ -580,27 +586,46 @@ struct Shared {
   HttpServerOptions options;
   asio::io_context& io;
   Router router;
-  std::map<Session*, std::weak_ptr<Session>> sessions;
+  std::map<SessionBase*, std::weak_ptr<SessionBase>> sessions;
 };
+
+using TlsStream = asio::ssl::stream<tcp::socket>;
+
+// The TCP socket under a session's stream.
+tcp::socket& tcp_of(tcp::socket& socket) { return socket; }
+tcp::socket& tcp_of(TlsStream& stream) { return stream.next_layer(); }
 
 // One connection: requests answered in turn (keep-alive), or, after GET /api/v1/events,
 // an event stream until the client goes away or the server shuts down.
-class Session : public std::enable_shared_from_this<Session> {
+// Stream: tcp::socket (HTTP) or TlsStream (HTTPS, after a server handshake).
+template <typename Stream>
+class Session : public SessionBase, public std::enable_shared_from_this<Session<Stream>> {
  public:
-  Session(tcp::socket socket, Shared& shared) : socket_(std::move(socket)), shared_(shared) {}
+  Session(Stream stream, Shared& shared) : socket_(std::move(stream)), shared_(shared) {}
 
   void start() {
-    shared_.sessions[this] = weak_from_this();
-    read_request();
+    shared_.sessions[this] = this->weak_from_this();
+    if constexpr (std::is_same_v<Stream, TlsStream>) {
+      socket_.async_handshake(asio::ssl::stream_base::server,
+                              [self = this->shared_from_this()](beast::error_code error) {
+                                if (error) {
+                                  self->close();  // not TLS, or a certificate the client refused
+                                  return;
+                                }
+                                self->read_request();
+                              });
+    } else {
+      read_request();
+    }
   }
 
   // Ends the subscriptions (no callback runs after this returns) and the connection.
-  void close() {
+  void close() override {
     subscriptions_.clear();
     keepalive_timer_.cancel();
     beast::error_code ignored;
-    socket_.shutdown(tcp::socket::shutdown_both, ignored);
-    socket_.close(ignored);
+    tcp_of(socket_).shutdown(tcp::socket::shutdown_both, ignored);
+    tcp_of(socket_).close(ignored);
   }
 
   ~Session() {
@@ -613,7 +638,7 @@ class Session : public std::enable_shared_from_this<Session> {
     parser_.emplace();
     parser_->body_limit(shared_.options.max_body_bytes);
     http::async_read(socket_, buffer_, *parser_,
-                     [self = shared_from_this()](beast::error_code error, std::size_t) {
+                     [self = this->shared_from_this()](beast::error_code error, std::size_t) {
                        self->on_request(error);
                      });
   }
@@ -694,7 +719,7 @@ class Session : public std::enable_shared_from_this<Session> {
     response.prepare_payload();
     auto message = std::make_shared<Response>(std::move(response));
     http::async_write(socket_, *message,
-                      [self = shared_from_this(), message](beast::error_code error, std::size_t) {
+                      [self = this->shared_from_this(), message](beast::error_code error, std::size_t) {
                         if (error || !message->keep_alive()) {
                           self->close();
                           return;
@@ -710,12 +735,12 @@ class Session : public std::enable_shared_from_this<Session> {
   void start_events(const Query& query) {
     const auto runs = split(get(query, "run").value_or(""), ',');
     const auto batches = split(get(query, "batch").value_or(""), ',');
-    const auto on_run = [self = weak_from_this(), &io = shared_.io](const RunRecord& record) {
+    const auto on_run = [self = this->weak_from_this(), &io = shared_.io](const RunRecord& record) {
       v1::Run run;
       to_proto(record, &run);
       post_event(io, self, "run:" + std::to_string(record.id), "run", to_json(run));
     };
-    const auto on_batch = [self = weak_from_this(),
+    const auto on_batch = [self = this->weak_from_this(),
                            &io = shared_.io](const BatchRecord& record) {
       v1::Batch batch;
       to_proto(record, &batch);
@@ -741,7 +766,7 @@ class Session : public std::enable_shared_from_this<Session> {
     schedule_keepalive();
     // Reading detects the client going away (EOF): the stream then ends.
     socket_.async_read_some(asio::buffer(discard_),
-                            [self = shared_from_this()](beast::error_code error, std::size_t) {
+                            [self = this->shared_from_this()](beast::error_code error, std::size_t) {
                               if (error) self->close();
                             });
   }
@@ -758,7 +783,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void enqueue(const std::string& key, std::string event) {
     // Not streaming: a later id was refused, and the error response owns the connection.
-    if (!streaming_ || !socket_.is_open()) return;
+    if (!streaming_ || !tcp_of(socket_).is_open()) return;
     if (!pending_.push(key, std::move(event))) {
       log_line("http", "an event stream fell " + std::to_string(pending_.pending()) +
                            " runs and batches behind; closing it (the client lists again)");
@@ -771,9 +796,9 @@ class Session : public std::enable_shared_from_this<Session> {
   // ": keepalive" every keepalive_interval, so proxies and clients see a live stream.
   void schedule_keepalive() {
     keepalive_timer_.expires_after(shared_.options.keepalive_interval);
-    keepalive_timer_.async_wait([self = weak_from_this()](beast::error_code error) {
+    keepalive_timer_.async_wait([self = this->weak_from_this()](beast::error_code error) {
       const auto session = self.lock();
-      if (error || !session || !session->socket_.is_open()) return;
+      if (error || !session || !tcp_of(session->socket_).is_open()) return;
       session->enqueue(":keepalive", ": keepalive\n\n");
       session->schedule_keepalive();
     });
@@ -790,7 +815,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void write_in_flight() {
     writing_ = true;
     asio::async_write(socket_, asio::buffer(in_flight_),
-                      [self = shared_from_this()](beast::error_code error, std::size_t) {
+                      [self = this->shared_from_this()](beast::error_code error, std::size_t) {
                         self->writing_ = false;
                         if (error) {
                           self->close();
@@ -800,7 +825,7 @@ class Session : public std::enable_shared_from_this<Session> {
                       });
   }
 
-  tcp::socket socket_;
+  Stream socket_;
   Shared& shared_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
@@ -809,7 +834,7 @@ class Session : public std::enable_shared_from_this<Session> {
   // The text being written (the header, then one event at a time) and what waits behind it.
   std::string in_flight_;
   EventQueue pending_{shared_.options.max_pending_events};
-  asio::steady_timer keepalive_timer_{socket_.get_executor()};
+  asio::steady_timer keepalive_timer_{tcp_of(socket_).get_executor()};
   std::vector<Subscription> subscriptions_;
   char discard_[512] = {};
 };
@@ -864,7 +889,11 @@ struct HttpServer::Impl {
         }
         return;
       }
-      std::make_shared<Session>(std::move(socket), shared)->start();
+      if (tls) {
+        std::make_shared<Session<TlsStream>>(TlsStream(std::move(socket), *tls), shared)->start();
+      } else {
+        std::make_shared<Session<tcp::socket>>(std::move(socket), shared)->start();
+      }
       accept();
     });
   }
@@ -872,6 +901,8 @@ struct HttpServer::Impl {
   std::unique_ptr<asio::io_context> io;
   Shared shared;
   std::optional<tcp::acceptor> acceptor;
+  // HTTPS when the server has a certificate.
+  std::optional<asio::ssl::context> tls;
   std::thread thread;
   int port = 0;
   bool stopped = false;
@@ -884,6 +915,22 @@ HttpServer::HttpServer(ServiceCore& core, HttpServerOptions options) {
   }
   const tcp::endpoint endpoint = endpoint_of(options.listen);
   impl_ = std::make_unique<Impl>(core, std::move(options));
+  if (const auto& files = impl_->shared.options.tls) {
+    auto& context = impl_->tls.emplace(asio::ssl::context::tls_server);
+    context.set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
+                        asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
+                        asio::ssl::context::no_tlsv1_1);
+    beast::error_code tls_error;
+    context.use_certificate_chain(asio::buffer(files->cert_pem), tls_error);
+    if (!tls_error) {
+      context.use_private_key(asio::buffer(files->key_pem), asio::ssl::context::pem, tls_error);
+    }
+    if (tls_error) {
+      throw std::invalid_argument("tls-cert = " + files->cert_file.string() +
+                                  ": the HTTPS gateway cannot use it with --tls-key " +
+                                  files->key_file.string() + " (" + tls_error.message() + ")");
+    }
+  }
   beast::error_code error;
   impl_->acceptor->open(endpoint.protocol(), error);
   if (!error) impl_->acceptor->set_option(asio::socket_base::reuse_address(true), error);
@@ -911,7 +958,7 @@ void HttpServer::shutdown() {
   asio::post(*impl_->io, [this, &closed] {
     beast::error_code ignored;
     impl_->acceptor->close(ignored);
-    std::vector<std::shared_ptr<Session>> sessions;
+    std::vector<std::shared_ptr<SessionBase>> sessions;
     for (auto& [pointer, weak] : impl_->shared.sessions) {
       if (auto session = weak.lock()) sessions.push_back(std::move(session));
     }

@@ -7,7 +7,8 @@
 // when the error names one); see docs/server.md.
 //
 // One thread runs the io_context: it accepts, parses, calls the core and writes. Watch
-// callbacks only post to that thread, so they never block on the network.
+// callbacks only post to that thread, so they never block on the network. With a
+// certificate (serve --tls-cert/--tls-key) it speaks HTTPS only (TLS 1.2 and later).
 #pragma once
 
 #include <chrono>
@@ -19,6 +20,7 @@
 #include "server/core/errors.hpp"
 #include "server/core/service.hpp"
 #include "server/grpc/catalog_service.hpp"
+#include "server/grpc/tls.hpp"
 
 namespace basintwin::server {
 
@@ -38,6 +40,8 @@ struct HttpServerOptions {
   std::chrono::milliseconds keepalive_interval = std::chrono::seconds(15);
   // Most runs and batches with an unsent event per stream; a stream further behind closes.
   std::size_t max_pending_events = 4096;
+  // HTTPS with this certificate and key (checked by load_tls_files); none: plain HTTP.
+  std::optional<TlsFiles> tls;
 };
 
 // The one mapping from the core's error codes to HTTP statuses.
