@@ -176,8 +176,7 @@ void register_result_commands(CLI::App& app, Session& session) {
     if (d.state() == v1::DECOMPOSITION_STATE_FAILED) {
       // The server returns a failed analysis as a record with its error (and no parts).
       throw CliError(ExitCode::kRunFailed, "the decomposition of batch " +
-                                               std::to_string(batch_id) + " failed: " +
-                                               d.error());
+                                               std::to_string(batch_id) + " failed: " + d.error());
     }
     if (o.out.empty() && !o.summary) {
       print_decomposition(session, d);
@@ -192,7 +191,8 @@ void register_result_commands(CLI::App& app, Session& session) {
       report_written(session, o.out, data);
     }
     if (!o.summary) return;
-    const auto summary = summarize_parts(data, nlohmann::json::parse(d.summary_json(), nullptr, false));
+    const auto summary =
+        summarize_parts(data, nlohmann::json::parse(d.summary_json(), nullptr, false));
     if (session.options.output == OutputFormat::kJson) {
       print_json(session.io.out,
                  {{"batch_id", d.batch_id()},

@@ -145,9 +145,9 @@ void run_compare(Session& session, const CompareOptions& o) {
     print_json(session.io.out, {{"run_a", id_a}, {"run_b", id_b}, {"channels", channels}});
     return;
   }
-  Table table({"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR",
-               "LAG[s]"},
-              {false, true, true, true, true, true, true, true, true});
+  Table table(
+      {"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR", "LAG[s]"},
+      {false, true, true, true, true, true, true, true, true});
   for (const auto& c : response.comparisons()) {
     table.add_row({c.channel(), std::to_string(c.samples()), general(c.peak_a()),
                    general(c.peak_b()), fixed(c.peak_ratio(), 3), general(c.rms_diff()),

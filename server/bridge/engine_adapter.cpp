@@ -111,8 +111,9 @@ DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& me
   analysis::DecomposeOptions options;
   std::vector<std::string> skipped;
   for (const auto& name : tables.front().channels) {
-    const bool everywhere = std::all_of(tables.begin(), tables.end(),
-                                        [&](const io::TimeSeriesTable& t) { return t.find(name).has_value(); });
+    const bool everywhere =
+        std::all_of(tables.begin(), tables.end(),
+                    [&](const io::TimeSeriesTable& t) { return t.find(name).has_value(); });
     (everywhere ? options.channels : skipped).push_back(name);
   }
   if (options.channels.empty()) {
@@ -120,8 +121,7 @@ DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& me
   }
   std::vector<analysis::PhaseMember> phase_members;
   for (std::size_t i = 0; i < members.size(); ++i) {
-    phase_members.push_back(
-        {"run " + std::to_string(members[i].run_id), &tables[i]});
+    phase_members.push_back({"run " + std::to_string(members[i].run_id), &tables[i]});
   }
   const analysis::Decomposition d = analysis::decompose(phase_members, options);
 
@@ -178,10 +178,10 @@ void EngineCatalogSource::validate(const std::string& spec_json,
                                    v1::ValidateCaseResponse* response) const {
   const auto parsed = catalog_.parse(spec_json);
   if (!parsed.ok()) {
-    throw ServiceError(ErrorCode::kInvalidArgument,
-                       parsed.errors.empty() ? "spec_json: the case could not be read"
-                                             : parsed.message(),
-                       first_field(parsed));
+    throw ServiceError(
+        ErrorCode::kInvalidArgument,
+        parsed.errors.empty() ? "spec_json: the case could not be read" : parsed.message(),
+        first_field(parsed));
   }
   response->set_canonical_spec_json(cases::canonical_text(*parsed.value));
   response->set_case_name(parsed.value->name);
@@ -189,8 +189,8 @@ void EngineCatalogSource::validate(const std::string& spec_json,
 }
 
 ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,
-                                                  std::span<const double> reference,
-                                                  double dt) const {
+                                                 std::span<const double> reference,
+                                                 double dt) const {
   const analysis::Comparison c = analysis::compare_series(other, reference, dt);
   ComparisonOutput out{c.nrmse, c.correlation, c.peak_ratio, c.lag_s, c.correlation_at_lag};
   // The figures behind the ratios, for a table a researcher reads.
@@ -240,11 +240,11 @@ std::int64_t AnalysisSeriesAnalyzer::spectrum_samples(std::int64_t n) const {
 
 SpectrumOutput AnalysisSeriesAnalyzer::spectrum(const Channel& channel,
                                                 double max_frequency_hz) const {
-  const auto n = static_cast<std::size_t>(
-      spectrum_samples(static_cast<std::int64_t>(channel.values.size())));
-  const analysis::AmplitudeSpectrum s = analysis::amplitude_spectrum(
-      std::span<const double>(channel.values.data(), n), channel.dt,
-      analysis::Window::kRectangular);
+  const auto n =
+      static_cast<std::size_t>(spectrum_samples(static_cast<std::int64_t>(channel.values.size())));
+  const analysis::AmplitudeSpectrum s =
+      analysis::amplitude_spectrum(std::span<const double>(channel.values.data(), n), channel.dt,
+                                   analysis::Window::kRectangular);
   SpectrumOutput out;
   out.channel = channel.name;
   out.df_hz = s.df;
@@ -256,7 +256,8 @@ SpectrumOutput AnalysisSeriesAnalyzer::spectrum(const Channel& channel,
     // The same rule as the core's size check: bins k with k df <= max_frequency_hz.
     bins = std::min(bins, static_cast<std::size_t>(std::floor(max_frequency_hz / s.df + 1e-9)) + 1);
   }
-  out.amplitude.assign(s.amplitude.begin(), s.amplitude.begin() + static_cast<std::ptrdiff_t>(bins));
+  out.amplitude.assign(s.amplitude.begin(),
+                       s.amplitude.begin() + static_cast<std::ptrdiff_t>(bins));
   return out;
 }
 

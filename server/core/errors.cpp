@@ -27,10 +27,10 @@ std::string_view to_string(ErrorCode code) {
 
 ServiceError invalid_argument(std::string_view field, std::string_view value,
                               std::string_view requirement) {
-  return ServiceError(ErrorCode::kInvalidArgument,
-                      std::string(field) + " = " + std::string(value) + ": " +
-                          std::string(requirement),
-                      std::string(field));
+  return ServiceError(
+      ErrorCode::kInvalidArgument,
+      std::string(field) + " = " + std::string(value) + ": " + std::string(requirement),
+      std::string(field));
 }
 
 ServiceError not_found(std::string_view what, long long id) {

@@ -128,8 +128,8 @@ class SeriesAnalyzer {
   virtual ~SeriesAnalyzer() = default;
   // Compares `other` with `reference`, sampled alike at dt [s]. Throws std::invalid_argument
   // when they cannot be compared (a reference of zero RMS, a non-finite sample).
-  virtual ComparisonOutput compare(std::span<const double> other,
-                                   std::span<const double> reference, double dt) const = 0;
+  virtual ComparisonOutput compare(std::span<const double> other, std::span<const double> reference,
+                                   double dt) const = 0;
   // A record in the project's CSV format (time first, uniformly sampled; docs/cases.md) as
   // channels. Throws std::invalid_argument naming the line and column of what is wrong.
   virtual std::vector<Channel> read_csv(std::string_view text) const = 0;

@@ -683,8 +683,8 @@ std::vector<SpectrumOutput> ServiceCore::spectra(const SpectraRequest& request) 
           "max_frequency_hz", format_number(request.max_frequency_hz),
           "channel " + info.name + " of " + what + " would have " + std::to_string(bins) +
               " bins (df = " + format_number(df) + " Hz); at most " +
-              std::to_string(kMaxSpectrumBins) + " per spectrum: ask for max_frequency_hz <= " +
-              format_number(tightest_fmax));
+              std::to_string(kMaxSpectrumBins) +
+              " per spectrum: ask for max_frequency_hz <= " + format_number(tightest_fmax));
     }
     total_bins += bins;
   }
@@ -711,9 +711,9 @@ std::vector<SpectrumOutput> ServiceCore::spectra(const SpectraRequest& request) 
 namespace {
 
 std::string span_text(const Channel& channel) {
-  const double end = channel.start_time +
-                     static_cast<double>(channel.values.empty() ? 0 : channel.values.size() - 1) *
-                         channel.dt;
+  const double end =
+      channel.start_time +
+      static_cast<double>(channel.values.empty() ? 0 : channel.values.size() - 1) * channel.dt;
   return "[" + format_number(channel.start_time) + ", " + format_number(end) + "] s";
 }
 
@@ -727,8 +727,7 @@ double interpolate(const Channel& channel, double t) {
   const double position = (t - channel.start_time) / channel.dt;
   const auto last = static_cast<std::int64_t>(channel.values.size()) - 1;
   const auto nearest = static_cast<std::int64_t>(std::llround(position));
-  if (std::abs(position - static_cast<double>(nearest)) < 1e-9 && nearest >= 0 &&
-      nearest <= last) {
+  if (std::abs(position - static_cast<double>(nearest)) < 1e-9 && nearest >= 0 && nearest <= last) {
     return channel.values[static_cast<std::size_t>(nearest)];
   }
   const auto below = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(position)), 0,
@@ -772,7 +771,8 @@ std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& r
   if (series_ == nullptr) throw internal_error("this server has no series analyzer");
   std::vector<ChannelComparison> out;
   for (const auto& name : names) {
-    for (const auto& [list, who] : {std::pair{&channels_a, &a_name}, std::pair{&channels_b, &b_name}}) {
+    for (const auto& [list, who] :
+         {std::pair{&channels_a, &a_name}, std::pair{&channels_b, &b_name}}) {
       if (!has(*list, name)) {
         std::string known;
         for (const auto& info : *list) known += (known.empty() ? "" : ", ") + info.name;
@@ -801,9 +801,8 @@ std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& r
       const std::string window =
           request.from_s || request.to_s
               ? " within the window [" +
-                    (request.from_s ? format_number(*request.from_s) : std::string("-inf")) +
-                    ", " + (request.to_s ? format_number(*request.to_s) : std::string("inf")) +
-                    "] s"
+                    (request.from_s ? format_number(*request.from_s) : std::string("-inf")) + ", " +
+                    (request.to_s ? format_number(*request.to_s) : std::string("inf")) + "] s"
               : "";
       throw failed_precondition("channel " + name + ": " + a_name + " spans " + span_text(a) +
                                 " and " + b_name + " spans " + span_text(b) +
@@ -841,8 +840,7 @@ UploadResult ServiceCore::upload_measured_csv(UploadRequest request, std::string
   try {
     request.channels = series_->read_csv(csv);
   } catch (const std::invalid_argument& e) {
-    throw ServiceError(ErrorCode::kInvalidArgument, std::string("body = CSV: ") + e.what(),
-                       "body");
+    throw ServiceError(ErrorCode::kInvalidArgument, std::string("body = CSV: ") + e.what(), "body");
   }
   return upload_measured(request);
 }
@@ -885,9 +883,8 @@ UploadResult ServiceCore::upload_measured(const UploadRequest& request) {
   }
   if (total > options_.max_upload_samples) {
     throw too_large("upload of " + std::to_string(total) + " samples (" +
-                             std::to_string(total * 8 / (1024 * 1024)) +
-                             " MiB) exceeds the limit of " +
-                             std::to_string(options_.max_upload_samples) + " samples");
+                    std::to_string(total * 8 / (1024 * 1024)) + " MiB) exceeds the limit of " +
+                    std::to_string(options_.max_upload_samples) + " samples");
   }
 
   std::int64_t batch_id = 0;

@@ -539,7 +539,9 @@ TEST_F(ServiceTest, WatchAllSeesRunsAndBatchesCreatedAfterItInOrder) {
     EXPECT_EQ(states.back(), RunState::kSucceeded);
     // States only move forward (QUEUED, RUNNING..., SUCCEEDED).
     EXPECT_TRUE(std::is_sorted(states.begin(), states.end(), [](RunState a, RunState b) {
-      const auto rank = [](RunState s) { return s == RunState::kQueued ? 0 : s == RunState::kRunning ? 1 : 2; };
+      const auto rank = [](RunState s) {
+        return s == RunState::kQueued ? 0 : s == RunState::kRunning ? 1 : 2;
+      };
       return rank(a) < rank(b);
     }));
   }
@@ -559,8 +561,8 @@ TEST_F(ServiceTest, ErrorsNameTheirFieldAndAFailedDecompositionIsARecord) {
   const DecompositionRecord failed = core_->decomposition_record(set.batch.id, 0);
   EXPECT_EQ(failed.state, DecompositionState::kFailed);
   EXPECT_NE(failed.error.find("[0, 180] pairs only"), std::string::npos) << failed.error;
-  EXPECT_SERVICE_ERROR(core_->decomposition_parts(set.batch.id, 0),
-                       ErrorCode::kFailedPrecondition, "failed: ");
+  EXPECT_SERVICE_ERROR(core_->decomposition_parts(set.batch.id, 0), ErrorCode::kFailedPrecondition,
+                       "failed: ");
 }
 
 TEST_F(ServiceTest, SpectraNeedExactlyOneIdAndASeriesAnalyzer) {

@@ -6,10 +6,9 @@
 namespace basintwin::server {
 
 ServiceError unknown_case(const CatalogSource& source, const std::string& name) {
-  return ServiceError(ErrorCode::kNotFound,
-                      "name = \"" + name + "\" is not a catalogue case; known cases: " +
-                          source.names(),
-                      "name");
+  return ServiceError(
+      ErrorCode::kNotFound,
+      "name = \"" + name + "\" is not a catalogue case; known cases: " + source.names(), "name");
 }
 
 CatalogService::CatalogService(const CatalogSource& source, std::optional<std::string> auth_token)

@@ -239,8 +239,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
       samples_ += chunk_.data().values_size();
       if (samples_ > core_.options().max_upload_samples) {
         throw too_large("upload of more than " +
-                            std::to_string(core_.options().max_upload_samples) +
-                            " samples refused (the server's max_upload_samples)");
+                        std::to_string(core_.options().max_upload_samples) +
+                        " samples refused (the server's max_upload_samples)");
       }
       auto& values = request_.channels[it->second].values;
       values.insert(values.end(), chunk_.data().values().begin(), chunk_.data().values().end());

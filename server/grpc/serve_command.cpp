@@ -88,12 +88,12 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                         (grpc_options.auth_token ? " (token required)" : ""));
   std::unique_ptr<HttpServer> http_server;
   if (!options.http_listen.empty()) {
-    http_server = std::make_unique<HttpServer>(
-        core, HttpServerOptions{.listen = options.http_listen,
-                                .auth_token = grpc_options.auth_token,
-                                .static_dir = options.http_static_dir,
-                                .catalog = catalog,
-                                .tls = grpc_options.tls});
+    http_server =
+        std::make_unique<HttpServer>(core, HttpServerOptions{.listen = options.http_listen,
+                                                             .auth_token = grpc_options.auth_token,
+                                                             .static_dir = options.http_static_dir,
+                                                             .catalog = catalog,
+                                                             .tls = grpc_options.tls});
     log_line("serve", std::string(grpc_options.tls ? "HTTPS" : "HTTP") + " gateway on " +
                           options.http_listen.substr(0, options.http_listen.rfind(':')) + ":" +
                           std::to_string(http_server->port()));
@@ -111,9 +111,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   return 0;
 }
 
-void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog,
-                            SeriesAnalyzerFactory make_series) {
+void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFactory make_analyzer,
+                            CatalogFactory make_catalog, SeriesAnalyzerFactory make_series) {
   auto options = std::make_shared<ServeOptions>();
   CLI::App* serve = app.add_subcommand(
       "serve", "Run the service: durable queue, SQLite store and gRPC API (loopback by default).");

@@ -51,7 +51,8 @@ struct KeyDeleter {
 };
 
 std::unique_ptr<BIO, BioDeleter> memory_bio(const std::string& text) {
-  return std::unique_ptr<BIO, BioDeleter>(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
+  return std::unique_ptr<BIO, BioDeleter>(
+      BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
 }
 
 // Refuses passphrase prompts: the server starts unattended, so the key must be unencrypted.
@@ -68,9 +69,9 @@ TlsFiles load_tls_files(const std::filesystem::path& cert_file,
   const std::unique_ptr<X509, X509Deleter> cert(
       PEM_read_bio_X509(cert_bio.get(), nullptr, no_passphrase, nullptr));
   if (!cert) {
-    throw std::invalid_argument("tls-cert = " + cert_file.string() +
-                                ": not a PEM certificate (-----BEGIN CERTIFICATE-----): " +
-                                openssl_error());
+    throw std::invalid_argument(
+        "tls-cert = " + cert_file.string() +
+        ": not a PEM certificate (-----BEGIN CERTIFICATE-----): " + openssl_error());
   }
   const auto key_bio = memory_bio(files.key_pem);
   const std::unique_ptr<EVP_PKEY, KeyDeleter> key(

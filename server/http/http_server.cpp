@@ -19,9 +19,9 @@
 #include <thread>
 
 #include "server/executor/log.hpp"
-#include "server/http/event_queue.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/grpc_server.hpp"
+#include "server/http/event_queue.hpp"
 
 namespace basintwin::server {
 
@@ -718,14 +718,15 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     response.set(http::field::server, "basintwin-server");
     response.prepare_payload();
     auto message = std::make_shared<Response>(std::move(response));
-    http::async_write(socket_, *message,
-                      [self = this->shared_from_this(), message](beast::error_code error, std::size_t) {
-                        if (error || !message->keep_alive()) {
-                          self->close();
-                          return;
-                        }
-                        self->read_request();
-                      });
+    http::async_write(
+        socket_, *message,
+        [self = this->shared_from_this(), message](beast::error_code error, std::size_t) {
+          if (error || !message->keep_alive()) {
+            self->close();
+            return;
+          }
+          self->read_request();
+        });
   }
 
   // GET /api/v1/events?run=ID,ID&batch=ID: the subscriptions, then the stream's header;
@@ -765,10 +766,10 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     write_in_flight();
     schedule_keepalive();
     // Reading detects the client going away (EOF): the stream then ends.
-    socket_.async_read_some(asio::buffer(discard_),
-                            [self = this->shared_from_this()](beast::error_code error, std::size_t) {
-                              if (error) self->close();
-                            });
+    socket_.async_read_some(asio::buffer(discard_), [self = this->shared_from_this()](
+                                                        beast::error_code error, std::size_t) {
+      if (error) self->close();
+    });
   }
 
   // On a hub thread: hands the event to the io thread, where the session takes it if it

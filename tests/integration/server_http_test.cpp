@@ -114,8 +114,8 @@ class EventStream {
     // Blocking reads give up after a second, so read_until can honour its limit.
     timeval timeout{1, 0};
     setsockopt(socket_.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-    const std::string head = "GET " + target +
-                             " HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
+    const std::string head =
+        "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
     asio::write(socket_, asio::buffer(head));
   }
   // Reads until `done(text so far)` or the limit; returns whether done.
@@ -380,9 +380,8 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_EQ(reply.parsed().value("field", ""), "wave.focus_amplitude") << reply.body;
   }
   {  // A request field: its proto name.
-    const HttpReply reply =
-        post("/api/v1/pairs",
-             json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90}}}.dump());
+    const HttpReply reply = post(
+        "/api/v1/pairs", json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90}}}.dump());
     EXPECT_EQ(reply.status, 400) << reply.body;
     EXPECT_EQ(reply.parsed().value("field", ""), "phases_deg") << reply.body;
   }
@@ -525,8 +524,8 @@ TEST_F(ServerHttpTest, SpectraOfARunAndOfItsPartsPeakAtTheSineAndMatchGrpcAndOff
     EXPECT_NEAR(even[8], kAmplitude * kAmplitude, 1e-12);
     EXPECT_NEAR(even[4], 0.0, 1e-12);
 
-    const HttpReply limited = get("/api/v1/batches/" + batch_id +
-                                  "/decomposition/spectra?channels=eta.WG1.odd&fmax=1.5");
+    const HttpReply limited =
+        get("/api/v1/batches/" + batch_id + "/decomposition/spectra?channels=eta.WG1.odd&fmax=1.5");
     ASSERT_EQ(limited.status, 200) << limited.body;
     EXPECT_EQ(limited.parsed().at("spectra").at(0).at("amplitude").size(), 7u)
         << "bins 0, 0.25, ..., 1.5 Hz";
@@ -550,8 +549,7 @@ TEST_F(ServerHttpTest, SpectraOfARunAndOfItsPartsPeakAtTheSineAndMatchGrpcAndOff
     EXPECT_EQ(text.parsed().value("field", ""), "fmax") << text.body;
     const HttpReply unknown = get("/api/v1/runs/" + run_id + "/spectra?channels=surge");
     EXPECT_EQ(unknown.status, 404) << unknown.body;
-    EXPECT_NE(unknown.parsed().at("message").get<std::string>().find("eta.WG1"),
-              std::string::npos)
+    EXPECT_NE(unknown.parsed().at("message").get<std::string>().find("eta.WG1"), std::string::npos)
         << "the message lists the channels there are: " << unknown.body;
 
     grpc::ClientContext context;
@@ -586,9 +584,9 @@ TEST_F(ServerHttpTest, TheAllEventsStreamDeliversRunsSubmittedAfterSubscribingAn
 
   const auto opened = std::chrono::steady_clock::now();
   EventStream stream(http_port_, "/api/v1/events");
-  ASSERT_TRUE(stream.read_until(
-      [](const std::string& text) { return text.find("\r\n\r\n") != std::string::npos; }))
-      << stream.text();
+  ASSERT_TRUE(stream.read_until([](const std::string& text) {
+    return text.find("\r\n\r\n") != std::string::npos;
+  })) << stream.text();
   EXPECT_NE(stream.text().find("Content-Type: text/event-stream"), std::string::npos);
 
   // Submitted over gRPC after the stream's header arrived (so after it subscribed).
@@ -631,9 +629,9 @@ TEST_F(ServerHttpTest, TheAllEventsStreamDeliversRunsSubmittedAfterSubscribingAn
 TEST_F(ServerHttpTest, AFailedDecompositionIsReturnedWithItsError) {
   auto server = start();
   // The test bed's HalfSumAnalyzer refuses four-phase sets: the decomposition FAILS.
-  const HttpReply submitted = post(
-      "/api/v1/pairs",
-      json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90, 180, 270}}}.dump());
+  const HttpReply submitted =
+      post("/api/v1/pairs",
+           json{{"baseSpecsJson", {sine_spec(0.2)}}, {"phasesDeg", {0, 90, 180, 270}}}.dump());
   ASSERT_EQ(submitted.status, 200) << submitted.body;
   const std::string batch_id = submitted.parsed().at("batch").at("id");
   const HttpReply over_http = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
@@ -709,7 +707,8 @@ TEST_F(ServerHttpTest, TheCatalogueAndCaseValidationOverHttpEqualGrpc) {
   {  // A negative Tp: 400 naming wave.tp, the same message as gRPC's INVALID_ARGUMENT.
     json spec = json::parse(f11.spec_json());
     spec["wave"]["tp"] = -1.0;
-    const HttpReply over_http = post("/api/v1/cases:validate", json{{"specJson", spec.dump()}}.dump());
+    const HttpReply over_http =
+        post("/api/v1/cases:validate", json{{"specJson", spec.dump()}}.dump());
     ASSERT_EQ(over_http.status, 400) << over_http.body;
     const json error = over_http.parsed();
     EXPECT_EQ(error.at("code"), "INVALID_ARGUMENT");
@@ -774,7 +773,8 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
   auto server = start({"--max-upload-samples", "500"});
   constexpr double kAmplitude = 0.2;
   // The simulation: 400 samples at 0.01 s.
-  const HttpReply simulated = post("/api/v1/runs", json{{"specJson", sine_spec(kAmplitude, 3.99)}}.dump());
+  const HttpReply simulated =
+      post("/api/v1/runs", json{{"specJson", sine_spec(kAmplitude, 3.99)}}.dump());
   ASSERT_EQ(simulated.status, 200) << simulated.body;
   const std::string sim_id = simulated.parsed().at("runs").at(0).at("id");
   ASSERT_EQ(get_when_ready("/api/v1/runs/" + sim_id + "/channels").status, 200);
@@ -805,7 +805,8 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
     request.set_run_id(std::stoll(sim_id));
     auto reader = stub->StreamSeries(&context, request);
     v1::SeriesChunk chunk;
-    while (reader->Read(&chunk)) sim.insert(sim.end(), chunk.values().begin(), chunk.values().end());
+    while (reader->Read(&chunk))
+      sim.insert(sim.end(), chunk.values().begin(), chunk.values().end());
     ASSERT_TRUE(reader->Finish().ok());
   }
   ASSERT_EQ(sim.size(), 400u);
@@ -864,20 +865,22 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
     EXPECT_NEAR(c.nrmse(), offline.nrmse, 1e-12);
     EXPECT_NEAR(c.correlation(), offline.correlation, 1e-12);
     EXPECT_NEAR(c.peak_ratio(), offline.peak_ratio, 1e-12);
-    EXPECT_GT(c.nrmse(), 1e-4) << "linear interpolation of a 25-points-per-period sine is not exact";
+    EXPECT_GT(c.nrmse(), 1e-4)
+        << "linear interpolation of a 25-points-per-period sine is not exact";
   }
   {  // A window.
     v1::CompareRunsRequest windowed = request;
     windowed.set_from_s(1.0);
     windowed.set_to_s(2.0);
-    const auto response =
-        compare_both("a=" + measured_id + "&b=" + sim_id + "&channels=eta.WG1&from=1&to=2", windowed);
+    const auto response = compare_both(
+        "a=" + measured_id + "&b=" + sim_id + "&channels=eta.WG1&from=1&to=2", windowed);
     ASSERT_EQ(response.comparisons_size(), 1);
     EXPECT_EQ(response.comparisons(0).samples(), 51);
     EXPECT_NEAR(response.comparisons(0).start_time_s(), 1.0, 1e-12);
   }
   {  // A record 100 s later shares no time span with the simulation: 409 naming both.
-    const HttpReply later = post("/api/v1/uploads?case=later&phase=0", sine_csv(0.1, 100.0, 0.02, 50));
+    const HttpReply later =
+        post("/api/v1/uploads?case=later&phase=0", sine_csv(0.1, 100.0, 0.02, 50));
     ASSERT_EQ(later.status, 200) << later.body;
     const std::string later_id = later.parsed().at("run").at("id");
     const HttpReply refused = get("/api/v1/compare?a=" + sim_id + "&b=" + later_id);
@@ -899,7 +902,8 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
                                   sine_csv(-kAmplitude, 0.0, 0.02, 200));
     ASSERT_EQ(trough.status, 200) << trough.body;
     EXPECT_EQ(trough.parsed().at("batch").at("id"), batch_id);
-    const HttpReply decomposition = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
+    const HttpReply decomposition =
+        get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
     ASSERT_EQ(decomposition.status, 200) << decomposition.body;
     EXPECT_EQ(decomposition.parsed().at("state"), "DECOMPOSITION_STATE_SUCCEEDED");
   }

@@ -51,10 +51,10 @@ class ServerTlsTest : public testing::TempDirTest {
     other_key_ = temp_path() / "other-key.pem";
     // A P-256 key and a self-signed certificate valid for 127.0.0.1 (and localhost).
     const auto made = testing::run_process(
-        kOpenssl, {"req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
-                   "-nodes", "-keyout", key_.string(), "-out", cert_.string(), "-days", "2",
-                   "-subj", "/CN=localhost", "-addext",
-                   "subjectAltName=IP:127.0.0.1,DNS:localhost"});
+        kOpenssl,
+        {"req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+         "-keyout", key_.string(), "-out", cert_.string(), "-days", "2", "-subj", "/CN=localhost",
+         "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost"});
     ASSERT_EQ(made.exit_code, 0) << made.err;
     const auto other = testing::run_process(
         kOpenssl, {"genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:prime256v1",
@@ -63,8 +63,13 @@ class ServerTlsTest : public testing::TempDirTest {
   }
 
   std::vector<std::string> serve_args(std::vector<std::string> tls) const {
-    std::vector<std::string> args{"serve", "--data-dir", (temp_path() / "data").string(),
-                                  "--grpc-listen", "127.0.0.1:{port}", "--grace", "0.5"};
+    std::vector<std::string> args{"serve",
+                                  "--data-dir",
+                                  (temp_path() / "data").string(),
+                                  "--grpc-listen",
+                                  "127.0.0.1:{port}",
+                                  "--grace",
+                                  "0.5"};
     args.insert(args.end(), tls.begin(), tls.end());
     return args;
   }
@@ -84,10 +89,10 @@ class ServerTlsTest : public testing::TempDirTest {
 };
 
 TEST_F(ServerTlsTest, TheCliTalksTlsWithTheCertificateAndPlaintextClientsFail) {
-  testing::ServerProcess server(testing::project_binary("basintwin-server"),
-                                serve_args({"--tls-cert", cert_.string(), "--tls-key",
-                                            key_.string()}),
-                                temp_path() / "server.log");
+  testing::ServerProcess server(
+      testing::project_binary("basintwin-server"),
+      serve_args({"--tls-cert", cert_.string(), "--tls-key", key_.string()}),
+      temp_path() / "server.log");
   EXPECT_NE(server.log().find("(TLS)"), std::string::npos) << server.log();
 
   const auto over_tls =
@@ -149,8 +154,8 @@ http::response<http::string_body> https_get(int port, const std::filesystem::pat
 
 TEST_F(ServerTlsTest, TheHttpGatewaySpeaksHttpsWithTheSameCertificate) {
   const int grpc_port = testing::free_loopback_port();
-  auto args = serve_args({"--tls-cert", cert_.string(), "--tls-key", key_.string(),
-                          "--http-listen", "127.0.0.1:{port}"});
+  auto args = serve_args({"--tls-cert", cert_.string(), "--tls-key", key_.string(), "--http-listen",
+                          "127.0.0.1:{port}"});
   args[4] = "127.0.0.1:" + std::to_string(grpc_port);
   testing::ServerProcess server(testing::project_binary("basintwin-server"), args,
                                 temp_path() / "server.log");
@@ -164,9 +169,9 @@ TEST_F(ServerTlsTest, TheHttpGatewaySpeaksHttpsWithTheSameCertificate) {
 
   // Another certificate authority: the client refuses the server's certificate.
   const auto other_cert = temp_path() / "other-cert.pem";
-  const auto made = testing::run_process(
-      kOpenssl, {"req", "-x509", "-key", other_key_.string(), "-out", other_cert.string(),
-                 "-days", "2", "-subj", "/CN=localhost"});
+  const auto made =
+      testing::run_process(kOpenssl, {"req", "-x509", "-key", other_key_.string(), "-out",
+                                      other_cert.string(), "-days", "2", "-subj", "/CN=localhost"});
   ASSERT_EQ(made.exit_code, 0) << made.err;
   EXPECT_THROW(https_get(server.port(), other_cert, "/api/v1/cases"), boost::system::system_error);
 
@@ -174,7 +179,8 @@ TEST_F(ServerTlsTest, TheHttpGatewaySpeaksHttpsWithTheSameCertificate) {
   {
     asio::io_context io;
     asio::ip::tcp::socket socket(io);
-    socket.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(server.port())});
+    socket.connect(
+        {asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(server.port())});
     http::request<http::string_body> request{http::verb::get, "/api/v1/cases", 11};
     request.set(http::field::host, "127.0.0.1");
     http::write(socket, request);
@@ -206,8 +212,9 @@ TEST_F(ServerTlsTest, StartUpRefusesBadTlsFilesNamingTheFlagAndTheFile) {
                  "tls-cert = " + key_.string() + ": not a PEM certificate");
   expect_refused({"--tls-cert", cert_.string(), "--tls-key", cert_.string()},
                  "tls-key = " + cert_.string() + ": not an unencrypted PEM private key");
-  expect_refused({"--tls-cert", cert_.string(), "--tls-key", other_key_.string()},
-                 "tls-key = " + other_key_.string() + ": is not the private key of the certificate");
+  expect_refused(
+      {"--tls-cert", cert_.string(), "--tls-key", other_key_.string()},
+      "tls-key = " + other_key_.string() + ": is not the private key of the certificate");
 }
 
 }  // namespace
