@@ -60,4 +60,50 @@ BENCHMARK(BM_FloaterRun)
     ->Iterations(1)
     ->Repetitions(1);
 
+// How the cost grows (issue 9): a 20 s run of F14s (spread at 20 deg, second order, flap
+// generation) with one parameter changed from its catalogue value. Arguments: the
+// parameter (0 = directions, 1 = frequency components, 2 = segments per line, 3 = output rate)
+// and its value. Reported per simulated second, with the setup apart.
+void BM_FloaterScaling(benchmark::State& state) {
+  bc::CaseSpec spec = *bc::Catalog::builtin().find_case("F14s");
+  spec.floater = "tetrasub-1to40";
+  spec.duration = 20.0;
+  auto floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
+  const auto value = state.range(1);
+  const char* label = "";
+  switch (state.range(0)) {
+    case 0: spec.wave.n_directions = static_cast<int>(value); label = "directions"; break;
+    case 1: spec.wave.n_frequencies = static_cast<int>(value); label = "frequencies"; break;
+    case 2:
+      for (auto& line : floater.lines) line.line.segments = static_cast<int>(value);
+      label = "segments per line";
+      break;
+    default: spec.output_rate_hz = static_cast<double>(value); label = "output rate [Hz]"; break;
+  }
+  bs::RunTimings sum;
+  for (auto _ : state) {
+    bs::FloaterRunInfo info;
+    auto out = bs::run_floater(spec, floater, {}, {}, &info);
+    benchmark::DoNotOptimize(out);
+    sum.setup += info.timings.setup;
+    sum.waves += info.timings.waves;
+    sum.hydro += info.timings.hydro;
+    sum.mooring += info.timings.mooring;
+    sum.body += info.timings.body;
+  }
+  const double per = 1.0 / (static_cast<double>(state.iterations()) * spec.duration);
+  state.counters["setup_s"] = sum.setup / static_cast<double>(state.iterations());
+  state.counters["waves_s_per_sim_s"] = sum.waves * per;
+  state.counters["mooring_s_per_sim_s"] = sum.mooring * per;
+  state.SetLabel(std::string(label) + " = " + std::to_string(value));
+}
+BENCHMARK(BM_FloaterScaling)
+    ->ArgsProduct({{0}, {3, 7, 15, 31}})
+    ->ArgsProduct({{1}, {40, 80, 160}})
+    ->ArgsProduct({{2}, {5, 10, 20, 40}})
+    ->ArgsProduct({{3}, {50, 200}})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(1);
+
 }  // namespace
