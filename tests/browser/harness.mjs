@@ -37,8 +37,10 @@ export function fail(message) {
 
 // Starts `basintwin-server serve` with both transports on port 0 and the dashboard's
 // dist/ as static files; resolves once the HTTP gateway's log line names its port.
-export async function startServer() {
-  const server = join(binDir, "basintwin-server");
+// `binary` may name the test bed (basintwin-server-testbed: the same serve code over a
+// deterministic sine engine whose specs can ask to fail).
+export async function startServer({ binary = "basintwin-server" } = {}) {
+  const server = join(binDir, binary);
   if (!existsSync(server)) fail(`${server} does not exist: build first (./scripts/dev build)`);
   if (!existsSync(join(distDir, "index.html"))) {
     fail(`${distDir}/index.html does not exist: build the dashboard (./scripts/dev build runs npm ci and npm run build)`);
@@ -201,8 +203,8 @@ export function artifactPath(name) {
 
 // Runs `body` with a server and a browser, stopping both whatever happens; on failure
 // the server's log and a screenshot are kept to read.
-export async function withServerAndBrowser(name, body) {
-  const server = await startServer();
+export async function withServerAndBrowser(name, body, serverOptions = {}) {
+  const server = await startServer(serverOptions);
   let browser;
   try {
     browser = await startBrowser();

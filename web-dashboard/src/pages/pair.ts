@@ -395,7 +395,8 @@ export function pairPage(state: PairView, nav: Navigator): Page {
       await draw();
     } catch (e) {
       if (e instanceof ApiError && e.code === "FAILED_PRECONDITION") {
-        problem.replaceChildren(notice("info", `Waiting for the members: ${e.message}`));
+        // A member that failed or was cancelled never completes the group: say why.
+        if (!showMemberFailures()) problem.replaceChildren(notice("info", `Waiting for the members: ${e.message}`));
       } else {
         problem.replaceChildren(notice("error", (e as Error).message));
       }
@@ -408,17 +409,26 @@ export function pairPage(state: PairView, nav: Navigator): Page {
     }
   };
 
+  // The group's failed and cancelled members, as alerts; whether there were any.
+  const showMemberFailures = (): boolean => {
+    const ended = members.filter(
+      (r) => r.groupIndex === view.group && (r.state === "RUN_STATE_FAILED" || r.state === "RUN_STATE_CANCELLED"),
+    );
+    if (ended.length === 0) return false;
+    problem.replaceChildren(
+      ...ended.map((r) =>
+        r.state === "RUN_STATE_FAILED"
+          ? h("div", { class: "notice notice-error", role: "alert" }, h("strong", {}, `Run ${r.id} failed: `), r.error || "(no message)")
+          : h("div", { class: "notice notice-warning", role: "status" }, `Run ${r.id} was cancelled: the group has no decomposition.`),
+      ),
+    );
+    return true;
+  };
+
   const refreshMembers = async () => {
     members = await listRuns({ batch: batchId });
     if (batch) showStatus(batch);
-    const failed = members.filter((r) => r.groupIndex === view.group && r.state === "RUN_STATE_FAILED");
-    if (failed.length) {
-      problem.replaceChildren(
-        ...failed.map((r) =>
-          h("div", { class: "notice notice-error", role: "alert" }, h("strong", {}, `Run ${r.id} failed: `), r.error || "(no message)"),
-        ),
-      );
-    }
+    showMemberFailures();
   };
 
   Promise.all([getBatch(batchId), listRuns({ batch: batchId })])

@@ -1,0 +1,52 @@
+// Failures shown where they happen (issue 8: "its error if it failed"): on the test bed
+// (the shipped serve code over a sine engine whose spec can make the run throw half-way),
+// a failed run's page shows the engine's message as an alert; a pair with a failed twin
+// shows that twin's error on its pair page instead of a figure, and the list shows the
+// FAILED run and batch.
+import assert from "node:assert/strict";
+import { test } from "node:test";
+import { api, waitForBatch, withServerAndBrowser } from "./harness.mjs";
+
+const MESSAGE = "the solver diverged at t = 1.0 s";
+const spec = (extra) => JSON.stringify({ name: "faults", wave: { type: "focused", focus_amplitude: 0.02, tp: 1.0 }, duration: 2.0, dt: 0.01, ...extra });
+
+test("failed runs and pairs show their errors", async () => {
+  await withServerAndBrowser(
+    "failures",
+    async ({ server, page }) => {
+      const single = await api(server.base, "POST", "/api/v1/runs", { specJson: spec({ fail: MESSAGE }) });
+      const runId = single.runs[0].id;
+      const failed = await waitForBatch(server.base, single.batch.id);
+      assert.equal(failed.state, "RUN_STATE_FAILED");
+
+      await page.goto(`${server.base}/?view=run&id=${runId}`);
+      const alert = page.locator(".page-run .notice-error[role=alert]");
+      await alert.waitFor({ state: "visible" });
+      assert.match(await alert.textContent(), new RegExp(`The run failed: .*${MESSAGE.replace(/[.]/g, "\\.")}`));
+      assert.equal(await page.getAttribute(".page-run [data-state]", "data-state"), "FAILED");
+      assert.equal(await page.locator(".page-run figure.chart").count(), 0, "a failed run has no plots");
+
+      // A pair whose twins both fail (the phase does not change the spec's "fail").
+      const pair = await api(server.base, "POST", "/api/v1/pairs", { baseSpecsJson: [spec({ fail: MESSAGE })] });
+      const batch = await waitForBatch(server.base, pair.batch.id);
+      assert.equal(batch.state, "RUN_STATE_FAILED");
+      await page.goto(`${server.base}/?view=pair&batch=${batch.id}`);
+      await page.waitForSelector(".page-pair .notice-error[role=alert]");
+      const errors = await page.$$eval(".page-pair .notice-error", (els) => els.map((e) => e.textContent));
+      for (const id of batch.runIds) {
+        assert.ok(
+          errors.some((e) => e.includes(`Run ${id} failed`) && e.includes(MESSAGE)),
+          `no error for run ${id}: ${errors.join(" | ")}`,
+        );
+      }
+      assert.equal(await page.locator(".page-pair figure.chart").count(), 0, "a failed pair has no figure");
+
+      // The list.
+      await page.goto(`${server.base}/?view=runs&state=FAILED`);
+      await page.waitForSelector(`#runs tr[data-run-id="${runId}"][data-state="FAILED"]`);
+      assert.equal(await page.locator("#runs tr[data-run-id]").count(), 3);
+      assert.equal(await page.locator(`#batches tr[data-batch-id="${batch.id}"][data-state="FAILED"]`).count(), 1);
+    },
+    { binary: "basintwin-server-testbed" },
+  );
+});
