@@ -41,7 +41,7 @@ add_subdirectory(engine)
 add_subdirectory(server)
 add_subdirectory(client-cli)
 add_subdirectory(clients/python)
-# web-dashboard/ (issue 8) joins the build when it lands.
+# web-dashboard/ is built by npm (scripts/dev); its tests register in tests/browser/.
 
 if(BASINTWIN_BUILD_TESTS)
   add_subdirectory(tests)

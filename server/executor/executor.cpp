@@ -2,6 +2,7 @@
 
 #include <boost/asio/post.hpp>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -44,6 +45,11 @@ void validate(const ExecutorOptions& options) {
     throw std::invalid_argument(
         "progress_interval = " + std::to_string(options.progress_interval.count()) +
         " ms must be >= 0");
+  }
+  if (options.run_time_limit.count() < 0) {
+    throw std::invalid_argument("run_time_limit = " +
+                                std::to_string(options.run_time_limit.count()) +
+                                " ms must be >= 0 (0: no limit)");
   }
   if (!(options.progress_step > 0.0 && options.progress_step <= 1.0)) {
     throw std::invalid_argument("progress_step = " + std::to_string(options.progress_step) +
@@ -164,7 +170,14 @@ void Executor::run_claimed(std::int64_t run_id, Job& job) {
   double stored_fraction = 0.0;
   auto stored_at = Clock::now();
   RunContext context;
-  context.cancelled = [&job] { return job.cancel.load() || job.interrupt.load(); };
+  const auto started = Clock::now();
+  const auto limit = options_.run_time_limit;
+  bool timed_out = false;
+  context.cancelled = [&] {
+    if (job.cancel.load() || job.interrupt.load()) return true;
+    if (limit.count() > 0 && !timed_out && Clock::now() - started > limit) timed_out = true;
+    return timed_out;
+  };
   context.report_progress = [&](double fraction) {
     if (!std::isfinite(fraction)) return;
     const auto now = Clock::now();
@@ -188,17 +201,24 @@ void Executor::run_claimed(std::int64_t run_id, Job& job) {
     return false;
   };
 
+  const auto limit_message = [&] {
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%g", static_cast<double>(limit.count()) / 1000.0);
+    return std::string("the run exceeded its wall-time limit of ") + seconds +
+           " s (serve --run-time-limit) and was stopped";
+  };
   std::string error;
   try {
     RunOutput output = engine_.run(run->spec_json, context);
     if (stop_if_asked()) return;
+    if (timed_out) throw std::runtime_error(limit_message());
     error = output_problem(output);
     if (error.empty()) {
       if (store_.complete_run(run_id, output.channels, output.engine_version)) notify(run_id);
       return;
     }
   } catch (const std::exception& e) {
-    error = e.what();
+    error = timed_out ? limit_message() : e.what();
   } catch (...) {
     error = "the engine failed with an exception that is not a std::exception";
   }

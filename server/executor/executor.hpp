@@ -35,6 +35,9 @@ struct ExecutorOptions {
   std::chrono::milliseconds progress_interval{250};
   // Smallest change of the progress fraction worth storing, in (0, 1].
   double progress_step = 0.01;
+  // Wall-time limit of one run; a run past it is stopped (through the engine's cancellation
+  // check) and stored FAILED with a message naming the limit. 0: no limit. >= 0.
+  std::chrono::milliseconds run_time_limit{0};
 };
 
 // Throws std::invalid_argument naming the field, its value and the allowed range.

@@ -158,6 +158,20 @@ TEST_F(ExecutorTest, ACancelledRunStopsAndIsCancelled) {
   EXPECT_FALSE(executor.request_cancel(next)) << "cancelled a run that is not running";
 }
 
+TEST_F(ExecutorTest, ARunPastItsTimeLimitFailsNamingTheLimitAndThePoolCarriesOn) {
+  const auto stuck = submit({{"block", true}});  // runs until cancelled
+  const auto next = submit();
+  Executor executor(store_, engine_, {.workers = 1, .run_time_limit = 300ms}, record_events());
+  executor.recover();
+  ASSERT_TRUE(wait_until([&] { return state(stuck) == RunState::kFailed; }));
+  const auto run = store_.get_run(stuck);
+  EXPECT_EQ(run->error,
+            "the run exceeded its wall-time limit of 0.3 s (serve --run-time-limit) and was "
+            "stopped");
+  EXPECT_TRUE(store_.list_channels({ChannelOwnerKind::kRun, stuck}).empty());
+  ASSERT_TRUE(wait_until([&] { return state(next) == RunState::kSucceeded; }));
+}
+
 TEST_F(ExecutorTest, WorkersRunInParallel) {
   // Both runs must be inside the engine at the same time to pass the barrier.
   std::mutex mutex;
@@ -213,6 +227,7 @@ TEST(ExecutorOptionsTest, DefaultsAreValidAndBadValuesNameTheField) {
     EXPECT_NE(std::string(e.what()).find("workers = 0"), std::string::npos) << e.what();
   }
   EXPECT_THROW(validate(ExecutorOptions{.progress_step = 0.0}), std::invalid_argument);
+  EXPECT_THROW(validate(ExecutorOptions{.run_time_limit = -1ms}), std::invalid_argument);
 }
 
 }  // namespace

@@ -35,6 +35,10 @@ std::string read_token(const std::filesystem::path& file) {
 
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
               const CatalogSource* catalog, const SeriesAnalyzer* series) {
+  if (!(options.run_time_limit_s >= 0.0) || !std::isfinite(options.run_time_limit_s)) {
+    throw std::invalid_argument("run-time-limit = " + std::to_string(options.run_time_limit_s) +
+                                ": must be >= 0 s (0: no limit)");
+  }
   if (!(options.grace_s >= 0.0) || !std::isfinite(options.grace_s)) {
     throw std::invalid_argument("grace = " + std::to_string(options.grace_s) + ": must be >= 0 s");
   }
@@ -48,6 +52,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
 
   ServiceOptions service_options;
   service_options.executor.workers = options.workers;
+  service_options.executor.run_time_limit =
+      std::chrono::milliseconds(static_cast<long>(options.run_time_limit_s * 1000.0));
   service_options.max_queued_runs = options.max_queued_runs;
   service_options.max_upload_samples = options.max_upload_samples;
   GrpcServerOptions grpc_options;
@@ -140,6 +146,11 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
   serve
       ->add_option("--grace", options->grace_s,
                    "Seconds running runs get to finish on SIGINT/SIGTERM [s]")
+      ->capture_default_str();
+  serve
+      ->add_option("--run-time-limit", options->run_time_limit_s,
+                   "Wall-time limit of one run [s]; a run past it is stopped and stored "
+                   "FAILED (0: no limit)")
       ->capture_default_str();
   serve
       ->add_option("--max-queued-runs", options->max_queued_runs,

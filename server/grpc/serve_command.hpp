@@ -31,6 +31,8 @@ struct ServeOptions {
   std::filesystem::path tls_key_file;
   // Seconds running runs get to finish on SIGINT/SIGTERM before they are requeued.
   double grace_s = 10.0;
+  // Wall-time limit of one run [s]; 0: none.
+  double run_time_limit_s = 0.0;
   std::int64_t max_queued_runs = 10000;
   std::int64_t max_upload_samples = std::int64_t{1} << 25;
 };

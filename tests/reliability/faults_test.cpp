@@ -1,6 +1,7 @@
 // Faults (issue 9), against the server test bed (real serve code, sine engine):
 //   - failing runs (the engine throws a std::exception, or something that is not one) end
-//     FAILED with a clear error while the server keeps serving;
+//     FAILED with a clear error while the server keeps serving, and so does a run past the
+//     server's --run-time-limit;
 //   - clients that disconnect in the middle of a series stream, many times over, leave the
 //     server serving;
 //   - write errors: the database file is capped with RLIMIT_FSIZE on the running server (the
@@ -49,7 +50,8 @@ class Faults : public testing::TempDirTest {
     server_ = std::make_unique<testing::ServerProcess>(
         testing::project_binary("basintwin-server-testbed"),
         std::vector<std::string>{"serve", "--data-dir", (temp_path() / "data").string(),
-                                 "--grpc-listen", "127.0.0.1:{port}", "--workers", "2"},
+                                 "--grpc-listen", "127.0.0.1:{port}", "--workers", "2",
+                                 "--run-time-limit", "3"},
         temp_path() / "server.log");
     stub_ = v1::Runs::NewStub(
         grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
@@ -107,6 +109,17 @@ TEST_F(Faults, FailingRunsEndFailedWithTheirErrorAndTheServerCarriesOn) {
   const auto b = wait(throws_int);
   EXPECT_EQ(b.state(), v1::RUN_STATE_FAILED);
   EXPECT_NE(b.error().find("not a std::exception"), std::string::npos) << b.error();
+  EXPECT_EQ(wait(fine).state(), v1::RUN_STATE_SUCCEEDED);
+}
+
+TEST_F(Faults, ARunPastTheTimeLimitIsStoppedAndFails) {
+  std::int64_t slow = 0, fine = 0;
+  // 201 steps of 50 ms: 10 s, past the 3 s limit.
+  ASSERT_TRUE(submit(spec(0.02, R"(,"step_sleep_us":50000)"), &slow).ok());
+  ASSERT_TRUE(submit(spec(0.03), &fine).ok());
+  const auto run = wait(slow);
+  EXPECT_EQ(run.state(), v1::RUN_STATE_FAILED);
+  EXPECT_NE(run.error().find("wall-time limit of 3 s"), std::string::npos) << run.error();
   EXPECT_EQ(wait(fine).state(), v1::RUN_STATE_SUCCEEDED);
 }
 
