@@ -2,10 +2,12 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <charconv>
@@ -587,6 +589,8 @@ struct Shared {
   asio::io_context& io;
   Router router;
   std::map<SessionBase*, std::weak_ptr<SessionBase>> sessions;
+  // Runs the router's core calls (HttpServerOptions::request_threads).
+  asio::thread_pool& requests;
 };
 
 using TlsStream = asio::ssl::stream<tcp::socket>;
@@ -659,59 +663,83 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       }
       return;
     }
-    const Request request = parser_->release();
-    const std::string target(request.target());
+    auto request = std::make_shared<const Request>(parser_->release());
+    const std::string target(request->target());
     const auto question = target.find('?');
     const std::string path = url_decode(target.substr(0, question));
     const Query query =
         question == std::string::npos ? Query{} : parse_query(target.substr(question + 1));
     if (shared_.options.auth_token &&
-        !token_matches(std::string(request[http::field::authorization]),
+        !token_matches(std::string((*request)[http::field::authorization]),
                        *shared_.options.auth_token)) {
-      respond_error(request, ServiceError(ErrorCode::kUnauthenticated,
-                                          "authorization = missing or wrong: send "
-                                          "'Authorization: Bearer <token>'"));
+      write(error_response(*request, ServiceError(ErrorCode::kUnauthenticated,
+                                                  "authorization = missing or wrong: send "
+                                                  "'Authorization: Bearer <token>'")));
       return;
     }
-    try {
-      if (path == "/api/v1/events") {
-        if (request.method() != http::verb::get) {
+    if (path == "/api/v1/events") {
+      try {
+        if (request->method() != http::verb::get) {
           throw ServiceError(
               ErrorCode::kNotFound,
-              "method = " + std::string(request.method_string()) + ": /api/v1/events takes GET");
+              "method = " + std::string(request->method_string()) + ": /api/v1/events takes GET");
         }
         start_events(query);
-        return;
+      } catch (const ServiceError& e) {
+        write(error_response(*request, e));
       }
-      Reply reply = shared_.router.handle(request.method(), path, query, request.body());
+      return;
+    }
+    // The core call runs on the request pool, so a long one (spectra of many parts, a large
+    // upload) holds only its own connection; the answer is written back on the io thread.
+    asio::post(shared_.requests, [self = this->shared_from_this(), request, path, query]() mutable {
+      auto response = std::make_shared<Response>(answer(self->shared_, *request, path, query));
+      asio::io_context& io = self->shared_.io;
+      // The session moves on with the answer: this thread keeps no reference, so a session
+      // always ends on the io thread (its registry is the io thread's).
+      asio::post(io, [self = std::move(self), response] { self->write(std::move(*response)); });
+    });
+  }
+
+  // The router's reply, or the error response of whatever it threw. On a request thread.
+  static Response answer(Shared& shared, const Request& request, const std::string& path,
+                         const Query& query) {
+    try {
+      Reply reply = shared.router.handle(request.method(), path, query, request.body());
       Response response{http::status::ok, request.version()};
       response.set(http::field::content_type, reply.content_type);
       response.body() = std::move(reply.body);
       response.keep_alive(request.keep_alive());
-      write(std::move(response));
+      return response;
     } catch (const ServiceError& e) {
-      respond_error(request, e);
+      return error_response(request, e);
     } catch (const std::exception& e) {
       log_line("http", std::string("internal error: ") + e.what());
-      respond_error(request, internal_error(std::string("internal error: ") + e.what()));
+      return error_response(request, internal_error(std::string("internal error: ") + e.what()));
     }
   }
 
-  void respond_error(const Request& request, const ServiceError& error) {
+  static Response error_response(const Request& request, const ServiceError& error) {
     Response response{http::status::ok, request.version()};
-    respond(std::move(response), http_status_of(error.code()), to_string(error.code()),
-            error.what(), error.field(), request.keep_alive());
+    fill_error(response, http_status_of(error.code()), to_string(error.code()), error.what(),
+               error.field(), request.keep_alive());
+    return response;
   }
 
   void respond(Response response, int status, std::string_view code, const std::string& message,
                const std::string& field, bool keep_alive) {
+    fill_error(response, status, code, message, field, keep_alive);
+    write(std::move(response));
+  }
+
+  static void fill_error(Response& response, int status, std::string_view code,
+                         const std::string& message, const std::string& field, bool keep_alive) {
     response.result(static_cast<unsigned>(status));
     if (response.version() == 0) response.version(11);
     response.set(http::field::content_type, "application/json");
     if (status == 401) response.set(http::field::www_authenticate, "Bearer");
     response.body() = error_json(code, message, field);
     response.keep_alive(keep_alive);
-    write(std::move(response));
   }
 
   void write(Response response) {
@@ -872,11 +900,14 @@ tcp::endpoint endpoint_of(const std::string& listen) {
 struct HttpServer::Impl {
   Impl(ServiceCore& core, HttpServerOptions options)
       : io(std::make_unique<asio::io_context>(1)),
-        shared{core, std::move(options), *io, Router(core, shared.options), {}},
+        requests(static_cast<std::size_t>(std::max(1, options.request_threads))),
+        shared{core, std::move(options), *io, Router(core, shared.options), {}, requests},
         acceptor(std::in_place, *io) {}
-  // The acceptor, then the io_context (destroying the handlers still queued, and with them
-  // their sessions) go while `shared` is alive.
+  // The request pool finishes its core calls; then the acceptor, then the io_context
+  // (destroying the handlers still queued, and with them their sessions) go while `shared`
+  // is alive.
   ~Impl() {
+    requests.join();
     acceptor.reset();
     io.reset();
   }
@@ -900,6 +931,7 @@ struct HttpServer::Impl {
   }
 
   std::unique_ptr<asio::io_context> io;
+  asio::thread_pool requests;
   Shared shared;
   std::optional<tcp::acceptor> acceptor;
   // HTTPS when the server has a certificate.
@@ -970,6 +1002,8 @@ void HttpServer::shutdown() {
   closed.get_future().wait_for(std::chrono::seconds(10));
   impl_->io->stop();
   if (impl_->thread.joinable()) impl_->thread.join();
+  // No core call of a request outlives shutdown (their answers have nowhere to go now).
+  impl_->requests.join();
 }
 
 }  // namespace basintwin::server

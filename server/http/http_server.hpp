@@ -6,8 +6,10 @@
 // HTTP status and the body {"code": "...", "message": "...", "field": "..."} (field only
 // when the error names one); see docs/server.md.
 //
-// One thread runs the io_context: it accepts, parses, calls the core and writes. Watch
-// callbacks only post to that thread, so they never block on the network. With a
+// One thread runs the io_context: it accepts, parses and writes; the core calls of requests
+// run on a small pool and post their answer back, so a long request (spectra of many parts,
+// a large upload) does not hold up the others or the event streams. Watch callbacks only
+// post to the io thread, so they never block on the network. With a
 // certificate (serve --tls-cert/--tls-key) it speaks HTTPS only (TLS 1.2 and later).
 #pragma once
 
@@ -40,6 +42,8 @@ struct HttpServerOptions {
   std::chrono::milliseconds keepalive_interval = std::chrono::seconds(15);
   // Most runs and batches with an unsent event per stream; a stream further behind closes.
   std::size_t max_pending_events = 4096;
+  // Threads that run the core calls of requests (the io thread only parses and writes).
+  int request_threads = 2;
   // HTTPS with this certificate and key (checked by load_tls_files); none: plain HTTP.
   std::optional<TlsFiles> tls;
 };
