@@ -1,5 +1,6 @@
 #include "engine/analysis/fft.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -239,6 +240,70 @@ void ComplexFftPlan::forward(ConstSplit in, Split out, Split work) const {
 }
 void ComplexFftPlan::backward(ConstSplit in, Split out, Split work) const {
   run(true, in, out, work);
+}
+
+namespace {
+std::size_t bluestein_length(std::size_t n) {
+  std::size_t m = 2 * n - 1;
+  while (!ComplexFftPlan::supports(m)) ++m;
+  return m;
+}
+}  // namespace
+
+BluesteinFftPlan::BluesteinFftPlan(std::size_t n)
+    : n_(n == 0 ? throw std::invalid_argument("BluesteinFftPlan: length 0") : n),
+      m_(bluestein_length(n)),
+      plan_(m_) {
+  chirp_re_.resize(n_);
+  chirp_im_.resize(n_);
+  for (std::size_t j = 0; j < n_; ++j) {
+    // j^2 mod 2n keeps the angle small and exact (e^{-i pi m/n} has period 2n in m).
+    const std::size_t r = (j * j) % (2 * n_);
+    const double angle = -std::numbers::pi * static_cast<double>(r) / static_cast<double>(n_);
+    chirp_re_[j] = std::cos(angle);
+    chirp_im_[j] = std::sin(angle);
+  }
+  for (auto* v : {&kernel_re_, &kernel_im_, &a_re_, &a_im_, &f_re_, &f_im_, &work_re_, &work_im_}) {
+    v->assign(m_, 0.0);
+  }
+  in_im_.resize(n_);
+  // b_j = conj(w_j) for 0 <= j < n and b_{m-j} = b_j: the chirp at negative lags.
+  for (std::size_t j = 0; j < n_; ++j) {
+    a_re_[j] = chirp_re_[j];
+    a_im_[j] = -chirp_im_[j];
+    if (j > 0) {
+      a_re_[m_ - j] = chirp_re_[j];
+      a_im_[m_ - j] = -chirp_im_[j];
+    }
+  }
+  plan_.forward({a_re_.data(), a_im_.data()}, {kernel_re_.data(), kernel_im_.data()},
+                {work_re_.data(), work_im_.data()});
+}
+
+void BluesteinFftPlan::forward(ComplexFftPlan::ConstSplit in, ComplexFftPlan::Split out) {
+  std::fill(a_re_.begin() + static_cast<std::ptrdiff_t>(n_), a_re_.end(), 0.0);
+  std::fill(a_im_.begin() + static_cast<std::ptrdiff_t>(n_), a_im_.end(), 0.0);
+  for (std::size_t j = 0; j < n_; ++j) {
+    BT_CMUL(a_re_[j], a_im_[j], in.re[j], in.im[j], chirp_re_[j], chirp_im_[j]);
+  }
+  plan_.forward({a_re_.data(), a_im_.data()}, {f_re_.data(), f_im_.data()},
+                {work_re_.data(), work_im_.data()});
+  for (std::size_t k = 0; k < m_; ++k) {
+    BT_CMUL(f_re_[k], f_im_[k], f_re_[k], f_im_[k], kernel_re_[k], kernel_im_[k]);
+  }
+  plan_.backward({f_re_.data(), f_im_.data()}, {a_re_.data(), a_im_.data()},
+                 {work_re_.data(), work_im_.data()});
+  const double scale = 1.0 / static_cast<double>(m_);
+  for (std::size_t k = 0; k < n_; ++k) {
+    BT_CMUL(out.re[k], out.im[k], a_re_[k] * scale, a_im_[k] * scale, chirp_re_[k], chirp_im_[k]);
+  }
+}
+
+// The inverse sum is the conjugate of the forward transform of the conjugate.
+void BluesteinFftPlan::backward(ComplexFftPlan::ConstSplit in, ComplexFftPlan::Split out) {
+  for (std::size_t j = 0; j < n_; ++j) in_im_[j] = -in.im[j];
+  forward({in.re, in_im_.data()}, out);
+  for (std::size_t k = 0; k < n_; ++k) out.im[k] = -out.im[k];
 }
 
 bool RealFftPlan::supports(std::size_t n) {

@@ -53,6 +53,26 @@ class ComplexFftPlan {
   std::vector<Stage> stages_;
 };
 
+// The DFT of any length n >= 1 by Bluestein's chirp-z identity jk = (j^2 + k^2 - (k - j)^2)/2:
+// X_k = w_k sum_j (x_j w_j) conj(w_{k-j}) with w_m = e^{-i pi m^2 / n}, a convolution done
+// with ComplexFftPlan of a 2-3-5 length m >= 2n - 1. About three transforms of length m per
+// call, against O(n p) for the generic radix-p pass a large prime factor p needs otherwise.
+class BluesteinFftPlan {
+ public:
+  explicit BluesteinFftPlan(std::size_t n);  // n >= 1
+  std::size_t size() const { return n_; }
+  // Unscaled forward (e^{-i}) and inverse-sum (e^{+i}) transforms of n split values.
+  void forward(ComplexFftPlan::ConstSplit in, ComplexFftPlan::Split out);
+  void backward(ComplexFftPlan::ConstSplit in, ComplexFftPlan::Split out);
+
+ private:
+  std::size_t n_, m_;
+  ComplexFftPlan plan_;
+  std::vector<double> chirp_re_, chirp_im_;    // w_j, j < n
+  std::vector<double> kernel_re_, kernel_im_;  // DFT_m of b, b_j = conj(w_|j|) circularly
+  std::vector<double> a_re_, a_im_, f_re_, f_im_, work_re_, work_im_, in_im_;
+};
+
 class RealFftPlan {
  public:
   // n even with supports(n / 2); std::invalid_argument otherwise.

@@ -2,8 +2,6 @@
 // a fast FFT length. Not part of the public interface.
 #pragma once
 
-#include <unsupported/Eigen/FFT>
-
 #include <complex>
 #include <memory>
 #include <span>
@@ -16,7 +14,8 @@ namespace basintwin::analysis::detail {
 
 // Real <-> half-spectrum FFT with one plan per length, reused on every call: the mixed-radix
 // RealFftPlan (fft.hpp) for even lengths whose half has no prime factor above 5 (every
-// length the analysis pads to), Eigen's kissfft for any other length.
+// length the analysis pads to), Bluestein's chirp-z transform for any other length (a 60 s
+// record at 200 Hz with both ends is 12001 = 11 x 1091 samples).
 class Fft {
  public:
   Fft();
@@ -27,9 +26,11 @@ class Fft {
 
  private:
   RealFftPlan& plan(std::size_t n);
+  BluesteinFftPlan& any_length_plan(std::size_t n);
 
-  Eigen::FFT<double> fallback_;
   std::unordered_map<std::size_t, std::unique_ptr<RealFftPlan>> plans_;
+  std::unordered_map<std::size_t, std::unique_ptr<BluesteinFftPlan>> any_length_plans_;
+  std::vector<double> re_, im_, out_re_, out_im_;
 };
 
 // The calling thread's FFT.

@@ -111,6 +111,48 @@ TEST(ComplexFftPlan, RefusesLengthsWithLargePrimeFactors) {
   EXPECT_THROW(ComplexFftPlan(14), std::invalid_argument);
 }
 
+TEST(BluesteinFftPlan, AnyLengthMatchesTheDirectSum) {
+  // Primes, a product with a large prime (12001 = 11 x 1091 is a 60 s, 200 Hz record), even
+  // lengths with a factor 7, and 2-3-5 lengths the chirp-z also has to get right.
+  for (std::size_t n : {1u, 2u, 3u, 7u, 11u, 13u, 14u, 97u, 154u, 360u, 1091u, 2002u}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    BluesteinFftPlan plan(n);
+    const auto x = random_signal(n, static_cast<unsigned>(3 * n + 1));
+    std::vector<double> re(n), im(n), out_re(n), out_im(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      re[j] = x[j].real();
+      im[j] = x[j].imag();
+    }
+    for (const bool inverse : {false, true}) {
+      inverse ? plan.backward({re.data(), im.data()}, {out_re.data(), out_im.data()})
+              : plan.forward({re.data(), im.data()}, {out_re.data(), out_im.data()});
+      std::vector<cd> got(n);
+      for (std::size_t k = 0; k < n; ++k) got[k] = {out_re[k], out_im[k]};
+      // The chirp-z runs three transforms of length >= 2n - 1: a little more round-off.
+      EXPECT_LT(relative_error(got, naive_dft(x, inverse ? +1 : -1)), 4 * tolerance(2 * n));
+    }
+  }
+  EXPECT_THROW(BluesteinFftPlan(0), std::invalid_argument);
+}
+
+TEST(BluesteinFftPlan, RoundTripOfA60sRecordAt200Hz) {
+  const std::size_t n = 12001;
+  BluesteinFftPlan plan(n);
+  const auto x = random_signal(n, 11);
+  std::vector<double> re(n), im(n), f_re(n), f_im(n), b_re(n), b_im(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    re[j] = x[j].real();
+    im[j] = x[j].imag();
+  }
+  plan.forward({re.data(), im.data()}, {f_re.data(), f_im.data()});
+  plan.backward({f_re.data(), f_im.data()}, {b_re.data(), b_im.data()});
+  double err = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    err = std::max(err, std::abs(cd(b_re[j], b_im[j]) / double(n) - x[j]));
+  }
+  EXPECT_LT(err, 4 * tolerance(2 * n));
+}
+
 TEST(RealFftPlan, MatchesTheDirectSumOfARealSignal) {
   for (std::size_t n : {2u, 4u, 6u, 10u, 12u, 24u, 30u, 50u, 96u, 250u, 720u, 2000u}) {
     SCOPED_TRACE("n = " + std::to_string(n));

@@ -1,7 +1,5 @@
 #include "engine/analysis/spectral.hpp"
 
-#include <unsupported/Eigen/FFT>
-
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -19,37 +17,68 @@ Fft& thread_fft() {
   return fft;
 }
 
-Fft::Fft() { fallback_.SetFlag(Eigen::FFT<double>::HalfSpectrum); }
+Fft::Fft() = default;
 
-RealFftPlan& Fft::plan(std::size_t n) {
-  auto& slot = plans_[n];
-  if (!slot) {
-    // A thread meets only a handful of record lengths; keep the cache from growing without
-    // bound on a stream of odd-sized inputs all the same.
-    if (plans_.size() > 16) {
-      plans_.clear();
-      return *plans_.emplace(n, std::make_unique<RealFftPlan>(n)).first->second;
-    }
-    slot = std::make_unique<RealFftPlan>(n);
-  }
-  return *slot;
+namespace {
+// A thread meets only a handful of record lengths; the caches are emptied rather than grown
+// past this on a stream of differently sized inputs.
+constexpr std::size_t kMaxCachedPlans = 16;
+
+template <typename Plan>
+Plan& cached(std::unordered_map<std::size_t, std::unique_ptr<Plan>>& plans, std::size_t n) {
+  auto it = plans.find(n);
+  if (it != plans.end()) return *it->second;
+  if (plans.size() >= kMaxCachedPlans) plans.clear();
+  return *plans.emplace(n, std::make_unique<Plan>(n)).first->second;
 }
+}  // namespace
+
+RealFftPlan& Fft::plan(std::size_t n) { return cached(plans_, n); }
+BluesteinFftPlan& Fft::any_length_plan(std::size_t n) { return cached(any_length_plans_, n); }
 
 void Fft::forward(std::span<const double> x, std::vector<std::complex<double>>& spectrum) {
-  if (RealFftPlan::supports(x.size())) {
-    plan(x.size()).forward(x, spectrum);
+  const std::size_t n = x.size();
+  if (RealFftPlan::supports(n)) {
+    plan(n).forward(x, spectrum);
     return;
   }
-  spectrum.resize(x.size() / 2 + 1);
-  fallback_.fwd(spectrum.data(), x.data(), static_cast<Eigen::Index>(x.size()));
+  re_.assign(x.begin(), x.end());
+  im_.assign(n, 0.0);
+  out_re_.resize(n);
+  out_im_.resize(n);
+  any_length_plan(n).forward({re_.data(), im_.data()}, {out_re_.data(), out_im_.data()});
+  spectrum.resize(n / 2 + 1);
+  for (std::size_t k = 0; k < spectrum.size(); ++k) spectrum[k] = {out_re_[k], out_im_[k]};
+  // A real signal's DC (and, for even n, Nyquist) bin is real; drop the round-off.
+  spectrum[0].imag(0.0);
+  if (n % 2 == 0) spectrum[n / 2].imag(0.0);
 }
 
 void Fft::inverse(const std::vector<std::complex<double>>& spectrum, std::span<double> x) {
-  if (RealFftPlan::supports(x.size())) {
-    plan(x.size()).inverse(spectrum, x);
+  const std::size_t n = x.size();
+  if (RealFftPlan::supports(n)) {
+    plan(n).inverse(spectrum, x);
     return;
   }
-  fallback_.inv(x.data(), spectrum.data(), static_cast<Eigen::Index>(x.size()));
+  // The full Hermitian spectrum from its first half: X_{n-k} = conj(X_k).
+  re_.resize(n);
+  im_.resize(n);
+  out_re_.resize(n);
+  out_im_.resize(n);
+  const std::size_t half = n / 2;
+  for (std::size_t k = 0; k <= half && k < n; ++k) {
+    re_[k] = spectrum[k].real();
+    im_[k] = spectrum[k].imag();
+  }
+  im_[0] = 0.0;
+  if (n % 2 == 0) im_[half] = 0.0;
+  for (std::size_t k = half + 1; k < n; ++k) {
+    re_[k] = re_[n - k];
+    im_[k] = -im_[n - k];
+  }
+  any_length_plan(n).backward({re_.data(), im_.data()}, {out_re_.data(), out_im_.data()});
+  const double scale = 1.0 / static_cast<double>(n);
+  for (std::size_t j = 0; j < n; ++j) x[j] = out_re_[j] * scale;
 }
 
 std::span<const double> padded(std::span<const double> x, std::vector<double>& buffer) {

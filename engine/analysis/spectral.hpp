@@ -1,9 +1,11 @@
 // Spectral tools of the analysis: amplitude spectra, the FFT Hilbert transform and envelope,
-// and zero-phase (non-causal, real-gain) spectral filters. All use Eigen's FFT module
-// (unsupported/Eigen/FFT, kissfft inside) through one plan cache per thread, so repeated
-// calls on records of the same length reuse their FFT plan.
+// and zero-phase (non-causal, real-gain) spectral filters. All use the library's FFT
+// (fft.hpp) through one plan cache per thread, so repeated calls on records of the same
+// length reuse their FFT plan.
 //
-// Record length and the FFT: kissfft is fast for lengths whose prime factors are 2, 3 and 5.
+// Record length and the FFT: the mixed-radix transform is fastest for lengths whose prime
+// factors are 2, 3 and 5; any other length goes through Bluestein's chirp-z transform (about
+// three times the cost of a 2-3-5 transform of twice the length), which is exact as well.
 // Filters and the Hilbert transform of a record whose length n has a larger prime factor
 // (60 s at 200 Hz with both end points is 12001 = 11 x 1091 samples) pad it to the next such
 // length with a straight line from the last sample back to the first, which keeps the
@@ -21,7 +23,7 @@ namespace basintwin::analysis {
 // True when n > 0 has no prime factor above 5.
 bool is_fast_fft_length(std::size_t n);
 // n itself when is_fast_fft_length(n), else the smallest multiple of 4 above n with no prime
-// factor above 5 (multiples of 4 take kissfft's real-input path).
+// factor above 5 (multiples of 4, so that the real transform's half length is 2-3-5 too).
 std::size_t fft_length_for(std::size_t n);
 
 // Window applied before an amplitude spectrum.

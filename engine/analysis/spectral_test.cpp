@@ -5,6 +5,7 @@
 // narrow-band packet g(t) cos(omega t): H = g sin when g's spectrum lies below omega.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -61,6 +62,28 @@ TEST(Spectral, ParsevalOnNoise) {
     const auto s = ba::amplitude_spectrum(x, 0.005);
     EXPECT_CLOSE(ba::mean_square_from_spectrum(s), ms, kRoundOff, 0.0) << "n = " << n;
   }
+}
+
+TEST(Spectral, SinusoidsOnBinsOfA12001SampleRecord) {
+  // 12001 = 11 x 1091: the spectrum goes through the chirp-z transform. Two sinusoids on bins
+  // 50 and 2001 show their amplitudes exactly (to round-off) and nothing leaks elsewhere.
+  const std::size_t n = 12001;
+  const double dt = 0.005;
+  std::vector<double> x(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double t = static_cast<double>(j) / static_cast<double>(n);
+    x[j] = 0.07 * std::cos(2 * std::numbers::pi * 50 * t + 0.3) +
+           0.002 * std::sin(2 * std::numbers::pi * 2001 * t);
+  }
+  const auto s = ba::amplitude_spectrum(x, dt);
+  ASSERT_EQ(s.amplitude.size(), n / 2 + 1);
+  EXPECT_CLOSE(s.amplitude[50], 0.07, 1e-12, 0.0);
+  EXPECT_CLOSE(s.amplitude[2001], 0.002, 1e-10, 0.0);
+  double leak = 0.0;
+  for (std::size_t k = 0; k < s.amplitude.size(); ++k) {
+    if (k != 50 && k != 2001) leak = std::max(leak, s.amplitude[k]);
+  }
+  EXPECT_LT(leak, 1e-14);
 }
 
 TEST(Spectral, RejectsNanAndBadStep) {
