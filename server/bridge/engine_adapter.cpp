@@ -35,21 +35,6 @@ cases::CaseSpec parse_or_throw(const cases::Catalog& catalog, const std::string&
   return *parsed.value;
 }
 
-// Beyond this, n * (largest prime factor of n), the FFT of a record is too slow for a
-// request (kissfft is O(n p) for a prime factor p): about 0.1 s on this machine.
-constexpr std::int64_t kMaxFftWork = 50'000'000;
-
-std::int64_t largest_prime_factor(std::int64_t n) {
-  std::int64_t largest = 1;
-  for (std::int64_t p = 2; p * p <= n; ++p) {
-    while (n % p == 0) {
-      largest = p;
-      n /= p;
-    }
-  }
-  return n > 1 ? std::max(largest, n) : largest;
-}
-
 io::TimeSeriesTable to_table(const PhaseMember& member) {
   io::TimeSeriesTable table;
   if (member.channels.empty()) {
@@ -231,12 +216,9 @@ std::vector<Channel> AnalysisSeriesAnalyzer::read_csv(std::string_view text) con
   }
 }
 
-std::int64_t AnalysisSeriesAnalyzer::spectrum_samples(std::int64_t n) const {
-  if (n < 2 || n * largest_prime_factor(n) <= kMaxFftWork) return n;
-  std::int64_t m = n;
-  while (m > 1 && !analysis::is_fast_fft_length(static_cast<std::size_t>(m))) --m;
-  return m;
-}
+// The analysis transforms any length in O(n log n) (a chirp-z transform for lengths with a
+// large prime factor), so the whole record is used.
+std::int64_t AnalysisSeriesAnalyzer::spectrum_samples(std::int64_t n) const { return n; }
 
 SpectrumOutput AnalysisSeriesAnalyzer::spectrum(const Channel& channel,
                                                 double max_frequency_hz) const {
