@@ -30,9 +30,10 @@ bc::CaseSpec bench_case(int which) {
   return spec;
 }
 
-void BM_FloaterRun(benchmark::State& state) {
-  const bc::CaseSpec spec = bench_case(static_cast<int>(state.range(0)));
-  const auto& floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
+// Runs the case once per iteration and reports the engine's own timings: the setup per run,
+// the rest per simulated second.
+void run_and_count(benchmark::State& state, const bc::CaseSpec& spec,
+                   const basintwin::floaters::FloaterSpec& floater) {
   bs::RunTimings sum;
   for (auto _ : state) {
     bs::FloaterRunInfo info;
@@ -50,6 +51,11 @@ void BM_FloaterRun(benchmark::State& state) {
   state.counters["hydro_s_per_sim_s"] = sum.hydro * per;
   state.counters["mooring_s_per_sim_s"] = sum.mooring * per;
   state.counters["body_s_per_sim_s"] = sum.body * per;
+}
+
+void BM_FloaterRun(benchmark::State& state) {
+  const bc::CaseSpec spec = bench_case(static_cast<int>(state.range(0)));
+  run_and_count(state, spec, *basintwin::floaters::find_builtin_floater("tetrasub-1to40"));
   state.SetLabel(state.range(0) == 0 ? "F14s" : (state.range(0) == 1 ? "F14" : "pitch decay"));
 }
 BENCHMARK(BM_FloaterRun)
@@ -80,21 +86,7 @@ void BM_FloaterScaling(benchmark::State& state) {
       break;
     default: spec.output_rate_hz = static_cast<double>(value); label = "output rate [Hz]"; break;
   }
-  bs::RunTimings sum;
-  for (auto _ : state) {
-    bs::FloaterRunInfo info;
-    auto out = bs::run_floater(spec, floater, {}, {}, &info);
-    benchmark::DoNotOptimize(out);
-    sum.setup += info.timings.setup;
-    sum.waves += info.timings.waves;
-    sum.hydro += info.timings.hydro;
-    sum.mooring += info.timings.mooring;
-    sum.body += info.timings.body;
-  }
-  const double per = 1.0 / (static_cast<double>(state.iterations()) * spec.duration);
-  state.counters["setup_s"] = sum.setup / static_cast<double>(state.iterations());
-  state.counters["waves_s_per_sim_s"] = sum.waves * per;
-  state.counters["mooring_s_per_sim_s"] = sum.mooring * per;
+  run_and_count(state, spec, floater);
   state.SetLabel(std::string(label) + " = " + std::to_string(value));
 }
 BENCHMARK(BM_FloaterScaling)
