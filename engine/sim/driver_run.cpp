@@ -238,20 +238,7 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   out.engine_version = engine_version();
   out.dt = dt_out;
   const auto t_gauges = Clock::now();
-  for (const auto& name : spec.gauges) {
-    const cases::Gauge* gauge = spec.basin.find_gauge(name);
-    if (gauge == nullptr || !gauge->present) {
-      throw std::invalid_argument("gauges: \"" + name +
-                                  "\" is not a gauge with a position in basin " + spec.basin.id);
-    }
-    out.names.push_back("eta." + name);
-    out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt_out, n_out)
-                                 : std::vector<double>(n_out, 0.0));
-  }
-  if (field && spec.wave.generation != cases::Generation::kIdeal) {
-    out.names.push_back("paddle.stroke");
-    out.channels.push_back(field->paddle_stroke_series(0.0, dt_out, n_out));
-  }
+  append_wave_channels(spec, field.get(), dt_out, n_out, out);
   info.timings.waves += seconds_since(t_gauges);
   const char* motion_names[6] = {"surge", "sway", "heave", "roll", "pitch", "yaw"};
   for (int i = 0; i < 6; ++i) {

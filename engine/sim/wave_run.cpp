@@ -101,6 +101,26 @@ std::unique_ptr<waves::WaveField> make_wave_field(const cases::CaseSpec& spec) {
   return std::make_unique<waves::WaveField>(std::move(in.components), in.basin, in.options);
 }
 
+void append_wave_channels(const cases::CaseSpec& spec, const waves::WaveField* field, double dt,
+                          std::size_t n, RunOutput& out, const std::function<void()>& after_each) {
+  for (const auto& name : spec.gauges) {
+    const cases::Gauge* gauge = spec.basin.find_gauge(name);
+    if (gauge == nullptr || !gauge->present) {
+      throw std::invalid_argument("gauges: \"" + name + "\" is not a gauge with a position in basin " +
+                                  spec.basin.id);
+    }
+    out.names.push_back("eta." + name);
+    out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt, n)
+                                 : std::vector<double>(n, 0.0));
+    if (after_each) after_each();
+  }
+  if (field != nullptr && spec.wave.generation != cases::Generation::kIdeal) {
+    out.names.push_back("paddle.stroke");
+    out.channels.push_back(field->paddle_stroke_series(0.0, dt, n));
+    if (after_each) after_each();
+  }
+}
+
 RunOutput run_wave_only(const cases::CaseSpec& spec, const RunControl& control) {
   RunOutput out;
   out.engine_version = engine_version();
@@ -119,26 +139,12 @@ RunOutput run_wave_only(const cases::CaseSpec& spec, const RunControl& control) 
     if (control.progress) control.progress(done / units);
   };
   report();
-  for (const auto& name : spec.gauges) {
-    check_cancelled(control);
-    const cases::Gauge* gauge = spec.basin.find_gauge(name);
-    if (gauge == nullptr || !gauge->present) {
-      throw std::invalid_argument("gauges: \"" + name + "\" is not a gauge with a position in basin " +
-                                  spec.basin.id);
-    }
-    out.names.push_back("eta." + name);
-    out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, out.dt, n)
-                                 : std::vector<double>(n, 0.0));
+  check_cancelled(control);
+  append_wave_channels(spec, field.get(), out.dt, n, out, [&] {
     done += 1.0;
     report();
-  }
-  if (has_paddle) {
     check_cancelled(control);
-    out.names.push_back("paddle.stroke");
-    out.channels.push_back(field->paddle_stroke_series(0.0, out.dt, n));
-    done += 1.0;
-    report();
-  }
+  });
   return out;
 }
 
