@@ -40,7 +40,6 @@ class ByteReader {
   // A tame value in [-scale, scale] from two bytes.
   double tame(double scale) { return scale * (static_cast<double>(u16()) / 32767.5 - 1.0); }
   bool flag() { return (byte() & 1) != 0; }
-  std::size_t remaining() const { return pos_ < size_ ? size_ - pos_ : 0; }
 
  private:
   const std::uint8_t* data_;
