@@ -2,6 +2,7 @@
 # (simulate, decompose, cases), all in one binary.
 add_subdirectory(storage)
 add_subdirectory(executor)
+add_subdirectory(slurm)
 add_subdirectory(core)
 add_subdirectory(grpc)
 add_subdirectory(http)

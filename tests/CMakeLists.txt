@@ -2,3 +2,4 @@
 add_subdirectory(integration)
 add_subdirectory(reliability)
 add_subdirectory(browser)
+add_subdirectory(slurm)

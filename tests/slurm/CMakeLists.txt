@@ -1,0 +1,20 @@
+# Tests against a real single-node Slurm (label slurm, run by ./scripts/dev test). The
+# fixture `slurm` brings it up with scripts/slurm-local before the first of them and down
+# after the last, whatever the outcome (FIXTURES_CLEANUP runs even when tests fail). They
+# share one node, so they run one at a time (RESOURCE_LOCK slurm). Needs root, as CI has.
+add_test(NAME slurm_up COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local up)
+set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm LABELS slurm TIMEOUT 120
+  RESOURCE_LOCK slurm)
+add_test(NAME slurm_down COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local down)
+set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm TIMEOUT 120
+  RESOURCE_LOCK slurm)
+
+# basintwin_slurm_test(NAME ...): a basintwin_add_test under label slurm that needs the fixture.
+function(basintwin_slurm_test name)
+  basintwin_add_test(${name} LABEL slurm TIMEOUT 180 ${ARGN})
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
+  endif()
+endfunction()
+
+basintwin_slurm_test(slurm_jobs DEPS basintwin::server_slurm)
