@@ -235,6 +235,39 @@ TEST(CliSummary, MeanCarryingPartsAreMeasuredFromTheServersBaseline) {
   EXPECT_EQ(to_json(summary)[0]["baseline"], 66.7);
 }
 
+TEST(CliSummary, RoundOffChannelsTheServerFlagsGetNoRatios) {
+  // The server's summary says sway is round-off beside surge (engine/analysis summarize:
+  // ChannelSummary::negligible), and that heave's odd part is round-off (a null ratio).
+  const std::vector<Series> parts{{"surge.odd", 0, 0.1, {0.0, 0.08}},
+                                  {"surge.even", 0, 0.1, {0.0, 0.03}},
+                                  {"sway.odd", 0, 0.1, {0.0, 9e-16}},
+                                  {"sway.even", 0, 0.1, {0.0, 1.8e-15}},
+                                  {"heave.odd", 0, 0.1, {0.0, 1e-19}},
+                                  {"heave.even", 0, 0.1, {0.0, 0.01}}};
+  const auto server = nlohmann::json::parse(R"({"channels": [
+      {"channel": "surge", "baseline": 0, "negligible": false,
+       "parts": {"odd": {"peak": 0.08, "ratio_to_odd": 1.0}}},
+      {"channel": "sway", "baseline": 0, "negligible": true,
+       "parts": {"odd": {"peak": 9e-16, "ratio_to_odd": null}}},
+      {"channel": "heave", "baseline": 0, "negligible": false,
+       "parts": {"odd": {"peak": 1e-19, "ratio_to_odd": null}}}]})");
+  const auto summary = summarize_parts(parts, server);
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_FALSE(summary[0].negligible);
+  EXPECT_NEAR(summary[0].relative.at("even"), 0.375, 1e-12);
+  EXPECT_TRUE(summary[1].negligible);
+  EXPECT_TRUE(summary[1].relative.empty());
+  EXPECT_EQ(summary[1].peaks.at("even"), 1.8e-15);  // the peaks are still shown
+  EXPECT_FALSE(summary[2].negligible);
+  EXPECT_TRUE(summary[2].no_ratios);
+  EXPECT_TRUE(summary[2].relative.empty());
+  std::ostringstream out;
+  print_summary_table(out, summary);
+  EXPECT_NE(out.str().find("sway     round-off"), std::string::npos) << out.str();
+  EXPECT_EQ(out.str().find("2.000"), std::string::npos) << out.str();  // no 200 % of round-off
+  EXPECT_EQ(to_json(summary)[1]["negligible"], true);
+}
+
 TEST(CliSummary, FourPhaseSetsAreRelativeToH1) {
   const std::vector<Series> parts{
       {"x.h0", 0, 1, {0.1}}, {"x.h1", 0, 1, {-4.0}}, {"x.h2", 0, 1, {1.0}}, {"x.h3", 0, 1, {0.2}}};

@@ -19,17 +19,36 @@ bool carries_mean(const std::string& part) {
 
 namespace {
 
-double server_baseline(const nlohmann::json& server_summary, const std::string& channel) {
-  if (!server_summary.is_object() || !server_summary.contains("channels")) return 0.0;
+// The server's summary of the channel (summary_json.channels[]), or null.
+const nlohmann::json* server_channel(const nlohmann::json& server_summary,
+                                     const std::string& channel) {
+  if (!server_summary.is_object() || !server_summary.contains("channels")) return nullptr;
   const auto& channels = server_summary.at("channels");
-  if (!channels.is_array()) return 0.0;
+  if (!channels.is_array()) return nullptr;
   for (const auto& c : channels) {
-    if (c.is_object() && c.value("channel", std::string()) == channel && c.contains("baseline") &&
-        c.at("baseline").is_number()) {
-      return c.at("baseline").get<double>();
-    }
+    if (c.is_object() && c.value("channel", std::string()) == channel) return &c;
   }
-  return 0.0;
+  return nullptr;
+}
+
+double server_baseline(const nlohmann::json* c) {
+  return c != nullptr && c->contains("baseline") && c->at("baseline").is_number()
+             ? c->at("baseline").get<double>()
+             : 0.0;
+}
+
+// False when the server says the channel's ratios mean nothing: the channel is round-off
+// beside the others of its unit ("negligible"), or its odd part is (a null ratio_to_odd of
+// an odd part that has a peak).
+bool server_ratios_meaningful(const nlohmann::json* c) {
+  if (c == nullptr) return true;
+  if (c->value("negligible", false)) return false;
+  if (!c->contains("parts") || !c->at("parts").is_object()) return true;
+  const auto& parts = c->at("parts");
+  if (!parts.contains("odd") || !parts.at("odd").is_object()) return true;
+  const auto& odd = parts.at("odd");
+  return !(odd.contains("peak") && odd.at("peak").is_number() && odd.contains("ratio_to_odd") &&
+           odd.at("ratio_to_odd").is_null());
 }
 
 }  // namespace
@@ -47,7 +66,10 @@ std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
     auto it = std::find_if(summary.begin(), summary.end(),
                            [&](const ChannelSummary& s) { return s.channel == channel; });
     if (it == summary.end()) {
-      summary.push_back(ChannelSummary{channel, "", server_baseline(server_summary, channel), {}, {}});
+      const nlohmann::json* on_server = server_channel(server_summary, channel);
+      summary.push_back(ChannelSummary{channel, "", server_baseline(on_server),
+                                       on_server != nullptr && on_server->value("negligible", false),
+                                       !server_ratios_meaningful(on_server), {}, {}});
       it = summary.end() - 1;
     }
     const double from = carries_mean(part) ? it->baseline : 0.0;
@@ -57,7 +79,7 @@ std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
   }
   for (ChannelSummary& s : summary) {
     s.reference = s.peaks.count("odd") != 0 ? "odd" : (s.peaks.count("h1") != 0 ? "h1" : "");
-    if (s.reference.empty()) continue;
+    if (s.reference.empty() || s.negligible || s.no_ratios) continue;
     const double reference = s.peaks.at(s.reference);
     if (!(reference > 0.0)) continue;
     for (const auto& [part, peak] : s.peaks) s.relative[part] = peak / reference;
@@ -71,6 +93,7 @@ nlohmann::json to_json(const std::vector<ChannelSummary>& summary) {
     rows.push_back({{"channel", s.channel},
                     {"reference", s.reference},
                     {"baseline", s.baseline},
+                    {"negligible", s.negligible},
                     {"peaks", s.peaks},
                     {"relative", s.relative}});
   }
@@ -94,7 +117,7 @@ void print_summary_table(std::ostream& out, const std::vector<ChannelSummary>& s
   right[0] = right[1] = false;
   Table table(header, right);
   for (const auto& s : summary) {
-    std::vector<std::string> row{s.channel, s.reference,
+    std::vector<std::string> row{s.channel, s.negligible ? "round-off" : s.reference,
                                  s.reference.empty() ? "-" : general(s.peaks.at(s.reference))};
     for (const auto& part : parts) {
       const auto it = s.relative.find(part);

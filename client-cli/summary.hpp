@@ -22,10 +22,16 @@ struct ChannelSummary {
   std::string reference;  // "odd"; "h1" for a set that has h-parts but no odd part
   // The server's baseline of the channel [channel unit]; 0 when it gives none.
   double baseline = 0.0;
+  // The server's verdict that the channel is round-off beside the other channels of its unit
+  // (sway, roll, yaw of a unidirectional case): its ratios are not given.
+  bool negligible = false;
+  // The server gives no ratios for this channel (negligible, or its odd part is round-off).
+  bool no_ratios = false;
   // Peak of each part over the record [channel unit], by part name ("odd", ...): max |x|, or
   // max |x - baseline| for the parts that carry the mean (see carries_mean).
   std::map<std::string, double> peaks;
-  // Each part's peak over the reference part's peak [-] (absent when that peak is 0).
+  // Each part's peak over the reference part's peak [-] (absent when that peak is 0 or the
+  // server gives no ratios).
   std::map<std::string, double> relative;
 };
 
@@ -37,7 +43,8 @@ bool carries_mean(const std::string& part);
 
 // Groups "<channel>.<part>" series by channel (channels in first-seen order). Series whose
 // name ends in no known part are ignored. server_summary: the decomposition's summary_json
-// (its channels[].baseline are used; anything else, or null, gives baseline 0).
+// (its channels[].baseline and negligible and whether parts.odd.ratio_to_odd is null are
+// used; anything else, or null, gives baseline 0 and ratios for every channel).
 std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
                                             const nlohmann::json& server_summary = nullptr);
 

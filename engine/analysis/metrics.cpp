@@ -4,10 +4,15 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <functional>
+#include <limits>
+#include <map>
 #include <stdexcept>
+#include <string_view>
 
 #include "engine/analysis/fft_detail.hpp"
 #include "engine/analysis/spectral.hpp"
+#include "engine/io/channels.hpp"
 
 namespace basintwin::analysis {
 
@@ -135,6 +140,10 @@ void SummaryOptions::validate() const {
     throw std::invalid_argument("SummaryOptions.baseline_window_s = " + num(baseline_window_s) +
                                 "; must be finite and >= 0");
   }
+  if (!(negligible_fraction >= 0.0 && negligible_fraction < 1.0)) {
+    throw std::invalid_argument("SummaryOptions.negligible_fraction = " +
+                                num(negligible_fraction) + "; must be in [0, 1)");
+  }
 }
 
 namespace {
@@ -153,6 +162,40 @@ double baseline_of(const std::vector<double>& x, double dt, double window) {
   const auto mid = head.begin() + static_cast<std::ptrdiff_t>(head.size() / 2);
   std::nth_element(head.begin(), mid, head.end());
   return *mid;
+}
+
+double largest_part_peak(const ChannelSummary& s) {
+  double largest = 0.0;
+  for (const auto& p : s.parts) {
+    if (p.peak.valid) largest = std::max(largest, p.peak.peak);
+  }
+  return largest;
+}
+
+// Flags the round-off channels (ChannelSummary::negligible) by comparing each channel with
+// the largest of its unit, and sets every part's ratio to the odd peak.
+void mark_negligible(std::vector<ChannelSummary>& summaries, double fraction) {
+  std::map<std::string, double, std::less<>> largest_of_unit;
+  for (const auto& s : summaries) {
+    const std::string_view unit = io::channel_unit(s.channel);
+    if (unit.empty()) continue;
+    auto [it, inserted] = largest_of_unit.try_emplace(std::string(unit), 0.0);
+    it->second = std::max(it->second, largest_part_peak(s));
+  }
+  for (auto& s : summaries) {
+    const double largest = largest_part_peak(s);
+    const auto unit = largest_of_unit.find(io::channel_unit(s.channel));
+    const double scale = unit == largest_of_unit.end() ? largest : unit->second;
+    s.negligible = !(largest > 0.0 && largest > fraction * scale);
+    const double odd_peak = s.parts[0].peak.peak;
+    const bool odd_meaningful =
+        s.parts[0].peak.valid && odd_peak > 0.0 && odd_peak > fraction * largest;
+    for (auto& p : s.parts) {
+      p.peak.ratio_to_odd = !s.negligible && odd_meaningful
+                                ? p.peak.peak / odd_peak
+                                : std::numeric_limits<double>::quiet_NaN();
+    }
+  }
 }
 
 }  // namespace
@@ -193,12 +236,15 @@ std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptio
       s.parts.push_back(
           {part.name, find_peak(*part.values, d.time, part.carries_mean ? s.baseline : 0.0)});
     }
-    const double odd_peak = s.parts[0].peak.peak;
-    for (auto& p : s.parts) p.peak.ratio_to_odd = odd_peak > 0.0 ? p.peak.peak / odd_peak : 0.0;
-    if (c.complete) {
-      s.free_packet = free_superharmonic_packet(c.odd, c.even_super, d.time, options.free_packet);
-    }
     out.push_back(std::move(s));
+  }
+  mark_negligible(out, options.negligible_fraction);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto& c = d.channels[i];
+    if (c.complete && !out[i].negligible) {
+      out[i].free_packet =
+          free_superharmonic_packet(c.odd, c.even_super, d.time, options.free_packet);
+    }
   }
   return out;
 }

@@ -22,7 +22,9 @@ struct PartPeak {
   double time = 0.0;          // its time [s]
   std::size_t index = 0;      // its sample index
   std::size_t nan_count = 0;  // NaN samples skipped
-  double ratio_to_odd = 0.0;  // peak / peak of the odd part [-] (0 when the odd peak is 0)
+  // peak / peak of the odd part [-]; NaN when the ratio means nothing: the channel is
+  // negligible (ChannelSummary) or its odd part is round-off beside its other parts.
+  double ratio_to_odd = 0.0;
 };
 PartPeak find_peak(std::span<const double> x, std::span<const double> time,
                    double reference = 0.0);
@@ -73,13 +75,25 @@ struct ChannelSummary {
   double baseline = 0.0;
   std::string message;           // the NaN report when incomplete
   std::vector<NamedPeak> parts;  // in the order above
-  FreePacket free_packet;        // not searched for an incomplete channel
+  // True when the channel is round-off: its largest part peak is at most
+  // SummaryOptions::negligible_fraction of the largest part peak of the channels with the same
+  // unit (io::channel_unit), or 0. Sway, roll and yaw (and Fy, Mx, Mz) of a unidirectional
+  // case are such channels: 1e-15 m beside a surge of 0.08 m. Their ratios are NaN and no
+  // free packet is searched, since both would be ratios of round-off.
+  bool negligible = false;
+  FreePacket free_packet;  // not searched for an incomplete or negligible channel
 };
 struct SummaryOptions {
   FreePacketOptions free_packet;
   // Length of the quiet start of the record whose even part gives the baseline [s]; at most
   // a tenth of the record is used. 0: no baseline (peaks of every part from 0). >= 0.
   double baseline_window_s = 2.0;
+  // A channel is negligible when its largest part peak is at most this fraction of the
+  // largest part peak among the channels of its unit (see ChannelSummary::negligible); a part
+  // ratio is NaN when the odd peak is at most this fraction of the channel's largest part
+  // peak. Double round-off is ~1e-16 relative, real responses are > 1e-6: 1e-9 sits between.
+  // In [0, 1).
+  double negligible_fraction = 1e-9;
   void validate() const;
 };
 std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptions& options);

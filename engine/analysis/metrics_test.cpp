@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/analysis/metrics.hpp"
@@ -184,4 +186,64 @@ TEST(Metrics, SummaryMeasuresMeanCarryingPartsFromTheStaticLevel) {
   EXPECT_NEAR(ba::summarize(d, from_zero).front().parts[1].peak.peak, kT0 + kDrift, 1e-3);
   from_zero.baseline_window_s = -1.0;
   EXPECT_THROW(ba::summarize(d, from_zero), std::invalid_argument);
+}
+
+TEST(Metrics, RoundOffChannelsAreNegligibleWithinTheirUnit) {
+  // A unidirectional case: surge responds (0.08 m odd, 0.03 m even), sway is round-off
+  // (1e-15 m, as the engine gives it for waves along +x), roll round-off beside pitch; a
+  // channel with no known unit ("probe") is compared with nothing but itself; heave here is
+  // purely even (a set-down), so its odd part is round-off and its ratios mean nothing, but
+  // the channel does. Threshold: SummaryOptions::negligible_fraction = 1e-9.
+  const double dt = 0.01;
+  const std::size_t n = 6000;
+  const auto t = times(n, dt);
+  const std::vector<std::string> names{"surge", "sway", "heave", "roll", "pitch", "probe"};
+  // {odd amplitude, even amplitude} per channel.
+  const std::vector<std::pair<double, double>> amplitude{
+      {0.08, 0.03}, {1e-15, 2e-15}, {1e-18, 0.01}, {4e-14, 1.6e-13}, {1.9, 0.9}, {1e-12, 0.0}};
+  basintwin::io::TimeSeriesTable crest, trough;
+  crest.time = trough.time = t;
+  crest.channels = trough.channels = names;
+  crest.columns.assign(names.size(), std::vector<double>(n));
+  trough.columns.assign(names.size(), std::vector<double>(n));
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double e = std::exp(-0.5 * (t[j] - 30) * (t[j] - 30) / 9.0);
+      const double linear = amplitude[c].first * e * std::cos(2 * pi * 0.5 * (t[j] - 30));
+      const double even = amplitude[c].second * e * e;
+      crest.columns[c][j] = even + linear;
+      trough.columns[c][j] = even - linear;
+    }
+  }
+  ba::DecomposeOptions options;
+  options.split.cutoff_hz = 0.5;
+  const auto d = ba::decompose_pair({"crest", &crest}, {"trough", &trough}, options);
+  const auto summary = ba::summarize(d);
+  ASSERT_EQ(summary.size(), names.size());
+  const auto& surge = summary[0];
+  EXPECT_FALSE(surge.negligible);
+  EXPECT_NEAR(surge.parts[1].peak.ratio_to_odd, 0.03 / 0.08, 1e-3);
+  EXPECT_TRUE(surge.free_packet.group_time > 0.0);  // searched
+  for (const std::size_t c : {1u, 3u}) {             // sway beside surge, roll beside pitch
+    const auto& s = summary[c];
+    EXPECT_TRUE(s.negligible) << s.channel;
+    EXPECT_FALSE(s.free_packet.found) << s.channel;
+    EXPECT_EQ(s.free_packet.group_time, 0.0) << s.channel << ": no packet searched";
+    for (const auto& p : s.parts) EXPECT_TRUE(std::isnan(p.peak.ratio_to_odd)) << s.channel;
+    EXPECT_GT(s.parts[0].peak.peak, 0.0) << s.channel << ": the peaks themselves are kept";
+  }
+  const auto& heave = summary[2];
+  EXPECT_FALSE(heave.negligible);
+  EXPECT_NEAR(heave.parts[1].peak.peak, 0.01, 1e-6);
+  for (const auto& p : heave.parts) EXPECT_TRUE(std::isnan(p.peak.ratio_to_odd)) << p.part;
+  EXPECT_FALSE(summary[4].negligible);  // pitch
+  const auto& probe = summary[5];       // unknown unit: its own scale
+  EXPECT_FALSE(probe.negligible);
+  EXPECT_NEAR(probe.parts[0].peak.ratio_to_odd, 1.0, 1e-12);
+  // Threshold 0 keeps every non-zero channel; outside [0, 1) is refused.
+  ba::SummaryOptions keep_all;
+  keep_all.negligible_fraction = 0.0;
+  EXPECT_FALSE(ba::summarize(d, keep_all)[1].negligible);
+  keep_all.negligible_fraction = 1.0;
+  EXPECT_THROW(ba::summarize(d, keep_all), std::invalid_argument);
 }

@@ -1,5 +1,7 @@
-# basintwin::io: time-series tables and the project's CSV format (DESIGN.md section 2).
+# basintwin::io: time-series tables, the project's CSV format and the channel names
+# (DESIGN.md section 2).
 basintwin_add_library(basintwin_io ALIAS io
-  SOURCES csv.cpp)
+  SOURCES csv.cpp channels.cpp)
 
 basintwin_add_test(csv LABEL unit DEPS basintwin::io)
+basintwin_add_test(channels LABEL unit DEPS basintwin::io)

@@ -38,6 +38,7 @@ nlohmann::json summary_json(const analysis::Decomposition& d,
     ch["channel"] = s.channel;
     ch["complete"] = s.complete;
     ch["baseline"] = number(s.baseline);
+    ch["negligible"] = s.negligible;
     if (!s.complete) ch["message"] = s.message;
     nlohmann::json nans = nlohmann::json::array();
     for (const auto& r : d.channels[c].nans) {

@@ -51,11 +51,20 @@ void print_summary(const analysis::Decomposition& d,
                     "-");
         continue;
       }
-      std::printf("%-16s %-11s %12.5g %10.3f %7.1f%%\n", s.channel.c_str(), p.part.c_str(),
-                  p.peak.peak, p.peak.time, 100.0 * p.peak.ratio_to_odd);
+      if (std::isnan(p.peak.ratio_to_odd)) {
+        std::printf("%-16s %-11s %12.5g %10.3f %8s\n", s.channel.c_str(), p.part.c_str(),
+                    p.peak.peak, p.peak.time, "-");
+      } else {
+        std::printf("%-16s %-11s %12.5g %10.3f %7.1f%%\n", s.channel.c_str(), p.part.c_str(),
+                    p.peak.peak, p.peak.time, 100.0 * p.peak.ratio_to_odd);
+      }
     }
     const auto& f = s.free_packet;
-    if (!s.complete) {
+    if (s.negligible) {
+      std::printf("%-16s round-off: negligible beside the other channels of its unit (no ratios, "
+                  "no packet)\n",
+                  s.channel.c_str());
+    } else if (!s.complete) {
       std::printf("%-16s incomplete: %s\n", s.channel.c_str(), s.message.c_str());
     } else if (f.found) {
       std::printf("%-16s free superharmonic packet at %.2f s (%.2f s after the group at %.2f s)\n",

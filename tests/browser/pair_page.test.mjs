@@ -83,6 +83,17 @@ test("the pair page draws the paper's rows with data, spectra and summary", asyn
     // Columns: odd peak, at, even/odd, even sub/odd, even super/odd, free packet.
     assert.equal(cells[3], pct(summary.parts.even_sub.ratio_to_odd));
     assert.equal(cells[4], pct(summary.parts.even_super.ratio_to_odd));
+    // F11 is unidirectional, so sway is round-off beside surge (about 1e-15 m against 0.08 m):
+    // the engine flags it negligible and the page gives it no ratios and no packet.
+    assert.equal(summary.negligible, false);
+    const sway = JSON.parse(decomposition.summaryJson).channels.find((c) => c.channel === "sway");
+    assert.equal(sway.negligible, true, `sway: ${JSON.stringify(sway)}`);
+    const swayRow = await page.$eval("#summary tr[data-channel=sway]", (tr) => ({
+      head: tr.querySelector("th").textContent,
+      cells: [...tr.querySelectorAll("td")].map((td) => td.textContent),
+    }));
+    assert.ok(swayRow.head.includes("(round-off)"), swayRow.head);
+    assert.deepEqual(swayRow.cells.slice(2), ["—", "—", "—", "—"]);
 
     await page.screenshot({ path: artifactPath("pair_page.png"), fullPage: true });
 

@@ -17,6 +17,8 @@
 #include <cstdint>
 #include <fstream>
 #include <memory>
+#include <set>
+#include <string>
 
 #include "engine/io/csv.hpp"
 #include "tests/testing/closeness.hpp"
@@ -202,10 +204,16 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
   const auto parts_csv = path("parts.csv");
   ASSERT_EQ(cli({"decomposition", batch_id, "--out", parts_csv.string()}).exit_code, 0);
   const auto parts = basintwin::io::read_csv(parts_csv);
+  std::set<std::string> negligible;
   for (const auto& row : summary["channels"]) {
     const std::string channel = row["channel"];
     EXPECT_EQ(row["reference"], "odd");
-    EXPECT_EQ(row["relative"]["odd"], 1.0);
+    if (row["negligible"].get<bool>()) {
+      negligible.insert(channel);
+      EXPECT_TRUE(row["relative"].empty()) << channel << ": ratios of round-off";
+    } else {
+      EXPECT_EQ(row["relative"]["odd"], 1.0) << channel;
+    }
     // Each peak is max |x| of the downloaded part, measured from the channel's baseline (its
     // static level) for the parts that carry the mean.
     const double baseline = row["baseline"].get<double>();
@@ -219,6 +227,10 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
       EXPECT_EQ(peak.get<double>(), max_abs) << channel << "." << part;
     }
   }
+  // F11 is unidirectional and symmetric about the floater's x-z plane: exactly the
+  // out-of-plane channels are round-off (1e-12 N, 1e-13 deg), flagged by the server's summary.
+  EXPECT_EQ(negligible, (std::set<std::string>{"sway", "roll", "yaw", "force.Fy", "force.Mx",
+                                               "force.Mz"}));
   // The odd part of a wave gauge is half the difference of the crest and trough records.
   const auto crest = path("crest.csv");
   const auto trough = path("trough.csv");

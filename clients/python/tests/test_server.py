@@ -187,6 +187,13 @@ class F11PairAgainstCli(unittest.TestCase):
         self.assertAlmostEqual(sub["ratio_to_odd"], sub["peak"] / odd["peak"], places=12)
         self.assertEqual(sub["peak"],
                          np.max(np.abs(parts["surge.even_sub"] - sub["reference"])))
+        # F11 is unidirectional: sway is round-off beside surge (1e-15 m against 0.08 m), so
+        # the summary flags it and gives it no ratios (docs/analysis.md, round-off channels).
+        self.assertFalse(by_channel["surge"]["negligible"])
+        sway = by_channel["sway"]
+        self.assertTrue(sway["negligible"])
+        self.assertIsNone(sway["parts"]["odd"]["ratio_to_odd"])
+        self.assertGreater(sway["parts"]["odd"]["peak"], 0.0)
 
     def test_window_and_decimation_equal_the_cli(self):
         run = self.submission.runs[0]

@@ -62,6 +62,8 @@ interface SummaryChannel {
   channel: string;
   complete: boolean;
   baseline: number | null;
+  // Round-off beside the other channels of its unit (engine/analysis summarize): no ratios.
+  negligible?: boolean;
   message?: string;
   parts: { [part: string]: SummaryPart | null };
   free_superharmonic_packet?: {
@@ -98,7 +100,15 @@ function summaryTable(summary: Summary, highlight: string[]): HTMLElement {
     return h(
       "tr",
       { class: highlight.includes(c.channel) ? "selected" : "", "data-channel": c.channel },
-      h("th", { scope: "row" }, c.channel, c.complete ? null : h("span", { class: "warn", title: c.message ?? "" }, " (incomplete)")),
+      h(
+        "th",
+        { scope: "row" },
+        c.channel,
+        c.complete ? null : h("span", { class: "warn", title: c.message ?? "" }, " (incomplete)"),
+        c.negligible
+          ? h("span", { class: "muted", title: "round-off beside the other channels of its unit: its ratios mean nothing" }, " (round-off)")
+          : null,
+      ),
       h("td", { class: "num" }, formatValue(odd?.peak, unit)),
       h("td", { class: "num" }, formatValue(odd?.time_s)),
       ...parts.map((p) => h("td", { class: "num" }, formatPercent(c.parts[p]?.ratio_to_odd))),
