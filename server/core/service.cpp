@@ -63,6 +63,27 @@ std::int64_t decode_token(const std::string& token, char kind) {
 
 void validate(const ServiceOptions& options) {
   validate(options.executor);
+  if (options.work_threads < 1 || options.work_threads > 256) {
+    throw std::invalid_argument("work_threads = " + std::to_string(options.work_threads) +
+                                " is out of range; allowed 1 to 256");
+  }
+  const auto& lease = options.lease;
+  if (lease.min_ttl.count() < 1 || lease.max_ttl < lease.min_ttl ||
+      lease.default_ttl < lease.min_ttl || lease.default_ttl > lease.max_ttl) {
+    throw std::invalid_argument(
+        "lease.default_ttl = " + std::to_string(lease.default_ttl.count()) +
+        " ms must lie in [lease.min_ttl, lease.max_ttl] = [" +
+        std::to_string(lease.min_ttl.count()) + ", " + std::to_string(lease.max_ttl.count()) +
+        "] ms, with min_ttl >= 1 ms");
+  }
+  if (lease.max_attempts < 1) {
+    throw std::invalid_argument("lease.max_attempts = " + std::to_string(lease.max_attempts) +
+                                " must be >= 1");
+  }
+  if (lease.reap_interval.count() < 1) {
+    throw std::invalid_argument("lease.reap_interval = " +
+                                std::to_string(lease.reap_interval.count()) + " ms must be > 0");
+  }
   if (options.store.chunk_samples < 1) {
     throw std::invalid_argument(
         "store.chunk_samples = " + std::to_string(options.store.chunk_samples) + " must be >= 1");
@@ -89,16 +110,28 @@ void validate(const ServiceOptions& options) {
 
 ServiceCore::ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine,
                          PairAnalyzer& analyzer, ServiceOptions options,
-                         const SeriesAnalyzer* series)
+                         const SeriesAnalyzer* series, RunExecutorFactory make_executor)
     : engine_(engine),
       analyzer_(analyzer),
       series_(series),
       options_((validate(options), options)),
       store_((std::filesystem::create_directories(data_dir), data_dir), options.store),
-      executor_(store_, engine_, options.executor,
-                [this](std::int64_t run_id) { on_run_changed(run_id); }) {}
+      work_pool_(options.work_threads),
+      make_executor_(std::move(make_executor)) {
+  if (!make_executor_) {
+    make_executor_ = [executor_options = options_.executor](
+                         Store& store, RunEngine& run_engine, RunExecutor::RunListener listener) {
+      return std::make_unique<LocalRunExecutor>(store, run_engine, executor_options,
+                                                std::move(listener));
+    };
+  }
+}
 
 ServiceCore::~ServiceCore() { shutdown(std::chrono::milliseconds(0)); }
+
+void ServiceCore::enqueue(std::int64_t run_id) {
+  if (RunExecutor* executor = executor_.load()) executor->enqueue(run_id);
+}
 
 void ServiceCore::start() {
   // A PENDING decomposition was being computed when the process died (its parts and summary
@@ -108,7 +141,21 @@ void ServiceCore::start() {
   if (discarded > 0) {
     log_line("core", std::to_string(discarded) + " interrupted decomposition(s) recomputed");
   }
-  executor_.recover();
+  // Workers could not renew while this server was down: their leases get their TTL again
+  // rather than expiring at once.
+  const int renewed = store_.renew_all_leases();
+  if (renewed > 0) {
+    log_line("core", std::to_string(renewed) +
+                         " run(s) RUNNING under a worker lease keep it (TTL renewed from now)");
+  }
+  work_pool_.start();
+  executor_owner_ =
+      make_executor_(store_, engine_, [this](std::int64_t run_id) { on_run_changed(run_id); });
+  // Published before recover(): a submission that stored its runs before recover() scans the
+  // store is found by the scan, one that stores them after is enqueued by its own call.
+  executor_ = executor_owner_.get();
+  executor_owner_->recover();
+  reaper_ = std::thread([this] { reaper_loop(); });
   for (std::int64_t after = 0;;) {
     const auto batches = store_.list_batches({.state = RunState::kRunning}, after, 200);
     if (batches.empty()) break;
@@ -122,7 +169,155 @@ void ServiceCore::start() {
   }
 }
 
-void ServiceCore::shutdown(std::chrono::milliseconds grace) { executor_.shutdown(grace); }
+void ServiceCore::shutdown(std::chrono::milliseconds grace) {
+  {
+    std::lock_guard lock(reaper_mutex_);
+    reaper_stop_ = true;
+  }
+  reaper_wake_.notify_all();
+  if (reaper_.joinable()) reaper_.join();
+  if (executor_owner_) executor_owner_->shutdown(grace);
+  work_pool_.shutdown();
+}
+
+void ServiceCore::reaper_loop() {
+  std::unique_lock lock(reaper_mutex_);
+  while (!reaper_stop_) {
+    reaper_wake_.wait_for(lock, options_.lease.reap_interval, [this] { return reaper_stop_; });
+    if (reaper_stop_) break;
+    lock.unlock();
+    try {
+      reap_expired_leases();
+    } catch (const std::exception& e) {
+      log_line("core", std::string("lease reaper: ") + e.what());
+    }
+    lock.lock();
+  }
+}
+
+int ServiceCore::reap_expired_leases() {
+  const auto expired = store_.expire_leases(now_ms(), options_.lease.max_attempts);
+  for (const auto& lease : expired) {
+    log_line("core", "run " + std::to_string(lease.run_id) + ": the lease of " +
+                         (lease.worker.empty() ? std::string("its worker") : lease.worker) +
+                         " expired (attempt " + std::to_string(lease.attempts) + " of " +
+                         std::to_string(options_.lease.max_attempts) + "); " +
+                         (lease.requeued ? "queued again" : "FAILED"));
+    on_run_changed(lease.run_id);
+    if (lease.requeued) enqueue(lease.run_id);
+  }
+  return static_cast<int>(expired.size());
+}
+
+namespace {
+
+ServiceError lease_error(const LeaseReply& reply) {
+  switch (reply.status) {
+    case LeaseStatus::kRejected:
+      return ServiceError(ErrorCode::kFailedPrecondition, reply.reason);
+    case LeaseStatus::kCancelled:
+      return ServiceError(ErrorCode::kFailedPrecondition,
+                          "lease_id: " + reply.reason + "; nothing more is stored for it",
+                          "lease_id");
+    default:
+      return ServiceError(ErrorCode::kFailedPrecondition, "lease_id: " + reply.reason,
+                          "lease_id");
+  }
+}
+
+}  // namespace
+
+std::optional<WorkerLease> ServiceCore::lease_run(std::optional<std::int64_t> run_id,
+                                                  const std::string& worker,
+                                                  std::optional<std::chrono::milliseconds> ttl) {
+  const auto& limits = options_.lease;
+  const auto granted = ttl.value_or(limits.default_ttl);
+  if (granted < limits.min_ttl || granted > limits.max_ttl) {
+    throw invalid_argument("lease_ttl_s", format_number(static_cast<double>(granted.count()) / 1e3),
+                           "must be in [" +
+                               format_number(static_cast<double>(limits.min_ttl.count()) / 1e3) +
+                               ", " +
+                               format_number(static_cast<double>(limits.max_ttl.count()) / 1e3) +
+                               "] s, or 0 for the server's default of " +
+                               format_number(static_cast<double>(limits.default_ttl.count()) / 1e3));
+  }
+  if (run_id && *run_id <= 0) {
+    throw invalid_argument("run_id", std::to_string(*run_id), "must be > 0, or 0 for any run");
+  }
+  const LeaseOffer offer = store_.lease_run(run_id, worker, granted);
+  switch (offer.status) {
+    case LeaseOffer::Status::kNothingQueued:
+      return std::nullopt;
+    case LeaseOffer::Status::kNoSuchRun:
+      throw not_found("run", *run_id);
+    case LeaseOffer::Status::kNotQueued:
+      throw ServiceError(ErrorCode::kFailedPrecondition,
+                         "run_id = " + std::to_string(*run_id) + ": the run is " +
+                             std::string(to_string(offer.state)) +
+                             "; only a QUEUED run can be leased",
+                         "run_id");
+    case LeaseOffer::Status::kLeased:
+      break;
+  }
+  on_run_changed(offer.grant.run.id);
+  return WorkerLease{offer.grant.run, offer.grant.lease_id, granted, offer.grant.expires_at};
+}
+
+LeaseState ServiceCore::renew_lease(std::int64_t run_id, const std::string& lease_id,
+                                    std::optional<double> progress) {
+  const LeaseReply reply = store_.renew_lease(run_id, lease_id, progress);
+  if (reply.status == LeaseStatus::kCancelled) return LeaseState{true, 0};
+  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
+  if (progress) on_run_changed(run_id);
+  return LeaseState{false, reply.expires_at};
+}
+
+void ServiceCore::stage_channels(std::int64_t run_id, const std::string& lease_id,
+                                 const std::vector<Channel>& channels) {
+  std::set<std::string> names;
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const Channel& channel = channels[c];
+    const std::string field = "channels[" + std::to_string(c) + "]";
+    if (channel.name.empty()) throw invalid_argument(field + ".channel", "''", "must not be empty");
+    if (!names.insert(channel.name).second) {
+      throw invalid_argument(field + ".channel", "'" + channel.name + "'", "appears twice");
+    }
+    if (!(channel.dt > 0.0) || !std::isfinite(channel.dt)) {
+      throw invalid_argument(field + ".dt_s", format_number(channel.dt), "must be finite and > 0 s");
+    }
+    if (!std::isfinite(channel.start_time)) {
+      throw invalid_argument(field + ".start_time_s", format_number(channel.start_time),
+                             "must be finite");
+    }
+  }
+  const LeaseReply reply =
+      store_.stage_channels(run_id, lease_id, channels, options_.max_upload_samples);
+  if (reply.status == LeaseStatus::kRejected) throw too_large(reply.reason);
+  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
+}
+
+RunRecord ServiceCore::complete_leased(std::int64_t run_id, const std::string& lease_id,
+                                       const std::vector<std::string>& channel_names,
+                                       const std::string& engine_version) {
+  const LeaseReply reply = store_.complete_leased(run_id, lease_id, channel_names, engine_version);
+  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
+  on_run_changed(run_id);
+  return get_run(run_id);
+}
+
+RunRecord ServiceCore::fail_leased(std::int64_t run_id, const std::string& lease_id,
+                                   const std::string& error, bool give_back) {
+  if (!give_back && error.empty()) {
+    throw invalid_argument("error", "''", "a failed run needs the reason it failed");
+  }
+  const LeaseReply reply = store_.fail_leased(run_id, lease_id, error, give_back,
+                                               options_.lease.max_attempts);
+  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
+  on_run_changed(run_id);
+  RunRecord run = get_run(run_id);
+  if (run.state == RunState::kQueued) enqueue(run_id);
+  return run;
+}
 
 NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::string& case_name,
                                 std::string_view field) {
@@ -176,7 +371,7 @@ SubmitResult ServiceCore::submit(const NewBatch& batch, std::vector<NewRun> runs
   for (const auto id : created->run_ids) {
     auto run = store_.get_run(id);
     if (!run) continue;
-    if (run->state == RunState::kQueued) executor_.enqueue(id);
+    if (run->state == RunState::kQueued) enqueue(id);
     result.runs.push_back(std::move(*run));
   }
   if (created->kind != BatchKind::kSingle) {
@@ -370,7 +565,7 @@ RunRecord ServiceCore::cancel_run(std::int64_t run_id) {
   // The store transition is what counts (the worker's later writes need RUNNING); the
   // executor flag stops the engine early.
   store_.cancel_run(run_id);
-  executor_.request_cancel(run_id);
+  if (RunExecutor* executor = executor_.load()) executor->request_cancel(run_id);
   on_run_changed(run_id);
   return get_run(run_id);
 }
@@ -380,7 +575,7 @@ BatchRecord ServiceCore::cancel_batch(std::int64_t batch_id) {
   int cancelled = 0;
   for (const auto id : batch.run_ids) {
     if (store_.cancel_run(id)) {
-      executor_.request_cancel(id);
+      if (RunExecutor* executor = executor_.load()) executor->request_cancel(id);
       on_run_changed(id);
       ++cancelled;
     }
@@ -437,7 +632,7 @@ void ServiceCore::publish_batch(std::int64_t batch_id) {
 }
 
 void ServiceCore::schedule_decomposition(std::int64_t batch_id, int group_index) {
-  executor_.post([this, batch_id, group_index] { maybe_decompose(batch_id, group_index); });
+  work_pool_.post([this, batch_id, group_index] { maybe_decompose(batch_id, group_index); });
 }
 
 void ServiceCore::maybe_decompose(std::int64_t batch_id, int group_index) {

@@ -15,25 +15,52 @@
 #pragma once
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <atomic>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/core/errors.hpp"
 #include "server/core/interfaces.hpp"
 #include "server/core/watch.hpp"
 #include "server/executor/executor.hpp"
+#include "server/executor/run_executor.hpp"
+#include "server/executor/work_pool.hpp"
 #include "server/storage/store.hpp"
 
 namespace basintwin::server {
 
+// Worker leases (basintwin.v1.WorkerService, docs/workers.md).
+struct LeaseOptions {
+  // TTL of a lease when the worker asks for none, and the range a worker may ask for.
+  std::chrono::milliseconds default_ttl{30000};
+  std::chrono::milliseconds min_ttl{1000};
+  std::chrono::milliseconds max_ttl{3600000};
+  // Most times a run is started before an expired lease makes it FAILED. >= 1.
+  int max_attempts = 3;
+  // How often the reaper looks for expired leases. > 0.
+  std::chrono::milliseconds reap_interval{500};
+};
+
+// Makes the service's one run backend (server/executor/run_executor.hpp) over its store;
+// the listener publishes the backend's changes. Called once, by start().
+using RunExecutorFactory = std::function<std::unique_ptr<RunExecutor>(
+    Store& store, RunEngine& engine, RunExecutor::RunListener listener)>;
+
 struct ServiceOptions {
+  // Options of the local run backend (the default backend; unused by others).
   ExecutorOptions executor = {};
+  // Threads of the pool for decompositions and other posted work. In [1, 256].
+  int work_threads = 2;
+  LeaseOptions lease = {};
   StoreOptions store = {};
   // Most QUEUED runs at once; a submission that would pass it is RESOURCE_EXHAUSTED. >= 1.
   std::int64_t max_queued_runs = 10000;
@@ -49,6 +76,22 @@ struct ServiceOptions {
 
 // Throws std::invalid_argument naming the field, its value and the allowed range.
 void validate(const ServiceOptions& options);
+
+// A run leased by a worker (WorkerService.LeaseRun).
+struct WorkerLease {
+  RunRecord run;
+  std::string lease_id;
+  // The lease's TTL and expiry [Unix ms]; the worker renews well before it.
+  std::chrono::milliseconds ttl{0};
+  TimestampMs expires_at = 0;
+};
+
+// A renewed lease (RenewLease, ReportProgress).
+struct LeaseState {
+  // The run was cancelled: the worker stops; nothing it sends is stored any more.
+  bool cancelled = false;
+  TimestampMs expires_at = 0;
+};
 
 // The two phase sets a group may have [deg].
 inline const std::vector<double> kPairPhases{0.0, 180.0};
@@ -180,21 +223,56 @@ inline constexpr std::int64_t kMaxSpectraBins = 262144;
 
 class ServiceCore {
  public:
-  // Opens the store in data_dir (creating it) and the executor; nothing runs until start().
+  // Opens the store in data_dir (creating it); nothing runs until start(), which makes the
+  // run backend with make_executor (none: the local executor with options.executor).
   // The engine and analyzers must outlive the core. Without a series analyzer, spectra()
   // is INTERNAL (a server built without one).
   ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine, PairAnalyzer& analyzer,
-              ServiceOptions options = {}, const SeriesAnalyzer* series = nullptr);
+              ServiceOptions options = {}, const SeriesAnalyzer* series = nullptr,
+              RunExecutorFactory make_executor = {});
   // Shuts down with no grace period.
   ~ServiceCore();
   ServiceCore(const ServiceCore&) = delete;
   ServiceCore& operator=(const ServiceCore&) = delete;
 
-  // Requeues runs interrupted by a crash, queues every QUEUED run, and computes the
-  // decompositions of groups that completed without one (a crash in between).
+  // Gives every remote lease its TTL again, makes the run backend and lets it recover
+  // (the local one requeues runs interrupted by a crash and queues every QUEUED run),
+  // starts the lease reaper, and computes the decompositions of groups that completed
+  // without one (a crash in between). Call once; calls before it are stored and found.
   void start();
   // Stops taking work, gives running runs the grace period, requeues the rest.
   void shutdown(std::chrono::milliseconds grace);
+
+  // --- Worker protocol (basintwin.v1.WorkerService; docs/workers.md) ----------------------
+  // Leases the given QUEUED run (NOT_FOUND, or FAILED_PRECONDITION naming its state), or the
+  // first QUEUED run (std::nullopt when none) to `worker` for ttl (absent: the default;
+  // INVALID_ARGUMENT naming lease_ttl_s outside the allowed range).
+  std::optional<WorkerLease> lease_run(std::optional<std::int64_t> run_id,
+                                       const std::string& worker,
+                                       std::optional<std::chrono::milliseconds> ttl);
+  // Renews a lease and, when given, stores the run's progress. FAILED_PRECONDITION naming the
+  // run and the lease when the lease is not (or no longer) the run's.
+  LeaseState renew_lease(std::int64_t run_id, const std::string& lease_id,
+                         std::optional<double> progress = std::nullopt);
+  // Stages output channels under a lease (replacing staged ones of the same names); they
+  // become the run's channels at complete_leased. INVALID_ARGUMENT for a bad channel,
+  // RESOURCE_EXHAUSTED past max_upload_samples, FAILED_PRECONDITION for a lost lease or a
+  // cancelled run.
+  void stage_channels(std::int64_t run_id, const std::string& lease_id,
+                      const std::vector<Channel>& channels);
+  // Completes a leased run with exactly the staged channels named, in that order.
+  RunRecord complete_leased(std::int64_t run_id, const std::string& lease_id,
+                            const std::vector<std::string>& channel_names,
+                            const std::string& engine_version);
+  // FAILED with the error, or, with give_back, QUEUED again for another worker.
+  RunRecord fail_leased(std::int64_t run_id, const std::string& lease_id,
+                        const std::string& error, bool give_back);
+  // Ends expired leases (re-queued or FAILED after max_attempts); the reaper calls it every
+  // reap_interval. Returns how many it ended.
+  int reap_expired_leases();
+
+  // The store, for run backends that record their own bookkeeping (executor_job).
+  Store& store() { return store_; }
 
   SubmitResult submit_run(const SubmitRunRequest& request);
   SubmitResult submit_pair(const SubmitPairRequest& request);
@@ -273,9 +351,20 @@ class ServiceCore {
   ServiceOptions options_;
   Store store_;
   WatchHub hub_;
+  void enqueue(std::int64_t run_id);
+  void reaper_loop();
+
   // Serialises "read the record, publish it" so that watchers see changes in order.
   std::recursive_mutex publish_mutex_;
-  Executor executor_;
+  WorkPool work_pool_;
+  RunExecutorFactory make_executor_;
+  // Set once by start() (published before the backend recovers; see start()).
+  std::unique_ptr<RunExecutor> executor_owner_;
+  std::atomic<RunExecutor*> executor_{nullptr};
+  std::mutex reaper_mutex_;
+  std::condition_variable reaper_wake_;
+  bool reaper_stop_ = false;
+  std::thread reaper_;
 };
 
 }  // namespace basintwin::server

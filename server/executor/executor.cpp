@@ -57,16 +57,16 @@ void validate(const ExecutorOptions& options) {
   }
 }
 
-Executor::Executor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener)
+LocalRunExecutor::LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener)
     : store_(store),
       engine_(engine),
       options_((validate(options), options)),
       listener_(std::move(listener)),
       pool_(static_cast<std::size_t>(options.workers)) {}
 
-Executor::~Executor() { shutdown(std::chrono::milliseconds(0)); }
+LocalRunExecutor::~LocalRunExecutor() { shutdown(std::chrono::milliseconds(0)); }
 
-int Executor::recover() {
+int LocalRunExecutor::recover() {
   const int requeued = store_.requeue_interrupted();
   if (requeued > 0) {
     log_line("executor", std::to_string(requeued) +
@@ -78,26 +78,12 @@ int Executor::recover() {
   return requeued;
 }
 
-void Executor::enqueue(std::int64_t run_id) {
+void LocalRunExecutor::enqueue(std::int64_t run_id) {
   if (!started_ || stopping_) return;
   boost::asio::post(pool_, [this, run_id] { execute(run_id); });
 }
 
-void Executor::post(std::function<void()> work) {
-  if (!started_ || stopping_) return;
-  boost::asio::post(pool_, [this, work = std::move(work)] {
-    if (stopping_) return;
-    try {
-      work();
-    } catch (const std::exception& e) {
-      log_line("executor", std::string("background work failed: ") + e.what());
-    } catch (...) {
-      log_line("executor", "background work failed");
-    }
-  });
-}
-
-bool Executor::request_cancel(std::int64_t run_id) {
+bool LocalRunExecutor::request_cancel(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
   const auto it = jobs_.find(run_id);
   if (it == jobs_.end()) return false;
@@ -105,12 +91,12 @@ bool Executor::request_cancel(std::int64_t run_id) {
   return true;
 }
 
-int Executor::running_count() const {
+int LocalRunExecutor::running_count() const {
   std::lock_guard lock(mutex_);
   return static_cast<int>(jobs_.size());
 }
 
-void Executor::shutdown(std::chrono::milliseconds grace) {
+void LocalRunExecutor::shutdown(std::chrono::milliseconds grace) {
   stopping_ = true;
   {
     std::unique_lock lock(mutex_);
@@ -127,7 +113,7 @@ void Executor::shutdown(std::chrono::milliseconds grace) {
   joined_ = true;
 }
 
-void Executor::notify(std::int64_t run_id) {
+void LocalRunExecutor::notify(std::int64_t run_id) {
   if (!listener_) return;
   try {
     listener_(run_id);
@@ -138,7 +124,7 @@ void Executor::notify(std::int64_t run_id) {
   }
 }
 
-void Executor::execute(std::int64_t run_id) {
+void LocalRunExecutor::execute(std::int64_t run_id) {
   if (stopping_) return;
   // The job is registered before the run is claimed, so that a cancel arriving between the
   // claim and the engine call still finds it.
@@ -162,7 +148,7 @@ void Executor::execute(std::int64_t run_id) {
   idle_.notify_all();
 }
 
-void Executor::run_claimed(std::int64_t run_id, Job& job) {
+void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
   const auto run = store_.get_run(run_id);
   if (!run) return;
 

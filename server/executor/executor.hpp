@@ -1,5 +1,6 @@
-// The executor: a Boost.Asio thread pool of N workers that takes QUEUED runs from the
-// store, runs them on the injected RunEngine and stores what they produce.
+// The local run backend (`serve --executor local`, the default): a Boost.Asio thread pool
+// of N workers that takes QUEUED runs from the store, runs them on the injected RunEngine
+// in this process and stores what they produce.
 //
 // The queue itself is the database (runs in state QUEUED, in id order), so it is as
 // durable as the store: the executor only holds run ids in flight. Its guarantees:
@@ -8,7 +9,8 @@
 // - a cancelled run stops at the engine's next cancellation check and ends CANCELLED;
 // - a run whose engine throws, or whose output cannot be stored, ends FAILED with the
 //   message; nothing a run does takes the process down;
-// - at start-up, runs left RUNNING by a crash or kill are queued again (recover());
+// - at start-up, runs left RUNNING by a crash or kill of a local executor (runs with no
+//   remote lease) are queued again (recover());
 // - shutdown(grace) stops taking runs, lets running runs finish within the grace period,
 //   then interrupts the rest and puts them back to QUEUED for the next start.
 #pragma once
@@ -24,6 +26,7 @@
 #include <mutex>
 
 #include "server/core/interfaces.hpp"
+#include "server/executor/run_executor.hpp"
 #include "server/storage/store.hpp"
 
 namespace basintwin::server {
@@ -43,34 +46,30 @@ struct ExecutorOptions {
 // Throws std::invalid_argument naming the field, its value and the allowed range.
 void validate(const ExecutorOptions& options);
 
-class Executor {
+class LocalRunExecutor final : public RunExecutor {
  public:
-  // Called on a worker thread after every stored change of a run (state or progress).
-  // It must not block for long: it holds up that worker.
-  using RunListener = std::function<void(std::int64_t run_id)>;
-
-  Executor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener);
+  // The listener is called on a worker thread after every stored change of a run (state or
+  // progress). It must not block for long: it holds up that worker.
+  LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options,
+                   RunListener listener);
   // Shuts down with no grace period.
-  ~Executor();
-  Executor(const Executor&) = delete;
-  Executor& operator=(const Executor&) = delete;
+  ~LocalRunExecutor() override;
+  LocalRunExecutor(const LocalRunExecutor&) = delete;
+  LocalRunExecutor& operator=(const LocalRunExecutor&) = delete;
 
-  // Starts the executor: queues again every run left RUNNING (by a crash) and posts every
-  // QUEUED run. Returns how many runs were requeued. Call once.
-  int recover();
+  // Starts the executor: queues again every run left RUNNING with no remote lease (by a
+  // crash) and posts every QUEUED run. Returns how many runs were requeued. Call once.
+  int recover() override;
   // Posts a QUEUED run to the pool. Ignored before recover() (which finds it in the store)
   // and once shutdown has begun (the run stays QUEUED and runs after the next start).
-  void enqueue(std::int64_t run_id);
-  // Runs other work on the pool (a decomposition, say); exceptions are logged. Ignored once
-  // shutdown has begun: such work must be found again at the next start.
-  void post(std::function<void()> work);
+  void enqueue(std::int64_t run_id) override;
   // Asks a running run to stop. False when the run is not running here.
-  bool request_cancel(std::int64_t run_id);
+  bool request_cancel(std::int64_t run_id) override;
   // Stops taking runs; waits up to grace for running runs; interrupts the others (back to
   // QUEUED) and joins the workers. Idempotent.
-  void shutdown(std::chrono::milliseconds grace);
+  void shutdown(std::chrono::milliseconds grace) override;
   // Runs currently executing.
-  int running_count() const;
+  int running_count() const override;
 
  private:
   struct Job {

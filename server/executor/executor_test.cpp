@@ -47,7 +47,7 @@ class ExecutorTest : public TempDirTest {
     return store_.create_batch(batch, {run})->run_ids.at(0);
   }
   RunState state(std::int64_t id) { return store_.get_run(id)->state; }
-  Executor::RunListener record_events() {
+  LocalRunExecutor::RunListener record_events() {
     return [this](std::int64_t id) {
       const auto run = store_.get_run(id);
       std::lock_guard lock(events_mutex_);
@@ -72,7 +72,7 @@ class ExecutorTest : public TempDirTest {
 TEST_F(ExecutorTest, RunsQueuedRunsAndStoresTheEngineOutputExactly) {
   const auto a = submit({{"wave", {{"focus_amplitude", 0.05}, {"tp", 1.0}}}});
   const auto b = submit({{"wave", {{"focus_amplitude", 0.08}, {"tp", 1.5}, {"phase_deg", 180}}}});
-  Executor executor(store_, engine_, {}, record_events());
+  LocalRunExecutor executor(store_, engine_, {}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(a) == RunState::kSucceeded; }));
   ASSERT_TRUE(wait_until([&] { return state(b) == RunState::kSucceeded; }));
@@ -107,7 +107,7 @@ TEST_F(ExecutorTest, ProgressIsThrottledAndMonotonic) {
   // steps at most 1 / 0.05 = 20 updates can be stored, plus the start and the end event.
   constexpr double kStep = 0.05;
   const auto id = submit({{"duration", 2.0}, {"dt", 0.001}, {"step_sleep_us", 200}});
-  Executor executor(store_, engine_,
+  LocalRunExecutor executor(store_, engine_,
                     {.workers = 1, .progress_interval = 20ms, .progress_step = kStep},
                     record_events());
   executor.recover();
@@ -132,7 +132,7 @@ TEST_F(ExecutorTest, AThrowingRunFailsWithItsMessageAndThePoolCarriesOn) {
   const auto failing = submit({{"fail", "mooring line ML3 went slack at t = 1.0 s"}});
   const auto weird = submit({{"throw_int", true}});
   const auto fine = submit({{"wave", {{"focus_amplitude", 0.02}}}});
-  Executor executor(store_, engine_, {.workers = 1}, record_events());
+  LocalRunExecutor executor(store_, engine_, {.workers = 1}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(fine) == RunState::kSucceeded; }));
   ASSERT_TRUE(wait_until([&] { return state(weird) == RunState::kFailed; }));
@@ -146,7 +146,7 @@ TEST_F(ExecutorTest, AThrowingRunFailsWithItsMessageAndThePoolCarriesOn) {
 TEST_F(ExecutorTest, ACancelledRunStopsAndIsCancelled) {
   const auto id = submit({{"block", true}});
   const auto next = submit();
-  Executor executor(store_, engine_, {.workers = 1}, record_events());
+  LocalRunExecutor executor(store_, engine_, {.workers = 1}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(id) == RunState::kRunning; }));
   ASSERT_TRUE(wait_until([&] { return executor.request_cancel(id); }));
@@ -161,7 +161,7 @@ TEST_F(ExecutorTest, ACancelledRunStopsAndIsCancelled) {
 TEST_F(ExecutorTest, ARunPastItsTimeLimitFailsNamingTheLimitAndThePoolCarriesOn) {
   const auto stuck = submit({{"block", true}});  // runs until cancelled
   const auto next = submit();
-  Executor executor(store_, engine_, {.workers = 1, .run_time_limit = 300ms}, record_events());
+  LocalRunExecutor executor(store_, engine_, {.workers = 1, .run_time_limit = 300ms}, record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(stuck) == RunState::kFailed; }));
   const auto run = store_.get_run(stuck);
@@ -186,7 +186,7 @@ TEST_F(ExecutorTest, WorkersRunInParallel) {
   };
   const auto a = submit();
   const auto b = submit();
-  Executor executor(store_, engine_, {.workers = 2}, {});
+  LocalRunExecutor executor(store_, engine_, {.workers = 2}, {});
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(a) == RunState::kSucceeded; }));
   ASSERT_TRUE(wait_until([&] { return state(b) == RunState::kSucceeded; }));
@@ -196,7 +196,7 @@ TEST_F(ExecutorTest, WorkersRunInParallel) {
 TEST_F(ExecutorTest, RunsLeftRunningByACrashRunAgainAtStart) {
   const auto id = submit({{"wave", {{"focus_amplitude", 0.03}}}});
   ASSERT_TRUE(store_.mark_running(id));  // as if the previous process died mid-run
-  Executor executor(store_, engine_, {}, {});
+  LocalRunExecutor executor(store_, engine_, {}, {});
   EXPECT_EQ(executor.recover(), 1);
   ASSERT_TRUE(wait_until([&] { return state(id) == RunState::kSucceeded; }));
   EXPECT_EQ(engine_.runs_started.load(), 1);
@@ -206,7 +206,7 @@ TEST_F(ExecutorTest, DrainInterruptsRunsPastTheGraceAndRequeuesThem) {
   const auto blocked = submit({{"block", true}});
   const auto waiting = submit();
   {
-    Executor executor(store_, engine_, {.workers = 1}, {});
+    LocalRunExecutor executor(store_, engine_, {.workers = 1}, {});
     executor.recover();
     ASSERT_TRUE(wait_until([&] { return state(blocked) == RunState::kRunning; }));
     executor.shutdown(50ms);

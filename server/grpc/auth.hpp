@@ -3,8 +3,10 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace basintwin::server {
 
@@ -13,5 +15,9 @@ namespace basintwin::server {
 // status to finish the call with (it never echoes what the client sent).
 std::optional<grpc::Status> check_bearer(const grpc::CallbackServerContext* context,
                                          const std::optional<std::string>& token);
+
+// The bearer token in `file`: its first line without surrounding whitespace, at least 16
+// characters. Throws std::invalid_argument naming `flag` and the file otherwise.
+std::string read_bearer_token_file(const std::filesystem::path& file, std::string_view flag);
 
 }  // namespace basintwin::server

@@ -82,6 +82,11 @@ void to_proto(const RunRecord& run, v1::Run* out) {
   out->set_started_at_unix_ms(run.started_at.value_or(0));
   out->set_finished_at_unix_ms(run.finished_at.value_or(0));
   out->set_reused_from_run_id(run.reused_from.value_or(0));
+  out->set_attempts(run.attempts);
+  out->set_worker(run.lease_worker);
+  out->set_lease_expires_at_unix_ms(
+      run.state == RunState::kRunning ? run.lease_expires_at.value_or(0) : 0);
+  out->set_executor_job(run.executor_job);
 }
 
 void to_proto(const BatchRecord& batch, v1::Batch* out) {

@@ -8,7 +8,10 @@
 #include <memory>
 
 #include "server/core/service.hpp"
+#include "server/executor/executor.hpp"
 #include "server/executor/log.hpp"
+#include "server/executor/workers_executor.hpp"
+#include "server/grpc/auth.hpp"
 #include "server/grpc/grpc_server.hpp"
 #include "server/http/http_server.hpp"
 
@@ -16,22 +19,37 @@ namespace basintwin::server {
 
 namespace {
 
-std::string read_token(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::invalid_argument("auth-token-file = " + file.string() + ": cannot read it");
-  std::string token;
-  std::getline(in, token);
-  const auto first = token.find_first_not_of(" \t\r\n");
-  const auto last = token.find_last_not_of(" \t\r\n");
-  token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
-  if (token.size() < 16) {
-    throw std::invalid_argument("auth-token-file = " + file.string() +
-                                ": the token must be at least 16 characters");
-  }
-  return token;
+ExecutorOptions local_executor_options(const ServeOptions& options) {
+  ExecutorOptions executor;
+  executor.workers = options.workers;
+  executor.run_time_limit =
+      std::chrono::milliseconds(static_cast<long>(options.run_time_limit_s * 1000.0));
+  return executor;
 }
 
 }  // namespace
+
+std::unique_ptr<RunExecutor> make_run_executor(const ServeOptions& options,
+                                               const std::string& server_address, Store& store,
+                                               RunEngine& engine,
+                                               RunExecutor::RunListener listener) {
+  (void)server_address;  // for backends that start workers (slurm)
+  if (options.executor == "local") {
+    return std::make_unique<LocalRunExecutor>(store, engine, local_executor_options(options),
+                                              std::move(listener));
+  }
+  if (options.executor == "workers") {
+    return std::make_unique<WorkersRunExecutor>(store, std::move(listener));
+  }
+  // The slurm backend plugs in here:
+  //   if (options.executor == "slurm") return make_slurm_executor(options, server_address,
+  //                                                               store, std::move(listener));
+  if (options.executor == "slurm") {
+    throw std::invalid_argument("executor = slurm: this build has no Slurm backend");
+  }
+  throw std::invalid_argument("executor = " + options.executor +
+                              ": allowed local (default), workers or slurm");
+}
 
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
               const CatalogSource* catalog, const SeriesAnalyzer* series) {
@@ -50,17 +68,31 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   sigaddset(&drain_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &drain_signals, nullptr);
 
+  if (!(options.lease_ttl_s >= 1.0 && options.lease_ttl_s <= 3600.0)) {
+    throw std::invalid_argument("lease-ttl = " + std::to_string(options.lease_ttl_s) +
+                                ": must be in [1, 3600] s");
+  }
+  if (options.max_attempts < 1) {
+    throw std::invalid_argument("max-attempts = " + std::to_string(options.max_attempts) +
+                                ": must be >= 1");
+  }
+  if (options.executor != "local" && options.executor != "workers" &&
+      options.executor != "slurm") {
+    throw std::invalid_argument("executor = " + options.executor +
+                                ": allowed local (default), workers or slurm");
+  }
   ServiceOptions service_options;
-  service_options.executor.workers = options.workers;
-  service_options.executor.run_time_limit =
-      std::chrono::milliseconds(static_cast<long>(options.run_time_limit_s * 1000.0));
+  service_options.executor = local_executor_options(options);
+  service_options.lease.default_ttl =
+      std::chrono::milliseconds(static_cast<long>(options.lease_ttl_s * 1000.0));
+  service_options.lease.max_attempts = options.max_attempts;
   service_options.max_queued_runs = options.max_queued_runs;
   service_options.max_upload_samples = options.max_upload_samples;
   GrpcServerOptions grpc_options;
   grpc_options.listen = options.grpc_listen;
   grpc_options.catalog = catalog;
   if (!options.auth_token_file.empty())
-    grpc_options.auth_token = read_token(options.auth_token_file);
+    grpc_options.auth_token = read_bearer_token_file(options.auth_token_file, "auth-token-file");
   if (options.tls_cert_file.empty() != options.tls_key_file.empty()) {
     throw std::invalid_argument(
         options.tls_cert_file.empty()
@@ -83,11 +115,26 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                                 ": listening beyond loopback needs --auth-token-file");
   }
 
-  ServiceCore core(options.data_dir, engine, analyzer, service_options, series);
-  core.start();
+  // The backend is made in core.start(), once the gRPC server is bound, so that a backend
+  // starting workers can tell them the bound port. Calls arriving in between are stored and
+  // found by start() (ServiceCore::start).
+  std::string server_address;
+  ServiceCore core(options.data_dir, engine, analyzer, service_options, series,
+                   [&options, &server_address](Store& store, RunEngine& run_engine,
+                                               RunExecutor::RunListener listener) {
+                     return make_run_executor(options, server_address, store, run_engine,
+                                              std::move(listener));
+                   });
   GrpcServer server(core, grpc_options);
-  log_line("serve", "data directory " + options.data_dir.string() + ", " +
-                        std::to_string(options.workers) + " worker(s), engine " + engine.version());
+  server_address = grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
+                   std::to_string(server.port());
+  core.start();
+  log_line("serve", "data directory " + options.data_dir.string() + ", executor " +
+                        options.executor +
+                        (options.executor == "local"
+                             ? " (" + std::to_string(options.workers) + " worker thread(s))"
+                             : std::string()) +
+                        ", engine " + engine.version());
   log_line("serve", "listening on " +
                         grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
                         std::to_string(server.port()) + (grpc_options.tls ? " (TLS)" : "") +
@@ -133,8 +180,23 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
       ->add_option("--http-static-dir", options->http_static_dir,
                    "Dashboard files the HTTP gateway serves under / when the directory exists")
       ->capture_default_str();
-  serve->add_option("--workers", options->workers, "Engine worker threads")
+  serve->add_option("--workers", options->workers, "Engine worker threads (--executor local)")
       ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  serve
+      ->add_option("--executor", options->executor,
+                   "Run backend: local (this process runs the engine), workers (`worker "
+                   "--pull` processes lease the runs) or slurm (one Slurm job per run)")
+      ->check(CLI::IsMember({"local", "workers", "slurm"}))
+      ->capture_default_str();
+  serve
+      ->add_option("--lease-ttl", options->lease_ttl_s,
+                   "Lease TTL a worker gets when it asks for none [s], in [1, 3600]")
+      ->capture_default_str();
+  serve
+      ->add_option("--max-attempts", options->max_attempts,
+                   "Times a run is started before an expired lease makes it FAILED")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   serve->add_option("--auth-token-file", options->auth_token_file,
                     "File with the bearer token every call must present; required to listen "

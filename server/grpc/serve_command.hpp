@@ -12,7 +12,9 @@
 #include <string>
 
 #include "server/core/interfaces.hpp"
+#include "server/executor/run_executor.hpp"
 #include "server/grpc/catalog_service.hpp"
+#include "server/storage/store.hpp"
 
 namespace basintwin::server {
 
@@ -35,7 +37,25 @@ struct ServeOptions {
   double run_time_limit_s = 0.0;
   std::int64_t max_queued_runs = 10000;
   std::int64_t max_upload_samples = std::int64_t{1} << 25;
+  // The run backend: "local" (this process's pool of `workers` threads), "workers"
+  // (remote `worker --pull` processes lease the runs) or "slurm" (one Slurm job per run).
+  std::string executor = "local";
+  // Worker leases: the TTL a worker gets when it asks for none [s], and how many times a run
+  // is started before an expired lease makes it FAILED.
+  double lease_ttl_s = 30.0;
+  int max_attempts = 3;
+  // --- Options of the slurm backend (docs/slurm.md) go here, set by its --slurm-* flags.
 };
+
+// The run backend `options.executor` names, over the service's store and engine. This is
+// where backends plug in: `local` and `workers` are built here; `slurm` is made by the
+// Slurm backend's factory (server/executor/slurm_*). server_address is the gRPC address
+// workers started by a backend dial back to ("127.0.0.1:50051"; the bound port, so port 0
+// works). Throws std::invalid_argument naming the option for an unknown backend.
+std::unique_ptr<RunExecutor> make_run_executor(const ServeOptions& options,
+                                               const std::string& server_address, Store& store,
+                                               RunEngine& engine,
+                                               RunExecutor::RunListener listener);
 
 using EngineFactory = std::function<std::unique_ptr<RunEngine>()>;
 using AnalyzerFactory = std::function<std::unique_ptr<PairAnalyzer>()>;

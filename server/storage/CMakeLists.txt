@@ -5,3 +5,4 @@ basintwin_add_library(basintwin_server_storage ALIAS server_storage
   DEPS SQLite::SQLite3 nlohmann_json::nlohmann_json)
 
 basintwin_add_test(store LABEL unit DEPS basintwin::server_storage)
+basintwin_add_test(lease_store LABEL unit DEPS basintwin::server_storage)

@@ -63,6 +63,15 @@ struct RunRecord {
   // Set when the run was answered from an earlier run's stored result (result reuse): its
   // channels are that run's.
   std::optional<std::int64_t> reused_from;
+  // How many times the run was started (by the local executor or under a worker lease).
+  int attempts = 0;
+  // The run's current (or last) worker lease: its id, empty when it never had one; the
+  // worker's self-description ("host pid 1234"); when it expires [Unix ms] unless renewed.
+  std::string lease_id;
+  std::string lease_worker;
+  std::optional<TimestampMs> lease_expires_at;
+  // The run backend's id for it (a Slurm job id), empty when none.
+  std::string executor_job;
 };
 
 struct BatchRecord {

@@ -87,7 +87,35 @@ CREATE TABLE summaries (
 );
 )sql";
 
-constexpr std::array<std::string_view, 1> kMigrations{kVersion1};
+// Version 2: worker leases (issue 11). A run RUNNING under a lease is executed by a remote
+// worker (basintwin.v1.WorkerService) that must renew the lease before lease_expires_at
+// (Unix ms); lease_ttl_ms is the TTL it was granted, given again after a server restart.
+// attempts counts how often the run was started (leased or run locally); executor_job is a
+// backend's id for the run (the Slurm job id), '' when none. Channels a worker uploads are
+// staged per lease in staged_channels (one float64 little-endian BLOB per channel) and
+// become the run's channels only when it completes under that lease.
+constexpr std::string_view kVersion2 = R"sql(
+ALTER TABLE runs ADD COLUMN attempts INTEGER NOT NULL DEFAULT 0 CHECK (attempts >= 0);
+ALTER TABLE runs ADD COLUMN lease_id TEXT;
+ALTER TABLE runs ADD COLUMN lease_worker TEXT NOT NULL DEFAULT '';
+ALTER TABLE runs ADD COLUMN lease_expires_at INTEGER;
+ALTER TABLE runs ADD COLUMN lease_ttl_ms INTEGER;
+ALTER TABLE runs ADD COLUMN executor_job TEXT NOT NULL DEFAULT '';
+CREATE INDEX runs_by_lease_expiry ON runs (lease_expires_at) WHERE lease_id IS NOT NULL;
+
+CREATE TABLE staged_channels (
+  run_id INTEGER NOT NULL REFERENCES runs (id),
+  lease_id TEXT NOT NULL,
+  name TEXT NOT NULL,
+  start_time REAL NOT NULL,
+  dt REAL NOT NULL,
+  sample_count INTEGER NOT NULL CHECK (sample_count >= 0),
+  data BLOB NOT NULL,
+  PRIMARY KEY (run_id, lease_id, name)
+);
+)sql";
+
+constexpr std::array<std::string_view, 2> kMigrations{kVersion1, kVersion2};
 
 }  // namespace
 

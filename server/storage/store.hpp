@@ -14,6 +14,7 @@
 // read_samples() calls so that writers are never blocked for long.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
@@ -66,6 +67,53 @@ struct BatchFilter {
   std::optional<BatchKind> kind = std::nullopt;
 };
 
+// A worker lease on a run (basintwin.v1.WorkerService): the run is RUNNING and only calls
+// carrying lease_id may change it, until expires_at unless renewed.
+struct LeaseGrant {
+  RunRecord run;
+  std::string lease_id;
+  TimestampMs expires_at = 0;
+};
+
+// Outcome of lease_run.
+struct LeaseOffer {
+  enum class Status {
+    kLeased,         // grant holds the lease
+    kNothingQueued,  // no run id was given and no run is QUEUED
+    kNoSuchRun,      // the given run id does not exist
+    kNotQueued,      // the given run is not QUEUED (state says what it is)
+  };
+  Status status = Status::kNothingQueued;
+  LeaseGrant grant = {};
+  RunState state = RunState::kQueued;
+};
+
+// Outcome of a call made under a lease.
+enum class LeaseStatus {
+  kHeld,       // the lease is the run's and valid; the call was applied
+  kCancelled,  // the lease is the run's but a user cancelled the run: stop, nothing written
+  kLost,       // not (or no longer) the run's valid lease: expired, re-leased, run ended
+  kRejected,   // the lease is held but the request cannot be applied (reason says why)
+};
+struct LeaseReply {
+  LeaseStatus status = LeaseStatus::kLost;
+  // Why the call was not applied (kLost, kRejected, kCancelled), naming the run and lease.
+  std::string reason;
+  // The lease's expiry after the call [Unix ms] (kHeld).
+  TimestampMs expires_at = 0;
+  // Samples staged under the lease after the call (stage_channels).
+  std::int64_t staged_samples = 0;
+};
+
+// One lease that expire_leases ended.
+struct ExpiredLease {
+  std::int64_t run_id = 0;
+  // Back to QUEUED (true) or FAILED because attempts reached max_attempts.
+  bool requeued = false;
+  int attempts = 0;
+  std::string worker;
+};
+
 // Database file name inside the data directory.
 inline constexpr const char* kDatabaseFileName = "basintwin.db";
 
@@ -99,10 +147,10 @@ class Store {
   std::int64_t count_queued();
   // QUEUED runs in submission order.
   std::vector<std::int64_t> queued_run_ids();
-  // Start-up after a crash: every RUNNING run goes back to QUEUED (progress 0). Returns how
-  // many.
+  // Start-up after a crash: every RUNNING run that has no remote lease (the local executor
+  // was running it) goes back to QUEUED (progress 0). Returns how many.
   int requeue_interrupted();
-  // QUEUED -> RUNNING.
+  // QUEUED -> RUNNING on the local executor (no lease; attempts + 1).
   bool mark_running(std::int64_t run_id);
   // RUNNING: progress in [0, 1].
   bool update_progress(std::int64_t run_id, double fraction);
@@ -116,6 +164,45 @@ class Store {
   bool cancel_run(std::int64_t run_id);
   // RUNNING -> QUEUED (a drain that interrupted the run; it runs again at next start).
   bool requeue_run(std::int64_t run_id);
+  // Records the backend's job id for the run (a Slurm job id). False for an unknown run.
+  bool set_executor_job(std::int64_t run_id, const std::string& job);
+  // Active runs whose executor_job is not empty, in id order (a backend re-attaching).
+  std::vector<RunRecord> runs_with_executor_job();
+
+  // --- Worker leases (each call one transaction) ------------------------------------------
+  // QUEUED -> RUNNING under a fresh lease of `ttl` for `worker` (attempts + 1): the given run,
+  // or the first QUEUED run in id order when run_id is absent.
+  LeaseOffer lease_run(std::optional<std::int64_t> run_id, const std::string& worker,
+                       std::chrono::milliseconds ttl);
+  // Extends a held lease by its TTL from now and, when given, stores progress in [0, 1].
+  LeaseReply renew_lease(std::int64_t run_id, const std::string& lease_id,
+                         std::optional<double> progress = std::nullopt);
+  // Stages channels under a held lease, replacing staged channels of the same names. Nothing
+  // is staged (kRejected) when the lease would then hold more than max_samples samples.
+  LeaseReply stage_channels(std::int64_t run_id, const std::string& lease_id,
+                            const std::vector<Channel>& channels, std::int64_t max_samples);
+  // RUNNING -> SUCCEEDED under a held lease: the staged channels become the run's channels
+  // (exactly as complete_run stores a local run's) with the engine version, atomically with
+  // the state change. kRejected, changing nothing, when the staged channel names are not
+  // exactly channel_names.
+  LeaseReply complete_leased(std::int64_t run_id, const std::string& lease_id,
+                             const std::vector<std::string>& channel_names,
+                             const std::string& engine_version);
+  // RUNNING -> FAILED with the error under a held lease, or, with give_back, RUNNING ->
+  // QUEUED (the worker stopped before finishing; the attempt counts: once the run has been
+  // started max_attempts times it is FAILED instead, naming the attempts).
+  LeaseReply fail_leased(std::int64_t run_id, const std::string& lease_id,
+                         const std::string& error, bool give_back, int max_attempts);
+  // Ends every lease that expired at or before `now`: the run goes back to QUEUED, or to
+  // FAILED with a reason naming its attempts once it has been started max_attempts times.
+  // Staged channels of those leases are dropped.
+  std::vector<ExpiredLease> expire_leases(TimestampMs now, int max_attempts);
+  // Start-up: every lease of a RUNNING run gets its TTL again from now (its worker could
+  // not renew while the server was down); staged channels of leases that are no longer held
+  // are dropped. Returns how many leases were renewed.
+  int renew_all_leases();
+  // RUNNING runs under a lease.
+  std::int64_t count_leased();
 
   // --- Reads -----------------------------------------------------------------------------
   std::optional<RunRecord> get_run(std::int64_t run_id);
@@ -164,6 +251,9 @@ class Store {
   std::optional<std::int64_t> batch_of_run_locked(std::int64_t run_id);
   std::optional<BatchRecord> get_batch_locked(std::int64_t batch_id);
   bool transition_locked(std::int64_t run_id, const char* sql_update);
+  // kHeld when lease_id is the valid lease of RUNNING run_id at `now`, else why not.
+  LeaseReply check_lease_locked(std::int64_t run_id, const std::string& lease_id, TimestampMs now);
+  void drop_staged_locked(std::int64_t run_id);
 
   std::filesystem::path path_;
   StoreOptions options_;

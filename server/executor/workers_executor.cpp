@@ -1,0 +1,34 @@
+#include "server/executor/workers_executor.hpp"
+
+#include <string>
+
+#include "server/executor/log.hpp"
+
+namespace basintwin::server {
+
+WorkersRunExecutor::WorkersRunExecutor(Store& store, RunListener listener)
+    : store_(store), listener_(std::move(listener)) {}
+
+int WorkersRunExecutor::recover() {
+  const int requeued = store_.requeue_interrupted();
+  if (requeued > 0) {
+    log_line("executor", std::to_string(requeued) +
+                             " run(s) a local executor left RUNNING queued again for workers");
+  }
+  log_line("executor", "workers backend: " + std::to_string(store_.count_queued()) +
+                           " run(s) QUEUED for workers, " + std::to_string(store_.count_leased()) +
+                           " out on leases");
+  return requeued;
+}
+
+void WorkersRunExecutor::enqueue(std::int64_t) {}
+
+bool WorkersRunExecutor::request_cancel(std::int64_t) { return false; }
+
+void WorkersRunExecutor::shutdown(std::chrono::milliseconds) {}
+
+int WorkersRunExecutor::running_count() const {
+  return static_cast<int>(store_.count_leased());
+}
+
+}  // namespace basintwin::server
