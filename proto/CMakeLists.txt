@@ -3,6 +3,7 @@
 set(BASINTWIN_PROTOS
   basintwin/v1/catalog.proto
   basintwin/v1/runs.proto
+  basintwin/v1/worker.proto
 )
 
 add_library(basintwin_proto STATIC)

@@ -8,6 +8,7 @@
 #include "engine/cases/catalog.hpp"
 #include "server/bridge/engine_adapter.hpp"
 #include "server/grpc/serve_command.hpp"
+#include "server/grpc/worker_command.hpp"
 #include "server/offline/commands.hpp"
 
 #ifndef BASINTWIN_VERSION
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
       [] { return std::make_unique<bs::HarmonicAnalyzer>(); },
       [&] { return std::make_unique<bs::EngineCatalogSource>(catalog); },
       [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); });
+  bs::register_worker_command(app, [&] { return std::make_unique<bs::CaseEngine>(catalog); });
   bs::register_offline_commands(app);
   try {
     app.parse(argc, argv);

@@ -10,6 +10,7 @@
 
 #include "server/grpc/catalog_service.hpp"
 #include "server/grpc/runs_service.hpp"
+#include "server/grpc/worker_service.hpp"
 
 namespace basintwin::server {
 
@@ -27,6 +28,8 @@ GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
   }
   service_ = std::make_unique<RunsService>(
       core, RunsServiceOptions{options.request_threads, options.auth_token});
+  worker_service_ = std::make_unique<WorkerService>(
+      core, WorkerServiceOptions{options.request_threads, options.auth_token});
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -40,6 +43,7 @@ GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   builder.RegisterService(service_.get());
+  builder.RegisterService(worker_service_.get());
   if (options.catalog != nullptr) {
     catalog_service_ = std::make_unique<CatalogService>(*options.catalog, options.auth_token);
     builder.RegisterService(catalog_service_.get());
@@ -63,6 +67,7 @@ void GrpcServer::shutdown(std::chrono::milliseconds grace) {
     server_->Wait();
   }
   if (service_) service_->stop();
+  if (worker_service_) worker_service_->stop();
 }
 
 }  // namespace basintwin::server

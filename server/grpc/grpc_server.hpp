@@ -1,5 +1,6 @@
-// The gRPC server of basintwin-server: the Runs service, gRPC health checking and server
-// reflection, message size limits, and the loopback-unless-token rule.
+// The gRPC server of basintwin-server: the Runs and WorkerService services (CaseCatalog
+// when given a catalogue), gRPC health checking and server reflection, message size
+// limits, and the loopback-unless-token rule.
 #pragma once
 
 #include <chrono>
@@ -17,6 +18,7 @@ class Server;
 namespace basintwin::server {
 
 class RunsService;
+class WorkerService;
 class CatalogService;
 class CatalogSource;
 
@@ -57,6 +59,7 @@ class GrpcServer {
 
  private:
   std::unique_ptr<RunsService> service_;
+  std::unique_ptr<WorkerService> worker_service_;
   std::unique_ptr<CatalogService> catalog_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

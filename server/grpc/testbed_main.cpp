@@ -3,6 +3,7 @@
 // test_doubles.hpp, so integration tests can drive a real process over gRPC without the
 // physics engine. Spectra are the shipped ones (engine/analysis through server/bridge), so
 // a test can check them on the sine engine's exactly known records. No case catalogue.
+// `worker` runs the same sine engine, for tests of the worker protocol.
 // Built with the tests only; never installed or shipped.
 #include <CLI/CLI.hpp>
 
@@ -11,6 +12,7 @@
 #include "server/bridge/engine_adapter.hpp"
 #include "server/core/test_doubles.hpp"
 #include "server/grpc/serve_command.hpp"
+#include "server/grpc/worker_command.hpp"
 
 int main(int argc, char** argv) {
   namespace bs = basintwin::server;
@@ -20,6 +22,7 @@ int main(int argc, char** argv) {
       app, [] { return std::make_unique<bs::testing::SineEngine>(); },
       [] { return std::make_unique<bs::testing::HalfSumAnalyzer>(); }, {},
       [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); });
+  bs::register_worker_command(app, [] { return std::make_unique<bs::testing::SineEngine>(); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
