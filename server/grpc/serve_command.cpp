@@ -128,17 +128,17 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   GrpcServer server(core, grpc_options);
   server_address = grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
                    std::to_string(server.port());
-  core.start();
+  log_line("serve", "listening on " +
+                        grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
+                        std::to_string(server.port()) + (grpc_options.tls ? " (TLS)" : "") +
+                        (grpc_options.auth_token ? " (token required)" : ""));
   log_line("serve", "data directory " + options.data_dir.string() + ", executor " +
                         options.executor +
                         (options.executor == "local"
                              ? " (" + std::to_string(options.workers) + " worker thread(s))"
                              : std::string()) +
                         ", engine " + engine.version());
-  log_line("serve", "listening on " +
-                        grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
-                        std::to_string(server.port()) + (grpc_options.tls ? " (TLS)" : "") +
-                        (grpc_options.auth_token ? " (token required)" : ""));
+  core.start();
   std::unique_ptr<HttpServer> http_server;
   if (!options.http_listen.empty()) {
     http_server =
