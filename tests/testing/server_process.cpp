@@ -56,8 +56,8 @@ bool loopback_port_open(int port) {
 
 ServerProcess::ServerProcess(const std::filesystem::path& program, std::vector<std::string> args,
                              const std::filesystem::path& log_file,
-                             std::chrono::milliseconds ready_timeout)
-    : port_(free_loopback_port()), log_file_(log_file) {
+                             std::chrono::milliseconds ready_timeout, int port)
+    : port_(port > 0 ? port : free_loopback_port()), log_file_(log_file) {
   for (auto& arg : args) {
     const auto at = arg.find("{port}");
     if (at != std::string::npos) arg.replace(at, 6, std::to_string(port_));

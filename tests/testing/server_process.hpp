@@ -22,11 +22,12 @@ bool loopback_port_open(int port);
 class ServerProcess {
  public:
   // Runs program with args (no shell); "{port}" in any argument is replaced by a free
-  // loopback port. Waits until the port accepts connections; throws std::runtime_error
+  // loopback port (or by `port` when it is > 0: a server restarted where its clients
+  // expect it). Waits until the port accepts connections; throws std::runtime_error
   // (with the log) when the process exits first or is not ready within `ready_timeout`.
   ServerProcess(const std::filesystem::path& program, std::vector<std::string> args,
                 const std::filesystem::path& log_file,
-                std::chrono::milliseconds ready_timeout = std::chrono::seconds(60));
+                std::chrono::milliseconds ready_timeout = std::chrono::seconds(60), int port = 0);
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
