@@ -23,3 +23,11 @@ basintwin_target_defaults(server_load_bench)
 target_link_libraries(server_load_bench PRIVATE basintwin::proto basintwin::testing gRPC::grpc++)
 set_target_properties(server_load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(server_load_bench basintwin-server-testbed)
+
+# workers_bench (own main): the worker protocol's cost against the local executor, with the
+# test bed as server and worker processes.
+add_executable(workers_bench workers_bench.cpp)
+basintwin_target_defaults(workers_bench)
+target_link_libraries(workers_bench PRIVATE basintwin::proto basintwin::testing gRPC::grpc++)
+set_target_properties(workers_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_dependencies(workers_bench basintwin-server-testbed)
