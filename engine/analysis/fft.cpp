@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -304,6 +305,282 @@ void BluesteinFftPlan::backward(ComplexFftPlan::ConstSplit in, ComplexFftPlan::S
   for (std::size_t j = 0; j < n_; ++j) in_im_[j] = -in.im[j];
   forward({in.re, in_im_.data()}, out);
   for (std::size_t k = 0; k < n_; ++k) out.im[k] = -out.im[k];
+}
+
+// LowBinDft kernels, written once for W-wide vectors (GCC/Clang vector extensions) and
+// compiled three times by function multiversioning: W = 8 (AVX-512), W = 4 (AVX2 with FMA)
+// and W = 4 in baseline x86-64 (two SSE2 registers per vector). FMA contraction is allowed;
+// accumulators are sized to stay in registers (8 vectors per loop).
+namespace {
+
+// The helpers are always inlined into the kernels, so no vector crosses a call and the ABI
+// note GCC gives for wide vectors in the baseline build does not apply (GCC reports it when
+// it finalises the file, hence no pop).
+#pragma GCC diagnostic ignored "-Wpsabi"
+template <int W>
+struct Lanes;
+template <>
+struct Lanes<4> {
+  typedef double Vec __attribute__((vector_size(32)));
+};
+template <>
+struct Lanes<8> {
+  typedef double Vec __attribute__((vector_size(64)));
+};
+template <int W>
+using Vec = typename Lanes<W>::Vec;
+
+template <int W>
+BT_ALWAYS_INLINE Vec<W> load(const double* p) {
+  Vec<W> v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <int W>
+BT_ALWAYS_INLINE void store(double* p, Vec<W> v) {
+  std::memcpy(p, &v, sizeof v);
+}
+template <int W>
+BT_ALWAYS_INLINE Vec<W> splat(double x) {
+  Vec<W> v;
+  for (int i = 0; i < W; ++i) v[i] = x;
+  return v;
+}
+
+constexpr std::size_t kBlock = LowBinDft::kBlock;
+constexpr std::size_t kStride = LowBinDft::kMaxBins;  // row length of the by-r and block tables
+
+struct LowBinForwardArgs {
+  const double* head;
+  std::size_t head_n;
+  const double* tail;
+  std::size_t n, blocks, bins;
+  const double *cos_by_r, *sin_by_r, *block_cos, *block_sin;
+  double* re;
+  double* im;
+};
+
+// Bins k0 .. k0 + W V - 1 (the tables are kStride wide, so a chunk may run past `bins`).
+template <int W, int V>
+BT_ALWAYS_INLINE void low_bin_forward_chunk(const LowBinForwardArgs& a, std::size_t k0) {
+  Vec<W> xr[V] = {}, xi[V] = {};
+  double local[kBlock];
+  for (std::size_t b = 0; b < a.blocks; ++b) {
+    const std::size_t j0 = b * kBlock;
+    const double* x = a.head + j0;
+    if (j0 + kBlock > a.head_n) {  // the block reaches into the tail (or past n: zeros)
+      for (std::size_t r = 0; r < kBlock; ++r) {
+        const std::size_t j = j0 + r;
+        local[r] = j < a.head_n ? a.head[j] : j < a.n ? a.tail[j - a.head_n] : 0.0;
+      }
+      x = local;
+    }
+    // s = sum_r x_r e^{-2 pi i r k/n} = sr - i si
+    Vec<W> sr[V] = {}, si[V] = {};
+    const double* c = a.cos_by_r + k0;
+    const double* s = a.sin_by_r + k0;
+    for (std::size_t r = 0; r < kBlock; ++r) {
+      const Vec<W> v = splat<W>(x[r]);
+      for (int i = 0; i < V; ++i) {
+        sr[i] += v * load<W>(c + r * kStride + W * i);
+        si[i] += v * load<W>(s + r * kStride + W * i);
+      }
+    }
+    // X += e^{-2 pi i b kBlock k/n} s = (wc - i ws)(sr - i si)
+    for (int i = 0; i < V; ++i) {
+      const Vec<W> wc = load<W>(a.block_cos + b * kStride + k0 + W * i);
+      const Vec<W> ws = load<W>(a.block_sin + b * kStride + k0 + W * i);
+      xr[i] += wc * sr[i] - ws * si[i];
+      xi[i] -= wc * si[i] + ws * sr[i];
+    }
+  }
+  double out_re[W * V], out_im[W * V];
+  for (int i = 0; i < V; ++i) {
+    store<W>(out_re + W * i, xr[i]);
+    store<W>(out_im + W * i, xi[i]);
+  }
+  for (std::size_t k = k0; k < a.bins && k < k0 + W * V; ++k) {
+    a.re[k] = out_re[k - k0];
+    a.im[k] = out_im[k - k0];
+  }
+}
+
+template <int W>
+BT_ALWAYS_INLINE void low_bin_forward_impl(const LowBinForwardArgs& a) {
+  static_assert(kStride % W == 0);  // a chunk never reads past a table row
+  constexpr std::size_t kMaxVectors = W == 8 ? 4 : 2;  // 4 V accumulators: 16 of 32 / 8 of 16
+  for (std::size_t k0 = 0; k0 < a.bins; k0 += kMaxVectors * W) {
+    const std::size_t v = std::min<std::size_t>(kMaxVectors, (a.bins - k0 + W - 1) / W);
+    if constexpr (kMaxVectors == 4) {
+      switch (v) {
+        case 1: low_bin_forward_chunk<W, 1>(a, k0); break;
+        case 2: low_bin_forward_chunk<W, 2>(a, k0); break;
+        case 3: low_bin_forward_chunk<W, 3>(a, k0); break;
+        default: low_bin_forward_chunk<W, 4>(a, k0); break;
+      }
+    } else {
+      v == 1 ? low_bin_forward_chunk<W, 1>(a, k0) : low_bin_forward_chunk<W, 2>(a, k0);
+    }
+  }
+}
+
+struct LowBinInverseArgs {
+  const double* re;  // Y_k scaled by c_k / n (c_0 = 1 with Im Y_0 = 0, c_k = 2)
+  const double* im;
+  std::size_t bins, out_n;
+  const double *cos_by_k, *sin_by_k, *block_cos, *block_sin;
+  double* y;
+  const double* base;
+  double* rest;
+};
+
+template <int W>
+BT_ALWAYS_INLINE void low_bin_inverse_impl(const LowBinInverseArgs& a) {
+  constexpr int kVectors = W == 8 ? 8 : 4;  // two sets: 16 of 32 registers / 8 of 16
+  constexpr std::size_t kPass = kVectors * W;  // samples per pass over the bins
+  static_assert(kBlock % kPass == 0);
+  double ar[kStride], ai[kStride];
+  double local[kPass];
+  for (std::size_t j0 = 0; j0 < a.out_n; j0 += kBlock) {
+    const std::size_t b = j0 / kBlock;
+    // A_k = Y_k e^{+2 pi i b kBlock k/n}
+    for (std::size_t k = 0; k < a.bins; ++k) {
+      const double wc = a.block_cos[b * kStride + k], ws = a.block_sin[b * kStride + k];
+      ar[k] = a.re[k] * wc - a.im[k] * ws;
+      ai[k] = a.re[k] * ws + a.im[k] * wc;
+    }
+    for (std::size_t h = 0; h < kBlock && j0 + h < a.out_n; h += kPass) {
+      // y_r = sum_k Re(A_k e^{+2 pi i r k/n}) = sum_k A_k.re cos - A_k.im sin
+      Vec<W> acc_c[kVectors] = {}, acc_s[kVectors] = {};
+      for (std::size_t k = 0; k < a.bins; ++k) {
+        const Vec<W> c = splat<W>(ar[k]), s = splat<W>(ai[k]);
+        const double* ck = a.cos_by_k + k * kBlock + h;
+        const double* sk = a.sin_by_k + k * kBlock + h;
+        for (int i = 0; i < kVectors; ++i) {
+          acc_c[i] += c * load<W>(ck + W * i);
+          acc_s[i] += s * load<W>(sk + W * i);
+        }
+      }
+      Vec<W> acc[kVectors];
+      for (int i = 0; i < kVectors; ++i) acc[i] = acc_c[i] - acc_s[i];
+      const std::size_t j = j0 + h;
+      if (j + kPass <= a.out_n) {
+        for (int i = 0; i < kVectors; ++i) store<W>(a.y + j + W * i, acc[i]);
+        if (a.rest != nullptr) {
+          for (int i = 0; i < kVectors; ++i) {
+            store<W>(a.rest + j + W * i, load<W>(a.base + j + W * i) - acc[i]);
+          }
+        }
+      } else {
+        for (int i = 0; i < kVectors; ++i) store<W>(local + W * i, acc[i]);
+        for (std::size_t r = 0; j + r < a.out_n; ++r) {
+          a.y[j + r] = local[r];
+          if (a.rest != nullptr) a.rest[j + r] = a.base[j + r] - local[r];
+        }
+      }
+    }
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define BT_TARGET(isa) __attribute__((target(isa), optimize("fp-contract=fast")))
+BT_TARGET("arch=x86-64-v4") void low_bin_forward(const LowBinForwardArgs& a) {
+  low_bin_forward_impl<8>(a);
+}
+BT_TARGET("arch=x86-64-v3") void low_bin_forward(const LowBinForwardArgs& a) {
+  low_bin_forward_impl<4>(a);
+}
+BT_TARGET("default") void low_bin_forward(const LowBinForwardArgs& a) {
+  low_bin_forward_impl<4>(a);
+}
+BT_TARGET("arch=x86-64-v4") void low_bin_inverse(const LowBinInverseArgs& a) {
+  low_bin_inverse_impl<8>(a);
+}
+BT_TARGET("arch=x86-64-v3") void low_bin_inverse(const LowBinInverseArgs& a) {
+  low_bin_inverse_impl<4>(a);
+}
+BT_TARGET("default") void low_bin_inverse(const LowBinInverseArgs& a) {
+  low_bin_inverse_impl<4>(a);
+}
+#else
+void low_bin_forward(const LowBinForwardArgs& a) { low_bin_forward_impl<4>(a); }
+void low_bin_inverse(const LowBinInverseArgs& a) { low_bin_inverse_impl<4>(a); }
+#endif
+
+}  // namespace
+
+LowBinDft::LowBinDft(std::size_t n)
+    : n_(n < 2 ? throw std::invalid_argument("LowBinDft: length " + std::to_string(n) +
+                                             "; must be at least 2")
+               : n),
+      max_bins_(std::min(kMaxBins, (n - 1) / 2 + 1)),
+      blocks_((n + kBlock - 1) / kBlock) {
+  // cos and sin of 2 pi i / n for i = (a b) mod n, exactly reduced.
+  auto root = [n](std::size_t a, std::size_t b, double& c, double& s) {
+    const std::size_t i = (a % n) * (b % n) % n;
+    const double angle = 2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n);
+    c = std::cos(angle);
+    s = std::sin(angle);
+  };
+  cos_by_r_.resize(kBlock * kMaxBins);
+  sin_by_r_.resize(kBlock * kMaxBins);
+  cos_by_k_.resize(kBlock * kMaxBins);
+  sin_by_k_.resize(kBlock * kMaxBins);
+  for (std::size_t r = 0; r < kBlock; ++r) {
+    for (std::size_t k = 0; k < kMaxBins; ++k) {
+      double c, s;
+      root(r, k, c, s);
+      cos_by_r_[r * kMaxBins + k] = cos_by_k_[k * kBlock + r] = c;
+      sin_by_r_[r * kMaxBins + k] = sin_by_k_[k * kBlock + r] = s;
+    }
+  }
+  // One row more than there are blocks: the forward kernel takes blocks in pairs.
+  block_cos_.resize((blocks_ + 1) * kMaxBins);
+  block_sin_.resize((blocks_ + 1) * kMaxBins);
+  for (std::size_t b = 0; b <= blocks_; ++b) {
+    for (std::size_t k = 0; k < kMaxBins; ++k) {
+      root(b * kBlock, k, block_cos_[b * kMaxBins + k], block_sin_[b * kMaxBins + k]);
+    }
+  }
+}
+
+namespace {
+void require_bins(std::size_t bins, std::size_t max_bins, const char* what) {
+  if (bins > max_bins) {
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(bins) +
+                                " bins; this length allows at most " + std::to_string(max_bins));
+  }
+}
+}  // namespace
+
+void LowBinDft::forward(std::span<const double> head, std::span<const double> tail,
+                        std::size_t bins, double* re, double* im) const {
+  require_bins(bins, max_bins_, "LowBinDft::forward");
+  if (head.size() + tail.size() != n_) {
+    throw std::invalid_argument("LowBinDft::forward: " + std::to_string(head.size()) + " + " +
+                                std::to_string(tail.size()) + " samples for a plan of " +
+                                std::to_string(n_));
+  }
+  low_bin_forward({head.data(), head.size(), tail.data(), n_, blocks_, bins, cos_by_r_.data(),
+                   sin_by_r_.data(), block_cos_.data(), block_sin_.data(), re, im});
+}
+
+void LowBinDft::inverse(const double* re, const double* im, std::size_t bins,
+                        std::span<double> y, const double* base, double* rest) const {
+  require_bins(bins, max_bins_, "LowBinDft::inverse");
+  if (y.size() > n_) {
+    throw std::invalid_argument("LowBinDft::inverse: " + std::to_string(y.size()) +
+                                " samples from a plan of " + std::to_string(n_));
+  }
+  double sre[kMaxBins], sim[kMaxBins];
+  const double scale = 1.0 / static_cast<double>(n_);
+  for (std::size_t k = 0; k < bins; ++k) {
+    const double c = k == 0 ? scale : 2.0 * scale;
+    sre[k] = c * re[k];
+    sim[k] = k == 0 ? 0.0 : c * im[k];
+  }
+  low_bin_inverse({sre, sim, bins, y.size(), cos_by_k_.data(), sin_by_k_.data(),
+                   block_cos_.data(), block_sin_.data(), y.data(), base, rest});
 }
 
 bool RealFftPlan::supports(std::size_t n) {

@@ -73,6 +73,45 @@ class BluesteinFftPlan {
   std::vector<double> a_re_, a_im_, f_re_, f_im_, work_re_, work_im_, in_im_;
 };
 
+// The first bins of a real record's DFT, and a real record synthesised from its first bins,
+// by direct sums over precomputed roots, for spectral filters whose gain vanishes above a few
+// bins: K bins cost 4 K n multiply-adds, against O(n log n) for a full forward and inverse
+// transform. Measured on the 2-core AMD EPYC (AVX-512) at n = 12,288: 16 bins 52 us, 39 bins
+// 127 us, the real FFT pair 91 us; so it pays below about 2 log2(n) bins (RealGainFilter
+// chooses), e.g. a 60 s record's split at fp = 0.3 Hz (23 bins) but not at 0.5 Hz (39).
+// Both directions run in blocks of kBlock samples, with e^{-2 pi i jk/n} for j = b kBlock + r
+// taken as (root of b kBlock k) x (root of r k) from two tables, each entry rounded once from
+// an exactly reduced angle; the error is that of a sum of n products (no recurrence).
+// forward and inverse are const and allocate nothing, so one plan serves several threads.
+class LowBinDft {
+ public:
+  static constexpr std::size_t kMaxBins = 64;
+  static constexpr std::size_t kBlock = 64;
+
+  explicit LowBinDft(std::size_t n);  // n >= 2
+  std::size_t size() const { return n_; }
+  // Bins a call may ask for: kMaxBins, or fewer so that every bin lies below Nyquist
+  // (2 (K - 1) < n).
+  std::size_t max_bins() const { return max_bins_; }
+
+  // X_k = sum_j x_j e^{-2 pi i jk/n} for k < bins, unscaled, x being head followed by tail
+  // (head.size() + tail.size() == n; the tail carries a record's padding).
+  void forward(std::span<const double> head, std::span<const double> tail, std::size_t bins,
+               double* re, double* im) const;
+  // y_j = (1/n) (Re Y_0 + 2 sum_{1 <= k < bins} Re(Y_k e^{+2 pi i jk/n})) for j < y.size() <= n:
+  // RealFftPlan::inverse of a half spectrum that is zero from bin `bins` on. With rest given
+  // (as long as y), also rest_j = base_j - y_j.
+  void inverse(const double* re, const double* im, std::size_t bins, std::span<double> y,
+               const double* base = nullptr, double* rest = nullptr) const;
+
+ private:
+  std::size_t n_, max_bins_, blocks_;
+  // cos and sin of 2 pi r k / n: by_r_[r * kMaxBins + k] and by_k_[k * kBlock + r].
+  std::vector<double> cos_by_r_, sin_by_r_, cos_by_k_, sin_by_k_;
+  // cos and sin of 2 pi (b kBlock k mod n) / n at b * kMaxBins + k.
+  std::vector<double> block_cos_, block_sin_;
+};
+
 class RealFftPlan {
  public:
   // n even with supports(n / 2); std::invalid_argument otherwise.

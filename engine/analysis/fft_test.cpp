@@ -4,8 +4,13 @@
 //
 // Tolerance: the maximum error relative to the largest |X_k| must stay below 1e-14 log2(n),
 // a few units of double round-off per stage (an FFT's error grows as O(eps log n); the
-// direct long double sum is exact to ~1e-18 relative here).
+// direct long double sum is exact to ~1e-18 relative here). LowBinDft sums n rounded
+// products directly (in blocks of 64, then over the blocks): its error grows as
+// O(eps sqrt(n)) for random data, bounded here by 1e-15 sqrt(n) relative to the largest bin
+// (1.1e-13 at n = 12,001; eps = 2.2e-16).
 #include "engine/analysis/fft.hpp"
+#include "engine/analysis/fft_detail.hpp"
+#include "engine/analysis/test_signals.hpp"
 
 #include <gtest/gtest.h>
 
@@ -205,6 +210,154 @@ TEST(RealFftPlan, RefusesOddAndUnsupportedLengths) {
   std::vector<cd> spectrum;
   std::vector<double> wrong(6);
   EXPECT_THROW(plan.forward(wrong, spectrum), std::invalid_argument);
+}
+
+// LowBinDft: the first bins of a real record, and the record synthesised from them.
+std::vector<double> random_real(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> x(n);
+  for (auto& v : x) v = u(rng);
+  return x;
+}
+
+double low_bin_tolerance(std::size_t n) { return 1e-15 * std::sqrt(static_cast<double>(n)) + 1e-15; }
+
+// Lengths: tiny, a block and one more, primes (97, 1091), odd, 2-3-5 and the 60 s, 200 Hz
+// record (12001 = 11 x 1091) and its padded length 12288.
+const std::size_t kLowBinLengths[] = {2, 3, 7, 64, 65, 97, 200, 1000, 1091, 4095, 12001, 12288};
+
+TEST(LowBinDft, ForwardMatchesTheDirectSumInLongDouble) {
+  const long double pi = std::numbers::pi_v<long double>;
+  for (std::size_t n : kLowBinLengths) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const LowBinDft plan(n);
+    EXPECT_EQ(plan.max_bins(), std::min<std::size_t>(LowBinDft::kMaxBins, (n - 1) / 2 + 1));
+    const auto x = random_real(n, static_cast<unsigned>(n + 5));
+    // Split anywhere: the tail is just the rest of the record.
+    const std::size_t split = n - n / 7;
+    const std::span<const double> all(x);
+    const std::size_t bins = plan.max_bins();
+    std::vector<double> re(bins), im(bins);
+    plan.forward(all.first(split), all.subspan(split), bins, re.data(), im.data());
+    long double scale = 0, err = 0;
+    for (std::size_t k = 0; k < bins; ++k) {
+      cld sum = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const long double angle = -2 * pi * static_cast<long double>((j * k) % n) / n;
+        sum += static_cast<long double>(x[j]) * cld(std::cos(angle), std::sin(angle));
+      }
+      scale = std::max(scale, std::abs(sum));
+      err = std::max(err, std::abs(cld(re[k], im[k]) - sum));
+    }
+    EXPECT_LT(static_cast<double>(err / scale), low_bin_tolerance(n));
+  }
+}
+
+TEST(LowBinDft, InverseMatchesTheDirectSynthesisInLongDouble) {
+  const long double pi = std::numbers::pi_v<long double>;
+  for (std::size_t n : kLowBinLengths) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const LowBinDft plan(n);
+    for (std::size_t bins : {std::size_t{0}, std::size_t{1}, std::size_t{13}, plan.max_bins()}) {
+      if (bins > plan.max_bins()) continue;
+      const auto re = random_real(bins, static_cast<unsigned>(bins + 1));
+      auto im = random_real(bins, static_cast<unsigned>(bins + 2));
+      const auto base = random_real(n, 3);
+      const std::size_t out_n = n - n / 3;  // fewer samples than the plan's length
+      std::vector<double> y(out_n, -1.0), rest(out_n, -1.0);
+      plan.inverse(re.data(), im.data(), bins, y, base.data(), rest.data());
+      long double scale = 1e-300L, err = 0;
+      for (std::size_t j = 0; j < out_n; ++j) {
+        long double sum = bins > 0 ? static_cast<long double>(re[0]) : 0;  // Im Y_0 ignored
+        for (std::size_t k = 1; k < bins; ++k) {
+          const long double angle = 2 * pi * static_cast<long double>((j * k) % n) / n;
+          sum += 2 * (re[k] * std::cos(angle) - im[k] * std::sin(angle));
+        }
+        sum /= n;
+        scale = std::max(scale, std::abs(sum));
+        err = std::max(err, std::abs(y[j] - sum));
+        EXPECT_EQ(rest[j], base[j] - y[j]);
+      }
+      if (bins > 0) {
+        EXPECT_LT(static_cast<double>(err / scale), low_bin_tolerance(n)) << bins << " bins";
+      } else {
+        EXPECT_EQ(err, 0.0L);
+      }
+    }
+  }
+}
+
+TEST(LowBinDft, RefusesBinsAtOrAboveNyquistAndWrongLengths) {
+  const LowBinDft plan(10);  // bins 0 .. 4 lie below Nyquist (bin 5)
+  EXPECT_EQ(plan.max_bins(), 5u);
+  std::vector<double> x(10), re(6), im(6), y(10);
+  EXPECT_THROW(plan.forward(x, {}, 6, re.data(), im.data()), std::invalid_argument);
+  EXPECT_THROW(plan.forward(std::span<const double>(x).first(9), {}, 5, re.data(), im.data()),
+               std::invalid_argument);
+  EXPECT_THROW(plan.inverse(re.data(), im.data(), 6, y), std::invalid_argument);
+  std::vector<double> too_long(11);
+  EXPECT_THROW(plan.inverse(re.data(), im.data(), 5, too_long), std::invalid_argument);
+  EXPECT_THROW(LowBinDft(1), std::invalid_argument);
+}
+
+// The filter's direct path against its FFT path: the same sums, so equal to round-off
+// (1e-12 of the record's range), on random records and on a weakly nonlinear focused group
+// (the sub/super split of test_signals.hpp), for 2-3-5, odd, prime and padded lengths.
+TEST(RealGainFilter, DirectPathEqualsTheFftPath) {
+  constexpr double kRelative = 1e-12;
+  const double dt = 0.005;
+  for (std::size_t n : {64u, 97u, 1091u, 2048u, 4095u, 12000u, 12001u}) {
+    // Focused in the middle of the record.
+    const auto group =
+        testing::gaussian_group(0.5, 0.05, 0.3, 0.7, 1.0 / 240.0, 0.05, 0.5 * dt * double(n));
+    const double fp = 0.5;
+    for (const double width : {0.5 * fp, 0.0}) {
+      const LowPassGain gain{fp, width};
+      const RealGainFilter direct(n, dt, gain, gain.support_hz(), RealGainFilter::Path::kDirect);
+      const RealGainFilter fft(n, dt, gain, gain.support_hz(), RealGainFilter::Path::kFft);
+      ASSERT_TRUE(direct.direct()) << n;
+      ASSERT_FALSE(fft.direct());
+      const auto z = testing::analytic_record(group, 0.0, n, dt);
+      for (const auto& x : {random_real(n, static_cast<unsigned>(n)),
+                            testing::weakly_nonlinear(z, 0.01, 0.3, -0.1)}) {
+        SCOPED_TRACE("n = " + std::to_string(n) + ", width = " + std::to_string(width));
+        std::vector<double> a(n), b(n), rest_a(n), rest_b(n);
+        direct.apply(x, a, rest_a.data());
+        fft.apply(x, b, rest_b.data());
+        const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+        const double range = *hi - *lo;
+        double err = 0, rest_err = 0;
+        for (std::size_t j = 0; j < n; ++j) {
+          err = std::max(err, std::abs(a[j] - b[j]));
+          rest_err = std::max(rest_err, std::abs(rest_a[j] - rest_b[j]));
+          EXPECT_EQ(rest_a[j], x[j] - a[j]);
+        }
+        EXPECT_LT(err, kRelative * range);
+        EXPECT_LT(rest_err, kRelative * range);
+      }
+    }
+  }
+}
+
+TEST(RealGainFilter, TakesTheDirectPathBelowTheBreakEvenOnly) {
+  // 12001 pads to 12288 (df = 1/61.44 Hz); break-even 2 log2(12288) = 27.2 bins.
+  const LowPassGain low{0.25, 0.125};  // zero from 0.3125 Hz: bins 0 .. 19
+  const RealGainFilter a(12001, 0.005, low, low.support_hz());
+  EXPECT_EQ(a.bins(), 20u);
+  EXPECT_TRUE(a.direct());
+  const LowPassGain split{0.5, 0.25};  // zero from 0.625 Hz: bins 0 .. 38
+  const RealGainFilter b(12001, 0.005, split, split.support_hz());
+  EXPECT_EQ(b.bins(), 39u);
+  EXPECT_FALSE(b.direct());
+  EXPECT_TRUE(RealGainFilter(12001, 0.005, split, split.support_hz(),
+                             RealGainFilter::Path::kDirect)
+                  .direct());
+  // A cut-off at 40 Hz of a 200 Hz record keeps 40 % of the bins: never direct.
+  const LowPassGain wide{40.0, 0.0};
+  EXPECT_FALSE(RealGainFilter(12001, 0.005, wide, wide.support_hz(),
+                              RealGainFilter::Path::kDirect)
+                   .direct());
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "engine/analysis/separation.hpp"
 
+#include "engine/analysis/fft_detail.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -18,6 +20,25 @@ void require_same_length(std::size_t a, std::size_t b, const char* what) {
   if (a != b) {
     throw std::invalid_argument(std::string(what) + ": records of different lengths (" +
                                 std::to_string(a) + " and " + std::to_string(b) + " samples)");
+  }
+}
+
+void require_split_input(std::span<const double> even, double dt, SplitFilter filter) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw std::invalid_argument("split_even: dt = " + num(dt) +
+                                " s; the sampling interval must be a positive finite number");
+  }
+  if (!(filter.cutoff_hz >= 0.0) || !std::isfinite(filter.cutoff_hz) ||
+      !(filter.transition_width_hz >= 0.0) || !std::isfinite(filter.transition_width_hz)) {
+    throw std::invalid_argument("split_even: cutoff_hz = " + num(filter.cutoff_hz) +
+                                ", transition_width_hz = " + num(filter.transition_width_hz) +
+                                "; both must be finite numbers >= 0");
+  }
+  for (std::size_t i = 0; i < even.size(); ++i) {
+    if (std::isnan(even[i])) {
+      throw std::invalid_argument("split_even: sample " + std::to_string(i) +
+                                  " is NaN; remove or fill gaps before spectral analysis");
+    }
   }
 }
 
@@ -61,10 +82,13 @@ SplitFilter resolve_split_filter(const SplitOptions& options, double fp_hz) {
 }
 
 EvenSplit split_even(std::span<const double> even, double dt, SplitFilter filter) {
+  require_split_input(even, dt, filter);
   EvenSplit out;
-  out.sub = low_pass(even, dt, filter.gain());
+  out.sub.resize(even.size());
   out.super.resize(even.size());
-  for (std::size_t i = 0; i < even.size(); ++i) out.super[i] = even[i] - out.sub[i];
+  const LowPassGain gain = filter.gain();
+  detail::RealGainFilter(even.size(), dt, gain, gain.support_hz())
+      .apply(even, out.sub, out.super.data());
   return out;
 }
 

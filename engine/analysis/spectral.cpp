@@ -34,6 +34,12 @@ Plan& cached(std::unordered_map<std::size_t, std::unique_ptr<Plan>>& plans, std:
 }  // namespace
 
 RealFftPlan& Fft::plan(std::size_t n) { return cached(plans_, n); }
+std::shared_ptr<const LowBinDft> Fft::low_bin_plan(std::size_t n) {
+  auto it = low_bin_plans_.find(n);
+  if (it != low_bin_plans_.end()) return it->second;
+  if (low_bin_plans_.size() >= kMaxCachedPlans) low_bin_plans_.clear();
+  return low_bin_plans_.emplace(n, std::make_shared<const LowBinDft>(n)).first->second;
+}
 BluesteinFftPlan& Fft::any_length_plan(std::size_t n) { return cached(any_length_plans_, n); }
 
 void Fft::forward(std::span<const double> x, std::vector<std::complex<double>>& spectrum) {
@@ -81,19 +87,74 @@ void Fft::inverse(const std::vector<std::complex<double>>& spectrum, std::span<d
   for (std::size_t j = 0; j < n; ++j) x[j] = out_re_[j] * scale;
 }
 
+namespace {
+// Straight line from x[n-1] back to x[0], end points excluded: a continuous periodic extension.
+void write_padding(std::span<const double> x, std::size_t m, double* tail) {
+  const std::size_t n = x.size();
+  const double from = x[n - 1], to = x[0];
+  const double steps = static_cast<double>(m - n + 1);
+  for (std::size_t j = 0; j < m - n; ++j) {
+    tail[j] = from + (to - from) * static_cast<double>(j + 1) / steps;
+  }
+}
+}  // namespace
+
 std::span<const double> padded(std::span<const double> x, std::vector<double>& buffer) {
   const std::size_t n = x.size();
   const std::size_t m = fft_length_for(n);
   if (m == n) return x;
   buffer.assign(x.begin(), x.end());
   buffer.resize(m);
-  // Straight line from x[n-1] back to x[0], end points excluded: a continuous periodic extension.
-  const double from = x[n - 1], to = x[0];
-  const double steps = static_cast<double>(m - n + 1);
-  for (std::size_t j = 0; j < m - n; ++j) {
-    buffer[n + j] = from + (to - from) * static_cast<double>(j + 1) / steps;
-  }
+  write_padding(x, m, buffer.data() + n);
   return buffer;
+}
+
+void padding(std::span<const double> x, std::vector<double>& tail) {
+  const std::size_t m = fft_length_for(x.size());
+  tail.resize(m - x.size());
+  if (!tail.empty()) write_padding(x, m, tail.data());
+}
+
+void RealGainFilter::apply(std::span<const double> x, std::span<double> out, double* rest) const {
+  if (x.size() != n_ || out.size() != n_) {
+    throw std::invalid_argument("RealGainFilter::apply: " + std::to_string(x.size()) +
+                                " samples in, " + std::to_string(out.size()) +
+                                " out, for a filter of " + std::to_string(n_));
+  }
+  if (n_ == 0) return;
+  const std::size_t bins = gain_.size();
+  if (direct_) {
+    std::vector<double> tail;  // m - n samples: a few hundred at most for the usual lengths
+    padding(x, tail);
+    double re[LowBinDft::kMaxBins], im[LowBinDft::kMaxBins];
+    direct_->forward(x, tail, bins, re, im);
+    for (std::size_t k = 0; k < bins; ++k) {
+      re[k] *= gain_[k];
+      im[k] *= gain_[k];
+    }
+    direct_->inverse(re, im, bins, out, x.data(), rest);
+    return;
+  }
+  // The full spectrum; the spectrum and padding buffers are per thread and reused.
+  thread_local std::vector<double> pad, result;
+  thread_local std::vector<std::complex<double>> spectrum;
+  const auto padded_x = padded(x, pad);
+  auto& fft = thread_fft();
+  fft.forward(padded_x, spectrum);
+  for (std::size_t k = 0; k < spectrum.size(); ++k) {
+    const double g = k < bins ? gain_[k] : 0.0;
+    if (g != 1.0) spectrum[k] *= g;
+  }
+  if (m_ == n_) {
+    fft.inverse(spectrum, out);
+  } else {
+    result.resize(m_);
+    fft.inverse(spectrum, result);
+    std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(n_), out.begin());
+  }
+  if (rest != nullptr) {
+    for (std::size_t j = 0; j < n_; ++j) rest[j] = x[j] - out[j];
+  }
 }
 
 }  // namespace detail
@@ -116,31 +177,13 @@ void require_no_nan(std::span<const double> x, const char* function) {
   }
 }
 
-// Multiplies the spectrum of x by gain(f) and transforms back: a zero-phase filter. The
-// spectrum and padding buffers are per thread and reused, so a run over many channels of one
-// length allocates only its outputs.
+// Multiplies the spectrum of x by gain(f) (zero above support_hz) and transforms back: a
+// zero-phase filter (detail::RealGainFilter).
 template <typename Gain>
-std::vector<double> apply_real_gain(std::span<const double> x, double dt, const Gain& gain) {
+std::vector<double> apply_real_gain(std::span<const double> x, double dt, const Gain& gain,
+                                    double support_hz) {
   std::vector<double> out(x.size());
-  if (x.empty()) return out;
-  thread_local std::vector<double> pad, result;
-  thread_local std::vector<std::complex<double>> spectrum;
-  const auto padded = detail::padded(x, pad);
-  const std::size_t m = padded.size();
-  auto& fft = detail::thread_fft();
-  fft.forward(padded, spectrum);
-  const double df = 1.0 / (static_cast<double>(m) * dt);
-  for (std::size_t k = 0; k < spectrum.size(); ++k) {
-    const double g = gain(static_cast<double>(k) * df);
-    if (g != 1.0) spectrum[k] *= g;
-  }
-  if (m == x.size()) {
-    fft.inverse(spectrum, out);
-  } else {
-    result.resize(m);
-    fft.inverse(spectrum, result);
-    std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
-  }
+  detail::RealGainFilter(x.size(), dt, gain, support_hz).apply(x, out);
   return out;
 }
 
@@ -240,6 +283,10 @@ std::vector<double> envelope(std::span<const double> x) {
   return h;
 }
 
+double LowPassGain::support_hz() const {
+  return transition_width_hz > 0.0 ? cutoff_hz + 0.5 * transition_width_hz : cutoff_hz;
+}
+
 double LowPassGain::operator()(double f) const {
   const double half = 0.5 * transition_width_hz;
   if (half <= 0.0) return f <= cutoff_hz ? 1.0 : 0.0;
@@ -266,7 +313,7 @@ std::vector<double> low_pass(std::span<const double> x, double dt, LowPassGain g
   require_dt(dt, "low_pass");
   require_gain(gain, "low_pass");
   require_no_nan(x, "low_pass");
-  return apply_real_gain(x, dt, gain);
+  return apply_real_gain(x, dt, gain, gain.support_hz());
 }
 
 std::vector<double> band_pass(std::span<const double> x, double dt, double low_edge_hz,
@@ -282,7 +329,8 @@ std::vector<double> band_pass(std::span<const double> x, double dt, double low_e
   }
   require_no_nan(x, "band_pass");
   const bool keep_mean = low_edge_hz == 0.0;
-  return apply_real_gain(x, dt, [&](double f) { return high(f) - (keep_mean ? 0.0 : low(f)); });
+  return apply_real_gain(
+      x, dt, [&](double f) { return high(f) - (keep_mean ? 0.0 : low(f)); }, high.support_hz());
 }
 
 }  // namespace basintwin::analysis

@@ -64,6 +64,8 @@ struct LowPassGain {
   double cutoff_hz = 0.0;            // frequency of gain 1/2 [Hz]
   double transition_width_hz = 0.0;  // full width of the transition band [Hz]
   double operator()(double frequency_hz) const;
+  // The gain is 0 at every frequency above this [Hz]: cutoff + width/2 (cutoff when sharp).
+  double support_hz() const;
 };
 
 // Filters by multiplying the spectrum with a real gain (no phase shift, so peaks stay in
