@@ -1,5 +1,7 @@
 #include "engine/analysis/decomposition.hpp"
 
+#include "engine/analysis/fft_detail.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -78,6 +80,37 @@ std::vector<std::string> select_channels(std::span<const PhaseMember> members,
     throw std::invalid_argument(members[0].name + ": no channels to decompose (only 'time')");
   }
   return first.channels;
+}
+
+// f(i) for i < count on `workers` threads (the calling thread is one of them), indices taken
+// in turn from a shared counter; the first exception stops the others and is rethrown here.
+template <typename F>
+void for_each_index(std::size_t count, std::size_t workers, const F& f) {
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < count; ++i) f(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (std::size_t i = next++; i < count && !failed; i = next++) {
+      try {
+        f(i);
+      } catch (...) {
+        const std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  {
+    std::vector<std::jthread> pool;
+    for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+    work();
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -213,87 +246,41 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
     const auto& c = t.columns[*t.find(name)];
     return std::span<const double>(c).subspan(offset[member], length);
   };
-  auto nan_free = [&](const std::string& name) {
-    for (std::size_t m = 0; m < members.size(); ++m) {
-      for (double v : column(m, name)) {
-        if (std::isnan(v)) return false;
-      }
-    }
-    return true;
-  };
   const std::size_t i0 = 0, i180 = four ? 2 : 1;
 
-  // The cut-off.
-  const auto& split = options.split;
-  if (split.cutoff_hz > 0.0) {
-    out.peak_frequency_source = "cutoff_hz option";
-  } else if (split.peak_frequency_hz > 0.0) {
-    out.peak_frequency_hz = split.peak_frequency_hz;
-    out.peak_frequency_source = "peak_frequency_hz option";
-  } else {
-    std::string reference = options.reference_channel;
-    if (!reference.empty()) {
-      if (std::find(names.begin(), names.end(), reference) == names.end()) {
-        throw std::invalid_argument("DecomposeOptions.reference_channel = '" + reference +
-                                    "' is not among the decomposed channels " + join(names));
-      }
-      if (!nan_free(reference)) {
-        throw std::invalid_argument("DecomposeOptions.reference_channel = '" + reference +
-                                    "' has NaN samples; choose another or give the cut-off");
-      }
-    } else {
-      for (int pass = 0; pass < 2 && reference.empty(); ++pass) {
-        for (const auto& n : names) {
-          if ((pass == 1 || n.rfind("eta.", 0) == 0) && nan_free(n)) {
-            reference = n;
-            break;
-          }
-        }
-      }
-      if (reference.empty()) {
-        throw std::invalid_argument(
-            "no channel free of NaN to estimate the peak frequency from; give the cut-off "
-            "(cutoff_hz) or the peak frequency (peak_frequency_hz)");
+  // Pass 1, per channel: odd and even with the NaN check in the same loop (the per-member NaN
+  // report only when there is one), and h0..h3 for four phases.
+  out.channels.resize(names.size());
+  auto first_pass = [&](std::size_t i) {
+    ChannelDecomposition& cd = out.channels[i];
+    cd.channel = names[i];
+    const auto crest = column(i0, names[i]), trough = column(i180, names[i]);
+    cd.odd.resize(length);
+    cd.even.resize(length);
+    bool nan = false;
+    for (std::size_t j = 0; j < length; ++j) {
+      const double a = crest[j], b = trough[j];
+      nan |= (a != a) | (b != b);
+      cd.odd[j] = 0.5 * (a - b);
+      cd.even[j] = 0.5 * (a + b);
+    }
+    if (four) {
+      for (const std::size_t m : {std::size_t{1}, std::size_t{3}}) {
+        for (const double v : column(m, names[i])) nan |= v != v;
       }
     }
-    const auto parts = separate_odd_even(column(i0, reference), column(i180, reference));
-    out.peak_frequency_hz = peak_frequency(amplitude_spectrum(parts.odd, dt));
-    out.peak_frequency_source = "odd part of " + reference;
-  }
-  out.filter = resolve_split_filter(split, out.peak_frequency_hz);
-
-  auto decompose_channel = [&](const std::string& name) {
-    ChannelDecomposition cd;
-    cd.channel = name;
-    for (std::size_t m = 0; m < members.size(); ++m) {
-      NanReport r{members[m].name, 0, 0, 0.0};
-      const auto x = column(m, name);
-      for (std::size_t j = 0; j < x.size(); ++j) {
-        if (std::isnan(x[j])) {
-          if (r.count++ == 0) {
+    if (nan) {
+      for (std::size_t m = 0; m < members.size(); ++m) {
+        NanReport r{members[m].name, 0, 0, 0.0};
+        const auto x = column(m, names[i]);
+        for (std::size_t j = 0; j < x.size(); ++j) {
+          if (std::isnan(x[j]) && r.count++ == 0) {
             r.first_index = j;
             r.first_time = out.time[j];
           }
         }
+        if (r.count > 0) cd.nans.push_back(r);
       }
-      if (r.count > 0) cd.nans.push_back(r);
-    }
-    auto parts = separate_odd_even(column(i0, name), column(i180, name));
-    cd.odd = std::move(parts.odd);
-    cd.even = std::move(parts.even);
-    if (cd.nans.empty()) {
-      auto s = split_even(cd.even, dt, out.filter);
-      cd.even_sub = std::move(s.sub);
-      cd.even_super = std::move(s.super);
-      if (four) {
-        auto p =
-            separate_four_phase(column(0, name), column(1, name), column(2, name), column(3, name));
-        cd.h0 = std::move(p.h0);
-        cd.h1 = std::move(p.h1);
-        cd.h2 = std::move(p.h2);
-        cd.h3 = std::move(p.h3);
-      }
-    } else {
       cd.complete = false;
       cd.message = "NaN samples (";
       for (std::size_t k = 0; k < cd.nans.size(); ++k) {
@@ -309,40 +296,71 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
       if (four) {
         for (auto* v : {&cd.h0, &cd.h1, &cd.h2, &cd.h3}) v->assign(length, kNaN);
       }
+    } else if (four) {
+      auto p = separate_four_phase(column(0, names[i]), column(1, names[i]), column(2, names[i]),
+                                   column(3, names[i]));
+      cd.h0 = std::move(p.h0);
+      cd.h1 = std::move(p.h1);
+      cd.h2 = std::move(p.h2);
+      cd.h3 = std::move(p.h3);
     }
-    return cd;
   };
-
-  out.channels.resize(names.size());
   const std::size_t workers =
       std::min<std::size_t>(static_cast<std::size_t>(options.threads), names.size());
-  if (workers <= 1) {
-    for (std::size_t i = 0; i < names.size(); ++i) out.channels[i] = decompose_channel(names[i]);
-    return out;
-  }
-  // Channels taken in turn from a shared counter; the first exception stops the others and
-  // is rethrown on the calling thread.
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    for (std::size_t i = next++; i < names.size() && !failed; i = next++) {
-      try {
-        out.channels[i] = decompose_channel(names[i]);
-      } catch (...) {
-        const std::lock_guard lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
+  for_each_index(names.size(), workers, first_pass);
+
+  // The cut-off, from the reference channel's odd part unless given.
+  const auto& split = options.split;
+  auto index_of = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  if (split.cutoff_hz > 0.0) {
+    out.peak_frequency_source = "cutoff_hz option";
+  } else if (split.peak_frequency_hz > 0.0) {
+    out.peak_frequency_hz = split.peak_frequency_hz;
+    out.peak_frequency_source = "peak_frequency_hz option";
+  } else {
+    std::string reference = options.reference_channel;
+    if (!reference.empty()) {
+      if (index_of(reference) == names.size()) {
+        throw std::invalid_argument("DecomposeOptions.reference_channel = '" + reference +
+                                    "' is not among the decomposed channels " + join(names));
+      }
+      if (!out.channels[index_of(reference)].complete) {
+        throw std::invalid_argument("DecomposeOptions.reference_channel = '" + reference +
+                                    "' has NaN samples; choose another or give the cut-off");
+      }
+    } else {
+      for (int pass = 0; pass < 2 && reference.empty(); ++pass) {
+        for (std::size_t i = 0; i < names.size(); ++i) {
+          if ((pass == 1 || names[i].rfind("eta.", 0) == 0) && out.channels[i].complete) {
+            reference = names[i];
+            break;
+          }
+        }
+      }
+      if (reference.empty()) {
+        throw std::invalid_argument(
+            "no channel free of NaN to estimate the peak frequency from; give the cut-off "
+            "(cutoff_hz) or the peak frequency (peak_frequency_hz)");
       }
     }
-  };
-  {
-    std::vector<std::jthread> pool;
-    for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work);
-    work();
+    out.peak_frequency_hz = detail::peak_frequency_of(out.channels[index_of(reference)].odd, dt);
+    out.peak_frequency_source = "odd part of " + reference;
   }
-  if (error) std::rethrow_exception(error);
+  out.filter = resolve_split_filter(split, out.peak_frequency_hz);
+
+  // Pass 2: the sub/super split, one filter for every channel (and every thread).
+  const LowPassGain gain = out.filter.gain();
+  const detail::RealGainFilter filter(length, dt, gain, gain.support_hz());
+  auto second_pass = [&](std::size_t i) {
+    ChannelDecomposition& cd = out.channels[i];
+    if (!cd.complete) return;
+    cd.even_sub.resize(length);
+    cd.even_super.resize(length);
+    filter.apply(cd.even, cd.even_sub, cd.even_super.data());
+  };
+  for_each_index(names.size(), workers, second_pass);
   return out;
 }
 

@@ -49,6 +49,14 @@ std::span<const double> padded(std::span<const double> x, std::vector<double>& b
 // The padding alone: the fft_length_for(x.size()) - x.size() samples padded() appends.
 void padding(std::span<const double> x, std::vector<double>& tail);
 
+// hilbert_transform(x) and envelope(x) (spectral.hpp) into out (as long as x).
+void hilbert_into(std::span<const double> x, std::span<double> out);
+void envelope_into(std::span<const double> x, std::span<double> out);
+
+// peak_frequency(amplitude_spectrum(x, dt)) (rectangular window), bit for bit, without
+// building the spectrum's arrays: the transform goes to a per-thread buffer.
+double peak_frequency_of(std::span<const double> x, double dt);
+
 // A zero-phase filter for records of n samples spaced dt: the real gain G(f) on the bins of
 // the padded length m = fft_length_for(n), the record padded as padded() does. When G
 // vanishes from a bin K on and K is below the measured break-even 2 log2(m) (fft.hpp), apply()

@@ -360,5 +360,20 @@ TEST(RealGainFilter, TakesTheDirectPathBelowTheBreakEvenOnly) {
                    .direct());
 }
 
+TEST(PeakFrequencyOf, EqualsThePeakOfTheAmplitudeSpectrum) {
+  // Odd and even lengths (the Nyquist bin counts once), the 60 s record and a 2-3-5 length.
+  for (std::size_t n : {2u, 3u, 97u, 1000u, 12000u, 12001u}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const double dt = 0.005;
+    const auto group =
+        testing::gaussian_group(0.5, 0.05, 0.3, 0.7, 1.0 / 240.0, 0.05, 0.5 * dt * double(n));
+    const auto z = testing::analytic_record(group, 0.0, n, dt);
+    for (const auto& x : {random_real(n, static_cast<unsigned>(n + 9)),
+                          testing::weakly_nonlinear(z, 0.0, 0.1, 0.0)}) {
+      EXPECT_EQ(peak_frequency_of(x, dt), peak_frequency(amplitude_spectrum(x, dt)));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace basintwin::analysis::detail

@@ -111,8 +111,11 @@ FreePacket free_superharmonic_packet(std::span<const double> odd,
   FreePacket f;
   const std::size_t n = odd.size();
   if (n < 3) return f;
-  const auto env_odd = envelope(odd);
-  const auto env_super = envelope(even_super);
+  thread_local std::vector<double> env_odd, env_super;  // reused across channels and calls
+  env_odd.resize(n);
+  env_super.resize(n);
+  detail::envelope_into(odd, env_odd);
+  detail::envelope_into(even_super, env_super);
   const std::size_t group =
       static_cast<std::size_t>(std::max_element(env_odd.begin(), env_odd.end()) - env_odd.begin());
   f.group_time = time[group];

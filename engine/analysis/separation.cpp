@@ -129,9 +129,11 @@ FourPhaseParts separate_four_phase(std::span<const double> x0, std::span<const d
   }
   // H X_90 - H X_270 = H (X_90 - X_270): one Hilbert transform instead of two.
   const std::size_t n = x0.size();
-  std::vector<double> d(n);
+  thread_local std::vector<double> d, hd;  // reused: a set transforms one length many times
+  d.resize(n);
+  hd.resize(n);
   for (std::size_t i = 0; i < n; ++i) d[i] = x90[i] - x270[i];
-  const auto hd = hilbert_transform(d);
+  detail::hilbert_into(d, hd);
   FourPhaseParts p;
   p.h0.resize(n);
   p.h1.resize(n);

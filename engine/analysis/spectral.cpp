@@ -115,6 +115,69 @@ void padding(std::span<const double> x, std::vector<double>& tail) {
   if (!tail.empty()) write_padding(x, m, tail.data());
 }
 
+void hilbert_into(std::span<const double> x, std::span<double> out) {
+  if (out.size() != x.size()) {
+    throw std::invalid_argument("hilbert_into: " + std::to_string(x.size()) + " samples in, " +
+                                std::to_string(out.size()) + " out");
+  }
+  if (x.size() < 2) {
+    std::fill(out.begin(), out.end(), 0.0);
+    return;
+  }
+  // Per-thread buffers, reused: a summary or a four-phase set transforms one record length
+  // many times.
+  thread_local std::vector<double> pad, result;
+  thread_local std::vector<std::complex<double>> spectrum;
+  const auto padded_x = padded(x, pad);
+  const std::size_t m = padded_x.size();
+  auto& fft = thread_fft();
+  fft.forward(padded_x, spectrum);
+  // Bins 1 .. ceil(m/2)-1 hold positive frequencies; their negative twins are implied by the
+  // half-spectrum inverse, so multiplying by -i here gives +i on the twins.
+  spectrum[0] = 0.0;
+  if (m % 2 == 0) spectrum[m / 2] = 0.0;
+  const std::complex<double> minus_i(0.0, -1.0);
+  for (std::size_t k = 1; k < spectrum.size(); ++k) {
+    if (m % 2 == 0 && k == m / 2) break;
+    spectrum[k] *= minus_i;
+  }
+  if (m == x.size()) {
+    fft.inverse(spectrum, out);
+  } else {
+    result.resize(m);
+    fft.inverse(spectrum, result);
+    std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  }
+}
+
+void envelope_into(std::span<const double> x, std::span<double> out) {
+  hilbert_into(x, out);
+  // sqrt(x^2 + h^2) rather than std::hypot (ten times slower here): they differ by an ulp;
+  // only |x| above 1e154 would overflow.
+  for (std::size_t i = 0; i < x.size(); ++i) out[i] = std::sqrt(x[i] * x[i] + out[i] * out[i]);
+}
+
+double peak_frequency_of(std::span<const double> x, double dt) {
+  if (x.empty()) throw std::invalid_argument("peak_frequency_of: the record is empty");
+  thread_local std::vector<std::complex<double>> spectrum;
+  thread_fft().forward(x, spectrum);
+  // amplitude_spectrum's amplitude, and peak_frequency's choice: the first largest above DC.
+  const std::size_t n = x.size();
+  const double coherent_sum = static_cast<double>(n);
+  std::size_t best = 0;
+  double best_amplitude = 0.0;
+  for (std::size_t k = 1; k < spectrum.size(); ++k) {
+    const bool single = n % 2 == 0 && k == n / 2;
+    const double amplitude = (single ? 1.0 : 2.0) * std::abs(spectrum[k]) / coherent_sum;
+    if (best == 0 || amplitude > best_amplitude) {
+      best = k;
+      best_amplitude = amplitude;
+    }
+  }
+  const double df = 1.0 / (static_cast<double>(n) * dt);
+  return best == 0 ? 0.0 : static_cast<double>(best) * df;
+}
+
 void RealGainFilter::apply(std::span<const double> x, std::span<double> out, double* rest) const {
   if (x.size() != n_ || out.size() != n_) {
     throw std::invalid_argument("RealGainFilter::apply: " + std::to_string(x.size()) +
@@ -255,32 +318,14 @@ double peak_frequency(const AmplitudeSpectrum& s) {
 
 std::vector<double> hilbert_transform(std::span<const double> x) {
   std::vector<double> out(x.size());
-  if (x.size() < 2) return out;
-  std::vector<double> pad;
-  const auto padded = detail::padded(x, pad);
-  const std::size_t m = padded.size();
-  auto& fft = detail::thread_fft();
-  std::vector<std::complex<double>> spectrum;
-  fft.forward(padded, spectrum);
-  // Bins 1 .. ceil(m/2)-1 hold positive frequencies; their negative twins are implied by the
-  // half-spectrum inverse, so multiplying by -i here gives +i on the twins.
-  spectrum[0] = 0.0;
-  if (m % 2 == 0) spectrum[m / 2] = 0.0;
-  const std::complex<double> minus_i(0.0, -1.0);
-  for (std::size_t k = 1; k < spectrum.size(); ++k) {
-    if (m % 2 == 0 && k == m / 2) break;
-    spectrum[k] *= minus_i;
-  }
-  std::vector<double> result(m);
-  fft.inverse(spectrum, result);
-  std::copy(result.begin(), result.begin() + static_cast<std::ptrdiff_t>(x.size()), out.begin());
+  detail::hilbert_into(x, out);
   return out;
 }
 
 std::vector<double> envelope(std::span<const double> x) {
-  auto h = hilbert_transform(x);
-  for (std::size_t i = 0; i < x.size(); ++i) h[i] = std::hypot(x[i], h[i]);
-  return h;
+  std::vector<double> out(x.size());
+  detail::envelope_into(x, out);
+  return out;
 }
 
 double LowPassGain::support_hz() const {
