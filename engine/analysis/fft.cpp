@@ -13,12 +13,6 @@ namespace {
 
 using cd = std::complex<double>;
 
-// Plain complex arithmetic: std::complex's operator* guards against infinities with a slow
-// path that also keeps the compiler from vectorising the butterflies.
-inline cd mul(cd a, cd b) {
-  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
-}
-
 // One decimation-in-frequency Stockham stage of radix p: for each of the s interleaved
 // sub-transforms t of length n = p m, element q at x[t + s q],
 //   y[t + s (p q + r)] = w^{q r} sum_{r'} x[t + s (q + r' m)] e^{-2 pi i r r'/p},  w = e^{-2 pi i/n},
@@ -114,6 +108,37 @@ BT_ALWAYS_INLINE void radix4(const StageArgs& a) {
   }
 }
 
+// The first radix-4 stage (s = 1) with the loop over q innermost, so that it vectorises over
+// q (the general form above vectorises over t < s only, and s = 1 here). The first stage of
+// every even length the analysis uses is radix 4.
+template <bool Inverse>
+BT_ALWAYS_INLINE void radix4_first(const StageArgs& a) {
+  const std::size_t m = a.m;
+  const double *xr = a.xr, *xi = a.xi;
+  double *yr = a.yr, *yi = a.yi;
+  for (std::size_t q = 0; q < m; ++q) {
+    const double w1r = a.wr[q], w1i = Inverse ? -a.wi[q] : a.wi[q];
+    const double w2r = a.wr[m + q], w2i = Inverse ? -a.wi[m + q] : a.wi[m + q];
+    const double w3r = a.wr[2 * m + q], w3i = Inverse ? -a.wi[2 * m + q] : a.wi[2 * m + q];
+    const double r0 = xr[q], i0 = xi[q], r1 = xr[q + m], i1 = xi[q + m];
+    const double r2 = xr[q + 2 * m], i2 = xi[q + 2 * m], r3 = xr[q + 3 * m], i3 = xi[q + 3 * m];
+    const double b0r = r0 + r2, b0i = i0 + i2, b1r = r0 - r2, b1i = i0 - i2;
+    const double b2r = r1 + r3, b2i = i1 + i3;
+    const double b3r = Inverse ? -(i1 - i3) : (i1 - i3);
+    const double b3i = Inverse ? (r1 - r3) : -(r1 - r3);
+    const double c1r = b1r + b3r, c1i = b1i + b3i, c2r = b0r - b2r, c2i = b0i - b2i;
+    const double c3r = b1r - b3r, c3i = b1i - b3i;
+    yr[4 * q] = b0r + b2r;
+    yi[4 * q] = b0i + b2i;
+    yr[4 * q + 1] = c1r * w1r - c1i * w1i;
+    yi[4 * q + 1] = c1r * w1i + c1i * w1r;
+    yr[4 * q + 2] = c2r * w2r - c2i * w2i;
+    yi[4 * q + 2] = c2r * w2i + c2i * w2r;
+    yr[4 * q + 3] = c3r * w3r - c3i * w3i;
+    yi[4 * q + 3] = c3r * w3i + c3i * w3r;
+  }
+}
+
 template <bool Inverse>
 BT_ALWAYS_INLINE void radix5(const StageArgs& a) {
   constexpr double kC1 = 0.30901699437494742410;   // cos(2 pi / 5)
@@ -153,9 +178,9 @@ BT_ALWAYS_INLINE void radix5(const StageArgs& a) {
   }
 }
 
-// One entry point per radix and direction, compiled for AVX2 and for baseline x86-64.
+// One entry point per radix and direction, compiled for AVX-512, AVX2 and baseline x86-64.
 #if defined(__x86_64__) && defined(__GNUC__)
-#define BT_CLONES __attribute__((target_clones("avx2", "default")))
+#define BT_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define BT_CLONES
 #endif
@@ -163,10 +188,52 @@ BT_CLONES void stage2f(const StageArgs& a) { radix2<false>(a); }
 BT_CLONES void stage2b(const StageArgs& a) { radix2<true>(a); }
 BT_CLONES void stage3f(const StageArgs& a) { radix3<false>(a); }
 BT_CLONES void stage3b(const StageArgs& a) { radix3<true>(a); }
-BT_CLONES void stage4f(const StageArgs& a) { radix4<false>(a); }
-BT_CLONES void stage4b(const StageArgs& a) { radix4<true>(a); }
+BT_CLONES void stage4f(const StageArgs& a) {
+  a.s == 1 ? radix4_first<false>(a) : radix4<false>(a);
+}
+BT_CLONES void stage4b(const StageArgs& a) {
+  a.s == 1 ? radix4_first<true>(a) : radix4<true>(a);
+}
 BT_CLONES void stage5f(const StageArgs& a) { radix5<false>(a); }
 BT_CLONES void stage5b(const StageArgs& a) { radix5<true>(a); }
+
+
+// The real transform's post- and pre-processing (RealFftPlan below) on plain doubles, so that
+// they vectorise; spectrum is the half spectrum as interleaved (re, im) pairs, the layout of
+// std::complex<double>[h + 1].
+BT_CLONES void real_forward_post(const double* zr, const double* zi, const double* wr,
+                                 const double* wi, std::size_t h, double* spectrum) {
+  spectrum[0] = zr[0] + zi[0];
+  spectrum[1] = 0.0;
+  spectrum[2 * h] = zr[0] - zi[0];
+  spectrum[2 * h + 1] = 0.0;
+  for (std::size_t k = 1; k < h; ++k) {
+    // a = Z_k, b = conj Z_{h-k}; e = (a + b)/2, o = (a - b)/(2i); X_k = e + w_k o
+    const double ar = zr[k], ai = zi[k], br = zr[h - k], bi = -zi[h - k];
+    const double er = 0.5 * (ar + br), ei = 0.5 * (ai + bi);
+    const double dr = 0.5 * (ar - br), di = 0.5 * (ai - bi);
+    const double o_r = di, o_i = -dr;
+    spectrum[2 * k] = er + (wr[k] * o_r - wi[k] * o_i);
+    spectrum[2 * k + 1] = ei + (wr[k] * o_i + wi[k] * o_r);
+  }
+}
+
+BT_CLONES void real_inverse_pre(const double* spectrum, const double* wr, const double* wi,
+                                std::size_t h, double* zr, double* zi) {
+  const double x0 = spectrum[0], xh = spectrum[2 * h];
+  zr[0] = 0.5 * (x0 + xh);
+  zi[0] = 0.5 * (x0 - xh);
+  for (std::size_t k = 1; k < h; ++k) {
+    // a = X_k, b = conj X_{h-k}; e = (a + b)/2, o = (a - b) conj(w_k)/2; Z_k = e + i o
+    const double ar = spectrum[2 * k], ai = spectrum[2 * k + 1];
+    const double br = spectrum[2 * (h - k)], bi = -spectrum[2 * (h - k) + 1];
+    const double er = 0.5 * (ar + br), ei = 0.5 * (ai + bi);
+    const double dr = 0.5 * (ar - br), di = 0.5 * (ai - bi);
+    const double o_r = dr * wr[k] - di * -wi[k], o_i = dr * -wi[k] + di * wr[k];
+    zr[k] = er - o_i;
+    zi[k] = ei + o_r;
+  }
+}
 
 }  // namespace
 
@@ -599,10 +666,12 @@ std::size_t checked_half(std::size_t n) {
 
 RealFftPlan::RealFftPlan(std::size_t n) : n_(n), half_(checked_half(n)) {
   const std::size_t h = n / 2;
-  rotation_.resize(h);
+  rotation_re_.resize(h);
+  rotation_im_.resize(h);
   for (std::size_t k = 0; k < h; ++k) {
     const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(n);
-    rotation_[k] = {std::cos(angle), std::sin(angle)};
+    rotation_re_[k] = std::cos(angle);
+    rotation_im_[k] = std::sin(angle);
   }
   for (auto* v : {&z_re_, &z_im_, &out_re_, &out_im_, &work_re_, &work_im_}) v->resize(h);
 }
@@ -623,15 +692,9 @@ void RealFftPlan::forward(std::span<const double> x, std::vector<cd>& spectrum) 
   half_.forward({z_re_.data(), z_im_.data()}, {out_re_.data(), out_im_.data()},
                 {work_re_.data(), work_im_.data()});
   spectrum.resize(h + 1);
-  spectrum[0] = {out_re_[0] + out_im_[0], 0.0};
-  spectrum[h] = {out_re_[0] - out_im_[0], 0.0};
-  for (std::size_t k = 1; k < h; ++k) {
-    const cd a{out_re_[k], out_im_[k]}, b{out_re_[h - k], -out_im_[h - k]};
-    const cd e = 0.5 * (a + b);
-    const cd d = 0.5 * (a - b);
-    const cd o{d.imag(), -d.real()};  // d / i
-    spectrum[k] = e + mul(rotation_[k], o);
-  }
+  // std::complex<double> is laid out as double[2] ([complex.numbers.general]).
+  real_forward_post(out_re_.data(), out_im_.data(), rotation_re_.data(), rotation_im_.data(), h,
+                    reinterpret_cast<double*>(spectrum.data()));
 }
 
 // The reverse: E_k = (X_k + conj X_{h-k})/2, O_k = (X_k - conj X_{h-k}) e^{+2 pi i k/n}/2,
@@ -643,18 +706,8 @@ void RealFftPlan::inverse(std::span<const cd> spectrum, std::span<double> x) {
                                 " bins and " + std::to_string(x.size()) +
                                 " samples for a plan of " + std::to_string(n_));
   }
-  {
-    const double x0 = spectrum[0].real(), xh = spectrum[h].real();
-    z_re_[0] = 0.5 * (x0 + xh);
-    z_im_[0] = 0.5 * (x0 - xh);
-  }
-  for (std::size_t k = 1; k < h; ++k) {
-    const cd a = spectrum[k], b = std::conj(spectrum[h - k]);
-    const cd e = 0.5 * (a + b);
-    const cd o = mul(0.5 * (a - b), std::conj(rotation_[k]));
-    z_re_[k] = e.real() - o.imag();  // e + i o
-    z_im_[k] = e.imag() + o.real();
-  }
+  real_inverse_pre(reinterpret_cast<const double*>(spectrum.data()), rotation_re_.data(),
+                   rotation_im_.data(), h, z_re_.data(), z_im_.data());
   half_.backward({z_re_.data(), z_im_.data()}, {out_re_.data(), out_im_.data()},
                  {work_re_.data(), work_im_.data()});
   const double scale = 1.0 / static_cast<double>(h);

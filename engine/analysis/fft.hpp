@@ -128,7 +128,7 @@ class RealFftPlan {
  private:
   std::size_t n_;
   ComplexFftPlan half_;
-  std::vector<std::complex<double>> rotation_;  // e^{-2 pi i k / n}, k < n/2
+  std::vector<double> rotation_re_, rotation_im_;  // e^{-2 pi i k / n}, k < n/2
   std::vector<double> z_re_, z_im_, out_re_, out_im_, work_re_, work_im_;
 };
 

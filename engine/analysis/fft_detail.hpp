@@ -46,8 +46,8 @@ Fft& thread_fft();
 
 // x itself when its length is fast, else x padded into buffer (see spectral.hpp).
 std::span<const double> padded(std::span<const double> x, std::vector<double>& buffer);
-// The padding alone: the fft_length_for(x.size()) - x.size() samples padded() appends.
-void padding(std::span<const double> x, std::vector<double>& tail);
+// The padding alone: the m - x.size() samples padded() appends (m = fft_length_for(x.size())).
+void padding(std::span<const double> x, std::size_t m, std::vector<double>& tail);
 
 // hilbert_transform(x) and envelope(x) (spectral.hpp) into out (as long as x).
 void hilbert_into(std::span<const double> x, std::span<double> out);

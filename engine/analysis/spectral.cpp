@@ -109,8 +109,7 @@ std::span<const double> padded(std::span<const double> x, std::vector<double>& b
   return buffer;
 }
 
-void padding(std::span<const double> x, std::vector<double>& tail) {
-  const std::size_t m = fft_length_for(x.size());
+void padding(std::span<const double> x, std::size_t m, std::vector<double>& tail) {
   tail.resize(m - x.size());
   if (!tail.empty()) write_padding(x, m, tail.data());
 }
@@ -188,7 +187,7 @@ void RealGainFilter::apply(std::span<const double> x, std::span<double> out, dou
   const std::size_t bins = gain_.size();
   if (direct_) {
     std::vector<double> tail;  // m - n samples: a few hundred at most for the usual lengths
-    padding(x, tail);
+    padding(x, m_, tail);
     double re[LowBinDft::kMaxBins], im[LowBinDft::kMaxBins];
     direct_->forward(x, tail, bins, re, im);
     for (std::size_t k = 0; k < bins; ++k) {
@@ -201,7 +200,13 @@ void RealGainFilter::apply(std::span<const double> x, std::span<double> out, dou
   // The full spectrum; the spectrum and padding buffers are per thread and reused.
   thread_local std::vector<double> pad, result;
   thread_local std::vector<std::complex<double>> spectrum;
-  const auto padded_x = padded(x, pad);
+  std::span<const double> padded_x = x;
+  if (m_ != n_) {
+    pad.assign(x.begin(), x.end());
+    pad.resize(m_);
+    write_padding(x, m_, pad.data() + n_);
+    padded_x = pad;
+  }
   auto& fft = thread_fft();
   fft.forward(padded_x, spectrum);
   for (std::size_t k = 0; k < spectrum.size(); ++k) {
