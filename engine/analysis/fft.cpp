@@ -108,37 +108,6 @@ BT_ALWAYS_INLINE void radix4(const StageArgs& a) {
   }
 }
 
-// The first radix-4 stage (s = 1) with the loop over q innermost, so that it vectorises over
-// q (the general form above vectorises over t < s only, and s = 1 here). The first stage of
-// every even length the analysis uses is radix 4.
-template <bool Inverse>
-BT_ALWAYS_INLINE void radix4_first(const StageArgs& a) {
-  const std::size_t m = a.m;
-  const double *xr = a.xr, *xi = a.xi;
-  double *yr = a.yr, *yi = a.yi;
-  for (std::size_t q = 0; q < m; ++q) {
-    const double w1r = a.wr[q], w1i = Inverse ? -a.wi[q] : a.wi[q];
-    const double w2r = a.wr[m + q], w2i = Inverse ? -a.wi[m + q] : a.wi[m + q];
-    const double w3r = a.wr[2 * m + q], w3i = Inverse ? -a.wi[2 * m + q] : a.wi[2 * m + q];
-    const double r0 = xr[q], i0 = xi[q], r1 = xr[q + m], i1 = xi[q + m];
-    const double r2 = xr[q + 2 * m], i2 = xi[q + 2 * m], r3 = xr[q + 3 * m], i3 = xi[q + 3 * m];
-    const double b0r = r0 + r2, b0i = i0 + i2, b1r = r0 - r2, b1i = i0 - i2;
-    const double b2r = r1 + r3, b2i = i1 + i3;
-    const double b3r = Inverse ? -(i1 - i3) : (i1 - i3);
-    const double b3i = Inverse ? (r1 - r3) : -(r1 - r3);
-    const double c1r = b1r + b3r, c1i = b1i + b3i, c2r = b0r - b2r, c2i = b0i - b2i;
-    const double c3r = b1r - b3r, c3i = b1i - b3i;
-    yr[4 * q] = b0r + b2r;
-    yi[4 * q] = b0i + b2i;
-    yr[4 * q + 1] = c1r * w1r - c1i * w1i;
-    yi[4 * q + 1] = c1r * w1i + c1i * w1r;
-    yr[4 * q + 2] = c2r * w2r - c2i * w2i;
-    yi[4 * q + 2] = c2r * w2i + c2i * w2r;
-    yr[4 * q + 3] = c3r * w3r - c3i * w3i;
-    yi[4 * q + 3] = c3r * w3i + c3i * w3r;
-  }
-}
-
 template <bool Inverse>
 BT_ALWAYS_INLINE void radix5(const StageArgs& a) {
   constexpr double kC1 = 0.30901699437494742410;   // cos(2 pi / 5)
@@ -188,12 +157,8 @@ BT_CLONES void stage2f(const StageArgs& a) { radix2<false>(a); }
 BT_CLONES void stage2b(const StageArgs& a) { radix2<true>(a); }
 BT_CLONES void stage3f(const StageArgs& a) { radix3<false>(a); }
 BT_CLONES void stage3b(const StageArgs& a) { radix3<true>(a); }
-BT_CLONES void stage4f(const StageArgs& a) {
-  a.s == 1 ? radix4_first<false>(a) : radix4<false>(a);
-}
-BT_CLONES void stage4b(const StageArgs& a) {
-  a.s == 1 ? radix4_first<true>(a) : radix4<true>(a);
-}
+BT_CLONES void stage4f(const StageArgs& a) { radix4<false>(a); }
+BT_CLONES void stage4b(const StageArgs& a) { radix4<true>(a); }
 BT_CLONES void stage5f(const StageArgs& a) { radix5<false>(a); }
 BT_CLONES void stage5b(const StageArgs& a) { radix5<true>(a); }
 
