@@ -76,9 +76,10 @@ class BluesteinFftPlan {
 // The first bins of a real record's DFT, and a real record synthesised from its first bins,
 // by direct sums over precomputed roots, for spectral filters whose gain vanishes above a few
 // bins: K bins cost 4 K n multiply-adds, against O(n log n) for a full forward and inverse
-// transform. Measured on the 2-core AMD EPYC (AVX-512) at n = 12,288: 16 bins 52 us, 39 bins
-// 127 us, the real FFT pair 91 us; so it pays below about 2 log2(n) bins (RealGainFilter
-// chooses), e.g. a 60 s record's split at fp = 0.3 Hz (23 bins) but not at 0.5 Hz (39).
+// transform. Measured on the 2-core AMD EPYC (AVX-512) at n = 12,288: 16 bins 59 us, 22 bins
+// 75 us, 39 bins 136 us, against 77 us for the real FFT forward and inverse; so it pays below
+// about 1.7 log2(n) bins (23 here; RealGainFilter chooses): a 60 s record's split at
+// fp = 0.3 Hz (23 bins) but not at the benchmark's 0.5 Hz (39 bins).
 // Both directions run in blocks of kBlock samples, with e^{-2 pi i jk/n} for j = b kBlock + r
 // taken as (root of b kBlock k) x (root of r k) from two tables, each entry rounded once from
 // an exactly reduced angle; the error is that of a sum of n products (no recurrence).

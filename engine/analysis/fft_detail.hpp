@@ -59,7 +59,7 @@ double peak_frequency_of(std::span<const double> x, double dt);
 
 // A zero-phase filter for records of n samples spaced dt: the real gain G(f) on the bins of
 // the padded length m = fft_length_for(n), the record padded as padded() does. When G
-// vanishes from a bin K on and K is below the measured break-even 2 log2(m) (fft.hpp), apply()
+// vanishes from a bin K on and K is below the measured break-even 1.7 log2(m) (fft.hpp), apply()
 // uses LowBinDft (K bins forward and back, directly); otherwise the real FFT. Both compute
 // the same sums and agree to round-off. apply() is const and, on the direct path, allocates
 // nothing but the padding, so one filter serves several threads.
@@ -88,7 +88,7 @@ class RealGainFilter {
     }
     gain_.resize(bins);
     const bool possible = m_ >= 2 && bins <= std::min(LowBinDft::kMaxBins, (m_ - 1) / 2 + 1);
-    const bool cheaper = static_cast<double>(bins) <= 2.0 * std::log2(static_cast<double>(m_));
+    const bool cheaper = static_cast<double>(bins) <= 1.7 * std::log2(static_cast<double>(m_));
     if (possible && (path == Path::kDirect || (path == Path::kCheapest && cheaper))) {
       direct_ = thread_fft().low_bin_plan(m_);
     }

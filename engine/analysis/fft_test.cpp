@@ -341,7 +341,7 @@ TEST(RealGainFilter, DirectPathEqualsTheFftPath) {
 }
 
 TEST(RealGainFilter, TakesTheDirectPathBelowTheBreakEvenOnly) {
-  // 12001 pads to 12288 (df = 1/61.44 Hz); break-even 2 log2(12288) = 27.2 bins.
+  // 12001 pads to 12288 (df = 1/61.44 Hz); break-even 1.7 log2(12288) = 23.1 bins.
   const LowPassGain low{0.25, 0.125};  // zero from 0.3125 Hz: bins 0 .. 19
   const RealGainFilter a(12001, 0.005, low, low.support_hz());
   EXPECT_EQ(a.bins(), 20u);
