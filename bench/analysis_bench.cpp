@@ -1,4 +1,5 @@
-// Cost of the analysis on one basin record set: 60 s at 200 Hz (12,000 samples), 30 channels.
+// Cost of the analysis on one basin record set: 60 s at 200 Hz (12,000 samples, or 12,001 with
+// both end points, the common length), 30 channels.
 // A crest/trough pair and a four-phase set of weakly nonlinear focused-group records
 // (engine/analysis/test_signals.hpp); decomposition (odd/even, sub/super split, h0..h3),
 // amplitude spectra of every part, the summary metrics, and parsing the CSV of one record.
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "engine/analysis/decomposition.hpp"
+#include "engine/analysis/fft_detail.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "engine/analysis/test_signals.hpp"
@@ -57,21 +59,49 @@ static void BM_DecomposePair30Channels(benchmark::State& state) {
 }
 BENCHMARK(BM_DecomposePair30Channels)->Arg(12000)->Arg(12001)->Unit(benchmark::kMillisecond);
 
-// The same with DecomposeOptions::threads = arg (wall time is what counts: UseRealTime).
+// The same with DecomposeOptions::threads = arg 1 (wall time is what counts: UseRealTime);
+// arg 0 = record length.
 static void BM_DecomposePair30ChannelsThreads(benchmark::State& state) {
-  const auto& r = records(12000);
+  const auto& r = records(static_cast<std::size_t>(state.range(0)));
   ba::DecomposeOptions options;
-  options.threads = static_cast<int>(state.range(0));
+  options.threads = static_cast<int>(state.range(1));
   for (auto _ : state) {
     auto d = ba::decompose_pair({"A", &r[0]}, {"B", &r[2]}, options);
     benchmark::DoNotOptimize(d.channels.data());
   }
 }
 BENCHMARK(BM_DecomposePair30ChannelsThreads)
-    ->Arg(1)
-    ->Arg(2)
+    ->Args({12000, 1})
+    ->Args({12000, 2})
+    ->Args({12001, 1})
+    ->Args({12001, 2})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
+
+// The sub/super split filter of one 12,001-sample channel (padded to 12,288) by the FFT
+// (arg 1 = 0) or by the direct low-bin sums (arg 1 = 1); arg 0 = cut-off in 0.01 Hz, with the
+// default transition (0.75 .. 1.25 of it): 25 -> 20 bins, 50 -> 39 bins (the records' fp).
+static void BM_SplitFilter12001(benchmark::State& state) {
+  namespace bd = basintwin::analysis::detail;
+  const auto& x = records(12001)[0].columns[0];
+  const double cutoff = 0.01 * static_cast<double>(state.range(0));
+  const ba::LowPassGain gain{cutoff, 0.5 * cutoff};
+  const bd::RealGainFilter filter(
+      x.size(), kDt, gain, gain.support_hz(),
+      state.range(1) == 1 ? bd::RealGainFilter::Path::kDirect : bd::RealGainFilter::Path::kFft);
+  std::vector<double> sub(x.size()), super(x.size());
+  for (auto _ : state) {
+    filter.apply(x, sub, super.data());
+    benchmark::DoNotOptimize(sub.data());
+  }
+  state.counters["bins"] = static_cast<double>(filter.bins());
+}
+BENCHMARK(BM_SplitFilter12001)
+    ->Args({25, 0})
+    ->Args({25, 1})
+    ->Args({50, 0})
+    ->Args({50, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 static void BM_DecomposeFourPhase30Channels(benchmark::State& state) {
   const auto& r = records(static_cast<std::size_t>(state.range(0)));
@@ -97,16 +127,16 @@ static void BM_SpectraOfPairParts30Channels(benchmark::State& state) {
 }
 BENCHMARK(BM_SpectraOfPairParts30Channels)->Unit(benchmark::kMillisecond);
 
-// Summary metrics (peaks, envelopes, free-packet search) of a 30-channel pair.
+// Summary metrics (peaks, envelopes, free-packet search) of a 30-channel pair; arg = length.
 static void BM_SummaryOfPair30Channels(benchmark::State& state) {
-  const auto& r = records(12000);
+  const auto& r = records(static_cast<std::size_t>(state.range(0)));
   const auto d = ba::decompose_pair({"A", &r[0]}, {"B", &r[2]});
   for (auto _ : state) {
     auto s = ba::summarize(d);
     benchmark::DoNotOptimize(s.data());
   }
 }
-BENCHMARK(BM_SummaryOfPair30Channels)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SummaryOfPair30Channels)->Arg(12000)->Arg(12001)->Unit(benchmark::kMillisecond);
 
 // Parsing and formatting one 30-channel, 12,000-row CSV (about 13 MB).
 static void BM_ParseCsv30Channels(benchmark::State& state) {

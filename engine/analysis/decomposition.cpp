@@ -135,19 +135,22 @@ void DecomposeOptions::validate() const {
   }
 }
 
-io::TimeSeriesTable Decomposition::parts_table() const {
+namespace {
+// The parts of d as table columns, copied (Parts = const Decomposition) or moved.
+template <typename Parts>
+io::TimeSeriesTable make_parts_table(Parts& d) {
   io::TimeSeriesTable t;
-  t.time = time;
-  for (const auto& c : channels) {
-    auto add = [&](const char* suffix, const std::vector<double>& v) {
+  t.time = std::move(d.time);  // a copy when d is const
+  for (auto& c : d.channels) {
+    auto add = [&](const char* suffix, auto& v) {
       t.channels.push_back(c.channel + suffix);
-      t.columns.push_back(v);
+      t.columns.push_back(std::move(v));
     };
     add(".odd", c.odd);
     add(".even", c.even);
     add(".even_sub", c.even_sub);
     add(".even_super", c.even_super);
-    if (four_phase) {
+    if (d.four_phase) {
       add(".h0", c.h0);
       add(".h1", c.h1);
       add(".h2", c.h2);
@@ -156,6 +159,10 @@ io::TimeSeriesTable Decomposition::parts_table() const {
   }
   return t;
 }
+}  // namespace
+
+io::TimeSeriesTable Decomposition::parts_table() const& { return make_parts_table(*this); }
+io::TimeSeriesTable Decomposition::parts_table() && { return make_parts_table(*this); }
 
 Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOptions& options) {
   options.validate();

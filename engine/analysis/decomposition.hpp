@@ -100,8 +100,10 @@ struct Decomposition {
   std::vector<ChannelDecomposition> channels;
 
   // Parts as a table: columns CH.odd, CH.even, CH.even_sub, CH.even_super (and CH.h0 .. CH.h3
-  // for four phases) for every channel, in order.
-  io::TimeSeriesTable parts_table() const;
+  // for four phases) for every channel, in order. The rvalue form moves the parts (and the
+  // time axis) out instead of copying them: 11.5 MB for 30 channels of 12,001 samples.
+  io::TimeSeriesTable parts_table() const&;
+  io::TimeSeriesTable parts_table() &&;
 };
 
 // members: {0, 180} or {0, 90, 180, 270} in this order. Throws std::invalid_argument (or

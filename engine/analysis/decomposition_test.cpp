@@ -230,3 +230,53 @@ TEST(Decomposition, FourPhaseTables) {
   EXPECT_EQ(d.parts_table().channels.size(), 16u);
   EXPECT_EQ(d.parts_table().channels[4], "eta.WG9.h0");
 }
+
+TEST(Decomposition, MovedPartsTableEqualsTheCopy) {
+  const auto x0 = member(0.0), x90 = member(90.0), x180 = member(180.0), x270 = member(270.0);
+  for (const bool four : {false, true}) {
+    auto d =
+        four ? ba::decompose_four_phase({"0", &x0}, {"90", &x90}, {"180", &x180}, {"270", &x270})
+             : ba::decompose_pair({"0", &x0}, {"180", &x180});
+    const auto copied = d.parts_table();
+    const auto moved = std::move(d).parts_table();
+    EXPECT_EQ(moved.time, copied.time);
+    EXPECT_EQ(moved.channels, copied.channels);
+    EXPECT_EQ(moved.columns, copied.columns);
+    EXPECT_EQ(moved.channels.size(), four ? 16u : 8u);
+  }
+}
+
+TEST(Decomposition, ThreadsGiveTheSameResultAtTheRealRecordLength) {
+  // 12001 samples (60 s at 200 Hz with both ends): the padded split and the any-length fp
+  // estimate, on 1 and 3 threads, bit for bit.
+  const double dt = 0.005;
+  const std::size_t n = 12001;
+  const auto g = bat::gaussian_group(0.5, 0.05, 0.3, 0.7, 1.0 / 240.0, 0.05, 30.0);
+  bio::TimeSeriesTable a, b;
+  for (auto* t : {&a, &b}) {
+    for (std::size_t j = 0; j < n; ++j) t->time.push_back(j * dt);
+  }
+  for (int c = 0; c < 5; ++c) {
+    const std::string name = c == 0 ? "eta.WG9" : "ch" + std::to_string(c);
+    a.channels.push_back(name);
+    b.channels.push_back(name);
+    a.columns.push_back(
+        bat::weakly_nonlinear(bat::analytic_record(g, 0.0, n, dt), 0.0, 0.1 * c, 0.05));
+    b.columns.push_back(
+        bat::weakly_nonlinear(bat::analytic_record(g, 180.0, n, dt), 0.0, 0.1 * c, 0.05));
+  }
+  ba::DecomposeOptions three;
+  three.threads = 3;
+  const auto d1 = ba::decompose_pair({"A", &a}, {"B", &b});
+  const auto d3 = ba::decompose_pair({"A", &a}, {"B", &b}, three);
+  EXPECT_EQ(d1.peak_frequency_hz, d3.peak_frequency_hz);
+  EXPECT_EQ(d1.parts_table().columns, d3.parts_table().columns);
+  // The split against the single-channel path, and exact complementarity.
+  for (std::size_t c = 0; c < d1.channels.size(); ++c) {
+    const auto expected = ba::separate_two_phase(a.columns[c], b.columns[c], dt, d1.filter);
+    EXPECT_EQ(d1.channels[c].even_sub, expected.even_sub);
+    for (std::size_t j = 0; j < n; ++j) {
+      ASSERT_EQ(d1.channels[c].even_super[j], d1.channels[c].even[j] - d1.channels[c].even_sub[j]);
+    }
+  }
+}

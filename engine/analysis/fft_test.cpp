@@ -221,7 +221,9 @@ std::vector<double> random_real(std::size_t n, unsigned seed) {
   return x;
 }
 
-double low_bin_tolerance(std::size_t n) { return 1e-15 * std::sqrt(static_cast<double>(n)) + 1e-15; }
+double low_bin_tolerance(std::size_t n) {
+  return 1e-15 * std::sqrt(static_cast<double>(n)) + 1e-15;
+}
 
 // Lengths: tiny, a block and one more, primes (97, 1091), odd, 2-3-5 and the 60 s, 200 Hz
 // record (12001 = 11 x 1091) and its padded length 12288.

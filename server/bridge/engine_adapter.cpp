@@ -92,7 +92,10 @@ DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& me
   for (const auto& m : members) tables.push_back(to_table(m));
 
   // Channels every member has, in the first member's order (a measured record may carry
-  // channels its simulated twin lacks).
+  // channels its simulated twin lacks). One thread (DecomposeOptions::threads = 1): the server
+  // runs runs side by side on its 2 cores, and a second decomposition thread starts cold (its
+  // FFT plans and buffers are built afresh each call), so on the 2-core machine it was slower
+  // than one (bench/RESULTS.md, "Analysis at the real record length").
   analysis::DecomposeOptions options;
   std::vector<std::string> skipped;
   for (const auto& name : tables.front().channels) {
@@ -108,17 +111,20 @@ DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& me
   for (std::size_t i = 0; i < members.size(); ++i) {
     phase_members.push_back({"run " + std::to_string(members[i].run_id), &tables[i]});
   }
-  const analysis::Decomposition d = analysis::decompose(phase_members, options);
+  analysis::Decomposition d = analysis::decompose(phase_members, options);
 
   DecompositionOutput out;
-  const io::TimeSeriesTable parts = d.parts_table();
-  const double start = parts.time.empty() ? 0.0 : parts.time.front();
-  for (std::size_t i = 0; i < parts.channels.size(); ++i) {
-    out.parts.push_back(Channel{parts.channels[i], start, d.dt, parts.columns[i]});
-  }
   nlohmann::json summary = summary_json(d, analysis::summarize(d));
   summary["skipped_channels"] = skipped;
   out.summary_json = summary.dump();
+  // The parts are moved, not copied: fresh memory costs page faults (about 10 us per 4 KiB
+  // page on the project's virtual machines), and 30 channels of 60 s at 200 Hz are 11.5 MB.
+  const double dt = d.dt;
+  io::TimeSeriesTable parts = std::move(d).parts_table();
+  const double start = parts.time.empty() ? 0.0 : parts.time.front();
+  for (std::size_t i = 0; i < parts.channels.size(); ++i) {
+    out.parts.push_back(Channel{parts.channels[i], start, dt, std::move(parts.columns[i])});
+  }
   return out;
 }
 
