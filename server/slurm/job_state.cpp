@@ -94,6 +94,11 @@ RunDecision decide(const JobStatus& job, RunSide run, bool cancel_requested) {
   if (alive || run == RunSide::kFinished) return {};
   if (cancel_requested) return {RunAction::kCancelled, "cancelled; " + describe(job)};
   if (run == RunSide::kRequeued) {
+    // The worker gave its lease back (it was stopped by SIGTERM) or lost it. A limit or an
+    // administrator's cancel would stop a new job the same way: FAILED; else a new job.
+    if (job.phase == JobPhase::kEnded && final_for_run(base_state(job.state))) {
+      return {RunAction::kFail, describe(job) + " while its worker ran the run"};
+    }
     return {RunAction::kResubmit, describe(job) + " after its run was queued again"};
   }
   if (job.phase == JobPhase::kGone) {

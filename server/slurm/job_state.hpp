@@ -15,7 +15,8 @@
 //   limit or the same administrator); for FAILED, NODE_FAIL, BOOT_FAIL, PREEMPTED and the
 //   rest, the worker was lost: the run's lease expires and the run is retried (bounded
 //   attempts), as for any lost worker; COMPLETED without a finished run is FAILED saying so;
-// - the run is QUEUED again after a lost lease, or Slurm lost the job: a new job.
+// - the run is QUEUED again after a lost (or given back) lease, or Slurm lost the job: a new
+//   job; but TIMEOUT, OUT_OF_MEMORY, DEADLINE and CANCELLED make it FAILED as above.
 #pragma once
 
 #include <string>

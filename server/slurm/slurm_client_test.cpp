@@ -208,6 +208,10 @@ TEST(SlurmStates, RunDecisions) {
   EXPECT_NE(completed.message.find("had not finished"), std::string::npos);
   // Queued again after a lost lease, or lost by Slurm before starting: a new job.
   EXPECT_EQ(decide(job("FAILED"), RunSide::kRequeued, false).action, RunAction::kResubmit);
+  EXPECT_EQ(decide(job("NODE_FAIL"), RunSide::kRequeued, false).action, RunAction::kResubmit);
+  // A worker that gave its lease back when Slurm stopped it for a limit: not again.
+  EXPECT_EQ(decide(job("TIMEOUT", "TimeLimit"), RunSide::kRequeued, false).action, RunAction::kFail);
+  EXPECT_EQ(decide(job("CANCELLED"), RunSide::kRequeued, false).action, RunAction::kFail);
   EXPECT_EQ(decide(job(""), RunSide::kQueued, false).action, RunAction::kResubmit);
   EXPECT_EQ(decide(job(""), RunSide::kRunning, false).action, RunAction::kAwaitLease);
   EXPECT_EQ(decide(job(""), RunSide::kQueued, true).action, RunAction::kCancelled);

@@ -18,3 +18,8 @@ function(basintwin_slurm_test name)
 endfunction()
 
 basintwin_slurm_test(slurm_jobs DEPS basintwin::server_slurm)
+basintwin_slurm_test(slurm_executor DEPS basintwin::server_slurm basintwin::server_storage
+  nlohmann_json::nlohmann_json)
+if(TARGET slurm_executor_test)
+  add_dependencies(slurm_executor_test basintwin-server basintwin)
+endif()

@@ -1,0 +1,404 @@
+// The Slurm run backend end to end: a real `basintwin-server serve --executor slurm` on
+// loopback, the real single-node Slurm of scripts/slurm-local (fixture `slurm`), every run a
+// real Slurm job running `basintwin-server worker --run ID` with the real engine, driven with
+// the real CLI `basintwin`. Each test is bounded (waits of at most 90 s, usually seconds).
+//
+// A pending job is made by filling the node: --slurm-cpus equal to the node's CPUs makes
+// every job take the whole node, so of two runs the second one's job waits (Resources).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "server/slurm/slurm_client.hpp"
+#include "server/storage/store.hpp"
+#include "tests/testing/process.hpp"
+#include "tests/testing/server_process.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace basintwin {
+namespace {
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+namespace slurm = server::slurm;
+
+std::string partition_name() {
+  const char* p = std::getenv("BASINTWIN_SLURM_PARTITION");
+  return p != nullptr && *p != '\0' ? p : "basintwin";
+}
+
+int node_cpus() { return static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN)); }
+
+std::string slurp(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The Slurm jobs of a run (the executor names them basintwin-run-ID), oldest first.
+std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id) {
+  const auto r = testing::run_process("/usr/bin/squeue",
+                                      {"--noheader", "--states=all", "--format=%i|%T|%r",
+                                       "--name=basintwin-run-" + std::to_string(run_id)});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  auto jobs = slurm::parse_squeue(r.out);
+  std::sort(jobs.begin(), jobs.end(), [](const auto& a, const auto& b) {
+    return std::stoll(a.job_id) < std::stoll(b.job_id);
+  });
+  return jobs;
+}
+
+// The F11 catalogue case, with changes.
+json f11_spec(const std::function<void(json&)>& change = {}) {
+  const auto r = testing::run_process(testing::project_binary("basintwin-server"),
+                                      {"cases", "--output", "json"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& c : json::parse(r.out)) {
+    if (c.at("name") == "F11") {
+      json spec = c.at("spec");
+      if (change) change(spec);
+      return spec;
+    }
+  }
+  ADD_FAILURE() << "no F11 in the catalogue";
+  return {};
+}
+
+// A longer F11 (about 4 s of wall time per 60 s simulated on this machine).
+json long_f11(double duration_s) {
+  return f11_spec([duration_s](json& s) { s["duration"] = duration_s; });
+}
+
+class SlurmExecutorTest : public testing::TempDirTest {
+ protected:
+  void TearDown() override {
+    if (HasFailure()) {
+      for (const auto& [name, server] : logs_) std::cerr << "---- " << name << ":\n" << slurp(server);
+      for (const auto& entry : std::filesystem::directory_iterator(data_dir() / "logs")) {
+        std::cerr << "---- " << entry.path() << ":\n" << slurp(entry.path());
+      }
+    }
+    if (server_) server_->stop();
+    // Leave no job of this test behind for the next one.
+    for (const std::int64_t id : runs_seen_) {
+      for (const auto& j : jobs_of_run(id)) {
+        if (j.phase == slurm::JobPhase::kWaiting || j.phase == slurm::JobPhase::kActive) {
+          testing::run_process("/usr/bin/scancel", {j.job_id});
+        }
+      }
+    }
+  }
+
+  std::filesystem::path data_dir() const { return temp_path() / "data"; }
+
+  std::vector<std::string> slurm_args(std::vector<std::string> extra) {
+    std::vector<std::string> args{"serve", "--data-dir", data_dir().string(), "--grpc-listen",
+                                  "127.0.0.1:{port}", "--executor", "slurm",
+                                  "--slurm-partition", partition_name()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  }
+
+  void start(std::vector<std::string> extra = {}, int port = 0) {
+    const std::string name = "server-" + std::to_string(logs_.size()) + ".log";
+    logs_.emplace_back(name, temp_path() / name);
+    server_ = std::make_unique<testing::ServerProcess>(
+        testing::project_binary("basintwin-server"), slurm_args(std::move(extra)),
+        logs_.back().second, 60s, port);
+  }
+
+  json cli(const std::vector<std::string>& args, int expect_exit = 0) {
+    std::vector<std::string> all{"--server", server_->address(), "--output", "json"};
+    all.insert(all.end(), args.begin(), args.end());
+    const auto r = testing::run_process(testing::project_binary("basintwin"), all);
+    EXPECT_EQ(r.exit_code, expect_exit) << "basintwin " << args.front() << ": " << r.err;
+    try {
+      return json::parse(r.out);
+    } catch (const std::exception&) {
+      ADD_FAILURE() << "not JSON: " << r.out << r.err;
+      return {};
+    }
+  }
+
+  // Submits a spec (--fresh: always run); returns the run ids.
+  std::vector<std::int64_t> submit(const json& spec, bool paired = false) {
+    const auto file = temp_path() / ("spec-" + std::to_string(spec_count_++) + ".json");
+    std::ofstream(file) << spec.dump();
+    std::vector<std::string> args{"submit", "--spec", file.string(), "--fresh"};
+    if (paired) args.push_back("--paired");
+    const json out = cli(args);
+    std::vector<std::int64_t> ids;
+    for (const auto& r : out.at("runs")) ids.push_back(r.at("id").get<std::int64_t>());
+    runs_seen_.insert(ids.begin(), ids.end());
+    return ids;
+  }
+
+  json show(std::int64_t run_id) { return cli({"show", std::to_string(run_id)}); }
+
+  // Polls until pred holds (bounded); returns the last run record.
+  json wait_run(std::int64_t run_id, const std::function<bool(const json&)>& pred,
+                std::chrono::seconds bound = 90s) {
+    const auto deadline = std::chrono::steady_clock::now() + bound;
+    json run;
+    while (std::chrono::steady_clock::now() < deadline) {
+      run = show(run_id);
+      if (pred(run)) return run;
+      std::this_thread::sleep_for(200ms);
+    }
+    ADD_FAILURE() << "run " << run_id << " still " << run.value("state", "?") << " after "
+                  << bound.count() << " s: " << run.dump();
+    return run;
+  }
+  static bool finished(const json& r) {
+    const std::string s = r.value("state", "");
+    return s == "succeeded" || s == "failed" || s == "cancelled";
+  }
+  static bool running(const json& r) { return r.value("state", "") == "running"; }
+
+  std::vector<slurm::JobStatus> wait_jobs(std::int64_t run_id,
+                                          const std::function<bool(const std::vector<slurm::JobStatus>&)>& pred) {
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
+    std::vector<slurm::JobStatus> jobs;
+    while (std::chrono::steady_clock::now() < deadline) {
+      jobs = jobs_of_run(run_id);
+      if (pred(jobs)) return jobs;
+      std::this_thread::sleep_for(200ms);
+    }
+    std::string seen;
+    for (const auto& j : jobs) seen += " " + slurm::describe(j);
+    ADD_FAILURE() << "jobs of run " << run_id << ":" << seen;
+    return jobs;
+  }
+  static bool job_alive(const slurm::JobStatus& j) {
+    return j.phase == slurm::JobPhase::kWaiting || j.phase == slurm::JobPhase::kActive;
+  }
+
+  // The executor_job the store holds for each run (read from the database file).
+  std::map<std::int64_t, std::string> stored_jobs(const std::vector<std::int64_t>& ids) {
+    server::Store store(data_dir());
+    std::map<std::int64_t, std::string> out;
+    for (const std::int64_t id : ids) out[id] = store.get_run(id)->executor_job;
+    return out;
+  }
+
+  std::unique_ptr<testing::ServerProcess> server_;
+  std::vector<std::pair<std::string, std::filesystem::path>> logs_;
+  std::set<std::int64_t> runs_seen_;
+  int spec_count_ = 0;
+};
+
+TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
+  start();
+  const auto ids = submit(f11_spec(), /*paired=*/true);
+  ASSERT_EQ(ids.size(), 2u);
+  for (const auto id : ids) {
+    const json run = wait_run(id, finished);
+    ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
+    const auto jobs = jobs_of_run(id);
+    ASSERT_EQ(jobs.size(), 1u) << "one job per run";
+    EXPECT_EQ(jobs[0].state, "COMPLETED");
+    const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
+    EXPECT_FALSE(out.empty()) << "the worker's log is in the job's output file";
+  }
+  const json batch_runs = show(ids[0]);
+  const std::string batch = std::to_string(batch_runs.at("batch_id").get<std::int64_t>());
+  const auto slurm_csv = temp_path() / "slurm_parts.csv";
+  // The decomposition is computed once both twins are stored; wait for it (bounded).
+  for (int i = 0; i < 100; ++i) {
+    const json d = cli({"decomposition", batch}, -1);
+    if (d.is_object() && d.value("state", "") == "succeeded") break;
+    std::this_thread::sleep_for(200ms);
+  }
+  cli({"decomposition", batch, "--out", slurm_csv.string()});
+  const auto slurm_series = temp_path() / "slurm_crest.csv";
+  cli({"series", std::to_string(ids[0]), "--out", slurm_series.string()});
+  server_->stop();
+  const auto slurm_stored = stored_jobs(ids);
+  for (const auto id : ids) EXPECT_EQ(slurm_stored.at(id), jobs_of_run(id).at(0).job_id);
+
+  // The same pair on the local executor, in another data directory.
+  logs_.emplace_back("local.log", temp_path() / "local.log");
+  server_ = std::make_unique<testing::ServerProcess>(
+      testing::project_binary("basintwin-server"),
+      std::vector<std::string>{"serve", "--data-dir", (temp_path() / "local").string(),
+                               "--grpc-listen", "127.0.0.1:{port}"},
+      logs_.back().second);
+  const auto local_ids = submit(f11_spec(), true);
+  for (const auto id : local_ids) ASSERT_EQ(wait_run(id, finished).value("state", ""), "succeeded");
+  const std::string local_batch = std::to_string(show(local_ids[0]).at("batch_id").get<std::int64_t>());
+  for (int i = 0; i < 100; ++i) {
+    const json d = cli({"decomposition", local_batch}, -1);
+    if (d.is_object() && d.value("state", "") == "succeeded") break;
+    std::this_thread::sleep_for(200ms);
+  }
+  const auto local_csv = temp_path() / "local_parts.csv";
+  cli({"decomposition", local_batch, "--out", local_csv.string()});
+  const auto local_series = temp_path() / "local_crest.csv";
+  cli({"series", std::to_string(local_ids[0]), "--out", local_series.string()});
+  // The same engine on the same spec, float64 samples uploaded as they are: the same
+  // numbers, hence the same CSV text (17 significant digits).
+  const std::string parts = slurp(slurm_csv);
+  EXPECT_GT(parts.size(), 100000u);
+  EXPECT_TRUE(parts == slurp(local_csv)) << "decompositions differ";
+  EXPECT_TRUE(slurp(slurm_series) == slurp(local_series)) << "crest series differ";
+}
+
+TEST_F(SlurmExecutorTest, CancelPendingAndRunningJobs) {
+  // Each job takes the whole node, so the second one waits for the first.
+  start({"--slurm-cpus", std::to_string(node_cpus())});
+  const auto first = submit(long_f11(600.0)).at(0);
+  const auto second = submit(long_f11(600.0)).at(0);
+  wait_run(first, running);
+  const auto pending = wait_jobs(second, [](const auto& j) {
+    return j.size() == 1 && j[0].state == "PENDING";
+  });
+  ASSERT_EQ(pending.size(), 1u);
+  EXPECT_EQ(pending[0].reason, "Resources");
+
+  cli({"cancel", std::to_string(second)});
+  EXPECT_EQ(wait_run(second, finished).value("state", ""), "cancelled");
+  const auto cancelled = wait_jobs(second, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  EXPECT_EQ(cancelled.at(0).state, "CANCELLED");
+
+  cli({"cancel", std::to_string(first)});
+  EXPECT_EQ(wait_run(first, finished).value("state", ""), "cancelled");
+  const auto stopped = wait_jobs(first, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  EXPECT_NE(stopped.at(0).state, "RUNNING");
+  // Nothing was submitted again for either.
+  EXPECT_EQ(jobs_of_run(first).size(), 1u);
+  EXPECT_EQ(jobs_of_run(second).size(), 1u);
+}
+
+TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
+  start({"--slurm-cpus", std::to_string(node_cpus())});
+  // Passes validation, then the mooring solver gives up at t = 0.825 s (a run-time failure
+  // on the compute node): the worker reports the engine's message.
+  const auto diverging = submit(f11_spec([](json& s) {
+    s["initial_offset"]["heave"] = 1.0;
+    s["initial_offset"]["pitch_deg"] = 30.0;
+  })).at(0);
+  const json failed = wait_run(diverging, finished);
+  EXPECT_EQ(failed.value("state", ""), "failed");
+  EXPECT_NE(failed.value("error", "").find("mooring failed at t = 0.825 s"), std::string::npos) << failed.dump();
+
+  // Jobs an administrator cancels: the run fails with the Slurm state, before and while its
+  // worker runs it.
+  const auto busy = submit(long_f11(600.0)).at(0);
+  const auto waiting = submit(long_f11(600.0)).at(0);
+  wait_run(busy, running);
+  const auto pending = wait_jobs(waiting, [](const auto& j) { return j.size() == 1 && j[0].state == "PENDING"; });
+  ASSERT_EQ(pending.size(), 1u);
+  testing::run_process("/usr/bin/scancel", {pending[0].job_id});
+  const json before = wait_run(waiting, finished);
+  EXPECT_EQ(before.value("state", ""), "failed");
+  EXPECT_NE(before.value("error", "").find("Slurm job " + pending[0].job_id + " CANCELLED"), std::string::npos)
+      << before.dump();
+  EXPECT_NE(before.value("error", "").find("before its worker started the run"), std::string::npos);
+  EXPECT_NE(before.value("error", "").find("logs/slurm-" + pending[0].job_id + ".out"), std::string::npos);
+
+  const auto busy_job = jobs_of_run(busy).at(0).job_id;
+  testing::run_process("/usr/bin/scancel", {busy_job});
+  const json during = wait_run(busy, finished);
+  EXPECT_EQ(during.value("state", ""), "failed");
+  EXPECT_NE(during.value("error", "").find("Slurm job " + busy_job + " CANCELLED"), std::string::npos) << during.dump();
+  EXPECT_NE(during.value("error", "").find("while its worker ran the run"), std::string::npos);
+}
+
+TEST_F(SlurmExecutorTest, ServerKilledJobsAreReattachedNotResubmitted) {
+  start({"--lease-ttl", "20"});
+  const auto a = submit(long_f11(180.0)).at(0);
+  const auto b = submit(long_f11(180.0)).at(0);
+  wait_run(a, running);
+  wait_run(b, running);
+  const auto before = stored_jobs({a, b});
+  ASSERT_FALSE(before.at(a).empty());
+  ASSERT_FALSE(before.at(b).empty());
+  const int port = server_->port();
+  EXPECT_EQ(server_->kill_now(), 128 + SIGKILL);
+  // The workers keep running their runs (their RPCs wait for the server); restart it on the
+  // same address.
+  start({"--lease-ttl", "20"}, port);
+  for (const auto id : {a, b}) EXPECT_EQ(wait_run(id, finished).value("state", ""), "succeeded");
+  server_->stop();
+  EXPECT_EQ(stored_jobs({a, b}), before) << "the same jobs";
+  for (const auto id : {a, b}) {
+    const auto jobs = jobs_of_run(id);
+    ASSERT_EQ(jobs.size(), 1u) << "no second sbatch for run " << id;
+    EXPECT_EQ(jobs[0].job_id, before.at(id));
+    EXPECT_EQ(jobs[0].state, "COMPLETED");
+  }
+  EXPECT_NE(slurp(logs_.back().second).find("re-attached to Slurm jobs"), std::string::npos);
+}
+
+// The pid of the worker process running a run: this binary with `worker ... --run ID`.
+pid_t worker_pid(std::int64_t run_id) {
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(entry.path() / "cmdline");
+    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::string> args;
+    std::stringstream ss(cmdline);
+    for (std::string a; std::getline(ss, a, '\0');) args.push_back(a);
+    if (args.size() < 2 || args[1] != "worker") continue;
+    for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+      if (args[i] == "--run" && args[i + 1] == std::to_string(run_id)) return std::stoi(name);
+    }
+  }
+  return -1;
+}
+
+TEST_F(SlurmExecutorTest, KilledWorkerLeaseExpiresAndTheRunIsRetried) {
+  start({"--lease-ttl", "3"});
+  const auto id = submit(long_f11(120.0)).at(0);
+  wait_run(id, [](const json& r) { return running(r) && r.value("progress", 0.0) > 0.05; });
+  const pid_t pid = worker_pid(id);
+  ASSERT_GT(pid, 0) << "no worker process for run " << id;
+  const std::string first_job = jobs_of_run(id).at(0).job_id;
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  const json done = wait_run(id, finished);
+  EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  const auto jobs = jobs_of_run(id);
+  ASSERT_EQ(jobs.size(), 2u) << "a second job after the lease expired";
+  EXPECT_EQ(jobs[0].job_id, first_job);
+  EXPECT_EQ(jobs[0].state, "FAILED");
+  EXPECT_EQ(jobs[1].state, "COMPLETED");
+  server_->stop();
+  server::Store store(data_dir());
+  const auto run = store.get_run(id);
+  EXPECT_EQ(run->attempts, 2);
+  EXPECT_EQ(run->executor_job, jobs[1].job_id);
+}
+
+TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases{
+      {{"--slurm-partition", "no-such-partition"}, "no partition 'no-such-partition'"},
+      {{"--slurm-cpus", std::to_string(node_cpus() + 1)}, "slurm-cpus = " + std::to_string(node_cpus() + 1)},
+      {{"--slurm-time", "1h"}, "slurm-time"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = slurm_args(c.args);
+    for (auto& a : args) {
+      if (a == "127.0.0.1:{port}") a = "127.0.0.1:0";
+    }
+    const auto r = testing::run_process(testing::project_binary("basintwin-server"), args);
+    EXPECT_NE(r.exit_code, 0) << c.message;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace basintwin
