@@ -23,3 +23,4 @@ basintwin_slurm_test(slurm_executor DEPS basintwin::server_slurm basintwin::serv
 if(TARGET slurm_executor_test)
   add_dependencies(slurm_executor_test basintwin-server basintwin)
 endif()
+basintwin_slurm_test(slurm_backend DEPS basintwin::server_slurm basintwin::server_storage)
