@@ -198,7 +198,16 @@ void SlurmExecutor::submit_pending() {
     std::lock_guard lock(mutex_);
     ids.swap(to_submit_);
   }
-  for (const std::int64_t id : ids) submit(id);
+  for (const std::int64_t id : ids) {
+    try {
+      submit(id);
+    } catch (const std::exception& e) {
+      // A store error: keep the run for the next round rather than lose it.
+      log(run_text(id) + ": cannot submit now: " + e.what());
+      std::lock_guard lock(mutex_);
+      to_submit_.insert(id);
+    }
+  }
 }
 
 void SlurmExecutor::submit(std::int64_t run_id) {

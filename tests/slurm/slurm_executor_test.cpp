@@ -116,17 +116,30 @@ class SlurmExecutorTest : public testing::TempDirTest {
         logs_.back().second, 60s, port);
   }
 
-  json cli(const std::vector<std::string>& args, int expect_exit = 0) {
+  // The CLI's JSON output; a failing command fails the test unless `may_fail` (then null).
+  json cli(const std::vector<std::string>& args, bool may_fail = false) {
     std::vector<std::string> all{"--server", server_->address(), "--output", "json"};
     all.insert(all.end(), args.begin(), args.end());
     const auto r = testing::run_process(testing::project_binary("basintwin"), all);
-    EXPECT_EQ(r.exit_code, expect_exit) << "basintwin " << args.front() << ": " << r.err;
+    if (r.exit_code != 0) {
+      if (!may_fail) ADD_FAILURE() << "basintwin " << args.front() << ": exit " << r.exit_code << ": " << r.err;
+      return nullptr;
+    }
     try {
       return json::parse(r.out);
     } catch (const std::exception&) {
       ADD_FAILURE() << "not JSON: " << r.out << r.err;
-      return {};
+      return nullptr;
     }
+  }
+
+  // Waits (bounded) until the batch's decomposition is stored, then writes it as CSV.
+  void decomposition_csv(const std::string& batch, const std::filesystem::path& out) {
+    for (int i = 0; i < 150; ++i) {
+      if (!cli({"decomposition", batch, "--summary"}, true).is_null()) break;
+      std::this_thread::sleep_for(200ms);
+    }
+    cli({"decomposition", batch, "--out", out.string()});
   }
 
   // Submits a spec (--fresh: always run); returns the run ids.
@@ -212,13 +225,7 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   const json batch_runs = show(ids[0]);
   const std::string batch = std::to_string(batch_runs.at("batch_id").get<std::int64_t>());
   const auto slurm_csv = temp_path() / "slurm_parts.csv";
-  // The decomposition is computed once both twins are stored; wait for it (bounded).
-  for (int i = 0; i < 100; ++i) {
-    const json d = cli({"decomposition", batch}, -1);
-    if (d.is_object() && d.value("state", "") == "succeeded") break;
-    std::this_thread::sleep_for(200ms);
-  }
-  cli({"decomposition", batch, "--out", slurm_csv.string()});
+  decomposition_csv(batch, slurm_csv);
   const auto slurm_series = temp_path() / "slurm_crest.csv";
   cli({"series", std::to_string(ids[0]), "--out", slurm_series.string()});
   server_->stop();
@@ -235,13 +242,8 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   const auto local_ids = submit(f11_spec(), true);
   for (const auto id : local_ids) ASSERT_EQ(wait_run(id, finished).value("state", ""), "succeeded");
   const std::string local_batch = std::to_string(show(local_ids[0]).at("batch_id").get<std::int64_t>());
-  for (int i = 0; i < 100; ++i) {
-    const json d = cli({"decomposition", local_batch}, -1);
-    if (d.is_object() && d.value("state", "") == "succeeded") break;
-    std::this_thread::sleep_for(200ms);
-  }
   const auto local_csv = temp_path() / "local_parts.csv";
-  cli({"decomposition", local_batch, "--out", local_csv.string()});
+  decomposition_csv(local_batch, local_csv);
   const auto local_series = temp_path() / "local_crest.csv";
   cli({"series", std::to_string(local_ids[0]), "--out", local_series.string()});
   // The same engine on the same spec, float64 samples uploaded as they are: the same
