@@ -162,6 +162,12 @@ void SlurmExecutor::loop() {
       process_cancels();
       submit_pending();
       if (std::chrono::steady_clock::now() >= next_poll) {
+        {
+          // Submissions that failed are tried again once per poll interval, not in a loop.
+          std::lock_guard lock(mutex_);
+          to_submit_.merge(retry_submit_);
+          retry_submit_.clear();
+        }
         poll();
         next_poll = std::chrono::steady_clock::now() + options_.poll_interval;
       }
@@ -205,7 +211,7 @@ void SlurmExecutor::submit_pending() {
       // A store error: keep the run for the next round rather than lose it.
       log(run_text(id) + ": cannot submit now: " + e.what());
       std::lock_guard lock(mutex_);
-      to_submit_.insert(id);
+      retry_submit_.insert(id);
     }
   }
 }
@@ -258,7 +264,7 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     {
       std::lock_guard lock(mutex_);
       failures = ++submit_failures_[run_id];
-      if (failures < options_.max_submit_failures) to_submit_.insert(run_id);
+      if (failures < options_.max_submit_failures) retry_submit_.insert(run_id);
     }
     log(run_text(run_id) + ": sbatch failed (" + std::to_string(failures) + " of " +
         std::to_string(options_.max_submit_failures) + "): " + e.what());

@@ -111,6 +111,7 @@ class SlurmExecutor final : public RunExecutor {
   std::condition_variable wake_;
   bool stopping_ = false;
   std::set<std::int64_t> to_submit_;
+  std::set<std::int64_t> retry_submit_;  // failed submissions, tried again at the next poll
   std::set<std::int64_t> to_cancel_;
   std::set<std::int64_t> cancelled_;  // runs cancelled here, until their job is dropped
   std::map<std::int64_t, Tracked> tracked_;  // run id -> its current job
