@@ -2,6 +2,7 @@
 
 #include <pthread.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include "server/grpc/auth.hpp"
 #include "server/grpc/grpc_server.hpp"
 #include "server/http/http_server.hpp"
+#include "server/slurm/slurm_executor.hpp"
 
 namespace basintwin::server {
 
@@ -27,13 +29,45 @@ ExecutorOptions local_executor_options(const ServeOptions& options) {
   return executor;
 }
 
+// The Slurm backend's options from serve's: the worker is this executable, with the
+// server's token file and (with TLS) a CA to trust; a wildcard listen host is replaced by this
+// host's name, which the compute nodes can resolve (0.0.0.0 is no address to dial).
+slurm::SlurmExecutorOptions slurm_executor_options(const ServeOptions& options,
+                                                   const std::string& server_address) {
+  slurm::SlurmExecutorOptions slurm;
+  slurm.partition = options.slurm_partition;
+  slurm.account = options.slurm_account;
+  slurm.time_limit = options.slurm_time;
+  slurm.cpus = options.slurm_cpus;
+  slurm.worker_server = options.slurm_worker_server;
+  if (slurm.worker_server.empty()) {
+    const auto colon = server_address.rfind(':');
+    std::string host = server_address.substr(0, colon);
+    if (host == "0.0.0.0" || host == "[::]" || host == "::" || host.empty()) {
+      char name[256] = {};
+      if (::gethostname(name, sizeof name - 1) == 0) host = name;
+    }
+    slurm.worker_server = host + server_address.substr(colon);
+  }
+  slurm.worker_binary = std::filesystem::read_symlink("/proc/self/exe");
+  if (!options.auth_token_file.empty()) {
+    slurm.worker_token_file = std::filesystem::absolute(options.auth_token_file);
+  }
+  if (!options.slurm_worker_tls_ca.empty()) {
+    slurm.worker_tls_ca_file = std::filesystem::absolute(options.slurm_worker_tls_ca);
+  } else if (!options.tls_cert_file.empty()) {
+    slurm.worker_tls_ca_file = std::filesystem::absolute(options.tls_cert_file);
+  }
+  slurm.data_dir = std::filesystem::absolute(options.data_dir);
+  return slurm;
+}
+
 }  // namespace
 
 std::unique_ptr<RunExecutor> make_run_executor(const ServeOptions& options,
                                                const std::string& server_address, Store& store,
                                                RunEngine& engine,
                                                RunExecutor::RunListener listener) {
-  (void)server_address;  // for backends that start workers (slurm)
   if (options.executor == "local") {
     return std::make_unique<LocalRunExecutor>(store, engine, local_executor_options(options),
                                               std::move(listener));
@@ -41,11 +75,9 @@ std::unique_ptr<RunExecutor> make_run_executor(const ServeOptions& options,
   if (options.executor == "workers") {
     return std::make_unique<WorkersRunExecutor>(store, std::move(listener));
   }
-  // The slurm backend plugs in here:
-  //   if (options.executor == "slurm") return make_slurm_executor(options, server_address,
-  //                                                               store, std::move(listener));
   if (options.executor == "slurm") {
-    throw std::invalid_argument("executor = slurm: this build has no Slurm backend");
+    return std::make_unique<slurm::SlurmExecutor>(
+        store, slurm_executor_options(options, server_address), std::move(listener));
   }
   throw std::invalid_argument("executor = " + options.executor +
                               ": allowed local (default), workers or slurm");
@@ -189,6 +221,20 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                    "--pull` processes lease the runs) or slurm (one Slurm job per run)")
       ->check(CLI::IsMember({"local", "workers", "slurm"}))
       ->capture_default_str();
+  serve->add_option("--slurm-partition", options->slurm_partition,
+                    "--executor slurm: the partition every job goes to (docs/slurm.md)");
+  serve->add_option("--slurm-account", options->slurm_account,
+                    "--executor slurm: sbatch --account of every job");
+  serve->add_option("--slurm-time", options->slurm_time,
+                    "--executor slurm: sbatch --time of every job (Slurm's syntax, e.g. 2:00:00)");
+  serve->add_option("--slurm-cpus", options->slurm_cpus,
+                    "--executor slurm: CPUs per job, 1 to the partition's largest node")
+      ->capture_default_str();
+  serve->add_option("--slurm-worker-server", options->slurm_worker_server,
+                    "--executor slurm: host:port the compute nodes dial (default: the gRPC "
+                    "listen address)");
+  serve->add_option("--slurm-worker-tls-ca", options->slurm_worker_tls_ca,
+                    "--executor slurm: CA file the workers trust (default: --tls-cert)");
   serve
       ->add_option("--lease-ttl", options->lease_ttl_s,
                    "Lease TTL a worker gets when it asks for none [s], in [1, 3600]")

@@ -44,7 +44,19 @@ struct ServeOptions {
   // is started before an expired lease makes it FAILED.
   double lease_ttl_s = 30.0;
   int max_attempts = 3;
-  // --- Options of the slurm backend (docs/slurm.md) go here, set by its --slurm-* flags.
+  // --- Options of the slurm backend (docs/slurm.md), set by its --slurm-* flags.
+  // Partition every job goes to (required with --executor slurm).
+  std::string slurm_partition;
+  // sbatch --account, when not empty.
+  std::string slurm_account;
+  // sbatch --time in Slurm's syntax; empty: the partition's default.
+  std::string slurm_time;
+  // CPUs per job, in [1, the partition's largest node].
+  int slurm_cpus = 1;
+  // The address the compute nodes dial; empty: the gRPC listen address (bound port).
+  std::string slurm_worker_server;
+  // CA file the workers trust with TLS; empty: --tls-cert-file's certificate.
+  std::filesystem::path slurm_worker_tls_ca;
 };
 
 // The run backend `options.executor` names, over the service's store and engine. This is

@@ -223,11 +223,21 @@ void SlurmExecutor::submit(std::int64_t run_id) {
   {
     std::lock_guard lock(mutex_);
     if (auto it = tracked_.find(run_id); it != tracked_.end()) {
-      const Tracked& t = it->second;
+      Tracked& t = it->second;
       const bool alive = t.last.phase == JobPhase::kWaiting || t.last.phase == JobPhase::kActive ||
                          t.last.job_id.empty();  // not polled yet: assume alive
       if (alive && run->attempts <= t.attempts_at_submit) return;  // its job will start it
-      if (alive) stale_job = t.job_id;  // its worker lost the lease but the job lives on
+      if (alive) {
+        // Queued again while its job lives: wait for the job's end state (a TIMEOUT or an
+        // administrator's CANCELLED fails the run; see decide), but not forever.
+        const auto now = std::chrono::steady_clock::now();
+        if (!t.requeued_since) t.requeued_since = now;
+        if (now - *t.requeued_since < kStaleJobGrace) {
+          retry_submit_.insert(run_id);
+          return;
+        }
+        stale_job = t.job_id;  // its worker lost the lease but the job lives on
+      }
     }
   }
   if (!stale_job.empty()) {

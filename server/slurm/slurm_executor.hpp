@@ -20,6 +20,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -92,7 +93,14 @@ class SlurmExecutor final : public RunExecutor {
     bool exit_code_read = false;
     bool lost_logged = false;
     JobStatus last;
+    // When the run was first found QUEUED again while this job had not been seen to end (its
+    // worker gave the run back on SIGTERM, or lost its lease): the job's end state decides
+    // what happens next, unless it stays alive past kStaleJobGrace.
+    std::optional<std::chrono::steady_clock::time_point> requeued_since;
   };
+  // How long a job whose run was queued again may stay alive before it is cancelled as stale
+  // and the run gets a new job.
+  static constexpr std::chrono::seconds kStaleJobGrace{10};
 
   void loop();
   void submit_pending();

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <algorithm>
 #include <functional>
 #include <sstream>
 #include <thread>
@@ -39,11 +40,25 @@ std::string slurp(const std::filesystem::path& file) {
   return s.str();
 }
 
-std::vector<slurm::JobStatus> jobs_named(const std::string& name) {
+// The jobs named `name` that run in `work_dir` (every test has its own data directory, while
+// job names repeat: run ids start at 1 in each new database and squeue keeps ended jobs).
+std::vector<slurm::JobStatus> jobs_named(const std::string& name, const std::filesystem::path& work_dir) {
   const auto r = testing::run_process(
-      "/usr/bin/squeue", {"--noheader", "--states=all", "--format=%i|%T|%r", "--name=" + name});
+      "/usr/bin/squeue", {"--noheader", "--states=all", "--format=%i|%T|%r|%Z", "--name=" + name});
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  return slurm::parse_squeue(r.out);
+  std::string mine;
+  std::stringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.size() > work_dir.string().size() &&
+        line.substr(line.size() - work_dir.string().size()) == work_dir.string()) {
+      mine += line + "\n";
+    }
+  }
+  auto jobs = slurm::parse_squeue(mine);
+  std::sort(jobs.begin(), jobs.end(), [](const auto& a, const auto& b) {
+    return std::stoll(a.job_id) < std::stoll(b.job_id);
+  });
+  return jobs;
 }
 
 class SlurmBackend : public testing::TempDirTest {
@@ -70,7 +85,7 @@ class SlurmBackend : public testing::TempDirTest {
   void TearDown() override {
     if (executor_) executor_->shutdown(0ms);
     for (const auto& [id, name] : names_) {
-      for (const auto& j : jobs_named(name)) testing::run_process("/usr/bin/scancel", {j.job_id});
+      for (const auto& j : jobs_named(name, data_)) testing::run_process("/usr/bin/scancel", {j.job_id});
     }
   }
 
@@ -127,7 +142,7 @@ class SlurmBackend : public testing::TempDirTest {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     std::vector<slurm::JobStatus> jobs;
     while (std::chrono::steady_clock::now() < deadline) {
-      jobs = jobs_named(names_.at(id));
+      jobs = jobs_named(names_.at(id), data_);
       if (pred(jobs)) return jobs;
       std::this_thread::sleep_for(100ms);
     }
@@ -170,7 +185,7 @@ TEST_F(SlurmBackend, QueuedRunBecomesOneJobWithTheWorkerCommand) {
   // A second enqueue of a run whose job has not started it submits nothing.
   executor_->enqueue(id);
   std::this_thread::sleep_for(1s);
-  EXPECT_EQ(jobs_named(names_.at(id)).size(), 1u);
+  EXPECT_EQ(jobs_named(names_.at(id), data_).size(), 1u);
   EXPECT_EQ(executor_->running_count(), 1);
 }
 
@@ -197,10 +212,10 @@ TEST_F(SlurmBackend, CancelReachesPendingAndRunningJobs) {
   const auto pending = queue_run("exit 0");
   executor_->enqueue(pending);
   wait_run(pending, has_job);
-  const auto waiting = jobs_named(names_.at(pending));
+  const auto waiting = wait_jobs(pending, [](const auto& j) {
+    return j.size() == 1 && j[0].state == "PENDING" && j[0].reason == "Resources";
+  });
   ASSERT_EQ(waiting.size(), 1u);
-  EXPECT_EQ(waiting[0].state, "PENDING");
-  EXPECT_EQ(waiting[0].reason, "Resources");
   for (const auto id : {pending, running}) {
     ASSERT_TRUE(store_->cancel_run(id));  // the core stores CANCELLED, then tells the backend
     EXPECT_TRUE(executor_->request_cancel(id));
@@ -225,12 +240,12 @@ TEST_F(SlurmBackend, RestartReattachesInsteadOfResubmitting) {
   wait_jobs(id, one_running);
   executor_->shutdown(0ms);
   executor_.reset();
-  EXPECT_EQ(jobs_named(names_.at(id)).at(0).state, "RUNNING") << "shutdown leaves jobs in Slurm";
+  EXPECT_EQ(jobs_named(names_.at(id), data_).at(0).state, "RUNNING") << "shutdown leaves jobs in Slurm";
   // A new process: the run is still QUEUED (the stand-in never leases it) with its live job.
   start();
   EXPECT_EQ(executor_->running_count(), 1);
   std::this_thread::sleep_for(1500ms);
-  const auto jobs = jobs_named(names_.at(id));
+  const auto jobs = jobs_named(names_.at(id), data_);
   ASSERT_EQ(jobs.size(), 1u) << "no second sbatch";
   EXPECT_EQ(jobs[0].job_id, job);
   // The re-attached job is followed: an administrator's scancel fails the run.

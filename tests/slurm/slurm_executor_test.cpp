@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <functional>
@@ -44,13 +45,24 @@ std::string slurp(const std::filesystem::path& file) {
   return s.str();
 }
 
-// The Slurm jobs of a run (the executor names them basintwin-run-ID), oldest first.
-std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id) {
+// The Slurm jobs of a run (the executor names them basintwin-run-ID and starts them in the
+// data directory), oldest first. Names repeat across tests (each database starts at run 1,
+// and squeue keeps ended jobs), directories do not.
+std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id, const std::filesystem::path& work_dir) {
   const auto r = testing::run_process("/usr/bin/squeue",
-                                      {"--noheader", "--states=all", "--format=%i|%T|%r",
+                                      {"--noheader", "--states=all", "--format=%i|%T|%r|%Z",
                                        "--name=basintwin-run-" + std::to_string(run_id)});
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  auto jobs = slurm::parse_squeue(r.out);
+  const std::string dir = work_dir.string();
+  std::string mine;
+  std::stringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.size() > dir.size() && line.compare(line.size() - dir.size(), dir.size(), dir) == 0 &&
+        line[line.size() - dir.size() - 1] == '|') {
+      mine += line + "\n";
+    }
+  }
+  auto jobs = slurm::parse_squeue(mine);
   std::sort(jobs.begin(), jobs.end(), [](const auto& a, const auto& b) {
     return std::stoll(a.job_id) < std::stoll(b.job_id);
   });
@@ -73,9 +85,14 @@ json f11_spec(const std::function<void(json&)>& change = {}) {
   return {};
 }
 
-// A longer F11 (about 4 s of wall time per 60 s simulated on this machine).
-json long_f11(double duration_s) {
-  return f11_spec([duration_s](json& s) { s["duration"] = duration_s; });
+// A slower F11: 120 s simulated (the longest its 120 frequencies allow without the group
+// repeating), 5 directions spread by 20 deg: about 12 s of one core here, against 3 s for F11.
+json slow_f11() {
+  return f11_spec([](json& s) {
+    s["duration"] = 120.0;
+    s["wave"]["spreading_deg"] = 20.0;
+    s["wave"]["n_directions"] = 5;
+  });
 }
 
 class SlurmExecutorTest : public testing::TempDirTest {
@@ -83,14 +100,15 @@ class SlurmExecutorTest : public testing::TempDirTest {
   void TearDown() override {
     if (HasFailure()) {
       for (const auto& [name, server] : logs_) std::cerr << "---- " << name << ":\n" << slurp(server);
-      for (const auto& entry : std::filesystem::directory_iterator(data_dir() / "logs")) {
+      std::error_code ec;
+      for (const auto& entry : std::filesystem::directory_iterator(data_dir() / "logs", ec)) {
         std::cerr << "---- " << entry.path() << ":\n" << slurp(entry.path());
       }
     }
     if (server_) server_->stop();
     // Leave no job of this test behind for the next one.
     for (const std::int64_t id : runs_seen_) {
-      for (const auto& j : jobs_of_run(id)) {
+      for (const auto& j : jobs_of_run(id, data_dir())) {
         if (j.phase == slurm::JobPhase::kWaiting || j.phase == slurm::JobPhase::kActive) {
           testing::run_process("/usr/bin/scancel", {j.job_id});
         }
@@ -102,8 +120,10 @@ class SlurmExecutorTest : public testing::TempDirTest {
 
   std::vector<std::string> slurm_args(std::vector<std::string> extra) {
     std::vector<std::string> args{"serve", "--data-dir", data_dir().string(), "--grpc-listen",
-                                  "127.0.0.1:{port}", "--executor", "slurm",
-                                  "--slurm-partition", partition_name()};
+                                  "127.0.0.1:{port}", "--executor", "slurm"};
+    if (std::find(extra.begin(), extra.end(), "--slurm-partition") == extra.end()) {
+      args.insert(args.end(), {"--slurm-partition", partition_name()});
+    }
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
   }
@@ -116,7 +136,8 @@ class SlurmExecutorTest : public testing::TempDirTest {
         logs_.back().second, 60s, port);
   }
 
-  // The CLI's JSON output; a failing command fails the test unless `may_fail` (then null).
+  // The CLI's JSON output (null for commands writing a file); a failing command fails the
+  // test unless `may_fail` (then null).
   json cli(const std::vector<std::string>& args, bool may_fail = false) {
     std::vector<std::string> all{"--server", server_->address(), "--output", "json"};
     all.insert(all.end(), args.begin(), args.end());
@@ -125,6 +146,7 @@ class SlurmExecutorTest : public testing::TempDirTest {
       if (!may_fail) ADD_FAILURE() << "basintwin " << args.front() << ": exit " << r.exit_code << ": " << r.err;
       return nullptr;
     }
+    if (std::find(args.begin(), args.end(), "--out") != args.end()) return nullptr;
     try {
       return json::parse(r.out);
     } catch (const std::exception&) {
@@ -182,12 +204,15 @@ class SlurmExecutorTest : public testing::TempDirTest {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     std::vector<slurm::JobStatus> jobs;
     while (std::chrono::steady_clock::now() < deadline) {
-      jobs = jobs_of_run(run_id);
+      jobs = jobs_of_run(run_id, data_dir());
       if (pred(jobs)) return jobs;
       std::this_thread::sleep_for(200ms);
     }
     std::string seen;
-    for (const auto& j : jobs) seen += " " + slurm::describe(j);
+    for (const auto& j : jobs) {
+      seen += ' ';
+      seen += slurm::describe(j);
+    }
     ADD_FAILURE() << "jobs of run " << run_id << ":" << seen;
     return jobs;
   }
@@ -216,7 +241,7 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   for (const auto id : ids) {
     const json run = wait_run(id, finished);
     ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
-    const auto jobs = jobs_of_run(id);
+    const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
     ASSERT_EQ(jobs.size(), 1u) << "one job per run";
     EXPECT_EQ(jobs[0].state, "COMPLETED");
     const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
@@ -230,7 +255,7 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   cli({"series", std::to_string(ids[0]), "--out", slurm_series.string()});
   server_->stop();
   const auto slurm_stored = stored_jobs(ids);
-  for (const auto id : ids) EXPECT_EQ(slurm_stored.at(id), jobs_of_run(id).at(0).job_id);
+  for (const auto id : ids) EXPECT_EQ(slurm_stored.at(id), jobs_of_run(id, data_dir()).at(0).job_id);
 
   // The same pair on the local executor, in another data directory.
   logs_.emplace_back("local.log", temp_path() / "local.log");
@@ -257,14 +282,13 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
 TEST_F(SlurmExecutorTest, CancelPendingAndRunningJobs) {
   // Each job takes the whole node, so the second one waits for the first.
   start({"--slurm-cpus", std::to_string(node_cpus())});
-  const auto first = submit(long_f11(600.0)).at(0);
-  const auto second = submit(long_f11(600.0)).at(0);
+  const auto first = submit(slow_f11()).at(0);
+  const auto second = submit(slow_f11()).at(0);
   wait_run(first, running);
   const auto pending = wait_jobs(second, [](const auto& j) {
-    return j.size() == 1 && j[0].state == "PENDING";
+    return j.size() == 1 && j[0].state == "PENDING" && j[0].reason == "Resources";
   });
   ASSERT_EQ(pending.size(), 1u);
-  EXPECT_EQ(pending[0].reason, "Resources");
 
   cli({"cancel", std::to_string(second)});
   EXPECT_EQ(wait_run(second, finished).value("state", ""), "cancelled");
@@ -276,8 +300,8 @@ TEST_F(SlurmExecutorTest, CancelPendingAndRunningJobs) {
   const auto stopped = wait_jobs(first, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
   EXPECT_NE(stopped.at(0).state, "RUNNING");
   // Nothing was submitted again for either.
-  EXPECT_EQ(jobs_of_run(first).size(), 1u);
-  EXPECT_EQ(jobs_of_run(second).size(), 1u);
+  EXPECT_EQ(jobs_of_run(first, data_dir()).size(), 1u);
+  EXPECT_EQ(jobs_of_run(second, data_dir()).size(), 1u);
 }
 
 TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
@@ -294,8 +318,8 @@ TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
 
   // Jobs an administrator cancels: the run fails with the Slurm state, before and while its
   // worker runs it.
-  const auto busy = submit(long_f11(600.0)).at(0);
-  const auto waiting = submit(long_f11(600.0)).at(0);
+  const auto busy = submit(slow_f11()).at(0);
+  const auto waiting = submit(slow_f11()).at(0);
   wait_run(busy, running);
   const auto pending = wait_jobs(waiting, [](const auto& j) { return j.size() == 1 && j[0].state == "PENDING"; });
   ASSERT_EQ(pending.size(), 1u);
@@ -307,7 +331,7 @@ TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
   EXPECT_NE(before.value("error", "").find("before its worker started the run"), std::string::npos);
   EXPECT_NE(before.value("error", "").find("logs/slurm-" + pending[0].job_id + ".out"), std::string::npos);
 
-  const auto busy_job = jobs_of_run(busy).at(0).job_id;
+  const auto busy_job = jobs_of_run(busy, data_dir()).at(0).job_id;
   testing::run_process("/usr/bin/scancel", {busy_job});
   const json during = wait_run(busy, finished);
   EXPECT_EQ(during.value("state", ""), "failed");
@@ -317,8 +341,8 @@ TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
 
 TEST_F(SlurmExecutorTest, ServerKilledJobsAreReattachedNotResubmitted) {
   start({"--lease-ttl", "20"});
-  const auto a = submit(long_f11(180.0)).at(0);
-  const auto b = submit(long_f11(180.0)).at(0);
+  const auto a = submit(slow_f11()).at(0);
+  const auto b = submit(slow_f11()).at(0);
   wait_run(a, running);
   wait_run(b, running);
   const auto before = stored_jobs({a, b});
@@ -333,7 +357,7 @@ TEST_F(SlurmExecutorTest, ServerKilledJobsAreReattachedNotResubmitted) {
   server_->stop();
   EXPECT_EQ(stored_jobs({a, b}), before) << "the same jobs";
   for (const auto id : {a, b}) {
-    const auto jobs = jobs_of_run(id);
+    const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
     ASSERT_EQ(jobs.size(), 1u) << "no second sbatch for run " << id;
     EXPECT_EQ(jobs[0].job_id, before.at(id));
     EXPECT_EQ(jobs[0].state, "COMPLETED");
@@ -341,8 +365,9 @@ TEST_F(SlurmExecutorTest, ServerKilledJobsAreReattachedNotResubmitted) {
   EXPECT_NE(slurp(logs_.back().second).find("re-attached to Slurm jobs"), std::string::npos);
 }
 
-// The pid of the worker process running a run: this binary with `worker ... --run ID`.
-pid_t worker_pid(std::int64_t run_id) {
+// The pid of the worker process running a run: this binary with `worker --server ADDRESS
+// ... --run ID`.
+pid_t worker_pid(const std::string& address, std::int64_t run_id) {
   for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
     const std::string name = entry.path().filename();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
@@ -351,7 +376,7 @@ pid_t worker_pid(std::int64_t run_id) {
     std::vector<std::string> args;
     std::stringstream ss(cmdline);
     for (std::string a; std::getline(ss, a, '\0');) args.push_back(a);
-    if (args.size() < 2 || args[1] != "worker") continue;
+    if (args.size() < 4 || args[1] != "worker" || args[3] != address) continue;
     for (std::size_t i = 0; i + 1 < args.size(); ++i) {
       if (args[i] == "--run" && args[i + 1] == std::to_string(run_id)) return std::stoi(name);
     }
@@ -361,15 +386,15 @@ pid_t worker_pid(std::int64_t run_id) {
 
 TEST_F(SlurmExecutorTest, KilledWorkerLeaseExpiresAndTheRunIsRetried) {
   start({"--lease-ttl", "3"});
-  const auto id = submit(long_f11(120.0)).at(0);
+  const auto id = submit(f11_spec([](json& s) { s["duration"] = 120.0; })).at(0);
   wait_run(id, [](const json& r) { return running(r) && r.value("progress", 0.0) > 0.05; });
-  const pid_t pid = worker_pid(id);
+  const pid_t pid = worker_pid(server_->address(), id);
   ASSERT_GT(pid, 0) << "no worker process for run " << id;
-  const std::string first_job = jobs_of_run(id).at(0).job_id;
+  const std::string first_job = jobs_of_run(id, data_dir()).at(0).job_id;
   ASSERT_EQ(::kill(pid, SIGKILL), 0);
   const json done = wait_run(id, finished);
   EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
-  const auto jobs = jobs_of_run(id);
+  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 2 && !job_alive(j[1]); });
   ASSERT_EQ(jobs.size(), 2u) << "a second job after the lease expired";
   EXPECT_EQ(jobs[0].job_id, first_job);
   EXPECT_EQ(jobs[0].state, "FAILED");
