@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -316,7 +317,8 @@ class Worker {
     std::atomic<Clock::time_point> good_until{started + ttl};
 
     std::thread renewer([&] {
-      const auto interval = std::max<std::chrono::milliseconds>(ttl / 3, 100ms);
+      // Every third of the TTL, and at least every 2 s so that progress stays current.
+      const auto interval = std::clamp<std::chrono::milliseconds>(ttl / 3, 100ms, 2000ms);
       std::unique_lock lock(mutex);
       while (!done) {
         if (wake.wait_for(lock, interval, [&] { return done; })) break;
@@ -394,10 +396,12 @@ class Worker {
     std::int64_t samples = 0;
     for (const auto& channel : output.channels) samples += static_cast<std::int64_t>(channel.values.size());
     v1::UploadChannelsResponse uploaded;
-    grpc::Status status = with_retry("UploadChannels", good_until.load(),
-                                     [&](grpc::ClientContext& call_context) {
-                                       return upload(call_context, run_id, lease_id, output, &uploaded);
-                                     });
+    grpc::Status status = grpc::Status::OK;
+    if (!output.channels.empty()) {  // a run without channels has nothing to upload
+      status = with_retry("UploadChannels", good_until.load(), [&](grpc::ClientContext& call_context) {
+        return upload(call_context, run_id, lease_id, output, &uploaded);
+      });
+    }
     if (const auto outcome = ended()) return *outcome;
     if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
         status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
@@ -584,7 +588,13 @@ void register_worker_command(CLI::App& app, WorkerEngineFactory make_engine) {
       ->capture_default_str();
   command->callback([options, make_engine] {
     const auto engine = make_engine();
-    const int exit_code = run_worker(*options, *engine);
+    int exit_code = 0;
+    try {
+      exit_code = run_worker(*options, *engine);
+    } catch (const std::invalid_argument& e) {
+      log_line("worker", std::string("error: ") + e.what());
+      exit_code = code(WorkerExit::kBadOption);
+    }
     if (exit_code != 0) throw CLI::RuntimeError(exit_code);
   });
 }

@@ -147,6 +147,17 @@ TEST_F(Workers, WorkersWithoutTheTokenAreRefused) {
   EXPECT_EQ(worker_stub_->LeaseRun(&bare, {}, &lease).error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
 
+  // A bad command line is exit 3, naming what is wrong.
+  const auto neither = bt::run_process(bt::project_binary(kTestbed),
+                                       {"worker", "--server", server_->address()});
+  EXPECT_EQ(neither.exit_code, 3) << neither.err;
+  EXPECT_NE(neither.err.find("--run ID"), std::string::npos) << neither.err;
+  const auto unreadable = bt::run_process(
+      bt::project_binary(kTestbed), {"worker", "--server", server_->address(), "--pull",
+                                     "--token-file", (temp_path() / "missing").string()});
+  EXPECT_EQ(unreadable.exit_code, 3) << unreadable.err;
+  EXPECT_NE(unreadable.err.find("token-file = "), std::string::npos) << unreadable.err;
+
   auto& right = start_worker(kTestbed, {"--run", std::to_string(id), "--token-file",
                                         token_file.string()});
   EXPECT_EQ(right.wait_for(20s), 0) << right.log();
