@@ -6,3 +6,4 @@ basintwin_add_library(basintwin_server_core ALIAS server_core
 
 basintwin_add_test(spec LABEL unit DEPS basintwin::server_core)
 basintwin_add_test(service LABEL unit DEPS basintwin::server_core)
+basintwin_add_test(service_leases LABEL unit DEPS basintwin::server_core)
