@@ -326,6 +326,24 @@ TEST_F(LeaseStoreTest, ExecutorJobIsRecordedAndListedWhileActive) {
   EXPECT_EQ(active[0].executor_job, "4711");
 }
 
+TEST_F(LeaseStoreTest, ABackendFailsQueuedAndLeasedRunsAndTheWorkerIsRefused) {
+  Store store(temp_path());
+  const auto ids = queue_runs(store, 3);
+  EXPECT_TRUE(store.fail_active(ids[0], "Slurm job 12 ended FAILED (NonZeroExitCode)"));
+  const auto lease = store.lease_run(ids[1], "w", 30s).grant;
+  ASSERT_EQ(store.stage_channels(ids[1], lease.lease_id, {ramp("eta.WG1", 5)}, kUnlimited).status,
+            LeaseStatus::kHeld);
+  EXPECT_TRUE(store.fail_active(ids[1], "Slurm job 13 ended NODE_FAIL"));
+  EXPECT_FALSE(store.fail_active(ids[1], "again"));
+  EXPECT_EQ(store.get_run(ids[0])->state, RunState::kFailed);
+  EXPECT_EQ(store.get_run(ids[0])->error, "Slurm job 12 ended FAILED (NonZeroExitCode)");
+  EXPECT_EQ(store.get_run(ids[1])->error, "Slurm job 13 ended NODE_FAIL");
+  EXPECT_EQ(store.complete_leased(ids[1], lease.lease_id, {"eta.WG1"}, "").status,
+            LeaseStatus::kLost);
+  EXPECT_TRUE(store.list_channels({ChannelOwnerKind::kRun, ids[1]}).empty());
+  EXPECT_EQ(store.get_run(ids[2])->state, RunState::kQueued);
+}
+
 TEST_F(LeaseStoreTest, AVersionOneDatabaseMigratesInPlace) {
   const auto path = temp_path() / kDatabaseFileName;
   {

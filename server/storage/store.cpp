@@ -367,6 +367,20 @@ bool Store::requeue_run(std::int64_t run_id) {
                            "WHERE ? IS NOT NULL AND id = ? AND state = 'RUNNING'");
 }
 
+bool Store::fail_active(std::int64_t run_id, const std::string& error) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  Statement update(connection_,
+                   "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? "
+                   "WHERE id = ? AND state IN ('QUEUED', 'RUNNING')");
+  update.bind(1, error).bind(2, now_ms()).bind(3, run_id).run();
+  if (connection_.changes() == 0) return false;
+  drop_staged_locked(run_id);
+  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  transaction.commit();
+  return true;
+}
+
 bool Store::set_executor_job(std::int64_t run_id, const std::string& job) {
   std::lock_guard lock(mutex_);
   Statement update(connection_, "UPDATE runs SET executor_job = ? WHERE id = ?");

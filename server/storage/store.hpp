@@ -167,6 +167,10 @@ class Store {
   bool cancel_run(std::int64_t run_id);
   // RUNNING -> QUEUED (a drain that interrupted the run; it runs again at next start).
   bool requeue_run(std::int64_t run_id);
+  // QUEUED or RUNNING (locally or under a lease) -> FAILED with the error: a run backend
+  // that learns the run cannot finish (its Slurm job ended FAILED, TIMEOUT, NODE_FAIL ...).
+  // A worker still holding the lease is refused from then on. False when the run had ended.
+  bool fail_active(std::int64_t run_id, const std::string& error);
   // Records the backend's job id for the run (a Slurm job id). False for an unknown run.
   bool set_executor_job(std::int64_t run_id, const std::string& job);
   // Active runs whose executor_job is not empty, in id order (a backend re-attaching).
