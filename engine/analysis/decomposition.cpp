@@ -256,14 +256,20 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
   const std::size_t i0 = 0, i180 = four ? 2 : 1;
 
   // Pass 1, per channel: odd and even with the NaN check in the same loop (the per-member NaN
-  // report only when there is one), and h0..h3 for four phases.
+  // report only when there is one), and h0..h3 for four phases. All of a channel's parts are
+  // allocated here, next to each other: with glibc they then lie below the decomposition's
+  // later small allocations and are kept for reuse when freed, instead of being handed back
+  // to the kernel and faulted in again by the next call (1,424 -> 95 page faults a call for
+  // 30 channels of 12,001 samples; bench/RESULTS.md).
   out.channels.resize(names.size());
   auto first_pass = [&](std::size_t i) {
     ChannelDecomposition& cd = out.channels[i];
     cd.channel = names[i];
     const auto crest = column(i0, names[i]), trough = column(i180, names[i]);
-    cd.odd.resize(length);
-    cd.even.resize(length);
+    for (auto* v : {&cd.odd, &cd.even, &cd.even_sub, &cd.even_super}) v->resize(length);
+    if (four) {
+      for (auto* v : {&cd.h0, &cd.h1, &cd.h2, &cd.h3}) v->resize(length);
+    }
     bool nan = false;
     for (std::size_t j = 0; j < length; ++j) {
       const double a = crest[j], b = trough[j];
@@ -298,18 +304,14 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
       }
       cd.message +=
           "): odd and even are NaN where an input is, the spectral parts are not computed";
-      cd.even_sub.assign(length, kNaN);
-      cd.even_super.assign(length, kNaN);
+      for (auto* v : {&cd.even_sub, &cd.even_super}) std::fill(v->begin(), v->end(), kNaN);
       if (four) {
-        for (auto* v : {&cd.h0, &cd.h1, &cd.h2, &cd.h3}) v->assign(length, kNaN);
+        for (auto* v : {&cd.h0, &cd.h1, &cd.h2, &cd.h3}) std::fill(v->begin(), v->end(), kNaN);
       }
     } else if (four) {
-      auto p = separate_four_phase(column(0, names[i]), column(1, names[i]), column(2, names[i]),
-                                   column(3, names[i]));
-      cd.h0 = std::move(p.h0);
-      cd.h1 = std::move(p.h1);
-      cd.h2 = std::move(p.h2);
-      cd.h3 = std::move(p.h3);
+      detail::separate_four_phase_into(column(0, names[i]), column(1, names[i]),
+                                       column(2, names[i]), column(3, names[i]), cd.h0, cd.h1,
+                                       cd.h2, cd.h3);
     }
   };
   const std::size_t workers =
@@ -363,8 +365,6 @@ Decomposition decompose(std::span<const PhaseMember> members, const DecomposeOpt
   auto second_pass = [&](std::size_t i) {
     ChannelDecomposition& cd = out.channels[i];
     if (!cd.complete) return;
-    cd.even_sub.resize(length);
-    cd.even_super.resize(length);
     filter.apply(cd.even, cd.even_sub, cd.even_super.data());
   };
   for_each_index(names.size(), workers, second_pass);

@@ -116,6 +116,15 @@ TwoPhaseParts separate_two_phase(std::span<const double> crest, std::span<const 
 
 FourPhaseParts separate_four_phase(std::span<const double> x0, std::span<const double> x90,
                                    std::span<const double> x180, std::span<const double> x270) {
+  FourPhaseParts p;
+  detail::separate_four_phase_into(x0, x90, x180, x270, p.h0, p.h1, p.h2, p.h3);
+  return p;
+}
+
+void detail::separate_four_phase_into(std::span<const double> x0, std::span<const double> x90,
+                                      std::span<const double> x180, std::span<const double> x270,
+                                      std::vector<double>& h0, std::vector<double>& h1,
+                                      std::vector<double>& h2, std::vector<double>& h3) {
   require_same_length(x0.size(), x90.size(), "separate_four_phase (phase 0 and 90)");
   require_same_length(x0.size(), x180.size(), "separate_four_phase (phase 0 and 180)");
   require_same_length(x0.size(), x270.size(), "separate_four_phase (phase 0 and 270)");
@@ -134,19 +143,14 @@ FourPhaseParts separate_four_phase(std::span<const double> x0, std::span<const d
   hd.resize(n);
   for (std::size_t i = 0; i < n; ++i) d[i] = x90[i] - x270[i];
   detail::hilbert_into(d, hd);
-  FourPhaseParts p;
-  p.h0.resize(n);
-  p.h1.resize(n);
-  p.h2.resize(n);
-  p.h3.resize(n);
+  for (auto* h : {&h0, &h1, &h2, &h3}) h->resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double a = x0[i] - x180[i];
-    p.h0[i] = 0.25 * (x0[i] + x90[i] + x180[i] + x270[i]);
-    p.h1[i] = 0.25 * (a - hd[i]);
-    p.h2[i] = 0.25 * (x0[i] - x90[i] + x180[i] - x270[i]);
-    p.h3[i] = 0.25 * (a + hd[i]);
+    h0[i] = 0.25 * (x0[i] + x90[i] + x180[i] + x270[i]);
+    h1[i] = 0.25 * (a - hd[i]);
+    h2[i] = 0.25 * (x0[i] - x90[i] + x180[i] - x270[i]);
+    h3[i] = 0.25 * (a + hd[i]);
   }
-  return p;
 }
 
 }  // namespace basintwin::analysis

@@ -95,4 +95,13 @@ struct FourPhaseParts {
 FourPhaseParts separate_four_phase(std::span<const double> x0, std::span<const double> x90,
                                    std::span<const double> x180, std::span<const double> x270);
 
+namespace detail {
+// Internal (the decomposition): separate_four_phase into h0..h3, resized to the inputs'
+// length, so that a caller that allocated them already keeps that memory.
+void separate_four_phase_into(std::span<const double> x0, std::span<const double> x90,
+                              std::span<const double> x180, std::span<const double> x270,
+                              std::vector<double>& h0, std::vector<double>& h1,
+                              std::vector<double>& h2, std::vector<double>& h3);
+}  // namespace detail
+
 }  // namespace basintwin::analysis
