@@ -1,10 +1,11 @@
 # basintwin::waves: linear and second-order wave kinematics (DESIGN.md section 3).
 basintwin_add_library(basintwin_waves ALIAS waves
   SOURCES dispersion.cpp basin.cpp spectrum.cpp focused_group.cpp wavemaker.cpp
-          second_order.cpp kinematics.cpp wave_field.cpp record_components.cpp
+          second_order.cpp kinematics.cpp wave_field.cpp record_components.cpp sincos.cpp
   DEPS Eigen3::Eigen)
 
 basintwin_add_test(dispersion LABEL unit DEPS basintwin::waves)
+basintwin_add_test(sincos LABEL unit DEPS basintwin::waves)
 basintwin_add_test(second_order LABEL unit DEPS basintwin::waves)
 basintwin_add_test(spectrum LABEL unit DEPS basintwin::waves)
 basintwin_add_test(wavemaker LABEL unit DEPS basintwin::waves)

@@ -8,6 +8,7 @@
 
 #include "engine/waves/dispersion.hpp"
 #include "engine/waves/pair_table.hpp"
+#include "engine/waves/sincos.hpp"
 #include "engine/waves/validation.hpp"
 #include "engine/waves/wavemaker.hpp"
 
@@ -269,9 +270,19 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       unique_bin_.push_back(bin_[n]);
       unique_omega_.push_back(c.omega);
       unique_k_.push_back(c.k);
+      unique_depth_factor_.push_back(1.0 / (1.0 + std::exp(-2.0 * c.k * basin_.depth)));
     }
     freq_index_.push_back(static_cast<int>(unique_bin_.size()) - 1);
+    if (freq_first_.size() < unique_bin_.size()) freq_first_.push_back(n);
+    abs_amp_.push_back(c.amplitude);
+    phase_.push_back(c.phase);
+    omega_bin_.push_back(2.0 * std::numbers::pi * df_ * bin_[n]);
+    gkx_over_omega_.push_back(g * kx_.back() / c.omega);
+    gky_over_omega_.push_back(g * ky_.back() / c.omega);
+    gk_over_omega_.push_back(g * c.k / c.omega);
+    k_.push_back(c.k);
   }
+  freq_first_.push_back(components_.size());
   if (options_.second_order) {
     pairs_ = std::make_unique<PairTable>(detail::PairTable(components_, bin_, basin_.depth, g));
     PairTable& pt = *pairs_;
@@ -604,15 +615,45 @@ double WaveField::elevation(double x, double y, double t) const {
 KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   KinematicsSample s;
   const double h = basin_.depth, g = options_.gravity, rho = options_.water_density;
-  std::vector<Complex> w;
+  thread_local std::vector<Complex> w;
   time_factors(t, &w);
   const std::size_t n_comp = components_.size();
-  thread_local std::vector<Complex> c;
-  c.resize(n_comp);
-  double eta1 = 0.0;
+  const std::size_t n_freq = unique_k_.size();
+  // First order: c_n = a_n e^{i (k_n . x - omega_n t + phi_n)} = cr_n + i ci_n (omega_n on
+  // its bin, as the time factors w of the second order), all phases through one vector sincos.
+  thread_local std::vector<double> phase, sn, cs;
+  phase.resize(n_comp);
+  sn.resize(n_comp);
+  cs.resize(n_comp);
+  const double x = p.x(), y = p.y();
   for (std::size_t n = 0; n < n_comp; ++n) {
-    c[n] = amp_[n] * std::polar(1.0, kx_[n] * p.x() + ky_[n] * p.y()) * w[bin_[n]];
-    eta1 += c[n].real();
+    phase[n] = kx_[n] * x + ky_[n] * y + phase_[n] - omega_bin_[n] * t;
+  }
+  detail::sincos_array(phase, sn, cs);
+  // Per frequency, the sums over its components (directions) that the kinematics need; the
+  // depth profiles then multiply them (they depend on the frequency and z only):
+  //   u = cz [sum g kx/omega cr, sum g ky/omega cr] and sz sum g k/omega ci,
+  //   a = g cz [sum kx ci, sum ky ci] and -g sz sum k cr, p = rho g cz sum cr.
+  struct FrequencySums {
+    double cr = 0.0, gkx_cr = 0.0, gky_cr = 0.0, gk_ci = 0.0, kx_ci = 0.0, ky_ci = 0.0, k_cr = 0.0;
+  };
+  thread_local std::vector<FrequencySums> sums;
+  sums.resize(n_freq);
+  double eta1 = 0.0;
+  for (std::size_t f = 0; f < n_freq; ++f) {
+    FrequencySums q;  // a local, so that the sums stay in registers
+    for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
+      const double cr = abs_amp_[n] * cs[n], ci = abs_amp_[n] * sn[n];
+      q.cr += cr;
+      q.gkx_cr += gkx_over_omega_[n] * cr;
+      q.gky_cr += gky_over_omega_[n] * cr;
+      q.gk_ci += gk_over_omega_[n] * ci;
+      q.kx_ci += kx_[n] * ci;
+      q.ky_ci += ky_[n] * ci;
+      q.k_cr += k_[n] * cr;
+    }
+    sums[f] = q;
+    eta1 += q.cr;
   }
   std::shared_ptr<const PointBins> bins;
   double eta2 = 0.0;
@@ -628,41 +669,36 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   if (mode == Stretching::kNone && z > 0.0) return s;
 
   // First order, exact at p with the chosen stretching: depth profiles per frequency.
-  thread_local std::vector<double> cz, sz;
-  cz.resize(unique_k_.size());
-  sz.resize(unique_k_.size());
-  for (std::size_t f = 0; f < unique_k_.size(); ++f) {
-    const double k = unique_k_[f];
-    if (mode == Stretching::kLinearExtrapolation && z > 0.0) {
-      const double th = std::tanh(k * h);
-      cz[f] = 1.0 + z * k * th;
-      sz[f] = th + z * k;
-      continue;
-    }
-    double ze = z;
-    if (mode == Stretching::kWheeler) {
-      ze = (z - s.elevation) * h / (h + s.elevation);
-    } else if (mode == Stretching::kVertical) {
-      ze = std::min(z, 0.0);
-    }
-    cz[f] = detail::cosh_profile(k, ze, h);
-    sz[f] = detail::sinh_profile(k, ze, h);
-  }
   Eigen::Vector3d u1 = Eigen::Vector3d::Zero(), a1 = Eigen::Vector3d::Zero();
   double p1 = 0.0;
-  for (std::size_t n = 0; n < n_comp; ++n) {
-    const auto& comp = components_[n];
-    const int f = freq_index_[n];
-    const Complex hor = c[n] * (g * cz[f] / comp.omega);  // times k_x, k_y -> u, v
-    const Complex ver = c[n] * (-kI * g * comp.k * sz[f] / comp.omega);
-    const Complex dt = Complex(0.0, -comp.omega);
-    u1.x() += (hor * kx_[n]).real();
-    u1.y() += (hor * ky_[n]).real();
-    u1.z() += ver.real();
-    a1.x() += (dt * hor * kx_[n]).real();
-    a1.y() += (dt * hor * ky_[n]).real();
-    a1.z() += (dt * ver).real();
-    p1 += rho * g * (c[n] * cz[f]).real();
+  for (std::size_t f = 0; f < n_freq; ++f) {
+    const double k = unique_k_[f];
+    double cz = 0.0, sz = 0.0;
+    if (mode == Stretching::kLinearExtrapolation && z > 0.0) {
+      const double th = std::tanh(k * h);
+      cz = 1.0 + z * k * th;
+      sz = th + z * k;
+    } else {
+      double ze = z;
+      if (mode == Stretching::kWheeler) {
+        ze = (z - s.elevation) * h / (h + s.elevation);
+      } else if (mode == Stretching::kVertical) {
+        ze = std::min(z, 0.0);
+      }
+      // detail::cosh_profile and sinh_profile with the depth factor 1 / (1 + e^{-2kh}) of
+      // the frequency precomputed: two exponentials per frequency and point, not six.
+      const double up = std::exp(k * ze), down = std::exp(-k * (ze + 2.0 * h));
+      cz = (up + down) * unique_depth_factor_[f];
+      sz = (up - down) * unique_depth_factor_[f];
+    }
+    const FrequencySums& q = sums[f];
+    u1.x() += cz * q.gkx_cr;
+    u1.y() += cz * q.gky_cr;
+    u1.z() += sz * q.gk_ci;
+    a1.x() += g * cz * q.kx_ci;
+    a1.y() += g * cz * q.ky_ci;
+    a1.z() -= g * sz * q.k_cr;
+    p1 += rho * g * cz * q.cr;
   }
   s.velocity = u1;
   s.acceleration = a1;

@@ -143,7 +143,14 @@ class WaveField final : public WaveKinematics {
   std::vector<std::complex<double>> amp_;  // a e^{i phase}
   std::vector<double> kx_, ky_;            // wave vector per component
   std::vector<int> freq_index_;            // unique-frequency index per component
+  // Components of unique frequency f: [freq_first_[f], freq_first_[f + 1]).
+  std::vector<std::size_t> freq_first_;
+  // Per component, for sample(): amplitude, phase, bin frequency 2 pi df bin [rad/s],
+  // g kx / omega, g ky / omega, g k / omega [1/s] and k [rad/m].
+  std::vector<double> abs_amp_, phase_, omega_bin_;
+  std::vector<double> gkx_over_omega_, gky_over_omega_, gk_over_omega_, k_;
   std::vector<double> unique_omega_, unique_k_;
+  std::vector<double> unique_depth_factor_;  // 1 / (1 + e^{-2 k h}) per unique frequency
   std::vector<int> unique_bin_;
   std::unique_ptr<PairTable> pairs_;
   std::vector<LinearComponent> free_waves_;

@@ -284,6 +284,52 @@ TEST(WaveField, LinearFreeSurfaceConditions) {
   EXPECT_GT(checked, 5);
 }
 
+TEST(WaveField, FirstOrderKinematicsAreTheAiryComponentSums) {
+  // The first-order sample (vector sincos, sums per frequency over the directions) against
+  // linear (Airy) theory summed component by component with libm: for a component of
+  // amplitude a, wave number k, frequency omega, direction theta and phase chi,
+  //   eta = a cos chi, u_h = a omega cosh k(z+h) / sinh kh cos chi (cos theta, sin theta),
+  //   w = a omega sinh k(z+h) / sinh kh sin chi, du_h/dt = a omega^2 ... sin chi (...),
+  //   dw/dt = -a omega^2 sinh k(z+h) / sinh kh cos chi, p = rho g a cosh k(z+h) / cosh kh cos chi
+  // (e.g. Dean and Dalrymple, Water Wave Mechanics, ch. 4). Spread F14 (7 directions x 81
+  // frequencies), second order off. Tolerance: 1e-12 of the sum of the terms' magnitudes.
+  const bw::Basin basin;
+  const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 7, 81), basin);
+  const bw::WaveField w(components, basin, options(bw::Generation::kIdeal, false, bw::Stretching::kVertical));
+  const double h = basin.depth, g = w.options().gravity, rho = w.options().water_density;
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(7.73, 15.0, -0.4), Eigen::Vector3d(3.0, 11.0, -2.5),
+                                   Eigen::Vector3d(20.0, 19.0, -0.05)}) {
+    for (const double t : {0.0, 29.1, 30.0, 57.3}) {
+      double eta = 0.0, p = 0.0, eta_scale = 0.0, p_scale = 0.0;
+      Eigen::Vector3d u = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
+      double u_scale = 0.0, a_scale = 0.0;
+      for (const auto& c : components) {
+        const double chi = c.k * (q.x() * std::cos(c.direction) + q.y() * std::sin(c.direction)) -
+                           c.omega * t + c.phase;
+        const double ch = std::cosh(c.k * (q.z() + h)), sh = std::sinh(c.k * (q.z() + h));
+        const double horizontal = c.amplitude * c.omega * ch / std::sinh(c.k * h);
+        const double vertical = c.amplitude * c.omega * sh / std::sinh(c.k * h);
+        const Eigen::Vector3d dir(std::cos(c.direction), std::sin(c.direction), 0.0);
+        eta += c.amplitude * std::cos(chi);
+        u += horizontal * std::cos(chi) * dir + Eigen::Vector3d(0, 0, vertical * std::sin(chi));
+        a += c.omega * (horizontal * std::sin(chi) * dir -
+                        Eigen::Vector3d(0, 0, vertical * std::cos(chi)));
+        p += rho * g * c.amplitude * ch / std::cosh(c.k * h) * std::cos(chi);
+        eta_scale += c.amplitude;
+        u_scale += horizontal + vertical;
+        a_scale += c.omega * (horizontal + vertical);
+        p_scale += rho * g * c.amplitude;
+      }
+      const auto s = w.sample(q, t);
+      ASSERT_TRUE(s.wet);
+      EXPECT_NEAR(s.elevation, eta, 1e-12 * eta_scale) << q.transpose() << " t " << t;
+      EXPECT_LT((s.velocity - u).norm(), 1e-12 * u_scale) << q.transpose() << " t " << t;
+      EXPECT_LT((s.acceleration - a).norm(), 1e-12 * a_scale) << q.transpose() << " t " << t;
+      EXPECT_NEAR(s.dynamic_pressure, p, 1e-12 * p_scale) << q.transpose() << " t " << t;
+    }
+  }
+}
+
 TEST(WaveField, AnchorsReproduceTheExactSecondOrderKinematics) {
   const bw::Basin basin;
   const bw::WaveField exact(bw::focused_group_components(group(kF14, 0.0, 20.0, 5, 31), basin),
