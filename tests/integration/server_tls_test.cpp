@@ -93,7 +93,7 @@ TEST_F(ServerTlsTest, TheCliTalksTlsWithTheCertificateAndPlaintextClientsFail) {
       testing::project_binary("basintwin-server"),
       serve_args({"--tls-cert", cert_.string(), "--tls-key", key_.string()}),
       temp_path() / "server.log");
-  EXPECT_NE(server.log().find("(TLS)"), std::string::npos) << server.log();
+  EXPECT_TRUE(server.wait_for_log("(TLS)")) << server.log();
 
   const auto over_tls =
       cli({"--server", server.address(), "--tls-ca", cert_.string(), "--output", "json", "cases"});
@@ -159,7 +159,7 @@ TEST_F(ServerTlsTest, TheHttpGatewaySpeaksHttpsWithTheSameCertificate) {
   args[4] = "127.0.0.1:" + std::to_string(grpc_port);
   testing::ServerProcess server(testing::project_binary("basintwin-server"), args,
                                 temp_path() / "server.log");
-  EXPECT_NE(server.log().find("HTTPS gateway on"), std::string::npos) << server.log();
+  EXPECT_TRUE(server.wait_for_log("HTTPS gateway on")) << server.log();
 
   const auto cases = https_get(server.port(), cert_, "/api/v1/cases");
   ASSERT_EQ(cases.result_int(), 200u) << cases.body();

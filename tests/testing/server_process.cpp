@@ -140,4 +140,13 @@ std::string ServerProcess::log() const {
   return text.str();
 }
 
+bool ServerProcess::wait_for_log(std::string_view text, std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (log().find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 }  // namespace basintwin::testing

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace basintwin::testing {
@@ -45,6 +46,10 @@ class ServerProcess {
   int kill_now();
   // Everything the server printed so far.
   std::string log() const;
+  // Waits (polling) until the log contains `text`; false after `timeout`. The server opens its
+  // ports before it logs them, so a line about a port may come just after readiness.
+  bool wait_for_log(std::string_view text,
+                    std::chrono::milliseconds timeout = std::chrono::seconds(10)) const;
 
  private:
   pid_t pid_ = -1;
