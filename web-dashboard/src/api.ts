@@ -35,6 +35,11 @@ export interface Run {
   startedAtUnixMs: string;
   finishedAtUnixMs: string;
   reusedFromRunId: string;
+  // Times started (> 1 after a lost worker lease), the worker holding or last holding its
+  // lease, the run backend's job id (a Slurm job id); docs/workers.md.
+  attempts?: number;
+  worker?: string;
+  executorJob?: string;
 }
 
 export interface Batch {

@@ -59,6 +59,9 @@ class Run:
     started_at_unix_ms: int
     finished_at_unix_ms: int
     reused_from_run_id: int  # > 0: answered from this earlier run's stored result
+    attempts: int = 0  # times the run was started (more than 1 after a lost worker lease)
+    worker: str = ""  # the worker that holds or last held its lease ("host pid 1234")
+    executor_job: str = ""  # the run backend's job id (a Slurm job id), "" when none
 
     @property
     def done(self) -> bool:
@@ -75,7 +78,8 @@ class Run:
             progress=m.progress, error=m.error, spec=_parse_json(m.spec_json),
             spec_hash=m.spec_hash, engine_version=m.engine_version,
             created_at_unix_ms=m.created_at_unix_ms, started_at_unix_ms=m.started_at_unix_ms,
-            finished_at_unix_ms=m.finished_at_unix_ms, reused_from_run_id=m.reused_from_run_id)
+            finished_at_unix_ms=m.finished_at_unix_ms, reused_from_run_id=m.reused_from_run_id,
+            attempts=m.attempts, worker=m.worker, executor_job=m.executor_job)
 
 
 @dataclass(frozen=True)

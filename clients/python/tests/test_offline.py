@@ -191,6 +191,11 @@ class Records(unittest.TestCase):
         self.assertEqual((run.state, run.source, run.spec["units"]), ("succeeded", "measured",
                                                                       {"surge": "m"}))
         self.assertTrue(run.done)
+        leased = basintwin.Run.from_proto(runs_pb2.Run(
+            id=4, attempts=2, worker="node7 pid 4242", executor_job="1234"))
+        self.assertEqual((leased.attempts, leased.worker, leased.executor_job),
+                         (2, "node7 pid 4242", "1234"))
+        self.assertEqual((run.attempts, run.worker, run.executor_job), (0, "", ""))
         batch = basintwin.Batch.from_proto(runs_pb2.Batch(
             id=2, kind=runs_pb2.BATCH_KIND_FOUR_PHASE, state=runs_pb2.RUN_STATE_RUNNING,
             phases_deg=[0, 90, 180, 270], run_ids=[3, 4, 5, 6]))

@@ -75,6 +75,9 @@ export function runPage(state: RunView, nav: Navigator): Page {
         ["Created", formatTime(r.createdAtUnixMs)],
         ["Finished", formatTime(r.finishedAtUnixMs) || "—"],
         ["Duration", runDuration(r, Date.now()) || "—"],
+        ...(r.worker ? [["Worker", r.worker] as [string, ...(Node | string)[]]] : []),
+        ...((r.attempts ?? 0) > 1 ? [["Attempts", String(r.attempts)] as [string, ...(Node | string)[]]] : []),
+        ...(r.executorJob ? [["Job", r.executorJob] as [string, ...(Node | string)[]]] : []),
         ...(r.reusedFromRunId && r.reusedFromRunId !== "0"
           ? [
               [
