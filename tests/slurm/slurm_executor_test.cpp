@@ -140,6 +140,7 @@ class SlurmExecutorTest : public testing::TempDirTest {
   // test unless `may_fail` (then null).
   json cli(const std::vector<std::string>& args, bool may_fail = false) {
     std::vector<std::string> all{"--server", server_->address(), "--output", "json"};
+    all.insert(all.end(), cli_globals_.begin(), cli_globals_.end());
     all.insert(all.end(), args.begin(), args.end());
     const auto r = testing::run_process(testing::project_binary("basintwin"), all);
     if (r.exit_code != 0) {
@@ -232,6 +233,7 @@ class SlurmExecutorTest : public testing::TempDirTest {
   std::vector<std::pair<std::string, std::filesystem::path>> logs_;
   std::set<std::int64_t> runs_seen_;
   int spec_count_ = 0;
+  std::vector<std::string> cli_globals_;  // --token-file, --tls-ca for every CLI call
 };
 
 TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
@@ -404,6 +406,35 @@ TEST_F(SlurmExecutorTest, KilledWorkerLeaseExpiresAndTheRunIsRetried) {
   const auto run = store.get_run(id);
   EXPECT_EQ(run->attempts, 2);
   EXPECT_EQ(run->executor_job, jobs[1].job_id);
+}
+
+TEST_F(SlurmExecutorTest, TokenAndTlsReachTheWorkers) {
+  // The deployment of docs/slurm.md on one machine: a token file and TLS with a self-signed
+  // certificate; the jobs' workers get --token-file and --tls-ca (the server's certificate).
+  const auto cert = temp_path() / "cert.pem";
+  const auto key = temp_path() / "key.pem";
+  const auto made = testing::run_process(
+      "/usr/bin/openssl",
+      {"req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes",
+       "-keyout", key.string(), "-out", cert.string(), "-days", "2", "-subj", "/CN=localhost",
+       "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost"});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const std::string token = "slurm-test-token-0123456789abcdef";
+  const auto token_file = temp_path() / "token";
+  std::ofstream(token_file) << token << "\n";
+  start({"--auth-token-file", token_file.string(), "--tls-cert", cert.string(), "--tls-key",
+         key.string()});
+  cli_globals_ = {"--token-file", token_file.string(), "--tls-ca", cert.string()};
+  const auto id = submit(f11_spec()).at(0);
+  const json run = wait_run(id, finished);
+  EXPECT_EQ(run.value("state", ""), "succeeded") << run.dump();
+  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].state, "COMPLETED");
+  // The token travels as a file name, never on a command line or in the job's output.
+  const auto shown = testing::run_process("/usr/bin/scontrol", {"--oneliner", "show", "job", jobs[0].job_id});
+  EXPECT_EQ(shown.out.find(token), std::string::npos);
+  EXPECT_EQ(slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out")).find(token), std::string::npos);
 }
 
 TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
