@@ -2,10 +2,10 @@
 # fixture `slurm` brings it up with scripts/slurm-local before the first of them and down
 # after the last, whatever the outcome (FIXTURES_CLEANUP runs even when tests fail). They
 # share one node, so they run one at a time (RESOURCE_LOCK slurm). Needs root, as CI has.
-add_test(NAME slurm_up COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local up)
+add_test(NAME slurm_up COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local up --shared)
 set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm LABELS slurm TIMEOUT 120
   RESOURCE_LOCK slurm)
-add_test(NAME slurm_down COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local down)
+add_test(NAME slurm_down COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local down --shared)
 set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm TIMEOUT 120
   RESOURCE_LOCK slurm)
 
