@@ -279,7 +279,7 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     log(run_text(run_id) + ": sbatch failed (" + std::to_string(failures) + " of " +
         std::to_string(options_.max_submit_failures) + "): " + e.what());
     if (failures >= options_.max_submit_failures) {
-      if (store_.fail_queued_run(run_id, std::string("Slurm refused the job: ") + e.what())) notify(run_id);
+      if (store_.fail_active(run_id, std::string("Slurm refused the job: ") + e.what())) notify(run_id);
       std::lock_guard lock(mutex_);
       submit_failures_.erase(run_id);
     }
@@ -389,9 +389,9 @@ void SlurmExecutor::handle(std::int64_t run_id, Tracked& tracked, const JobStatu
     case RunAction::kNone:
       return;
     case RunAction::kFail: {
-      const bool stored = run->state == RunState::kRunning
-                              ? store_.fail_run(run_id, decision.message + where)
-                              : store_.fail_queued_run(run_id, decision.message + where);
+      // QUEUED or RUNNING: the job that was to run it, or ran it, has ended; a lease its worker
+      // may still hold is refused from now on.
+      const bool stored = store_.fail_active(run_id, decision.message + where);
       log(run_text(run_id) + (stored ? " FAILED: " : " (changed meanwhile): ") + decision.message);
       if (stored) notify(run_id);
       drop = true;

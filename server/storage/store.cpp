@@ -326,19 +326,6 @@ bool Store::complete_run(std::int64_t run_id, const std::vector<Channel>& channe
   return true;
 }
 
-bool Store::fail_queued_run(std::int64_t run_id, const std::string& error) {
-  std::lock_guard lock(mutex_);
-  Transaction transaction(connection_);
-  Statement update(connection_,
-                   "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? "
-                   "WHERE id = ? AND state = 'QUEUED'");
-  update.bind(1, error).bind(2, now_ms()).bind(3, run_id).run();
-  if (connection_.changes() == 0) return false;
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
-  transaction.commit();
-  return true;
-}
-
 bool Store::fail_run(std::int64_t run_id, const std::string& error) {
   std::lock_guard lock(mutex_);
   Transaction transaction(connection_);

@@ -160,9 +160,6 @@ class Store {
                     const std::string& engine_version);
   // RUNNING -> FAILED with the error.
   bool fail_run(std::int64_t run_id, const std::string& error);
-  // QUEUED -> FAILED with the error (a run backend that could not start it: a Slurm job that
-  // ended before its worker leased the run).
-  bool fail_queued_run(std::int64_t run_id, const std::string& error);
   // QUEUED or RUNNING -> CANCELLED.
   bool cancel_run(std::int64_t run_id);
   // RUNNING -> QUEUED (a drain that interrupted the run; it runs again at next start).

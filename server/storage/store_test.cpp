@@ -237,23 +237,6 @@ TEST_F(StoreTest, QueueTransitionsOnlyFromTheirSourceState) {
   EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kFailed);
 }
 
-TEST_F(StoreTest, QueuedRunFailsOnlyWhileQueued) {
-  Store store(temp_path());
-  const auto batch = store.create_batch(batch_of(BatchKind::kPair, {0, 180}),
-                                        {simulated_run("F11", 0), simulated_run("F11", 180)});
-  const std::int64_t queued = batch->run_ids.at(0);
-  const std::int64_t running = batch->run_ids.at(1);
-  ASSERT_TRUE(store.mark_running(running));
-  EXPECT_FALSE(store.fail_queued_run(running, "x")) << "a RUNNING run is not QUEUED";
-  ASSERT_TRUE(store.fail_queued_run(queued, "Slurm job 7 CANCELLED before its worker started the run"));
-  const auto run = store.get_run(queued);
-  EXPECT_EQ(run->state, RunState::kFailed);
-  EXPECT_EQ(run->error, "Slurm job 7 CANCELLED before its worker started the run");
-  EXPECT_TRUE(run->finished_at.has_value());
-  EXPECT_FALSE(store.fail_queued_run(queued, "again")) << "failed twice";
-  EXPECT_EQ(store.get_run(running)->state, RunState::kRunning);
-}
-
 TEST_F(StoreTest, RunningRunsAreRequeuedAfterACrash) {
   {
     Store store(temp_path());
