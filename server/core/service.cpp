@@ -1,6 +1,7 @@
 #include "server/core/service.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -653,6 +654,12 @@ void ServiceCore::maybe_decompose(std::int64_t batch_id, int group_index) {
   const std::string where =
       "batch " + std::to_string(batch_id) + " group " + std::to_string(group_index);
   try {
+    using Clock = std::chrono::steady_clock;
+    const auto ms_since = [](Clock::time_point from) {
+      return std::to_string(
+          std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - from).count());
+    };
+    const auto read_start = Clock::now();
     std::vector<PhaseMember> inputs;
     for (const auto& run : members) {
       PhaseMember member{run.id, run.phase_deg, run.source, run.spec_json, {}};
@@ -664,11 +671,16 @@ void ServiceCore::maybe_decompose(std::int64_t batch_id, int group_index) {
       }
       inputs.push_back(std::move(member));
     }
+    const std::string read_ms = ms_since(read_start);
+    const auto analysis_start = Clock::now();
     DecompositionOutput output = analyzer_.analyze(inputs);
+    const std::string analysis_ms = ms_since(analysis_start);
+    const auto store_start = Clock::now();
     store_.complete_decomposition(batch_id, group_index, output.parts, output.summary_json,
                                   analyzer_.version());
-    log_line("core",
-             "decomposed " + where + " (" + std::to_string(output.parts.size()) + " parts)");
+    log_line("core", "decomposed " + where + " (" + std::to_string(output.parts.size()) +
+                         " parts; members read in " + read_ms + " ms, analysed in " +
+                         analysis_ms + " ms, stored in " + ms_since(store_start) + " ms)");
   } catch (const std::exception& e) {
     log_line("core", "decomposition of " + where + " FAILED: " + e.what());
     store_.fail_decomposition(batch_id, group_index, e.what());
