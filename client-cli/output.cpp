@@ -32,7 +32,10 @@ nlohmann::json to_json(const v1::Run& run, bool with_spec) {
                          {"created_at_unix_ms", run.created_at_unix_ms()},
                          {"started_at_unix_ms", run.started_at_unix_ms()},
                          {"finished_at_unix_ms", run.finished_at_unix_ms()},
-                         {"reused_from_run_id", run.reused_from_run_id()}};
+                         {"reused_from_run_id", run.reused_from_run_id()},
+                         {"attempts", run.attempts()},
+                         {"worker", run.worker()},
+                         {"executor_job", run.executor_job()}};
   if (with_spec) json["spec"] = parse_or_string(run.spec_json());
   return json;
 }

@@ -46,6 +46,9 @@ void show_run(Session& session, Client& client, std::int64_t run_id) {
       << "finished   " << utc_time(run.finished_at_unix_ms()) << "\n";
   if (run.reused_from_run_id() > 0)
     out << "reused     from run " << run.reused_from_run_id() << "\n";
+  if (!run.worker().empty()) out << "worker     " << run.worker() << "\n";
+  if (run.attempts() > 1) out << "attempts   " << run.attempts() << "\n";
+  if (!run.executor_job().empty()) out << "job        " << run.executor_job() << "\n";
   if (!channels.empty()) {
     out << "\n";
     Table table({"CHANNEL", "START[s]", "DT[s]", "SAMPLES", "CHECKSUM"},

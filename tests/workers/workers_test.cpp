@@ -101,6 +101,12 @@ TEST_F(Workers, AKilledWorkersLeaseExpiresAndTheRunIsRetriedAndSucceeds) {
   const auto done = get_run(id);
   EXPECT_EQ(done.state(), v1::RUN_STATE_SUCCEEDED);
   EXPECT_EQ(done.attempts(), 2);
+  // The CLI shows who ran it and how often it was started.
+  const auto shown = bt::run_process(bt::project_binary("basintwin"),
+                                     {"--server", server_->address(), "show", std::to_string(id)});
+  EXPECT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_NE(shown.out.find("attempts   2"), std::string::npos) << shown.out;
+  EXPECT_NE(shown.out.find("worker     " + done.worker()), std::string::npos) << shown.out;
 }
 
 TEST_F(Workers, ARunWhoseWorkerDiesEveryTimeEndsFailedNamingTheAttempts) {
