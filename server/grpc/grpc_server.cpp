@@ -39,6 +39,10 @@ GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
     ssl.pem_key_cert_pairs.push_back({options.tls->key_pem, options.tls->cert_pem});
     credentials = grpc::SslServerCredentials(ssl);
   }
+  // gRPC sets SO_REUSEPORT by default: a second server on the same port would then share
+  // it, and calls (a worker's included) would be split between two databases. One port,
+  // one server: the second one fails to start.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(options.listen, credentials, &port_);
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);

@@ -95,7 +95,8 @@ TEST_F(Workers, AKilledWorkersLeaseExpiresAndTheRunIsRetriedAndSucceeds) {
   const auto requeued = wait_for_state(id, v1::RUN_STATE_QUEUED, 10s);
   ASSERT_EQ(requeued.state(), v1::RUN_STATE_QUEUED);
   EXPECT_EQ(requeued.attempts(), 1);
-  EXPECT_NE(server_->log().find("expired (attempt 1 of 3); queued again"), std::string::npos);
+  // The reaper logs just after the store's change, which the poll above may see first.
+  EXPECT_TRUE(server_->wait_for_log("expired (attempt 1 of 3); queued again")) << server_->log();
   auto& second = start_worker(kTestbed, {"--run", std::to_string(id), "--lease-ttl-s", "1.5"});
   EXPECT_EQ(second.wait_for(30s), 0) << second.log();
   const auto done = get_run(id);
@@ -333,7 +334,22 @@ TEST_F(Workers, SigtermGivesTheRunBackToTheQueue) {
   const auto run = get_run(id);
   EXPECT_EQ(run.state(), v1::RUN_STATE_QUEUED);
   EXPECT_EQ(run.attempts(), 1);
-  EXPECT_NE(server_->log().find("given back"), std::string::npos) << server_->log();
+  EXPECT_TRUE(server_->wait_for_log("given back")) << server_->log();
+}
+
+TEST_F(Workers, ASecondServerOnTheWorkersPortIsRefused) {
+  start_server(kTestbed);
+  // Workers dial one address; two servers sharing it would split their calls between two
+  // databases (gRPC's default SO_REUSEPORT). The second one must not start.
+  const auto second = bt::run_process(
+      bt::project_binary(kTestbed),
+      {"serve", "--data-dir", (temp_path() / "other").string(), "--grpc-listen",
+       server_->address(), "--executor", "workers"});
+  EXPECT_EQ(second.exit_code, 1) << second.err;
+  EXPECT_NE(second.err.find("cannot listen there"), std::string::npos) << second.err;
+  const auto id = submit_run(sine_spec(0.2, 0)).runs(0).id();
+  auto& worker = start_worker(kTestbed, {"--run", std::to_string(id)});
+  EXPECT_EQ(worker.wait_for(20s), 0) << worker.log();
 }
 
 TEST_F(Workers, AfterAServerKillTheLeasedRunIsNotRequeuedAndItsWorkerFinishesIt) {
