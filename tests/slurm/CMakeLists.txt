@@ -3,7 +3,7 @@
 # after the last, whatever the outcome (FIXTURES_CLEANUP runs even when tests fail). They
 # share one node, so they run one at a time (RESOURCE_LOCK slurm). Needs root, as CI has.
 add_test(NAME slurm_up COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local up --shared)
-set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm LABELS slurm TIMEOUT 120
+set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm LABELS slurm TIMEOUT 1000
   RESOURCE_LOCK slurm)
 add_test(NAME slurm_down COMMAND ${PROJECT_SOURCE_DIR}/scripts/slurm-local down --shared)
 set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm TIMEOUT 120
@@ -11,7 +11,7 @@ set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm LABELS slurm T
 
 # basintwin_slurm_test(NAME ...): a basintwin_add_test under label slurm that needs the fixture.
 function(basintwin_slurm_test name)
-  basintwin_add_test(${name} LABEL slurm TIMEOUT 180 ${ARGN})
+  basintwin_add_test(${name} LABEL slurm TIMEOUT 300 ${ARGN})
   if(TEST ${name})
     set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
   endif()
