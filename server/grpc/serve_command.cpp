@@ -7,6 +7,8 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "server/core/service.hpp"
 #include "server/executor/executor.hpp"
@@ -221,20 +223,24 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                    "--pull` processes lease the runs) or slurm (one Slurm job per run)")
       ->check(CLI::IsMember({"local", "workers", "slurm"}))
       ->capture_default_str();
-  serve->add_option("--slurm-partition", options->slurm_partition,
-                    "--executor slurm: the partition every job goes to (docs/slurm.md)");
-  serve->add_option("--slurm-account", options->slurm_account,
-                    "--executor slurm: sbatch --account of every job");
-  serve->add_option("--slurm-time", options->slurm_time,
-                    "--executor slurm: sbatch --time of every job (Slurm's syntax, e.g. 2:00:00)");
-  serve->add_option("--slurm-cpus", options->slurm_cpus,
-                    "--executor slurm: CPUs per job, 1 to the partition's largest node")
-      ->capture_default_str();
-  serve->add_option("--slurm-worker-server", options->slurm_worker_server,
-                    "--executor slurm: host:port the compute nodes dial (default: the gRPC "
-                    "listen address)");
-  serve->add_option("--slurm-worker-tls-ca", options->slurm_worker_tls_ca,
-                    "--executor slurm: CA file the workers trust (default: --tls-cert)");
+  // The backend's own options: refused unless --executor slurm (checked in the callback).
+  const std::vector<CLI::Option*> slurm_options{
+      serve->add_option("--slurm-partition", options->slurm_partition,
+                        "--executor slurm: the partition every job goes to (docs/slurm.md)"),
+      serve->add_option("--slurm-account", options->slurm_account,
+                        "--executor slurm: sbatch --account of every job"),
+      serve->add_option(
+          "--slurm-time", options->slurm_time,
+          "--executor slurm: sbatch --time of every job (Slurm's syntax, e.g. 2:00:00)"),
+      serve
+          ->add_option("--slurm-cpus", options->slurm_cpus,
+                       "--executor slurm: CPUs per job, 1 to the partition's largest node")
+          ->capture_default_str(),
+      serve->add_option("--slurm-worker-server", options->slurm_worker_server,
+                        "--executor slurm: host:port the compute nodes dial (default: the "
+                        "gRPC listen address)"),
+      serve->add_option("--slurm-worker-tls-ca", options->slurm_worker_tls_ca,
+                        "--executor slurm: CA file the workers trust (default: --tls-cert)")};
   serve
       ->add_option("--lease-ttl", options->lease_ttl_s,
                    "Lease TTL a worker gets when it asks for none [s], in [1, 3600]")
@@ -270,7 +276,15 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                    "Largest measured upload in samples (8 bytes each)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  serve->callback([options, make_engine, make_analyzer, make_catalog, make_series] {
+  serve->callback([options, slurm_options, make_engine, make_analyzer, make_catalog, make_series] {
+    if (options->executor != "slurm") {
+      for (const CLI::Option* option : slurm_options) {
+        if (option->count() == 0) continue;
+        throw std::invalid_argument(option->get_name() + " = " + option->as<std::string>() +
+                                    ": only with --executor slurm (this server's executor is " +
+                                    options->executor + ")");
+      }
+    }
     const auto engine = make_engine();
     const auto analyzer = make_analyzer();
     const auto catalog = make_catalog ? make_catalog() : nullptr;

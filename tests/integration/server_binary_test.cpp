@@ -19,3 +19,21 @@ TEST(ServerBinary, UnknownSubcommandIsAUsageError) {
   EXPECT_NE(result.exit_code, 128 + 11) << "crashed with SIGSEGV";
   EXPECT_FALSE(result.err.empty());
 }
+
+TEST(ServerBinary, SlurmOptionsWithoutTheSlurmExecutorAreRefused) {
+  // A --slurm-* option on a local server would be silently ignored: refused, naming it.
+  const auto result = bt::run_process(bt::project_binary("basintwin-server"),
+                                      {"serve", "--data-dir", "/nonexistent/never-created",
+                                       "--slurm-partition", "debug"});
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_NE(result.err.find("--slurm-partition = debug: only with --executor slurm (this "
+                            "server's executor is local)"),
+            std::string::npos)
+      << result.err;
+  const auto workers = bt::run_process(
+      bt::project_binary("basintwin-server"),
+      {"serve", "--data-dir", "/nonexistent/never-created", "--executor", "workers",
+       "--slurm-cpus", "2"});
+  EXPECT_NE(workers.err.find("--slurm-cpus = 2: only with --executor slurm"), std::string::npos)
+      << workers.err;
+}
