@@ -1,5 +1,7 @@
 #include "tests/testing/server_process.hpp"
 
+#include "tests/testing/process.hpp"
+
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -62,20 +64,7 @@ ServerProcess::ServerProcess(const std::filesystem::path& program, std::vector<s
     const auto at = arg.find("{port}");
     if (at != std::string::npos) arg.replace(at, 6, std::to_string(port_));
   }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_file_.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::vector<std::string> storage{program.string()};
-  storage.insert(storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : storage) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  const int rc = ::posix_spawn(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw std::runtime_error("cannot start " + program.string());
+  pid_ = spawn_logged(program, args, log_file_);
 
   const auto deadline = std::chrono::steady_clock::now() + ready_timeout;
   while (!loopback_port_open(port_)) {
