@@ -79,7 +79,7 @@ std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
   }
   for (ChannelSummary& s : summary) {
     s.reference = s.peaks.count("odd") != 0 ? "odd" : (s.peaks.count("h1") != 0 ? "h1" : "");
-    if (s.reference.empty() || s.negligible || s.no_ratios) continue;
+    if (s.reference.empty() || s.no_ratios) continue;
     const double reference = s.peaks.at(s.reference);
     if (!(reference > 0.0)) continue;
     for (const auto& [part, peak] : s.peaks) s.relative[part] = peak / reference;

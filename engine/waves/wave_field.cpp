@@ -272,7 +272,6 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       unique_k_.push_back(c.k);
       unique_depth_factor_.push_back(1.0 / (1.0 + std::exp(-2.0 * c.k * basin_.depth)));
     }
-    freq_index_.push_back(static_cast<int>(unique_bin_.size()) - 1);
     if (freq_first_.size() < unique_bin_.size()) freq_first_.push_back(n);
     abs_amp_.push_back(c.amplitude);
     phase_.push_back(c.phase);

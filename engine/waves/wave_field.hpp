@@ -142,7 +142,6 @@ class WaveField final : public WaveKinematics {
   std::vector<int> bin_;                   // per component
   std::vector<std::complex<double>> amp_;  // a e^{i phase}
   std::vector<double> kx_, ky_;            // wave vector per component
-  std::vector<int> freq_index_;            // unique-frequency index per component
   // Components of unique frequency f: [freq_first_[f], freq_first_[f + 1]).
   std::vector<std::size_t> freq_first_;
   // Per component, for sample(): amplitude, phase, bin frequency 2 pi df bin [rad/s],
