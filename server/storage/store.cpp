@@ -160,6 +160,11 @@ std::string Store::integrity_check() {
   return connection_.query_text("PRAGMA integrity_check");
 }
 
+int Store::synchronous_level() {
+  std::lock_guard lock(mutex_);
+  return static_cast<int>(connection_.query_int("PRAGMA synchronous"));
+}
+
 std::optional<BatchRecord> Store::create_batch(const NewBatch& batch,
                                                const std::vector<NewRun>& runs,
                                                std::optional<std::int64_t> max_queued) {

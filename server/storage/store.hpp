@@ -130,6 +130,8 @@ class Store {
   static int latest_schema_version();
   // PRAGMA integrity_check: "ok" when the file is sound.
   std::string integrity_check();
+  // PRAGMA synchronous of the store's own connection (a per-connection setting): 2 is FULL.
+  int synchronous_level();
   const std::filesystem::path& database_path() const { return path_; }
 
   // --- Submission -------------------------------------------------------------------------

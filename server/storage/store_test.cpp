@@ -95,6 +95,10 @@ TEST_F(StoreTest, DatabaseIsInWalModeWithFullSync) {
   Store store(temp_path());
   sqlite::Connection raw(store.database_path());
   EXPECT_EQ(raw.query_text("PRAGMA journal_mode"), "wal");
+  // synchronous is per connection: read it through the store's own, the one that writes (a
+  // fresh connection reports the library's default and says nothing about the store's).
+  constexpr int kFull = 2;
+  EXPECT_EQ(store.synchronous_level(), kFull);
 }
 
 TEST_F(StoreTest, MigrationsAreIdempotent) {
