@@ -176,7 +176,13 @@ TEST_F(Faults, WriteErrorsRefuseClearlyAndNothingStoredIsDamaged) {
     }
   }
   ASSERT_GT(refused, 0) << "the cap never bit";
-  EXPECT_FALSE(message.empty());
+  // Clearly: the refusal says it is the server's fault (not the request's), that the store
+  // failed, and why: SQLite's text for a failed write (EFBIG here comes back as an I/O
+  // error; ENOSPC on a full disk as "database or disk is full").
+  EXPECT_EQ(message.rfind("internal error: sqlite: ", 0), 0u) << message;
+  EXPECT_TRUE(message.find("disk I/O error") != std::string::npos ||
+              message.find("database or disk is full") != std::string::npos)
+      << message;
   // Reads keep working and return what was stored.
   for (const auto& [id, values] : before) EXPECT_EQ(series(id), values) << "run " << id;
 
