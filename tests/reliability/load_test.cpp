@@ -2,9 +2,12 @@
 // test bed with a small queue (--max-queued-runs 40, one slow worker). Four submitter
 // processes send 60 runs each as fast as they can while two reader processes list and get
 // runs. Checks: every acknowledged submission is stored and ends SUCCEEDED; every refusal is
-// RESOURCE_EXHAUSTED and names the limit; some were refused (the limit was reached) and some
-// accepted after a refusal (it recovers as the queue drains); readers never saw an error.
-// Latency percentiles are printed. The client processes are this test binary re-run with
+// RESOURCE_EXHAUSTED and names the limit; some were refused (the limit was reached);
+// readers never saw an error. Recovery: after the burst the test fills the queue until a
+// submission is refused, waits for the oldest QUEUED run to leave the queue, and the next
+// submission is accepted (and stored, and ends SUCCEEDED like the others). How many burst
+// submissions were accepted after their own process saw a refusal depends on timing and is
+// only printed, with the latency percentiles. The client processes are this test binary re-run with
 // BASINTWIN_LOAD_ROLE set (see main below).
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -42,19 +45,24 @@ double since_ms(Clock::time_point t) {
 
 // Client roles. Output, one line each: "ok ID MS", "refused CODE MS MESSAGE", "read MS",
 // "error CODE MESSAGE".
+// One fresh run of the sine engine, 201 steps of 0.1 ms (about 20 ms on the one worker).
+grpc::Status submit_one(v1::Runs::Stub& stub, int n, v1::SubmitResponse* response) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + 30s);
+  v1::SubmitRunRequest request;
+  request.set_spec_json(R"({"name":"load","wave":{"type":"focused","focus_amplitude":)" +
+                        std::to_string(0.01 + 1e-4 * n) +
+                        R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":100})");
+  request.set_fresh(true);
+  return stub.SubmitRun(&context, request, response);
+}
+
 int submitter(const std::string& address, int index) {
   auto stub = connect(address);
   for (int k = 0; k < kRunsPerSubmitter; ++k) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + 30s);
-    v1::SubmitRunRequest request;
-    request.set_spec_json(R"({"name":"load","wave":{"type":"focused","focus_amplitude":)" +
-                          std::to_string(0.01 + 1e-4 * (index * kRunsPerSubmitter + k)) +
-                          R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":100})");
-    request.set_fresh(true);
     v1::SubmitResponse response;
     const auto t = Clock::now();
-    const auto status = stub->SubmitRun(&context, request, &response);
+    const auto status = submit_one(*stub, index * kRunsPerSubmitter + k, &response);
     if (status.ok()) {
       std::cout << "ok " << response.runs(0).id() << " " << since_ms(t) << "\n";
     } else {
@@ -169,6 +177,53 @@ TEST_F(Load, ABurstFromSeveralProcessesLosesNothingAndMeetsTheQueueLimit) {
   EXPECT_EQ(read_errors, 0);
 
   auto stub = connect(server.address());
+  {
+    // Recovery, deterministically: fill the queue until refused (the one worker drains more
+    // slowly than one client submits), then wait until the oldest QUEUED run has left the
+    // queue: there is room again, nobody else submits, so the next submission is accepted.
+    int n = kSubmitters * kRunsPerSubmitter;
+    grpc::Status status;
+    for (int tries = 0; tries < 1000; ++tries) {
+      v1::SubmitResponse response;
+      status = submit_one(*stub, n++, &response);
+      if (!status.ok()) break;
+      acknowledged.push_back(response.runs(0).id());
+    }
+    ASSERT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+    EXPECT_NE(status.error_message().find("max_queued_runs"), std::string::npos);
+    std::int64_t oldest_queued = 0;
+    {
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + 30s);
+      v1::ListRunsRequest request;
+      request.set_page_size(1000);
+      v1::ListRunsResponse response;
+      ASSERT_TRUE(stub->ListRuns(&context, request, &response).ok());
+      for (const auto& run : response.runs()) {
+        if (run.state() == v1::RUN_STATE_QUEUED &&
+            (oldest_queued == 0 || run.id() < oldest_queued)) {
+          oldest_queued = run.id();
+        }
+      }
+    }
+    if (oldest_queued != 0) {
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + 120s);
+      v1::WatchRunRequest request;
+      request.set_run_id(oldest_queued);
+      auto reader = stub->WatchRun(&context, request);
+      v1::Run run;
+      bool left_queue = false;
+      while (!left_queue && reader->Read(&run)) left_queue = run.state() != v1::RUN_STATE_QUEUED;
+      context.TryCancel();
+      reader->Finish();
+      ASSERT_TRUE(left_queue) << "run " << oldest_queued << " never left the queue";
+    }
+    v1::SubmitResponse response;
+    status = submit_one(*stub, n++, &response);
+    ASSERT_TRUE(status.ok()) << "no recovery after the refusal: " << status.error_message();
+    acknowledged.push_back(response.runs(0).id());
+  }
   std::sort(acknowledged.begin(), acknowledged.end());
   EXPECT_EQ(std::adjacent_find(acknowledged.begin(), acknowledged.end()), acknowledged.end());
   for (const auto id : acknowledged) {
@@ -193,11 +248,11 @@ TEST_F(Load, ABurstFromSeveralProcessesLosesNothingAndMeetsTheQueueLimit) {
     EXPECT_EQ(static_cast<std::size_t>(response.runs_size()), acknowledged.size());
   }
   std::cout << "load: " << acknowledged.size() << " accepted (" << accepted_after_refusal
-            << " after a refusal), " << refused << " refused at the queue limit; submit p50 "
-            << percentile(submit_ms, 0.5) << " ms p99 " << percentile(submit_ms, 0.99)
-            << " ms; refusal p50 " << percentile(refuse_ms, 0.5) << " ms; " << read_ms.size()
-            << " reads p50 " << percentile(read_ms, 0.5) << " ms p99 "
-            << percentile(read_ms, 0.99) << " ms\n";
+            << " in the burst after a refusal), " << refused
+            << " refused at the queue limit; submit p50 " << percentile(submit_ms, 0.5)
+            << " ms p99 " << percentile(submit_ms, 0.99) << " ms; refusal p50 "
+            << percentile(refuse_ms, 0.5) << " ms; " << read_ms.size() << " reads p50 "
+            << percentile(read_ms, 0.5) << " ms p99 " << percentile(read_ms, 0.99) << " ms\n";
   EXPECT_EQ(server.stop(), 0);
 }
 
