@@ -13,6 +13,7 @@
 //  - F11 steepness: the text's 2.57 % where Hs/Lp = 0.165/6.396 = 2.580 %; 3.1 % and 3.7 %
 //    for m1F11 and m2F11 agree to their digits. Checked to one unit of the last digit.
 #include <cmath>
+#include <numbers>
 #include <string>
 
 #include "engine/cases/catalog.hpp"
@@ -114,7 +115,25 @@ TEST(Catalog, SteepnessOfSection10) {
   // Finite-depth kp is larger than the deep-water one at kp h ~ 3 (tanh < 1).
   const auto f11 = bc::derive(*catalog.find_case("F11"));
   EXPECT_GT(f11.kp_finite, f11.kp_deep);
-  EXPECT_NEAR(f11.kp_finite, 0.98762, 5e-5);  // Newton solution, cross-checked in python
+  // Independently of the engine's Newton iteration: bisection on the dispersion relation
+  // omega^2 = g k tanh(k h), whose left side grows with k. The root lies between the
+  // deep-water kp (tanh < 1 makes it too small) and omega^2 / (g tanh(kp_deep h)).
+  const auto* f11_case = catalog.find_case("F11");
+  const double omega = 2.0 * std::numbers::pi / f11_case->wave.tp;
+  const double h = f11_case->basin.depth;
+  const double g = 9.81;  // the paper's, as in the file header
+  const auto excess = [&](double k) { return g * k * std::tanh(k * h) - omega * omega; };
+  double lo = omega * omega / g, hi = omega * omega / (g * std::tanh(lo * h));
+  ASSERT_LT(excess(lo), 0.0);
+  ASSERT_GT(excess(hi), 0.0);
+  for (int i = 0; i < 200 && hi - lo > 0.0; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (excess(mid) < 0.0 ? lo : hi) = mid;
+  }
+  // Both solve the same equation in double precision: agreement to a few ulps.
+  constexpr double kRootRel = 1e-13;
+  EXPECT_CLOSE(f11.kp_finite, 0.5 * (lo + hi), kRootRel, 0.0);
+  EXPECT_NEAR(f11.kp_finite, 0.98762, 5e-6);  // the same root, to five digits, for the reader
 }
 
 TEST(Catalog, GaugesOfTable1) {
