@@ -1,8 +1,15 @@
-// Security (issue 9): with --auth-token-file, every gRPC call and every HTTP request needs the
-// exact bearer token: none, a wrong one, a prefix of the right one or the right one with a
-// suffix all get UNAUTHENTICATED (HTTP 401); the right one passes. Neither the token nor the
-// wrong tokens tried ever appear in the server's log, also when a refusal is logged. Without a
-// token file the server refuses to listen beyond loopback, on either transport.
+// Security (issue 9): with --auth-token-file,
+//   - every method of every gRPC service (Runs, CaseCatalog, WorkerService), taken from the
+//     generated service descriptors so that a method added to the .proto is covered without
+//     a list to update, and called generically (unary, server- and client-streaming alike)
+//     on the shipped server: without a token and with a wrong one it gets UNAUTHENTICATED;
+//     with the exact token it reaches the method (any other status, and not UNIMPLEMENTED);
+//   - on ListRuns and on the HTTP API's /api/v1/runs: none, a wrong token, a prefix of the
+//     right one or the right one with a suffix, `Basic` or no scheme all get UNAUTHENTICATED
+//     (HTTP 401); the right one passes;
+//   - neither the token nor the wrong tokens tried ever appear in the server's log, also
+//     when a refusal is logged.
+// Without a token file the server refuses to listen beyond loopback, on either transport.
 #include <arpa/inet.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -11,9 +18,13 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <iostream>
 #include <string>
 
+#include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "basintwin/v1/worker.grpc.pb.h"
+#include "tests/testing/grpc_methods.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -92,6 +103,66 @@ TEST_F(Security, EveryCallNeedsTheExactTokenAndNoTokenIsLogged) {
   EXPECT_FALSE(log.empty());
   EXPECT_EQ(log.find(kToken.substr(0, 8)), std::string::npos) << log;  // nor any part of it
   EXPECT_EQ(log.find("wrong-token-4242"), std::string::npos) << log;
+}
+
+// The services of the API, from the generated descriptors (a message of each file links
+// that file's descriptor in).
+std::vector<const google::protobuf::ServiceDescriptor*> api_services() {
+  return {v1::ListRunsRequest::descriptor()->file()->FindServiceByName("Runs"),
+          v1::ListCasesRequest::descriptor()->file()->FindServiceByName("CaseCatalog"),
+          v1::LeaseRunRequest::descriptor()->file()->FindServiceByName("WorkerService")};
+}
+
+TEST_F(Security, EveryMethodOfEveryServiceRefusesAMissingOrWrongToken) {
+  const auto data = temp_path() / "data";
+  std::filesystem::create_directories(data);
+  std::ofstream(temp_path() / "token") << kToken << "\n";
+  // The shipped server: it serves all three services (the test bed has no catalogue).
+  testing::ServerProcess server(
+      testing::project_binary("basintwin-server"),
+      {"serve", "--data-dir", data.string(), "--grpc-listen", "127.0.0.1:{port}",
+       "--auth-token-file", (temp_path() / "token").string()},
+      temp_path() / "server.log");
+  const auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  constexpr auto kDeadline = std::chrono::milliseconds(10000);
+  using Metadata = std::vector<std::pair<std::string, std::string>>;
+  int methods = 0, client_streaming = 0, server_streaming = 0;
+  for (const auto* service : api_services()) {
+    ASSERT_NE(service, nullptr);
+    SCOPED_TRACE(service->full_name());
+    EXPECT_GT(service->method_count(), 0);
+    for (const auto& [what, metadata] :
+         {std::pair<std::string, Metadata>{"no token", {}},
+          {"a wrong token", {{"authorization", "Bearer wrong-token-4242"}}}}) {
+      for (const auto& call : testing::call_every_method(channel, *service, metadata, kDeadline)) {
+        EXPECT_EQ(call.status.error_code(), grpc::StatusCode::UNAUTHENTICATED)
+            << call.method << " with " << what << ": " << call.status.error_message();
+        EXPECT_NE(call.status.error_message().find("authorization"), std::string::npos)
+            << call.method << ": " << call.status.error_message();
+        EXPECT_EQ(call.responses, 0) << call.method << " answered before refusing";
+      }
+    }
+    // The exact token reaches every method: the refusals above were the token's doing.
+    for (const auto& call : testing::call_every_method(
+             channel, *service, {{"authorization", "Bearer " + kToken}}, kDeadline)) {
+      ++methods;
+      client_streaming += call.client_streaming;
+      server_streaming += call.server_streaming;
+      EXPECT_NE(call.status.error_code(), grpc::StatusCode::UNAUTHENTICATED)
+          << call.method << ": " << call.status.error_message();
+      EXPECT_NE(call.status.error_code(), grpc::StatusCode::UNIMPLEMENTED)
+          << call.method << " is not served";
+    }
+  }
+  // All three kinds were exercised (WatchRun, StreamSeries...; UploadMeasuredRun,
+  // UploadChannels).
+  EXPECT_GE(server_streaming, 2);
+  EXPECT_GE(client_streaming, 2);
+  std::cout << "security: " << methods << " methods, " << server_streaming
+            << " server-streaming and " << client_streaming
+            << " client-streaming, refuse no token and a wrong one\n";
+  EXPECT_EQ(server.stop(), 0);
+  EXPECT_EQ(server.log().find(kToken.substr(0, 8)), std::string::npos) << server.log();
 }
 
 TEST_F(Security, WithoutATokenFileOnlyLoopbackIsServed) {

@@ -5,3 +5,9 @@ basintwin_add_library(basintwin_testing ALIAS testing
   DEPS GTest::gtest Eigen3::Eigen)
 
 basintwin_add_test(testing_helpers LABEL unit)
+
+# basintwin::testing_grpc: generic calls of every method of a gRPC service from its
+# descriptor (tests/testing/grpc_methods.hpp), for tests that must cover each RPC.
+basintwin_add_library(basintwin_testing_grpc ALIAS testing_grpc
+  SOURCES grpc_methods.cpp
+  DEPS gRPC::grpc++ protobuf::libprotobuf)
