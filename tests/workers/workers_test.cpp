@@ -5,6 +5,9 @@
 // deadline.
 #include <nlohmann/json.hpp>
 
+#include <numbers>
+
+#include "tests/testing/grpc_methods.hpp"
 #include "tests/workers/worker_fixture.hpp"
 
 namespace bt = basintwin::testing;
@@ -61,16 +64,39 @@ TEST_F(Workers, TwoPullWorkersDrainASweepWithNoRunDoneTwiceAndNoneLost) {
   EXPECT_EQ(std::set<std::int64_t>(all.begin(), all.end()), expected);
   EXPECT_FALSE(by_a.empty()) << "worker a did no run";
   EXPECT_FALSE(by_b.empty()) << "worker b did no run";
-  // Each run's stored series is the engine's: the crest twin of scale 1 has A = 0.05 at t = 0.
-  v1::StreamSeriesRequest series;
-  series.set_run_id(submitted.runs(2).id());
-  auto ctx = context();
-  auto reader = runs_->StreamSeries(ctx.get(), series);
-  v1::SeriesChunk chunk;
-  std::int64_t samples = 0;
-  while (reader->Read(&chunk)) samples += chunk.values_size();
-  ASSERT_TRUE(reader->Finish().ok());
-  EXPECT_EQ(samples, 101);
+  // Each run's stored series, fetched back through the server, is the engine's closed form
+  // eta = A cos(theta) + A^2 cos(2 theta), theta = 2 pi t / Tp - psi, with A = 0.05 x the
+  // run's steepness scale and psi its phase: for the crest twin of scale 1, eta(0) =
+  // 0.05 + 0.05^2 = 0.0525 and 101 samples at dt = 0.01 s.
+  constexpr double kScales[] = {0.5, 1.0, 1.5, 2.0};
+  constexpr double kSeriesAbs = 1e-15;  // the same double arithmetic, bar libm's last bit
+  for (const auto& run : submitted.runs()) {
+    SCOPED_TRACE("run " + std::to_string(run.id()) + " " + run.case_name());
+    ASSERT_GE(run.group_index(), 0);
+    ASSERT_LT(run.group_index(), 4);
+    const double scale = kScales[run.group_index()];
+    const double amplitude = 0.05 * scale;
+    const double psi = run.phase_deg() * std::numbers::pi / 180.0;
+    v1::StreamSeriesRequest series;
+    series.set_run_id(run.id());
+    auto ctx = context();
+    auto reader = runs_->StreamSeries(ctx.get(), series);
+    v1::SeriesChunk chunk;
+    std::vector<double> values;
+    while (reader->Read(&chunk))
+      values.insert(values.end(), chunk.values().begin(), chunk.values().end());
+    ASSERT_TRUE(reader->Finish().ok());
+    ASSERT_EQ(values.size(), 101u);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const double theta = 2.0 * std::numbers::pi * static_cast<double>(i) * 0.01 - psi;
+      const double expected =
+          amplitude * std::cos(theta) + amplitude * amplitude * std::cos(2.0 * theta);
+      ASSERT_NEAR(values[i], expected, kSeriesAbs) << "sample " << i;
+    }
+    if (scale == 1.0 && run.phase_deg() == 0.0) {
+      EXPECT_NEAR(values[0], 0.0525, kSeriesAbs);
+    }
+  }
   // The sweep's pairs were decomposed on the server.
   v1::GetBatchRequest batch_request;
   batch_request.set_batch_id(submitted.batch().id());
@@ -148,11 +174,21 @@ TEST_F(Workers, WorkersWithoutTheTokenAreRefused) {
   EXPECT_EQ(wrong.wait_for(20s), 9) << wrong.log();
   EXPECT_EQ(get_run(id).state(), v1::RUN_STATE_QUEUED);
   EXPECT_EQ(get_run(id).attempts(), 0);
-  // A raw call without the token, on every method of the service.
-  grpc::ClientContext bare;
-  v1::LeaseRunResponse lease;
-  EXPECT_EQ(worker_stub_->LeaseRun(&bare, {}, &lease).error_code(),
-            grpc::StatusCode::UNAUTHENTICATED);
+  // A raw call without the token, on every method of the service (from its descriptor, so a
+  // new method is included), unary and client-streaming alike.
+  const auto* service =
+      v1::LeaseRunRequest::descriptor()->file()->FindServiceByName("WorkerService");
+  ASSERT_NE(service, nullptr);
+  const auto calls =
+      bt::call_every_method(channel_, *service, {}, std::chrono::milliseconds(20000));
+  EXPECT_GE(calls.size(), 6u);  // LeaseRun ... FailRun, UploadChannels among them
+  for (const auto& call : calls) {
+    EXPECT_EQ(call.status.error_code(), grpc::StatusCode::UNAUTHENTICATED)
+        << call.method << ": " << call.status.error_message();
+  }
+  // None of them touched the run.
+  EXPECT_EQ(get_run(id).state(), v1::RUN_STATE_QUEUED);
+  EXPECT_EQ(get_run(id).attempts(), 0);
 
   // A bad command line is exit 3, naming what is wrong.
   const auto neither = bt::run_process(bt::project_binary(kTestbed),
