@@ -16,9 +16,11 @@ using Eigen::Vector3d;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-// RK4 with 400 steps per period: phase error of order (omega dt)^4 / 120 ~ 1e-8 per
-// period; 1e-6 relative on the period leaves room for the zero-crossing interpolation.
-constexpr double kPeriodRel = 1e-5;
+// RK4 with 400 steps per period lengthens the period of a linear oscillator by (omega dt)^4 /
+// 120 = 5e-10 relative (this test measures 5.07e-10, as does a plain RK4 model of the oscillator
+// through the same zero crossings). The linear interpolation of a crossing errs at third
+// order (the record is straight near its zeros). 1e-6 relative leaves a factor 2000 for both.
+constexpr double kPeriodRel = 1e-6;
 
 bb::BodyParams heave_body() {
   bb::BodyParams p;
