@@ -30,8 +30,10 @@ endfunction()
 # gives it the shared helpers (basintwin::testing) and GoogleTest's main.
 # Labels: unit, integration, browser, reliability (run by default) and soak (skipped by
 # default: long soaks and fuzz runs; see docs/development.md).
+# ARGS are passed to the test executable (e.g. a --gtest_filter leaving out what a variant
+# below runs on its own).
 function(basintwin_add_test name)
-  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "DEPS;SOURCES" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "DEPS;SOURCES;ARGS" ${ARGN})
   if(NOT BASINTWIN_BUILD_TESTS)
     return()
   endif()
@@ -42,12 +44,37 @@ function(basintwin_add_test name)
   basintwin_target_defaults(${name}_test)
   target_link_libraries(${name}_test PRIVATE basintwin::testing ${ARG_DEPS} GTest::gtest_main)
   set_target_properties(${name}_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  add_test(NAME ${name} COMMAND ${name}_test --gtest_color=no)
+  add_test(NAME ${name} COMMAND ${name}_test --gtest_color=no ${ARG_ARGS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
   set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT}
                        ENVIRONMENT "BASINTWIN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;BASINTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# basintwin_add_test_variant(name TEST foo LABEL soak [TIMEOUT s] [ARGS ...] [SKIPPABLE]): one
+# more CTest entry on the executable of basintwin_add_test(foo ...), with its own label,
+# timeout and arguments (e.g. a long variant of a test under the label soak). SKIPPABLE: the
+# entry runs one GoogleTest test that may GTEST_SKIP (a missing system file, say); CTest then
+# reports the entry as skipped, not passed. Only for an entry of one test: the skip would
+# hide the others' results.
+function(basintwin_add_test_variant name)
+  cmake_parse_arguments(ARG "SKIPPABLE" "TEST;LABEL;TIMEOUT" "ARGS" ${ARGN})
+  if(NOT BASINTWIN_BUILD_TESTS)
+    return()
+  endif()
+  if(NOT ARG_TEST OR NOT ARG_LABEL)
+    message(FATAL_ERROR "basintwin_add_test_variant(${name}): TEST and LABEL are required")
+  endif()
+  add_test(NAME ${name} COMMAND ${ARG_TEST}_test --gtest_color=no ${ARG_ARGS})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT}
+                       ENVIRONMENT "BASINTWIN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;BASINTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(ARG_SKIPPABLE)
+    set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  endif()
 endfunction()
 
 # basintwin_embed_files(OUT_VAR NAMESPACE ns FILES a.json b.json): generates a C++ source
