@@ -1,24 +1,42 @@
 // Crash safety (issue 9): the server test bed (the real serve code over the deterministic
-// sine engine of server/core/test_doubles.hpp) is killed with SIGKILL at random moments while
-// one client thread submits runs and another uploads measured records, then restarted on the
-// same data directory, several times over. Afterwards:
-//   - every acknowledged submission and upload is in the database and ends SUCCEEDED;
-//   - every simulated run's series equals the engine's closed form
-//     (eta = A cos(theta) + A^2 cos(2 theta), theta = 2 pi t / Tp) and every upload reads
-//     back bit for bit as sent (the store verifies each channel's checksum on read as well);
-//   - PRAGMA integrity_check is "ok" after every kill and at the end.
+// sine engine of server/core/test_doubles.hpp) is killed with SIGKILL while one client thread
+// submits runs and another uploads measured records, both without pause or cap, and while
+// its two workers run and store the backlog; then it is restarted on the same data
+// directory, several times over.
+//
+// Each kill: at a seeded random moment the server is frozen (SIGSTOP), wherever its threads
+// are (inside a commit, between a run's channels, in a half-received upload); once each
+// client is waiting on it with a call of its own, the frozen server is killed (SIGKILL). The
+// kill so lands where the freeze did, and every kill cuts off at least one submission and at
+// least one upload: asserted per kill (a call started, never acknowledged), with the calls
+// in flight at the very moment of the freeze counted as well.
+//
+// Checked:
+//   - PRAGMA integrity_check is "ok" after every kill and at the end;
+//   - after the last restart every acknowledged submission and upload is stored once, under
+//     the id it was acknowledged with, and ends SUCCEEDED;
+//   - nothing partial: every stored run, acknowledged or cut off, is one the clients sent,
+//     appears once, ends SUCCEEDED and holds its whole record: a simulated run's series
+//     equals the engine's closed form (eta = A cos(theta) + A^2 cos(2 theta), theta = 2 pi t
+//     / Tp) to 1e-15, an upload's reads back bit for bit as sent, all its samples (the store
+//     verifies each channel's checksum on read as well).
 // The kill times come from a fixed seed, so a failure replays with the same schedule (the
-// exact interleaving still depends on the machine's timing).
+// exact interleaving still depends on the machine's timing). The default test makes a few
+// kills; the soak (CTest label soak, DISABLED_ here so that a plain run skips it) makes 200.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "basintwin/v1/runs.grpc.pb.h"
@@ -32,23 +50,18 @@ namespace basintwin {
 namespace {
 
 using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
 namespace v1 = basintwin::v1;
 
 constexpr unsigned kSeed = 20261213;
-constexpr int kCycles = 6;
+constexpr int kCycles = 5;        // the default test: a few kills, a few seconds each
+constexpr int kSoakCycles = 200;  // the soak
 constexpr auto kCallLimit = 20s;  // bounds every call; a killed server fails them at once
+constexpr auto kWaitLimit = 20s;  // bounds each wait for the clients to reach the server
 constexpr double kDt = 0.01;
 constexpr int kUploadSamples = 1500;
-// Per cycle at most, so that the restart's backlog (0.1 s per run on 2 workers) stays bounded.
-constexpr int kMaxRunsPerCycle = 60;
-constexpr int kMaxUploadsPerCycle = 40;
-
-struct Acknowledged {
-  std::int64_t run_id = 0;
-  bool upload = false;
-  double amplitude = 0.0;  // simulated runs
-  int upload_index = 0;    // uploads: the values are a function of it
-};
+constexpr int kUploadChunk = 250;
+const std::string kUploadPrefix = "crash-upload-";
 
 double upload_value(int index, int i) {
   // Distinct per upload and per sample, and not representable in short decimal form, so a
@@ -56,12 +69,15 @@ double upload_value(int index, int i) {
   return std::sin(0.001 * (i + 1) * (index + 1)) / 3.0 + index;
 }
 
-std::string sine_spec(double amplitude) {
-  // 201 steps of 0.5 ms wall time each: about 0.1 s per run, so kills land in running runs.
+double amplitude_of(int k) { return 0.01 + 1e-4 * k; }
+
+std::string sine_spec(int k) {
+  // 201 steps of 0.1 ms wall time each: about 20 ms per run on each of the two workers, so
+  // that runs are being executed and stored when a kill lands and the backlog drains.
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f", amplitude);
+  std::snprintf(buf, sizeof buf, "%.6f", amplitude_of(k));
   return std::string(R"({"name":"crash","wave":{"type":"focused","focus_amplitude":)") + buf +
-         R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":500})";
+         R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":100})";
 }
 
 std::unique_ptr<v1::Runs::Stub> connect(const std::string& address) {
@@ -71,6 +87,19 @@ std::unique_ptr<v1::Runs::Stub> connect(const std::string& address) {
 void limit(grpc::ClientContext& context) {
   context.set_deadline(std::chrono::system_clock::now() + kCallLimit);
 }
+
+// A client thread's calls as the killer sees them.
+struct CallTrack {
+  std::atomic<bool> in_flight{false};
+  std::atomic<int> started{0};
+  std::atomic<int> acknowledged{0};
+  int cut_off() const { return started - acknowledged; }
+};
+
+struct Totals {
+  int submissions_cut = 0, uploads_cut = 0;              // started, never acknowledged
+  int submissions_at_freeze = 0, uploads_at_freeze = 0;  // in flight at the freeze itself
+};
 
 class CrashSafety : public testing::TempDirTest {
  protected:
@@ -86,44 +115,54 @@ class CrashSafety : public testing::TempDirTest {
     server::sqlite::Connection raw(temp_path() / "data" / server::kDatabaseFileName);
     EXPECT_EQ(raw.query_text("PRAGMA integrity_check"), "ok");
   }
+  void run_kills(int cycles);
 };
 
-TEST_F(CrashSafety, KillNineDuringSubmissionsRunsAndUploadsLosesNothingAcknowledged) {
+void CrashSafety::run_kills(int cycles) {
+  const auto began = Clock::now();
   std::filesystem::create_directories(temp_path() / "data");
   std::mt19937 rng(kSeed);
-  std::uniform_int_distribution<int> kill_after_ms(150, 900);
-  std::vector<Acknowledged> acknowledged;
+  std::uniform_int_distribution<int> freeze_after_ms(150, 900);
   std::mutex mutex;
-  int next_amplitude = 0, next_upload = 0;
+  std::map<int, std::int64_t> acknowledged_runs;     // k -> run id
+  std::map<int, std::int64_t> acknowledged_uploads;  // index -> run id
+  int next_k = 0, next_upload = 0;                   // everything below was sent at least once
+  Totals totals;
 
-  for (int cycle = 0; cycle < kCycles; ++cycle) {
+  for (int cycle = 0; cycle < cycles; ++cycle) {
+    SCOPED_TRACE("kill " + std::to_string(cycle + 1));
     auto server = start(cycle);
     const std::string address = server->address();
     std::atomic<bool> stop{false};
+    CallTrack submissions, uploads;
     std::thread submitter([&] {
       auto stub = connect(address);
-      for (int started = 0; !stop && started < kMaxRunsPerCycle; ++started) {
+      while (!stop) {
         int k;
         {
           const std::lock_guard lock(mutex);
-          k = next_amplitude++;
+          k = next_k++;
         }
-        const double amplitude = 0.01 + 1e-4 * k;
         grpc::ClientContext context;
         limit(context);
         v1::SubmitRunRequest request;
-        request.set_spec_json(sine_spec(amplitude));
+        request.set_spec_json(sine_spec(k));
         request.set_fresh(true);
         v1::SubmitResponse response;
-        if (stub->SubmitRun(&context, request, &response).ok()) {
+        submissions.in_flight = true;
+        ++submissions.started;
+        const bool ok = stub->SubmitRun(&context, request, &response).ok();
+        if (ok) {
           const std::lock_guard lock(mutex);
-          acknowledged.push_back({response.runs(0).id(), false, amplitude, 0});
+          acknowledged_runs[k] = response.runs(0).id();
+          ++submissions.acknowledged;
         }
+        submissions.in_flight = false;
       }
     });
     std::thread uploader([&] {
       auto stub = connect(address);
-      for (int started = 0; !stop && started < kMaxUploadsPerCycle; ++started) {
+      while (!stop) {
         int index;
         {
           const std::lock_guard lock(mutex);
@@ -132,10 +171,12 @@ TEST_F(CrashSafety, KillNineDuringSubmissionsRunsAndUploadsLosesNothingAcknowled
         grpc::ClientContext context;
         limit(context);
         v1::UploadResponse response;
+        uploads.in_flight = true;
+        ++uploads.started;
         auto writer = stub->UploadMeasuredRun(&context, &response);
         v1::UploadChunk head;
         auto* metadata = head.mutable_metadata();
-        metadata->set_case_name("crash-upload-" + std::to_string(index));
+        metadata->set_case_name(kUploadPrefix + std::to_string(index));
         metadata->set_phase_deg(0);
         metadata->set_new_batch_kind(v1::BATCH_KIND_SINGLE);
         auto* channel = metadata->add_channels();
@@ -143,10 +184,10 @@ TEST_F(CrashSafety, KillNineDuringSubmissionsRunsAndUploadsLosesNothingAcknowled
         channel->set_dt_s(kDt);
         (*metadata->mutable_units())["eta.WG1"] = "m";
         bool sent = writer->Write(head);
-        for (int first = 0; sent && first < kUploadSamples; first += 250) {
+        for (int first = 0; sent && first < kUploadSamples; first += kUploadChunk) {
           v1::UploadChunk data;
           data.mutable_data()->set_channel("eta.WG1");
-          for (int i = first; i < first + 250; ++i) {
+          for (int i = first; i < first + kUploadChunk; ++i) {
             data.mutable_data()->add_values(upload_value(index, i));
           }
           sent = writer->Write(data);
@@ -154,67 +195,145 @@ TEST_F(CrashSafety, KillNineDuringSubmissionsRunsAndUploadsLosesNothingAcknowled
         writer->WritesDone();
         if (writer->Finish().ok()) {
           const std::lock_guard lock(mutex);
-          acknowledged.push_back({response.run().id(), true, 0.0, index});
+          acknowledged_uploads[index] = response.run().id();
+          ++uploads.acknowledged;
         }
+        uploads.in_flight = false;
       }
     });
-    std::this_thread::sleep_for(std::chrono::milliseconds(kill_after_ms(rng)));
+
+    // The freeze: the server stops wherever it is. The calls in flight now are cut off
+    // inside the server (unless the answer was already on its way back).
+    std::this_thread::sleep_for(std::chrono::milliseconds(freeze_after_ms(rng)));
+    EXPECT_EQ(::kill(server->pid(), SIGSTOP), 0);
+    totals.submissions_at_freeze += submissions.in_flight;
+    totals.uploads_at_freeze += uploads.in_flight;
+    // Answers already written before the freeze reach their client within moments; then
+    // each client is (or soon is) in a call that the frozen server cannot answer. Wait until
+    // both are, so that the kill cuts off one of each.
+    std::this_thread::sleep_for(50ms);
+    const auto deadline = Clock::now() + kWaitLimit;
+    while (!(submissions.in_flight && uploads.in_flight) && Clock::now() < deadline) {
+      std::this_thread::sleep_for(1ms);
+    }
+    EXPECT_TRUE(submissions.in_flight && uploads.in_flight)
+        << "the clients never reached the frozen server";
+    stop = true;  // each client ends with the call the kill cuts off
     EXPECT_EQ(server->kill_now(), 128 + 9);
-    stop = true;
     submitter.join();
     uploader.join();
+    EXPECT_GE(submissions.cut_off(), 1) << "no submission was cut off by this kill";
+    EXPECT_GE(uploads.cut_off(), 1) << "no upload was cut off by this kill";
+    totals.submissions_cut += submissions.cut_off();
+    totals.uploads_cut += uploads.cut_off();
     expect_sound_database();
   }
 
-  auto server = start(kCycles);
+  // After the last restart: every stored run, page by page.
+  auto server = start(cycles);
   auto stub = connect(server->address());
-  std::size_t uploads = 0;
-  for (const auto& a : acknowledged) {
-    SCOPED_TRACE("run " + std::to_string(a.run_id) + (a.upload ? " (upload)" : ""));
+  std::vector<v1::Run> stored;
+  std::string page_token;
+  do {
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + 120s);
+    limit(context);
+    v1::ListRunsRequest request;
+    request.set_page_size(1000);
+    request.set_page_token(page_token);
+    v1::ListRunsResponse response;
+    ASSERT_TRUE(stub->ListRuns(&context, request, &response).ok());
+    stored.insert(stored.end(), response.runs().begin(), response.runs().end());
+    page_token = response.next_page_token();
+  } while (!page_token.empty());
+
+  std::map<int, std::int64_t> stored_runs, stored_uploads;  // k or index -> id
+  int stored_cut_off = 0;
+  for (const auto& listed : stored) {
+    SCOPED_TRACE("run " + std::to_string(listed.id()) + " " + listed.case_name());
+    const bool upload = listed.case_name().starts_with(kUploadPrefix);
+    int key = -1;
+    if (upload) {
+      key = std::stoi(listed.case_name().substr(kUploadPrefix.size()));
+      ASSERT_LT(key, next_upload) << "an upload nobody sent";
+      EXPECT_TRUE(stored_uploads.emplace(key, listed.id()).second) << "stored twice";
+    } else {
+      ASSERT_EQ(listed.case_name(), "crash");
+      const double amplitude =
+          nlohmann::json::parse(listed.spec_json())["wave"]["focus_amplitude"].get<double>();
+      key = static_cast<int>(std::lround((amplitude - 0.01) / 1e-4));
+      ASSERT_GE(key, 0);
+      ASSERT_LT(key, next_k) << "a submission nobody sent";
+      EXPECT_TRUE(stored_runs.emplace(key, listed.id()).second) << "stored twice";
+    }
+    const auto& acknowledged = upload ? acknowledged_uploads : acknowledged_runs;
+    if (!acknowledged.contains(key)) ++stored_cut_off;
+
+    // Ends SUCCEEDED: the queue left by the kills drains.
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + 300s);
     v1::WatchRunRequest watch;
-    watch.set_run_id(a.run_id);
+    watch.set_run_id(listed.id());
     auto reader = stub->WatchRun(&context, watch);
     v1::Run run, last;
     while (reader->Read(&run)) last = run;
     ASSERT_TRUE(reader->Finish().ok());
     ASSERT_EQ(last.state(), v1::RUN_STATE_SUCCEEDED) << last.error();
 
+    // Whole: every sample, as sent or as the engine computes it.
     grpc::ClientContext series_context;
     limit(series_context);
     v1::StreamSeriesRequest request;
-    request.set_run_id(a.run_id);
+    request.set_run_id(listed.id());
     request.mutable_selection()->add_channels("eta.WG1");
     auto series = stub->StreamSeries(&series_context, request);
     std::vector<double> values;
     v1::SeriesChunk chunk;
-    while (series->Read(&chunk)) values.insert(values.end(), chunk.values().begin(), chunk.values().end());
+    while (series->Read(&chunk)) {
+      values.insert(values.end(), chunk.values().begin(), chunk.values().end());
+    }
     ASSERT_TRUE(series->Finish().ok());
-    if (a.upload) {
-      ++uploads;
+    if (upload) {
       ASSERT_EQ(values.size(), static_cast<std::size_t>(kUploadSamples));
       for (int i = 0; i < kUploadSamples; ++i) {
-        ASSERT_EQ(values[i], upload_value(a.upload_index, i)) << "sample " << i;
+        ASSERT_EQ(values[i], upload_value(key, i)) << "sample " << i;
       }
     } else {
       ASSERT_EQ(values.size(), 201u);
+      const double a = amplitude_of(key);
       for (std::size_t i = 0; i < values.size(); ++i) {
         const double theta = 2.0 * std::numbers::pi * static_cast<double>(i) * kDt;
-        const double expected =
-            a.amplitude * std::cos(theta) + a.amplitude * a.amplitude * std::cos(2.0 * theta);
+        const double expected = a * std::cos(theta) + a * a * std::cos(2.0 * theta);
         ASSERT_NEAR(values[i], expected, 1e-15) << "sample " << i;
       }
     }
   }
-  // The schedule must have exercised both kinds of submission and several kills.
-  EXPECT_GE(uploads, 3u);
-  EXPECT_GE(acknowledged.size() - uploads, 10u);
-  std::cout << "crash safety: " << kCycles << " kills, " << acknowledged.size()
-            << " acknowledged submissions (" << uploads << " uploads), all intact\n";
+  // Every acknowledged one is there, under the id it was acknowledged with.
+  for (const auto& [k, id] : acknowledged_runs) {
+    EXPECT_EQ(stored_runs.contains(k) ? stored_runs.at(k) : -1, id) << "submission " << k;
+  }
+  for (const auto& [index, id] : acknowledged_uploads) {
+    EXPECT_EQ(stored_uploads.contains(index) ? stored_uploads.at(index) : -1, id)
+        << "upload " << index;
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - began).count();
+  std::cout << "crash safety: " << cycles << " kills in " << std::lround(seconds) << " s, "
+            << acknowledged_runs.size() << " acknowledged submissions and "
+            << acknowledged_uploads.size()
+            << " acknowledged uploads, all intact; cut off: " << totals.submissions_cut
+            << " submissions and " << totals.uploads_cut << " uploads ("
+            << totals.submissions_at_freeze << " and " << totals.uploads_at_freeze
+            << " calls were in flight at the freeze itself), " << stored_cut_off
+            << " of the cut-off ones stored whole, none partly\n";
   EXPECT_EQ(server->stop(), 0);
   expect_sound_database();
 }
+
+TEST_F(CrashSafety, KillNineDuringSubmissionsRunsAndUploadsLosesNothingAcknowledged) {
+  run_kills(kCycles);
+}
+
+// The soak: CTest runs it as crash_safety_soak (label soak, not in the default run).
+TEST_F(CrashSafety, DISABLED_Soak200KillsLoseNothingAcknowledged) { run_kills(kSoakCycles); }
 
 }  // namespace
 }  // namespace basintwin
