@@ -65,8 +65,9 @@ const char* const kSpec =
 
 class ServiceLeasesTest : public TempDirTest {
  protected:
-  std::unique_ptr<ServiceCore> make_core(ServiceOptions options = {}) {
-    options.lease.reap_interval = 20ms;
+  std::unique_ptr<ServiceCore> make_core(ServiceOptions options = {},
+                                         std::chrono::milliseconds reap_interval = 20ms) {
+    options.lease.reap_interval = reap_interval;
     auto core = std::make_unique<ServiceCore>(
         temp_path() / "data", engine_, analyzer_, options, nullptr,
         [this](Store&, RunEngine&, RunExecutor::RunListener) {
@@ -139,20 +140,24 @@ TEST_F(ServiceLeasesTest, TheReaperRequeuesExpiredLeasesThenFailsAfterMaxAttempt
   ServiceOptions options;
   options.lease.min_ttl = 10ms;
   options.lease.max_attempts = 2;
-  auto core = make_core(options);
+  // The test runs the reaper's passes itself (reap_expired_leases, what its thread runs every
+  // reap_interval; the thread would wait an hour here), so that each check below follows a
+  // finished pass instead of a pause.
+  auto core = make_core(options, 1h);
   const auto id = core->submit_run({.spec_json = kSpec}).runs[0].id;
   const auto first = core->lease_run(id, "w pid 1", 50ms);
   ASSERT_TRUE(first.has_value());
+  ASSERT_TRUE(wait_until([&] { return core->reap_expired_leases() == 1; }));  // after 50 ms
   // Published QUEUED first, then handed to the backend.
-  ASSERT_TRUE(wait_until([&] { return enqueued().size() == 2; }));
   EXPECT_EQ(core->get_run(id).state, RunState::kQueued);
   EXPECT_EQ(enqueued(), (std::vector<std::int64_t>{id, id}));  // submitted, requeued
   const auto second = core->lease_run(std::nullopt, "w pid 2", 50ms);
   ASSERT_TRUE(second.has_value());
   EXPECT_EQ(second->run.attempts, 2);
-  ASSERT_TRUE(wait_until([&] { return core->get_run(id).state == RunState::kFailed; }));
-  std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(enqueued().size(), 2u);  // not queued again
+  ASSERT_TRUE(wait_until([&] { return core->reap_expired_leases() == 1; }));
+  EXPECT_EQ(core->get_run(id).state, RunState::kFailed);
+  EXPECT_EQ(core->reap_expired_leases(), 0);  // nothing left to end
+  EXPECT_EQ(enqueued().size(), 2u);           // and, both passes done, not queued again
   EXPECT_NE(core->get_run(id).error.find("started 2 times"), std::string::npos);
   // The late first worker is refused, naming the field.
   try {
