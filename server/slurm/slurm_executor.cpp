@@ -176,6 +176,7 @@ void SlurmExecutor::loop() {
       log(std::string("error: ") + e.what());
       next_poll = std::chrono::steady_clock::now() + options_.poll_interval;
     }
+    ++loop_passes_;
   }
 }
 

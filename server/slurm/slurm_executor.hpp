@@ -84,6 +84,12 @@ class SlurmExecutor final : public RunExecutor {
   // The job output file of a job id (DATA_DIR/logs/slurm-JOBID.out).
   std::filesystem::path output_file(const std::string& job_id) const;
 
+  // How many times the Slurm thread has been through its loop (cancels, pending
+  // submissions, and squeue when a poll is due). A pass that ends after a call to enqueue
+  // started later than it when the count has grown by two: tests wait on this instead of
+  // sleeping to show that an enqueue submitted nothing.
+  std::uint64_t loop_passes() const { return loop_passes_; }
+
  private:
   struct Tracked {
     std::string job_id;
@@ -125,6 +131,7 @@ class SlurmExecutor final : public RunExecutor {
   std::map<std::int64_t, Tracked> tracked_;  // run id -> its current job
   std::map<std::int64_t, int> submit_failures_;
   std::atomic<bool> started_{false};
+  std::atomic<std::uint64_t> loop_passes_{0};
   std::thread thread_;
 };
 

@@ -149,6 +149,17 @@ class SlurmBackend : public testing::TempDirTest {
     ADD_FAILURE() << "jobs of run " << id << ": " << jobs.size();
     return jobs;
   }
+  // Until the executor's Slurm thread has made `n` more passes than it had made now (each
+  // pass ends with pending submissions done); false after 30 s.
+  bool wait_passes(std::uint64_t n) {
+    const std::uint64_t target = executor_->loop_passes() + n;
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (executor_->loop_passes() < target) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(10ms);
+    }
+    return true;
+  }
   static bool has_job(const server::RunRecord& r) { return !r.executor_job.empty(); }
   static bool one_running(const std::vector<slurm::JobStatus>& j) {
     return j.size() == 1 && j[0].state == "RUNNING";
@@ -182,9 +193,10 @@ TEST_F(SlurmBackend, QueuedRunBecomesOneJobWithTheWorkerCommand) {
   }
   EXPECT_EQ(args, "worker\n--server\n127.0.0.1:1\n--run\n" + std::to_string(id) + "\n--token-file\n" +
                       (temp_path() / "token").string() + "\n");
-  // A second enqueue of a run whose job has not started it submits nothing.
+  // A second enqueue of a run whose job has not started it submits nothing: checked once the
+  // Slurm thread has been through a whole pass that began after the enqueue.
   executor_->enqueue(id);
-  std::this_thread::sleep_for(1s);
+  ASSERT_TRUE(wait_passes(2));
   EXPECT_EQ(jobs_named(names_.at(id), data_).size(), 1u);
   EXPECT_EQ(executor_->running_count(), 1);
 }
@@ -244,7 +256,9 @@ TEST_F(SlurmBackend, RestartReattachesInsteadOfResubmitting) {
   // A new process: the run is still QUEUED (the stand-in never leases it) with its live job.
   start();
   EXPECT_EQ(executor_->running_count(), 1);
-  std::this_thread::sleep_for(1500ms);
+  // Two passes of the new Slurm thread: it has submitted what recover() left pending and
+  // polled squeue at least once (the first pass polls at once).
+  ASSERT_TRUE(wait_passes(2));
   const auto jobs = jobs_named(names_.at(id), data_);
   ASSERT_EQ(jobs.size(), 1u) << "no second sbatch";
   EXPECT_EQ(jobs[0].job_id, job);
