@@ -1,6 +1,8 @@
 """The worked examples against the real server: clients/python/examples/paper_surge_figure.py
-submits the F14 pair, waits, and writes the paper's five-row surge figure as a PNG; the
-notebook paper_surge_figure.ipynb runs every cell in a real Jupyter kernel (nbclient,
+submits the F14 pair, waits, and writes the paper's five-row surge figure as a PNG (1200 x
+1500 pixels, with curves), whose rows plot exactly the stored series of the crest and trough
+runs and the decomposition's odd, even sub- and superharmonic surge, themselves the half
+difference and half sum of the plotted totals; the notebook paper_surge_figure.ipynb runs every cell in a real Jupyter kernel (nbclient,
 ipykernel) and draws the same figure. The PNGs and the executed notebook are kept in the
 build's test-artifacts/python folder to look at."""
 
@@ -13,9 +15,13 @@ import sys
 import tempfile
 import unittest
 from pathlib import Path
+from unittest import mock
 
+import matplotlib.figure
 import matplotlib.image
 import numpy as np
+
+import basintwin
 
 from server_process import ServerProcess, artifacts_dir
 
@@ -59,6 +65,7 @@ class PaperSurgeFigure(unittest.TestCase):
         # Curves are drawn: a good share of the pixels is not white.
         ink = np.mean(np.min(image[:, :, :3], axis=2) < 0.9)
         self.assertGreater(ink, 0.02)
+        self.check_plotted_series(int(submitted.group(1)))
 
         # A second figure of the same batch by id: no new runs.
         again = artifacts_dir("example") / "F14_surge_by_batch.png"
@@ -66,6 +73,70 @@ class PaperSurgeFigure(unittest.TestCase):
                               "--response", "pitch", "--out", str(again)])
         self.assertEqual(result.returncode, 0, result.stderr)
         self.assertEqual(again.read_bytes()[:8], PNG_SIGNATURE)
+
+    def check_plotted_series(self, batch_id):
+        """What the figure plots, row by row, is the stored data: the script's main() runs
+        again in this process on the same batch, its figure is kept instead of closed, and
+        each curve is compared with the series and the decomposition read independently."""
+        sys.path.insert(0, str(EXAMPLES))
+        try:
+            import paper_surge_figure as example
+        finally:
+            sys.path.remove(str(EXAMPLES))
+        kept = []
+        out = artifacts_dir("example") / "F14_surge_inspected.png"
+        with mock.patch.object(example.plt, "close", side_effect=kept.append):
+            code = example.main(["--server", self.server.address, "--batch", str(batch_id),
+                                 "--out", str(out)])
+        self.assertEqual(code, 0)
+        figures = [f for f in kept if isinstance(f, matplotlib.figure.Figure)]
+        self.assertEqual(len(figures), 1, kept)
+        figure = figures[0]
+        with basintwin.Client(self.server.address) as client:
+            decomposition = client.decomposition(batch_id)
+            phases = dict(zip(decomposition.phases_deg, decomposition.run_ids))
+            crest = client.series(phases[0.0], ["eta.WG9", "surge"])
+            trough = client.series(phases[180.0], ["eta.WG9", "surge"])
+            parts = client.decomposition_series(batch_id, channels=["surge"])
+        import matplotlib.pyplot as plt
+        plt.close(figure)
+
+        def curves(axis):  # the plotted series, not the zero line (its label starts with _)
+            return [line for line in axis.lines if not line.get_label().startswith("_")]
+
+        expected_rows = [
+            [(crest, "eta.WG9"), (trough, "eta.WG9")],
+            [(crest, "surge"), (trough, "surge")],
+            [(parts, "surge.odd")],
+            [(parts, "surge.even_sub")],
+            [(parts, "surge.even_super")],
+        ]
+        axes = figure.get_axes()
+        self.assertEqual(len(axes), len(expected_rows))
+        for row, (axis, expected) in enumerate(zip(axes, expected_rows)):
+            lines = curves(axis)
+            self.assertEqual(len(lines), len(expected), f"row {row + 1}")
+            for line, (data, channel) in zip(lines, expected):
+                np.testing.assert_array_equal(line.get_xdata(), data["time"], f"row {row + 1}")
+                np.testing.assert_array_equal(line.get_ydata(), data[channel],
+                                              f"row {row + 1}: {channel}")
+        # The parts plotted are those of the totals plotted: on the parts' (trimmed) time grid,
+        # odd = (crest - trough) / 2 and even_sub + even_super = (crest + trough) / 2.
+        at = np.searchsorted(crest["time"], parts["time"])
+        self.assertTrue(np.all(at < len(crest["time"])))
+        np.testing.assert_allclose(crest["time"][at], parts["time"], rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(trough["time"][at], crest["time"][at])
+        scale = np.max(np.abs(crest["surge"]))
+        self.assertGreater(scale, 0.0)
+        odd = 0.5 * (crest["surge"][at] - trough["surge"][at])
+        even = 0.5 * (crest["surge"][at] + trough["surge"][at])
+        np.testing.assert_allclose(parts["surge.odd"], odd, rtol=0, atol=1e-12 * scale)
+        # even_sub is a spectral filter's output and NaN where a record has gaps: compared
+        # where it is finite (all of it for a run of the engine).
+        split = parts["surge.even_sub"] + parts["surge.even_super"]
+        finite = np.isfinite(split)
+        self.assertGreater(np.mean(finite), 0.99)
+        np.testing.assert_allclose(split[finite], even[finite], rtol=0, atol=1e-12 * scale)
 
     def test_notebook_runs_every_cell(self):
         import nbclient
