@@ -69,15 +69,23 @@ double upload_value(int index, int i) {
   return std::sin(0.001 * (i + 1) * (index + 1)) / 3.0 + index;
 }
 
-double amplitude_of(int k) { return 0.01 + 1e-4 * k; }
+// Submission k's amplitude, 0.01 + 1e-6 k [m], as the text sent and the double both sides read
+// from it (so that the closed form below uses the server's number, to the last bit).
+std::string amplitude_text(int k) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6f", 0.01 + 1e-6 * k);
+  return buf;
+}
+double amplitude_of(int k) { return std::stod(amplitude_text(k)); }
+int key_of_amplitude(double amplitude) {
+  return static_cast<int>(std::lround((amplitude - 0.01) * 1e6));
+}
 
 std::string sine_spec(int k) {
   // 201 steps of 0.1 ms wall time each: about 20 ms per run on each of the two workers, so
   // that runs are being executed and stored when a kill lands and the backlog drains.
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f", amplitude_of(k));
-  return std::string(R"({"name":"crash","wave":{"type":"focused","focus_amplitude":)") + buf +
-         R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":100})";
+  return std::string(R"({"name":"crash","wave":{"type":"focused","focus_amplitude":)") +
+         amplitude_text(k) + R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":100})";
 }
 
 std::unique_ptr<v1::Runs::Stub> connect(const std::string& address) {
@@ -260,8 +268,9 @@ void CrashSafety::run_kills(int cycles) {
       ASSERT_EQ(listed.case_name(), "crash");
       const double amplitude =
           nlohmann::json::parse(listed.spec_json())["wave"]["focus_amplitude"].get<double>();
-      key = static_cast<int>(std::lround((amplitude - 0.01) / 1e-4));
+      key = key_of_amplitude(amplitude);
       ASSERT_GE(key, 0);
+      ASSERT_EQ(amplitude, amplitude_of(key)) << "an amplitude nobody sent";
       ASSERT_LT(key, next_k) << "a submission nobody sent";
       EXPECT_TRUE(stored_runs.emplace(key, listed.id()).second) << "stored twice";
     }
