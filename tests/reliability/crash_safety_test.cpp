@@ -8,15 +8,19 @@
 // are (inside a commit, between a run's channels, in a half-received upload); once each
 // client is waiting on it with a call of its own, the frozen server is killed (SIGKILL). The
 // kill so lands where the freeze did, and every kill cuts off at least one submission and at
-// least one upload: asserted per kill (a call started, never acknowledged), with the calls
-// in flight at the very moment of the freeze counted as well.
+// least one upload: asserted per kill (a call started, never answered), with the calls in
+// flight at the very moment of the freeze counted as well. The server runs with
+// --max-queued-runs 400, so that the queue stays bounded however far the submitter outpaces
+// the workers: a refusal there is RESOURCE_EXHAUSTED naming the limit and nothing else may
+// fail before a kill.
 //
 // Checked:
 //   - PRAGMA integrity_check is "ok" after every kill and at the end;
 //   - after the last restart every acknowledged submission and upload is stored once, under
 //     the id it was acknowledged with, and ends SUCCEEDED;
-//   - nothing partial: every stored run, acknowledged or cut off, is one the clients sent,
-//     appears once, ends SUCCEEDED and holds its whole record: a simulated run's series
+//   - nothing partial: every stored run, acknowledged or cut off, is one the clients sent
+//     (and not one refused at the queue limit), appears once, ends SUCCEEDED and holds its
+//     whole record: a simulated run's series
 //     equals the engine's closed form (eta = A cos(theta) + A^2 cos(2 theta), theta = 2 pi t
 //     / Tp) to 1e-15, an upload's reads back bit for bit as sent, all its samples (the store
 //     verifies each channel's checksum on read as well).
@@ -61,6 +65,11 @@ constexpr auto kWaitLimit = 20s;  // bounds each wait for the clients to reach t
 constexpr double kDt = 0.01;
 constexpr int kUploadSamples = 1500;
 constexpr int kUploadChunk = 250;
+// The submitter outpaces the two workers: a queue limit makes the server push back (the
+// submitter waits a little after each refusal), so the backlog, and the drain after the last
+// kill, stay bounded.
+constexpr int kMaxQueuedRuns = 400;
+constexpr auto kBackOff = 20ms;
 const std::string kUploadPrefix = "crash-upload-";
 
 double upload_value(int index, int i) {
@@ -101,11 +110,27 @@ struct CallTrack {
   std::atomic<bool> in_flight{false};
   std::atomic<int> started{0};
   std::atomic<int> acknowledged{0};
-  int cut_off() const { return started - acknowledged; }
+  std::atomic<int> refused{0};  // RESOURCE_EXHAUSTED at --max-queued-runs: back-pressure
+  int cut_off() const { return started - acknowledged - refused; }
+  // Calls that failed otherwise before the kill: none should.
+  std::mutex mutex;
+  std::vector<std::string> failed_before_kill;
+  void failed(const grpc::Status& status, bool killed) {
+    if (killed) return;
+    const std::lock_guard lock(mutex);
+    failed_before_kill.push_back(std::to_string(status.error_code()) + " " +
+                                 status.error_message());
+  }
 };
 
+bool queue_full(const grpc::Status& status) {
+  return status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED &&
+         status.error_message().find("max_queued_runs") != std::string::npos;
+}
+
 struct Totals {
-  int submissions_cut = 0, uploads_cut = 0;              // started, never acknowledged
+  int submissions_cut = 0, uploads_cut = 0;              // started, never answered
+  int submissions_refused = 0;                           // at the queue limit
   int submissions_at_freeze = 0, uploads_at_freeze = 0;  // in flight at the freeze itself
 };
 
@@ -116,7 +141,8 @@ class CrashSafety : public testing::TempDirTest {
         testing::project_binary("basintwin-server-testbed"),
         std::vector<std::string>{"serve", "--data-dir", (temp_path() / "data").string(),
                                  "--grpc-listen", "127.0.0.1:{port}", "--workers", "2",
-                                 "--grace", "0.5"},
+                                 "--grace", "0.5", "--max-queued-runs",
+                                 std::to_string(kMaxQueuedRuns)},
         temp_path() / ("server-" + std::to_string(cycle) + ".log"));
   }
   void expect_sound_database() {
@@ -134,6 +160,7 @@ void CrashSafety::run_kills(int cycles) {
   std::mutex mutex;
   std::map<int, std::int64_t> acknowledged_runs;     // k -> run id
   std::map<int, std::int64_t> acknowledged_uploads;  // index -> run id
+  std::set<int> refused_runs;                        // k refused at the queue limit
   int next_k = 0, next_upload = 0;                   // everything below was sent at least once
   Totals totals;
 
@@ -141,7 +168,7 @@ void CrashSafety::run_kills(int cycles) {
     SCOPED_TRACE("kill " + std::to_string(cycle + 1));
     auto server = start(cycle);
     const std::string address = server->address();
-    std::atomic<bool> stop{false};
+    std::atomic<bool> stop{false}, killed{false};
     CallTrack submissions, uploads;
     std::thread submitter([&] {
       auto stub = connect(address);
@@ -159,11 +186,21 @@ void CrashSafety::run_kills(int cycles) {
         v1::SubmitResponse response;
         submissions.in_flight = true;
         ++submissions.started;
-        const bool ok = stub->SubmitRun(&context, request, &response).ok();
-        if (ok) {
+        const auto status = stub->SubmitRun(&context, request, &response);
+        if (status.ok()) {
           const std::lock_guard lock(mutex);
           acknowledged_runs[k] = response.runs(0).id();
           ++submissions.acknowledged;
+        } else if (queue_full(status)) {
+          {
+            const std::lock_guard lock(mutex);
+            refused_runs.insert(k);
+          }
+          ++submissions.refused;
+          submissions.in_flight = false;
+          std::this_thread::sleep_for(kBackOff);
+        } else {
+          submissions.failed(status, killed);
         }
         submissions.in_flight = false;
       }
@@ -201,7 +238,9 @@ void CrashSafety::run_kills(int cycles) {
           sent = writer->Write(data);
         }
         writer->WritesDone();
-        if (writer->Finish().ok()) {
+        const auto status = writer->Finish();
+        if (!status.ok()) uploads.failed(status, killed);
+        if (status.ok()) {
           const std::lock_guard lock(mutex);
           acknowledged_uploads[index] = response.run().id();
           ++uploads.acknowledged;
@@ -227,12 +266,19 @@ void CrashSafety::run_kills(int cycles) {
     EXPECT_TRUE(submissions.in_flight && uploads.in_flight)
         << "the clients never reached the frozen server";
     stop = true;  // each client ends with the call the kill cuts off
+    killed = true;
     EXPECT_EQ(server->kill_now(), 128 + 9);
     submitter.join();
     uploader.join();
+    for (const auto* track : {&submissions, &uploads}) {
+      EXPECT_TRUE(track->failed_before_kill.empty())
+          << track->failed_before_kill.size() << " calls failed before the kill, first: "
+          << track->failed_before_kill.front();
+    }
     EXPECT_GE(submissions.cut_off(), 1) << "no submission was cut off by this kill";
     EXPECT_GE(uploads.cut_off(), 1) << "no upload was cut off by this kill";
     totals.submissions_cut += submissions.cut_off();
+    totals.submissions_refused += submissions.refused;
     totals.uploads_cut += uploads.cut_off();
     expect_sound_database();
   }
@@ -272,6 +318,7 @@ void CrashSafety::run_kills(int cycles) {
       ASSERT_GE(key, 0);
       ASSERT_EQ(amplitude, amplitude_of(key)) << "an amplitude nobody sent";
       ASSERT_LT(key, next_k) << "a submission nobody sent";
+      EXPECT_FALSE(refused_runs.contains(key)) << "refused, yet stored";
       EXPECT_TRUE(stored_runs.emplace(key, listed.id()).second) << "stored twice";
     }
     const auto& acknowledged = upload ? acknowledged_uploads : acknowledged_runs;
@@ -332,7 +379,8 @@ void CrashSafety::run_kills(int cycles) {
             << " submissions and " << totals.uploads_cut << " uploads ("
             << totals.submissions_at_freeze << " and " << totals.uploads_at_freeze
             << " calls were in flight at the freeze itself), " << stored_cut_off
-            << " of the cut-off ones stored whole, none partly\n";
+            << " of the cut-off ones stored whole, none partly; "
+            << totals.submissions_refused << " submissions refused at the queue limit, none stored\n";
   EXPECT_EQ(server->stop(), 0);
   expect_sound_database();
 }
