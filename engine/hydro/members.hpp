@@ -1,4 +1,4 @@
-// Morison members of a floater, in the body frame (DESIGN.md section 4): cylinders between two
+// Morison members of a floater, in the body frame (docs/floater.md): cylinders between two
 // points and heave plates (discs). Fixed parameters only; the load model is morison.hpp.
 #pragma once
 
@@ -18,7 +18,10 @@ namespace basintwin::hydro {
 // dynamic pressure on its area pi D^2 / 4, an axial added mass Ca_ax rho (2/3) pi (D/2)^3
 // (half a sphere of the member's radius: the usual end-effect reference volume) on the fluid
 // and on the body acceleration, and an axial drag 1/2 rho Cd_ax (pi D^2 / 4) |u_ra| u_ra.
-// Buoyancy is the member's volume below the instantaneous free surface (hydrostatics.md).
+// Buoyancy is the member's volume below the instantaneous free surface; where the member leaves
+// the water, the lid and waterline terms keep the wave pressure from being counted twice
+// (docs/floater.md, "Wave pressure"). An uncapped end carries no pressure: the part it joins
+// closes the surface there.
 struct MemberParams {
   std::string name;                                  // for messages and docs
   Eigen::Vector3d end_a = Eigen::Vector3d::Zero();   // first end, body frame [m]

@@ -30,6 +30,17 @@ MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
     const Vector3d axis = ab / length;
     const int n = std::max(1, static_cast<int>(std::ceil(length / m.strip_length - 1e-9)));
     const double area = 0.25 * kPi * m.diameter * m.diameter;
+    Member member;
+    member.first = strips_.size();
+    member.count = static_cast<std::size_t>(n);
+    member.a = m.end_a;
+    member.axis = axis;
+    member.length = length;
+    member.area = area;
+    member.second_moment = kPi * std::pow(m.diameter, 4) / 64.0;
+    member.diameter = m.diameter;
+    member.cp = m.pressure;
+    members_.push_back(member);
     for (int j = 0; j < n; ++j) {
       Strip s;
       s.a = m.end_a + ab * (static_cast<double>(j) / n);
@@ -37,7 +48,6 @@ MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
       s.axis = axis;
       s.length = length / n;
       s.area = area;
-      s.second_moment = kPi * std::pow(m.diameter, 4) / 64.0;
       s.diameter = m.diameter;
       s.cd = m.drag;
       s.ca = m.added_mass;
@@ -154,18 +164,7 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
     const Vector3d e = rot * s.axis;
     const Vector3d c = wet_centroid(a, b, f);
     const double volume = s.area * s.length * f;
-    if (which.hydrostatic) {
-      add(out.hydrostatic, c, rho * g * volume * ez);
-      // A strip cut by the free surface: the oblique cut shifts the centroid of the wetted
-      // volume off the axis by -I z_perp / (|e.z| V) (I = pi D^4 / 64), which gives each
-      // surface-piercing member its own waterplane inertia in the restoring moment.
-      const double ez_axial = e.dot(ez);
-      if (f < 1.0 && std::abs(ez_axial) > 1e-6) {
-        const Vector3d z_perp = ez - ez_axial * e;
-        out.hydrostatic.moment +=
-            -rho * g * s.second_moment / std::abs(ez_axial) * z_perp.cross(ez);
-      }
-    }
+    if (which.hydrostatic) add(out.hydrostatic, c, rho * g * volume * ez);
     if (which.fluid_inertia) {
       const Vector3d an = k.acceleration - k.acceleration.dot(e) * e;
       add(out.fluid_inertia, c, rho * volume * (s.cp + s.ca) * an);
@@ -176,6 +175,7 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
       add(out.drag, c, 0.5 * rho * s.cd * s.diameter * s.length * f * un.norm() * un);
     }
   }
+  for (const Member& m : members_) add_waterline_terms(m, pose, fluid, which, out);
   for (std::size_t j = 0; j < caps_.size(); ++j) {
     const Cap& cap = caps_[j];
     const waves::KinematicsSample& k = fluid.points[strips_.size() + j];
@@ -209,6 +209,75 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
     }
   }
   return out;
+}
+
+void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose,
+                                      const FluidSamples& fluid, const LoadSelection& which,
+                                      HydroLoads& out) const {
+  if (!which.hydrostatic && !which.fluid_inertia) return;
+  const Vector3d e = pose.attitude * m.axis;
+  const Vector3d ez = Vector3d::UnitZ();
+  const double ez_axial = e.dot(ez);
+  if (std::abs(ez_axial) <= 1e-6) return;  // a level member has no waterline
+  // The member's wetted axis length, the sum over its strips (each wet to its own sampled
+  // surface), measured from its low end. The waterline is the axis point that far up, and the
+  // surface height there is its z: one waterline per member, continuous as the surface moves
+  // from strip to strip, even where neighbouring strips sample slightly different elevations.
+  double wet = 0.0;
+  bool all_wet = true, all_dry = true;
+  for (std::size_t i = m.first; i < m.first + m.count; ++i) {
+    const Strip& s = strips_[i];
+    const double f = wet_fraction(pose.to_basin(s.a).z(), pose.to_basin(s.b).z(),
+                                  fluid.points[i].elevation);
+    wet += s.length * f;
+    all_wet = all_wet && f == 1.0;
+    all_dry = all_dry && f == 0.0;
+  }
+  if (all_wet || all_dry) return;  // wholly submerged or dry: no waterline
+  const Vector3d e_up = ez_axial > 0.0 ? e : Vector3d(-e);
+  const Vector3d low = pose.to_basin(ez_axial > 0.0 ? m.a : Vector3d(m.a + m.length * m.axis));
+  const Vector3d waterline = low + wet * e_up;
+  const double eta = waterline.z();
+  const double rho = params_.water_density, g = params_.gravity;
+  // The elliptical cut, A / |e.z|, and the tilt alpha of the axis from the vertical. Both
+  // formulas hold while the cut stays clear of the member's ends (r tan(alpha) below the wet
+  // and the dry length); a member lying almost level in the surface is bounded by its
+  // silhouette D L and by that tilt, so that nothing grows without bound as e.z -> 0.
+  const double r = 0.5 * m.diameter;
+  const double tan_alpha =
+      std::min(std::sqrt(1.0 - ez_axial * ez_axial) / std::abs(ez_axial),
+               std::max(0.0, std::min(wet, m.length - wet)) / r);
+  const double lid_area = std::min(m.area / std::abs(ez_axial), m.diameter * m.length);
+  auto add = [&](body::Wrench& w, const Vector3d& f) {
+    w.force += f;
+    w.moment += (waterline - pose.position).cross(f);
+  };
+  if (which.hydrostatic) {
+    // The still-water pressure on the lid that closes the wetted surface: -rho g eta on
+    // A / |e.z|. With the buoyancy of the wet strips this makes the hydrostatic part the
+    // pressure -rho g z on the wetted surface (rho g A d for a vertical column, whatever eta).
+    add(out.hydrostatic, -rho * g * eta * lid_area * ez);
+    // The oblique cut shifts the wetted volume's centroid off the axis by -I tan(alpha) / V
+    // toward the low side and along it by I tan^2(alpha) / (2 V) (I = pi D^4 / 64, alpha the
+    // tilt of the axis from the vertical), exactly for a plane cut of a cylinder: each
+    // surface-piercing member's own waterplane inertia in the restoring moment, and its
+    // second-order correction.
+    const Vector3d z_perp = ez - ez_axial * e;  // |z_perp| = sin(alpha)
+    const double sin_alpha = z_perp.norm();
+    if (sin_alpha > 0.0) {
+      const Vector3d low_side = -z_perp / sin_alpha;  // normal to the axis, toward the low side
+      out.hydrostatic.moment +=
+          rho * g * m.second_moment * (tan_alpha * low_side.cross(ez) +
+                                       0.5 * tan_alpha * tan_alpha * e_up.cross(ez));
+    }
+  }
+  if (which.fluid_inertia) {
+    // The wave's dynamic pressure on the wetted surface, along the axis, is that on the exposed
+    // ends (the caps) less its value where the axis leaves the water, p_d(eta) = rho g eta (the
+    // total pressure is zero at the free surface); closing the surface with the lid adds
+    // rho g eta A / |e.z| upward. Together: transverse, and zero for a vertical member.
+    add(out.fluid_inertia, m.cp * rho * g * eta * (lid_area * ez - m.area * e_up));
+  }
 }
 
 body::Matrix6d MorisonModel::added_mass_matrix(const body::Pose& pose,

@@ -1,6 +1,7 @@
-// The Morison load model of a floater: strip loads of its members and heave plates, buoyancy
-// and Froude-Krylov up to the instantaneous free surface on the displaced members (nonlinear
-// hydrostatics), and the constant added-mass matrix assembled from the members. See
+// The Morison load model of a floater: strip loads of its members and heave plates, the
+// incident pressure integrated over the instantaneous wetted surface of the displaced members
+// (nonlinear hydrostatics and Froude-Krylov, each half of the pressure counted once), and the
+// constant added-mass matrix assembled from the members. See
 // members.hpp for the per-strip formulas and docs/floater.md for the choices.
 //
 // Data kinds: MorisonParams (fixed), FluidSamples (inputs: the wave kinematics at the strips,
@@ -32,10 +33,18 @@ struct FluidSamples {
 };
 
 // Loads about the body frame's origin (basin frame), split by physics for tests and outputs.
+// The incident pressure p = -rho g z + p_d is split by its two halves (docs/floater.md, "Wave
+// pressure"): the still-water part is `hydrostatic`, the wave's dynamic pressure p_d (with
+// p_d = rho g eta on the free surface) and the diffraction inertia are `fluid_inertia`.
 struct HydroLoads {
-  body::Wrench hydrostatic;    // buoyancy of the displaced volume below the free surface
-  body::Wrench fluid_inertia;  // Froude-Krylov and diffraction inertia (fluid acceleration)
-  body::Wrench drag;           // quadratic drag on the relative velocity
+  // -rho g z on the instantaneous wetted surface: the buoyancy of the volume below the free
+  // surface less that pressure on the lid where a member leaves the water (rho g A d for a
+  // vertical column with its bottom at depth d, whatever the wave).
+  body::Wrench hydrostatic;
+  // p_d on the wetted surface (Froude-Krylov, scaled by Cp) and diffraction inertia (Ca) on
+  // the fluid acceleration.
+  body::Wrench fluid_inertia;
+  body::Wrench drag;  // quadratic drag on the relative velocity
   body::Wrench total() const {
     body::Wrench w = hydrostatic;
     w += fluid_inertia;
@@ -82,7 +91,7 @@ class MorisonModel {
 
   // Constant added-mass matrix, body axes, about the body-frame point `about` [kg, kg m,
   // kg m^2], from the strips, ends and plates that are submerged for a body at `pose` in
-  // still water (the static equilibrium: DESIGN.md section 4, constant in the body frame).
+  // still water (the static equilibrium; kept constant in the body frame).
   body::Matrix6d added_mass_matrix(const body::Pose& pose, const Eigen::Vector3d& about) const;
 
   // Displaced volume [m^3] and its centroid (basin frame) at `pose` in still water.
@@ -94,10 +103,23 @@ class MorisonModel {
     Eigen::Vector3d axis;        // unit axis a -> b, body frame
     double length = 0.0;         // [m]
     double area = 0.0;           // pi D^2 / 4 [m^2]
-    double second_moment = 0.0;  // pi D^4 / 64 [m^4] (own waterplane inertia)
     double diameter = 0.0;
     double cd = 0.0, ca = 0.0, cp = 0.0;
   };
+  // A member's strips are strips_[first, first + count): one straight cylinder.
+  struct Member {
+    std::size_t first = 0, count = 0;
+    Eigen::Vector3d a, axis;     // end a and unit axis a -> b, body frame
+    double length = 0.0;         // [m]
+    double area = 0.0;           // pi D^2 / 4 [m^2]
+    double second_moment = 0.0;  // pi D^4 / 64 [m^4]
+    double diameter = 0.0;       // D [m]
+    double cp = 0.0;
+  };
+  // The lid, waterline and oblique-cut terms of a member that the free surface cuts
+  // (docs/floater.md, "Wave pressure"), added to `out`.
+  void add_waterline_terms(const Member& m, const body::Pose& pose, const FluidSamples& fluid,
+                           const LoadSelection& which, HydroLoads& out) const;
   struct Cap {
     Eigen::Vector3d center;               // body frame
     Eigen::Vector3d normal;               // outward, body frame
@@ -113,6 +135,7 @@ class MorisonModel {
   static double wet_fraction(double za, double zb, double eta);
 
   MorisonParams params_;
+  std::vector<Member> members_;
   std::vector<Strip> strips_;
   std::vector<Cap> caps_;
   std::vector<Plate> plates_;

@@ -194,6 +194,58 @@ TEST(DrivenRun, FixedCylinderInARegularWaveMatchesTheMorisonClosedForm) {
   for (double v : channel(out, "heave")) EXPECT_EQ(v, 0.0);
 }
 
+// A fixed capped column through the surface in a linear regular wave, end to end through the
+// engine's own wave field (ideal generation, second order off): its only vertical wave load is
+// the pressure on its bottom, so Fz - rho g A d equals p_d(-d) A, with the Airy pressure
+// (Dean & Dalrymple 1991, section 4.3) p_d = rho g a cosh k(h + z') / cosh kh cos(k x0 - w t)
+// at the stretched depth z' = h (z - eta) / (h + eta) for Wheeler stretching (Wheeler 1970),
+// z' = z for vertical stretching, at several periods and drafts. Before the wave pressure was
+// split consistently, the column's buoyancy up to eta added rho g A eta on top (Fz tended to
+// rho g A (d + 2 eta) in long waves). The kinematics are sampled every 25 ms and interpolated
+// by cubics ((w dt_k)^4 / 40 < 1e-5): 1e-3 of the amplitude, as the report of the error asked.
+constexpr double kBottomPressureRel = 1e-3;
+
+TEST(DrivenRun, FixedCappedColumnThroughTheSurfaceTakesOnlyItsBottomPressure) {
+  const double d = 0.2, top = 0.5, height = 0.05, h = 3.0, a = 0.5 * height;
+  for (const std::string stretching : {"wheeler", "vertical"}) {
+    for (double period : {1.5, 2.5}) {
+      for (double draft : {1.5, 0.6}) {
+        const bf::FloaterSpec f = cylinder(d, -draft, top);
+        bc::CaseSpec spec = parse_case(
+            R"({"name": "fixed", "wave": {"type": "regular", "height": 0.05, "period": )" +
+            std::to_string(period) + R"(, "generation": "ideal", "second_order": false,
+                "stretching": ")" + stretching + R"("}, "gauges": ["WG9"], "duration": 10,
+                "floater": "tetrasub-1to40", "driver": {"mode": "fixed", "datum": "design"}})");
+        const bs::RunOutput out = bs::run_driven(spec, f);
+        const double w = 2.0 * kPi / period;
+        const double k = basintwin::waves::wave_number(w, h);
+        const double area = 0.25 * kPi * d * d;
+        const double x0 = spec.basin.floater_x;
+        const double amp = kRho * kG * a * area * std::cosh(k * (h - draft)) / std::cosh(k * h);
+        const auto& fz = channel(out, "force.Fz");
+        double worst = 0.0;
+        for (std::size_t i = 0; i < fz.size(); ++i) {
+          const double t = i * out.dt;
+          const double phase = std::cos(k * x0 - w * t), eta = a * phase;
+          const double z = stretching == "wheeler" ? h * (-draft - eta) / (h + eta) : -draft;
+          const double p_bottom =
+              kRho * kG * a * std::cosh(k * (h + z)) / std::cosh(k * h) * phase;
+          worst = std::max(worst, std::abs(fz[i] - kRho * kG * area * draft - p_bottom * area));
+        }
+        std::cout << stretching << ", T " << period << " s, draft " << draft
+                  << " m: bottom pressure amplitude " << amp << " N, worst error of Fz "
+                  << worst / amp << " (relative)\n";
+        EXPECT_LT(worst, kBottomPressureRel * amp)
+            << stretching << " T " << period << " draft " << draft;
+        // The still-water pressure on the wetted surface does not move with the wave.
+        for (double v : channel(out, "force.Fz.hydrostatic")) {
+          EXPECT_NEAR(v, kRho * kG * area * draft, 1e-9 * kRho * kG * area * draft);
+        }
+      }
+    }
+  }
+}
+
 TEST(PrescribedMotion, TableSplineReproducesACubicAndItsDerivatives) {
   // A natural cubic spline reproduces any function with zero end curvature exactly only for
   // straight lines; a spline through a smooth motion converges as dt^4 (value) and dt^2
@@ -313,10 +365,10 @@ TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
   // free run's force.* has no added-mass part, so compare with force.* minus .added_mass).
   // Differences come from the spline through the 200 Hz motion samples and the free run's
   // predicted (not exact) poses at its kinematics grid: the free run samples each 25 ms node
-  // at the pose extrapolated 50 ms ahead at constant velocity. Measured: a median difference
-  // of 1e-4 of each channel's range, rms 5e-4 to 1.1e-3, and a largest one of 1.6e-2 (Fz) where a
-  // strip crosses the surface at a node and the extrapolated pose puts its sample point
-  // elsewhere (a 50 ms hat: one node). The table runs 1 s past the replayed run, so the
+  // at the pose extrapolated 50 ms ahead at constant velocity. Measured (physics revision 2):
+  // rms 5.5e-4 to 1.2e-3 of each channel's range, and a largest difference of 2.3e-2 (Fz, one
+  // sample at t = 2 s) where a strip crosses the surface at a node and the extrapolated pose
+  // puts its sample point elsewhere (a 50 ms hat: one node). The table runs 1 s past the replayed run, so the
   // spline's free end (zero curvature) stays out of the comparison.
   constexpr double kReplayRmsOfRange = 5e-3;
   constexpr double kReplayMaxOfRange = 2.5e-2;
@@ -348,6 +400,7 @@ TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
       sum2 += e * e;
     }
     const double rms = std::sqrt(sum2 / static_cast<double>(total.size()));
+
     std::cout << "measured: " << c << " replay rms " << rms / range << ", max " << worst / range << " of the range "
               << range << "\n";
     EXPECT_LT(rms, kReplayRmsOfRange * range) << c;

@@ -2,6 +2,8 @@
 // reference paper:
 //  - a free spar with a heave plate, no drag: the heave decay has the linear-oscillator
 //    period T = 2 pi sqrt((m + A33) / (rho g A_wp)) (A33 = rho D^3 / 3 of the plate);
+//  - the same spar free in linear regular waves heaves with the linear oscillator's response
+//    amplitude to the bottom pressure and the plate's inertia (tending to 1 in long waves);
 //  - with the plate's quadratic drag the damping ratio grows with amplitude at the slope of
 //    the energy-equivalent linearisation z1 = (4 / (3 pi)) c / (m + A33), c = rho Cd A_p / 2
 //    (engine/analysis/decay.hpp);
@@ -14,12 +16,14 @@
 //  - a capsizing body stops with an error naming the time and the state.
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <numeric>
 
 #include "engine/analysis/decay.hpp"
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/floater_run.hpp"
+#include "engine/waves/dispersion.hpp"
 #include "tests/testing/closeness.hpp"
 
 namespace bs = basintwin::sim;
@@ -159,6 +163,55 @@ TEST(FloaterRun, PlateDragMakesTheDampingRatioGrowWithAmplitude) {
   // the fit mixes in a small intercept: 15 %.
   EXPECT_CLOSE(r.zeta_slope, slope, 0.15, 0.0);
   EXPECT_LT(std::abs(r.zeta_intercept), 0.01);
+}
+
+// A free spar in linear regular waves (ideal generation, second order off): its steady heave
+// against the linear oscillator (m + A33) z'' + B z' + C z = F, with the excitation of the
+// bottom pressure and the plate's diffraction inertia, F = [C cosh k(h - d) / cosh kh
+// - A33 w^2 sinh k(h - d) / sinh kh] a cos(k x0 - w t) (Newman 1977, section 6.17, in the
+// long-wave limit of a slender body), so that |z / a| -> 1 in long waves: the body rides the
+// wave. A linear heave damping B (zeta ~ 0.15) lets the start-up transient die out in the
+// first 40 s, and a strong surge damping keeps the free body from drifting (without it the
+// surge coupling moved the 2 s response by 2 %). Measured: 3e-4 (T = 2 s), 1.4e-3 (4 s), 4e-5
+// (8 s) from linear theory; the rest is the weakly nonlinear free run at k a ~ 0.02: 1 %.
+constexpr double kHeaveRaoRel = 0.01;
+
+TEST(FloaterRun, FreeSparHeavesWithTheLinearResponseAmplitudeInRegularWaves) {
+  bf::FloaterSpec f = spar(0.0);
+  const double a_wp = 0.25 * kPi * 0.16, draft = 0.8, h = 3.0, a = 0.02;
+  const double a33 = kRho * 0.512 / 3.0, c33 = kRho * kG * a_wp;
+  const double b33 = 2.0 * 0.15 * std::sqrt(c33 * (f.body.mass + a33));
+  f.body.linear_damping(2, 2) = b33;
+  // The free spar has no restoring in surge: a strong linear surge damping keeps the slow
+  // drift of its second-order mean load to centimetres.
+  f.body.linear_damping(0, 0) = 2000.0;
+  for (double period : {2.0, 4.0, 8.0}) {
+    auto parsed = bc::Catalog::builtin().parse(
+        R"({"name": "rao", "wave": {"type": "regular", "height": 0.04, "period": )" +
+        std::to_string(period) + R"(, "generation": "ideal", "second_order": false,
+            "stretching": "wheeler"}, "gauges": ["WG9"], "duration": 72})");
+    ASSERT_TRUE(parsed.ok()) << parsed.message();
+    const auto out = bs::run_floater(*parsed.value, f, {});
+    const double w = 2.0 * kPi / period;
+    const double k = basintwin::waves::wave_number(w, h);
+    const double force = c33 * std::cosh(k * (h - draft)) / std::cosh(k * h) -
+                         a33 * w * w * std::sinh(k * (h - draft)) / std::sinh(k * h);
+    const double rao =
+        std::abs(force) / std::hypot(c33 - w * w * (f.body.mass + a33), w * b33);
+    // First harmonic of the heave over whole periods after t = 40 s.
+    const auto& z = *out.find("heave");
+    const std::size_t n = static_cast<std::size_t>(std::llround(4 * period / out.dt));
+    const std::size_t i0 = z.size() - 1 - n;
+    double cs = 0.0, sn = 0.0;
+    for (std::size_t i = i0; i < i0 + n; ++i) {
+      cs += 2.0 * z[i] * std::cos(w * i * out.dt) / n;
+      sn += 2.0 * z[i] * std::sin(w * i * out.dt) / n;
+    }
+    const double measured = std::hypot(cs, sn) / a;
+    std::cout << "T " << period << " s: heave response " << measured << " (linear theory " << rao
+              << ")\n";
+    EXPECT_CLOSE(measured, rao, kHeaveRaoRel, 0.0) << "T " << period;
+  }
 }
 
 TEST(FloaterRun, TetrasubRestoringStiffnessMatchesTheWaterplaneIntegrals) {
