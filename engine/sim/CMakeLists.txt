@@ -7,5 +7,6 @@ target_compile_definitions(basintwin_sim PRIVATE BASINTWIN_VERSION="${PROJECT_VE
 basintwin_add_test(wave_run LABEL unit DEPS basintwin::sim)
 basintwin_add_test(wave_only_findings LABEL unit DEPS basintwin::sim basintwin::analysis)
 basintwin_add_test(floater_run LABEL unit DEPS basintwin::sim basintwin::analysis)
+basintwin_add_test(paper_comparison LABEL unit DEPS basintwin::sim basintwin::analysis)
 basintwin_add_test(driver_run LABEL unit DEPS basintwin::sim)
 basintwin_add_test(mooring_stiffness LABEL unit DEPS basintwin::sim)
