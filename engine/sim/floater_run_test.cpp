@@ -8,14 +8,17 @@
 //    the energy-equivalent linearisation z1 = (4 / (3 pi)) c / (m + A33), c = rho Cd A_p / 2
 //    (engine/analysis/decay.hpp);
 //  - tetrasub-1to40: its restoring stiffness equals the waterplane integrals minus m g z_G,
-//    it stays at its static equilibrium in still water, its decay periods and damping are the
-//    documented ones (docs/floater.md) with surge and pitch below the wave band and pitch
-//    damping at 5-6 % of critical (Aliyar et al. 2024, section 4.5);
+//    it stays at its static equilibrium in still water, its decay periods are those of the
+//    linear 6x6 eigenproblem (stiffness of the hydrostatics and the lines, mass and added
+//    mass) with surge and pitch below the wave band, and its pitch damping is 5-6 % of
+//    critical (Aliyar et al. 2024, section 4.5);
 //  - the paper cases (F11 and F14 crest/trough pairs, R14) run with finite, sensible motions,
 //    taut lines, and back lines (ML3/ML4) working harder than the front ones (section 9);
 //  - a capsizing body stops with an error naming the time and the state.
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <numeric>
 
@@ -23,6 +26,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/floater_run.hpp"
+#include "engine/sim/mooring_stiffness.hpp"
 #include "engine/waves/dispersion.hpp"
 #include "tests/testing/closeness.hpp"
 
@@ -279,22 +283,103 @@ TEST(FloaterRun, TetrasubStaysAtItsStaticEquilibrium) {
   EXPECT_CLOSE(info.pretensions[2], info.pretensions[3], 1e-9, 0.0);
 }
 
-TEST(FloaterRun, TetrasubDecayPeriodsAndDampingAreTheDocumentedOnes) {
-  // docs/floater.md, "Decay tests": values of this engine version. Periods to 2 % (they
-  // change only with the model); the pitch damping must stay in the paper's 5-6 % band
-  // (section 4.5), widened by 1 point for the amplitude dependence of the plate drag.
-  struct Expect {
-    const char* dof;
-    double amplitude, period;
+// The natural periods of the linearised floater, from the 6x6 eigenproblem
+// K v = w^2 (M + A) v about the reference point P at the static equilibrium: K the
+// hydrostatic stiffness with the weight (central differences of the model's still-water
+// loads, itself checked against the waterplane integrals above) plus the lines' stiffness
+// (sim::mooring_stiffness, checked against the elastic catenary in mooring_stiffness_test),
+// M the rigid body's mass and A the added mass the run uses, both moved to P. An independent
+// path to the periods that the time-domain decay tests measure.
+struct Mode {
+  double period = 0.0;  // [s]
+  int dof = 0;          // the degree of freedom that dominates the mode shape
+};
+std::vector<Mode> linear_modes(const bf::FloaterSpec& f, const bc::CaseSpec& spec) {
+  basintwin::hydro::MorisonParams hp;
+  hp.members = f.members;
+  hp.plates = f.plates;
+  const basintwin::hydro::MorisonModel model(hp);
+  const bs::MooringStiffness ms = bs::mooring_stiffness(spec, f);
+  const basintwin::body::Pose& datum = ms.datum;
+  const Vector3d p = datum.to_basin(f.body.reference_point);
+  auto load = [&](int dof, double value) {
+    basintwin::body::Pose q = datum;
+    if (dof < 3) {
+      q.position[dof] += value;
+    } else {
+      const Eigen::Quaterniond r(Eigen::AngleAxisd(value, Vector3d::Unit(dof - 3)));
+      q.attitude = (r * datum.attitude).normalized();
+      q.position = p - q.attitude * f.body.reference_point;
+    }
+    const Vector3d pq = q.to_basin(f.body.reference_point);
+    basintwin::body::Wrench w =
+        model.loads(q, {}, model.still_water(), {true, false, false}).hydrostatic;
+    const Vector3d weight(0.0, 0.0, -f.body.mass * kG);
+    w.force += weight;
+    // The loads' moments are about q.position; moved to the displaced P.
+    w.moment += (q.attitude * f.body.cog).cross(weight) + (q.position - pq).cross(w.force);
+    basintwin::body::Vector6d v;
+    v << w.force, w.moment;
+    return v;
   };
-  const Expect cases[] = {{"surge", 0.05, 6.14}, {"heave", 0.02, 3.45}, {"pitch", 2.0, 4.61}};
+  basintwin::body::Matrix6d k_hydro;
+  for (int j = 0; j < 6; ++j) {
+    const double h = 1e-5;
+    k_hydro.col(j) = -(load(j, h) - load(j, -h)) / (2.0 * h);
+  }
+  const basintwin::body::Matrix6d k =
+      0.5 * (k_hydro + k_hydro.transpose()) + bs::symmetric_stiffness(ms);
+  // Mass about G in basin axes (the equilibrium is level to 0.01 deg), moved to P.
+  const Eigen::Matrix3d rot = datum.rotation();
+  basintwin::body::Matrix6d m_g = basintwin::body::Matrix6d::Zero();
+  m_g.topLeftCorner<3, 3>() = f.body.mass * Eigen::Matrix3d::Identity();
+  m_g.bottomRightCorner<3, 3>() = rot * f.body.inertia * rot.transpose();
+  bs::FloaterRunInfo info;
+  bc::CaseSpec still = spec;
+  still.duration = 1.0;
+  bs::run_floater(still, f, {}, {}, &info);
+  m_g += basintwin::body::rotate_6x6(info.added_mass, rot);
+  const Vector3d g = datum.to_basin(f.body.cog);
+  const basintwin::body::Matrix6d m_p = basintwin::body::shift_mass_matrix(m_g, p - g);
+  Eigen::GeneralizedSelfAdjointEigenSolver<basintwin::body::Matrix6d> eig(
+      0.5 * (k + k.transpose()), 0.5 * (m_p + m_p.transpose()));
+  std::vector<Mode> modes;
+  for (int i = 0; i < 6; ++i) {
+    const double w2 = eig.eigenvalues()(i);
+    if (!(w2 > 0.0)) continue;
+    Mode mode;
+    mode.period = 2.0 * kPi / std::sqrt(w2);
+    // The dominant component, translations in m beside rotations in rad (a 1 m arm).
+    eig.eigenvectors().col(i).cwiseAbs().maxCoeff(&mode.dof);
+    modes.push_back(mode);
+  }
+  return modes;
+}
+
+TEST(FloaterRun, TetrasubDecayPeriodsMatchTheLinearEigenproblem) {
+  const bf::FloaterSpec& f = *bf::find_builtin_floater("tetrasub-1to40");
+  const std::vector<Mode> modes = linear_modes(f, still_case());
+  struct Decay {
+    const char* dof;
+    int index;
+    double amplitude;
+  };
+  // Small amplitudes: the lines' and the drag's nonlinearity stay small. The decay analysis
+  // measures the damped period, longer by 1 / sqrt(1 - zeta^2) (0.2 % at zeta 6 %), on
+  // records where surge and pitch exchange energy through the lines; 1.5 % covers both.
+  constexpr double kPeriodRel = 0.015;
+  const Decay cases[] = {{"surge", 0, 0.05}, {"heave", 2, 0.02}, {"pitch", 4, 2.0}};
   const bc::CaseSpec* f14 = bc::Catalog::builtin().find_case("F14");
   ASSERT_NE(f14, nullptr);
   for (const auto& c : cases) {
-    const auto out = tetrasub_decay(c.dof, c.amplitude);
-    const auto r = decay(out, c.dof);
+    const auto it = std::find_if(modes.begin(), modes.end(),
+                                 [&](const Mode& m) { return m.dof == c.index; });
+    ASSERT_NE(it, modes.end()) << "no " << c.dof << " mode";
+    const auto r = decay(tetrasub_decay(c.dof, c.amplitude), c.dof);
     ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
-    EXPECT_CLOSE(r.natural_period, c.period, 0.02, 0.0) << c.dof;
+    std::printf("%s: eigenproblem %.4f s, decay test %.4f s\n", c.dof, it->period,
+                r.natural_period);
+    EXPECT_CLOSE(r.natural_period, it->period, kPeriodRel, 0.0) << c.dof;
     EXPECT_GT(r.mean_damping_ratio, 0.01) << c.dof;
     if (std::string(c.dof) != "heave") {
       // Below the wave band of the focused groups, inside their difference-frequency range
@@ -303,6 +388,8 @@ TEST(FloaterRun, TetrasubDecayPeriodsAndDampingAreTheDocumentedOnes) {
       EXPECT_LT(1.0 / r.natural_period, f14->wave.f_max_hz - f14->wave.f_min_hz) << c.dof;
     }
   }
+  // The paper's decay tests (section 4.5): pitch damping 5-6 % of critical at all amplitudes,
+  // widened by 1 point either way for the amplitude dependence of the plate drag.
   for (double amplitude : {1.0, 2.0, 3.0}) {
     const auto r = decay(tetrasub_decay("pitch", amplitude), "pitch");
     ASSERT_TRUE(r.ok) << r.message;
@@ -448,6 +535,10 @@ TEST(FloaterRun, Oc4PeriodsAreThePublishedFullScaleOnesOverSqrt50) {
                         oc4, {}, {}, &info);
     const auto r = decay(out, c.dof);
     ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
+    std::printf("OC4 %s: %.3f s at model scale, %.1f s x sqrt(50) (published %.1f s); fairlead "
+                "pretension %.3f N\n",
+                c.dof, r.natural_period, r.natural_period * std::sqrt(50.0), c.full_scale_period,
+                info.pretensions.front());
     EXPECT_CLOSE(r.natural_period, c.full_scale_period / std::sqrt(50.0), c.tolerance, 0.0)
         << c.dof;
   }
