@@ -154,28 +154,37 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
     w.force += f;
     w.moment += (point - pose.position).cross(f);
   };
-  for (std::size_t i = 0; i < strips_.size(); ++i) {
-    const Strip& s = strips_[i];
-    const waves::KinematicsSample& k = fluid.points[i];
-    const Vector3d a = pose.position + rot * s.a;
-    const Vector3d b = pose.position + rot * s.b;
-    const double f = wet_fraction(a.z(), b.z(), k.elevation);
-    if (f <= 0.0) continue;
-    const Vector3d e = rot * s.axis;
-    const Vector3d c = wet_centroid(a, b, f);
-    const double volume = s.area * s.length * f;
-    if (which.hydrostatic) add(out.hydrostatic, c, rho * g * volume * ez);
-    if (which.fluid_inertia) {
-      const Vector3d an = k.acceleration - k.acceleration.dot(e) * e;
-      add(out.fluid_inertia, c, rho * volume * (s.cp + s.ca) * an);
+  for (const Member& m : members_) {
+    // The member's wetted axis length (each strip wet to its own sampled surface) and whether
+    // the surface cuts it, for its waterline terms.
+    double wet_length = 0.0;
+    bool all_wet = true, all_dry = true;
+    for (std::size_t i = m.first; i < m.first + m.count; ++i) {
+      const Strip& s = strips_[i];
+      const waves::KinematicsSample& k = fluid.points[i];
+      const Vector3d a = pose.position + rot * s.a;
+      const Vector3d b = pose.position + rot * s.b;
+      const double f = wet_fraction(a.z(), b.z(), k.elevation);
+      wet_length += s.length * f;
+      all_wet = all_wet && f == 1.0;
+      all_dry = all_dry && f == 0.0;
+      if (f <= 0.0) continue;
+      const Vector3d e = rot * s.axis;
+      const Vector3d c = wet_centroid(a, b, f);
+      const double volume = s.area * s.length * f;
+      if (which.hydrostatic) add(out.hydrostatic, c, rho * g * volume * ez);
+      if (which.fluid_inertia) {
+        const Vector3d an = k.acceleration - k.acceleration.dot(e) * e;
+        add(out.fluid_inertia, c, rho * volume * (s.cp + s.ca) * an);
+      }
+      if (which.drag && s.cd > 0.0) {
+        const Vector3d ur = k.velocity - twist.point_velocity(c - pose.position);
+        const Vector3d un = ur - ur.dot(e) * e;
+        add(out.drag, c, 0.5 * rho * s.cd * s.diameter * s.length * f * un.norm() * un);
+      }
     }
-    if (which.drag && s.cd > 0.0) {
-      const Vector3d ur = k.velocity - twist.point_velocity(c - pose.position);
-      const Vector3d un = ur - ur.dot(e) * e;
-      add(out.drag, c, 0.5 * rho * s.cd * s.diameter * s.length * f * un.norm() * un);
-    }
+    if (!all_wet && !all_dry) add_waterline_terms(m, pose, wet_length, which, out);
   }
-  for (const Member& m : members_) add_waterline_terms(m, pose, fluid, which, out);
   for (std::size_t j = 0; j < caps_.size(); ++j) {
     const Cap& cap = caps_[j];
     const waves::KinematicsSample& k = fluid.points[strips_.size() + j];
@@ -211,29 +220,17 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
   return out;
 }
 
-void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose,
-                                      const FluidSamples& fluid, const LoadSelection& which,
-                                      HydroLoads& out) const {
+void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, double wet,
+                                      const LoadSelection& which, HydroLoads& out) const {
   if (!which.hydrostatic && !which.fluid_inertia) return;
   const Vector3d e = pose.attitude * m.axis;
   const Vector3d ez = Vector3d::UnitZ();
   const double ez_axial = e.dot(ez);
   if (std::abs(ez_axial) <= 1e-6) return;  // a level member has no waterline
-  // The member's wetted axis length, the sum over its strips (each wet to its own sampled
-  // surface), measured from its low end. The waterline is the axis point that far up, and the
-  // surface height there is its z: one waterline per member, continuous as the surface moves
-  // from strip to strip, even where neighbouring strips sample slightly different elevations.
-  double wet = 0.0;
-  bool all_wet = true, all_dry = true;
-  for (std::size_t i = m.first; i < m.first + m.count; ++i) {
-    const Strip& s = strips_[i];
-    const double f = wet_fraction(pose.to_basin(s.a).z(), pose.to_basin(s.b).z(),
-                                  fluid.points[i].elevation);
-    wet += s.length * f;
-    all_wet = all_wet && f == 1.0;
-    all_dry = all_dry && f == 0.0;
-  }
-  if (all_wet || all_dry) return;  // wholly submerged or dry: no waterline
+  // The waterline is the axis point `wet` (the member's wetted axis length, summed over its
+  // strips) up from its low end, and the surface height there is its z: one waterline per
+  // member, continuous as the surface moves from strip to strip, even where neighbouring
+  // strips sample slightly different elevations.
   const Vector3d e_up = ez_axial > 0.0 ? e : Vector3d(-e);
   const Vector3d low = pose.to_basin(ez_axial > 0.0 ? m.a : Vector3d(m.a + m.length * m.axis));
   const Vector3d waterline = low + wet * e_up;

@@ -116,9 +116,9 @@ class MorisonModel {
     double diameter = 0.0;       // D [m]
     double cp = 0.0;
   };
-  // The lid, waterline and oblique-cut terms of a member that the free surface cuts
-  // (docs/floater.md, "Wave pressure"), added to `out`.
-  void add_waterline_terms(const Member& m, const body::Pose& pose, const FluidSamples& fluid,
+  // The lid, waterline and oblique-cut terms of a member that the free surface cuts, with
+  // `wet` [m] of its axis below the surface (docs/floater.md, "Wave pressure"), added to `out`.
+  void add_waterline_terms(const Member& m, const body::Pose& pose, double wet,
                            const LoadSelection& which, HydroLoads& out) const;
   struct Cap {
     Eigen::Vector3d center;               // body frame
