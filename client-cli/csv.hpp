@@ -1,4 +1,4 @@
-// Time series as CSV (DESIGN.md section 2): a header row, the first column `time` [s], one
+// Time series as CSV (docs/conventions.md): a header row, the first column `time` [s], one
 // column per channel. Values are written in the shortest form that reads back to the same
 // double, so a downloaded file holds exactly what the server stored.
 #pragma once

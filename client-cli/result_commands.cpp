@@ -110,7 +110,7 @@ void register_result_commands(CLI::App& app, Session& session) {
   auto series_options = std::make_shared<SeriesOptions>();
   auto* series = app.add_subcommand("series", "Download the time series of a finished run as CSV");
   series->footer(
-      "CSV: a header row, time [s] first, one column per channel (DESIGN.md section 2),\n"
+      "CSV: a header row, time [s] first, one column per channel (docs/conventions.md),\n"
       "values written exactly as stored. Without --out the CSV goes to stdout.\n"
       "Examples:\n"
       "  basintwin series 5 --out f11-crest.csv\n"

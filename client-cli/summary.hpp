@@ -1,4 +1,4 @@
-// The decomposition summary a researcher quotes (DESIGN.md section 5; the paper's Figs. 8
+// The decomposition summary a researcher quotes (docs/analysis.md; the paper's Figs. 8
 // and 10 discussion): per channel, the peak of each harmonic part relative to the peak of
 // the odd (linear) part. Computed by the CLI from the parts the server streams; the one
 // thing it takes from the server's summary_json is each channel's baseline (the record's

@@ -32,7 +32,7 @@ struct CompareOptions {
   std::optional<double> to;
 };
 
-// The unit of a channel named as in DESIGN.md section 2; empty when the name is not one.
+// The unit of a channel named as in docs/conventions.md; empty when the name is not one.
 std::string unit_of(const std::string& name) {
   if (name.starts_with("eta.") || name == "paddle.stroke" || name == "surge" || name == "sway" ||
       name == "heave") {
@@ -162,7 +162,7 @@ void register_upload_commands(CLI::App& app, Session& session) {
   auto upload_options = std::make_shared<UploadOptions>();
   auto* upload = app.add_subcommand("upload", "Upload a measured record (CSV) as a run");
   upload->footer(
-      "The CSV has a time column [s] first and one column per channel (DESIGN.md names:\n"
+      "The CSV has a time column [s] first and one column per channel (docs/conventions.md names:\n"
       "eta.WG1, surge, pitch, tension.ML1, ...), uniformly sampled. The first record of a\n"
       "measured pair starts a new pair batch; upload its twin with --pair-with <run id> and\n"
       "the server decomposes the pair.\n"

@@ -1,4 +1,4 @@
-# basintwin::analysis: harmonic separation, spectra, decay and comparison (DESIGN.md section 5).
+# basintwin::analysis: harmonic separation, spectra, decay and comparison (docs/analysis.md).
 basintwin_add_library(basintwin_analysis ALIAS analysis
   SOURCES fft.cpp spectral.cpp separation.cpp decomposition.cpp metrics.cpp decay.cpp
   DEPS Eigen3::Eigen basintwin::io Threads::Threads)

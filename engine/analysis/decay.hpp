@@ -1,4 +1,4 @@
-// Decay-test analysis (DESIGN.md section 5; the reference paper section 4.5): peaks about the
+// Decay-test analysis (docs/analysis.md; the reference paper section 4.5): peaks about the
 // mean, the damping ratio of every half cycle from its logarithmic decrement against the mean
 // amplitude of its two peaks, a linear fit zeta = z0 + z1 * amplitude, and the damped and
 // natural periods.

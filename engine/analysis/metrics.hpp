@@ -1,4 +1,4 @@
-// The figures a researcher quotes from a decomposition (DESIGN.md section 5; the reference
+// The figures a researcher quotes from a decomposition (docs/analysis.md; the reference
 // paper sections 5, 7-10): the peak of every part and its ratio to the odd peak, the arrival
 // of the free (spurious) superharmonic packet, the collapse of a steepness series, and the
 // comparison of two series (experiment against simulation).
@@ -100,7 +100,7 @@ std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptio
 std::vector<ChannelSummary> summarize(const Decomposition& d,
                                       const FreePacketOptions& options = {});
 
-// Steepness series (DESIGN.md section 5): runs at focus amplitudes A_j; odd parts scaled by
+// Steepness series (docs/analysis.md): runs at focus amplitudes A_j; odd parts scaled by
 // 1/A, even parts by 1/A^2 should collapse onto one curve if the response is weakly nonlinear.
 struct ScalingRun {
   double focus_amplitude = 0.0;  // A [m], > 0

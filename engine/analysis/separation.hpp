@@ -1,4 +1,4 @@
-// Phase-based harmonic separation of one channel (DESIGN.md section 5; Fitzgerald et al. 2014,
+// Phase-based harmonic separation of one channel (docs/analysis.md; Fitzgerald et al. 2014,
 // the reference paper section 5).
 //
 // Two phases: with X_0 the crest-focused and X_180 the trough-focused record,
@@ -21,7 +21,7 @@
 // even_super (and vice versa), G the LowPassGain; components outside the transition band are
 // separated exactly (to round-off) when the record is periodic or quiet at both ends.
 //
-// Four phases: X_0, X_90, X_180, X_270 with the convention of DESIGN.md section 2 (a component
+// Four phases: X_0, X_90, X_180, X_270 with the convention of docs/conventions.md (a component
 // cos(k.x - omega t + phi + psi), the record of phase psi lags by psi), H the FFT Hilbert
 // transform (H cos = sin in time):
 //   h0 = (X_0 + X_90 + X_180 + X_270) / 4               mean and difference frequencies

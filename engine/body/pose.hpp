@@ -1,4 +1,4 @@
-// Pose and velocity of a rigid body in the basin frame (DESIGN.md section 2: x toward the
+// Pose and velocity of a rigid body in the basin frame (docs/conventions.md: x toward the
 // beach, y along the wavemaker, z up from the still water level). Shared by the body, the
 // Morison model and the coupling; the body frame's origin is the floater definition's origin
 // (the tower axis at the still water level for the built-ins).

@@ -1,4 +1,4 @@
-// A 6-DoF rigid body (DESIGN.md section 4): quaternion attitude, mass and inertia about the
+// A 6-DoF rigid body (docs/floater.md): quaternion attitude, mass and inertia about the
 // centre of gravity, a constant added-mass matrix in the body frame, user linear and quadratic
 // damping per degree of freedom, solved as (M + A) a = F; integrated by classical RK4.
 //

@@ -1,5 +1,5 @@
 // A floater definition: rigid-body mass properties, Morison members and heave plates, the
-// motion reference point, user damping and the mooring lines (DESIGN.md section 4). The
+// motion reference point, user damping and the mooring lines (docs/floater.md). The
 // built-ins live as JSON in data/ (docs/floater.md describes the schema); users may send
 // their own object in a case. Coordinates are in the floater frame: origin on the tower
 // axis at the still water level, x toward the beach (away from the wavemaker), z up.

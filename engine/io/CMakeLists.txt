@@ -1,5 +1,5 @@
 # basintwin::io: time-series tables, the project's CSV format and the channel names
-# (DESIGN.md section 2).
+# (docs/conventions.md).
 basintwin_add_library(basintwin_io ALIAS io
   SOURCES csv.cpp channels.cpp)
 

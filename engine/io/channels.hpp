@@ -1,4 +1,4 @@
-// What the channel names of DESIGN.md section 2 measure: their base channel and their unit.
+// What the channel names of docs/conventions.md measure: their base channel and their unit.
 // One place for the engine, the server and the offline tools (the CLI, the dashboard and the
 // Python client keep their own copy of the unit table in their languages).
 #pragma once
@@ -13,7 +13,7 @@ namespace basintwin::io {
 // "force.Fx.drag.even_sub" -> "force.Fx". Other names are returned as they are.
 std::string_view channel_base(std::string_view name);
 
-// The unit of a channel named as in DESIGN.md section 2, or of any part of one: "m" (eta.*,
+// The unit of a channel named as in docs/conventions.md, or of any part of one: "m" (eta.*,
 // paddle.stroke, surge, sway, heave), "deg" (roll, pitch, yaw), "N" (tension.*, force.F*,
 // mooring.F*), "N m" (force.M*, mooring.M*); "" when the name is none of these.
 std::string_view channel_unit(std::string_view name);

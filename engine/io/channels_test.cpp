@@ -1,4 +1,4 @@
-// Channel names (DESIGN.md section 2): base channels and units, including the derived names
+// Channel names (docs/conventions.md): base channels and units, including the derived names
 // of decomposed parts and load parts. Exact string results, no tolerances.
 #include <gtest/gtest.h>
 

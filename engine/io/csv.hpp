@@ -1,4 +1,4 @@
-// Time-series tables and the project's CSV format (DESIGN.md section 2): a header row, the
+// Time-series tables and the project's CSV format (docs/conventions.md): a header row, the
 // first column `time` [s], then one column per channel; one row per sample.
 //
 // Reading is strict about structure and lenient about missing data: an empty cell or "nan"

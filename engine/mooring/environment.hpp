@@ -1,5 +1,5 @@
 // The water a mooring line lives in: density, gravity and the flow field. The flow comes in
-// through two std::functions so that the mooring knows nothing of the wave model (STYLE.md:
+// through two std::functions so that the mooring knows nothing of the wave model (a habit:
 // kinematics behind a narrow interface); empty functions mean still water.
 #pragma once
 
@@ -8,7 +8,7 @@
 
 namespace basintwin::mooring {
 
-// Water particle kinematics at a point p [m] (basin frame, DESIGN.md section 2) and time t [s].
+// Water particle kinematics at a point p [m] (basin frame, docs/conventions.md) and time t [s].
 struct WaterKinematics {
   // Flow velocity u(p, t) [m/s]; empty = still water.
   std::function<Eigen::Vector3d(const Eigen::Vector3d& p, double t)> velocity;
@@ -19,7 +19,7 @@ struct WaterKinematics {
 struct Environment {
   double water_density =
       1000.0;             // rho [kg/m^3]; 0 runs a line "in air" (no buoyancy, no fluid loads)
-  double gravity = 9.81;  // g [m/s^2], acting along -z; DESIGN.md section 3
+  double gravity = 9.81;  // g [m/s^2], acting along -z (docs/waves.md)
   WaterKinematics water;  // still water by default
 };
 

@@ -1,4 +1,4 @@
-# basintwin::sim: a case's run, from the case spec to sampled channels (DESIGN.md section 1).
+# basintwin::sim: a case's run, from the case spec to sampled channels (docs/development.md).
 basintwin_add_library(basintwin_sim ALIAS sim
   SOURCES wave_run.cpp floater_run.cpp prescribed_motion.cpp driver_run.cpp mooring_stiffness.cpp
   DEPS basintwin::waves basintwin::cases basintwin::floaters basintwin::hydro basintwin::body basintwin::mooring)

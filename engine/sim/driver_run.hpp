@@ -11,7 +11,7 @@
 // CoupledOptions::time_step with their fairleads at the prescribed poses. Before the run the
 // lines are solved statically at the pose of t = 0.
 //
-// Channels (DESIGN.md section 2 names; loads about the motion reference point, basin axes):
+// Channels (docs/conventions.md names; loads about the motion reference point, basin axes):
 //   eta.<gauge>, paddle.stroke (as in every run);
 //   surge, sway, heave [m], roll, pitch, yaw [deg]: the imposed motion relative to the datum;
 //   prescribed and fixed only: force.Fx .. force.Mz [N, N m], the total hydrodynamic load,

@@ -80,7 +80,7 @@ WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
     in.components = waves::regular_wave_components(w.height, w.period, w.direction_deg,
                                                    w.phase_deg, in.basin);
   } else if (w.type == cases::WaveType::kComponents) {
-    // User components, each shifted by the run's phase psi (DESIGN.md section 2).
+    // User components, each shifted by the run's phase psi (docs/conventions.md).
     constexpr double kDeg = 3.14159265358979323846 / 180.0;
     for (const auto& c : w.components) {
       waves::LinearComponent l;

@@ -32,7 +32,7 @@ struct RunCancelled : std::runtime_error {
   RunCancelled() : std::runtime_error("run cancelled") {}
 };
 
-// Uniformly sampled channels of one run (DESIGN.md section 2 names).
+// Uniformly sampled channels of one run (docs/conventions.md names).
 struct RunOutput {
   double start_time = 0.0;  // time of the first sample [s]
   double dt = 0.0;          // sampling interval [s]

@@ -1,4 +1,4 @@
-# basintwin::waves: linear and second-order wave kinematics (DESIGN.md section 3).
+# basintwin::waves: linear and second-order wave kinematics (docs/waves.md).
 basintwin_add_library(basintwin_waves ALIAS waves
   SOURCES dispersion.cpp basin.cpp spectrum.cpp focused_group.cpp wavemaker.cpp
           second_order.cpp kinematics.cpp wave_field.cpp record_components.cpp sincos.cpp

@@ -1,4 +1,4 @@
-// The wave basin: depth, flap hinge height and plan dimensions (DESIGN.md section 2 frame:
+// The wave basin: depth, flap hinge height and plan dimensions (docs/conventions.md frame:
 // x from the mean wavemaker position toward the beach, y along the wavemaker from one side
 // wall, z up from the still water level).
 #pragma once

@@ -5,7 +5,7 @@
 
 namespace basintwin::waves {
 
-// Standard gravity used throughout the engine [m/s^2] (DESIGN.md section 3).
+// Standard gravity used throughout the engine [m/s^2] (docs/waves.md).
 inline constexpr double kGravity = 9.81;
 
 // Wave number k [rad/m] of angular frequency omega [rad/s] in depth h [m].

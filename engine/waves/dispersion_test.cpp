@@ -6,7 +6,7 @@
 //    k -> omega / sqrt(g h) with relative error ~ (kh)^2/6 for kh = 1e-3, so 1e-6.
 //  - Published table: Wiegel (1954) / US Army Shore Protection Manual (1984), Table C-1:
 //    h/L0 = 0.10 gives h/L = 0.1410 (4 printed digits, so half a unit of the last digit).
-//  - DESIGN.md section 3: group speeds in the paper's basin (h = 3 m), F11 Tp = 2.024 s
+//  - docs/waves.md: group speeds in the paper's basin (h = 3 m), F11 Tp = 2.024 s
 //    about 1.6 m/s and F14 Tp = 2.245 s about 1.9 m/s (1.62 and 1.86 computed: +-0.05).
 #include <cmath>
 #include <numbers>

@@ -1,5 +1,5 @@
 // Linear wave components of the runs: the NewWave focused group of a JONSWAP spectrum with
-// wrapped-normal directional spreading, and regular waves (DESIGN.md section 3).
+// wrapped-normal directional spreading, and regular waves (docs/waves.md).
 #pragma once
 
 #include <vector>

@@ -1,6 +1,6 @@
 // NewWave focused groups, directional spreading and regular waves.
 // Sources and tolerances:
-//  - NewWave (Tromans et al. 1991) / DESIGN.md section 3: all crests meet at (x0, y0, t0), so
+//  - NewWave (Tromans et al. 1991) / docs/waves.md: all crests meet at (x0, y0, t0), so
 //    the linear elevation there is sum a_n = A: round-off (1e-12 relative).
 //  - Phase shift psi = 180 deg negates every component: the linear fields of a crest/trough
 //    pair sum to zero to round-off (1e-13 of A).

@@ -40,7 +40,7 @@ BoundPairKernel bound_pair_kernel(double omega_n, double k_n, double theta_n, do
                                   double g = kGravity);
 
 // Spurious free waves of a first-order flap (snake) wavemaker at x = 0 for the given
-// components (DESIGN.md section 3, leading-order model): for every pair and for sum and
+// components (docs/waves.md, leading-order model): for every pair and for sum and
 // difference, the second-order paddle condition about the mean paddle position leaves the
 // remainder  -X1 du1/dx + dX1/dy v1 + dX1/dz w1 - u_bound  that the paddle cannot supply; its
 // projection on the propagating mode of frequency Omega and transverse wave number

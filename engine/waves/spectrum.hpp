@@ -1,4 +1,4 @@
-// JONSWAP frequency spectrum S(f) [m^2/Hz] (DESIGN.md section 3):
+// JONSWAP frequency spectrum S(f) [m^2/Hz] (docs/waves.md):
 //   S(f) = alpha g^2 (2 pi)^-4 f^-5 exp(-5/4 (fp/f)^4) gamma^r,
 //   r = exp(-(f - fp)^2 / (2 sigma^2 fp^2)), sigma = sigma_a (f <= fp) or sigma_b (f > fp),
 // with alpha chosen so that 4 sqrt(m0) = Hs exactly (m0 integrated numerically), not the

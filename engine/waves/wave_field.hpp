@@ -21,7 +21,7 @@
 
 namespace basintwin::waves {
 
-// How the waves are made (DESIGN.md section 3).
+// How the waves are made (docs/waves.md).
 enum class Generation {
   kIdeal,  // the target field itself, no paddle (paddle.stroke is all zeros)
   kFlap,   // first-order flap signal: bound waves plus spurious free waves (the paper's basin)

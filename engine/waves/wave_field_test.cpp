@@ -1,13 +1,13 @@
 // WaveField: crest/trough pairs, spurious free waves, kinematics.
 // Sources and tolerances:
-//  - Two-phase separation (Fitzgerald et al. 2014; DESIGN.md section 5): with second order,
+//  - Two-phase separation (Fitzgerald et al. 2014; docs/analysis.md): with second order,
 //    (X0 + X180)/2 is the second-order field and (X0 - X180)/2 the linear one. The reference
 //    second-order field is summed here pair by pair from bound_pair_kernel (independent of the
 //    per-bin precomputation): 1e-9 of the range (round-off of ~10^4 pair terms and of the
 //    rotating phasors). With second order off the even part is zero to round-off (1e-13 A).
 //  - Spurious free superharmonics of a first-order flap: the packet leaves the paddle when the
 //    group passes x = 0 (t0 - x0 / cg1) and travels at the group speed cg2 of the free second
-//    harmonic: t = t0 - x0 / cg1 + x_WG9 / cg2 (DESIGN.md section 3 note: the packet reaches
+//    harmonic: t = t0 - x0 / cg1 + x_WG9 / cg2 (docs/waves.md: the packet reaches
 //    the floater about 5 s after the group). The packet's peak is found on the high-passed
 //    even part; +-0.8 s allows for the dispersion of the packet over the band (its frequencies
 //    1.5 fp..2.5 fp travel at 0.95..0.55 cg2 ... cg2 at 2 fp is used).
@@ -179,7 +179,7 @@ TEST(WaveField, WithoutSecondOrderTheEvenPartIsZero) {
   }
 }
 
-// The spurious superharmonic packet of a first-order flap at WG9 (DESIGN.md section 3).
+// The spurious superharmonic packet of a first-order flap at WG9 (docs/waves.md).
 class SpuriousPacket : public ::testing::TestWithParam<PaperCase> {};
 
 TEST_P(SpuriousPacket, ArrivesAfterTheGroupInFlapAndIsGoneInFlap2) {

@@ -1,5 +1,5 @@
 // Flap wavemaker hinged at height l above the bed (flap draft d = h - l), linear theory
-// (DESIGN.md section 3; Biesel & Suquet 1951 for l = 0, Dean & Dalrymple 1991 section 6):
+// (docs/waves.md; Biesel & Suquet 1951 for l = 0, Dean & Dalrymple 1991 section 6):
 //   H / S = 4 sinh(kh) [sinh(kh) - (cosh(kh) - cosh(kl)) / (k d)] / (sinh(2kh) + 2kh),
 // S the stroke at the still water level, H the far-field wave height (evanescent modes
 // decayed). Oblique components of a segmented ("snake") wavemaker: the segment at y moves

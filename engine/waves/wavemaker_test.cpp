@@ -1,12 +1,12 @@
 // Flap wavemaker transfer function.
 // Sources and tolerances:
-//  - Closed form of DESIGN.md section 3 / Dean & Dalrymple (1991) section 6.2 for a flap with
+//  - Closed form of docs/waves.md / Dean & Dalrymple (1991) section 6.2 for a flap with
 //    the hinge at height l: evaluated here independently as the propagating-mode projection
 //    4 sinh(kh) k int_{-d}^{0} (1 + z/d) cosh k(z+h) dz / (sinh 2kh + 2kh) by Simpson
 //    quadrature (1e-10 relative).
 //  - Hinge-at-bed limit l = 0: Biesel's flap, H/S = 4 sinh(kh) (1 - cosh kh + kh sinh kh) /
 //    (kh (sinh 2kh + 2kh)) (Dean & Dalrymple 1991 eq. 6.20): round-off (1e-12).
-//  - DESIGN.md: about 0.93 at T = 2.02 s and 0.79 at T = 2.25 s for h = 3 m, l = 1.5 m
+//  - docs/waves.md: about 0.93 at T = 2.02 s and 0.79 at T = 2.25 s for h = 3 m, l = 1.5 m
 //    (two printed digits: +-0.005).
 //  - Deep-water limit 2 (1 - 1/(kd)) for kh -> infinity (1e-9 at kh = 200).
 #include "engine/waves/wavemaker.hpp"

@@ -16,7 +16,7 @@
 
 namespace basintwin::server {
 
-// What one run produced: its channels (DESIGN.md section 2 names) and the version of the
+// What one run produced: its channels (docs/conventions.md names) and the version of the
 // engine that made them (empty: the version given at submission stands).
 struct RunOutput {
   std::vector<Channel> channels;
@@ -82,7 +82,7 @@ struct DecompositionOutput {
 };
 
 // Decomposes a completed pair ([0, 180]) or four-phase set ([0, 90, 180, 270]) into its
-// harmonic parts (DESIGN.md section 5). Members arrive sorted by phase. Called from
+// harmonic parts (docs/analysis.md). Members arrive sorted by phase. Called from
 // executor workers, possibly concurrently. Throws on failure (the decomposition is then
 // FAILED with the message).
 class PairAnalyzer {

@@ -1,6 +1,6 @@
 // The service core: everything the server does, with no network. The gRPC and HTTP
 // transports convert a request, call one of these methods, and map a ServiceError to their
-// status (DESIGN.md sections 1 and 6).
+// status (docs/server.md).
 //
 // - Submissions are validated (the spec by the injected engine), answered from a stored
 //   result when an identical canonical spec ran on the same engine version (unless fresh),

@@ -1,4 +1,4 @@
-// The one place where domain errors become gRPC status codes (DESIGN.md section 6).
+// The one place where domain errors become gRPC status codes (docs/server.md).
 #pragma once
 
 #include <grpcpp/support/status.h>

@@ -1,4 +1,4 @@
-// The one mapping from domain errors to gRPC status codes (DESIGN.md section 6), and that
+// The one mapping from domain errors to gRPC status codes (docs/server.md), and that
 // nothing thrown escapes status_of().
 #include "server/grpc/status.hpp"
 

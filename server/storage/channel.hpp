@@ -10,7 +10,7 @@
 
 namespace basintwin::server {
 
-// A channel: name as in DESIGN.md section 2 ("eta.WG3", "surge", "tension.ML1.odd"),
+// A channel: name as in docs/conventions.md ("eta.WG3", "surge", "tension.ML1.odd"),
 // time of the first sample [s], sample interval dt [s] (> 0) and the samples in the
 // channel's unit.
 struct Channel {

@@ -10,7 +10,7 @@
 
 namespace basintwin::server {
 
-// Life cycle of a run (DESIGN.md section 6). QUEUED and RUNNING are active; the others are
+// Life cycle of a run (docs/server.md). QUEUED and RUNNING are active; the others are
 // terminal and never change again.
 enum class RunState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
 // SIMULATED: produced by the engine from its spec. MEASURED: uploaded by a user.

@@ -39,7 +39,7 @@ constexpr int kExitCancelled = 7;
 constexpr int kExitNotReady = 8;
 constexpr int kExitUnauthenticated = 9;
 
-// The odd part of a pair is (X_0 - X_180) / 2 (DESIGN.md section 5). The server computes
+// The odd part of a pair is (X_0 - X_180) / 2 (docs/analysis.md). The server computes
 // it from the same stored doubles the CLI downloads, so only the rounding of one
 // subtraction and one halving separates the two: 1e-12 of the channel's range.
 constexpr double kOddPartRangeTolerance = 1e-12;
@@ -334,7 +334,7 @@ TEST_F(CliEndToEnd, PaperMatrixIsEveryCrestCaseAsAPairAndCancelBatchStopsIt) {
 }
 
 TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
-  // Second-order wave theory (Sharma & Dean 1981; DESIGN.md section 5, scaling checks): the
+  // Second-order wave theory (Sharma & Dean 1981; docs/analysis.md, scaling checks): the
   // odd (linear) part of an elevation record is proportional to the focus amplitude A and
   // the even part (bound and spurious free second-order waves) to A^2. Wave-only runs have
   // no third-order term and the engine truncates tiny free waves relative to the largest

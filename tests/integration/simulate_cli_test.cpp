@@ -1,5 +1,5 @@
 // `basintwin-server simulate` as a user runs it: the CSV has `time` first and the channels
-// of DESIGN.md section 2; the phase override inverts the linear field; bad input is one
+// of docs/conventions.md; the phase override inverts the linear field; bad input is one
 // clear error naming the option or field.
 #include <gtest/gtest.h>
 

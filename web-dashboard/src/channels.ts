@@ -1,4 +1,4 @@
-// What the channel names mean (DESIGN.md section 2) and how a pair page is laid out: the
+// What the channel names mean (docs/conventions.md) and how a pair page is laid out: the
 // reference paper's figures of surge, pitch and line tension (Aliyar et al. 2024, e.g. the
 // F11 and F14 response figures): row 1 the crest- and trough-focused elevation, row 2 the
 // total response, then the odd, even subharmonic and even superharmonic parts.
@@ -114,7 +114,7 @@ export function pairRows(response: string, gauge: string | undefined, fourPhase:
   return rows;
 }
 
-// Steepness normalisation (paper section 10, DESIGN.md section 5): the odd (linear) parts
+// Steepness normalisation (paper section 10, docs/analysis.md): the odd (linear) parts
 // and the total scale with the focus amplitude A, the even (second-order) parts with A^2.
 // Returns the power of A a row is divided by.
 export function amplitudePower(kind: RowKind, part: PartName | undefined): 1 | 2 {

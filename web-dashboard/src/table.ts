@@ -81,7 +81,7 @@ function csvNumber(value: number | null): string {
   return value === null ? "" : String(value);
 }
 
-// The project's CSV layout (DESIGN.md section 2): header row, "time" first, one column
+// The project's CSV layout (docs/conventions.md): header row, "time" first, one column
 // per series. Rows outside [from, to] are left out when a window is given.
 export function toCsv(table: Table, window: { from?: number | undefined; to?: number | undefined } = {}): string {
   const lines = [["time", ...table.columns.map((c) => c.label)].map(csvField).join(",")];

@@ -116,7 +116,7 @@ class Client:
             default: ``BASINTWIN_TOKEN``, else the first line of ``BASINTWIN_TOKEN_FILE``,
             else none. A server listening beyond loopback requires it.
         tls_ca: path of a PEM file of the CA that signed the server's certificate; the
-            connection then uses TLS. Default: plain (the server has no TLS yet).
+            connection then uses TLS. Default: plain.
         timeout: deadline of each request [s]. Waits, downloads and uploads are not cut off
             by it (``wait`` has its own ``timeout``).
 
@@ -620,7 +620,7 @@ class Client:
         """Uploads a measured record as a run (MEASURED) that pairs and decomposes like a
         simulation.
 
-        ``data`` maps channel names (DESIGN.md: "eta.WG9", "surge", ...) to equally long
+        ``data`` maps channel names (docs/conventions.md: "eta.WG9", "surge", ...) to equally long
         arrays of samples; the time grid comes from a ``"time"`` entry of ``data`` (a
         series dict as :meth:`series` returns it), from ``time=``, or from
         ``start_time_s`` and ``dt_s`` [s]. Times must be uniform (every step within 1e-6

@@ -2,7 +2,7 @@
 
 Every failed call raises :class:`BasinTwinError`, carrying the gRPC status code, a sentence
 for people and, when the server named one, the field at fault. The server words its
-INVALID_ARGUMENT messages (DESIGN.md section 6; engine/cases/case_parser.cpp,
+INVALID_ARGUMENT messages (docs/server.md; engine/cases/case_parser.cpp,
 server/core/errors.cpp) as
 
     FIELD = VALUE: what is allowed          phases_deg = [0, 90]: allowed [0, 180] ...

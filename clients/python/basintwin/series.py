@@ -1,6 +1,6 @@
 """Time series on the client: chunks assembled into numpy arrays, dicts of channels with
 their ``time``, pandas DataFrames, and the CSV format every BasinTwin tool reads and writes
-(DESIGN.md section 2: a header row, ``time`` [s] first, one column per channel)."""
+(docs/conventions.md: a header row, ``time`` [s] first, one column per channel)."""
 
 from __future__ import annotations
 
@@ -151,7 +151,7 @@ def uniform_grid(time: np.ndarray, what: str = "time"):
 
 
 def unit_of(name: str) -> str:
-    """The unit of a channel named as in DESIGN.md section 2 ("" when the name is not one):
+    """The unit of a channel named as in docs/conventions.md ("" when the name is not one):
     m for eta.*, paddle.stroke, surge, sway, heave; deg for roll, pitch, yaw; N for
     tensions and forces; N m for moments. Decomposed parts keep their channel's unit."""
     for suffix in (".odd", ".even_sub", ".even_super", ".even", ".h0", ".h1", ".h2", ".h3"):

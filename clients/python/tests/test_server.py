@@ -7,7 +7,7 @@ References, independent of the client:
   returns bit for bit, so the comparison is exact;
 - the FNV-1a 64 checksums the server stores per channel (docs/server.md), recomputed here
   from the downloaded float64 samples;
-- the definition of the two-phase separation (DESIGN.md section 5): odd = (X_0 - X_180)/2,
+- the definition of the two-phase separation (docs/analysis.md): odd = (X_0 - X_180)/2,
   even = (X_0 + X_180)/2, even = even_sub + even_super.
 """
 
