@@ -75,6 +75,9 @@ TEST_F(Security, EveryCallNeedsTheExactTokenAndNoTokenIsLogged) {
        "--http-listen", "127.0.0.1:" + std::to_string(http_port), "--auth-token-file",
        (temp_path() / "token").string()},
       temp_path() / "server.log");
+  // The gateway starts after the gRPC port the process waits for: under load its first
+  // requests could otherwise find the port closed (status 0).
+  ASSERT_TRUE(server.wait_for_log("HTTP gateway on")) << server.log();
   auto stub = v1::Runs::NewStub(
       grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
   const std::vector<std::string> wrong = {"", "Bearer ", "Bearer wrong-token-4242",
