@@ -3,7 +3,8 @@
 //  - a free spar with a heave plate, no drag: the heave decay has the linear-oscillator
 //    period T = 2 pi sqrt((m + A33) / (rho g A_wp)) (A33 = rho D^3 / 3 of the plate);
 //  - the same spar free in linear regular waves heaves with the linear oscillator's response
-//    amplitude to the bottom pressure and the plate's inertia (tending to 1 in long waves);
+//    amplitude to the bottom pressure and the plate's inertia (tending to 1 in long waves), and
+//    pitches with the response of the linearised surge-pitch equations;
 //  - with the plate's quadratic drag the damping ratio grows with amplitude at the slope of
 //    the energy-equivalent linearisation z1 = (4 / (3 pi)) c / (m + A33), c = rho Cd A_p / 2
 //    (engine/analysis/decay.hpp);
@@ -16,8 +17,10 @@
 //    taut lines, and back lines (ML3/ML4) working harder than the front ones (section 9);
 //  - a capsizing body stops with an error naming the time and the state.
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <iostream>
 #include <numeric>
@@ -215,6 +218,75 @@ TEST(FloaterRun, FreeSparHeavesWithTheLinearResponseAmplitudeInRegularWaves) {
     std::cout << "T " << period << " s: heave response " << measured << " (linear theory " << rao
               << ")\n";
     EXPECT_CLOSE(measured, rao, kHeaveRaoRel, 0.0) << "T " << period;
+  }
+}
+
+// The same free spar pitching in linear regular waves, against the linearised equations of
+// surge x and pitch theta about G (Newman 1977, section 6.17; Faltinsen 1990, chapter 4):
+// (-w^2 M + i w B + C) [x, theta] = [F1, M5], M the rigid-body mass and inertia plus the
+// Morison added mass (the run's own matrix, checked against rho Ca A L in morison_test), C55 =
+// rho g (I_wp + V (z_B - z_G)), B the user damping at the reference point R moved to G, and
+// the excitation of the hull's strips (Cp + Ca) rho A a_x(z) integrated in closed form over the
+// wetted hull, F1 = 2 rho A a w^2 (sinh kh - sinh k(h - d)) / (k sinh kh) and M5 its moment
+// about G. Linear surge and pitch damping (zeta ~ 0.15 in pitch) let the start-up transient die
+// out and keep the free body from drifting. Measured: 5e-4 (T = 1.5 s), 6e-4 (4 s), 1.3e-2
+// (6 s, where the body surges most and its strips move through the wave): 2 %.
+constexpr double kPitchRaoRel = 0.02;
+
+TEST(FloaterRun, FreeSparPitchesWithTheLinearResponseAmplitudeInRegularWaves) {
+  bf::FloaterSpec f = spar(0.0);
+  const double d = 0.8, h = 3.0, a = 0.02, area = 0.25 * kPi * 0.16, z_g = f.body.cog.z();
+  const double arm = f.body.reference_point.z() - z_g;  // R above G [m]
+  const double c55 = kRho * kG * (kPi * std::pow(0.4, 4) / 64.0 + area * d * (-0.5 * d - z_g));
+  const double b11 = 300.0, b55 = 35.0;
+  f.body.linear_damping(0, 0) = b11;
+  f.body.linear_damping(4, 4) = b55;
+  for (double period : {1.5, 4.0, 6.0}) {
+    auto parsed = bc::Catalog::builtin().parse(
+        R"({"name": "pitch-rao", "wave": {"type": "regular", "height": 0.04, "period": )" +
+        std::to_string(period) + R"(, "generation": "ideal", "second_order": false,
+            "stretching": "wheeler"}, "gauges": ["WG9"], "duration": 60})");
+    ASSERT_TRUE(parsed.ok()) << parsed.message();
+    bs::FloaterRunInfo info;
+    const auto out = bs::run_floater(*parsed.value, f, {}, {}, &info);
+    const double w = 2.0 * kPi / period;
+    const double k = basintwin::waves::wave_number(w, h);
+    // Mass about G in surge and pitch (body axes = basin axes for the upright spar).
+    Eigen::Matrix2d m;
+    m << f.body.mass + info.added_mass(0, 0), info.added_mass(0, 4), info.added_mass(4, 0),
+        f.body.inertia(1, 1) + info.added_mass(4, 4);
+    // Damping at R on (v_R, omega), v_R = v_G + arm omega: B_G = T^T diag(b11, b55) T.
+    Eigen::Matrix2d t;
+    t << 1.0, arm, 0.0, 1.0;
+    const Eigen::Matrix2d b = t.transpose() * Eigen::Vector2d(b11, b55).asDiagonal() * t;
+    Eigen::Matrix2d c = Eigen::Matrix2d::Zero();
+    c(1, 1) = c55;
+    // Excitation amplitudes (both in phase with sin(k x0 - w t)).
+    const double sh = std::sinh(k * h);
+    const double i0 = (sh - std::sinh(k * (h - d))) / k;  // int cosh k(z + h) dz, -d..0
+    // int z cosh k(z + h) dz over -d..0, by parts.
+    const double i1 = (0.0 - (-d) * std::sinh(k * (h - d))) / k -
+                      (std::cosh(k * h) - std::cosh(k * (h - d))) / (k * k);
+    const double f1 = 2.0 * kRho * area * a * w * w * i0 / sh;
+    const double m5 = 2.0 * kRho * area * a * w * w * (i1 - z_g * i0) / sh;
+    const Eigen::Matrix2cd z =
+        -w * w * m.cast<std::complex<double>>() +
+        std::complex<double>(0.0, w) * b.cast<std::complex<double>>() +
+        c.cast<std::complex<double>>();
+    const Eigen::Vector2cd x = z.lu().solve(Eigen::Vector2cd(f1, m5));
+    const double expected_deg = std::abs(x(1)) * 180.0 / kPi;
+    const auto& pitch = *out.find("pitch");
+    const std::size_t n = static_cast<std::size_t>(std::llround(4 * period / out.dt));
+    const std::size_t i_0 = pitch.size() - 1 - n;
+    double cs = 0.0, sn = 0.0;
+    for (std::size_t i = i_0; i < i_0 + n; ++i) {
+      cs += 2.0 * pitch[i] * std::cos(w * i * out.dt) / n;
+      sn += 2.0 * pitch[i] * std::sin(w * i * out.dt) / n;
+    }
+    const double measured = std::hypot(cs, sn);
+    std::printf("T %.1f s: pitch amplitude %.5f deg (linear theory %.5f deg)\n", period, measured,
+                expected_deg);
+    EXPECT_CLOSE(measured, expected_deg, kPitchRaoRel, 0.0) << "T " << period;
   }
 }
 
