@@ -36,6 +36,14 @@ const FloaterSpec* find_builtin_floater(const std::string& id) {
   return nullptr;
 }
 
+std::optional<std::string> builtin_floater_text(const std::string& id) {
+  for (const auto& [name, text] : data::embedded_files()) {
+    const auto doc = nlohmann::json::parse(text, nullptr, false);
+    if (doc.is_object() && doc.contains("id") && doc["id"] == id) return text;
+  }
+  return std::nullopt;
+}
+
 std::string builtin_floater_ids() {
   std::string out;
   for (const auto& f : builtin_floaters()) out += (out.empty() ? "" : ", ") + f.id;

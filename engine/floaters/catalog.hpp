@@ -2,6 +2,7 @@
 // oc4-deepcwind-1to50 (docs/floater.md).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,10 @@ const std::vector<FloaterSpec>& builtin_floaters();
 
 // nullptr when no built-in has this id.
 const FloaterSpec* find_builtin_floater(const std::string& id);
+
+// The JSON text of a built-in's data file, as shipped (components, names and notes kept);
+// nullopt when no built-in has this id. Tools that edit a definition (calibration) start here.
+std::optional<std::string> builtin_floater_text(const std::string& id);
 
 // The built-in ids, comma-separated (for error messages).
 std::string builtin_floater_ids();

@@ -1,5 +1,5 @@
 // The offline tools of basintwin-server: subcommands that run the engine and the analysis
-// without a server (simulate, decompose, cases). Each lives in its own file and registers
+// without a server (simulate, decompose, cases, mooring-stiffness, calibrate). Each lives in its own file and registers
 // itself on the application here.
 #pragma once
 
@@ -14,5 +14,6 @@ void register_offline_commands(CLI::App& app);
 void register_cases_command(CLI::App& app);
 void register_simulate_command(CLI::App& app);
 void register_mooring_stiffness_command(CLI::App& app);
+void register_calibrate_command(CLI::App& app);
 
 }  // namespace basintwin::server

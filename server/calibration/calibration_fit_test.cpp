@@ -1,0 +1,175 @@
+// The calibration fit on synthetic measurements (the source of truth is the engine itself):
+//  - recovery: four parameters of the test spar (plate drag, heave and pitch linear damping,
+//    the centre of gravity's height) perturbed by 20-30 %; its heave decays from 80 and 30 mm
+//    (two amplitudes separate the linear from the quadratic damping) and a pitch decay,
+//    simulated with the perturbed values plus seeded Gaussian noise, are the measurement; the
+//    fit starts from the unperturbed values and must land within 1 % of the truth, with
+//    standard deviations that cover it (|fit - truth| < 3 sigma);
+//  - identifiability: two identical coaxial plates at the same place act only through the sum
+//    of their drag coefficients: both are reported as not identifiable, the third parameter
+//    is identified;
+//  - initial parameters whose run diverges are an error naming the run, not a crash.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "server/calibration/calibrate.hpp"
+#include "server/calibration/test_floaters.hpp"
+#include "tests/testing/closeness.hpp"
+
+namespace cal = basintwin::calibration;
+namespace ct = basintwin::calibration::testing;
+using nlohmann::json;
+
+namespace {
+
+// The 1 % the issue asks for; the noise below keeps the fit's own scatter (its std_dev) well
+// inside it, so the bound tests the solver and the residual model, not luck.
+constexpr double kRecoveryTolerance = 0.01;
+// Coverage: a 3-sigma interval holds the truth with 99.7 % probability for a linear model.
+constexpr double kCoverageSigmas = 3.0;
+
+struct Truth {
+  double plate_cd = 5.0, b_heave = 50.0, b_pitch = 13.0, cog_z = -0.72;
+};
+
+json recovery_spec(double duration, double rate_hz, double noise_heave, double noise_pitch) {
+  const Truth t;
+  const json truth = ct::spar(t.plate_cd, t.b_heave, t.b_pitch, t.cog_z);
+  return {{"name", "synthetic recovery"},
+          {"floater", ct::spar()},  // the unperturbed values: 4, 40, 10, -0.7
+          {"parameters",
+           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
+            {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}, {"scale", 40.0}},
+            {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
+            {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
+          {"targets",
+           {{{"name", "heave decay"},
+             {"type", "record"},
+             {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, duration, rate_hz)},
+             {"channels", {"heave"}},
+             {"uncertainty", noise_heave},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 11}}}}}},
+            {{"name", "small heave decay"},
+             {"type", "record"},
+             {"case", ct::decay_case("small-heave-decay", {{"heave", 0.03}}, duration, rate_hz)},
+             {"channels", {"heave"}},
+             {"uncertainty", noise_heave},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 13}}}}}},
+            {{"name", "pitch decay"},
+             {"type", "record"},
+             {"case", ct::decay_case("pitch-decay", {{"pitch_deg", 5.0}}, duration, rate_hz)},
+             {"channels", {"pitch"}},
+             {"uncertainty", noise_pitch},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_pitch}, {"seed", 12}}}}}}}}};
+}
+
+void expect_recovery(const cal::CalibrationResult& r) {
+  const Truth t;
+  const double truth[] = {t.plate_cd, t.b_heave, t.b_pitch, t.cog_z};
+  ASSERT_EQ(r.parameters.size(), 4u);
+  EXPECT_EQ(r.termination, "CONVERGENCE") << r.message;
+  EXPECT_TRUE(r.not_identifiable.empty());
+  // At the optimum the residuals are the added noise: 2 F / (m - n) is a chi-square per degree
+  // of freedom, 1 within 3 x sqrt(2 / (m - n)) (0.17 here).
+  EXPECT_GT(r.residual_variance, 0.8);
+  EXPECT_LT(r.residual_variance, 1.2);
+  for (std::size_t j = 0; j < 4; ++j) {
+    const auto& p = r.parameters[j];
+    SCOPED_TRACE(p.path);
+    EXPECT_CLOSE(p.final, truth[j], kRecoveryTolerance, 0.0);
+    ASSERT_TRUE(p.std_dev.has_value());
+    EXPECT_GT(*p.std_dev, 0.0);
+    EXPECT_LT(std::abs(p.final - truth[j]), kCoverageSigmas * *p.std_dev)
+        << "fit " << p.final << " truth " << truth[j] << " std_dev " << *p.std_dev;
+    // The scatter is well inside the 1 %: the recovery bound is not met by chance.
+    EXPECT_LT(*p.std_dev, kRecoveryTolerance / kCoverageSigmas * std::abs(truth[j]));
+  }
+  ASSERT_EQ(r.targets.size(), 3u);
+  for (const auto& tr : r.targets) EXPECT_LT(tr.cost_after, tr.cost_before) << tr.name;
+  EXPECT_FALSE(r.history.empty());
+  EXPECT_EQ(r.calibrated_document["id"], "test-spar-cal");
+}
+
+void print(const cal::CalibrationResult& r) {
+  std::printf("%s: %s after %d iterations, cost %.4g -> %.4g, %zu runs on %d threads, %.2f s\n",
+              r.name.c_str(), r.termination.c_str(), r.iterations, r.initial_cost, r.final_cost,
+              r.engine_runs, r.threads, r.wall_seconds);
+  for (const auto& p : r.parameters) {
+    std::printf("  %-32s %10.6g -> %10.6g +- %.3g\n", p.path.c_str(), p.initial, p.final,
+                p.std_dev.value_or(-1.0));
+  }
+}
+
+TEST(CalibrationFit, RecoversFourPerturbedParametersOfTheSpar) {
+  // 20 s decays at 10 Hz; noise 0.1 mm in heave (a basin tracker's figure), 0.02 deg in pitch.
+  const auto parsed = cal::parse_calibration_spec(recovery_spec(20.0, 10.0, 1e-4, 0.02));
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  const auto r = cal::calibrate(*parsed.value);
+  print(r);
+  expect_recovery(r);
+}
+
+TEST(CalibrationFit, CoaxialTwinPlatesAreNotIdentifiableSeparately) {
+  const json truth = ct::spar(3.0, 50.0, 10.0, -0.7, true);
+  json spec{{"name", "twin plates"},
+            {"floater", ct::spar(2.0, 40.0, 10.0, -0.7, true)},
+            {"parameters",
+             {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.1}, {"upper", 10.0}},
+              {{"path", "heave_plates[plate copy].axial_cd"}, {"lower", 0.1}, {"upper", 10.0}},
+              {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}}}},
+            {"targets",
+             {{{"name", "heave decay"},
+               {"type", "record"},
+               {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+               {"channels", {"heave"}},
+               {"measured", {{"simulate", truth}}}}}}};
+  const auto parsed = cal::parse_calibration_spec(spec);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  const auto r = cal::calibrate(*parsed.value);
+  print(r);
+  EXPECT_EQ(r.not_identifiable,
+            (std::vector<std::string>{"heave_plates[plate].axial_cd", "heave_plates[plate copy].axial_cd"}));
+  EXPECT_EQ(r.rank, 2);
+  ASSERT_EQ(r.parameters.size(), 3u);
+  EXPECT_FALSE(r.parameters[0].std_dev.has_value());
+  EXPECT_FALSE(r.parameters[1].identifiable);
+  EXPECT_TRUE(r.parameters[2].identifiable);
+  ASSERT_TRUE(r.parameters[2].std_dev.has_value());
+  // What the targets do identify comes out right: the sum of the two drag coefficients and
+  // the linear damping (noise-free measurement: 1e-3 leaves room for the stop rule).
+  EXPECT_CLOSE(r.parameters[0].final + r.parameters[1].final, 6.0, 1e-3, 0.0);
+  EXPECT_CLOSE(r.parameters[2].final, 50.0, 1e-3, 0.0);
+  bool warned = false;
+  for (const auto& w : r.warnings) {
+    warned = warned || (w.find("cannot identify heave_plates[plate].axial_cd, "
+                               "heave_plates[plate copy].axial_cd") != std::string::npos);
+  }
+  EXPECT_TRUE(warned);
+}
+
+TEST(CalibrationFit, InitialParametersThatCapsizeAreAnErrorNamingTheRun) {
+  // The centre of gravity far above the metacentre: the spar capsizes, the run stops.
+  json spec{{"name", "capsize"},
+            {"floater", ct::spar(4.0, 40.0, 10.0, 1.5)},
+            {"parameters", {{{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}}}},
+            {"targets",
+             {{{"name", "pitch period"},
+               {"type", "natural_period"},
+               {"case", ct::decay_case("pitch-decay", {{"pitch_deg", 5.0}}, 20.0, 10.0)},
+               {"channel", "pitch"},
+               {"value", 3.0}}}}};
+  const auto parsed = cal::parse_calibration_spec(spec);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  try {
+    cal::calibrate(*parsed.value);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("the initial parameters do not give a usable run"), std::string::npos) << m;
+    EXPECT_NE(m.find("pitch-decay"), std::string::npos) << m;
+  }
+}
+
+}  // namespace

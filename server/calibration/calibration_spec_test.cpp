@@ -1,0 +1,191 @@
+// The calibration spec and parameter paths: paths resolve by number and by name, write where
+// they read, and every bad input (a path the floater does not have, a field the schema does
+// not know, bounds that exclude the initial value or that the floater reader refuses, a
+// target channel the record does not have, a missing CSV file, a case that brings its own
+// floater) is a FieldError naming the spec field, the value and what is allowed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+
+#include "server/calibration/param_path.hpp"
+#include "server/calibration/spec.hpp"
+#include "server/calibration/test_floaters.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace cal = basintwin::calibration;
+namespace ct = basintwin::calibration::testing;
+using nlohmann::json;
+
+namespace {
+
+// A valid spec: one parameter, one heave decay record simulated from the truth.
+json base_spec() {
+  return {{"name", "spec test"},
+          {"floater", ct::spar()},
+          {"parameters",
+           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 10.0}}}},
+          {"targets",
+           {{{"name", "heave decay"},
+             {"type", "record"},
+             {"case", ct::decay_case("heave-decay", {{"heave", 0.05}}, 6.0, 5.0)},
+             {"channels", {"heave"}},
+             {"measured", {{"simulate", ct::spar(5.0)}}}}}}};
+}
+
+// The error on `field`, or an empty string (with the list of errors in the failure message).
+std::string error_on(const cal::CalibrationSpec* ok, const std::vector<basintwin::cases::FieldError>& errors,
+                     const std::string& field) {
+  EXPECT_EQ(ok, nullptr) << "the spec was accepted";
+  std::string all;
+  for (const auto& e : errors) {
+    all += e.message() + "\n";
+    if (e.field == field) return e.message();
+  }
+  ADD_FAILURE() << "no error on " << field << "; errors:\n" << all;
+  return "";
+}
+
+std::string parse_error(const json& spec, const std::string& field,
+                        const std::optional<std::filesystem::path>& dir = {}) {
+  const auto r = cal::parse_calibration_spec(spec, dir);
+  return error_on(r.ok() ? &*r.value : nullptr, r.errors, field);
+}
+
+TEST(ParameterPath, ResolvesByNumberAndByNameAndWritesWhereItReads) {
+  json doc = ct::spar(4.0, 40.0, 10.0, -0.7, true);
+  EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("heave_plates[plate copy].axial_cd")), 4.0);
+  EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("mass.cog[2]")), -0.7);
+  EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("damping.linear[4]")), 10.0);
+  cal::write_parameter(doc, cal::parse_parameter_path("heave_plates[1].axial_cd"), 6.5);
+  EXPECT_EQ(doc["heave_plates"][1]["axial_cd"], 6.5);
+  EXPECT_EQ(doc["heave_plates"][0]["axial_cd"], 4.0);
+  // A field the definition leaves to its default reads as absent and is created on write.
+  EXPECT_FALSE(cal::read_parameter(doc, cal::parse_parameter_path("members[hull].ca")).has_value());
+  cal::write_parameter(doc, cal::parse_parameter_path("members[hull].ca"), 0.9);
+  EXPECT_EQ(doc["members"][0]["ca"], 0.9);
+  // A missing damping block is zero damping: written as six numbers.
+  doc.erase("damping");
+  cal::write_parameter(doc, cal::parse_parameter_path("damping.quadratic[2]"), 7.0);
+  EXPECT_EQ(doc["damping"]["quadratic"], json::array({0.0, 0.0, 7.0, 0.0, 0.0, 0.0}));
+}
+
+TEST(ParameterPath, BadPathsSayWhy) {
+  const json doc = ct::spar();
+  auto message = [&](const std::string& text) {
+    try {
+      cal::read_parameter(doc, cal::parse_parameter_path(text));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(message("members[").find("without its ']'"), std::string::npos);
+  EXPECT_NE(message("mass..cog").find("empty field name"), std::string::npos);
+  EXPECT_NE(message("members[tank].cd").find("no element named \"tank\" (names: hull)"), std::string::npos);
+  EXPECT_NE(message("members[3].cd").find("out of range"), std::string::npos);
+  EXPECT_NE(message("mass.components[0].mass").find("mass.components is not in the floater definition"),
+            std::string::npos);
+  EXPECT_NE(message("mass.cog").find("not a number"), std::string::npos);
+}
+
+TEST(CalibrationSpec, AValidSpecReads) {
+  const auto r = cal::parse_calibration_spec(base_spec());
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto& s = *r.value;
+  EXPECT_EQ(s.calibrated_id, "test-spar-cal");
+  ASSERT_EQ(s.parameters.size(), 1u);
+  EXPECT_EQ(s.parameters[0].initial, 4.0);  // from the definition
+  EXPECT_EQ(s.parameters[0].scale, 4.0);    // |initial|
+  ASSERT_EQ(s.targets.size(), 1u);
+  EXPECT_EQ(s.targets[0].channels, std::vector<std::string>{"heave"});
+  EXPECT_EQ(s.targets[0].measured.front().size(), 31u);  // 0 .. 6 s at 5 Hz
+}
+
+TEST(CalibrationSpec, UnknownPathsNameTheParameter) {
+  json s = base_spec();
+  s["parameters"][0]["path"] = "heave_plates[plate].axial_cdd";
+  const std::string e = parse_error(s, "parameters[0].path");
+  EXPECT_NE(e.find("\"heave_plates[plate].axial_cdd\""), std::string::npos) << e;
+  EXPECT_NE(e.find("floater.heave_plates[0].axial_cdd is not a known field"), std::string::npos) << e;
+  s["parameters"][0]["path"] = "heave_plates[front].axial_cd";
+  EXPECT_NE(parse_error(s, "parameters[0].path").find("no element named \"front\" (names: plate)"),
+            std::string::npos);
+}
+
+TEST(CalibrationSpec, BoundsMustContainTheInitialValueAndSuitTheReader) {
+  json s = base_spec();
+  s["parameters"][0]["lower"] = 5.0;
+  const std::string e = parse_error(s, "parameters[0].lower");
+  EXPECT_NE(e.find("= 4 must be within [lower, upper] = [5, 10]"), std::string::npos) << e;
+  s["parameters"][0]["initial"] = 12.0;
+  EXPECT_NE(parse_error(s, "parameters[0].initial").find("parameters[0].initial = 12 is not allowed"),
+            std::string::npos);
+  s = base_spec();
+  s["parameters"][0]["lower"] = -1.0;  // a drag coefficient must be >= 0
+  const std::string r = parse_error(s, "parameters[0].lower");
+  EXPECT_NE(r.find("floater.heave_plates[0].axial_cd = -1.0 is not allowed: must be >= 0"), std::string::npos)
+      << r;
+  s = base_spec();
+  s["parameters"][0]["upper"] = 0.5;
+  EXPECT_NE(parse_error(s, "parameters[0].upper").find("> lower = 1"), std::string::npos);
+}
+
+TEST(CalibrationSpec, TargetsNamingMissingChannelsOrFilesAreErrors) {
+  json s = base_spec();
+  s["targets"][0]["channels"] = {"heave", "heavee"};
+  const std::string e = parse_error(s, "targets[0].channels");
+  EXPECT_NE(e.find("targets[0].channels = \"heavee\" is not allowed: a channel of the measured record"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("surge"), std::string::npos) << "lists the channels it has: " << e;
+
+  basintwin::testing::TempDir dir;
+  s = base_spec();
+  s["targets"][0]["measured"] = {{"csv", "no-such-record.csv"}};
+  const std::string f = parse_error(s, "targets[0].measured.csv", dir.path());
+  EXPECT_NE(f.find("no-such-record.csv"), std::string::npos) << f;
+
+  s = base_spec();
+  s["targets"][0]["case"]["floater"] = "tetrasub-1to40";
+  EXPECT_NE(parse_error(s, "targets[0].case.floater").find("candidate floater"), std::string::npos);
+
+  s = base_spec();
+  s["targets"][0]["case"]["duration"] = -1;
+  parse_error(s, "targets[0].case.duration");
+
+  s = base_spec();
+  s["targets"][0]["type"] = "natural_period";
+  s["targets"][0].erase("channels");
+  s["targets"][0]["channel"] = "elevation";
+  EXPECT_NE(parse_error(s, "targets[0].channel").find("a motion channel"), std::string::npos);
+}
+
+TEST(CalibrationSpec, UnknownFieldsAndBadSettingsAreErrors) {
+  json s = base_spec();
+  s["solver"] = {{"max_iterations", 0}, {"tolerance", 1}};
+  parse_error(s, "solver.max_iterations");
+  parse_error(s, "solver.tolerance");
+  s = base_spec();
+  s["calibrated_id"] = "tetrasub-1to40";
+  parse_error(s, "calibrated_id");
+  s = base_spec();
+  s["floater"] = "no-such-floater";
+  EXPECT_NE(parse_error(s, "floater").find("tetrasub-1to40"), std::string::npos);
+}
+
+TEST(CalibrationSpec, ABuiltInFloaterIsEditedInItsShippedDocument) {
+  // The shipped file's component names and mass components are there to be named.
+  json s = base_spec();
+  s["floater"] = "tetrasub-1to40";
+  s["parameters"] = {{{"path", "mass.components[2].cog[0]"}, {"lower", -0.1}, {"upper", 0.1}},
+                     {{"path", "mooring.lines[ML1].anchor[0]"}, {"lower", -6.0}, {"upper", 0.0}}};
+  s["targets"][0]["measured"] = {{"simulate", "tetrasub-1to40"}};
+  s["targets"][0]["case"]["duration"] = 1.0;
+  const auto r = cal::parse_calibration_spec(s);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value->parameters[0].initial, -0.03);
+  EXPECT_EQ(r.value->calibrated_id, "tetrasub-1to40-cal");
+}
+
+}  // namespace

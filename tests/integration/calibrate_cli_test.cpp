@@ -1,0 +1,115 @@
+// `basintwin-server calibrate` driven as a user would: a spec file whose measurement is a CSV
+// record in the same folder (written here from a run of the truth floater with
+// `basintwin-server simulate`), the fit, and its three output files. Bad input ends with one
+// clear message naming the spec field and exit code 1.
+// Source of truth: the engine itself (a synthetic measurement); tolerance 1 % on the one
+// recovered parameter, the bound.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "engine/io/csv.hpp"
+#include "server/calibration/test_floaters.hpp"
+#include "tests/testing/closeness.hpp"
+#include "tests/testing/process.hpp"
+#include "tests/testing/temp_dir.hpp"
+
+namespace bt = basintwin::testing;
+namespace ct = basintwin::calibration::testing;
+using nlohmann::json;
+
+namespace {
+
+class CalibrateCli : public bt::TempDirTest {
+ protected:
+  bt::ProcessResult run(const std::vector<std::string>& args) {
+    return bt::run_process(bt::project_binary("basintwin-server"), args);
+  }
+  std::string path(const std::string& name) { return (temp_path() / name).string(); }
+  void write(const std::string& name, const std::string& text) { std::ofstream(path(name)) << text; }
+  std::string read(const std::string& name) {
+    std::ifstream in(path(name));
+    return {std::istreambuf_iterator<char>(in), {}};
+  }
+};
+
+TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
+  // The "measurement": the truth spar (plate drag 5.5) in a heave decay, simulated offline.
+  json measured_case = ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0);
+  measured_case["floater"] = ct::spar(5.5);
+  write("measured-case.json", measured_case.dump(2));
+  const auto sim = run({"simulate", "--spec", path("measured-case.json"), "--out", path("heave.csv")});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+
+  const json spec{{"name", "cli fit"},
+                  {"floater", ct::spar(4.0)},
+                  {"calibrated_id", "spar-fitted"},
+                  {"parameters",
+                   {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 12.0}}}},
+                  {"targets",
+                   {{{"name", "heave decay"},
+                     {"type", "record"},
+                     {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+                     {"channels", {"heave"}},
+                     {"window", {0.0, 15.0}},
+                     {"uncertainty", 1e-3},
+                     {"measured", {{"csv", "heave.csv"}}}},
+                    {{"name", "heave period"},
+                     {"type", "natural_period"},
+                     {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+                     {"channel", "heave"},
+                     {"uncertainty", 0.01},
+                     {"measured", {{"csv", "heave.csv"}}}}}}};
+  write("cal.json", spec.dump(2));
+  const auto r = run({"calibrate", "--spec", path("cal.json"), "--out", path("out"), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("CONVERGENCE after"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("iteration   1"), std::string::npos) << r.out;
+
+  const json result = json::parse(read("out/result.json"));
+  EXPECT_EQ(result["termination"], "CONVERGENCE");
+  EXPECT_EQ(result["calibrated_floater"], "spar-fitted");
+  ASSERT_EQ(result["parameters"].size(), 1u);
+  EXPECT_CLOSE(result["parameters"][0]["final"].get<double>(), 5.5, 0.01, 0.0);
+  EXPECT_GT(result["parameters"][0]["std_dev"].get<double>(), 0.0);
+  EXPECT_LT(result["final_cost"].get<double>(), result["initial_cost"].get<double>());
+  ASSERT_EQ(result["targets"].size(), 2u);
+  EXPECT_EQ(result["targets"][1]["type"], "natural_period");
+  EXPECT_LT(result["targets"][0]["rms_after"].get<double>(), result["targets"][0]["rms_before"].get<double>());
+  EXPECT_EQ(result["threads"], 2);
+
+  // One history row per iteration (iteration 0 is the start).
+  const auto history = basintwin::io::parse_csv(read("out/history.csv"), "history.csv");
+  EXPECT_EQ(history.size(), result["iterations"].get<std::size_t>() + 1);
+  EXPECT_TRUE(history.find("cost").has_value());
+  EXPECT_TRUE(history.find("heave_plates[plate].axial_cd").has_value());
+
+  // The calibrated floater runs as an inline floater of a case.
+  json check_case = ct::decay_case("check", {{"heave", 0.08}}, 5.0, 10.0);
+  check_case["floater"] = json::parse(read("out/spar-fitted.json"));
+  EXPECT_EQ(check_case["floater"]["id"], "spar-fitted");
+  write("check.json", check_case.dump());
+  const auto check = run({"simulate", "--spec", path("check.json"), "--out", path("check.csv")});
+  EXPECT_EQ(check.exit_code, 0) << check.err;
+}
+
+TEST_F(CalibrateCli, BadSpecsNameTheField) {
+  json spec{{"floater", ct::spar()},
+            {"parameters", {{{"path", "members[hull].cdd"}, {"lower", 0.0}, {"upper", 2.0}, {"initial", 1.0}}}},
+            {"targets",
+             {{{"type", "record"},
+               {"case", ct::decay_case("d", {{"heave", 0.05}}, 5.0, 10.0)},
+               {"measured", {{"csv", "missing.csv"}}}}}}};
+  write("bad.json", spec.dump());
+  const auto r = run({"calibrate", "--spec", path("bad.json"), "--out", path("out")});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("parameters[0].path = \"members[hull].cdd\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("targets[0].measured.csv = \"missing.csv\""), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(path("out")));
+}
+
+}  // namespace
