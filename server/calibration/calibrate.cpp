@@ -396,7 +396,24 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
 
   result.initial_cost = summary.initial_cost;
   result.final_cost = summary.final_cost;
-  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  // Ceres does not call the callbacks for the iteration that meets a stop rule on its step:
+  // complete the history from the summary, so it has one row per iteration.
+  std::vector<double> x_final(n);
+  for (std::size_t j = 0; j < n; ++j) x_final[j] = u[j] * spec.parameters[j].scale;
+  for (std::size_t k = result.history.size(); k < summary.iterations.size(); ++k) {
+    const ceres::IterationSummary& s = summary.iterations[k];
+    IterationRecord rec;
+    rec.iteration = s.iteration;
+    rec.cost = s.cost;
+    rec.gradient_max_norm = s.gradient_max_norm;
+    rec.step_norm = s.step_norm;
+    rec.step_accepted = s.step_is_successful;
+    rec.wall_seconds = s.cumulative_time_in_seconds;
+    rec.values = x_final;
+    result.history.push_back(rec);
+    if (control.on_iteration) control.on_iteration(rec);
+  }
+  result.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   result.termination = termination_name(summary.termination_type);
   result.message = summary.message;
   result.converged = summary.termination_type == ceres::CONVERGENCE;

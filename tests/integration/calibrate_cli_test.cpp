@@ -10,6 +10,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 
 #include "engine/io/csv.hpp"
@@ -83,10 +84,15 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
   EXPECT_EQ(result["threads"], 2);
 
   // One history row per iteration (iteration 0 is the start).
-  const auto history = basintwin::io::parse_csv(read("out/history.csv"), "history.csv");
-  EXPECT_EQ(history.size(), result["iterations"].get<std::size_t>() + 1);
-  EXPECT_TRUE(history.find("cost").has_value());
-  EXPECT_TRUE(history.find("heave_plates[plate].axial_cd").has_value());
+  std::vector<std::string> lines;
+  std::istringstream history(read("out/history.csv"));
+  for (std::string line; std::getline(history, line);) lines.push_back(line);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines[0],
+            "iteration,cost,gradient_max_norm,step_norm,step_accepted,wall_s,"
+            "\"heave_plates[plate].axial_cd\"");
+  EXPECT_EQ(lines.size(), result["iterations"].get<std::size_t>() + 2);  // header, row 0
+  EXPECT_EQ(lines[1].substr(0, 2), "0,");
 
   // The calibrated floater runs as an inline floater of a case.
   json check_case = ct::decay_case("check", {{"heave", 0.08}}, 5.0, 10.0);
