@@ -386,6 +386,10 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   options.parameter_tolerance = spec.solver.parameter_tolerance;
   options.max_solver_time_in_seconds = spec.solver.max_wall_seconds;
   options.num_threads = 1;  // the engine runs are parallel inside Evaluate
+  // With bounds, Ceres follows each trust-region step by a projected line search that asks
+  // for the Jacobian at every trial point (2n + 1 runs per case instead of one); the trust
+  // region's own accept/reject test is enough here.
+  options.max_num_line_search_step_size_iterations = 0;
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
   options.update_state_every_iteration = true;

@@ -8,7 +8,8 @@
 //  - identifiability: two identical coaxial plates at the same place act only through the sum
 //    of their drag coefficients: both are reported as not identifiable, the third parameter
 //    is identified;
-//  - initial parameters whose run diverges are an error naming the run, not a crash.
+//  - a trial step whose run fails is rejected (the fit goes on); initial parameters whose run
+//    diverges are an error naming the run, not a crash.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -30,43 +31,8 @@ constexpr double kRecoveryTolerance = 0.01;
 // Coverage: a 3-sigma interval holds the truth with 99.7 % probability for a linear model.
 constexpr double kCoverageSigmas = 3.0;
 
-struct Truth {
-  double plate_cd = 5.0, b_heave = 50.0, b_pitch = 13.0, cog_z = -0.72;
-};
-
-json recovery_spec(double duration, double rate_hz, double noise_heave, double noise_pitch) {
-  const Truth t;
-  const json truth = ct::spar(t.plate_cd, t.b_heave, t.b_pitch, t.cog_z);
-  return {{"name", "synthetic recovery"},
-          {"floater", ct::spar()},  // the unperturbed values: 4, 40, 10, -0.7
-          {"parameters",
-           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
-            {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}, {"scale", 40.0}},
-            {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
-            {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
-          {"targets",
-           {{{"name", "heave decay"},
-             {"type", "record"},
-             {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, duration, rate_hz)},
-             {"channels", {"heave"}},
-             {"uncertainty", noise_heave},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 11}}}}}},
-            {{"name", "small heave decay"},
-             {"type", "record"},
-             {"case", ct::decay_case("small-heave-decay", {{"heave", 0.03}}, duration, rate_hz)},
-             {"channels", {"heave"}},
-             {"uncertainty", noise_heave},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 13}}}}}},
-            {{"name", "pitch decay"},
-             {"type", "record"},
-             {"case", ct::decay_case("pitch-decay", {{"pitch_deg", 5.0}}, duration, rate_hz)},
-             {"channels", {"pitch"}},
-             {"uncertainty", noise_pitch},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_pitch}, {"seed", 12}}}}}}}}};
-}
-
 void expect_recovery(const cal::CalibrationResult& r) {
-  const Truth t;
+  const ct::RecoveryTruth t;
   const double truth[] = {t.plate_cd, t.b_heave, t.b_pitch, t.cog_z};
   ASSERT_EQ(r.parameters.size(), 4u);
   EXPECT_EQ(r.termination, "CONVERGENCE") << r.message;
@@ -104,7 +70,7 @@ void print(const cal::CalibrationResult& r) {
 
 TEST(CalibrationFit, RecoversFourPerturbedParametersOfTheSpar) {
   // 20 s decays at 10 Hz; noise 0.1 mm in heave (a basin tracker's figure), 0.02 deg in pitch.
-  const auto parsed = cal::parse_calibration_spec(recovery_spec(20.0, 10.0, 1e-4, 0.02));
+  const auto parsed = cal::parse_calibration_spec(ct::recovery_spec(20.0, 10.0, 1e-4, 0.02));
   ASSERT_TRUE(parsed.ok()) << parsed.message();
   const auto r = cal::calibrate(*parsed.value);
   print(r);
@@ -147,6 +113,33 @@ TEST(CalibrationFit, CoaxialTwinPlatesAreNotIdentifiableSeparately) {
                                "heave_plates[plate copy].axial_cd") != std::string::npos);
   }
   EXPECT_TRUE(warned);
+}
+
+TEST(CalibrationFit, ATrialStepWhoseRunFailsIsRejectedNotACrash) {
+  // A heave damping ratio of 0.9 is out of reach of the decay analysis (a decay that damped
+  // has fewer than three peaks above 2 % of the first): the first Gauss-Newton-like step
+  // toward it lands there, its evaluation fails, and the solver shrinks its step instead.
+  json spec{{"name", "overdamped"},
+            {"floater", ct::spar()},
+            {"parameters", {{{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 3000.0}}}},
+            {"solver", {{"max_iterations", 8}}},
+            {"targets",
+             {{{"name", "heave damping"},
+               {"type", "damping_ratio"},
+               {"case", ct::decay_case("heave-decay", {{"heave", 0.05}}, 20.0, 10.0)},
+               {"channel", "heave"},
+               {"value", 0.9},
+               {"uncertainty", 0.01}}}}};
+  const auto parsed = cal::parse_calibration_spec(spec);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  const auto r = cal::calibrate(*parsed.value);
+  print(r);
+  EXPECT_GT(r.failed_evaluations, 0u);
+  EXPECT_NE(r.last_failure.find("decay analysis"), std::string::npos) << r.last_failure;
+  EXPECT_LT(r.final_cost, r.initial_cost);  // it still moved toward the target
+  bool rejected_row = false;
+  for (const auto& h : r.history) rejected_row = rejected_row || !h.step_accepted;
+  EXPECT_TRUE(rejected_row);
 }
 
 TEST(CalibrationFit, InitialParametersThatCapsizeAreAnErrorNamingTheRun) {

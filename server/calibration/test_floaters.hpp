@@ -50,4 +50,45 @@ inline nlohmann::json decay_case(const std::string& name, const nlohmann::json& 
           {"initial_offset", offset}};
 }
 
+struct RecoveryTruth {
+  double plate_cd = 5.0, b_heave = 50.0, b_pitch = 13.0, cog_z = -0.72;
+};
+
+// The synthetic recovery study (calibration_fit_test, calibration_bench): four parameters of
+// the spar perturbed (RecoveryTruth), measured by heave decays from 80 and 30 mm and a pitch
+// decay from 5 deg with Gaussian noise; the fit starts from spar()'s values.
+inline nlohmann::json recovery_spec(double duration, double rate_hz, double noise_heave,
+                                    double noise_pitch, int threads = 0) {
+  using nlohmann::json;
+  const RecoveryTruth t;
+  const json truth = spar(t.plate_cd, t.b_heave, t.b_pitch, t.cog_z);
+  return {{"name", "synthetic recovery"},
+          {"floater", spar()},  // the unperturbed values: 4, 40, 10, -0.7
+          {"parameters",
+           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
+            {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}, {"scale", 40.0}},
+            {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
+            {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
+          {"solver", {{"threads", threads}}},
+          {"targets",
+           {{{"name", "heave decay"},
+             {"type", "record"},
+             {"case", decay_case("heave-decay", {{"heave", 0.08}}, duration, rate_hz)},
+             {"channels", {"heave"}},
+             {"uncertainty", noise_heave},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 11}}}}}},
+            {{"name", "small heave decay"},
+             {"type", "record"},
+             {"case", decay_case("small-heave-decay", {{"heave", 0.03}}, duration, rate_hz)},
+             {"channels", {"heave"}},
+             {"uncertainty", noise_heave},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 13}}}}}},
+            {{"name", "pitch decay"},
+             {"type", "record"},
+             {"case", decay_case("pitch-decay", {{"pitch_deg", 5.0}}, duration, rate_hz)},
+             {"channels", {"pitch"}},
+             {"uncertainty", noise_pitch},
+             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_pitch}, {"seed", 12}}}}}}}}};
+}
+
 }  // namespace basintwin::calibration::testing
