@@ -9,8 +9,8 @@
 namespace cal = basintwin::calibration;
 
 static void BM_SyntheticRecoveryFit(benchmark::State& state) {
-  const auto parsed = cal::parse_calibration_spec(cal::testing::recovery_spec(
-      20.0, 10.0, 1e-4, 0.02, static_cast<int>(state.range(0))));
+  const auto parsed = cal::parse_calibration_spec(
+      cal::testing::recovery_spec(20.0, 10.0, 1e-4, 0.02, static_cast<int>(state.range(0))));
   if (!parsed.ok()) {
     state.SkipWithError(parsed.message().c_str());
     return;
@@ -22,4 +22,9 @@ static void BM_SyntheticRecoveryFit(benchmark::State& state) {
     state.counters["plate_cd_err_pct"] = 100.0 * (r.parameters[0].final / 5.0 - 1.0);
   }
 }
-BENCHMARK(BM_SyntheticRecoveryFit)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_SyntheticRecoveryFit)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();

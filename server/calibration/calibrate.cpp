@@ -74,7 +74,8 @@ class Evaluator {
   // The floater for x [document units]; throws EvaluationError when the reader refuses it.
   floaters::FloaterSpec floater(const std::vector<double>& x) const {
     Candidate c = make_candidate(spec_, x);
-    if (!c.floater.ok()) throw EvaluationError("the floater reader refuses the trial values: " + c.floater.message());
+    if (!c.floater.ok())
+      throw EvaluationError("the floater reader refuses the trial values: " + c.floater.message());
     c.floater.value->id = spec_.calibrated_id;
     return *c.floater.value;
   }
@@ -102,13 +103,13 @@ class Evaluator {
       const double w = std::sqrt(t.weight);
       double* r = ev.residuals.data() + offsets_[ti];
       if (t.type == TargetType::kRecord) {
-        const std::size_t first =
-            static_cast<std::size_t>(std::llround(t.window_start / out.dt));
+        const std::size_t first = static_cast<std::size_t>(std::llround(t.window_start / out.dt));
         const std::size_t n = t.measured.front().size();
         for (std::size_t c = 0; c < t.channels.size(); ++c) {
           const auto* x = out.find(t.channels[c]);
           if (x == nullptr) {
-            throw EvaluationError("targets \"" + t.name + "\": the run has no channel " + t.channels[c]);
+            throw EvaluationError("targets \"" + t.name + "\": the run has no channel " +
+                                  t.channels[c]);
           }
           if (first + n > x->size()) {
             throw EvaluationError("targets \"" + t.name + "\": the run is shorter than the window");
@@ -119,9 +120,11 @@ class Evaluator {
         }
       } else {
         const auto* x = out.find(t.channel);
-        if (x == nullptr) throw EvaluationError("targets \"" + t.name + "\": the run has no channel " + t.channel);
+        if (x == nullptr)
+          throw EvaluationError("targets \"" + t.name + "\": the run has no channel " + t.channel);
         const auto d = analysis::analyse_decay(*x, out.dt, t.decay);
-        if (!d.ok) throw EvaluationError("targets \"" + t.name + "\": decay analysis: " + d.message);
+        if (!d.ok)
+          throw EvaluationError("targets \"" + t.name + "\": decay analysis: " + d.message);
         const double f = t.type == TargetType::kNaturalPeriod ? d.natural_period
                          : t.amplitude ? d.zeta_intercept + d.zeta_slope * *t.amplitude
                                        : d.mean_damping_ratio;
@@ -143,8 +146,9 @@ class Evaluator {
 
 // Evaluates several parameter vectors, all their engine runs in parallel. Throws
 // EvaluationError for the first that fails.
-std::vector<Evaluation> evaluate_all(const Evaluator& ev, const std::vector<std::vector<double>>& xs,
-                                     int threads, std::atomic<std::size_t>& runs_done) {
+std::vector<Evaluation> evaluate_all(const Evaluator& ev,
+                                     const std::vector<std::vector<double>>& xs, int threads,
+                                     std::atomic<std::size_t>& runs_done) {
   std::vector<floaters::FloaterSpec> floaters;
   for (const auto& x : xs) floaters.push_back(ev.floater(x));
   const std::size_t nc = ev.case_count();
@@ -167,7 +171,8 @@ class EngineCost : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(static_cast<int>(spec.parameters.size()));
   }
 
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     const std::size_t n = spec_.parameters.size(), m = ev_.residual_count();
     std::vector<double> x(n);
     for (std::size_t j = 0; j < n; ++j) x[j] = parameters[0][j] * spec_.parameters[j].scale;
@@ -181,8 +186,10 @@ class EngineCost : public ceres::CostFunction {
       for (std::size_t j = 0; j < n; ++j) {
         const Parameter& p = spec_.parameters[j];
         double lo = -p.step, hi = p.step;
-        if (x[j] + hi > p.upper) hi = 0.0, lo = -p.step;        // backward difference
-        else if (x[j] + lo < p.lower) lo = 0.0, hi = p.step;    // forward difference
+        if (x[j] + hi > p.upper)
+          hi = 0.0, lo = -p.step;  // backward difference
+        else if (x[j] + lo < p.lower)
+          lo = 0.0, hi = p.step;  // forward difference
         steps[j] = {lo, hi};
         for (double h : {lo, hi}) {
           if (h == 0.0) continue;
@@ -220,8 +227,8 @@ class EngineCost : public ceres::CostFunction {
           jac(i, j) = ((*r_hi)[i] - (*r_lo)[i]) / (hi - lo) * spec_.parameters[j].scale;
         }
       }
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], m, n) =
-          jac;
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          jacobians[0], m, n) = jac;
       jacobian_x_ = x;
       jacobian_ = jac;
     }
@@ -286,8 +293,8 @@ class HistoryCallback : public ceres::IterationCallback {
 };
 
 // Per-target cost and rms from an evaluation.
-void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Evaluation& e, bool after,
-                    std::vector<TargetResult>& out) {
+void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Evaluation& e,
+                    bool after, std::vector<TargetResult>& out) {
   for (std::size_t ti = 0; ti < spec.targets.size(); ++ti) {
     const Target& t = spec.targets[ti];
     TargetResult& tr = out[ti];
@@ -297,8 +304,9 @@ void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Eval
       const double r = e.residuals[ev.offset(ti) + i];
       cost += 0.5 * r * r;
       // Undo weight and uncertainty for the rms in the channel's unit.
-      const double u = t.type == TargetType::kRecord ? t.uncertainties[i / t.measured.front().size()]
-                                                     : t.uncertainty;
+      const double u = t.type == TargetType::kRecord
+                           ? t.uncertainties[i / t.measured.front().size()]
+                           : t.uncertainty;
       const double d = r * u / std::sqrt(t.weight);
       sq += d * d;
     }
@@ -349,7 +357,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     TargetResult tr;
     tr.name = t.name;
     tr.type = t.type;
-    tr.residuals = t.type == TargetType::kRecord ? t.channels.size() * t.measured.front().size() : 1;
+    tr.residuals =
+        t.type == TargetType::kRecord ? t.channels.size() * t.measured.front().size() : 1;
     if (t.type != TargetType::kRecord) tr.measured = t.measured_value;
     result.targets.push_back(tr);
   }
@@ -362,7 +371,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   try {
     initial = evaluate_all(ev, {x0}, result.threads, runs).front();
   } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("the initial parameters do not give a usable run: ") + e.what());
+    throw std::runtime_error(std::string("the initial parameters do not give a usable run: ") +
+                             e.what());
   }
   target_figures(spec, ev, initial, false, result.targets);
 
@@ -373,8 +383,10 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   ceres::Problem problem;  // owns cost
   problem.AddResidualBlock(cost, nullptr, u.data());
   for (std::size_t j = 0; j < n; ++j) {
-    problem.SetParameterLowerBound(u.data(), static_cast<int>(j), spec.parameters[j].lower / spec.parameters[j].scale);
-    problem.SetParameterUpperBound(u.data(), static_cast<int>(j), spec.parameters[j].upper / spec.parameters[j].scale);
+    problem.SetParameterLowerBound(u.data(), static_cast<int>(j),
+                                   spec.parameters[j].lower / spec.parameters[j].scale);
+    problem.SetParameterUpperBound(u.data(), static_cast<int>(j),
+                                   spec.parameters[j].upper / spec.parameters[j].scale);
   }
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
@@ -417,7 +429,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     result.history.push_back(rec);
     if (control.on_iteration) control.on_iteration(rec);
   }
-  result.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  result.iterations =
+      summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   result.termination = termination_name(summary.termination_type);
   result.message = summary.message;
   result.converged = summary.termination_type == ceres::CONVERGENCE;
@@ -432,7 +445,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     final_eval = evaluate_all(ev, {x}, result.threads, runs).front();
     if (!jac) {
       std::vector<double> r(ev.residual_count());
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jr(ev.residual_count(), n);
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jr(ev.residual_count(),
+                                                                                n);
       double* jp = jr.data();
       const double* up = u.data();
       if (cost->Evaluate(&up, r.data(), &jp)) jac = Eigen::MatrixXd(jr);
@@ -445,7 +459,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   // Covariance: (J^T J)^-1 s^2 in u, through the eigen-decomposition of J^T J with its
   // columns normalised (a scale-free rank test), pseudo-inverse over the identified subspace.
   const std::size_t m = ev.residual_count();
-  result.residual_variance = m > n ? 2.0 * result.final_cost / static_cast<double>(m - n) : std::nan("");
+  result.residual_variance =
+      m > n ? 2.0 * result.final_cost / static_cast<double>(m - n) : std::nan("");
   result.covariance_method =
       "(J^T J)^+ s^2 with s^2 = 2 F / (m - n) (the residual variance at the optimum); J by central "
       "differences at the final parameters, columns normalised before the eigen-decomposition; "
@@ -459,8 +474,10 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     pr.lower = p.lower;
     pr.upper = p.upper;
     pr.scale = p.scale;
-    pr.at_bound = std::abs(x[j] - p.lower) <= 1e-9 * p.scale || std::abs(x[j] - p.upper) <= 1e-9 * p.scale;
-    if (pr.at_bound) result.warnings.push_back(p.path.text + " ended on a bound; its std_dev ignores the bound");
+    pr.at_bound =
+        std::abs(x[j] - p.lower) <= 1e-9 * p.scale || std::abs(x[j] - p.upper) <= 1e-9 * p.scale;
+    if (pr.at_bound)
+      result.warnings.push_back(p.path.text + " ended on a bound; its std_dev ignores the bound");
     result.parameters.push_back(pr);
   }
   if (jac) {
@@ -510,7 +527,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
       result.warnings.push_back(
           "the covariance is rank deficient (rank " + std::to_string(result.rank) + " of " +
           std::to_string(n) + "): the targets cannot identify " + names +
-          (dead_names.empty() ? " separately (they act together; fix all but one, or add a target that separates them)"
+          (dead_names.empty() ? " separately (they act together; fix all but one, or add a target "
+                                "that separates them)"
                               : " (the targets do not depend on " + dead_names + ")"));
     }
   } else {
@@ -523,9 +541,9 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   result.failed_evaluations = cost->failures();
   result.last_failure = cost->last_failure();
   if (result.failed_evaluations > 0) {
-    result.warnings.push_back(std::to_string(result.failed_evaluations) +
-                              " trial step(s) were rejected because a run failed; the last: " +
-                              result.last_failure);
+    result.warnings.push_back(
+        std::to_string(result.failed_evaluations) +
+        " trial step(s) were rejected because a run failed; the last: " + result.last_failure);
   }
   result.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return result;
@@ -573,9 +591,11 @@ json to_json(const CalibrationResult& r) {
           {"parameters", params},
           {"not_identifiable", r.not_identifiable},
           {"warnings", r.warnings},
-          {"covariance", {{"method", r.covariance_method},
-                          {"residual_variance", std::isfinite(r.residual_variance) ? json(r.residual_variance) : json(nullptr)},
-                          {"rank", r.rank}}},
+          {"covariance",
+           {{"method", r.covariance_method},
+            {"residual_variance",
+             std::isfinite(r.residual_variance) ? json(r.residual_variance) : json(nullptr)},
+            {"rank", r.rank}}},
           {"targets", targets},
           {"residuals", r.residual_count},
           {"engine_runs", r.engine_runs},

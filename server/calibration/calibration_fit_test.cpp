@@ -95,8 +95,8 @@ TEST(CalibrationFit, CoaxialTwinPlatesAreNotIdentifiableSeparately) {
   ASSERT_TRUE(parsed.ok()) << parsed.message();
   const auto r = cal::calibrate(*parsed.value);
   print(r);
-  EXPECT_EQ(r.not_identifiable,
-            (std::vector<std::string>{"heave_plates[plate].axial_cd", "heave_plates[plate copy].axial_cd"}));
+  EXPECT_EQ(r.not_identifiable, (std::vector<std::string>{"heave_plates[plate].axial_cd",
+                                                          "heave_plates[plate copy].axial_cd"}));
   EXPECT_EQ(r.rank, 2);
   ASSERT_EQ(r.parameters.size(), 3u);
   EXPECT_FALSE(r.parameters[0].std_dev.has_value());

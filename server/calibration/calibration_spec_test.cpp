@@ -21,20 +21,21 @@ namespace {
 
 // A valid spec: one parameter, one heave decay record simulated from the truth.
 json base_spec() {
-  return {{"name", "spec test"},
-          {"floater", ct::spar()},
-          {"parameters",
-           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 10.0}}}},
-          {"targets",
-           {{{"name", "heave decay"},
-             {"type", "record"},
-             {"case", ct::decay_case("heave-decay", {{"heave", 0.05}}, 6.0, 5.0)},
-             {"channels", {"heave"}},
-             {"measured", {{"simulate", ct::spar(5.0)}}}}}}};
+  return {
+      {"name", "spec test"},
+      {"floater", ct::spar()},
+      {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 10.0}}}},
+      {"targets",
+       {{{"name", "heave decay"},
+         {"type", "record"},
+         {"case", ct::decay_case("heave-decay", {{"heave", 0.05}}, 6.0, 5.0)},
+         {"channels", {"heave"}},
+         {"measured", {{"simulate", ct::spar(5.0)}}}}}}};
 }
 
 // The error on `field`, or an empty string (with the list of errors in the failure message).
-std::string error_on(const cal::CalibrationSpec* ok, const std::vector<basintwin::cases::FieldError>& errors,
+std::string error_on(const cal::CalibrationSpec* ok,
+                     const std::vector<basintwin::cases::FieldError>& errors,
                      const std::string& field) {
   EXPECT_EQ(ok, nullptr) << "the spec was accepted";
   std::string all;
@@ -54,7 +55,9 @@ std::string parse_error(const json& spec, const std::string& field,
 
 TEST(ParameterPath, ResolvesByNumberAndByNameAndWritesWhereItReads) {
   json doc = ct::spar(4.0, 40.0, 10.0, -0.7, true);
-  EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("heave_plates[plate copy].axial_cd")), 4.0);
+  EXPECT_EQ(
+      cal::read_parameter(doc, cal::parse_parameter_path("heave_plates[plate copy].axial_cd")),
+      4.0);
   EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("mass.cog[2]")), -0.7);
   EXPECT_EQ(cal::read_parameter(doc, cal::parse_parameter_path("damping.linear[4]")), 10.0);
   cal::write_parameter(doc, cal::parse_parameter_path("heave_plates[1].axial_cd"), 6.5);
@@ -82,10 +85,12 @@ TEST(ParameterPath, BadPathsSayWhy) {
   };
   EXPECT_NE(message("members[").find("without its ']'"), std::string::npos);
   EXPECT_NE(message("mass..cog").find("empty field name"), std::string::npos);
-  EXPECT_NE(message("members[tank].cd").find("no element named \"tank\" (names: hull)"), std::string::npos);
-  EXPECT_NE(message("members[3].cd").find("out of range"), std::string::npos);
-  EXPECT_NE(message("mass.components[0].mass").find("mass.components is not in the floater definition"),
+  EXPECT_NE(message("members[tank].cd").find("no element named \"tank\" (names: hull)"),
             std::string::npos);
+  EXPECT_NE(message("members[3].cd").find("out of range"), std::string::npos);
+  EXPECT_NE(
+      message("mass.components[0].mass").find("mass.components is not in the floater definition"),
+      std::string::npos);
   EXPECT_NE(message("mass.cog").find("not a number"), std::string::npos);
 }
 
@@ -107,7 +112,8 @@ TEST(CalibrationSpec, UnknownPathsNameTheParameter) {
   s["parameters"][0]["path"] = "heave_plates[plate].axial_cdd";
   const std::string e = parse_error(s, "parameters[0].path");
   EXPECT_NE(e.find("\"heave_plates[plate].axial_cdd\""), std::string::npos) << e;
-  EXPECT_NE(e.find("floater.heave_plates[0].axial_cdd is not a known field"), std::string::npos) << e;
+  EXPECT_NE(e.find("floater.heave_plates[0].axial_cdd is not a known field"), std::string::npos)
+      << e;
   s["parameters"][0]["path"] = "heave_plates[front].axial_cd";
   EXPECT_NE(parse_error(s, "parameters[0].path").find("no element named \"front\" (names: plate)"),
             std::string::npos);
@@ -119,12 +125,14 @@ TEST(CalibrationSpec, BoundsMustContainTheInitialValueAndSuitTheReader) {
   const std::string e = parse_error(s, "parameters[0].lower");
   EXPECT_NE(e.find("= 4 must be within [lower, upper] = [5, 10]"), std::string::npos) << e;
   s["parameters"][0]["initial"] = 12.0;
-  EXPECT_NE(parse_error(s, "parameters[0].initial").find("parameters[0].initial = 12 is not allowed"),
-            std::string::npos);
+  EXPECT_NE(
+      parse_error(s, "parameters[0].initial").find("parameters[0].initial = 12 is not allowed"),
+      std::string::npos);
   s = base_spec();
   s["parameters"][0]["lower"] = -1.0;  // a drag coefficient must be >= 0
   const std::string r = parse_error(s, "parameters[0].lower");
-  EXPECT_NE(r.find("floater.heave_plates[0].axial_cd = -1.0 is not allowed: must be >= 0"), std::string::npos)
+  EXPECT_NE(r.find("floater.heave_plates[0].axial_cd = -1.0 is not allowed: must be >= 0"),
+            std::string::npos)
       << r;
   s = base_spec();
   s["parameters"][0]["upper"] = 0.5;
@@ -135,8 +143,9 @@ TEST(CalibrationSpec, TargetsNamingMissingChannelsOrFilesAreErrors) {
   json s = base_spec();
   s["targets"][0]["channels"] = {"heave", "heavee"};
   const std::string e = parse_error(s, "targets[0].channels");
-  EXPECT_NE(e.find("targets[0].channels = \"heavee\" is not allowed: a channel of the measured record"),
-            std::string::npos)
+  EXPECT_NE(
+      e.find("targets[0].channels = \"heavee\" is not allowed: a channel of the measured record"),
+      std::string::npos)
       << e;
   EXPECT_NE(e.find("surge"), std::string::npos) << "lists the channels it has: " << e;
 

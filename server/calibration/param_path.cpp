@@ -45,9 +45,9 @@ json* walk(json& doc, const ParameterPath& path, bool create) {
     const PathStep& step = path.steps[i];
     const bool last = i + 1 == path.steps.size();
     if (!node->is_object()) {
-      throw std::invalid_argument("\"" + path.text + "\": " + (where.empty() ? "the floater" : where) +
-                                  " is " + type_name(*node) + ", so it has no field \"" + step.key +
-                                  "\"");
+      throw std::invalid_argument("\"" + path.text +
+                                  "\": " + (where.empty() ? "the floater" : where) + " is " +
+                                  type_name(*node) + ", so it has no field \"" + step.key + "\"");
     }
     where += (where.empty() ? "" : ".") + step.key;
     auto it = node->find(step.key);
@@ -55,8 +55,8 @@ json* walk(json& doc, const ParameterPath& path, bool create) {
       const bool damping = is_damping_matrix(path.steps, i) ||
                            (i == 0 && step.key == "damping" && path.steps.size() > 1 &&
                             is_damping_matrix(path.steps, 1));
-      const bool allowed = (last && step.index.empty()) || damping ||
-                           (!last && step.index.empty() && i > 0);
+      const bool allowed =
+          (last && step.index.empty()) || damping || (!last && step.index.empty() && i > 0);
       if (!allowed) {
         std::string keys;
         for (const auto& [k, v] : node->items()) keys += (keys.empty() ? "" : ", ") + k;
@@ -94,15 +94,17 @@ json* walk(json& doc, const ParameterPath& path, bool create) {
         for (auto& e : *node) {
           if (e.is_object() && e.contains("name") && e["name"] == name) {
             if (found != nullptr) {
-              throw std::invalid_argument("\"" + path.text + "\": " + where + " has two elements named \"" +
-                                          name + "\"; use a number index");
+              throw std::invalid_argument("\"" + path.text + "\": " + where +
+                                          " has two elements named \"" + name +
+                                          "\"; use a number index");
             }
             found = &e;
           }
         }
         if (found == nullptr) {
-          throw std::invalid_argument("\"" + path.text + "\": " + where + " has no element named \"" +
-                                      name + "\" (names: " + names_of(*node) + ")");
+          throw std::invalid_argument("\"" + path.text + "\": " + where +
+                                      " has no element named \"" + name +
+                                      "\" (names: " + names_of(*node) + ")");
         }
         where += "[" + name + "]";
         node = found;
@@ -126,7 +128,8 @@ ParameterPath parse_parameter_path(const std::string& text) {
   while (i <= text.size()) {
     PathStep step;
     while (i < text.size() && text[i] != '.' && text[i] != '[') step.key += text[i++];
-    if (step.key.empty()) bad_path(text, "an empty field name at character " + std::to_string(i + 1));
+    if (step.key.empty())
+      bad_path(text, "an empty field name at character " + std::to_string(i + 1));
     while (i < text.size() && text[i] == '[') {
       const std::size_t close = text.find(']', i);
       if (close == std::string::npos) bad_path(text, "a '[' without its ']'");

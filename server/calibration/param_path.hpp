@@ -17,7 +17,7 @@
 namespace basintwin::calibration {
 
 struct PathStep {
-  std::string key;                                           // object key
+  std::string key;                                            // object key
   std::vector<std::variant<std::size_t, std::string>> index;  // then these indices, in order
 };
 

@@ -112,9 +112,8 @@ class Fields {
 };
 
 // A floater: a built-in id or an inline definition; the document and its reading.
-std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(const json& v,
-                                                                   const std::string& field,
-                                                                   std::vector<FieldError>& errors) {
+std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(
+    const json& v, const std::string& field, std::vector<FieldError>& errors) {
   json doc;
   if (v.is_string()) {
     const auto text = floaters::builtin_floater_text(v.get<std::string>());
@@ -128,7 +127,8 @@ std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(const json& v
   } else if (v.is_object()) {
     doc = v;
   } else {
-    errors.push_back({field, short_dump(v), "a built-in floater id or an inline floater definition"});
+    errors.push_back(
+        {field, short_dump(v), "a built-in floater id or an inline floater definition"});
     return std::nullopt;
   }
   auto parsed = floaters::parse_floater(doc, field);
@@ -163,10 +163,9 @@ io::TimeSeriesTable table_of(const sim::RunOutput& out) {
 }
 
 // A measured record: {"csv": PATH} or {"simulate": FLOATER, "noise": {"std", "seed"}}.
-std::optional<io::TimeSeriesTable> read_measured(const json& v, const std::string& field,
-                                                 const cases::CaseSpec* run_case,
-                                                 const std::optional<std::filesystem::path>& base_dir,
-                                                 std::vector<FieldError>& errors) {
+std::optional<io::TimeSeriesTable> read_measured(
+    const json& v, const std::string& field, const cases::CaseSpec* run_case,
+    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors) {
   Fields f(v, field, errors);
   if (!v.is_object()) return std::nullopt;
   const json* csv = f.get("csv");
@@ -185,7 +184,8 @@ std::optional<io::TimeSeriesTable> read_measured(const json& v, const std::strin
       return std::nullopt;
     }
     if (!base_dir) {
-      f.add("csv", csv->dump(), "a record inline is not supported here: files need the offline command");
+      f.add("csv", csv->dump(),
+            "a record inline is not supported here: files need the offline command");
       return std::nullopt;
     }
     const std::filesystem::path p = std::filesystem::path(csv->get<std::string>()).is_absolute()
@@ -195,7 +195,8 @@ std::optional<io::TimeSeriesTable> read_measured(const json& v, const std::strin
       table = io::read_csv(p);
       io::uniform_step(table, p.string());
     } catch (const std::exception& e) {
-      f.add("csv", csv->dump(), std::string("a readable, uniformly sampled CSV record (") + e.what() + ")");
+      f.add("csv", csv->dump(),
+            std::string("a readable, uniformly sampled CSV record (") + e.what() + ")");
       return std::nullopt;
     }
     return table;
@@ -226,7 +227,8 @@ std::optional<io::TimeSeriesTable> read_measured(const json& v, const std::strin
   try {
     table = table_of(sim::run_case(c));
   } catch (const std::exception& e) {
-    f.add("simulate", "(definition)", std::string("a floater whose run succeeds (") + e.what() + ")");
+    f.add("simulate", "(definition)",
+          std::string("a floater whose run succeeds (") + e.what() + ")");
     return std::nullopt;
   }
   if (sigma > 0.0) {
@@ -278,7 +280,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       floater_ok = true;
     }
   } else {
-    top.add("floater", "", "a built-in floater id or an inline floater definition (docs/floater.md)");
+    top.add("floater", "",
+            "a built-in floater id or an inline floater definition (docs/floater.md)");
   }
   spec.calibrated_id = top.string("calibrated_id").value_or(spec.base.id + "-cal");
   if (floaters::find_builtin_floater(spec.calibrated_id) != nullptr) {
@@ -353,7 +356,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     try {
       in_doc = read_parameter(spec.base_document, p.path);
     } catch (const std::exception& e) {
-      pf.add("path", as_json_text(*text), std::string("a path to a number of the floater definition: ") + e.what());
+      pf.add("path", as_json_text(*text),
+             std::string("a path to a number of the floater definition: ") + e.what());
       continue;
     }
     {  // a field the floater schema does not know (caught before "initial is missing")
@@ -364,7 +368,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       for (const auto& e : read.errors)
         if (e.find("is not a known field") != std::string::npos) unknown = e;
       if (!unknown.empty()) {
-        pf.add("path", as_json_text(*text), "a field of the floater schema (docs/floater.md): " + unknown);
+        pf.add("path", as_json_text(*text),
+               "a field of the floater schema (docs/floater.md): " + unknown);
         continue;
       }
     }
@@ -387,8 +392,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     if (p.initial < p.lower || p.initial > p.upper) {
       pf.add(initial ? "initial" : "lower", num(initial ? p.initial : p.lower),
              "bounds that contain the initial value: " + *text + " = " + num(p.initial) +
-                 " must be within [lower, upper] = [" + num(p.lower) + ", " +
-                 num(p.upper) + "]");
+                 " must be within [lower, upper] = [" + num(p.lower) + ", " + num(p.upper) + "]");
       continue;
     }
     if (scale && *scale <= 0.0) {
@@ -411,7 +415,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       if (!read.ok()) {
         const std::string& e = read.errors.front();
         if (e.find("is not a known field") != std::string::npos) {
-          pf.add("path", as_json_text(*text), "a field of the floater schema (docs/floater.md): " + e);
+          pf.add("path", as_json_text(*text),
+                 "a field of the floater schema (docs/floater.md): " + e);
         } else {
           pf.add(what, num(value), "a value the floater reader accepts at " + *text + ": " + e);
         }
@@ -442,7 +447,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     const json* window = tf.get("window");
     const auto channel = tf.string("channel");
     const json* decay = tf.get("decay");
-    const auto amplitude = tf.number("amplitude", "a finite number (the damping ratio's amplitude)");
+    const auto amplitude =
+        tf.number("amplitude", "a finite number (the damping ratio's amplitude)");
     tf.finish();
     if (!type) continue;
     if (*type == "record") {
@@ -452,7 +458,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     } else if (*type == "damping_ratio") {
       t.type = TargetType::kDampingRatio;
     } else {
-      tf.add("type", as_json_text(*type), "one of \"record\", \"natural_period\", \"damping_ratio\"");
+      tf.add("type", as_json_text(*type),
+             "one of \"record\", \"natural_period\", \"damping_ratio\"");
       continue;
     }
     const bool record = t.type == TargetType::kRecord;
@@ -465,7 +472,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     // The case, with the base floater (so its checks see a floater).
     std::optional<cases::CaseSpec> run_case;
     if (case_doc == nullptr) {
-      tf.add("case", "", "a case object (docs/cases.md) without \"floater\": the calibration supplies it");
+      tf.add("case", "",
+             "a case object (docs/cases.md) without \"floater\": the calibration supplies it");
     } else if (!case_doc->is_object()) {
       tf.add("case", short_dump(*case_doc), "a case object (docs/cases.md)");
     } else if (case_doc->contains("floater")) {
@@ -474,7 +482,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     } else if (floater_ok) {
       json c = *case_doc;
       c["floater"] = spec.base_document;
-      const auto files = base_dir ? cases::files_relative_to(base_dir->string()) : cases::FileReader{};
+      const auto files =
+          base_dir ? cases::files_relative_to(base_dir->string()) : cases::FileReader{};
       auto parsed = cases::Catalog::builtin().parse(c.dump(), files);
       if (!parsed.ok()) {
         for (auto e : parsed.errors) {
@@ -524,7 +533,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         if (!table->find(c)) {
           std::string have;
           for (const auto& n : table->channels) have += (have.empty() ? "" : ", ") + n;
-          tf.add("channels", as_json_text(c), "a channel of the measured record (it has: " + have + ")");
+          tf.add("channels", as_json_text(c),
+                 "a channel of the measured record (it has: " + have + ")");
           channels_ok = false;
         }
       }
@@ -535,7 +545,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       t.window_end = std::min(sim_end, table->time.back());
       if (window != nullptr) {
         if (!window->is_array() || window->size() != 2 || !(*window)[0].is_number() ||
-            !(*window)[1].is_number() || !((*window)[0].get<double>() < (*window)[1].get<double>())) {
+            !(*window)[1].is_number() ||
+            !((*window)[0].get<double>() < (*window)[1].get<double>())) {
           tf.add("window", short_dump(*window), "[start, end] in seconds with start < end");
           continue;
         }
@@ -543,8 +554,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         if (a < std::max(0.0, table->time.front()) - 1e-9 || b > t.window_end + 1e-9) {
           tf.add("window", short_dump(*window),
                  "inside both the measured record [" + num(table->time.front()) + ", " +
-                     num(table->time.back()) + "] s and the simulation [0, " +
-                     num(sim_end) + "] s");
+                     num(table->time.back()) + "] s and the simulation [0, " + num(sim_end) +
+                     "] s");
           continue;
         }
         t.window_start = a;
@@ -595,7 +606,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       bool is_motion = false;
       for (const char* c : kMotionChannels) is_motion = is_motion || t.channel == c;
       if (!is_motion) {
-        tf.add("channel", as_json_text(t.channel), "a motion channel: surge, sway, heave, roll, pitch, yaw");
+        tf.add("channel", as_json_text(t.channel),
+               "a motion channel: surge, sway, heave, roll, pitch, yaw");
         continue;
       }
       t.decay.equilibrium = 0.0;  // motions are relative to the static equilibrium
@@ -634,7 +646,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       }
       if (uncertainty != nullptr) {
         if (!uncertainty->is_number() || !(uncertainty->get<double>() > 0.0)) {
-          tf.add("uncertainty", short_dump(*uncertainty), "> 0 (in the feature's unit: s, or - for zeta)");
+          tf.add("uncertainty", short_dump(*uncertainty),
+                 "> 0 (in the feature's unit: s, or - for zeta)");
           continue;
         }
         t.uncertainty = uncertainty->get<double>();
@@ -647,8 +660,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
           tf.add("channel", as_json_text(t.channel), "a channel of the measured record");
           continue;
         }
-        const auto r = analysis::analyse_decay(table->columns[*col], io::uniform_step(*table, "measured"),
-                                               t.decay);
+        const auto r = analysis::analyse_decay(table->columns[*col],
+                                               io::uniform_step(*table, "measured"), t.decay);
         if (!r.ok) {
           tf.add("measured", "(record)", "a record the decay analysis can read: " + r.message);
           continue;
@@ -659,7 +672,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       } else {
         continue;
       }
-      if (channels != nullptr) tf.add("channels", short_dump(*channels), "only for a record target");
+      if (channels != nullptr)
+        tf.add("channels", short_dump(*channels), "only for a record target");
       if (window != nullptr) tf.add("window", short_dump(*window), "only for a record target");
     }
     // Equal cases run once per evaluation.

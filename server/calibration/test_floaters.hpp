@@ -16,9 +16,8 @@ namespace basintwin::calibration::testing {
 inline nlohmann::json spar(double plate_cd = 4.0, double b_heave = 40.0, double b_pitch = 10.0,
                            double cog_z = -0.7, bool second_plate = false) {
   const double mass = 1000.0 * 0.25 * 3.14159265358979323846 * 0.16 * 0.8;  // draft 0.8 m
-  nlohmann::json plate{{"name", "plate"},        {"center", {0.0, 0.0, -0.8}},
-                       {"diameter", 0.8},        {"thickness", 0.0},
-                       {"axial_cd", plate_cd},   {"axial_ca", 1.0}};
+  nlohmann::json plate{{"name", "plate"},  {"center", {0.0, 0.0, -0.8}}, {"diameter", 0.8},
+                       {"thickness", 0.0}, {"axial_cd", plate_cd},       {"axial_ca", 1.0}};
   nlohmann::json plates = nlohmann::json::array({plate});
   if (second_plate) {
     plate["name"] = "plate copy";
@@ -42,12 +41,8 @@ inline nlohmann::json spar(double plate_cd = 4.0, double b_heave = 40.0, double 
 // A still-water decay case: released from `offset` (e.g. {"heave": 0.08}) at t = 0.
 inline nlohmann::json decay_case(const std::string& name, const nlohmann::json& offset,
                                  double duration = 20.0, double rate_hz = 10.0) {
-  return {{"name", name},
-          {"wave", {{"type", "still"}}},
-          {"gauges", {"WG9"}},
-          {"duration", duration},
-          {"output_rate_hz", rate_hz},
-          {"initial_offset", offset}};
+  return {{"name", name},         {"wave", {{"type", "still"}}}, {"gauges", {"WG9"}},
+          {"duration", duration}, {"output_rate_hz", rate_hz},   {"initial_offset", offset}};
 }
 
 struct RecoveryTruth {
@@ -62,33 +57,34 @@ inline nlohmann::json recovery_spec(double duration, double rate_hz, double nois
   using nlohmann::json;
   const RecoveryTruth t;
   const json truth = spar(t.plate_cd, t.b_heave, t.b_pitch, t.cog_z);
-  return {{"name", "synthetic recovery"},
-          {"floater", spar()},  // the unperturbed values: 4, 40, 10, -0.7
-          {"parameters",
-           {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
-            {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}, {"scale", 40.0}},
-            {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
-            {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
-          {"solver", {{"threads", threads}}},
-          {"targets",
-           {{{"name", "heave decay"},
-             {"type", "record"},
-             {"case", decay_case("heave-decay", {{"heave", 0.08}}, duration, rate_hz)},
-             {"channels", {"heave"}},
-             {"uncertainty", noise_heave},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 11}}}}}},
-            {{"name", "small heave decay"},
-             {"type", "record"},
-             {"case", decay_case("small-heave-decay", {{"heave", 0.03}}, duration, rate_hz)},
-             {"channels", {"heave"}},
-             {"uncertainty", noise_heave},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 13}}}}}},
-            {{"name", "pitch decay"},
-             {"type", "record"},
-             {"case", decay_case("pitch-decay", {{"pitch_deg", 5.0}}, duration, rate_hz)},
-             {"channels", {"pitch"}},
-             {"uncertainty", noise_pitch},
-             {"measured", {{"simulate", truth}, {"noise", {{"std", noise_pitch}, {"seed", 12}}}}}}}}};
+  return {
+      {"name", "synthetic recovery"},
+      {"floater", spar()},  // the unperturbed values: 4, 40, 10, -0.7
+      {"parameters",
+       {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
+        {{"path", "damping.linear[2]"}, {"lower", 0.0}, {"upper", 500.0}, {"scale", 40.0}},
+        {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
+        {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
+      {"solver", {{"threads", threads}}},
+      {"targets",
+       {{{"name", "heave decay"},
+         {"type", "record"},
+         {"case", decay_case("heave-decay", {{"heave", 0.08}}, duration, rate_hz)},
+         {"channels", {"heave"}},
+         {"uncertainty", noise_heave},
+         {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 11}}}}}},
+        {{"name", "small heave decay"},
+         {"type", "record"},
+         {"case", decay_case("small-heave-decay", {{"heave", 0.03}}, duration, rate_hz)},
+         {"channels", {"heave"}},
+         {"uncertainty", noise_heave},
+         {"measured", {{"simulate", truth}, {"noise", {{"std", noise_heave}, {"seed", 13}}}}}},
+        {{"name", "pitch decay"},
+         {"type", "record"},
+         {"case", decay_case("pitch-decay", {{"pitch_deg", 5.0}}, duration, rate_hz)},
+         {"channels", {"pitch"}},
+         {"uncertainty", noise_pitch},
+         {"measured", {{"simulate", truth}, {"noise", {{"std", noise_pitch}, {"seed", 12}}}}}}}}};
 }
 
 }  // namespace basintwin::calibration::testing

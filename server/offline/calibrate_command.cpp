@@ -38,7 +38,8 @@ void register_calibrate_command(CLI::App& app) {
       "calibrated floater definition <id>.json, which a case can use inline as \"floater\".");
   cmd->add_option("--spec", o->spec_file, "The calibration spec (JSON)")->required();
   cmd->add_option("--out", o->out_dir, "Output folder (created)")->required();
-  cmd->add_option("--threads", o->threads, "Engine runs in parallel (default: the spec's, else the cores)")
+  cmd->add_option("--threads", o->threads,
+                  "Engine runs in parallel (default: the spec's, else the cores)")
       ->check(CLI::Range(0, 256));
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->callback([o] {
@@ -69,15 +70,18 @@ void register_calibrate_command(CLI::App& app) {
     const auto result = calibration::calibrate(spec, control);
     calibration::write_calibration_outputs(result, o->out_dir);
     if (!o->quiet) {
-      std::printf("%s after %d iterations: %s\ncost %.6e -> %.6e, %zu engine runs on %d threads, %.1f s\n",
-                  result.termination.c_str(), result.iterations, result.message.c_str(),
-                  result.initial_cost, result.final_cost, result.engine_runs, result.threads,
-                  result.wall_seconds);
+      std::printf(
+          "%s after %d iterations: %s\ncost %.6e -> %.6e, %zu engine runs on %d threads, %.1f s\n",
+          result.termination.c_str(), result.iterations, result.message.c_str(),
+          result.initial_cost, result.final_cost, result.engine_runs, result.threads,
+          result.wall_seconds);
       for (const auto& p : result.parameters) {
         if (p.std_dev)
-          std::printf("  %-40s %.6g -> %.6g +- %.3g\n", p.path.c_str(), p.initial, p.final, *p.std_dev);
+          std::printf("  %-40s %.6g -> %.6g +- %.3g\n", p.path.c_str(), p.initial, p.final,
+                      *p.std_dev);
         else
-          std::printf("  %-40s %.6g -> %.6g (not identifiable)\n", p.path.c_str(), p.initial, p.final);
+          std::printf("  %-40s %.6g -> %.6g (not identifiable)\n", p.path.c_str(), p.initial,
+                      p.final);
       }
       for (const auto& w : result.warnings) std::printf("warning: %s\n", w.c_str());
       std::printf("wrote %s/result.json, history.csv, %s.json\n", o->out_dir.c_str(),

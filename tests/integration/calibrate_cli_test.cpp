@@ -31,7 +31,9 @@ class CalibrateCli : public bt::TempDirTest {
     return bt::run_process(bt::project_binary("basintwin-server"), args);
   }
   std::string path(const std::string& name) { return (temp_path() / name).string(); }
-  void write(const std::string& name, const std::string& text) { std::ofstream(path(name)) << text; }
+  void write(const std::string& name, const std::string& text) {
+    std::ofstream(path(name)) << text;
+  }
   std::string read(const std::string& name) {
     std::ifstream in(path(name));
     return {std::istreambuf_iterator<char>(in), {}};
@@ -43,30 +45,32 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
   json measured_case = ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0);
   measured_case["floater"] = ct::spar(5.5);
   write("measured-case.json", measured_case.dump(2));
-  const auto sim = run({"simulate", "--spec", path("measured-case.json"), "--out", path("heave.csv")});
+  const auto sim =
+      run({"simulate", "--spec", path("measured-case.json"), "--out", path("heave.csv")});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
 
-  const json spec{{"name", "cli fit"},
-                  {"floater", ct::spar(4.0)},
-                  {"calibrated_id", "spar-fitted"},
-                  {"parameters",
-                   {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 12.0}}}},
-                  {"targets",
-                   {{{"name", "heave decay"},
-                     {"type", "record"},
-                     {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
-                     {"channels", {"heave"}},
-                     {"window", {0.0, 15.0}},
-                     {"uncertainty", 1e-3},
-                     {"measured", {{"csv", "heave.csv"}}}},
-                    {{"name", "heave period"},
-                     {"type", "natural_period"},
-                     {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
-                     {"channel", "heave"},
-                     {"uncertainty", 0.01},
-                     {"measured", {{"csv", "heave.csv"}}}}}}};
+  const json spec{
+      {"name", "cli fit"},
+      {"floater", ct::spar(4.0)},
+      {"calibrated_id", "spar-fitted"},
+      {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 12.0}}}},
+      {"targets",
+       {{{"name", "heave decay"},
+         {"type", "record"},
+         {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+         {"channels", {"heave"}},
+         {"window", {0.0, 15.0}},
+         {"uncertainty", 1e-3},
+         {"measured", {{"csv", "heave.csv"}}}},
+        {{"name", "heave period"},
+         {"type", "natural_period"},
+         {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+         {"channel", "heave"},
+         {"uncertainty", 0.01},
+         {"measured", {{"csv", "heave.csv"}}}}}}};
   write("cal.json", spec.dump(2));
-  const auto r = run({"calibrate", "--spec", path("cal.json"), "--out", path("out"), "--threads", "2"});
+  const auto r =
+      run({"calibrate", "--spec", path("cal.json"), "--out", path("out"), "--threads", "2"});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("CONVERGENCE after"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("iteration   1"), std::string::npos) << r.out;
@@ -80,7 +84,8 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
   EXPECT_LT(result["final_cost"].get<double>(), result["initial_cost"].get<double>());
   ASSERT_EQ(result["targets"].size(), 2u);
   EXPECT_EQ(result["targets"][1]["type"], "natural_period");
-  EXPECT_LT(result["targets"][0]["rms_after"].get<double>(), result["targets"][0]["rms_before"].get<double>());
+  EXPECT_LT(result["targets"][0]["rms_after"].get<double>(),
+            result["targets"][0]["rms_before"].get<double>());
   EXPECT_EQ(result["threads"], 2);
 
   // One history row per iteration (iteration 0 is the start).
@@ -105,7 +110,8 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
 
 TEST_F(CalibrateCli, BadSpecsNameTheField) {
   json spec{{"floater", ct::spar()},
-            {"parameters", {{{"path", "members[hull].cdd"}, {"lower", 0.0}, {"upper", 2.0}, {"initial", 1.0}}}},
+            {"parameters",
+             {{{"path", "members[hull].cdd"}, {"lower", 0.0}, {"upper", 2.0}, {"initial", 1.0}}}},
             {"targets",
              {{{"type", "record"},
                {"case", ct::decay_case("d", {{"heave", 0.05}}, 5.0, 10.0)},
