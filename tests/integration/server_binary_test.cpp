@@ -18,7 +18,7 @@ TEST(ServerBinary, HelpListsEverySubcommand) {
   EXPECT_EQ(result.exit_code, 0) << result.err;
   EXPECT_NE(result.out.find("Usage: "), std::string::npos) << result.out;
   for (const char* command :
-       {"serve", "worker", "cases", "simulate", "decompose", "mooring-stiffness"}) {
+       {"serve", "worker", "cases", "simulate", "decompose", "mooring-stiffness", "calibrate"}) {
     EXPECT_NE(result.out.find(std::string("\n  ") + command + " "), std::string::npos)
         << command << " missing from:\n"
         << result.out;
