@@ -86,7 +86,9 @@ json* walk(json& doc, const ParameterPath& path, bool create) {
                                       "] is out of range: " + where + " has " +
                                       std::to_string(node->size()) + " elements");
         }
-        where += "[" + std::to_string(*n) + "]";
+        where += '[';
+        where += std::to_string(*n);
+        where += ']';
         node = &(*node)[*n];
       } else {
         const std::string& name = std::get<std::string>(index);
