@@ -372,6 +372,7 @@ SubmitResult ServiceCore::submit(const NewBatch& batch, std::vector<NewRun> runs
   for (const auto id : created->run_ids) {
     auto run = store_.get_run(id);
     if (!run) continue;
+    log_state(*run);
     if (run->state == RunState::kQueued) enqueue(id);
     result.runs.push_back(std::move(*run));
   }
@@ -565,9 +566,11 @@ RunRecord ServiceCore::cancel_run(std::int64_t run_id) {
   }
   // The store transition is what counts (the worker's later writes need RUNNING); the
   // executor flag stops the engine early.
-  store_.cancel_run(run_id);
-  if (RunExecutor* executor = executor_.load()) executor->request_cancel(run_id);
-  on_run_changed(run_id);
+  // When the run ended meanwhile, its backend has published (and logged) that end.
+  if (store_.cancel_run(run_id)) {
+    if (RunExecutor* executor = executor_.load()) executor->request_cancel(run_id);
+    on_run_changed(run_id);
+  }
   return get_run(run_id);
 }
 
@@ -620,11 +623,56 @@ void ServiceCore::on_run_changed(std::int64_t run_id) {
     std::lock_guard lock(publish_mutex_);
     run = store_.get_run(run_id);
     if (!run) return;
+    log_state(*run);
     hub_.publish(*run);
     if (hub_.has_batch_watchers(run->batch_id)) publish_batch(run->batch_id);
   }
   // On the pool, so neither a request thread (uploads) nor a run's worker waits for it.
   if (run->state == RunState::kSucceeded) schedule_decomposition(run->batch_id, run->group_index);
+}
+
+void ServiceCore::log_state(const RunRecord& run) {
+  std::lock_guard lock(state_log_mutex_);
+  const auto it = logged_states_.find(run.id);
+  const bool known = it != logged_states_.end();
+  if (known && it->second == run.state) return;
+  std::string line = "run " + std::to_string(run.id) + " (" + run.case_name + ", phase " +
+                     format_number(run.phase_deg) + ", batch " + std::to_string(run.batch_id) +
+                     (run.group_index > 0 ? ", group " + std::to_string(run.group_index) : "") +
+                     ") " + std::string(to_string(run.state));
+  switch (run.state) {
+    case RunState::kQueued:
+      if (known && it->second == RunState::kRunning) line += " again";
+      break;
+    case RunState::kRunning:
+      if (!run.lease_id.empty()) line += " on " + run.lease_worker;
+      if (run.attempts > 1) line += ", attempt " + std::to_string(run.attempts);
+      break;
+    case RunState::kSucceeded:
+      if (run.reused_from) {
+        line += ": the result of run " + std::to_string(*run.reused_from) + " reused";
+      } else if (run.source == RunSource::kMeasured) {
+        line += ": measured, uploaded";
+      } else if (run.started_at && run.finished_at) {
+        line += " in " +
+                format_number(static_cast<double>(*run.finished_at - *run.started_at) / 1000.0) +
+                " s";
+      }
+      break;
+    case RunState::kFailed:
+      line += ": " + run.error;
+      break;
+    case RunState::kCancelled:
+      break;
+  }
+  log_line("core", line);
+  if (is_terminal(run.state)) {
+    if (known) logged_states_.erase(it);
+  } else if (known) {
+    it->second = run.state;
+  } else {
+    logged_states_.emplace(run.id, run.state);
+  }
 }
 
 void ServiceCore::publish_batch(std::int64_t batch_id) {

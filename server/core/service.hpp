@@ -14,10 +14,10 @@
 // - Measured uploads become SUCCEEDED runs with source MEASURED and pair like simulations.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
-#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -26,6 +26,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "server/core/errors.hpp"
@@ -337,6 +338,10 @@ class ServiceCore {
   NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
                      std::string_view field);
   void on_run_changed(std::int64_t run_id);
+  // Logs one line when the run's state differs from the last one logged for it (queued,
+  // started, queued again, and the terminal state with its error), naming the run, its case,
+  // phase and batch; progress updates log nothing.
+  void log_state(const RunRecord& run);
   void publish_run(std::int64_t run_id);
   void publish_batch(std::int64_t batch_id);
   void maybe_decompose(std::int64_t batch_id, int group_index);
@@ -356,6 +361,9 @@ class ServiceCore {
 
   // Serialises "read the record, publish it" so that watchers see changes in order.
   std::recursive_mutex publish_mutex_;
+  // The state last logged for each active run (terminal runs are dropped once logged).
+  std::mutex state_log_mutex_;
+  std::unordered_map<std::int64_t, RunState> logged_states_;
   WorkPool work_pool_;
   RunExecutorFactory make_executor_;
   // Set once by start() (published before the backend recovers; see start()).

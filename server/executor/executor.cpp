@@ -67,15 +67,15 @@ LocalRunExecutor::LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOpti
 LocalRunExecutor::~LocalRunExecutor() { shutdown(std::chrono::milliseconds(0)); }
 
 int LocalRunExecutor::recover() {
-  const int requeued = store_.requeue_interrupted();
-  if (requeued > 0) {
-    log_line("executor", std::to_string(requeued) +
-                             " run(s) interrupted by the last shutdown "
-                             "or crash queued again");
+  const auto requeued = store_.requeue_interrupted();
+  if (!requeued.empty()) {
+    log_line("executor", std::to_string(requeued.size()) +
+                             " run(s) interrupted by the last shutdown or crash queued again: " +
+                             runs_text(store_, requeued));
   }
   started_ = true;
   for (const auto run_id : store_.queued_run_ids()) enqueue(run_id);
-  return requeued;
+  return static_cast<int>(requeued.size());
 }
 
 void LocalRunExecutor::enqueue(std::int64_t run_id) {
@@ -209,8 +209,7 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
     error = "the engine failed with an exception that is not a std::exception";
   }
   if (stop_if_asked()) return;
-  log_line("executor", "run " + std::to_string(run_id) + " (" + run->case_name + ", phase " +
-                           std::to_string(static_cast<int>(run->phase_deg)) + ") FAILED: " + error);
+  // The core logs the FAILED line with the error (docs/server.md, Logs).
   if (store_.fail_run(run_id, error)) notify(run_id);
 }
 

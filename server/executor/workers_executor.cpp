@@ -10,15 +10,16 @@ WorkersRunExecutor::WorkersRunExecutor(Store& store, RunListener listener)
     : store_(store), listener_(std::move(listener)) {}
 
 int WorkersRunExecutor::recover() {
-  const int requeued = store_.requeue_interrupted();
-  if (requeued > 0) {
-    log_line("executor", std::to_string(requeued) +
-                             " run(s) a local executor left RUNNING queued again for workers");
+  const auto requeued = store_.requeue_interrupted();
+  if (!requeued.empty()) {
+    log_line("executor", std::to_string(requeued.size()) +
+                             " run(s) a local executor left RUNNING queued again for workers: " +
+                             runs_text(store_, requeued));
   }
   log_line("executor", "workers backend: " + std::to_string(store_.count_queued()) +
                            " run(s) QUEUED for workers, " + std::to_string(store_.count_leased()) +
                            " out on leases");
-  return requeued;
+  return static_cast<int>(requeued.size());
 }
 
 void WorkersRunExecutor::enqueue(std::int64_t) {}

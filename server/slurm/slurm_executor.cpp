@@ -83,7 +83,11 @@ std::filesystem::path SlurmExecutor::output_file(const std::string& job_id) cons
 }
 
 int SlurmExecutor::recover() {
-  const int requeued = store_.requeue_interrupted();
+  const auto requeued = store_.requeue_interrupted();
+  if (!requeued.empty()) {
+    log(std::to_string(requeued.size()) +
+        " run(s) a local executor left RUNNING queued again: " + runs_text(store_, requeued));
+  }
   {
     std::lock_guard lock(mutex_);
     std::string attached;
@@ -105,7 +109,7 @@ int SlurmExecutor::recover() {
     started_ = true;
   }
   thread_ = std::thread([this] { loop(); });
-  return requeued;
+  return static_cast<int>(requeued.size());
 }
 
 void SlurmExecutor::enqueue(std::int64_t run_id) {

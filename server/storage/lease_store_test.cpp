@@ -300,7 +300,7 @@ TEST_F(LeaseStoreTest, StartUpKeepsRemoteLeasesAndRequeuesOnlyLocalRuns) {
   }
   Store store(temp_path());
   EXPECT_EQ(store.renew_all_leases(), 1);
-  EXPECT_EQ(store.requeue_interrupted(), 1);
+  EXPECT_EQ(store.requeue_interrupted(), std::vector<std::int64_t>{ids[0]});
   EXPECT_EQ(store.get_run(ids[0])->state, RunState::kQueued);
   const auto leased = store.get_run(ids[1]);
   EXPECT_EQ(leased->state, RunState::kRunning);
@@ -380,7 +380,7 @@ TEST_F(LeaseStoreTest, AVersionOneDatabaseMigratesInPlace) {
   EXPECT_EQ(store.list_channels({ChannelOwnerKind::kRun, 1}).size(), 1u);
   // The old build's RUNNING run was a local one: requeued as before, then leasable.
   EXPECT_EQ(store.renew_all_leases(), 0);
-  EXPECT_EQ(store.requeue_interrupted(), 1);
+  EXPECT_EQ(store.requeue_interrupted(), std::vector<std::int64_t>{2});
   const auto lease = store.lease_run(std::nullopt, "w", 30s);
   ASSERT_EQ(lease.status, LeaseOffer::Status::kLeased);
   EXPECT_EQ(lease.grant.run.id, 2);

@@ -268,23 +268,26 @@ std::vector<std::int64_t> Store::queued_run_ids() {
   return ids;
 }
 
-int Store::requeue_interrupted() {
+std::vector<std::int64_t> Store::requeue_interrupted() {
   std::lock_guard lock(mutex_);
   Transaction transaction(connection_);
-  std::vector<std::int64_t> batches;
+  std::vector<std::int64_t> ids;
+  std::set<std::int64_t> batches;
   {
     Statement select(connection_,
-                     "SELECT DISTINCT batch_id FROM runs WHERE state = 'RUNNING' AND lease_id IS "
-                     "NULL ORDER BY 1");
-    while (select.step()) batches.push_back(select.column_int(0));
+                     "SELECT id, batch_id FROM runs WHERE state = 'RUNNING' AND lease_id IS NULL "
+                     "ORDER BY id");
+    while (select.step()) {
+      ids.push_back(select.column_int(0));
+      batches.insert(select.column_int(1));
+    }
   }
   connection_.exec(
       "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL WHERE state = "
       "'RUNNING' AND lease_id IS NULL");
-  const int count = connection_.changes();
   for (const auto batch_id : batches) refresh_batch_locked(batch_id);
   transaction.commit();
-  return count;
+  return ids;
 }
 
 bool Store::transition_locked(std::int64_t run_id, const char* sql_update) {

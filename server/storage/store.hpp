@@ -150,8 +150,8 @@ class Store {
   // QUEUED runs in submission order.
   std::vector<std::int64_t> queued_run_ids();
   // Start-up after a crash: every RUNNING run that has no remote lease (the local executor
-  // was running it) goes back to QUEUED (progress 0). Returns how many.
-  int requeue_interrupted();
+  // was running it) goes back to QUEUED (progress 0). Returns their ids in id order.
+  std::vector<std::int64_t> requeue_interrupted();
   // QUEUED -> RUNNING on the local executor (no lease; attempts + 1).
   bool mark_running(std::int64_t run_id);
   // RUNNING: progress in [0, 1].

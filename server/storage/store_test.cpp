@@ -251,7 +251,7 @@ TEST_F(StoreTest, RunningRunsAreRequeuedAfterACrash) {
     // The process "dies" here: the store goes away with a RUNNING run.
   }
   Store store(temp_path());
-  EXPECT_EQ(store.requeue_interrupted(), 1);
+  EXPECT_EQ(store.requeue_interrupted(), std::vector<std::int64_t>{1});
   const auto runs = store.list_runs({}, 0, 10);
   ASSERT_EQ(runs.size(), 2u);
   for (const auto& run : runs) {

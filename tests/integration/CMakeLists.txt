@@ -10,6 +10,8 @@ basintwin_add_test(simulate_cli LABEL integration DEPS basintwin::io)
 add_dependencies(simulate_cli_test basintwin-server)
 basintwin_add_test(server_grpc LABEL integration DEPS basintwin::proto basintwin::server_storage gRPC::grpc++ nlohmann_json::nlohmann_json)
 add_dependencies(server_grpc_test basintwin-server-testbed)
+basintwin_add_test(server_log LABEL integration DEPS basintwin::proto gRPC::grpc++)
+add_dependencies(server_log_test basintwin-server-testbed)
 basintwin_add_test(server_http LABEL integration DEPS basintwin::proto basintwin::analysis gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(server_http_test basintwin-server-testbed basintwin-server)
 basintwin_add_test(cli_e2e LABEL integration TIMEOUT 900 DEPS basintwin::io nlohmann_json::nlohmann_json
