@@ -7,6 +7,7 @@ basintwin_add_library(basintwin_server_grpc ALIAS server_grpc
        CLI11::CLI11 Boost::headers OpenSSL::SSL OpenSSL::Crypto)
 
 basintwin_add_test(status LABEL unit DEPS basintwin::server_grpc)
+basintwin_add_test(auth LABEL unit DEPS basintwin::server_grpc)
 
 if(BASINTWIN_BUILD_TESTS)
   # The serve command over the test doubles, for integration tests only (not installed).

@@ -6,19 +6,37 @@
 
 namespace basintwin::server {
 
+bool bearer_matches(std::string_view authorization, std::string_view token) {
+  constexpr std::string_view kScheme = "bearer";
+  if (authorization.size() <= kScheme.size()) return false;
+  for (std::size_t i = 0; i < kScheme.size(); ++i) {
+    const char c = authorization[i];
+    if ((c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c) != kScheme[i]) return false;
+  }
+  std::size_t at = kScheme.size();
+  if (authorization[at] != ' ') return false;
+  while (at < authorization.size() && authorization[at] == ' ') ++at;
+  const std::string_view presented = authorization.substr(at);
+  if (presented.size() != token.size()) return false;
+  unsigned char difference = 0;
+  for (std::size_t i = 0; i < token.size(); ++i) {
+    difference |= static_cast<unsigned char>(presented[i] ^ token[i]);
+  }
+  return difference == 0;
+}
+
 std::optional<grpc::Status> check_bearer(const grpc::CallbackServerContext* context,
                                          const std::optional<std::string>& token) {
-  constexpr std::string_view kBearer = "Bearer ";
   if (!token) return std::nullopt;
   const auto& metadata = context->client_metadata();
   const auto it = metadata.find("authorization");
-  if (it != metadata.end()) {
-    const std::string_view value(it->second.data(), it->second.size());
-    if (value.starts_with(kBearer) && value.substr(kBearer.size()) == *token) return std::nullopt;
+  if (it != metadata.end() &&
+      bearer_matches(std::string_view(it->second.data(), it->second.size()), *token)) {
+    return std::nullopt;
   }
   return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
                       "authorization = missing or wrong: this server needs metadata "
-                      "'authorization: Bearer <token>'");
+                      "'authorization: Bearer <token>' (the scheme in any case)");
 }
 
 std::string read_bearer_token_file(const std::filesystem::path& file, std::string_view flag) {

@@ -10,9 +10,14 @@
 
 namespace basintwin::server {
 
+// True when an Authorization value (HTTP header or gRPC metadata) is the Bearer scheme in
+// any case (RFC 7235: the scheme is case-insensitive), one or more spaces, then exactly
+// `token`, compared in constant time.
+bool bearer_matches(std::string_view authorization, std::string_view token);
+
 // nullopt when the call may proceed: no token is configured, or the call carries metadata
-// "authorization: Bearer <token>" with the configured token. Otherwise the UNAUTHENTICATED
-// status to finish the call with (it never echoes what the client sent).
+// "authorization: Bearer <token>" (bearer_matches) with the configured token. Otherwise the
+// UNAUTHENTICATED status to finish the call with (it never echoes what the client sent).
 std::optional<grpc::Status> check_bearer(const grpc::CallbackServerContext* context,
                                          const std::optional<std::string>& token);
 

@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "server/executor/log.hpp"
+#include "server/grpc/auth.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/grpc_server.hpp"
 #include "server/http/event_queue.hpp"
@@ -564,16 +565,6 @@ class Router {
   const HttpServerOptions& options_;
 };
 
-bool token_matches(std::string_view presented, const std::string& token) {
-  const std::string expected = "Bearer " + token;
-  if (presented.size() != expected.size()) return false;
-  unsigned char difference = 0;
-  for (std::size_t i = 0; i < expected.size(); ++i) {
-    difference |= static_cast<unsigned char>(presented[i] ^ expected[i]);
-  }
-  return difference == 0;
-}
-
 // What the server's shutdown needs of a session, whatever its stream (plain or TLS).
 class SessionBase {
  public:
@@ -670,11 +661,12 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     const Query query =
         question == std::string::npos ? Query{} : parse_query(target.substr(question + 1));
     if (shared_.options.auth_token &&
-        !token_matches(std::string((*request)[http::field::authorization]),
-                       *shared_.options.auth_token)) {
+        !bearer_matches(std::string((*request)[http::field::authorization]),
+                        *shared_.options.auth_token)) {
       write(error_response(*request, ServiceError(ErrorCode::kUnauthenticated,
                                                   "authorization = missing or wrong: send "
-                                                  "'Authorization: Bearer <token>'")));
+                                                  "'Authorization: Bearer <token>' (the scheme "
+                                                  "in any case)")));
       return;
     }
     if (path == "/api/v1/events") {

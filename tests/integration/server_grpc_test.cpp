@@ -416,6 +416,13 @@ TEST_F(ServerGrpcTest, ATokenIsRequiredWhenConfiguredAndBeyondLoopback) {
     context.AddMetadata("authorization", "Bearer 0123456789abcdef-secret");
     EXPECT_TRUE(stub->ListRuns(&context, request, &response).ok());
   }
+  for (const char* scheme : {"bearer", "BEARER"}) {  // RFC 7235: case-insensitive
+    grpc::ClientContext context;
+    set_deadline(context);
+    context.AddMetadata("authorization", std::string(scheme) + " 0123456789abcdef-secret");
+    const auto status = stub->ListRuns(&context, request, &response);
+    EXPECT_TRUE(status.ok()) << scheme << ": " << status.error_message();
+  }
   server->stop(SIGTERM);
   const auto refused = testing::run_process(
       testing::project_binary("basintwin-server-testbed"),

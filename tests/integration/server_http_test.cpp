@@ -435,6 +435,17 @@ TEST_F(ServerHttpTest, ATokenIsRequiredWhenConfigured) {
   const HttpReply accepted =
       request(http_port_, http::verb::get, "/api/v1/runs", "", "Bearer 0123456789abcdef-secret");
   EXPECT_EQ(accepted.status, 200) << accepted.body;
+  // RFC 7235: the scheme is case-insensitive.
+  for (const char* scheme : {"bearer", "BEARER"}) {
+    const HttpReply reply = request(http_port_, http::verb::get, "/api/v1/runs", "",
+                                    std::string(scheme) + " 0123456789abcdef-secret");
+    EXPECT_EQ(reply.status, 200) << scheme << ": " << reply.body;
+  }
+  EXPECT_EQ(
+      request(http_port_, http::verb::get, "/api/v1/runs", "", "bearer 0123456789ABCDEF-secret")
+          .status,
+      401)
+      << "the token itself is case-sensitive";
 }
 
 TEST_F(ServerHttpTest, HttpBeyondLoopbackWithoutATokenIsRefused) {
