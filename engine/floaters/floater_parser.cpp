@@ -214,7 +214,8 @@ void read_line_fields(Reader& r, mooring::LineParams& p, const FroudeScale& s) {
   num("mass_per_length", p.mass_per_length, kPositive, "> 0 kg/m", s.mass_per_length());
   num("axial_stiffness", p.axial_stiffness, kPositive, "> 0 N (EA)", s.force());
   num("internal_damping", p.internal_damping, kNonNegative, ">= 0 N s (BA)", s.force() * s.time());
-  num("internal_damping_ratio", p.internal_damping_ratio, kNonNegative, "in [0, 1] (zeta)", 1.0);
+  num("internal_damping_ratio", p.internal_damping_ratio, kNonNegative,
+      ">= 0 (zeta, fraction of a segment's critical damping)", 1.0);
   num("cdn", p.drag_normal, kNonNegative, ">= 0", 1.0);
   num("cdt", p.drag_tangential, kNonNegative, ">= 0", 1.0);
   num("can", p.added_mass_normal, kNonNegative, ">= 0", 1.0);

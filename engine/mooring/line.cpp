@@ -83,18 +83,46 @@ struct Line::Blocks {
 
 // Work arrays of a step, kept between steps so that stepping does not allocate.
 struct Line::Scratch {
+  // Where the last failed step stopped (for the error message).
+  struct Failure {
+    double time = 0.0, dt = 0.0;  // start and length of the failed (sub-)step [s]
+    double residual = 0.0;        // largest node residual |G_i| [N]
+    int node = 0;                 // at this node
+    int segment = 0;              // the segment beside it nearest the slack-taut switch
+    double strain = 0.0;          // its strain l / l0 - 1 [-]
+    double strain_rate = 0.0;     // (dl/dt) / l0 [1/s]
+    double tension = 0.0;         // max(0, EA strain + BA (dl/dt) / l0) [N]
+  } failure;
   std::vector<Vector3d> r, v, r_hat, v_hat, force, rhs, r_out, v_out, force_out;
+  // Line search: the inertia centre r_hat + beta v_hat, the residual before the solve, a
+  // trial iterate and its velocities, and what Pi freezes at the base iterate: per segment
+  // q . (r_hat_{j+1} - r_hat_j), per node the tangent, the flow velocity and the fluid
+  // inertia force.
+  std::vector<Vector3d> r_tilde, residual, branch, r_try, v_try, node_q, node_u, node_f;
+  std::vector<double> seg_ref;
+  std::vector<char> taut_try;    // segment carries tension at the full Newton step
+  std::vector<char> taut_base;   // segment taut at the last iterate
+  std::vector<char> keep_stiff;  // segment stiff in the Jacobian (active-set prediction)
   std::vector<Matrix3d> mass, diag, off, lower;
   std::vector<char> taut;      // segment taut when the factors were built
   std::vector<char> taut_now;  // segment taut at the current iterate
   Blocks jac;
   void resize(int segments, int count) {
     const size_t nodes = static_cast<size_t>(segments) + 1;
+    if (r.size() == nodes && v.size() == nodes && rhs.size() == static_cast<size_t>(count))
+      return;  // already sized (r and v are swapped with the state, which may be empty)
     for (auto* a : {&r, &v, &r_hat, &v_hat}) a->resize(nodes);
     mass.resize(nodes);
     diag.resize(count);
     off.resize(std::max(count - 1, 0));
     rhs.resize(count);
+    residual.resize(count);
+    branch.resize(count);
+    for (auto* a : {&r_tilde, &r_try, &v_try, &node_q, &node_u, &node_f}) a->resize(nodes);
+    seg_ref.resize(segments);
+    taut_try.resize(segments);
+    taut_base.resize(segments);
+    keep_stiff.resize(segments);
     taut.resize(segments);
     taut_now.resize(segments);
   }
@@ -235,6 +263,16 @@ void Line::node_mass(const std::vector<Vector3d>& r, int i, Matrix3d& m) const {
                params_.added_mass_tangential * qq);
 }
 
+inline bool Line::carries_tension(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
+                                  int j) const {
+  const Vector3d e = r[j + 1] - r[j];
+  const double len2 = e.squaredNorm();
+  if (ba_ == 0.0 || len2 <= 0.0) return len2 > l0_ * l0_;
+  // s l0 len = EA (len - l0) len + BA e . (v_{j+1} - v_j): the sign of s without a division.
+  const double len = std::sqrt(len2);
+  return params_.axial_stiffness * (len - l0_) * len + ba_ * e.dot(v[j + 1] - v[j]) > 0.0;
+}
+
 void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
                     const Vector3d& fair_r, const Vector3d& fair_v, double t, bool dynamic,
                     std::vector<Vector3d>& force, Blocks* jac, bool allow_compression) const {
@@ -246,13 +284,18 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
   force.assign(n + 1, Vector3d::Zero());
   if (jac) jac->reset(n);
 
-  // Segments: elastic tension EA (l - l0) / l0 plus internal damping BA (dl/dt) / l0, both
-  // only while taut (no compression). allow_compression continues the elastic law into
-  // compression: the smooth problem the static solve starts with (see solve_static).
+  // Segments: the Kelvin-Voigt axial force s = EA (l - l0) / l0 + BA (dl/dt) / l0, carried
+  // only as tension, T = max(0, s) (docs/mooring.md, "The slack law"). The law is applied to
+  // the total, slack or taut: T is continuous in (l, dl/dt), so the implicit step's residual
+  // is too. (Damping only while l > l0 made T jump by BA (dl/dt) / l0 at l = l0, and the
+  // step's equations then had no root when a damped segment went taut or slack.) Where every
+  // segment is taut this is the law as before, to the bit. allow_compression continues the
+  // elastic law into compression: the smooth problem the static solve starts with.
   for (int j = 0; j < n; ++j) {
     const Vector3d e = r[j + 1] - r[j];
     const double len = e.norm();
-    if (len <= l0_ && !(allow_compression && len > 0.0)) {
+    const bool damped = dynamic && ba_ > 0.0;
+    if (len <= 0.0 || (len <= l0_ && !allow_compression && !damped)) {
       // Static solve: a slack segment keeps its axial stiffness in the Jacobian (its force
       // stays zero), so that Newton aims it back at l0 instead of leaving it free.
       if (jac && !dynamic && len > 0.0) jac->seg_k[j] = (ea / l0_) * outer(e / len);
@@ -261,7 +304,7 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
     const Vector3d q = e / len;
     double tension = ea * (len - l0_) / l0_;
     double rate = 0.0;
-    if (dynamic && ba_ > 0.0) {
+    if (damped) {
       rate = q.dot(v[j + 1] - v[j]);
       tension += ba_ * rate / l0_;
     }
@@ -307,16 +350,20 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
     const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
     // Weight in water (w - rho A) g per unit length, lumped on the node.
     force[i].z() -= wet * ln;
-    // Seabed: vertical spring-damper on the contact area d l.
+    // Seabed: vertical spring-damper on the contact area d l (MoorDyn's kBot, cBot). The
+    // damping acts on a node that was on the bed at the start of the step (docs/mooring.md,
+    // "The seabed"): so the force is continuous in the step's unknowns (damping switched on
+    // at the touchdown point itself made it jump by c_b d l |v_z|, and the implicit step then
+    // had no root). The spring acts at the iterate.
     if (has_bed && r[i].z() < bed_z) {
       const double area = d * ln;
-      double fz = area * params_.seabed.stiffness * (bed_z - r[i].z());
-      if (dynamic) fz -= area * params_.seabed.damping * v[i].z();
-      force[i].z() += fz;
-      if (jac) {
-        jac->node_k[i](2, 2) -= area * params_.seabed.stiffness;
-        if (dynamic) jac->node_c[i](2, 2) -= area * params_.seabed.damping;
-      }
+      force[i].z() += area * params_.seabed.stiffness * (bed_z - r[i].z());
+      if (jac) jac->node_k[i](2, 2) -= area * params_.seabed.stiffness;
+    }
+    if (has_bed && dynamic && state_.positions[i].z() < bed_z) {
+      const double area = d * ln;
+      force[i].z() -= area * params_.seabed.damping * v[i].z();
+      if (jac) jac->node_c[i](2, 2) -= area * params_.seabed.damping;
     }
     if (!dynamic || rho == 0.0) continue;
     // Morison loads on the relative velocity, split normal / tangential to the line.
@@ -350,8 +397,50 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
   }
 }
 
+std::optional<std::string> span_error(const LineParams& p, const Vector3d& fair) {
+  const Vector3d chord = fair - p.anchor;
+  const double span = chord.norm();
+  const double horizontal = std::hypot(chord.x(), chord.y());
+  const double reach = p.length + p.spring_length;
+  auto describe = [&](std::ostringstream& msg) {
+    msg << "length = " << p.length << " m is far too ";
+  };
+  std::ostringstream msg;
+  // Far too short: the line would have to double its unstretched reach.
+  constexpr double kMaxReachRatio = 2.0;
+  if (span > kMaxReachRatio * reach) {
+    describe(msg);
+    msg << "short for its span: the anchor is " << span << " m from the fairlead, more than "
+        << kMaxReachRatio << " times the line's unstretched reach of " << reach << " m (rope "
+        << p.length << " m + spring_length " << p.spring_length << " m)";
+    return msg.str();
+  }
+  // Far too long: longer than the L-shaped path anchor - bed - along the bed - fairlead.
+  if (std::isfinite(p.seabed.depth)) {
+    const double bed = -p.seabed.depth;
+    const double path = (p.anchor.z() - bed) + horizontal + std::max(fair.z() - bed, 0.0);
+    if (reach >= path) {
+      describe(msg);
+      msg << "long for its span: the anchor is " << span << " m from the fairlead (" << horizontal
+          << " m horizontally, the fairlead " << fair.z() - bed
+          << " m above the bed), and a line of " << reach << " m (rope " << p.length
+          << " m + spring_length " << p.spring_length << " m) reaches at least the " << path
+          << " m down to the bed, along it and up to the fairlead: it cannot lift off the "
+             "bed and would lie in a heap, which has no unique static shape";
+      return msg.str();
+    }
+  }
+  return std::nullopt;
+}
+
 StaticSummary Line::solve_static(const Vector3d& fair) {
   if (!finite3(fair)) throw std::invalid_argument("mooring line: fairlead position must be finite");
+  if (auto why = span_error(params_, fair)) {
+    StaticSummary refused;
+    refused.refused = true;
+    refused.message = *why;
+    return refused;
+  }
   const int n = params_.segments;
   const double ea = params_.axial_stiffness;
   const double ks = params_.spring_stiffness;
@@ -558,9 +647,16 @@ LineOutputs Line::step(const LineInputs& inputs, double dt) {
     if (!ok) {
       state_ = saved;
       std::ostringstream msg;
+      const Scratch::Failure& f = scratch_->failure;
       msg << "mooring line: implicit step from t = " << state_.time << " s with dt = " << dt
           << " s did not converge, even in 64 sub-steps of " << options_.max_newton_iterations
-          << " Newton iterations (fairlead at " << inputs.fairlead_position.transpose() << " m)";
+          << " Newton iterations; the last sub-step (from t = " << f.time << " s, dt = " << f.dt
+          << " s) left a residual of " << f.residual << " N at node " << f.node << " of "
+          << params_.segments << ", segment " << f.segment << " (nodes " << f.segment << "-"
+          << f.segment + 1 << ") at strain " << f.strain << ", strain rate " << f.strain_rate
+          << " 1/s, tension " << f.tension << " N; fairlead at ("
+          << inputs.fairlead_position.transpose() << ") m moving at ("
+          << inputs.fairlead_velocity.transpose() << ") m/s";
       throw std::runtime_error(msg.str());
     }
   }
@@ -617,18 +713,137 @@ bool Line::advance(const LineInputs& inputs, double dt) {
 
   const double t_new = state_.time + dt;
   const double inv_beta = 1.0 / beta;
+  const bool has_bed = std::isfinite(params_.seabed.depth);
+  const double bed_z = -params_.seabed.depth;
+  // (The same as the factorisation in the iteration below, for the rare path.)
+  auto build_factors = [&] {
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      Matrix3d dk = sc.jac.seg_k[i - 1] - sc.jac.node_k[i] +
+                    (sc.jac.seg_c[i - 1] - sc.jac.node_c[i]) * inv_beta;
+      if (i < n) dk += sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta;
+      sc.diag[k] = dk + sc.mass[i] * (inv_beta * inv_beta);
+      if (k + 1 < count) sc.off[k] = -(sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta);
+    }
+    factor_block_tridiagonal(sc.diag, sc.off, sc.lower);
+  };
+
+  // The residual -G = F - M a at the iterate r (forces from assemble in sc.force).
+  auto residual = [&](std::vector<Vector3d>& out) {
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      out[k] = sc.force[i] - sc.mass[i] * ((v[i] - sc.v_hat[i]) * inv_beta);
+    }
+  };
+  // The full Newton step d (in sc.rhs) from r as a trial: its iterate, and whether it
+  // changes which segments carry tension (sc.taut_try against sc.taut_now) or which nodes
+  // touch the bed.
+  auto full_trial = [&] {
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      sc.r_try[i] = r[i] + sc.rhs[k];
+      sc.v_try[i] = (sc.r_try[i] - sc.r_hat[i]) * inv_beta;
+    }
+    bool switched = false;
+    for (int j = 0; j < n; ++j) {
+      sc.taut_try[j] = carries_tension(sc.r_try, sc.v_try, j);
+      switched = switched || sc.taut_try[j] != sc.taut_now[j];
+    }
+    for (int i = first; has_bed && !switched && i <= last; ++i)
+      switched = (sc.r_try[i].z() < bed_z) != (r[i].z() < bed_z);
+    return switched;
+  };
+  // A step d from the iterate r that crossed l = l0 or the bed, vetted (the rare path).
+  // Active-set prediction first (as primal-dual active-set methods do; only with factors
+  // built at r): a segment slack at r that the step puts in tension is given its taut
+  // branch, the linearisation of EA strain + BA (dl/dt) / l0 about r (its stiffness in the
+  // Jacobian, its negative force in the right-hand side), and the step is solved again,
+  // until the set stops growing; without it a slack chain jerked taut gains one taut
+  // segment per iteration. Then the globalisation: the step is accepted if it lowers the
+  // step's incremental energy Pi (Armijo), else halved until it does (line_search).
+  // Returns the fraction of d (left in sc.rhs) to take.
+  constexpr int kMaxPredictions = 4;
+  auto vet_step = [&](bool predict) {
+    for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    for (int j = 0; j < n; ++j) sc.taut_now[j] = carries_tension(r, v, j);
+    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, sc.force,
+             nullptr);
+    residual(sc.residual);
+    for (int i = first; i <= last; ++i) sc.r_tilde[i] = sc.r_hat[i] + beta * sc.v_hat[i];
+    sc.r_try = r;
+    sc.v_try = v;
+    bool switched = full_trial();
+    if (predict && switched) {
+      sc.branch = sc.residual;
+      sc.keep_stiff = sc.taut_now;  // the segments stiff in the factors built at r
+    }
+    for (int pass = 0; predict && switched && pass < kMaxPredictions; ++pass) {
+      bool grew = false;
+      for (int j = 0; j < n; ++j) {
+        if (sc.keep_stiff[j] || !sc.taut_try[j]) continue;
+        const Vector3d e = r[j + 1] - r[j];
+        const double len = e.norm();
+        if (!(len > 0.0)) continue;
+        const Vector3d q = e / len;
+        const Matrix3d qq = outer(q);
+        sc.jac.seg_k[j] = (params_.axial_stiffness / l0_) * qq;
+        sc.jac.seg_c[j] = (ba_ / l0_) * qq;
+        sc.keep_stiff[j] = 1;
+        const double s_j =
+            params_.axial_stiffness * (len - l0_) / l0_ + ba_ * q.dot(v[j + 1] - v[j]) / l0_;
+        if (j + 1 >= first && j + 1 <= last) sc.branch[j + 1 - first] -= s_j * q;
+        if (j >= first && j <= last) sc.branch[j - first] += s_j * q;
+        grew = true;
+      }
+      if (!grew) break;
+      build_factors();
+      sc.rhs = sc.branch;
+      substitute_block_tridiagonal(sc.diag, sc.off, sc.lower, sc.rhs);
+      switched = full_trial();
+    }
+    return switched ? line_search(inputs, t_new, beta) : 1.0;
+  };
+
   bool converged = false;
   int it = 0;
   double previous_update = 0.0;
-  bool refresh = true;  // build and factor the Jacobian in this iteration
+  bool refresh = true;    // build and factor the Jacobian in this iteration
+  bool unvetted = false;  // the last step d (still in sc.rhs) was taken whole, untried
+  bool fresh = false;     // the factors of that step were built at its base
   for (it = 1; it <= options_.max_newton_iterations; ++it) {
-    for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    // Did the last step, taken whole (unvetted), move a segment across l = l0 or a node
+    // across the bed? Then it is taken again from its base, with the active-set prediction
+    // and the line search (vet_step). A step that crosses nothing, the taut line's every
+    // step, costs only these comparisons.
+    bool crossed = false;
+    for (int k = 0; k < count; ++k) {
+      const int i = first + k;
+      v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+      if (has_bed && unvetted) {
+        const double z = r[i].z();
+        crossed = crossed || (z < bed_z) != (z - sc.rhs[k].z() < bed_z);
+      }
+    }
     // Rebuild the factors when a segment changed between taut and slack since they were
     // built (the Jacobian jumps by EA / l0 there: semi-smooth Newton).
+    std::swap(sc.taut_now, sc.taut_base);  // the last iterate's set, for the check
     for (int j = 0; j < n; ++j) {
       const char taut = (r[j + 1] - r[j]).squaredNorm() > l0_ * l0_;
       if (taut != sc.taut[j]) refresh = true;
+      crossed = crossed || taut != sc.taut_base[j];
       sc.taut_now[j] = taut;
+    }
+    if (unvetted) {
+      unvetted = false;
+      if (crossed) {
+        for (int k = 0; k < count; ++k) r[first + k] -= sc.rhs[k];
+        const double alpha = vet_step(fresh);
+        for (int k = 0; k < count; ++k) r[first + k] += alpha * sc.rhs[k];
+        refresh = true;
+        previous_update = 0.0;                 // no contraction estimate across a vetted step
+        std::swap(sc.taut_now, sc.taut_base);  // (taut_now is recomputed next iteration)
+        continue;
+      }
     }
     assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, sc.force,
              refresh ? &sc.jac : nullptr);
@@ -642,6 +857,7 @@ bool Line::advance(const LineInputs& inputs, double dt) {
       const int i = first + k;
       sc.rhs[k] = sc.force[i] - sc.mass[i] * ((v[i] - sc.v_hat[i]) * inv_beta);
     }
+    fresh = refresh;
     if (refresh) {
       for (int k = 0; k < count; ++k) {
         const int i = first + k;
@@ -670,18 +886,51 @@ bool Line::advance(const LineInputs& inputs, double dt) {
       converged = true;
       break;
     }
-    if (it > 1) {
+    if (it > 1 && previous_update > 0.0) {
       const double q = update / previous_update;
       if (q < 0.5 && q / (1.0 - q) * update <= options_.newton_tolerance) {
         converged = true;
         break;
       }
-      refresh = true;  // a third iteration: full Newton from here
     }
+    if (it > 1) refresh = true;  // a third iteration: full Newton from here
     previous_update = update;
+    unvetted = true;
   }
   last_newton_iterations_ += std::min(it, options_.max_newton_iterations);
-  if (!converged) return false;
+  if (!converged) {
+    // Where it failed, for the error message: the node with the largest residual and the
+    // segment beside it that is closest to the slack-taut switch.
+    for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    assemble(r, v, inputs.fairlead_position, inputs.fairlead_velocity, t_new, true, sc.force,
+             nullptr);
+    residual(sc.residual);
+    Scratch::Failure& f = sc.failure;
+    f = Scratch::Failure{};
+    f.time = state_.time;
+    f.dt = dt;
+    for (int k = 0; k < count; ++k) {
+      const double g = sc.residual[k].norm();
+      if (!(g <= f.residual)) {
+        f.residual = g;
+        f.node = first + k;
+      }
+    }
+    int j = std::min(f.node, n - 1);
+    if (f.node > 0 && f.node < n) {
+      const double s0 = std::abs((r[f.node] - r[f.node - 1]).norm() / l0_ - 1.0);
+      const double s1 = std::abs((r[f.node + 1] - r[f.node]).norm() / l0_ - 1.0);
+      if (s0 < s1) j = f.node - 1;
+    }
+    for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
+    const Vector3d e = r[j + 1] - r[j];
+    const double len = e.norm();
+    f.segment = j;
+    f.strain = len / l0_ - 1.0;
+    f.strain_rate = len > 0.0 ? (e / len).dot(v[j + 1] - v[j]) / l0_ : 0.0;
+    f.tension = std::max(0.0, params_.axial_stiffness * f.strain + ba_ * f.strain_rate);
+    return false;
+  }
   for (int i = first; i <= last; ++i) v[i] = (r[i] - sc.r_hat[i]) * inv_beta;
 
   // Rotate the history without reallocating: previous <- current <- new.
@@ -692,6 +941,113 @@ bool Line::advance(const LineInputs& inputs, double dt) {
   state_.previous_step = dt;
   state_.time = t_new;
   return true;
+}
+
+void Line::freeze_energy_terms(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
+                               double t, double beta) const {
+  Scratch& sc = *scratch_;
+  const int n = params_.segments;
+  // p_i = r_i - beta v_i: r_hat_i for a free node, a constant for a held one, so that
+  // v_{j+1} - v_j = (e_j - (p_{j+1} - p_j)) / beta for every segment.
+  for (int j = 0; j < n; ++j) {
+    const Vector3d e = r[j + 1] - r[j];
+    const double len = e.norm();
+    const Vector3d dp = (r[j + 1] - beta * v[j + 1]) - (r[j] - beta * v[j]);
+    sc.seg_ref[j] = len > 0.0 ? (e / len).dot(dp) : 0.0;
+  }
+  const auto& water = environment_.water;
+  const double rho = environment_.water_density;
+  for (int i = first_free(); i <= last_free(); ++i) {
+    const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
+    sc.node_q[i] = tangent(r, i);
+    sc.node_u[i] = water.velocity ? water.velocity(r[i], t) : Vector3d::Zero();
+    sc.node_f[i].setZero();
+    if (water.acceleration) {
+      const Vector3d a = water.acceleration(r[i], t);
+      const Vector3d at = sc.node_q[i].dot(a) * sc.node_q[i];
+      sc.node_f[i] = rho * area_ * ln *
+                     ((1.0 + params_.added_mass_normal) * (a - at) +
+                      (1.0 + params_.added_mass_tangential) * at);
+    }
+  }
+}
+
+double Line::incremental_energy(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
+                                const Vector3d& fair_r, double beta) const {
+  const Scratch& sc = *scratch_;
+  const int n = params_.segments;
+  const double a = params_.axial_stiffness / l0_;
+  const double b = ba_ / (beta * l0_);
+  double energy = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const double len = (r[j + 1] - r[j]).norm();
+    const double s = a * (len - l0_) + b * (len - sc.seg_ref[j]);
+    if (s > 0.0) energy += 0.5 * s * s / (a + b);
+  }
+  if (has_spring()) {
+    const Vector3d e = fair_r - r[n];
+    if (params_.spring_length == 0.0) {
+      energy += 0.5 * params_.spring_stiffness * e.squaredNorm();
+    } else {
+      const double stretch = e.norm() - params_.spring_length;
+      if (stretch > 0.0) energy += 0.5 * params_.spring_stiffness * stretch * stretch;
+    }
+  }
+  const double wet = wet_weight_per_length();
+  const bool has_bed = std::isfinite(params_.seabed.depth);
+  const double bed_z = -params_.seabed.depth;
+  const double rho = environment_.water_density;
+  const double d = params_.diameter;
+  for (int i = first_free(); i <= last_free(); ++i) {
+    const double ln = i == n ? 0.5 * l0_ : l0_;
+    const Vector3d dr = r[i] - sc.r_tilde[i];
+    energy += 0.5 * dr.dot(sc.mass[i] * dr) / (beta * beta);
+    energy += wet * ln * r[i].z();
+    if (has_bed && r[i].z() < bed_z) {
+      const double pen = bed_z - r[i].z();
+      energy += 0.5 * d * ln * params_.seabed.stiffness * pen * pen;
+    }
+    if (has_bed && state_.positions[i].z() < bed_z)
+      energy += 0.5 * d * ln * beta * params_.seabed.damping * v[i].z() * v[i].z();
+    energy -= sc.node_f[i].dot(r[i]);
+    if (rho == 0.0) continue;
+    // Drag: the potential beta / 3 (cn |w_n|^3 + ct |w_t|^3) of w = v - u, tangent frozen.
+    const Vector3d& q = sc.node_q[i];
+    const Vector3d w = v[i] - sc.node_u[i];
+    const Vector3d wt = q.dot(w) * q;
+    const double cn = 0.5 * rho * params_.drag_normal * d * ln;
+    const double ct = 0.5 * rho * params_.drag_tangential * std::numbers::pi * d * ln;
+    energy += beta / 3.0 * (cn * std::pow((w - wt).norm(), 3) + ct * std::pow(wt.norm(), 3));
+  }
+  return energy;
+}
+
+double Line::line_search(const LineInputs& inputs, double t, double beta) const {
+  Scratch& sc = *scratch_;
+  const int first = first_free();
+  const int last = last_free();
+  const double inv_beta = 1.0 / beta;
+  auto trial = [&](double alpha) {
+    for (int i = first; i <= last; ++i) {
+      sc.r_try[i] = sc.r[i] + alpha * sc.rhs[i - first];
+      sc.v_try[i] = (sc.r_try[i] - sc.r_hat[i]) * inv_beta;
+    }
+  };
+  // Slope of Pi along the step: grad Pi = G = -residual.
+  double slope = 0.0;
+  for (int i = first; i <= last; ++i) slope -= sc.residual[i - first].dot(sc.rhs[i - first]);
+  if (!(slope < 0.0)) return 1.0;  // not a descent direction (inexact Jacobian): plain Newton
+  freeze_energy_terms(sc.r, sc.v, t, beta);
+  const double base = incremental_energy(sc.r, sc.v, inputs.fairlead_position, beta);
+  constexpr double kArmijo = 1e-4;
+  constexpr int kMaxHalvings = 30;
+  double alpha = 1.0;
+  for (int h = 0; h <= kMaxHalvings; ++h, alpha *= 0.5) {
+    if (h > 0) trial(alpha);
+    const double e = incremental_energy(sc.r_try, sc.v_try, inputs.fairlead_position, beta);
+    if (std::isfinite(e) && e <= base + kArmijo * alpha * slope) return alpha;
+  }
+  return 1.0;
 }
 
 LineOutputs Line::outputs(const LineInputs& inputs) const {
@@ -729,7 +1085,7 @@ double Line::segment_tension(int j) const {
   const auto& v = state_.velocities;
   const Vector3d e = r[j + 1] - r[j];
   const double len = e.norm();
-  if (len <= l0_) return 0.0;
+  if (len <= 0.0 || (len <= l0_ && ba_ == 0.0)) return 0.0;
   const Vector3d q = e / len;
   const double tension =
       params_.axial_stiffness * (len - l0_) / l0_ + ba_ * q.dot(v[j + 1] - v[j]) / l0_;

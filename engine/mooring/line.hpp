@@ -23,7 +23,8 @@
 namespace basintwin::mooring {
 
 // Seabed contact: a vertical spring-damper on every node below the bed, acting on the
-// contact area d l of the node (MoorDyn's kBot/cBot). No friction.
+// contact area d l of the node (MoorDyn's kBot/cBot). No friction. In a step the damping
+// acts on the nodes that were below the bed at the start of the step (docs/mooring.md).
 struct SeabedParams {
   // Water depth h [m]; the bed is the plane z = -h. Infinity = no seabed.
   double depth = std::numeric_limits<double>::infinity();
@@ -51,7 +52,8 @@ struct LineParams {
   //  - internal_damping_ratio: zeta [-], fraction of the critical damping of one segment
   //    (mass w l0 on stiffness EA / l0), i.e. BA = zeta * 2 l0 sqrt(EA w) (MoorDyn's
   //    negative-BA convention).
-  // Damping acts only while the segment is taut.
+  // The segment carries T = max(0, EA strain + BA (dl/dt) / l0): damping acts wherever the
+  // total is a tension, and neither part can push (docs/mooring.md, "The slack law").
   double internal_damping = 0.0;
   double internal_damping_ratio = 0.0;
   // Morison coefficients on the relative velocity (flow minus node), normal and tangential
@@ -87,8 +89,9 @@ enum class LineIntegrator {
 struct LineSolverOptions {
   // Scheme for Line::step. Both are unconditionally stable for the linearised line.
   LineIntegrator integrator = LineIntegrator::kBdf2;
-  // Newton iterations per step at most; a step that has not converged by then throws
-  // std::runtime_error naming the line's time.
+  // Newton iterations per step at most; a step that has not converged by then is split
+  // into 2, 4, ... 64 sub-steps, and if those fail too Line::step throws std::runtime_error
+  // naming the time, the worst node and segment and its state.
   int max_newton_iterations = 20;
   // Newton stops when the largest node position update is below this [m].
   double newton_tolerance = 1e-10;
@@ -140,7 +143,22 @@ struct StaticSummary {
   int iterations = 0;
   double residual = 0.0;  // largest node force residual at the end [N]
   std::string message;
+  // The line's length is far too long or far too short for the span to the fairlead
+  // (span_error): nothing was solved, the state is unchanged, and message names `length`.
+  bool refused = false;
 };
+
+// Why a line of these params cannot be solved statically with its fairlead at
+// `fairlead_position` [m], or empty. Refused (docs/mooring.md, "Static equilibrium"):
+//  - far too short: the anchor-to-fairlead span D exceeds twice the unstretched reach
+//    L + L_s (the line would have to double its length);
+//  - far too long: with a seabed, L + L_s reaches at least the L-shaped path down to the
+//    bed, along it and up to the fairlead (h_a + horizontal span + h_f, h the heights above
+//    the bed): no shape with the line lifted off the bed exists, it would lie in a heap on
+//    the frictionless bed, which has no unique static shape.
+// The message starts with "length = L m" and gives the span.
+std::optional<std::string> span_error(const LineParams& params,
+                                      const Eigen::Vector3d& fairlead_position);
 
 class Line {
  public:
@@ -155,7 +173,8 @@ class Line {
   ~Line();
 
   // Static equilibrium (still water, no drag) for the given fairlead position: sets the
-  // state to it (velocities zero, time unchanged, history cleared).
+  // state to it (velocities zero, time unchanged, history cleared). A line refused by
+  // span_error is not solved (summary.refused, state unchanged).
   StaticSummary solve_static(const Eigen::Vector3d& fairlead_position);
 
   // Advances the state by dt [s] to time t + dt, with the fairlead at `inputs` at the END of
@@ -205,7 +224,20 @@ class Line {
                 bool dynamic, std::vector<Eigen::Vector3d>& force, Blocks* jac,
                 bool allow_compression = false) const;
   void node_mass(const std::vector<Eigen::Vector3d>& r, int i, Eigen::Matrix3d& m) const;
+  // Whether segment j carries tension, s = EA strain + BA (dl/dt) / l0 > 0 (the dynamic law).
+  bool carries_tension(const std::vector<Eigen::Vector3d>& r, const std::vector<Eigen::Vector3d>& v,
+                       int j) const;
   Eigen::Vector3d tangent(const std::vector<Eigen::Vector3d>& r, int i) const;
+  // Line search of the implicit step (docs/mooring.md, "The solver"): the incremental
+  // energy Pi whose gradient is the step's residual G, with the damping reference lengths,
+  // tangents and flow frozen at the base iterate by freeze_energy_terms; line_search returns
+  // the fraction of the Newton step in the scratch arrays to take.
+  void freeze_energy_terms(const std::vector<Eigen::Vector3d>& r,
+                           const std::vector<Eigen::Vector3d>& v, double t, double beta) const;
+  double incremental_energy(const std::vector<Eigen::Vector3d>& r,
+                            const std::vector<Eigen::Vector3d>& v, const Eigen::Vector3d& fair_r,
+                            double beta) const;
+  double line_search(const LineInputs& inputs, double t, double beta) const;
   // One implicit step of dt to `inputs`; false (state untouched) if Newton did not converge.
   bool advance(const LineInputs& inputs, double dt);
   int first_free() const { return 1; }

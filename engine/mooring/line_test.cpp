@@ -16,7 +16,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "tests/testing/closeness.hpp"
@@ -327,15 +330,17 @@ TEST(LineDynamics, ImplicitStepAtTheBodyStepMatchesAFineStep) {
 // exist to avoid. The step must survive it at body-sized steps.
 struct SnapRun {
   double t_min = 1e300, t_max = 0.0;
+  double t_seg_min = 1e300;  // smallest segment tension seen [N]
   int max_substeps = 1;
   bool finite = true;
 };
 
-SnapRun run_snap(double dt, int max_newton) {
+SnapRun run_snap(double dt, int max_newton, double zeta = 0.0) {
   LineParams p;
   p.anchor = Vector3d(0.0, 0.0, -3.0);
   p.length = 3.5;
   p.seabed.depth = 3.0;
+  p.internal_damping_ratio = zeta;
   LineSolverOptions opt;
   opt.max_newton_iterations = max_newton;
   Line line(p, {}, opt);
@@ -350,6 +355,8 @@ SnapRun run_snap(double dt, int max_newton) {
     in.fairlead_velocity = omega * std::cos(omega * t) * Vector3d(0.08, 0.0, 0.03);
     const LineOutputs out = line.step(in, dt);
     run.finite = run.finite && std::isfinite(out.fairlead_tension);
+    for (const double t_seg : line.segment_tensions())
+      run.t_seg_min = std::min(run.t_seg_min, t_seg);
     run.t_min = std::min(run.t_min, out.fairlead_tension);
     run.t_max = std::max(run.t_max, out.fairlead_tension);
     run.max_substeps = std::max(run.max_substeps, line.last_substeps());
@@ -366,6 +373,68 @@ TEST(LineDynamics, SurvivesSlackAndSnapWithoutASpring) {
   }
 }
 
+// Issue 18: with internal damping the step gave up when a segment crossed between taut and
+// slack, because the damping acted only while l > l0 and the segment force jumped by
+// BA (dl/dt) / l0 there. The law is now T = max(0, EA strain + BA (dl/dt) / l0), continuous
+// (docs/mooring.md): the slack-snap run must complete at every damping ratio, MoorDyn's
+// usual 0.8 and beyond critical, and no segment may push.
+TEST(LineDynamics, DampedLineSurvivesSlackAndSnapAtAnyDampingRatio) {
+  for (const double zeta : {0.1, 0.5, 0.8, 1.5}) {
+    const SnapRun run = run_snap(0.005, LineSolverOptions{}.max_newton_iterations, zeta);
+    EXPECT_TRUE(run.finite) << "zeta " << zeta;
+    EXPECT_LT(run.t_min, 1.0) << "goes slack, zeta " << zeta;
+    EXPECT_GT(run.t_max, 500.0) << "snaps, zeta " << zeta;
+    EXPECT_GE(run.t_seg_min, 0.0) << "a segment pushed, zeta " << zeta;
+  }
+}
+
+// The segment law is continuous where a damped segment crosses l = l0 while stretching: on
+// both sides T = BA (dl/dt) / l0 + EA (l - l0) / l0 (the old law jumped from 0 to
+// BA (dl/dt) / l0 there).
+TEST(LineDynamics, DampedSegmentTensionIsContinuousAtTheSlackTautSwitch) {
+  LineParams p;
+  p.length = 1.0;
+  p.segments = 2;
+  p.internal_damping_ratio = 0.8;
+  Line line(p);
+  const double l0 = 0.5;
+  const double rate = 0.1;  // dl/dt of the first segment [m/s]
+  auto tension_at = [&](double len) {
+    LineState s = line.state();
+    s.positions = {Vector3d::Zero(), Vector3d(len, 0, 0), Vector3d(len + l0, 0, 0)};
+    s.velocities = {Vector3d::Zero(), Vector3d(rate, 0, 0), Vector3d(rate, 0, 0)};
+    line.set_state(s);
+    return line.segment_tension(0);
+  };
+  const double delta = 1e-9;  // [m] either side of l0
+  const double below = tension_at(l0 - delta), above = tension_at(l0 + delta);
+  const double damping_part = line.damping_ba() * rate / l0;
+  // The elastic part changes by EA 2 delta / l0 = 1.2e-3 N across the pair; the jump the old
+  // law made was the whole damping part (here 1.4 N).
+  EXPECT_NEAR(above - below, p.axial_stiffness * 2.0 * delta / l0, 1e-9);
+  EXPECT_CLOSE(below, damping_part - p.axial_stiffness * delta / l0, 1e-9, 0.0);
+  EXPECT_GT(damping_part, 1.0);
+  // A slack segment that is shortening carries nothing.
+  EXPECT_EQ(tension_at(0.9 * l0), 0.0);
+}
+
+// When even 64 sub-steps fail, the message names the time, the step, the worst node and
+// segment and its state, and the fairlead.
+TEST(LineDynamics, AStepThatCannotConvergeNamesWhereAndWhy) {
+  try {
+    run_snap(0.005, 1, 0.8);
+    FAIL() << "one Newton iteration per step cannot carry a snap";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    for (const char* part :
+         {"implicit step from t = ", "dt = 0.005 s", "64 sub-steps of 1 Newton iterations",
+          "residual of", "at node", "segment", "strain", "strain rate", "tension", "fairlead at",
+          "moving at"}) {
+      EXPECT_NE(what.find(part), std::string::npos) << part << " in: " << what;
+    }
+  }
+}
+
 TEST(LineDynamics, FailedStepsFallBackToSubSteps) {
   // With Newton cut to 5 iterations (ordinary steps take 2 to 4, the snaps up to 17 at this
   // step) the snaps cannot be taken in one step: the line must split those steps and carry
@@ -374,6 +443,45 @@ TEST(LineDynamics, FailedStepsFallBackToSubSteps) {
   EXPECT_TRUE(run.finite);
   EXPECT_GT(run.max_substeps, 1);
   EXPECT_GT(run.t_max, 500.0);
+}
+
+// Issue 18: a line far too short or far too long for its span is refused, naming its
+// length and the span (it was solved silently at 285 N, or failed after 2,033 iterations
+// naming nothing). The numbers are the issue's: a 4.9 m span from the bed at 3 m.
+TEST(LineStatic, RefusesALineFarTooShortOrFarTooLongForItsSpan) {
+  LineParams p;
+  p.anchor = Vector3d(0.0, 0.0, -3.0);
+  p.seabed.depth = 3.0;
+  p.spring_stiffness = 80.0;
+  p.spring_length = 0.25;
+  const Vector3d fair(4.01, 0.0, -0.18);  // 4.9 m from the anchor, 2.82 m above the bed
+  for (const double length : {1.0, 100.0}) {
+    p.length = length;
+    Line line(p);
+    const LineState before = line.state();
+    const StaticSummary s = line.solve_static(fair);
+    EXPECT_FALSE(s.converged);
+    EXPECT_TRUE(s.refused);
+    EXPECT_EQ(s.iterations, 0);
+    const std::string expected = length == 1.0 ? "length = 1 m is far too short for its span"
+                                               : "length = 100 m is far too long for its span";
+    EXPECT_EQ(s.message.rfind(expected, 0), 0u) << s.message;
+    EXPECT_NE(s.message.find("4.9"), std::string::npos) << s.message;
+    EXPECT_EQ(line.state().positions, before.positions);  // nothing was solved
+  }
+  // The lengths between are solved: taut (4.5 m, as the basin's front lines) and slack with
+  // part of the line on the bed (6 m < 4.01 + 2.82 m).
+  for (const double length : {4.5, 6.0}) {
+    p.length = length;
+    EXPECT_FALSE(span_error(p, fair).has_value()) << length;
+  }
+  p.length = 4.5;
+  Line taut(p);
+  EXPECT_TRUE(taut.solve_static(fair).converged);
+  // Without a bed a long line just hangs: not refused.
+  p.seabed.depth = std::numeric_limits<double>::infinity();
+  p.length = 100.0;
+  EXPECT_FALSE(span_error(p, fair).has_value());
 }
 
 // Steady loads of a uniform flow on a taut straight line across it (both ends held): half of

@@ -56,14 +56,32 @@ MooringLoads Mooring::collect(const BodyPose& pose, const std::vector<LineOutput
   return loads;
 }
 
+std::string Mooring::static_failure(std::size_t i, const StaticSummary& s,
+                                    const Vector3d& fairlead) const {
+  // A refusal names the field (its message starts with "length = "); any other failure
+  // gives the length and the span beside the solver's message.
+  const LineParams& p = lines_[i].params();
+  const std::string field = "mooring.lines[" + std::to_string(i) + "].";
+  std::ostringstream msg;
+  msg << "line " << names_[i] << ": ";
+  if (s.refused) {
+    msg << field << s.message;
+  } else {
+    msg << s.message << " (" << field << "length = " << p.length << " m, spring_length "
+        << p.spring_length << " m, anchor to fairlead " << (fairlead - p.anchor).norm() << " m)";
+  }
+  return msg.str();
+}
+
 MooringStaticSummary Mooring::solve_static(const BodyPose& pose) {
   MooringStaticSummary summary;
   summary.converged = true;
   for (std::size_t i = 0; i < lines_.size(); ++i) {
-    StaticSummary s = lines_[i].solve_static(fairlead_inputs(i, pose).fairlead_position);
+    const Vector3d fair = fairlead_inputs(i, pose).fairlead_position;
+    StaticSummary s = lines_[i].solve_static(fair);
     if (!s.converged && summary.converged) {
       summary.converged = false;
-      summary.message = "line " + names_[i] + ": " + s.message;
+      summary.message = static_failure(i, s, fair);
     }
     summary.lines.push_back(std::move(s));
   }
@@ -99,7 +117,8 @@ MooringLoads Mooring::static_loads(const BodyPose& pose) const {
     Line copy = lines_[i];
     const LineInputs in = fairlead_inputs(i, pose);
     const StaticSummary s = copy.solve_static(in.fairlead_position);
-    if (!s.converged) throw std::runtime_error("mooring: line " + names_[i] + ": " + s.message);
+    if (!s.converged)
+      throw std::runtime_error("mooring: " + static_failure(i, s, in.fairlead_position));
     outs.push_back(copy.outputs(in));
   }
   return collect(pose, outs);

@@ -41,7 +41,9 @@ struct MooringLoads {
 struct MooringStaticSummary {
   bool converged = false;            // every line converged
   std::vector<StaticSummary> lines;  // per line, in order
-  std::string message;               // the first failure, naming the line
+  // The first failure, naming the line and mooring.lines[i].length (the index i as in the
+  // floater definition's mooring.lines, which make_mooring keeps in order).
+  std::string message;
 };
 
 class Mooring {
@@ -84,6 +86,10 @@ class Mooring {
 
  private:
   MooringLoads collect(const BodyPose& pose, const std::vector<LineOutputs>& outs) const;
+  // The message of a failed or refused static solve of line i, naming the line and
+  // mooring.lines[i].length.
+  std::string static_failure(std::size_t i, const StaticSummary& s,
+                             const Eigen::Vector3d& fairlead) const;
 
   std::vector<Line> lines_;
   std::vector<Eigen::Vector3d> fairleads_;  // body frame

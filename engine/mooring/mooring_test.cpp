@@ -220,5 +220,28 @@ TEST(MooringSystem, ErrorsNameTheLine) {
       std::invalid_argument);
 }
 
+// Issue 18: a static solve that cannot be done names the line and the floater field
+// mooring.lines[i].length with the span; the index is the line's place in the list.
+TEST(MooringSystem, StaticRefusalNamesTheLineAndItsLengthField) {
+  LineParams good = taut_line(Vector3d(-4.0, 0.0, -3.0), false);
+  LineParams too_long = good;
+  too_long.length = 100.0;
+  too_long.seabed.depth = 3.0;
+  Mooring m({{"front", good, Vector3d::Zero()}, {"back", too_long, Vector3d::Zero()}});
+  const MooringStaticSummary s = m.solve_static(BodyPose{});
+  EXPECT_FALSE(s.converged);
+  EXPECT_TRUE(s.lines[0].converged);
+  EXPECT_TRUE(s.lines[1].refused);
+  EXPECT_EQ(s.message.rfind("line back: mooring.lines[1].length = 100 m is far too long", 0), 0u)
+      << s.message;
+  try {
+    m.static_loads(BodyPose{});
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("mooring.lines[1].length = 100 m"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace basintwin::mooring
