@@ -10,12 +10,17 @@
 //    (m - rho V) g / (m + rho V Can).
 //  - Taut string vibration: energy of an undamped system is conserved; a dissipative
 //    (L-stable) integrator may only lose it.
-//  - Self-convergence: the implicit step at 5 ms against the same scheme at 0.25 ms.
+//  - Self-convergence: the implicit step at 5 ms against the same scheme at 0.25 ms, and a
+//    snap peak at 5, 2.5 and 1.25 ms against the scheme converged at 0.15625 ms.
+//  - The slack law (issue 18): T = max(0, EA strain + BA (dl/dt) / l0) is continuous where a
+//    damped segment crosses l = l0, and the step carries slack-snap runs at any damping.
 #include "engine/mooring/line.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -432,6 +437,88 @@ TEST(LineDynamics, AStepThatCannotConvergeNamesWhereAndWhy) {
           "moving at"}) {
       EXPECT_NE(what.find(part), std::string::npos) << part << " in: " << what;
     }
+  }
+}
+
+// A line jerked from slack to taut (issue 18): the issue's front line (2 mm Dyneema, EA
+// 3.1e5 N, 20 segments, internal damping ratio 0.8, 555.6 N/m series spring of 0.18 m) held
+// taut at 38.5 N, let go slack (0.07 N) by a 34 cm fairlead move in 0.3 s, then jerked back
+// in 0.1 s (peak fairlead speed 5 m/s). The rope is snatched taut and the spring overshoots:
+// the snap peak, 41.29 N, lies 2.8 N above the final static tension. Source: the same
+// scheme converged at 0.15625 ms (the 0.3125 ms run agrees to 1.5e-3 N); the spring-rope
+// mode, 21 Hz, is resolved at the body's 5 ms step (omega dt = 0.68).
+struct JerkRun {
+  double peak = 0.0;        // largest fairlead tension after the jerk [N]
+  double slack_min = 1e9;   // smallest fairlead tension while let go [N]
+  double final_static = 0;  // the static tension at the final fairlead position [N]
+  double seg_min = 1e300;   // smallest segment tension [N]
+};
+
+JerkRun run_jerk(double dt) {
+  LineParams p;
+  p.anchor = Vector3d(0.0, 0.0, -3.0);
+  p.length = 4.2;
+  p.axial_stiffness = 3.1e5;
+  p.internal_damping_ratio = 0.8;
+  p.spring_stiffness = 555.6;
+  p.spring_length = 0.18;
+  p.seabed.depth = 3.0;
+  Line line(p);
+  const Vector3d taut(3.537, 0.0, -0.3), slack(3.2, 0.0, -0.3);
+  EXPECT_TRUE(line.solve_static(taut).converged);
+  JerkRun run;
+  run.final_static = line.outputs({taut, Vector3d::Zero()}).fairlead_tension;
+  auto smooth = [](double s) {
+    s = std::clamp(s, 0.0, 1.0);
+    return s * s * (3.0 - 2.0 * s);
+  };
+  auto smooth_rate = [](double s) { return (s <= 0.0 || s >= 1.0) ? 0.0 : 6.0 * s * (1.0 - s); };
+  constexpr double kLetGo = 0.3, kJerkAt = 1.0, kJerk = 0.1, kEnd = 2.0;  // [s]
+  for (int k = 1; k <= static_cast<int>(std::lround(kEnd / dt)); ++k) {
+    const double t = k * dt;
+    double f, rate;
+    if (t < kJerkAt) {
+      f = 1.0 - smooth(t / kLetGo);
+      rate = -smooth_rate(t / kLetGo) / kLetGo;
+    } else {
+      f = smooth((t - kJerkAt) / kJerk);
+      rate = smooth_rate((t - kJerkAt) / kJerk) / kJerk;
+    }
+    const LineOutputs out = line.step({slack + f * (taut - slack), rate * (taut - slack)}, dt);
+    if (t > kJerkAt) run.peak = std::max(run.peak, out.fairlead_tension);
+    if (t > 0.5 && t < kJerkAt) run.slack_min = std::min(run.slack_min, out.fairlead_tension);
+    for (const double s : line.segment_tensions()) run.seg_min = std::min(run.seg_min, s);
+  }
+  return run;
+}
+
+TEST(LineSnap, JerkedFromSlackToTautMatchesTheConvergedSnapPeakAndConverges) {
+  const JerkRun reference = run_jerk(0.00015625);
+  std::cout << "measured: reference snap peak " << reference.peak << " N, final static "
+            << reference.final_static << " N, slack at " << reference.slack_min << " N\n";
+  // It is a snap: the line was slack, and the peak overshoots the final static tension.
+  EXPECT_LT(reference.slack_min, 0.2);
+  EXPECT_GT(reference.peak, 1.05 * reference.final_static);
+  EXPECT_GE(reference.seg_min, 0.0);
+  double previous_error = 0.0;
+  for (const double dt : {0.005, 0.0025, 0.00125}) {
+    const JerkRun run = run_jerk(dt);
+    const double error = std::abs(run.peak - reference.peak);
+    std::cout << "measured: dt " << dt << " s: snap peak " << run.peak << " N, error " << error
+              << " N\n";
+    EXPECT_GE(run.seg_min, 0.0) << "dt " << dt;
+    if (dt == 0.005) {
+      // At the body's step. Measured 0.11 N (0.27 %): BDF2's phase and amplitude error on
+      // the 21 Hz spring-rope mode at omega dt = 0.68, plus the crossing of the slack-taut
+      // kink inside a step; 0.5 % keeps a margin.
+      constexpr double kSnapPeakRel5ms = 5e-3;
+      EXPECT_CLOSE(run.peak, reference.peak, kSnapPeakRel5ms, 0.0);
+    } else {
+      // Halving the step at least halves the error (measured: ratios 3.9 and 9.3, the
+      // scheme's second order with the kink's first-order part).
+      EXPECT_LT(error, 0.5 * previous_error) << "dt " << dt;
+    }
+    previous_error = error;
   }
 }
 
