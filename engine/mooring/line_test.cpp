@@ -415,7 +415,7 @@ TEST(LineDynamics, DampedSegmentTensionIsContinuousAtTheSlackTautSwitch) {
   const double below = tension_at(l0 - delta), above = tension_at(l0 + delta);
   const double damping_part = line.damping_ba() * rate / l0;
   // The elastic part changes by EA 2 delta / l0 = 1.2e-3 N across the pair; the jump the old
-  // law made was the whole damping part (here 1.4 N).
+  // law made was the whole damping part (here 6.9 N).
   EXPECT_NEAR(above - below, p.axial_stiffness * 2.0 * delta / l0, 1e-9);
   EXPECT_CLOSE(below, damping_part - p.axial_stiffness * delta / l0, 1e-9, 0.0);
   EXPECT_GT(damping_part, 1.0);
