@@ -514,7 +514,7 @@ TEST(LineSnap, JerkedFromSlackToTautMatchesTheConvergedSnapPeakAndConverges) {
       constexpr double kSnapPeakRel5ms = 5e-3;
       EXPECT_CLOSE(run.peak, reference.peak, kSnapPeakRel5ms, 0.0);
     } else {
-      // Halving the step at least halves the error (measured: ratios 3.9 and 9.3, the
+      // Halving the step at least halves the error (measured: ratios 14 and 2.6, the
       // scheme's second order with the kink's first-order part).
       EXPECT_LT(error, 0.5 * previous_error) << "dt " << dt;
     }

@@ -99,7 +99,7 @@ TEST(IssueCase, CompletesThroughSlackAndSnapAtEveryDampingRatio) {
     if (zeta != 0.8) continue;
     // Where both runs are taut, damping 0.8 and 0 agree. The damping force in a taut rope is
     // about BA (dT/dt) / EA = 14.8 N s x 60 N/s / 3.1e5 N = 3e-3 N, 8e-5 of the 37 N range
-    // (measured: ML1 within 6.5e-4 N, ML3 within 9e-6 N). 2e-4 of the range keeps a margin
+    // (measured: ML1 within 5.2e-4 N, ML3 within 9e-6 N). 2e-4 of the range keeps a margin
     // while a damping law that leaked into the quasi-static response (damping the spring,
     // or the body's velocity) would differ by newtons.
     constexpr double kTautAgreementOfRange = 2e-4;
