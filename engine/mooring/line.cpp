@@ -842,7 +842,7 @@ bool Line::advance(const LineInputs& inputs, double dt) {
         refresh = true;
         previous_update = 0.0;                 // no contraction estimate across a vetted step
         std::swap(sc.taut_now, sc.taut_base);  // (taut_now is recomputed next iteration)
-        --it;  // the redone step counts once
+        --it;                                  // the redone step counts once
         continue;
       }
     }
