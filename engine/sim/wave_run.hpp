@@ -16,7 +16,7 @@ namespace basintwin::sim {
 // The engine's version as stored with every result: results are reused only for the same
 // canonical spec and the same engine version, so bump kPhysicsRevision whenever a change
 // alters any output number.
-inline constexpr int kPhysicsRevision = 2;
+inline constexpr int kPhysicsRevision = 3;
 std::string engine_version();
 
 // Progress and cancellation hooks of a run; both optional.
