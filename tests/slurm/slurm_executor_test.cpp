@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -308,15 +309,21 @@ TEST_F(SlurmExecutorTest, CancelPendingAndRunningJobs) {
 
 TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
   start({"--slurm-cpus", std::to_string(node_cpus())});
-  // Passes validation, then the mooring solver gives up at t = 0.825 s (a run-time failure
-  // on the compute node): the worker reports the engine's message.
+  // Passes validation, then the engine refuses the paper floater with a 100 m front line
+  // for its static solve (a run-time failure on the compute node): the worker reports the
+  // engine's message. (This used to be a 1 m heave, 30 deg pitch decay on which the mooring
+  // solver gave up at t = 0.825 s; since issue 18 the lines carry it.)
   const auto diverging = submit(f11_spec([](json& s) {
-    s["initial_offset"]["heave"] = 1.0;
-    s["initial_offset"]["pitch_deg"] = 30.0;
+    const char* src = std::getenv("BASINTWIN_SOURCE_DIR");
+    std::ifstream in(std::string(src != nullptr ? src : ".") + "/engine/floaters/data/tetrasub-1to40.json");
+    json floater = json::parse(in);
+    floater["mooring"]["lines"][0]["length"] = 100.0;
+    s["floater"] = floater;
   })).at(0);
   const json failed = wait_run(diverging, finished);
   EXPECT_EQ(failed.value("state", ""), "failed");
-  EXPECT_NE(failed.value("error", "").find("mooring failed at t = 0.825 s"), std::string::npos) << failed.dump();
+  EXPECT_NE(failed.value("error", "").find("mooring.lines[0].length = 100 m is far too long"), std::string::npos)
+      << failed.dump();
 
   // Jobs an administrator cancels: the run fails with the Slurm state, before and while its
   // worker runs it.
