@@ -69,8 +69,52 @@ std::string to_json(const google::protobuf::Message& message) {
   return out;
 }
 
+std::string json_value_text(const nlohmann::json& value) {
+  const std::string text = value.dump();
+  return text.size() > 80 ? text.substr(0, 77) + "..." : text;
+}
+
+// What protobuf's JSON parser does not name: a field the message does not have (named as
+// the client spelled it, with the fields allowed) and a list field given something else
+// (named by its proto name), in nested messages too ("sweep.tp_s"). Anything else is left to
+// the parser.
+void check_json_fields(const nlohmann::json& object, const google::protobuf::Descriptor& type,
+                       const std::string& prefix) {
+  if (!object.is_object() || type.full_name().starts_with("google.protobuf.")) return;
+  for (const auto& [key, value] : object.items()) {
+    const google::protobuf::FieldDescriptor* field = nullptr;
+    for (int i = 0; i < type.field_count() && field == nullptr; ++i) {
+      if (type.field(i)->name() == key || type.field(i)->json_name() == key) field = type.field(i);
+    }
+    if (field == nullptr) {
+      std::string allowed;
+      for (int i = 0; i < type.field_count(); ++i) {
+        allowed += (i ? ", " : "") + type.field(i)->json_name();
+      }
+      throw invalid_argument(prefix + key, json_value_text(value),
+                             "unknown field of " + type.full_name() + "; allowed: " + allowed);
+    }
+    const std::string name = prefix + field->name();
+    if (value.is_null()) continue;
+    if (field->is_map()) continue;
+    if (field->is_repeated() && !value.is_array()) {
+      throw invalid_argument(name, json_value_text(value), "must be a list (a JSON array)");
+    }
+    if (field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    if (field->is_repeated()) {
+      for (std::size_t i = 0; i < value.size(); ++i) {
+        check_json_fields(value[i], *field->message_type(), name + "[" + std::to_string(i) + "].");
+      }
+    } else {
+      check_json_fields(value, *field->message_type(), name + ".");
+    }
+  }
+}
+
 void from_json(const std::string& body, google::protobuf::Message* message) {
   const std::string text = body.empty() ? "{}" : body;
+  const auto parsed = nlohmann::json::parse(text, nullptr, false);
+  if (!parsed.is_discarded()) check_json_fields(parsed, *message->GetDescriptor(), "");
   const auto status = google::protobuf::util::JsonStringToMessage(text, message);
   if (!status.ok()) {
     throw invalid_argument("body",
@@ -143,6 +187,22 @@ std::int64_t parse_id(std::string_view field, const std::string& text) {
     throw invalid_argument(field, "'" + text + "'", "must be a positive integer id");
   }
   return value;
+}
+
+// Refuses a query parameter the path does not take, naming it, its value and the ones the
+// path takes (a typo such as ?sate=RUNNING would otherwise be ignored).
+void allow_only(const Query& query, std::initializer_list<std::string_view> allowed) {
+  for (const auto& [name, value] : query) {
+    if (std::find(allowed.begin(), allowed.end(), name) != allowed.end()) continue;
+    std::string list;
+    for (const auto allowed_name : allowed) {
+      list += (list.empty() ? "" : ", ") + std::string(allowed_name);
+    }
+    throw invalid_argument(
+        name, "'" + value + "'",
+        "unknown query parameter; " +
+            (list.empty() ? std::string("this path takes none") : "allowed: " + list));
+  }
 }
 
 std::optional<std::string> get(const Query& query, const std::string& name) {
@@ -272,6 +332,7 @@ class Router {
     const bool get = method == http::verb::get;
     const bool post = method == http::verb::post;
     if (collection == "cases" || collection == "cases:validate") {
+      allow_only(query, {});
       return cases(method, path, parts, body);
     }
     if (parts.size() == 1) {
@@ -281,6 +342,7 @@ class Router {
         throw method_not_allowed(method, path);
       }
       if (collection == "runs" && get) return {200, list_runs(query)};
+      if (post) allow_only(query, {});
       if (collection == "runs" && post) return {200, submit_run(body)};
       if (collection == "pairs" && post) return {200, submit_pair(body)};
       if (collection == "sweeps" && post) return {200, submit_sweep(body)};
@@ -296,6 +358,13 @@ class Router {
     if (cancel) id_text.resize(id_text.size() - 7);
     if (collection == "runs") {
       const std::int64_t id = parse_id("run_id", id_text);
+      if (parts.size() == 3 && parts[2] == "spectra") {
+        allow_only(query, {"channels", "fmax"});
+      } else if (parts.size() == 3 && parts[2] == "series") {
+        allow_only(query, {"channels", "from", "to", "decimation"});
+      } else {
+        allow_only(query, {});
+      }
       if (cancel && parts.size() == 2) {
         if (!post) throw method_not_allowed(method, path);
         v1::Run run;
@@ -330,6 +399,15 @@ class Router {
       }
     } else if (collection == "batches") {
       const std::int64_t id = parse_id("batch_id", id_text);
+      if (parts.size() == 3 && parts[2] == "decomposition") {
+        allow_only(query, {"group"});
+      } else if (parts.size() == 4 && parts[3] == "spectra") {
+        allow_only(query, {"group", "channels", "fmax"});
+      } else if (parts.size() == 4 && parts[3] == "series") {
+        allow_only(query, {"group", "channels", "from", "to", "decimation"});
+      } else {
+        allow_only(query, {});
+      }
       if (cancel && parts.size() == 2) {
         if (!post) throw method_not_allowed(method, path);
         v1::Batch batch;
@@ -387,6 +465,7 @@ class Router {
   }
 
   std::string list_runs(const Query& query) {
+    allow_only(query, {"state", "batch", "case", "page_size", "page_token"});
     ListRunsRequest request;
     request.page_size = parse_int(query, "page_size", 0);
     request.page_token = get_or(query, "page_token");
@@ -401,6 +480,7 @@ class Router {
   }
 
   std::string list_batches(const Query& query) {
+    allow_only(query, {"state", "kind", "page_size", "page_token"});
     ListBatchesRequest request;
     request.page_size = parse_int(query, "page_size", 0);
     request.page_token = get_or(query, "page_token");
@@ -491,6 +571,7 @@ class Router {
 
   // GET /api/v1/compare?a=ID&b=ID&channels=a,b&from=&to=
   std::string compare(const Query& query) {
+    allow_only(query, {"a", "b", "channels", "from", "to"});
     CompareRequest request;
     const auto a = get(query, "a");
     const auto b = get(query, "b");
@@ -512,6 +593,7 @@ class Router {
 
   // POST /api/v1/uploads?case=LABEL&phase=DEG&batch=ID&group=N&kind=PAIR with a CSV body.
   std::string upload(const Query& query, const std::string& body) {
+    allow_only(query, {"case", "phase", "batch", "group", "kind"});
     UploadRequest request;
     request.case_name = get_or(query, "case");
     request.phase_deg = parse_double(query, "phase", "[deg]").value_or(0.0);
@@ -754,6 +836,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
   // basintwin.v1.Run or Batch. Throws (before anything is written) for a bad or unknown id.
   // With neither run nor batch: every run and batch, with no initial snapshot.
   void start_events(const Query& query) {
+    allow_only(query, {"run", "batch"});
     const auto runs = split(get(query, "run").value_or(""), ',');
     const auto batches = split(get(query, "batch").value_or(""), ',');
     const auto on_run = [self = this->weak_from_this(), &io = shared_.io](const RunRecord& record) {

@@ -385,12 +385,50 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_EQ(reply.status, 400) << reply.body;
     EXPECT_EQ(reply.parsed().value("field", ""), "phases_deg") << reply.body;
   }
-  {
+  {  // An unknown body field is named as sent, with the fields allowed.
     const HttpReply reply = post("/api/v1/pairs", R"({"baseSpecs": []})");
     EXPECT_EQ(reply.status, 400) << reply.body;
-    EXPECT_NE(reply.parsed().at("message").get<std::string>().find("body = "), std::string::npos)
+    EXPECT_NE(reply.parsed().at("message").get<std::string>().find(
+                  "baseSpecs = []: unknown field of basintwin.v1.SubmitPairRequest; allowed: "
+                  "baseSpecsJson, phasesDeg"),
+              std::string::npos)
         << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "baseSpecs") << reply.body;
+  }
+  {  // A string where a list belongs.
+    const HttpReply reply = post("/api/v1/pairs", json{{"baseSpecsJson", sine_spec(0.2)}}.dump());
+    EXPECT_EQ(reply.status, 400) << reply.body;
+    EXPECT_NE(
+        reply.parsed().at("message").get<std::string>().find("base_specs_json = \"{\\\"name\\\""),
+        std::string::npos)
+        << reply.body;
+    EXPECT_NE(
+        reply.parsed().at("message").get<std::string>().find(": must be a list (a JSON array)"),
+        std::string::npos)
+        << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "base_specs_json") << reply.body;
+  }
+  {  // Malformed JSON is still the body's fault.
+    const HttpReply reply = post("/api/v1/pairs", R"({"baseSpecsJson": [)");
+    EXPECT_EQ(reply.status, 400) << reply.body;
     EXPECT_EQ(reply.parsed().value("field", ""), "body") << reply.body;
+  }
+  {  // A typo in a query parameter: refused, naming it and the parameters the path takes.
+    const HttpReply reply = get("/api/v1/runs?sate=RUNNING");
+    EXPECT_EQ(reply.status, 400) << reply.body;
+    EXPECT_EQ(reply.parsed().at("message"),
+              "sate = 'RUNNING': unknown query parameter; allowed: state, batch, case, page_size, "
+              "page_token")
+        << reply.body;
+    EXPECT_EQ(reply.parsed().value("field", ""), "sate") << reply.body;
+    const HttpReply none = get("/api/v1/runs/1?verbose=1");
+    EXPECT_EQ(none.status, 400) << none.body;
+    EXPECT_NE(none.parsed().at("message").get<std::string>().find("this path takes none"),
+              std::string::npos)
+        << none.body;
+    const HttpReply events = get("/api/v1/events?runs=1");
+    EXPECT_EQ(events.status, 400) << events.body;
+    EXPECT_EQ(events.parsed().value("field", ""), "runs") << events.body;
   }
   {
     const HttpReply reply = get("/api/v1/runs/abc");
