@@ -107,7 +107,8 @@ TEST_F(ServerLogTest, EveryRunStateChangeIsOneLineNamingTheRunAndItsCase) {
         line_of(failing, "FAILED: the wave maker tripped\n"), line_of(blocked, "QUEUED\n"),
         line_of(blocked, "RUNNING\n"), line_of(blocked, "CANCELLED\n"),
         line_of(reused, "SUCCEEDED: the result of run " + std::to_string(ok.id()) + " reused\n")}) {
-    EXPECT_TRUE(server->wait_for_log(wanted)) << "missing: " << wanted << "\n" << server->log();
+    EXPECT_TRUE(server->wait_for_log(wanted, kWaitLimit)) << "missing: " << wanted << "\n"
+                                                          << server->log();
   }
   // Once each: a progress update logs nothing, and the executor does not repeat the failure.
   EXPECT_EQ(server->stop(), 0) << server->log();
@@ -131,12 +132,14 @@ TEST_F(ServerLogTest, AfterAKillTheRecoveryLineNamesTheInterruptedRuns) {
       "queued again: run " +
       std::to_string(first.id()) + " (F11, phase 0), run " + std::to_string(second.id()) +
       " (F11, phase 0)\n";
-  EXPECT_TRUE(server->wait_for_log(wanted)) << "missing: " << wanted << "\n" << server->log();
+  EXPECT_TRUE(server->wait_for_log(wanted, kWaitLimit)) << "missing: " << wanted << "\n"
+                                                        << server->log();
   for (const auto& run : {first, second}) {
     // Started again: its second attempt.
-    EXPECT_TRUE(server->wait_for_log(line_of(run, "RUNNING, attempt 2\n"))) << server->log();
+    EXPECT_TRUE(server->wait_for_log(line_of(run, "RUNNING, attempt 2\n"), kWaitLimit))
+        << server->log();
     cancel(run.id());
-    EXPECT_TRUE(server->wait_for_log(line_of(run, "CANCELLED\n"))) << server->log();
+    EXPECT_TRUE(server->wait_for_log(line_of(run, "CANCELLED\n"), kWaitLimit)) << server->log();
   }
   EXPECT_EQ(server->stop(), 0) << server->log();
 }
