@@ -116,6 +116,20 @@ bs::RunOutput tetrasub_decay(const std::string& dof, double amplitude,
   return bs::run_floater(spec, *bf::find_builtin_floater("tetrasub-1to40"), {}, {}, info);
 }
 
+// Amplitude of the first harmonic at 2 pi / period of the last four whole periods of x
+// (rectangle rule over whole periods: exact for a periodic signal, to aliasing).
+double last_periods_amplitude(const std::vector<double>& x, double dt, double period) {
+  const double w = 2.0 * kPi / period;
+  const std::size_t n = static_cast<std::size_t>(std::llround(4 * period / dt));
+  const std::size_t first = x.size() - 1 - n;
+  double cs = 0.0, sn = 0.0;
+  for (std::size_t i = first; i < first + n; ++i) {
+    cs += 2.0 * x[i] * std::cos(w * i * dt) / n;
+    sn += 2.0 * x[i] * std::sin(w * i * dt) / n;
+  }
+  return std::hypot(cs, sn);
+}
+
 }  // namespace
 
 TEST(FloaterRun, OptionsDefaultsAreValidAndBadOnesNamed) {
@@ -206,15 +220,7 @@ TEST(FloaterRun, FreeSparHeavesWithTheLinearResponseAmplitudeInRegularWaves) {
     const double rao =
         std::abs(force) / std::hypot(c33 - w * w * (f.body.mass + a33), w * b33);
     // First harmonic of the heave over whole periods after t = 40 s.
-    const auto& z = *out.find("heave");
-    const std::size_t n = static_cast<std::size_t>(std::llround(4 * period / out.dt));
-    const std::size_t i0 = z.size() - 1 - n;
-    double cs = 0.0, sn = 0.0;
-    for (std::size_t i = i0; i < i0 + n; ++i) {
-      cs += 2.0 * z[i] * std::cos(w * i * out.dt) / n;
-      sn += 2.0 * z[i] * std::sin(w * i * out.dt) / n;
-    }
-    const double measured = std::hypot(cs, sn) / a;
+    const double measured = last_periods_amplitude(*out.find("heave"), out.dt, period) / a;
     std::cout << "T " << period << " s: heave response " << measured << " (linear theory " << rao
               << ")\n";
     EXPECT_CLOSE(measured, rao, kHeaveRaoRel, 0.0) << "T " << period;
@@ -275,15 +281,7 @@ TEST(FloaterRun, FreeSparPitchesWithTheLinearResponseAmplitudeInRegularWaves) {
         c.cast<std::complex<double>>();
     const Eigen::Vector2cd x = z.lu().solve(Eigen::Vector2cd(f1, m5));
     const double expected_deg = std::abs(x(1)) * 180.0 / kPi;
-    const auto& pitch = *out.find("pitch");
-    const std::size_t n = static_cast<std::size_t>(std::llround(4 * period / out.dt));
-    const std::size_t i_0 = pitch.size() - 1 - n;
-    double cs = 0.0, sn = 0.0;
-    for (std::size_t i = i_0; i < i_0 + n; ++i) {
-      cs += 2.0 * pitch[i] * std::cos(w * i * out.dt) / n;
-      sn += 2.0 * pitch[i] * std::sin(w * i * out.dt) / n;
-    }
-    const double measured = std::hypot(cs, sn);
+    const double measured = last_periods_amplitude(*out.find("pitch"), out.dt, period);
     std::printf("T %.1f s: pitch amplitude %.5f deg (linear theory %.5f deg)\n", period, measured,
                 expected_deg);
     EXPECT_CLOSE(measured, expected_deg, kPitchRaoRel, 0.0) << "T " << period;
