@@ -211,6 +211,10 @@ TEST_F(SlurmBackend, JobEndingBeforeTheWorkerStartedFailsTheRunWithTheSlurmState
   const auto out = data_ / "logs" / ("slurm-" + run.executor_job + ".out");
   EXPECT_NE(run.error.find(out.string()), std::string::npos) << run.error;
   EXPECT_NE(slurp(out).find("fake worker for run " + std::to_string(id)), std::string::npos);
+  // The store shows FAILED as soon as the Slurm thread writes it; the thread publishes after
+  // the write, within the same pass: wait for that pass to end (under load the check ran
+  // between the two and saw one notification).
+  ASSERT_TRUE(wait_passes(1));
   std::lock_guard lock(mutex_);
   EXPECT_GE(notified_[id], 2) << "submitted and failed were published";
 }
