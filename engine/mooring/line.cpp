@@ -715,7 +715,8 @@ bool Line::advance(const LineInputs& inputs, double dt) {
   const double inv_beta = 1.0 / beta;
   const bool has_bed = std::isfinite(params_.seabed.depth);
   const double bed_z = -params_.seabed.depth;
-  // (The same as the factorisation in the iteration below, for the rare path.)
+  // The block-tridiagonal factors of the step's Jacobian at the current iterate (used by the
+  // Newton iteration and by the rare path that retakes a crossing step).
   auto build_factors = [&] {
     for (int k = 0; k < count; ++k) {
       const int i = first + k;
@@ -860,15 +861,7 @@ bool Line::advance(const LineInputs& inputs, double dt) {
     }
     fresh = refresh;
     if (refresh) {
-      for (int k = 0; k < count; ++k) {
-        const int i = first + k;
-        Matrix3d dk = sc.jac.seg_k[i - 1] - sc.jac.node_k[i] +
-                      (sc.jac.seg_c[i - 1] - sc.jac.node_c[i]) * inv_beta;
-        if (i < n) dk += sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta;
-        sc.diag[k] = dk + sc.mass[i] * (inv_beta * inv_beta);
-        if (k + 1 < count) sc.off[k] = -(sc.jac.seg_k[i] + sc.jac.seg_c[i] * inv_beta);
-      }
-      factor_block_tridiagonal(sc.diag, sc.off, sc.lower);
+      build_factors();
       sc.taut = sc.taut_now;
       refresh = false;
     }
