@@ -264,19 +264,25 @@ class EngineCost : public ceres::CostFunction {
   mutable std::string last_failure_;
 };
 
+// A history row from Ceres's iteration summary; the parameter values are the caller's.
+IterationRecord iteration_record(const ceres::IterationSummary& s) {
+  IterationRecord rec;
+  rec.iteration = s.iteration;
+  rec.cost = s.cost;
+  rec.gradient_max_norm = s.gradient_max_norm;
+  rec.step_norm = s.step_norm;
+  rec.step_accepted = s.step_is_successful;
+  rec.wall_seconds = s.cumulative_time_in_seconds;
+  return rec;
+}
+
 class HistoryCallback : public ceres::IterationCallback {
  public:
   HistoryCallback(const CalibrationSpec& spec, const double* u, CalibrationResult& result,
                   const CalibrateControl& control)
       : spec_(spec), u_(u), result_(result), control_(control) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    IterationRecord rec;
-    rec.iteration = s.iteration;
-    rec.cost = s.cost;
-    rec.gradient_max_norm = s.gradient_max_norm;
-    rec.step_norm = s.step_norm;
-    rec.step_accepted = s.step_is_successful;
-    rec.wall_seconds = s.cumulative_time_in_seconds;
+    IterationRecord rec = iteration_record(s);
     for (std::size_t j = 0; j < spec_.parameters.size(); ++j) {
       rec.values.push_back(u_[j] * spec_.parameters[j].scale);
     }
@@ -418,13 +424,7 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   for (std::size_t j = 0; j < n; ++j) x_final[j] = u[j] * spec.parameters[j].scale;
   for (std::size_t k = result.history.size(); k < summary.iterations.size(); ++k) {
     const ceres::IterationSummary& s = summary.iterations[k];
-    IterationRecord rec;
-    rec.iteration = s.iteration;
-    rec.cost = s.cost;
-    rec.gradient_max_norm = s.gradient_max_norm;
-    rec.step_norm = s.step_norm;
-    rec.step_accepted = s.step_is_successful;
-    rec.wall_seconds = s.cumulative_time_in_seconds;
+    IterationRecord rec = iteration_record(s);
     rec.values = x_final;
     result.history.push_back(rec);
     if (control.on_iteration) control.on_iteration(rec);
