@@ -9,3 +9,5 @@ target_link_libraries(basintwin_calibration PRIVATE Ceres::ceres)
 basintwin_add_test(calibration_spec LABEL unit DEPS basintwin::calibration)
 basintwin_add_test(calibration_fit LABEL unit TIMEOUT 300 DEPS basintwin::calibration)
 basintwin_add_test(calibration_soak LABEL soak TIMEOUT 1800 DEPS basintwin::calibration)
+# The calibrated TetraSub showcase (docs/calibration.md): tens of minutes, skipped by default.
+basintwin_add_test(calibration_showcase LABEL soak TIMEOUT 3600 DEPS basintwin::calibration)

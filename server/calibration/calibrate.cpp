@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <exception>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -64,7 +65,7 @@ class Evaluator {
   explicit Evaluator(const CalibrationSpec& spec) : spec_(spec) {
     for (const auto& t : spec.targets) {
       offsets_.push_back(count_);
-      count_ += t.type == TargetType::kRecord ? t.channels.size() * t.measured.front().size() : 1;
+      count_ += is_series(t.type) ? t.series.size() * t.measured.front().size() : 1;
     }
   }
   std::size_t residual_count() const { return count_; }
@@ -94,6 +95,8 @@ class Evaluator {
 
   // The residuals of every target from the runs of every case.
   Evaluation residuals(const std::vector<sim::RunOutput>& runs) const {
+    // The pairs' decompositions, each computed once for the targets that share it.
+    std::map<std::pair<std::size_t, std::size_t>, PairAnalysis> pairs;
     Evaluation ev;
     ev.residuals.resize(count_);
     ev.features.assign(spec_.targets.size(), std::nan(""));
@@ -102,14 +105,16 @@ class Evaluator {
       const sim::RunOutput& out = runs[t.case_index];
       const double w = std::sqrt(t.weight);
       double* r = ev.residuals.data() + offsets_[ti];
-      if (t.type == TargetType::kRecord) {
+      if (is_series(t.type)) {
         const std::size_t first = static_cast<std::size_t>(std::llround(t.window_start / out.dt));
         const std::size_t n = t.measured.front().size();
-        for (std::size_t c = 0; c < t.channels.size(); ++c) {
-          const auto* x = out.find(t.channels[c]);
+        const PairAnalysis* pa = t.type == TargetType::kPair ? &pair(runs, t, pairs) : nullptr;
+        for (std::size_t c = 0; c < t.series.size(); ++c) {
+          const Series& se = t.series[c];
+          const auto* x = pa ? pa->series(se.channel, se.part) : out.find(se.channel);
           if (x == nullptr) {
             throw EvaluationError("targets \"" + t.name + "\": the run has no channel " +
-                                  t.channels[c]);
+                                  se.label());
           }
           if (first + n > x->size()) {
             throw EvaluationError("targets \"" + t.name + "\": the run is shorter than the window");
@@ -118,6 +123,19 @@ class Evaluator {
             r[c * n + k] = w * ((*x)[first + k] - t.measured[c][k]) / t.uncertainties[c];
           }
         }
+      } else if (is_pair_feature(t.type)) {
+        const PairAnalysis& pa = pair(runs, t, pairs);
+        const double num = pa.peak(t.channel, t.part);
+        const double den = pa.peak(t.reference_channel, t.reference_part);
+        const double f = num / den;
+        if (!std::isfinite(f)) {
+          throw EvaluationError("targets \"" + t.name + "\": the peak ratio " + t.channel + "." +
+                                to_string(t.part) + " / " + t.reference_channel + "." +
+                                to_string(t.reference_part) + " is not finite (" +
+                                std::to_string(num) + " / " + std::to_string(den) + ")");
+        }
+        ev.features[ti] = f;
+        r[0] = w * (f - t.measured_value) / t.uncertainty;
       } else {
         const auto* x = out.find(t.channel);
         if (x == nullptr)
@@ -139,6 +157,22 @@ class Evaluator {
   }
 
  private:
+  using PairCache = std::map<std::pair<std::size_t, std::size_t>, PairAnalysis>;
+  // The decomposition of a target's crest/trough runs (from the cache, or computed into it).
+  static const PairAnalysis& pair(const std::vector<sim::RunOutput>& runs, const Target& t,
+                                  PairCache& cache) {
+    const auto key = std::make_pair(t.case_index, t.trough_case_index);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+    try {
+      return cache
+          .emplace(key, analyse_pair(table_of(runs[t.case_index]), table_of(runs[t.trough_case_index])))
+          .first->second;
+    } catch (const std::exception& e) {
+      throw EvaluationError("targets \"" + t.name + "\": the decomposition of the pair failed: " +
+                            e.what());
+    }
+  }
   const CalibrationSpec& spec_;
   std::vector<std::size_t> offsets_;
   std::size_t count_ = 0;
@@ -157,8 +191,9 @@ std::vector<Evaluation> evaluate_all(const Evaluator& ev,
     outs[k / nc][k % nc] = ev.run(k % nc, floaters[k / nc]);
     ++runs_done;
   });
-  std::vector<Evaluation> result;
-  for (const auto& o : outs) result.push_back(ev.residuals(o));
+  // The residuals (pair decompositions included) of the points side by side too.
+  std::vector<Evaluation> result(xs.size());
+  parallel_for(xs.size(), threads, [&](std::size_t k) { result[k] = ev.residuals(outs[k]); });
   return result;
 }
 
@@ -310,9 +345,8 @@ void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Eval
       const double r = e.residuals[ev.offset(ti) + i];
       cost += 0.5 * r * r;
       // Undo weight and uncertainty for the rms in the channel's unit.
-      const double u = t.type == TargetType::kRecord
-                           ? t.uncertainties[i / t.measured.front().size()]
-                           : t.uncertainty;
+      const double u = is_series(t.type) ? t.uncertainties[i / t.measured.front().size()]
+                                         : t.uncertainty;
       const double d = r * u / std::sqrt(t.weight);
       sq += d * d;
     }
@@ -320,11 +354,11 @@ void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Eval
     if (after) {
       tr.cost_after = cost;
       tr.rms_after = rms;
-      if (t.type != TargetType::kRecord) tr.after = e.features[ti];
+      if (!is_series(t.type)) tr.after = e.features[ti];
     } else {
       tr.cost_before = cost;
       tr.rms_before = rms;
-      if (t.type != TargetType::kRecord) tr.before = e.features[ti];
+      if (!is_series(t.type)) tr.before = e.features[ti];
     }
   }
 }
@@ -363,9 +397,8 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     TargetResult tr;
     tr.name = t.name;
     tr.type = t.type;
-    tr.residuals =
-        t.type == TargetType::kRecord ? t.channels.size() * t.measured.front().size() : 1;
-    if (t.type != TargetType::kRecord) tr.measured = t.measured_value;
+    tr.residuals = is_series(t.type) ? t.series.size() * t.measured.front().size() : 1;
+    if (!is_series(t.type)) tr.measured = t.measured_value;
     result.targets.push_back(tr);
   }
 
@@ -469,6 +502,7 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     const Parameter& p = spec.parameters[j];
     ParameterResult pr;
     pr.path = p.path.text;
+    for (const auto& t : p.tied) pr.tied.push_back(t.text);
     pr.initial = p.initial;
     pr.final = x[j];
     pr.lower = p.lower;
@@ -554,6 +588,7 @@ json to_json(const CalibrationResult& r) {
   json params = json::array();
   for (const auto& p : r.parameters) {
     params.push_back({{"path", p.path},
+                      {"tied", p.tied},
                       {"initial", p.initial},
                       {"final", p.final},
                       {"std_dev", opt(p.std_dev)},
@@ -572,7 +607,7 @@ json to_json(const CalibrationResult& r) {
             {"cost_after", t.cost_after},
             {"rms_before", t.rms_before},
             {"rms_after", t.rms_after}};
-    if (t.type != TargetType::kRecord) {
+    if (!is_series(t.type)) {
       tj["measured"] = opt(t.measured);
       tj["before"] = opt(t.before);
       tj["after"] = opt(t.after);

@@ -20,6 +20,7 @@ namespace basintwin::calibration {
 
 struct ParameterResult {
   std::string path;
+  std::vector<std::string> tied;  // paths written with the same value
   double initial = 0.0, final = 0.0, lower = 0.0, upper = 0.0, scale = 1.0;
   // Standard deviation [document units] from the covariance; nullopt when the targets do not
   // identify the parameter (or the covariance could not be formed).

@@ -13,7 +13,13 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+
+#include "engine/analysis/decomposition.hpp"
+#include "engine/analysis/metrics.hpp"
+#include "engine/floaters/floater_parser.hpp"
+#include "engine/sim/floater_run.hpp"
 
 #include "server/calibration/calibrate.hpp"
 #include "server/calibration/test_floaters.hpp"
@@ -163,6 +169,124 @@ TEST(CalibrationFit, InitialParametersThatCapsizeAreAnErrorNamingTheRun) {
     EXPECT_NE(m.find("the initial parameters do not give a usable run"), std::string::npos) << m;
     EXPECT_NE(m.find("pitch-decay"), std::string::npos) << m;
   }
+}
+
+// Pair recovery (source: the engine itself): three parameters of the spar perturbed by 20 to
+// 30 % (plate drag 4 -> 5, pitch linear damping 10 -> 13 N m s/rad, centre of gravity z -0.70
+// -> -0.72 m); the measurement is the crest/trough pair of a focused group (F11's spectrum
+// and focus amplitude) run with the perturbed spar, seeded Gaussian noise on both records;
+// the target compares the heave and pitch odd and even parts. With independent white noise
+// of std s on the two records, odd = (crest - trough) / 2 and even = (crest + trough) / 2
+// carry independent white noise of std s / sqrt(2): the residuals are independent, so the
+// covariance's standard deviations are the right yardstick for the 3-sigma coverage.
+TEST(CalibrationFit, RecoversThreeParametersFromACrestTroughPair) {
+  const double noise_heave = 4e-5, noise_pitch = 0.005;  // m, deg: an optical tracker's precision
+  const json truth = ct::spar(5.0, 40.0, 13.0, -0.72);
+  // One target per channel, each with its channel's noise (a measured pair has one noise std).
+  auto pair_target = [&](const char* channel, double noise, int seed) {
+    return json{{"name", std::string("focused pair, ") + channel},
+                {"type", "pair"},
+                {"case", ct::focused_case("group", 30.0, 10.0)},
+                {"channels", {channel}},
+                {"parts", {"odd", "even"}},
+                {"window", {5.0, 30.0}},
+                {"uncertainty", noise / std::sqrt(2.0)},
+                {"measured", {{"simulate", truth}, {"noise", {{"std", noise}, {"seed", seed}}}}}};
+  };
+  json spec{
+      {"name", "pair recovery"},
+      {"floater", ct::spar()},
+      {"parameters",
+       {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}},
+        {{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}, {"scale", 10.0}},
+        {{"path", "mass.cog[2]"}, {"lower", -0.78}, {"upper", -0.6}, {"scale", 0.1}}}},
+      {"targets", {pair_target("heave", noise_heave, 21), pair_target("pitch", noise_pitch, 22)}}};
+  const auto parsed = cal::parse_calibration_spec(spec);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  // The two targets share the crest and trough runs: 2 cases.
+  EXPECT_EQ(parsed.value->cases.size(), 2u);
+  const auto r = cal::calibrate(*parsed.value);
+  print(r);
+  const double expected[] = {5.0, 13.0, -0.72};
+  EXPECT_EQ(r.termination, "CONVERGENCE") << r.message;
+  EXPECT_TRUE(r.not_identifiable.empty());
+  // The residuals left are the noise: 2 F / (m - n) near 1 (3 x sqrt(2 / (m - n)) = 0.12).
+  EXPECT_GT(r.residual_variance, 0.85);
+  EXPECT_LT(r.residual_variance, 1.15);
+  ASSERT_EQ(r.parameters.size(), 3u);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto& p = r.parameters[j];
+    SCOPED_TRACE(p.path);
+    EXPECT_CLOSE(p.final, expected[j], kRecoveryTolerance, 0.0);
+    ASSERT_TRUE(p.std_dev.has_value());
+    EXPECT_LT(std::abs(p.final - expected[j]), kCoverageSigmas * *p.std_dev)
+        << "fit " << p.final << " truth " << expected[j] << " std_dev " << *p.std_dev;
+    EXPECT_LT(*p.std_dev, kRecoveryTolerance / kCoverageSigmas * std::abs(expected[j]));
+  }
+}
+
+// The peak ratios are the decomposition summary's (analysis::summarize, which the server's
+// summary and the paper comparison use): computed independently here from the same two runs
+// decomposed by analysis::decompose_pair, they agree to round-off.
+TEST(CalibrationFit, PeakAndChannelRatiosAreTheSummarysRatios) {
+  namespace ba = basintwin::analysis;
+  const json truth = ct::spar(5.0, 40.0, 13.0, -0.72);
+  json spec{{"name", "ratios"},
+            {"floater", ct::spar()},
+            {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}}}},
+            {"targets",
+             {{{"name", "heave sub/odd"},
+               {"type", "peak_ratio"},
+               {"case", ct::focused_case("group", 30.0, 10.0)},
+               {"channel", "heave"},
+               {"part", "even_sub"},
+               {"measured", {{"simulate", truth}}}},
+              {{"name", "pitch/heave odd"},
+               {"type", "channel_ratio"},
+               {"case", ct::focused_case("group", 30.0, 10.0)},
+               {"channel", "pitch"},
+               {"reference_channel", "heave"},
+               {"measured", {{"simulate", truth}}}}}}};
+  const auto parsed = cal::parse_calibration_spec(spec);
+  ASSERT_TRUE(parsed.ok()) << parsed.message();
+  const auto& s = *parsed.value;
+  ASSERT_EQ(s.cases.size(), 2u);
+  // The independent route: run both twins, decompose, summarise.
+  auto figures = [&](const json& floater) {
+    auto run = [&](const basintwin::cases::CaseSpec& c) {
+      basintwin::cases::CaseSpec k = c;
+      const auto f = basintwin::floaters::parse_floater(floater, "floater");
+      k.floater = "floater";
+      k.floater_definition = basintwin::floaters::to_json(*f.value).dump();
+      return cal::table_of(basintwin::sim::run_case(k));
+    };
+    const auto crest = run(s.cases[0]), trough = run(s.cases[1]);
+    const auto d = ba::decompose_pair({"crest", &crest}, {"trough", &trough});
+    double heave_ratio = NAN, heave_odd = NAN, pitch_odd = NAN;
+    for (const auto& c : ba::summarize(d)) {
+      for (const auto& p : c.parts) {
+        if (c.channel == "heave" && p.part == "even_sub") heave_ratio = p.peak.ratio_to_odd;
+        if (c.channel == "heave" && p.part == "odd") heave_odd = p.peak.peak;
+        if (c.channel == "pitch" && p.part == "odd") pitch_odd = p.peak.peak;
+      }
+    }
+    return std::make_pair(heave_ratio, pitch_odd / heave_odd);
+  };
+  const auto [truth_sub, truth_pitch] = figures(truth);
+  ASSERT_TRUE(std::isfinite(truth_sub) && truth_sub > 0.0);
+  // Round-off only: the same operations on the same numbers. The measured values (the spec
+  // reader's route) ...
+  EXPECT_CLOSE(s.targets[0].measured_value, truth_sub, 1e-12, 0.0);
+  EXPECT_CLOSE(s.targets[1].measured_value, truth_pitch, 1e-12, 0.0);
+  // ... and the simulated ones at the start of a fit (the evaluator's route), the base spar.
+  auto one_step = s;
+  one_step.solver.max_iterations = 1;
+  const auto r = cal::calibrate(one_step);
+  const auto [base_sub, base_pitch] = figures(ct::spar());
+  ASSERT_TRUE(r.targets[0].before && r.targets[1].before);
+  EXPECT_CLOSE(*r.targets[0].before, base_sub, 1e-12, 0.0);
+  EXPECT_CLOSE(*r.targets[1].before, base_pitch, 1e-12, 0.0);
+  EXPECT_NE(base_sub, truth_sub);  // the plate drag moves the ratio: the check is not vacuous
 }
 
 }  // namespace

@@ -103,7 +103,8 @@ TEST(CalibrationSpec, AValidSpecReads) {
   EXPECT_EQ(s.parameters[0].initial, 4.0);  // from the definition
   EXPECT_EQ(s.parameters[0].scale, 4.0);    // |initial|
   ASSERT_EQ(s.targets.size(), 1u);
-  EXPECT_EQ(s.targets[0].channels, std::vector<std::string>{"heave"});
+  ASSERT_EQ(s.targets[0].series.size(), 1u);
+  EXPECT_EQ(s.targets[0].series[0].channel, "heave");
   EXPECT_EQ(s.targets[0].measured.front().size(), 31u);  // 0 .. 6 s at 5 Hz
 }
 
@@ -198,3 +199,181 @@ TEST(CalibrationSpec, ABuiltInFloaterIsEditedInItsShippedDocument) {
 }
 
 }  // namespace
+
+namespace {
+
+// A valid pair spec: the spar in a short focused group, heave and pitch parts, measured with
+// the spar itself.
+json pair_spec() {
+  json s = base_spec();
+  s["targets"] = {{{"name", "pair"},
+                   {"type", "pair"},
+                   {"case", ct::focused_case("group", 20.0, 5.0)},
+                   {"channels", {"heave", "pitch"}},
+                   {"parts", {"odd", "even_sub"}},
+                   {"window", {5.0, 15.0}},
+                   {"measured", {{"simulate", ct::spar()}}}}};
+  return s;
+}
+
+json ratio_target(const std::string& type) {
+  return {{"name", type},
+          {"type", type},
+          {"case", ct::focused_case("group", 20.0, 5.0)},
+          {"channel", "heave"},
+          {"part", "even_sub"},
+          {"value", 0.1},
+          {"uncertainty", 0.01}};
+}
+
+}  // namespace
+
+TEST(CalibrationSpec, PairTargetsReadTheirSeriesOnTheSimulationsTimes) {
+  const auto r = cal::parse_calibration_spec(pair_spec());
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto& t = r.value->targets.at(0);
+  EXPECT_EQ(t.type, cal::TargetType::kPair);
+  ASSERT_EQ(t.series.size(), 4u);  // channels x parts
+  EXPECT_EQ(t.series[1].label(), "heave.even_sub");
+  EXPECT_EQ(t.series[2].label(), "pitch.odd");
+  EXPECT_EQ(t.measured.front().size(), 51u);  // 5 .. 15 s at 5 Hz
+  // The crest and its trough twin are two cases, run once per evaluation.
+  ASSERT_EQ(r.value->cases.size(), 2u);
+  EXPECT_EQ(r.value->cases[t.trough_case_index].wave.phase_deg, 180.0);
+  EXPECT_EQ(r.value->cases[t.case_index].wave.phase_deg, 0.0);
+}
+
+TEST(CalibrationSpec, PairFieldErrorsNameTheField) {
+  {  // a pair needs waves
+    json s = pair_spec();
+    s["targets"][0]["case"] = ct::decay_case("still", {{"heave", 0.05}}, 6.0, 5.0);
+    const std::string e = parse_error(s, "targets[0].case.wave.type");
+    EXPECT_NE(e.find("a wave"), std::string::npos) << e;
+  }
+  {  // parts of the decomposition or the records only
+    json s = pair_spec();
+    s["targets"][0]["parts"] = {"odd", "odd_sub"};
+    const std::string e = parse_error(s, "targets[0].parts");
+    EXPECT_NE(e.find("\"odd_sub\" is not allowed: one of odd, even, even_sub, even_super"),
+              std::string::npos)
+        << e;
+  }
+  {  // a measured pair has both records
+    json s = pair_spec();
+    s["targets"][0]["measured"] = {{"crest", {{"csv", "crest.csv"}}}};
+    const std::string e = parse_error(s, "targets[0].measured.trough");
+    EXPECT_NE(e.find("a measured pair"), std::string::npos) << e;
+  }
+  {  // a channel the measured pair does not have
+    json s = pair_spec();
+    s["targets"][0]["channels"] = {"heave", "tension.ML1"};
+    const std::string e = parse_error(s, "targets[0].channels");
+    EXPECT_NE(e.find("\"tension.ML1\" is not allowed: a channel of the measured pair"),
+              std::string::npos)
+        << e;
+  }
+  {  // an uncertainty for every series
+    json s = pair_spec();
+    s["targets"][0]["uncertainty"] = {{"heave", 1e-3}};
+    const std::string e = parse_error(s, "targets[0].uncertainty");
+    EXPECT_NE(e.find("pitch.odd"), std::string::npos) << "names the series without one: " << e;
+  }
+  {  // a catalogue case by name
+    json s = pair_spec();
+    s["targets"][0]["case"] = "F99";
+    const std::string e = parse_error(s, "targets[0].case");
+    EXPECT_NE(e.find("the name of a catalogue case (F11"), std::string::npos) << e;
+  }
+  {  // the window inside the measurement and the run
+    json s = pair_spec();
+    s["targets"][0]["window"] = {5.0, 25.0};
+    const std::string e = parse_error(s, "targets[0].window");
+    EXPECT_NE(e.find("inside both the measured pair"), std::string::npos) << e;
+  }
+}
+
+TEST(CalibrationSpec, PeakAndChannelRatioFieldErrorsNameTheField) {
+  auto spec_with = [](const json& target) {
+    json s = base_spec();
+    s["targets"] = {target};
+    return s;
+  };
+  {  // the numerator's part is required
+    json t = ratio_target("peak_ratio");
+    t.erase("part");
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].part").find("required"), std::string::npos);
+  }
+  {  // a raw record is not a part of the summary
+    json t = ratio_target("peak_ratio");
+    t["part"] = "crest";
+    const std::string e = parse_error(spec_with(t), "targets[0].part");
+    EXPECT_NE(e.find("\"crest\" is not allowed: one of odd, even, even_sub, even_super"),
+              std::string::npos)
+        << e;
+  }
+  {  // two different parts
+    json t = ratio_target("peak_ratio");
+    t["reference_part"] = "even_sub";
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].reference_part").find("a part other than"),
+              std::string::npos);
+  }
+  {  // a channel the runs record (the spar has no lines)
+    json t = ratio_target("peak_ratio");
+    t["channel"] = "tension.ML3";
+    const std::string e = parse_error(spec_with(t), "targets[0].channel");
+    EXPECT_NE(e.find("a channel the case's runs record (it has: eta.WG9, surge"),
+              std::string::npos)
+        << e;
+  }
+  {  // channel_ratio: the denominator's channel is required, and differs
+    json t = ratio_target("channel_ratio");
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].reference_channel").find("required"),
+              std::string::npos);
+    t["reference_channel"] = "heave";
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].reference_channel")
+                  .find("a channel other than \"channel\""),
+              std::string::npos);
+    t["reference_channel"] = "pitch";
+    t["reference_part"] = "odd";
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].reference_part").find("one part"),
+              std::string::npos);
+  }
+  {  // fields of other target types
+    json t = ratio_target("peak_ratio");
+    t["channels"] = {"heave"};
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].channels").find("only for a record or pair"),
+              std::string::npos);
+    json d = base_spec()["targets"][0];
+    d["part"] = "odd";
+    EXPECT_NE(parse_error(spec_with(d), "targets[0].part").find("only for a peak_ratio"),
+              std::string::npos);
+  }
+  {  // a feature of a still-water case has no pair
+    json t = ratio_target("channel_ratio");
+    t["reference_channel"] = "pitch";
+    t["case"] = ct::decay_case("still", {{"heave", 0.05}}, 6.0, 5.0);
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].case.wave.type").find("trough twin"),
+              std::string::npos);
+  }
+  {  // the uncertainty is a number
+    json t = ratio_target("peak_ratio");
+    t["uncertainty"] = {{"heave", 0.01}};
+    EXPECT_NE(parse_error(spec_with(t), "targets[0].uncertainty").find("> 0"), std::string::npos);
+  }
+}
+
+TEST(CalibrationSpec, TiedPathsTakeTheParametersValue) {
+  json s = base_spec();
+  s["floater"] = ct::spar(4.0, 40.0, 10.0, -0.7, true);
+  s["parameters"][0]["tied"] = {"heave_plates[plate copy].axial_cd"};
+  const auto r = cal::parse_calibration_spec(s);
+  ASSERT_TRUE(r.ok()) << r.message();
+  const auto c = cal::make_candidate(*r.value, {6.5});
+  EXPECT_EQ(c.document["heave_plates"][0]["axial_cd"], 6.5);
+  EXPECT_EQ(c.document["heave_plates"][1]["axial_cd"], 6.5);
+  s["parameters"][0]["tied"] = {"heave_plates[plate copy].axial_cdd"};
+  EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("not a known field"), std::string::npos);
+  s["parameters"][0]["tied"] = {"heave_plates[plate].axial_cd"};
+  EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("a path no other parameter has"),
+            std::string::npos);
+}

@@ -25,14 +25,128 @@ std::string to_string(TargetType type) {
       return "natural_period";
     case TargetType::kDampingRatio:
       return "damping_ratio";
+    case TargetType::kPair:
+      return "pair";
+    case TargetType::kPeakRatio:
+      return "peak_ratio";
+    case TargetType::kChannelRatio:
+      return "channel_ratio";
   }
   return "unknown";
+}
+
+bool is_series(TargetType type) { return type == TargetType::kRecord || type == TargetType::kPair; }
+bool is_pair_feature(TargetType type) {
+  return type == TargetType::kPeakRatio || type == TargetType::kChannelRatio;
+}
+
+std::string to_string(PairPart part) {
+  switch (part) {
+    case PairPart::kOdd:
+      return "odd";
+    case PairPart::kEven:
+      return "even";
+    case PairPart::kEvenSub:
+      return "even_sub";
+    case PairPart::kEvenSuper:
+      return "even_super";
+    case PairPart::kCrest:
+      return "crest";
+    case PairPart::kTrough:
+      return "trough";
+  }
+  return "unknown";
+}
+
+std::optional<PairPart> pair_part_from(const std::string& name) {
+  for (PairPart p : {PairPart::kOdd, PairPart::kEven, PairPart::kEvenSub, PairPart::kEvenSuper,
+                     PairPart::kCrest, PairPart::kTrough}) {
+    if (to_string(p) == name) return p;
+  }
+  return std::nullopt;
+}
+
+std::string Series::label() const {
+  return part == PairPart::kCrest || part == PairPart::kTrough ? channel
+                                                               : channel + "." + to_string(part);
+}
+
+cases::CaseSpec trough_twin(const cases::CaseSpec& crest) {
+  cases::CaseSpec t = crest;
+  t.name = crest.name + "-trough";
+  t.wave.phase_deg = std::fmod(crest.wave.phase_deg + 180.0, 360.0);
+  return t;
+}
+
+const std::vector<double>* PairAnalysis::series(const std::string& channel, PairPart part) const {
+  if (part == PairPart::kCrest || part == PairPart::kTrough) {
+    const io::TimeSeriesTable& t = part == PairPart::kCrest ? crest : trough;
+    const auto col = t.find(channel);
+    return col ? &t.columns[*col] : nullptr;
+  }
+  for (const auto& c : decomposition.channels) {
+    if (c.channel != channel) continue;
+    switch (part) {
+      case PairPart::kOdd:
+        return &c.odd;
+      case PairPart::kEven:
+        return &c.even;
+      case PairPart::kEvenSub:
+        return &c.even_sub;
+      case PairPart::kEvenSuper:
+        return &c.even_super;
+      default:
+        return nullptr;
+    }
+  }
+  return nullptr;
+}
+
+double PairAnalysis::peak(const std::string& channel, PairPart part) const {
+  for (const auto& s : summary) {
+    if (s.channel != channel) continue;
+    for (const auto& p : s.parts) {
+      if (p.part == to_string(part)) return p.peak.valid ? p.peak.peak : std::nan("");
+    }
+  }
+  return std::nan("");
+}
+
+PairAnalysis analyse_pair(io::TimeSeriesTable crest, io::TimeSeriesTable trough) {
+  PairAnalysis a;
+  a.crest = std::move(crest);
+  a.trough = std::move(trough);
+  // As the server's HarmonicAnalyzer: every channel both records have, in the crest's order,
+  // the default options (cut-off from the first wave gauge's odd spectrum), one thread.
+  // Measured records may differ in length: both are trimmed to their common window (align;
+  // a no-op for the simulated pair, whose records are equal in length).
+  analysis::DecomposeOptions options;
+  options.align = true;
+  for (const auto& name : a.crest.channels) {
+    if (a.trough.find(name)) options.channels.push_back(name);
+  }
+  if (options.channels.empty()) {
+    throw std::invalid_argument("the crest and trough records share no channel");
+  }
+  a.decomposition =
+      analysis::decompose_pair({"crest", &a.crest}, {"trough", &a.trough}, options);
+  a.summary = analysis::summarize(a.decomposition);
+  return a;
+}
+
+io::TimeSeriesTable table_of(const sim::RunOutput& out) {
+  io::TimeSeriesTable t;
+  for (std::size_t k = 0; k < out.samples(); ++k) t.time.push_back(out.start_time + k * out.dt);
+  t.channels = out.names;
+  t.columns = out.channels;
+  return t;
 }
 
 Candidate make_candidate(const CalibrationSpec& spec, const std::vector<double>& values) {
   Candidate c{spec.base_document, {}};
   for (std::size_t i = 0; i < spec.parameters.size() && i < values.size(); ++i) {
     write_parameter(c.document, spec.parameters[i].path, values[i]);
+    for (const auto& t : spec.parameters[i].tied) write_parameter(c.document, t, values[i]);
   }
   c.floater = floaters::parse_floater(c.document, "floater");
   return c;
@@ -154,12 +268,69 @@ std::vector<double> gaussian_noise(std::size_t n, double sigma, std::uint64_t se
   return out;
 }
 
-io::TimeSeriesTable table_of(const sim::RunOutput& out) {
-  io::TimeSeriesTable t;
-  for (std::size_t k = 0; k < out.samples(); ++k) t.time.push_back(out.start_time + k * out.dt);
-  t.channels = out.names;
-  t.columns = out.channels;
-  return t;
+// The noise block of a simulated measurement: {"std": S, "seed": N}.
+struct Noise {
+  double sigma = 0.0;
+  std::uint64_t seed = 1;
+};
+Noise read_noise(const json* noise, const std::string& field, std::vector<FieldError>& errors) {
+  Noise n;
+  if (noise == nullptr) return n;
+  Fields nf(*noise, field, errors);
+  n.sigma = nf.number("std", ">= 0 (standard deviation of Gaussian noise added to every sample)")
+                .value_or(0.0);
+  if (n.sigma < 0.0) nf.add("std", num(n.sigma), ">= 0");
+  const json* s = nf.get("seed");
+  if (s != nullptr) {
+    if (!s->is_number_integer() || s->get<long long>() < 0) {
+      nf.add("seed", short_dump(*s), "an integer >= 0");
+    } else {
+      n.seed = static_cast<std::uint64_t>(s->get<long long>());
+    }
+  }
+  nf.finish();
+  return n;
+}
+
+// The case run with the floater, plus the noise (channel i with the seed seed + i).
+io::TimeSeriesTable simulate_record(const cases::CaseSpec& run_case,
+                                    const floaters::FloaterSpec& floater, const Noise& noise) {
+  cases::CaseSpec c = run_case;
+  c.floater = floater.id.empty() ? "measured" : floater.id;
+  c.floater_definition = floaters::to_json(floater).dump();
+  io::TimeSeriesTable table = table_of(sim::run_case(c));
+  if (noise.sigma > 0.0) {
+    for (std::size_t i = 0; i < table.columns.size(); ++i) {
+      const auto n = gaussian_noise(table.size(), noise.sigma, noise.seed + i);
+      for (std::size_t k = 0; k < table.size(); ++k) table.columns[i][k] += n[k];
+    }
+  }
+  return table;
+}
+
+// A CSV record named by a spec field (relative to base_dir).
+std::optional<io::TimeSeriesTable> read_csv_record(const json& csv, Fields& f,
+                                                   const std::optional<std::filesystem::path>& base_dir) {
+  if (!csv.is_string()) {
+    f.add("csv", short_dump(csv), "a path to a CSV file (docs/offline-tools.md format)");
+    return std::nullopt;
+  }
+  if (!base_dir) {
+    f.add("csv", csv.dump(), "a record inline is not supported here: files need the offline command");
+    return std::nullopt;
+  }
+  const std::filesystem::path p = std::filesystem::path(csv.get<std::string>()).is_absolute()
+                                      ? std::filesystem::path(csv.get<std::string>())
+                                      : *base_dir / csv.get<std::string>();
+  try {
+    io::TimeSeriesTable table = io::read_csv(p);
+    io::uniform_step(table, p.string());
+    return table;
+  } catch (const std::exception& e) {
+    f.add("csv", csv.dump(),
+          std::string("a readable, uniformly sampled CSV record (") + e.what() + ")");
+    return std::nullopt;
+  }
 }
 
 // A measured record: {"csv": PATH} or {"simulate": FLOATER, "noise": {"std", "seed"}}.
@@ -176,79 +347,81 @@ std::optional<io::TimeSeriesTable> read_measured(
     f.add("", short_dump(v), "one of {\"csv\": PATH} or {\"simulate\": FLOATER}");
     return std::nullopt;
   }
-  io::TimeSeriesTable table;
   if (csv != nullptr) {
     if (noise != nullptr) f.add("noise", short_dump(*noise), "only with \"simulate\"");
-    if (!csv->is_string()) {
-      f.add("csv", short_dump(*csv), "a path to a CSV file (docs/offline-tools.md format)");
-      return std::nullopt;
-    }
-    if (!base_dir) {
-      f.add("csv", csv->dump(),
-            "a record inline is not supported here: files need the offline command");
-      return std::nullopt;
-    }
-    const std::filesystem::path p = std::filesystem::path(csv->get<std::string>()).is_absolute()
-                                        ? std::filesystem::path(csv->get<std::string>())
-                                        : *base_dir / csv->get<std::string>();
-    try {
-      table = io::read_csv(p);
-      io::uniform_step(table, p.string());
-    } catch (const std::exception& e) {
-      f.add("csv", csv->dump(),
-            std::string("a readable, uniformly sampled CSV record (") + e.what() + ")");
-      return std::nullopt;
-    }
-    return table;
+    return read_csv_record(*csv, f, base_dir);
   }
   if (run_case == nullptr) return std::nullopt;  // the case had errors, reported already
   const auto floater = read_floater(*simulate, f.field("simulate"), errors);
+  const Noise n = read_noise(noise, f.field("noise"), errors);
   if (!floater) return std::nullopt;
-  double sigma = 0.0;
-  std::uint64_t seed = 1;
-  if (noise != nullptr) {
-    Fields nf(*noise, f.field("noise"), errors);
-    sigma = nf.number("std", ">= 0 (standard deviation of Gaussian noise added to every sample)")
-                .value_or(0.0);
-    if (sigma < 0.0) nf.add("std", num(sigma), ">= 0");
-    const json* s = nf.get("seed");
-    if (s != nullptr) {
-      if (!s->is_number_integer() || s->get<long long>() < 0) {
-        nf.add("seed", short_dump(*s), "an integer >= 0");
-      } else {
-        seed = static_cast<std::uint64_t>(s->get<long long>());
-      }
-    }
-    nf.finish();
-  }
-  cases::CaseSpec c = *run_case;
-  c.floater = floater->second.id.empty() ? "measured" : floater->second.id;
-  c.floater_definition = floaters::to_json(floater->second).dump();
   try {
-    table = table_of(sim::run_case(c));
+    return simulate_record(*run_case, floater->second, n);
   } catch (const std::exception& e) {
     f.add("simulate", "(definition)",
           std::string("a floater whose run succeeds (") + e.what() + ")");
     return std::nullopt;
   }
-  if (sigma > 0.0) {
-    for (std::size_t i = 0; i < table.columns.size(); ++i) {
-      const auto n = gaussian_noise(table.size(), sigma, seed + i);
-      for (std::size_t k = 0; k < table.size(); ++k) table.columns[i][k] += n[k];
-    }
-  }
-  return table;
 }
 
-// Linear interpolation of a column at t (t inside the table's time range).
-double interpolate(const io::TimeSeriesTable& t, std::size_t column, double time) {
-  const auto& x = t.time;
+// A measured crest/trough pair: {"crest": RECORD, "trough": RECORD} (each a record as above)
+// or {"simulate": FLOATER, "noise": {...}}: both twins run with that floater, the trough's
+// noise from its own seeds (seed + 1000003 + i), so the two records' noise is independent.
+std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> read_measured_pair(
+    const json& v, const std::string& field, const cases::CaseSpec* crest_case,
+    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors) {
+  Fields f(v, field, errors);
+  if (!v.is_object()) return std::nullopt;
+  const json* crest = f.get("crest");
+  const json* trough = f.get("trough");
+  const json* simulate = f.get("simulate");
+  const json* noise = f.get("noise");
+  f.finish();
+  const std::string allowed =
+      "a measured pair: {\"crest\": RECORD, \"trough\": RECORD} (each {\"csv\": PATH} or "
+      "{\"simulate\": FLOATER}) or {\"simulate\": FLOATER, \"noise\": {...}}";
+  if (simulate != nullptr) {
+    if (crest != nullptr || trough != nullptr) {
+      f.add("", short_dump(v), allowed + ", not both");
+      return std::nullopt;
+    }
+    if (crest_case == nullptr) return std::nullopt;
+    const auto floater = read_floater(*simulate, f.field("simulate"), errors);
+    const Noise n = read_noise(noise, f.field("noise"), errors);
+    if (!floater) return std::nullopt;
+    try {
+      Noise nt = n;
+      nt.seed = n.seed + 1000003;
+      return std::make_pair(simulate_record(*crest_case, floater->second, n),
+                            simulate_record(trough_twin(*crest_case), floater->second, nt));
+    } catch (const std::exception& e) {
+      f.add("simulate", "(definition)",
+            std::string("a floater whose runs succeed (") + e.what() + ")");
+      return std::nullopt;
+    }
+  }
+  if (noise != nullptr) f.add("noise", short_dump(*noise), "only with \"simulate\"");
+  if (crest == nullptr || trough == nullptr) {
+    f.add(crest == nullptr ? "crest" : "trough", "", allowed);
+    return std::nullopt;
+  }
+  std::optional<cases::CaseSpec> trough_case;
+  if (crest_case != nullptr) trough_case = trough_twin(*crest_case);
+  auto a = read_measured(*crest, f.field("crest"), crest_case, base_dir, errors);
+  auto b = read_measured(*trough, f.field("trough"), trough_case ? &*trough_case : nullptr,
+                         base_dir, errors);
+  if (!a || !b) return std::nullopt;
+  return std::make_pair(std::move(*a), std::move(*b));
+}
+
+// Linear interpolation of y(x) at t (t inside x's range).
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double time) {
   auto it = std::lower_bound(x.begin(), x.end(), time);
-  if (it == x.end()) return t.columns[column].back();
+  if (it == x.end()) return y.back();
   std::size_t j = static_cast<std::size_t>(it - x.begin());
-  if (j == 0 || *it == time) return t.columns[column][j];
+  if (j == 0 || *it == time) return y[j];
   const double a = (time - x[j - 1]) / (x[j] - x[j - 1]);
-  return (1.0 - a) * t.columns[column][j - 1] + a * t.columns[column][j];
+  return (1.0 - a) * y[j - 1] + a * y[j];
 }
 
 // The simulation's sample times: 0, dt, ..., every sample a run of the case has.
@@ -339,6 +512,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     const auto upper = pf.number("upper", "a finite number (the upper bound)", true);
     const auto scale = pf.number("scale", "> 0 (the parameter's typical size)");
     const auto step = pf.number("step", "> 0 and below (upper - lower) / 2");
+    const json* tied = pf.get("tied");
     pf.finish();
     if (!text) continue;
     try {
@@ -377,6 +551,37 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       pf.add("path", as_json_text(*text), "a path to a real-valued field (segments is an integer)");
       continue;
     }
+    if (tied != nullptr) {
+      bool ok = tied->is_array() && !tied->empty();
+      if (!ok) pf.add("tied", short_dump(*tied), "a non-empty array of parameter paths");
+      for (std::size_t k = 0; ok && k < tied->size(); ++k) {
+        const json& tp = (*tied)[k];
+        const std::string tf_name = "tied[" + std::to_string(k) + "]";
+        if (!tp.is_string()) {
+          pf.add(tf_name, short_dump(tp), "a parameter path (a string)");
+          ok = false;
+          break;
+        }
+        try {
+          const ParameterPath path = parse_parameter_path(tp.get<std::string>());
+          read_parameter(spec.base_document, path);
+          json trial = spec.base_document;
+          write_parameter(trial, path, lower.value_or(0.0));
+          for (const auto& e : floaters::parse_floater(trial, "floater").errors) {
+            if (e.find("is not a known field") != std::string::npos)
+              throw std::invalid_argument("a field of the floater schema (docs/floater.md): " + e);
+          }
+          if (!paths.insert(path.text).second)
+            throw std::invalid_argument("a path no other parameter has (nor this one)");
+          p.tied.push_back(path);
+        } catch (const std::exception& e) {
+          pf.add(tf_name, tp.dump(), std::string("a path to a number of the floater definition: ") +
+                                         e.what());
+          ok = false;
+        }
+      }
+      if (!ok) continue;
+    }
     if (!initial && !in_doc) {
       pf.add("initial", "", "required: the floater definition does not give " + *text);
       continue;
@@ -411,6 +616,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
                                       {"upper", p.upper}}) {
       json trial = spec.base_document;
       write_parameter(trial, p.path, value);
+      for (const auto& t : p.tied) write_parameter(trial, t, value);
       const auto read = floaters::parse_floater(trial, "floater");
       if (!read.ok()) {
         const std::string& e = read.errors.front();
@@ -428,6 +634,16 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
 
   // Targets.
   std::vector<std::string> canonical;  // of spec.cases, to run equal cases once
+  auto case_index = [&](const cases::CaseSpec& c) {
+    const std::string text = cases::canonical_text(c);
+    auto it = std::find(canonical.begin(), canonical.end(), text);
+    const auto index = static_cast<std::size_t>(it - canonical.begin());
+    if (it == canonical.end()) {
+      canonical.push_back(text);
+      spec.cases.push_back(c);
+    }
+    return index;
+  };
   const json* ts = top.get("targets");
   if (ts == nullptr || !ts->is_array() || ts->empty()) {
     top.add("targets", ts ? short_dump(*ts) : "", "a non-empty array of targets");
@@ -449,42 +665,110 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     const json* decay = tf.get("decay");
     const auto amplitude =
         tf.number("amplitude", "a finite number (the damping ratio's amplitude)");
+    const json* parts = tf.get("parts");
+    const auto part = tf.string("part");
+    const auto reference_part = tf.string("reference_part");
+    const auto reference_channel = tf.string("reference_channel");
     tf.finish();
     if (!type) continue;
-    if (*type == "record") {
-      t.type = TargetType::kRecord;
-    } else if (*type == "natural_period") {
-      t.type = TargetType::kNaturalPeriod;
-    } else if (*type == "damping_ratio") {
-      t.type = TargetType::kDampingRatio;
-    } else {
+    const std::pair<const char*, TargetType> kTypes[] = {
+        {"record", TargetType::kRecord},         {"natural_period", TargetType::kNaturalPeriod},
+        {"damping_ratio", TargetType::kDampingRatio}, {"pair", TargetType::kPair},
+        {"peak_ratio", TargetType::kPeakRatio},  {"channel_ratio", TargetType::kChannelRatio}};
+    bool known = false;
+    for (const auto& [n, tt] : kTypes) {
+      if (*type == n) t.type = tt, known = true;
+    }
+    if (!known) {
       tf.add("type", as_json_text(*type),
-             "one of \"record\", \"natural_period\", \"damping_ratio\"");
+             "one of \"record\", \"natural_period\", \"damping_ratio\", \"pair\", "
+             "\"peak_ratio\", \"channel_ratio\"");
       continue;
     }
-    const bool record = t.type == TargetType::kRecord;
+    const bool series = is_series(t.type);
+    const bool pair = t.type == TargetType::kPair || is_pair_feature(t.type);
+    const bool decay_feature =
+        t.type == TargetType::kNaturalPeriod || t.type == TargetType::kDampingRatio;
     if (weight) {
       if (*weight <= 0.0)
         tf.add("weight", num(*weight), "> 0");
       else
         t.weight = *weight;
     }
-    // The case, with the base floater (so its checks see a floater).
+    // Fields of other target types.
+    const std::string type_text = as_json_text(*type);
+    if (!series && channels != nullptr)
+      tf.add("channels", short_dump(*channels), "only for a record or pair target");
+    if (!series && window != nullptr)
+      tf.add("window", short_dump(*window), "only for a record or pair target");
+    if (t.type != TargetType::kPair && parts != nullptr)
+      tf.add("parts", short_dump(*parts), "only for a pair target");
+    if (!is_pair_feature(t.type)) {
+      if (part) tf.add("part", as_json_text(*part), "only for a peak_ratio or channel_ratio target");
+      if (reference_part)
+        tf.add("reference_part", as_json_text(*reference_part), "only for a peak_ratio target");
+      if (reference_channel)
+        tf.add("reference_channel", as_json_text(*reference_channel),
+               "only for a channel_ratio target");
+    }
+    if (!decay_feature && decay != nullptr)
+      tf.add("decay", short_dump(*decay), "only for a natural_period or damping_ratio target");
+    if (series && channel)
+      tf.add("channel", as_json_text(*channel), "left out: a " + type_text + " target takes \"channels\"");
+    if (t.type == TargetType::kChannelRatio && reference_part)
+      tf.add("reference_part", as_json_text(*reference_part),
+             "left out: a channel_ratio compares one part (\"part\") of two channels");
+    if (t.type == TargetType::kPeakRatio && reference_channel)
+      tf.add("reference_channel", as_json_text(*reference_channel),
+             "left out: a peak_ratio compares two parts of one channel (use channel_ratio)");
+    if (amplitude && t.type != TargetType::kDampingRatio)
+      tf.add("amplitude", num(*amplitude), "only for a damping_ratio target");
+    // The case, with the base floater (so its checks see a floater): an object, the name of a
+    // catalogue case, or an object whose "catalog_case" names one and whose other fields
+    // replace the catalogue case's.
     std::optional<cases::CaseSpec> run_case;
+    std::optional<json> c;
+    const auto& catalog = cases::Catalog::builtin();
+    auto from_catalog = [&](const json& name, const std::string& field) -> std::optional<json> {
+      const cases::CaseSpec* found =
+          name.is_string() ? catalog.find_case(name.get<std::string>()) : nullptr;
+      if (found == nullptr) {
+        errors.push_back({field, short_dump(name),
+                          "the name of a catalogue case (" + catalog.case_names() + ")"});
+        return std::nullopt;
+      }
+      json j = cases::to_json(*found);
+      j.erase("floater");
+      j.erase("initial_offset");
+      return j;
+    };
     if (case_doc == nullptr) {
       tf.add("case", "",
-             "a case object (docs/cases.md) without \"floater\": the calibration supplies it");
+             "a case object (docs/cases.md) without \"floater\" (the calibration supplies it), "
+             "or the name of a catalogue case");
+    } else if (case_doc->is_string()) {
+      c = from_catalog(*case_doc, at + ".case");
     } else if (!case_doc->is_object()) {
-      tf.add("case", short_dump(*case_doc), "a case object (docs/cases.md)");
+      tf.add("case", short_dump(*case_doc),
+             "a case object (docs/cases.md) or the name of a catalogue case");
     } else if (case_doc->contains("floater")) {
       tf.add("case.floater", short_dump((*case_doc)["floater"]),
              "left out: the calibration runs the case with its candidate floater");
-    } else if (floater_ok) {
-      json c = *case_doc;
-      c["floater"] = spec.base_document;
+    } else if (case_doc->contains("catalog_case")) {
+      c = from_catalog((*case_doc)["catalog_case"], at + ".case.catalog_case");
+      if (c) {
+        json patch = *case_doc;
+        patch.erase("catalog_case");
+        c->merge_patch(patch);
+      }
+    } else {
+      c = *case_doc;
+    }
+    if (c && floater_ok) {
+      (*c)["floater"] = spec.base_document;
       const auto files =
           base_dir ? cases::files_relative_to(base_dir->string()) : cases::FileReader{};
-      auto parsed = cases::Catalog::builtin().parse(c.dump(), files);
+      auto parsed = catalog.parse(c->dump(), files);
       if (!parsed.ok()) {
         for (auto e : parsed.errors) {
           e.field = at + ".case." + e.field;
@@ -494,55 +778,136 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         run_case = *parsed.value;
       }
     }
+    if (run_case && pair && run_case->wave.type == cases::WaveType::kStill) {
+      tf.add("case.wave.type", "\"still\"",
+             "a wave (focused, regular or components): a " + type_text +
+                 " target runs the case and its trough twin (wave phase + 180 deg)");
+      run_case.reset();
+    }
     // The measurement.
     std::optional<io::TimeSeriesTable> table;
+    std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> pair_tables;
     if (measured != nullptr) {
-      if (!record && value) tf.add("value", num(*value), "left out when \"measured\" is given");
-      table = read_measured(*measured, at + ".measured", run_case ? &*run_case : nullptr, base_dir,
-                            errors);
-    } else if (record) {
+      if (!series && value) tf.add("value", num(*value), "left out when \"measured\" is given");
+      if (pair)
+        pair_tables = read_measured_pair(*measured, at + ".measured",
+                                         run_case ? &*run_case : nullptr, base_dir, errors);
+      else
+        table = read_measured(*measured, at + ".measured", run_case ? &*run_case : nullptr,
+                              base_dir, errors);
+    } else if (t.type == TargetType::kRecord) {
       tf.add("measured", "", "a measured record: {\"csv\": PATH} or {\"simulate\": FLOATER}");
+    } else if (t.type == TargetType::kPair) {
+      tf.add("measured", "",
+             "a measured pair: {\"crest\": RECORD, \"trough\": RECORD} or {\"simulate\": FLOATER}");
     } else if (!value) {
       tf.add("value", "", "the measured feature, or \"measured\": a record to compute it from");
     }
     if (!run_case) continue;
+    // The measured pair's decomposition, as the simulated pair's will be.
+    std::optional<PairAnalysis> measured_pair;
+    if (pair_tables) {
+      try {
+        measured_pair = analyse_pair(std::move(pair_tables->first), std::move(pair_tables->second));
+      } catch (const std::exception& e) {
+        tf.add("measured", "(pair)",
+               std::string("a crest/trough pair the harmonic decomposition accepts: ") + e.what());
+        continue;
+      }
+    }
+    if (pair && measured != nullptr && !measured_pair) continue;
+    if (t.type == TargetType::kRecord && !table) continue;
+    // The channels the run of the case will have (for names given before any run).
+    std::vector<std::string> run_channels;
+    for (const auto& g : run_case->gauges) run_channels.push_back("eta." + g);
+    for (const char* m : kMotionChannels) run_channels.push_back(m);
+    for (std::size_t l = 0; l < spec.base.lines.size(); ++l) {
+      const auto& name = spec.base.lines[l].name;
+      run_channels.push_back("tension." + (name.empty() ? "ML" + std::to_string(l + 1) : name));
+    }
+    for (const char* f : {"force.Fx", "force.Fy", "force.Fz", "force.Mx", "force.My", "force.Mz"})
+      run_channels.push_back(f);
+    auto list = [](const std::vector<std::string>& names) {
+      std::string have;
+      for (const auto& n : names) have += (have.empty() ? "" : ", ") + n;
+      return have;
+    };
+    const std::vector<std::string>& measured_channels =
+        measured_pair ? measured_pair->crest.channels
+                      : table ? table->channels : run_channels;
+    auto has_channel = [&](const std::string& name) {
+      return std::find(measured_channels.begin(), measured_channels.end(), name) !=
+             measured_channels.end();
+    };
+    const char* where = measured_pair ? "a channel of the measured pair"
+                        : table       ? "a channel of the measured record"
+                                      : "a channel the case's runs record";
     const std::size_t samples = case_samples(*run_case);
     const double dt = 1.0 / run_case->output_rate_hz;
-    if (record) {
-      if (!table) continue;
-      // Channels: as given, or every motion channel the record has.
+    if (series) {
+      // Channels: as given, or every motion channel the measurement has.
+      std::vector<std::string> names;
       if (channels != nullptr) {
         if (!channels->is_array() || channels->empty()) {
           tf.add("channels", short_dump(*channels), "a non-empty array of channel names");
           continue;
         }
-        for (const auto& c : *channels) {
-          if (!c.is_string()) {
+        for (const auto& ch : *channels) {
+          if (!ch.is_string()) {
             tf.add("channels", short_dump(*channels), "an array of channel names (strings)");
             break;
           }
-          t.channels.push_back(c.get<std::string>());
+          names.push_back(ch.get<std::string>());
         }
       } else {
-        for (const char* c : kMotionChannels) {
-          if (table->find(c)) t.channels.push_back(c);
+        for (const char* m : kMotionChannels) {
+          if (has_channel(m)) names.push_back(m);
         }
       }
-      bool channels_ok = !t.channels.empty();
-      for (const auto& c : t.channels) {
-        if (!table->find(c)) {
-          std::string have;
-          for (const auto& n : table->channels) have += (have.empty() ? "" : ", ") + n;
-          tf.add("channels", as_json_text(c),
-                 "a channel of the measured record (it has: " + have + ")");
+      bool channels_ok = !names.empty();
+      for (const auto& ch : names) {
+        if (!has_channel(ch)) {
+          tf.add("channels", as_json_text(ch),
+                 std::string(where) + " (it has: " + list(measured_channels) + ")");
           channels_ok = false;
         }
       }
       if (!channels_ok) continue;
-      // Window: as given, or the whole overlap of record and simulation.
+      // Parts (pairs): as given, or odd, even_sub and even_super.
+      std::vector<PairPart> part_list;
+      if (t.type == TargetType::kPair) {
+        if (parts == nullptr) {
+          part_list = {PairPart::kOdd, PairPart::kEvenSub, PairPart::kEvenSuper};
+        } else if (!parts->is_array() || parts->empty()) {
+          tf.add("parts", short_dump(*parts),
+                 "a non-empty array of odd, even, even_sub, even_super, crest, trough");
+          continue;
+        } else {
+          bool ok = true;
+          for (const auto& p : *parts) {
+            const auto pp = p.is_string() ? pair_part_from(p.get<std::string>()) : std::nullopt;
+            if (!pp || std::find(part_list.begin(), part_list.end(), *pp) != part_list.end()) {
+              tf.add("parts", short_dump(p),
+                     "one of odd, even, even_sub, even_super (parts of the decomposition), "
+                     "crest, trough (the records), each once");
+              ok = false;
+              break;
+            }
+            part_list.push_back(*pp);
+          }
+          if (!ok) continue;
+        }
+      } else {
+        part_list = {PairPart::kCrest};
+      }
+      for (const auto& ch : names)
+        for (PairPart p : part_list) t.series.push_back({ch, p});
+      // Window: as given, or the whole overlap of measurement and simulation.
+      const std::vector<double>& mtime =
+          measured_pair ? measured_pair->decomposition.time : table->time;
       const double sim_end = (samples - 1) * dt;
-      t.window_start = std::max(0.0, table->time.front());
-      t.window_end = std::min(sim_end, table->time.back());
+      t.window_start = std::max(0.0, mtime.front());
+      t.window_end = std::min(sim_end, mtime.back());
       if (window != nullptr) {
         if (!window->is_array() || window->size() != 2 || !(*window)[0].is_number() ||
             !(*window)[1].is_number() ||
@@ -551,50 +916,142 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
           continue;
         }
         const double a = (*window)[0].get<double>(), b = (*window)[1].get<double>();
-        if (a < std::max(0.0, table->time.front()) - 1e-9 || b > t.window_end + 1e-9) {
+        if (a < std::max(0.0, mtime.front()) - 1e-9 || b > t.window_end + 1e-9) {
           tf.add("window", short_dump(*window),
-                 "inside both the measured record [" + num(table->time.front()) + ", " +
-                     num(table->time.back()) + "] s and the simulation [0, " + num(sim_end) +
-                     "] s");
+                 std::string("inside both the measured ") + (measured_pair ? "pair" : "record") +
+                     " [" + num(mtime.front()) + ", " + num(mtime.back()) +
+                     "] s and the simulation [0, " + num(sim_end) + "] s");
           continue;
         }
         t.window_start = a;
         t.window_end = b;
       }
-      // Uncertainty: one number, or one per channel.
-      t.uncertainties.assign(t.channels.size(), 1.0);
+      // Uncertainty: one number, or an object by series label ("surge.even_sub") or channel.
+      t.uncertainties.assign(t.series.size(), 1.0);
       if (uncertainty != nullptr) {
         bool ok = true;
-        for (std::size_t c = 0; c < t.channels.size(); ++c) {
-          const json* u = uncertainty->is_object() && uncertainty->contains(t.channels[c])
-                              ? &(*uncertainty)[t.channels[c]]
-                              : uncertainty;
-          if (!u->is_number() || !(u->get<double>() > 0.0)) {
+        for (std::size_t k = 0; k < t.series.size(); ++k) {
+          const json* u = uncertainty;
+          if (uncertainty->is_object()) {
+            u = uncertainty->contains(t.series[k].label())  ? &(*uncertainty)[t.series[k].label()]
+                : uncertainty->contains(t.series[k].channel) ? &(*uncertainty)[t.series[k].channel]
+                                                             : nullptr;
+          }
+          if (u == nullptr || !u->is_number() || !(u->get<double>() > 0.0)) {
             tf.add("uncertainty", short_dump(*uncertainty),
-                   "> 0, or an object with a value > 0 for every channel");
+                   t.type == TargetType::kPair
+                       ? "> 0, or an object with a value > 0 for every series (key "
+                         "\"channel.part\", e.g. \"" + t.series[k].label() + "\", or \"channel\")"
+                       : "> 0, or an object with a value > 0 for every channel");
             ok = false;
             break;
           }
-          t.uncertainties[c] = u->get<double>();
+          t.uncertainties[k] = u->get<double>();
         }
         if (!ok) continue;
       }
-      // The measured channels on the simulation's times in the window.
+      // The measured series on the simulation's times in the window.
       const std::size_t first = static_cast<std::size_t>(std::ceil(t.window_start / dt - 1e-9));
       const std::size_t last =
           std::min(samples - 1, static_cast<std::size_t>(std::floor(t.window_end / dt + 1e-9)));
       t.window_start = first * dt;
       t.window_end = last * dt;
       bool finite = true;
-      for (const auto& c : t.channels) {
-        const std::size_t col = *table->find(c);
+      for (const auto& se : t.series) {
+        const std::vector<double>* y =
+            measured_pair ? measured_pair->series(se.channel, se.part)
+                          : &table->columns[*table->find(se.channel)];
         std::vector<double> m;
-        for (std::size_t k = first; k <= last; ++k) m.push_back(interpolate(*table, col, k * dt));
+        for (std::size_t k = first; k <= last; ++k) m.push_back(interpolate(mtime, *y, k * dt));
         for (double x : m) finite = finite && std::isfinite(x);
         t.measured.push_back(std::move(m));
       }
       if (!finite) {
-        tf.add("measured", "(record)", "a record without NaN in the window's channels");
+        tf.add("measured", measured_pair ? "(pair)" : "(record)",
+               "a measurement without NaN in the window's channels");
+        continue;
+      }
+    } else if (pair) {
+      // A peak ratio of the pair's decomposition summary.
+      const char* kFeatureParts = "one of odd, even, even_sub, even_super";
+      auto feature_part = [&](const std::optional<std::string>& text, const char* key,
+                              std::optional<PairPart> fallback) -> std::optional<PairPart> {
+        if (!text) {
+          if (!fallback) tf.add(key, "", std::string("required: ") + kFeatureParts);
+          return fallback;
+        }
+        const auto p = pair_part_from(*text);
+        if (!p || *p == PairPart::kCrest || *p == PairPart::kTrough) {
+          tf.add(key, as_json_text(*text),
+                 std::string(kFeatureParts) + " (a part of the decomposition summary)");
+          return std::nullopt;
+        }
+        return p;
+      };
+      if (!channel) {
+        tf.add("channel", "", std::string("required: ") + where + " (e.g. \"surge\")");
+        continue;
+      }
+      t.channel = *channel;
+      std::optional<PairPart> p, rp;
+      if (t.type == TargetType::kPeakRatio) {
+        p = feature_part(part, "part", std::nullopt);
+        rp = feature_part(reference_part, "reference_part", PairPart::kOdd);
+        t.reference_channel = t.channel;
+        if (p && rp && *p == *rp) {
+          tf.add("reference_part", as_json_text(to_string(*rp)),
+                 "a part other than \"part\" (" + to_string(*p) + ")");
+          continue;
+        }
+      } else {
+        p = feature_part(part, "part", PairPart::kOdd);
+        rp = p;
+        if (!reference_channel) {
+          tf.add("reference_channel", "",
+                 std::string("required: the denominator's channel, ") + where +
+                     " (e.g. \"tension.ML1\")");
+          continue;
+        }
+        t.reference_channel = *reference_channel;
+        if (t.reference_channel == t.channel) {
+          tf.add("reference_channel", as_json_text(t.reference_channel),
+                 "a channel other than \"channel\" (use peak_ratio for two parts of one channel)");
+          continue;
+        }
+      }
+      if (!p || !rp) continue;
+      t.part = *p;
+      t.reference_part = *rp;
+      bool channels_ok = true;
+      for (const auto& [key, name] : {std::pair<const char*, std::string>{"channel", t.channel},
+                                      {"reference_channel", t.reference_channel}}) {
+        if (t.type == TargetType::kPeakRatio && std::string(key) == "reference_channel") break;
+        if (!has_channel(name)) {
+          tf.add(key, as_json_text(name),
+                 std::string(where) + " (it has: " + list(measured_channels) + ")");
+          channels_ok = false;
+        }
+      }
+      if (!channels_ok) continue;
+      if (uncertainty != nullptr) {
+        if (!uncertainty->is_number() || !(uncertainty->get<double>() > 0.0)) {
+          tf.add("uncertainty", short_dump(*uncertainty), "> 0 (in the ratio's unit: -)");
+          continue;
+        }
+        t.uncertainty = uncertainty->get<double>();
+      }
+      if (value) {
+        t.measured_value = *value;
+      } else if (measured_pair) {
+        t.measured_value = measured_pair->peak(t.channel, t.part) /
+                           measured_pair->peak(t.reference_channel, t.reference_part);
+        if (!std::isfinite(t.measured_value)) {
+          tf.add("measured", "(pair)",
+                 "a pair whose peaks give a finite ratio (the denominator's peak is 0 or the "
+                 "channel is negligible)");
+          continue;
+        }
+      } else {
         continue;
       }
     } else {
@@ -604,7 +1061,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       }
       t.channel = *channel;
       bool is_motion = false;
-      for (const char* c : kMotionChannels) is_motion = is_motion || t.channel == c;
+      for (const char* m : kMotionChannels) is_motion = is_motion || t.channel == m;
       if (!is_motion) {
         tf.add("channel", as_json_text(t.channel),
                "a motion channel: surge, sway, heave, roll, pitch, yaw");
@@ -637,13 +1094,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
           continue;
         }
       }
-      if (amplitude) {
-        if (t.type != TargetType::kDampingRatio) {
-          tf.add("amplitude", num(*amplitude), "only for a damping_ratio target");
-          continue;
-        }
-        t.amplitude = *amplitude;
-      }
+      if (amplitude) t.amplitude = *amplitude;
       if (uncertainty != nullptr) {
         if (!uncertainty->is_number() || !(uncertainty->get<double>() > 0.0)) {
           tf.add("uncertainty", short_dump(*uncertainty),
@@ -672,18 +1123,10 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       } else {
         continue;
       }
-      if (channels != nullptr)
-        tf.add("channels", short_dump(*channels), "only for a record target");
-      if (window != nullptr) tf.add("window", short_dump(*window), "only for a record target");
     }
     // Equal cases run once per evaluation.
-    const std::string text = cases::canonical_text(*run_case);
-    auto it = std::find(canonical.begin(), canonical.end(), text);
-    t.case_index = static_cast<std::size_t>(it - canonical.begin());
-    if (it == canonical.end()) {
-      canonical.push_back(text);
-      spec.cases.push_back(*run_case);
-    }
+    t.case_index = case_index(*run_case);
+    if (pair) t.trough_case_index = case_index(trough_twin(*run_case));
     spec.targets.push_back(std::move(t));
   }
   top.finish();

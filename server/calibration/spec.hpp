@@ -13,17 +13,23 @@
 #include <vector>
 
 #include "engine/analysis/decay.hpp"
+#include "engine/analysis/decomposition.hpp"
+#include "engine/analysis/metrics.hpp"
 #include "engine/cases/case_parser.hpp"
 #include "engine/cases/case_spec.hpp"
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/floaters/floater_spec.hpp"
 #include "engine/io/csv.hpp"
+#include "engine/sim/wave_run.hpp"
 #include "server/calibration/param_path.hpp"
 
 namespace basintwin::calibration {
 
 struct Parameter {
   ParameterPath path;
+  // Further paths written with the same value (one parameter for a symmetric pair of lines,
+  // or for several identical plates): "tied" in the spec.
+  std::vector<ParameterPath> tied;
   double initial = 0.0;  // in the document's units (prototype units when it has "scale")
   double lower = 0.0;
   double upper = 0.0;
@@ -31,8 +37,23 @@ struct Parameter {
   double step = 0.0;   // central-difference step [document units]; default 1e-3 * scale
 };
 
-enum class TargetType { kRecord, kNaturalPeriod, kDampingRatio };
+enum class TargetType { kRecord, kNaturalPeriod, kDampingRatio, kPair, kPeakRatio, kChannelRatio };
 std::string to_string(TargetType type);
+// Record-like targets (time series compared sample by sample): record and pair.
+bool is_series(TargetType type);
+// Features of a crest/trough pair's decomposition summary: peak_ratio and channel_ratio.
+bool is_pair_feature(TargetType type);
+
+// A pair target's compared series: a part of the decomposition, or one of the raw records.
+enum class PairPart { kOdd, kEven, kEvenSub, kEvenSuper, kCrest, kTrough };
+std::string to_string(PairPart part);
+std::optional<PairPart> pair_part_from(const std::string& name);
+// One compared series of a record or pair target: a channel (and for a pair, its part).
+struct Series {
+  std::string channel;
+  PairPart part = PairPart::kCrest;  // records: the record itself
+  std::string label() const;         // "surge" or "surge.even_sub"
+};
 
 // A target compares a simulation of `case_index` (a case run with the candidate floater)
 // with a measurement: residuals r = sqrt(weight) * (simulated - measured) / uncertainty.
@@ -40,13 +61,21 @@ struct Target {
   std::string name;
   TargetType type = TargetType::kRecord;
   std::size_t case_index = 0;  // into CalibrationSpec::cases (equal cases run once)
+  // Pairs and pair features: the trough twin of case_index (its wave phase + 180 deg).
+  std::size_t trough_case_index = 0;
   double weight = 1.0;
-  // Records: the channels compared, the window [s] and one uncertainty per channel [unit of
-  // the channel]. The measured channels on the simulation's sample times in the window.
-  std::vector<std::string> channels;
+  // Records and pairs: the series compared (a record's channels; a pair's channels x parts),
+  // the window [s] and one uncertainty per series [unit of the channel]. The measured series
+  // on the simulation's sample times in the window.
+  std::vector<Series> series;
   double window_start = 0.0, window_end = 0.0;
   std::vector<double> uncertainties;
-  std::vector<std::vector<double>> measured;  // [channel][sample in the window]
+  std::vector<std::vector<double>> measured;  // [series][sample in the window]
+  // Pair features: value = peak(channel, part) / peak(reference_channel, reference_part),
+  // the peaks of the decomposition summary (analysis::summarize) of the crest/trough pair.
+  PairPart part = PairPart::kOdd;
+  std::string reference_channel;
+  PairPart reference_part = PairPart::kOdd;
   // Features: the channel analysed, the decay analysis options, the amplitude a damping
   // ratio is read at (none: the mean ratio over the half cycles), the measured value and its
   // uncertainty.
@@ -90,6 +119,29 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
 
 // Samples a run of the case has (at 0, dt, ..., dt = 1 / output rate).
 std::size_t simulated_samples(const cases::CaseSpec& c);
+
+// The trough-focused twin of a case: the same case with its wave's phase shifted by 180 deg
+// (as the server's pairs and the catalogue's "i" cases), named "<name>-trough".
+cases::CaseSpec trough_twin(const cases::CaseSpec& crest);
+
+// The crest/trough pair of records decomposed as the server's HarmonicAnalyzer and the
+// offline `decompose` do (every channel both records have, the default sub/super cut-off from
+// the first wave gauge's odd part), and the summary of its parts' peaks. Throws
+// std::invalid_argument with the analysis's message.
+struct PairAnalysis {
+  io::TimeSeriesTable crest, trough;
+  analysis::Decomposition decomposition;  // its time axis is the records' common one
+  std::vector<analysis::ChannelSummary> summary;
+  // The series of a channel's part (the raw records for kCrest, kTrough); nullptr if absent.
+  const std::vector<double>* series(const std::string& channel, PairPart part) const;
+  // The peak of a part as the summary defines it (analysis::PartPeak::peak: the largest
+  // |x - baseline| for even and even_sub, |x| for odd and even_super); NaN if absent.
+  double peak(const std::string& channel, PairPart part) const;
+};
+PairAnalysis analyse_pair(io::TimeSeriesTable crest, io::TimeSeriesTable trough);
+
+// A run's channels as a table (time 0, dt, ...).
+io::TimeSeriesTable table_of(const sim::RunOutput& out);
 
 // The floater definition with the given values written at the parameters' paths, and the
 // floater reader's result for it (errors named by the reader, e.g. "floater.heave_plates[0]

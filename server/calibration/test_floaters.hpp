@@ -45,6 +45,23 @@ inline nlohmann::json decay_case(const std::string& name, const nlohmann::json& 
           {"duration", duration}, {"output_rate_hz", rate_hz},   {"initial_offset", offset}};
 }
 
+// A focused group with F11's spectrum (the paper's Table 2) at a quarter of its focus amplitude
+// (the unmoored spar pitches past 35 deg at F11's 0.196 m), focused on the floater at half the
+// duration; a pair target runs it and its trough twin.
+inline nlohmann::json focused_case(const std::string& name, double duration = 30.0,
+                                   double rate_hz = 10.0, double focus_amplitude = 0.05) {
+  return {{"name", name},
+          {"wave",
+           {{"type", "focused"},
+            {"hs", 0.165},
+            {"tp", 2.024},
+            {"focus_amplitude", focus_amplitude},
+            {"focus_time", duration / 2}}},
+          {"gauges", {"WG9"}},
+          {"duration", duration},
+          {"output_rate_hz", rate_hz}};
+}
+
 struct RecoveryTruth {
   double plate_cd = 5.0, b_heave = 50.0, b_pitch = 13.0, cog_z = -0.72;
 };
