@@ -1,6 +1,7 @@
 // `basintwin-server calibrate --spec CAL.json --out DIR`: fits a floater's uncertain
 // parameters to measured records and features offline (server/calibration,
 // docs/calibration.md) and writes result.json, history.csv and the calibrated floater to DIR.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -33,8 +34,8 @@ void register_calibrate_command(CLI::App& app) {
       "Example:\n"
       "  basintwin-server calibrate --spec spar-cal.json --out cal-out\n"
       "The spec (docs/calibration.md) names a base floater, the free parameters (paths into its\n"
-      "definition, with bounds, scale and initial value) and the targets (decay records and\n"
-      "features). DIR receives result.json, history.csv (one row per iteration) and the\n"
+      "definition, with bounds, scale and initial value) and the targets (records, crest/trough\n"
+      "pairs and their decomposition parts, decay features, peak ratios). DIR receives result.json, history.csv (one row per iteration) and the\n"
       "calibrated floater definition <id>.json, which a case can use inline as \"floater\".");
   cmd->add_option("--spec", o->spec_file, "The calibration spec (JSON)")->required();
   cmd->add_option("--out", o->out_dir, "Output folder (created)")->required();
@@ -82,6 +83,14 @@ void register_calibrate_command(CLI::App& app) {
         else
           std::printf("  %-40s %.6g -> %.6g (not identifiable)\n", p.path.c_str(), p.initial,
                       p.final);
+      }
+      for (const auto& t : result.targets) {
+        if (t.measured)
+          std::printf("  target %-36s %.6g -> %.6g (measured %.6g)\n", t.name.c_str(),
+                      t.before.value_or(NAN), t.after.value_or(NAN), *t.measured);
+        else
+          std::printf("  target %-36s rms %.4g -> %.4g\n", t.name.c_str(), t.rms_before,
+                      t.rms_after);
       }
       for (const auto& w : result.warnings) std::printf("warning: %s\n", w.c_str());
       std::printf("wrote %s/result.json, history.csv, %s.json\n", o->out_dir.c_str(),

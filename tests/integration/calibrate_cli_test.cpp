@@ -108,6 +108,54 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
   EXPECT_EQ(check.exit_code, 0) << check.err;
 }
 
+TEST_F(CalibrateCli, FitsAPairTargetToAMeasuredCrestTroughPairOfCsvRecords) {
+  // The measured pair: the truth spar (pitch linear damping 13 N m s/rad) in a focused group
+  // and its trough twin (phase 180 deg), simulated offline into two CSV files.
+  for (const auto& [file, phase] : {std::pair<const char*, double>{"crest", 0.0}, {"trough", 180.0}}) {
+    json c = ct::focused_case(std::string("group-") + file, 20.0, 10.0);
+    c["wave"]["phase_deg"] = phase;
+    c["floater"] = ct::spar(4.0, 40.0, 13.0);
+    write(std::string(file) + "-case.json", c.dump(2));
+    const auto sim = run({"simulate", "--spec", path(std::string(file) + "-case.json"), "--out",
+                          path(std::string(file) + ".csv")});
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  }
+  const json spec{
+      {"name", "pair fit"},
+      {"floater", ct::spar()},
+      {"parameters", {{{"path", "damping.linear[4]"}, {"lower", 0.0}, {"upper", 100.0}}}},
+      {"targets",
+       {{{"name", "pitch parts"},
+         {"type", "pair"},
+         {"case", ct::focused_case("group", 20.0, 10.0)},
+         {"channels", {"pitch"}},
+         {"parts", {"odd", "even_sub"}},
+         {"window", {2.0, 20.0}},
+         {"uncertainty", 0.01},
+         {"measured", {{"crest", {{"csv", "crest.csv"}}}, {"trough", {{"csv", "trough.csv"}}}}}},
+        {{"name", "pitch sub/odd"},
+         {"type", "peak_ratio"},
+         {"case", ct::focused_case("group", 20.0, 10.0)},
+         {"channel", "pitch"},
+         {"part", "even_sub"},
+         {"uncertainty", 0.01},
+         {"measured", {{"crest", {{"csv", "crest.csv"}}}, {"trough", {{"csv", "trough.csv"}}}}}}}}};
+  write("pair.json", spec.dump(2));
+  const auto r =
+      run({"calibrate", "--spec", path("pair.json"), "--out", path("out"), "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("target pitch sub/odd"), std::string::npos) << r.out;
+  const json result = json::parse(read("out/result.json"));
+  // The CSV records hold the runs to 6 significant digits: 1 % is the bound.
+  EXPECT_CLOSE(result["parameters"][0]["final"].get<double>(), 13.0, 0.01, 0.0);
+  ASSERT_EQ(result["targets"].size(), 2u);
+  EXPECT_EQ(result["targets"][0]["type"], "pair");
+  EXPECT_EQ(result["targets"][0]["residuals"], 2 * 181);  // 2 parts x 2 .. 20 s at 10 Hz
+  EXPECT_EQ(result["targets"][1]["type"], "peak_ratio");
+  EXPECT_CLOSE(result["targets"][1]["after"].get<double>(),
+               result["targets"][1]["measured"].get<double>(), 1e-3, 0.0);
+}
+
 TEST_F(CalibrateCli, BadSpecsNameTheField) {
   json spec{{"floater", ct::spar()},
             {"parameters",
