@@ -166,11 +166,12 @@ class Evaluator {
     if (it != cache.end()) return it->second;
     try {
       return cache
-          .emplace(key, analyse_pair(table_of(runs[t.case_index]), table_of(runs[t.trough_case_index])))
+          .emplace(key,
+                   analyse_pair(table_of(runs[t.case_index]), table_of(runs[t.trough_case_index])))
           .first->second;
     } catch (const std::exception& e) {
-      throw EvaluationError("targets \"" + t.name + "\": the decomposition of the pair failed: " +
-                            e.what());
+      throw EvaluationError("targets \"" + t.name +
+                            "\": the decomposition of the pair failed: " + e.what());
     }
   }
   const CalibrationSpec& spec_;
@@ -345,8 +346,8 @@ void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Eval
       const double r = e.residuals[ev.offset(ti) + i];
       cost += 0.5 * r * r;
       // Undo weight and uncertainty for the rms in the channel's unit.
-      const double u = is_series(t.type) ? t.uncertainties[i / t.measured.front().size()]
-                                         : t.uncertainty;
+      const double u =
+          is_series(t.type) ? t.uncertainties[i / t.measured.front().size()] : t.uncertainty;
       const double d = r * u / std::sqrt(t.weight);
       sq += d * d;
     }

@@ -231,22 +231,23 @@ TEST(CalibrationFit, RecoversThreeParametersFromACrestTroughPair) {
 TEST(CalibrationFit, PeakAndChannelRatiosAreTheSummarysRatios) {
   namespace ba = basintwin::analysis;
   const json truth = ct::spar(5.0, 40.0, 13.0, -0.72);
-  json spec{{"name", "ratios"},
-            {"floater", ct::spar()},
-            {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}}}},
-            {"targets",
-             {{{"name", "heave sub/odd"},
-               {"type", "peak_ratio"},
-               {"case", ct::focused_case("group", 30.0, 10.0)},
-               {"channel", "heave"},
-               {"part", "even_sub"},
-               {"measured", {{"simulate", truth}}}},
-              {{"name", "pitch/heave odd"},
-               {"type", "channel_ratio"},
-               {"case", ct::focused_case("group", 30.0, 10.0)},
-               {"channel", "pitch"},
-               {"reference_channel", "heave"},
-               {"measured", {{"simulate", truth}}}}}}};
+  json spec{
+      {"name", "ratios"},
+      {"floater", ct::spar()},
+      {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 0.5}, {"upper", 20.0}}}},
+      {"targets",
+       {{{"name", "heave sub/odd"},
+         {"type", "peak_ratio"},
+         {"case", ct::focused_case("group", 30.0, 10.0)},
+         {"channel", "heave"},
+         {"part", "even_sub"},
+         {"measured", {{"simulate", truth}}}},
+        {{"name", "pitch/heave odd"},
+         {"type", "channel_ratio"},
+         {"case", ct::focused_case("group", 30.0, 10.0)},
+         {"channel", "pitch"},
+         {"reference_channel", "heave"},
+         {"measured", {{"simulate", truth}}}}}}};
   const auto parsed = cal::parse_calibration_spec(spec);
   ASSERT_TRUE(parsed.ok()) << parsed.message();
   const auto& s = *parsed.value;

@@ -217,13 +217,10 @@ json pair_spec() {
 }
 
 json ratio_target(const std::string& type) {
-  return {{"name", type},
-          {"type", type},
-          {"case", ct::focused_case("group", 20.0, 5.0)},
-          {"channel", "heave"},
-          {"part", "even_sub"},
-          {"value", 0.1},
-          {"uncertainty", 0.01}};
+  return {
+      {"name", type},       {"type", type},       {"case", ct::focused_case("group", 20.0, 5.0)},
+      {"channel", "heave"}, {"part", "even_sub"}, {"value", 0.1},
+      {"uncertainty", 0.01}};
 }
 
 }  // namespace
@@ -321,8 +318,7 @@ TEST(CalibrationSpec, PeakAndChannelRatioFieldErrorsNameTheField) {
     json t = ratio_target("peak_ratio");
     t["channel"] = "tension.ML3";
     const std::string e = parse_error(spec_with(t), "targets[0].channel");
-    EXPECT_NE(e.find("a channel the case's runs record (it has: eta.WG9, surge"),
-              std::string::npos)
+    EXPECT_NE(e.find("a channel the case's runs record (it has: eta.WG9, surge"), std::string::npos)
         << e;
   }
   {  // channel_ratio: the denominator's channel is required, and differs

@@ -128,8 +128,7 @@ PairAnalysis analyse_pair(io::TimeSeriesTable crest, io::TimeSeriesTable trough)
   if (options.channels.empty()) {
     throw std::invalid_argument("the crest and trough records share no channel");
   }
-  a.decomposition =
-      analysis::decompose_pair({"crest", &a.crest}, {"trough", &a.trough}, options);
+  a.decomposition = analysis::decompose_pair({"crest", &a.crest}, {"trough", &a.trough}, options);
   a.summary = analysis::summarize(a.decomposition);
   return a;
 }
@@ -309,14 +308,15 @@ io::TimeSeriesTable simulate_record(const cases::CaseSpec& run_case,
 }
 
 // A CSV record named by a spec field (relative to base_dir).
-std::optional<io::TimeSeriesTable> read_csv_record(const json& csv, Fields& f,
-                                                   const std::optional<std::filesystem::path>& base_dir) {
+std::optional<io::TimeSeriesTable> read_csv_record(
+    const json& csv, Fields& f, const std::optional<std::filesystem::path>& base_dir) {
   if (!csv.is_string()) {
     f.add("csv", short_dump(csv), "a path to a CSV file (docs/offline-tools.md format)");
     return std::nullopt;
   }
   if (!base_dir) {
-    f.add("csv", csv.dump(), "a record inline is not supported here: files need the offline command");
+    f.add("csv", csv.dump(),
+          "a record inline is not supported here: files need the offline command");
     return std::nullopt;
   }
   const std::filesystem::path p = std::filesystem::path(csv.get<std::string>()).is_absolute()
@@ -575,8 +575,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
             throw std::invalid_argument("a path no other parameter has (nor this one)");
           p.tied.push_back(path);
         } catch (const std::exception& e) {
-          pf.add(tf_name, tp.dump(), std::string("a path to a number of the floater definition: ") +
-                                         e.what());
+          pf.add(tf_name, tp.dump(),
+                 std::string("a path to a number of the floater definition: ") + e.what());
           ok = false;
         }
       }
@@ -672,9 +672,12 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     tf.finish();
     if (!type) continue;
     const std::pair<const char*, TargetType> kTypes[] = {
-        {"record", TargetType::kRecord},         {"natural_period", TargetType::kNaturalPeriod},
-        {"damping_ratio", TargetType::kDampingRatio}, {"pair", TargetType::kPair},
-        {"peak_ratio", TargetType::kPeakRatio},  {"channel_ratio", TargetType::kChannelRatio}};
+        {"record", TargetType::kRecord},
+        {"natural_period", TargetType::kNaturalPeriod},
+        {"damping_ratio", TargetType::kDampingRatio},
+        {"pair", TargetType::kPair},
+        {"peak_ratio", TargetType::kPeakRatio},
+        {"channel_ratio", TargetType::kChannelRatio}};
     bool known = false;
     for (const auto& [n, tt] : kTypes) {
       if (*type == n) t.type = tt, known = true;
@@ -704,7 +707,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     if (t.type != TargetType::kPair && parts != nullptr)
       tf.add("parts", short_dump(*parts), "only for a pair target");
     if (!is_pair_feature(t.type)) {
-      if (part) tf.add("part", as_json_text(*part), "only for a peak_ratio or channel_ratio target");
+      if (part)
+        tf.add("part", as_json_text(*part), "only for a peak_ratio or channel_ratio target");
       if (reference_part)
         tf.add("reference_part", as_json_text(*reference_part), "only for a peak_ratio target");
       if (reference_channel)
@@ -714,7 +718,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     if (!decay_feature && decay != nullptr)
       tf.add("decay", short_dump(*decay), "only for a natural_period or damping_ratio target");
     if (series && channel)
-      tf.add("channel", as_json_text(*channel), "left out: a " + type_text + " target takes \"channels\"");
+      tf.add("channel", as_json_text(*channel),
+             "left out: a " + type_text + " target takes \"channels\"");
     if (t.type == TargetType::kChannelRatio && reference_part)
       tf.add("reference_part", as_json_text(*reference_part),
              "left out: a channel_ratio compares one part (\"part\") of two channels");
@@ -832,9 +837,10 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       for (const auto& n : names) have += (have.empty() ? "" : ", ") + n;
       return have;
     };
-    const std::vector<std::string>& measured_channels =
-        measured_pair ? measured_pair->crest.channels
-                      : table ? table->channels : run_channels;
+    const std::vector<std::string>& measured_channels = measured_pair
+                                                            ? measured_pair->crest.channels
+                                                        : table ? table->channels
+                                                                : run_channels;
     auto has_channel = [&](const std::string& name) {
       return std::find(measured_channels.begin(), measured_channels.end(), name) !=
              measured_channels.end();
@@ -933,7 +939,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         for (std::size_t k = 0; k < t.series.size(); ++k) {
           const json* u = uncertainty;
           if (uncertainty->is_object()) {
-            u = uncertainty->contains(t.series[k].label())  ? &(*uncertainty)[t.series[k].label()]
+            u = uncertainty->contains(t.series[k].label())   ? &(*uncertainty)[t.series[k].label()]
                 : uncertainty->contains(t.series[k].channel) ? &(*uncertainty)[t.series[k].channel]
                                                              : nullptr;
           }
@@ -941,7 +947,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
             tf.add("uncertainty", short_dump(*uncertainty),
                    t.type == TargetType::kPair
                        ? "> 0, or an object with a value > 0 for every series (key "
-                         "\"channel.part\", e.g. \"" + t.series[k].label() + "\", or \"channel\")"
+                         "\"channel.part\", e.g. \"" +
+                             t.series[k].label() + "\", or \"channel\")"
                        : "> 0, or an object with a value > 0 for every channel");
             ok = false;
             break;
@@ -958,9 +965,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       t.window_end = last * dt;
       bool finite = true;
       for (const auto& se : t.series) {
-        const std::vector<double>* y =
-            measured_pair ? measured_pair->series(se.channel, se.part)
-                          : &table->columns[*table->find(se.channel)];
+        const std::vector<double>* y = measured_pair ? measured_pair->series(se.channel, se.part)
+                                                     : &table->columns[*table->find(se.channel)];
         std::vector<double> m;
         for (std::size_t k = first; k <= last; ++k) m.push_back(interpolate(mtime, *y, k * dt));
         for (double x : m) finite = finite && std::isfinite(x);

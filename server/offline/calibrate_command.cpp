@@ -35,7 +35,8 @@ void register_calibrate_command(CLI::App& app) {
       "  basintwin-server calibrate --spec spar-cal.json --out cal-out\n"
       "The spec (docs/calibration.md) names a base floater, the free parameters (paths into its\n"
       "definition, with bounds, scale and initial value) and the targets (records, crest/trough\n"
-      "pairs and their decomposition parts, decay features, peak ratios). DIR receives result.json, history.csv (one row per iteration) and the\n"
+      "pairs and their decomposition parts, decay features, peak ratios). DIR receives "
+      "result.json, history.csv (one row per iteration) and the\n"
       "calibrated floater definition <id>.json, which a case can use inline as \"floater\".");
   cmd->add_option("--spec", o->spec_file, "The calibration spec (JSON)")->required();
   cmd->add_option("--out", o->out_dir, "Output folder (created)")->required();

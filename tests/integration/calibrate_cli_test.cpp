@@ -111,7 +111,8 @@ TEST_F(CalibrateCli, FitsAPlateDragToAMeasuredCsvRecordAndWritesItsOutputs) {
 TEST_F(CalibrateCli, FitsAPairTargetToAMeasuredCrestTroughPairOfCsvRecords) {
   // The measured pair: the truth spar (pitch linear damping 13 N m s/rad) in a focused group
   // and its trough twin (phase 180 deg), simulated offline into two CSV files.
-  for (const auto& [file, phase] : {std::pair<const char*, double>{"crest", 0.0}, {"trough", 180.0}}) {
+  for (const auto& [file, phase] :
+       {std::pair<const char*, double>{"crest", 0.0}, {"trough", 180.0}}) {
     json c = ct::focused_case(std::string("group-") + file, 20.0, 10.0);
     c["wave"]["phase_deg"] = phase;
     c["floater"] = ct::spar(4.0, 40.0, 13.0);
