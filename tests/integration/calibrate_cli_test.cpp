@@ -157,6 +157,63 @@ TEST_F(CalibrateCli, FitsAPairTargetToAMeasuredCrestTroughPairOfCsvRecords) {
                result["targets"][1]["measured"].get<double>(), 1e-3, 0.0);
 }
 
+TEST_F(CalibrateCli, SimulateFindsFloatersByIdInAFolder) {
+  // A calibration's output folder holds <calibrated_id>.json; simulate --floaters DIR lets a
+  // case name it by id, as a built-in, and runs exactly what the inline definition runs.
+  std::filesystem::create_directories(path("floaters"));
+  json floater = ct::spar(5.5);
+  floater["id"] = "spar-fitted";
+  write("floaters/spar-fitted.json", floater.dump(2));
+  json by_id = ct::decay_case("check", {{"heave", 0.08}}, 5.0, 10.0);
+  by_id["floater"] = "spar-fitted";
+  write("by-id.json", by_id.dump());
+  json inline_case = by_id;
+  inline_case["floater"] = floater;
+  write("inline.json", inline_case.dump());
+  const auto a = run({"simulate", "--spec", path("by-id.json"), "--floaters", path("floaters"),
+                      "--out", path("by-id.csv")});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const auto b = run({"simulate", "--spec", path("inline.json"), "--out", path("inline.csv")});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(read("by-id.csv"), read("inline.csv"));  // the same run, bit for bit
+  // --floater replaces a catalogue case's floater (3 s of the regular wave R14).
+  const auto c = run({"simulate", "--case", "R14", "--floater", "spar-fitted", "--floaters",
+                      path("floaters"), "--duration", "3", "--out", path("f11.csv")});
+  EXPECT_EQ(c.exit_code, 0) << c.err;
+  // Without the folder, or with an id it does not have: a message naming the ids there are.
+  const auto d = run({"simulate", "--spec", path("by-id.json"), "--out", path("x.csv")});
+  EXPECT_NE(d.exit_code, 0);
+  by_id["floater"] = "spar-fited";
+  write("typo.json", by_id.dump());
+  const auto e = run({"simulate", "--spec", path("typo.json"), "--floaters", path("floaters"),
+                      "--out", path("x.csv")});
+  EXPECT_NE(e.exit_code, 0);
+  EXPECT_NE(e.err.find("floater = \"spar-fited\" is not allowed: a built-in floater id"),
+            std::string::npos)
+      << e.err;
+  EXPECT_NE(e.err.find("(spar-fitted)"), std::string::npos) << e.err;
+  // An id of a built-in in the folder is refused, naming the file.
+  json clash = ct::spar();
+  clash["id"] = "tetrasub-1to40";
+  write("floaters/clash.json", clash.dump());
+  const auto f = run({"simulate", "--spec", path("by-id.json"), "--floaters", path("floaters"),
+                      "--out", path("x.csv")});
+  EXPECT_NE(f.exit_code, 0);
+  EXPECT_NE(f.err.find("clash.json: id \"tetrasub-1to40\" is a built-in floater's"),
+            std::string::npos)
+      << f.err;
+  // Two files with one id: refused, naming both.
+  std::filesystem::create_directories(path("dup"));
+  write("dup/a.json", floater.dump());
+  write("dup/b.json", floater.dump());
+  const auto g = run({"simulate", "--spec", path("by-id.json"), "--floaters", path("dup"),
+                      "--out", path("x.csv")});
+  EXPECT_NE(g.exit_code, 0);
+  EXPECT_NE(g.err.find("b.json: id \"spar-fitted\" is also the id of"), std::string::npos)
+      << g.err;
+  EXPECT_NE(g.err.find("a.json"), std::string::npos) << g.err;
+}
+
 TEST_F(CalibrateCli, BadSpecsNameTheField) {
   json spec{{"floater", ct::spar()},
             {"parameters",

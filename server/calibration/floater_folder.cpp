@@ -1,0 +1,103 @@
+#include "server/calibration/floater_folder.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "engine/floaters/catalog.hpp"
+#include "engine/floaters/floater_parser.hpp"
+
+namespace basintwin::calibration {
+
+using nlohmann::json;
+
+const FloaterFolder::Entry* FloaterFolder::find(const std::string& id) const {
+  auto it = by_id.find(id);
+  return it == by_id.end() ? nullptr : &it->second;
+}
+
+std::string FloaterFolder::ids() const {
+  std::string s;
+  for (const auto& [id, e] : by_id) s += (s.empty() ? "" : ", ") + id;
+  return s.empty() ? "none" : s;
+}
+
+FloaterFolder read_floater_folder(const std::filesystem::path& dir) {
+  FloaterFolder folder;
+  folder.dir = dir;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw std::runtime_error("--floaters " + dir.string() + ": not a folder");
+  }
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
+  }
+  if (ec) throw std::runtime_error("--floaters " + dir.string() + ": " + ec.message());
+  std::sort(files.begin(), files.end());
+  for (const auto& file : files) {
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    const json doc = json::parse(text.str(), nullptr, false);
+    const std::string where = "--floaters: " + file.string();
+    if (doc.is_discarded() || !doc.is_object()) {
+      throw std::runtime_error(where +
+                               ": not a JSON object (a floater definition, docs/floater.md)");
+    }
+    const auto parsed = floaters::parse_floater(doc, "floater");
+    if (!parsed.ok()) {
+      std::string m = where + ": not a valid floater definition:";
+      for (const auto& e : parsed.errors) m += "\n  " + e;
+      throw std::runtime_error(m);
+    }
+    const std::string id = parsed.value->id;
+    if (id.empty()) throw std::runtime_error(where + ": the definition has no \"id\"");
+    if (floaters::find_builtin_floater(id) != nullptr) {
+      throw std::runtime_error(where + ": id \"" + id +
+                               "\" is a built-in floater's; a floater of the folder needs its own "
+                               "id (built-ins: " +
+                               floaters::builtin_floater_ids() + ")");
+    }
+    if (const auto* other = folder.find(id)) {
+      throw std::runtime_error(where + ": id \"" + id + "\" is also the id of " +
+                               other->file.string() +
+                               "; every floater of the folder needs its own");
+    }
+    folder.by_id[id] = {file, doc};
+  }
+  return folder;
+}
+
+namespace {
+
+void resolve_one(json& c, const FloaterFolder& folder, const std::string& field) {
+  if (!c.is_object()) return;
+  auto it = c.find("floater");
+  if (it == c.end() || !it->is_string()) return;
+  const std::string id = it->get<std::string>();
+  if (floaters::find_builtin_floater(id) != nullptr) return;
+  const auto* e = folder.find(id);
+  if (e == nullptr) {
+    throw std::runtime_error(field + " = \"" + id + "\" is not allowed: a built-in floater id (" +
+                             floaters::builtin_floater_ids() + ") or one of the floaters in " +
+                             folder.dir.string() + " (" + folder.ids() + ")");
+  }
+  *it = e->document;
+}
+
+}  // namespace
+
+void resolve_floater_ids(json& case_doc, const FloaterFolder& folder) {
+  if (case_doc.is_object() && case_doc.contains("cases") && case_doc["cases"].is_array()) {
+    auto& list = case_doc["cases"];
+    for (std::size_t i = 0; i < list.size(); ++i)
+      resolve_one(list[i], folder, "cases[" + std::to_string(i) + "].floater");
+    return;
+  }
+  resolve_one(case_doc, folder, "floater");
+}
+
+}  // namespace basintwin::calibration
