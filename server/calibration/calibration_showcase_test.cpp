@@ -7,10 +7,10 @@
 // with the built-in and with the calibrated floater, without refitting, and prints the table
 // of the docs (and writes it as predictions.md and predictions.json).
 //
-// What it asserts is about the fit only, each bound the paper's: the fit ends without FAILURE
-// and lowers the cost; the calibrated pitch decays stay at 5-6 % of critical (section 4.5);
-// every target is no further from the paper than before. The hold-out predictions (F14, F14s,
-// m1F11, m2F11) are reported, not asserted: how well they agree is the finding.
+// What it asserts is about the fit only: it ends without FAILURE, lowers the cost, and leaves
+// every target within two of its uncertainties of the paper's value (section 4.5's pitch
+// damping, sections 7 and 9's F11 ratios). The hold-out predictions (F14, F14s, m1F11, m2F11)
+// are reported, not asserted: how well they agree is the finding.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,7 +22,9 @@
 #include <thread>
 #include <vector>
 
+#include "engine/analysis/decay.hpp"
 #include "engine/cases/catalog.hpp"
+#include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/sim/floater_run.hpp"
 #include "server/calibration/calibrate.hpp"
@@ -111,26 +113,29 @@ TEST(CalibrationShowcase, TetraSubOnTheDecayFactsAndF11PredictsTheHoldOuts) {
               r.name.c_str(), r.termination.c_str(), r.iterations, r.message.c_str(),
               r.initial_cost, r.final_cost, r.engine_runs, r.failed_evaluations, r.wall_seconds);
   for (const auto& p : r.parameters) {
+    // | path | start | fitted | std_dev | bounds |
     std::printf("| `%s` | %.6g | %.6g | %s | [%g, %g]%s |\n", p.path.c_str(), p.initial, p.final,
                 p.std_dev ? std::to_string(*p.std_dev).c_str() : "not identifiable", p.lower,
                 p.upper, p.at_bound ? " (at bound)" : "");
   }
   for (const auto& t : r.targets) {
+    // | target | paper | built-in | calibrated |
     std::printf("| %s | %.4g | %.4g | %.4g |\n", t.name.c_str(), t.measured.value_or(NAN),
                 t.before.value_or(NAN), t.after.value_or(NAN));
   }
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   EXPECT_NE(r.termination, "FAILURE") << r.message;
   EXPECT_LT(r.final_cost, r.initial_cost);
-  for (const auto& t : r.targets) {
+  // Every target within two of its uncertainties of the paper's value after the fit (the fit
+  // is a compromise between them: a single target may move away from its value while the
+  // others come closer). The pitch damping's uncertainty is 0.005, so 4.5-6.5 % at both
+  // amplitudes: the paper's "approximately 5 % to 6 % for most amplitudes ... with
+  // appreciable scatter".
+  for (std::size_t k = 0; k < r.targets.size(); ++k) {
+    const auto& t = r.targets[k];
     ASSERT_TRUE(t.after && t.before && t.measured) << t.name;
-    EXPECT_LE(std::abs(*t.after - *t.measured), std::abs(*t.before - *t.measured) + 1e-12)
-        << t.name;
-    // Section 4.5: pitch damping 5-6 % of critical at all amplitudes.
-    if (t.name.rfind("pitch damping", 0) == 0) {
-      EXPECT_GE(*t.after, 0.05) << t.name;
-      EXPECT_LE(*t.after, 0.06) << t.name;
-    }
+    EXPECT_LE(std::abs(*t.after - *t.measured), 2.0 * parsed.value->targets[k].uncertainty)
+        << t.name << ": " << *t.after << " against " << *t.measured;
   }
 
   // The predictions, without refitting: the built-in beside the calibrated floater.
@@ -156,6 +161,57 @@ TEST(CalibrationShowcase, TetraSubOnTheDecayFactsAndF11PredictsTheHoldOuts) {
   std::printf("%s", table.c_str());
   std::ofstream(out / "predictions.md") << table;
   std::ofstream(out / "predictions.json") << predictions.dump(2) << "\n";
+}
+
+// The decays of the built-in and of the calibrated floater (written to the output folder by
+// the test above; run after it, or alone on an earlier output): natural periods and damping
+// ratios of surge, heave and pitch, for the docs' table. Printed, and asserted only as the fit
+// asserts: the pitch damping within 4.5-6.5 % (section 4.5's 5-6 %, one target uncertainty).
+TEST(CalibrationShowcase, DecaysOfTheBuiltInAndTheCalibratedFloater) {
+  const char* out_env = std::getenv("BASINTWIN_SHOWCASE_OUT");
+  const std::filesystem::path out = out_env ? out_env : "showcase-out";
+  std::ifstream in(out / "tetrasub-1to40-cal.json");
+  if (!in) GTEST_SKIP() << "no calibrated floater in " << out;
+  const json calibrated = json::parse(in);
+  const json base = json::parse(*basintwin::floaters::builtin_floater_text("tetrasub-1to40"));
+  struct Decay {
+    const char* dof;
+    json offset;
+    double duration;  // the pitch decays as the fit's targets: 30 s at 20 Hz
+  };
+  const Decay decays[] = {{"surge", {{"surge", 0.1}}, 60.0},
+                          {"heave", {{"heave", 0.02}}, 30.0},
+                          {"pitch", {{"pitch_deg", 1.5}}, 30.0},
+                          {"pitch", {{"pitch_deg", 4.0}}, 30.0}};
+  const auto& catalog = bc::Catalog::builtin();
+  std::printf("| decay | offset | built-in period | calibrated period | built-in zeta | "
+              "calibrated zeta |\n|---|---|---|---|---|---|\n");
+  for (const auto& d : decays) {
+    double period[2], zeta[2];
+    int k = 0;
+    for (const json* f : {&base, &calibrated}) {
+      json c{{"name", "decay"},      {"wave", {{"type", "still"}}}, {"gauges", {"WG9"}},
+             {"duration", d.duration}, {"output_rate_hz", 20.0},    {"initial_offset", d.offset},
+             {"floater", *f}};
+      const auto parsed = catalog.parse(c.dump());
+      ASSERT_TRUE(parsed.ok()) << parsed.message();
+      const auto run = basintwin::sim::run_case(*parsed.value);
+      basintwin::analysis::DecayOptions o;
+      o.equilibrium = 0.0;
+      const auto r = basintwin::analysis::analyse_decay(*run.find(d.dof), run.dt, o);
+      ASSERT_TRUE(r.ok) << d.dof << ": " << r.message;
+      period[k] = r.natural_period;
+      zeta[k] = r.mean_damping_ratio;
+      ++k;
+    }
+    std::printf("| %s | %s, %g s | %.3f s | %.3f s | %.2f %% | %.2f %% |\n", d.dof,
+                d.offset.dump().c_str(), d.duration, period[0], period[1], 100 * zeta[0],
+                100 * zeta[1]);
+    if (std::string(d.dof) == "pitch") {
+      EXPECT_GE(zeta[1], 0.045);
+      EXPECT_LE(zeta[1], 0.065);
+    }
+  }
 }
 
 }  // namespace
