@@ -184,14 +184,15 @@ TEST(CalibrationShowcase, DecaysOfTheBuiltInAndTheCalibratedFloater) {
                           {"pitch", {{"pitch_deg", 1.5}}, 30.0},
                           {"pitch", {{"pitch_deg", 4.0}}, 30.0}};
   const auto& catalog = bc::Catalog::builtin();
-  std::printf("| decay | offset | built-in period | calibrated period | built-in zeta | "
-              "calibrated zeta |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| decay | offset | built-in period | calibrated period | built-in zeta | "
+      "calibrated zeta |\n|---|---|---|---|---|---|\n");
   for (const auto& d : decays) {
     double period[2], zeta[2];
     int k = 0;
     for (const json* f : {&base, &calibrated}) {
-      json c{{"name", "decay"},      {"wave", {{"type", "still"}}}, {"gauges", {"WG9"}},
-             {"duration", d.duration}, {"output_rate_hz", 20.0},    {"initial_offset", d.offset},
+      json c{{"name", "decay"},        {"wave", {{"type", "still"}}}, {"gauges", {"WG9"}},
+             {"duration", d.duration}, {"output_rate_hz", 20.0},      {"initial_offset", d.offset},
              {"floater", *f}};
       const auto parsed = catalog.parse(c.dump());
       ASSERT_TRUE(parsed.ok()) << parsed.message();

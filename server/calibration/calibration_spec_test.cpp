@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 
+#include "server/calibration/floater_folder.hpp"
 #include "server/calibration/param_path.hpp"
 #include "server/calibration/spec.hpp"
 #include "server/calibration/test_floaters.hpp"
@@ -372,4 +374,28 @@ TEST(CalibrationSpec, TiedPathsTakeTheParametersValue) {
   s["parameters"][0]["tied"] = {"heave_plates[plate].axial_cd"};
   EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("a path no other parameter has"),
             std::string::npos);
+}
+
+// The shipped showcase spec and its calibrated floater stay readable (docs/calibration.md,
+// "Showcase"): the spec's targets all carry values, so reading it runs nothing; the floater
+// folder registers the calibrated floater by its id, with the fitted values written in.
+TEST(CalibrationSpec, TheShowcaseSpecAndItsCalibratedFloaterRead) {
+  const char* src = std::getenv("BASINTWIN_SOURCE_DIR");
+  ASSERT_NE(src, nullptr) << "BASINTWIN_SOURCE_DIR (set by CTest)";
+  const std::filesystem::path examples = std::filesystem::path(src) / "docs/examples";
+  std::ifstream in(examples / "tetrasub-showcase.json");
+  ASSERT_TRUE(in);
+  const auto r = cal::parse_calibration_spec(json::parse(in), examples);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value->parameters.size(), 6u);
+  EXPECT_EQ(r.value->targets.size(), 6u);
+  EXPECT_EQ(r.value->cases.size(), 4u);  // two decays, F11 and its trough twin
+  for (const auto& c : r.value->cases)
+    EXPECT_NE(c.name.rfind("F14", 0), 0u) << "F14 is the hold-out";
+  const auto folder = cal::read_floater_folder(examples / "floaters");
+  const auto* e = folder.find("tetrasub-1to40-cal");
+  ASSERT_NE(e, nullptr) << folder.ids();
+  EXPECT_EQ(e->document["mooring"]["lines"][0]["spring_stiffness"],
+            e->document["mooring"]["lines"][1]["spring_stiffness"]);         // tied
+  EXPECT_NE(e->document["mooring"]["lines"][2]["spring_stiffness"], 300.0);  // fitted
 }
