@@ -283,6 +283,19 @@ TEST(CalibrationSpec, PairFieldErrorsNameTheField) {
     const std::string e = parse_error(s, "targets[0].case");
     EXPECT_NE(e.find("the name of a catalogue case (F11"), std::string::npos) << e;
   }
+  {  // a catalogue case to start from, by name
+    json s = pair_spec();
+    s["targets"][0]["case"] = {{"catalog_case", "F12"}, {"duration", 20}};
+    const std::string e = parse_error(s, "targets[0].case.catalog_case");
+    EXPECT_NE(e.find("\"F12\" is not allowed: the name of a catalogue case"), std::string::npos)
+        << e;
+  }
+  {  // a simulated pair or two records, not both
+    json s = pair_spec();
+    s["targets"][0]["measured"]["crest"] = {{"csv", "crest.csv"}};
+    const std::string e = parse_error(s, "targets[0].measured");
+    EXPECT_NE(e.find("not both"), std::string::npos) << e;
+  }
   {  // the window inside the measurement and the run
     json s = pair_spec();
     s["targets"][0]["window"] = {5.0, 25.0};
