@@ -13,7 +13,10 @@ namespace basintwin::cli {
 
 Client connect(Session& session) {
   resolve_token(session.options);
-  return Client(session.options);
+  Client client(session.options);
+  std::ostream& err = session.io.err;
+  client.set_notice([&err](const std::string& line) { err << line << "\n" << std::flush; });
+  return client;
 }
 
 ExitCode outcome_code(v1::RunState state) {
@@ -57,10 +60,13 @@ int run_cli(int argc, const char* const* argv, Io io) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e, io.out, io.err);
-    // --help and --version are successes; every other parse error is a usage error (CLI11's
-    // own codes start at 100, which the CLI does not use).
-    return code == 0 ? 0 : to_int(ExitCode::kUsage);
+    // --help and --version are successes, printed by CLI11 on stdout.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e, io.out, io.err);
+    // Every other parse error is a usage error, on the one error line every failure uses
+    // (CLI11's own codes start at 100, which the CLI does not use).
+    io.err << "basintwin: error: " << e.what() << "\n"
+           << "Run 'basintwin --help' (or 'basintwin COMMAND --help') for the usage.\n";
+    return to_int(ExitCode::kUsage);
   } catch (const CliError& e) {
     io.err << "basintwin: error: " << e.what() << "\n";
     return to_int(e.code());

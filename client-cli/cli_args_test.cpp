@@ -55,6 +55,15 @@ TEST(CliArgs, CommandLineMistakesAreUsageErrors) {
   EXPECT_EQ(run({"submit", "F11", "--phase", "90", "--paired"}).code, 2);
   EXPECT_EQ(run({"--output", "xml", "runs"}).code, 2);
   EXPECT_EQ(run({"--timeout", "-1", "runs"}).code, 2);
+  // Parse errors use the one error line (docs/cli.md) and say what is allowed, briefly.
+  const auto zero = run({"--timeout", "0", "runs"});
+  EXPECT_EQ(zero.code, 2);
+  EXPECT_EQ(zero.err.rfind("basintwin: error: --timeout: 0 is not a number of seconds > 0", 0), 0u)
+      << zero.err;
+  EXPECT_LT(zero.err.size(), 200u) << zero.err;
+  const auto unknown = run({"frobnicate"});
+  EXPECT_EQ(unknown.err.rfind("basintwin: error: ", 0), 0u) << unknown.err;
+  EXPECT_NE(unknown.err.find("--help"), std::string::npos) << unknown.err;
   EXPECT_EQ(run({"upload", "x.csv", "--label", "L"}).code, 2);  // --phase required
   const auto neither = run({"submit"});
   EXPECT_EQ(neither.code, 2);

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "client-cli/commands.hpp"
 #include "client-cli/csv.hpp"
 #include "client-cli/exit_codes.hpp"
 #include "client-cli/output.hpp"
@@ -246,7 +247,7 @@ TEST(CliSummary, RoundOffChannelsTheServerFlagsGetNoRatios) {
                                   {"heave.odd", 0, 0.1, {0.0, 1e-19}},
                                   {"heave.even", 0, 0.1, {0.0, 0.01}}};
   const auto server = nlohmann::json::parse(R"({"channels": [
-      {"channel": "surge", "baseline": 0, "negligible": false,
+      {"channel": "surge", "baseline": 0, "negligible": false, "unit": "m",
        "parts": {"odd": {"peak": 0.08, "ratio_to_odd": 1.0}}},
       {"channel": "sway", "baseline": 0, "negligible": true,
        "parts": {"odd": {"peak": 9e-16, "ratio_to_odd": null}}},
@@ -267,6 +268,40 @@ TEST(CliSummary, RoundOffChannelsTheServerFlagsGetNoRatios) {
   EXPECT_NE(out.str().find("sway     round-off"), std::string::npos) << out.str();
   EXPECT_EQ(out.str().find("2.000"), std::string::npos) << out.str();  // no 200 % of round-off
   EXPECT_EQ(to_json(summary)[1]["negligible"], true);
+  // The reference peak carries the server's unit (rows of m, deg, N and N m share a column).
+  EXPECT_NE(out.str().find("0.08 m"), std::string::npos) << out.str();
+  EXPECT_EQ(to_json(summary)[0]["unit"], "m");
+  EXPECT_EQ(to_json(summary)[1]["unit"], "");  // the server named none
+}
+
+TEST(CliCompare, UnitsAreShownAndRoundOffChannelsGetNoRatios) {
+  // A unidirectional case: the sway of both runs is round-off (the server's negligible), so
+  // its NRMSE of 0.39 is a ratio of round-off and must not read as a misfit.
+  v1::CompareRunsResponse response;
+  auto* surge = response.add_comparisons();
+  surge->set_channel("surge");
+  surge->set_unit("m");
+  surge->set_samples(100);
+  surge->set_peak_a(0.08);
+  surge->set_peak_b(0.081);
+  surge->set_peak_ratio(1.0125);
+  surge->set_nrmse(0.05);
+  surge->set_correlation(0.999);
+  auto* sway = response.add_comparisons();
+  sway->set_channel("sway");
+  sway->set_unit("m");
+  sway->set_samples(100);
+  sway->set_peak_a(1e-17);
+  sway->set_peak_b(2e-17);
+  sway->set_nrmse(0.39);
+  sway->set_negligible(true);
+  std::ostringstream out;
+  print_comparison_table(out, response);
+  const std::string text = out.str();
+  EXPECT_NE(text.find("UNIT"), std::string::npos) << text;
+  EXPECT_NE(text.find("round-off"), std::string::npos) << text;
+  EXPECT_EQ(text.find("0.390"), std::string::npos) << text;  // sway's NRMSE is not shown
+  EXPECT_NE(text.find("0.050"), std::string::npos) << text;  // surge's is
 }
 
 TEST(CliSummary, FourPhaseSetsAreRelativeToH1) {

@@ -6,8 +6,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "client-cli/exit_codes.hpp"
+#include "client-cli/output.hpp"
 #include "client-cli/status.hpp"
 
 namespace basintwin::cli {
@@ -46,6 +48,9 @@ Client::Client(const GlobalOptions& options) : options_(options) {
   grpc::ChannelArguments arguments;
   arguments.SetMaxReceiveMessageSize(kMaxMessageBytes);
   arguments.SetMaxSendMessageSize(kMaxMessageBytes);
+  // A watch reconnecting to a restarted server should find it within seconds; gRPC's own
+  // reconnect backoff would otherwise grow to 120 s.
+  arguments.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 4000);
   channel_ = grpc::CreateCustomChannel(options_.server, credentials(options_), arguments);
   runs_ = v1::Runs::NewStub(channel_);
   catalog_ = v1::CaseCatalog::NewStub(channel_);
@@ -194,35 +199,84 @@ std::vector<Series> Client::stream_decomposition(std::int64_t batch_id, int grou
   return drain(reader, *this, "downloading the decomposition of batch " + std::to_string(batch_id));
 }
 
+namespace {
+
+bool is_final(v1::RunState state) {
+  return state == v1::RUN_STATE_SUCCEEDED || state == v1::RUN_STATE_FAILED ||
+         state == v1::RUN_STATE_CANCELLED;
+}
+
+}  // namespace
+
+// Follows one watch stream until its subject reaches a final state. A stream that ends
+// before that (the server drained for a restart: OK with a non-final state; or was killed:
+// UNAVAILABLE) is opened again, with a growing pause, for up to --reconnect seconds since
+// the server was last heard; the new stream starts with the current state, so nothing is
+// missed that matters (intermediate progress values may be skipped).
+template <typename Message, typename Open>
+Message Client::follow(const Open& open, const std::function<void(const Message&)>& update,
+                       const std::string& what) {
+  using Clock = std::chrono::steady_clock;
+  Message last;
+  bool have_last = false;
+  auto heard = Clock::now();
+  auto pause = std::chrono::milliseconds(250);
+  bool announced = false;
+  for (;;) {
+    auto context = this->context(Deadline::kStream);
+    auto reader = open(context.get());
+    Message message;
+    while (reader->Read(&message)) {
+      if (announced) {
+        notice("basintwin: reconnected to " + options_.server + "; " + what + " goes on.");
+        announced = false;
+      }
+      update(message);
+      last = message;
+      have_last = true;
+      heard = Clock::now();
+      pause = std::chrono::milliseconds(250);
+    }
+    const grpc::Status status = reader->Finish();
+    if (have_last && is_final(last.state())) return last;
+    const bool went_away =
+        status.ok() || status.error_code() == grpc::StatusCode::UNAVAILABLE;
+    const auto budget = std::chrono::duration<double>(options_.reconnect_s);
+    // A server never heard in this watch is not "gone away": it fails at once, as any call.
+    if (!went_away || !have_last || Clock::now() - heard > budget) {
+      check(status, what);
+      return last;  // OK but not final, and no time left to wait: the caller reports it
+    }
+    if (!announced) {
+      notice("basintwin: the server at " + options_.server + " went away while " + what +
+             "; reconnecting for up to " + general(options_.reconnect_s) +
+             " s (--reconnect).");
+      announced = true;
+    }
+    std::this_thread::sleep_for(pause);
+    pause = std::min(pause * 2, std::chrono::milliseconds(4000));
+  }
+}
+
 v1::Run Client::watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update) {
   v1::WatchRunRequest request;
   request.set_run_id(run_id);
-  auto context = this->context(Deadline::kStream);
-  auto reader = runs_->WatchRun(context.get(), request);
-  v1::Run run;
-  v1::Run last;
-  while (reader->Read(&run)) {
-    update(run);
-    last = run;
-  }
-  check(reader->Finish(), "watching run " + std::to_string(run_id));
-  return last;
+  return follow<v1::Run>(
+      [&](grpc::ClientContext* context) { return runs_->WatchRun(context, request); }, update,
+      "watching run " + std::to_string(run_id));
 }
 
 v1::Batch Client::watch_batch(std::int64_t batch_id,
                               const std::function<void(const v1::Batch&)>& update) {
   v1::WatchBatchRequest request;
   request.set_batch_id(batch_id);
-  auto context = this->context(Deadline::kStream);
-  auto reader = runs_->WatchBatch(context.get(), request);
-  v1::Batch batch;
-  v1::Batch last;
-  while (reader->Read(&batch)) {
-    update(batch);
-    last = batch;
-  }
-  check(reader->Finish(), "watching batch " + std::to_string(batch_id));
-  return last;
+  return follow<v1::Batch>(
+      [&](grpc::ClientContext* context) { return runs_->WatchBatch(context, request); }, update,
+      "watching batch " + std::to_string(batch_id));
+}
+
+void Client::notice(const std::string& line) const {
+  if (notice_) notice_(line);
 }
 
 }  // namespace basintwin::cli

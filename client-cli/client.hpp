@@ -60,11 +60,22 @@ class Client {
   std::vector<Series> stream_decomposition(std::int64_t batch_id, int group_index,
                                            const v1::SeriesSelection& selection);
   // Follows WatchRun / WatchBatch, calling back with every update; returns the last one.
+  // When the server goes away before the run or batch has ended, reconnects for up to
+  // --reconnect seconds (telling the notice sink), then fails as any call does.
   v1::Run watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update);
   v1::Batch watch_batch(std::int64_t batch_id, const std::function<void(const v1::Batch&)>& update);
 
+  // Where one-line messages about the connection go (the CLI: stderr). Unset: nowhere.
+  void set_notice(std::function<void(const std::string&)> sink) { notice_ = std::move(sink); }
+
  private:
+  template <typename Message, typename Open>
+  Message follow(const Open& open, const std::function<void(const Message&)>& update,
+                 const std::string& what);
+  void notice(const std::string& line) const;
+
   GlobalOptions options_;
+  std::function<void(const std::string&)> notice_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Runs::Stub> runs_;
   std::unique_ptr<v1::CaseCatalog::Stub> catalog_;

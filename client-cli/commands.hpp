@@ -32,6 +32,9 @@ void register_upload_commands(CLI::App& app, Session& session);  // upload, comp
 // Follows a batch to its final state with progress on stderr, reports failed members, and
 // returns the exit code of the outcome (kSuccess, kRunFailed, kRunCancelled).
 ExitCode wait_for_batch(Client& client, Session& session, std::int64_t batch_id);
+// The table of `basintwin compare`: one row per channel with its unit; a round-off channel
+// (ChannelComparison.negligible) shows "round-off" instead of its ratios.
+void print_comparison_table(std::ostream& out, const v1::CompareRunsResponse& response);
 // The exit code of a final run or batch state.
 ExitCode outcome_code(v1::RunState state);
 

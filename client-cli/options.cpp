@@ -34,7 +34,29 @@ void add_global_options(CLI::App& app, GlobalOptions& options) {
   app.add_option("--tls-ca", options.tls_ca,
                  "PEM file of the CA of the server's certificate: connect with TLS");
   app.add_option("--timeout", options.timeout_s, "Deadline of each request [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Validator(
+          [](const std::string& text) -> std::string {
+            // CLI11's PositiveNumber names the range [2.2e-308, 1.8e308] in full (309 digits).
+            double value = 0.0;
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || value <= 0.0) {
+              return text + " is not a number of seconds > 0 (e.g. 30)";
+            }
+            return {};
+          },
+          "SECONDS > 0"))
+      ->capture_default_str();
+  app.add_option("--reconnect", options.reconnect_s,
+                 "How long watch and --wait keep reconnecting to a server that went away "
+                 "(restart, crash) [s]; 0: fail at once")
+      ->check(CLI::Validator(
+          [](const std::string& text) -> std::string {
+            double value = 0.0;
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value) || value < 0.0) {
+              return text + " is not a number of seconds >= 0 (e.g. 120)";
+            }
+            return {};
+          },
+          "SECONDS >= 0"))
       ->capture_default_str();
   app.add_option_function<std::string>(
          "--output",

@@ -29,6 +29,9 @@ struct GlobalOptions {
   // Deadline of each request [s], > 0. Watches and downloads are bound by it only while
   // connecting (they may last as long as the run).
   double timeout_s = 30.0;
+  // How long a watch (watch, --wait) keeps reconnecting to a server that went away [s],
+  // counted from the last message heard; 0: fail at once.
+  double reconnect_s = 120.0;
   OutputFormat output = OutputFormat::kTable;
 };
 

@@ -67,7 +67,10 @@ std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
                            [&](const ChannelSummary& s) { return s.channel == channel; });
     if (it == summary.end()) {
       const nlohmann::json* on_server = server_channel(server_summary, channel);
-      summary.push_back(ChannelSummary{channel, "", server_baseline(on_server),
+      summary.push_back(ChannelSummary{channel, "",
+                                       on_server != nullptr ? on_server->value("unit", std::string())
+                                                            : std::string(),
+                                       server_baseline(on_server),
                                        on_server != nullptr && on_server->value("negligible", false),
                                        !server_ratios_meaningful(on_server), {}, {}});
       it = summary.end() - 1;
@@ -92,6 +95,7 @@ nlohmann::json to_json(const std::vector<ChannelSummary>& summary) {
   for (const ChannelSummary& s : summary) {
     rows.push_back({{"channel", s.channel},
                     {"reference", s.reference},
+                    {"unit", s.unit},
                     {"baseline", s.baseline},
                     {"negligible", s.negligible},
                     {"peaks", s.peaks},
@@ -117,8 +121,11 @@ void print_summary_table(std::ostream& out, const std::vector<ChannelSummary>& s
   right[0] = right[1] = false;
   Table table(header, right);
   for (const auto& s : summary) {
-    std::vector<std::string> row{s.channel, s.negligible ? "round-off" : s.reference,
-                                 s.reference.empty() ? "-" : general(s.peaks.at(s.reference))};
+    // The peak with its unit: a table of m, deg, N and N m rows says which is which.
+    std::vector<std::string> row{
+        s.channel, s.negligible ? "round-off" : s.reference,
+        s.reference.empty() ? "-"
+                            : general(s.peaks.at(s.reference)) + (s.unit.empty() ? "" : " " + s.unit)};
     for (const auto& part : parts) {
       const auto it = s.relative.find(part);
       row.push_back(it == s.relative.end() ? "-" : fixed(it->second, 3));

@@ -20,6 +20,8 @@ namespace basintwin::cli {
 struct ChannelSummary {
   std::string channel;    // "eta.WG9", "surge"
   std::string reference;  // "odd"; "h1" for a set that has h-parts but no odd part
+  // The channel's unit as the server names it ("m", "deg", "N", "N m"); "" when unknown.
+  std::string unit;
   // The server's baseline of the channel [channel unit]; 0 when it gives none.
   double baseline = 0.0;
   // The server's verdict that the channel is round-off beside the other channels of its unit
@@ -43,7 +45,7 @@ bool carries_mean(const std::string& part);
 
 // Groups "<channel>.<part>" series by channel (channels in first-seen order). Series whose
 // name ends in no known part are ignored. server_summary: the decomposition's summary_json
-// (its channels[].baseline and negligible and whether parts.odd.ratio_to_odd is null are
+// (its channels[].unit, baseline and negligible and whether parts.odd.ratio_to_odd is null are
 // used; anything else, or null, gives baseline 0 and ratios for every channel).
 std::vector<ChannelSummary> summarize_parts(const std::vector<Series>& parts,
                                             const nlohmann::json& server_summary = nullptr);

@@ -140,23 +140,36 @@ void run_compare(Session& session, const CompareOptions& o) {
                           {"lag_s", c.lag_s()},
                           {"correlation_at_lag", c.correlation_at_lag()},
                           {"start_time_s", c.start_time_s()},
-                          {"end_time_s", c.end_time_s()}});
+                          {"end_time_s", c.end_time_s()},
+                          {"unit", c.unit()},
+                          {"negligible", c.negligible()}});
     }
     print_json(session.io.out, {{"run_a", id_a}, {"run_b", id_b}, {"channels", channels}});
     return;
   }
-  Table table(
-      {"CHANNEL", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR", "LAG[s]"},
-      {false, true, true, true, true, true, true, true, true});
-  for (const auto& c : response.comparisons()) {
-    table.add_row({c.channel(), std::to_string(c.samples()), general(c.peak_a()),
-                   general(c.peak_b()), fixed(c.peak_ratio(), 3), general(c.rms_diff()),
-                   fixed(c.nrmse(), 3), fixed(c.correlation(), 3), general(c.lag_s())});
-  }
-  table.print(session.io.out);
+  print_comparison_table(session.io.out, response);
 }
 
 }  // namespace
+
+void print_comparison_table(std::ostream& out, const v1::CompareRunsResponse& response) {
+  Table table({"CHANNEL", "UNIT", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE",
+               "CORR", "LAG[s]"},
+              {false, false, true, true, true, true, true, true, true, true});
+  for (const auto& c : response.comparisons()) {
+    const std::string unit = c.unit().empty() ? "-" : c.unit();
+    if (c.negligible()) {
+      // Ratios of round-off (the sway of a unidirectional case) would read as a real misfit.
+      table.add_row({c.channel(), unit, std::to_string(c.samples()), general(c.peak_a()),
+                     general(c.peak_b()), "round-off", general(c.rms_diff()), "-", "-", "-"});
+      continue;
+    }
+    table.add_row({c.channel(), unit, std::to_string(c.samples()), general(c.peak_a()),
+                   general(c.peak_b()), fixed(c.peak_ratio(), 3), general(c.rms_diff()),
+                   fixed(c.nrmse(), 3), fixed(c.correlation(), 3), general(c.lag_s())});
+  }
+  table.print(out);
+}
 
 void register_upload_commands(CLI::App& app, Session& session) {
   auto upload_options = std::make_shared<UploadOptions>();

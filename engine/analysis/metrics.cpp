@@ -175,21 +175,46 @@ double largest_part_peak(const ChannelSummary& s) {
   return largest;
 }
 
+}  // namespace
+
+std::vector<bool> negligible_channels(std::span<const std::string> names,
+                                      std::span<const double> peaks, double fraction) {
+  if (names.size() != peaks.size()) {
+    throw std::invalid_argument("negligible_channels: " + std::to_string(names.size()) +
+                                " names but " + std::to_string(peaks.size()) + " peaks");
+  }
+  std::map<std::string, double, std::less<>> largest_of_unit;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string_view unit = io::channel_unit(names[i]);
+    if (unit.empty()) continue;
+    auto [it, inserted] = largest_of_unit.try_emplace(std::string(unit), 0.0);
+    it->second = std::max(it->second, peaks[i]);
+  }
+  std::vector<bool> negligible(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const auto unit = largest_of_unit.find(io::channel_unit(names[i]));
+    const double scale = unit == largest_of_unit.end() ? peaks[i] : unit->second;
+    negligible[i] = !(peaks[i] > 0.0 && peaks[i] > fraction * scale);
+  }
+  return negligible;
+}
+
+namespace {
+
 // Flags the round-off channels (ChannelSummary::negligible) by comparing each channel with
 // the largest of its unit, and sets every part's ratio to the odd peak.
 void mark_negligible(std::vector<ChannelSummary>& summaries, double fraction) {
-  std::map<std::string, double, std::less<>> largest_of_unit;
+  std::vector<std::string> names;
+  std::vector<double> peaks;
   for (const auto& s : summaries) {
-    const std::string_view unit = io::channel_unit(s.channel);
-    if (unit.empty()) continue;
-    auto [it, inserted] = largest_of_unit.try_emplace(std::string(unit), 0.0);
-    it->second = std::max(it->second, largest_part_peak(s));
+    names.push_back(s.channel);
+    peaks.push_back(largest_part_peak(s));
   }
-  for (auto& s : summaries) {
-    const double largest = largest_part_peak(s);
-    const auto unit = largest_of_unit.find(io::channel_unit(s.channel));
-    const double scale = unit == largest_of_unit.end() ? largest : unit->second;
-    s.negligible = !(largest > 0.0 && largest > fraction * scale);
+  const std::vector<bool> negligible = negligible_channels(names, peaks, fraction);
+  for (std::size_t i = 0; i < summaries.size(); ++i) {
+    auto& s = summaries[i];
+    const double largest = peaks[i];
+    s.negligible = negligible[i];
     const double odd_peak = s.parts[0].peak.peak;
     const bool odd_meaningful =
         s.parts[0].peak.valid && odd_peak > 0.0 && odd_peak > fraction * largest;
@@ -375,6 +400,13 @@ Comparison compare_series(std::span<const double> sim, std::span<const double> r
     const double y0 = at(best - 1), y1 = at(best), y2 = at(best + 1);
     const double denom = y0 - 2.0 * y1 + y2;
     if (denom < 0.0) refined += 0.5 * (y0 - y2) / denom;
+  }
+  // Identical (or integer-shifted) records have y0 = y2 up to the FFT's round-off, and the
+  // parabola's vertex then moves by ~1e-13 of a sample: that is not a lag. Offsets below
+  // kLagResolution of a sample are dropped, so a run compared with itself reports lag 0.
+  constexpr double kLagResolution = 1e-6;
+  if (std::abs(refined - static_cast<double>(best)) < kLagResolution) {
+    refined = static_cast<double>(best);
   }
   c.lag_s = refined * dt;
   const std::size_t shift = static_cast<std::size_t>(std::abs(best));

@@ -96,6 +96,14 @@ struct SummaryOptions {
   double negligible_fraction = 1e-9;
   void validate() const;
 };
+// Which channels of a set are round-off beside the others of their unit: channel i is
+// negligible when peaks[i] is 0 or at most `fraction` of the largest peak among the channels
+// of its unit (io::channel_unit; a channel of no known unit is compared with itself only).
+// The rule summarize() applies to each channel's largest part peak, and the server's
+// comparison to each compared channel's reference peak. names and peaks have one entry per
+// channel; fraction in [0, 1) (SummaryOptions::negligible_fraction).
+std::vector<bool> negligible_channels(std::span<const std::string> names,
+                                      std::span<const double> peaks, double fraction);
 std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptions& options);
 std::vector<ChannelSummary> summarize(const Decomposition& d,
                                       const FreePacketOptions& options = {});

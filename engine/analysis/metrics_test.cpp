@@ -138,7 +138,9 @@ TEST(Metrics, CompareShiftedScaledCopy) {
   const auto same = ba::compare_series(ref, ref, dt);
   EXPECT_EQ(same.nrmse, 0.0);
   EXPECT_CLOSE(same.correlation, 1.0, 1e-14, 0.0);
-  EXPECT_NEAR(same.lag_s, 0.0, 1e-9);
+  // Exactly 0, not the FFT's round-off (the parabola through three equal-but-for-round-off
+  // correlation values once gave 3.9e-15 s for two identical stored runs).
+  EXPECT_EQ(same.lag_s, 0.0);
   // Early simulation: negative lag.
   const auto early = ba::compare_series(ref, sim, dt);
   EXPECT_NEAR(early.lag_s, -0.3, dt / 10);

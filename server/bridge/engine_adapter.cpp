@@ -9,6 +9,7 @@
 #include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
+#include "engine/io/channels.hpp"
 #include "engine/io/csv.hpp"
 #include "engine/sim/floater_run.hpp"
 #include "engine/sim/wave_run.hpp"
@@ -193,6 +194,16 @@ ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,
   }
   out.rms_difference = std::sqrt(sum_squares / static_cast<double>(reference.size()));
   return out;
+}
+
+std::string AnalysisSeriesAnalyzer::unit(std::string_view channel) const {
+  return std::string(io::channel_unit(channel));
+}
+
+std::vector<bool> AnalysisSeriesAnalyzer::negligible(const std::vector<std::string>& channels,
+                                                     const std::vector<double>& peaks) const {
+  return analysis::negligible_channels(channels, peaks,
+                                       analysis::SummaryOptions{}.negligible_fraction);
 }
 
 std::vector<Channel> AnalysisSeriesAnalyzer::read_csv(std::string_view text) const {

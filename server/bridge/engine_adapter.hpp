@@ -60,6 +60,10 @@ class AnalysisSeriesAnalyzer final : public SeriesAnalyzer {
                            double dt) const override;
   std::vector<Channel> read_csv(std::string_view text) const override;
   SpectrumOutput spectrum(const Channel& channel, double max_frequency_hz) const override;
+  // io::channel_unit; analysis::negligible_channels with the summary's default fraction.
+  std::string unit(std::string_view channel) const override;
+  std::vector<bool> negligible(const std::vector<std::string>& channels,
+                               const std::vector<double>& peaks) const override;
   std::int64_t spectrum_samples(std::int64_t n) const override;
 };
 

@@ -1,6 +1,9 @@
 #include "server/bridge/summary_json.hpp"
 
 #include <cmath>
+#include <string>
+
+#include "engine/io/channels.hpp"
 
 namespace basintwin::server {
 namespace {
@@ -39,6 +42,7 @@ nlohmann::json summary_json(const analysis::Decomposition& d,
     ch["complete"] = s.complete;
     ch["baseline"] = number(s.baseline);
     ch["negligible"] = s.negligible;
+    ch["unit"] = std::string(io::channel_unit(s.channel));  // "" for a name of no known unit
     if (!s.complete) ch["message"] = s.message;
     nlohmann::json nans = nlohmann::json::array();
     for (const auto& r : d.channels[c].nans) {

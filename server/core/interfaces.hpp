@@ -137,6 +137,13 @@ class SeriesAnalyzer {
   // normalised so that a sinusoid of amplitude a at a bin frequency shows as a. Throws
   // std::invalid_argument for a channel it cannot transform.
   virtual SpectrumOutput spectrum(const Channel& channel, double max_frequency_hz) const = 0;
+  // The unit of a channel by its name: "m", "deg", "N" or "N m" (docs/conventions.md), ""
+  // for a name of no known unit.
+  virtual std::string unit(std::string_view channel) const = 0;
+  // Which of the channels are round-off beside the others of their unit, by their peaks
+  // [channel unit] (one per channel): the decomposition summary's `negligible` rule.
+  virtual std::vector<bool> negligible(const std::vector<std::string>& channels,
+                                       const std::vector<double>& peaks) const = 0;
   // How many samples spectrum() transforms of a record of n samples (<= n).
   virtual std::int64_t spectrum_samples(std::int64_t n) const = 0;
 };

@@ -536,6 +536,13 @@ int ServiceCore::page_size(int requested) const {
 RunPage ServiceCore::list_runs(const ListRunsRequest& request) {
   const int size = page_size(request.page_size);
   const std::int64_t after = decode_token(request.page_token, 'r');
+  if (request.filter.batch_id && !store_.get_batch(*request.filter.batch_id)) {
+    // An empty list would read as "the batch has no runs"; a batch always has some.
+    throw ServiceError(ErrorCode::kNotFound,
+                       "batch_id = " + std::to_string(*request.filter.batch_id) +
+                           ": no batch with that id",
+                       "batch_id");
+  }
   RunPage page;
   page.runs = store_.list_runs(request.filter, after, size + 1);
   if (static_cast<int>(page.runs.size()) > size) {
@@ -800,6 +807,21 @@ Channel ServiceCore::read_window(ChannelOwner owner, const std::string& name,
                   info->start_time + static_cast<double>(first) * info->dt,
                   info->dt * window.decimation,
                   {}};
+  if (last < first && info->sample_count > 0) {
+    // A window that holds no sample is a request error, not an empty answer: a script
+    // would otherwise write a header-only CSV and carry on.
+    const double record_end =
+        info->start_time + static_cast<double>(info->sample_count - 1) * info->dt;
+    const bool starts_after_end = window.start_time && *window.start_time > record_end;
+    throw invalid_argument(
+        starts_after_end ? "start_time" : "end_time",
+        format_number(starts_after_end ? *window.start_time : window.end_time.value_or(0.0)),
+        "the window [" + (window.start_time ? format_number(*window.start_time) : "start") +
+            ", " + (window.end_time ? format_number(*window.end_time) : "end") +
+            "] s holds no sample of " + what + "'s " + name + ", which has samples from " +
+            format_number(info->start_time) + " to " + format_number(record_end) +
+            " s every " + format_number(info->dt) + " s");
+  }
   if (last < first) return channel;
   if (window.decimation == 1 && !window.start_time && !window.end_time) {
     return *store_.read_channel(owner, name);  // checksum verified
@@ -1083,8 +1105,15 @@ std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& r
       throw failed_precondition("channel " + name + " of " + b_name + " against " + a_name +
                                 " cannot be compared: " + e.what());
     }
+    comparison.unit = series_->unit(name);
     out.push_back(std::move(comparison));
   }
+  // Round-off is judged among the compared channels, by the larger of the two peaks: a
+  // channel real in either run is not round-off.
+  std::vector<double> peaks;
+  for (const auto& c : out) peaks.push_back(std::max(c.metrics.reference_peak, c.metrics.other_peak));
+  const std::vector<bool> negligible = series_->negligible(names, peaks);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].negligible = negligible[i];
   return out;
 }
 

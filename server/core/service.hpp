@@ -211,6 +211,11 @@ struct CompareRequest {
 struct ChannelComparison {
   std::string channel;
   ComparisonOutput metrics;
+  // The channel's unit ("m", "deg", "N", "N m"; "" when unknown), and whether the channel is
+  // round-off in both runs beside the other compared channels of its unit (the sway of a
+  // unidirectional case): its ratios (NRMSE, correlation, lag) are then ratios of round-off.
+  std::string unit;
+  bool negligible = false;
   // Samples compared (run_a's samples in the window) and the window's first and last
   // sample times [s].
   std::int64_t samples = 0;

@@ -108,6 +108,31 @@ TEST_F(ServiceTest, SingleRunSucceedsAndItsChannelReadsWithWindowAndDecimation) 
                        "channel = 'surge'");
   EXPECT_SERVICE_ERROR(core_->read_run_channel(id, "eta.WG1", {.decimation = 0}),
                        ErrorCode::kInvalidArgument, "decimation = 0");
+  // The record spans [0, 2] s: a window past its end, or before its start, or between two
+  // samples holds nothing and is refused naming the record's span (it used to answer an
+  // empty channel, which the CLI wrote as a header-only CSV with exit 0).
+  EXPECT_SERVICE_ERROR(
+      core_->read_run_channel(id, "eta.WG1", {.start_time = 100.0, .end_time = 200.0}),
+      ErrorCode::kInvalidArgument, "start_time = 100: the window [100, 200] s holds no sample");
+  EXPECT_SERVICE_ERROR(core_->read_run_channel(id, "eta.WG1", {.start_time = 100.0}),
+                       ErrorCode::kInvalidArgument, "which has samples from 0 to 2 s every 0.01 s");
+  EXPECT_SERVICE_ERROR(core_->read_run_channel(id, "eta.WG1", {.end_time = -1.0}),
+                       ErrorCode::kInvalidArgument, "end_time = -1: the window [start, -1] s");
+  EXPECT_SERVICE_ERROR(
+      core_->read_run_channel(id, "eta.WG1", {.start_time = 0.501, .end_time = 0.509}),
+      ErrorCode::kInvalidArgument, "end_time = 0.509");
+  // A window that overlaps the record's end keeps what it holds.
+  EXPECT_EQ(core_->read_run_channel(id, "eta.WG1", {.start_time = 1.5, .end_time = 200.0})
+                .values.size(),
+            51u);
+}
+
+TEST_F(ServiceTest, RunsOfABatchThatDoesNotExistAreNotFoundNotAnEmptyList) {
+  const auto submitted = core_->submit_run({.spec_json = f11()});
+  EXPECT_EQ(core_->list_runs({.filter = {.batch_id = submitted.batch.id}}).runs.size(), 1u);
+  EXPECT_SERVICE_ERROR(core_->list_runs({.filter = {.batch_id = 99}}), ErrorCode::kNotFound,
+                       "batch_id = 99: no batch with that id");
+  wait_for_batch(*core_, submitted.batch.id);
 }
 
 TEST_F(ServiceTest, PairMakesPhaseTwinsAndStoresTheirDecomposition) {

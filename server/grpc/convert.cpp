@@ -149,6 +149,8 @@ void to_proto(const ChannelComparison& comparison, v1::ChannelComparison* out) {
   out->set_peak_a(comparison.metrics.reference_peak);
   out->set_peak_b(comparison.metrics.other_peak);
   out->set_rms_diff(comparison.metrics.rms_difference);
+  out->set_unit(comparison.unit);
+  out->set_negligible(comparison.negligible);
 }
 
 CompareRequest from_proto(const v1::CompareRunsRequest& request) {

@@ -16,7 +16,7 @@ basintwin_add_test(server_http LABEL integration DEPS basintwin::proto basintwin
 add_dependencies(server_http_test basintwin-server-testbed basintwin-server)
 basintwin_add_test(cli_e2e LABEL integration TIMEOUT 900 DEPS basintwin::io nlohmann_json::nlohmann_json
   ARGS --gtest_filter=-CliEndToEnd.TlsAgainstAPlaintextServerIsOneSentence)
-add_dependencies(cli_e2e_test basintwin basintwin-server)
+add_dependencies(cli_e2e_test basintwin basintwin-server basintwin-server-testbed)
 # Needs the system CA bundle and skips without it: its own entry, reported as skipped then.
 basintwin_add_test_variant(cli_e2e_tls_bundle TEST cli_e2e LABEL integration SKIPPABLE
   ARGS --gtest_filter=CliEndToEnd.TlsAgainstAPlaintextServerIsOneSentence)

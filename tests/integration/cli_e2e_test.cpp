@@ -16,9 +16,11 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "engine/io/csv.hpp"
 #include "tests/testing/closeness.hpp"
@@ -190,6 +192,16 @@ TEST_F(CliEndToEnd, SeriesCsvHoldsExactlyWhatTheServerStored) {
   ASSERT_EQ(part.channels.size(), 1u);
   EXPECT_GE(part.time.front(), 25.0 - 1e-9);
   EXPECT_LE(part.time.back(), 35.0 + 1e-9);
+  // A window past the record's end holds nothing: refused (exit 3) naming the record's span,
+  // not a header-only CSV with exit 0.
+  const auto empty = path("empty.csv");
+  const auto beyond = cli({"series", run_id, "--from", "1000", "--to", "2000", "--out",
+                           empty.string()});
+  EXPECT_EQ(beyond.exit_code, kExitInvalidArgument) << beyond.err;
+  EXPECT_NE(beyond.err.find("start_time = 1000: the window [1000, 2000] s holds no sample"),
+            std::string::npos)
+      << beyond.err;
+  EXPECT_FALSE(std::filesystem::exists(empty));
 }
 
 TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
@@ -455,6 +467,7 @@ TEST_F(CliEndToEnd, UnknownIdsAndCasesAreNotFound) {
         {"series", "987654", "--out", path("x.csv").string()},
         {"show", "--batch", "987654"},
         {"decomposition", "987654"},
+        {"runs", "--batch", "987654"},
         {"submit", "F99"}}) {
     const auto result = cli(args);
     EXPECT_EQ(result.exit_code, kExitNotFound) << args[0] << ": " << result.err;
@@ -488,6 +501,57 @@ TEST(CliWithToken, ATokenServerRefusesCallsWithoutTheToken) {
   const auto accepted = bt::run_process(
       cli, {"--server", server.address(), "--token-file", (dir / "token").string(), "runs"});
   EXPECT_EQ(accepted.exit_code, 0) << accepted.err << server.log();
+}
+
+TEST(CliReconnect, WaitFollowsARunAcrossAServerKillAndRestart) {
+  // The testbed server (the real serve code over the sine test engine) runs a 2 s spec at
+  // 25 ms of wall time per step: about 5 s, long enough to kill -9 the server in the middle.
+  // The restarted server (same data dir, same port) queues the interrupted run again and
+  // finishes it; the watching CLI reconnects and exits with the run's outcome.
+  bt::TempDir dir("basintwin-cli-reconnect");
+  const std::vector<std::string> serve{"serve",         "--data-dir", (dir / "data").string(),
+                                       "--grpc-listen", "127.0.0.1:{port}", "--grace", "0.5"};
+  const auto testbed = bt::project_binary("basintwin-server-testbed");
+  auto server = std::make_unique<bt::ServerProcess>(testbed, serve, dir / "first.log");
+  const int port = server->port();
+  const std::string address = server->address();
+  std::ofstream(dir / "slow.json")
+      << R"({"name":"F11","wave":{"type":"focused","focus_amplitude":0.01,"tp":1.0},)"
+         R"("duration":2.0,"dt":0.01,"step_sleep_us":25000})";
+  auto waiting = std::async(std::launch::async, [&] {
+    return bt::run_process(bt::project_binary("basintwin"),
+                           {"--server", address, "--output", "json", "submit", "--spec",
+                            (dir / "slow.json").string(), "--wait"});
+  });
+  ASSERT_TRUE(server->wait_for_log(") RUNNING", std::chrono::seconds(60))) << server->log();
+  server->kill_now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  server = std::make_unique<bt::ServerProcess>(testbed, serve, dir / "second.log",
+                                               std::chrono::seconds(60), port);
+  const auto result = waiting.get();
+  EXPECT_EQ(result.exit_code, 0) << result.err << "\n--- second server ---\n" << server->log();
+  EXPECT_NE(result.err.find("went away while watching batch 1; reconnecting for up to 120 s"),
+            std::string::npos)
+      << result.err;
+  EXPECT_NE(result.err.find("reconnected to " + address), std::string::npos) << result.err;
+  EXPECT_EQ(json::parse(result.out)["runs"][0]["state"], "succeeded") << result.out;
+
+  // With --reconnect 0 the watch fails at once when the server goes away (exit 5).
+  std::ofstream(dir / "slower.json")
+      << R"({"name":"F11","wave":{"type":"focused","focus_amplitude":0.02,"tp":1.0},)"
+         R"("duration":2.0,"dt":0.01,"step_sleep_us":25000})";
+  auto impatient = std::async(std::launch::async, [&] {
+    return bt::run_process(bt::project_binary("basintwin"),
+                           {"--server", address, "--reconnect", "0", "submit", "--spec",
+                            (dir / "slower.json").string(), "--wait"});
+  });
+  ASSERT_TRUE(server->wait_for_log("run 2 (F11, phase 0, batch 2) RUNNING",
+                                   std::chrono::seconds(60)))
+      << server->log();
+  server->kill_now();
+  const auto gave_up = impatient.get();
+  EXPECT_EQ(gave_up.exit_code, kExitUnavailable) << gave_up.err;
+  EXPECT_EQ(gave_up.err.find("reconnecting"), std::string::npos) << gave_up.err;
 }
 
 TEST(CliWithoutServer, ANotRunningServerIsOneClearSentence) {

@@ -927,6 +927,46 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
     EXPECT_EQ(response.comparisons(0).samples(), 51);
     EXPECT_NEAR(response.comparisons(0).start_time_s(), 1.0, 1e-12);
   }
+  {  // Units and round-off. Two records of a unidirectional case: surge of 0.1 m and a sway
+     // of 1e-17 m (round-off beside it, the summary's negligible rule: at most 1e-9 of the
+     // largest peak of its unit). Each channel is named with its unit; sway is flagged so that
+     // its ratios are not read as a misfit; and a record compared with its exact copy has
+     // lag 0, not the FFT's round-off (3.9e-15 s before).
+    std::string text = "time,surge,sway\n";
+    for (int i = 0; i < 200; ++i) {
+      const double t = 0.02 * i;
+      char line[128];
+      std::snprintf(line, sizeof line, "%.17g,%.17g,%.17g\n", t,
+                    0.1 * std::sin(2.0 * std::numbers::pi * t), 1e-17 * std::cos(3.0 * t));
+      text += line;
+    }
+    const HttpReply first = post("/api/v1/uploads?case=uni-a&phase=0", text);
+    const HttpReply second = post("/api/v1/uploads?case=uni-b&phase=0", text);
+    ASSERT_EQ(first.status, 200) << first.body;
+    ASSERT_EQ(second.status, 200) << second.body;
+    const std::string a = first.parsed().at("run").at("id");
+    const std::string b = second.parsed().at("run").at("id");
+    v1::CompareRunsRequest same;
+    same.set_run_a(std::stoll(a));
+    same.set_run_b(std::stoll(b));
+    const auto response = compare_both("a=" + a + "&b=" + b, same);
+    ASSERT_EQ(response.comparisons_size(), 2);
+    const auto& surge = response.comparisons(0);
+    const auto& sway = response.comparisons(1);
+    EXPECT_EQ(surge.channel(), "surge");
+    EXPECT_EQ(surge.unit(), "m");
+    EXPECT_FALSE(surge.negligible());
+    EXPECT_EQ(surge.lag_s(), 0.0);
+    EXPECT_EQ(surge.nrmse(), 0.0);
+    EXPECT_EQ(sway.unit(), "m");
+    EXPECT_TRUE(sway.negligible());
+    // Alone, sway has no larger channel of its unit to be round-off beside.
+    v1::CompareRunsRequest alone = same;
+    alone.add_channels("sway");
+    const auto sway_alone = compare_both("a=" + a + "&b=" + b + "&channels=sway", alone);
+    ASSERT_EQ(sway_alone.comparisons_size(), 1);
+    EXPECT_FALSE(sway_alone.comparisons(0).negligible());
+  }
   {  // A record 100 s later shares no time span with the simulation: 409 naming both.
     const HttpReply later =
         post("/api/v1/uploads?case=later&phase=0", sine_csv(0.1, 100.0, 0.02, 50));

@@ -133,6 +133,10 @@ export interface Comparison {
   peakA?: number;
   peakB?: number;
   rmsDiff?: number;
+  unit?: string; // "m", "deg", "N", "N m"; absent when the name has no known unit
+  // Round-off in both runs beside the other compared channels of its unit (the sway of a
+  // unidirectional case): its ratios mean nothing and are not shown.
+  negligible?: boolean;
 }
 
 export interface SubmitResponse {

@@ -10,6 +10,7 @@ import dataclasses
 import json
 import math
 import os
+import time
 from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 
 import grpc
@@ -402,7 +403,8 @@ class Client:
     def wait(self, target: Union[Run, Batch, Submission, Upload, None] = None, *,
              run: Optional[int] = None, batch: Optional[int] = None,
              progress: Optional[Callable[[Union[Run, Batch]], None]] = None,
-             timeout: Optional[float] = None) -> Union[Run, Batch]:
+             timeout: Optional[float] = None,
+             reconnect: float = 120.0) -> Union[Run, Batch]:
         """Follows a run or a batch to its final state and returns its final record (its
         ``state`` says how it ended: "succeeded", "failed" or "cancelled"; nothing is raised
         for a failed run).
@@ -414,40 +416,64 @@ class Client:
         backlog). ``timeout`` [s] bounds the whole wait (default: none): past it,
         BasinTwinError(DEADLINE_EXCEEDED). A pair batch is "succeeded" once its
         decomposition is stored.
+
+        When the server goes away before the end (a restart drains the stream; a crash
+        breaks it), the watch is opened again with a growing pause (0.25 s doubling to 4 s)
+        for up to ``reconnect`` seconds since the server was last heard (0: raise
+        UNAVAILABLE at once); the restarted server queues interrupted runs again. A server
+        never heard in this wait is not waited for.
         """
         kind, ident = self._target(target, run, batch, "wait for")
         if timeout is not None and not (isinstance(timeout, (int, float)) and timeout > 0):
             raise BasinTwinError.invalid("timeout", repr(timeout), "must be > 0 s or None")
-        if kind == "run":
-            call = self._runs.WatchRun(runs_pb2.WatchRunRequest(run_id=ident), timeout=timeout,
-                                       metadata=self._metadata)
-            convert: Callable[[Any], Union[Run, Batch]] = Run.from_proto
-        else:
-            call = self._runs.WatchBatch(runs_pb2.WatchBatchRequest(batch_id=ident),
-                                         timeout=timeout, metadata=self._metadata)
-            convert = Batch.from_proto
+        if not (isinstance(reconnect, (int, float)) and reconnect >= 0):
+            raise BasinTwinError.invalid("reconnect", repr(reconnect), "must be >= 0 s")
+        convert: Callable[[Any], Union[Run, Batch]] = Run.from_proto if kind == "run" else Batch.from_proto
+        deadline = None if timeout is None else time.monotonic() + timeout
         last: Optional[Union[Run, Batch]] = None
-        try:
-            for message in call:
-                last = convert(message)
-                if progress is not None:
-                    progress(last)
-        except grpc.RpcError as error:
-            if error.code() == grpc.StatusCode.DEADLINE_EXCEEDED:
-                where = (f" (last seen: {last.state}, {100 * last.progress:.0f} %)"
-                         if last is not None else "")
-                raise BasinTwinError(grpc.StatusCode.DEADLINE_EXCEEDED,
-                                     f"{kind} {ident} did not finish within {timeout:g} s{where}.",
-                                     details=error.details() or "") from None
-            raise self._error(error, f"waiting for {kind} {ident}") from None
-        finally:
-            call.cancel()
-        if last is None or not last.done:
-            state = last.state if last is not None else "unknown"
-            raise BasinTwinError(grpc.StatusCode.UNAVAILABLE,
-                                 f"the server at {self.server} ended the watch of {kind} {ident} "
-                                 f"before it finished (state {state}); it may be shutting down.")
-        return last
+        heard = time.monotonic()
+        pause = 0.25
+        while True:
+            remaining = None if deadline is None else max(deadline - time.monotonic(), 1e-3)
+            if kind == "run":
+                call = self._runs.WatchRun(runs_pb2.WatchRunRequest(run_id=ident),
+                                           timeout=remaining, metadata=self._metadata)
+            else:
+                call = self._runs.WatchBatch(runs_pb2.WatchBatchRequest(batch_id=ident),
+                                             timeout=remaining, metadata=self._metadata)
+            failure: Optional[grpc.RpcError] = None
+            try:
+                for message in call:
+                    last = convert(message)
+                    heard = time.monotonic()
+                    pause = 0.25
+                    if progress is not None:
+                        progress(last)
+            except grpc.RpcError as error:
+                if error.code() == grpc.StatusCode.DEADLINE_EXCEEDED:
+                    where = (f" (last seen: {last.state}, {100 * last.progress:.0f} %)"
+                             if last is not None else "")
+                    raise BasinTwinError(grpc.StatusCode.DEADLINE_EXCEEDED,
+                                         f"{kind} {ident} did not finish within {timeout:g} s{where}.",
+                                         details=error.details() or "") from None
+                failure = error
+            finally:
+                call.cancel()
+            if last is not None and last.done:
+                return last
+            went_away = failure is None or failure.code() == grpc.StatusCode.UNAVAILABLE
+            out_of_time = deadline is not None and time.monotonic() + pause > deadline
+            if (not went_away or last is None or out_of_time
+                    or time.monotonic() - heard > reconnect):
+                if failure is not None:
+                    raise self._error(failure, f"waiting for {kind} {ident}") from None
+                state = last.state if last is not None else "unknown"
+                raise BasinTwinError(grpc.StatusCode.UNAVAILABLE,
+                                     f"the server at {self.server} ended the watch of {kind} {ident} "
+                                     f"before it finished (state {state}) and did not come back "
+                                     f"within {reconnect:g} s.")
+            time.sleep(pause)
+            pause = min(pause * 2, 4.0)
 
     # -- results ---------------------------------------------------------------------------
 

@@ -224,6 +224,10 @@ class Comparison:
     correlation: float  # Pearson correlation at zero lag [-]
     lag_s: float  # lag of the best cross-correlation [s]; > 0 when b is late
     correlation_at_lag: float  # Pearson correlation of the overlap at lag_s [-]
+    unit: str = ""  # "m", "deg", "N", "N m"; "" when the name has no known unit
+    # Round-off in both runs beside the other compared channels of its unit (the sway of a
+    # unidirectional case): its ratios (nrmse, correlations, lag) mean nothing.
+    negligible: bool = False
 
     @classmethod
     def from_proto(cls, m: runs_pb2.ChannelComparison) -> "Comparison":
@@ -231,7 +235,8 @@ class Comparison:
                    end_time_s=m.end_time_s, peak_a=m.peak_a, peak_b=m.peak_b,
                    peak_ratio=m.peak_ratio, rms_diff=m.rms_diff, nrmse=m.nrmse,
                    correlation=m.correlation, lag_s=m.lag_s,
-                   correlation_at_lag=m.correlation_at_lag)
+                   correlation_at_lag=m.correlation_at_lag, unit=m.unit,
+                   negligible=m.negligible)
 
 
 @dataclass(frozen=True)

@@ -39,12 +39,16 @@ def artifacts_dir(name: str) -> Path:
 class ServerProcess:
     """``basintwin-server serve`` on 127.0.0.1 with its own data directory."""
 
-    def __init__(self, extra_args: Sequence[str] = (), workers: int = 2):
-        self.data_dir = Path(tempfile.mkdtemp(prefix="basintwin-pytest-"))
-        self.log_path = self.data_dir / "server.log"
+    def __init__(self, extra_args: Sequence[str] = (), workers: int = 2, *,
+                 program: str = "basintwin-server", data_dir: Optional[Path] = None,
+                 listen: str = "127.0.0.1:0", log_name: str = "server.log"):
+        """``program`` may be ``basintwin-server-testbed`` (the same serve code over the sine
+        test engine); ``data_dir`` and ``listen`` given: a restart where its clients expect it."""
+        self.data_dir = data_dir or Path(tempfile.mkdtemp(prefix="basintwin-pytest-"))
+        self.log_path = self.data_dir / log_name
         self._log = open(self.log_path, "wb")
-        args = [str(bin_dir() / "basintwin-server"), "serve", "--data-dir", str(self.data_dir),
-                "--grpc-listen", "127.0.0.1:0", "--workers", str(workers), *extra_args]
+        args = [str(bin_dir() / program), "serve", "--data-dir", str(self.data_dir),
+                "--grpc-listen", listen, "--workers", str(workers), *extra_args]
         self.process = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=self._log,
                                         stderr=subprocess.STDOUT)
         self.address = self._wait_for_port()
@@ -77,6 +81,13 @@ class ServerProcess:
                 self.process.wait()
         self._log.close()
         return self.process.returncode
+
+    def kill(self) -> None:
+        """kill -9: no chance to drain or flush."""
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+        self._log.close()
 
     def cleanup(self) -> None:
         self.stop()

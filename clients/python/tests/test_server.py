@@ -19,6 +19,8 @@ import json
 import math
 import socket
 import tempfile
+import threading
+import time
 import unittest
 from pathlib import Path
 
@@ -599,6 +601,61 @@ class Uploads(unittest.TestCase):
         [channel] = self.client.channels(uploaded.run)
         self.assertEqual((channel.start_time_s, channel.dt_s, channel.sample_count), (2.0, 0.25, 4))
         self.assertEqual(uploaded.run.spec["units"], {"pitch": "deg"})
+
+
+class Reconnect(unittest.TestCase):
+    """wait() follows a run across a kill -9 and a restart of the server (same data dir and
+    port): the restarted server queues the interrupted run again and the wait returns its
+    final record. The testbed server (the real serve code over the sine test engine) runs a
+    2 s spec at 25 ms of wall time per step, about 5 s: long enough to kill it midway."""
+
+    SLOW = {"name": "F11", "wave": {"type": "focused", "focus_amplitude": 0.01, "tp": 1.0},
+            "duration": 2.0, "dt": 0.01, "step_sleep_us": 25000}
+
+    def test_wait_survives_a_server_restart(self):
+        first = ServerProcess(program="basintwin-server-testbed", extra_args=["--grace", "0.5"])
+        second = None
+        try:
+            outcome = {}
+            with basintwin.Client(first.address) as client:
+                submission = client.submit_run(self.SLOW)
+
+                heard = threading.Event()
+
+                def follow():
+                    try:
+                        outcome["run"] = client.wait(submission.runs[0], reconnect=60,
+                                                     progress=lambda run: heard.set())
+                    except Exception as error:  # reported by the assertion below
+                        outcome["error"] = error
+
+                waiter = threading.Thread(target=follow)
+                waiter.start()
+                # The wait has heard the server (a server never heard is not waited for) and
+                # the run is executing.
+                self.assertTrue(heard.wait(60))
+                deadline = time.monotonic() + 60
+                while ") RUNNING" not in first.log() and time.monotonic() < deadline:
+                    time.sleep(0.02)
+                self.assertIn(") RUNNING", first.log())
+                first.kill()
+                time.sleep(0.5)
+                second = ServerProcess(program="basintwin-server-testbed", data_dir=first.data_dir,
+                                       listen=first.address, log_name="second.log",
+                                       extra_args=["--grace", "0.5"])
+                waiter.join(120)
+                self.assertFalse(waiter.is_alive())
+            self.assertNotIn("error", outcome, outcome.get("error"))
+            self.assertEqual(outcome["run"].state, "succeeded")
+            self.assertIn("RUNNING, attempt 2", second.log())
+            with basintwin.Client(second.address) as client:
+                with self.assertRaises(basintwin.BasinTwinError) as caught:
+                    client.wait(submission.runs[0], reconnect=-1)
+                self.assertEqual(caught.exception.field, "reconnect")
+        finally:
+            if second is not None:
+                second.cleanup()
+            first.cleanup()
 
 
 class Token(unittest.TestCase):

@@ -77,12 +77,18 @@ function metricsTable(rows: Comparison[], a: Run, b: Run, window: { from?: numbe
           h(
             "tr",
             {},
-            h("th", { scope: "row" }, r.channel),
-            h("td", { class: "num" }, formatValue(r.nrmse)),
-            h("td", { class: "num" }, formatValue(r.correlation)),
-            h("td", { class: "num" }, formatValue(r.peakRatio)),
-            h("td", { class: "num" }, formatValue(r.lagS)),
-            h("td", { class: "num" }, formatValue(r.correlationAtLag)),
+            h("th", { scope: "row", title: r.unit ? `unit: ${r.unit}` : "" }, r.channel),
+            ...(r.negligible
+              ? ["round-off", "-", "-", "-", "-"].map((text) =>
+                  h("td", { class: "num", title: "round-off in both runs: its ratios mean nothing" }, text),
+                )
+              : [
+                  h("td", { class: "num" }, formatValue(r.nrmse)),
+                  h("td", { class: "num" }, formatValue(r.correlation)),
+                  h("td", { class: "num" }, formatValue(r.peakRatio)),
+                  h("td", { class: "num" }, formatValue(r.lagS)),
+                  h("td", { class: "num" }, formatValue(r.correlationAtLag)),
+                ]),
             h("td", { class: "num" }, r.samples),
           ),
         ),
