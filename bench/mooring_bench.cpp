@@ -2,7 +2,7 @@
 // (EA = 3e5 N) with series springs, in the tetrasub-like layout of the basin (front lines
 // ML1/ML2 of 4.5 m sharing the front fairlead, back lines ML3/ML4 of 3.5 m), the body
 // following a prescribed surge/heave/pitch motion at the wave period. The argument is the
-// body step in microseconds. For comparison (DESIGN.md section 4): MoorDyn 2.7.1 with
+// body step in microseconds. For comparison (bench/RESULTS.md): MoorDyn 2.7.1 with
 // explicit RK2 needs a 2e-5 s step on such lines and takes 48 s for this.
 #include <benchmark/benchmark.h>
 

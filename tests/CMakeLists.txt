@@ -5,3 +5,8 @@ add_subdirectory(browser)
 add_subdirectory(slurm)
 add_subdirectory(workers)
 add_subdirectory(mooring)
+
+# The documentation stands on the repository alone: no reference to documents outside it,
+# every relative link of README.md and docs/*.md resolves (scripts/check-docs).
+add_test(NAME docs_stand_alone COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-docs)
+set_tests_properties(docs_stand_alone PROPERTIES LABELS unit TIMEOUT 60)

@@ -19,7 +19,7 @@ describe("channel names and the pair layout", () => {
     expect(splitPart("eta.WG9")).toEqual({ base: "eta.WG9", part: undefined });
   });
 
-  it("knows the units of DESIGN.md section 2", () => {
+  it("knows the units of docs/conventions.md", () => {
     expect(unitOf("eta.WG11.odd")).toBe("m");
     expect(unitOf("pitch.even_super")).toBe("deg");
     expect(unitOf("tension.ML3")).toBe("N");
