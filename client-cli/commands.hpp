@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "client-cli/client.hpp"
@@ -32,6 +33,16 @@ void register_upload_commands(CLI::App& app, Session& session);  // upload, comp
 // Follows a batch to its final state with progress on stderr, reports failed members, and
 // returns the exit code of the outcome (kSuccess, kRunFailed, kRunCancelled).
 ExitCode wait_for_batch(Client& client, Session& session, std::int64_t batch_id);
+// The groups of a batch by index, each named by its case (a pair batch has one; the paper
+// matrix eight: F11, m1F11, ...; a sweep one per combination).
+struct BatchGroups {
+  std::vector<std::string> cases;  // case name of group g ("" when it has no run yet)
+  // "0 F11, 1 m1F11, 2 m2F11" (the first 12, then "... and N more").
+  std::string listing() const;
+};
+// Reads the batch's runs (NOT_FOUND: kNotFound, as every call).
+BatchGroups batch_groups(Client& client, std::int64_t batch_id);
+
 // The table of `basintwin compare`: one row per channel with its unit; a round-off channel
 // (ChannelComparison.negligible) shows "round-off" instead of its ratios.
 void print_comparison_table(std::ostream& out, const v1::CompareRunsResponse& response);

@@ -80,13 +80,26 @@ std::vector<std::string> expand_parts(const std::vector<std::string>& names,
   return selected;
 }
 
-void print_decomposition(Session& session, const v1::Decomposition& d) {
+// "group 2 of 8 (m2F11)": which member of a multi-group batch a view shows.
+std::string group_phrase(const v1::Decomposition& d, const BatchGroups& groups) {
+  std::string text = "group " + std::to_string(d.group_index());
+  if (groups.cases.size() > 1) text += " of " + std::to_string(groups.cases.size());
+  const auto g = static_cast<std::size_t>(d.group_index());
+  if (g < groups.cases.size() && !groups.cases[g].empty()) text += " (" + groups.cases[g] + ")";
+  return text;
+}
+
+void print_decomposition(Session& session, const v1::Decomposition& d, const BatchGroups& groups) {
   if (session.options.output == OutputFormat::kJson) {
-    print_json(session.io.out, to_json(d));
+    nlohmann::json json = to_json(d);
+    const auto g = static_cast<std::size_t>(d.group_index());
+    json["group_count"] = groups.cases.size();
+    json["case_name"] = g < groups.cases.size() ? groups.cases[g] : "";
+    print_json(session.io.out, json);
     return;
   }
   auto& out = session.io.out;
-  out << "batch      " << d.batch_id() << " (group " << d.group_index() << ")\n";
+  out << "batch      " << d.batch_id() << " (" << group_phrase(d, groups) << ")\n";
   const nlohmann::json json = to_json(d);
   out << "state      " << json["state"].get<std::string>() << "\n";
   out << "runs      ";
@@ -105,6 +118,29 @@ void print_decomposition(Session& session, const v1::Decomposition& d) {
 }
 
 }  // namespace
+
+std::string BatchGroups::listing() const {
+  constexpr std::size_t kShown = 12;
+  std::string text;
+  for (std::size_t g = 0; g < cases.size() && g < kShown; ++g) {
+    text += (g == 0 ? "" : ", ") + std::to_string(g) + " " + (cases[g].empty() ? "?" : cases[g]);
+  }
+  if (cases.size() > kShown) text += ", ... and " + std::to_string(cases.size() - kShown) + " more";
+  return text;
+}
+
+BatchGroups batch_groups(Client& client, std::int64_t batch_id) {
+  const v1::Batch batch = client.get_batch(batch_id);
+  BatchGroups groups;
+  groups.cases.resize(static_cast<std::size_t>(std::max(batch.group_count(), 0)));
+  v1::ListRunsRequest filter;
+  filter.set_batch_id(batch_id);
+  for (const auto& run : client.list_runs(filter)) {
+    const auto g = static_cast<std::size_t>(run.group_index());
+    if (g < groups.cases.size() && groups.cases[g].empty()) groups.cases[g] = run.case_name();
+  }
+  return groups;
+}
 
 void register_result_commands(CLI::App& app, Session& session) {
   auto series_options = std::make_shared<SeriesOptions>();
@@ -154,20 +190,35 @@ void register_result_commands(CLI::App& app, Session& session) {
       "  basintwin decomposition 3 --channels eta.WG9,surge.odd --out parts.csv\n"
       "  basintwin decomposition 7 --group 2 --output json");
   decomposition->add_option("ID", d_options->id, "Batch id")->required();
-  decomposition->add_option("--group", d_options->group, "Group within the batch, from 0")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  auto* group_option =
+      decomposition->add_option("--group", d_options->group, "Group within the batch, from 0")
+          ->check(CLI::NonNegativeNumber)
+          ->capture_default_str();
   decomposition->add_option("--channels", d_options->channels,
                             "Channels (all their parts) or parts, comma-separated");
   decomposition->add_option("--out", d_options->out, "Write the parts as CSV ('-' for stdout)");
   decomposition->add_flag("--summary", d_options->summary,
                           "Print each part's peak relative to the odd peak, per channel");
-  decomposition->callback([&session, d_options] {
+  decomposition->callback([&session, d_options, group_option] {
     const auto& o = *d_options;
     const std::int64_t batch_id = parse_id("ID", o.id);
     std::vector<std::string> names;
     if (!o.channels.empty()) names = parse_channel_list("--channels", o.channels);
     Client client = connect(session);
+    const BatchGroups groups = batch_groups(client, batch_id);
+    if (o.group >= static_cast<int>(groups.cases.size()) && !groups.cases.empty()) {
+      throw invalid_input("--group", std::to_string(o.group),
+                          "batch " + std::to_string(batch_id) + " has groups 0 to " +
+                              std::to_string(groups.cases.size() - 1) + " (" +
+                              groups.listing() + ")");
+    }
+    if (groups.cases.size() > 1 && group_option->count() == 0) {
+      // Group 0 of a matrix or sweep is one case of several: say so, and how to pick another.
+      session.io.err << "basintwin: batch " << batch_id << " has " << groups.cases.size()
+                     << " groups (" << groups.listing() << "); showing group 0"
+                     << (groups.cases[0].empty() ? "" : " (" + groups.cases[0] + ")")
+                     << ". Pick another with --group N.\n";
+    }
     const v1::Decomposition d = client.get_decomposition(batch_id, o.group);
     if (d.state() == v1::DECOMPOSITION_STATE_PENDING) {
       throw CliError(ExitCode::kNotReady, "the decomposition of batch " + std::to_string(batch_id) +
@@ -179,7 +230,7 @@ void register_result_commands(CLI::App& app, Session& session) {
                                                std::to_string(batch_id) + " failed: " + d.error());
     }
     if (o.out.empty() && !o.summary) {
-      print_decomposition(session, d);
+      print_decomposition(session, d, groups);
       return;
     }
     std::vector<std::string> parts;
@@ -194,15 +245,18 @@ void register_result_commands(CLI::App& app, Session& session) {
     const auto summary =
         summarize_parts(data, nlohmann::json::parse(d.summary_json(), nullptr, false));
     if (session.options.output == OutputFormat::kJson) {
+      const auto g = static_cast<std::size_t>(d.group_index());
       print_json(session.io.out,
                  {{"batch_id", d.batch_id()},
                   {"group_index", d.group_index()},
+                  {"group_count", groups.cases.size()},
+                  {"case_name", g < groups.cases.size() ? groups.cases[g] : ""},
                   {"run_ids", std::vector<std::int64_t>(d.run_ids().begin(), d.run_ids().end())},
                   {"channels", to_json(summary)},
                   {"server_summary", parse_or_string(d.summary_json())}});
       return;
     }
-    session.io.out << "batch " << d.batch_id() << " group " << d.group_index()
+    session.io.out << "batch " << d.batch_id() << " " << group_phrase(d, groups)
                    << ": peak of each part relative to the "
                    << (summary.empty() ? "odd" : summary.front().reference) << " peak\n";
     print_summary_table(session.io.out, summary);

@@ -100,8 +100,19 @@ void finish_submission(Client& client, Session& session, std::vector<v1::SubmitR
   print_submission(session, latest);
   for (const auto& r : latest) {
     if (r.batch().kind() != v1::BATCH_KIND_SINGLE && r.batch().state() == v1::RUN_STATE_SUCCEEDED) {
-      session.io.err << "basintwin: decomposition ready: basintwin decomposition " << r.batch().id()
-                     << " --summary\n";
+      if (r.batch().group_count() <= 1) {
+        session.io.err << "basintwin: decomposition ready: basintwin decomposition "
+                       << r.batch().id() << " --summary\n";
+        continue;
+      }
+      // One line per group, naming its case: group 0 is one case of several.
+      const BatchGroups groups = batch_groups(client, r.batch().id());
+      session.io.err << "basintwin: decompositions ready, one per group of batch " << r.batch().id()
+                     << ":\n";
+      for (std::size_t g = 0; g < groups.cases.size(); ++g) {
+        session.io.err << "  basintwin decomposition " << r.batch().id() << " --group " << g
+                       << " --summary    # " << groups.cases[g] << "\n";
+      }
     }
   }
   session.exit = outcome;

@@ -379,6 +379,33 @@ TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
         << a["channel"];
   }
   EXPECT_GT(gauges, 0);
+
+  // Every view of a multi-group batch names the group and its case. The --wait hint lists
+  // one command per group; a view without --group says it shows group 0 and how to pick;
+  // a group past the last is refused naming the groups.
+  EXPECT_NE(result.err.find("  basintwin decomposition " + batch_id +
+                            " --group 1 --summary    # F11[steepness_scale=1.2]"),
+            std::string::npos)
+      << result.err;
+  EXPECT_EQ(base["group_count"], 2);
+  EXPECT_EQ(steeper["case_name"], "F11[steepness_scale=1.2]");  // a sweep names its axes
+  const auto unpicked = cli({"decomposition", batch_id, "--summary"});
+  ASSERT_EQ(unpicked.exit_code, 0) << unpicked.err;
+  EXPECT_NE(unpicked.err.find("batch " + batch_id +
+                              " has 2 groups (0 F11[steepness_scale=1], 1 "
+                              "F11[steepness_scale=1.2]); showing group 0 (F11[steepness_scale=1]). "
+                              "Pick another with --group N."),
+            std::string::npos)
+      << unpicked.err;
+  EXPECT_NE(unpicked.out.find("batch " + batch_id +
+                              " group 0 of 2 (F11[steepness_scale=1]): peak of each part"),
+            std::string::npos)
+      << unpicked.out;
+  const auto beyond = cli({"decomposition", batch_id, "--group", "5"});
+  EXPECT_EQ(beyond.exit_code, kExitInvalidArgument) << beyond.err;
+  EXPECT_NE(beyond.err.find("--group = 5: batch " + batch_id + " has groups 0 to 1 (0 F11"),
+            std::string::npos)
+      << beyond.err;
 }
 
 TEST_F(CliEndToEnd, FourPhaseSetsSummarizeEveryHarmonicRelativeToTheOddPeak) {

@@ -39,6 +39,9 @@ def parse_args(argv):
     parser.add_argument("--case", default="F14", help="catalogue case to pair (default F14)")
     parser.add_argument("--batch", type=int, default=None,
                         help="use this existing pair batch instead of submitting")
+    parser.add_argument("--group", type=int, default=0,
+                        help="group of a multi-case batch given with --batch, from 0 (the paper "
+                             "matrix: 0 F11, 1 m1F11, ...; default 0)")
     parser.add_argument("--gauge", default="WG9",
                         help="wave gauge of row 1 (default WG9, the paper's main probe)")
     parser.add_argument("--response", default="surge",
@@ -134,7 +137,10 @@ def main(argv=None):
                                 timeout=args.timeout)
             if batch.state != "succeeded":
                 raise SystemExit(f"paper_surge_figure: batch {batch.id} ended {batch.state}")
-            decomposition = client.decomposition(batch)
+            if not 0 <= args.group < batch.group_count:
+                raise SystemExit(f"paper_surge_figure: --group = {args.group}: batch {batch.id} "
+                                 f"has groups 0 to {batch.group_count - 1}")
+            decomposition = client.decomposition(batch, args.group)
             phases = dict(zip(decomposition.phases_deg, decomposition.run_ids))
             if 0.0 not in phases or 180.0 not in phases:
                 raise SystemExit(f"paper_surge_figure: batch {batch.id} is not a crest/trough "
@@ -142,8 +148,11 @@ def main(argv=None):
             channels = [f"eta.{args.gauge}", args.response]
             crest = client.series(phases[0.0], channels)
             trough = client.series(phases[180.0], channels)
-            parts = client.decomposition_series(batch, channels=[args.response])
+            parts = client.decomposition_series(batch, args.group, channels=[args.response])
             case = client.run(phases[0.0]).case_name
+            if batch.group_count > 1:
+                print(f"batch {batch.id} group {args.group} of {batch.group_count}: {case}",
+                      file=sys.stderr)
             draw(args.out, case, batch.id, args.gauge, args.response, crest, trough, parts,
                  decomposition.summary, (args.start_s, args.end_s), args.dpi)
     except basintwin.BasinTwinError as error:

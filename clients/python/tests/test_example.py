@@ -74,6 +74,15 @@ class PaperSurgeFigure(unittest.TestCase):
         self.assertEqual(result.returncode, 0, result.stderr)
         self.assertEqual(again.read_bytes()[:8], PNG_SIGNATURE)
 
+        # A group the batch does not have is refused naming the groups it has (a pair: 0).
+        missing = artifacts_dir("example") / "F14_surge_group_3.png"
+        result = run_example(["--server", self.server.address, "--batch", submitted.group(1),
+                              "--group", "3", "--out", str(missing)])
+        self.assertEqual(result.returncode, 1, result.stderr)
+        self.assertIn(f"--group = 3: batch {submitted.group(1)} has groups 0 to 0",
+                      result.stderr)
+        self.assertFalse(missing.exists())
+
     def check_plotted_series(self, batch_id):
         """What the figure plots, row by row, is the stored data: the script's main() runs
         again in this process on the same batch, its figure is kept instead of closed, and
