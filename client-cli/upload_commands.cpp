@@ -58,6 +58,17 @@ void run_upload(Session& session, const UploadOptions& o) {
   if (!o.pair_with.empty()) {
     // Join the batch (and group) of the run uploaded first, e.g. the crest of a pair.
     const v1::Run partner = client.get_run(parse_id("--pair-with", o.pair_with));
+    if (partner.source() != v1::RUN_SOURCE_MEASURED) {
+      throw invalid_input(
+          "--pair-with", o.pair_with,
+          "run " + o.pair_with + " is a simulation (batch " + std::to_string(partner.batch_id()) +
+              "); --pair-with takes the id of the measured twin uploaded before. Upload the "
+              "first record of the measured pair without --pair-with (--kind pair), then this "
+              "one with --pair-with <its run id>; then set the measured pair beside the "
+              "simulated one: `basintwin compare <measured run> " + o.pair_with +
+              "` per run, or the dashboard's pair comparison (?view=compare&pairs=" +
+              std::to_string(partner.batch_id()) + ",<measured batch>)");
+    }
     metadata.set_batch_id(partner.batch_id());
     metadata.set_group_index(partner.group_index());
   } else if (o.kind == "single") {

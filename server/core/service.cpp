@@ -1174,6 +1174,19 @@ UploadResult ServiceCore::upload_measured(const UploadRequest& request) {
   std::int64_t batch_id = 0;
   if (request.batch_id) {
     const BatchRecord batch = get_batch(*request.batch_id);
+    const json made_by = json::parse(batch.request_json, nullptr, false);
+    if (!(made_by.is_object() && made_by.value("measured", false))) {
+      // A simulated batch's phases are all its own runs: a record cannot join it, and the
+      // phase conflict that follows would not say why.
+      throw invalid_argument("batch_id", std::to_string(batch.id),
+                             "batch " + std::to_string(batch.id) +
+                                 " holds simulated runs; a measured record joins only a batch "
+                                 "of measured records (upload the first record without "
+                                 "batch_id to start one, then its twins into that batch), and "
+                                 "a measured pair is set beside a simulated one by comparing "
+                                 "the two (CompareRuns per run, or the dashboard's pair "
+                                 "comparison)");
+    }
     if (request.group_index < 0 || request.group_index >= batch.group_count) {
       throw invalid_argument("group_index", std::to_string(request.group_index),
                              "batch " + std::to_string(batch.id) + " has groups 0 to " +

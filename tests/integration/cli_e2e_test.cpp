@@ -316,7 +316,21 @@ TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
     EXPECT_EQ(c["peak_ratio"].get<double>(), 1.0) << c["channel"];
     // Pearson correlation of a record with itself, up to the rounding of its sums.
     EXPECT_CLOSE(c["correlation"].get<double>(), 1.0, 1e-12, 0.0) << c["channel"];
+    EXPECT_EQ(c["lag_s"].get<double>(), 0.0) << c["channel"];  // not the FFT's round-off
   }
+
+  // A measured trough cannot join the simulated pair (the user wants the two side by side,
+  // not one batch): the CLI says what --pair-with takes and how to compare (exit 3, not the
+  // phase conflict's exit 8), and the server refuses it too for clients that send batch_id.
+  const auto joined = cli({"upload", trough.string(), "--phase", "180", "--label",
+                           "F11-basin-e2e", "--pair-with", crest_id});
+  EXPECT_EQ(joined.exit_code, kExitInvalidArgument) << joined.err;
+  EXPECT_NE(joined.err.find("--pair-with = " + crest_id + ": run " + crest_id +
+                            " is a simulation"),
+            std::string::npos)
+      << joined.err;
+  EXPECT_NE(joined.err.find("basintwin compare <measured run> " + crest_id), std::string::npos)
+      << joined.err;
 }
 
 TEST_F(CliEndToEnd, PaperMatrixIsEveryCrestCaseAsAPairAndCancelBatchStopsIt) {

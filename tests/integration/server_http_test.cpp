@@ -995,6 +995,17 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
         get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
     ASSERT_EQ(decomposition.status, 200) << decomposition.body;
     EXPECT_EQ(decomposition.parsed().at("state"), "DECOMPOSITION_STATE_SUCCEEDED");
+    // A record cannot join a batch of simulated runs: 400 naming batch_id and what it takes
+    // (it used to fail later, as a phase conflict).
+    const std::string simulated_batch = simulated.parsed().at("batch").at("id");
+    const HttpReply refused = post(
+        "/api/v1/uploads?case=basin-x&phase=0&batch=" + simulated_batch, record);
+    EXPECT_EQ(refused.status, 400) << refused.body;
+    EXPECT_EQ(refused.parsed().value("field", ""), "batch_id") << refused.body;
+    EXPECT_NE(refused.body.find("holds simulated runs; a measured record joins only a batch of "
+                                "measured records"),
+              std::string::npos)
+        << refused.body;
   }
   {  // A ragged row names its line; an empty cell its line and column; both field "body".
     const HttpReply ragged = post("/api/v1/uploads?case=bad", "time,eta.WG1\n0,1\n0.02\n");
