@@ -118,6 +118,30 @@ test("the pair page draws the paper's rows with data, spectra and summary", asyn
     assert.deepEqual([...png.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
     assert.ok(png.length > 5000, `PNG of ${png.length} bytes`);
 
+    // "CSV of all rows": the time series in one file with the time column, the spectra in a
+    // second with the frequency column; no frequency bin under the time column (they were
+    // merged into one file once).
+    const downloads = [];
+    page.on("download", (d) => downloads.push(d));
+    await page.click("text=CSV of all rows");
+    const deadline = Date.now() + 30_000;
+    while (downloads.length < 2 && Date.now() < deadline) await page.waitForTimeout(100);
+    assert.equal(downloads.length, 2, `downloads: ${downloads.map((d) => d.suggestedFilename())}`);
+    const byName = Object.fromEntries(
+      await Promise.all(downloads.map(async (d) => [d.suggestedFilename(), readFileSync(await d.path(), "utf8").trim().split("\n")])),
+    );
+    const timeName = Object.keys(byName).find((n) => !n.includes("frequency"));
+    const spectraName = Object.keys(byName).find((n) => n.includes("frequency"));
+    assert.ok(timeName && spectraName, Object.keys(byName).join(", "));
+    const timeRows = byName[timeName];
+    assert.ok(timeRows[0].startsWith("time,"), timeRows[0]);
+    assert.equal(timeRows.length - 1, odd.length, "one row per sample of the record");
+    assert.ok(byName[spectraName][0].startsWith('"frequency [Hz]",') || byName[spectraName][0].startsWith("frequency [Hz],"), byName[spectraName][0]);
+    // PNG of the whole figure (with its title band naming case, batch and group): a PNG.
+    const [figure] = await Promise.all([page.waitForEvent("download"), page.click("text=PNG of the figure")]);
+    const figurePng = readFileSync(await figure.path());
+    assert.deepEqual([...figurePng.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
+
     // The spectra on a log amplitude axis: redrawn, the choice in the URL.
     await page.check("#pair-slog");
     await page.waitForURL(/[?&]slog=1(&|$)/);

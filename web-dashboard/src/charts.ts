@@ -299,7 +299,8 @@ function visibleWindow(chart: Chart): TimeWindow {
 }
 
 export function chartCsv(chart: Chart): string {
-  return toCsv(chart.spec.table, visibleWindow(chart));
+  // A spectrum's x column is its frequency, not "time".
+  return toCsv(chart.spec.table, visibleWindow(chart), chart.spec.xLabel ?? "time");
 }
 
 export function downloadCsv(chart: Chart): void {

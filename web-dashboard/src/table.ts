@@ -83,8 +83,14 @@ function csvNumber(value: number | null): string {
 
 // The project's CSV layout (docs/conventions.md): header row, "time" first, one column
 // per series. Rows outside [from, to] are left out when a window is given.
-export function toCsv(table: Table, window: { from?: number | undefined; to?: number | undefined } = {}): string {
-  const lines = [["time", ...table.columns.map((c) => c.label)].map(csvField).join(",")];
+// The x column's header is "time" (the project's CSV convention) unless another is given
+// ("frequency [Hz]" for spectra).
+export function toCsv(
+  table: Table,
+  window: { from?: number | undefined; to?: number | undefined } = {},
+  xHeader = "time",
+): string {
+  const lines = [[xHeader, ...table.columns.map((c) => c.label)].map(csvField).join(",")];
   for (let i = 0; i < table.time.length; ++i) {
     const t = table.time[i]!;
     if (window.from !== undefined && t < window.from - TIME_TOLERANCE_S) continue;

@@ -37,6 +37,8 @@ describe("aligned tables and their CSV", () => {
     ]);
     expect(toCsv(t)).toBe('time,surge,"odd, ""quoted"""\n1,0.25,1\n2,-0.5,2\n3,1e-7,3\n');
     expect(toCsv(t, { from: 1.5, to: 3 })).toBe('time,surge,"odd, ""quoted"""\n2,-0.5,2\n3,1e-7,3\n');
+    // A spectrum's x column says what it is.
+    expect(toCsv(t, {}, "frequency [Hz]").split("\n")[0]).toBe('frequency [Hz],surge,"odd, ""quoted"""');
   });
 
   it("keeps every float64 exactly", () => {

@@ -195,10 +195,11 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
     view = { ...view, from: w.from, to: w.to };
     nav.replace(view);
   });
-  const addTools = (name: string) =>
+  // title: what the PNG shows, drawn above it (the runs or batches and their cases).
+  const addTools = (name: string, title: string) =>
     tools.replaceChildren(
       h("button", { type: "button", onclick: () => downloadAll(res.charts, name, axis.current) }, "CSV of all plots"),
-      h("button", { type: "button", onclick: () => void downloadFigure(res.charts, name) }, "PNG of the figure"),
+      h("button", { type: "button", onclick: () => void downloadFigure(res.charts, name, title) }, "PNG of the figure"),
     );
 
   const compareRunsView = async () => {
@@ -246,7 +247,10 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
         }),
       );
     }
-    addTools(`compare_runs_${done.map((r) => r.id).join("-")}`);
+    addTools(
+      `compare_runs_${done.map((r) => r.id).join("-")}`,
+      `Runs ${done.map((r) => `${r.id} (${r.caseName})`).join(" vs ")} (BasinTwin)`,
+    );
     if (done.length === 2) {
       // The server's metrics over what the plots show; a zoom asks again.
       let asked = 0;
@@ -342,7 +346,10 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
         }),
       );
     }
-    addTools(`compare_pairs_${batches.map((b) => b.id).join("-")}_${response}`);
+    addTools(
+      `compare_pairs_${batches.map((b) => b.id).join("-")}_${response}`,
+      `${response}: batches ${batches.map((b) => `${b.id} (${b.label})`).join(" vs ")} (BasinTwin)`,
+    );
   };
 
   if (mode === "runs" && state.runs.length < 2) {

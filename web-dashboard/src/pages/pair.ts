@@ -169,6 +169,13 @@ export function pairPage(state: PairView, nav: Navigator): Page {
   let decomposition: Decomposition | undefined;
   let drawn = false;
 
+  // The PNG's title: what a figure pasted into a report must say by itself.
+  const figureTitle = () => {
+    const caseName = members.find((r) => r.groupIndex === view.group)?.caseName ?? batch?.label ?? "";
+    const groups = batch && batch.groupCount > 1 ? ` of ${batch.groupCount}` : "";
+    return `${caseName}: batch ${batchId}, group ${view.group}${groups}, ${view.response ?? ""} (BasinTwin)`;
+  };
+
   const showStatus = (b: Batch) => {
     batch = b;
     const group = members.filter((r) => r.groupIndex === view.group).sort((a, c) => a.phaseDeg - c.phaseDeg);
@@ -260,7 +267,10 @@ export function pairPage(state: PairView, nav: Navigator): Page {
       h("button", { type: "button", onclick: () => downloadAll(res.charts, `batch${batchId}_g${view.group}_${view.response ?? ""}`, axis.current) }, "CSV of all rows"),
       h(
         "button",
-        { type: "button", onclick: () => void downloadFigure(res.charts, `batch${batchId}_g${view.group}_${view.response ?? ""}`) },
+        {
+          type: "button",
+          onclick: () => void downloadFigure(res.charts, `batch${batchId}_g${view.group}_${view.response ?? ""}`, figureTitle()),
+        },
         "PNG of the figure",
       ),
       h(
