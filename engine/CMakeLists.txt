@@ -3,6 +3,7 @@
 # One static library per module, each in its own folder; basintwin::engine is all of them.
 add_subdirectory(waves)
 add_subdirectory(io)
+add_subdirectory(cfd)
 add_subdirectory(analysis)
 add_subdirectory(cases)
 add_subdirectory(sim)
@@ -20,4 +21,5 @@ target_link_libraries(basintwin_engine INTERFACE
   basintwin::cases
   basintwin::mooring
   basintwin::sim
+  basintwin::cfd
 )

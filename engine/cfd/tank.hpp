@@ -1,0 +1,166 @@
+// The OpenFOAM numerical wave tank as text: a 2D flume of the basin (x from the flap to the
+// end wall, z from the bed up through the free surface), its flap driven by the engine's own
+// paddle signal, shallow-water absorption and a graded porous beach at the far end, one-column
+// gauges at the case's gauge positions (docs/cfd.md).
+//
+// This module writes files; it links no OpenFOAM and runs nothing. OpenFOAM (GPL) runs as
+// separate programs on the files it returns (server/cfd). The dictionaries use only features
+// of the standard OpenFOAM v1912 distribution (no compiled or coded extensions).
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace basintwin::cfd {
+
+// A named mesh resolution "M<c>H<v>": c cells per peak wavelength along the waves, v cells
+// per significant wave height in the band around the still water level (the paper's
+// convergence study names its meshes so: M150H4 is 150 and 4).
+struct MeshResolution {
+  int cells_per_wavelength = 40;  // [-], 8..1000
+  int cells_per_hs = 4;           // [-], 1..64
+};
+// "M40H4" -> {40, 4}; nullopt unless the text is M<int>H<int> with both in range.
+std::optional<MeshResolution> parse_mesh_name(std::string_view name);
+std::string mesh_name(const MeshResolution& mesh);
+inline constexpr int kMinCellsPerWavelength = 8;
+inline constexpr int kMaxCellsPerWavelength = 1000;
+inline constexpr int kMinCellsPerHs = 1;
+inline constexpr int kMaxCellsPerHs = 64;
+
+// How the flap makes the waves.
+enum class FlapMotion {
+  // The inlet wall rotates about the hinge (a moving mesh): the method.
+  kMoving,
+  // A static inlet whose velocity is the flap's, u = dX/dt (z - l) / (h - l) above the
+  // hinge: the fallback. It cannot shed the paddle's second-order free waves as a moving
+  // flap does (no displacement of the wall, no wetted-area change).
+  kEmulated,
+};
+std::string_view to_string(FlapMotion motion);
+
+struct TankGauge {
+  std::string name;  // the channel is eta.<name>
+  double x = 0.0;    // distance from the flap's mean position [m]
+};
+
+// Everything the tank needs; tank_input (engine/cfd/case_tank.hpp) fills it from a case.
+struct TankInput {
+  double length = 0.0;           // flap to end wall L [m]
+  double depth = 0.0;            // still water depth h [m]
+  double hinge_height = 0.0;     // flap hinge above the bed l [m], 0 <= l < h
+  double beach_length = 0.0;     // porous beach and graded mesh at the far end [m], < L
+  double hs = 0.0;               // significant wave height of the case Hs [m]: vertical cells
+  double peak_wavelength = 0.0;  // L_p [m] (finite depth): horizontal cells
+  double peak_period = 0.0;      // T_p [s]: largest time step T_p / 100
+  MeshResolution mesh;
+  std::vector<TankGauge> gauges;
+  double duration = 0.0;  // simulated time [s]
+  // Paddle stroke at the still water level X(t) [m], positive toward the beach, sampled at
+  // stroke_t0 + i stroke_dt (it must cover 0..duration). The tank takes it as it is.
+  double stroke_t0 = 0.0;
+  double stroke_dt = 0.0;
+  std::vector<double> stroke;
+  int ranks = 1;  // MPI ranks (decomposePar subdomains), 1..64
+  FlapMotion flap = FlapMotion::kMoving;
+  double max_courant = 0.5;  // maxCo and maxAlphaCo of the adaptive time step, (0, 1]
+};
+
+// Throws std::invalid_argument naming the field, its value and what is allowed.
+void validate(const TankInput& input);
+
+// One mesh direction split into blocks: block b has cells[b] cells from edges[b] to
+// edges[b + 1], sizes graded from first[b] to last[b] (blockMesh's expansion ratio is
+// last / first).
+struct Axis {
+  std::vector<double> edges;
+  std::vector<int> cells;
+  std::vector<double> first, last;
+  int total_cells() const;
+};
+
+// A gauge as the tank measures it: the water fraction of two one-column cell zones either
+// side of the gauge, interpolated linearly in x.
+struct GaugeColumns {
+  std::string name;
+  double x = 0.0;
+  std::string left_zone, right_zone;  // cell zone names (also the function object names)
+  double right_weight = 0.0;          // elevation = (1 - w) eta_left + w eta_right
+};
+
+// The layout the files describe, for the runner and the tests.
+struct TankLayout {
+  Axis x, z;
+  double top = 0.0;               // z of the atmosphere patch [m]
+  double depth = 0.0;             // still water depth h [m]
+  double dx = 0.0;                // cell length in the working section [m]
+  double dz = 0.0;                // cell height in the free-surface band [m]
+  double band_half_height = 0.0;  // the uniform band is depth -/+ this [m]
+  double max_delta_t = 0.0;       // [s]
+  int cells = 0;
+  std::vector<GaugeColumns> gauges;
+  std::vector<std::string> zones;        // every gauge column zone, once each (sorted)
+  std::vector<double> beach_resistance;  // Forchheimer f of the beach zones, flap side first [1/m]
+};
+
+struct TankFile {
+  std::string path;  // relative to the case directory, '/' separated
+  std::string text;
+  bool executable = false;
+};
+
+struct Tank {
+  TankLayout layout;
+  std::vector<TankFile> files;
+};
+
+// The case directory: system/, constant/, 0/ and run-tank.sh (the steps to run it by hand).
+// Validates first (validate above).
+Tank generate_tank(const TankInput& input);
+
+// The layout alone (no file text), for cell counts.
+TankLayout tank_layout(const TankInput& input);
+
+// A volFieldValue output file (postProcessing/<zone>/<time>/volFieldValue.dat): rows of
+// time and the zone's volume average. Comment lines start with '#'. Throws
+// std::invalid_argument naming the line for a row that is not two finite numbers.
+struct ZoneHistory {
+  std::vector<double> time;
+  std::vector<double> value;
+};
+ZoneHistory parse_volfieldvalue(std::string_view text, std::string_view source);
+
+// The gauge's elevation [m] from its two columns' water fractions, sampled at t0 + i dt for
+// i < n by linear interpolation in time (a sample before the first row takes the first).
+// Throws std::invalid_argument when a history does not reach t0 + (n - 1) dt (the solver
+// stopped early) or is empty.
+std::vector<double> gauge_elevation(const TankLayout& layout, const GaugeColumns& gauge,
+                                    const ZoneHistory& left, const ZoneHistory& right, double t0,
+                                    double dt, std::size_t n);
+
+// The solver's log as it grows: the last "Time = " value and whether it reported a fatal
+// error or a collapsed time step.
+struct SolverLogState {
+  double time = 0.0;       // last simulated time reported [s]
+  double delta_t = 0.0;    // last deltaT reported [s]
+  bool fatal = false;      // "FOAM FATAL" seen (FOAM FATAL ERROR, FOAM FATAL IO ERROR)
+  std::string fatal_text;  // the lines from the first fatal message (up to 2000 characters)
+};
+// Feeds complete lines of solver output (the text may end mid-line: the rest is kept for the
+// next call).
+class SolverLogScanner {
+ public:
+  void feed(std::string_view text);
+  const SolverLogState& state() const { return state_; }
+
+ private:
+  void line(std::string_view l);
+  std::string partial_;
+  SolverLogState state_;
+  int fatal_lines_ = 0;
+};
+
+}  // namespace basintwin::cfd

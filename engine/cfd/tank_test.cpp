@@ -1,0 +1,315 @@
+// The OpenFOAM tank generator (engine/cfd/tank.hpp, docs/cfd.md) against the geometry it
+// must describe: the basin's dimensions, cell counts from the named resolution, grading
+// that sums to each block's length, gauge columns either side of each gauge, the flap's
+// angle table atan(X / (h - l)), and the gauge arithmetic (fraction x column height - h)
+// on synthetic histories whose answer is known. That OpenFOAM reads the files is checked
+// by the integration test tests/integration/cfd_tank_test.cpp (foamDictionary, blockMesh).
+#include "engine/cfd/tank.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <regex>
+#include <string>
+
+#include "engine/cases/catalog.hpp"
+#include "engine/cfd/case_tank.hpp"
+
+namespace bf = basintwin::cfd;
+
+namespace {
+
+// Geometry is exact up to the printing of numbers (10 significant digits) and float sums.
+constexpr double kGeometryTol = 1e-9;
+
+bf::TankInput basin_input() {
+  bf::TankInput in;
+  in.length = 20.0;
+  in.depth = 3.0;
+  in.hinge_height = 1.5;
+  in.beach_length = 6.0;
+  in.hs = 0.218;
+  in.peak_period = 2.245;
+  in.peak_wavelength = 7.8;
+  in.mesh = {40, 4};
+  in.gauges = {{"WG9", 6.98}, {"WG8", 1.74}, {"WG4", 6.98}};
+  in.duration = 10.0;
+  in.stroke_dt = 0.01;
+  for (int i = 0; i <= 1000; ++i) in.stroke.push_back(0.1 * std::sin(0.01 * i * 2.8));
+  return in;
+}
+
+const bf::TankFile& file(const bf::Tank& t, const std::string& path) {
+  for (const auto& f : t.files) {
+    if (f.path == path) return f;
+  }
+  throw std::runtime_error("no file " + path);
+}
+
+// Length covered by a block of n cells graded geometrically from first to last.
+double block_length(int n, double first, double last) {
+  if (n == 1) return first;
+  const double r = std::pow(last / first, 1.0 / (n - 1));
+  if (std::abs(r - 1.0) < 1e-12) return n * first;
+  return first * (std::pow(r, n) - 1.0) / (r - 1.0);
+}
+
+int count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (auto p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(MeshName, ParsesCellsPerWavelengthAndPerHs) {
+  const auto m = bf::parse_mesh_name("M150H4");
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->cells_per_wavelength, 150);
+  EXPECT_EQ(m->cells_per_hs, 4);
+  EXPECT_EQ(bf::mesh_name(*m), "M150H4");
+  for (const char* bad : {"", "M", "M40", "H4", "M40H", "MH4", "m40h4", "M40H4x", "M4H4", "M40H0",
+                          "M2000H4", "M40H65", "M-40H4", "M40.5H4"}) {
+    EXPECT_FALSE(bf::parse_mesh_name(bad).has_value()) << bad;
+  }
+}
+
+TEST(TankLayout, BasinGeometryAndCellCountsFromTheResolution) {
+  const bf::TankInput in = basin_input();
+  const bf::TankLayout lay = bf::tank_layout(in);
+  // x: flap at 0, beach from L - beach_length, end wall at L.
+  ASSERT_EQ(lay.x.edges.size(), 3u);
+  EXPECT_DOUBLE_EQ(lay.x.edges[0], 0.0);
+  EXPECT_DOUBLE_EQ(lay.x.edges[1], 14.0);
+  EXPECT_DOUBLE_EQ(lay.x.edges[2], 20.0);
+  // 40 cells per 7.8 m wavelength over the 14 m working section: round(71.8) = 72.
+  EXPECT_EQ(lay.x.cells[0], 72);
+  EXPECT_NEAR(lay.dx, 14.0 / 72.0, kGeometryTol);
+  // z: edges at the hinge and at the still water level, the band of 4 cells per Hs.
+  EXPECT_NEAR(lay.dz, 0.218 / 4.0, kGeometryTol);
+  bool hinge = false, swl = false;
+  for (double z : lay.z.edges) {
+    hinge = hinge || std::abs(z - 1.5) < kGeometryTol;
+    swl = swl || std::abs(z - 3.0) < kGeometryTol;
+  }
+  EXPECT_TRUE(hinge);
+  EXPECT_TRUE(swl);
+  EXPECT_NEAR(lay.z.edges.back(), lay.top, kGeometryTol);
+  EXPECT_NEAR(lay.top, 3.0 + 3.0 * 0.218, kGeometryTol);  // 3 Hs of air (> h / 5)
+  // The band: ceil(1.5 x 4) = 6 cells of dz either side of the still water level.
+  EXPECT_NEAR(lay.band_half_height, 6 * 0.218 / 4.0, kGeometryTol);
+  // Every block's graded cells add up to its length, in both directions.
+  for (const bf::Axis* axis : {&lay.x, &lay.z}) {
+    for (std::size_t b = 0; b < axis->cells.size(); ++b) {
+      EXPECT_NEAR(block_length(axis->cells[b], axis->first[b], axis->last[b]),
+                  axis->edges[b + 1] - axis->edges[b], 1e-9)
+          << "block " << b;
+      // Neighbouring cells differ by at most 20 % (a smooth mesh).
+      if (axis->cells[b] > 1) {
+        EXPECT_LT(std::pow(std::max(axis->last[b] / axis->first[b], axis->first[b] / axis->last[b]),
+                           1.0 / (axis->cells[b] - 1)),
+                  1.2 + 1e-9);
+      }
+    }
+  }
+  EXPECT_EQ(lay.cells, lay.x.total_cells() * lay.z.total_cells());
+  // Halving dx doubles the working section's columns; doubling cells per Hs halves dz.
+  bf::TankInput finer = in;
+  finer.mesh = {80, 8};
+  const bf::TankLayout lay2 = bf::tank_layout(finer);
+  EXPECT_EQ(lay2.x.cells[0], 144);
+  EXPECT_NEAR(lay2.dz, lay.dz / 2.0, kGeometryTol);
+  EXPECT_GT(lay2.cells, 3 * lay.cells);
+}
+
+TEST(TankLayout, GaugeColumnsStraddleEachGauge) {
+  const bf::TankLayout lay = bf::tank_layout(basin_input());
+  ASSERT_EQ(lay.gauges.size(), 3u);
+  for (const auto& g : lay.gauges) {
+    const int left = std::stoi(g.left_zone.substr(4));
+    const int right = std::stoi(g.right_zone.substr(4));
+    EXPECT_EQ(right, left + 1);
+    EXPECT_LE((left + 0.5) * lay.dx, g.x + kGeometryTol) << g.name;
+    EXPECT_GE((right + 0.5) * lay.dx, g.x - kGeometryTol) << g.name;
+    EXPECT_NEAR((left + 0.5 + g.right_weight) * lay.dx, g.x, kGeometryTol) << g.name;
+  }
+  // WG9 and WG4 share x = 6.98 m: their columns are listed once.
+  EXPECT_EQ(lay.zones.size(), 4u);
+}
+
+TEST(TankLayout, RefusesAGaugeOutsideTheWorkingSectionNamingIt) {
+  bf::TankInput in = basin_input();
+  in.gauges.push_back({"WG99", 15.0});
+  try {
+    (void)bf::tank_layout(in);
+    FAIL() << "accepted a gauge in the beach";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("gauges[3].x (WG99) = 15"), std::string::npos) << m;
+    EXPECT_NE(m.find("the beach starts at 14"), std::string::npos) << m;
+  }
+}
+
+TEST(TankInputValidation, NamesTheFieldAndTheValue) {
+  const auto expect = [](bf::TankInput in, const std::string& fragment) {
+    try {
+      bf::validate(in);
+      ADD_FAILURE() << "accepted, wanted " << fragment;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  bf::TankInput in = basin_input();
+  in.hinge_height = 3.0;
+  expect(in, "hinge_height = 3");
+  in = basin_input();
+  in.ranks = 0;
+  expect(in, "ranks = 0");
+  in = basin_input();
+  in.stroke.resize(500);  // ends at 4.99 s of a 10 s run
+  expect(in, "must reach the duration (10 s)");
+  in = basin_input();
+  in.stroke[7] = 1.6;  // beyond the flap's arm h - l = 1.5 m
+  expect(in, "stroke[7] = 1.6");
+  in = basin_input();
+  in.mesh.cells_per_hs = 0;
+  expect(in, "mesh.cells_per_hs = 0");
+}
+
+TEST(TankFiles, BlockMeshPatchesAndFlapTable) {
+  const bf::TankInput in = basin_input();
+  const bf::Tank t = bf::generate_tank(in);
+  const std::string& bm = file(t, "system/blockMeshDict").text;
+  const auto nxv = t.layout.x.edges.size(), nzv = t.layout.z.edges.size();
+  // Vertices: every (x edge, z edge) at y = 0 and at y = thickness.
+  const auto vstart = bm.find("vertices\n(\n"), vend = bm.find(");", vstart);
+  EXPECT_EQ(static_cast<std::size_t>(count(bm.substr(vstart, vend - vstart), "\n    (")),
+            2 * nxv * nzv);
+  EXPECT_EQ(static_cast<std::size_t>(count(bm, "hex (")), (nxv - 1) * (nzv - 1));
+  for (const char* patch : {"flap", "flapBase", "outlet", "bottom", "atmosphere", "frontAndBack"}) {
+    EXPECT_NE(bm.find(std::string("    ") + patch + "\n    {"), std::string::npos) << patch;
+  }
+  // The flap table: one row per stroke sample, theta = atan(X / (h - l)) in degrees.
+  const std::string& table = file(t, "constant/paddle6DoF.dat").text;
+  EXPECT_EQ(count(table, "((0 0 0) (0 "), static_cast<int>(in.stroke.size()));
+  const double x = in.stroke[300];
+  const double theta = std::atan(x / 1.5) * 180.0 / std::numbers::pi;
+  char row[96];
+  std::snprintf(row, sizeof row, "(%.10g ((0 0 0) (0 %.10g 0)))", 300 * 0.01, theta);
+  EXPECT_NE(table.find(row), std::string::npos) << row;
+  // The hinge is the rotation's centre; every gauge column has its function object.
+  EXPECT_NE(file(t, "0/pointDisplacement").text.find("CofG            (0 0 1.5)"),
+            std::string::npos);
+  const std::string& control = file(t, "system/controlDict").text;
+  for (const auto& zone : t.layout.zones) {
+    EXPECT_NE(control.find("name            " + zone + ";"), std::string::npos) << zone;
+  }
+  EXPECT_NE(control.find("endTime         10;"), std::string::npos);
+  EXPECT_NE(file(t, "system/decomposeParDict").text.find("numberOfSubdomains 1;"),
+            std::string::npos);
+}
+
+TEST(TankFiles, EmulatedFlapVelocityIsTheFlapsAtEachFace) {
+  bf::TankInput in = basin_input();
+  in.flap = bf::FlapMotion::kEmulated;
+  // A stroke of constant speed 0.05 m/s: u = 0.05 (z - l) / (h - l) at every face.
+  for (std::size_t i = 0; i < in.stroke.size(); ++i)
+    in.stroke[i] = 0.05 * 0.01 * static_cast<double>(i);
+  const bf::Tank t = bf::generate_tank(in);
+  const std::string& points = file(t, "constant/boundaryData/flap/points").text;
+  const std::string& u = file(t, "constant/boundaryData/flap/5/U").text;
+  // The first face centre above the hinge and its velocity.
+  std::smatch pm, um;
+  ASSERT_TRUE(std::regex_search(points, pm, std::regex(R"(\n\(0 [0-9.e-]+ ([0-9.e-]+)\)\n)")));
+  ASSERT_TRUE(std::regex_search(u, um, std::regex(R"(\n\(([0-9.e-]+) 0 0\)\n)")));
+  const double z = std::stod(pm[1]);
+  EXPECT_GT(z, 1.5);
+  EXPECT_NEAR(std::stod(um[1]), 0.05 * (z - 1.5) / 1.5, 1e-9);
+  EXPECT_EQ(t.files.end(), std::find_if(t.files.begin(), t.files.end(), [](const bf::TankFile& f) {
+              return f.path == "0/pointDisplacement";
+            }));
+}
+
+TEST(TankGauges, ElevationFromColumnFractions) {
+  const bf::TankInput in = basin_input();
+  const bf::TankLayout lay = bf::tank_layout(in);
+  const bf::GaugeColumns& g = lay.gauges.front();
+  // Water heights h + eta_left(t) and h + eta_right(t) in the two columns: the gauge reads
+  // the x interpolation, sampled in time between the rows.
+  bf::ZoneHistory left, right;
+  for (int i = 0; i <= 100; ++i) {
+    const double t = 0.1 * i;
+    left.time.push_back(t);
+    right.time.push_back(t);
+    left.value.push_back((3.0 + 0.01 * t) / lay.top);
+    right.value.push_back((3.0 + 0.03 * t) / lay.top);
+  }
+  const auto eta = bf::gauge_elevation(lay, g, left, right, 0.0, 0.05, 201);
+  ASSERT_EQ(eta.size(), 201u);
+  const double w = g.right_weight;
+  for (std::size_t i = 0; i < eta.size(); i += 17) {
+    const double t = 0.05 * static_cast<double>(i);
+    EXPECT_NEAR(eta[i], (1.0 - w) * 0.01 * t + w * 0.03 * t, 1e-12) << t;
+  }
+  // A history that stops before the run's end is an error naming the zone.
+  left.time.resize(50);
+  left.value.resize(50);
+  try {
+    (void)bf::gauge_elevation(lay, g, left, right, 0.0, 0.05, 201);
+    FAIL() << "accepted a short history";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(g.left_zone + ": the history ends at t = 4.9 s"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(TankGauges, ParsesVolFieldValueOutput) {
+  const std::string text =
+      "# Region        : cellZone col_35\n# Cells         : 34\n"
+      "# Time          \tvolAverage(alpha.water)\n"
+      "0.0012  \t8.21018062e-01\n0.0030\t8.2102e-01\n0.0030\t8.2103e-01\n0.005 0.8211\n";
+  const bf::ZoneHistory h = bf::parse_volfieldvalue(text, "col_35");
+  ASSERT_EQ(h.time.size(), 3u);  // the repeated time keeps its later row
+  EXPECT_DOUBLE_EQ(h.time[1], 0.003);
+  EXPECT_DOUBLE_EQ(h.value[1], 0.82103);
+  try {
+    (void)bf::parse_volfieldvalue("# x\n0.1 0.5\n0.2 nan\n", "f.dat");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("f.dat line 3"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SolverLog, TimeDeltaTAndFatalErrorsAcrossPartialLines) {
+  bf::SolverLogScanner s;
+  // OpenFOAM's banner line about FPE trapping is no error.
+  s.feed("trapFpe: Floating point exception trapping enabled (FOAM_SIGFPE).\n");
+  s.feed("Courant Number mean: 0.01 max: 0.4\ndeltaT = 0.0203\nTi");
+  s.feed("me = 12.5\n\nPIMPLE: iteration 1\n");
+  EXPECT_DOUBLE_EQ(s.state().time, 12.5);
+  EXPECT_DOUBLE_EQ(s.state().delta_t, 0.0203);
+  EXPECT_FALSE(s.state().fatal);
+  s.feed("\n--> FOAM FATAL ERROR: \nMaximum number of iterations exceeded\n");
+  EXPECT_TRUE(s.state().fatal);
+  EXPECT_NE(s.state().fatal_text.find("Maximum number of iterations"), std::string::npos);
+}
+
+TEST(CaseTank, TheCatalogueF14AsAWaveOnlyTank) {
+  const auto& catalog = basintwin::cases::Catalog::builtin();
+  basintwin::cases::CaseSpec spec = *catalog.find_case("F14");
+  spec.floater.reset();
+  spec.solver.kind = basintwin::cases::SolverKind::kOpenFoam;
+  spec.duration = 20.0;
+  const bf::TankInput in = bf::tank_input(spec);
+  EXPECT_DOUBLE_EQ(in.length, spec.basin.length);
+  EXPECT_DOUBLE_EQ(in.depth, spec.basin.depth);
+  EXPECT_DOUBLE_EQ(in.hinge_height, spec.basin.hinge_height);
+  EXPECT_DOUBLE_EQ(in.hs, 0.218);
+  // L_p from omega^2 = g k tanh(k h) for Tp = 2.245 s, h = 3 m: 7.749 m (deep water 7.87 m).
+  EXPECT_NEAR(in.peak_wavelength, 7.749, 0.001);
+  EXPECT_EQ(in.gauges.size(), spec.gauges.size());
+  EXPECT_EQ(in.stroke.size(), 4001u);  // 20 s at 200 Hz
+  EXPECT_NO_THROW(bf::generate_tank(in));
+}
