@@ -9,7 +9,7 @@ basintwin_embed_files(embedded NAMESPACE basintwin::cases::data FILES ${BASINTWI
 
 basintwin_add_library(basintwin_cases ALIAS cases
   SOURCES case_parser.cpp derived.cpp catalog.cpp ${embedded}
-  DEPS basintwin::waves basintwin::floaters basintwin::io nlohmann_json::nlohmann_json)
+  DEPS basintwin::waves basintwin::floaters basintwin::io basintwin::tank nlohmann_json::nlohmann_json)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/basins/dhi-deep-water-basin.json
         DESTINATION share/basintwin/basins)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json
@@ -18,3 +18,4 @@ install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/data/cases/paper-matrix.json
 basintwin_add_test(case_parser LABEL unit DEPS basintwin::cases)
 basintwin_add_test(catalog LABEL unit DEPS basintwin::cases)
 basintwin_add_test(driver_schema LABEL unit DEPS basintwin::cases)
+basintwin_add_test(solver_schema LABEL unit DEPS basintwin::cases)

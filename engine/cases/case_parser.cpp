@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "engine/cases/derived.hpp"
+#include "engine/cfd/tank.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/io/csv.hpp"
@@ -166,6 +167,8 @@ const std::vector<std::pair<std::string, DriverMode>> kDriverModes{
     {"mooring_only", DriverMode::kMooringOnly}};
 const std::vector<std::pair<std::string, MotionDatum>> kDatums{
     {"equilibrium", MotionDatum::kEquilibrium}, {"design", MotionDatum::kDesign}};
+const std::vector<std::pair<std::string, SolverKind>> kSolverKinds{
+    {"engine", SolverKind::kEngine}, {"openfoam", SolverKind::kOpenFoam}};
 const std::vector<std::pair<std::string, MotionType>> kMotionTypes{
     {"sinusoid", MotionType::kSinusoid}, {"table", MotionType::kTable}};
 const std::vector<std::pair<std::string, int>> kDofs{{"surge", 0}, {"sway", 1}, {"heave", 2},
@@ -543,6 +546,62 @@ bool valid_name(const std::string& name) {
   return std::regex_match(name, pattern);
 }
 
+// The solver's rules: the OpenFOAM tank runs wave-only, unidirectional cases made by a paddle,
+// in 2D, at a named resolution (docs/cfd.md).
+void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
+  const SolverSpec& s = c.solver;
+  if (s.kind != SolverKind::kOpenFoam) return;
+  const auto mesh = cfd::parse_mesh_name(s.mesh);
+  if (!mesh) {
+    errors.push_back({"solver.mesh", "\"" + s.mesh + "\"",
+                      "\"M<c>H<v>\": c cells per peak wavelength (" +
+                          std::to_string(cfd::kMinCellsPerWavelength) + ".." +
+                          std::to_string(cfd::kMaxCellsPerWavelength) + "), v cells per Hs (" +
+                          std::to_string(cfd::kMinCellsPerHs) + ".." +
+                          std::to_string(cfd::kMaxCellsPerHs) + "), e.g. \"M40H4\""});
+  }
+  if (s.dimensions != 2) {
+    errors.push_back({"solver.dimensions", std::to_string(s.dimensions),
+                      "2 (the 2D flume; a 3D tank for spread seas is not supported yet)"});
+  }
+  if (s.ranks < 1 || s.ranks > 64) errors.push_back({"solver.ranks", std::to_string(s.ranks), "1..64"});
+  if (s.flap != "moving" && s.flap != "emulated") {
+    errors.push_back({"solver.flap", "\"" + s.flap + "\"",
+                      "\"moving\" (the flap rotates about its hinge) or \"emulated\" (the fallback: "
+                      "the flap's velocity on a static inlet)"});
+  }
+  if (!(s.max_courant > 0.0 && s.max_courant <= 1.0)) {
+    errors.push_back({"solver.max_courant", format_number(s.max_courant), "0 < max_courant <= 1"});
+  }
+  const std::string tank = "with solver \"openfoam\"";
+  if (c.floater) {
+    errors.push_back({"floater", "\"" + *c.floater + "\"",
+                      "none " + tank + ": the tank has no floater yet (drop \"floater\" for a wave-only run)"});
+  }
+  const WaveSpec& w = c.wave;
+  if (w.type == WaveType::kStill) {
+    errors.push_back({"wave.type", "\"still\"", "a wave made by the paddle " + tank});
+  } else if (w.generation == Generation::kIdeal) {
+    errors.push_back({"wave.generation", "\"ideal\"",
+                      "\"flap\" or \"flap2\" " + tank + ": the tank's flap needs a paddle signal"});
+  }
+  if (w.type == WaveType::kFocused && w.spreading_deg != 0.0) {
+    errors.push_back({"wave.spreading_deg", format_number(w.spreading_deg),
+                      "0 " + tank + ": spread seas need a 3D tank, not supported yet"});
+  }
+  if (w.type == WaveType::kRegular && w.direction_deg != 0.0) {
+    errors.push_back({"wave.direction_deg", format_number(w.direction_deg), "0 " + tank + " (a 2D flume)"});
+  }
+  if (w.type == WaveType::kComponents) {
+    for (std::size_t i = 0; i < w.components.size(); ++i) {
+      if (w.components[i].direction_deg != 0.0) {
+        errors.push_back({"wave.components[" + std::to_string(i) + "].direction_deg",
+                          format_number(w.components[i].direction_deg), "0 " + tank + " (a 2D flume)"});
+      }
+    }
+  }
+}
+
 // Range rules shared by parsing and validate_case. Each failed rule adds one FieldError.
 void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
   auto fail = [&](const std::string& field, double value, const std::string& allowed) {
@@ -744,6 +803,8 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     }
   }
 
+  check_solver(c, errors);
+
   for (std::size_t i = 0; i < c.gauges.size(); ++i) {
     const Gauge* g = b.find_gauge(c.gauges[i]);
     const std::string field = "gauges[" + std::to_string(i) + "]";
@@ -808,6 +869,12 @@ std::string to_string(Stretching stretching) {
 std::string to_string(DriverMode mode) {
   for (const auto& [n, e] : kDriverModes) {
     if (e == mode) return n;
+  }
+  return "?";
+}
+std::string to_string(SolverKind kind) {
+  for (const auto& [n, e] : kSolverKinds) {
+    if (e == kind) return n;
   }
   return "?";
 }
@@ -997,6 +1064,31 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
     }
   }
 
+  // Solver (docs/cfd.md); absent = the engine.
+  if (const json* sol = r.raw("solver")) {
+    ObjectReader sr(*sol, "solver", errors);
+    if (!sol->is_object()) {
+      errors.push_back({"solver", sol->dump().substr(0, 80),
+                        "an object with \"kind\": \"engine\" or \"openfoam\" (docs/cfd.md)"});
+    } else {
+      SolverSpec& s = c.solver;
+      if (!sr.has("kind")) errors.push_back({"solver.kind", "", "required: \"engine\" or \"openfoam\""});
+      s.kind = parse_enum(sr, "kind", SolverKind::kEngine, kSolverKinds, errors).value_or(SolverKind::kEngine);
+      const bool tank = s.kind == SolverKind::kOpenFoam;
+      for (const char* key : {"mesh", "dimensions", "ranks", "flap", "max_courant"}) {
+        if (!tank && sr.has(key)) {
+          errors.push_back({sr.field(key), sol->at(key).dump(), "only with \"kind\": \"openfoam\""});
+        }
+      }
+      s.mesh = sr.string("mesh", s.mesh, "\"M<c>H<v>\", e.g. \"M40H4\"").value_or(s.mesh);
+      s.dimensions = sr.integer("dimensions", s.dimensions, "2").value_or(s.dimensions);
+      s.ranks = sr.integer("ranks", s.ranks, "1..64").value_or(s.ranks);
+      s.flap = sr.string("flap", s.flap, "\"moving\" or \"emulated\"").value_or(s.flap);
+      s.max_courant = sr.number("max_courant", s.max_courant, "0 < max_courant <= 1").value_or(s.max_courant);
+      sr.finish();
+    }
+  }
+
   // Wave.
   const json* wave = r.raw("wave");
   if (wave == nullptr || !wave->is_object()) {
@@ -1172,6 +1264,12 @@ json to_json(const CaseSpec& c) {
     doc["initial_offset"] = {{"surge", i.surge},       {"sway", i.sway},
                              {"heave", i.heave},       {"roll_deg", i.roll_deg},
                              {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}};
+  }
+  // Only the OpenFOAM solver is written: every engine case keeps its canonical text.
+  if (c.solver.kind != SolverKind::kEngine) {
+    const SolverSpec& s = c.solver;
+    doc["solver"] = {{"kind", to_string(s.kind)}, {"mesh", s.mesh},   {"dimensions", s.dimensions},
+                     {"ranks", s.ranks},          {"flap", s.flap},   {"max_courant", s.max_courant}};
   }
   // Only a driver other than free is written: every free case keeps the canonical text it
   // had before driver modes existed (the server's reuse key).

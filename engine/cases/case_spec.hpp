@@ -123,6 +123,21 @@ struct DriverSpec {
   bool node_positions = false;  // kMooringOnly: also record every line node's position
 };
 
+// Which program runs the case (docs/cfd.md). kEngine: this project's second-order engine
+// (the default). kOpenFoam: the OpenFOAM numerical wave tank, a separate program (GPL, never
+// linked), driven by the engine's own paddle signal; wave-only, unidirectional cases, 2D.
+enum class SolverKind { kEngine, kOpenFoam };
+
+struct SolverSpec {
+  SolverKind kind = SolverKind::kEngine;
+  // The tank's resolution "M<c>H<v>": c cells per peak wavelength, v cells per Hs.
+  std::string mesh = "M40H4";
+  int dimensions = 2;        // 2: a flume along x (3D tanks are not supported yet)
+  int ranks = 1;             // MPI ranks of the solver, 1..64
+  std::string flap = "moving";  // "moving" (the method) or "emulated" (the fallback)
+  double max_courant = 0.5;  // Courant limit of the adaptive time step, (0, 1]
+};
+
 struct CaseSpec {
   std::string name;         // e.g. "F14si"
   std::string family;       // e.g. "F14"; members of a family differ by phase/spreading
@@ -139,6 +154,7 @@ struct CaseSpec {
   std::string floater_definition;
   InitialOffset initial_offset;  // decay tests; only with a floater
   DriverSpec driver;             // free (the default), prescribed, fixed or mooring_only
+  SolverSpec solver;             // the engine (the default) or the OpenFOAM tank
 };
 
 std::string to_string(WaveType type);
@@ -146,6 +162,7 @@ std::string to_string(Generation generation);
 std::string to_string(Stretching stretching);
 std::string to_string(DriverMode mode);
 std::string to_string(MotionDatum datum);
+std::string to_string(SolverKind kind);
 // "surge", "sway", "heave", "roll", "pitch", "yaw" for 0..5.
 std::string dof_name(int dof);
 

@@ -1,0 +1,114 @@
+// The case schema's solver field (docs/cfd.md, docs/cases.md): the engine is the default and
+// writes no "solver" key (every engine case keeps its canonical text, the server's reuse
+// key); an "openfoam" solver is read with its defaults, round-trips and changes the
+// canonical text; every rule the tank imposes is an error naming the field, the value and
+// what is allowed.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "engine/cases/catalog.hpp"
+
+namespace bc = basintwin::cases;
+using nlohmann::json;
+
+namespace {
+
+json tank_case(const std::string& solver_json) {
+  json doc = json::parse(R"({"name": "tank", "duration": 40,
+      "wave": {"type": "focused", "hs": 0.218, "tp": 2.245, "focus_amplitude": 0.245,
+               "focus_x": 7.73, "focus_time": 30}})");
+  doc["solver"] = json::parse(solver_json);
+  return doc;
+}
+
+bc::ParseResult<bc::CaseSpec> parse(const json& doc) {
+  return bc::Catalog::builtin().parse(doc.dump());
+}
+
+void expect_error(const json& doc, const std::string& field,
+                  std::initializer_list<std::string> fragments) {
+  const auto result = parse(doc);
+  ASSERT_FALSE(result.ok()) << "accepted: " << doc.dump();
+  bool found = false;
+  for (const auto& e : result.errors) {
+    if (e.field != field) continue;
+    found = true;
+    for (const auto& f : fragments) {
+      EXPECT_NE(e.message().find(f), std::string::npos) << e.message() << " lacks " << f;
+    }
+  }
+  EXPECT_TRUE(found) << "no error on " << field << "; got: " << result.message();
+}
+
+}  // namespace
+
+TEST(SolverSchema, EngineIsTheDefaultAndWritesNoSolverKey) {
+  json doc = tank_case(R"({"kind": "engine"})");
+  const auto explicit_engine = parse(doc);
+  ASSERT_TRUE(explicit_engine.ok()) << explicit_engine.message();
+  EXPECT_EQ(explicit_engine.value->solver.kind, bc::SolverKind::kEngine);
+  EXPECT_FALSE(bc::to_json(*explicit_engine.value).contains("solver"));
+  doc.erase("solver");
+  const auto implicit_engine = parse(doc);
+  ASSERT_TRUE(implicit_engine.ok());
+  EXPECT_EQ(bc::canonical_text(*explicit_engine.value), bc::canonical_text(*implicit_engine.value));
+}
+
+TEST(SolverSchema, OpenFoamWithDefaultsRoundTripsAndChangesTheKey) {
+  const auto r = parse(tank_case(R"({"kind": "openfoam"})"));
+  ASSERT_TRUE(r.ok()) << r.message();
+  const bc::SolverSpec& s = r.value->solver;
+  EXPECT_EQ(s.kind, bc::SolverKind::kOpenFoam);
+  EXPECT_EQ(s.mesh, "M40H4");
+  EXPECT_EQ(s.dimensions, 2);
+  EXPECT_EQ(s.ranks, 1);
+  EXPECT_EQ(s.flap, "moving");
+  EXPECT_DOUBLE_EQ(s.max_courant, 0.5);
+  const std::string text = bc::canonical_text(*r.value);
+  const auto again = parse(json::parse(text));
+  ASSERT_TRUE(again.ok()) << again.message();
+  EXPECT_EQ(bc::canonical_text(*again.value), text);
+  // Every setting is part of the canonical text (the reuse key).
+  const auto other = parse(tank_case(R"({"kind": "openfoam", "mesh": "M75H4", "ranks": 2})"));
+  ASSERT_TRUE(other.ok()) << other.message();
+  EXPECT_NE(bc::canonical_text(*other.value), text);
+  EXPECT_EQ(bc::to_json(*other.value)["solver"]["mesh"], "M75H4");
+  EXPECT_EQ(bc::to_json(*other.value)["solver"]["ranks"], 2);
+  const auto engine = parse(tank_case(R"({"kind": "engine"})"));
+  EXPECT_NE(bc::canonical_text(*engine.value), text);
+}
+
+TEST(SolverSchema, EachRuleNamesItsField) {
+  expect_error(tank_case(R"({"kind": "fluent"})"), "solver.kind",
+               {"\"fluent\"", "\"engine\"", "\"openfoam\""});
+  expect_error(tank_case(R"({"mesh": "M40H4"})"), "solver.kind", {"required"});
+  expect_error(tank_case(R"({"kind": "engine", "mesh": "M40H4"})"), "solver.mesh",
+               {"only with \"kind\": \"openfoam\""});
+  expect_error(tank_case(R"({"kind": "openfoam", "mesh": "M40"})"), "solver.mesh",
+               {"\"M40\"", "cells per peak wavelength (8..1000)", "cells per Hs (1..64)"});
+  expect_error(tank_case(R"({"kind": "openfoam", "dimensions": 3})"), "solver.dimensions",
+               {"= 3", "3D tank", "not supported yet"});
+  expect_error(tank_case(R"({"kind": "openfoam", "ranks": 0})"), "solver.ranks", {"= 0", "1..64"});
+  expect_error(tank_case(R"({"kind": "openfoam", "flap": "piston"})"), "solver.flap",
+               {"\"piston\"", "\"moving\"", "\"emulated\""});
+  expect_error(tank_case(R"({"kind": "openfoam", "max_courant": 2})"), "solver.max_courant",
+               {"= 2", "0 < max_courant <= 1"});
+  expect_error(tank_case(R"({"kind": "openfoam", "colour": "blue"})"), "solver.colour", {});
+  expect_error(tank_case(R"("openfoam")"), "solver", {"an object"});
+
+  json floater = tank_case(R"({"kind": "openfoam"})");
+  floater["floater"] = "tetrasub-1to40";
+  expect_error(floater, "floater",
+               {"\"tetrasub-1to40\"", "with solver \"openfoam\"", "no floater"});
+  json spread = tank_case(R"({"kind": "openfoam"})");
+  spread["wave"]["spreading_deg"] = 20;
+  spread["wave"]["n_directions"] = 15;
+  expect_error(spread, "wave.spreading_deg", {"= 20", "3D tank", "not supported yet"});
+  json ideal = tank_case(R"({"kind": "openfoam"})");
+  ideal["wave"]["generation"] = "ideal";
+  expect_error(ideal, "wave.generation", {"\"ideal\"", "paddle signal"});
+  json still =
+      json::parse(R"({"name": "s", "wave": {"type": "still"}, "solver": {"kind": "openfoam"}})");
+  expect_error(still, "wave.type", {"\"still\"", "made by the paddle"});
+}
