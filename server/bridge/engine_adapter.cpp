@@ -14,6 +14,7 @@
 #include "engine/sim/floater_run.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "server/bridge/summary_json.hpp"
+#include "server/cfd/tank_runner.hpp"
 
 namespace basintwin::server {
 namespace {
@@ -69,6 +70,12 @@ std::string CaseEngine::canonicalize(const std::string& spec_json) const {
 
 RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunContext& context) {
   const cases::CaseSpec spec = parse_or_throw(catalog_, canonical_spec_json);
+  if (spec.solver.kind == cases::SolverKind::kOpenFoam) {
+    // The OpenFOAM tank, a separate program driven by this engine's paddle signal. The run
+    // keeps the engine's version (the reuse key's; the paddle signal is the engine's) and
+    // its spec names the solver and its settings.
+    return cfd::run_tank(spec, context);
+  }
   sim::RunControl control;
   control.progress = context.report_progress;
   control.cancelled = context.cancelled;

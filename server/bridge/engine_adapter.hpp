@@ -14,7 +14,8 @@ namespace basintwin::server {
 
 // RunEngine over engine/sim: canonicalize validates a spec with the case rules
 // (docs/cases.md) against the catalogue's basins and returns its canonical text; run runs
-// it through sim::run_case (wave-only, or coupled with the case's floater).
+// it through sim::run_case (wave-only, or coupled with the case's floater), or, for a case
+// with solver "openfoam", in the OpenFOAM tank (server/cfd, docs/cfd.md).
 class CaseEngine final : public RunEngine {
  public:
   explicit CaseEngine(const cases::Catalog& catalog);

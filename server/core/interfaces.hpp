@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <span>
 #include <stdexcept>
@@ -32,6 +33,11 @@ struct RunContext {
   // engine checks it at least every few tenths of a second of wall time and then throws or
   // returns; whatever it returns after cancellation is discarded.
   std::function<bool()> cancelled;
+  // The run's id (0 when the caller has none) and a directory under which an engine that
+  // runs external programs (the OpenFOAM tank, docs/cfd.md) makes the run's own work
+  // directory (empty: the engine picks one under the system's temporary directory).
+  std::int64_t run_id = 0;
+  std::filesystem::path work_root{};
 };
 
 // What RunEngine::canonicalize throws for a bad spec: what() is the whole message (every

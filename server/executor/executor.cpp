@@ -156,6 +156,8 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
   double stored_fraction = 0.0;
   auto stored_at = Clock::now();
   RunContext context;
+  context.run_id = run_id;
+  context.work_root = options_.work_root;
   const auto started = Clock::now();
   const auto limit = options_.run_time_limit;
   bool timed_out = false;

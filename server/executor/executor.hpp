@@ -20,6 +20,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -41,6 +42,9 @@ struct ExecutorOptions {
   // Wall-time limit of one run; a run past it is stopped (through the engine's cancellation
   // check) and stored FAILED with a message naming the limit. 0: no limit. >= 0.
   std::chrono::milliseconds run_time_limit{0};
+  // Where runs that start external programs keep their work directories (RunContext's
+  // work_root; `serve` gives <data dir>/cfd). Empty: the engine's default.
+  std::filesystem::path work_root{};
 };
 
 // Throws std::invalid_argument naming the field, its value and the allowed range.

@@ -28,6 +28,7 @@ ExecutorOptions local_executor_options(const ServeOptions& options) {
   executor.workers = options.workers;
   executor.run_time_limit =
       std::chrono::milliseconds(static_cast<long>(options.run_time_limit_s * 1000.0));
+  executor.work_root = std::filesystem::absolute(options.data_dir) / "cfd";
   return executor;
 }
 

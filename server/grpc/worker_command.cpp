@@ -369,6 +369,9 @@ class Worker {
       if (std::isfinite(value)) fraction = value;
     };
     context.cancelled = [&] { return cancelled || lost || stop_.stopped(); };
+    // A worker keeps external solvers' work directories under the system's temporary
+    // directory (its runs belong to the server's store, not to this machine).
+    context.run_id = run_id;
     RunOutput output;
     std::string error;
     try {

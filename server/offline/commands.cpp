@@ -10,6 +10,7 @@ void register_offline_commands(CLI::App& app) {
   register_decompose_command(app);
   register_mooring_stiffness_command(app);
   register_calibrate_command(app);
+  register_tank_command(app);
 }
 
 }  // namespace basintwin::server

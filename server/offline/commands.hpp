@@ -1,5 +1,5 @@
 // The offline tools of basintwin-server: subcommands that run the engine and the analysis
-// without a server (simulate, decompose, cases, mooring-stiffness, calibrate). Each lives in its own file and registers
+// without a server (simulate, decompose, cases, mooring-stiffness, calibrate, tank). Each lives in its own file and registers
 // itself on the application here.
 #pragma once
 
@@ -15,5 +15,6 @@ void register_cases_command(CLI::App& app);
 void register_simulate_command(CLI::App& app);
 void register_mooring_stiffness_command(CLI::App& app);
 void register_calibrate_command(CLI::App& app);
+void register_tank_command(CLI::App& app);
 
 }  // namespace basintwin::server

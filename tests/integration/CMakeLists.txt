@@ -29,3 +29,7 @@ basintwin_add_test(server_tls LABEL integration DEPS basintwin::proto gRPC::grpc
 add_dependencies(server_tls_test basintwin basintwin-server)
 basintwin_add_test(calibrate_cli LABEL integration DEPS basintwin::io nlohmann_json::nlohmann_json)
 add_dependencies(calibrate_cli_test basintwin-server)
+# The OpenFOAM tank (docs/cfd.md): OpenFOAM reads the files; cancel, limit and FOAM FATAL
+# through the server; the coarse F14 pair against the engine (a few minutes on 2 cores).
+basintwin_add_test(cfd_tank LABEL integration TIMEOUT 900 DEPS basintwin::cfd basintwin::proto gRPC::grpc++ nlohmann_json::nlohmann_json)
+add_dependencies(cfd_tank_test basintwin-server)
