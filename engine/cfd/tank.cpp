@@ -428,7 +428,11 @@ void emulated_inlet(const TankInput& in, const TankLayout& lay, double thickness
     const double speed = (stroke_at(in, t + h) - stroke_at(in, t - h)) / (2.0 * h);
     std::string u = "// U at t = " + num(t) + " s: dX/dt (z - l) / (h - l) above the hinge\n" +
                     std::to_string(zc.size()) + "\n(\n";
-    for (double z : zc) u += "(" + num(speed * (z - in.hinge_height) / arm) + " 0 0)\n";
+    for (double z : zc) {
+      u += '(';
+      u += num(speed * (z - in.hinge_height) / arm);
+      u += " 0 0)\n";
+    }
     u += ")\n";
     files.push_back({"constant/boundaryData/flap/" + num(t) + "/U", u});
   }
