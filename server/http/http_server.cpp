@@ -742,7 +742,9 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     const std::string path = url_decode(target.substr(0, question));
     const Query query =
         question == std::string::npos ? Query{} : parse_query(target.substr(question + 1));
-    if (shared_.options.auth_token &&
+    // The dashboard's own files (the app, no data) load without the token, so that it can
+    // show its sign-in form; everything under /api/ (data, events) needs it.
+    if (shared_.options.auth_token && path.starts_with("/api/") &&
         !bearer_matches(std::string((*request)[http::field::authorization]),
                         *shared_.options.auth_token)) {
       write(error_response(*request, ServiceError(ErrorCode::kUnauthenticated,

@@ -38,8 +38,9 @@ export function fail(message) {
 // Starts `basintwin-server serve` with both transports on port 0 and the dashboard's
 // dist/ as static files; resolves once the HTTP gateway's log line names its port.
 // `binary` may name the test bed (basintwin-server-testbed: the same serve code over a
-// deterministic sine engine whose specs can ask to fail).
-export async function startServer({ binary = "basintwin-server" } = {}) {
+// deterministic sine engine whose specs can ask to fail); `extraArgs` go to serve as they are
+// (e.g. ["--auth-token-file", FILE]).
+export async function startServer({ binary = "basintwin-server", extraArgs = [] } = {}) {
   const server = join(binDir, binary);
   if (!existsSync(server)) fail(`${server} does not exist: build first (./scripts/dev build)`);
   if (!existsSync(join(distDir, "index.html"))) {
@@ -60,6 +61,7 @@ export async function startServer({ binary = "basintwin-server" } = {}) {
       distDir,
       "--workers",
       "2",
+      ...extraArgs,
     ],
     { stdio: ["ignore", "pipe", "pipe"] },
   );

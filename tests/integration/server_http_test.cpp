@@ -484,6 +484,13 @@ TEST_F(ServerHttpTest, ATokenIsRequiredWhenConfigured) {
           .status,
       401)
       << "the token itself is case-sensitive";
+  // The dashboard's files hold no data: they load without the token (its sign-in form sends
+  // the token with every API call); a path outside /api/ that is no file is still 404.
+  // (This test server has no dashboard folder: "/" is its 404 naming that, not a 401.)
+  EXPECT_NE(request(http_port_, http::verb::get, "/").status, 401);
+  EXPECT_NE(request(http_port_, http::verb::get, "/index.html").status, 401);
+  EXPECT_EQ(request(http_port_, http::verb::get, "/api/v1/events").status, 401);
+  EXPECT_EQ(request(http_port_, http::verb::get, "/api/v1/cases").status, 401);
 }
 
 TEST_F(ServerHttpTest, HttpBeyondLoopbackWithoutATokenIsRefused) {

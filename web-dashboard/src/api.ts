@@ -1,7 +1,10 @@
 // Client of the server's HTTP/JSON API (docs/server.md). Messages are protobuf's JSON
 // mapping of basintwin.v1 (proto/basintwin/v1): lowerCamelCase names, int64 as strings,
 // enums by name. Every call goes to the page's own origin: the server serves the
-// dashboard and the API together, so nothing leaves it.
+// dashboard and the API together, so nothing leaves it. A server with an access token gets
+// it on every call (auth.ts); a refusal (401) tells the app to ask for it.
+
+import { authHeaders, reportUnauthorized } from "./auth";
 
 export type RunState =
   | "RUN_STATE_UNSPECIFIED"
@@ -192,7 +195,7 @@ async function errorOf(response: Response): Promise<ApiError> {
 }
 
 async function request<T>(method: "GET" | "POST", path: string, body?: unknown): Promise<T> {
-  const init: RequestInit = { method, headers: { Accept: "application/json" } };
+  const init: RequestInit = { method, headers: { Accept: "application/json", ...authHeaders() } };
   if (body !== undefined) {
     init.body = typeof body === "string" ? body : JSON.stringify(body);
     (init.headers as Record<string, string>)["Content-Type"] = "application/json";
@@ -203,6 +206,7 @@ async function request<T>(method: "GET" | "POST", path: string, body?: unknown):
   } catch (e) {
     throw new ApiError(0, "UNAVAILABLE", `the server did not answer ${method} ${path}: ${String(e)}`, undefined);
   }
+  if (response.status === 401) reportUnauthorized();
   if (!response.ok) throw await errorOf(response);
   return (await response.json()) as T;
 }
@@ -214,6 +218,11 @@ function query(params: Record<string, string | number | undefined>): string {
     parts.push(`${encodeURIComponent(key)}=${encodeURIComponent(String(value))}`);
   }
   return parts.length ? `?${parts.join("&")}` : "";
+}
+
+// One cheap authenticated call (a page of one run): does the server accept our token?
+export async function checkAccess(): Promise<void> {
+  await request<unknown>("GET", "/api/v1/runs?page_size=1");
 }
 
 export interface RunFilter {
@@ -396,10 +405,15 @@ export async function uploadCsv(target: UploadTarget, csv: Blob | string): Promi
   })}`;
   let response: Response;
   try {
-    response = await fetch(path, { method: "POST", headers: { "Content-Type": "text/csv", Accept: "application/json" }, body: csv });
+    response = await fetch(path, {
+      method: "POST",
+      headers: { "Content-Type": "text/csv", Accept: "application/json", ...authHeaders() },
+      body: csv,
+    });
   } catch (e) {
     throw new ApiError(0, "UNAVAILABLE", `the server did not answer POST ${path}: ${String(e)}`, undefined);
   }
+  if (response.status === 401) reportUnauthorized();
   if (!response.ok) throw await errorOf(response);
   return (await response.json()) as UploadResponse;
 }

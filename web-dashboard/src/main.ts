@@ -2,12 +2,14 @@
 // builds its DOM, streams what it shows live and cleans up when the view changes.
 
 import "./style.css";
-import { clear } from "./dom";
+import { clearToken, onUnauthorized, token } from "./auth";
+import { clear, h } from "./dom";
 import type { Navigator, Page } from "./page";
 import { comparePage } from "./pages/compare";
 import { pairPage } from "./pages/pair";
 import { runPage } from "./pages/run";
 import { runsPage } from "./pages/runs";
+import { signInPage } from "./pages/signin";
 import { submitPage } from "./pages/submit";
 import { formatView, parseView, type ViewState } from "./url";
 
@@ -42,7 +44,37 @@ function pageFor(state: ViewState): Page {
   }
 }
 
+let signingIn = false;
+
+// A "Sign out" button in the header while this tab keeps a token.
+function showSignOut(): void {
+  document.getElementById("signout")?.remove();
+  if (token() === null) return;
+  const button = h("button", { id: "signout", type: "button", class: "signout" }, "Sign out");
+  button.addEventListener("click", () => {
+    clearToken();
+    render();
+  });
+  document.querySelector("header.top")!.append(button);
+}
+
+// The API refused a call (401): the view gives way to the sign-in form, and comes back
+// (the same URL) once a token the server accepts is given.
+onUnauthorized(() => {
+  if (signingIn) return;
+  signingIn = true;
+  current?.destroy();
+  clear(main);
+  current = signInPage(() => {
+    signingIn = false;
+    render();
+  });
+  main.append(current.element);
+});
+
 function render(): void {
+  signingIn = false;
+  showSignOut();
   current?.destroy();
   clear(main);
   document.getElementById("live")!.textContent = "";

@@ -2,6 +2,8 @@
 // EventSource so that a refused subscription shows the server's error (EventSource only
 // says "error") and so that the parser below is a pure function the unit tests can drive.
 
+import { authHeaders, reportUnauthorized } from "./auth";
+
 export interface SseEvent {
   type: string; // "message" when the event names none
   data: string;
@@ -98,7 +100,7 @@ export class EventStream {
     let response: Response;
     try {
       response = await fetch(this.url, {
-        headers: { Accept: "text/event-stream" },
+        headers: { Accept: "text/event-stream", ...authHeaders() },
         signal: this.controller.signal,
         cache: "no-store",
       });
@@ -114,6 +116,7 @@ export class EventStream {
       } catch {
         // not JSON: keep the status line
       }
+      if (response.status === 401) reportUnauthorized();
       if (response.status >= 400 && response.status < 500) {
         this.handlers.onProblem(`live updates refused: ${message}`, false);
       } else {
