@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -137,6 +138,7 @@ class Runner {
     envp.push_back(nullptr);
     const std::string dir = dir_.string();
     const std::string log_path = log.string();
+    const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
     if (pid < 0)
       throw std::runtime_error("fork failed for " + program.name + ": " + std::strerror(errno));
@@ -144,6 +146,11 @@ class Runner {
       // The child: its own process group, the server's blocked signals unblocked (serve
       // blocks SIGINT and SIGTERM in every thread), output to the log.
       ::setpgid(0, 0);
+      // The program dies with the server: its own process group does not get the signals
+      // of the server's, and a server killed outright (kill -9) cannot stop it. mpirun
+      // passes the SIGTERM on to its ranks.
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(125);
       sigset_t none;
       sigemptyset(&none);
       ::sigprocmask(SIG_SETMASK, &none, nullptr);

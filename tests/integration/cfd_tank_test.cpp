@@ -2,7 +2,8 @@
 // Debian package `openfoam`, installed by scripts/dev) reads every file the generator writes
 // (foamDictionary) and meshes the cell count the named resolution gives (blockMesh);
 // through the shipped server on loopback, a tank run's progress, cancel and wall-time limit
-// reach every solver process (none is left with its working directory in the tank), a
+// reach every solver process (none is left with its working directory in the tank, nor
+// after the server is killed outright), a
 // solver's FOAM FATAL ERROR is a FAILED run that says so and where the tank was kept; and
 // the coarse F14 pair (M40H4, 40 s) decomposes like an engine pair:
 //  - odd over total energy at WG9 above 0.85 (the criterion: a focused group in the
@@ -332,6 +333,27 @@ TEST_F(CfdServer, CancelStopsEverySolverProcess) {
   }
   EXPECT_EQ(processes_under(data() / "cfd"), 0);
   EXPECT_FALSE(fs::exists(tank));
+}
+
+TEST_F(CfdServer, AServerKilledOutrightTakesItsSolverProcessesWithIt) {
+  start();
+  const auto submitted =
+      submit(tank_case("orphan", 60.0, {{"kind", "openfoam"}, {"ranks", 2}}), false);
+  const std::int64_t id = submitted.runs(0).id();
+  const v1::Run running = wait_run(
+      id,
+      [](const v1::Run& r) { return r.progress() > 0.0 || r.state() >= v1::RUN_STATE_SUCCEEDED; },
+      120s);
+  ASSERT_EQ(running.state(), v1::RUN_STATE_RUNNING) << running.error();
+  ASSERT_GT(processes_under(data() / "cfd"), 0);
+  server_->kill_now();  // no drain: the server cannot stop its children itself
+  const auto until = std::chrono::steady_clock::now() + 15s;
+  while (processes_under(data() / "cfd") > 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(processes_under(data() / "cfd"), 0);
+  if (HasFailure()) std::cerr << "server log:\n" << server_->log();
+  server_.reset();
 }
 
 TEST_F(CfdServer, RunTimeLimitStopsEverySolverProcess) {
