@@ -50,3 +50,37 @@ test("failed runs and pairs show their errors", async () => {
     { binary: "basintwin-server-testbed" },
   );
 });
+
+// Compare overlays groups of one multi-case batch, each item with its own group ("ID:G"):
+// the batch's two groups are the sine engine at A = 0.02 and 0.04 m, so the odd part of
+// group 1 is exactly twice group 0's (eta = A cos(w t) + A^2 cos(2 w t): odd = A cos).
+test("compare overlays two groups of one batch", async () => {
+  await withServerAndBrowser(
+    "compare_groups",
+    async ({ server, page }) => {
+      const pair = await api(server.base, "POST", "/api/v1/pairs", {
+        baseSpecsJson: [spec({ wave: { type: "focused", focus_amplitude: 0.02, tp: 1.0 } }), spec({ wave: { type: "focused", focus_amplitude: 0.04, tp: 1.0 } })],
+      });
+      const batch = await waitForBatch(server.base, pair.batch.id);
+      assert.equal(batch.state, "RUN_STATE_SUCCEEDED");
+      assert.equal(batch.groupCount, 2);
+      await page.goto(`${server.base}/?view=compare&pairs=${batch.id}:0,${batch.id}:1`);
+      await page.waitForSelector(".page-compare[data-drawn=true]", { timeout: 60_000 });
+      const reports = await page.evaluate(() => window.basintwin.charts());
+      const odd = reports.find((r) => r.title.includes("odd"));
+      assert.ok(odd, reports.map((r) => r.title).join(", "));
+      assert.deepEqual(
+        odd.series.map((s) => s.label.match(/group \d/)?.[0]),
+        ["group 0", "group 1"],
+        odd.series.map((s) => s.label).join(" | "),
+      );
+      const ratio = odd.series[1].maxAbs / odd.series[0].maxAbs;
+      assert.ok(Math.abs(ratio - 2) < 1e-9, `odd ratio ${ratio}`);
+      // A group the batch lacks is refused naming the groups it has.
+      await page.goto(`${server.base}/?view=compare&pairs=${batch.id}:0,${batch.id}:5`);
+      await page.waitForSelector(".page-compare .notice-error");
+      assert.match(await page.textContent(".page-compare .notice-error"), /has no group 5 \(groups 0 to 1\)/);
+    },
+    { binary: "basintwin-server-testbed" },
+  );
+});

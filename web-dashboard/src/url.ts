@@ -40,7 +40,7 @@ export type Normalisation = "none" | "amplitude";
 export interface CompareView extends TimeWindow {
   view: "compare";
   runs: string[]; // runs overlaid channel by channel
-  pairs: string[]; // pair batches overlaid part by part
+  pairs: string[]; // pair batches overlaid part by part: "ID" or "ID:G" (group G of batch ID)
   channels: string[]; // for runs
   response?: string | undefined; // for pairs
   group: number;
@@ -81,6 +81,27 @@ const CASE_NAME = /^[A-Za-z0-9_.\-[\]=,]{1,200}$/;
 
 function id(text: string | null): string | undefined {
   return text && ID.test(text) ? text : undefined;
+}
+
+// Pair items of the compare view: "ID" (the view's group) or "ID:G" (group G of batch ID),
+// so that groups of one multi-case batch (F11 and m2F11 of the paper matrix) can be
+// overlaid. Duplicates and anything else are dropped.
+function pairItems(text: string | null): string[] {
+  if (!text) return [];
+  const out: string[] = [];
+  for (const part of text.split(",")) {
+    const m = /^\s*([1-9][0-9]{0,17})(?::([0-9]{1,6}))?\s*$/.exec(part);
+    if (!m) continue;
+    const value = m[2] !== undefined ? `${m[1]}:${Number(m[2])}` : m[1]!;
+    if (!out.includes(value)) out.push(value);
+  }
+  return out;
+}
+
+// "ID" or "ID:G" as the batch id and its group (`fallback` when the item names none).
+export function pairItem(item: string, fallback: number): { batch: string; group: number } {
+  const [batch, group] = item.split(":");
+  return { batch: batch!, group: group !== undefined ? Number(group) : fallback };
 }
 
 function ids(text: string | null): string[] {
@@ -145,7 +166,7 @@ export function parseView(search: string): ViewState {
       return {
         view: "compare",
         runs: ids(params.get("runs")),
-        pairs: ids(params.get("pairs")),
+        pairs: pairItems(params.get("pairs")),
         channels: channelList(params.get("ch")),
         response: channelName(params.get("response")),
         group: nonNegativeInt(params.get("group"), 0),

@@ -47,6 +47,8 @@ describe("view state in the URL", () => {
     expect(parseView("?view=pair&batch=2&from=40&to=30")).toMatchObject({ from: undefined, to: undefined });
     expect(parseView("?view=pair&batch=2&group=-1&fmax=0")).toMatchObject({ group: 0, fmax: undefined });
     expect(parseView("?view=compare&pairs=3,x,3,0,5&norm=squared")).toMatchObject({ pairs: ["3", "5"], norm: "none" });
+    // Groups per item: two groups of one batch overlaid; a bad group suffix is dropped.
+    expect(parseView("?view=compare&pairs=4:0,4:2,4:2,7,4:x")).toMatchObject({ pairs: ["4:0", "4:2", "7"] });
     expect(parseView("?view=nonsense")).toEqual({ view: "runs", state: undefined, batch: undefined, caseName: undefined });
     expect(parseView("")).toMatchObject({ view: "runs" });
   });

@@ -34,15 +34,16 @@ import { h, notice } from "../dom";
 import { formatValue } from "../format";
 import { Resources, type Navigator, type Page } from "../page";
 import { joinSeries, type LabelledSeries } from "../table";
-import type { CompareView } from "../url";
+import { pairItem, type CompareView } from "../url";
 import { downloadAll, downloadFigure } from "./common";
 import { defaultRunChannels } from "./run";
 
-function parseIds(text: string): string[] {
+// Run ids, or for pairs batch ids with an optional group ("4:2" is group 2 of batch 4).
+function parseIds(text: string, pairs = false): string[] {
   return text
     .split(/[\s,]+/)
     .map((t) => t.trim())
-    .filter((t) => /^[1-9][0-9]*$/.test(t));
+    .filter((t) => (pairs ? /^[1-9][0-9]*(:[0-9]+)?$/ : /^[1-9][0-9]*$/).test(t));
 }
 
 function metricsTable(rows: Comparison[], a: Run, b: Run, window: { from?: number | undefined; to?: number | undefined }): HTMLElement {
@@ -143,8 +144,8 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
       "aria-label": "what to compare",
       onsubmit: (e: Event) => {
         e.preventDefault();
-        const ids = parseIds(idsInput.value);
         const pairs = modeSelect.value === "pairs";
+        const ids = parseIds(idsInput.value, pairs);
         const group = Number(groupInput.value);
         nav.go({
           view: "compare",
@@ -167,7 +168,7 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
       { class: "pairs-only" },
       h("label", { for: "compare-response" }, "Response"),
       responseInput,
-      h("label", { for: "compare-group" }, "Group"),
+      h("label", { for: "compare-group", title: "the group of every batch id given without :G (4:2 is group 2 of batch 4)" }, "Group"),
       groupInput,
       h("label", { for: "compare-norm" }, "Scale"),
       normSelect,
@@ -276,14 +277,25 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
   };
 
   const comparePairsView = async () => {
-    const group = state.group;
-    const batches: Batch[] = await Promise.all(state.pairs.map((id) => getBatch(id)));
+    // Each item its own group: "4:0, 4:2" overlays F11 and m2F11 of one paper-matrix batch.
+    const items = state.pairs.map((p) => pairItem(p, state.group));
+    const batches: Batch[] = await Promise.all(items.map((item) => getBatch(item.batch)));
+    const beyond = items.filter((item, i) => item.group >= batches[i]!.groupCount);
+    if (beyond.length) {
+      problem.replaceChildren(
+        notice(
+          "error",
+          beyond.map((item) => `batch ${item.batch} has no group ${item.group} (groups 0 to ${batches[items.indexOf(item)]!.groupCount - 1})`).join("; "),
+        ),
+      );
+      return;
+    }
     const singles = batches.filter((b) => b.kind === "BATCH_KIND_SINGLE");
     if (singles.length) {
       problem.replaceChildren(notice("error", `not pairs: ${singles.map((b) => `batch ${b.id}`).join(", ")} (compare them as runs)`));
       return;
     }
-    const decompositions = await Promise.all(batches.map((b) => getDecomposition(b.id, group)));
+    const decompositions = await Promise.all(batches.map((b, i) => getDecomposition(b.id, items[i]!.group)));
     const members = await Promise.all(batches.map((b) => listRuns({ batch: b.id })));
     const partLists = decompositions.map((d) => d.parts.map((p) => p.name));
     const shared = partLists.reduce((a, b) => a.filter((c) => b.includes(c)));
@@ -298,7 +310,7 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
     }
     responseInput.value = response;
     const gauge = defaultGauge(gaugesOf(responses));
-    const crest = members.map((rs) => rs.filter((r) => r.groupIndex === group).sort((a, b) => a.phaseDeg - b.phaseDeg)[0]);
+    const crest = members.map((rs, i) => rs.filter((r) => r.groupIndex === items[i]!.group).sort((a, b) => a.phaseDeg - b.phaseDeg)[0]);
     const amplitudes = crest.map((r) => (r ? focusAmplitude(r.specJson) : undefined));
     const normalise = state.norm === "amplitude";
     if (normalise && amplitudes.some((a) => a === undefined)) {
@@ -309,15 +321,17 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
         ),
       );
     }
-    const rows = pairRows(response, gauge, false);
+    // Only the parts every decomposition has (an analyzer may give odd and even alone).
+    const rows = pairRows(response, gauge, false).filter((r) => r.kind !== "part" || shared.includes(r.channel));
     const partNames = rows.filter((r) => r.kind === "part").map((r) => r.channel);
     const [parts, totals] = await Promise.all([
-      Promise.all(batches.map((b) => decompositionSeries(b.id, group, partNames))),
+      Promise.all(batches.map((b, i) => decompositionSeries(b.id, items[i]!.group, partNames))),
       Promise.all(crest.map((r) => (r ? runSeries(r.id, [gauge, response].filter((c): c is string => !!c)) : Promise.resolve([] as Series[])))),
     ]);
     const label = (i: number) => {
       const a = amplitudes[i];
-      return `batch ${batches[i]!.id} ${crest[i]?.caseName ?? ""}${a !== undefined ? ` (A = ${formatValue(a)} m)` : ""}`;
+      const g = batches[i]!.groupCount > 1 ? ` group ${items[i]!.group}` : "";
+      return `batch ${batches[i]!.id}${g} ${crest[i]?.caseName ?? ""}${a !== undefined ? ` (A = ${formatValue(a)} m)` : ""}`;
     };
     const last = rows[rows.length - 1];
     for (const row of rows) {
@@ -342,13 +356,13 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
           axis,
           height: row === last ? 170 : 150,
           xAxisTitle: row === last,
-          csvName: `compare_pairs_${batches.map((b) => b.id).join("-")}_${row.channel}${scaled ? "_scaled" : ""}`,
+          csvName: `compare_pairs_${state.pairs.join("-").replace(/:/g, "g")}_${row.channel}${scaled ? "_scaled" : ""}`,
         }),
       );
     }
     addTools(
-      `compare_pairs_${batches.map((b) => b.id).join("-")}_${response}`,
-      `${response}: batches ${batches.map((b) => `${b.id} (${b.label})`).join(" vs ")} (BasinTwin)`,
+      `compare_pairs_${state.pairs.join("-").replace(/:/g, "g")}_${response}`,
+      `${response}: ${batches.map((b, i) => `batch ${b.id}${b.groupCount > 1 ? ` group ${items[i]!.group}` : ""} (${crest[i]?.caseName ?? b.label})`).join(" vs ")} (BasinTwin)`,
     );
   };
 
