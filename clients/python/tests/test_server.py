@@ -18,6 +18,8 @@ import dataclasses
 import json
 import math
 import socket
+import shutil
+import subprocess
 import tempfile
 import threading
 import time
@@ -656,6 +658,45 @@ class Reconnect(unittest.TestCase):
             if second is not None:
                 second.cleanup()
             first.cleanup()
+
+
+class Tls(unittest.TestCase):
+    """The client over TLS against the shipped server with --tls-cert/--tls-key: a
+    self-signed P-256 certificate for 127.0.0.1 made with the openssl command; a client that
+    trusts it (tls_ca) submits a run, waits for it and reads its series; a plaintext client
+    and a client that trusts another certificate are refused as UNAVAILABLE."""
+
+    @staticmethod
+    def _certificate(folder: Path, name: str) -> tuple:
+        cert, key = folder / f"{name}-cert.pem", folder / f"{name}-key.pem"
+        subprocess.run(["/usr/bin/openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt",
+                        "ec_paramgen_curve:prime256v1", "-nodes", "-keyout", str(key), "-out",
+                        str(cert), "-days", "2", "-subj", "/CN=localhost", "-addext",
+                        "subjectAltName=IP:127.0.0.1,DNS:localhost"],
+                       check=True, capture_output=True)
+        return cert, key
+
+    def test_client_over_tls(self):
+        folder = Path(tempfile.mkdtemp(prefix="basintwin-pytest-tls-"))
+        cert, key = self._certificate(folder, "server")
+        stranger, _ = self._certificate(folder, "stranger")
+        server = ServerProcess(["--tls-cert", str(cert), "--tls-key", str(key)])
+        try:
+            with basintwin.Client(server.address, tls_ca=cert) as client:
+                submission = client.submit_run("F11")
+                run = client.wait(submission.runs[0], timeout=300)
+                self.assertEqual(run.state, "succeeded", server.log())
+                series = client.series(run, ["eta.WG9"])
+                self.assertEqual(len(series["eta.WG9"]), len(series["time"]))
+                self.assertGreater(len(series["time"]), 1000)
+            for options, why in ((dict(), "plaintext"), (dict(tls_ca=stranger), "another CA")):
+                with basintwin.Client(server.address, timeout=10, **options) as client:
+                    with self.assertRaises(basintwin.BasinTwinError, msg=why) as caught:
+                        client.cases()
+                    self.assertEqual(caught.exception.code, grpc.StatusCode.UNAVAILABLE, why)
+        finally:
+            server.cleanup()
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 class Token(unittest.TestCase):
