@@ -84,3 +84,43 @@ test("compare overlays two groups of one batch", async () => {
     { binary: "basintwin-server-testbed" },
   );
 });
+
+// The lists page 50 rows at a time, newest first (294 batches once made a 16,000 px page):
+// 55 single runs make 55 runs and 55 batches; the first page shows the newest 50 of each,
+// "older" the remaining 5, "newer" the first page again.
+test("run and batch lists page newest first", async () => {
+  await withServerAndBrowser(
+    "lists_paged",
+    async ({ server, page }) => {
+      let last;
+      for (let i = 0; i < 55; ++i) {
+        last = await api(server.base, "POST", "/api/v1/runs", {
+          specJson: spec({ wave: { type: "focused", focus_amplitude: 0.001 * (i + 1), tp: 1.0 } }),
+        });
+      }
+      await waitForBatch(server.base, last.batch.id);
+      await page.goto(`${server.base}/?view=runs`);
+      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 50);
+      const ids = async (table) => page.$$eval(`#${table} tbody tr`, (trs) => trs.map((tr) => Number(tr.querySelector("td").textContent)));
+      const firstRuns = await ids("runs");
+      assert.equal(firstRuns[0], Number(last.runs[0].id), "the newest run first");
+      assert.deepEqual(firstRuns, [...firstRuns].sort((a, b) => b - a), "newest first");
+      assert.equal(await page.textContent("#runs-pager-info"), "1 to 50 of 55, newest first");
+      assert.equal((await ids("batches")).length, 50);
+      assert.equal(await page.textContent("#batches-pager-info"), "1 to 50 of 55, newest first");
+      await page.click("#runs-older");
+      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 5);
+      assert.equal(await page.textContent("#runs-pager-info"), "51 to 55 of 55, newest first");
+      assert.ok(await page.isDisabled("#runs-older"));
+      assert.equal(Math.max(...(await ids("runs"))), firstRuns[49] - 1);
+      await page.click("#runs-newer");
+      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 50);
+      assert.ok(await page.isDisabled("#runs-newer"));
+      // A page shorter than 50 rows needs no pager.
+      await page.goto(`${server.base}/?view=runs&batch=${last.batch.id}`);
+      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 1);
+      assert.ok(await page.locator("[aria-label='pages of runs']").isHidden());
+    },
+    { binary: "basintwin-server-testbed" },
+  );
+});

@@ -54,6 +54,9 @@ export function batchView(batch: Batch): ViewState {
   return batch.kind === "BATCH_KIND_SINGLE" ? { view: "runs", batch: batch.id } : { view: "pair", batch: batch.id, group: 0 };
 }
 
+// Rows per page of the run and batch lists.
+export const LIST_PAGE = 50;
+
 export function runsPage(state: RunsView, nav: Navigator): Page {
   const root = h("section", { class: "page page-runs", "aria-labelledby": "runs-title" });
   const live = document.getElementById("live")!;
@@ -125,6 +128,36 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
   const runBody = h("tbody");
   const batchCount = h("span", { class: "count" });
   const runCount = h("span", { class: "count" });
+  // Both lists newest first, LIST_PAGE rows at a time (294 batches made a 16,000 px page).
+  const pages = { runs: 0, batches: 0 };
+  const pager = (which: "runs" | "batches") => {
+    const info = h("span", { class: "pager-info", id: `${which}-pager-info` });
+    const newer = h("button", { type: "button", class: "small", id: `${which}-newer` }, "newer");
+    const older = h("button", { type: "button", class: "small", id: `${which}-older` }, "older");
+    newer.addEventListener("click", () => {
+      pages[which] = Math.max(0, pages[which] - 1);
+      schedule();
+    });
+    older.addEventListener("click", () => {
+      pages[which] += 1;
+      schedule();
+    });
+    return { element: h("div", { class: "pager", "aria-label": `pages of ${which}` }, newer, info, older), info, newer, older };
+  };
+  const runPager = pager("runs");
+  const batchPager = pager("batches");
+  // The rows of page `page` (clamped to the last) and the pager's text.
+  const pageOf = <T>(items: T[], which: "runs" | "batches", p: ReturnType<typeof pager>): T[] => {
+    const last = Math.max(0, Math.ceil(items.length / LIST_PAGE) - 1);
+    pages[which] = Math.min(pages[which], last);
+    const first = pages[which] * LIST_PAGE;
+    const shown = items.slice(first, first + LIST_PAGE);
+    p.info.textContent = items.length ? `${first + 1} to ${first + shown.length} of ${items.length}, newest first` : "";
+    p.newer.disabled = pages[which] === 0;
+    p.older.disabled = pages[which] >= last;
+    p.element.hidden = items.length <= LIST_PAGE;
+    return shown;
+  };
   root.append(
     h("h1", { id: "runs-title" }, "Runs and batches"),
     filters,
@@ -153,6 +186,7 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
           batchBody,
         ),
       ),
+      batchPager.element,
     ),
     h(
       "section",
@@ -178,6 +212,7 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
           runBody,
         ),
       ),
+      runPager.element,
     ),
   );
 
@@ -246,10 +281,14 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
     const rs = runs.list();
     const bs = batches.list();
     runBody.replaceChildren(
-      ...(rs.length ? rs.map((r) => runRow(r, now)) : [h("tr", {}, h("td", { colspan: 11, class: "empty" }, "no runs"))]),
+      ...(rs.length
+        ? pageOf(rs, "runs", runPager).map((r) => runRow(r, now))
+        : [h("tr", {}, h("td", { colspan: 11, class: "empty" }, "no runs"))]),
     );
     batchBody.replaceChildren(
-      ...(bs.length ? bs.map((b) => batchRow(b, now)) : [h("tr", {}, h("td", { colspan: 10, class: "empty" }, "no batches"))]),
+      ...(bs.length
+        ? pageOf(bs, "batches", batchPager).map((b) => batchRow(b, now))
+        : [h("tr", {}, h("td", { colspan: 10, class: "empty" }, "no batches"))]),
     );
     runCount.textContent = `(${rs.length})`;
     batchCount.textContent = `(${bs.length})`;
