@@ -20,12 +20,12 @@ constexpr double kAirHeightHs = 3.0;
 constexpr double kMinAirHeightDepth = 0.2;
 // The beach mesh grows from dx to this many dx at the end wall (coarse cells damp too).
 constexpr double kBeachCellGrowth = 4.0;
-// Below the band the cells grow from dz to at most dx (an aspect ratio of about one).
 // Largest time step: this fraction of the peak period (and the Courant limits).
 constexpr double kMaxDeltaTPeriods = 0.01;
 // Forchheimer coefficients of the beach's porous zones, flap side first [1/m]: graded so that
-// a wave meets a gentle rise of resistance (reflection 3-7 % measured with these zones and
-// the outlet's shallow-water absorption; 10-20 % without the zones).
+// a wave meets a gentle rise of resistance (issue 17's measurement on this machine: reflection
+// 3-7 % with such zones and the outlet's shallow-water absorption, 10-20 % without the zones;
+// not measured again for this tank).
 constexpr double kBeachResistance[] = {2.0, 5.4, 14.7, 40.0};
 // Emulated flap: the inlet velocity is given at this rate [Hz] (linear in time in between).
 constexpr double kEmulatedRateHz = 20.0;
@@ -299,7 +299,7 @@ std::string fv_solution(const TankInput& in) {
   return s;
 }
 
-std::string u_field(const TankInput& in, const TankLayout& lay) {
+std::string u_field(const TankInput& in) {
   std::string s = header("volVectorField", "U", "0");
   s +=
       "dimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\nboundaryField\n{\n";
@@ -314,7 +314,6 @@ std::string u_field(const TankInput& in, const TankLayout& lay) {
   if (first_flap_block(in) > 0) {
     s += "    flapBase\n    {\n        type            noSlip;\n    }\n";
   }
-  (void)lay;
   s += "    outlet\n    {\n        type            waveVelocity;\n        value           uniform "
        "(0 0 0);\n    }\n"
        "    bottom\n    {\n        type            noSlip;\n    }\n"
@@ -324,7 +323,7 @@ std::string u_field(const TankInput& in, const TankLayout& lay) {
   return s;
 }
 
-std::string p_rgh_field(const TankInput& in) {
+std::string p_rgh_field() {
   std::string s = header("volScalarField", "p_rgh", "0");
   s += "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
        "    \"(flap|flapBase|outlet|bottom)\"\n    {\n        type            fixedFluxPressure;\n"
@@ -332,7 +331,6 @@ std::string p_rgh_field(const TankInput& in) {
        "    atmosphere\n    {\n        type            totalPressure;\n        p0              "
        "uniform 0;\n"
        "    }\n    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
-  (void)in;
   return s;
 }
 
@@ -677,8 +675,8 @@ Tank generate_tank(const TankInput& in) {
                                                  "dynamicFvMesh   staticFvMesh;\n"});
     emulated_inlet(in, lay, thickness, f);
   }
-  f.push_back({"0/U", u_field(in, lay)});
-  f.push_back({"0/p_rgh", p_rgh_field(in)});
+  f.push_back({"0/U", u_field(in)});
+  f.push_back({"0/p_rgh", p_rgh_field()});
   f.push_back({"0/alpha.water", alpha_field()});
   f.push_back({"run-tank.sh", run_script(in), true});
   return tank;

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -165,7 +164,6 @@ class Runner {
       ::_exit(127);
     }
     ::setpgid(pid, pid);  // also here, so that a kill right after fork reaches the group
-    group_ = pid;
     std::ifstream tail;
     tank::SolverLogScanner scanner;
     std::string buffer(1 << 16, '\0');
@@ -234,7 +232,6 @@ class Runner {
   const TankRunOptions& options_;
   fs::path dir_;
   std::vector<std::string> env_;
-  pid_t group_ = 0;
 };
 
 void write_files(const tank::Tank& t, const fs::path& dir) {
