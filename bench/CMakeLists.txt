@@ -33,3 +33,12 @@ basintwin_target_defaults(workers_bench)
 target_link_libraries(workers_bench PRIVATE basintwin::proto basintwin::testing gRPC::grpc++)
 set_target_properties(workers_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(workers_bench basintwin-server-testbed)
+
+# fetch_bench (own main): a stored 30-channel run fetched through the core in-process and over
+# gRPC from the server test bed, idle and while uploads and decompositions are written.
+add_executable(fetch_bench fetch_bench.cpp)
+basintwin_target_defaults(fetch_bench)
+target_link_libraries(fetch_bench PRIVATE basintwin::server_core basintwin::proto basintwin::testing
+  gRPC::grpc++)
+set_target_properties(fetch_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_dependencies(fetch_bench basintwin-server-testbed)

@@ -118,6 +118,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   }
   ServiceOptions service_options;
   service_options.executor = local_executor_options(options);
+  service_options.store.read_connections = options.read_connections;
   service_options.lease.default_ttl =
       std::chrono::milliseconds(static_cast<long>(options.lease_ttl_s * 1000.0));
   service_options.lease.max_attempts = options.max_attempts;
@@ -217,6 +218,12 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
       ->capture_default_str();
   serve->add_option("--workers", options->workers, "Engine worker threads (--executor local)")
       ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  serve
+      ->add_option("--read-connections", options->read_connections,
+                   "Read-only database connections for fetches, so that reads do not wait for "
+                   "a write transaction (0: reads share the writer's connection)")
+      ->check(CLI::Range(0, kMaxReadConnections))
       ->capture_default_str();
   serve
       ->add_option("--executor", options->executor,

@@ -26,6 +26,9 @@ struct ServeOptions {
   // The dashboard's built files, served by the HTTP gateway when the directory exists.
   std::filesystem::path http_static_dir = "web-dashboard/dist";
   int workers = 2;
+  // Read-only SQLite connections for fetches (StoreOptions::read_connections; 0: reads share
+  // the writer's connection and wait for its write transactions).
+  int read_connections = 2;
   // File holding the bearer token (first line, surrounding whitespace ignored).
   std::filesystem::path auth_token_file;
   // PEM certificate (chain) and private key for TLS on gRPC; both or neither.

@@ -6,3 +6,4 @@ basintwin_add_library(basintwin_server_storage ALIAS server_storage
 
 basintwin_add_test(store LABEL unit DEPS basintwin::server_storage)
 basintwin_add_test(lease_store LABEL unit DEPS basintwin::server_storage)
+basintwin_add_test(read_pool LABEL unit DEPS basintwin::server_storage)

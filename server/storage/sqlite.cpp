@@ -22,8 +22,10 @@ constexpr int kBusyTimeoutMs = 10000;
 Error::Error(int code, const std::string& message)
     : std::runtime_error("sqlite: " + message), code_(code) {}
 
-Connection::Connection(const std::filesystem::path& path) {
-  const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
+Connection::Connection(const std::filesystem::path& path, Access access) {
+  const int flags = (access == Access::kReadOnly ? SQLITE_OPEN_READONLY
+                                                 : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE) |
+                    SQLITE_OPEN_NOMUTEX;
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     std::string message = "cannot open database " + path.string() + ": " +
@@ -158,6 +160,30 @@ std::span<const std::uint8_t> Statement::column_blob(int column) const {
   const int size = sqlite3_column_bytes(stmt_, column);
   if (data == nullptr || size == 0) return {};
   return {static_cast<const std::uint8_t*>(data), static_cast<std::size_t>(size)};
+}
+
+BlobReader::BlobReader(Connection& connection, const char* table, const char* column)
+    : db_(connection.handle()), table_(table), column_(column) {}
+
+BlobReader::~BlobReader() { sqlite3_blob_close(blob_); }
+
+std::int64_t BlobReader::open(std::int64_t rowid) {
+  // The first value opens the handle (SQLite prepares a statement for it); the next ones
+  // move it to another row, which is much cheaper.
+  const int rc = blob_ == nullptr ? sqlite3_blob_open(db_, "main", table_.c_str(),
+                                                      column_.c_str(), rowid, 0, &blob_)
+                                  : sqlite3_blob_reopen(blob_, rowid);
+  if (rc != SQLITE_OK) {
+    fail(db_, rc, "cannot open " + table_ + "." + column_ + " of row " + std::to_string(rowid));
+  }
+  return sqlite3_blob_bytes(blob_);
+}
+
+void BlobReader::read(std::span<std::uint8_t> out, std::int64_t offset) {
+  if (out.empty()) return;
+  const int rc = sqlite3_blob_read(blob_, out.data(), static_cast<int>(out.size()),
+                                   static_cast<int>(offset));
+  if (rc != SQLITE_OK) fail(db_, rc, "cannot read " + table_ + "." + column_);
 }
 
 Transaction::Transaction(Connection& connection, Mode mode) : connection_(connection) {

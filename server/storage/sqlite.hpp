@@ -1,8 +1,8 @@
 // Small RAII wrappers over the sqlite3 C API: a connection, a prepared statement and a
 // transaction. Nothing here knows BasinTwin's schema (see store.hpp for that).
 //
-// None of these objects is thread-safe on its own: the Store serialises every use of its one
-// connection with a mutex (store.hpp explains why).
+// None of these objects is thread-safe on its own: the Store gives each connection to one
+// thread at a time (its writer behind a mutex, its readers through a pool; store.hpp).
 #pragma once
 
 #include <cstdint>
@@ -15,6 +15,7 @@
 
 struct sqlite3;
 struct sqlite3_stmt;
+struct sqlite3_blob;
 
 namespace basintwin::server::sqlite {
 
@@ -32,7 +33,10 @@ class Error : public std::runtime_error {
 // One open database connection (sqlite3_open_v2); closed on destruction.
 class Connection {
  public:
-  explicit Connection(const std::filesystem::path& path);
+  // kReadWrite creates the file if needed; kReadOnly opens an existing file for reading only
+  // (SQLITE_OPEN_READONLY: any write through it fails with SQLITE_READONLY).
+  enum class Access { kReadWrite, kReadOnly };
+  explicit Connection(const std::filesystem::path& path, Access access = Access::kReadWrite);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
@@ -95,6 +99,29 @@ class Statement {
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
   std::string sql_;
+};
+
+// Incremental read of one BLOB value (sqlite3_blob_open, read-only): copies bytes from the
+// database pages straight into the caller's buffer, without the intermediate copy that
+// sqlite3_column_blob makes of a BLOB spilling over several pages. Must be closed (destroyed)
+// before the transaction it reads in ends.
+class BlobReader {
+ public:
+  BlobReader(Connection& connection, const char* table, const char* column);
+  ~BlobReader();
+  BlobReader(const BlobReader&) = delete;
+  BlobReader& operator=(const BlobReader&) = delete;
+
+  // Points the reader at the value in row `rowid` and returns its size in bytes.
+  std::int64_t open(std::int64_t rowid);
+  // Copies out.size() bytes starting at byte `offset` of the current value.
+  void read(std::span<std::uint8_t> out, std::int64_t offset);
+
+ private:
+  sqlite3* db_;
+  std::string table_;
+  std::string column_;
+  sqlite3_blob* blob_ = nullptr;
 };
 
 // BEGIN IMMEDIATE (writers: takes the write lock up front, so a transaction never fails

@@ -1,6 +1,7 @@
 #include "server/storage/store.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cstdio>
 #include <map>
 #include <random>
@@ -98,6 +99,19 @@ constexpr const char* kDecompositionSelect =
     "d.analyzer_version, d.error, d.created_at, d.finished_at, s.summary_json "
     "FROM decompositions d LEFT JOIN summaries s ON s.decomposition_id = d.id ";
 
+// Stored samples are little-endian float64; read as raw bytes into doubles they need a
+// byte swap only on a big-endian host.
+void to_host_order(std::vector<double>& values) {
+  if constexpr (std::endian::native == std::endian::big) {
+    for (double& value : values) {
+      value = std::bit_cast<double>(__builtin_bswap64(std::bit_cast<std::uint64_t>(value)));
+    }
+  }
+}
+
+// A batch record from its row and its members' (defined with the batch reads below).
+std::optional<BatchRecord> read_batch(sqlite::Connection& db, std::int64_t batch_id);
+
 bool needs_decomposition(BatchKind kind) { return kind != BatchKind::kSingle; }
 
 // 128 random bits in hex: a lease id nobody can guess or reuse by accident.
@@ -121,10 +135,15 @@ std::string short_lease(const std::string& lease_id) {
 }  // namespace
 
 Store::Store(const std::filesystem::path& data_dir, StoreOptions options)
-    : path_(data_dir / kDatabaseFileName), options_(options), connection_(path_) {
+    : path_(data_dir / kDatabaseFileName), options_(std::move(options)), connection_(path_) {
   if (options_.chunk_samples < 1) {
     throw std::invalid_argument(
         "StoreOptions.chunk_samples = " + std::to_string(options_.chunk_samples) + " must be >= 1");
+  }
+  if (options_.read_connections < 0 || options_.read_connections > kMaxReadConnections) {
+    throw std::invalid_argument("StoreOptions.read_connections = " +
+                                std::to_string(options_.read_connections) + " must be in [0, " +
+                                std::to_string(kMaxReadConnections) + "]");
   }
   // WAL: readers never block the writer and a commit is one append to the log.
   const std::string mode = connection_.query_text("PRAGMA journal_mode=WAL");
@@ -146,6 +165,49 @@ Store::Store(const std::filesystem::path& data_dir, StoreOptions options)
   }
   if (current != latest) connection_.exec("PRAGMA user_version=" + std::to_string(latest));
   transaction.commit();
+
+  // The read pool, opened once the file has its schema (a reader that opened before the
+  // migration would be told of the change anyway, but need not be).
+  for (int i = 0; i < options_.read_connections; ++i) {
+    readers_.push_back(
+        std::make_unique<sqlite::Connection>(path_, sqlite::Connection::Access::kReadOnly));
+    idle_readers_.push_back(readers_.back().get());
+  }
+}
+
+template <typename Read>
+auto Store::with_reader(Read&& read) {
+  // Every read call is one snapshot (BEGIN DEFERRED): a call that runs several statements
+  // (a batch and its members, a channel and its chunks) never mixes two commits.
+  const auto in_snapshot = [&](sqlite::Connection& db) {
+    Transaction snapshot(db, Transaction::Mode::kDeferred);
+    auto result = read(db);
+    snapshot.commit();
+    return result;
+  };
+  if (readers_.empty()) {
+    std::lock_guard lock(mutex_);
+    return in_snapshot(connection_);
+  }
+  sqlite::Connection* db = nullptr;
+  {
+    std::unique_lock lock(readers_mutex_);
+    reader_idle_.wait(lock, [&] { return !idle_readers_.empty(); });
+    db = idle_readers_.back();
+    idle_readers_.pop_back();
+  }
+  struct GiveBack {
+    Store& store;
+    sqlite::Connection* db;
+    ~GiveBack() {
+      {
+        std::lock_guard lock(store.readers_mutex_);
+        store.idle_readers_.push_back(db);
+      }
+      store.reader_idle_.notify_one();
+    }
+  } give_back{*this, db};
+  return in_snapshot(*db);
 }
 
 int Store::schema_version() {
@@ -256,16 +318,18 @@ std::optional<std::int64_t> Store::insert_measured_run(std::int64_t batch_id, co
 }
 
 std::int64_t Store::count_queued() {
-  std::lock_guard lock(mutex_);
-  return connection_.query_int("SELECT COUNT(*) FROM runs WHERE state = 'QUEUED'");
+  return with_reader([&](sqlite::Connection& db) {
+    return db.query_int("SELECT COUNT(*) FROM runs WHERE state = 'QUEUED'");
+  });
 }
 
 std::vector<std::int64_t> Store::queued_run_ids() {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, "SELECT id FROM runs WHERE state = 'QUEUED' ORDER BY id");
-  std::vector<std::int64_t> ids;
-  while (select.step()) ids.push_back(select.column_int(0));
-  return ids;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement select(db, "SELECT id FROM runs WHERE state = 'QUEUED' ORDER BY id");
+    std::vector<std::int64_t> ids;
+    while (select.step()) ids.push_back(select.column_int(0));
+    return ids;
+  });
 }
 
 std::vector<std::int64_t> Store::requeue_interrupted() {
@@ -384,13 +448,14 @@ bool Store::set_executor_job(std::int64_t run_id, const std::string& job) {
 }
 
 std::vector<RunRecord> Store::runs_with_executor_job() {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string("SELECT ") + kRunColumns +
-                                    " FROM runs WHERE executor_job != '' AND state IN "
-                                    "('QUEUED', 'RUNNING') ORDER BY id");
-  std::vector<RunRecord> runs;
-  while (select.step()) runs.push_back(read_run(select));
-  return runs;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement select(db, std::string("SELECT ") + kRunColumns +
+                                      " FROM runs WHERE executor_job != '' AND state IN "
+                                      "('QUEUED', 'RUNNING') ORDER BY id");
+    std::vector<RunRecord> runs;
+    while (select.step()) runs.push_back(read_run(select));
+    return runs;
+  });
 }
 
 void Store::drop_staged_locked(std::int64_t run_id) {
@@ -743,43 +808,51 @@ int Store::renew_all_leases() {
 }
 
 std::int64_t Store::count_leased() {
-  std::lock_guard lock(mutex_);
-  return connection_.query_int(
-      "SELECT COUNT(*) FROM runs WHERE state = 'RUNNING' AND lease_id IS NOT NULL");
+  return with_reader([&](sqlite::Connection& db) {
+    return db.query_int(
+        "SELECT COUNT(*) FROM runs WHERE state = 'RUNNING' AND lease_id IS NOT NULL");
+  });
 }
 
 std::optional<RunRecord> Store::get_run(std::int64_t run_id) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
-  select.bind(1, run_id);
-  if (!select.step()) return std::nullopt;
-  return read_run(select);
+  return with_reader([&](sqlite::Connection& db) -> std::optional<RunRecord> {
+    Statement select(db, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
+    select.bind(1, run_id);
+    if (!select.step()) return std::nullopt;
+    return read_run(select);
+  });
 }
 
 std::vector<RunRecord> Store::list_runs(const RunFilter& filter, std::int64_t after_id, int limit) {
-  std::lock_guard lock(mutex_);
-  std::string sql = std::string("SELECT ") + kRunColumns + " FROM runs WHERE id > ?1";
-  if (filter.state) sql += " AND state = ?2";
-  if (filter.batch_id) sql += " AND batch_id = ?3";
-  if (filter.case_name) sql += " AND case_name = ?4";
-  sql += " ORDER BY id LIMIT ?5";
-  Statement select(connection_, sql);
-  select.bind(1, after_id).bind(5, limit);
-  if (filter.state) select.bind(2, to_string(*filter.state));
-  if (filter.batch_id) select.bind(3, *filter.batch_id);
-  if (filter.case_name) select.bind(4, *filter.case_name);
-  std::vector<RunRecord> runs;
-  while (select.step()) runs.push_back(read_run(select));
-  return runs;
+  return with_reader([&](sqlite::Connection& db) {
+    std::string sql = std::string("SELECT ") + kRunColumns + " FROM runs WHERE id > ?1";
+    if (filter.state) sql += " AND state = ?2";
+    if (filter.batch_id) sql += " AND batch_id = ?3";
+    if (filter.case_name) sql += " AND case_name = ?4";
+    sql += " ORDER BY id LIMIT ?5";
+    Statement select(db, sql);
+    select.bind(1, after_id).bind(5, limit);
+    if (filter.state) select.bind(2, to_string(*filter.state));
+    if (filter.batch_id) select.bind(3, *filter.batch_id);
+    if (filter.case_name) select.bind(4, *filter.case_name);
+    std::vector<RunRecord> runs;
+    while (select.step()) runs.push_back(read_run(select));
+    return runs;
+  });
 }
 
 std::optional<BatchRecord> Store::get_batch(std::int64_t batch_id) {
-  std::lock_guard lock(mutex_);
-  return get_batch_locked(batch_id);
+  return with_reader([&](sqlite::Connection& db) { return read_batch(db, batch_id); });
 }
 
 std::optional<BatchRecord> Store::get_batch_locked(std::int64_t batch_id) {
-  Statement select(connection_,
+  return read_batch(connection_, batch_id);
+}
+
+namespace {
+
+std::optional<BatchRecord> read_batch(sqlite::Connection& db, std::int64_t batch_id) {
+  Statement select(db,
                    "SELECT id, kind, label, phases_json, group_count, request_json, state, "
                    "created_at, finished_at FROM batches WHERE id = ?");
   select.bind(1, batch_id);
@@ -795,7 +868,7 @@ std::optional<BatchRecord> Store::get_batch_locked(std::int64_t batch_id) {
   batch.created_at = select.column_int(7);
   batch.finished_at = select.column_optional_int(8);
 
-  Statement members(connection_,
+  Statement members(db,
                     "SELECT id, progress FROM runs WHERE batch_id = ? "
                     "ORDER BY group_index, phase_deg, id");
   members.bind(1, batch_id);
@@ -810,52 +883,57 @@ std::optional<BatchRecord> Store::get_batch_locked(std::int64_t batch_id) {
   return batch;
 }
 
+}  // namespace
+
 std::vector<BatchRecord> Store::list_batches(const BatchFilter& filter, std::int64_t after_id,
                                              int limit) {
-  std::lock_guard lock(mutex_);
-  std::string sql = "SELECT id FROM batches WHERE id > ?1";
-  if (filter.state) sql += " AND state = ?2";
-  if (filter.kind) sql += " AND kind = ?3";
-  sql += " ORDER BY id LIMIT ?4";
-  std::vector<std::int64_t> ids;
-  {
-    Statement select(connection_, sql);
-    select.bind(1, after_id).bind(4, limit);
-    if (filter.state) select.bind(2, to_string(*filter.state));
-    if (filter.kind) select.bind(3, to_string(*filter.kind));
-    while (select.step()) ids.push_back(select.column_int(0));
-  }
-  std::vector<BatchRecord> batches;
-  for (const auto id : ids) {
-    if (auto batch = get_batch_locked(id)) batches.push_back(std::move(*batch));
-  }
-  return batches;
+  return with_reader([&](sqlite::Connection& db) {
+    std::string sql = "SELECT id FROM batches WHERE id > ?1";
+    if (filter.state) sql += " AND state = ?2";
+    if (filter.kind) sql += " AND kind = ?3";
+    sql += " ORDER BY id LIMIT ?4";
+    std::vector<std::int64_t> ids;
+    {
+      Statement select(db, sql);
+      select.bind(1, after_id).bind(4, limit);
+      if (filter.state) select.bind(2, to_string(*filter.state));
+      if (filter.kind) select.bind(3, to_string(*filter.kind));
+      while (select.step()) ids.push_back(select.column_int(0));
+    }
+    std::vector<BatchRecord> batches;
+    for (const auto id : ids) {
+      if (auto batch = read_batch(db, id)) batches.push_back(std::move(*batch));
+    }
+    return batches;
+  });
 }
 
 std::vector<RunRecord> Store::group_runs(std::int64_t batch_id, int group_index) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string("SELECT ") + kRunColumns +
-                                    " FROM runs WHERE batch_id = ? AND group_index = ? "
-                                    "ORDER BY phase_deg, id");
-  select.bind(1, batch_id).bind(2, group_index);
-  std::vector<RunRecord> runs;
-  while (select.step()) runs.push_back(read_run(select));
-  return runs;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement select(db, std::string("SELECT ") + kRunColumns +
+                                      " FROM runs WHERE batch_id = ? AND group_index = ? "
+                                      "ORDER BY phase_deg, id");
+    select.bind(1, batch_id).bind(2, group_index);
+    std::vector<RunRecord> runs;
+    while (select.step()) runs.push_back(read_run(select));
+    return runs;
+  });
 }
 
 std::optional<std::int64_t> Store::find_reusable_run(const std::string& spec_hash,
                                                      const std::string& engine_version,
                                                      const std::string& spec_json) {
-  std::lock_guard lock(mutex_);
-  // The hash narrows the search through the index; comparing the full canonical text as
-  // well makes a hash collision harmless.
-  Statement select(connection_,
-                   "SELECT id FROM runs WHERE spec_hash = ? AND engine_version = ? AND state = "
-                   "'SUCCEEDED' AND source = 'SIMULATED' AND reused_from IS NULL AND spec_json = "
-                   "? ORDER BY id LIMIT 1");
-  select.bind(1, spec_hash).bind(2, engine_version).bind(3, spec_json);
-  if (!select.step()) return std::nullopt;
-  return select.column_int(0);
+  return with_reader([&](sqlite::Connection& db) -> std::optional<std::int64_t> {
+    // The hash narrows the search through the index; comparing the full canonical text as
+    // well makes a hash collision harmless.
+    Statement select(db,
+                     "SELECT id FROM runs WHERE spec_hash = ? AND engine_version = ? AND state = "
+                     "'SUCCEEDED' AND source = 'SIMULATED' AND reused_from IS NULL AND spec_json = "
+                     "? ORDER BY id LIMIT 1");
+    select.bind(1, spec_hash).bind(2, engine_version).bind(3, spec_json);
+    if (!select.step()) return std::nullopt;
+    return select.column_int(0);
+  });
 }
 
 void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel>& channels) {
@@ -897,102 +975,128 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
       insert_chunk.bind(1, channel_id).bind(2, c).bind_blob(3, blobs[c]).run();
     }
   }
+  if (options_.on_channels_written) options_.on_channels_written();
 }
 
 std::vector<ChannelInfo> Store::list_channels(ChannelOwner owner) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
-                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? "
-                                    "ORDER BY id");
-  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id);
-  std::vector<ChannelInfo> infos;
-  while (select.step()) infos.push_back(read_channel_info(select));
-  return infos;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement select(db, std::string("SELECT ") + kChannelColumns +
+                                      " FROM channels WHERE owner_kind = ? AND owner_id = ? "
+                                      "ORDER BY id");
+    select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id);
+    std::vector<ChannelInfo> infos;
+    while (select.step()) infos.push_back(read_channel_info(select));
+    return infos;
+  });
 }
 
 std::optional<ChannelInfo> Store::find_channel(ChannelOwner owner, const std::string& name) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
-                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? AND "
-                                    "name = ?");
-  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
-  if (!select.step()) return std::nullopt;
-  return read_channel_info(select);
+  return with_reader([&](sqlite::Connection& db) -> std::optional<ChannelInfo> {
+    Statement select(db, std::string("SELECT ") + kChannelColumns +
+                                      " FROM channels WHERE owner_kind = ? AND owner_id = ? AND "
+                                      "name = ?");
+    select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
+    if (!select.step()) return std::nullopt;
+    return read_channel_info(select);
+  });
 }
 
 std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string& name) {
-  std::lock_guard lock(mutex_);
-  Transaction snapshot(connection_, Transaction::Mode::kDeferred);
-  Statement select(connection_, std::string("SELECT ") + kChannelColumns +
-                                    " FROM channels WHERE owner_kind = ? AND owner_id = ? AND "
-                                    "name = ?");
-  select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
-  if (!select.step()) return std::nullopt;
-  const ChannelInfo info = read_channel_info(select);
-  Channel channel{info.name, info.start_time, info.dt, {}};
-  channel.values.reserve(static_cast<std::size_t>(info.sample_count));
-  Statement chunks(connection_,
-                   "SELECT chunk_index, data FROM channel_chunks WHERE channel_id = ? ORDER BY "
-                   "chunk_index");
-  chunks.bind(1, info.id);
-  ChannelChecksum checksum;
-  int expected_index = 0;
-  while (chunks.step()) {
-    if (chunks.column_int(0) != expected_index++) {
-      throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
-                               ") is missing chunk " + std::to_string(expected_index - 1));
+  return with_reader([&](sqlite::Connection& db) -> std::optional<Channel> {
+    Statement select(db, std::string("SELECT ") + kChannelColumns +
+                             " FROM channels WHERE owner_kind = ? AND owner_id = ? AND name = ?");
+    select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
+    if (!select.step()) return std::nullopt;
+    const ChannelInfo info = read_channel_info(select);
+    const auto corrupt = [&](const std::string& what) {
+      return std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
+                                ") is corrupt: " + what);
+    };
+    Channel channel{info.name, info.start_time, info.dt, {}};
+    // The samples go from the database pages straight into the channel's vector (one copy):
+    // its bytes are the stored little-endian float64s on a little-endian host.
+    channel.values.resize(static_cast<std::size_t>(info.sample_count));
+    const std::span<std::uint8_t> bytes(reinterpret_cast<std::uint8_t*>(channel.values.data()),
+                                        channel.values.size() * sizeof(double));
+    Statement chunks(db,
+                     "SELECT rowid, chunk_index FROM channel_chunks WHERE channel_id = ? ORDER BY "
+                     "chunk_index");
+    chunks.bind(1, info.id);
+    ChannelChecksum checksum;
+    std::int64_t expected_index = 0;
+    std::size_t filled = 0;
+    {
+      sqlite::BlobReader blob(db, "channel_chunks", "data");
+      while (chunks.step()) {
+        if (chunks.column_int(1) != expected_index++) {
+          throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
+                                   ") is missing chunk " + std::to_string(expected_index - 1));
+        }
+        const auto size = static_cast<std::size_t>(blob.open(chunks.column_int(0)));
+        if (size % 8 != 0 || size > bytes.size() - filled) {
+          throw corrupt("chunk " + std::to_string(expected_index - 1) + " has " +
+                        std::to_string(size) + " bytes, " +
+                        std::to_string(bytes.size() - filled) + " expected at most");
+        }
+        const auto part = bytes.subspan(filled, size);
+        blob.read(part, 0);
+        checksum.update(part);
+        filled += size;
+      }
     }
-    const auto bytes = chunks.column_blob(1);
-    checksum.update(bytes);
-    append_decoded_float64_le(bytes, channel.values);
-  }
-  if (static_cast<std::int64_t>(channel.values.size()) != info.sample_count ||
-      checksum.hex() != info.checksum) {
-    throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
-                             ") is corrupt: " + std::to_string(channel.values.size()) +
-                             " samples with checksum " + checksum.hex() + ", stored " +
-                             std::to_string(info.sample_count) + " with " + info.checksum);
-  }
-  snapshot.commit();
-  return channel;
+    if (filled != bytes.size() || checksum.hex() != info.checksum) {
+      throw corrupt(std::to_string(filled / 8) + " samples with checksum " + checksum.hex() +
+                    ", stored " + std::to_string(info.sample_count) + " with " + info.checksum);
+    }
+    to_host_order(channel.values);
+    return channel;
+  });
 }
 
 std::vector<double> Store::read_samples(std::int64_t channel_id, std::int64_t first,
                                         std::int64_t count) {
-  std::lock_guard lock(mutex_);
-  Transaction snapshot(connection_, Transaction::Mode::kDeferred);
-  Statement info(connection_, "SELECT sample_count, chunk_samples FROM channels WHERE id = ?");
-  info.bind(1, channel_id);
-  if (!info.step()) {
-    throw std::runtime_error("no stored channel with id " + std::to_string(channel_id));
-  }
-  const std::int64_t total = info.column_int(0);
-  const std::int64_t chunk = info.column_int(1);
-  first = std::clamp<std::int64_t>(first, 0, total);
-  const std::int64_t end =
-      std::clamp<std::int64_t>(first + std::max<std::int64_t>(count, 0), first, total);
-  std::vector<double> out;
-  if (end == first) return out;
-  out.reserve(static_cast<std::size_t>(end - first));
-  Statement chunks(connection_,
-                   "SELECT chunk_index, data FROM channel_chunks WHERE channel_id = ? AND "
-                   "chunk_index BETWEEN ? AND ? ORDER BY chunk_index");
-  chunks.bind(1, channel_id).bind(2, first / chunk).bind(3, (end - 1) / chunk);
-  std::vector<double> decoded;
-  while (chunks.step()) {
-    const std::int64_t chunk_first = chunks.column_int(0) * chunk;
-    decoded.clear();
-    append_decoded_float64_le(chunks.column_blob(1), decoded);
-    const std::int64_t from = std::max(first, chunk_first) - chunk_first;
-    const std::int64_t to =
-        std::min(end, chunk_first + static_cast<std::int64_t>(decoded.size())) - chunk_first;
-    if (to > from) out.insert(out.end(), decoded.begin() + from, decoded.begin() + to);
-  }
-  snapshot.commit();
-  if (static_cast<std::int64_t>(out.size()) != end - first) {
-    throw std::runtime_error("channel id " + std::to_string(channel_id) + " is missing chunks");
-  }
-  return out;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement info(db, "SELECT sample_count, chunk_samples FROM channels WHERE id = ?");
+    info.bind(1, channel_id);
+    if (!info.step()) {
+      throw std::runtime_error("no stored channel with id " + std::to_string(channel_id));
+    }
+    const std::int64_t total = info.column_int(0);
+    const std::int64_t chunk = info.column_int(1);
+    const std::int64_t from = std::clamp<std::int64_t>(first, 0, total);
+    const std::int64_t end =
+        std::clamp<std::int64_t>(from + std::max<std::int64_t>(count, 0), from, total);
+    std::vector<double> out(static_cast<std::size_t>(end - from));
+    if (out.empty()) return out;
+    const std::span<std::uint8_t> bytes(reinterpret_cast<std::uint8_t*>(out.data()),
+                                        out.size() * sizeof(double));
+    Statement chunks(db,
+                     "SELECT rowid, chunk_index FROM channel_chunks WHERE channel_id = ? AND "
+                     "chunk_index BETWEEN ? AND ? ORDER BY chunk_index");
+    chunks.bind(1, channel_id).bind(2, from / chunk).bind(3, (end - 1) / chunk);
+    std::int64_t filled = 0;  // samples
+    {
+      sqlite::BlobReader blob(db, "channel_chunks", "data");
+      while (chunks.step()) {
+        // Only the part of each chunk inside the window is read.
+        const std::int64_t chunk_first = chunks.column_int(1) * chunk;
+        const std::int64_t chunk_size = blob.open(chunks.column_int(0)) / 8;
+        const std::int64_t lo = std::max(from, chunk_first);
+        const std::int64_t hi = std::min(end, chunk_first + chunk_size);
+        if (lo != from + filled) break;  // a missing chunk: reported below
+        if (hi <= lo) continue;
+        blob.read(bytes.subspan(static_cast<std::size_t>(filled) * 8,
+                                static_cast<std::size_t>(hi - lo) * 8),
+                  (lo - chunk_first) * 8);
+        filled += hi - lo;
+      }
+    }
+    if (filled != end - from) {
+      throw std::runtime_error("channel id " + std::to_string(channel_id) + " is missing chunks");
+    }
+    to_host_order(out);
+    return out;
+  });
 }
 
 bool Store::claim_decomposition(std::int64_t batch_id, int group_index,
@@ -1064,22 +1168,24 @@ int Store::discard_pending_decompositions() {
 
 std::optional<DecompositionRecord> Store::get_decomposition(std::int64_t batch_id,
                                                             int group_index) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string(kDecompositionSelect) +
-                                    "WHERE d.batch_id = ? AND d.group_index = ?");
-  select.bind(1, batch_id).bind(2, group_index);
-  if (!select.step()) return std::nullopt;
-  return read_decomposition(select);
+  return with_reader([&](sqlite::Connection& db) -> std::optional<DecompositionRecord> {
+    Statement select(db, std::string(kDecompositionSelect) +
+                                      "WHERE d.batch_id = ? AND d.group_index = ?");
+    select.bind(1, batch_id).bind(2, group_index);
+    if (!select.step()) return std::nullopt;
+    return read_decomposition(select);
+  });
 }
 
 std::vector<DecompositionRecord> Store::list_decompositions(std::int64_t batch_id) {
-  std::lock_guard lock(mutex_);
-  Statement select(connection_, std::string(kDecompositionSelect) +
-                                    "WHERE d.batch_id = ? ORDER BY d.group_index");
-  select.bind(1, batch_id);
-  std::vector<DecompositionRecord> records;
-  while (select.step()) records.push_back(read_decomposition(select));
-  return records;
+  return with_reader([&](sqlite::Connection& db) {
+    Statement select(db, std::string(kDecompositionSelect) +
+                                      "WHERE d.batch_id = ? ORDER BY d.group_index");
+    select.bind(1, batch_id);
+    std::vector<DecompositionRecord> records;
+    while (select.step()) records.push_back(read_decomposition(select));
+    return records;
+  });
 }
 
 std::optional<std::int64_t> Store::batch_of_run_locked(std::int64_t run_id) {

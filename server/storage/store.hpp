@@ -7,16 +7,22 @@
 // one fsync per commit, which the executor keeps rare by throttling progress writes.
 // Every writer uses BEGIN IMMEDIATE.
 //
-// Threads: the store owns ONE connection and serialises every call with a mutex. SQLite
-// allows only one writer at a time anyway, and nearly every call here writes or is short; one
-// connection per thread would add SQLITE_BUSY retries between our own threads for no gain on
-// a 2-core machine. Long reads (a large channel) are split by the caller into chunk-sized
-// read_samples() calls so that writers are never blocked for long.
+// Threads: ONE writer connection, every write call serialised by a mutex (SQLite admits one
+// writer at a time anyway; one writer connection per thread would only add SQLITE_BUSY
+// retries among our own threads). Read calls go to a small pool of read-only connections
+// (StoreOptions::read_connections): in WAL mode a reader works on the last committed
+// snapshot and neither waits for a write transaction nor blocks one, so fetching a stored run
+// does not queue behind a decomposition or an upload being written. A read call sees every
+// write call that returned before it started. With read_connections = 0 reads share the
+// writer's connection and mutex.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
+#include <condition_variable>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -33,7 +39,17 @@ struct StoreOptions {
   // 60 s run at 200 Hz (12000 samples) is one row, small enough that streaming a long record
   // reads it piece by piece. Must be >= 1.
   std::int64_t chunk_samples = 65536;
+  // Read-only connections for the read calls (get_run, list_*, find_channel, read_channel,
+  // read_samples, decompositions...), in [0, kMaxReadConnections]. Each costs an open file
+  // and up to its page cache (a few MiB). 0: reads use the writer's connection and wait for
+  // its mutex (the behaviour before the pool).
+  int read_connections = 2;
+  // Test hook: called inside a write transaction right after a set of channels was inserted,
+  // before the commit, with the writer's mutex held (tests hold a write open with it).
+  std::function<void()> on_channels_written = {};
 };
+
+inline constexpr int kMaxReadConnections = 64;
 
 // A run to insert. The store sets id, state (QUEUED, or SUCCEEDED when reused_from is set),
 // progress and timestamps.
@@ -256,6 +272,10 @@ class Store {
   void refresh_batch_locked(std::int64_t batch_id);
   std::optional<std::int64_t> batch_of_run_locked(std::int64_t run_id);
   std::optional<BatchRecord> get_batch_locked(std::int64_t batch_id);
+  // Runs read(connection) on an idle read-only connection (waiting for one when all are
+  // busy), or on the writer's connection under its mutex when the pool is empty.
+  template <typename Read>
+  auto with_reader(Read&& read);
   bool transition_locked(std::int64_t run_id, const char* sql_update);
   // kHeld when lease_id is the valid lease of RUNNING run_id at `now`, else why not.
   LeaseReply check_lease_locked(std::int64_t run_id, const std::string& lease_id, TimestampMs now);
@@ -265,6 +285,11 @@ class Store {
   StoreOptions options_;
   std::mutex mutex_;
   sqlite::Connection connection_;
+  // The read pool: all connections, the idle ones, and a signal when one becomes idle.
+  std::vector<std::unique_ptr<sqlite::Connection>> readers_;
+  std::mutex readers_mutex_;
+  std::condition_variable reader_idle_;
+  std::vector<sqlite::Connection*> idle_readers_;
 };
 
 }  // namespace basintwin::server

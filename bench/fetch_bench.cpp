@@ -1,0 +1,258 @@
+// Fetching a stored run (issue 20): a 30-channel, 12,001-sample record (60 s at 200 Hz,
+// 2.9 MB of float64), p50 / p99 / max of the whole fetch, idle and while another thread keeps
+// writing (measured pairs uploaded one after the other, each upload one write transaction
+// of 2.9 MB, each completed pair a decomposition written by the core's work pool), with the
+// store's read pool (--read-connections 2, the default) and without it (0: reads share the
+// writer's connection).
+//   core: in-process ServiceCore (SineEngine, HalfSumAnalyzer from server/core/test_doubles.hpp),
+//         run_channels + read_run_channel of each channel, as the gRPC and HTTP handlers call it;
+//   gRPC: StreamSeries of every channel from the server test bed (the real serve code) on
+//         loopback, read to the end by a client thread of this process.
+// Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
+// ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include "basintwin/v1/runs.grpc.pb.h"
+#include "server/core/service.hpp"
+#include "server/core/test_doubles.hpp"
+#include "tests/testing/process.hpp"
+#include "tests/testing/server_process.hpp"
+
+namespace bs = basintwin::server;
+namespace v1 = basintwin::v1;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr int kChannels = 30;
+constexpr std::size_t kSamples = 12001;
+
+double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+struct Latencies {
+  std::vector<double> ms;
+  double percentile(double p) {
+    if (ms.empty()) return 0.0;
+    std::sort(ms.begin(), ms.end());
+    const auto rank = static_cast<std::size_t>(std::ceil(p * static_cast<double>(ms.size())));
+    return ms[std::min(ms.size() - 1, rank == 0 ? 0 : rank - 1)];
+  }
+};
+
+std::string channel_name(int c) { return c == 0 ? "eta.WG1" : "ch" + std::to_string(c); }
+
+double sample(double phase, int c, std::size_t i) {
+  const double sign = phase == 0 ? 1.0 : -1.0;
+  const double t = 0.005 * static_cast<double>(i) - 30.0;
+  const double l = sign * 0.05 * std::exp(-t * t / 20.0) * std::cos(3.1 * t + 0.1 * c);
+  return l + 0.3 * l * l;
+}
+
+// Runs fetch() `count` times idle, then `count` times while write() runs in a loop on
+// another thread; prints two table rows.
+void measure(const char* path, int read_connections, int count,
+             const std::function<std::size_t()>& fetch, const std::function<void()>& write) {
+  for (int i = 0; i < 3; ++i) fetch();  // warm the page caches
+  Latencies idle;
+  for (int i = 0; i < count; ++i) {
+    const auto s = Clock::now();
+    const std::size_t values = fetch();
+    idle.ms.push_back(ms(Clock::now() - s));
+    if (values != kChannels * kSamples) {
+      std::fprintf(stderr, "fetch returned %zu values\n", values);
+      std::exit(1);
+    }
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> writes{0};
+  std::thread writer([&] {
+    while (!stop) {
+      write();
+      ++writes;
+    }
+  });
+  while (writes == 0) std::this_thread::sleep_for(1ms);  // the first write is under way
+  const int writes_before = writes;
+  Latencies busy;
+  for (int i = 0; i < count; ++i) {
+    const auto s = Clock::now();
+    const std::size_t values = fetch();
+    busy.ms.push_back(ms(Clock::now() - s));
+    if (values != kChannels * kSamples) {
+      std::fprintf(stderr, "fetch returned %zu values\n", values);
+      std::exit(1);
+    }
+  }
+  const int writes_during = writes - writes_before;
+  stop = true;
+  writer.join();
+  std::printf("| %s | %d | idle | %.1f | %.1f | %.1f | |\n", path, read_connections,
+              idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0));
+  std::printf("| %s | %d | writing | %.1f | %.1f | %.1f | %d pair uploads |\n", path,
+              read_connections, busy.percentile(0.5), busy.percentile(0.99),
+              busy.percentile(1.0), writes_during);
+  std::fflush(stdout);
+}
+
+bs::UploadRequest upload_request(double phase, std::optional<std::int64_t> batch) {
+  bs::UploadRequest request;
+  request.case_name = "fetch-bench";
+  request.phase_deg = phase;
+  request.batch_id = batch;
+  request.new_batch_kind = bs::BatchKind::kPair;
+  for (int c = 0; c < kChannels; ++c) {
+    bs::Channel channel{channel_name(c), 0.0, 0.005, {}};
+    channel.values.resize(kSamples);
+    for (std::size_t i = 0; i < kSamples; ++i) channel.values[i] = sample(phase, c, i);
+    request.channels.push_back(std::move(channel));
+  }
+  return request;
+}
+
+void core_rows(const std::filesystem::path& dir, int read_connections, int count) {
+  bs::testing::SineEngine engine;
+  bs::testing::HalfSumAnalyzer analyzer;
+  bs::ServiceOptions options;
+  options.store.read_connections = read_connections;
+  options.max_upload_samples = std::int64_t{1} << 26;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  bs::ServiceCore core(dir, engine, analyzer, options);
+  core.start();
+  const auto crest = upload_request(0.0, std::nullopt);
+  auto trough = upload_request(180.0, std::nullopt);
+  const auto first = core.upload_measured(crest);
+  trough.batch_id = first.batch.id;
+  core.upload_measured(trough);
+  const std::int64_t run_id = first.run.id;
+  measure(
+      "core", read_connections, count,
+      [&] {
+        std::size_t values = 0;
+        for (const auto& info : core.run_channels(run_id)) {
+          values += core.read_run_channel(run_id, info.name).values.size();
+        }
+        return values;
+      },
+      [&] {
+        const auto a = core.upload_measured(crest);
+        auto b = trough;
+        b.batch_id = a.batch.id;
+        core.upload_measured(b);
+      });
+}
+
+void limit(grpc::ClientContext& c) { c.set_deadline(std::chrono::system_clock::now() + 120s); }
+
+void check(const grpc::Status& s, const char* what) {
+  if (!s.ok()) {
+    std::fprintf(stderr, "%s failed: %s\n", what, s.error_message().c_str());
+    std::exit(1);
+  }
+}
+
+v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t batch) {
+  grpc::ClientContext context;
+  limit(context);
+  v1::UploadResponse response;
+  auto writer = stub.UploadMeasuredRun(&context, &response);
+  v1::UploadChunk head;
+  auto* m = head.mutable_metadata();
+  m->set_case_name("fetch-bench");
+  m->set_phase_deg(phase);
+  m->set_batch_id(batch);
+  m->set_new_batch_kind(v1::BATCH_KIND_PAIR);
+  for (int c = 0; c < kChannels; ++c) {
+    auto* ch = m->add_channels();
+    ch->set_name(channel_name(c));
+    ch->set_dt_s(0.005);
+    (*m->mutable_units())[ch->name()] = "m";
+  }
+  writer->Write(head);
+  for (int c = 0; c < kChannels; ++c) {
+    for (std::size_t first = 0; first < kSamples; first += 8192) {
+      v1::UploadChunk data;
+      data.mutable_data()->set_channel(channel_name(c));
+      for (std::size_t i = first; i < std::min(kSamples, first + 8192); ++i) {
+        data.mutable_data()->add_values(sample(phase, c, i));
+      }
+      writer->Write(data);
+    }
+  }
+  writer->WritesDone();
+  check(writer->Finish(), "UploadMeasuredRun");
+  return response;
+}
+
+void grpc_rows(const std::filesystem::path& dir, int read_connections, int count) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "data");
+  basintwin::testing::ServerProcess server(
+      basintwin::testing::project_binary("basintwin-server-testbed"),
+      {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+       "--workers", "2", "--read-connections", std::to_string(read_connections)},
+      dir / "server.log");
+  const auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  auto stub = v1::Runs::NewStub(channel);
+  const auto crest = upload30(*stub, 0, 0);
+  upload30(*stub, 180, crest.batch().id());
+  const std::int64_t run_id = crest.run().id();
+  // The writer has its own channel (its own connection), as a second client would.
+  auto writer_stub =
+      v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
+  measure(
+      "gRPC StreamSeries", read_connections, count,
+      [&] {
+        grpc::ClientContext context;
+        limit(context);
+        v1::StreamSeriesRequest request;
+        request.set_run_id(run_id);
+        auto reader = stub->StreamSeries(&context, request);
+        v1::SeriesChunk chunk;
+        std::size_t values = 0;
+        while (reader->Read(&chunk)) values += static_cast<std::size_t>(chunk.values_size());
+        check(reader->Finish(), "StreamSeries");
+        return values;
+      },
+      [&] {
+        const auto a = upload30(*writer_stub, 0, 0);
+        upload30(*writer_stub, 180, a.batch().id());
+      });
+  server.stop();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int count = argc > 1 ? std::max(10, std::atoi(argv[1])) : 200;
+  if (std::getenv("BASINTWIN_BIN_DIR") == nullptr) {
+    const auto bin =
+        std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
+    ::setenv("BASINTWIN_BIN_DIR", bin.c_str(), 1);
+  }
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("basintwin-fetch-" + std::to_string(::getpid()));
+  std::printf("fetch_bench: %u cores, %d fetches per row of a %d-channel, %zu-sample run\n\n",
+              std::thread::hardware_concurrency(), count, kChannels, kSamples);
+  std::printf("| path | read connections | writes | p50 [ms] | p99 [ms] | max [ms] | writes during |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const int n : {2, 0}) core_rows(dir / ("core-" + std::to_string(n)), n, count);
+  for (const int n : {2, 0}) grpc_rows(dir / ("grpc-" + std::to_string(n)), n, count);
+  std::filesystem::remove_all(dir);
+  return 0;
+}
