@@ -10,6 +10,8 @@
 //         loopback, read to the end by a client thread of this process.
 // Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
+// `fetch_bench FETCHES baseline` measures only the gRPC rows against the test bed in
+// $BASINTWIN_BIN_DIR started without --read-connections: an older build for comparison.
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -24,7 +26,11 @@
 #include <thread>
 #include <vector>
 
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <fstream>
+#include <sstream>
 
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/core/service.hpp"
@@ -44,6 +50,12 @@ constexpr std::size_t kSamples = 12001;
 
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
+std::string format_ms(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f ms", value);
+  return text;
+}
+
 struct Latencies {
   std::vector<double> ms;
   double percentile(double p) {
@@ -54,7 +66,12 @@ struct Latencies {
   }
 };
 
-std::string channel_name(int c) { return c == 0 ? "eta.WG1" : "ch" + std::to_string(c); }
+std::string channel_name(int c) {
+  if (c == 0) return "eta.WG1";
+  std::string name = "ch";
+  name += std::to_string(c);
+  return name;
+}
 
 double sample(double phase, int c, std::size_t i) {
   const double sign = phase == 0 ? 1.0 : -1.0;
@@ -63,11 +80,37 @@ double sample(double phase, int c, std::size_t i) {
   return l + 0.3 * l * l;
 }
 
+// CPU time [ms] used so far by this process, and by process `pid` (from /proc, in clock
+// ticks of 10 ms: enough over a few hundred fetches).
+double own_cpu_ms() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return (usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) * 1e3 +
+         (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) / 1e3;
+}
+
+double process_cpu_ms(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream fields(text.substr(text.rfind(')') + 2));
+  std::string field;
+  double ticks = 0.0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {
+    if (i == 14 || i == 15) ticks += std::stod(field);  // utime, stime
+  }
+  return ticks * 1e3 / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 // Runs fetch() `count` times idle, then `count` times while write() runs in a loop on
 // another thread; prints two table rows.
-void measure(const char* path, int read_connections, int count,
-             const std::function<std::size_t()>& fetch, const std::function<void()>& write) {
+// The idle row also gives the CPU time per fetch of this process and of the server process
+// `server` (> 0: a separate process).
+void measure(const std::string& path, int read_connections, int count,
+             const std::function<std::size_t()>& fetch, const std::function<void()>& write,
+             pid_t server = -1) {
   for (int i = 0; i < 3; ++i) fetch();  // warm the page caches
+  const double own_before = own_cpu_ms();
+  const double server_before = server > 0 ? process_cpu_ms(server) : 0.0;
   Latencies idle;
   for (int i = 0; i < count; ++i) {
     const auto s = Clock::now();
@@ -78,6 +121,8 @@ void measure(const char* path, int read_connections, int count,
       std::exit(1);
     }
   }
+  const double own_cpu = (own_cpu_ms() - own_before) / count;
+  const double server_cpu = server > 0 ? (process_cpu_ms(server) - server_before) / count : 0.0;
   std::atomic<bool> stop{false};
   std::atomic<int> writes{0};
   std::thread writer([&] {
@@ -101,10 +146,16 @@ void measure(const char* path, int read_connections, int count,
   const int writes_during = writes - writes_before;
   stop = true;
   writer.join();
-  std::printf("| %s | %d | idle | %.1f | %.1f | %.1f | |\n", path, read_connections,
-              idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0));
-  std::printf("| %s | %d | writing | %.1f | %.1f | %.1f | %d pair uploads |\n", path,
-              read_connections, busy.percentile(0.5), busy.percentile(0.99),
+  const std::string connections =
+      read_connections < 0 ? std::string("(baseline)") : std::to_string(read_connections);
+  const std::string cpu =
+      server > 0 ? "CPU per fetch: client " + format_ms(own_cpu) + ", server " + format_ms(server_cpu)
+                 : "CPU per fetch " + format_ms(own_cpu);
+  std::printf("| %s | %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(),
+              connections.c_str(), idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0),
+              cpu.c_str());
+  std::printf("| %s | %s | writing | %.1f | %.1f | %.1f | %d pair uploads |\n", path.c_str(),
+              connections.c_str(), busy.percentile(0.5), busy.percentile(0.99),
               busy.percentile(1.0), writes_during);
   std::fflush(stdout);
 }
@@ -181,7 +232,7 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
     auto* ch = m->add_channels();
     ch->set_name(channel_name(c));
     ch->set_dt_s(0.005);
-    (*m->mutable_units())[ch->name()] = "m";
+    (*m->mutable_units())[ch->name()] = std::string(1, 'm');
   }
   writer->Write(head);
   for (int c = 0; c < kChannels; ++c) {
@@ -199,14 +250,19 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
   return response;
 }
 
-void grpc_rows(const std::filesystem::path& dir, int read_connections, int count) {
+// read_connections < 0: the test bed is started without --read-connections (a build from
+// before the read pool, to compare on the same machine at the same moment).
+void grpc_rows(const std::filesystem::path& dir, int read_connections, int count,
+               int chunk_samples) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "data");
+  std::vector<std::string> args{"serve", "--data-dir", (dir / "data").string(),
+                                "--grpc-listen", "127.0.0.1:{port}", "--workers", "2"};
+  if (read_connections >= 0) {
+    args.insert(args.end(), {"--read-connections", std::to_string(read_connections)});
+  }
   basintwin::testing::ServerProcess server(
-      basintwin::testing::project_binary("basintwin-server-testbed"),
-      {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
-       "--workers", "2", "--read-connections", std::to_string(read_connections)},
-      dir / "server.log");
+      basintwin::testing::project_binary("basintwin-server-testbed"), args, dir / "server.log");
   const auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
   auto stub = v1::Runs::NewStub(channel);
   const auto crest = upload30(*stub, 0, 0);
@@ -216,12 +272,15 @@ void grpc_rows(const std::filesystem::path& dir, int read_connections, int count
   auto writer_stub =
       v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
   measure(
-      "gRPC StreamSeries", read_connections, count,
+      "gRPC StreamSeries" +
+          (chunk_samples > 0 ? ", chunks of " + std::to_string(chunk_samples) : std::string()),
+      read_connections, count,
       [&] {
         grpc::ClientContext context;
         limit(context);
         v1::StreamSeriesRequest request;
         request.set_run_id(run_id);
+        if (chunk_samples > 0) request.mutable_selection()->set_chunk_samples(chunk_samples);
         auto reader = stub->StreamSeries(&context, request);
         v1::SeriesChunk chunk;
         std::size_t values = 0;
@@ -232,7 +291,8 @@ void grpc_rows(const std::filesystem::path& dir, int read_connections, int count
       [&] {
         const auto a = upload30(*writer_stub, 0, 0);
         upload30(*writer_stub, 180, a.batch().id());
-      });
+      },
+      server.pid());
   server.stop();
 }
 
@@ -249,10 +309,15 @@ int main(int argc, char** argv) {
       std::filesystem::temp_directory_path() / ("basintwin-fetch-" + std::to_string(::getpid()));
   std::printf("fetch_bench: %u cores, %d fetches per row of a %d-channel, %zu-sample run\n\n",
               std::thread::hardware_concurrency(), count, kChannels, kSamples);
-  std::printf("| path | read connections | writes | p50 [ms] | p99 [ms] | max [ms] | writes during |\n");
+  std::printf("| path | read connections | writes | p50 [ms] | p99 [ms] | max [ms] | notes |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
-  for (const int n : {2, 0}) core_rows(dir / ("core-" + std::to_string(n)), n, count);
-  for (const int n : {2, 0}) grpc_rows(dir / ("grpc-" + std::to_string(n)), n, count);
+  if (argc > 2 && std::string(argv[2]) == "baseline") {
+    grpc_rows(dir / "grpc-baseline", -1, count, 0);
+  } else {
+    for (const int n : {2, 0}) core_rows(dir / ("core-" + std::to_string(n)), n, count);
+    for (const int n : {2, 0}) grpc_rows(dir / ("grpc-" + std::to_string(n)), n, count, 0);
+    grpc_rows(dir / "grpc-large", 2, count, 65536);
+  }
   std::filesystem::remove_all(dir);
   return 0;
 }

@@ -367,7 +367,7 @@ TEST_F(LeaseStoreTest, AVersionOneDatabaseMigratesInPlace) {
         "65536, 0, 'cbf29ce484222325')");
   }
   Store store(temp_path());
-  EXPECT_EQ(store.schema_version(), 2);
+  EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
   EXPECT_EQ(store.integrity_check(), "ok");
   const auto done = store.get_run(1);
   ASSERT_TRUE(done.has_value());

@@ -115,7 +115,16 @@ CREATE TABLE staged_channels (
 );
 )sql";
 
-constexpr std::array<std::string_view, 2> kMigrations{kVersion1, kVersion2};
+// Version 3: channels.data_hash, the XXH3-64 hash of the stored sample bytes in chunk order
+// (16 lowercase hex digits), which reads verify instead of the FNV-1a checksum: XXH3 hashes
+// several bytes per cycle where FNV-1a takes several cycles per byte, and verifying was half
+// of a fetch. NULL for channels stored before version 3; their FNV-1a checksum is verified.
+// `checksum` (FNV-1a 64) stays the public checksum clients see and check.
+constexpr std::string_view kVersion3 = R"sql(
+ALTER TABLE channels ADD COLUMN data_hash TEXT;
+)sql";
+
+constexpr std::array<std::string_view, 3> kMigrations{kVersion1, kVersion2, kVersion3};
 
 }  // namespace
 

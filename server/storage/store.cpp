@@ -7,6 +7,7 @@
 #include <random>
 #include <set>
 #include <nlohmann/json.hpp>
+#include <xxhash.h>
 #include <cmath>
 #include <stdexcept>
 
@@ -74,8 +75,40 @@ ChannelInfo read_channel_info(const Statement& row) {
   return info;
 }
 
+// Page cache of each read connection [KiB] (SQLite's default is 2 MiB). 16 MiB hold a
+// 30-channel run and its decomposition (9 MB), so fetching a run again reads no page from
+// the file; a commit by the writer empties the readers' caches (WAL: the next read
+// transaction sees a changed database), which then fill again as pages are read.
+constexpr int kReaderCacheKiB = 16384;
+
 constexpr const char* kChannelColumns =
-    "id, name, start_time, dt, sample_count, chunk_count, checksum, chunk_samples";
+    "id, name, start_time, dt, sample_count, chunk_count, checksum, chunk_samples, data_hash";
+
+// XXH3-64 of a channel's stored bytes, fed chunk by chunk (schema version 3: the hash reads
+// verify; FNV-1a 64 stays the channel's public checksum).
+class DataHash {
+ public:
+  DataHash() : state_(XXH3_createState()) {
+    if (state_ == nullptr || XXH3_64bits_reset(state_) != XXH_OK) {
+      throw std::runtime_error("cannot set up an XXH3 hash state");
+    }
+  }
+  ~DataHash() { XXH3_freeState(state_); }
+  DataHash(const DataHash&) = delete;
+  DataHash& operator=(const DataHash&) = delete;
+  void update(std::span<const std::uint8_t> bytes) {
+    if (!bytes.empty()) XXH3_64bits_update(state_, bytes.data(), bytes.size());
+  }
+  std::string hex() const {
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx",
+                  static_cast<unsigned long long>(XXH3_64bits_digest(state_)));
+    return text;
+  }
+
+ private:
+  XXH3_state_t* state_;
+};
 
 DecompositionRecord read_decomposition(const Statement& row) {
   DecompositionRecord record;
@@ -171,6 +204,7 @@ Store::Store(const std::filesystem::path& data_dir, StoreOptions options)
   for (int i = 0; i < options_.read_connections; ++i) {
     readers_.push_back(
         std::make_unique<sqlite::Connection>(path_, sqlite::Connection::Access::kReadOnly));
+    readers_.back()->exec("PRAGMA cache_size=-" + std::to_string(kReaderCacheKiB));
     idle_readers_.push_back(readers_.back().get());
   }
 }
@@ -939,8 +973,8 @@ std::optional<std::int64_t> Store::find_reusable_run(const std::string& spec_has
 void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel>& channels) {
   Statement insert_channel(connection_,
                            "INSERT INTO channels (owner_kind, owner_id, name, start_time, dt, "
-                           "sample_count, chunk_samples, chunk_count, checksum) "
-                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                           "sample_count, chunk_samples, chunk_count, checksum, data_hash) "
+                           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   Statement insert_chunk(connection_,
                          "INSERT INTO channel_chunks (channel_id, chunk_index, data) "
                          "VALUES (?, ?, ?)");
@@ -949,6 +983,7 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
     const auto count = static_cast<std::int64_t>(channel.values.size());
     const std::int64_t chunk_count = (count + chunk - 1) / chunk;
     ChannelChecksum checksum;
+    DataHash data_hash;
     std::vector<std::vector<std::uint8_t>> blobs;
     blobs.reserve(static_cast<std::size_t>(chunk_count));
     for (std::int64_t c = 0; c < chunk_count; ++c) {
@@ -957,6 +992,7 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
       blobs.push_back(encode_float64_le(
           std::span<const double>(channel.values).subspan(first, static_cast<std::size_t>(size))));
       checksum.update(blobs.back());
+      data_hash.update(blobs.back());
     }
     insert_channel.reset();
     insert_channel.bind(1, owner_kind_name(owner.kind))
@@ -968,6 +1004,7 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
         .bind(7, chunk)
         .bind(8, chunk_count)
         .bind(9, checksum.hex())
+        .bind(10, data_hash.hex())
         .run();
     const std::int64_t channel_id = connection_.last_insert_rowid();
     for (std::int64_t c = 0; c < chunk_count; ++c) {
@@ -1008,6 +1045,9 @@ std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string
     select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
     if (!select.step()) return std::nullopt;
     const ChannelInfo info = read_channel_info(select);
+    // Verified with the fast hash when the channel has one (written since schema version
+    // 3), else with its FNV-1a checksum.
+    const std::optional<std::string> stored_hash = select.column_optional_text(8);
     const auto corrupt = [&](const std::string& what) {
       return std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
                                 ") is corrupt: " + what);
@@ -1023,6 +1063,7 @@ std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string
                      "chunk_index");
     chunks.bind(1, info.id);
     ChannelChecksum checksum;
+    DataHash data_hash;
     std::int64_t expected_index = 0;
     std::size_t filled = 0;
     {
@@ -1040,13 +1081,20 @@ std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string
         }
         const auto part = bytes.subspan(filled, size);
         blob.read(part, 0);
-        checksum.update(part);
+        if (stored_hash) {
+          data_hash.update(part);
+        } else {
+          checksum.update(part);
+        }
         filled += size;
       }
     }
-    if (filled != bytes.size() || checksum.hex() != info.checksum) {
-      throw corrupt(std::to_string(filled / 8) + " samples with checksum " + checksum.hex() +
-                    ", stored " + std::to_string(info.sample_count) + " with " + info.checksum);
+    const std::string found = stored_hash ? data_hash.hex() : checksum.hex();
+    const std::string& expected = stored_hash ? *stored_hash : info.checksum;
+    if (filled != bytes.size() || found != expected) {
+      throw corrupt(std::to_string(filled / 8) + " samples with " +
+                    (stored_hash ? "data hash " : "checksum ") + found + ", stored " +
+                    std::to_string(info.sample_count) + " with " + expected);
     }
     to_host_order(channel.values);
     return channel;

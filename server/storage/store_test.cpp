@@ -9,6 +9,9 @@
 #include <cmath>
 #include <limits>
 
+#include <xxhash.h>
+
+#include "server/storage/schema.hpp"
 #include "server/storage/sqlite.hpp"
 #include "tests/testing/temp_dir.hpp"
 
@@ -360,6 +363,101 @@ TEST_F(StoreTest, ListRunsFiltersAndPages) {
   ASSERT_EQ(page2.size(), 1u);
   EXPECT_GT(page2[0].id, page1.back().id);
   EXPECT_EQ(store.list_batches({.state = RunState::kRunning}, 0, 10).size(), 1u);
+}
+
+// Since schema version 3 a channel also stores the XXH3-64 of its bytes (data_hash), and
+// reads verify that instead of the slower FNV-1a checksum, which stays the public one.
+TEST_F(StoreTest, ReadsVerifyTheDataHashAndOlderChannelsTheirChecksum) {
+  Store store(temp_path(), StoreOptions{16});
+  const auto batch =
+      store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F11", 0)});
+  const std::int64_t run_id = batch->run_ids.at(0);
+  store.mark_running(run_id);
+  const Channel heave = awkward_channel("heave", 40);
+  const Channel surge = awkward_channel("surge", 40);
+  store.complete_run(run_id, {heave, surge}, "");
+  const ChannelOwner owner{ChannelOwnerKind::kRun, run_id};
+  sqlite::Connection raw(store.database_path());
+
+  // The stored hash is the XXH3-64 (the library's one-shot function, seed 0) of the
+  // little-endian samples, and the checksum is still FNV-1a 64 of the same bytes.
+  const auto bytes = encode_float64_le(heave.values);
+  char expected[17];
+  std::snprintf(expected, sizeof expected, "%016llx",
+                static_cast<unsigned long long>(XXH3_64bits(bytes.data(), bytes.size())));
+  EXPECT_EQ(raw.query_text("SELECT data_hash FROM channels WHERE name = 'heave'"), expected);
+  ChannelChecksum fnv;
+  fnv.update(bytes);
+  EXPECT_EQ(store.find_channel(owner, "heave")->checksum, fnv.hex());
+
+  // Corrupt data whose FNV-1a checksum is made to match: the data hash still catches it.
+  const auto heave_id = store.find_channel(owner, "heave")->id;
+  raw.exec("UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 1 AND "
+           "channel_id = " + std::to_string(heave_id));
+  std::vector<double> altered = heave.values;
+  std::fill(altered.begin() + 16, altered.begin() + 32, 0.0);
+  ChannelChecksum altered_fnv;
+  altered_fnv.update(encode_float64_le(altered));
+  raw.exec("UPDATE channels SET checksum = '" + altered_fnv.hex() + "' WHERE id = " +
+           std::to_string(heave_id));
+  try {
+    store.read_channel(owner, "heave");
+    FAIL() << "corrupt channel read without error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("data hash"), std::string::npos) << e.what();
+  }
+
+  // A channel without a data hash (stored before version 3) is verified with its checksum.
+  raw.exec("UPDATE channels SET data_hash = NULL WHERE name = 'surge'");
+  expect_bit_exact(store.read_channel(owner, "surge")->values, surge.values);
+  const auto surge_id = store.find_channel(owner, "surge")->id;
+  raw.exec("UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 2 AND "
+           "channel_id = " + std::to_string(surge_id));
+  try {
+    store.read_channel(owner, "surge");
+    FAIL() << "corrupt channel read without error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'surge'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("with checksum"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(StoreTest, AVersionTwoDatabaseKeepsItsChannelsReadable) {
+  const Channel old = awkward_channel("eta.WG1", 300);
+  {
+    // A file as a version-2 build left it: a finished run and one channel in one chunk.
+    sqlite::Connection raw(temp_path() / kDatabaseFileName);
+    raw.exec("PRAGMA journal_mode=WAL");
+    raw.exec(schema_migrations()[0]);
+    raw.exec(schema_migrations()[1]);
+    raw.exec("PRAGMA user_version=2");
+    raw.exec(
+        "INSERT INTO batches (kind, label, phases_json, group_count, request_json, state, "
+        "created_at) VALUES ('single', 'old', '[0.0]', 1, '{}', 'SUCCEEDED', 1)");
+    raw.exec(
+        "INSERT INTO runs (batch_id, group_index, case_name, phase_deg, source, spec_json, "
+        "spec_hash, engine_version, state, progress, created_at, started_at, finished_at) "
+        "VALUES (1, 0, 'F11', 0, 'SIMULATED', '{}', 'h', 'e1', 'SUCCEEDED', 1, 1, 1, 2)");
+    const auto bytes = encode_float64_le(old.values);
+    ChannelChecksum checksum;
+    checksum.update(bytes);
+    raw.exec(
+        "INSERT INTO channels (owner_kind, owner_id, name, start_time, dt, sample_count, "
+        "chunk_samples, chunk_count, checksum) VALUES ('run', 1, 'eta.WG1', -1.25, 0.005, 300, "
+        "65536, 1, '" + checksum.hex() + "')");
+    sqlite::Statement chunk(raw,
+                            "INSERT INTO channel_chunks (channel_id, chunk_index, data) VALUES "
+                            "(1, 0, ?)");
+    chunk.bind_blob(1, bytes).run();
+  }
+  Store store(temp_path());
+  EXPECT_EQ(store.schema_version(), 3);
+  EXPECT_EQ(store.integrity_check(), "ok");
+  const auto back = store.read_channel({ChannelOwnerKind::kRun, 1}, "eta.WG1");
+  ASSERT_TRUE(back.has_value());
+  expect_bit_exact(back->values, old.values);
+  sqlite::Connection raw(store.database_path());
+  EXPECT_EQ(raw.query_int("SELECT data_hash IS NULL FROM channels WHERE id = 1"), 1);
 }
 
 }  // namespace
