@@ -7,7 +7,9 @@
 //   core: in-process ServiceCore (SineEngine, HalfSumAnalyzer from server/core/test_doubles.hpp),
 //         run_channels + read_run_channel of each channel, as the gRPC and HTTP handlers call it;
 //   gRPC: StreamSeries of every channel from the server test bed (the real serve code) on
-//         loopback, read to the end by a client thread of this process.
+//         loopback, read to the end by a client thread of this process (the default chunks
+//         of 8192 samples, and a row with chunks of 65536).
+// Idle rows also give the CPU time per fetch (this process; and the server's, from /proc).
 // Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
 // `fetch_bench FETCHES baseline` measures only the gRPC rows against the test bed in
