@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -301,7 +302,10 @@ void grpc_rows(const std::filesystem::path& dir, int read_connections, int count
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int count = argc > 1 ? std::max(10, std::atoi(argv[1])) : 200;
+  // Arguments other than a count (./scripts/dev bench passes Google Benchmark flags to every
+  // bench) leave the default.
+  const bool counted = argc > 1 && std::isdigit(static_cast<unsigned char>(argv[1][0])) != 0;
+  const int count = counted ? std::max(10, std::atoi(argv[1])) : 200;
   if (std::getenv("BASINTWIN_BIN_DIR") == nullptr) {
     const auto bin =
         std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
