@@ -659,7 +659,9 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       if (w.n_frequencies < needed) {
         fail("wave.n_frequencies", w.n_frequencies,
              ">= " + std::to_string(needed) + " so that the group does not repeat within the " +
-                 format_number(c.duration) + " s run (1/df >= duration)");
+                 format_number(c.duration) + " s run (1/df >= duration); left out, it follows "
+                 "the band and the duration (" +
+                 std::to_string(default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)) + ")");
       }
     }
     if (w.focus_amplitude > 0.0 && w.tp > 0.0 && h > 0.0) {
@@ -1111,10 +1113,9 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
       w.focus_y = wr.number("focus_y", c.basin.floater_y, "0 <= focus_y <= basin width").value_or(0.0);
       w.focus_time = wr.number("focus_time", 0.5 * c.duration, "0 <= focus_time <= duration").value_or(0.0);
       w.spreading_deg = wr.number("spreading_deg", 0.0, "0 <= spreading_deg < 90").value_or(0.0);
-      w.n_directions = wr.integer("n_directions", w.spreading_deg > 0.0 ? 15 : 1, "n_directions >= 1").value_or(1);
-      const double fp = w.tp > 0.0 ? 1.0 / w.tp : 0.0;
-      w.f_min_hz = wr.number("f_min_hz", 0.5 * fp, "0 < f_min_hz < 1/tp").value_or(0.0);
-      w.f_max_hz = wr.number("f_max_hz", 2.5 * fp, "1/tp < f_max_hz <= 5 Hz").value_or(0.0);
+      w.n_directions = wr.integer("n_directions", default_direction_count(w.spreading_deg), "n_directions >= 1").value_or(1);
+      w.f_min_hz = wr.number("f_min_hz", w.tp > 0.0 ? default_f_min_hz(w.tp) : 0.0, "0 < f_min_hz < 1/tp").value_or(0.0);
+      w.f_max_hz = wr.number("f_max_hz", w.tp > 0.0 ? default_f_max_hz(w.tp) : 0.0, "1/tp < f_max_hz <= 5 Hz").value_or(0.0);
       const int default_n = w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0
                                 ? default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)
                                 : 2;

@@ -1,5 +1,7 @@
 #include "engine/cases/catalog.hpp"
 
+#include "engine/cases/explicit_fields.hpp"
+
 #include <algorithm>
 #include <fstream>
 #include <map>
@@ -79,7 +81,12 @@ void Catalog::add_cases_document(const std::string& text, const std::string& sou
     if (find_case(parsed.value->name) != nullptr) {
       throw std::runtime_error(source + ": case name \"" + parsed.value->name + "\" is defined twice");
     }
+    // The source document as the case's explicit form, when it stands on its own (names no
+    // file); otherwise the resolved spec without its derived fields.
+    nlohmann::json document = entries[i];
+    if (!parse_case(document, lookup).ok()) document = explicit_fields(to_json(*parsed.value), lookup);
     cases_.push_back(std::move(*parsed.value));
+    documents_.push_back(std::move(document));
   }
 }
 
@@ -124,6 +131,13 @@ const CaseSpec* Catalog::find_case(const std::string& name) const {
 
 ParseResult<CaseSpec> Catalog::parse(const std::string& json_text, const FileReader& files) const {
   return parse_case_text(json_text, [this](const std::string& id) { return find_basin(id); }, files);
+}
+
+const nlohmann::json* Catalog::find_case_document(const std::string& name) const {
+  for (std::size_t i = 0; i < cases_.size(); ++i) {
+    if (cases_[i].name == name) return &documents_[i];
+  }
+  return nullptr;
 }
 
 std::string Catalog::case_names() const {

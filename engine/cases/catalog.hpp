@@ -26,6 +26,10 @@ class Catalog {
 
   const BasinSpec* find_basin(const std::string& id) const;
   const CaseSpec* find_case(const std::string& name) const;
+  // The case as its catalogue file writes it (only the fields the catalogue fixes; the schema
+  // derives the rest), or nullptr when unknown. A user catalogue's case that names data files
+  // gives its resolved spec with the derived fields left out (explicit_fields.hpp) instead.
+  const nlohmann::json* find_case_document(const std::string& name) const;
 
   // Parses a user case against this catalogue's basins.
   // Files the case names are read with `files` (none: file fields are errors).
@@ -40,6 +44,7 @@ class Catalog {
 
   std::vector<BasinSpec> basins_;
   std::vector<CaseSpec> cases_;
+  std::vector<nlohmann::json> documents_;  // documents_[i] is the source of cases_[i]
 };
 
 }  // namespace basintwin::cases

@@ -1,5 +1,6 @@
 #include "engine/cases/derived.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -64,8 +65,16 @@ int minimum_frequency_count(double f_min_hz, double f_max_hz, double duration) {
 }
 
 int default_frequency_count(double f_min_hz, double f_max_hz, double duration) {
-  return minimum_frequency_count(f_min_hz, f_max_hz, 2.0 * duration);
+  const int twice = minimum_frequency_count(f_min_hz, f_max_hz, 2.0 * duration);
+  if (twice <= kMaxFrequencies) return twice;
+  return std::max(kMaxFrequencies, minimum_frequency_count(f_min_hz, f_max_hz, duration));
 }
+
+double default_f_min_hz(double tp) { return 0.5 * (1.0 / tp); }
+
+double default_f_max_hz(double tp) { return 2.5 * (1.0 / tp); }
+
+int default_direction_count(double spreading_deg) { return spreading_deg > 0.0 ? 15 : 1; }
 
 double breaking_focus_amplitude(double tp, double depth) { return 0.5 * miche_height(tp, depth); }
 

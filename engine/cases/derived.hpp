@@ -25,12 +25,23 @@ struct DerivedQuantities {
 // Zero for still water.
 DerivedQuantities derive(const CaseSpec& spec);
 
+// The schema's defaults of a focused group (docs/cases.md): the band [0.5, 2.5] / Tp [Hz]
+// and 15 directions when spread (1 when long-crested).
+double default_f_min_hz(double tp);
+double default_f_max_hz(double tp);
+int default_direction_count(double spreading_deg);
+
+// Most components a focused group may have (wave.n_frequencies).
+inline constexpr int kMaxFrequencies = 4096;
+
 // Fewest components across [f_min, f_max] whose spacing df gives a repeat period 1/df of at
 // least the run's duration, so that the focused group happens once per run.
 int minimum_frequency_count(double f_min_hz, double f_max_hz, double duration);
 
 // The default component count: a repeat period of twice the duration (the group, focused
-// mid-run, does not recur within the run, nor does its spurious free packet).
+// mid-run, does not recur within the run, nor does its spurious free packet), but at most
+// kMaxFrequencies as long as that still gives a repeat period of the duration (long runs:
+// F14 past 2298 s); never below minimum_frequency_count.
 int default_frequency_count(double f_min_hz, double f_max_hz, double duration);
 
 // Largest focus amplitude below breaking by Miche's criterion on the focused crest-to-
