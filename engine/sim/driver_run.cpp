@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "engine/sim/kinematics_history.hpp"
+#include "engine/waves/interrupt.hpp"
 #include "engine/sim/prescribed_motion.hpp"
 
 namespace basintwin::sim {
@@ -91,6 +92,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
     if (control.cancelled && control.cancelled()) throw RunCancelled();
   };
   check_cancelled();
+  // Cancellation reaches the wave field's setup (pair table, free waves, anchors) and series.
+  const waves::InterruptScope interrupt(interrupt_hook(control));
 
   const WaveModelInputs wave_inputs = wave_model_inputs(spec);
   const double rho = wave_inputs.options.water_density;
@@ -226,8 +229,9 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
         }
       }
     }
+    // Every output sample: a step of a fine-rate run can take long, and the check is cheap.
+    check_cancelled();
     if (k % report_every == 0) {
-      check_cancelled();
       if (control.progress) {
         control.progress(0.95 * static_cast<double>(k) / static_cast<double>(n_out - 1));
       }

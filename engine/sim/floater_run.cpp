@@ -13,6 +13,7 @@
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/driver_run.hpp"
 #include "engine/sim/kinematics_history.hpp"
+#include "engine/waves/interrupt.hpp"
 #include "engine/floaters/floater_parser.hpp"
 
 namespace basintwin::sim {
@@ -223,6 +224,8 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
     if (control.cancelled && control.cancelled()) throw RunCancelled();
   };
   check_cancelled();
+  // Cancellation reaches the wave field's setup (pair table, free waves, anchors) and series.
+  const waves::InterruptScope interrupt(interrupt_hook(control));
 
   const WaveModelInputs wave_inputs = wave_model_inputs(spec);
   const double rho = wave_inputs.options.water_density;
@@ -408,8 +411,9 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
       ++info.timings.steps;
     }
     record(state);
+    // Every output sample: a step of a fine-rate run can take long, and the check is cheap.
+    check_cancelled();
     if (k % report_every == 0) {
-      check_cancelled();
       if (control.progress)
         control.progress(0.95 * static_cast<double>(k) / static_cast<double>(n_out - 1));
     }

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "engine/waves/dispersion.hpp"
+#include "engine/waves/interrupt.hpp"
 #include "engine/waves/focused_group.hpp"
 
 namespace basintwin::sim {
@@ -33,6 +34,11 @@ void check_cancelled(const RunControl& control) {
 }
 
 }  // namespace
+
+std::function<void()> interrupt_hook(const RunControl& control) {
+  if (!control.cancelled) return {};
+  return [&control] { check_cancelled(control); };
+}
 
 std::string engine_version() {
 #ifdef BASINTWIN_VERSION
@@ -129,6 +135,7 @@ RunOutput run_wave_only(const cases::CaseSpec& spec, const RunControl& control) 
   const auto n = static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
 
   check_cancelled(control);
+  const waves::InterruptScope interrupt(interrupt_hook(control));
   const auto field = make_wave_field(spec);
   const bool has_paddle =
       field != nullptr && spec.wave.generation != cases::Generation::kIdeal;

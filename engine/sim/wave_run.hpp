@@ -32,6 +32,10 @@ struct RunCancelled : std::runtime_error {
   RunCancelled() : std::runtime_error("run cancelled") {}
 };
 
+// The hook a run installs (waves::InterruptScope) for the wave field's setup and series
+// loops: polls control.cancelled and throws RunCancelled; empty without a cancelled hook.
+std::function<void()> interrupt_hook(const RunControl& control);
+
 // Uniformly sampled channels of one run (docs/conventions.md names).
 struct RunOutput {
   double start_time = 0.0;  // time of the first sample [s]

@@ -2,6 +2,7 @@
 basintwin_add_library(basintwin_waves ALIAS waves
   SOURCES dispersion.cpp basin.cpp spectrum.cpp focused_group.cpp wavemaker.cpp
           second_order.cpp kinematics.cpp wave_field.cpp record_components.cpp sincos.cpp
+          interrupt.cpp
   DEPS Eigen3::Eigen)
 
 basintwin_add_test(dispersion LABEL unit DEPS basintwin::waves)

@@ -8,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "engine/waves/interrupt.hpp"
 #include "engine/waves/pair_table.hpp"
 #include "engine/waves/validation.hpp"
 #include "engine/waves/wavemaker.hpp"
@@ -271,6 +272,7 @@ PairTable::PairTable(const std::vector<LinearComponent>& components, const std::
   n_delta_ = static_cast<int>(deltas.size());
   table_.resize(static_cast<std::size_t>(index(n_freq_ - 1, n_freq_ - 1) + 1) * n_delta_);
   for (int fa = 0; fa < n_freq_; ++fa) {
+    poll_interrupt();
     for (int fb = fa; fb < n_freq_; ++fb) {
       for (int q = 0; q < n_delta_; ++q) {
         table_[index(fa, fb) * n_delta_ + q] = bound_pair_kernel(
@@ -450,6 +452,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   };
 
   for (std::size_t m = 0; m < n_comp; ++m) {
+    poll_interrupt();
     for (std::size_t n = 0; n <= m; ++n) {
       // hi = m (higher or equal frequency), lo = n.
       const std::size_t hi = m, lo = n;

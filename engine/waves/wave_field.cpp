@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/waves/dispersion.hpp"
+#include "engine/waves/interrupt.hpp"
 #include "engine/waves/pair_table.hpp"
 #include "engine/waves/sincos.hpp"
 #include "engine/waves/validation.hpp"
@@ -48,6 +49,7 @@ std::vector<double> bin_series(const std::vector<Complex>& bins, double df, doub
         c[q] = bins[index[q]] * std::polar(1.0, -2.0 * std::numbers::pi * df * index[q] * t);
       }
     }
+    if (i % kResyncInterval == 0) poll_interrupt();
     double s = 0.0;
     for (std::size_t q = 0; q < index.size(); ++q) {
       s += c[q].real();
@@ -370,6 +372,7 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
     }
   };
   for (int fa = 0; fa < nf; ++fa) {
+    poll_interrupt();
     // Pairs within the frequency fa: cells da <= db (the component with itself on da == db).
     for (int da = 0; da < nd; ++da) {
       const Complex a(zr[da * row + fa], zi[da * row + fa]);
@@ -476,6 +479,7 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
     }
     Complex* eta = bins->eta.data();
     for (std::size_t m = 0; m < n_comp; ++m) {
+      poll_interrupt();
       for (std::size_t n = 0; n <= m; ++n) {
         const int e = table.entry_index(static_cast<int>(n), static_cast<int>(m));
         const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
