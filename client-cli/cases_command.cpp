@@ -22,6 +22,10 @@ void show_case(Session& session, Client& client, const std::string& name) {
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json json = to_json(response.summary());
     json["spec"] = spec;
+    // The fields the catalogue fixes (older servers: none given): the spec to edit.
+    if (!response.explicit_spec_json().empty()) {
+      json["explicit_spec"] = parse_or_string(response.explicit_spec_json());
+    }
     print_json(session.io.out, json);
     return;
   }
@@ -39,7 +43,9 @@ void register_case_commands(CLI::App& app, Session& session) {
       "Examples:\n"
       "  basintwin cases\n"
       "  basintwin cases --output json | jq -r '.[] | select(.phase_deg == 0) | .name'\n"
-      "  basintwin cases F14 --output json | jq .spec > my-f14.json   # a spec to edit");
+      "  basintwin cases F14 --output json | jq .explicit_spec > my-f14.json   # a spec to edit\n"
+      "(.spec is the full spec; .explicit_spec holds only the catalogue's own fields, so that\n"
+      "the derived ones, such as the component count, follow an edited duration or Tp.)");
   auto name = std::make_shared<std::string>();
   cmd->add_option("NAME", *name, "One case: its row and its full spec (docs/cases.md)");
   cmd->callback([&session, name] {

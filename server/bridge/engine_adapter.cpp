@@ -9,12 +9,16 @@
 #include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
+#include "engine/cases/explicit_fields.hpp"
 #include "engine/io/channels.hpp"
 #include "engine/io/csv.hpp"
 #include "engine/sim/floater_run.hpp"
+#include "engine/sim/run_cost.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "server/bridge/summary_json.hpp"
 #include "server/cfd/tank_runner.hpp"
+#include "server/core/errors.hpp"
+#include "server/core/spec.hpp"
 
 namespace basintwin::server {
 namespace {
@@ -66,6 +70,48 @@ CaseEngine::CaseEngine(const cases::Catalog& catalog) : catalog_(catalog) {}
 
 std::string CaseEngine::canonicalize(const std::string& spec_json) const {
   return cases::canonical_text(parse_or_throw(catalog_, spec_json));
+}
+
+std::string CaseEngine::canonicalize_variant(const std::string& base_spec_json,
+                                             const std::vector<SpecEdit>& edits) const {
+  const nlohmann::json base = nlohmann::json::parse(base_spec_json, nullptr, false);
+  if (base.is_discarded() || !base.is_object()) return canonicalize(base_spec_json);
+  std::vector<cases::FieldOverride> overrides;
+  for (const auto& edit : edits) {
+    overrides.push_back({field_path(edit.pointer), nlohmann::json::parse(edit.value_json), edit.origin});
+  }
+  const auto parsed = cases::parse_with_overrides(base, overrides, catalog_);
+  if (!parsed.ok()) throw SpecError(parsed.message(), first_field(parsed));
+  return cases::canonical_text(*parsed.value);
+}
+
+RunEstimate CaseEngine::estimate(const std::string& canonical_spec_json) const {
+  const cases::CaseSpec spec = parse_or_throw(catalog_, canonical_spec_json);
+  const sim::RunCost cost = sim::estimate_cost(spec);
+  RunEstimate out;
+  out.samples = cost.samples;
+  out.bytes = cost.bytes;
+  out.seconds = cost.seconds;
+  out.samples_field = spec.output_rate_hz > 200.0 ? "output_rate_hz" : "duration";
+  out.samples_detail = "duration " + format_number(spec.duration) + " s x output_rate_hz " +
+                       format_number(spec.output_rate_hz) + " Hz = " +
+                       std::to_string(cost.samples_per_channel) + " samples in each of " +
+                       std::to_string(cost.channels) +
+                       " channels; change duration, output_rate_hz or gauges";
+  const bool output_larger = cost.output_bytes >= cost.wave_bytes;
+  out.bytes_field = output_larger ? out.samples_field
+                    : cost.directions > 1 ? "wave.n_directions"
+                                          : "wave.n_frequencies";
+  out.bytes_detail = "output " + sim::format_bytes(cost.output_bytes) +
+                     " from duration, output_rate_hz and gauges; wave field " +
+                     sim::format_bytes(cost.wave_bytes) + " from " +
+                     std::to_string(cost.components) + " components (wave.n_frequencies " +
+                     std::to_string(cost.frequencies) + " x wave.n_directions " +
+                     std::to_string(cost.directions) +
+                     ", the count following duration unless fixed); change " +
+                     (output_larger ? "duration or output_rate_hz"
+                                    : "duration, wave.n_frequencies or wave.n_directions");
+  return out;
 }
 
 RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunContext& context) {
@@ -168,6 +214,9 @@ bool EngineCatalogSource::get(const std::string& name, v1::GetCaseResponse* resp
   if (c == nullptr) return false;
   to_proto(*c, response->mutable_summary());
   response->set_spec_json(cases::canonical_text(*c));
+  if (const auto* document = catalog_.find_case_document(name)) {
+    response->set_explicit_spec_json(document->dump());
+  }
   return true;
 }
 

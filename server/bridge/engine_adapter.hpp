@@ -20,6 +20,12 @@ class CaseEngine final : public RunEngine {
  public:
   explicit CaseEngine(const cases::Catalog& catalog);
   std::string canonicalize(const std::string& spec_json) const override;
+  // The base's fields that were fixed (cases::explicit_fields against the catalogue) with
+  // the edits applied, parsed: the derived fields follow (cases::parse_with_overrides).
+  std::string canonicalize_variant(const std::string& base_spec_json,
+                                   const std::vector<SpecEdit>& edits) const override;
+  // sim::estimate_cost of the case, with the fields that set each part named.
+  RunEstimate estimate(const std::string& canonical_spec_json) const override;
   RunOutput run(const std::string& canonical_spec_json, const RunContext& context) override;
   std::string version() const override;
 

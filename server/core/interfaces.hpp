@@ -53,6 +53,30 @@ class SpecError : public std::invalid_argument {
   std::string field_;
 };
 
+// One edit that makes a variant of a base spec (a sweep value, a phase twin): the field as a
+// JSON pointer ("/wave/tp"), its new value as JSON text, and what asked for it, for messages
+// ("tp_s[1]").
+struct SpecEdit {
+  std::string pointer;
+  std::string value_json;
+  std::string origin;
+};
+
+// What a run will cost, estimated from its canonical spec before it is queued (admission:
+// ServiceOptions::max_run_samples, max_run_bytes).
+struct RunEstimate {
+  std::int64_t samples = 0;  // output samples over all channels
+  double bytes = 0.0;        // estimated peak memory [B]
+  double seconds = 0.0;      // estimated CPU time [s]
+  // How the samples and the bytes come about, naming the spec fields that set them
+  // ("duration 2000 s x output_rate_hz 2000 Hz = 4000001 samples x 35 channels"), and the
+  // field to name first in a refusal of each.
+  std::string samples_detail;
+  std::string samples_field;
+  std::string bytes_detail;
+  std::string bytes_field;
+};
+
 // Runs one canonical spec (JSON text). Called concurrently from every executor worker, so
 // implementations must be safe for concurrent calls.
 class RunEngine {
@@ -64,6 +88,16 @@ class RunEngine {
   // message names the field, its value and what is allowed (a SpecError when the engine
   // can say which field).
   virtual std::string canonicalize(const std::string& spec_json) const = 0;
+  // The same for a variant of a base spec (sorted keys, no whitespace) with edits applied.
+  // The engine lets the fields its schema derives follow the edits (docs/cases.md: a swept
+  // Tp gets the band of that Tp) and names both the edit and the field when an edit
+  // conflicts with a field the base fixes. The default applies the edits to the JSON as it
+  // is and calls canonicalize.
+  virtual std::string canonicalize_variant(const std::string& base_spec_json,
+                                           const std::vector<SpecEdit>& edits) const;
+  // The cost of a canonical spec (as canonicalize returned it). The default: nothing known
+  // (samples 0, bytes 0), which every budget admits.
+  virtual RunEstimate estimate(const std::string& canonical_spec_json) const;
   // Runs the spec. Throws (any exception) on failure: the run is FAILED with the message.
   virtual RunOutput run(const std::string& canonical_spec_json, const RunContext& context) = 0;
   // Version of the engine's physics; part of the result-reuse key with the spec.

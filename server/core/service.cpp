@@ -62,6 +62,17 @@ std::int64_t decode_token(const std::string& token, char kind) {
 
 }  // namespace
 
+std::string RunEngine::canonicalize_variant(const std::string& base_spec_json,
+                                            const std::vector<SpecEdit>& edits) const {
+  json spec = json::parse(base_spec_json);
+  for (const auto& edit : edits) {
+    spec[json::json_pointer(edit.pointer)] = json::parse(edit.value_json);
+  }
+  return canonicalize(canonical_json(spec));
+}
+
+RunEstimate RunEngine::estimate(const std::string&) const { return {}; }
+
 void validate(const ServiceOptions& options) {
   validate(options.executor);
   if (options.work_threads < 1 || options.work_threads > 256) {
@@ -91,6 +102,14 @@ void validate(const ServiceOptions& options) {
   }
   if (options.max_queued_runs < 1) {
     throw std::invalid_argument("max_queued_runs = " + std::to_string(options.max_queued_runs) +
+                                " must be >= 1");
+  }
+  if (options.max_run_samples < 1) {
+    throw std::invalid_argument("max_run_samples = " + std::to_string(options.max_run_samples) +
+                                " must be >= 1");
+  }
+  if (!(options.max_run_bytes >= 1.0)) {
+    throw std::invalid_argument("max_run_bytes = " + format_number(options.max_run_bytes) +
                                 " must be >= 1");
   }
   if (options.max_runs_per_batch < 1) {
@@ -326,8 +345,26 @@ NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::st
   run.group_index = group_index;
   run.case_name = case_name;
   run.phase_deg = phase_of(spec);
+  return finish_run(std::move(run), [&] { return engine_.canonicalize(canonical_json(spec)); },
+                    field);
+}
+
+NewRun ServiceCore::prepare_variant(const json& base, const std::vector<SpecEdit>& edits,
+                                    double phase_deg, int group_index,
+                                    const std::string& case_name, std::string_view field) {
+  NewRun run;
+  run.group_index = group_index;
+  run.case_name = case_name;
+  run.phase_deg = phase_deg;
+  return finish_run(
+      std::move(run), [&] { return engine_.canonicalize_variant(canonical_json(base), edits); },
+      field);
+}
+
+NewRun ServiceCore::finish_run(NewRun run, const std::function<std::string()>& canonicalize,
+                               std::string_view field) {
   try {
-    run.spec_json = engine_.canonicalize(canonical_json(spec));
+    run.spec_json = canonicalize();
   } catch (const SpecError& e) {
     throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what(),
                        e.field());
@@ -337,9 +374,38 @@ NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::st
     throw ServiceError(ErrorCode::kInvalidArgument,
                        std::string(field) + ": the engine refused the spec: " + e.what());
   }
+  admit(run.spec_json, field);
   run.spec_hash = sha256_hex(run.spec_json);
   run.engine_version = engine_.version();
   return run;
+}
+
+void ServiceCore::admit(const std::string& canonical_spec, std::string_view field) const {
+  RunEstimate cost;
+  try {
+    cost = engine_.estimate(canonical_spec);
+  } catch (const std::exception& e) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       std::string(field) + ": the engine cannot estimate the run: " + e.what());
+  }
+  if (cost.samples > options_.max_run_samples) {
+    throw ServiceError(
+        ErrorCode::kInvalidArgument,
+        std::string(field) + ": " + cost.samples_field + ": the run would record " +
+            std::to_string(cost.samples) + " samples (" + cost.samples_detail +
+            "), more than this server's limit of " + std::to_string(options_.max_run_samples) +
+            " (serve --max-run-samples)",
+        cost.samples_field);
+  }
+  if (cost.bytes > options_.max_run_bytes) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       std::string(field) + ": " + cost.bytes_field + ": the run would need about " +
+                           format_number(cost.bytes / 1e6) + " MB (" + cost.bytes_detail +
+                           "), more than this server's limit of " +
+                           format_number(options_.max_run_bytes / 1e6) +
+                           " MB (serve --max-run-bytes)",
+                       cost.bytes_field);
+  }
 }
 
 SubmitResult ServiceCore::submit(const NewBatch& batch, std::vector<NewRun> runs, bool fresh) {
@@ -476,12 +542,12 @@ SubmitResult ServiceCore::submit_sweep(const SubmitSweepRequest& request) {
       index[a] = rest % axes[a].values->size();
       rest /= axes[a].values->size();
     }
-    json variant = base;
+    std::vector<SpecEdit> edits;
     std::string suffix;
     for (std::size_t a = 0; a < axes.size(); ++a) {
       const double value = (*axes[a].values)[index[a]];
       const std::string field = std::string(axes[a].field) + "[" + std::to_string(index[a]) + "]";
-      apply_sweep_value(variant, axes[a].parameter, value, field);
+      edits.push_back(sweep_edit(base, axes[a].parameter, value, field));
       if (a > 0) suffix += ',';
       suffix += to_string(axes[a].parameter);
       suffix += '=';
@@ -489,8 +555,10 @@ SubmitResult ServiceCore::submit_sweep(const SubmitSweepRequest& request) {
     }
     const std::string name = base_name + "[" + suffix + "]";
     for (const double phase : phases) {
-      apply_phase(variant, phase);
-      runs.push_back(prepare_run(variant, static_cast<int>(c), name, "base_spec_json"));
+      std::vector<SpecEdit> with_phase = edits;
+      with_phase.push_back(phase_edit(phase));
+      runs.push_back(
+          prepare_variant(base, with_phase, phase, static_cast<int>(c), name, "base_spec_json"));
     }
   }
   NewBatch batch;

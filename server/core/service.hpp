@@ -70,6 +70,13 @@ struct ServiceOptions {
   // Most samples, over all channels, in one measured upload (8 bytes each): 2^25 samples
   // = 256 MiB. Larger uploads are RESOURCE_EXHAUSTED. >= 1.
   std::int64_t max_upload_samples = std::int64_t{1} << 25;
+  // Admission: the largest run the server queues, by the engine's estimate from the spec
+  // (RunEngine::estimate; docs/server.md, "Admission"): output samples over all channels and
+  // estimated peak memory [B]. A run past either is INVALID_ARGUMENT naming the fields that
+  // set its size. >= 1. The defaults admit every catalogue case up to the schema's limits of
+  // duration (3600 s) at its own output rate, and the 2000 Hz limit for 60 s runs.
+  std::int64_t max_run_samples = 50'000'000;
+  double max_run_bytes = 2e9;
   // Page size when a list request gives 0, and the largest allowed.
   int default_page_size = 50;
   int max_page_size = 1000;
@@ -342,6 +349,15 @@ class ServiceCore {
   SubmitResult submit(const NewBatch& batch, std::vector<NewRun> runs, bool fresh);
   NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
                      std::string_view field);
+  // A variant of `base` (a sweep combination at one phase): the engine applies the edits and
+  // lets the fields its schema derives follow them.
+  NewRun prepare_variant(const nlohmann::json& base, const std::vector<SpecEdit>& edits,
+                         double phase_deg, int group_index, const std::string& case_name,
+                         std::string_view field);
+  NewRun finish_run(NewRun run, const std::function<std::string()>& canonicalize,
+                    std::string_view field);
+  // Refuses a run whose estimated cost passes max_run_samples or max_run_bytes.
+  void admit(const std::string& canonical_spec, std::string_view field) const;
   void on_run_changed(std::int64_t run_id);
   // Logs one line when the run's state differs from the last one logged for it (queued,
   // started, queued again, and the terminal state with its error), naming the run, its case,

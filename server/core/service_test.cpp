@@ -300,6 +300,35 @@ TEST_F(ServiceTest, AFullQueueIsResourceExhaustedAndWritesNothing) {
                        "limit is 3");
 }
 
+TEST_F(ServiceTest, ARunOverTheAdmissionBudgetIsRefusedNamingTheEnginesField) {
+  // f11() records duration / dt + 1 = 201 samples (SineEngine::estimate).
+  core_.reset();
+  ServiceOptions options;
+  options.max_run_samples = 200;
+  auto core = make_core(options);
+  core->start();
+  const auto error = error_of([&] { core->submit_run({.spec_json = f11()}); });
+  EXPECT_EQ(to_string(error.code()), to_string(ErrorCode::kInvalidArgument)) << error.what();
+  EXPECT_EQ(error.field(), "duration");
+  EXPECT_NE(std::string(error.what()).find("201 samples"), std::string::npos) << error.what();
+  EXPECT_NE(std::string(error.what()).find("--max-run-samples"), std::string::npos);
+  // Sweeps and pairs go through the same check; nothing was stored.
+  EXPECT_SERVICE_ERROR(core->submit_pair({.base_specs_json = {f11()}, .phases_deg = {0, 180}}),
+                       ErrorCode::kInvalidArgument, "--max-run-samples");
+  EXPECT_TRUE(core->list_runs({}).runs.empty());
+  core.reset();
+  options.max_run_samples = 1000;
+  options.max_run_bytes = 1000.0;  // 201 x 8 B = 1608 B
+  auto bytes_core = make_core(options);
+  EXPECT_SERVICE_ERROR(bytes_core->submit_run({.spec_json = f11()}), ErrorCode::kInvalidArgument,
+                       "--max-run-bytes");
+  bytes_core.reset();
+  options.max_run_bytes = 2000.0;
+  auto admitting = make_core(options);
+  admitting->start();
+  EXPECT_EQ(admitting->submit_run({.spec_json = f11()}).runs.size(), 1u);
+}
+
 TEST_F(ServiceTest, CancelStopsARunningRunAndRefusesAFinishedOne) {
   const auto submitted = core_->submit_run({.spec_json = f11(0.05, R"(,"block":true)")});
   const auto id = submitted.runs[0].id;

@@ -193,36 +193,48 @@ std::string_view to_string(SweepParameter parameter) {
   return "unknown";
 }
 
-void apply_sweep_value(json& spec, SweepParameter parameter, double value, std::string_view field) {
+SpecEdit sweep_edit(const json& base, SweepParameter parameter, double value,
+                    std::string_view field) {
   switch (parameter) {
     case SweepParameter::kSteepnessScale: {
       if (!(value > 0.0) || !std::isfinite(value)) {
         throw invalid_argument(field, format_number(value), "a steepness scale must be > 0");
       }
       const auto where = pointer(SpecFields::kFocusAmplitude);
-      if (!spec.contains(where) || !spec.at(where).is_number()) {
+      if (!base.contains(where) || !base.at(where).is_number()) {
         throw invalid_argument(field_path(SpecFields::kFocusAmplitude),
-                               spec.contains(where) ? spec.at(where).dump() : "missing",
+                               base.contains(where) ? base.at(where).dump() : "missing",
                                "the base spec needs a numeric focus amplitude [m] to sweep "
                                "the steepness");
       }
-      spec[where] = spec.at(where).get<double>() * value;
-      return;
+      return {std::string(SpecFields::kFocusAmplitude),
+              json(base.at(where).get<double>() * value).dump(), std::string(field)};
     }
     case SweepParameter::kSpreadingDeg:
       if (!(value >= 0.0 && value < 90.0)) {
         throw invalid_argument(field, format_number(value),
                                "a spreading angle must be in [0, 90) deg");
       }
-      spec[pointer(SpecFields::kSpreading)] = value;
-      return;
+      return {std::string(SpecFields::kSpreading), json(value).dump(), std::string(field)};
     case SweepParameter::kTp:
       if (!(value > 0.0) || !std::isfinite(value)) {
         throw invalid_argument(field, format_number(value), "a peak period must be > 0 s");
       }
-      spec[pointer(SpecFields::kTp)] = value;
-      return;
+      return {std::string(SpecFields::kTp), json(value).dump(), std::string(field)};
   }
+  throw invalid_argument(field, format_number(value), "an unknown sweep parameter");
+}
+
+SpecEdit phase_edit(double phase_deg) {
+  if (!(phase_deg >= 0.0 && phase_deg < 360.0)) {
+    throw invalid_argument("phases_deg", format_number(phase_deg), "must be in [0, 360)");
+  }
+  return {std::string(SpecFields::kPhase), json(phase_deg).dump(), "phases_deg"};
+}
+
+void apply_sweep_value(json& spec, SweepParameter parameter, double value, std::string_view field) {
+  const SpecEdit edit = sweep_edit(spec, parameter, value, field);
+  spec[pointer(edit.pointer)] = json::parse(edit.value_json);
 }
 
 }  // namespace basintwin::server

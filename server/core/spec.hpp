@@ -13,6 +13,8 @@
 #include <string>
 #include <string_view>
 
+#include "server/core/interfaces.hpp"
+
 namespace basintwin::server {
 
 struct SpecFields {
@@ -59,6 +61,15 @@ std::string_view to_string(SweepParameter parameter);
 
 // The dotted path of a SpecFields pointer: "/wave/tp" -> "wave.tp".
 std::string field_path(std::string_view pointer);
+
+// The edit one sweep value makes to a base spec (pointer, value, origin = `field`); the
+// steepness scale multiplies the base's focus amplitude. Throws as apply_sweep_value.
+SpecEdit sweep_edit(const nlohmann::json& base, SweepParameter parameter, double value,
+                    std::string_view field);
+
+// The edit that sets the phase shift psi [deg] (a phase twin); origin "phases_deg". Throws
+// kInvalidArgument outside [0, 360).
+SpecEdit phase_edit(double phase_deg);
 
 // Applies one sweep value to a spec. Throws kInvalidArgument naming `field` (e.g.
 // "steepness_scales[2]") when the value is out of range, or when the steepness sweep meets

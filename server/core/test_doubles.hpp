@@ -50,6 +50,18 @@ class SineEngine : public RunEngine {
     return spec_json;
   }
 
+  // One sample per step of the run's one channel, 8 bytes each; "samples_field" names it.
+  RunEstimate estimate(const std::string& spec_json) const override {
+    const auto spec = nlohmann::json::parse(spec_json);
+    RunEstimate cost;
+    cost.samples = std::llround(spec.value("duration", 2.0) / spec.value("dt", 0.01)) + 1;
+    cost.bytes = 8.0 * static_cast<double>(cost.samples);
+    cost.samples_detail = "duration / dt + 1";
+    cost.samples_field = cost.bytes_field = "duration";
+    cost.bytes_detail = "8 bytes a sample";
+    return cost;
+  }
+
   RunOutput run(const std::string& spec_json, const RunContext& context) override {
     runs_started.fetch_add(1);
     if (on_start) on_start(spec_json);

@@ -124,6 +124,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   service_options.lease.max_attempts = options.max_attempts;
   service_options.max_queued_runs = options.max_queued_runs;
   service_options.max_upload_samples = options.max_upload_samples;
+  service_options.max_run_samples = options.max_run_samples;
+  service_options.max_run_bytes = options.max_run_bytes;
   GrpcServerOptions grpc_options;
   grpc_options.listen = options.grpc_listen;
   grpc_options.catalog = catalog;
@@ -282,6 +284,19 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
   serve
       ->add_option("--max-upload-samples", options->max_upload_samples,
                    "Largest measured upload in samples (8 bytes each)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  serve
+      ->add_option("--max-run-samples", options->max_run_samples,
+                   "Largest run queued, in output samples over all channels (estimated from "
+                   "the spec: duration x output rate x channels); larger runs are refused "
+                   "naming the fields to change")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  serve
+      ->add_option("--max-run-bytes", options->max_run_bytes,
+                   "Largest run queued, in estimated peak memory [B] (output and wave field; "
+                   "docs/server.md, Admission)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   serve->callback([options, slurm_options, make_engine, make_analyzer, make_catalog, make_series] {

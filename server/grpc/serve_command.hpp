@@ -40,6 +40,9 @@ struct ServeOptions {
   double run_time_limit_s = 0.0;
   std::int64_t max_queued_runs = 10000;
   std::int64_t max_upload_samples = std::int64_t{1} << 25;
+  // Admission budget of one run (ServiceOptions::max_run_samples, max_run_bytes).
+  std::int64_t max_run_samples = 50'000'000;
+  double max_run_bytes = 2e9;
   // The run backend: "local" (this process's pool of `workers` threads), "workers"
   // (remote `worker --pull` processes lease the runs) or "slurm" (one Slurm job per run).
   std::string executor = "local";

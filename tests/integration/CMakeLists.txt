@@ -33,3 +33,5 @@ add_dependencies(calibrate_cli_test basintwin-server)
 # through the server; the coarse F14 pair against the engine (a few minutes on 2 cores).
 basintwin_add_test(cfd_tank LABEL integration TIMEOUT 900 DEPS basintwin::cfd basintwin::proto gRPC::grpc++ nlohmann_json::nlohmann_json)
 add_dependencies(cfd_tank_test basintwin-server)
+basintwin_add_test(admission LABEL integration DEPS basintwin::proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+add_dependencies(admission_test basintwin-server)

@@ -422,6 +422,84 @@ TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
       << beyond.err;
 }
 
+TEST_F(CliEndToEnd, TheDocsSweepExampleRunsWithTheDirectionCountOfEachSpreading) {
+  // docs/cli.md's own example (issue 22, item 1: it exited 3 over wave.n_directions = 1
+  // when spreading_deg > 0). The schema's rule (docs/cases.md): 15 directions when spread,
+  // 1 when long-crested; the steepness scales the focus amplitude.
+  const auto file = path("f14.json");
+  std::ofstream(file) << R"({"cases": ["F14"]})";
+  const auto result = cli({"--output", "json", "batch", "--file", file.string(), "--sweep",
+                           "steepness=1,1.2,1.44", "--sweep", "spreading=0,20", "--wait"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  const json sweep = json::parse(result.out);
+  ASSERT_EQ(sweep["batch"]["group_count"], 6);
+  EXPECT_EQ(sweep["batch"]["state"], "succeeded");
+  const double base_amplitude =
+      cli_json({"cases", "F14"})["spec"]["wave"]["focus_amplitude"].get<double>();
+  ASSERT_EQ(sweep["runs"].size(), 12u);
+  for (const auto& run : sweep["runs"]) {
+    EXPECT_EQ(run["state"], "succeeded") << run["case_name"];
+    const json shown = cli_json({"show", std::to_string(run["id"].get<std::int64_t>())});
+    const json& wave = shown["spec"]["wave"];
+    const double spreading = wave["spreading_deg"].get<double>();
+    EXPECT_EQ(wave["n_directions"], spreading > 0.0 ? 15 : 1) << run["case_name"];
+    const double scale = wave["focus_amplitude"].get<double>() / base_amplitude;
+    EXPECT_TRUE(std::abs(scale - 1.0) < 1e-12 || std::abs(scale - 1.2) < 1e-12 ||
+                std::abs(scale - 1.44) < 1e-12)
+        << run["case_name"] << ": " << scale;
+  }
+}
+
+TEST_F(CliEndToEnd, ATpSweepGetsTheBandOfTheSweptTpAndAConflictNamesBothFields) {
+  // F11 swept to Tp 1.6 s: band [0.5, 2.5] / 1.6 = [0.3125, 1.5625] Hz and
+  // ceil(1.25 Hz x 120 s) + 1 = 151 components (docs/cases.md; the issue's own figures).
+  const auto file = path("f11-tp.json");
+  std::ofstream(file) << R"({"cases": ["F11"]})";
+  const json submitted =
+      cli_json({"batch", "--file", file.string(), "--sweep", "tp=1.6", "--fresh"});
+  const auto batch_id = std::to_string(submitted["batch"]["id"].get<std::int64_t>());
+  EXPECT_EQ(cli({"cancel", "--batch", batch_id}).exit_code, 0);
+  const json shown =
+      cli_json({"show", std::to_string(submitted["runs"][0]["id"].get<std::int64_t>())});
+  EXPECT_EQ(shown["spec"]["wave"]["tp"], 1.6);
+  EXPECT_DOUBLE_EQ(shown["spec"]["wave"]["f_min_hz"].get<double>(), 0.3125);
+  EXPECT_DOUBLE_EQ(shown["spec"]["wave"]["f_max_hz"].get<double>(), 1.5625);
+  EXPECT_EQ(shown["spec"]["wave"]["n_frequencies"], 151);
+
+  // A direction count the user fixed stays fixed; sweeping to long-crested then conflicts
+  // with it, and the message names the fixed field and the sweep's.
+  json spec = cli_json({"cases", "F14s"})["spec"];
+  spec["name"] = "nine-directions";
+  spec["wave"]["n_directions"] = 9;
+  const auto conflict_file = path("conflict.json");
+  std::ofstream(conflict_file) << json{{"cases", json::array({spec})}}.dump();
+  const auto refused =
+      cli({"batch", "--file", conflict_file.string(), "--sweep", "spreading=0,20"});
+  EXPECT_EQ(refused.exit_code, kExitInvalidArgument) << refused.err;
+  EXPECT_NE(refused.err.find("wave.n_directions = 9"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("wave.spreading_deg = 0"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("spreading_deg[0]"), std::string::npos) << refused.err;
+}
+
+TEST_F(CliEndToEnd, TheExplicitSpecOfACatalogueCaseTakesAnEditedDuration) {
+  // The catalogue's own fields (`cases F14`'s explicit_spec) with the duration set to 200 s:
+  // the count follows (ceil(band x 400 s) + 1), the paper's focus time of 30 s stays.
+  json spec = cli_json({"cases", "F14"})["explicit_spec"];
+  ASSERT_TRUE(spec.is_object());
+  EXPECT_FALSE(spec["wave"].contains("n_frequencies"));
+  spec["duration"] = 200;
+  spec["name"] = "F14-200s";
+  const auto file = path("f14-200.json");
+  std::ofstream(file) << spec.dump();
+  const json submitted = cli_json({"submit", "--spec", file.string(), "--fresh"});
+  const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
+  EXPECT_EQ(cli({"cancel", run_id}).exit_code, 0);
+  const json wave = cli_json({"show", run_id})["spec"]["wave"];
+  const double band = wave["f_max_hz"].get<double>() - wave["f_min_hz"].get<double>();
+  EXPECT_EQ(wave["n_frequencies"], static_cast<int>(std::ceil(band * 400.0 - 1e-9)) + 1);
+  EXPECT_EQ(wave["focus_time"], 30.0);
+}
+
 TEST_F(CliEndToEnd, FourPhaseSetsSummarizeEveryHarmonicRelativeToTheOddPeak) {
   const auto result = cli({"--output", "json", "submit", "F14", "--four-phase", "--wait"});
   ASSERT_EQ(result.exit_code, 0) << result.err;

@@ -112,6 +112,8 @@ export interface CaseSummary {
 export interface GetCaseResponse {
   summary: CaseSummary;
   specJson: string;
+  // The catalogue's own fields only: the schema derives the rest, so they follow an edit.
+  explicitSpecJson?: string;
 }
 
 export interface Spectrum {

@@ -338,7 +338,8 @@ export function submitPage(state: SubmitView, nav: Navigator): Page {
     result.replaceChildren();
     getCase(name)
       .then((c) => {
-        spec = JSON.parse(c.specJson) as Json;
+        // The catalogue's own fields: an edited duration or Tp brings its derived fields along.
+        spec = JSON.parse(c.explicitSpecJson || c.specJson) as Json;
         const s = c.summary;
         caseInfo.textContent = `${s.name} (${s.family}): ${s.waveType}, Hs ${s.hsM} m, A ${s.etaPeakM} m, Tp ${s.tpS} s, σθ ${s.spreadingDeg}°, kp·A ${s.kpEtaPeak.toFixed(3)}, depth ${s.depthM} m`;
         writeJson();
