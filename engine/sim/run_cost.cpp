@@ -29,10 +29,10 @@ constexpr double kBytesPerComponent = 200.0;
 constexpr double kBytesPerComponentPair = 8.0;
 // CPU seconds per pair product of the per-point pair sums, per kinematics bin evaluation,
 // per output bin evaluation of a gauge series, and per body step (Morison loads, lines).
-constexpr double kSecondsPerPairProduct = 4e-9;
-constexpr double kSecondsPerKinematicsBin = 2e-9;
-constexpr double kSecondsPerSeriesBin = 1e-9;
-constexpr double kSecondsPerStep = 2e-5;
+constexpr double kSecondsPerPairProduct = 2.4e-8;
+constexpr double kSecondsPerKinematicsBin = 1.2e-8;
+constexpr double kSecondsPerSeriesBin = 6e-9;
+constexpr double kSecondsPerStep = 2.5e-5;
 
 }  // namespace
 

@@ -394,7 +394,8 @@ void ServiceCore::admit(const std::string& canonical_spec, std::string_view fiel
         std::string(field) + ": " + cost.samples_field + ": the run would record " +
             std::to_string(cost.samples) + " samples (" + cost.samples_detail +
             "), more than this server's limit of " + std::to_string(options_.max_run_samples) +
-            " (serve --max-run-samples)",
+            " (serve --max-run-samples); its CPU time would be about " +
+            format_number(std::round(cost.seconds)) + " s",
         cost.samples_field);
   }
   if (cost.bytes > options_.max_run_bytes) {
@@ -403,7 +404,8 @@ void ServiceCore::admit(const std::string& canonical_spec, std::string_view fiel
                            format_number(cost.bytes / 1e6) + " MB (" + cost.bytes_detail +
                            "), more than this server's limit of " +
                            format_number(options_.max_run_bytes / 1e6) +
-                           " MB (serve --max-run-bytes)",
+                           " MB (serve --max-run-bytes); its CPU time would be about " +
+                           format_number(std::round(cost.seconds)) + " s",
                        cost.bytes_field);
   }
 }
