@@ -217,10 +217,13 @@ class Client:
         return [Case.from_proto(c) for c in response.cases]
 
     def case(self, name: str) -> Case:
-        """One catalogue case with its full spec (``.spec``, a dict: docs/cases.md)."""
+        """One catalogue case with its full spec (``.spec``, a dict: docs/cases.md) and the
+        fields the catalogue fixes (``.explicit_spec``: edit this one, the derived fields
+        follow)."""
         response = self._unary(self._catalog.GetCase, catalog_pb2.GetCaseRequest(name=name),
                                f"reading case {name}")
-        return Case.from_proto(response.summary, response.spec_json)
+        return Case.from_proto(response.summary, response.spec_json,
+                               response.explicit_spec_json)
 
     def validate_case(self, case: CaseLike) -> CaseValidation:
         """Checks a spec (a dict, a ``pathlib.Path`` of a JSON file, or a catalogue name) with

@@ -144,16 +144,21 @@ class Case:
     depth_m: float
     focus_time_s: float
     spec: Optional[Dict[str, Any]] = field(default=None, repr=False)
+    # Only the fields the catalogue fixes (from ``case()``; None from older servers): the spec
+    # to edit, whose derived fields (band, component count, directions) follow the edits.
+    explicit_spec: Optional[Dict[str, Any]] = field(default=None, repr=False)
 
     @classmethod
-    def from_proto(cls, m: catalog_pb2.CaseSummary, spec_json: str = "") -> "Case":
+    def from_proto(cls, m: catalog_pb2.CaseSummary, spec_json: str = "",
+                   explicit_spec_json: str = "") -> "Case":
         return cls(
             name=m.name, family=m.family, wave_type=m.wave_type, hs_m=m.hs_m,
             eta_peak_m=m.eta_peak_m, tp_s=m.tp_s, phase_deg=m.phase_deg,
             spreading_deg=m.spreading_deg, kp_deep_rad_per_m=m.kp_deep_rad_per_m,
             kp_finite_rad_per_m=m.kp_finite_rad_per_m, kp_eta_peak=m.kp_eta_peak, kp_h=m.kp_h,
             steepness=m.steepness, depth_m=m.depth_m, focus_time_s=m.focus_time_s,
-            spec=_parse_json(spec_json) if spec_json else None)
+            spec=_parse_json(spec_json) if spec_json else None,
+            explicit_spec=_parse_json(explicit_spec_json) if explicit_spec_json else None)
 
 
 @dataclass(frozen=True)

@@ -341,6 +341,17 @@ class Errors(unittest.TestCase):
         self.assertEqual(validation.canonical_spec["wave"]["gamma"], 3.3)  # the default
         self.assertEqual(self.client.runs(case="my-f11"), [], "validation queues nothing")
 
+    def test_the_explicit_spec_takes_an_edited_duration(self):
+        # docs/cases.md, "Derived fields and edits": F14's own fields with a 200 s duration get
+        # ceil(band x 2 x 200 s) + 1 components; the paper's focus time of 30 s stays.
+        f14 = self.client.case("F14")
+        self.assertNotIn("n_frequencies", f14.explicit_spec["wave"])
+        edited = dict(f14.explicit_spec, name="f14-200s", duration=200)
+        wave = self.client.validate_case(edited).canonical_spec["wave"]
+        band = wave["f_max_hz"] - wave["f_min_hz"]
+        self.assertEqual(wave["n_frequencies"], math.ceil(band * 400 - 1e-9) + 1)
+        self.assertEqual(wave["focus_time"], 30)
+
     def test_validate_case_names_every_bad_field(self):
         spec = self.bad_tp_spec()
         spec["wave"]["hs"] = -0.1
