@@ -271,8 +271,9 @@ int main() {
     const std::size_t n = 12001;
     const auto crest = upload30(*stub, 0, 0, n);
     const auto trough = upload30(*stub, 180, crest.batch().id(), n);
-    // The pair decomposes on its own once both uploads are in; measure after that, since the
-    // store's one connection serialises reads behind the decomposition's write.
+    // The pair decomposes on its own once both uploads are in; measure after that, so that
+    // these figures are of an idle server (reads no longer wait for writes since the store's
+    // read pool; fetch_bench measures fetches during writes).
     {
       grpc::ClientContext wc;
       wc.set_deadline(std::chrono::system_clock::now() + 120s);
