@@ -2,7 +2,6 @@
 // (engine/sim/mooring_stiffness.hpp) without a server: the lines' restoring load at a sweep
 // of offsets per degree of freedom and the 6x6 stiffness matrix about the equilibrium.
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -49,14 +48,6 @@ std::vector<double> parse_list(const std::string& option, const std::string& lis
   }
   if (values.empty()) throw std::runtime_error(option + ": give at least one offset");
   return values;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("--spec: cannot read " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 nlohmann::json matrix_json(const body::Matrix6d& m) {
@@ -110,17 +101,9 @@ void register_mooring_stiffness_command(CLI::App& app) {
                                                           : cases::Catalog::with_directory(o->catalog_dir);
     cases::CaseSpec spec;
     if (!o->spec_file.empty()) {
-      const std::string base = std::filesystem::path(o->spec_file).parent_path().string();
-      auto parsed = catalog.parse(read_text(o->spec_file), cases::files_relative_to(base.empty() ? "." : base));
-      if (!parsed.ok()) throw std::runtime_error(o->spec_file + ":\n" + parsed.message());
-      spec = *parsed.value;
+      spec = parse_spec_file(catalog, o->spec_file, read_spec_text(o->spec_file));
     } else {
-      const cases::CaseSpec* found = catalog.find_case(o->case_name);
-      if (found == nullptr) {
-        throw std::runtime_error("--case " + o->case_name + " is not in the catalogue; known cases: " +
-                                 catalog.case_names());
-      }
-      spec = *found;
+      spec = catalogue_case(catalog, o->case_name);
     }
     const auto floater = sim::case_floater(spec);
     if (!floater) throw std::runtime_error("case " + spec.name + " has no floater: nothing is moored");

@@ -1,5 +1,4 @@
 // `basintwin-server simulate`: one case run without a server, written as CSV.
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -43,14 +42,6 @@ std::vector<std::string> split_list(const std::string& list) {
   return items;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("--spec: cannot read " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& catalog) {
   cases::CaseSpec spec;
   std::optional<calibration::FloaterFolder> folder;
@@ -58,8 +49,7 @@ cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& cat
   if (!o.spec_file.empty()) {
     // Data files the case names (a motion table, wave components, a measured record) are read
     // relative to the case file; their contents go into the spec (docs/drivers.md).
-    const std::string base = std::filesystem::path(o.spec_file).parent_path().string();
-    std::string text = read_text(o.spec_file);
+    std::string text = read_spec_text(o.spec_file);
     if (folder) {
       // A floater named by id from the folder goes into the case inline.
       auto doc = nlohmann::json::parse(text, nullptr, false);
@@ -72,16 +62,9 @@ cases::CaseSpec resolve_case(const SimulateOptions& o, const cases::Catalog& cat
         text = doc.dump();
       }
     }
-    auto parsed = catalog.parse(text, cases::files_relative_to(base.empty() ? "." : base));
-    if (!parsed.ok()) throw std::runtime_error(o.spec_file + ":\n" + parsed.message());
-    spec = *parsed.value;
+    spec = parse_spec_file(catalog, o.spec_file, text);
   } else {
-    const cases::CaseSpec* found = catalog.find_case(o.case_name);
-    if (found == nullptr) {
-      throw std::runtime_error("--case " + o.case_name +
-                               " is not in the catalogue; known cases: " + catalog.case_names());
-    }
-    spec = *found;
+    spec = catalogue_case(catalog, o.case_name);
   }
   if (o.phase_deg) spec.wave.phase_deg = *o.phase_deg;
   if (o.duration) spec.duration = *o.duration;

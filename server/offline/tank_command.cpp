@@ -33,22 +33,10 @@ struct TankOptions {
 cases::CaseSpec resolve(const TankOptions& o, const cases::Catalog& catalog) {
   cases::CaseSpec spec;
   if (!o.spec_file.empty()) {
-    std::ifstream in(o.spec_file, std::ios::binary);
-    if (!in) throw std::runtime_error("--spec: cannot read " + o.spec_file);
-    std::ostringstream text;
-    text << in.rdbuf();
-    const std::string base = std::filesystem::path(o.spec_file).parent_path().string();
-    auto parsed = catalog.parse(text.str(), cases::files_relative_to(base.empty() ? "." : base));
-    if (!parsed.ok()) throw std::runtime_error(o.spec_file + ":\n" + parsed.message());
-    spec = *parsed.value;
+    spec = parse_spec_file(catalog, o.spec_file, read_spec_text(o.spec_file));
   } else {
-    const cases::CaseSpec* found = catalog.find_case(o.case_name);
-    if (found == nullptr) {
-      throw std::runtime_error("--case " + o.case_name +
-                               " is not in the catalogue; known cases: " + catalog.case_names());
-    }
     // A catalogue case as a wave-only tank case.
-    spec = *found;
+    spec = catalogue_case(catalog, o.case_name);
     spec.floater.reset();
     spec.floater_definition.clear();
     spec.initial_offset = {};
