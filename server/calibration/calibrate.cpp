@@ -62,7 +62,9 @@ struct Evaluation {
 
 class Evaluator {
  public:
-  explicit Evaluator(const CalibrationSpec& spec) : spec_(spec) {
+  Evaluator(const CalibrationSpec& spec, const CalibrateControl& control)
+      : spec_(spec), control_(control) {
+    run_control_.cancelled = control.cancelled;
     for (const auto& t : spec.targets) {
       offsets_.push_back(count_);
       count_ += is_series(t.type) ? t.series.size() * t.measured.front().size() : 1;
@@ -71,6 +73,8 @@ class Evaluator {
   std::size_t residual_count() const { return count_; }
   std::size_t offset(std::size_t target) const { return offsets_[target]; }
   std::size_t case_count() const { return spec_.cases.size(); }
+  bool cancelled() const { return control_.cancelled && control_.cancelled(); }
+  const CalibrateControl& control() const { return control_; }
 
   // The floater for x [document units]; throws EvaluationError when the reader refuses it.
   floaters::FloaterSpec floater(const std::vector<double>& x) const {
@@ -87,7 +91,7 @@ class Evaluator {
     c.floater = f.id;
     c.floater_definition = floaters::to_json(f).dump();
     try {
-      return sim::run_case(c);
+      return sim::run_case(c, run_control_);
     } catch (const std::exception& e) {
       throw EvaluationError("the run of case \"" + c.name + "\" failed: " + e.what());
     }
@@ -175,6 +179,8 @@ class Evaluator {
     }
   }
   const CalibrationSpec& spec_;
+  const CalibrateControl& control_;
+  sim::RunControl run_control_;
   std::vector<std::size_t> offsets_;
   std::size_t count_ = 0;
 };
@@ -189,8 +195,10 @@ std::vector<Evaluation> evaluate_all(const Evaluator& ev,
   const std::size_t nc = ev.case_count();
   std::vector<std::vector<sim::RunOutput>> outs(xs.size(), std::vector<sim::RunOutput>(nc));
   parallel_for(xs.size() * nc, threads, [&](std::size_t k) {
+    if (ev.cancelled()) throw EvaluationError("cancelled");
     outs[k / nc][k % nc] = ev.run(k % nc, floaters[k / nc]);
-    ++runs_done;
+    const std::size_t done = ++runs_done;
+    if (ev.control().on_run) ev.control().on_run(done);
   });
   // The residuals (pair decompositions included) of the points side by side too.
   std::vector<Evaluation> result(xs.size());
@@ -201,8 +209,9 @@ std::vector<Evaluation> evaluate_all(const Evaluator& ev,
 // The cost function Ceres sees: one residual block over the scaled parameters u = x / scale.
 class EngineCost : public ceres::CostFunction {
  public:
-  EngineCost(const CalibrationSpec& spec, const Evaluator& ev, int threads)
-      : spec_(spec), ev_(ev), threads_(threads) {
+  EngineCost(const CalibrationSpec& spec, const Evaluator& ev, int threads,
+             std::atomic<std::size_t>& runs)
+      : spec_(spec), ev_(ev), threads_(threads), runs_(runs) {
     set_num_residuals(static_cast<int>(ev.residual_count()));
     mutable_parameter_block_sizes()->push_back(static_cast<int>(spec.parameters.size()));
   }
@@ -239,6 +248,7 @@ class EngineCost : public ceres::CostFunction {
     try {
       evs = evaluate_all(ev_, xs, threads_, runs_);
     } catch (const std::exception& e) {
+      if (ev_.cancelled()) return false;  // not a failure of the floater: the fit stops
       ++failures_;
       std::lock_guard<std::mutex> lock(mutex_);
       last_failure_ = e.what();
@@ -294,7 +304,7 @@ class EngineCost : public ceres::CostFunction {
   mutable Evaluation cache_;
   mutable std::vector<double> jacobian_x_;
   mutable Eigen::MatrixXd jacobian_;
-  mutable std::atomic<std::size_t> runs_{0};
+  std::atomic<std::size_t>& runs_;  // every engine run of the fit
   mutable std::atomic<std::size_t> failures_{0};
   mutable std::mutex mutex_;
   mutable std::string last_failure_;
@@ -309,20 +319,23 @@ IterationRecord iteration_record(const ceres::IterationSummary& s) {
   rec.step_norm = s.step_norm;
   rec.step_accepted = s.step_is_successful;
   rec.wall_seconds = s.cumulative_time_in_seconds;
+  rec.trust_region_radius = s.trust_region_radius;
   return rec;
 }
 
 class HistoryCallback : public ceres::IterationCallback {
  public:
   HistoryCallback(const CalibrationSpec& spec, const double* u, CalibrationResult& result,
-                  const CalibrateControl& control)
-      : spec_(spec), u_(u), result_(result), control_(control) {}
+                  const CalibrateControl& control, const std::atomic<std::size_t>& runs)
+      : spec_(spec), u_(u), result_(result), control_(control), runs_(runs) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     IterationRecord rec = iteration_record(s);
+    rec.engine_runs = runs_;
     for (std::size_t j = 0; j < spec_.parameters.size(); ++j) {
       rec.values.push_back(u_[j] * spec_.parameters[j].scale);
     }
     result_.history.push_back(rec);
+    if (control_.cancelled && control_.cancelled()) return ceres::SOLVER_ABORT;
     if (control_.on_iteration) control_.on_iteration(rec);
     return ceres::SOLVER_CONTINUE;
   }
@@ -332,7 +345,24 @@ class HistoryCallback : public ceres::IterationCallback {
   const double* u_;
   CalibrationResult& result_;
   const CalibrateControl& control_;
+  const std::atomic<std::size_t>& runs_;
 };
+
+// The record and pair targets' series from an evaluation: simulated = measured + r * u / w.
+std::vector<std::vector<double>> simulated_series(const Target& t, const Evaluator& ev,
+                                                  std::size_t ti, const Evaluation& e) {
+  std::vector<std::vector<double>> out;
+  const std::size_t n = t.measured.front().size();
+  const double w = std::sqrt(t.weight);
+  for (std::size_t c = 0; c < t.series.size(); ++c) {
+    std::vector<double> x(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      x[k] = t.measured[c][k] + e.residuals[ev.offset(ti) + c * n + k] * t.uncertainties[c] / w;
+    }
+    out.push_back(std::move(x));
+  }
+  return out;
+}
 
 // Per-target cost and rms from an evaluation.
 void target_figures(const CalibrationSpec& spec, const Evaluator& ev, const Evaluation& e,
@@ -392,7 +422,10 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   result.threads = spec.solver.threads > 0
                        ? spec.solver.threads
                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  Evaluator ev(spec);
+  Evaluator ev(spec, control);
+  auto stop_if_cancelled = [&] {
+    if (control.cancelled && control.cancelled()) throw CalibrationCancelled();
+  };
   result.residual_count = ev.residual_count();
   for (const auto& t : spec.targets) {
     TargetResult tr;
@@ -411,6 +444,7 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   try {
     initial = evaluate_all(ev, {x0}, result.threads, runs).front();
   } catch (const std::exception& e) {
+    stop_if_cancelled();
     throw std::runtime_error(std::string("the initial parameters do not give a usable run: ") +
                              e.what());
   }
@@ -418,7 +452,7 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
 
   std::vector<double> u(n);
   for (std::size_t j = 0; j < n; ++j) u[j] = spec.parameters[j].initial / spec.parameters[j].scale;
-  auto* cost = new EngineCost(spec, ev, result.threads);
+  auto* cost = new EngineCost(spec, ev, result.threads, runs);
   cost->seed(x0, initial);
   ceres::Problem problem;  // owns cost
   problem.AddResidualBlock(cost, nullptr, u.data());
@@ -445,10 +479,11 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
   options.update_state_every_iteration = true;
-  HistoryCallback history(spec, u.data(), result, control);
+  HistoryCallback history(spec, u.data(), result, control, runs);
   options.callbacks.push_back(&history);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  stop_if_cancelled();
 
   result.initial_cost = summary.initial_cost;
   result.final_cost = summary.final_cost;
@@ -459,6 +494,7 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
   for (std::size_t k = result.history.size(); k < summary.iterations.size(); ++k) {
     const ceres::IterationSummary& s = summary.iterations[k];
     IterationRecord rec = iteration_record(s);
+    rec.engine_runs = runs;
     rec.values = x_final;
     result.history.push_back(rec);
     if (control.on_iteration) control.on_iteration(rec);
@@ -486,9 +522,23 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
       if (cost->Evaluate(&up, r.data(), &jp)) jac = Eigen::MatrixXd(jr);
     }
   } catch (const std::exception& e) {
+    stop_if_cancelled();
     result.warnings.push_back(std::string("the final point could not be re-run: ") + e.what());
   }
-  if (!final_eval.residuals.empty()) target_figures(spec, ev, final_eval, true, result.targets);
+  if (!final_eval.residuals.empty()) {
+    target_figures(spec, ev, final_eval, true, result.targets);
+    for (std::size_t ti = 0; ti < spec.targets.size(); ++ti) {
+      const Target& t = spec.targets[ti];
+      if (!is_series(t.type)) continue;
+      const auto before = simulated_series(t, ev, ti, initial);
+      const auto after = simulated_series(t, ev, ti, final_eval);
+      const double dt = 1.0 / spec.cases[t.case_index].output_rate_hz;
+      for (std::size_t c = 0; c < t.series.size(); ++c) {
+        result.curves.push_back(
+            {t.name, t.series[c].label(), t.window_start, dt, t.measured[c], before[c], after[c]});
+      }
+    }
+  }
 
   // Covariance: (J^T J)^-1 s^2 in u, through the eigen-decomposition of J^T J with its
   // columns normalised (a scale-free rank test), pseudo-inverse over the identified subspace.
@@ -570,9 +620,10 @@ CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl&
     result.warnings.push_back("no Jacobian at the final point: no standard deviations");
   }
 
+  stop_if_cancelled();
   result.calibrated_document = make_candidate(spec, x).document;
   result.calibrated_document["id"] = spec.calibrated_id;
-  result.engine_runs = runs + cost->runs();
+  result.engine_runs = runs;
   result.failed_evaluations = cost->failures();
   result.last_failure = cost->last_failure();
   if (result.failed_evaluations > 0) {
@@ -638,6 +689,49 @@ json to_json(const CalibrationResult& r) {
           {"failed_evaluations", r.failed_evaluations},
           {"threads", r.threads},
           {"wall_seconds", r.wall_seconds}};
+}
+
+json history_json(const CalibrationResult& r) {
+  json rows = json::array();
+  for (const auto& h : r.history) {
+    json values = json::object();
+    for (std::size_t j = 0; j < r.parameters.size() && j < h.values.size(); ++j) {
+      values[r.parameters[j].path] = h.values[j];
+    }
+    rows.push_back({{"iteration", h.iteration},
+                    {"cost", h.cost},
+                    {"gradient_max_norm", h.gradient_max_norm},
+                    {"step_norm", h.step_norm},
+                    {"step_accepted", h.step_accepted},
+                    {"wall_s", h.wall_seconds},
+                    {"trust_region_radius", h.trust_region_radius},
+                    {"engine_runs", h.engine_runs},
+                    {"values", values}});
+  }
+  return rows;
+}
+
+json curves_json(const CalibrationResult& r, std::size_t max_points) {
+  json out = json::array();
+  for (const auto& c : r.curves) {
+    const std::size_t n = c.measured.size();
+    const std::size_t step = max_points == 0 || n <= max_points ? 1 : (n + max_points - 1) / max_points;
+    auto pick = [&](const std::vector<double>& v) {
+      json a = json::array();
+      for (std::size_t k = 0; k < v.size(); k += step) a.push_back(v[k]);
+      return a;
+    };
+    out.push_back({{"target", c.target},
+                   {"series", c.series},
+                   {"t0", c.t0},
+                   {"dt", c.dt * static_cast<double>(step)},
+                   {"decimation", step},
+                   {"samples", n},
+                   {"measured", pick(c.measured)},
+                   {"before", pick(c.before)},
+                   {"after", pick(c.after)}});
+  }
+  return out;
 }
 
 void write_calibration_outputs(const CalibrationResult& r, const std::filesystem::path& dir) {

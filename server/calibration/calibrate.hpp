@@ -46,7 +46,19 @@ struct IterationRecord {
   double step_norm = 0.0;
   bool step_accepted = true;
   double wall_seconds = 0.0;
-  std::vector<double> values;  // the parameters after the iteration [document units]
+  double trust_region_radius = 0.0;  // Ceres' radius after the iteration [scaled units]
+  std::size_t engine_runs = 0;       // engine runs done so far (the initial point's included)
+  std::vector<double> values;        // the parameters after the iteration [document units]
+};
+
+// The fitted and measured series of a record or pair target, for plots: on the simulation's
+// sample times t0, t0 + dt, ... inside the target's window, the measured series, the
+// simulation at the initial parameters and at the fitted ones [the channel's unit].
+struct TargetCurve {
+  std::string target;  // the target's name
+  std::string series;  // "surge" (a record) or "surge.even_sub" (a pair's part)
+  double t0 = 0.0, dt = 0.0;
+  std::vector<double> measured, before, after;
 };
 
 struct CalibrationResult {
@@ -71,18 +83,37 @@ struct CalibrationResult {
   int threads = 1;
   double wall_seconds = 0.0;
   nlohmann::json calibrated_document;  // the floater definition with the fitted values
+  std::vector<TargetCurve> curves;     // record and pair targets (empty before the final run)
+};
+
+// Thrown by calibrate() when CalibrateControl::cancelled asked it to stop.
+struct CalibrationCancelled : std::runtime_error {
+  CalibrationCancelled() : std::runtime_error("calibration cancelled") {}
 };
 
 struct CalibrateControl {
   // After each iteration (progress lines, a server job's events).
   std::function<void(const IterationRecord&)> on_iteration;
+  // After each engine run, with the runs done so far (called from the run threads).
+  std::function<void(std::size_t runs_done)> on_run;
+  // Polled by the engine runs in flight (sim::RunControl) and after every iteration (a Ceres
+  // IterationCallback returning SOLVER_ABORT): true stops the fit with CalibrationCancelled
+  // within about one engine step of every run in flight.
+  std::function<bool()> cancelled;
 };
 
 // Runs the fit. Throws std::runtime_error when the initial parameters' runs fail (nothing to
-// start from), naming the target's case and the engine's message.
+// start from), naming the target's case and the engine's message; CalibrationCancelled when
+// control.cancelled turned true.
 CalibrationResult calibrate(const CalibrationSpec& spec, const CalibrateControl& control = {});
 
 nlohmann::json to_json(const CalibrationResult& result);
+// The cost history: one object per iteration (iteration, cost, gradient_max_norm, step_norm,
+// step_accepted, wall_s, trust_region_radius, engine_runs, values {path: value}).
+nlohmann::json history_json(const CalibrationResult& result);
+// The curves, each series decimated to at most max_points samples (every k-th sample, k the
+// smallest that fits; dt multiplied by k; 0: all samples).
+nlohmann::json curves_json(const CalibrationResult& result, std::size_t max_points = 0);
 
 // DIR/result.json (to_json), DIR/history.csv (one row per iteration: iteration, cost,
 // gradient_max_norm, step_norm, step_accepted, wall_s, then each parameter), and

@@ -226,17 +226,21 @@ class Fields {
 
 // A floater: a built-in id or an inline definition; the document and its reading.
 std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(
-    const json& v, const std::string& field, std::vector<FieldError>& errors) {
+    const json& v, const std::string& field, std::vector<FieldError>& errors,
+    const SpecSources& sources) {
   json doc;
   if (v.is_string()) {
     const auto text = floaters::builtin_floater_text(v.get<std::string>());
-    if (!text) {
+    const auto known = text || !sources.floater ? std::nullopt : sources.floater(v.get<std::string>());
+    if (!text && !known) {
+      const std::string more = sources.floater_ids ? sources.floater_ids() : std::string();
       errors.push_back({field, v.dump(),
-                        "a built-in floater id (" + floaters::builtin_floater_ids() +
-                            ") or an inline floater definition (docs/floater.md)"});
+                        "a built-in floater id (" + floaters::builtin_floater_ids() + ")" +
+                            (more.empty() ? "" : ", a floater this server knows (" + more + ")") +
+                            " or an inline floater definition (docs/floater.md)"});
       return std::nullopt;
     }
-    doc = json::parse(*text);
+    doc = text ? json::parse(*text) : *known;
   } else if (v.is_object()) {
     doc = v;
   } else {
@@ -316,7 +320,8 @@ std::optional<io::TimeSeriesTable> read_csv_record(
   }
   if (!base_dir) {
     f.add("csv", csv.dump(),
-          "a record inline is not supported here: files need the offline command");
+          "a file of the offline command; a server cannot read the client's files: give the "
+          "record as {\"csv_text\": CSV} (basintwin calibrate inlines csv paths) or {\"run\": ID}");
     return std::nullopt;
   }
   const std::filesystem::path p = std::filesystem::path(csv.get<std::string>()).is_absolute()
@@ -333,28 +338,80 @@ std::optional<io::TimeSeriesTable> read_csv_record(
   }
 }
 
-// A measured record: {"csv": PATH} or {"simulate": FLOATER, "noise": {"std", "seed"}}.
+// A stored run's channels ({"run": ID}) through the spec's sources.
+std::optional<io::TimeSeriesTable> read_stored_run(const json& id, Fields& f, const char* key,
+                                                   const SpecSources& sources) {
+  if (!id.is_number_integer() || id.get<long long>() < 1) {
+    f.add(key, short_dump(id), "the id of a stored run (an integer >= 1)");
+    return std::nullopt;
+  }
+  if (!sources.stored_run) {
+    f.add(key, short_dump(id),
+          "a record of a server: stored runs are named by id in a spec submitted to "
+          "basintwin-server serve (offline: {\"csv\": PATH})");
+    return std::nullopt;
+  }
+  try {
+    io::TimeSeriesTable table = sources.stored_run(id.get<std::int64_t>());
+    io::uniform_step(table, "run " + id.dump());
+    return table;
+  } catch (const std::exception& e) {
+    f.add(key, short_dump(id), std::string("a SUCCEEDED stored run with channels (") + e.what() + ")");
+    return std::nullopt;
+  }
+}
+
+// A record's CSV given inline ({"csv_text": "time,surge\n0,0.1\n..."}).
+std::optional<io::TimeSeriesTable> read_csv_text(const json& text, Fields& f) {
+  if (!text.is_string()) {
+    f.add("csv_text", short_dump(text), "the contents of a CSV record (a string)");
+    return std::nullopt;
+  }
+  try {
+    io::TimeSeriesTable table = io::parse_csv(text.get<std::string>(), "csv_text");
+    io::uniform_step(table, "csv_text");
+    return table;
+  } catch (const std::exception& e) {
+    f.add("csv_text", "(" + std::to_string(text.get<std::string>().size()) + " characters)",
+          std::string("a uniformly sampled CSV record (") + e.what() + ")");
+    return std::nullopt;
+  }
+}
+
+// A measured record: {"csv": PATH}, {"csv_text": CSV}, {"run": ID} or {"simulate": FLOATER,
+// "noise": {"std", "seed"}}. `deferred` is set for a simulation not run (a check only).
 std::optional<io::TimeSeriesTable> read_measured(
     const json& v, const std::string& field, const cases::CaseSpec* run_case,
-    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors) {
+    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors,
+    const SpecSources& sources, bool& deferred) {
   Fields f(v, field, errors);
   if (!v.is_object()) return std::nullopt;
   const json* csv = f.get("csv");
+  const json* csv_text = f.get("csv_text");
+  const json* run = f.get("run");
   const json* simulate = f.get("simulate");
   const json* noise = f.get("noise");
   f.finish();
-  if ((csv != nullptr) == (simulate != nullptr)) {
-    f.add("", short_dump(v), "one of {\"csv\": PATH} or {\"simulate\": FLOATER}");
+  const int given = (csv != nullptr) + (csv_text != nullptr) + (run != nullptr) + (simulate != nullptr);
+  if (given != 1) {
+    f.add("", short_dump(v),
+          "one of {\"csv\": PATH}, {\"csv_text\": CSV}, {\"run\": ID} or {\"simulate\": FLOATER}");
     return std::nullopt;
   }
-  if (csv != nullptr) {
-    if (noise != nullptr) f.add("noise", short_dump(*noise), "only with \"simulate\"");
-    return read_csv_record(*csv, f, base_dir);
+  if (simulate == nullptr && noise != nullptr) {
+    f.add("noise", short_dump(*noise), "only with \"simulate\"");
   }
+  if (csv != nullptr) return read_csv_record(*csv, f, base_dir);
+  if (csv_text != nullptr) return read_csv_text(*csv_text, f);
+  if (run != nullptr) return read_stored_run(*run, f, "run", sources);
   if (run_case == nullptr) return std::nullopt;  // the case had errors, reported already
-  const auto floater = read_floater(*simulate, f.field("simulate"), errors);
+  const auto floater = read_floater(*simulate, f.field("simulate"), errors, sources);
   const Noise n = read_noise(noise, f.field("noise"), errors);
   if (!floater) return std::nullopt;
+  if (!sources.simulate_measurements) {
+    deferred = true;
+    return std::nullopt;
+  }
   try {
     return simulate_record(*run_case, floater->second, n);
   } catch (const std::exception& e) {
@@ -369,26 +426,72 @@ std::optional<io::TimeSeriesTable> read_measured(
 // noise from its own seeds (seed + 1000003 + i), so the two records' noise is independent.
 std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> read_measured_pair(
     const json& v, const std::string& field, const cases::CaseSpec* crest_case,
-    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors) {
+    const std::optional<std::filesystem::path>& base_dir, std::vector<FieldError>& errors,
+    const SpecSources& sources, bool& deferred) {
   Fields f(v, field, errors);
   if (!v.is_object()) return std::nullopt;
   const json* crest = f.get("crest");
   const json* trough = f.get("trough");
   const json* simulate = f.get("simulate");
   const json* noise = f.get("noise");
+  const json* pair_ids = f.get("pair");
+  const json* batch = f.get("batch");
   f.finish();
   const std::string allowed =
-      "a measured pair: {\"crest\": RECORD, \"trough\": RECORD} (each {\"csv\": PATH} or "
-      "{\"simulate\": FLOATER}) or {\"simulate\": FLOATER, \"noise\": {...}}";
-  if (simulate != nullptr) {
-    if (crest != nullptr || trough != nullptr) {
-      f.add("", short_dump(v), allowed + ", not both");
-      return std::nullopt;
+      "a measured pair: {\"crest\": RECORD, \"trough\": RECORD} (each {\"csv\": PATH}, "
+      "{\"csv_text\": CSV}, {\"run\": ID} or {\"simulate\": FLOATER}), {\"pair\": [CREST_ID, "
+      "TROUGH_ID]}, {\"batch\": ID} or {\"simulate\": FLOATER, \"noise\": {...}}";
+  const int given = (crest != nullptr || trough != nullptr) + (simulate != nullptr) +
+                    (pair_ids != nullptr) + (batch != nullptr);
+  if (given > 1) {
+    f.add("", short_dump(v), allowed + ": only one of them, not both");
+    return std::nullopt;
+  }
+  if (pair_ids != nullptr || batch != nullptr) {
+    if (noise != nullptr) f.add("noise", short_dump(*noise), "only with \"simulate\"");
+    json ids = json::array();
+    if (pair_ids != nullptr) {
+      if (!pair_ids->is_array() || pair_ids->size() != 2) {
+        f.add("pair", short_dump(*pair_ids), "[CREST_RUN_ID, TROUGH_RUN_ID] (two stored run ids)");
+        return std::nullopt;
+      }
+      ids = *pair_ids;
+    } else {
+      if (!batch->is_number_integer() || batch->get<long long>() < 1) {
+        f.add("batch", short_dump(*batch), "the id of a stored pair batch (an integer >= 1)");
+        return std::nullopt;
+      }
+      if (!sources.stored_pair) {
+        f.add("batch", short_dump(*batch),
+              "a pair of a server: stored batches are named by id in a spec submitted to "
+              "basintwin-server serve");
+        return std::nullopt;
+      }
+      try {
+        const auto [a, b] = sources.stored_pair(batch->get<std::int64_t>());
+        ids = json::array({a, b});
+      } catch (const std::exception& e) {
+        f.add("batch", short_dump(*batch),
+              std::string("a stored pair batch whose crest and trough runs SUCCEEDED (") +
+                  e.what() + ")");
+        return std::nullopt;
+      }
     }
+    const char* key = pair_ids != nullptr ? "pair" : "batch";
+    auto a = read_stored_run(ids[0], f, key, sources);
+    auto b = read_stored_run(ids[1], f, key, sources);
+    if (!a || !b) return std::nullopt;
+    return std::make_pair(std::move(*a), std::move(*b));
+  }
+  if (simulate != nullptr) {
     if (crest_case == nullptr) return std::nullopt;
-    const auto floater = read_floater(*simulate, f.field("simulate"), errors);
+    const auto floater = read_floater(*simulate, f.field("simulate"), errors, sources);
     const Noise n = read_noise(noise, f.field("noise"), errors);
     if (!floater) return std::nullopt;
+    if (!sources.simulate_measurements) {
+      deferred = true;
+      return std::nullopt;
+    }
     try {
       Noise nt = n;
       nt.seed = n.seed + 1000003;
@@ -407,9 +510,15 @@ std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> read_measured
   }
   std::optional<cases::CaseSpec> trough_case;
   if (crest_case != nullptr) trough_case = trough_twin(*crest_case);
-  auto a = read_measured(*crest, f.field("crest"), crest_case, base_dir, errors);
+  bool deferred_a = false, deferred_b = false;
+  auto a = read_measured(*crest, f.field("crest"), crest_case, base_dir, errors, sources,
+                         deferred_a);
   auto b = read_measured(*trough, f.field("trough"), trough_case ? &*trough_case : nullptr,
-                         base_dir, errors);
+                         base_dir, errors, sources, deferred_b);
+  if ((deferred_a || a) && (deferred_b || b) && (deferred_a || deferred_b)) {
+    deferred = true;
+    return std::nullopt;
+  }
   if (!a || !b) return std::nullopt;
   return std::make_pair(std::move(*a), std::move(*b));
 }
@@ -436,7 +545,8 @@ const char* kMotionChannels[] = {"surge", "sway", "heave", "roll", "pitch", "yaw
 std::size_t simulated_samples(const cases::CaseSpec& c) { return case_samples(c); }
 
 cases::ParseResult<CalibrationSpec> parse_calibration_spec(
-    const json& doc, const std::optional<std::filesystem::path>& base_dir) {
+    const json& doc, const std::optional<std::filesystem::path>& base_dir,
+    const SpecSources& sources) {
   cases::ParseResult<CalibrationSpec> result;
   auto& errors = result.errors;
   CalibrationSpec spec;
@@ -447,7 +557,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
   // Base floater.
   bool floater_ok = false;
   if (const json* f = top.get("floater")) {
-    if (auto read = read_floater(*f, "floater", errors)) {
+    if (auto read = read_floater(*f, "floater", errors, sources)) {
       spec.base_document = read->first;
       spec.base = read->second;
       floater_ok = true;
@@ -792,14 +902,16 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
     // The measurement.
     std::optional<io::TimeSeriesTable> table;
     std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> pair_tables;
+    bool deferred = false;  // a simulated measurement not run (a check only)
     if (measured != nullptr) {
       if (!series && value) tf.add("value", num(*value), "left out when \"measured\" is given");
       if (pair)
-        pair_tables = read_measured_pair(*measured, at + ".measured",
-                                         run_case ? &*run_case : nullptr, base_dir, errors);
+        pair_tables =
+            read_measured_pair(*measured, at + ".measured", run_case ? &*run_case : nullptr,
+                               base_dir, errors, sources, deferred);
       else
         table = read_measured(*measured, at + ".measured", run_case ? &*run_case : nullptr,
-                              base_dir, errors);
+                              base_dir, errors, sources, deferred);
     } else if (t.type == TargetType::kRecord) {
       tf.add("measured", "", "a measured record: {\"csv\": PATH} or {\"simulate\": FLOATER}");
     } else if (t.type == TargetType::kPair) {
@@ -820,8 +932,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         continue;
       }
     }
-    if (pair && measured != nullptr && !measured_pair) continue;
-    if (t.type == TargetType::kRecord && !table) continue;
+    if (pair && measured != nullptr && !measured_pair && !deferred) continue;
+    if (t.type == TargetType::kRecord && !table && !deferred) continue;
     // The channels the run of the case will have (for names given before any run).
     std::vector<std::string> run_channels;
     for (const auto& g : run_case->gauges) run_channels.push_back("eta." + g);
@@ -908,10 +1020,13 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       }
       for (const auto& ch : names)
         for (PairPart p : part_list) t.series.push_back({ch, p});
-      // Window: as given, or the whole overlap of measurement and simulation.
-      const std::vector<double>& mtime =
-          measured_pair ? measured_pair->decomposition.time : table->time;
+      // Window: as given, or the whole overlap of measurement and simulation (a simulated
+      // measurement not run yet has the simulation's times).
       const double sim_end = (samples - 1) * dt;
+      const std::vector<double> sim_time{0.0, sim_end};
+      const std::vector<double>& mtime = measured_pair ? measured_pair->decomposition.time
+                                         : table       ? table->time
+                                                       : sim_time;
       t.window_start = std::max(0.0, mtime.front());
       t.window_end = std::min(sim_end, mtime.back());
       if (window != nullptr) {
@@ -957,6 +1072,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
         }
         if (!ok) continue;
       }
+      if (deferred) continue;  // checked; the measured series are the job's
       // The measured series on the simulation's times in the window.
       const std::size_t first = static_cast<std::size_t>(std::ceil(t.window_start / dt - 1e-9));
       const std::size_t last =

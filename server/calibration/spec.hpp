@@ -7,7 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -110,12 +112,34 @@ struct CalibrationSpec {
   SolverSettings solver;
 };
 
+// Where a spec read by a server finds what a file system would give the offline command:
+// measured records stored as runs, and floaters it knows by id beyond the built-ins.
+struct SpecSources {
+  // {"run": ID}: the stored run's channels as a table. Throws std::invalid_argument saying
+  // what is wrong (no such run, not SUCCEEDED). Empty: {"run": ...} is refused.
+  std::function<io::TimeSeriesTable(std::int64_t run_id)> stored_run;
+  // A measured pair {"batch": ID}: the ids of the crest (phase 0) and trough (phase 180)
+  // runs of the stored pair batch's first group. Throws std::invalid_argument as stored_run.
+  std::function<std::pair<std::int64_t, std::int64_t>(std::int64_t batch_id)> stored_pair;
+  // A floater by id that is not a built-in (its JSON definition), nullopt when unknown.
+  std::function<std::optional<nlohmann::json>(const std::string& id)> floater;
+  // The ids `floater` knows, for messages ("" when none).
+  std::function<std::string()> floater_ids;
+  // False: `{"simulate": FLOATER}` measurements are not run (a check at submission, the
+  // runs are the job's); their targets are checked against the channels the case's runs
+  // record and the result holds no usable spec (its value is for errors only).
+  bool simulate_measurements = true;
+};
+
 // Reads the spec. Files it names (CSV records, and files the cases name) are read relative
 // to base_dir; without one, a file is an error. Records given as `{"simulate": FLOATER}` are
 // simulated here (one engine run each, with optional seeded Gaussian noise), so a synthetic
-// study is one file.
+// study is one file. A record may also be `{"csv_text": "time,surge\n..."}` (the CSV's
+// contents inline) or, with sources.stored_run, `{"run": ID}`; a measured pair `{"pair":
+// [CREST_ID, TROUGH_ID]}` or `{"batch": ID}` (sources.stored_pair).
 cases::ParseResult<CalibrationSpec> parse_calibration_spec(
-    const nlohmann::json& doc, const std::optional<std::filesystem::path>& base_dir = {});
+    const nlohmann::json& doc, const std::optional<std::filesystem::path>& base_dir = {},
+    const SpecSources& sources = {});
 
 // Samples a run of the case has (at 0, dt, ..., dt = 1 / output rate).
 std::size_t simulated_samples(const cases::CaseSpec& c);
