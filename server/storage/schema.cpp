@@ -124,7 +124,39 @@ constexpr std::string_view kVersion3 = R"sql(
 ALTER TABLE channels ADD COLUMN data_hash TEXT;
 )sql";
 
-constexpr std::array<std::string_view, 3> kMigrations{kVersion1, kVersion2, kVersion3};
+// Version 4: calibrations (issue 19, docs/calibration.md "The server job"): one row per
+// submitted fit. spec_json is the spec as the server checked it (records inline or by stored
+// run id); progress_json the latest iteration's figures; result_json the result value of the
+// offline command's result.json, history_json the cost history (one object per iteration),
+// floater_json the fitted floater definition, curves_json the fitted and measured series of
+// the record and pair targets (decimated); all NULL until the fit ends. attempts counts how
+// often the fit was started (a restart after a crash starts it again from the beginning).
+constexpr std::string_view kVersion4 = R"sql(
+CREATE TABLE calibrations (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  name TEXT NOT NULL,
+  label TEXT NOT NULL DEFAULT '',
+  spec_json TEXT NOT NULL,
+  base_floater TEXT NOT NULL,
+  calibrated_floater TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('QUEUED', 'RUNNING', 'SUCCEEDED', 'FAILED', 'CANCELLED')),
+  error TEXT NOT NULL DEFAULT '',
+  attempts INTEGER NOT NULL DEFAULT 0 CHECK (attempts >= 0),
+  progress_json TEXT NOT NULL DEFAULT '{}',
+  result_json TEXT,
+  history_json TEXT,
+  floater_json TEXT,
+  curves_json TEXT,
+  created_at INTEGER NOT NULL,
+  started_at INTEGER,
+  finished_at INTEGER
+);
+CREATE INDEX calibrations_by_state ON calibrations (state, id);
+CREATE INDEX calibrations_by_floater ON calibrations (calibrated_floater, state);
+)sql";
+
+constexpr std::array<std::string_view, 4> kMigrations{kVersion1, kVersion2, kVersion3,
+                                                      kVersion4};
 
 }  // namespace
 

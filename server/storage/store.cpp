@@ -244,6 +244,20 @@ auto Store::with_reader(Read&& read) {
   return in_snapshot(*db);
 }
 
+void Store::write_transaction(const std::function<void(sqlite::Connection&)>& fn) {
+  std::lock_guard lock(mutex_);
+  Transaction transaction(connection_);
+  fn(connection_);
+  transaction.commit();
+}
+
+void Store::read_snapshot(const std::function<void(sqlite::Connection&)>& fn) {
+  with_reader([&](sqlite::Connection& db) {
+    fn(db);
+    return 0;
+  });
+}
+
 int Store::schema_version() {
   std::lock_guard lock(mutex_);
   return static_cast<int>(connection_.query_int("PRAGMA user_version"));

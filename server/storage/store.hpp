@@ -267,6 +267,13 @@ class Store {
   std::optional<DecompositionRecord> get_decomposition(std::int64_t batch_id, int group_index);
   std::vector<DecompositionRecord> list_decompositions(std::int64_t batch_id);
 
+  // --- Other tables' classes (calibration_store.hpp) --------------------------------------
+  // Runs fn on the writer connection inside one BEGIN IMMEDIATE transaction under the
+  // writer's mutex, committed when fn returns (rolled back when it throws).
+  void write_transaction(const std::function<void(sqlite::Connection&)>& fn);
+  // Runs fn on a read connection inside one snapshot, as the read calls above do.
+  void read_snapshot(const std::function<void(sqlite::Connection&)>& fn);
+
  private:
   void insert_channels_locked(ChannelOwner owner, const std::vector<Channel>& channels);
   void refresh_batch_locked(std::int64_t batch_id);

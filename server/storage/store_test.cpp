@@ -451,7 +451,7 @@ TEST_F(StoreTest, AVersionTwoDatabaseKeepsItsChannelsReadable) {
     chunk.bind_blob(1, bytes).run();
   }
   Store store(temp_path());
-  EXPECT_EQ(store.schema_version(), 3);
+  EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
   EXPECT_EQ(store.integrity_check(), "ok");
   const auto back = store.read_channel({ChannelOwnerKind::kRun, 1}, "eta.WG1");
   ASSERT_TRUE(back.has_value());
