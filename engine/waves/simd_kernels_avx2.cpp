@@ -1,0 +1,174 @@
+// The kernels of simd_kernels.hpp for AVX2 + FMA (xsimd::fma3<xsimd::avx2>, four doubles a
+// batch). This file is compiled with -mavx2 -mfma -ffp-contract=off and holds nothing else:
+// every function here is only reached through simd_kernels_available(), and no inline
+// function shared with the rest of the program is used in it (so that no AVX2 copy of one can
+// be picked by the linker for code that runs on other CPUs).
+#include <xsimd/xsimd.hpp>
+
+#include "engine/waves/simd_kernels.hpp"
+#include "engine/waves/sincos.hpp"
+
+namespace basintwin::waves::detail {
+namespace {
+
+using Arch = xsimd::fma3<xsimd::avx2>;
+using Batch = xsimd::batch<double, Arch>;
+constexpr std::size_t kLanes = Batch::size;
+static_assert(kLanes == 4);
+
+constexpr double factorial(int n) {
+  double f = 1.0;  // exact up to 22! in binary64
+  for (int i = 2; i <= n; ++i) f *= i;
+  return f;
+}
+
+// pi/2 = kPio2a + kPio2b + kPio2c to about 160 bits (the first two are the double nearest to
+// pi/2 and the double nearest to the remainder; the third the remainder after that).
+constexpr double kPio2a = 0x1.921fb54442d18p+0;
+constexpr double kPio2b = 0x1.1a62633145c07p-54;
+constexpr double kPio2c = -0x1.f1976b7ed8fbcp-110;
+constexpr double kTwoOverPi = 0.6366197723675814;
+
+// Taylor coefficients: sin r = r + r^3 (S1 + r^2 (S2 + ... S8)), S_k = (-1)^k / (2k + 1)!;
+// cos r = 1 + r^2 (C1 + r^2 (C2 + ... C9)), C_k = (-1)^k / (2k)!. On |r| <= pi/4 the first
+// omitted terms are (pi/4)^19 / 19! = 8e-20 and (pi/4)^20 / 20! = 3e-21.
+inline Batch sin_poly(Batch r, Batch z) {
+  Batch p(1.0 / factorial(17));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(15)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(13)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(11)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(9)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(7)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(5)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(3)));
+  return xsimd::fma(r * z, p, r);
+}
+
+inline Batch cos_poly(Batch z) {
+  Batch p(-1.0 / factorial(18));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(16)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(14)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(12)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(10)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(8)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(6)));
+  p = xsimd::fma(p, z, Batch(1.0 / factorial(4)));
+  p = xsimd::fma(p, z, Batch(-1.0 / factorial(2)));
+  return xsimd::fma(z, p, Batch(1.0));
+}
+
+// Four arguments with |x| <= kSincosVectorLimit (NaN and infinity give NaN).
+inline void sincos4(Batch x, Batch& s, Batch& c) {
+  // x = q pi/2 + r, |r| <= pi/4 (up to the rounding of q near odd multiples of pi/4).
+  const Batch q = xsimd::nearbyint(x * Batch(kTwoOverPi));
+  Batch r = xsimd::fnma(q, Batch(kPio2a), x);
+  r = xsimd::fnma(q, Batch(kPio2b), r);
+  r = xsimd::fnma(q, Batch(kPio2c), r);
+  const Batch z = r * r;
+  const Batch sr = sin_poly(r, z);
+  const Batch cr = cos_poly(z);
+  // Quadrant j = q mod 4 (exact: q is an integer below 2^31): sin x = (s, c, -s, -c)[j],
+  // cos x = (c, -s, -c, s)[j].
+  const Batch j = q - Batch(4.0) * xsimd::floor(q * Batch(0.25));
+  const auto one = j == Batch(1.0), two = j == Batch(2.0), three = j == Batch(3.0);
+  const auto swap = one || three;
+  const Batch vs = xsimd::select(swap, cr, sr), vc = xsimd::select(swap, sr, cr);
+  s = xsimd::select(two || three, -vs, vs);
+  c = xsimd::select(one || two, -vc, vc);
+}
+
+// sincos4 with the lanes beyond kSincosVectorLimit redone by libm (each element's result
+// depends on that element only).
+inline void sincos4_checked(Batch x, Batch& s, Batch& c) {
+  sincos4(x, s, c);
+  if (xsimd::any(xsimd::abs(x) > Batch(kSincosVectorLimit))) {
+    alignas(32) double xa[kLanes], sa[kLanes], ca[kLanes];
+    x.store_aligned(xa);
+    s.store_aligned(sa);
+    c.store_aligned(ca);
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      if (__builtin_fabs(xa[k]) > kSincosVectorLimit) {
+        sa[k] = __builtin_sin(xa[k]);
+        ca[k] = __builtin_cos(xa[k]);
+      }
+    }
+    s = Batch::load_aligned(sa);
+    c = Batch::load_aligned(ca);
+  }
+}
+
+}  // namespace
+
+void sincos_avx2(const double* x, double* s, double* c, std::size_t n) {
+  std::size_t i = 0;
+  Batch vs, vc;
+  for (; i + kLanes <= n; i += kLanes) {
+    sincos4_checked(Batch::load_unaligned(x + i), vs, vc);
+    vs.store_unaligned(s + i);
+    vc.store_unaligned(c + i);
+  }
+  if (i == n) return;
+  // The tail through the same kernel, padded.
+  alignas(32) double xt[kLanes] = {0.0, 0.0, 0.0, 0.0}, st[kLanes], ct[kLanes];
+  for (std::size_t k = i; k < n; ++k) xt[k - i] = x[k];
+  sincos4_checked(Batch::load_aligned(xt), vs, vc);
+  vs.store_aligned(st);
+  vc.store_aligned(ct);
+  for (std::size_t k = i; k < n; ++k) {
+    s[k] = st[k - i];
+    c[k] = ct[k - i];
+  }
+}
+
+void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
+                       double two_pi_df, double* out) {
+  Batch acc_w(0.0), acc_d(0.0);
+  for (std::size_t j = 0; j < n_bins; ++j) {
+    // d_j = Complex(0, -two_pi_df j) * w_j, as the scalar code forms it.
+    const double b = -two_pi_df * static_cast<double>(j);
+    const double dr = 0.0 * wr[j] - b * wi[j];
+    const double di = 0.0 * wi[j] + b * wr[j];
+    const double* cj = coef + 16 * j;
+    const Batch ar = Batch::load_unaligned(cj), ai = Batch::load_unaligned(cj + 4);
+    const Batch br = Batch::load_unaligned(cj + 8), bi = Batch::load_unaligned(cj + 12);
+    acc_w = acc_w + (ar * Batch(wr[j]) - ai * Batch(wi[j]));
+    acc_d = acc_d + (br * Batch(dr) - bi * Batch(di));
+  }
+  acc_w.store_unaligned(out);
+  acc_d.store_unaligned(out + 4);
+}
+
+void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums) {
+  const std::size_t nf = cells.n_freq;
+  const Batch vx(x), vy(y), vt(t);
+  for (std::size_t f = 0; f < nf; f += kLanes) {
+    Batch cr_sum(0.0), gkx_cr(0.0), gky_cr(0.0), gk_ci(0.0), kx_ci(0.0), ky_ci(0.0), k_cr(0.0);
+    for (std::size_t d = 0; d < cells.n_directions; ++d) {
+      const std::size_t c = d * nf + f;
+      const Batch kx = Batch::load_unaligned(cells.kx + c);
+      const Batch ky = Batch::load_unaligned(cells.ky + c);
+      const Batch phase = ((kx * vx + ky * vy) + Batch::load_unaligned(cells.phase + c)) -
+                          Batch::load_unaligned(cells.omega + c) * vt;
+      Batch sn, cs;
+      sincos4_checked(phase, sn, cs);
+      const Batch a = Batch::load_unaligned(cells.amplitude + c);
+      const Batch cr = a * cs, ci = a * sn;
+      cr_sum = cr_sum + cr;
+      gkx_cr = gkx_cr + Batch::load_unaligned(cells.gkx_over_omega + c) * cr;
+      gky_cr = gky_cr + Batch::load_unaligned(cells.gky_over_omega + c) * cr;
+      gk_ci = gk_ci + Batch::load_unaligned(cells.gk_over_omega + c) * ci;
+      kx_ci = kx_ci + kx * ci;
+      ky_ci = ky_ci + ky * ci;
+      k_cr = k_cr + Batch::load_unaligned(cells.k + c) * cr;
+    }
+    cr_sum.store_unaligned(sums + f);
+    gkx_cr.store_unaligned(sums + nf + f);
+    gky_cr.store_unaligned(sums + 2 * nf + f);
+    gk_ci.store_unaligned(sums + 3 * nf + f);
+    kx_ci.store_unaligned(sums + 4 * nf + f);
+    ky_ci.store_unaligned(sums + 5 * nf + f);
+    k_cr.store_unaligned(sums + 6 * nf + f);
+  }
+}
+
+}  // namespace basintwin::waves::detail
