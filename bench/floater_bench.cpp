@@ -10,6 +10,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/floater_run.hpp"
+#include "engine/sim/wave_run.hpp"
 
 namespace {
 
@@ -65,6 +66,23 @@ BENCHMARK(BM_FloaterRun)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->Repetitions(1);
+
+// Issue 20's third target: the wave-only F14s run (no floater), 60 s at 200 Hz with the
+// basin's gauges (the ten of Table 1 with a position) and the paddle stroke, setup included.
+void BM_WaveOnlyRun(benchmark::State& state) {
+  bc::CaseSpec spec = *bc::Catalog::builtin().find_case(state.range(0) == 0 ? "F14s" : "F14");
+  spec.floater.reset();
+  spec.duration = 60.0;
+  std::size_t gauges = 0;
+  for (auto _ : state) {
+    auto out = bs::run_wave_only(spec);
+    gauges = out.channels.size() - 1;  // less the paddle stroke
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["gauges"] = static_cast<double>(gauges);
+  state.SetLabel(state.range(0) == 0 ? "F14s wave only" : "F14 wave only");
+}
+BENCHMARK(BM_WaveOnlyRun)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
 
 // How the cost grows (issue 9): a 20 s run of F14s (spread at 20 deg, second order, flap
 // generation) with one parameter changed from its catalogue value. Arguments: the

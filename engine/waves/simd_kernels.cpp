@@ -3,15 +3,22 @@
 #include <cstdlib>
 
 namespace basintwin::waves::detail {
+namespace {
+thread_local bool scalar_only = false;
+}  // namespace
+
+ScalarKernelsScope::ScalarKernelsScope() : previous_(scalar_only) { scalar_only = true; }
+ScalarKernelsScope::~ScalarKernelsScope() { scalar_only = previous_; }
+bool simd_kernels_available() { return cpu_has_simd_kernels() && !scalar_only; }
 
 #if defined(BASINTWIN_WAVES_AVX2_KERNELS)
-bool simd_kernels_available() {
+bool cpu_has_simd_kernels() {
   static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return has;
 }
 #else
 // Built without the AVX2 file (not x86-64, or another compiler): the scalar paths only.
-bool simd_kernels_available() { return false; }
+bool cpu_has_simd_kernels() { return false; }
 void sincos_avx2(const double*, double*, double*, std::size_t) { std::abort(); }
 void second_order_sums(const double*, std::size_t, const double*, const double*, double, double*) {
   std::abort();

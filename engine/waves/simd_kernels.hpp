@@ -13,7 +13,24 @@ namespace basintwin::waves::detail {
 
 // True when the CPU has AVX2 and FMA and this build has the kernels (x86-64 with GCC or
 // Clang). The functions below may only be called when it is true.
+bool cpu_has_simd_kernels();
+// cpu_has_simd_kernels() unless a ScalarKernelsScope lives on this thread: whether
+// WaveField::sample uses first_order_sums and second_order_sums.
 bool simd_kernels_available();
+
+// For tests: while an instance lives, simd_kernels_available() is false on this thread, so
+// that the scalar loops of WaveField::sample (with the vector sincos_array, which does not
+// look at this) can be compared with the kernels.
+class ScalarKernelsScope {
+ public:
+  ScalarKernelsScope();
+  ~ScalarKernelsScope();
+  ScalarKernelsScope(const ScalarKernelsScope&) = delete;
+  ScalarKernelsScope& operator=(const ScalarKernelsScope&) = delete;
+
+ private:
+  bool previous_;
+};
 
 // The AVX2 sincos of sincos_array (sincos.hpp): n arguments with |x| <= kSincosVectorLimit.
 void sincos_avx2(const double* x, double* s, double* c, std::size_t n);

@@ -21,7 +21,7 @@ void sincos_scalar(const double* x, double* s, double* c, std::size_t n) {
 
 void sincos_array(std::span<const double> x, std::span<double> s, std::span<double> c) {
   assert(s.size() == x.size() && c.size() == x.size());
-  if (simd_kernels_available()) {
+  if (cpu_has_simd_kernels()) {
     sincos_avx2(x.data(), s.data(), c.data(), x.size());
     return;
   }

@@ -9,6 +9,7 @@
 #include "engine/waves/dispersion.hpp"
 #include "engine/waves/interrupt.hpp"
 #include "engine/waves/pair_table.hpp"
+#include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/sincos.hpp"
 #include "engine/waves/validation.hpp"
 #include "engine/waves/wavemaker.hpp"
@@ -116,6 +117,9 @@ void WaveModelOptions::validate() const {
 struct WaveField::PointBins {
   std::vector<Complex> eta;
   std::vector<Complex> phi, u, v, w;  // potential and velocity at the point's depth
+  // With kinematics, the same amplitudes laid out for detail::second_order_sums: per bin the
+  // real parts of (u, v, w, eta), their imaginary parts, then those of (u, v, w, phi).
+  std::vector<double> lanes;
   bool kinematics = false;
   double z = 0.0;
 };
@@ -284,6 +288,41 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
     k_.push_back(c.k);
   }
   freq_first_.push_back(components_.size());
+  {
+    // The (direction, frequency) grid of the first-order kernel, when it takes every
+    // frequency's components in their order: direction indices by first appearance, strictly
+    // increasing within each frequency, and not much sparser than the components.
+    std::vector<double> dirs;
+    std::vector<std::size_t> dir(components_.size());
+    bool ordered = true;
+    for (std::size_t f = 0; f + 1 < freq_first_.size() && ordered; ++f) {
+      for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
+        const auto it = std::find(dirs.begin(), dirs.end(), components_[n].direction);
+        dir[n] = static_cast<std::size_t>(it - dirs.begin());
+        if (it == dirs.end()) dirs.push_back(components_[n].direction);
+        if (n > freq_first_[f] && dir[n] <= dir[n - 1]) ordered = false;
+      }
+    }
+    const std::size_t nf = unique_k_.size(), nd = dirs.size();
+    const std::size_t nfp = (nf + 3) / 4 * 4;
+    if (ordered && nd * nfp <= 2 * components_.size() + 64) {
+      first_nd_ = nd;
+      first_nf_ = nfp;
+      const std::size_t cells = nd * nfp;
+      first_cells_.assign(9 * cells, 0.0);
+      for (std::size_t f = 0; f < nf; ++f) {
+        for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
+          const std::size_t c = dir[n] * nfp + f;
+          const double values[9] = {kx_[n],          ky_[n],
+                                    phase_[n],       omega_bin_[n],
+                                    abs_amp_[n],     gkx_over_omega_[n],
+                                    gky_over_omega_[n], gk_over_omega_[n],
+                                    k_[n]};
+          for (int q = 0; q < 9; ++q) first_cells_[q * cells + c] = values[q];
+        }
+      }
+    }
+  }
   if (options_.second_order) {
     pairs_ = std::make_unique<PairTable>(detail::PairTable(components_, bin_, basin_.depth, g));
     PairTable& pt = *pairs_;
@@ -540,6 +579,20 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
       }
     }
   }
+  if (kinematics) {
+    bins->lanes.resize(16 * nb);
+    for (std::size_t j = 0; j < nb; ++j) {
+      double* l = bins->lanes.data() + 16 * j;
+      const Complex q[8] = {bins->u[j], bins->v[j], bins->w[j], bins->eta[j],
+                            bins->u[j], bins->v[j], bins->w[j], bins->phi[j]};
+      for (int i = 0; i < 4; ++i) {
+        l[i] = q[i].real();
+        l[4 + i] = q[i].imag();
+        l[8 + i] = q[4 + i].real();
+        l[12 + i] = q[4 + i].imag();
+      }
+    }
+  }
   return bins;
 }
 
@@ -618,21 +671,46 @@ double WaveField::elevation(double x, double y, double t) const {
 KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   KinematicsSample s;
   const double h = basin_.depth, g = options_.gravity, rho = options_.water_density;
-  thread_local std::vector<Complex> w;
-  time_factors(t, &w);
+  // The time factors depend on t only (and the bin grid): one evaluation serves every point
+  // sampled at the same time (a floater's strips at one kinematics node).
+  struct TimeFactors {
+    bool valid = false;
+    double df = 0.0, t = 0.0;
+    std::vector<Complex> w;
+    std::vector<double> wr, wi;
+  };
+  thread_local TimeFactors tf;
+  const std::size_t nb = static_cast<std::size_t>(2 * max_bin_ + 1);
+  if (!(tf.valid && tf.df == df_ && tf.t == t && tf.w.size() == nb)) {
+    time_factors(t, &tf.w);
+    tf.wr.resize(nb);
+    tf.wi.resize(nb);
+    for (std::size_t j = 0; j < nb; ++j) {
+      tf.wr[j] = tf.w[j].real();
+      tf.wi[j] = tf.w[j].imag();
+    }
+    tf.df = df_;
+    tf.t = t;
+    tf.valid = true;
+  }
+  const std::vector<Complex>& w = tf.w;
+  const bool simd = detail::simd_kernels_available();
   const std::size_t n_comp = components_.size();
   const std::size_t n_freq = unique_k_.size();
   // First order: c_n = a_n e^{i (k_n . x - omega_n t + phi_n)} = cr_n + i ci_n (omega_n on
   // its bin, as the time factors w of the second order), all phases through one vector sincos.
   thread_local std::vector<double> phase, sn, cs;
-  phase.resize(n_comp);
-  sn.resize(n_comp);
-  cs.resize(n_comp);
   const double x = p.x(), y = p.y();
-  for (std::size_t n = 0; n < n_comp; ++n) {
-    phase[n] = kx_[n] * x + ky_[n] * y + phase_[n] - omega_bin_[n] * t;
+  const bool first_kernel = simd && !first_cells_.empty();
+  if (!first_kernel) {
+    phase.resize(n_comp);
+    sn.resize(n_comp);
+    cs.resize(n_comp);
+    for (std::size_t n = 0; n < n_comp; ++n) {
+      phase[n] = kx_[n] * x + ky_[n] * y + phase_[n] - omega_bin_[n] * t;
+    }
+    detail::sincos_array(phase, sn, cs);
   }
-  detail::sincos_array(phase, sn, cs);
   // Per frequency, the sums over its components (directions) that the kinematics need; the
   // depth profiles then multiply them (they depend on the frequency and z only):
   //   u = cz [sum g kx/omega cr, sum g ky/omega cr] and sz sum g k/omega ci,
@@ -643,7 +721,26 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   thread_local std::vector<FrequencySums> sums;
   sums.resize(n_freq);
   double eta1 = 0.0;
-  for (std::size_t f = 0; f < n_freq; ++f) {
+  if (first_kernel) {
+    // The same sums with four frequencies per batch (simd_kernels.hpp).
+    thread_local std::vector<double> lane_sums;
+    lane_sums.resize(7 * first_nf_);
+    const std::size_t cells = first_nd_ * first_nf_;
+    const double* c = first_cells_.data();
+    const detail::FirstOrderCells grid{c,             c + cells,     c + 2 * cells,
+                                       c + 3 * cells, c + 4 * cells, c + 5 * cells,
+                                       c + 6 * cells, c + 7 * cells, c + 8 * cells,
+                                       first_nd_,     first_nf_};
+    detail::first_order_sums(grid, x, y, t, lane_sums.data());
+    const double* l = lane_sums.data();
+    const std::size_t nf = first_nf_;
+    for (std::size_t f = 0; f < n_freq; ++f) {
+      sums[f] = FrequencySums{l[f],          l[nf + f],     l[2 * nf + f], l[3 * nf + f],
+                              l[4 * nf + f], l[5 * nf + f], l[6 * nf + f]};
+      eta1 += sums[f].cr;
+    }
+  }
+  for (std::size_t f = 0; f < n_freq && !first_kernel; ++f) {
     FrequencySums q;  // a local, so that the sums stay in registers
     for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
       const double cr = abs_amp_[n] * cs[n], ci = abs_amp_[n] * sn[n];
@@ -660,9 +757,19 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   }
   std::shared_ptr<const PointBins> bins;
   double eta2 = 0.0;
+  double lanes[8];  // the second-order sums of detail::second_order_sums
+  bool have_lanes = false;
+  const double two_pi_df = 2.0 * std::numbers::pi * df_;
   if (pairs_) {
     bins = second_order_bins(p);
-    eta2 = real_dot(bins->eta, w);
+    if (simd && bins->kinematics) {
+      detail::second_order_sums(bins->lanes.data(), nb, tf.wr.data(), tf.wi.data(), two_pi_df,
+                                lanes);
+      eta2 = lanes[3];
+      have_lanes = true;
+    } else {
+      eta2 = real_dot(bins->eta, w);
+    }
   }
   s.elevation = eta1 + eta2;
   const double z = p.z();
@@ -709,8 +816,12 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   if (bins && bins->kinematics) {
     Eigen::Vector3d u2 = Eigen::Vector3d::Zero(), a2 = Eigen::Vector3d::Zero();
     double phit = 0.0;
-    const double two_pi_df = 2.0 * std::numbers::pi * df_;
-    for (std::size_t j = 0; j < w.size(); ++j) {
+    if (have_lanes) {
+      u2 = Eigen::Vector3d(lanes[0], lanes[1], lanes[2]);
+      a2 = Eigen::Vector3d(lanes[4], lanes[5], lanes[6]);
+      phit = lanes[7];
+    }
+    for (std::size_t j = 0; j < w.size() && !have_lanes; ++j) {
       const Complex d = Complex(0.0, -two_pi_df * static_cast<double>(j)) * w[j];
       u2.x() += (bins->u[j] * w[j]).real();
       u2.y() += (bins->v[j] * w[j]).real();

@@ -156,6 +156,14 @@ class WaveField final : public WaveKinematics {
   std::vector<int> free_bin_;
   std::vector<double> free_kx_, free_ky_;
   bool free_in_field_ = false;
+  // The first-order data on the (direction, frequency) grid for the SIMD kernel of sample()
+  // (detail::first_order_sums): per cell d * first_nf_ + f (first_nf_ the frequency count
+  // rounded up to four lanes) the component's kx, ky, phase, bin frequency, amplitude,
+  // g kx / omega, g ky / omega, g k / omega and k, zero for an empty cell. Empty (and the
+  // kernel unused) unless every frequency lists its directions in one increasing order, so
+  // that the kernel's sums take the scalar loop's terms in the scalar loop's order.
+  std::vector<double> first_cells_;
+  std::size_t first_nd_ = 0, first_nf_ = 0;
 
   struct Anchor {
     Eigen::Vector3d p;

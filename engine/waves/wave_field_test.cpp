@@ -28,6 +28,8 @@
 #include "engine/waves/dispersion.hpp"
 #include "engine/waves/focused_group.hpp"
 #include "engine/waves/second_order.hpp"
+#include "engine/waves/simd_kernels.hpp"
+#include "engine/waves/sincos.hpp"
 #include "engine/waves/wavemaker.hpp"
 #include "tests/testing/closeness.hpp"
 
@@ -351,6 +353,55 @@ TEST(WaveField, AnchorsReproduceTheExactSecondOrderKinematics) {
   const auto dry = exact.sample(Eigen::Vector3d(7.73, 15.0, 1.0), 30.0);
   EXPECT_FALSE(dry.wet);
   EXPECT_EQ(dry.velocity.norm(), 0.0);
+}
+
+TEST(WaveField, SimdKernelsGiveTheScalarResultsBitForBit) {
+  // simd_kernels.hpp: the AVX2 lanes run across independent sums (frequencies of the first
+  // order, quantities of the second order), each sum taking the scalar loop's terms in its
+  // order, with no contraction: the samples must be equal, not close. Spread F14 (15
+  // directions x 108 frequencies, the catalogue's F14s grid), flap, second order, anchors and
+  // points displaced from them, wet and dry, before, at and after the focus.
+  if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
+  const bw::Basin basin;
+  const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
+  bw::WaveField w(components, basin, options(bw::Generation::kFlap));
+  const std::vector<Eigen::Vector3d> anchors{{7.73, 15.0, -0.3}, {7.0, 14.2, -0.05}};
+  w.prepare_points(anchors);
+  int compared = 0;
+  for (const Eigen::Vector3d& q :
+       {Eigen::Vector3d(7.73, 15.0, -0.3), Eigen::Vector3d(7.75, 14.98, -0.28),
+        Eigen::Vector3d(7.0, 14.2, 0.04), Eigen::Vector3d(3.0, 11.0, -2.5)}) {
+    for (const double t : {0.0, 12.345, 29.9, 30.0, 31.05, 59.995}) {
+      const bw::KinematicsSample fast = w.sample(q, t);
+      bw::KinematicsSample slow;
+      {
+        const bw::detail::ScalarKernelsScope scalar;
+        ASSERT_FALSE(bw::detail::simd_kernels_available());
+        slow = w.sample(q, t);
+      }
+      EXPECT_EQ(fast.wet, slow.wet);
+      EXPECT_EQ(fast.elevation, slow.elevation) << q.transpose() << " t " << t;
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_EQ(fast.velocity[i], slow.velocity[i]) << q.transpose() << " t " << t;
+        EXPECT_EQ(fast.acceleration[i], slow.acceleration[i]) << q.transpose() << " t " << t;
+      }
+      EXPECT_EQ(fast.dynamic_pressure, slow.dynamic_pressure) << q.transpose() << " t " << t;
+      compared += fast.wet ? 1 : 0;
+    }
+  }
+  EXPECT_GT(compared, 12);  // most samples are wet: the kinematics were compared
+  // The vector sincos: the same bits as the scalar dispatch would give on this CPU, element by
+  // element whatever the array length (tails) and for the libm lanes beyond the limit.
+  std::vector<double> x{0.1, -2.0, 1e3, 3e9, 0.785398163397448, -1e10, 7.0};
+  std::vector<double> s1(x.size()), c1(x.size());
+  bw::detail::sincos_array(x, s1, c1);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double s2 = 0.0, c2 = 0.0;
+    bw::detail::sincos_array(std::span<const double>(&x[i], 1), std::span<double>(&s2, 1),
+                             std::span<double>(&c2, 1));
+    EXPECT_EQ(s1[i], s2) << x[i];
+    EXPECT_EQ(c1[i], c2) << x[i];
+  }
 }
 
 TEST(WaveField, WheelerStretchingAtTheCrestEqualsTheSurfaceValueOfLinearTheory) {
