@@ -171,7 +171,8 @@ bool CalibrationStore::requeue(std::int64_t id) {
   store_.write_transaction([&](sqlite::Connection& db) {
     Statement update(db,
                      "UPDATE calibrations SET state = 'QUEUED', started_at = NULL, "
-                     "progress_json = '{}' WHERE id = ? AND state = 'RUNNING'");
+                     "progress_json = '{}', attempts = MAX(attempts - 1, 0) WHERE id = ? AND "
+                     "state = 'RUNNING'");
     update.bind(1, id).run();
     changed = db.changes() > 0;
   });

@@ -69,7 +69,8 @@ class CalibrationStore {
   bool finish(std::int64_t id, const CalibrationOutcomeRecord& outcome);
   // QUEUED -> CANCELLED. False when it was not QUEUED.
   bool cancel_queued(std::int64_t id);
-  // RUNNING -> QUEUED (a drain stopped the fit; it starts again from the beginning).
+  // RUNNING -> QUEUED (a drain stopped the fit; it starts again from the beginning, and the
+  // stopped start does not count as an attempt).
   bool requeue(std::int64_t id);
   // Start-up after a crash: every RUNNING calibration goes back to QUEUED, or to FAILED
   // ("interrupted ...") once it has been started max_attempts times. Returns the requeued
