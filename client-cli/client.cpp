@@ -54,6 +54,7 @@ Client::Client(const GlobalOptions& options) : options_(options) {
   channel_ = grpc::CreateCustomChannel(options_.server, credentials(options_), arguments);
   runs_ = v1::Runs::NewStub(channel_);
   catalog_ = v1::CaseCatalog::NewStub(channel_);
+  calibrations_ = v1::Calibrations::NewStub(channel_);
 }
 
 std::unique_ptr<grpc::ClientContext> Client::context(Deadline deadline) const {
@@ -273,6 +274,25 @@ v1::Batch Client::watch_batch(std::int64_t batch_id,
   return follow<v1::Batch>(
       [&](grpc::ClientContext* context) { return runs_->WatchBatch(context, request); }, update,
       "watching batch " + std::to_string(batch_id));
+}
+
+v1::Calibration Client::watch_calibration(
+    std::int64_t id, const std::function<void(const v1::Calibration&)>& update) {
+  v1::WatchCalibrationRequest request;
+  request.set_id(id);
+  return follow<v1::Calibration>(
+      [&](grpc::ClientContext* context) { return calibrations_->Watch(context, request); },
+      update, "watching calibration " + std::to_string(id));
+}
+
+v1::Calibration Client::get_calibration(std::int64_t id, bool details) {
+  v1::GetCalibrationRequest request;
+  request.set_id(id);
+  request.set_details(details);
+  v1::Calibration response;
+  check(calibrations_->Get(context().get(), request, &response),
+        "reading calibration " + std::to_string(id));
+  return response;
 }
 
 void Client::notice(const std::string& line) const {

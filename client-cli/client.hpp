@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "basintwin/v1/calibration.grpc.pb.h"
 #include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "client-cli/options.hpp"
@@ -37,6 +38,7 @@ class Client {
 
   v1::Runs::Stub& runs() { return *runs_; }
   v1::CaseCatalog::Stub& catalog() { return *catalog_; }
+  v1::Calibrations::Stub& calibrations() { return *calibrations_; }
 
   // Throws CliError when status is not OK; `what` names the call for the sentence
   // ("listing runs").
@@ -64,6 +66,10 @@ class Client {
   // --reconnect seconds (telling the notice sink), then fails as any call does.
   v1::Run watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update);
   v1::Batch watch_batch(std::int64_t batch_id, const std::function<void(const v1::Batch&)>& update);
+  // Follows Calibrations.Watch the same way.
+  v1::Calibration watch_calibration(std::int64_t id,
+                                    const std::function<void(const v1::Calibration&)>& update);
+  v1::Calibration get_calibration(std::int64_t id, bool details);
 
   // Where one-line messages about the connection go (the CLI: stderr). Unset: nowhere.
   void set_notice(std::function<void(const std::string&)> sink) { notice_ = std::move(sink); }
@@ -79,6 +85,7 @@ class Client {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Runs::Stub> runs_;
   std::unique_ptr<v1::CaseCatalog::Stub> catalog_;
+  std::unique_ptr<v1::Calibrations::Stub> calibrations_;
 };
 
 // Adds one chunk to the series being assembled (exposed for the unit tests). Throws

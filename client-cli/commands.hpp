@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <string>
@@ -29,6 +30,13 @@ void register_submit_commands(CLI::App& app, Session& session);  // submit, batc
 void register_run_commands(CLI::App& app, Session& session);     // runs, show, watch, cancel
 void register_result_commands(CLI::App& app, Session& session);  // series, decomposition
 void register_upload_commands(CLI::App& app, Session& session);  // upload, compare
+// calibrate, calibrations, calibration, cancel-calibration
+void register_calibration_commands(CLI::App& app, Session& session);
+
+// A calibration spec read for a server: every {"csv": PATH} record becomes {"csv_text":
+// CONTENTS} (PATH relative to spec_dir), so the server needs none of the client's files.
+// Throws CliError(kInvalidArgument) naming the field of a file it cannot read.
+nlohmann::json inline_calibration_files(nlohmann::json spec, const std::string& spec_dir);
 
 // Follows a batch to its final state with progress on stderr, reports failed members, and
 // returns the exit code of the outcome (kSuccess, kRunFailed, kRunCancelled).

@@ -1,6 +1,7 @@
 # basintwin::proto: the one contract between server, CLI and other clients. Generated C++
 # (messages and gRPC stubs) from proto/basintwin/v1/*.proto.
 set(BASINTWIN_PROTOS
+  basintwin/v1/calibration.proto
   basintwin/v1/catalog.proto
   basintwin/v1/runs.proto
   basintwin/v1/worker.proto

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "engine/cases/catalog.hpp"
+#include "server/bridge/calibration_engine.hpp"
 #include "server/bridge/engine_adapter.hpp"
 #include "server/grpc/serve_command.hpp"
 #include "server/grpc/worker_command.hpp"
@@ -26,7 +27,10 @@ int main(int argc, char** argv) {
       app, [&] { return std::make_unique<bs::CaseEngine>(catalog); },
       [] { return std::make_unique<bs::HarmonicAnalyzer>(); },
       [&] { return std::make_unique<bs::EngineCatalogSource>(catalog); },
-      [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); });
+      [] { return std::make_unique<bs::AnalysisSeriesAnalyzer>(); },
+      [](const std::filesystem::path& floaters, const std::filesystem::path& saved) {
+        return std::make_unique<bs::FitEngine>(floaters, saved);
+      });
   bs::register_worker_command(app, [&] { return std::make_unique<bs::CaseEngine>(catalog); });
   bs::register_offline_commands(app);
   try {

@@ -101,3 +101,90 @@ void resolve_floater_ids(json& case_doc, const FloaterFolder& folder) {
 }
 
 }  // namespace basintwin::calibration
+
+namespace basintwin::calibration {
+
+FloaterRegistry::FloaterRegistry(const std::filesystem::path& folder,
+                                 const std::filesystem::path& saved_dir) {
+  if (!folder.empty()) folder_ = read_floater_folder(folder);
+  std::error_code ec;
+  std::filesystem::create_directories(saved_dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + saved_dir.string() + ": " + ec.message());
+  saved_ = read_floater_folder(saved_dir);
+  for (const auto& [id, entry] : saved_.by_id) {
+    if (const auto* other = folder_.find(id)) {
+      throw std::runtime_error("--floaters: " + other->file.string() + ": id \"" + id +
+                               "\" is also the id of the fitted floater " +
+                               entry.file.string() +
+                               "; rename one of them (every floater id names one floater)");
+    }
+  }
+}
+
+std::optional<json> FloaterRegistry::find(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  if (const auto* e = folder_.find(id)) return e->document;
+  if (const auto* e = saved_.find(id)) return e->document;
+  return std::nullopt;
+}
+
+std::string FloaterRegistry::taken(const std::string& id) const {
+  if (floaters::find_builtin_floater(id) != nullptr) return "a built-in floater";
+  std::lock_guard lock(mutex_);
+  if (const auto* e = folder_.find(id)) return "the floater file " + e->file.string() + " (--floaters)";
+  if (const auto* e = saved_.find(id)) return "the fitted floater " + e->file.string();
+  return "";
+}
+
+std::string FloaterRegistry::ids() const {
+  std::lock_guard lock(mutex_);
+  std::string s;
+  for (const auto* f : {&folder_, &saved_}) {
+    for (const auto& [id, e] : f->by_id) s += (s.empty() ? "" : ", ") + id;
+  }
+  return s;
+}
+
+bool is_saveable_floater_id(const std::string& id) {
+  if (id.empty() || id.size() > 100 || id[0] == '.') return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+           c == '.' || c == '_' || c == '-';
+  });
+}
+
+void FloaterRegistry::save(const std::string& id, json definition) {
+  if (!is_saveable_floater_id(id)) {
+    throw std::runtime_error("floater id \"" + id +
+                             "\" cannot name a file: 1 to 100 of A-Z a-z 0-9 . _ -, not starting "
+                             "with a dot");
+  }
+  if (floaters::find_builtin_floater(id) != nullptr) {
+    throw std::runtime_error("floater id \"" + id + "\" is a built-in floater's");
+  }
+  definition["id"] = id;
+  const auto parsed = floaters::parse_floater(definition, "floater");
+  if (!parsed.ok()) {
+    throw std::runtime_error("the fitted floater \"" + id + "\" is not a valid definition: " +
+                             parsed.errors.front());
+  }
+  std::lock_guard lock(mutex_);
+  if (const auto* e = folder_.find(id)) {
+    throw std::runtime_error("floater id \"" + id + "\" is the floater file " + e->file.string() +
+                             "'s (--floaters)");
+  }
+  const auto file = saved_.dir / (id + ".json");
+  const auto tmp = saved_.dir / ("." + id + ".json.tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << definition.dump(2) << "\n";
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
+  saved_.by_id[id] = {file, std::move(definition)};
+}
+
+}  // namespace basintwin::calibration

@@ -129,8 +129,6 @@ struct CalibrationOptions {
   // Progress between iterations is published at most this often (and stored only per
   // iteration).
   std::chrono::milliseconds progress_interval{500};
-  // Fitted curves: samples per series at most (decimated beyond).
-  std::size_t curve_points = 2000;
   int default_page_size = 50;
   int max_page_size = 1000;
 };

@@ -345,8 +345,20 @@ NewRun ServiceCore::prepare_run(const json& spec, int group_index, const std::st
   run.group_index = group_index;
   run.case_name = case_name;
   run.phase_deg = phase_of(spec);
-  return finish_run(std::move(run), [&] { return engine_.canonicalize(canonical_json(spec)); },
-                    field);
+  return finish_run(
+      std::move(run),
+      [&] { return engine_.canonicalize(canonical_json(with_named_floater(spec))); }, field);
+}
+
+json ServiceCore::with_named_floater(const json& spec) const {
+  if (!floater_lookup_ || !spec.is_object()) return spec;
+  const auto it = spec.find("floater");
+  if (it == spec.end() || !it->is_string()) return spec;
+  const auto definition = floater_lookup_(it->get<std::string>());
+  if (!definition) return spec;
+  json out = spec;
+  out["floater"] = json::parse(*definition);
+  return out;
 }
 
 NewRun ServiceCore::prepare_variant(const json& base, const std::vector<SpecEdit>& edits,
@@ -357,7 +369,8 @@ NewRun ServiceCore::prepare_variant(const json& base, const std::vector<SpecEdit
   run.case_name = case_name;
   run.phase_deg = phase_deg;
   return finish_run(
-      std::move(run), [&] { return engine_.canonicalize_variant(canonical_json(base), edits); },
+      std::move(run),
+      [&] { return engine_.canonicalize_variant(canonical_json(with_named_floater(base)), edits); },
       field);
 }
 

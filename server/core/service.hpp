@@ -345,6 +345,14 @@ class ServiceCore {
   const ServiceOptions& options() const { return options_; }
   RunEngine& engine() { return engine_; }
 
+  // Floaters a case may name by id beyond the engine's built-ins (serve --floaters DIR and
+  // the floaters the server's calibrations fitted): the definition's JSON text, nullopt for
+  // an id it does not know. A submitted spec whose "floater" is such an id is canonicalised
+  // with the definition inline (so a stored run's spec carries its floater). Set before
+  // start(); the lookup must be safe for concurrent calls.
+  using FloaterLookup = std::function<std::optional<std::string>(const std::string& id)>;
+  void set_floater_lookup(FloaterLookup lookup) { floater_lookup_ = std::move(lookup); }
+
  private:
   SubmitResult submit(const NewBatch& batch, std::vector<NewRun> runs, bool fresh);
   NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
@@ -371,8 +379,12 @@ class ServiceCore {
                       const std::string& what);
   int page_size(int requested) const;
 
+  // The spec with a floater named by a lookup id inline (unchanged otherwise).
+  nlohmann::json with_named_floater(const nlohmann::json& spec) const;
+
   RunEngine& engine_;
   PairAnalyzer& analyzer_;
+  FloaterLookup floater_lookup_;
   const SeriesAnalyzer* series_;
   ServiceOptions options_;
   Store store_;

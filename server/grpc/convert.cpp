@@ -1,5 +1,7 @@
 #include "server/grpc/convert.hpp"
 
+#include <nlohmann/json.hpp>
+
 namespace basintwin::server {
 
 v1::RunState to_proto(RunState state) {
@@ -176,6 +178,52 @@ void to_proto(const SubmitResult& result, v1::SubmitResponse* out) {
   to_proto(result.batch, out->mutable_batch());
   for (const auto& run : result.runs) to_proto(run, out->add_runs());
   out->set_reused_runs(result.reused_runs);
+}
+
+void to_proto(const CalibrationRecord& c, v1::Calibration* out) {
+  out->set_id(c.id);
+  out->set_name(c.name);
+  out->set_label(c.label);
+  out->set_state(to_proto(c.state));
+  out->set_error(c.error);
+  out->set_attempts(c.attempts);
+  out->set_base_floater(c.base_floater);
+  out->set_calibrated_floater(c.calibrated_floater);
+  out->set_created_at_unix_ms(c.created_at);
+  out->set_started_at_unix_ms(c.started_at.value_or(0));
+  out->set_finished_at_unix_ms(c.finished_at.value_or(0));
+  out->set_spec_json(c.spec_json);
+  if (c.result_json) out->set_result_json(*c.result_json);
+  if (c.history_json) out->set_history_json(*c.history_json);
+  if (c.floater_json) out->set_floater_json(*c.floater_json);
+  if (c.curves_json) out->set_curves_json(*c.curves_json);
+  const auto p = nlohmann::json::parse(c.progress_json, nullptr, false);
+  if (!p.is_object()) return;
+  v1::CalibrationProgress* g = out->mutable_progress();
+  auto num = [&](const char* key) {
+    const auto it = p.find(key);
+    return it != p.end() && it->is_number() ? it->get<double>() : 0.0;
+  };
+  auto integer = [&](const char* key) {
+    const auto it = p.find(key);
+    return it != p.end() && it->is_number() ? it->get<std::int64_t>() : std::int64_t{0};
+  };
+  if (p.contains("stage") && p["stage"].is_string()) g->set_stage(p["stage"].get<std::string>());
+  g->set_iteration(static_cast<int>(integer("iteration")));
+  g->set_max_iterations(static_cast<int>(integer("max_iterations")));
+  g->set_cost(num("cost"));
+  g->set_initial_cost(num("initial_cost"));
+  g->set_gradient_max_norm(num("gradient_max_norm"));
+  g->set_step_norm(num("step_norm"));
+  g->set_trust_region_radius(num("trust_region_radius"));
+  g->set_step_accepted(p.value("step_accepted", false));
+  g->set_engine_runs(integer("engine_runs"));
+  g->set_engine_runs_per_iteration(integer("engine_runs_per_iteration"));
+  g->set_engine_runs_planned(integer("engine_runs_planned"));
+  g->set_elapsed_s(num("elapsed_s"));
+  g->set_threads(static_cast<int>(integer("threads")));
+  if (p.contains("termination") && p["termination"].is_string())
+    g->set_termination(p["termination"].get<std::string>());
 }
 
 }  // namespace basintwin::server

@@ -1,7 +1,9 @@
 // Conversions between the core's records and the basintwin.v1 messages.
 #pragma once
 
+#include "basintwin/v1/calibration.pb.h"
 #include "basintwin/v1/runs.pb.h"
+#include "server/core/calibrations.hpp"
 #include "server/core/service.hpp"
 
 namespace basintwin::server {
@@ -21,6 +23,10 @@ CompareRequest from_proto(const v1::CompareRunsRequest& request);
 // A decomposition as GetDecomposition answers: its record, and its parts when SUCCEEDED.
 void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_index,
                             v1::Decomposition* out);
+
+// A calibration; its result, history, floater and curves when the record carries them (read
+// with details). Progress from the record's progress JSON (unknown keys ignored).
+void to_proto(const CalibrationRecord& record, v1::Calibration* out);
 
 // std::nullopt for the UNSPECIFIED values (a filter that matches everything).
 std::optional<RunState> from_proto(v1::RunState state);

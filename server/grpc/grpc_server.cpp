@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 
+#include "server/grpc/calibrations_service.hpp"
 #include "server/grpc/catalog_service.hpp"
 #include "server/grpc/runs_service.hpp"
 #include "server/grpc/worker_service.hpp"
@@ -52,6 +53,11 @@ GrpcServer::GrpcServer(ServiceCore& core, GrpcServerOptions options) {
     catalog_service_ = std::make_unique<CatalogService>(*options.catalog, options.auth_token);
     builder.RegisterService(catalog_service_.get());
   }
+  if (options.calibrations != nullptr) {
+    calibrations_service_ = std::make_unique<CalibrationsService>(
+        *options.calibrations, options.auth_token, options.request_threads);
+    builder.RegisterService(calibrations_service_.get());
+  }
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0) {
     throw std::runtime_error("grpc-listen = " + options.listen +
@@ -72,6 +78,7 @@ void GrpcServer::shutdown(std::chrono::milliseconds grace) {
   }
   if (service_) service_->stop();
   if (worker_service_) worker_service_->stop();
+  if (calibrations_service_) calibrations_service_->stop();
 }
 
 }  // namespace basintwin::server

@@ -21,6 +21,8 @@ class RunsService;
 class WorkerService;
 class CatalogService;
 class CatalogSource;
+class CalibrationsService;
+class Calibrations;
 
 struct GrpcServerOptions {
   // host:port to listen on; port 0 picks a free port (see GrpcServer::port()).
@@ -37,6 +39,8 @@ struct GrpcServerOptions {
   // TLS (grpc::SslServerCredentials with this certificate and key; no client
   // certificates); none: plaintext.
   std::optional<TlsFiles> tls;
+  // The calibration jobs to serve as basintwin.v1.Calibrations (not owned; none: not served).
+  Calibrations* calibrations = nullptr;
 };
 
 // True for 127.0.0.0/8, localhost and [::1] listen addresses.
@@ -61,6 +65,7 @@ class GrpcServer {
   std::unique_ptr<RunsService> service_;
   std::unique_ptr<WorkerService> worker_service_;
   std::unique_ptr<CatalogService> catalog_service_;
+  std::unique_ptr<CalibrationsService> calibrations_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   bool stopped_ = false;

@@ -87,7 +87,8 @@ std::unique_ptr<RunExecutor> make_run_executor(const ServeOptions& options,
 }
 
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
-              const CatalogSource* catalog, const SeriesAnalyzer* series) {
+              const CatalogSource* catalog, const SeriesAnalyzer* series,
+              CalibrationEngine* calibration) {
   if (!(options.run_time_limit_s >= 0.0) || !std::isfinite(options.run_time_limit_s)) {
     throw std::invalid_argument("run-time-limit = " + std::to_string(options.run_time_limit_s) +
                                 ": must be >= 0 s (0: no limit)");
@@ -163,6 +164,18 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                      return make_run_executor(options, server_address, store, run_engine,
                                               std::move(listener));
                    });
+  std::unique_ptr<Calibrations> calibrations;
+  if (calibration != nullptr) {
+    core.set_floater_lookup(
+        [calibration](const std::string& id) { return calibration->floater_definition(id); });
+    CalibrationOptions calibration_options;
+    calibration_options.threads =
+        options.calibration_threads > 0 ? options.calibration_threads : options.workers;
+    calibration_options.time_limit_s = options.calibration_time_limit_s;
+    calibration_options.max_attempts = options.max_attempts;
+    calibrations = std::make_unique<Calibrations>(core, *calibration, calibration_options);
+    grpc_options.calibrations = calibrations.get();
+  }
   GrpcServer server(core, grpc_options);
   server_address = grpc_options.listen.substr(0, grpc_options.listen.rfind(':')) + ":" +
                    std::to_string(server.port());
@@ -177,6 +190,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                              : std::string()) +
                         ", engine " + engine.version());
   core.start();
+  if (calibrations) calibrations->start();
   std::unique_ptr<HttpServer> http_server;
   if (!options.http_listen.empty()) {
     http_server =
@@ -184,7 +198,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                                                              .auth_token = grpc_options.auth_token,
                                                              .static_dir = options.http_static_dir,
                                                              .catalog = catalog,
-                                                             .tls = grpc_options.tls});
+                                                             .tls = grpc_options.tls,
+                                                             .calibrations = calibrations.get()});
     log_line("serve", std::string(grpc_options.tls ? "HTTPS" : "HTTP") + " gateway on " +
                           options.http_listen.substr(0, options.http_listen.rfind(':')) + ":" +
                           std::to_string(http_server->port()));
@@ -197,13 +212,15 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
                         ": draining (grace " + std::to_string(grace.count()) + " ms)");
   if (http_server) http_server->shutdown();
   server.shutdown(std::chrono::milliseconds(std::min<long>(grace.count(), 2000)));
+  if (calibrations) calibrations->shutdown();
   core.shutdown(grace);
   log_line("serve", "stopped");
   return 0;
 }
 
 void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFactory make_analyzer,
-                            CatalogFactory make_catalog, SeriesAnalyzerFactory make_series) {
+                            CatalogFactory make_catalog, SeriesAnalyzerFactory make_series,
+                            CalibrationEngineFactory make_calibration) {
   auto options = std::make_shared<ServeOptions>();
   CLI::App* serve = app.add_subcommand(
       "serve", "Run the service: durable queue, SQLite store and gRPC API (loopback by default).");
@@ -260,6 +277,22 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                    "Times a run is started before an expired lease makes it FAILED")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  serve->add_option("--floaters", options->floaters_dir,
+                    "Folder of floater definitions (every DIR/*.json, registered by its id) that "
+                    "cases and calibrations may name; fitted floaters are saved in "
+                    "DATA_DIR/floaters");
+  serve
+      ->add_option("--calibration-threads", options->calibration_threads,
+                   "Engine threads of one calibration at most (0: the --workers count); "
+                   "calibrations run one at a time beside the runs")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
+  serve
+      ->add_option("--calibration-time-limit", options->calibration_time_limit_s,
+                   "Wall-time limit of one calibration [s]; a fit past it is stopped and "
+                   "stored FAILED (0: no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   serve->add_option("--auth-token-file", options->auth_token_file,
                     "File with the bearer token every call must present; required to listen "
                     "beyond loopback");
@@ -299,7 +332,8 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                    "docs/server.md, Admission)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  serve->callback([options, slurm_options, make_engine, make_analyzer, make_catalog, make_series] {
+  serve->callback([options, slurm_options, make_engine, make_analyzer, make_catalog, make_series,
+                   make_calibration] {
     if (options->executor != "slurm") {
       for (const CLI::Option* option : slurm_options) {
         if (option->count() == 0) continue;
@@ -312,7 +346,16 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
     const auto analyzer = make_analyzer();
     const auto catalog = make_catalog ? make_catalog() : nullptr;
     const auto series = make_series ? make_series() : nullptr;
-    const int code = run_serve(*options, *engine, *analyzer, catalog.get(), series.get());
+    if (!make_calibration && !options->floaters_dir.empty()) {
+      throw std::invalid_argument("floaters = " + options->floaters_dir.string() +
+                                  ": this server has no calibration engine to read them");
+    }
+    const auto calibration =
+        make_calibration
+            ? make_calibration(options->floaters_dir, options->data_dir / "floaters")
+            : nullptr;
+    const int code =
+        run_serve(*options, *engine, *analyzer, catalog.get(), series.get(), calibration.get());
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "server/core/calibrations.hpp"
 #include "server/core/interfaces.hpp"
 #include "server/executor/run_executor.hpp"
 #include "server/grpc/catalog_service.hpp"
@@ -29,6 +30,13 @@ struct ServeOptions {
   // Read-only SQLite connections for fetches (StoreOptions::read_connections; 0: reads share
   // the writer's connection and wait for its write transactions).
   int read_connections = 2;
+  // Floater definitions cases and calibrations may name by id (every DIR/*.json); empty:
+  // none. Fitted floaters are saved in DATA_DIR/floaters either way.
+  std::filesystem::path floaters_dir;
+  // Engine threads of one calibration at most; 0: the --workers count.
+  int calibration_threads = 0;
+  // Wall-time limit of one calibration [s]; 0: none.
+  double calibration_time_limit_s = 0.0;
   // File holding the bearer token (first line, surrounding whitespace ignored).
   std::filesystem::path auth_token_file;
   // PEM certificate (chain) and private key for TLS on gRPC; both or neither.
@@ -79,17 +87,25 @@ using EngineFactory = std::function<std::unique_ptr<RunEngine>()>;
 using AnalyzerFactory = std::function<std::unique_ptr<PairAnalyzer>()>;
 using CatalogFactory = std::function<std::unique_ptr<CatalogSource>()>;
 using SeriesAnalyzerFactory = std::function<std::unique_ptr<SeriesAnalyzer>()>;
+// The calibration engine over the floaters of floaters_dir (empty: none) and the folder where
+// fitted floaters are saved (DATA_DIR/floaters).
+using CalibrationEngineFactory = std::function<std::unique_ptr<CalibrationEngine>(
+    const std::filesystem::path& floaters_dir, const std::filesystem::path& saved_dir)>;
 
 // Runs the service until SIGINT or SIGTERM. Returns the process exit code. With a catalog
 // the CaseCatalog service (and /api/v1/cases) is served too; with a series analyzer the
 // spectra.
+// With a calibration engine, calibrations are served too (basintwin.v1.Calibrations,
+// /api/v1/calibrations) and cases may name its floaters.
 int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& analyzer,
-              const CatalogSource* catalog = nullptr, const SeriesAnalyzer* series = nullptr);
+              const CatalogSource* catalog = nullptr, const SeriesAnalyzer* series = nullptr,
+              CalibrationEngine* calibration = nullptr);
 
 // Adds `serve` to app; the factories give the engine, analyzer and (optional) catalogue
 // and series analyzer the service runs.
 void register_serve_command(CLI::App& app, EngineFactory make_engine,
                             AnalyzerFactory make_analyzer, CatalogFactory make_catalog = {},
-                            SeriesAnalyzerFactory make_series = {});
+                            SeriesAnalyzerFactory make_series = {},
+                            CalibrationEngineFactory make_calibration = {});
 
 }  // namespace basintwin::server

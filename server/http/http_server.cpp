@@ -335,6 +335,7 @@ class Router {
       allow_only(query, {});
       return cases(method, path, parts, body);
     }
+    if (collection == "calibrations") return calibrations(method, path, parts, query, body);
     if (parts.size() == 1) {
       if (collection == "compare" && get) return {200, compare(query)};
       if (collection == "uploads" && post) return {200, upload(query, body)};
@@ -539,6 +540,54 @@ class Router {
     v1::SubmitResponse response;
     to_proto(core_.submit_sweep(core_request), &response);
     return to_json(response);
+  }
+
+  // GET /api/v1/calibrations?state=&page_size=&page_token=, POST /api/v1/calibrations
+  // (SubmitCalibrationRequest), GET /api/v1/calibrations/{id}?details=true,
+  // POST /api/v1/calibrations/{id}:cancel (docs/calibration.md, "The server job").
+  Reply calibrations(http::verb method, const std::string& path,
+                     const std::vector<std::string>& parts, const Query& query,
+                     const std::string& body) {
+    if (options_.calibrations == nullptr) throw not_found_route(path);
+    Calibrations& c = *options_.calibrations;
+    if (parts.size() == 1) {
+      if (method == http::verb::get) {
+        allow_only(query, {"state", "page_size", "page_token"});
+        const auto page =
+            c.list(parse_state(query), parse_int(query, "page_size", 0), get_or(query, "page_token"));
+        v1::ListCalibrationsResponse response;
+        for (const auto& record : page.calibrations) to_proto(record, response.add_calibrations());
+        response.set_next_page_token(page.next_page_token);
+        return {200, to_json(response)};
+      }
+      if (method != http::verb::post) throw method_not_allowed(method, path);
+      allow_only(query, {});
+      v1::SubmitCalibrationRequest request;
+      from_json(body, &request);
+      v1::Calibration response;
+      to_proto(c.submit(request.spec_json(), request.label()), &response);
+      return {200, to_json(response)};
+    }
+    if (parts.size() != 2) throw not_found_route(path);
+    std::string id_text = parts[1];
+    const bool cancel = id_text.ends_with(":cancel");
+    if (cancel) id_text.resize(id_text.size() - 7);
+    const std::int64_t id = parse_id("calibration_id", id_text);
+    v1::Calibration response;
+    if (cancel) {
+      if (method != http::verb::post) throw method_not_allowed(method, path);
+      allow_only(query, {});
+      to_proto(c.cancel(id), &response);
+      return {200, to_json(response)};
+    }
+    if (method != http::verb::get) throw method_not_allowed(method, path);
+    allow_only(query, {"details"});
+    const std::string details = get_or(query, "details");
+    if (!details.empty() && details != "true" && details != "false") {
+      throw invalid_argument("details", "'" + details + "'", "true or false");
+    }
+    to_proto(c.get(id, details == "true"), &response);
+    return {200, to_json(response)};
   }
 
   // GET /api/v1/cases, GET /api/v1/cases/{name}, POST /api/v1/cases:validate.

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "server/core/errors.hpp"
+#include "server/core/calibrations.hpp"
 #include "server/core/service.hpp"
 #include "server/grpc/catalog_service.hpp"
 #include "server/grpc/tls.hpp"
@@ -46,6 +47,8 @@ struct HttpServerOptions {
   int request_threads = 2;
   // HTTPS with this certificate and key (checked by load_tls_files); none: plain HTTP.
   std::optional<TlsFiles> tls;
+  // The calibration jobs behind /api/v1/calibrations (not owned; none: those paths are 404).
+  Calibrations* calibrations = nullptr;
 };
 
 // The one mapping from the core's error codes to HTTP statuses.

@@ -35,3 +35,7 @@ basintwin_add_test(cfd_tank LABEL integration TIMEOUT 900 DEPS basintwin::cfd ba
 add_dependencies(cfd_tank_test basintwin-server)
 basintwin_add_test(admission LABEL integration DEPS basintwin::proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(admission_test basintwin-server)
+# Calibrations as server jobs (docs/calibration.md, "The server job"): the real server, its
+# gRPC and HTTP APIs and the CLI; synthetic recoveries of the test spar (about a minute).
+basintwin_add_test(calibration_server LABEL integration TIMEOUT 600 DEPS basintwin::proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+add_dependencies(calibration_server_test basintwin basintwin-server)

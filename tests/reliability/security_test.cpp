@@ -21,6 +21,7 @@
 #include <iostream>
 #include <string>
 
+#include "basintwin/v1/calibration.grpc.pb.h"
 #include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "basintwin/v1/worker.grpc.pb.h"
@@ -113,14 +114,16 @@ TEST_F(Security, EveryCallNeedsTheExactTokenAndNoTokenIsLogged) {
 std::vector<const google::protobuf::ServiceDescriptor*> api_services() {
   return {v1::ListRunsRequest::descriptor()->file()->FindServiceByName("Runs"),
           v1::ListCasesRequest::descriptor()->file()->FindServiceByName("CaseCatalog"),
-          v1::LeaseRunRequest::descriptor()->file()->FindServiceByName("WorkerService")};
+          v1::LeaseRunRequest::descriptor()->file()->FindServiceByName("WorkerService"),
+          v1::SubmitCalibrationRequest::descriptor()->file()->FindServiceByName("Calibrations")};
 }
 
 TEST_F(Security, EveryMethodOfEveryServiceRefusesAMissingOrWrongToken) {
   const auto data = temp_path() / "data";
   std::filesystem::create_directories(data);
   std::ofstream(temp_path() / "token") << kToken << "\n";
-  // The shipped server: it serves all three services (the test bed has no catalogue).
+  // The shipped server: it serves all four services (the test bed has no catalogue and no
+  // calibrations).
   testing::ServerProcess server(
       testing::project_binary("basintwin-server"),
       {"serve", "--data-dir", data.string(), "--grpc-listen", "127.0.0.1:{port}",
