@@ -1,10 +1,12 @@
 // Internal to engine/waves: the hot loops of WaveField::sample and of sincos_array with
 // explicit SIMD lanes (xsimd batches of four doubles, AVX2 + FMA), compiled in their own file
 // (simd_kernels_avx2.cpp, -mavx2 -mfma -ffp-contract=off) and chosen at run time on CPUs that
-// have AVX2 and FMA. Every kernel computes the same operations in the same order as the
-// scalar code it replaces (separate multiplies and adds, no contraction; lanes run across
-// independent sums, never across the terms of one sum), so its results are bit for bit those
-// of the scalar path: the lanes change the speed, not the numbers.
+// have AVX2 and FMA. sincos_avx2 and first_order_sums compute the scalar code's operations in
+// its order (separate multiplies and adds, lanes across independent sums, never across the
+// terms of one sum): their results are bit for bit the scalar path's. second_order_sums and
+// first_order_profiles fuse multiplies and adds, sum in lanes and take the exponentials from
+// xsimd: they differ from the scalar loops at round-off (the sums' terms to a unit in the last
+// place, wave_field_test bounds the difference at 1e-13 of the sum of the magnitudes).
 #pragma once
 
 #include <cstddef>
@@ -35,11 +37,13 @@ class ScalarKernelsScope {
 // The AVX2 sincos of sincos_array (sincos.hpp): n arguments with |x| <= kSincosVectorLimit.
 void sincos_avx2(const double* x, double* s, double* c, std::size_t n);
 
-// Second order at one point and time from its bin amplitudes. coef holds 16 doubles per bin
-// j < n_bins: the real parts of (u, v, w, eta)_j, their imaginary parts, the real parts of
-// (u, v, w, phi)_j, their imaginary parts. With the time factors w_j = wr_j + i wi_j and
-// d_j = (0 - i two_pi_df j) w_j (the time derivative), out[0..3] = sum_j Re((u, v, w, eta)_j
-// w_j) and out[4..7] = sum_j Re((u, v, w, phi)_j d_j), each summed in increasing j from 0.
+// Second order at one point and time from its bin amplitudes. coef holds 10 doubles per bin
+// j < n_bins: the real parts of (u, v, w, eta)_j, their imaginary parts, then the real and
+// imaginary part of phi_j. With the time factors w_j = wr_j + i wi_j and omega_j = two_pi_df
+// j: out[0..3] = sum_j Re((u, v, w, eta)_j w_j) (the values), out[4..6] = sum_j omega_j
+// Im((u, v, w)_j w_j) and out[7] = sum_j omega_j Im(phi_j w_j) (the time derivatives: d/dt
+// e^{-i omega t} = -i omega e^{-i omega t}).
+inline constexpr std::size_t kSecondOrderLanes = 10;
 void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
                        double two_pi_df, double* out);
 
@@ -56,5 +60,15 @@ struct FirstOrderCells {
   std::size_t n_directions = 0, n_freq = 0;
 };
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums);
+
+// The first-order kinematics from those sums and the depth profiles of each frequency at the
+// (stretched) depth ze <= 0: with up = e^{k ze}, down = e^{-k (ze + 2 h)} (xsimd::exp, within
+// one unit in the last place of libm), cz = (up + down) depth_factor, sz = (up - down)
+// depth_factor: out = (u_x, u_y, u_z, a_x, a_y, a_z, p) = sums over f of (cz gkx_cr, cz gky_cr,
+// sz gk_ci, g cz kx_ci, g cz ky_ci, -g sz k_cr, rho g cz cr). k and depth_factor have n_freq
+// entries (zero in the padding), sums is laid out as first_order_sums writes it.
+void first_order_profiles(const double* k, const double* depth_factor, const double* sums,
+                          std::size_t n_freq, double ze, double depth, double g, double rho,
+                          double* out);
 
 }  // namespace basintwin::waves::detail

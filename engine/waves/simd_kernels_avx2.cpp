@@ -122,20 +122,24 @@ void sincos_avx2(const double* x, double* s, double* c, std::size_t n) {
 
 void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
                        double two_pi_df, double* out) {
-  Batch acc_w(0.0), acc_d(0.0);
+  Batch value(0.0), rate(0.0);
+  double phi_rate = 0.0;
   for (std::size_t j = 0; j < n_bins; ++j) {
-    // d_j = Complex(0, -two_pi_df j) * w_j, as the scalar code forms it.
-    const double b = -two_pi_df * static_cast<double>(j);
-    const double dr = 0.0 * wr[j] - b * wi[j];
-    const double di = 0.0 * wi[j] + b * wr[j];
-    const double* cj = coef + 16 * j;
-    const Batch ar = Batch::load_unaligned(cj), ai = Batch::load_unaligned(cj + 4);
-    const Batch br = Batch::load_unaligned(cj + 8), bi = Batch::load_unaligned(cj + 12);
-    acc_w = acc_w + (ar * Batch(wr[j]) - ai * Batch(wi[j]));
-    acc_d = acc_d + (br * Batch(dr) - bi * Batch(di));
+    const double* cj = coef + kSecondOrderLanes * j;
+    const Batch br = Batch::load_unaligned(cj), bi = Batch::load_unaligned(cj + 4);
+    const Batch vr(wr[j]), vi(wi[j]);
+    const double omega = two_pi_df * static_cast<double>(j);
+    value = xsimd::fma(br, vr, xsimd::fnma(bi, vi, value));
+    rate = xsimd::fma(Batch(omega), xsimd::fma(br, vi, bi * vr), rate);
+    phi_rate += omega * (cj[8] * wi[j] + cj[9] * wr[j]);
   }
-  acc_w.store_unaligned(out);
-  acc_d.store_unaligned(out + 4);
+  alignas(32) double r[kLanes];
+  value.store_unaligned(out);
+  rate.store_aligned(r);
+  out[4] = r[0];
+  out[5] = r[1];
+  out[6] = r[2];
+  out[7] = phi_rate;
 }
 
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums) {
@@ -169,6 +173,32 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
     ky_ci.store_unaligned(sums + 5 * nf + f);
     k_cr.store_unaligned(sums + 6 * nf + f);
   }
+}
+
+void first_order_profiles(const double* k, const double* depth_factor, const double* sums,
+                          std::size_t n_freq, double ze, double depth, double g, double rho,
+                          double* out) {
+  Batch ux(0.0), uy(0.0), uz(0.0), ax(0.0), ay(0.0), az(0.0), p(0.0);
+  const Batch vze(ze), v2h(ze + 2.0 * depth);
+  for (std::size_t f = 0; f < n_freq; f += kLanes) {
+    const Batch vk = Batch::load_unaligned(k + f), factor = Batch::load_unaligned(depth_factor + f);
+    const Batch up = xsimd::exp(vk * vze), down = xsimd::exp(-(vk * v2h));
+    const Batch cz = (up + down) * factor, sz = (up - down) * factor;
+    ux = xsimd::fma(cz, Batch::load_unaligned(sums + n_freq + f), ux);
+    uy = xsimd::fma(cz, Batch::load_unaligned(sums + 2 * n_freq + f), uy);
+    uz = xsimd::fma(sz, Batch::load_unaligned(sums + 3 * n_freq + f), uz);
+    ax = xsimd::fma(cz, Batch::load_unaligned(sums + 4 * n_freq + f), ax);
+    ay = xsimd::fma(cz, Batch::load_unaligned(sums + 5 * n_freq + f), ay);
+    az = xsimd::fma(sz, Batch::load_unaligned(sums + 6 * n_freq + f), az);
+    p = xsimd::fma(cz, Batch::load_unaligned(sums + f), p);
+  }
+  out[0] = xsimd::hadd(ux);
+  out[1] = xsimd::hadd(uy);
+  out[2] = xsimd::hadd(uz);
+  out[3] = g * xsimd::hadd(ax);
+  out[4] = g * xsimd::hadd(ay);
+  out[5] = -g * xsimd::hadd(az);
+  out[6] = rho * g * xsimd::hadd(p);
 }
 
 }  // namespace basintwin::waves::detail

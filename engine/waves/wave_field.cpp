@@ -118,7 +118,7 @@ struct WaveField::PointBins {
   std::vector<Complex> eta;
   std::vector<Complex> phi, u, v, w;  // potential and velocity at the point's depth
   // With kinematics, the same amplitudes laid out for detail::second_order_sums: per bin the
-  // real parts of (u, v, w, eta), their imaginary parts, then those of (u, v, w, phi).
+  // real parts of (u, v, w, eta), their imaginary parts, then phi's real and imaginary part.
   std::vector<double> lanes;
   bool kinematics = false;
   double z = 0.0;
@@ -320,6 +320,12 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
                                     k_[n]};
           for (int q = 0; q < 9; ++q) first_cells_[q * cells + c] = values[q];
         }
+      }
+      first_k_.assign(nfp, 0.0);
+      first_depth_factor_.assign(nfp, 0.0);
+      for (std::size_t f = 0; f < nf; ++f) {
+        first_k_[f] = unique_k_[f];
+        first_depth_factor_[f] = unique_depth_factor_[f];
       }
     }
   }
@@ -580,17 +586,17 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
     }
   }
   if (kinematics) {
-    bins->lanes.resize(16 * nb);
+    constexpr std::size_t kLanes = detail::kSecondOrderLanes;
+    bins->lanes.resize(kLanes * nb);
     for (std::size_t j = 0; j < nb; ++j) {
-      double* l = bins->lanes.data() + 16 * j;
-      const Complex q[8] = {bins->u[j], bins->v[j], bins->w[j], bins->eta[j],
-                            bins->u[j], bins->v[j], bins->w[j], bins->phi[j]};
+      double* l = bins->lanes.data() + kLanes * j;
+      const Complex q[4] = {bins->u[j], bins->v[j], bins->w[j], bins->eta[j]};
       for (int i = 0; i < 4; ++i) {
         l[i] = q[i].real();
         l[4 + i] = q[i].imag();
-        l[8 + i] = q[4 + i].real();
-        l[12 + i] = q[4 + i].imag();
       }
+      l[8] = bins->phi[j].real();
+      l[9] = bins->phi[j].imag();
     }
   }
   return bins;
@@ -721,9 +727,9 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   thread_local std::vector<FrequencySums> sums;
   sums.resize(n_freq);
   double eta1 = 0.0;
+  thread_local std::vector<double> lane_sums;
   if (first_kernel) {
     // The same sums with four frequencies per batch (simd_kernels.hpp).
-    thread_local std::vector<double> lane_sums;
     lane_sums.resize(7 * first_nf_);
     const std::size_t cells = first_nd_ * first_nf_;
     const double* c = first_cells_.data();
@@ -781,7 +787,23 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   // First order, exact at p with the chosen stretching: depth profiles per frequency.
   Eigen::Vector3d u1 = Eigen::Vector3d::Zero(), a1 = Eigen::Vector3d::Zero();
   double p1 = 0.0;
-  for (std::size_t f = 0; f < n_freq; ++f) {
+  const bool profile_kernel =
+      first_kernel && !(mode == Stretching::kLinearExtrapolation && z > 0.0);
+  if (profile_kernel) {
+    double ze = z;
+    if (mode == Stretching::kWheeler) {
+      ze = (z - s.elevation) * h / (h + s.elevation);
+    } else if (mode == Stretching::kVertical) {
+      ze = std::min(z, 0.0);
+    }
+    double k1[7];
+    detail::first_order_profiles(first_k_.data(), first_depth_factor_.data(), lane_sums.data(),
+                                 first_nf_, ze, h, g, rho, k1);
+    u1 = Eigen::Vector3d(k1[0], k1[1], k1[2]);
+    a1 = Eigen::Vector3d(k1[3], k1[4], k1[5]);
+    p1 = k1[6];
+  }
+  for (std::size_t f = 0; f < n_freq && !profile_kernel; ++f) {
     const double k = unique_k_[f];
     double cz = 0.0, sz = 0.0;
     if (mode == Stretching::kLinearExtrapolation && z > 0.0) {

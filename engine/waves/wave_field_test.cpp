@@ -21,6 +21,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -355,41 +356,59 @@ TEST(WaveField, AnchorsReproduceTheExactSecondOrderKinematics) {
   EXPECT_EQ(dry.velocity.norm(), 0.0);
 }
 
-TEST(WaveField, SimdKernelsGiveTheScalarResultsBitForBit) {
-  // simd_kernels.hpp: the AVX2 lanes run across independent sums (frequencies of the first
-  // order, quantities of the second order), each sum taking the scalar loop's terms in its
-  // order, with no contraction: the samples must be equal, not close. Spread F14 (15
-  // directions x 108 frequencies, the catalogue's F14s grid), flap, second order, anchors and
-  // points displaced from them, wet and dry, before, at and after the focus.
+TEST(WaveField, SimdKernelsAgreeWithTheScalarLoops) {
+  // simd_kernels.hpp: the first-order sums (lanes across frequencies, each sum taking the
+  // scalar loop's terms in its order, no contraction) give the scalar elevation bit for bit
+  // (second order off: compared with ==); the depth profiles (xsimd::exp, within an ulp of
+  // libm, summed in lanes) and the second-order bin sums (fused, in lanes) differ at
+  // round-off: within 1e-13 of the largest value of each quantity over the samples. Spread
+  // F14 (15 directions x 108 frequencies, the catalogue's F14s grid), flap, second order,
+  // anchors and points displaced from them, wet and dry, before, at and after the focus.
   if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
   const bw::Basin basin;
   const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
-  bw::WaveField w(components, basin, options(bw::Generation::kFlap));
   const std::vector<Eigen::Vector3d> anchors{{7.73, 15.0, -0.3}, {7.0, 14.2, -0.05}};
-  w.prepare_points(anchors);
-  int compared = 0;
-  for (const Eigen::Vector3d& q :
-       {Eigen::Vector3d(7.73, 15.0, -0.3), Eigen::Vector3d(7.75, 14.98, -0.28),
-        Eigen::Vector3d(7.0, 14.2, 0.04), Eigen::Vector3d(3.0, 11.0, -2.5)}) {
-    for (const double t : {0.0, 12.345, 29.9, 30.0, 31.05, 59.995}) {
-      const bw::KinematicsSample fast = w.sample(q, t);
-      bw::KinematicsSample slow;
-      {
+  const std::vector<Eigen::Vector3d> points{
+      Eigen::Vector3d(7.73, 15.0, -0.3), Eigen::Vector3d(7.75, 14.98, -0.28),
+      Eigen::Vector3d(7.0, 14.2, 0.04), Eigen::Vector3d(3.0, 11.0, -2.5)};
+  const std::vector<double> times{0.0, 12.345, 29.9, 30.0, 31.05, 59.995};
+  for (const bw::Stretching stretching : {bw::Stretching::kWheeler, bw::Stretching::kVertical}) {
+    bw::WaveField w(components, basin, options(bw::Generation::kFlap, true, stretching));
+    w.prepare_points(anchors);
+    const bw::WaveField linear(components, basin, options(bw::Generation::kFlap, false, stretching));
+    std::vector<bw::KinematicsSample> fast, slow;
+    for (const auto& q : points) {
+      for (const double t : times) {
+        fast.push_back(w.sample(q, t));
+        const bw::KinematicsSample linear_fast = linear.sample(q, t);
         const bw::detail::ScalarKernelsScope scalar;
         ASSERT_FALSE(bw::detail::simd_kernels_available());
-        slow = w.sample(q, t);
+        slow.push_back(w.sample(q, t));
+        EXPECT_EQ(linear_fast.elevation, linear.sample(q, t).elevation);
       }
-      EXPECT_EQ(fast.wet, slow.wet);
-      EXPECT_EQ(fast.elevation, slow.elevation) << q.transpose() << " t " << t;
-      for (int i = 0; i < 3; ++i) {
-        EXPECT_EQ(fast.velocity[i], slow.velocity[i]) << q.transpose() << " t " << t;
-        EXPECT_EQ(fast.acceleration[i], slow.acceleration[i]) << q.transpose() << " t " << t;
-      }
-      EXPECT_EQ(fast.dynamic_pressure, slow.dynamic_pressure) << q.transpose() << " t " << t;
-      compared += fast.wet ? 1 : 0;
     }
+    double scale[8] = {};  // eta, u (3), a (3), p: the largest magnitudes
+    auto values = [](const bw::KinematicsSample& k) {
+      return std::array<double, 8>{k.elevation,       k.velocity.x(),     k.velocity.y(),
+                                   k.velocity.z(),    k.acceleration.x(), k.acceleration.y(),
+                                   k.acceleration.z(), k.dynamic_pressure};
+    };
+    for (const auto& k : slow) {
+      const auto v = values(k);
+      for (int i = 0; i < 8; ++i) scale[i] = std::max(scale[i], std::abs(v[i]));
+    }
+    int wet = 0;
+    for (std::size_t n = 0; n < fast.size(); ++n) {
+      EXPECT_EQ(fast[n].wet, slow[n].wet);
+      wet += slow[n].wet ? 1 : 0;
+      const auto a = values(fast[n]), b = values(slow[n]);
+      for (int i = 0; i < 8; ++i) {
+        EXPECT_LE(std::abs(a[i] - b[i]), 1e-13 * scale[i]) << "sample " << n << " quantity " << i;
+      }
+    }
+    EXPECT_GT(wet, 12);  // most samples are wet: the kinematics were compared
+    EXPECT_GT(scale[1], 0.01);  // and they are not small (m/s)
   }
-  EXPECT_GT(compared, 12);  // most samples are wet: the kinematics were compared
   // The vector sincos: the same bits as the scalar dispatch would give on this CPU, element by
   // element whatever the array length (tails) and for the libm lanes beyond the limit.
   std::vector<double> x{0.1, -2.0, 1e3, 3e9, 0.785398163397448, -1e10, 7.0};
