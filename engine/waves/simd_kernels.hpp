@@ -62,13 +62,20 @@ struct FirstOrderCells {
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums);
 
 // The first-order kinematics from those sums and the depth profiles of each frequency at the
-// (stretched) depth ze <= 0: with up = e^{k ze}, down = e^{-k (ze + 2 h)} (xsimd::exp, within
-// one unit in the last place of libm), cz = (up + down) depth_factor, sz = (up - down)
-// depth_factor: out = (u_x, u_y, u_z, a_x, a_y, a_z, p) = sums over f of (cz gkx_cr, cz gky_cr,
-// sz gk_ci, g cz kx_ci, g cz ky_ci, -g sz k_cr, rho g cz cr). k and depth_factor have n_freq
-// entries (zero in the padding), sums is laid out as first_order_sums writes it.
-void first_order_profiles(const double* k, const double* depth_factor, const double* sums,
-                          std::size_t n_freq, double ze, double depth, double g, double rho,
-                          double* out);
+// (stretched) depth ze <= 0: with up = e^{k ze} (xsimd::exp, within one unit in the last place
+// of libm), down = e^{-2kh} / up (= e^{-k (ze + 2 h)}, taken directly where up underflows),
+// cz = (up + down) depth_factor, sz = (up - down) depth_factor: out = (u_x, u_y, u_z, a_x, a_y,
+// a_z, p) = sums over f of (cz gkx_cr, cz gky_cr, sz gk_ci, g cz kx_ci, g cz ky_ci, -g sz k_cr,
+// rho g cz cr). k, depth_factor = 1 / (1 + e^{-2kh}) and e2kh = e^{-2kh} have n_freq entries
+// (zero in the padding), sums is laid out as first_order_sums writes it.
+void first_order_profiles(const double* k, const double* depth_factor, const double* e2kh,
+                          const double* sums, std::size_t n_freq, double ze, double depth,
+                          double g, double rho, double* out);
+
+// Rotating phasors: for i < n_steps, out[i] = sum_q Re c_q (summed in lanes), then
+// c_q *= r_q (fused). cr, ci (updated in place), rr and ri have n entries, n a multiple of 4
+// (pad with c = 0).
+void rotate_and_sum(double* cr, double* ci, const double* rr, const double* ri, std::size_t n,
+                    std::size_t n_steps, double* out);
 
 }  // namespace basintwin::waves::detail

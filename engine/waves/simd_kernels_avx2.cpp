@@ -122,24 +122,31 @@ void sincos_avx2(const double* x, double* s, double* c, std::size_t n) {
 
 void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
                        double two_pi_df, double* out) {
-  Batch value(0.0), rate(0.0);
-  double phi_rate = 0.0;
-  for (std::size_t j = 0; j < n_bins; ++j) {
+  // Two bins per iteration into separate accumulators (the sums are latency-bound otherwise).
+  Batch value0(0.0), value1(0.0), rate0(0.0), rate1(0.0);
+  double phi0 = 0.0, phi1 = 0.0;
+  auto bin = [&](std::size_t j, Batch& value, Batch& rate, double& phi) {
     const double* cj = coef + kSecondOrderLanes * j;
     const Batch br = Batch::load_unaligned(cj), bi = Batch::load_unaligned(cj + 4);
     const Batch vr(wr[j]), vi(wi[j]);
     const double omega = two_pi_df * static_cast<double>(j);
     value = xsimd::fma(br, vr, xsimd::fnma(bi, vi, value));
     rate = xsimd::fma(Batch(omega), xsimd::fma(br, vi, bi * vr), rate);
-    phi_rate += omega * (cj[8] * wi[j] + cj[9] * wr[j]);
+    phi += omega * (cj[8] * wi[j] + cj[9] * wr[j]);
+  };
+  std::size_t j = 0;
+  for (; j + 2 <= n_bins; j += 2) {
+    bin(j, value0, rate0, phi0);
+    bin(j + 1, value1, rate1, phi1);
   }
+  if (j < n_bins) bin(j, value0, rate0, phi0);
   alignas(32) double r[kLanes];
-  value.store_unaligned(out);
-  rate.store_aligned(r);
+  (value0 + value1).store_unaligned(out);
+  (rate0 + rate1).store_aligned(r);
   out[4] = r[0];
   out[5] = r[1];
   out[6] = r[2];
-  out[7] = phi_rate;
+  out[7] = phi0 + phi1;
 }
 
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums) {
@@ -175,14 +182,18 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
   }
 }
 
-void first_order_profiles(const double* k, const double* depth_factor, const double* sums,
-                          std::size_t n_freq, double ze, double depth, double g, double rho,
-                          double* out) {
+void first_order_profiles(const double* k, const double* depth_factor, const double* e2kh,
+                          const double* sums, std::size_t n_freq, double ze, double depth,
+                          double g, double rho, double* out) {
   Batch ux(0.0), uy(0.0), uz(0.0), ax(0.0), ay(0.0), az(0.0), p(0.0);
   const Batch vze(ze), v2h(ze + 2.0 * depth);
   for (std::size_t f = 0; f < n_freq; f += kLanes) {
     const Batch vk = Batch::load_unaligned(k + f), factor = Batch::load_unaligned(depth_factor + f);
-    const Batch up = xsimd::exp(vk * vze), down = xsimd::exp(-(vk * v2h));
+    // down = e^{-2kh} / up: one exponential per frequency and query (e^{-2kh} is the
+    // frequency's); directly where up underflows.
+    const Batch up = xsimd::exp(vk * vze);
+    Batch down = Batch::load_unaligned(e2kh + f) / up;
+    if (xsimd::any(up < Batch(1e-290))) down = xsimd::exp(-(vk * v2h));
     const Batch cz = (up + down) * factor, sz = (up - down) * factor;
     ux = xsimd::fma(cz, Batch::load_unaligned(sums + n_freq + f), ux);
     uy = xsimd::fma(cz, Batch::load_unaligned(sums + 2 * n_freq + f), uy);
@@ -199,6 +210,27 @@ void first_order_profiles(const double* k, const double* depth_factor, const dou
   out[4] = g * xsimd::hadd(ay);
   out[5] = -g * xsimd::hadd(az);
   out[6] = rho * g * xsimd::hadd(p);
+}
+
+void rotate_and_sum(double* cr, double* ci, const double* rr, const double* ri, std::size_t n,
+                    std::size_t n_steps, double* out) {
+  for (std::size_t i = 0; i < n_steps; ++i) {
+    Batch s0(0.0), s1(0.0);
+    std::size_t q = 0;
+    auto step = [&](std::size_t q, Batch& sum) {
+      const Batch a = Batch::load_unaligned(cr + q), b = Batch::load_unaligned(ci + q);
+      const Batch c = Batch::load_unaligned(rr + q), d = Batch::load_unaligned(ri + q);
+      sum = sum + a;
+      xsimd::fma(a, c, -(b * d)).store_unaligned(cr + q);
+      xsimd::fma(a, d, b * c).store_unaligned(ci + q);
+    };
+    for (; q + 2 * kLanes <= n; q += 2 * kLanes) {
+      step(q, s0);
+      step(q + kLanes, s1);
+    }
+    if (q < n) step(q, s0);
+    out[i] = xsimd::hadd(s0 + s1);
+  }
 }
 
 }  // namespace basintwin::waves::detail

@@ -43,6 +43,28 @@ std::vector<double> bin_series(const std::vector<Complex>& bins, double df, doub
     r[q] = std::polar(1.0, -2.0 * std::numbers::pi * df * index[q] * dt);
   }
   std::vector<double> out(n, 0.0);
+  if (detail::simd_kernels_available()) {
+    // The same recurrence in lanes (simd_kernels.hpp), re-anchored as below.
+    const std::size_t m = (index.size() + 3) / 4 * 4;
+    std::vector<double> cr(m, 0.0), ci(m, 0.0), rr(m, 0.0), ri(m, 0.0);
+    for (std::size_t q = 0; q < index.size(); ++q) {
+      rr[q] = r[q].real();
+      ri[q] = r[q].imag();
+    }
+    for (std::size_t i0 = 0; i0 < n; i0 += kResyncInterval) {
+      const double t = t0 + static_cast<double>(i0) * dt;
+      for (std::size_t q = 0; q < index.size(); ++q) {
+        const Complex cq =
+            bins[index[q]] * std::polar(1.0, -2.0 * std::numbers::pi * df * index[q] * t);
+        cr[q] = cq.real();
+        ci[q] = cq.imag();
+      }
+      poll_interrupt();
+      detail::rotate_and_sum(cr.data(), ci.data(), rr.data(), ri.data(), m,
+                             std::min(kResyncInterval, n - i0), out.data() + i0);
+    }
+    return out;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (i % kResyncInterval == 0) {
       const double t = t0 + static_cast<double>(i) * dt;
@@ -323,9 +345,11 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       }
       first_k_.assign(nfp, 0.0);
       first_depth_factor_.assign(nfp, 0.0);
+      first_e2kh_.assign(nfp, 0.0);
       for (std::size_t f = 0; f < nf; ++f) {
         first_k_[f] = unique_k_[f];
         first_depth_factor_[f] = unique_depth_factor_[f];
+        first_e2kh_[f] = std::exp(-2.0 * unique_k_[f] * basin_.depth);
       }
     }
   }
@@ -797,8 +821,8 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
       ze = std::min(z, 0.0);
     }
     double k1[7];
-    detail::first_order_profiles(first_k_.data(), first_depth_factor_.data(), lane_sums.data(),
-                                 first_nf_, ze, h, g, rho, k1);
+    detail::first_order_profiles(first_k_.data(), first_depth_factor_.data(), first_e2kh_.data(),
+                                 lane_sums.data(), first_nf_, ze, h, g, rho, k1);
     u1 = Eigen::Vector3d(k1[0], k1[1], k1[2]);
     a1 = Eigen::Vector3d(k1[3], k1[4], k1[5]);
     p1 = k1[6];

@@ -164,9 +164,9 @@ class WaveField final : public WaveKinematics {
   // that the kernel's sums take the scalar loop's terms in the scalar loop's order.
   std::vector<double> first_cells_;
   std::size_t first_nd_ = 0, first_nf_ = 0;
-  // Per frequency (first_nf_ of them, zero in the padding): k and 1 / (1 + e^{-2kh}), for
-  // detail::first_order_profiles.
-  std::vector<double> first_k_, first_depth_factor_;
+  // Per frequency (first_nf_ of them, zero in the padding): k, 1 / (1 + e^{-2kh}) and
+  // e^{-2kh}, for detail::first_order_profiles.
+  std::vector<double> first_k_, first_depth_factor_, first_e2kh_;
 
   struct Anchor {
     Eigen::Vector3d p;

@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 
@@ -409,6 +410,23 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoops) {
     EXPECT_GT(wet, 12);  // most samples are wet: the kinematics were compared
     EXPECT_GT(scale[1], 0.01);  // and they are not small (m/s)
   }
+  // The gauge series (rotating phasors in lanes, re-anchored every 1024 samples as the scalar
+  // loop): 60 s at 200 Hz at WG9, within 1e-13 of the largest elevation.
+  const bw::WaveField w(components, basin, options(bw::Generation::kFlap));
+  const auto fast = w.elevation_series(kWg9X, kWg9Y, 0.0, 0.005, 12001);
+  std::vector<double> slow;
+  {
+    const bw::detail::ScalarKernelsScope scalar;
+    slow = w.elevation_series(kWg9X, kWg9Y, 0.0, 0.005, 12001);
+  }
+  double largest = 0.0, worst = 0.0;
+  for (std::size_t i = 0; i < slow.size(); ++i) {
+    largest = std::max(largest, std::abs(slow[i]));
+    worst = std::max(worst, std::abs(fast[i] - slow[i]));
+  }
+  EXPECT_GT(largest, 0.05);
+  EXPECT_LE(worst, 1e-13 * largest);
+  std::printf("gauge series: largest difference %.3g of the largest elevation\n", worst / largest);
   // The vector sincos: the same bits as the scalar dispatch would give on this CPU, element by
   // element whatever the array length (tails) and for the libm lanes beyond the limit.
   std::vector<double> x{0.1, -2.0, 1e3, 3e9, 0.785398163397448, -1e10, 7.0};
