@@ -24,8 +24,8 @@ void second_order_sums(const double*, std::size_t, const double*, const double*,
   std::abort();
 }
 void first_order_sums(const FirstOrderCells&, double, double, double, double*) { std::abort(); }
-void first_order_profiles(const double*, const double*, const double*, const double*, std::size_t,
-                          double, double, double, double, double*) {
+void first_order_profiles(const FrequencyProfiles&, const double*, double, double, double, double,
+                          double*) {
   std::abort();
 }
 void rotate_and_sum(double*, double*, const double*, const double*, std::size_t, std::size_t,

@@ -1,12 +1,11 @@
 // Internal to engine/waves: the hot loops of WaveField::sample and of sincos_array with
 // explicit SIMD lanes (xsimd batches of four doubles, AVX2 + FMA), compiled in their own file
 // (simd_kernels_avx2.cpp, -mavx2 -mfma -ffp-contract=off) and chosen at run time on CPUs that
-// have AVX2 and FMA. sincos_avx2 and first_order_sums compute the scalar code's operations in
-// its order (separate multiplies and adds, lanes across independent sums, never across the
-// terms of one sum): their results are bit for bit the scalar path's. second_order_sums and
-// first_order_profiles fuse multiplies and adds, sum in lanes and take the exponentials from
-// xsimd: they differ from the scalar loops at round-off (the sums' terms to a unit in the last
-// place, wave_field_test bounds the difference at 1e-13 of the sum of the magnitudes).
+// have AVX2 and FMA. sincos_avx2 computes the scalar intrinsics' operations in their order:
+// its results are bit for bit those of the AVX2 code it replaced. The others fuse multiplies
+// and adds, factor per-frequency constants out of the sums, sum in lanes and take the
+// exponentials from xsimd: they differ from the scalar loops of WaveField at round-off
+// (wave_field_test bounds the difference at 1e-13 of each quantity's largest value).
 #pragma once
 
 #include <cstddef>
@@ -49,28 +48,32 @@ void second_order_sums(const double* coef, std::size_t n_bins, const double* wr,
 
 // First order at one point and time on the (direction, frequency) grid of a sea: cells
 // c = d * n_freq + f (n_freq a multiple of 4), per cell the wave vector kx, ky, the phase, the
-// bin frequency omega, the amplitude a and the factors g kx / omega, g ky / omega,
-// g k / omega and k (an empty cell has a = 0). With phi_c = ((kx x + ky y) + phase) -
-// omega t, cr = a cos phi_c and ci = a sin phi_c, sums[q * n_freq + f] for q = 0..6 are the
-// sums over d (in increasing d from 0) of cr, gkx/omega cr, gky/omega cr, gk/omega ci,
-// kx ci, ky ci and k cr. The sines and cosines are those of sincos_avx2.
+// bin frequency omega and the amplitude a, a kx and a ky (an empty cell has a = 0). With
+// phi_c = kx x + ky y + phase - omega t (fused) and its sine and cosine from the polynomial of
+// sincos_avx2, sums[q * n_freq + f] for q = 0..5 are the sums over d of a cos, a sin,
+// a kx cos, a ky cos, a kx sin and a ky sin.
 struct FirstOrderCells {
-  const double *kx, *ky, *phase, *omega, *amplitude, *gkx_over_omega, *gky_over_omega,
-      *gk_over_omega, *k;
+  const double *kx, *ky, *phase, *omega, *amplitude, *a_kx, *a_ky;
   std::size_t n_directions = 0, n_freq = 0;
 };
+inline constexpr std::size_t kFirstOrderSums = 6;
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums);
 
 // The first-order kinematics from those sums and the depth profiles of each frequency at the
 // (stretched) depth ze <= 0: with up = e^{k ze} (xsimd::exp, within one unit in the last place
 // of libm), down = e^{-2kh} / up (= e^{-k (ze + 2 h)}, taken directly where up underflows),
-// cz = (up + down) depth_factor, sz = (up - down) depth_factor: out = (u_x, u_y, u_z, a_x, a_y,
-// a_z, p) = sums over f of (cz gkx_cr, cz gky_cr, sz gk_ci, g cz kx_ci, g cz ky_ci, -g sz k_cr,
-// rho g cz cr). k, depth_factor = 1 / (1 + e^{-2kh}) and e2kh = e^{-2kh} have n_freq entries
-// (zero in the padding), sums is laid out as first_order_sums writes it.
-void first_order_profiles(const double* k, const double* depth_factor, const double* e2kh,
-                          const double* sums, std::size_t n_freq, double ze, double depth,
-                          double g, double rho, double* out);
+// cz = (up + down) depth_factor, sz = (up - down) depth_factor, and per frequency
+// gw = g / omega: out = (u_x, u_y, u_z, a_x, a_y, a_z, p) = sums over f of
+// (cz gw Σa kx cos, cz gw Σa ky cos, sz gw k Σa sin, g cz Σa kx sin, g cz Σa ky sin,
+// -g sz k Σa cos, rho g cz Σa cos). Each per-frequency array (k, depth_factor =
+// 1 / (1 + e^{-2kh}), e2kh = e^{-2kh}, g_over_omega) has n_freq entries (zero in the padding);
+// sums is laid out as first_order_sums writes it.
+struct FrequencyProfiles {
+  const double *k, *depth_factor, *e2kh, *g_over_omega;
+  std::size_t n_freq = 0;
+};
+void first_order_profiles(const FrequencyProfiles& freq, const double* sums, double ze,
+                          double depth, double g, double rho, double* out);
 
 // Rotating phasors: for i < n_steps, out[i] = sum_q Re c_q (summed in lanes), then
 // c_q *= r_q (fused). cr, ci (updated in place), rr and ri have n entries, n a multiple of 4

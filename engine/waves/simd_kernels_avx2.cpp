@@ -153,55 +153,59 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
   const std::size_t nf = cells.n_freq;
   const Batch vx(x), vy(y), vt(t);
   for (std::size_t f = 0; f < nf; f += kLanes) {
-    Batch cr_sum(0.0), gkx_cr(0.0), gky_cr(0.0), gk_ci(0.0), kx_ci(0.0), ky_ci(0.0), k_cr(0.0);
+    Batch c(0.0), s(0.0), xc(0.0), yc(0.0), xs(0.0), ys(0.0);
     for (std::size_t d = 0; d < cells.n_directions; ++d) {
-      const std::size_t c = d * nf + f;
-      const Batch kx = Batch::load_unaligned(cells.kx + c);
-      const Batch ky = Batch::load_unaligned(cells.ky + c);
-      const Batch phase = ((kx * vx + ky * vy) + Batch::load_unaligned(cells.phase + c)) -
-                          Batch::load_unaligned(cells.omega + c) * vt;
+      const std::size_t i = d * nf + f;
+      const Batch phase = xsimd::fma(
+          Batch::load_unaligned(cells.kx + i), vx,
+          xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
+                     xsimd::fnma(Batch::load_unaligned(cells.omega + i), vt,
+                                 Batch::load_unaligned(cells.phase + i))));
       Batch sn, cs;
       sincos4_checked(phase, sn, cs);
-      const Batch a = Batch::load_unaligned(cells.amplitude + c);
-      const Batch cr = a * cs, ci = a * sn;
-      cr_sum = cr_sum + cr;
-      gkx_cr = gkx_cr + Batch::load_unaligned(cells.gkx_over_omega + c) * cr;
-      gky_cr = gky_cr + Batch::load_unaligned(cells.gky_over_omega + c) * cr;
-      gk_ci = gk_ci + Batch::load_unaligned(cells.gk_over_omega + c) * ci;
-      kx_ci = kx_ci + kx * ci;
-      ky_ci = ky_ci + ky * ci;
-      k_cr = k_cr + Batch::load_unaligned(cells.k + c) * cr;
+      const Batch a = Batch::load_unaligned(cells.amplitude + i);
+      const Batch akx = Batch::load_unaligned(cells.a_kx + i);
+      const Batch aky = Batch::load_unaligned(cells.a_ky + i);
+      c = xsimd::fma(a, cs, c);
+      s = xsimd::fma(a, sn, s);
+      xc = xsimd::fma(akx, cs, xc);
+      yc = xsimd::fma(aky, cs, yc);
+      xs = xsimd::fma(akx, sn, xs);
+      ys = xsimd::fma(aky, sn, ys);
     }
-    cr_sum.store_unaligned(sums + f);
-    gkx_cr.store_unaligned(sums + nf + f);
-    gky_cr.store_unaligned(sums + 2 * nf + f);
-    gk_ci.store_unaligned(sums + 3 * nf + f);
-    kx_ci.store_unaligned(sums + 4 * nf + f);
-    ky_ci.store_unaligned(sums + 5 * nf + f);
-    k_cr.store_unaligned(sums + 6 * nf + f);
+    c.store_unaligned(sums + f);
+    s.store_unaligned(sums + nf + f);
+    xc.store_unaligned(sums + 2 * nf + f);
+    yc.store_unaligned(sums + 3 * nf + f);
+    xs.store_unaligned(sums + 4 * nf + f);
+    ys.store_unaligned(sums + 5 * nf + f);
   }
 }
 
-void first_order_profiles(const double* k, const double* depth_factor, const double* e2kh,
-                          const double* sums, std::size_t n_freq, double ze, double depth,
-                          double g, double rho, double* out) {
+void first_order_profiles(const FrequencyProfiles& freq, const double* sums, double ze,
+                          double depth, double g, double rho, double* out) {
+  const std::size_t nf = freq.n_freq;
   Batch ux(0.0), uy(0.0), uz(0.0), ax(0.0), ay(0.0), az(0.0), p(0.0);
   const Batch vze(ze), v2h(ze + 2.0 * depth);
-  for (std::size_t f = 0; f < n_freq; f += kLanes) {
-    const Batch vk = Batch::load_unaligned(k + f), factor = Batch::load_unaligned(depth_factor + f);
+  for (std::size_t f = 0; f < nf; f += kLanes) {
+    const Batch vk = Batch::load_unaligned(freq.k + f);
+    const Batch factor = Batch::load_unaligned(freq.depth_factor + f);
     // down = e^{-2kh} / up: one exponential per frequency and query (e^{-2kh} is the
     // frequency's); directly where up underflows.
     const Batch up = xsimd::exp(vk * vze);
-    Batch down = Batch::load_unaligned(e2kh + f) / up;
+    Batch down = Batch::load_unaligned(freq.e2kh + f) / up;
     if (xsimd::any(up < Batch(1e-290))) down = xsimd::exp(-(vk * v2h));
     const Batch cz = (up + down) * factor, sz = (up - down) * factor;
-    ux = xsimd::fma(cz, Batch::load_unaligned(sums + n_freq + f), ux);
-    uy = xsimd::fma(cz, Batch::load_unaligned(sums + 2 * n_freq + f), uy);
-    uz = xsimd::fma(sz, Batch::load_unaligned(sums + 3 * n_freq + f), uz);
-    ax = xsimd::fma(cz, Batch::load_unaligned(sums + 4 * n_freq + f), ax);
-    ay = xsimd::fma(cz, Batch::load_unaligned(sums + 5 * n_freq + f), ay);
-    az = xsimd::fma(sz, Batch::load_unaligned(sums + 6 * n_freq + f), az);
-    p = xsimd::fma(cz, Batch::load_unaligned(sums + f), p);
+    const Batch gw = Batch::load_unaligned(freq.g_over_omega + f);
+    const Batch czw = cz * gw;
+    const Batch c = Batch::load_unaligned(sums + f), s = Batch::load_unaligned(sums + nf + f);
+    ux = xsimd::fma(czw, Batch::load_unaligned(sums + 2 * nf + f), ux);
+    uy = xsimd::fma(czw, Batch::load_unaligned(sums + 3 * nf + f), uy);
+    uz = xsimd::fma(sz * gw * vk, s, uz);
+    ax = xsimd::fma(cz, Batch::load_unaligned(sums + 4 * nf + f), ax);
+    ay = xsimd::fma(cz, Batch::load_unaligned(sums + 5 * nf + f), ay);
+    az = xsimd::fma(sz * vk, c, az);
+    p = xsimd::fma(cz, c, p);
   }
   out[0] = xsimd::hadd(ux);
   out[1] = xsimd::hadd(uy);

@@ -331,25 +331,24 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       first_nd_ = nd;
       first_nf_ = nfp;
       const std::size_t cells = nd * nfp;
-      first_cells_.assign(9 * cells, 0.0);
+      first_cells_.assign(7 * cells, 0.0);
       for (std::size_t f = 0; f < nf; ++f) {
         for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
           const std::size_t c = dir[n] * nfp + f;
-          const double values[9] = {kx_[n],          ky_[n],
-                                    phase_[n],       omega_bin_[n],
-                                    abs_amp_[n],     gkx_over_omega_[n],
-                                    gky_over_omega_[n], gk_over_omega_[n],
-                                    k_[n]};
-          for (int q = 0; q < 9; ++q) first_cells_[q * cells + c] = values[q];
+          const double values[7] = {kx_[n],          ky_[n],          phase_[n], omega_bin_[n],
+                                    abs_amp_[n], abs_amp_[n] * kx_[n], abs_amp_[n] * ky_[n]};
+          for (int q = 0; q < 7; ++q) first_cells_[q * cells + c] = values[q];
         }
       }
       first_k_.assign(nfp, 0.0);
       first_depth_factor_.assign(nfp, 0.0);
       first_e2kh_.assign(nfp, 0.0);
+      first_g_over_omega_.assign(nfp, 0.0);
       for (std::size_t f = 0; f < nf; ++f) {
         first_k_[f] = unique_k_[f];
         first_depth_factor_[f] = unique_depth_factor_[f];
         first_e2kh_[f] = std::exp(-2.0 * unique_k_[f] * basin_.depth);
+        first_g_over_omega_[f] = g / unique_omega_[f];
       }
     }
   }
@@ -754,19 +753,22 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   thread_local std::vector<double> lane_sums;
   if (first_kernel) {
     // The same sums with four frequencies per batch (simd_kernels.hpp).
-    lane_sums.resize(7 * first_nf_);
+    lane_sums.resize(detail::kFirstOrderSums * first_nf_);
     const std::size_t cells = first_nd_ * first_nf_;
     const double* c = first_cells_.data();
-    const detail::FirstOrderCells grid{c,             c + cells,     c + 2 * cells,
-                                       c + 3 * cells, c + 4 * cells, c + 5 * cells,
-                                       c + 6 * cells, c + 7 * cells, c + 8 * cells,
-                                       first_nd_,     first_nf_};
+    const detail::FirstOrderCells grid{c,         c + cells,     c + 2 * cells, c + 3 * cells,
+                                       c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
+                                       first_nf_};
     detail::first_order_sums(grid, x, y, t, lane_sums.data());
+    // The scalar path's sums (for the linear extrapolation above the SWL) from the kernel's:
+    // the per-frequency factors g / omega and k taken out of the sums over directions.
     const double* l = lane_sums.data();
     const std::size_t nf = first_nf_;
     for (std::size_t f = 0; f < n_freq; ++f) {
-      sums[f] = FrequencySums{l[f],          l[nf + f],     l[2 * nf + f], l[3 * nf + f],
-                              l[4 * nf + f], l[5 * nf + f], l[6 * nf + f]};
+      const double gw = first_g_over_omega_[f], k = unique_k_[f];
+      sums[f] = FrequencySums{l[f],           gw * l[2 * nf + f], gw * l[3 * nf + f],
+                              gw * k * l[nf + f], l[4 * nf + f],  l[5 * nf + f],
+                              k * l[f]};
       eta1 += sums[f].cr;
     }
   }
@@ -821,8 +823,10 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
       ze = std::min(z, 0.0);
     }
     double k1[7];
-    detail::first_order_profiles(first_k_.data(), first_depth_factor_.data(), first_e2kh_.data(),
-                                 lane_sums.data(), first_nf_, ze, h, g, rho, k1);
+    const detail::FrequencyProfiles freq{first_k_.data(), first_depth_factor_.data(),
+                                         first_e2kh_.data(), first_g_over_omega_.data(),
+                                         first_nf_};
+    detail::first_order_profiles(freq, lane_sums.data(), ze, h, g, rho, k1);
     u1 = Eigen::Vector3d(k1[0], k1[1], k1[2]);
     a1 = Eigen::Vector3d(k1[3], k1[4], k1[5]);
     p1 = k1[6];

@@ -156,17 +156,17 @@ class WaveField final : public WaveKinematics {
   std::vector<int> free_bin_;
   std::vector<double> free_kx_, free_ky_;
   bool free_in_field_ = false;
-  // The first-order data on the (direction, frequency) grid for the SIMD kernel of sample()
+  // The first-order data on the (direction, frequency) grid for the SIMD kernels of sample()
   // (detail::first_order_sums): per cell d * first_nf_ + f (first_nf_ the frequency count
-  // rounded up to four lanes) the component's kx, ky, phase, bin frequency, amplitude,
-  // g kx / omega, g ky / omega, g k / omega and k, zero for an empty cell. Empty (and the
-  // kernel unused) unless every frequency lists its directions in one increasing order, so
-  // that the kernel's sums take the scalar loop's terms in the scalar loop's order.
+  // rounded up to four lanes) the component's kx, ky, phase, bin frequency, amplitude a,
+  // a kx and a ky, zero for an empty cell. Empty (and the kernels unused) unless every
+  // frequency lists its directions in one increasing order and the grid is not much sparser
+  // than the components.
   std::vector<double> first_cells_;
   std::size_t first_nd_ = 0, first_nf_ = 0;
-  // Per frequency (first_nf_ of them, zero in the padding): k, 1 / (1 + e^{-2kh}) and
-  // e^{-2kh}, for detail::first_order_profiles.
-  std::vector<double> first_k_, first_depth_factor_, first_e2kh_;
+  // Per frequency (first_nf_ of them, zero in the padding): k, 1 / (1 + e^{-2kh}), e^{-2kh}
+  // and g / omega, for detail::first_order_profiles.
+  std::vector<double> first_k_, first_depth_factor_, first_e2kh_, first_g_over_omega_;
 
   struct Anchor {
     Eigen::Vector3d p;

@@ -357,14 +357,14 @@ TEST(WaveField, AnchorsReproduceTheExactSecondOrderKinematics) {
   EXPECT_EQ(dry.velocity.norm(), 0.0);
 }
 
-TEST(WaveField, SimdKernelsAgreeWithTheScalarLoops) {
-  // simd_kernels.hpp: the first-order sums (lanes across frequencies, each sum taking the
-  // scalar loop's terms in its order, no contraction) give the scalar elevation bit for bit
-  // (second order off: compared with ==); the depth profiles (xsimd::exp, within an ulp of
-  // libm, summed in lanes) and the second-order bin sums (fused, in lanes) differ at
-  // round-off: within 1e-13 of the largest value of each quantity over the samples. Spread
-  // F14 (15 directions x 108 frequencies, the catalogue's F14s grid), flap, second order,
-  // anchors and points displaced from them, wet and dry, before, at and after the focus.
+TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
+  // simd_kernels.hpp: the kernels fuse multiplies and adds, factor per-frequency constants
+  // out of the sums over directions, sum in lanes and take exponentials from xsimd (within an
+  // ulp of libm): the samples differ from the scalar loops at round-off only, within 1e-13 of
+  // the largest value of each quantity over the samples (the linear elevation within 1e-13 of
+  // the sum of the amplitudes, its bound). Spread F14 (15 directions x 108 frequencies, the
+  // catalogue's F14s grid), flap, second order, anchors and points displaced from them, wet
+  // and dry, before, at and after the focus, Wheeler and vertical stretching.
   if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
   const bw::Basin basin;
   const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
@@ -373,6 +373,8 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoops) {
       Eigen::Vector3d(7.73, 15.0, -0.3), Eigen::Vector3d(7.75, 14.98, -0.28),
       Eigen::Vector3d(7.0, 14.2, 0.04), Eigen::Vector3d(3.0, 11.0, -2.5)};
   const std::vector<double> times{0.0, 12.345, 29.9, 30.0, 31.05, 59.995};
+  double amplitude_sum = 0.0;  // the bound on the first-order elevation
+  for (const auto& c : components) amplitude_sum += c.amplitude;
   for (const bw::Stretching stretching : {bw::Stretching::kWheeler, bw::Stretching::kVertical}) {
     bw::WaveField w(components, basin, options(bw::Generation::kFlap, true, stretching));
     w.prepare_points(anchors);
@@ -385,7 +387,7 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoops) {
         const bw::detail::ScalarKernelsScope scalar;
         ASSERT_FALSE(bw::detail::simd_kernels_available());
         slow.push_back(w.sample(q, t));
-        EXPECT_EQ(linear_fast.elevation, linear.sample(q, t).elevation);
+        EXPECT_NEAR(linear_fast.elevation, linear.sample(q, t).elevation, 1e-13 * amplitude_sum);
       }
     }
     double scale[8] = {};  // eta, u (3), a (3), p: the largest magnitudes
