@@ -21,7 +21,7 @@ set(browser_env
     "BASINTWIN_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
     "BASINTWIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "BASINTWIN_ARTIFACT_DIR=${CMAKE_BINARY_DIR}/test-artifacts")
-foreach(name runs_live pair_page submit_errors view_state compare_upload failures signin)
+foreach(name runs_live pair_page submit_errors view_state compare_upload failures signin calibration_page)
   add_test(NAME browser_${name}
            COMMAND ${BASINTWIN_NODE} --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.mjs)
   # One browser at a time: each test runs a server, a simulation and chromium on a

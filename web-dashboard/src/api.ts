@@ -427,3 +427,121 @@ export const submitPair = (specJson: string, phasesDeg: number[], options: { fre
     fresh: options.fresh,
     label: options.label,
   });
+
+// --- Calibrations (docs/calibration.md, "The server job") ---------------------------------
+
+export interface CalibrationProgress {
+  stage: string; // "initial", "iterating", "done"; "" while queued
+  iteration: number;
+  maxIterations: number;
+  cost: number;
+  initialCost: number;
+  gradientMaxNorm: number;
+  stepNorm: number;
+  trustRegionRadius: number;
+  stepAccepted: boolean;
+  engineRuns: string;
+  engineRunsPerIteration: string;
+  engineRunsPlanned: string;
+  elapsedS: number;
+  threads: number;
+  termination: string;
+}
+
+export interface Calibration {
+  id: string;
+  name: string;
+  label: string;
+  state: RunState;
+  error: string;
+  attempts: number;
+  baseFloater: string;
+  calibratedFloater: string;
+  progress?: CalibrationProgress;
+  createdAtUnixMs: string;
+  startedAtUnixMs: string;
+  finishedAtUnixMs: string;
+  specJson: string;
+  // With details, once the fit ended with a result (JSON texts).
+  resultJson: string;
+  historyJson: string;
+  floaterJson: string;
+  curvesJson: string;
+}
+
+// The result value (the offline command's result.json).
+export interface CalibrationParameter {
+  path: string;
+  tied: string[];
+  initial: number;
+  final: number;
+  std_dev: number | null;
+  lower: number;
+  upper: number;
+  scale: number;
+  identifiable: boolean;
+  at_bound: boolean;
+}
+export interface CalibrationTarget {
+  name: string;
+  type: string;
+  residuals: number;
+  cost_before: number;
+  cost_after: number;
+  rms_before: number;
+  rms_after: number;
+  measured?: number | null;
+  before?: number | null;
+  after?: number | null;
+}
+export interface CalibrationResult {
+  initial_cost: number;
+  final_cost: number;
+  iterations: number;
+  termination: string;
+  message: string;
+  parameters: CalibrationParameter[];
+  not_identifiable: string[];
+  warnings: string[];
+  targets: CalibrationTarget[];
+  engine_runs: number;
+  threads: number;
+  wall_seconds: number;
+}
+export interface CalibrationHistoryRow {
+  iteration: number;
+  cost: number;
+  trust_region_radius: number;
+  step_accepted: boolean;
+  engine_runs: number;
+  wall_s: number;
+}
+export interface CalibrationCurve {
+  target: string;
+  series: string;
+  t0: number;
+  dt: number;
+  decimation: number;
+  samples: number;
+  measured: number[];
+  before: number[];
+  after: number[];
+}
+
+export async function listCalibrations(limit = 5000): Promise<Calibration[]> {
+  const out: Calibration[] = [];
+  let token = "";
+  for (;;) {
+    const page = await request<{ calibrations?: Calibration[]; nextPageToken?: string }>(
+      "GET",
+      `/api/v1/calibrations${query({ page_size: 1000, page_token: token })}`,
+    );
+    out.push(...(page.calibrations ?? []));
+    token = page.nextPageToken ?? "";
+    if (!token || out.length >= limit) return out;
+  }
+}
+export const getCalibration = (id: string, details = false) =>
+  request<Calibration>("GET", `/api/v1/calibrations/${encodeURIComponent(id)}${details ? "?details=true" : ""}`);
+export const cancelCalibration = (id: string) =>
+  request<Calibration>("POST", `/api/v1/calibrations/${encodeURIComponent(id)}:cancel`, "{}");

@@ -5,6 +5,7 @@ import "./style.css";
 import { clearToken, onUnauthorized, token } from "./auth";
 import { clear, h } from "./dom";
 import type { Navigator, Page } from "./page";
+import { calibrationPage, calibrationsPage } from "./pages/calibrations";
 import { comparePage } from "./pages/compare";
 import { pairPage } from "./pages/pair";
 import { runPage } from "./pages/run";
@@ -41,6 +42,10 @@ function pageFor(state: ViewState): Page {
       return comparePage(state, nav);
     case "submit":
       return submitPage(state, nav);
+    case "calibrations":
+      return calibrationsPage(state, nav);
+    case "calibration":
+      return calibrationPage(state, nav);
   }
 }
 
@@ -80,7 +85,11 @@ function render(): void {
   document.getElementById("live")!.textContent = "";
   const state = parseView(location.search);
   for (const link of document.querySelectorAll<HTMLAnchorElement>("nav a[data-view]")) {
-    if (link.dataset.view === state.view || (link.dataset.view === "runs" && ["run", "pair"].includes(state.view))) {
+    if (
+      link.dataset.view === state.view ||
+      (link.dataset.view === "runs" && ["run", "pair"].includes(state.view)) ||
+      (link.dataset.view === "calibrations" && state.view === "calibration")
+    ) {
       link.setAttribute("aria-current", "page");
     } else {
       link.removeAttribute("aria-current");

@@ -5,7 +5,7 @@
 
 import type { RunState } from "./api";
 
-export type ViewName = "runs" | "run" | "pair" | "compare" | "submit";
+export type ViewName = "runs" | "run" | "pair" | "compare" | "submit" | "calibrations" | "calibration";
 
 export interface TimeWindow {
   from?: number | undefined; // [s]
@@ -53,7 +53,17 @@ export interface SubmitView {
   mode: "single" | "pair" | "four";
 }
 
-export type ViewState = RunsView | RunView | PairView | CompareView | SubmitView;
+// The calibrations list, and one calibration (docs/calibration.md, "The server job").
+export interface CalibrationsView {
+  view: "calibrations";
+  state?: RunState | undefined;
+}
+export interface CalibrationView extends TimeWindow {
+  view: "calibration";
+  id?: string | undefined;
+}
+
+export type ViewState = RunsView | RunView | PairView | CompareView | SubmitView | CalibrationsView | CalibrationView;
 
 const RUN_STATES: RunState[] = [
   "RUN_STATE_QUEUED",
@@ -173,6 +183,10 @@ export function parseView(search: string): ViewState {
         norm: params.get("norm") === "amplitude" ? "amplitude" : "none",
         ...window(params),
       };
+    case "calibrations":
+      return { view: "calibrations", state: parseRunState(params.get("state")) };
+    case "calibration":
+      return { view: "calibration", id: id(params.get("id")), ...window(params) };
     case "submit": {
       const mode = params.get("mode");
       const caseName = params.get("case");
@@ -244,6 +258,13 @@ export function formatView(state: ViewState): string {
     case "submit":
       put("case", state.caseName);
       if (state.mode !== "pair") put("mode", state.mode);
+      break;
+    case "calibrations":
+      put("state", state.state ? shortState(state.state) : undefined);
+      break;
+    case "calibration":
+      put("id", state.id);
+      putWindow(state);
       break;
   }
   // URLSearchParams writes "," as %2C; commas are safe in a query and easier to read.

@@ -13,6 +13,10 @@ describe("view state in the URL", () => {
     { view: "compare", runs: [], pairs: ["3", "5", "7"], channels: [], response: "surge", group: 1, norm: "amplitude", from: 28, to: 38 },
     { view: "submit", caseName: "F11", mode: "pair" },
     { view: "submit", mode: "four" },
+    { view: "calibrations" },
+    { view: "calibrations", state: "RUN_STATE_SUCCEEDED" },
+    { view: "calibration", id: "3" },
+    { view: "calibration", id: "3", from: 2, to: 12.5 },
   ];
 
   it.each(views.map((v) => [formatView(v), v]))("reads back %s", (search, view) => {
