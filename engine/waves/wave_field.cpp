@@ -593,9 +593,20 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
         sz[b] = free_waves_[q].k * detail::sinh_profile(free_waves_[q].k, z_eval, h);
       }
     }
-    for (std::size_t q = 0; q < free_waves_.size(); ++q) {
+    // The free waves' phases at the point, their sines and cosines all at once (the vector
+    // sincos: tens of thousands of free waves in a spread sea).
+    thread_local std::vector<double> free_phase, free_sin, free_cos;
+    const std::size_t n_free = free_waves_.size();
+    free_phase.resize(n_free);
+    free_sin.resize(n_free);
+    free_cos.resize(n_free);
+    for (std::size_t q = 0; q < n_free; ++q) {
+      free_phase[q] = free_waves_[q].phase + free_kx_[q] * x + free_ky_[q] * y;
+    }
+    detail::sincos_array(free_phase, free_sin, free_cos);
+    for (std::size_t q = 0; q < n_free; ++q) {
       const auto& f = free_waves_[q];
-      const Complex zf = std::polar(f.amplitude, f.phase + free_kx_[q] * x + free_ky_[q] * y);
+      const Complex zf(f.amplitude * free_cos[q], f.amplitude * free_sin[q]);
       const int b = free_bin_[q];
       bins->eta[b] += zf;
       if (kinematics) {
