@@ -7,6 +7,11 @@
 // simulated (the wave field's setup is reported apart, it does not scale with duration).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
+
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/sim/floater_run.hpp"
@@ -83,6 +88,50 @@ void BM_WaveOnlyRun(benchmark::State& state) {
   state.SetLabel(state.range(0) == 0 ? "F14s wave only" : "F14 wave only");
 }
 BENCHMARK(BM_WaveOnlyRun)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
+
+// Is the 25 ms kinematics grid what the accuracy needs? 60 s of F14s (or F14) coupled with the
+// kinematics sampled every `interval` ms and interpolated by the cubic, against a 5 ms grid
+// (one sample per body step, no interpolation between steps): the largest difference over
+// the run of surge, heave, pitch, Fx, Fz, My and the ML1 tension, each as a fraction of that
+// channel's largest magnitude (the worst of them in the counter worst_rel, each in its own
+// counter), and the CPU time of the run. Arguments: case (0 = F14s, 1 = F14), interval [ms].
+void BM_KinematicsInterval(benchmark::State& state) {
+  const bc::CaseSpec spec = bench_case(static_cast<int>(state.range(0)));
+  const auto floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
+  static std::map<int, bs::RunOutput> references;
+  auto& ref = references[static_cast<int>(state.range(0))];
+  if (ref.channels.empty()) {
+    bs::CoupledOptions fine;
+    fine.kinematics_interval = 0.005;
+    ref = bs::run_floater(spec, floater, {}, fine);
+  }
+  bs::CoupledOptions options;
+  options.kinematics_interval = 1e-3 * static_cast<double>(state.range(1));
+  bs::RunOutput out;
+  for (auto _ : state) out = bs::run_floater(spec, floater, {}, options);
+  double worst = 0.0;
+  for (const char* name :
+       {"surge", "heave", "pitch", "force.Fx", "force.Fz", "force.My", "tension.ML1"}) {
+    const auto* a = ref.find(name);
+    const auto* b = out.find(name);
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      scale = std::max(scale, std::abs((*a)[i]));
+      diff = std::max(diff, std::abs((*a)[i] - (*b)[i]));
+    }
+    const double rel = scale > 0.0 ? diff / scale : diff;
+    state.counters[name] = rel;
+    worst = std::max(worst, rel);
+  }
+  state.counters["worst_rel"] = worst;
+  state.SetLabel(std::string(state.range(0) == 0 ? "F14s" : "F14") + ", kinematics every " +
+                 std::to_string(state.range(1)) + " ms");
+}
+BENCHMARK(BM_KinematicsInterval)
+    ->ArgsProduct({{0, 1}, {10, 25, 50, 100}})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(1);
 
 // How the cost grows (issue 9): a 20 s run of F14s (spread at 20 deg, second order, flap
 // generation) with one parameter changed from its catalogue value. Arguments: the
