@@ -204,5 +204,34 @@ TEST(CliStatus, NothingListeningGivesExitCode5AndOneLine) {
   EXPECT_NE(result.err.find("no BasinTwin server is answering at 127.0.0.1:1"), std::string::npos);
 }
 
+// `basintwin calibrate` sends {"csv": PATH} records inline (the server reads no client
+// files): every one, at any depth, PATH relative to the spec's folder; an unreadable file is
+// exit 3 naming the field; --out without --wait is refused.
+TEST(CliArgs, CalibrateInlinesCsvRecordsNamingTheFieldOfAMissingOne) {
+  basintwin::testing::TempDir dir;
+  std::ofstream(dir / "crest.csv") << "time,surge\n0,0.1\n0.1,0.2\n";
+  const nlohmann::json spec{
+      {"targets",
+       {{{"measured", {{"crest", {{"csv", "crest.csv"}}}, {"trough", {{"run", 4}}}}}},
+        {{"measured", {{"csv", (dir / "crest.csv").string()}}}}}}};
+  const auto inlined = inline_calibration_files(spec, dir.path().string());
+  EXPECT_EQ(inlined["targets"][0]["measured"]["crest"]["csv_text"], "time,surge\n0,0.1\n0.1,0.2\n");
+  EXPECT_FALSE(inlined["targets"][0]["measured"]["crest"].contains("csv"));
+  EXPECT_EQ(inlined["targets"][0]["measured"]["trough"]["run"], 4);
+  EXPECT_EQ(inlined["targets"][1]["measured"]["csv_text"], "time,surge\n0,0.1\n0.1,0.2\n");
+  nlohmann::json missing{{"targets", {{{"measured", {{"csv", "nope.csv"}}}}}}};
+  try {
+    inline_calibration_files(missing, dir.path().string());
+    ADD_FAILURE() << "a missing file was accepted";
+  } catch (const CliError& e) {
+    EXPECT_EQ(e.code(), ExitCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("targets[0].measured.csv"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "cal.json") << "{}";
+  const auto r = run({"calibrate", (dir / "cal.json").string(), "--out", "x"});
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace basintwin::cli

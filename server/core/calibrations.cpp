@@ -307,7 +307,8 @@ void Calibrations::run_one(std::int64_t id) {
     running_ = id;
     cancel_requested_ = false;
   }
-  CalibrationRecord record = get(id);
+  const std::string spec_json = get(id, true).spec_json;
+  CalibrationRecord record = get(id);  // without the spec: what watchers get
   publish(record);
   log_line("calibration", "calibration " + std::to_string(id) + " (" + record.name +
                               ") started, attempt " + std::to_string(record.attempts));
@@ -337,7 +338,7 @@ void Calibrations::run_one(std::int64_t id) {
   std::optional<CalibrationOutput> output;
   std::string error;
   try {
-    output = engine_.run(record.spec_json, *records_, job);
+    output = engine_.run(spec_json, *records_, job);
   } catch (const std::exception& e) {
     error = e.what();
   }

@@ -159,7 +159,7 @@ class Calibrations {
   // a calibrated floater id that is taken, or a stored run or batch it names that is
   // missing or unfinished.
   CalibrationRecord submit(const std::string& spec_json, const std::string& label);
-  // NOT_FOUND for an unknown id. With details: result, history, floater and curves.
+  // NOT_FOUND for an unknown id. With details: the spec, result, history, floater and curves.
   CalibrationRecord get(std::int64_t id, bool details = false);
   // In id order; state filter optional; page tokens as the run lists'.
   CalibrationPage list(std::optional<RunState> state, int page_size,

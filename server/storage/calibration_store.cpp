@@ -8,7 +8,11 @@ namespace {
 
 using sqlite::Statement;
 
+// spec_json is read with details only (it holds inline records: it may be megabytes).
 constexpr const char* kColumns =
+    "id, name, label, '' AS spec_json, base_floater, calibrated_floater, state, error, attempts, "
+    "progress_json, created_at, started_at, finished_at";
+constexpr const char* kColumnsWithSpec =
     "id, name, label, spec_json, base_floater, calibrated_floater, state, error, attempts, "
     "progress_json, created_at, started_at, finished_at";
 constexpr const char* kDetailColumns = ", result_json, history_json, floater_json, curves_json";
@@ -60,8 +64,8 @@ std::int64_t CalibrationStore::insert(const NewCalibration& c) {
 std::optional<CalibrationRecord> CalibrationStore::get(std::int64_t id, bool details) {
   std::optional<CalibrationRecord> out;
   store_.read_snapshot([&](sqlite::Connection& db) {
-    Statement select(db, std::string("SELECT ") + kColumns + (details ? kDetailColumns : "") +
-                             " FROM calibrations WHERE id = ?");
+    Statement select(db, std::string("SELECT ") + (details ? kColumnsWithSpec : kColumns) +
+                             (details ? kDetailColumns : "") + " FROM calibrations WHERE id = ?");
     select.bind(1, id);
     if (select.step()) out = read_row(select, details);
   });

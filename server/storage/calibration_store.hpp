@@ -18,7 +18,8 @@ struct CalibrationRecord {
   std::int64_t id = 0;
   std::string name;   // the spec's name
   std::string label;  // the submitter's label ("" when none)
-  // The spec as the server checked it (JSON; records inline or named by stored run id).
+  // The spec as the server checked it (JSON; records inline or named by stored run id);
+  // read by get with details only ("" otherwise: inline records can be megabytes).
   std::string spec_json;
   std::string base_floater;        // id of the base floater
   std::string calibrated_floater;  // id the fitted floater gets
@@ -52,7 +53,7 @@ class CalibrationStore {
 
   // Inserts a QUEUED calibration; returns its id.
   std::int64_t insert(const NewCalibration& calibration);
-  // The record; with details the result, history, floater and curves too.
+  // The record; with details the spec, result, history, floater and curves too.
   std::optional<CalibrationRecord> get(std::int64_t id, bool details = false);
   // Calibrations with id > after_id (in id order), of the state when given, at most limit.
   std::vector<CalibrationRecord> list(std::optional<RunState> state, std::int64_t after_id,

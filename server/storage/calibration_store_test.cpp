@@ -54,11 +54,13 @@ TEST_F(CalibrationStoreTest, LifeCycleAndReopen) {
   CalibrationStore calibrations(store);
   const auto light = calibrations.get(id);
   ASSERT_TRUE(light);
-  EXPECT_FALSE(light->result_json);  // without details
+  EXPECT_FALSE(light->result_json);  // without details: no result, no spec
+  EXPECT_EQ(light->spec_json, "");
   const auto full = calibrations.get(id, true);
   ASSERT_TRUE(full);
   EXPECT_EQ(full->state, RunState::kSucceeded);
   EXPECT_EQ(full->attempts, 1);
+  EXPECT_EQ(full->spec_json, R"({"name":"spar fit"})");
   EXPECT_EQ(full->progress_json, R"({"iteration":3})");
   EXPECT_EQ(*full->result_json, R"({"final_cost":1})");
   EXPECT_EQ(*full->floater_json, R"({"id":"spar-cal"})");
