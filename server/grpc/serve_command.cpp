@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,35 @@ slurm::SlurmExecutorOptions slurm_executor_options(const ServeOptions& options,
   slurm.data_dir = std::filesystem::absolute(options.data_dir);
   return slurm;
 }
+
+// The catalogue as the transports see it on a server that knows floaters beyond the built-ins:
+// a case naming one (serve --floaters, a fitted floater) is validated with the definition
+// inline, as ServiceCore inlines it into a submission.
+class FloaterAwareCatalog final : public CatalogSource {
+ public:
+  FloaterAwareCatalog(const CatalogSource& inner, const CalibrationEngine& floaters)
+      : inner_(inner), floaters_(floaters) {}
+  void list(v1::ListCasesResponse* response) const override { inner_.list(response); }
+  bool get(const std::string& name, v1::GetCaseResponse* response) const override {
+    return inner_.get(name, response);
+  }
+  std::string names() const override { return inner_.names(); }
+  void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const override {
+    auto spec = nlohmann::json::parse(spec_json, nullptr, false);
+    if (spec.is_object() && spec.contains("floater") && spec["floater"].is_string()) {
+      if (const auto definition = floaters_.floater_definition(spec["floater"].get<std::string>())) {
+        spec["floater"] = nlohmann::json::parse(*definition);
+        inner_.validate(spec.dump(), response);
+        return;
+      }
+    }
+    inner_.validate(spec_json, response);
+  }
+
+ private:
+  const CatalogSource& inner_;
+  const CalibrationEngine& floaters_;
+};
 
 }  // namespace
 
@@ -129,6 +159,11 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   service_options.max_run_bytes = options.max_run_bytes;
   GrpcServerOptions grpc_options;
   grpc_options.listen = options.grpc_listen;
+  std::unique_ptr<FloaterAwareCatalog> floater_aware_catalog;
+  if (catalog != nullptr && calibration != nullptr) {
+    floater_aware_catalog = std::make_unique<FloaterAwareCatalog>(*catalog, *calibration);
+    catalog = floater_aware_catalog.get();
+  }
   grpc_options.catalog = catalog;
   if (!options.auth_token_file.empty())
     grpc_options.auth_token = read_bearer_token_file(options.auth_token_file, "auth-token-file");

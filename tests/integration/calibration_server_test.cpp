@@ -11,8 +11,8 @@
 //  - bad specs are refused naming the field, over gRPC and over HTTP;
 //  - kill -9 during a fit: after the restart the fit starts again from the beginning and
 //    SUCCEEDS (attempts 2);
-//  - serve --floaters DIR: a case names a floater of the folder; a calibration whose fitted
-//    floater would take that id is refused naming calibrated_id.
+//  - serve --floaters DIR: a case names a floater of the folder (and validates); a
+//    calibration whose fitted floater would take that id is refused naming calibrated_id.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -427,6 +427,11 @@ TEST_F(CalibrationServer, ServeFloatersNamesAFolderFloaterAndRefusesItsIdForAFit
   json check = ct::decay_case("folder-check", {{"heave", 0.05}}, 5.0, 10.0);
   check["floater"] = "spar-folder";
   EXPECT_EQ(run_case(check).state(), v1::RUN_STATE_SUCCEEDED);
+  // The catalogue's validation knows the folder's floater too (HTTP /api/v1/cases:validate).
+  const auto validated = request(http_port_, http::verb::post, "/api/v1/cases:validate",
+                                 json{{"specJson", check.dump()}}.dump());
+  EXPECT_EQ(validated.status, 200) << validated.body;
+  EXPECT_NE(validated.body.find("spar-folder"), std::string::npos) << validated.body;
   json spec = ct::recovery_spec(20.0, 10.0, 1e-4, 0.02);
   spec["calibrated_id"] = "spar-folder";
   grpc::Status status;
