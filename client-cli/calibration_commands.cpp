@@ -50,7 +50,8 @@ void inline_files(json& node, const std::filesystem::path& dir, const std::strin
       node.erase("csv");
       node["csv_text"] = text;
     }
-    for (auto& [key, value] : node.items()) inline_files(value, dir, at.empty() ? key : at + "." + key);
+    for (auto& [key, value] : node.items())
+      inline_files(value, dir, at.empty() ? key : at + "." + key);
   } else if (node.is_array()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
       inline_files(node[i], dir, at + "[" + std::to_string(i) + "]");
@@ -109,10 +110,9 @@ void print_list(std::ostream& out, const std::vector<v1::Calibration>& list) {
   Table table({"ID", "STATE", "NAME", "FLOATER", "ITER", "COST", "RUNS", "CREATED"},
               {true, false, false, false, true, true, true, false});
   for (const auto& c : list) {
-    table.add_row({std::to_string(c.id()), state_name(c.state()), c.name(),
-                   c.calibrated_floater(), std::to_string(c.progress().iteration()),
-                   cost_text(c), std::to_string(c.progress().engine_runs()),
-                   utc_time(c.created_at_unix_ms())});
+    table.add_row({std::to_string(c.id()), state_name(c.state()), c.name(), c.calibrated_floater(),
+                   std::to_string(c.progress().iteration()), cost_text(c),
+                   std::to_string(c.progress().engine_runs()), utc_time(c.created_at_unix_ms())});
   }
   table.print(out);
 }
@@ -243,7 +243,8 @@ class CalibrationProgress {
 }  // namespace
 
 json inline_calibration_files(json spec, const std::string& spec_dir) {
-  inline_files(spec, spec_dir.empty() ? std::filesystem::path(".") : std::filesystem::path(spec_dir), "");
+  inline_files(spec,
+               spec_dir.empty() ? std::filesystem::path(".") : std::filesystem::path(spec_dir), "");
   return spec;
 }
 
@@ -268,13 +269,14 @@ void register_calibration_commands(CLI::App& app, Session& session) {
   calibrate->add_option("--label", o->label, "A label for the calibration");
   calibrate->callback([&session, o] {
     if (!o->out_dir.empty() && !o->wait) {
-      throw invalid_input("--out", o->out_dir, "only with --wait (or use `basintwin calibration ID --out DIR`)");
+      throw invalid_input("--out", o->out_dir,
+                          "only with --wait (or use `basintwin calibration ID --out DIR`)");
     }
     const std::string text = read_text(o->spec_file, "SPEC");
     json spec = json::parse(text, nullptr, false);
     if (spec.is_discarded()) throw invalid_input("SPEC", o->spec_file, "must be a JSON file");
-    spec = inline_calibration_files(
-        std::move(spec), std::filesystem::path(o->spec_file).parent_path().string());
+    spec = inline_calibration_files(std::move(spec),
+                                    std::filesystem::path(o->spec_file).parent_path().string());
     Client client = connect(session);
     v1::SubmitCalibrationRequest request;
     request.set_spec_json(spec.dump());
@@ -297,9 +299,9 @@ void register_calibration_commands(CLI::App& app, Session& session) {
         client.watch_calibration(c.id(), [&](const v1::Calibration& u) { progress.update(u); });
     session.exit = outcome_code(last.state());
     if (session.exit == ExitCode::kUnavailable) {
-      throw CliError(ExitCode::kUnavailable,
-                     "the server stopped sending updates of calibration " +
-                         std::to_string(c.id()) + " before it finished (it may be restarting).");
+      throw CliError(ExitCode::kUnavailable, "the server stopped sending updates of calibration " +
+                                                 std::to_string(c.id()) +
+                                                 " before it finished (it may be restarting).");
     }
     if (last.state() == v1::RUN_STATE_FAILED) {
       session.io.err << "basintwin: calibration " << c.id() << " failed: " << last.error() << "\n";

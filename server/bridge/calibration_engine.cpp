@@ -41,8 +41,7 @@ io::TimeSeriesTable table_of(const std::vector<Channel>& channels, std::int64_t 
 }
 
 calibration::SpecSources sources_of(const StoredRecords& records,
-                                    const calibration::FloaterRegistry& registry,
-                                    bool simulate) {
+                                    const calibration::FloaterRegistry& registry, bool simulate) {
   calibration::SpecSources s;
   s.stored_run = [&records](std::int64_t id) {
     try {
@@ -111,8 +110,7 @@ CalibrationOutput FitEngine::run(const std::string& spec_json, const StoredRecor
   if (job.cancelled && job.cancelled()) throw std::runtime_error("cancelled");
   calibration::CalibrationSpec spec = read_spec(spec_json, sources_of(records, registry_, true));
   const int threads = std::max(1, job.threads);
-  spec.solver.threads =
-      spec.solver.threads > 0 ? std::min(spec.solver.threads, threads) : threads;
+  spec.solver.threads = spec.solver.threads > 0 ? std::min(spec.solver.threads, threads) : threads;
   const std::size_t n = spec.parameters.size();
   const std::size_t cases = spec.cases.size();
   const std::size_t per_iteration = (2 * n + 1) * cases;

@@ -715,7 +715,8 @@ json curves_json(const CalibrationResult& r, std::size_t max_points) {
   json out = json::array();
   for (const auto& c : r.curves) {
     const std::size_t n = c.measured.size();
-    const std::size_t step = max_points == 0 || n <= max_points ? 1 : (n + max_points - 1) / max_points;
+    const std::size_t step =
+        max_points == 0 || n <= max_points ? 1 : (n + max_points - 1) / max_points;
     auto pick = [&](const std::vector<double>& v) {
       json a = json::array();
       for (std::size_t k = 0; k < v.size(); k += step) a.push_back(v[k]);

@@ -114,8 +114,7 @@ FloaterRegistry::FloaterRegistry(const std::filesystem::path& folder,
   for (const auto& [id, entry] : saved_.by_id) {
     if (const auto* other = folder_.find(id)) {
       throw std::runtime_error("--floaters: " + other->file.string() + ": id \"" + id +
-                               "\" is also the id of the fitted floater " +
-                               entry.file.string() +
+                               "\" is also the id of the fitted floater " + entry.file.string() +
                                "; rename one of them (every floater id names one floater)");
     }
   }
@@ -131,7 +130,8 @@ std::optional<json> FloaterRegistry::find(const std::string& id) const {
 std::string FloaterRegistry::taken(const std::string& id) const {
   if (floaters::find_builtin_floater(id) != nullptr) return "a built-in floater";
   std::lock_guard lock(mutex_);
-  if (const auto* e = folder_.find(id)) return "the floater file " + e->file.string() + " (--floaters)";
+  if (const auto* e = folder_.find(id))
+    return "the floater file " + e->file.string() + " (--floaters)";
   if (const auto* e = saved_.find(id)) return "the fitted floater " + e->file.string();
   return "";
 }
@@ -148,8 +148,8 @@ std::string FloaterRegistry::ids() const {
 bool is_saveable_floater_id(const std::string& id) {
   if (id.empty() || id.size() > 100 || id[0] == '.') return false;
   return std::all_of(id.begin(), id.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-           c == '.' || c == '_' || c == '-';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
   });
 }
 
@@ -165,8 +165,8 @@ void FloaterRegistry::save(const std::string& id, json definition) {
   definition["id"] = id;
   const auto parsed = floaters::parse_floater(definition, "floater");
   if (!parsed.ok()) {
-    throw std::runtime_error("the fitted floater \"" + id + "\" is not a valid definition: " +
-                             parsed.errors.front());
+    throw std::runtime_error("the fitted floater \"" + id +
+                             "\" is not a valid definition: " + parsed.errors.front());
   }
   std::lock_guard lock(mutex_);
   if (const auto* e = folder_.find(id)) {

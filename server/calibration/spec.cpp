@@ -225,13 +225,15 @@ class Fields {
 };
 
 // A floater: a built-in id or an inline definition; the document and its reading.
-std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(
-    const json& v, const std::string& field, std::vector<FieldError>& errors,
-    const SpecSources& sources) {
+std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(const json& v,
+                                                                   const std::string& field,
+                                                                   std::vector<FieldError>& errors,
+                                                                   const SpecSources& sources) {
   json doc;
   if (v.is_string()) {
     const auto text = floaters::builtin_floater_text(v.get<std::string>());
-    const auto known = text || !sources.floater ? std::nullopt : sources.floater(v.get<std::string>());
+    const auto known =
+        text || !sources.floater ? std::nullopt : sources.floater(v.get<std::string>());
     if (!text && !known) {
       const std::string more = sources.floater_ids ? sources.floater_ids() : std::string();
       errors.push_back({field, v.dump(),
@@ -356,7 +358,8 @@ std::optional<io::TimeSeriesTable> read_stored_run(const json& id, Fields& f, co
     io::uniform_step(table, "run " + id.dump());
     return table;
   } catch (const std::exception& e) {
-    f.add(key, short_dump(id), std::string("a SUCCEEDED stored run with channels (") + e.what() + ")");
+    f.add(key, short_dump(id),
+          std::string("a SUCCEEDED stored run with channels (") + e.what() + ")");
     return std::nullopt;
   }
 }
@@ -392,7 +395,8 @@ std::optional<io::TimeSeriesTable> read_measured(
   const json* simulate = f.get("simulate");
   const json* noise = f.get("noise");
   f.finish();
-  const int given = (csv != nullptr) + (csv_text != nullptr) + (run != nullptr) + (simulate != nullptr);
+  const int given =
+      (csv != nullptr) + (csv_text != nullptr) + (run != nullptr) + (simulate != nullptr);
   if (given != 1) {
     f.add("", short_dump(v),
           "one of {\"csv\": PATH}, {\"csv_text\": CSV}, {\"run\": ID} or {\"simulate\": FLOATER}");
@@ -511,8 +515,8 @@ std::optional<std::pair<io::TimeSeriesTable, io::TimeSeriesTable>> read_measured
   std::optional<cases::CaseSpec> trough_case;
   if (crest_case != nullptr) trough_case = trough_twin(*crest_case);
   bool deferred_a = false, deferred_b = false;
-  auto a = read_measured(*crest, f.field("crest"), crest_case, base_dir, errors, sources,
-                         deferred_a);
+  auto a =
+      read_measured(*crest, f.field("crest"), crest_case, base_dir, errors, sources, deferred_a);
   auto b = read_measured(*trough, f.field("trough"), trough_case ? &*trough_case : nullptr,
                          base_dir, errors, sources, deferred_b);
   if ((deferred_a || a) && (deferred_b || b) && (deferred_a || deferred_b)) {

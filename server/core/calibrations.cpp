@@ -52,10 +52,9 @@ std::string page_token_of(std::int64_t id) { return "c" + std::to_string(id); }
 
 std::int64_t after_of(const std::string& token) {
   if (token.empty()) return 0;
-  const bool digits = token.size() > 1 && token[0] == 'c' &&
-                      std::all_of(token.begin() + 1, token.end(), [](char c) {
-                        return c >= '0' && c <= '9';
-                      });
+  const bool digits =
+      token.size() > 1 && token[0] == 'c' &&
+      std::all_of(token.begin() + 1, token.end(), [](char c) { return c >= '0' && c <= '9'; });
   if (!digits || token.size() > 20) {
     throw invalid_argument("page_token", "'" + token.substr(0, 40) + "'",
                            "must be empty or a next_page_token returned by the same list call");
@@ -65,8 +64,7 @@ std::int64_t after_of(const std::string& token) {
 
 }  // namespace
 
-Calibrations::Calibrations(ServiceCore& core, CalibrationEngine& engine,
-                           CalibrationOptions options)
+Calibrations::Calibrations(ServiceCore& core, CalibrationEngine& engine, CalibrationOptions options)
     : core_(core),
       engine_(engine),
       options_(options),
@@ -153,8 +151,8 @@ CalibrationRecord Calibrations::submit(const std::string& spec_json, const std::
   row.calibrated_floater = id;
   const std::int64_t new_id = store_.insert(row);
   log_line("calibration", "calibration " + std::to_string(new_id) + " (" + summary.name +
-                              ") queued: " + std::to_string(summary.parameters) +
-                              " parameters, " + std::to_string(summary.targets) + " targets, " +
+                              ") queued: " + std::to_string(summary.parameters) + " parameters, " +
+                              std::to_string(summary.targets) + " targets, " +
                               std::to_string(summary.cases) + " cases, floater " + id);
   const auto record = store_.get(new_id);
   if (record) publish(*record);
@@ -216,7 +214,8 @@ CalibrationRecord Calibrations::cancel(std::int64_t id) {
 Subscription Calibrations::watch(std::int64_t id, Callback callback) {
   const CalibrationRecord current = get(id);
   auto shared = std::make_shared<Callback>(std::move(callback));
-  Subscription subscription = add_watcher(id, [shared](const CalibrationRecord& r) { (*shared)(r); });
+  Subscription subscription =
+      add_watcher(id, [shared](const CalibrationRecord& r) { (*shared)(r); });
   (*shared)(get(id));
   (void)current;
   return subscription;
@@ -385,8 +384,7 @@ void Calibrations::run_one(std::int64_t id) {
         engine_.save_floater(record.calibrated_floater, output->floater);
       } catch (const std::exception& e) {
         json result = output->result;
-        result["warnings"].push_back(std::string("the fitted floater was not saved: ") +
-                                     e.what());
+        result["warnings"].push_back(std::string("the fitted floater was not saved: ") + e.what());
         outcome.result_json = result.dump();
       }
     }

@@ -85,12 +85,12 @@ struct CalibrationJob {
 struct CalibrationOutput {
   // Ceres' FAILURE (the fit could not go on): the result is stored, the state is FAILED.
   bool failed = false;
-  std::string message;          // the stop reason
-  nlohmann::json result;        // the offline command's result.json value
-  nlohmann::json history;       // one object per iteration
-  nlohmann::json curves;        // fitted and measured series of the record and pair targets
-  nlohmann::json floater;       // the fitted floater definition
-  nlohmann::json progress;      // the final progress object
+  std::string message;      // the stop reason
+  nlohmann::json result;    // the offline command's result.json value
+  nlohmann::json history;   // one object per iteration
+  nlohmann::json curves;    // fitted and measured series of the record and pair targets
+  nlohmann::json floater;   // the fitted floater definition
+  nlohmann::json progress;  // the final progress object
 };
 
 // The fitting engine and the floaters the server knows beyond the built-ins. Calls may come
@@ -162,8 +162,7 @@ class Calibrations {
   // NOT_FOUND for an unknown id. With details: the spec, result, history, floater and curves.
   CalibrationRecord get(std::int64_t id, bool details = false);
   // In id order; state filter optional; page tokens as the run lists'.
-  CalibrationPage list(std::optional<RunState> state, int page_size,
-                       const std::string& page_token);
+  CalibrationPage list(std::optional<RunState> state, int page_size, const std::string& page_token);
   // QUEUED: CANCELLED at once. RUNNING: the fit is stopped (within seconds) and stored
   // CANCELLED; the returned record may still say RUNNING. FAILED_PRECONDITION once it ended.
   CalibrationRecord cancel(std::int64_t id);

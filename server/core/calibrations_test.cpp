@@ -70,8 +70,8 @@ class FakeEngine final : public CalibrationEngine {
     }
     CalibrationOutput out;
     out.message = "Function tolerance reached";
-    out.result = {{"termination", "CONVERGENCE"}, {"final_cost", 1.0 / (1 + n)},
-                  {"warnings", json::array()}};
+    out.result = {
+        {"termination", "CONVERGENCE"}, {"final_cost", 1.0 / (1 + n)}, {"warnings", json::array()}};
     out.history = history;
     out.curves = json::array();
     out.floater = {{"id", spec.value("calibrated_id", "spar-cal")}};
@@ -148,8 +148,8 @@ TEST_F(CalibrationsTest, AFitRunsToSucceededWithEverythingStored) {
 
 TEST_F(CalibrationsTest, CancelQueuedAndRunning) {
   open();
-  const auto a = calibrations_->submit(
-      R"({"calibrated_id":"a","iterations":1000,"iteration_ms":50})", "");
+  const auto a =
+      calibrations_->submit(R"({"calibrated_id":"a","iterations":1000,"iteration_ms":50})", "");
   const auto b = calibrations_->submit(R"({"calibrated_id":"b"})", "");
   ASSERT_TRUE(wait_until([&] { return state_of(a.id) == RunState::kRunning; }));
   EXPECT_EQ(state_of(b.id), RunState::kQueued);  // one at a time
@@ -215,8 +215,8 @@ TEST_F(CalibrationsTest, AStoredRunIsReadable) {
   upload.case_name = "decay";
   upload.channels.push_back({"heave", 0.0, 0.1, {0.1, 0.05, 0.0}});
   const auto uploaded = core_->upload_measured(upload);
-  const auto c = calibrations_->submit(
-      json{{"run", uploaded.run.id}, {"iterations", 1}}.dump(), "");
+  const auto c =
+      calibrations_->submit(json{{"run", uploaded.run.id}, {"iterations", 1}}.dump(), "");
   ASSERT_TRUE(wait_until([&] { return state_of(c.id) == RunState::kSucceeded; }));
 }
 

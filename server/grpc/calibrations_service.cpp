@@ -20,8 +20,7 @@ class WatchCalibrationReactor final : public grpc::ServerWriteReactor<v1::Calibr
     grpc::Status status = refused.value_or(grpc::Status::OK);
     if (!refused) {
       status = status_of([&] {
-        subscription =
-            calibrations.watch(id, [this](const CalibrationRecord& r) { on_record(r); });
+        subscription = calibrations.watch(id, [this](const CalibrationRecord& r) { on_record(r); });
       });
     }
     std::lock_guard lock(mutex_);
@@ -82,8 +81,7 @@ class WatchCalibrationReactor final : public grpc::ServerWriteReactor<v1::Calibr
 }  // namespace
 
 CalibrationsService::CalibrationsService(Calibrations& calibrations,
-                                         std::optional<std::string> auth_token,
-                                         int request_threads)
+                                         std::optional<std::string> auth_token, int request_threads)
     : calibrations_(calibrations),
       auth_token_(std::move(auth_token)),
       pool_(static_cast<std::size_t>(std::max(1, request_threads))) {}

@@ -81,7 +81,8 @@ class FloaterAwareCatalog final : public CatalogSource {
   void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const override {
     auto spec = nlohmann::json::parse(spec_json, nullptr, false);
     if (spec.is_object() && spec.contains("floater") && spec["floater"].is_string()) {
-      if (const auto definition = floaters_.floater_definition(spec["floater"].get<std::string>())) {
+      if (const auto definition =
+              floaters_.floater_definition(spec["floater"].get<std::string>())) {
         spec["floater"] = nlohmann::json::parse(*definition);
         inner_.validate(spec.dump(), response);
         return;
@@ -142,8 +143,7 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
     throw std::invalid_argument("max-attempts = " + std::to_string(options.max_attempts) +
                                 ": must be >= 1");
   }
-  if (options.executor != "local" && options.executor != "workers" &&
-      options.executor != "slurm") {
+  if (options.executor != "local" && options.executor != "workers" && options.executor != "slurm") {
     throw std::invalid_argument("executor = " + options.executor +
                                 ": allowed local (default), workers or slurm");
   }
@@ -386,9 +386,8 @@ void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFa
                                   ": this server has no calibration engine to read them");
     }
     const auto calibration =
-        make_calibration
-            ? make_calibration(options->floaters_dir, options->data_dir / "floaters")
-            : nullptr;
+        make_calibration ? make_calibration(options->floaters_dir, options->data_dir / "floaters")
+                         : nullptr;
     const int code =
         run_serve(*options, *engine, *analyzer, catalog.get(), series.get(), calibration.get());
     if (code != 0) throw CLI::RuntimeError(code);

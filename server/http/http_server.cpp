@@ -553,8 +553,8 @@ class Router {
     if (parts.size() == 1) {
       if (method == http::verb::get) {
         allow_only(query, {"state", "page_size", "page_token"});
-        const auto page =
-            c.list(parse_state(query), parse_int(query, "page_size", 0), get_or(query, "page_token"));
+        const auto page = c.list(parse_state(query), parse_int(query, "page_size", 0),
+                                 get_or(query, "page_token"));
         v1::ListCalibrationsResponse response;
         for (const auto& record : page.calibrations) to_proto(record, response.add_calibrations());
         response.set_next_page_token(page.next_page_token);

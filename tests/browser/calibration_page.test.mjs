@@ -4,7 +4,8 @@
 // over the HTTP API and run to SUCCEEDED; the list shows it, and its page shows the numbers
 // the server stored: each parameter's final value and standard deviation, each target's
 // cost after the fit, the termination; a cost history plot on a log axis with one point per
-// iteration; the fitted, initial and measured curves of the record target, drawn.
+// iteration; the fitted, initial and measured curves of the record target, drawn. And a
+// fit that runs until cancelled: its page follows it live and its Cancel button stops it.
 import assert from "node:assert/strict";
 import { test } from "node:test";
 import { api, artifactPath, chartReports, fail, withServerAndBrowser } from "./harness.mjs";
@@ -88,5 +89,38 @@ test("a finished calibration's page shows the server's numbers", async () => {
     assert.deepEqual(curve.series.map((s) => s.label), ["measured", "initial", "fitted"]);
     for (const s of curve.series) assert.equal(s.finite, 151, s.label); // 15 s at 10 Hz
     await page.screenshot({ path: artifactPath("calibration_page.png"), fullPage: true });
+  });
+});
+
+// A running calibration's page follows the fit live (the poll): the iteration count rises and
+// the cost history gains a point per iteration without a reload; its Cancel button stops the
+// fit, and the page shows CANCELLED. The fit: the same two parameters on 300 s decays with
+// tolerances no fit reaches, so it runs until cancelled.
+test("a running calibration's page is live and cancels", async () => {
+  await withServerAndBrowser("calibration_live", async ({ server, page }) => {
+    const long = structuredClone(spec);
+    long.calibrated_id = "spar-live";
+    long.targets[0].case = { ...decay, duration: 300 };
+    long.solver = { max_iterations: 200, function_tolerance: 1e-30, gradient_tolerance: 1e-30, parameter_tolerance: 1e-30 };
+    const submitted = await api(server.base, "POST", "/api/v1/calibrations", { specJson: JSON.stringify(long) });
+    await page.goto(`${server.base}/?view=calibration&id=${submitted.id}`);
+    // Two iterations seen live: iteration 0 (the start) and 1.
+    await page.waitForFunction(
+      () => {
+        const chart = window.basintwin.charts().find((c) => c.title.startsWith("cost"));
+        return chart !== undefined && chart.series[0].points >= 2;
+      },
+      undefined,
+      { timeout: 120_000 },
+    );
+    assert.equal(await page.getAttribute(".page-calibration [data-state]", "data-state"), "RUNNING");
+    assert.match(await page.locator('[data-field="iteration"]').textContent(), /^[1-9][0-9]* of at most 200$/);
+    const t0 = Date.now();
+    await page.getByRole("button", { name: "Cancel calibration" }).click();
+    await page.waitForSelector('.page-calibration [data-state="CANCELLED"]', { timeout: 10_000 });
+    const took = Date.now() - t0;
+    assert.ok(took < 10_000, `CANCELLED shown after ${took} ms`);
+    const stored = await api(server.base, "GET", `/api/v1/calibrations/${submitted.id}`);
+    assert.equal(stored.state, "RUN_STATE_CANCELLED");
   });
 });

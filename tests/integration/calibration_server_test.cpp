@@ -80,15 +80,19 @@ class CalibrationServer : public bt::TempDirTest {
  protected:
   void start(std::vector<std::string> extra = {}, int port = 0) {
     http_port_ = http_port_ ? http_port_ : bt::free_loopback_port();
-    std::vector<std::string> args{"serve",         "--data-dir",
-                                  data_dir(),      "--grpc-listen",
-                                  "127.0.0.1:{port}", "--http-listen",
+    std::vector<std::string> args{"serve",
+                                  "--data-dir",
+                                  data_dir(),
+                                  "--grpc-listen",
+                                  "127.0.0.1:{port}",
+                                  "--http-listen",
                                   "127.0.0.1:" + std::to_string(http_port_),
-                                  "--workers",     "2"};
+                                  "--workers",
+                                  "2"};
     args.insert(args.end(), extra.begin(), extra.end());
-    server_ = std::make_unique<bt::ServerProcess>(bt::project_binary("basintwin-server"), args,
-                                                  temp_path() / ("server" + std::to_string(++starts_) + ".log"),
-                                                  60s, port);
+    server_ = std::make_unique<bt::ServerProcess>(
+        bt::project_binary("basintwin-server"), args,
+        temp_path() / ("server" + std::to_string(++starts_) + ".log"), 60s, port);
     ASSERT_TRUE(server_->wait_for_log("gateway on")) << server_->log();
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
     calibrations_ = v1::Calibrations::NewStub(channel_);
@@ -256,9 +260,9 @@ TEST_F(CalibrationServer, ASyntheticRecoveryIsWatchedToSucceededListedAndItsFloa
   const auto listed = request(http_port_, http::verb::get, "/api/v1/calibrations");
   ASSERT_EQ(listed.status, 200) << listed.body;
   EXPECT_EQ(listed.parsed()["calibrations"][0]["state"], "RUN_STATE_SUCCEEDED");
-  const auto one = request(http_port_, http::verb::get,
-                           "/api/v1/calibrations/" + std::to_string(submitted.id()) +
-                               "?details=true");
+  const auto one =
+      request(http_port_, http::verb::get,
+              "/api/v1/calibrations/" + std::to_string(submitted.id()) + "?details=true");
   ASSERT_EQ(one.status, 200) << one.body;
   EXPECT_EQ(json::parse(one.parsed()["resultJson"].get<std::string>())["termination"],
             "CONVERGENCE");
@@ -287,31 +291,31 @@ TEST_F(CalibrationServer, ARecordTargetNamesAnUploadedRunAndTheCliInlinesCsv) {
   json measured_case = ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0);
   measured_case["floater"] = ct::spar(5.5);
   write("measured-case.json", measured_case.dump());
-  const auto sim = bt::run_process(bt::project_binary("basintwin-server"),
-                                   {"simulate", "--spec", (temp_path() / "measured-case.json").string(),
-                                    "--out", (temp_path() / "heave.csv").string()});
+  const auto sim =
+      bt::run_process(bt::project_binary("basintwin-server"),
+                      {"simulate", "--spec", (temp_path() / "measured-case.json").string(), "--out",
+                       (temp_path() / "heave.csv").string()});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   const std::string csv = read(temp_path() / "heave.csv");
-  const auto uploaded =
-      request(http_port_, http::verb::post, "/api/v1/uploads?case=basin-decay&phase=0", csv,
-              "text/csv");
+  const auto uploaded = request(http_port_, http::verb::post,
+                                "/api/v1/uploads?case=basin-decay&phase=0", csv, "text/csv");
   ASSERT_EQ(uploaded.status, 200) << uploaded.body;
   const std::int64_t run_id = std::stoll(uploaded.parsed()["run"]["id"].get<std::string>());
 
   auto spec_with = [](const json& measured, const std::string& id) {
-    return json{
-        {"name", "decay fit"},
-        {"floater", ct::spar(4.0)},
-        {"calibrated_id", id},
-        {"parameters", {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 12.0}}}},
-        {"targets",
-         {{{"name", "heave decay"},
-           {"type", "record"},
-           {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
-           {"channels", {"heave"}},
-           {"window", {0.0, 15.0}},
-           {"uncertainty", 1e-3},
-           {"measured", measured}}}}};
+    return json{{"name", "decay fit"},
+                {"floater", ct::spar(4.0)},
+                {"calibrated_id", id},
+                {"parameters",
+                 {{{"path", "heave_plates[plate].axial_cd"}, {"lower", 1.0}, {"upper", 12.0}}}},
+                {"targets",
+                 {{{"name", "heave decay"},
+                   {"type", "record"},
+                   {"case", ct::decay_case("heave-decay", {{"heave", 0.08}}, 15.0, 10.0)},
+                   {"channels", {"heave"}},
+                   {"window", {0.0, 15.0}},
+                   {"uncertainty", 1e-3},
+                   {"measured", measured}}}}};
   };
   const auto c = submit(spec_with({{"run", run_id}}, "spar-from-run"));
   const auto last = watch(c.id());
@@ -337,10 +341,10 @@ TEST_F(CalibrationServer, ARecordTargetNamesAnUploadedRunAndTheCliInlinesCsv) {
   ASSERT_EQ(listed.exit_code, 0) << listed.err;
   EXPECT_NE(listed.out.find("spar-from-run"), std::string::npos) << listed.out;
   EXPECT_NE(listed.out.find("spar-from-csv"), std::string::npos) << listed.out;
-  const auto floater = bt::run_process(
-      bt::project_binary("basintwin"),
-      {"--server", server_->address(), "calibration", std::to_string(c.id()), "--floater-out",
-       (temp_path() / "fitted.json").string()});
+  const auto floater =
+      bt::run_process(bt::project_binary("basintwin"),
+                      {"--server", server_->address(), "calibration", std::to_string(c.id()),
+                       "--floater-out", (temp_path() / "fitted.json").string()});
   ASSERT_EQ(floater.exit_code, 0) << floater.err;
   EXPECT_EQ(json::parse(read(temp_path() / "fitted.json"))["id"], "spar-from-run");
 }
@@ -455,10 +459,10 @@ TEST_F(CalibrationServer, ServeFloatersNamesAFolderFloaterAndRefusesItsIdForAFit
   json clash = ct::spar();
   clash["id"] = "tetrasub-1to40";
   write("floaters/clash.json", clash.dump());
-  const auto refused = bt::run_process(
-      bt::project_binary("basintwin-server"),
-      {"serve", "--data-dir", data_dir(), "--grpc-listen", "127.0.0.1:0", "--floaters",
-       (temp_path() / "floaters").string()});
+  const auto refused =
+      bt::run_process(bt::project_binary("basintwin-server"),
+                      {"serve", "--data-dir", data_dir(), "--grpc-listen", "127.0.0.1:0",
+                       "--floaters", (temp_path() / "floaters").string()});
   EXPECT_NE(refused.exit_code, 0);
   EXPECT_NE(refused.err.find("clash.json"), std::string::npos) << refused.err;
   server_.reset();
