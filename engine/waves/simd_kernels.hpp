@@ -55,6 +55,10 @@ void second_order_sums(const double* coef, std::size_t n_bins, const double* wr,
 struct FirstOrderCells {
   const double *kx, *ky, *phase, *omega, *amplitude, *a_kx, *a_ky;
   std::size_t n_directions = 0, n_freq = 0;
+  // The largest |kx|, |ky|, |phase| and omega over the cells: while they bound every phase
+  // below kSincosVectorLimit / 2 the sines and cosines come from a shorter polynomial (two-part
+  // reduction, degrees 15 and 16: within the Airy test's 1e-12 and the kernel test's 1e-13).
+  double max_abs_kx = 0.0, max_abs_ky = 0.0, max_abs_phase = 0.0, max_omega = 0.0;
 };
 inline constexpr std::size_t kFirstOrderSums = 6;
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums);

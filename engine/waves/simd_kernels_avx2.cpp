@@ -77,6 +77,41 @@ inline void sincos4(Batch x, Batch& s, Batch& c) {
   c = xsimd::select(one || two, -vc, vc);
 }
 
+// The sincos of the first-order kernel, for arguments known to be within
+// kSincosVectorLimit: the reduction by pi/2 in two parts (the third part of sincos4 changes r
+// by less than q 2e-33, below 1e-23 for |q| < 1e9) and the Taylor polynomials one degree
+// shorter (15 and 16: their first omitted terms on |r| <= pi/4 are 4.5e-17 and 3.1e-18, below
+// half a unit in the last place of results of magnitude 0.7 and more, where they matter).
+inline void sincos4_short(Batch x, Batch& s, Batch& c) {
+  const Batch q = xsimd::nearbyint(x * Batch(kTwoOverPi));
+  Batch r = xsimd::fnma(q, Batch(kPio2a), x);
+  r = xsimd::fnma(q, Batch(kPio2b), r);
+  const Batch z = r * r;
+  Batch ps(-1.0 / factorial(15));
+  ps = xsimd::fma(ps, z, Batch(1.0 / factorial(13)));
+  ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(11)));
+  ps = xsimd::fma(ps, z, Batch(1.0 / factorial(9)));
+  ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(7)));
+  ps = xsimd::fma(ps, z, Batch(1.0 / factorial(5)));
+  ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(3)));
+  const Batch sr = xsimd::fma(r * z, ps, r);
+  Batch pc(1.0 / factorial(16));
+  pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(14)));
+  pc = xsimd::fma(pc, z, Batch(1.0 / factorial(12)));
+  pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(10)));
+  pc = xsimd::fma(pc, z, Batch(1.0 / factorial(8)));
+  pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(6)));
+  pc = xsimd::fma(pc, z, Batch(1.0 / factorial(4)));
+  pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(2)));
+  const Batch cr = xsimd::fma(z, pc, Batch(1.0));
+  const Batch j = q - Batch(4.0) * xsimd::floor(q * Batch(0.25));
+  const auto one = j == Batch(1.0), two = j == Batch(2.0), three = j == Batch(3.0);
+  const auto swap = one || three;
+  const Batch vs = xsimd::select(swap, cr, sr), vc = xsimd::select(swap, sr, cr);
+  s = xsimd::select(two || three, -vs, vs);
+  c = xsimd::select(one || two, -vc, vc);
+}
+
 // sincos4 with the lanes beyond kSincosVectorLimit redone by libm (each element's result
 // depends on that element only).
 inline void sincos4_checked(Batch x, Batch& s, Batch& c) {
@@ -152,6 +187,10 @@ void second_order_sums(const double* coef, std::size_t n_bins, const double* wr,
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums) {
   const std::size_t nf = cells.n_freq;
   const Batch vx(x), vy(y), vt(t);
+  // Every phase is within the bound of the short sincos when this is (NaN: the checked one).
+  const double bound = cells.max_abs_kx * __builtin_fabs(x) + cells.max_abs_ky * __builtin_fabs(y) +
+                       cells.max_abs_phase + cells.max_omega * __builtin_fabs(t);
+  const bool short_sincos = bound <= 0.5 * kSincosVectorLimit;
   for (std::size_t f = 0; f < nf; f += kLanes) {
     Batch c(0.0), s(0.0), xc(0.0), yc(0.0), xs(0.0), ys(0.0);
     for (std::size_t d = 0; d < cells.n_directions; ++d) {
@@ -162,7 +201,11 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
                      xsimd::fnma(Batch::load_unaligned(cells.omega + i), vt,
                                  Batch::load_unaligned(cells.phase + i))));
       Batch sn, cs;
-      sincos4_checked(phase, sn, cs);
+      if (short_sincos) {
+        sincos4_short(phase, sn, cs);
+      } else {
+        sincos4_checked(phase, sn, cs);
+      }
       const Batch a = Batch::load_unaligned(cells.amplitude + i);
       const Batch akx = Batch::load_unaligned(cells.a_kx + i);
       const Batch aky = Batch::load_unaligned(cells.a_ky + i);

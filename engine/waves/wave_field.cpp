@@ -338,6 +338,7 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
           const double values[7] = {kx_[n],          ky_[n],          phase_[n], omega_bin_[n],
                                     abs_amp_[n], abs_amp_[n] * kx_[n], abs_amp_[n] * ky_[n]};
           for (int q = 0; q < 7; ++q) first_cells_[q * cells + c] = values[q];
+          for (int q = 0; q < 4; ++q) first_max_[q] = std::max(first_max_[q], std::abs(values[q]));
         }
       }
       first_k_.assign(nfp, 0.0);
@@ -767,9 +768,10 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
     lane_sums.resize(detail::kFirstOrderSums * first_nf_);
     const std::size_t cells = first_nd_ * first_nf_;
     const double* c = first_cells_.data();
-    const detail::FirstOrderCells grid{c,         c + cells,     c + 2 * cells, c + 3 * cells,
+    const detail::FirstOrderCells grid{c,          c + cells,     c + 2 * cells, c + 3 * cells,
                                        c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
-                                       first_nf_};
+                                       first_nf_,  first_max_[0], first_max_[1], first_max_[2],
+                                       first_max_[3]};
     detail::first_order_sums(grid, x, y, t, lane_sums.data());
     // The scalar path's sums (for the linear extrapolation above the SWL) from the kernel's:
     // the per-frequency factors g / omega and k taken out of the sums over directions.
