@@ -1,5 +1,6 @@
 # basintwin-server: the long-running service (serve) and its offline tools
 # (simulate, decompose, cases, mooring-stiffness, calibrate), all in one binary.
+add_subdirectory(common)
 add_subdirectory(storage)
 add_subdirectory(executor)
 add_subdirectory(slurm)

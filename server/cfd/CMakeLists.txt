@@ -2,4 +2,4 @@
 # channels), used by the engine adapter for cases with solver "openfoam" (docs/cfd.md).
 basintwin_add_library(basintwin_server_cfd ALIAS server_cfd
   SOURCES tank_runner.cpp
-  DEPS basintwin::cfd basintwin::server_core basintwin::server_executor)
+  DEPS basintwin::cfd basintwin::server_common basintwin::server_core)

@@ -18,7 +18,7 @@
 
 #include "engine/cfd/case_tank.hpp"
 #include "engine/cfd/tank.hpp"
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 extern char** environ;
 

@@ -5,7 +5,7 @@
 
 #include "server/core/interfaces.hpp"
 #include "server/core/service.hpp"
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 namespace basintwin::server {
 

@@ -7,7 +7,7 @@
 #include <set>
 
 #include "server/core/spec.hpp"
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 namespace basintwin::server {
 

@@ -34,7 +34,7 @@
 #include "server/core/watch.hpp"
 #include "server/executor/executor.hpp"
 #include "server/executor/run_executor.hpp"
-#include "server/executor/work_pool.hpp"
+#include "server/common/work_pool.hpp"
 #include "server/storage/store.hpp"
 
 namespace basintwin::server {

@@ -2,7 +2,7 @@
 
 #include <vector>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 namespace basintwin::server {
 

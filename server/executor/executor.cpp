@@ -7,7 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
+#include "server/executor/runs_text.hpp"
 
 namespace basintwin::server {
 

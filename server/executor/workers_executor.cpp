@@ -2,7 +2,8 @@
 
 #include <string>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
+#include "server/executor/runs_text.hpp"
 
 namespace basintwin::server {
 

@@ -13,7 +13,7 @@
 
 #include "server/core/service.hpp"
 #include "server/executor/executor.hpp"
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 #include "server/executor/workers_executor.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/grpc_server.hpp"

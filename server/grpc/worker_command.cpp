@@ -18,7 +18,7 @@
 
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "basintwin/v1/worker.grpc.pb.h"
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
 
 namespace basintwin::server {

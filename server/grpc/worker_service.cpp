@@ -4,7 +4,7 @@
 #include <map>
 #include <vector>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/status.hpp"

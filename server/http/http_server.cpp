@@ -20,7 +20,7 @@
 #include <sstream>
 #include <thread>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/convert.hpp"
 #include "server/grpc/grpc_server.hpp"

@@ -3,7 +3,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
+#include "server/executor/runs_text.hpp"
 
 namespace basintwin::server::slurm {
 namespace {

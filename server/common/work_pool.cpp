@@ -1,10 +1,10 @@
-#include "server/executor/work_pool.hpp"
+#include "server/common/work_pool.hpp"
 
 #include <boost/asio/post.hpp>
 #include <stdexcept>
 #include <string>
 
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 namespace basintwin::server {
 

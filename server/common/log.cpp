@@ -1,4 +1,4 @@
-#include "server/executor/log.hpp"
+#include "server/common/log.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -6,7 +6,6 @@
 #include <mutex>
 #include <string>
 
-#include "server/storage/store.hpp"
 
 namespace basintwin::server {
 
@@ -22,20 +21,6 @@ void log_line(std::string_view component, std::string_view message) {
   std::lock_guard lock(mutex);
   std::fwrite(line.data(), 1, line.size(), stderr);
   std::fflush(stderr);
-}
-
-std::string runs_text(Store& store, const std::vector<std::int64_t>& run_ids) {
-  std::string text;
-  for (const std::int64_t id : run_ids) {
-    if (!text.empty()) text += ", ";
-    text += "run " + std::to_string(id);
-    if (const auto run = store.get_run(id)) {
-      char phase[32];
-      std::snprintf(phase, sizeof phase, "%g", run->phase_deg);
-      text += " (" + run->case_name + ", phase " + phase + ")";
-    }
-  }
-  return text;
 }
 
 }  // namespace basintwin::server
