@@ -2,6 +2,7 @@
 # (simulate, decompose, cases, mooring-stiffness, calibrate), all in one binary.
 add_subdirectory(common)
 add_subdirectory(storage)
+add_subdirectory(net)
 add_subdirectory(executor)
 add_subdirectory(slurm)
 add_subdirectory(core)

@@ -2,12 +2,11 @@
 # callback API, health checking, reflection), the `serve` command and the `worker` command.
 basintwin_add_library(basintwin_server_grpc ALIAS server_grpc
   SOURCES status.cpp convert.cpp auth.cpp runs_service.cpp catalog_service.cpp grpc_server.cpp
-          serve_command.cpp tls.cpp worker_service.cpp worker_command.cpp calibrations_service.cpp
-  DEPS basintwin::server_core basintwin::server_slurm basintwin::proto gRPC::grpc++ gRPC::grpc++_reflection
-       CLI11::CLI11 Boost::headers OpenSSL::SSL OpenSSL::Crypto)
+          serve_command.cpp worker_service.cpp worker_command.cpp calibrations_service.cpp
+  DEPS basintwin::server_core basintwin::server_net basintwin::server_slurm basintwin::proto
+       gRPC::grpc++ gRPC::grpc++_reflection CLI11::CLI11 Boost::headers)
 
 basintwin_add_test(status LABEL unit DEPS basintwin::server_grpc)
-basintwin_add_test(auth LABEL unit DEPS basintwin::server_grpc)
 
 if(BASINTWIN_BUILD_TESTS)
   # The serve command over the test doubles, for integration tests only (not installed).

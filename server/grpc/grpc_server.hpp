@@ -9,7 +9,7 @@
 #include <string>
 
 #include "server/core/service.hpp"
-#include "server/grpc/tls.hpp"
+#include "server/net/tls.hpp"
 
 namespace grpc {
 class Server;
@@ -42,9 +42,6 @@ struct GrpcServerOptions {
   // The calibration jobs to serve as basintwin.v1.Calibrations (not owned; none: not served).
   Calibrations* calibrations = nullptr;
 };
-
-// True for 127.0.0.0/8, localhost and [::1] listen addresses.
-bool is_loopback_listen_address(const std::string& listen);
 
 class GrpcServer {
  public:

@@ -19,7 +19,7 @@
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "basintwin/v1/worker.grpc.pb.h"
 #include "server/common/log.hpp"
-#include "server/grpc/auth.hpp"
+#include "server/net/bearer.hpp"
 
 namespace basintwin::server {
 

@@ -21,9 +21,9 @@
 #include <thread>
 
 #include "server/common/log.hpp"
-#include "server/grpc/auth.hpp"
+#include "server/net/bearer.hpp"
 #include "server/grpc/convert.hpp"
-#include "server/grpc/grpc_server.hpp"
+#include "server/net/listen_address.hpp"
 #include "server/http/event_queue.hpp"
 
 namespace basintwin::server {

@@ -23,7 +23,7 @@
 #include "server/core/calibrations.hpp"
 #include "server/core/service.hpp"
 #include "server/grpc/catalog_service.hpp"
-#include "server/grpc/tls.hpp"
+#include "server/net/tls.hpp"
 
 namespace basintwin::server {
 

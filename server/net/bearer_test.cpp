@@ -1,6 +1,6 @@
 // The bearer rule of both transports: the scheme in any case (RFC 7235 section 2.1), one or
 // more spaces, then exactly the token; anything else is refused.
-#include "server/grpc/auth.hpp"
+#include "server/net/bearer.hpp"
 
 #include <gtest/gtest.h>
 

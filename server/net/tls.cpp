@@ -1,4 +1,4 @@
-#include "server/grpc/tls.hpp"
+#include "server/net/tls.hpp"
 
 #include <openssl/bio.h>
 #include <openssl/err.h>
