@@ -38,7 +38,7 @@ add_dependencies(workers_bench basintwin-server-testbed)
 # gRPC from the server test bed, idle and while uploads and decompositions are written.
 add_executable(fetch_bench fetch_bench.cpp)
 basintwin_target_defaults(fetch_bench)
-target_link_libraries(fetch_bench PRIVATE basintwin::server_core basintwin::proto basintwin::testing
+target_link_libraries(fetch_bench PRIVATE basintwin::server_core basintwin::server_executor basintwin::proto basintwin::testing
   gRPC::grpc++)
 set_target_properties(fetch_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(fetch_bench basintwin-server-testbed)

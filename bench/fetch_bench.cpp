@@ -38,6 +38,7 @@
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/core/service.hpp"
 #include "server/core/test_doubles.hpp"
+#include "server/executor/executor.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 
@@ -186,7 +187,7 @@ void core_rows(const std::filesystem::path& dir, int read_connections, int count
   options.max_upload_samples = std::int64_t{1} << 26;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  bs::ServiceCore core(dir, engine, analyzer, options);
+  bs::ServiceCore core(dir, engine, analyzer, bs::local_executor_factory(), options);
   core.start();
   const auto crest = upload_request(0.0, std::nullopt);
   auto trough = upload_request(180.0, std::nullopt);

@@ -3,9 +3,9 @@
 add_subdirectory(common)
 add_subdirectory(storage)
 add_subdirectory(net)
+add_subdirectory(core)
 add_subdirectory(executor)
 add_subdirectory(slurm)
-add_subdirectory(core)
 add_subdirectory(grpc)
 add_subdirectory(http)
 # serve (in server_grpc) starts the HTTP gateway, which uses server_grpc's convert functions.

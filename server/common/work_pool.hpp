@@ -1,5 +1,5 @@
 // The service's pool for posted work that is not a run: decompositions and other
-// background work. Runs go to the RunExecutor (server/executor/run_executor.hpp), so a
+// background work. Runs go to the RunExecutor (server/core/run_executor.hpp), so a
 // server whose runs execute on remote workers still decomposes its pairs here.
 #pragma once
 

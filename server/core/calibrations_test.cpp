@@ -12,6 +12,7 @@
 
 #include "server/core/service.hpp"
 #include "server/core/test_doubles.hpp"
+#include "server/executor/executor.hpp"
 #include "tests/testing/temp_dir.hpp"
 
 namespace basintwin::server {
@@ -101,7 +102,8 @@ class FakeEngine final : public CalibrationEngine {
 class CalibrationsTest : public TempDirTest {
  protected:
   void open(CalibrationOptions options = {}) {
-    core_ = std::make_unique<ServiceCore>(temp_path() / "data", engine_, analyzer_);
+    core_ = std::make_unique<ServiceCore>(temp_path() / "data", engine_, analyzer_,
+                                          local_executor_factory());
     core_->start();
     calibrations_ = std::make_unique<Calibrations>(*core_, fake_, options);
     calibrations_->start();

@@ -74,7 +74,6 @@ std::string RunEngine::canonicalize_variant(const std::string& base_spec_json,
 RunEstimate RunEngine::estimate(const std::string&) const { return {}; }
 
 void validate(const ServiceOptions& options) {
-  validate(options.executor);
   if (options.work_threads < 1 || options.work_threads > 256) {
     throw std::invalid_argument("work_threads = " + std::to_string(options.work_threads) +
                                 " is out of range; allowed 1 to 256");
@@ -128,24 +127,27 @@ void validate(const ServiceOptions& options) {
   }
 }
 
+namespace {
+
+RunExecutorFactory required(RunExecutorFactory make_executor) {
+  if (!make_executor) {
+    throw std::invalid_argument("make_executor: the service core needs a run backend factory");
+  }
+  return make_executor;
+}
+
+}  // namespace
+
 ServiceCore::ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine,
-                         PairAnalyzer& analyzer, ServiceOptions options,
-                         const SeriesAnalyzer* series, RunExecutorFactory make_executor)
+                         PairAnalyzer& analyzer, RunExecutorFactory make_executor,
+                         ServiceOptions options, const SeriesAnalyzer* series)
     : engine_(engine),
       analyzer_(analyzer),
       series_(series),
       options_((validate(options), options)),
       store_((std::filesystem::create_directories(data_dir), data_dir), options.store),
       work_pool_(options.work_threads),
-      make_executor_(std::move(make_executor)) {
-  if (!make_executor_) {
-    make_executor_ = [executor_options = options_.executor](
-                         Store& store, RunEngine& run_engine, RunExecutor::RunListener listener) {
-      return std::make_unique<LocalRunExecutor>(store, run_engine, executor_options,
-                                                std::move(listener));
-    };
-  }
-}
+      make_executor_(required(std::move(make_executor))) {}
 
 ServiceCore::~ServiceCore() { shutdown(std::chrono::milliseconds(0)); }
 

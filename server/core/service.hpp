@@ -32,8 +32,7 @@
 #include "server/core/errors.hpp"
 #include "server/core/interfaces.hpp"
 #include "server/core/watch.hpp"
-#include "server/executor/executor.hpp"
-#include "server/executor/run_executor.hpp"
+#include "server/core/run_executor.hpp"
 #include "server/common/work_pool.hpp"
 #include "server/storage/store.hpp"
 
@@ -51,14 +50,12 @@ struct LeaseOptions {
   std::chrono::milliseconds reap_interval{500};
 };
 
-// Makes the service's one run backend (server/executor/run_executor.hpp) over its store;
+// Makes the service's one run backend (server/core/run_executor.hpp) over its store;
 // the listener publishes the backend's changes. Called once, by start().
 using RunExecutorFactory = std::function<std::unique_ptr<RunExecutor>(
     Store& store, RunEngine& engine, RunExecutor::RunListener listener)>;
 
 struct ServiceOptions {
-  // Options of the local run backend (the default backend; unused by others).
-  ExecutorOptions executor = {};
   // Threads of the pool for decompositions and other posted work. In [1, 256].
   int work_threads = 2;
   LeaseOptions lease = {};
@@ -237,12 +234,14 @@ inline constexpr std::int64_t kMaxSpectraBins = 262144;
 class ServiceCore {
  public:
   // Opens the store in data_dir (creating it); nothing runs until start(), which makes the
-  // run backend with make_executor (none: the local executor with options.executor).
+  // run backend with make_executor (required: the core includes no backend; the local one
+  // is local_executor_factory in server/executor/executor.hpp).
   // The engine and analyzers must outlive the core. Without a series analyzer, spectra()
   // is INTERNAL (a server built without one).
+  // Throws std::invalid_argument when make_executor is empty.
   ServiceCore(const std::filesystem::path& data_dir, RunEngine& engine, PairAnalyzer& analyzer,
-              ServiceOptions options = {}, const SeriesAnalyzer* series = nullptr,
-              RunExecutorFactory make_executor = {});
+              RunExecutorFactory make_executor, ServiceOptions options = {},
+              const SeriesAnalyzer* series = nullptr);
   // Shuts down with no grace period.
   ~ServiceCore();
   ServiceCore(const ServiceCore&) = delete;

@@ -69,10 +69,11 @@ class ServiceLeasesTest : public TempDirTest {
                                          std::chrono::milliseconds reap_interval = 20ms) {
     options.lease.reap_interval = reap_interval;
     auto core = std::make_unique<ServiceCore>(
-        temp_path() / "data", engine_, analyzer_, options, nullptr,
+        temp_path() / "data", engine_, analyzer_,
         [this](Store&, RunEngine&, RunExecutor::RunListener) {
           return std::make_unique<RecordingExecutor>(calls_);
-        });
+        },
+        options);
     core->start();
     return core;
   }

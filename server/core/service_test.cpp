@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "server/core/spec.hpp"
+#include "server/executor/executor.hpp"
 #include "server/core/test_doubles.hpp"
 #include "tests/testing/closeness.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -66,7 +67,8 @@ std::string f11(double amplitude = 0.05, const std::string& extra = "") {
 class ServiceTest : public TempDirTest {
  protected:
   std::unique_ptr<ServiceCore> make_core(ServiceOptions options = {}) {
-    return std::make_unique<ServiceCore>(temp_path() / "data", engine_, analyzer_, options);
+    return std::make_unique<ServiceCore>(temp_path() / "data", engine_, analyzer_,
+                                         local_executor_factory(), options);
   }
   void SetUp() override {
     core_ = make_core();
@@ -239,7 +241,7 @@ TEST_F(ServiceTest, ANewEngineVersionDoesNotReuseOldResults) {
   wait_for_batch(*core_, first.batch.id);
   core_.reset();
   SineEngine newer("sine-2");
-  ServiceCore core(temp_path() / "data", newer, analyzer_);
+  ServiceCore core(temp_path() / "data", newer, analyzer_, local_executor_factory());
   core.start();
   const auto again = core.submit_run({.spec_json = f11()});
   EXPECT_EQ(again.reused_runs, 0);

@@ -216,4 +216,11 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
   if (store_.fail_run(run_id, error)) notify(run_id);
 }
 
+RunExecutorFactory local_executor_factory(ExecutorOptions options) {
+  validate(options);
+  return [options](Store& store, RunEngine& engine, RunExecutor::RunListener listener) {
+    return std::make_unique<LocalRunExecutor>(store, engine, options, std::move(listener));
+  };
+}
+
 }  // namespace basintwin::server

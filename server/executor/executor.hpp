@@ -27,7 +27,7 @@
 #include <mutex>
 
 #include "server/core/interfaces.hpp"
-#include "server/executor/run_executor.hpp"
+#include "server/core/run_executor.hpp"
 #include "server/storage/store.hpp"
 
 namespace basintwin::server {
@@ -96,5 +96,9 @@ class LocalRunExecutor final : public RunExecutor {
   std::condition_variable idle_;
   std::map<std::int64_t, std::shared_ptr<Job>> jobs_;
 };
+
+// The local backend as the core's factory (what `serve --executor local` passes, and what
+// tests of the core use). Validates the options now (std::invalid_argument naming the field).
+RunExecutorFactory local_executor_factory(ExecutorOptions options = {});
 
 }  // namespace basintwin::server

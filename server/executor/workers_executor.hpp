@@ -8,7 +8,7 @@
 
 #include <atomic>
 
-#include "server/executor/run_executor.hpp"
+#include "server/core/run_executor.hpp"
 #include "server/storage/store.hpp"
 
 namespace basintwin::server {

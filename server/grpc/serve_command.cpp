@@ -148,8 +148,9 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
     throw std::invalid_argument("executor = " + options.executor +
                                 ": allowed local (default), workers or slurm");
   }
+  // The local backend's options are checked before the data directory is touched.
+  if (options.executor == "local") validate(local_executor_options(options));
   ServiceOptions service_options;
-  service_options.executor = local_executor_options(options);
   service_options.store.read_connections = options.read_connections;
   service_options.lease.default_ttl =
       std::chrono::milliseconds(static_cast<long>(options.lease_ttl_s * 1000.0));
@@ -194,12 +195,13 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
   // starting workers can tell them the bound port. Calls arriving in between are stored and
   // found by start() (ServiceCore::start).
   std::string server_address;
-  ServiceCore core(options.data_dir, engine, analyzer, service_options, series,
-                   [&options, &server_address](Store& store, RunEngine& run_engine,
-                                               RunExecutor::RunListener listener) {
-                     return make_run_executor(options, server_address, store, run_engine,
-                                              std::move(listener));
-                   });
+  ServiceCore core(
+      options.data_dir, engine, analyzer,
+      [&options, &server_address](Store& store, RunEngine& run_engine,
+                                  RunExecutor::RunListener listener) {
+        return make_run_executor(options, server_address, store, run_engine, std::move(listener));
+      },
+      service_options, series);
   std::unique_ptr<Calibrations> calibrations;
   if (calibration != nullptr) {
     core.set_floater_lookup(

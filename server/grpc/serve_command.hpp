@@ -13,7 +13,7 @@
 
 #include "server/core/calibrations.hpp"
 #include "server/core/interfaces.hpp"
-#include "server/executor/run_executor.hpp"
+#include "server/core/run_executor.hpp"
 #include "server/grpc/catalog_service.hpp"
 #include "server/storage/store.hpp"
 

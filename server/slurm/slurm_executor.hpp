@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include "server/executor/run_executor.hpp"
+#include "server/core/run_executor.hpp"
 #include "server/slurm/slurm_client.hpp"
 #include "server/storage/store.hpp"
 

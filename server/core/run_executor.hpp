@@ -7,8 +7,8 @@
 //   runs nothing; `basintwin-server worker --pull` processes lease the QUEUED runs over
 //   gRPC (basintwin.v1.WorkerService, docs/workers.md);
 // - `slurm`: one Slurm job per run, each job a `worker --run ID` (docs/slurm.md).
-// Backends are made by make_run_executor (server/grpc/serve_command.hpp), chosen by
-// `serve --executor NAME`.
+// The core includes no backend: the composition root (`serve`) passes a RunExecutorFactory
+// (make_run_executor, chosen by `serve --executor NAME`).
 //
 // Every state change of a run goes through the Store (the queue is the runs table); a
 // backend calls its RunListener after each change it makes so that watchers see it.
@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 
 namespace basintwin::server {
 
@@ -46,5 +47,13 @@ class RunExecutor {
   // Runs this backend is executing (or following) now.
   virtual int running_count() const = 0;
 };
+
+class Store;
+class RunEngine;
+
+// Makes the service's one run backend over its store; the listener publishes the backend's
+// changes. Called once, by ServiceCore::start().
+using RunExecutorFactory = std::function<std::unique_ptr<RunExecutor>(
+    Store& store, RunEngine& engine, RunExecutor::RunListener listener)>;
 
 }  // namespace basintwin::server
