@@ -10,3 +10,7 @@ add_subdirectory(mooring)
 # every relative link of README.md and docs/*.md resolves (scripts/check-docs).
 add_test(NAME docs_stand_alone COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-docs)
 set_tests_properties(docs_stand_alone PROPERTIES LABELS unit TIMEOUT 60)
+# every include of engine/, client-cli/ and server/<room>/ points down the layers of
+# docs/development.md (scripts/check-layers).
+add_test(NAME layers COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers)
+set_tests_properties(layers PROPERTIES LABELS unit TIMEOUT 60)

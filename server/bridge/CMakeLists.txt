@@ -3,5 +3,5 @@
 # offline decompose tool.
 basintwin_add_library(basintwin_server_bridge ALIAS server_bridge
   SOURCES engine_adapter.cpp summary_json.cpp calibration_engine.cpp
-  DEPS basintwin::engine basintwin::calibration basintwin::server_cfd basintwin::server_core basintwin::server_grpc basintwin::proto
+  DEPS basintwin::engine basintwin::calibration basintwin::server_cfd basintwin::server_core
        nlohmann_json::nlohmann_json)

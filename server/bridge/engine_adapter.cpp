@@ -186,44 +186,46 @@ std::string HarmonicAnalyzer::version() const { return kAnalysisVersion; }
 
 EngineCatalogSource::EngineCatalogSource(const cases::Catalog& catalog) : catalog_(catalog) {}
 
-void to_proto(const cases::CaseSpec& c, v1::CaseSummary* s) {
+CaseSummary case_summary(const cases::CaseSpec& c) {
   const auto d = cases::derive(c);
-  s->set_name(c.name);
-  s->set_family(c.family);
-  s->set_wave_type(cases::to_string(c.wave.type));
-  s->set_hs_m(c.wave.type == cases::WaveType::kRegular ? c.wave.height : c.wave.hs);
-  s->set_eta_peak_m(d.eta_peak);
-  s->set_tp_s(d.period);
-  s->set_phase_deg(c.wave.phase_deg);
-  s->set_spreading_deg(c.wave.spreading_deg);
-  s->set_kp_deep_rad_per_m(d.kp_deep);
-  s->set_kp_finite_rad_per_m(d.kp_finite);
-  s->set_kp_eta_peak(d.kp_eta_peak);
-  s->set_kp_h(d.kp_h);
-  s->set_steepness(d.steepness);
-  s->set_depth_m(c.basin.depth);
-  s->set_focus_time_s(c.wave.type == cases::WaveType::kFocused ? c.wave.focus_time : 0.0);
+  CaseSummary s;
+  s.name = c.name;
+  s.family = c.family;
+  s.wave_type = cases::to_string(c.wave.type);
+  s.hs_m = c.wave.type == cases::WaveType::kRegular ? c.wave.height : c.wave.hs;
+  s.eta_peak_m = d.eta_peak;
+  s.tp_s = d.period;
+  s.phase_deg = c.wave.phase_deg;
+  s.spreading_deg = c.wave.spreading_deg;
+  s.kp_deep_rad_per_m = d.kp_deep;
+  s.kp_finite_rad_per_m = d.kp_finite;
+  s.kp_eta_peak = d.kp_eta_peak;
+  s.kp_h = d.kp_h;
+  s.steepness = d.steepness;
+  s.depth_m = c.basin.depth;
+  s.focus_time_s = c.wave.type == cases::WaveType::kFocused ? c.wave.focus_time : 0.0;
+  return s;
 }
 
-void EngineCatalogSource::list(v1::ListCasesResponse* response) const {
-  for (const auto& c : catalog_.cases()) to_proto(c, response->add_cases());
+std::vector<CaseSummary> EngineCatalogSource::list() const {
+  std::vector<CaseSummary> rows;
+  for (const auto& c : catalog_.cases()) rows.push_back(case_summary(c));
+  return rows;
 }
 
-bool EngineCatalogSource::get(const std::string& name, v1::GetCaseResponse* response) const {
+std::optional<CatalogCase> EngineCatalogSource::get(const std::string& name) const {
   const cases::CaseSpec* c = catalog_.find_case(name);
-  if (c == nullptr) return false;
-  to_proto(*c, response->mutable_summary());
-  response->set_spec_json(cases::canonical_text(*c));
+  if (c == nullptr) return std::nullopt;
+  CatalogCase out{case_summary(*c), cases::canonical_text(*c), {}};
   if (const auto* document = catalog_.find_case_document(name)) {
-    response->set_explicit_spec_json(document->dump());
+    out.explicit_spec_json = document->dump();
   }
-  return true;
+  return out;
 }
 
 std::string EngineCatalogSource::names() const { return catalog_.case_names(); }
 
-void EngineCatalogSource::validate(const std::string& spec_json,
-                                   v1::ValidateCaseResponse* response) const {
+ValidatedCase EngineCatalogSource::validate(const std::string& spec_json) const {
   const auto parsed = catalog_.parse(spec_json);
   if (!parsed.ok()) {
     throw ServiceError(
@@ -231,9 +233,7 @@ void EngineCatalogSource::validate(const std::string& spec_json,
         parsed.errors.empty() ? "spec_json: the case could not be read" : parsed.message(),
         first_field(parsed));
   }
-  response->set_canonical_spec_json(cases::canonical_text(*parsed.value));
-  response->set_case_name(parsed.value->name);
-  to_proto(*parsed.value, response->mutable_summary());
+  return {cases::canonical_text(*parsed.value), parsed.value->name, case_summary(*parsed.value)};
 }
 
 ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,

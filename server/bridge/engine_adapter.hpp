@@ -7,8 +7,8 @@
 #include <string>
 
 #include "engine/cases/catalog.hpp"
+#include "server/core/catalog_source.hpp"
 #include "server/core/interfaces.hpp"
-#include "server/grpc/catalog_service.hpp"
 
 namespace basintwin::server {
 
@@ -46,10 +46,10 @@ class HarmonicAnalyzer final : public PairAnalyzer {
 class EngineCatalogSource final : public CatalogSource {
  public:
   explicit EngineCatalogSource(const cases::Catalog& catalog);
-  void list(v1::ListCasesResponse* response) const override;
-  bool get(const std::string& name, v1::GetCaseResponse* response) const override;
+  std::vector<CaseSummary> list() const override;
+  std::optional<CatalogCase> get(const std::string& name) const override;
   std::string names() const override;
-  void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const override;
+  ValidatedCase validate(const std::string& spec_json) const override;
 
  private:
   const cases::Catalog& catalog_;
@@ -74,7 +74,7 @@ class AnalysisSeriesAnalyzer final : public SeriesAnalyzer {
   std::int64_t spectrum_samples(std::int64_t n) const override;
 };
 
-// Fills a CaseSummary from a case (its derived columns computed by engine/cases).
-void to_proto(const cases::CaseSpec& spec, v1::CaseSummary* summary);
+// A case's catalogue row (its derived columns computed by engine/cases).
+CaseSummary case_summary(const cases::CaseSpec& spec);
 
 }  // namespace basintwin::server

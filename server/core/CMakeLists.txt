@@ -3,8 +3,9 @@
 # engine and analyzers; run_executor.hpp: the run backend) and includes no backend: the
 # composition root passes one in.
 basintwin_add_library(basintwin_server_core ALIAS server_core
-  SOURCES errors.cpp spec.cpp watch.cpp service.cpp calibrations.cpp
-  DEPS basintwin::server_common basintwin::server_storage nlohmann_json::nlohmann_json)
+  SOURCES errors.cpp spec.cpp watch.cpp catalog_source.cpp service.cpp calibrations.cpp
+  DEPS basintwin::server_common basintwin::server_storage nlohmann_json::nlohmann_json
+       OpenSSL::Crypto)
 
 basintwin_add_test(spec LABEL unit DEPS basintwin::server_core)
 # The core's tests run it over the local backend (or a recording one).

@@ -38,7 +38,7 @@ nlohmann::json parse_spec(const std::string& text, std::string_view field);
 // written as integers (so 2.0 and 2 are the same spec), everything else as parsed.
 std::string canonical_json(const nlohmann::json& spec);
 
-// SHA-256 of the bytes, as 64 lowercase hex digits (FIPS 180-4).
+// SHA-256 of the bytes, as 64 lowercase hex digits (FIPS 180-4, computed by OpenSSL).
 std::string sha256_hex(std::string_view bytes);
 
 // The case name at SpecFields::kCaseName, or `fallback` when absent or not a string.

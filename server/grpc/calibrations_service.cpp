@@ -4,7 +4,7 @@
 #include <mutex>
 
 #include "server/grpc/auth.hpp"
-#include "server/grpc/convert.hpp"
+#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {

@@ -1,15 +1,10 @@
 #include "server/grpc/catalog_service.hpp"
 
+#include "server/api/convert.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {
-
-ServiceError unknown_case(const CatalogSource& source, const std::string& name) {
-  return ServiceError(
-      ErrorCode::kNotFound,
-      "name = \"" + name + "\" is not a catalogue case; known cases: " + source.names(), "name");
-}
 
 CatalogService::CatalogService(const CatalogSource& source, std::optional<std::string> auth_token)
     : source_(source), auth_token_(std::move(auth_token)) {}
@@ -24,7 +19,7 @@ grpc::ServerUnaryReactor* CatalogService::ListCases(grpc::CallbackServerContext*
     reactor->Finish(*refused);
     return reactor;
   }
-  reactor->Finish(status_of([&] { source_.list(response); }));
+  reactor->Finish(status_of([&] { to_proto(source_.list(), response); }));
   return reactor;
 }
 
@@ -37,7 +32,9 @@ grpc::ServerUnaryReactor* CatalogService::GetCase(grpc::CallbackServerContext* c
     return reactor;
   }
   reactor->Finish(status_of([&] {
-    if (!source_.get(request->name(), response)) throw unknown_case(source_, request->name());
+    const auto entry = source_.get(request->name());
+    if (!entry) throw unknown_case(source_, request->name());
+    to_proto(*entry, response);
   }));
   return reactor;
 }
@@ -51,7 +48,7 @@ grpc::ServerUnaryReactor* CatalogService::ValidateCase(grpc::CallbackServerConte
     reactor->Finish(*refused);
     return reactor;
   }
-  reactor->Finish(status_of([&] { source_.validate(request->spec_json(), response); }));
+  reactor->Finish(status_of([&] { to_proto(source_.validate(request->spec_json()), response); }));
   return reactor;
 }
 

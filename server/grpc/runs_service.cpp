@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/grpc/auth.hpp"
-#include "server/grpc/convert.hpp"
+#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {
@@ -251,8 +251,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
 
   void complete() {
     if (!have_metadata_) {
-      Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                          "metadata = missing: an upload starts with UploadMetadata"));
+      Finish(to_grpc_status(
+          invalid_argument("metadata", "missing", "an upload starts with UploadMetadata")));
       return;
     }
     boost::asio::post(pool_, [this] {
@@ -310,10 +310,7 @@ grpc::ServerUnaryReactor* RunsService::SubmitRun(grpc::CallbackServerContext* co
                                                  const v1::SubmitRunRequest* request,
                                                  v1::SubmitResponse* response) {
   return unary(context, [this, request, response] {
-    to_proto(core_.submit_run({.spec_json = request->spec_json(),
-                               .fresh = request->fresh(),
-                               .label = request->label()}),
-             response);
+    to_proto(core_.submit_run(from_proto(*request)), response);
   });
 }
 
@@ -321,15 +318,7 @@ grpc::ServerUnaryReactor* RunsService::SubmitPair(grpc::CallbackServerContext* c
                                                   const v1::SubmitPairRequest* request,
                                                   v1::SubmitResponse* response) {
   return unary(context, [this, request, response] {
-    SubmitPairRequest core_request;
-    core_request.base_specs_json.assign(request->base_specs_json().begin(),
-                                        request->base_specs_json().end());
-    if (!request->phases_deg().empty()) {
-      core_request.phases_deg.assign(request->phases_deg().begin(), request->phases_deg().end());
-    }
-    core_request.fresh = request->fresh();
-    core_request.label = request->label();
-    to_proto(core_.submit_pair(core_request), response);
+    to_proto(core_.submit_pair(from_proto(*request)), response);
   });
 }
 
@@ -337,19 +326,7 @@ grpc::ServerUnaryReactor* RunsService::SubmitSweep(grpc::CallbackServerContext* 
                                                    const v1::SubmitSweepRequest* request,
                                                    v1::SubmitResponse* response) {
   return unary(context, [this, request, response] {
-    SubmitSweepRequest core_request;
-    core_request.base_spec_json = request->base_spec_json();
-    core_request.steepness_scales.assign(request->steepness_scales().begin(),
-                                         request->steepness_scales().end());
-    core_request.spreading_deg.assign(request->spreading_deg().begin(),
-                                      request->spreading_deg().end());
-    core_request.tp_s.assign(request->tp_s().begin(), request->tp_s().end());
-    if (!request->phases_deg().empty()) {
-      core_request.phases_deg.assign(request->phases_deg().begin(), request->phases_deg().end());
-    }
-    core_request.fresh = request->fresh();
-    core_request.label = request->label();
-    to_proto(core_.submit_sweep(core_request), response);
+    to_proto(core_.submit_sweep(from_proto(*request)), response);
   });
 }
 

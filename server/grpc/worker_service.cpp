@@ -6,7 +6,7 @@
 
 #include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
-#include "server/grpc/convert.hpp"
+#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {

@@ -22,7 +22,7 @@
 
 #include "server/common/log.hpp"
 #include "server/net/bearer.hpp"
-#include "server/grpc/convert.hpp"
+#include "server/api/convert.hpp"
 #include "server/net/listen_address.hpp"
 #include "server/http/event_queue.hpp"
 
@@ -499,46 +499,23 @@ class Router {
     v1::SubmitRunRequest request;
     from_json(body, &request);
     v1::SubmitResponse response;
-    to_proto(
-        core_.submit_run(
-            {.spec_json = request.spec_json(), .fresh = request.fresh(), .label = request.label()}),
-        &response);
+    to_proto(core_.submit_run(from_proto(request)), &response);
     return to_json(response);
   }
 
   std::string submit_pair(const std::string& body) {
     v1::SubmitPairRequest request;
     from_json(body, &request);
-    SubmitPairRequest core_request;
-    core_request.base_specs_json.assign(request.base_specs_json().begin(),
-                                        request.base_specs_json().end());
-    if (!request.phases_deg().empty()) {
-      core_request.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
-    }
-    core_request.fresh = request.fresh();
-    core_request.label = request.label();
     v1::SubmitResponse response;
-    to_proto(core_.submit_pair(core_request), &response);
+    to_proto(core_.submit_pair(from_proto(request)), &response);
     return to_json(response);
   }
 
   std::string submit_sweep(const std::string& body) {
     v1::SubmitSweepRequest request;
     from_json(body, &request);
-    SubmitSweepRequest core_request;
-    core_request.base_spec_json = request.base_spec_json();
-    core_request.steepness_scales.assign(request.steepness_scales().begin(),
-                                         request.steepness_scales().end());
-    core_request.spreading_deg.assign(request.spreading_deg().begin(),
-                                      request.spreading_deg().end());
-    core_request.tp_s.assign(request.tp_s().begin(), request.tp_s().end());
-    if (!request.phases_deg().empty()) {
-      core_request.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
-    }
-    core_request.fresh = request.fresh();
-    core_request.label = request.label();
     v1::SubmitResponse response;
-    to_proto(core_.submit_sweep(core_request), &response);
+    to_proto(core_.submit_sweep(from_proto(request)), &response);
     return to_json(response);
   }
 
@@ -603,18 +580,20 @@ class Router {
       v1::ValidateCaseRequest request;
       from_json(body, &request);
       v1::ValidateCaseResponse response;
-      catalog.validate(request.spec_json(), &response);
+      to_proto(catalog.validate(request.spec_json()), &response);
       return {200, to_json(response)};
     }
     if (parts[0] != "cases" || parts.size() > 2) throw not_found_route(path);
     if (method != http::verb::get) throw method_not_allowed(method, path);
     if (parts.size() == 1) {
       v1::ListCasesResponse response;
-      catalog.list(&response);
+      to_proto(catalog.list(), &response);
       return {200, to_json(response)};
     }
+    const auto entry = catalog.get(parts[1]);
+    if (!entry) throw unknown_case(catalog, parts[1]);
     v1::GetCaseResponse response;
-    if (!catalog.get(parts[1], &response)) throw unknown_case(catalog, parts[1]);
+    to_proto(*entry, &response);
     return {200, to_json(response)};
   }
 

@@ -1,7 +1,7 @@
 // The HTTP/1.1 gateway of basintwin-server (Boost.Beast): a JSON API over the same
 // ServiceCore as the gRPC transport, server-sent events of run and batch updates, and the
 // dashboard's static files. Bodies and responses are protobuf's JSON mapping of the same
-// basintwin.v1 messages, built with the same convert functions (server/grpc/convert.hpp),
+// basintwin.v1 messages, built with the same convert functions (server/api/convert.hpp),
 // so the two transports cannot disagree. Errors map in one place (http_status_of) to an
 // HTTP status and the body {"code": "...", "message": "...", "field": "..."} (field only
 // when the error names one); see docs/server.md.
@@ -22,7 +22,7 @@
 #include "server/core/errors.hpp"
 #include "server/core/calibrations.hpp"
 #include "server/core/service.hpp"
-#include "server/grpc/catalog_service.hpp"
+#include "server/core/catalog_source.hpp"
 #include "server/net/tls.hpp"
 
 namespace basintwin::server {

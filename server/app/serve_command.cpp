@@ -1,4 +1,4 @@
-#include "server/grpc/serve_command.hpp"
+#include "server/app/serve_command.hpp"
 
 #include <pthread.h>
 #include <signal.h>

@@ -8,8 +8,8 @@
 #include "engine/cases/catalog.hpp"
 #include "server/bridge/calibration_engine.hpp"
 #include "server/bridge/engine_adapter.hpp"
-#include "server/grpc/serve_command.hpp"
-#include "server/grpc/worker_command.hpp"
+#include "server/app/serve_command.hpp"
+#include "server/app/worker_command.hpp"
 #include "server/offline/commands.hpp"
 
 #ifndef BASINTWIN_VERSION

@@ -1,4 +1,4 @@
-#include "server/grpc/worker_command.hpp"
+#include "server/app/worker_command.hpp"
 
 #include <grpc/support/log.h>
 #include <grpcpp/grpcpp.h>

@@ -1,4 +1,4 @@
-#include "server/grpc/convert.hpp"
+#include "server/api/convert.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -153,6 +153,70 @@ void to_proto(const ChannelComparison& comparison, v1::ChannelComparison* out) {
   out->set_rms_diff(comparison.metrics.rms_difference);
   out->set_unit(comparison.unit);
   out->set_negligible(comparison.negligible);
+}
+
+SubmitRunRequest from_proto(const v1::SubmitRunRequest& request) {
+  return {.spec_json = request.spec_json(), .fresh = request.fresh(), .label = request.label()};
+}
+
+SubmitPairRequest from_proto(const v1::SubmitPairRequest& request) {
+  SubmitPairRequest out;
+  out.base_specs_json.assign(request.base_specs_json().begin(), request.base_specs_json().end());
+  if (!request.phases_deg().empty()) {
+    out.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
+  }
+  out.fresh = request.fresh();
+  out.label = request.label();
+  return out;
+}
+
+SubmitSweepRequest from_proto(const v1::SubmitSweepRequest& request) {
+  SubmitSweepRequest out;
+  out.base_spec_json = request.base_spec_json();
+  out.steepness_scales.assign(request.steepness_scales().begin(),
+                              request.steepness_scales().end());
+  out.spreading_deg.assign(request.spreading_deg().begin(), request.spreading_deg().end());
+  out.tp_s.assign(request.tp_s().begin(), request.tp_s().end());
+  if (!request.phases_deg().empty()) {
+    out.phases_deg.assign(request.phases_deg().begin(), request.phases_deg().end());
+  }
+  out.fresh = request.fresh();
+  out.label = request.label();
+  return out;
+}
+
+void to_proto(const CaseSummary& s, v1::CaseSummary* out) {
+  out->set_name(s.name);
+  out->set_family(s.family);
+  out->set_wave_type(s.wave_type);
+  out->set_hs_m(s.hs_m);
+  out->set_eta_peak_m(s.eta_peak_m);
+  out->set_tp_s(s.tp_s);
+  out->set_phase_deg(s.phase_deg);
+  out->set_spreading_deg(s.spreading_deg);
+  out->set_kp_deep_rad_per_m(s.kp_deep_rad_per_m);
+  out->set_kp_finite_rad_per_m(s.kp_finite_rad_per_m);
+  out->set_kp_eta_peak(s.kp_eta_peak);
+  out->set_kp_h(s.kp_h);
+  out->set_steepness(s.steepness);
+  out->set_depth_m(s.depth_m);
+  out->set_focus_time_s(s.focus_time_s);
+}
+
+void to_proto(const std::vector<CaseSummary>& rows, v1::ListCasesResponse* out) {
+  for (const auto& row : rows) to_proto(row, out->add_cases());
+}
+
+void to_proto(const CatalogCase& entry, v1::GetCaseResponse* out) {
+  to_proto(entry.summary, out->mutable_summary());
+  out->set_spec_json(entry.spec_json);
+  out->set_explicit_spec_json(entry.explicit_spec_json);
+}
+
+void to_proto(const ValidatedCase& validated, v1::ValidateCaseResponse* out) {
+  out->set_canonical_spec_json(validated.canonical_spec_json);
+  out->set_case_name(validated.case_name);
+  to_proto(validated.summary, out->mutable_summary());
 }
 
 CompareRequest from_proto(const v1::CompareRunsRequest& request) {

@@ -11,8 +11,8 @@
 
 #include "server/bridge/engine_adapter.hpp"
 #include "server/core/test_doubles.hpp"
-#include "server/grpc/serve_command.hpp"
-#include "server/grpc/worker_command.hpp"
+#include "server/app/serve_command.hpp"
+#include "server/app/worker_command.hpp"
 
 int main(int argc, char** argv) {
   namespace bs = basintwin::server;

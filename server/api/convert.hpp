@@ -1,9 +1,13 @@
-// Conversions between the core's records and the basintwin.v1 messages.
+// Conversions between the core's records and requests and the basintwin.v1 messages, in
+// both directions: the one mapping both transports use (gRPC and the HTTP/JSON gateway), so
+// a field is read and written the same way whichever way it arrives.
 #pragma once
 
 #include "basintwin/v1/calibration.pb.h"
+#include "basintwin/v1/catalog.pb.h"
 #include "basintwin/v1/runs.pb.h"
 #include "server/core/calibrations.hpp"
+#include "server/core/catalog_source.hpp"
 #include "server/core/service.hpp"
 
 namespace basintwin::server {
@@ -18,8 +22,18 @@ void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>&
 void to_proto(const SubmitResult& result, v1::SubmitResponse* out);
 void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out);
 void to_proto(const ChannelComparison& comparison, v1::ChannelComparison* out);
-// The core's request from CompareRunsRequest (0 for unset from_s / to_s).
+// The core's requests from the submissions' and the comparison's messages (0 for unset
+// from_s / to_s; the phases unset: the core's default pair).
+SubmitRunRequest from_proto(const v1::SubmitRunRequest& request);
+SubmitPairRequest from_proto(const v1::SubmitPairRequest& request);
+SubmitSweepRequest from_proto(const v1::SubmitSweepRequest& request);
 CompareRequest from_proto(const v1::CompareRunsRequest& request);
+
+// The catalogue's records.
+void to_proto(const CaseSummary& summary, v1::CaseSummary* out);
+void to_proto(const std::vector<CaseSummary>& rows, v1::ListCasesResponse* out);
+void to_proto(const CatalogCase& entry, v1::GetCaseResponse* out);
+void to_proto(const ValidatedCase& validated, v1::ValidateCaseResponse* out);
 // A decomposition as GetDecomposition answers: its record, and its parts when SUCCEEDED.
 void decomposition_to_proto(ServiceCore& core, std::int64_t batch_id, int group_index,
                             v1::Decomposition* out);

@@ -1,0 +1,6 @@
+# basintwin::server_api: the basintwin.v1 messages and the core's records and requests,
+# converted in both directions; the one mapping the gRPC transport and the HTTP/JSON gateway
+# share.
+basintwin_add_library(basintwin_server_api ALIAS server_api
+  SOURCES convert.cpp
+  DEPS basintwin::server_core basintwin::proto)
