@@ -10,6 +10,8 @@
 #include "client-cli/commands.hpp"
 #include "client-cli/options.hpp"
 #include "client-cli/status.hpp"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "tests/testing/temp_dir.hpp"
 
 namespace basintwin::cli {
@@ -180,6 +182,30 @@ TEST(CliStatus, MapsEachStatusToItsCodeAndASentence) {
                 "h:1", 30, "submitting")
                 .message,
             "wave.tp = -1: must be in (0, 30].");
+}
+
+// The field travels typed (google.rpc.BadRequest in the status details, as the server's
+// status mapping sends it): the report carries it, and names it where the message does not.
+TEST(CliStatus, TheTypedFieldIsReadFromTheStatusDetails) {
+  auto with_field = [](const std::string& message, const std::string& field) {
+    google::rpc::BadRequest bad_request;
+    bad_request.add_field_violations()->set_field(field);
+    google::rpc::Status details;
+    details.set_code(static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+    details.set_message(message);
+    details.add_details()->PackFrom(bad_request);
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message, details.SerializeAsString());
+  };
+  const auto named = describe_status(with_field("wave.tp = -1: must be in (0, 30]", "wave.tp"),
+                                     "h:1", 30, "submitting");
+  EXPECT_EQ(named.field, "wave.tp");
+  EXPECT_EQ(named.message, "wave.tp = -1: must be in (0, 30].");
+  const auto unnamed = describe_status(with_field("the engine refused the spec", "spec_json"),
+                                       "h:1", 30, "submitting");
+  EXPECT_EQ(unnamed.field, "spec_json");
+  EXPECT_EQ(unnamed.message, "the engine refused the spec. (field: spec_json)");
+  EXPECT_EQ(field_of(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "x")), "");
+  EXPECT_EQ(field_of(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "x", "not a proto \xff")), "");
 }
 
 TEST(CliStatus, ConnectionRefusedIsOneSentenceWithoutGrpcInternals) {

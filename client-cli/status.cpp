@@ -2,6 +2,9 @@
 
 #include <cstdio>
 
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+
 namespace basintwin::cli {
 
 ExitCode exit_code_of(grpc::StatusCode code) {
@@ -50,6 +53,19 @@ std::string sentence(std::string text) {
 
 }  // namespace
 
+std::string field_of(const grpc::Status& status) {
+  if (status.error_details().empty()) return "";
+  google::rpc::Status details;
+  if (!details.ParseFromString(status.error_details())) return "";
+  for (const auto& detail : details.details()) {
+    google::rpc::BadRequest bad_request;
+    if (detail.UnpackTo(&bad_request) && bad_request.field_violations_size() > 0) {
+      return bad_request.field_violations(0).field();
+    }
+  }
+  return "";
+}
+
 StatusReport describe_status(const grpc::Status& status, std::string_view server, double timeout_s,
                              std::string_view what) {
   const ExitCode code = exit_code_of(status.error_code());
@@ -94,10 +110,17 @@ StatusReport describe_status(const grpc::Status& status, std::string_view server
     case grpc::StatusCode::CANCELLED:
       return {code, "the server at " + where + " ended the call while " + doing +
                         " (it may be shutting down)."};
-    default:
+    default: {
       // INVALID_ARGUMENT, NOT_FOUND, FAILED_PRECONDITION, RESOURCE_EXHAUSTED: the server's
-      // message already names the field, the value and what is allowed.
-      return {code, sentence(status.error_message())};
+      // message names the field, the value and what is allowed; the typed field is added
+      // only where the message does not already name it.
+      std::string field = field_of(status);
+      std::string message = sentence(status.error_message());
+      if (!field.empty() && status.error_message().find(field) == std::string::npos) {
+        message += " (field: " + field + ")";
+      }
+      return {code, std::move(message), std::move(field)};
+    }
   }
 }
 

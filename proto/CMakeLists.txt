@@ -1,6 +1,9 @@
 # basintwin::proto: the one contract between server, CLI and other clients. Generated C++
-# (messages and gRPC stubs) from proto/basintwin/v1/*.proto.
+# (messages and gRPC stubs) from proto/basintwin/v1/*.proto, and google.rpc's Status and
+# BadRequest (proto/google/rpc: the error details every error naming a field carries).
 set(BASINTWIN_PROTOS
+  google/rpc/status.proto
+  google/rpc/error_details.proto
   basintwin/v1/calibration.proto
   basintwin/v1/catalog.proto
   basintwin/v1/runs.proto

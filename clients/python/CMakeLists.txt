@@ -12,15 +12,19 @@ find_program(BASINTWIN_GRPC_PYTHON_PLUGIN grpc_python_plugin
 
 set(BASINTWIN_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)
 set(proto_root ${PROJECT_SOURCE_DIR}/proto)
-set(proto_files basintwin/v1/catalog.proto basintwin/v1/runs.proto)
+# google.rpc's Status and BadRequest: the typed field of an error (errors.py reads them from
+# the grpc-status-details-bin trailer).
+set(proto_files basintwin/v1/catalog.proto basintwin/v1/runs.proto google/rpc/status.proto
+                google/rpc/error_details.proto)
 set(proto_sources)
 set(generated)
 foreach(proto IN LISTS proto_files)
   get_filename_component(stem ${proto} NAME_WE)
+  get_filename_component(folder ${proto} DIRECTORY)
   list(APPEND proto_sources ${proto_root}/${proto})
-  list(APPEND generated ${BASINTWIN_PYTHON_OUT}/basintwin/v1/${stem}_pb2.py
-                        ${BASINTWIN_PYTHON_OUT}/basintwin/v1/${stem}_pb2.pyi
-                        ${BASINTWIN_PYTHON_OUT}/basintwin/v1/${stem}_pb2_grpc.py)
+  list(APPEND generated ${BASINTWIN_PYTHON_OUT}/${folder}/${stem}_pb2.py
+                        ${BASINTWIN_PYTHON_OUT}/${folder}/${stem}_pb2.pyi
+                        ${BASINTWIN_PYTHON_OUT}/${folder}/${stem}_pb2_grpc.py)
 endforeach()
 
 add_custom_command(
@@ -33,7 +37,7 @@ add_custom_command(
           ${proto_files}
   WORKING_DIRECTORY ${proto_root}
   DEPENDS ${proto_sources}
-  COMMENT "Generating the Python gRPC code of basintwin.v1 into ${BASINTWIN_PYTHON_OUT}"
+  COMMENT "Generating the Python gRPC code of basintwin.v1 and google.rpc into ${BASINTWIN_PYTHON_OUT}"
   VERBATIM)
 add_custom_target(basintwin_python ALL DEPENDS ${generated})
 

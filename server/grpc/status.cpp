@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "server/common/log.hpp"
 
 namespace basintwin::server {
@@ -26,7 +28,19 @@ grpc::StatusCode to_grpc_code(ErrorCode code) {
 }
 
 grpc::Status to_grpc_status(const ServiceError& error) {
-  return grpc::Status(to_grpc_code(error.code()), error.what());
+  const grpc::StatusCode code = to_grpc_code(error.code());
+  if (error.field().empty()) return grpc::Status(code, error.what());
+  // The field also travels typed: google.rpc.Status with one google.rpc.BadRequest field
+  // violation, in the status's binary details (the grpc-status-details-bin trailer).
+  google::rpc::BadRequest bad_request;
+  auto* violation = bad_request.add_field_violations();
+  violation->set_field(error.field());
+  violation->set_description(error.what());
+  google::rpc::Status details;
+  details.set_code(static_cast<int>(code));
+  details.set_message(error.what());
+  details.add_details()->PackFrom(bad_request);
+  return grpc::Status(code, error.what(), details.SerializeAsString());
 }
 
 grpc::Status internal_status(const char* what) {

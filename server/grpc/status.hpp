@@ -8,6 +8,8 @@
 namespace basintwin::server {
 
 grpc::StatusCode to_grpc_code(ErrorCode code);
+// The error's code and message; when the error names a field, also a google.rpc.Status with
+// one google.rpc.BadRequest field violation (field, message) as the status's error details.
 grpc::Status to_grpc_status(const ServiceError& error);
 
 // Runs work and turns whatever it throws into a status: a ServiceError by its code,

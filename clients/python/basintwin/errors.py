@@ -21,7 +21,7 @@ from typing import List, Optional, Tuple
 
 import grpc
 
-__all__ = ["BasinTwinError", "field_of", "fields_of"]
+__all__ = ["BasinTwinError", "field_of", "fields_of", "typed_field_of"]
 
 # One field path: dotted names with optional indices, as the server writes them
 # ("wave.tp", "base_specs_json[0]", "channels[1].dt", "gauges[3]").
@@ -54,6 +54,34 @@ def _split_line(line: str) -> Tuple[Optional[str], Optional[str]]:
         if prefix is None:
             prefix = stripped.group(1)
         rest = rest[stripped.end():]
+
+
+def typed_field_of(error: grpc.RpcError) -> Optional[str]:
+    """The field the server named in the error's typed details, or None.
+
+    The server sends a ``google.rpc.Status`` holding one ``google.rpc.BadRequest`` field
+    violation in the ``grpc-status-details-bin`` trailer whenever its error names a field
+    (docs/server.md, "Errors"); this reads it. An older server sends none: then
+    :func:`field_of` reads the field from the message.
+    """
+    try:
+        trailers = error.trailing_metadata() or ()
+    except Exception:  # not a call error (e.g. a channel that never connected)
+        return None
+    for key, value in trailers:
+        if key != "grpc-status-details-bin":
+            continue
+        from google.rpc import error_details_pb2, status_pb2  # generated beside basintwin.v1
+        status = status_pb2.Status()
+        try:
+            status.ParseFromString(value)
+        except Exception:
+            return None
+        for detail in status.details:
+            bad_request = error_details_pb2.BadRequest()
+            if detail.Unpack(bad_request) and bad_request.field_violations:
+                return bad_request.field_violations[0].field or None
+    return None
 
 
 def field_of(message: str) -> Optional[str]:
@@ -172,4 +200,8 @@ class BasinTwinError(Exception):
             message = _sentence(details)
         if code not in _SERVER_WORDED:
             return cls(code, message, None, details=details)
-        return cls(code, message, field_of(details), details=details, fields=fields_of(details))
+        fields = fields_of(details)
+        field = typed_field_of(error) or field_of(details)
+        if field is not None and field not in fields:
+            fields.insert(0, field)
+        return cls(code, message, field, details=details, fields=fields)
