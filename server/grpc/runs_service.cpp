@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/grpc/auth.hpp"
+#include "server/grpc/reactors.hpp"
 #include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
@@ -291,19 +292,7 @@ std::optional<grpc::Status> RunsService::refuse(grpc::CallbackServerContext* con
 
 template <typename Work>
 grpc::ServerUnaryReactor* RunsService::unary(grpc::CallbackServerContext* context, Work work) {
-  auto* reactor = context->DefaultReactor();
-  if (auto refused = refuse(context)) {
-    reactor->Finish(*refused);
-    return reactor;
-  }
-  boost::asio::post(pool_, [reactor, context, work = std::move(work)]() mutable {
-    if (context->IsCancelled()) {
-      reactor->Finish(grpc::Status::CANCELLED);
-      return;
-    }
-    reactor->Finish(status_of(work));
-  });
-  return reactor;
+  return unary_on_pool(context, pool_, options_.auth_token, std::move(work));
 }
 
 grpc::ServerUnaryReactor* RunsService::SubmitRun(grpc::CallbackServerContext* context,
@@ -512,15 +501,7 @@ grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamDecomposition(
 
 grpc::ServerReadReactor<v1::UploadChunk>* RunsService::UploadMeasuredRun(
     grpc::CallbackServerContext* context, v1::UploadResponse* response) {
-  if (auto refused = refuse(context)) {
-    // A reactor that refuses at once: reads nothing and finishes.
-    class Refusal final : public grpc::ServerReadReactor<v1::UploadChunk> {
-     public:
-      explicit Refusal(const grpc::Status& status) { Finish(status); }
-      void OnDone() override { delete this; }
-    };
-    return new Refusal(*refused);
-  }
+  if (auto refused = refuse(context)) return refusing_reader<v1::UploadChunk>(*refused);
   return new UploadReactor(core_, pool_, response);
 }
 

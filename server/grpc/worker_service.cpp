@@ -6,6 +6,7 @@
 
 #include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
+#include "server/grpc/reactors.hpp"
 #include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
@@ -167,19 +168,7 @@ void WorkerService::stop() { pool_.join(); }
 
 template <typename Work>
 grpc::ServerUnaryReactor* WorkerService::unary(grpc::CallbackServerContext* context, Work work) {
-  auto* reactor = context->DefaultReactor();
-  if (auto refused = check_bearer(context, options_.auth_token)) {
-    reactor->Finish(*refused);
-    return reactor;
-  }
-  boost::asio::post(pool_, [reactor, context, work = std::move(work)]() mutable {
-    if (context->IsCancelled()) {
-      reactor->Finish(grpc::Status::CANCELLED);
-      return;
-    }
-    reactor->Finish(status_of(work));
-  });
-  return reactor;
+  return unary_on_pool(context, pool_, options_.auth_token, std::move(work));
 }
 
 grpc::ServerUnaryReactor* WorkerService::LeaseRun(grpc::CallbackServerContext* context,
@@ -242,12 +231,7 @@ grpc::ServerUnaryReactor* WorkerService::ReportProgress(grpc::CallbackServerCont
 grpc::ServerReadReactor<v1::ChannelUploadChunk>* WorkerService::UploadChannels(
     grpc::CallbackServerContext* context, v1::UploadChannelsResponse* response) {
   if (auto refused = check_bearer(context, options_.auth_token)) {
-    class Refusal final : public grpc::ServerReadReactor<v1::ChannelUploadChunk> {
-     public:
-      explicit Refusal(const grpc::Status& status) { Finish(status); }
-      void OnDone() override { delete this; }
-    };
-    return new Refusal(*refused);
+    return refusing_reader<v1::ChannelUploadChunk>(*refused);
   }
   return new UploadChannelsReactor(core_, pool_, response);
 }
