@@ -69,7 +69,10 @@ std::unique_ptr<grpc::ClientContext> Client::context(Deadline deadline) const {
 }
 
 void Client::check(const grpc::Status& status, const std::string& what) const {
-  if (status.ok()) return;
+  if (status.ok()) {
+    last_answer_ = std::chrono::steady_clock::now();
+    return;
+  }
   const StatusReport report = describe_status(status, options_.server, options_.timeout_s, what);
   throw CliError(report.code, report.message);
 }
@@ -220,7 +223,9 @@ Message Client::follow(const Open& open, const std::function<void(const Message&
   using Clock = std::chrono::steady_clock;
   Message last;
   bool have_last = false;
-  auto heard = Clock::now();
+  // A server that answered an earlier call (the submission of a --wait) has been heard.
+  const bool answered_before = last_answer_.has_value();
+  auto heard = last_answer_.value_or(Clock::now());
   auto pause = std::chrono::milliseconds(250);
   bool announced = false;
   for (;;) {
@@ -243,8 +248,8 @@ Message Client::follow(const Open& open, const std::function<void(const Message&
     const bool went_away =
         status.ok() || status.error_code() == grpc::StatusCode::UNAVAILABLE;
     const auto budget = std::chrono::duration<double>(options_.reconnect_s);
-    // A server never heard in this watch is not "gone away": it fails at once, as any call.
-    if (!went_away || !have_last || Clock::now() - heard > budget) {
+    // A server never heard by this client is not "gone away": it fails at once, as any call.
+    if (!went_away || !(have_last || answered_before) || Clock::now() - heard > budget) {
       check(status, what);
       return last;  // OK but not final, and no time left to wait: the caller reports it
     }

@@ -5,9 +5,11 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,7 +43,7 @@ class Client {
   v1::Calibrations::Stub& calibrations() { return *calibrations_; }
 
   // Throws CliError when status is not OK; `what` names the call for the sentence
-  // ("listing runs").
+  // ("listing runs"). An OK status records that the server answered (see watch_run).
   void check(const grpc::Status& status, const std::string& what) const;
 
   const GlobalOptions& options() const { return options_; }
@@ -63,7 +65,9 @@ class Client {
                                            const v1::SeriesSelection& selection);
   // Follows WatchRun / WatchBatch, calling back with every update; returns the last one.
   // When the server goes away before the run or batch has ended, reconnects for up to
-  // --reconnect seconds (telling the notice sink), then fails as any call does.
+  // --reconnect seconds (telling the notice sink), then fails as any call does. A server
+  // that answered an earlier call of this client (the submission before a --wait) counts as
+  // heard, so one killed between the submission and the first update is waited for too.
   v1::Run watch_run(std::int64_t run_id, const std::function<void(const v1::Run&)>& update);
   v1::Batch watch_batch(std::int64_t batch_id, const std::function<void(const v1::Batch&)>& update);
   // Follows Calibrations.Watch the same way.
@@ -82,6 +86,8 @@ class Client {
 
   GlobalOptions options_;
   std::function<void(const std::string&)> notice_;
+  // When the server last answered a call of this client with OK (none yet: unset).
+  mutable std::optional<std::chrono::steady_clock::time_point> last_answer_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Runs::Stub> runs_;
   std::unique_ptr<v1::CaseCatalog::Stub> catalog_;

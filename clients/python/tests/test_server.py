@@ -598,7 +598,7 @@ class Uploads(unittest.TestCase):
         with self.assertRaises(basintwin.BasinTwinError) as caught:
             self.client.compare(run_a, run_b, "heave")
         self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
-        self.assertEqual(caught.exception.field, "channel")
+        self.assertEqual(caught.exception.field, "channels")  # the request field
         with self.assertRaises(basintwin.BasinTwinError) as caught:
             self.client.compare(run_a, run_b, from_s=30.0, to_s=40.0)
         self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
