@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include "server/grpc/auth.hpp"
+#include "server/grpc/reactors.hpp"
 #include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
@@ -93,19 +94,7 @@ void CalibrationsService::stop() { pool_.join(); }
 template <typename Work>
 grpc::ServerUnaryReactor* CalibrationsService::unary(grpc::CallbackServerContext* context,
                                                      Work work) {
-  auto* reactor = context->DefaultReactor();
-  if (auto refused = check_bearer(context, auth_token_)) {
-    reactor->Finish(*refused);
-    return reactor;
-  }
-  boost::asio::post(pool_, [reactor, context, work = std::move(work)]() mutable {
-    if (context->IsCancelled()) {
-      reactor->Finish(grpc::Status::CANCELLED);
-      return;
-    }
-    reactor->Finish(status_of(work));
-  });
-  return reactor;
+  return unary_on_pool(context, pool_, auth_token_, std::move(work));
 }
 
 grpc::ServerUnaryReactor* CalibrationsService::Submit(grpc::CallbackServerContext* context,
