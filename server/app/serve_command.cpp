@@ -74,22 +74,21 @@ class FloaterAwareCatalog final : public CatalogSource {
  public:
   FloaterAwareCatalog(const CatalogSource& inner, const CalibrationEngine& floaters)
       : inner_(inner), floaters_(floaters) {}
-  void list(v1::ListCasesResponse* response) const override { inner_.list(response); }
-  bool get(const std::string& name, v1::GetCaseResponse* response) const override {
-    return inner_.get(name, response);
+  std::vector<CaseSummary> list() const override { return inner_.list(); }
+  std::optional<CatalogCase> get(const std::string& name) const override {
+    return inner_.get(name);
   }
   std::string names() const override { return inner_.names(); }
-  void validate(const std::string& spec_json, v1::ValidateCaseResponse* response) const override {
+  ValidatedCase validate(const std::string& spec_json) const override {
     auto spec = nlohmann::json::parse(spec_json, nullptr, false);
     if (spec.is_object() && spec.contains("floater") && spec["floater"].is_string()) {
       if (const auto definition =
               floaters_.floater_definition(spec["floater"].get<std::string>())) {
         spec["floater"] = nlohmann::json::parse(*definition);
-        inner_.validate(spec.dump(), response);
-        return;
+        return inner_.validate(spec.dump());
       }
     }
-    inner_.validate(spec_json, response);
+    return inner_.validate(spec_json);
   }
 
  private:
