@@ -140,6 +140,9 @@ class Client:
         self.server = str(server)
         self.timeout = float(timeout)
         self._metadata = (("authorization", f"Bearer {token}"),) if token else ()
+        # When the server last answered a call of this client (None: never); wait() counts
+        # a server that answered (the submission before it) as heard.
+        self._last_answer: Optional[float] = None
         options = [("grpc.max_receive_message_length", _MAX_MESSAGE_BYTES),
                    ("grpc.max_send_message_length", _MAX_MESSAGE_BYTES)]
         if tls_ca is None:
@@ -194,9 +197,11 @@ class Client:
 
     def _unary(self, method, request, doing: str):
         try:
-            return method(request, timeout=self.timeout, metadata=self._metadata)
+            response = method(request, timeout=self.timeout, metadata=self._metadata)
         except grpc.RpcError as error:
             raise self._error(error, doing) from None
+        self._last_answer = time.monotonic()
+        return response
 
     def _stream(self, method, request, doing: str) -> List:
         """Every message of a server stream (no deadline: a download lasts as long as it needs)."""
@@ -424,7 +429,9 @@ class Client:
         breaks it), the watch is opened again with a growing pause (0.25 s doubling to 4 s)
         for up to ``reconnect`` seconds since the server was last heard (0: raise
         UNAVAILABLE at once); the restarted server queues interrupted runs again. A server
-        never heard in this wait is not waited for.
+        never heard by this client (no answered call, no update in this wait) is not waited
+        for; one that answered the submission is, even if it goes away before the first
+        update.
         """
         kind, ident = self._target(target, run, batch, "wait for")
         if timeout is not None and not (isinstance(timeout, (int, float)) and timeout > 0):
@@ -434,7 +441,8 @@ class Client:
         convert: Callable[[Any], Union[Run, Batch]] = Run.from_proto if kind == "run" else Batch.from_proto
         deadline = None if timeout is None else time.monotonic() + timeout
         last: Optional[Union[Run, Batch]] = None
-        heard = time.monotonic()
+        answered_before = self._last_answer is not None
+        heard = self._last_answer if self._last_answer is not None else time.monotonic()
         pause = 0.25
         while True:
             remaining = None if deadline is None else max(deadline - time.monotonic(), 1e-3)
@@ -466,7 +474,7 @@ class Client:
                 return last
             went_away = failure is None or failure.code() == grpc.StatusCode.UNAVAILABLE
             out_of_time = deadline is not None and time.monotonic() + pause > deadline
-            if (not went_away or last is None or out_of_time
+            if (not went_away or (last is None and not answered_before) or out_of_time
                     or time.monotonic() - heard > reconnect):
                 if failure is not None:
                     raise self._error(failure, f"waiting for {kind} {ident}") from None
