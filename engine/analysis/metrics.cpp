@@ -154,8 +154,13 @@ namespace {
 // Median of the finite samples of the first `window` seconds of x (at most a tenth of it).
 double baseline_of(const std::vector<double>& x, double dt, double window) {
   if (window <= 0.0 || x.empty() || !(dt > 0.0)) return 0.0;
-  const auto n = std::min<std::size_t>(x.size() / 10 + 1,
-                                       static_cast<std::size_t>(window / dt) + 1);
+  // window / dt is compared as a double first: a long window over a tiny step (1e300 samples)
+  // does not fit a size_t, and converting it would be undefined (found by decompose_fuzz).
+  const double window_samples = window / dt;
+  const std::size_t by_window = window_samples >= static_cast<double>(x.size())
+                                    ? x.size()
+                                    : static_cast<std::size_t>(window_samples) + 1;
+  const auto n = std::min<std::size_t>(x.size() / 10 + 1, by_window);
   std::vector<double> head;
   head.reserve(n);
   for (std::size_t i = 0; i < n && i < x.size(); ++i) {

@@ -188,6 +188,13 @@ TEST(Metrics, SummaryMeasuresMeanCarryingPartsFromTheStaticLevel) {
   EXPECT_NEAR(ba::summarize(d, from_zero).front().parts[1].peak.peak, kT0 + kDrift, 1e-3);
   from_zero.baseline_window_s = -1.0;
   EXPECT_THROW(ba::summarize(d, from_zero), std::invalid_argument);
+  // A window longer than any record is the whole record's first tenth, however many steps it
+  // spans (1e302 of them here: more than a size_t holds; decompose_fuzz found the conversion).
+  ba::SummaryOptions huge;
+  huge.baseline_window_s = 1e300;
+  ba::SummaryOptions whole;
+  whole.baseline_window_s = static_cast<double>(n) * dt;
+  EXPECT_EQ(ba::summarize(d, huge).front().baseline, ba::summarize(d, whole).front().baseline);
 }
 
 TEST(Metrics, RoundOffChannelsAreNegligibleWithinTheirUnit) {
