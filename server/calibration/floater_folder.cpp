@@ -107,10 +107,14 @@ namespace basintwin::calibration {
 FloaterRegistry::FloaterRegistry(const std::filesystem::path& folder,
                                  const std::filesystem::path& saved_dir) {
   if (!folder.empty()) folder_ = read_floater_folder(folder);
+  // The saved folder is made by the first save: a server that is refused at start (a bad
+  // option) leaves its data directory untouched.
   std::error_code ec;
-  std::filesystem::create_directories(saved_dir, ec);
-  if (ec) throw std::runtime_error("cannot create " + saved_dir.string() + ": " + ec.message());
-  saved_ = read_floater_folder(saved_dir);
+  if (std::filesystem::is_directory(saved_dir, ec)) {
+    saved_ = read_floater_folder(saved_dir);
+  } else {
+    saved_.dir = saved_dir;
+  }
   for (const auto& [id, entry] : saved_.by_id) {
     if (const auto* other = folder_.find(id)) {
       throw std::runtime_error("--floaters: " + other->file.string() + ": id \"" + id +
@@ -173,6 +177,9 @@ void FloaterRegistry::save(const std::string& id, json definition) {
     throw std::runtime_error("floater id \"" + id + "\" is the floater file " + e->file.string() +
                              "'s (--floaters)");
   }
+  std::error_code ec;
+  std::filesystem::create_directories(saved_.dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + saved_.dir.string() + ": " + ec.message());
   const auto file = saved_.dir / (id + ".json");
   const auto tmp = saved_.dir / ("." + id + ".json.tmp");
   {
@@ -181,7 +188,6 @@ void FloaterRegistry::save(const std::string& id, json definition) {
     out.flush();
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
   saved_.by_id[id] = {file, std::move(definition)};

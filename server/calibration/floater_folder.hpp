@@ -50,7 +50,8 @@ bool is_saveable_floater_id(const std::string& id);
 
 class FloaterRegistry {
  public:
-  // Reads both folders (folder: none when empty; saved_dir is created). Throws
+  // Reads both folders (folder: none when empty; saved_dir when it exists: the first save
+  // creates it). Throws
   // std::runtime_error as read_floater_folder does, and for an id both folders have.
   FloaterRegistry(const std::filesystem::path& folder, const std::filesystem::path& saved_dir);
 
