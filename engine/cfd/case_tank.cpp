@@ -14,6 +14,10 @@ std::size_t tank_samples(const cases::CaseSpec& spec) {
   return static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
 }
 
+std::string tank_engine_version() {
+  return sim::engine_version() + "; tank " + std::to_string(kTankGeneratorRevision);
+}
+
 TankInput tank_input(const cases::CaseSpec& spec) {
   if (spec.solver.kind != cases::SolverKind::kOpenFoam) {
     throw std::invalid_argument("solver.kind = \"" + cases::to_string(spec.solver.kind) +

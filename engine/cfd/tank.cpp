@@ -31,6 +31,11 @@ constexpr double kBeachResistance[] = {2.0, 5.4, 14.7, 40.0};
 constexpr double kEmulatedRateHz = 20.0;
 // The y thickness of the one-cell 2D mesh, in working-section cells.
 constexpr double kThicknessCells = 1.0;
+// Moving flap: the mesh deforms between the flap and this many flap arms (h - l) from it; the
+// bed and the top beyond are fixed for the mesh motion, so the working section, its gauge
+// columns and the beach stand still (a mesh translating with the flap would carry the gauges
+// back and forth with the stroke, by up to a tenth of a metre at WG9 for F14).
+constexpr double kMovingZoneArms = 1.0;
 
 std::string num(double v) {
   char buf[40];
@@ -160,12 +165,20 @@ std::string block_mesh_dict(const TankInput& in, const TankLayout& lay, double t
   s += "    outlet\n    {\n        type patch;\n        faces\n        (\n";
   for (int k = 0; k + 1 < nz; ++k) s += xface(nx - 1, k);
   s += "        );\n    }\n";
-  s += "    bottom\n    {\n        type wall;\n        faces\n        (\n";
-  for (int i = 0; i + 1 < nx; ++i) s += zface(0, i);
-  s += "        );\n    }\n";
-  s += "    atmosphere\n    {\n        type patch;\n        faces\n        (\n";
-  for (int i = 0; i + 1 < nx; ++i) s += zface(nz - 1, i);
-  s += "        );\n    }\n";
+  // With the moving flap the first x block is the deforming zone: its bed and top are
+  // `bottom` and `atmosphere` (the mesh's points slide along them), the rest `bottomFar` and
+  // `atmosphereFar` (the points stay put).
+  const int near_blocks = lay.moving_zone_end > 0.0 ? 1 : nx - 1;
+  const auto zpatch = [&](const std::string& name, const char* type, int k, int from, int to) {
+    if (from >= to) return;
+    s += "    " + name + "\n    {\n        type " + type + ";\n        faces\n        (\n";
+    for (int i = from; i < to; ++i) s += zface(k, i);
+    s += "        );\n    }\n";
+  };
+  zpatch("bottom", "wall", 0, 0, near_blocks);
+  zpatch("bottomFar", "wall", 0, near_blocks, nx - 1);
+  zpatch("atmosphere", "patch", nz - 1, 0, near_blocks);
+  zpatch("atmosphereFar", "patch", nz - 1, near_blocks, nx - 1);
   s += "    frontAndBack\n    {\n        type empty;\n        faces\n        (\n";
   for (int k = 0; k + 1 < nz; ++k) {
     for (int i = 0; i + 1 < nx; ++i) {
@@ -258,6 +271,14 @@ std::string control_dict(const TankInput& in, const TankLayout& lay) {
   return s;
 }
 
+// The gradients normal to faces without the explicit non-orthogonal correction. The mesh is
+// orthogonal at rest (blockMesh hexahedra), so this changes nothing on a static mesh; the
+// moving flap tilts the cells near it by up to the flap's angle, and there the corrections of
+// the pressure gradient and of the gravity term (g.x grad rho, large across the free surface)
+// do not balance: the imbalance accelerated the air in the first row of cells above the water
+// (1.4 m/s at 11 s at M150H4 with the water at 3 cm/s; docs/cfd.md, "Stability of the moving
+// flap"). Uncorrected, both terms see the same face geometry: the air there stayed at the
+// static mesh's 0.1-0.2 m/s to 12 s.
 std::string fv_schemes() {
   std::string s = header("dictionary", "fvSchemes");
   s += "ddtSchemes\n{\n    default         Euler;\n}\n\n"
@@ -265,9 +286,9 @@ std::string fv_schemes() {
        "divSchemes\n{\n    div(rhoPhi,U)   Gauss linearUpwind grad(U);\n"
        "    div(phi,alpha)  Gauss vanLeer;\n    div(phirb,alpha) Gauss linear;\n"
        "    div(((rho*nuEff)*dev2(T(grad(U))))) Gauss linear;\n}\n\n"
-       "laplacianSchemes\n{\n    default         Gauss linear corrected;\n}\n\n"
+       "laplacianSchemes\n{\n    default         Gauss linear uncorrected;\n}\n\n"
        "interpolationSchemes\n{\n    default         linear;\n}\n\n"
-       "snGradSchemes\n{\n    default         corrected;\n}\n";
+       "snGradSchemes\n{\n    default         uncorrected;\n}\n";
   return s;
 }
 
@@ -287,9 +308,15 @@ std::string fv_solution(const TankInput& in) {
        "symGaussSeidel;\n"
        "        tolerance       1e-7;\n        relTol          0;\n    }\n";
   if (moving) {
-    s += "\n    \"cellDisplacement.*\"\n    {\n        solver          PCG;\n"
-         "        preconditioner  DIC;\n        tolerance       1e-8;\n        relTol          "
-         "0;\n    }\n";
+    // The mesh motion's Laplace equation, solved for real each step: its normalised residual
+    // is below any tolerance after one iteration (1e-15 measured), so without a minimum the
+    // solver stopped there, and the displacement crept out from the flap over many steps,
+    // lagging it (at 16 s of F14, +1.6 mm at 1 m from a flap at -24 mm: the cells near the
+    // surface squeezed and stretched out of phase with the flap; docs/cfd.md). Eight GAMG
+    // cycles give the converged field (to 1e-4 m of 300 PCG iterations).
+    s += "\n    \"cellDisplacement.*\"\n    {\n        solver          GAMG;\n"
+         "        smoother        GaussSeidel;\n        tolerance       1e-8;\n"
+         "        relTol          0;\n        minIter         8;\n    }\n";
   }
   s +=
       "}\n\nPIMPLE\n{\n    momentumPredictor no;\n    nOuterCorrectors 1;\n    nCorrectors     3;\n"
@@ -316,8 +343,8 @@ std::string u_field(const TankInput& in) {
   }
   s += "    outlet\n    {\n        type            waveVelocity;\n        value           uniform "
        "(0 0 0);\n    }\n"
-       "    bottom\n    {\n        type            noSlip;\n    }\n"
-       "    atmosphere\n    {\n        type            pressureInletOutletVelocity;\n"
+       "    \"bottom.*\"\n    {\n        type            noSlip;\n    }\n"
+       "    \"atmosphere.*\"\n    {\n        type            pressureInletOutletVelocity;\n"
        "        value           uniform (0 0 0);\n    }\n"
        "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
@@ -326,9 +353,9 @@ std::string u_field(const TankInput& in) {
 std::string p_rgh_field() {
   std::string s = header("volScalarField", "p_rgh", "0");
   s += "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-       "    \"(flap|flapBase|outlet|bottom)\"\n    {\n        type            fixedFluxPressure;\n"
+       "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            fixedFluxPressure;\n"
        "        value           uniform 0;\n    }\n"
-       "    atmosphere\n    {\n        type            totalPressure;\n        p0              "
+       "    \"atmosphere.*\"\n    {\n        type            totalPressure;\n        p0              "
        "uniform 0;\n"
        "    }\n    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
@@ -338,8 +365,8 @@ std::string alpha_field() {
   std::string s = header("volScalarField", "alpha.water", "0");
   s +=
       "dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-      "    \"(flap|flapBase|outlet|bottom)\"\n    {\n        type            zeroGradient;\n    }\n"
-      "    atmosphere\n    {\n        type            inletOutlet;\n        inletValue      "
+      "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            zeroGradient;\n    }\n"
+      "    \"atmosphere.*\"\n    {\n        type            inletOutlet;\n        inletValue      "
       "uniform 0;\n"
       "        value           uniform 0;\n    }\n"
       "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
@@ -359,8 +386,10 @@ std::string point_displacement(const TankInput& in) {
     s += "    flapBase\n    {\n        type            fixedValue;\n        value           "
          "uniform (0 0 0);\n    }\n";
   }
-  s += "    outlet\n    {\n        type            fixedValue;\n        value           uniform (0 "
-       "0 0);\n    }\n"
+  // Within the deforming zone the points slide along the bed and the top; beyond it, and at
+  // the end wall, they stay put.
+  s += "    \"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;\n"
+       "        value           uniform (0 0 0);\n    }\n"
        "    \"(bottom|atmosphere)\"\n    {\n        type            slip;\n    }\n"
        "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
@@ -556,7 +585,16 @@ TankLayout tank_layout(const TankInput& in) {
       static_cast<int>(std::lround(x_beach * in.mesh.cells_per_wavelength / in.peak_wavelength)));
   lay.dx = x_beach / nx_work;
   lay.x.edges.push_back(0.0);
-  add_block(lay.x, x_beach, nx_work, lay.dx, lay.dx);
+  if (in.flap == FlapMotion::kMoving) {
+    const int n_zone = std::clamp(
+        static_cast<int>(std::lround(kMovingZoneArms * (in.depth - in.hinge_height) / lay.dx)), 1,
+        nx_work - 1);
+    lay.moving_zone_end = n_zone * lay.dx;
+    add_block(lay.x, lay.moving_zone_end, n_zone, lay.dx, lay.dx);
+    add_block(lay.x, x_beach, nx_work - n_zone, lay.dx, lay.dx);
+  } else {
+    add_block(lay.x, x_beach, nx_work, lay.dx, lay.dx);
+  }
   const Graded beach = graded(in.beach_length, lay.dx, kBeachCellGrowth * lay.dx);
   add_block(lay.x, in.length, beach.cells, beach.fine, beach.coarse);
 
@@ -602,6 +640,12 @@ TankLayout tank_layout(const TankInput& in) {
               num(x_beach) + " m)");
     }
     const int i = static_cast<int>(std::floor(u));
+    if (lay.moving_zone_end > 0.0 && i * lay.dx < lay.moving_zone_end) {
+      bad("gauges[" + std::to_string(g) + "].x (" + gauge.name + ")", gauge.x,
+          "at least " + num(lay.moving_zone_end + 0.5 * lay.dx) +
+              " m from the flap with the moving flap (its mesh deforms up to " +
+              num(lay.moving_zone_end) + " m, and a gauge's cells must stand still)");
+    }
     GaugeColumns c;
     c.name = gauge.name;
     c.x = gauge.x;

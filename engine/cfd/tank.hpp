@@ -16,6 +16,11 @@
 
 namespace basintwin::cfd {
 
+// The tank generator's revision: bump it whenever a change of the files it writes can change
+// a tank run's results (it enters a tank run's engine version, so stored tank results of an
+// earlier generator are not reused; docs/cfd.md).
+inline constexpr int kTankGeneratorRevision = 2;
+
 // A named mesh resolution "M<c>H<v>": c cells per peak wavelength along the waves, v cells
 // per significant wave height in the band around the still water level (the paper's
 // convergence study names its meshes so: M150H4 is 150 and 4).
@@ -104,6 +109,9 @@ struct TankLayout {
   std::vector<GaugeColumns> gauges;
   std::vector<std::string> zones;        // every gauge column zone, once each (sorted)
   std::vector<double> beach_resistance;  // Forchheimer f of the beach zones, flap side first [1/m]
+  // Moving flap: the mesh deforms only between the flap and this x [m] (a whole number of
+  // working-section cells, about h - l); beyond it the mesh stands still (0: emulated flap).
+  double moving_zone_end = 0.0;
 };
 
 struct TankFile {

@@ -78,14 +78,26 @@ TEST(MeshName, ParsesCellsPerWavelengthAndPerHs) {
 TEST(TankLayout, BasinGeometryAndCellCountsFromTheResolution) {
   const bf::TankInput in = basin_input();
   const bf::TankLayout lay = bf::tank_layout(in);
-  // x: flap at 0, beach from L - beach_length, end wall at L.
-  ASSERT_EQ(lay.x.edges.size(), 3u);
+  // x: flap at 0, the moving flap's deforming zone to about h - l = 1.5 m in whole cells
+  // (round(1.5 / dx) = 8), beach from L - beach_length, end wall at L.
+  ASSERT_EQ(lay.x.edges.size(), 4u);
   EXPECT_DOUBLE_EQ(lay.x.edges[0], 0.0);
-  EXPECT_DOUBLE_EQ(lay.x.edges[1], 14.0);
-  EXPECT_DOUBLE_EQ(lay.x.edges[2], 20.0);
+  EXPECT_NEAR(lay.x.edges[1], 8 * 14.0 / 72.0, kGeometryTol);
+  EXPECT_NEAR(lay.moving_zone_end, lay.x.edges[1], kGeometryTol);
+  EXPECT_DOUBLE_EQ(lay.x.edges[2], 14.0);
+  EXPECT_DOUBLE_EQ(lay.x.edges[3], 20.0);
   // 40 cells per 7.8 m wavelength over the 14 m working section: round(71.8) = 72.
-  EXPECT_EQ(lay.x.cells[0], 72);
+  EXPECT_EQ(lay.x.cells[0] + lay.x.cells[1], 72);
+  EXPECT_EQ(lay.x.cells[0], 8);
   EXPECT_NEAR(lay.dx, 14.0 / 72.0, kGeometryTol);
+  // The emulated flap's mesh does not move: no deforming zone, the same cells.
+  bf::TankInput emulated = in;
+  emulated.flap = bf::FlapMotion::kEmulated;
+  const bf::TankLayout still = bf::tank_layout(emulated);
+  ASSERT_EQ(still.x.edges.size(), 3u);
+  EXPECT_EQ(still.x.cells[0], 72);
+  EXPECT_EQ(still.moving_zone_end, 0.0);
+  EXPECT_EQ(still.cells, lay.cells);
   // z: edges at the hinge and at the still water level, the band of 4 cells per Hs.
   EXPECT_NEAR(lay.dz, 0.218 / 4.0, kGeometryTol);
   bool hinge = false, swl = false;
@@ -118,7 +130,7 @@ TEST(TankLayout, BasinGeometryAndCellCountsFromTheResolution) {
   bf::TankInput finer = in;
   finer.mesh = {80, 8};
   const bf::TankLayout lay2 = bf::tank_layout(finer);
-  EXPECT_EQ(lay2.x.cells[0], 144);
+  EXPECT_EQ(lay2.x.cells[0] + lay2.x.cells[1], 144);
   EXPECT_NEAR(lay2.dz, lay.dz / 2.0, kGeometryTol);
   EXPECT_GT(lay2.cells, 3 * lay.cells);
 }
@@ -136,6 +148,23 @@ TEST(TankLayout, GaugeColumnsStraddleEachGauge) {
   }
   // WG9 and WG4 share x = 6.98 m: their columns are listed once.
   EXPECT_EQ(lay.zones.size(), 4u);
+}
+
+TEST(TankLayout, TheMovingFlapRefusesAGaugeInItsDeformingMesh) {
+  // The mesh deforms up to 1.556 m from the flap (8 cells): a gauge's columns must lie beyond,
+  // or the gauge would ride the mesh back and forth with the stroke. The emulated flap takes it.
+  bf::TankInput in = basin_input();
+  in.gauges.push_back({"WG0", 1.2});
+  try {
+    (void)bf::tank_layout(in);
+    FAIL() << "accepted a gauge in the deforming mesh";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("gauges[3].x (WG0) = 1.2"), std::string::npos) << m;
+    EXPECT_NE(m.find("moving flap"), std::string::npos) << m;
+  }
+  in.flap = bf::FlapMotion::kEmulated;
+  EXPECT_EQ(bf::tank_layout(in).gauges.size(), 4u);
 }
 
 TEST(TankLayout, RefusesAGaugeOutsideTheWorkingSectionNamingIt) {
@@ -187,9 +216,30 @@ TEST(TankFiles, BlockMeshPatchesAndFlapTable) {
   EXPECT_EQ(static_cast<std::size_t>(count(bm.substr(vstart, vend - vstart), "\n    (")),
             2 * nxv * nzv);
   EXPECT_EQ(static_cast<std::size_t>(count(bm, "hex (")), (nxv - 1) * (nzv - 1));
-  for (const char* patch : {"flap", "flapBase", "outlet", "bottom", "atmosphere", "frontAndBack"}) {
+  for (const char* patch : {"flap", "flapBase", "outlet", "bottom", "bottomFar", "atmosphere",
+                            "atmosphereFar", "frontAndBack"}) {
     EXPECT_NE(bm.find(std::string("    ") + patch + "\n    {"), std::string::npos) << patch;
   }
+  // The mesh motion: points slide along the bed and the top in the deforming zone and stay put
+  // beyond it; its Laplace equation is solved to convergence each step (a minimum of GAMG
+  // cycles: one PCG iteration passed the tolerance and left the displacement lagging the flap).
+  const std::string& pd = file(t, "0/pointDisplacement").text;
+  EXPECT_NE(pd.find("\"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;"),
+            std::string::npos)
+      << pd;
+  EXPECT_NE(pd.find("\"(bottom|atmosphere)\"\n    {\n        type            slip;"),
+            std::string::npos)
+      << pd;
+  const std::string& sol = file(t, "system/fvSolution").text;
+  const auto cd = sol.find("\"cellDisplacement.*\"");
+  ASSERT_NE(cd, std::string::npos);
+  EXPECT_NE(sol.find("solver          GAMG;", cd), std::string::npos);
+  EXPECT_NE(sol.find("minIter         8;", cd), std::string::npos);
+  // No explicit non-orthogonal corrections (they unbalanced gravity and pressure in the tilted
+  // cells next to the moving flap).
+  const std::string& schemes = file(t, "system/fvSchemes").text;
+  EXPECT_NE(schemes.find("default         Gauss linear uncorrected;"), std::string::npos);
+  EXPECT_NE(schemes.find("snGradSchemes\n{\n    default         uncorrected;"), std::string::npos);
   // The flap table: one row per stroke sample, theta = atan(X / (h - l)) in degrees.
   const std::string& table = file(t, "constant/paddle6DoF.dat").text;
   EXPECT_EQ(count(table, "((0 0 0) (0 "), static_cast<int>(in.stroke.size()));

@@ -16,6 +16,7 @@
 #include "engine/sim/run_cost.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "server/bridge/summary_json.hpp"
+#include "engine/cfd/case_tank.hpp"
 #include "server/cfd/tank_runner.hpp"
 #include "server/core/errors.hpp"
 #include "server/core/spec.hpp"
@@ -117,9 +118,9 @@ RunEstimate CaseEngine::estimate(const std::string& canonical_spec_json) const {
 RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunContext& context) {
   const cases::CaseSpec spec = parse_or_throw(catalog_, canonical_spec_json);
   if (spec.solver.kind == cases::SolverKind::kOpenFoam) {
-    // The OpenFOAM tank, a separate program driven by this engine's paddle signal. The run
-    // keeps the engine's version (the reuse key's; the paddle signal is the engine's) and
-    // its spec names the solver and its settings.
+    // The OpenFOAM tank, a separate program driven by this engine's paddle signal. The run's
+    // version is the engine's and the tank generator's (version_of, the reuse key's) and its
+    // spec names the solver and its settings.
     return cfd::run_tank(spec, context);
   }
   sim::RunControl control;
@@ -135,6 +136,12 @@ RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunConte
 }
 
 std::string CaseEngine::version() const { return sim::engine_version(); }
+
+std::string CaseEngine::version_of(const std::string& canonical_spec_json) const {
+  const cases::CaseSpec spec = parse_or_throw(catalog_, canonical_spec_json);
+  return spec.solver.kind == cases::SolverKind::kOpenFoam ? basintwin::cfd::tank_engine_version()
+                                                          : version();
+}
 
 DecompositionOutput HarmonicAnalyzer::analyze(const std::vector<PhaseMember>& members) {
   if (members.size() != 2 && members.size() != 4) {

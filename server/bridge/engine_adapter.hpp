@@ -28,6 +28,9 @@ class CaseEngine final : public RunEngine {
   RunEstimate estimate(const std::string& canonical_spec_json) const override;
   RunOutput run(const std::string& canonical_spec_json, const RunContext& context) override;
   std::string version() const override;
+  // A tank case's (solver "openfoam"): the engine's version and the tank generator's
+  // revision (basintwin::cfd::tank_engine_version); every other case's: version().
+  std::string version_of(const std::string& canonical_spec_json) const override;
 
  private:
   const cases::Catalog& catalog_;

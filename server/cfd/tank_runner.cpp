@@ -305,6 +305,7 @@ RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
   const std::size_t n = tank::tank_samples(spec);
   std::map<std::string, tank::ZoneHistory> zones;
   RunOutput out;
+  out.engine_version = tank::tank_engine_version();
   try {
     for (const auto& zone : t.layout.zones) {
       const fs::path p = dir / "postProcessing" / zone / "0" / "volFieldValue.dat";

@@ -102,6 +102,13 @@ class RunEngine {
   virtual RunOutput run(const std::string& canonical_spec_json, const RunContext& context) = 0;
   // Version of the engine's physics; part of the result-reuse key with the spec.
   virtual std::string version() const = 0;
+  // The version a run of this canonical spec is stored with (the reuse key's): an engine
+  // with a second solver for some specs (the OpenFOAM tank, docs/cfd.md) names that
+  // solver's version too. The default: version() for every spec.
+  virtual std::string version_of(const std::string& canonical_spec_json) const {
+    (void)canonical_spec_json;
+    return version();
+  }
 };
 
 // One member of a completed pair or four-phase set, as handed to the analyzer.

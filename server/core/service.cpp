@@ -391,7 +391,7 @@ NewRun ServiceCore::finish_run(NewRun run, const std::function<std::string()>& c
   }
   admit(run.spec_json, field);
   run.spec_hash = sha256_hex(run.spec_json);
-  run.engine_version = engine_.version();
+  run.engine_version = engine_.version_of(run.spec_json);
   return run;
 }
 

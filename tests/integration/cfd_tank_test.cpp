@@ -38,6 +38,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/cfd/case_tank.hpp"
 #include "engine/cfd/tank.hpp"
+#include "engine/sim/wave_run.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -411,6 +412,14 @@ TEST_F(CfdServer, F14PairDecomposesAndMatchesTheEngineInTheLinearLimit) {
     ASSERT_TRUE(runs_->GetDecomposition(context().get(), request, &d).ok());
     ASSERT_EQ(d.state(), v1::DECOMPOSITION_STATE_SUCCEEDED) << d.error();
   }
+  // A tank run's version names the engine (its paddle signal) and the tank generator's
+  // revision, so a generator change does not reuse stored tank results; an engine run's is
+  // the engine's alone. The same tank case again reuses the stored pair.
+  EXPECT_EQ(get_run(full.runs(0).id()).engine_version(), basintwin::cfd::tank_engine_version());
+  EXPECT_EQ(get_run(engine.runs(0).id()).engine_version(), basintwin::sim::engine_version());
+  const auto again = submit(tank_case("F14tank", kDuration, solver), true);
+  EXPECT_EQ(again.runs(0).reused_from_run_id(), full.runs(0).id());
+  EXPECT_EQ(again.runs(1).reused_from_run_id(), full.runs(1).id());
   // The tank's runs carry the engine's channels: every gauge and the paddle signal.
   const auto crest = series(full.runs(0).id(), {"eta.WG9", "paddle.stroke"});
   ASSERT_EQ(crest.at("eta.WG9").size(), 8001u);
