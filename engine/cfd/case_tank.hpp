@@ -17,7 +17,7 @@ TankInput tank_input(const cases::CaseSpec& spec);
 std::size_t tank_samples(const cases::CaseSpec& spec);
 
 // The version of what makes a tank run's results: the engine's (its paddle signal drives the
-// flap) and the tank generator's revision, "basintwin-engine 1.2.0 physics 7; tank 2".
+// flap) and the tank generator's revision, "basintwin-engine 0.1.0 physics 3; tank 2".
 std::string tank_engine_version();
 
 }  // namespace basintwin::cfd
