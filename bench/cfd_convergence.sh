@@ -3,7 +3,8 @@
 # the crest-focused F14 group (wave-only, `duration` s) in the tank at each resolution, against
 # the engine's run of the same case; at WG9 the crest and trough [m], their ratios to the
 # engine's, and the crest's time offset [s] (> 0: the tank's crest comes later), with the
-# cells, the solver's steps and the wall time.
+# cells, the solver's steps and the wall time; then, near the engine's crest (within 1 s), the
+# crest and trough ratios and the tank's time lag behind the engine (cross-correlation, 20-40 s).
 #
 #   bench/cfd_convergence.sh [BUILD_DIR] [DURATION_S] [MESHES] [RANKS] [FLAP]
 #   nice -n 10 bench/cfd_convergence.sh build 40 "M37H4 M75H4 M150H4 M300H4" 1 emulated
@@ -44,9 +45,19 @@ _, c = column(sys.argv[2], "eta.WG9")
 ce, cc = max(e), max(c)
 te, tc = t[e.index(ce)], t[c.index(cc)]
 cells, steps, cpu = int(sys.argv[4]), int(sys.argv[5]), float(sys.argv[7])
+# Within 1 s of the engine's crest, and the tank's lag behind the engine (cross-correlation
+# over 20-40 s), printed on a second line.
+dt = t[1] - t[0]
+k, w = e.index(ce), int(round(1.0 / dt))
+i0, i1 = int(round(20 / dt)), min(int(round(40 / dt)), len(e) - w - 1)
+lag = max(range(-w, w + 1), key=lambda L: sum(e[i] * c[i + L] for i in range(i0, i1)))
+near_c, near_t, near_e = max(c[k - w:k + w]), min(c[k - w:k + w]), min(e[k - w:k + w])
+extra = (f"  near the engine's crest: crest {near_c / ce:.3f}, trough {near_t / near_e:.3f} of the "
+         f"engine's; lag {lag * dt:+.3f} s")
 print(f"{sys.argv[3]:<8} {cells:>7} {steps:>6} {cpu:8.0f} {float(sys.argv[6]):8.0f} "
       f"{1e6 * cpu / (cells * steps):7.2f} {cc:9.4f} {cc / ce:8.3f} {min(c) / min(e):9.3f} "
       f"{tc - te:8.3f}")
+print(extra)
 PY
 done
 echo "engine: crest $(python3 -c "
