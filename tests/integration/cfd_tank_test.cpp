@@ -14,7 +14,8 @@
 //    within kLinearAmplitudeTol (the 5 %). The source is linear wavemaker theory,
 //    which both solvers obey in this limit (the engine's flap transfer function; the tank's
 //    flap moves with the same signal). Measured on this machine: RMS ratio 0.979, correlation
-//    0.9965 (with Hs unscaled, dz = 0.055 m against a 0.047 m crest: 0.913 and 0.997).
+//    0.9965 (with Hs unscaled, dz = 0.055 m against a 0.047 m crest: 0.913 and 0.997); with
+//    tank revision 2 (converged mesh motion near the flap): 0.970 and 0.9969, odd/total 1.00.
 // The strict figures at finer meshes are the convergence study (docs/cfd.md), behind the
 // `cfd` label.
 #include <grpcpp/grpcpp.h>
