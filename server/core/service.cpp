@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 
@@ -44,20 +45,42 @@ BatchKind group_kind(const std::vector<double>& phases) {
   return phases.size() == 4 ? BatchKind::kFourPhase : BatchKind::kPair;
 }
 
-std::string encode_token(char kind, std::int64_t last_id) {
-  return std::string(1, kind) + std::to_string(last_id);
+// Page tokens: a letter for the list and its order ('r' runs oldest first, 'R' newest
+// first; 'b', 'B' for batches) and the last id of the page.
+char token_letter(char kind, ListOrder order) {
+  return order == ListOrder::kNewestFirst ? static_cast<char>(kind - 'a' + 'A') : kind;
 }
 
-std::int64_t decode_token(const std::string& token, char kind) {
+std::string encode_token(char kind, ListOrder order, std::int64_t last_id) {
+  return std::string(1, token_letter(kind, order)) + std::to_string(last_id);
+}
+
+std::int64_t decode_token(const std::string& token, char kind, ListOrder order) {
   if (token.empty()) return 0;
   const bool well_formed =
-      token.size() > 1 && token.size() < 20 && token[0] == kind &&
+      token.size() > 1 && token.size() < 20 &&
+      (token[0] == kind || token[0] == token_letter(kind, ListOrder::kNewestFirst)) &&
       std::all_of(token.begin() + 1, token.end(), [](char c) { return c >= '0' && c <= '9'; });
   if (!well_formed) {
     throw invalid_argument("page_token", "'" + token.substr(0, 40) + "'",
                            "must be empty or a next_page_token returned by the same list call");
   }
+  if (token[0] != token_letter(kind, order)) {
+    const bool token_newest = token[0] != kind;
+    throw invalid_argument("page_token", "'" + token.substr(0, 40) + "'",
+                           std::string("was returned for order ") +
+                               (token_newest ? "newest_first" : "oldest_first") +
+                               "; ask for the next page in that order, or start again without a "
+                               "page_token");
+  }
   return std::stoll(token.substr(1));
+}
+
+void check_before_id(const std::optional<std::int64_t>& before_id) {
+  if (before_id && *before_id <= 0) {
+    throw invalid_argument("before_id", std::to_string(*before_id),
+                           "must be an id > 0 (only ids below it are listed), or unset");
+  }
 }
 
 }  // namespace
@@ -620,7 +643,8 @@ int ServiceCore::page_size(int requested) const {
 
 RunPage ServiceCore::list_runs(const ListRunsRequest& request) {
   const int size = page_size(request.page_size);
-  const std::int64_t after = decode_token(request.page_token, 'r');
+  const std::int64_t past = decode_token(request.page_token, 'r', request.order);
+  check_before_id(request.filter.before_id);
   if (request.filter.batch_id && !store_.get_batch(*request.filter.batch_id)) {
     // An empty list would read as "the batch has no runs"; a batch always has some.
     throw ServiceError(ErrorCode::kNotFound,
@@ -629,22 +653,23 @@ RunPage ServiceCore::list_runs(const ListRunsRequest& request) {
                        "batch_id");
   }
   RunPage page;
-  page.runs = store_.list_runs(request.filter, after, size + 1);
+  page.runs = store_.list_runs(request.filter, past, size + 1, request.order);
   if (static_cast<int>(page.runs.size()) > size) {
     page.runs.resize(size);
-    page.next_page_token = encode_token('r', page.runs.back().id);
+    page.next_page_token = encode_token('r', request.order, page.runs.back().id);
   }
   return page;
 }
 
 BatchPage ServiceCore::list_batches(const ListBatchesRequest& request) {
   const int size = page_size(request.page_size);
-  const std::int64_t after = decode_token(request.page_token, 'b');
+  const std::int64_t past = decode_token(request.page_token, 'b', request.order);
+  check_before_id(request.filter.before_id);
   BatchPage page;
-  page.batches = store_.list_batches(request.filter, after, size + 1);
+  page.batches = store_.list_batches(request.filter, past, size + 1, request.order);
   if (static_cast<int>(page.batches.size()) > size) {
     page.batches.resize(size);
-    page.next_page_token = encode_token('b', page.batches.back().id);
+    page.next_page_token = encode_token('b', request.order, page.batches.back().id);
   }
   return page;
 }
@@ -1102,6 +1127,63 @@ double interpolate(const Channel& channel, double t) {
 
 }  // namespace
 
+ComparedSeries ServiceCore::compare_channel(const Channel& a, const Channel& b,
+                                            const std::string& name, const std::string& a_name,
+                                            const std::string& b_name,
+                                            const std::optional<double>& from_s,
+                                            const std::optional<double>& to_s,
+                                            bool keep_series) const {
+  if (a.values.size() < 2 || b.values.size() < 2) {
+    throw failed_precondition("channel " + name + ": " + (a.values.size() < 2 ? a_name : b_name) +
+                              " has fewer than 2 samples; nothing to compare");
+  }
+  double from = std::max(a.start_time, b.start_time);
+  double to = std::min(last_time(a), last_time(b));
+  if (from_s) from = std::max(from, *from_s);
+  if (to_s) to = std::min(to, *to_s);
+  // a's samples in [from, to].
+  const auto first = static_cast<std::int64_t>(std::ceil((from - a.start_time) / a.dt - 1e-9));
+  const auto last = std::min<std::int64_t>(
+      static_cast<std::int64_t>(a.values.size()) - 1,
+      static_cast<std::int64_t>(std::floor((to - a.start_time) / a.dt + 1e-9)));
+  if (to < from || last - first + 1 < 2) {
+    const std::string window =
+        from_s || to_s
+            ? " within the window [" + (from_s ? format_number(*from_s) : std::string("-inf")) +
+                  ", " + (to_s ? format_number(*to_s) : std::string("inf")) + "] s"
+            : "";
+    throw failed_precondition("channel " + name + ": " + a_name + " spans " + span_text(a) +
+                              " and " + b_name + " spans " + span_text(b) +
+                              "; they share no time span (of 2 samples or more)" + window);
+  }
+  ComparedSeries out;
+  out.reference.reserve(static_cast<std::size_t>(last - first + 1));
+  out.other.reserve(out.reference.capacity());
+  for (std::int64_t i = first; i <= last; ++i) {
+    const double t = a.start_time + static_cast<double>(i) * a.dt;
+    out.reference.push_back(a.values[static_cast<std::size_t>(i)]);
+    out.other.push_back(interpolate(b, std::clamp(t, b.start_time, last_time(b))));
+  }
+  ChannelComparison& comparison = out.comparison;
+  comparison.channel = name;
+  comparison.samples = last - first + 1;
+  comparison.start_time_s = a.start_time + static_cast<double>(first) * a.dt;
+  comparison.end_time_s = a.start_time + static_cast<double>(last) * a.dt;
+  out.dt = a.dt;
+  try {
+    comparison.metrics = series_->compare(out.other, out.reference, a.dt);
+  } catch (const std::invalid_argument& e) {
+    throw failed_precondition("channel " + name + " of " + b_name + " against " + a_name +
+                              " cannot be compared: " + e.what());
+  }
+  comparison.unit = series_->unit(name);
+  if (!keep_series) {
+    out.reference = {};
+    out.other = {};
+  }
+  return out;
+}
+
 std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& request) {
   for (const auto& [field, value] :
        {std::pair{"from_s", request.from_s}, std::pair{"to_s", request.to_s}}) {
@@ -1146,52 +1228,9 @@ std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& r
     }
     const Channel a = read_run_channel(request.run_a, name);
     const Channel b = read_run_channel(request.run_b, name);
-    if (a.values.size() < 2 || b.values.size() < 2) {
-      throw failed_precondition("channel " + name + ": " + (a.values.size() < 2 ? a_name : b_name) +
-                                " has fewer than 2 samples; nothing to compare");
-    }
-    double from = std::max(a.start_time, b.start_time);
-    double to = std::min(last_time(a), last_time(b));
-    if (request.from_s) from = std::max(from, *request.from_s);
-    if (request.to_s) to = std::min(to, *request.to_s);
-    // run_a's samples in [from, to].
-    const auto first = static_cast<std::int64_t>(std::ceil((from - a.start_time) / a.dt - 1e-9));
-    const auto last = std::min<std::int64_t>(
-        static_cast<std::int64_t>(a.values.size()) - 1,
-        static_cast<std::int64_t>(std::floor((to - a.start_time) / a.dt + 1e-9)));
-    if (to < from || last - first + 1 < 2) {
-      const std::string window =
-          request.from_s || request.to_s
-              ? " within the window [" +
-                    (request.from_s ? format_number(*request.from_s) : std::string("-inf")) + ", " +
-                    (request.to_s ? format_number(*request.to_s) : std::string("inf")) + "] s"
-              : "";
-      throw failed_precondition("channel " + name + ": " + a_name + " spans " + span_text(a) +
-                                " and " + b_name + " spans " + span_text(b) +
-                                "; they share no time span (of 2 samples or more)" + window);
-    }
-    std::vector<double> reference;
-    std::vector<double> other;
-    reference.reserve(static_cast<std::size_t>(last - first + 1));
-    other.reserve(reference.capacity());
-    for (std::int64_t i = first; i <= last; ++i) {
-      const double t = a.start_time + static_cast<double>(i) * a.dt;
-      reference.push_back(a.values[static_cast<std::size_t>(i)]);
-      other.push_back(interpolate(b, std::clamp(t, b.start_time, last_time(b))));
-    }
-    ChannelComparison comparison;
-    comparison.channel = name;
-    comparison.samples = last - first + 1;
-    comparison.start_time_s = a.start_time + static_cast<double>(first) * a.dt;
-    comparison.end_time_s = a.start_time + static_cast<double>(last) * a.dt;
-    try {
-      comparison.metrics = series_->compare(other, reference, a.dt);
-    } catch (const std::invalid_argument& e) {
-      throw failed_precondition("channel " + name + " of " + b_name + " against " + a_name +
-                                " cannot be compared: " + e.what());
-    }
-    comparison.unit = series_->unit(name);
-    out.push_back(std::move(comparison));
+    ComparedSeries compared =
+        compare_channel(a, b, name, a_name, b_name, request.from_s, request.to_s, false);
+    out.push_back(std::move(compared.comparison));
   }
   // Round-off is judged among the compared channels, by the larger of the two peaks: a
   // channel real in either run is not round-off.
@@ -1199,6 +1238,202 @@ std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& r
   for (const auto& c : out) peaks.push_back(std::max(c.metrics.reference_peak, c.metrics.other_peak));
   const std::vector<bool> negligible = series_->negligible(names, peaks);
   for (std::size_t i = 0; i < out.size(); ++i) out[i].negligible = negligible[i];
+  return out;
+}
+
+namespace {
+
+std::string megabytes(std::int64_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f MB", static_cast<double>(bytes) / 1e6);
+  return text;
+}
+
+std::string id_list(const std::vector<std::int64_t>& ids) {
+  std::string text;
+  for (const auto id : ids) text += (text.empty() ? "" : ", ") + std::to_string(id);
+  return text;
+}
+
+}  // namespace
+
+void ServiceCore::log_deletion(const DeletionReport& report, const std::string& what) {
+  if (report.dry_run || report.batch_ids.empty()) return;
+  log_line("core", what + " deleted batch(es) " + id_list(report.batch_ids) + " (" +
+                       std::to_string(report.run_ids.size()) + " runs, " +
+                       std::to_string(report.decompositions) + " decompositions, " +
+                       megabytes(report.sample_bytes) + " of samples; file " +
+                       megabytes(report.file_bytes_before) + " -> " +
+                       megabytes(report.file_bytes_after) + ")");
+}
+
+DeletionReport ServiceCore::delete_runs(const DeleteRequest& request) {
+  if (request.run_ids.empty() && request.batch_ids.empty()) {
+    throw invalid_argument("run_ids, batch_ids", "both empty",
+                           "name at least one run or batch to delete");
+  }
+  for (const auto& [field, ids] : {std::pair{"run_ids", &request.run_ids},
+                                   std::pair{"batch_ids", &request.batch_ids}}) {
+    for (const auto id : *ids) {
+      if (id <= 0) throw invalid_argument(field, std::to_string(id), "ids are > 0");
+    }
+  }
+  std::set<std::int64_t> batches(request.batch_ids.begin(), request.batch_ids.end());
+  for (const auto id : batches) (void)get_batch(id);  // NOT_FOUND for an unknown one
+  const std::set<std::int64_t> named_runs(request.run_ids.begin(), request.run_ids.end());
+  for (const auto id : named_runs) {
+    const RunRecord run = get_run(id);
+    if (batches.count(run.batch_id)) continue;
+    const BatchRecord batch = get_batch(run.batch_id);
+    std::vector<std::int64_t> missing;
+    for (const auto member : batch.run_ids) {
+      if (!named_runs.count(member)) missing.push_back(member);
+    }
+    if (!missing.empty()) {
+      throw ServiceError(
+          ErrorCode::kFailedPrecondition,
+          "run_ids: run " + std::to_string(id) + " is one of the " +
+              std::to_string(batch.run_ids.size()) + " runs of batch " +
+              std::to_string(batch.id) + " (" + std::string(to_string(batch.kind)) + ": runs " +
+              id_list(batch.run_ids) + "), and runs " + id_list(missing) +
+              " are not named; a batch is deleted whole, never split: name the batch "
+              "(batch_ids) or all of its runs",
+          "run_ids");
+    }
+    batches.insert(run.batch_id);
+  }
+  const std::vector<std::int64_t> ids(batches.begin(), batches.end());
+  DeletionReport report = store_.delete_batches(ids, request.dry_run, true);
+  if (!report.kept.empty()) {
+    std::string reasons;
+    for (const auto& kept : report.kept) {
+      reasons += (reasons.empty() ? "" : "; ") + std::string("batch ") +
+                 std::to_string(kept.batch_id) + ": " + kept.reason;
+    }
+    throw ServiceError(ErrorCode::kFailedPrecondition,
+                       "nothing was deleted: " + reasons, "batch_ids");
+  }
+  log_deletion(report, "delete:");
+  return report;
+}
+
+DeletionReport ServiceCore::prune(const PruneRequest& request) {
+  if (!request.older_than_s && request.states.empty() && request.batch_ids.empty()) {
+    throw invalid_argument("older_than_s, states, batch_ids", "all unset",
+                           "give at least one criterion: prune never deletes everything unasked");
+  }
+  PruneFilter filter;
+  if (request.older_than_s) {
+    if (!std::isfinite(*request.older_than_s) || *request.older_than_s < 0.0) {
+      throw invalid_argument("older_than_s", format_number(*request.older_than_s),
+                             "must be a finite age >= 0 s");
+    }
+    filter.created_before = now_ms() - static_cast<TimestampMs>(*request.older_than_s * 1000.0);
+  }
+  for (std::size_t i = 0; i < request.states.size(); ++i) {
+    if (!is_terminal(request.states[i])) {
+      throw invalid_argument("states[" + std::to_string(i) + "]",
+                             std::string(to_string(request.states[i])),
+                             "allowed SUCCEEDED, FAILED, CANCELLED: active batches are never "
+                             "pruned (cancel them first)");
+    }
+  }
+  filter.states = request.states;
+  for (const auto id : request.batch_ids) {
+    if (id <= 0) throw invalid_argument("batch_ids", std::to_string(id), "ids are > 0");
+  }
+  filter.batch_ids = request.batch_ids;
+  DeletionReport report = store_.delete_batches(store_.prunable_batches(filter), request.dry_run);
+  log_deletion(report, "prune:");
+  return report;
+}
+
+std::vector<PartComparison> ServiceCore::compare_decompositions(
+    const DecompositionCompareRequest& request) {
+  for (const auto& [field, value] :
+       {std::pair{"from_s", request.from_s}, std::pair{"to_s", request.to_s}}) {
+    if (value && !std::isfinite(*value)) {
+      throw invalid_argument(field, format_number(*value), "must be a finite time [s]");
+    }
+  }
+  if (request.from_s && request.to_s && *request.to_s <= *request.from_s) {
+    throw invalid_argument("to_s", format_number(*request.to_s),
+                           "must be > from_s = " + format_number(*request.from_s));
+  }
+  if (request.decimation < 1 || request.decimation > kMaxDecimation) {
+    throw invalid_argument("decimation", std::to_string(request.decimation),
+                           "must be in [1, " + std::to_string(kMaxDecimation) + "] (0: 1)");
+  }
+  const std::string a_name = "the decomposition of batch " + std::to_string(request.batch_a) +
+                             " group " + std::to_string(request.group_a);
+  const std::string b_name = "the decomposition of batch " + std::to_string(request.batch_b) +
+                             " group " + std::to_string(request.group_b);
+  const std::vector<ChannelInfo> parts_a = decomposition_parts(request.batch_a, request.group_a);
+  const std::vector<ChannelInfo> parts_b = decomposition_parts(request.batch_b, request.group_b);
+  const auto has = [](const std::vector<ChannelInfo>& list, const std::string& name) {
+    return std::any_of(list.begin(), list.end(),
+                       [&](const ChannelInfo& info) { return info.name == name; });
+  };
+  std::vector<std::string> names = request.parts;
+  if (names.empty()) {
+    for (const auto& info : parts_a) {
+      if (has(parts_b, info.name)) names.push_back(info.name);
+    }
+    if (names.empty()) throw failed_precondition(a_name + " and " + b_name + " share no part");
+  }
+  if (series_ == nullptr) throw internal_error("this server has no series analyzer");
+  std::vector<PartComparison> out;
+  std::int64_t series_samples = 0;
+  for (const auto& name : names) {
+    for (const auto& [list, who] : {std::pair{&parts_a, &a_name}, std::pair{&parts_b, &b_name}}) {
+      if (!has(*list, name)) {
+        std::string known;
+        for (const auto& info : *list) known += (known.empty() ? "" : ", ") + info.name;
+        throw ServiceError(ErrorCode::kNotFound,
+                           "parts = '" + name + "': " + *who + " has no such part; it has " +
+                               (known.empty() ? "none" : known),
+                           "parts");
+      }
+    }
+    const Channel a = read_decomposition_part(request.batch_a, request.group_a, name);
+    const Channel b = read_decomposition_part(request.batch_b, request.group_b, name);
+    ComparedSeries compared = compare_channel(a, b, name, a_name, b_name, request.from_s,
+                                              request.to_s, request.include_series);
+    PartComparison part;
+    part.part = name;
+    const auto dot = name.rfind('.');
+    part.channel = dot == std::string::npos ? name : name.substr(0, dot);
+    part.kind = dot == std::string::npos ? "" : name.substr(dot + 1);
+    part.start_time_s = compared.comparison.start_time_s;
+    part.dt_s = compared.dt * request.decimation;
+    if (request.include_series) {
+      const auto step = static_cast<std::size_t>(request.decimation);
+      for (std::size_t i = 0; i < compared.reference.size(); i += step) {
+        part.a.push_back(compared.reference[i]);
+        part.b.push_back(compared.other[i]);
+        part.difference.push_back(compared.other[i] - compared.reference[i]);
+      }
+      series_samples += 3 * static_cast<std::int64_t>(part.a.size());
+    }
+    part.comparison = std::move(compared.comparison);
+    out.push_back(std::move(part));
+  }
+  if (series_samples > kMaxComparisonSeriesSamples) {
+    const auto fits = (series_samples * request.decimation + kMaxComparisonSeriesSamples - 1) /
+                      kMaxComparisonSeriesSamples;
+    throw invalid_argument("decimation", std::to_string(request.decimation),
+                           "the series of " + std::to_string(names.size()) + " parts would be " +
+                               std::to_string(series_samples) + " samples (a, b and b - a); at "
+                               "most " + std::to_string(kMaxComparisonSeriesSamples) +
+                               " per request: ask for decimation >= " + std::to_string(fits) +
+                               ", name fewer parts, or leave out the series");
+  }
+  std::vector<double> peaks;
+  for (const auto& p : out) {
+    peaks.push_back(std::max(p.comparison.metrics.reference_peak, p.comparison.metrics.other_peak));
+  }
+  const std::vector<bool> negligible = series_->negligible(names, peaks);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].comparison.negligible = negligible[i];
   return out;
 }
 

@@ -143,8 +143,10 @@ struct ListRunsRequest {
   RunFilter filter = {};
   // 0: the default page size.
   int page_size = 0;
-  // Empty for the first page, else next_page_token of the previous page.
+  // Empty for the first page, else next_page_token of the previous page (of the same order).
   std::string page_token = {};
+  // Oldest first (id order, the default of clients that ask for no order) or newest first.
+  ListOrder order = ListOrder::kOldestFirst;
 };
 struct RunPage {
   std::vector<RunRecord> runs = {};
@@ -156,6 +158,7 @@ struct ListBatchesRequest {
   BatchFilter filter = {};
   int page_size = 0;
   std::string page_token = {};
+  ListOrder order = ListOrder::kOldestFirst;
 };
 struct BatchPage {
   std::vector<BatchRecord> batches = {};
@@ -225,6 +228,66 @@ struct ChannelComparison {
   std::int64_t samples = 0;
   double start_time_s = 0.0;
   double end_time_s = 0.0;
+};
+
+// Two decomposed groups compared part by part (CompareDecompositions): a is the reference
+// (e.g. a measured pair), b the one compared with it (e.g. the simulated pair).
+struct DecompositionCompareRequest {
+  std::int64_t batch_a = 0;
+  int group_a = 0;
+  std::int64_t batch_b = 0;
+  int group_b = 0;
+  // Part names ("surge.odd"); empty: every part both have, in a's order.
+  std::vector<std::string> parts = {};
+  // Window [s] within the common span; unset: the whole common span.
+  std::optional<double> from_s = {};
+  std::optional<double> to_s = {};
+  // Return the series (a, b interpolated on a's grid, b - a), every decimation-th sample.
+  bool include_series = false;
+  int decimation = 1;
+};
+struct PartComparison {
+  // "surge.odd", "surge", "odd".
+  std::string part;
+  std::string channel;
+  std::string kind;
+  ChannelComparison comparison;
+  // The returned series' time base [s] (after decimation) and the series [channel unit].
+  double start_time_s = 0.0;
+  double dt_s = 0.0;
+  std::vector<double> a = {};
+  std::vector<double> b = {};
+  std::vector<double> difference = {};
+};
+// Most samples over all series of one CompareDecompositions response (a, b, difference).
+inline constexpr std::int64_t kMaxComparisonSeriesSamples = 262144;
+
+// A channel compared, with the two series on a's grid (kept only when asked for).
+struct ComparedSeries {
+  ChannelComparison comparison;
+  double dt = 0.0;
+  std::vector<double> reference = {};
+  std::vector<double> other = {};
+};
+
+// Deletion of runs and batches (retention; docs/server.md, "Retention"). The unit is the
+// batch: a run goes only with its whole batch (a pair is never split), so naming a run of a
+// multi-run batch needs every other run of that batch named too (or the batch).
+struct DeleteRequest {
+  std::vector<std::int64_t> run_ids = {};
+  std::vector<std::int64_t> batch_ids = {};
+  // Report what would go, and how many bytes, without deleting.
+  bool dry_run = false;
+};
+
+// Pruning: the finished batches that match every criterion given (at least one).
+struct PruneRequest {
+  // Submitted more than this long ago [s], >= 0.
+  std::optional<double> older_than_s = {};
+  // The batch's state is one of these (SUCCEEDED, FAILED, CANCELLED).
+  std::vector<RunState> states = {};
+  std::vector<std::int64_t> batch_ids = {};
+  bool dry_run = false;
 };
 
 // Response size limits of spectra(): bins per spectrum and over all spectra of a request.
@@ -335,6 +398,23 @@ class ServiceCore {
   // window). FAILED_PRECONDITION when the runs share no time span or no channel.
   std::vector<ChannelComparison> compare_runs(const CompareRequest& request);
 
+  // Deletes the named batches and the batches of the named runs, all or nothing: NOT_FOUND
+  // for an unknown id, FAILED_PRECONDITION naming the run and its batch when a run of a
+  // multi-run batch is named without the rest of it, and FAILED_PRECONDITION with every
+  // reason when a batch must be kept (a QUEUED or RUNNING member: cancel it first; a
+  // decomposition being computed; a result reused by a batch that is kept).
+  DeletionReport delete_runs(const DeleteRequest& request);
+  // Deletes the finished batches the criteria select; protected ones are kept and listed in
+  // the report with their reason. INVALID_ARGUMENT without any criterion or for a bad one.
+  DeletionReport prune(const PruneRequest& request);
+
+  // Compares decomposition b with decomposition a part by part, each part exactly as
+  // compare_runs compares a channel (a's grid, b interpolated, the same metrics, units and
+  // negligible rule among the compared parts). Errors as get_decomposition for either group;
+  // FAILED_PRECONDITION when they share no part or no span; INVALID_ARGUMENT naming
+  // decimation or parts when the series would pass kMaxComparisonSeriesSamples.
+  std::vector<PartComparison> compare_decompositions(const DecompositionCompareRequest& request);
+
   // Stores a measured record as a SUCCEEDED MEASURED run.
   UploadResult upload_measured(const UploadRequest& request);
   // The same from a CSV record (request.channels is ignored): errors name the line and
@@ -370,6 +450,8 @@ class ServiceCore {
   // started, queued again, and the terminal state with its error), naming the run, its case,
   // phase and batch; progress updates log nothing.
   void log_state(const RunRecord& run);
+  // One line naming what a deletion removed and the file's size before and after.
+  void log_deletion(const DeletionReport& report, const std::string& what);
   void publish_run(std::int64_t run_id);
   void publish_batch(std::int64_t batch_id);
   void maybe_decompose(std::int64_t batch_id, int group_index);
@@ -377,6 +459,13 @@ class ServiceCore {
   Channel read_window(ChannelOwner owner, const std::string& name, const ChannelWindow& window,
                       const std::string& what);
   int page_size(int requested) const;
+  // One channel of b against the same channel of a over their common span (and window), on
+  // a's grid with b linearly interpolated: the comparison of compare_runs and
+  // compare_decompositions. a_name, b_name name the two in messages.
+  ComparedSeries compare_channel(const Channel& a, const Channel& b, const std::string& name,
+                                 const std::string& a_name, const std::string& b_name,
+                                 const std::optional<double>& from_s,
+                                 const std::optional<double>& to_s, bool keep_series) const;
 
   // The spec with a floater named by a lookup id inline (unchanged otherwise).
   nlohmann::json with_named_floater(const nlohmann::json& spec) const;

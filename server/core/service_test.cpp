@@ -462,6 +462,159 @@ TEST_F(ServiceTest, ListingPagesThroughEveryRunOnce) {
   EXPECT_EQ(core_->list_runs({.filter = {.case_name = "F14"}}).runs.size(), 0u);
 }
 
+TEST_F(ServiceTest, NewestFirstPagesDownFromTheNewestWithFiltersAndBefore) {
+  // 7 runs in 7 batches; runs 2, 4 and 6 (by submission) are of case F14.
+  std::vector<std::int64_t> ids;
+  std::vector<std::int64_t> batches;
+  for (int i = 0; i < 7; ++i) {
+    const std::string spec = i % 2 == 1 ? R"({"name":"F14","wave":{"type":"focused","focus_amplitude":)" +
+                                              std::to_string(0.01 * (i + 1)) +
+                                              R"(,"tp":1.0},"duration":2.0,"dt":0.01})"
+                                        : f11(0.01 * (i + 1));
+    const auto submitted = core_->submit_run({.spec_json = spec});
+    ids.push_back(submitted.runs[0].id);
+    batches.push_back(submitted.batch.id);
+  }
+  const std::vector<std::int64_t> newest(ids.rbegin(), ids.rend());
+  std::vector<std::int64_t> seen;
+  std::string token;
+  int pages = 0;
+  do {
+    const auto page =
+        core_->list_runs({.page_size = 3, .page_token = token, .order = ListOrder::kNewestFirst});
+    for (const auto& run : page.runs) seen.push_back(run.id);
+    token = page.next_page_token;
+    ++pages;
+  } while (!token.empty() && pages < 10);
+  EXPECT_EQ(pages, 3);
+  EXPECT_EQ(seen, newest);
+  // The default stays the id order of clients that send no order.
+  std::vector<std::int64_t> oldest;
+  for (const auto& run : core_->list_runs({}).runs) oldest.push_back(run.id);
+  EXPECT_EQ(oldest, ids);
+  // Filters hold in both orders; before_id keeps ids below it.
+  std::vector<std::int64_t> f14;
+  for (const auto& run :
+       core_->list_runs({.filter = {.case_name = "F14"}, .order = ListOrder::kNewestFirst}).runs) {
+    f14.push_back(run.id);
+  }
+  EXPECT_EQ(f14, (std::vector<std::int64_t>{ids[5], ids[3], ids[1]}));
+  std::vector<std::int64_t> below;
+  for (const auto& run : core_->list_runs({.filter = {.before_id = ids[4]},
+                                           .page_size = 2,
+                                           .order = ListOrder::kNewestFirst})
+                             .runs) {
+    below.push_back(run.id);
+  }
+  EXPECT_EQ(below, (std::vector<std::int64_t>{ids[3], ids[2]}));
+  // A token of one order is refused in the other, naming the order it belongs to.
+  const auto first = core_->list_runs({.page_size = 2, .order = ListOrder::kNewestFirst});
+  ASSERT_FALSE(first.next_page_token.empty());
+  EXPECT_SERVICE_ERROR(core_->list_runs({.page_size = 2, .page_token = first.next_page_token}),
+                       ErrorCode::kInvalidArgument, "newest_first");
+  EXPECT_SERVICE_ERROR(core_->list_runs({.filter = {.before_id = -3}}),
+                       ErrorCode::kInvalidArgument, "before_id = -3");
+  // Batches the same way.
+  std::vector<std::int64_t> seen_batches;
+  token.clear();
+  pages = 0;
+  do {
+    const auto page = core_->list_batches(
+        {.page_size = 4, .page_token = token, .order = ListOrder::kNewestFirst});
+    for (const auto& batch : page.batches) seen_batches.push_back(batch.id);
+    token = page.next_page_token;
+    ++pages;
+  } while (!token.empty() && pages < 10);
+  EXPECT_EQ(seen_batches, std::vector<std::int64_t>(batches.rbegin(), batches.rend()));
+  std::vector<std::int64_t> batches_below;
+  for (const auto& batch : core_->list_batches({.filter = {.before_id = batches[2]},
+                                                .order = ListOrder::kNewestFirst})
+                               .batches) {
+    batches_below.push_back(batch.id);
+  }
+  EXPECT_EQ(batches_below, (std::vector<std::int64_t>{batches[1], batches[0]}));
+}
+
+TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
+  const auto pair = core_->submit_pair({.base_specs_json = {f11(0.05)}});
+  ASSERT_EQ(wait_for_batch(*core_, pair.batch.id).state, RunState::kSucceeded);
+  // The same spec again: its crest twin is answered from the first pair's stored result.
+  const auto single = core_->submit_run({.spec_json = f11(0.05)});
+  ASSERT_EQ(single.reused_runs, 1);
+  const auto blocked = core_->submit_run({.spec_json = f11(0.07, R"(,"block":true)")});
+  ASSERT_TRUE(wait_until(
+      [&] { return core_->get_run(blocked.runs[0].id).state == RunState::kRunning; }));
+
+  EXPECT_SERVICE_ERROR(core_->delete_runs({}), ErrorCode::kInvalidArgument, "run_ids, batch_ids");
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {4242}}), ErrorCode::kNotFound, "4242");
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.batch_ids = {-1}}), ErrorCode::kInvalidArgument,
+                       "batch_ids = -1");
+  // A pair is never split.
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {pair.runs[0].id}}),
+                       ErrorCode::kFailedPrecondition,
+                       "run " + std::to_string(pair.runs[0].id) + " is one of the 2 runs of batch " +
+                           std::to_string(pair.batch.id));
+  // Its result is reused by the single run's batch, which is kept.
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.batch_ids = {pair.batch.id}}),
+                       ErrorCode::kFailedPrecondition, "(kept) reuses the result of its run");
+  // A running run: cancel it first.
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {blocked.runs[0].id}}),
+                       ErrorCode::kFailedPrecondition, "is RUNNING (cancel it first)");
+  // All or nothing: the pair and the single run named with the running one delete nothing.
+  EXPECT_SERVICE_ERROR(
+      core_->delete_runs({.run_ids = {blocked.runs[0].id}, .batch_ids = {pair.batch.id, single.batch.id}}),
+      ErrorCode::kFailedPrecondition, "nothing was deleted");
+  EXPECT_NO_THROW(core_->get_batch(pair.batch.id));
+
+  // A dry run names what would go; then the pair and its reuser go together.
+  const auto dry = core_->delete_runs(
+      {.run_ids = {pair.runs[0].id, pair.runs[1].id}, .batch_ids = {single.batch.id}, .dry_run = true});
+  EXPECT_EQ(dry.batch_ids, (std::vector<std::int64_t>{pair.batch.id, single.batch.id}));
+  EXPECT_EQ(dry.decompositions, 1);
+  // Two runs and two parts of 201 float64 samples each; the reused run stores nothing.
+  EXPECT_EQ(dry.sample_bytes, 4 * 201 * 8);
+  EXPECT_NO_THROW(core_->get_batch(pair.batch.id));
+  const auto done = core_->delete_runs(
+      {.run_ids = {pair.runs[0].id, pair.runs[1].id}, .batch_ids = {single.batch.id}});
+  EXPECT_EQ(done.run_ids, (std::vector<std::int64_t>{pair.runs[0].id, pair.runs[1].id,
+                                                     single.runs[0].id}));
+  EXPECT_SERVICE_ERROR(core_->get_batch(pair.batch.id), ErrorCode::kNotFound, "no batch");
+  EXPECT_SERVICE_ERROR(core_->get_run(single.runs[0].id), ErrorCode::kNotFound, "no run");
+  // A new submission of the deleted spec runs afresh (nothing left to reuse).
+  const auto again = core_->submit_run({.spec_json = f11(0.05)});
+  EXPECT_EQ(again.reused_runs, 0);
+  core_->cancel_run(blocked.runs[0].id);
+}
+
+TEST_F(ServiceTest, PruneDeletesFinishedBatchesByStateAndAgeAndKeepsProtectedOnes) {
+  const auto ok = core_->submit_run({.spec_json = f11(0.01)});
+  const auto failed = core_->submit_run({.spec_json = f11(0.02, R"(,"fail":"boom")")});
+  ASSERT_EQ(wait_for_batch(*core_, ok.batch.id).state, RunState::kSucceeded);
+  ASSERT_EQ(wait_for_batch(*core_, failed.batch.id).state, RunState::kFailed);
+  const auto reuser = core_->submit_run({.spec_json = f11(0.01)});  // reuses ok's run
+
+  EXPECT_SERVICE_ERROR(core_->prune({}), ErrorCode::kInvalidArgument, "at least one criterion");
+  EXPECT_SERVICE_ERROR(core_->prune({.states = {RunState::kRunning}}), ErrorCode::kInvalidArgument,
+                       "states[0] = RUNNING");
+  EXPECT_SERVICE_ERROR(core_->prune({.older_than_s = -1.0}), ErrorCode::kInvalidArgument,
+                       "older_than_s = -1");
+  // Nothing is an hour old.
+  EXPECT_TRUE(core_->prune({.older_than_s = 3600.0}).batch_ids.empty());
+  const auto failed_only = core_->prune({.states = {RunState::kFailed}, .dry_run = true});
+  EXPECT_EQ(failed_only.batch_ids, std::vector<std::int64_t>{failed.batch.id});
+  // The reused batch alone is kept (its reuser is not selected); every finished batch older
+  // than 0 s includes the reuser, so all three go.
+  const auto kept_case = core_->prune({.batch_ids = {ok.batch.id}});
+  ASSERT_EQ(kept_case.kept.size(), 1u);
+  EXPECT_EQ(kept_case.kept[0].batch_id, ok.batch.id);
+  EXPECT_TRUE(kept_case.batch_ids.empty());
+  std::this_thread::sleep_for(5ms);  // created_at < now - 0 s
+  const auto all = core_->prune({.older_than_s = 0.0});
+  EXPECT_EQ(all.batch_ids,
+            (std::vector<std::int64_t>{ok.batch.id, failed.batch.id, reuser.batch.id}));
+  EXPECT_TRUE(core_->list_runs({}).runs.empty());
+}
+
 TEST_F(ServiceTest, StartRecoversInterruptedRunsAndMissingDecompositions) {
   core_.reset();
   std::int64_t interrupted = 0;

@@ -47,6 +47,9 @@ struct StoreOptions {
   // Test hook: called inside a write transaction right after a set of channels was inserted,
   // before the commit, with the writer's mutex held (tests hold a write open with it).
   std::function<void()> on_channels_written = {};
+  // Test hook: called inside delete_batches' transaction after every row is deleted, before
+  // the commit (a test kills the process there).
+  std::function<void()> on_batches_deleted = {};
 };
 
 inline constexpr int kMaxReadConnections = 64;
@@ -76,12 +79,19 @@ struct RunFilter {
   std::optional<RunState> state = std::nullopt;
   std::optional<std::int64_t> batch_id = std::nullopt;
   std::optional<std::string> case_name = std::nullopt;
+  // Only ids below this one (> 0).
+  std::optional<std::int64_t> before_id = std::nullopt;
 };
 
 struct BatchFilter {
   std::optional<RunState> state = std::nullopt;
   std::optional<BatchKind> kind = std::nullopt;
+  // Only ids below this one (> 0).
+  std::optional<std::int64_t> before_id = std::nullopt;
 };
+
+// Order of a listing: by id (submission order), oldest or newest first.
+enum class ListOrder { kOldestFirst, kNewestFirst };
 
 // A worker lease on a run (basintwin.v1.WorkerService): the run is RUNNING and only calls
 // carrying lease_id may change it, until expires_at unless renewed.
@@ -128,6 +138,39 @@ struct ExpiredLease {
   bool requeued = false;
   int attempts = 0;
   std::string worker;
+};
+
+// A batch that delete_batches keeps, and why (naming the runs or batches that hold it).
+struct KeptBatch {
+  std::int64_t batch_id = 0;
+  std::string reason;
+};
+
+// What delete_batches removed (or, in a dry run, would remove).
+struct DeletionReport {
+  bool dry_run = false;
+  std::vector<std::int64_t> batch_ids;
+  std::vector<std::int64_t> run_ids;
+  int decompositions = 0;
+  // Stored sample bytes of the deleted channels (the runs' own, not reused ones, the
+  // decomposition parts, channels staged under leases) [B].
+  std::int64_t sample_bytes = 0;
+  // The database file with its write-ahead log before and after [B] (after: equal to before
+  // in a dry run).
+  std::int64_t file_bytes_before = 0;
+  std::int64_t file_bytes_after = 0;
+  // Batches asked for that are kept, with the reason.
+  std::vector<KeptBatch> kept;
+};
+
+// Which batches prune considers: all criteria given must hold (unset ones hold).
+struct PruneFilter {
+  // Submitted before this time [Unix ms].
+  std::optional<TimestampMs> created_before = std::nullopt;
+  // The batch's state is one of these (terminal states only).
+  std::vector<RunState> states = {};
+  // One of these batches.
+  std::vector<std::int64_t> batch_ids = {};
 };
 
 // Database file name inside the data directory.
@@ -228,11 +271,13 @@ class Store {
 
   // --- Reads -----------------------------------------------------------------------------
   std::optional<RunRecord> get_run(std::int64_t run_id);
-  // Runs matching the filter with id > after_id, in id order, at most limit of them.
-  std::vector<RunRecord> list_runs(const RunFilter& filter, std::int64_t after_id, int limit);
+  // Runs matching the filter, at most limit of them: oldest first, those with id > past_id;
+  // newest first, those with id < past_id (every one when past_id is 0).
+  std::vector<RunRecord> list_runs(const RunFilter& filter, std::int64_t past_id, int limit,
+                                   ListOrder order = ListOrder::kOldestFirst);
   std::optional<BatchRecord> get_batch(std::int64_t batch_id);
-  std::vector<BatchRecord> list_batches(const BatchFilter& filter, std::int64_t after_id,
-                                        int limit);
+  std::vector<BatchRecord> list_batches(const BatchFilter& filter, std::int64_t past_id,
+                                        int limit, ListOrder order = ListOrder::kOldestFirst);
   // The members of one group, in phase order.
   std::vector<RunRecord> group_runs(std::int64_t batch_id, int group_index);
   // A SUCCEEDED run whose canonical spec and engine version are these (the oldest one, and
@@ -240,6 +285,24 @@ class Store {
   std::optional<std::int64_t> find_reusable_run(const std::string& spec_hash,
                                                 const std::string& engine_version,
                                                 const std::string& spec_json);
+
+  // --- Retention ------------------------------------------------------------------------
+  // Deletes whole batches (their runs, channels, decompositions, summaries, staged
+  // channels) in one transaction, then gives the space back (incremental vacuum when the
+  // file has it, and a WAL checkpoint). A batch is kept (listed in `kept`, nothing of it
+  // deleted) while a member is QUEUED or RUNNING, a decomposition is PENDING or a complete
+  // group still lacks its decomposition, and while a run of a batch that is not deleted
+  // reuses the result of one of its runs. Unknown ids are kept with the reason "no batch
+  // with that id". With dry_run nothing is written; with all_or_nothing nothing is written
+  // either when any batch is kept (batch_ids is then empty and kept says why).
+  DeletionReport delete_batches(const std::vector<std::int64_t>& batch_ids, bool dry_run,
+                                bool all_or_nothing = false);
+  // Ids of the finished batches the filter selects, in id order.
+  std::vector<std::int64_t> prunable_batches(const PruneFilter& filter);
+  // Size of the database file plus its write-ahead log [B].
+  std::int64_t file_bytes() const;
+  // PRAGMA auto_vacuum of the open file: 0 none, 1 full, 2 incremental.
+  int auto_vacuum_mode();
 
   // --- Channels --------------------------------------------------------------------------
   std::vector<ChannelInfo> list_channels(ChannelOwner owner);
