@@ -104,3 +104,64 @@ void BM_ProgressUpdate(benchmark::State& state) {
 BENCHMARK(BM_ProgressUpdate)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+// Listings at scale: 5,000 runs (500 sweep batches of 10), the newest 50 as the dashboard's
+// first page. Newest first on the server reads 51 rows from the end of the id index; before
+// it, a client listed every run oldest first (5 pages of 1,000) and kept the last 50.
+bs::Store& store_of_5000_runs() {
+  static bs::Store* store = [] {
+    auto* s = new bs::Store(fresh_dir("basintwin-bench-list"));
+    int i = 0;
+    for (int b = 0; b < 500; ++b) {
+      std::vector<bs::NewRun> runs;
+      for (int r = 0; r < 10; ++r) runs.push_back(new_run(i++));
+      s->create_batch({bs::BatchKind::kSweep, "", {0}, 10, "{}"}, runs, 1000000);
+    }
+    return s;
+  }();
+  return *store;
+}
+
+void BM_ListNewest50Of5000(benchmark::State& state) {
+  bs::Store& store = store_of_5000_runs();
+  for (auto _ : state) {
+    auto page = store.list_runs({}, 0, 51, bs::ListOrder::kNewestFirst);
+    benchmark::DoNotOptimize(page);
+  }
+}
+BENCHMARK(BM_ListNewest50Of5000)->Unit(benchmark::kMicrosecond);
+
+void BM_ListNewest50Of5000ByState(benchmark::State& state) {
+  bs::Store& store = store_of_5000_runs();
+  for (auto _ : state) {
+    auto page = store.list_runs({.state = bs::RunState::kQueued}, 0, 51, bs::ListOrder::kNewestFirst);
+    benchmark::DoNotOptimize(page);
+  }
+}
+BENCHMARK(BM_ListNewest50Of5000ByState)->Unit(benchmark::kMicrosecond);
+
+void BM_ListAll5000ThenKeepNewest50(benchmark::State& state) {
+  bs::Store& store = store_of_5000_runs();
+  for (auto _ : state) {
+    std::vector<bs::RunRecord> all;
+    std::int64_t after = 0;
+    while (true) {
+      auto page = store.list_runs({}, after, 1000);
+      if (page.empty()) break;
+      after = page.back().id;
+      all.insert(all.end(), std::make_move_iterator(page.begin()), std::make_move_iterator(page.end()));
+    }
+    all.erase(all.begin(), all.end() - 50);
+    benchmark::DoNotOptimize(all);
+  }
+}
+BENCHMARK(BM_ListAll5000ThenKeepNewest50)->Unit(benchmark::kMillisecond);
+
+void BM_ListNewest50Of500Batches(benchmark::State& state) {
+  bs::Store& store = store_of_5000_runs();
+  for (auto _ : state) {
+    auto page = store.list_batches({}, 0, 51, bs::ListOrder::kNewestFirst);
+    benchmark::DoNotOptimize(page);
+  }
+}
+BENCHMARK(BM_ListNewest50Of500Batches)->Unit(benchmark::kMicrosecond);

@@ -58,6 +58,7 @@ int run_cli(int argc, const char* const* argv, Io io) {
   register_result_commands(app, session);
   register_upload_commands(app, session);
   register_calibration_commands(app, session);
+  register_retention_commands(app, session);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

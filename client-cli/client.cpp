@@ -115,11 +115,17 @@ v1::Batch Client::get_batch(std::int64_t batch_id) {
   return batch;
 }
 
-std::vector<v1::Run> Client::list_runs(const v1::ListRunsRequest& filter) {
+std::vector<v1::Run> Client::list_runs(const v1::ListRunsRequest& filter,
+                                       std::optional<std::int64_t> limit) {
+  constexpr std::int64_t kLargestPage = 1000;
   std::vector<v1::Run> runs;
   v1::ListRunsRequest request = filter;
-  request.set_page_size(1000);
   while (true) {
+    const std::int64_t wanted =
+        limit ? std::min(kLargestPage, *limit - static_cast<std::int64_t>(runs.size()))
+              : kLargestPage;
+    if (wanted <= 0) break;
+    request.set_page_size(static_cast<std::int32_t>(wanted));
     v1::ListRunsResponse response;
     check(runs_->ListRuns(context().get(), request, &response), "listing runs");
     runs.insert(runs.end(), response.runs().begin(), response.runs().end());

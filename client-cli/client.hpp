@@ -55,7 +55,10 @@ class Client {
   v1::Run get_run(std::int64_t run_id);
   v1::Batch get_batch(std::int64_t batch_id);
   // Every page of ListRuns.
-  std::vector<v1::Run> list_runs(const v1::ListRunsRequest& filter);
+  // Every run the filter (and its order) selects, page by page; with limit, the first
+  // `limit` of them only (pages no larger than needed).
+  std::vector<v1::Run> list_runs(const v1::ListRunsRequest& filter,
+                                 std::optional<std::int64_t> limit = std::nullopt);
   std::vector<v1::ChannelInfo> list_channels(std::int64_t run_id);
   v1::Decomposition get_decomposition(std::int64_t batch_id, int group_index);
   // The whole stream of StreamSeries (run) or StreamDecomposition (parts), assembled per

@@ -37,6 +37,7 @@ void register_calibration_commands(CLI::App& app, Session& session);
 // CONTENTS} (PATH relative to spec_dir), so the server needs none of the client's files.
 // Throws CliError(kInvalidArgument) naming the field of a file it cannot read.
 nlohmann::json inline_calibration_files(nlohmann::json spec, const std::string& spec_dir);
+void register_retention_commands(CLI::App& app, Session& session);  // delete, prune
 
 // Follows a batch to its final state with progress on stderr, reports failed members, and
 // returns the exit code of the outcome (kSuccess, kRunFailed, kRunCancelled).

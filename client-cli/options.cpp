@@ -194,6 +194,16 @@ std::int64_t parse_id(const std::string& argument, const std::string& text) {
   return value;
 }
 
+std::int64_t parse_count(const std::string& option, const std::string& text) {
+  const std::string item = trim(text);
+  std::int64_t value = 0;
+  const auto [end, error] = std::from_chars(item.data(), item.data() + item.size(), value);
+  if (item.empty() || error != std::errc() || end != item.data() + item.size() || value <= 0) {
+    throw invalid_input(option, "\"" + text + "\"", "must be a whole number >= 1");
+  }
+  return value;
+}
+
 SweepAxis parse_sweep(const std::string& text) {
   const auto equals = text.find('=');
   const std::string allowed =

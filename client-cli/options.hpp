@@ -76,5 +76,7 @@ SweepAxis parse_sweep(const std::string& text);
 double parse_number(const std::string& option, const std::string& text);
 // A positive id (run, batch); throws naming the argument.
 std::int64_t parse_id(const std::string& argument, const std::string& text);
+// A count >= 1 (--limit); throws naming the option.
+std::int64_t parse_count(const std::string& option, const std::string& text);
 
 }  // namespace basintwin::cli

@@ -13,6 +13,9 @@ struct RunsOptions {
   std::string state;
   std::string batch;
   std::string case_name;
+  bool newest_first = false;
+  std::string limit;
+  std::string before;
 };
 
 struct IdOptions {
@@ -81,23 +84,35 @@ void show_batch(Session& session, Client& client, std::int64_t batch_id) {
 
 void register_run_commands(CLI::App& app, Session& session) {
   auto runs_options = std::make_shared<RunsOptions>();
-  auto* runs = app.add_subcommand("runs", "List runs, newest last, with filters");
+  auto* runs = app.add_subcommand("runs", "List runs, newest last (or first), with filters");
   runs->footer(
       "Examples:\n"
       "  basintwin runs\n"
+      "  basintwin runs --newest-first --limit 20\n"
+      "  basintwin runs --newest-first --limit 20 --before 4711   # the next 20, older\n"
       "  basintwin runs --state running\n"
       "  basintwin runs --batch 3 --output json | jq '.[].id'");
   runs->add_option("--state", runs_options->state,
                    "queued, running, succeeded, failed or cancelled");
   runs->add_option("--batch", runs_options->batch, "Only the runs of this batch id");
   runs->add_option("--case", runs_options->case_name, "Only runs of this case name");
+  runs->add_flag("--newest-first", runs_options->newest_first,
+                 "Newest run first (the server pages in that order)");
+  runs->add_option("--limit", runs_options->limit, "At most N runs (the first N of the order)");
+  runs->add_option("--before", runs_options->before, "Only runs with an id below ID");
   runs->callback([&session, runs_options] {
     v1::ListRunsRequest filter;
+    std::optional<std::int64_t> limit;
+    if (!runs_options->limit.empty()) limit = parse_count("--limit", runs_options->limit);
+    if (!runs_options->before.empty()) {
+      filter.set_before_id(parse_id("--before", runs_options->before));
+    }
+    if (runs_options->newest_first) filter.set_order(v1::LIST_ORDER_NEWEST_FIRST);
     if (!runs_options->state.empty()) filter.set_state(parse_run_state(runs_options->state));
     if (!runs_options->batch.empty()) filter.set_batch_id(parse_id("--batch", runs_options->batch));
     filter.set_case_name(runs_options->case_name);
     Client client = connect(session);
-    const auto list = client.list_runs(filter);
+    const auto list = client.list_runs(filter, limit);
     if (session.options.output == OutputFormat::kJson) {
       nlohmann::json rows = nlohmann::json::array();
       for (const auto& run : list) rows.push_back(to_json(run));

@@ -1,6 +1,7 @@
 // `basintwin upload` (a measured record as a run that pairs like a simulation) and
 // `basintwin compare` (comparison metrics of two runs, from the server's CompareRuns).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -30,7 +31,99 @@ struct CompareOptions {
   std::string channels;
   std::optional<double> from;
   std::optional<double> to;
+  bool decompositions = false;
+  std::string parts;
+  bool series = false;
+  int decimation = 1;
 };
+
+// "12" or "12:3": a batch id and its group (default 0).
+v1::DecompositionRef parse_decomposition_ref(const std::string& argument, const std::string& text) {
+  v1::DecompositionRef ref;
+  const auto colon = text.find(':');
+  ref.set_batch_id(parse_id(argument, text.substr(0, colon)));
+  if (colon != std::string::npos) {
+    const std::string group = text.substr(colon + 1);
+    int value = -1;
+    const auto [end, error] = std::from_chars(group.data(), group.data() + group.size(), value);
+    if (group.empty() || error != std::errc() || end != group.data() + group.size() || value < 0) {
+      throw invalid_input(argument, "\"" + text + "\"",
+                          "must be BATCH or BATCH:GROUP (a batch id, a group index >= 0)");
+    }
+    ref.set_group_index(value);
+  }
+  return ref;
+}
+
+std::string ref_text(const v1::DecompositionRef& ref) {
+  return "batch " + std::to_string(ref.batch_id()) + " group " + std::to_string(ref.group_index());
+}
+
+// CompareDecompositions on the server: decomposition B against A part by part.
+void run_compare_decompositions(Session& session, const CompareOptions& o) {
+  v1::CompareDecompositionsRequest request;
+  *request.mutable_a() = parse_decomposition_ref("ID_A", o.a);
+  *request.mutable_b() = parse_decomposition_ref("ID_B", o.b);
+  if (o.from && o.to && *o.to <= *o.from) {
+    throw invalid_input("--to", general(*o.to), "must be after --from = " + general(*o.from));
+  }
+  if (!o.parts.empty()) {
+    for (const auto& p : parse_channel_list("--parts", o.parts)) request.add_parts(p);
+  }
+  if (o.from) request.set_from_s(*o.from);
+  if (o.to) request.set_to_s(*o.to);
+  if (o.decimation < 1) {
+    throw invalid_input("--decimation", std::to_string(o.decimation), "must be >= 1");
+  }
+  request.set_include_series(o.series);
+  request.set_decimation(o.decimation);
+  Client client = connect(session);
+  v1::CompareDecompositionsResponse response;
+  client.check(client.runs().CompareDecompositions(client.context().get(), request, &response),
+               "comparing the decompositions of " + ref_text(request.a()) + " and " +
+                   ref_text(request.b()));
+  if (session.options.output == OutputFormat::kJson) {
+    nlohmann::json parts = nlohmann::json::array();
+    for (const auto& p : response.parts()) {
+      const auto& c = p.comparison();
+      nlohmann::json row{{"part", p.part()},
+                         {"channel", p.channel()},
+                         {"kind", p.kind()},
+                         {"samples", c.samples()},
+                         {"peak_a", c.peak_a()},
+                         {"peak_b", c.peak_b()},
+                         {"peak_ratio", c.peak_ratio()},
+                         {"rms_diff", c.rms_diff()},
+                         {"nrmse", c.nrmse()},
+                         {"correlation", c.correlation()},
+                         {"lag_s", c.lag_s()},
+                         {"correlation_at_lag", c.correlation_at_lag()},
+                         {"start_time_s", c.start_time_s()},
+                         {"end_time_s", c.end_time_s()},
+                         {"unit", c.unit()},
+                         {"negligible", c.negligible()}};
+      if (o.series) {
+        row["series"] = {{"start_time_s", p.start_time_s()},
+                         {"dt_s", p.dt_s()},
+                         {"a", std::vector<double>(p.a().begin(), p.a().end())},
+                         {"b", std::vector<double>(p.b().begin(), p.b().end())},
+                         {"difference",
+                          std::vector<double>(p.difference().begin(), p.difference().end())}};
+      }
+      parts.push_back(std::move(row));
+    }
+    print_json(session.io.out,
+               {{"a", {{"batch_id", request.a().batch_id()}, {"group", request.a().group_index()}}},
+                {"b", {{"batch_id", request.b().batch_id()}, {"group", request.b().group_index()}}},
+                {"parts", parts}});
+    return;
+  }
+  session.io.out << "B = " << ref_text(request.b()) << " against A = " << ref_text(request.a())
+                 << ", part by part\n";
+  v1::CompareRunsResponse table;
+  for (const auto& p : response.parts()) *table.add_comparisons() = p.comparison();
+  print_comparison_table(session.io.out, table);
+}
 
 // The unit of a channel named as in docs/conventions.md; empty when the name is not one.
 std::string unit_of(const std::string& name) {
@@ -120,6 +213,14 @@ void run_upload(Session& session, const UploadOptions& o) {
 
 // CompareRuns on the server: run B against run A (the reference) per channel.
 void run_compare(Session& session, const CompareOptions& o) {
+  if (o.decompositions) {
+    run_compare_decompositions(session, o);
+    return;
+  }
+  if (!o.parts.empty() || o.series) {
+    throw invalid_input(o.series ? "--series" : "--parts", o.series ? "set" : o.parts,
+                        "goes with --decompositions (runs are compared by --channels)");
+  }
   const std::int64_t id_a = parse_id("ID_A", o.a);
   const std::int64_t id_b = parse_id("ID_B", o.b);
   if (o.from && o.to && *o.to <= *o.from) {
@@ -209,18 +310,37 @@ void register_upload_commands(CLI::App& app, Session& session) {
 
   auto compare_options = std::make_shared<CompareOptions>();
   auto* compare =
-      app.add_subcommand("compare", "Compare the series of two runs channel by channel");
+      app.add_subcommand("compare",
+                         "Compare two runs channel by channel, or two decompositions part by part");
   compare->footer(
       "The server compares run B with run A (the reference, e.g. the basin record) per channel\n"
       "over their common time span: B is linearly interpolated at A's sample times. Columns:\n"
       "peaks max|x| of A and B, B/A, the RMS of B - A, that RMS over the RMS of A (NRMSE), the\n"
       "correlation, and the lag of the best cross-correlation (> 0: B is late).\n"
+      "With --decompositions, A and B are decomposed groups (BATCH or BATCH:GROUP) and each\n"
+      "part (surge.odd, eta.WG9.even_super, ...) is compared the same way.\n"
       "Exit code 8 when the runs share no time span or no channel.\n"
       "Examples:\n"
       "  basintwin compare 17 12                       # measurement 17 vs simulation 12\n"
-      "  basintwin compare 17 12 --channels eta.WG9,surge --from 20 --to 50 --output json");
-  compare->add_option("ID_A", compare_options->a, "Reference run id")->required();
-  compare->add_option("ID_B", compare_options->b, "Compared run id")->required();
+      "  basintwin compare 17 12 --channels eta.WG9,surge --from 20 --to 50 --output json\n"
+      "  basintwin compare --decompositions 9 4:2      # measured pair 9 vs group 2 of batch 4\n"
+      "  basintwin compare --decompositions 9 4:2 --parts surge.odd,surge.even_sub --series "
+      "--output json");
+  compare->add_option("ID_A", compare_options->a,
+                      "Reference run id (a batch id or BATCH:GROUP with --decompositions)")
+      ->required();
+  compare->add_option("ID_B", compare_options->b,
+                      "Compared run id (a batch id or BATCH:GROUP with --decompositions)")
+      ->required();
+  compare->add_flag("--decompositions", compare_options->decompositions,
+                    "A and B are decomposed groups; compare their parts");
+  compare->add_option("--parts", compare_options->parts,
+                      "With --decompositions: comma-separated part names (default: every part "
+                      "both have)");
+  compare->add_flag("--series", compare_options->series,
+                    "With --decompositions and --output json: include the two series and B - A");
+  compare->add_option("--decimation", compare_options->decimation,
+                      "With --series: keep every N-th sample of the series (default 1)");
   compare->add_option("--channels", compare_options->channels,
                       "Comma-separated channel names (default: every channel both runs have)");
   compare->add_option("--from", compare_options->from, "Start of the compared window [s]");

@@ -66,6 +66,10 @@ std::optional<BatchKind> from_proto(v1::BatchKind kind) {
   }
 }
 
+ListOrder from_proto(v1::ListOrder order) {
+  return order == v1::LIST_ORDER_NEWEST_FIRST ? ListOrder::kNewestFirst : ListOrder::kOldestFirst;
+}
+
 void to_proto(const RunRecord& run, v1::Run* out) {
   out->set_id(run.id);
   out->set_batch_id(run.batch_id);
@@ -227,6 +231,71 @@ CompareRequest from_proto(const v1::CompareRunsRequest& request) {
   if (request.from_s() != 0.0) out.from_s = request.from_s();
   if (request.to_s() != 0.0) out.to_s = request.to_s();
   return out;
+}
+
+DecompositionCompareRequest from_proto(const v1::CompareDecompositionsRequest& request) {
+  DecompositionCompareRequest out;
+  out.batch_a = request.a().batch_id();
+  out.group_a = request.a().group_index();
+  out.batch_b = request.b().batch_id();
+  out.group_b = request.b().group_index();
+  out.parts.assign(request.parts().begin(), request.parts().end());
+  if (request.from_s() != 0.0) out.from_s = request.from_s();
+  if (request.to_s() != 0.0) out.to_s = request.to_s();
+  out.include_series = request.include_series();
+  out.decimation = request.decimation() == 0 ? 1 : request.decimation();
+  return out;
+}
+
+void to_proto(const PartComparison& part, v1::PartComparison* out) {
+  out->set_part(part.part);
+  out->set_channel(part.channel);
+  out->set_kind(part.kind);
+  to_proto(part.comparison, out->mutable_comparison());
+  out->set_start_time_s(part.start_time_s);
+  out->set_dt_s(part.dt_s);
+  out->mutable_a()->Add(part.a.begin(), part.a.end());
+  out->mutable_b()->Add(part.b.begin(), part.b.end());
+  out->mutable_difference()->Add(part.difference.begin(), part.difference.end());
+}
+
+DeleteRequest from_proto(const v1::DeleteRequest& request) {
+  DeleteRequest out;
+  out.run_ids.assign(request.run_ids().begin(), request.run_ids().end());
+  out.batch_ids.assign(request.batch_ids().begin(), request.batch_ids().end());
+  out.dry_run = request.dry_run();
+  return out;
+}
+
+PruneRequest from_proto(const v1::PruneRequest& request) {
+  PruneRequest out;
+  if (request.has_older_than_s()) out.older_than_s = request.older_than_s();
+  for (int i = 0; i < request.states_size(); ++i) {
+    const auto state = from_proto(static_cast<v1::RunState>(request.states(i)));
+    if (!state) {
+      throw invalid_argument("states[" + std::to_string(i) + "]", std::to_string(request.states(i)),
+                             "allowed RUN_STATE_SUCCEEDED, RUN_STATE_FAILED, RUN_STATE_CANCELLED");
+    }
+    out.states.push_back(*state);
+  }
+  out.batch_ids.assign(request.batch_ids().begin(), request.batch_ids().end());
+  out.dry_run = request.dry_run();
+  return out;
+}
+
+void to_proto(const DeletionReport& report, v1::DeletionReport* out) {
+  out->set_dry_run(report.dry_run);
+  out->mutable_batch_ids()->Add(report.batch_ids.begin(), report.batch_ids.end());
+  out->mutable_run_ids()->Add(report.run_ids.begin(), report.run_ids.end());
+  out->set_decompositions(report.decompositions);
+  out->set_sample_bytes(report.sample_bytes);
+  out->set_file_bytes_before(report.file_bytes_before);
+  out->set_file_bytes_after(report.file_bytes_after);
+  for (const auto& kept : report.kept) {
+    auto* entry = out->add_kept();
+    entry->set_batch_id(kept.batch_id);
+    entry->set_reason(kept.reason);
+  }
 }
 
 void to_proto(const SpectrumOutput& spectrum, v1::Spectrum* out) {

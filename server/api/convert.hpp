@@ -28,6 +28,14 @@ SubmitRunRequest from_proto(const v1::SubmitRunRequest& request);
 SubmitPairRequest from_proto(const v1::SubmitPairRequest& request);
 SubmitSweepRequest from_proto(const v1::SubmitSweepRequest& request);
 CompareRequest from_proto(const v1::CompareRunsRequest& request);
+// The core's request from CompareDecompositionsRequest (0 for unset from_s / to_s and
+// decimation).
+DecompositionCompareRequest from_proto(const v1::CompareDecompositionsRequest& request);
+void to_proto(const PartComparison& part, v1::PartComparison* out);
+DeleteRequest from_proto(const v1::DeleteRequest& request);
+// INVALID_ARGUMENT naming states[i] for RUN_STATE_UNSPECIFIED or an unknown value.
+PruneRequest from_proto(const v1::PruneRequest& request);
+void to_proto(const DeletionReport& report, v1::DeletionReport* out);
 
 // The catalogue's records.
 void to_proto(const CaseSummary& summary, v1::CaseSummary* out);
@@ -45,5 +53,7 @@ void to_proto(const CalibrationRecord& record, v1::Calibration* out);
 // std::nullopt for the UNSPECIFIED values (a filter that matches everything).
 std::optional<RunState> from_proto(v1::RunState state);
 std::optional<BatchKind> from_proto(v1::BatchKind kind);
+// UNSPECIFIED is oldest first (the order of clients that ask for none).
+ListOrder from_proto(v1::ListOrder order);
 
 }  // namespace basintwin::server

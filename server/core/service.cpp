@@ -1295,8 +1295,9 @@ DeletionReport ServiceCore::delete_runs(const DeleteRequest& request) {
           "run_ids: run " + std::to_string(id) + " is one of the " +
               std::to_string(batch.run_ids.size()) + " runs of batch " +
               std::to_string(batch.id) + " (" + std::string(to_string(batch.kind)) + ": runs " +
-              id_list(batch.run_ids) + "), and runs " + id_list(missing) +
-              " are not named; a batch is deleted whole, never split: name the batch "
+              id_list(batch.run_ids) + "), and " + (missing.size() == 1 ? "run " : "runs ") +
+              id_list(missing) + (missing.size() == 1 ? " is" : " are") +
+              " not named; a batch is deleted whole, never split: name the batch "
               "(batch_ids) or all of its runs",
           "run_ids");
     }

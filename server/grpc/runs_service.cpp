@@ -335,6 +335,8 @@ grpc::ServerUnaryReactor* RunsService::ListRuns(grpc::CallbackServerContext* con
     core_request.filter.state = from_proto(request->state());
     if (request->batch_id() != 0) core_request.filter.batch_id = request->batch_id();
     if (!request->case_name().empty()) core_request.filter.case_name = request->case_name();
+    if (request->before_id() != 0) core_request.filter.before_id = request->before_id();
+    core_request.order = from_proto(request->order());
     const RunPage page = core_.list_runs(core_request);
     for (const auto& run : page.runs) to_proto(run, response->add_runs());
     response->set_next_page_token(page.next_page_token);
@@ -358,6 +360,8 @@ grpc::ServerUnaryReactor* RunsService::ListBatches(grpc::CallbackServerContext* 
     core_request.page_token = request->page_token();
     core_request.filter.state = from_proto(request->state());
     core_request.filter.kind = from_proto(request->kind());
+    if (request->before_id() != 0) core_request.filter.before_id = request->before_id();
+    core_request.order = from_proto(request->order());
     const BatchPage page = core_.list_batches(core_request);
     for (const auto& batch : page.batches) to_proto(batch, response->add_batches());
     response->set_next_page_token(page.next_page_token);
@@ -468,6 +472,31 @@ grpc::ServerUnaryReactor* RunsService::CompareRuns(grpc::CallbackServerContext* 
       to_proto(comparison, response->add_comparisons());
     }
   });
+}
+
+grpc::ServerUnaryReactor* RunsService::CompareDecompositions(
+    grpc::CallbackServerContext* context, const v1::CompareDecompositionsRequest* request,
+    v1::CompareDecompositionsResponse* response) {
+  return unary(context, [this, request, response] {
+    for (const auto& part : core_.compare_decompositions(from_proto(*request))) {
+      to_proto(part, response->add_parts());
+    }
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::Delete(grpc::CallbackServerContext* context,
+                                              const v1::DeleteRequest* request,
+                                              v1::DeletionReport* response) {
+  return unary(context, [this, request, response] {
+    to_proto(core_.delete_runs(from_proto(*request)), response);
+  });
+}
+
+grpc::ServerUnaryReactor* RunsService::Prune(grpc::CallbackServerContext* context,
+                                             const v1::PruneRequest* request,
+                                             v1::DeletionReport* response) {
+  return unary(context,
+               [this, request, response] { to_proto(core_.prune(from_proto(*request)), response); });
 }
 
 grpc::ServerUnaryReactor* RunsService::GetSpectra(grpc::CallbackServerContext* context,

@@ -74,6 +74,15 @@ class RunsService final : public v1::Runs::CallbackService {
   grpc::ServerUnaryReactor* CompareRuns(grpc::CallbackServerContext* context,
                                         const v1::CompareRunsRequest* request,
                                         v1::CompareRunsResponse* response) override;
+  grpc::ServerUnaryReactor* CompareDecompositions(
+      grpc::CallbackServerContext* context, const v1::CompareDecompositionsRequest* request,
+      v1::CompareDecompositionsResponse* response) override;
+  grpc::ServerUnaryReactor* Delete(grpc::CallbackServerContext* context,
+                                   const v1::DeleteRequest* request,
+                                   v1::DeletionReport* response) override;
+  grpc::ServerUnaryReactor* Prune(grpc::CallbackServerContext* context,
+                                  const v1::PruneRequest* request,
+                                  v1::DeletionReport* response) override;
   grpc::ServerReadReactor<v1::UploadChunk>* UploadMeasuredRun(
       grpc::CallbackServerContext* context, v1::UploadResponse* response) override;
 

@@ -264,6 +264,28 @@ std::optional<BatchKind> parse_kind(const Query& query) {
   return from_proto(kind);
 }
 
+// true / false (also 1 / 0); absent: false.
+bool parse_bool(const Query& query, const std::string& name) {
+  const auto text = get(query, name);
+  if (!text) return false;
+  if (*text == "true" || *text == "1") return true;
+  if (*text == "false" || *text == "0") return false;
+  throw invalid_argument(name, "'" + *text + "'", "must be true or false");
+}
+
+// order=newest_first | oldest_first (also NEWEST_FIRST, LIST_ORDER_NEWEST_FIRST, any case).
+ListOrder parse_order(const Query& query) {
+  const auto text = get(query, "order");
+  if (!text) return ListOrder::kOldestFirst;
+  std::string upper;
+  for (char c : *text) upper += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::ListOrder order = v1::LIST_ORDER_UNSPECIFIED;
+  if (!v1::ListOrder_Parse(upper, &order) && !v1::ListOrder_Parse("LIST_ORDER_" + upper, &order)) {
+    throw invalid_argument("order", "'" + *text + "'", "one of newest_first, oldest_first");
+  }
+  return from_proto(order);
+}
+
 ChannelWindow window_of(const Query& query) {
   ChannelWindow window;
   window.start_time = parse_double(query, "from");
@@ -336,6 +358,27 @@ class Router {
       return cases(method, path, parts, body);
     }
     if (collection == "calibrations") return calibrations(method, path, parts, query, body);
+    if (parts.size() == 2 && collection == "compare" && parts[1] == "decompositions") {
+      if (!get) throw method_not_allowed(method, path);
+      return {200, compare_decompositions(query)};
+    }
+    if (parts.size() == 1 && (collection == "delete" || collection == "prune")) {
+      if (!post) throw method_not_allowed(method, path);
+      allow_only(query, {});
+      return {200, collection == "delete" ? delete_runs(body) : prune(body)};
+    }
+    if (parts.size() == 2 && method == http::verb::delete_ &&
+        (collection == "runs" || collection == "batches")) {
+      // DELETE /api/v1/runs/{id}, /api/v1/batches/{id} (?dry_run=true): Delete with one id.
+      allow_only(query, {"dry_run"});
+      DeleteRequest request;
+      (collection == "runs" ? request.run_ids : request.batch_ids)
+          .push_back(parse_id(collection == "runs" ? "run_id" : "batch_id", parts[1]));
+      request.dry_run = parse_bool(query, "dry_run");
+      v1::DeletionReport report;
+      to_proto(core_.delete_runs(request), &report);
+      return {200, to_json(report)};
+    }
     if (parts.size() == 1) {
       if (collection == "compare" && get) return {200, compare(query)};
       if (collection == "uploads" && post) return {200, upload(query, body)};
@@ -466,8 +509,10 @@ class Router {
   }
 
   std::string list_runs(const Query& query) {
-    allow_only(query, {"state", "batch", "case", "page_size", "page_token"});
+    allow_only(query, {"state", "batch", "case", "page_size", "page_token", "order", "before"});
     ListRunsRequest request;
+    request.order = parse_order(query);
+    if (auto before = get(query, "before")) request.filter.before_id = parse_id("before", *before);
     request.page_size = parse_int(query, "page_size", 0);
     request.page_token = get_or(query, "page_token");
     request.filter.state = parse_state(query);
@@ -481,8 +526,10 @@ class Router {
   }
 
   std::string list_batches(const Query& query) {
-    allow_only(query, {"state", "kind", "page_size", "page_token"});
+    allow_only(query, {"state", "kind", "page_size", "page_token", "order", "before"});
     ListBatchesRequest request;
+    request.order = parse_order(query);
+    if (auto before = get(query, "before")) request.filter.before_id = parse_id("before", *before);
     request.page_size = parse_int(query, "page_size", 0);
     request.page_token = get_or(query, "page_token");
     request.filter.state = parse_state(query);
@@ -617,6 +664,51 @@ class Router {
       to_proto(comparison, response.add_comparisons());
     }
     return to_json(response);
+  }
+
+  // GET /api/v1/compare/decompositions?a=BATCH&a_group=N&b=BATCH&b_group=N&parts=a,b&from=
+  //     &to=&series=true&decimation=N
+  std::string compare_decompositions(const Query& query) {
+    allow_only(query,
+               {"a", "a_group", "b", "b_group", "parts", "from", "to", "series", "decimation"});
+    const auto a = get(query, "a");
+    const auto b = get(query, "b");
+    if (!a || !b) {
+      throw invalid_argument(a ? "b" : "a", "missing",
+                             "give both batches: /api/v1/compare/decompositions?a=BATCH&b=BATCH "
+                             "(a_group, b_group: their groups, default 0)");
+    }
+    DecompositionCompareRequest request;
+    request.batch_a = parse_id("a", *a);
+    request.batch_b = parse_id("b", *b);
+    request.group_a = parse_int(query, "a_group", 0);
+    request.group_b = parse_int(query, "b_group", 0);
+    request.parts = split(get_or(query, "parts"), ',');
+    request.from_s = parse_double(query, "from");
+    request.to_s = parse_double(query, "to");
+    request.include_series = parse_bool(query, "series");
+    request.decimation = parse_int(query, "decimation", 1);
+    v1::CompareDecompositionsResponse response;
+    for (const auto& part : core_.compare_decompositions(request)) {
+      to_proto(part, response.add_parts());
+    }
+    return to_json(response);
+  }
+
+  // POST /api/v1/delete (DeleteRequest) and POST /api/v1/prune (PruneRequest).
+  std::string delete_runs(const std::string& body) {
+    v1::DeleteRequest request;
+    from_json(body, &request);
+    v1::DeletionReport report;
+    to_proto(core_.delete_runs(from_proto(request)), &report);
+    return to_json(report);
+  }
+  std::string prune(const std::string& body) {
+    v1::PruneRequest request;
+    from_json(body, &request);
+    v1::DeletionReport report;
+    to_proto(core_.prune(from_proto(request)), &report);
+    return to_json(report);
   }
 
   // POST /api/v1/uploads?case=LABEL&phase=DEG&batch=ID&group=N&kind=PAIR with a CSV body.

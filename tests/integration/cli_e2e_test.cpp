@@ -160,6 +160,31 @@ TEST_F(CliEndToEnd, SubmitPairedWaitEndsWithBothTwinsSucceeded) {
   EXPECT_NE(table.out.find("succeeded"), std::string::npos);
 }
 
+TEST_F(CliEndToEnd, RunsNewestFirstWithLimitAndBeforePagesOnTheServer) {
+  const json& pair = f11_pair();
+  const auto crest = pair["runs"][0]["id"].get<std::int64_t>();
+  const auto trough = pair["runs"][1]["id"].get<std::int64_t>();
+  // Every run, oldest first (the default), then newest first: the same ids reversed.
+  const json all = cli_json({"runs"});
+  ASSERT_GE(all.size(), 2u);
+  const json newest = cli_json({"runs", "--newest-first"});
+  ASSERT_EQ(newest.size(), all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(newest[i]["id"], all[all.size() - 1 - i]["id"]);
+  }
+  // --limit keeps the first N of the order; --before keeps ids below it.
+  const json one = cli_json({"runs", "--newest-first", "--limit", "1"});
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0]["id"], newest[0]["id"]);
+  const json below = cli_json({"runs", "--newest-first", "--before", std::to_string(trough),
+                               "--batch", std::to_string(pair["batch"]["id"].get<std::int64_t>())});
+  ASSERT_EQ(below.size(), 1u);
+  EXPECT_EQ(below[0]["id"], crest);
+  const auto bad = cli({"runs", "--limit", "0"});
+  EXPECT_EQ(bad.exit_code, kExitInvalidArgument) << bad.err;
+  EXPECT_NE(bad.err.find("basintwin: error: --limit = \"0\""), std::string::npos) << bad.err;
+}
+
 TEST_F(CliEndToEnd, SeriesCsvHoldsExactlyWhatTheServerStored) {
   const json& pair = f11_pair();
   const auto run_id = std::to_string(pair["runs"][0]["id"].get<std::int64_t>());
@@ -331,6 +356,58 @@ TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
       << joined.err;
   EXPECT_NE(joined.err.find("basintwin compare <measured run> " + crest_id), std::string::npos)
       << joined.err;
+
+  // The measured pair beside the simulated one, part by part: the same samples give the
+  // same parts, so every part agrees exactly (the upload's grid equals the simulation's to
+  // 1e-16 s, which the comparison takes sample for sample).
+  const auto sim_batch = std::to_string(pair["batch"]["id"].get<std::int64_t>());
+  const json parts = cli_json({"compare", "--decompositions", batch_id, sim_batch + ":0"});
+  ASSERT_FALSE(parts["parts"].empty());
+  EXPECT_EQ(parts["a"]["batch_id"].get<std::int64_t>(), std::stoll(batch_id));
+  bool saw_odd_surge = false;
+  for (const auto& p : parts["parts"]) {
+    EXPECT_EQ(p["rms_diff"].get<double>(), 0.0) << p["part"];
+    saw_odd_surge = saw_odd_surge || p["part"] == "surge.odd";
+    if (p["part"] == "surge.odd") {
+      EXPECT_EQ(p["unit"], "m");
+      EXPECT_EQ(p["peak_ratio"].get<double>(), 1.0);
+    }
+  }
+  EXPECT_TRUE(saw_odd_surge);
+  const json with_series = cli_json({"compare", "--decompositions", batch_id, sim_batch,
+                                     "--parts", "surge.odd", "--series", "--decimation", "100"});
+  ASSERT_EQ(with_series["parts"].size(), 1u);
+  const auto& series = with_series["parts"][0]["series"];
+  EXPECT_EQ(series["a"].size(), series["difference"].size());
+  EXPECT_EQ(series["a"], series["b"]);
+  const auto table = cli({"compare", "--decompositions", batch_id, sim_batch, "--parts",
+                          "surge.odd,sway.odd"});
+  EXPECT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("surge.odd"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("round-off"), std::string::npos) << "sway of unidirectional F11\n"
+                                                             << table.out;
+  const auto bad_ref = cli({"compare", "--decompositions", batch_id + ":x", sim_batch});
+  EXPECT_EQ(bad_ref.exit_code, kExitInvalidArgument) << bad_ref.err;
+
+  // Retention: the measured pair goes whole, never one twin alone; a dry run first.
+  const json dry = cli_json({"delete", "--batch", batch_id, "--dry-run"});
+  EXPECT_TRUE(dry["dry_run"].get<bool>());
+  EXPECT_EQ(dry["run_ids"].size(), 2u);
+  EXPECT_EQ(dry["decompositions"], 1);
+  EXPECT_GT(dry["sample_bytes"].get<std::int64_t>(), 1000000) << "two records and their parts";
+  const auto split = cli({"delete", measured_crest});
+  EXPECT_EQ(split.exit_code, 8) << split.err;
+  EXPECT_NE(split.err.find("is one of the 2 runs of batch " + batch_id), std::string::npos)
+      << split.err;
+  const auto deleted = cli({"delete", "--batch", batch_id});
+  EXPECT_EQ(deleted.exit_code, 0) << deleted.err;
+  EXPECT_NE(deleted.out.find("deleted 1 batch(es) (" + batch_id + ")"), std::string::npos)
+      << deleted.out;
+  EXPECT_EQ(cli({"show", "--batch", batch_id}).exit_code, 4);
+  EXPECT_EQ(cli({"prune"}).exit_code, kExitInvalidArgument);
+  EXPECT_EQ(cli({"prune", "--state", "running"}).exit_code, kExitInvalidArgument);
+  const json none = cli_json({"prune", "--older-than", "30d", "--dry-run"});
+  EXPECT_TRUE(none["batch_ids"].empty()) << "nothing here is 30 days old";
 }
 
 TEST_F(CliEndToEnd, PaperMatrixIsEveryCrestCaseAsAPairAndCancelBatchStopsIt) {

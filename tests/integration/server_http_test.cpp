@@ -418,7 +418,7 @@ TEST_F(ServerHttpTest, ErrorsHaveTheirHttpStatusAndAJsonBodyNamingTheField) {
     EXPECT_EQ(reply.status, 400) << reply.body;
     EXPECT_EQ(reply.parsed().at("message"),
               "sate = 'RUNNING': unknown query parameter; allowed: state, batch, case, page_size, "
-              "page_token")
+              "page_token, order, before")
         << reply.body;
     EXPECT_EQ(reply.parsed().value("field", ""), "sate") << reply.body;
     const HttpReply none = get("/api/v1/runs/1?verbose=1");
@@ -1030,6 +1030,195 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
     EXPECT_EQ(large.status, 413) << large.body;
     EXPECT_EQ(large.parsed().at("code"), "RESOURCE_EXHAUSTED");
   }
+}
+
+// The sine pair as a measured pair would record it with a gauge gain g and an offset c:
+// Y = g X + c for both twins. The two-phase separation then gives odd_Y = g odd_X exactly
+// (the offset cancels in (Y0 - Y180) / 2) and even_Y = g even_X + c. Compared part by part
+// with the measured pair as the reference a and the simulation as b, on the same grid:
+// odd: b - a = (1 - g) odd_X, peak ratio 1 / g, NRMSE |1 - g| / g, correlation 1, lag 0;
+// even: b - a = (1 - g) even_X - c. These are exact but for the rounding of the sums
+// (tolerance 1e-12 relative, 1e-15 m absolute on 0.2 m records).
+TEST_F(ServerHttpTest, DecompositionsComparePartByPartWithTheAnalyticGainAndOffset) {
+  auto server = start();
+  constexpr double kAmplitude = 0.2;
+  constexpr double kGain = 1.25;
+  constexpr double kOffset = 0.002;  // [m]
+  const HttpReply simulated =
+      post("/api/v1/pairs", json{{"baseSpecsJson", {sine_spec(kAmplitude)}}}.dump());
+  ASSERT_EQ(simulated.status, 200) << simulated.body;
+  const std::string sim_batch = simulated.parsed().at("batch").at("id");
+  ASSERT_EQ(get_when_ready("/api/v1/batches/" + sim_batch + "/decomposition").status, 200);
+
+  // The twins' samples over HTTP, then the "measured" records g X + c as CSV uploads.
+  std::vector<std::vector<double>> twins;
+  std::string measured_batch;
+  for (int twin = 0; twin < 2; ++twin) {
+    const std::string run_id = simulated.parsed().at("runs").at(twin).at("id");
+    const HttpReply series = get("/api/v1/runs/" + run_id + "/series?channels=eta.WG1");
+    ASSERT_EQ(series.status, 200) << series.body;
+    const json chunk = series.parsed().at("series").at(0);
+    twins.push_back(chunk.at("values").get<std::vector<double>>());
+    std::string csv = "time,eta.WG1\n";
+    for (std::size_t i = 0; i < twins.back().size(); ++i) {
+      char line[96];
+      std::snprintf(line, sizeof line, "%.17g,%.17g\n", 0.01 * static_cast<double>(i),
+                    kGain * twins.back()[i] + kOffset);
+      csv += line;
+    }
+    const std::string target =
+        twin == 0 ? "/api/v1/uploads?case=basin&phase=0&kind=PAIR"
+                  : "/api/v1/uploads?case=basin&phase=180&batch=" + measured_batch;
+    const HttpReply uploaded = post(target, csv);
+    ASSERT_EQ(uploaded.status, 200) << uploaded.body;
+    measured_batch = uploaded.parsed().at("batch").at("id");
+  }
+  ASSERT_EQ(get_when_ready("/api/v1/batches/" + measured_batch + "/decomposition").status, 200);
+
+  const std::string query = "a=" + measured_batch + "&b=" + sim_batch + "&series=true";
+  const HttpReply over_http = get("/api/v1/compare/decompositions?" + query);
+  ASSERT_EQ(over_http.status, 200) << over_http.body;
+  v1::CompareDecompositionsRequest request;
+  request.mutable_a()->set_batch_id(std::stoll(measured_batch));
+  request.mutable_b()->set_batch_id(std::stoll(sim_batch));
+  request.set_include_series(true);
+  v1::CompareDecompositionsResponse response;
+  {
+    grpc::ClientContext context;
+    set_deadline(context);
+    const auto status = grpc_stub()->CompareDecompositions(&context, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+  }
+  expect_same_fields(over_http.parsed(), json::parse(to_json(response)), "part comparison");
+  ASSERT_EQ(response.parts_size(), 2);  // the test bed's analyzer: odd and even
+  const std::size_t n = twins[0].size();
+  for (const auto& part : response.parts()) {
+    const auto& c = part.comparison();
+    EXPECT_EQ(part.channel(), "eta.WG1");
+    EXPECT_EQ(c.unit(), "m");
+    EXPECT_FALSE(c.negligible());
+    ASSERT_EQ(part.a_size(), static_cast<int>(n));
+    ASSERT_EQ(part.difference_size(), static_cast<int>(n));
+    EXPECT_EQ(part.start_time_s(), 0.0);
+    EXPECT_NEAR(part.dt_s(), 0.01, 1e-15);
+    const bool odd = part.kind() == "odd";
+    ASSERT_TRUE(odd || part.kind() == "even") << part.part();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = odd ? 0.5 * (twins[0][i] - twins[1][i]) : 0.5 * (twins[0][i] + twins[1][i]);
+      const double expected = odd ? (1.0 - kGain) * x : (1.0 - kGain) * x - kOffset;
+      ASSERT_NEAR(part.difference(static_cast<int>(i)), expected, 1e-15) << part.part() << " " << i;
+      ASSERT_EQ(part.difference(static_cast<int>(i)),
+                part.b(static_cast<int>(i)) - part.a(static_cast<int>(i)));
+      ASSERT_NEAR(part.b(static_cast<int>(i)), x, 1e-15) << "b is the simulation's part";
+    }
+    if (odd) {
+      EXPECT_NEAR(c.peak_ratio(), 1.0 / kGain, 1e-12);
+      EXPECT_NEAR(c.nrmse(), (kGain - 1.0) / kGain, 1e-12);
+      EXPECT_NEAR(c.correlation(), 1.0, 1e-12);
+      EXPECT_EQ(c.lag_s(), 0.0);
+      EXPECT_NEAR(c.peak_a(), kGain * kAmplitude, 1e-12);
+    } else {  // the metrics of the returned series, computed offline
+      const std::vector<double> a(part.a().begin(), part.a().end());
+      const std::vector<double> b(part.b().begin(), part.b().end());
+      const analysis::Comparison offline = analysis::compare_series(b, a, 0.01);
+      EXPECT_NEAR(c.nrmse(), offline.nrmse, 1e-12);
+      EXPECT_NEAR(c.correlation(), offline.correlation, 1e-12);
+      EXPECT_NEAR(c.peak_ratio(), offline.peak_ratio, 1e-12);
+      EXPECT_GT(c.nrmse(), 0.1) << "the offset is a real misfit of the even part";
+    }
+  }
+  {  // Without series: metrics only; decimation thins the series; bad requests name the field.
+    const json metrics = get_when_ready("/api/v1/compare/decompositions?a=" + measured_batch +
+                                        "&b=" + sim_batch + "&parts=eta.WG1.odd")
+                             .parsed();
+    ASSERT_EQ(metrics.at("parts").size(), 1u);
+    EXPECT_TRUE(metrics.at("parts").at(0).at("a").empty());
+    const json thin = get("/api/v1/compare/decompositions?" + query + "&decimation=10").parsed();
+    EXPECT_EQ(thin.at("parts").at(0).at("a").size(), (n + 9) / 10);
+    const HttpReply missing = get("/api/v1/compare/decompositions?a=" + measured_batch +
+                                  "&b=" + sim_batch + "&parts=surge.odd");
+    EXPECT_EQ(missing.status, 404) << missing.body;
+    EXPECT_NE(missing.body.find("parts = 'surge.odd'"), std::string::npos) << missing.body;
+    const HttpReply group = get("/api/v1/compare/decompositions?a=" + measured_batch +
+                                "&b=" + sim_batch + "&b_group=3");
+    EXPECT_EQ(group.status, 400) << group.body;
+    EXPECT_EQ(group.parsed().value("field", ""), "group_index");
+    const HttpReply unknown = get("/api/v1/compare/decompositions?a=1&b=2&bogus=1");
+    EXPECT_EQ(unknown.status, 400);
+  }
+}
+
+// Newest-first paging and retention over HTTP: the query parameters, the DELETE and POST
+// routes, the all-or-nothing refusal as 409, and a dry run that deletes nothing.
+TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
+  auto server = start();
+  std::vector<std::string> batches;
+  for (int i = 0; i < 3; ++i) {
+    const HttpReply submitted =
+        post("/api/v1/runs", json{{"specJson", sine_spec(0.1 + 0.01 * i)}}.dump());
+    ASSERT_EQ(submitted.status, 200) << submitted.body;
+    batches.push_back(submitted.parsed().at("batch").at("id"));
+  }
+  for (const auto& id : batches) {
+    const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
+    while (get("/api/v1/batches/" + id).parsed().at("state") != "RUN_STATE_SUCCEEDED" &&
+           std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(20ms);
+    }
+  }
+  const json page = get("/api/v1/batches?order=newest_first&page_size=2").parsed();
+  ASSERT_EQ(page.at("batches").size(), 2u);
+  EXPECT_EQ(page.at("batches").at(0).at("id"), batches[2]);
+  EXPECT_EQ(page.at("batches").at(1).at("id"), batches[1]);
+  const json next = get("/api/v1/batches?order=NEWEST_FIRST&page_size=2&page_token=" +
+                        page.at("nextPageToken").get<std::string>())
+                        .parsed();
+  ASSERT_EQ(next.at("batches").size(), 1u);
+  EXPECT_EQ(next.at("batches").at(0).at("id"), batches[0]);
+  const json runs = get("/api/v1/runs?order=newest_first&before=" +
+                        get("/api/v1/batches/" + batches[2]).parsed().at("runIds").at(0).get<std::string>())
+                        .parsed();
+  EXPECT_EQ(runs.at("runs").size(), 2u);
+  const HttpReply bad_order = get("/api/v1/runs?order=sideways");
+  EXPECT_EQ(bad_order.status, 400);
+  EXPECT_EQ(bad_order.parsed().value("field", ""), "order");
+  const HttpReply stale_token = get("/api/v1/batches?page_token=" +
+                                    page.at("nextPageToken").get<std::string>());
+  EXPECT_EQ(stale_token.status, 400) << stale_token.body;
+
+  // A dry run deletes nothing; DELETE of the batch then removes it.
+  const HttpReply dry = request(http_port_, http::verb::delete_,
+                                "/api/v1/batches/" + batches[0] + "?dry_run=true");
+  ASSERT_EQ(dry.status, 200) << dry.body;
+  EXPECT_TRUE(dry.parsed().at("dryRun").get<bool>());
+  EXPECT_EQ(dry.parsed().at("batchIds").at(0), batches[0]);
+  EXPECT_EQ(dry.parsed().at("sampleBytes"), "1608");  // 201 float64 samples
+  EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 200);
+  const HttpReply gone = request(http_port_, http::verb::delete_, "/api/v1/batches/" + batches[0]);
+  ASSERT_EQ(gone.status, 200) << gone.body;
+  EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 404);
+  // A running run is refused (409, nothing deleted) naming why.
+  const HttpReply blocked = post(
+      "/api/v1/runs",
+      json{{"specJson", R"({"name":"F11","wave":{"focus_amplitude":0.3},"block":true})"}}.dump());
+  ASSERT_EQ(blocked.status, 200) << blocked.body;
+  const std::string blocked_batch = blocked.parsed().at("batch").at("id");
+  const HttpReply refused = post("/api/v1/delete",
+                                 json{{"batchIds", {batches[1], blocked_batch}}}.dump());
+  EXPECT_EQ(refused.status, 409) << refused.body;
+  EXPECT_NE(refused.body.find("cancel it first"), std::string::npos) << refused.body;
+  EXPECT_EQ(get("/api/v1/batches/" + batches[1]).status, 200);
+  // Prune by state: the finished ones go, the active one is never selected.
+  const HttpReply pruned = post("/api/v1/prune", json{{"states", {"RUN_STATE_SUCCEEDED"}}}.dump());
+  ASSERT_EQ(pruned.status, 200) << pruned.body;
+  EXPECT_EQ(pruned.parsed().at("batchIds"), json({batches[1], batches[2]}));
+  const HttpReply nothing = post("/api/v1/prune", "{}");
+  EXPECT_EQ(nothing.status, 400) << nothing.body;
+  EXPECT_EQ(post("/api/v1/runs/" + blocked.parsed().at("runs").at(0).at("id").get<std::string>() +
+                     ":cancel",
+                 "")
+                .status,
+            200);
 }
 
 }  // namespace
