@@ -117,7 +117,8 @@ test("an uploaded pair against the simulated one", async () => {
     // Pairs compared part by part: the upload is 1.1 times the simulation in every row.
     await page.goto(`${server.base}/?view=compare&pairs=${sim.id},${measuredBatch}&response=surge`);
     await page.waitForSelector(".page-compare[data-drawn=true]", { timeout: 60_000 });
-    const parts = await chartReports(page);
+    const charts = await chartReports(page);
+    const parts = charts.slice(0, 5);
     assert.deepEqual(
       parts.map((r) => r.title),
       ["eta.WG9 crest", "surge total (crest)", "surge odd", "surge even sub", "surge even super"],
@@ -125,6 +126,29 @@ test("an uploaded pair against the simulated one", async () => {
     for (const r of parts) {
       assert.equal(r.series.length, 2, r.title);
       close(r.series[1].maxAbs / r.series[0].maxAbs, SCALE, 1e-9, 0, `${r.title}: upload / simulation`);
+    }
+    // Two pairs: the server's part-by-part comparison (CompareDecompositions). The upload B
+    // is SCALE times the simulation A, so each part's B - A is (SCALE - 1) times A's part,
+    // and the table's peak ratio is SCALE, NRMSE SCALE - 1, correlation 1.
+    assert.equal(charts.length, 6, charts.map((r) => r.title).join(", "));
+    const difference = charts[5];
+    assert.match(difference.title, /^surge parts: batch \d+ .* - batch \d+/);
+    assert.deepEqual(difference.series.map((s) => s.label), ["odd B - A", "even_sub B - A", "even_super B - A"]);
+    const byTitle = { odd: "surge odd", even_sub: "surge even sub", even_super: "surge even super" };
+    for (const s of difference.series) {
+      const part = parts.find((r) => r.title === byTitle[s.label.split(" ")[0]]);
+      close(s.maxAbs, (SCALE - 1) * part.series[0].maxAbs, 1e-6, 0, `${s.label}: (SCALE - 1) x the simulation's part`);
+    }
+    const partMetrics = await page.$$eval("#compare-part-metrics tbody tr", (trs) =>
+      trs.map((tr) => [tr.dataset.part, ...[...tr.querySelectorAll("td")].map((td) => td.textContent.trim())]),
+    );
+    assert.deepEqual(partMetrics.map((m) => m[0]), ["surge.odd", "surge.even_sub", "surge.even_super"]);
+    for (const m of partMetrics) {
+      // Columns after the part: unit, peak A, peak B, peak ratio, RMS diff, NRMSE, correlation, lag, samples.
+      assert.equal(m[1], "m", `${m[0]} unit`);
+      close(Number(m[4]), SCALE, 1e-3, 0, `${m[0]} peak ratio`);
+      close(Number(m[6]), SCALE - 1, 1e-3, 0, `${m[0]} NRMSE`);
+      close(Number(m[7]), 1, 0, 1e-4, `${m[0]} correlation`);
     }
     assert.ok(measTrough, "the trough twin is a member");
   });

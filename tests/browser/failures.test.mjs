@@ -85,37 +85,69 @@ test("compare overlays two groups of one batch", async () => {
   );
 });
 
-// The lists page 50 rows at a time, newest first (294 batches once made a 16,000 px page):
-// 55 single runs make 55 runs and 55 batches; the first page shows the newest 50 of each,
-// "older" the remaining 5, "newer" the first page again.
-test("run and batch lists page newest first", async () => {
+// The lists page 50 rows at a time, newest first, paged by the server (294 batches once
+// made a 16,000 px page, and the page fetched every run): 260 single runs of the test bed's
+// sine engine make 260 runs and 260 batches; the first page shows the newest 50 of each,
+// fetched as one page of 50 (order=newest_first, never a page of 1000), "older" walks down
+// to the last 10, "newer" back up; a run submitted meanwhile appears on the newest page.
+test("run and batch lists page newest first on the server", async () => {
   await withServerAndBrowser(
     "lists_paged",
     async ({ server, page }) => {
+      const total = 260;
       let last;
-      for (let i = 0; i < 55; ++i) {
+      for (let i = 0; i < total; ++i) {
         last = await api(server.base, "POST", "/api/v1/runs", {
-          specJson: spec({ wave: { type: "focused", focus_amplitude: 0.001 * (i + 1), tp: 1.0 } }),
+          specJson: spec({ wave: { type: "focused", focus_amplitude: 0.0001 * (i + 1), tp: 1.0 } }),
         });
       }
       await waitForBatch(server.base, last.batch.id);
+      const listings = [];
+      page.on("request", (request) => {
+        const url = new URL(request.url());
+        if (url.pathname === "/api/v1/runs" || url.pathname === "/api/v1/batches") listings.push(url.pathname + url.search);
+      });
       await page.goto(`${server.base}/?view=runs`);
       await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 50);
       const ids = async (table) => page.$$eval(`#${table} tbody tr`, (trs) => trs.map((tr) => Number(tr.querySelector("td").textContent)));
       const firstRuns = await ids("runs");
       assert.equal(firstRuns[0], Number(last.runs[0].id), "the newest run first");
       assert.deepEqual(firstRuns, [...firstRuns].sort((a, b) => b - a), "newest first");
-      assert.equal(await page.textContent("#runs-pager-info"), "1 to 50 of 55, newest first");
+      assert.equal(await page.textContent("#runs-pager-info"), "1 to 50, newest first");
       assert.equal((await ids("batches")).length, 50);
-      assert.equal(await page.textContent("#batches-pager-info"), "1 to 50 of 55, newest first");
-      await page.click("#runs-older");
-      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 5);
-      assert.equal(await page.textContent("#runs-pager-info"), "51 to 55 of 55, newest first");
+      assert.equal(await page.textContent("#batches-pager-info"), "1 to 50, newest first");
+      assert.ok(listings.length >= 2, listings.join(" "));
+      for (const l of listings) {
+        assert.match(l, /order=newest_first/, `${l}: not the server's newest-first paging`);
+        assert.match(l, /page_size=50(&|$)/, `${l}: fetched more than a page`);
+      }
+      // Down to the oldest page: 5 pages of 50, then 10.
+      const seen = new Set(firstRuns);
+      for (let p = 1; p <= 5; ++p) {
+        await page.click("#runs-older");
+        await page.waitForFunction((first) => document.querySelector("#runs-pager-info")?.textContent.startsWith(`${first} to`), 50 * p + 1);
+        for (const id of await ids("runs")) {
+          assert.ok(!seen.has(id), `run ${id} shown on two pages`);
+          seen.add(id);
+        }
+      }
+      assert.equal(await page.textContent("#runs-pager-info"), "251 to 260, newest first");
       assert.ok(await page.isDisabled("#runs-older"));
-      assert.equal(Math.max(...(await ids("runs"))), firstRuns[49] - 1);
-      await page.click("#runs-newer");
-      await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 50);
+      assert.equal(seen.size, total, "every run on exactly one page");
+      assert.equal(Math.min(...seen), Number(last.runs[0].id) - total + 1);
+      for (let p = 4; p >= 0; --p) {
+        await page.click("#runs-newer");
+        await page.waitForFunction((first) => document.querySelector("#runs-pager-info")?.textContent.startsWith(`${first} to`), 50 * p + 1);
+      }
       assert.ok(await page.isDisabled("#runs-newer"));
+      assert.deepEqual(await ids("runs"), firstRuns);
+      // A new run appears at the top of the newest page, live.
+      const fresh = await api(server.base, "POST", "/api/v1/runs", {
+        specJson: spec({ wave: { type: "focused", focus_amplitude: 0.5, tp: 1.0 } }),
+      });
+      await page.waitForSelector(`#runs tr[data-run-id="${fresh.runs[0].id}"]`);
+      assert.equal((await ids("runs"))[0], Number(fresh.runs[0].id));
+      assert.equal((await ids("runs")).length, 50);
       // A page shorter than 50 rows needs no pager.
       await page.goto(`${server.base}/?view=runs&batch=${last.batch.id}`);
       await page.waitForFunction(() => document.querySelectorAll("#runs tbody tr").length === 1);

@@ -254,6 +254,47 @@ export async function listRuns(filter: RunFilter, limit = 5000): Promise<Run[]> 
   return out;
 }
 
+// One page of a list, newest first, from the server's paging (order=newest_first with the
+// page token of the previous page): the list never fetches more than it shows.
+export interface Page<T> {
+  items: T[];
+  // Empty on the last (oldest) page.
+  nextPageToken: string;
+}
+
+export async function listRunsPage(filter: RunFilter, pageSize: number, pageToken = ""): Promise<Page<Run>> {
+  const page = await request<{ runs: Run[]; nextPageToken: string }>(
+    "GET",
+    `/api/v1/runs${query({
+      state: filter.state,
+      batch: filter.batch,
+      case: filter.caseName,
+      order: "newest_first",
+      page_size: pageSize,
+      page_token: pageToken,
+    })}`,
+  );
+  return { items: page.runs, nextPageToken: page.nextPageToken };
+}
+
+export async function listBatchesPage(
+  filter: { state?: string; kind?: string },
+  pageSize: number,
+  pageToken = "",
+): Promise<Page<Batch>> {
+  const page = await request<{ batches: Batch[]; nextPageToken: string }>(
+    "GET",
+    `/api/v1/batches${query({
+      state: filter.state,
+      kind: filter.kind,
+      order: "newest_first",
+      page_size: pageSize,
+      page_token: pageToken,
+    })}`,
+  );
+  return { items: page.batches, nextPageToken: page.nextPageToken };
+}
+
 export async function listBatches(filter: { state?: string; kind?: string }, limit = 5000): Promise<Batch[]> {
   const out: Batch[] = [];
   let token = "";
@@ -362,6 +403,41 @@ export async function compareRuns(a: string, b: string, channels: string[], wind
     `/api/v1/compare${query({ a, b, channels: channels.join(","), from: window.from, to: window.to })}`,
   );
   return r.comparisons;
+}
+
+// One part of decomposition b against the same part of a (CompareDecompositions): the
+// metrics, and the two series and b - a on a's time base.
+export interface PartComparison {
+  part: string; // "surge.odd"
+  channel: string; // "surge"
+  kind: string; // "odd", "even", "even_sub", "even_super", "h0" .. "h3"
+  comparison: Comparison;
+  startTimeS: number;
+  dtS: number;
+  a: number[];
+  b: number[];
+  difference: number[];
+}
+
+export async function compareDecompositions(
+  a: { batch: string; group: number },
+  b: { batch: string; group: number },
+  parts: string[],
+  options: { series?: boolean; decimation?: number } = {},
+): Promise<PartComparison[]> {
+  const r = await request<{ parts: PartComparison[] }>(
+    "GET",
+    `/api/v1/compare/decompositions${query({
+      a: a.batch,
+      a_group: a.group,
+      b: b.batch,
+      b_group: b.group,
+      parts: parts.join(","),
+      series: options.series ? "true" : undefined,
+      decimation: options.decimation,
+    })}`,
+  );
+  return r.parts;
 }
 
 export async function listCases(): Promise<CaseSummary[]> {

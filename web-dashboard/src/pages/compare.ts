@@ -5,6 +5,7 @@
 
 import {
   ApiError,
+  compareDecompositions,
   compareRuns,
   decompositionSeries,
   getBatch,
@@ -15,6 +16,7 @@ import {
   runSeries,
   type Batch,
   type Comparison,
+  type PartComparison,
   type Run,
   type Series,
 } from "../api";
@@ -93,6 +95,57 @@ function metricsTable(rows: Comparison[], a: Run, b: Run, window: { from?: numbe
             h("td", { class: "num" }, r.samples),
           ),
         ),
+      ),
+    ),
+  );
+}
+
+// The server's part-by-part metrics of two pairs (b against a, the reference).
+function partMetricsTable(rows: PartComparison[], a: string, b: string): HTMLElement {
+  return h(
+    "div",
+    { class: "table-wrap" },
+    h(
+      "table",
+      { class: "list", id: "compare-part-metrics" },
+      h("caption", {}, `${b} against ${a} (the reference), part by part`),
+      h(
+        "thead",
+        {},
+        h(
+          "tr",
+          {},
+          ...["Part", "Unit", "Peak A", "Peak B", "Peak ratio", "RMS diff", "NRMSE", "Correlation", "Lag [s]", "Samples"].map((t) =>
+            h("th", { scope: "col" }, t),
+          ),
+        ),
+      ),
+      h(
+        "tbody",
+        {},
+        ...rows.map((p) => {
+          const r = p.comparison;
+          return h(
+            "tr",
+            { "data-part": p.part },
+            h("th", { scope: "row" }, p.part),
+            h("td", {}, r.unit || "-"),
+            h("td", { class: "num" }, formatValue(r.peakA ?? 0)),
+            h("td", { class: "num" }, formatValue(r.peakB ?? 0)),
+            ...(r.negligible
+              ? [h("td", { class: "num", title: "round-off in both pairs: its ratios mean nothing" }, "round-off")]
+              : [h("td", { class: "num" }, formatValue(r.peakRatio))]),
+            h("td", { class: "num" }, formatValue(r.rmsDiff ?? 0)),
+            ...(r.negligible
+              ? ["-", "-", "-"].map((t) => h("td", { class: "num" }, t))
+              : [
+                  h("td", { class: "num" }, formatValue(r.nrmse)),
+                  h("td", { class: "num" }, formatValue(r.correlation)),
+                  h("td", { class: "num" }, formatValue(r.lagS)),
+                ]),
+            h("td", { class: "num" }, r.samples),
+          );
+        }),
       ),
     ),
   );
@@ -359,6 +412,40 @@ export function comparePage(state: CompareView, nav: Navigator): Page {
           csvName: `compare_pairs_${state.pairs.join("-").replace(/:/g, "g")}_${row.channel}${scaled ? "_scaled" : ""}`,
         }),
       );
+    }
+    if (batches.length === 2) {
+      // Two pairs: the server's comparison of their parts (the second against the first,
+      // the reference: put the measured pair first), the difference B - A of each part of
+      // the response as recorded, and the metrics of every part of the response.
+      const names = [label(0), label(1)];
+      try {
+        const compared = await compareDecompositions(
+          { batch: batches[0]!.id, group: items[0]!.group },
+          { batch: batches[1]!.id, group: items[1]!.group },
+          partNames,
+          { series: true },
+        );
+        const differences: LabelledSeries[] = compared.map((p) => ({
+          label: `${p.kind} B - A`,
+          series: { channel: `${p.part}.difference`, startTimeS: p.startTimeS, dtS: p.dtS, values: p.difference },
+        }));
+        const unit = unitOf(response);
+        res.chart(
+          createChart(plots, {
+            title: `${response} parts: ${names[1]} - ${names[0]}`,
+            yLabel: `B - A [${unit}]`,
+            table: joinSeries(differences),
+            colors: PALETTE,
+            axis,
+            height: 170,
+            xAxisTitle: true,
+            csvName: `compare_pairs_${state.pairs.join("-").replace(/:/g, "g")}_${response}_difference`,
+          }),
+        );
+        metrics.replaceChildren(h("h2", {}, "Metrics, part by part"), partMetricsTable(compared, `A = ${names[0]}`, `B = ${names[1]}`));
+      } catch (e) {
+        metrics.replaceChildren(notice("info", `part-by-part metrics are not available: ${(e as Error).message}`));
+      }
     }
     addTools(
       `compare_pairs_${state.pairs.join("-").replace(/:/g, "g")}_${response}`,

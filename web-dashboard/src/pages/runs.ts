@@ -6,14 +6,14 @@ import {
   cancelBatch,
   cancelRun,
   isFinal,
-  listBatches,
-  listRuns,
+  listBatchesPage,
+  listRunsPage,
   type Batch,
   type Run,
   type RunState,
 } from "../api";
 import { clear, h, notice } from "../dom";
-import { batchMatches, LiveCollection, runMatches } from "../events";
+import { batchMatches, compareIds, LiveCollection, runMatches } from "../events";
 import { formatPhase, formatTime, runDuration } from "../format";
 import type { Navigator, Page } from "../page";
 import { EventStream } from "../sse";
@@ -60,9 +60,17 @@ export const LIST_PAGE = 50;
 export function runsPage(state: RunsView, nav: Navigator): Page {
   const root = h("section", { class: "page page-runs", "aria-labelledby": "runs-title" });
   const live = document.getElementById("live")!;
-  const runs = new LiveCollection<Run>((r) => runMatches(r, state));
+  // Each list shows one page the server returned (newest first, LIST_PAGE rows), and the
+  // live events of the records in that page's id range: on the newest page, records newer
+  // than its oldest row too (new submissions appear at the top).
+  const bounds = { runs: { low: "", high: "" }, batches: { low: "", high: "" } };
+  const inPage = (which: "runs" | "batches", id: string) => {
+    const { low, high } = bounds[which];
+    return (!low || compareIds(id, low) >= 0) && (!high || compareIds(id, high) <= 0);
+  };
+  const runs = new LiveCollection<Run>((r) => runMatches(r, state) && inPage("runs", r.id));
   const batches = new LiveCollection<Batch>(
-    (b) => batchMatches(b, state) && (!state.batch || b.id === state.batch),
+    (b) => batchMatches(b, state) && (!state.batch || b.id === state.batch) && inPage("batches", b.id),
   );
 
   // Filters: each change is a new view (and URL), so a filtered list is a link.
@@ -128,34 +136,40 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
   const runBody = h("tbody");
   const batchCount = h("span", { class: "count" });
   const runCount = h("span", { class: "count" });
-  // Both lists newest first, LIST_PAGE rows at a time (294 batches made a 16,000 px page).
-  const pages = { runs: 0, batches: 0 };
+  // Both lists newest first, LIST_PAGE rows at a time (294 batches made a 16,000 px page),
+  // paged by the server: tokens[k] is the page token of page k, next the one after the page
+  // shown ("" on the oldest page).
+  const paging = {
+    runs: { tokens: [""], next: "" },
+    batches: { tokens: [""], next: "" },
+  };
   const pager = (which: "runs" | "batches") => {
     const info = h("span", { class: "pager-info", id: `${which}-pager-info` });
     const newer = h("button", { type: "button", class: "small", id: `${which}-newer` }, "newer");
     const older = h("button", { type: "button", class: "small", id: `${which}-older` }, "older");
     newer.addEventListener("click", () => {
-      pages[which] = Math.max(0, pages[which] - 1);
-      schedule();
+      if (paging[which].tokens.length > 1) paging[which].tokens.pop();
+      list();
     });
     older.addEventListener("click", () => {
-      pages[which] += 1;
-      schedule();
+      if (!paging[which].next) return;
+      paging[which].tokens.push(paging[which].next);
+      list();
     });
     return { element: h("div", { class: "pager", "aria-label": `pages of ${which}` }, newer, info, older), info, newer, older };
   };
   const runPager = pager("runs");
   const batchPager = pager("batches");
-  // The rows of page `page` (clamped to the last) and the pager's text.
+  // The rows shown (the newest page may have grown by live events: its first LIST_PAGE) and
+  // the pager's text.
   const pageOf = <T>(items: T[], which: "runs" | "batches", p: ReturnType<typeof pager>): T[] => {
-    const last = Math.max(0, Math.ceil(items.length / LIST_PAGE) - 1);
-    pages[which] = Math.min(pages[which], last);
-    const first = pages[which] * LIST_PAGE;
-    const shown = items.slice(first, first + LIST_PAGE);
-    p.info.textContent = items.length ? `${first + 1} to ${first + shown.length} of ${items.length}, newest first` : "";
-    p.newer.disabled = pages[which] === 0;
-    p.older.disabled = pages[which] >= last;
-    p.element.hidden = items.length <= LIST_PAGE;
+    const page = paging[which].tokens.length - 1;
+    const first = page * LIST_PAGE;
+    const shown = items.slice(0, LIST_PAGE);
+    p.info.textContent = shown.length ? `${first + 1} to ${first + shown.length}, newest first` : "";
+    p.newer.disabled = page === 0;
+    p.older.disabled = !paging[which].next;
+    p.element.hidden = page === 0 && !paging[which].next;
     return shown;
   };
   root.append(
@@ -290,8 +304,10 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
         ? pageOf(bs, "batches", batchPager).map((b) => batchRow(b, now))
         : [h("tr", {}, h("td", { colspan: 10, class: "empty" }, "no batches"))]),
     );
-    runCount.textContent = `(${rs.length})`;
-    batchCount.textContent = `(${bs.length})`;
+    // A count only when the one page is the whole list (the server gives no total).
+    const whole = (which: "runs" | "batches") => paging[which].tokens.length === 1 && !paging[which].next;
+    runCount.textContent = whole("runs") ? `(${rs.length})` : "";
+    batchCount.textContent = whole("batches") ? `(${bs.length})` : "";
     const names = [...new Set(rs.map((r) => r.caseName))].sort();
     clear(caseNames);
     for (const n of names) caseNames.append(h("option", { value: n }));
@@ -301,18 +317,35 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
   };
 
   let generation = 0;
+  // The id range of a listed page: on the newest page no upper bound (new records join it);
+  // a full page with older ones after it has its oldest row as the lower bound.
+  const setBounds = (which: "runs" | "batches", items: { id: string }[], next: string) => {
+    const newest = paging[which].tokens.length === 1;
+    bounds[which] = {
+      low: next && items.length ? items[items.length - 1].id : "",
+      high: newest || !items.length ? "" : items[0].id,
+    };
+  };
   const list = () => {
     runs.reset();
     batches.reset();
     const mine = ++generation;
+    const runTokens = paging.runs.tokens;
+    const batchTokens = paging.batches.tokens;
     Promise.all([
-      listRuns({ state: state.state, batch: state.batch, caseName: state.caseName }),
-      listBatches({ state: state.state }),
+      listRunsPage({ state: state.state, batch: state.batch, caseName: state.caseName }, LIST_PAGE, runTokens[runTokens.length - 1]),
+      listBatchesPage({ state: state.state }, LIST_PAGE, batchTokens[batchTokens.length - 1]),
     ])
       .then(([rs, bs]) => {
         if (mine !== generation) return;
-        runs.setSnapshot(rs);
-        batches.setSnapshot(bs);
+        paging.runs.next = rs.nextPageToken;
+        paging.batches.next = bs.nextPageToken;
+        setBounds("runs", rs.items, rs.nextPageToken);
+        setBounds("batches", bs.items, bs.nextPageToken);
+        // A batch filter names one batch: its runs are one short page, and the batch list
+        // shows that batch only.
+        runs.setSnapshot(rs.items);
+        batches.setSnapshot(bs.items);
         schedule();
       })
       .catch((err: Error) => message.append(notice("error", `could not list runs: ${err.message}`)));
