@@ -344,34 +344,45 @@ class Client:
                                             f"reading batch {batch_id}"))
 
     def runs(self, *, state: Optional[str] = None, batch: Optional[BatchLike] = None,
-             case: Optional[str] = None) -> List[Run]:
-        """Runs in submission order, every page, filtered by state ("running", ...),
-        batch and case name."""
+             case: Optional[str] = None, newest_first: bool = False,
+             limit: Optional[int] = None, before: Optional[RunLike] = None) -> List[Run]:
+        """Runs in submission order (``newest_first``: the newest first), filtered by state
+        ("running", ...), batch and case name; ``before``: only runs with a smaller id;
+        ``limit``: the first ``limit`` runs of that order. The server pages (ListRuns with
+        order and before_id), so ``runs(newest_first=True, limit=50)`` reads one page."""
         request = runs_pb2.ListRunsRequest(
-            page_size=1000,
             state=_enum_value(runs_pb2.RunState, "RUN_STATE_", state, "state", RUN_STATES),
             batch_id=_id_of(batch, "batch") if batch is not None else 0,
-            case_name=case or "")
-        runs: List[Run] = []
-        while True:
-            response = self._unary(self._runs.ListRuns, request, "listing runs")
-            runs += [Run.from_proto(r) for r in response.runs]
-            if not response.next_page_token:
-                return runs
-            request.page_token = response.next_page_token
+            case_name=case or "",
+            order=runs_pb2.LIST_ORDER_NEWEST_FIRST if newest_first else runs_pb2.LIST_ORDER_OLDEST_FIRST,
+            before_id=_id_of(before, "before") if before is not None else 0)
+        return [Run.from_proto(r) for r in
+                self._pages(self._runs.ListRuns, request, "runs", limit, "listing runs")]
 
-    def batches(self, *, state: Optional[str] = None, kind: Optional[str] = None) -> List[Batch]:
-        """Batches in submission order, every page, filtered by state and kind ("pair", ...)."""
+    def batches(self, *, state: Optional[str] = None, kind: Optional[str] = None,
+                newest_first: bool = False, limit: Optional[int] = None,
+                before: Optional[BatchLike] = None) -> List[Batch]:
+        """Batches in submission order (or newest first), filtered by state and kind
+        ("pair", ...), ``before`` and ``limit`` as for runs()."""
         request = runs_pb2.ListBatchesRequest(
-            page_size=1000,
             state=_enum_value(runs_pb2.RunState, "RUN_STATE_", state, "state", RUN_STATES),
-            kind=_enum_value(runs_pb2.BatchKind, "BATCH_KIND_", kind, "kind", BATCH_KINDS))
-        batches: List[Batch] = []
+            kind=_enum_value(runs_pb2.BatchKind, "BATCH_KIND_", kind, "kind", BATCH_KINDS),
+            order=runs_pb2.LIST_ORDER_NEWEST_FIRST if newest_first else runs_pb2.LIST_ORDER_OLDEST_FIRST,
+            before_id=_id_of(before, "before") if before is not None else 0)
+        return [Batch.from_proto(b) for b in
+                self._pages(self._runs.ListBatches, request, "batches", limit, "listing batches")]
+
+    def _pages(self, method, request, field: str, limit: Optional[int], what: str) -> list:
+        if limit is not None and not (isinstance(limit, int) and not isinstance(limit, bool)
+                                      and limit >= 1):
+            raise BasinTwinError.invalid("limit", repr(limit), "a whole number >= 1")
+        items: list = []
         while True:
-            response = self._unary(self._runs.ListBatches, request, "listing batches")
-            batches += [Batch.from_proto(b) for b in response.batches]
-            if not response.next_page_token:
-                return batches
+            request.page_size = 1000 if limit is None else min(1000, limit - len(items))
+            response = self._unary(method, request, what)
+            items += list(getattr(response, field))
+            if not response.next_page_token or (limit is not None and len(items) >= limit):
+                return items
             request.page_token = response.next_page_token
 
     def cancel(self, target: Union[Run, Batch, Submission, None] = None, *,

@@ -265,6 +265,21 @@ class F11PairAgainstCli(unittest.TestCase):
                          self.final.run_ids)
         self.assertIn(self.final.id, [b.id for b in self.client.batches(kind="pair")])
 
+    def test_newest_first_listing_pages_on_the_server(self):
+        newest = self.client.runs(newest_first=True)
+        self.assertEqual([r.id for r in newest], sorted((r.id for r in newest), reverse=True))
+        self.assertEqual([r.id for r in newest], [r.id for r in reversed(self.client.runs())])
+        self.assertEqual([r.id for r in self.client.runs(newest_first=True, limit=1)],
+                         [newest[0].id])
+        crest, trough = self.final.run_ids
+        self.assertEqual([r.id for r in self.client.runs(batch=self.final, before=trough,
+                                                         newest_first=True)], [crest])
+        self.assertEqual(self.client.batches(newest_first=True, limit=1)[0].id,
+                         max(b.id for b in self.client.batches()))
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.runs(limit=0)
+        self.assertIn("limit = 0", str(caught.exception))
+
     def test_resubmission_is_answered_from_stored_results(self):
         again = self.client.submit_pair("F11")
         self.assertEqual(again.reused_runs, 2)
