@@ -1,7 +1,7 @@
 // The calibration jobs of the service core (calibrations.hpp) on a real store, with a fake
 // CalibrationEngine whose "fit" is a few timed iterations: the life cycle to SUCCEEDED with
 // the result, history, curves and floater stored and the floater saved; progress per
-// iteration to watchers; cancel of a queued and of a running fit (CANCELLED within a second);
+// iteration to watchers; cancel of a queued and of a running fit (CANCELLED within seconds);
 // the time limit; a refused spec naming its field; a calibrated id that is taken; stored runs
 // the spec names; the restart policy (an interrupted fit starts again).
 #include "server/core/calibrations.hpp"
@@ -159,7 +159,9 @@ TEST_F(CalibrationsTest, CancelQueuedAndRunning) {
   const auto t0 = std::chrono::steady_clock::now();
   calibrations_->cancel(a.id);
   ASSERT_TRUE(wait_until([&] { return state_of(a.id) == RunState::kCancelled; }));
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  // "Within seconds" (calibrations.hpp): the fake checks its flag every millisecond; the
+  // bound leaves room for a loaded machine.
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
   EXPECT_NE(calibrations_->get(a.id).error.find("cancelled by a client"), std::string::npos);
   EXPECT_FALSE(fake_.floater_definition("a"));
   try {
