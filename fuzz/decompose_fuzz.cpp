@@ -97,7 +97,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double a = crest[crest_offset + j];
       if (!moderate(a) || !moderate(c.odd[j]) || !moderate(c.even[j])) continue;
       const double scale = std::max({std::abs(a), std::abs(c.odd[j]), std::abs(c.even[j])});
-      require(std::abs(c.odd[j] + c.even[j] - a) <= 8 * std::numeric_limits<double>::epsilon() * scale,
+      // Relative round-off, plus a few of the smallest subnormal for values near zero, where
+      // 0.5 * (a - b) keeps only absolute precision (denorm_min = 4.9e-324).
+      require(std::abs(c.odd[j] + c.even[j] - a) <=
+                  8 * std::numeric_limits<double>::epsilon() * scale +
+                      4 * std::numeric_limits<double>::denorm_min(),
               "odd + even is not the crest record in " + c.channel);
     }
     if (c.complete && all_moderate) {
