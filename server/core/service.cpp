@@ -1184,17 +1184,26 @@ ComparedSeries ServiceCore::compare_channel(const Channel& a, const Channel& b,
   return out;
 }
 
-std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& request) {
-  for (const auto& [field, value] :
-       {std::pair{"from_s", request.from_s}, std::pair{"to_s", request.to_s}}) {
+namespace {
+
+// The span both comparisons (of runs, of decompositions) take: optional finite times, to_s
+// after from_s.
+void check_compare_span(const std::optional<double>& from_s, const std::optional<double>& to_s) {
+  for (const auto& [field, value] : {std::pair{"from_s", from_s}, std::pair{"to_s", to_s}}) {
     if (value && !std::isfinite(*value)) {
       throw invalid_argument(field, format_number(*value), "must be a finite time [s]");
     }
   }
-  if (request.from_s && request.to_s && *request.to_s <= *request.from_s) {
-    throw invalid_argument("to_s", format_number(*request.to_s),
-                           "must be > from_s = " + format_number(*request.from_s));
+  if (from_s && to_s && *to_s <= *from_s) {
+    throw invalid_argument("to_s", format_number(*to_s),
+                           "must be > from_s = " + format_number(*from_s));
   }
+}
+
+}  // namespace
+
+std::vector<ChannelComparison> ServiceCore::compare_runs(const CompareRequest& request) {
+  check_compare_span(request.from_s, request.to_s);
   const std::vector<ChannelInfo> channels_a = run_channels(request.run_a);
   const std::vector<ChannelInfo> channels_b = run_channels(request.run_b);
   const auto has = [](const std::vector<ChannelInfo>& list, const std::string& name) {
@@ -1351,16 +1360,7 @@ DeletionReport ServiceCore::prune(const PruneRequest& request) {
 
 std::vector<PartComparison> ServiceCore::compare_decompositions(
     const DecompositionCompareRequest& request) {
-  for (const auto& [field, value] :
-       {std::pair{"from_s", request.from_s}, std::pair{"to_s", request.to_s}}) {
-    if (value && !std::isfinite(*value)) {
-      throw invalid_argument(field, format_number(*value), "must be a finite time [s]");
-    }
-  }
-  if (request.from_s && request.to_s && *request.to_s <= *request.from_s) {
-    throw invalid_argument("to_s", format_number(*request.to_s),
-                           "must be > from_s = " + format_number(*request.from_s));
-  }
+  check_compare_span(request.from_s, request.to_s);
   if (request.decimation < 1 || request.decimation > kMaxDecimation) {
     throw invalid_argument("decimation", std::to_string(request.decimation),
                            "must be in [1, " + std::to_string(kMaxDecimation) + "] (0: 1)");
