@@ -126,7 +126,7 @@ FluidSamples MorisonModel::still_water() const {
 }
 
 void MorisonModel::sample(const waves::WaveKinematics* waves, const body::Pose& pose, double t,
-                          FluidSamples& samples) const {
+                          FluidSamples& samples, waves::PointTrack* track) const {
   if (waves == nullptr) {
     samples = still_water();
     samples.time = t;
@@ -134,7 +134,7 @@ void MorisonModel::sample(const waves::WaveKinematics* waves, const body::Pose& 
   }
   const std::vector<Vector3d> pts = sample_points(pose, &samples);
   samples.points.resize(pts.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) samples.points[i] = waves->sample(pts[i], t);
+  waves->sample_tracked(pts, t, track, samples.points);
   samples.time = t;
 }
 

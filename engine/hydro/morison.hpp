@@ -78,9 +78,11 @@ class MorisonModel {
 
   // Samples the wave kinematics at sample_points(pose, samples) at time t into `samples`
   // (in place; the previous contents give the free surface used to place crossing strips).
-  // waves == nullptr is still water.
+  // waves == nullptr is still water. With a `track` from waves->track(sample_count()) the
+  // points are sampled as tracked points (WaveKinematics::sample_tracked): the caller samples
+  // the same body from call to call (a KinematicsHistory's nodes).
   void sample(const waves::WaveKinematics* waves, const body::Pose& pose, double t,
-              FluidSamples& samples) const;
+              FluidSamples& samples, waves::PointTrack* track = nullptr) const;
 
   // Still-water samples (every quantity zero) of the right size.
   FluidSamples still_water() const;

@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <functional>
+#include <memory>
 
 #include "engine/body/pose.hpp"
 #include "engine/hydro/morison.hpp"
@@ -18,13 +19,18 @@ namespace basintwin::sim::detail {
 // strips of the pose predicted for t_j, and interpolated in time by the cubic Lagrange
 // polynomial through t_{j-1} .. t_{j+2} (interpolation error ~ (omega interval)^4 / 40: 1e-5
 // at the second harmonic of a 2 s wave for a 25 ms interval). This is what makes the cost of
-// the wave model independent of the body's step.
+// the wave model independent of the body's step. The strips are the wave model's tracked
+// points (WaveKinematics::sample_tracked): they move little from one node to the next.
 class KinematicsHistory {
  public:
   using Predictor = std::function<body::Pose(double t)>;
   KinematicsHistory(const hydro::MorisonModel& model, const waves::WaveKinematics* waves,
                     double interval, RunTimings& timings)
-      : model_(model), waves_(waves), interval_(interval), timings_(timings) {}
+      : model_(model),
+        waves_(waves),
+        interval_(interval),
+        timings_(timings),
+        track_(waves != nullptr ? waves->track(model.sample_count()) : nullptr) {}
 
   // Fills the four nodes around t0 (the start of the run) for a body held at `pose`.
   void start(double t0, const body::Pose& pose) {
@@ -84,7 +90,7 @@ class KinematicsHistory {
  private:
   void take(hydro::FluidSamples& s, double t, const body::Pose& pose) {
     const auto t0 = std::chrono::steady_clock::now();
-    model_.sample(waves_, pose, t, s);
+    model_.sample(waves_, pose, t, s, track_.get());
     timings_.waves += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
@@ -92,6 +98,9 @@ class KinematicsHistory {
   const waves::WaveKinematics* waves_;
   double interval_;
   RunTimings& timings_;
+  // The strips as tracked points of the wave model (their first-order phasors carried from
+  // node to node: WaveKinematics::sample_tracked), or nullptr.
+  std::unique_ptr<waves::PointTrack> track_;
   double base_ = 0.0;  // t_j: time of nodes_[1]
   std::array<hydro::FluidSamples, 4> nodes_;
   hydro::FluidSamples result_;

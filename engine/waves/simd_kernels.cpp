@@ -24,6 +24,12 @@ void second_order_sums(const double*, std::size_t, const double*, const double*,
   std::abort();
 }
 void first_order_sums(const FirstOrderCells&, double, double, double, double*) { std::abort(); }
+void pair_sums_row(const PairSumRow&, double*) { std::abort(); }
+void first_order_phasors(const FirstOrderCells&, double, double, double*, double*) { std::abort(); }
+void tracked_first_order_sums(const FirstOrderCells&, bool, double, double, const double*,
+                              const double*, double*, double*, double*) {
+  std::abort();
+}
 void first_order_profiles(const FrequencyProfiles&, const double*, double, double, double, double,
                           double*) {
   std::abort();

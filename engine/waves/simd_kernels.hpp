@@ -63,6 +63,24 @@ struct FirstOrderCells {
 inline constexpr std::size_t kFirstOrderSums = 6;
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums);
 
+// Tracked points (WaveKinematics::sample_tracked): a point's spatial phasors
+// P_c = a_c e^{i (kx_c x + ky_c y + phase_c)} on the cells of FirstOrderCells (pr, pi: one
+// per cell), carried from call to call while the point moves a little.
+// first_order_phasors: P at (x, y), from the sincos of first_order_sums.
+void first_order_phasors(const FirstOrderCells& cells, double x, double y, double* pr, double* pi);
+// tracked_first_order_sums: when `rotate`, first P_c *= e^{i eps_c}, eps_c = kx_c dx + ky_c dy,
+// with e^{i eps} from the Taylor polynomials of cos to degree 8 and sin to degree 9 without
+// reduction: the caller keeps |eps_c| <= kTrackMaxAngle for every cell, where the first
+// omitted terms are below 2.8e-17 (0.1^10 / 10!) and 2.6e-19 (0.1^11 / 11!). Then the sums of
+// first_order_sums at a time t from the frequencies' time factors w_f = e^{-i omega_f t} =
+// wr_f + i wi_f (n_freq each): with S_f = sum_d P, X_f = sum_d kx P and Y_f = sum_d ky P,
+// sums = (Re w S, Im w S, Re w X, Re w Y, Im w X, Im w Y) laid out as first_order_sums writes
+// them (a e^{i (k.x + phase - omega t)} = P w).
+inline constexpr double kTrackMaxAngle = 0.1;
+void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double dx, double dy,
+                              const double* wr, const double* wi, double* pr, double* pi,
+                              double* sums);
+
 // The first-order kinematics from those sums and the depth profiles of each frequency at the
 // (stretched) depth ze <= 0: with up = e^{k ze} (xsimd::exp, within one unit in the last place
 // of libm), down = e^{-2kh} / up (= e^{-k (ze + 2 h)}, taken directly where up underflows),
@@ -78,6 +96,38 @@ struct FrequencyProfiles {
 };
 void first_order_profiles(const FrequencyProfiles& freq, const double* sums, double ze,
                           double depth, double g, double rho, double* out);
+
+// The per-point second-order pair sums of WaveField (grid_pair_sums) for one frequency fa and
+// its pairs with the n higher frequencies fb = fa + 1 + j, j < n, four j a batch. The cells
+// (d * row + f, row >= fa + 1 + n + 3, zero beyond the last frequency) hold the point's
+// first-order amplitudes Z = zr + i zi and the wave vectors kx, ky. The ordered direction
+// pairs (da, db) of each |direction difference| q < nq are pair_da/pair_db[pair_first[q] ..
+// pair_first[q + 1]). Per (q, j) the kernel forms, summed in registers over those pairs,
+//   S0 = sum Z_a Z_b, SX = sum (kx_a + kx_b) Z_a Z_b, SY (sum term)
+//   D0 = sum Z_b conj(Z_a), DX = sum (kx_b - kx_a) Z_b conj(Z_a), DY (difference term)
+// (a = (da, fa), b = (db, fb)), applies the kernel coefficients of the entry (fa, fb, q) and
+// sums over q. coef holds, per q, kPairCoefs rows of lp doubles (lp >= n, a multiple of 4,
+// zero padding): for the sum term eta (re, im), potential (re, im), |K|, e^{-2|K|h} and
+// 1 / (1 + e^{-2|K|h}), then the same seven for the difference term. out holds
+// kPairOutputs rows of lp: the sum term's eta, phi, u, v, w (re, im each), then the
+// difference term's: eta += eta_K S0, and with kinematics (cf = potential fc, fc and fs the
+// depth factors cosh(|K| (z + h)) / cosh(|K| h) and |K| sinh(|K| (z + h)) / cosh(|K| h) at
+// z <= 0): phi += cf S0, u += i cf SX, v += i cf SY, w += potential fs S0. Without kinematics
+// only the eta rows are written (the others are left alone).
+inline constexpr std::size_t kPairCoefs = 14;
+inline constexpr std::size_t kPairOutputs = 20;
+struct PairSumRow {
+  const double *zr, *zi, *kx, *ky;
+  std::size_t row = 0;
+  const int *pair_da, *pair_db, *pair_first;
+  std::size_t nq = 0;
+  const double* coef;
+  std::size_t lp = 0;
+  std::size_t fa = 0, n = 0;
+  double z = 0.0, depth = 0.0;
+  bool kinematics = false;
+};
+void pair_sums_row(const PairSumRow& in, double* out);
 
 // Rotating phasors: for i < n_steps, out[i] = sum_q Re c_q (summed in lanes), then
 // c_q *= r_q (fused). cr, ci (updated in place), rr and ri have n entries, n a multiple of 4

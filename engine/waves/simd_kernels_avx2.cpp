@@ -225,6 +225,164 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
   }
 }
 
+namespace {
+
+// One pass of pair_sums_row over the pairs of q for the batch at j: the sum term (kSum) or the
+// difference term, then the entries' coefficients applied into out.
+template <bool kSum, bool kKinematics>
+inline void pair_term(const PairSumRow& in, std::size_t q, std::size_t j, double* out) {
+  const std::size_t fb = in.fa + 1 + j;
+  Batch s0r(0.0), s0i(0.0), sxr(0.0), sxi(0.0), syr(0.0), syi(0.0);
+  for (int p = in.pair_first[q]; p < in.pair_first[q + 1]; ++p) {
+    const std::size_t ia = static_cast<std::size_t>(in.pair_da[p]) * in.row + in.fa;
+    const std::size_t ib = static_cast<std::size_t>(in.pair_db[p]) * in.row + fb;
+    const Batch ar(in.zr[ia]), ai(in.zi[ia]);
+    const Batch br = Batch::load_unaligned(in.zr + ib), bi = Batch::load_unaligned(in.zi + ib);
+    Batch tr, ti;
+    if constexpr (kSum) {
+      tr = xsimd::fms(ar, br, ai * bi);  // Z_a Z_b
+      ti = xsimd::fma(ar, bi, ai * br);
+    } else {
+      tr = xsimd::fma(br, ar, bi * ai);  // Z_b conj(Z_a)
+      ti = xsimd::fms(bi, ar, br * ai);
+    }
+    s0r = s0r + tr;
+    s0i = s0i + ti;
+    if constexpr (kKinematics) {
+      const Batch kxa(in.kx[ia]), kya(in.ky[ia]);
+      const Batch kxb = Batch::load_unaligned(in.kx + ib), kyb = Batch::load_unaligned(in.ky + ib);
+      const Batch kxt = kSum ? kxa + kxb : kxb - kxa;
+      const Batch kyt = kSum ? kya + kyb : kyb - kya;
+      sxr = xsimd::fma(kxt, tr, sxr);
+      sxi = xsimd::fma(kxt, ti, sxi);
+      syr = xsimd::fma(kyt, tr, syr);
+      syi = xsimd::fma(kyt, ti, syi);
+    }
+  }
+  const std::size_t lp = in.lp;
+  const double* c = in.coef + (q * kPairCoefs + (kSum ? 0 : 7)) * lp + j;
+  double* o = out + (kSum ? 0 : 10) * lp + j;
+  auto add = [&](std::size_t row, Batch v) {
+    (Batch::load_unaligned(o + row * lp) + v).store_unaligned(o + row * lp);
+  };
+  const Batch er = Batch::load_unaligned(c), ei = Batch::load_unaligned(c + lp);
+  add(0, xsimd::fms(er, s0r, ei * s0i));
+  add(1, xsimd::fma(er, s0i, ei * s0r));
+  if constexpr (kKinematics) {
+    const Batch pr = Batch::load_unaligned(c + 2 * lp), pim = Batch::load_unaligned(c + 3 * lp);
+    const Batch k = Batch::load_unaligned(c + 4 * lp);
+    const Batch e2 = Batch::load_unaligned(c + 5 * lp), inv = Batch::load_unaligned(c + 6 * lp);
+    const Batch up = xsimd::exp(k * Batch(in.z));
+    Batch down = e2 / up;
+    if (xsimd::any(up < Batch(1e-290))) down = xsimd::exp(-(k * Batch(in.z + 2.0 * in.depth)));
+    const Batch fc = (up + down) * inv, fs = k * (up - down) * inv;
+    const Batch cfr = pr * fc, cfi = pim * fc;
+    add(2, xsimd::fms(cfr, s0r, cfi * s0i));  // phi += cf S0
+    add(3, xsimd::fma(cfr, s0i, cfi * s0r));
+    // u += i cf SX: Re = -Im(cf SX), Im = Re(cf SX)
+    add(4, -xsimd::fma(cfr, sxi, cfi * sxr));
+    add(5, xsimd::fms(cfr, sxr, cfi * sxi));
+    add(6, -xsimd::fma(cfr, syi, cfi * syr));
+    add(7, xsimd::fms(cfr, syr, cfi * syi));
+    const Batch wr = pr * fs, wi = pim * fs;  // w += potential fs S0
+    add(8, xsimd::fms(wr, s0r, wi * s0i));
+    add(9, xsimd::fma(wr, s0i, wi * s0r));
+  }
+}
+
+template <bool kKinematics>
+void pair_sums_row_impl(const PairSumRow& in, double* out) {
+  for (std::size_t q = 0; q < in.nq; ++q) {
+    for (std::size_t j = 0; j < in.n; j += kLanes) {
+      pair_term<true, kKinematics>(in, q, j, out);
+      pair_term<false, kKinematics>(in, q, j, out);
+    }
+  }
+}
+
+}  // namespace
+
+void pair_sums_row(const PairSumRow& in, double* out) {
+  if (in.kinematics) {
+    pair_sums_row_impl<true>(in, out);
+  } else {
+    pair_sums_row_impl<false>(in, out);
+  }
+}
+
+void first_order_phasors(const FirstOrderCells& cells, double x, double y, double* pr,
+                         double* pi) {
+  const std::size_t n = cells.n_directions * cells.n_freq;  // a multiple of the lanes
+  const Batch vx(x), vy(y);
+  const double bound = cells.max_abs_kx * __builtin_fabs(x) +
+                       cells.max_abs_ky * __builtin_fabs(y) + cells.max_abs_phase;
+  const bool short_sincos = bound <= 0.5 * kSincosVectorLimit;
+  for (std::size_t i = 0; i < n; i += kLanes) {
+    const Batch phase =
+        xsimd::fma(Batch::load_unaligned(cells.kx + i), vx,
+                   xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
+                              Batch::load_unaligned(cells.phase + i)));
+    Batch sn, cs;
+    if (short_sincos) {
+      sincos4_short(phase, sn, cs);
+    } else {
+      sincos4_checked(phase, sn, cs);
+    }
+    const Batch a = Batch::load_unaligned(cells.amplitude + i);
+    (a * cs).store_unaligned(pr + i);
+    (a * sn).store_unaligned(pi + i);
+  }
+}
+
+void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double dx, double dy,
+                              const double* wr, const double* wi, double* pr, double* pi,
+                              double* sums) {
+  const std::size_t nf = cells.n_freq;
+  const Batch vdx(dx), vdy(dy);
+  for (std::size_t f = 0; f < nf; f += kLanes) {
+    Batch sr(0.0), si(0.0), xr(0.0), xi(0.0), yr(0.0), yi(0.0);
+    for (std::size_t d = 0; d < cells.n_directions; ++d) {
+      const std::size_t i = d * nf + f;
+      const Batch kx = Batch::load_unaligned(cells.kx + i);
+      const Batch ky = Batch::load_unaligned(cells.ky + i);
+      Batch p_r = Batch::load_unaligned(pr + i), p_i = Batch::load_unaligned(pi + i);
+      if (rotate) {
+        const Batch e = xsimd::fma(kx, vdx, ky * vdy);
+        const Batch z = e * e;
+        Batch pc(1.0 / factorial(8));
+        pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(6)));
+        pc = xsimd::fma(pc, z, Batch(1.0 / factorial(4)));
+        pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(2)));
+        const Batch c = xsimd::fma(z, pc, Batch(1.0));
+        Batch ps(1.0 / factorial(9));
+        ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(7)));
+        ps = xsimd::fma(ps, z, Batch(1.0 / factorial(5)));
+        ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(3)));
+        const Batch s = xsimd::fma(e * z, ps, e);
+        const Batch nr = xsimd::fms(p_r, c, p_i * s);
+        const Batch ni = xsimd::fma(p_r, s, p_i * c);
+        p_r = nr;
+        p_i = ni;
+        p_r.store_unaligned(pr + i);
+        p_i.store_unaligned(pi + i);
+      }
+      sr = sr + p_r;
+      si = si + p_i;
+      xr = xsimd::fma(kx, p_r, xr);
+      xi = xsimd::fma(kx, p_i, xi);
+      yr = xsimd::fma(ky, p_r, yr);
+      yi = xsimd::fma(ky, p_i, yi);
+    }
+    const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
+    xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
+    xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
+    xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
+    xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
+    xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
+    xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+  }
+}
+
 void first_order_profiles(const FrequencyProfiles& freq, const double* sums, double ze,
                           double depth, double g, double rho, double* out) {
   const std::size_t nf = freq.n_freq;

@@ -167,6 +167,14 @@ struct WaveField::PairTable {
     double k = 0.0, e2 = 1.0, inv = 0.5;
   };
   std::vector<Depth> dsum, ddiff;
+  // For detail::pair_sums_row (CPUs with the SIMD kernels, grid only): the ordered direction
+  // pairs of each delta q (pair_first[q] .. pair_first[q + 1]), and per frequency fa the
+  // coefficients of its entries (fa, fb > fa, q) in rows of lp(fa) = the n = nf - fa - 1
+  // higher frequencies rounded up to four, from coef_first[fa] (detail::kPairCoefs rows per q).
+  std::vector<int> pair_da, pair_db, pair_first;
+  std::vector<double> coef;
+  std::vector<std::size_t> coef_first;
+  static std::size_t padded(std::size_t n) { return (n + 3) / 4 * 4; }
 };
 
 namespace {
@@ -384,6 +392,51 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       pt.dsum.push_back(depth_parts(table.entry(e).sum.wave_number));
       pt.ddiff.push_back(depth_parts(table.entry(e).difference.wave_number));
     }
+    if (pt.use_grid && detail::cpu_has_simd_kernels()) {
+      pt.pair_first.push_back(0);
+      for (int q = 0; q < pt.nq; ++q) {
+        for (int da = 0; da < pt.nd; ++da) {
+          for (int db = 0; db < pt.nd; ++db) {
+            if (table.delta_index(da, db) != q) continue;
+            pt.pair_da.push_back(da);
+            pt.pair_db.push_back(db);
+          }
+        }
+        pt.pair_first.push_back(static_cast<int>(pt.pair_da.size()));
+      }
+      constexpr std::size_t kCoefs = detail::kPairCoefs;
+      std::size_t total = 0;
+      for (int fa = 0; fa < pt.nf; ++fa) {
+        pt.coef_first.push_back(total);
+        total += static_cast<std::size_t>(pt.nq) * kCoefs *
+                 PairTable::padded(static_cast<std::size_t>(pt.nf - fa - 1));
+      }
+      pt.coef.assign(total, 0.0);
+      for (int fa = 0; fa + 1 < pt.nf; ++fa) {
+        const std::size_t lp = PairTable::padded(static_cast<std::size_t>(pt.nf - fa - 1));
+        for (int q = 0; q < pt.nq; ++q) {
+          double* c = pt.coef.data() + pt.coef_first[fa] + static_cast<std::size_t>(q) * kCoefs * lp;
+          for (int fb = fa + 1; fb < pt.nf; ++fb) {
+            const std::size_t j = static_cast<std::size_t>(fb - fa - 1);
+            const int e = table.pair_entry(fa, fb, q);
+            const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+            const SecondOrderTerm* terms[2] = {&kern.sum, &kern.difference};
+            const PairTable::Depth* depths[2] = {&pt.dsum[e], &pt.ddiff[e]};
+            for (int t = 0; t < 2; ++t) {
+              const double values[7] = {terms[t]->eta.real(),       terms[t]->eta.imag(),
+                                        terms[t]->potential.real(), terms[t]->potential.imag(),
+                                        depths[t]->k,               depths[t]->e2,
+                                        depths[t]->inv};
+              for (int v = 0; v < 7; ++v) c[(7 * t + v) * lp + j] = values[v];
+            }
+          }
+          for (std::size_t j = static_cast<std::size_t>(pt.nf - fa - 1); j < lp; ++j) {
+            c[5 * lp + j] = c[12 * lp + j] = 1.0;  // padding: e^{-2Kh} of K = 0
+            c[6 * lp + j] = c[13 * lp + j] = 0.5;
+          }
+        }
+      }
+    }
     if (options_.generation != Generation::kIdeal) {
       free_waves_ = detail::spurious_free_waves(components_, grid, pairs_->table, basin_, g);
       for (const auto& f : free_waves_) {
@@ -415,7 +468,28 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
   }
   constexpr int kRows = kKinematics ? 12 : 4;
   const std::size_t row = static_cast<std::size_t>(nf);
-  acc.resize(static_cast<std::size_t>(kRows) * nq * row);
+  const bool simd_rows = !pt.coef.empty() && detail::simd_kernels_available();
+  // The cells again for detail::pair_sums_row: rows padded with zeros (loads of four
+  // frequencies past the last).
+  thread_local std::vector<double> pzr, pzi, pkx, pky, row_out;
+  const std::size_t prow = row + 4;
+  if (simd_rows) {
+    pzr.assign(prow * nd, 0.0);
+    pzi.assign(prow * nd, 0.0);
+    pkx.assign(prow * nd, 0.0);
+    pky.assign(prow * nd, 0.0);
+    for (int d = 0; d < nd; ++d) {
+      for (int f = 0; f < nf; ++f) {
+        const std::size_t i = static_cast<std::size_t>(d) * prow + f, c = d * row + f;
+        pzr[i] = zr[c];
+        pzi[i] = zi[c];
+        pkx[i] = pt.gkx[c];
+        pky[i] = pt.gky[c];
+      }
+    }
+  } else {
+    acc.resize(static_cast<std::size_t>(kRows) * nq * row);
+  }
   auto at = [&](int quantity, int q) { return acc.data() + (quantity * nq + q) * row; };
   Complex* eta = bins->eta.data();
   Complex *phi = nullptr, *u = nullptr, *v = nullptr, *w = nullptr;
@@ -463,6 +537,48 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
       }
     }
     if (fa + 1 >= nf) continue;
+    if (simd_rows) {
+      // The same sums and entries with four frequencies fb a batch (simd_kernels.hpp).
+      const std::size_t n = static_cast<std::size_t>(nf - fa - 1);
+      const std::size_t lp = PairTable::padded(n);
+      row_out.assign(detail::kPairOutputs * lp, 0.0);
+      detail::PairSumRow in;
+      in.zr = pzr.data();
+      in.zi = pzi.data();
+      in.kx = pkx.data();
+      in.ky = pky.data();
+      in.row = prow;
+      in.pair_da = pt.pair_da.data();
+      in.pair_db = pt.pair_db.data();
+      in.pair_first = pt.pair_first.data();
+      in.nq = static_cast<std::size_t>(nq);
+      in.coef = pt.coef.data() + pt.coef_first[fa];
+      in.lp = lp;
+      in.fa = static_cast<std::size_t>(fa);
+      in.n = n;
+      in.z = z;
+      in.depth = h;
+      in.kinematics = kKinematics;
+      detail::pair_sums_row(in, row_out.data());
+      const double* o = row_out.data();
+      for (std::size_t j = 0; j < n; ++j) {
+        const int fb = fa + 1 + static_cast<int>(j);
+        const int bs = pt.ubin[fa] + pt.ubin[fb], bd = pt.ubin[fb] - pt.ubin[fa];
+        eta[bs] += Complex(o[j], o[lp + j]);
+        eta[bd] += Complex(o[10 * lp + j], o[11 * lp + j]);
+        if constexpr (kKinematics) {
+          phi[bs] += Complex(o[2 * lp + j], o[3 * lp + j]);
+          u[bs] += Complex(o[4 * lp + j], o[5 * lp + j]);
+          v[bs] += Complex(o[6 * lp + j], o[7 * lp + j]);
+          w[bs] += Complex(o[8 * lp + j], o[9 * lp + j]);
+          phi[bd] += Complex(o[12 * lp + j], o[13 * lp + j]);
+          u[bd] += Complex(o[14 * lp + j], o[15 * lp + j]);
+          v[bd] += Complex(o[16 * lp + j], o[17 * lp + j]);
+          w[bd] += Complex(o[18 * lp + j], o[19 * lp + j]);
+        }
+      }
+      continue;
+    }
     // Pairs with the higher frequencies fb > fa, per direction pair, element-wise over fb.
     std::fill(acc.begin(), acc.end(), 0.0);
     for (int da = 0; da < nd; ++da) {
@@ -710,6 +826,104 @@ double WaveField::elevation(double x, double y, double t) const {
 }
 
 KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
+  return sample_with(p, t, nullptr);
+}
+
+// Per point: the position of its phasors, how many calls since they were exact, and the
+// phasors (pr, pi: first_nd_ * first_nf_ each, in the cells' layout); per call the time
+// factors of the frequencies at the last time.
+struct WaveField::Track final : PointTrack {
+  const WaveField* owner = nullptr;
+  std::size_t cells = 0;
+  std::vector<double> x, y;
+  std::vector<int> since_exact;  // -1: never evaluated
+  std::vector<double> pr, pi;    // point i at [i * cells, (i + 1) * cells)
+  double t = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> wr, wi;  // e^{-i omega_f t} per frequency (first_nf_, zero padding)
+};
+
+std::unique_ptr<PointTrack> WaveField::track(std::size_t n_points) const {
+  if (first_cells_.empty() || !detail::cpu_has_simd_kernels()) return nullptr;
+  auto tr = std::make_unique<Track>();
+  tr->owner = this;
+  tr->cells = first_nd_ * first_nf_;
+  tr->x.assign(n_points, 0.0);
+  tr->y.assign(n_points, 0.0);
+  tr->since_exact.assign(n_points, -1);
+  tr->pr.assign(n_points * tr->cells, 0.0);
+  tr->pi.assign(n_points * tr->cells, 0.0);
+  tr->wr.assign(first_nf_, 0.0);
+  tr->wi.assign(first_nf_, 0.0);
+  return tr;
+}
+
+void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t,
+                               PointTrack* track, std::span<KinematicsSample> out) const {
+  auto* tr = dynamic_cast<Track*>(track);
+  if (track != nullptr && (tr == nullptr || tr->owner != this)) {
+    throw std::invalid_argument("sample_tracked: the track was made by another wave model");
+  }
+  if (tr == nullptr || !detail::simd_kernels_available() || !std::isfinite(t)) {
+    WaveKinematics::sample_tracked(points, t, nullptr, out);
+    return;
+  }
+  if (out.size() != points.size() || points.size() != tr->x.size()) {
+    throw std::invalid_argument("sample_tracked: " + std::to_string(points.size()) +
+                                " points and " + std::to_string(out.size()) +
+                                " outputs for a track of " + std::to_string(tr->x.size()) +
+                                " points");
+  }
+  if (!(tr->t == t)) {
+    for (std::size_t f = 0; f < unique_bin_.size(); ++f) {
+      const double wt = 2.0 * std::numbers::pi * df_ * unique_bin_[f] * t;
+      tr->wr[f] = std::cos(wt);
+      tr->wi[f] = -std::sin(wt);
+    }
+    tr->t = t;
+  }
+  const std::size_t cells = tr->cells;
+  const double* c = first_cells_.data();
+  const detail::FirstOrderCells grid{c,          c + cells,     c + 2 * cells, c + 3 * cells,
+                                     c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
+                                     first_nf_,  first_max_[0], first_max_[1], first_max_[2],
+                                     first_max_[3]};
+  thread_local std::vector<double> sums;
+  sums.resize(detail::kFirstOrderSums * first_nf_);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double x = points[i].x(), y = points[i].y();
+    if (!std::isfinite(x) || !std::isfinite(y)) {
+      out[i] = sample_with(points[i], t, nullptr);
+      tr->since_exact[i] = -1;
+      continue;
+    }
+    double* pr = tr->pr.data() + i * cells;
+    double* pi = tr->pi.data() + i * cells;
+    const double dx = x - tr->x[i], dy = y - tr->y[i];
+    const bool moved = dx != 0.0 || dy != 0.0;
+    const double angle = first_max_[0] * std::abs(dx) + first_max_[1] * std::abs(dy);
+    if (tr->since_exact[i] < 0 || (moved && (tr->since_exact[i] >= kTrackResync ||
+                                             !(angle <= detail::kTrackMaxAngle)))) {
+      detail::first_order_phasors(grid, x, y, pr, pi);
+      tr->x[i] = x;
+      tr->y[i] = y;
+      tr->since_exact[i] = 0;
+      detail::tracked_first_order_sums(grid, false, 0.0, 0.0, tr->wr.data(), tr->wi.data(), pr,
+                                       pi, sums.data());
+    } else {
+      detail::tracked_first_order_sums(grid, moved, dx, dy, tr->wr.data(), tr->wi.data(), pr, pi,
+                                       sums.data());
+      if (moved) {
+        tr->x[i] = x;
+        tr->y[i] = y;
+        ++tr->since_exact[i];
+      }
+    }
+    out[i] = sample_with(points[i], t, sums.data());
+  }
+}
+
+KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
+                                        const double* first_sums) const {
   KinematicsSample s;
   const double h = basin_.depth, g = options_.gravity, rho = options_.water_density;
   // The time factors depend on t only (and the bin grid): one evaluation serves every point
@@ -772,10 +986,13 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
                                        c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
                                        first_nf_,  first_max_[0], first_max_[1], first_max_[2],
                                        first_max_[3]};
-    detail::first_order_sums(grid, x, y, t, lane_sums.data());
+    if (first_sums == nullptr) {
+      detail::first_order_sums(grid, x, y, t, lane_sums.data());
+      first_sums = lane_sums.data();
+    }
     // The scalar path's sums (for the linear extrapolation above the SWL) from the kernel's:
     // the per-frequency factors g / omega and k taken out of the sums over directions.
-    const double* l = lane_sums.data();
+    const double* l = first_sums;
     const std::size_t nf = first_nf_;
     for (std::size_t f = 0; f < n_freq; ++f) {
       const double gw = first_g_over_omega_[f], k = unique_k_[f];
@@ -839,7 +1056,7 @@ KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
     const detail::FrequencyProfiles freq{first_k_.data(), first_depth_factor_.data(),
                                          first_e2kh_.data(), first_g_over_omega_.data(),
                                          first_nf_};
-    detail::first_order_profiles(freq, lane_sums.data(), ze, h, g, rho, k1);
+    detail::first_order_profiles(freq, first_sums, ze, h, g, rho, k1);
     u1 = Eigen::Vector3d(k1[0], k1[1], k1[2]);
     a1 = Eigen::Vector3d(k1[3], k1[4], k1[5]);
     p1 = k1[6];

@@ -94,6 +94,19 @@ class WaveField final : public WaveKinematics {
   double dynamic_pressure(const Eigen::Vector3d& p, double t) const override;
   KinematicsSample sample(const Eigen::Vector3d& p, double t) const override;
 
+  // Tracked points (docs/waves.md, "Tracked points"): with the SIMD kernels and the
+  // (direction, frequency) grid of the first-order kernel, the track holds each point's
+  // first-order spatial phasors a e^{i (k.x + phase)}, one per component; a call rotates them
+  // by e^{i k.(x - x_last)} (a polynomial, no sincos) and applies one time factor
+  // e^{-i omega t} per frequency. They are evaluated exactly again every kTrackResync calls of
+  // a point and whenever max |k . (x - x_last)| over the components would exceed
+  // detail::kTrackMaxAngle (0.1 rad). Everything else is sample()'s. Without the kernels or
+  // the grid, track() gives nullptr and sample_tracked is sample().
+  static constexpr int kTrackResync = 32;
+  std::unique_ptr<PointTrack> track(std::size_t n_points) const override;
+  void sample_tracked(std::span<const Eigen::Vector3d> points, double t, PointTrack* track,
+                      std::span<KinematicsSample> out) const override;
+
   // Linear and second-order parts separately (elevation = sum of the two).
   double linear_elevation(double x, double y, double t) const;
   double second_order_elevation(double x, double y, double t) const;
@@ -127,6 +140,10 @@ class WaveField final : public WaveKinematics {
   struct PointBins;
   struct PairTable;
 
+  struct Track;
+  // sample() with the first-order sums of detail::first_order_sums given (a tracked point) or
+  // computed here (first_sums == nullptr).
+  KinematicsSample sample_with(const Eigen::Vector3d& p, double t, const double* first_sums) const;
   std::shared_ptr<const PointBins> second_order_bins(const Eigen::Vector3d& p) const;
   std::shared_ptr<PointBins> compute_bins(double x, double y, double z, bool kinematics,
                                           bool include_linear) const;

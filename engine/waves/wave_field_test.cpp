@@ -363,8 +363,9 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
   // ulp of libm): the samples differ from the scalar loops at round-off only, within 1e-13 of
   // the largest value of each quantity over the samples (the linear elevation within 1e-13 of
   // the sum of the amplitudes, its bound). Spread F14 (15 directions x 108 frequencies, the
-  // catalogue's F14s grid), flap, second order, anchors and points displaced from them, wet
-  // and dry, before, at and after the focus, Wheeler and vertical stretching.
+  // catalogue's F14s grid), flap, second order, anchors (their pair sums by the kernels and by
+  // the scalar loops) and points displaced from them, wet and dry, before, at and after the
+  // focus, Wheeler and vertical stretching.
   if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
   const bw::Basin basin;
   const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
@@ -378,6 +379,13 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
   for (const bw::Stretching stretching : {bw::Stretching::kWheeler, bw::Stretching::kVertical}) {
     bw::WaveField w(components, basin, options(bw::Generation::kFlap, true, stretching));
     w.prepare_points(anchors);
+    // The same field with its anchors' pair sums from the scalar loops (the kernels'
+    // detail::pair_sums_row against grid_pair_sums' own loop).
+    bw::WaveField ws(components, basin, options(bw::Generation::kFlap, true, stretching));
+    {
+      const bw::detail::ScalarKernelsScope scalar;
+      ws.prepare_points(anchors);
+    }
     const bw::WaveField linear(components, basin, options(bw::Generation::kFlap, false, stretching));
     std::vector<bw::KinematicsSample> fast, slow;
     for (const auto& q : points) {
@@ -386,7 +394,7 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
         const bw::KinematicsSample linear_fast = linear.sample(q, t);
         const bw::detail::ScalarKernelsScope scalar;
         ASSERT_FALSE(bw::detail::simd_kernels_available());
-        slow.push_back(w.sample(q, t));
+        slow.push_back(ws.sample(q, t));
         EXPECT_NEAR(linear_fast.elevation, linear.sample(q, t).elevation, 1e-13 * amplitude_sum);
       }
     }
@@ -441,6 +449,81 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
     EXPECT_EQ(s1[i], s2) << x[i];
     EXPECT_EQ(c1[i], c2) << x[i];
   }
+}
+
+TEST(WaveField, TrackedPointsAgreeWithSampleWithinTheirBound) {
+  // sample_tracked (wave_field.hpp, docs/waves.md "Tracked points") carries each point's
+  // first-order phasors from call to call, rotated by a degree 8/9 polynomial of
+  // e^{i k.dx} (|k.dx| <= 0.1 rad, truncation below 2.8e-17) and re-evaluated exactly every
+  // kTrackResync (32) calls: per component a relative error of at most 32 rotations of a few
+  // units in the last place (about 32 x 4.4e-16 = 1.4e-14), so the samples stay within 1e-13
+  // of the largest value of each quantity of sample()'s (the kernel test's bound). Spread F14
+  // (15 x 108), flap, second order, anchors; three points moving on the 25 ms grid of a
+  // floater's kinematics (surge, sway, heave oscillations of 5 cm and a slow drift), with
+  // jumps of 0.3 m (k dx up to 2 rad: the polynomial would be wrong by 1e-3 there, so the
+  // exact re-evaluation must take them) and repeated positions (no rotation).
+  if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
+  const bw::Basin basin;
+  const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
+  bw::WaveField w(components, basin, options(bw::Generation::kFlap));
+  const std::vector<Eigen::Vector3d> base{
+      {7.73, 15.0, -0.3}, {7.3, 14.6, -0.05}, {8.1, 15.4, -0.6}};
+  w.prepare_points(base);
+  const auto track = w.track(base.size());
+  ASSERT_NE(track, nullptr);
+  std::vector<bw::KinematicsSample> tracked(base.size());
+  std::vector<std::array<double, 8>> a, b;
+  auto values = [](const bw::KinematicsSample& k) {
+    return std::array<double, 8>{k.elevation,        k.velocity.x(),     k.velocity.y(),
+                                 k.velocity.z(),     k.acceleration.x(), k.acceleration.y(),
+                                 k.acceleration.z(), k.dynamic_pressure};
+  };
+  std::vector<Eigen::Vector3d> pts(base.size());
+  for (int j = 0; j < 800; ++j) {
+    const double t = 22.0 + 0.025 * j;
+    for (std::size_t i = 0; i < base.size(); ++i) {
+      const double ph = 0.7 * static_cast<double>(i);
+      pts[i] = base[i] + Eigen::Vector3d(0.05 * std::sin(2.8 * t + ph) + 0.002 * t,
+                                         0.05 * std::cos(3.1 * t + ph),
+                                         0.03 * std::sin(2.5 * t));
+      if (j % 97 == 50) pts[i].x() += 0.3;  // a jump: exact re-evaluation
+    }
+    const int repeats = j % 50 == 0 ? 2 : 1;  // the same positions twice (no rotation)
+    for (int r = 0; r < repeats; ++r) {
+      w.sample_tracked(pts, t, track.get(), tracked);
+      for (std::size_t i = 0; i < base.size(); ++i) {
+        a.push_back(values(tracked[i]));
+        b.push_back(values(w.sample(pts[i], t)));
+      }
+    }
+  }
+  double scale[8] = {}, worst[8] = {};
+  for (const auto& v : b) {
+    for (int q = 0; q < 8; ++q) scale[q] = std::max(scale[q], std::abs(v[q]));
+  }
+  for (std::size_t n = 0; n < a.size(); ++n) {
+    for (int q = 0; q < 8; ++q) worst[q] = std::max(worst[q], std::abs(a[n][q] - b[n][q]));
+  }
+  double worst_rel = 0.0;
+  for (int q = 0; q < 8; ++q) {
+    EXPECT_GT(scale[q], 0.0) << "quantity " << q;
+    EXPECT_LE(worst[q], 1e-13 * scale[q]) << "quantity " << q;
+    worst_rel = std::max(worst_rel, worst[q] / scale[q]);
+  }
+  EXPECT_GT(scale[1], 0.01);  // the kinematics are not small (m/s)
+  std::printf("tracked points: largest difference %.3g of the quantity's largest value\n",
+              worst_rel);
+  // Without a track sample_tracked is sample(), bit for bit.
+  w.sample_tracked(pts, 30.0, nullptr, tracked);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_EQ(values(tracked[i]), values(w.sample(pts[i], 30.0)));
+  }
+  // A track of another size or of another field is refused.
+  EXPECT_THROW(w.sample_tracked(std::span(pts).first(2), 30.0, track.get(),
+                                std::span(tracked).first(2)),
+               std::invalid_argument);
+  const bw::WaveField other(components, basin, options(bw::Generation::kFlap));
+  EXPECT_THROW(other.sample_tracked(pts, 30.0, track.get(), tracked), std::invalid_argument);
 }
 
 TEST(WaveField, WheelerStretchingAtTheCrestEqualsTheSurfaceValueOfLinearTheory) {
