@@ -35,6 +35,7 @@ class KinematicsHistory {
   // Fills the four nodes around t0 (the start of the run) for a body held at `pose`.
   void start(double t0, const body::Pose& pose) {
     base_ = t0;
+    cached_ = false;
     for (int i = 0; i < 4; ++i) {
       nodes_[i] = model_.still_water();
       take(nodes_[i], base_ + (i - 1) * interval_, pose);
@@ -45,6 +46,7 @@ class KinematicsHistory {
   // The same for a body whose pose at each node time is known (a prescribed motion).
   void start(double t0, const Predictor& pose_at) {
     base_ = t0;
+    cached_ = false;
     for (int i = 0; i < 4; ++i) {
       const double t = base_ + (i - 1) * interval_;
       const body::Pose pose = pose_at(t);
@@ -61,12 +63,16 @@ class KinematicsHistory {
       return result_;
     }
     while (t > base_ + interval_ * (1.0 + 1e-9)) {
+      cached_ = false;
       std::rotate(nodes_.begin(), nodes_.begin() + 1, nodes_.end());
       base_ += interval_;
       nodes_[3] = nodes_[2];
       const double t_new = base_ + 2.0 * interval_;
       take(nodes_[3], t_new, predict(t_new));
     }
+    // The same time on the same nodes (the two middle stages of an RK4 step, the output
+    // sample after the last stage): the same interpolation.
+    if (cached_ && t == result_.time) return result_;
     const double u = (t - base_) / interval_;
     const double w[4] = {-u * (u - 1.0) * (u - 2.0) / 6.0, (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0,
                          -(u + 1.0) * u * (u - 2.0) / 2.0, (u + 1.0) * u * (u - 1.0) / 6.0};
@@ -84,6 +90,7 @@ class KinematicsHistory {
         r.wet = r.wet || n.wet;
       }
     }
+    cached_ = true;
     return result_;
   }
 
@@ -104,6 +111,7 @@ class KinematicsHistory {
   double base_ = 0.0;  // t_j: time of nodes_[1]
   std::array<hydro::FluidSamples, 4> nodes_;
   hydro::FluidSamples result_;
+  bool cached_ = false;  // result_ is the interpolation at result_.time on the current nodes
 };
 
 }  // namespace basintwin::sim::detail

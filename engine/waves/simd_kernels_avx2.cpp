@@ -227,38 +227,10 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
 
 namespace {
 
-// One pass of pair_sums_row over the pairs of q for the batch at j: the sum term (kSum) or the
-// difference term, then the entries' coefficients applied into out.
+// The entries' coefficients of one term (kSum: the sum term) applied to its sums into out.
 template <bool kSum, bool kKinematics>
-inline void pair_term(const PairSumRow& in, std::size_t q, std::size_t j, double* out) {
-  const std::size_t fb = in.fa + 1 + j;
-  Batch s0r(0.0), s0i(0.0), sxr(0.0), sxi(0.0), syr(0.0), syi(0.0);
-  for (int p = in.pair_first[q]; p < in.pair_first[q + 1]; ++p) {
-    const std::size_t ia = static_cast<std::size_t>(in.pair_da[p]) * in.row + in.fa;
-    const std::size_t ib = static_cast<std::size_t>(in.pair_db[p]) * in.row + fb;
-    const Batch ar(in.zr[ia]), ai(in.zi[ia]);
-    const Batch br = Batch::load_unaligned(in.zr + ib), bi = Batch::load_unaligned(in.zi + ib);
-    Batch tr, ti;
-    if constexpr (kSum) {
-      tr = xsimd::fms(ar, br, ai * bi);  // Z_a Z_b
-      ti = xsimd::fma(ar, bi, ai * br);
-    } else {
-      tr = xsimd::fma(br, ar, bi * ai);  // Z_b conj(Z_a)
-      ti = xsimd::fms(bi, ar, br * ai);
-    }
-    s0r = s0r + tr;
-    s0i = s0i + ti;
-    if constexpr (kKinematics) {
-      const Batch kxa(in.kx[ia]), kya(in.ky[ia]);
-      const Batch kxb = Batch::load_unaligned(in.kx + ib), kyb = Batch::load_unaligned(in.ky + ib);
-      const Batch kxt = kSum ? kxa + kxb : kxb - kxa;
-      const Batch kyt = kSum ? kya + kyb : kyb - kya;
-      sxr = xsimd::fma(kxt, tr, sxr);
-      sxi = xsimd::fma(kxt, ti, sxi);
-      syr = xsimd::fma(kyt, tr, syr);
-      syi = xsimd::fma(kyt, ti, syi);
-    }
-  }
+inline void apply_pair_term(const PairSumRow& in, std::size_t q, std::size_t j, Batch s0r,
+                            Batch s0i, Batch sxr, Batch sxi, Batch syr, Batch syi, double* out) {
   const std::size_t lp = in.lp;
   const double* c = in.coef + (q * kPairCoefs + (kSum ? 0 : 7)) * lp + j;
   double* o = out + (kSum ? 0 : 10) * lp + j;
@@ -290,12 +262,50 @@ inline void pair_term(const PairSumRow& in, std::size_t q, std::size_t j, double
   }
 }
 
+// The pairs of q for the batch at j: both terms' sums in one pass over the pairs (the loads
+// shared), then their entries applied into out.
+template <bool kKinematics>
+inline void pair_terms(const PairSumRow& in, std::size_t q, std::size_t j, double* out) {
+  const std::size_t fb = in.fa + 1 + j;
+  Batch s0r(0.0), s0i(0.0), sxr(0.0), sxi(0.0), syr(0.0), syi(0.0);
+  Batch d0r(0.0), d0i(0.0), dxr(0.0), dxi(0.0), dyr(0.0), dyi(0.0);
+  for (int p = in.pair_first[q]; p < in.pair_first[q + 1]; ++p) {
+    const std::size_t ia = static_cast<std::size_t>(in.pair_da[p]) * in.row + in.fa;
+    const std::size_t ib = static_cast<std::size_t>(in.pair_db[p]) * in.row + fb;
+    const Batch ar(in.zr[ia]), ai(in.zi[ia]);
+    const Batch br = Batch::load_unaligned(in.zr + ib), bi = Batch::load_unaligned(in.zi + ib);
+    const Batch tr = xsimd::fms(ar, br, ai * bi);  // Z_a Z_b
+    const Batch ti = xsimd::fma(ar, bi, ai * br);
+    const Batch ur = xsimd::fma(br, ar, bi * ai);  // Z_b conj(Z_a)
+    const Batch ui = xsimd::fms(bi, ar, br * ai);
+    s0r = s0r + tr;
+    s0i = s0i + ti;
+    d0r = d0r + ur;
+    d0i = d0i + ui;
+    if constexpr (kKinematics) {
+      const Batch kxa(in.kx[ia]), kya(in.ky[ia]);
+      const Batch kxb = Batch::load_unaligned(in.kx + ib), kyb = Batch::load_unaligned(in.ky + ib);
+      const Batch kxs = kxa + kxb, kys = kya + kyb;
+      sxr = xsimd::fma(kxs, tr, sxr);
+      sxi = xsimd::fma(kxs, ti, sxi);
+      syr = xsimd::fma(kys, tr, syr);
+      syi = xsimd::fma(kys, ti, syi);
+      const Batch kxd = kxb - kxa, kyd = kyb - kya;
+      dxr = xsimd::fma(kxd, ur, dxr);
+      dxi = xsimd::fma(kxd, ui, dxi);
+      dyr = xsimd::fma(kyd, ur, dyr);
+      dyi = xsimd::fma(kyd, ui, dyi);
+    }
+  }
+  apply_pair_term<true, kKinematics>(in, q, j, s0r, s0i, sxr, sxi, syr, syi, out);
+  apply_pair_term<false, kKinematics>(in, q, j, d0r, d0i, dxr, dxi, dyr, dyi, out);
+}
+
 template <bool kKinematics>
 void pair_sums_row_impl(const PairSumRow& in, double* out) {
   for (std::size_t q = 0; q < in.nq; ++q) {
     for (std::size_t j = 0; j < in.n; j += kLanes) {
-      pair_term<true, kKinematics>(in, q, j, out);
-      pair_term<false, kKinematics>(in, q, j, out);
+      pair_terms<kKinematics>(in, q, j, out);
     }
   }
 }

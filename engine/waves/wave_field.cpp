@@ -757,24 +757,39 @@ void WaveField::prepare_points(std::span<const Eigen::Vector3d> points) {
   std::vector<Anchor> anchors;
   anchors.reserve(points.size());
   for (const auto& p : points) {
-    anchors.push_back(Anchor{p, compute_bins(p.x(), p.y(), p.z(), true, false)});
+    anchors.push_back(Anchor{p, compute_bins(p.x(), p.y(), p.z(), true, false), 0.0});
+  }
+  for (auto& a : anchors) {
+    double nearest2 = std::numeric_limits<double>::infinity();
+    for (const auto& b : anchors) {
+      if (&a != &b) nearest2 = std::min(nearest2, (a.p - b.p).squaredNorm());
+    }
+    a.alone2 = 0.49 * 0.49 * nearest2;
   }
   anchors_ = std::move(anchors);
+}
+
+int WaveField::nearest_anchor(const Eigen::Vector3d& p) const {
+  const bool kinematics = std::isfinite(p.z());
+  int best = -1;
+  double best_d2 = options_.anchor_radius * options_.anchor_radius;
+  for (std::size_t i = 0; i < anchors_.size(); ++i) {
+    const Anchor& a = anchors_[i];
+    const double d2 = kinematics ? (a.p - p).squaredNorm() : (a.p - p).head<2>().squaredNorm();
+    if (d2 <= best_d2) {
+      best_d2 = d2;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
 }
 
 std::shared_ptr<const WaveField::PointBins> WaveField::second_order_bins(
     const Eigen::Vector3d& p) const {
   const bool kinematics = std::isfinite(p.z());
-  const Anchor* best = nullptr;
-  double best_d2 = options_.anchor_radius * options_.anchor_radius;
-  for (const auto& a : anchors_) {
-    const double d2 = kinematics ? (a.p - p).squaredNorm() : (a.p - p).head<2>().squaredNorm();
-    if (d2 <= best_d2) {
-      best_d2 = d2;
-      best = &a;
-    }
+  if (const int best = nearest_anchor(p); best >= 0) {
+    return anchors_[static_cast<std::size_t>(best)].bins;
   }
-  if (best) return best->bins;
   const auto key =
       std::make_tuple(p.x(), p.y(), kinematics ? p.z() : std::numeric_limits<double>::infinity());
   {
@@ -826,7 +841,7 @@ double WaveField::elevation(double x, double y, double t) const {
 }
 
 KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
-  return sample_with(p, t, nullptr);
+  return sample_with(p, t, nullptr, nullptr);
 }
 
 // Per point: the position of its phasors, how many calls since they were exact, and the
@@ -837,6 +852,7 @@ struct WaveField::Track final : PointTrack {
   std::size_t cells = 0;
   std::vector<double> x, y;
   std::vector<int> since_exact;  // -1: never evaluated
+  std::vector<int> anchor;       // the anchor found last (index into anchors_), -1: none
   std::vector<double> pr, pi;    // point i at [i * cells, (i + 1) * cells)
   double t = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> wr, wi;  // e^{-i omega_f t} per frequency (first_nf_, zero padding)
@@ -850,6 +866,7 @@ std::unique_ptr<PointTrack> WaveField::track(std::size_t n_points) const {
   tr->x.assign(n_points, 0.0);
   tr->y.assign(n_points, 0.0);
   tr->since_exact.assign(n_points, -1);
+  tr->anchor.assign(n_points, -1);
   tr->pr.assign(n_points * tr->cells, 0.0);
   tr->pi.assign(n_points * tr->cells, 0.0);
   tr->wr.assign(first_nf_, 0.0);
@@ -892,7 +909,7 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double x = points[i].x(), y = points[i].y();
     if (!std::isfinite(x) || !std::isfinite(y)) {
-      out[i] = sample_with(points[i], t, nullptr);
+      out[i] = sample_with(points[i], t, nullptr, nullptr);
       tr->since_exact[i] = -1;
       continue;
     }
@@ -918,12 +935,29 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
         ++tr->since_exact[i];
       }
     }
-    out[i] = sample_with(points[i], t, sums.data());
+    // The point's anchor: the one found last while the point stays within 0.49 of that
+    // anchor's distance to its nearest other anchor (then no other is as near: the scan of
+    // second_order_bins would find it again), else the scan.
+    const std::shared_ptr<const PointBins>* anchor = nullptr;
+    if (pairs_) {
+      int& a = tr->anchor[i];
+      const bool kinematics = std::isfinite(points[i].z());
+      if (a >= static_cast<int>(anchors_.size())) a = -1;  // anchors prepared again
+      if (a >= 0 && kinematics) {
+        const Anchor& an = anchors_[static_cast<std::size_t>(a)];
+        const double d2 = (an.p - points[i]).squaredNorm();
+        if (!(d2 <= options_.anchor_radius * options_.anchor_radius && d2 < an.alone2)) a = -1;
+      }
+      if (a < 0 && kinematics) a = nearest_anchor(points[i]);
+      if (a >= 0 && kinematics) anchor = &anchors_[static_cast<std::size_t>(a)].bins;
+    }
+    out[i] = sample_with(points[i], t, sums.data(), anchor);
   }
 }
 
 KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
-                                        const double* first_sums) const {
+                                        const double* first_sums,
+                                        const std::shared_ptr<const PointBins>* anchor) const {
   KinematicsSample s;
   const double h = basin_.depth, g = options_.gravity, rho = options_.water_density;
   // The time factors depend on t only (and the bin grid): one evaluation serves every point
@@ -1023,7 +1057,11 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
   bool have_lanes = false;
   const double two_pi_df = 2.0 * std::numbers::pi * df_;
   if (pairs_) {
-    bins = second_order_bins(p);
+    if (anchor != nullptr) {
+      bins = *anchor;
+    } else {
+      bins = second_order_bins(p);
+    }
     if (simd && bins->kinematics) {
       detail::second_order_sums(bins->lanes.data(), nb, tf.wr.data(), tf.wi.data(), two_pi_df,
                                 lanes);

@@ -142,8 +142,11 @@ class WaveField final : public WaveKinematics {
 
   struct Track;
   // sample() with the first-order sums of detail::first_order_sums given (a tracked point) or
-  // computed here (first_sums == nullptr).
-  KinematicsSample sample_with(const Eigen::Vector3d& p, double t, const double* first_sums) const;
+  // computed here (first_sums == nullptr), and the second-order anchor given or searched.
+  KinematicsSample sample_with(const Eigen::Vector3d& p, double t, const double* first_sums,
+                               const std::shared_ptr<const PointBins>* anchor) const;
+  // The anchor second_order_bins takes for p (index into anchors_), -1 for none.
+  int nearest_anchor(const Eigen::Vector3d& p) const;
   std::shared_ptr<const PointBins> second_order_bins(const Eigen::Vector3d& p) const;
   std::shared_ptr<PointBins> compute_bins(double x, double y, double z, bool kinematics,
                                           bool include_linear) const;
@@ -189,6 +192,9 @@ class WaveField final : public WaveKinematics {
   struct Anchor {
     Eigen::Vector3d p;
     std::shared_ptr<const PointBins> bins;
+    // (0.49 x the distance to the nearest other anchor)^2: a point nearer than that to this
+    // anchor has no other anchor as near (sample_tracked keeps the anchor of a point).
+    double alone2 = 0.0;
   };
   std::vector<Anchor> anchors_;
   mutable std::mutex cache_mutex_;
