@@ -5,7 +5,12 @@
 namespace basintwin::waves::detail {
 namespace {
 thread_local bool scalar_only = false;
+thread_local bool no_coef_table = false;
 }  // namespace
+
+NoPairCoefTableScope::NoPairCoefTableScope() : previous_(no_coef_table) { no_coef_table = true; }
+NoPairCoefTableScope::~NoPairCoefTableScope() { no_coef_table = previous_; }
+bool pair_coef_table_allowed() { return !no_coef_table; }
 
 ScalarKernelsScope::ScalarKernelsScope() : previous_(scalar_only) { scalar_only = true; }
 ScalarKernelsScope::~ScalarKernelsScope() { scalar_only = previous_; }

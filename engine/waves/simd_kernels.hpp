@@ -129,6 +129,21 @@ struct PairSumRow {
 };
 void pair_sums_row(const PairSumRow& in, double* out);
 
+// WaveField keeps its pair_sums_row coefficients as one table when it takes at most 64 MB and
+// otherwise writes each frequency's rows as a point needs them. For tests: while a
+// NoPairCoefTableScope lives, fields built on this thread keep no table (the second way).
+bool pair_coef_table_allowed();
+class NoPairCoefTableScope {
+ public:
+  NoPairCoefTableScope();
+  ~NoPairCoefTableScope();
+  NoPairCoefTableScope(const NoPairCoefTableScope&) = delete;
+  NoPairCoefTableScope& operator=(const NoPairCoefTableScope&) = delete;
+
+ private:
+  bool previous_;
+};
+
 // Rotating phasors: for i < n_steps, out[i] = sum_q Re c_q (summed in lanes), then
 // c_q *= r_q (fused). cr, ci (updated in place), rr and ri have n entries, n a multiple of 4
 // (pad with c = 0).

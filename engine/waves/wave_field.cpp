@@ -171,11 +171,44 @@ struct WaveField::PairTable {
   // pairs of each delta q (pair_first[q] .. pair_first[q + 1]), and per frequency fa the
   // coefficients of its entries (fa, fb > fa, q) in rows of lp(fa) = the n = nf - fa - 1
   // higher frequencies rounded up to four, from coef_first[fa] (detail::kPairCoefs rows per q).
+  // The table is kept when it takes at most kMaxCoefBytes (F14s: 10 MB); a larger one (a
+  // long-crested sea of thousands of frequencies) would double the kernel table's memory, and
+  // its rows are then written per frequency fa as each point needs them (coef empty).
+  static constexpr std::size_t kMaxCoefBytes = std::size_t{64} << 20;
   std::vector<int> pair_da, pair_db, pair_first;
   std::vector<double> coef;
   std::vector<std::size_t> coef_first;
   static std::size_t padded(std::size_t n) { return (n + 3) / 4 * 4; }
+  // Writes the rows of frequency fa (nq * kPairCoefs * padded(nf - fa - 1) doubles) into c.
+  void coef_rows(int fa, double* c) const;
 };
+
+void WaveField::PairTable::coef_rows(int fa, double* out) const {
+  constexpr std::size_t kCoefs = detail::kPairCoefs;
+  const std::size_t lp = padded(static_cast<std::size_t>(nf - fa - 1));
+  for (int q = 0; q < nq; ++q) {
+    double* c = out + static_cast<std::size_t>(q) * kCoefs * lp;
+    for (int fb = fa + 1; fb < nf; ++fb) {
+      const std::size_t j = static_cast<std::size_t>(fb - fa - 1);
+      const int e = table.pair_entry(fa, fb, q);
+      const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+      const SecondOrderTerm* terms[2] = {&kern.sum, &kern.difference};
+      const Depth* depths[2] = {&dsum[e], &ddiff[e]};
+      for (int t = 0; t < 2; ++t) {
+        const double values[7] = {terms[t]->eta.real(),       terms[t]->eta.imag(),
+                                  terms[t]->potential.real(), terms[t]->potential.imag(),
+                                  depths[t]->k,               depths[t]->e2,
+                                  depths[t]->inv};
+        for (int v = 0; v < 7; ++v) c[(7 * t + v) * lp + j] = values[v];
+      }
+    }
+    for (std::size_t j = static_cast<std::size_t>(nf - fa - 1); j < lp; ++j) {
+      for (std::size_t r = 0; r < kCoefs; ++r) c[r * lp + j] = 0.0;
+      c[5 * lp + j] = c[12 * lp + j] = 1.0;  // padding: e^{-2Kh} of K = 0
+      c[6 * lp + j] = c[13 * lp + j] = 0.5;
+    }
+  }
+}
 
 namespace {
 
@@ -411,30 +444,10 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
         total += static_cast<std::size_t>(pt.nq) * kCoefs *
                  PairTable::padded(static_cast<std::size_t>(pt.nf - fa - 1));
       }
-      pt.coef.assign(total, 0.0);
-      for (int fa = 0; fa + 1 < pt.nf; ++fa) {
-        const std::size_t lp = PairTable::padded(static_cast<std::size_t>(pt.nf - fa - 1));
-        for (int q = 0; q < pt.nq; ++q) {
-          double* c = pt.coef.data() + pt.coef_first[fa] + static_cast<std::size_t>(q) * kCoefs * lp;
-          for (int fb = fa + 1; fb < pt.nf; ++fb) {
-            const std::size_t j = static_cast<std::size_t>(fb - fa - 1);
-            const int e = table.pair_entry(fa, fb, q);
-            const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
-            const SecondOrderTerm* terms[2] = {&kern.sum, &kern.difference};
-            const PairTable::Depth* depths[2] = {&pt.dsum[e], &pt.ddiff[e]};
-            for (int t = 0; t < 2; ++t) {
-              const double values[7] = {terms[t]->eta.real(),       terms[t]->eta.imag(),
-                                        terms[t]->potential.real(), terms[t]->potential.imag(),
-                                        depths[t]->k,               depths[t]->e2,
-                                        depths[t]->inv};
-              for (int v = 0; v < 7; ++v) c[(7 * t + v) * lp + j] = values[v];
-            }
-          }
-          for (std::size_t j = static_cast<std::size_t>(pt.nf - fa - 1); j < lp; ++j) {
-            c[5 * lp + j] = c[12 * lp + j] = 1.0;  // padding: e^{-2Kh} of K = 0
-            c[6 * lp + j] = c[13 * lp + j] = 0.5;
-          }
-        }
+      if (total * sizeof(double) <= PairTable::kMaxCoefBytes &&
+          detail::pair_coef_table_allowed()) {
+        pt.coef.assign(total, 0.0);
+        for (int fa = 0; fa + 1 < pt.nf; ++fa) pt.coef_rows(fa, pt.coef.data() + pt.coef_first[fa]);
       }
     }
     if (options_.generation != Generation::kIdeal) {
@@ -468,10 +481,10 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
   }
   constexpr int kRows = kKinematics ? 12 : 4;
   const std::size_t row = static_cast<std::size_t>(nf);
-  const bool simd_rows = !pt.coef.empty() && detail::simd_kernels_available();
+  const bool simd_rows = !pt.pair_first.empty() && detail::simd_kernels_available();
   // The cells again for detail::pair_sums_row: rows padded with zeros (loads of four
   // frequencies past the last).
-  thread_local std::vector<double> pzr, pzi, pkx, pky, row_out;
+  thread_local std::vector<double> pzr, pzi, pkx, pky, row_out, row_coef;
   const std::size_t prow = row + 4;
   if (simd_rows) {
     pzr.assign(prow * nd, 0.0);
@@ -552,7 +565,13 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
       in.pair_db = pt.pair_db.data();
       in.pair_first = pt.pair_first.data();
       in.nq = static_cast<std::size_t>(nq);
-      in.coef = pt.coef.data() + pt.coef_first[fa];
+      if (pt.coef.empty()) {
+        row_coef.resize(static_cast<std::size_t>(nq) * detail::kPairCoefs * lp);
+        pt.coef_rows(fa, row_coef.data());
+        in.coef = row_coef.data();
+      } else {
+        in.coef = pt.coef.data() + pt.coef_first[fa];
+      }
       in.lp = lp;
       in.fa = static_cast<std::size_t>(fa);
       in.n = n;

@@ -24,6 +24,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 
@@ -387,6 +388,24 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
       ws.prepare_points(anchors);
     }
     const bw::WaveField linear(components, basin, options(bw::Generation::kFlap, false, stretching));
+    // Without the coefficient table (as a sea whose table would pass 64 MB): the same rows
+    // written per frequency as each point needs them, the same samples bit for bit.
+    std::unique_ptr<bw::WaveField> rows;
+    {
+      const bw::detail::NoPairCoefTableScope no_table;
+      rows = std::make_unique<bw::WaveField>(components, basin,
+                                             options(bw::Generation::kFlap, true, stretching));
+    }
+    rows->prepare_points(anchors);
+    for (const auto& q : points) {
+      for (const double t : {12.345, 30.0}) {
+        const auto a = w.sample(q, t), b = rows->sample(q, t);
+        EXPECT_EQ(a.elevation, b.elevation);
+        EXPECT_EQ(a.velocity, b.velocity);
+        EXPECT_EQ(a.acceleration, b.acceleration);
+        EXPECT_EQ(a.dynamic_pressure, b.dynamic_pressure);
+      }
+    }
     std::vector<bw::KinematicsSample> fast, slow;
     for (const auto& q : points) {
       for (const double t : times) {
