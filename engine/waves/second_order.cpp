@@ -10,6 +10,7 @@
 
 #include "engine/waves/interrupt.hpp"
 #include "engine/waves/pair_table.hpp"
+#include "engine/waves/sincos.hpp"
 #include "engine/waves/validation.hpp"
 #include "engine/waves/wavemaker.hpp"
 
@@ -399,6 +400,43 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     Complex amplitude;
   };
   std::vector<Raw> raw;
+  // Pair waves waiting to be spread onto their lattice, in the order they came (the lattice
+  // sums are the same as spreading each at once): the amplitude a, the stencil coordinate u in
+  // [p/2 - 1, p/2], the phase K . x_c and the stencil's first node.
+  struct Pending {
+    Complex a;
+    double u, phase;
+    Complex* out;
+  };
+  constexpr std::size_t kPendingBatch = 4096;
+  std::vector<Pending> pending;
+  pending.reserve(kPendingBatch);
+  std::vector<double> pending_phase, pending_sin, pending_cos;
+  auto spread_pending = [&] {
+    const std::size_t np = pending.size();
+    pending_phase.resize(np);
+    pending_sin.resize(np);
+    pending_cos.resize(np);
+    for (std::size_t i = 0; i < np; ++i) pending_phase[i] = pending[i].phase;
+    sincos_array(pending_phase, pending_sin, pending_cos);
+    for (std::size_t q = 0; q < np; ++q) {
+      const Pending& w = pending[q];
+      // Referred to the centre: b = a e^{i K . x_c}.
+      const Complex b = mul(w.a, Complex(pending_cos[q], pending_sin[q]));
+      const double u = w.u;
+      // L_i(u) = w_i prod_{k != i} (u - k), by prefix and suffix products (exact at a node).
+      double prefix[p], suffix[p];
+      prefix[0] = 1.0;
+      suffix[p - 1] = 1.0;
+      for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (u - (i - 1));
+      for (int i = p - 2; i >= 0; --i) suffix[i] = suffix[i + 1] * (u - (i + 1));
+      for (int i = 0; i < p; ++i) {
+        const double weight = lagrange_w[i] * prefix[i] * suffix[i];
+        w.out[i] += Complex(b.real() * weight, b.imag() * weight);
+      }
+    }
+    pending.clear();
+  };
   // integral of the bound potential's depth profile against the mode's, per table entry (it
   // depends on the entry's |K| and on the bin, both fixed by the entry): sum and difference.
   std::vector<double> cc_sum(table.n_entries(), std::numeric_limits<double>::quiet_NaN());
@@ -429,20 +467,10 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       if (base >= -half[bin] && base + p - 1 <= half[bin]) {
         auto& lattice = nodes[bin];
         if (lattice.empty()) lattice.assign(2 * half[bin] + 1, Complex(0.0, 0.0));
-        // Referred to the centre: b = a e^{i K . x_c}.
-        const Complex b = mul(a, std::polar(1.0, k_x * x_c + k_y * y_c));
-        Complex* out = lattice.data() + (base + half[bin]);
-        const double u = t - base;  // in [p/2 - 1, p/2]
-        // L_i(u) = w_i prod_{k != i} (u - k), by prefix and suffix products (exact at a node).
-        double prefix[p], suffix[p];
-        prefix[0] = 1.0;
-        suffix[p - 1] = 1.0;
-        for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (u - (i - 1));
-        for (int i = p - 2; i >= 0; --i) suffix[i] = suffix[i + 1] * (u - (i + 1));
-        for (int i = 0; i < p; ++i) {
-          const double weight = lagrange_w[i] * prefix[i] * suffix[i];
-          out[i] += Complex(b.real() * weight, b.imag() * weight);
-        }
+        // Spread when the batch is full (its phasors e^{i K . x_c} by one vector sincos).
+        pending.push_back(Pending{a, t - base, k_x * x_c + k_y * y_c,
+                                  lattice.data() + (base + half[bin])});
+        if (pending.size() == kPendingBatch) spread_pending();
         ++st.lattice_waves;
         lattice_amplitude_sum += abs_a;
         return;
@@ -492,6 +520,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       }
     }
   }
+  spread_pending();
   st.interpolation_bound = kLatticeTolerance * lattice_amplitude_sum;
   // The waves kept exact: merge those of equal frequency bin and transverse wave number (e.g.
   // all of them in a unidirectional sea without a lattice: one free wave per bin).
