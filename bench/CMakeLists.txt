@@ -16,6 +16,7 @@ basintwin_add_bench(analysis DEPS basintwin::analysis basintwin::io)
 basintwin_add_bench(server_store DEPS basintwin::server_storage)
 basintwin_add_bench(floater DEPS basintwin::sim)
 basintwin_add_bench(driver DEPS basintwin::sim)
+basintwin_add_bench(run_cost DEPS basintwin::sim)
 basintwin_add_bench(calibration DEPS basintwin::calibration)
 
 # server_load_bench has its own main (a load generator against the server test bed process);

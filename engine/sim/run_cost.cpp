@@ -21,18 +21,30 @@ namespace {
 constexpr double kBytesPerSample = 3.0 * sizeof(double);
 // Bytes per second-order kernel entry: the kernel (80 B) and its per-entry depth factors.
 constexpr double kBytesPerPairEntry = 150.0;
+// And the pair sums' coefficient table of the SIMD kernels (14 doubles per entry), kept only
+// while it takes at most 64 MiB (a larger one is written per frequency as points need it).
+constexpr double kBytesPerCoefEntry = 112.0;
+constexpr double kMaxCoefBytes = 64.0 * 1024 * 1024;
 // Bytes per (anchor, bin): the elevation, potential and three velocity bins (complex).
 constexpr double kBytesPerAnchorBin = 5.0 * 16.0;
 // Bytes per linear component (the field's per-component arrays) and per component pair kept
 // aside by the spurious free-wave merge (an upper bound: most pairs are merged on the fly).
 constexpr double kBytesPerComponent = 200.0;
 constexpr double kBytesPerComponentPair = 8.0;
-// CPU seconds per pair product of the per-point pair sums, per kinematics bin evaluation,
-// per output bin evaluation of a gauge series, and per body step (Morison loads, lines).
-constexpr double kSecondsPerPairProduct = 2.4e-8;
-constexpr double kSecondsPerKinematicsBin = 1.2e-8;
-constexpr double kSecondsPerSeriesBin = 6e-9;
-constexpr double kSecondsPerStep = 2.5e-5;
+// CPU seconds per pair product of the per-point pair sums (anchors and gauges), per component
+// pair of the spurious free waves (flap and flap2 generation), per kinematics bin evaluation
+// (second order, depth profiles, interpolation: per strip and 25 ms node), per kinematics
+// component evaluation (the tracked first order), per output bin evaluation of a gauge
+// series, and per body step (Morison loads, lines, the body). Fitted 2026-12-22 to six
+// measured runs (bench/run_cost_bench.cpp; docs/server.md, "Admission"): the first-order
+// coefficient fixed from the profile of F14s, the others by least squares on the relative
+// error.
+constexpr double kSecondsPerPairProduct = 2.9e-9;
+constexpr double kSecondsPerFreeWavePair = 9.7e-8;
+constexpr double kSecondsPerKinematicsBin = 5.7e-9;
+constexpr double kSecondsPerKinematicsComponent = 9e-10;
+constexpr double kSecondsPerSeriesBin = 2.45e-9;
+constexpr double kSecondsPerStep = 1.49e-5;
 
 }  // namespace
 
@@ -108,13 +120,18 @@ RunCost estimate_cost(const cases::CaseSpec& spec) {
   cost.output_bytes = kBytesPerSample * static_cast<double>(cost.samples);
   cost.wave_bytes =
       kBytesPerPairEntry * static_cast<double>(cost.pair_entries) +
+      std::min(kBytesPerCoefEntry * static_cast<double>(cost.pair_entries), kMaxCoefBytes) +
       kBytesPerAnchorBin * static_cast<double>(strips) * static_cast<double>(cost.bins) +
       kBytesPerComponent * n + kBytesPerComponentPair * pair_products;
   cost.bytes = cost.output_bytes + cost.wave_bytes;
   const double kinematics_samples = spec.duration / CoupledOptions{}.kinematics_interval;
+  const bool free_waves = spec.wave.generation != cases::Generation::kIdeal;
   cost.seconds = kSecondsPerPairProduct * static_cast<double>(cost.anchors) * pair_products +
+                 (free_waves ? kSecondsPerFreeWavePair * pair_products : 0.0) +
                  kSecondsPerKinematicsBin * kinematics_samples * static_cast<double>(strips) *
                      static_cast<double>(cost.bins) +
+                 kSecondsPerKinematicsComponent * kinematics_samples *
+                     static_cast<double>(strips) * n +
                  kSecondsPerSeriesBin * static_cast<double>(cost.samples_per_channel) *
                      static_cast<double>(spec.gauges.size()) * static_cast<double>(cost.bins) +
                  kSecondsPerStep * static_cast<double>(cost.steps);
