@@ -64,6 +64,16 @@ slurm::SlurmExecutorOptions slurm_executor_options(const ServeOptions& options,
     slurm.worker_tls_ca_file = std::filesystem::absolute(options.tls_cert_file);
   }
   slurm.data_dir = std::filesystem::absolute(options.data_dir);
+  // A tank run (solver.kind "openfoam", docs/cfd.md) with ranks > 1 is one job of that many
+  // tasks. The run's canonical spec holds the whole solver object (its reuse key does).
+  slurm.tasks_of_run = [](const RunRecord& run) {
+    const auto doc = nlohmann::json::parse(run.spec_json, nullptr, false);
+    if (!doc.is_object() || !doc.contains("solver")) return 1;
+    const auto& solver = doc["solver"];
+    if (!solver.is_object() || solver.value("kind", std::string("engine")) != "openfoam") return 1;
+    const auto ranks = solver.find("ranks");
+    return ranks != solver.end() && ranks->is_number_integer() ? ranks->get<int>() : 1;
+  };
   return slurm;
 }
 

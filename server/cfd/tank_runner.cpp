@@ -7,8 +7,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -258,6 +260,29 @@ fs::path tank_work_dir(const RunContext& context) {
   return root / ("run-p" + std::to_string(::getpid()) + "-" + std::to_string(++anonymous_runs));
 }
 
+std::vector<std::string> solver_command(int ranks, int slurm_tasks, bool root) {
+  if (ranks <= 1) return {"interIsoFoam"};
+  std::vector<std::string> argv{"mpirun", "-np", std::to_string(ranks)};
+  // Inside a Slurm job of at least `ranks` tasks, Open MPI's mpirun takes its slots from the
+  // job's allocation (and starts its daemons on other nodes with srun): no oversubscription.
+  // (srun --mpi=pmix would need the unversioned libpmix.so, which Debian 12 ships only in
+  // libpmix-dev: Slurm's PMIx plugin cannot load without it.) Outside a job the machine's
+  // cores may be fewer than the ranks.
+  if (slurm_tasks < ranks) argv.push_back("--oversubscribe");
+  if (root) argv.push_back("--allow-run-as-root");
+  argv.insert(argv.end(), {"interIsoFoam", "-parallel"});
+  return argv;
+}
+
+int slurm_tasks_from_environment() {
+  const char* job = std::getenv("SLURM_JOB_ID");
+  const char* tasks = std::getenv("SLURM_NTASKS");
+  if (job == nullptr || *job == '\0' || tasks == nullptr) return 0;
+  int n = 0;
+  const auto r = std::from_chars(tasks, tasks + std::strlen(tasks), n);
+  return r.ec == std::errc() && n > 0 ? n : 0;
+}
+
 std::string tank_description(const cases::CaseSpec& spec) {
   const auto& s = spec.solver;
   return "OpenFOAM v1912 interIsoFoam, " +
@@ -285,16 +310,13 @@ RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
     runner.run({"blockMesh", {"blockMesh"}}, false);
     runner.run({"topoSet", {"topoSet"}}, false);
     runner.run({"setFields", {"setFields"}}, false);
-    if (spec.solver.ranks > 1) {
-      runner.run({"decomposePar", {"decomposePar", "-force"}}, false);
-      std::vector<std::string> mpi{"mpirun", "-np", std::to_string(spec.solver.ranks),
-                                   "--oversubscribe"};
-      if (::geteuid() == 0) mpi.push_back("--allow-run-as-root");
-      mpi.insert(mpi.end(), {"interIsoFoam", "-parallel"});
-      runner.run({"interIsoFoam", mpi}, true);
-    } else {
-      runner.run({"interIsoFoam", {"interIsoFoam"}}, true);
-    }
+    if (spec.solver.ranks > 1) runner.run({"decomposePar", {"decomposePar", "-force"}}, false);
+    const auto solver =
+        solver_command(spec.solver.ranks, slurm_tasks_from_environment(), ::geteuid() == 0);
+    std::string command;
+    for (const auto& a : solver) command += (command.empty() ? "" : " ") + a;
+    log_line("cfd", who + ": " + command);
+    runner.run({"interIsoFoam", solver}, true);
   } catch (const Cancelled&) {
     fs::remove_all(dir, ec);
     throw;

@@ -27,6 +27,14 @@ struct TankRunOptions {
   bool keep_work_dir = false;
 };
 
+// The solver's command: interIsoFoam, or with ranks > 1 `mpirun -np N ... interIsoFoam
+// -parallel`; inside a Slurm job with at least N tasks (a tank run's job under the Slurm
+// backend, docs/slurm.md) mpirun takes the job's allocation, elsewhere it may oversubscribe
+// the machine's cores. `slurm_tasks` is the job's SLURM_NTASKS (0 outside a job).
+std::vector<std::string> solver_command(int ranks, int slurm_tasks, bool root);
+// SLURM_NTASKS when SLURM_JOB_ID is set too, else 0.
+int slurm_tasks_from_environment();
+
 // The work directory of a run: <root>/run-<id> (root: context.work_root, or
 // <temp>/basintwin-cfd when empty; a run without an id gets run-p<pid>-<n>).
 std::filesystem::path tank_work_dir(const RunContext& context);

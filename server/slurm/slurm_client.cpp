@@ -223,8 +223,10 @@ std::string SlurmClient::submit(const JobRequest& request) const {
   if (request.partition.empty()) throw std::invalid_argument("JobRequest.partition is empty");
   if (request.command.empty()) throw std::invalid_argument("JobRequest.command is empty");
   if (request.cpus < 1) throw std::invalid_argument("JobRequest.cpus = " + std::to_string(request.cpus) + ": must be >= 1");
+  if (request.tasks < 1) throw std::invalid_argument("JobRequest.tasks = " + std::to_string(request.tasks) + ": must be >= 1");
   std::vector<std::string> argv{commands_.sbatch, "--parsable", "--partition=" + request.partition,
-                                "--nodes=1", "--ntasks=1", "--cpus-per-task=" + std::to_string(request.cpus)};
+                                "--nodes=1", "--ntasks=" + std::to_string(request.tasks),
+                                "--cpus-per-task=" + std::to_string(request.cpus)};
   if (!request.account.empty()) argv.push_back("--account=" + request.account);
   if (!request.time_limit.empty()) argv.push_back("--time=" + request.time_limit);
   if (!request.job_name.empty()) argv.push_back("--job-name=" + request.job_name);

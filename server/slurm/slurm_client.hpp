@@ -44,7 +44,8 @@ struct JobRequest {
   std::string partition;           // --partition; required
   std::string account = {};        // --account, when not empty
   std::string time_limit = {};     // --time (Slurm's syntax, validated by parse_time_limit)
-  int cpus = 1;                    // --cpus-per-task, >= 1 (one task, one node)
+  int cpus = 1;                    // --cpus-per-task, >= 1 (one node)
+  int tasks = 1;                   // --ntasks, >= 1: an MPI job's ranks (a tank run's)
   std::string job_name = {};       // --job-name, when not empty
   std::filesystem::path output = {};    // --output (stdout and stderr; %j = job id)
   std::filesystem::path work_dir = {};  // --chdir, when not empty

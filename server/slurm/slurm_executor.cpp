@@ -15,7 +15,7 @@ std::string run_text(std::int64_t run_id) { return "run " + std::to_string(run_i
 
 }  // namespace
 
-void validate(const SlurmExecutorOptions& options, const SlurmClient& client) {
+int validate(const SlurmExecutorOptions& options, const SlurmClient& client) {
   if (options.partition.empty()) {
     throw std::invalid_argument("slurm-partition is empty: --executor slurm needs --slurm-partition P");
   }
@@ -62,12 +62,13 @@ void validate(const SlurmExecutorOptions& options, const SlurmClient& client) {
     log("warning: partition '" + options.partition + "' is " + partition.state +
         ": jobs wait until it is UP");
   }
+  return allowed;
 }
 
 SlurmExecutor::SlurmExecutor(Store& store, SlurmExecutorOptions options, RunListener listener)
     : store_(store), options_(std::move(options)), listener_(std::move(listener)),
       client_(options_.commands) {
-  validate(options_, client_);
+  node_cpus_ = validate(options_, client_);
   options_.data_dir = std::filesystem::absolute(options_.data_dir);
   std::filesystem::create_directories(options_.data_dir / "logs");
   log("partition " + options_.partition + ", " + std::to_string(options_.cpus) + " CPU(s) per job" +
@@ -259,6 +260,28 @@ void SlurmExecutor::submit(std::int64_t run_id) {
   request.account = options_.account;
   request.time_limit = options_.time_limit;
   request.cpus = options_.cpus;
+  int tasks = 1;
+  try {
+    if (options_.tasks_of_run) tasks = options_.tasks_of_run(*run);
+  } catch (const std::exception& e) {
+    log(run_text(run_id) + ": its MPI tasks cannot be read from its spec (" + e.what() +
+        "): one task");
+  }
+  if (tasks > 1) {
+    if (node_cpus_ > 0 && tasks > node_cpus_) {
+      // A job asking for more CPUs than any node has pends forever.
+      if (store_.fail_active(run_id, "solver.ranks = " + std::to_string(tasks) + ": partition '" +
+                                         options_.partition + "' offers at most " +
+                                         std::to_string(node_cpus_) +
+                                         " CPUs on one node, and a tank run is one job on one "
+                                         "node; allowed 1 to " + std::to_string(node_cpus_))) {
+        notify(run_id);
+      }
+      return;
+    }
+    request.tasks = tasks;
+    request.cpus = 1;
+  }
   request.job_name = "basintwin-run-" + std::to_string(run_id);
   request.output = options_.data_dir / "logs" / "slurm-%j.out";
   request.work_dir = options_.data_dir;
@@ -301,7 +324,8 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     submit_failures_.erase(run_id);
   }
   log(run_text(run_id) + " -> Slurm job " + job_id + " (partition " + options_.partition +
-      ", output " + output_file(job_id).string() + ")");
+      (tasks > 1 ? ", " + std::to_string(tasks) + " tasks" : std::string()) + ", output " +
+      output_file(job_id).string() + ")");
   notify(run_id);
 }
 

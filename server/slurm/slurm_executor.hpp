@@ -17,6 +17,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -55,11 +56,17 @@ struct SlurmExecutorOptions {
   // with sbatch's message.
   int max_submit_failures = 5;
   SlurmCommands commands = {};
+  // The MPI tasks a run's job needs: a tank run's `solver.ranks` (docs/cfd.md), read from its
+  // spec by the composition root. More than one makes the job `--ntasks N --cpus-per-task 1`
+  // on one node (the worker starts the solver with mpirun on it); empty or 1: one task with
+  // `cpus` CPUs.
+  std::function<int(const RunRecord&)> tasks_of_run = {};
 };
 
 // Checks the options against Slurm (the partition exists; cpus and time limit fit it) and
-// throws std::invalid_argument naming the option, its value and what is allowed.
-void validate(const SlurmExecutorOptions& options, const SlurmClient& client);
+// throws std::invalid_argument naming the option, its value and what is allowed. Returns the
+// most CPUs a job may ask for on one node of the partition (0: Slurm did not say).
+int validate(const SlurmExecutorOptions& options, const SlurmClient& client);
 
 class SlurmExecutor final : public RunExecutor {
  public:
@@ -130,6 +137,7 @@ class SlurmExecutor final : public RunExecutor {
   std::set<std::int64_t> cancelled_;  // runs cancelled here, until their job is dropped
   std::map<std::int64_t, Tracked> tracked_;  // run id -> its current job
   std::map<std::int64_t, int> submit_failures_;
+  int node_cpus_ = 0;  // validate's answer: the most CPUs one job may take (0: unknown)
   std::atomic<bool> started_{false};
   std::atomic<std::uint64_t> loop_passes_{0};
   std::thread thread_;

@@ -19,8 +19,12 @@ endfunction()
 
 basintwin_slurm_test(slurm_jobs DEPS basintwin::server_slurm)
 basintwin_slurm_test(slurm_executor DEPS basintwin::server_slurm basintwin::server_storage
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json ARGS --gtest_filter=-*TankRun*)
 if(TARGET slurm_executor_test)
   add_dependencies(slurm_executor_test basintwin-server basintwin)
+  # The tank run of ranks tasks (OpenFOAM, docs/cfd.md) on its own: minutes on a loaded machine.
+  basintwin_add_test_variant(slurm_tank TEST slurm_executor LABEL slurm TIMEOUT 900
+    ARGS --gtest_filter=*TankRun*)
+  set_tests_properties(slurm_tank PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
 endif()
 basintwin_slurm_test(slurm_backend DEPS basintwin::server_slurm basintwin::server_storage)

@@ -11,9 +11,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -70,20 +72,57 @@ std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id, const std::filesy
   return jobs;
 }
 
-// The F11 catalogue case, with changes.
-json f11_spec(const std::function<void(json&)>& change = {}) {
+// A catalogue case, with changes.
+json catalogue_spec(const std::string& name, const std::function<void(json&)>& change = {}) {
   const auto r = testing::run_process(testing::project_binary("basintwin-server"),
                                       {"cases", "--output", "json"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   for (const auto& c : json::parse(r.out)) {
-    if (c.at("name") == "F11") {
+    if (c.at("name") == name) {
       json spec = c.at("spec");
       if (change) change(spec);
       return spec;
     }
   }
-  ADD_FAILURE() << "no F11 in the catalogue";
+  ADD_FAILURE() << "no " << name << " in the catalogue";
   return {};
+}
+
+// The F11 catalogue case, with changes.
+json f11_spec(const std::function<void(json&)>& change = {}) { return catalogue_spec("F11", change); }
+
+// F14 in the OpenFOAM tank (docs/cfd.md), wave-only, on a coarse mesh, focused at the end of a
+// short run. The flap is the emulated one: this is about the job, not the flap, and the moving
+// mesh costs 4.5 times as much per step.
+json tank_spec(double duration, int ranks) {
+  return catalogue_spec("F14", [&](json& s) {
+    s.erase("floater");
+    s.erase("initial_offset");
+    s["name"] = "F14tank";
+    s["duration"] = duration;
+    s["wave"]["focus_time"] = duration;
+    s["solver"] = {{"kind", "openfoam"}, {"mesh", "M20H2"}, {"ranks", ranks}, {"flap", "emulated"}};
+    s["gauges"] = {"WG9"};
+  });
+}
+
+// The columns of a CSV with a header line.
+std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> columns;
+  if (!std::getline(in, line)) return columns;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (std::size_t i = 0; i < names.size() && std::getline(row, cell, ','); ++i) {
+      columns[names[i]].push_back(std::stod(cell));
+    }
+  }
+  return columns;
 }
 
 // A slower F11: 120 s simulated (the longest its 120 frequencies allow without the group
@@ -463,6 +502,64 @@ TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
     EXPECT_NE(r.exit_code, 0) << c.message;
     EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
   }
+}
+
+// A tank run with 2 ranks is one Slurm job of 2 tasks (--ntasks 2, one CPU each) whose worker
+// starts the solver with mpirun on the job's own allocation (no --oversubscribe, which it
+// needs only outside a job); its channels come back as any run's. A run asking for more ranks than a node has CPUs fails at once, naming the field
+// (its job would pend forever). The coarse F14 tank (M20H2, 880 cells), 15 s to the group's
+// focus: about 15 s of two cores here (much more wall time on a loaded machine: MPI ranks
+// wait for each other by spinning).
+TEST_F(SlurmExecutorTest, TankRunIsOneJobOfItsRanks) {
+  ASSERT_TRUE(std::filesystem::exists("/usr/bin/interIsoFoam"))
+      << "OpenFOAM is not installed (scripts/dev installs the Debian package openfoam)";
+  ASSERT_GE(node_cpus(), 2) << "the 2-rank tank needs a node of 2 CPUs";
+  start();
+  constexpr double kDuration = 15.0;
+  const json spec = tank_spec(kDuration, 2);
+  const auto id = submit(spec).at(0);
+  const json run = wait_run(id, finished, 300s);
+  ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
+  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  ASSERT_EQ(jobs.size(), 1u) << "one job per run";
+  EXPECT_EQ(jobs[0].state, "COMPLETED");
+  const auto job = testing::run_process("/usr/bin/scontrol", {"show", "job", "-o", jobs[0].job_id});
+  EXPECT_NE(job.out.find(" NumTasks=2 "), std::string::npos) << job.out;
+  const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
+  const auto solver = out.find("mpirun -np 2");
+  ASSERT_NE(solver, std::string::npos) << out;
+  const std::string line = out.substr(solver, out.find('\n', solver) - solver);
+  EXPECT_EQ(line.find("--oversubscribe"), std::string::npos)
+      << "the solver takes the job's allocation: " << line;
+
+  const auto series = temp_path() / "tank.csv";
+  cli({"series", std::to_string(id), "--out", series.string()});
+  const auto columns = read_csv(series);
+  ASSERT_EQ(columns.count("eta.WG9"), 1u);
+  ASSERT_EQ(columns.count("paddle.stroke"), 1u);
+  const auto& eta = columns.at("eta.WG9");
+  const auto& stroke = columns.at("paddle.stroke");
+  const double rate = spec.value("output_rate_hz", 0.0);
+  ASSERT_GT(rate, 0.0) << spec.dump();
+  EXPECT_EQ(eta.size(), static_cast<std::size_t>(std::lround(kDuration * rate)) + 1);
+  double max_eta = 0.0, max_stroke = 0.0;
+  for (double v : eta) max_eta = std::max(max_eta, std::abs(v));
+  for (double v : stroke) max_stroke = std::max(max_stroke, std::abs(v));
+  // The flap moves and the group reaches WG9 (6.98 m from the flap, 0.75 m before the focus):
+  // the engine's crest there is 0.26 m and the coarse tank's lower (0.17 m at M40H4,
+  // docs/cfd.md); a tank that blew up, stayed still or read its gauges wrongly is far off.
+  EXPECT_GT(max_stroke, 0.05);
+  EXPECT_GT(max_eta, 0.05);
+  EXPECT_LT(max_eta, 0.4);
+
+  // More ranks than one node's CPUs: FAILED without a job.
+  const auto too_many = submit(tank_spec(kDuration, node_cpus() + 1)).at(0);
+  const json failed = wait_run(too_many, finished, 30s);
+  EXPECT_EQ(failed.value("state", ""), "failed");
+  EXPECT_NE(failed.value("error", "").find("solver.ranks = " + std::to_string(node_cpus() + 1)),
+            std::string::npos)
+      << failed.dump();
+  EXPECT_TRUE(jobs_of_run(too_many, data_dir()).empty());
 }
 
 }  // namespace
