@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/api/summary.hpp"
+
 namespace basintwin::server {
 
 v1::RunState to_proto(RunState state) {
@@ -127,7 +129,12 @@ void to_proto(const DecompositionRecord& record, const std::vector<ChannelInfo>&
   for (const auto id : record.run_ids) out->add_run_ids(id);
   for (const double phase : record.phases_deg) out->add_phases_deg(phase);
   out->set_analyzer_version(record.analyzer_version);
+  // summary_json is deprecated (runs.proto) and still filled for one release.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
   out->set_summary_json(record.summary_json);
+#pragma GCC diagnostic pop
+  summary_from_json(record.summary_json, out->mutable_summary());
   for (const auto& part : parts) to_proto(part, out->add_parts());
   out->set_finished_at_unix_ms(record.finished_at.value_or(0));
   out->set_error(record.error);

@@ -166,8 +166,7 @@ TEST_F(ServerEngine, F11PairDecompositionEqualsOfflineDecompose) {
   status = runs_->GetDecomposition(context().get(), get, &decomposition);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ASSERT_EQ(decomposition.state(), v1::DECOMPOSITION_STATE_SUCCEEDED);
-  const auto summary = nlohmann::json::parse(decomposition.summary_json());
-  EXPECT_FALSE(summary.at("channels").empty());
+  EXPECT_GT(decomposition.summary().channels_size(), 0);
 
   v1::StreamDecompositionRequest parts_request;
   parts_request.set_batch_id(submitted.batch().id());

@@ -29,8 +29,11 @@
 
 #include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/analysis/spectral.hpp"
+#include "engine/io/csv.hpp"
+#include "tests/testing/closeness.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -825,6 +828,66 @@ std::vector<double> values_of(const std::string& csv) {
 // a simulation and compares with one sampled differently; HTTP equals gRPC; the metrics
 // equal engine/analysis compare_series of the same samples resampled in the test; errors
 // name the CSV line, the size limit is 413, runs without a common span are 409.
+TEST_F(ServerHttpTest, TheTypedSummaryOverHttpEqualsGrpcAndTheOfflineAnalysis) {
+  // The shipped server's analyzer (engine/analysis) decomposes an uploaded crest/trough pair
+  // of A cos(2 pi t) +- ... : crest x0 = A c1 + A^2 c2, trough x180 = -A c1 + A^2 c2, so the
+  // odd part is A c1 and the even part A^2 c2 (docs/analysis.md). Its typed summary
+  // (runs.proto DecompositionSummary) must be the same over HTTP and gRPC, and carry the
+  // numbers engine/analysis summarize gives offline for the same records.
+  auto server = start_shipped();
+  constexpr double kAmplitude = 0.2;
+  const std::string crest = sine_csv(kAmplitude, 0.0, 0.01, 400);
+  const std::string trough = sine_csv(-kAmplitude, 0.0, 0.01, 400);
+  const HttpReply first = post("/api/v1/uploads?case=basin-7&phase=0&kind=PAIR", crest);
+  ASSERT_EQ(first.status, 200) << first.body;
+  const std::string batch_id = first.parsed().at("batch").at("id");
+  const HttpReply second = post("/api/v1/uploads?case=basin-7&phase=180&batch=" + batch_id, trough);
+  ASSERT_EQ(second.status, 200) << second.body;
+  const HttpReply over_http = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
+  ASSERT_EQ(over_http.status, 200) << over_http.body << server->log();
+
+  auto stub = grpc_stub();
+  grpc::ClientContext context;
+  set_deadline(context);
+  v1::GetDecompositionRequest request;
+  request.set_batch_id(std::stoll(batch_id));
+  v1::Decomposition over_grpc;
+  ASSERT_TRUE(stub->GetDecomposition(&context, request, &over_grpc).ok());
+  expect_same_fields(over_http.parsed(), json::parse(to_json(over_grpc)), "decomposition");
+  const json typed_http = over_http.parsed().at("summary");
+  expect_same_fields(typed_http, json::parse(to_json(over_grpc.summary())), "summary");
+
+  // Offline: the same records through engine/analysis, as the server's analyzer runs them.
+  const io::TimeSeriesTable x0 = io::parse_csv(crest, "crest");
+  const io::TimeSeriesTable x180 = io::parse_csv(trough, "trough");
+  const std::vector<analysis::PhaseMember> members{{"crest", &x0}, {"trough", &x180}};
+  const auto offline = analysis::summarize(analysis::decompose(members, {}));
+  const v1::DecompositionSummary& summary = over_grpc.summary();
+  ASSERT_EQ(summary.channels_size(), 1);
+  ASSERT_EQ(offline.size(), 1u);
+  const auto& channel = summary.channels(0);
+  EXPECT_EQ(channel.channel(), "eta.WG1");
+  EXPECT_EQ(channel.unit(), "m");
+  EXPECT_FALSE(channel.negligible());
+  // The server's time grid is start + i dt from the upload's estimated step, the offline one
+  // the CSV's times: both decompose the same samples; 1e-12 allows for the step's rounding.
+  constexpr double kSameAnalysis = 1e-12;
+  EXPECT_CLOSE(channel.baseline(), offline[0].baseline, kSameAnalysis, 1e-15);
+  ASSERT_EQ(channel.parts_size(), static_cast<int>(offline[0].parts.size()));
+  for (int p = 0; p < channel.parts_size(); ++p) {
+    const auto& want = offline[0].parts[static_cast<std::size_t>(p)];
+    const auto& got = channel.parts(p);
+    EXPECT_EQ(got.part(), want.part);
+    EXPECT_CLOSE(got.peak(), want.peak.peak, kSameAnalysis, 1e-15) << want.part;
+    ASSERT_TRUE(got.has_ratio_to_odd()) << want.part;
+    EXPECT_CLOSE(got.ratio_to_odd(), want.peak.ratio_to_odd, kSameAnalysis, 1e-15) << want.part;
+  }
+  // The closed form: the odd peak is A (at t = 0, a sample), and over HTTP the ratio is a
+  // JSON number under its lowerCamelCase name.
+  EXPECT_CLOSE(channel.parts(0).peak(), kAmplitude, 1e-12, 0.0);
+  EXPECT_EQ(typed_http.at("channels").at(0).at("parts").at(0).at("ratioToOdd"), 1.0);
+}
+
 TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAnalysis) {
   auto server = start({"--max-upload-samples", "500"});
   constexpr double kAmplitude = 0.2;
