@@ -3,7 +3,7 @@
 # own machines.
 basintwin_add_library(basintwin_cli ALIAS cli
   SOURCES app.cpp client.cpp status.cpp options.cpp output.cpp progress.cpp csv.cpp
-          summary.cpp cases_command.cpp submit_commands.cpp run_commands.cpp
+          decomposition_summary.cpp cases_command.cpp submit_commands.cpp run_commands.cpp
           result_commands.cpp upload_commands.cpp calibration_commands.cpp
           retention_commands.cpp
   DEPS basintwin::proto CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -6,14 +6,15 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "client-cli/commands.hpp"
 #include "client-cli/csv.hpp"
+#include "client-cli/decomposition_summary.hpp"
 #include "client-cli/exit_codes.hpp"
 #include "client-cli/output.hpp"
 #include "client-cli/progress.hpp"
-#include "client-cli/summary.hpp"
 #include "tests/testing/closeness.hpp"
 
 namespace basintwin::cli {
@@ -196,82 +197,113 @@ TEST(CliChunks, AssembleChannelsInOrderAndRejectGaps) {
   EXPECT_THROW(append_chunk(series, chunk("c", 3, {1})), CliError);
 }
 
-TEST(CliSummary, PeaksRelativeToTheOddPeakPerChannel) {
-  // odd = 2 cos, even = -0.5 at its extreme: |even| / |odd| = 0.25 exactly.
-  const std::vector<Series> parts{{"eta.WG9.odd", 0, 0.1, {0.0, 2.0, -1.0}},
-                                  {"eta.WG9.even", 0, 0.1, {0.1, -0.5, 0.2}},
-                                  {"surge.odd", 0, 0.1, {0.0, 0.0}},
-                                  {"surge.even", 0, 0.1, {0.3, 0.0}},
-                                  {"unrelated", 0, 0.1, {9.0}}};
-  const auto summary = summarize_parts(parts);
-  ASSERT_EQ(summary.size(), 2u);
-  EXPECT_EQ(summary[0].channel, "eta.WG9");
-  EXPECT_EQ(summary[0].reference, "odd");
-  EXPECT_EQ(summary[0].peaks.at("odd"), 2.0);
-  EXPECT_EQ(summary[0].relative.at("even"), 0.25);
-  EXPECT_EQ(summary[0].relative.at("odd"), 1.0);
-  // A zero odd peak gives no ratio rather than inf.
-  EXPECT_TRUE(summary[1].relative.empty());
-  std::ostringstream out;
-  print_summary_table(out, summary);
-  EXPECT_NE(out.str().find("eta.WG9  odd"), std::string::npos);
-  EXPECT_NE(out.str().find("0.250"), std::string::npos);
-  EXPECT_EQ(to_json(summary)[0]["relative"]["even"], 0.25);
+// A typed summary as the server sends it (DecompositionSummary): the numbers are the server's
+// and the CLI shows them as they are.
+v1::PartPeak* add_part(v1::ChannelSummary* c, const std::string& part, double peak,
+                       std::optional<double> ratio) {
+  auto* p = c->add_parts();
+  p->set_part(part);
+  p->set_valid(true);
+  p->set_peak(peak);
+  if (ratio) p->set_ratio_to_odd(*ratio);
+  return p;
 }
 
-TEST(CliSummary, MeanCarryingPartsAreMeasuredFromTheServersBaseline) {
-  // A line tension with 66.7 N pretension: the even part sits at 66.7 + up to 2 N of drift.
-  const std::vector<Series> parts{{"tension.ML1.odd", 0, 0.1, {0.0, 8.0, -4.0}},
-                                  {"tension.ML1.even", 0, 0.1, {66.7, 68.7, 66.9}},
-                                  {"tension.ML1.even_super", 0, 0.1, {0.0, 0.4, -0.2}}};
-  const auto server = nlohmann::json::parse(
-      R"({"channels": [{"channel": "tension.ML1", "baseline": 66.7}]})");
-  const auto summary = summarize_parts(parts, server);
-  ASSERT_EQ(summary.size(), 1u);
-  EXPECT_EQ(summary[0].baseline, 66.7);
-  EXPECT_NEAR(summary[0].peaks.at("even"), 2.0, 1e-12);  // not 68.7
-  EXPECT_EQ(summary[0].peaks.at("even_super"), 0.4);    // zero-mean parts from 0
-  EXPECT_NEAR(summary[0].relative.at("even"), 0.25, 1e-12);
-  // No summary from the server (or an unreadable one): measured from 0.
-  EXPECT_EQ(summarize_parts(parts, nlohmann::json())[0].peaks.at("even"), 68.7);
-  EXPECT_EQ(to_json(summary)[0]["baseline"], 66.7);
+TEST(CliSummary, RowsAreTheServersPeaksAndRatios) {
+  v1::DecompositionSummary summary;
+  auto* wg9 = summary.add_channels();
+  wg9->set_channel("eta.WG9");
+  wg9->set_unit("m");
+  wg9->set_complete(true);
+  add_part(wg9, "odd", 2.0, 1.0);
+  add_part(wg9, "even", 0.5, 0.25);
+  auto* surge = summary.add_channels();
+  surge->set_channel("surge");
+  surge->set_complete(true);
+  add_part(surge, "odd", 0.0, std::nullopt);  // a zero odd peak: the server gives no ratio
+  add_part(surge, "even", 0.3, std::nullopt);
+  const auto rows = summary_rows(summary);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].channel, "eta.WG9");
+  EXPECT_EQ(rows[0].reference, "odd");
+  EXPECT_EQ(rows[0].peaks.at("odd"), 2.0);
+  EXPECT_EQ(rows[0].relative.at("even"), 0.25);
+  EXPECT_EQ(rows[0].relative.at("odd"), 1.0);
+  EXPECT_TRUE(rows[1].relative.empty());
+  std::ostringstream out;
+  print_summary_table(out, rows);
+  EXPECT_NE(out.str().find("eta.WG9  odd"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("0.250"), std::string::npos);
+  EXPECT_NE(out.str().find("2 m"), std::string::npos) << out.str();
+  EXPECT_EQ(to_json(rows)[0]["relative"]["even"], 0.25);
+  // --channels surge.even keeps that part and its channel; the reference peak is still the
+  // odd peak the ratios are relative to.
+  const auto picked = summary_rows(summary, {"eta.WG9.even"});
+  ASSERT_EQ(picked.size(), 1u);
+  EXPECT_EQ(picked[0].peaks.size(), 1u);
+  EXPECT_EQ(picked[0].relative.at("even"), 0.25);
+  EXPECT_EQ(picked[0].reference_peak, 2.0);
 }
 
 TEST(CliSummary, RoundOffChannelsTheServerFlagsGetNoRatios) {
-  // The server's summary says sway is round-off beside surge (engine/analysis summarize:
-  // ChannelSummary::negligible), and that heave's odd part is round-off (a null ratio).
-  const std::vector<Series> parts{{"surge.odd", 0, 0.1, {0.0, 0.08}},
-                                  {"surge.even", 0, 0.1, {0.0, 0.03}},
-                                  {"sway.odd", 0, 0.1, {0.0, 9e-16}},
-                                  {"sway.even", 0, 0.1, {0.0, 1.8e-15}},
-                                  {"heave.odd", 0, 0.1, {0.0, 1e-19}},
-                                  {"heave.even", 0, 0.1, {0.0, 0.01}}};
-  const auto server = nlohmann::json::parse(R"({"channels": [
-      {"channel": "surge", "baseline": 0, "negligible": false, "unit": "m",
-       "parts": {"odd": {"peak": 0.08, "ratio_to_odd": 1.0}}},
-      {"channel": "sway", "baseline": 0, "negligible": true,
-       "parts": {"odd": {"peak": 9e-16, "ratio_to_odd": null}}},
-      {"channel": "heave", "baseline": 0, "negligible": false,
-       "parts": {"odd": {"peak": 1e-19, "ratio_to_odd": null}}}]})");
-  const auto summary = summarize_parts(parts, server);
-  ASSERT_EQ(summary.size(), 3u);
-  EXPECT_FALSE(summary[0].negligible);
-  EXPECT_NEAR(summary[0].relative.at("even"), 0.375, 1e-12);
-  EXPECT_TRUE(summary[1].negligible);
-  EXPECT_TRUE(summary[1].relative.empty());
-  EXPECT_EQ(summary[1].peaks.at("even"), 1.8e-15);  // the peaks are still shown
-  EXPECT_FALSE(summary[2].negligible);
-  EXPECT_TRUE(summary[2].no_ratios);
-  EXPECT_TRUE(summary[2].relative.empty());
+  // The server says sway is round-off beside surge (engine/analysis summarize:
+  // ChannelSummary::negligible): no ratios, the peaks still shown.
+  v1::DecompositionSummary summary;
+  auto* surge = summary.add_channels();
+  surge->set_channel("surge");
+  surge->set_unit("m");
+  add_part(surge, "odd", 0.08, 1.0);
+  add_part(surge, "even", 0.03, 0.375);
+  auto* sway = summary.add_channels();
+  sway->set_channel("sway");
+  sway->set_negligible(true);
+  add_part(sway, "odd", 9e-16, std::nullopt);
+  add_part(sway, "even", 1.8e-15, std::nullopt);
+  auto* tension = summary.add_channels();
+  tension->set_channel("tension.ML1");
+  tension->set_baseline(66.7);
+  add_part(tension, "odd", 8.0, 1.0);
+  add_part(tension, "even", 2.0, 0.25)->set_reference(66.7);
+  auto* empty = tension->add_parts();  // every sample NaN: no peak
+  empty->set_part("even_super");
+  const auto rows = summary_rows(summary);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_TRUE(rows[1].negligible);
+  EXPECT_TRUE(rows[1].relative.empty());
+  EXPECT_EQ(rows[1].peaks.at("even"), 1.8e-15);
+  EXPECT_EQ(rows[2].baseline, 66.7);
+  EXPECT_EQ(rows[2].peaks.count("even_super"), 0u);
   std::ostringstream out;
-  print_summary_table(out, summary);
-  EXPECT_NE(out.str().find("sway     round-off"), std::string::npos) << out.str();
-  EXPECT_EQ(out.str().find("2.000"), std::string::npos) << out.str();  // no 200 % of round-off
-  EXPECT_EQ(to_json(summary)[1]["negligible"], true);
-  // The reference peak carries the server's unit (rows of m, deg, N and N m share a column).
+  print_summary_table(out, rows);
+  EXPECT_NE(out.str().find("sway         round-off"), std::string::npos) << out.str();
   EXPECT_NE(out.str().find("0.08 m"), std::string::npos) << out.str();
-  EXPECT_EQ(to_json(summary)[0]["unit"], "m");
-  EXPECT_EQ(to_json(summary)[1]["unit"], "");  // the server named none
+  EXPECT_EQ(to_json(rows)[1]["negligible"], true);
+  EXPECT_EQ(to_json(rows)[1]["unit"], "");  // the server named none
+}
+
+TEST(CliSummary, TheTypedSummaryPrintsInTheStoredShape) {
+  // The stored summary's shape (server/bridge/summary_json.cpp): parts by name, null for a
+  // part with no peak and for numbers that are NaN or absent.
+  v1::DecompositionSummary summary;
+  summary.set_dt_s(0.005);
+  summary.set_samples(12001);
+  summary.mutable_filter()->set_cutoff_hz(std::nan(""));
+  auto* c = summary.add_channels();
+  c->set_channel("surge");
+  c->set_complete(false);
+  c->set_message("NaN in run 3");
+  add_part(c, "odd", 0.08, 1.0);
+  c->add_parts()->set_part("even");
+  c->mutable_free_superharmonic_packet()->set_group_time_s(30.0);
+  const auto j = summary_object(summary);
+  EXPECT_EQ(j["samples"], 12001);
+  EXPECT_TRUE(j["filter"]["cutoff_hz"].is_null());
+  const auto& ch = j["channels"][0];
+  EXPECT_EQ(ch["message"], "NaN in run 3");
+  EXPECT_EQ(ch["parts"]["odd"]["ratio_to_odd"], 1.0);
+  EXPECT_TRUE(ch["parts"]["even"].is_null());
+  EXPECT_TRUE(ch["free_superharmonic_packet"]["arrival_time_s"].is_null());
+  EXPECT_EQ(ch["free_superharmonic_packet"]["group_time_s"], 30.0);
 }
 
 TEST(CliCompare, UnitsAreShownAndRoundOffChannelsGetNoRatios) {
@@ -302,15 +334,6 @@ TEST(CliCompare, UnitsAreShownAndRoundOffChannelsGetNoRatios) {
   EXPECT_NE(text.find("round-off"), std::string::npos) << text;
   EXPECT_EQ(text.find("0.390"), std::string::npos) << text;  // sway's NRMSE is not shown
   EXPECT_NE(text.find("0.050"), std::string::npos) << text;  // surge's is
-}
-
-TEST(CliSummary, FourPhaseSetsAreRelativeToH1) {
-  const std::vector<Series> parts{
-      {"x.h0", 0, 1, {0.1}}, {"x.h1", 0, 1, {-4.0}}, {"x.h2", 0, 1, {1.0}}, {"x.h3", 0, 1, {0.2}}};
-  const auto summary = summarize_parts(parts);
-  ASSERT_EQ(summary.size(), 1u);
-  EXPECT_EQ(summary[0].reference, "h1");
-  EXPECT_EQ(summary[0].relative.at("h2"), 0.25);
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 #include <ctime>
 #include <ostream>
 
+#include "client-cli/decomposition_summary.hpp"
+
 namespace basintwin::cli {
 
 nlohmann::json parse_or_string(const std::string& text) {
@@ -94,6 +96,16 @@ std::string decomposition_state_name(v1::DecompositionState state) {
 }
 }  // namespace
 
+nlohmann::json summary_of(const v1::Decomposition& d) {
+  if (d.summary().channels_size() > 0) return summary_object(d.summary());
+  // A server whose analyzer writes a summary of another shape (or none) has no typed one;
+  // its JSON is shown as it is. summary_json is deprecated (runs.proto).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+  return parse_or_string(d.summary_json());
+#pragma GCC diagnostic pop
+}
+
 nlohmann::json to_json(const v1::Decomposition& d) {
   nlohmann::json parts = nlohmann::json::array();
   for (const auto& part : d.parts()) parts.push_back(to_json(part));
@@ -103,7 +115,7 @@ nlohmann::json to_json(const v1::Decomposition& d) {
           {"run_ids", std::vector<std::int64_t>(d.run_ids().begin(), d.run_ids().end())},
           {"phases_deg", std::vector<double>(d.phases_deg().begin(), d.phases_deg().end())},
           {"analyzer_version", d.analyzer_version()},
-          {"summary", parse_or_string(d.summary_json())},
+          {"summary", summary_of(d)},
           {"parts", parts},
           {"finished_at_unix_ms", d.finished_at_unix_ms()}};
 }

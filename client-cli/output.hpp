@@ -2,8 +2,8 @@
 // "JSON output") and aligned plain-text tables.
 //
 // JSON: the proto field names, int64 ids as JSON numbers (not the strings of the proto3
-// JSON mapping), enums as lowercase words ("succeeded", "pair", "measured"), spec_json and
-// summary_json parsed into objects ("spec", "summary"). New fields may be added; existing
+// JSON mapping), enums as lowercase words ("succeeded", "pair", "measured"), spec_json parsed
+// and the decomposition summary as objects ("spec", "summary"). New fields may be added; existing
 // ones keep their name, type and meaning.
 #pragma once
 
@@ -24,6 +24,9 @@ nlohmann::json to_json(const v1::Batch& batch);
 nlohmann::json to_json(const v1::CaseSummary& summary);
 nlohmann::json to_json(const v1::ChannelInfo& channel);
 nlohmann::json to_json(const v1::Decomposition& decomposition);
+// The decomposition's summary as a JSON object: the typed summary in the stored summary's
+// shape (decomposition_summary.hpp), or, from a server without one, its summary_json parsed.
+nlohmann::json summary_of(const v1::Decomposition& decomposition);
 
 // Parses JSON text from the server; text that is not JSON stays a string.
 nlohmann::json parse_or_string(const std::string& text);

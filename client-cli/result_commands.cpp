@@ -7,7 +7,7 @@
 #include "client-cli/commands.hpp"
 #include "client-cli/csv.hpp"
 #include "client-cli/output.hpp"
-#include "client-cli/summary.hpp"
+#include "client-cli/decomposition_summary.hpp"
 
 namespace basintwin::cli {
 
@@ -181,8 +181,9 @@ void register_result_commands(CLI::App& app, Session& session) {
       "ID is the batch id of a pair or four-phase batch (`submit --paired` prints it); --group\n"
       "picks the group of a multi-case or sweep batch. Parts: <channel>.odd, .even, .even_sub,\n"
       ".even_super; four-phase sets .h0 to .h3. --summary: per channel the peak of each part\n"
-      "relative to the peak of the odd part (h1 when there is no odd part), as the paper quotes\n"
-      "them.\n"
+      "relative to the peak of the odd part, as the paper quotes them: the server's summary,\n"
+      "computed when it decomposed the pair (--channels keeps the rows and columns of the\n"
+      "parts named).\n"
       "Exit code 8 while a member is unfinished, 6 when the analysis failed (its error is\n"
       "printed).\n"
       "Examples:\n"
@@ -235,15 +236,22 @@ void register_result_commands(CLI::App& app, Session& session) {
     }
     std::vector<std::string> parts;
     if (!names.empty()) parts = expand_parts(names, d);
-    const auto data =
-        client.stream_decomposition(batch_id, o.group, selection_of(parts, {}, {}, 1));
     if (!o.out.empty()) {
+      const auto data =
+          client.stream_decomposition(batch_id, o.group, selection_of(parts, {}, {}, 1));
       write_csv_file(o.out, data, session.io.out);
       report_written(session, o.out, data);
     }
     if (!o.summary) return;
-    const auto summary =
-        summarize_parts(data, nlohmann::json::parse(d.summary_json(), nullptr, false));
+    // The server's summary, computed when it decomposed the pair: nothing is downloaded or
+    // recomputed for it.
+    if (d.summary().channels_size() == 0) {
+      throw CliError(ExitCode::kNotFound,
+                     "the decomposition of batch " + std::to_string(batch_id) +
+                         " has no per-channel summary on this server (its analyzer gives "
+                         "none); its parts are there: --out parts.csv");
+    }
+    const auto summary = summary_rows(d.summary(), parts);
     if (session.options.output == OutputFormat::kJson) {
       const auto g = static_cast<std::size_t>(d.group_index());
       print_json(session.io.out,
@@ -253,12 +261,11 @@ void register_result_commands(CLI::App& app, Session& session) {
                   {"case_name", g < groups.cases.size() ? groups.cases[g] : ""},
                   {"run_ids", std::vector<std::int64_t>(d.run_ids().begin(), d.run_ids().end())},
                   {"channels", to_json(summary)},
-                  {"server_summary", parse_or_string(d.summary_json())}});
+                  {"server_summary", summary_of(d)}});
       return;
     }
     session.io.out << "batch " << d.batch_id() << " " << group_phrase(d, groups)
-                   << ": peak of each part relative to the "
-                   << (summary.empty() ? "odd" : summary.front().reference) << " peak\n";
+                   << ": peak of each part relative to the odd peak\n";
     print_summary_table(session.io.out, summary);
   });
 }

@@ -15,6 +15,7 @@ add_dependencies(server_log_test basintwin-server-testbed)
 basintwin_add_test(server_http LABEL integration DEPS basintwin::proto basintwin::analysis gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(server_http_test basintwin-server-testbed basintwin-server)
 basintwin_add_test(cli_e2e LABEL integration TIMEOUT 900 DEPS basintwin::io nlohmann_json::nlohmann_json
+  SQLite::SQLite3
   ARGS --gtest_filter=-CliEndToEnd.TlsAgainstAPlaintextServerIsOneSentence)
 add_dependencies(cli_e2e_test basintwin basintwin-server basintwin-server-testbed)
 # Needs the system CA bundle and skips without it: its own entry, reported as skipped then.

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <bit>
@@ -295,6 +296,75 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
   const auto table = cli({"decomposition", batch_id, "--summary"});
   EXPECT_EQ(table.exit_code, 0);
   EXPECT_NE(table.out.find("even/ref"), std::string::npos) << table.out;
+}
+
+// The summary stored in the server's database (summaries.summary_json), read with SQLite
+// read-only beside the running server (WAL: a reader sees the last commit).
+json stored_summary(const std::filesystem::path& database, std::int64_t batch_id) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(database.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* statement = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db,
+                               "SELECT s.summary_json FROM summaries s JOIN decompositions d "
+                               "ON d.id = s.decomposition_id WHERE d.batch_id = ? AND "
+                               "d.group_index = 0",
+                               -1, &statement, nullptr),
+            SQLITE_OK)
+      << sqlite3_errmsg(db);
+  sqlite3_bind_int64(statement, 1, batch_id);
+  std::string text;
+  if (sqlite3_step(statement) == SQLITE_ROW) {
+    text = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(db);
+  return text.empty() ? json() : json::parse(text);
+}
+
+TEST_F(CliEndToEnd, SummaryIsTheSummaryTheServerStored) {
+  // `decomposition --summary` prints the server's typed summary (runs.proto
+  // DecompositionSummary), read from the summary the server stored when it decomposed the
+  // pair: every number equal, none recomputed by the CLI.
+  const json& pair = f11_pair();
+  const std::int64_t batch = pair["batch"]["id"].get<std::int64_t>();
+  const json stored = stored_summary(dir_->path() / "data" / "basintwin.db", batch);
+  ASSERT_TRUE(stored.is_object());
+  ASSERT_FALSE(stored["channels"].empty());
+  const auto batch_id = std::to_string(batch);
+  // The whole summary, as JSON: the typed message in the stored shape, field for field.
+  EXPECT_EQ(cli_json({"decomposition", batch_id})["summary"], stored);
+  const json summary = cli_json({"decomposition", batch_id, "--summary"});
+  EXPECT_EQ(summary["server_summary"], stored);
+  ASSERT_EQ(summary["channels"].size(), stored["channels"].size());
+  for (std::size_t c = 0; c < stored["channels"].size(); ++c) {
+    const json& want = stored["channels"][c];
+    const json& row = summary["channels"][c];
+    const std::string channel = want["channel"];
+    EXPECT_EQ(row["channel"], channel);
+    EXPECT_EQ(row["unit"], want["unit"]) << channel;
+    EXPECT_EQ(row["baseline"], want["baseline"]) << channel;
+    EXPECT_EQ(row["negligible"], want["negligible"]) << channel;
+    for (const auto& [part, p] : want["parts"].items()) {
+      ASSERT_TRUE(p.is_object()) << channel << "." << part;
+      EXPECT_EQ(row["peaks"][part], p["peak"]) << channel << "." << part;
+      if (p["ratio_to_odd"].is_null()) {
+        EXPECT_FALSE(row["relative"].contains(part)) << channel << "." << part;
+      } else {
+        EXPECT_EQ(row["relative"][part], p["ratio_to_odd"]) << channel << "." << part;
+      }
+    }
+  }
+  // --channels keeps the rows and columns of the parts named, with the server's numbers.
+  const json picked =
+      cli_json({"decomposition", batch_id, "--summary", "--channels", "surge.even_sub"});
+  ASSERT_EQ(picked["channels"].size(), 1u);
+  const auto surge = std::find_if(stored["channels"].begin(), stored["channels"].end(),
+                                  [](const json& c) { return c["channel"] == "surge"; });
+  ASSERT_NE(surge, stored["channels"].end());
+  EXPECT_EQ(picked["channels"][0]["peaks"],
+            json({{"even_sub", (*surge)["parts"]["even_sub"]["peak"]}}));
+  EXPECT_EQ(picked["channels"][0]["relative"]["even_sub"],
+            (*surge)["parts"]["even_sub"]["ratio_to_odd"]);
 }
 
 TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
