@@ -72,22 +72,29 @@ test("the pair page draws the paper's rows with data, spectra and summary", asyn
       p.counts.forEach((n, i) => assert.ok(n >= MIN_LINE_PIXELS, `${p.title}: series ${i} has ${n} pixels of its colour`));
     }
 
-    // The summary row of the response agrees with the decomposition's summary JSON.
+    // The summary row of the response shows the server's typed summary (runs.proto
+    // DecompositionSummary), which says what the deprecated summaryJson says.
     const decomposition = await api(server.base, "GET", `/api/v1/batches/${batch.id}/decomposition`);
+    const typed = decomposition.summary.channels.find((c) => c.channel === "surge");
+    const ratioOf = (name) => typed.parts.find((p) => p.part === name).ratioToOdd;
     const summary = JSON.parse(decomposition.summaryJson).channels.find((c) => c.channel === "surge");
+    for (const part of ["odd", "even", "even_sub", "even_super"]) {
+      assert.equal(ratioOf(part), summary.parts[part].ratio_to_odd, `surge.${part} ratio_to_odd`);
+    }
     const cells = await page.$$eval("#summary tr[data-channel=surge] td", (tds) => tds.map((td) => td.textContent));
     const pct = (ratio) => {
       const v = ratio * 100;
       return `${v.toFixed(Math.abs(v) >= 100 ? 0 : Math.abs(v) >= 10 ? 1 : 2)} %`;
     };
     // Columns: odd peak, at, even/odd, even sub/odd, even super/odd, free packet.
-    assert.equal(cells[3], pct(summary.parts.even_sub.ratio_to_odd));
-    assert.equal(cells[4], pct(summary.parts.even_super.ratio_to_odd));
+    assert.equal(cells[3], pct(ratioOf("even_sub")));
+    assert.equal(cells[4], pct(ratioOf("even_super")));
     // F11 is unidirectional, so sway is round-off beside surge (about 1e-15 m against 0.08 m):
     // the engine flags it negligible and the page gives it no ratios and no packet.
-    assert.equal(summary.negligible, false);
-    const sway = JSON.parse(decomposition.summaryJson).channels.find((c) => c.channel === "sway");
+    assert.equal(typed.negligible, false);
+    const sway = decomposition.summary.channels.find((c) => c.channel === "sway");
     assert.equal(sway.negligible, true, `sway: ${JSON.stringify(sway)}`);
+    assert.ok(sway.parts.every((p) => p.ratioToOdd === undefined), `sway has no ratios: ${JSON.stringify(sway)}`);
     const swayRow = await page.$eval("#summary tr[data-channel=sway]", (tr) => ({
       head: tr.querySelector("th").textContent,
       cells: [...tr.querySelectorAll("td")].map((td) => td.textContent),

@@ -84,11 +84,68 @@ export interface Decomposition {
   runIds: string[];
   phasesDeg: number[];
   analyzerVersion: string;
-  summaryJson: string;
+  // Deprecated (runs.proto): the same summary as JSON text; read `summary`.
+  summaryJson?: string;
+  // The server's summary of the parts (runs.proto DecompositionSummary).
+  summary?: DecompositionSummary;
   parts: ChannelInfo[];
   finishedAtUnixMs: string;
   // Why a decomposition FAILED (newer servers); absent or empty otherwise.
   error?: string;
+}
+
+// Numbers of the summary: protobuf's JSON mapping writes NaN as the string "NaN", and
+// leaves out optional numbers that are absent (a ratio that means nothing).
+export type SummaryNumber = number | string | null | undefined;
+
+export interface PartPeak {
+  part: string; // "odd", "even", "even_sub", "even_super", "h0" .. "h3"
+  valid: boolean; // false: every sample NaN, no peak
+  peak: SummaryNumber;
+  reference: SummaryNumber;
+  valueAtPeak: SummaryNumber;
+  timeS: SummaryNumber;
+  ratioToOdd?: SummaryNumber; // absent when the ratio means nothing
+  nanCount: string;
+}
+
+export interface ChannelSummary {
+  channel: string;
+  unit: string;
+  complete: boolean;
+  message: string;
+  baseline: SummaryNumber;
+  // Round-off beside the other channels of its unit (engine/analysis summarize): no ratios.
+  negligible: boolean;
+  parts: PartPeak[];
+  freeSuperharmonicPacket?: {
+    found: boolean;
+    arrivalTimeS?: SummaryNumber;
+    envelopePeak?: SummaryNumber;
+    delayAfterGroupS?: SummaryNumber;
+    groupTimeS: SummaryNumber;
+  };
+}
+
+export interface DecompositionSummary {
+  fourPhase: boolean;
+  dtS: SummaryNumber;
+  samples: string;
+  startTimeS: SummaryNumber;
+  filter?: {
+    cutoffHz: SummaryNumber;
+    transitionWidthHz: SummaryNumber;
+    peakFrequencyHz: SummaryNumber;
+    peakFrequencySource: string;
+    kind: string;
+  };
+  channels: ChannelSummary[];
+  skippedChannels: string[];
+}
+
+// A finite number of the summary, or undefined ("NaN", null, absent).
+export function summaryNumber(v: SummaryNumber): number | undefined {
+  return typeof v === "number" && Number.isFinite(v) ? v : undefined;
 }
 
 export interface CaseSummary {

@@ -21,7 +21,7 @@ __path__ = extend_path(__path__, __name__)
 from basintwin.errors import BasinTwinError, field_of, fields_of  # noqa: E402
 from basintwin.records import (  # noqa: E402
     BATCH_KINDS, FINAL_STATES, RUN_STATES, Batch, Case, CaseValidation, Channel, Comparison,
-    Decomposition, Run, Spectrum, Submission, Upload)
+    Decomposition, Run, Spectrum, Submission, Upload, summary_dict)
 from basintwin.series import Series, read_csv, to_dataframe, unit_of, write_csv  # noqa: E402
 from basintwin.client import DEFAULT_SERVER, FOUR_PHASES, PAIR_PHASES, Client  # noqa: E402
 
@@ -31,7 +31,7 @@ __all__ = [
     "Client", "BasinTwinError", "field_of", "fields_of",
     "Run", "Batch", "Case", "CaseValidation", "Channel", "Comparison", "Decomposition",
     "Spectrum",
-    "Submission", "Upload", "Series",
+    "Submission", "Upload", "Series", "summary_dict",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS", "DEFAULT_SERVER", "PAIR_PHASES", "FOUR_PHASES",
     "read_csv", "write_csv", "to_dataframe", "unit_of",
 ]

@@ -539,7 +539,8 @@ class Client:
             f"reading the decomposition of batch {batch_id} group {group}"))
 
     def summary(self, batch: BatchLike, group: int = 0) -> Dict[str, Any]:
-        """The server's summary of a decomposition (``summary_json`` parsed): per channel the
+        """The server's summary of a decomposition (its typed ``summary`` as a dict, in the
+        shape of the stored summary; records.summary_dict): per channel the
         peak of each part, its time and ratio to the odd peak, the free superharmonic
         packet's arrival; the filter; the members."""
         return self.decomposition(batch, group).summary

@@ -1,12 +1,13 @@
 """Plain Python records of what the server returns: runs, batches, cases, channels,
 decompositions. Field names and meanings are those of proto/basintwin/v1/*.proto and of the
 CLI's stable JSON (docs/cli.md): enums as lowercase words ("succeeded", "pair"), JSON text
-fields parsed (``spec_json`` -> ``spec``, ``summary_json`` -> ``summary``), times of day in
-Unix milliseconds (0 when not reached)."""
+fields parsed (``spec_json`` -> ``spec``), the typed decomposition summary as a dict
+(``summary``), times of day in Unix milliseconds (0 when not reached)."""
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
@@ -16,7 +17,7 @@ from basintwin._generated import catalog_pb2, runs_pb2
 
 __all__ = [
     "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload", "Spectrum",
-    "CaseValidation", "Comparison",
+    "CaseValidation", "Comparison", "summary_dict",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS",
 ]
 
@@ -161,6 +162,65 @@ class Case:
             explicit_spec=_parse_json(explicit_spec_json) if explicit_spec_json else None)
 
 
+def _number(value: float) -> Optional[float]:
+    """JSON's summary has no NaN: None stands for it (and for absent numbers)."""
+    return value if math.isfinite(value) else None
+
+
+def summary_dict(m: runs_pb2.DecompositionSummary) -> Dict[str, Any]:
+    """The server's typed summary (``basintwin.v1.DecompositionSummary``) as the dict of the
+    stored summary's shape (snake_case keys, ``parts`` by name, ``None`` for a part with no
+    peak and for NaN or absent numbers): the dict ``summary_json`` parsed gives, so code
+    written against it keeps working."""
+    def optional(message, name: str) -> Optional[float]:
+        return _number(getattr(message, name)) if message.HasField(name) else None
+
+    channels = []
+    for c in m.channels:
+        channel: Dict[str, Any] = {
+            "channel": c.channel, "complete": c.complete, "baseline": _number(c.baseline),
+            "negligible": c.negligible, "unit": c.unit}
+        if not c.complete:
+            channel["message"] = c.message
+        channel["nans"] = [{"member": n.member, "count": n.count, "first_index": n.first_index,
+                            "first_time_s": _number(n.first_time_s)} for n in c.nans]
+        channel["parts"] = {
+            p.part: ({"peak": _number(p.peak), "reference": _number(p.reference),
+                      "value_at_peak": _number(p.value_at_peak), "time_s": _number(p.time_s),
+                      "ratio_to_odd": optional(p, "ratio_to_odd"), "nan_count": p.nan_count}
+                     if p.valid else None)
+            for p in c.parts}
+        f = c.free_superharmonic_packet
+        channel["free_superharmonic_packet"] = {
+            "found": f.found, "arrival_time_s": optional(f, "arrival_time_s"),
+            "envelope_peak": optional(f, "envelope_peak"),
+            "group_time_s": _number(f.group_time_s),
+            "delay_after_group_s": optional(f, "delay_after_group_s")}
+        channels.append(channel)
+    f = m.filter
+    return {
+        "four_phase": m.four_phase, "dt_s": _number(m.dt_s), "samples": m.samples,
+        "start_time_s": _number(m.start_time_s),
+        "filter": {"cutoff_hz": _number(f.cutoff_hz),
+                   "transition_width_hz": _number(f.transition_width_hz),
+                   "peak_frequency_hz": _number(f.peak_frequency_hz),
+                   "peak_frequency_source": f.peak_frequency_source, "kind": f.kind},
+        "members": [{"name": x.name, "start_time_s": _number(x.start_time_s),
+                     "samples": x.samples, "trimmed_start": x.trimmed_start,
+                     "trimmed_end": x.trimmed_end} for x in m.members],
+        "channels": channels,
+        "skipped_channels": list(m.skipped_channels),
+    }
+
+
+def _decomposition_summary(m: runs_pb2.Decomposition) -> Dict[str, Any]:
+    if m.summary.channels:
+        return summary_dict(m.summary)
+    # A server whose analyzer gives no typed summary (or an older one): the deprecated JSON.
+    summary = _parse_json(m.summary_json)
+    return summary if isinstance(summary, dict) else {"text": summary}
+
+
 @dataclass(frozen=True)
 class Decomposition:
     """The harmonic decomposition of one group of a pair, four-phase or sweep batch."""
@@ -170,7 +230,7 @@ class Decomposition:
     run_ids: List[int]  # member runs, in phase order
     phases_deg: List[float]
     analyzer_version: str
-    summary: Dict[str, Any] = field(repr=False)  # the server's summary_json, parsed
+    summary: Dict[str, Any] = field(repr=False)  # the server's summary (summary_dict)
     # "<channel>.odd", ".even", ".even_sub", ".even_super"; four-phase sets ".h0" to ".h3"
     parts: List[Channel] = field(repr=False)
     finished_at_unix_ms: int
@@ -182,13 +242,13 @@ class Decomposition:
 
     @classmethod
     def from_proto(cls, m: runs_pb2.Decomposition) -> "Decomposition":
-        summary = _parse_json(m.summary_json)
+        summary = _decomposition_summary(m)
         return cls(
             batch_id=m.batch_id, group_index=m.group_index,
             state=_enum_word(runs_pb2.DecompositionState, m.state, "DECOMPOSITION_STATE_"),
             run_ids=list(m.run_ids), phases_deg=list(m.phases_deg),
             analyzer_version=m.analyzer_version,
-            summary=summary if isinstance(summary, dict) else {"text": summary},
+            summary=summary,
             parts=[Channel.from_proto(p) for p in m.parts],
             finished_at_unix_ms=m.finished_at_unix_ms, error=m.error)
 

@@ -4,6 +4,7 @@ assembly, the CSV format, records, and the checks made before anything is sent."
 
 from __future__ import annotations
 
+import math
 import tempfile
 import unittest
 from pathlib import Path
@@ -204,6 +205,36 @@ class Records(unittest.TestCase):
         decomposition = basintwin.Decomposition.from_proto(runs_pb2.Decomposition(
             state=runs_pb2.DECOMPOSITION_STATE_PENDING, summary_json=""))
         self.assertEqual((decomposition.state, decomposition.summary), ("pending", {}))
+
+    def test_the_summary_dict_has_the_stored_shape(self):
+        # runs.proto DecompositionSummary as the stored summary's dict: parts by name, None
+        # for a part with no peak, for NaN and for an absent ratio.
+        summary = runs_pb2.DecompositionSummary(dt_s=0.005, samples=12001)
+        summary.filter.cutoff_hz = math.nan
+        surge = summary.channels.add(channel="surge", unit="m", complete=True, baseline=0.3)
+        surge.parts.add(part="odd", valid=True, peak=0.08, time_s=30.0, ratio_to_odd=1.0)
+        surge.parts.add(part="even", valid=True, peak=0.01, reference=0.3)
+        surge.parts.add(part="even_sub", valid=False)
+        surge.free_superharmonic_packet.group_time_s = 30.0
+        d = basintwin.Decomposition.from_proto(runs_pb2.Decomposition(
+            state=runs_pb2.DECOMPOSITION_STATE_SUCCEEDED, summary=summary,
+            summary_json='{"ignored": true}'))
+        self.assertEqual(d.summary["samples"], 12001)
+        self.assertIsNone(d.summary["filter"]["cutoff_hz"])
+        parts = d.summary["channels"][0]["parts"]
+        self.assertEqual(list(parts), ["odd", "even", "even_sub"])
+        self.assertEqual(parts["odd"]["ratio_to_odd"], 1.0)
+        self.assertIsNone(parts["even"]["ratio_to_odd"])
+        self.assertEqual(parts["even"]["reference"], 0.3)
+        self.assertIsNone(parts["even_sub"])
+        packet = d.summary["channels"][0]["free_superharmonic_packet"]
+        self.assertEqual((packet["found"], packet["arrival_time_s"], packet["group_time_s"]),
+                         (False, None, 30.0))
+        self.assertNotIn("message", d.summary["channels"][0])
+        # A server without a typed summary (an older one, or a test analyzer's own shape).
+        old = basintwin.Decomposition.from_proto(runs_pb2.Decomposition(
+            state=runs_pb2.DECOMPOSITION_STATE_SUCCEEDED, summary_json='{"eta": {"odd_peak": 1}}'))
+        self.assertEqual(old.summary, {"eta": {"odd_peak": 1}})
 
     def test_units_follow_the_design_names(self):
         expected = {"eta.WG9": "m", "paddle.stroke": "m", "surge.odd": "m", "heave": "m",

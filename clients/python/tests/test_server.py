@@ -199,6 +199,18 @@ class F11PairAgainstCli(unittest.TestCase):
         self.assertIsNone(sway["parts"]["odd"]["ratio_to_odd"])
         self.assertGreater(sway["parts"]["odd"]["peak"], 0.0)
 
+    def test_summary_is_the_typed_summary_the_server_stored(self):
+        # The dict comes from the typed DecompositionSummary; the deprecated summary_json
+        # carries the stored summary as text: the two say the same, number for number.
+        from basintwin._generated import runs_pb2
+        response = self.client._runs.GetDecomposition(
+            runs_pb2.GetDecompositionRequest(batch_id=self.submission.batch.id),
+            metadata=self.client._metadata, timeout=30)
+        self.assertTrue(response.summary.channels)
+        stored = json.loads(response.summary_json)
+        self.assertEqual(basintwin.summary_dict(response.summary), stored)
+        self.assertEqual(self.client.summary(self.submission), stored)
+
     def test_window_and_decimation_equal_the_cli(self):
         run = self.submission.runs[0]
         path = self.tmp / "window.csv"

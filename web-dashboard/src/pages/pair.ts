@@ -12,8 +12,10 @@ import {
   isFinal,
   listRuns,
   runSeries,
+  summaryNumber,
   type Batch,
   type Decomposition,
+  type DecompositionSummary,
   type Run,
   type Series,
 } from "../api";
@@ -50,38 +52,9 @@ export function phaseColor(deg: number, index: number): string {
   return PALETTE[(index + 2) % PALETTE.length]!;
 }
 
-interface SummaryPart {
-  peak: number | null;
-  reference: number | null;
-  value_at_peak: number | null;
-  time_s: number | null;
-  ratio_to_odd: number | null;
-}
-
-interface SummaryChannel {
-  channel: string;
-  complete: boolean;
-  baseline: number | null;
-  // Round-off beside the other channels of its unit (engine/analysis summarize): no ratios.
-  negligible?: boolean;
-  message?: string;
-  parts: { [part: string]: SummaryPart | null };
-  free_superharmonic_packet?: {
-    found: boolean;
-    arrival_time_s: number | null;
-    delay_after_group_s: number | null;
-  };
-}
-
-interface Summary {
-  four_phase?: boolean;
-  filter?: { cutoff_hz?: number; peak_frequency_hz?: number };
-  channels?: SummaryChannel[];
-}
-
-function summaryTable(summary: Summary, highlight: string[]): HTMLElement {
-  const channels = summary.channels ?? [];
-  const parts: PartName[] = summary.four_phase
+function summaryTable(summary: DecompositionSummary | undefined, highlight: string[]): HTMLElement {
+  const channels = summary?.channels ?? [];
+  const parts: PartName[] = summary?.fourPhase
     ? ["even", "even_sub", "even_super", "h0", "h1", "h2", "h3"]
     : ["even", "even_sub", "even_super"];
   const head = h(
@@ -94,9 +67,10 @@ function summaryTable(summary: Summary, highlight: string[]): HTMLElement {
     h("th", { scope: "col", title: "arrival of the free (spurious) superharmonic packet and its delay after the group" }, "Free super packet [s]"),
   );
   const rows = channels.map((c) => {
-    const odd = c.parts.odd;
+    const part = (name: string) => c.parts.find((p) => p.part === name && p.valid);
+    const odd = part("odd");
     const unit = unitOf(c.channel);
-    const packet = c.free_superharmonic_packet;
+    const packet = c.freeSuperharmonicPacket;
     return h(
       "tr",
       { class: highlight.includes(c.channel) ? "selected" : "", "data-channel": c.channel },
@@ -109,18 +83,20 @@ function summaryTable(summary: Summary, highlight: string[]): HTMLElement {
           ? h("span", { class: "muted", title: "round-off beside the other channels of its unit: its ratios mean nothing" }, " (round-off)")
           : null,
       ),
-      h("td", { class: "num" }, formatValue(odd?.peak, unit)),
-      h("td", { class: "num" }, formatValue(odd?.time_s)),
-      ...parts.map((p) => h("td", { class: "num" }, formatPercent(c.parts[p]?.ratio_to_odd))),
+      h("td", { class: "num" }, formatValue(summaryNumber(odd?.peak), unit)),
+      h("td", { class: "num" }, formatValue(summaryNumber(odd?.timeS))),
+      ...parts.map((p) => h("td", { class: "num" }, formatPercent(summaryNumber(part(p)?.ratioToOdd)))),
       h(
         "td",
         { class: "num" },
-        packet?.found ? `${formatValue(packet.arrival_time_s)} (+${formatValue(packet.delay_after_group_s)})` : "—",
+        packet?.found
+          ? `${formatValue(summaryNumber(packet.arrivalTimeS))} (+${formatValue(summaryNumber(packet.delayAfterGroupS))})`
+          : "—",
       ),
     );
   });
-  const cut = summary.filter?.cutoff_hz;
-  const fp = summary.filter?.peak_frequency_hz;
+  const cut = summaryNumber(summary?.filter?.cutoffHz);
+  const fp = summaryNumber(summary?.filter?.peakFrequencyHz);
   return h(
     "div",
     { class: "table-wrap" },
@@ -372,15 +348,9 @@ export function pairPage(state: PairView, nav: Navigator): Page {
     } catch (e) {
       plots.replaceChildren(notice("error", `could not load the series: ${(e as Error).message}`));
     }
-    let summary: Summary = {};
-    try {
-      summary = JSON.parse(d.summaryJson || "{}") as Summary;
-    } catch {
-      summary = {};
-    }
     summaryBox.replaceChildren(
       h("h2", { id: "summary-title" }, "Summary"),
-      summaryTable(summary, [response, gauge ?? ""]),
+      summaryTable(d.summary, [response, gauge ?? ""]),
     );
     await drawSpectra(d, response);
   };
