@@ -59,6 +59,24 @@ std::string ref_text(const v1::DecompositionRef& ref) {
   return "batch " + std::to_string(ref.batch_id()) + " group " + std::to_string(ref.group_index());
 }
 
+// The metrics of one compared channel or part in the stable JSON (docs/cli.md), without its
+// name: `compare` adds "channel", `compare --decompositions` "part", "channel" and "kind".
+nlohmann::json metrics_json(const v1::ChannelComparison& c) {
+  return {{"samples", c.samples()},
+          {"peak_a", c.peak_a()},
+          {"peak_b", c.peak_b()},
+          {"peak_ratio", c.peak_ratio()},
+          {"rms_diff", c.rms_diff()},
+          {"nrmse", c.nrmse()},
+          {"correlation", c.correlation()},
+          {"lag_s", c.lag_s()},
+          {"correlation_at_lag", c.correlation_at_lag()},
+          {"start_time_s", c.start_time_s()},
+          {"end_time_s", c.end_time_s()},
+          {"unit", c.unit()},
+          {"negligible", c.negligible()}};
+}
+
 // CompareDecompositions on the server: decomposition B against A part by part.
 void run_compare_decompositions(Session& session, const CompareOptions& o) {
   v1::CompareDecompositionsRequest request;
@@ -85,23 +103,10 @@ void run_compare_decompositions(Session& session, const CompareOptions& o) {
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json parts = nlohmann::json::array();
     for (const auto& p : response.parts()) {
-      const auto& c = p.comparison();
-      nlohmann::json row{{"part", p.part()},
-                         {"channel", p.channel()},
-                         {"kind", p.kind()},
-                         {"samples", c.samples()},
-                         {"peak_a", c.peak_a()},
-                         {"peak_b", c.peak_b()},
-                         {"peak_ratio", c.peak_ratio()},
-                         {"rms_diff", c.rms_diff()},
-                         {"nrmse", c.nrmse()},
-                         {"correlation", c.correlation()},
-                         {"lag_s", c.lag_s()},
-                         {"correlation_at_lag", c.correlation_at_lag()},
-                         {"start_time_s", c.start_time_s()},
-                         {"end_time_s", c.end_time_s()},
-                         {"unit", c.unit()},
-                         {"negligible", c.negligible()}};
+      nlohmann::json row = metrics_json(p.comparison());
+      row["part"] = p.part();
+      row["channel"] = p.channel();
+      row["kind"] = p.kind();
       if (o.series) {
         row["series"] = {{"start_time_s", p.start_time_s()},
                          {"dt_s", p.dt_s()},
@@ -241,20 +246,9 @@ void run_compare(Session& session, const CompareOptions& o) {
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json channels = nlohmann::json::array();
     for (const auto& c : response.comparisons()) {
-      channels.push_back({{"channel", c.channel()},
-                          {"samples", c.samples()},
-                          {"peak_a", c.peak_a()},
-                          {"peak_b", c.peak_b()},
-                          {"peak_ratio", c.peak_ratio()},
-                          {"rms_diff", c.rms_diff()},
-                          {"nrmse", c.nrmse()},
-                          {"correlation", c.correlation()},
-                          {"lag_s", c.lag_s()},
-                          {"correlation_at_lag", c.correlation_at_lag()},
-                          {"start_time_s", c.start_time_s()},
-                          {"end_time_s", c.end_time_s()},
-                          {"unit", c.unit()},
-                          {"negligible", c.negligible()}});
+      nlohmann::json row = metrics_json(c);
+      row["channel"] = c.channel();
+      channels.push_back(std::move(row));
     }
     print_json(session.io.out, {{"run_a", id_a}, {"run_b", id_b}, {"channels", channels}});
     return;

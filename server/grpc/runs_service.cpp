@@ -57,11 +57,6 @@ void append_chunks(const Channel& channel, int chunk_samples,
   } while (first < total);
 }
 
-bool is_final(v1::RunState state) {
-  return state == v1::RUN_STATE_SUCCEEDED || state == v1::RUN_STATE_FAILED ||
-         state == v1::RUN_STATE_CANCELLED;
-}
-
 // Writes prepared chunks one after the other, then finishes.
 class ChunkWriter final : public grpc::ServerWriteReactor<v1::SeriesChunk> {
  public:
@@ -90,109 +85,20 @@ class ChunkWriter final : public grpc::ServerWriteReactor<v1::SeriesChunk> {
   std::size_t next_ = 0;
 };
 
-// Streams a record's snapshots from a core subscription until a final state. A slow
-// client gets the latest snapshot, not a backlog.
-template <typename Record, typename Proto>
-class WatchReactor final : public grpc::ServerWriteReactor<Proto> {
+// UploadMetadata then UploadData chunks (a PooledReader's sink), the size limit enforced as
+// they arrive; the record is stored on the request pool once the client is done.
+class UploadSink {
  public:
-  using Callback = std::function<void(const Record&)>;
-  using Subscribe = std::function<Subscription(Callback)>;
+  UploadSink(ServiceCore& core, v1::UploadResponse* response) : core_(&core), response_(response) {}
 
-  explicit WatchReactor(const Subscribe& subscribe) {
-    Subscription subscription;
-    const grpc::Status status = status_of(
-        [&] { subscription = subscribe([this](const Record& record) { on_record(record); }); });
-    std::lock_guard lock(mutex_);
-    subscription_ = std::move(subscription);
-    if (!status.ok()) finish_locked(status);
-  }
-
-  void OnWriteDone(bool ok) override {
-    std::lock_guard lock(mutex_);
-    writing_ = false;
-    if (!ok) {
-      finish_locked(grpc::Status(grpc::StatusCode::CANCELLED, "the client stopped reading"));
-      return;
-    }
-    if (is_final(current_.state())) {
-      finish_locked(grpc::Status::OK);
-      return;
-    }
-    write_pending_locked();
-  }
-
-  void OnCancel() override {
-    std::lock_guard lock(mutex_);
-    if (!writing_) finish_locked(grpc::Status::CANCELLED);
-  }
-
-  void OnDone() override {
-    subscription_.reset();  // waits for a callback in flight
-    delete this;
-  }
-
- private:
-  void on_record(const Record& record) {
-    std::lock_guard lock(mutex_);
-    if (finished_) return;
-    Proto proto;
-    to_proto(record, &proto);
-    pending_ = std::move(proto);
-    if (!writing_) write_pending_locked();
-  }
-  void write_pending_locked() {
-    if (finished_ || !pending_) return;
-    current_ = std::move(*pending_);
-    pending_.reset();
-    writing_ = true;
-    this->StartWrite(&current_);
-  }
-  void finish_locked(const grpc::Status& status) {
-    if (finished_) return;
-    finished_ = true;
-    this->Finish(status);
-  }
-
-  std::recursive_mutex mutex_;
-  Subscription subscription_;
-  std::optional<Proto> pending_;
-  Proto current_;
-  bool writing_ = false;
-  bool finished_ = false;
-};
-
-// Reads UploadMetadata then UploadData chunks, enforcing the size limit as they arrive, and
-// stores the record on the request pool once the client is done.
-class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
- public:
-  UploadReactor(ServiceCore& core, boost::asio::thread_pool& pool, v1::UploadResponse* response)
-      : core_(core), pool_(pool), response_(response) {
-    StartRead(&chunk_);
-  }
-
-  void OnReadDone(bool ok) override {
-    if (!ok) {
-      complete();
-      return;
-    }
-    const grpc::Status status = status_of([&] { absorb(); });
-    if (!status.ok()) {
-      Finish(status);
-      return;
-    }
-    StartRead(&chunk_);
-  }
-  void OnDone() override { delete this; }
-
- private:
-  void absorb() {
-    if (chunk_.has_metadata()) {
+  void absorb(const v1::UploadChunk& chunk) {
+    if (chunk.has_metadata()) {
       if (have_metadata_) {
         throw invalid_argument("metadata", "a second metadata message",
                                "send UploadMetadata once, as the first message");
       }
       have_metadata_ = true;
-      const v1::UploadMetadata& metadata = chunk_.metadata();
+      const v1::UploadMetadata& metadata = chunk.metadata();
       request_.case_name = metadata.case_name();
       request_.phase_deg = metadata.phase_deg();
       if (metadata.batch_id() > 0) request_.batch_id = metadata.batch_id();
@@ -228,47 +134,43 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadChunk> {
       }
       return;
     }
-    if (chunk_.has_data()) {
+    if (chunk.has_data()) {
       if (!have_metadata_) {
         throw invalid_argument("data", "before metadata", "send UploadMetadata first");
       }
-      const auto it = index_.find(chunk_.data().channel());
+      const auto it = index_.find(chunk.data().channel());
       if (it == index_.end()) {
-        throw invalid_argument("data.channel", "'" + chunk_.data().channel() + "'",
+        throw invalid_argument("data.channel", "'" + chunk.data().channel() + "'",
                                "not declared in the metadata");
       }
-      samples_ += chunk_.data().values_size();
-      if (samples_ > core_.options().max_upload_samples) {
+      samples_ += chunk.data().values_size();
+      if (samples_ > core_->options().max_upload_samples) {
         throw too_large("upload of more than " +
-                        std::to_string(core_.options().max_upload_samples) +
+                        std::to_string(core_->options().max_upload_samples) +
                         " samples refused (the server's max_upload_samples)");
       }
       auto& values = request_.channels[it->second].values;
-      values.insert(values.end(), chunk_.data().values().begin(), chunk_.data().values().end());
+      values.insert(values.end(), chunk.data().values().begin(), chunk.data().values().end());
       return;
     }
     throw invalid_argument("part", "empty", "an UploadChunk carries metadata or data");
   }
 
-  void complete() {
+  void check_complete() const {
     if (!have_metadata_) {
-      Finish(to_grpc_status(
-          invalid_argument("metadata", "missing", "an upload starts with UploadMetadata")));
-      return;
+      throw invalid_argument("metadata", "missing", "an upload starts with UploadMetadata");
     }
-    boost::asio::post(pool_, [this] {
-      Finish(status_of([&] {
-        const UploadResult result = core_.upload_measured(request_);
-        to_proto(result.run, response_->mutable_run());
-        to_proto(result.batch, response_->mutable_batch());
-      }));
-    });
   }
 
-  ServiceCore& core_;
-  boost::asio::thread_pool& pool_;
+  void store() {
+    const UploadResult result = core_->upload_measured(request_);
+    to_proto(result.run, response_->mutable_run());
+    to_proto(result.batch, response_->mutable_batch());
+  }
+
+ private:
+  ServiceCore* core_;
   v1::UploadResponse* response_;
-  v1::UploadChunk chunk_;
   bool have_metadata_ = false;
   UploadRequest request_;
   std::map<std::string, std::size_t> index_;
@@ -371,9 +273,7 @@ grpc::ServerUnaryReactor* RunsService::ListBatches(grpc::CallbackServerContext* 
 grpc::ServerWriteReactor<v1::Run>* RunsService::WatchRun(grpc::CallbackServerContext* context,
                                                          const v1::WatchRunRequest* request) {
   const std::int64_t run_id = request->run_id();
-  const auto refused = refuse(context);
-  return new WatchReactor<RunRecord, v1::Run>([&](WatchHub::RunCallback callback) {
-    if (refused) throw ServiceError(ErrorCode::kUnauthenticated, refused->error_message());
+  return new WatchReactor<RunRecord, v1::Run>(refuse(context), [&](WatchHub::RunCallback callback) {
     return core_.watch_run(run_id, std::move(callback));
   });
 }
@@ -381,11 +281,10 @@ grpc::ServerWriteReactor<v1::Run>* RunsService::WatchRun(grpc::CallbackServerCon
 grpc::ServerWriteReactor<v1::Batch>* RunsService::WatchBatch(grpc::CallbackServerContext* context,
                                                              const v1::WatchBatchRequest* request) {
   const std::int64_t batch_id = request->batch_id();
-  const auto refused = refuse(context);
-  return new WatchReactor<BatchRecord, v1::Batch>([&](WatchHub::BatchCallback callback) {
-    if (refused) throw ServiceError(ErrorCode::kUnauthenticated, refused->error_message());
-    return core_.watch_batch(batch_id, std::move(callback));
-  });
+  return new WatchReactor<BatchRecord, v1::Batch>(
+      refuse(context), [&](WatchHub::BatchCallback callback) {
+        return core_.watch_batch(batch_id, std::move(callback));
+      });
 }
 
 grpc::ServerUnaryReactor* RunsService::CancelRun(grpc::CallbackServerContext* context,
@@ -531,7 +430,7 @@ grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamDecomposition(
 grpc::ServerReadReactor<v1::UploadChunk>* RunsService::UploadMeasuredRun(
     grpc::CallbackServerContext* context, v1::UploadResponse* response) {
   if (auto refused = refuse(context)) return refusing_reader<v1::UploadChunk>(*refused);
-  return new UploadReactor(core_, pool_, response);
+  return new PooledReader<v1::UploadChunk, UploadSink>(pool_, UploadSink(core_, response));
 }
 
 }  // namespace basintwin::server

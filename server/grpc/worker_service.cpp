@@ -32,120 +32,94 @@ void to_proto(const LeaseState& state, v1::LeaseStatusResponse* out) {
   out->set_lease_expires_at_unix_ms(state.expires_at);
 }
 
-// Reads ChannelUploadChunk messages, checking each as it arrives, and stages the channels on
-// the request pool once the client has sent them all.
-class UploadChannelsReactor final : public grpc::ServerReadReactor<v1::ChannelUploadChunk> {
+// ChannelUploadChunk messages (a PooledReader's sink), each checked as it arrives; the
+// channels are staged on the request pool once the client has sent them all.
+class UploadChannelsSink {
  public:
-  UploadChannelsReactor(ServiceCore& core, boost::asio::thread_pool& pool,
-                        v1::UploadChannelsResponse* response)
-      : core_(core), pool_(pool), response_(response) {
-    StartRead(&chunk_);
-  }
+  UploadChannelsSink(ServiceCore& core, v1::UploadChannelsResponse* response)
+      : core_(&core), response_(response) {}
 
-  void OnReadDone(bool ok) override {
-    if (!ok) {
-      complete();
-      return;
-    }
-    const grpc::Status status = status_of([&] { absorb(); });
-    if (!status.ok()) {
-      Finish(status);
-      return;
-    }
-    StartRead(&chunk_);
-  }
-  void OnDone() override { delete this; }
-
- private:
-  void absorb() {
+  void absorb(const v1::ChannelUploadChunk& chunk) {
     if (chunks_ == 0) {
-      check_lease_fields(chunk_.run_id(), chunk_.lease_id());
-      run_id_ = chunk_.run_id();
-      lease_id_ = chunk_.lease_id();
-    } else if (chunk_.run_id() != run_id_ || chunk_.lease_id() != lease_id_) {
+      check_lease_fields(chunk.run_id(), chunk.lease_id());
+      run_id_ = chunk.run_id();
+      lease_id_ = chunk.lease_id();
+    } else if (chunk.run_id() != run_id_ || chunk.lease_id() != lease_id_) {
       throw invalid_argument("run_id, lease_id",
-                             std::to_string(chunk_.run_id()) + ", " + chunk_.lease_id(),
+                             std::to_string(chunk.run_id()) + ", " + chunk.lease_id(),
                              "every chunk of a stream carries the run and lease of its first (" +
                                  std::to_string(run_id_) + ")");
     }
     ++chunks_;
-    const std::string& name = chunk_.channel();
+    const std::string& name = chunk.channel();
     if (name.empty()) throw invalid_argument("channel", "''", "must name the channel");
-    if (chunk_.values_size() > kMaxUploadChunkSamples) {
-      throw invalid_argument("values", std::to_string(chunk_.values_size()) + " samples",
+    if (chunk.values_size() > kMaxUploadChunkSamples) {
+      throw invalid_argument("values", std::to_string(chunk.values_size()) + " samples",
                              "at most " + std::to_string(kMaxUploadChunkSamples) +
                                  " samples per chunk");
     }
-    if (chunk_.total_samples() < 0) {
-      throw invalid_argument("total_samples", std::to_string(chunk_.total_samples()),
+    if (chunk.total_samples() < 0) {
+      throw invalid_argument("total_samples", std::to_string(chunk.total_samples()),
                              "must be >= 0");
     }
     auto [it, fresh] = index_.try_emplace(name, channels_.size());
     if (fresh) {
-      if (chunk_.total_samples() > core_.options().max_upload_samples) {
-        throw too_large("channel " + name + " of " + std::to_string(chunk_.total_samples()) +
+      if (chunk.total_samples() > core_->options().max_upload_samples) {
+        throw too_large("channel " + name + " of " + std::to_string(chunk.total_samples()) +
                         " samples exceeds the server's max_upload_samples of " +
-                        std::to_string(core_.options().max_upload_samples));
+                        std::to_string(core_->options().max_upload_samples));
       }
-      channels_.push_back({name, chunk_.start_time_s(), chunk_.dt_s(), {}});
-      totals_.push_back(chunk_.total_samples());
-      channels_.back().values.reserve(static_cast<std::size_t>(chunk_.total_samples()));
+      channels_.push_back({name, chunk.start_time_s(), chunk.dt_s(), {}});
+      totals_.push_back(chunk.total_samples());
+      channels_.back().values.reserve(static_cast<std::size_t>(chunk.total_samples()));
     }
     Channel& channel = channels_[it->second];
     const std::int64_t have = static_cast<std::int64_t>(channel.values.size());
-    if (chunk_.total_samples() != totals_[it->second] || chunk_.start_time_s() != channel.start_time ||
-        chunk_.dt_s() != channel.dt) {
+    if (chunk.total_samples() != totals_[it->second] || chunk.start_time_s() != channel.start_time ||
+        chunk.dt_s() != channel.dt) {
       throw invalid_argument("channel", "'" + name + "'",
                              "every chunk of a channel carries the same start_time_s, dt_s and "
                              "total_samples");
     }
-    if (chunk_.first_index() != have) {
-      throw invalid_argument("first_index", std::to_string(chunk_.first_index()),
+    if (chunk.first_index() != have) {
+      throw invalid_argument("first_index", std::to_string(chunk.first_index()),
                              "channel " + name + " continues at sample " + std::to_string(have) +
                                  " (chunks of a channel come in order)");
     }
-    if (have + chunk_.values_size() > totals_[it->second]) {
-      throw invalid_argument("values", std::to_string(chunk_.values_size()) + " samples",
+    if (have + chunk.values_size() > totals_[it->second]) {
+      throw invalid_argument("values", std::to_string(chunk.values_size()) + " samples",
                              "channel " + name + " has " + std::to_string(have) + " of its " +
                                  std::to_string(totals_[it->second]) + " samples already");
     }
-    samples_ += chunk_.values_size();
-    if (samples_ > core_.options().max_upload_samples) {
-      throw too_large("upload of more than " + std::to_string(core_.options().max_upload_samples) +
+    samples_ += chunk.values_size();
+    if (samples_ > core_->options().max_upload_samples) {
+      throw too_large("upload of more than " + std::to_string(core_->options().max_upload_samples) +
                       " samples refused (the server's max_upload_samples)");
     }
-    channel.values.insert(channel.values.end(), chunk_.values().begin(), chunk_.values().end());
+    channel.values.insert(channel.values.end(), chunk.values().begin(), chunk.values().end());
   }
 
-  void complete() {
-    const grpc::Status status = status_of([&] {
-      if (chunks_ == 0) throw invalid_argument("chunks", "none", "an upload sends a channel");
-      for (std::size_t c = 0; c < channels_.size(); ++c) {
-        const auto have = static_cast<std::int64_t>(channels_[c].values.size());
-        if (have != totals_[c]) {
-          throw invalid_argument("total_samples", std::to_string(totals_[c]),
-                                 "channel " + channels_[c].name + " ended after " +
-                                     std::to_string(have) + " samples");
-        }
+  void check_complete() const {
+    if (chunks_ == 0) throw invalid_argument("chunks", "none", "an upload sends a channel");
+    for (std::size_t c = 0; c < channels_.size(); ++c) {
+      const auto have = static_cast<std::int64_t>(channels_[c].values.size());
+      if (have != totals_[c]) {
+        throw invalid_argument("total_samples", std::to_string(totals_[c]),
+                               "channel " + channels_[c].name + " ended after " +
+                                   std::to_string(have) + " samples");
       }
-    });
-    if (!status.ok()) {
-      Finish(status);
-      return;
     }
-    boost::asio::post(pool_, [this] {
-      Finish(status_of([&] {
-        core_.stage_channels(run_id_, lease_id_, channels_);
-        response_->set_channels(static_cast<int>(channels_.size()));
-        response_->set_samples(samples_);
-      }));
-    });
   }
 
-  ServiceCore& core_;
-  boost::asio::thread_pool& pool_;
+  void store() {
+    core_->stage_channels(run_id_, lease_id_, channels_);
+    response_->set_channels(static_cast<int>(channels_.size()));
+    response_->set_samples(samples_);
+  }
+
+ private:
+  ServiceCore* core_;
   v1::UploadChannelsResponse* response_;
-  v1::ChannelUploadChunk chunk_;
   std::int64_t chunks_ = 0;
   std::int64_t run_id_ = 0;
   std::string lease_id_;
@@ -233,7 +207,8 @@ grpc::ServerReadReactor<v1::ChannelUploadChunk>* WorkerService::UploadChannels(
   if (auto refused = check_bearer(context, options_.auth_token)) {
     return refusing_reader<v1::ChannelUploadChunk>(*refused);
   }
-  return new UploadChannelsReactor(core_, pool_, response);
+  return new PooledReader<v1::ChannelUploadChunk, UploadChannelsSink>(
+      pool_, UploadChannelsSink(core_, response));
 }
 
 grpc::ServerUnaryReactor* WorkerService::CompleteRun(grpc::CallbackServerContext* context,
