@@ -12,7 +12,7 @@ basintwin_add_test(server_grpc LABEL integration DEPS basintwin::proto basintwin
 add_dependencies(server_grpc_test basintwin-server-testbed)
 basintwin_add_test(server_log LABEL integration DEPS basintwin::proto gRPC::grpc++)
 add_dependencies(server_log_test basintwin-server-testbed)
-basintwin_add_test(server_http LABEL integration DEPS basintwin::proto basintwin::analysis gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+basintwin_add_test(server_http LABEL integration DEPS basintwin::proto basintwin::testing_http basintwin::analysis gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(server_http_test basintwin-server-testbed basintwin-server)
 basintwin_add_test(cli_e2e LABEL integration TIMEOUT 900 DEPS basintwin::io nlohmann_json::nlohmann_json
   SQLite::SQLite3
@@ -34,9 +34,9 @@ add_dependencies(calibrate_cli_test basintwin-server)
 # through the server; the coarse F14 pair against the engine (a few minutes on 2 cores).
 basintwin_add_test(cfd_tank LABEL integration TIMEOUT 900 DEPS basintwin::cfd basintwin::proto gRPC::grpc++ nlohmann_json::nlohmann_json)
 add_dependencies(cfd_tank_test basintwin-server)
-basintwin_add_test(admission LABEL integration DEPS basintwin::proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+basintwin_add_test(admission LABEL integration DEPS basintwin::proto basintwin::testing_http gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(admission_test basintwin-server)
 # Calibrations as server jobs (docs/calibration.md, "The server job"): the real server, its
 # gRPC and HTTP APIs and the CLI; synthetic recoveries of the test spar (about a minute).
-basintwin_add_test(calibration_server LABEL integration TIMEOUT 600 DEPS basintwin::proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+basintwin_add_test(calibration_server LABEL integration TIMEOUT 600 DEPS basintwin::proto basintwin::testing_http gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(calibration_server_test basintwin basintwin-server)

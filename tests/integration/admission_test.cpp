@@ -10,23 +10,19 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
+#include <boost/beast/http/verb.hpp>
 #include <chrono>
 #include <thread>
 
 #include "basintwin/v1/catalog.grpc.pb.h"
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "tests/testing/http_client.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
 
 namespace bt = basintwin::testing;
 namespace v1 = basintwin::v1;
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
 using nlohmann::json;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
@@ -36,27 +32,9 @@ namespace {
 constexpr auto kCancelBound = 5s;
 constexpr auto kWaitLimit = 120s;
 
-struct HttpReply {
-  int status = 0;
-  std::string body;
-};
-
-HttpReply post(int port, const std::string& target, const std::string& body) {
-  asio::io_context io;
-  asio::ip::tcp::socket socket(io);
-  socket.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
-  http::request<http::string_body> req{http::verb::post, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  req.set(http::field::content_type, "application/json");
-  req.body() = body;
-  req.prepare_payload();
-  http::write(socket, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(socket, buffer, res);
-  beast::error_code ignored;
-  socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-  return {static_cast<int>(res.result_int()), res.body()};
+// A POST of JSON to the HTTP gateway.
+bt::HttpReply post(int port, const std::string& target, const std::string& body) {
+  return bt::http_request(port, boost::beast::http::verb::post, target, body);
 }
 
 class Admission : public bt::TempDirTest {
@@ -129,7 +107,7 @@ TEST_F(Admission, ARunOverTheBudgetIsRefusedNamingTheFieldOverGrpcAndHttp) {
   EXPECT_NE(message.find("--max-run-samples"), std::string::npos) << message;
   EXPECT_NE(message.find("4000001 samples"), std::string::npos) << message;
 
-  const HttpReply reply =
+  const bt::HttpReply reply =
       post(server_->port(), "/api/v1/runs", json{{"specJson", spec.dump()}}.dump());
   EXPECT_EQ(reply.status, 400) << reply.body;
   const json body = json::parse(reply.body);

@@ -16,9 +16,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
+#include <boost/beast/http/verb.hpp>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -30,6 +28,7 @@
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/calibration/test_floaters.hpp"
 #include "tests/testing/closeness.hpp"
+#include "tests/testing/http_client.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -37,9 +36,7 @@
 namespace bt = basintwin::testing;
 namespace ct = basintwin::calibration::testing;
 namespace v1 = basintwin::v1;
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
+namespace http = boost::beast::http;
 using namespace std::chrono_literals;
 using nlohmann::json;
 
@@ -49,32 +46,8 @@ namespace {
 constexpr double kRecoveryTolerance = 0.01;
 constexpr double kCoverageSigmas = 3.0;
 
-struct HttpReply {
-  int status = 0;
-  std::string body;
-  json parsed() const { return json::parse(body); }
-};
-
-HttpReply request(int port, http::verb method, const std::string& target,
-                  const std::string& body = "", const std::string& type = "application/json") {
-  asio::io_context io;
-  asio::ip::tcp::socket socket(io);
-  socket.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
-  http::request<http::string_body> req{method, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  if (method == http::verb::post) {
-    req.set(http::field::content_type, type);
-    req.body() = body;
-  }
-  req.prepare_payload();
-  http::write(socket, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(socket, buffer, res);
-  beast::error_code ignored;
-  socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-  return {static_cast<int>(res.result_int()), res.body()};
-}
+using bt::HttpReply;
+using bt::http_request;
 
 class CalibrationServer : public bt::TempDirTest {
  protected:
@@ -257,11 +230,11 @@ TEST_F(CalibrationServer, ASyntheticRecoveryIsWatchedToSucceededListedAndItsFloa
   ASSERT_TRUE(calibrations_->List(context().get(), {}, &list).ok());
   ASSERT_EQ(list.calibrations_size(), 1);
   EXPECT_EQ(list.calibrations(0).id(), submitted.id());
-  const auto listed = request(http_port_, http::verb::get, "/api/v1/calibrations");
+  const auto listed = http_request(http_port_, http::verb::get, "/api/v1/calibrations");
   ASSERT_EQ(listed.status, 200) << listed.body;
   EXPECT_EQ(listed.parsed()["calibrations"][0]["state"], "RUN_STATE_SUCCEEDED");
   const auto one =
-      request(http_port_, http::verb::get,
+      http_request(http_port_, http::verb::get,
               "/api/v1/calibrations/" + std::to_string(submitted.id()) + "?details=true");
   ASSERT_EQ(one.status, 200) << one.body;
   EXPECT_EQ(json::parse(one.parsed()["resultJson"].get<std::string>())["termination"],
@@ -297,8 +270,8 @@ TEST_F(CalibrationServer, ARecordTargetNamesAnUploadedRunAndTheCliInlinesCsv) {
                        (temp_path() / "heave.csv").string()});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   const std::string csv = read(temp_path() / "heave.csv");
-  const auto uploaded = request(http_port_, http::verb::post,
-                                "/api/v1/uploads?case=basin-decay&phase=0", csv, "text/csv");
+  const auto uploaded = http_request(http_port_, http::verb::post,
+                                "/api/v1/uploads?case=basin-decay&phase=0", csv, {"", "text/csv"});
   ASSERT_EQ(uploaded.status, 200) << uploaded.body;
   const std::int64_t run_id = std::stoll(uploaded.parsed()["run"]["id"].get<std::string>());
 
@@ -369,7 +342,7 @@ TEST_F(CalibrationServer, CancelDuringAFitEndsCancelledQuickly) {
   EXPECT_LT(took, 5.0);
   EXPECT_NE(last.error().find("cancelled"), std::string::npos) << last.error();
   // Ended: a second cancel is FAILED_PRECONDITION, over HTTP 409 or the like (not 200).
-  const auto again = request(http_port_, http::verb::post,
+  const auto again = http_request(http_port_, http::verb::post,
                              "/api/v1/calibrations/" + std::to_string(c.id()) + ":cancel");
   EXPECT_NE(again.status, 200) << again.body;
 }
@@ -384,7 +357,7 @@ TEST_F(CalibrationServer, BadSpecsAreRefusedNamingTheField) {
   EXPECT_NE(status.error_message().find("parameters[0].path"), std::string::npos)
       << status.error_message();
   // The same over HTTP: 400 with the field beside the message.
-  const auto reply = request(http_port_, http::verb::post, "/api/v1/calibrations",
+  const auto reply = http_request(http_port_, http::verb::post, "/api/v1/calibrations",
                              json{{"specJson", spec.dump()}}.dump());
   EXPECT_EQ(reply.status, 400) << reply.body;
   EXPECT_EQ(reply.parsed()["field"], "parameters[0].path") << reply.body;
@@ -397,7 +370,7 @@ TEST_F(CalibrationServer, BadSpecsAreRefusedNamingTheField) {
       << status.error_message();
   json file = ct::recovery_spec(20.0, 10.0, 1e-4, 0.02);
   file["targets"][1]["measured"] = {{"csv", "decay.csv"}};
-  const auto http_file = request(http_port_, http::verb::post, "/api/v1/calibrations",
+  const auto http_file = http_request(http_port_, http::verb::post, "/api/v1/calibrations",
                                  json{{"specJson", file.dump()}}.dump());
   EXPECT_EQ(http_file.status, 400) << http_file.body;
   EXPECT_EQ(http_file.parsed()["field"], "targets[1].measured.csv") << http_file.body;
@@ -432,7 +405,7 @@ TEST_F(CalibrationServer, ServeFloatersNamesAFolderFloaterAndRefusesItsIdForAFit
   check["floater"] = "spar-folder";
   EXPECT_EQ(run_case(check).state(), v1::RUN_STATE_SUCCEEDED);
   // The catalogue's validation knows the folder's floater too (HTTP /api/v1/cases:validate).
-  const auto validated = request(http_port_, http::verb::post, "/api/v1/cases:validate",
+  const auto validated = http_request(http_port_, http::verb::post, "/api/v1/cases:validate",
                                  json{{"specJson", check.dump()}}.dump());
   EXPECT_EQ(validated.status, 200) << validated.body;
   EXPECT_NE(validated.body.find("spar-folder"), std::string::npos) << validated.body;

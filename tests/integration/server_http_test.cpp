@@ -34,6 +34,7 @@
 #include "engine/analysis/spectral.hpp"
 #include "engine/io/csv.hpp"
 #include "tests/testing/closeness.hpp"
+#include "tests/testing/http_client.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -51,36 +52,8 @@ using nlohmann::json;
 // A loaded 2-core machine can be slow; every wait is on an event, this only bounds it.
 constexpr auto kWaitLimit = 60s;
 
-struct HttpReply {
-  int status = 0;
-  std::string body;
-  std::string content_type;
-  json parsed() const { return json::parse(body); }
-};
-
-// One request on a fresh connection (Beast's synchronous client).
-HttpReply request(int port, http::verb method, const std::string& target,
-                  const std::string& body = "", const std::string& authorization = "") {
-  asio::io_context io;
-  asio::ip::tcp::socket socket(io);
-  socket.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
-  http::request<http::string_body> req{method, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  if (!authorization.empty()) req.set(http::field::authorization, authorization);
-  if (method == http::verb::post) {
-    req.set(http::field::content_type, "application/json");
-    req.body() = body;
-  }
-  req.prepare_payload();
-  http::write(socket, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(socket, buffer, res);
-  beast::error_code ignored;
-  socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-  return {static_cast<int>(res.result_int()), res.body(),
-          std::string(res[http::field::content_type])};
-}
+using testing::HttpReply;
+using testing::http_request;
 
 std::string to_json(const google::protobuf::Message& message) {
   google::protobuf::util::JsonPrintOptions options;
@@ -213,10 +186,10 @@ class ServerHttpTest : public testing::TempDirTest {
     return reply;
   }
   HttpReply get(const std::string& target) const {
-    return request(http_port_, http::verb::get, target);
+    return http_request(http_port_, http::verb::get, target);
   }
   HttpReply post(const std::string& target, const std::string& body) const {
-    return request(http_port_, http::verb::post, target, body);
+    return http_request(http_port_, http::verb::post, target, body);
   }
   static void set_deadline(grpc::ClientContext& context) {
     context.set_deadline(std::chrono::system_clock::now() + kWaitLimit);
@@ -469,31 +442,31 @@ TEST_F(ServerHttpTest, ATokenIsRequiredWhenConfigured) {
   const auto token_file = temp_path() / "token";
   std::ofstream(token_file) << "0123456789abcdef-secret\n";
   auto server = start({"--auth-token-file", token_file.string()});
-  const HttpReply refused = request(http_port_, http::verb::get, "/api/v1/runs");
+  const HttpReply refused = http_request(http_port_, http::verb::get, "/api/v1/runs");
   EXPECT_EQ(refused.status, 401) << refused.body;
   EXPECT_EQ(refused.parsed().at("code"), "UNAUTHENTICATED");
-  EXPECT_EQ(request(http_port_, http::verb::get, "/api/v1/runs", "", "Bearer wrong").status, 401);
+  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"Bearer wrong"}).status, 401);
   const HttpReply accepted =
-      request(http_port_, http::verb::get, "/api/v1/runs", "", "Bearer 0123456789abcdef-secret");
+      http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"Bearer 0123456789abcdef-secret"});
   EXPECT_EQ(accepted.status, 200) << accepted.body;
   // RFC 7235: the scheme is case-insensitive.
   for (const char* scheme : {"bearer", "BEARER"}) {
-    const HttpReply reply = request(http_port_, http::verb::get, "/api/v1/runs", "",
-                                    std::string(scheme) + " 0123456789abcdef-secret");
+    const HttpReply reply = http_request(http_port_, http::verb::get, "/api/v1/runs", "",
+                                    {std::string(scheme) + " 0123456789abcdef-secret"});
     EXPECT_EQ(reply.status, 200) << scheme << ": " << reply.body;
   }
   EXPECT_EQ(
-      request(http_port_, http::verb::get, "/api/v1/runs", "", "bearer 0123456789ABCDEF-secret")
+      http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"bearer 0123456789ABCDEF-secret"})
           .status,
       401)
       << "the token itself is case-sensitive";
   // The dashboard's files hold no data: they load without the token (its sign-in form sends
   // the token with every API call); a path outside /api/ that is no file is still 404.
   // (This test server has no dashboard folder: "/" is its 404 naming that, not a 401.)
-  EXPECT_NE(request(http_port_, http::verb::get, "/").status, 401);
-  EXPECT_NE(request(http_port_, http::verb::get, "/index.html").status, 401);
-  EXPECT_EQ(request(http_port_, http::verb::get, "/api/v1/events").status, 401);
-  EXPECT_EQ(request(http_port_, http::verb::get, "/api/v1/cases").status, 401);
+  EXPECT_NE(http_request(http_port_, http::verb::get, "/").status, 401);
+  EXPECT_NE(http_request(http_port_, http::verb::get, "/index.html").status, 401);
+  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/events").status, 401);
+  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/cases").status, 401);
 }
 
 TEST_F(ServerHttpTest, HttpBeyondLoopbackWithoutATokenIsRefused) {
@@ -1250,14 +1223,14 @@ TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
   EXPECT_EQ(stale_token.status, 400) << stale_token.body;
 
   // A dry run deletes nothing; DELETE of the batch then removes it.
-  const HttpReply dry = request(http_port_, http::verb::delete_,
+  const HttpReply dry = http_request(http_port_, http::verb::delete_,
                                 "/api/v1/batches/" + batches[0] + "?dry_run=true");
   ASSERT_EQ(dry.status, 200) << dry.body;
   EXPECT_TRUE(dry.parsed().at("dryRun").get<bool>());
   EXPECT_EQ(dry.parsed().at("batchIds").at(0), batches[0]);
   EXPECT_EQ(dry.parsed().at("sampleBytes"), "1608");  // 201 float64 samples
   EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 200);
-  const HttpReply gone = request(http_port_, http::verb::delete_, "/api/v1/batches/" + batches[0]);
+  const HttpReply gone = http_request(http_port_, http::verb::delete_, "/api/v1/batches/" + batches[0]);
   ASSERT_EQ(gone.status, 200) << gone.body;
   EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 404);
   // A running run is refused (409, nothing deleted) naming why.

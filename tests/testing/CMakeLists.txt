@@ -11,3 +11,9 @@ basintwin_add_test(testing_helpers LABEL unit)
 basintwin_add_library(basintwin_testing_grpc ALIAS testing_grpc
   SOURCES grpc_methods.cpp
   DEPS gRPC::grpc++ protobuf::libprotobuf)
+
+# basintwin::testing_http: a one-shot HTTP client for tests of the HTTP gateway
+# (tests/testing/http_client.hpp).
+basintwin_add_library(basintwin_testing_http ALIAS testing_http
+  SOURCES http_client.cpp
+  DEPS Boost::headers nlohmann_json::nlohmann_json)
