@@ -2,9 +2,8 @@
 // ServiceCore as the gRPC transport, server-sent events of run and batch updates, and the
 // dashboard's static files. Bodies and responses are protobuf's JSON mapping of the same
 // basintwin.v1 messages, built with the same convert functions (server/api/convert.hpp),
-// so the two transports cannot disagree. Errors map in one place (http_status_of) to an
-// HTTP status and the body {"code": "...", "message": "...", "field": "..."} (field only
-// when the error names one); see docs/server.md.
+// so the two transports cannot disagree. The routes, the token check and the error mapping
+// are the Router (router.hpp); this file holds the connections, the event stream and TLS.
 //
 // One thread runs the io_context: it accepts, parses and writes; the core calls of requests
 // run on a small pool and post their answer back, so a long request (spectra of many parts,
@@ -23,6 +22,7 @@
 #include "server/core/calibrations.hpp"
 #include "server/core/service.hpp"
 #include "server/core/catalog_source.hpp"
+#include "server/http/router.hpp"
 #include "server/net/tls.hpp"
 
 namespace basintwin::server {
@@ -50,9 +50,6 @@ struct HttpServerOptions {
   // The calibration jobs behind /api/v1/calibrations (not owned; none: those paths are 404).
   Calibrations* calibrations = nullptr;
 };
-
-// The one mapping from the core's error codes to HTTP statuses.
-int http_status_of(ErrorCode code);
 
 class HttpServer {
  public:
