@@ -7,3 +7,4 @@ basintwin_add_library(basintwin_server_grpc ALIAS server_grpc
        basintwin::proto gRPC::grpc++ gRPC::grpc++_reflection Boost::headers)
 
 basintwin_add_test(status LABEL unit DEPS basintwin::server_grpc)
+basintwin_add_test(runs_service LABEL unit DEPS basintwin::server_grpc basintwin::server_executor)
