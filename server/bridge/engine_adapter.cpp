@@ -7,6 +7,7 @@
 
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
+#include "engine/analysis/resample.hpp"
 #include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
 #include "engine/cases/explicit_fields.hpp"
@@ -257,6 +258,12 @@ ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,
   }
   out.rms_difference = std::sqrt(sum_squares / static_cast<double>(reference.size()));
   return out;
+}
+
+std::vector<double> AnalysisSeriesAnalyzer::resample(const Channel& series, double start,
+                                                     double dt, std::int64_t count) const {
+  return analysis::resample_linear({series.values, series.start_time, series.dt}, start, dt,
+                                   count);
 }
 
 std::string AnalysisSeriesAnalyzer::unit(std::string_view channel) const {

@@ -177,6 +177,11 @@ class SeriesAnalyzer {
   // when they cannot be compared (a reference of zero RMS, a non-finite sample).
   virtual ComparisonOutput compare(std::span<const double> other, std::span<const double> reference,
                                    double dt) const = 0;
+  // `series` at the count times start + i dt [s], linear between its samples and held at
+  // its end samples outside its span; a time on one of its samples (to 1e-9 of a step) takes
+  // that sample exactly, so equal grids compare sample for sample.
+  virtual std::vector<double> resample(const Channel& series, double start, double dt,
+                                       std::int64_t count) const = 0;
   // A record in the project's CSV format (time first, uniformly sampled; docs/cases.md) as
   // channels. Throws std::invalid_argument naming the line and column of what is wrong.
   virtual std::vector<Channel> read_csv(std::string_view text) const = 0;

@@ -1,0 +1,51 @@
+// Publishing: what watchers see of the store. A changed record is read and handed to the
+// watch hub under one mutex, so watchers see the changes of a run in the order they were
+// stored; a run's state changes are logged, one line each.
+#pragma once
+
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <unordered_map>
+
+#include "server/core/watch.hpp"
+#include "server/storage/store.hpp"
+
+namespace basintwin::server {
+
+class Publisher {
+ public:
+  explicit Publisher(Store& store) : store_(store) {}
+
+  // Reads the run, logs its state when it changed, publishes it and (to the batch's
+  // watchers) its batch. The record, or nullopt for an unknown id.
+  std::optional<RunRecord> run_changed(std::int64_t run_id);
+  // Reads a new run's record and publishes it when anyone watches it (or everything); the
+  // record, or nullopt for an unknown id.
+  std::optional<RunRecord> publish_new_run(std::int64_t run_id);
+  void publish_batch(std::int64_t batch_id);
+  bool has_batch_watchers(std::int64_t batch_id) const { return hub_.has_batch_watchers(batch_id); }
+
+  // Logs one line when the run's state differs from the last one logged for it (queued,
+  // started, queued again, and the terminal state with its error), naming the run, its case,
+  // phase and batch; progress updates log nothing.
+  void log_state(const RunRecord& run);
+
+  // Calls back with the current record at once (NOT_FOUND for an unknown id), then after
+  // every change, until the subscription ends.
+  Subscription watch_run(std::int64_t run_id, WatchHub::RunCallback callback);
+  Subscription watch_batch(std::int64_t batch_id, WatchHub::BatchCallback callback);
+  // Every change of every run and batch; no initial snapshot.
+  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch);
+
+ private:
+  Store& store_;
+  WatchHub hub_;
+  // Serialises "read the record, publish it" so that watchers see changes in order.
+  std::recursive_mutex publish_mutex_;
+  // The state last logged for each active run (terminal runs are dropped once logged).
+  std::mutex state_log_mutex_;
+  std::unordered_map<std::int64_t, RunState> logged_states_;
+};
+
+}  // namespace basintwin::server
