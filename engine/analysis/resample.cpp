@@ -12,8 +12,7 @@ double interpolate_linear(const UniformRecord& record, double t) {
   const double end = record.start + static_cast<double>(last) * record.dt;
   const double position = (std::clamp(t, record.start, end) - record.start) / record.dt;
   const auto nearest = static_cast<std::int64_t>(std::llround(position));
-  if (std::abs(position - static_cast<double>(nearest)) < 1e-9 && nearest >= 0 &&
-      nearest <= last) {
+  if (std::abs(position - static_cast<double>(nearest)) < 1e-9 && nearest >= 0 && nearest <= last) {
     return record.values[static_cast<std::size_t>(nearest)];
   }
   const auto below = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(position)), 0,

@@ -87,8 +87,8 @@ Comparisons::ComparedSeries Comparisons::compare_channel(
   if (from_s) from = std::max(from, *from_s);
   if (to_s) to = std::min(to, *to_s);
   // a's samples in [from, to].
-  const auto [first, last] = samples_within(a.start_time, a.dt,
-                                            static_cast<std::int64_t>(a.values.size()), from, to);
+  const auto [first, last] =
+      samples_within(a.start_time, a.dt, static_cast<std::int64_t>(a.values.size()), from, to);
   if (to < from || last - first + 1 < 2) {
     const std::string window =
         from_s || to_s
@@ -147,9 +147,8 @@ std::vector<ChannelComparison> Comparisons::compare_runs(const CompareRequest& r
   for (const auto& name : names) {
     const Channel a = results_.read_run_channel(request.run_a, name);
     const Channel b = results_.read_run_channel(request.run_b, name);
-    out.push_back(
-        compare_channel(a, b, name, a_name, b_name, request.from_s, request.to_s, false)
-            .comparison);
+    out.push_back(compare_channel(a, b, name, a_name, b_name, request.from_s, request.to_s, false)
+                      .comparison);
   }
   std::vector<ChannelComparison*> marked;
   for (auto& c : out) marked.push_back(&c);
@@ -172,8 +171,8 @@ std::vector<PartComparison> Comparisons::compare_decompositions(
       results_.decomposition_parts(request.batch_a, request.group_a);
   const std::vector<ChannelInfo> parts_b =
       results_.decomposition_parts(request.batch_b, request.group_b);
-  const std::vector<std::string> names = compared_names(
-      {a_name, parts_a}, {b_name, parts_b}, request.parts, "parts", "parts", "part");
+  const std::vector<std::string> names =
+      compared_names({a_name, parts_a}, {b_name, parts_b}, request.parts, "parts", "parts", "part");
   if (series_ == nullptr) throw internal_error("this server has no series analyzer");
   std::vector<PartComparison> out;
   std::int64_t series_samples = 0;
@@ -206,8 +205,10 @@ std::vector<PartComparison> Comparisons::compare_decompositions(
                       kMaxComparisonSeriesSamples;
     throw invalid_argument("decimation", std::to_string(request.decimation),
                            "the series of " + std::to_string(names.size()) + " parts would be " +
-                               std::to_string(series_samples) + " samples (a, b and b - a); at "
-                               "most " + std::to_string(kMaxComparisonSeriesSamples) +
+                               std::to_string(series_samples) +
+                               " samples (a, b and b - a); at "
+                               "most " +
+                               std::to_string(kMaxComparisonSeriesSamples) +
                                " per request: ask for decimation >= " + std::to_string(fits) +
                                ", name fewer parts, or leave out the series");
   }

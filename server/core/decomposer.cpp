@@ -82,8 +82,8 @@ void Decomposer::decompose_if_complete(std::int64_t batch_id, int group_index) {
     store_.complete_decomposition(batch_id, group_index, output.parts, output.summary_json,
                                   analyzer_.version());
     log_line("core", "decomposed " + where + " (" + std::to_string(output.parts.size()) +
-                         " parts; members read in " + read_ms + " ms, analysed in " +
-                         analysis_ms + " ms, stored in " + ms_since(store_start) + " ms)");
+                         " parts; members read in " + read_ms + " ms, analysed in " + analysis_ms +
+                         " ms, stored in " + ms_since(store_start) + " ms)");
   } catch (const std::exception& e) {
     log_line("core", "decomposition of " + where + " FAILED: " + e.what());
     store_.fail_decomposition(batch_id, group_index, e.what());

@@ -20,8 +20,7 @@ ServiceError lease_error(const LeaseReply& reply) {
                           "lease_id: " + reply.reason + "; nothing more is stored for it",
                           "lease_id");
     default:
-      return ServiceError(ErrorCode::kFailedPrecondition, "lease_id: " + reply.reason,
-                          "lease_id");
+      return ServiceError(ErrorCode::kFailedPrecondition, "lease_id: " + reply.reason, "lease_id");
   }
 }
 
@@ -86,11 +85,10 @@ std::optional<WorkerLease> Leases::lease_run(std::optional<std::int64_t> run_id,
                                              std::optional<std::chrono::milliseconds> ttl) {
   const auto granted = ttl.value_or(options_.default_ttl);
   if (granted < options_.min_ttl || granted > options_.max_ttl) {
-    throw invalid_argument("lease_ttl_s", seconds_text(granted),
-                           "must be in [" + seconds_text(options_.min_ttl) + ", " +
-                               seconds_text(options_.max_ttl) +
-                               "] s, or 0 for the server's default of " +
-                               seconds_text(options_.default_ttl));
+    throw invalid_argument(
+        "lease_ttl_s", seconds_text(granted),
+        "must be in [" + seconds_text(options_.min_ttl) + ", " + seconds_text(options_.max_ttl) +
+            "] s, or 0 for the server's default of " + seconds_text(options_.default_ttl));
   }
   if (run_id && *run_id <= 0) {
     throw invalid_argument("run_id", std::to_string(*run_id), "must be > 0, or 0 for any run");
@@ -134,7 +132,8 @@ void Leases::stage_channels(std::int64_t run_id, const std::string& lease_id,
       throw invalid_argument(field + ".channel", "'" + channel.name + "'", "appears twice");
     }
     if (!(channel.dt > 0.0) || !std::isfinite(channel.dt)) {
-      throw invalid_argument(field + ".dt_s", format_number(channel.dt), "must be finite and > 0 s");
+      throw invalid_argument(field + ".dt_s", format_number(channel.dt),
+                             "must be finite and > 0 s");
     }
     if (!std::isfinite(channel.start_time)) {
       throw invalid_argument(field + ".start_time_s", format_number(channel.start_time),

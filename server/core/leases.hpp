@@ -39,7 +39,9 @@ class Leases {
  public:
   Leases(Store& store, const LeaseOptions& options, std::int64_t max_upload_samples,
          CoreEvents& events)
-      : store_(store), options_(options), max_upload_samples_(max_upload_samples),
+      : store_(store),
+        options_(options),
+        max_upload_samples_(max_upload_samples),
         events_(events) {}
   ~Leases() { stop_reaper(); }
   Leases(const Leases&) = delete;
@@ -72,8 +74,8 @@ class Leases {
                             const std::vector<std::string>& channel_names,
                             const std::string& engine_version);
   // FAILED with the error, or, with give_back, QUEUED again for another worker.
-  RunRecord fail_leased(std::int64_t run_id, const std::string& lease_id,
-                        const std::string& error, bool give_back);
+  RunRecord fail_leased(std::int64_t run_id, const std::string& lease_id, const std::string& error,
+                        bool give_back);
   // Ends expired leases (re-queued or FAILED after max_attempts). Returns how many it ended.
   int reap_expired();
 

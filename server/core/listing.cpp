@@ -35,7 +35,9 @@ void check_before_id(const std::optional<std::int64_t>& before_id) {
 }  // namespace
 
 std::string encode_page_token(char list, ListOrder order, std::int64_t last_id) {
-  return std::string(1, token_letter(list, order)) + std::to_string(last_id);
+  std::string token = std::to_string(last_id);
+  token.insert(token.begin(), token_letter(list, order));
+  return token;
 }
 
 std::int64_t decode_page_token(const std::string& token, char list, ListOrder order) {
@@ -76,10 +78,10 @@ RunPage Listing::list_runs(const ListRunsRequest& request) {
   check_before_id(request.filter.before_id);
   if (request.filter.batch_id && !store_.get_batch(*request.filter.batch_id)) {
     // An empty list would read as "the batch has no runs"; a batch always has some.
-    throw ServiceError(ErrorCode::kNotFound,
-                       "batch_id = " + std::to_string(*request.filter.batch_id) +
-                           ": no batch with that id",
-                       "batch_id");
+    throw ServiceError(
+        ErrorCode::kNotFound,
+        "batch_id = " + std::to_string(*request.filter.batch_id) + ": no batch with that id",
+        "batch_id");
   }
   RunPage page;
   page.runs = store_.list_runs(request.filter, past, size + 1, request.order);

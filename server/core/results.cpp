@@ -49,7 +49,7 @@ Channel Results::read_run_channel(std::int64_t run_id, const std::string& name,
 }
 
 Channel Results::read_window(ChannelOwner owner, const std::string& name,
-                                 const ChannelWindow& window, const std::string& what) {
+                             const ChannelWindow& window, const std::string& what) {
   if (window.decimation < 1 || window.decimation > kMaxDecimation) {
     throw invalid_argument("decimation", std::to_string(window.decimation),
                            "must be in [1, " + std::to_string(kMaxDecimation) + "]");
@@ -85,11 +85,11 @@ Channel Results::read_window(ChannelOwner owner, const std::string& name,
     throw invalid_argument(
         starts_after_end ? "start_time" : "end_time",
         format_number(starts_after_end ? *window.start_time : window.end_time.value_or(0.0)),
-        "the window [" + (window.start_time ? format_number(*window.start_time) : "start") +
-            ", " + (window.end_time ? format_number(*window.end_time) : "end") +
+        "the window [" + (window.start_time ? format_number(*window.start_time) : "start") + ", " +
+            (window.end_time ? format_number(*window.end_time) : "end") +
             "] s holds no sample of " + what + "'s " + name + ", which has samples from " +
-            format_number(info->start_time) + " to " + format_number(record_end) +
-            " s every " + format_number(info->dt) + " s");
+            format_number(info->start_time) + " to " + format_number(record_end) + " s every " +
+            format_number(info->dt) + " s");
   }
   if (last < first) return channel;
   if (window.decimation == 1 && !window.start_time && !window.end_time) {
@@ -151,7 +151,7 @@ std::vector<ChannelInfo> Results::decomposition_parts(std::int64_t batch_id, int
 }
 
 Channel Results::read_decomposition_part(std::int64_t batch_id, int group_index,
-                                             const std::string& name, const ChannelWindow& window) {
+                                         const std::string& name, const ChannelWindow& window) {
   const auto record = get_decomposition(batch_id, group_index);
   return read_window({ChannelOwnerKind::kDecomposition, record.id}, name, window,
                      "the decomposition of batch " + std::to_string(batch_id) + " group " +

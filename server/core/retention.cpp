@@ -41,8 +41,8 @@ DeletionReport Retention::delete_runs(const DeleteRequest& request) {
     throw invalid_argument("run_ids, batch_ids", "both empty",
                            "name at least one run or batch to delete");
   }
-  for (const auto& [field, ids] : {std::pair{"run_ids", &request.run_ids},
-                                   std::pair{"batch_ids", &request.batch_ids}}) {
+  for (const auto& [field, ids] :
+       {std::pair{"run_ids", &request.run_ids}, std::pair{"batch_ids", &request.batch_ids}}) {
     for (const auto id : *ids) {
       if (id <= 0) throw invalid_argument(field, std::to_string(id), "ids are > 0");
     }
@@ -59,16 +59,16 @@ DeletionReport Retention::delete_runs(const DeleteRequest& request) {
       if (!named_runs.count(member)) missing.push_back(member);
     }
     if (!missing.empty()) {
-      throw ServiceError(
-          ErrorCode::kFailedPrecondition,
-          "run_ids: run " + std::to_string(id) + " is one of the " +
-              std::to_string(batch.run_ids.size()) + " runs of batch " +
-              std::to_string(batch.id) + " (" + std::string(to_string(batch.kind)) + ": runs " +
-              id_list(batch.run_ids) + "), and " + (missing.size() == 1 ? "run " : "runs ") +
-              id_list(missing) + (missing.size() == 1 ? " is" : " are") +
-              " not named; a batch is deleted whole, never split: name the batch "
-              "(batch_ids) or all of its runs",
-          "run_ids");
+      throw ServiceError(ErrorCode::kFailedPrecondition,
+                         "run_ids: run " + std::to_string(id) + " is one of the " +
+                             std::to_string(batch.run_ids.size()) + " runs of batch " +
+                             std::to_string(batch.id) + " (" + std::string(to_string(batch.kind)) +
+                             ": runs " + id_list(batch.run_ids) + "), and " +
+                             (missing.size() == 1 ? "run " : "runs ") + id_list(missing) +
+                             (missing.size() == 1 ? " is" : " are") +
+                             " not named; a batch is deleted whole, never split: name the batch "
+                             "(batch_ids) or all of its runs",
+                         "run_ids");
     }
     batches.insert(run.batch_id);
   }
@@ -80,8 +80,8 @@ DeletionReport Retention::delete_runs(const DeleteRequest& request) {
       reasons += (reasons.empty() ? "" : "; ") + std::string("batch ") +
                  std::to_string(kept.batch_id) + ": " + kept.reason;
     }
-    throw ServiceError(ErrorCode::kFailedPrecondition,
-                       "nothing was deleted: " + reasons, "batch_ids");
+    throw ServiceError(ErrorCode::kFailedPrecondition, "nothing was deleted: " + reasons,
+                       "batch_ids");
   }
   log_deletion(report, "delete:");
   return report;

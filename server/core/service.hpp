@@ -103,8 +103,8 @@ class ServiceCore : private CoreEvents {
                             const std::string& engine_version) {
     return leases_.complete_leased(run_id, lease_id, channel_names, engine_version);
   }
-  RunRecord fail_leased(std::int64_t run_id, const std::string& lease_id,
-                        const std::string& error, bool give_back) {
+  RunRecord fail_leased(std::int64_t run_id, const std::string& lease_id, const std::string& error,
+                        bool give_back) {
     return leases_.fail_leased(run_id, lease_id, error, give_back);
   }
   // Ends expired leases; the reaper calls it every reap_interval. Returns how many it ended.

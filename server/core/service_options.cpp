@@ -15,19 +15,19 @@ void validate(const ServiceOptions& options) {
   const auto& lease = options.lease;
   if (lease.min_ttl.count() < 1 || lease.max_ttl < lease.min_ttl ||
       lease.default_ttl < lease.min_ttl || lease.default_ttl > lease.max_ttl) {
-    throw std::invalid_argument(
-        "lease.default_ttl = " + std::to_string(lease.default_ttl.count()) +
-        " ms must lie in [lease.min_ttl, lease.max_ttl] = [" +
-        std::to_string(lease.min_ttl.count()) + ", " + std::to_string(lease.max_ttl.count()) +
-        "] ms, with min_ttl >= 1 ms");
+    throw std::invalid_argument("lease.default_ttl = " + std::to_string(lease.default_ttl.count()) +
+                                " ms must lie in [lease.min_ttl, lease.max_ttl] = [" +
+                                std::to_string(lease.min_ttl.count()) + ", " +
+                                std::to_string(lease.max_ttl.count()) +
+                                "] ms, with min_ttl >= 1 ms");
   }
   if (lease.max_attempts < 1) {
     throw std::invalid_argument("lease.max_attempts = " + std::to_string(lease.max_attempts) +
                                 " must be >= 1");
   }
   if (lease.reap_interval.count() < 1) {
-    throw std::invalid_argument("lease.reap_interval = " +
-                                std::to_string(lease.reap_interval.count()) + " ms must be > 0");
+    throw std::invalid_argument(
+        "lease.reap_interval = " + std::to_string(lease.reap_interval.count()) + " ms must be > 0");
   }
   if (options.store.chunk_samples < 1) {
     throw std::invalid_argument(

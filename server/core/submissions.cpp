@@ -55,8 +55,8 @@ json Submissions::with_named_floater(const json& spec) const {
 }
 
 NewRun Submissions::prepare_variant(const json& base, const std::vector<SpecEdit>& edits,
-                                    double phase_deg, int group_index,
-                                    const std::string& case_name, std::string_view field) {
+                                    double phase_deg, int group_index, const std::string& case_name,
+                                    std::string_view field) {
   NewRun run;
   run.group_index = group_index;
   run.case_name = case_name;
@@ -95,20 +95,20 @@ void Submissions::admit(const std::string& canonical_spec, std::string_view fiel
                        std::string(field) + ": the engine cannot estimate the run: " + e.what());
   }
   if (cost.samples > options_.max_run_samples) {
-    throw ServiceError(
-        ErrorCode::kInvalidArgument,
-        std::string(field) + ": " + cost.samples_field + ": the run would record " +
-            std::to_string(cost.samples) + " samples (" + cost.samples_detail +
-            "), more than this server's limit of " + std::to_string(options_.max_run_samples) +
-            " (serve --max-run-samples); its CPU time would be about " +
-            format_number(std::round(cost.seconds)) + " s",
-        cost.samples_field);
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       std::string(field) + ": " + cost.samples_field + ": the run would record " +
+                           std::to_string(cost.samples) + " samples (" + cost.samples_detail +
+                           "), more than this server's limit of " +
+                           std::to_string(options_.max_run_samples) +
+                           " (serve --max-run-samples); its CPU time would be about " +
+                           format_number(std::round(cost.seconds)) + " s",
+                       cost.samples_field);
   }
   if (cost.bytes > options_.max_run_bytes) {
     throw ServiceError(ErrorCode::kInvalidArgument,
-                       std::string(field) + ": " + cost.bytes_field + ": the run would need about " +
-                           format_number(cost.bytes / 1e6) + " MB (" + cost.bytes_detail +
-                           "), more than this server's limit of " +
+                       std::string(field) + ": " + cost.bytes_field +
+                           ": the run would need about " + format_number(cost.bytes / 1e6) +
+                           " MB (" + cost.bytes_detail + "), more than this server's limit of " +
                            format_number(options_.max_run_bytes / 1e6) +
                            " MB (serve --max-run-bytes); its CPU time would be about " +
                            format_number(std::round(cost.seconds)) + " s",

@@ -37,8 +37,7 @@ class Uploads {
  public:
   Uploads(Store& store, const SeriesAnalyzer* series, std::int64_t max_upload_samples,
           CoreEvents& events)
-      : store_(store), series_(series), max_upload_samples_(max_upload_samples),
-        events_(events) {}
+      : store_(store), series_(series), max_upload_samples_(max_upload_samples), events_(events) {}
 
   // Stores a measured record as a SUCCEEDED MEASURED run. INVALID_ARGUMENT naming the field
   // at fault; RESOURCE_EXHAUSTED (too large) past max_upload_samples.

@@ -18,8 +18,8 @@
 #pragma once
 
 #include <chrono>
-#include <cstdint>
 #include <condition_variable>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -256,8 +256,8 @@ class Store {
   // RUNNING -> FAILED with the error under a held lease, or, with give_back, RUNNING ->
   // QUEUED (the worker stopped before finishing; the attempt counts: once the run has been
   // started max_attempts times it is FAILED instead, naming the attempts).
-  LeaseReply fail_leased(std::int64_t run_id, const std::string& lease_id,
-                         const std::string& error, bool give_back, int max_attempts);
+  LeaseReply fail_leased(std::int64_t run_id, const std::string& lease_id, const std::string& error,
+                         bool give_back, int max_attempts);
   // Ends every lease that expired at or before `now`: the run goes back to QUEUED, or to
   // FAILED with a reason naming its attempts once it has been started max_attempts times.
   // Staged channels of those leases are dropped.
@@ -276,8 +276,8 @@ class Store {
   std::vector<RunRecord> list_runs(const RunFilter& filter, std::int64_t past_id, int limit,
                                    ListOrder order = ListOrder::kOldestFirst);
   std::optional<BatchRecord> get_batch(std::int64_t batch_id);
-  std::vector<BatchRecord> list_batches(const BatchFilter& filter, std::int64_t past_id,
-                                        int limit, ListOrder order = ListOrder::kOldestFirst);
+  std::vector<BatchRecord> list_batches(const BatchFilter& filter, std::int64_t past_id, int limit,
+                                        ListOrder order = ListOrder::kOldestFirst);
   // The members of one group, in phase order.
   std::vector<RunRecord> group_runs(std::int64_t batch_id, int group_index);
   // A SUCCEEDED run whose canonical spec and engine version are these (the oldest one, and
