@@ -227,7 +227,9 @@ TEST_F(CalibrationsTest, AStoredRunIsReadable) {
 TEST_F(CalibrationsTest, AnInterruptedFitStartsAgain) {
   open();
   const auto c = calibrations_->submit(R"({"iterations":1000,"iteration_ms":50})", "");
-  ASSERT_TRUE(wait_until([&] { return state_of(c.id) == RunState::kRunning; }));
+  // RUNNING is stored before the engine is called: wait for the engine's start too.
+  ASSERT_TRUE(
+      wait_until([&] { return state_of(c.id) == RunState::kRunning && fake_.started == 1; }));
   // A drain stops it and queues it again.
   close();
   {
@@ -238,9 +240,9 @@ TEST_F(CalibrationsTest, AnInterruptedFitStartsAgain) {
     ASSERT_TRUE(rows.mark_running(c.id));
   }
   open();
-  ASSERT_TRUE(wait_until([&] { return state_of(c.id) == RunState::kRunning; }));
+  ASSERT_TRUE(
+      wait_until([&] { return state_of(c.id) == RunState::kRunning && fake_.started == 2; }));
   EXPECT_EQ(calibrations_->get(c.id).attempts, 2);  // the drain's start does not count
-  EXPECT_EQ(fake_.started, 2);
 }
 
 }  // namespace
