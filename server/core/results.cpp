@@ -64,12 +64,18 @@ Channel Results::read_window(ChannelOwner owner, const std::string& name,
     throw invalid_argument("end_time", format_number(*window.end_time),
                            "must be >= start_time = " + format_number(*window.start_time));
   }
-  const auto info = store_.find_channel(owner, name);
-  if (!info) {
-    throw ServiceError(ErrorCode::kNotFound, "channel = '" + name + "': " + what +
-                                                 " has no such channel; it has " +
-                                                 names_or_none(store_.list_channels(owner)));
+  const auto missing = [&] {
+    return ServiceError(ErrorCode::kNotFound, "channel = '" + name + "': " + what +
+                                                  " has no such channel; it has " +
+                                                  names_or_none(store_.list_channels(owner)));
+  };
+  if (window.decimation == 1 && !window.start_time && !window.end_time) {
+    // The whole channel: one read (checksum verified), no separate lookup first.
+    if (auto whole = store_.read_channel(owner, name)) return std::move(*whole);
+    throw missing();
   }
+  const auto info = store_.find_channel(owner, name);
+  if (!info) throw missing();
   const auto [first, last] = samples_within(info->start_time, info->dt, info->sample_count,
                                             window.start_time, window.end_time);
   Channel channel{info->name,
@@ -92,9 +98,6 @@ Channel Results::read_window(ChannelOwner owner, const std::string& name,
             format_number(info->dt) + " s");
   }
   if (last < first) return channel;
-  if (window.decimation == 1 && !window.start_time && !window.end_time) {
-    return *store_.read_channel(owner, name);  // checksum verified
-  }
   const auto samples = store_.read_samples(info->id, first, last - first + 1);
   for (std::size_t i = 0; i < samples.size(); i += static_cast<std::size_t>(window.decimation)) {
     channel.values.push_back(samples[i]);
