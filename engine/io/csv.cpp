@@ -98,8 +98,15 @@ std::optional<std::size_t> TimeSeriesTable::find(std::string_view name) const {
   return std::nullopt;
 }
 
-TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
+namespace {
+
+// The CSV reader of both formats: with time_first, the project's format (a first column
+// `time`, gaps in channels allowed); without, a table of named columns where every cell is a
+// finite number (table.time stays empty).
+TimeSeriesTable parse_table(std::string_view text, std::string_view source_name, bool time_first) {
   const std::string source(source_name);
+  const std::string expected_header =
+      time_first ? "expected a header row starting with 'time'" : "expected a header row of names";
   if (text.size() >= 3 && std::memcmp(text.data(), "\xEF\xBB\xBF", 3) == 0) text.remove_prefix(3);
 
   // Lines, without their '\n'.
@@ -114,11 +121,11 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
   };
 
   if (text.find_first_not_of(" \t\r\n") == std::string_view::npos) {
-    throw CsvError(source, 0, 0, "empty file: expected a header row starting with 'time'");
+    throw CsvError(source, 0, 0, "empty file: " + expected_header);
   }
   std::string_view line;
   if (!next_line(line) || trim(line).empty()) {
-    throw CsvError(source, 1, 0, "empty header row: expected a header starting with 'time'");
+    throw CsvError(source, 1, 0, "empty header row: " + expected_header);
   }
 
   TimeSeriesTable table;
@@ -132,7 +139,7 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
           start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
       const std::string name(unquote(trim(raw)));
       ++column;
-      if (column == 1) {
+      if (column == 1 && time_first) {
         if (name != "time") {
           throw CsvError(source, 1, 1,
                          "missing time column: the first header cell is " + quoted_cell(name) +
@@ -147,7 +154,7 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
                              " contains a quote, a carriage return or an edge blank inside "
                              "its quotes; a name is printable text without those");
         }
-        if (name == "time") {
+        if (name == "time" && time_first) {
           throw CsvError(source, 1, column,
                          "a second 'time' column; 'time' must appear once, first");
         }
@@ -155,7 +162,8 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
           const auto first = std::find(table.channels.begin(), table.channels.end(), name);
           throw CsvError(source, 1, column,
                          "duplicate channel name " + quoted_cell(name) + " (also column " +
-                             std::to_string(first - table.channels.begin() + 2) + ")");
+                             std::to_string(first - table.channels.begin() + (time_first ? 2 : 1)) +
+                             ")");
         }
         table.channels.push_back(name);
       }
@@ -165,7 +173,8 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
   }
 
   const std::size_t n_channels = table.channels.size();
-  const std::size_t n_columns = n_channels + 1;
+  const std::size_t first_channel = time_first ? 2 : 1;  // the column of channels[0]
+  const std::size_t n_columns = n_channels + first_channel - 1;
   const std::size_t expected_rows =
       static_cast<std::size_t>(std::count(text.begin() + pos, text.end(), '\n')) + 1;
   table.time.reserve(expected_rows);
@@ -174,7 +183,8 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
   auto column_label = [&](std::size_t column) {
-    return column == 1 ? std::string("'time'") : quoted_cell(table.channels[column - 2]);
+    return column < first_channel ? std::string("'time'")
+                                  : quoted_cell(table.channels[column - first_channel]);
   };
 
   std::size_t line_number = 1;
@@ -206,6 +216,12 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
       }
       const std::string_view cell = trim(line.substr(start, stop - start));
       double value = kNaN;
+      if (!time_first && (cell.empty() || !parse_number(cell, value) || !std::isfinite(value))) {
+        throw CsvError(source, line_number, column,
+                       (cell.empty() ? std::string("empty cell") : "cell " + quoted_cell(cell)) +
+                           " in " + column_label(column) +
+                           " is not a finite number (every cell of this table must be one)");
+      }
       if (!cell.empty() && !parse_number(cell, value)) {
         if (column > 1 && equals_nan(cell)) {
           value = kNaN;
@@ -214,7 +230,7 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
                          "non-numeric cell " + quoted_cell(cell) + " in " + column_label(column));
         }
       }
-      if (column == 1) {
+      if (column < first_channel) {
         if (!std::isfinite(value)) {
           throw CsvError(source, line_number, 1,
                          "time cell " + quoted_cell(cell) +
@@ -222,7 +238,7 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
         }
         table.time.push_back(value);
       } else {
-        table.columns[column - 2].push_back(value);
+        table.columns[column - first_channel].push_back(value);
       }
       if (comma == std::string_view::npos) break;
       start = comma + 1;
@@ -234,6 +250,27 @@ TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
     }
   }
   return table;
+}
+
+}  // namespace
+
+TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name) {
+  return parse_table(text, source_name, true);
+}
+
+NumericTable parse_numeric_csv(std::string_view text, std::string_view source_name) {
+  TimeSeriesTable t = parse_table(text, source_name, false);
+  NumericTable out;
+  out.columns = std::move(t.channels);
+  out.values = std::move(t.columns);
+  return out;
+}
+
+std::optional<std::size_t> NumericTable::find(std::string_view name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i] == name) return i;
+  }
+  return std::nullopt;
 }
 
 TimeSeriesTable read_csv(const std::filesystem::path& file) {

@@ -55,6 +55,21 @@ TimeSeriesTable read_csv(const std::filesystem::path& file);
 // The same, from text in memory; source_name stands for the file in messages.
 TimeSeriesTable parse_csv(std::string_view text, std::string_view source_name);
 
+// A table of named numeric columns without a time column (e.g. a list of wave components:
+// frequency_hz, amplitude, ...): values[i] is the column columns[i], one entry per row.
+struct NumericTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> values;
+
+  std::optional<std::size_t> find(std::string_view name) const;
+  std::size_t rows() const { return values.empty() ? 0 : values.front().size(); }
+};
+
+// Reads such a table with the rules of parse_csv (header of names, quotes, BOM, CRLF, ragged
+// rows and blank lines between rows refused), except that there is no time column and every
+// cell must be a finite number (no gaps). Throws CsvError naming the line and the column.
+NumericTable parse_numeric_csv(std::string_view text, std::string_view source_name);
+
 // Writes the table, header first, every value with round-trip precision (NaN as "nan").
 // Throws std::invalid_argument for an inconsistent table (column count or length, duplicate
 // or unwritable channel names) and CsvError when the file cannot be written.

@@ -219,3 +219,35 @@ TEST(Csv, ParsesALargeFile) {
   EXPECT_EQ(back.columns[29], t.columns[29]);
   EXPECT_NEAR(bio::uniform_step(back, "big.csv"), 0.005, 1e-15);
 }
+
+// The table without a time column (a wave components file): same structure rules, every cell
+// a finite number.
+TEST(NumericCsv, ReadsNamedColumnsAndRefusesGaps) {
+  const auto t = bio::parse_numeric_csv("\xEF\xBB\xBF" "frequency_hz, \"amplitude\"\r\n0.5, 0.02\r\n0.75,1e-3\n\n",
+                                        "c.csv");
+  ASSERT_EQ(t.columns, (std::vector<std::string>{"frequency_hz", "amplitude"}));
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.values[0][1], 0.75);
+  EXPECT_EQ(t.values[1][1], 1e-3);
+  EXPECT_EQ(t.find("amplitude"), 1u);
+  EXPECT_EQ(t.find("time"), std::nullopt);
+  auto message = [](const std::string& text) {
+    try {
+      bio::parse_numeric_csv(text, "c.csv");
+    } catch (const bio::CsvError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("a,b\n1,nan\n"),
+            "c.csv:2: column 2: cell 'nan' in 'b' is not a finite number (every cell of this "
+            "table must be one)");
+  EXPECT_EQ(message("a,b\n1,\n"),
+            "c.csv:2: column 2: empty cell in 'b' is not a finite number (every cell of this "
+            "table must be one)");
+  EXPECT_EQ(message("a,b\n1,2,3\n"), "c.csv:2: column 3: ragged row: 3 cells, the header has 2");
+  EXPECT_EQ(message("a,a\n1,2\n"), "c.csv:1: column 2: duplicate channel name 'a' (also column 1)");
+  EXPECT_EQ(message("a,b\n1,2\n\n3,4\n"),
+            "c.csv:3: blank line between data rows (rows continue on line 4)");
+  EXPECT_EQ(message(""), "c.csv: empty file: expected a header row of names");
+}
