@@ -1,6 +1,7 @@
 #include "engine/cases/case_parser.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -20,159 +21,38 @@
 namespace basintwin::cases {
 namespace {
 
+using io::format_number;
+using io::ObjectReader;
 using nlohmann::json;
 
-std::string format_number(double v) {
-  std::ostringstream out;
-  out.precision(10);
-  out << v;
-  return out.str();
+constexpr std::array<std::pair<std::string_view, WaveType>, 4> kWaveTypes{
+    {{"focused", WaveType::kFocused},
+     {"regular", WaveType::kRegular},
+     {"still", WaveType::kStill},
+     {"components", WaveType::kComponents}}};
+constexpr std::array<std::pair<std::string_view, DriverMode>, 4> kDriverModes{
+    {{"free", DriverMode::kFree},
+     {"prescribed", DriverMode::kPrescribed},
+     {"fixed", DriverMode::kFixed},
+     {"mooring_only", DriverMode::kMooringOnly}}};
+constexpr std::array<std::pair<std::string_view, MotionDatum>, 2> kDatums{
+    {{"equilibrium", MotionDatum::kEquilibrium}, {"design", MotionDatum::kDesign}}};
+constexpr std::array<std::pair<std::string_view, SolverKind>, 2> kSolverKinds{
+    {{"engine", SolverKind::kEngine}, {"openfoam", SolverKind::kOpenFoam}}};
+constexpr std::array<std::pair<std::string_view, MotionType>, 2> kMotionTypes{
+    {{"sinusoid", MotionType::kSinusoid}, {"table", MotionType::kTable}}};
+constexpr std::array<std::pair<std::string_view, int>, 6> kDofs{{{"surge", 0},
+                                                                 {"sway", 1},
+                                                                 {"heave", 2},
+                                                                 {"roll", 3},
+                                                                 {"pitch", 4},
+                                                                 {"yaw", 5}}};
+
+// A required field that an enum or a choice of fields stands for: reports it missing unless
+// the field already has an error (a NaN in the text).
+void require(ObjectReader& r, std::string_view key, const std::string& allowed) {
+  if (!r.has(key) && !io::errors_touch(r.errors(), r.field(key))) r.error(key, "", allowed);
 }
-
-// Reads the fields of one JSON object, records which were used, and reports type errors,
-// missing required fields and (in finish) unknown fields. Range checks are done by the
-// caller with check().
-class ObjectReader {
- public:
-  ObjectReader(const json& obj, std::string path, std::vector<FieldError>& errors)
-      : obj_(obj), path_(std::move(path)), errors_(errors) {}
-
-  std::string field(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-
-  bool has(const std::string& key) const {
-    return obj_.is_object() && obj_.contains(key) && !obj_.at(key).is_null();
-  }
-
-  const json* raw(const std::string& key) {
-    used_.insert(key);
-    if (!has(key)) return nullptr;
-    return &obj_.at(key);
-  }
-
-  std::optional<double> number(const std::string& key, std::optional<double> fallback,
-                               const std::string& allowed) {
-    const json* v = raw(key);
-    if (v == nullptr) {
-      if (!fallback) errors_.push_back({field(key), "", "required: " + allowed});
-      return fallback;
-    }
-    if (!v->is_number()) {
-      errors_.push_back({field(key), v->dump(), "a number: " + allowed});
-      return std::nullopt;
-    }
-    const double d = v->get<double>();
-    if (!std::isfinite(d)) {
-      errors_.push_back({field(key), v->dump(), "a finite number: " + allowed});
-      return std::nullopt;
-    }
-    return d;
-  }
-
-  std::optional<int> integer(const std::string& key, std::optional<int> fallback,
-                             const std::string& allowed) {
-    const json* v = raw(key);
-    if (v == nullptr) {
-      if (!fallback) errors_.push_back({field(key), "", "required: " + allowed});
-      return fallback;
-    }
-    if (!v->is_number_integer() || v->get<long long>() > 1'000'000'000LL ||
-        v->get<long long>() < -1'000'000'000LL) {
-      errors_.push_back({field(key), v->dump(), "an integer: " + allowed});
-      return std::nullopt;
-    }
-    return static_cast<int>(v->get<long long>());
-  }
-
-  std::optional<std::string> string(const std::string& key, std::optional<std::string> fallback,
-                                    const std::string& allowed) {
-    const json* v = raw(key);
-    if (v == nullptr) {
-      if (!fallback) errors_.push_back({field(key), "", "required: " + allowed});
-      return fallback;
-    }
-    if (!v->is_string()) {
-      errors_.push_back({field(key), v->dump(), "a string: " + allowed});
-      return std::nullopt;
-    }
-    return v->get<std::string>();
-  }
-
-  std::optional<bool> boolean(const std::string& key, bool fallback) {
-    const json* v = raw(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_boolean()) {
-      errors_.push_back({field(key), v->dump(), "true or false"});
-      return std::nullopt;
-    }
-    return v->get<bool>();
-  }
-
-  void check(bool ok, const std::string& key, double value, const std::string& allowed) {
-    if (!ok) errors_.push_back({field(key), format_number(value), allowed});
-  }
-
-  // Reports every field that no getter asked for.
-  void finish() {
-    if (!obj_.is_object()) return;
-    for (const auto& [key, value] : obj_.items()) {
-      if (used_.count(key) == 0) {
-        std::string known;
-        for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
-        errors_.push_back({field(key), value.dump(), "unknown field; known fields here: " + known});
-      }
-    }
-  }
-
- private:
-  const json& obj_;
-  std::string path_;
-  std::vector<FieldError>& errors_;
-  std::set<std::string> used_;
-};
-
-template <typename Enum>
-std::optional<Enum> parse_enum(ObjectReader& r, const std::string& key, Enum fallback,
-                               const std::vector<std::pair<std::string, Enum>>& names,
-                               std::vector<FieldError>& errors) {
-  std::string allowed = "one of";
-  for (const auto& [n, e] : names) allowed += " \"" + n + "\"";
-  const json* v = r.raw(key);
-  if (v == nullptr) return fallback;
-  if (v->is_string()) {
-    for (const auto& [n, e] : names) {
-      if (v->get<std::string>() == n) return e;
-    }
-  }
-  errors.push_back({r.field(key), v->dump(), allowed});
-  return std::nullopt;
-}
-
-const std::vector<std::pair<std::string, WaveType>> kWaveTypes{
-    {"focused", WaveType::kFocused},
-    {"regular", WaveType::kRegular},
-    {"still", WaveType::kStill},
-    {"components", WaveType::kComponents}};
-const std::vector<std::pair<std::string, Generation>> kGenerations{
-    {"ideal", Generation::kIdeal}, {"flap", Generation::kFlap}, {"flap2", Generation::kFlap2}};
-const std::vector<std::pair<std::string, Stretching>> kStretchings{
-    {"wheeler", Stretching::kWheeler},
-    {"vertical", Stretching::kVertical},
-    {"extrapolation", Stretching::kExtrapolation},
-    {"none", Stretching::kNone}};
-
-const std::vector<std::pair<std::string, DriverMode>> kDriverModes{
-    {"free", DriverMode::kFree},
-    {"prescribed", DriverMode::kPrescribed},
-    {"fixed", DriverMode::kFixed},
-    {"mooring_only", DriverMode::kMooringOnly}};
-const std::vector<std::pair<std::string, MotionDatum>> kDatums{
-    {"equilibrium", MotionDatum::kEquilibrium}, {"design", MotionDatum::kDesign}};
-const std::vector<std::pair<std::string, SolverKind>> kSolverKinds{
-    {"engine", SolverKind::kEngine}, {"openfoam", SolverKind::kOpenFoam}};
-const std::vector<std::pair<std::string, MotionType>> kMotionTypes{
-    {"sinusoid", MotionType::kSinusoid}, {"table", MotionType::kTable}};
-const std::vector<std::pair<std::string, int>> kDofs{{"surge", 0}, {"sway", 1}, {"heave", 2},
-                                                     {"roll", 3},  {"pitch", 4}, {"yaw", 5}};
 
 constexpr double kPi = 3.14159265358979323846;
 // The components' frequency limit, as for the focused groups' f_max_hz [Hz].
@@ -203,60 +83,6 @@ std::optional<std::string> read_named_file(const FileReader& files, const std::s
   }
 }
 
-// A header row of names and rows of numbers, comma separated (the components file).
-struct NumericTable {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-};
-
-std::string trimmed(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
-}
-
-std::optional<NumericTable> parse_numeric_csv(const std::string& text, std::string& error) {
-  NumericTable t;
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line = line.substr(3);
-    if (trimmed(line).empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream cs(line);
-    std::string cell;
-    while (std::getline(cs, cell, ',')) cells.push_back(trimmed(cell));
-    if (t.columns.empty()) {
-      t.columns = cells;
-      continue;
-    }
-    if (cells.size() != t.columns.size()) {
-      error = "line " + std::to_string(number) + ": " + std::to_string(cells.size()) +
-              " cells where the header has " + std::to_string(t.columns.size());
-      return std::nullopt;
-    }
-    std::vector<double> row;
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      char* end = nullptr;
-      const double v = std::strtod(cells[i].c_str(), &end);
-      if (cells[i].empty() || end != cells[i].c_str() + cells[i].size() || !std::isfinite(v)) {
-        error = "line " + std::to_string(number) + ", column " + t.columns[i] + ": \"" + cells[i] +
-                "\" is not a finite number";
-        return std::nullopt;
-      }
-      row.push_back(v);
-    }
-    t.rows.push_back(std::move(row));
-  }
-  if (t.columns.empty()) {
-    error = "no header row";
-    return std::nullopt;
-  }
-  return t;
-}
-
 // wave.components: [{frequency_hz | omega, amplitude, direction_deg, phase_deg}, ...]
 void read_component_list(const json& list, std::vector<WaveComponentSpec>& out,
                          std::vector<FieldError>& errors) {
@@ -277,8 +103,11 @@ void read_component_list(const json& list, std::vector<WaveComponentSpec>& out,
     const double w = cr.number("omega", 0.0, "0 < omega <= 10 pi rad/s").value_or(0.0);
     WaveComponentSpec c;
     if (hz == rad) {
-      errors.push_back({cr.field(hz ? "omega" : "frequency_hz"), hz ? list[i]["omega"].dump() : "",
-                        "exactly one of frequency_hz [Hz] or omega [rad/s]"});
+      if (!io::errors_touch(errors, cr.field("frequency_hz")) &&
+          !io::errors_touch(errors, cr.field("omega"))) {
+        errors.push_back({cr.field(hz ? "omega" : "frequency_hz"), hz ? list[i]["omega"].dump() : "",
+                          "exactly one of frequency_hz [Hz] or omega [rad/s]"});
+      }
     } else if (hz) {
       cr.check(f > 0.0 && f <= kMaxComponentHz, "frequency_hz", f, "0 < frequency_hz <= 5 Hz");
       c.omega = 2.0 * kPi * f;
@@ -301,24 +130,24 @@ void read_component_file(const std::string& text, const std::string& path,
                          std::vector<WaveComponentSpec>& out, std::vector<FieldError>& errors) {
   const std::string field = "wave.components_file";
   const std::string value = "\"" + path + "\"";
-  std::string problem;
-  const auto table = parse_numeric_csv(text, problem);
-  if (!table) {
-    errors.push_back({field, value, "a CSV file of components: " + problem});
+  io::NumericTable table;
+  try {
+    table = io::parse_numeric_csv(text, path);
+  } catch (const io::CsvError& e) {
+    errors.push_back({field, value, std::string("a CSV file of components: ") + e.what()});
     return;
   }
   int col_hz = -1, col_omega = -1, col_amp = -1, col_dir = -1, col_phase = -1;
-  for (std::size_t i = 0; i < table->columns.size(); ++i) {
-    const std::string& n = table->columns[i];
+  for (std::size_t i = 0; i < table.columns.size(); ++i) {
+    const std::string& n = table.columns[i];
     int* slot = n == "frequency_hz" ? &col_hz
                 : n == "omega"      ? &col_omega
                 : n == "amplitude"  ? &col_amp
                 : n == "direction_deg" ? &col_dir
                 : n == "phase_deg"  ? &col_phase
                                     : nullptr;
-    if (slot == nullptr || *slot >= 0) {
-      errors.push_back({field, value, "header column \"" + n + "\" is " +
-                                          (slot ? "repeated" : "unknown") +
+    if (slot == nullptr) {
+      errors.push_back({field, value, "header column \"" + n + "\" is unknown" +
                                           ": columns frequency_hz or omega, amplitude, direction_deg, phase_deg"});
       return;
     }
@@ -329,17 +158,17 @@ void read_component_file(const std::string& text, const std::string& path,
                       "a header with exactly one of frequency_hz [Hz] or omega [rad/s], and amplitude [m]"});
     return;
   }
-  if (table->rows.empty()) {
+  if (table.rows() == 0) {
     errors.push_back({field, value, "at least one component row"});
     return;
   }
-  for (std::size_t r = 0; r < table->rows.size(); ++r) {
-    const auto& row = table->rows[r];
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    auto cell = [&](int col) { return table.values[static_cast<std::size_t>(col)][r]; };
     WaveComponentSpec c;
-    c.omega = col_hz >= 0 ? 2.0 * kPi * row[col_hz] : row[col_omega];
-    c.amplitude = row[col_amp];
-    c.direction_deg = col_dir >= 0 ? row[col_dir] : 0.0;
-    c.phase_deg = col_phase >= 0 ? row[col_phase] : 0.0;
+    c.omega = col_hz >= 0 ? 2.0 * kPi * cell(col_hz) : cell(col_omega);
+    c.amplitude = cell(col_amp);
+    c.direction_deg = col_dir >= 0 ? cell(col_dir) : 0.0;
+    c.phase_deg = col_phase >= 0 ? cell(col_phase) : 0.0;
     if (!(c.omega > 0.0 && c.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
       errors.push_back({field, value, "line " + std::to_string(r + 2) +
                                           ": the frequency must be > 0 and <= 5 Hz (10 pi rad/s)"});
@@ -408,7 +237,8 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
       for (std::size_t i = 0; i < inline_eta->size(); ++i) {
         const json& v = (*inline_eta)[i];
         if (!v.is_number() || !std::isfinite(v.get<double>())) {
-          errors.push_back({"wave.record.elevation[" + std::to_string(i) + "]", v.dump(), "a finite number [m]"});
+          const std::string at = "wave.record.elevation[" + std::to_string(i) + "]";
+          if (!io::errors_touch(errors, at)) errors.push_back({at, v.dump(), "a finite number [m]"});
           break;
         }
         eta.push_back(v.get<double>());
@@ -429,7 +259,9 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
   o.depth = c.basin.depth;
   rr.finish();
   if (eta.size() < 4 || !(dt > 0.0)) {
-    if (eta.size() < 4) errors.push_back({"wave.record", "", "at least 4 samples"});
+    if (eta.size() < 4 && !io::errors_touch(errors, "wave.record")) {
+      errors.push_back({"wave.record", "", "at least 4 samples"});
+    }
     return;
   }
   const double span = dt * static_cast<double>(eta.size());
@@ -461,8 +293,8 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
                       "an object with \"type\": \"sinusoid\" or \"table\""});
     return;
   }
-  if (!mr.has("type")) errors.push_back({"driver.motion.type", "", "required: \"sinusoid\" or \"table\""});
-  motion.type = parse_enum(mr, "type", MotionType::kNone, kMotionTypes, errors).value_or(MotionType::kNone);
+  require(mr, "type", "required: \"sinusoid\" or \"table\"");
+  motion.type = mr.enumeration<MotionType>("type", MotionType::kNone, kMotionTypes).value_or(MotionType::kNone);
   if (motion.type == MotionType::kSinusoid) {
     const json* dof = mr.raw("dof");
     bool found = false;
@@ -474,7 +306,7 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
         }
       }
     }
-    if (!found) {
+    if (!found && !io::errors_touch(errors, "driver.motion.dof")) {
       errors.push_back({"driver.motion.dof", dof ? dof->dump() : "",
                         "one of \"surge\" \"sway\" \"heave\" \"roll\" \"pitch\" \"yaw\""});
     }
@@ -499,8 +331,11 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
           bool ok = row.is_array() && row.size() == 7;
           for (std::size_t j = 0; ok && j < 7; ++j) ok = row[j].is_number() && std::isfinite(row[j].get<double>());
           if (!ok) {
-            errors.push_back({"driver.motion.table[" + std::to_string(i) + "]", row.dump().substr(0, 80),
-                              "a row of 7 finite numbers [time s, surge, sway, heave m, roll, pitch, yaw deg]"});
+            const std::string at = "driver.motion.table[" + std::to_string(i) + "]";
+            if (!io::errors_touch(errors, at)) {
+              errors.push_back({at, row.dump().substr(0, 80),
+                                "a row of 7 finite numbers [time s, surge, sway, heave m, roll, pitch, yaw deg]"});
+            }
             break;
           }
           motion.time.push_back(row[0].get<double>());
@@ -549,11 +384,14 @@ bool valid_name(const std::string& name) {
 // The solver's rules: the OpenFOAM tank runs wave-only, unidirectional cases made by a paddle,
 // in 2D, at a named resolution (docs/cfd.md).
 void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
+  auto add = [&](FieldError e) {
+    if (!io::errors_touch(errors, e.field)) errors.push_back(std::move(e));
+  };
   const SolverSpec& s = c.solver;
   if (s.kind != SolverKind::kOpenFoam) return;
   const auto mesh = cfd::parse_mesh_name(s.mesh);
   if (!mesh) {
-    errors.push_back({"solver.mesh", "\"" + s.mesh + "\"",
+    add({"solver.mesh", "\"" + s.mesh + "\"",
                       "\"M<c>H<v>\": c cells per peak wavelength (" +
                           std::to_string(cfd::kMinCellsPerWavelength) + ".." +
                           std::to_string(cfd::kMaxCellsPerWavelength) + "), v cells per Hs (" +
@@ -561,52 +399,65 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
                           std::to_string(cfd::kMaxCellsPerHs) + "), e.g. \"M40H4\""});
   }
   if (s.dimensions != 2) {
-    errors.push_back({"solver.dimensions", std::to_string(s.dimensions),
+    add({"solver.dimensions", std::to_string(s.dimensions),
                       "2 (the 2D flume; a 3D tank for spread seas is not supported yet)"});
   }
-  if (s.ranks < 1 || s.ranks > 64) errors.push_back({"solver.ranks", std::to_string(s.ranks), "1..64"});
+  if (s.ranks < 1 || s.ranks > 64) add({"solver.ranks", std::to_string(s.ranks), "1..64"});
   if (s.flap != "moving" && s.flap != "emulated") {
-    errors.push_back({"solver.flap", "\"" + s.flap + "\"",
+    add({"solver.flap", "\"" + s.flap + "\"",
                       "\"moving\" (the flap rotates about its hinge) or \"emulated\" (the fallback: "
                       "the flap's velocity on a static inlet)"});
   }
   if (!(s.max_courant > 0.0 && s.max_courant <= 1.0)) {
-    errors.push_back({"solver.max_courant", format_number(s.max_courant), "0 < max_courant <= 1"});
+    add({"solver.max_courant", format_number(s.max_courant), "0 < max_courant <= 1"});
   }
   const std::string tank = "with solver \"openfoam\"";
   if (c.floater) {
-    errors.push_back({"floater", "\"" + *c.floater + "\"",
+    add({"floater", "\"" + *c.floater + "\"",
                       "none " + tank + ": the tank has no floater yet (drop \"floater\" for a wave-only run)"});
   }
   const WaveSpec& w = c.wave;
   if (w.type == WaveType::kStill) {
-    errors.push_back({"wave.type", "\"still\"", "a wave made by the paddle " + tank});
+    add({"wave.type", "\"still\"", "a wave made by the paddle " + tank});
   } else if (w.generation == Generation::kIdeal) {
-    errors.push_back({"wave.generation", "\"ideal\"",
+    add({"wave.generation", "\"ideal\"",
                       "\"flap\" or \"flap2\" " + tank + ": the tank's flap needs a paddle signal"});
   }
   if (w.type == WaveType::kFocused && w.spreading_deg != 0.0) {
-    errors.push_back({"wave.spreading_deg", format_number(w.spreading_deg),
+    add({"wave.spreading_deg", format_number(w.spreading_deg),
                       "0 " + tank + ": spread seas need a 3D tank, not supported yet"});
   }
   if (w.type == WaveType::kRegular && w.direction_deg != 0.0) {
-    errors.push_back({"wave.direction_deg", format_number(w.direction_deg), "0 " + tank + " (a 2D flume)"});
+    add({"wave.direction_deg", format_number(w.direction_deg), "0 " + tank + " (a 2D flume)"});
   }
   if (w.type == WaveType::kComponents) {
     for (std::size_t i = 0; i < w.components.size(); ++i) {
       if (w.components[i].direction_deg != 0.0) {
-        errors.push_back({"wave.components[" + std::to_string(i) + "].direction_deg",
+        add({"wave.components[" + std::to_string(i) + "].direction_deg",
                           format_number(w.components[i].direction_deg), "0 " + tank + " (a 2D flume)"});
       }
     }
   }
 }
 
-// Range rules shared by parsing and validate_case. Each failed rule adds one FieldError.
+// Range rules shared by parsing and validate_case. Each failed rule adds one FieldError, unless
+// its field already has one; a rule that needs another field's value (the basin's depth, tp,
+// the duration) is checked only when that field read without error (`known`), so that a field
+// that failed to read gives one error, not a cascade.
 void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
-  auto fail = [&](const std::string& field, double value, const std::string& allowed) {
-    errors.push_back({field, format_number(value), allowed});
+  auto add = [&](FieldError e) {
+    if (!io::errors_touch(errors, e.field)) errors.push_back(std::move(e));
   };
+  auto fail = [&](const std::string& field, double value, const std::string& allowed) {
+    add({field, format_number(value), allowed});
+  };
+  auto known = [&](std::initializer_list<std::string> fields) {
+    for (const auto& f : fields) {
+      if (io::errors_touch(errors, f)) return false;
+    }
+    return true;
+  };
+  const bool basin = known({"basin"});
   const BasinSpec& b = c.basin;
   if (!(c.duration > 0.0 && c.duration <= 3600.0)) fail("duration", c.duration, "0 < duration <= 3600 s");
   if (!(c.output_rate_hz > 0.0 && c.output_rate_hz <= 2000.0)) {
@@ -618,31 +469,34 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     fail("wave.phase_deg", w.phase_deg, "-360 <= phase_deg <= 360 degrees");
   }
   if (w.type == WaveType::kFocused) {
-    if (!(w.hs > 0.0 && w.hs <= 0.5 * h)) {
+    if (!basin && !(w.hs > 0.0)) {
+      fail("wave.hs", w.hs, "hs > 0 m");
+    } else if (basin && !(w.hs > 0.0 && w.hs <= 0.5 * h)) {
       fail("wave.hs", w.hs, "0 < hs <= half the basin depth (" + format_number(0.5 * h) + " m)");
     }
     if (!(w.tp > 0.0 && w.tp <= 30.0)) fail("wave.tp", w.tp, "0 < tp <= 30 s");
     if (!(w.gamma >= 1.0 && w.gamma <= 10.0)) fail("wave.gamma", w.gamma, "1 <= gamma <= 10");
-    if (!(w.focus_x >= 0.0 && w.focus_x <= b.length)) {
+    if (basin && !(w.focus_x >= 0.0 && w.focus_x <= b.length)) {
       fail("wave.focus_x", w.focus_x, "inside the basin: 0 <= focus_x <= " + format_number(b.length) + " m");
     }
-    if (!(w.focus_y >= 0.0 && w.focus_y <= b.width)) {
+    if (basin && !(w.focus_y >= 0.0 && w.focus_y <= b.width)) {
       fail("wave.focus_y", w.focus_y, "inside the basin: 0 <= focus_y <= " + format_number(b.width) + " m");
     }
-    if (!(w.focus_time >= 0.0 && w.focus_time <= c.duration)) {
+    if (known({"duration"}) && !(w.focus_time >= 0.0 && w.focus_time <= c.duration)) {
       fail("wave.focus_time", w.focus_time,
            "within the run: 0 <= focus_time <= duration (" + format_number(c.duration) + " s)");
     }
     if (!(w.spreading_deg >= 0.0 && w.spreading_deg < 90.0)) {
       fail("wave.spreading_deg", w.spreading_deg, "0 <= spreading_deg < 90 degrees");
     }
-    if (w.spreading_deg == 0.0 && w.n_directions != 1) {
+    const bool spreading = known({"wave.spreading_deg"});
+    if (spreading && w.spreading_deg == 0.0 && w.n_directions != 1) {
       fail("wave.n_directions", w.n_directions, "1 when spreading_deg = 0 (long-crested)");
     }
-    if (w.spreading_deg > 0.0 && !(w.n_directions >= 3 && w.n_directions <= 181)) {
+    if (spreading && w.spreading_deg > 0.0 && !(w.n_directions >= 3 && w.n_directions <= 181)) {
       fail("wave.n_directions", w.n_directions, "3 <= n_directions <= 181 when spreading_deg > 0");
     }
-    if (w.tp > 0.0) {
+    if (w.tp > 0.0 && known({"wave.tp"})) {
       const double fp = 1.0 / w.tp;
       if (!(w.f_min_hz > 0.0 && w.f_min_hz < fp)) {
         fail("wave.f_min_hz", w.f_min_hz, "0 < f_min_hz < the peak frequency 1/tp (" + format_number(fp) + " Hz)");
@@ -653,7 +507,8 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     }
     if (!(w.n_frequencies >= 2 && w.n_frequencies <= 4096)) {
       fail("wave.n_frequencies", w.n_frequencies, "2 <= n_frequencies <= 4096");
-    } else if (w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0) {
+    } else if (w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0 &&
+               known({"wave.f_min_hz", "wave.f_max_hz", "duration"})) {
       // The group must not repeat within the run: the repeat period 1/df >= duration.
       const int needed = minimum_frequency_count(w.f_min_hz, w.f_max_hz, c.duration);
       if (w.n_frequencies < needed) {
@@ -664,21 +519,21 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
                  std::to_string(default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)) + ")");
       }
     }
-    if (w.focus_amplitude > 0.0 && w.tp > 0.0 && h > 0.0) {
+    if (!(w.focus_amplitude > 0.0)) {
+      fail("wave.focus_amplitude", w.focus_amplitude, "focus_amplitude > 0 m");
+    } else if (w.tp > 0.0 && h > 0.0 && basin && known({"wave.tp"})) {
       const double limit = breaking_focus_amplitude(w.tp, h);
       if (w.focus_amplitude > limit) {
         fail("wave.focus_amplitude", w.focus_amplitude,
              "below breaking: focus_amplitude <= " + format_number(limit) +
                  " m (Miche limit 2A <= 0.142 Lp tanh(kp h))");
       }
-    } else if (!(w.focus_amplitude > 0.0)) {
-      fail("wave.focus_amplitude", w.focus_amplitude, "focus_amplitude > 0 m");
     }
   } else if (w.type == WaveType::kRegular) {
     if (!(w.period > 0.0 && w.period <= 30.0)) fail("wave.period", w.period, "0 < period <= 30 s");
     if (!(w.height > 0.0)) {
       fail("wave.height", w.height, "height > 0 m");
-    } else if (w.period > 0.0 && h > 0.0) {
+    } else if (w.period > 0.0 && h > 0.0 && basin && known({"wave.period"})) {
       const double limit = breaking_height(w.period, h);
       if (w.height > limit) {
         fail("wave.height", w.height,
@@ -698,12 +553,13 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       const WaveComponentSpec& k = w.components[i];
       const std::string f = "wave.components[" + std::to_string(i) + "]";
       const std::size_t before = errors.size();
-      if (!(k.omega > 0.0 && k.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
+      const bool omega = known({f + ".omega", f + ".frequency_hz"});
+      if (omega && !(k.omega > 0.0 && k.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
         fail(f + ".omega", k.omega, "0 < omega <= 10 pi rad/s (5 Hz)");
       }
       if (!(k.amplitude >= 0.0) || !std::isfinite(k.amplitude)) {
         fail(f + ".amplitude", k.amplitude, "amplitude >= 0 m");
-      } else if (k.omega > 0.0 && h > 0.0) {
+      } else if (k.omega > 0.0 && h > 0.0 && basin && omega) {
         const double limit = 0.5 * breaking_height(2.0 * kPi / k.omega, h);
         if (k.amplitude > limit) {
           fail(f + ".amplitude", k.amplitude,
@@ -716,9 +572,9 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       if (!(k.phase_deg >= -360.0 && k.phase_deg <= 360.0)) {
         fail(f + ".phase_deg", k.phase_deg, "-360 <= phase_deg <= 360 degrees");
       }
-      if (errors.size() != before) each_ok = false;
+      if (errors.size() != before || !known({f})) each_ok = false;
     }
-    if (each_ok && !w.components.empty() && h > 0.0) {
+    if (each_ok && !w.components.empty() && h > 0.0 && basin) {
       // The wave field needs every frequency on one grid j df (sum and difference frequencies
       // then fall on it too): wave_field.hpp.
       std::vector<waves::LinearComponent> lin;
@@ -727,7 +583,7 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
         (void)waves::detail::frequency_grid(lin);
       } catch (const std::invalid_argument& e) {
         std::string what = e.what();
-        errors.push_back({"wave.components", std::to_string(w.components.size()) + " components",
+        add({"wave.components", std::to_string(w.components.size()) + " components",
                           "frequencies that are integer multiples of one step df (the lowest frequency or "
                           "the smallest difference), as a record's FFT bins j / T are: " + what});
       }
@@ -738,28 +594,29 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
   const DriverSpec& d = c.driver;
   if (d.mode != DriverMode::kFree) {
     const std::string mode = "\"" + to_string(d.mode) + "\"";
-    if (!c.floater) {
-      errors.push_back({"driver.mode", mode, "a driver other than \"free\" needs a floater (\"floater\")"});
+    if (!c.floater && known({"floater"})) {
+      add({"driver.mode", mode, "a driver other than \"free\" needs a floater (\"floater\")"});
     }
     if ((d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly) && c.initial_offset.any()) {
-      errors.push_back({"initial_offset", "(set)",
+      add({"initial_offset", "(set)",
                         "only with driver \"free\" or \"fixed\": a prescribed motion starts where it says"});
     }
     const bool needs_motion = d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly;
-    if (needs_motion && d.motion.type == MotionType::kNone) {
-      errors.push_back({"driver.motion", "", "required for driver " + mode + ": a sinusoid or a table"});
+    if (needs_motion && d.motion.type == MotionType::kNone && known({"driver.motion"})) {
+      add({"driver.motion", "", "required for driver " + mode + ": a sinusoid or a table"});
     }
     if (!needs_motion && d.motion.type != MotionType::kNone) {
-      errors.push_back({"driver.motion", "(set)", "only with driver \"prescribed\" or \"mooring_only\""});
+      add({"driver.motion", "(set)", "only with driver \"prescribed\" or \"mooring_only\""});
     }
     if (d.node_positions && d.mode != DriverMode::kMooringOnly) {
-      errors.push_back({"driver.node_positions", "true", "only with driver \"mooring_only\""});
+      add({"driver.node_positions", "true", "only with driver \"mooring_only\""});
     }
     const MotionSpec& m = d.motion;
+    const bool motion = known({"driver.motion"});  // a table cut short by a bad row: no more rules
     auto limit_of = [](int dof) { return dof < 3 ? 1.0 : 30.0; };
     auto unit_of = [](int dof) { return std::string(dof < 3 ? " m" : " degrees"); };
     if (m.type == MotionType::kSinusoid) {
-      if (!(m.dof >= 0 && m.dof < 6)) fail("driver.motion.dof", m.dof, "0..5 (surge .. yaw)");
+      if (known({"driver.motion.dof"}) && !(m.dof >= 0 && m.dof < 6)) fail("driver.motion.dof", m.dof, "0..5 (surge .. yaw)");
       const double lim = limit_of(m.dof);
       if (!(std::abs(m.amplitude) <= lim)) {
         fail("driver.motion.amplitude", m.amplitude,
@@ -769,10 +626,10 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       if (!(m.phase_deg >= -360.0 && m.phase_deg <= 360.0)) {
         fail("driver.motion.phase_deg", m.phase_deg, "-360 <= phase_deg <= 360 degrees");
       }
-      if (!(m.ramp >= 0.0 && m.ramp <= c.duration)) {
+      if (!(m.ramp >= 0.0 && (m.ramp <= c.duration || !known({"duration"})))) {
         fail("driver.motion.ramp", m.ramp, "0 <= ramp <= duration (" + format_number(c.duration) + " s)");
       }
-    } else if (m.type == MotionType::kTable) {
+    } else if (m.type == MotionType::kTable && motion) {
       const std::size_t n = m.time.size();
       if (n < 2 || n > kMaxMotionRows) {
         fail("driver.motion.table", static_cast<double>(n), "2 to 1000000 rows");
@@ -787,7 +644,7 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
         if (!(m.time.front() <= 0.0)) {
           fail("driver.motion.table[0].time", m.time.front(), "<= 0 s: the table must cover the run from t = 0");
         }
-        if (!(m.time.back() >= c.duration)) {
+        if (!(m.time.back() >= c.duration) && known({"duration"})) {
           fail("driver.motion.table[" + std::to_string(n - 1) + "].time", m.time.back(),
                ">= duration (" + format_number(c.duration) + " s): the table must cover the run");
         }
@@ -807,7 +664,7 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
 
   check_solver(c, errors);
 
-  for (std::size_t i = 0; i < c.gauges.size(); ++i) {
+  for (std::size_t i = 0; basin && i < c.gauges.size(); ++i) {
     const Gauge* g = b.find_gauge(c.gauges[i]);
     const std::string field = "gauges[" + std::to_string(i) + "]";
     if (g == nullptr) {
@@ -815,9 +672,9 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       for (const auto& bg : b.gauges) {
         if (bg.present) names += (names.empty() ? "" : ", ") + bg.name;
       }
-      errors.push_back({field, "\"" + c.gauges[i] + "\"", "a gauge of basin " + b.id + ": " + names});
+      add({field, "\"" + c.gauges[i] + "\"", "a gauge of basin " + b.id + ": " + names});
     } else if (!g->present) {
-      errors.push_back({field, "\"" + c.gauges[i] + "\"",
+      add({field, "\"" + c.gauges[i] + "\"",
                         "a gauge with a position; " + g->name + " has none in basin " + b.id});
     }
   }
@@ -837,11 +694,6 @@ FileReader files_relative_to(const std::string& base_dir) {
   };
 }
 
-std::string FieldError::message() const {
-  if (value.empty()) return field + " is missing: " + allowed;
-  return field + " = " + value + " is not allowed: " + allowed;
-}
-
 const Gauge* BasinSpec::find_gauge(const std::string& name) const {
   for (const auto& g : gauges) {
     if (g.name == name) return &g;
@@ -849,58 +701,19 @@ const Gauge* BasinSpec::find_gauge(const std::string& name) const {
   return nullptr;
 }
 
-std::string to_string(WaveType type) {
-  for (const auto& [n, e] : kWaveTypes) {
-    if (e == type) return n;
-  }
-  return "?";
-}
-std::string to_string(Generation generation) {
-  for (const auto& [n, e] : kGenerations) {
-    if (e == generation) return n;
-  }
-  return "?";
-}
-std::string to_string(Stretching stretching) {
-  for (const auto& [n, e] : kStretchings) {
-    if (e == stretching) return n;
-  }
-  return "?";
-}
+std::string to_string(WaveType type) { return std::string(io::enum_name<WaveType>(kWaveTypes, type)); }
+std::string to_string(DriverMode mode) { return std::string(io::enum_name<DriverMode>(kDriverModes, mode)); }
+std::string to_string(SolverKind kind) { return std::string(io::enum_name<SolverKind>(kSolverKinds, kind)); }
+std::string to_string(MotionDatum datum) { return std::string(io::enum_name<MotionDatum>(kDatums, datum)); }
+std::string dof_name(int dof) { return std::string(io::enum_name<int>(kDofs, dof)); }
 
-std::string to_string(DriverMode mode) {
-  for (const auto& [n, e] : kDriverModes) {
-    if (e == mode) return n;
-  }
-  return "?";
-}
-std::string to_string(SolverKind kind) {
-  for (const auto& [n, e] : kSolverKinds) {
-    if (e == kind) return n;
-  }
-  return "?";
-}
-std::string to_string(MotionDatum datum) {
-  for (const auto& [n, e] : kDatums) {
-    if (e == datum) return n;
-  }
-  return "?";
-}
-std::string dof_name(int dof) {
-  for (const auto& [n, i] : kDofs) {
-    if (i == dof) return n;
-  }
-  return "?";
-}
+namespace {
 
-ParseResult<BasinSpec> parse_basin(const json& doc) {
-  ParseResult<BasinSpec> result;
-  auto& errors = result.errors;
-  if (!doc.is_object()) {
-    errors.push_back({"basin", doc.dump(), "an object or a catalogue basin id"});
-    return result;
-  }
+// The basin object; its value when it added no error to `errors`.
+std::optional<BasinSpec> read_basin(const json& doc, std::vector<FieldError>& errors) {
+  const std::size_t before = errors.size();
   ObjectReader r(doc, "basin", errors);
+  if (!r.require_object("an object or a catalogue basin id")) return std::nullopt;
   BasinSpec b;
   b.id = r.string("id", std::nullopt, "the basin's id").value_or("");
   b.description = r.string("description", std::string(), "free text").value_or("");
@@ -912,16 +725,22 @@ ParseResult<BasinSpec> parse_basin(const json& doc) {
   r.check(b.width > 0.0, "width", b.width, "width > 0 m");
   r.check(b.length > 0.0, "length", b.length, "length > 0 m");
   r.check(b.depth > 0.0 && b.depth <= 100.0, "depth", b.depth, "0 < depth <= 100 m");
-  r.check(b.hinge_height >= 0.0 && b.hinge_height < b.depth, "hinge_height", b.hinge_height,
-          "0 <= hinge_height < depth (" + format_number(b.depth) + " m)");
-  r.check(b.beach_length >= 0.0 && b.beach_length < b.length, "beach_length", b.beach_length,
-          "0 <= beach_length < length (" + format_number(b.length) + " m)");
+  // Rules against another field only when that one read well.
+  const bool width_ok = !io::errors_touch(errors, "basin.width");
+  const bool length_ok = !io::errors_touch(errors, "basin.length");
+  const bool depth_ok = !io::errors_touch(errors, "basin.depth");
+  r.check(b.hinge_height >= 0.0 && (b.hinge_height < b.depth || !depth_ok), "hinge_height",
+          b.hinge_height, "0 <= hinge_height < depth (" + format_number(b.depth) + " m)");
+  r.check(b.beach_length >= 0.0 && (b.beach_length < b.length || !length_ok), "beach_length",
+          b.beach_length, "0 <= beach_length < length (" + format_number(b.length) + " m)");
   if (const json* fp = r.raw("floater_position")) {
     ObjectReader pr(*fp, "basin.floater_position", errors);
     b.floater_x = pr.number("x", std::nullopt, "0 <= x <= length").value_or(0.0);
     b.floater_y = pr.number("y", std::nullopt, "0 <= y <= width").value_or(0.0);
-    pr.check(b.floater_x >= 0.0 && b.floater_x <= b.length, "x", b.floater_x, "0 <= x <= length");
-    pr.check(b.floater_y >= 0.0 && b.floater_y <= b.width, "y", b.floater_y, "0 <= y <= width");
+    pr.check(b.floater_x >= 0.0 && (b.floater_x <= b.length || !length_ok), "x", b.floater_x,
+             "0 <= x <= length");
+    pr.check(b.floater_y >= 0.0 && (b.floater_y <= b.width || !width_ok), "y", b.floater_y,
+             "0 <= y <= width");
     pr.finish();
   } else {
     b.floater_x = 0.5 * b.length;
@@ -942,13 +761,15 @@ ParseResult<BasinSpec> parse_basin(const json& doc) {
         if (g.present) {
           g.x = gr.number("x", std::nullopt, "0 <= x <= length").value_or(0.0);
           g.y = gr.number("y", std::nullopt, "0 <= y <= width").value_or(0.0);
-          gr.check(g.x >= 0.0 && g.x <= b.length, "x", g.x, "inside the basin: 0 <= x <= length");
-          gr.check(g.y >= 0.0 && g.y <= b.width, "y", g.y, "inside the basin: 0 <= y <= width");
+          gr.check(g.x >= 0.0 && (g.x <= b.length || !length_ok), "x", g.x,
+                   "inside the basin: 0 <= x <= length");
+          gr.check(g.y >= 0.0 && (g.y <= b.width || !width_ok), "y", g.y,
+                   "inside the basin: 0 <= y <= width");
         }
         if (!g.name.empty() && !valid_name(g.name)) {
           errors.push_back({gr.field("name"), "\"" + g.name + "\"", "letters, digits, '_', '.', '-'"});
         }
-        if (!seen.insert(g.name).second) {
+        if (!seen.insert(g.name).second && !io::errors_touch(errors, gr.field("name"))) {
           errors.push_back({gr.field("name"), "\"" + g.name + "\"", "a name not used by another gauge"});
         }
         gr.finish();
@@ -957,21 +778,23 @@ ParseResult<BasinSpec> parse_basin(const json& doc) {
     }
   }
   r.finish();
-  if (errors.empty()) result.value = std::move(b);
-  return result;
+  if (errors.size() != before) return std::nullopt;
+  return b;
 }
 
-ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, const FileReader& files) {
-  ParseResult<CaseSpec> result;
-  auto& errors = result.errors;
+// The case; its value when it added no error to `errors` (which may hold errors already:
+// non-finite numbers found in the text).
+std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
+                                  const FileReader& files, std::vector<FieldError>& errors) {
+  const std::size_t before = errors.size();
   if (!doc.is_object()) {
     errors.push_back({"(document)", doc.dump().substr(0, 80), "a JSON object describing one case"});
-    return result;
+    return std::nullopt;
   }
   ObjectReader r(doc, "", errors);
   CaseSpec c;
   c.name = r.string("name", std::nullopt, "the case's name").value_or("");
-  if (r.has("name") && !valid_name(c.name)) {
+  if (r.has("name") && !io::errors_touch(errors, "name") && !valid_name(c.name)) {
     errors.push_back({"name", "\"" + c.name + "\"",
                       "1 to 64 characters: letters, digits, '_', '.', '-', starting with a letter or digit"});
   }
@@ -982,13 +805,11 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
   // Basin: a catalogue id or an inline object.
   bool basin_ok = false;
   if (const json* basin = r.raw("basin"); basin != nullptr && basin->is_object()) {
-    auto parsed = parse_basin(*basin);
-    errors.insert(errors.end(), parsed.errors.begin(), parsed.errors.end());
-    if (parsed.value) {
-      c.basin = *parsed.value;
+    if (auto parsed = read_basin(*basin, errors)) {
+      c.basin = std::move(*parsed);
       basin_ok = true;
     }
-  } else {
+  } else if (basin != nullptr || !io::errors_touch(errors, "basin")) {
     const std::string id =
         basin == nullptr ? std::string(kDefaultBasinId) : (basin->is_string() ? basin->get<std::string>() : "");
     const BasinSpec* found = lookup ? lookup(id) : nullptr;
@@ -1016,9 +837,11 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
         c.floater = floater->get<std::string>();
       }
     } else if (floater->is_object()) {
-      const auto parsed = floaters::parse_floater(*floater, "floater");
-      for (const auto& e : parsed.errors) errors.push_back({"floater", "(inline definition)", e});
-      if (parsed.ok()) {
+      // The floater's errors name their fields ("floater.members[0].diameter"); it is read
+      // with the errors so far, so that it does not report a NaN of its own twice.
+      auto parsed = floaters::parse_floater(*floater, "floater", errors);
+      errors = std::move(parsed.errors);
+      if (parsed.value) {
         c.floater = parsed.value->id.empty() ? std::string("inline") : parsed.value->id;
         c.floater_definition = floaters::to_json(*parsed.value).dump();
       }
@@ -1042,7 +865,7 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
       o.check(std::abs(v) <= 30.0, key, v, "|" + std::string(key) + "| <= 30 degrees");
     }
     o.finish();
-    if (!c.floater && i.any()) {
+    if (!c.floater && i.any() && !io::errors_touch(errors, "floater")) {
       errors.push_back({"initial_offset", off->dump(), "only with a floater: a decay test needs \"floater\""});
     }
   }
@@ -1055,11 +878,10 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
                         "an object with \"mode\": \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
     } else {
       DriverSpec& d = c.driver;
-      if (!dr.has("mode")) {
-        errors.push_back({"driver.mode", "", "required: \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
-      }
-      d.mode = parse_enum(dr, "mode", DriverMode::kFree, kDriverModes, errors).value_or(DriverMode::kFree);
-      d.datum = parse_enum(dr, "datum", MotionDatum::kEquilibrium, kDatums, errors).value_or(MotionDatum::kEquilibrium);
+      require(dr, "mode", "required: \"free\", \"prescribed\", \"fixed\" or \"mooring_only\"");
+      d.mode = dr.enumeration<DriverMode>("mode", DriverMode::kFree, kDriverModes).value_or(DriverMode::kFree);
+      d.datum = dr.enumeration<MotionDatum>("datum", MotionDatum::kEquilibrium, kDatums)
+                    .value_or(MotionDatum::kEquilibrium);
       if (const json* m = dr.raw("motion")) read_motion(*m, files, d.motion, errors);
       d.node_positions = dr.boolean("node_positions", false).value_or(false);
       dr.finish();
@@ -1074,8 +896,8 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
                         "an object with \"kind\": \"engine\" or \"openfoam\" (docs/cfd.md)"});
     } else {
       SolverSpec& s = c.solver;
-      if (!sr.has("kind")) errors.push_back({"solver.kind", "", "required: \"engine\" or \"openfoam\""});
-      s.kind = parse_enum(sr, "kind", SolverKind::kEngine, kSolverKinds, errors).value_or(SolverKind::kEngine);
+      require(sr, "kind", "required: \"engine\" or \"openfoam\"");
+      s.kind = sr.enumeration<SolverKind>("kind", SolverKind::kEngine, kSolverKinds).value_or(SolverKind::kEngine);
       const bool tank = s.kind == SolverKind::kOpenFoam;
       for (const char* key : {"mesh", "dimensions", "ranks", "flap", "max_courant"}) {
         if (!tank && sr.has(key)) {
@@ -1093,16 +915,16 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
 
   // Wave.
   const json* wave = r.raw("wave");
-  if (wave == nullptr || !wave->is_object()) {
+  if ((wave == nullptr && io::errors_touch(errors, "wave"))) {
+    // a NaN in the text, reported
+  } else if (wave == nullptr || !wave->is_object()) {
     errors.push_back({"wave", wave == nullptr ? "" : wave->dump(),
                       "an object with \"type\": \"focused\", \"regular\", \"components\" or \"still\""});
   } else {
     ObjectReader wr(*wave, "wave", errors);
     WaveSpec w;
-    w.type = parse_enum(wr, "type", WaveType::kFocused, kWaveTypes, errors).value_or(WaveType::kFocused);
-    if (!wr.has("type")) {
-      errors.push_back({"wave.type", "", "required: \"focused\", \"regular\", \"components\" or \"still\""});
-    }
+    w.type = wr.enumeration<WaveType>("type", WaveType::kFocused, kWaveTypes).value_or(WaveType::kFocused);
+    require(wr, "type", "required: \"focused\", \"regular\", \"components\" or \"still\"");
     w.phase_deg = wr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
     if (w.type == WaveType::kFocused) {
       w.hs = wr.number("hs", std::nullopt, "hs > 0 m").value_or(0.0);
@@ -1116,7 +938,9 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
       w.n_directions = wr.integer("n_directions", default_direction_count(w.spreading_deg), "n_directions >= 1").value_or(1);
       w.f_min_hz = wr.number("f_min_hz", w.tp > 0.0 ? default_f_min_hz(w.tp) : 0.0, "0 < f_min_hz < 1/tp").value_or(0.0);
       w.f_max_hz = wr.number("f_max_hz", w.tp > 0.0 ? default_f_max_hz(w.tp) : 0.0, "1/tp < f_max_hz <= 5 Hz").value_or(0.0);
-      const int default_n = w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0
+      // Follows the band and the duration; 2 while either is unusable (its error says why).
+      const bool duration_ok = c.duration > 0.0 && c.duration <= 3600.0;
+      const int default_n = w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0 && duration_ok
                                 ? default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)
                                 : 2;
       w.n_frequencies = wr.integer("n_frequencies", default_n, "2 <= n_frequencies <= 4096").value_or(2);
@@ -1143,9 +967,11 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
       }
     }
     if (w.type != WaveType::kStill) {
-      w.generation = parse_enum(wr, "generation", Generation::kFlap, kGenerations, errors).value_or(Generation::kFlap);
+      w.generation = wr.enumeration<Generation>("generation", Generation::kFlap, waves::kGenerationNames)
+                         .value_or(Generation::kFlap);
       w.second_order = wr.boolean("second_order", true).value_or(true);
-      w.stretching = parse_enum(wr, "stretching", Stretching::kWheeler, kStretchings, errors).value_or(Stretching::kWheeler);
+      w.stretching = wr.enumeration<Stretching>("stretching", Stretching::kWheeler, waves::kStretchingNames)
+                         .value_or(Stretching::kWheeler);
     }
     wr.finish();
     c.wave = w;
@@ -1159,7 +985,8 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
       for (std::size_t i = 0; i < gauges->size(); ++i) {
         const json& g = (*gauges)[i];
         if (!g.is_string()) {
-          errors.push_back({"gauges[" + std::to_string(i) + "]", g.dump(), "a gauge name string"});
+          const std::string at = "gauges[" + std::to_string(i) + "]";
+          if (!io::errors_touch(errors, at)) errors.push_back({at, g.dump(), "a gauge name string"});
         } else {
           c.gauges.push_back(g.get<std::string>());
         }
@@ -1172,28 +999,37 @@ ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, con
   }
   r.finish();
 
-  if (basin_ok && errors.empty()) check_case_ranges(c, errors);
-  if (errors.empty()) result.value = std::move(c);
+  // The range rules run on everything that read; rules on fields in error stay silent.
+  check_case_ranges(c, errors);
+  if (errors.size() != before) return std::nullopt;
+  return c;
+}
+
+}  // namespace
+
+ParseResult<BasinSpec> parse_basin(const json& doc) {
+  ParseResult<BasinSpec> result;
+  result.value = read_basin(doc, result.errors);
+  return result;
+}
+
+ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, const FileReader& files) {
+  ParseResult<CaseSpec> result;
+  result.value = read_case(doc, lookup, files, result.errors);
   return result;
 }
 
 ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup& lookup,
                                       const FileReader& files) {
-  json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) {
-    ParseResult<CaseSpec> result;
-    // Re-parse with exceptions to obtain the position of the syntax error.
-    std::string where = "malformed JSON";
-    try {
-      const json again = json::parse(text);
-      (void)again;
-    } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
-      where = e.what();
-    }
-    result.errors.push_back({"(document)", "", "valid JSON: " + where});
-    return result;
+  io::JsonText parsed = io::parse_json_text(text);
+  ParseResult<CaseSpec> result;
+  result.errors = std::move(parsed.errors);
+  if (!parsed.syntax_ok) return result;
+  // A NaN in the text is an error already; the case is read on to report the others too.
+  if (auto c = read_case(parsed.doc, lookup, files, result.errors); c && result.errors.empty()) {
+    result.value = std::move(c);
   }
-  return parse_case(doc, lookup, files);
+  return result;
 }
 
 std::vector<FieldError> validate_case(const CaseSpec& spec) {

@@ -1,7 +1,9 @@
-// Reading and validating case and basin definitions from JSON. Every problem is reported as
-// a FieldError naming the field (a JSON path such as "wave.tp"), the value found and what
-// is allowed; unknown fields are errors, never ignored. All problems of a document are
-// collected, not just the first.
+// Reading and validating case and basin definitions from JSON with the engine's JSON reader
+// (engine/io/json_reader.hpp). Every problem is reported as a FieldError naming the field (a
+// JSON path such as "wave.tp"), the value found and what is allowed; unknown fields are
+// errors, never ignored. All problems of a document are reported together: read errors
+// (wrong type, missing, NaN or 1e400 in the text) and range errors alike; a rule that needs a
+// field in error stays silent rather than add a derived error.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -12,26 +14,16 @@
 #include <vector>
 
 #include "engine/cases/case_spec.hpp"
+#include "engine/io/json_reader.hpp"
 
 namespace basintwin::cases {
 
-struct FieldError {
-  std::string field;    // JSON path, e.g. "wave.spreading_deg"
-  std::string value;    // the offending value as written (JSON text), empty when missing
-  std::string allowed;  // what is allowed, e.g. "0 <= spreading_deg < 90"
-
-  std::string message() const;  // "wave.tp = -1 is not allowed: must be > 0"
-};
-
+// The engine's JSON reader's error and result (engine/io/json_reader.hpp): a FieldError names
+// the field (a JSON path such as "wave.tp"), the value as written and what is allowed;
+// message() reads "wave.tp = -1 is not allowed: 0 < tp <= 30 s".
+using io::FieldError;
 template <typename T>
-struct ParseResult {
-  std::optional<T> value;          // set when errors is empty
-  std::vector<FieldError> errors;  // every problem found
-
-  bool ok() const { return errors.empty() && value.has_value(); }
-  // All errors, one per line.
-  std::string message() const;
-};
+using ParseResult = io::ParseResult<T>;
 
 // Looks up a basin by id (the catalogue's basins); nullptr when unknown.
 using BasinLookup = std::function<const BasinSpec*(const std::string& id)>;
@@ -57,7 +49,8 @@ ParseResult<BasinSpec> parse_basin(const nlohmann::json& doc);
 ParseResult<CaseSpec> parse_case(const nlohmann::json& doc, const BasinLookup& lookup,
                                  const FileReader& files = {});
 
-// Same from JSON text; malformed JSON is reported as an error on field "(document)".
+// Same from JSON text; malformed JSON is reported as an error on field "(document)", and a
+// number JSON cannot hold (NaN, Infinity, 1e400) as an error on its field.
 ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup& lookup,
                                       const FileReader& files = {});
 
@@ -71,15 +64,5 @@ std::vector<FieldError> validate_case(const CaseSpec& spec);
 nlohmann::json to_json(const CaseSpec& spec);
 nlohmann::json to_json(const BasinSpec& basin);
 std::string canonical_text(const CaseSpec& spec);
-
-template <typename T>
-std::string ParseResult<T>::message() const {
-  std::string out;
-  for (const auto& e : errors) {
-    if (!out.empty()) out += "\n";
-    out += e.message();
-  }
-  return out;
-}
 
 }  // namespace basintwin::cases

@@ -190,12 +190,23 @@ TEST(CaseParser, MalformedJsonNamesThePosition) {
 }
 
 // Found by fuzz/case_fuzz (fuzz/regressions/case/number-overflow.json): a number beyond
-// double range made the parser throw instead of returning a field error.
-TEST(CaseParser, NumberOverflowIsADocumentError) {
-  const auto result = bc::Catalog::builtin().parse(R"({"name": "x", "wave": {"tp": 1e999}})");
+// double range made the parser throw instead of returning a field error. It is now an error
+// on its field, and the rest of the case is still read (issue 21).
+TEST(CaseParser, NonFiniteNumbersNameTheirField) {
+  const auto result =
+      bc::Catalog::builtin().parse(R"({"name": "x", "wave": {"type": "focused", "tp": 1e999,
+          "hs": NaN, "focus_amplitude": 0.1}, "duration": -Infinity, "output_rate_hz": -5})");
   ASSERT_FALSE(result.ok());
-  EXPECT_EQ(result.errors.front().field, "(document)");
-  EXPECT_NE(result.message().find("number overflow"), std::string::npos) << result.message();
+  // One error each, on the field; nothing derived from the unknown tp (f_min_hz, n_frequencies).
+  ASSERT_EQ(result.errors.size(), 4u) << result.message();
+  EXPECT_EQ(result.errors[0].field, "wave.tp");
+  EXPECT_NE(result.errors[0].message().find("wave.tp = 1e999 is not allowed: a finite number"),
+            std::string::npos)
+      << result.message();
+  EXPECT_EQ(result.errors[1].field, "wave.hs");
+  EXPECT_EQ(result.errors[1].value, "NaN");
+  EXPECT_EQ(result.errors[2].field, "duration");
+  EXPECT_EQ(result.errors[3].field, "output_rate_hz");  // a range error beside them
 }
 
 TEST(CaseParser, CollectsEveryErrorAtOnce) {
@@ -205,6 +216,60 @@ TEST(CaseParser, CollectsEveryErrorAtOnce) {
   const auto result = parse(doc);
   ASSERT_FALSE(result.ok());
   EXPECT_GE(result.errors.size(), 2u) << result.message();
+}
+
+// A field that fails to read (wrong type, unknown basin) no longer hides the range errors of
+// the others, and rules that need the failed field stay silent (issue 21).
+TEST(CaseParser, ReadErrorsAndRangeErrorsAreReportedTogether) {
+  json doc = minimal_focused();
+  doc["wave"]["tp"] = "long";    // a read error
+  doc["duration"] = -5.0;        // a range error
+  doc["wave"]["gamma"] = 50.0;   // another
+  doc["wave"]["colour"] = 1;     // an unknown field
+  auto result = parse(doc);
+  ASSERT_FALSE(result.ok());
+  std::vector<std::string> fields;
+  for (const auto& e : result.errors) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"wave.tp", "wave.colour", "duration", "wave.gamma"}))
+      << result.message();
+
+  // An unknown basin: its rules (focus inside the basin, gauges) say nothing; others do.
+  doc = minimal_focused();
+  doc["basin"] = "nowhere";
+  doc["wave"]["tp"] = -1.0;
+  result = parse(doc);
+  fields.clear();
+  for (const auto& e : result.errors) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"basin", "wave.tp"})) << result.message();
+}
+
+TEST(CaseParser, InlineFloaterErrorsNameTheirField) {
+  json doc = minimal_focused();
+  doc["floater"] = json::parse(R"({"mass": {"mass": 10, "cog": [0, 0, 0], "inertia": [1, 1, 1]},
+      "reference_point": [0, 0, 0],
+      "members": [{"a": [0, 0, -1], "b": [0, 0, 1], "diameter": "wide"}]})");
+  doc["duration"] = -5.0;
+  const auto result = parse(doc);
+  ASSERT_FALSE(result.ok());
+  std::vector<std::string> fields;
+  for (const auto& e : result.errors) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"floater.members[0].diameter", "duration"}))
+      << result.message();
+
+  // A NaN inside the floater and inside an array: one error each, on the element.
+  std::string text = doc.dump();
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"\"wide\"", "NaN"},
+                                 {"[1,1,1]", "[1,Infinity,1]"},
+                                 {"-5.0", "60"}}) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from << " in " << text;
+    text.replace(at, from.size(), to);
+  }
+  const auto nan = bc::Catalog::builtin().parse(text);
+  fields.clear();
+  for (const auto& e : nan.errors) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"floater.mass.inertia[1]", "floater.members[0].diameter"}))
+      << nan.message();
 }
 
 TEST(CaseParser, RegularAndStillWater) {
@@ -236,4 +301,24 @@ TEST(CaseParser, InlineBasin) {
   EXPECT_DOUBLE_EQ(result.value->basin.hinge_height, 0.0);
   doc["basin"]["hinge_height"] = 1.0;
   expect_error(doc, "basin.hinge_height", {"< depth"});
+}
+
+// One name table per enum (engine/waves/generation.hpp): case files have always written
+// "extrapolation" for the linear extrapolation of the kinematics above the still water level,
+// and the canonical text (the server's reuse key) keeps it; the wave model's own table used to
+// call it "linear" (issue 21).
+TEST(CaseParser, StretchingNamesAreTheCaseFilesNames) {
+  json doc = minimal_focused();
+  doc["wave"]["stretching"] = "extrapolation";
+  const auto r = parse(doc);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r.value->wave.stretching, basintwin::waves::Stretching::kLinearExtrapolation);
+  EXPECT_NE(bc::canonical_text(*r.value).find("\"stretching\":\"extrapolation\""), std::string::npos);
+  EXPECT_EQ(basintwin::waves::to_string(basintwin::waves::Stretching::kLinearExtrapolation),
+            "extrapolation");
+  EXPECT_EQ(basintwin::waves::parse_stretching("extrapolation"),
+            basintwin::waves::Stretching::kLinearExtrapolation);
+  doc["wave"]["stretching"] = "linear";
+  expect_error(doc, "wave.stretching",
+               {"\"linear\"", "one of \"wheeler\" \"vertical\" \"extrapolation\" \"none\""});
 }

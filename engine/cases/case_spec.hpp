@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/waves/generation.hpp"
+
 namespace basintwin::cases {
 
 // A wave gauge of the basin. A gauge without a published position (the paper's WG5) is
@@ -36,8 +38,12 @@ struct BasinSpec {
 };
 
 enum class WaveType { kFocused, kRegular, kStill, kComponents };
-enum class Generation { kIdeal, kFlap, kFlap2 };
-enum class Stretching { kWheeler, kVertical, kExtrapolation, kNone };
+// How the waves are made and how their kinematics are stretched: the wave model's own types
+// and names (engine/waves/generation.hpp: "ideal", "flap", "flap2"; "wheeler", "vertical",
+// "extrapolation", "none").
+using waves::Generation;
+using waves::Stretching;
+using waves::to_string;
 
 // One user-given linear wave component (wave type "components", docs/drivers.md): elevation
 // amplitude cos(k (x cos(direction) + y sin(direction)) - omega t + phase + psi), phase
@@ -158,8 +164,6 @@ struct CaseSpec {
 };
 
 std::string to_string(WaveType type);
-std::string to_string(Generation generation);
-std::string to_string(Stretching stretching);
 std::string to_string(DriverMode mode);
 std::string to_string(MotionDatum datum);
 std::string to_string(SolverKind kind);

@@ -33,12 +33,12 @@ std::vector<std::filesystem::path> json_files(const std::filesystem::path& dir) 
   return files;
 }
 
+// A catalogue file's JSON; a syntax error or a number JSON cannot hold (NaN, 1e999) names the
+// file and the field.
 nlohmann::json parse_json(const std::string& text, const std::string& source) {
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
-    throw std::runtime_error(source + ": invalid JSON: " + e.what());
-  }
+  io::JsonText parsed = io::parse_json_text(text);
+  if (!parsed.errors.empty()) throw std::runtime_error(source + ": " + io::messages(parsed.errors));
+  return std::move(parsed.doc);
 }
 
 }  // namespace

@@ -243,7 +243,7 @@ TEST(WaveComponentsSchema, RulesNameFieldValueAndAllowed) {
   expect_error(components_case(R"({"type": "components", "components_file": "c.csv"})"), "wave.components_file",
                {"header column \"freq\" is unknown"}, memory_files({{"c.csv", "freq,amplitude\n0.5,0.01\n"}}));
   expect_error(components_case(R"({"type": "components", "components_file": "c.csv"})"), "wave.components_file",
-               {"line 3", "\"x\" is not a finite number"},
+               {"c.csv:3: column 2: cell 'x' in 'amplitude' is not a finite number"},
                memory_files({{"c.csv", "frequency_hz,amplitude\n0.5,0.01\n0.6,x\n"}}));
   expect_error(components_case(R"({"type": "components", "record": {"elevation": [0, 0.01, 0, -0.01]}})"),
                "wave.record.dt", {"dt > 0 s"});

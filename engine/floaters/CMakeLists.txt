@@ -9,6 +9,6 @@ basintwin_embed_files(embedded NAMESPACE basintwin::floaters::data FILES ${BASIN
 
 basintwin_add_library(basintwin_floaters ALIAS floaters
   SOURCES floater_spec.cpp floater_parser.cpp catalog.cpp ${embedded}
-  DEPS basintwin::body basintwin::hydro basintwin::mooring nlohmann_json::nlohmann_json)
+  DEPS basintwin::body basintwin::hydro basintwin::mooring basintwin::io nlohmann_json::nlohmann_json)
 install(FILES ${BASINTWIN_FLOATER_DATA} DESTINATION share/basintwin/floaters)
 basintwin_add_test(floater_parser LABEL unit DEPS basintwin::floaters)

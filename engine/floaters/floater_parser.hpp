@@ -1,6 +1,7 @@
-// Reading floater definitions from JSON (schema in docs/floater.md). Every problem is
-// reported with the field's JSON path, the value found and what is allowed; unknown fields
-// are errors. A definition may be written at prototype scale with a "scale" block, and is
+// Reading floater definitions from JSON (schema in docs/floater.md) with the engine's JSON
+// reader (engine/io/json_reader.hpp). Every problem is a FieldError naming the field's JSON
+// path, the value found and what is allowed; unknown fields are errors; all problems of a
+// definition are reported together. A definition may be written at prototype scale with a "scale" block, and is
 // then Froude-scaled on reading (lengths 1/lambda, masses (rho_m / rho_p) / lambda^3, ...).
 #pragma once
 
@@ -11,18 +12,19 @@
 #include <vector>
 
 #include "engine/floaters/floater_spec.hpp"
+#include "engine/io/json_reader.hpp"
 
 namespace basintwin::floaters {
 
-struct FloaterParseResult {
-  std::optional<FloaterSpec> value;  // set when errors is empty
-  std::vector<std::string> errors;   // "floater.mass.mass = -1 is not allowed: must be > 0 kg"
-  bool ok() const { return errors.empty() && value.has_value(); }
-  std::string message() const;  // all errors, one per line
-};
+// errors: "floater.mass.mass = -1 is not allowed: must be > 0 kg", ...
+using FloaterParseResult = io::ParseResult<FloaterSpec>;
 
-// `path` prefixes the field names in messages (e.g. "floater" inside a case).
-FloaterParseResult parse_floater(const nlohmann::json& doc, const std::string& path = "floater");
+// `path` prefixes the field names in messages (e.g. "floater" inside a case). `prior` are
+// errors already known (a NaN in the text: io::parse_json_text); they lead the result's
+// errors, their fields are not reported again, and the value is set when no error was added
+// to them.
+FloaterParseResult parse_floater(const nlohmann::json& doc, const std::string& path = "floater",
+                                 const std::vector<io::FieldError>& prior = {});
 
 // Froude scale factors from prototype to model for a length ratio lambda (> 1 shrinks) and
 // the water densities: what a quantity of each kind is multiplied by.

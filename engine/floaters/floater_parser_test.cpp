@@ -112,7 +112,8 @@ TEST(FloaterParser, BadInputNamesTheField) {
   doc = minimal();
   doc["members"][0]["colour"] = "red";
   r = bf::parse_floater(doc);
-  EXPECT_TRUE(mentions(r, "floater.members[0].colour is not a known field")) << r.message();
+  EXPECT_TRUE(mentions(r, "floater.members[0].colour = \"red\" is not allowed: unknown field"))
+      << r.message();
   doc = minimal();
   doc["mooring"]["lines"].push_back(doc["mooring"]["lines"][0]);
   r = bf::parse_floater(doc);
@@ -129,4 +130,23 @@ TEST(FloaterParser, BadInputNamesTheField) {
   doc["mooring"]["lines"][0]["segments"] = 0;
   r = bf::parse_floater(doc);
   EXPECT_TRUE(mentions(r, "floater.mooring.lines[0].segments = 0")) << r.message();
+}
+
+// Every error of a definition is reported at once, each on its field: a read error does not
+// hide the whole-body rules (inertia positive definite), and those rules name where the
+// numbers are (issue 21).
+TEST(FloaterParser, ReadErrorsAndBodyRulesAreReportedTogether) {
+  json doc = minimal();
+  doc["members"][0]["diameter"] = "wide";
+  doc["mass"]["inertia"] = {1, -1, 1};
+  doc["mooring"]["lines"][0]["segments"] = 0;
+  const auto r = bf::parse_floater(doc);
+  ASSERT_FALSE(r.ok());
+  std::vector<std::string> fields;
+  for (const auto& e : r.errors) fields.push_back(e.field);
+  EXPECT_EQ(fields, (std::vector<std::string>{"floater.members[0].diameter",
+                                              "floater.mooring.lines[0].segments",
+                                              "floater.mass.inertia"}))
+      << r.message();
+  EXPECT_TRUE(mentions(r, "smallest principal moment")) << r.message();
 }

@@ -12,6 +12,7 @@
 
 #include "engine/body/rigid_body.hpp"
 #include "engine/hydro/members.hpp"
+#include "engine/io/json_reader.hpp"
 #include "engine/mooring/line.hpp"
 
 namespace basintwin::floaters {
@@ -42,8 +43,11 @@ struct FloaterSpec {
   std::vector<MooringLineSpec> lines;
 };
 
-// Every problem found, each naming the field ("floater.members[2].diameter"), its value and
+// Every problem found, each naming the field of the definition ("members[2]",
+// "mass.inertia", "mooring.lines[0]"; parse_floater prefixes the definition's own path) and
 // what is allowed; empty when valid.
-std::vector<std::string> validation_errors(const FloaterSpec& spec);
+std::vector<io::FieldError> validation_errors(const FloaterSpec& spec);
+// The same as text, one error per line; empty when valid.
+std::string validation_message(const FloaterSpec& spec);
 
 }  // namespace basintwin::floaters

@@ -79,7 +79,7 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   }
   options.validate();
   if (auto errors = floaters::validation_errors(floater); !errors.empty()) {
-    throw std::invalid_argument("floater " + floater.id + ": " + errors.front());
+    throw std::invalid_argument("floater " + floater.id + ": " + errors.front().message());
   }
   const bool hydro_loads = mode != DriverMode::kMooringOnly;
   if (!hydro_loads && floater.lines.empty()) {

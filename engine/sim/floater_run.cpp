@@ -216,7 +216,7 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
                       FloaterRunInfo* info_out) {
   options.validate();
   if (auto errors = floaters::validation_errors(floater); !errors.empty()) {
-    throw std::invalid_argument("floater " + floater.id + ": " + errors.front());
+    throw std::invalid_argument("floater " + floater.id + ": " + errors.front().message());
   }
   FloaterRunInfo info;
   const auto t_setup = Clock::now();

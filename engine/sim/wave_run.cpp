@@ -10,25 +10,6 @@
 namespace basintwin::sim {
 namespace {
 
-waves::Generation to_wave_generation(cases::Generation g) {
-  switch (g) {
-    case cases::Generation::kIdeal: return waves::Generation::kIdeal;
-    case cases::Generation::kFlap: return waves::Generation::kFlap;
-    case cases::Generation::kFlap2: return waves::Generation::kFlap2;
-  }
-  throw std::invalid_argument("wave.generation: unknown value");
-}
-
-waves::Stretching to_wave_stretching(cases::Stretching s) {
-  switch (s) {
-    case cases::Stretching::kWheeler: return waves::Stretching::kWheeler;
-    case cases::Stretching::kVertical: return waves::Stretching::kVertical;
-    case cases::Stretching::kExtrapolation: return waves::Stretching::kLinearExtrapolation;
-    case cases::Stretching::kNone: return waves::Stretching::kNone;
-  }
-  throw std::invalid_argument("wave.stretching: unknown value");
-}
-
 void check_cancelled(const RunControl& control) {
   if (control.cancelled && control.cancelled()) throw RunCancelled();
 }
@@ -64,8 +45,8 @@ WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
   in.basin.length = spec.basin.length;
   const cases::WaveSpec& w = spec.wave;
   in.options.second_order = w.second_order;
-  in.options.generation = to_wave_generation(w.generation);
-  in.options.stretching = to_wave_stretching(w.stretching);
+  in.options.generation = w.generation;
+  in.options.stretching = w.stretching;
   if (w.type == cases::WaveType::kFocused) {
     waves::FocusedGroupParams p;
     p.hs = w.hs;

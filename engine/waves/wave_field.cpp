@@ -85,50 +85,6 @@ std::vector<double> bin_series(const std::vector<Complex>& bins, double df, doub
 
 }  // namespace
 
-std::string_view to_string(Generation generation) {
-  switch (generation) {
-    case Generation::kIdeal:
-      return "ideal";
-    case Generation::kFlap:
-      return "flap";
-    case Generation::kFlap2:
-      return "flap2";
-  }
-  return "?";
-}
-
-std::string_view to_string(Stretching stretching) {
-  switch (stretching) {
-    case Stretching::kWheeler:
-      return "wheeler";
-    case Stretching::kVertical:
-      return "vertical";
-    case Stretching::kLinearExtrapolation:
-      return "linear";
-    case Stretching::kNone:
-      return "none";
-  }
-  return "?";
-}
-
-Generation parse_generation(std::string_view name) {
-  for (Generation g : {Generation::kIdeal, Generation::kFlap, Generation::kFlap2}) {
-    if (name == to_string(g)) return g;
-  }
-  throw std::invalid_argument("generation = \"" + std::string(name) +
-                              "\" is not allowed: it must be one of ideal, flap, flap2");
-}
-
-Stretching parse_stretching(std::string_view name) {
-  for (Stretching s : {Stretching::kWheeler, Stretching::kVertical,
-                       Stretching::kLinearExtrapolation, Stretching::kNone}) {
-    if (name == to_string(s)) return s;
-  }
-  throw std::invalid_argument(
-      "stretching = \"" + std::string(name) +
-      "\" is not allowed: it must be one of wheeler, vertical, linear, none");
-}
-
 void WaveModelOptions::validate() const {
   detail::require_range("water_density [kg/m^3]", water_density, 0.0, 2000.0, true, false);
   detail::require_positive("gravity [m/s^2]", gravity);

@@ -16,33 +16,11 @@
 #include <vector>
 
 #include "engine/waves/basin.hpp"
+#include "engine/waves/generation.hpp"
 #include "engine/waves/kinematics.hpp"
 #include "engine/waves/linear_component.hpp"
 
 namespace basintwin::waves {
-
-// How the waves are made (docs/waves.md).
-enum class Generation {
-  kIdeal,  // the target field itself, no paddle (paddle.stroke is all zeros)
-  kFlap,   // first-order flap signal: bound waves plus spurious free waves (the paper's basin)
-  kFlap2,  // flap with the second-order correction: bound waves, no spurious free waves
-};
-
-// Kinematics above the still water level (z > 0) and, for Wheeler, everywhere.
-enum class Stretching {
-  kWheeler,              // evaluate at z' = h (z - eta) / (h + eta) (Wheeler 1970)
-  kVertical,             // constant above the SWL: the value at z = 0
-  kLinearExtrapolation,  // value at z = 0 plus z times the vertical gradient at z = 0
-  kNone,                 // cut at the SWL: zero above z = 0
-};
-
-// Names used in case files and on the command line: "ideal", "flap", "flap2";
-// "wheeler", "vertical", "linear", "none". parse_* throws std::invalid_argument naming the
-// value and the allowed names.
-std::string_view to_string(Generation generation);
-std::string_view to_string(Stretching stretching);
-Generation parse_generation(std::string_view name);
-Stretching parse_stretching(std::string_view name);
 
 struct WaveModelOptions {
   // Second-order bound waves (and, in kFlap, spurious free waves). Off: linear field only.

@@ -115,7 +115,9 @@ TEST(CalibrationSpec, UnknownPathsNameTheParameter) {
   s["parameters"][0]["path"] = "heave_plates[plate].axial_cdd";
   const std::string e = parse_error(s, "parameters[0].path");
   EXPECT_NE(e.find("\"heave_plates[plate].axial_cdd\""), std::string::npos) << e;
-  EXPECT_NE(e.find("floater.heave_plates[0].axial_cdd is not a known field"), std::string::npos)
+  EXPECT_NE(e.find("floater.heave_plates[0].axial_cdd = "), std::string::npos) << e;
+  EXPECT_NE(e.find("is not allowed: unknown field; known fields here: axial_ca, axial_cd,"),
+            std::string::npos)
       << e;
   s["parameters"][0]["path"] = "heave_plates[front].axial_cd";
   EXPECT_NE(parse_error(s, "parameters[0].path").find("no element named \"front\" (names: plate)"),
@@ -383,7 +385,8 @@ TEST(CalibrationSpec, TiedPathsTakeTheParametersValue) {
   EXPECT_EQ(c.document["heave_plates"][0]["axial_cd"], 6.5);
   EXPECT_EQ(c.document["heave_plates"][1]["axial_cd"], 6.5);
   s["parameters"][0]["tied"] = {"heave_plates[plate copy].axial_cdd"};
-  EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("not a known field"), std::string::npos);
+  EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("unknown field; known fields here"),
+            std::string::npos);
   s["parameters"][0]["tied"] = {"heave_plates[plate].axial_cd"};
   EXPECT_NE(parse_error(s, "parameters[0].tied[0]").find("a path no other parameter has"),
             std::string::npos);

@@ -50,7 +50,7 @@ FloaterFolder read_floater_folder(const std::filesystem::path& dir) {
     const auto parsed = floaters::parse_floater(doc, "floater");
     if (!parsed.ok()) {
       std::string m = where + ": not a valid floater definition:";
-      for (const auto& e : parsed.errors) m += "\n  " + e;
+      for (const auto& e : parsed.errors) m += "\n  " + e.message();
       throw std::runtime_error(m);
     }
     const std::string id = parsed.value->id;
@@ -170,7 +170,7 @@ void FloaterRegistry::save(const std::string& id, json definition) {
   const auto parsed = floaters::parse_floater(definition, "floater");
   if (!parsed.ok()) {
     throw std::runtime_error("the fitted floater \"" + id +
-                             "\" is not a valid definition: " + parsed.errors.front());
+                             "\" is not a valid definition: " + parsed.errors.front().message());
   }
   std::lock_guard lock(mutex_);
   if (const auto* e = folder_.find(id)) {

@@ -252,7 +252,7 @@ std::optional<std::pair<json, floaters::FloaterSpec>> read_floater(const json& v
   }
   auto parsed = floaters::parse_floater(doc, field);
   if (!parsed.ok()) {
-    for (const auto& e : parsed.errors) errors.push_back({field, "(definition)", e});
+    errors.insert(errors.end(), parsed.errors.begin(), parsed.errors.end());
     return std::nullopt;
   }
   return std::make_pair(doc, *parsed.value);
@@ -654,7 +654,7 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       const auto read = floaters::parse_floater(trial, "floater");
       std::string unknown;
       for (const auto& e : read.errors)
-        if (e.find("is not a known field") != std::string::npos) unknown = e;
+        if (e.kind == cases::FieldError::Kind::kUnknownField) unknown = e.message();
       if (!unknown.empty()) {
         pf.add("path", as_json_text(*text),
                "a field of the floater schema (docs/floater.md): " + unknown);
@@ -682,8 +682,9 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
           json trial = spec.base_document;
           write_parameter(trial, path, lower.value_or(0.0));
           for (const auto& e : floaters::parse_floater(trial, "floater").errors) {
-            if (e.find("is not a known field") != std::string::npos)
-              throw std::invalid_argument("a field of the floater schema (docs/floater.md): " + e);
+            if (e.kind == cases::FieldError::Kind::kUnknownField)
+              throw std::invalid_argument("a field of the floater schema (docs/floater.md): " +
+                                          e.message());
           }
           if (!paths.insert(path.text).second)
             throw std::invalid_argument("a path no other parameter has (nor this one)");
@@ -733,8 +734,8 @@ cases::ParseResult<CalibrationSpec> parse_calibration_spec(
       for (const auto& t : p.tied) write_parameter(trial, t, value);
       const auto read = floaters::parse_floater(trial, "floater");
       if (!read.ok()) {
-        const std::string& e = read.errors.front();
-        if (e.find("is not a known field") != std::string::npos) {
+        const std::string e = read.errors.front().message();
+        if (read.errors.front().kind == cases::FieldError::Kind::kUnknownField) {
           pf.add("path", as_json_text(*text),
                  "a field of the floater schema (docs/floater.md): " + e);
         } else {

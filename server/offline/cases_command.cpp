@@ -49,7 +49,7 @@ void print_table(const cases::Catalog& catalog) {
                 c.name.c_str(), c.family.c_str(), cases::to_string(c.wave.type).c_str(), hs,
                 d.eta_peak, d.period, c.wave.phase_deg, c.wave.spreading_deg, d.kp_deep,
                 d.kp_finite, d.kp_eta_peak, d.kp_h, 100.0 * d.steepness,
-                cases::to_string(c.wave.generation).c_str());
+                std::string(cases::to_string(c.wave.generation)).c_str());
   }
   std::printf("kp: deep water (2 pi/Tp)^2/g as the paper's Table 2; kp_fd: finite depth; "
               "kp*eta, kp*h and Hs/Lp use the deep-water kp.\n");
