@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "engine/cases/derived.hpp"
+#include "engine/sim/run.hpp"
 #include "engine/sim/wave_run.hpp"
 #include "engine/waves/dispersion.hpp"
 

@@ -1,6 +1,6 @@
 # basintwin::sim: a case's run, from the case spec to sampled channels (docs/development.md).
 basintwin_add_library(basintwin_sim ALIAS sim
-  SOURCES wave_run.cpp floater_run.cpp prescribed_motion.cpp driver_run.cpp mooring_stiffness.cpp
+  SOURCES run.cpp wave_run.cpp floater_run.cpp prescribed_motion.cpp driver_run.cpp mooring_stiffness.cpp
           run_cost.cpp
   DEPS basintwin::waves basintwin::cases basintwin::floaters basintwin::hydro basintwin::body basintwin::mooring)
 target_compile_definitions(basintwin_sim PRIVATE BASINTWIN_VERSION="${PROJECT_VERSION}")

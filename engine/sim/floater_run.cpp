@@ -198,19 +198,6 @@ std::optional<floaters::FloaterSpec> case_floater(const cases::CaseSpec& spec) {
   return *f;
 }
 
-RunOutput run_case(const cases::CaseSpec& spec, const RunControl& control) {
-  const auto f = case_floater(spec);
-  if (!f) {
-    if (spec.driver.mode != cases::DriverMode::kFree) {
-      throw std::invalid_argument("driver.mode = \"" + cases::to_string(spec.driver.mode) +
-                                  "\" is not allowed without a floater");
-    }
-    return run_wave_only(spec, control);
-  }
-  if (spec.driver.mode != cases::DriverMode::kFree) return run_driven(spec, *f, control);
-  return run_floater(spec, *f, control);
-}
-
 RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& floater,
                       const RunControl& control, const CoupledOptions& options,
                       FloaterRunInfo* info_out) {

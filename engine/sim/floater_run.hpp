@@ -24,6 +24,7 @@
 #include "engine/floaters/floater_spec.hpp"
 #include "engine/hydro/morison.hpp"
 #include "engine/mooring/mooring.hpp"
+#include "engine/sim/run.hpp"
 #include "engine/sim/wave_run.hpp"
 
 namespace basintwin::sim {
@@ -108,9 +109,5 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
 // The floater a case names (a built-in id, or its inline definition); empty when the case has
 // none. Throws std::invalid_argument for an unknown id or an invalid inline definition.
 std::optional<floaters::FloaterSpec> case_floater(const cases::CaseSpec& spec);
-
-// The one entry point for a case: wave-only when the case has no floater, coupled when its
-// driver is free (the default), driven (driver_run.hpp) for prescribed, fixed, mooring_only.
-RunOutput run_case(const cases::CaseSpec& spec, const RunControl& control = {});
 
 }  // namespace basintwin::sim

@@ -45,7 +45,7 @@
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/cases/catalog.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 #include "tests/testing/closeness.hpp"
 
 namespace ba = basintwin::analysis;

@@ -16,27 +16,6 @@ void check_cancelled(const RunControl& control) {
 
 }  // namespace
 
-std::function<void()> interrupt_hook(const RunControl& control) {
-  if (!control.cancelled) return {};
-  return [&control] { check_cancelled(control); };
-}
-
-std::string engine_version() {
-#ifdef BASINTWIN_VERSION
-  const std::string version = BASINTWIN_VERSION;
-#else
-  const std::string version = "0.0.0";
-#endif
-  return "basintwin-engine " + version + " physics " + std::to_string(kPhysicsRevision);
-}
-
-const std::vector<double>* RunOutput::find(const std::string& name) const {
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return &channels[i];
-  }
-  return nullptr;
-}
-
 WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
   WaveModelInputs in;
   in.basin.depth = spec.basin.depth;

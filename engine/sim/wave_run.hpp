@@ -1,6 +1,5 @@
 // A wave-only run of a case: the case's wave field, sampled at its gauges and its paddle at
-// the output rate. This is what `basintwin-server simulate` and the server's workers call
-// until the floater engine joins the run (issue 4).
+// the output rate. run_case (run.hpp) calls it for a case without a floater.
 #pragma once
 
 #include <functional>
@@ -9,44 +8,10 @@
 #include <vector>
 
 #include "engine/cases/case_spec.hpp"
+#include "engine/sim/run.hpp"
 #include "engine/waves/wave_field.hpp"
 
 namespace basintwin::sim {
-
-// The engine's version as stored with every result: results are reused only for the same
-// canonical spec and the same engine version, so bump kPhysicsRevision whenever a change
-// alters any output number.
-inline constexpr int kPhysicsRevision = 3;
-std::string engine_version();
-
-// Progress and cancellation hooks of a run; both optional.
-struct RunControl {
-  // Called with the fraction of the work done, in [0, 1], increasing.
-  std::function<void(double fraction)> progress;
-  // Polled between pieces of work; true stops the run with RunCancelled.
-  std::function<bool()> cancelled;
-};
-
-// Thrown when RunControl::cancelled asked the run to stop.
-struct RunCancelled : std::runtime_error {
-  RunCancelled() : std::runtime_error("run cancelled") {}
-};
-
-// The hook a run installs (waves::InterruptScope) for the wave field's setup and series
-// loops: polls control.cancelled and throws RunCancelled; empty without a cancelled hook.
-std::function<void()> interrupt_hook(const RunControl& control);
-
-// Uniformly sampled channels of one run (docs/conventions.md names).
-struct RunOutput {
-  double start_time = 0.0;  // time of the first sample [s]
-  double dt = 0.0;          // sampling interval [s]
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> channels;  // channels[i] is names[i], equal lengths
-  std::string engine_version;
-
-  std::size_t samples() const { return channels.empty() ? 0 : channels.front().size(); }
-  const std::vector<double>* find(const std::string& name) const;
-};
 
 // The wave model inputs of a case (components, basin, options). Still water gives no
 // components. Throws std::invalid_argument naming the field if the case is inconsistent.

@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "engine/floaters/floater_parser.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 
 namespace basintwin::calibration {
 

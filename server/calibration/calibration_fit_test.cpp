@@ -19,7 +19,7 @@
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
 #include "engine/floaters/floater_parser.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 
 #include "server/calibration/calibrate.hpp"
 #include "server/calibration/test_floaters.hpp"

@@ -26,7 +26,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 #include "server/calibration/calibrate.hpp"
 
 namespace cal = basintwin::calibration;

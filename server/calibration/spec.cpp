@@ -10,7 +10,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 
 namespace basintwin::calibration {
 

@@ -22,7 +22,7 @@
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/floaters/floater_spec.hpp"
 #include "engine/io/csv.hpp"
-#include "engine/sim/wave_run.hpp"
+#include "engine/sim/run.hpp"
 #include "server/calibration/param_path.hpp"
 
 namespace basintwin::calibration {

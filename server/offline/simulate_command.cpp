@@ -12,7 +12,7 @@
 #include "engine/floaters/catalog.hpp"
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/io/csv.hpp"
-#include "engine/sim/floater_run.hpp"
+#include "engine/sim/run.hpp"
 #include "server/calibration/floater_folder.hpp"
 #include "server/offline/commands.hpp"
 

@@ -39,7 +39,7 @@
 #include "engine/cases/catalog.hpp"
 #include "engine/cfd/case_tank.hpp"
 #include "engine/cfd/tank.hpp"
-#include "engine/sim/wave_run.hpp"
+#include "engine/sim/run.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"

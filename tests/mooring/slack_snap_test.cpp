@@ -32,7 +32,7 @@
 #include "engine/floaters/floater_parser.hpp"
 #include "engine/sim/floater_run.hpp"
 #include "engine/sim/prescribed_motion.hpp"
-#include "engine/sim/wave_run.hpp"
+#include "engine/sim/run.hpp"
 
 namespace bc = basintwin::cases;
 namespace bs = basintwin::sim;
