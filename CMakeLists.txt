@@ -10,6 +10,8 @@ endif()
 option(BASINTWIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BASINTWIN_BUILD_TESTS "Build the test suite" ON)
 option(BASINTWIN_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# BASINTWIN_WERROR=ON ./scripts/dev build (or -DBASINTWIN_WERROR=ON): a warning fails the build.
+option(BASINTWIN_WERROR "Treat compiler warnings of the project's own targets as errors" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

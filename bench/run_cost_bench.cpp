@@ -55,11 +55,7 @@ void BM_RunCost(benchmark::State& state) {
   const char* labels[] = {"F11", "F14", "F14s", "F14s wave only", "F11 2000 Hz", "F11 600 s"};
   state.SetLabel(labels[which]);
 }
-BENCHMARK(BM_RunCost)
-    ->DenseRange(0, 5)
-    ->Unit(benchmark::kSecond)
-    ->Iterations(1)
-    ->Repetitions(1);
+BENCHMARK(BM_RunCost)->DenseRange(0, 5)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(1);
 
 // The estimate alone for the runs docs/server.md ("Admission") quotes: 0 = F11 at 3600 s,
 // 1 = F14 at 2000 s and 2000 Hz, 2 = F14s at 500 s (the estimate's CPU time and memory).

@@ -109,8 +109,8 @@ class PathTracker final : public nlohmann::json_sax<json> {
     failure_.path = path();
     failure_.overflow = ex.id == 406;
     // Where the parser wanted a value (not a key, a comma or a bracket).
-    failure_.in_value = failure_.overflow ||
-                        failure_.what.find("while parsing value") != std::string::npos;
+    failure_.in_value =
+        failure_.overflow || failure_.what.find("while parsing value") != std::string::npos;
     return false;
   }
 
@@ -295,8 +295,8 @@ std::optional<int> ObjectReader::integer(std::string_view key, std::optional<int
   bool in_range = false;
   if (v->is_number_unsigned()) {  // a non-negative literal; may exceed long long
     const auto u = v->get<unsigned long long>();
-    in_range = hi >= 0 && u <= static_cast<unsigned long long>(hi) &&
-               static_cast<long long>(u) >= lo;
+    in_range =
+        hi >= 0 && u <= static_cast<unsigned long long>(hi) && static_cast<long long>(u) >= lo;
   } else {
     const auto s = v->get<long long>();
     in_range = s >= lo && s <= hi;

@@ -47,7 +47,8 @@ TEST(JsonReader, MessagesNameFieldValueAndAllowed) {
 TEST(JsonReader, NonFiniteNumbersNameTheirFieldAndTheRestIsRead) {
   // Python's json.dumps writes NaN and Infinity; 1e400 is beyond the double range, which
   // nlohmann refuses (out_of_range 406) without saying where.
-  const auto t = bio::parse_json_text(R"({"wave": {"tp": NaN, "hs": 0.2, "list": [1, -Infinity, 1e400]},
+  const auto t =
+      bio::parse_json_text(R"({"wave": {"tp": NaN, "hs": 0.2, "list": [1, -Infinity, 1e400]},
       "duration": -1e400, "rate": inf, "name": "x"})");
   EXPECT_TRUE(t.syntax_ok);
   ASSERT_EQ(t.errors.size(), 5u) << bio::messages(t.errors);

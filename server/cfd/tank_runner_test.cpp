@@ -25,8 +25,8 @@ TEST(TankSolverCommand, OneRankIsTheSolverAlone) {
 
 TEST(TankSolverCommand, OutsideSlurmMpirunMayOversubscribe) {
   const auto argv = solver_command(2, 0, false);
-  const std::vector<std::string> expected{"mpirun", "-np", "2", "--oversubscribe", "interIsoFoam",
-                                          "-parallel"};
+  const std::vector<std::string> expected{"mpirun",          "-np",          "2",
+                                          "--oversubscribe", "interIsoFoam", "-parallel"};
   EXPECT_EQ(argv, expected);
   EXPECT_TRUE(has(solver_command(2, 0, true), "--allow-run-as-root"));
 }
