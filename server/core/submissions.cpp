@@ -116,6 +116,25 @@ void Submissions::admit(const std::string& canonical_spec, std::string_view fiel
   }
 }
 
+json Submissions::parse_case(const std::string& text, std::string_view field) const {
+  try {
+    return parse_spec(text, field);
+  } catch (const ServiceError&) {
+    if (json::accept(text)) throw;  // JSON, but not an object: parse_spec says so
+    try {
+      (void)engine_.canonicalize(text);
+    } catch (const SpecError& e) {
+      if (!e.field().empty() && e.field() != field && e.field() != "spec_json") {
+        throw ServiceError(ErrorCode::kInvalidArgument, std::string(field) + ": " + e.what(),
+                           e.field());
+      }
+    } catch (const std::exception&) {
+      // An engine that cannot read the text either: parse_spec's error stands.
+    }
+    throw;
+  }
+}
+
 StoredSubmission Submissions::store_batch(const NewBatch& batch, std::vector<NewRun> runs,
                                           bool fresh) {
   if (static_cast<int>(runs.size()) > options_.max_runs_per_batch) {
@@ -142,7 +161,7 @@ StoredSubmission Submissions::store_batch(const NewBatch& batch, std::vector<New
 }
 
 StoredSubmission Submissions::submit_run(const SubmitRunRequest& request) {
-  json spec = parse_spec(request.spec_json, "spec_json");
+  json spec = parse_case(request.spec_json, "spec_json");
   // An absent phase is crest-focused; writing it out makes both the same canonical spec
   // (and the same as the crest twin of a pair).
   apply_phase(spec, phase_of(spec));
@@ -169,7 +188,7 @@ StoredSubmission Submissions::submit_pair(const SubmitPairRequest& request) {
   std::string names;
   for (std::size_t g = 0; g < request.base_specs_json.size(); ++g) {
     const std::string field = "base_specs_json[" + std::to_string(g) + "]";
-    json spec = parse_spec(request.base_specs_json[g], field);
+    json spec = parse_case(request.base_specs_json[g], field);
     bases.push_back(spec);
     const std::string name = case_name_of(spec);
     names += (g ? "+" : "") + name;
@@ -190,7 +209,7 @@ StoredSubmission Submissions::submit_pair(const SubmitPairRequest& request) {
 }
 
 StoredSubmission Submissions::submit_sweep(const SubmitSweepRequest& request) {
-  const json base = parse_spec(request.base_spec_json, "base_spec_json");
+  const json base = parse_case(request.base_spec_json, "base_spec_json");
   const auto phases = checked_phases(request.phases_deg);
   struct Axis {
     SweepParameter parameter;

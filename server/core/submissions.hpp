@@ -73,6 +73,10 @@ class Submissions {
 
  private:
   StoredSubmission store_batch(const NewBatch& batch, std::vector<NewRun> runs, bool fresh);
+  // A submitted case as a JSON object (parse_spec). Text that is not JSON goes to the engine
+  // first, whose reader names the field of a NaN, an Infinity or a 1e400 (JSON has none of
+  // them); when the engine names no field, parse_spec's error stands.
+  nlohmann::json parse_case(const std::string& text, std::string_view field) const;
   NewRun prepare_run(const nlohmann::json& spec, int group_index, const std::string& case_name,
                      std::string_view field);
   // A variant of `base` (a sweep combination at one phase): the engine applies the edits and

@@ -188,6 +188,43 @@ TEST_F(ServerEngine, F11PairDecompositionEqualsOfflineDecompose) {
   EXPECT_EQ(again.reused_runs(), 2);
 }
 
+// JSON has no NaN, Infinity or 1e400, so the server's JSON reader refuses the text; the
+// engine's case reader still names the field (docs/cases.md, "Errors").
+TEST_F(ServerEngine, ANonFiniteNumberInTheSpecTextNamesItsField) {
+  nlohmann::json spec = nlohmann::json::parse(case_spec("F14"));
+  spec["wave"]["tp"] = "NOT_A_NUMBER";
+  for (const std::string literal : {"NaN", "1e400"}) {
+    std::string text = spec.dump();
+    text.replace(text.find("\"NOT_A_NUMBER\""), 14, literal);
+    v1::SubmitRunRequest request;
+    request.set_spec_json(text);
+    v1::SubmitResponse response;
+    const auto status = runs_->SubmitRun(context().get(), request, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << literal;
+    EXPECT_NE(status.error_message().find("wave.tp"), std::string::npos)
+        << literal << ": " << status.error_message();
+    v1::SubmitPairRequest pair;
+    pair.add_base_specs_json(text);
+    const auto pair_status = runs_->SubmitPair(context().get(), pair, &response);
+    EXPECT_EQ(pair_status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << literal;
+    EXPECT_NE(pair_status.error_message().find("base_specs_json[0]: "), std::string::npos)
+        << pair_status.error_message();
+    EXPECT_NE(pair_status.error_message().find("wave.tp"), std::string::npos)
+        << pair_status.error_message();
+  }
+  // Text that is not JSON in another way keeps the JSON reader's message.
+  v1::SubmitRunRequest broken;
+  broken.set_spec_json("{\"name\": ");
+  v1::SubmitResponse response;
+  const auto status = runs_->SubmitRun(context().get(), broken, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(status.error_message().find("must be a JSON object"), std::string::npos)
+      << status.error_message();
+  v1::ListRunsResponse runs;
+  ASSERT_TRUE(runs_->ListRuns(context().get(), {}, &runs).ok());
+  EXPECT_EQ(runs.runs_size(), 0);
+}
+
 TEST_F(ServerEngine, BadCaseIsInvalidArgumentNamingTheField) {
   nlohmann::json spec = nlohmann::json::parse(case_spec("F14"));
   spec["wave"]["tp"] = -2.0;
