@@ -18,8 +18,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -152,12 +152,11 @@ void measure(const std::string& path, int read_connections, int count,
   writer.join();
   const std::string connections =
       read_connections < 0 ? std::string("(baseline)") : std::to_string(read_connections);
-  const std::string cpu =
-      server > 0 ? "CPU per fetch: client " + format_ms(own_cpu) + ", server " + format_ms(server_cpu)
-                 : "CPU per fetch " + format_ms(own_cpu);
-  std::printf("| %s | %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(),
-              connections.c_str(), idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0),
-              cpu.c_str());
+  const std::string cpu = server > 0 ? "CPU per fetch: client " + format_ms(own_cpu) + ", server " +
+                                           format_ms(server_cpu)
+                                     : "CPU per fetch " + format_ms(own_cpu);
+  std::printf("| %s | %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(), connections.c_str(),
+              idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0), cpu.c_str());
   std::printf("| %s | %s | writing | %.1f | %.1f | %.1f | %d pair uploads |\n", path.c_str(),
               connections.c_str(), busy.percentile(0.5), busy.percentile(0.99),
               busy.percentile(1.0), writes_during);
@@ -260,8 +259,9 @@ void grpc_rows(const std::filesystem::path& dir, int read_connections, int count
                int chunk_samples) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "data");
-  std::vector<std::string> args{"serve", "--data-dir", (dir / "data").string(),
-                                "--grpc-listen", "127.0.0.1:{port}", "--workers", "2"};
+  std::vector<std::string> args{
+      "serve",     "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+      "--workers", "2"};
   if (read_connections >= 0) {
     args.insert(args.end(), {"--read-connections", std::to_string(read_connections)});
   }

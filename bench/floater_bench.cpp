@@ -145,13 +145,22 @@ void BM_FloaterScaling(benchmark::State& state) {
   const auto value = state.range(1);
   const char* label = "";
   switch (state.range(0)) {
-    case 0: spec.wave.n_directions = static_cast<int>(value); label = "directions"; break;
-    case 1: spec.wave.n_frequencies = static_cast<int>(value); label = "frequencies"; break;
+    case 0:
+      spec.wave.n_directions = static_cast<int>(value);
+      label = "directions";
+      break;
+    case 1:
+      spec.wave.n_frequencies = static_cast<int>(value);
+      label = "frequencies";
+      break;
     case 2:
       for (auto& line : floater.lines) line.line.segments = static_cast<int>(value);
       label = "segments per line";
       break;
-    default: spec.output_rate_hz = static_cast<double>(value); label = "output rate [Hz]"; break;
+    default:
+      spec.output_rate_hz = static_cast<double>(value);
+      label = "output rate [Hz]";
+      break;
   }
   run_and_count(state, spec, floater);
   state.SetLabel(std::string(label) + " = " + std::to_string(value));

@@ -57,7 +57,8 @@ struct Latencies {
   double percentile(double p) {
     std::sort(ms.begin(), ms.end());
     if (ms.empty()) return 0.0;
-    return ms[std::min(ms.size() - 1, static_cast<std::size_t>(p * static_cast<double>(ms.size())))];
+    return ms[std::min(ms.size() - 1,
+                       static_cast<std::size_t>(p * static_cast<double>(ms.size())))];
   }
 };
 
@@ -72,8 +73,8 @@ long rss_kib(pid_t pid) {
 
 std::string sine_spec(int k, int sleep_us = 0) {
   return R"({"name":"load","wave":{"type":"focused","focus_amplitude":)" +
-         std::to_string(0.01 + 1e-5 * k) + R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":)" +
-         std::to_string(sleep_us) + "}";
+         std::to_string(0.01 + 1e-5 * k) +
+         R"(,"tp":1.0},"duration":2.0,"dt":0.01,"step_sleep_us":)" + std::to_string(sleep_us) + "}";
 }
 
 v1::Run watch_to_end(v1::Runs::Stub& stub, std::int64_t id) {
@@ -130,11 +131,12 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
 int main() {
   // The test bed sits in build/bin beside this program's build/bench.
   if (std::getenv("BASINTWIN_BIN_DIR") == nullptr) {
-    const auto bin = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
+    const auto bin =
+        std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
     ::setenv("BASINTWIN_BIN_DIR", bin.c_str(), 1);
   }
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("basintwin-load-" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("basintwin-load-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir / "data");
   basintwin::testing::ServerProcess server(
       basintwin::testing::project_binary("basintwin-server-testbed"),
@@ -175,8 +177,10 @@ int main() {
     const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     Latencies all;
     for (auto& l : lat) all.ms.insert(all.ms.end(), l.ms.begin(), l.ms.end());
-    std::printf("| SubmitRun, %d runs from %d clients (each a durable commit) | %.0f /s; p50 %.1f ms, p99 %.1f ms |\n",
-                kRuns, kClients, kRuns / seconds, all.percentile(0.5), all.percentile(0.99));
+    std::printf(
+        "| SubmitRun, %d runs from %d clients (each a durable commit) | %.0f /s; p50 %.1f ms, p99 "
+        "%.1f ms |\n",
+        kRuns, kClients, kRuns / seconds, all.percentile(0.5), all.percentile(0.99));
     auto stub = connect(address);
     const auto t1 = Clock::now();
     for (const auto id : ids) {
@@ -185,8 +189,9 @@ int main() {
         return 1;
       }
     }
-    std::printf("| 1,000 sine runs (201 samples each) through 2 workers, after submission | %.1f s |\n",
-                std::chrono::duration<double>(Clock::now() - t1).count());
+    std::printf(
+        "| 1,000 sine runs (201 samples each) through 2 workers, after submission | %.1f s |\n",
+        std::chrono::duration<double>(Clock::now() - t1).count());
     std::printf("| server resident memory: at start / after 1,000 runs | %.1f MiB / %.1f MiB |\n",
                 rss_start / 1024.0, rss_kib(server.pid()) / 1024.0);
   }
@@ -227,10 +232,10 @@ int main() {
       const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
       Latencies all;
       for (auto& l : lat) all.ms.insert(all.ms.end(), l.ms.begin(), l.ms.end());
-      std::printf("| %s%s, %d client thread%s | %.0f calls/s; p50 %.2f ms, p90 %.2f ms, p99 %.2f ms |\n",
-                  call, call[0] == 'L' ? " (page of 50)" : "", clients, clients > 1 ? "s" : "",
-                  all.ms.size() / seconds, all.percentile(0.5), all.percentile(0.9),
-                  all.percentile(0.99));
+      std::printf(
+          "| %s%s, %d client thread%s | %.0f calls/s; p50 %.2f ms, p90 %.2f ms, p99 %.2f ms |\n",
+          call, call[0] == 'L' ? " (page of 50)" : "", clients, clients > 1 ? "s" : "",
+          all.ms.size() / seconds, all.percentile(0.5), all.percentile(0.9), all.percentile(0.99));
     }
   }
 
@@ -261,8 +266,10 @@ int main() {
     }
     for (auto& t : threads) t.join();
     std::sort(seen.begin(), seen.end());
-    std::printf("| 100 WatchRun streams on one 2 s run: final state seen by | %d of 100; last %.1f ms after first |\n",
-                succeeded.load(), ms(seen.back() - seen.front()));
+    std::printf(
+        "| 100 WatchRun streams on one 2 s run: final state seen by | %d of 100; last %.1f ms "
+        "after first |\n",
+        succeeded.load(), ms(seen.back() - seen.front()));
   }
 
   // 5. Stored 30-channel records.
@@ -303,8 +310,10 @@ int main() {
         return 1;
       }
     }
-    std::printf("| StreamSeries of a stored 60 s, 200 Hz, 30-channel run (2.9 MB), 20 times | p50 %.1f ms, max %.1f ms |\n",
-                fetch.percentile(0.5), fetch.percentile(1.0));
+    std::printf(
+        "| StreamSeries of a stored 60 s, 200 Hz, 30-channel run (2.9 MB), 20 times | p50 %.1f ms, "
+        "max %.1f ms |\n",
+        fetch.percentile(0.5), fetch.percentile(1.0));
     Latencies dec;
     int parts_count = 0;
     for (int rep = 0; rep < 10; ++rep) {
@@ -332,8 +341,10 @@ int main() {
       }
       parts_count = d.parts_size();
     }
-    std::printf("| GetDecomposition + StreamDecomposition of that pair (%d parts, %.1f MB), 10 times | p50 %.1f ms, max %.1f ms |\n",
-                parts_count, parts_count * n * 8 / 1e6, dec.percentile(0.5), dec.percentile(1.0));
+    std::printf(
+        "| GetDecomposition + StreamDecomposition of that pair (%d parts, %.1f MB), 10 times | p50 "
+        "%.1f ms, max %.1f ms |\n",
+        parts_count, parts_count * n * 8 / 1e6, dec.percentile(0.5), dec.percentile(1.0));
   }
   server.stop();
   std::filesystem::remove_all(dir);

@@ -134,7 +134,8 @@ BENCHMARK(BM_ListNewest50Of5000)->Unit(benchmark::kMicrosecond);
 void BM_ListNewest50Of5000ByState(benchmark::State& state) {
   bs::Store& store = store_of_5000_runs();
   for (auto _ : state) {
-    auto page = store.list_runs({.state = bs::RunState::kQueued}, 0, 51, bs::ListOrder::kNewestFirst);
+    auto page =
+        store.list_runs({.state = bs::RunState::kQueued}, 0, 51, bs::ListOrder::kNewestFirst);
     benchmark::DoNotOptimize(page);
   }
 }
@@ -149,7 +150,8 @@ void BM_ListAll5000ThenKeepNewest50(benchmark::State& state) {
       auto page = store.list_runs({}, after, 1000);
       if (page.empty()) break;
       after = page.back().id;
-      all.insert(all.end(), std::make_move_iterator(page.begin()), std::make_move_iterator(page.end()));
+      all.insert(all.end(), std::make_move_iterator(page.begin()),
+                 std::make_move_iterator(page.end()));
     }
     all.erase(all.begin(), all.end() - 50);
     benchmark::DoNotOptimize(all);

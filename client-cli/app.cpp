@@ -63,7 +63,8 @@ int run_cli(int argc, const char* const* argv, Io io) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version are successes, printed by CLI11 on stdout.
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e, io.out, io.err);
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success))
+      return app.exit(e, io.out, io.err);
     // Every other parse error is a usage error, on the one error line every failure uses
     // (CLI11's own codes start at 100, which the CLI does not use).
     io.err << "basintwin: error: " << e.what() << "\n"

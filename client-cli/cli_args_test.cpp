@@ -205,7 +205,8 @@ TEST(CliStatus, TheTypedFieldIsReadFromTheStatusDetails) {
   EXPECT_EQ(unnamed.field, "spec_json");
   EXPECT_EQ(unnamed.message, "the engine refused the spec. (field: spec_json)");
   EXPECT_EQ(field_of(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "x")), "");
-  EXPECT_EQ(field_of(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "x", "not a proto \xff")), "");
+  EXPECT_EQ(field_of(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "x", "not a proto \xff")),
+            "");
 }
 
 TEST(CliStatus, ConnectionRefusedIsOneSentenceWithoutGrpcInternals) {

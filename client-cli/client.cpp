@@ -251,8 +251,7 @@ Message Client::follow(const Open& open, const std::function<void(const Message&
     }
     const grpc::Status status = reader->Finish();
     if (have_last && is_final(last.state())) return last;
-    const bool went_away =
-        status.ok() || status.error_code() == grpc::StatusCode::UNAVAILABLE;
+    const bool went_away = status.ok() || status.error_code() == grpc::StatusCode::UNAVAILABLE;
     const auto budget = std::chrono::duration<double>(options_.reconnect_s);
     // A server never heard by this client is not "gone away": it fails at once, as any call.
     if (!went_away || !(have_last || answered_before) || Clock::now() - heard > budget) {
@@ -261,8 +260,7 @@ Message Client::follow(const Open& open, const std::function<void(const Message&
     }
     if (!announced) {
       notice("basintwin: the server at " + options_.server + " went away while " + what +
-             "; reconnecting for up to " + general(options_.reconnect_s) +
-             " s (--reconnect).");
+             "; reconnecting for up to " + general(options_.reconnect_s) + " s (--reconnect).");
       announced = true;
     }
     std::this_thread::sleep_for(pause);
@@ -292,8 +290,8 @@ v1::Calibration Client::watch_calibration(
   v1::WatchCalibrationRequest request;
   request.set_id(id);
   return follow<v1::Calibration>(
-      [&](grpc::ClientContext* context) { return calibrations_->Watch(context, request); },
-      update, "watching calibration " + std::to_string(id));
+      [&](grpc::ClientContext* context) { return calibrations_->Watch(context, request); }, update,
+      "watching calibration " + std::to_string(id));
 }
 
 v1::Calibration Client::get_calibration(std::int64_t id, bool details) {

@@ -98,8 +98,8 @@ std::string decomposition_state_name(v1::DecompositionState state) {
 
 nlohmann::json summary_of(const v1::Decomposition& d) {
   if (d.summary().channels_size() > 0) return summary_object(d.summary());
-  // A server whose analyzer writes a summary of another shape (or none) has no typed one;
-  // its JSON is shown as it is. summary_json is deprecated (runs.proto).
+    // A server whose analyzer writes a summary of another shape (or none) has no typed one;
+    // its JSON is shown as it is. summary_json is deprecated (runs.proto).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wdeprecated-declarations"
   return parse_or_string(d.summary_json());

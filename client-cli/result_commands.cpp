@@ -6,8 +6,8 @@
 
 #include "client-cli/commands.hpp"
 #include "client-cli/csv.hpp"
-#include "client-cli/output.hpp"
 #include "client-cli/decomposition_summary.hpp"
+#include "client-cli/output.hpp"
 
 namespace basintwin::cli {
 
@@ -210,8 +210,8 @@ void register_result_commands(CLI::App& app, Session& session) {
     if (o.group >= static_cast<int>(groups.cases.size()) && !groups.cases.empty()) {
       throw invalid_input("--group", std::to_string(o.group),
                           "batch " + std::to_string(batch_id) + " has groups 0 to " +
-                              std::to_string(groups.cases.size() - 1) + " (" +
-                              groups.listing() + ")");
+                              std::to_string(groups.cases.size() - 1) + " (" + groups.listing() +
+                              ")");
     }
     if (groups.cases.size() > 1 && group_option->count() == 0) {
       // Group 0 of a matrix or sweep is one case of several: say so, and how to pick another.

@@ -40,16 +40,19 @@ std::string ids_text(const google::protobuf::RepeatedField<std::int64_t>& ids) {
 void print_report(Session& session, const v1::DeletionReport& report) {
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json kept = nlohmann::json::array();
-    for (const auto& k : report.kept()) kept.push_back({{"batch_id", k.batch_id()}, {"reason", k.reason()}});
-    print_json(session.io.out,
-               {{"dry_run", report.dry_run()},
-                {"batch_ids", std::vector<std::int64_t>(report.batch_ids().begin(), report.batch_ids().end())},
-                {"run_ids", std::vector<std::int64_t>(report.run_ids().begin(), report.run_ids().end())},
-                {"decompositions", report.decompositions()},
-                {"sample_bytes", report.sample_bytes()},
-                {"file_bytes_before", report.file_bytes_before()},
-                {"file_bytes_after", report.file_bytes_after()},
-                {"kept", kept}});
+    for (const auto& k : report.kept())
+      kept.push_back({{"batch_id", k.batch_id()}, {"reason", k.reason()}});
+    print_json(
+        session.io.out,
+        {{"dry_run", report.dry_run()},
+         {"batch_ids",
+          std::vector<std::int64_t>(report.batch_ids().begin(), report.batch_ids().end())},
+         {"run_ids", std::vector<std::int64_t>(report.run_ids().begin(), report.run_ids().end())},
+         {"decompositions", report.decompositions()},
+         {"sample_bytes", report.sample_bytes()},
+         {"file_bytes_before", report.file_bytes_before()},
+         {"file_bytes_after", report.file_bytes_after()},
+         {"kept", kept}});
     return;
   }
   auto& out = session.io.out;
@@ -66,7 +69,8 @@ void print_report(Session& session, const v1::DeletionReport& report) {
           << megabytes(report.file_bytes_after()) << "\n";
     }
   }
-  for (const auto& k : report.kept()) out << "kept batch " << k.batch_id() << ": " << k.reason() << "\n";
+  for (const auto& k : report.kept())
+    out << "kept batch " << k.batch_id() << ": " << k.reason() << "\n";
 }
 
 // "90" or "90s", "30m", "12h", "7d" -> seconds.
@@ -77,11 +81,24 @@ double parse_age(const std::string& text) {
   double factor = 1.0;
   std::string number = text;
   switch (text.back()) {
-    case 's': factor = 1.0; number.pop_back(); break;
-    case 'm': factor = 60.0; number.pop_back(); break;
-    case 'h': factor = 3600.0; number.pop_back(); break;
-    case 'd': factor = 86400.0; number.pop_back(); break;
-    default: break;
+    case 's':
+      factor = 1.0;
+      number.pop_back();
+      break;
+    case 'm':
+      factor = 60.0;
+      number.pop_back();
+      break;
+    case 'h':
+      factor = 3600.0;
+      number.pop_back();
+      break;
+    case 'd':
+      factor = 86400.0;
+      number.pop_back();
+      break;
+    default:
+      break;
   }
   double value = 0.0;
   const auto [end, error] = std::from_chars(number.data(), number.data() + number.size(), value);
@@ -107,7 +124,8 @@ void register_retention_commands(CLI::App& app, Session& session) {
       "  basintwin delete 41                        # a single run (its batch of one)");
   remove->add_option("ID", delete_options->ids, "Run ids (batch ids with --batch)")->required();
   remove->add_flag("--batch", delete_options->batch, "The ids are batch ids");
-  remove->add_flag("--dry-run", delete_options->dry_run, "Show what would be deleted; delete nothing");
+  remove->add_flag("--dry-run", delete_options->dry_run,
+                   "Show what would be deleted; delete nothing");
   remove->callback([&session, delete_options] {
     v1::DeleteRequest request;
     for (const auto& text : delete_options->ids) {
@@ -140,7 +158,8 @@ void register_retention_commands(CLI::App& app, Session& session) {
   prune->add_option("--state", prune_options->states,
                     "The batch's state: succeeded, failed or cancelled (repeatable)");
   prune->add_option("--batch", prune_options->batches, "Only this batch id (repeatable)");
-  prune->add_flag("--dry-run", prune_options->dry_run, "Show what would be deleted; delete nothing");
+  prune->add_flag("--dry-run", prune_options->dry_run,
+                  "Show what would be deleted; delete nothing");
   prune->callback([&session, prune_options] {
     v1::PruneRequest request;
     if (!prune_options->older_than.empty()) {
@@ -155,7 +174,8 @@ void register_retention_commands(CLI::App& app, Session& session) {
       }
       request.add_states(parsed);
     }
-    for (const auto& batch : prune_options->batches) request.add_batch_ids(parse_id("--batch", batch));
+    for (const auto& batch : prune_options->batches)
+      request.add_batch_ids(parse_id("--batch", batch));
     if (prune_options->older_than.empty() && prune_options->states.empty() &&
         prune_options->batches.empty()) {
       throw invalid_input("prune", "no criterion",

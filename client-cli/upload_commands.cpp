@@ -97,9 +97,9 @@ void run_compare_decompositions(Session& session, const CompareOptions& o) {
   request.set_decimation(o.decimation);
   Client client = connect(session);
   v1::CompareDecompositionsResponse response;
-  client.check(client.runs().CompareDecompositions(client.context().get(), request, &response),
-               "comparing the decompositions of " + ref_text(request.a()) + " and " +
-                   ref_text(request.b()));
+  client.check(
+      client.runs().CompareDecompositions(client.context().get(), request, &response),
+      "comparing the decompositions of " + ref_text(request.a()) + " and " + ref_text(request.b()));
   if (session.options.output == OutputFormat::kJson) {
     nlohmann::json parts = nlohmann::json::array();
     for (const auto& p : response.parts()) {
@@ -108,12 +108,12 @@ void run_compare_decompositions(Session& session, const CompareOptions& o) {
       row["channel"] = p.channel();
       row["kind"] = p.kind();
       if (o.series) {
-        row["series"] = {{"start_time_s", p.start_time_s()},
-                         {"dt_s", p.dt_s()},
-                         {"a", std::vector<double>(p.a().begin(), p.a().end())},
-                         {"b", std::vector<double>(p.b().begin(), p.b().end())},
-                         {"difference",
-                          std::vector<double>(p.difference().begin(), p.difference().end())}};
+        row["series"] = {
+            {"start_time_s", p.start_time_s()},
+            {"dt_s", p.dt_s()},
+            {"a", std::vector<double>(p.a().begin(), p.a().end())},
+            {"b", std::vector<double>(p.b().begin(), p.b().end())},
+            {"difference", std::vector<double>(p.difference().begin(), p.difference().end())}};
       }
       parts.push_back(std::move(row));
     }
@@ -163,8 +163,8 @@ void run_upload(Session& session, const UploadOptions& o) {
               "); --pair-with takes the id of the measured twin uploaded before. Upload the "
               "first record of the measured pair without --pair-with (--kind pair), then this "
               "one with --pair-with <its run id>; then set the measured pair beside the "
-              "simulated one: `basintwin compare <measured run> " + o.pair_with +
-              "` per run, or the dashboard's pair comparison (?view=compare&pairs=" +
+              "simulated one: `basintwin compare <measured run> " +
+              o.pair_with + "` per run, or the dashboard's pair comparison (?view=compare&pairs=" +
               std::to_string(partner.batch_id()) + ",<measured batch>)");
     }
     metadata.set_batch_id(partner.batch_id());
@@ -259,8 +259,8 @@ void run_compare(Session& session, const CompareOptions& o) {
 }  // namespace
 
 void print_comparison_table(std::ostream& out, const v1::CompareRunsResponse& response) {
-  Table table({"CHANNEL", "UNIT", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE",
-               "CORR", "LAG[s]"},
+  Table table({"CHANNEL", "UNIT", "SAMPLES", "PEAK A", "PEAK B", "B/A", "RMS DIFF", "NRMSE", "CORR",
+               "LAG[s]"},
               {false, false, true, true, true, true, true, true, true, true});
   for (const auto& c : response.comparisons()) {
     const std::string unit = c.unit().empty() ? "-" : c.unit();
@@ -303,9 +303,8 @@ void register_upload_commands(CLI::App& app, Session& session) {
   upload->callback([&session, upload_options] { run_upload(session, *upload_options); });
 
   auto compare_options = std::make_shared<CompareOptions>();
-  auto* compare =
-      app.add_subcommand("compare",
-                         "Compare two runs channel by channel, or two decompositions part by part");
+  auto* compare = app.add_subcommand(
+      "compare", "Compare two runs channel by channel, or two decompositions part by part");
   compare->footer(
       "The server compares run B with run A (the reference, e.g. the basin record) per channel\n"
       "over their common time span: B is linearly interpolated at A's sample times. Columns:\n"
@@ -320,11 +319,13 @@ void register_upload_commands(CLI::App& app, Session& session) {
       "  basintwin compare --decompositions 9 4:2      # measured pair 9 vs group 2 of batch 4\n"
       "  basintwin compare --decompositions 9 4:2 --parts surge.odd,surge.even_sub --series "
       "--output json");
-  compare->add_option("ID_A", compare_options->a,
-                      "Reference run id (a batch id or BATCH:GROUP with --decompositions)")
+  compare
+      ->add_option("ID_A", compare_options->a,
+                   "Reference run id (a batch id or BATCH:GROUP with --decompositions)")
       ->required();
-  compare->add_option("ID_B", compare_options->b,
-                      "Compared run id (a batch id or BATCH:GROUP with --decompositions)")
+  compare
+      ->add_option("ID_B", compare_options->b,
+                   "Compared run id (a batch id or BATCH:GROUP with --decompositions)")
       ->required();
   compare->add_flag("--decompositions", compare_options->decompositions,
                     "A and B are decomposed groups; compare their parts");

@@ -3,9 +3,10 @@
 // lengths, sampling steps and start times (good and bad), channel sets, options, and sample
 // values (tame numbers, or raw bit patterns: NaN, infinities, huge and subnormal values).
 // Properties: decompose either succeeds or throws std::invalid_argument or io::CsvError (for
-// non-uniform sampling, as decomposition.hpp documents; never another exception, never a crash); on success every part has the trimmed length, odd + even gives the
-// crest record back for finite, moderate samples, a complete channel has finite spectral parts
-// when its inputs are finite and moderate, and summarize does not throw on the result.
+// non-uniform sampling, as decomposition.hpp documents; never another exception, never a crash); on
+// success every part has the trimmed length, odd + even gives the crest record back for finite,
+// moderate samples, a complete channel has finite spectral parts when its inputs are finite and
+// moderate, and summarize does not throw on the result.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -49,7 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (in.byte() == 7 && n > 2) t.time[n / 2] += dt * 0.5;  // a non-uniform step
     for (std::size_t c = 0; c < channels; ++c) {
       // Mostly the same names in every member; sometimes one differs.
-      t.channels.push_back(in.byte() == 3 ? "other" : (c == 0 ? "eta.WG1" : "ch" + std::to_string(c)));
+      t.channels.push_back(in.byte() == 3 ? "other"
+                                          : (c == 0 ? "eta.WG1" : "ch" + std::to_string(c)));
       std::vector<double> v(n);
       for (auto& x : v) x = raw_values ? in.raw_double() : in.tame(2.0);
       t.columns.push_back(std::move(v));
@@ -59,10 +61,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.align = in.flag();
   options.threads = static_cast<int>(in.range(1, 2));
   switch (in.range(0, 3)) {
-    case 0: options.split.cutoff_hz = in.tame(50.0); break;         // may be <= 0 or above Nyquist
-    case 1: options.split.peak_frequency_hz = in.tame(10.0); break;
-    case 2: options.split.transition_fraction = in.tame(3.0); break;
-    default: break;
+    case 0:
+      options.split.cutoff_hz = in.tame(50.0);
+      break;  // may be <= 0 or above Nyquist
+    case 1:
+      options.split.peak_frequency_hz = in.tame(10.0);
+      break;
+    case 2:
+      options.split.transition_fraction = in.tame(3.0);
+      break;
+    default:
+      break;
   }
   if (in.flag()) options.reference_channel = in.flag() ? "eta.WG1" : "missing";
   std::vector<ba::PhaseMember> list;
@@ -91,7 +100,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (std::size_t m = 0; m < members; ++m) {
       const auto& col = tables[m].columns[*tables[m].find(c.channel)];
       const std::size_t off = d.members.at(m).trimmed_start;
-      for (std::size_t j = 0; j < length; ++j) all_moderate = all_moderate && moderate(col[off + j]);
+      for (std::size_t j = 0; j < length; ++j)
+        all_moderate = all_moderate && moderate(col[off + j]);
     }
     for (std::size_t j = 0; j < length; ++j) {
       const double a = crest[crest_offset + j];
@@ -99,15 +109,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const double scale = std::max({std::abs(a), std::abs(c.odd[j]), std::abs(c.even[j])});
       // Relative round-off, plus a few of the smallest subnormal for values near zero, where
       // 0.5 * (a - b) keeps only absolute precision (denorm_min = 4.9e-324).
-      require(std::abs(c.odd[j] + c.even[j] - a) <=
-                  8 * std::numeric_limits<double>::epsilon() * scale +
-                      4 * std::numeric_limits<double>::denorm_min(),
-              "odd + even is not the crest record in " + c.channel);
+      require(
+          std::abs(c.odd[j] + c.even[j] - a) <= 8 * std::numeric_limits<double>::epsilon() * scale +
+                                                    4 * std::numeric_limits<double>::denorm_min(),
+          "odd + even is not the crest record in " + c.channel);
     }
     if (c.complete && all_moderate) {
       for (std::size_t j = 0; j < length; ++j) {
-        require(std::isfinite(c.even_sub[j]) && std::isfinite(c.even_super[j]),
-                "a complete channel with finite inputs has a non-finite spectral part: " + c.channel);
+        require(
+            std::isfinite(c.even_sub[j]) && std::isfinite(c.even_super[j]),
+            "a complete channel with finite inputs has a non-finite spectral part: " + c.channel);
       }
     }
   }

@@ -43,18 +43,41 @@ std::vector<std::uint8_t> read_file(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-const char* const kTokens[] = {"nan", "NaN", "inf", "-inf", "1e999", "-0", "1e-320", "0x10",
-                               ",", "\n", "\r\n", "\"", "{", "}", "[", "]", ":", "null",
-                               "true", "-", "time", "eta.WG1", "9999999999999999999", ""};
+const char* const kTokens[] = {"nan",
+                               "NaN",
+                               "inf",
+                               "-inf",
+                               "1e999",
+                               "-0",
+                               "1e-320",
+                               "0x10",
+                               ",",
+                               "\n",
+                               "\r\n",
+                               "\"",
+                               "{",
+                               "}",
+                               "[",
+                               "]",
+                               ":",
+                               "null",
+                               "true",
+                               "-",
+                               "time",
+                               "eta.WG1",
+                               "9999999999999999999",
+                               ""};
 
 class Mutator {
  public:
   explicit Mutator(std::uint64_t seed) : rng_(seed) {}
 
-  std::size_t below(std::size_t n) { return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
+  std::size_t below(std::size_t n) {
+    return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_);
+  }
 
-  std::vector<std::uint8_t> mutate(std::vector<std::uint8_t> x, const std::vector<std::uint8_t>& other,
-                                   std::size_t max_len) {
+  std::vector<std::uint8_t> mutate(std::vector<std::uint8_t> x,
+                                   const std::vector<std::uint8_t>& other, std::size_t max_len) {
     const std::size_t count = 1 + below(4);
     for (std::size_t k = 0; k < count; ++k) {
       switch (below(7)) {
@@ -70,16 +93,20 @@ class Mutator {
           break;
         case 3: {  // delete a range
           if (x.empty()) break;
-          const std::size_t at = below(x.size()), len = 1 + below(std::min<std::size_t>(16, x.size() - at));
-          x.erase(x.begin() + static_cast<std::ptrdiff_t>(at), x.begin() + static_cast<std::ptrdiff_t>(at + len));
+          const std::size_t at = below(x.size()),
+                            len = 1 + below(std::min<std::size_t>(16, x.size() - at));
+          x.erase(x.begin() + static_cast<std::ptrdiff_t>(at),
+                  x.begin() + static_cast<std::ptrdiff_t>(at + len));
           break;
         }
         case 4: {  // duplicate a block
           if (x.empty()) break;
-          const std::size_t at = below(x.size()), len = 1 + below(std::min<std::size_t>(64, x.size() - at));
+          const std::size_t at = below(x.size()),
+                            len = 1 + below(std::min<std::size_t>(64, x.size() - at));
           const std::vector<std::uint8_t> block(x.begin() + static_cast<std::ptrdiff_t>(at),
                                                 x.begin() + static_cast<std::ptrdiff_t>(at + len));
-          x.insert(x.begin() + static_cast<std::ptrdiff_t>(below(x.size() + 1)), block.begin(), block.end());
+          x.insert(x.begin() + static_cast<std::ptrdiff_t>(below(x.size() + 1)), block.begin(),
+                   block.end());
           break;
         }
         case 5: {  // splice with another input
@@ -93,7 +120,8 @@ class Mutator {
           const std::string token = kTokens[below(std::size(kTokens))];
           const std::size_t at = below(x.size() + 1);
           const std::size_t len = std::min<std::size_t>(below(4), x.size() - at);
-          x.erase(x.begin() + static_cast<std::ptrdiff_t>(at), x.begin() + static_cast<std::ptrdiff_t>(at + len));
+          x.erase(x.begin() + static_cast<std::ptrdiff_t>(at),
+                  x.begin() + static_cast<std::ptrdiff_t>(at + len));
           x.insert(x.begin() + static_cast<std::ptrdiff_t>(at), token.begin(), token.end());
           break;
         }
@@ -125,11 +153,16 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--runs") runs = std::stoul(value("--runs"));
-      else if (a == "--seed") seed = std::stoull(value("--seed"));
-      else if (a == "--max-seconds") max_seconds = std::stod(value("--max-seconds"));
-      else if (a == "--max-len") max_len = std::stoul(value("--max-len"));
-      else inputs.emplace_back(a);
+      if (a == "--runs")
+        runs = std::stoul(value("--runs"));
+      else if (a == "--seed")
+        seed = std::stoull(value("--seed"));
+      else if (a == "--max-seconds")
+        max_seconds = std::stod(value("--max-seconds"));
+      else if (a == "--max-len")
+        max_len = std::stoul(value("--max-len"));
+      else
+        inputs.emplace_back(a);
     } catch (const std::exception&) {
       std::fprintf(stderr, "%s: %s = '%s' is not a number\n", name.c_str(), a.c_str(), argv[i]);
       return 2;
@@ -166,7 +199,9 @@ int main(int argc, char** argv) {
   for (const auto& c : corpus) run_one(c);
   Mutator mutator(seed);
   for (std::size_t r = 0; r < runs; ++r) {
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > max_seconds) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() >
+        max_seconds)
+      break;
     const auto& base = corpus[mutator.below(corpus.size())];
     const auto& other = corpus[mutator.below(corpus.size())];
     auto input = mutator.mutate(base, other, max_len);
@@ -174,8 +209,9 @@ int main(int argc, char** argv) {
     if (mutator.below(8) == 0 && corpus.size() < 4096) corpus.push_back(input);
     run_one(std::move(input));
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::printf("%s: %zu inputs (%zu seeds) in %.1f s, seed %llu: no property violated\n", name.c_str(),
-              done, seeds, seconds, static_cast<unsigned long long>(seed));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::printf("%s: %zu inputs (%zu seeds) in %.1f s, seed %llu: no property violated\n",
+              name.c_str(), done, seeds, seconds, static_cast<unsigned long long>(seed));
   return 0;
 }

@@ -14,7 +14,7 @@ set_tests_properties(docs_stand_alone PROPERTIES LABELS unit TIMEOUT 60)
 # docs/development.md (scripts/check-layers).
 add_test(NAME layers COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers)
 set_tests_properties(layers PROPERTIES LABELS unit TIMEOUT 60)
-# every C++ file not listed in scripts/format-pending.txt is as clang-format 14 writes it with
+# every tracked C++ file is as clang-format 14 writes it with
 # the committed .clang-format (scripts/check-format).
 add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
 set_tests_properties(format PROPERTIES LABELS unit TIMEOUT 120)

@@ -212,8 +212,9 @@ TEST(Decomposition, ThreadsGiveTheSameResultBitForBit) {
   EXPECT_TRUE(std::isnan(b.channels[5].even[100]));
   EXPECT_EQ(b.channels[5].even[99], a.channels[5].even[99]);
   parallel.threads = 0;
-  EXPECT_NE(error_of([&] { ba::decompose_pair({"A", &crest}, {"B", &trough}, parallel); })
-                .find("DecomposeOptions.threads = 0"),
+  EXPECT_NE(error_of([&] {
+              ba::decompose_pair({"A", &crest}, {"B", &trough}, parallel);
+            }).find("DecomposeOptions.threads = 0"),
             std::string::npos);
 }
 

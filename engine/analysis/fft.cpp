@@ -15,7 +15,8 @@ using cd = std::complex<double>;
 
 // One decimation-in-frequency Stockham stage of radix p: for each of the s interleaved
 // sub-transforms t of length n = p m, element q at x[t + s q],
-//   y[t + s (p q + r)] = w^{q r} sum_{r'} x[t + s (q + r' m)] e^{-2 pi i r r'/p},  w = e^{-2 pi i/n},
+//   y[t + s (p q + r)] = w^{q r} sum_{r'} x[t + s (q + r' m)] e^{-2 pi i r r'/p},  w = e^{-2 pi
+//   i/n},
 // which leaves p s interleaved sub-transforms of length m and, after the last stage, the
 // spectrum in natural order. The inverse uses the conjugate roots. Arrays are split
 // (re, im); the inner loop over t runs over contiguous doubles.
@@ -32,11 +33,11 @@ struct StageArgs {
 #define BT_ALWAYS_INLINE inline __attribute__((always_inline))
 
 // (ar + i ai)(br + i bi) into (cr, ci).
-#define BT_CMUL(cr, ci, ar, ai, br, bi) \
-  do {                                  \
+#define BT_CMUL(cr, ci, ar, ai, br, bi)           \
+  do {                                            \
     const double cr_ = (ar) * (br) - (ai) * (bi); \
-    ci = (ar) * (bi) + (ai) * (br);     \
-    cr = cr_;                           \
+    ci = (ar) * (bi) + (ai) * (br);               \
+    cr = cr_;                                     \
   } while (0)
 
 template <bool Inverse>
@@ -162,7 +163,6 @@ BT_CLONES void stage4b(const StageArgs& a) { radix4<true>(a); }
 BT_CLONES void stage5f(const StageArgs& a) { radix5<false>(a); }
 BT_CLONES void stage5b(const StageArgs& a) { radix5<true>(a); }
 
-
 // The real transform's post- and pre-processing (RealFftPlan below) on plain doubles, so that
 // they vectorise; spectrum is the half spectrum as interleaved (re, im) pairs, the layout of
 // std::complex<double>[h + 1].
@@ -232,8 +232,8 @@ ComplexFftPlan::ComplexFftPlan(std::size_t n) : n_(n) {
       for (std::size_t q = 0; q < stage.m; ++q) {
         // Reduce q r modulo the stage length first so that the angle stays accurate.
         const std::size_t k = (q * static_cast<std::size_t>(r)) % rest;
-        const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) /
-                             static_cast<double>(rest);
+        const double angle =
+            -2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(rest);
         const std::size_t at = static_cast<std::size_t>(r - 1) * stage.m + q;
         stage.twiddle_re[at] = std::cos(angle);
         stage.twiddle_im[at] = std::sin(angle);
@@ -255,13 +255,21 @@ void ComplexFftPlan::run(bool inverse, ConstSplit in, Split out, Split work) con
   ConstSplit src = in;
   Split dst = stages_.size() % 2 == 1 ? out : work;
   for (const Stage& st : stages_) {
-    const StageArgs a{st.m, st.s, st.twiddle_re.data(), st.twiddle_im.data(),
-                      src.re, src.im, dst.re, dst.im};
+    const StageArgs a{st.m,   st.s,  st.twiddle_re.data(), st.twiddle_im.data(), src.re, src.im,
+                      dst.re, dst.im};
     switch (st.radix) {
-      case 2: inverse ? stage2b(a) : stage2f(a); break;
-      case 3: inverse ? stage3b(a) : stage3f(a); break;
-      case 4: inverse ? stage4b(a) : stage4f(a); break;
-      default: inverse ? stage5b(a) : stage5f(a); break;
+      case 2:
+        inverse ? stage2b(a) : stage2f(a);
+        break;
+      case 3:
+        inverse ? stage3b(a) : stage3f(a);
+        break;
+      case 4:
+        inverse ? stage4b(a) : stage4f(a);
+        break;
+      default:
+        inverse ? stage5b(a) : stage5f(a);
+        break;
     }
     src = {dst.re, dst.im};
     dst = dst.re == out.re ? work : out;
@@ -439,16 +447,24 @@ BT_ALWAYS_INLINE void low_bin_forward_chunk(const LowBinForwardArgs& a, std::siz
 
 template <int W>
 BT_ALWAYS_INLINE void low_bin_forward_impl(const LowBinForwardArgs& a) {
-  static_assert(kStride % W == 0);  // a chunk never reads past a table row
+  static_assert(kStride % W == 0);                     // a chunk never reads past a table row
   constexpr std::size_t kMaxVectors = W == 8 ? 4 : 2;  // 4 V accumulators: 16 of 32 / 8 of 16
   for (std::size_t k0 = 0; k0 < a.bins; k0 += kMaxVectors * W) {
     const std::size_t v = std::min<std::size_t>(kMaxVectors, (a.bins - k0 + W - 1) / W);
     if constexpr (kMaxVectors == 4) {
       switch (v) {
-        case 1: low_bin_forward_chunk<W, 1>(a, k0); break;
-        case 2: low_bin_forward_chunk<W, 2>(a, k0); break;
-        case 3: low_bin_forward_chunk<W, 3>(a, k0); break;
-        default: low_bin_forward_chunk<W, 4>(a, k0); break;
+        case 1:
+          low_bin_forward_chunk<W, 1>(a, k0);
+          break;
+        case 2:
+          low_bin_forward_chunk<W, 2>(a, k0);
+          break;
+        case 3:
+          low_bin_forward_chunk<W, 3>(a, k0);
+          break;
+        default:
+          low_bin_forward_chunk<W, 4>(a, k0);
+          break;
       }
     } else {
       v == 1 ? low_bin_forward_chunk<W, 1>(a, k0) : low_bin_forward_chunk<W, 2>(a, k0);
@@ -468,7 +484,7 @@ struct LowBinInverseArgs {
 
 template <int W>
 BT_ALWAYS_INLINE void low_bin_inverse_impl(const LowBinInverseArgs& a) {
-  constexpr int kVectors = W == 8 ? 8 : 4;  // two sets: 16 of 32 registers / 8 of 16
+  constexpr int kVectors = W == 8 ? 8 : 4;     // two sets: 16 of 32 registers / 8 of 16
   constexpr std::size_t kPass = kVectors * W;  // samples per pass over the bins
   static_assert(kBlock % kPass == 0);
   double ar[kStride], ai[kStride];
@@ -597,8 +613,8 @@ void LowBinDft::forward(std::span<const double> head, std::span<const double> ta
                    sin_by_r_.data(), block_cos_.data(), block_sin_.data(), re, im});
 }
 
-void LowBinDft::inverse(const double* re, const double* im, std::size_t bins,
-                        std::span<double> y, const double* base, double* rest) const {
+void LowBinDft::inverse(const double* re, const double* im, std::size_t bins, std::span<double> y,
+                        const double* base, double* rest) const {
   require_bins(bins, max_bins_, "LowBinDft::inverse");
   if (y.size() > n_) {
     throw std::invalid_argument("LowBinDft::inverse: " + std::to_string(y.size()) +
@@ -611,8 +627,8 @@ void LowBinDft::inverse(const double* re, const double* im, std::size_t bins,
     sre[k] = c * re[k];
     sim[k] = k == 0 ? 0.0 : c * im[k];
   }
-  low_bin_inverse({sre, sim, bins, y.size(), cos_by_k_.data(), sin_by_k_.data(),
-                   block_cos_.data(), block_sin_.data(), y.data(), base, rest});
+  low_bin_inverse({sre, sim, bins, y.size(), cos_by_k_.data(), sin_by_k_.data(), block_cos_.data(),
+                   block_sin_.data(), y.data(), base, rest});
 }
 
 bool RealFftPlan::supports(std::size_t n) {

@@ -33,8 +33,8 @@ std::vector<cld> naive_dft(const std::vector<cd>& x, int sign) {
   const long double pi = std::numbers::pi_v<long double>;
   std::vector<cld> root(n);  // e^{sign 2 pi i r/n}, indexed by (j k) mod n
   for (std::size_t r = 0; r < n; ++r) {
-    const long double angle = sign * 2 * pi * static_cast<long double>(r) /
-                              static_cast<long double>(n);
+    const long double angle =
+        sign * 2 * pi * static_cast<long double>(r) / static_cast<long double>(n);
     root[r] = {std::cos(angle), std::sin(angle)};
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -72,7 +72,8 @@ std::vector<cd> transform(const ComplexFftPlan& plan, const std::vector<cd>& x, 
   }
   const auto re_copy = re, im_copy = im;
   const ComplexFftPlan::ConstSplit in{re.data(), im.data()};
-  const ComplexFftPlan::Split out{out_re.data(), out_im.data()}, work{work_re.data(), work_im.data()};
+  const ComplexFftPlan::Split out{out_re.data(), out_im.data()},
+      work{work_re.data(), work_im.data()};
   inverse ? plan.backward(in, out, work) : plan.forward(in, out, work);
   EXPECT_EQ(re, re_copy);  // the input is left unchanged
   EXPECT_EQ(im, im_copy);
@@ -83,8 +84,8 @@ std::vector<cd> transform(const ComplexFftPlan& plan, const std::vector<cd>& x, 
 
 double tolerance(std::size_t n) { return 1e-14 * std::max(1.0, std::log2(double(n))); }
 
-const std::size_t kLengths[] = {1,  2,  3,  4,  5,  6,  8,  9,   10,  12,  15,  16,  20,
-                                25, 27, 30, 32, 45, 60, 64, 100, 120, 125, 243, 250, 480, 1000};
+const std::size_t kLengths[] = {1,  2,  3,  4,  5,  6,  8,   9,   10,  12,  15,  16,  20,  25,
+                                27, 30, 32, 45, 60, 64, 100, 120, 125, 243, 250, 480, 1000};
 
 TEST(ComplexFftPlan, ForwardAndBackwardMatchTheDirectSum) {
   for (std::size_t n : kLengths) {
@@ -352,13 +353,11 @@ TEST(RealGainFilter, TakesTheDirectPathBelowTheBreakEvenOnly) {
   const RealGainFilter b(12001, 0.005, split, split.support_hz());
   EXPECT_EQ(b.bins(), 39u);
   EXPECT_FALSE(b.direct());
-  EXPECT_TRUE(RealGainFilter(12001, 0.005, split, split.support_hz(),
-                             RealGainFilter::Path::kDirect)
+  EXPECT_TRUE(RealGainFilter(12001, 0.005, split, split.support_hz(), RealGainFilter::Path::kDirect)
                   .direct());
   // A cut-off at 40 Hz of a 200 Hz record keeps 40 % of the bins: never direct.
   const LowPassGain wide{40.0, 0.0};
-  EXPECT_FALSE(RealGainFilter(12001, 0.005, wide, wide.support_hz(),
-                              RealGainFilter::Path::kDirect)
+  EXPECT_FALSE(RealGainFilter(12001, 0.005, wide, wide.support_hz(), RealGainFilter::Path::kDirect)
                    .direct());
 }
 

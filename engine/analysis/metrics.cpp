@@ -123,9 +123,9 @@ FreePacket free_superharmonic_packet(std::span<const double> odd,
   while (start < n && env_odd[start] >= options.group_end_fraction * env_odd[group]) ++start;
   if (start >= n - 1) return f;
   f.search_from = time[start];
-  const double floor = std::max(
-      options.min_relative_height * *std::max_element(env_super.begin(), env_super.end()),
-      options.min_relative_to_odd * env_odd[group]);
+  const double floor =
+      std::max(options.min_relative_height * *std::max_element(env_super.begin(), env_super.end()),
+               options.min_relative_to_odd * env_odd[group]);
   for (std::size_t i = std::max<std::size_t>(start, 1); i + 1 < n; ++i) {
     if (env_super[i] > floor && env_super[i] >= env_super[i - 1] &&
         env_super[i] > env_super[i + 1] && (!f.found || env_super[i] > f.envelope_peak)) {
@@ -144,8 +144,8 @@ void SummaryOptions::validate() const {
                                 "; must be finite and >= 0");
   }
   if (!(negligible_fraction >= 0.0 && negligible_fraction < 1.0)) {
-    throw std::invalid_argument("SummaryOptions.negligible_fraction = " +
-                                num(negligible_fraction) + "; must be in [0, 1)");
+    throw std::invalid_argument("SummaryOptions.negligible_fraction = " + num(negligible_fraction) +
+                                "; must be in [0, 1)");
   }
 }
 
@@ -260,10 +260,9 @@ std::vector<ChannelSummary> summarize(const Decomposition& d, const SummaryOptio
                                {"even_sub", &c.even_sub, true},
                                {"even_super", &c.even_super, false}};
     if (d.four_phase) {
-      parts.insert(parts.end(), {{"h0", &c.h0, true},
-                                 {"h1", &c.h1, false},
-                                 {"h2", &c.h2, false},
-                                 {"h3", &c.h3, false}});
+      parts.insert(
+          parts.end(),
+          {{"h0", &c.h0, true}, {"h1", &c.h1, false}, {"h2", &c.h2, false}, {"h3", &c.h3, false}});
     }
     for (const auto& part : parts) {
       s.parts.push_back(

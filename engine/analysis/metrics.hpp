@@ -26,8 +26,7 @@ struct PartPeak {
   // negligible (ChannelSummary) or its odd part is round-off beside its other parts.
   double ratio_to_odd = 0.0;
 };
-PartPeak find_peak(std::span<const double> x, std::span<const double> time,
-                   double reference = 0.0);
+PartPeak find_peak(std::span<const double> x, std::span<const double> time, double reference = 0.0);
 
 struct FreePacketOptions {
   // The group ends where the odd envelope, after its peak, first drops below this fraction of

@@ -233,7 +233,7 @@ TEST(Metrics, RoundOffChannelsAreNegligibleWithinTheirUnit) {
   EXPECT_FALSE(surge.negligible);
   EXPECT_NEAR(surge.parts[1].peak.ratio_to_odd, 0.03 / 0.08, 1e-3);
   EXPECT_TRUE(surge.free_packet.group_time > 0.0);  // searched
-  for (const std::size_t c : {1u, 3u}) {             // sway beside surge, roll beside pitch
+  for (const std::size_t c : {1u, 3u}) {            // sway beside surge, roll beside pitch
     const auto& s = summary[c];
     EXPECT_TRUE(s.negligible) << s.channel;
     EXPECT_FALSE(s.free_packet.found) << s.channel;

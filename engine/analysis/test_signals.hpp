@@ -4,7 +4,8 @@
 //
 // L_psi(t) = Re Z_psi(t), Z_psi(t) = sum_n a_n exp(i(-omega_n (t - t0) + psi)) is the record at
 // the focus point of a group whose components are cos(k x - omega t + phi_n + psi)
-// (docs/conventions.md): the record of phase psi lags by psi. With Z = Z_0, the products split exactly:
+// (docs/conventions.md): the record of phase psi lags by psi. With Z = Z_0, the products split
+// exactly:
 //   L^2 = |Z|^2 / 2 (difference frequencies)   + Re(Z^2) / 2 (sum frequencies)
 //   L^3 = 3/4 |Z|^2 Re Z (first-harmonic band) + Re(Z^3) / 4 (third harmonic)
 #pragma once

@@ -41,12 +41,8 @@ constexpr std::array<std::pair<std::string_view, SolverKind>, 2> kSolverKinds{
     {{"engine", SolverKind::kEngine}, {"openfoam", SolverKind::kOpenFoam}}};
 constexpr std::array<std::pair<std::string_view, MotionType>, 2> kMotionTypes{
     {{"sinusoid", MotionType::kSinusoid}, {"table", MotionType::kTable}}};
-constexpr std::array<std::pair<std::string_view, int>, 6> kDofs{{{"surge", 0},
-                                                                 {"sway", 1},
-                                                                 {"heave", 2},
-                                                                 {"roll", 3},
-                                                                 {"pitch", 4},
-                                                                 {"yaw", 5}}};
+constexpr std::array<std::pair<std::string_view, int>, 6> kDofs{
+    {{"surge", 0}, {"sway", 1}, {"heave", 2}, {"roll", 3}, {"pitch", 4}, {"yaw", 5}}};
 
 // A required field that an enum or a choice of fields stands for: reports it missing unless
 // the field already has an error (a NaN in the text).
@@ -72,7 +68,8 @@ std::optional<std::string> read_named_file(const FileReader& files, const std::s
     errors.push_back({field, value.dump(),
                       "a file path only in a case file read by `basintwin-server simulate --spec` "
                       "(relative to the case file); a spec sent to the server cannot name a file: "
-                      "give " + inline_form + " inline"});
+                      "give " +
+                          inline_form + " inline"});
     return std::nullopt;
   }
   try {
@@ -87,8 +84,9 @@ std::optional<std::string> read_named_file(const FileReader& files, const std::s
 void read_component_list(const json& list, std::vector<WaveComponentSpec>& out,
                          std::vector<FieldError>& errors) {
   if (!list.is_array() || list.empty()) {
-    errors.push_back({"wave.components", list.dump().substr(0, 80),
-                      "a non-empty array of {frequency_hz or omega, amplitude, direction_deg, phase_deg}"});
+    errors.push_back(
+        {"wave.components", list.dump().substr(0, 80),
+         "a non-empty array of {frequency_hz or omega, amplitude, direction_deg, phase_deg}"});
     return;
   }
   for (std::size_t i = 0; i < list.size(); ++i) {
@@ -105,7 +103,8 @@ void read_component_list(const json& list, std::vector<WaveComponentSpec>& out,
     if (hz == rad) {
       if (!io::errors_touch(errors, cr.field("frequency_hz")) &&
           !io::errors_touch(errors, cr.field("omega"))) {
-        errors.push_back({cr.field(hz ? "omega" : "frequency_hz"), hz ? list[i]["omega"].dump() : "",
+        errors.push_back({cr.field(hz ? "omega" : "frequency_hz"),
+                          hz ? list[i]["omega"].dump() : "",
                           "exactly one of frequency_hz [Hz] or omega [rad/s]"});
       }
     } else if (hz) {
@@ -140,22 +139,25 @@ void read_component_file(const std::string& text, const std::string& path,
   int col_hz = -1, col_omega = -1, col_amp = -1, col_dir = -1, col_phase = -1;
   for (std::size_t i = 0; i < table.columns.size(); ++i) {
     const std::string& n = table.columns[i];
-    int* slot = n == "frequency_hz" ? &col_hz
-                : n == "omega"      ? &col_omega
-                : n == "amplitude"  ? &col_amp
+    int* slot = n == "frequency_hz"    ? &col_hz
+                : n == "omega"         ? &col_omega
+                : n == "amplitude"     ? &col_amp
                 : n == "direction_deg" ? &col_dir
-                : n == "phase_deg"  ? &col_phase
-                                    : nullptr;
+                : n == "phase_deg"     ? &col_phase
+                                       : nullptr;
     if (slot == nullptr) {
-      errors.push_back({field, value, "header column \"" + n + "\" is unknown" +
-                                          ": columns frequency_hz or omega, amplitude, direction_deg, phase_deg"});
+      errors.push_back(
+          {field, value,
+           "header column \"" + n + "\" is unknown" +
+               ": columns frequency_hz or omega, amplitude, direction_deg, phase_deg"});
       return;
     }
     *slot = static_cast<int>(i);
   }
   if ((col_hz >= 0) == (col_omega >= 0) || col_amp < 0) {
-    errors.push_back({field, value,
-                      "a header with exactly one of frequency_hz [Hz] or omega [rad/s], and amplitude [m]"});
+    errors.push_back(
+        {field, value,
+         "a header with exactly one of frequency_hz [Hz] or omega [rad/s], and amplitude [m]"});
     return;
   }
   if (table.rows() == 0) {
@@ -170,8 +172,9 @@ void read_component_file(const std::string& text, const std::string& path,
     c.direction_deg = col_dir >= 0 ? cell(col_dir) : 0.0;
     c.phase_deg = col_phase >= 0 ? cell(col_phase) : 0.0;
     if (!(c.omega > 0.0 && c.omega <= 2.0 * kPi * kMaxComponentHz * (1.0 + 1e-12))) {
-      errors.push_back({field, value, "line " + std::to_string(r + 2) +
-                                          ": the frequency must be > 0 and <= 5 Hz (10 pi rad/s)"});
+      errors.push_back({field, value,
+                        "line " + std::to_string(r + 2) +
+                            ": the frequency must be > 0 and <= 5 Hz (10 pi rad/s)"});
       return;
     }
     out.push_back(c);
@@ -183,8 +186,9 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
                  std::vector<WaveComponentSpec>& out, std::vector<FieldError>& errors) {
   ObjectReader rr(rec, "wave.record", errors);
   if (!rec.is_object()) {
-    errors.push_back({"wave.record", rec.dump().substr(0, 80),
-                      "an object {file, channel} or {dt, elevation}, with x, y, f_min_hz, f_max_hz"});
+    errors.push_back(
+        {"wave.record", rec.dump().substr(0, 80),
+         "an object {file, channel} or {dt, elevation}, with x, y, f_min_hz, f_max_hz"});
     return;
   }
   std::vector<double> eta;
@@ -192,7 +196,8 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
   double first_time = 0.0;
   const json* file = rr.raw("file");
   const json* inline_eta = rr.raw("elevation");
-  const std::optional<std::string> channel = rr.string("channel", std::string(), "a column of the file");
+  const std::optional<std::string> channel =
+      rr.string("channel", std::string(), "a column of the file");
   const double given_dt = rr.number("dt", 0.0, "dt > 0 s").value_or(0.0);
   if ((file != nullptr) == (inline_eta != nullptr)) {
     errors.push_back({"wave.record", rec.dump().substr(0, 80),
@@ -202,7 +207,8 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
     return;
   }
   if (file != nullptr && rr.has("dt")) {
-    errors.push_back({"wave.record.dt", rec["dt"].dump(), "only with elevation: a file's time column gives the step"});
+    errors.push_back({"wave.record.dt", rec["dt"].dump(),
+                      "only with elevation: a file's time column gives the step"});
   }
   if (file != nullptr) {
     const auto text = read_named_file(files, "wave.record.file", *file,
@@ -226,19 +232,22 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
       eta = t.columns[col];
       first_time = t.time.front();
     } catch (const std::exception& e) {
-      errors.push_back({"wave.record.file", file->dump(), std::string("a uniformly sampled CSV record: ") + e.what()});
+      errors.push_back({"wave.record.file", file->dump(),
+                        std::string("a uniformly sampled CSV record: ") + e.what()});
       rr.finish();
       return;
     }
   } else {
     if (!inline_eta->is_array()) {
-      errors.push_back({"wave.record.elevation", inline_eta->dump().substr(0, 80), "an array of numbers [m]"});
+      errors.push_back(
+          {"wave.record.elevation", inline_eta->dump().substr(0, 80), "an array of numbers [m]"});
     } else {
       for (std::size_t i = 0; i < inline_eta->size(); ++i) {
         const json& v = (*inline_eta)[i];
         if (!v.is_number() || !std::isfinite(v.get<double>())) {
           const std::string at = "wave.record.elevation[" + std::to_string(i) + "]";
-          if (!io::errors_touch(errors, at)) errors.push_back({at, v.dump(), "a finite number [m]"});
+          if (!io::errors_touch(errors, at))
+            errors.push_back({at, v.dump(), "a finite number [m]"});
           break;
         }
         eta.push_back(v.get<double>());
@@ -251,9 +260,11 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
   o.x = rr.number("x", c.basin.floater_x, "the record's point x [m]").value_or(0.0);
   o.y = rr.number("y", c.basin.floater_y, "the record's point y [m]").value_or(0.0);
   o.direction_deg = rr.number("direction_deg", 0.0, "-90 < direction_deg < 90").value_or(0.0);
-  o.start_time = rr.number("start_time", first_time, "the run time of the first sample [s]").value_or(0.0);
+  o.start_time =
+      rr.number("start_time", first_time, "the run time of the first sample [s]").value_or(0.0);
   o.f_min_hz = rr.number("f_min_hz", 0.0, "0 <= f_min_hz < f_max_hz").value_or(0.0);
-  o.f_max_hz = rr.number("f_max_hz", kMaxComponentHz, "f_min_hz < f_max_hz <= 5 Hz").value_or(kMaxComponentHz);
+  o.f_max_hz = rr.number("f_max_hz", kMaxComponentHz, "f_min_hz < f_max_hz <= 5 Hz")
+                   .value_or(kMaxComponentHz);
   rr.check(o.f_max_hz > o.f_min_hz && o.f_max_hz <= kMaxComponentHz, "f_max_hz", o.f_max_hz,
            "f_min_hz < f_max_hz <= 5 Hz");
   o.depth = c.basin.depth;
@@ -266,9 +277,10 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
   }
   const double span = dt * static_cast<double>(eta.size());
   if (span < c.duration * (1.0 - 1e-9)) {
-    errors.push_back({"wave.record", std::to_string(eta.size()) + " samples at dt = " + format_number(dt) + " s",
-                      "a record at least as long as the run (" + format_number(c.duration) +
-                          " s): its components repeat with the record's length " + format_number(span) + " s"});
+    errors.push_back(
+        {"wave.record", std::to_string(eta.size()) + " samples at dt = " + format_number(dt) + " s",
+         "a record at least as long as the run (" + format_number(c.duration) +
+             " s): its components repeat with the record's length " + format_number(span) + " s"});
     return;
   }
   try {
@@ -279,7 +291,9 @@ void read_record(const json& rec, const CaseSpec& c, const FileReader& files,
     errors.push_back({"wave.record", "", e.what()});
   }
   if (out.empty() && errors.empty()) {
-    errors.push_back({"wave.record", "", "a band f_min_hz..f_max_hz that holds at least one frequency bin j / (N dt)"});
+    errors.push_back(
+        {"wave.record", "",
+         "a band f_min_hz..f_max_hz that holds at least one frequency bin j / (N dt)"});
   }
 }
 
@@ -294,7 +308,8 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
     return;
   }
   require(mr, "type", "required: \"sinusoid\" or \"table\"");
-  motion.type = mr.enumeration<MotionType>("type", MotionType::kNone, kMotionTypes).value_or(MotionType::kNone);
+  motion.type = mr.enumeration<MotionType>("type", MotionType::kNone, kMotionTypes)
+                    .value_or(MotionType::kNone);
   if (motion.type == MotionType::kSinusoid) {
     const json* dof = mr.raw("dof");
     bool found = false;
@@ -310,7 +325,9 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
       errors.push_back({"driver.motion.dof", dof ? dof->dump() : "",
                         "one of \"surge\" \"sway\" \"heave\" \"roll\" \"pitch\" \"yaw\""});
     }
-    motion.amplitude = mr.number("amplitude", std::nullopt, "[m] for surge, sway, heave; [deg] for roll, pitch, yaw").value_or(0.0);
+    motion.amplitude = mr.number("amplitude", std::nullopt,
+                                 "[m] for surge, sway, heave; [deg] for roll, pitch, yaw")
+                           .value_or(0.0);
     motion.period = mr.number("period", std::nullopt, "0 < period <= 100 s").value_or(0.0);
     motion.phase_deg = mr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
     motion.ramp = mr.number("ramp", 0.0, "0 <= ramp <= duration").value_or(0.0);
@@ -318,9 +335,10 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
     const json* table = mr.raw("table");
     const json* file = mr.raw("file");
     if ((table != nullptr) == (file != nullptr)) {
-      errors.push_back({"driver.motion", m.dump().substr(0, 80),
-                        "exactly one of table ([[time, surge, sway, heave, roll, pitch, yaw], ...]) or "
-                        "file (a CSV: time, then any of surge, sway, heave [m], roll, pitch, yaw [deg])"});
+      errors.push_back(
+          {"driver.motion", m.dump().substr(0, 80),
+           "exactly one of table ([[time, surge, sway, heave, roll, pitch, yaw], ...]) or "
+           "file (a CSV: time, then any of surge, sway, heave [m], roll, pitch, yaw [deg])"});
     } else if (table != nullptr) {
       if (!table->is_array()) {
         errors.push_back({"driver.motion.table", table->dump().substr(0, 80),
@@ -329,12 +347,14 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
         for (std::size_t i = 0; i < table->size(); ++i) {
           const json& row = (*table)[i];
           bool ok = row.is_array() && row.size() == 7;
-          for (std::size_t j = 0; ok && j < 7; ++j) ok = row[j].is_number() && std::isfinite(row[j].get<double>());
+          for (std::size_t j = 0; ok && j < 7; ++j)
+            ok = row[j].is_number() && std::isfinite(row[j].get<double>());
           if (!ok) {
             const std::string at = "driver.motion.table[" + std::to_string(i) + "]";
             if (!io::errors_touch(errors, at)) {
               errors.push_back({at, row.dump().substr(0, 80),
-                                "a row of 7 finite numbers [time s, surge, sway, heave m, roll, pitch, yaw deg]"});
+                                "a row of 7 finite numbers [time s, surge, sway, heave m, roll, "
+                                "pitch, yaw deg]"});
             }
             break;
           }
@@ -361,14 +381,16 @@ void read_motion(const json& m, const FileReader& files, MotionSpec& motion,
             }
             for (std::size_t r = 0; r < t.time.size(); ++r) {
               if (!std::isfinite(t.columns[c][r])) {
-                throw std::runtime_error("column " + t.channels[c] + ", line " + std::to_string(r + 2) +
+                throw std::runtime_error("column " + t.channels[c] + ", line " +
+                                         std::to_string(r + 2) +
                                          ": a gap (a motion table must be complete)");
               }
             }
             motion.values[dof_index] = t.columns[c];
           }
         } catch (const std::exception& e) {
-          errors.push_back({"driver.motion.file", file->dump(), std::string("a motion CSV: ") + e.what()});
+          errors.push_back(
+              {"driver.motion.file", file->dump(), std::string("a motion CSV: ") + e.what()});
         }
       }
     }
@@ -392,21 +414,21 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
   const auto mesh = cfd::parse_mesh_name(s.mesh);
   if (!mesh) {
     add({"solver.mesh", "\"" + s.mesh + "\"",
-                      "\"M<c>H<v>\": c cells per peak wavelength (" +
-                          std::to_string(cfd::kMinCellsPerWavelength) + ".." +
-                          std::to_string(cfd::kMaxCellsPerWavelength) + "), v cells per Hs (" +
-                          std::to_string(cfd::kMinCellsPerHs) + ".." +
-                          std::to_string(cfd::kMaxCellsPerHs) + "), e.g. \"M40H4\""});
+         "\"M<c>H<v>\": c cells per peak wavelength (" +
+             std::to_string(cfd::kMinCellsPerWavelength) + ".." +
+             std::to_string(cfd::kMaxCellsPerWavelength) + "), v cells per Hs (" +
+             std::to_string(cfd::kMinCellsPerHs) + ".." + std::to_string(cfd::kMaxCellsPerHs) +
+             "), e.g. \"M40H4\""});
   }
   if (s.dimensions != 2) {
     add({"solver.dimensions", std::to_string(s.dimensions),
-                      "2 (the 2D flume; a 3D tank for spread seas is not supported yet)"});
+         "2 (the 2D flume; a 3D tank for spread seas is not supported yet)"});
   }
   if (s.ranks < 1 || s.ranks > 64) add({"solver.ranks", std::to_string(s.ranks), "1..64"});
   if (s.flap != "moving" && s.flap != "emulated") {
     add({"solver.flap", "\"" + s.flap + "\"",
-                      "\"moving\" (the flap rotates about its hinge) or \"emulated\" (the fallback: "
-                      "the flap's velocity on a static inlet)"});
+         "\"moving\" (the flap rotates about its hinge) or \"emulated\" (the fallback: "
+         "the flap's velocity on a static inlet)"});
   }
   if (!(s.max_courant > 0.0 && s.max_courant <= 1.0)) {
     add({"solver.max_courant", format_number(s.max_courant), "0 < max_courant <= 1"});
@@ -414,18 +436,18 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
   const std::string tank = "with solver \"openfoam\"";
   if (c.floater) {
     add({"floater", "\"" + *c.floater + "\"",
-                      "none " + tank + ": the tank has no floater yet (drop \"floater\" for a wave-only run)"});
+         "none " + tank + ": the tank has no floater yet (drop \"floater\" for a wave-only run)"});
   }
   const WaveSpec& w = c.wave;
   if (w.type == WaveType::kStill) {
     add({"wave.type", "\"still\"", "a wave made by the paddle " + tank});
   } else if (w.generation == Generation::kIdeal) {
     add({"wave.generation", "\"ideal\"",
-                      "\"flap\" or \"flap2\" " + tank + ": the tank's flap needs a paddle signal"});
+         "\"flap\" or \"flap2\" " + tank + ": the tank's flap needs a paddle signal"});
   }
   if (w.type == WaveType::kFocused && w.spreading_deg != 0.0) {
     add({"wave.spreading_deg", format_number(w.spreading_deg),
-                      "0 " + tank + ": spread seas need a 3D tank, not supported yet"});
+         "0 " + tank + ": spread seas need a 3D tank, not supported yet"});
   }
   if (w.type == WaveType::kRegular && w.direction_deg != 0.0) {
     add({"wave.direction_deg", format_number(w.direction_deg), "0 " + tank + " (a 2D flume)"});
@@ -434,7 +456,7 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
     for (std::size_t i = 0; i < w.components.size(); ++i) {
       if (w.components[i].direction_deg != 0.0) {
         add({"wave.components[" + std::to_string(i) + "].direction_deg",
-                          format_number(w.components[i].direction_deg), "0 " + tank + " (a 2D flume)"});
+             format_number(w.components[i].direction_deg), "0 " + tank + " (a 2D flume)"});
       }
     }
   }
@@ -459,7 +481,8 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
   };
   const bool basin = known({"basin"});
   const BasinSpec& b = c.basin;
-  if (!(c.duration > 0.0 && c.duration <= 3600.0)) fail("duration", c.duration, "0 < duration <= 3600 s");
+  if (!(c.duration > 0.0 && c.duration <= 3600.0))
+    fail("duration", c.duration, "0 < duration <= 3600 s");
   if (!(c.output_rate_hz > 0.0 && c.output_rate_hz <= 2000.0)) {
     fail("output_rate_hz", c.output_rate_hz, "0 < output_rate_hz <= 2000 Hz");
   }
@@ -477,10 +500,12 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     if (!(w.tp > 0.0 && w.tp <= 30.0)) fail("wave.tp", w.tp, "0 < tp <= 30 s");
     if (!(w.gamma >= 1.0 && w.gamma <= 10.0)) fail("wave.gamma", w.gamma, "1 <= gamma <= 10");
     if (basin && !(w.focus_x >= 0.0 && w.focus_x <= b.length)) {
-      fail("wave.focus_x", w.focus_x, "inside the basin: 0 <= focus_x <= " + format_number(b.length) + " m");
+      fail("wave.focus_x", w.focus_x,
+           "inside the basin: 0 <= focus_x <= " + format_number(b.length) + " m");
     }
     if (basin && !(w.focus_y >= 0.0 && w.focus_y <= b.width)) {
-      fail("wave.focus_y", w.focus_y, "inside the basin: 0 <= focus_y <= " + format_number(b.width) + " m");
+      fail("wave.focus_y", w.focus_y,
+           "inside the basin: 0 <= focus_y <= " + format_number(b.width) + " m");
     }
     if (known({"duration"}) && !(w.focus_time >= 0.0 && w.focus_time <= c.duration)) {
       fail("wave.focus_time", w.focus_time,
@@ -499,7 +524,8 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     if (w.tp > 0.0 && known({"wave.tp"})) {
       const double fp = 1.0 / w.tp;
       if (!(w.f_min_hz > 0.0 && w.f_min_hz < fp)) {
-        fail("wave.f_min_hz", w.f_min_hz, "0 < f_min_hz < the peak frequency 1/tp (" + format_number(fp) + " Hz)");
+        fail("wave.f_min_hz", w.f_min_hz,
+             "0 < f_min_hz < the peak frequency 1/tp (" + format_number(fp) + " Hz)");
       }
       if (!(w.f_max_hz > fp && w.f_max_hz <= 5.0)) {
         fail("wave.f_max_hz", w.f_max_hz, "1/tp (" + format_number(fp) + " Hz) < f_max_hz <= 5 Hz");
@@ -514,7 +540,8 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       if (w.n_frequencies < needed) {
         fail("wave.n_frequencies", w.n_frequencies,
              ">= " + std::to_string(needed) + " so that the group does not repeat within the " +
-                 format_number(c.duration) + " s run (1/df >= duration); left out, it follows "
+                 format_number(c.duration) +
+                 " s run (1/df >= duration); left out, it follows "
                  "the band and the duration (" +
                  std::to_string(default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)) + ")");
       }
@@ -537,11 +564,13 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       const double limit = breaking_height(w.period, h);
       if (w.height > limit) {
         fail("wave.height", w.height,
-             "below breaking: height <= " + format_number(limit) + " m (Miche limit H <= 0.142 L tanh(kh))");
+             "below breaking: height <= " + format_number(limit) +
+                 " m (Miche limit H <= 0.142 L tanh(kh))");
       }
     }
     if (!(w.direction_deg > -90.0 && w.direction_deg < 90.0)) {
-      fail("wave.direction_deg", w.direction_deg, "-90 < direction_deg < 90 degrees (toward the beach)");
+      fail("wave.direction_deg", w.direction_deg,
+           "-90 < direction_deg < 90 degrees (toward the beach)");
     }
   }
   if (w.type == WaveType::kComponents) {
@@ -563,11 +592,13 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
         const double limit = 0.5 * breaking_height(2.0 * kPi / k.omega, h);
         if (k.amplitude > limit) {
           fail(f + ".amplitude", k.amplitude,
-               "below breaking: amplitude <= " + format_number(limit) + " m (Miche limit H <= 0.142 L tanh(kh))");
+               "below breaking: amplitude <= " + format_number(limit) +
+                   " m (Miche limit H <= 0.142 L tanh(kh))");
         }
       }
       if (!(k.direction_deg > -90.0 && k.direction_deg < 90.0)) {
-        fail(f + ".direction_deg", k.direction_deg, "-90 < direction_deg < 90 degrees (toward the beach)");
+        fail(f + ".direction_deg", k.direction_deg,
+             "-90 < direction_deg < 90 degrees (toward the beach)");
       }
       if (!(k.phase_deg >= -360.0 && k.phase_deg <= 360.0)) {
         fail(f + ".phase_deg", k.phase_deg, "-360 <= phase_deg <= 360 degrees");
@@ -578,14 +609,16 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       // The wave field needs every frequency on one grid j df (sum and difference frequencies
       // then fall on it too): wave_field.hpp.
       std::vector<waves::LinearComponent> lin;
-      for (const auto& k : w.components) lin.push_back({k.omega, waves::wave_number(k.omega, h), k.amplitude, 0.0, 0.0});
+      for (const auto& k : w.components)
+        lin.push_back({k.omega, waves::wave_number(k.omega, h), k.amplitude, 0.0, 0.0});
       try {
         (void)waves::detail::frequency_grid(lin);
       } catch (const std::invalid_argument& e) {
         std::string what = e.what();
         add({"wave.components", std::to_string(w.components.size()) + " components",
-                          "frequencies that are integer multiples of one step df (the lowest frequency or "
-                          "the smallest difference), as a record's FFT bins j / T are: " + what});
+             "frequencies that are integer multiples of one step df (the lowest frequency or "
+             "the smallest difference), as a record's FFT bins j / T are: " +
+                 what});
       }
     }
   }
@@ -597,11 +630,13 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     if (!c.floater && known({"floater"})) {
       add({"driver.mode", mode, "a driver other than \"free\" needs a floater (\"floater\")"});
     }
-    if ((d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly) && c.initial_offset.any()) {
+    if ((d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly) &&
+        c.initial_offset.any()) {
       add({"initial_offset", "(set)",
-                        "only with driver \"free\" or \"fixed\": a prescribed motion starts where it says"});
+           "only with driver \"free\" or \"fixed\": a prescribed motion starts where it says"});
     }
-    const bool needs_motion = d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly;
+    const bool needs_motion =
+        d.mode == DriverMode::kPrescribed || d.mode == DriverMode::kMooringOnly;
     if (needs_motion && d.motion.type == MotionType::kNone && known({"driver.motion"})) {
       add({"driver.motion", "", "required for driver " + mode + ": a sinusoid or a table"});
     }
@@ -616,18 +651,21 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
     auto limit_of = [](int dof) { return dof < 3 ? 1.0 : 30.0; };
     auto unit_of = [](int dof) { return std::string(dof < 3 ? " m" : " degrees"); };
     if (m.type == MotionType::kSinusoid) {
-      if (known({"driver.motion.dof"}) && !(m.dof >= 0 && m.dof < 6)) fail("driver.motion.dof", m.dof, "0..5 (surge .. yaw)");
+      if (known({"driver.motion.dof"}) && !(m.dof >= 0 && m.dof < 6))
+        fail("driver.motion.dof", m.dof, "0..5 (surge .. yaw)");
       const double lim = limit_of(m.dof);
       if (!(std::abs(m.amplitude) <= lim)) {
         fail("driver.motion.amplitude", m.amplitude,
              "|amplitude| <= " + format_number(lim) + unit_of(m.dof) + " for " + dof_name(m.dof));
       }
-      if (!(m.period > 0.0 && m.period <= 100.0)) fail("driver.motion.period", m.period, "0 < period <= 100 s");
+      if (!(m.period > 0.0 && m.period <= 100.0))
+        fail("driver.motion.period", m.period, "0 < period <= 100 s");
       if (!(m.phase_deg >= -360.0 && m.phase_deg <= 360.0)) {
         fail("driver.motion.phase_deg", m.phase_deg, "-360 <= phase_deg <= 360 degrees");
       }
       if (!(m.ramp >= 0.0 && (m.ramp <= c.duration || !known({"duration"})))) {
-        fail("driver.motion.ramp", m.ramp, "0 <= ramp <= duration (" + format_number(c.duration) + " s)");
+        fail("driver.motion.ramp", m.ramp,
+             "0 <= ramp <= duration (" + format_number(c.duration) + " s)");
       }
     } else if (m.type == MotionType::kTable && motion) {
       const std::size_t n = m.time.size();
@@ -637,12 +675,14 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
         for (std::size_t i = 1; i < n; ++i) {
           if (!(m.time[i] > m.time[i - 1])) {
             fail("driver.motion.table[" + std::to_string(i) + "].time", m.time[i],
-                 "> the previous row's time (" + format_number(m.time[i - 1]) + " s): times must increase");
+                 "> the previous row's time (" + format_number(m.time[i - 1]) +
+                     " s): times must increase");
             break;
           }
         }
         if (!(m.time.front() <= 0.0)) {
-          fail("driver.motion.table[0].time", m.time.front(), "<= 0 s: the table must cover the run from t = 0");
+          fail("driver.motion.table[0].time", m.time.front(),
+               "<= 0 s: the table must cover the run from t = 0");
         }
         if (!(m.time.back() >= c.duration) && known({"duration"})) {
           fail("driver.motion.table[" + std::to_string(n - 1) + "].time", m.time.back(),
@@ -656,7 +696,9 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
               break;
             }
           }
-          if (m.values[j].size() != n) fail("driver.motion.table", static_cast<double>(m.values[j].size()), "6 columns of the rows' length");
+          if (m.values[j].size() != n)
+            fail("driver.motion.table", static_cast<double>(m.values[j].size()),
+                 "6 columns of the rows' length");
         }
       }
     }
@@ -675,7 +717,7 @@ void check_case_ranges(const CaseSpec& c, std::vector<FieldError>& errors) {
       add({field, "\"" + c.gauges[i] + "\"", "a gauge of basin " + b.id + ": " + names});
     } else if (!g->present) {
       add({field, "\"" + c.gauges[i] + "\"",
-                        "a gauge with a position; " + g->name + " has none in basin " + b.id});
+           "a gauge with a position; " + g->name + " has none in basin " + b.id});
     }
   }
 }
@@ -701,10 +743,18 @@ const Gauge* BasinSpec::find_gauge(const std::string& name) const {
   return nullptr;
 }
 
-std::string to_string(WaveType type) { return std::string(io::enum_name<WaveType>(kWaveTypes, type)); }
-std::string to_string(DriverMode mode) { return std::string(io::enum_name<DriverMode>(kDriverModes, mode)); }
-std::string to_string(SolverKind kind) { return std::string(io::enum_name<SolverKind>(kSolverKinds, kind)); }
-std::string to_string(MotionDatum datum) { return std::string(io::enum_name<MotionDatum>(kDatums, datum)); }
+std::string to_string(WaveType type) {
+  return std::string(io::enum_name<WaveType>(kWaveTypes, type));
+}
+std::string to_string(DriverMode mode) {
+  return std::string(io::enum_name<DriverMode>(kDriverModes, mode));
+}
+std::string to_string(SolverKind kind) {
+  return std::string(io::enum_name<SolverKind>(kSolverKinds, kind));
+}
+std::string to_string(MotionDatum datum) {
+  return std::string(io::enum_name<MotionDatum>(kDatums, datum));
+}
 std::string dof_name(int dof) { return std::string(io::enum_name<int>(kDofs, dof)); }
 
 namespace {
@@ -767,10 +817,12 @@ std::optional<BasinSpec> read_basin(const json& doc, std::vector<FieldError>& er
                    "inside the basin: 0 <= y <= width");
         }
         if (!g.name.empty() && !valid_name(g.name)) {
-          errors.push_back({gr.field("name"), "\"" + g.name + "\"", "letters, digits, '_', '.', '-'"});
+          errors.push_back(
+              {gr.field("name"), "\"" + g.name + "\"", "letters, digits, '_', '.', '-'"});
         }
         if (!seen.insert(g.name).second && !io::errors_touch(errors, gr.field("name"))) {
-          errors.push_back({gr.field("name"), "\"" + g.name + "\"", "a name not used by another gauge"});
+          errors.push_back(
+              {gr.field("name"), "\"" + g.name + "\"", "a name not used by another gauge"});
         }
         gr.finish();
         b.gauges.push_back(std::move(g));
@@ -795,8 +847,9 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
   CaseSpec c;
   c.name = r.string("name", std::nullopt, "the case's name").value_or("");
   if (r.has("name") && !io::errors_touch(errors, "name") && !valid_name(c.name)) {
-    errors.push_back({"name", "\"" + c.name + "\"",
-                      "1 to 64 characters: letters, digits, '_', '.', '-', starting with a letter or digit"});
+    errors.push_back(
+        {"name", "\"" + c.name + "\"",
+         "1 to 64 characters: letters, digits, '_', '.', '-', starting with a letter or digit"});
   }
   c.family = r.string("family", c.name, "free text").value_or(c.name);
   c.description = r.string("description", std::string(), "free text").value_or("");
@@ -810,8 +863,8 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
       basin_ok = true;
     }
   } else if (basin != nullptr || !io::errors_touch(errors, "basin")) {
-    const std::string id =
-        basin == nullptr ? std::string(kDefaultBasinId) : (basin->is_string() ? basin->get<std::string>() : "");
+    const std::string id = basin == nullptr ? std::string(kDefaultBasinId)
+                                            : (basin->is_string() ? basin->get<std::string>() : "");
     const BasinSpec* found = lookup ? lookup(id) : nullptr;
     if (found == nullptr) {
       errors.push_back({"basin", basin == nullptr ? "" : basin->dump(),
@@ -824,7 +877,8 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
   }
 
   c.duration = r.number("duration", 60.0, "0 < duration <= 3600 s").value_or(60.0);
-  c.output_rate_hz = r.number("output_rate_hz", 200.0, "0 < output_rate_hz <= 2000 Hz").value_or(200.0);
+  c.output_rate_hz =
+      r.number("output_rate_hz", 200.0, "0 < output_rate_hz <= 2000 Hz").value_or(200.0);
 
   // Floater: a built-in id or an inline definition (docs/floater.md); none = wave-only.
   if (const json* floater = r.raw("floater")) {
@@ -861,12 +915,14 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
     for (auto [key, v] : {std::pair{"surge", i.surge}, {"sway", i.sway}, {"heave", i.heave}}) {
       o.check(std::abs(v) <= 1.0, key, v, "|" + std::string(key) + "| <= 1 m");
     }
-    for (auto [key, v] : {std::pair{"roll_deg", i.roll_deg}, {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}}) {
+    for (auto [key, v] :
+         {std::pair{"roll_deg", i.roll_deg}, {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}}) {
       o.check(std::abs(v) <= 30.0, key, v, "|" + std::string(key) + "| <= 30 degrees");
     }
     o.finish();
     if (!c.floater && i.any() && !io::errors_touch(errors, "floater")) {
-      errors.push_back({"initial_offset", off->dump(), "only with a floater: a decay test needs \"floater\""});
+      errors.push_back(
+          {"initial_offset", off->dump(), "only with a floater: a decay test needs \"floater\""});
     }
   }
 
@@ -874,12 +930,14 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
   if (const json* drv = r.raw("driver")) {
     ObjectReader dr(*drv, "driver", errors);
     if (!drv->is_object()) {
-      errors.push_back({"driver", drv->dump().substr(0, 80),
-                        "an object with \"mode\": \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
+      errors.push_back(
+          {"driver", drv->dump().substr(0, 80),
+           "an object with \"mode\": \"free\", \"prescribed\", \"fixed\" or \"mooring_only\""});
     } else {
       DriverSpec& d = c.driver;
       require(dr, "mode", "required: \"free\", \"prescribed\", \"fixed\" or \"mooring_only\"");
-      d.mode = dr.enumeration<DriverMode>("mode", DriverMode::kFree, kDriverModes).value_or(DriverMode::kFree);
+      d.mode = dr.enumeration<DriverMode>("mode", DriverMode::kFree, kDriverModes)
+                   .value_or(DriverMode::kFree);
       d.datum = dr.enumeration<MotionDatum>("datum", MotionDatum::kEquilibrium, kDatums)
                     .value_or(MotionDatum::kEquilibrium);
       if (const json* m = dr.raw("motion")) read_motion(*m, files, d.motion, errors);
@@ -897,18 +955,21 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
     } else {
       SolverSpec& s = c.solver;
       require(sr, "kind", "required: \"engine\" or \"openfoam\"");
-      s.kind = sr.enumeration<SolverKind>("kind", SolverKind::kEngine, kSolverKinds).value_or(SolverKind::kEngine);
+      s.kind = sr.enumeration<SolverKind>("kind", SolverKind::kEngine, kSolverKinds)
+                   .value_or(SolverKind::kEngine);
       const bool tank = s.kind == SolverKind::kOpenFoam;
       for (const char* key : {"mesh", "dimensions", "ranks", "flap", "max_courant"}) {
         if (!tank && sr.has(key)) {
-          errors.push_back({sr.field(key), sol->at(key).dump(), "only with \"kind\": \"openfoam\""});
+          errors.push_back(
+              {sr.field(key), sol->at(key).dump(), "only with \"kind\": \"openfoam\""});
         }
       }
       s.mesh = sr.string("mesh", s.mesh, "\"M<c>H<v>\", e.g. \"M40H4\"").value_or(s.mesh);
       s.dimensions = sr.integer("dimensions", s.dimensions, "2").value_or(s.dimensions);
       s.ranks = sr.integer("ranks", s.ranks, "1..64").value_or(s.ranks);
       s.flap = sr.string("flap", s.flap, "\"moving\" or \"emulated\"").value_or(s.flap);
-      s.max_courant = sr.number("max_courant", s.max_courant, "0 < max_courant <= 1").value_or(s.max_courant);
+      s.max_courant =
+          sr.number("max_courant", s.max_courant, "0 < max_courant <= 1").value_or(s.max_courant);
       sr.finish();
     }
   }
@@ -918,32 +979,45 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
   if ((wave == nullptr && io::errors_touch(errors, "wave"))) {
     // a NaN in the text, reported
   } else if (wave == nullptr || !wave->is_object()) {
-    errors.push_back({"wave", wave == nullptr ? "" : wave->dump(),
-                      "an object with \"type\": \"focused\", \"regular\", \"components\" or \"still\""});
+    errors.push_back(
+        {"wave", wave == nullptr ? "" : wave->dump(),
+         "an object with \"type\": \"focused\", \"regular\", \"components\" or \"still\""});
   } else {
     ObjectReader wr(*wave, "wave", errors);
     WaveSpec w;
-    w.type = wr.enumeration<WaveType>("type", WaveType::kFocused, kWaveTypes).value_or(WaveType::kFocused);
+    w.type = wr.enumeration<WaveType>("type", WaveType::kFocused, kWaveTypes)
+                 .value_or(WaveType::kFocused);
     require(wr, "type", "required: \"focused\", \"regular\", \"components\" or \"still\"");
     w.phase_deg = wr.number("phase_deg", 0.0, "-360 <= phase_deg <= 360").value_or(0.0);
     if (w.type == WaveType::kFocused) {
       w.hs = wr.number("hs", std::nullopt, "hs > 0 m").value_or(0.0);
       w.tp = wr.number("tp", std::nullopt, "tp > 0 s").value_or(0.0);
       w.gamma = wr.number("gamma", 3.3, "1 <= gamma <= 10").value_or(3.3);
-      w.focus_amplitude = wr.number("focus_amplitude", std::nullopt, "focus_amplitude > 0 m").value_or(0.0);
-      w.focus_x = wr.number("focus_x", c.basin.floater_x, "0 <= focus_x <= basin length").value_or(0.0);
-      w.focus_y = wr.number("focus_y", c.basin.floater_y, "0 <= focus_y <= basin width").value_or(0.0);
-      w.focus_time = wr.number("focus_time", 0.5 * c.duration, "0 <= focus_time <= duration").value_or(0.0);
+      w.focus_amplitude =
+          wr.number("focus_amplitude", std::nullopt, "focus_amplitude > 0 m").value_or(0.0);
+      w.focus_x =
+          wr.number("focus_x", c.basin.floater_x, "0 <= focus_x <= basin length").value_or(0.0);
+      w.focus_y =
+          wr.number("focus_y", c.basin.floater_y, "0 <= focus_y <= basin width").value_or(0.0);
+      w.focus_time =
+          wr.number("focus_time", 0.5 * c.duration, "0 <= focus_time <= duration").value_or(0.0);
       w.spreading_deg = wr.number("spreading_deg", 0.0, "0 <= spreading_deg < 90").value_or(0.0);
-      w.n_directions = wr.integer("n_directions", default_direction_count(w.spreading_deg), "n_directions >= 1").value_or(1);
-      w.f_min_hz = wr.number("f_min_hz", w.tp > 0.0 ? default_f_min_hz(w.tp) : 0.0, "0 < f_min_hz < 1/tp").value_or(0.0);
-      w.f_max_hz = wr.number("f_max_hz", w.tp > 0.0 ? default_f_max_hz(w.tp) : 0.0, "1/tp < f_max_hz <= 5 Hz").value_or(0.0);
+      w.n_directions =
+          wr.integer("n_directions", default_direction_count(w.spreading_deg), "n_directions >= 1")
+              .value_or(1);
+      w.f_min_hz =
+          wr.number("f_min_hz", w.tp > 0.0 ? default_f_min_hz(w.tp) : 0.0, "0 < f_min_hz < 1/tp")
+              .value_or(0.0);
+      w.f_max_hz = wr.number("f_max_hz", w.tp > 0.0 ? default_f_max_hz(w.tp) : 0.0,
+                             "1/tp < f_max_hz <= 5 Hz")
+                       .value_or(0.0);
       // Follows the band and the duration; 2 while either is unusable (its error says why).
       const bool duration_ok = c.duration > 0.0 && c.duration <= 3600.0;
       const int default_n = w.f_max_hz > w.f_min_hz && w.f_min_hz > 0.0 && duration_ok
                                 ? default_frequency_count(w.f_min_hz, w.f_max_hz, c.duration)
                                 : 2;
-      w.n_frequencies = wr.integer("n_frequencies", default_n, "2 <= n_frequencies <= 4096").value_or(2);
+      w.n_frequencies =
+          wr.integer("n_frequencies", default_n, "2 <= n_frequencies <= 4096").value_or(2);
     } else if (w.type == WaveType::kRegular) {
       w.height = wr.number("height", std::nullopt, "height > 0 m").value_or(0.0);
       w.period = wr.number("period", std::nullopt, "period > 0 s").value_or(0.0);
@@ -954,24 +1028,28 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
       const json* record = wr.raw("record");
       const int sources = (list != nullptr) + (file != nullptr) + (record != nullptr);
       if (sources != 1) {
-        errors.push_back({"wave", wave->dump().substr(0, 80),
-                          "exactly one of components (a list), components_file (a CSV) or record (a "
-                          "measured elevation record, turned into components by FFT)"});
+        errors.push_back(
+            {"wave", wave->dump().substr(0, 80),
+             "exactly one of components (a list), components_file (a CSV) or record (a "
+             "measured elevation record, turned into components by FFT)"});
       } else if (list != nullptr) {
         read_component_list(*list, w.components, errors);
       } else if (file != nullptr) {
-        const auto text = read_named_file(files, "wave.components_file", *file, "the list as \"components\"", errors);
+        const auto text = read_named_file(files, "wave.components_file", *file,
+                                          "the list as \"components\"", errors);
         if (text) read_component_file(*text, file->get<std::string>(), w.components, errors);
       } else {
         read_record(*record, c, files, w.components, errors);
       }
     }
     if (w.type != WaveType::kStill) {
-      w.generation = wr.enumeration<Generation>("generation", Generation::kFlap, waves::kGenerationNames)
-                         .value_or(Generation::kFlap);
+      w.generation =
+          wr.enumeration<Generation>("generation", Generation::kFlap, waves::kGenerationNames)
+              .value_or(Generation::kFlap);
       w.second_order = wr.boolean("second_order", true).value_or(true);
-      w.stretching = wr.enumeration<Stretching>("stretching", Stretching::kWheeler, waves::kStretchingNames)
-                         .value_or(Stretching::kWheeler);
+      w.stretching =
+          wr.enumeration<Stretching>("stretching", Stretching::kWheeler, waves::kStretchingNames)
+              .value_or(Stretching::kWheeler);
     }
     wr.finish();
     c.wave = w;
@@ -986,7 +1064,8 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
         const json& g = (*gauges)[i];
         if (!g.is_string()) {
           const std::string at = "gauges[" + std::to_string(i) + "]";
-          if (!io::errors_touch(errors, at)) errors.push_back({at, g.dump(), "a gauge name string"});
+          if (!io::errors_touch(errors, at))
+            errors.push_back({at, g.dump(), "a gauge name string"});
         } else {
           c.gauges.push_back(g.get<std::string>());
         }
@@ -1013,7 +1092,8 @@ ParseResult<BasinSpec> parse_basin(const json& doc) {
   return result;
 }
 
-ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup, const FileReader& files) {
+ParseResult<CaseSpec> parse_case(const json& doc, const BasinLookup& lookup,
+                                 const FileReader& files) {
   ParseResult<CaseSpec> result;
   result.value = read_case(doc, lookup, files, result.errors);
   return result;
@@ -1034,7 +1114,9 @@ ParseResult<CaseSpec> parse_case_text(const std::string& text, const BasinLookup
 
 std::vector<FieldError> validate_case(const CaseSpec& spec) {
   std::vector<FieldError> errors;
-  if (!valid_name(spec.name)) errors.push_back({"name", "\"" + spec.name + "\"", "1 to 64 characters: letters, digits, '_', '.', '-'"});
+  if (!valid_name(spec.name))
+    errors.push_back(
+        {"name", "\"" + spec.name + "\"", "1 to 64 characters: letters, digits, '_', '.', '-'"});
   check_case_ranges(spec, errors);
   return errors;
 }
@@ -1068,11 +1150,17 @@ json to_json(const CaseSpec& c) {
   if (phase == 0.0) phase = 0.0;  // no negative zero
   wave["phase_deg"] = phase;
   if (w.type == WaveType::kFocused) {
-    wave.update({{"hs", w.hs}, {"tp", w.tp}, {"gamma", w.gamma},
-                 {"focus_amplitude", w.focus_amplitude}, {"focus_x", w.focus_x},
-                 {"focus_y", w.focus_y}, {"focus_time", w.focus_time},
-                 {"spreading_deg", w.spreading_deg}, {"n_directions", w.n_directions},
-                 {"f_min_hz", w.f_min_hz}, {"f_max_hz", w.f_max_hz},
+    wave.update({{"hs", w.hs},
+                 {"tp", w.tp},
+                 {"gamma", w.gamma},
+                 {"focus_amplitude", w.focus_amplitude},
+                 {"focus_x", w.focus_x},
+                 {"focus_y", w.focus_y},
+                 {"focus_time", w.focus_time},
+                 {"spreading_deg", w.spreading_deg},
+                 {"n_directions", w.n_directions},
+                 {"f_min_hz", w.f_min_hz},
+                 {"f_max_hz", w.f_max_hz},
                  {"n_frequencies", w.n_frequencies}});
   } else if (w.type == WaveType::kRegular) {
     wave.update({{"height", w.height}, {"period", w.period}, {"direction_deg", w.direction_deg}});
@@ -1091,22 +1179,28 @@ json to_json(const CaseSpec& c) {
                  {"second_order", w.second_order},
                  {"stretching", to_string(w.stretching)}});
   }
-  json doc{{"name", c.name},         {"family", c.family},       {"description", c.description},
-           {"source", c.source},     {"basin", to_json(c.basin)}, {"wave", wave},
-           {"duration", c.duration}, {"output_rate_hz", c.output_rate_hz},
+  json doc{{"name", c.name},
+           {"family", c.family},
+           {"description", c.description},
+           {"source", c.source},
+           {"basin", to_json(c.basin)},
+           {"wave", wave},
+           {"duration", c.duration},
+           {"output_rate_hz", c.output_rate_hz},
            {"gauges", c.gauges}};
   if (c.floater) {
-    doc["floater"] = c.floater_definition.empty() ? json(*c.floater) : json::parse(c.floater_definition);
+    doc["floater"] =
+        c.floater_definition.empty() ? json(*c.floater) : json::parse(c.floater_definition);
     const InitialOffset& i = c.initial_offset;
-    doc["initial_offset"] = {{"surge", i.surge},       {"sway", i.sway},
-                             {"heave", i.heave},       {"roll_deg", i.roll_deg},
+    doc["initial_offset"] = {{"surge", i.surge},         {"sway", i.sway},
+                             {"heave", i.heave},         {"roll_deg", i.roll_deg},
                              {"pitch_deg", i.pitch_deg}, {"yaw_deg", i.yaw_deg}};
   }
   // Only the OpenFOAM solver is written: every engine case keeps its canonical text.
   if (c.solver.kind != SolverKind::kEngine) {
     const SolverSpec& s = c.solver;
-    doc["solver"] = {{"kind", to_string(s.kind)}, {"mesh", s.mesh},   {"dimensions", s.dimensions},
-                     {"ranks", s.ranks},          {"flap", s.flap},   {"max_courant", s.max_courant}};
+    doc["solver"] = {{"kind", to_string(s.kind)}, {"mesh", s.mesh}, {"dimensions", s.dimensions},
+                     {"ranks", s.ranks},          {"flap", s.flap}, {"max_courant", s.max_courant}};
   }
   // Only a driver other than free is written: every free case keeps the canonical text it
   // had before driver modes existed (the server's reuse key).
@@ -1115,8 +1209,8 @@ json to_json(const CaseSpec& c) {
     json drv{{"mode", to_string(d.mode)}, {"datum", to_string(d.datum)}};
     const MotionSpec& m = d.motion;
     if (m.type == MotionType::kSinusoid) {
-      drv["motion"] = {{"type", "sinusoid"},       {"dof", dof_name(m.dof)}, {"amplitude", m.amplitude},
-                       {"period", m.period},       {"phase_deg", m.phase_deg}, {"ramp", m.ramp}};
+      drv["motion"] = {{"type", "sinusoid"}, {"dof", dof_name(m.dof)},   {"amplitude", m.amplitude},
+                       {"period", m.period}, {"phase_deg", m.phase_deg}, {"ramp", m.ramp}};
     } else if (m.type == MotionType::kTable) {
       json rows = json::array();
       for (std::size_t i = 0; i < m.time.size(); ++i) {

@@ -93,7 +93,8 @@ TEST(CaseParser, RangeErrorsNameFieldValueAndAllowedRange) {
   };
   expect_error(with("tp", -1.0), "wave.tp", {"-1", "0 < tp"});
   expect_error(with("hs", 0.0), "wave.hs", {"0 < hs"});
-  expect_error(with("spreading_deg", 95.0), "wave.spreading_deg", {"95", "0 <= spreading_deg < 90"});
+  expect_error(with("spreading_deg", 95.0), "wave.spreading_deg",
+               {"95", "0 <= spreading_deg < 90"});
   expect_error(with("focus_x", 25.0), "wave.focus_x", {"25", "inside the basin", "20"});
   expect_error(with("focus_y", -1.0), "wave.focus_y", {"inside the basin"});
   expect_error(with("gamma", 0.5), "wave.gamma", {"1 <= gamma"});
@@ -179,7 +180,8 @@ TEST(CaseParser, InlineFloaterIsValidatedAndRoundTrips) {
   doc["floater"]["members"][0]["diameter"] = -0.3;
   const auto bad = parse(doc);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.message().find("floater.members[0].diameter = -0.3"), std::string::npos) << bad.message();
+  EXPECT_NE(bad.message().find("floater.members[0].diameter = -0.3"), std::string::npos)
+      << bad.message();
 }
 
 TEST(CaseParser, MalformedJsonNamesThePosition) {
@@ -222,10 +224,10 @@ TEST(CaseParser, CollectsEveryErrorAtOnce) {
 // the others, and rules that need the failed field stay silent (issue 21).
 TEST(CaseParser, ReadErrorsAndRangeErrorsAreReportedTogether) {
   json doc = minimal_focused();
-  doc["wave"]["tp"] = "long";    // a read error
-  doc["duration"] = -5.0;        // a range error
-  doc["wave"]["gamma"] = 50.0;   // another
-  doc["wave"]["colour"] = 1;     // an unknown field
+  doc["wave"]["tp"] = "long";   // a read error
+  doc["duration"] = -5.0;       // a range error
+  doc["wave"]["gamma"] = 50.0;  // another
+  doc["wave"]["colour"] = 1;    // an unknown field
   auto result = parse(doc);
   ASSERT_FALSE(result.ok());
   std::vector<std::string> fields;
@@ -268,18 +270,21 @@ TEST(CaseParser, InlineFloaterErrorsNameTheirField) {
   const auto nan = bc::Catalog::builtin().parse(text);
   fields.clear();
   for (const auto& e : nan.errors) fields.push_back(e.field);
-  EXPECT_EQ(fields, (std::vector<std::string>{"floater.mass.inertia[1]", "floater.members[0].diameter"}))
+  EXPECT_EQ(fields,
+            (std::vector<std::string>{"floater.mass.inertia[1]", "floater.members[0].diameter"}))
       << nan.message();
 }
 
 TEST(CaseParser, RegularAndStillWater) {
-  auto regular = json::parse(R"({"name": "reg", "wave": {"type": "regular", "height": 0.1, "period": 2.0}})");
+  auto regular =
+      json::parse(R"({"name": "reg", "wave": {"type": "regular", "height": 0.1, "period": 2.0}})");
   const auto r = parse(regular);
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_DOUBLE_EQ(bc::derive(*r.value).eta_peak, 0.05);
   regular["wave"]["height"] = 2.0;
   expect_error(regular, "wave.height", {"breaking"});
-  const auto still = parse(json::parse(R"({"name": "calm", "wave": {"type": "still"}, "duration": 10})"));
+  const auto still =
+      parse(json::parse(R"({"name": "calm", "wave": {"type": "still"}, "duration": 10})"));
   ASSERT_TRUE(still.ok()) << still.message();
   EXPECT_EQ(bc::derive(*still.value).kp_deep, 0.0);
   // A still-water case has no wave parameters to give.
@@ -313,7 +318,8 @@ TEST(CaseParser, StretchingNamesAreTheCaseFilesNames) {
   const auto r = parse(doc);
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_EQ(r.value->wave.stretching, basintwin::waves::Stretching::kLinearExtrapolation);
-  EXPECT_NE(bc::canonical_text(*r.value).find("\"stretching\":\"extrapolation\""), std::string::npos);
+  EXPECT_NE(bc::canonical_text(*r.value).find("\"stretching\":\"extrapolation\""),
+            std::string::npos);
   EXPECT_EQ(basintwin::waves::to_string(basintwin::waves::Stretching::kLinearExtrapolation),
             "extrapolation");
   EXPECT_EQ(basintwin::waves::parse_stretching("extrapolation"),

@@ -23,15 +23,15 @@ struct Gauge {
 };
 
 struct BasinSpec {
-  std::string id;                 // catalogue id, e.g. "dhi-deep-water-basin"
-  std::string description;        // free text, with the source of the numbers
-  double width = 0.0;             // along the wavemaker (y) [m]
-  double length = 0.0;            // from the wavemaker to the end wall (x) [m]
-  double depth = 0.0;             // still water depth h [m]
-  double hinge_height = 0.0;      // flap hinge above the bed l [m]; 0 = hinged at the bed
-  double beach_length = 0.0;      // absorbing beach at the far end [m]
-  double floater_x = 0.0;         // mean position of the floater's tower axis [m]
-  double floater_y = 0.0;         // [m]
+  std::string id;             // catalogue id, e.g. "dhi-deep-water-basin"
+  std::string description;    // free text, with the source of the numbers
+  double width = 0.0;         // along the wavemaker (y) [m]
+  double length = 0.0;        // from the wavemaker to the end wall (x) [m]
+  double depth = 0.0;         // still water depth h [m]
+  double hinge_height = 0.0;  // flap hinge above the bed l [m]; 0 = hinged at the bed
+  double beach_length = 0.0;  // absorbing beach at the far end [m]
+  double floater_x = 0.0;     // mean position of the floater's tower axis [m]
+  double floater_y = 0.0;     // [m]
   std::vector<Gauge> gauges;
 
   const Gauge* find_gauge(const std::string& name) const;
@@ -65,20 +65,20 @@ struct WaveSpec {
   double focus_x = 0.0;          // focus point x0 [m]
   double focus_y = 0.0;          // focus point y0 [m]
   double focus_time = 0.0;       // focus time t0 [s]
-  double spreading_deg = 0.0;    // wrapped-normal std. deviation sigma_theta [deg]; 0 = long-crested
-  int n_directions = 1;          // directions of the spreading discretisation
-  double f_min_hz = 0.0;         // lower edge of the component band [Hz]
-  double f_max_hz = 0.0;         // upper edge of the component band [Hz]
-  int n_frequencies = 0;         // frequency components across the band
+  double spreading_deg = 0.0;  // wrapped-normal std. deviation sigma_theta [deg]; 0 = long-crested
+  int n_directions = 1;        // directions of the spreading discretisation
+  double f_min_hz = 0.0;       // lower edge of the component band [Hz]
+  double f_max_hz = 0.0;       // upper edge of the component band [Hz]
+  int n_frequencies = 0;       // frequency components across the band
   // Regular wave.
-  double height = 0.0;           // linear crest-to-trough height H [m]
-  double period = 0.0;           // wave period T [s]
-  double direction_deg = 0.0;    // propagation direction from +x toward +y [deg]
+  double height = 0.0;         // linear crest-to-trough height H [m]
+  double period = 0.0;         // wave period T [s]
+  double direction_deg = 0.0;  // propagation direction from +x toward +y [deg]
   // User components (a list, a CSV file or a measured record turned into components by FFT
   // when the case is read; the spec always holds the resolved list).
   std::vector<WaveComponentSpec> components;
   // All types.
-  double phase_deg = 0.0;        // phase shift psi of the run [deg]: 0 crest, 180 trough
+  double phase_deg = 0.0;  // phase shift psi of the run [deg]: 0 crest, 180 trough
   Generation generation = Generation::kFlap;
   bool second_order = true;
   Stretching stretching = Stretching::kWheeler;
@@ -88,7 +88,7 @@ struct WaveSpec {
 // (decay tests, docs/cases.md): translations of the motion reference point and rotations
 // about it (applied as yaw, then pitch, then roll).
 struct InitialOffset {
-  double surge = 0.0, sway = 0.0, heave = 0.0;           // [m]
+  double surge = 0.0, sway = 0.0, heave = 0.0;            // [m]
   double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;  // [deg]
   bool any() const {
     return surge != 0.0 || sway != 0.0 || heave != 0.0 || roll_deg != 0.0 || pitch_deg != 0.0 ||
@@ -111,11 +111,11 @@ struct MotionSpec {
   MotionType type = MotionType::kNone;
   // Sinusoid in one degree of freedom: amplitude * r(t) * sin(2 pi t / period + phase), with
   // the ramp r(t) = (1 - cos(pi t / ramp)) / 2 for t < ramp, 1 after.
-  int dof = 0;              // 0 surge, 1 sway, 2 heave, 3 roll, 4 pitch, 5 yaw
-  double amplitude = 0.0;   // [m] or [deg]
-  double period = 0.0;      // [s]
-  double phase_deg = 0.0;   // [deg]
-  double ramp = 0.0;        // [s], 0 = none
+  int dof = 0;             // 0 surge, 1 sway, 2 heave, 3 roll, 4 pitch, 5 yaw
+  double amplitude = 0.0;  // [m] or [deg]
+  double period = 0.0;     // [s]
+  double phase_deg = 0.0;  // [deg]
+  double ramp = 0.0;       // [s], 0 = none
   // Table: sample times [s] (increasing, covering the run) and the six columns (surge, sway,
   // heave [m], roll, pitch, yaw [deg]), interpolated by natural cubic splines.
   std::vector<double> time;
@@ -138,10 +138,10 @@ struct SolverSpec {
   SolverKind kind = SolverKind::kEngine;
   // The tank's resolution "M<c>H<v>": c cells per peak wavelength, v cells per Hs.
   std::string mesh = "M40H4";
-  int dimensions = 2;        // 2: a flume along x (3D tanks are not supported yet)
-  int ranks = 1;             // MPI ranks of the solver, 1..64
+  int dimensions = 2;           // 2: a flume along x (3D tanks are not supported yet)
+  int ranks = 1;                // MPI ranks of the solver, 1..64
   std::string flap = "moving";  // "moving" (the method) or "emulated" (the fallback)
-  double max_courant = 0.5;  // Courant limit of the adaptive time step, (0, 1]
+  double max_courant = 0.5;     // Courant limit of the adaptive time step, (0, 1]
 };
 
 struct CaseSpec {
@@ -151,9 +151,9 @@ struct CaseSpec {
   std::string source;       // where the numbers come from
   BasinSpec basin;          // resolved (a case file may name a catalogue basin)
   WaveSpec wave;
-  double duration = 60.0;        // simulated time [s]
-  double output_rate_hz = 200.0; // output sampling rate [Hz]
-  std::vector<std::string> gauges;  // recorded gauges (every present gauge by default)
+  double duration = 60.0;              // simulated time [s]
+  double output_rate_hz = 200.0;       // output sampling rate [Hz]
+  std::vector<std::string> gauges;     // recorded gauges (every present gauge by default)
   std::optional<std::string> floater;  // floater id; none = wave-only run
   // Canonical JSON of an inline floater definition (docs/floater.md); empty when `floater`
   // names a built-in.

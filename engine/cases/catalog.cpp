@@ -27,7 +27,8 @@ std::vector<std::filesystem::path> json_files(const std::filesystem::path& dir) 
   std::vector<std::filesystem::path> files;
   if (!std::filesystem::is_directory(dir)) return files;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".json") files.push_back(entry.path());
+    if (entry.is_regular_file() && entry.path().extension() == ".json")
+      files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -62,7 +63,8 @@ void Catalog::add_cases_document(const std::string& text, const std::string& sou
                                  "\" (a catalogue file has \"description\" and \"cases\")");
       }
     }
-    if (!doc.at("cases").is_array()) throw std::runtime_error(source + ": \"cases\" must be an array");
+    if (!doc.at("cases").is_array())
+      throw std::runtime_error(source + ": \"cases\" must be an array");
     for (const auto& c : doc.at("cases")) entries.push_back(c);
   } else {
     entries.push_back(doc);
@@ -71,20 +73,23 @@ void Catalog::add_cases_document(const std::string& text, const std::string& sou
   for (std::size_t i = 0; i < entries.size(); ++i) {
     // A case file in a catalogue directory may name data files relative to itself; the
     // built-in catalogue names none.
-    const FileReader files = source.rfind("builtin ", 0) == 0
-                                 ? FileReader{}
-                                 : files_relative_to(std::filesystem::path(source).parent_path().string());
+    const FileReader files =
+        source.rfind("builtin ", 0) == 0
+            ? FileReader{}
+            : files_relative_to(std::filesystem::path(source).parent_path().string());
     auto parsed = parse_case(entries[i], lookup, files);
     if (!parsed.ok()) {
       throw std::runtime_error(source + ": case " + std::to_string(i) + ": " + parsed.message());
     }
     if (find_case(parsed.value->name) != nullptr) {
-      throw std::runtime_error(source + ": case name \"" + parsed.value->name + "\" is defined twice");
+      throw std::runtime_error(source + ": case name \"" + parsed.value->name +
+                               "\" is defined twice");
     }
     // The source document as the case's explicit form, when it stands on its own (names no
     // file); otherwise the resolved spec without its derived fields.
     nlohmann::json document = entries[i];
-    if (!parse_case(document, lookup).ok()) document = explicit_fields(to_json(*parsed.value), lookup);
+    if (!parse_case(document, lookup).ok())
+      document = explicit_fields(to_json(*parsed.value), lookup);
     cases_.push_back(std::move(*parsed.value));
     documents_.push_back(std::move(document));
   }
@@ -110,8 +115,10 @@ Catalog Catalog::with_directory(const std::filesystem::path& dir) {
     throw std::runtime_error("catalogue directory " + dir.string() + " does not exist");
   }
   Catalog c = builtin();
-  for (const auto& file : json_files(dir / "basins")) c.add_basins_document(read_file(file), file.string());
-  for (const auto& file : json_files(dir / "cases")) c.add_cases_document(read_file(file), file.string());
+  for (const auto& file : json_files(dir / "basins"))
+    c.add_basins_document(read_file(file), file.string());
+  for (const auto& file : json_files(dir / "cases"))
+    c.add_cases_document(read_file(file), file.string());
   return c;
 }
 
@@ -130,7 +137,8 @@ const CaseSpec* Catalog::find_case(const std::string& name) const {
 }
 
 ParseResult<CaseSpec> Catalog::parse(const std::string& json_text, const FileReader& files) const {
-  return parse_case_text(json_text, [this](const std::string& id) { return find_basin(id); }, files);
+  return parse_case_text(
+      json_text, [this](const std::string& id) { return find_basin(id); }, files);
 }
 
 const nlohmann::json* Catalog::find_case_document(const std::string& name) const {

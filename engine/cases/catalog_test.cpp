@@ -171,8 +171,8 @@ TEST(Catalog, DefaultDiscretisationDoesNotRepeatWithinTheRun) {
 
 TEST(Catalog, PhaseTwinsDifferOnlyByPhase) {
   const auto& catalog = bc::Catalog::builtin();
-  for (const auto& [crest, trough] : {std::pair{"F11", "F11i"}, std::pair{"F14s", "F14si"},
-                                      std::pair{"m1F11s", "m1F11si"}}) {
+  for (const auto& [crest, trough] :
+       {std::pair{"F11", "F11i"}, std::pair{"F14s", "F14si"}, std::pair{"m1F11s", "m1F11si"}}) {
     bc::CaseSpec a = *catalog.find_case(crest);
     bc::CaseSpec b = *catalog.find_case(trough);
     EXPECT_DOUBLE_EQ(b.wave.phase_deg - a.wave.phase_deg, 180.0);

@@ -352,24 +352,26 @@ std::string u_field(const TankInput& in) {
 
 std::string p_rgh_field() {
   std::string s = header("volScalarField", "p_rgh", "0");
-  s += "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-       "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            fixedFluxPressure;\n"
-       "        value           uniform 0;\n    }\n"
-       "    \"atmosphere.*\"\n    {\n        type            totalPressure;\n        p0              "
-       "uniform 0;\n"
-       "    }\n    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+  s +=
+      "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
+      "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            fixedFluxPressure;\n"
+      "        value           uniform 0;\n    }\n"
+      "    \"atmosphere.*\"\n    {\n        type            totalPressure;\n        p0             "
+      " "
+      "uniform 0;\n"
+      "    }\n    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
 }
 
 std::string alpha_field() {
   std::string s = header("volScalarField", "alpha.water", "0");
-  s +=
-      "dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-      "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            zeroGradient;\n    }\n"
-      "    \"atmosphere.*\"\n    {\n        type            inletOutlet;\n        inletValue      "
-      "uniform 0;\n"
-      "        value           uniform 0;\n    }\n"
-      "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+  s += "dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
+       "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            zeroGradient;\n    "
+       "}\n"
+       "    \"atmosphere.*\"\n    {\n        type            inletOutlet;\n        inletValue      "
+       "uniform 0;\n"
+       "        value           uniform 0;\n    }\n"
+       "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
 }
 

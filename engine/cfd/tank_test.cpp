@@ -224,8 +224,9 @@ TEST(TankFiles, BlockMeshPatchesAndFlapTable) {
   // beyond it; its Laplace equation is solved to convergence each step (a minimum of GAMG
   // cycles: one PCG iteration passed the tolerance and left the displacement lagging the flap).
   const std::string& pd = file(t, "0/pointDisplacement").text;
-  EXPECT_NE(pd.find("\"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;"),
-            std::string::npos)
+  EXPECT_NE(
+      pd.find("\"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;"),
+      std::string::npos)
       << pd;
   EXPECT_NE(pd.find("\"(bottom|atmosphere)\"\n    {\n        type            slip;"),
             std::string::npos)

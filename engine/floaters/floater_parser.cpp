@@ -40,8 +40,8 @@ ObjectReader object(const json& obj, std::string path, std::vector<io::FieldErro
 }
 
 // A fixed-size array of finite numbers, times scale.
-std::optional<Eigen::VectorXd> vector(ObjectReader& r, const std::string& key, int n,
-                                      bool required, double scale = 1.0) {
+std::optional<Eigen::VectorXd> vector(ObjectReader& r, const std::string& key, int n, bool required,
+                                      double scale = 1.0) {
   const std::string allowed = "must be an array of " + std::to_string(n) + " numbers";
   const json* v = r.raw(key);
   if (v == nullptr) {
@@ -110,14 +110,14 @@ std::optional<Matrix3d> inertia(ObjectReader& r, const std::string& key, double 
 
 // A 6x6 damping matrix: 6 numbers (diagonal) or 6 rows of 6. Entry (i, j) is scaled by
 // force_or_moment(i) / velocity_power(j).
-body::Matrix6d damping(ObjectReader& r, const std::string& key, const FroudeScale& s,
-                       int power) {
+body::Matrix6d damping(ObjectReader& r, const std::string& key, const FroudeScale& s, int power) {
   body::Matrix6d m = body::Matrix6d::Zero();
   const json* v = r.raw(key);
   if (v == nullptr) return m;
   auto bad = [&] {
     if (!io::errors_touch(r.errors(), r.field(key))) {
-      r.error(key, v->dump().substr(0, 80), "must be 6 numbers (the diagonal) or 6 rows of 6 numbers");
+      r.error(key, v->dump().substr(0, 80),
+              "must be 6 numbers (the diagonal) or 6 rows of 6 numbers");
     }
   };
   if (!v->is_array() || v->size() != 6) {
@@ -161,16 +161,15 @@ void read_line_fields(ObjectReader& r, mooring::LineParams& p, const FroudeScale
   given("cdt", p.drag_tangential, kNonNegative, "must be >= 0", 1.0);
   given("can", p.added_mass_normal, kNonNegative, "must be >= 0", 1.0);
   given("cat", p.added_mass_tangential, kNonNegative, "must be >= 0", 1.0);
-  given("spring_stiffness", p.spring_stiffness, kNonNegative,
-        "must be >= 0 N/m (0 = no spring)", s.stiffness());
+  given("spring_stiffness", p.spring_stiffness, kNonNegative, "must be >= 0 N/m (0 = no spring)",
+        s.stiffness());
   given("spring_length", p.spring_length, kNonNegative, "must be >= 0 m", s.length());
   // Pa/m scales as lambda^0 and Pa s/m as lambda^1/2 (times the density ratio).
-  given("seabed_stiffness", p.seabed.stiffness, kNonNegative, "must be >= 0 Pa/m",
-        s.density_ratio);
+  given("seabed_stiffness", p.seabed.stiffness, kNonNegative, "must be >= 0 Pa/m", s.density_ratio);
   given("seabed_damping", p.seabed.damping, kNonNegative, "must be >= 0 Pa s/m",
         s.density_ratio / std::sqrt(s.lambda));
-  p.segments = r.integer("segments", p.segments, "must be in [1, 1000]", 1, 1000)
-                   .value_or(p.segments);
+  p.segments =
+      r.integer("segments", p.segments, "must be in [1, 1000]", 1, 1000).value_or(p.segments);
 }
 
 }  // namespace
@@ -189,8 +188,9 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
   FroudeScale s;
   if (const json* sc = r.raw("scale")) {
     ObjectReader sr = object(*sc, r.field("scale"), errors);
-    s.lambda = number(sr, "lambda", std::nullopt, [](double v) { return v >= 1.0; },
-                      "must be >= 1 (prototype / model length)");
+    s.lambda = number(
+        sr, "lambda", std::nullopt, [](double v) { return v >= 1.0; },
+        "must be >= 1 (prototype / model length)");
     const double rho_p =
         number(sr, "prototype_water_density", 1025.0, kPositive, "must be > 0 kg/m^3");
     const double rho_m = number(sr, "model_water_density", 1000.0, kPositive, "must be > 0 kg/m^3");
@@ -259,7 +259,8 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
   }
 
   if (const json* ms = r.raw("members")) {
-    if (!ms->is_array()) r.error("members", ms->dump().substr(0, 60), "must be an array of members");
+    if (!ms->is_array())
+      r.error("members", ms->dump().substr(0, 60), "must be an array of members");
     for (std::size_t i = 0; ms->is_array() && i < ms->size(); ++i) {
       ObjectReader mr = object((*ms)[i], idx(r.field("members"), i), errors);
       hydro::MemberParams m;
@@ -271,8 +272,7 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
       m.added_mass = number(mr, "ca", m.added_mass, kNonNegative, "must be >= 0");
       m.pressure = number(mr, "cp", m.pressure, kNonNegative, "must be >= 0");
       m.axial_drag = number(mr, "axial_cd", m.axial_drag, kNonNegative, "must be >= 0");
-      m.axial_added_mass =
-          number(mr, "axial_ca", m.axial_added_mass, kNonNegative, "must be >= 0");
+      m.axial_added_mass = number(mr, "axial_ca", m.axial_added_mass, kNonNegative, "must be >= 0");
       m.cap_a = mr.boolean("cap_a", true).value_or(true);
       m.cap_b = mr.boolean("cap_b", true).value_or(true);
       m.strip_length = number(mr, "strip_length", m.strip_length / s.length(), kPositive,
@@ -284,7 +284,8 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
     r.error("members", "", "required: an array of members");
   }
   if (const json* ps = r.raw("heave_plates")) {
-    if (!ps->is_array()) r.error("heave_plates", ps->dump().substr(0, 60), "must be an array of plates");
+    if (!ps->is_array())
+      r.error("heave_plates", ps->dump().substr(0, 60), "must be an array of plates");
     for (std::size_t i = 0; ps->is_array() && i < ps->size(); ++i) {
       ObjectReader pr = object((*ps)[i], idx(r.field("heave_plates"), i), errors);
       hydro::HeavePlateParams p;
@@ -295,8 +296,7 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
       p.thickness =
           number(pr, "thickness", std::nullopt, kNonNegative, "must be >= 0 m", s.length());
       p.axial_drag = number(pr, "axial_cd", p.axial_drag, kNonNegative, "must be >= 0");
-      p.axial_added_mass =
-          number(pr, "axial_ca", p.axial_added_mass, kNonNegative, "must be >= 0");
+      p.axial_added_mass = number(pr, "axial_ca", p.axial_added_mass, kNonNegative, "must be >= 0");
       pr.finish();
       f.plates.push_back(p);
     }
@@ -327,7 +327,8 @@ FloaterParseResult parse_floater(const json& doc, const std::string& path,
                    .value_or("ML" + std::to_string(i + 1));
       if (!names.insert(l.name).second)
         lr.error("name", "\"" + l.name + "\"", "must be a name not used by another line");
-      const bool anchor3 = lr.has("anchor") && line["anchor"].is_array() && line["anchor"].size() == 3;
+      const bool anchor3 =
+          lr.has("anchor") && line["anchor"].is_array() && line["anchor"].size() == 3;
       if (auto a = vector(lr, "anchor", anchor3 ? 3 : 2, true, s.length())) {
         l.anchor_offset = a->head<2>();
         if (a->size() == 3) l.anchor_z = (*a)[2];

@@ -1,8 +1,9 @@
 // Reading floater definitions from JSON (schema in docs/floater.md) with the engine's JSON
 // reader (engine/io/json_reader.hpp). Every problem is a FieldError naming the field's JSON
 // path, the value found and what is allowed; unknown fields are errors; all problems of a
-// definition are reported together. A definition may be written at prototype scale with a "scale" block, and is
-// then Froude-scaled on reading (lengths 1/lambda, masses (rho_m / rho_p) / lambda^3, ...).
+// definition are reported together. A definition may be written at prototype scale with a "scale"
+// block, and is then Froude-scaled on reading (lengths 1/lambda, masses (rho_m / rho_p) / lambda^3,
+// ...).
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -144,9 +144,9 @@ TEST(FloaterParser, ReadErrorsAndBodyRulesAreReportedTogether) {
   ASSERT_FALSE(r.ok());
   std::vector<std::string> fields;
   for (const auto& e : r.errors) fields.push_back(e.field);
-  EXPECT_EQ(fields, (std::vector<std::string>{"floater.members[0].diameter",
-                                              "floater.mooring.lines[0].segments",
-                                              "floater.mass.inertia"}))
+  EXPECT_EQ(fields,
+            (std::vector<std::string>{"floater.members[0].diameter",
+                                      "floater.mooring.lines[0].segments", "floater.mass.inertia"}))
       << r.message();
   EXPECT_TRUE(mentions(r, "smallest principal moment")) << r.message();
 }

@@ -221,7 +221,7 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
 }
 
 void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, double wet,
-                                      const LoadSelection& which, HydroLoads& out) const {
+                                       const LoadSelection& which, HydroLoads& out) const {
   if (!which.hydrostatic && !which.fluid_inertia) return;
   const Vector3d e = pose.attitude * m.axis;
   const Vector3d ez = Vector3d::UnitZ();
@@ -241,9 +241,8 @@ void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, 
   // and the dry length); a member lying almost level in the surface is bounded by its
   // silhouette D L and by that tilt, so that nothing grows without bound as e.z -> 0.
   const double r = 0.5 * m.diameter;
-  const double tan_alpha =
-      std::min(std::sqrt(1.0 - ez_axial * ez_axial) / std::abs(ez_axial),
-               std::max(0.0, std::min(wet, m.length - wet)) / r);
+  const double tan_alpha = std::min(std::sqrt(1.0 - ez_axial * ez_axial) / std::abs(ez_axial),
+                                    std::max(0.0, std::min(wet, m.length - wet)) / r);
   const double lid_area = std::min(m.area / std::abs(ez_axial), m.diameter * m.length);
   auto add = [&](body::Wrench& w, const Vector3d& f) {
     w.force += f;
@@ -264,8 +263,8 @@ void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, 
     if (sin_alpha > 0.0) {
       const Vector3d low_side = -z_perp / sin_alpha;  // normal to the axis, toward the low side
       out.hydrostatic.moment +=
-          rho * g * m.second_moment * (tan_alpha * low_side.cross(ez) +
-                                       0.5 * tan_alpha * tan_alpha * e_up.cross(ez));
+          rho * g * m.second_moment *
+          (tan_alpha * low_side.cross(ez) + 0.5 * tan_alpha * tan_alpha * e_up.cross(ez));
     }
   }
   if (which.fluid_inertia) {

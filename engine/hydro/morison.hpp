@@ -101,10 +101,10 @@ class MorisonModel {
 
  private:
   struct Strip {
-    Eigen::Vector3d a, b;        // strip end points, body frame
-    Eigen::Vector3d axis;        // unit axis a -> b, body frame
-    double length = 0.0;         // [m]
-    double area = 0.0;           // pi D^2 / 4 [m^2]
+    Eigen::Vector3d a, b;  // strip end points, body frame
+    Eigen::Vector3d axis;  // unit axis a -> b, body frame
+    double length = 0.0;   // [m]
+    double area = 0.0;     // pi D^2 / 4 [m^2]
     double diameter = 0.0;
     double cd = 0.0, ca = 0.0, cp = 0.0;
   };

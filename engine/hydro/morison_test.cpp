@@ -467,8 +467,8 @@ TEST(MorisonWavePressure, HeavePlateUnderAColumn) {
     for (double t : {0.0, 0.3, 0.9}) {
       const double p_bottom = wave.dynamic_pressure(Vector3d(0.0, 0.0, -draft), t);
       const double az = wave.acceleration(plate.center, t).z();
-      const double expected = kRho * kG * (area * draft + plate_v) + p_bottom * area +
-                              (kRho * plate_v + plate_a) * az;
+      const double expected =
+          kRho * kG * (area * draft + plate_v) + p_bottom * area + (kRho * plate_v + plate_a) * az;
       EXPECT_CLOSE(wave_loads(model, wave, t).force.z(), expected, kPressureRel, 1e-10)
           << "T " << period << " t " << t;
     }

@@ -18,8 +18,8 @@ std::string_view strip_one(std::string_view name, std::span<const std::string_vi
   return name;
 }
 
-constexpr std::array<std::string_view, 8> kPartSuffixes{
-    ".odd", ".even", ".even_sub", ".even_super", ".h0", ".h1", ".h2", ".h3"};
+constexpr std::array<std::string_view, 8> kPartSuffixes{".odd", ".even", ".even_sub", ".even_super",
+                                                        ".h0",  ".h1",   ".h2",       ".h3"};
 constexpr std::array<std::string_view, 4> kLoadPartSuffixes{".hydrostatic", ".inertia",
                                                             ".added_mass", ".drag"};
 
@@ -42,13 +42,12 @@ std::string_view channel_unit(std::string_view name) {
     return "m";
   }
   if (is_one_of(base, {"roll", "pitch", "yaw"})) return "deg";
-  if (base.starts_with("tension.") ||
-      is_one_of(base, {"force.Fx", "force.Fy", "force.Fz", "mooring.Fx", "mooring.Fy",
-                       "mooring.Fz"})) {
+  if (base.starts_with("tension.") || is_one_of(base, {"force.Fx", "force.Fy", "force.Fz",
+                                                       "mooring.Fx", "mooring.Fy", "mooring.Fz"})) {
     return "N";
   }
-  if (is_one_of(base, {"force.Mx", "force.My", "force.Mz", "mooring.Mx", "mooring.My",
-                       "mooring.Mz"})) {
+  if (is_one_of(base,
+                {"force.Mx", "force.My", "force.Mz", "mooring.Mx", "mooring.My", "mooring.Mz"})) {
     return "N m";
   }
   return "";

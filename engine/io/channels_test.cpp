@@ -24,7 +24,8 @@ TEST(ChannelUnit, DesignSectionTwoNames) {
   for (const char* m : {"eta.WG1", "eta.WG11", "paddle.stroke", "surge", "sway", "heave"}) {
     EXPECT_EQ(bio::channel_unit(m), "m") << m;
   }
-  for (const char* deg : {"roll", "pitch", "yaw.even_sub"}) EXPECT_EQ(bio::channel_unit(deg), "deg") << deg;
+  for (const char* deg : {"roll", "pitch", "yaw.even_sub"})
+    EXPECT_EQ(bio::channel_unit(deg), "deg") << deg;
   for (const char* n : {"tension.ML1", "force.Fx", "force.Fy.odd", "force.Fz.drag", "mooring.Fx"}) {
     EXPECT_EQ(bio::channel_unit(n), "N") << n;
   }

@@ -223,8 +223,10 @@ TEST(Csv, ParsesALargeFile) {
 // The table without a time column (a wave components file): same structure rules, every cell
 // a finite number.
 TEST(NumericCsv, ReadsNamedColumnsAndRefusesGaps) {
-  const auto t = bio::parse_numeric_csv("\xEF\xBB\xBF" "frequency_hz, \"amplitude\"\r\n0.5, 0.02\r\n0.75,1e-3\n\n",
-                                        "c.csv");
+  const auto t = bio::parse_numeric_csv(
+      "\xEF\xBB\xBF"
+      "frequency_hz, \"amplitude\"\r\n0.5, 0.02\r\n0.75,1e-3\n\n",
+      "c.csv");
   ASSERT_EQ(t.columns, (std::vector<std::string>{"frequency_hz", "amplitude"}));
   ASSERT_EQ(t.rows(), 2u);
   EXPECT_EQ(t.values[0][1], 0.75);

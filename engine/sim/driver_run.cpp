@@ -8,8 +8,8 @@
 #include <stdexcept>
 
 #include "engine/sim/kinematics_history.hpp"
-#include "engine/waves/interrupt.hpp"
 #include "engine/sim/prescribed_motion.hpp"
+#include "engine/waves/interrupt.hpp"
 
 namespace basintwin::sim {
 
@@ -75,7 +75,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   using cases::DriverMode;
   const DriverMode mode = spec.driver.mode;
   if (mode == DriverMode::kFree) {
-    throw std::invalid_argument("run_driven: driver.mode = \"free\" is a coupled run (run_floater)");
+    throw std::invalid_argument(
+        "run_driven: driver.mode = \"free\" is a coupled run (run_floater)");
   }
   options.validate();
   if (auto errors = floaters::validation_errors(floater); !errors.empty()) {
@@ -83,8 +84,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   }
   const bool hydro_loads = mode != DriverMode::kMooringOnly;
   if (!hydro_loads && floater.lines.empty()) {
-    throw std::invalid_argument("driver.mode = \"mooring_only\" is not allowed: floater " + floater.id +
-                                " has no mooring lines");
+    throw std::invalid_argument("driver.mode = \"mooring_only\" is not allowed: floater " +
+                                floater.id + " has no mooring lines");
   }
   DriverRunInfo info;
   const auto t_setup = Clock::now();
@@ -148,11 +149,13 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   const int substeps = std::max(1, static_cast<int>(std::ceil(dt_out / options.time_step - 1e-9)));
   const double dt = dt_out / substeps;
   info.substeps = substeps;
-  const auto n_out = static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
+  const auto n_out =
+      static_cast<std::size_t>(std::llround(spec.duration * spec.output_rate_hz)) + 1;
 
   std::vector<std::vector<double>> motion_columns(6);
-  LoadChannels total{"force.", ""}, hydrostatic{"force.", ".hydrostatic"}, inertia{"force.", ".inertia"},
-      added{"force.", ".added_mass"}, drag{"force.", ".drag"}, moor{"mooring.", ""};
+  LoadChannels total{"force.", ""}, hydrostatic{"force.", ".hydrostatic"},
+      inertia{"force.", ".inertia"}, added{"force.", ".added_mass"}, drag{"force.", ".drag"},
+      moor{"mooring.", ""};
   std::vector<std::vector<double>> tension(lines ? lines->size() : 0);
   std::vector<std::vector<std::vector<double>>> nodes;  // [line][node * 3 + axis][sample]
   const bool record_nodes = mode == DriverMode::kMooringOnly && spec.driver.node_positions && lines;
@@ -190,7 +193,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
         try {
           line_loads = lines->step(mooring_pose(bm.pose), mooring_velocity(bm.twist), dt);
         } catch (const std::exception& e) {
-          throw std::runtime_error("driven run: mooring failed at t = " + num(ts) + " s: " + e.what());
+          throw std::runtime_error("driven run: mooring failed at t = " + num(ts) +
+                                   " s: " + e.what());
         }
       }
       info.timings.mooring += seconds_since(t1);

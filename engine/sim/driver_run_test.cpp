@@ -119,15 +119,17 @@ TEST(DrivenRun, ForcedHeaveMatchesAddedMassStiffnessAndDrag) {
   EXPECT_CLOSE(total.mean, kRho * kG * area * draft, 1e-9, 0.0);  // buoyancy at the mean draft
   EXPECT_CLOSE(total.in_sin, -(c33 - w * w * a33) * a, kInPhaseRel, 0.0);
   const double drag_q = -0.5 * kRho * cd_ax * area * (a * w) * (a * w) * 8.0 / (3.0 * kPi);
-  std::cout << "measured: in-phase " << total.in_sin << " N (closed form " << -(c33 - w * w * a33) * a
-            << "), quadrature " << total.in_cos << " N (closed form " << drag_q << ")\n";
+  std::cout << "measured: in-phase " << total.in_sin << " N (closed form "
+            << -(c33 - w * w * a33) * a << "), quadrature " << total.in_cos << " N (closed form "
+            << drag_q << ")\n";
   EXPECT_CLOSE(total.in_cos, drag_q, kDragRel, 0.0);
   // The parts separately.
-  EXPECT_CLOSE(first_harmonic(channel(out, "force.Fz.hydrostatic"), dt, period, 0.0, 10).in_sin, -c33 * a,
-               kInPhaseRel, 0.0);
+  EXPECT_CLOSE(first_harmonic(channel(out, "force.Fz.hydrostatic"), dt, period, 0.0, 10).in_sin,
+               -c33 * a, kInPhaseRel, 0.0);
   EXPECT_CLOSE(first_harmonic(channel(out, "force.Fz.added_mass"), dt, period, 0.0, 10).in_sin,
                w * w * a33 * a, kInPhaseRel, 0.0);
-  EXPECT_CLOSE(first_harmonic(channel(out, "force.Fz.drag"), dt, period, 0.0, 10).in_cos, drag_q, kDragRel, 0.0);
+  EXPECT_CLOSE(first_harmonic(channel(out, "force.Fz.drag"), dt, period, 0.0, 10).in_cos, drag_q,
+               kDragRel, 0.0);
   for (double v : channel(out, "force.Fz.inertia")) EXPECT_EQ(v, 0.0);  // still water
   for (double v : channel(out, "force.Fx")) EXPECT_NEAR(v, 0.0, 1e-9);
   // The motion channel is the prescribed heave.
@@ -138,7 +140,8 @@ TEST(DrivenRun, ForcedHeaveMatchesAddedMassStiffnessAndDrag) {
   // Total = sum of the parts, sample by sample.
   const auto& fz = channel(out, "force.Fz");
   for (std::size_t i = 0; i < fz.size(); i += 11) {
-    const double sum = channel(out, "force.Fz.hydrostatic")[i] + channel(out, "force.Fz.inertia")[i] +
+    const double sum = channel(out, "force.Fz.hydrostatic")[i] +
+                       channel(out, "force.Fz.inertia")[i] +
                        channel(out, "force.Fz.added_mass")[i] + channel(out, "force.Fz.drag")[i];
     EXPECT_NEAR(fz[i], sum, 1e-9 * std::abs(fz[i]) + 1e-12);
   }
@@ -168,9 +171,11 @@ TEST(DrivenRun, FixedCylinderInARegularWaveMatchesTheMorisonClosedForm) {
   const double a = 0.5 * height;
   const double x0 = spec.basin.floater_x;
   const double area = 0.25 * kPi * d * d;
-  // Linear kinematics: u = a w cosh k(h+z)/sinh kh cos(k x0 - w t), du/dt = a w^2 (...) sin(k x0 - w t).
+  // Linear kinematics: u = a w cosh k(h+z)/sinh kh cos(k x0 - w t), du/dt = a w^2 (...) sin(k x0 -
+  // w t).
   const double int_cosh = (std::sinh(k * (h + z2)) - std::sinh(k * (h + z1))) / k;
-  const double int_cosh2 = 0.5 * (z2 - z1) + (std::sinh(2 * k * (h + z2)) - std::sinh(2 * k * (h + z1))) / (4 * k);
+  const double int_cosh2 =
+      0.5 * (z2 - z1) + (std::sinh(2 * k * (h + z2)) - std::sinh(2 * k * (h + z1))) / (4 * k);
   const double sh = std::sinh(k * h);
   const double inertia_amp = kRho * (cp + ca) * area * a * w * w * int_cosh / sh;
   const double drag_amp = 0.5 * kRho * cd * d * (a * w / sh) * (a * w / sh) * int_cosh2;
@@ -183,10 +188,12 @@ TEST(DrivenRun, FixedCylinderInARegularWaveMatchesTheMorisonClosedForm) {
     const double c = std::cos(k * x0 - w * t), s = std::sin(k * x0 - w * t);
     worst_i = std::max(worst_i, std::abs(fi[i] - inertia_amp * s));
     worst_d = std::max(worst_d, std::abs(fd[i] - drag_amp * std::abs(c) * c));
-    worst_total = std::max(worst_total, std::abs(fx[i] - inertia_amp * s - drag_amp * std::abs(c) * c));
+    worst_total =
+        std::max(worst_total, std::abs(fx[i] - inertia_amp * s - drag_amp * std::abs(c) * c));
   }
-  std::cout << "measured: inertia amplitude " << inertia_amp << " N, worst error " << worst_i / inertia_amp
-            << "; drag amplitude " << drag_amp << " N, worst error " << worst_d / drag_amp << " (relative)\n";
+  std::cout << "measured: inertia amplitude " << inertia_amp << " N, worst error "
+            << worst_i / inertia_amp << "; drag amplitude " << drag_amp << " N, worst error "
+            << worst_d / drag_amp << " (relative)\n";
   EXPECT_LT(worst_i, kMorisonRel * inertia_amp);
   EXPECT_LT(worst_d, kMorisonRel * drag_amp);
   EXPECT_LT(worst_total, kMorisonRel * (inertia_amp + drag_amp));
@@ -214,7 +221,8 @@ TEST(DrivenRun, FixedCappedColumnThroughTheSurfaceTakesOnlyItsBottomPressure) {
         bc::CaseSpec spec = parse_case(
             R"({"name": "fixed", "wave": {"type": "regular", "height": 0.05, "period": )" +
             std::to_string(period) + R"(, "generation": "ideal", "second_order": false,
-                "stretching": ")" + stretching + R"("}, "gauges": ["WG9"], "duration": 10,
+                "stretching": ")" +
+            stretching + R"("}, "gauges": ["WG9"], "duration": 10,
                 "floater": "tetrasub-1to40", "driver": {"mode": "fixed", "datum": "design"}})");
         const bs::RunOutput out = bs::run_driven(spec, f);
         const double w = 2.0 * kPi / period;
@@ -228,8 +236,7 @@ TEST(DrivenRun, FixedCappedColumnThroughTheSurfaceTakesOnlyItsBottomPressure) {
           const double t = i * out.dt;
           const double phase = std::cos(k * x0 - w * t), eta = a * phase;
           const double z = stretching == "wheeler" ? h * (-draft - eta) / (h + eta) : -draft;
-          const double p_bottom =
-              kRho * kG * a * std::cosh(k * (h + z)) / std::cosh(k * h) * phase;
+          const double p_bottom = kRho * kG * a * std::cosh(k * (h + z)) / std::cosh(k * h) * phase;
           worst = std::max(worst, std::abs(fz[i] - kRho * kG * area * draft - p_bottom * area));
         }
         std::cout << stretching << ", T " << period << " s, draft " << draft
@@ -255,7 +262,8 @@ TEST(PrescribedMotion, TableSplineReproducesACubicAndItsDerivatives) {
   for (int i = 0; i <= 400; ++i) {
     const double t = -1.0 + 0.05 * i;
     m.time.push_back(t);
-    for (int j = 0; j < 6; ++j) m.values[j].push_back(j == 4 ? 2.0 * std::sin(0.5 * t) : 0.1 * std::sin(0.5 * t));
+    for (int j = 0; j < 6; ++j)
+      m.values[j].push_back(j == 4 ? 2.0 * std::sin(0.5 * t) : 0.1 * std::sin(0.5 * t));
   }
   const bs::PrescribedMotion motion(m);
   for (double t : {2.0, 5.123, 11.7}) {
@@ -285,17 +293,20 @@ TEST(PrescribedMotion, BodyKinematicsAreTheDerivativesOfThePose) {
   const bs::PrescribedMotion motion(m);
   basintwin::body::Pose datum;
   datum.position = Vector3d(7.7, 15.0, -0.1);
-  datum.attitude = Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Vector3d(0.3, 1.0, 0.1).normalized()));
+  datum.attitude =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Vector3d(0.3, 1.0, 0.1).normalized()));
   const Vector3d ref(0.1, 0.0, 0.8);
   const double t = 4.3, hstep = 1e-4;
-  const bs::BodyMotion b0 = motion.body_at(t, datum, ref), bp = motion.body_at(t + hstep, datum, ref),
+  const bs::BodyMotion b0 = motion.body_at(t, datum, ref),
+                       bp = motion.body_at(t + hstep, datum, ref),
                        bm = motion.body_at(t - hstep, datum, ref);
   // omega from dR/dt R^T.
   const Eigen::Matrix3d rdot = (bp.pose.rotation() - bm.pose.rotation()) / (2 * hstep);
   const Eigen::Matrix3d wx = rdot * b0.pose.rotation().transpose();
   const Vector3d omega_fd(wx(2, 1), wx(0, 2), wx(1, 0));
   EXPECT_LT((omega_fd - b0.twist.angular).norm(), 1e-7);
-  EXPECT_LT(((bp.twist.angular - bm.twist.angular) / (2 * hstep) - b0.angular_acceleration).norm(), 1e-6);
+  EXPECT_LT(((bp.twist.angular - bm.twist.angular) / (2 * hstep) - b0.angular_acceleration).norm(),
+            1e-6);
   EXPECT_LT(((bp.pose.position - bm.pose.position) / (2 * hstep) - b0.twist.linear).norm(), 1e-7);
   const Vector3d pp = bp.pose.to_basin(ref), pm = bm.pose.to_basin(ref), p0 = b0.pose.to_basin(ref);
   EXPECT_LT(((pp - 2 * p0 + pm) / (hstep * hstep) - b0.reference_acceleration).norm(), 1e-4);
@@ -345,7 +356,8 @@ TEST(WaveComponents, OneComponentIsTheRegularWaveWithItsSecondOrderAndPaddle) {
   // component, second order and flap generation on, must give the same field to the bit,
   // for the crest and the trough run.
   for (const char* psi : {"0", "180"}) {
-    const std::string common = std::string(R"("duration": 20, "gauges": ["WG3", "WG9"], "wave": {"phase_deg": )") + psi;
+    const std::string common =
+        std::string(R"("duration": 20, "gauges": ["WG3", "WG9"], "wave": {"phase_deg": )") + psi;
     const bc::CaseSpec regular = parse_case(
         R"({"name": "reg", )" + common + R"(, "type": "regular", "height": 0.12, "period": 2.0}})");
     const bc::CaseSpec comp = parse_case(
@@ -355,7 +367,8 @@ TEST(WaveComponents, OneComponentIsTheRegularWaveWithItsSecondOrderAndPaddle) {
     const bs::RunOutput a = bs::run_wave_only(regular);
     const bs::RunOutput b = bs::run_wave_only(comp);
     ASSERT_EQ(a.names, b.names);
-    for (std::size_t i = 0; i < a.names.size(); ++i) EXPECT_EQ(a.channels[i], b.channels[i]) << a.names[i];
+    for (std::size_t i = 0; i < a.names.size(); ++i)
+      EXPECT_EQ(a.channels[i], b.channels[i]) << a.names[i];
   }
 }
 
@@ -368,8 +381,8 @@ TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
   // at the pose extrapolated 50 ms ahead at constant velocity. Measured (physics revision 2):
   // rms 5.5e-4 to 1.2e-3 of each channel's range, and a largest difference of 2.3e-2 (Fz, one
   // sample at t = 2 s) where a strip crosses the surface at a node and the extrapolated pose
-  // puts its sample point elsewhere (a 50 ms hat: one node). The table runs 1 s past the replayed run, so the
-  // spline's free end (zero curvature) stays out of the comparison.
+  // puts its sample point elsewhere (a 50 ms hat: one node). The table runs 1 s past the replayed
+  // run, so the spline's free end (zero curvature) stays out of the comparison.
   constexpr double kReplayRmsOfRange = 5e-3;
   constexpr double kReplayMaxOfRange = 2.5e-2;
   const bf::FloaterSpec* f = bf::find_builtin_floater("tetrasub-1to40");
@@ -401,8 +414,8 @@ TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
     }
     const double rms = std::sqrt(sum2 / static_cast<double>(total.size()));
 
-    std::cout << "measured: " << c << " replay rms " << rms / range << ", max " << worst / range << " of the range "
-              << range << "\n";
+    std::cout << "measured: " << c << " replay rms " << rms / range << ", max " << worst / range
+              << " of the range " << range << "\n";
     EXPECT_LT(rms, kReplayRmsOfRange * range) << c;
     EXPECT_LT(worst, kReplayMaxOfRange * range) << c;
   }
@@ -411,7 +424,8 @@ TEST(DrivenRun, ReplayingAFreeRunsMotionGivesItsLoads) {
     const auto& got = channel(replay, c);
     const auto [lo, hi] = std::minmax_element(want.begin(), want.end());
     double worst = 0.0;
-    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - want[i]));
+    for (std::size_t i = 0; i < got.size(); ++i)
+      worst = std::max(worst, std::abs(got[i] - want[i]));
     std::cout << "measured: " << c << " replay error " << worst / (*hi - *lo) << " of the range\n";
     EXPECT_LT(worst, 1e-12 * (*hi - *lo)) << c;  // the same fairlead poses, the same line steps
   }

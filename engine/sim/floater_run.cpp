@@ -11,10 +11,10 @@
 #include <stdexcept>
 
 #include "engine/floaters/catalog.hpp"
+#include "engine/floaters/floater_parser.hpp"
 #include "engine/sim/driver_run.hpp"
 #include "engine/sim/kinematics_history.hpp"
 #include "engine/waves/interrupt.hpp"
-#include "engine/floaters/floater_parser.hpp"
 
 namespace basintwin::sim {
 
@@ -72,7 +72,6 @@ Vector6d static_residual(const hydro::MorisonModel& model, const body::BodyParam
   }
   return w.vector();
 }
-
 
 }  // namespace
 

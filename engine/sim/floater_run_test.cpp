@@ -217,8 +217,7 @@ TEST(FloaterRun, FreeSparHeavesWithTheLinearResponseAmplitudeInRegularWaves) {
     const double k = basintwin::waves::wave_number(w, h);
     const double force = c33 * std::cosh(k * (h - draft)) / std::cosh(k * h) -
                          a33 * w * w * std::sinh(k * (h - draft)) / std::sinh(k * h);
-    const double rao =
-        std::abs(force) / std::hypot(c33 - w * w * (f.body.mass + a33), w * b33);
+    const double rao = std::abs(force) / std::hypot(c33 - w * w * (f.body.mass + a33), w * b33);
     // First harmonic of the heave over whole periods after t = 40 s.
     const double measured = last_periods_amplitude(*out.find("heave"), out.dt, period) / a;
     std::cout << "T " << period << " s: heave response " << measured << " (linear theory " << rao
@@ -275,10 +274,9 @@ TEST(FloaterRun, FreeSparPitchesWithTheLinearResponseAmplitudeInRegularWaves) {
                       (std::cosh(k * h) - std::cosh(k * (h - d))) / (k * k);
     const double f1 = 2.0 * kRho * area * a * w * w * i0 / sh;
     const double m5 = 2.0 * kRho * area * a * w * w * (i1 - z_g * i0) / sh;
-    const Eigen::Matrix2cd z =
-        -w * w * m.cast<std::complex<double>>() +
-        std::complex<double>(0.0, w) * b.cast<std::complex<double>>() +
-        c.cast<std::complex<double>>();
+    const Eigen::Matrix2cd z = -w * w * m.cast<std::complex<double>>() +
+                               std::complex<double>(0.0, w) * b.cast<std::complex<double>>() +
+                               c.cast<std::complex<double>>();
     const Eigen::Vector2cd x = z.lu().solve(Eigen::Vector2cd(f1, m5));
     const double expected_deg = std::abs(x(1)) * 180.0 / kPi;
     const double measured = last_periods_amplitude(*out.find("pitch"), out.dt, period);
@@ -442,8 +440,8 @@ TEST(FloaterRun, TetrasubDecayPeriodsMatchTheLinearEigenproblem) {
   const bc::CaseSpec* f14 = bc::Catalog::builtin().find_case("F14");
   ASSERT_NE(f14, nullptr);
   for (const auto& c : cases) {
-    const auto it = std::find_if(modes.begin(), modes.end(),
-                                 [&](const Mode& m) { return m.dof == c.index; });
+    const auto it =
+        std::find_if(modes.begin(), modes.end(), [&](const Mode& m) { return m.dof == c.index; });
     ASSERT_NE(it, modes.end()) << "no " << c.dof << " mode";
     const auto r = decay(tetrasub_decay(c.dof, c.amplitude), c.dof);
     ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
@@ -605,10 +603,11 @@ TEST(FloaterRun, Oc4PeriodsAreThePublishedFullScaleOnesOverSqrt50) {
                         oc4, {}, {}, &info);
     const auto r = decay(out, c.dof);
     ASSERT_TRUE(r.ok) << c.dof << ": " << r.message;
-    std::printf("OC4 %s: %.3f s at model scale, %.1f s x sqrt(50) (published %.1f s); fairlead "
-                "pretension %.3f N\n",
-                c.dof, r.natural_period, r.natural_period * std::sqrt(50.0), c.full_scale_period,
-                info.pretensions.front());
+    std::printf(
+        "OC4 %s: %.3f s at model scale, %.1f s x sqrt(50) (published %.1f s); fairlead "
+        "pretension %.3f N\n",
+        c.dof, r.natural_period, r.natural_period * std::sqrt(50.0), c.full_scale_period,
+        info.pretensions.front());
     EXPECT_CLOSE(r.natural_period, c.full_scale_period / std::sqrt(50.0), c.tolerance, 0.0)
         << c.dof;
   }

@@ -65,7 +65,8 @@ void OffsetSweepOptions::validate() const {
     if (!(std::abs(d) <= 30.0)) bad("offsets_deg", d, "finite, |offset| <= 30 deg");
   }
   if (!(fd_step_m > 0.0 && fd_step_m <= 0.1)) bad("fd_step_m", fd_step_m, "0 < fd_step_m <= 0.1 m");
-  if (!(fd_step_rad > 0.0 && fd_step_rad <= 0.1)) bad("fd_step_rad", fd_step_rad, "0 < fd_step_rad <= 0.1 rad");
+  if (!(fd_step_rad > 0.0 && fd_step_rad <= 0.1))
+    bad("fd_step_rad", fd_step_rad, "0 < fd_step_rad <= 0.1 rad");
 }
 
 body::Matrix6d symmetric_stiffness(const MooringStiffness& k) {
@@ -74,12 +75,15 @@ body::Matrix6d symmetric_stiffness(const MooringStiffness& k) {
   return s;
 }
 
-MooringStiffness mooring_stiffness(const cases::CaseSpec& spec, const floaters::FloaterSpec& floater,
-                                   const OffsetSweepOptions& options, const CoupledOptions& coupled) {
+MooringStiffness mooring_stiffness(const cases::CaseSpec& spec,
+                                   const floaters::FloaterSpec& floater,
+                                   const OffsetSweepOptions& options,
+                                   const CoupledOptions& coupled) {
   options.validate();
   coupled.validate();
   if (floater.lines.empty()) {
-    throw std::invalid_argument("mooring stiffness: floater " + floater.id + " has no mooring lines");
+    throw std::invalid_argument("mooring stiffness: floater " + floater.id +
+                                " has no mooring lines");
   }
   hydro::MorisonParams hp;
   hp.members = floater.members;
@@ -98,13 +102,16 @@ MooringStiffness mooring_stiffness(const cases::CaseSpec& spec, const floaters::
       s.dof = j;
       s.offset = d;
       const std::string where = std::string(kDofNames[j]) + " " + num(d) + (j < 3 ? " m" : " deg");
-      s.load = line_load(lines, displaced(out.datum, ref, j, j < 3 ? d : d * kDeg), ref, &s.tensions, where);
+      s.load = line_load(lines, displaced(out.datum, ref, j, j < 3 ? d : d * kDeg), ref,
+                         &s.tensions, where);
       s.restoring = s.load - out.datum_load;
       out.sweep.push_back(std::move(s));
     }
     const double h = j < 3 ? options.fd_step_m : options.fd_step_rad;
-    const Vector6d plus = line_load(lines, displaced(out.datum, ref, j, h), ref, nullptr, kDofNames[j]);
-    const Vector6d minus = line_load(lines, displaced(out.datum, ref, j, -h), ref, nullptr, kDofNames[j]);
+    const Vector6d plus =
+        line_load(lines, displaced(out.datum, ref, j, h), ref, nullptr, kDofNames[j]);
+    const Vector6d minus =
+        line_load(lines, displaced(out.datum, ref, j, -h), ref, nullptr, kDofNames[j]);
     out.stiffness.col(j) = -(plus - minus) / (2.0 * h);
   }
   return out;

@@ -42,19 +42,19 @@ struct OffsetSweepOptions {
 };
 
 struct StaticOffset {
-  int dof = 0;          // 0 surge .. 5 yaw
-  double offset = 0.0;  // [m] or [deg]
+  int dof = 0;                                        // 0 surge .. 5 yaw
+  double offset = 0.0;                                // [m] or [deg]
   body::Vector6d load = body::Vector6d::Zero();       // lines' load on the body [N, N m]
   body::Vector6d restoring = body::Vector6d::Zero();  // load - datum load
   std::vector<double> tensions;                       // fairlead tension per line [N]
 };
 
 struct MooringStiffness {
-  body::Pose datum;                  // static equilibrium of body and lines (or the design pose)
+  body::Pose datum;  // static equilibrium of body and lines (or the design pose)
   body::Vector6d datum_load = body::Vector6d::Zero();
-  std::vector<std::string> lines;    // line names, in tension order
-  std::vector<double> pretensions;   // at the datum [N]
-  std::vector<StaticOffset> sweep;   // DoF-major, offsets in the given order
+  std::vector<std::string> lines;   // line names, in tension order
+  std::vector<double> pretensions;  // at the datum [N]
+  std::vector<StaticOffset> sweep;  // DoF-major, offsets in the given order
   // K [N/m, N/rad; N m/m, N m/rad] about P, basin axes: rows Fx..Mz, columns surge..yaw.
   body::Matrix6d stiffness = body::Matrix6d::Zero();
 };
@@ -65,7 +65,8 @@ body::Matrix6d symmetric_stiffness(const MooringStiffness& k);
 // The offset test of the case's floater (which must have lines). Throws
 // std::invalid_argument for bad options or a floater without lines, std::runtime_error when
 // the equilibrium or a line's static solve fails (naming the DoF and offset).
-MooringStiffness mooring_stiffness(const cases::CaseSpec& spec, const floaters::FloaterSpec& floater,
+MooringStiffness mooring_stiffness(const cases::CaseSpec& spec,
+                                   const floaters::FloaterSpec& floater,
                                    const OffsetSweepOptions& options = {},
                                    const CoupledOptions& coupled = {});
 

@@ -109,8 +109,10 @@ TEST(StaticOffsets, OneLineMatchesTheElasticCatenaryAtEveryOffset) {
     const double h = -s.load[0], v = -s.load[2];
     EXPECT_CLOSE(h, cat.horizontal_tension, kCatenaryRelN80, 0.0) << "surge " << s.offset;
     EXPECT_CLOSE(v, cat.fairlead_vertical, kCatenaryRelN80, 0.0) << "surge " << s.offset;
-    EXPECT_CLOSE(s.tensions[0], cat.fairlead_tension(), kCatenaryRelN80, 0.0) << "surge " << s.offset;
-    worst = std::max({worst, std::abs(h / cat.horizontal_tension - 1.0), std::abs(v / cat.fairlead_vertical - 1.0)});
+    EXPECT_CLOSE(s.tensions[0], cat.fairlead_tension(), kCatenaryRelN80, 0.0)
+        << "surge " << s.offset;
+    worst = std::max({worst, std::abs(h / cat.horizontal_tension - 1.0),
+                      std::abs(v / cat.fairlead_vertical - 1.0)});
     ++checked;
   }
   EXPECT_EQ(checked, 8);
@@ -142,7 +144,8 @@ TEST(MooringOnly, SlowSurgeFollowsTheCatenary) {
     const bm::CatenarySolution cat = catenary_at(c.horizontal_span + (*surge)[i]);
     worst = std::max(worst, std::abs((*tension)[i] / cat.fairlead_tension() - 1.0));
   }
-  std::cout << "measured: worst relative tension error against the quasi-static catenary " << worst << "\n";
+  std::cout << "measured: worst relative tension error against the quasi-static catenary " << worst
+            << "\n";
   EXPECT_LT(worst, kQuasiStaticRel);
   // The last node is the fairlead.
   const double x_end = out.find("node.ML1.40.x")->back();
@@ -177,7 +180,8 @@ TEST(MooringStiffness, PaperMooringIsSymmetricPositiveDefiniteAndMatchesItsSweep
   // [a x b]x). So the rotational block is symmetric up to that known term, and K minus it is
   // the symmetric stiffness of the lines' potential.
   const Vector3d m0 = k.datum_load.tail<3>();
-  const Eigen::Matrix3d anti = 0.5 * (m.bottomRightCorner<3, 3>() - m.bottomRightCorner<3, 3>().transpose());
+  const Eigen::Matrix3d anti =
+      0.5 * (m.bottomRightCorner<3, 3>() - m.bottomRightCorner<3, 3>().transpose());
   std::cout << "measured: datum moment " << m0.transpose() << " N m\n";
   EXPECT_LT((anti - 0.5 * basintwin::body::skew(m0)).cwiseAbs().maxCoeff(), kSymmetryRel * scale);
   basintwin::body::Matrix6d sym = m;

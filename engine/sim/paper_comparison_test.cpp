@@ -39,8 +39,8 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <tuple>
 #include <string>
+#include <tuple>
 
 #include "engine/analysis/decomposition.hpp"
 #include "engine/analysis/metrics.hpp"
@@ -162,16 +162,16 @@ constexpr double kPinRel = 1e-6;
 TEST(PaperComparison, RegressionPinOfTheEnginesFigures) {
   const Figures& f = figures();
   const std::map<std::string, double> f11 = {
-      {"surge sub/odd", 0.167707971},          {"pitch sub/odd", 0.375421584},
-      {"surge super/odd", 0.0387528669},       {"surge free packet/odd", 0.0387993225},
-      {"surge free packet delay [s]", 5.25},   {"back/front odd tension", 4.56432295},
-      {"front sub/odd tension", 0.304828405},  {"odd surge peak [m]", 0.0766817562},
+      {"surge sub/odd", 0.167707971},         {"pitch sub/odd", 0.375421584},
+      {"surge super/odd", 0.0387528669},      {"surge free packet/odd", 0.0387993225},
+      {"surge free packet delay [s]", 5.25},  {"back/front odd tension", 4.56432295},
+      {"front sub/odd tension", 0.304828405}, {"odd surge peak [m]", 0.0766817562},
       {"odd pitch peak [deg]", 3.27053293}};
   const std::map<std::string, double> f14 = {
-      {"surge sub/odd", 0.219135001},          {"pitch sub/odd", 0.313219481},
-      {"surge super/odd", 0.0568858085},       {"surge free packet/odd", 0.0598111186},
-      {"surge free packet delay [s]", 4.89},   {"back/front odd tension", 4.15922345},
-      {"front sub/odd tension", 0.24418737},   {"odd surge peak [m]", 0.123418745},
+      {"surge sub/odd", 0.219135001},        {"pitch sub/odd", 0.313219481},
+      {"surge super/odd", 0.0568858085},     {"surge free packet/odd", 0.0598111186},
+      {"surge free packet delay [s]", 4.89}, {"back/front odd tension", 4.15922345},
+      {"front sub/odd tension", 0.24418737}, {"odd surge peak [m]", 0.123418745},
       {"odd pitch peak [deg]", 4.07924646}};
   for (const auto& [name, pins, got] :
        {std::tuple{"F11", &f11, &f.f11}, std::tuple{"F14", &f14, &f.f14}}) {

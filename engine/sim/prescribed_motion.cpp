@@ -95,7 +95,8 @@ MotionState PrescribedMotion::at(double t) const {
   return out;
 }
 
-BodyMotion body_motion(const MotionState& s, const body::Pose& datum, const Vector3d& reference_point) {
+BodyMotion body_motion(const MotionState& s, const body::Pose& datum,
+                       const Vector3d& reference_point) {
   const double roll = s.q[3], pitch = s.q[4], yaw = s.q[5];
   const Eigen::Matrix3d rz = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::Matrix3d ry = Eigen::AngleAxisd(pitch, Vector3d::UnitY()).toRotationMatrix();
@@ -112,8 +113,8 @@ BodyMotion body_motion(const MotionState& s, const body::Pose& datum, const Vect
   const Vector3d w_z = s.dq[5] * ez;
   const Vector3d w_zy = w_z + s.dq[4] * ey;
   const Vector3d omega = w_zy + s.dq[3] * ex;
-  const Vector3d alpha = s.ddq[5] * ez + s.ddq[4] * ey + s.dq[4] * w_z.cross(ey) +
-                         s.ddq[3] * ex + s.dq[3] * w_zy.cross(ex);
+  const Vector3d alpha = s.ddq[5] * ez + s.ddq[4] * ey + s.dq[4] * w_z.cross(ey) + s.ddq[3] * ex +
+                         s.dq[3] * w_zy.cross(ex);
   const Vector3d arm = out.pose.position - p;  // from P to the body frame's origin
   out.twist.angular = omega;
   out.twist.linear = s.dq.head<3>() + omega.cross(arm);

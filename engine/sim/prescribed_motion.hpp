@@ -44,10 +44,11 @@ class PrescribedMotion {
   MotionState at(double t) const;
 
   // The body's motion at time t for the datum pose and the reference point (body frame) [m].
-  BodyMotion body_at(double t, const body::Pose& datum, const Eigen::Vector3d& reference_point) const;
+  BodyMotion body_at(double t, const body::Pose& datum,
+                     const Eigen::Vector3d& reference_point) const;
 
  private:
-  struct Spline {  // natural cubic spline through (time_, y)
+  struct Spline {              // natural cubic spline through (time_, y)
     std::vector<double> y, m;  // values and second derivatives at the knots
   };
   cases::MotionSpec spec_;

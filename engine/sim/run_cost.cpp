@@ -126,15 +126,15 @@ RunCost estimate_cost(const cases::CaseSpec& spec) {
   cost.bytes = cost.output_bytes + cost.wave_bytes;
   const double kinematics_samples = spec.duration / CoupledOptions{}.kinematics_interval;
   const bool free_waves = spec.wave.generation != cases::Generation::kIdeal;
-  cost.seconds = kSecondsPerPairProduct * static_cast<double>(cost.anchors) * pair_products +
-                 (free_waves ? kSecondsPerFreeWavePair * pair_products : 0.0) +
-                 kSecondsPerKinematicsBin * kinematics_samples * static_cast<double>(strips) *
-                     static_cast<double>(cost.bins) +
-                 kSecondsPerKinematicsComponent * kinematics_samples *
-                     static_cast<double>(strips) * n +
-                 kSecondsPerSeriesBin * static_cast<double>(cost.samples_per_channel) *
-                     static_cast<double>(spec.gauges.size()) * static_cast<double>(cost.bins) +
-                 kSecondsPerStep * static_cast<double>(cost.steps);
+  cost.seconds =
+      kSecondsPerPairProduct * static_cast<double>(cost.anchors) * pair_products +
+      (free_waves ? kSecondsPerFreeWavePair * pair_products : 0.0) +
+      kSecondsPerKinematicsBin * kinematics_samples * static_cast<double>(strips) *
+          static_cast<double>(cost.bins) +
+      kSecondsPerKinematicsComponent * kinematics_samples * static_cast<double>(strips) * n +
+      kSecondsPerSeriesBin * static_cast<double>(cost.samples_per_channel) *
+          static_cast<double>(spec.gauges.size()) * static_cast<double>(cost.bins) +
+      kSecondsPerStep * static_cast<double>(cost.steps);
   return cost;
 }
 

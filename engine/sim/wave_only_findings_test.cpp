@@ -80,11 +80,11 @@ Findings wave_only_findings(const char* crest_name, const char* trough_name) {
   f.total_peak = peak(x0);
   f.sub_ratio = peak(parts.even_sub) / f.odd_peak;
   f.super_ratio = peak(parts.even_super) / f.odd_peak;
-  std::printf("%s/%s at WG9: odd peak %.9g m, total peak %.9g m, even_sub %.9g, even_super %.9g of odd\n",
-              crest_name, trough_name, f.odd_peak, f.total_peak, f.sub_ratio, f.super_ratio);
+  std::printf(
+      "%s/%s at WG9: odd peak %.9g m, total peak %.9g m, even_sub %.9g, even_super %.9g of odd\n",
+      crest_name, trough_name, f.odd_peak, f.total_peak, f.sub_ratio, f.super_ratio);
   return f;
 }
-
 
 const Findings& f11() {
   static const Findings f = wave_only_findings("F11", "F11i");

@@ -4,8 +4,8 @@
 #include <stdexcept>
 
 #include "engine/waves/dispersion.hpp"
-#include "engine/waves/interrupt.hpp"
 #include "engine/waves/focused_group.hpp"
+#include "engine/waves/interrupt.hpp"
 
 namespace basintwin::sim {
 namespace {
@@ -43,8 +43,8 @@ WaveModelInputs wave_model_inputs(const cases::CaseSpec& spec) {
     p.n_directions = w.n_directions;
     in.components = waves::focused_group_components(p, in.basin);
   } else if (w.type == cases::WaveType::kRegular) {
-    in.components = waves::regular_wave_components(w.height, w.period, w.direction_deg,
-                                                   w.phase_deg, in.basin);
+    in.components =
+        waves::regular_wave_components(w.height, w.period, w.direction_deg, w.phase_deg, in.basin);
   } else if (w.type == cases::WaveType::kComponents) {
     // User components, each shifted by the run's phase psi (docs/conventions.md).
     constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -72,8 +72,8 @@ void append_wave_channels(const cases::CaseSpec& spec, const waves::WaveField* f
   for (const auto& name : spec.gauges) {
     const cases::Gauge* gauge = spec.basin.find_gauge(name);
     if (gauge == nullptr || !gauge->present) {
-      throw std::invalid_argument("gauges: \"" + name + "\" is not a gauge with a position in basin " +
-                                  spec.basin.id);
+      throw std::invalid_argument("gauges: \"" + name +
+                                  "\" is not a gauge with a position in basin " + spec.basin.id);
     }
     out.names.push_back("eta." + name);
     out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt, n)
@@ -97,8 +97,7 @@ RunOutput run_wave_only(const cases::CaseSpec& spec, const RunControl& control) 
   check_cancelled(control);
   const waves::InterruptScope interrupt(interrupt_hook(control));
   const auto field = make_wave_field(spec);
-  const bool has_paddle =
-      field != nullptr && spec.wave.generation != cases::Generation::kIdeal;
+  const bool has_paddle = field != nullptr && spec.wave.generation != cases::Generation::kIdeal;
   // Work units: the precomputation counts as one, then one per gauge and the paddle.
   const double units = 1.0 + static_cast<double>(spec.gauges.size()) + (has_paddle ? 1.0 : 0.0);
   double done = 1.0;

@@ -20,8 +20,8 @@ std::unique_ptr<PointTrack> WaveKinematics::track(std::size_t) const { return nu
 void WaveKinematics::sample_tracked(std::span<const Eigen::Vector3d> points, double t, PointTrack*,
                                     std::span<KinematicsSample> out) const {
   if (out.size() != points.size()) {
-    throw std::invalid_argument("sample_tracked: " + std::to_string(out.size()) +
-                                " outputs for " + std::to_string(points.size()) + " points");
+    throw std::invalid_argument("sample_tracked: " + std::to_string(out.size()) + " outputs for " +
+                                std::to_string(points.size()) + " points");
   }
   for (std::size_t i = 0; i < points.size(); ++i) out[i] = sample(points[i], t);
 }

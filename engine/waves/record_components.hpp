@@ -3,7 +3,8 @@
 //
 // The record eta_n, n = 0 .. N-1, sampled every dt from run time t0, is expanded by its
 // discrete Fourier transform X_j = sum_n eta_n exp(-2 pi i j n / N): for 0 < j < N/2
-//   eta(t) = sum_j a_j cos(omega_j (t - t0) + arg X_j),  a_j = 2 |X_j| / N,  omega_j = 2 pi j / (N dt),
+//   eta(t) = sum_j a_j cos(omega_j (t - t0) + arg X_j),  a_j = 2 |X_j| / N,  omega_j = 2 pi j / (N
+//   dt),
 // which reproduces the record exactly at its samples (the mean and, for even N, the Nyquist
 // bin aside) and repeats with period N dt. In the engine's convention (linear_component.hpp)
 // each bin is a component travelling in the given direction with phase
@@ -32,7 +33,7 @@ struct RecordComponentsOptions {
   // Band of the kept bins [Hz]: f_min_hz <= f_j <= f_max_hz (0 < f_j < Nyquist always).
   double f_min_hz = 0.0;
   double f_max_hz = std::numeric_limits<double>::infinity();
-  double depth = 3.0;    // still water depth h [m], > 0
+  double depth = 3.0;     // still water depth h [m], > 0
   double gravity = 9.81;  // g [m/s^2]
   // Throws std::invalid_argument naming the field, its value and the allowed range.
   void validate() const;

@@ -56,8 +56,8 @@ RecordSetup make_setup(double direction_deg) {
 double closed_form(const std::vector<LinearComponent>& cs, double x, double y, double t) {
   double eta = 0.0;
   for (const auto& c : cs) {
-    eta += c.amplitude *
-           std::cos(c.k * (x * std::cos(c.direction) + y * std::sin(c.direction)) - c.omega * t + c.phase);
+    eta += c.amplitude * std::cos(c.k * (x * std::cos(c.direction) + y * std::sin(c.direction)) -
+                                  c.omega * t + c.phase);
   }
   return eta;
 }
@@ -67,7 +67,8 @@ double wrapped(double a) { return std::remainder(a, 2.0 * kPi); }
 void round_trip(double direction_deg) {
   const RecordSetup s = make_setup(direction_deg);
   std::vector<double> eta(s.n);
-  for (std::size_t i = 0; i < s.n; ++i) eta[i] = closed_form(s.components, s.x0, s.y0, s.t0 + i * s.dt);
+  for (std::size_t i = 0; i < s.n; ++i)
+    eta[i] = closed_form(s.components, s.x0, s.y0, s.t0 + i * s.dt);
 
   RecordComponentsOptions o;
   o.x = s.x0;
@@ -88,7 +89,8 @@ void round_trip(double direction_deg) {
     if (next < s.bins.size() && static_cast<int>(j) == s.bins[next]) {
       const LinearComponent& want = s.components[next];
       EXPECT_NEAR(g.amplitude, want.amplitude, kRoundTrip * a_max) << "bin " << j;
-      EXPECT_NEAR(wrapped(g.phase - want.phase), 0.0, kRoundTrip / want.amplitude * a_max) << "bin " << j;
+      EXPECT_NEAR(wrapped(g.phase - want.phase), 0.0, kRoundTrip / want.amplitude * a_max)
+          << "bin " << j;
       ++next;
     } else {
       EXPECT_LT(g.amplitude, kRoundTrip * a_max) << "bin " << j << " should be empty";
@@ -117,7 +119,8 @@ TEST(RecordComponents, RoundTripWithAnObliqueDirection) { round_trip(20.0); }
 TEST(RecordComponents, BandLimitsKeepOnlyTheBinsInside) {
   const RecordSetup s = make_setup(0.0);
   std::vector<double> eta(s.n);
-  for (std::size_t i = 0; i < s.n; ++i) eta[i] = closed_form(s.components, s.x0, s.y0, s.t0 + i * s.dt);
+  for (std::size_t i = 0; i < s.n; ++i)
+    eta[i] = closed_form(s.components, s.x0, s.y0, s.t0 + i * s.dt);
   RecordComponentsOptions o;
   o.f_min_hz = 0.29;
   o.f_max_hz = 1.01;
@@ -145,7 +148,8 @@ TEST(RecordComponents, ErrorsNameTheProblem) {
     components_from_record(eta, 0.05, o);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("record.direction_deg = 95"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("record.direction_deg = 95"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -468,8 +468,8 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         auto& lattice = nodes[bin];
         if (lattice.empty()) lattice.assign(2 * half[bin] + 1, Complex(0.0, 0.0));
         // Spread when the batch is full (its phasors e^{i K . x_c} by one vector sincos).
-        pending.push_back(Pending{a, t - base, k_x * x_c + k_y * y_c,
-                                  lattice.data() + (base + half[bin])});
+        pending.push_back(
+            Pending{a, t - base, k_x * x_c + k_y * y_c, lattice.data() + (base + half[bin])});
         if (pending.size() == kPendingBatch) spread_pending();
         ++st.lattice_waves;
         lattice_amplitude_sum += abs_a;

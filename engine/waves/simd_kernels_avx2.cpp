@@ -195,11 +195,11 @@ void first_order_sums(const FirstOrderCells& cells, double x, double y, double t
     Batch c(0.0), s(0.0), xc(0.0), yc(0.0), xs(0.0), ys(0.0);
     for (std::size_t d = 0; d < cells.n_directions; ++d) {
       const std::size_t i = d * nf + f;
-      const Batch phase = xsimd::fma(
-          Batch::load_unaligned(cells.kx + i), vx,
-          xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
-                     xsimd::fnma(Batch::load_unaligned(cells.omega + i), vt,
-                                 Batch::load_unaligned(cells.phase + i))));
+      const Batch phase =
+          xsimd::fma(Batch::load_unaligned(cells.kx + i), vx,
+                     xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
+                                xsimd::fnma(Batch::load_unaligned(cells.omega + i), vt,
+                                            Batch::load_unaligned(cells.phase + i))));
       Batch sn, cs;
       if (short_sincos) {
         sincos4_short(phase, sn, cs);
@@ -320,18 +320,16 @@ void pair_sums_row(const PairSumRow& in, double* out) {
   }
 }
 
-void first_order_phasors(const FirstOrderCells& cells, double x, double y, double* pr,
-                         double* pi) {
+void first_order_phasors(const FirstOrderCells& cells, double x, double y, double* pr, double* pi) {
   const std::size_t n = cells.n_directions * cells.n_freq;  // a multiple of the lanes
   const Batch vx(x), vy(y);
-  const double bound = cells.max_abs_kx * __builtin_fabs(x) +
-                       cells.max_abs_ky * __builtin_fabs(y) + cells.max_abs_phase;
+  const double bound = cells.max_abs_kx * __builtin_fabs(x) + cells.max_abs_ky * __builtin_fabs(y) +
+                       cells.max_abs_phase;
   const bool short_sincos = bound <= 0.5 * kSincosVectorLimit;
   for (std::size_t i = 0; i < n; i += kLanes) {
-    const Batch phase =
-        xsimd::fma(Batch::load_unaligned(cells.kx + i), vx,
-                   xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
-                              Batch::load_unaligned(cells.phase + i)));
+    const Batch phase = xsimd::fma(Batch::load_unaligned(cells.kx + i), vx,
+                                   xsimd::fma(Batch::load_unaligned(cells.ky + i), vy,
+                                              Batch::load_unaligned(cells.phase + i)));
     Batch sn, cs;
     if (short_sincos) {
       sincos4_short(phase, sn, cs);

@@ -151,9 +151,12 @@ void WaveField::PairTable::coef_rows(int fa, double* out) const {
       const SecondOrderTerm* terms[2] = {&kern.sum, &kern.difference};
       const Depth* depths[2] = {&dsum[e], &ddiff[e]};
       for (int t = 0; t < 2; ++t) {
-        const double values[7] = {terms[t]->eta.real(),       terms[t]->eta.imag(),
-                                  terms[t]->potential.real(), terms[t]->potential.imag(),
-                                  depths[t]->k,               depths[t]->e2,
+        const double values[7] = {terms[t]->eta.real(),
+                                  terms[t]->eta.imag(),
+                                  terms[t]->potential.real(),
+                                  terms[t]->potential.imag(),
+                                  depths[t]->k,
+                                  depths[t]->e2,
                                   depths[t]->inv};
         for (int v = 0; v < 7; ++v) c[(7 * t + v) * lp + j] = values[v];
       }
@@ -332,8 +335,13 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       for (std::size_t f = 0; f < nf; ++f) {
         for (std::size_t n = freq_first_[f]; n < freq_first_[f + 1]; ++n) {
           const std::size_t c = dir[n] * nfp + f;
-          const double values[7] = {kx_[n],          ky_[n],          phase_[n], omega_bin_[n],
-                                    abs_amp_[n], abs_amp_[n] * kx_[n], abs_amp_[n] * ky_[n]};
+          const double values[7] = {kx_[n],
+                                    ky_[n],
+                                    phase_[n],
+                                    omega_bin_[n],
+                                    abs_amp_[n],
+                                    abs_amp_[n] * kx_[n],
+                                    abs_amp_[n] * ky_[n]};
           for (int q = 0; q < 7; ++q) first_cells_[q * cells + c] = values[q];
           for (int q = 0; q < 4; ++q) first_max_[q] = std::max(first_max_[q], std::abs(values[q]));
         }
@@ -400,8 +408,7 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
         total += static_cast<std::size_t>(pt.nq) * kCoefs *
                  PairTable::padded(static_cast<std::size_t>(pt.nf - fa - 1));
       }
-      if (total * sizeof(double) <= PairTable::kMaxCoefBytes &&
-          detail::pair_coef_table_allowed()) {
+      if (total * sizeof(double) <= PairTable::kMaxCoefBytes && detail::pair_coef_table_allowed()) {
         pt.coef.assign(total, 0.0);
         for (int fa = 0; fa + 1 < pt.nf; ++fa) pt.coef_rows(fa, pt.coef.data() + pt.coef_first[fa]);
       }
@@ -849,8 +856,8 @@ std::unique_ptr<PointTrack> WaveField::track(std::size_t n_points) const {
   return tr;
 }
 
-void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t,
-                               PointTrack* track, std::span<KinematicsSample> out) const {
+void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t, PointTrack* track,
+                               std::span<KinematicsSample> out) const {
   auto* tr = dynamic_cast<Track*>(track);
   if (track != nullptr && (tr == nullptr || tr->owner != this)) {
     throw std::invalid_argument("sample_tracked: the track was made by another wave model");
@@ -875,9 +882,18 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
   }
   const std::size_t cells = tr->cells;
   const double* c = first_cells_.data();
-  const detail::FirstOrderCells grid{c,          c + cells,     c + 2 * cells, c + 3 * cells,
-                                     c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
-                                     first_nf_,  first_max_[0], first_max_[1], first_max_[2],
+  const detail::FirstOrderCells grid{c,
+                                     c + cells,
+                                     c + 2 * cells,
+                                     c + 3 * cells,
+                                     c + 4 * cells,
+                                     c + 5 * cells,
+                                     c + 6 * cells,
+                                     first_nd_,
+                                     first_nf_,
+                                     first_max_[0],
+                                     first_max_[1],
+                                     first_max_[2],
                                      first_max_[3]};
   thread_local std::vector<double> sums;
   sums.resize(detail::kFirstOrderSums * first_nf_);
@@ -893,14 +909,14 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
     const double dx = x - tr->x[i], dy = y - tr->y[i];
     const bool moved = dx != 0.0 || dy != 0.0;
     const double angle = first_max_[0] * std::abs(dx) + first_max_[1] * std::abs(dy);
-    if (tr->since_exact[i] < 0 || (moved && (tr->since_exact[i] >= kTrackResync ||
-                                             !(angle <= detail::kTrackMaxAngle)))) {
+    if (tr->since_exact[i] < 0 ||
+        (moved && (tr->since_exact[i] >= kTrackResync || !(angle <= detail::kTrackMaxAngle)))) {
       detail::first_order_phasors(grid, x, y, pr, pi);
       tr->x[i] = x;
       tr->y[i] = y;
       tr->since_exact[i] = 0;
-      detail::tracked_first_order_sums(grid, false, 0.0, 0.0, tr->wr.data(), tr->wi.data(), pr,
-                                       pi, sums.data());
+      detail::tracked_first_order_sums(grid, false, 0.0, 0.0, tr->wr.data(), tr->wi.data(), pr, pi,
+                                       sums.data());
     } else {
       detail::tracked_first_order_sums(grid, moved, dx, dy, tr->wr.data(), tr->wi.data(), pr, pi,
                                        sums.data());
@@ -991,9 +1007,18 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
     lane_sums.resize(detail::kFirstOrderSums * first_nf_);
     const std::size_t cells = first_nd_ * first_nf_;
     const double* c = first_cells_.data();
-    const detail::FirstOrderCells grid{c,          c + cells,     c + 2 * cells, c + 3 * cells,
-                                       c + 4 * cells, c + 5 * cells, c + 6 * cells, first_nd_,
-                                       first_nf_,  first_max_[0], first_max_[1], first_max_[2],
+    const detail::FirstOrderCells grid{c,
+                                       c + cells,
+                                       c + 2 * cells,
+                                       c + 3 * cells,
+                                       c + 4 * cells,
+                                       c + 5 * cells,
+                                       c + 6 * cells,
+                                       first_nd_,
+                                       first_nf_,
+                                       first_max_[0],
+                                       first_max_[1],
+                                       first_max_[2],
                                        first_max_[3]};
     if (first_sums == nullptr) {
       detail::first_order_sums(grid, x, y, t, lane_sums.data());
@@ -1005,8 +1030,12 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
     const std::size_t nf = first_nf_;
     for (std::size_t f = 0; f < n_freq; ++f) {
       const double gw = first_g_over_omega_[f], k = unique_k_[f];
-      sums[f] = FrequencySums{l[f],           gw * l[2 * nf + f], gw * l[3 * nf + f],
-                              gw * k * l[nf + f], l[4 * nf + f],  l[5 * nf + f],
+      sums[f] = FrequencySums{l[f],
+                              gw * l[2 * nf + f],
+                              gw * l[3 * nf + f],
+                              gw * k * l[nf + f],
+                              l[4 * nf + f],
+                              l[5 * nf + f],
                               k * l[f]};
       eta1 += sums[f].cr;
     }
@@ -1067,8 +1096,7 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
     }
     double k1[7];
     const detail::FrequencyProfiles freq{first_k_.data(), first_depth_factor_.data(),
-                                         first_e2kh_.data(), first_g_over_omega_.data(),
-                                         first_nf_};
+                                         first_e2kh_.data(), first_g_over_omega_.data(), first_nf_};
     detail::first_order_profiles(freq, first_sums, ze, h, g, rho, k1);
     u1 = Eigen::Vector3d(k1[0], k1[1], k1[2]);
     a1 = Eigen::Vector3d(k1[3], k1[4], k1[5]);

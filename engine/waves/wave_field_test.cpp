@@ -300,10 +300,12 @@ TEST(WaveField, FirstOrderKinematicsAreTheAiryComponentSums) {
   // frequencies), second order off. Tolerance: 1e-12 of the sum of the terms' magnitudes.
   const bw::Basin basin;
   const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 7, 81), basin);
-  const bw::WaveField w(components, basin, options(bw::Generation::kIdeal, false, bw::Stretching::kVertical));
+  const bw::WaveField w(components, basin,
+                        options(bw::Generation::kIdeal, false, bw::Stretching::kVertical));
   const double h = basin.depth, g = w.options().gravity, rho = w.options().water_density;
-  for (const Eigen::Vector3d& q : {Eigen::Vector3d(7.73, 15.0, -0.4), Eigen::Vector3d(3.0, 11.0, -2.5),
-                                   Eigen::Vector3d(20.0, 19.0, -0.05)}) {
+  for (const Eigen::Vector3d& q :
+       {Eigen::Vector3d(7.73, 15.0, -0.4), Eigen::Vector3d(3.0, 11.0, -2.5),
+        Eigen::Vector3d(20.0, 19.0, -0.05)}) {
     for (const double t : {0.0, 29.1, 30.0, 57.3}) {
       double eta = 0.0, p = 0.0, eta_scale = 0.0, p_scale = 0.0;
       Eigen::Vector3d u = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
@@ -317,8 +319,8 @@ TEST(WaveField, FirstOrderKinematicsAreTheAiryComponentSums) {
         const Eigen::Vector3d dir(std::cos(c.direction), std::sin(c.direction), 0.0);
         eta += c.amplitude * std::cos(chi);
         u += horizontal * std::cos(chi) * dir + Eigen::Vector3d(0, 0, vertical * std::sin(chi));
-        a += c.omega * (horizontal * std::sin(chi) * dir -
-                        Eigen::Vector3d(0, 0, vertical * std::cos(chi)));
+        a += c.omega *
+             (horizontal * std::sin(chi) * dir - Eigen::Vector3d(0, 0, vertical * std::cos(chi)));
         p += rho * g * c.amplitude * ch / std::cosh(c.k * h) * std::cos(chi);
         eta_scale += c.amplitude;
         u_scale += horizontal + vertical;
@@ -387,7 +389,8 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
       const bw::detail::ScalarKernelsScope scalar;
       ws.prepare_points(anchors);
     }
-    const bw::WaveField linear(components, basin, options(bw::Generation::kFlap, false, stretching));
+    const bw::WaveField linear(components, basin,
+                               options(bw::Generation::kFlap, false, stretching));
     // Without the coefficient table (as a sea whose table would pass 64 MB): the same rows
     // written per frequency as each point needs them, the same samples bit for bit.
     std::unique_ptr<bw::WaveField> rows;
@@ -419,8 +422,8 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
     }
     double scale[8] = {};  // eta, u (3), a (3), p: the largest magnitudes
     auto values = [](const bw::KinematicsSample& k) {
-      return std::array<double, 8>{k.elevation,       k.velocity.x(),     k.velocity.y(),
-                                   k.velocity.z(),    k.acceleration.x(), k.acceleration.y(),
+      return std::array<double, 8>{k.elevation,        k.velocity.x(),     k.velocity.y(),
+                                   k.velocity.z(),     k.acceleration.x(), k.acceleration.y(),
                                    k.acceleration.z(), k.dynamic_pressure};
     };
     for (const auto& k : slow) {
@@ -436,7 +439,7 @@ TEST(WaveField, SimdKernelsAgreeWithTheScalarLoopsToRoundOff) {
         EXPECT_LE(std::abs(a[i] - b[i]), 1e-13 * scale[i]) << "sample " << n << " quantity " << i;
       }
     }
-    EXPECT_GT(wet, 12);  // most samples are wet: the kinematics were compared
+    EXPECT_GT(wet, 12);         // most samples are wet: the kinematics were compared
     EXPECT_GT(scale[1], 0.01);  // and they are not small (m/s)
   }
   // The gauge series (rotating phasors in lanes, re-anchored every 1024 samples as the scalar
@@ -503,8 +506,7 @@ TEST(WaveField, TrackedPointsAgreeWithSampleWithinTheirBound) {
     for (std::size_t i = 0; i < base.size(); ++i) {
       const double ph = 0.7 * static_cast<double>(i);
       pts[i] = base[i] + Eigen::Vector3d(0.05 * std::sin(2.8 * t + ph) + 0.002 * t,
-                                         0.05 * std::cos(3.1 * t + ph),
-                                         0.03 * std::sin(2.5 * t));
+                                         0.05 * std::cos(3.1 * t + ph), 0.03 * std::sin(2.5 * t));
       if (j % 97 == 50) pts[i].x() += 0.3;  // a jump: exact re-evaluation
     }
     const int repeats = j % 50 == 0 ? 2 : 1;  // the same positions twice (no rotation)
@@ -538,9 +540,9 @@ TEST(WaveField, TrackedPointsAgreeWithSampleWithinTheirBound) {
     EXPECT_EQ(values(tracked[i]), values(w.sample(pts[i], 30.0)));
   }
   // A track of another size or of another field is refused.
-  EXPECT_THROW(w.sample_tracked(std::span(pts).first(2), 30.0, track.get(),
-                                std::span(tracked).first(2)),
-               std::invalid_argument);
+  EXPECT_THROW(
+      w.sample_tracked(std::span(pts).first(2), 30.0, track.get(), std::span(tracked).first(2)),
+      std::invalid_argument);
   const bw::WaveField other(components, basin, options(bw::Generation::kFlap));
   EXPECT_THROW(other.sample_tracked(pts, 30.0, track.get(), tracked), std::invalid_argument);
 }

@@ -184,8 +184,7 @@ SubmitPairRequest from_proto(const v1::SubmitPairRequest& request) {
 SubmitSweepRequest from_proto(const v1::SubmitSweepRequest& request) {
   SubmitSweepRequest out;
   out.base_spec_json = request.base_spec_json();
-  out.steepness_scales.assign(request.steepness_scales().begin(),
-                              request.steepness_scales().end());
+  out.steepness_scales.assign(request.steepness_scales().begin(), request.steepness_scales().end());
   out.spreading_deg.assign(request.spreading_deg().begin(), request.spreading_deg().end());
   out.tp_s.assign(request.tp_s().begin(), request.tp_s().end());
   if (!request.phases_deg().empty()) {

@@ -6,10 +6,10 @@
 #include <memory>
 
 #include "engine/cases/catalog.hpp"
-#include "server/bridge/calibration_engine.hpp"
-#include "server/bridge/engine_adapter.hpp"
 #include "server/app/serve_command.hpp"
 #include "server/app/worker_command.hpp"
+#include "server/bridge/calibration_engine.hpp"
+#include "server/bridge/engine_adapter.hpp"
 #include "server/offline/commands.hpp"
 
 #ifndef BASINTWIN_VERSION
@@ -17,8 +17,9 @@
 #endif
 
 int main(int argc, char** argv) {
-  CLI::App app{"BasinTwin server: focused-wave harmonic-separation campaigns as a service.\n"
-               "Offline tools run the engine and the analysis without a server."};
+  CLI::App app{
+      "BasinTwin server: focused-wave harmonic-separation campaigns as a service.\n"
+      "Offline tools run the engine and the analysis without a server."};
   app.set_version_flag("--version", std::string("basintwin-server ") + BASINTWIN_VERSION);
   app.require_subcommand(1);
   namespace bs = basintwin::server;

@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "server/common/log.hpp"
 #include "server/core/service.hpp"
 #include "server/executor/executor.hpp"
-#include "server/common/log.hpp"
 #include "server/executor/workers_executor.hpp"
-#include "server/net/bearer.hpp"
-#include "server/net/listen_address.hpp"
 #include "server/grpc/grpc_server.hpp"
 #include "server/http/http_server.hpp"
+#include "server/net/bearer.hpp"
+#include "server/net/listen_address.hpp"
 #include "server/slurm/slurm_executor.hpp"
 
 namespace basintwin::server {

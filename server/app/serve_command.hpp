@@ -103,8 +103,8 @@ int run_serve(const ServeOptions& options, RunEngine& engine, PairAnalyzer& anal
 
 // Adds `serve` to app; the factories give the engine, analyzer and (optional) catalogue
 // and series analyzer the service runs.
-void register_serve_command(CLI::App& app, EngineFactory make_engine,
-                            AnalyzerFactory make_analyzer, CatalogFactory make_catalog = {},
+void register_serve_command(CLI::App& app, EngineFactory make_engine, AnalyzerFactory make_analyzer,
+                            CatalogFactory make_catalog = {},
                             SeriesAnalyzerFactory make_series = {},
                             CalibrationEngineFactory make_calibration = {});
 

@@ -9,10 +9,10 @@
 
 #include <iostream>
 
-#include "server/bridge/engine_adapter.hpp"
-#include "server/core/test_doubles.hpp"
 #include "server/app/serve_command.hpp"
 #include "server/app/worker_command.hpp"
+#include "server/bridge/engine_adapter.hpp"
+#include "server/core/test_doubles.hpp"
 
 int main(int argc, char** argv) {
   namespace bs = basintwin::server;

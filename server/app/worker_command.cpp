@@ -125,8 +125,15 @@ std::shared_ptr<grpc::ChannelCredentials> credentials(const WorkerOptions& optio
   return grpc::SslCredentials(ssl);
 }
 
-enum class Outcome { kSucceeded, kFailed, kCancelled, kLost, kUnavailable, kGivenBack,
-                     kUnauthenticated };
+enum class Outcome {
+  kSucceeded,
+  kFailed,
+  kCancelled,
+  kLost,
+  kUnavailable,
+  kGivenBack,
+  kUnauthenticated
+};
 
 class Worker {
  public:
@@ -197,10 +204,11 @@ class Worker {
   }
 
   int pull() {
-    log_line("worker", "pulling runs from " + options_.server +
-                           (options_.idle_exit_s > 0
-                                ? " (exit when idle for " + seconds_text(options_.idle_exit_s) + " s)"
-                                : std::string()));
+    log_line("worker",
+             "pulling runs from " + options_.server +
+                 (options_.idle_exit_s > 0
+                      ? " (exit when idle for " + seconds_text(options_.idle_exit_s) + " s)"
+                      : std::string()));
     auto idle_since = Clock::now();
     int executed = 0;
     while (!stop_.stopped()) {
@@ -241,9 +249,9 @@ class Worker {
 
  private:
   void prepare(grpc::ClientContext& context) const {
-    context.set_deadline(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(
-                             static_cast<long>(options_.call_timeout_s * 1000.0)));
+    context.set_deadline(
+        std::chrono::system_clock::now() +
+        std::chrono::milliseconds(static_cast<long>(options_.call_timeout_s * 1000.0)));
     if (!token_.empty()) context.AddMetadata("authorization", "Bearer " + token_);
   }
 
@@ -388,8 +396,9 @@ class Worker {
       return std::nullopt;
     };
     if (const auto outcome = ended()) return *outcome;
-    if (stop_.stopped()) return fail(run_id, lease_id, "the worker was stopped (SIGTERM/SIGINT)",
-                                     true, good_until.load());
+    if (stop_.stopped())
+      return fail(run_id, lease_id, "the worker was stopped (SIGTERM/SIGINT)", true,
+                  good_until.load());
     if (!error.empty()) {
       log_line("worker", name + " FAILED: " + error);
       return fail(run_id, lease_id, error, false, good_until.load());
@@ -397,20 +406,23 @@ class Worker {
 
     // Upload, then complete; the lease is renewed all along.
     std::int64_t samples = 0;
-    for (const auto& channel : output.channels) samples += static_cast<std::int64_t>(channel.values.size());
+    for (const auto& channel : output.channels)
+      samples += static_cast<std::int64_t>(channel.values.size());
     v1::UploadChannelsResponse uploaded;
     grpc::Status status = grpc::Status::OK;
     if (!output.channels.empty()) {  // a run without channels has nothing to upload
-      status = with_retry("UploadChannels", good_until.load(), [&](grpc::ClientContext& call_context) {
-        return upload(call_context, run_id, lease_id, output, &uploaded);
-      });
+      status =
+          with_retry("UploadChannels", good_until.load(), [&](grpc::ClientContext& call_context) {
+            return upload(call_context, run_id, lease_id, output, &uploaded);
+          });
     }
     if (const auto outcome = ended()) return *outcome;
     if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
         status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
       log_line("worker", name + ": the server refused the channels: " + describe(status));
-      return fail(run_id, lease_id, "the server refused the run's channels: " + status.error_message(),
-                  false, good_until.load());
+      return fail(run_id, lease_id,
+                  "the server refused the run's channels: " + status.error_message(), false,
+                  good_until.load());
     }
     if (!status.ok()) return after_refusal(run_id, lease_id, name, "UploadChannels", status);
 
@@ -430,16 +442,20 @@ class Worker {
       status = grpc::Status::OK;  // an earlier try went through; its answer was lost
     }
     if (!status.ok()) return after_refusal(run_id, lease_id, name, "CompleteRun", status);
-    log_line("worker", name + " SUCCEEDED: " + std::to_string(output.channels.size()) +
-                           " channel(s), " + std::to_string(samples) + " samples uploaded, " +
-                           seconds_text(std::round(std::chrono::duration<double>(
-                                                       Clock::now() - started).count() * 10) / 10) +
-                           " s");
+    log_line(
+        "worker",
+        name + " SUCCEEDED: " + std::to_string(output.channels.size()) + " channel(s), " +
+            std::to_string(samples) + " samples uploaded, " +
+            seconds_text(
+                std::round(std::chrono::duration<double>(Clock::now() - started).count() * 10) /
+                10) +
+            " s");
     return Outcome::kSucceeded;
   }
 
-  grpc::Status upload(grpc::ClientContext& context, std::int64_t run_id, const std::string& lease_id,
-                      const RunOutput& output, v1::UploadChannelsResponse* response) {
+  grpc::Status upload(grpc::ClientContext& context, std::int64_t run_id,
+                      const std::string& lease_id, const RunOutput& output,
+                      v1::UploadChannelsResponse* response) {
     auto writer = workers_->UploadChannels(&context, response);
     v1::ChannelUploadChunk chunk;
     chunk.set_run_id(run_id);
@@ -516,10 +532,11 @@ class Worker {
     const std::string name = "run " + std::to_string(run_id);
     if (!status.ok()) return after_refusal(run_id, lease_id, name, "FailRun", status);
     if (give_back) {
-      log_line("worker", name + " given back (now " +
-                             std::string(response.run().state() == v1::RUN_STATE_QUEUED ? "QUEUED"
-                                                                                        : "FAILED") +
-                             ")");
+      log_line(
+          "worker",
+          name + " given back (now " +
+              std::string(response.run().state() == v1::RUN_STATE_QUEUED ? "QUEUED" : "FAILED") +
+              ")");
       return Outcome::kGivenBack;
     }
     return Outcome::kFailed;
@@ -550,7 +567,8 @@ int run_worker(const WorkerOptions& options, RunEngine& engine) {
     }
   }
   if (!(options.poll_s > 0.0 && options.poll_s <= 60.0)) {
-    throw std::invalid_argument("poll-s = " + seconds_text(options.poll_s) + ": must be in (0, 60] s");
+    throw std::invalid_argument("poll-s = " + seconds_text(options.poll_s) +
+                                ": must be in (0, 60] s");
   }
   if (std::getenv("GRPC_VERBOSITY") == nullptr) gpr_set_log_function(quiet_grpc_log);
   // Before any thread starts (gRPC's included), so that every thread inherits the mask.
@@ -577,14 +595,17 @@ void register_worker_command(CLI::App& app, WorkerEngineFactory make_engine) {
   auto* pull = command->add_flag("--pull", options->pull,
                                  "Keep leasing the next QUEUED run until SIGTERM/SIGINT");
   run->excludes(pull);
-  command->add_option("--lease-ttl-s", options->lease_ttl_s,
-                      "Lease TTL to ask for [s] (0: the server's default); renewed every third")
+  command
+      ->add_option("--lease-ttl-s", options->lease_ttl_s,
+                   "Lease TTL to ask for [s] (0: the server's default); renewed every third")
       ->capture_default_str();
-  command->add_option("--idle-exit-s", options->idle_exit_s,
-                      "--pull: exit after this long with nothing to lease [s] (0: never)")
+  command
+      ->add_option("--idle-exit-s", options->idle_exit_s,
+                   "--pull: exit after this long with nothing to lease [s] (0: never)")
       ->capture_default_str();
-  command->add_option("--poll-s", options->poll_s,
-                      "--pull: pause between two LeaseRun calls that found nothing [s]")
+  command
+      ->add_option("--poll-s", options->poll_s,
+                   "--pull: pause between two LeaseRun calls that found nothing [s]")
       ->capture_default_str();
   command->add_option("--call-timeout-s", options->call_timeout_s, "Deadline of one call [s]")
       ->check(CLI::PositiveNumber)

@@ -25,16 +25,16 @@ namespace basintwin::server {
 
 // Exit codes of `worker` (the same numbers as the `basintwin` CLI's where they overlap).
 enum class WorkerExit : int {
-  kSucceeded = 0,     // --run: the run SUCCEEDED; --pull: stopped by a signal or idle
-  kError = 1,         // anything else (a server bug, an unexpected status)
-  kBadOption = 3,     // a bad option value (unreadable token file, bad address)
-  kNotFound = 4,      // --run: no such run
-  kUnavailable = 5,   // the server stayed unreachable until the lease would have expired
-  kRunFailed = 6,     // --run: the engine failed; the run is FAILED with its message
-  kCancelled = 7,     // --run: a user cancelled the run; the worker stopped
-  kLeaseLost = 8,     // --run: the run was not QUEUED, or its lease expired or was refused
+  kSucceeded = 0,        // --run: the run SUCCEEDED; --pull: stopped by a signal or idle
+  kError = 1,            // anything else (a server bug, an unexpected status)
+  kBadOption = 3,        // a bad option value (unreadable token file, bad address)
+  kNotFound = 4,         // --run: no such run
+  kUnavailable = 5,      // the server stayed unreachable until the lease would have expired
+  kRunFailed = 6,        // --run: the engine failed; the run is FAILED with its message
+  kCancelled = 7,        // --run: a user cancelled the run; the worker stopped
+  kLeaseLost = 8,        // --run: the run was not QUEUED, or its lease expired or was refused
   kUnauthenticated = 9,  // the server refused the token
-  kGivenBack = 12,    // --run: SIGTERM/SIGINT stopped the run; it was given back to the queue
+  kGivenBack = 12,       // --run: SIGTERM/SIGINT stopped the run; it was given back to the queue
 };
 
 struct WorkerOptions {

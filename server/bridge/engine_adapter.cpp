@@ -11,12 +11,12 @@
 #include "engine/analysis/spectral.hpp"
 #include "engine/cases/derived.hpp"
 #include "engine/cases/explicit_fields.hpp"
+#include "engine/cfd/case_tank.hpp"
 #include "engine/io/channels.hpp"
 #include "engine/io/csv.hpp"
 #include "engine/sim/run.hpp"
 #include "engine/sim/run_cost.hpp"
 #include "server/bridge/summary_json.hpp"
-#include "engine/cfd/case_tank.hpp"
 #include "server/cfd/tank_runner.hpp"
 #include "server/core/errors.hpp"
 #include "server/core/spec.hpp"
@@ -79,7 +79,8 @@ std::string CaseEngine::canonicalize_variant(const std::string& base_spec_json,
   if (base.is_discarded() || !base.is_object()) return canonicalize(base_spec_json);
   std::vector<cases::FieldOverride> overrides;
   for (const auto& edit : edits) {
-    overrides.push_back({field_path(edit.pointer), nlohmann::json::parse(edit.value_json), edit.origin});
+    overrides.push_back(
+        {field_path(edit.pointer), nlohmann::json::parse(edit.value_json), edit.origin});
   }
   const auto parsed = cases::parse_with_overrides(base, overrides, catalog_);
   if (!parsed.ok()) throw SpecError(parsed.message(), first_field(parsed));
@@ -95,12 +96,12 @@ RunEstimate CaseEngine::estimate(const std::string& canonical_spec_json) const {
   out.seconds = cost.seconds;
   out.samples_field = spec.output_rate_hz > 200.0 ? "output_rate_hz" : "duration";
   out.samples_detail = "duration " + format_number(spec.duration) + " s x output_rate_hz " +
-                       format_number(spec.output_rate_hz) + " Hz = " +
-                       std::to_string(cost.samples_per_channel) + " samples in each of " +
-                       std::to_string(cost.channels) +
+                       format_number(spec.output_rate_hz) +
+                       " Hz = " + std::to_string(cost.samples_per_channel) +
+                       " samples in each of " + std::to_string(cost.channels) +
                        " channels; change duration, output_rate_hz or gauges";
   const bool output_larger = cost.output_bytes >= cost.wave_bytes;
-  out.bytes_field = output_larger ? out.samples_field
+  out.bytes_field = output_larger         ? out.samples_field
                     : cost.directions > 1 ? "wave.n_directions"
                                           : "wave.n_frequencies";
   out.bytes_detail = "output " + sim::format_bytes(cost.output_bytes) +
@@ -259,10 +260,9 @@ ComparisonOutput AnalysisSeriesAnalyzer::compare(std::span<const double> other,
   return out;
 }
 
-std::vector<double> AnalysisSeriesAnalyzer::resample(const Channel& series, double start,
-                                                     double dt, std::int64_t count) const {
-  return analysis::resample_linear({series.values, series.start_time, series.dt}, start, dt,
-                                   count);
+std::vector<double> AnalysisSeriesAnalyzer::resample(const Channel& series, double start, double dt,
+                                                     std::int64_t count) const {
+  return analysis::resample_linear({series.values, series.start_time, series.dt}, start, dt, count);
 }
 
 std::string AnalysisSeriesAnalyzer::unit(std::string_view channel) const {

@@ -62,8 +62,8 @@ class EngineCatalogSource final : public CatalogSource {
 // rectangular window (docs/analysis.md; a sinusoid of amplitude a at a bin frequency shows
 // as a); a record whose length n makes the FFT slow (n times its largest prime factor above
 // 5e7) is shortened at its end to the nearest length with no prime factor above 5.
-// compare_series for comparisons, resample_linear to set two grids side by side; parse_csv and uniform_step for CSV records, whose every
-// sample must be finite (as the gRPC upload requires).
+// compare_series for comparisons, resample_linear to set two grids side by side; parse_csv and
+// uniform_step for CSV records, whose every sample must be finite (as the gRPC upload requires).
 class AnalysisSeriesAnalyzer final : public SeriesAnalyzer {
  public:
   ComparisonOutput compare(std::span<const double> other, std::span<const double> reference,

@@ -6,7 +6,6 @@
 #include <mutex>
 #include <string>
 
-
 namespace basintwin::server {
 
 void log_line(std::string_view component, std::string_view message) {

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "server/common/log.hpp"
 #include "server/core/interfaces.hpp"
 #include "server/core/service.hpp"
-#include "server/common/log.hpp"
 
 namespace basintwin::server {
 

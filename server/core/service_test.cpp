@@ -13,8 +13,8 @@
 #include <thread>
 
 #include "server/core/spec.hpp"
-#include "server/executor/executor.hpp"
 #include "server/core/test_doubles.hpp"
+#include "server/executor/executor.hpp"
 #include "tests/testing/closeness.hpp"
 #include "tests/testing/temp_dir.hpp"
 
@@ -124,9 +124,9 @@ TEST_F(ServiceTest, SingleRunSucceedsAndItsChannelReadsWithWindowAndDecimation) 
       core_->read_run_channel(id, "eta.WG1", {.start_time = 0.501, .end_time = 0.509}),
       ErrorCode::kInvalidArgument, "end_time = 0.509");
   // A window that overlaps the record's end keeps what it holds.
-  EXPECT_EQ(core_->read_run_channel(id, "eta.WG1", {.start_time = 1.5, .end_time = 200.0})
-                .values.size(),
-            51u);
+  EXPECT_EQ(
+      core_->read_run_channel(id, "eta.WG1", {.start_time = 1.5, .end_time = 200.0}).values.size(),
+      51u);
 }
 
 TEST_F(ServiceTest, RunsOfABatchThatDoesNotExistAreNotFoundNotAnEmptyList) {
@@ -467,10 +467,10 @@ TEST_F(ServiceTest, NewestFirstPagesDownFromTheNewestWithFiltersAndBefore) {
   std::vector<std::int64_t> ids;
   std::vector<std::int64_t> batches;
   for (int i = 0; i < 7; ++i) {
-    const std::string spec = i % 2 == 1 ? R"({"name":"F14","wave":{"type":"focused","focus_amplitude":)" +
-                                              std::to_string(0.01 * (i + 1)) +
-                                              R"(,"tp":1.0},"duration":2.0,"dt":0.01})"
-                                        : f11(0.01 * (i + 1));
+    const std::string spec =
+        i % 2 == 1 ? R"({"name":"F14","wave":{"type":"focused","focus_amplitude":)" +
+                         std::to_string(0.01 * (i + 1)) + R"(,"tp":1.0},"duration":2.0,"dt":0.01})"
+                   : f11(0.01 * (i + 1));
     const auto submitted = core_->submit_run({.spec_json = spec});
     ids.push_back(submitted.runs[0].id);
     batches.push_back(submitted.batch.id);
@@ -500,10 +500,11 @@ TEST_F(ServiceTest, NewestFirstPagesDownFromTheNewestWithFiltersAndBefore) {
   }
   EXPECT_EQ(f14, (std::vector<std::int64_t>{ids[5], ids[3], ids[1]}));
   std::vector<std::int64_t> below;
-  for (const auto& run : core_->list_runs({.filter = {.before_id = ids[4]},
-                                           .page_size = 2,
-                                           .order = ListOrder::kNewestFirst})
-                             .runs) {
+  for (const auto& run :
+       core_
+           ->list_runs(
+               {.filter = {.before_id = ids[4]}, .page_size = 2, .order = ListOrder::kNewestFirst})
+           .runs) {
     below.push_back(run.id);
   }
   EXPECT_EQ(below, (std::vector<std::int64_t>{ids[3], ids[2]}));
@@ -512,8 +513,8 @@ TEST_F(ServiceTest, NewestFirstPagesDownFromTheNewestWithFiltersAndBefore) {
   ASSERT_FALSE(first.next_page_token.empty());
   EXPECT_SERVICE_ERROR(core_->list_runs({.page_size = 2, .page_token = first.next_page_token}),
                        ErrorCode::kInvalidArgument, "newest_first");
-  EXPECT_SERVICE_ERROR(core_->list_runs({.filter = {.before_id = -3}}),
-                       ErrorCode::kInvalidArgument, "before_id = -3");
+  EXPECT_SERVICE_ERROR(core_->list_runs({.filter = {.before_id = -3}}), ErrorCode::kInvalidArgument,
+                       "before_id = -3");
   // Batches the same way.
   std::vector<std::int64_t> seen_batches;
   token.clear();
@@ -527,9 +528,9 @@ TEST_F(ServiceTest, NewestFirstPagesDownFromTheNewestWithFiltersAndBefore) {
   } while (!token.empty() && pages < 10);
   EXPECT_EQ(seen_batches, std::vector<std::int64_t>(batches.rbegin(), batches.rend()));
   std::vector<std::int64_t> batches_below;
-  for (const auto& batch : core_->list_batches({.filter = {.before_id = batches[2]},
-                                                .order = ListOrder::kNewestFirst})
-                               .batches) {
+  for (const auto& batch :
+       core_->list_batches({.filter = {.before_id = batches[2]}, .order = ListOrder::kNewestFirst})
+           .batches) {
     batches_below.push_back(batch.id);
   }
   EXPECT_EQ(batches_below, (std::vector<std::int64_t>{batches[1], batches[0]}));
@@ -542,8 +543,8 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
   const auto single = core_->submit_run({.spec_json = f11(0.05)});
   ASSERT_EQ(single.reused_runs, 1);
   const auto blocked = core_->submit_run({.spec_json = f11(0.07, R"(,"block":true)")});
-  ASSERT_TRUE(wait_until(
-      [&] { return core_->get_run(blocked.runs[0].id).state == RunState::kRunning; }));
+  ASSERT_TRUE(
+      wait_until([&] { return core_->get_run(blocked.runs[0].id).state == RunState::kRunning; }));
 
   EXPECT_SERVICE_ERROR(core_->delete_runs({}), ErrorCode::kInvalidArgument, "run_ids, batch_ids");
   EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {4242}}), ErrorCode::kNotFound, "4242");
@@ -552,8 +553,8 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
   // A pair is never split.
   EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {pair.runs[0].id}}),
                        ErrorCode::kFailedPrecondition,
-                       "run " + std::to_string(pair.runs[0].id) + " is one of the 2 runs of batch " +
-                           std::to_string(pair.batch.id));
+                       "run " + std::to_string(pair.runs[0].id) +
+                           " is one of the 2 runs of batch " + std::to_string(pair.batch.id));
   // Its result is reused by the single run's batch, which is kept.
   EXPECT_SERVICE_ERROR(core_->delete_runs({.batch_ids = {pair.batch.id}}),
                        ErrorCode::kFailedPrecondition, "(kept) reuses the result of its run");
@@ -561,14 +562,15 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
   EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {blocked.runs[0].id}}),
                        ErrorCode::kFailedPrecondition, "is RUNNING (cancel it first)");
   // All or nothing: the pair and the single run named with the running one delete nothing.
-  EXPECT_SERVICE_ERROR(
-      core_->delete_runs({.run_ids = {blocked.runs[0].id}, .batch_ids = {pair.batch.id, single.batch.id}}),
-      ErrorCode::kFailedPrecondition, "nothing was deleted");
+  EXPECT_SERVICE_ERROR(core_->delete_runs({.run_ids = {blocked.runs[0].id},
+                                           .batch_ids = {pair.batch.id, single.batch.id}}),
+                       ErrorCode::kFailedPrecondition, "nothing was deleted");
   EXPECT_NO_THROW(core_->get_batch(pair.batch.id));
 
   // A dry run names what would go; then the pair and its reuser go together.
-  const auto dry = core_->delete_runs(
-      {.run_ids = {pair.runs[0].id, pair.runs[1].id}, .batch_ids = {single.batch.id}, .dry_run = true});
+  const auto dry = core_->delete_runs({.run_ids = {pair.runs[0].id, pair.runs[1].id},
+                                       .batch_ids = {single.batch.id},
+                                       .dry_run = true});
   EXPECT_EQ(dry.batch_ids, (std::vector<std::int64_t>{pair.batch.id, single.batch.id}));
   EXPECT_EQ(dry.decompositions, 1);
   // Two runs and two parts of 201 float64 samples each; the reused run stores nothing.
@@ -576,8 +578,8 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
   EXPECT_NO_THROW(core_->get_batch(pair.batch.id));
   const auto done = core_->delete_runs(
       {.run_ids = {pair.runs[0].id, pair.runs[1].id}, .batch_ids = {single.batch.id}});
-  EXPECT_EQ(done.run_ids, (std::vector<std::int64_t>{pair.runs[0].id, pair.runs[1].id,
-                                                     single.runs[0].id}));
+  EXPECT_EQ(done.run_ids,
+            (std::vector<std::int64_t>{pair.runs[0].id, pair.runs[1].id, single.runs[0].id}));
   EXPECT_SERVICE_ERROR(core_->get_batch(pair.batch.id), ErrorCode::kNotFound, "no batch");
   EXPECT_SERVICE_ERROR(core_->get_run(single.runs[0].id), ErrorCode::kNotFound, "no run");
   // A new submission of the deleted spec runs afresh (nothing left to reuse).

@@ -48,9 +48,9 @@ void validate(const ExecutorOptions& options) {
         " ms must be >= 0");
   }
   if (options.run_time_limit.count() < 0) {
-    throw std::invalid_argument("run_time_limit = " +
-                                std::to_string(options.run_time_limit.count()) +
-                                " ms must be >= 0 (0: no limit)");
+    throw std::invalid_argument(
+        "run_time_limit = " + std::to_string(options.run_time_limit.count()) +
+        " ms must be >= 0 (0: no limit)");
   }
   if (!(options.progress_step > 0.0 && options.progress_step <= 1.0)) {
     throw std::invalid_argument("progress_step = " + std::to_string(options.progress_step) +
@@ -58,7 +58,8 @@ void validate(const ExecutorOptions& options) {
   }
 }
 
-LocalRunExecutor::LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener)
+LocalRunExecutor::LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options,
+                                   RunListener listener)
     : store_(store),
       engine_(engine),
       options_((validate(options), options)),

@@ -54,8 +54,7 @@ class LocalRunExecutor final : public RunExecutor {
  public:
   // The listener is called on a worker thread after every stored change of a run (state or
   // progress). It must not block for long: it holds up that worker.
-  LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options,
-                   RunListener listener);
+  LocalRunExecutor(Store& store, RunEngine& engine, ExecutorOptions options, RunListener listener);
   // Shuts down with no grace period.
   ~LocalRunExecutor() override;
   LocalRunExecutor(const LocalRunExecutor&) = delete;

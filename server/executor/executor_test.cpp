@@ -108,8 +108,8 @@ TEST_F(ExecutorTest, ProgressIsThrottledAndMonotonic) {
   constexpr double kStep = 0.05;
   const auto id = submit({{"duration", 2.0}, {"dt", 0.001}, {"step_sleep_us", 200}});
   LocalRunExecutor executor(store_, engine_,
-                    {.workers = 1, .progress_interval = 20ms, .progress_step = kStep},
-                    record_events());
+                            {.workers = 1, .progress_interval = 20ms, .progress_step = kStep},
+                            record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] {
     const auto seen = events_for(id);
@@ -161,7 +161,8 @@ TEST_F(ExecutorTest, ACancelledRunStopsAndIsCancelled) {
 TEST_F(ExecutorTest, ARunPastItsTimeLimitFailsNamingTheLimitAndThePoolCarriesOn) {
   const auto stuck = submit({{"block", true}});  // runs until cancelled
   const auto next = submit();
-  LocalRunExecutor executor(store_, engine_, {.workers = 1, .run_time_limit = 300ms}, record_events());
+  LocalRunExecutor executor(store_, engine_, {.workers = 1, .run_time_limit = 300ms},
+                            record_events());
   executor.recover();
   ASSERT_TRUE(wait_until([&] { return state(stuck) == RunState::kFailed; }));
   const auto run = store_.get_run(stuck);

@@ -29,8 +29,6 @@ bool WorkersRunExecutor::request_cancel(std::int64_t) { return false; }
 
 void WorkersRunExecutor::shutdown(std::chrono::milliseconds) {}
 
-int WorkersRunExecutor::running_count() const {
-  return static_cast<int>(store_.count_leased());
-}
+int WorkersRunExecutor::running_count() const { return static_cast<int>(store_.count_leased()); }
 
 }  // namespace basintwin::server

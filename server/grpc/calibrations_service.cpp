@@ -1,8 +1,8 @@
 #include "server/grpc/calibrations_service.hpp"
 
+#include "server/api/convert.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/reactors.hpp"
-#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {

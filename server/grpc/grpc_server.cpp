@@ -10,9 +10,9 @@
 
 #include "server/grpc/calibrations_service.hpp"
 #include "server/grpc/catalog_service.hpp"
-#include "server/net/listen_address.hpp"
 #include "server/grpc/runs_service.hpp"
 #include "server/grpc/worker_service.hpp"
+#include "server/net/listen_address.hpp"
 
 namespace basintwin::server {
 

@@ -5,9 +5,9 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "server/api/convert.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/reactors.hpp"
-#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {
@@ -394,8 +394,9 @@ grpc::ServerUnaryReactor* RunsService::Delete(grpc::CallbackServerContext* conte
 grpc::ServerUnaryReactor* RunsService::Prune(grpc::CallbackServerContext* context,
                                              const v1::PruneRequest* request,
                                              v1::DeletionReport* response) {
-  return unary(context,
-               [this, request, response] { to_proto(core_.prune(from_proto(*request)), response); });
+  return unary(context, [this, request, response] {
+    to_proto(core_.prune(from_proto(*request)), response);
+  });
 }
 
 grpc::ServerUnaryReactor* RunsService::GetSpectra(grpc::CallbackServerContext* context,

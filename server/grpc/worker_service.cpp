@@ -4,10 +4,10 @@
 #include <map>
 #include <vector>
 
+#include "server/api/convert.hpp"
 #include "server/common/log.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/reactors.hpp"
-#include "server/api/convert.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {
@@ -54,9 +54,9 @@ class UploadChannelsSink {
     const std::string& name = chunk.channel();
     if (name.empty()) throw invalid_argument("channel", "''", "must name the channel");
     if (chunk.values_size() > kMaxUploadChunkSamples) {
-      throw invalid_argument("values", std::to_string(chunk.values_size()) + " samples",
-                             "at most " + std::to_string(kMaxUploadChunkSamples) +
-                                 " samples per chunk");
+      throw invalid_argument(
+          "values", std::to_string(chunk.values_size()) + " samples",
+          "at most " + std::to_string(kMaxUploadChunkSamples) + " samples per chunk");
     }
     if (chunk.total_samples() < 0) {
       throw invalid_argument("total_samples", std::to_string(chunk.total_samples()),
@@ -75,8 +75,8 @@ class UploadChannelsSink {
     }
     Channel& channel = channels_[it->second];
     const std::int64_t have = static_cast<std::int64_t>(channel.values.size());
-    if (chunk.total_samples() != totals_[it->second] || chunk.start_time_s() != channel.start_time ||
-        chunk.dt_s() != channel.dt) {
+    if (chunk.total_samples() != totals_[it->second] ||
+        chunk.start_time_s() != channel.start_time || chunk.dt_s() != channel.dt) {
       throw invalid_argument("channel", "'" + name + "'",
                              "every chunk of a channel carries the same start_time_s, dt_s and "
                              "total_samples");
@@ -104,9 +104,9 @@ class UploadChannelsSink {
     for (std::size_t c = 0; c < channels_.size(); ++c) {
       const auto have = static_cast<std::int64_t>(channels_[c].values.size());
       if (have != totals_[c]) {
-        throw invalid_argument("total_samples", std::to_string(totals_[c]),
-                               "channel " + channels_[c].name + " ended after " +
-                                   std::to_string(have) + " samples");
+        throw invalid_argument(
+            "total_samples", std::to_string(totals_[c]),
+            "channel " + channels_[c].name + " ended after " + std::to_string(have) + " samples");
       }
     }
   }

@@ -18,10 +18,10 @@
 #include <optional>
 #include <string>
 
-#include "server/core/errors.hpp"
 #include "server/core/calibrations.hpp"
-#include "server/core/service.hpp"
 #include "server/core/catalog_source.hpp"
+#include "server/core/errors.hpp"
+#include "server/core/service.hpp"
 #include "server/http/router.hpp"
 #include "server/net/tls.hpp"
 

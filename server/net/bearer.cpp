@@ -26,7 +26,8 @@ bool bearer_matches(std::string_view authorization, std::string_view token) {
 
 std::string read_bearer_token_file(const std::filesystem::path& file, std::string_view flag) {
   std::ifstream in(file);
-  if (!in) throw std::invalid_argument(std::string(flag) + " = " + file.string() + ": cannot read it");
+  if (!in)
+    throw std::invalid_argument(std::string(flag) + " = " + file.string() + ": cannot read it");
   std::string token;
   std::getline(in, token);
   const auto first = token.find_first_not_of(" \t\r\n");

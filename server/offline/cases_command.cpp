@@ -45,14 +45,15 @@ void print_table(const cases::Catalog& catalog) {
   for (const auto& c : catalog.cases()) {
     const auto d = cases::derive(c);
     const double hs = c.wave.type == cases::WaveType::kRegular ? c.wave.height : c.wave.hs;
-    std::printf("%-8s %-6s %-8s %6.3f %7.3f %6.3f %5.0f %5.0f %7.4f %7.4f %7.4f %6.3f %5.2f%% %-6s\n",
-                c.name.c_str(), c.family.c_str(), cases::to_string(c.wave.type).c_str(), hs,
-                d.eta_peak, d.period, c.wave.phase_deg, c.wave.spreading_deg, d.kp_deep,
-                d.kp_finite, d.kp_eta_peak, d.kp_h, 100.0 * d.steepness,
-                std::string(cases::to_string(c.wave.generation)).c_str());
+    std::printf(
+        "%-8s %-6s %-8s %6.3f %7.3f %6.3f %5.0f %5.0f %7.4f %7.4f %7.4f %6.3f %5.2f%% %-6s\n",
+        c.name.c_str(), c.family.c_str(), cases::to_string(c.wave.type).c_str(), hs, d.eta_peak,
+        d.period, c.wave.phase_deg, c.wave.spreading_deg, d.kp_deep, d.kp_finite, d.kp_eta_peak,
+        d.kp_h, 100.0 * d.steepness, std::string(cases::to_string(c.wave.generation)).c_str());
   }
-  std::printf("kp: deep water (2 pi/Tp)^2/g as the paper's Table 2; kp_fd: finite depth; "
-              "kp*eta, kp*h and Hs/Lp use the deep-water kp.\n");
+  std::printf(
+      "kp: deep water (2 pi/Tp)^2/g as the paper's Table 2; kp_fd: finite depth; "
+      "kp*eta, kp*h and Hs/Lp use the deep-water kp.\n");
 }
 
 }  // namespace

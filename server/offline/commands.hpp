@@ -1,6 +1,6 @@
 // The offline tools of basintwin-server: subcommands that run the engine and the analysis
-// without a server (simulate, decompose, cases, mooring-stiffness, calibrate, tank). Each lives in its own file and registers
-// itself on the application here.
+// without a server (simulate, decompose, cases, mooring-stiffness, calibrate, tank). Each lives in
+// its own file and registers itself on the application here.
 #pragma once
 
 #include <CLI/CLI.hpp>

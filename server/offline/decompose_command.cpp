@@ -61,9 +61,10 @@ void print_summary(const analysis::Decomposition& d,
     }
     const auto& f = s.free_packet;
     if (s.negligible) {
-      std::printf("%-16s round-off: negligible beside the other channels of its unit (no ratios, "
-                  "no packet)\n",
-                  s.channel.c_str());
+      std::printf(
+          "%-16s round-off: negligible beside the other channels of its unit (no ratios, "
+          "no packet)\n",
+          s.channel.c_str());
     } else if (!s.complete) {
       std::printf("%-16s incomplete: %s\n", s.channel.c_str(), s.message.c_str());
     } else if (f.found) {

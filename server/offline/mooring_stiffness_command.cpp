@@ -42,7 +42,8 @@ std::vector<double> parse_list(const std::string& option, const std::string& lis
       used = 0;
     }
     if (used != item.size()) {
-      throw std::runtime_error(option + ": \"" + item + "\" is not a number (a comma-separated list)");
+      throw std::runtime_error(option + ": \"" + item +
+                               "\" is not a number (a comma-separated list)");
     }
     values.push_back(v);
   }
@@ -75,30 +76,38 @@ void print_matrix(const char* title, const body::Matrix6d& m) {
 
 void register_mooring_stiffness_command(CLI::App& app) {
   auto o = std::make_shared<StiffnessOptions>();
-  auto* cmd = app.add_subcommand(
-      "mooring-stiffness",
-      "Static offset test of a case's mooring: restoring load per offset and the 6x6 stiffness matrix");
+  auto* cmd = app.add_subcommand("mooring-stiffness",
+                                 "Static offset test of a case's mooring: restoring load per "
+                                 "offset and the 6x6 stiffness matrix");
   cmd->footer(
       "Examples:\n"
       "  basintwin-server mooring-stiffness --case F11\n"
-      "  basintwin-server mooring-stiffness --case F11 --offsets -0.05,0,0.05 --offsets-deg -2,0,2 --output json\n"
+      "  basintwin-server mooring-stiffness --case F11 --offsets -0.05,0,0.05 --offsets-deg -2,0,2 "
+      "--output json\n"
       "Offsets move the motion reference point along the basin axes [m] and turn the body about\n"
       "basin axes through it [deg], from the static equilibrium of body and lines; the lines are\n"
       "solved statically at each pose. Loads are the lines' total force [N] and moment about the\n"
-      "reference point [N m]; K = -d(load)/d(offset) [N/m, N/rad, N m/m, N m/rad] (docs/drivers.md).");
-  auto* case_opt = cmd->add_option("--case", o->case_name, "Catalogue case name (its floater's mooring)");
+      "reference point [N m]; K = -d(load)/d(offset) [N/m, N/rad, N m/m, N m/rad] "
+      "(docs/drivers.md).");
+  auto* case_opt =
+      cmd->add_option("--case", o->case_name, "Catalogue case name (its floater's mooring)");
   auto* spec_opt = cmd->add_option("--spec", o->spec_file, "A case JSON file with a floater");
   case_opt->excludes(spec_opt);
-  cmd->add_option("--catalog-dir", o->catalog_dir, "Directory with extra basins/ and cases/ JSON files");
-  cmd->add_option("--offsets", o->offsets_m,
-                  "Translational offsets [m], comma-separated (default -0.05,-0.025,-0.01,0,0.01,0.025,0.05)");
+  cmd->add_option("--catalog-dir", o->catalog_dir,
+                  "Directory with extra basins/ and cases/ JSON files");
+  cmd->add_option(
+      "--offsets", o->offsets_m,
+      "Translational offsets [m], comma-separated (default -0.05,-0.025,-0.01,0,0.01,0.025,0.05)");
   cmd->add_option("--offsets-deg", o->offsets_deg,
                   "Rotational offsets [deg], comma-separated (default -4,-2,-1,0,1,2,4)");
-  cmd->add_option("--output", o->output, "table (default) or json")->check(CLI::IsMember({"table", "json"}));
+  cmd->add_option("--output", o->output, "table (default) or json")
+      ->check(CLI::IsMember({"table", "json"}));
   cmd->callback([o, case_opt, spec_opt] {
-    if (case_opt->count() == 0 && spec_opt->count() == 0) throw std::runtime_error("give --case NAME or --spec FILE");
-    const cases::Catalog catalog = o->catalog_dir.empty() ? cases::Catalog::builtin()
-                                                          : cases::Catalog::with_directory(o->catalog_dir);
+    if (case_opt->count() == 0 && spec_opt->count() == 0)
+      throw std::runtime_error("give --case NAME or --spec FILE");
+    const cases::Catalog catalog = o->catalog_dir.empty()
+                                       ? cases::Catalog::builtin()
+                                       : cases::Catalog::with_directory(o->catalog_dir);
     cases::CaseSpec spec;
     if (!o->spec_file.empty()) {
       spec = parse_spec_file(catalog, o->spec_file, read_spec_text(o->spec_file));
@@ -106,7 +115,8 @@ void register_mooring_stiffness_command(CLI::App& app) {
       spec = catalogue_case(catalog, o->case_name);
     }
     const auto floater = sim::case_floater(spec);
-    if (!floater) throw std::runtime_error("case " + spec.name + " has no floater: nothing is moored");
+    if (!floater)
+      throw std::runtime_error("case " + spec.name + " has no floater: nothing is moored");
     sim::OffsetSweepOptions sweep;
     if (!o->offsets_m.empty()) sweep.offsets_m = parse_list("--offsets", o->offsets_m);
     if (!o->offsets_deg.empty()) sweep.offsets_deg = parse_list("--offsets-deg", o->offsets_deg);
@@ -147,10 +157,12 @@ void register_mooring_stiffness_command(CLI::App& app) {
       std::cout << doc.dump(2) << "\n";
       return;
     }
-    std::printf("mooring of %s in case %s: reference point at (%.4f, %.4f, %.4f) m at equilibrium\n",
-                floater->id.c_str(), spec.name.c_str(), ref.x(), ref.y(), ref.z());
+    std::printf(
+        "mooring of %s in case %s: reference point at (%.4f, %.4f, %.4f) m at equilibrium\n",
+        floater->id.c_str(), spec.name.c_str(), ref.x(), ref.y(), ref.z());
     std::printf("pretensions [N]:");
-    for (std::size_t i = 0; i < k.lines.size(); ++i) std::printf(" %s %.4g", k.lines[i].c_str(), k.pretensions[i]);
+    for (std::size_t i = 0; i < k.lines.size(); ++i)
+      std::printf(" %s %.4g", k.lines[i].c_str(), k.pretensions[i]);
     std::printf("\n\nrestoring load (load - equilibrium load) [N, N m]\n%6s %9s", "dof", "offset");
     for (const char* l : kLoads) std::printf(" %11s", l);
     for (const auto& n : k.lines) std::printf(" %11s", ("T." + n).c_str());
@@ -162,7 +174,9 @@ void register_mooring_stiffness_command(CLI::App& app) {
       std::printf("\n");
     }
     std::printf("\n");
-    print_matrix("stiffness K = -d(load)/d(offset) about the reference point [N/m, N/rad, N m/m, N m/rad]", k.stiffness);
+    print_matrix(
+        "stiffness K = -d(load)/d(offset) about the reference point [N/m, N/rad, N m/m, N m/rad]",
+        k.stiffness);
     std::printf("\n");
     print_matrix("symmetric part (K less the load-stiffness term [M0]x/2 of the rotations)", sym);
   });

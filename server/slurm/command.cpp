@@ -33,7 +33,8 @@ struct Fd {
 
 void make_pipe(Fd& read_end, Fd& write_end) {
   int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) throw std::system_error(errno, std::generic_category(), "pipe2");
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw std::system_error(errno, std::generic_category(), "pipe2");
   read_end.fd = fds[0];
   write_end.fd = fds[1];
 }
@@ -72,7 +73,8 @@ std::string describe_command(const std::vector<std::string>& argv) {
   std::string text;
   for (const auto& arg : argv) {
     if (!text.empty()) text += ' ';
-    const bool plain = !arg.empty() && arg.find_first_of(" \t\n'\"\\$`*?;&|<>()") == std::string::npos;
+    const bool plain =
+        !arg.empty() && arg.find_first_of(" \t\n'\"\\$`*?;&|<>()") == std::string::npos;
     if (plain) {
       text += arg;
     } else {
@@ -111,14 +113,16 @@ CommandResult run_command(const std::vector<std::string>& argv, const CommandOpt
   posix_spawnattr_setsigmask(&attr, &empty);
   posix_spawnattr_setsigdefault(&attr, &all);
   posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+  posix_spawnattr_setflags(&attr,
+                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
 
   std::vector<std::string> storage(argv);
   std::vector<char*> args;
   for (auto& s : storage) args.push_back(s.data());
   args.push_back(nullptr);
   pid_t pid = 0;
-  const int rc = ::posix_spawnp(&pid, storage.front().c_str(), &actions, &attr, args.data(), environ);
+  const int rc =
+      ::posix_spawnp(&pid, storage.front().c_str(), &actions, &attr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   in_read.reset();
@@ -136,8 +140,8 @@ CommandResult run_command(const std::vector<std::string>& argv, const CommandOpt
   const auto deadline = std::chrono::steady_clock::now() + options.timeout;
   std::array<char, 65536> buffer{};
   while (out_read.fd >= 0 || err_read.fd >= 0) {
-    std::array<pollfd, 3> fds{{{out_read.fd, POLLIN, 0}, {err_read.fd, POLLIN, 0},
-                               {in_write.fd, POLLOUT, 0}}};
+    std::array<pollfd, 3> fds{
+        {{out_read.fd, POLLIN, 0}, {err_read.fd, POLLIN, 0}, {in_write.fd, POLLOUT, 0}}};
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
@@ -145,11 +149,13 @@ CommandResult run_command(const std::vector<std::string>& argv, const CommandOpt
       ::kill(-pid, SIGKILL);
       break;
     }
-    const int n = ::poll(fds.data(), fds.size(), static_cast<int>(std::min<long long>(left.count(), 1000)));
+    const int n =
+        ::poll(fds.data(), fds.size(), static_cast<int>(std::min<long long>(left.count(), 1000)));
     if (n < 0 && errno != EINTR) break;
     if (n <= 0) continue;
     if (fds[2].fd >= 0 && (fds[2].revents & (POLLOUT | POLLERR | POLLHUP)) != 0) {
-      if (!write_some(in_write.fd, options.stdin_data, written) || written == options.stdin_data.size()) {
+      if (!write_some(in_write.fd, options.stdin_data, written) ||
+          written == options.stdin_data.size()) {
         in_write.reset();
       }
     }

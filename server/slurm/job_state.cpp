@@ -14,30 +14,18 @@ struct StateName {
 
 // Slurm 22.05's job states (slurm.h job_states and job_state_flags as squeue prints them).
 constexpr std::array<StateName, 24> kStates{{
-    {"PENDING", "PD", JobPhase::kWaiting},
-    {"REQUEUED", "RQ", JobPhase::kWaiting},
-    {"REQUEUE_HOLD", "RH", JobPhase::kWaiting},
-    {"REQUEUE_FED", "RF", JobPhase::kWaiting},
-    {"RESV_DEL_HOLD", "RD", JobPhase::kWaiting},
-    {"RUNNING", "R", JobPhase::kActive},
-    {"CONFIGURING", "CF", JobPhase::kActive},
-    {"COMPLETING", "CG", JobPhase::kActive},
-    {"SUSPENDED", "S", JobPhase::kActive},
-    {"STOPPED", "ST", JobPhase::kActive},
-    {"SIGNALING", "SI", JobPhase::kActive},
-    {"STAGE_OUT", "SO", JobPhase::kActive},
-    {"RESIZING", "RS", JobPhase::kActive},
-    {"COMPLETED", "CD", JobPhase::kCompleted},
-    {"FAILED", "F", JobPhase::kEnded},
-    {"CANCELLED", "CA", JobPhase::kEnded},
-    {"TIMEOUT", "TO", JobPhase::kEnded},
-    {"NODE_FAIL", "NF", JobPhase::kEnded},
-    {"OUT_OF_MEMORY", "OOM", JobPhase::kEnded},
-    {"PREEMPTED", "PR", JobPhase::kEnded},
-    {"BOOT_FAIL", "BF", JobPhase::kEnded},
-    {"DEADLINE", "DL", JobPhase::kEnded},
-    {"REVOKED", "RV", JobPhase::kEnded},
-    {"SPECIAL_EXIT", "SE", JobPhase::kEnded},
+    {"PENDING", "PD", JobPhase::kWaiting},       {"REQUEUED", "RQ", JobPhase::kWaiting},
+    {"REQUEUE_HOLD", "RH", JobPhase::kWaiting},  {"REQUEUE_FED", "RF", JobPhase::kWaiting},
+    {"RESV_DEL_HOLD", "RD", JobPhase::kWaiting}, {"RUNNING", "R", JobPhase::kActive},
+    {"CONFIGURING", "CF", JobPhase::kActive},    {"COMPLETING", "CG", JobPhase::kActive},
+    {"SUSPENDED", "S", JobPhase::kActive},       {"STOPPED", "ST", JobPhase::kActive},
+    {"SIGNALING", "SI", JobPhase::kActive},      {"STAGE_OUT", "SO", JobPhase::kActive},
+    {"RESIZING", "RS", JobPhase::kActive},       {"COMPLETED", "CD", JobPhase::kCompleted},
+    {"FAILED", "F", JobPhase::kEnded},           {"CANCELLED", "CA", JobPhase::kEnded},
+    {"TIMEOUT", "TO", JobPhase::kEnded},         {"NODE_FAIL", "NF", JobPhase::kEnded},
+    {"OUT_OF_MEMORY", "OOM", JobPhase::kEnded},  {"PREEMPTED", "PR", JobPhase::kEnded},
+    {"BOOT_FAIL", "BF", JobPhase::kEnded},       {"DEADLINE", "DL", JobPhase::kEnded},
+    {"REVOKED", "RV", JobPhase::kEnded},         {"SPECIAL_EXIT", "SE", JobPhase::kEnded},
 }};
 
 std::string_view base_state(std::string_view state) {
@@ -57,11 +45,16 @@ bool final_for_run(std::string_view state) {
 
 const char* to_string(JobPhase phase) {
   switch (phase) {
-    case JobPhase::kWaiting: return "waiting";
-    case JobPhase::kActive: return "active";
-    case JobPhase::kCompleted: return "completed";
-    case JobPhase::kEnded: return "ended";
-    case JobPhase::kGone: return "gone";
+    case JobPhase::kWaiting:
+      return "waiting";
+    case JobPhase::kActive:
+      return "active";
+    case JobPhase::kCompleted:
+      return "completed";
+    case JobPhase::kEnded:
+      return "ended";
+    case JobPhase::kGone:
+      return "gone";
   }
   return "?";
 }
@@ -112,16 +105,18 @@ RunDecision decide(const JobStatus& job, RunSide run, bool cancel_requested) {
   }
   // The job ended while its worker held the run.
   if (job.phase == JobPhase::kCompleted) {
-    return {RunAction::kFail, describe(job) + " but its run had not finished (the worker exited 0 "
-                                              "without completing it)"};
+    return {RunAction::kFail, describe(job) +
+                                  " but its run had not finished (the worker exited 0 "
+                                  "without completing it)"};
   }
   const std::string_view state = base_state(job.state);
   if (final_for_run(state)) {
     return {RunAction::kFail, describe(job) + " while its worker ran the run"};
   }
   return {RunAction::kAwaitLease,
-          describe(job) + " while its worker ran the run: the worker is lost; the run's lease "
-                          "expires and the run is retried"};
+          describe(job) +
+              " while its worker ran the run: the worker is lost; the run's lease "
+              "expires and the run is retried"};
 }
 
 }  // namespace basintwin::server::slurm

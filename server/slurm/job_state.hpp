@@ -43,9 +43,9 @@ JobPhase phase_of_state(std::string_view state);
 
 struct JobStatus {
   std::string job_id;
-  std::string state;          // Slurm's state name, e.g. "FAILED"; empty when gone
-  std::string reason;         // Slurm's reason, e.g. "NonZeroExitCode"; "None" when none
-  std::string exit_code = {}; // "exit:signal" from scontrol ("3:0", "0:9"); empty if not read
+  std::string state;           // Slurm's state name, e.g. "FAILED"; empty when gone
+  std::string reason;          // Slurm's reason, e.g. "NonZeroExitCode"; "None" when none
+  std::string exit_code = {};  // "exit:signal" from scontrol ("3:0", "0:9"); empty if not read
   JobPhase phase = JobPhase::kGone;
 };
 
@@ -61,11 +61,11 @@ enum class RunSide {
 };
 
 enum class RunAction {
-  kNone,       // nothing to do (yet)
-  kFail,       // store the run FAILED with the message
-  kCancelled,  // store the run CANCELLED (the server asked for it)
-  kAwaitLease, // the worker was lost: its lease expires and the run is retried (log message)
-  kResubmit,   // the run needs a new job
+  kNone,        // nothing to do (yet)
+  kFail,        // store the run FAILED with the message
+  kCancelled,   // store the run CANCELLED (the server asked for it)
+  kAwaitLease,  // the worker was lost: its lease expires and the run is retried (log message)
+  kResubmit,    // the run needs a new job
 };
 
 struct RunDecision {

@@ -12,7 +12,8 @@ namespace basintwin::server::slurm {
 namespace {
 
 // The whole batch script: the job's command follows it as arguments.
-constexpr const char* kBatchScript = "#!/bin/sh\n# basintwin: the command is in the arguments\nexec \"$@\"\n";
+constexpr const char* kBatchScript =
+    "#!/bin/sh\n# basintwin: the command is in the arguments\nexec \"$@\"\n";
 
 std::string trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
@@ -25,7 +26,8 @@ std::vector<std::string_view> split(std::string_view s, char sep) {
   std::size_t start = 0;
   while (true) {
     const auto at = s.find(sep, start);
-    parts.push_back(s.substr(start, at == std::string_view::npos ? std::string_view::npos : at - start));
+    parts.push_back(
+        s.substr(start, at == std::string_view::npos ? std::string_view::npos : at - start));
     if (at == std::string_view::npos) break;
     start = at + 1;
   }
@@ -76,7 +78,8 @@ std::string parse_sbatch_parsable(std::string_view out) {
   const std::string text = trim(out);
   // The last line: sbatch may print warnings before it.
   const auto nl = text.rfind('\n');
-  const std::string line = trim(nl == std::string::npos ? text : std::string_view(text).substr(nl + 1));
+  const std::string line =
+      trim(nl == std::string::npos ? text : std::string_view(text).substr(nl + 1));
   const std::string id = line.substr(0, line.find(';'));
   if (!valid_job_id(id)) {
     throw SlurmError("sbatch --parsable printed '" + text + "', not a job id");
@@ -132,9 +135,12 @@ PartitionInfo parse_scontrol_partition(std::string_view out) {
     return it == f.end() ? std::string() : it->second;
   };
   p.state = get("State");
-  if (const auto v = get("TotalCPUs"); all_digits(v)) p.total_cpus = static_cast<int>(to_number(v, "TotalCPUs"));
-  if (const auto v = get("TotalNodes"); all_digits(v)) p.total_nodes = static_cast<int>(to_number(v, "TotalNodes"));
-  if (const auto v = get("MaxCPUsPerNode"); all_digits(v)) p.max_cpus_per_node = static_cast<int>(to_number(v, "MaxCPUsPerNode"));
+  if (const auto v = get("TotalCPUs"); all_digits(v))
+    p.total_cpus = static_cast<int>(to_number(v, "TotalCPUs"));
+  if (const auto v = get("TotalNodes"); all_digits(v))
+    p.total_nodes = static_cast<int>(to_number(v, "TotalNodes"));
+  if (const auto v = get("MaxCPUsPerNode"); all_digits(v))
+    p.max_cpus_per_node = static_cast<int>(to_number(v, "MaxCPUsPerNode"));
   p.max_time_text = get("MaxTime");
   if (!p.max_time_text.empty()) {
     try {
@@ -162,8 +168,11 @@ std::optional<long long> parse_time_limit(std::string_view text) {
   const std::string allowed =
       "allowed: MINUTES, MINUTES:SECONDS, HOURS:MINUTES:SECONDS, DAYS-HOURS, DAYS-HOURS:MINUTES, "
       "DAYS-HOURS:MINUTES:SECONDS, UNLIMITED";
-  if (t == "UNLIMITED" || t == "INFINITE" || t == "unlimited" || t == "infinite") return std::nullopt;
-  auto bad = [&]() { return std::invalid_argument("time limit '" + t + "' is not a Slurm time; " + allowed); };
+  if (t == "UNLIMITED" || t == "INFINITE" || t == "unlimited" || t == "infinite")
+    return std::nullopt;
+  auto bad = [&]() {
+    return std::invalid_argument("time limit '" + t + "' is not a Slurm time; " + allowed);
+  };
   if (t.empty()) throw bad();
   long long days = 0;
   std::string_view rest = t;
@@ -184,7 +193,8 @@ std::optional<long long> parse_time_limit(std::string_view text) {
   if (has_days) {
     // days-hours[:minutes[:seconds]]
     if (v.size() > 3) throw bad();
-    seconds = days * 86400 + v[0] * 3600 + (v.size() > 1 ? v[1] * 60 : 0) + (v.size() > 2 ? v[2] : 0);
+    seconds =
+        days * 86400 + v[0] * 3600 + (v.size() > 1 ? v[1] * 60 : 0) + (v.size() > 2 ? v[2] : 0);
   } else if (v.size() == 1) {
     seconds = v[0] * 60;
   } else if (v.size() == 2) {
@@ -195,14 +205,16 @@ std::optional<long long> parse_time_limit(std::string_view text) {
     throw bad();
   }
   if (seconds <= 0) {
-    throw std::invalid_argument("time limit '" + t + "' is zero; give a positive limit or UNLIMITED");
+    throw std::invalid_argument("time limit '" + t +
+                                "' is zero; give a positive limit or UNLIMITED");
   }
   return seconds;
 }
 
 SlurmClient::SlurmClient(SlurmCommands commands) : commands_(std::move(commands)) {}
 
-std::string SlurmClient::run(const std::vector<std::string>& argv, const std::string& stdin_data) const {
+std::string SlurmClient::run(const std::vector<std::string>& argv,
+                             const std::string& stdin_data) const {
   CommandOptions options;
   options.timeout = commands_.timeout;
   options.stdin_data = stdin_data;
@@ -213,8 +225,9 @@ std::string SlurmClient::run(const std::vector<std::string>& argv, const std::st
                      (r.err.empty() ? std::string() : ": " + trim(r.err)));
   }
   if (r.exit_code != 0) {
-    throw SlurmError(describe_command(argv) + " failed with exit code " + std::to_string(r.exit_code) +
-                     ": " + (r.err.empty() ? trim(r.out) : trim(r.err)));
+    throw SlurmError(describe_command(argv) + " failed with exit code " +
+                     std::to_string(r.exit_code) + ": " +
+                     (r.err.empty() ? trim(r.out) : trim(r.err)));
   }
   return r.out;
 }
@@ -222,10 +235,17 @@ std::string SlurmClient::run(const std::vector<std::string>& argv, const std::st
 std::string SlurmClient::submit(const JobRequest& request) const {
   if (request.partition.empty()) throw std::invalid_argument("JobRequest.partition is empty");
   if (request.command.empty()) throw std::invalid_argument("JobRequest.command is empty");
-  if (request.cpus < 1) throw std::invalid_argument("JobRequest.cpus = " + std::to_string(request.cpus) + ": must be >= 1");
-  if (request.tasks < 1) throw std::invalid_argument("JobRequest.tasks = " + std::to_string(request.tasks) + ": must be >= 1");
-  std::vector<std::string> argv{commands_.sbatch, "--parsable", "--partition=" + request.partition,
-                                "--nodes=1", "--ntasks=" + std::to_string(request.tasks),
+  if (request.cpus < 1)
+    throw std::invalid_argument("JobRequest.cpus = " + std::to_string(request.cpus) +
+                                ": must be >= 1");
+  if (request.tasks < 1)
+    throw std::invalid_argument("JobRequest.tasks = " + std::to_string(request.tasks) +
+                                ": must be >= 1");
+  std::vector<std::string> argv{commands_.sbatch,
+                                "--parsable",
+                                "--partition=" + request.partition,
+                                "--nodes=1",
+                                "--ntasks=" + std::to_string(request.tasks),
                                 "--cpus-per-task=" + std::to_string(request.cpus)};
   if (!request.account.empty()) argv.push_back("--account=" + request.account);
   if (!request.time_limit.empty()) argv.push_back("--time=" + request.time_limit);
@@ -258,8 +278,10 @@ std::map<std::string, JobStatus> SlurmClient::query(const std::vector<std::strin
   const CommandResult r = run_command(argv, options);
   if (!r.timed_out && r.exit_code != 0 && unknown_job_error(r.err)) return out;  // none known
   if (!r.ok()) {
-    throw SlurmError(describe_command(argv) + (r.timed_out ? " timed out" : " failed with exit code " +
-                     std::to_string(r.exit_code)) + ": " + trim(r.err));
+    throw SlurmError(
+        describe_command(argv) +
+        (r.timed_out ? " timed out" : " failed with exit code " + std::to_string(r.exit_code)) +
+        ": " + trim(r.err));
   }
   for (auto& job : parse_squeue(r.out)) {
     if (out.count(job.job_id) != 0) out[job.job_id] = std::move(job);
@@ -268,7 +290,8 @@ std::map<std::string, JobStatus> SlurmClient::query(const std::vector<std::strin
 }
 
 JobStatus SlurmClient::show(const std::string& job_id) const {
-  if (!valid_job_id(job_id)) throw std::invalid_argument("job id '" + job_id + "' is not a Slurm job id");
+  if (!valid_job_id(job_id))
+    throw std::invalid_argument("job id '" + job_id + "' is not a Slurm job id");
   const std::vector<std::string> argv{commands_.scontrol, "--oneliner", "show", "job", job_id};
   CommandOptions options;
   options.timeout = commands_.timeout;
@@ -279,14 +302,17 @@ JobStatus SlurmClient::show(const std::string& job_id) const {
     return gone;
   }
   if (!r.ok()) {
-    throw SlurmError(describe_command(argv) + (r.timed_out ? " timed out" : " failed with exit code " +
-                     std::to_string(r.exit_code)) + ": " + trim(r.err));
+    throw SlurmError(
+        describe_command(argv) +
+        (r.timed_out ? " timed out" : " failed with exit code " + std::to_string(r.exit_code)) +
+        ": " + trim(r.err));
   }
   return parse_scontrol_job(r.out);
 }
 
 void SlurmClient::cancel(const std::string& job_id, const std::string& signal) const {
-  if (!valid_job_id(job_id)) throw std::invalid_argument("job id '" + job_id + "' is not a Slurm job id");
+  if (!valid_job_id(job_id))
+    throw std::invalid_argument("job id '" + job_id + "' is not a Slurm job id");
   std::vector<std::string> argv{commands_.scancel};
   if (!signal.empty()) {
     argv.push_back("--full");
@@ -302,8 +328,10 @@ void SlurmClient::cancel(const std::string& job_id, const std::string& signal) c
                        unknown_job_error(r.err))) {
     return;
   }
-  throw SlurmError(describe_command(argv) + (r.timed_out ? " timed out" : " failed with exit code " +
-                   std::to_string(r.exit_code)) + ": " + trim(r.err));
+  throw SlurmError(
+      describe_command(argv) +
+      (r.timed_out ? " timed out" : " failed with exit code " + std::to_string(r.exit_code)) +
+      ": " + trim(r.err));
 }
 
 void SlurmClient::hold(const std::string& job_id) const {
@@ -324,14 +352,17 @@ PartitionInfo SlurmClient::partition(const std::string& name) const {
     if (said.find("not found") != std::string::npos) {
       throw SlurmError("Slurm has no partition '" + name + "' (" + said + ")");
     }
-    throw SlurmError(describe_command(argv) + (r.timed_out ? " timed out" : " failed with exit code " +
-                     std::to_string(r.exit_code)) + ": " + said);
+    throw SlurmError(
+        describe_command(argv) +
+        (r.timed_out ? " timed out" : " failed with exit code " + std::to_string(r.exit_code)) +
+        ": " + said);
   }
   return parse_scontrol_partition(r.out);
 }
 
 int SlurmClient::max_cpus_per_node(const std::string& partition) const {
-  return parse_sinfo_max_cpus(run({commands_.sinfo, "--noheader", "--partition=" + partition, "--format=%c"}));
+  return parse_sinfo_max_cpus(
+      run({commands_.sinfo, "--noheader", "--partition=" + partition, "--format=%c"}));
 }
 
 }  // namespace basintwin::server::slurm

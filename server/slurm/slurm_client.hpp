@@ -41,27 +41,27 @@ struct SlurmCommands {
 // is a fixed two-line `exec "$@"` and the arguments follow it on sbatch's command line, so no
 // value is ever parsed by a shell.
 struct JobRequest {
-  std::string partition;           // --partition; required
-  std::string account = {};        // --account, when not empty
-  std::string time_limit = {};     // --time (Slurm's syntax, validated by parse_time_limit)
-  int cpus = 1;                    // --cpus-per-task, >= 1 (one node)
-  int tasks = 1;                   // --ntasks, >= 1: an MPI job's ranks (a tank run's)
-  std::string job_name = {};       // --job-name, when not empty
+  std::string partition;                // --partition; required
+  std::string account = {};             // --account, when not empty
+  std::string time_limit = {};          // --time (Slurm's syntax, validated by parse_time_limit)
+  int cpus = 1;                         // --cpus-per-task, >= 1 (one node)
+  int tasks = 1;                        // --ntasks, >= 1: an MPI job's ranks (a tank run's)
+  std::string job_name = {};            // --job-name, when not empty
   std::filesystem::path output = {};    // --output (stdout and stderr; %j = job id)
   std::filesystem::path work_dir = {};  // --chdir, when not empty
-  bool hold = false;               // --hold: submitted held (scontrol release starts it)
+  bool hold = false;                    // --hold: submitted held (scontrol release starts it)
   std::vector<std::string> command;     // what the job runs; required
 };
 
 // A partition as scontrol show partition reports it.
 struct PartitionInfo {
   std::string name;
-  std::string state;            // UP, DOWN, DRAIN, INACTIVE
+  std::string state;  // UP, DOWN, DRAIN, INACTIVE
   int total_cpus = 0;
   int total_nodes = 0;
-  std::optional<int> max_cpus_per_node;          // none: UNLIMITED
-  std::optional<long long> max_time_seconds;     // none: UNLIMITED / INFINITE
-  std::string max_time_text;                     // as Slurm printed it
+  std::optional<int> max_cpus_per_node;       // none: UNLIMITED
+  std::optional<long long> max_time_seconds;  // none: UNLIMITED / INFINITE
+  std::string max_time_text;                  // as Slurm printed it
 };
 
 // The job id in sbatch --parsable output ("123" or "123;cluster"). Throws SlurmError.

@@ -33,13 +33,16 @@ constexpr const char* kScontrolFailed =
     "JobId=2 JobName=wrap UserId=root(0) GroupId=root(0) MCS_label=N/A Priority=4294901758 Nice=0 "
     "Account=(null) QOS=(null) JobState=FAILED Reason=NonZeroExitCode Dependency=(null) Requeue=1 "
     "Restarts=0 BatchFlag=1 Reboot=0 ExitCode=3:0 RunTime=00:00:00 TimeLimit=UNLIMITED TimeMin=N/A "
-    "SubmitTime=2026-12-13T13:09:07 EligibleTime=2026-12-13T13:09:07 AccrueTime=2026-12-13T13:09:07 "
+    "SubmitTime=2026-12-13T13:09:07 EligibleTime=2026-12-13T13:09:07 "
+    "AccrueTime=2026-12-13T13:09:07 "
     "StartTime=2026-12-13T13:09:07 EndTime=2026-12-13T13:09:07 Deadline=N/A SuspendTime=None "
     "SecsPreSuspend=0 LastSchedEval=2026-12-13T13:09:07 Scheduler=Main Partition=basintwin "
     "AllocNode:Sid=localhost:18580 ReqNodeList=(null) ExcNodeList=(null) NodeList=vm BatchHost=vm "
     "NumNodes=1 NumCPUs=1 NumTasks=1 CPUs/Task=1 ReqB:S:C:T=0:0:*:* TRES=cpu=1,node=1,billing=1 "
-    "Socks/Node=* NtasksPerN:B:S:C=0:0:*:* CoreSpec=* MinCPUsNode=1 MinMemoryNode=0 MinTmpDiskNode=0 "
-    "Features=(null) DelayBoot=00:00:00 OverSubscribe=OK Contiguous=0 Licenses=(null) Network=(null) "
+    "Socks/Node=* NtasksPerN:B:S:C=0:0:*:* CoreSpec=* MinCPUsNode=1 MinMemoryNode=0 "
+    "MinTmpDiskNode=0 "
+    "Features=(null) DelayBoot=00:00:00 OverSubscribe=OK Contiguous=0 Licenses=(null) "
+    "Network=(null) "
     "Command=(null) WorkDir=/tmp/slcap StdErr=/tmp/slcap/slurm-2.out StdIn=/dev/null "
     "StdOut=/tmp/slcap/slurm-2.out Power= \n";
 
@@ -52,10 +55,12 @@ constexpr const char* kScontrolKilled =
 // scontrol --oneliner show partition basintwin (captured).
 constexpr const char* kPartition =
     "PartitionName=basintwin AllowGroups=ALL AllowAccounts=ALL AllowQos=ALL AllocNodes=ALL "
-    "Default=YES QoS=N/A DefaultTime=NONE DisableRootJobs=NO ExclusiveUser=NO GraceTime=0 Hidden=NO "
+    "Default=YES QoS=N/A DefaultTime=NONE DisableRootJobs=NO ExclusiveUser=NO GraceTime=0 "
+    "Hidden=NO "
     "MaxNodes=UNLIMITED MaxTime=UNLIMITED MinNodes=0 LLN=NO MaxCPUsPerNode=UNLIMITED Nodes=vm "
     "PriorityJobFactor=1 PriorityTier=1 RootOnly=NO ReqResv=NO OverSubscribe=NO OverTimeLimit=NONE "
-    "PreemptMode=OFF State=UP TotalCPUs=2 TotalNodes=1 SelectTypeParameters=NONE JobDefaults=(null) "
+    "PreemptMode=OFF State=UP TotalCPUs=2 TotalNodes=1 SelectTypeParameters=NONE "
+    "JobDefaults=(null) "
     "DefMemPerNode=UNLIMITED MaxMemPerNode=UNLIMITED TRES=cpu=2,mem=24105M,node=1,billing=2\n";
 
 TEST(SlurmParse, SbatchParsable) {
@@ -82,7 +87,8 @@ TEST(SlurmParse, SqueueStatesAndReasons) {
   EXPECT_EQ(jobs[10].reason, "JobHeldUser");
   EXPECT_EQ(jobs[11].phase, JobPhase::kActive);
   EXPECT_TRUE(parse_squeue("").empty());
-  EXPECT_THROW(parse_squeue("slurm_load_jobs error: Unable to contact slurm controller\n"), SlurmError);
+  EXPECT_THROW(parse_squeue("slurm_load_jobs error: Unable to contact slurm controller\n"),
+               SlurmError);
 }
 
 TEST(SlurmParse, ScontrolJob) {
@@ -109,7 +115,8 @@ TEST(SlurmParse, Partition) {
   EXPECT_FALSE(p.max_time_seconds.has_value());
   EXPECT_EQ(p.max_time_text, "UNLIMITED");
   const PartitionInfo limited = parse_scontrol_partition(
-      "PartitionName=short MaxTime=01:00:00 MaxCPUsPerNode=8 State=DRAIN TotalCPUs=64 TotalNodes=4");
+      "PartitionName=short MaxTime=01:00:00 MaxCPUsPerNode=8 State=DRAIN TotalCPUs=64 "
+      "TotalNodes=4");
   EXPECT_EQ(limited.max_time_seconds, 3600);
   EXPECT_EQ(limited.max_cpus_per_node, 8);
   EXPECT_EQ(limited.state, "DRAIN");
@@ -117,7 +124,7 @@ TEST(SlurmParse, Partition) {
 }
 
 TEST(SlurmParse, SinfoCpus) {
-  EXPECT_EQ(parse_sinfo_max_cpus("2\n"), 2);          // captured
+  EXPECT_EQ(parse_sinfo_max_cpus("2\n"), 2);  // captured
   EXPECT_EQ(parse_sinfo_max_cpus("48\n128\n64+\n"), 128);
   EXPECT_EQ(parse_sinfo_max_cpus(""), 0);
 }
@@ -145,7 +152,8 @@ TEST(SlurmParse, TimeLimits) {
 }
 
 TEST(SlurmStates, EveryStateHasItsPhase) {
-  for (const char* s : {"PENDING", "PD", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED", "RESV_DEL_HOLD"}) {
+  for (const char* s :
+       {"PENDING", "PD", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED", "RESV_DEL_HOLD"}) {
     EXPECT_EQ(phase_of_state(s), JobPhase::kWaiting) << s;
   }
   for (const char* s : {"RUNNING", "R", "CONFIGURING", "COMPLETING", "CG", "SUSPENDED", "STOPPED",
@@ -154,9 +162,9 @@ TEST(SlurmStates, EveryStateHasItsPhase) {
   }
   EXPECT_EQ(phase_of_state("COMPLETED"), JobPhase::kCompleted);
   EXPECT_EQ(phase_of_state("CD"), JobPhase::kCompleted);
-  for (const char* s : {"FAILED", "CANCELLED", "CANCELLED by 0", "CA", "TIMEOUT", "NODE_FAIL",
-                        "OUT_OF_MEMORY", "OOM", "PREEMPTED", "BOOT_FAIL", "DEADLINE", "REVOKED",
-                        "SPECIAL_EXIT"}) {
+  for (const char* s :
+       {"FAILED", "CANCELLED", "CANCELLED by 0", "CA", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY",
+        "OOM", "PREEMPTED", "BOOT_FAIL", "DEADLINE", "REVOKED", "SPECIAL_EXIT"}) {
     EXPECT_EQ(phase_of_state(s), JobPhase::kEnded) << s;
   }
   EXPECT_EQ(phase_of_state(""), JobPhase::kGone);
@@ -175,7 +183,8 @@ JobStatus job(const char* state, const char* reason = "None", const char* exit =
 TEST(SlurmStates, RunDecisions) {
   // Alive jobs never change the run, whatever its state.
   for (const char* s : {"PENDING", "RUNNING", "COMPLETING"}) {
-    for (RunSide side : {RunSide::kQueued, RunSide::kRunning, RunSide::kRequeued, RunSide::kFinished}) {
+    for (RunSide side :
+         {RunSide::kQueued, RunSide::kRunning, RunSide::kRequeued, RunSide::kFinished}) {
       EXPECT_EQ(decide(job(s), side, false).action, RunAction::kNone) << s;
       EXPECT_EQ(decide(job(s), side, true).action, RunAction::kNone) << s;
     }
@@ -185,11 +194,13 @@ TEST(SlurmStates, RunDecisions) {
     EXPECT_EQ(decide(job(s), RunSide::kFinished, false).action, RunAction::kNone) << s;
   }
   // Ended before the worker started the run: FAILED with the state, reason and exit code.
-  const RunDecision never = decide(job("FAILED", "NonZeroExitCode", "127:0"), RunSide::kQueued, false);
+  const RunDecision never =
+      decide(job("FAILED", "NonZeroExitCode", "127:0"), RunSide::kQueued, false);
   EXPECT_EQ(never.action, RunAction::kFail);
   EXPECT_NE(never.message.find("Slurm job 17 FAILED (reason NonZeroExitCode, exit code 127:0)"),
             std::string::npos);
-  EXPECT_EQ(decide(job("CANCELLED", "Resources"), RunSide::kQueued, false).action, RunAction::kFail);
+  EXPECT_EQ(decide(job("CANCELLED", "Resources"), RunSide::kQueued, false).action,
+            RunAction::kFail);
   EXPECT_EQ(decide(job("COMPLETED"), RunSide::kQueued, false).action, RunAction::kFail);
   // Cancelled by the server: CANCELLED.
   EXPECT_EQ(decide(job("CANCELLED"), RunSide::kQueued, true).action, RunAction::kCancelled);
@@ -210,7 +221,8 @@ TEST(SlurmStates, RunDecisions) {
   EXPECT_EQ(decide(job("FAILED"), RunSide::kRequeued, false).action, RunAction::kResubmit);
   EXPECT_EQ(decide(job("NODE_FAIL"), RunSide::kRequeued, false).action, RunAction::kResubmit);
   // A worker that gave its lease back when Slurm stopped it for a limit: not again.
-  EXPECT_EQ(decide(job("TIMEOUT", "TimeLimit"), RunSide::kRequeued, false).action, RunAction::kFail);
+  EXPECT_EQ(decide(job("TIMEOUT", "TimeLimit"), RunSide::kRequeued, false).action,
+            RunAction::kFail);
   EXPECT_EQ(decide(job("CANCELLED"), RunSide::kRequeued, false).action, RunAction::kFail);
   EXPECT_EQ(decide(job(""), RunSide::kQueued, false).action, RunAction::kResubmit);
   EXPECT_EQ(decide(job(""), RunSide::kRunning, false).action, RunAction::kAwaitLease);
@@ -264,7 +276,8 @@ TEST(Command, ClientErrorsCarryStderr) {
     client.submit(request);
     FAIL();
   } catch (const SlurmError& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot start /nonexistent/sbatch"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot start /nonexistent/sbatch"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(client.hold("12"), SlurmError);
   EXPECT_THROW(client.query({"12; rm -rf /"}), std::invalid_argument);

@@ -17,19 +17,23 @@ std::string run_text(std::int64_t run_id) { return "run " + std::to_string(run_i
 
 int validate(const SlurmExecutorOptions& options, const SlurmClient& client) {
   if (options.partition.empty()) {
-    throw std::invalid_argument("slurm-partition is empty: --executor slurm needs --slurm-partition P");
+    throw std::invalid_argument(
+        "slurm-partition is empty: --executor slurm needs --slurm-partition P");
   }
   if (options.worker_server.empty()) {
     throw std::invalid_argument("slurm-worker-server is empty: the address workers dial is needed");
   }
-  if (options.worker_binary.empty()) throw std::invalid_argument("the worker binary's path is empty");
+  if (options.worker_binary.empty())
+    throw std::invalid_argument("the worker binary's path is empty");
   if (options.data_dir.empty()) throw std::invalid_argument("the data directory is empty");
   if (options.cpus < 1) {
     throw std::invalid_argument("slurm-cpus = " + std::to_string(options.cpus) + ": must be >= 1");
   }
-  if (options.poll_interval.count() <= 0) throw std::invalid_argument("the Slurm poll interval must be > 0");
+  if (options.poll_interval.count() <= 0)
+    throw std::invalid_argument("the Slurm poll interval must be > 0");
   if (options.account.find_first_of(" \t\n,") != std::string::npos) {
-    throw std::invalid_argument("slurm-account = '" + options.account + "': an account name has no blanks or commas");
+    throw std::invalid_argument("slurm-account = '" + options.account +
+                                "': an account name has no blanks or commas");
   }
   std::optional<long long> time_limit;
   if (!options.time_limit.empty()) {
@@ -66,7 +70,9 @@ int validate(const SlurmExecutorOptions& options, const SlurmClient& client) {
 }
 
 SlurmExecutor::SlurmExecutor(Store& store, SlurmExecutorOptions options, RunListener listener)
-    : store_(store), options_(std::move(options)), listener_(std::move(listener)),
+    : store_(store),
+      options_(std::move(options)),
+      listener_(std::move(listener)),
       client_(options_.commands) {
   node_cpus_ = validate(options_, client_);
   options_.data_dir = std::filesystem::absolute(options_.data_dir);
@@ -159,9 +165,8 @@ void SlurmExecutor::loop() {
   while (true) {
     {
       std::unique_lock lock(mutex_);
-      wake_.wait_until(lock, next_poll, [this] {
-        return stopping_ || !to_submit_.empty() || !to_cancel_.empty();
-      });
+      wake_.wait_until(lock, next_poll,
+                       [this] { return stopping_ || !to_submit_.empty() || !to_cancel_.empty(); });
       if (stopping_) return;
     }
     try {
@@ -191,7 +196,8 @@ void SlurmExecutor::process_cancels() {
   {
     std::lock_guard lock(mutex_);
     for (const std::int64_t id : to_cancel_) {
-      if (auto it = tracked_.find(id); it != tracked_.end()) jobs.emplace_back(id, it->second.job_id);
+      if (auto it = tracked_.find(id); it != tracked_.end())
+        jobs.emplace_back(id, it->second.job_id);
     }
     to_cancel_.clear();
   }
@@ -232,7 +238,7 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     if (auto it = tracked_.find(run_id); it != tracked_.end()) {
       Tracked& t = it->second;
       const bool alive = t.last.phase == JobPhase::kWaiting || t.last.phase == JobPhase::kActive ||
-                         t.last.job_id.empty();  // not polled yet: assume alive
+                         t.last.job_id.empty();                    // not polled yet: assume alive
       if (alive && run->attempts <= t.attempts_at_submit) return;  // its job will start it
       if (alive) {
         // Queued again while its job lives: wait for the job's end state (a TIMEOUT or an
@@ -274,7 +280,8 @@ void SlurmExecutor::submit(std::int64_t run_id) {
                                          options_.partition + "' offers at most " +
                                          std::to_string(node_cpus_) +
                                          " CPUs on one node, and a tank run is one job on one "
-                                         "node; allowed 1 to " + std::to_string(node_cpus_))) {
+                                         "node; allowed 1 to " +
+                                         std::to_string(node_cpus_))) {
         notify(run_id);
       }
       return;
@@ -285,8 +292,8 @@ void SlurmExecutor::submit(std::int64_t run_id) {
   request.job_name = "basintwin-run-" + std::to_string(run_id);
   request.output = options_.data_dir / "logs" / "slurm-%j.out";
   request.work_dir = options_.data_dir;
-  request.command = {options_.worker_binary.string(), "worker", "--server", options_.worker_server,
-                     "--run", std::to_string(run_id)};
+  request.command = {options_.worker_binary.string(), "worker", "--server",
+                     options_.worker_server,          "--run",  std::to_string(run_id)};
   if (!options_.worker_token_file.empty()) {
     request.command.push_back("--token-file");
     request.command.push_back(options_.worker_token_file.string());
@@ -308,7 +315,8 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     log(run_text(run_id) + ": sbatch failed (" + std::to_string(failures) + " of " +
         std::to_string(options_.max_submit_failures) + "): " + e.what());
     if (failures >= options_.max_submit_failures) {
-      if (store_.fail_active(run_id, std::string("Slurm refused the job: ") + e.what())) notify(run_id);
+      if (store_.fail_active(run_id, std::string("Slurm refused the job: ") + e.what()))
+        notify(run_id);
       std::lock_guard lock(mutex_);
       submit_failures_.erase(run_id);
     }
@@ -376,7 +384,8 @@ void SlurmExecutor::poll() {
     tracked.last = job;
     std::lock_guard lock(mutex_);
     auto it = tracked_.find(run_id);
-    if (it == tracked_.end() || it->second.job_id != tracked.job_id) continue;  // replaced meanwhile
+    if (it == tracked_.end() || it->second.job_id != tracked.job_id)
+      continue;  // replaced meanwhile
     if (drop) {
       tracked_.erase(it);
       cancelled_.erase(run_id);
@@ -386,7 +395,8 @@ void SlurmExecutor::poll() {
   }
 }
 
-void SlurmExecutor::handle(std::int64_t run_id, Tracked& tracked, const JobStatus& job, bool& drop) {
+void SlurmExecutor::handle(std::int64_t run_id, Tracked& tracked, const JobStatus& job,
+                           bool& drop) {
   const auto run = store_.get_run(run_id);
   if (!run) {
     drop = true;

@@ -134,7 +134,7 @@ class SlurmExecutor final : public RunExecutor {
   std::set<std::int64_t> to_submit_;
   std::set<std::int64_t> retry_submit_;  // failed submissions, tried again at the next poll
   std::set<std::int64_t> to_cancel_;
-  std::set<std::int64_t> cancelled_;  // runs cancelled here, until their job is dropped
+  std::set<std::int64_t> cancelled_;         // runs cancelled here, until their job is dropped
   std::map<std::int64_t, Tracked> tracked_;  // run id -> its current job
   std::map<std::int64_t, int> submit_failures_;
   int node_cpus_ = 0;  // validate's answer: the most CPUs one job may take (0: unknown)

@@ -132,7 +132,8 @@ TEST_F(LeaseStoreTest, CompletionStoresTheStagedChannelsExactlyAsALocalRun) {
     EXPECT_EQ(remote[c].chunk_count, local[c].chunk_count);
     EXPECT_EQ(std::bit_cast<std::uint64_t>(remote[c].start_time),
               std::bit_cast<std::uint64_t>(local[c].start_time));
-    EXPECT_EQ(std::bit_cast<std::uint64_t>(remote[c].dt), std::bit_cast<std::uint64_t>(local[c].dt));
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(remote[c].dt),
+              std::bit_cast<std::uint64_t>(local[c].dt));
     const auto a = store.read_channel({ChannelOwnerKind::kRun, ids[0]}, local[c].name)->values;
     const auto b = store.read_channel({ChannelOwnerKind::kRun, ids[1]}, local[c].name)->values;
     ASSERT_EQ(a.size(), b.size());
@@ -235,9 +236,9 @@ TEST_F(LeaseStoreTest, ExpiryRequeuesUntilMaxAttemptsThenFailsNamingThem) {
     const auto lease = store.lease_run(std::nullopt, "node7 pid " + std::to_string(attempt), 1s);
     ASSERT_EQ(lease.status, LeaseOffer::Status::kLeased) << attempt;
     EXPECT_EQ(lease.grant.run.attempts, attempt);
-    ASSERT_EQ(store.stage_channels(id, lease.grant.lease_id, {ramp("eta.WG1", 5)}, kUnlimited)
-                  .status,
-              LeaseStatus::kHeld);
+    ASSERT_EQ(
+        store.stage_channels(id, lease.grant.lease_id, {ramp("eta.WG1", 5)}, kUnlimited).status,
+        LeaseStatus::kHeld);
     // Not yet expired: nothing happens.
     EXPECT_TRUE(store.expire_leases(lease.grant.expires_at - 1, 3).empty());
     const auto expired = store.expire_leases(lease.grant.expires_at, 3);

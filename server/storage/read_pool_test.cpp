@@ -45,7 +45,8 @@ Channel sine_channel(const std::string& name, std::size_t count, double phase) {
 
 std::vector<Channel> run_channels(int count, std::size_t samples) {
   std::vector<Channel> channels;
-  for (int c = 0; c < count; ++c) channels.push_back(sine_channel("ch." + std::to_string(c), samples, c));
+  for (int c = 0; c < count; ++c)
+    channels.push_back(sine_channel("ch." + std::to_string(c), samples, c));
   return channels;
 }
 
@@ -141,9 +142,8 @@ TEST_F(ReadPoolTest, AFetchCompletesWhileAWriteTransactionIsOpen) {
   ASSERT_TRUE(store.mark_running(writing));
 
   hold.arm();
-  std::thread writer([&] {
-    EXPECT_TRUE(store.complete_run(writing, run_channels(30, 12001), ""));
-  });
+  std::thread writer(
+      [&] { EXPECT_TRUE(store.complete_run(writing, run_channels(30, 12001), "")); });
   ASSERT_TRUE(hold.wait_open(60s)) << "the write transaction never opened";
 
   // The whole stored run, its record and listings, fetched during the open write.
@@ -164,8 +164,7 @@ TEST_F(ReadPoolTest, AFetchCompletesWhileAWriteTransactionIsOpen) {
   hold.release();
   writer.join();
 
-  EXPECT_EQ(hold.events(),
-            (std::vector<std::string>{"write open", "read done", "write resumes"}));
+  EXPECT_EQ(hold.events(), (std::vector<std::string>{"write open", "read done", "write resumes"}));
   // After the commit every reader sees it.
   EXPECT_EQ(store.get_run(writing)->state, RunState::kSucceeded);
   EXPECT_EQ(store.list_channels({ChannelOwnerKind::kRun, writing}).size(), 30u);
@@ -185,16 +184,13 @@ TEST_F(ReadPoolTest, WithoutThePoolAFetchWaitsForTheCommit) {
   ASSERT_TRUE(store.mark_running(writing));
 
   hold.arm();
-  std::thread writer([&] {
-    EXPECT_TRUE(store.complete_run(writing, run_channels(2, 100), ""));
-  });
+  std::thread writer([&] { EXPECT_TRUE(store.complete_run(writing, run_channels(2, 100), "")); });
   ASSERT_TRUE(hold.wait_open(60s));
   EXPECT_TRUE(store.read_channel({ChannelOwnerKind::kRun, done}, "ch.0").has_value());
   hold.record("read done");
   hold.release();
   writer.join();
-  EXPECT_EQ(hold.events(),
-            (std::vector<std::string>{"write open", "write resumes", "read done"}));
+  EXPECT_EQ(hold.events(), (std::vector<std::string>{"write open", "write resumes", "read done"}));
 }
 
 TEST_F(ReadPoolTest, ConcurrentFetchesReturnTheStoredSamplesAndChecksums) {
@@ -277,8 +273,9 @@ TEST_F(ReadPoolTest, ACorruptChunkIsReportedThroughThePool) {
     raw.exec("UPDATE channel_chunks SET data = substr(data, 1, 32) WHERE chunk_index = 2");
   }
   EXPECT_THROW(store.read_channel({ChannelOwnerKind::kRun, id}, "heave"), std::runtime_error);
-  EXPECT_THROW(store.read_samples(store.find_channel({ChannelOwnerKind::kRun, id}, "heave")->id, 30, 10),
-               std::runtime_error);
+  EXPECT_THROW(
+      store.read_samples(store.find_channel({ChannelOwnerKind::kRun, id}, "heave")->id, 30, 10),
+      std::runtime_error);
 }
 
 TEST_F(ReadPoolTest, ReadConnectionsAreReadOnlyAndTheSizeIsChecked) {

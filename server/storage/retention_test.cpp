@@ -31,7 +31,8 @@ NewRun simulated_run(double phase, const std::string& spec = "{\"a\":1}") {
 
 Channel ramp(const std::string& name, std::size_t samples, double scale) {
   Channel channel{name, 0.0, 0.01, {}};
-  for (std::size_t i = 0; i < samples; ++i) channel.values.push_back(scale * static_cast<double>(i));
+  for (std::size_t i = 0; i < samples; ++i)
+    channel.values.push_back(scale * static_cast<double>(i));
   return channel;
 }
 
@@ -52,13 +53,13 @@ class RetentionTest : public TempDirTest {
                                           {simulated_run(0, spec), simulated_run(180, spec)});
     for (const auto id : batch->run_ids) {
       EXPECT_TRUE(store.mark_running(id));
-      EXPECT_TRUE(store.complete_run(id, {ramp("eta.WG1", kSamples, 1.0), ramp("surge", kSamples, 2.0)},
-                                     "engine-1"));
+      EXPECT_TRUE(store.complete_run(
+          id, {ramp("eta.WG1", kSamples, 1.0), ramp("surge", kSamples, 2.0)}, "engine-1"));
     }
     EXPECT_TRUE(store.claim_decomposition(batch->id, 0, batch->run_ids, {0, 180}));
-    store.complete_decomposition(batch->id, 0,
-                                 {ramp("surge.odd", kSamples, 3.0), ramp("surge.even", kSamples, 4.0)},
-                                 "{}", "analyzer-1");
+    store.complete_decomposition(
+        batch->id, 0, {ramp("surge.odd", kSamples, 3.0), ramp("surge.even", kSamples, 4.0)}, "{}",
+        "analyzer-1");
     return batch->id;
   }
 };
@@ -131,9 +132,9 @@ TEST_F(RetentionTest, ActiveReusedAndUnknownBatchesAreKeptWithTheirReason) {
   EXPECT_TRUE(report.batch_ids.empty());
   ASSERT_EQ(report.kept.size(), 3u);
   EXPECT_EQ(report.kept[0].batch_id, original);
-  EXPECT_NE(report.kept[0].reason.find("run " + std::to_string(reuser_run) + " of batch " +
-                                       std::to_string(reuser) + " (kept) reuses the result of its run " +
-                                       std::to_string(original_run)),
+  EXPECT_NE(report.kept[0].reason.find(
+                "run " + std::to_string(reuser_run) + " of batch " + std::to_string(reuser) +
+                " (kept) reuses the result of its run " + std::to_string(original_run)),
             std::string::npos)
       << report.kept[0].reason;
   EXPECT_EQ(report.kept[1].batch_id, queued);
@@ -142,8 +143,9 @@ TEST_F(RetentionTest, ActiveReusedAndUnknownBatchesAreKeptWithTheirReason) {
   EXPECT_TRUE(store.get_batch(original).has_value());
 
   // A decomposition being computed holds its batch.
-  const auto pending = store.create_batch({.kind = BatchKind::kPair, .phases_deg = {0, 180}},
-                                          {simulated_run(0, "{\"p\":1}"), simulated_run(180, "{\"p\":1}")});
+  const auto pending =
+      store.create_batch({.kind = BatchKind::kPair, .phases_deg = {0, 180}},
+                         {simulated_run(0, "{\"p\":1}"), simulated_run(180, "{\"p\":1}")});
   for (const auto id : pending->run_ids) {
     store.mark_running(id);
     store.complete_run(id, {ramp("surge", 10, 1.0)}, "engine-1");
@@ -168,7 +170,8 @@ TEST_F(RetentionTest, PruneSelectsFinishedBatchesByAgeStateAndId) {
   const auto a = finished_pair(store, "{\"a\":1}");
   const auto b = finished_pair(store, "{\"a\":2}");
   const auto queued = store.create_batch({.phases_deg = {0}}, {simulated_run(0, "{\"q\":1}")})->id;
-  const auto cancelled = store.create_batch({.phases_deg = {0}}, {simulated_run(0, "{\"c\":1}")})->id;
+  const auto cancelled =
+      store.create_batch({.phases_deg = {0}}, {simulated_run(0, "{\"c\":1}")})->id;
   store.cancel_run(store.get_batch(cancelled)->run_ids[0]);
   EXPECT_EQ(store.prunable_batches({}), (std::vector<std::int64_t>{a, b, cancelled}))
       << "active batches are never prunable";

@@ -155,8 +155,7 @@ CREATE INDEX calibrations_by_state ON calibrations (state, id);
 CREATE INDEX calibrations_by_floater ON calibrations (calibrated_floater, state);
 )sql";
 
-constexpr std::array<std::string_view, 4> kMigrations{kVersion1, kVersion2, kVersion3,
-                                                      kVersion4};
+constexpr std::array<std::string_view, 4> kMigrations{kVersion1, kVersion2, kVersion3, kVersion4};
 
 }  // namespace
 

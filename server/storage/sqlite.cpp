@@ -170,8 +170,8 @@ BlobReader::~BlobReader() { sqlite3_blob_close(blob_); }
 std::int64_t BlobReader::open(std::int64_t rowid) {
   // The first value opens the handle (SQLite prepares a statement for it); the next ones
   // move it to another row, which is much cheaper.
-  const int rc = blob_ == nullptr ? sqlite3_blob_open(db_, "main", table_.c_str(),
-                                                      column_.c_str(), rowid, 0, &blob_)
+  const int rc = blob_ == nullptr ? sqlite3_blob_open(db_, "main", table_.c_str(), column_.c_str(),
+                                                      rowid, 0, &blob_)
                                   : sqlite3_blob_reopen(blob_, rowid);
   if (rc != SQLITE_OK) {
     fail(db_, rc, "cannot open " + table_ + "." + column_ + " of row " + std::to_string(rowid));
@@ -181,8 +181,8 @@ std::int64_t BlobReader::open(std::int64_t rowid) {
 
 void BlobReader::read(std::span<std::uint8_t> out, std::int64_t offset) {
   if (out.empty()) return;
-  const int rc = sqlite3_blob_read(blob_, out.data(), static_cast<int>(out.size()),
-                                   static_cast<int>(offset));
+  const int rc =
+      sqlite3_blob_read(blob_, out.data(), static_cast<int>(out.size()), static_cast<int>(offset));
   if (rc != SQLITE_OK) fail(db_, rc, "cannot read " + table_ + "." + column_);
 }
 

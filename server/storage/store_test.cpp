@@ -392,14 +392,16 @@ TEST_F(StoreTest, ReadsVerifyTheDataHashAndOlderChannelsTheirChecksum) {
 
   // Corrupt data whose FNV-1a checksum is made to match: the data hash still catches it.
   const auto heave_id = store.find_channel(owner, "heave")->id;
-  raw.exec("UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 1 AND "
-           "channel_id = " + std::to_string(heave_id));
+  raw.exec(
+      "UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 1 AND "
+      "channel_id = " +
+      std::to_string(heave_id));
   std::vector<double> altered = heave.values;
   std::fill(altered.begin() + 16, altered.begin() + 32, 0.0);
   ChannelChecksum altered_fnv;
   altered_fnv.update(encode_float64_le(altered));
-  raw.exec("UPDATE channels SET checksum = '" + altered_fnv.hex() + "' WHERE id = " +
-           std::to_string(heave_id));
+  raw.exec("UPDATE channels SET checksum = '" + altered_fnv.hex() +
+           "' WHERE id = " + std::to_string(heave_id));
   try {
     store.read_channel(owner, "heave");
     FAIL() << "corrupt channel read without error";
@@ -411,8 +413,10 @@ TEST_F(StoreTest, ReadsVerifyTheDataHashAndOlderChannelsTheirChecksum) {
   raw.exec("UPDATE channels SET data_hash = NULL WHERE name = 'surge'");
   expect_bit_exact(store.read_channel(owner, "surge")->values, surge.values);
   const auto surge_id = store.find_channel(owner, "surge")->id;
-  raw.exec("UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 2 AND "
-           "channel_id = " + std::to_string(surge_id));
+  raw.exec(
+      "UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 2 AND "
+      "channel_id = " +
+      std::to_string(surge_id));
   try {
     store.read_channel(owner, "surge");
     FAIL() << "corrupt channel read without error";
@@ -444,7 +448,8 @@ TEST_F(StoreTest, AVersionTwoDatabaseKeepsItsChannelsReadable) {
     raw.exec(
         "INSERT INTO channels (owner_kind, owner_id, name, start_time, dt, sample_count, "
         "chunk_samples, chunk_count, checksum) VALUES ('run', 1, 'eta.WG1', -1.25, 0.005, 300, "
-        "65536, 1, '" + checksum.hex() + "')");
+        "65536, 1, '" +
+        checksum.hex() + "')");
     sqlite::Statement chunk(raw,
                             "INSERT INTO channel_chunks (channel_id, chunk_index, data) VALUES "
                             "(1, 0, ?)");

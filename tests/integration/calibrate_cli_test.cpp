@@ -206,11 +206,10 @@ TEST_F(CalibrateCli, SimulateFindsFloatersByIdInAFolder) {
   std::filesystem::create_directories(path("dup"));
   write("dup/a.json", floater.dump());
   write("dup/b.json", floater.dump());
-  const auto g = run({"simulate", "--spec", path("by-id.json"), "--floaters", path("dup"),
-                      "--out", path("x.csv")});
+  const auto g = run({"simulate", "--spec", path("by-id.json"), "--floaters", path("dup"), "--out",
+                      path("x.csv")});
   EXPECT_NE(g.exit_code, 0);
-  EXPECT_NE(g.err.find("b.json: id \"spar-fitted\" is also the id of"), std::string::npos)
-      << g.err;
+  EXPECT_NE(g.err.find("b.json: id \"spar-fitted\" is also the id of"), std::string::npos) << g.err;
   EXPECT_NE(g.err.find("a.json"), std::string::npos) << g.err;
 }
 

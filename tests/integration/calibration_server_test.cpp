@@ -46,8 +46,8 @@ namespace {
 constexpr double kRecoveryTolerance = 0.01;
 constexpr double kCoverageSigmas = 3.0;
 
-using bt::HttpReply;
 using bt::http_request;
+using bt::HttpReply;
 
 class CalibrationServer : public bt::TempDirTest {
  protected:
@@ -235,7 +235,7 @@ TEST_F(CalibrationServer, ASyntheticRecoveryIsWatchedToSucceededListedAndItsFloa
   EXPECT_EQ(listed.parsed()["calibrations"][0]["state"], "RUN_STATE_SUCCEEDED");
   const auto one =
       http_request(http_port_, http::verb::get,
-              "/api/v1/calibrations/" + std::to_string(submitted.id()) + "?details=true");
+                   "/api/v1/calibrations/" + std::to_string(submitted.id()) + "?details=true");
   ASSERT_EQ(one.status, 200) << one.body;
   EXPECT_EQ(json::parse(one.parsed()["resultJson"].get<std::string>())["termination"],
             "CONVERGENCE");
@@ -270,8 +270,9 @@ TEST_F(CalibrationServer, ARecordTargetNamesAnUploadedRunAndTheCliInlinesCsv) {
                        (temp_path() / "heave.csv").string()});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   const std::string csv = read(temp_path() / "heave.csv");
-  const auto uploaded = http_request(http_port_, http::verb::post,
-                                "/api/v1/uploads?case=basin-decay&phase=0", csv, {"", "text/csv"});
+  const auto uploaded =
+      http_request(http_port_, http::verb::post, "/api/v1/uploads?case=basin-decay&phase=0", csv,
+                   {"", "text/csv"});
   ASSERT_EQ(uploaded.status, 200) << uploaded.body;
   const std::int64_t run_id = std::stoll(uploaded.parsed()["run"]["id"].get<std::string>());
 
@@ -343,7 +344,7 @@ TEST_F(CalibrationServer, CancelDuringAFitEndsCancelledQuickly) {
   EXPECT_NE(last.error().find("cancelled"), std::string::npos) << last.error();
   // Ended: a second cancel is FAILED_PRECONDITION, over HTTP 409 or the like (not 200).
   const auto again = http_request(http_port_, http::verb::post,
-                             "/api/v1/calibrations/" + std::to_string(c.id()) + ":cancel");
+                                  "/api/v1/calibrations/" + std::to_string(c.id()) + ":cancel");
   EXPECT_NE(again.status, 200) << again.body;
 }
 
@@ -358,7 +359,7 @@ TEST_F(CalibrationServer, BadSpecsAreRefusedNamingTheField) {
       << status.error_message();
   // The same over HTTP: 400 with the field beside the message.
   const auto reply = http_request(http_port_, http::verb::post, "/api/v1/calibrations",
-                             json{{"specJson", spec.dump()}}.dump());
+                                  json{{"specJson", spec.dump()}}.dump());
   EXPECT_EQ(reply.status, 400) << reply.body;
   EXPECT_EQ(reply.parsed()["field"], "parameters[0].path") << reply.body;
   // A stored run that does not exist, and a CSV path the server cannot read.
@@ -371,7 +372,7 @@ TEST_F(CalibrationServer, BadSpecsAreRefusedNamingTheField) {
   json file = ct::recovery_spec(20.0, 10.0, 1e-4, 0.02);
   file["targets"][1]["measured"] = {{"csv", "decay.csv"}};
   const auto http_file = http_request(http_port_, http::verb::post, "/api/v1/calibrations",
-                                 json{{"specJson", file.dump()}}.dump());
+                                      json{{"specJson", file.dump()}}.dump());
   EXPECT_EQ(http_file.status, 400) << http_file.body;
   EXPECT_EQ(http_file.parsed()["field"], "targets[1].measured.csv") << http_file.body;
   EXPECT_NE(http_file.body.find("csv_text"), std::string::npos) << http_file.body;
@@ -406,7 +407,7 @@ TEST_F(CalibrationServer, ServeFloatersNamesAFolderFloaterAndRefusesItsIdForAFit
   EXPECT_EQ(run_case(check).state(), v1::RUN_STATE_SUCCEEDED);
   // The catalogue's validation knows the folder's floater too (HTTP /api/v1/cases:validate).
   const auto validated = http_request(http_port_, http::verb::post, "/api/v1/cases:validate",
-                                 json{{"specJson", check.dump()}}.dump());
+                                      json{{"specJson", check.dump()}}.dump());
   EXPECT_EQ(validated.status, 200) << validated.body;
   EXPECT_NE(validated.body.find("spar-folder"), std::string::npos) << validated.body;
   json spec = ct::recovery_spec(20.0, 10.0, 1e-4, 0.02);

@@ -20,7 +20,8 @@ TEST(CasesCli, TableListsEveryCase) {
 }
 
 TEST(CasesCli, JsonHasDerivedColumnsAndFullSpecs) {
-  const auto r = bt::run_process(bt::project_binary("basintwin-server"), {"cases", "--output", "json"});
+  const auto r =
+      bt::run_process(bt::project_binary("basintwin-server"), {"cases", "--output", "json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto rows = nlohmann::json::parse(r.out);
   ASSERT_EQ(rows.size(), 15u);

@@ -9,8 +9,8 @@
 // with their exit codes (docs/cli.md).
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
 #include <sqlite3.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <bit>
@@ -221,8 +221,8 @@ TEST_F(CliEndToEnd, SeriesCsvHoldsExactlyWhatTheServerStored) {
   // A window past the record's end holds nothing: refused (exit 3) naming the record's span,
   // not a header-only CSV with exit 0.
   const auto empty = path("empty.csv");
-  const auto beyond = cli({"series", run_id, "--from", "1000", "--to", "2000", "--out",
-                           empty.string()});
+  const auto beyond =
+      cli({"series", run_id, "--from", "1000", "--to", "2000", "--out", empty.string()});
   EXPECT_EQ(beyond.exit_code, kExitInvalidArgument) << beyond.err;
   EXPECT_NE(beyond.err.find("start_time = 1000: the window [1000, 2000] s holds no sample"),
             std::string::npos)
@@ -267,8 +267,8 @@ TEST_F(CliEndToEnd, DecompositionSummaryMatchesThePartsAndTheMemberSeries) {
   }
   // F11 is unidirectional and symmetric about the floater's x-z plane: exactly the
   // out-of-plane channels are round-off (1e-12 N, 1e-13 deg), flagged by the server's summary.
-  EXPECT_EQ(negligible, (std::set<std::string>{"sway", "roll", "yaw", "force.Fy", "force.Mx",
-                                               "force.Mz"}));
+  EXPECT_EQ(negligible,
+            (std::set<std::string>{"sway", "roll", "yaw", "force.Fy", "force.Mx", "force.Mz"}));
   // The odd part of a wave gauge is half the difference of the crest and trough records.
   const auto crest = path("crest.csv");
   const auto trough = path("trough.csv");
@@ -417,11 +417,10 @@ TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
   // A measured trough cannot join the simulated pair (the user wants the two side by side,
   // not one batch): the CLI says what --pair-with takes and how to compare (exit 3, not the
   // phase conflict's exit 8), and the server refuses it too for clients that send batch_id.
-  const auto joined = cli({"upload", trough.string(), "--phase", "180", "--label",
-                           "F11-basin-e2e", "--pair-with", crest_id});
+  const auto joined = cli({"upload", trough.string(), "--phase", "180", "--label", "F11-basin-e2e",
+                           "--pair-with", crest_id});
   EXPECT_EQ(joined.exit_code, kExitInvalidArgument) << joined.err;
-  EXPECT_NE(joined.err.find("--pair-with = " + crest_id + ": run " + crest_id +
-                            " is a simulation"),
+  EXPECT_NE(joined.err.find("--pair-with = " + crest_id + ": run " + crest_id + " is a simulation"),
             std::string::npos)
       << joined.err;
   EXPECT_NE(joined.err.find("basintwin compare <measured run> " + crest_id), std::string::npos)
@@ -444,18 +443,18 @@ TEST_F(CliEndToEnd, UploadedTwinsPairAndCompareEqualToTheSimulation) {
     }
   }
   EXPECT_TRUE(saw_odd_surge);
-  const json with_series = cli_json({"compare", "--decompositions", batch_id, sim_batch,
-                                     "--parts", "surge.odd", "--series", "--decimation", "100"});
+  const json with_series = cli_json({"compare", "--decompositions", batch_id, sim_batch, "--parts",
+                                     "surge.odd", "--series", "--decimation", "100"});
   ASSERT_EQ(with_series["parts"].size(), 1u);
   const auto& series = with_series["parts"][0]["series"];
   EXPECT_EQ(series["a"].size(), series["difference"].size());
   EXPECT_EQ(series["a"], series["b"]);
-  const auto table = cli({"compare", "--decompositions", batch_id, sim_batch, "--parts",
-                          "surge.odd,sway.odd"});
+  const auto table =
+      cli({"compare", "--decompositions", batch_id, sim_batch, "--parts", "surge.odd,sway.odd"});
   EXPECT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("surge.odd"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("round-off"), std::string::npos) << "sway of unidirectional F11\n"
-                                                             << table.out;
+                                                            << table.out;
   const auto bad_ref = cli({"compare", "--decompositions", batch_id + ":x", sim_batch});
   EXPECT_EQ(bad_ref.exit_code, kExitInvalidArgument) << bad_ref.err;
 
@@ -552,11 +551,12 @@ TEST_F(CliEndToEnd, SteepnessSweepScalesOddPartsWithAAndEvenPartsWithASquared) {
   EXPECT_EQ(steeper["case_name"], "F11[steepness_scale=1.2]");  // a sweep names its axes
   const auto unpicked = cli({"decomposition", batch_id, "--summary"});
   ASSERT_EQ(unpicked.exit_code, 0) << unpicked.err;
-  EXPECT_NE(unpicked.err.find("batch " + batch_id +
-                              " has 2 groups (0 F11[steepness_scale=1], 1 "
-                              "F11[steepness_scale=1.2]); showing group 0 (F11[steepness_scale=1]). "
-                              "Pick another with --group N."),
-            std::string::npos)
+  EXPECT_NE(
+      unpicked.err.find("batch " + batch_id +
+                        " has 2 groups (0 F11[steepness_scale=1], 1 "
+                        "F11[steepness_scale=1.2]); showing group 0 (F11[steepness_scale=1]). "
+                        "Pick another with --group N."),
+      std::string::npos)
       << unpicked.err;
   EXPECT_NE(unpicked.out.find("batch " + batch_id +
                               " group 0 of 2 (F11[steepness_scale=1]): peak of each part"),
@@ -775,8 +775,9 @@ TEST(CliReconnect, WaitFollowsARunAcrossAServerKillAndRestart) {
   // The restarted server (same data dir, same port) queues the interrupted run again and
   // finishes it; the watching CLI reconnects and exits with the run's outcome.
   bt::TempDir dir("basintwin-cli-reconnect");
-  const std::vector<std::string> serve{"serve",         "--data-dir", (dir / "data").string(),
-                                       "--grpc-listen", "127.0.0.1:{port}", "--grace", "0.5"};
+  const std::vector<std::string> serve{
+      "serve",   "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+      "--grace", "0.5"};
   const auto testbed = bt::project_binary("basintwin-server-testbed");
   auto server = std::make_unique<bt::ServerProcess>(testbed, serve, dir / "first.log");
   const int port = server->port();
@@ -811,8 +812,8 @@ TEST(CliReconnect, WaitFollowsARunAcrossAServerKillAndRestart) {
                            {"--server", address, "--reconnect", "0", "submit", "--spec",
                             (dir / "slower.json").string(), "--wait"});
   });
-  ASSERT_TRUE(server->wait_for_log("run 2 (F11, phase 0, batch 2) RUNNING",
-                                   std::chrono::seconds(60)))
+  ASSERT_TRUE(
+      server->wait_for_log("run 2 (F11, phase 0, batch 2) RUNNING", std::chrono::seconds(60)))
       << server->log();
   server->kill_now();
   const auto gave_up = impatient.get();

@@ -98,8 +98,8 @@ TEST_F(DecomposeCli, PairGoodPath) {
 TEST_F(DecomposeCli, ThreadsWriteTheSameParts) {
   bio::write_csv(path("A.csv"), record(0.0));
   bio::write_csv(path("B.csv"), record(180.0));
-  auto r = run({"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--out",
-                path("one.csv")});
+  auto r = run(
+      {"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--out", path("one.csv")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = run({"decompose", "--crest", path("A.csv"), "--trough", path("B.csv"), "--threads", "2",
            "--out", path("two.csv")});

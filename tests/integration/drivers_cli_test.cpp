@@ -32,16 +32,17 @@ TEST_F(DriversCli, SimulateReadsTheMotionFileNextToTheCase) {
       "floater": "tetrasub-1to40", "duration": 4, "output_rate_hz": 50, "gauges": ["WG9"],
       "driver": {"mode": "prescribed", "motion": {"type": "table", "file": "data/heave.csv"}}})";
   const auto out = temp_path() / "forced.csv";
-  const auto r = server({"simulate", "--spec", (dir / "forced.json").string(), "--out", out.string()});
+  const auto r =
+      server({"simulate", "--spec", (dir / "forced.json").string(), "--out", out.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto table = basintwin::io::read_csv(out);
   EXPECT_EQ(table.size(), 201u);
-  for (const char* c : {"heave", "tension.ML1", "force.Fz", "force.Fz.hydrostatic", "force.Fz.inertia",
-                        "force.Fz.added_mass", "force.Fz.drag", "mooring.Fz"}) {
+  for (const char* c : {"heave", "tension.ML1", "force.Fz", "force.Fz.hydrostatic",
+                        "force.Fz.inertia", "force.Fz.added_mass", "force.Fz.drag", "mooring.Fz"}) {
     EXPECT_TRUE(table.find(c)) << c;
   }
   const auto& heave = table.columns[*table.find("heave")];
-  EXPECT_NEAR(heave[50], 0.02, 1e-12);   // t = 1 s, a knot of the table
+  EXPECT_NEAR(heave[50], 0.02, 1e-12);    // t = 1 s, a knot of the table
   EXPECT_NEAR(heave[150], -0.02, 1e-12);  // t = 3 s
   // Heave up: less buoyancy.
   const auto& fz = table.columns[*table.find("force.Fz.hydrostatic")];
@@ -55,13 +56,14 @@ TEST_F(DriversCli, AMissingFileNamesTheField) {
   const auto r = server({"simulate", "--spec", (temp_path() / "bad.json").string(), "--out",
                          (temp_path() / "x.csv").string()});
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("driver.motion.file = \"nowhere.csv\" is not allowed: a readable file"), std::string::npos)
+  EXPECT_NE(r.err.find("driver.motion.file = \"nowhere.csv\" is not allowed: a readable file"),
+            std::string::npos)
       << r.err;
 }
 
 TEST_F(DriversCli, MooringStiffnessOfTheCatalogueCase) {
-  const auto r = server({"mooring-stiffness", "--case", "F11", "--offsets", "-0.01,0,0.01", "--offsets-deg",
-                         "-1,0,1", "--output", "json"});
+  const auto r = server({"mooring-stiffness", "--case", "F11", "--offsets", "-0.01,0,0.01",
+                         "--offsets-deg", "-1,0,1", "--output", "json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["floater"], "tetrasub-1to40");
@@ -70,7 +72,8 @@ TEST_F(DriversCli, MooringStiffnessOfTheCatalogueCase) {
   const auto& k = doc["stiffness_symmetric"];
   for (int i = 0; i < 6; ++i) {
     EXPECT_GT(k[i][i].get<double>(), 0.0) << i;
-    for (int j = 0; j < 6; ++j) EXPECT_NEAR(k[i][j].get<double>(), k[j][i].get<double>(), 1e-4) << i << "," << j;
+    for (int j = 0; j < 6; ++j)
+      EXPECT_NEAR(k[i][j].get<double>(), k[j][i].get<double>(), 1e-4) << i << "," << j;
   }
   // Surge: the restoring force at +1 cm is about -K11 * 1 cm.
   for (const auto& s : doc["sweep"]) {

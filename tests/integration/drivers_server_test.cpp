@@ -28,7 +28,8 @@ const bs::Channel& find(const std::vector<bs::Channel>& channels, const std::str
 
 TEST(DriversServer, InlineDrivenCaseCanonicalizesAndRuns) {
   bs::CaseEngine engine(bc::Catalog::builtin());
-  const std::string spec = R"({"name": "forced", "wave": {"type": "still"}, "floater": "tetrasub-1to40",
+  const std::string spec =
+      R"({"name": "forced", "wave": {"type": "still"}, "floater": "tetrasub-1to40",
       "duration": 3, "output_rate_hz": 50, "gauges": ["WG9"],
       "driver": {"mode": "prescribed",
                  "motion": {"type": "table", "table": [[0,0,0,0,0,0,0],[1.5,0,0,0.01,0,0,0],[3,0,0,0,0,0,0]]}}})";
@@ -44,7 +45,8 @@ TEST(DriversServer, InlineDrivenCaseCanonicalizesAndRuns) {
 TEST(DriversServer, AFileInASubmittedSpecIsRefusedNamingTheField) {
   bs::CaseEngine engine(bc::Catalog::builtin());
   try {
-    engine.canonicalize(R"({"name": "forced", "wave": {"type": "still"}, "floater": "tetrasub-1to40",
+    engine.canonicalize(
+        R"({"name": "forced", "wave": {"type": "still"}, "floater": "tetrasub-1to40",
         "driver": {"mode": "prescribed", "motion": {"type": "table", "file": "/etc/motion.csv"}}})");
     FAIL() << "a file path must be refused";
   } catch (const std::invalid_argument& e) {
@@ -84,7 +86,7 @@ TEST(DriversServer, FixedFloaterPairDecomposes) {
     peak_odd = std::max(peak_odd, std::abs(odd[i]));
     peak_even = std::max(peak_even, std::abs(even[i] - even.front()));
   }
-  EXPECT_GT(peak_odd, 1.0);             // the wave-frequency load [N]
+  EXPECT_GT(peak_odd, 1.0);              // the wave-frequency load [N]
   EXPECT_LT(peak_even, 0.5 * peak_odd);  // second order is smaller
   EXPECT_NO_THROW(find(d.parts, "force.Fx.drag.odd"));
 }

@@ -26,8 +26,7 @@ TEST(ServerBinary, HelpListsEverySubcommand) {
 }
 
 TEST(ServerBinary, UnknownSubcommandIsAUsageError) {
-  const auto result =
-      bt::run_process(bt::project_binary("basintwin-server"), {"no-such-command"});
+  const auto result = bt::run_process(bt::project_binary("basintwin-server"), {"no-such-command"});
   // CLI11's RequiredError (a subcommand is required; the word matches none): exit 106.
   constexpr int kCli11RequiredError = 106;
   EXPECT_EQ(result.exit_code, kCli11RequiredError) << result.err;
@@ -39,18 +38,17 @@ TEST(ServerBinary, UnknownSubcommandIsAUsageError) {
 
 TEST(ServerBinary, SlurmOptionsWithoutTheSlurmExecutorAreRefused) {
   // A --slurm-* option on a local server would be silently ignored: refused, naming it.
-  const auto result = bt::run_process(bt::project_binary("basintwin-server"),
-                                      {"serve", "--data-dir", "/nonexistent/never-created",
-                                       "--slurm-partition", "debug"});
+  const auto result = bt::run_process(
+      bt::project_binary("basintwin-server"),
+      {"serve", "--data-dir", "/nonexistent/never-created", "--slurm-partition", "debug"});
   EXPECT_EQ(result.exit_code, 1) << result.err;
   EXPECT_NE(result.err.find("--slurm-partition = debug: only with --executor slurm (this "
                             "server's executor is local)"),
             std::string::npos)
       << result.err;
-  const auto workers = bt::run_process(
-      bt::project_binary("basintwin-server"),
-      {"serve", "--data-dir", "/nonexistent/never-created", "--executor", "workers",
-       "--slurm-cpus", "2"});
+  const auto workers = bt::run_process(bt::project_binary("basintwin-server"),
+                                       {"serve", "--data-dir", "/nonexistent/never-created",
+                                        "--executor", "workers", "--slurm-cpus", "2"});
   EXPECT_NE(workers.err.find("--slurm-cpus = 2: only with --executor slurm"), std::string::npos)
       << workers.err;
 }

@@ -100,7 +100,8 @@ class ServerEngine : public bt::TempDirTest {
       table.columns.push_back(data[name]);
     }
     if (!order.empty()) {
-      for (std::size_t i = 0; i < table.columns.front().size(); ++i) table.time.push_back(start + i * dt);
+      for (std::size_t i = 0; i < table.columns.front().size(); ++i)
+        table.time.push_back(start + i * dt);
     }
     return table;
   }
@@ -153,10 +154,10 @@ TEST_F(ServerEngine, F11PairDecompositionEqualsOfflineDecompose) {
     basintwin::io::write_csv(files.back(), table);
   }
   const auto offline_parts = temp_path() / "parts.csv";
-  const auto offline = bt::run_process(
-      bt::project_binary("basintwin-server"),
-      {"decompose", "--crest", files[0].string(), "--trough", files[1].string(), "--channels",
-       "eta.WG9,eta.WG3", "--out", offline_parts.string()});
+  const auto offline =
+      bt::run_process(bt::project_binary("basintwin-server"),
+                      {"decompose", "--crest", files[0].string(), "--trough", files[1].string(),
+                       "--channels", "eta.WG9,eta.WG3", "--out", offline_parts.string()});
   ASSERT_EQ(offline.exit_code, 0) << offline.err;
   const auto expected = basintwin::io::read_csv(offline_parts);
 
@@ -178,8 +179,8 @@ TEST_F(ServerEngine, F11PairDecompositionEqualsOfflineDecompose) {
   // group, which peaks in the same bin, so the filters agree.
   for (std::size_t c = 0; c < expected.channels.size(); ++c) {
     SCOPED_TRACE(expected.channels[c]);
-    EXPECT_TRUE(bt::ArraysClose(served.columns[c], expected.columns[c],
-                                {0.0, kSameCodeTolerance, 0.0}));
+    EXPECT_TRUE(
+        bt::ArraysClose(served.columns[c], expected.columns[c], {0.0, kSameCodeTolerance, 0.0}));
   }
 
   // The same pair again is answered from the stored results.
@@ -233,7 +234,8 @@ TEST_F(ServerEngine, BadCaseIsInvalidArgumentNamingTheField) {
   v1::SubmitResponse response;
   const auto status = runs_->SubmitRun(context().get(), request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_NE(status.error_message().find("wave.tp = -2"), std::string::npos) << status.error_message();
+  EXPECT_NE(status.error_message().find("wave.tp = -2"), std::string::npos)
+      << status.error_message();
   // Nothing was stored.
   v1::ListRunsResponse runs;
   ASSERT_TRUE(runs_->ListRuns(context().get(), {}, &runs).ok());

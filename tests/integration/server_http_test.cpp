@@ -52,8 +52,8 @@ using nlohmann::json;
 // A loaded 2-core machine can be slow; every wait is on an event, this only bounds it.
 constexpr auto kWaitLimit = 60s;
 
-using testing::HttpReply;
 using testing::http_request;
+using testing::HttpReply;
 
 std::string to_json(const google::protobuf::Message& message) {
   google::protobuf::util::JsonPrintOptions options;
@@ -445,20 +445,21 @@ TEST_F(ServerHttpTest, ATokenIsRequiredWhenConfigured) {
   const HttpReply refused = http_request(http_port_, http::verb::get, "/api/v1/runs");
   EXPECT_EQ(refused.status, 401) << refused.body;
   EXPECT_EQ(refused.parsed().at("code"), "UNAUTHENTICATED");
-  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"Bearer wrong"}).status, 401);
-  const HttpReply accepted =
-      http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"Bearer 0123456789abcdef-secret"});
+  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"Bearer wrong"}).status,
+            401);
+  const HttpReply accepted = http_request(http_port_, http::verb::get, "/api/v1/runs", "",
+                                          {"Bearer 0123456789abcdef-secret"});
   EXPECT_EQ(accepted.status, 200) << accepted.body;
   // RFC 7235: the scheme is case-insensitive.
   for (const char* scheme : {"bearer", "BEARER"}) {
     const HttpReply reply = http_request(http_port_, http::verb::get, "/api/v1/runs", "",
-                                    {std::string(scheme) + " 0123456789abcdef-secret"});
+                                         {std::string(scheme) + " 0123456789abcdef-secret"});
     EXPECT_EQ(reply.status, 200) << scheme << ": " << reply.body;
   }
-  EXPECT_EQ(
-      http_request(http_port_, http::verb::get, "/api/v1/runs", "", {"bearer 0123456789ABCDEF-secret"})
-          .status,
-      401)
+  EXPECT_EQ(http_request(http_port_, http::verb::get, "/api/v1/runs", "",
+                         {"bearer 0123456789ABCDEF-secret"})
+                .status,
+            401)
       << "the token itself is case-sensitive";
   // The dashboard's files hold no data: they load without the token (its sign-in form sends
   // the token with every API call); a path outside /api/ that is no file is still 404.
@@ -1041,8 +1042,8 @@ TEST_F(ServerHttpTest, CsvUploadsAndComparisonsOverHttpEqualGrpcAndTheOfflineAna
     // A record cannot join a batch of simulated runs: 400 naming batch_id and what it takes
     // (it used to fail later, as a phase conflict).
     const std::string simulated_batch = simulated.parsed().at("batch").at("id");
-    const HttpReply refused = post(
-        "/api/v1/uploads?case=basin-x&phase=0&batch=" + simulated_batch, record);
+    const HttpReply refused =
+        post("/api/v1/uploads?case=basin-x&phase=0&batch=" + simulated_batch, record);
     EXPECT_EQ(refused.status, 400) << refused.body;
     EXPECT_EQ(refused.parsed().value("field", ""), "batch_id") << refused.body;
     EXPECT_NE(refused.body.find("holds simulated runs; a measured record joins only a batch of "
@@ -1102,9 +1103,9 @@ TEST_F(ServerHttpTest, DecompositionsComparePartByPartWithTheAnalyticGainAndOffs
                     kGain * twins.back()[i] + kOffset);
       csv += line;
     }
-    const std::string target =
-        twin == 0 ? "/api/v1/uploads?case=basin&phase=0&kind=PAIR"
-                  : "/api/v1/uploads?case=basin&phase=180&batch=" + measured_batch;
+    const std::string target = twin == 0
+                                   ? "/api/v1/uploads?case=basin&phase=0&kind=PAIR"
+                                   : "/api/v1/uploads?case=basin&phase=180&batch=" + measured_batch;
     const HttpReply uploaded = post(target, csv);
     ASSERT_EQ(uploaded.status, 200) << uploaded.body;
     measured_batch = uploaded.parsed().at("batch").at("id");
@@ -1211,26 +1212,28 @@ TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
                         .parsed();
   ASSERT_EQ(next.at("batches").size(), 1u);
   EXPECT_EQ(next.at("batches").at(0).at("id"), batches[0]);
-  const json runs = get("/api/v1/runs?order=newest_first&before=" +
-                        get("/api/v1/batches/" + batches[2]).parsed().at("runIds").at(0).get<std::string>())
-                        .parsed();
+  const json runs =
+      get("/api/v1/runs?order=newest_first&before=" +
+          get("/api/v1/batches/" + batches[2]).parsed().at("runIds").at(0).get<std::string>())
+          .parsed();
   EXPECT_EQ(runs.at("runs").size(), 2u);
   const HttpReply bad_order = get("/api/v1/runs?order=sideways");
   EXPECT_EQ(bad_order.status, 400);
   EXPECT_EQ(bad_order.parsed().value("field", ""), "order");
-  const HttpReply stale_token = get("/api/v1/batches?page_token=" +
-                                    page.at("nextPageToken").get<std::string>());
+  const HttpReply stale_token =
+      get("/api/v1/batches?page_token=" + page.at("nextPageToken").get<std::string>());
   EXPECT_EQ(stale_token.status, 400) << stale_token.body;
 
   // A dry run deletes nothing; DELETE of the batch then removes it.
   const HttpReply dry = http_request(http_port_, http::verb::delete_,
-                                "/api/v1/batches/" + batches[0] + "?dry_run=true");
+                                     "/api/v1/batches/" + batches[0] + "?dry_run=true");
   ASSERT_EQ(dry.status, 200) << dry.body;
   EXPECT_TRUE(dry.parsed().at("dryRun").get<bool>());
   EXPECT_EQ(dry.parsed().at("batchIds").at(0), batches[0]);
   EXPECT_EQ(dry.parsed().at("sampleBytes"), "1608");  // 201 float64 samples
   EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 200);
-  const HttpReply gone = http_request(http_port_, http::verb::delete_, "/api/v1/batches/" + batches[0]);
+  const HttpReply gone =
+      http_request(http_port_, http::verb::delete_, "/api/v1/batches/" + batches[0]);
   ASSERT_EQ(gone.status, 200) << gone.body;
   EXPECT_EQ(get("/api/v1/batches/" + batches[0]).status, 404);
   // A running run is refused (409, nothing deleted) naming why.
@@ -1239,8 +1242,8 @@ TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
       json{{"specJson", R"({"name":"F11","wave":{"focus_amplitude":0.3},"block":true})"}}.dump());
   ASSERT_EQ(blocked.status, 200) << blocked.body;
   const std::string blocked_batch = blocked.parsed().at("batch").at("id");
-  const HttpReply refused = post("/api/v1/delete",
-                                 json{{"batchIds", {batches[1], blocked_batch}}}.dump());
+  const HttpReply refused =
+      post("/api/v1/delete", json{{"batchIds", {batches[1], blocked_batch}}}.dump());
   EXPECT_EQ(refused.status, 409) << refused.body;
   EXPECT_NE(refused.body.find("cancel it first"), std::string::npos) << refused.body;
   EXPECT_EQ(get("/api/v1/batches/" + batches[1]).status, 200);

@@ -35,7 +35,8 @@ TEST_F(SimulateCli, WritesTheCaseChannelsAsCsv) {
 TEST_F(SimulateCli, CatalogueCasesCarryTheFloaterAndNoFloaterDropsIt) {
   const auto coupled = temp_path() / "coupled.csv";
   const auto waves = temp_path() / "waves.csv";
-  ASSERT_EQ(simulate({"--case", "F11", "--duration", "40", "--out", coupled.string()}).exit_code, 0);
+  ASSERT_EQ(simulate({"--case", "F11", "--duration", "40", "--out", coupled.string()}).exit_code,
+            0);
   ASSERT_EQ(simulate({"--case", "F11", "--duration", "40", "--no-floater", "--out", waves.string()})
                 .exit_code,
             0);
@@ -58,7 +59,9 @@ TEST_F(SimulateCli, PhaseOverrideAndChannelSelection) {
   const auto spec = temp_path() / "spec.json";
   std::ofstream(spec) << R"({"name": "lin", "wave": {"type": "focused", "hs": 0.165, "tp": 2.024,
       "focus_amplitude": 0.196, "generation": "ideal", "second_order": false}})";
-  ASSERT_EQ(simulate({"--spec", spec.string(), "--channels", "eta.WG9", "--out", crest.string()}).exit_code, 0);
+  ASSERT_EQ(simulate({"--spec", spec.string(), "--channels", "eta.WG9", "--out", crest.string()})
+                .exit_code,
+            0);
   ASSERT_EQ(simulate({"--spec", spec.string(), "--phase", "180", "--channels", "eta.WG9", "--out",
                       trough.string()})
                 .exit_code,
@@ -91,7 +94,8 @@ TEST_F(SimulateCli, BadInputIsOneClearError) {
   EXPECT_NE(r.err.find("surge"), std::string::npos) << r.err;
 
   const auto spec = temp_path() / "bad.json";
-  std::ofstream(spec) << R"({"name": "b", "wave": {"type": "focused", "hs": 0.1, "tp": 2, "focus_amplitude": 0.1, "sigma": 20}})";
+  std::ofstream(spec)
+      << R"({"name": "b", "wave": {"type": "focused", "hs": 0.1, "tp": 2, "focus_amplitude": 0.1, "sigma": 20}})";
   r = simulate({"--spec", spec.string(), "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("wave.sigma"), std::string::npos) << r.err;

@@ -140,9 +140,8 @@ class CrashSafety : public testing::TempDirTest {
     return std::make_unique<testing::ServerProcess>(
         testing::project_binary("basintwin-server-testbed"),
         std::vector<std::string>{"serve", "--data-dir", (temp_path() / "data").string(),
-                                 "--grpc-listen", "127.0.0.1:{port}", "--workers", "2",
-                                 "--grace", "0.5", "--max-queued-runs",
-                                 std::to_string(kMaxQueuedRuns)},
+                                 "--grpc-listen", "127.0.0.1:{port}", "--workers", "2", "--grace",
+                                 "0.5", "--max-queued-runs", std::to_string(kMaxQueuedRuns)},
         temp_path() / ("server-" + std::to_string(cycle) + ".log"));
   }
   void expect_sound_database() {
@@ -272,8 +271,8 @@ void CrashSafety::run_kills(int cycles) {
     uploader.join();
     for (const auto* track : {&submissions, &uploads}) {
       EXPECT_TRUE(track->failed_before_kill.empty())
-          << track->failed_before_kill.size() << " calls failed before the kill, first: "
-          << track->failed_before_kill.front();
+          << track->failed_before_kill.size()
+          << " calls failed before the kill, first: " << track->failed_before_kill.front();
     }
     EXPECT_GE(submissions.cut_off(), 1) << "no submission was cut off by this kill";
     EXPECT_GE(uploads.cut_off(), 1) << "no upload was cut off by this kill";
@@ -379,8 +378,8 @@ void CrashSafety::run_kills(int cycles) {
             << " submissions and " << totals.uploads_cut << " uploads ("
             << totals.submissions_at_freeze << " and " << totals.uploads_at_freeze
             << " calls were in flight at the freeze itself), " << stored_cut_off
-            << " of the cut-off ones stored whole, none partly; "
-            << totals.submissions_refused << " submissions refused at the queue limit, none stored\n";
+            << " of the cut-off ones stored whole, none partly; " << totals.submissions_refused
+            << " submissions refused at the queue limit, none stored\n";
   EXPECT_EQ(server->stop(), 0);
   expect_sound_database();
 }

@@ -89,7 +89,8 @@ class Faults : public testing::TempDirTest {
     auto reader = stub_->StreamSeries(&context, request);
     std::vector<double> values;
     v1::SeriesChunk chunk;
-    while (reader->Read(&chunk)) values.insert(values.end(), chunk.values().begin(), chunk.values().end());
+    while (reader->Read(&chunk))
+      values.insert(values.end(), chunk.values().begin(), chunk.values().end());
     EXPECT_TRUE(reader->Finish().ok());
     return values;
   }

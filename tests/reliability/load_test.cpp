@@ -114,8 +114,8 @@ TEST_F(Load, ABurstFromSeveralProcessesLosesNothingAndMeetsTheQueueLimit) {
   std::filesystem::create_directories(temp_path() / "data");
   testing::ServerProcess server(
       testing::project_binary("basintwin-server-testbed"),
-      {"serve", "--data-dir", (temp_path() / "data").string(), "--grpc-listen",
-       "127.0.0.1:{port}", "--workers", "1", "--max-queued-runs", std::to_string(kQueueLimit)},
+      {"serve", "--data-dir", (temp_path() / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+       "--workers", "1", "--max-queued-runs", std::to_string(kQueueLimit)},
       temp_path() / "server.log");
   const auto self = std::filesystem::read_symlink("/proc/self/exe");
   std::vector<std::thread> clients;
@@ -124,8 +124,9 @@ TEST_F(Load, ABurstFromSeveralProcessesLosesNothingAndMeetsTheQueueLimit) {
     clients.emplace_back([&, i] {
       const std::string role = i < kSubmitters ? "submit" : "read";
       results[i] = testing::run_process(
-          "/usr/bin/env", {"BASINTWIN_LOAD_ROLE=" + role, "BASINTWIN_LOAD_SERVER=" + server.address(),
-                           "BASINTWIN_LOAD_INDEX=" + std::to_string(i), self.string()});
+          "/usr/bin/env",
+          {"BASINTWIN_LOAD_ROLE=" + role, "BASINTWIN_LOAD_SERVER=" + server.address(),
+           "BASINTWIN_LOAD_INDEX=" + std::to_string(i), self.string()});
     });
   }
   for (auto& t : clients) t.join();
@@ -170,7 +171,8 @@ TEST_F(Load, ABurstFromSeveralProcessesLosesNothingAndMeetsTheQueueLimit) {
       }
     }
   }
-  EXPECT_EQ(acknowledged.size() + refused, static_cast<std::size_t>(kSubmitters * kRunsPerSubmitter));
+  EXPECT_EQ(acknowledged.size() + refused,
+            static_cast<std::size_t>(kSubmitters * kRunsPerSubmitter));
   EXPECT_GT(refused, 0) << "the queue limit was never reached";
   EXPECT_GE(acknowledged.size(), static_cast<std::size_t>(kQueueLimit));
   EXPECT_GT(read_ms.size(), 10u);

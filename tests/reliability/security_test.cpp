@@ -72,18 +72,22 @@ TEST_F(Security, EveryCallNeedsTheExactTokenAndNoTokenIsLogged) {
   const int http_port = testing::free_loopback_port();
   testing::ServerProcess server(
       testing::project_binary("basintwin-server-testbed"),
-      {"serve", "--data-dir", data.string(), "--grpc-listen", "127.0.0.1:{port}",
-       "--http-listen", "127.0.0.1:" + std::to_string(http_port), "--auth-token-file",
+      {"serve", "--data-dir", data.string(), "--grpc-listen", "127.0.0.1:{port}", "--http-listen",
+       "127.0.0.1:" + std::to_string(http_port), "--auth-token-file",
        (temp_path() / "token").string()},
       temp_path() / "server.log");
   // The gateway starts after the gRPC port the process waits for: under load its first
   // requests could otherwise find the port closed (status 0).
   ASSERT_TRUE(server.wait_for_log("HTTP gateway on")) << server.log();
-  auto stub = v1::Runs::NewStub(
-      grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
-  const std::vector<std::string> wrong = {"", "Bearer ", "Bearer wrong-token-4242",
+  auto stub =
+      v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
+  const std::vector<std::string> wrong = {"",
+                                          "Bearer ",
+                                          "Bearer wrong-token-4242",
                                           "Bearer " + kToken.substr(0, kToken.size() - 1),
-                                          "Bearer " + kToken + "x", "Basic " + kToken, kToken};
+                                          "Bearer " + kToken + "x",
+                                          "Basic " + kToken,
+                                          kToken};
   for (const auto& header : wrong) {
     SCOPED_TRACE("authorization: '" + header + "'");
     grpc::ClientContext context;

@@ -8,9 +8,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
-#include <algorithm>
 #include <functional>
 #include <sstream>
 #include <thread>
@@ -42,7 +42,8 @@ std::string slurp(const std::filesystem::path& file) {
 
 // The jobs named `name` that run in `work_dir` (every test has its own data directory, while
 // job names repeat: run ids start at 1 in each new database and squeue keeps ended jobs).
-std::vector<slurm::JobStatus> jobs_named(const std::string& name, const std::filesystem::path& work_dir) {
+std::vector<slurm::JobStatus> jobs_named(const std::string& name,
+                                         const std::filesystem::path& work_dir) {
   const auto r = testing::run_process(
       "/usr/bin/squeue", {"--noheader", "--states=all", "--format=%i|%T|%r|%Z", "--name=" + name});
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -85,7 +86,8 @@ class SlurmBackend : public testing::TempDirTest {
   void TearDown() override {
     if (executor_) executor_->shutdown(0ms);
     for (const auto& [id, name] : names_) {
-      for (const auto& j : jobs_named(name, data_)) testing::run_process("/usr/bin/scancel", {j.job_id});
+      for (const auto& j : jobs_named(name, data_))
+        testing::run_process("/usr/bin/scancel", {j.job_id});
     }
   }
 
@@ -102,11 +104,10 @@ class SlurmBackend : public testing::TempDirTest {
   }
 
   void start() {
-    executor_ = std::make_unique<slurm::SlurmExecutor>(
-        *store_, options(), [this](std::int64_t id) {
-          std::lock_guard lock(mutex_);
-          ++notified_[id];
-        });
+    executor_ = std::make_unique<slurm::SlurmExecutor>(*store_, options(), [this](std::int64_t id) {
+      std::lock_guard lock(mutex_);
+      ++notified_[id];
+    });
     executor_->recover();
   }
 
@@ -126,7 +127,8 @@ class SlurmBackend : public testing::TempDirTest {
     return id;
   }
 
-  server::RunRecord wait_run(std::int64_t id, const std::function<bool(const server::RunRecord&)>& pred) {
+  server::RunRecord wait_run(std::int64_t id,
+                             const std::function<bool(const server::RunRecord&)>& pred) {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     server::RunRecord run;
     while (std::chrono::steady_clock::now() < deadline) {
@@ -138,7 +140,8 @@ class SlurmBackend : public testing::TempDirTest {
                   << run.executor_job << "' error '" << run.error << "'";
     return run;
   }
-  std::vector<slurm::JobStatus> wait_jobs(std::int64_t id, const std::function<bool(const std::vector<slurm::JobStatus>&)>& pred) {
+  std::vector<slurm::JobStatus> wait_jobs(
+      std::int64_t id, const std::function<bool(const std::vector<slurm::JobStatus>&)>& pred) {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     std::vector<slurm::JobStatus> jobs;
     while (std::chrono::steady_clock::now() < deadline) {
@@ -165,7 +168,8 @@ class SlurmBackend : public testing::TempDirTest {
     return j.size() == 1 && j[0].state == "RUNNING";
   }
   static bool one_ended(const std::vector<slurm::JobStatus>& j) {
-    return j.size() == 1 && (j[0].phase == slurm::JobPhase::kEnded || j[0].phase == slurm::JobPhase::kCompleted);
+    return j.size() == 1 &&
+           (j[0].phase == slurm::JobPhase::kEnded || j[0].phase == slurm::JobPhase::kCompleted);
   }
 
   std::filesystem::path data_;
@@ -191,8 +195,8 @@ TEST_F(SlurmBackend, QueuedRunBecomesOneJobWithTheWorkerCommand) {
     args = slurp(data_ / ("args-" + std::to_string(id)));
     std::this_thread::sleep_for(100ms);
   }
-  EXPECT_EQ(args, "worker\n--server\n127.0.0.1:1\n--run\n" + std::to_string(id) + "\n--token-file\n" +
-                      (temp_path() / "token").string() + "\n");
+  EXPECT_EQ(args, "worker\n--server\n127.0.0.1:1\n--run\n" + std::to_string(id) +
+                      "\n--token-file\n" + (temp_path() / "token").string() + "\n");
   // A second enqueue of a run whose job has not started it submits nothing: checked once the
   // Slurm thread has been through a whole pass that began after the enqueue.
   executor_->enqueue(id);
@@ -205,9 +209,12 @@ TEST_F(SlurmBackend, JobEndingBeforeTheWorkerStartedFailsTheRunWithTheSlurmState
   const auto id = queue_run("exit 3");
   start();
   const auto run = wait_run(id, [](const auto& r) { return r.state == RunState::kFailed; });
-  EXPECT_NE(run.error.find("Slurm job " + run.executor_job +
-                           " FAILED (reason NonZeroExitCode, exit code 3:0) before its worker started the run"),
-            std::string::npos) << run.error;
+  EXPECT_NE(
+      run.error.find(
+          "Slurm job " + run.executor_job +
+          " FAILED (reason NonZeroExitCode, exit code 3:0) before its worker started the run"),
+      std::string::npos)
+      << run.error;
   const auto out = data_ / "logs" / ("slurm-" + run.executor_job + ".out");
   EXPECT_NE(run.error.find(out.string()), std::string::npos) << run.error;
   EXPECT_NE(slurp(out).find("fake worker for run " + std::to_string(id)), std::string::npos);
@@ -256,7 +263,8 @@ TEST_F(SlurmBackend, RestartReattachesInsteadOfResubmitting) {
   wait_jobs(id, one_running);
   executor_->shutdown(0ms);
   executor_.reset();
-  EXPECT_EQ(jobs_named(names_.at(id), data_).at(0).state, "RUNNING") << "shutdown leaves jobs in Slurm";
+  EXPECT_EQ(jobs_named(names_.at(id), data_).at(0).state, "RUNNING")
+      << "shutdown leaves jobs in Slurm";
   // A new process: the run is still QUEUED (the stand-in never leases it) with its live job.
   start();
   EXPECT_EQ(executor_->running_count(), 1);

@@ -51,10 +51,11 @@ std::string slurp(const std::filesystem::path& file) {
 // The Slurm jobs of a run (the executor names them basintwin-run-ID and starts them in the
 // data directory), oldest first. Names repeat across tests (each database starts at run 1,
 // and squeue keeps ended jobs), directories do not.
-std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id, const std::filesystem::path& work_dir) {
-  const auto r = testing::run_process("/usr/bin/squeue",
-                                      {"--noheader", "--states=all", "--format=%i|%T|%r|%Z",
-                                       "--name=basintwin-run-" + std::to_string(run_id)});
+std::vector<slurm::JobStatus> jobs_of_run(std::int64_t run_id,
+                                          const std::filesystem::path& work_dir) {
+  const auto r =
+      testing::run_process("/usr/bin/squeue", {"--noheader", "--states=all", "--format=%i|%T|%r|%Z",
+                                               "--name=basintwin-run-" + std::to_string(run_id)});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   const std::string dir = work_dir.string();
   std::string mine;
@@ -89,7 +90,9 @@ json catalogue_spec(const std::string& name, const std::function<void(json&)>& c
 }
 
 // The F11 catalogue case, with changes.
-json f11_spec(const std::function<void(json&)>& change = {}) { return catalogue_spec("F11", change); }
+json f11_spec(const std::function<void(json&)>& change = {}) {
+  return catalogue_spec("F11", change);
+}
 
 // F14 in the OpenFOAM tank (docs/cfd.md), wave-only, on a coarse mesh, focused at the end of a
 // short run. The flap is the emulated one: this is about the job, not the flap, and the moving
@@ -139,7 +142,8 @@ class SlurmExecutorTest : public testing::TempDirTest {
  protected:
   void TearDown() override {
     if (HasFailure()) {
-      for (const auto& [name, server] : logs_) std::cerr << "---- " << name << ":\n" << slurp(server);
+      for (const auto& [name, server] : logs_)
+        std::cerr << "---- " << name << ":\n" << slurp(server);
       std::error_code ec;
       for (const auto& entry : std::filesystem::directory_iterator(data_dir() / "logs", ec)) {
         std::cerr << "---- " << entry.path() << ":\n" << slurp(entry.path());
@@ -159,8 +163,9 @@ class SlurmExecutorTest : public testing::TempDirTest {
   std::filesystem::path data_dir() const { return temp_path() / "data"; }
 
   std::vector<std::string> slurm_args(std::vector<std::string> extra) {
-    std::vector<std::string> args{"serve", "--data-dir", data_dir().string(), "--grpc-listen",
-                                  "127.0.0.1:{port}", "--executor", "slurm"};
+    std::vector<std::string> args{"serve",         "--data-dir",       data_dir().string(),
+                                  "--grpc-listen", "127.0.0.1:{port}", "--executor",
+                                  "slurm"};
     if (std::find(extra.begin(), extra.end(), "--slurm-partition") == extra.end()) {
       args.insert(args.end(), {"--slurm-partition", partition_name()});
     }
@@ -171,9 +176,9 @@ class SlurmExecutorTest : public testing::TempDirTest {
   void start(std::vector<std::string> extra = {}, int port = 0) {
     const std::string name = "server-" + std::to_string(logs_.size()) + ".log";
     logs_.emplace_back(name, temp_path() / name);
-    server_ = std::make_unique<testing::ServerProcess>(
-        testing::project_binary("basintwin-server"), slurm_args(std::move(extra)),
-        logs_.back().second, 60s, port);
+    server_ = std::make_unique<testing::ServerProcess>(testing::project_binary("basintwin-server"),
+                                                       slurm_args(std::move(extra)),
+                                                       logs_.back().second, 60s, port);
   }
 
   // The CLI's JSON output (null for commands writing a file); a failing command fails the
@@ -184,7 +189,8 @@ class SlurmExecutorTest : public testing::TempDirTest {
     all.insert(all.end(), args.begin(), args.end());
     const auto r = testing::run_process(testing::project_binary("basintwin"), all);
     if (r.exit_code != 0) {
-      if (!may_fail) ADD_FAILURE() << "basintwin " << args.front() << ": exit " << r.exit_code << ": " << r.err;
+      if (!may_fail)
+        ADD_FAILURE() << "basintwin " << args.front() << ": exit " << r.exit_code << ": " << r.err;
       return nullptr;
     }
     if (std::find(args.begin(), args.end(), "--out") != args.end()) return nullptr;
@@ -240,8 +246,8 @@ class SlurmExecutorTest : public testing::TempDirTest {
   }
   static bool running(const json& r) { return r.value("state", "") == "running"; }
 
-  std::vector<slurm::JobStatus> wait_jobs(std::int64_t run_id,
-                                          const std::function<bool(const std::vector<slurm::JobStatus>&)>& pred) {
+  std::vector<slurm::JobStatus> wait_jobs(
+      std::int64_t run_id, const std::function<bool(const std::vector<slurm::JobStatus>&)>& pred) {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     std::vector<slurm::JobStatus> jobs;
     while (std::chrono::steady_clock::now() < deadline) {
@@ -283,7 +289,8 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   for (const auto id : ids) {
     const json run = wait_run(id, finished);
     ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
-    const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+    const auto jobs =
+        wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
     ASSERT_EQ(jobs.size(), 1u) << "one job per run";
     EXPECT_EQ(jobs[0].state, "COMPLETED");
     const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
@@ -297,7 +304,8 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
   cli({"series", std::to_string(ids[0]), "--out", slurm_series.string()});
   server_->stop();
   const auto slurm_stored = stored_jobs(ids);
-  for (const auto id : ids) EXPECT_EQ(slurm_stored.at(id), jobs_of_run(id, data_dir()).at(0).job_id);
+  for (const auto id : ids)
+    EXPECT_EQ(slurm_stored.at(id), jobs_of_run(id, data_dir()).at(0).job_id);
 
   // The same pair on the local executor, in another data directory.
   logs_.emplace_back("local.log", temp_path() / "local.log");
@@ -308,7 +316,8 @@ TEST_F(SlurmExecutorTest, F11PairMatchesALocalRun) {
       logs_.back().second);
   const auto local_ids = submit(f11_spec(), true);
   for (const auto id : local_ids) ASSERT_EQ(wait_run(id, finished).value("state", ""), "succeeded");
-  const std::string local_batch = std::to_string(show(local_ids[0]).at("batch_id").get<std::int64_t>());
+  const std::string local_batch =
+      std::to_string(show(local_ids[0]).at("batch_id").get<std::int64_t>());
   const auto local_csv = temp_path() / "local_parts.csv";
   decomposition_csv(local_batch, local_csv);
   const auto local_series = temp_path() / "local_crest.csv";
@@ -334,12 +343,14 @@ TEST_F(SlurmExecutorTest, CancelPendingAndRunningJobs) {
 
   cli({"cancel", std::to_string(second)});
   EXPECT_EQ(wait_run(second, finished).value("state", ""), "cancelled");
-  const auto cancelled = wait_jobs(second, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  const auto cancelled =
+      wait_jobs(second, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
   EXPECT_EQ(cancelled.at(0).state, "CANCELLED");
 
   cli({"cancel", std::to_string(first)});
   EXPECT_EQ(wait_run(first, finished).value("state", ""), "cancelled");
-  const auto stopped = wait_jobs(first, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  const auto stopped =
+      wait_jobs(first, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
   EXPECT_NE(stopped.at(0).state, "RUNNING");
   // Nothing was submitted again for either.
   EXPECT_EQ(jobs_of_run(first, data_dir()).size(), 1u);
@@ -353,15 +364,17 @@ TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
   // engine's message. (This used to be a 1 m heave, 30 deg pitch decay on which the mooring
   // solver gave up at t = 0.825 s; since issue 18 the lines carry it.)
   const auto diverging = submit(f11_spec([](json& s) {
-    const char* src = std::getenv("BASINTWIN_SOURCE_DIR");
-    std::ifstream in(std::string(src != nullptr ? src : ".") + "/engine/floaters/data/tetrasub-1to40.json");
-    json floater = json::parse(in);
-    floater["mooring"]["lines"][0]["length"] = 100.0;
-    s["floater"] = floater;
-  })).at(0);
+                           const char* src = std::getenv("BASINTWIN_SOURCE_DIR");
+                           std::ifstream in(std::string(src != nullptr ? src : ".") +
+                                            "/engine/floaters/data/tetrasub-1to40.json");
+                           json floater = json::parse(in);
+                           floater["mooring"]["lines"][0]["length"] = 100.0;
+                           s["floater"] = floater;
+                         })).at(0);
   const json failed = wait_run(diverging, finished);
   EXPECT_EQ(failed.value("state", ""), "failed");
-  EXPECT_NE(failed.value("error", "").find("mooring.lines[0].length = 100 m is far too long"), std::string::npos)
+  EXPECT_NE(failed.value("error", "").find("mooring.lines[0].length = 100 m is far too long"),
+            std::string::npos)
       << failed.dump();
 
   // Jobs an administrator cancels: the run fails with the Slurm state, before and while its
@@ -369,21 +382,26 @@ TEST_F(SlurmExecutorTest, FailuresShowTheirReason) {
   const auto busy = submit(slow_f11()).at(0);
   const auto waiting = submit(slow_f11()).at(0);
   wait_run(busy, running);
-  const auto pending = wait_jobs(waiting, [](const auto& j) { return j.size() == 1 && j[0].state == "PENDING"; });
+  const auto pending =
+      wait_jobs(waiting, [](const auto& j) { return j.size() == 1 && j[0].state == "PENDING"; });
   ASSERT_EQ(pending.size(), 1u);
   testing::run_process("/usr/bin/scancel", {pending[0].job_id});
   const json before = wait_run(waiting, finished);
   EXPECT_EQ(before.value("state", ""), "failed");
-  EXPECT_NE(before.value("error", "").find("Slurm job " + pending[0].job_id + " CANCELLED"), std::string::npos)
+  EXPECT_NE(before.value("error", "").find("Slurm job " + pending[0].job_id + " CANCELLED"),
+            std::string::npos)
       << before.dump();
   EXPECT_NE(before.value("error", "").find("before its worker started the run"), std::string::npos);
-  EXPECT_NE(before.value("error", "").find("logs/slurm-" + pending[0].job_id + ".out"), std::string::npos);
+  EXPECT_NE(before.value("error", "").find("logs/slurm-" + pending[0].job_id + ".out"),
+            std::string::npos);
 
   const auto busy_job = jobs_of_run(busy, data_dir()).at(0).job_id;
   testing::run_process("/usr/bin/scancel", {busy_job});
   const json during = wait_run(busy, finished);
   EXPECT_EQ(during.value("state", ""), "failed");
-  EXPECT_NE(during.value("error", "").find("Slurm job " + busy_job + " CANCELLED"), std::string::npos) << during.dump();
+  EXPECT_NE(during.value("error", "").find("Slurm job " + busy_job + " CANCELLED"),
+            std::string::npos)
+      << during.dump();
   EXPECT_NE(during.value("error", "").find("while its worker ran the run"), std::string::npos);
 }
 
@@ -405,7 +423,8 @@ TEST_F(SlurmExecutorTest, ServerKilledJobsAreReattachedNotResubmitted) {
   server_->stop();
   EXPECT_EQ(stored_jobs({a, b}), before) << "the same jobs";
   for (const auto id : {a, b}) {
-    const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+    const auto jobs =
+        wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
     ASSERT_EQ(jobs.size(), 1u) << "no second sbatch for run " << id;
     EXPECT_EQ(jobs[0].job_id, before.at(id));
     EXPECT_EQ(jobs[0].state, "COMPLETED");
@@ -478,9 +497,11 @@ TEST_F(SlurmExecutorTest, TokenAndTlsReachTheWorkers) {
   ASSERT_EQ(jobs.size(), 1u);
   EXPECT_EQ(jobs[0].state, "COMPLETED");
   // The token travels as a file name, never on a command line or in the job's output.
-  const auto shown = testing::run_process("/usr/bin/scontrol", {"--oneliner", "show", "job", jobs[0].job_id});
+  const auto shown =
+      testing::run_process("/usr/bin/scontrol", {"--oneliner", "show", "job", jobs[0].job_id});
   EXPECT_EQ(shown.out.find(token), std::string::npos);
-  EXPECT_EQ(slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out")).find(token), std::string::npos);
+  EXPECT_EQ(slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out")).find(token),
+            std::string::npos);
 }
 
 TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
@@ -490,7 +511,8 @@ TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
   };
   const std::vector<Case> cases{
       {{"--slurm-partition", "no-such-partition"}, "no partition 'no-such-partition'"},
-      {{"--slurm-cpus", std::to_string(node_cpus() + 1)}, "slurm-cpus = " + std::to_string(node_cpus() + 1)},
+      {{"--slurm-cpus", std::to_string(node_cpus() + 1)},
+       "slurm-cpus = " + std::to_string(node_cpus() + 1)},
       {{"--slurm-time", "1h"}, "slurm-time"},
   };
   for (const auto& c : cases) {
@@ -506,10 +528,10 @@ TEST_F(SlurmExecutorTest, OptionsAreCheckedAgainstSlurm) {
 
 // A tank run with 2 ranks is one Slurm job of 2 tasks (--ntasks 2, one CPU each) whose worker
 // starts the solver with mpirun on the job's own allocation (no --oversubscribe, which it
-// needs only outside a job); its channels come back as any run's. A run asking for more ranks than a node has CPUs fails at once, naming the field
-// (its job would pend forever). The coarse F14 tank (M20H2, 880 cells), 15 s to the group's
-// focus: about 15 s of two cores here (much more wall time on a loaded machine: MPI ranks
-// wait for each other by spinning).
+// needs only outside a job); its channels come back as any run's. A run asking for more ranks than
+// a node has CPUs fails at once, naming the field (its job would pend forever). The coarse F14 tank
+// (M20H2, 880 cells), 15 s to the group's focus: about 15 s of two cores here (much more wall time
+// on a loaded machine: MPI ranks wait for each other by spinning).
 TEST_F(SlurmExecutorTest, TankRunIsOneJobOfItsRanks) {
   ASSERT_TRUE(std::filesystem::exists("/usr/bin/interIsoFoam"))
       << "OpenFOAM is not installed (scripts/dev installs the Debian package openfoam)";

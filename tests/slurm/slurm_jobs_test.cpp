@@ -56,7 +56,8 @@ class SlurmJobs : public testing::TempDirTest {
       if (pred(last)) return last;
       std::this_thread::sleep_for(100ms);
     }
-    ADD_FAILURE() << "job " << id << " still " << last.state << " (" << last.reason << ") after 30 s";
+    ADD_FAILURE() << "job " << id << " still " << last.state << " (" << last.reason
+                  << ") after 30 s";
     return last;
   }
   static bool ended(const JobStatus& j) {
@@ -80,7 +81,8 @@ TEST_F(SlurmJobs, CommandRunsAsArgumentsAndCompletes) {
 }
 
 TEST_F(SlurmJobs, FailingJobShowsStateReasonAndExitCode) {
-  const std::string id = client_.submit(request({"/bin/sh", "-c", "echo 'diverged at t=3' >&2; exit 3"}));
+  const std::string id =
+      client_.submit(request({"/bin/sh", "-c", "echo 'diverged at t=3' >&2; exit 3"}));
   const JobStatus done = wait_for(id, ended);
   EXPECT_EQ(done.state, "FAILED");
   EXPECT_EQ(done.reason, "NonZeroExitCode");
@@ -89,7 +91,8 @@ TEST_F(SlurmJobs, FailingJobShowsStateReasonAndExitCode) {
   EXPECT_EQ(server::slurm::describe(shown),
             "Slurm job " + id + " FAILED (reason NonZeroExitCode, exit code 3:0)");
   // The job's stderr went to its output file, where a researcher reads it.
-  EXPECT_NE(slurp(temp_path() / ("slurm-" + id + ".out")).find("diverged at t=3"), std::string::npos);
+  EXPECT_NE(slurp(temp_path() / ("slurm-" + id + ".out")).find("diverged at t=3"),
+            std::string::npos);
 }
 
 TEST_F(SlurmJobs, CancelPendingAndRunning) {
@@ -141,12 +144,14 @@ TEST_F(SlurmJobs, PartitionChecks) {
   const auto p = client_.partition(partition_name());
   EXPECT_EQ(p.name, partition_name());
   EXPECT_EQ(p.state, "UP");
-  EXPECT_EQ(client_.max_cpus_per_node(partition_name()), static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN)));
+  EXPECT_EQ(client_.max_cpus_per_node(partition_name()),
+            static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN)));
   try {
     client_.partition("no-such-partition");
     FAIL();
   } catch (const SlurmError& e) {
-    EXPECT_NE(std::string(e.what()).find("no partition 'no-such-partition'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no partition 'no-such-partition'"), std::string::npos)
+        << e.what();
   }
   JobRequest bad = request({"/bin/true"});
   bad.partition = "no-such-partition";

@@ -25,9 +25,8 @@ bool is_close(double actual, double expected, Tolerance tol) {
 ::testing::AssertionResult ArraysClose(std::span<const double> actual,
                                        std::span<const double> expected, ArrayTolerance tol) {
   if (actual.size() != expected.size()) {
-    return ::testing::AssertionFailure()
-           << "length mismatch: actual has " << actual.size() << " elements, expected "
-           << expected.size();
+    return ::testing::AssertionFailure() << "length mismatch: actual has " << actual.size()
+                                         << " elements, expected " << expected.size();
   }
   double range = 0.0;
   if (!expected.empty()) {

@@ -26,9 +26,9 @@ bool is_close(double actual, double expected, Tolerance tol);
 // (OpenFAST-style regression tolerance) with abs_of_range > 0. Fails on a length
 // mismatch, and on NaN or Inf in either array, naming the first bad index.
 struct ArrayTolerance {
-  double rel = 1e-12;          // relative tolerance [-]
-  double abs = 0.0;            // absolute tolerance [unit of the data]
-  double abs_of_range = 0.0;   // extra absolute tolerance as a fraction of max-min of expected
+  double rel = 1e-12;         // relative tolerance [-]
+  double abs = 0.0;           // absolute tolerance [unit of the data]
+  double abs_of_range = 0.0;  // extra absolute tolerance as a fraction of max-min of expected
 };
 ::testing::AssertionResult ArraysClose(std::span<const double> actual,
                                        std::span<const double> expected, ArrayTolerance tol);

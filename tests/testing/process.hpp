@@ -11,9 +11,9 @@
 namespace basintwin::testing {
 
 struct ProcessResult {
-  int exit_code = -1;   // exit status, or 128 + signal number when killed by a signal
-  std::string out;      // standard output
-  std::string err;      // standard error
+  int exit_code = -1;  // exit status, or 128 + signal number when killed by a signal
+  std::string out;     // standard output
+  std::string err;     // standard error
 };
 
 // Path of a binary in the build's bin/ folder (BASINTWIN_BIN_DIR, set by CTest).

@@ -48,10 +48,10 @@ class WorkerEngine : public bt::WorkerFixture {};
 
 TEST_F(WorkerEngine, AWorkerRunStoresTheSameChannelsAsTheLocalExecutor) {
   // The reference: a server running F11 on its own local executor.
-  bt::ServerProcess local(
-      bt::project_binary("basintwin-server"),
-      {"serve", "--data-dir", (temp_path() / "local").string(), "--grpc-listen", "127.0.0.1:{port}"},
-      temp_path() / "local.log");
+  bt::ServerProcess local(bt::project_binary("basintwin-server"),
+                          {"serve", "--data-dir", (temp_path() / "local").string(), "--grpc-listen",
+                           "127.0.0.1:{port}"},
+                          temp_path() / "local.log");
   auto local_channel = grpc::CreateChannel(local.address(), grpc::InsecureChannelCredentials());
   auto local_runs = v1::Runs::NewStub(local_channel);
   auto catalog = v1::CaseCatalog::NewStub(local_channel);

@@ -86,8 +86,8 @@ class WorkerProcess {
     std::vector<std::int64_t> ids;
     const std::string text = log();
     const std::regex line("worker: run ([0-9]+) SUCCEEDED");
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator();
-         ++it) {
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), line);
+         it != std::sregex_iterator(); ++it) {
       ids.push_back(std::stoll((*it)[1]));
     }
     return ids;
@@ -111,13 +111,15 @@ class WorkerFixture : public TempDirTest {
   }
 
   // Starts (or restarts, on `port`) the server `program` with --executor workers.
-  void start_server(const std::string& program, std::vector<std::string> extra = {},
-                    int port = 0, const std::string& log_name = "server.log") {
-    std::vector<std::string> args{"serve", "--data-dir", (temp_path() / "data").string(),
-                                  "--grpc-listen", "127.0.0.1:{port}", "--executor", "workers"};
+  void start_server(const std::string& program, std::vector<std::string> extra = {}, int port = 0,
+                    const std::string& log_name = "server.log") {
+    std::vector<std::string> args{
+        "serve",         "--data-dir",       (temp_path() / "data").string(),
+        "--grpc-listen", "127.0.0.1:{port}", "--executor",
+        "workers"};
     args.insert(args.end(), extra.begin(), extra.end());
-    server_ = std::make_unique<ServerProcess>(project_binary(program), args,
-                                              temp_path() / log_name, 60s, port);
+    server_ = std::make_unique<ServerProcess>(project_binary(program), args, temp_path() / log_name,
+                                              60s, port);
     channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
     runs_ = v1::Runs::NewStub(channel_);
     worker_stub_ = v1::WorkerService::NewStub(channel_);
@@ -159,7 +161,8 @@ class WorkerFixture : public TempDirTest {
     return run;
   }
   v1::Run wait_for_state(std::int64_t id, v1::RunState state, std::chrono::milliseconds timeout) {
-    return wait_for_run(id, [state](const v1::Run& run) { return run.state() == state; }, timeout);
+    return wait_for_run(
+        id, [state](const v1::Run& run) { return run.state() == state; }, timeout);
   }
 
   v1::SubmitResponse submit_run(const std::string& spec_json) {

@@ -142,7 +142,8 @@ TEST_F(Workers, ARunWhoseWorkerDiesEveryTimeEndsFailedNamingTheAttempts) {
   for (int attempt = 1; attempt <= 2; ++attempt) {
     auto& doomed = start_worker(kTestbed, {"--run", std::to_string(id), "--lease-ttl-s", "1"});
     const auto running = wait_for_run(
-        id, [&](const v1::Run& run) { return running_with_progress(run) && run.attempts() == attempt; },
+        id,
+        [&](const v1::Run& run) { return running_with_progress(run) && run.attempts() == attempt; },
         20s);
     ASSERT_TRUE(running_with_progress(running)) << "attempt " << attempt;
     doomed.kill_now();
@@ -191,18 +192,18 @@ TEST_F(Workers, WorkersWithoutTheTokenAreRefused) {
   EXPECT_EQ(get_run(id).attempts(), 0);
 
   // A bad command line is exit 3, naming what is wrong.
-  const auto neither = bt::run_process(bt::project_binary(kTestbed),
-                                       {"worker", "--server", server_->address()});
+  const auto neither =
+      bt::run_process(bt::project_binary(kTestbed), {"worker", "--server", server_->address()});
   EXPECT_EQ(neither.exit_code, 3) << neither.err;
   EXPECT_NE(neither.err.find("--run ID"), std::string::npos) << neither.err;
-  const auto unreadable = bt::run_process(
-      bt::project_binary(kTestbed), {"worker", "--server", server_->address(), "--pull",
-                                     "--token-file", (temp_path() / "missing").string()});
+  const auto unreadable = bt::run_process(bt::project_binary(kTestbed),
+                                          {"worker", "--server", server_->address(), "--pull",
+                                           "--token-file", (temp_path() / "missing").string()});
   EXPECT_EQ(unreadable.exit_code, 3) << unreadable.err;
   EXPECT_NE(unreadable.err.find("token-file = "), std::string::npos) << unreadable.err;
 
-  auto& right = start_worker(kTestbed, {"--run", std::to_string(id), "--token-file",
-                                        token_file.string()});
+  auto& right =
+      start_worker(kTestbed, {"--run", std::to_string(id), "--token-file", token_file.string()});
   EXPECT_EQ(right.wait_for(20s), 0) << right.log();
   EXPECT_EQ(get_run(id).state(), v1::RUN_STATE_SUCCEEDED);
 }
@@ -332,7 +333,8 @@ TEST_F(Workers, AStaleLeaseIsRefusedOnEveryCallAndUploadsAreChecked) {
   auto reader = runs_->StreamSeries(ctx.get(), series);
   v1::SeriesChunk chunk;
   std::vector<double> values;
-  while (reader->Read(&chunk)) values.insert(values.end(), chunk.values().begin(), chunk.values().end());
+  while (reader->Read(&chunk))
+    values.insert(values.end(), chunk.values().begin(), chunk.values().end());
   ASSERT_TRUE(reader->Finish().ok());
   EXPECT_EQ(values, (std::vector<double>{0.0, 1e-3, 2e-3, 3e-3, 4e-3}));
   // The finished run refuses even its own lease.
@@ -378,9 +380,8 @@ TEST_F(Workers, ASecondServerOnTheWorkersPortIsRefused) {
   // Workers dial one address; two servers sharing it would split their calls between two
   // databases (gRPC's default SO_REUSEPORT). The second one must not start.
   const auto second = bt::run_process(
-      bt::project_binary(kTestbed),
-      {"serve", "--data-dir", (temp_path() / "other").string(), "--grpc-listen",
-       server_->address(), "--executor", "workers"});
+      bt::project_binary(kTestbed), {"serve", "--data-dir", (temp_path() / "other").string(),
+                                     "--grpc-listen", server_->address(), "--executor", "workers"});
   EXPECT_EQ(second.exit_code, 1) << second.err;
   EXPECT_NE(second.err.find("cannot listen there"), std::string::npos) << second.err;
   const auto id = submit_run(sine_spec(0.2, 0)).runs(0).id();
@@ -405,7 +406,8 @@ TEST_F(Workers, AfterAServerKillTheLeasedRunIsNotRequeuedAndItsWorkerFinishesIt)
   EXPECT_EQ(worker.succeeded_runs(), std::vector<std::int64_t>{id}) << worker.log();
   EXPECT_EQ(worker.log().find("leased run " + std::to_string(id)),
             worker.log().rfind("leased run " + std::to_string(id)))
-      << "the run was leased twice:\n" << worker.log();
+      << "the run was leased twice:\n"
+      << worker.log();
   EXPECT_EQ(server_->log().find("queued again"), std::string::npos) << server_->log();
 }
 
