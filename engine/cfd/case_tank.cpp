@@ -76,6 +76,8 @@ TankInput tank_input(const cases::CaseSpec& spec) {
   in.stroke_t0 = 0.0;
   in.stroke_dt = 1.0 / spec.output_rate_hz;
   in.stroke = field->paddle_stroke_series(0.0, in.stroke_dt, tank_samples(spec));
+  // From rest: the signal's first peak period tapered in (tank.hpp, taper_start).
+  taper_start(in.stroke, in.stroke_t0, in.stroke_dt, kStartTaperPeriods * in.peak_period);
   return in;
 }
 

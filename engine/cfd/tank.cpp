@@ -578,6 +578,17 @@ void validate(const TankInput& in) {
   }
 }
 
+void taper_start(std::vector<double>& stroke, double t0, double dt, double taper) {
+  if (!(std::isfinite(dt) && dt > 0.0)) bad("stroke_dt", dt, "finite and > 0");
+  if (!(std::isfinite(taper) && taper >= 0.0)) bad("taper", taper, "finite and >= 0 s");
+  if (!std::isfinite(t0)) bad("stroke_t0", t0, "finite");
+  for (std::size_t i = 0; i < stroke.size(); ++i) {
+    const double t = t0 + static_cast<double>(i) * dt;
+    if (t >= taper) break;
+    stroke[i] *= t <= 0.0 ? 0.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * t / taper));
+  }
+}
+
 TankLayout tank_layout(const TankInput& in) {
   validate(in);
   TankLayout lay;

@@ -19,7 +19,7 @@ namespace basintwin::cfd {
 // The tank generator's revision: bump it whenever a change of the files it writes can change
 // a tank run's results (it enters a tank run's engine version, so stored tank results of an
 // earlier generator are not reused; docs/cfd.md).
-inline constexpr int kTankGeneratorRevision = 2;
+inline constexpr int kTankGeneratorRevision = 3;
 
 // A named mesh resolution "M<c>H<v>": c cells per peak wavelength along the waves, v cells
 // per significant wave height in the band around the still water level (the paper's
@@ -76,6 +76,18 @@ struct TankInput {
 
 // Throws std::invalid_argument naming the field, its value and what is allowed.
 void validate(const TankInput& input);
+
+// The tank starts from rest. The engine's paddle signal is a sum of periodic components, so at
+// t = 0 it is not at zero stroke (-0.48 mm for F14, 0.2 % of the group's largest stroke): a
+// flap following it as it is steps by that much in its first time step. The stroke of the
+// first `taper` seconds is multiplied by w(t) = (1 - cos(pi t / taper)) / 2, so that the flap
+// starts at zero stroke and zero speed; from t = taper on it is the engine's signal
+// unchanged. tank_input takes taper = kStartTaperPeriods peak periods, long before a focused
+// group (F14's stroke stays below 0.3 % of its largest in the first 2 s).
+inline constexpr double kStartTaperPeriods = 1.0;
+// stroke[i] is the stroke at t0 + i dt. Throws std::invalid_argument for dt <= 0 or a
+// negative or non-finite taper.
+void taper_start(std::vector<double>& stroke, double t0, double dt, double taper);
 
 // One mesh direction split into blocks: block b has cells[b] cells from edges[b] to
 // edges[b + 1], sizes graded from first[b] to last[b] (blockMesh's expansion ratio is

@@ -8,13 +8,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <regex>
 #include <string>
+#include <vector>
 
 #include "engine/cases/catalog.hpp"
 #include "engine/cfd/case_tank.hpp"
+#include "engine/sim/wave_run.hpp"
 
 namespace bf = basintwin::cfd;
 
@@ -363,4 +366,63 @@ TEST(CaseTank, TheCatalogueF14AsAWaveOnlyTank) {
   EXPECT_EQ(in.gauges.size(), spec.gauges.size());
   EXPECT_EQ(in.stroke.size(), 4001u);  // 20 s at 200 Hz
   EXPECT_NO_THROW(bf::generate_tank(in));
+}
+
+// The tank starts from rest (tank revision 3): the engine's paddle signal is a sum of periodic
+// components and is not at zero stroke at t = 0 (-0.48 mm for F14), so the tank tapers in its
+// first peak period. Source of the figures: the engine's own signal (paddle_stroke_series),
+// against which the tank's must be identical from t = Tp on, bit for bit; the taper's shape
+// (1 - cos(pi t / Tp)) / 2 starts at zero stroke with zero slope.
+TEST(CaseTank, TheFlapStartsFromRestAndTheGroupIsTheEngines) {
+  const auto& catalog = basintwin::cases::Catalog::builtin();
+  for (const char* name : {"F14", "F11"}) {
+    basintwin::cases::CaseSpec spec = *catalog.find_case(name);
+    spec.floater.reset();
+    spec.solver.kind = basintwin::cases::SolverKind::kOpenFoam;
+    const bf::TankInput in = bf::tank_input(spec);
+    const auto field = basintwin::sim::make_wave_field(spec);
+    ASSERT_TRUE(field);
+    const auto engine = field->paddle_stroke_series(0.0, in.stroke_dt, in.stroke.size());
+    ASSERT_EQ(engine.size(), in.stroke.size());
+    const double taper = bf::kStartTaperPeriods * in.peak_period;
+    double largest = 0.0, changed = 0.0;
+    for (double x : engine) largest = std::max(largest, std::abs(x));
+    for (std::size_t i = 0; i < engine.size(); ++i) {
+      const double t = static_cast<double>(i) * in.stroke_dt;
+      if (t >= taper) {
+        ASSERT_EQ(in.stroke[i], engine[i]) << name << " t = " << t;
+      } else {
+        changed = std::max(changed, std::abs(in.stroke[i] - engine[i]));
+      }
+    }
+    // The engine's signal does not start at rest; the tank's does (zero stroke, and a speed
+    // over the first sample far below the engine's step's).
+    EXPECT_GT(std::abs(engine[0]), 1e-4) << name;
+    EXPECT_EQ(in.stroke[0], 0.0) << name;
+    EXPECT_LT(std::abs(in.stroke[1] - in.stroke[0]), 1e-3 * std::abs(engine[0])) << name;
+    // What the taper changes is the signal's quiet start: below 0.5 % of the group's
+    // largest stroke (0.23 % measured for F14), and the group (the largest stroke, 25 s for
+    // F14) lies long after the taper's end.
+    EXPECT_LT(changed, 0.005 * largest) << name;
+    std::size_t peak = 0;
+    for (std::size_t i = 0; i < engine.size(); ++i) {
+      if (std::abs(engine[i]) > std::abs(engine[peak])) peak = i;
+    }
+    EXPECT_GT(static_cast<double>(peak) * in.stroke_dt, 5.0 * taper) << name;
+  }
+}
+
+TEST(CaseTank, TaperStartShapeAndRefusals) {
+  std::vector<double> s(11, 2.0);
+  bf::taper_start(s, 0.0, 0.1, 0.5);
+  EXPECT_EQ(s[0], 0.0);
+  EXPECT_NEAR(s[1], 2.0 * 0.5 * (1.0 - std::cos(std::numbers::pi * 0.2)), 1e-15);
+  EXPECT_NEAR(s[3], 2.0 * 0.5 * (1.0 - std::cos(std::numbers::pi * 0.6)), 1e-15);
+  for (std::size_t i = 5; i < s.size(); ++i) EXPECT_EQ(s[i], 2.0) << i;
+  try {
+    bf::taper_start(s, 0.0, 0.1, -1.0);
+    FAIL() << "accepted a negative taper";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("taper = -1"), std::string::npos) << e.what();
+  }
 }
