@@ -15,3 +15,4 @@ basintwin_add_test(service LABEL unit DEPS basintwin::server_core basintwin::ser
 basintwin_add_test(service_leases LABEL unit DEPS basintwin::server_core)
 basintwin_add_test(calibrations LABEL unit DEPS basintwin::server_core basintwin::server_executor)
 basintwin_add_test(listing LABEL unit DEPS basintwin::server_core)
+basintwin_add_test(publisher LABEL unit DEPS basintwin::server_core)

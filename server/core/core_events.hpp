@@ -7,11 +7,14 @@
 
 namespace basintwin::server {
 
+struct RunRecord;
+
 class CoreEvents {
  public:
-  // The run's stored record changed: publish it (and its batch) to watchers, log a state
-  // change, and decompose its group when the run SUCCEEDED.
-  virtual void run_changed(std::int64_t run_id) = 0;
+  // The run's stored record changed; `run` is the record the store's write returned. Publish
+  // it (and its batch) to watchers, log a state change, and decompose its group when the run
+  // SUCCEEDED.
+  virtual void run_changed(const RunRecord& run) = 0;
   // The run is QUEUED (again): hand it to the run backend.
   virtual void enqueue(std::int64_t run_id) = 0;
 

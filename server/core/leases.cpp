@@ -74,7 +74,7 @@ int Leases::reap_expired() {
                          " expired (attempt " + std::to_string(lease.attempts) + " of " +
                          std::to_string(options_.max_attempts) + "); " +
                          (lease.requeued ? "queued again" : "FAILED"));
-    events_.run_changed(lease.run_id);
+    if (lease.run) events_.run_changed(*lease.run);
     if (lease.requeued) events_.enqueue(lease.run_id);
   }
   return static_cast<int>(expired.size());
@@ -108,7 +108,7 @@ std::optional<WorkerLease> Leases::lease_run(std::optional<std::int64_t> run_id,
     case LeaseOffer::Status::kLeased:
       break;
   }
-  events_.run_changed(offer.grant.run.id);
+  events_.run_changed(offer.grant.run);
   return WorkerLease{offer.grant.run, offer.grant.lease_id, granted, offer.grant.expires_at};
 }
 
@@ -117,7 +117,7 @@ LeaseState Leases::renew_lease(std::int64_t run_id, const std::string& lease_id,
   const LeaseReply reply = store_.renew_lease(run_id, lease_id, progress);
   if (reply.status == LeaseStatus::kCancelled) return LeaseState{true, 0};
   if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
-  if (progress) events_.run_changed(run_id);
+  if (progress && reply.run) events_.run_changed(*reply.run);
   return LeaseState{false, reply.expires_at};
 }
 
@@ -149,9 +149,9 @@ RunRecord Leases::complete_leased(std::int64_t run_id, const std::string& lease_
                                   const std::vector<std::string>& channel_names,
                                   const std::string& engine_version) {
   const LeaseReply reply = store_.complete_leased(run_id, lease_id, channel_names, engine_version);
-  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
-  events_.run_changed(run_id);
-  return existing_run(store_, run_id);
+  if (reply.status != LeaseStatus::kHeld || !reply.run) throw lease_error(reply);
+  events_.run_changed(*reply.run);
+  return *reply.run;
 }
 
 RunRecord Leases::fail_leased(std::int64_t run_id, const std::string& lease_id,
@@ -161,11 +161,10 @@ RunRecord Leases::fail_leased(std::int64_t run_id, const std::string& lease_id,
   }
   const LeaseReply reply =
       store_.fail_leased(run_id, lease_id, error, give_back, options_.max_attempts);
-  if (reply.status != LeaseStatus::kHeld) throw lease_error(reply);
-  events_.run_changed(run_id);
-  RunRecord run = existing_run(store_, run_id);
-  if (run.state == RunState::kQueued) events_.enqueue(run_id);
-  return run;
+  if (reply.status != LeaseStatus::kHeld || !reply.run) throw lease_error(reply);
+  events_.run_changed(*reply.run);
+  if (reply.run->state == RunState::kQueued) events_.enqueue(run_id);
+  return *reply.run;
 }
 
 }  // namespace basintwin::server

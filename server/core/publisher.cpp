@@ -7,20 +7,36 @@
 
 namespace basintwin::server {
 
-std::optional<RunRecord> Publisher::run_changed(std::int64_t run_id) {
+bool Publisher::run_changed(const RunRecord& run) {
   std::lock_guard lock(publish_mutex_);
-  auto run = store_.get_run(run_id);
-  if (!run) return std::nullopt;
-  log_state(*run);
-  hub_.publish(*run);
-  if (hub_.has_batch_watchers(run->batch_id)) publish_batch(run->batch_id);
-  return run;
+  const auto published = published_versions_.find(run.id);
+  if (published != published_versions_.end()) {
+    if (run.version <= published->second) return false;
+  } else {
+    // The first record of the run this process publishes, or a late one of a run whose end
+    // was published (its entry is gone): the store says whether a newer write exists.
+    const auto stored = store_.get_run(run.id);
+    if (!stored || stored->version > run.version) return false;
+  }
+  if (is_terminal(run.state)) {
+    if (published != published_versions_.end()) published_versions_.erase(published);
+  } else if (published != published_versions_.end()) {
+    published->second = run.version;
+  } else {
+    published_versions_.emplace(run.id, run.version);
+  }
+  log_state(run);
+  hub_.publish(run);
+  if (hub_.has_batch_watchers(run.batch_id)) publish_batch(run.batch_id);
+  return true;
 }
 
 std::optional<RunRecord> Publisher::publish_new_run(std::int64_t run_id) {
   std::lock_guard lock(publish_mutex_);
   auto run = store_.get_run(run_id);
-  if (run && hub_.has_run_watchers(run_id)) hub_.publish(*run);
+  if (!run) return std::nullopt;
+  if (!is_terminal(run->state)) published_versions_[run_id] = run->version;
+  if (hub_.has_run_watchers(run_id)) hub_.publish(*run);
   return run;
 }
 

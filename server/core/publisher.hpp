@@ -1,6 +1,8 @@
-// Publishing: what watchers see of the store. A changed record is read and handed to the
-// watch hub under one mutex, so watchers see the changes of a run in the order they were
-// stored; a run's state changes are logged, one line each.
+// Publishing: what watchers see of the store. A store write returns the record it left
+// (RunRecord::version counts a run's writes), and that record is handed to the watch hub
+// without reading it again. Two writers of one run may hand their records over in either
+// order, so records are published in version order: one older than a record already
+// published is dropped. A run's state changes are logged, one line each.
 #pragma once
 
 #include <cstdint>
@@ -17,9 +19,10 @@ class Publisher {
  public:
   explicit Publisher(Store& store) : store_(store) {}
 
-  // Reads the run, logs its state when it changed, publishes it and (to the batch's
-  // watchers) its batch. The record, or nullopt for an unknown id.
-  std::optional<RunRecord> run_changed(std::int64_t run_id);
+  // A record a store write returned: logs its state when it changed, publishes it and (to
+  // the batch's watchers) its batch. False, publishing nothing, when a newer record of the run
+  // was published already or is stored (its writer publishes it).
+  bool run_changed(const RunRecord& run);
   // Reads a new run's record and publishes it when anyone watches it (or everything); the
   // record, or nullopt for an unknown id.
   std::optional<RunRecord> publish_new_run(std::int64_t run_id);
@@ -41,8 +44,11 @@ class Publisher {
  private:
   Store& store_;
   WatchHub hub_;
-  // Serialises "read the record, publish it" so that watchers see changes in order.
+  // Serialises publishing so that watchers see the records of a run in version order.
   std::recursive_mutex publish_mutex_;
+  // The version last published of each run not yet ended (a run's entry is dropped once its
+  // terminal record is published, so this holds the active runs only).
+  std::unordered_map<std::int64_t, std::int64_t> published_versions_;
   // The state last logged for each active run (terminal runs are dropped once logged).
   std::mutex state_log_mutex_;
   std::unordered_map<std::int64_t, RunState> logged_states_;

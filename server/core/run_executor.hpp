@@ -23,11 +23,13 @@
 
 namespace basintwin::server {
 
+struct RunRecord;
+
 class RunExecutor {
  public:
-  // Called after every change a backend stored for a run (state or progress). It must not
-  // block for long.
-  using RunListener = std::function<void(std::int64_t run_id)>;
+  // Called after every change a backend stored for a run (state or progress), with the run as
+  // the store's write returned it. It must not block for long.
+  using RunListener = std::function<void(const RunRecord& run)>;
 
   virtual ~RunExecutor() = default;
   // Once, at start, before any enqueue: re-queue what the last process was running here

@@ -54,7 +54,7 @@ void ServiceCore::start() {
   decomposer_.start();
   leases_.renew_all();
   executor_owner_ =
-      make_executor_(store_, engine_, [this](std::int64_t run_id) { run_changed(run_id); });
+      make_executor_(store_, engine_, [this](const RunRecord& run) { run_changed(run); });
   // Published before recover(): a submission that stored its runs before recover() scans the
   // store is found by the scan, one that stores them after is enqueued by its own call.
   executor_ = executor_owner_.get();
@@ -69,10 +69,9 @@ void ServiceCore::shutdown(std::chrono::milliseconds grace) {
   decomposer_.shutdown();
 }
 
-void ServiceCore::run_changed(std::int64_t run_id) {
-  const auto run = publisher_.run_changed(run_id);
-  if (run && run->state == RunState::kSucceeded) {
-    decomposer_.schedule(run->batch_id, run->group_index);
+void ServiceCore::run_changed(const RunRecord& run) {
+  if (publisher_.run_changed(run) && run.state == RunState::kSucceeded) {
+    decomposer_.schedule(run.batch_id, run.group_index);
   }
 }
 
@@ -109,9 +108,10 @@ RunRecord ServiceCore::cancel_run(std::int64_t run_id) {
   // The store transition is what counts (the worker's later writes need RUNNING); the
   // executor flag stops the engine early.
   // When the run ended meanwhile, its backend has published (and logged) that end.
-  if (store_.cancel_run(run_id)) {
+  if (const auto cancelled = store_.cancel_run(run_id)) {
     if (RunExecutor* executor = executor_.load()) executor->request_cancel(run_id);
-    run_changed(run_id);
+    run_changed(*cancelled);
+    return *cancelled;
   }
   return get_run(run_id);
 }
@@ -120,9 +120,9 @@ BatchRecord ServiceCore::cancel_batch(std::int64_t batch_id) {
   const BatchRecord batch = get_batch(batch_id);
   int cancelled = 0;
   for (const auto id : batch.run_ids) {
-    if (store_.cancel_run(id)) {
+    if (const auto run = store_.cancel_run(id)) {
       if (RunExecutor* executor = executor_.load()) executor->request_cancel(id);
-      run_changed(id);
+      run_changed(*run);
       ++cancelled;
     }
   }

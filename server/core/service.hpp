@@ -215,7 +215,7 @@ class ServiceCore : private CoreEvents {
  private:
   // CoreEvents: publish and log the change; decompose the group of a SUCCEEDED run (on the
   // pool, so neither a request thread nor a run's worker waits for it).
-  void run_changed(std::int64_t run_id) override;
+  void run_changed(const RunRecord& run) override;
   void enqueue(std::int64_t run_id) override;
   // A stored submission made known: its records published (watchers of everything see them
   // before any worker changes them), its runs logged and queued, its groups scheduled.

@@ -144,8 +144,9 @@ UploadResult Uploads::upload_measured(const UploadRequest& request) {
                               std::to_string(request.group_index) + " already has a run at phase " +
                               format_number(request.phase_deg));
   }
-  events_.run_changed(*run_id);
-  return UploadResult{existing_run(store_, *run_id), existing_batch(store_, batch_id)};
+  RunRecord stored = existing_run(store_, *run_id);
+  events_.run_changed(stored);
+  return UploadResult{std::move(stored), existing_batch(store_, batch_id)};
 }
 
 }  // namespace basintwin::server

@@ -115,14 +115,14 @@ void LocalRunExecutor::shutdown(std::chrono::milliseconds grace) {
   joined_ = true;
 }
 
-void LocalRunExecutor::notify(std::int64_t run_id) {
-  if (!listener_) return;
+void LocalRunExecutor::notify(const std::optional<RunRecord>& run) {
+  if (!run || !listener_) return;
   try {
-    listener_(run_id);
+    listener_(*run);
   } catch (const std::exception& e) {
-    log_line("executor", "listener failed for run " + std::to_string(run_id) + ": " + e.what());
+    log_line("executor", "listener failed for run " + std::to_string(run->id) + ": " + e.what());
   } catch (...) {
-    log_line("executor", "listener failed for run " + std::to_string(run_id));
+    log_line("executor", "listener failed for run " + std::to_string(run->id));
   }
 }
 
@@ -136,9 +136,9 @@ void LocalRunExecutor::execute(std::int64_t run_id) {
     if (!jobs_.emplace(run_id, job).second) return;  // already executing (posted twice)
   }
   try {
-    if (store_.mark_running(run_id)) {
-      notify(run_id);
-      run_claimed(run_id, *job);
+    if (const auto run = store_.mark_running(run_id)) {
+      notify(run);
+      run_claimed(*run, *job);
     }
   } catch (const std::exception& e) {
     log_line("executor", "run " + std::to_string(run_id) + ": " + e.what());
@@ -150,9 +150,8 @@ void LocalRunExecutor::execute(std::int64_t run_id) {
   idle_.notify_all();
 }
 
-void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
-  const auto run = store_.get_run(run_id);
-  if (!run) return;
+void LocalRunExecutor::run_claimed(const RunRecord& run, Job& job) {
+  const std::int64_t run_id = run.id;
 
   using Clock = std::chrono::steady_clock;
   double stored_fraction = 0.0;
@@ -176,16 +175,16 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
     if (!due) return;
     stored_fraction = fraction;
     stored_at = now;
-    if (store_.update_progress(run_id, fraction)) notify(run_id);
+    notify(store_.update_progress(run_id, fraction));
   };
 
   const auto stop_if_asked = [&]() {
     if (job.cancel) {
-      if (store_.cancel_run(run_id)) notify(run_id);
+      notify(store_.cancel_run(run_id));
       return true;
     }
     if (job.interrupt) {
-      if (store_.requeue_run(run_id)) notify(run_id);
+      notify(store_.requeue_run(run_id));
       return true;
     }
     return false;
@@ -199,12 +198,12 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
   };
   std::string error;
   try {
-    RunOutput output = engine_.run(run->spec_json, context);
+    RunOutput output = engine_.run(run.spec_json, context);
     if (stop_if_asked()) return;
     if (timed_out) throw std::runtime_error(limit_message());
     error = output_problem(output);
     if (error.empty()) {
-      if (store_.complete_run(run_id, output.channels, output.engine_version)) notify(run_id);
+      notify(store_.complete_run(run_id, output.channels, output.engine_version));
       return;
     }
   } catch (const std::exception& e) {
@@ -214,7 +213,7 @@ void LocalRunExecutor::run_claimed(std::int64_t run_id, Job& job) {
   }
   if (stop_if_asked()) return;
   // The core logs the FAILED line with the error (docs/server.md, Logs).
-  if (store_.fail_run(run_id, error)) notify(run_id);
+  notify(store_.fail_run(run_id, error));
 }
 
 RunExecutorFactory local_executor_factory(ExecutorOptions options) {

@@ -80,8 +80,11 @@ class LocalRunExecutor final : public RunExecutor {
     std::atomic<bool> interrupt{false};
   };
   void execute(std::int64_t run_id);
-  void run_claimed(std::int64_t run_id, Job& job);
-  void notify(std::int64_t run_id);
+  // Runs the engine on a run this executor just marked RUNNING (the record that write returned).
+  void run_claimed(const RunRecord& run, Job& job);
+  // Hands a record a store write returned to the listener; nothing when the write changed
+  // nothing (nullopt).
+  void notify(const std::optional<RunRecord>& run);
 
   Store& store_;
   RunEngine& engine_;

@@ -48,10 +48,9 @@ class ExecutorTest : public TempDirTest {
   }
   RunState state(std::int64_t id) { return store_.get_run(id)->state; }
   LocalRunExecutor::RunListener record_events() {
-    return [this](std::int64_t id) {
-      const auto run = store_.get_run(id);
+    return [this](const RunRecord& run) {
       std::lock_guard lock(events_mutex_);
-      events_.push_back(*run);
+      events_.push_back(run);
     };
   }
   std::vector<RunRecord> events_for(std::int64_t id) {

@@ -151,12 +151,12 @@ int SlurmExecutor::running_count() const {
   return static_cast<int>(tracked_.size());
 }
 
-void SlurmExecutor::notify(std::int64_t run_id) {
-  if (!listener_) return;
+void SlurmExecutor::notify(const std::optional<RunRecord>& run) {
+  if (!run || !listener_) return;
   try {
-    listener_(run_id);
+    listener_(*run);
   } catch (const std::exception& e) {
-    log("listener failed for " + run_text(run_id) + ": " + e.what());
+    log("listener failed for " + run_text(run->id) + ": " + e.what());
   }
 }
 
@@ -276,14 +276,12 @@ void SlurmExecutor::submit(std::int64_t run_id) {
   if (tasks > 1) {
     if (node_cpus_ > 0 && tasks > node_cpus_) {
       // A job asking for more CPUs than any node has pends forever.
-      if (store_.fail_active(run_id, "solver.ranks = " + std::to_string(tasks) + ": partition '" +
-                                         options_.partition + "' offers at most " +
-                                         std::to_string(node_cpus_) +
-                                         " CPUs on one node, and a tank run is one job on one "
-                                         "node; allowed 1 to " +
-                                         std::to_string(node_cpus_))) {
-        notify(run_id);
-      }
+      notify(store_.fail_active(run_id, "solver.ranks = " + std::to_string(tasks) +
+                                            ": partition '" + options_.partition +
+                                            "' offers at most " + std::to_string(node_cpus_) +
+                                            " CPUs on one node, and a tank run is one job on "
+                                            "one node; allowed 1 to " +
+                                            std::to_string(node_cpus_)));
       return;
     }
     request.tasks = tasks;
@@ -315,14 +313,13 @@ void SlurmExecutor::submit(std::int64_t run_id) {
     log(run_text(run_id) + ": sbatch failed (" + std::to_string(failures) + " of " +
         std::to_string(options_.max_submit_failures) + "): " + e.what());
     if (failures >= options_.max_submit_failures) {
-      if (store_.fail_active(run_id, std::string("Slurm refused the job: ") + e.what()))
-        notify(run_id);
+      notify(store_.fail_active(run_id, std::string("Slurm refused the job: ") + e.what()));
       std::lock_guard lock(mutex_);
       submit_failures_.erase(run_id);
     }
     return;
   }
-  store_.set_executor_job(run_id, job_id);
+  const auto submitted = store_.set_executor_job(run_id, job_id);
   {
     std::lock_guard lock(mutex_);
     Tracked t;
@@ -334,7 +331,7 @@ void SlurmExecutor::submit(std::int64_t run_id) {
   log(run_text(run_id) + " -> Slurm job " + job_id + " (partition " + options_.partition +
       (tasks > 1 ? ", " + std::to_string(tasks) + " tasks" : std::string()) + ", output " +
       output_file(job_id).string() + ")");
-  notify(run_id);
+  notify(submitted);
 }
 
 void SlurmExecutor::poll() {
@@ -431,14 +428,14 @@ void SlurmExecutor::handle(std::int64_t run_id, Tracked& tracked, const JobStatu
     case RunAction::kFail: {
       // QUEUED or RUNNING: the job that was to run it, or ran it, has ended; a lease its worker
       // may still hold is refused from now on.
-      const bool stored = store_.fail_active(run_id, decision.message + where);
+      const auto stored = store_.fail_active(run_id, decision.message + where);
       log(run_text(run_id) + (stored ? " FAILED: " : " (changed meanwhile): ") + decision.message);
-      if (stored) notify(run_id);
+      notify(stored);
       drop = true;
       return;
     }
     case RunAction::kCancelled:
-      if (store_.cancel_run(run_id)) notify(run_id);
+      notify(store_.cancel_run(run_id));
       drop = true;
       return;
     case RunAction::kAwaitLease:

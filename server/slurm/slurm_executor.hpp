@@ -121,7 +121,7 @@ class SlurmExecutor final : public RunExecutor {
   void process_cancels();
   void poll();
   void handle(std::int64_t run_id, Tracked& tracked, const JobStatus& job, bool& drop);
-  void notify(std::int64_t run_id);
+  void notify(const std::optional<RunRecord>& run);
 
   Store& store_;
   SlurmExecutorOptions options_;

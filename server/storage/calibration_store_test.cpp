@@ -117,8 +117,8 @@ TEST_F(CalibrationStoreTest, AVersionThreeDatabaseKeepsItsRuns) {
         "VALUES (1, 0, 'F11', 0, 'SIMULATED', '{}', 'h', 'e1', 'SUCCEEDED', 1, 1, 1, 2)");
   }
   Store store(temp_path());
-  EXPECT_EQ(store.schema_version(), 4);
-  EXPECT_EQ(Store::latest_schema_version(), 4);
+  EXPECT_EQ(store.schema_version(), Store::latest_schema_version());
+  EXPECT_GE(Store::latest_schema_version(), 4) << "the calibrations table came with version 4";
   EXPECT_EQ(store.integrity_check(), "ok");
   ASSERT_TRUE(store.get_run(1));
   EXPECT_EQ(store.get_run(1)->case_name, "F11");

@@ -90,6 +90,58 @@ TEST_F(LeaseStoreTest, RenewExtendsTheLeaseAndStoresProgress) {
   EXPECT_EQ(store.get_run(id)->progress, 0.4);
 }
 
+// The lease calls that change a run return it as stored (UPDATE ... RETURNING), each one
+// version newer, so the core publishes them without reading the run again.
+TEST_F(LeaseStoreTest, LeaseCallsReturnTheRunAsStoredOneVersionNewerEachTime) {
+  Store store(temp_path());
+  const auto ids = queue_runs(store, 2);
+  const auto same_as_stored = [&](const RunRecord& run) {
+    const auto stored = store.get_run(run.id);
+    EXPECT_EQ(run.version, stored->version);
+    EXPECT_EQ(run.state, stored->state);
+    EXPECT_EQ(run.progress, stored->progress);
+    EXPECT_EQ(run.lease_id, stored->lease_id);
+    EXPECT_EQ(run.lease_expires_at, stored->lease_expires_at);
+    EXPECT_EQ(run.attempts, stored->attempts);
+    EXPECT_EQ(run.error, stored->error);
+  };
+  const auto offer = store.lease_run(ids[0], "w", 30s);
+  ASSERT_EQ(offer.status, LeaseOffer::Status::kLeased);
+  EXPECT_EQ(offer.grant.run.version, 2);
+  same_as_stored(offer.grant.run);
+  const auto renewed = store.renew_lease(ids[0], offer.grant.lease_id, 0.5);
+  ASSERT_TRUE(renewed.run.has_value());
+  EXPECT_EQ(renewed.run->version, 3);
+  EXPECT_EQ(renewed.run->progress, 0.5);
+  EXPECT_EQ(*renewed.run->lease_expires_at, renewed.expires_at);
+  same_as_stored(*renewed.run);
+  ASSERT_EQ(
+      store.stage_channels(ids[0], offer.grant.lease_id, {ramp("eta.WG1", 5)}, kUnlimited).status,
+      LeaseStatus::kHeld);
+  EXPECT_EQ(store.get_run(ids[0])->version, 3) << "staging does not change the run's row";
+  const auto done = store.complete_leased(ids[0], offer.grant.lease_id, {"eta.WG1"}, "e2");
+  ASSERT_TRUE(done.run.has_value());
+  EXPECT_EQ(done.run->state, RunState::kSucceeded);
+  EXPECT_EQ(done.run->version, 4);
+  same_as_stored(*done.run);
+  EXPECT_FALSE(store.renew_lease(ids[0], offer.grant.lease_id).run.has_value())
+      << "a refused call returns no run";
+
+  const auto second = store.lease_run(ids[1], "w", 30s).grant;
+  const auto back = store.fail_leased(ids[1], second.lease_id, "", true, 3);
+  ASSERT_TRUE(back.run.has_value());
+  EXPECT_EQ(back.run->state, RunState::kQueued);
+  EXPECT_EQ(back.run->version, 3);
+  same_as_stored(*back.run);
+  const auto again = store.lease_run(ids[1], "w", 1s).grant;
+  const auto expired = store.expire_leases(again.expires_at, 3);
+  ASSERT_EQ(expired.size(), 1u);
+  ASSERT_TRUE(expired[0].run.has_value());
+  EXPECT_EQ(expired[0].run->state, RunState::kQueued);
+  EXPECT_EQ(expired[0].run->version, 5);
+  same_as_stored(*expired[0].run);
+}
+
 TEST_F(LeaseStoreTest, CompletionStoresTheStagedChannelsExactlyAsALocalRun) {
   Store store(temp_path(), StoreOptions{1000});
   const auto ids = queue_runs(store, 2);

@@ -72,6 +72,9 @@ struct RunRecord {
   std::optional<TimestampMs> lease_expires_at;
   // The run backend's id for it (a Slurm job id), empty when none.
   std::string executor_job;
+  // How many times the run's stored row was written: 1 when inserted, and every change adds
+  // 1. Of two records of one run, the one with the larger version is the newer.
+  std::int64_t version = 0;
 };
 
 struct BatchRecord {

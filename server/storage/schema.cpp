@@ -155,7 +155,16 @@ CREATE INDEX calibrations_by_state ON calibrations (state, id);
 CREATE INDEX calibrations_by_floater ON calibrations (calibrated_floater, state);
 )sql";
 
-constexpr std::array<std::string_view, 4> kMigrations{kVersion1, kVersion2, kVersion3, kVersion4};
+// Version 5: runs.version counts the writes of a run's row (1 when inserted; every UPDATE adds
+// 1 in the same statement), so the records a write returns (UPDATE ... RETURNING) can be
+// ordered: watchers are never handed a record older than one they already saw. Rows stored
+// before version 5 start at 1.
+constexpr std::string_view kVersion5 = R"sql(
+ALTER TABLE runs ADD COLUMN version INTEGER NOT NULL DEFAULT 1;
+)sql";
+
+constexpr std::array<std::string_view, 5> kMigrations{kVersion1, kVersion2, kVersion3, kVersion4,
+                                                      kVersion5};
 
 }  // namespace
 

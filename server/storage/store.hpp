@@ -129,6 +129,9 @@ struct LeaseReply {
   TimestampMs expires_at = 0;
   // Samples staged under the lease after the call (stage_channels).
   std::int64_t staged_samples = 0;
+  // The run as the call left it, when the call changed it (renew_lease, complete_leased and
+  // fail_leased with kHeld); nullopt otherwise.
+  std::optional<RunRecord> run;
 };
 
 // One lease that expire_leases ended.
@@ -138,6 +141,8 @@ struct ExpiredLease {
   bool requeued = false;
   int attempts = 0;
   std::string worker;
+  // The run as the expiry left it (QUEUED again or FAILED).
+  std::optional<RunRecord> run;
 };
 
 // A batch that delete_batches keeps, and why (naming the runs or batches that hold it).
@@ -204,7 +209,9 @@ class Store {
   std::optional<std::int64_t> insert_measured_run(std::int64_t batch_id, const NewRun& run,
                                                   const std::vector<Channel>& channels);
 
-  // --- Queue transitions (each returns false when the run was not in the source state) -----
+  // --- Queue transitions --------------------------------------------------------------------
+  // Each returns the run as the transition left it (UPDATE ... RETURNING, so no read follows),
+  // or nullopt when the run was not in the source state (or does not exist).
   std::int64_t count_queued();
   // QUEUED runs in submission order.
   std::vector<std::int64_t> queued_run_ids();
@@ -212,25 +219,25 @@ class Store {
   // was running it) goes back to QUEUED (progress 0). Returns their ids in id order.
   std::vector<std::int64_t> requeue_interrupted();
   // QUEUED -> RUNNING on the local executor (no lease; attempts + 1).
-  bool mark_running(std::int64_t run_id);
+  std::optional<RunRecord> mark_running(std::int64_t run_id);
   // RUNNING: progress in [0, 1].
-  bool update_progress(std::int64_t run_id, double fraction);
+  std::optional<RunRecord> update_progress(std::int64_t run_id, double fraction);
   // RUNNING -> SUCCEEDED with the run's channels (and the engine version that made them,
   // when not empty).
-  bool complete_run(std::int64_t run_id, const std::vector<Channel>& channels,
-                    const std::string& engine_version);
+  std::optional<RunRecord> complete_run(std::int64_t run_id, const std::vector<Channel>& channels,
+                                        const std::string& engine_version);
   // RUNNING -> FAILED with the error.
-  bool fail_run(std::int64_t run_id, const std::string& error);
+  std::optional<RunRecord> fail_run(std::int64_t run_id, const std::string& error);
   // QUEUED or RUNNING -> CANCELLED.
-  bool cancel_run(std::int64_t run_id);
+  std::optional<RunRecord> cancel_run(std::int64_t run_id);
   // RUNNING -> QUEUED (a drain that interrupted the run; it runs again at next start).
-  bool requeue_run(std::int64_t run_id);
+  std::optional<RunRecord> requeue_run(std::int64_t run_id);
   // QUEUED or RUNNING (locally or under a lease) -> FAILED with the error: a run backend
   // that learns the run cannot finish (its Slurm job ended FAILED, TIMEOUT, NODE_FAIL ...).
-  // A worker still holding the lease is refused from then on. False when the run had ended.
-  bool fail_active(std::int64_t run_id, const std::string& error);
-  // Records the backend's job id for the run (a Slurm job id). False for an unknown run.
-  bool set_executor_job(std::int64_t run_id, const std::string& job);
+  // A worker still holding the lease is refused from then on. Nullopt when the run had ended.
+  std::optional<RunRecord> fail_active(std::int64_t run_id, const std::string& error);
+  // Records the backend's job id for the run (a Slurm job id). Nullopt for an unknown run.
+  std::optional<RunRecord> set_executor_job(std::int64_t run_id, const std::string& job);
   // Active runs whose executor_job is not empty, in id order (a backend re-attaching).
   std::vector<RunRecord> runs_with_executor_job();
 
@@ -340,13 +347,15 @@ class Store {
  private:
   void insert_channels_locked(ChannelOwner owner, const std::vector<Channel>& channels);
   void refresh_batch_locked(std::int64_t batch_id);
-  std::optional<std::int64_t> batch_of_run_locked(std::int64_t run_id);
   std::optional<BatchRecord> get_batch_locked(std::int64_t batch_id);
   // Runs read(connection) on an idle read-only connection (waiting for one when all are
   // busy), or on the writer's connection under its mutex when the pool is empty.
   template <typename Read>
   auto with_reader(Read&& read);
-  bool transition_locked(std::int64_t run_id, const char* sql_update);
+  // Runs one transition of a run (an UPDATE binding ?1 now, ?2 the run id, ?3 the error), drops
+  // the run's staged channels and refreshes its batch, in one transaction.
+  std::optional<RunRecord> transition_locked(std::int64_t run_id, const std::string& sql_update,
+                                             const std::string& error = "");
   // kHeld when lease_id is the valid lease of RUNNING run_id at `now`, else why not.
   LeaseReply check_lease_locked(std::int64_t run_id, const std::string& lease_id, TimestampMs now);
   void drop_staged_locked(std::int64_t run_id);

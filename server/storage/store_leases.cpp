@@ -41,26 +41,24 @@ LeaseOffer Store::lease_run(std::optional<std::int64_t> run_id, const std::strin
   const std::string lease_id = new_lease_id();
   const TimestampMs expires_at = now + ttl.count();
   Statement update(connection_,
-                   "UPDATE runs SET state = 'RUNNING', started_at = ?, progress = 0, "
-                   "attempts = attempts + 1, lease_id = ?, lease_worker = ?, "
-                   "lease_expires_at = ?, lease_ttl_ms = ? WHERE id = ? AND state = 'QUEUED'");
+                   "UPDATE runs SET version = version + 1, state = 'RUNNING', started_at = ?, "
+                   "progress = 0, attempts = attempts + 1, lease_id = ?, lease_worker = ?, "
+                   "lease_expires_at = ?, lease_ttl_ms = ? WHERE id = ? AND state = 'QUEUED'" +
+                       kReturningRun);
   update.bind(1, now)
       .bind(2, lease_id)
       .bind(3, worker)
       .bind(4, expires_at)
       .bind(5, static_cast<std::int64_t>(ttl.count()))
-      .bind(6, id)
-      .run();
-  if (connection_.changes() != 1) {
+      .bind(6, id);
+  auto run = step_returning_run(update);
+  if (!run) {
     offer.status = LeaseOffer::Status::kNothingQueued;
     return offer;
   }
   drop_staged_locked(id);
-  if (const auto batch_id = batch_of_run_locked(id)) refresh_batch_locked(*batch_id);
-  Statement select(connection_, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
-  select.bind(1, id);
-  select.step();
-  offer.grant.run = read_run(select);
+  refresh_batch_locked(run->batch_id);
+  offer.grant.run = std::move(*run);
   offer.grant.lease_id = lease_id;
   offer.grant.expires_at = expires_at;
   offer.status = LeaseOffer::Status::kLeased;
@@ -127,19 +125,18 @@ LeaseReply Store::renew_lease(std::int64_t run_id, const std::string& lease_id,
   LeaseReply reply = check_lease_locked(run_id, lease_id, now);
   if (reply.status != LeaseStatus::kHeld) return reply;
   Statement update(connection_,
-                   "UPDATE runs SET lease_expires_at = ? + lease_ttl_ms, progress = "
-                   "COALESCE(?, progress) WHERE id = ?");
+                   "UPDATE runs SET version = version + 1, lease_expires_at = ? + lease_ttl_ms, "
+                   "progress = COALESCE(?, progress) WHERE id = ?" +
+                       kReturningRun);
   update.bind(1, now);
   if (progress && std::isfinite(*progress)) {
     update.bind(2, std::clamp(*progress, 0.0, 1.0));
   } else {
     update.bind_null(2);
   }
-  update.bind(3, run_id).run();
-  Statement select(connection_, "SELECT lease_expires_at FROM runs WHERE id = ?");
-  select.bind(1, run_id);
-  select.step();
-  reply.expires_at = select.column_int(0);
+  update.bind(3, run_id);
+  reply.run = step_returning_run(update);
+  if (reply.run && reply.run->lease_expires_at) reply.expires_at = *reply.run->lease_expires_at;
   transaction.commit();
   return reply;
 }
@@ -237,18 +234,19 @@ LeaseReply Store::complete_leased(std::int64_t run_id, const std::string& lease_
     return reply;
   }
   Statement update(connection_,
-                   "UPDATE runs SET state = 'SUCCEEDED', progress = 1, finished_at = ?, "
-                   "engine_version = CASE WHEN ? = '' THEN engine_version ELSE ? END "
-                   "WHERE id = ? AND state = 'RUNNING' AND lease_id = ?");
+                   "UPDATE runs SET version = version + 1, state = 'SUCCEEDED', progress = 1, "
+                   "finished_at = ?, engine_version = CASE WHEN ? = '' THEN engine_version ELSE ? "
+                   "END WHERE id = ? AND state = 'RUNNING' AND lease_id = ?" +
+                       kReturningRun);
   update.bind(1, now)
       .bind(2, engine_version)
       .bind(3, engine_version)
       .bind(4, run_id)
-      .bind(5, lease_id)
-      .run();
+      .bind(5, lease_id);
+  reply.run = step_returning_run(update);
   insert_channels_locked({ChannelOwnerKind::kRun, run_id}, ordered);
   drop_staged_locked(run_id);
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  if (reply.run) refresh_batch_locked(reply.run->batch_id);
   transaction.commit();
   return reply;
 }
@@ -275,16 +273,22 @@ LeaseReply Store::fail_leased(std::int64_t run_id, const std::string& lease_id,
   }
   if (give_back) {
     Statement update(connection_,
-                     "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL, "
-                     "lease_id = NULL, lease_expires_at = NULL, lease_ttl_ms = NULL WHERE id = ?");
-    update.bind(1, run_id).run();
+                     "UPDATE runs SET version = version + 1, state = 'QUEUED', progress = 0, "
+                     "started_at = NULL, lease_id = NULL, lease_expires_at = NULL, lease_ttl_ms = "
+                     "NULL WHERE id = ?" +
+                         kReturningRun);
+    update.bind(1, run_id);
+    reply.run = step_returning_run(update);
   } else {
     Statement update(connection_,
-                     "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? WHERE id = ?");
-    update.bind(1, failure).bind(2, now).bind(3, run_id).run();
+                     "UPDATE runs SET version = version + 1, state = 'FAILED', error = ?, "
+                     "finished_at = ? WHERE id = ?" +
+                         kReturningRun);
+    update.bind(1, failure).bind(2, now).bind(3, run_id);
+    reply.run = step_returning_run(update);
   }
   drop_staged_locked(run_id);
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  if (reply.run) refresh_batch_locked(reply.run->batch_id);
   transaction.commit();
   return reply;
 }
@@ -310,15 +314,19 @@ std::vector<ExpiredLease> Store::expire_leases(TimestampMs now, int max_attempts
     }
   }
   Statement requeue(connection_,
-                    "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL, "
-                    "lease_id = NULL, lease_expires_at = NULL, lease_ttl_ms = NULL WHERE id = ?");
+                    "UPDATE runs SET version = version + 1, state = 'QUEUED', progress = 0, "
+                    "started_at = NULL, lease_id = NULL, lease_expires_at = NULL, lease_ttl_ms = "
+                    "NULL WHERE id = ?" +
+                        kReturningRun);
   Statement fail(connection_,
-                 "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ?, "
-                 "lease_expires_at = NULL WHERE id = ?");
-  for (const auto& lease : expired) {
+                 "UPDATE runs SET version = version + 1, state = 'FAILED', error = ?, "
+                 "finished_at = ?, lease_expires_at = NULL WHERE id = ?" +
+                     kReturningRun);
+  for (auto& lease : expired) {
     if (lease.requeued) {
       requeue.reset();
-      requeue.bind(1, lease.run_id).run();
+      requeue.bind(1, lease.run_id);
+      lease.run = step_returning_run(requeue);
     } else {
       fail.reset();
       fail.bind(1, "the run was started " + std::to_string(lease.attempts) +
@@ -327,8 +335,8 @@ std::vector<ExpiredLease> Store::expire_leases(TimestampMs now, int max_attempts
                        "worker was " +
                        (lease.worker.empty() ? std::string("unnamed") : lease.worker))
           .bind(2, now)
-          .bind(3, lease.run_id)
-          .run();
+          .bind(3, lease.run_id);
+      lease.run = step_returning_run(fail);
     }
     drop_staged_locked(lease.run_id);
   }
@@ -343,8 +351,8 @@ int Store::renew_all_leases() {
   std::lock_guard lock(mutex_);
   Transaction transaction(connection_);
   Statement update(connection_,
-                   "UPDATE runs SET lease_expires_at = ? + lease_ttl_ms WHERE state = 'RUNNING' "
-                   "AND lease_id IS NOT NULL");
+                   "UPDATE runs SET version = version + 1, lease_expires_at = ? + lease_ttl_ms "
+                   "WHERE state = 'RUNNING' AND lease_id IS NOT NULL");
   update.bind(1, now_ms()).run();
   const int renewed = connection_.changes();
   connection_.exec(

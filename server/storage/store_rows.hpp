@@ -25,7 +25,11 @@ using sqlite::Transaction;
 inline constexpr const char* kRunColumns =
     "id, batch_id, group_index, case_name, phase_deg, source, spec_json, spec_hash, "
     "engine_version, state, progress, error, created_at, started_at, finished_at, reused_from, "
-    "attempts, lease_id, lease_worker, lease_expires_at, executor_job";
+    "attempts, lease_id, lease_worker, lease_expires_at, executor_job, version";
+
+// Appended to an UPDATE of one run: the statement returns the row as it left it. Every UPDATE
+// of runs also sets "version = version + 1" (RunRecord::version).
+inline const std::string kReturningRun = std::string(" RETURNING ") + kRunColumns;
 
 inline RunRecord read_run(const Statement& row) {
   RunRecord run;
@@ -50,6 +54,15 @@ inline RunRecord read_run(const Statement& row) {
   run.lease_worker = row.column_text(18);
   run.lease_expires_at = row.column_optional_int(19);
   run.executor_job = row.column_text(20);
+  run.version = row.column_int(21);
+  return run;
+}
+
+// Steps an UPDATE ... RETURNING of one run (kReturningRun) to its end: the updated run, or
+// nullopt when the statement matched no row.
+inline std::optional<RunRecord> step_returning_run(Statement& update) {
+  std::optional<RunRecord> run;
+  while (update.step()) run = read_run(update);
   return run;
 }
 

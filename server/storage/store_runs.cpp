@@ -126,104 +126,108 @@ std::vector<std::int64_t> Store::requeue_interrupted() {
     }
   }
   connection_.exec(
-      "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL WHERE state = "
-      "'RUNNING' AND lease_id IS NULL");
+      "UPDATE runs SET version = version + 1, state = 'QUEUED', progress = 0, started_at = NULL "
+      "WHERE state = 'RUNNING' AND lease_id IS NULL");
   for (const auto batch_id : batches) refresh_batch_locked(batch_id);
   transaction.commit();
   return ids;
 }
 
-bool Store::transition_locked(std::int64_t run_id, const char* sql_update) {
+std::optional<RunRecord> Store::transition_locked(std::int64_t run_id,
+                                                  const std::string& sql_update,
+                                                  const std::string& error) {
   Transaction transaction(connection_);
-  Statement update(connection_, sql_update);
-  update.bind(1, now_ms()).bind(2, run_id).run();
-  if (connection_.changes() == 0) return false;
+  Statement update(connection_, sql_update + kReturningRun);
+  update.bind(1, now_ms()).bind(2, run_id).bind(3, error);
+  auto run = step_returning_run(update);
+  if (!run) return std::nullopt;
   drop_staged_locked(run_id);
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  refresh_batch_locked(run->batch_id);
   transaction.commit();
-  return true;
+  return run;
 }
 
-bool Store::mark_running(std::int64_t run_id) {
+// Each transition binds ?1 = now [Unix ms], ?2 = the run id and ?3 = an error text (empty when
+// the state has none); a statement that needs no time or error says "?1 IS NOT NULL" or
+// ignores ?3.
+std::optional<RunRecord> Store::mark_running(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
   return transition_locked(
       run_id,
-      "UPDATE runs SET state = 'RUNNING', started_at = ?, progress = 0, attempts = attempts + 1, "
-      "lease_id = NULL, lease_worker = '', lease_expires_at = NULL, lease_ttl_ms = NULL "
-      "WHERE id = ? AND state = 'QUEUED'");
+      "UPDATE runs SET version = version + 1, state = 'RUNNING', started_at = ?1, progress = 0, "
+      "attempts = attempts + 1, lease_id = NULL, lease_worker = '', lease_expires_at = NULL, "
+      "lease_ttl_ms = NULL WHERE id = ?2 AND state = 'QUEUED' AND ?3 IS NOT NULL");
 }
 
-bool Store::update_progress(std::int64_t run_id, double fraction) {
+std::optional<RunRecord> Store::update_progress(std::int64_t run_id, double fraction) {
   std::lock_guard lock(mutex_);
   const double clamped = std::clamp(fraction, 0.0, 1.0);
-  Statement update(connection_, "UPDATE runs SET progress = ? WHERE id = ? AND state = 'RUNNING'");
-  update.bind(1, clamped).bind(2, run_id).run();
-  return connection_.changes() == 1;
+  Statement update(connection_,
+                   "UPDATE runs SET version = version + 1, progress = ? WHERE id = ? AND state = "
+                   "'RUNNING'" +
+                       kReturningRun);
+  update.bind(1, clamped).bind(2, run_id);
+  return step_returning_run(update);
 }
 
-bool Store::complete_run(std::int64_t run_id, const std::vector<Channel>& channels,
-                         const std::string& engine_version) {
+std::optional<RunRecord> Store::complete_run(std::int64_t run_id,
+                                             const std::vector<Channel>& channels,
+                                             const std::string& engine_version) {
   std::lock_guard lock(mutex_);
   Transaction transaction(connection_);
   Statement update(connection_,
-                   "UPDATE runs SET state = 'SUCCEEDED', progress = 1, finished_at = ?, "
-                   "engine_version = CASE WHEN ? = '' THEN engine_version ELSE ? END "
-                   "WHERE id = ? AND state = 'RUNNING'");
-  update.bind(1, now_ms()).bind(2, engine_version).bind(3, engine_version).bind(4, run_id).run();
-  if (connection_.changes() == 0) return false;
+                   "UPDATE runs SET version = version + 1, state = 'SUCCEEDED', progress = 1, "
+                   "finished_at = ?, engine_version = CASE WHEN ? = '' THEN engine_version ELSE ? "
+                   "END WHERE id = ? AND state = 'RUNNING'" +
+                       kReturningRun);
+  update.bind(1, now_ms()).bind(2, engine_version).bind(3, engine_version).bind(4, run_id);
+  auto run = step_returning_run(update);
+  if (!run) return std::nullopt;
   insert_channels_locked({ChannelOwnerKind::kRun, run_id}, channels);
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
+  refresh_batch_locked(run->batch_id);
   transaction.commit();
-  return true;
+  return run;
 }
 
-bool Store::fail_run(std::int64_t run_id, const std::string& error) {
-  std::lock_guard lock(mutex_);
-  Transaction transaction(connection_);
-  Statement update(connection_,
-                   "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? "
-                   "WHERE id = ? AND state = 'RUNNING'");
-  update.bind(1, error).bind(2, now_ms()).bind(3, run_id).run();
-  if (connection_.changes() == 0) return false;
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
-  transaction.commit();
-  return true;
-}
-
-bool Store::cancel_run(std::int64_t run_id) {
+std::optional<RunRecord> Store::fail_run(std::int64_t run_id, const std::string& error) {
   std::lock_guard lock(mutex_);
   return transition_locked(run_id,
-                           "UPDATE runs SET state = 'CANCELLED', finished_at = ? WHERE id = ? "
-                           "AND state IN ('QUEUED', 'RUNNING')");
+                           "UPDATE runs SET version = version + 1, state = 'FAILED', error = ?3, "
+                           "finished_at = ?1 WHERE id = ?2 AND state = 'RUNNING'",
+                           error);
 }
 
-bool Store::requeue_run(std::int64_t run_id) {
+std::optional<RunRecord> Store::cancel_run(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
-  // transition_locked binds the time first; a requeue records no time, hence "? IS NOT NULL".
   return transition_locked(run_id,
-                           "UPDATE runs SET state = 'QUEUED', progress = 0, started_at = NULL "
-                           "WHERE ? IS NOT NULL AND id = ? AND state = 'RUNNING'");
+                           "UPDATE runs SET version = version + 1, state = 'CANCELLED', "
+                           "finished_at = ?1 WHERE id = ?2 AND state IN ('QUEUED', 'RUNNING') "
+                           "AND ?3 IS NOT NULL");
 }
 
-bool Store::fail_active(std::int64_t run_id, const std::string& error) {
+std::optional<RunRecord> Store::requeue_run(std::int64_t run_id) {
   std::lock_guard lock(mutex_);
-  Transaction transaction(connection_);
-  Statement update(connection_,
-                   "UPDATE runs SET state = 'FAILED', error = ?, finished_at = ? "
-                   "WHERE id = ? AND state IN ('QUEUED', 'RUNNING')");
-  update.bind(1, error).bind(2, now_ms()).bind(3, run_id).run();
-  if (connection_.changes() == 0) return false;
-  drop_staged_locked(run_id);
-  if (const auto batch_id = batch_of_run_locked(run_id)) refresh_batch_locked(*batch_id);
-  transaction.commit();
-  return true;
+  return transition_locked(run_id,
+                           "UPDATE runs SET version = version + 1, state = 'QUEUED', progress = 0, "
+                           "started_at = NULL WHERE ?1 IS NOT NULL AND id = ?2 AND state = "
+                           "'RUNNING' AND ?3 IS NOT NULL");
 }
 
-bool Store::set_executor_job(std::int64_t run_id, const std::string& job) {
+std::optional<RunRecord> Store::fail_active(std::int64_t run_id, const std::string& error) {
   std::lock_guard lock(mutex_);
-  Statement update(connection_, "UPDATE runs SET executor_job = ? WHERE id = ?");
-  update.bind(1, job).bind(2, run_id).run();
-  return connection_.changes() == 1;
+  return transition_locked(run_id,
+                           "UPDATE runs SET version = version + 1, state = 'FAILED', error = ?3, "
+                           "finished_at = ?1 WHERE id = ?2 AND state IN ('QUEUED', 'RUNNING')",
+                           error);
+}
+
+std::optional<RunRecord> Store::set_executor_job(std::int64_t run_id, const std::string& job) {
+  std::lock_guard lock(mutex_);
+  Statement update(
+      connection_,
+      "UPDATE runs SET version = version + 1, executor_job = ? WHERE id = ?" + kReturningRun);
+  update.bind(1, job).bind(2, run_id);
+  return step_returning_run(update);
 }
 
 std::vector<RunRecord> Store::runs_with_executor_job() {
@@ -282,13 +286,6 @@ std::optional<std::int64_t> Store::find_reusable_run(const std::string& spec_has
     if (!select.step()) return std::nullopt;
     return select.column_int(0);
   });
-}
-
-std::optional<std::int64_t> Store::batch_of_run_locked(std::int64_t run_id) {
-  Statement select(connection_, "SELECT batch_id FROM runs WHERE id = ?");
-  select.bind(1, run_id);
-  if (!select.step()) return std::nullopt;
-  return select.column_int(0);
 }
 
 }  // namespace basintwin::server

@@ -244,6 +244,87 @@ TEST_F(StoreTest, QueueTransitionsOnlyFromTheirSourceState) {
   EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kFailed);
 }
 
+// Every field of two records of one run.
+void expect_same_run(const RunRecord& a, const RunRecord& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.batch_id, b.batch_id);
+  EXPECT_EQ(a.group_index, b.group_index);
+  EXPECT_EQ(a.case_name, b.case_name);
+  EXPECT_EQ(a.phase_deg, b.phase_deg);
+  EXPECT_EQ(a.source, b.source);
+  EXPECT_EQ(a.spec_json, b.spec_json);
+  EXPECT_EQ(a.spec_hash, b.spec_hash);
+  EXPECT_EQ(a.engine_version, b.engine_version);
+  EXPECT_EQ(a.state, b.state);
+  EXPECT_EQ(a.progress, b.progress);
+  EXPECT_EQ(a.error, b.error);
+  EXPECT_EQ(a.created_at, b.created_at);
+  EXPECT_EQ(a.started_at, b.started_at);
+  EXPECT_EQ(a.finished_at, b.finished_at);
+  EXPECT_EQ(a.reused_from, b.reused_from);
+  EXPECT_EQ(a.attempts, b.attempts);
+  EXPECT_EQ(a.lease_id, b.lease_id);
+  EXPECT_EQ(a.lease_worker, b.lease_worker);
+  EXPECT_EQ(a.lease_expires_at, b.lease_expires_at);
+  EXPECT_EQ(a.executor_job, b.executor_job);
+  EXPECT_EQ(a.version, b.version);
+}
+
+// A write returns the run exactly as a read afterwards sees it (UPDATE ... RETURNING), and
+// every write adds one to the run's version, so records of one run can be ordered; a
+// transition that does not apply returns nothing and leaves the version alone.
+TEST_F(StoreTest, EveryWriteReturnsTheRunAsStoredAndAdvancesItsVersion) {
+  Store store(temp_path());
+  const auto batch = store.create_batch(batch_of(BatchKind::kSingle, {0, 180}),
+                                        {simulated_run("F11", 0), simulated_run("F11", 180)});
+  const std::int64_t id = batch->run_ids.at(0);
+  EXPECT_EQ(store.get_run(id)->version, 1) << "a new run";
+  std::int64_t version = 1;
+  const auto check = [&](const std::optional<RunRecord>& written, RunState state,
+                         const char* what) {
+    SCOPED_TRACE(what);
+    ASSERT_TRUE(written.has_value());
+    EXPECT_EQ(written->state, state);
+    EXPECT_EQ(written->version, ++version);
+    expect_same_run(*written, *store.get_run(id));
+  };
+  check(store.mark_running(id), RunState::kRunning, "mark_running");
+  check(store.update_progress(id, 0.25), RunState::kRunning, "update_progress");
+  EXPECT_EQ(store.get_run(id)->progress, 0.25);
+  check(store.set_executor_job(id, "4711"), RunState::kRunning, "set_executor_job");
+  check(store.requeue_run(id), RunState::kQueued, "requeue_run");
+  EXPECT_FALSE(store.update_progress(id, 0.5)) << "progress on a QUEUED run";
+  EXPECT_EQ(store.get_run(id)->version, version) << "a write that did not apply";
+  check(store.mark_running(id), RunState::kRunning, "mark_running again");
+  check(store.complete_run(id, {awkward_channel("surge", 10)}, "engine-2"), RunState::kSucceeded,
+        "complete_run");
+  EXPECT_EQ(store.get_run(id)->engine_version, "engine-2");
+  EXPECT_FALSE(store.cancel_run(id)) << "cancelled a terminal run";
+  EXPECT_EQ(store.get_run(id)->version, version);
+
+  const std::int64_t other = batch->run_ids.at(1);
+  const auto cancelled = store.cancel_run(other);
+  ASSERT_TRUE(cancelled.has_value());
+  EXPECT_EQ(cancelled->version, 2);
+  expect_same_run(*cancelled, *store.get_run(other));
+  EXPECT_EQ(store.get_batch(batch->id)->state, RunState::kCancelled)
+      << "the batch is refreshed by the write that returns the record";
+}
+
+TEST_F(StoreTest, FailActiveReturnsTheFailedRun) {
+  Store store(temp_path());
+  const auto batch =
+      store.create_batch(batch_of(BatchKind::kSingle, {0}), {simulated_run("F11", 0)});
+  const std::int64_t id = batch->run_ids.at(0);
+  const auto failed = store.fail_active(id, "the Slurm job ended TIMEOUT");
+  ASSERT_TRUE(failed.has_value());
+  EXPECT_EQ(failed->state, RunState::kFailed);
+  EXPECT_EQ(failed->error, "the Slurm job ended TIMEOUT");
+  EXPECT_EQ(failed->version, 2);
+  expect_same_run(*failed, *store.get_run(id));
+  EXPECT_FALSE(store.fail_active(id, "again")) << "a run that had ended";
+}
+
 TEST_F(StoreTest, RunningRunsAreRequeuedAfterACrash) {
   {
     Store store(temp_path());
@@ -463,6 +544,7 @@ TEST_F(StoreTest, AVersionTwoDatabaseKeepsItsChannelsReadable) {
   expect_bit_exact(back->values, old.values);
   sqlite::Connection raw(store.database_path());
   EXPECT_EQ(raw.query_int("SELECT data_hash IS NULL FROM channels WHERE id = 1"), 1);
+  EXPECT_EQ(store.get_run(1)->version, 1) << "a run stored before schema version 5";
 }
 
 }  // namespace

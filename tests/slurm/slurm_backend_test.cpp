@@ -104,10 +104,11 @@ class SlurmBackend : public testing::TempDirTest {
   }
 
   void start() {
-    executor_ = std::make_unique<slurm::SlurmExecutor>(*store_, options(), [this](std::int64_t id) {
-      std::lock_guard lock(mutex_);
-      ++notified_[id];
-    });
+    executor_ = std::make_unique<slurm::SlurmExecutor>(*store_, options(),
+                                                       [this](const server::RunRecord& run) {
+                                                         std::lock_guard lock(mutex_);
+                                                         ++notified_[run.id];
+                                                       });
     executor_->recover();
   }
 
