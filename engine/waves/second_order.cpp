@@ -149,25 +149,49 @@ struct GaussLegendre {
   }
 };
 
-// integral over s in [s_lo, s_hi] of f(s) for integrands that grow like e^{rate s} toward
-// s_hi (the free surface): panels graded geometrically away from s_hi, 12 points each.
+// The integrals over s in [s_lo, s_hi] of two integrands f(s) = (f1(s), f2(s)) that grow like
+// e^{rate s} toward s_hi (the free surface): panels graded geometrically away from s_hi, 12
+// Gauss-Legendre points each, both integrands on the same nodes.
 template <class F>
-double graded_integral(F&& f, double s_lo, double s_hi, double rate) {
+std::pair<double, double> graded_integral_pair(F&& f, double s_lo, double s_hi, double rate) {
   static const GaussLegendre gl(12);
-  if (!(s_hi > s_lo)) return 0.0;
+  if (!(s_hi > s_lo)) return {0.0, 0.0};
   const double length = s_hi - s_lo;
   double delta = rate > 0.0 ? std::min(length, 1.0 / rate) : length;
-  double total = 0.0;
+  double total1 = 0.0, total2 = 0.0;
   double top = s_hi;
   while (top > s_lo) {
     const double bottom = std::max(s_lo, top - delta);
     const double half = 0.5 * (top - bottom), mid = 0.5 * (top + bottom);
-    for (std::size_t i = 0; i < gl.x.size(); ++i) total += gl.w[i] * half * f(mid + half * gl.x[i]);
+    for (std::size_t i = 0; i < gl.x.size(); ++i) {
+      const std::pair<double, double> v = f(mid + half * gl.x[i]);
+      total1 += gl.w[i] * half * v.first;
+      total2 += gl.w[i] * half * v.second;
+    }
     top = bottom;
     delta *= 2.0;
   }
-  return total;
+  return {total1, total2};
 }
+
+// The depth profiles of one wave number at the nodes of a quadrature: cosh_profile and
+// sinh_profile with their common exponentials taken once (the same operations, so the same
+// values to the bit), the depth factor's e^{-2kh} once per wave number.
+struct DepthProfiles {
+  double k, depth, denominator;
+  DepthProfiles(double k_in, double depth_in)
+      : k(k_in), depth(depth_in), denominator(1.0 + std::exp(-2.0 * k_in * depth_in)) {}
+  // (cosh_profile, sinh_profile) at z.
+  std::pair<double, double> at(double z) const {
+    if (k == 0.0) return {1.0, 0.0};
+    const double up = std::exp(k * z), down = std::exp(-k * (z + 2.0 * depth));
+    return {(up + down) / denominator, (up - down) / denominator};
+  }
+  double cosh_at(double z) const {
+    if (k == 0.0) return 1.0;
+    return (std::exp(k * z) + std::exp(-k * (z + 2.0 * depth))) / denominator;
+  }
+};
 
 }  // namespace
 
@@ -359,15 +383,16 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     auto& slot = j_cache[static_cast<std::size_t>(table.frequency_index(n)) * n_bins + bin];
     if (!std::isnan(slot.first)) return slot;
     const double k = components[n].k, big_k = free_k[bin];
-    const double j1 = graded_integral(
+    // J1 and J2 on the same nodes in one pass, each profile's exponentials once per node: the
+    // values of the two integrals of cosh_profile and sinh_profile products, to the bit.
+    const DepthProfiles pk(k, h), pK(big_k, h);
+    slot = graded_integral_pair(
         [&](double s) {
-          return (s - l) / d * cosh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h);
+          const std::pair<double, double> ck = pk.at(s - h);
+          const double cK = pK.cosh_at(s - h);
+          return std::pair<double, double>{(s - l) / d * ck.first * cK, ck.second * cK / d};
         },
         l, h, k + big_k);
-    const double j2 = graded_integral(
-        [&](double s) { return sinh_profile(k, s - h, h) * cosh_profile(big_k, s - h, h) / d; }, l,
-        h, k + big_k);
-    slot = {j1, j2};
     return slot;
   };
 

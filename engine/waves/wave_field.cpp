@@ -1024,21 +1024,24 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
       detail::first_order_sums(grid, x, y, t, lane_sums.data());
       first_sums = lane_sums.data();
     }
-    // The scalar path's sums (for the linear extrapolation above the SWL) from the kernel's:
-    // the per-frequency factors g / omega and k taken out of the sums over directions.
+    // The scalar path's sums from the kernel's, only where the scalar profiles need them (the
+    // linear extrapolation above the SWL): the per-frequency factors g / omega and k taken out
+    // of the sums over directions. Elsewhere the elevation is all that is needed here.
     const double* l = first_sums;
     const std::size_t nf = first_nf_;
-    for (std::size_t f = 0; f < n_freq; ++f) {
-      const double gw = first_g_over_omega_[f], k = unique_k_[f];
-      sums[f] = FrequencySums{l[f],
-                              gw * l[2 * nf + f],
-                              gw * l[3 * nf + f],
-                              gw * k * l[nf + f],
-                              l[4 * nf + f],
-                              l[5 * nf + f],
-                              k * l[f]};
-      eta1 += sums[f].cr;
+    if (options_.stretching == Stretching::kLinearExtrapolation && p.z() > 0.0) {
+      for (std::size_t f = 0; f < n_freq; ++f) {
+        const double gw = first_g_over_omega_[f], k = unique_k_[f];
+        sums[f] = FrequencySums{l[f],
+                                gw * l[2 * nf + f],
+                                gw * l[3 * nf + f],
+                                gw * k * l[nf + f],
+                                l[4 * nf + f],
+                                l[5 * nf + f],
+                                k * l[f]};
+      }
     }
+    for (std::size_t f = 0; f < n_freq; ++f) eta1 += l[f];
   }
   for (std::size_t f = 0; f < n_freq && !first_kernel; ++f) {
     FrequencySums q;  // a local, so that the sums stay in registers
