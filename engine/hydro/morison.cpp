@@ -40,11 +40,16 @@ MorisonModel::MorisonModel(MorisonParams params) : params_(std::move(params)) {
     member.second_moment = kPi * std::pow(m.diameter, 4) / 64.0;
     member.diameter = m.diameter;
     member.cp = m.pressure;
+    member.strip_half = 0.5 * ab / n;
+    member.strip_volume = area * (length / n);
+    member.inertia_coefficient = m.pressure + m.added_mass;
+    member.drag_factor = 0.5 * params_.water_density * m.drag * m.diameter * (length / n);
     members_.push_back(member);
     for (int j = 0; j < n; ++j) {
       Strip s;
       s.a = m.end_a + ab * (static_cast<double>(j) / n);
       s.b = m.end_a + ab * (static_cast<double>(j + 1) / n);
+      s.mid = 0.5 * (s.a + s.b);
       s.axis = axis;
       s.length = length / n;
       s.area = area;
@@ -148,82 +153,117 @@ HydroLoads MorisonModel::loads(const body::Pose& pose, const body::Twist& twist,
   const double rho = params_.water_density;
   const double g = params_.gravity;
   const Matrix3d rot = pose.rotation();
-  const Vector3d ez = Vector3d::UnitZ();
+  const double z0 = pose.position.z();
   HydroLoads out;
-  auto add = [&](body::Wrench& w, const Vector3d& point, const Vector3d& f) {
-    w.force += f;
-    w.moment += (point - pose.position).cross(f);
-  };
+  // Every load is summed about pose.position from its arm r (basin frame, from the origin):
+  // the arm is rot times the body-frame point, not the basin point less the position.
+  Vector3d f_inertia = Vector3d::Zero(), m_inertia = Vector3d::Zero();
+  Vector3d f_drag = Vector3d::Zero(), m_drag = Vector3d::Zero();
+  // Buoyancy of the wet strips, rho g V ez at the wet centroids: sum V and sum V r.
+  double volume_sum = 0.0;
+  Vector3d volume_moment = Vector3d::Zero();
   for (const Member& m : members_) {
     // The member's wetted axis length (each strip wet to its own sampled surface) and whether
     // the surface cuts it, for its waterline terms.
     double wet_length = 0.0;
     bool all_wet = true, all_dry = true;
+    const Vector3d e = rot * m.axis;
+    const Vector3d half = rot * m.strip_half;  // from a strip's centre to its end b
+    const double k_inertia = rho * m.inertia_coefficient;
+    const bool drag = which.drag && m.drag_factor > 0.0;
     for (std::size_t i = m.first; i < m.first + m.count; ++i) {
       const Strip& s = strips_[i];
       const waves::KinematicsSample& k = fluid.points[i];
-      const Vector3d a = pose.position + rot * s.a;
-      const Vector3d b = pose.position + rot * s.b;
-      const double f = wet_fraction(a.z(), b.z(), k.elevation);
+      const Vector3d r_mid = rot * s.mid;
+      const double za = z0 + (r_mid.z() - half.z()), zb = z0 + (r_mid.z() + half.z());
+      const double f = wet_fraction(za, zb, k.elevation);
       wet_length += s.length * f;
       all_wet = all_wet && f == 1.0;
       all_dry = all_dry && f == 0.0;
       if (f <= 0.0) continue;
-      const Vector3d e = rot * s.axis;
-      const Vector3d c = wet_centroid(a, b, f);
-      const double volume = s.area * s.length * f;
-      if (which.hydrostatic) add(out.hydrostatic, c, rho * g * volume * ez);
-      if (which.fluid_inertia) {
-        const Vector3d an = k.acceleration - k.acceleration.dot(e) * e;
-        add(out.fluid_inertia, c, rho * volume * (s.cp + s.ca) * an);
+      // The wet part's centroid: the strip's centre, or half the wet part up from the low end.
+      Vector3d r = r_mid;
+      if (f < 1.0) r += (za < zb ? f - 1.0 : 1.0 - f) * half;
+      const double volume = m.strip_volume * f;
+      if (which.hydrostatic) {
+        volume_sum += volume;
+        volume_moment += volume * r;
       }
-      if (which.drag && s.cd > 0.0) {
-        const Vector3d ur = k.velocity - twist.point_velocity(c - pose.position);
+      if (which.fluid_inertia) {
+        const Vector3d fi = (k_inertia * volume) * (k.acceleration - k.acceleration.dot(e) * e);
+        f_inertia += fi;
+        m_inertia += r.cross(fi);
+      }
+      if (drag) {
+        const Vector3d ur = k.velocity - twist.point_velocity(r);
         const Vector3d un = ur - ur.dot(e) * e;
-        add(out.drag, c, 0.5 * rho * s.cd * s.diameter * s.length * f * un.norm() * un);
+        const Vector3d fd = (m.drag_factor * f * un.norm()) * un;
+        f_drag += fd;
+        m_drag += r.cross(fd);
       }
     }
-    if (!all_wet && !all_dry) add_waterline_terms(m, pose, wet_length, which, out);
+    if (!all_wet && !all_dry) add_waterline_terms(m, pose, rot, wet_length, which, out);
   }
+  if (which.hydrostatic) {
+    const double w = rho * g;
+    out.hydrostatic.force.z() += w * volume_sum;
+    out.hydrostatic.moment += Vector3d(w * volume_moment.y(), -w * volume_moment.x(), 0.0);
+  }
+  auto add = [&](body::Wrench& wr, const Vector3d& arm, const Vector3d& f) {
+    wr.force += f;
+    wr.moment += arm.cross(f);
+  };
   for (std::size_t j = 0; j < caps_.size(); ++j) {
     const Cap& cap = caps_[j];
     const waves::KinematicsSample& k = fluid.points[strips_.size() + j];
-    const Vector3d p = pose.to_basin(cap.center);
-    if (p.z() >= k.elevation) continue;
+    const Vector3d r = rot * cap.center;
+    if (z0 + r.z() >= k.elevation) continue;
     const Vector3d n = rot * cap.normal;
     if (which.fluid_inertia) {
       // Dynamic pressure pushes on the end inward; axial diffraction inertia on the end volume.
       const Vector3d f = -cap.cp * k.dynamic_pressure * cap.area * n +
                          rho * cap.ca * cap.end_volume * k.acceleration.dot(n) * n;
-      add(out.fluid_inertia, p, f);
+      f_inertia += f;
+      m_inertia += r.cross(f);
     }
     if (which.drag && cap.cd > 0.0) {
-      const double ua = (k.velocity - twist.point_velocity(p - pose.position)).dot(n);
-      add(out.drag, p, 0.5 * rho * cap.cd * cap.area * std::abs(ua) * ua * n);
+      const double ua = (k.velocity - twist.point_velocity(r)).dot(n);
+      const Vector3d f = 0.5 * rho * cap.cd * cap.area * std::abs(ua) * ua * n;
+      f_drag += f;
+      m_drag += r.cross(f);
     }
   }
   for (std::size_t j = 0; j < plates_.size(); ++j) {
     const Plate& q = plates_[j];
     const waves::KinematicsSample& k = fluid.points[strips_.size() + caps_.size() + j];
-    const Vector3d p = pose.to_basin(q.center);
-    if (p.z() >= k.elevation) continue;
+    const Vector3d r = rot * q.center;
+    if (z0 + r.z() >= k.elevation) continue;
     const Vector3d n = rot * q.normal;
-    if (which.hydrostatic) add(out.hydrostatic, p, rho * g * q.volume * ez);
+    if (which.hydrostatic) add(out.hydrostatic, r, Vector3d(0.0, 0.0, rho * g * q.volume));
     if (which.fluid_inertia) {
-      add(out.fluid_inertia, p, (rho * q.volume + q.added_mass) * k.acceleration.dot(n) * n);
+      const Vector3d f = (rho * q.volume + q.added_mass) * k.acceleration.dot(n) * n;
+      f_inertia += f;
+      m_inertia += r.cross(f);
     }
     if (which.drag && q.cd > 0.0) {
-      const double ua = (k.velocity - twist.point_velocity(p - pose.position)).dot(n);
-      add(out.drag, p, 0.5 * rho * q.cd * q.area * std::abs(ua) * ua * n);
+      const double ua = (k.velocity - twist.point_velocity(r)).dot(n);
+      const Vector3d f = 0.5 * rho * q.cd * q.area * std::abs(ua) * ua * n;
+      f_drag += f;
+      m_drag += r.cross(f);
     }
   }
+  out.fluid_inertia.force += f_inertia;
+  out.fluid_inertia.moment += m_inertia;
+  out.drag.force += f_drag;
+  out.drag.moment += m_drag;
   return out;
 }
 
-void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, double wet,
-                                       const LoadSelection& which, HydroLoads& out) const {
+void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, const Matrix3d& rot,
+                                       double wet, const LoadSelection& which,
+                                       HydroLoads& out) const {
   if (!which.hydrostatic && !which.fluid_inertia) return;
-  const Vector3d e = pose.attitude * m.axis;
+  const Vector3d e = rot * m.axis;
   const Vector3d ez = Vector3d::UnitZ();
   const double ez_axial = e.dot(ez);
   if (std::abs(ez_axial) <= 1e-6) return;  // a level member has no waterline
@@ -232,9 +272,10 @@ void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, 
   // member, continuous as the surface moves from strip to strip, even where neighbouring
   // strips sample slightly different elevations.
   const Vector3d e_up = ez_axial > 0.0 ? e : Vector3d(-e);
-  const Vector3d low = pose.to_basin(ez_axial > 0.0 ? m.a : Vector3d(m.a + m.length * m.axis));
+  // The waterline's arm from pose.position (basin frame) and its height.
+  const Vector3d low = rot * (ez_axial > 0.0 ? m.a : Vector3d(m.a + m.length * m.axis));
   const Vector3d waterline = low + wet * e_up;
-  const double eta = waterline.z();
+  const double eta = pose.position.z() + waterline.z();
   const double rho = params_.water_density, g = params_.gravity;
   // The elliptical cut, A / |e.z|, and the tilt alpha of the axis from the vertical. Both
   // formulas hold while the cut stays clear of the member's ends (r tan(alpha) below the wet
@@ -246,7 +287,7 @@ void MorisonModel::add_waterline_terms(const Member& m, const body::Pose& pose, 
   const double lid_area = std::min(m.area / std::abs(ez_axial), m.diameter * m.length);
   auto add = [&](body::Wrench& w, const Vector3d& f) {
     w.force += f;
-    w.moment += (waterline - pose.position).cross(f);
+    w.moment += waterline.cross(f);
   };
   if (which.hydrostatic) {
     // The still-water pressure on the lid that closes the wetted surface: -rho g eta on

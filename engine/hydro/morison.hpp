@@ -102,6 +102,7 @@ class MorisonModel {
  private:
   struct Strip {
     Eigen::Vector3d a, b;  // strip end points, body frame
+    Eigen::Vector3d mid;   // (a + b) / 2, body frame
     Eigen::Vector3d axis;  // unit axis a -> b, body frame
     double length = 0.0;   // [m]
     double area = 0.0;     // pi D^2 / 4 [m^2]
@@ -117,11 +118,18 @@ class MorisonModel {
     double second_moment = 0.0;  // pi D^4 / 64 [m^4]
     double diameter = 0.0;       // D [m]
     double cp = 0.0;
+    // Per strip (all strips of a member are alike): half the strip's vector a -> b (body
+    // frame), its volume pi D^2 / 4 l [m^3], Cp + Ca, and the drag factor 1/2 rho Cd D l.
+    Eigen::Vector3d strip_half = Eigen::Vector3d::Zero();
+    double strip_volume = 0.0;
+    double inertia_coefficient = 0.0;
+    double drag_factor = 0.0;
   };
   // The lid, waterline and oblique-cut terms of a member that the free surface cuts, with
   // `wet` [m] of its axis below the surface (docs/floater.md, "Wave pressure"), added to `out`.
-  void add_waterline_terms(const Member& m, const body::Pose& pose, double wet,
-                           const LoadSelection& which, HydroLoads& out) const;
+  // `rot` is pose.rotation().
+  void add_waterline_terms(const Member& m, const body::Pose& pose, const Eigen::Matrix3d& rot,
+                           double wet, const LoadSelection& which, HydroLoads& out) const;
   struct Cap {
     Eigen::Vector3d center;               // body frame
     Eigen::Vector3d normal;               // outward, body frame
