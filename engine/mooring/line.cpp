@@ -28,6 +28,21 @@ bool finite3(const Vector3d& v) { return v.allFinite(); }
 // Outer product q q^T of a unit vector.
 Matrix3d outer(const Vector3d& q) { return q * q.transpose(); }
 
+// m += a x x^T + b I, entry by entry (m symmetric stays symmetric).
+inline void add_scaled_outer(Matrix3d& m, double a, const Vector3d& x, double b) {
+  const double ax = a * x.x(), ay = a * x.y(), az = a * x.z();
+  const double xy = ax * x.y(), xz = ax * x.z(), yz = ay * x.z();
+  m(0, 0) += ax * x.x() + b;
+  m(1, 1) += ay * x.y() + b;
+  m(2, 2) += az * x.z() + b;
+  m(0, 1) += xy;
+  m(1, 0) += xy;
+  m(0, 2) += xz;
+  m(2, 0) += xz;
+  m(1, 2) += yz;
+  m(2, 1) += yz;
+}
+
 // Symmetric block-tridiagonal systems with diagonal blocks d[0..n-1] and off-diagonal
 // blocks b[0..n-2] (b[k] couples unknowns k and k+1, both ways), by block Thomas
 // elimination. The matrices met here are dominated by their diagonal blocks (mass / beta^2,
@@ -256,11 +271,11 @@ void Line::node_mass(const std::vector<Vector3d>& r, int i, Matrix3d& m) const {
   const int n = params_.segments;
   const double ln = (i == 0 || i == n) ? 0.5 * l0_ : l0_;
   const Vector3d q = tangent(r, i);
-  const Matrix3d qq = outer(q);
   const double added = environment_.water_density * area_ * ln;
-  m = params_.mass_per_length * ln * Matrix3d::Identity() +
-      added * (params_.added_mass_normal * (Matrix3d::Identity() - qq) +
-               params_.added_mass_tangential * qq);
+  // w l I + added (Can (I - q q^T) + Cat q q^T)
+  m.setZero();
+  add_scaled_outer(m, added * (params_.added_mass_tangential - params_.added_mass_normal), q,
+                   params_.mass_per_length * ln + added * params_.added_mass_normal);
 }
 
 inline bool Line::carries_tension(const std::vector<Vector3d>& r, const std::vector<Vector3d>& v,
@@ -312,12 +327,12 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
     force[j] += tension * q;
     force[j + 1] -= tension * q;
     if (jac) {
-      const Matrix3d qq = outer(q);
+      // (EA / l0) q q^T + (T / l) (I - q q^T), written as (T / l) I + (EA / l0 - T / l) q q^T.
       // A compressed segment's negative geometric stiffness is left out: it would make the
       // Jacobian indefinite, and an inexact Jacobian only slows Newton.
-      jac->seg_k[j] =
-          (ea / l0_) * qq + (std::max(tension, 0.0) / len) * (Matrix3d::Identity() - qq);
-      if (dynamic) jac->seg_c[j] = (ba_ / l0_) * qq;
+      const double geometric = std::max(tension, 0.0) / len;
+      add_scaled_outer(jac->seg_k[j], ea / l0_ - geometric, q, geometric);
+      if (dynamic) add_scaled_outer(jac->seg_c[j], ba_ / l0_, q, 0.0);
     }
   }
 
@@ -378,13 +393,12 @@ void Line::assemble(const std::vector<Vector3d>& r, const std::vector<Vector3d>&
     const double vt_norm = vt.norm();
     force[i] += cn * vn_norm * vn + ct * vt_norm * vt;
     if (jac) {
-      // d(|x| x)/dx = |x| I + x x^T / |x|, with x = P vr and d vr / d v = -I.
-      const Matrix3d qq = outer(q);
-      Matrix3d dn = vn_norm * (Matrix3d::Identity() - qq);
-      if (vn_norm > 0.0) dn += vn * vn.transpose() / vn_norm;
-      Matrix3d dt = vt_norm * qq;
-      if (vt_norm > 0.0) dt += vt * vt.transpose() / vt_norm;
-      jac->node_c[i] -= cn * dn + ct * dt;
+      // d(|x| x)/dx = |x| I + x x^T / |x|, with x = P vr and d vr / d v = -I: for the normal
+      // part |vn| (I - q q^T) + vn vn^T / |vn|, for the tangential part (vt = (q . vr) q)
+      // 2 |vt| q q^T.
+      Matrix3d& c = jac->node_c[i];
+      add_scaled_outer(c, cn * vn_norm - 2.0 * ct * vt_norm, q, -cn * vn_norm);
+      if (vn_norm > 0.0) add_scaled_outer(c, -cn / vn_norm, vn, 0.0);
     }
     if (water.acceleration) {
       // Fluid inertia (Froude-Krylov plus added mass) on the flow acceleration.
@@ -1044,31 +1058,32 @@ double Line::line_search(const LineInputs& inputs, double t, double beta) const 
   return 1.0;
 }
 
-LineOutputs Line::outputs(const LineInputs& inputs) const {
+Vector3d Line::fairlead_force(const LineInputs& inputs) const {
   const int n = params_.segments;
-  LineOutputs out;
-  out.node_positions = state_.positions;
   if (has_spring()) {
     const Vector3d e = inputs.fairlead_position - state_.positions[n];
-    if (params_.spring_length == 0.0) {
-      out.fairlead_force = -params_.spring_stiffness * e;
-    } else {
-      const double len = e.norm();
-      if (len > params_.spring_length) {
-        out.fairlead_force = -params_.spring_stiffness * (len - params_.spring_length) * (e / len);
-      }
+    if (params_.spring_length == 0.0) return -params_.spring_stiffness * e;
+    const double len = e.norm();
+    if (len > params_.spring_length) {
+      return -params_.spring_stiffness * (len - params_.spring_length) * (e / len);
     }
-  } else {
-    // The fairlead node rides with the body: the body carries everything acting on it.
-    Scratch& sc = *scratch_;
-    sc.r_out = state_.positions;
-    sc.v_out = state_.velocities;
-    sc.r_out[n] = inputs.fairlead_position;
-    sc.v_out[n] = inputs.fairlead_velocity;
-    assemble(sc.r_out, sc.v_out, inputs.fairlead_position, inputs.fairlead_velocity, state_.time,
-             true, sc.force_out, nullptr);
-    out.fairlead_force = sc.force_out[n];
+    return Vector3d::Zero();
   }
+  // The fairlead node rides with the body: the body carries everything acting on it.
+  Scratch& sc = *scratch_;
+  sc.r_out = state_.positions;
+  sc.v_out = state_.velocities;
+  sc.r_out[n] = inputs.fairlead_position;
+  sc.v_out[n] = inputs.fairlead_velocity;
+  assemble(sc.r_out, sc.v_out, inputs.fairlead_position, inputs.fairlead_velocity, state_.time,
+           true, sc.force_out, nullptr);
+  return sc.force_out[n];
+}
+
+LineOutputs Line::outputs(const LineInputs& inputs) const {
+  LineOutputs out;
+  out.node_positions = state_.positions;
+  out.fairlead_force = fairlead_force(inputs);
   out.fairlead_tension = out.fairlead_force.norm();
   out.anchor_tension = segment_tension(0);
   return out;

@@ -187,6 +187,8 @@ class Line {
   // spring this carries the spring's full stiffness to the body instantly. Uses the line's
   // work arrays: do not call it on the same Line from two threads at once.
   LineOutputs outputs(const LineInputs& inputs) const;
+  // outputs(inputs).fairlead_force alone (no copy of the nodes): the same work arrays.
+  Eigen::Vector3d fairlead_force(const LineInputs& inputs) const;
 
   // Mechanical energy [J]: kinetic (with added mass), elastic (rope, spring, seabed) and
   // potential of the weight in water, for a fairlead held at `fairlead_position`. Conserved

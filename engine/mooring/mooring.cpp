@@ -102,12 +102,17 @@ MooringLoads Mooring::step(const BodyPose& pose, const BodyVelocity& velocity, d
 }
 
 MooringLoads Mooring::loads(const BodyPose& pose, const BodyVelocity& velocity) const {
-  std::vector<LineOutputs> outs;
-  outs.reserve(lines_.size());
+  // collect() without the lines' node copies: only the fairlead forces are needed.
+  MooringLoads loads;
+  loads.tensions.reserve(lines_.size());
   for (std::size_t i = 0; i < lines_.size(); ++i) {
-    outs.push_back(lines_[i].outputs(fairlead_inputs(i, pose, velocity)));
+    const Vector3d f = lines_[i].fairlead_force(fairlead_inputs(i, pose, velocity));
+    const Vector3d arm = pose.rotation * fairleads_[i];
+    loads.force += f;
+    loads.moment += arm.cross(f);
+    loads.tensions.push_back(f.norm());
   }
-  return collect(pose, outs);
+  return loads;
 }
 
 MooringLoads Mooring::static_loads(const BodyPose& pose) const {
