@@ -7,6 +7,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "engine/body/pose.hpp"
 #include "engine/hydro/morison.hpp"
@@ -78,17 +79,27 @@ class KinematicsHistory {
                          -(u + 1.0) * u * (u - 2.0) / 2.0, (u + 1.0) * u * (u - 1.0) / 6.0};
     result_.time = t;
     result_.points.resize(nodes_[0].points.size());
+    // The sums in the order of a loop from zero over the nodes (0 + w0 n0 = w0 n0 exactly),
+    // written out so that the compiler keeps them in registers.
+    auto cubic = [&w](double a, double b, double c, double d) {
+      return ((w[0] * a + w[1] * b) + w[2] * c) + w[3] * d;
+    };
+    const std::vector<waves::KinematicsSample>& n0 = nodes_[0].points;
+    const std::vector<waves::KinematicsSample>& n1 = nodes_[1].points;
+    const std::vector<waves::KinematicsSample>& n2 = nodes_[2].points;
+    const std::vector<waves::KinematicsSample>& n3 = nodes_[3].points;
     for (std::size_t i = 0; i < result_.points.size(); ++i) {
       waves::KinematicsSample& r = result_.points[i];
-      r = waves::KinematicsSample{};
-      for (int j = 0; j < 4; ++j) {
-        const waves::KinematicsSample& n = nodes_[j].points[i];
-        r.elevation += w[j] * n.elevation;
-        r.velocity += w[j] * n.velocity;
-        r.acceleration += w[j] * n.acceleration;
-        r.dynamic_pressure += w[j] * n.dynamic_pressure;
-        r.wet = r.wet || n.wet;
+      const waves::KinematicsSample &a = n0[i], &b = n1[i], &c = n2[i], &d = n3[i];
+      r.elevation = cubic(a.elevation, b.elevation, c.elevation, d.elevation);
+      for (int k = 0; k < 3; ++k) {
+        r.velocity[k] = cubic(a.velocity[k], b.velocity[k], c.velocity[k], d.velocity[k]);
+        r.acceleration[k] =
+            cubic(a.acceleration[k], b.acceleration[k], c.acceleration[k], d.acceleration[k]);
       }
+      r.dynamic_pressure =
+          cubic(a.dynamic_pressure, b.dynamic_pressure, c.dynamic_pressure, d.dynamic_pressure);
+      r.wet = a.wet || b.wet || c.wet || d.wet;
     }
     cached_ = true;
     return result_;
