@@ -46,8 +46,7 @@ struct LoadChannels {
   void move_into(RunOutput& out) {
     const char* names[6] = {"Fx", "Fy", "Fz", "Mx", "My", "Mz"};
     for (int i = 0; i < 6; ++i) {
-      out.names.push_back(prefix + names[i] + suffix);
-      out.channels.push_back(std::move(columns[i]));
+      out.add(prefix + names[i] + suffix, std::move(columns[i]));
     }
   }
 };
@@ -250,14 +249,12 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
   info.timings.waves += seconds_since(t_gauges);
   const char* motion_names[6] = {"surge", "sway", "heave", "roll", "pitch", "yaw"};
   for (int i = 0; i < 6; ++i) {
-    out.names.push_back(motion_names[i]);
-    out.channels.push_back(std::move(motion_columns[i]));
+    out.add(motion_names[i], std::move(motion_columns[i]));
   }
   if (lines) {
     const auto names = lines->tension_channels();
     for (std::size_t i = 0; i < names.size(); ++i) {
-      out.names.push_back(names[i]);
-      out.channels.push_back(std::move(tension[i]));
+      out.add(names[i], std::move(tension[i]));
     }
   }
   if (hydro_loads) {
@@ -273,8 +270,8 @@ RunOutput run_driven(const cases::CaseSpec& spec, const floaters::FloaterSpec& f
     for (std::size_t i = 0; i < lines->size(); ++i) {
       const std::string line_name = lines->names()[i];
       for (std::size_t c = 0; c < nodes[i].size(); ++c) {
-        out.names.push_back("node." + line_name + "." + std::to_string(c / 3) + "." + axes[c % 3]);
-        out.channels.push_back(std::move(nodes[i][c]));
+        out.add("node." + line_name + "." + std::to_string(c / 3) + "." + axes[c % 3],
+                std::move(nodes[i][c]));
       }
     }
   }

@@ -366,9 +366,9 @@ TEST(WaveComponents, OneComponentIsTheRegularWaveWithItsSecondOrderAndPaddle) {
     ASSERT_TRUE(comp.wave.second_order);
     const bs::RunOutput a = bs::run_wave_only(regular);
     const bs::RunOutput b = bs::run_wave_only(comp);
-    ASSERT_EQ(a.names, b.names);
-    for (std::size_t i = 0; i < a.names.size(); ++i)
-      EXPECT_EQ(a.channels[i], b.channels[i]) << a.names[i];
+    ASSERT_EQ(a.names(), b.names());
+    for (std::size_t i = 0; i < a.channels.size(); ++i)
+      EXPECT_EQ(a.channels[i].samples, b.channels[i].samples) << a.channels[i].name;
   }
 }
 

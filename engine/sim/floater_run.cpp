@@ -416,21 +416,18 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   info.timings.waves += seconds_since(t_gauges);
   const char* motion_names[6] = {"surge", "sway", "heave", "roll", "pitch", "yaw"};
   for (int i = 0; i < 6; ++i) {
-    out.names.push_back(motion_names[i]);
-    out.channels.push_back(std::move(motion[i]));
+    out.add(motion_names[i], std::move(motion[i]));
   }
   if (lines) {
     const auto names = lines->tension_channels();
     for (std::size_t i = 0; i < names.size(); ++i) {
-      out.names.push_back(names[i]);
-      out.channels.push_back(std::move(tension[i]));
+      out.add(names[i], std::move(tension[i]));
     }
   }
   const char* force_names[6] = {"force.Fx", "force.Fy", "force.Fz",
                                 "force.Mx", "force.My", "force.Mz"};
   for (int i = 0; i < 6; ++i) {
-    out.names.push_back(force_names[i]);
-    out.channels.push_back(std::move(force[i]));
+    out.add(force_names[i], std::move(force[i]));
   }
   if (control.progress) control.progress(1.0);
   if (info_out != nullptr) *info_out = std::move(info);

@@ -91,7 +91,7 @@ double std_dev(const std::vector<double>& x) {
 
 bool all_finite(const bs::RunOutput& out) {
   for (const auto& c : out.channels) {
-    for (double v : c) {
+    for (double v : c.samples) {
       if (!std::isfinite(v)) return false;
     }
   }

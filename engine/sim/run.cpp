@@ -23,10 +23,21 @@ std::function<void()> interrupt_hook(const RunControl& control) {
 }
 
 const std::vector<double>* RunOutput::find(const std::string& name) const {
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == name) return &channels[i];
+  for (const auto& channel : channels) {
+    if (channel.name == name) return &channel.samples;
   }
   return nullptr;
+}
+
+std::vector<std::string> RunOutput::names() const {
+  std::vector<std::string> out;
+  out.reserve(channels.size());
+  for (const auto& channel : channels) out.push_back(channel.name);
+  return out;
+}
+
+void RunOutput::add(std::string name, std::vector<double> samples) {
+  channels.push_back(OutputChannel{std::move(name), std::move(samples)});
 }
 
 RunOutput run_case(const cases::CaseSpec& spec, const RunControl& control) {

@@ -36,16 +36,25 @@ struct RunCancelled : std::runtime_error {
 // loops: polls control.cancelled and throws RunCancelled; empty without a cancelled hook.
 std::function<void()> interrupt_hook(const RunControl& control);
 
-// Uniformly sampled channels of one run (docs/conventions.md names).
+// One output channel: its name (docs/conventions.md) and its samples on the run's grid.
+struct OutputChannel {
+  std::string name;
+  std::vector<double> samples;
+};
+
+// Uniformly sampled channels of one run, in the order the run writes them.
 struct RunOutput {
-  double start_time = 0.0;  // time of the first sample [s]
-  double dt = 0.0;          // sampling interval [s]
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> channels;  // channels[i] is names[i], equal lengths
+  double start_time = 0.0;              // time of the first sample [s]
+  double dt = 0.0;                      // sampling interval [s]
+  std::vector<OutputChannel> channels;  // of equal lengths
   std::string engine_version;
 
-  std::size_t samples() const { return channels.empty() ? 0 : channels.front().size(); }
+  std::size_t samples() const { return channels.empty() ? 0 : channels.front().samples.size(); }
+  // The samples of the channel of that name, or nullptr.
   const std::vector<double>* find(const std::string& name) const;
+  // The channels' names, in order.
+  std::vector<std::string> names() const;
+  void add(std::string name, std::vector<double> samples);
 };
 
 // The one entry point for a case: wave-only when the case has no floater (wave_run.hpp),

@@ -37,7 +37,7 @@ bc::CaseSpec catalogue(const std::string& name, double duration) {
 void expect_counts_of_the_run(const bc::CaseSpec& spec) {
   const bs::RunCost cost = bs::estimate_cost(spec);
   const bs::RunOutput out = bs::run_case(spec);
-  EXPECT_EQ(cost.channels, static_cast<std::int64_t>(out.names.size())) << spec.name;
+  EXPECT_EQ(cost.channels, static_cast<std::int64_t>(out.channels.size())) << spec.name;
   EXPECT_EQ(cost.samples_per_channel, static_cast<std::int64_t>(out.samples())) << spec.name;
   EXPECT_EQ(cost.samples, cost.channels * cost.samples_per_channel);
   EXPECT_GT(cost.bytes, 8.0 * static_cast<double>(cost.samples)) << spec.name;

@@ -75,14 +75,12 @@ void append_wave_channels(const cases::CaseSpec& spec, const waves::WaveField* f
       throw std::invalid_argument("gauges: \"" + name +
                                   "\" is not a gauge with a position in basin " + spec.basin.id);
     }
-    out.names.push_back("eta." + name);
-    out.channels.push_back(field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt, n)
+    out.add("eta." + name, field ? field->elevation_series(gauge->x, gauge->y, 0.0, dt, n)
                                  : std::vector<double>(n, 0.0));
     if (after_each) after_each();
   }
   if (field != nullptr && spec.wave.generation != cases::Generation::kIdeal) {
-    out.names.push_back("paddle.stroke");
-    out.channels.push_back(field->paddle_stroke_series(0.0, dt, n));
+    out.add("paddle.stroke", field->paddle_stroke_series(0.0, dt, n));
     if (after_each) after_each();
   }
 }

@@ -46,12 +46,13 @@ TEST(WaveRun, LinearGroupFocusesToAAtTheFocusPointAndTime) {
 TEST(WaveRun, PhaseShift180NegatesTheLinearFieldExactly) {
   const auto crest = bs::run_wave_only(focus_gauge_case(0.0, false, "flap"));
   const auto trough = bs::run_wave_only(focus_gauge_case(180.0, false, "flap"));
-  ASSERT_EQ(crest.names, trough.names);
-  for (std::size_t c = 0; c < crest.names.size(); ++c) {
-    SCOPED_TRACE(crest.names[c]);
+  ASSERT_EQ(crest.names(), trough.names());
+  for (std::size_t c = 0; c < crest.channels.size(); ++c) {
+    SCOPED_TRACE(crest.channels[c].name);
     double worst = 0.0;
     for (std::size_t i = 0; i < crest.samples(); ++i) {
-      worst = std::max(worst, std::abs(crest.channels[c][i] + trough.channels[c][i]));
+      worst =
+          std::max(worst, std::abs(crest.channels[c].samples[i] + trough.channels[c].samples[i]));
     }
     // cos(x + pi) = -cos(x) in floating point up to the rounding of the phase sum.
     EXPECT_LT(worst, 1e-12);
@@ -60,9 +61,9 @@ TEST(WaveRun, PhaseShift180NegatesTheLinearFieldExactly) {
 
 TEST(WaveRun, ChannelsFollowTheGenerationMode) {
   const auto ideal = bs::run_wave_only(focus_gauge_case(0.0, true, "ideal"));
-  EXPECT_EQ(ideal.names, (std::vector<std::string>{"eta.F", "eta.U"}));
+  EXPECT_EQ(ideal.names(), (std::vector<std::string>{"eta.F", "eta.U"}));
   const auto flap = bs::run_wave_only(focus_gauge_case(0.0, true, "flap"));
-  EXPECT_EQ(flap.names, (std::vector<std::string>{"eta.F", "eta.U", "paddle.stroke"}));
+  EXPECT_EQ(flap.names(), (std::vector<std::string>{"eta.F", "eta.U", "paddle.stroke"}));
   EXPECT_DOUBLE_EQ(flap.dt, 0.02);
   EXPECT_FALSE(flap.engine_version.empty());
   // A stroke is needed to make the waves: the paddle moves.
@@ -76,8 +77,8 @@ TEST(WaveRun, StillWaterIsFlat) {
       R"({"name": "calm", "wave": {"type": "still"}, "duration": 5, "gauges": ["WG9"]})");
   ASSERT_TRUE(parsed.ok()) << parsed.message();
   const auto out = bs::run_wave_only(*parsed.value);
-  ASSERT_EQ(out.names, std::vector<std::string>{"eta.WG9"});
-  for (double v : out.channels[0]) EXPECT_EQ(v, 0.0);
+  ASSERT_EQ(out.names(), std::vector<std::string>{"eta.WG9"});
+  for (double v : out.channels[0].samples) EXPECT_EQ(v, 0.0);
 }
 
 TEST(WaveRun, ReportsIncreasingProgressAndHonoursCancellation) {

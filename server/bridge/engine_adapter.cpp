@@ -130,8 +130,8 @@ RunOutput CaseEngine::run(const std::string& canonical_spec_json, const RunConte
   const sim::RunOutput run = sim::run_case(spec, control);
   RunOutput out;
   out.engine_version = run.engine_version;
-  for (std::size_t i = 0; i < run.names.size(); ++i) {
-    out.channels.push_back(Channel{run.names[i], run.start_time, run.dt, run.channels[i]});
+  for (const auto& channel : run.channels) {
+    out.channels.push_back(Channel{channel.name, run.start_time, run.dt, channel.samples});
   }
   return out;
 }

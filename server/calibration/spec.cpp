@@ -136,8 +136,10 @@ PairAnalysis analyse_pair(io::TimeSeriesTable crest, io::TimeSeriesTable trough)
 io::TimeSeriesTable table_of(const sim::RunOutput& out) {
   io::TimeSeriesTable t;
   for (std::size_t k = 0; k < out.samples(); ++k) t.time.push_back(out.start_time + k * out.dt);
-  t.channels = out.names;
-  t.columns = out.channels;
+  for (const auto& channel : out.channels) {
+    t.channels.push_back(channel.name);
+    t.columns.push_back(channel.samples);
+  }
   return t;
 }
 

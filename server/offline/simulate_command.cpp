@@ -106,15 +106,17 @@ io::TimeSeriesTable to_table(const sim::RunOutput& run, const std::vector<std::s
     table.time[i] = run.start_time + static_cast<double>(i) * run.dt;
   }
   if (wanted.empty()) {
-    table.channels = run.names;
-    table.columns = run.channels;
+    for (const auto& channel : run.channels) {
+      table.channels.push_back(channel.name);
+      table.columns.push_back(channel.samples);
+    }
     return table;
   }
   for (const auto& name : wanted) {
     const auto* column = run.find(name);
     if (column == nullptr) {
       std::string known;
-      for (const auto& n : run.names) known += (known.empty() ? "" : ", ") + n;
+      for (const auto& c : run.channels) known += (known.empty() ? "" : ", ") + c.name;
       throw std::runtime_error("--channels: this run has no channel " + name + "; it has " + known);
     }
     table.channels.push_back(name);
@@ -172,7 +174,7 @@ void register_simulate_command(CLI::App& app) {
     std::cerr << "simulate: " << spec.name << " (phase " << spec.wave.phase_deg << " deg, "
               << spec.duration << " s at " << spec.output_rate_hz << " Hz, "
               << cases::to_string(spec.wave.generation) << " generation, second order "
-              << (spec.wave.second_order ? "on" : "off") << "): " << run.names.size()
+              << (spec.wave.second_order ? "on" : "off") << "): " << run.channels.size()
               << " channels -> " << o->out << "\n";
   });
 }
