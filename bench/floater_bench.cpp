@@ -11,6 +11,7 @@
 #include <cmath>
 #include <map>
 #include <string>
+#include <utility>
 
 #include "engine/cases/catalog.hpp"
 #include "engine/floaters/catalog.hpp"
@@ -94,12 +95,17 @@ BENCHMARK(BM_WaveOnlyRun)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(
 // (one sample per body step, no interpolation between steps): the largest difference over
 // the run of surge, heave, pitch, Fx, Fz, My and the ML1 tension, each as a fraction of that
 // channel's largest magnitude (the worst of them in the counter worst_rel, each in its own
-// counter), and the CPU time of the run. Arguments: case (0 = F14s, 1 = F14), interval [ms].
+// counter), and the CPU time of the run. Arguments: case (0 = F14s, 1 = F14), interval [ms],
+// and a strip divisor s (every member's strip length divided by s, for run and reference:
+// s = 1 is the floater as built; 2 halves the strips, so that a strip crossing the surface is
+// half as long).
 void BM_KinematicsInterval(benchmark::State& state) {
   const bc::CaseSpec spec = bench_case(static_cast<int>(state.range(0)));
-  const auto floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
-  static std::map<int, bs::RunOutput> references;
-  auto& ref = references[static_cast<int>(state.range(0))];
+  auto floater = *basintwin::floaters::find_builtin_floater("tetrasub-1to40");
+  const auto divisor = state.range(2);
+  for (auto& m : floater.members) m.strip_length /= static_cast<double>(divisor);
+  static std::map<std::pair<int, int>, bs::RunOutput> references;
+  auto& ref = references[{static_cast<int>(state.range(0)), static_cast<int>(divisor)}];
   if (ref.channels.empty()) {
     bs::CoupledOptions fine;
     fine.kinematics_interval = 0.005;
@@ -125,10 +131,11 @@ void BM_KinematicsInterval(benchmark::State& state) {
   }
   state.counters["worst_rel"] = worst;
   state.SetLabel(std::string(state.range(0) == 0 ? "F14s" : "F14") + ", kinematics every " +
-                 std::to_string(state.range(1)) + " ms");
+                 std::to_string(state.range(1)) + " ms, strips / " + std::to_string(divisor));
 }
 BENCHMARK(BM_KinematicsInterval)
-    ->ArgsProduct({{0, 1}, {10, 25, 50, 100}})
+    ->ArgsProduct({{0, 1}, {10, 25, 50, 100}, {1}})
+    ->ArgsProduct({{0, 1}, {10, 25, 50}, {2}})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->Repetitions(1);
