@@ -35,16 +35,16 @@ constexpr double kBytesPerComponentPair = 8.0;
 // pair of the spurious free waves (flap and flap2 generation), per kinematics bin evaluation
 // (second order, depth profiles, interpolation: per strip and 25 ms node), per kinematics
 // component evaluation (the tracked first order), per output bin evaluation of a gauge
-// series, and per body step (Morison loads, lines, the body). Fitted 2026-12-22 to six
-// measured runs (bench/run_cost_bench.cpp; docs/server.md, "Admission"): the first-order
-// coefficient fixed from the profile of F14s, the others by least squares on the relative
-// error.
-constexpr double kSecondsPerPairProduct = 2.9e-9;
-constexpr double kSecondsPerFreeWavePair = 9.7e-8;
-constexpr double kSecondsPerKinematicsBin = 5.7e-9;
+// series, and per body step (Morison loads, lines, the body). Refitted 2026-12-22 (session 3,
+// after the floater's loops and the paddle integrals) to six measured runs
+// (bench/run_cost_bench.cpp; docs/server.md, "Admission"): the first-order coefficient fixed
+// from the profile of F14s, the others by least squares on the relative error.
+constexpr double kSecondsPerPairProduct = 2.82e-9;
+constexpr double kSecondsPerFreeWavePair = 9.93e-8;
+constexpr double kSecondsPerKinematicsBin = 4.65e-9;
 constexpr double kSecondsPerKinematicsComponent = 9e-10;
-constexpr double kSecondsPerSeriesBin = 2.45e-9;
-constexpr double kSecondsPerStep = 1.49e-5;
+constexpr double kSecondsPerSeriesBin = 1.89e-9;
+constexpr double kSecondsPerStep = 1.22e-5;
 
 }  // namespace
 
