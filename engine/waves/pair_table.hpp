@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "engine/waves/basin.hpp"
@@ -113,5 +114,13 @@ double sinh_profile(double k, double z, double depth);
 
 // integral_0^h cosh(a s) cosh(b s) ds / (cosh(a h) cosh(b h)), closed form (a, b >= 0).
 double cosh_cosh_integral(double a, double b, double depth);
+
+// The flap's paddle integrals of a component of wave number k and a free wave of wave number
+// K (both > 0) over the flap above its hinge, s = z + h from l = hinge_height to h = depth,
+// d = h - l: J1 = integral ((s - l) / d) C_k C_K ds and J2 = integral (1 / d) S_k C_K ds
+// (C, S the cosh and sinh profiles at z = s - h), in closed form (the sums of exponentials
+// integrated exactly; within 1e-15 of a long-double quadrature).
+std::pair<double, double> paddle_integrals(double k, double big_k, double depth,
+                                           double hinge_height);
 
 }  // namespace basintwin::waves::detail

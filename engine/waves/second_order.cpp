@@ -124,75 +124,6 @@ namespace {
 // sum of all free-wave amplitudes (see spurious_free_waves).
 constexpr double kDroppedFreeAmplitude = 1e-3;
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n, Abramowitz & Stegun 25.4.29).
-struct GaussLegendre {
-  std::vector<double> x, w;
-  explicit GaussLegendre(int n) : x(n), w(n) {
-    for (int i = 0; i < n; ++i) {
-      double z = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5));
-      double dp = 0.0;
-      for (int it = 0; it < 100; ++it) {
-        double p0 = 1.0, p1 = z;
-        for (int j = 2; j <= n; ++j) {
-          const double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
-          p0 = p1;
-          p1 = p2;
-        }
-        dp = n * (z * p1 - p0) / (z * z - 1.0);
-        const double step = p1 / dp;
-        z -= step;
-        if (std::abs(step) < 1e-16) break;
-      }
-      x[i] = z;
-      w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-    }
-  }
-};
-
-// The integrals over s in [s_lo, s_hi] of two integrands f(s) = (f1(s), f2(s)) that grow like
-// e^{rate s} toward s_hi (the free surface): panels graded geometrically away from s_hi, 12
-// Gauss-Legendre points each, both integrands on the same nodes.
-template <class F>
-std::pair<double, double> graded_integral_pair(F&& f, double s_lo, double s_hi, double rate) {
-  static const GaussLegendre gl(12);
-  if (!(s_hi > s_lo)) return {0.0, 0.0};
-  const double length = s_hi - s_lo;
-  double delta = rate > 0.0 ? std::min(length, 1.0 / rate) : length;
-  double total1 = 0.0, total2 = 0.0;
-  double top = s_hi;
-  while (top > s_lo) {
-    const double bottom = std::max(s_lo, top - delta);
-    const double half = 0.5 * (top - bottom), mid = 0.5 * (top + bottom);
-    for (std::size_t i = 0; i < gl.x.size(); ++i) {
-      const std::pair<double, double> v = f(mid + half * gl.x[i]);
-      total1 += gl.w[i] * half * v.first;
-      total2 += gl.w[i] * half * v.second;
-    }
-    top = bottom;
-    delta *= 2.0;
-  }
-  return {total1, total2};
-}
-
-// The depth profiles of one wave number at the nodes of a quadrature: cosh_profile and
-// sinh_profile with their common exponentials taken once (the same operations, so the same
-// values to the bit), the depth factor's e^{-2kh} once per wave number.
-struct DepthProfiles {
-  double k, depth, denominator;
-  DepthProfiles(double k_in, double depth_in)
-      : k(k_in), depth(depth_in), denominator(1.0 + std::exp(-2.0 * k_in * depth_in)) {}
-  // (cosh_profile, sinh_profile) at z.
-  std::pair<double, double> at(double z) const {
-    if (k == 0.0) return {1.0, 0.0};
-    const double up = std::exp(k * z), down = std::exp(-k * (z + 2.0 * depth));
-    return {(up + down) / denominator, (up - down) / denominator};
-  }
-  double cosh_at(double z) const {
-    if (k == 0.0) return 1.0;
-    return (std::exp(k * z) + std::exp(-k * (z + 2.0 * depth))) / denominator;
-  }
-};
-
 }  // namespace
 
 double cosh_profile(double k, double z, double depth) {
@@ -203,6 +134,61 @@ double cosh_profile(double k, double z, double depth) {
 double sinh_profile(double k, double z, double depth) {
   if (k == 0.0) return 0.0;
   return (std::exp(k * z) - std::exp(-k * (z + 2.0 * depth))) / (1.0 + std::exp(-2.0 * k * depth));
+}
+
+namespace {
+
+// integral_0^d e^{-a v} dv and integral_0^d v e^{-a v} dv for a >= 0 (the second by its series
+// where a d < 1: 1 - e^{-x} (1 + x) = sum_{n >= 2} (-1)^n (n - 1) x^n / n! loses digits there).
+double exp_integral0(double a, double d) { return a == 0.0 ? d : -std::expm1(-a * d) / a; }
+double exp_integral1(double a, double d) {
+  const double x = a * d;
+  if (x < 1.0) {
+    double sum = 0.0, xn = 1.0, factorial = 2.0;
+    for (int n = 2; n < 40; ++n) {
+      const double term = (n % 2 == 0 ? 1.0 : -1.0) * xn * (n - 1) / factorial;
+      sum += term;
+      if (std::abs(term) <= 1e-18 * std::abs(sum)) break;
+      xn *= x;
+      factorial *= n + 1;
+    }
+    return d * d * sum;
+  }
+  return (-std::expm1(-x) - x * std::exp(-x)) / (a * a);
+}
+
+}  // namespace
+
+std::pair<double, double> paddle_integrals(double k, double big_k, double depth,
+                                           double hinge_height) {
+  const double h = depth, d = depth - hinge_height;
+  // (1 + e^{-2kh}) (1 + e^{-2Kh}) C_k C_K is the sum of four exponentials c e^{a z}, and
+  // S_k C_K the same with the last two negated: (log c, a) = (0, k + K), (-2Kh, k - K),
+  // (-2kh, K - k), (-2(k + K)h, -(k + K)). Each is integrated from its larger end, z = 0 for
+  // a >= 0 (v = -z) and z = -d for a < 0 (u = z + d, coefficient c e^{-a d}), so that no
+  // exponential grows.
+  const double log_c[4] = {0.0, -2.0 * big_k * h, -2.0 * k * h, -2.0 * (k + big_k) * h};
+  const double rate[4] = {k + big_k, k - big_k, big_k - k, -(k + big_k)};
+  const double sign[4] = {1.0, 1.0, -1.0, -1.0};
+  double j1 = 0.0, j2 = 0.0;
+  for (int t = 0; t < 4; ++t) {
+    const double a = rate[t];
+    double i0 = 0.0, i1 = 0.0;  // integral of c e^{a z} and of (z + d) c e^{a z} over [-d, 0]
+    if (a >= 0.0) {
+      const double c = std::exp(log_c[t]), e0 = exp_integral0(a, d);
+      i0 = c * e0;
+      i1 = c * (d * e0 - exp_integral1(a, d));
+    } else {
+      const double c = std::exp(log_c[t] - a * d);
+      i0 = c * exp_integral0(-a, d);
+      i1 = c * exp_integral1(-a, d);
+    }
+    j1 += i1;
+    j2 += sign[t] * i0;
+  }
+  const double denominator =
+      d * (1.0 + std::exp(-2.0 * k * h)) * (1.0 + std::exp(-2.0 * big_k * h));
+  return {j1 / denominator, j2 / denominator};
 }
 
 double cosh_cosh_integral(double a, double b, double depth) {
@@ -336,7 +322,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
                                                  const Basin& basin_in, double g,
                                                  FreeWaveMerge merge, FreeWaveStats* stats) {
   const double depth = basin_in.depth, hinge_height = basin_in.hinge_height;
-  const double h = depth, l = hinge_height, d = depth - hinge_height;
+  const double h = depth, l = hinge_height;
   const std::size_t n_comp = components.size();
   for (std::size_t n = 0; n < n_comp; ++n) {
     if (!(std::cos(components[n].direction) > 1e-6)) {
@@ -375,24 +361,15 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   }
   // The paddle integrals per (component frequency, bin), computed on first use:
   //   J1 = int_l^h ((s - l)/d) C_k(s) C_K(s) ds,  J2 = int_l^h (1/d) S_k(s) C_K(s) ds,
-  // with s = z + h (the flap displacement is X(z) = S (1 + z/d) above the hinge).
+  // with s = z + h (the flap displacement is X(z) = S (1 + z/d) above the hinge, d = h - l),
+  // in closed form (detail::paddle_integrals).
   const int n_freq = table.n_frequencies();
   std::vector<std::pair<double, double>> j_cache(static_cast<std::size_t>(n_freq) * n_bins,
                                                  {std::numeric_limits<double>::quiet_NaN(), 0.0});
   auto paddle_integrals = [&](int n, int bin) -> const std::pair<double, double>& {
     auto& slot = j_cache[static_cast<std::size_t>(table.frequency_index(n)) * n_bins + bin];
     if (!std::isnan(slot.first)) return slot;
-    const double k = components[n].k, big_k = free_k[bin];
-    // J1 and J2 on the same nodes in one pass, each profile's exponentials once per node: the
-    // values of the two integrals of cosh_profile and sinh_profile products, to the bit.
-    const DepthProfiles pk(k, h), pK(big_k, h);
-    slot = graded_integral_pair(
-        [&](double s) {
-          const std::pair<double, double> ck = pk.at(s - h);
-          const double cK = pK.cosh_at(s - h);
-          return std::pair<double, double>{(s - l) / d * ck.first * cK, ck.second * cK / d};
-        },
-        l, h, k + big_k);
+    slot = detail::paddle_integrals(components[n].k, free_k[bin], h, l);
     return slot;
   };
 

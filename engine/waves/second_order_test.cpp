@@ -94,6 +94,45 @@ TEST(SecondOrder, DeepWaterSumKernelOfColinearPairs) {
   EXPECT_CLOSE(kern.difference.eta.real(), -0.5 * (k2 - k1), kDeepTol, 0.0);
 }
 
+TEST(SecondOrder, PaddleIntegralsMatchALongDoubleQuadrature) {
+  // detail::paddle_integrals (the flap's J1, J2 of docs/waves.md's free waves) in closed form
+  // against 4000 panels of 8-point Gauss-Legendre in long double on the integrands as written,
+  //   J1 = int_l^h ((s - l)/d) C_k C_K ds,  J2 = int_l^h (1/d) S_k C_K ds,
+  // for the DHI basin (h = 3 m, hinge 1.5 m) and wave numbers from long waves to the highest
+  // free-wave bins, equal ones (the cross terms' rate k - K is zero) and nearly equal ones (the
+  // series branch). Relative tolerance 1e-13 (5.7e-16 measured; the panel rule's own error is
+  // below 1e-18 for rates up to 2 x 60 rad/m over 1.5 m).
+  const long double x[4] = {0.1834346424956498049394761L, 0.5255324099163289858177390L,
+                            0.7966664774136267395915539L, 0.9602898564975362316835609L};
+  const long double w[4] = {0.3626837833783619829651504L, 0.3137066458778872873379622L,
+                            0.2223810344533744705443560L, 0.1012285362903762591525314L};
+  const double h = 3.0, l = 1.5;
+  const long double d = h - l;
+  for (const double k : {0.05, 0.3, 0.8, 0.80001, 2.0, 12.0, 30.0}) {
+    for (const double big_k : {0.1, 0.5, 0.8, 3.0, 20.0, 60.0}) {
+      long double j1 = 0.0L, j2 = 0.0L;
+      const int panels = 4000;
+      for (int p = 0; p < panels; ++p) {
+        const long double a = l + d * p / panels, half = 0.5L * d / panels, mid = a + half;
+        for (int i = 0; i < 8; ++i) {
+          const long double s = mid + (i < 4 ? -x[i] : x[i - 4]) * half;
+          const long double z = s - h;
+          auto profile = [&](long double kk, long double sign) {
+            return (expl(kk * z) + sign * expl(-kk * (z + 2.0L * h))) /
+                   (1.0L + expl(-2.0L * kk * h));
+          };
+          const long double weight = w[i < 4 ? i : i - 4] * half;
+          j1 += weight * (s - l) / d * profile(k, 1.0L) * profile(big_k, 1.0L);
+          j2 += weight * profile(k, -1.0L) * profile(big_k, 1.0L) / d;
+        }
+      }
+      const auto [c1, c2] = bw::detail::paddle_integrals(k, big_k, h, l);
+      EXPECT_CLOSE(c1, static_cast<double>(j1), 1e-13, 0.0) << "k " << k << " K " << big_k;
+      EXPECT_CLOSE(c2, static_cast<double>(j2), 1e-13, 0.0) << "k " << k << " K " << big_k;
+    }
+  }
+}
+
 TEST(SecondOrder, CoshCoshIntegralMatchesQuadrature) {
   const double h = 3.0;
   for (auto [a, b] : {std::pair{0.3, 0.3}, {2.0, 0.4}, {0.4, 2.0}, {16.0, 30.0}, {1e-6, 5.0}}) {
