@@ -14,22 +14,15 @@
 #include "server/core/test_doubles.hpp"
 #include "server/executor/executor.hpp"
 #include "tests/testing/temp_dir.hpp"
+#include "tests/testing/wait.hpp"
 
 namespace basintwin::server {
 namespace {
 
 using namespace std::chrono_literals;
 using basintwin::testing::TempDirTest;
+using basintwin::testing::wait_until;
 using nlohmann::json;
-
-bool wait_until(const std::function<bool()>& condition, std::chrono::milliseconds limit = 20s) {
-  const auto give_up = std::chrono::steady_clock::now() + limit;
-  while (!condition()) {
-    if (std::chrono::steady_clock::now() > give_up) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
 
 // A spec {"name", "calibrated_id", "iterations", "iteration_ms", "run": ID?, "bad": FIELD?}.
 class FakeEngine final : public CalibrationEngine {

@@ -11,12 +11,14 @@
 #include "server/core/service.hpp"
 #include "server/core/test_doubles.hpp"
 #include "tests/testing/temp_dir.hpp"
+#include "tests/testing/wait.hpp"
 
 namespace basintwin::server {
 namespace {
 
 using namespace std::chrono_literals;
 using basintwin::testing::TempDirTest;
+using basintwin::testing::wait_until;
 using testing::HalfSumAnalyzer;
 using testing::SineEngine;
 
@@ -50,15 +52,6 @@ class RecordingExecutor final : public RunExecutor {
  private:
   Calls& calls_;
 };
-
-bool wait_until(const std::function<bool()>& condition, std::chrono::milliseconds limit = 10s) {
-  const auto give_up = std::chrono::steady_clock::now() + limit;
-  while (!condition()) {
-    if (std::chrono::steady_clock::now() > give_up) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
 
 const char* const kSpec =
     R"({"name":"F11","wave":{"focus_amplitude":0.05,"tp":1.0},"duration":1.0,"dt":0.01})";

@@ -17,29 +17,21 @@
 #include "server/executor/executor.hpp"
 #include "tests/testing/closeness.hpp"
 #include "tests/testing/temp_dir.hpp"
+#include "tests/testing/wait.hpp"
 
 namespace basintwin::server {
 namespace {
 
 using namespace std::chrono_literals;
 using basintwin::testing::TempDirTest;
+using basintwin::testing::wait_until;
 using nlohmann::json;
 using testing::HalfSumAnalyzer;
 using testing::SineEngine;
 
-constexpr auto kWaitLimit = 30s;
 // The half-sum of SineEngine's crest and trough records recovers A cos(w t) exactly but for
 // rounding in cos() of arguments up to ~13 rad and in the sums: a few ulp of 0.05 m.
 constexpr double kSeparationToleranceM = 1e-14;
-
-bool wait_until(const std::function<bool()>& condition) {
-  const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
-  while (!condition()) {
-    if (std::chrono::steady_clock::now() > give_up) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
 
 template <typename F>
 ServiceError error_of(F&& call) {

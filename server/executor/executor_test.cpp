@@ -14,25 +14,18 @@
 
 #include "server/core/test_doubles.hpp"
 #include "tests/testing/temp_dir.hpp"
+#include "tests/testing/wait.hpp"
 
 namespace basintwin::server {
 namespace {
 
 using namespace std::chrono_literals;
 using basintwin::testing::TempDirTest;
+using basintwin::testing::wait_until;
 using testing::SineEngine;
 
 // Long enough for a loaded 2-core machine; the tests wait on states, never on wall time.
 constexpr auto kWaitLimit = 30s;
-
-bool wait_until(const std::function<bool()>& condition) {
-  const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
-  while (!condition()) {
-    if (std::chrono::steady_clock::now() > give_up) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
 
 class ExecutorTest : public TempDirTest {
  protected:

@@ -18,15 +18,16 @@
 #include "server/core/test_doubles.hpp"
 #include "server/executor/executor.hpp"
 #include "tests/testing/temp_dir.hpp"
+#include "tests/testing/wait.hpp"
 
 namespace basintwin::server {
 namespace {
 
 using namespace std::chrono_literals;
+using basintwin::testing::wait_until;
 using nlohmann::json;
 using verb = boost::beast::http::verb;
 
-constexpr auto kWaitLimit = 30s;
 constexpr const char* kToken = "0123456789abcdef-secret";
 
 std::string sine_spec(double amplitude) {
@@ -64,14 +65,6 @@ class RouterTest : public basintwin::testing::TempDirTest {
     return r.answer(method, t.path, t.query, body);
   }
   static json body_of(const HttpReply& reply) { return json::parse(reply.body); }
-  bool wait_until(const std::function<bool()>& condition) {
-    const auto give_up = std::chrono::steady_clock::now() + kWaitLimit;
-    while (!condition()) {
-      if (std::chrono::steady_clock::now() > give_up) return false;
-      std::this_thread::sleep_for(2ms);
-    }
-    return true;
-  }
 
   testing::SineEngine engine_;
   testing::HalfSumAnalyzer analyzer_;

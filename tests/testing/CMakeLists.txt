@@ -1,7 +1,7 @@
-# basintwin::testing: floating-point closeness, array closeness and a temporary-directory
-# fixture shared by every test in the project.
+# basintwin::testing: floating-point closeness, array closeness, a temporary-directory
+# fixture, child processes and waiting on a state, shared by every test in the project.
 basintwin_add_library(basintwin_testing ALIAS testing
-  SOURCES closeness.cpp temp_dir.cpp process.cpp server_process.cpp
+  SOURCES closeness.cpp temp_dir.cpp process.cpp server_process.cpp wait.cpp
   DEPS GTest::gtest Eigen3::Eigen)
 
 basintwin_add_test(testing_helpers LABEL unit)
