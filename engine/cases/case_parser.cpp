@@ -403,8 +403,8 @@ bool valid_name(const std::string& name) {
   return std::regex_match(name, pattern);
 }
 
-// The solver's rules: the OpenFOAM tank runs wave-only, unidirectional cases made by a paddle,
-// in 2D, at a named resolution (docs/cfd.md).
+// The solver's rules: the OpenFOAM tank runs wave-only cases made by a paddle at a named
+// resolution, unidirectional ones in 2D or 3D, spread or oblique ones in 3D (docs/cfd.md).
 void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
   auto add = [&](FieldError e) {
     if (!io::errors_touch(errors, e.field)) errors.push_back(std::move(e));
@@ -420,9 +420,15 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
              std::to_string(cfd::kMinCellsPerHs) + ".." + std::to_string(cfd::kMaxCellsPerHs) +
              "), e.g. \"M40H4\""});
   }
-  if (s.dimensions != 2) {
+  if (s.dimensions != 2 && s.dimensions != 3) {
     add({"solver.dimensions", std::to_string(s.dimensions),
-         "2 (the 2D flume; a 3D tank for spread seas is not supported yet)"});
+         "2 (a flume along x, for unidirectional seas) or 3 (the basin's width, for spread "
+         "seas)"});
+  }
+  if (!(s.aspect >= cfd::kMinAspect && s.aspect <= cfd::kMaxAspect)) {
+    add({"solver.aspect", format_number(s.aspect),
+         format_number(cfd::kMinAspect) + " <= aspect <= " + format_number(cfd::kMaxAspect) +
+             " (the 3D cells' dy / dx)"});
   }
   if (s.ranks < 1 || s.ranks > 64) add({"solver.ranks", std::to_string(s.ranks), "1..64"});
   if (s.flap != "moving" && s.flap != "emulated") {
@@ -445,18 +451,23 @@ void check_solver(const CaseSpec& c, std::vector<FieldError>& errors) {
     add({"wave.generation", "\"ideal\"",
          "\"flap\" or \"flap2\" " + tank + ": the tank's flap needs a paddle signal"});
   }
+  // A 2D flume takes unidirectional seas along x only; the 3D tank takes any.
+  if (s.dimensions == 3) return;
+  const std::string flume = tank + " and solver.dimensions 2";
   if (w.type == WaveType::kFocused && w.spreading_deg != 0.0) {
     add({"wave.spreading_deg", format_number(w.spreading_deg),
-         "0 " + tank + ": spread seas need a 3D tank, not supported yet"});
+         "0 " + flume + ": a spread sea needs the 3D tank (\"dimensions\": 3)"});
   }
   if (w.type == WaveType::kRegular && w.direction_deg != 0.0) {
-    add({"wave.direction_deg", format_number(w.direction_deg), "0 " + tank + " (a 2D flume)"});
+    add({"wave.direction_deg", format_number(w.direction_deg),
+         "0 " + flume + ": an oblique sea needs the 3D tank (\"dimensions\": 3)"});
   }
   if (w.type == WaveType::kComponents) {
     for (std::size_t i = 0; i < w.components.size(); ++i) {
       if (w.components[i].direction_deg != 0.0) {
         add({"wave.components[" + std::to_string(i) + "].direction_deg",
-             format_number(w.components[i].direction_deg), "0 " + tank + " (a 2D flume)"});
+             format_number(w.components[i].direction_deg),
+             "0 " + flume + ": an oblique sea needs the 3D tank (\"dimensions\": 3)"});
       }
     }
   }
@@ -958,14 +969,19 @@ std::optional<CaseSpec> read_case(const json& doc, const BasinLookup& lookup,
       s.kind = sr.enumeration<SolverKind>("kind", SolverKind::kEngine, kSolverKinds)
                    .value_or(SolverKind::kEngine);
       const bool tank = s.kind == SolverKind::kOpenFoam;
-      for (const char* key : {"mesh", "dimensions", "ranks", "flap", "max_courant"}) {
+      for (const char* key : {"mesh", "dimensions", "ranks", "flap", "max_courant", "aspect"}) {
         if (!tank && sr.has(key)) {
           errors.push_back(
               {sr.field(key), sol->at(key).dump(), "only with \"kind\": \"openfoam\""});
         }
       }
       s.mesh = sr.string("mesh", s.mesh, "\"M<c>H<v>\", e.g. \"M40H4\"").value_or(s.mesh);
-      s.dimensions = sr.integer("dimensions", s.dimensions, "2").value_or(s.dimensions);
+      s.dimensions = sr.integer("dimensions", s.dimensions, "2 or 3").value_or(s.dimensions);
+      s.aspect = sr.number("aspect", s.aspect, "1 <= aspect <= 32").value_or(s.aspect);
+      if (tank && sr.has("aspect") && s.dimensions != 3) {
+        errors.push_back({sr.field("aspect"), sol->at("aspect").dump(),
+                          "only with \"dimensions\": 3 (the 3D cells' dy / dx)"});
+      }
       s.ranks = sr.integer("ranks", s.ranks, "1..64").value_or(s.ranks);
       s.flap = sr.string("flap", s.flap, "\"moving\" or \"emulated\"").value_or(s.flap);
       s.max_courant =
@@ -1201,6 +1217,8 @@ json to_json(const CaseSpec& c) {
     const SolverSpec& s = c.solver;
     doc["solver"] = {{"kind", to_string(s.kind)}, {"mesh", s.mesh}, {"dimensions", s.dimensions},
                      {"ranks", s.ranks},          {"flap", s.flap}, {"max_courant", s.max_courant}};
+    // The 3D cells' aspect only in 3D: a 2D tank case keeps the canonical text it had.
+    if (s.dimensions == 3) doc["solver"]["aspect"] = s.aspect;
   }
   // Only a driver other than free is written: every free case keeps the canonical text it
   // had before driver modes existed (the server's reuse key).

@@ -138,7 +138,8 @@ struct SolverSpec {
   SolverKind kind = SolverKind::kEngine;
   // The tank's resolution "M<c>H<v>": c cells per peak wavelength, v cells per Hs.
   std::string mesh = "M40H4";
-  int dimensions = 2;           // 2: a flume along x (3D tanks are not supported yet)
+  int dimensions = 2;           // 2: a flume along x; 3: the basin's width (spread seas)
+  double aspect = 4.0;          // 3D: the cells' dy / dx, 1..32 (only with dimensions 3)
   int ranks = 1;                // MPI ranks of the solver, 1..64
   std::string flap = "moving";  // "moving" (the method) or "emulated" (the fallback)
   double max_courant = 0.5;     // Courant limit of the adaptive time step, (0, 1]

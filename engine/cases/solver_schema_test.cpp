@@ -65,6 +65,8 @@ TEST(SolverSchema, OpenFoamWithDefaultsRoundTripsAndChangesTheKey) {
   EXPECT_EQ(s.ranks, 1);
   EXPECT_EQ(s.flap, "moving");
   EXPECT_DOUBLE_EQ(s.max_courant, 0.5);
+  // A 2D tank writes no aspect (the 3D cells' dy / dx): its canonical text is as before.
+  EXPECT_FALSE(bc::to_json(*r.value)["solver"].contains("aspect"));
   const std::string text = bc::canonical_text(*r.value);
   const auto again = parse(json::parse(text));
   ASSERT_TRUE(again.ok()) << again.message();
@@ -77,6 +79,15 @@ TEST(SolverSchema, OpenFoamWithDefaultsRoundTripsAndChangesTheKey) {
   EXPECT_EQ(bc::to_json(*other.value)["solver"]["ranks"], 2);
   const auto engine = parse(tank_case(R"({"kind": "engine"})"));
   EXPECT_NE(bc::canonical_text(*engine.value), text);
+  // The 3D tank's aspect is part of its key.
+  const auto a4 = parse(tank_case(R"({"kind": "openfoam", "dimensions": 3})"));
+  const auto a2 = parse(tank_case(R"({"kind": "openfoam", "dimensions": 3, "aspect": 2})"));
+  ASSERT_TRUE(a4.ok() && a2.ok()) << a4.message() << a2.message();
+  EXPECT_EQ(bc::to_json(*a4.value)["solver"]["aspect"], 4.0);
+  EXPECT_NE(bc::canonical_text(*a4.value), bc::canonical_text(*a2.value));
+  const auto a2again = parse(json::parse(bc::canonical_text(*a2.value)));
+  ASSERT_TRUE(a2again.ok()) << a2again.message();
+  EXPECT_DOUBLE_EQ(a2again.value->solver.aspect, 2.0);
 }
 
 TEST(SolverSchema, EachRuleNamesItsField) {
@@ -87,8 +98,12 @@ TEST(SolverSchema, EachRuleNamesItsField) {
                {"only with \"kind\": \"openfoam\""});
   expect_error(tank_case(R"({"kind": "openfoam", "mesh": "M40"})"), "solver.mesh",
                {"\"M40\"", "cells per peak wavelength (8..1000)", "cells per Hs (1..64)"});
-  expect_error(tank_case(R"({"kind": "openfoam", "dimensions": 3})"), "solver.dimensions",
-               {"= 3", "3D tank", "not supported yet"});
+  expect_error(tank_case(R"({"kind": "openfoam", "dimensions": 1})"), "solver.dimensions",
+               {"= 1", "2 (a flume", "3 (the basin's width"});
+  expect_error(tank_case(R"({"kind": "openfoam", "dimensions": 3, "aspect": 0.5})"),
+               "solver.aspect", {"= 0.5", "1 <= aspect <= 32"});
+  expect_error(tank_case(R"({"kind": "openfoam", "aspect": 2})"), "solver.aspect",
+               {"only with \"dimensions\": 3"});
   expect_error(tank_case(R"({"kind": "openfoam", "ranks": 0})"), "solver.ranks", {"= 0", "1..64"});
   expect_error(tank_case(R"({"kind": "openfoam", "flap": "piston"})"), "solver.flap",
                {"\"piston\"", "\"moving\"", "\"emulated\""});
@@ -104,7 +119,12 @@ TEST(SolverSchema, EachRuleNamesItsField) {
   json spread = tank_case(R"({"kind": "openfoam"})");
   spread["wave"]["spreading_deg"] = 20;
   spread["wave"]["n_directions"] = 15;
-  expect_error(spread, "wave.spreading_deg", {"= 20", "3D tank", "not supported yet"});
+  expect_error(spread, "wave.spreading_deg", {"= 20", "dimensions 2", "\"dimensions\": 3"});
+  // The 3D tank takes the spread sea.
+  spread["solver"]["dimensions"] = 3;
+  const auto spread3 = parse(spread);
+  ASSERT_TRUE(spread3.ok()) << spread3.message();
+  EXPECT_EQ(spread3.value->solver.dimensions, 3);
   json ideal = tank_case(R"({"kind": "openfoam"})");
   ideal["wave"]["generation"] = "ideal";
   expect_error(ideal, "wave.generation", {"\"ideal\"", "paddle signal"});

@@ -3,8 +3,12 @@
 // run records), so that both solvers are driven alike (docs/cfd.md).
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "engine/cases/case_spec.hpp"
 #include "engine/cfd/tank.hpp"
+#include "engine/waves/wave_field.hpp"
 
 namespace basintwin::cfd {
 
@@ -14,6 +18,15 @@ namespace basintwin::cfd {
 // std::invalid_argument naming the field for a case the tank cannot run (a gauge outside the
 // working section).
 TankInput tank_input(const cases::CaseSpec& spec);
+
+// The snake wavemaker's stroke at the still water level at y along the wavemaker [m],
+// sampled at t0 + i dt for i < n: the engine's first-order snake signal (each component's
+// stroke phased by k sin(direction) y, reduced by cos(direction); docs/waves.md) and, in
+// flap2, the correction of its spurious free waves, the same sum that
+// WaveField::paddle_stroke_series takes at the centre segment (y = width / 2). All zeros for
+// `ideal` generation.
+std::vector<double> snake_stroke_series(const waves::WaveField& field, double y, double t0,
+                                        double dt, std::size_t n);
 
 // The stroke's sampling: t = i / output_rate_hz, i < tank_samples(spec).
 std::size_t tank_samples(const cases::CaseSpec& spec);

@@ -116,19 +116,23 @@ double wall_height(const TankInput& in) {
 // z index of the first block above the hinge (0 when the flap is hinged at the bed).
 int first_flap_block(const TankInput& in) { return in.hinge_height > 0.0 ? 1 : 0; }
 
-std::string block_mesh_dict(const TankInput& in, const TankLayout& lay, double thickness) {
+std::string block_mesh_dict(const TankInput& in, const TankLayout& lay) {
   const auto& xe = lay.x.edges;
   const auto& ze = lay.z.edges;
   const int nx = static_cast<int>(xe.size());  // vertices along x
   const int nz = static_cast<int>(ze.size());
   const auto vid = [&](int i, int k, int j) { return j * nx * nz + k * nx + i; };
   std::string s = header("dictionary", "blockMeshDict");
-  s += "// x from the flap's mean position to the end wall, z from the bed; one cell in y (2D).\n";
+  s += lay.dimensions == 3
+           ? "// x from the flap's mean position to the end wall, y across the basin, z from the "
+             "bed.\n"
+           : "// x from the flap's mean position to the end wall, z from the bed; one cell in y "
+             "(2D).\n";
   s += "scale 1;\n\nvertices\n(\n";
   for (int j = 0; j < 2; ++j) {
     for (int k = 0; k < nz; ++k) {
       for (int i = 0; i < nx; ++i) {
-        s += "    (" + num(xe[i]) + " " + num(j * thickness) + " " + num(ze[k]) + ")\n";
+        s += "    (" + num(xe[i]) + " " + num(j * lay.width) + " " + num(ze[k]) + ")\n";
       }
     }
   }
@@ -139,9 +143,10 @@ std::string block_mesh_dict(const TankInput& in, const TankLayout& lay, double t
            " " + std::to_string(vid(i + 1, k, 1)) + " " + std::to_string(vid(i, k, 1)) + " " +
            std::to_string(vid(i, k + 1, 0)) + " " + std::to_string(vid(i + 1, k + 1, 0)) + " " +
            std::to_string(vid(i + 1, k + 1, 1)) + " " + std::to_string(vid(i, k + 1, 1)) + ") (" +
-           std::to_string(lay.x.cells[i]) + " 1 " + std::to_string(lay.z.cells[k]) +
-           ") simpleGrading (" + num(lay.x.last[i] / lay.x.first[i]) + " 1 " +
-           num(lay.z.last[k] / lay.z.first[k]) + ")\n";
+           std::to_string(lay.x.cells[i]) + " " + std::to_string(lay.ny) + " " +
+           std::to_string(lay.z.cells[k]) + ") simpleGrading (" +
+           num(lay.x.last[i] / lay.x.first[i]) + " 1 " + num(lay.z.last[k] / lay.z.first[k]) +
+           ")\n";
     }
   }
   s += ");\n\nedges ();\n\nboundary\n(\n";
@@ -179,37 +184,66 @@ std::string block_mesh_dict(const TankInput& in, const TankLayout& lay, double t
   zpatch("bottomFar", "wall", 0, near_blocks, nx - 1);
   zpatch("atmosphere", "patch", nz - 1, 0, near_blocks);
   zpatch("atmosphereFar", "patch", nz - 1, near_blocks, nx - 1);
-  s += "    frontAndBack\n    {\n        type empty;\n        faces\n        (\n";
-  for (int k = 0; k + 1 < nz; ++k) {
-    for (int i = 0; i + 1 < nx; ++i) {
-      s += "        (" + std::to_string(vid(i, k, 0)) + " " + std::to_string(vid(i, k + 1, 0)) +
-           " " + std::to_string(vid(i + 1, k + 1, 0)) + " " + std::to_string(vid(i + 1, k, 0)) +
-           ")\n";
-      s += "        (" + std::to_string(vid(i, k, 1)) + " " + std::to_string(vid(i + 1, k, 1)) +
-           " " + std::to_string(vid(i + 1, k + 1, 1)) + " " + std::to_string(vid(i, k + 1, 1)) +
-           ")\n";
+  // The faces at y = 0 and y = width: the 2D slab's empty front and back, or the 3D basin's
+  // side walls (`sides` along the deforming zone, where the mesh's points slide along them,
+  // `sidesFar` beyond).
+  const auto yfaces = [&](const std::string& name, const char* type, int from, int to) {
+    if (from >= to) return;
+    s += "    " + name + "\n    {\n        type " + type + ";\n        faces\n        (\n";
+    for (int k = 0; k + 1 < nz; ++k) {
+      for (int i = from; i < to; ++i) {
+        s += "        (" + std::to_string(vid(i, k, 0)) + " " + std::to_string(vid(i, k + 1, 0)) +
+             " " + std::to_string(vid(i + 1, k + 1, 0)) + " " + std::to_string(vid(i + 1, k, 0)) +
+             ")\n";
+        s += "        (" + std::to_string(vid(i, k, 1)) + " " + std::to_string(vid(i + 1, k, 1)) +
+             " " + std::to_string(vid(i + 1, k + 1, 1)) + " " + std::to_string(vid(i, k + 1, 1)) +
+             ")\n";
+      }
     }
+    s += "        );\n    }\n";
+  };
+  if (lay.dimensions == 3) {
+    yfaces("sides", "wall", 0, near_blocks);
+    yfaces("sidesFar", "wall", near_blocks, nx - 1);
+  } else {
+    yfaces("frontAndBack", "empty", 0, nx - 1);
   }
-  s += "        );\n    }\n);\n\nmergePatchPairs ();\n";
+  s += ");\n\nmergePatchPairs ();\n";
   return s;
 }
 
-std::string box(double x0, double x1, double z0, double z1, double thickness) {
-  return "(" + num(x0) + " " + num(-thickness) + " " + num(z0) + ") (" + num(x1) + " " +
-         num(2.0 * thickness) + " " + num(z1) + ")";
+std::string box(double x0, double x1, double y0, double y1, double z0, double z1) {
+  return "(" + num(x0) + " " + num(y0) + " " + num(z0) + ") (" + num(x1) + " " + num(y1) + " " +
+         num(z1) + ")";
 }
 
-std::string topo_set_dict(const TankInput& in, const TankLayout& lay, double thickness) {
+// A gauge column's indices from its zone name: "col_<i>" (2D) or "col_<i>_<j>" (3D).
+std::pair<int, int> column_indices(const std::string& zone) {
+  const auto sep = zone.find('_', 4);
+  const int i = std::stoi(zone.substr(4, sep == std::string::npos ? std::string::npos : sep - 4));
+  const int j = sep == std::string::npos ? 0 : std::stoi(zone.substr(sep + 1));
+  return {i, j};
+}
+
+std::string column_name(const TankLayout& lay, int i, int j) {
+  return "col_" + std::to_string(i) + (lay.dimensions == 3 ? "_" + std::to_string(j) : "");
+}
+
+std::string topo_set_dict(const TankInput& in, const TankLayout& lay) {
   std::string s = header("dictionary", "topoSetDict");
   s += "// One-column cell zones for the gauges and the beach's porous zones.\nactions\n(\n";
   const double zlo = -1.0, zhi = lay.top + 1.0;
+  const double ylo = -1.0, yhi = lay.width + 1.0;
   for (const auto& zone : lay.zones) {
-    const int i = std::stoi(zone.substr(4));  // "col_<i>"
+    const auto [i, j] = column_indices(zone);
     const double xc = (i + 0.5) * lay.dx;
+    const double yc = (j + 0.5) * lay.dy;
+    const double y0 = lay.dimensions == 3 ? yc - 0.25 * lay.dy : ylo;
+    const double y1 = lay.dimensions == 3 ? yc + 0.25 * lay.dy : yhi;
     s += "    {\n        name " + zone +
          ";\n        type cellZoneSet;\n        action new;\n        source boxToCell;\n"
          "        box " +
-         box(xc - 0.25 * lay.dx, xc + 0.25 * lay.dx, zlo, zhi, thickness) + ";\n    }\n";
+         box(xc - 0.25 * lay.dx, xc + 0.25 * lay.dx, y0, y1, zlo, zhi) + ";\n    }\n";
   }
   const double x0 = in.length - in.beach_length;
   const std::size_t nb = lay.beach_resistance.size();
@@ -221,7 +255,7 @@ std::string topo_set_dict(const TankInput& in, const TankLayout& lay, double thi
     s += "    {\n        name beach" + std::to_string(b) +
          ";\n        type cellZoneSet;\n        action new;\n        source boxToCell;\n"
          "        box " +
-         box(a, e, zlo, zhi, thickness) + ";\n    }\n";
+         box(a, e, ylo, yhi, zlo, zhi) + ";\n    }\n";
   }
   s += ");\n";
   return s;
@@ -345,67 +379,159 @@ std::string u_field(const TankInput& in) {
        "(0 0 0);\n    }\n"
        "    \"bottom.*\"\n    {\n        type            noSlip;\n    }\n"
        "    \"atmosphere.*\"\n    {\n        type            pressureInletOutletVelocity;\n"
-       "        value           uniform (0 0 0);\n    }\n"
-       "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+       "        value           uniform (0 0 0);\n    }\n";
+  // The basin's side walls (3D): free slip, as the walls of a wide basin are for the waves.
+  s += in.dimensions == 3 ? "    \"sides.*\"\n    {\n        type            slip;\n    }\n}\n"
+                          : "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
   return s;
 }
 
-std::string p_rgh_field() {
+std::string p_rgh_field(const TankInput& in) {
   std::string s = header("volScalarField", "p_rgh", "0");
   s +=
       "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-      "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            fixedFluxPressure;\n"
+      "    \"(flap|flapBase|outlet|bottom.*|sides.*)\"\n    {\n        type            "
+      "fixedFluxPressure;\n"
       "        value           uniform 0;\n    }\n"
       "    \"atmosphere.*\"\n    {\n        type            totalPressure;\n        p0             "
       " "
       "uniform 0;\n"
-      "    }\n    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+      "    }\n";
+  if (in.dimensions != 3) s += "    frontAndBack\n    {\n        type            empty;\n    }\n";
+  s += "}\n";
   return s;
 }
 
-std::string alpha_field() {
+std::string alpha_field(const TankInput& in) {
   std::string s = header("volScalarField", "alpha.water", "0");
   s += "dimensions      [0 0 0 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n"
-       "    \"(flap|flapBase|outlet|bottom.*)\"\n    {\n        type            zeroGradient;\n    "
-       "}\n"
+       "    \"(flap|flapBase|outlet|bottom.*|sides.*)\"\n    {\n        type            "
+       "zeroGradient;\n    }\n"
        "    \"atmosphere.*\"\n    {\n        type            inletOutlet;\n        inletValue      "
        "uniform 0;\n"
-       "        value           uniform 0;\n    }\n"
-       "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+       "        value           uniform 0;\n    }\n";
+  if (in.dimensions != 3) s += "    frontAndBack\n    {\n        type            empty;\n    }\n";
+  s += "}\n";
   return s;
 }
 
 std::string point_displacement(const TankInput& in) {
   std::string s = header("pointVectorField", "pointDisplacement", "0");
-  s += "dimensions      [0 1 0 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\nboundaryField\n{\n"
-       "    // The flap rotates about its hinge by atan(X / (h - l)) (constant/paddle6DoF.dat).\n"
-       "    flap\n    {\n        type            solidBodyMotionDisplacement;\n"
-       "        solidBodyMotionFunction tabulated6DoFMotion;\n        CofG            (0 0 " +
-       num(in.hinge_height) +
-       ");\n        timeDataFileName \"<constant>/paddle6DoF.dat\";\n"
-       "        value           uniform (0 0 0);\n    }\n";
+  s += "dimensions      [0 1 0 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\nboundaryField\n{\n";
+  if (in.dimensions == 3) {
+    // The snake: each of the flap's point columns rotates about the hinge by its own angle
+    // atan(X_j / (h - l)) (constant/boundaryData/flap: the points and their displacement at
+    // kEmulatedRateHz, linear in time in between).
+    s += "    flap\n    {\n        type            timeVaryingMappedFixedValue;\n"
+         "        mapMethod       nearest;\n        setAverage      off;\n"
+         "        value           uniform (0 0 0);\n    }\n";
+  } else {
+    s += "    // The flap rotates about its hinge by atan(X / (h - l)) "
+         "(constant/paddle6DoF.dat).\n"
+         "    flap\n    {\n        type            solidBodyMotionDisplacement;\n"
+         "        solidBodyMotionFunction tabulated6DoFMotion;\n        CofG            (0 0 " +
+         num(in.hinge_height) +
+         ");\n        timeDataFileName \"<constant>/paddle6DoF.dat\";\n"
+         "        value           uniform (0 0 0);\n    }\n";
+  }
   if (first_flap_block(in) > 0) {
     s += "    flapBase\n    {\n        type            fixedValue;\n        value           "
          "uniform (0 0 0);\n    }\n";
   }
   // Within the deforming zone the points slide along the bed and the top; beyond it, and at
   // the end wall, they stay put.
-  s += "    \"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;\n"
-       "        value           uniform (0 0 0);\n    }\n"
-       "    \"(bottom|atmosphere)\"\n    {\n        type            slip;\n    }\n"
-       "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+  if (in.dimensions == 3) {
+    s += "    \"(outlet|bottomFar|atmosphereFar|sidesFar)\"\n    {\n        type            "
+         "fixedValue;\n        value           uniform (0 0 0);\n    }\n"
+         "    \"(bottom|atmosphere|sides)\"\n    {\n        type            slip;\n    }\n}\n";
+  } else {
+    s += "    \"(outlet|bottomFar|atmosphereFar)\"\n    {\n        type            fixedValue;\n"
+         "        value           uniform (0 0 0);\n    }\n"
+         "    \"(bottom|atmosphere)\"\n    {\n        type            slip;\n    }\n"
+         "    frontAndBack\n    {\n        type            empty;\n    }\n}\n";
+  }
   return s;
 }
 
-// The stroke at time t, linear between samples (the first or last sample outside).
-double stroke_at(const TankInput& in, double t) {
+// A stroke series at time t, linear between samples (the first or last sample outside).
+double series_at(const TankInput& in, const std::vector<double>& stroke, double t) {
   const double u = (t - in.stroke_t0) / in.stroke_dt;
-  if (u <= 0.0) return in.stroke.front();
-  const auto n = in.stroke.size();
-  if (u >= static_cast<double>(n - 1)) return in.stroke.back();
+  if (u <= 0.0) return stroke.front();
+  const auto n = stroke.size();
+  if (u >= static_cast<double>(n - 1)) return stroke.back();
   const auto i = static_cast<std::size_t>(u);
   const double w = u - static_cast<double>(i);
-  return (1.0 - w) * in.stroke[i] + w * in.stroke[i + 1];
+  return (1.0 - w) * stroke[i] + w * stroke[i + 1];
+}
+
+// The flap's speed dX/dt at t from a stroke series (central difference over a sample).
+double speed_at(const TankInput& in, const std::vector<double>& stroke, double t) {
+  const double h = 0.5 * in.stroke_dt;
+  return (series_at(in, stroke, t + h) - series_at(in, stroke, t - h)) / (2.0 * h);
+}
+
+// The z of the flap's point rows (hinge to top) and of its face centres.
+void flap_levels(const TankInput& in, const TankLayout& lay, std::vector<double>* points,
+                 std::vector<double>* centres) {
+  for (std::size_t k = static_cast<std::size_t>(first_flap_block(in)); k < lay.z.cells.size();
+       ++k) {
+    const int n = lay.z.cells[k];
+    const double a = lay.z.edges[k], b = lay.z.edges[k + 1];
+    const double ratio = lay.z.last[k] / lay.z.first[k];
+    const double r = n > 1 ? std::pow(ratio, 1.0 / (n - 1)) : 1.0;
+    double size =
+        std::abs(r - 1.0) < 1e-12 ? (b - a) / n : (b - a) * (r - 1.0) / (std::pow(r, n) - 1.0);
+    double z = a;
+    for (int c = 0; c < n; ++c) {
+      if (points && (points->empty() || std::abs(points->back() - z) > 1e-12)) points->push_back(z);
+      if (centres) centres->push_back(z + 0.5 * size);
+      z += size;
+      size *= r;
+    }
+    if (points) points->push_back(b);
+  }
+}
+
+// The boundary data's last sample index: samples i / kEmulatedRateHz from t = 0 to past the
+// run's end.
+int boundary_samples(const TankInput& in) {
+  return static_cast<int>(std::ceil(in.duration / (1.0 / kEmulatedRateHz))) + 1;
+}
+
+// 3D moving flap: every point of the flap (y_j = j dy, z from the hinge to the top) and its
+// displacement by the rotation of its column about the hinge, theta_j = atan(X_j / (h - l)):
+// ((z - l) sin theta, 0, (z - l)(cos theta - 1)).
+void snake_displacement(const TankInput& in, const TankLayout& lay, std::vector<TankFile>& files) {
+  std::vector<double> zp;
+  flap_levels(in, lay, &zp, nullptr);
+  std::string pts = "// flap points: y along the wavemaker, z from the hinge to the top\n" +
+                    std::to_string(zp.size() * static_cast<std::size_t>(lay.ny + 1)) + "\n(\n";
+  for (int j = 0; j <= lay.ny; ++j) {
+    for (double z : zp) pts += "(0 " + num(j * lay.dy) + " " + num(z) + ")\n";
+  }
+  pts += ")\n";
+  files.push_back({"constant/boundaryData/flap/points", pts});
+  const double arm = in.depth - in.hinge_height;
+  for (int i = 0; i <= boundary_samples(in); ++i) {
+    const double t = i * (1.0 / kEmulatedRateHz);
+    std::string d = "// pointDisplacement at t = " + num(t) +
+                    " s: each column rotated about the hinge by atan(X_j / (h - l))\n" +
+                    std::to_string(zp.size() * static_cast<std::size_t>(lay.ny + 1)) + "\n(\n";
+    for (int j = 0; j <= lay.ny; ++j) {
+      const double theta =
+          std::atan(series_at(in, in.segment_strokes[static_cast<std::size_t>(j)], t) / arm);
+      const double sn = std::sin(theta), cs = std::cos(theta);
+      for (double z : zp) {
+        d += '(';
+        d += num((z - in.hinge_height) * sn);
+        d += " 0 ";
+        d += num((z - in.hinge_height) * (cs - 1.0));
+        d += ")\n";
+      }
+    }
+    d += ")\n";
+    files.push_back({"constant/boundaryData/flap/" + num(t) + "/pointDisplacement", d});
+  }
 }
 
 std::string paddle_table(const TankInput& in) {
@@ -425,49 +551,41 @@ std::string paddle_table(const TankInput& in) {
   return s;
 }
 
-// Emulated flap: the face centres of the flap patch and the velocity there at kEmulatedRateHz.
-void emulated_inlet(const TankInput& in, const TankLayout& lay, double thickness,
-                    std::vector<TankFile>& files) {
+// Emulated flap: the face centres of the flap patch and the velocity there at kEmulatedRateHz
+// (3D: each face column, a segment of the snake dy wide, with the mean speed of its two edges).
+void emulated_inlet(const TankInput& in, const TankLayout& lay, std::vector<TankFile>& files) {
   std::vector<double> zc;
-  for (std::size_t k = static_cast<std::size_t>(first_flap_block(in)); k < lay.z.cells.size();
-       ++k) {
-    const int n = lay.z.cells[k];
-    const double a = lay.z.edges[k], b = lay.z.edges[k + 1];
-    const double ratio = lay.z.last[k] / lay.z.first[k];
-    const double r = n > 1 ? std::pow(ratio, 1.0 / (n - 1)) : 1.0;
-    double size =
-        std::abs(r - 1.0) < 1e-12 ? (b - a) / n : (b - a) * (r - 1.0) / (std::pow(r, n) - 1.0);
-    double z = a;
-    for (int c = 0; c < n; ++c) {
-      zc.push_back(z + 0.5 * size);
-      z += size;
-      size *= r;
-    }
+  flap_levels(in, lay, nullptr, &zc);
+  const std::size_t faces = zc.size() * static_cast<std::size_t>(lay.ny);
+  std::string pts = "// flap face centres\n" + std::to_string(faces) + "\n(\n";
+  for (int j = 0; j < lay.ny; ++j) {
+    for (double z : zc) pts += "(0 " + num((j + 0.5) * lay.dy) + " " + num(z) + ")\n";
   }
-  std::string pts = "// flap face centres\n" + std::to_string(zc.size()) + "\n(\n";
-  for (double z : zc) pts += "(0 " + num(0.5 * thickness) + " " + num(z) + ")\n";
   pts += ")\n";
   files.push_back({"constant/boundaryData/flap/points", pts});
   const double arm = in.depth - in.hinge_height;
-  const double step = 1.0 / kEmulatedRateHz;
-  const int samples = static_cast<int>(std::ceil(in.duration / step)) + 1;
-  for (int i = 0; i <= samples; ++i) {
-    const double t = i * step;
-    const double h = 0.5 * in.stroke_dt;
-    const double speed = (stroke_at(in, t + h) - stroke_at(in, t - h)) / (2.0 * h);
+  for (int i = 0; i <= boundary_samples(in); ++i) {
+    const double t = i * (1.0 / kEmulatedRateHz);
     std::string u = "// U at t = " + num(t) + " s: dX/dt (z - l) / (h - l) above the hinge\n" +
-                    std::to_string(zc.size()) + "\n(\n";
-    for (double z : zc) {
-      u += '(';
-      u += num(speed * (z - in.hinge_height) / arm);
-      u += " 0 0)\n";
+                    std::to_string(faces) + "\n(\n";
+    for (int j = 0; j < lay.ny; ++j) {
+      const double speed =
+          in.dimensions == 3
+              ? 0.5 * (speed_at(in, in.segment_strokes[static_cast<std::size_t>(j)], t) +
+                       speed_at(in, in.segment_strokes[static_cast<std::size_t>(j) + 1], t))
+              : speed_at(in, in.stroke, t);
+      for (double z : zc) {
+        u += '(';
+        u += num(speed * (z - in.hinge_height) / arm);
+        u += " 0 0)\n";
+      }
     }
     u += ")\n";
     files.push_back({"constant/boundaryData/flap/" + num(t) + "/U", u});
   }
 }
 
-std::string run_script(const TankInput& in) {
+std::string run_script(const TankInput& in, const TankLayout& lay) {
   std::string s =
       "#!/bin/sh\n"
       "# Runs this tank with OpenFOAM v1912 (Debian package openfoam), as the server does.\n"
@@ -477,7 +595,17 @@ std::string run_script(const TankInput& in) {
       "blockMesh > log.blockMesh 2>&1\n"
       "topoSet > log.topoSet 2>&1\n"
       "setFields > log.setFields 2>&1\n";
-  if (in.ranks > 1) {
+  if (in.ranks > 1 && !lay.solver_subdir.empty()) {
+    s += "decomposePar -force > log.decomposePar 2>&1\n"
+         "# From " +
+         lay.solver_subdir +
+         ": OpenFOAM v1912 reads the flap's point boundary data from ../constant relative to\n"
+         "# the working directory in parallel (docs/cfd.md, \"The 3D tank\").\n"
+         "(cd " +
+         lay.solver_subdir + " && mpirun ${MPIRUN_FLAGS:---allow-run-as-root} -np " +
+         std::to_string(in.ranks) +
+         " interIsoFoam -parallel -case .. > ../log.interIsoFoam 2>&1)\n";
+  } else if (in.ranks > 1) {
     s += "decomposePar -force > log.decomposePar 2>&1\n"
          "mpirun ${MPIRUN_FLAGS:---allow-run-as-root} -np " +
          std::to_string(in.ranks) + " interIsoFoam -parallel > log.interIsoFoam 2>&1\n";
@@ -486,6 +614,19 @@ std::string run_script(const TankInput& in) {
   }
   s += "# The gauge histories: postProcessing/col_*/0/volFieldValue.dat\n";
   return s;
+}
+
+// The working section's columns and cell length (the same for every dimension and flap).
+int work_cells(const TankInput& in) {
+  return std::max(
+      1, static_cast<int>(std::lround((in.length - in.beach_length) * in.mesh.cells_per_wavelength /
+                                      in.peak_wavelength)));
+}
+
+// 3D: cells across the width (the fields it reads validated by the caller).
+int y_cells(const TankInput& in) {
+  const double dx = (in.length - in.beach_length) / work_cells(in);
+  return std::max(1, static_cast<int>(std::lround(in.width / (in.aspect * dx))));
 }
 
 }  // namespace
@@ -576,6 +717,62 @@ void validate(const TankInput& in) {
     if (!std::isfinite(in.gauges[g].x))
       bad("gauges[" + std::to_string(g) + "].x", in.gauges[g].x, "finite");
   }
+  if (in.dimensions != 2 && in.dimensions != 3) {
+    bad("dimensions", in.dimensions, "2 (a flume one cell thick) or 3 (the basin's width)");
+  }
+  if (in.dimensions != 3) return;
+  finite_positive("width", in.width);
+  if (!(in.aspect >= kMinAspect && in.aspect <= kMaxAspect)) {
+    bad("aspect", in.aspect, num(kMinAspect) + " <= aspect (dy / dx) <= " + num(kMaxAspect));
+  }
+  const int ny = y_cells(in);
+  if (in.segment_strokes.size() != static_cast<std::size_t>(ny) + 1) {
+    bad("segment_strokes", static_cast<double>(in.segment_strokes.size()),
+        "one stroke series per point column of the flap: ny + 1 = " + std::to_string(ny + 1));
+  }
+  for (std::size_t j = 0; j < in.segment_strokes.size(); ++j) {
+    const auto& x = in.segment_strokes[j];
+    if (x.size() != in.stroke.size()) {
+      bad("segment_strokes[" + std::to_string(j) + "]", static_cast<double>(x.size()),
+          "as many samples as stroke (" + std::to_string(in.stroke.size()) + ")");
+    }
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!std::isfinite(x[i]) || std::abs(x[i]) >= in.depth - in.hinge_height) {
+        bad("segment_strokes[" + std::to_string(j) + "][" + std::to_string(i) + "]", x[i],
+            "finite and |X| < h - l (" + num(in.depth - in.hinge_height) + " m)");
+      }
+    }
+  }
+  for (std::size_t g = 0; g < in.gauges.size(); ++g) {
+    const double y = in.gauges[g].y;
+    if (!(std::isfinite(y) && y >= 0.0 && y <= in.width)) {
+      bad("gauges[" + std::to_string(g) + "].y (" + in.gauges[g].name + ")", y,
+          "inside the basin: 0 <= y <= width (" + num(in.width) + " m)");
+    }
+  }
+}
+
+int tank_y_cells(const TankInput& in) {
+  if (in.dimensions != 3) return 1;
+  // The fields it reads (validate checks the rest).
+  for (const auto& [field, v] : {std::pair<const char*, double>{"length", in.length},
+                                 {"beach_length", in.beach_length},
+                                 {"peak_wavelength", in.peak_wavelength},
+                                 {"width", in.width}}) {
+    if (!(std::isfinite(v) && v > 0.0)) bad(field, v, "must be finite and > 0");
+  }
+  if (!(in.beach_length < in.length)) {
+    bad("beach_length", in.beach_length, "0 < beach_length < length (" + num(in.length) + " m)");
+  }
+  if (!(in.aspect >= kMinAspect && in.aspect <= kMaxAspect)) {
+    bad("aspect", in.aspect, num(kMinAspect) + " <= aspect (dy / dx) <= " + num(kMaxAspect));
+  }
+  if (in.mesh.cells_per_wavelength < kMinCellsPerWavelength ||
+      in.mesh.cells_per_wavelength > kMaxCellsPerWavelength) {
+    bad("mesh.cells_per_wavelength", in.mesh.cells_per_wavelength,
+        std::to_string(kMinCellsPerWavelength) + ".." + std::to_string(kMaxCellsPerWavelength));
+  }
+  return y_cells(in);
 }
 
 void taper_start(std::vector<double>& stroke, double t0, double dt, double taper) {
@@ -593,10 +790,18 @@ TankLayout tank_layout(const TankInput& in) {
   validate(in);
   TankLayout lay;
   const double x_beach = in.length - in.beach_length;
-  const int nx_work = std::max(
-      1,
-      static_cast<int>(std::lround(x_beach * in.mesh.cells_per_wavelength / in.peak_wavelength)));
+  const int nx_work = work_cells(in);
   lay.dx = x_beach / nx_work;
+  lay.dimensions = in.dimensions;
+  if (in.dimensions == 3) {
+    lay.ny = y_cells(in);
+    lay.width = in.width;
+    lay.dy = in.width / lay.ny;
+  } else {
+    lay.ny = 1;
+    lay.width = kThicknessCells * lay.dx;
+    lay.dy = lay.width;
+  }
   lay.x.edges.push_back(0.0);
   if (in.flap == FlapMotion::kMoving) {
     const int n_zone = std::clamp(
@@ -638,7 +843,7 @@ TankLayout tank_layout(const TankInput& in) {
   const Graded above = graded(lay.top - band_hi, lay.dz, coarse);
   add_block(lay.z, lay.top, above.cells, above.fine, above.coarse);
 
-  lay.cells = lay.x.total_cells() * lay.z.total_cells();
+  lay.cells = lay.x.total_cells() * lay.ny * lay.z.total_cells();
   lay.max_delta_t = kMaxDeltaTPeriods * in.peak_period;
   lay.beach_resistance.assign(std::begin(kBeachResistance), std::end(kBeachResistance));
 
@@ -662,14 +867,31 @@ TankLayout tank_layout(const TankInput& in) {
     GaugeColumns c;
     c.name = gauge.name;
     c.x = gauge.x;
-    c.left_zone = "col_" + std::to_string(i);
-    c.right_zone = "col_" + std::to_string(i + 1);
-    c.right_weight = u - i;
-    zones.insert(c.left_zone);
-    zones.insert(c.right_zone);
+    const double wx = u - i;
+    if (lay.dimensions == 3) {
+      // Bilinear between the four columns around it; a gauge within half a cell of a side
+      // wall takes the wall's column row (no extrapolation).
+      c.y = gauge.y;
+      const double v = std::clamp(gauge.y / lay.dy - 0.5, 0.0, std::max(0.0, lay.ny - 1.0));
+      const int j = std::min(static_cast<int>(std::floor(v)), std::max(0, lay.ny - 2));
+      const double wy = lay.ny > 1 ? v - j : 0.0;
+      for (int dj = 0; dj < (lay.ny > 1 ? 2 : 1); ++dj) {
+        for (int di = 0; di < 2; ++di) {
+          c.zones.push_back(column_name(lay, i + di, j + dj));
+          c.weights.push_back((di ? wx : 1.0 - wx) * (lay.ny > 1 ? (dj ? wy : 1.0 - wy) : 1.0));
+        }
+      }
+    } else {
+      c.zones = {column_name(lay, i, 0), column_name(lay, i + 1, 0)};
+      c.weights = {1.0 - wx, wx};
+    }
+    zones.insert(c.zones.begin(), c.zones.end());
     lay.gauges.push_back(c);
   }
   lay.zones.assign(zones.begin(), zones.end());
+  if (in.dimensions == 3 && in.flap == FlapMotion::kMoving && in.ranks > 1) {
+    lay.solver_subdir = "processor0";
+  }
   return lay;
 }
 
@@ -677,20 +899,20 @@ Tank generate_tank(const TankInput& in) {
   Tank tank;
   tank.layout = tank_layout(in);
   const TankLayout& lay = tank.layout;
-  const double thickness = kThicknessCells * lay.dx;
+  const double y0 = -1.0, y1 = lay.width + 1.0;
   auto& f = tank.files;
   f.push_back({"system/controlDict", control_dict(in, lay)});
   f.push_back({"system/fvSchemes", fv_schemes()});
   f.push_back({"system/fvSolution", fv_solution(in)});
-  f.push_back({"system/blockMeshDict", block_mesh_dict(in, lay, thickness)});
-  f.push_back({"system/topoSetDict", topo_set_dict(in, lay, thickness)});
+  f.push_back({"system/blockMeshDict", block_mesh_dict(in, lay)});
+  f.push_back({"system/topoSetDict", topo_set_dict(in, lay)});
   f.push_back(
       {"system/setFieldsDict",
        header("dictionary", "setFieldsDict") +
            "// Still water below z = h.\ndefaultFieldValues\n(\n    volScalarFieldValue "
            "alpha.water 0\n);\n\n"
            "regions\n(\n    boxToCell\n    {\n        box " +
-           box(-1.0, in.length + 1.0, -1.0, in.depth, thickness) +
+           box(-1.0, in.length + 1.0, y0, y1, -1.0, in.depth) +
            ";\n        fieldValues\n        (\n            volScalarFieldValue alpha.water 1\n"
            "        );\n    }\n);\n"});
   f.push_back(
@@ -725,17 +947,21 @@ Tank generate_tank(const TankInput& in) {
                      "(\"libfvMotionSolvers.so\");\n"
                      "motionSolver    displacementLaplacian;\n\ndisplacementLaplacianCoeffs\n{\n"
                      "    diffusivity     inverseDistance (flap);\n}\n"});
-    f.push_back({"constant/paddle6DoF.dat", paddle_table(in)});
+    if (in.dimensions == 3) {
+      snake_displacement(in, lay, f);
+    } else {
+      f.push_back({"constant/paddle6DoF.dat", paddle_table(in)});
+    }
     f.push_back({"0/pointDisplacement", point_displacement(in)});
   } else {
     f.push_back({"constant/dynamicMeshDict", header("dictionary", "dynamicMeshDict", "constant") +
                                                  "dynamicFvMesh   staticFvMesh;\n"});
-    emulated_inlet(in, lay, thickness, f);
+    emulated_inlet(in, lay, f);
   }
   f.push_back({"0/U", u_field(in)});
-  f.push_back({"0/p_rgh", p_rgh_field()});
-  f.push_back({"0/alpha.water", alpha_field()});
-  f.push_back({"run-tank.sh", run_script(in), true});
+  f.push_back({"0/p_rgh", p_rgh_field(in)});
+  f.push_back({"0/alpha.water", alpha_field(in)});
+  f.push_back({"run-tank.sh", run_script(in, lay), true});
   return tank;
 }
 
@@ -811,16 +1037,21 @@ std::vector<double> resample(const ZoneHistory& h, const std::string& zone, doub
 }  // namespace
 
 std::vector<double> gauge_elevation(const TankLayout& layout, const GaugeColumns& gauge,
-                                    const ZoneHistory& left, const ZoneHistory& right, double t0,
+                                    const std::map<std::string, ZoneHistory>& histories, double t0,
                                     double dt, std::size_t n) {
-  const auto a = resample(left, gauge.left_zone, t0, dt, n);
-  const auto b = resample(right, gauge.right_zone, t0, dt, n);
   // The column spans the bed to the atmosphere patch: water height = top * fraction.
-  std::vector<double> eta(n);
-  const double w = gauge.right_weight;
-  for (std::size_t i = 0; i < n; ++i) {
-    eta[i] = layout.top * ((1.0 - w) * a[i] + w * b[i]) - layout.depth;
+  std::vector<double> fraction(n, 0.0);
+  for (std::size_t c = 0; c < gauge.zones.size(); ++c) {
+    const auto h = histories.find(gauge.zones[c]);
+    if (h == histories.end()) {
+      throw std::invalid_argument("gauge zone " + gauge.zones[c] + ": no history (gauge " +
+                                  gauge.name + ")");
+    }
+    const auto v = resample(h->second, gauge.zones[c], t0, dt, n);
+    for (std::size_t i = 0; i < n; ++i) fraction[i] += gauge.weights[c] * v[i];
   }
+  std::vector<double> eta(n);
+  for (std::size_t i = 0; i < n; ++i) eta[i] = layout.top * fraction[i] - layout.depth;
   return eta;
 }
 

@@ -1,7 +1,8 @@
 // The OpenFOAM numerical wave tank as text: a 2D flume of the basin (x from the flap to the
-// end wall, z from the bed up through the free surface), its flap driven by the engine's own
-// paddle signal, shallow-water absorption and a graded porous beach at the far end, one-column
-// gauges at the case's gauge positions (docs/cfd.md).
+// end wall, z from the bed up through the free surface) or, for spread seas, the 3D basin
+// (y across its width, the snake wavemaker's segments each driven by its own signal), its flap
+// driven by the engine's own paddle signal, shallow-water absorption and a graded porous beach
+// at the far end, one-column gauges at the case's gauge positions (docs/cfd.md).
 //
 // This module writes files; it links no OpenFOAM and runs nothing. OpenFOAM (GPL) runs as
 // separate programs on the files it returns (server/cfd). The dictionaries use only features
@@ -9,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -50,7 +52,11 @@ std::string_view to_string(FlapMotion motion);
 struct TankGauge {
   std::string name;  // the channel is eta.<name>
   double x = 0.0;    // distance from the flap's mean position [m]
+  double y = 0.0;    // along the wavemaker from the side wall [m] (3D only; 2D ignores it)
 };
+
+inline constexpr double kMinAspect = 1.0;
+inline constexpr double kMaxAspect = 32.0;
 
 // Everything the tank needs; tank_input (engine/cfd/case_tank.hpp) fills it from a case.
 struct TankInput {
@@ -72,7 +78,25 @@ struct TankInput {
   int ranks = 1;  // MPI ranks (decomposePar subdomains), 1..64
   FlapMotion flap = FlapMotion::kMoving;
   double max_courant = 0.5;  // maxCo and maxAlphaCo of the adaptive time step, (0, 1]
+
+  // 2: a flume one cell thick (unidirectional seas); 3: the basin's width in y.
+  int dimensions = 2;
+  // 3D only. The basin's width W [m] (y from 0 to W, side walls at both ends) and the cells'
+  // aspect dy / dx (kMinAspect..kMaxAspect): y has tank_y_cells(input) cells of W / ny.
+  double width = 0.0;
+  double aspect = 4.0;
+  // 3D only: the snake wavemaker. segment_strokes[j] is the stroke at the still water level
+  // at y = j W / ny (j = 0..ny, the flap's point columns: the edges of its ny segments, one
+  // per y cell), sampled like `stroke` (same t0, dt and count); `stroke` is the centre
+  // segment's (the paddle.stroke channel).
+  std::vector<std::vector<double>> segment_strokes;
 };
+
+// 3D: the number of cells across the width, max(1, round(W / (aspect dx))) with dx the
+// working section's cell length; 1 in 2D. It reads only length, beach_length,
+// peak_wavelength, mesh, width and aspect (so that segment_strokes can be made for it) and
+// throws std::invalid_argument naming one of them when it is out of range.
+int tank_y_cells(const TankInput& input);
 
 // Throws std::invalid_argument naming the field, its value and what is allowed.
 void validate(const TankInput& input);
@@ -99,31 +123,43 @@ struct Axis {
   int total_cells() const;
 };
 
-// A gauge as the tank measures it: the water fraction of two one-column cell zones either
-// side of the gauge, interpolated linearly in x.
+// A gauge as the tank measures it: the water fraction of the one-column cell zones around the
+// gauge, interpolated linearly in x (2D: the two columns either side) or bilinearly in x and
+// y (3D: the four columns around it).
 struct GaugeColumns {
   std::string name;
   double x = 0.0;
-  std::string left_zone, right_zone;  // cell zone names (also the function object names)
-  double right_weight = 0.0;          // elevation = (1 - w) eta_left + w eta_right
+  double y = 0.0;
+  std::vector<std::string> zones;  // cell zone names (also the function object names)
+  std::vector<double> weights;     // elevation = sum weights[c] eta(zones[c]); they sum to 1
 };
 
 // The layout the files describe, for the runner and the tests.
 struct TankLayout {
   Axis x, z;
+  int dimensions = 2;
+  int ny = 1;                     // cells across y (1 in 2D)
+  double dy = 0.0;                // cell width in y [m] (2D: the slab's thickness)
+  double width = 0.0;             // y extent of the mesh [m]
   double top = 0.0;               // z of the atmosphere patch [m]
   double depth = 0.0;             // still water depth h [m]
   double dx = 0.0;                // cell length in the working section [m]
   double dz = 0.0;                // cell height in the free-surface band [m]
   double band_half_height = 0.0;  // the uniform band is depth -/+ this [m]
   double max_delta_t = 0.0;       // [s]
-  int cells = 0;
+  int cells = 0;                  // nx ny nz
   std::vector<GaugeColumns> gauges;
   std::vector<std::string> zones;        // every gauge column zone, once each (sorted)
   std::vector<double> beach_resistance;  // Forchheimer f of the beach zones, flap side first [1/m]
   // Moving flap: the mesh deforms only between the flap and this x [m] (a whole number of
   // working-section cells, about h - l); beyond it the mesh stands still (0: emulated flap).
   double moving_zone_end = 0.0;
+  // The directory, relative to the case, that the parallel solver must run in (empty: the
+  // case directory). OpenFOAM v1912's point-field timeVaryingMappedFixedValue (the 3D moving
+  // flap's displacement) opens its boundary data at "../constant/boundaryData" relative to the
+  // process's working directory when it runs in parallel, not relative to the case: from
+  // processor0 (with -case ..) that is the case's own constant/.
+  std::string solver_subdir;
 };
 
 struct TankFile {
@@ -153,12 +189,12 @@ struct ZoneHistory {
 };
 ZoneHistory parse_volfieldvalue(std::string_view text, std::string_view source);
 
-// The gauge's elevation [m] from its two columns' water fractions, sampled at t0 + i dt for
-// i < n by linear interpolation in time (a sample before the first row takes the first).
-// Throws std::invalid_argument when a history does not reach t0 + (n - 1) dt (the solver
-// stopped early) or is empty.
+// The gauge's elevation [m] from its columns' water fractions (`histories` by zone name),
+// sampled at t0 + i dt for i < n by linear interpolation in time (a sample before the first
+// row takes the first). Throws std::invalid_argument when a history is missing, empty or
+// does not reach t0 + (n - 1) dt (the solver stopped early).
 std::vector<double> gauge_elevation(const TankLayout& layout, const GaugeColumns& gauge,
-                                    const ZoneHistory& left, const ZoneHistory& right, double t0,
+                                    const std::map<std::string, ZoneHistory>& histories, double t0,
                                     double dt, std::size_t n);
 
 // The solver's log as it grows: the last "Time = " value and whether it reported a fatal

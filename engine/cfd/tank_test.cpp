@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <regex>
 #include <string>
@@ -142,12 +143,15 @@ TEST(TankLayout, GaugeColumnsStraddleEachGauge) {
   const bf::TankLayout lay = bf::tank_layout(basin_input());
   ASSERT_EQ(lay.gauges.size(), 3u);
   for (const auto& g : lay.gauges) {
-    const int left = std::stoi(g.left_zone.substr(4));
-    const int right = std::stoi(g.right_zone.substr(4));
+    ASSERT_EQ(g.zones.size(), 2u);
+    ASSERT_EQ(g.weights.size(), 2u);
+    const int left = std::stoi(g.zones[0].substr(4));
+    const int right = std::stoi(g.zones[1].substr(4));
     EXPECT_EQ(right, left + 1);
     EXPECT_LE((left + 0.5) * lay.dx, g.x + kGeometryTol) << g.name;
     EXPECT_GE((right + 0.5) * lay.dx, g.x - kGeometryTol) << g.name;
-    EXPECT_NEAR((left + 0.5 + g.right_weight) * lay.dx, g.x, kGeometryTol) << g.name;
+    EXPECT_NEAR(g.weights[0] + g.weights[1], 1.0, 1e-15) << g.name;
+    EXPECT_NEAR((left + 0.5 + g.weights[1]) * lay.dx, g.x, kGeometryTol) << g.name;
   }
   // WG9 and WG4 share x = 6.98 m: their columns are listed once.
   EXPECT_EQ(lay.zones.size(), 4u);
@@ -299,21 +303,22 @@ TEST(TankGauges, ElevationFromColumnFractions) {
     left.value.push_back((3.0 + 0.01 * t) / lay.top);
     right.value.push_back((3.0 + 0.03 * t) / lay.top);
   }
-  const auto eta = bf::gauge_elevation(lay, g, left, right, 0.0, 0.05, 201);
+  std::map<std::string, bf::ZoneHistory> h{{g.zones[0], left}, {g.zones[1], right}};
+  const auto eta = bf::gauge_elevation(lay, g, h, 0.0, 0.05, 201);
   ASSERT_EQ(eta.size(), 201u);
-  const double w = g.right_weight;
+  const double w = g.weights[1];
   for (std::size_t i = 0; i < eta.size(); i += 17) {
     const double t = 0.05 * static_cast<double>(i);
     EXPECT_NEAR(eta[i], (1.0 - w) * 0.01 * t + w * 0.03 * t, 1e-12) << t;
   }
   // A history that stops before the run's end is an error naming the zone.
-  left.time.resize(50);
-  left.value.resize(50);
+  h[g.zones[0]].time.resize(50);
+  h[g.zones[0]].value.resize(50);
   try {
-    (void)bf::gauge_elevation(lay, g, left, right, 0.0, 0.05, 201);
+    (void)bf::gauge_elevation(lay, g, h, 0.0, 0.05, 201);
     FAIL() << "accepted a short history";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(g.left_zone + ": the history ends at t = 4.9 s"),
+    EXPECT_NE(std::string(e.what()).find(g.zones[0] + ": the history ends at t = 4.9 s"),
               std::string::npos)
         << e.what();
   }
@@ -425,4 +430,281 @@ TEST(CaseTank, TaperStartShapeAndRefusals) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("taper = -1"), std::string::npos) << e.what();
   }
+}
+
+namespace {
+
+// The 3D tank of the basin (30 m wide) at a coarse resolution, with a synthetic snake: the
+// stroke of point column j is 0.1 sin(2.8 t + 0.2 j).
+bf::TankInput basin_input_3d() {
+  bf::TankInput in = basin_input();
+  in.dimensions = 3;
+  in.width = 30.0;
+  in.aspect = 2.0;
+  in.mesh = {10, 2};
+  in.gauges = {{"WG9", 6.98, 18.8}, {"WG1", 5.58, 14.94}};
+  const int ny = bf::tank_y_cells(in);
+  for (int j = 0; j <= ny; ++j) {
+    std::vector<double> x;
+    for (std::size_t i = 0; i < in.stroke.size(); ++i) {
+      x.push_back(0.1 * std::sin(0.01 * static_cast<double>(i) * 2.8 + 0.2 * j));
+    }
+    in.segment_strokes.push_back(x);
+  }
+  return in;
+}
+
+}  // namespace
+
+TEST(Tank3d, TheBasinsWidthInCellsOfTheAspect) {
+  const bf::TankInput in = basin_input_3d();
+  const bf::TankLayout lay = bf::tank_layout(in);
+  // dx = 14 m / round(14 x 10 / 7.8) = 14 / 18; dy = 30 / round(30 / (2 dx)) = 30 / 19.
+  EXPECT_NEAR(lay.dx, 14.0 / 18.0, kGeometryTol);
+  EXPECT_EQ(lay.ny, 19);
+  EXPECT_EQ(bf::tank_y_cells(in), 19);
+  EXPECT_NEAR(lay.dy, 30.0 / 19.0, kGeometryTol);
+  EXPECT_DOUBLE_EQ(lay.width, 30.0);
+  EXPECT_EQ(lay.cells, lay.x.total_cells() * 19 * lay.z.total_cells());
+  // 2D: one cell one dx thick, whatever the width says.
+  bf::TankInput flat = in;
+  flat.dimensions = 2;
+  EXPECT_EQ(bf::tank_y_cells(flat), 1);
+  const bf::TankLayout lay2 = bf::tank_layout(flat);
+  EXPECT_EQ(lay2.ny, 1);
+  EXPECT_EQ(lay2.cells * 19, lay.cells);
+
+  const bf::Tank t = bf::generate_tank(in);
+  const std::string& bm = file(t, "system/blockMeshDict").text;
+  // Every block is 19 cells across.
+  const std::regex cells(R"(\) \([0-9]+ 19 [0-9]+\) simpleGrading)");
+  EXPECT_EQ(
+      std::distance(std::sregex_iterator(bm.begin(), bm.end(), cells), std::sregex_iterator()),
+      count(bm, "hex ("));
+  for (const char* patch : {"flap", "flapBase", "outlet", "bottom", "bottomFar", "atmosphere",
+                            "atmosphereFar", "sides", "sidesFar"}) {
+    EXPECT_NE(bm.find(std::string("    ") + patch + "\n    {"), std::string::npos) << patch;
+  }
+  EXPECT_EQ(bm.find("frontAndBack"), std::string::npos);
+  // The side walls: free slip for the water, the mesh's points sliding along them next to
+  // the flap and fixed beyond; no empty patch anywhere.
+  EXPECT_NE(file(t, "0/U").text.find("\"sides.*\"\n    {\n        type            slip;"),
+            std::string::npos);
+  const std::string& pd = file(t, "0/pointDisplacement").text;
+  EXPECT_NE(pd.find("\"(bottom|atmosphere|sides)\"\n    {\n        type            slip;"),
+            std::string::npos)
+      << pd;
+  EXPECT_NE(pd.find("sidesFar)\"\n    {\n        type            fixedValue;"), std::string::npos);
+  for (const char* f : {"0/U", "0/p_rgh", "0/alpha.water", "0/pointDisplacement"}) {
+    EXPECT_EQ(file(t, f).text.find("empty"), std::string::npos) << f;
+  }
+}
+
+TEST(Tank3d, EachPointColumnOfTheFlapRotatesByItsOwnStroke) {
+  const bf::TankInput in = basin_input_3d();
+  const bf::Tank t = bf::generate_tank(in);
+  const bf::TankLayout& lay = t.layout;
+  const std::string& pd = file(t, "0/pointDisplacement").text;
+  EXPECT_NE(pd.find("flap\n    {\n        type            timeVaryingMappedFixedValue;"),
+            std::string::npos)
+      << pd;
+  // The points: (ny + 1) columns of the flap's point rows from the hinge to the top.
+  std::vector<double> zp;
+  {
+    const std::string& pts = file(t, "constant/boundaryData/flap/points").text;
+    std::regex row(R"(\(0 ([0-9.e-]+) ([0-9.e-]+)\))");
+    std::vector<std::pair<double, double>> yz;
+    for (auto it = std::sregex_iterator(pts.begin(), pts.end(), row); it != std::sregex_iterator();
+         ++it) {
+      yz.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]));
+    }
+    ASSERT_EQ(yz.size() % 20, 0u);
+    const std::size_t rows = yz.size() / 20;
+    EXPECT_NEAR(yz.front().second, 1.5, kGeometryTol);        // the hinge
+    EXPECT_NEAR(yz[rows - 1].second, lay.top, kGeometryTol);  // the top
+    EXPECT_NEAR(yz.back().first, 30.0, kGeometryTol);         // the far side wall
+    EXPECT_NEAR(yz[rows].first, lay.dy, kGeometryTol);        // column 1
+    for (std::size_t k = 0; k < rows; ++k) zp.push_back(yz[k].second);
+  }
+  // At t = 5 s (a boundary-data sample) column j is rotated by atan(X_j(5) / 1.5).
+  const std::string& d = file(t, "constant/boundaryData/flap/5/pointDisplacement").text;
+  std::regex row(R"(\(([0-9.e-]+) 0 ([0-9.e-]+)\))");
+  std::vector<std::pair<double, double>> disp;
+  for (auto it = std::sregex_iterator(d.begin(), d.end(), row); it != std::sregex_iterator();
+       ++it) {
+    disp.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]));
+  }
+  ASSERT_EQ(disp.size(), zp.size() * 20);
+  for (int j : {0, 7, 19}) {
+    const double theta = std::atan(in.segment_strokes[static_cast<std::size_t>(j)][500] / 1.5);
+    for (std::size_t k = 0; k < zp.size(); k += 3) {
+      const auto& [dx, dz] = disp[static_cast<std::size_t>(j) * zp.size() + k];
+      EXPECT_NEAR(dx, (zp[k] - 1.5) * std::sin(theta), 1e-9) << j << " " << k;
+      EXPECT_NEAR(dz, (zp[k] - 1.5) * (std::cos(theta) - 1.0), 1e-9) << j << " " << k;
+    }
+  }
+  // At the still water level the displacement is the stroke's, tan(theta) (h - l) = X_j
+  // to first order: the point moves by (h - l) sin(theta).
+  // No 6DoF table in 3D.
+  EXPECT_EQ(t.files.end(), std::find_if(t.files.begin(), t.files.end(), [](const bf::TankFile& f) {
+              return f.path == "constant/paddle6DoF.dat";
+            }));
+}
+
+// OpenFOAM v1912 opens the point boundary data of the 3D moving flap at ../constant relative to
+// the working directory in parallel (measured: "file ../constant/boundaryData/flap/points does
+// not exist" from the case directory): the parallel solver runs from processor0 with -case ..
+TEST(Tank3d, TheParallelMovingSnakeRunsFromProcessor0) {
+  bf::TankInput in = basin_input_3d();
+  EXPECT_EQ(bf::tank_layout(in).solver_subdir, "");  // one rank: from the case
+  in.ranks = 2;
+  const bf::Tank t = bf::generate_tank(in);
+  EXPECT_EQ(t.layout.solver_subdir, "processor0");
+  EXPECT_NE(file(t, "run-tank.sh").text.find("(cd processor0 && mpirun"), std::string::npos);
+  EXPECT_NE(file(t, "run-tank.sh").text.find("-parallel -case .. > ../log.interIsoFoam"),
+            std::string::npos);
+  in.flap = bf::FlapMotion::kEmulated;  // the face field's data is found from the case
+  EXPECT_EQ(bf::tank_layout(in).solver_subdir, "");
+  bf::TankInput flat = basin_input();
+  flat.ranks = 2;
+  EXPECT_EQ(bf::tank_layout(flat).solver_subdir, "");
+}
+
+TEST(Tank3d, EmulatedSegmentsGetTheMeanSpeedOfTheirEdges) {
+  bf::TankInput in = basin_input_3d();
+  in.flap = bf::FlapMotion::kEmulated;
+  // Column j strokes at constant speed 0.001 (j + 1) m/s.
+  for (std::size_t j = 0; j < in.segment_strokes.size(); ++j) {
+    for (std::size_t i = 0; i < in.stroke.size(); ++i) {
+      in.segment_strokes[j][i] = 0.001 * static_cast<double>(j + 1) * 0.01 * static_cast<double>(i);
+    }
+  }
+  const bf::Tank t = bf::generate_tank(in);
+  const std::string& pts = file(t, "constant/boundaryData/flap/points").text;
+  const std::string& u = file(t, "constant/boundaryData/flap/5/U").text;
+  std::regex prow(R"(\(0 ([0-9.e-]+) ([0-9.e-]+)\))"), urow(R"(\(([0-9.e-]+) 0 0\))");
+  std::vector<std::pair<double, double>> yz;
+  std::vector<double> ux;
+  for (auto it = std::sregex_iterator(pts.begin(), pts.end(), prow); it != std::sregex_iterator();
+       ++it) {
+    yz.emplace_back(std::stod((*it)[1]), std::stod((*it)[2]));
+  }
+  for (auto it = std::sregex_iterator(u.begin(), u.end(), urow); it != std::sregex_iterator(); ++it)
+    ux.push_back(std::stod((*it)[1]));
+  ASSERT_EQ(yz.size(), ux.size());
+  ASSERT_EQ(yz.size() % 19, 0u);
+  for (std::size_t f = 0; f < yz.size(); f += 7) {
+    const auto [y, z] = yz[f];
+    const double j = y / t.layout.dy - 0.5;  // face column j between point columns j and j + 1
+    const double speed = 0.001 * (j + 1.5);
+    EXPECT_NEAR(ux[f], speed * (z - 1.5) / 1.5, 1e-9) << y << " " << z;
+  }
+}
+
+TEST(Tank3d, GaugesReadTheFourColumnsAroundThem) {
+  const bf::TankInput in = basin_input_3d();
+  const bf::TankLayout lay = bf::tank_layout(in);
+  ASSERT_EQ(lay.gauges.size(), 2u);
+  std::map<std::string, bf::ZoneHistory> h;
+  for (const auto& g : lay.gauges) {
+    ASSERT_EQ(g.zones.size(), 4u);
+    double sw = 0.0, sx = 0.0, sy = 0.0;
+    for (std::size_t c = 0; c < 4; ++c) {
+      const std::string& zone = g.zones[c];
+      const auto sep = zone.find('_', 4);
+      const int i = std::stoi(zone.substr(4, sep - 4)), j = std::stoi(zone.substr(sep + 1));
+      EXPECT_GE(g.weights[c], 0.0);
+      sw += g.weights[c];
+      sx += g.weights[c] * (i + 0.5) * lay.dx;
+      sy += g.weights[c] * (j + 0.5) * lay.dy;
+      // A plane of water heights h + 0.01 x + 0.02 y, read back exactly by the bilinear weights.
+      bf::ZoneHistory z;
+      z.time = {0.0, 1.0};
+      const double level = 3.0 + 0.01 * (i + 0.5) * lay.dx + 0.02 * (j + 0.5) * lay.dy;
+      z.value = {level / lay.top, level / lay.top};
+      h[zone] = z;
+    }
+    EXPECT_NEAR(sw, 1.0, 1e-12) << g.name;
+    EXPECT_NEAR(sx, g.x, kGeometryTol) << g.name;
+    EXPECT_NEAR(sy, g.y, kGeometryTol) << g.name;
+    const auto eta = bf::gauge_elevation(lay, g, h, 0.0, 0.5, 3);
+    EXPECT_NEAR(eta[1], 0.01 * g.x + 0.02 * g.y, 1e-12) << g.name;
+  }
+  // The zone names carry both indices; topoSet has a box for each.
+  const bf::Tank t = bf::generate_tank(in);
+  for (const auto& zone : lay.zones) {
+    EXPECT_NE(file(t, "system/topoSetDict").text.find("name " + zone + ";"), std::string::npos);
+  }
+  // A gauge outside the basin's width is refused, naming it.
+  bf::TankInput out = in;
+  out.gauges.push_back({"WGX", 7.0, 31.0});
+  try {
+    (void)bf::tank_layout(out);
+    FAIL() << "accepted a gauge beyond the side wall";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gauges[2].y (WGX) = 31"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Tank3d, ValidationNamesTheField) {
+  const auto expect = [](const bf::TankInput& in, const std::string& fragment) {
+    try {
+      bf::validate(in);
+      ADD_FAILURE() << "accepted, wanted " << fragment;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  bf::TankInput in = basin_input_3d();
+  in.segment_strokes.pop_back();
+  expect(in, "segment_strokes = 19 is not allowed: one stroke series per point column");
+  in = basin_input_3d();
+  in.aspect = 40.0;
+  expect(in, "aspect = 40");
+  in = basin_input_3d();
+  in.dimensions = 4;
+  expect(in, "dimensions = 4");
+  in = basin_input_3d();
+  in.segment_strokes[3][10] = 2.0;
+  expect(in, "segment_strokes[3][10] = 2");
+}
+
+// The snake's signal per segment, from the engine's components: at the centre segment it is the
+// engine's own paddle.stroke (WaveField::paddle_stroke_series, the same sum made independently
+// here), to round-off; across a spread sea's width it changes (each component phased by
+// k sin(theta) y).
+TEST(CaseTank, SnakeSignalsOfTheSpreadF14s) {
+  const auto& catalog = basintwin::cases::Catalog::builtin();
+  basintwin::cases::CaseSpec spec = *catalog.find_case("F14s");
+  spec.floater.reset();
+  spec.solver.kind = basintwin::cases::SolverKind::kOpenFoam;
+  spec.solver.dimensions = 3;
+  spec.solver.mesh = "M10H2";
+  spec.solver.aspect = 2.0;
+  spec.duration = 40.0;
+  spec.gauges = {"WG9", "WG1"};  // beyond the moving flap's deforming mesh (1.56 m here)
+  const auto field = basintwin::sim::make_wave_field(spec);
+  ASSERT_TRUE(field);
+  const std::size_t n = 8001;
+  const auto centre = field->paddle_stroke_series(0.0, 0.005, n);
+  const auto mine = bf::snake_stroke_series(*field, 0.5 * spec.basin.width, 0.0, 0.005, n);
+  double largest = 0.0, worst = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    largest = std::max(largest, std::abs(centre[i]));
+    worst = std::max(worst, std::abs(centre[i] - mine[i]));
+  }
+  EXPECT_GT(largest, 0.1);
+  EXPECT_LT(worst, 1e-12) << "largest " << largest;
+  const bf::TankInput in = bf::tank_input(spec);
+  EXPECT_EQ(in.dimensions, 3);
+  EXPECT_DOUBLE_EQ(in.width, 30.0);
+  ASSERT_EQ(in.segment_strokes.size(), static_cast<std::size_t>(bf::tank_y_cells(in)) + 1);
+  // The side wall's segment is not the centre's (20 degrees of spreading).
+  double diff = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    diff = std::max(diff, std::abs(in.segment_strokes[0][i] - in.stroke[i]));
+  EXPECT_GT(diff, 0.02);
+  // Every segment starts from rest too.
+  for (const auto& x : in.segment_strokes) EXPECT_EQ(x.front(), 0.0);
+  EXPECT_NO_THROW(bf::generate_tank(in));
 }

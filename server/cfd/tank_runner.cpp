@@ -109,6 +109,7 @@ void kill_all(pid_t group, const fs::path& dir) {
 struct Program {
   std::string name;               // log.<name>
   std::vector<std::string> argv;  // argv[0] looked up in PATH
+  std::string subdir;             // working directory within the tank (empty: the tank's own)
 };
 
 class Runner {
@@ -137,7 +138,7 @@ class Runner {
     std::vector<char*> envp;
     for (const auto& e : env_) envp.push_back(const_cast<char*>(e.c_str()));
     envp.push_back(nullptr);
-    const std::string dir = dir_.string();
+    const std::string dir = (program.subdir.empty() ? dir_ : dir_ / program.subdir).string();
     const std::string log_path = log.string();
     const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
@@ -285,9 +286,15 @@ int slurm_tasks_from_environment() {
 
 std::string tank_description(const cases::CaseSpec& spec) {
   const auto& s = spec.solver;
-  return "OpenFOAM v1912 interIsoFoam, " +
+  return "OpenFOAM v1912 interIsoFoam, " + std::string(s.dimensions == 3 ? "3D, " : "") +
          std::string(s.flap == "emulated" ? "emulated flap (fallback)" : "moving flap") + ", " +
          s.mesh + ", " + std::to_string(s.ranks) + (s.ranks == 1 ? " rank" : " ranks");
+}
+
+std::string tank_cells_text(const tank::TankLayout& layout) {
+  std::string s = std::to_string(layout.x.total_cells()) + " x ";
+  if (layout.dimensions == 3) s += std::to_string(layout.ny) + " x ";
+  return s + std::to_string(layout.z.total_cells());
 }
 
 RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
@@ -301,22 +308,25 @@ RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
   write_files(t, dir);
   const std::string who = context.run_id > 0 ? "run " + std::to_string(context.run_id) : "tank";
   log_line("cfd", who + ": " + tank_description(spec) + ", " + std::to_string(t.layout.cells) +
-                      " cells (" + std::to_string(t.layout.x.total_cells()) + " x " +
-                      std::to_string(t.layout.z.total_cells()) + "), in " + dir.string());
+                      " cells (" + tank_cells_text(t.layout) + "), in " + dir.string());
 
   Runner runner(spec, context, options, dir);
   const auto started = std::chrono::steady_clock::now();
   try {
-    runner.run({"blockMesh", {"blockMesh"}}, false);
-    runner.run({"topoSet", {"topoSet"}}, false);
-    runner.run({"setFields", {"setFields"}}, false);
-    if (spec.solver.ranks > 1) runner.run({"decomposePar", {"decomposePar", "-force"}}, false);
-    const auto solver =
+    runner.run({"blockMesh", {"blockMesh"}, ""}, false);
+    runner.run({"topoSet", {"topoSet"}, ""}, false);
+    runner.run({"setFields", {"setFields"}, ""}, false);
+    if (spec.solver.ranks > 1) runner.run({"decomposePar", {"decomposePar", "-force"}, ""}, false);
+    auto solver =
         solver_command(spec.solver.ranks, slurm_tasks_from_environment(), ::geteuid() == 0);
+    // The 3D moving flap in parallel runs from a subdirectory (TankLayout::solver_subdir).
+    if (!t.layout.solver_subdir.empty()) solver.insert(solver.end(), {"-case", dir.string()});
     std::string command;
     for (const auto& a : solver) command += (command.empty() ? "" : " ") + a;
-    log_line("cfd", who + ": " + command);
-    runner.run({"interIsoFoam", solver}, true);
+    log_line("cfd",
+             who + ": " + command +
+                 (t.layout.solver_subdir.empty() ? "" : " (in " + t.layout.solver_subdir + ")"));
+    runner.run({"interIsoFoam", solver, t.layout.solver_subdir}, true);
   } catch (const Cancelled&) {
     fs::remove_all(dir, ec);
     throw;
@@ -336,9 +346,8 @@ RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
       zones[zone] = tank::parse_volfieldvalue(read_text(p), p.string());
     }
     for (const auto& g : t.layout.gauges) {
-      out.channels.push_back(Channel{"eta." + g.name, 0.0, dt,
-                                     tank::gauge_elevation(t.layout, g, zones.at(g.left_zone),
-                                                           zones.at(g.right_zone), 0.0, dt, n)});
+      out.channels.push_back(
+          Channel{"eta." + g.name, 0.0, dt, tank::gauge_elevation(t.layout, g, zones, 0.0, dt, n)});
     }
   } catch (const std::invalid_argument& e) {
     runner.fail(std::string("its gauge output cannot be read: ") + e.what());

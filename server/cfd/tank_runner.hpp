@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/cases/case_spec.hpp"
+#include "engine/cfd/tank.hpp"
 #include "server/core/interfaces.hpp"
 
 namespace basintwin::server::cfd {
@@ -48,7 +49,9 @@ RunOutput run_tank(const cases::CaseSpec& spec, const RunContext& context,
                    const TankRunOptions& options = {});
 
 // "OpenFOAM v1912 interIsoFoam, moving flap, M40H4, 2 ranks": what the server's log says
-// of a tank run (the emulated flap says "(fallback)").
+// of a tank run (the emulated flap says "(fallback)", a 3D tank "3D, ").
 std::string tank_description(const cases::CaseSpec& spec);
+// The mesh's cells per direction: "87 x 36" (x by z), in 3D "23 x 19 x 20" (x by y by z).
+std::string tank_cells_text(const basintwin::cfd::TankLayout& layout);
 
 }  // namespace basintwin::server::cfd

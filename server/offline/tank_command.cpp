@@ -26,6 +26,10 @@ struct TankOptions {
   std::optional<std::string> mesh;
   std::optional<int> ranks;
   std::optional<std::string> flap;
+  std::optional<int> dimensions;
+  std::optional<double> aspect;
+  std::optional<double> focus_time;
+  std::optional<std::string> gauges;
   std::string out;
   std::string csv;
 };
@@ -47,6 +51,16 @@ cases::CaseSpec resolve(const TankOptions& o, const cases::Catalog& catalog) {
   if (o.mesh) spec.solver.mesh = *o.mesh;
   if (o.ranks) spec.solver.ranks = *o.ranks;
   if (o.flap) spec.solver.flap = *o.flap;
+  if (o.dimensions) spec.solver.dimensions = *o.dimensions;
+  if (o.aspect) spec.solver.aspect = *o.aspect;
+  if (o.focus_time) spec.wave.focus_time = *o.focus_time;
+  if (o.gauges) {
+    spec.gauges.clear();
+    std::stringstream list(*o.gauges);
+    for (std::string g; std::getline(list, g, ',');) {
+      if (!g.empty()) spec.gauges.push_back(g);
+    }
+  }
   if (spec.solver.kind != cases::SolverKind::kOpenFoam) {
     throw std::runtime_error(o.spec_file +
                              ": solver.kind is \"engine\"; the tank needs \"openfoam\"");
@@ -70,6 +84,8 @@ void register_tank_command(CLI::App& app) {
       "  basintwin-server tank --case F14 --mesh M150H4 --ranks 2 --out F14-tank\n"
       "      (then: cd F14-tank && WM_PROJECT_DIR=/usr/share/openfoam ./run-tank.sh)\n"
       "  basintwin-server tank --case F14 --duration 40 --mesh M75H4 --out work --csv F14.csv\n"
+      "  basintwin-server tank --case F14s --dimensions 3 --mesh M10H2 --aspect 2 \\\n"
+      "      --gauges WG9,WG4 --out F14s-3d\n"
       "--case takes a catalogue case without its floater, in the tank; --spec a case file with\n"
       "\"solver\": {\"kind\": \"openfoam\", ...}. With --csv the tank runs here (OpenFOAM v1912 "
       "on\n"
@@ -82,6 +98,13 @@ void register_tank_command(CLI::App& app) {
   cmd->add_option("--mesh", o->mesh, "Resolution M<c>H<v>, overriding the case's");
   cmd->add_option("--ranks", o->ranks, "MPI ranks, overriding the case's");
   cmd->add_option("--flap", o->flap, "moving or emulated, overriding the case's");
+  cmd->add_option("--dimensions", o->dimensions,
+                  "2 (a flume) or 3 (the basin's width: spread seas), overriding the case's");
+  cmd->add_option("--aspect", o->aspect, "3D: the cells' dy / dx (1..32), overriding the case's");
+  cmd->add_option("--focus-time", o->focus_time,
+                  "Focus time of a focused group [s], overriding the case's (a short window)");
+  cmd->add_option("--gauges", o->gauges,
+                  "Comma-separated gauges to record (e.g. WG9,WG4), overriding the case's");
   cmd->add_option("--out", o->out, "Directory of the case (created)")->required();
   cmd->add_option("--csv", o->csv, "Run the tank here and write its channels to this CSV");
   cmd->callback([o, case_opt, spec_opt] {
@@ -102,9 +125,11 @@ void register_tank_command(CLI::App& app) {
         }
       }
       std::cerr << "tank: " << spec.name << " (" << cfd::tank_description(spec)
-                << "): " << tank.layout.cells << " cells (" << tank.layout.x.total_cells() << " x "
-                << tank.layout.z.total_cells() << ", dx " << tank.layout.dx << " m, dz "
-                << tank.layout.dz << " m) -> " << o->out << "/run-tank.sh\n";
+                << "): " << tank.layout.cells << " cells (" << cfd::tank_cells_text(tank.layout)
+                << ", dx " << tank.layout.dx << " m, "
+                << (tank.layout.dimensions == 3 ? "dy " + std::to_string(tank.layout.dy) + " m, "
+                                                : std::string())
+                << "dz " << tank.layout.dz << " m) -> " << o->out << "/run-tank.sh\n";
       return;
     }
     RunContext context;

@@ -289,7 +289,7 @@ TEST(CfdTankFiles, TheEmulatedFlapRunsAndMakesWaves) {
   const auto& g = tank.layout.gauges;
   const auto wg8 = std::find_if(g.begin(), g.end(), [](const auto& c) { return c.name == "WG8"; });
   ASSERT_NE(wg8, g.end());
-  std::ifstream in(dir.path() / "postProcessing" / wg8->left_zone / "0" / "volFieldValue.dat");
+  std::ifstream in(dir.path() / "postProcessing" / wg8->zones.front() / "0" / "volFieldValue.dat");
   std::stringstream text;
   text << in.rdbuf();
   const auto h = basintwin::cfd::parse_volfieldvalue(text.str(), "WG8");

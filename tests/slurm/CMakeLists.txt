@@ -24,7 +24,11 @@ if(TARGET slurm_executor_test)
   add_dependencies(slurm_executor_test basintwin-server basintwin)
   # The tank run of ranks tasks (OpenFOAM, docs/cfd.md) on its own: minutes on a loaded machine.
   basintwin_add_test_variant(slurm_tank TEST slurm_executor LABEL slurm TIMEOUT 900
-    ARGS --gtest_filter=*TankRun*)
+    ARGS --gtest_filter=*TankRunIsOneJob*)
   set_tests_properties(slurm_tank PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
+  # The coarse 3D tank of the spread F14s (10 s, 2 ranks; issue 17's acceptance).
+  basintwin_add_test_variant(slurm_tank3d TEST slurm_executor LABEL slurm TIMEOUT 900
+    ARGS --gtest_filter=*TankRun3d*)
+  set_tests_properties(slurm_tank3d PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
 endif()
 basintwin_slurm_test(slurm_backend DEPS basintwin::server_slurm basintwin::server_storage)

@@ -109,6 +109,26 @@ json tank_spec(double duration, int ranks) {
   });
 }
 
+// The spread F14s in the 3D tank (docs/cfd.md, "The 3D tank"), wave-only, on the coarse 3D mesh
+// (M10H2, aspect 2: 24 x 19 x 18 = 8,208 cells), the moving snake flap, focused at the end of
+// a short run; gauges WG9 and WG4, which share x = 6.98 m and lie 3.8 and 2.2 m to either side
+// of the focus's y (a 2D flume would give them one record).
+json tank3d_spec(double duration, int ranks) {
+  return catalogue_spec("F14s", [&](json& s) {
+    s.erase("floater");
+    s.erase("initial_offset");
+    s["name"] = "F14s3dtank";
+    s["duration"] = duration;
+    s["wave"]["focus_time"] = duration;
+    s["solver"] = {{"kind", "openfoam"},
+                   {"mesh", "M10H2"},
+                   {"dimensions", 3},
+                   {"aspect", 2},
+                   {"ranks", ranks}};
+    s["gauges"] = {"WG9", "WG4"};
+  });
+}
+
 // The columns of a CSV with a header line.
 std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path& file) {
   std::ifstream in(file);
@@ -582,6 +602,66 @@ TEST_F(SlurmExecutorTest, TankRunIsOneJobOfItsRanks) {
             std::string::npos)
       << failed.dump();
   EXPECT_TRUE(jobs_of_run(too_many, data_dir()).empty());
+}
+
+// The acceptance for the 3D tank: a coarse 3D F14s run through Slurm with 2 ranks (a
+// short window) is one job of 2 tasks whose worker runs the 3D tank's solver with mpirun on the
+// job's allocation, and its channels come back as any run's. 10 s to the group's focus on the
+// coarse 3D mesh: 20 s of CPU per rank-pair here (5.1 us per cell-step serial, docs/cfd.md);
+// its wall time on a loaded machine is in docs/testing.md.
+TEST_F(SlurmExecutorTest, TankRun3dSpreadSeaIsOneJobOfTwoRanks) {
+  ASSERT_TRUE(std::filesystem::exists("/usr/bin/interIsoFoam"))
+      << "OpenFOAM is not installed (scripts/dev installs the Debian package openfoam)";
+  ASSERT_GE(node_cpus(), 2) << "the 2-rank tank needs a node of 2 CPUs";
+  start();
+  constexpr double kDuration = 10.0;
+  const json spec = tank3d_spec(kDuration, 2);
+  const auto id = submit(spec).at(0);
+  const json run = wait_run(id, finished, 600s);
+  ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
+  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+  ASSERT_EQ(jobs.size(), 1u) << "one job per run";
+  EXPECT_EQ(jobs[0].state, "COMPLETED");
+  const auto job = testing::run_process("/usr/bin/scontrol", {"show", "job", "-o", jobs[0].job_id});
+  EXPECT_NE(job.out.find(" NumTasks=2 "), std::string::npos) << job.out;
+  const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
+  // The worker ran the 3D tank (its log line names it and the mesh's three directions).
+  EXPECT_NE(out.find("3D, moving flap, M10H2, 2 ranks"), std::string::npos) << out;
+  EXPECT_NE(out.find("(24 x 19 x 18)"), std::string::npos) << out;
+  const auto solver = out.find("mpirun -np 2");
+  ASSERT_NE(solver, std::string::npos) << out;
+  const std::string line = out.substr(solver, out.find('\n', solver) - solver);
+  EXPECT_EQ(line.find("--oversubscribe"), std::string::npos)
+      << "the solver takes the job's allocation: " << line;
+
+  const auto series = temp_path() / "tank3d.csv";
+  cli({"series", std::to_string(id), "--out", series.string()});
+  const auto columns = read_csv(series);
+  for (const char* c : {"eta.WG9", "eta.WG4", "paddle.stroke"})
+    ASSERT_EQ(columns.count(c), 1u) << c;
+  const auto& wg9 = columns.at("eta.WG9");
+  const auto& wg4 = columns.at("eta.WG4");
+  const double rate = spec.value("output_rate_hz", 0.0);
+  ASSERT_GT(rate, 0.0) << spec.dump();
+  EXPECT_EQ(wg9.size(), static_cast<std::size_t>(std::lround(kDuration * rate)) + 1);
+  double max9 = 0.0, max4 = 0.0, apart = 0.0, max_stroke = 0.0;
+  for (std::size_t i = 0; i < wg9.size() && i < wg4.size(); ++i) {
+    max9 = std::max(max9, std::abs(wg9[i]));
+    max4 = std::max(max4, std::abs(wg4[i]));
+    apart = std::max(apart, std::abs(wg9[i] - wg4[i]));
+  }
+  for (double v : columns.at("paddle.stroke")) max_stroke = std::max(max_stroke, std::abs(v));
+  // The snake moves and the group reaches both gauges: the engine's crest near the focus is
+  // 0.26 m and this coarse mesh's lower (0.13-0.14 m in the columns next to WG4 measured
+  // serially); a tank that blew up, stayed still or read its gauges wrongly is far off. The two
+  // gauges at one x but different y read different records (3.8 and 2.2 m off the focus's y:
+  // 0.10 against 0.13 m at their largest here), which a 2D flume cannot.
+  EXPECT_GT(max_stroke, 0.05);
+  EXPECT_GT(max9, 0.03);
+  EXPECT_LT(max9, 0.4);
+  EXPECT_GT(max4, 0.03);
+  EXPECT_LT(max4, 0.4);
+  EXPECT_GT(apart, 0.01);
 }
 
 }  // namespace
