@@ -26,9 +26,12 @@ if(TARGET slurm_executor_test)
   basintwin_add_test_variant(slurm_tank TEST slurm_executor LABEL slurm TIMEOUT 900
     ARGS --gtest_filter=*TankRunIsOneJob*)
   set_tests_properties(slurm_tank PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
-  # The coarse 3D tank of the spread F14s (10 s, 2 ranks; issue 17's acceptance).
+  # The coarse 3D tank of the spread F14s (10 s, 2 ranks; issue 17's acceptance): about 4
+  # minutes on this loaded 2-core machine, so under soak too (the default run skips it;
+  # `ctest -L soak` or `-R slurm_tank3d` runs it, the fixture coming along).
   basintwin_add_test_variant(slurm_tank3d TEST slurm_executor LABEL slurm TIMEOUT 900
     ARGS --gtest_filter=*TankRun3d*)
-  set_tests_properties(slurm_tank3d PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm)
+  set_tests_properties(slurm_tank3d PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm
+    LABELS "slurm;soak")
 endif()
 basintwin_slurm_test(slurm_backend DEPS basintwin::server_slurm basintwin::server_storage)

@@ -110,9 +110,9 @@ json tank_spec(double duration, int ranks) {
 }
 
 // The spread F14s in the 3D tank (docs/cfd.md, "The 3D tank"), wave-only, on the coarse 3D mesh
-// (M10H2, aspect 2: 24 x 19 x 18 = 8,208 cells), the moving snake flap, focused at the end of
-// a short run; gauges WG9 and WG4, which share x = 6.98 m and lie 3.8 and 2.2 m to either side
-// of the focus's y (a 2D flume would give them one record).
+// (M10H2 with the default aspect 4: 24 x 10 x 18 = 4,320 cells, dy 3 m), the moving snake
+// flap, focused at the end of a short run; gauges WG9 and WG4, which share x = 6.98 m and lie
+// 3.8 and 2.2 m to either side of the focus's y (a 2D flume would give them one record).
 json tank3d_spec(double duration, int ranks) {
   return catalogue_spec("F14s", [&](json& s) {
     s.erase("floater");
@@ -120,11 +120,7 @@ json tank3d_spec(double duration, int ranks) {
     s["name"] = "F14s3dtank";
     s["duration"] = duration;
     s["wave"]["focus_time"] = duration;
-    s["solver"] = {{"kind", "openfoam"},
-                   {"mesh", "M10H2"},
-                   {"dimensions", 3},
-                   {"aspect", 2},
-                   {"ranks", ranks}};
+    s["solver"] = {{"kind", "openfoam"}, {"mesh", "M10H2"}, {"dimensions", 3}, {"ranks", ranks}};
     s["gauges"] = {"WG9", "WG4"};
   });
 }
@@ -607,8 +603,8 @@ TEST_F(SlurmExecutorTest, TankRunIsOneJobOfItsRanks) {
 // The acceptance for the 3D tank: a coarse 3D F14s run through Slurm with 2 ranks (a
 // short window) is one job of 2 tasks whose worker runs the 3D tank's solver with mpirun on the
 // job's allocation, and its channels come back as any run's. 10 s to the group's focus on the
-// coarse 3D mesh: 20 s of CPU per rank-pair here (5.1 us per cell-step serial, docs/cfd.md);
-// its wall time on a loaded machine is in docs/testing.md.
+// coarse 3D mesh: about 10 s of CPU serially (4.9-5.3 us per cell-step, docs/cfd.md); its
+// wall time on this loaded machine is in docs/slurm.md.
 TEST_F(SlurmExecutorTest, TankRun3dSpreadSeaIsOneJobOfTwoRanks) {
   ASSERT_TRUE(std::filesystem::exists("/usr/bin/interIsoFoam"))
       << "OpenFOAM is not installed (scripts/dev installs the Debian package openfoam)";
@@ -627,7 +623,9 @@ TEST_F(SlurmExecutorTest, TankRun3dSpreadSeaIsOneJobOfTwoRanks) {
   const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
   // The worker ran the 3D tank (its log line names it and the mesh's three directions).
   EXPECT_NE(out.find("3D, moving flap, M10H2, 2 ranks"), std::string::npos) << out;
-  EXPECT_NE(out.find("(24 x 19 x 18)"), std::string::npos) << out;
+  EXPECT_NE(out.find("(24 x 10 x 18)"), std::string::npos) << out;
+  // The parallel 3D moving flap's solver runs from processor0 (docs/cfd.md, "The 3D tank").
+  EXPECT_NE(out.find("(in processor0)"), std::string::npos) << out;
   const auto solver = out.find("mpirun -np 2");
   ASSERT_NE(solver, std::string::npos) << out;
   const std::string line = out.substr(solver, out.find('\n', solver) - solver);
@@ -652,10 +650,10 @@ TEST_F(SlurmExecutorTest, TankRun3dSpreadSeaIsOneJobOfTwoRanks) {
   }
   for (double v : columns.at("paddle.stroke")) max_stroke = std::max(max_stroke, std::abs(v));
   // The snake moves and the group reaches both gauges: the engine's crest near the focus is
-  // 0.26 m and this coarse mesh's lower (0.13-0.14 m in the columns next to WG4 measured
-  // serially); a tank that blew up, stayed still or read its gauges wrongly is far off. The two
-  // gauges at one x but different y read different records (3.8 and 2.2 m off the focus's y:
-  // 0.10 against 0.13 m at their largest here), which a 2D flume cannot.
+  // 0.26 m and this coarse mesh's lower (0.13-0.14 m in the columns next to WG4 at aspect 2,
+  // measured serially); a tank that blew up, stayed still or read its gauges wrongly is far
+  // off. The two gauges at one x but different y read different records (3.8 and 2.2 m off
+  // the focus's y: 0.10 against 0.13 m at their largest at aspect 2), which a 2D flume cannot.
   EXPECT_GT(max_stroke, 0.05);
   EXPECT_GT(max9, 0.03);
   EXPECT_LT(max9, 0.4);
