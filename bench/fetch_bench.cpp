@@ -1,19 +1,26 @@
 // Fetching a stored run (issue 20): a 30-channel, 12,001-sample record (60 s at 200 Hz,
 // 2.9 MB of float64), p50 / p99 / max of the whole fetch, idle and while another thread keeps
-// writing (measured pairs uploaded one after the other, each upload one write transaction
-// of 2.9 MB, each completed pair a decomposition written by the core's work pool), with the
-// store's read pool (--read-connections 2, the default) and without it (0: reads share the
-// writer's connection).
-//   core: in-process ServiceCore (SineEngine, HalfSumAnalyzer from server/core/test_doubles.hpp),
-//         run_channels + read_run_channel of each channel, as the gRPC and HTTP handlers call it;
+// writing, with the store's read pool of 2 connections (the default):
+//   uploads:        measured runs uploaded one after the other (single runs: each upload one
+//                   write transaction of 2.9 MB, no decomposition);
+//   decompositions: decompositions of 60 parts (5.8 MB, the shape the test bed's analyzer
+//                   stores for a 30-channel pair) written one after the other by a second
+//                   Store on the same file (the store's own write code, claim then complete,
+//                   from a second connection: the write load without the analysis);
+//   pair uploads:   pairs uploaded, each completed pair decomposed and written by the
+//                   server's own work pool (uploads and decompositions mixed).
+//   core: in-process ServiceCore (SineEngine, HalfSumAnalyzer from server/core/test_doubles.hpp):
+//         "whole" is read_whole_run_channels (every channel in one snapshot, stored bytes, as
+//         the gRPC handler reads them); "by channel" is run_channels + read_run_channel of
+//         each channel (decoded, as the HTTP gateway and the comparisons read them);
 //   gRPC: StreamSeries of every channel from the server test bed (the real serve code) on
-//         loopback, read to the end by a client thread of this process (the default chunks
-//         of 8192 samples, and a row with chunks of 65536).
+//         loopback, read to the end by a client thread of this process (default chunks, and
+//         chunks of 8192 samples, the default before 2026-12-22).
 // Idle rows also give the CPU time per fetch (this process; and the server's, from /proc).
 // Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
-// `fetch_bench FETCHES baseline` measures only the gRPC rows against the test bed in
-// $BASINTWIN_BIN_DIR started without --read-connections: an older build for comparison.
+// `fetch_bench FETCHES profile` only fetches over gRPC, idle, FETCHES times, after printing
+// the test bed's pid and pausing 2 s (attach `perf record -g -p PID` then).
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -39,6 +46,7 @@
 #include "server/core/service.hpp"
 #include "server/core/test_doubles.hpp"
 #include "server/executor/executor.hpp"
+#include "server/storage/store.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 
@@ -105,63 +113,95 @@ double process_cpu_ms(pid_t pid) {
   return ticks * 1e3 / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-// Runs fetch() `count` times idle, then `count` times while write() runs in a loop on
-// another thread; prints two table rows.
-// The idle row also gives the CPU time per fetch of this process and of the server process
-// `server` (> 0: a separate process).
-void measure(const std::string& path, int read_connections, int count,
-             const std::function<std::size_t()>& fetch, const std::function<void()>& write,
-             pid_t server = -1) {
+// A write load: its name in the table and one write (run back to back on another thread).
+struct WriteLoad {
+  std::string name;
+  std::function<void()> write;
+};
+
+// Runs fetch() `count` times idle, then `count` times while each load's write runs in a loop
+// on another thread; prints a table row for each. The idle row also gives the CPU time per
+// fetch of this process and of the server process `server` (> 0: a separate process).
+void measure(const std::string& path, int count, const std::function<std::size_t()>& fetch,
+             const std::vector<WriteLoad>& loads, pid_t server = -1) {
+  const auto timed = [&](Latencies& latencies) {
+    for (int i = 0; i < count; ++i) {
+      const auto s = Clock::now();
+      const std::size_t values = fetch();
+      latencies.ms.push_back(ms(Clock::now() - s));
+      if (values != kChannels * kSamples) {
+        std::fprintf(stderr, "fetch returned %zu values\n", values);
+        std::exit(1);
+      }
+    }
+  };
   for (int i = 0; i < 3; ++i) fetch();  // warm the page caches
   const double own_before = own_cpu_ms();
   const double server_before = server > 0 ? process_cpu_ms(server) : 0.0;
   Latencies idle;
-  for (int i = 0; i < count; ++i) {
-    const auto s = Clock::now();
-    const std::size_t values = fetch();
-    idle.ms.push_back(ms(Clock::now() - s));
-    if (values != kChannels * kSamples) {
-      std::fprintf(stderr, "fetch returned %zu values\n", values);
-      std::exit(1);
-    }
-  }
+  timed(idle);
   const double own_cpu = (own_cpu_ms() - own_before) / count;
   const double server_cpu = server > 0 ? (process_cpu_ms(server) - server_before) / count : 0.0;
-  std::atomic<bool> stop{false};
-  std::atomic<int> writes{0};
-  std::thread writer([&] {
-    while (!stop) {
-      write();
-      ++writes;
-    }
-  });
-  while (writes == 0) std::this_thread::sleep_for(1ms);  // the first write is under way
-  const int writes_before = writes;
-  Latencies busy;
-  for (int i = 0; i < count; ++i) {
-    const auto s = Clock::now();
-    const std::size_t values = fetch();
-    busy.ms.push_back(ms(Clock::now() - s));
-    if (values != kChannels * kSamples) {
-      std::fprintf(stderr, "fetch returned %zu values\n", values);
-      std::exit(1);
-    }
-  }
-  const int writes_during = writes - writes_before;
-  stop = true;
-  writer.join();
-  const std::string connections =
-      read_connections < 0 ? std::string("(baseline)") : std::to_string(read_connections);
   const std::string cpu = server > 0 ? "CPU per fetch: client " + format_ms(own_cpu) + ", server " +
                                            format_ms(server_cpu)
                                      : "CPU per fetch " + format_ms(own_cpu);
-  std::printf("| %s | %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(), connections.c_str(),
-              idle.percentile(0.5), idle.percentile(0.99), idle.percentile(1.0), cpu.c_str());
-  std::printf("| %s | %s | writing | %.1f | %.1f | %.1f | %d pair uploads |\n", path.c_str(),
-              connections.c_str(), busy.percentile(0.5), busy.percentile(0.99),
-              busy.percentile(1.0), writes_during);
+  std::printf("| %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(), idle.percentile(0.5),
+              idle.percentile(0.99), idle.percentile(1.0), cpu.c_str());
   std::fflush(stdout);
+  for (const WriteLoad& load : loads) {
+    std::atomic<bool> stop{false};
+    std::atomic<int> writes{0};
+    std::thread writer([&] {
+      while (!stop) {
+        load.write();
+        ++writes;
+      }
+    });
+    while (writes == 0) std::this_thread::sleep_for(1ms);  // the first write is done
+    const int writes_before = writes;
+    Latencies busy;
+    timed(busy);
+    const int writes_during = writes - writes_before;
+    stop = true;
+    writer.join();
+    std::printf("| %s | %s | %.1f | %.1f | %.1f | %d written during the row |\n", path.c_str(),
+                load.name.c_str(), busy.percentile(0.5), busy.percentile(0.99),
+                busy.percentile(1.0), writes_during);
+    std::fflush(stdout);
+  }
 }
+
+// Decompositions written by a second Store on `data_dir`'s file: each write a new pair
+// batch (no runs: the server never looks at it), its group claimed, then completed with 60
+// parts of 12,001 samples, as the decomposer writes a 30-channel pair's.
+class DecompositionWriter {
+ public:
+  explicit DecompositionWriter(const std::filesystem::path& data_dir) : store_(data_dir) {
+    for (int c = 0; c < kChannels; ++c) {
+      for (const char* part : {".odd", ".even"}) {
+        bs::Channel channel{channel_name(c) + part, 0.0, 0.005, std::vector<double>(kSamples)};
+        for (std::size_t i = 0; i < kSamples; ++i) channel.values[i] = sample(0.0, c, i);
+        parts_.push_back(std::move(channel));
+      }
+    }
+  }
+  void write() {
+    bs::NewBatch batch;
+    batch.kind = bs::BatchKind::kPair;
+    batch.label = "fetch-bench decomposition";
+    batch.phases_deg = {0.0, 180.0};
+    const auto created = store_.create_batch(batch, {});
+    if (!created || !store_.claim_decomposition(created->id, 0, {}, {0.0, 180.0})) {
+      std::fprintf(stderr, "cannot claim a decomposition for the write load\n");
+      std::exit(1);
+    }
+    store_.complete_decomposition(created->id, 0, parts_, "{}", "fetch-bench");
+  }
+
+ private:
+  bs::Store store_;
+  std::vector<bs::Channel> parts_;
+};
 
 bs::UploadRequest upload_request(double phase, std::optional<std::int64_t> batch) {
   bs::UploadRequest request;
@@ -178,11 +218,10 @@ bs::UploadRequest upload_request(double phase, std::optional<std::int64_t> batch
   return request;
 }
 
-void core_rows(const std::filesystem::path& dir, int read_connections, int count) {
+void core_rows(const std::filesystem::path& dir, int count) {
   bs::testing::SineEngine engine;
   bs::testing::HalfSumAnalyzer analyzer;
   bs::ServiceOptions options;
-  options.store.read_connections = read_connections;
   options.max_upload_samples = std::int64_t{1} << 26;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -194,21 +233,43 @@ void core_rows(const std::filesystem::path& dir, int read_connections, int count
   trough.batch_id = first.batch.id;
   core.upload_measured(trough);
   const std::int64_t run_id = first.run.id;
+  auto single = crest;
+  single.new_batch_kind = bs::BatchKind::kSingle;
+  DecompositionWriter decompositions(dir);
+  const std::vector<WriteLoad> loads{{"uploads", [&] { core.upload_measured(single); }},
+                                     {"decompositions", [&] { decompositions.write(); }},
+                                     {"pair uploads", [&] {
+                                        const auto a = core.upload_measured(crest);
+                                        auto b = trough;
+                                        b.batch_id = a.batch.id;
+                                        core.upload_measured(b);
+                                      }}};
   measure(
-      "core", read_connections, count,
+      "core, whole", count,
       [&] {
+        std::vector<std::unique_ptr<std::uint8_t[]>> buffers;
         std::size_t values = 0;
-        for (const auto& info : core.run_channels(run_id)) {
-          values += core.read_run_channel(run_id, info.name).values.size();
+        bs::Store::ChannelBytesSink sink;
+        sink.place = [&](const bs::ChannelInfo& stored) {
+          const auto size = static_cast<std::size_t>(stored.sample_count) * 8;
+          buffers.push_back(std::make_unique_for_overwrite<std::uint8_t[]>(size));
+          return std::span<std::uint8_t>(buffers.back().get(), size);
+        };
+        for (const auto& info : core.read_whole_run_channels(run_id, {}, sink)) {
+          values += static_cast<std::size_t>(info.sample_count);
         }
         return values;
       },
-      [&] {
-        const auto a = core.upload_measured(crest);
-        auto b = trough;
-        b.batch_id = a.batch.id;
-        core.upload_measured(b);
-      });
+      loads);
+  measure("core, by channel", count,
+          [&] {
+            std::size_t values = 0;
+            for (const auto& info : core.run_channels(run_id)) {
+              values += core.read_run_channel(run_id, info.name).values.size();
+            }
+            return values;
+          },
+          {});
 }
 
 void limit(grpc::ClientContext& c) { c.set_deadline(std::chrono::system_clock::now() + 120s); }
@@ -220,7 +281,8 @@ void check(const grpc::Status& s, const char* what) {
   }
 }
 
-v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t batch) {
+v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t batch,
+                            v1::BatchKind kind = v1::BATCH_KIND_PAIR) {
   grpc::ClientContext context;
   limit(context);
   v1::UploadResponse response;
@@ -230,7 +292,7 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
   m->set_case_name("fetch-bench");
   m->set_phase_deg(phase);
   m->set_batch_id(batch);
-  m->set_new_batch_kind(v1::BATCH_KIND_PAIR);
+  m->set_new_batch_kind(kind);
   for (int c = 0; c < kChannels; ++c) {
     auto* ch = m->add_channels();
     ch->set_name(channel_name(c));
@@ -253,50 +315,63 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
   return response;
 }
 
-// read_connections < 0: the test bed is started without --read-connections (a build from
-// before the read pool, to compare on the same machine at the same moment).
-void grpc_rows(const std::filesystem::path& dir, int read_connections, int count,
-               int chunk_samples) {
+// The gRPC rows (chunk_samples 0: the server's default). `profile`: only `count` idle
+// fetches, after printing the server's pid and pausing for a profiler to attach.
+void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, bool loads,
+               bool profile = false) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "data");
-  std::vector<std::string> args{
-      "serve",     "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
-      "--workers", "2"};
-  if (read_connections >= 0) {
-    args.insert(args.end(), {"--read-connections", std::to_string(read_connections)});
-  }
   basintwin::testing::ServerProcess server(
-      basintwin::testing::project_binary("basintwin-server-testbed"), args, dir / "server.log");
+      basintwin::testing::project_binary("basintwin-server-testbed"),
+      {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+       "--workers", "2"},
+      dir / "server.log");
   const auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
   auto stub = v1::Runs::NewStub(channel);
   const auto crest = upload30(*stub, 0, 0);
   upload30(*stub, 180, crest.batch().id());
   const std::int64_t run_id = crest.run().id();
-  // The writer has its own channel (its own connection), as a second client would.
+  const auto fetch = [&] {
+    grpc::ClientContext context;
+    limit(context);
+    v1::StreamSeriesRequest request;
+    request.set_run_id(run_id);
+    if (chunk_samples > 0) request.mutable_selection()->set_chunk_samples(chunk_samples);
+    auto reader = stub->StreamSeries(&context, request);
+    v1::SeriesChunk chunk;
+    std::size_t values = 0;
+    while (reader->Read(&chunk)) values += static_cast<std::size_t>(chunk.values_size());
+    check(reader->Finish(), "StreamSeries");
+    return values;
+  };
+  if (profile) {
+    std::fprintf(stderr, "fetch_bench: test bed pid %d; fetching in 2 s\n",
+                 static_cast<int>(server.pid()));
+    std::this_thread::sleep_for(2s);
+    const double before = process_cpu_ms(server.pid());
+    for (int i = 0; i < count; ++i) fetch();
+    std::fprintf(stderr, "fetch_bench: server CPU per fetch %.2f ms\n",
+                 (process_cpu_ms(server.pid()) - before) / count);
+    server.stop();
+    return;
+  }
+  // The writers have their own channel (their own connection), as a second client would.
   auto writer_stub =
       v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
-  measure(
-      "gRPC StreamSeries" +
-          (chunk_samples > 0 ? ", chunks of " + std::to_string(chunk_samples) : std::string()),
-      read_connections, count,
-      [&] {
-        grpc::ClientContext context;
-        limit(context);
-        v1::StreamSeriesRequest request;
-        request.set_run_id(run_id);
-        if (chunk_samples > 0) request.mutable_selection()->set_chunk_samples(chunk_samples);
-        auto reader = stub->StreamSeries(&context, request);
-        v1::SeriesChunk chunk;
-        std::size_t values = 0;
-        while (reader->Read(&chunk)) values += static_cast<std::size_t>(chunk.values_size());
-        check(reader->Finish(), "StreamSeries");
-        return values;
-      },
-      [&] {
-        const auto a = upload30(*writer_stub, 0, 0);
-        upload30(*writer_stub, 180, a.batch().id());
-      },
-      server.pid());
+  std::vector<WriteLoad> writes;
+  std::unique_ptr<DecompositionWriter> decompositions;
+  if (loads) {
+    decompositions = std::make_unique<DecompositionWriter>(dir / "data");
+    writes = {{"uploads", [&] { upload30(*writer_stub, 0, 0, v1::BATCH_KIND_SINGLE); }},
+              {"decompositions", [&] { decompositions->write(); }},
+              {"pair uploads", [&] {
+                 const auto a = upload30(*writer_stub, 0, 0);
+                 upload30(*writer_stub, 180, a.batch().id());
+               }}};
+  }
+  measure("gRPC StreamSeries" + (chunk_samples > 0 ? ", chunks of " + std::to_string(chunk_samples)
+                                                   : std::string(", default chunks")),
+          count, fetch, writes, server.pid());
   server.stop();
 }
 
@@ -316,15 +391,16 @@ int main(int argc, char** argv) {
       std::filesystem::temp_directory_path() / ("basintwin-fetch-" + std::to_string(::getpid()));
   std::printf("fetch_bench: %u cores, %d fetches per row of a %d-channel, %zu-sample run\n\n",
               std::thread::hardware_concurrency(), count, kChannels, kSamples);
-  std::printf("| path | read connections | writes | p50 [ms] | p99 [ms] | max [ms] | notes |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
-  if (argc > 2 && std::string(argv[2]) == "baseline") {
-    grpc_rows(dir / "grpc-baseline", -1, count, 0);
-  } else {
-    for (const int n : {2, 0}) core_rows(dir / ("core-" + std::to_string(n)), n, count);
-    for (const int n : {2, 0}) grpc_rows(dir / ("grpc-" + std::to_string(n)), n, count, 0);
-    grpc_rows(dir / "grpc-large", 2, count, 65536);
+  if (argc > 2 && std::string(argv[2]) == "profile") {
+    grpc_rows(dir / "grpc-profile", count, 0, false, true);
+    std::filesystem::remove_all(dir);
+    return 0;
   }
+  std::printf("| path | writes | p50 [ms] | p99 [ms] | max [ms] | notes |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  core_rows(dir / "core", count);
+  grpc_rows(dir / "grpc", count, 0, true);
+  grpc_rows(dir / "grpc-8192", count, 8192, false);
   std::filesystem::remove_all(dir);
   return 0;
 }

@@ -48,6 +48,34 @@ Channel Results::read_run_channel(std::int64_t run_id, const std::string& name,
   return read_window(run_owner(run_id), name, window, "run " + std::to_string(run_id));
 }
 
+std::vector<ChannelInfo> Results::read_whole_run_channels(std::int64_t run_id,
+                                                          const std::vector<std::string>& names,
+                                                          const Store::ChannelBytesSink& sink) {
+  return read_whole(run_owner(run_id), names, sink, "run " + std::to_string(run_id));
+}
+
+std::vector<ChannelInfo> Results::read_whole_decomposition_parts(
+    std::int64_t batch_id, int group_index, const std::vector<std::string>& names,
+    const Store::ChannelBytesSink& sink) {
+  const auto record = get_decomposition(batch_id, group_index);
+  return read_whole({ChannelOwnerKind::kDecomposition, record.id}, names, sink,
+                    "the decomposition of batch " + std::to_string(batch_id) + " group " +
+                        std::to_string(group_index));
+}
+
+std::vector<ChannelInfo> Results::read_whole(ChannelOwner owner,
+                                             const std::vector<std::string>& names,
+                                             const Store::ChannelBytesSink& sink,
+                                             const std::string& what) {
+  Store::ChannelBytesRead read = store_.read_channels_bytes(owner, names, sink);
+  if (read.missing) {
+    throw ServiceError(ErrorCode::kNotFound, "channel = '" + *read.missing + "': " + what +
+                                                 " has no such channel; it has " +
+                                                 names_or_none(read.channels));
+  }
+  return std::move(read.channels);
+}
+
 Channel Results::read_window(ChannelOwner owner, const std::string& name,
                              const ChannelWindow& window, const std::string& what) {
   if (window.decimation < 1 || window.decimation > kMaxDecimation) {

@@ -71,6 +71,20 @@ class Results {
   Channel read_decomposition_part(std::int64_t batch_id, int group_index, const std::string& name,
                                   const ChannelWindow& window = {});
 
+  // Whole channels as their stored bytes, for a stream that sends them as they are (the
+  // fetch path): the channels `names` (every channel when empty) of a SUCCEEDED run, or the
+  // parts of a decomposed group, read in one store snapshot, each one's little-endian
+  // float64 bytes copied once to where sink.place() says (Store::ChannelBytesSink),
+  // verified by hash, and handed to sink.verified one by one. The same checks and errors as
+  // read_run_channel / read_decomposition_part (NOT_FOUND naming the first missing name and listing
+  // the channels there are).
+  std::vector<ChannelInfo> read_whole_run_channels(std::int64_t run_id,
+                                                   const std::vector<std::string>& names,
+                                                   const Store::ChannelBytesSink& sink);
+  std::vector<ChannelInfo> read_whole_decomposition_parts(std::int64_t batch_id, int group_index,
+                                                          const std::vector<std::string>& names,
+                                                          const Store::ChannelBytesSink& sink);
+
   // Amplitude spectra (SeriesAnalyzer) of whole stored channels, in request order. At most
   // kMaxSpectrumBins bins per spectrum and kMaxSpectraBins in all (INVALID_ARGUMENT naming
   // max_frequency_hz or channels, with what would fit).
@@ -79,6 +93,8 @@ class Results {
  private:
   // The owner of a SUCCEEDED run's channels (the run it reuses, if any).
   ChannelOwner run_owner(std::int64_t run_id);
+  std::vector<ChannelInfo> read_whole(ChannelOwner owner, const std::vector<std::string>& names,
+                                      const Store::ChannelBytesSink& sink, const std::string& what);
   Channel read_window(ChannelOwner owner, const std::string& name, const ChannelWindow& window,
                       const std::string& what);
 

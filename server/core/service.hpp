@@ -167,6 +167,16 @@ class ServiceCore : private CoreEvents {
   DecompositionRecord decomposition_record(std::int64_t batch_id, int group_index = 0) {
     return results_.decomposition_record(batch_id, group_index);
   }
+  std::vector<ChannelInfo> read_whole_run_channels(std::int64_t run_id,
+                                                   const std::vector<std::string>& names,
+                                                   const Store::ChannelBytesSink& sink) {
+    return results_.read_whole_run_channels(run_id, names, sink);
+  }
+  std::vector<ChannelInfo> read_whole_decomposition_parts(std::int64_t batch_id, int group_index,
+                                                          const std::vector<std::string>& names,
+                                                          const Store::ChannelBytesSink& sink) {
+    return results_.read_whole_decomposition_parts(batch_id, group_index, names, sink);
+  }
   std::vector<ChannelInfo> decomposition_parts(std::int64_t batch_id, int group_index = 0) {
     return results_.decomposition_parts(batch_id, group_index);
   }

@@ -1,23 +1,78 @@
 #include "server/grpc/runs_service.hpp"
 
+#include <bit>
 #include <boost/asio/post.hpp>
+#include <deque>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
 
 #include "server/api/convert.hpp"
+#include "server/api/series_wire.hpp"
 #include "server/grpc/auth.hpp"
 #include "server/grpc/reactors.hpp"
 #include "server/grpc/status.hpp"
 
 namespace basintwin::server {
 
+// Buffers for whole channels read from the store, given back when the last message that
+// refers to one is released, and handed out again: a fetch then writes into memory that is
+// already mapped instead of fresh pages (the allocator gives a freed 96 KiB buffer back to
+// the system, and a first touch of each page costs a fault: an eighth of a fetch's CPU).
+// Keeps at most kKeepBytes of idle buffers.
+class SampleBufferPool : public std::enable_shared_from_this<SampleBufferPool> {
+ public:
+  static constexpr std::size_t kKeepBytes = 64u << 20;
+
+  // A buffer of at least `size` bytes (not zero-filled).
+  std::shared_ptr<std::uint8_t[]> acquire(std::size_t size) {
+    // Sizes rounded up to 64 KiB, so that channels of about the same length share buffers.
+    const std::size_t capacity = std::max<std::size_t>(1, (size + 0xffff) & ~std::size_t{0xffff});
+    std::unique_ptr<std::uint8_t[]> buffer;
+    {
+      std::lock_guard lock(mutex_);
+      const auto it = idle_.find(capacity);
+      if (it != idle_.end()) {
+        buffer = std::move(it->second);
+        idle_.erase(it);
+        idle_bytes_ -= capacity;
+      }
+    }
+    if (!buffer) buffer = std::make_unique_for_overwrite<std::uint8_t[]>(capacity);
+    std::weak_ptr<SampleBufferPool> pool = weak_from_this();
+    return {buffer.release(), [pool, capacity](std::uint8_t* released) {
+              std::unique_ptr<std::uint8_t[]> owned(released);
+              if (auto alive = pool.lock()) alive->give_back(std::move(owned), capacity);
+            }};
+  }
+
+ private:
+  void give_back(std::unique_ptr<std::uint8_t[]> buffer, std::size_t capacity) {
+    std::lock_guard lock(mutex_);
+    if (idle_bytes_ + capacity > kKeepBytes) return;  // freed
+    idle_.emplace(capacity, std::move(buffer));
+    idle_bytes_ += capacity;
+  }
+
+  std::mutex mutex_;
+  std::multimap<std::size_t, std::unique_ptr<std::uint8_t[]>> idle_;
+  std::size_t idle_bytes_ = 0;
+};
+
 namespace {
 
-// Samples per streamed chunk by default: 8192 float64 = 64 KiB, far below the message size
-// limit, big enough that a 12000-sample channel takes two messages.
-constexpr int kDefaultChunkSamples = 8192;
+// Samples per streamed chunk, chosen by bytes: a message of up to 512 KiB of samples
+// (65536 float64) by default, so a 12,001-sample channel is one message. The samples are
+// not copied into the message (below), so a bigger message costs nothing more to build and
+// saves one write round per chunk; 512 KiB stays far below the message size limits (4 MiB
+// a client accepts by default).
 constexpr int kMaxChunkSamples = 65536;
+constexpr int kDefaultChunkBytes = 512 * 1024;
+constexpr int kDefaultChunkSamples = kDefaultChunkBytes / 8;
+static_assert(kDefaultChunkSamples <= kMaxChunkSamples);
 
 ChannelWindow window_of(const v1::SeriesSelection& selection) {
   ChannelWindow window;
@@ -39,51 +94,162 @@ int chunk_samples_of(const v1::SeriesSelection& selection) {
   return requested;
 }
 
-void append_chunks(const Channel& channel, int chunk_samples,
-                   std::vector<v1::SeriesChunk>& chunks) {
-  const auto total = static_cast<std::int64_t>(channel.values.size());
+// A channel's samples as little-endian float64 bytes, kept alive by `owner` for as long as
+// a message refers to them.
+struct SampleBytes {
+  std::shared_ptr<const void> owner;
+  std::span<const std::uint8_t> bytes;
+};
+
+// A windowed or decimated read (decoded by the core) as bytes: the vector itself on a
+// little-endian host, an encoded copy otherwise.
+SampleBytes bytes_of(std::vector<double> values) {
+  if constexpr (std::endian::native == std::endian::little) {
+    auto owned = std::make_shared<std::vector<double>>(std::move(values));
+    const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(owned->data()),
+                                              owned->size() * sizeof(double));
+    return {std::move(owned), bytes};
+  } else {
+    auto owned = std::make_shared<std::vector<std::uint8_t>>(encode_float64_le(values));
+    const std::span<const std::uint8_t> bytes(owned->data(), owned->size());
+    return {std::move(owned), bytes};
+  }
+}
+
+// A slice that refers to bytes of `samples` without copying them; it holds a reference to
+// their owner until gRPC releases the slice (which may be after the write completed).
+grpc::Slice referring_slice(const SampleBytes& samples, std::size_t offset, std::size_t size) {
+  auto* owner = new std::shared_ptr<const void>(samples.owner);
+  return grpc::Slice(
+      const_cast<std::uint8_t*>(samples.bytes.data() + offset), size,
+      [](void* held) { delete static_cast<std::shared_ptr<const void>*>(held); }, owner);
+}
+
+// The serialised SeriesChunks of one channel, chunk_samples samples each (one empty chunk
+// for an empty channel): a header and a trailer copied, the samples referred to.
+void append_chunks(const std::string& name, double start_time, double dt,
+                   const SampleBytes& samples, int chunk_samples,
+                   std::vector<grpc::ByteBuffer>& messages) {
+  const auto total = static_cast<std::int64_t>(samples.bytes.size() / 8);
   std::int64_t first = 0;
   do {
     const std::int64_t end = std::min<std::int64_t>(total, first + chunk_samples);
-    v1::SeriesChunk& chunk = chunks.emplace_back();
-    chunk.set_channel(channel.name);
-    chunk.set_start_time_s(channel.start_time);
-    chunk.set_dt_s(channel.dt);
-    chunk.set_first_index(first);
-    chunk.set_total_samples(total);
-    chunk.mutable_values()->Add(channel.values.begin() + first, channel.values.begin() + end);
-    chunk.set_last(end == total);
+    SeriesChunkFields fields;
+    fields.channel = name;
+    fields.start_time_s = start_time;
+    fields.dt_s = dt;
+    fields.first_index = first;
+    fields.value_count = static_cast<std::size_t>(end - first);
+    fields.last = end == total;
+    fields.total_samples = total;
+    const SeriesChunkFrame frame = series_chunk_frame(fields);
+    grpc::Slice slices[3];
+    std::size_t count = 0;
+    slices[count++] = grpc::Slice(frame.head);
+    if (end > first) {
+      slices[count++] = referring_slice(samples, static_cast<std::size_t>(first) * 8,
+                                        static_cast<std::size_t>(end - first) * 8);
+    }
+    if (!frame.tail.empty()) slices[count++] = grpc::Slice(frame.tail);
+    messages.emplace_back(slices, count);
     first = end;
   } while (first < total);
 }
 
-// Writes prepared chunks one after the other, then finishes.
-class ChunkWriter final : public grpc::ServerWriteReactor<v1::SeriesChunk> {
+// Writes messages as they are pushed (from the request pool, while the rest is still being
+// read), one write in flight at a time, and finishes once the producer closed the stream
+// with a status: after the queued messages when it is OK (the last one goes out with the
+// status), after the write in flight when it is not (the queued ones are dropped). The
+// producer and gRPC both hold it: it deletes itself once gRPC is done with it (OnDone) and
+// the producer closed it, so a push after the client left is harmless.
+class ChunkWriter final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
-  void start(std::vector<v1::SeriesChunk> chunks) {
-    chunks_ = std::move(chunks);
-    write_next();
+  // Thread-safe; starts a write at once when none is in flight.
+  void push(std::vector<grpc::ByteBuffer> messages) {
+    std::unique_lock lock(mutex_);
+    if (finished_) return;
+    for (auto& message : messages) queue_.push_back(std::move(message));
+    proceed(lock);
+  }
+  // No more pushes. The producer's last call.
+  void close(grpc::Status status) {
+    std::unique_lock lock(mutex_);
+    closed_ = std::move(status);
+    if (!closed_->ok()) queue_.clear();
+    proceed(lock);
+    release(lock);
   }
   void OnWriteDone(bool ok) override {
+    std::unique_lock lock(mutex_);
+    writing_ = false;
     if (!ok) {
-      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "the client stopped reading"));
+      queue_.clear();
+      finish(lock, grpc::Status(grpc::StatusCode::CANCELLED, "the client stopped reading"));
       return;
     }
-    write_next();
+    proceed(lock);
   }
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    std::unique_lock lock(mutex_);
+    release(lock);
+  }
 
  private:
-  void write_next() {
-    if (next_ == chunks_.size()) {
-      Finish(grpc::Status::OK);
+  // Starts the next write, or finishes, as the state allows. gRPC's calls are made without
+  // the lock held (a reaction may run on another thread at once).
+  void proceed(std::unique_lock<std::mutex>& lock) {
+    if (finished_ || writing_) return;
+    if (queue_.empty()) {
+      if (closed_) finish(lock, *closed_);
       return;
     }
-    StartWrite(&chunks_[next_++]);
+    current_ = std::move(queue_.front());
+    queue_.pop_front();
+    writing_ = true;
+    if (queue_.empty() && closed_ && closed_->ok()) {
+      finished_ = true;
+      lock.unlock();
+      StartWriteAndFinish(&current_, grpc::WriteOptions(), grpc::Status::OK);
+      lock.lock();
+      return;
+    }
+    lock.unlock();
+    StartWrite(&current_);
+    lock.lock();
   }
-  std::vector<v1::SeriesChunk> chunks_;
-  std::size_t next_ = 0;
+  void finish(std::unique_lock<std::mutex>& lock, const grpc::Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    lock.unlock();
+    Finish(status);
+    lock.lock();
+  }
+  void release(std::unique_lock<std::mutex>& lock) {
+    if (--holders_ > 0) return;
+    lock.unlock();
+    delete this;
+  }
+
+  std::mutex mutex_;
+  std::deque<grpc::ByteBuffer> queue_;
+  grpc::ByteBuffer current_;  // the message being written
+  bool writing_ = false;
+  bool finished_ = false;
+  std::optional<grpc::Status> closed_;
+  int holders_ = 2;  // the producer and gRPC
 };
+
+// The request of a raw method, parsed (INVALID_ARGUMENT when it is not one).
+template <typename Request>
+Request parse_request(const grpc::ByteBuffer& buffer) {
+  grpc::ByteBuffer copy(buffer);  // shares the slices; Deserialize consumes its argument
+  Request request;
+  if (!grpc::SerializationTraits<Request>::Deserialize(&copy, &request).ok()) {
+    throw invalid_argument("request", "unparseable bytes",
+                           "a serialised " + std::string(Request::descriptor()->full_name()));
+  }
+  return request;
+}
 
 // UploadMetadata then UploadData chunks (a PooledReader's sink), the size limit enforced as
 // they arrive; the record is stored on the request pool once the client is done.
@@ -182,6 +348,7 @@ class UploadSink {
 RunsService::RunsService(ServiceCore& core, RunsServiceOptions options)
     : core_(core),
       options_(std::move(options)),
+      buffers_(std::make_shared<SampleBufferPool>()),
       pool_(static_cast<std::size_t>(std::max(1, options_.request_threads))) {}
 
 RunsService::~RunsService() { stop(); }
@@ -313,45 +480,85 @@ grpc::ServerUnaryReactor* RunsService::ListChannels(grpc::CallbackServerContext*
   });
 }
 
-// Both series streams: on a pool thread, the selected channels (all that list_names gives
-// when the selection names none) are read with read_channel and chunked, then written.
-template <typename ListNames, typename ReadChannel>
-grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::stream_chunks(
-    grpc::CallbackServerContext* context, const v1::SeriesSelection* selection,
-    ListNames list_names, ReadChannel read_channel) {
+// Both series streams: on a pool thread, the selected channels (all when the selection names
+// none) are read and framed, then written. A whole channel (no window, no decimation) is
+// read with read_whole (every selected channel in one store snapshot, its stored bytes
+// straight into a buffer the messages refer to); a window with read_window, by name.
+template <typename Request, typename ListNames, typename ReadWhole, typename ReadWindow>
+grpc::ServerWriteReactor<grpc::ByteBuffer>* RunsService::stream_chunks(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request, ListNames list_names,
+    ReadWhole read_whole, ReadWindow read_window) {
   auto* writer = new ChunkWriter();
   if (auto refused = refuse(context)) {
-    writer->Finish(*refused);
+    writer->close(*refused);
     return writer;
   }
-  boost::asio::post(pool_, [writer, selection, list_names, read_channel] {
-    std::vector<v1::SeriesChunk> chunks;
-    const grpc::Status status = status_of([&] {
-      const int chunk_samples = chunk_samples_of(*selection);
-      std::vector<std::string> names(selection->channels().begin(), selection->channels().end());
-      if (names.empty()) {
-        for (const auto& info : list_names()) names.push_back(info.name);
-      }
-      for (const auto& name : names) {
-        append_chunks(read_channel(name, window_of(*selection)), chunk_samples, chunks);
-      }
-    });
-    if (status.ok()) {
-      writer->start(std::move(chunks));
-    } else {
-      writer->Finish(status);
+  Request parsed;
+  if (const grpc::Status status = status_of([&] { parsed = parse_request<Request>(*request); });
+      !status.ok()) {
+    writer->close(status);
+    return writer;
+  }
+  boost::asio::post(pool_, [writer, context, buffers = buffers_, parsed = std::move(parsed),
+                            list_names, read_whole, read_window] {
+    if (context->IsCancelled()) {
+      writer->close(grpc::Status::CANCELLED);
+      return;
     }
+    writer->close(status_of([&] {
+      const v1::SeriesSelection& selection = parsed.selection();
+      const int chunk_samples = chunk_samples_of(selection);
+      const std::vector<std::string> names(selection.channels().begin(),
+                                           selection.channels().end());
+      const ChannelWindow window = window_of(selection);
+      if (window.decimation == 1 && !window.start_time && !window.end_time) {
+        // Each channel's bytes go from the store into a pooled buffer and, once verified,
+        // out in messages that refer to that buffer, while the next channel is read.
+        SampleBytes current;
+        Store::ChannelBytesSink sink;
+        sink.place = [&](const ChannelInfo& info) {
+          const auto size = static_cast<std::size_t>(info.sample_count) * 8;
+          std::shared_ptr<std::uint8_t[]> buffer = buffers->acquire(size);
+          current = {buffer, std::span<const std::uint8_t>(buffer.get(), size)};
+          return std::span<std::uint8_t>(buffer.get(), size);
+        };
+        sink.verified = [&](const ChannelInfo& info) {
+          std::vector<grpc::ByteBuffer> messages;
+          append_chunks(info.name, info.start_time, info.dt, current, chunk_samples, messages);
+          current = {};
+          writer->push(std::move(messages));
+        };
+        read_whole(parsed, names, sink);
+        return;
+      }
+      std::vector<std::string> selected = names;
+      if (selected.empty()) {
+        for (const auto& info : list_names(parsed)) selected.push_back(info.name);
+      }
+      for (const auto& name : selected) {
+        Channel channel = read_window(parsed, name, window);
+        std::vector<grpc::ByteBuffer> messages;
+        append_chunks(channel.name, channel.start_time, channel.dt,
+                      bytes_of(std::move(channel.values)), chunk_samples, messages);
+        writer->push(std::move(messages));
+      }
+    }));
   });
   return writer;
 }
 
-grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamSeries(
-    grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) {
-  return stream_chunks(
-      context, &request->selection(),
-      [this, request] { return core_.run_channels(request->run_id()); },
-      [this, request](const std::string& name, const ChannelWindow& window) {
-        return core_.read_run_channel(request->run_id(), name, window);
+grpc::ServerWriteReactor<grpc::ByteBuffer>* RunsService::StreamSeries(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return stream_chunks<v1::StreamSeriesRequest>(
+      context, request,
+      [this](const v1::StreamSeriesRequest& parsed) { return core_.run_channels(parsed.run_id()); },
+      [this](const v1::StreamSeriesRequest& parsed, const std::vector<std::string>& names,
+             const Store::ChannelBytesSink& sink) {
+        return core_.read_whole_run_channels(parsed.run_id(), names, sink);
+      },
+      [this](const v1::StreamSeriesRequest& parsed, const std::string& name,
+             const ChannelWindow& window) {
+        return core_.read_run_channel(parsed.run_id(), name, window);
       });
 }
 
@@ -415,16 +622,21 @@ grpc::ServerUnaryReactor* RunsService::GetSpectra(grpc::CallbackServerContext* c
   });
 }
 
-grpc::ServerWriteReactor<v1::SeriesChunk>* RunsService::StreamDecomposition(
-    grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) {
-  return stream_chunks(
-      context, &request->selection(),
-      [this, request] {
-        return core_.decomposition_parts(request->batch_id(), request->group_index());
+grpc::ServerWriteReactor<grpc::ByteBuffer>* RunsService::StreamDecomposition(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return stream_chunks<v1::StreamDecompositionRequest>(
+      context, request,
+      [this](const v1::StreamDecompositionRequest& parsed) {
+        return core_.decomposition_parts(parsed.batch_id(), parsed.group_index());
       },
-      [this, request](const std::string& name, const ChannelWindow& window) {
-        return core_.read_decomposition_part(request->batch_id(), request->group_index(), name,
-                                             window);
+      [this](const v1::StreamDecompositionRequest& parsed, const std::vector<std::string>& names,
+             const Store::ChannelBytesSink& sink) {
+        return core_.read_whole_decomposition_parts(parsed.batch_id(), parsed.group_index(), names,
+                                                    sink);
+      },
+      [this](const v1::StreamDecompositionRequest& parsed, const std::string& name,
+             const ChannelWindow& window) {
+        return core_.read_decomposition_part(parsed.batch_id(), parsed.group_index(), name, window);
       });
 }
 

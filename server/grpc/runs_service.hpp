@@ -1,10 +1,13 @@
 // basintwin.v1.Runs over the service core, with gRPC's callback API. Handlers never block
 // a gRPC thread: each converts its request, hands the core call to a small request pool,
 // and finishes with the status from status_of() (server/grpc/status.hpp). Streams are
-// reactors fed by core subscriptions (watch) or by chunks read on the request pool.
+// reactors fed by core subscriptions (watch) or by chunks read on the request pool. The two
+// series streams are raw methods: their chunks are written as wire bytes around the stored
+// samples (server/api/series_wire.hpp), which a client reads as ordinary SeriesChunks.
 #pragma once
 
 #include <boost/asio/thread_pool.hpp>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -13,6 +16,8 @@
 
 namespace basintwin::server {
 
+class SampleBufferPool;
+
 struct RunsServiceOptions {
   // Threads that run the core calls of requests (short: database reads and writes).
   int request_threads = 2;
@@ -20,7 +25,12 @@ struct RunsServiceOptions {
   std::optional<std::string> auth_token;
 };
 
-class RunsService final : public v1::Runs::CallbackService {
+// StreamSeries and StreamDecomposition take and send serialised messages (ByteBuffer);
+// every other method is typed.
+using RunsServiceBase = v1::Runs::WithRawCallbackMethod_StreamSeries<
+    v1::Runs::WithRawCallbackMethod_StreamDecomposition<v1::Runs::CallbackService>>;
+
+class RunsService final : public RunsServiceBase {
  public:
   RunsService(ServiceCore& core, RunsServiceOptions options);
   ~RunsService() override;
@@ -61,13 +71,15 @@ class RunsService final : public v1::Runs::CallbackService {
   grpc::ServerUnaryReactor* ListChannels(grpc::CallbackServerContext* context,
                                          const v1::ListChannelsRequest* request,
                                          v1::ListChannelsResponse* response) override;
-  grpc::ServerWriteReactor<v1::SeriesChunk>* StreamSeries(
-      grpc::CallbackServerContext* context, const v1::StreamSeriesRequest* request) override;
+  // request: a serialised StreamSeriesRequest; writes serialised SeriesChunks.
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* StreamSeries(
+      grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) override;
   grpc::ServerUnaryReactor* GetDecomposition(grpc::CallbackServerContext* context,
                                              const v1::GetDecompositionRequest* request,
                                              v1::Decomposition* response) override;
-  grpc::ServerWriteReactor<v1::SeriesChunk>* StreamDecomposition(
-      grpc::CallbackServerContext* context, const v1::StreamDecompositionRequest* request) override;
+  // request: a serialised StreamDecompositionRequest; writes serialised SeriesChunks.
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* StreamDecomposition(
+      grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) override;
   grpc::ServerUnaryReactor* GetSpectra(grpc::CallbackServerContext* context,
                                        const v1::GetSpectraRequest* request,
                                        v1::SpectraResponse* response) override;
@@ -89,16 +101,19 @@ class RunsService final : public v1::Runs::CallbackService {
  private:
   template <typename Work>
   grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, Work work);
-  template <typename ListNames, typename ReadChannel>
-  grpc::ServerWriteReactor<v1::SeriesChunk>* stream_chunks(grpc::CallbackServerContext* context,
-                                                           const v1::SeriesSelection* selection,
-                                                           ListNames list_names,
-                                                           ReadChannel read_channel);
+  template <typename Request, typename ListNames, typename ReadWhole, typename ReadWindow>
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* stream_chunks(grpc::CallbackServerContext* context,
+                                                            const grpc::ByteBuffer* request,
+                                                            ListNames list_names,
+                                                            ReadWhole read_whole,
+                                                            ReadWindow read_window);
   // UNAUTHENTICATED when a token is configured and the call does not carry it.
   std::optional<grpc::Status> refuse(grpc::CallbackServerContext* context) const;
 
   ServiceCore& core_;
   RunsServiceOptions options_;
+  // Buffers of the series streams' samples, reused from fetch to fetch (runs_service.cpp).
+  std::shared_ptr<SampleBufferPool> buffers_;
   boost::asio::thread_pool pool_;
 };
 

@@ -2,7 +2,8 @@
 // connections, so a fetch completes while a write transaction is open on the writer (checked
 // on the order of events, not on timing), sees the last committed snapshot, and returns
 // exactly the stored samples (bit for bit, and the FNV-1a 64 of what it returns equals the
-// checksum recorded at write time). The control case, reads sharing the writer's connection
+// checksum recorded at write time); whole channels read as stored bytes (the fetch path) in
+// one snapshot. The control case, reads sharing the writer's connection
 // (read_connections = 0), shows the same test failing: there the read waits for the commit.
 #include <gtest/gtest.h>
 
@@ -11,6 +12,8 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -276,6 +279,102 @@ TEST_F(ReadPoolTest, ACorruptChunkIsReportedThroughThePool) {
   EXPECT_THROW(
       store.read_samples(store.find_channel({ChannelOwnerKind::kRun, id}, "heave")->id, 30, 10),
       std::runtime_error);
+}
+
+// read_channels_bytes (the fetch path): every channel or the named ones in the asked order,
+// in one snapshot during an open write, each one's bytes the little-endian encoding of the
+// stored doubles (encoded here independently of the store's codec), handed to verified()
+// one by one before the next is placed; a missing name reads nothing; a corrupt channel
+// throws after the channels before it were verified.
+std::vector<std::uint8_t> little_endian(const std::vector<double>& values) {
+  std::vector<std::uint8_t> bytes;
+  for (const double v : values) {
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    for (int b = 0; b < 8; ++b) bytes.push_back(static_cast<std::uint8_t>(bits >> (8 * b)));
+  }
+  return bytes;
+}
+
+struct BytesReader {
+  std::vector<std::vector<std::uint8_t>> buffers;
+  std::vector<std::string> events;
+  Store::ChannelBytesSink sink() {
+    return {[this](const ChannelInfo& info) {
+              events.push_back("place " + info.name);
+              buffers.emplace_back(static_cast<std::size_t>(info.sample_count) * 8, 0xAB);
+              return std::span<std::uint8_t>(buffers.back());
+            },
+            [this](const ChannelInfo& info) { events.push_back("verified " + info.name); }};
+  }
+};
+
+TEST_F(ReadPoolTest, WholeChannelsAsStoredBytesInOneSnapshot) {
+  WriteHold hold(60s);
+  StoreOptions options;
+  options.chunk_samples = 5000;  // 12,001 samples: three chunks per channel
+  options.on_channels_written = hold.hook();
+  Store store(temp_path(), options);
+  auto stored = run_channels(3, 12001);
+  stored.push_back({"empty", 0.0, 0.01, {}});
+  stored.push_back({"awkward", 0.0, 0.01, {-0.0, std::nan("7"), 1e-310, -1.0}});
+  const std::int64_t id = completed_run(store, 0, stored);
+  const ChannelOwner owner{ChannelOwnerKind::kRun, id};
+  const auto batch = store.create_batch({BatchKind::kSingle, "", {0}, 1, "{}"}, {simulated_run(1)});
+  ASSERT_TRUE(store.mark_running(batch->run_ids.at(0)));
+  hold.arm();
+  std::thread writer(
+      [&] { EXPECT_TRUE(store.complete_run(batch->run_ids.at(0), run_channels(3, 100), "")); });
+  ASSERT_TRUE(hold.wait_open(60s));
+
+  BytesReader all;
+  const auto read = store.read_channels_bytes(owner, {}, all.sink());
+  hold.record("read done");
+  hold.release();
+  writer.join();
+  EXPECT_EQ(hold.events(), (std::vector<std::string>{"write open", "read done", "write resumes"}));
+  ASSERT_FALSE(read.missing.has_value());
+  ASSERT_EQ(read.channels.size(), stored.size());
+  std::vector<std::string> expected_events;
+  for (std::size_t c = 0; c < stored.size(); ++c) {
+    EXPECT_EQ(read.channels[c].name, stored[c].name);
+    EXPECT_EQ(read.channels[c].sample_count, static_cast<std::int64_t>(stored[c].values.size()));
+    EXPECT_EQ(all.buffers[c], little_endian(stored[c].values)) << stored[c].name;
+    expected_events.push_back("place " + stored[c].name);
+    expected_events.push_back("verified " + stored[c].name);
+  }
+  EXPECT_EQ(all.events, expected_events);
+
+  BytesReader some;
+  const auto named = store.read_channels_bytes(owner, {"awkward", "ch.1"}, some.sink());
+  ASSERT_EQ(named.channels.size(), 2u);
+  EXPECT_EQ(named.channels[0].name, "awkward");
+  EXPECT_EQ(named.channels[1].name, "ch.1");
+  EXPECT_EQ(some.buffers[0], little_endian(stored[4].values));
+  EXPECT_EQ(some.buffers[1], little_endian(stored[1].values));
+
+  BytesReader none;
+  const auto missing = store.read_channels_bytes(owner, {"ch.0", "surge"}, none.sink());
+  EXPECT_EQ(missing.missing, std::optional<std::string>("surge"));
+  EXPECT_EQ(missing.channels.size(), stored.size()) << "every channel, for the message";
+  EXPECT_TRUE(none.events.empty()) << "nothing is read when a name is missing";
+
+  {
+    sqlite::Connection raw(store.database_path());
+    raw.exec(
+        "UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE chunk_index = 1 AND "
+        "channel_id = " +
+        std::to_string(read.channels[1].id));
+  }
+  BytesReader corrupt;
+  try {
+    store.read_channels_bytes(owner, {}, corrupt.sink());
+    FAIL() << "a corrupt channel was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'ch.1'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(corrupt.events,
+            (std::vector<std::string>{"place ch.0", "verified ch.0", "place ch.1"}));
 }
 
 TEST_F(ReadPoolTest, ReadConnectionsAreReadOnlyAndTheSizeIsChecked) {

@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -319,6 +320,29 @@ class Store {
   // Samples [first, first + count) of a stored channel, clipped to its length, reading only
   // the chunks they lie in.
   std::vector<double> read_samples(std::int64_t channel_id, std::int64_t first, std::int64_t count);
+  // Where whole channels' samples go when read as stored bytes (IEEE-754 float64,
+  // little-endian whatever the host: the bytes of a packed repeated double on the wire).
+  struct ChannelBytesSink {
+    // Given a channel, a span of exactly info.sample_count * 8 writable bytes for it.
+    std::function<std::span<std::uint8_t>(const ChannelInfo&)> place;
+    // Called (when set) with each channel once its bytes are in place and verified, before
+    // the next channel is read: a stream can send it while the rest is read.
+    std::function<void(const ChannelInfo&)> verified = {};
+  };
+  struct ChannelBytesRead {
+    // The channels read, in the order asked (stored order when every channel was asked).
+    std::vector<ChannelInfo> channels;
+    // A name asked that the owner has no channel of: nothing was read or placed, and
+    // `channels` holds every channel the owner has (for the caller's message).
+    std::optional<std::string> missing;
+  };
+  // Whole channels of one owner in ONE snapshot: `names` in that order (every channel, in
+  // stored order, when empty), each one's bytes copied once, from the database pages to
+  // where sink.place() says (no decoding), verified with its hash as read_channel verifies
+  // (throws std::runtime_error on a mismatch or a missing chunk: the channels before it
+  // were verified and handed to sink.verified, the others not).
+  ChannelBytesRead read_channels_bytes(ChannelOwner owner, const std::vector<std::string>& names,
+                                       const ChannelBytesSink& sink);
 
   // --- Decompositions --------------------------------------------------------------------
   // Claims the decomposition of a group (inserts it PENDING). False when it already exists,

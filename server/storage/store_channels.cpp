@@ -73,66 +73,134 @@ std::optional<ChannelInfo> Store::find_channel(ChannelOwner owner, const std::st
   });
 }
 
+namespace {
+
+// A channel row (kChannelColumns) and the fast hash it was written with (schema version 3
+// on; nullopt for older channels, verified with their FNV-1a checksum).
+struct StoredChannel {
+  ChannelInfo info;
+  std::optional<std::string> data_hash;
+};
+
+StoredChannel read_stored_channel(const Statement& row) {
+  return {read_channel_info(row), row.column_optional_text(8)};
+}
+
+// A channel's chunk rows in order (bound to its id).
+constexpr const char* kChunksSql =
+    "SELECT rowid, chunk_index FROM channel_chunks WHERE channel_id = ? ORDER BY chunk_index";
+
+// Copies the chunks of a stored channel, in order, into `bytes` (exactly sample_count * 8
+// bytes) with the incremental blob API (one copy from the database pages), and verifies
+// them with the channel's hash. `chunks` is kChunksSql prepared, `blob` a reader of
+// channel_chunks.data on the same connection; both are reused from channel to channel.
+
+void read_chunks_into(Statement& chunks, sqlite::BlobReader& blob, const StoredChannel& stored,
+                      std::span<std::uint8_t> bytes) {
+  const ChannelInfo& info = stored.info;
+  const auto corrupt = [&](const std::string& what) {
+    return std::runtime_error("channel '" + info.name + "' (id " + std::to_string(info.id) +
+                              ") is corrupt: " + what);
+  };
+  chunks.reset();
+  chunks.bind(1, info.id);
+  ChannelChecksum checksum;
+  DataHash data_hash;
+  std::int64_t expected_index = 0;
+  std::size_t filled = 0;
+  while (chunks.step()) {
+    if (chunks.column_int(1) != expected_index++) {
+      throw std::runtime_error("channel '" + info.name + "' (id " + std::to_string(info.id) +
+                               ") is missing chunk " + std::to_string(expected_index - 1));
+    }
+    const auto size = static_cast<std::size_t>(blob.open(chunks.column_int(0)));
+    if (size % 8 != 0 || size > bytes.size() - filled) {
+      throw corrupt("chunk " + std::to_string(expected_index - 1) + " has " + std::to_string(size) +
+                    " bytes, " + std::to_string(bytes.size() - filled) + " expected at most");
+    }
+    const auto part = bytes.subspan(filled, size);
+    blob.read(part, 0);
+    if (stored.data_hash) {
+      data_hash.update(part);
+    } else {
+      checksum.update(part);
+    }
+    filled += size;
+  }
+  const std::string found = stored.data_hash ? data_hash.hex() : checksum.hex();
+  const std::string& expected = stored.data_hash ? *stored.data_hash : info.checksum;
+  if (filled != bytes.size() || found != expected) {
+    throw corrupt(std::to_string(filled / 8) + " samples with " +
+                  (stored.data_hash ? "data hash " : "checksum ") + found + ", stored " +
+                  std::to_string(info.sample_count) + " with " + expected);
+  }
+}
+
+}  // namespace
+
 std::optional<Channel> Store::read_channel(ChannelOwner owner, const std::string& name) {
   return with_reader([&](sqlite::Connection& db) -> std::optional<Channel> {
     Statement select(db, std::string("SELECT ") + kChannelColumns +
                              " FROM channels WHERE owner_kind = ? AND owner_id = ? AND name = ?");
     select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id).bind(3, name);
     if (!select.step()) return std::nullopt;
-    const ChannelInfo info = read_channel_info(select);
-    // Verified with the fast hash when the channel has one (written since schema version
-    // 3), else with its FNV-1a checksum.
-    const std::optional<std::string> stored_hash = select.column_optional_text(8);
-    const auto corrupt = [&](const std::string& what) {
-      return std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
-                                ") is corrupt: " + what);
-    };
-    Channel channel{info.name, info.start_time, info.dt, {}};
+    const StoredChannel stored = read_stored_channel(select);
+    Channel channel{stored.info.name, stored.info.start_time, stored.info.dt, {}};
     // The samples go from the database pages straight into the channel's vector (one copy):
     // its bytes are the stored little-endian float64s on a little-endian host.
-    channel.values.resize(static_cast<std::size_t>(info.sample_count));
-    const std::span<std::uint8_t> bytes(reinterpret_cast<std::uint8_t*>(channel.values.data()),
-                                        channel.values.size() * sizeof(double));
-    Statement chunks(db,
-                     "SELECT rowid, chunk_index FROM channel_chunks WHERE channel_id = ? ORDER BY "
-                     "chunk_index");
-    chunks.bind(1, info.id);
-    ChannelChecksum checksum;
-    DataHash data_hash;
-    std::int64_t expected_index = 0;
-    std::size_t filled = 0;
-    {
-      sqlite::BlobReader blob(db, "channel_chunks", "data");
-      while (chunks.step()) {
-        if (chunks.column_int(1) != expected_index++) {
-          throw std::runtime_error("channel '" + name + "' (id " + std::to_string(info.id) +
-                                   ") is missing chunk " + std::to_string(expected_index - 1));
-        }
-        const auto size = static_cast<std::size_t>(blob.open(chunks.column_int(0)));
-        if (size % 8 != 0 || size > bytes.size() - filled) {
-          throw corrupt("chunk " + std::to_string(expected_index - 1) + " has " +
-                        std::to_string(size) + " bytes, " + std::to_string(bytes.size() - filled) +
-                        " expected at most");
-        }
-        const auto part = bytes.subspan(filled, size);
-        blob.read(part, 0);
-        if (stored_hash) {
-          data_hash.update(part);
-        } else {
-          checksum.update(part);
-        }
-        filled += size;
-      }
-    }
-    const std::string found = stored_hash ? data_hash.hex() : checksum.hex();
-    const std::string& expected = stored_hash ? *stored_hash : info.checksum;
-    if (filled != bytes.size() || found != expected) {
-      throw corrupt(std::to_string(filled / 8) + " samples with " +
-                    (stored_hash ? "data hash " : "checksum ") + found + ", stored " +
-                    std::to_string(info.sample_count) + " with " + expected);
-    }
+    channel.values.resize(static_cast<std::size_t>(stored.info.sample_count));
+    Statement chunks(db, kChunksSql);
+    sqlite::BlobReader blob(db, "channel_chunks", "data");
+    read_chunks_into(chunks, blob, stored,
+                     std::span<std::uint8_t>(reinterpret_cast<std::uint8_t*>(channel.values.data()),
+                                             channel.values.size() * sizeof(double)));
     to_host_order(channel.values);
     return channel;
+  });
+}
+
+Store::ChannelBytesRead Store::read_channels_bytes(ChannelOwner owner,
+                                                   const std::vector<std::string>& names,
+                                                   const ChannelBytesSink& sink) {
+  return with_reader([&](sqlite::Connection& db) {
+    ChannelBytesRead result;
+    // Every channel row of the owner (a run has tens), then the ones asked, by name.
+    Statement select(db, std::string("SELECT ") + kChannelColumns +
+                             " FROM channels WHERE owner_kind = ? AND owner_id = ? "
+                             "ORDER BY id");
+    select.bind(1, owner_kind_name(owner.kind)).bind(2, owner.id);
+    std::vector<StoredChannel> all;
+    while (select.step()) all.push_back(read_stored_channel(select));
+    std::vector<const StoredChannel*> asked;
+    if (names.empty()) {
+      for (const auto& stored : all) asked.push_back(&stored);
+    } else {
+      for (const auto& name : names) {
+        const auto it = std::find_if(all.begin(), all.end(), [&](const StoredChannel& stored) {
+          return stored.info.name == name;
+        });
+        if (it == all.end()) {
+          result.missing = name;
+          for (auto& stored : all) result.channels.push_back(std::move(stored.info));
+          return result;
+        }
+        asked.push_back(&*it);
+      }
+    }
+    Statement chunks(db, kChunksSql);
+    sqlite::BlobReader blob(db, "channel_chunks", "data");
+    for (const StoredChannel* stored : asked) {
+      const std::span<std::uint8_t> bytes = sink.place(stored->info);
+      if (bytes.size() != static_cast<std::size_t>(stored->info.sample_count) * 8) {
+        throw std::logic_error("read_channels_bytes: place() gave " + std::to_string(bytes.size()) +
+                               " bytes for channel '" + stored->info.name + "' of " +
+                               std::to_string(stored->info.sample_count) + " samples");
+      }
+      read_chunks_into(chunks, blob, *stored, bytes);
+      if (sink.verified) sink.verified(stored->info);
+      result.channels.push_back(stored->info);
+    }
+    return result;
   });
 }
 
