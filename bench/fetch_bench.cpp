@@ -19,6 +19,8 @@
 // Idle rows also give the CPU time per fetch (this process; and the server's, from /proc).
 // Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
+// `fetch_bench FETCHES grpc` gives the gRPC rows only (BASINTWIN_BIN_DIR=OTHER/bin: another
+// build's test bed, e.g. from before a change, measured with this client and these loads).
 // `fetch_bench FETCHES profile` only fetches over gRPC, idle, FETCHES times, after printing
 // the test bed's pid and pausing 2 s (attach `perf record -g -p PID` then).
 #include <grpcpp/grpcpp.h>
@@ -398,7 +400,9 @@ int main(int argc, char** argv) {
   }
   std::printf("| path | writes | p50 [ms] | p99 [ms] | max [ms] | notes |\n");
   std::printf("|---|---|---|---|---|---|\n");
-  core_rows(dir / "core", count);
+  // `fetch_bench FETCHES grpc`: the gRPC rows only (with BASINTWIN_BIN_DIR naming another
+  // build's test bed: that build's server measured with this client and these loads).
+  if (argc <= 2 || std::string(argv[2]) != "grpc") core_rows(dir / "core", count);
   grpc_rows(dir / "grpc", count, 0, true);
   grpc_rows(dir / "grpc-8192", count, 8192, false);
   std::filesystem::remove_all(dir);
