@@ -315,6 +315,19 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
   std::vector<double> last_tensions;
   if (lines) last_tensions = lines->loads(mooring_pose(start), {}).tensions;
 
+  // The Morison loads of the last recorded state: the next body step's first stage is that
+  // state in the same fluid, so it takes them from here (the same inputs, the same values).
+  struct RecordedLoads {
+    bool valid = false;
+    body::BodyState state;
+    double fluid_time = 0.0;
+    Wrench total;  // about the origin
+  } recorded;
+  auto same_state = [](const body::BodyState& a, const body::BodyState& b) {
+    return a.time == b.time && a.position == b.position &&
+           a.attitude.coeffs() == b.attitude.coeffs() && a.velocity == b.velocity &&
+           a.angular_velocity == b.angular_velocity;
+  };
   auto record = [&](const body::BodyState& s) {
     const hydro::FluidSamples& fluid = history.at(s.time, predictor);
     const body::BodyOutputs o = rigid.outputs(s, eq.pose);
@@ -322,9 +335,11 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
     for (int i = 0; i < 6; ++i) motion[i].push_back(m[i]);
     const auto t1 = Clock::now();
     const Pose p = rigid.pose(s);
-    const Wrench w = model.loads(p, rigid.twist(s), fluid, selection)
-                         .total()
-                         .about_shifted(p.attitude * bp.reference_point);
+    recorded.total = model.loads(p, rigid.twist(s), fluid, selection).total();
+    recorded.state = s;
+    recorded.fluid_time = fluid.time;
+    recorded.valid = true;
+    const Wrench w = recorded.total.about_shifted(p.attitude * bp.reference_point);
     info.timings.hydro += seconds_since(t1);
     const Vector6d v = w.vector();
     for (int i = 0; i < 6; ++i) force[i].push_back(v[i]);
@@ -363,7 +378,9 @@ RunOutput run_floater(const cases::CaseSpec& spec, const floaters::FloaterSpec& 
         const Pose p = rigid.pose(s);
         const Twist v = rigid.twist(s);
         const auto t1 = Clock::now();
-        Wrench w = model.loads(p, v, fl, selection).total();
+        Wrench w = recorded.valid && fl.time == recorded.fluid_time && same_state(s, recorded.state)
+                       ? recorded.total
+                       : model.loads(p, v, fl, selection).total();
         const auto t2 = Clock::now();
         info.timings.hydro += std::chrono::duration<double>(t2 - t1).count();
         if (lines) {
