@@ -25,6 +25,7 @@ bool cpu_has_simd_kernels() {
 // Built without the AVX2 file (not x86-64, or another compiler): the scalar paths only.
 bool cpu_has_simd_kernels() { return false; }
 void sincos_avx2(const double*, double*, double*, std::size_t) { std::abort(); }
+void exp_avx2(const double*, double*, std::size_t) { std::abort(); }
 void second_order_sums(const double*, std::size_t, const double*, const double*, double, double*) {
   std::abort();
 }

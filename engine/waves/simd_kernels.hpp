@@ -81,9 +81,15 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
                               const double* wr, const double* wi, double* pr, double* pi,
                               double* sums);
 
+// e^x for n arguments with |x| <= 700, as first_order_profiles computes it (exp_avx2: a
+// reduction by ln 2 and a Taylor polynomial of degree 13, no division; within 2 units in the
+// last place of libm in sincos_test).
+void exp_avx2(const double* x, double* y, std::size_t n);
+
 // The first-order kinematics from those sums and the depth profiles of each frequency at the
-// (stretched) depth ze <= 0: with up = e^{k ze} (xsimd::exp, within one unit in the last place
-// of libm), down = e^{-2kh} / up (= e^{-k (ze + 2 h)}, taken directly where up underflows),
+// (stretched) depth ze <= 0: with up = e^{k ze} and down = e^{-k (ze + 2 h)} by exp_avx2's
+// polynomial while both exponents are at least -700 (else up by xsimd::exp, within one unit in
+// the last place of libm, and down = e^{-2kh} / up, taken directly where up underflows),
 // cz = (up + down) depth_factor, sz = (up - down) depth_factor, and per frequency
 // gw = g / omega: out = (u_x, u_y, u_z, a_x, a_y, a_z, p) = sums over f of
 // (cz gw Σa kx cos, cz gw Σa ky cos, sz gw k Σa sin, g cz Σa kx sin, g cz Σa ky sin,

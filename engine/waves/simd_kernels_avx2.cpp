@@ -5,6 +5,8 @@
 // be picked by the linker for code that runs on other CPUs).
 #include <xsimd/xsimd.hpp>
 
+#include <cstdint>
+
 #include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/sincos.hpp"
 
@@ -55,6 +57,28 @@ inline Batch cos_poly(Batch z) {
   p = xsimd::fma(p, z, Batch(1.0 / factorial(4)));
   p = xsimd::fma(p, z, Batch(-1.0 / factorial(2)));
   return xsimd::fma(z, p, Batch(1.0));
+}
+
+// e^x for -700 <= x <= 700 without a division: x = n ln 2 + r (n the nearest integer, the
+// product n ln 2 in two parts), |r| <= ln 2 / 2, e^r by its Taylor polynomial to degree 13
+// (first omitted term (ln 2 / 2)^14 / 14! = 4e-18), times 2^n assembled in the exponent bits.
+constexpr double kInvLn2 = 1.4426950408889634;
+constexpr double kLn2Hi = 0x1.62e42fefa3800p-1;  // the high part has 12 trailing zero bits
+constexpr double kLn2Lo = 0x1.ef35793c7673p-45;
+constexpr double kExpPolyLimit = 700.0;
+inline Batch exp_poly(Batch x) {
+  using IBatch = xsimd::batch<std::int64_t, Arch>;
+  const Batch shifter(0x1.8p52);  // adding it rounds to an integer in the low mantissa bits
+  const Batch t = xsimd::fma(x, Batch(kInvLn2), shifter);
+  const Batch n = t - shifter;
+  Batch r = xsimd::fnma(n, Batch(kLn2Hi), x);
+  r = xsimd::fnma(n, Batch(kLn2Lo), r);
+  Batch p(1.0 / factorial(13));
+  for (int i = 12; i >= 1; --i) p = xsimd::fma(p, r, Batch(1.0 / factorial(i)));
+  p = xsimd::fma(p, r, Batch(1.0));
+  const IBatch e =
+      (xsimd::bitwise_cast<IBatch>(t) - xsimd::bitwise_cast<IBatch>(shifter) + IBatch(1023)) << 52;
+  return p * xsimd::bitwise_cast<Batch>(e);
 }
 
 // Four arguments with |x| <= kSincosVectorLimit (NaN and infinity give NaN).
@@ -391,6 +415,18 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
   }
 }
 
+void exp_avx2(const double* x, double* y, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    exp_poly(Batch::load_unaligned(x + i)).store_unaligned(y + i);
+  if (i < n) {
+    alignas(32) double in[kLanes] = {0.0, 0.0, 0.0, 0.0}, out[kLanes];
+    for (std::size_t j = i; j < n; ++j) in[j - i] = x[j];
+    exp_poly(Batch::load_aligned(in)).store_aligned(out);
+    for (std::size_t j = i; j < n; ++j) y[j] = out[j - i];
+  }
+}
+
 void first_order_profiles(const FrequencyProfiles& freq, const double* sums, double ze,
                           double depth, double g, double rho, double* out) {
   const std::size_t nf = freq.n_freq;
@@ -399,11 +435,19 @@ void first_order_profiles(const FrequencyProfiles& freq, const double* sums, dou
   for (std::size_t f = 0; f < nf; f += kLanes) {
     const Batch vk = Batch::load_unaligned(freq.k + f);
     const Batch factor = Batch::load_unaligned(freq.depth_factor + f);
-    // down = e^{-2kh} / up: one exponential per frequency and query (e^{-2kh} is the
-    // frequency's); directly where up underflows.
-    const Batch up = xsimd::exp(vk * vze);
-    Batch down = Batch::load_unaligned(freq.e2kh + f) / up;
-    if (xsimd::any(up < Batch(1e-290))) down = xsimd::exp(-(vk * v2h));
+    // up = e^{k ze} and down = e^{-k (ze + 2h)} by exp_poly (no division) while both arguments
+    // are within its range; else down = e^{-2kh} / up with xsimd's exp (directly where up
+    // underflows).
+    const Batch arg_up = vk * vze, arg_down = -(vk * v2h);
+    Batch up, down;
+    if (xsimd::all(xsimd::min(arg_up, arg_down) >= Batch(-kExpPolyLimit))) {
+      up = exp_poly(arg_up);
+      down = exp_poly(arg_down);
+    } else {
+      up = xsimd::exp(arg_up);
+      down = Batch::load_unaligned(freq.e2kh + f) / up;
+      if (xsimd::any(up < Batch(1e-290))) down = xsimd::exp(arg_down);
+    }
     const Batch cz = (up + down) * factor, sz = (up - down) * factor;
     const Batch gw = Batch::load_unaligned(freq.g_over_omega + f);
     const Batch czw = cz * gw;

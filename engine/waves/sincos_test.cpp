@@ -7,11 +7,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
 
+#include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/sincos.hpp"
 
 namespace {
@@ -91,3 +93,40 @@ TEST(SincosArray, ExactValuesHugeArgumentsAndNonFinite) {
 }
 
 }  // namespace
+
+// The division-free exponential of the depth profiles (simd_kernels.hpp, exp_avx2) against
+// libm's exp (correctly rounded in practice): random arguments over [-700, 700] and over the
+// profiles' range [-60, 0], small ones around 0 and the reduction's boundaries (odd multiples of
+// ln 2 / 2). Tolerance: 2 units in the last place, relative (4.5e-16); the Taylor polynomial's
+// truncation is 4e-18.
+TEST(ExpAvx2, WithinTwoUnitsInTheLastPlaceOfLibm) {
+  if (!basintwin::waves::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA";
+  std::mt19937_64 rng(20261222);
+  std::vector<double> x;
+  std::uniform_real_distribution<double> wide(-700.0, 700.0), profile(-60.0, 0.0),
+      small(-1e-3, 1e-3);
+  for (int i = 0; i < 20000; ++i) x.push_back(wide(rng));
+  for (int i = 0; i < 20000; ++i) x.push_back(profile(rng));
+  for (int i = 0; i < 2000; ++i) x.push_back(small(rng));
+  for (int j = -1000; j <= 1000; j += 7) {
+    const double b = (j + 0.5) * std::numbers::ln2;
+    for (const double d : {-1e-12, 0.0, 1e-12}) x.push_back(b + d);
+  }
+  x.push_back(0.0);
+  x.push_back(-0.0);
+  x.push_back(-700.0);
+  x.push_back(700.0);
+  std::vector<double> y(x.size());
+  basintwin::waves::detail::exp_avx2(x.data(), y.data(), x.size());
+  double worst = 0.0, worst_x = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double e = std::abs(y[i] - std::exp(x[i])) / std::exp(x[i]);
+    if (e > worst) {
+      worst = e;
+      worst_x = x[i];
+    }
+  }
+  EXPECT_LE(worst, 4.5e-16) << "at x = " << worst_x;
+  std::printf("exp_avx2: largest relative difference from libm %.3g at x = %.17g\n", worst,
+              worst_x);
+}
