@@ -16,7 +16,8 @@
 //   gRPC: StreamSeries of every channel from the server test bed (the real serve code) on
 //         loopback, read to the end by a client thread of this process (default chunks, and
 //         chunks of 8192 samples, the default before 2026-12-22).
-// Idle rows also give the CPU time per fetch (this process; and the server's, from /proc).
+// Idle rows also give the CPU time per fetch (this process; and the server's, from /proc);
+// gRPC rows the time to the first message as well.
 // Not a Google Benchmark: it prints a markdown table for bench/RESULTS.md. Run it with
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
 // `fetch_bench FETCHES grpc` gives the gRPC rows only (BASINTWIN_BIN_DIR=OTHER/bin: another
@@ -38,6 +39,7 @@
 #include <thread>
 #include <vector>
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -121,16 +123,33 @@ struct WriteLoad {
   std::function<void()> write;
 };
 
+// What a fetch returned: the samples, and for a stream the time to its first message [ms]
+// (-1 for the in-process reads).
+struct Fetched {
+  std::size_t values = 0;
+  double first_ms = -1.0;
+};
+
+std::string first_message(Latencies& first) {
+  if (first.ms.empty() || first.ms.front() < 0.0) return "";
+  char text[64];
+  std::snprintf(text, sizeof text, "; first message p50 %.1f ms, p99 %.1f ms",
+                first.percentile(0.5), first.percentile(0.99));
+  return text;
+}
+
 // Runs fetch() `count` times idle, then `count` times while each load's write runs in a loop
 // on another thread; prints a table row for each. The idle row also gives the CPU time per
 // fetch of this process and of the server process `server` (> 0: a separate process).
-void measure(const std::string& path, int count, const std::function<std::size_t()>& fetch,
+void measure(const std::string& path, int count, const std::function<Fetched()>& fetch,
              const std::vector<WriteLoad>& loads, pid_t server = -1) {
-  const auto timed = [&](Latencies& latencies) {
+  const auto timed = [&](Latencies& latencies, Latencies& first) {
     for (int i = 0; i < count; ++i) {
       const auto s = Clock::now();
-      const std::size_t values = fetch();
+      const Fetched fetched = fetch();
+      const std::size_t values = fetched.values;
       latencies.ms.push_back(ms(Clock::now() - s));
+      first.ms.push_back(fetched.first_ms);
       if (values != kChannels * kSamples) {
         std::fprintf(stderr, "fetch returned %zu values\n", values);
         std::exit(1);
@@ -141,14 +160,16 @@ void measure(const std::string& path, int count, const std::function<std::size_t
   const double own_before = own_cpu_ms();
   const double server_before = server > 0 ? process_cpu_ms(server) : 0.0;
   Latencies idle;
-  timed(idle);
+  Latencies idle_first;
+  timed(idle, idle_first);
   const double own_cpu = (own_cpu_ms() - own_before) / count;
   const double server_cpu = server > 0 ? (process_cpu_ms(server) - server_before) / count : 0.0;
   const std::string cpu = server > 0 ? "CPU per fetch: client " + format_ms(own_cpu) + ", server " +
                                            format_ms(server_cpu)
                                      : "CPU per fetch " + format_ms(own_cpu);
-  std::printf("| %s | idle | %.1f | %.1f | %.1f | %s |\n", path.c_str(), idle.percentile(0.5),
-              idle.percentile(0.99), idle.percentile(1.0), cpu.c_str());
+  std::printf("| %s | idle | %.1f | %.1f | %.1f | %s%s |\n", path.c_str(), idle.percentile(0.5),
+              idle.percentile(0.99), idle.percentile(1.0), cpu.c_str(),
+              first_message(idle_first).c_str());
   std::fflush(stdout);
   for (const WriteLoad& load : loads) {
     std::atomic<bool> stop{false};
@@ -162,13 +183,14 @@ void measure(const std::string& path, int count, const std::function<std::size_t
     while (writes == 0) std::this_thread::sleep_for(1ms);  // the first write is done
     const int writes_before = writes;
     Latencies busy;
-    timed(busy);
+    Latencies busy_first;
+    timed(busy, busy_first);
     const int writes_during = writes - writes_before;
     stop = true;
     writer.join();
-    std::printf("| %s | %s | %.1f | %.1f | %.1f | %d written during the row |\n", path.c_str(),
+    std::printf("| %s | %s | %.1f | %.1f | %.1f | %d written during the row%s |\n", path.c_str(),
                 load.name.c_str(), busy.percentile(0.5), busy.percentile(0.99),
-                busy.percentile(1.0), writes_during);
+                busy.percentile(1.0), writes_during, first_message(busy_first).c_str());
     std::fflush(stdout);
   }
 }
@@ -260,7 +282,7 @@ void core_rows(const std::filesystem::path& dir, int count) {
         for (const auto& info : core.read_whole_run_channels(run_id, {}, sink)) {
           values += static_cast<std::size_t>(info.sample_count);
         }
-        return values;
+        return Fetched{values};
       },
       loads);
   measure("core, by channel", count,
@@ -269,7 +291,7 @@ void core_rows(const std::filesystem::path& dir, int count) {
             for (const auto& info : core.run_channels(run_id)) {
               values += core.read_run_channel(run_id, info.name).values.size();
             }
-            return values;
+            return Fetched{values};
           },
           {});
 }
@@ -333,18 +355,23 @@ void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, b
   const auto crest = upload30(*stub, 0, 0);
   upload30(*stub, 180, crest.batch().id());
   const std::int64_t run_id = crest.run().id();
+  // One message object for every read of every fetch, as a streaming client keeps one.
+  v1::SeriesChunk chunk;
   const auto fetch = [&] {
+    const auto start = Clock::now();
     grpc::ClientContext context;
     limit(context);
     v1::StreamSeriesRequest request;
     request.set_run_id(run_id);
     if (chunk_samples > 0) request.mutable_selection()->set_chunk_samples(chunk_samples);
     auto reader = stub->StreamSeries(&context, request);
-    v1::SeriesChunk chunk;
-    std::size_t values = 0;
-    while (reader->Read(&chunk)) values += static_cast<std::size_t>(chunk.values_size());
+    Fetched fetched;
+    while (reader->Read(&chunk)) {
+      if (fetched.first_ms < 0.0) fetched.first_ms = ms(Clock::now() - start);
+      fetched.values += static_cast<std::size_t>(chunk.values_size());
+    }
     check(reader->Finish(), "StreamSeries");
-    return values;
+    return fetched;
   };
   if (profile) {
     std::fprintf(stderr, "fetch_bench: test bed pid %d; fetching in 2 s\n",
@@ -380,6 +407,13 @@ void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, b
 }  // namespace
 
 int main(int argc, char** argv) {
+  // This process (the client, and the in-process core rows) keeps the memory it frees instead
+  // of giving it back to the system after each fetch: otherwise gRPC's receive buffers are
+  // faulted in again on every fetch or not, depending on the allocator's history (its
+  // thresholds adapt), and the client's CPU per fetch varied from 1 to 5 ms between runs.
+  // The server (a separate process) keeps its own allocator's defaults.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   // Arguments other than a count (./scripts/dev bench passes Google Benchmark flags to every
   // bench) leave the default.
   const bool counted = argc > 1 && std::isdigit(static_cast<unsigned char>(argv[1][0])) != 0;
