@@ -158,8 +158,9 @@ void append_chunks(const std::string& name, double start_time, double dt,
 
 // Writes messages as they are pushed (from the request pool, while the rest is still being
 // read), one write in flight at a time, and finishes once the producer closed the stream
-// with a status: after the queued messages when it is OK (the last one goes out with the
-// status), after the write in flight when it is not (the queued ones are dropped). The
+// with a status, after every queued message (each was complete and verified when pushed;
+// with an OK status the last one goes out with it). A client that stopped reading drops
+// the queue. The
 // producer and gRPC both hold it: it deletes itself once gRPC is done with it (OnDone) and
 // the producer closed it, so a push after the client left is harmless.
 class ChunkWriter final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
@@ -175,7 +176,6 @@ class ChunkWriter final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   void close(grpc::Status status) {
     std::unique_lock lock(mutex_);
     closed_ = std::move(status);
-    if (!closed_->ok()) queue_.clear();
     proceed(lock);
     release(lock);
   }

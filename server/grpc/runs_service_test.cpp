@@ -4,7 +4,8 @@
 // unknown id and a missing token; an upload stream is read message by message, refused at the
 // first bad message naming the field (also in the google.rpc.BadRequest details), refused
 // when it never sent its metadata or passes the size limit, and stored on the request pool
-// otherwise. The statuses and messages are those docs/server.md documents.
+// otherwise; a series stream ends at a corrupt channel after the verified ones, and a client
+// may leave it midway. The statuses and messages are those docs/server.md documents.
 #include "server/grpc/runs_service.hpp"
 
 #include <grpcpp/grpcpp.h>
@@ -20,6 +21,7 @@
 #include "google/rpc/status.pb.h"
 #include "server/core/test_doubles.hpp"
 #include "server/executor/executor.hpp"
+#include "server/storage/sqlite.hpp"
 #include "tests/testing/temp_dir.hpp"
 
 namespace basintwin::server {
@@ -219,6 +221,78 @@ TEST_F(RunsServiceTest, AnUploadIsReadMessageByMessageThenStoredOrRefusedNamingT
   // Past the server's max_upload_samples (1000 here) as the samples arrive.
   refused({metadata(), data("eta.WG1", 600), data("eta.WG1", 600)},
           grpc::StatusCode::RESOURCE_EXHAUSTED, "", "max_upload_samples");
+}
+
+// The series stream writes each channel as soon as it is verified: a channel that fails its
+// hash after others were sent ends the stream with INTERNAL naming it, after the messages of
+// the channels before it (verified, so correct); request errors come before any message; a
+// client that cancels after the first message ends the call without harm to the next one.
+TEST_F(RunsServiceTest, TheSeriesStreamEndsAtACorruptChannelAfterTheVerifiedOnes) {
+  start();
+  UploadRequest request;
+  request.case_name = "basin-1";
+  for (const char* name : {"a", "b", "c"}) {
+    Channel channel{name, 0.0, 0.01, {}};
+    for (int i = 0; i < 300; ++i) channel.values.push_back(0.001 * i + (name[0] - 'a'));
+    request.channels.push_back(std::move(channel));
+  }
+  const std::int64_t run_id = core_->upload_measured(request).run.id;
+  const auto stream = [&](const std::vector<std::string>& names, int chunk_samples,
+                          std::vector<v1::SeriesChunk>* chunks) {
+    auto c = context();
+    v1::StreamSeriesRequest series;
+    series.set_run_id(run_id);
+    for (const auto& name : names) series.mutable_selection()->add_channels(name);
+    series.mutable_selection()->set_chunk_samples(chunk_samples);
+    auto reader = stub_->StreamSeries(c.get(), series);
+    v1::SeriesChunk chunk;
+    while (reader->Read(&chunk)) chunks->push_back(chunk);
+    return reader->Finish();
+  };
+  std::vector<v1::SeriesChunk> whole;
+  ASSERT_TRUE(stream({}, 100, &whole).ok());
+  ASSERT_EQ(whole.size(), 9u);  // 3 channels of 3 chunks
+
+  // Request errors come before any message.
+  std::vector<v1::SeriesChunk> none;
+  const grpc::Status unknown = stream({"a", "surge"}, 0, &none);
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::NOT_FOUND) << unknown.error_message();
+  EXPECT_NE(unknown.error_message().find("it has a, b, c"), std::string::npos)
+      << unknown.error_message();
+  const grpc::Status big = stream({}, 65537, &none);
+  EXPECT_EQ(big.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << big.error_message();
+  EXPECT_TRUE(none.empty());
+
+  // A client leaving after the first message: the server ends the call, the next is served.
+  {
+    auto c = context();
+    v1::StreamSeriesRequest series;
+    series.set_run_id(run_id);
+    series.mutable_selection()->set_chunk_samples(1);
+    auto reader = stub_->StreamSeries(c.get(), series);
+    v1::SeriesChunk chunk;
+    ASSERT_TRUE(reader->Read(&chunk));
+    c->TryCancel();
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  }
+
+  // Channel b's stored bytes altered: a's messages arrive (as stored), then the error.
+  {
+    sqlite::Connection raw(temp_path() / "data" / kDatabaseFileName);
+    raw.exec(
+        "UPDATE channel_chunks SET data = zeroblob(length(data)) WHERE channel_id = "
+        "(SELECT id FROM channels WHERE name = 'b')");
+  }
+  std::vector<v1::SeriesChunk> partial;
+  const grpc::Status corrupt = stream({}, 100, &partial);
+  EXPECT_EQ(corrupt.error_code(), grpc::StatusCode::INTERNAL) << corrupt.error_message();
+  EXPECT_NE(corrupt.error_message().find("'b'"), std::string::npos) << corrupt.error_message();
+  ASSERT_EQ(partial.size(), 3u);
+  for (std::size_t i = 0; i < partial.size(); ++i) {
+    EXPECT_EQ(partial[i].SerializeAsString(), whole[i].SerializeAsString()) << i;
+  }
 }
 
 }  // namespace
