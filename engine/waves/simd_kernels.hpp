@@ -36,13 +36,17 @@ class ScalarKernelsScope {
 // The AVX2 sincos of sincos_array (sincos.hpp): n arguments with |x| <= kSincosVectorLimit.
 void sincos_avx2(const double* x, double* s, double* c, std::size_t n);
 
-// Second order at one point and time from its bin amplitudes. coef holds 10 doubles per bin
-// j < n_bins: the real parts of (u, v, w, eta)_j, their imaginary parts, then the real and
-// imaginary part of phi_j. With the time factors w_j = wr_j + i wi_j and omega_j = two_pi_df
-// j: out[0..3] = sum_j Re((u, v, w, eta)_j w_j) (the values), out[4..6] = sum_j omega_j
+// Second order at one point and time from its bin amplitudes. coef holds the bins in blocks of
+// four (kSecondOrderBlock bins, n_bins rounded up, zero padding): per block the real parts of
+// (u, v, w, eta) of each of its four bins, then their imaginary parts, bin after bin (eight
+// doubles per bin), then the four bins' real parts of phi and their imaginary parts
+// (kSecondOrderBlockDoubles = 40 doubles a block). wr and wi hold the time factors of n_bins
+// rounded up to four (zero padding). With w_j = wr_j + i wi_j and omega_j = two_pi_df j:
+// out[0..3] = sum_j Re((u, v, w, eta)_j w_j) (the values), out[4..6] = sum_j omega_j
 // Im((u, v, w)_j w_j) and out[7] = sum_j omega_j Im(phi_j w_j) (the time derivatives: d/dt
 // e^{-i omega t} = -i omega e^{-i omega t}).
-inline constexpr std::size_t kSecondOrderLanes = 10;
+inline constexpr std::size_t kSecondOrderBlock = 4;
+inline constexpr std::size_t kSecondOrderBlockDoubles = 40;
 void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
                        double two_pi_df, double* out);
 

@@ -181,31 +181,38 @@ void sincos_avx2(const double* x, double* s, double* c, std::size_t n) {
 
 void second_order_sums(const double* coef, std::size_t n_bins, const double* wr, const double* wi,
                        double two_pi_df, double* out) {
-  // Two bins per iteration into separate accumulators (the sums are latency-bound otherwise).
-  Batch value0(0.0), value1(0.0), rate0(0.0), rate1(0.0);
-  double phi0 = 0.0, phi1 = 0.0;
-  auto bin = [&](std::size_t j, Batch& value, Batch& rate, double& phi) {
-    const double* cj = coef + kSecondOrderLanes * j;
+  // Two bins per step into separate accumulators (the sums are latency-bound otherwise); phi
+  // four bins at once from the block's phi lanes.
+  Batch value0(0.0), value1(0.0), rate0(0.0), rate1(0.0), phi(0.0);
+  auto bin = [&](const double* cj, std::size_t j, Batch& value, Batch& rate) {
     const Batch br = Batch::load_unaligned(cj), bi = Batch::load_unaligned(cj + 4);
     const Batch vr(wr[j]), vi(wi[j]);
     const double omega = two_pi_df * static_cast<double>(j);
     value = xsimd::fma(br, vr, xsimd::fnma(bi, vi, value));
     rate = xsimd::fma(Batch(omega), xsimd::fma(br, vi, bi * vr), rate);
-    phi += omega * (cj[8] * wi[j] + cj[9] * wr[j]);
   };
-  std::size_t j = 0;
-  for (; j + 2 <= n_bins; j += 2) {
-    bin(j, value0, rate0, phi0);
-    bin(j + 1, value1, rate1, phi1);
+  alignas(32) static constexpr double kOffsets[kLanes] = {0.0, 1.0, 2.0, 3.0};
+  const Batch lane_offset = Batch::load_aligned(kOffsets);
+  const std::size_t blocks = (n_bins + kSecondOrderBlock - 1) / kSecondOrderBlock;
+  for (std::size_t k = 0; k < blocks; ++k) {
+    const double* cb = coef + kSecondOrderBlockDoubles * k;
+    const std::size_t j = kSecondOrderBlock * k;
+    bin(cb, j, value0, rate0);
+    bin(cb + 8, j + 1, value1, rate1);
+    bin(cb + 16, j + 2, value0, rate0);
+    bin(cb + 24, j + 3, value1, rate1);
+    const Batch omega = Batch(two_pi_df) * (Batch(static_cast<double>(j)) + lane_offset);
+    const Batch pr = Batch::load_unaligned(cb + 32), pi = Batch::load_unaligned(cb + 36);
+    const Batch vr = Batch::load_unaligned(wr + j), vi = Batch::load_unaligned(wi + j);
+    phi = xsimd::fma(omega, xsimd::fma(pr, vi, pi * vr), phi);
   }
-  if (j < n_bins) bin(j, value0, rate0, phi0);
   alignas(32) double r[kLanes];
   (value0 + value1).store_unaligned(out);
   (rate0 + rate1).store_aligned(r);
   out[4] = r[0];
   out[5] = r[1];
   out[6] = r[2];
-  out[7] = phi0 + phi1;
+  out[7] = xsimd::hadd(phi);
 }
 
 void first_order_sums(const FirstOrderCells& cells, double x, double y, double t, double* sums) {

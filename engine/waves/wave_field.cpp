@@ -95,8 +95,9 @@ void WaveModelOptions::validate() const {
 struct WaveField::PointBins {
   std::vector<Complex> eta;
   std::vector<Complex> phi, u, v, w;  // potential and velocity at the point's depth
-  // With kinematics, the same amplitudes laid out for detail::second_order_sums: per bin the
-  // real parts of (u, v, w, eta), their imaginary parts, then phi's real and imaginary part.
+  // With kinematics, the same amplitudes laid out for detail::second_order_sums: in blocks of
+  // four bins, per bin the real parts of (u, v, w, eta) and their imaginary parts, then the
+  // block's real and imaginary parts of phi (zero padding).
   std::vector<double> lanes;
   bool kinematics = false;
   double z = 0.0;
@@ -719,17 +720,19 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
     }
   }
   if (kinematics) {
-    constexpr std::size_t kLanes = detail::kSecondOrderLanes;
-    bins->lanes.resize(kLanes * nb);
+    constexpr std::size_t kBlock = detail::kSecondOrderBlock;
+    const std::size_t blocks = (nb + kBlock - 1) / kBlock;
+    bins->lanes.assign(detail::kSecondOrderBlockDoubles * blocks, 0.0);
     for (std::size_t j = 0; j < nb; ++j) {
-      double* l = bins->lanes.data() + kLanes * j;
+      double* l = bins->lanes.data() + detail::kSecondOrderBlockDoubles * (j / kBlock);
+      const std::size_t i = j % kBlock;
       const Complex q[4] = {bins->u[j], bins->v[j], bins->w[j], bins->eta[j]};
-      for (int i = 0; i < 4; ++i) {
-        l[i] = q[i].real();
-        l[4 + i] = q[i].imag();
+      for (int c = 0; c < 4; ++c) {
+        l[8 * i + c] = q[c].real();
+        l[8 * i + 4 + c] = q[c].imag();
       }
-      l[8] = bins->phi[j].real();
-      l[9] = bins->phi[j].imag();
+      l[32 + i] = bins->phi[j].real();
+      l[36 + i] = bins->phi[j].imag();
     }
   }
   return bins;
@@ -963,8 +966,11 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
   const std::size_t nb = static_cast<std::size_t>(2 * max_bin_ + 1);
   if (!(tf.valid && tf.df == df_ && tf.t == t && tf.w.size() == nb)) {
     time_factors(t, &tf.w);
-    tf.wr.resize(nb);
-    tf.wi.resize(nb);
+    // Zero padding to whole blocks of detail::second_order_sums.
+    const std::size_t padded = (nb + detail::kSecondOrderBlock - 1) / detail::kSecondOrderBlock *
+                               detail::kSecondOrderBlock;
+    tf.wr.assign(padded, 0.0);
+    tf.wi.assign(padded, 0.0);
     for (std::size_t j = 0; j < nb; ++j) {
       tf.wr[j] = tf.w[j].real();
       tf.wi[j] = tf.w[j].imag();
