@@ -2,7 +2,7 @@
 """Trial (docs/cfd.md, "An overset flap: trials"): the 2D tank with the flap as an overset
 component for OpenFOAM v1912's overInterDyMFoam. Not a generator option: it did not run.
 
-    bench/cfd_overset_trial.py BASE MOVING OUT
+    bench/cfd_overset_trial.py BASE MOVING OUT [BELOW]
 
 BASE is a 2D tank written with the emulated flap and MOVING the same case with the moving
 flap (`basintwin-server tank --case F14 --mesh M150H4 --flap emulated|moving --out ...`): the
@@ -18,7 +18,9 @@ script takes BASE's mesh lines, fields and dictionaries and MOVING's flap table
 - OUT/run.sh: blockMesh, the two cuts (topoSet, subsetMesh), topoSet, setFields,
   overInterDyMFoam (MULES: the overset solver of v1912 has no isoAdvector).
 The overset interpolation is cellVolumeWeight with a fine search box (inverseDistance marked
-the whole background as holes here).
+the whole background as holes here). BELOW (default 5, trials O3 and O4) is how many cells
+the component reaches below the hinge; 2 puts its bottom on the notch's top (trial O5). O4's
+fixed step: `foamDictionary -entry adjustTimeStep -set no system/controlDict` and deltaT.
 """
 import re, sys, os, shutil
 base, mov, out = sys.argv[1], sys.argv[2], sys.argv[3]
@@ -65,7 +67,7 @@ for k in range(len(zs) - 1):
 cx0, cx1 = -(TF + W) * dx, W * dx
 CUR[0] = 1
 dzb = (zs[1] - zs[0]) / zcells[0]
-NBELOW = 5
+NBELOW = int(sys.argv[4]) if len(sys.argv) > 4 else 5  # component cells below the hinge
 zc = [(l - NBELOW * dzb, l, NBELOW, '1')] + [(zs[k], zs[k + 1], zcells[k], zgrad[k]) for k in range(1, len(zs) - 1)]
 for n, (z0, z1, nz, gz) in enumerate(zc):
     a = block(cx0, cx1, z0, z1, 2 * W + TF, nz, '1', gz, 'flapZone')
