@@ -283,6 +283,36 @@ class SlurmExecutorTest : public testing::TempDirTest {
     return j.phase == slurm::JobPhase::kWaiting || j.phase == slurm::JobPhase::kActive;
   }
 
+  // A tank run of `ranks` MPI ranks: it SUCCEEDED as one COMPLETED Slurm job of that many
+  // tasks whose worker ran the solver under mpirun on the job's own allocation (no
+  // --oversubscribe, which it needs only outside a job). Failures are reported; returns the
+  // job's output (empty when there was no single job).
+  std::string expect_tank_job(std::int64_t run_id, int ranks, std::chrono::seconds bound) {
+    const json run = wait_run(run_id, finished, bound);
+    EXPECT_EQ(run.value("state", ""), "succeeded") << run.dump();
+    const auto jobs =
+        wait_jobs(run_id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
+    if (jobs.size() != 1) {
+      ADD_FAILURE() << "run " << run_id << " has " << jobs.size() << " jobs; one job per run";
+      return "";
+    }
+    EXPECT_EQ(jobs[0].state, "COMPLETED");
+    const auto job =
+        testing::run_process("/usr/bin/scontrol", {"show", "job", "-o", jobs[0].job_id});
+    EXPECT_NE(job.out.find(" NumTasks=" + std::to_string(ranks) + " "), std::string::npos)
+        << job.out;
+    const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
+    const auto solver = out.find("mpirun -np " + std::to_string(ranks));
+    if (solver == std::string::npos) {
+      ADD_FAILURE() << "the job did not run the solver under mpirun -np " << ranks << ": " << out;
+      return out;
+    }
+    const std::string line = out.substr(solver, out.find('\n', solver) - solver);
+    EXPECT_EQ(line.find("--oversubscribe"), std::string::npos)
+        << "the solver takes the job's allocation: " << line;
+    return out;
+  }
+
   // The executor_job the store holds for each run (read from the database file).
   std::map<std::int64_t, std::string> stored_jobs(const std::vector<std::int64_t>& ids) {
     server::Store store(data_dir());
@@ -469,8 +499,15 @@ pid_t worker_pid(const std::string& address, std::int64_t run_id) {
 
 TEST_F(SlurmExecutorTest, KilledWorkerLeaseExpiresAndTheRunIsRetried) {
   start({"--lease-ttl", "3"});
-  const auto id = submit(f11_spec([](json& s) { s["duration"] = 120.0; })).at(0);
-  wait_run(id, [](const json& r) { return running(r) && r.value("progress", 0.0) > 0.05; });
+  // The worker must still be running when it is killed: 360 s of F11 on 360 frequencies (the
+  // group repeats after 363 s) take about 5 s of one core here, and progress first shows at
+  // the worker's first lease renewal (about 1 s in), so the kill lands mid-run. (120 s of F11
+  // take 0.9 s since the engine's speed-ups: the run often finished before the kill.)
+  const auto id = submit(f11_spec([](json& s) {
+                    s["duration"] = 360.0;
+                    s["wave"]["n_frequencies"] = 360;
+                  })).at(0);
+  wait_run(id, [](const json& r) { return running(r) && r.value("progress", 0.0) > 0.02; });
   const pid_t pid = worker_pid(server_->address(), id);
   ASSERT_GT(pid, 0) << "no worker process for run " << id;
   const std::string first_job = jobs_of_run(id, data_dir()).at(0).job_id;
@@ -556,19 +593,8 @@ TEST_F(SlurmExecutorTest, TankRunIsOneJobOfItsRanks) {
   constexpr double kDuration = 15.0;
   const json spec = tank_spec(kDuration, 2);
   const auto id = submit(spec).at(0);
-  const json run = wait_run(id, finished, 300s);
-  ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
-  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
-  ASSERT_EQ(jobs.size(), 1u) << "one job per run";
-  EXPECT_EQ(jobs[0].state, "COMPLETED");
-  const auto job = testing::run_process("/usr/bin/scontrol", {"show", "job", "-o", jobs[0].job_id});
-  EXPECT_NE(job.out.find(" NumTasks=2 "), std::string::npos) << job.out;
-  const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
-  const auto solver = out.find("mpirun -np 2");
-  ASSERT_NE(solver, std::string::npos) << out;
-  const std::string line = out.substr(solver, out.find('\n', solver) - solver);
-  EXPECT_EQ(line.find("--oversubscribe"), std::string::npos)
-      << "the solver takes the job's allocation: " << line;
+  const std::string out = expect_tank_job(id, 2, 300s);
+  ASSERT_FALSE(HasFailure()) << out;
 
   const auto series = temp_path() / "tank.csv";
   cli({"series", std::to_string(id), "--out", series.string()});
@@ -613,24 +639,13 @@ TEST_F(SlurmExecutorTest, TankRun3dSpreadSeaIsOneJobOfTwoRanks) {
   constexpr double kDuration = 10.0;
   const json spec = tank3d_spec(kDuration, 2);
   const auto id = submit(spec).at(0);
-  const json run = wait_run(id, finished, 600s);
-  ASSERT_EQ(run.value("state", ""), "succeeded") << run.dump();
-  const auto jobs = wait_jobs(id, [](const auto& j) { return j.size() == 1 && !job_alive(j[0]); });
-  ASSERT_EQ(jobs.size(), 1u) << "one job per run";
-  EXPECT_EQ(jobs[0].state, "COMPLETED");
-  const auto job = testing::run_process("/usr/bin/scontrol", {"show", "job", "-o", jobs[0].job_id});
-  EXPECT_NE(job.out.find(" NumTasks=2 "), std::string::npos) << job.out;
-  const std::string out = slurp(data_dir() / "logs" / ("slurm-" + jobs[0].job_id + ".out"));
+  const std::string out = expect_tank_job(id, 2, 600s);
+  ASSERT_FALSE(HasFailure()) << out;
   // The worker ran the 3D tank (its log line names it and the mesh's three directions).
   EXPECT_NE(out.find("3D, moving flap, M10H2, 2 ranks"), std::string::npos) << out;
   EXPECT_NE(out.find("(24 x 10 x 18)"), std::string::npos) << out;
   // The parallel 3D moving flap's solver runs from processor0 (docs/cfd.md, "The 3D tank").
   EXPECT_NE(out.find("(in processor0)"), std::string::npos) << out;
-  const auto solver = out.find("mpirun -np 2");
-  ASSERT_NE(solver, std::string::npos) << out;
-  const std::string line = out.substr(solver, out.find('\n', solver) - solver);
-  EXPECT_EQ(line.find("--oversubscribe"), std::string::npos)
-      << "the solver takes the job's allocation: " << line;
 
   const auto series = temp_path() / "tank3d.csv";
   cli({"series", std::to_string(id), "--out", series.string()});
