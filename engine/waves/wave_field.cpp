@@ -825,6 +825,24 @@ double WaveField::elevation(double x, double y, double t) const {
   return linear_elevation(x, y, t) + second_order_elevation(x, y, t);
 }
 
+detail::FirstOrderCells WaveField::first_order_cells() const {
+  const std::size_t cells = first_nd_ * first_nf_;
+  const double* c = first_cells_.data();
+  return {c,
+          c + cells,
+          c + 2 * cells,
+          c + 3 * cells,
+          c + 4 * cells,
+          c + 5 * cells,
+          c + 6 * cells,
+          first_nd_,
+          first_nf_,
+          first_max_[0],
+          first_max_[1],
+          first_max_[2],
+          first_max_[3]};
+}
+
 KinematicsSample WaveField::sample(const Eigen::Vector3d& p, double t) const {
   return sample_with(p, t, nullptr, nullptr);
 }
@@ -884,20 +902,7 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
     tr->t = t;
   }
   const std::size_t cells = tr->cells;
-  const double* c = first_cells_.data();
-  const detail::FirstOrderCells grid{c,
-                                     c + cells,
-                                     c + 2 * cells,
-                                     c + 3 * cells,
-                                     c + 4 * cells,
-                                     c + 5 * cells,
-                                     c + 6 * cells,
-                                     first_nd_,
-                                     first_nf_,
-                                     first_max_[0],
-                                     first_max_[1],
-                                     first_max_[2],
-                                     first_max_[3]};
+  const detail::FirstOrderCells grid = first_order_cells();
   thread_local std::vector<double> sums;
   sums.resize(detail::kFirstOrderSums * first_nf_);
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -1011,21 +1016,7 @@ KinematicsSample WaveField::sample_with(const Eigen::Vector3d& p, double t,
   if (first_kernel) {
     // The same sums with four frequencies per batch (simd_kernels.hpp).
     lane_sums.resize(detail::kFirstOrderSums * first_nf_);
-    const std::size_t cells = first_nd_ * first_nf_;
-    const double* c = first_cells_.data();
-    const detail::FirstOrderCells grid{c,
-                                       c + cells,
-                                       c + 2 * cells,
-                                       c + 3 * cells,
-                                       c + 4 * cells,
-                                       c + 5 * cells,
-                                       c + 6 * cells,
-                                       first_nd_,
-                                       first_nf_,
-                                       first_max_[0],
-                                       first_max_[1],
-                                       first_max_[2],
-                                       first_max_[3]};
+    const detail::FirstOrderCells grid = first_order_cells();
     if (first_sums == nullptr) {
       detail::first_order_sums(grid, x, y, t, lane_sums.data());
       first_sums = lane_sums.data();

@@ -22,6 +22,10 @@
 
 namespace basintwin::waves {
 
+namespace detail {
+struct FirstOrderCells;  // simd_kernels.hpp
+}  // namespace detail
+
 struct WaveModelOptions {
   // Second-order bound waves (and, in kFlap, spurious free waves). Off: linear field only.
   bool second_order = true;
@@ -163,6 +167,8 @@ class WaveField final : public WaveKinematics {
   std::vector<double> first_cells_;
   std::size_t first_nd_ = 0, first_nf_ = 0;
   double first_max_[4] = {0.0, 0.0, 0.0, 0.0};  // largest |kx|, |ky|, |phase|, omega
+  // The first-order grid above as the SIMD kernels take it.
+  detail::FirstOrderCells first_order_cells() const;
   // Per frequency (first_nf_ of them, zero in the padding): k, 1 / (1 + e^{-2kh}), e^{-2kh}
   // and g / omega, for detail::first_order_profiles.
   std::vector<double> first_k_, first_depth_factor_, first_e2kh_, first_g_over_omega_;
