@@ -24,6 +24,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -157,6 +158,22 @@ class ServerHttpTest : public testing::TempDirTest {
   std::unique_ptr<v1::Runs::Stub> grpc_stub() const {
     return v1::Runs::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(grpc_port_),
                                                  grpc::InsecureChannelCredentials()));
+  }
+  // The batch's decomposition as GetDecomposition returns it; nullopt (the status reported)
+  // when the call fails.
+  std::optional<v1::Decomposition> grpc_decomposition(const std::string& batch_id) const {
+    auto stub = grpc_stub();
+    grpc::ClientContext context;
+    set_deadline(context);
+    v1::GetDecompositionRequest request;
+    request.set_batch_id(std::stoll(batch_id));
+    v1::Decomposition decomposition;
+    const grpc::Status status = stub->GetDecomposition(&context, request, &decomposition);
+    if (!status.ok()) {
+      ADD_FAILURE() << "GetDecomposition of batch " << batch_id << ": " << status.error_message();
+      return std::nullopt;
+    }
+    return decomposition;
   }
   // The shipped basintwin-server (real engine and catalogue) with both transports.
   std::unique_ptr<testing::ServerProcess> start_shipped() {
@@ -676,13 +693,9 @@ TEST_F(ServerHttpTest, AFailedDecompositionIsReturnedWithItsError) {
       << over_http.body;
   EXPECT_TRUE(decomposition.at("parts").empty());
 
-  auto stub = grpc_stub();
-  grpc::ClientContext context;
-  set_deadline(context);
-  v1::GetDecompositionRequest request;
-  request.set_batch_id(std::stoll(batch_id));
-  v1::Decomposition over_grpc;
-  ASSERT_TRUE(stub->GetDecomposition(&context, request, &over_grpc).ok());
+  const auto fetched = grpc_decomposition(batch_id);
+  ASSERT_TRUE(fetched.has_value());
+  const v1::Decomposition& over_grpc = *fetched;
   expect_same_fields(decomposition, json::parse(to_json(over_grpc)), "failed decomposition");
   // Its parts do not exist.
   const HttpReply series = get("/api/v1/batches/" + batch_id + "/decomposition/series");
@@ -820,13 +833,9 @@ TEST_F(ServerHttpTest, TheTypedSummaryOverHttpEqualsGrpcAndTheOfflineAnalysis) {
   const HttpReply over_http = get_when_ready("/api/v1/batches/" + batch_id + "/decomposition");
   ASSERT_EQ(over_http.status, 200) << over_http.body << server->log();
 
-  auto stub = grpc_stub();
-  grpc::ClientContext context;
-  set_deadline(context);
-  v1::GetDecompositionRequest request;
-  request.set_batch_id(std::stoll(batch_id));
-  v1::Decomposition over_grpc;
-  ASSERT_TRUE(stub->GetDecomposition(&context, request, &over_grpc).ok());
+  const auto fetched = grpc_decomposition(batch_id);
+  ASSERT_TRUE(fetched.has_value());
+  const v1::Decomposition& over_grpc = *fetched;
   expect_same_fields(over_http.parsed(), json::parse(to_json(over_grpc)), "decomposition");
   const json typed_http = over_http.parsed().at("summary");
   expect_same_fields(typed_http, json::parse(to_json(over_grpc.summary())), "summary");
