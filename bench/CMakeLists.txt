@@ -23,7 +23,8 @@ basintwin_add_bench(calibration DEPS basintwin::calibration)
 # it prints a markdown table rather than Google Benchmark output.
 add_executable(server_load_bench server_load_bench.cpp)
 basintwin_target_defaults(server_load_bench)
-target_link_libraries(server_load_bench PRIVATE basintwin::proto basintwin::testing gRPC::grpc++)
+target_link_libraries(server_load_bench PRIVATE basintwin::proto basintwin::testing
+  basintwin::testing_upload gRPC::grpc++)
 set_target_properties(server_load_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(server_load_bench basintwin-server-testbed)
 
@@ -40,6 +41,6 @@ add_dependencies(workers_bench basintwin-server-testbed)
 add_executable(fetch_bench fetch_bench.cpp)
 basintwin_target_defaults(fetch_bench)
 target_link_libraries(fetch_bench PRIVATE basintwin::server_core basintwin::server_executor basintwin::proto basintwin::testing
-  gRPC::grpc++)
+  basintwin::testing_upload gRPC::grpc++)
 set_target_properties(fetch_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_dependencies(fetch_bench basintwin-server-testbed)

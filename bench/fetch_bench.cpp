@@ -51,6 +51,7 @@
 #include "server/core/test_doubles.hpp"
 #include "server/executor/executor.hpp"
 #include "server/storage/store.hpp"
+#include "tests/testing/grpc_upload.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 
@@ -81,20 +82,6 @@ struct Latencies {
     return ms[std::min(ms.size() - 1, rank == 0 ? 0 : rank - 1)];
   }
 };
-
-std::string channel_name(int c) {
-  if (c == 0) return "eta.WG1";
-  std::string name = "ch";
-  name += std::to_string(c);
-  return name;
-}
-
-double sample(double phase, int c, std::size_t i) {
-  const double sign = phase == 0 ? 1.0 : -1.0;
-  const double t = 0.005 * static_cast<double>(i) - 30.0;
-  const double l = sign * 0.05 * std::exp(-t * t / 20.0) * std::cos(3.1 * t + 0.1 * c);
-  return l + 0.3 * l * l;
-}
 
 // CPU time [ms] used so far by this process, and by process `pid` (from /proc, in clock
 // ticks of 10 ms: enough over a few hundred fetches).
@@ -201,11 +188,9 @@ void measure(const std::string& path, int count, const std::function<Fetched()>&
 class DecompositionWriter {
  public:
   explicit DecompositionWriter(const std::filesystem::path& data_dir) : store_(data_dir) {
-    for (int c = 0; c < kChannels; ++c) {
+    for (const auto& c : basintwin::testing::synthetic_pair_member(0.0, kChannels, kSamples)) {
       for (const char* part : {".odd", ".even"}) {
-        bs::Channel channel{channel_name(c) + part, 0.0, 0.005, std::vector<double>(kSamples)};
-        for (std::size_t i = 0; i < kSamples; ++i) channel.values[i] = sample(0.0, c, i);
-        parts_.push_back(std::move(channel));
+        parts_.push_back(bs::Channel{c.name + part, c.start, c.dt, c.values});
       }
     }
   }
@@ -233,11 +218,8 @@ bs::UploadRequest upload_request(double phase, std::optional<std::int64_t> batch
   request.phase_deg = phase;
   request.batch_id = batch;
   request.new_batch_kind = bs::BatchKind::kPair;
-  for (int c = 0; c < kChannels; ++c) {
-    bs::Channel channel{channel_name(c), 0.0, 0.005, {}};
-    channel.values.resize(kSamples);
-    for (std::size_t i = 0; i < kSamples; ++i) channel.values[i] = sample(phase, c, i);
-    request.channels.push_back(std::move(channel));
+  for (auto& c : basintwin::testing::synthetic_pair_member(phase, kChannels, kSamples)) {
+    request.channels.push_back(bs::Channel{c.name, c.start, c.dt, std::move(c.values)});
   }
   return request;
 }
@@ -309,33 +291,17 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
                             v1::BatchKind kind = v1::BATCH_KIND_PAIR) {
   grpc::ClientContext context;
   limit(context);
+  const auto channels = basintwin::testing::synthetic_pair_member(phase, kChannels, kSamples);
+  v1::UploadMetadata metadata;
+  metadata.set_case_name("fetch-bench");
+  metadata.set_phase_deg(phase);
+  metadata.set_batch_id(batch);
+  metadata.set_new_batch_kind(kind);
+  for (const auto& channel : channels) (*metadata.mutable_units())[channel.name] = "m";
   v1::UploadResponse response;
-  auto writer = stub.UploadMeasuredRun(&context, &response);
-  v1::UploadChunk head;
-  auto* m = head.mutable_metadata();
-  m->set_case_name("fetch-bench");
-  m->set_phase_deg(phase);
-  m->set_batch_id(batch);
-  m->set_new_batch_kind(kind);
-  for (int c = 0; c < kChannels; ++c) {
-    auto* ch = m->add_channels();
-    ch->set_name(channel_name(c));
-    ch->set_dt_s(0.005);
-    (*m->mutable_units())[ch->name()] = std::string(1, 'm');
-  }
-  writer->Write(head);
-  for (int c = 0; c < kChannels; ++c) {
-    for (std::size_t first = 0; first < kSamples; first += 8192) {
-      v1::UploadChunk data;
-      data.mutable_data()->set_channel(channel_name(c));
-      for (std::size_t i = first; i < std::min(kSamples, first + 8192); ++i) {
-        data.mutable_data()->add_values(sample(phase, c, i));
-      }
-      writer->Write(data);
-    }
-  }
-  writer->WritesDone();
-  check(writer->Finish(), "UploadMeasuredRun");
+  check(basintwin::testing::upload_measured_run(stub, context, std::move(metadata), channels,
+                                                response),
+        "UploadMeasuredRun");
   return response;
 }
 

@@ -28,6 +28,7 @@
 #include <unistd.h>
 
 #include "basintwin/v1/runs.grpc.pb.h"
+#include "tests/testing/grpc_upload.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 
@@ -93,36 +94,17 @@ v1::Run watch_to_end(v1::Runs::Stub& stub, std::int64_t id) {
 v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t batch, std::size_t n) {
   grpc::ClientContext context;
   limit(context);
+  const auto channels = basintwin::testing::synthetic_pair_member(phase, 30, n);
+  v1::UploadMetadata metadata;
+  metadata.set_case_name("load-upload");
+  metadata.set_phase_deg(phase);
+  metadata.set_batch_id(batch);
+  metadata.set_new_batch_kind(v1::BATCH_KIND_PAIR);
+  for (const auto& channel : channels) (*metadata.mutable_units())[channel.name] = "m";
   v1::UploadResponse response;
-  auto writer = stub.UploadMeasuredRun(&context, &response);
-  v1::UploadChunk head;
-  auto* m = head.mutable_metadata();
-  m->set_case_name("load-upload");
-  m->set_phase_deg(phase);
-  m->set_batch_id(batch);
-  m->set_new_batch_kind(v1::BATCH_KIND_PAIR);
-  for (int c = 0; c < 30; ++c) {
-    auto* ch = m->add_channels();
-    ch->set_name(c == 0 ? "eta.WG1" : "ch" + std::to_string(c));
-    ch->set_dt_s(0.005);
-    (*m->mutable_units())[ch->name()] = "m";
-  }
-  writer->Write(head);
-  const double sign = phase == 0 ? 1.0 : -1.0;
-  for (int c = 0; c < 30; ++c) {
-    for (std::size_t first = 0; first < n; first += 8192) {
-      v1::UploadChunk data;
-      data.mutable_data()->set_channel(c == 0 ? "eta.WG1" : "ch" + std::to_string(c));
-      for (std::size_t i = first; i < std::min(n, first + 8192); ++i) {
-        const double t = 0.005 * static_cast<double>(i) - 30.0;
-        const double l = sign * 0.05 * std::exp(-t * t / 20.0) * std::cos(3.1 * t + 0.1 * c);
-        data.mutable_data()->add_values(l + 0.3 * l * l);
-      }
-      writer->Write(data);
-    }
-  }
-  writer->WritesDone();
-  check(writer->Finish(), "UploadMeasuredRun");
+  check(basintwin::testing::upload_measured_run(stub, context, std::move(metadata), channels,
+                                                response),
+        "UploadMeasuredRun");
   return response;
 }
 

@@ -40,5 +40,6 @@ add_dependencies(admission_test basintwin-server)
 # gRPC and HTTP APIs and the CLI; synthetic recoveries of the test spar (about a minute).
 basintwin_add_test(calibration_server LABEL integration TIMEOUT 600 DEPS basintwin::proto basintwin::testing_http gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
 add_dependencies(calibration_server_test basintwin basintwin-server)
-basintwin_add_test(series_stream LABEL integration DEPS basintwin::proto basintwin::server_storage gRPC::grpc++)
+basintwin_add_test(series_stream LABEL integration DEPS basintwin::proto basintwin::server_storage
+  basintwin::testing_upload gRPC::grpc++)
 add_dependencies(series_stream_test basintwin-server-testbed)

@@ -27,6 +27,7 @@
 
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/storage/store.hpp"
+#include "tests/testing/grpc_upload.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -62,12 +63,7 @@ std::vector<double> awkward_samples(std::size_t count, std::mt19937_64& random) 
   return values;
 }
 
-struct Record {
-  std::string name;
-  double start = 0.0;
-  double dt = 0.0;
-  std::vector<double> values;
-};
+using Record = testing::UploadChannel;
 
 struct Streamed {
   std::vector<v1::SeriesChunk> chunks;
@@ -157,33 +153,14 @@ v1::UploadResponse upload(v1::Runs::Stub& stub, const std::vector<Record>& recor
                           std::int64_t batch_id, v1::BatchKind kind) {
   grpc::ClientContext context;
   set_deadline(context);
+  v1::UploadMetadata metadata;
+  metadata.set_case_name("awkward");
+  metadata.set_phase_deg(phase);
+  metadata.set_batch_id(batch_id);
+  metadata.set_new_batch_kind(kind);
   v1::UploadResponse response;
-  auto writer = stub.UploadMeasuredRun(&context, &response);
-  v1::UploadChunk head;
-  auto* metadata = head.mutable_metadata();
-  metadata->set_case_name("awkward");
-  metadata->set_phase_deg(phase);
-  metadata->set_batch_id(batch_id);
-  metadata->set_new_batch_kind(kind);
-  for (const Record& record : records) {
-    auto* info = metadata->add_channels();
-    info->set_name(record.name);
-    info->set_start_time_s(record.start);
-    info->set_dt_s(record.dt);
-  }
-  EXPECT_TRUE(writer->Write(head));
-  for (const Record& record : records) {
-    for (std::size_t first = 0; first < record.values.size(); first += 8192) {
-      v1::UploadChunk data;
-      data.mutable_data()->set_channel(record.name);
-      const std::size_t end = std::min(record.values.size(), first + 8192);
-      data.mutable_data()->mutable_values()->Add(record.values.begin() + first,
-                                                 record.values.begin() + end);
-      EXPECT_TRUE(writer->Write(data));
-    }
-  }
-  writer->WritesDone();
-  const grpc::Status status = writer->Finish();
+  const grpc::Status status =
+      testing::upload_measured_run(stub, context, std::move(metadata), records, response);
   EXPECT_TRUE(status.ok()) << status.error_message();
   return response;
 }

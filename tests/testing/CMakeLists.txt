@@ -17,3 +17,9 @@ basintwin_add_library(basintwin_testing_grpc ALIAS testing_grpc
 basintwin_add_library(basintwin_testing_http ALIAS testing_http
   SOURCES http_client.cpp
   DEPS Boost::headers nlohmann_json::nlohmann_json)
+
+# basintwin::testing_upload: a measured record uploaded over gRPC as a client does
+# (tests/testing/grpc_upload.hpp), for tests and benches that drive a real server.
+basintwin_add_library(basintwin_testing_upload ALIAS testing_upload
+  SOURCES grpc_upload.cpp
+  DEPS basintwin::proto gRPC::grpc++)
