@@ -144,13 +144,14 @@ std::map<std::string, std::vector<double>> read_csv(const std::filesystem::path&
   return columns;
 }
 
-// A slower F11: 120 s simulated (the longest its 120 frequencies allow without the group
-// repeating), 5 directions spread by 20 deg: about 12 s of one core here, against 3 s for F11.
+// A slow F11, for the tests that must act on a run while its worker still runs it (cancel,
+// kill, restart the server): 480 s simulated on 480 frequencies (the group repeats after
+// 485 s), about 8 s of one core here on a quiet machine. (The 120 s spread F11 this was
+// before takes 1.3 s since the engine's speed-ups, and runs finished before the test acted.)
 json slow_f11() {
   return f11_spec([](json& s) {
-    s["duration"] = 120.0;
-    s["wave"]["spreading_deg"] = 20.0;
-    s["wave"]["n_directions"] = 5;
+    s["duration"] = 480.0;
+    s["wave"]["n_frequencies"] = 480;
   });
 }
 
@@ -499,14 +500,9 @@ pid_t worker_pid(const std::string& address, std::int64_t run_id) {
 
 TEST_F(SlurmExecutorTest, KilledWorkerLeaseExpiresAndTheRunIsRetried) {
   start({"--lease-ttl", "3"});
-  // The worker must still be running when it is killed: 360 s of F11 on 360 frequencies (the
-  // group repeats after 363 s) take about 5 s of one core here, and progress first shows at
-  // the worker's first lease renewal (about 1 s in), so the kill lands mid-run. (120 s of F11
-  // take 0.9 s since the engine's speed-ups: the run often finished before the kill.)
-  const auto id = submit(f11_spec([](json& s) {
-                    s["duration"] = 360.0;
-                    s["wave"]["n_frequencies"] = 360;
-                  })).at(0);
+  // The worker must still be running when it is killed: progress first shows at the worker's
+  // first lease renewal (about 1 s into the slow run), so the kill lands mid-run.
+  const auto id = submit(slow_f11()).at(0);
   wait_run(id, [](const json& r) { return running(r) && r.value("progress", 0.0) > 0.02; });
   const pid_t pid = worker_pid(server_->address(), id);
   ASSERT_GT(pid, 0) << "no worker process for run " << id;
