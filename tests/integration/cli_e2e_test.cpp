@@ -96,6 +96,36 @@ class CliEndToEnd : public ::testing::Test {
   }
   static std::filesystem::path path(const std::string& name) { return dir_->path() / name; }
 
+  // Cancels what a test submitted only to read back its resolved spec (`target` is a run id
+  // or `--batch ID`): the engine may have finished it before the cancel arrives (60 s of F11
+  // is under a second of CPU), so "nothing left to cancel" is accepted as well as a cancel;
+  // any other outcome fails.
+  static void cancel_unless_finished(std::vector<std::string> target) {
+    target.insert(target.begin(), "cancel");
+    const auto result = cli(target);
+    if (result.exit_code == 0) return;
+    EXPECT_EQ(result.exit_code, kExitNotReady) << result.err;
+    EXPECT_TRUE(result.err.find("has no QUEUED or RUNNING run") != std::string::npos ||
+                result.err.find("only QUEUED or RUNNING runs can be cancelled") !=
+                    std::string::npos)
+        << result.err;
+  }
+
+  // A spread F14s spec lengthened to `duration` seconds: its frequency count grows with the
+  // duration (docs/cases.md) and its setup's pair sums with the square of the component
+  // count, so 180 s (4845 components) keeps a worker busy in setup for seconds (the server's
+  // admission estimate: about 10 s of CPU, against about 1 s for 60 s); a cancel stops it
+  // there (the engine polls for cancellation during setup). For tests that need a run still
+  // queued or running a few CLI calls after its submission, whatever the engine's speed.
+  static json long_f14s_spec(const std::string& name, double duration = 180.0) {
+    json spec = cli_json({"cases", "F14s"})["spec"];
+    EXPECT_TRUE(spec.is_object());
+    spec["name"] = name;
+    spec["duration"] = duration;
+    spec["wave"].erase("n_frequencies");
+    return spec;
+  }
+
   // The F11 pair, submitted once for the suite and followed to its end.
   static const json& f11_pair() {
     static const json pair = [] {
@@ -605,7 +635,7 @@ TEST_F(CliEndToEnd, ATpSweepGetsTheBandOfTheSweptTpAndAConflictNamesBothFields) 
   const json submitted =
       cli_json({"batch", "--file", file.string(), "--sweep", "tp=1.6", "--fresh"});
   const auto batch_id = std::to_string(submitted["batch"]["id"].get<std::int64_t>());
-  EXPECT_EQ(cli({"cancel", "--batch", batch_id}).exit_code, 0);
+  cancel_unless_finished({"--batch", batch_id});
   const json shown =
       cli_json({"show", std::to_string(submitted["runs"][0]["id"].get<std::int64_t>())});
   EXPECT_EQ(shown["spec"]["wave"]["tp"], 1.6);
@@ -640,7 +670,7 @@ TEST_F(CliEndToEnd, TheExplicitSpecOfACatalogueCaseTakesAnEditedDuration) {
   std::ofstream(file) << spec.dump();
   const json submitted = cli_json({"submit", "--spec", file.string(), "--fresh"});
   const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
-  EXPECT_EQ(cli({"cancel", run_id}).exit_code, 0);
+  cancel_unless_finished({run_id});
   const json wave = cli_json({"show", run_id})["spec"]["wave"];
   const double band = wave["f_max_hz"].get<double>() - wave["f_min_hz"].get<double>();
   EXPECT_EQ(wave["n_frequencies"], static_cast<int>(std::ceil(band * 400.0 - 1e-9)) + 1);
@@ -668,11 +698,8 @@ TEST_F(CliEndToEnd, FourPhaseSetsSummarizeEveryHarmonicRelativeToTheOddPeak) {
 }
 
 TEST_F(CliEndToEnd, ResultsOfAnUnfinishedPairAreNotReady) {
-  const json spec = cli_json({"cases", "F14s"})["spec"];
   const auto spec_file = path("unfinished.json");
-  json named = spec;
-  named["name"] = "F14s-unfinished";
-  std::ofstream(spec_file) << named.dump();
+  std::ofstream(spec_file) << long_f14s_spec("F14s-unfinished").dump();
   const json submitted = cli_json({"submit", "--spec", spec_file.string(), "--paired", "--fresh"});
   const auto batch_id = std::to_string(submitted["batch"]["id"].get<std::int64_t>());
   const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
@@ -685,14 +712,10 @@ TEST_F(CliEndToEnd, ResultsOfAnUnfinishedPairAreNotReady) {
 }
 
 TEST_F(CliEndToEnd, CancelStopsALongRunAndWatchReportsIt) {
-  // F14s (spread: 2415 components, seconds of wave-field construction; --fresh so that no
-  // stored result answers it) is still queued or running when the cancel arrives a few
-  // milliseconds after the submission.
+  // A long F14s (long_f14s_spec; --fresh so that no stored result answers it) is still
+  // queued or running when the cancel arrives a few milliseconds after the submission.
   const auto spec_file = path("long.json");
-  json spec = cli_json({"cases", "F14s"})["spec"];
-  ASSERT_TRUE(spec.is_object());
-  spec["name"] = "F14s-cancel";
-  std::ofstream(spec_file) << spec.dump();
+  std::ofstream(spec_file) << long_f14s_spec("F14s-cancel").dump();
   const json submitted = cli_json({"submit", "--spec", spec_file.string(), "--fresh"});
   const auto run_id = std::to_string(submitted["runs"][0]["id"].get<std::int64_t>());
   const auto cancelled = cli({"--output", "json", "cancel", run_id});
