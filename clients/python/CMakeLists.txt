@@ -14,7 +14,8 @@ set(BASINTWIN_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)
 set(proto_root ${PROJECT_SOURCE_DIR}/proto)
 # google.rpc's Status and BadRequest: the typed field of an error (errors.py reads them from
 # the grpc-status-details-bin trailer).
-set(proto_files basintwin/v1/catalog.proto basintwin/v1/runs.proto google/rpc/status.proto
+set(proto_files basintwin/v1/calibration.proto basintwin/v1/catalog.proto basintwin/v1/runs.proto
+                google/rpc/status.proto
                 google/rpc/error_details.proto)
 set(proto_sources)
 set(generated)

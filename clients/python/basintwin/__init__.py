@@ -20,18 +20,20 @@ __path__ = extend_path(__path__, __name__)
 
 from basintwin.errors import BasinTwinError, field_of, fields_of  # noqa: E402
 from basintwin.records import (  # noqa: E402
-    BATCH_KINDS, FINAL_STATES, RUN_STATES, Batch, Case, CaseValidation, Channel, Comparison,
-    Decomposition, Run, Spectrum, Submission, Upload, summary_dict)
+    BATCH_KINDS, FINAL_STATES, RUN_STATES, Batch, Calibration, CalibrationProgress, Case,
+    CaseValidation, Channel, Comparison, Decomposition, Run, Spectrum, Submission, Upload,
+    summary_dict)
 from basintwin.series import Series, read_csv, to_dataframe, unit_of, write_csv  # noqa: E402
-from basintwin.client import DEFAULT_SERVER, FOUR_PHASES, PAIR_PHASES, Client  # noqa: E402
+from basintwin.client import (  # noqa: E402
+    DEFAULT_SERVER, FOUR_PHASES, PAIR_PHASES, Client, inline_csv_records)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Client", "BasinTwinError", "field_of", "fields_of",
     "Run", "Batch", "Case", "CaseValidation", "Channel", "Comparison", "Decomposition",
-    "Spectrum",
-    "Submission", "Upload", "Series", "summary_dict",
+    "Spectrum", "Calibration", "CalibrationProgress",
+    "Submission", "Upload", "Series", "summary_dict", "inline_csv_records",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS", "DEFAULT_SERVER", "PAIR_PHASES", "FOUR_PHASES",
     "read_csv", "write_csv", "to_dataframe", "unit_of",
 ]

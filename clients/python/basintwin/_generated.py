@@ -8,7 +8,8 @@ hand-written modules (docs/python.md).
 """
 
 try:
-    from basintwin.v1 import catalog_pb2, catalog_pb2_grpc, runs_pb2, runs_pb2_grpc
+    from basintwin.v1 import (calibration_pb2, calibration_pb2_grpc, catalog_pb2,
+                              catalog_pb2_grpc, runs_pb2, runs_pb2_grpc)
 except ImportError as error:  # pragma: no cover - the message is the point
     raise ImportError(
         "basintwin: the generated gRPC code (basintwin.v1.runs_pb2, ...) is not importable "
@@ -16,4 +17,5 @@ except ImportError as error:  # pragma: no cover - the message is the point
         "basintwin_python`) and put the build's python folder first on the path: "
         "PYTHONPATH=build/python:clients/python /usr/bin/python3 ...") from error
 
-__all__ = ["catalog_pb2", "catalog_pb2_grpc", "runs_pb2", "runs_pb2_grpc"]
+__all__ = ["calibration_pb2", "calibration_pb2_grpc", "catalog_pb2", "catalog_pb2_grpc",
+           "runs_pb2", "runs_pb2_grpc"]

@@ -16,14 +16,16 @@ from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Seque
 import grpc
 import numpy as np
 
-from basintwin._generated import catalog_pb2, catalog_pb2_grpc, runs_pb2, runs_pb2_grpc
+from basintwin._generated import (calibration_pb2, calibration_pb2_grpc, catalog_pb2,
+                                  catalog_pb2_grpc, runs_pb2, runs_pb2_grpc)
 from basintwin.errors import BasinTwinError
-from basintwin.records import (BATCH_KINDS, RUN_STATES, Batch, Case, CaseValidation, Channel,
-                               Comparison, Decomposition, Run, Spectrum, Submission, Upload)
+from basintwin.records import (BATCH_KINDS, RUN_STATES, Batch, Calibration, Case, CaseValidation,
+                               Channel, Comparison, Decomposition, Run, Spectrum, Submission,
+                               Upload)
 from basintwin.series import (Series, assemble_chunks, read_csv, series_dict, to_dataframe,
                               uniform_grid, unit_of)
 
-__all__ = ["Client", "DEFAULT_SERVER", "PAIR_PHASES", "FOUR_PHASES"]
+__all__ = ["Client", "DEFAULT_SERVER", "PAIR_PHASES", "FOUR_PHASES", "inline_csv_records"]
 
 DEFAULT_SERVER = "127.0.0.1:50051"
 PAIR_PHASES = (0.0, 180.0)
@@ -38,12 +40,14 @@ UPLOAD_CHUNK_SAMPLES = 8192
 CaseLike = Union[str, Mapping[str, Any], "os.PathLike[str]"]
 RunLike = Union[int, Run]
 BatchLike = Union[int, Batch, Submission]
+CalibrationLike = Union[int, Calibration]
+SpecLike = Union[Mapping[str, Any], "os.PathLike[str]"]
 Channels = Union[None, str, Sequence[str]]
 
 
 def _id_of(value: Any, what: str) -> int:
     """The id of a record or an int; BasinTwinError naming ``what`` otherwise."""
-    if isinstance(value, (Run, Batch)):
+    if isinstance(value, (Run, Batch, Calibration)):
         return value.id
     if isinstance(value, Submission) and what == "batch":
         return value.batch.id
@@ -96,6 +100,51 @@ def _selection(channels: Channels, start_s: Optional[float], end_s: Optional[flo
         raise BasinTwinError.invalid("decimation", repr(decimation), "an int in [1, 1000000]")
     selection.decimation = int(decimation)
     return selection
+
+
+def _fraction_done(record: Union[Run, Batch, Calibration]) -> float:
+    """A record's progress as a fraction: runs and batches carry one; a calibration's is
+    its engine runs done over the most planned."""
+    if isinstance(record, Calibration):
+        return record.progress.fraction
+    return record.progress
+
+
+def _read_json_file(path: str, field: str) -> Any:
+    try:
+        with open(path) as handle:
+            return json.load(handle)
+    except OSError as error:
+        raise BasinTwinError.invalid(field, path, f"cannot read the file "
+                                     f"({error.strerror})") from None
+    except ValueError as error:
+        raise BasinTwinError.invalid(field, path, f"is not valid JSON ({error})") from None
+
+
+def inline_csv_records(node: Any, folder: Union[str, "os.PathLike[str]"], at: str = "") -> None:
+    """Replaces every ``{"csv": PATH}`` record of a calibration spec (in place, at any depth)
+    by ``{"csv_text": <the file's text>}``, PATH relative to ``folder`` unless absolute: a
+    server reads no client files (docs/calibration.md, "The server job"), and the CLI's
+    ``calibrate`` sends the same. A file that cannot be read raises INVALID_ARGUMENT naming
+    the spec field (``targets[0].measured.csv``)."""
+    if isinstance(node, dict):
+        path = node.get("csv")
+        if isinstance(path, str):
+            where = (at + "." if at else "") + "csv"
+            full = path if os.path.isabs(path) else os.path.join(os.fspath(folder), path)
+            try:
+                with open(full, newline="") as handle:
+                    text = handle.read()
+            except OSError as error:
+                raise BasinTwinError.invalid(where, full, f"cannot read the file "
+                                             f"({error.strerror})") from None
+            del node["csv"]
+            node["csv_text"] = text
+        for key, value in node.items():
+            inline_csv_records(value, folder, f"{at}.{key}" if at else str(key))
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            inline_csv_records(value, folder, f"{at}[{i}]")
 
 
 def _set_phase(spec: Dict[str, Any], phase_deg: float) -> None:
@@ -162,6 +211,7 @@ class Client:
             self._channel = grpc.secure_channel(self.server, credentials, options=options)
         self._runs = runs_pb2_grpc.RunsStub(self._channel)
         self._catalog = catalog_pb2_grpc.CaseCatalogStub(self._channel)
+        self._calibrations = calibration_pb2_grpc.CalibrationsStub(self._channel)
 
     @staticmethod
     def _token_from_file() -> Optional[str]:
@@ -250,15 +300,7 @@ class Client:
         if isinstance(case, str):
             spec = self.case(case).spec
         elif isinstance(case, os.PathLike):
-            path = os.fspath(case)
-            try:
-                with open(path) as handle:
-                    spec = json.load(handle)
-            except OSError as error:
-                raise BasinTwinError.invalid(field, path, f"cannot read the file "
-                                             f"({error.strerror})") from None
-            except ValueError as error:
-                raise BasinTwinError.invalid(field, path, f"is not valid JSON ({error})") from None
+            spec = _read_json_file(os.fspath(case), field)
         elif isinstance(case, Mapping):
             spec = json.loads(json.dumps(case))  # a deep copy that is plain JSON
         else:
@@ -385,11 +427,17 @@ class Client:
                 return items
             request.page_token = response.next_page_token
 
-    def cancel(self, target: Union[Run, Batch, Submission, None] = None, *,
-               run: Optional[int] = None, batch: Optional[int] = None) -> Union[Run, Batch]:
-        """Cancels a queued or running run, or every active member of a batch; returns the
-        record after the cancel. FAILED_PRECONDITION when the run already ended."""
-        kind, ident = self._target(target, run, batch, "cancel")
+    def cancel(self, target: Union[Run, Batch, Submission, Calibration, None] = None, *,
+               run: Optional[int] = None, batch: Optional[int] = None,
+               calibration: Optional[int] = None) -> Union[Run, Batch, Calibration]:
+        """Cancels a queued or running run, every active member of a batch, or a queued or
+        running calibration; returns the record after the cancel. FAILED_PRECONDITION when
+        the run (or calibration) already ended."""
+        kind, ident = self._target(target, run, batch, "cancel", calibration)
+        if kind == "calibration":
+            return Calibration.from_proto(self._unary(
+                self._calibrations.Cancel, calibration_pb2.CancelCalibrationRequest(id=ident),
+                f"cancelling calibration {ident}"))
         if kind == "run":
             return Run.from_proto(self._unary(self._runs.CancelRun,
                                               runs_pb2.CancelRunRequest(run_id=ident),
@@ -399,40 +447,97 @@ class Client:
                                             f"cancelling batch {ident}"))
 
     @staticmethod
-    def _target(target, run, batch, verb: str):
-        given = [x is not None for x in (target, run, batch)]
+    def _target(target, run, batch, verb: str, calibration=None):
+        given = [x is not None for x in (target, run, batch, calibration)]
         if sum(given) != 1:
             raise BasinTwinError.invalid("target", repr(target), f"{verb} one thing: a Run, "
-                                         "Batch, Submission or Upload, or run=ID or batch=ID")
+                                         "Batch, Submission, Upload or Calibration, or run=ID, "
+                                         "batch=ID or calibration=ID")
         if run is not None:
             return "run", _id_of(run, "run")
         if batch is not None:
             return "batch", _id_of(batch, "batch")
+        if calibration is not None:
+            return "calibration", _id_of(calibration, "calibration")
+        if isinstance(target, Calibration):
+            return "calibration", target.id
         if isinstance(target, Run):
             return "run", target.id
         if isinstance(target, Batch):
             return "batch", target.id
         if isinstance(target, (Submission, Upload)):
             return "batch", target.batch.id
-        raise BasinTwinError.invalid("target", repr(target), "a Run, Batch, Submission or "
-                                     "Upload; for a bare id say run=ID or batch=ID")
+        raise BasinTwinError.invalid("target", repr(target), "a Run, Batch, Submission, Upload "
+                                     "or Calibration; for a bare id say run=ID, batch=ID or "
+                                     "calibration=ID")
+
+    # -- calibrations ------------------------------------------------------------------------
+
+    def calibrate(self, spec: SpecLike, *, label: str = "") -> Calibration:
+        """Submits a calibration (docs/calibration.md: a floater's parameters fitted with
+        Ceres to records and features, run by the server in the background) and returns its
+        QUEUED record; ``wait(calibration)`` follows it, ``calibration(c)`` has its result.
+
+        ``spec`` is a spec dict or the ``pathlib.Path`` of a JSON spec file. Every
+        ``{"csv": PATH}`` record in it is read here and sent inline (PATH relative to the spec
+        file's folder; for a dict, to the working directory), as the CLI's ``calibrate``
+        does: the server reads no client files. A bad spec raises INVALID_ARGUMENT naming
+        the spec field (``spec_json: parameters[0].path = ...``)."""
+        if isinstance(spec, os.PathLike):
+            path = os.fspath(spec)
+            document = _read_json_file(path, "spec")
+            folder = os.path.dirname(os.path.abspath(path))
+        elif isinstance(spec, Mapping):
+            document = json.loads(json.dumps(spec))  # a deep copy that is plain JSON
+            folder = os.getcwd()
+        else:
+            raise BasinTwinError.invalid("spec", repr(spec), "a calibration spec dict or the "
+                                         "pathlib.Path of a JSON spec file")
+        if not isinstance(document, dict):
+            raise BasinTwinError.invalid("spec", repr(spec), "must be a JSON object")
+        inline_csv_records(document, folder)
+        request = calibration_pb2.SubmitCalibrationRequest(spec_json=json.dumps(document),
+                                                           label=label)
+        return Calibration.from_proto(self._unary(self._calibrations.Submit, request,
+                                                  "submitting the calibration"))
+
+    def calibration(self, calibration: CalibrationLike, *, details: bool = True) -> Calibration:
+        """The current record of a calibration (an id or a record). With ``details`` (the
+        default) also the spec as checked and, once the fit ended with a result, ``result``,
+        ``history``, the fitted ``floater`` definition and the targets' ``curves``."""
+        ident = _id_of(calibration, "calibration")
+        request = calibration_pb2.GetCalibrationRequest(id=ident, details=bool(details))
+        return Calibration.from_proto(self._unary(self._calibrations.Get, request,
+                                                  f"reading calibration {ident}"))
+
+    def calibrations(self, *, state: Optional[str] = None,
+                     limit: Optional[int] = None) -> List[Calibration]:
+        """Calibrations in submission order, without details, filtered by ``state``
+        ("queued", "running", ...); ``limit`` the first N."""
+        request = calibration_pb2.ListCalibrationsRequest(
+            state=_enum_value(runs_pb2.RunState, "RUN_STATE_", state, "state", RUN_STATES))
+        return [Calibration.from_proto(c)
+                for c in self._pages(self._calibrations.List, request, "calibrations", limit,
+                                     "listing calibrations")]
 
     # -- waiting ---------------------------------------------------------------------------
 
-    def wait(self, target: Union[Run, Batch, Submission, Upload, None] = None, *,
+    def wait(self, target: Union[Run, Batch, Submission, Upload, Calibration, None] = None, *,
              run: Optional[int] = None, batch: Optional[int] = None,
-             progress: Optional[Callable[[Union[Run, Batch]], None]] = None,
+             calibration: Optional[int] = None,
+             progress: Optional[Callable[[Union[Run, Batch, Calibration]], None]] = None,
              timeout: Optional[float] = None,
-             reconnect: float = 120.0) -> Union[Run, Batch]:
-        """Follows a run or a batch to its final state and returns its final record (its
-        ``state`` says how it ended: "succeeded", "failed" or "cancelled"; nothing is raised
-        for a failed run).
+             reconnect: float = 120.0) -> Union[Run, Batch, Calibration]:
+        """Follows a run, a batch or a calibration to its final state and returns its final
+        record (its ``state`` says how it ended: "succeeded", "failed" or "cancelled";
+        nothing is raised for a failed run).
 
-        ``target`` is a Run, a Batch, a Submission or an Upload (whose batch is followed),
-        or give ``run=ID`` / ``batch=ID``. ``progress(record)`` is called with the current
-        record at once and then at every change of state or progress (the server's
-        WatchRun / WatchBatch streams; a slow callback sees the latest snapshot, not a
-        backlog). ``timeout`` [s] bounds the whole wait (default: none): past it,
+        ``target`` is a Run, a Batch, a Submission or an Upload (whose batch is followed), or
+        a Calibration, or give ``run=ID`` / ``batch=ID`` / ``calibration=ID``.
+        ``progress(record)`` is called with the current record at once and then at every
+        change of state or progress (the server's WatchRun / WatchBatch / Calibrations.Watch
+        streams; a slow callback sees the latest snapshot, not a backlog; a calibration's
+        record changes every iteration and at most twice a second between). ``timeout`` [s] bounds the whole wait (default: none): past it,
         BasinTwinError(DEADLINE_EXCEEDED). A pair batch is "succeeded" once its
         decomposition is stored.
 
@@ -444,12 +549,14 @@ class Client:
         for; one that answered the submission is, even if it goes away before the first
         update.
         """
-        kind, ident = self._target(target, run, batch, "wait for")
+        kind, ident = self._target(target, run, batch, "wait for", calibration)
         if timeout is not None and not (isinstance(timeout, (int, float)) and timeout > 0):
             raise BasinTwinError.invalid("timeout", repr(timeout), "must be > 0 s or None")
         if not (isinstance(reconnect, (int, float)) and reconnect >= 0):
             raise BasinTwinError.invalid("reconnect", repr(reconnect), "must be >= 0 s")
-        convert: Callable[[Any], Union[Run, Batch]] = Run.from_proto if kind == "run" else Batch.from_proto
+        convert: Callable[[Any], Union[Run, Batch, Calibration]] = {
+            "run": Run.from_proto, "batch": Batch.from_proto,
+            "calibration": Calibration.from_proto}[kind]
         deadline = None if timeout is None else time.monotonic() + timeout
         last: Optional[Union[Run, Batch]] = None
         answered_before = self._last_answer is not None
@@ -460,6 +567,10 @@ class Client:
             if kind == "run":
                 call = self._runs.WatchRun(runs_pb2.WatchRunRequest(run_id=ident),
                                            timeout=remaining, metadata=self._metadata)
+            elif kind == "calibration":
+                call = self._calibrations.Watch(
+                    calibration_pb2.WatchCalibrationRequest(id=ident), timeout=remaining,
+                    metadata=self._metadata)
             else:
                 call = self._runs.WatchBatch(runs_pb2.WatchBatchRequest(batch_id=ident),
                                              timeout=remaining, metadata=self._metadata)
@@ -473,7 +584,7 @@ class Client:
                         progress(last)
             except grpc.RpcError as error:
                 if error.code() == grpc.StatusCode.DEADLINE_EXCEEDED:
-                    where = (f" (last seen: {last.state}, {100 * last.progress:.0f} %)"
+                    where = (f" (last seen: {last.state}, {100 * _fraction_done(last):.0f} %)"
                              if last is not None else "")
                     raise BasinTwinError(grpc.StatusCode.DEADLINE_EXCEEDED,
                                          f"{kind} {ident} did not finish within {timeout:g} s{where}.",

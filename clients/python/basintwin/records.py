@@ -13,11 +13,11 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from basintwin._generated import catalog_pb2, runs_pb2
+from basintwin._generated import calibration_pb2, catalog_pb2, runs_pb2
 
 __all__ = [
     "Run", "Batch", "Case", "Channel", "Decomposition", "Submission", "Upload", "Spectrum",
-    "CaseValidation", "Comparison", "summary_dict",
+    "CaseValidation", "Comparison", "Calibration", "CalibrationProgress", "summary_dict",
     "RUN_STATES", "FINAL_STATES", "BATCH_KINDS",
 ]
 
@@ -339,3 +339,94 @@ class Upload:
     @classmethod
     def from_proto(cls, m: runs_pb2.UploadResponse) -> "Upload":
         return cls(Run.from_proto(m.run), Batch.from_proto(m.batch))
+
+
+@dataclass(frozen=True)
+class CalibrationProgress:
+    """Where a fit is (``basintwin.v1.CalibrationProgress``; docs/calibration.md, "The server
+    job"). Figures not reached yet are 0 (no cost before the first iteration)."""
+    stage: str  # "initial" (the starting point's runs), "iterating", "done"; "" while queued
+    iteration: int  # Levenberg-Marquardt iterations done
+    max_iterations: int
+    cost: float  # 1/2 sum r^2 after the latest iteration [-]
+    initial_cost: float  # at the start [-]
+    gradient_max_norm: float
+    step_norm: float  # in scaled parameters
+    trust_region_radius: float
+    step_accepted: bool
+    engine_runs: int  # done
+    engine_runs_per_iteration: int  # (2n + 1) x cases
+    engine_runs_planned: int  # at most
+    elapsed_s: float  # wall time of the fit so far [s]
+    threads: int
+    termination: str  # once done: "CONVERGENCE", "NO_CONVERGENCE" or "FAILURE"
+
+    @property
+    def fraction(self) -> float:
+        """Engine runs done over the most planned, in [0, 1] (a fit that converges early
+        ends below 1; a finished calibration's state says it ended)."""
+        if self.engine_runs_planned <= 0:
+            return 0.0
+        return min(1.0, self.engine_runs / self.engine_runs_planned)
+
+    @classmethod
+    def from_proto(cls, m: calibration_pb2.CalibrationProgress) -> "CalibrationProgress":
+        return cls(stage=m.stage, iteration=m.iteration, max_iterations=m.max_iterations,
+                   cost=m.cost, initial_cost=m.initial_cost,
+                   gradient_max_norm=m.gradient_max_norm, step_norm=m.step_norm,
+                   trust_region_radius=m.trust_region_radius, step_accepted=m.step_accepted,
+                   engine_runs=m.engine_runs,
+                   engine_runs_per_iteration=m.engine_runs_per_iteration,
+                   engine_runs_planned=m.engine_runs_planned, elapsed_s=m.elapsed_s,
+                   threads=m.threads, termination=m.termination)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A calibration job: a floater's parameters fitted to records and features with Ceres
+    over engine runs, in the server (``basintwin.v1.Calibration``; docs/calibration.md).
+
+    ``spec``, ``result``, ``history``, ``floater`` and ``curves`` are filled only by
+    ``Client.calibration(..., details=True)`` (lists and watches leave them out: inline
+    records make them large); they are None otherwise, and the last four stay None until
+    the fit ended with a result."""
+    id: int
+    name: str  # the spec's name
+    label: str  # the submitter's label
+    state: str  # one of RUN_STATES; "succeeded": the fit ended with a result
+    error: str  # why it FAILED
+    attempts: int  # times the fit was started (a restart after a crash starts it again)
+    base_floater: str  # the base floater's id
+    calibrated_floater: str  # the fitted floater's id, which cases may name once succeeded
+    progress: CalibrationProgress
+    created_at_unix_ms: int
+    started_at_unix_ms: int
+    finished_at_unix_ms: int
+    spec: Optional[Dict[str, Any]] = field(default=None, repr=False)  # as the server checked it
+    # The result (costs, iterations, termination, parameters with std_dev and bounds, ...).
+    result: Optional[Dict[str, Any]] = field(default=None, repr=False)
+    history: Optional[List[Dict[str, Any]]] = field(default=None, repr=False)  # per iteration
+    floater: Optional[Dict[str, Any]] = field(default=None, repr=False)  # the fitted definition
+    # Record and pair targets' measured, before and after series (decimated to 2000 samples).
+    curves: Optional[Any] = field(default=None, repr=False)
+
+    @property
+    def done(self) -> bool:
+        """True once the calibration is SUCCEEDED, FAILED or CANCELLED."""
+        return self.state in FINAL_STATES
+
+    @classmethod
+    def from_proto(cls, m: calibration_pb2.Calibration) -> "Calibration":
+        def optional_json(text: str) -> Any:
+            return _parse_json(text) if text else None
+
+        return cls(
+            id=m.id, name=m.name, label=m.label,
+            state=_enum_word(runs_pb2.RunState, m.state, "RUN_STATE_"), error=m.error,
+            attempts=m.attempts, base_floater=m.base_floater,
+            calibrated_floater=m.calibrated_floater,
+            progress=CalibrationProgress.from_proto(m.progress),
+            created_at_unix_ms=m.created_at_unix_ms, started_at_unix_ms=m.started_at_unix_ms,
+            finished_at_unix_ms=m.finished_at_unix_ms, spec=optional_json(m.spec_json),
+            result=optional_json(m.result_json), history=optional_json(m.history_json),
+            floater=optional_json(m.floater_json), curves=optional_json(m.curves_json))

@@ -13,7 +13,7 @@ import grpc
 import numpy as np
 
 import basintwin
-from basintwin._generated import runs_pb2
+from basintwin._generated import calibration_pb2, runs_pb2
 from basintwin.series import assemble_chunks, series_dict
 
 
@@ -243,6 +243,56 @@ class Records(unittest.TestCase):
         self.assertEqual({n: basintwin.unit_of(n) for n in expected}, expected)
 
 
+class Calibrations(unittest.TestCase):
+    def test_the_record_and_its_progress(self):
+        message = calibration_pb2.Calibration(
+            id=7, name="fit", label="l", state=runs_pb2.RUN_STATE_RUNNING, attempts=1,
+            base_floater="tetrasub-1to40", calibrated_floater="tetrasub-1to40-cal",
+            progress=calibration_pb2.CalibrationProgress(
+                stage="iterating", iteration=2, max_iterations=50, cost=0.5, initial_cost=8.0,
+                engine_runs=9, engine_runs_per_iteration=3, engine_runs_planned=156))
+        c = basintwin.Calibration.from_proto(message)
+        self.assertEqual((c.state, c.done, c.progress.stage, c.progress.iteration),
+                         ("running", False, "iterating", 2))
+        self.assertEqual(c.progress.fraction, 9 / 156)
+        # Without details nothing is parsed into the JSON fields.
+        self.assertEqual((c.spec, c.result, c.history, c.floater, c.curves),
+                         (None, None, None, None, None))
+        detailed = basintwin.Calibration.from_proto(calibration_pb2.Calibration(
+            id=7, state=runs_pb2.RUN_STATE_SUCCEEDED, spec_json='{"name":"fit"}',
+            result_json='{"termination":"CONVERGENCE"}', history_json='[{"iteration":0}]',
+            floater_json='{"id":"x"}', curves_json='[]'))
+        self.assertTrue(detailed.done)
+        self.assertEqual((detailed.spec, detailed.result["termination"], detailed.history,
+                          detailed.floater), ({"name": "fit"}, "CONVERGENCE",
+                                              [{"iteration": 0}], {"id": "x"}))
+        queued = basintwin.Calibration.from_proto(calibration_pb2.Calibration(id=8))
+        self.assertEqual((queued.state, queued.progress.fraction), ("unspecified", 0.0))
+
+    def test_csv_records_are_inlined_at_any_depth(self):
+        folder = Path(tempfile.mkdtemp(prefix="basintwin-pytest-inline-"))
+        (folder / "crest.csv").write_text("time,heave\n0,0.1\n")
+        (folder / "sub").mkdir()
+        (folder / "sub" / "trough.csv").write_text("time,heave\n0,-0.1\n")
+        absolute = folder / "abs.csv"
+        absolute.write_text("time,heave\n0,0\n")
+        spec = {"targets": [
+            {"measured": {"crest": {"csv": "crest.csv"}, "trough": {"csv": "sub/trough.csv"}}},
+            {"measured": {"csv": str(absolute)}},
+            {"measured": {"simulate": "tetrasub-1to40"}}]}
+        basintwin.inline_csv_records(spec, folder)
+        self.assertEqual(spec["targets"][0]["measured"],
+                         {"crest": {"csv_text": "time,heave\n0,0.1\n"},
+                          "trough": {"csv_text": "time,heave\n0,-0.1\n"}})
+        self.assertEqual(spec["targets"][1]["measured"], {"csv_text": "time,heave\n0,0\n"})
+        self.assertEqual(spec["targets"][2]["measured"], {"simulate": "tetrasub-1to40"})
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            basintwin.inline_csv_records(
+                {"targets": [{}, {"measured": {"trough": {"csv": "gone.csv"}}}]}, folder)
+        self.assertEqual(caught.exception.field, "targets[1].measured.trough.csv")
+        self.assertIn("gone.csv", caught.exception.message)
+
+
 class ClientArguments(unittest.TestCase):
     """Checks made before any connection (a Client connects lazily)."""
 
@@ -282,6 +332,13 @@ class ClientArguments(unittest.TestCase):
                 (lambda: client.upload({"surge": [1, 2], "heave": [1]}, 0, "x", dt_s=1), "data"),
                 (lambda: client.upload({"surge": [1, 2]}, 0, "x", dt_s=-1), "dt_s"),
                 (lambda: client.upload({"surge": [1, 2]}, 0, "x", dt_s=1, kind="sweep"), "kind"),
+                (lambda: client.calibrate("spar-cal.json"), "spec"),
+                (lambda: client.calibrate(Path("/no/such/spec.json")), "spec"),
+                (lambda: client.calibration(0), "calibration"),
+                (lambda: client.calibrations(state="done"), "state"),
+                (lambda: client.calibrations(limit=0), "limit"),
+                (lambda: client.cancel(calibration=1, run=2), "target"),
+                (lambda: client.wait(calibration=-3), "calibration"),
             ]
             for call, field in cases:
                 with self.subTest(field=field):

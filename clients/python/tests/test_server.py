@@ -17,6 +17,7 @@ import csv
 import dataclasses
 import json
 import math
+import os
 import socket
 import shutil
 import subprocess
@@ -30,7 +31,7 @@ import grpc
 import numpy as np
 
 import basintwin
-from server_process import ServerProcess, artifacts_dir, run_cli
+from server_process import ServerProcess, artifacts_dir, bin_dir, run_cli
 
 # (X_0 - X_180)/2 computed here and by the server's analysis differ by rounding only: the
 # server computes the same two operations in double precision, so the parts agree to a
@@ -641,6 +642,164 @@ class Uploads(unittest.TestCase):
         [channel] = self.client.channels(uploaded.run)
         self.assertEqual((channel.start_time_s, channel.dt_s, channel.sample_count), (2.0, 0.25, 4))
         self.assertEqual(uploaded.run.spec["units"], {"pitch": "deg"})
+
+
+# The calibration fits: one free parameter, the built-in TetraSub's heave linear damping, and a
+# measurement simulated by the server from the unmodified built-in (no noise). The truth is
+# read from the shipped definition (engine/floaters/data/tetrasub-1to40.json), not written
+# here. The fit starts at half of it; Levenberg-Marquardt on a noise-free record whose model
+# contains the truth converges to it to its tolerances (function_tolerance 1e-10): a relative
+# error of 1e-4 is far above that and far below any wrong answer (a fit that did not move
+# stays 50 % off).
+CALIBRATION_RTOL = 1e-4
+DAMPING_PATH = "damping.linear[2]"
+
+
+def builtin_tetrasub() -> dict:
+    source = os.environ.get("BASINTWIN_SOURCE_DIR")
+    if not source:
+        raise unittest.SkipTest("BASINTWIN_SOURCE_DIR is not set (CTest sets it)")
+    with open(Path(source) / "engine/floaters/data/tetrasub-1to40.json") as handle:
+        return json.load(handle)
+
+
+def heave_decay_case(duration: float = 20.0) -> dict:
+    return {"name": "heave-decay", "wave": {"type": "still"}, "gauges": ["WG9"],
+            "duration": duration, "output_rate_hz": 10, "initial_offset": {"heave": 0.03}}
+
+
+def damping_fit(measured: dict, calibrated_id: str, duration: float = 20.0) -> dict:
+    truth = builtin_tetrasub()["damping"]["linear"][2]
+    return {
+        "name": "heave damping fit", "floater": "tetrasub-1to40", "calibrated_id": calibrated_id,
+        "parameters": [{"path": DAMPING_PATH, "initial": 0.5 * truth, "lower": 0.0,
+                        "upper": 10.0 * truth, "scale": truth}],
+        "targets": [{"name": "heave decay", "type": "record", "case": heave_decay_case(duration),
+                     "channels": ["heave"], "uncertainty": 1e-4, "measured": measured}],
+        "solver": {"max_iterations": 30}}
+
+
+class Calibrations(unittest.TestCase):
+    """Calibrations as server jobs from Python: submit, follow, read the result and the fitted
+    floater, list, cancel, refuse (docs/calibration.md, "The server job")."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = ServerProcess()
+        cls.client = basintwin.Client(cls.server.address, timeout=60)
+        cls.tmp = Path(tempfile.mkdtemp(prefix="basintwin-pytest-cal-"))
+        cls.truth = builtin_tetrasub()["damping"]["linear"][2]
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        (artifacts_dir("server") / "calibration_server.log").write_text(cls.server.log())
+        cls.server.cleanup()
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def assert_recovered(self, calibration: basintwin.Calibration):
+        self.assertEqual(calibration.state, "succeeded", calibration.error)
+        detailed = self.client.calibration(calibration)
+        fitted = detailed.result["parameters"][0]
+        self.assertEqual(fitted["path"], DAMPING_PATH)
+        self.assertLess(abs(fitted["final"] - self.truth), CALIBRATION_RTOL * self.truth,
+                        fitted)
+        # The fitted floater carries the fitted value where the path points.
+        self.assertEqual(detailed.floater["damping"]["linear"][2], fitted["final"])
+        self.assertEqual(detailed.floater["id"], calibration.calibrated_floater)
+        return detailed
+
+    def test_a_fit_is_followed_to_the_truth_and_its_floater_is_named(self):
+        submitted = self.client.calibrate(damping_fit({"simulate": "tetrasub-1to40"},
+                                                      "tetrasub-py-fit"), label="from python")
+        self.assertIsInstance(submitted, basintwin.Calibration)
+        self.assertIn(submitted.state, ("queued", "running"))
+        self.assertEqual(submitted.label, "from python")
+        self.assertEqual(submitted.base_floater, "tetrasub-1to40")
+        self.assertEqual(submitted.calibrated_floater, "tetrasub-py-fit")
+        self.assertIsNone(submitted.result, "a submission's record has no details")
+        updates = []
+        final = self.client.wait(submitted, progress=updates.append, timeout=300)
+        self.assertIsInstance(final, basintwin.Calibration)
+        self.assertIs(updates[-1], final)
+        self.assertTrue(all(isinstance(u, basintwin.Calibration) for u in updates))
+        runs = [u.progress.engine_runs for u in updates]
+        self.assertTrue(all(b >= a for a, b in zip(runs, runs[1:])), runs)
+        self.assertEqual(final.progress.stage, "done")
+        self.assertEqual(final.progress.termination, "CONVERGENCE")
+        self.assertLess(final.progress.cost, final.progress.initial_cost)
+        self.assertGreater(final.progress.engine_runs, 0)
+        detailed = self.assert_recovered(final)
+        self.assertEqual(detailed.spec["calibrated_id"], "tetrasub-py-fit")
+        self.assertEqual([h["iteration"] for h in detailed.history],
+                         list(range(len(detailed.history))))
+        self.assertTrue(detailed.curves, "a record target has its curves")
+        # Listed, filtered by state; and it has ended, so a cancel is refused.
+        self.assertIn(final.id, [c.id for c in self.client.calibrations()])
+        self.assertIn(final.id, [c.id for c in self.client.calibrations(state="succeeded")])
+        self.assertNotIn(final.id, [c.id for c in self.client.calibrations(state="queued")])
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.cancel(final)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+        # A case may name the fitted floater at once.
+        case = heave_decay_case()
+        case["floater"] = final.calibrated_floater
+        self.assertEqual(self.client.validate_case(case).canonical_spec["floater"]["id"],
+                         final.calibrated_floater)
+
+    def test_a_csv_record_next_to_the_spec_file_is_sent_inline(self):
+        # The measurement as a basin record would come: a CSV of the truth's heave decay,
+        # simulated offline by the server binary, next to the spec file that names it.
+        case = heave_decay_case()
+        case["floater"] = "tetrasub-1to40"
+        (self.tmp / "measured-case.json").write_text(json.dumps(case))
+        subprocess.run([str(bin_dir() / "basintwin-server"), "simulate", "--spec",
+                        str(self.tmp / "measured-case.json"), "--channels", "heave", "--out",
+                        str(self.tmp / "heave.csv")], check=True, capture_output=True)
+        spec_file = self.tmp / "fit.json"
+        spec_file.write_text(json.dumps(damping_fit({"csv": "heave.csv"}, "tetrasub-py-csv")))
+        final = self.client.wait(self.client.calibrate(spec_file), timeout=300)
+        detailed = self.assert_recovered(final)
+        measured = detailed.spec["targets"][0]["measured"]
+        self.assertNotIn("csv", measured)
+        self.assertEqual(measured["csv_text"], (self.tmp / "heave.csv").read_text())
+
+    def test_a_running_fit_is_cancelled(self):
+        # 300 s decays: each engine run some tenths of a second, the fit many seconds.
+        submitted = self.client.calibrate(damping_fit({"simulate": "tetrasub-1to40"},
+                                                      "tetrasub-py-cancel", duration=300.0))
+        deadline = time.monotonic() + 60
+        while self.client.calibration(submitted, details=False).state != "running":
+            self.assertLess(time.monotonic(), deadline, "the fit never started")
+            time.sleep(0.05)
+        # A running fit stops at its runs in flight: the cancel's own record may still say
+        # running; the watch sees it end.
+        cancelled = self.client.cancel(calibration=submitted.id)
+        self.assertIn(cancelled.state, ("running", "cancelled"))
+        final = self.client.wait(cancelled, timeout=60)
+        self.assertEqual(final.state, "cancelled")
+        self.assertGreater(final.finished_at_unix_ms, 0)
+        self.assertIsNone(self.client.calibration(final).floater, "a cancelled fit fits nothing")
+
+    def test_a_bad_spec_names_the_field_and_queues_nothing(self):
+        spec = damping_fit({"simulate": "tetrasub-1to40"}, "tetrasub-py-bad")
+        spec["parameters"][0]["path"] = "heave_plates[9].axial_cd"
+        before = [c.id for c in self.client.calibrations()]
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.calibrate(spec)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("parameters[0].path", caught.exception.details)
+        self.assertEqual([c.id for c in self.client.calibrations()], before)
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.calibrate(self.tmp / "no-such-spec.json")
+        self.assertEqual(caught.exception.field, "spec")
+        missing = damping_fit({"csv": "no-such.csv"}, "tetrasub-py-missing")
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.calibrate(missing)
+        self.assertEqual(caught.exception.field, "targets[0].measured.csv")
+        with self.assertRaises(basintwin.BasinTwinError) as caught:
+            self.client.calibration(987654)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
 
 
 class Reconnect(unittest.TestCase):
