@@ -7,8 +7,11 @@
 
 #include "engine/cases/catalog.hpp"
 #include "engine/cases/derived.hpp"
+#include "tests/testing/case_expectations.hpp"
 
 namespace bc = basintwin::cases;
+using basintwin::testing::expect_case_error;
+using basintwin::testing::parse_case;
 using nlohmann::json;
 
 namespace {
@@ -20,30 +23,10 @@ json minimal_focused() {
   })");
 }
 
-bc::ParseResult<bc::CaseSpec> parse(const json& doc) {
-  return bc::Catalog::builtin().parse(doc.dump());
-}
-
-// Expects exactly one error, on field, whose message mentions each of the fragments.
-void expect_error(const json& doc, const std::string& field,
-                  std::initializer_list<std::string> fragments) {
-  const auto result = parse(doc);
-  ASSERT_FALSE(result.ok()) << "accepted: " << doc.dump();
-  bool found = false;
-  for (const auto& e : result.errors) {
-    if (e.field != field) continue;
-    found = true;
-    for (const auto& f : fragments) {
-      EXPECT_NE(e.message().find(f), std::string::npos) << e.message() << " lacks " << f;
-    }
-  }
-  EXPECT_TRUE(found) << "no error on " << field << "; got: " << result.message();
-}
-
 }  // namespace
 
 TEST(CaseParser, MinimalFocusedCaseGetsDocumentedDefaults) {
-  const auto result = parse(minimal_focused());
+  const auto result = parse_case(minimal_focused());
   ASSERT_TRUE(result.ok()) << result.message();
   const bc::CaseSpec& c = *result.value;
   EXPECT_EQ(c.basin.id, bc::kDefaultBasinId);
@@ -67,7 +50,7 @@ TEST(CaseParser, MinimalFocusedCaseGetsDocumentedDefaults) {
 TEST(CaseParser, CanonicalJsonRoundTripsAndNormalisesPhase) {
   json doc = minimal_focused();
   doc["wave"]["phase_deg"] = -180.0;
-  const auto first = parse(doc);
+  const auto first = parse_case(doc);
   ASSERT_TRUE(first.ok()) << first.message();
   const std::string text = bc::canonical_text(*first.value);
   EXPECT_NE(text.find("\"phase_deg\":180.0"), std::string::npos) << text;
@@ -91,65 +74,65 @@ TEST(CaseParser, RangeErrorsNameFieldValueAndAllowedRange) {
     doc["wave"][key] = value;
     return doc;
   };
-  expect_error(with("tp", -1.0), "wave.tp", {"-1", "0 < tp"});
-  expect_error(with("hs", 0.0), "wave.hs", {"0 < hs"});
-  expect_error(with("spreading_deg", 95.0), "wave.spreading_deg",
-               {"95", "0 <= spreading_deg < 90"});
-  expect_error(with("focus_x", 25.0), "wave.focus_x", {"25", "inside the basin", "20"});
-  expect_error(with("focus_y", -1.0), "wave.focus_y", {"inside the basin"});
-  expect_error(with("gamma", 0.5), "wave.gamma", {"1 <= gamma"});
-  expect_error(with("focus_amplitude", 1.0), "wave.focus_amplitude", {"breaking", "Miche"});
-  expect_error(with("n_frequencies", 10), "wave.n_frequencies", {"10", "does not repeat"});
-  expect_error(with("f_max_hz", 0.4), "wave.f_max_hz", {"0.4", "1/tp"});
-  expect_error(with("generation", "piston"), "wave.generation", {"piston", "\"flap2\""});
-  expect_error(with("focus_time", 100.0), "wave.focus_time", {"100", "duration"});
-  expect_error(with("n_frequencies", 2.5), "wave.n_frequencies", {"integer"});
-  expect_error(with("tp", "long"), "wave.tp", {"\"long\"", "a number"});
+  expect_case_error(with("tp", -1.0), "wave.tp", {"-1", "0 < tp"});
+  expect_case_error(with("hs", 0.0), "wave.hs", {"0 < hs"});
+  expect_case_error(with("spreading_deg", 95.0), "wave.spreading_deg",
+                    {"95", "0 <= spreading_deg < 90"});
+  expect_case_error(with("focus_x", 25.0), "wave.focus_x", {"25", "inside the basin", "20"});
+  expect_case_error(with("focus_y", -1.0), "wave.focus_y", {"inside the basin"});
+  expect_case_error(with("gamma", 0.5), "wave.gamma", {"1 <= gamma"});
+  expect_case_error(with("focus_amplitude", 1.0), "wave.focus_amplitude", {"breaking", "Miche"});
+  expect_case_error(with("n_frequencies", 10), "wave.n_frequencies", {"10", "does not repeat"});
+  expect_case_error(with("f_max_hz", 0.4), "wave.f_max_hz", {"0.4", "1/tp"});
+  expect_case_error(with("generation", "piston"), "wave.generation", {"piston", "\"flap2\""});
+  expect_case_error(with("focus_time", 100.0), "wave.focus_time", {"100", "duration"});
+  expect_case_error(with("n_frequencies", 2.5), "wave.n_frequencies", {"integer"});
+  expect_case_error(with("tp", "long"), "wave.tp", {"\"long\"", "a number"});
   {
     json doc = with("spreading_deg", 20.0);
     doc["wave"]["n_directions"] = 1;
-    expect_error(doc, "wave.n_directions", {"3 <= n_directions"});
+    expect_case_error(doc, "wave.n_directions", {"3 <= n_directions"});
   }
 }
 
 TEST(CaseParser, UnknownFieldsAreErrors) {
   json doc = minimal_focused();
   doc["wave"]["spreding_deg"] = 20.0;
-  expect_error(doc, "wave.spreding_deg", {"unknown field", "spreading_deg"});
+  expect_case_error(doc, "wave.spreding_deg", {"unknown field", "spreading_deg"});
   doc = minimal_focused();
   doc["colour"] = "blue";
-  expect_error(doc, "colour", {"unknown field"});
+  expect_case_error(doc, "colour", {"unknown field"});
 }
 
 TEST(CaseParser, MissingAndBadReferences) {
   json doc = minimal_focused();
   doc["wave"].erase("tp");
-  expect_error(doc, "wave.tp", {"missing", "required"});
+  expect_case_error(doc, "wave.tp", {"missing", "required"});
   doc = minimal_focused();
   doc["basin"] = "no-such-basin";
-  expect_error(doc, "basin", {"no-such-basin", "dhi-deep-water-basin"});
+  expect_case_error(doc, "basin", {"no-such-basin", "dhi-deep-water-basin"});
   doc = minimal_focused();
   doc["gauges"] = json::array({"WG9", "WG5", "WG42"});
-  expect_error(doc, "gauges[1]", {"WG5", "has none"});
-  expect_error(doc, "gauges[2]", {"WG42", "WG9"});
+  expect_case_error(doc, "gauges[1]", {"WG5", "has none"});
+  expect_case_error(doc, "gauges[2]", {"WG42", "WG9"});
   doc = minimal_focused();
   doc["name"] = "bad name!";
-  expect_error(doc, "name", {"bad name!"});
+  expect_case_error(doc, "name", {"bad name!"});
   doc = minimal_focused();
   doc["floater"] = "no-such-floater";
-  expect_error(doc, "floater", {"no-such-floater", "tetrasub-1to40"});
+  expect_case_error(doc, "floater", {"no-such-floater", "tetrasub-1to40"});
   doc = minimal_focused();
   doc["initial_offset"] = {{"pitch_deg", 3.0}};
-  expect_error(doc, "initial_offset", {"only with a floater"});
+  expect_case_error(doc, "initial_offset", {"only with a floater"});
   doc["floater"] = "tetrasub-1to40";
   doc["initial_offset"] = {{"pitch_deg", 45.0}};
-  expect_error(doc, "initial_offset.pitch_deg", {"45", "30 degrees"});
+  expect_case_error(doc, "initial_offset.pitch_deg", {"45", "30 degrees"});
 }
 
 TEST(CaseParser, FloaterAndInitialOffsetRoundTrip) {
   json doc = json::parse(R"({"name": "decay-pitch", "wave": {"type": "still"},
     "floater": "tetrasub-1to40", "initial_offset": {"pitch_deg": 3.0, "surge": 0.05}})");
-  const auto result = parse(doc);
+  const auto result = parse_case(doc);
   ASSERT_TRUE(result.ok()) << result.message();
   const bc::CaseSpec& c = *result.value;
   ASSERT_TRUE(c.floater.has_value());
@@ -162,7 +145,7 @@ TEST(CaseParser, FloaterAndInitialOffsetRoundTrip) {
   EXPECT_EQ(bc::canonical_text(*again.value), bc::canonical_text(c));
   // A different offset is a different run.
   doc["initial_offset"]["pitch_deg"] = 4.0;
-  EXPECT_NE(bc::canonical_text(*parse(doc).value), bc::canonical_text(c));
+  EXPECT_NE(bc::canonical_text(*parse_case(doc).value), bc::canonical_text(c));
 }
 
 TEST(CaseParser, InlineFloaterIsValidatedAndRoundTrips) {
@@ -170,7 +153,7 @@ TEST(CaseParser, InlineFloaterIsValidatedAndRoundTrips) {
     "floater": {"id": "spar", "mass": {"mass": 100, "cog": [0, 0, -0.5], "inertia": [20, 20, 2]},
                 "reference_point": [0, 0, 0],
                 "members": [{"name": "hull", "a": [0, 0, -1.5], "b": [0, 0, 0.3], "diameter": 0.3}]}})");
-  const auto result = parse(doc);
+  const auto result = parse_case(doc);
   ASSERT_TRUE(result.ok()) << result.message();
   EXPECT_EQ(*result.value->floater, "spar");
   EXPECT_FALSE(result.value->floater_definition.empty());
@@ -178,7 +161,7 @@ TEST(CaseParser, InlineFloaterIsValidatedAndRoundTrips) {
   ASSERT_TRUE(again.ok()) << again.message();
   EXPECT_EQ(bc::canonical_text(*again.value), bc::canonical_text(*result.value));
   doc["floater"]["members"][0]["diameter"] = -0.3;
-  const auto bad = parse(doc);
+  const auto bad = parse_case(doc);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.message().find("floater.members[0].diameter = -0.3"), std::string::npos)
       << bad.message();
@@ -215,7 +198,7 @@ TEST(CaseParser, CollectsEveryErrorAtOnce) {
   json doc = minimal_focused();
   doc["wave"]["tp"] = -2.0;
   doc["duration"] = -5.0;
-  const auto result = parse(doc);
+  const auto result = parse_case(doc);
   ASSERT_FALSE(result.ok());
   EXPECT_GE(result.errors.size(), 2u) << result.message();
 }
@@ -228,7 +211,7 @@ TEST(CaseParser, ReadErrorsAndRangeErrorsAreReportedTogether) {
   doc["duration"] = -5.0;       // a range error
   doc["wave"]["gamma"] = 50.0;  // another
   doc["wave"]["colour"] = 1;    // an unknown field
-  auto result = parse(doc);
+  auto result = parse_case(doc);
   ASSERT_FALSE(result.ok());
   std::vector<std::string> fields;
   for (const auto& e : result.errors) fields.push_back(e.field);
@@ -239,7 +222,7 @@ TEST(CaseParser, ReadErrorsAndRangeErrorsAreReportedTogether) {
   doc = minimal_focused();
   doc["basin"] = "nowhere";
   doc["wave"]["tp"] = -1.0;
-  result = parse(doc);
+  result = parse_case(doc);
   fields.clear();
   for (const auto& e : result.errors) fields.push_back(e.field);
   EXPECT_EQ(fields, (std::vector<std::string>{"basin", "wave.tp"})) << result.message();
@@ -251,7 +234,7 @@ TEST(CaseParser, InlineFloaterErrorsNameTheirField) {
       "reference_point": [0, 0, 0],
       "members": [{"a": [0, 0, -1], "b": [0, 0, 1], "diameter": "wide"}]})");
   doc["duration"] = -5.0;
-  const auto result = parse(doc);
+  const auto result = parse_case(doc);
   ASSERT_FALSE(result.ok());
   std::vector<std::string> fields;
   for (const auto& e : result.errors) fields.push_back(e.field);
@@ -278,18 +261,18 @@ TEST(CaseParser, InlineFloaterErrorsNameTheirField) {
 TEST(CaseParser, RegularAndStillWater) {
   auto regular =
       json::parse(R"({"name": "reg", "wave": {"type": "regular", "height": 0.1, "period": 2.0}})");
-  const auto r = parse(regular);
+  const auto r = parse_case(regular);
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_DOUBLE_EQ(bc::derive(*r.value).eta_peak, 0.05);
   regular["wave"]["height"] = 2.0;
-  expect_error(regular, "wave.height", {"breaking"});
+  expect_case_error(regular, "wave.height", {"breaking"});
   const auto still =
-      parse(json::parse(R"({"name": "calm", "wave": {"type": "still"}, "duration": 10})"));
+      parse_case(json::parse(R"({"name": "calm", "wave": {"type": "still"}, "duration": 10})"));
   ASSERT_TRUE(still.ok()) << still.message();
   EXPECT_EQ(bc::derive(*still.value).kp_deep, 0.0);
   // A still-water case has no wave parameters to give.
-  expect_error(json::parse(R"({"name": "calm", "wave": {"type": "still", "tp": 2.0}})"), "wave.tp",
-               {"unknown field"});
+  expect_case_error(json::parse(R"({"name": "calm", "wave": {"type": "still", "tp": 2.0}})"),
+                    "wave.tp", {"unknown field"});
 }
 
 TEST(CaseParser, InlineBasin) {
@@ -300,12 +283,12 @@ TEST(CaseParser, InlineBasin) {
   doc["wave"]["focus_y"] = 0.5;
   doc["wave"]["hs"] = 0.1;
   doc["wave"]["focus_amplitude"] = 0.1;
-  const auto result = parse(doc);
+  const auto result = parse_case(doc);
   ASSERT_TRUE(result.ok()) << result.message();
   EXPECT_EQ(result.value->gauges, std::vector<std::string>{"G1"});
   EXPECT_DOUBLE_EQ(result.value->basin.hinge_height, 0.0);
   doc["basin"]["hinge_height"] = 1.0;
-  expect_error(doc, "basin.hinge_height", {"< depth"});
+  expect_case_error(doc, "basin.hinge_height", {"< depth"});
 }
 
 // One name table per enum (engine/waves/generation.hpp): case files have always written
@@ -315,7 +298,7 @@ TEST(CaseParser, InlineBasin) {
 TEST(CaseParser, StretchingNamesAreTheCaseFilesNames) {
   json doc = minimal_focused();
   doc["wave"]["stretching"] = "extrapolation";
-  const auto r = parse(doc);
+  const auto r = parse_case(doc);
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_EQ(r.value->wave.stretching, basintwin::waves::Stretching::kLinearExtrapolation);
   EXPECT_NE(bc::canonical_text(*r.value).find("\"stretching\":\"extrapolation\""),
@@ -325,6 +308,6 @@ TEST(CaseParser, StretchingNamesAreTheCaseFilesNames) {
   EXPECT_EQ(basintwin::waves::parse_stretching("extrapolation"),
             basintwin::waves::Stretching::kLinearExtrapolation);
   doc["wave"]["stretching"] = "linear";
-  expect_error(doc, "wave.stretching",
-               {"\"linear\"", "one of \"wheeler\" \"vertical\" \"extrapolation\" \"none\""});
+  expect_case_error(doc, "wave.stretching",
+                    {"\"linear\"", "one of \"wheeler\" \"vertical\" \"extrapolation\" \"none\""});
 }

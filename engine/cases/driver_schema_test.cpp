@@ -16,8 +16,11 @@
 #include <string>
 
 #include "engine/cases/catalog.hpp"
+#include "tests/testing/case_expectations.hpp"
 
 namespace bc = basintwin::cases;
+using basintwin::testing::expect_case_error;
+using basintwin::testing::parse_case;
 using nlohmann::json;
 
 namespace {
@@ -27,25 +30,6 @@ json with_floater(const std::string& driver_json) {
                              "duration": 20})");
   doc["driver"] = json::parse(driver_json);
   return doc;
-}
-
-bc::ParseResult<bc::CaseSpec> parse(const json& doc, const bc::FileReader& files = {}) {
-  return bc::Catalog::builtin().parse(doc.dump(), files);
-}
-
-void expect_error(const json& doc, const std::string& field,
-                  std::initializer_list<std::string> fragments, const bc::FileReader& files = {}) {
-  const auto result = parse(doc, files);
-  ASSERT_FALSE(result.ok()) << "accepted: " << doc.dump();
-  bool found = false;
-  for (const auto& e : result.errors) {
-    if (e.field != field) continue;
-    found = true;
-    for (const auto& f : fragments) {
-      EXPECT_NE(e.message().find(f), std::string::npos) << e.message() << " lacks " << f;
-    }
-  }
-  EXPECT_TRUE(found) << "no error on " << field << "; got: " << result.message();
 }
 
 // Files in memory, as a caller's reader would give them.
@@ -84,14 +68,14 @@ TEST(DriverSchema, CatalogueCanonicalTextsAreUnchanged) {
 }
 
 TEST(DriverSchema, FreeIsTheDefaultAndWritesNoDriverKey) {
-  const auto r = parse(with_floater(R"({"mode": "free"})"));
+  const auto r = parse_case(with_floater(R"({"mode": "free"})"));
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_EQ(r.value->driver.mode, bc::DriverMode::kFree);
   EXPECT_FALSE(bc::to_json(*r.value).contains("driver"));
 }
 
 TEST(DriverSchema, SinusoidIsReadWithDefaultsAndRoundTrips) {
-  const auto r = parse(with_floater(
+  const auto r = parse_case(with_floater(
       R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "heave", "amplitude": 0.02, "period": 1.5}})"));
   ASSERT_TRUE(r.ok()) << r.message();
   const bc::DriverSpec& d = r.value->driver;
@@ -109,11 +93,11 @@ TEST(DriverSchema, SinusoidIsReadWithDefaultsAndRoundTrips) {
 
 TEST(DriverSchema, InlineTableAndFileTableGiveTheSameSpec) {
   const std::string csv = "time,heave,pitch\n0,0,0\n10,0.01,1\n20,0,0\n";
-  const auto from_file =
-      parse(with_floater(R"({"mode": "prescribed", "motion": {"type": "table", "file": "m.csv"}})"),
-            memory_files({{"m.csv", csv}}));
+  const auto from_file = parse_case(
+      with_floater(R"({"mode": "prescribed", "motion": {"type": "table", "file": "m.csv"}})"),
+      memory_files({{"m.csv", csv}}));
   ASSERT_TRUE(from_file.ok()) << from_file.message();
-  const auto from_rows = parse(with_floater(
+  const auto from_rows = parse_case(with_floater(
       R"({"mode": "prescribed", "motion": {"type": "table", "table": [[0,0,0,0,0,0,0],[10,0,0,0.01,0,1,0],[20,0,0,0,0,0,0]]}})"));
   ASSERT_TRUE(from_rows.ok()) << from_rows.message();
   EXPECT_EQ(bc::canonical_text(*from_file.value), bc::canonical_text(*from_rows.value));
@@ -122,67 +106,69 @@ TEST(DriverSchema, InlineTableAndFileTableGiveTheSameSpec) {
 
 TEST(DriverSchema, AFileWithoutAReaderAsksForTheInlineForm) {
   // What the server sees: it parses with no reader.
-  expect_error(
+  expect_case_error(
       with_floater(R"({"mode": "prescribed", "motion": {"type": "table", "file": "m.csv"}})"),
       "driver.motion.file", {"\"m.csv\"", "server cannot name a file", "inline"});
-  expect_error(
+  expect_case_error(
       with_floater(R"({"mode": "prescribed", "motion": {"type": "table", "file": "gone.csv"}})"),
       "driver.motion.file", {"a readable file", "no such file gone.csv"}, memory_files({}));
 }
 
 TEST(DriverSchema, RulesNameFieldValueAndAllowed) {
-  expect_error(with_floater(R"({"mode": "dance"})"), "driver.mode", {"\"dance\"", "mooring_only"});
-  expect_error(with_floater(R"({"mode": "prescribed"})"), "driver.motion", {"required"});
-  expect_error(
+  expect_case_error(with_floater(R"({"mode": "dance"})"), "driver.mode",
+                    {"\"dance\"", "mooring_only"});
+  expect_case_error(with_floater(R"({"mode": "prescribed"})"), "driver.motion", {"required"});
+  expect_case_error(
       with_floater(
           R"({"mode": "fixed", "motion": {"type": "sinusoid", "dof": "heave", "amplitude": 0.01, "period": 2}})"),
       "driver.motion", {"only with driver \"prescribed\" or \"mooring_only\""});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "twist", "amplitude": 0.01, "period": 2}})"),
       "driver.motion.dof", {"\"twist\"", "\"surge\""});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "pitch", "amplitude": 45, "period": 2}})"),
       "driver.motion.amplitude", {"= 45", "|amplitude| <= 30 degrees"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "surge", "amplitude": 0.01, "period": -2}})"),
       "driver.motion.period", {"= -2", "0 < period"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "surge", "amplitude": 0.01, "period": 2, "ramp": 50}})"),
       "driver.motion.ramp", {"= 50", "duration (20 s)"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "table", "table": [[0,0,0,0,0,0,0],[10,0,0,0,0,0,0]]}})"),
       "driver.motion.table[1].time", {"= 10", "cover the run"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "table", "table": [[0,0,0,0,0,0,0],[0,0,0,0,0,0,0],[20,0,0,0,0,0,0]]}})"),
       "driver.motion.table[1].time", {"times must increase"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "table", "table": [[0,0,0,0,0,0,0],[20,0,0,2,0,0,0]]}})"),
       "driver.motion.table[1].heave", {"= 2", "|heave| <= 1 m"});
-  expect_error(
+  expect_case_error(
       with_floater(
           R"({"mode": "prescribed", "motion": {"type": "table", "table": [[0,0,0,0,0,0],[20,0,0,0,0,0,0]]}})"),
       "driver.motion.table[0]", {"7 finite numbers"});
-  expect_error(with_floater(R"({"mode": "fixed", "node_positions": true})"),
-               "driver.node_positions", {"only with driver \"mooring_only\""});
-  expect_error(with_floater(R"({"mode": "fixed", "pose": 1})"), "driver.pose", {"unknown field"});
+  expect_case_error(with_floater(R"({"mode": "fixed", "node_positions": true})"),
+                    "driver.node_positions", {"only with driver \"mooring_only\""});
+  expect_case_error(with_floater(R"({"mode": "fixed", "pose": 1})"), "driver.pose",
+                    {"unknown field"});
   json no_floater = with_floater(R"({"mode": "fixed"})");
   no_floater.erase("floater");
-  expect_error(no_floater, "driver.mode", {"\"fixed\"", "needs a floater"});
+  expect_case_error(no_floater, "driver.mode", {"\"fixed\"", "needs a floater"});
   json offset = with_floater(
       R"({"mode": "prescribed", "motion": {"type": "sinusoid", "dof": "surge", "amplitude": 0.01, "period": 2}})");
   offset["initial_offset"] = {{"pitch_deg", 2}};
-  expect_error(offset, "initial_offset", {"only with driver \"free\" or \"fixed\""});
+  expect_case_error(offset, "initial_offset", {"only with driver \"free\" or \"fixed\""});
   // A fixed body may be held at an offset.
   json fixed = with_floater(R"({"mode": "fixed", "datum": "design"})");
   fixed["initial_offset"] = {{"pitch_deg", 2}};
-  const auto ok = parse(fixed);
+  const auto ok = parse_case(fixed);
   ASSERT_TRUE(ok.ok()) << ok.message();
   expect_round_trip(*ok.value);
 }
@@ -201,16 +187,17 @@ TEST(WaveComponentsSchema, ListInHzOrRadPerSecondAndTheCsvFileAgree) {
   rad["wave"]["components"] =
       json::array({{{"omega", w1}, {"amplitude", 0.02}, {"phase_deg", 30}},
                    {{"omega", w2}, {"amplitude", 0.01}, {"direction_deg", 10}}});
-  const auto a = parse(rad);
+  const auto a = parse_case(rad);
   ASSERT_TRUE(a.ok()) << a.message();
-  const auto b = parse(components_case(
+  const auto b = parse_case(components_case(
       R"({"type": "components", "components": [{"frequency_hz": 0.5, "amplitude": 0.02, "phase_deg": 30},
                                               {"frequency_hz": 0.75, "amplitude": 0.01, "direction_deg": 10}]})"));
   ASSERT_TRUE(b.ok()) << b.message();
-  const auto c = parse(components_case(R"({"type": "components", "components_file": "c.csv"})"),
-                       memory_files({{"c.csv",
-                                      "frequency_hz, amplitude, direction_deg, phase_deg\n"
-                                      "0.5, 0.02, 0, 30\n0.75, 0.01, 10, 0\n"}}));
+  const auto c =
+      parse_case(components_case(R"({"type": "components", "components_file": "c.csv"})"),
+                 memory_files({{"c.csv",
+                                "frequency_hz, amplitude, direction_deg, phase_deg\n"
+                                "0.5, 0.02, 0, 30\n0.75, 0.01, 10, 0\n"}}));
   ASSERT_TRUE(c.ok()) << c.message();
   for (const auto* r : {&a, &b, &c}) {
     const auto& k = r->value->wave.components;
@@ -232,7 +219,7 @@ TEST(WaveComponentsSchema, RecordBecomesComponentsOnTheRecordsGrid) {
     const double t = 0.1 * i;
     csv << t << "," << 0.03 * std::cos(2.0 * std::numbers::pi * 0.5 * t) << "\n";
   }
-  const auto r = parse(
+  const auto r = parse_case(
       components_case(
           R"({"type": "components", "record": {"file": "wg9.csv", "f_min_hz": 0.2, "f_max_hz": 1.0}})"),
       memory_files({{"wg9.csv", csv.str()}}));
@@ -246,42 +233,43 @@ TEST(WaveComponentsSchema, RecordBecomesComponentsOnTheRecordsGrid) {
   // Shorter than the run: its components would repeat within it.
   json longer = components_case(R"({"type": "components", "record": {"file": "wg9.csv"}})");
   longer["duration"] = 60;
-  expect_error(longer, "wave.record", {"at least as long as the run (60 s)"},
-               memory_files({{"wg9.csv", csv.str()}}));
+  expect_case_error(longer, "wave.record", {"at least as long as the run (60 s)"},
+                    memory_files({{"wg9.csv", csv.str()}}));
 }
 
 TEST(WaveComponentsSchema, RulesNameFieldValueAndAllowed) {
-  expect_error(components_case(R"({"type": "components"})"), "wave", {"exactly one of components"});
-  expect_error(components_case(R"({"type": "components", "components": [{"amplitude": 0.01}]})"),
-               "wave.components[0].frequency_hz",
-               {"exactly one of frequency_hz [Hz] or omega [rad/s]"});
-  expect_error(
+  expect_case_error(components_case(R"({"type": "components"})"), "wave",
+                    {"exactly one of components"});
+  expect_case_error(
+      components_case(R"({"type": "components", "components": [{"amplitude": 0.01}]})"),
+      "wave.components[0].frequency_hz", {"exactly one of frequency_hz [Hz] or omega [rad/s]"});
+  expect_case_error(
       components_case(
           R"({"type": "components", "components": [{"frequency_hz": 7, "amplitude": 0.01}]})"),
       "wave.components[0].frequency_hz", {"= 7", "<= 5 Hz"});
-  expect_error(
+  expect_case_error(
       components_case(
           R"({"type": "components", "components": [{"frequency_hz": 0.5, "amplitude": 0.5}]})"),
       "wave.components[0].amplitude", {"= 0.5", "below breaking"});
-  expect_error(
+  expect_case_error(
       components_case(
           R"({"type": "components", "components": [{"frequency_hz": 0.5, "amplitude": 0.01, "direction_deg": 120}]})"),
       "wave.components[0].direction_deg", {"= 120", "-90 < direction_deg < 90"});
-  expect_error(
+  expect_case_error(
       components_case(
           R"({"type": "components", "components": [{"frequency_hz": 0.5, "amplitude": 0.01},
                                                                          {"frequency_hz": 0.7, "amplitude": 0.01}]})"),
       "wave.components", {"integer multiples of one step df"});
-  expect_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
-               "wave.components_file", {"server cannot name a file", "\"components\""});
-  expect_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
-               "wave.components_file", {"header column \"freq\" is unknown"},
-               memory_files({{"c.csv", "freq,amplitude\n0.5,0.01\n"}}));
-  expect_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
-               "wave.components_file",
-               {"c.csv:3: column 2: cell 'x' in 'amplitude' is not a finite number"},
-               memory_files({{"c.csv", "frequency_hz,amplitude\n0.5,0.01\n0.6,x\n"}}));
-  expect_error(
+  expect_case_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
+                    "wave.components_file", {"server cannot name a file", "\"components\""});
+  expect_case_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
+                    "wave.components_file", {"header column \"freq\" is unknown"},
+                    memory_files({{"c.csv", "freq,amplitude\n0.5,0.01\n"}}));
+  expect_case_error(components_case(R"({"type": "components", "components_file": "c.csv"})"),
+                    "wave.components_file",
+                    {"c.csv:3: column 2: cell 'x' in 'amplitude' is not a finite number"},
+                    memory_files({{"c.csv", "frequency_hz,amplitude\n0.5,0.01\n0.6,x\n"}}));
+  expect_case_error(
       components_case(R"({"type": "components", "record": {"elevation": [0, 0.01, 0, -0.01]}})"),
       "wave.record.dt", {"dt > 0 s"});
 }
