@@ -40,7 +40,7 @@ TEST(CliJson, RunUsesProtoFieldNamesNumbersAndLowercaseEnums) {
   EXPECT_EQ(json["spec"]["wave"]["phase_deg"], 180);
   for (const char* key : {"group_index", "progress", "error", "spec_hash", "engine_version",
                           "created_at_unix_ms", "started_at_unix_ms", "finished_at_unix_ms",
-                          "reused_from_run_id", "attempts", "worker", "executor_job"}) {
+                          "reused_from_run_id", "attempts", "worker", "executor_job", "version"}) {
     EXPECT_TRUE(json.contains(key)) << key;
   }
   EXPECT_FALSE(to_json(run).contains("spec"));

@@ -37,7 +37,8 @@ nlohmann::json to_json(const v1::Run& run, bool with_spec) {
                          {"reused_from_run_id", run.reused_from_run_id()},
                          {"attempts", run.attempts()},
                          {"worker", run.worker()},
-                         {"executor_job", run.executor_job()}};
+                         {"executor_job", run.executor_job()},
+                         {"version", run.version()}};
   if (with_spec) json["spec"] = parse_or_string(run.spec_json());
   return json;
 }

@@ -95,6 +95,7 @@ void to_proto(const RunRecord& run, v1::Run* out) {
   out->set_lease_expires_at_unix_ms(
       run.state == RunState::kRunning ? run.lease_expires_at.value_or(0) : 0);
   out->set_executor_job(run.executor_job);
+  out->set_version(run.version);
 }
 
 void to_proto(const BatchRecord& batch, v1::Batch* out) {

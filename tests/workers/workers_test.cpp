@@ -115,7 +115,8 @@ TEST_F(Workers, AKilledWorkersLeaseExpiresAndTheRunIsRetriedAndSucceeds) {
   start_server(kTestbed);
   const auto id = submit_run(sine_spec(2.0, 5000)).runs(0).id();  // about 1 s
   auto& doomed = start_worker(kTestbed, {"--run", std::to_string(id), "--lease-ttl-s", "1.5"});
-  ASSERT_TRUE(running_with_progress(wait_for_run(id, running_with_progress, 20s)));
+  const auto running = wait_for_run(id, running_with_progress, 20s);
+  ASSERT_TRUE(running_with_progress(running));
   EXPECT_EQ(doomed.kill_now(), 128 + SIGKILL);
   // The lease expires (1.5 s TTL, reaped within 0.5 s) and the run is queued again.
   const auto requeued = wait_for_state(id, v1::RUN_STATE_QUEUED, 10s);
@@ -128,6 +129,12 @@ TEST_F(Workers, AKilledWorkersLeaseExpiresAndTheRunIsRetriedAndSucceeds) {
   const auto done = get_run(id);
   EXPECT_EQ(done.state(), v1::RUN_STATE_SUCCEEDED);
   EXPECT_EQ(done.attempts(), 2);
+  // The stored version orders the run's records across the retry, where the state goes back
+  // (RUNNING, QUEUED, RUNNING) and the progress with it (runs.proto, Run.version): stored at
+  // 1, leased and reported since.
+  EXPECT_GE(running.version(), 2);
+  EXPECT_GT(requeued.version(), running.version());
+  EXPECT_GT(done.version(), requeued.version());
   // The CLI shows who ran it and how often it was started.
   const auto shown = bt::run_process(bt::project_binary("basintwin"),
                                      {"--server", server_->address(), "show", std::to_string(id)});

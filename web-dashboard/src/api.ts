@@ -43,6 +43,9 @@ export interface Run {
   attempts?: number;
   worker?: string;
   executorJob?: string;
+  // The stored record's version (int64 as a decimal string): 1 when stored, 1 more with every
+  // change; absent from a server before it (and when 0).
+  version?: string;
 }
 
 export interface Batch {

@@ -11,6 +11,8 @@ export interface Record {
   state: RunState;
   progress: number;
   finishedAtUnixMs: string;
+  // A run's stored version (docs/server.md, "Writes return the record"); batches have none.
+  version?: string;
 }
 
 // Order of a record's life: queued < running (by progress) < final. Events of one record
@@ -24,7 +26,14 @@ const STATE_RANK: { [S in RunState]: number } = {
   RUN_STATE_CANCELLED: 3,
 };
 
+// Which of two records of one run or batch is the later. Runs carry their stored version,
+// which orders them exactly (a retried run goes back from RUNNING to QUEUED, and its progress
+// back to 0, with a larger version); without versions on both (batches, older servers) the
+// order of a record's life below.
 export function isNewer(candidate: Record, current: Record): boolean {
+  const va = Number(candidate.version ?? 0);
+  const vb = Number(current.version ?? 0);
+  if (va > 0 && vb > 0) return va > vb;
   const a = STATE_RANK[candidate.state] ?? 0;
   const b = STATE_RANK[current.state] ?? 0;
   if (a !== b) return a > b;

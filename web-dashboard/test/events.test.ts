@@ -34,6 +34,29 @@ describe("merging the list with live events", () => {
     expect(isNewer(run("1", "RUN_STATE_QUEUED"), run("1", "RUN_STATE_QUEUED"))).toBe(false);
   });
 
+  it("orders a run's records by their stored version where it has one", () => {
+    // A retried run (an expired worker lease): RUNNING at 0.8, QUEUED again, RUNNING at 0.1;
+    // the life-order rule alone would keep the first.
+    const first = run("1", "RUN_STATE_RUNNING", 0.8, { version: "5" });
+    const requeued = run("1", "RUN_STATE_QUEUED", 0, { version: "6" });
+    const again = run("1", "RUN_STATE_RUNNING", 0.1, { version: "7" });
+    expect(isNewer(requeued, first)).toBe(true);
+    expect(isNewer(again, requeued)).toBe(true);
+    expect(isNewer(first, again)).toBe(false);
+    expect(isNewer(again, again)).toBe(false); // the same record
+    const c = new LiveCollection<Run>(() => true);
+    c.setSnapshot([first]);
+    expect(c.apply(requeued)).toBe(true);
+    expect(c.apply(again)).toBe(true);
+    expect(c.apply(run("1", "RUN_STATE_RUNNING", 0.9, { version: "5" }))).toBe(false); // late
+    expect(c.get("1")!.progress).toBe(0.1);
+    // Versions well past 2^31 compare as numbers, not as text.
+    expect(isNewer(run("1", "RUN_STATE_QUEUED", 0, { version: "10000000000" }),
+                   run("1", "RUN_STATE_RUNNING", 0.5, { version: "9999999999" }))).toBe(true);
+    // Without a version on both (an older server), the life order decides.
+    expect(isNewer(run("1", "RUN_STATE_QUEUED", 0, { version: "9" }), run("1", "RUN_STATE_RUNNING", 0.5))).toBe(false);
+  });
+
   it("holds events until the list arrives and applies only those newer than it", () => {
     const c = new LiveCollection<Run>(() => true);
     // Subscribed: events arrive before the list does.

@@ -63,6 +63,9 @@ class Run:
     attempts: int = 0  # times the run was started (more than 1 after a lost worker lease)
     worker: str = ""  # the worker that holds or last held its lease ("host pid 1234")
     executor_job: str = ""  # the run backend's job id (a Slurm job id), "" when none
+    # 1 when stored, 1 more with every change: of two records of one run the larger is the
+    # later (0 from a server before it).
+    version: int = 0
 
     @property
     def done(self) -> bool:
@@ -80,7 +83,8 @@ class Run:
             spec_hash=m.spec_hash, engine_version=m.engine_version,
             created_at_unix_ms=m.created_at_unix_ms, started_at_unix_ms=m.started_at_unix_ms,
             finished_at_unix_ms=m.finished_at_unix_ms, reused_from_run_id=m.reused_from_run_id,
-            attempts=m.attempts, worker=m.worker, executor_job=m.executor_job)
+            attempts=m.attempts, worker=m.worker, executor_job=m.executor_job,
+            version=m.version)
 
 
 @dataclass(frozen=True)

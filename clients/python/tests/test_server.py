@@ -122,7 +122,12 @@ class F11PairAgainstCli(unittest.TestCase):
         self.assertTrue(all(b >= a for a, b in zip(progress, progress[1:])), progress)
         self.assertEqual(progress[-1], 1.0)
         for run_id in self.final.run_ids:
-            self.assertEqual(self.client.run(run_id).state, "succeeded")
+            run = self.client.run(run_id)
+            self.assertEqual(run.state, "succeeded")
+            # Stored at 1, then started, reported and finished: each change adds 1.
+            self.assertGreaterEqual(run.version, 3)
+        submitted = {r.id: r.version for r in self.submission.runs}
+        self.assertTrue(all(v >= 1 for v in submitted.values()), submitted)
 
     def test_series_equal_the_cli_export_exactly(self):
         for run in self.submission.runs:
