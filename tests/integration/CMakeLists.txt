@@ -8,7 +8,8 @@ basintwin_add_test(decompose_cli LABEL integration DEPS basintwin::io nlohmann_j
 add_dependencies(decompose_cli_test basintwin-server)
 basintwin_add_test(simulate_cli LABEL integration DEPS basintwin::io)
 add_dependencies(simulate_cli_test basintwin-server)
-basintwin_add_test(server_grpc LABEL integration DEPS basintwin::proto basintwin::server_storage gRPC::grpc++ nlohmann_json::nlohmann_json)
+basintwin_add_test(server_grpc LABEL integration DEPS basintwin::proto basintwin::server_storage
+  basintwin::testing_upload gRPC::grpc++ nlohmann_json::nlohmann_json)
 add_dependencies(server_grpc_test basintwin-server-testbed)
 basintwin_add_test(server_log LABEL integration DEPS basintwin::proto gRPC::grpc++)
 add_dependencies(server_log_test basintwin-server-testbed)

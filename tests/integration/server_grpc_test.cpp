@@ -22,6 +22,7 @@
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/storage/sqlite.hpp"
 #include "server/storage/store.hpp"
+#include "tests/testing/grpc_upload.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/temp_dir.hpp"
 
@@ -32,6 +33,7 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace v1 = basintwin::v1;
+namespace bt = basintwin::testing;
 using basintwin::testing::TempDirTest;
 
 // A loaded 2-core machine can be slow; every wait is on an event, this only bounds it.
@@ -327,29 +329,17 @@ TEST_F(ServerGrpcTest, MeasuredUploadsPairAndOversizedOnesAreRefused) {
                           v1::UploadResponse* response) {
     grpc::ClientContext context;
     set_deadline(context);
-    auto writer = stub->UploadMeasuredRun(&context, response);
-    v1::UploadChunk head;
-    auto* metadata = head.mutable_metadata();
-    metadata->set_case_name("F11-basin");
-    metadata->set_phase_deg(phase);
-    metadata->set_batch_id(batch_id);
-    metadata->set_new_batch_kind(v1::BATCH_KIND_PAIR);
-    auto* channel = metadata->add_channels();
-    channel->set_name("eta.WG1");
-    channel->set_dt_s(0.01);
-    (*metadata->mutable_units())["eta.WG1"] = "m";
-    writer->Write(head);
+    v1::UploadMetadata metadata;
+    metadata.set_case_name("F11-basin");
+    metadata.set_phase_deg(phase);
+    metadata.set_batch_id(batch_id);
+    metadata.set_new_batch_kind(v1::BATCH_KIND_PAIR);
+    (*metadata.mutable_units())["eta.WG1"] = "m";
     const double sign = phase == 0 ? 1.0 : -1.0;
-    for (int first = 0; first < samples; first += 100) {
-      v1::UploadChunk data;
-      data.mutable_data()->set_channel("eta.WG1");
-      for (int i = first; i < std::min(samples, first + 100); ++i) {
-        data.mutable_data()->add_values(sign * 0.05 * std::cos(0.0628 * i) + 0.002);
-      }
-      if (!writer->Write(data)) break;
-    }
-    writer->WritesDone();
-    return writer->Finish();
+    bt::UploadChannel channel{"eta.WG1", 0.0, 0.01, std::vector<double>(samples)};
+    for (int i = 0; i < samples; ++i)
+      channel.values[i] = sign * 0.05 * std::cos(0.0628 * i) + 0.002;
+    return bt::upload_measured_run(*stub, context, metadata, {channel}, *response, 100);
   };
   v1::UploadResponse crest;
   ASSERT_TRUE(upload(0, 0, 201, &crest).ok());

@@ -46,6 +46,7 @@
 #include "basintwin/v1/runs.grpc.pb.h"
 #include "server/storage/sqlite.hpp"
 #include "server/storage/store.hpp"
+#include "tests/testing/grpc_upload.hpp"
 #include "tests/testing/process.hpp"
 #include "tests/testing/server_process.hpp"
 #include "tests/testing/temp_dir.hpp"
@@ -56,6 +57,7 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 namespace v1 = basintwin::v1;
+namespace bt = basintwin::testing;
 
 constexpr unsigned kSeed = 20261213;
 constexpr int kCycles = 5;        // the default test: a few kills, a few seconds each
@@ -217,27 +219,15 @@ void CrashSafety::run_kills(int cycles) {
         v1::UploadResponse response;
         uploads.in_flight = true;
         ++uploads.started;
-        auto writer = stub->UploadMeasuredRun(&context, &response);
-        v1::UploadChunk head;
-        auto* metadata = head.mutable_metadata();
-        metadata->set_case_name(kUploadPrefix + std::to_string(index));
-        metadata->set_phase_deg(0);
-        metadata->set_new_batch_kind(v1::BATCH_KIND_SINGLE);
-        auto* channel = metadata->add_channels();
-        channel->set_name("eta.WG1");
-        channel->set_dt_s(kDt);
-        (*metadata->mutable_units())["eta.WG1"] = "m";
-        bool sent = writer->Write(head);
-        for (int first = 0; sent && first < kUploadSamples; first += kUploadChunk) {
-          v1::UploadChunk data;
-          data.mutable_data()->set_channel("eta.WG1");
-          for (int i = first; i < first + kUploadChunk; ++i) {
-            data.mutable_data()->add_values(upload_value(index, i));
-          }
-          sent = writer->Write(data);
-        }
-        writer->WritesDone();
-        const auto status = writer->Finish();
+        v1::UploadMetadata metadata;
+        metadata.set_case_name(kUploadPrefix + std::to_string(index));
+        metadata.set_phase_deg(0);
+        metadata.set_new_batch_kind(v1::BATCH_KIND_SINGLE);
+        (*metadata.mutable_units())["eta.WG1"] = "m";
+        bt::UploadChannel channel{"eta.WG1", 0.0, kDt, std::vector<double>(kUploadSamples)};
+        for (int i = 0; i < kUploadSamples; ++i) channel.values[i] = upload_value(index, i);
+        const auto status =
+            bt::upload_measured_run(*stub, context, metadata, {channel}, response, kUploadChunk);
         if (!status.ok()) uploads.failed(status, killed);
         if (status.ok()) {
           const std::lock_guard lock(mutex);
