@@ -13,10 +13,12 @@
 #include <complex>
 #include <map>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "engine/waves/focused_group.hpp"
 #include "engine/waves/pair_table.hpp"
+#include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/wave_field.hpp"
 #include "tests/testing/closeness.hpp"
 
@@ -162,5 +164,42 @@ TEST(FreeWaveLattice, UnidirectionalWavesSitOnTheNodesExactly) {
     const double err = bin_distance(bins_at(m.exact, m.df, g.x, g.y, false),
                                     bins_at(m.lattice, m.df, g.x, g.y, false));
     EXPECT_LE(err, m.stats.truncation_bound + kRoundOff);
+  }
+}
+
+TEST(FreeWaveLattice, VectorPairsGiveTheScalarLoopsWavesBitForBit) {
+  // detail::free_wave_pairs (simd_kernels.hpp) forms the pair waves with the scalar loop's
+  // operations in its order, and the waves of a bin reach its lattice in the same order: the
+  // merged free waves and the statistics are the same bits (source: the scalar loop itself,
+  // run under ScalarKernelsScope; tolerance 0). Spread F14s and a long-crested sea.
+  if (!bd::cpu_has_simd_kernels()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
+  for (const auto& [spread, n_dir] : {std::pair{20.0, 15}, std::pair{0.0, 1}}) {
+    const bw::Basin basin;
+    const auto comps = sorted_components(spread, n_dir);
+    const bd::FrequencyGrid grid = bd::frequency_grid(comps);
+    const bd::PairTable table(comps, grid.bins, basin.depth, bw::kGravity);
+    bd::FreeWaveStats vs, ss;
+    const auto vector_waves = bd::spurious_free_waves(comps, grid, table, basin, bw::kGravity,
+                                                      bd::FreeWaveMerge::kLattice, &vs);
+    std::vector<bw::LinearComponent> scalar_waves;
+    {
+      const bd::ScalarKernelsScope scalar;
+      scalar_waves = bd::spurious_free_waves(comps, grid, table, basin, bw::kGravity,
+                                             bd::FreeWaveMerge::kLattice, &ss);
+    }
+    ASSERT_EQ(vector_waves.size(), scalar_waves.size()) << "spread " << spread;
+    ASSERT_GT(vector_waves.size(), 100u);
+    for (std::size_t i = 0; i < vector_waves.size(); ++i) {
+      EXPECT_EQ(vector_waves[i].omega, scalar_waves[i].omega) << i;
+      EXPECT_EQ(vector_waves[i].k, scalar_waves[i].k) << i;
+      EXPECT_EQ(vector_waves[i].amplitude, scalar_waves[i].amplitude) << i;
+      EXPECT_EQ(vector_waves[i].direction, scalar_waves[i].direction) << i;
+      EXPECT_EQ(vector_waves[i].phase, scalar_waves[i].phase) << i;
+    }
+    EXPECT_EQ(vs.pair_waves, ss.pair_waves);
+    EXPECT_EQ(vs.lattice_waves, ss.lattice_waves);
+    EXPECT_EQ(vs.pair_amplitude_sum, ss.pair_amplitude_sum);
+    EXPECT_EQ(vs.interpolation_bound, ss.interpolation_bound);
+    EXPECT_EQ(vs.truncation_bound, ss.truncation_bound);
   }
 }

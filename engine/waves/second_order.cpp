@@ -10,6 +10,7 @@
 
 #include "engine/waves/interrupt.hpp"
 #include "engine/waves/pair_table.hpp"
+#include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/sincos.hpp"
 #include "engine/waves/validation.hpp"
 #include "engine/waves/wavemaker.hpp"
@@ -379,6 +380,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   const double x_c = 0.5 * basin_in.length, y_c = 0.5 * basin_in.width;
   const double radius = 0.5 * std::hypot(basin_in.length, basin_in.width);
   constexpr int p = kLatticePoints;
+  static_assert(p == kFreeWaveStencil, "free_wave_pairs spreads onto stencils of p nodes");
   // Stencils must stay clear of grazing directions (the node waves are free waves of the field
   // and of the flap2 paddle correction); waves nearer grazing are kept exact.
   constexpr double kMaxNodeDirection = 1.4;  // [rad], 80 deg
@@ -481,9 +483,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     raw.push_back(Raw{bin, std::llround(k_y * 1e9), k_y, a});
   };
 
-  for (std::size_t m = 0; m < n_comp; ++m) {
-    poll_interrupt();
-    for (std::size_t n = 0; n <= m; ++n) {
+  // The pair (n, m), n <= m: its sum wave and its difference wave, into add_wave.
+  auto scalar_pair = [&](std::size_t m, std::size_t n) {
+    {
       // hi = m (higher or equal frequency), lo = n.
       const std::size_t hi = m, lo = n;
       const bool same = hi == lo;
@@ -520,6 +522,137 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
                    mul(amp[hi], std::conj(amp[lo])));
         }
       }
+    }
+  };
+
+  // The components of each frequency index: [freq_first[f], freq_first[f + 1]), when they are
+  // contiguous in the sorted order (else empty: the scalar loop only).
+  const int n_freq_index = table.n_frequencies();
+  std::vector<std::size_t> freq_first;
+  for (std::size_t n = 0; n < n_comp; ++n) {
+    const int f = table.frequency_index(static_cast<int>(n));
+    if (f == static_cast<int>(freq_first.size())) {
+      freq_first.push_back(n);
+    } else if (f != static_cast<int>(freq_first.size()) - 1) {
+      freq_first.clear();
+      break;
+    }
+  }
+  const bool kernel = merge == FreeWaveMerge::kLattice && simd_kernels_available() && n_comp > 0 &&
+                      static_cast<int>(freq_first.size()) == n_freq_index;
+  if (!kernel) {
+    for (std::size_t m = 0; m < n_comp; ++m) {
+      poll_interrupt();
+      for (std::size_t n = 0; n <= m; ++n) scalar_pair(m, n);
+    }
+  } else {
+    // detail::free_wave_pairs: the pairs of m with the components of each lower frequency,
+    // the same operations in the same order (the lattices' sums too: the waves of a bin reach
+    // its lattice in the order of (m, n)); the pairs within m's own frequency by scalar_pair.
+    freq_first.push_back(n_comp);
+    std::vector<double> soa[11];
+    for (auto& v : soa) v.resize(n_comp);
+    for (std::size_t n = 0; n < n_comp; ++n) {
+      const double values[11] = {sigma[n].real(), sigma[n].imag(), alpha[n].real(), alpha[n].imag(),
+                                 beta[n],         gamma[n].real(), gamma[n].imag(), kx[n],
+                                 ky[n],           amp[n].real(),   amp[n].imag()};
+      for (int q = 0; q < 11; ++q) soa[q][n] = values[q];
+    }
+    auto components_at = [&](std::size_t n) {
+      return FreeWaveComponents{soa[0].data() + n, soa[1].data() + n, soa[2].data() + n,
+                                soa[3].data() + n, soa[4].data() + n, soa[5].data() + n,
+                                soa[6].data() + n, soa[7].data() + n, soa[8].data() + n,
+                                soa[9].data() + n, soa[10].data() + n};
+    };
+    std::vector<double> pot[4];
+    for (auto& v : pot) v.resize(table.n_entries());
+    for (std::size_t e = 0; e < table.n_entries(); ++e) {
+      pot[0][e] = table.entry(e).sum.potential.real();
+      pot[1][e] = table.entry(e).sum.potential.imag();
+      pot[2][e] = table.entry(e).difference.potential.real();
+      pot[3][e] = table.entry(e).difference.potential.imag();
+    }
+    std::size_t widest = 0;
+    for (int f = 0; f < n_freq_index; ++f)
+      widest = std::max(widest, freq_first[f + 1] - freq_first[f]);
+    std::vector<int> entries(widest);
+    std::vector<signed char> kinds(2 * widest);
+    std::vector<double> out_values(4 * 2 * widest);
+    const FreeWaveOut out{kinds.data(), out_values.data(), out_values.data() + 2 * widest,
+                          out_values.data() + 4 * widest, out_values.data() + 6 * widest};
+    // The bin's constants and lattice (computed on first use, as add_wave does).
+    auto term_of = [&](int bin, std::size_t n_lo, std::size_t m, double* cc_table,
+                       bool sum) -> FreeWaveTerm {
+      FreeWaveTerm t;
+      t.big_k = free_k[bin];
+      t.mode_factor = mode_factor[bin];
+      const auto& jl = paddle_integrals(static_cast<int>(n_lo), bin);
+      t.j1_lo = jl.first;
+      t.j2_lo = jl.second;
+      const auto& jh = paddle_integrals(static_cast<int>(m), bin);
+      t.j1_hi = jh.first;
+      t.j2_hi = jh.second;
+      t.potential_r = pot[sum ? 0 : 2].data();
+      t.potential_i = pot[sum ? 1 : 3].data();
+      t.cc = cc_table;
+      if (spacing[bin] == 0.0) {
+        spacing[bin] = lattice_spacing(t.big_k, radius);
+        half[bin] = static_cast<int>(std::ceil(kMaxNodeDirection / spacing[bin]));
+      }
+      t.spacing = spacing[bin];
+      t.half = half[bin];
+      auto& lattice = nodes[bin];
+      if (lattice.empty()) lattice.assign(2 * half[bin] + 1, Complex(0.0, 0.0));
+      t.nodes = reinterpret_cast<double*>(lattice.data());
+      return t;
+    };
+    for (std::size_t m = 0; m < n_comp; ++m) {
+      poll_interrupt();
+      const int fm = table.frequency_index(static_cast<int>(m));
+      for (int fa = 0; fa < fm; ++fa) {
+        const std::size_t first = freq_first[fa], n_lo = freq_first[fa + 1] - first;
+        const int bin_s = grid.bins[m] + grid.bins[first], bin_d = grid.bins[m] - grid.bins[first];
+        const double k_s = free_k[bin_s], k_d = free_k[bin_d];
+        for (std::size_t i = 0; i < n_lo; ++i) {
+          const std::size_t n = first + i;
+          const int e = table.entry_index(static_cast<int>(n), static_cast<int>(m));
+          entries[i] = e;
+          if (std::isnan(cc_sum[e])) {
+            cc_sum[e] = cosh_cosh_integral(table.entry(e).sum.wave_number, k_s, h);
+          }
+          if (std::isnan(cc_diff[e])) {
+            cc_diff[e] = cosh_cosh_integral(table.entry(e).difference.wave_number, k_d, h);
+          }
+        }
+        FreeWavePairs in;
+        in.lo = components_at(first);
+        in.hi = components_at(m);
+        in.entry = entries.data();
+        in.n_lo = n_lo;
+        in.sum = term_of(bin_s, first, m, cc_sum.data(), true);
+        in.diff = term_of(bin_d, first, m, cc_diff.data(), false);
+        in.x_c = x_c;
+        in.y_c = y_c;
+        in.lagrange_w = lagrange_w;
+        free_wave_pairs(in, out);
+        for (std::size_t k = 0; k < 2 * n_lo; ++k) {
+          if (kinds[k] == 0) continue;
+          ++st.pair_waves;
+          const double abs_a = out.abs_a[k];
+          st.pair_amplitude_sum += abs_a;
+          if (kinds[k] == 1) {
+            ++st.lattice_waves;
+            lattice_amplitude_sum += abs_a;
+          } else {
+            const double k_y = out.k_y[k];
+            raw.push_back(Raw{k % 2 == 0 ? bin_s : bin_d, std::llround(k_y * 1e9), k_y,
+                              Complex(out.a_r[k], out.a_i[k])});
+          }
+        }
+      }
+      for (std::size_t n = freq_first[fm]; n <= m; ++n) scalar_pair(m, n);
+      // Those waves reach their lattices before the next m's.
+      spread_pending();
     }
   }
   spread_pending();

@@ -497,4 +497,202 @@ void rotate_and_sum(double* cr, double* ci, const double* rr, const double* ri, 
   }
 }
 
+namespace {
+
+// Four lanes of a per-component array from element i on, the lanes past n copies of the last
+// element (finite values for lanes whose results are not used).
+inline Batch load_lanes(const double* p, std::size_t i, std::size_t n) {
+  if (i + kLanes <= n) return Batch::load_unaligned(p + i);
+  alignas(32) double v[kLanes];
+  for (std::size_t k = 0; k < kLanes; ++k) v[k] = p[i + k < n ? i + k : n - 1];
+  return Batch::load_aligned(v);
+}
+
+// Complex product (ar + i ai)(br + i bi) as the scalar code forms it.
+inline void cmul(Batch ar, Batch ai, Batch br, Batch bi, Batch& r, Batch& i) {
+  r = ar * br - ai * bi;
+  i = ar * bi + ai * br;
+}
+
+// One pair wave of four lanes: its amplitude a (re, im), K_y and k_x = sqrt(K^2 - K_y^2) and
+// whether it propagates, from its paddle term, bound potential and cosh-cosh integral
+// (add_wave of spurious_free_waves).
+struct WaveLanes {
+  Batch ar, ai, ky, kx, abs_a;
+  xsimd::batch_bool<double, Arch> propagates;
+};
+inline WaveLanes pair_wave(const FreeWaveTerm& term, Batch paddle_r, Batch paddle_i, Batch ky,
+                           Batch bound_kx, Batch pot_r, Batch pot_i, Batch cc, Batch prod_r,
+                           Batch prod_i) {
+  WaveLanes w;
+  const Batch big_k(term.big_k);
+  const Batch k2 = big_k * big_k, ky2 = ky * ky;
+  w.propagates = !(k2 <= ky2);
+  w.ky = ky;
+  w.kx = xsimd::sqrt(xsimd::select(w.propagates, k2 - ky2, Batch(1.0)));
+  const Batch s = bound_kx * cc;
+  const Batch bp_r = pot_r * s, bp_i = pot_i * s;
+  const Batch rem_r = paddle_r + bp_i, rem_i = paddle_i - bp_r;
+  const Batch r = Batch(term.mode_factor) * big_k / w.kx;
+  cmul(rem_r * r, rem_i * r, prod_r, prod_i, w.ar, w.ai);
+  w.abs_a = xsimd::sqrt(w.ar * w.ar + w.ai * w.ai);
+  return w;
+}
+
+// The lanes of one term after pair_wave: kinds and values out, the stencils of the waves that
+// fit spread onto the lattice (theta by libm's atan2, the rest as spread_pending does it).
+inline void spread_lanes(const FreeWavePairs& in, const FreeWaveTerm& term, const WaveLanes& w,
+                         std::size_t i0, std::size_t count, std::size_t offset,
+                         const FreeWaveOut& out) {
+  constexpr int p = kFreeWaveStencil;
+  alignas(32) double ar[kLanes], ai[kLanes], ky[kLanes], kx[kLanes], ab[kLanes], u[kLanes],
+      phase[kLanes];
+  w.ar.store_aligned(ar);
+  w.ai.store_aligned(ai);
+  w.ky.store_aligned(ky);
+  w.kx.store_aligned(kx);
+  w.abs_a.store_aligned(ab);
+  alignas(32) double prop[kLanes];
+  xsimd::select(w.propagates, Batch(1.0), Batch(0.0)).store_aligned(prop);
+  int base[kLanes] = {0, 0, 0, 0};
+  bool fits[kLanes] = {false, false, false, false};
+  bool any = false;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t o = 2 * (i0 + k) + offset;
+    u[k] = 0.0;
+    phase[k] = 0.0;
+    if (prop[k] == 0.0) {
+      out.kind[o] = 0;
+      continue;
+    }
+    out.a_r[o] = ar[k];
+    out.a_i[o] = ai[k];
+    out.k_y[o] = ky[k];
+    out.abs_a[o] = ab[k];
+    const double theta = __builtin_atan2(ky[k], kx[k]);
+    const double t = theta / term.spacing;
+    base[k] = static_cast<int>(__builtin_floor(t)) - (p / 2 - 1);
+    fits[k] = base[k] >= -term.half && base[k] + p - 1 <= term.half;
+    out.kind[o] = fits[k] ? 1 : 2;
+    if (fits[k]) {
+      u[k] = t - base[k];
+      phase[k] = kx[k] * in.x_c + ky[k] * in.y_c;
+      any = true;
+    }
+  }
+  for (std::size_t k = count; k < kLanes; ++k) {
+    u[k] = 0.0;
+    phase[k] = 0.0;
+  }
+  if (!any) return;
+  Batch sn, cs;
+  sincos4_checked(Batch::load_aligned(phase), sn, cs);
+  // b = a e^{i K . x_c}
+  const Batch br = w.ar * cs - w.ai * sn, bi = w.ar * sn + w.ai * cs;
+  // L_i(u) = w_i prod_{k != i} (u - k), by prefix and suffix products.
+  const Batch vu = Batch::load_aligned(u);
+  Batch prefix[p], suffix[p];
+  prefix[0] = Batch(1.0);
+  suffix[p - 1] = Batch(1.0);
+  for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (vu - Batch(static_cast<double>(i - 1)));
+  for (int i = p - 2; i >= 0; --i)
+    suffix[i] = suffix[i + 1] * (vu - Batch(static_cast<double>(i + 1)));
+  alignas(32) double wr[p][kLanes], wi[p][kLanes];
+  for (int i = 0; i < p; ++i) {
+    const Batch weight = Batch(in.lagrange_w[i]) * prefix[i] * suffix[i];
+    (br * weight).store_aligned(wr[i]);
+    (bi * weight).store_aligned(wi[i]);
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    if (!fits[k]) continue;
+    double* node = term.nodes + 2 * static_cast<std::ptrdiff_t>(base[k] + term.half);
+    for (int i = 0; i < p; ++i) {
+      node[2 * i] += wr[i][k];
+      node[2 * i + 1] += wi[i][k];
+    }
+  }
+}
+
+}  // namespace
+
+void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out) {
+  const std::size_t n = in.n_lo;
+  const FreeWaveComponents& lo = in.lo;
+  const FreeWaveComponents& hi = in.hi;
+  const Batch zero(0.0), half_b(0.5);
+  const Batch h_sr(*hi.sigma_r), h_si(*hi.sigma_i), h_ar(*hi.alpha_r), h_ai(*hi.alpha_i),
+      h_be(*hi.beta), h_gr(*hi.gamma_r), h_gi(*hi.gamma_i), h_kx(*hi.kx), h_ky(*hi.ky),
+      h_mr(*hi.amp_r), h_mi(*hi.amp_i);
+  for (std::size_t i = 0; i < n; i += kLanes) {
+    const std::size_t count = i + kLanes <= n ? kLanes : n - i;
+    const Batch sr = load_lanes(lo.sigma_r, i, n), si = load_lanes(lo.sigma_i, i, n);
+    const Batch ar = load_lanes(lo.alpha_r, i, n), ai = load_lanes(lo.alpha_i, i, n);
+    const Batch be = load_lanes(lo.beta, i, n);
+    const Batch gr = load_lanes(lo.gamma_r, i, n), gi = load_lanes(lo.gamma_i, i, n);
+    const Batch kx = load_lanes(lo.kx, i, n), ky = load_lanes(lo.ky, i, n);
+    const Batch mr = load_lanes(lo.amp_r, i, n), mi = load_lanes(lo.amp_i, i, n);
+    alignas(32) double g[6][kLanes];
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      const int e = in.entry[i + k < n ? i + k : n - 1];
+      g[0][k] = in.sum.potential_r[e];
+      g[1][k] = in.sum.potential_i[e];
+      g[2][k] = in.sum.cc[e];
+      g[3][k] = in.diff.potential_r[e];
+      g[4][k] = in.diff.potential_i[e];
+      g[5][k] = in.diff.cc[e];
+    }
+    {
+      // Sum wave: paddle = 0.5 (fg(hi, lo) + fg(lo, hi)), fg(a, b) = sigma_a ((-Re alpha_b,
+      // ky_a beta_b - Im alpha_b) J1_b + gamma_b J2_b) with b's paddle integrals at the bin.
+      const FreeWaveTerm& t = in.sum;
+      Batch f1r, f1i, f2r, f2i;
+      {
+        const Batch t1r = -ar, t1i = h_ky * be - ai;
+        const Batch j1(t.j1_lo), j2(t.j2_lo);
+        const Batch t4r = (t1r * j1 - t1i * zero) + gr * j2;
+        const Batch t4i = (t1r * zero + t1i * j1) + gi * j2;
+        cmul(h_sr, h_si, t4r, t4i, f1r, f1i);
+      }
+      {
+        const Batch t1r = -h_ar, t1i = ky * h_be - h_ai;
+        const Batch j1(t.j1_hi), j2(t.j2_hi);
+        const Batch t4r = (t1r * j1 - t1i * zero) + h_gr * j2;
+        const Batch t4i = (t1r * zero + t1i * j1) + h_gi * j2;
+        cmul(sr, si, t4r, t4i, f2r, f2i);
+      }
+      Batch pr, pi;
+      cmul(h_mr, h_mi, mr, mi, pr, pi);
+      const WaveLanes w = pair_wave(t, half_b * (f1r + f2r), half_b * (f1i + f2i), h_ky + ky,
+                                    h_kx + kx, Batch::load_aligned(g[0]), Batch::load_aligned(g[1]),
+                                    Batch::load_aligned(g[2]), pr, pi);
+      spread_lanes(in, t, w, i, count, 0, out);
+    }
+    {
+      // Difference wave: paddle = 0.5 (sigma_hi ((-conj(alpha_lo) + i ky_hi beta_lo) J1_lo +
+      // conj(gamma_lo) J2_lo) + conj(sigma_lo) ((-alpha_hi + conj(i ky_lo) beta_hi) J1_hi +
+      // gamma_hi J2_hi)), the amplitude product a_hi conj(a_lo).
+      const FreeWaveTerm& t = in.diff;
+      Batch f1r, f1i, f2r, f2i;
+      {
+        const Batch u3r = -ar + (zero * h_ky) * be, u3i = ai + h_ky * be;
+        const Batch j1(t.j1_lo), j2(t.j2_lo);
+        const Batch u6r = u3r * j1 + gr * j2, u6i = u3i * j1 + (-gi) * j2;
+        cmul(h_sr, h_si, u6r, u6i, f1r, f1i);
+      }
+      {
+        const Batch v3r = -h_ar + (zero * ky) * h_be, v3i = -h_ai + (-ky) * h_be;
+        const Batch j1(t.j1_hi), j2(t.j2_hi);
+        const Batch v6r = v3r * j1 + h_gr * j2, v6i = v3i * j1 + h_gi * j2;
+        cmul(sr, -si, v6r, v6i, f2r, f2i);
+      }
+      Batch pr, pi;
+      cmul(h_mr, h_mi, mr, -mi, pr, pi);
+      const WaveLanes w = pair_wave(t, half_b * (f1r + f2r), half_b * (f1i + f2i), h_ky - ky,
+                                    h_kx - kx, Batch::load_aligned(g[3]), Batch::load_aligned(g[4]),
+                                    Batch::load_aligned(g[5]), pr, pi);
+      spread_lanes(in, t, w, i, count, 1, out);
+    }
+  }
+}
+
 }  // namespace basintwin::waves::detail
