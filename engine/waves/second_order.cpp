@@ -564,25 +564,20 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
                                 soa[6].data() + n, soa[7].data() + n, soa[8].data() + n,
                                 soa[9].data() + n, soa[10].data() + n};
     };
-    std::vector<double> pot[4];
-    for (auto& v : pot) v.resize(table.n_entries());
-    for (std::size_t e = 0; e < table.n_entries(); ++e) {
-      pot[0][e] = table.entry(e).sum.potential.real();
-      pot[1][e] = table.entry(e).sum.potential.imag();
-      pot[2][e] = table.entry(e).difference.potential.real();
-      pot[3][e] = table.entry(e).difference.potential.imag();
-    }
     std::size_t widest = 0;
     for (int f = 0; f < n_freq_index; ++f)
       widest = std::max(widest, freq_first[f + 1] - freq_first[f]);
-    std::vector<int> entries(widest);
-    std::vector<signed char> kinds(2 * widest);
-    std::vector<double> out_values(4 * 2 * widest);
-    const FreeWaveOut out{kinds.data(), out_values.data(), out_values.data() + 2 * widest,
-                          out_values.data() + 4 * widest, out_values.data() + 6 * widest};
+    std::vector<double> entry_values[FreeWavePairs::kEntryValues];
+    for (auto& v : entry_values) v.resize(widest);
+    const std::size_t lanes = (widest + 3) / 4 * 4;
+    std::vector<signed char> kinds(2 * lanes);
+    std::vector<double> out_values(8 * lanes);
+    double* ov = out_values.data();
+    const FreeWaveLists out{
+        {kinds.data(), ov, ov + lanes, ov + 2 * lanes, ov + 3 * lanes},
+        {kinds.data() + lanes, ov + 4 * lanes, ov + 5 * lanes, ov + 6 * lanes, ov + 7 * lanes}};
     // The bin's constants and lattice (computed on first use, as add_wave does).
-    auto term_of = [&](int bin, std::size_t n_lo, std::size_t m, double* cc_table,
-                       bool sum) -> FreeWaveTerm {
+    auto term_of = [&](int bin, std::size_t n_lo, std::size_t m) -> FreeWaveTerm {
       FreeWaveTerm t;
       t.big_k = free_k[bin];
       t.mode_factor = mode_factor[bin];
@@ -592,9 +587,6 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
       const auto& jh = paddle_integrals(static_cast<int>(m), bin);
       t.j1_hi = jh.first;
       t.j2_hi = jh.second;
-      t.potential_r = pot[sum ? 0 : 2].data();
-      t.potential_i = pot[sum ? 1 : 3].data();
-      t.cc = cc_table;
       if (spacing[bin] == 0.0) {
         spacing[bin] = lattice_spacing(t.big_k, radius);
         half[bin] = static_cast<int>(std::ceil(kMaxNodeDirection / spacing[bin]));
@@ -616,37 +608,46 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
         for (std::size_t i = 0; i < n_lo; ++i) {
           const std::size_t n = first + i;
           const int e = table.entry_index(static_cast<int>(n), static_cast<int>(m));
-          entries[i] = e;
-          if (std::isnan(cc_sum[e])) {
-            cc_sum[e] = cosh_cosh_integral(table.entry(e).sum.wave_number, k_s, h);
-          }
+          const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
+          if (std::isnan(cc_sum[e])) cc_sum[e] = cosh_cosh_integral(kern.sum.wave_number, k_s, h);
           if (std::isnan(cc_diff[e])) {
-            cc_diff[e] = cosh_cosh_integral(table.entry(e).difference.wave_number, k_d, h);
+            cc_diff[e] = cosh_cosh_integral(kern.difference.wave_number, k_d, h);
           }
+          entry_values[0][i] = kern.sum.potential.real();
+          entry_values[1][i] = kern.sum.potential.imag();
+          entry_values[2][i] = cc_sum[e];
+          entry_values[3][i] = kern.difference.potential.real();
+          entry_values[4][i] = kern.difference.potential.imag();
+          entry_values[5][i] = cc_diff[e];
         }
         FreeWavePairs in;
         in.lo = components_at(first);
         in.hi = components_at(m);
-        in.entry = entries.data();
+        for (std::size_t q = 0; q < FreeWavePairs::kEntryValues; ++q) {
+          in.entry[q] = entry_values[q].data();
+        }
         in.n_lo = n_lo;
-        in.sum = term_of(bin_s, first, m, cc_sum.data(), true);
-        in.diff = term_of(bin_d, first, m, cc_diff.data(), false);
+        in.sum = term_of(bin_s, first, m);
+        in.diff = term_of(bin_d, first, m);
         in.x_c = x_c;
         in.y_c = y_c;
         in.lagrange_w = lagrange_w;
         free_wave_pairs(in, out);
-        for (std::size_t k = 0; k < 2 * n_lo; ++k) {
-          if (kinds[k] == 0) continue;
-          ++st.pair_waves;
-          const double abs_a = out.abs_a[k];
-          st.pair_amplitude_sum += abs_a;
-          if (kinds[k] == 1) {
-            ++st.lattice_waves;
-            lattice_amplitude_sum += abs_a;
-          } else {
-            const double k_y = out.k_y[k];
-            raw.push_back(Raw{k % 2 == 0 ? bin_s : bin_d, std::llround(k_y * 1e9), k_y,
-                              Complex(out.a_r[k], out.a_i[k])});
+        for (std::size_t k = 0; k < n_lo; ++k) {
+          for (int term = 0; term < 2; ++term) {
+            const FreeWaveOut& o = term == 0 ? out.sum : out.diff;
+            if (o.kind[k] == 0) continue;
+            ++st.pair_waves;
+            const double abs_a = o.abs_a[k];
+            st.pair_amplitude_sum += abs_a;
+            if (o.kind[k] == 1) {
+              ++st.lattice_waves;
+              lattice_amplitude_sum += abs_a;
+            } else {
+              const double k_y = o.k_y[k];
+              raw.push_back(Raw{term == 0 ? bin_s : bin_d, std::llround(k_y * 1e9), k_y,
+                                Complex(o.a_r[k], o.a_i[k])});
+            }
           }
         }
       }

@@ -44,7 +44,7 @@ void rotate_and_sum(double*, double*, const double*, const double*, std::size_t,
                     double*) {
   std::abort();
 }
-void free_wave_pairs(const FreeWavePairs&, const FreeWaveOut&) { std::abort(); }
+void free_wave_pairs(const FreeWavePairs&, const FreeWaveLists&) { std::abort(); }
 #endif
 
 }  // namespace basintwin::waves::detail

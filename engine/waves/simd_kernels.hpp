@@ -160,14 +160,15 @@ class NoPairCoefTableScope {
 // operations of the scalar loop in their order (-ffp-contract=off: the same amplitudes, wave
 // numbers and stencils bit for bit; theta from libm's atan2). Per component (FreeWaveComponents,
 // sorted order): the flap stroke per amplitude sigma, the velocity factors alpha, beta, gamma,
-// kx, ky and the complex amplitude. Per term (FreeWaveTerm): the bin's free wave number K and
-// mode factor, the paddle integrals J1, J2 of the lower and of the higher frequency at that bin,
-// the table entries' bound potentials and cosh-cosh integrals (indexed by entry[n]), and the
-// bin's lattice: nodes -half..half (re, im interleaved) at `spacing`. A wave that propagates
+// kx, ky and the complex amplitude. Per pair (n_lo each, in `entry`): the table entry's bound
+// potential (re, im) and cosh-cosh integral of the sum term, then the same three of the
+// difference term. Per term (FreeWaveTerm): the bin's free wave number K and mode factor, the
+// paddle integrals J1, J2 of the lower and of the higher frequency at that bin, and the bin's
+// lattice: nodes -half..half (re, im interleaved) at `spacing`. A wave that propagates
 // (K > |K_y|) and whose stencil of kFreeWaveStencil nodes fits the lattice is spread onto it
-// here, in the order of n, with lagrange_w the barycentric weights; out.kind[2 n] (sum) and
-// [2 n + 1] (difference) tell the caller 0: does not propagate, 1: spread, 2: outside the
-// lattice (to keep exact), with its a (re, im), K_y and |a| in the arrays of the same index.
+// here, in the order of n, with lagrange_w the barycentric weights; out.sum.kind[n] and
+// out.diff.kind[n] tell the caller 0: does not propagate, 1: spread, 2: outside the lattice
+// (to keep exact), with its a (re, im), K_y and |a| in the arrays of the same index.
 inline constexpr int kFreeWaveStencil = 10;
 struct FreeWaveComponents {
   const double *sigma_r, *sigma_i, *alpha_r, *alpha_i, *beta, *gamma_r, *gamma_i, *kx, *ky, *amp_r,
@@ -176,14 +177,14 @@ struct FreeWaveComponents {
 struct FreeWaveTerm {
   double big_k = 0.0, mode_factor = 0.0;
   double j1_lo = 0.0, j2_lo = 0.0, j1_hi = 0.0, j2_hi = 0.0;
-  const double *potential_r = nullptr, *potential_i = nullptr, *cc = nullptr;
   double spacing = 0.0;
   int half = 0;
   double* nodes = nullptr;
 };
 struct FreeWavePairs {
-  FreeWaveComponents lo, hi;   // lo at its first component, hi at m
-  const int* entry = nullptr;  // per n
+  FreeWaveComponents lo, hi;  // lo at its first component, hi at m
+  inline static constexpr std::size_t kEntryValues = 6;
+  const double* entry[kEntryValues] = {};  // per n
   std::size_t n_lo = 0;
   FreeWaveTerm sum, diff;
   double x_c = 0.0, y_c = 0.0;
@@ -191,9 +192,12 @@ struct FreeWavePairs {
 };
 struct FreeWaveOut {
   signed char* kind;
-  double *a_r, *a_i, *k_y, *abs_a;  // 2 n_lo each
+  double *a_r, *a_i, *k_y, *abs_a;  // n_lo rounded up to four each
 };
-void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out);
+struct FreeWaveLists {
+  FreeWaveOut sum, diff;
+};
+void free_wave_pairs(const FreeWavePairs& in, const FreeWaveLists& out);
 
 // Rotating phasors: for i < n_steps, out[i] = sum_q Re c_q (summed in lanes), then
 // c_q *= r_q (fused). cr, ci (updated in place), rr and ri have n entries, n a multiple of 4

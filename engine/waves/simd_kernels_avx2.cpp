@@ -5,6 +5,8 @@
 // be picked by the linker for code that runs on other CPUs).
 #include <xsimd/xsimd.hpp>
 
+#include <immintrin.h>
+
 #include <cstdint>
 
 #include "engine/waves/simd_kernels.hpp"
@@ -539,83 +541,87 @@ inline WaveLanes pair_wave(const FreeWaveTerm& term, Batch paddle_r, Batch paddl
   return w;
 }
 
-// The lanes of one term after pair_wave: kinds and values out, the stencils of the waves that
-// fit spread onto the lattice (theta by libm's atan2, the rest as spread_pending does it).
+constexpr double kStencilGuard = 1e-9;
+
+// The lanes of one term after pair_wave: kinds and values into out (the term's arrays from
+// element i0), the stencils of the waves that fit spread onto the lattice (as spread_pending
+// does it but for theta), wave after wave in lane order.
 inline void spread_lanes(const FreeWavePairs& in, const FreeWaveTerm& term, const WaveLanes& w,
-                         std::size_t i0, std::size_t count, std::size_t offset,
-                         const FreeWaveOut& out) {
+                         std::size_t i0, std::size_t count, const FreeWaveOut& out) {
   constexpr int p = kFreeWaveStencil;
-  alignas(32) double ar[kLanes], ai[kLanes], ky[kLanes], kx[kLanes], ab[kLanes], u[kLanes],
-      phase[kLanes];
-  w.ar.store_aligned(ar);
-  w.ai.store_aligned(ai);
-  w.ky.store_aligned(ky);
-  w.kx.store_aligned(kx);
-  w.abs_a.store_aligned(ab);
-  alignas(32) double prop[kLanes];
-  xsimd::select(w.propagates, Batch(1.0), Batch(0.0)).store_aligned(prop);
-  int base[kLanes] = {0, 0, 0, 0};
-  bool fits[kLanes] = {false, false, false, false};
-  bool any = false;
-  for (std::size_t k = 0; k < count; ++k) {
-    const std::size_t o = 2 * (i0 + k) + offset;
-    u[k] = 0.0;
-    phase[k] = 0.0;
-    if (prop[k] == 0.0) {
-      out.kind[o] = 0;
-      continue;
-    }
-    out.a_r[o] = ar[k];
-    out.a_i[o] = ai[k];
-    out.k_y[o] = ky[k];
-    out.abs_a[o] = ab[k];
-    const double theta = __builtin_atan2(ky[k], kx[k]);
-    const double t = theta / term.spacing;
-    base[k] = static_cast<int>(__builtin_floor(t)) - (p / 2 - 1);
-    fits[k] = base[k] >= -term.half && base[k] + p - 1 <= term.half;
-    out.kind[o] = fits[k] ? 1 : 2;
-    if (fits[k]) {
-      u[k] = t - base[k];
-      phase[k] = kx[k] * in.x_c + ky[k] * in.y_c;
-      any = true;
-    }
+  static_assert(p % 2 == 0);
+  // theta by xsimd's atan2 (at most 3 units in the last place from libm's over 2e6 random
+  // arguments of this kind, measured when it was written); where
+  // t is within kStencilGuard of a whole number, from libm, so that the stencil is the one
+  // libm's theta gives (|theta error| / spacing is below 1e-10 for spacings above 1e-5).
+  const Batch spacing(term.spacing);
+  Batch t = xsimd::atan2(w.ky, w.kx) / spacing;
+  Batch floor_t = xsimd::floor(t);
+  const auto near =
+      (t - floor_t < Batch(kStencilGuard)) || (t - floor_t > Batch(1.0 - kStencilGuard));
+  if (xsimd::any(near && w.propagates)) {
+    alignas(32) double kx[kLanes], ky[kLanes], tv[kLanes];
+    w.kx.store_aligned(kx);
+    w.ky.store_aligned(ky);
+    t.store_aligned(tv);
+    for (std::size_t k = 0; k < kLanes; ++k) tv[k] = __builtin_atan2(ky[k], kx[k]) / term.spacing;
+    t = xsimd::select(near, Batch::load_aligned(tv), t);
+    floor_t = xsimd::floor(t);
   }
-  for (std::size_t k = count; k < kLanes; ++k) {
-    u[k] = 0.0;
-    phase[k] = 0.0;
-  }
-  if (!any) return;
+  const Batch base = floor_t - Batch(static_cast<double>(p / 2 - 1));
+  const auto fits =
+      w.propagates && base >= Batch(static_cast<double>(-term.half)) &&
+      base + Batch(static_cast<double>(p - 1)) <= Batch(static_cast<double>(term.half));
+  w.ar.store_unaligned(out.a_r + i0);
+  w.ai.store_unaligned(out.a_i + i0);
+  w.ky.store_unaligned(out.k_y + i0);
+  w.abs_a.store_unaligned(out.abs_a + i0);
+  alignas(32) double kind[kLanes], first[kLanes];
+  xsimd::select(w.propagates, xsimd::select(fits, Batch(1.0), Batch(2.0)), Batch(0.0))
+      .store_aligned(kind);
+  for (std::size_t k = 0; k < count; ++k) out.kind[i0 + k] = static_cast<signed char>(kind[k]);
+  if (!xsimd::any(fits)) return;
+  (base + Batch(static_cast<double>(term.half))).store_aligned(first);
   Batch sn, cs;
-  sincos4_checked(Batch::load_aligned(phase), sn, cs);
+  sincos4_checked(xsimd::select(fits, w.kx * Batch(in.x_c) + w.ky * Batch(in.y_c), Batch(0.0)), sn,
+                  cs);
   // b = a e^{i K . x_c}
   const Batch br = w.ar * cs - w.ai * sn, bi = w.ar * sn + w.ai * cs;
   // L_i(u) = w_i prod_{k != i} (u - k), by prefix and suffix products.
-  const Batch vu = Batch::load_aligned(u);
+  const Batch u = xsimd::select(fits, t - base, Batch(0.0));
   Batch prefix[p], suffix[p];
   prefix[0] = Batch(1.0);
   suffix[p - 1] = Batch(1.0);
-  for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (vu - Batch(static_cast<double>(i - 1)));
-  for (int i = p - 2; i >= 0; --i)
-    suffix[i] = suffix[i + 1] * (vu - Batch(static_cast<double>(i + 1)));
-  alignas(32) double wr[p][kLanes], wi[p][kLanes];
-  for (int i = 0; i < p; ++i) {
-    const Batch weight = Batch(in.lagrange_w[i]) * prefix[i] * suffix[i];
-    (br * weight).store_aligned(wr[i]);
-    (bi * weight).store_aligned(wi[i]);
+  for (int i = 1; i < p; ++i) prefix[i] = prefix[i - 1] * (u - Batch(static_cast<double>(i - 1)));
+  for (int i = p - 2; i >= 0; --i) {
+    suffix[i] = suffix[i + 1] * (u - Batch(static_cast<double>(i + 1)));
+  }
+  // Per wave (lane) the (re, im) of its nodes i and i + 1 in one batch: unpack the lanes of
+  // re and im, then pair the 128-bit halves of nodes i and i + 1.
+  __m256d add[kLanes][p / 2];
+  for (int i = 0; i < p; i += 2) {
+    const Batch w0 = Batch(in.lagrange_w[i]) * prefix[i] * suffix[i];
+    const Batch w1 = Batch(in.lagrange_w[i + 1]) * prefix[i + 1] * suffix[i + 1];
+    const __m256d r0 = br * w0, i0v = bi * w0, r1 = br * w1, i1v = bi * w1;
+    const __m256d lo0 = _mm256_unpacklo_pd(r0, i0v), hi0 = _mm256_unpackhi_pd(r0, i0v);
+    const __m256d lo1 = _mm256_unpacklo_pd(r1, i1v), hi1 = _mm256_unpackhi_pd(r1, i1v);
+    add[0][i / 2] = _mm256_permute2f128_pd(lo0, lo1, 0x20);
+    add[1][i / 2] = _mm256_permute2f128_pd(hi0, hi1, 0x20);
+    add[2][i / 2] = _mm256_permute2f128_pd(lo0, lo1, 0x31);
+    add[3][i / 2] = _mm256_permute2f128_pd(hi0, hi1, 0x31);
   }
   for (std::size_t k = 0; k < count; ++k) {
-    if (!fits[k]) continue;
-    double* node = term.nodes + 2 * static_cast<std::ptrdiff_t>(base[k] + term.half);
-    for (int i = 0; i < p; ++i) {
-      node[2 * i] += wr[i][k];
-      node[2 * i + 1] += wi[i][k];
+    if (kind[k] != 1.0) continue;
+    double* node = term.nodes + 2 * static_cast<std::ptrdiff_t>(first[k]);
+    for (int j = 0; j < p / 2; ++j) {
+      _mm256_storeu_pd(node + 4 * j, _mm256_add_pd(_mm256_loadu_pd(node + 4 * j), add[k][j]));
     }
   }
 }
 
 }  // namespace
 
-void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out) {
+void free_wave_pairs(const FreeWavePairs& in, const FreeWaveLists& out) {
   const std::size_t n = in.n_lo;
   const FreeWaveComponents& lo = in.lo;
   const FreeWaveComponents& hi = in.hi;
@@ -631,16 +637,9 @@ void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out) {
     const Batch gr = load_lanes(lo.gamma_r, i, n), gi = load_lanes(lo.gamma_i, i, n);
     const Batch kx = load_lanes(lo.kx, i, n), ky = load_lanes(lo.ky, i, n);
     const Batch mr = load_lanes(lo.amp_r, i, n), mi = load_lanes(lo.amp_i, i, n);
-    alignas(32) double g[6][kLanes];
-    for (std::size_t k = 0; k < kLanes; ++k) {
-      const int e = in.entry[i + k < n ? i + k : n - 1];
-      g[0][k] = in.sum.potential_r[e];
-      g[1][k] = in.sum.potential_i[e];
-      g[2][k] = in.sum.cc[e];
-      g[3][k] = in.diff.potential_r[e];
-      g[4][k] = in.diff.potential_i[e];
-      g[5][k] = in.diff.cc[e];
-    }
+    Batch g[FreeWavePairs::kEntryValues];
+    for (std::size_t q = 0; q < FreeWavePairs::kEntryValues; ++q)
+      g[q] = load_lanes(in.entry[q], i, n);
     {
       // Sum wave: paddle = 0.5 (fg(hi, lo) + fg(lo, hi)), fg(a, b) = sigma_a ((-Re alpha_b,
       // ky_a beta_b - Im alpha_b) J1_b + gamma_b J2_b) with b's paddle integrals at the bin.
@@ -663,9 +662,8 @@ void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out) {
       Batch pr, pi;
       cmul(h_mr, h_mi, mr, mi, pr, pi);
       const WaveLanes w = pair_wave(t, half_b * (f1r + f2r), half_b * (f1i + f2i), h_ky + ky,
-                                    h_kx + kx, Batch::load_aligned(g[0]), Batch::load_aligned(g[1]),
-                                    Batch::load_aligned(g[2]), pr, pi);
-      spread_lanes(in, t, w, i, count, 0, out);
+                                    h_kx + kx, g[0], g[1], g[2], pr, pi);
+      spread_lanes(in, t, w, i, count, out.sum);
     }
     {
       // Difference wave: paddle = 0.5 (sigma_hi ((-conj(alpha_lo) + i ky_hi beta_lo) J1_lo +
@@ -688,9 +686,8 @@ void free_wave_pairs(const FreeWavePairs& in, const FreeWaveOut& out) {
       Batch pr, pi;
       cmul(h_mr, h_mi, mr, -mi, pr, pi);
       const WaveLanes w = pair_wave(t, half_b * (f1r + f2r), half_b * (f1i + f2i), h_ky - ky,
-                                    h_kx - kx, Batch::load_aligned(g[3]), Batch::load_aligned(g[4]),
-                                    Batch::load_aligned(g[5]), pr, pi);
-      spread_lanes(in, t, w, i, count, 1, out);
+                                    h_kx - kx, g[3], g[4], g[5], pr, pi);
+      spread_lanes(in, t, w, i, count, out.diff);
     }
   }
 }

@@ -386,6 +386,8 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
       const double e = std::exp(-2.0 * k * h);
       return PairTable::Depth{k, e, 1.0 / (1.0 + e)};
     };
+    pt.dsum.reserve(table.n_entries());
+    pt.ddiff.reserve(table.n_entries());
     for (std::size_t e = 0; e < table.n_entries(); ++e) {
       pt.dsum.push_back(depth_parts(table.entry(e).sum.wave_number));
       pt.ddiff.push_back(depth_parts(table.entry(e).difference.wave_number));
