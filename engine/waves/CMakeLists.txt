@@ -2,7 +2,7 @@
 basintwin_add_library(basintwin_waves ALIAS waves
   SOURCES dispersion.cpp basin.cpp spectrum.cpp focused_group.cpp wavemaker.cpp
           second_order.cpp kinematics.cpp wave_field.cpp record_components.cpp sincos.cpp
-          interrupt.cpp simd_kernels.cpp
+          interrupt.cpp simd_kernels.cpp large_table.cpp
   DEPS Eigen3::Eigen)
 # The SIMD kernels of simd_kernels.hpp: xsimd (header-only, Debian libxsimd-dev), compiled for
 # AVX2 + FMA in their own file and chosen at run time; without contraction, so that they

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/waves/basin.hpp"
+#include "engine/waves/large_table.hpp"
 #include "engine/waves/linear_component.hpp"
 #include "engine/waves/second_order.hpp"
 
@@ -66,7 +67,7 @@ class PairTable {
   int n_freq_ = 0, n_dir_ = 0, n_delta_ = 0;
   std::vector<int> freq_, dir_;  // per component
   std::vector<int> delta_;       // n_dir x n_dir -> delta index
-  std::vector<BoundPairKernel> table_;
+  std::vector<BoundPairKernel, LargeTableAllocator<BoundPairKernel>> table_;
   std::vector<BoundPairKernel> self_;  // per frequency
 };
 

@@ -664,6 +664,9 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
     return x.bin != y.bin ? x.bin < y.bin : x.ky_key < y.ky_key;
   });
   std::vector<LinearComponent> out;
+  std::size_t n_out = raw.size();
+  for (const auto& lattice : nodes) n_out += lattice.size();
+  out.reserve(n_out);
   auto emit = [&](int bin, double k_y, const Complex& total) {
     if (!(std::abs(total) > 0.0)) return;
     const double big_k = free_k[bin];
@@ -717,6 +720,7 @@ std::vector<LinearComponent> spurious_free_waves(const std::vector<LinearCompone
   }
   st.truncation_bound = dropped;
   std::vector<LinearComponent> kept;
+  kept.reserve(out.size());
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (keep[i]) kept.push_back(out[i]);
   }

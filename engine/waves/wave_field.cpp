@@ -8,6 +8,7 @@
 
 #include "engine/waves/dispersion.hpp"
 #include "engine/waves/interrupt.hpp"
+#include "engine/waves/large_table.hpp"
 #include "engine/waves/pair_table.hpp"
 #include "engine/waves/simd_kernels.hpp"
 #include "engine/waves/sincos.hpp"
@@ -123,7 +124,7 @@ struct WaveField::PairTable {
   struct Depth {
     double k = 0.0, e2 = 1.0, inv = 0.5;
   };
-  std::vector<Depth> dsum, ddiff;
+  std::vector<Depth, detail::LargeTableAllocator<Depth>> dsum, ddiff;
   // For detail::pair_sums_row (CPUs with the SIMD kernels, grid only): the ordered direction
   // pairs of each delta q (pair_first[q] .. pair_first[q + 1]), and per frequency fa the
   // coefficients of its entries (fa, fb > fa, q) in rows of lp(fa) = the n = nf - fa - 1
@@ -133,7 +134,7 @@ struct WaveField::PairTable {
   // its rows are then written per frequency fa as each point needs them (coef empty).
   static constexpr std::size_t kMaxCoefBytes = std::size_t{64} << 20;
   std::vector<int> pair_da, pair_db, pair_first;
-  std::vector<double> coef;
+  std::vector<double, detail::LargeTableAllocator<double>> coef;
   std::vector<std::size_t> coef_first;
   static std::size_t padded(std::size_t n) { return (n + 3) / 4 * 4; }
   // Writes the rows of frequency fa (nq * kPairCoefs * padded(nf - fa - 1) doubles) into c.
