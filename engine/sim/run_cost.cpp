@@ -38,9 +38,12 @@ constexpr double kBytesPerComponentPair = 8.0;
 // series, and per body step (Morison loads, lines, the body). Refitted 2026-12-22 (session 3,
 // after the floater's loops and the paddle integrals) to six measured runs
 // (bench/run_cost_bench.cpp; docs/server.md, "Admission"): the first-order coefficient fixed
-// from the profile of F14s, the others by least squares on the relative error.
+// from the profile of F14s, the others by least squares on the relative error. The free-wave
+// coefficient refitted again (session 4, the pair waves in vector lanes: 9.93e-8 before) by
+// least squares on the relative error of the two runs it matters to, F14s coupled and
+// wave-only (the other terms kept).
 constexpr double kSecondsPerPairProduct = 2.82e-9;
-constexpr double kSecondsPerFreeWavePair = 9.93e-8;
+constexpr double kSecondsPerFreeWavePair = 2.9e-8;
 constexpr double kSecondsPerKinematicsBin = 4.65e-9;
 constexpr double kSecondsPerKinematicsComponent = 9e-10;
 constexpr double kSecondsPerSeriesBin = 1.89e-9;
