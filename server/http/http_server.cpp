@@ -204,14 +204,21 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
         });
   }
 
-  // GET /api/v1/events?run=ID,ID&batch=ID: the subscriptions, then the stream's header;
-  // each update is one event "run" or "batch" whose data is the JSON mapping of
-  // basintwin.v1.Run or Batch. Throws (before anything is written) for a bad or unknown id.
-  // With neither run nor batch: every run and batch, with no initial snapshot.
+  // GET /api/v1/events?run=ID,ID&batch=ID&calibration=ID: the subscriptions, then the
+  // stream's header; each update is one event "run", "batch" or "calibration" whose data is
+  // the JSON mapping of basintwin.v1.Run, Batch or Calibration (without details). Throws
+  // (before anything is written) for a bad or unknown id. With none of them: every run and
+  // batch, with no initial snapshot.
   void start_events(const Query& query) {
-    allow_only_parameters(query, {"run", "batch"});
+    allow_only_parameters(query, {"run", "batch", "calibration"});
     const auto runs = split_list(query_value(query, "run").value_or(""), ',');
     const auto batches = split_list(query_value(query, "batch").value_or(""), ',');
+    const auto calibrations = split_list(query_value(query, "calibration").value_or(""), ',');
+    if (!calibrations.empty() && shared_.options.calibrations == nullptr) {
+      throw ServiceError(ErrorCode::kNotFound,
+                         "calibration = " + calibrations.front() +
+                             ": this server runs no calibrations (no calibration engine)");
+    }
     const auto on_run = [self = this->weak_from_this(), &io = shared_.io](const RunRecord& record) {
       v1::Run run;
       to_proto(record, &run);
@@ -223,8 +230,15 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       to_proto(record, &batch);
       post_event(io, self, "batch:" + std::to_string(record.id), "batch", message_json(batch));
     };
+    const auto on_calibration = [self = this->weak_from_this(),
+                                 &io = shared_.io](const CalibrationRecord& record) {
+      v1::Calibration calibration;
+      to_proto(record, &calibration);
+      post_event(io, self, "calibration:" + std::to_string(record.id), "calibration",
+                 message_json(calibration));
+    };
     std::vector<Subscription> subscriptions;
-    if (runs.empty() && batches.empty()) {
+    if (runs.empty() && batches.empty() && calibrations.empty()) {
       subscriptions.push_back(shared_.core.watch_all(on_run, on_batch));
     }
     for (const auto& text : runs) {
@@ -232,6 +246,10 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     }
     for (const auto& text : batches) {
       subscriptions.push_back(shared_.core.watch_batch(parse_query_id("batch", text), on_batch));
+    }
+    for (const auto& text : calibrations) {
+      subscriptions.push_back(
+          shared_.options.calibrations->watch(parse_query_id("calibration", text), on_calibration));
     }
     streaming_ = true;
     // Every id is known: the header goes first (the first events are posted behind it).

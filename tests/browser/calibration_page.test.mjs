@@ -92,9 +92,10 @@ test("a finished calibration's page shows the server's numbers", async () => {
   });
 });
 
-// A running calibration's page follows the fit live (the poll): the iteration count rises and
-// the cost history gains a point per iteration without a reload; its Cancel button stops the
-// fit, and the page shows CANCELLED. The fit: the same two parameters on 300 s decays with
+// A running calibration's page follows the fit live (the server's event stream,
+// /api/v1/events?calibration=ID, not a poll: no GET of the record while it runs): the
+// iteration count rises and the cost history gains a point per iteration without a reload;
+// its Cancel button stops the fit, and the page shows CANCELLED, then reads the details once. The fit: the same two parameters on 300 s decays with
 // tolerances no fit reaches, so it runs until cancelled.
 test("a running calibration's page is live and cancels", async () => {
   await withServerAndBrowser("calibration_live", async ({ server, page }) => {
@@ -103,6 +104,13 @@ test("a running calibration's page is live and cancels", async () => {
     long.targets[0].case = { ...decay, duration: 300 };
     long.solver = { max_iterations: 200, function_tolerance: 1e-30, gradient_tolerance: 1e-30, parameter_tolerance: 1e-30 };
     const submitted = await api(server.base, "POST", "/api/v1/calibrations", { specJson: JSON.stringify(long) });
+    const reads = []; // the page's GETs of this calibration's record (their query strings)
+    const streams = [];
+    page.on("request", (request) => {
+      const url = new URL(request.url());
+      if (url.pathname === `/api/v1/calibrations/${submitted.id}` && request.method() === "GET") reads.push(url.search);
+      if (url.pathname === "/api/v1/events") streams.push(url.search);
+    });
     await page.goto(`${server.base}/?view=calibration&id=${submitted.id}`);
     // Two iterations seen live: iteration 0 (the start) and 1.
     await page.waitForFunction(
@@ -115,6 +123,8 @@ test("a running calibration's page is live and cancels", async () => {
     );
     assert.equal(await page.getAttribute(".page-calibration [data-state]", "data-state"), "RUNNING");
     assert.match(await page.locator('[data-field="iteration"]').textContent(), /^[1-9][0-9]* of at most 200$/);
+    assert.deepEqual(streams, [`?calibration=${submitted.id}`]);
+    assert.deepEqual(reads, [], "the running calibration's record was polled");
     const t0 = Date.now();
     await page.getByRole("button", { name: "Cancel calibration" }).click();
     await page.waitForSelector('.page-calibration [data-state="CANCELLED"]', { timeout: 10_000 });
@@ -122,5 +132,10 @@ test("a running calibration's page is live and cancels", async () => {
     assert.ok(took < 10_000, `CANCELLED shown after ${took} ms`);
     const stored = await api(server.base, "GET", `/api/v1/calibrations/${submitted.id}`);
     assert.equal(stored.state, "RUN_STATE_CANCELLED");
+    // Once it ended, the page read its details, once.
+    const until = Date.now() + 10_000;
+    while (reads.length === 0 && Date.now() < until) await new Promise((r) => setTimeout(r, 50));
+    await new Promise((r) => setTimeout(r, 500)); // and nothing after it
+    assert.deepEqual(reads, ["?details=true"]);
   });
 });

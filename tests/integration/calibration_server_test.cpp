@@ -4,7 +4,9 @@
 //    and pitch decays simulated with the perturbed values plus seeded noise) submitted,
 //    watched per iteration to SUCCEEDED, listed, and read back: every parameter within 1 % of
 //    the truth (the bound; source of truth: the engine itself) and inside 3 standard
-//    deviations; a case naming the fitted floater runs, also after a restart;
+//    deviations; the same fit followed over the HTTP event stream (/api/v1/events?calibration=
+//    ID) ends in the same final record; a case naming the fitted floater runs, also after a
+//    restart;
 //  - a record target naming an uploaded measured run by id ({"run": ID}) recovers the plate
 //    drag within 1 %; the CLI's `calibrate --wait --out` sends a CSV record inline;
 //  - cancel during a fit ends CANCELLED within 5 s;
@@ -189,6 +191,10 @@ TEST_F(CalibrationServer, ASyntheticRecoveryIsWatchedToSucceededListedAndItsFloa
   const auto submitted = submit(ct::recovery_spec(20.0, 10.0, 1e-4, 0.02));
   EXPECT_EQ(submitted.state(), v1::RUN_STATE_QUEUED);
   EXPECT_EQ(submitted.calibrated_floater(), "test-spar-cal");
+  // The same fit followed over the HTTP event stream (the dashboard's calibration page):
+  // opened before the gRPC watch, read after it.
+  bt::EventStream stream(http_port_,
+                         "/api/v1/events?calibration=" + std::to_string(submitted.id()));
   std::vector<v1::CalibrationProgress> iterations;
   bool saw_running = false;
   const auto t0 = std::chrono::steady_clock::now();
@@ -214,6 +220,33 @@ TEST_F(CalibrationServer, ASyntheticRecoveryIsWatchedToSucceededListedAndItsFloa
   EXPECT_GT(iterations.back().engine_runs(), 3);
   EXPECT_EQ(last.progress().stage(), "done");
   EXPECT_EQ(last.progress().termination(), "CONVERGENCE");
+
+  // The stream: the record at once, then its changes, to the same final record, without
+  // details (the gateway's JSON of basintwin.v1.Calibration; int64 as strings).
+  ASSERT_TRUE(stream.read_until([](const std::string& text) {
+    return text.find("\"state\":\"RUN_STATE_SUCCEEDED\"") != std::string::npos;
+  })) << stream.text();
+  const auto streamed = stream.events("calibration");
+  ASSERT_GE(streamed.size(), 2u) << stream.text();
+  const auto engine_runs = [](const json& event) {
+    return std::stoll(event["progress"]["engineRuns"].get<std::string>());
+  };
+  for (std::size_t i = 0; i < streamed.size(); ++i) {
+    EXPECT_EQ(streamed[i]["id"], std::to_string(submitted.id()));
+    if (i > 0) {
+      EXPECT_GE(engine_runs(streamed[i]), engine_runs(streamed[i - 1])) << i;
+    }
+  }
+  EXPECT_EQ(streamed.back()["state"], "RUN_STATE_SUCCEEDED");
+  EXPECT_EQ(streamed.back()["progress"]["termination"], "CONVERGENCE");
+  EXPECT_EQ(engine_runs(streamed.back()), last.progress().engine_runs());
+  EXPECT_EQ(streamed.back().value("resultJson", ""), "");
+  // An unknown or malformed id is refused before the stream starts, naming the field.
+  const auto unknown = http_request(http_port_, http::verb::get, "/api/v1/events?calibration=999");
+  EXPECT_EQ(unknown.status, 404) << unknown.body;
+  const auto malformed = http_request(http_port_, http::verb::get, "/api/v1/events?calibration=x");
+  EXPECT_EQ(malformed.status, 400) << malformed.body;
+  EXPECT_EQ(malformed.parsed().value("field", ""), "calibration") << malformed.body;
 
   const auto full = get(submitted.id(), true);
   const json result = json::parse(full.result_json());

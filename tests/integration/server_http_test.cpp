@@ -53,6 +53,7 @@ using nlohmann::json;
 // A loaded 2-core machine can be slow; every wait is on an event, this only bounds it.
 constexpr auto kWaitLimit = 60s;
 
+using testing::EventStream;
 using testing::http_request;
 using testing::HttpReply;
 
@@ -82,50 +83,6 @@ std::string sine_spec(double amplitude, double duration = 2.0) {
          std::to_string(amplitude) + R"(,"tp":1.0},"duration":)" + std::to_string(duration) +
          R"(,"dt":0.01})";
 }
-
-// An open event stream on its own connection, read incrementally.
-class EventStream {
- public:
-  EventStream(int port, const std::string& target) : socket_(io_) {
-    socket_.connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
-    // Blocking reads give up after a second, so read_until can honour its limit.
-    timeval timeout{1, 0};
-    setsockopt(socket_.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
-    const std::string head =
-        "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
-    asio::write(socket_, asio::buffer(head));
-  }
-  // Reads until `done(text so far)` or the limit; returns whether done.
-  template <typename Done>
-  bool read_until(Done done, std::chrono::seconds limit = kWaitLimit) {
-    const auto give_up = std::chrono::steady_clock::now() + limit;
-    while (!done(text_)) {
-      if (std::chrono::steady_clock::now() > give_up) return false;
-      char chunk[4096];
-      const ssize_t got = ::recv(socket_.native_handle(), chunk, sizeof(chunk), 0);
-      if (got == 0) return done(text_);
-      if (got > 0) text_.append(chunk, static_cast<std::size_t>(got));
-    }
-    return true;
-  }
-  const std::string& text() const { return text_; }
-  // The data of every complete event of `type`, parsed.
-  std::vector<json> events(const std::string& type) const {
-    std::vector<json> out;
-    const std::string marker = "event: " + type + "\ndata: ";
-    for (auto at = text_.find(marker); at != std::string::npos; at = text_.find(marker, at + 1)) {
-      const auto end = text_.find("\n\n", at);
-      if (end == std::string::npos) break;
-      out.push_back(json::parse(text_.substr(at + marker.size(), end - at - marker.size())));
-    }
-    return out;
-  }
-
- private:
-  asio::io_context io_;
-  asio::ip::tcp::socket socket_;
-  std::string text_;
-};
 
 bool has_event(const std::vector<json>& events, const std::string& id, const std::string& state) {
   for (const auto& event : events) {

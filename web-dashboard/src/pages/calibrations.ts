@@ -1,5 +1,6 @@
 // Calibrations (docs/calibration.md, "The server job"): the list, and a page per calibration
-// with its state and progress (polled once a second while it is active), the cost history
+// with its state and progress (live from the server's event stream while it is active; polled
+// once a second from a server without calibration events), the cost history
 // on a logarithmic axis, the parameter table (initial, final, std dev, bounds,
 // identifiability), the targets' cost before and after, and the fitted against measured
 // curves of its record and pair targets.
@@ -19,6 +20,7 @@ import { unitOf } from "../channels";
 import { facts, h, notice, download } from "../dom";
 import { formatDuration, formatTime } from "../format";
 import { Resources, type Navigator, type Page } from "../page";
+import { EventStream } from "../sse";
 import { shortState, type CalibrationView, type CalibrationsView } from "../url";
 import { stateBadge } from "./runs";
 
@@ -318,25 +320,56 @@ export function calibrationPage(state: CalibrationView, nav: Navigator): Page {
     }
   };
 
+  // A record from the stream or a poll; once final, the details (result, history, curves).
+  let finishing = false;
+  const take = async (c: Calibration): Promise<boolean> => {
+    if (detailed || finishing) return true;
+    showRecord(c);
+    if (!isFinal(c.state)) return false;
+    finishing = true;
+    stream?.stop();
+    const full = await getCalibration(id, true);
+    detailed = true;
+    showRecord(full);
+    showResult(full);
+    return true;
+  };
+  const fail = (e: unknown) => problem.replaceChildren(notice("error", (e as Error).message));
   const poll = async () => {
     try {
-      const c = await getCalibration(id);
-      showRecord(c);
-      if (isFinal(c.state)) {
-        const full = await getCalibration(id, true);
-        detailed = true;
-        showRecord(full);
-        showResult(full);
-        return;
-      }
+      if (await take(await getCalibration(id))) return;
       if (!stopped) timer = setTimeout(() => void poll(), POLL_MS);
     } catch (e) {
-      problem.replaceChildren(notice("error", (e as Error).message));
+      fail(e);
     }
   };
-  void poll();
+  // Live: the stream sends the current record first, then every change (each iteration's
+  // cost, so the history above misses none); a server that refuses the subscription (one
+  // without calibration events) is polled instead.
+  let stream: EventStream | undefined;
+  stream = new EventStream(`/api/v1/events?calibration=${encodeURIComponent(id)}`, {
+    onOpen() {},
+    onEvent(event) {
+      if (event.type !== "calibration") return;
+      let c: Calibration;
+      try {
+        c = JSON.parse(event.data) as Calibration;
+      } catch {
+        return; // a malformed event
+      }
+      if (c.id === id) take(c).catch(fail);
+    },
+    onProblem(text, retrying) {
+      if (retrying || stopped || detailed) return;
+      stream?.stop();
+      stream = undefined;
+      problem.replaceChildren(notice("warning", `${text}; polling once a second instead`));
+      void poll();
+    },
+  }).start();
   res.onDestroy(() => {
     stopped = true;
+    stream?.stop();
     if (timer) clearTimeout(timer);
   });
   return { element: root, destroy: () => res.destroy() };
