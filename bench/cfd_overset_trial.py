@@ -2,7 +2,7 @@
 """Trial (docs/cfd.md, "An overset flap: trials"): the 2D tank with the flap as an overset
 component for OpenFOAM v1912's overInterDyMFoam. Not a generator option: it did not run.
 
-    bench/cfd_overset_trial.py BASE MOVING OUT [BELOW]
+    bench/cfd_overset_trial.py BASE MOVING OUT [BELOW [FINE]]
 
 BASE is a 2D tank written with the emulated flap and MOVING the same case with the moving
 flap (`basintwin-server tank --case F14 --mesh M150H4 --flap emulated|moving --out ...`): the
@@ -19,7 +19,9 @@ script takes BASE's mesh lines, fields and dictionaries and MOVING's flap table
   overInterDyMFoam (MULES: the overset solver of v1912 has no isoAdvector).
 The overset interpolation is cellVolumeWeight with a fine search box (inverseDistance marked
 the whole background as holes here). BELOW (default 5, trials O3 and O4) is how many cells
-the component reaches below the hinge; 2 puts its bottom on the notch's top (trial O5). O4's
+the component reaches below the hinge; 2 puts its bottom on the notch's top (trial O5). FINE
+(default 1; 2 in trial O7) divides each of the component's cells into FINE x FINE (its graded
+blocks keep their grading). O6: `oversetAdjustPhi true;` added to PIMPLE. O4's
 fixed step: `foamDictionary -entry adjustTimeStep -set no system/controlDict` and deltaT.
 """
 import re, sys, os, shutil
@@ -68,9 +70,10 @@ cx0, cx1 = -(TF + W) * dx, W * dx
 CUR[0] = 1
 dzb = (zs[1] - zs[0]) / zcells[0]
 NBELOW = int(sys.argv[4]) if len(sys.argv) > 4 else 5  # component cells below the hinge
+FINE = int(sys.argv[5]) if len(sys.argv) > 5 else 1  # component cells per background cell (each way)
 zc = [(l - NBELOW * dzb, l, NBELOW, '1')] + [(zs[k], zs[k + 1], zcells[k], zgrad[k]) for k in range(1, len(zs) - 1)]
 for n, (z0, z1, nz, gz) in enumerate(zc):
-    a = block(cx0, cx1, z0, z1, 2 * W + TF, nz, '1', gz, 'flapZone')
+    a = block(cx0, cx1, z0, z1, FINE * (2 * W + TF), FINE * nz, '1', gz, 'flapZone')
     patches['frontAndBack'] += [face(a, 'ymin'), face(a, 'ymax')]
     patches['oversetPatch'] += [face(a, 'xmin'), face(a, 'xmax')]
     if n == 0: patches['oversetPatch'].append(face(a, 'zmin'))
