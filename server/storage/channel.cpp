@@ -1,5 +1,6 @@
 #include "server/storage/channel.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <stdexcept>
@@ -35,18 +36,60 @@ std::vector<double> decode_float64_le(std::span<const std::uint8_t> bytes) {
   return out;
 }
 
-void ChannelChecksum::update(std::span<const std::uint8_t> bytes) {
-  constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
+namespace {
+
+constexpr std::uint64_t kFnvOffsetBasis = 0xcbf29ce484222325ULL;
+constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
+
+std::uint64_t fnv1a(std::uint64_t state, std::span<const std::uint8_t> bytes) {
   for (const std::uint8_t byte : bytes) {
-    state_ ^= byte;
-    state_ *= kFnvPrime;
+    state ^= byte;
+    state *= kFnvPrime;
   }
+  return state;
 }
 
-std::string ChannelChecksum::hex() const {
+}  // namespace
+
+void ChannelChecksum::update(std::span<const std::uint8_t> bytes) { state_ = fnv1a(state_, bytes); }
+
+std::string ChannelChecksum::hex() const { return checksum_hex(state_); }
+
+std::string checksum_hex(std::uint64_t value) {
   static constexpr char kDigits[] = "0123456789abcdef";
   std::string out(16, '0');
-  for (int i = 0; i < 16; ++i) out[15 - i] = kDigits[(state_ >> (4 * i)) & 0xF];
+  for (int i = 0; i < 16; ++i) out[15 - i] = kDigits[(value >> (4 * i)) & 0xF];
+  return out;
+}
+
+std::vector<std::uint64_t> channel_checksums(
+    std::span<const std::span<const std::uint8_t>> inputs) {
+  std::vector<std::uint64_t> out(inputs.size(), kFnvOffsetBasis);
+  constexpr std::size_t kLanes = 4;
+  std::size_t first = 0;
+  for (; first + kLanes <= inputs.size(); first += kLanes) {
+    // The four inputs' common length in lockstep (four independent chains), then each one's
+    // rest on its own.
+    const std::uint8_t* data[kLanes];
+    std::size_t common = inputs[first].size();
+    for (std::size_t lane = 0; lane < kLanes; ++lane) {
+      data[lane] = inputs[first + lane].data();
+      common = std::min(common, inputs[first + lane].size());
+    }
+    std::uint64_t h0 = kFnvOffsetBasis, h1 = kFnvOffsetBasis, h2 = kFnvOffsetBasis,
+                  h3 = kFnvOffsetBasis;
+    for (std::size_t i = 0; i < common; ++i) {
+      h0 = (h0 ^ data[0][i]) * kFnvPrime;
+      h1 = (h1 ^ data[1][i]) * kFnvPrime;
+      h2 = (h2 ^ data[2][i]) * kFnvPrime;
+      h3 = (h3 ^ data[3][i]) * kFnvPrime;
+    }
+    const std::uint64_t lanes[kLanes] = {h0, h1, h2, h3};
+    for (std::size_t lane = 0; lane < kLanes; ++lane) {
+      out[first + lane] = fnv1a(lanes[lane], inputs[first + lane].subspan(common));
+    }
+  }
+  for (; first < inputs.size(); ++first) out[first] = fnv1a(kFnvOffsetBasis, inputs[first]);
   return out;
 }
 

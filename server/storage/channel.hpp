@@ -33,9 +33,21 @@ class ChannelChecksum {
  public:
   void update(std::span<const std::uint8_t> bytes);
   std::string hex() const;
+  // The hash itself (hex() is its 16 digits).
+  std::uint64_t value() const { return state_; }
 
  private:
   std::uint64_t state_ = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis
 };
+
+// The ChannelChecksum of each of `inputs`, the same values as one ChannelChecksum per input,
+// computed several inputs at a time: each input's FNV-1a is one serial chain of an xor and
+// a multiply per byte (about 4 cycles a byte on one input), so independent inputs hashed in
+// the same loop keep the multiplier busy instead of waiting on one chain (about 1 cycle a
+// byte for four).
+std::vector<std::uint64_t> channel_checksums(std::span<const std::span<const std::uint8_t>> inputs);
+
+// A checksum value as ChannelChecksum::hex() gives it: 16 lowercase hex digits.
+std::string checksum_hex(std::uint64_t value);
 
 }  // namespace basintwin::server

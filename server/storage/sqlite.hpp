@@ -74,6 +74,9 @@ class Statement {
     return bind(index, std::string_view(text));
   }
   Statement& bind_blob(int index, std::span<const std::uint8_t> bytes);
+  // The same without SQLite's copy of the bytes: they must stay unchanged and alive until the
+  // parameter is bound again or the statement is destroyed.
+  Statement& bind_blob_static(int index, std::span<const std::uint8_t> bytes);
   Statement& bind_null(int index);
   template <typename T>
   Statement& bind(int index, const std::optional<T>& value) {

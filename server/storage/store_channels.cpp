@@ -13,22 +13,32 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
   Statement insert_chunk(connection_,
                          "INSERT INTO channel_chunks (channel_id, chunk_index, data) "
                          "VALUES (?, ?, ?)");
+  // Each channel's stored bytes (little-endian float64): on a little-endian host the
+  // samples' own memory, bound to the statements without a copy; an encoded copy otherwise.
+  std::vector<std::vector<std::uint8_t>> encoded;
+  std::vector<std::span<const std::uint8_t>> bytes;
+  bytes.reserve(channels.size());
+  if constexpr (std::endian::native == std::endian::little) {
+    for (const Channel& channel : channels) {
+      bytes.emplace_back(reinterpret_cast<const std::uint8_t*>(channel.values.data()),
+                         channel.values.size() * sizeof(double));
+    }
+  } else {
+    encoded.reserve(channels.size());
+    for (const Channel& channel : channels) {
+      encoded.push_back(encode_float64_le(channel.values));
+      bytes.emplace_back(encoded.back());
+    }
+  }
+  // The public checksums (FNV-1a of each channel's bytes, several channels at a time).
+  const std::vector<std::uint64_t> checksums = channel_checksums(bytes);
   const std::int64_t chunk = options_.chunk_samples;
-  for (const Channel& channel : channels) {
+  for (std::size_t index = 0; index < channels.size(); ++index) {
+    const Channel& channel = channels[index];
     const auto count = static_cast<std::int64_t>(channel.values.size());
     const std::int64_t chunk_count = (count + chunk - 1) / chunk;
-    ChannelChecksum checksum;
     DataHash data_hash;
-    std::vector<std::vector<std::uint8_t>> blobs;
-    blobs.reserve(static_cast<std::size_t>(chunk_count));
-    for (std::int64_t c = 0; c < chunk_count; ++c) {
-      const std::int64_t first = c * chunk;
-      const std::int64_t size = std::min(chunk, count - first);
-      blobs.push_back(encode_float64_le(
-          std::span<const double>(channel.values).subspan(first, static_cast<std::size_t>(size))));
-      checksum.update(blobs.back());
-      data_hash.update(blobs.back());
-    }
+    data_hash.update(bytes[index]);
     insert_channel.reset();
     insert_channel.bind(1, owner_kind_name(owner.kind))
         .bind(2, owner.id)
@@ -38,13 +48,20 @@ void Store::insert_channels_locked(ChannelOwner owner, const std::vector<Channel
         .bind(6, count)
         .bind(7, chunk)
         .bind(8, chunk_count)
-        .bind(9, checksum.hex())
+        .bind(9, checksum_hex(checksums[index]))
         .bind(10, data_hash.hex())
         .run();
     const std::int64_t channel_id = connection_.last_insert_rowid();
     for (std::int64_t c = 0; c < chunk_count; ++c) {
+      const std::int64_t first = c * chunk;
+      const std::int64_t size = std::min(chunk, count - first);
       insert_chunk.reset();
-      insert_chunk.bind(1, channel_id).bind(2, c).bind_blob(3, blobs[c]).run();
+      // The bytes outlive the statement (the caller's channels): bound without a copy.
+      insert_chunk.bind(1, channel_id)
+          .bind(2, c)
+          .bind_blob_static(3, bytes[index].subspan(static_cast<std::size_t>(first) * 8,
+                                                    static_cast<std::size_t>(size) * 8))
+          .run();
     }
   }
   if (options_.on_channels_written) options_.on_channels_written();

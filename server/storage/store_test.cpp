@@ -446,6 +446,49 @@ TEST_F(StoreTest, ListRunsFiltersAndPages) {
   EXPECT_EQ(store.list_batches({.state = RunState::kRunning}, 0, 10).size(), 1u);
 }
 
+// The public checksum is FNV-1a 64. Published test vectors (the FNV reference's test
+// suite, fnv_test.c: FNV-1a 64 of "", "a" and "foobar"), and channel_checksums (several
+// inputs hashed in one loop) against a byte-at-a-time FNV-1a written here, for 0 to 9
+// inputs of unequal lengths (the lanes' common part and each one's rest): exact.
+TEST(ChannelChecksumTest, IsFnv1a64AndTheSameForInputsHashedTogether) {
+  const auto fnv_of = [](std::string_view text) {
+    ChannelChecksum checksum;
+    checksum.update({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
+    return checksum.hex();
+  };
+  EXPECT_EQ(fnv_of(""), "cbf29ce484222325");
+  EXPECT_EQ(fnv_of("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(fnv_of("foobar"), "85944171f73967e8");
+
+  const auto reference = [](std::span<const std::uint8_t> bytes) {
+    std::uint64_t hash = 14695981039346656037ULL;                                   // offset basis
+    for (const std::uint8_t byte : bytes) hash = (hash ^ byte) * 1099511628211ULL;  // FNV prime
+    return hash;
+  };
+  std::vector<std::vector<std::uint8_t>> data;
+  const std::size_t lengths[] = {96008, 0, 1, 96008, 7, 96000, 8, 96008, 12345};
+  std::uint32_t seed = 12345;
+  for (const std::size_t length : lengths) {
+    std::vector<std::uint8_t> bytes(length);
+    for (auto& byte : bytes) {
+      seed = seed * 1664525u + 1013904223u;
+      byte = static_cast<std::uint8_t>(seed >> 24);
+    }
+    data.push_back(std::move(bytes));
+  }
+  for (std::size_t count = 0; count <= data.size(); ++count) {
+    std::vector<std::span<const std::uint8_t>> inputs(data.begin(), data.begin() + count);
+    const std::vector<std::uint64_t> together = channel_checksums(inputs);
+    ASSERT_EQ(together.size(), count);
+    for (std::size_t i = 0; i < count; ++i) {
+      EXPECT_EQ(together[i], reference(inputs[i])) << count << " inputs, input " << i;
+      ChannelChecksum alone;
+      alone.update(inputs[i]);
+      EXPECT_EQ(checksum_hex(together[i]), alone.hex());
+    }
+  }
+}
+
 // Since schema version 3 a channel also stores the XXH3-64 of its bytes (data_hash), and
 // reads verify that instead of the slower FNV-1a checksum, which stays the public one.
 TEST_F(StoreTest, ReadsVerifyTheDataHashAndOlderChannelsTheirChecksum) {
