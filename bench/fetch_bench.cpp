@@ -22,6 +22,7 @@
 // ./scripts/dev bench or build/bench/fetch_bench [FETCHES] (default 200 per row).
 // `fetch_bench FETCHES grpc` gives the gRPC rows only (BASINTWIN_BIN_DIR=OTHER/bin: another
 // build's test bed, e.g. from before a change, measured with this client and these loads).
+// `fetch_bench COUNT uploads` measures the uploads alone (upload_rows).
 // `fetch_bench FETCHES profile` only fetches over gRPC, idle, FETCHES times, after printing
 // the test bed's pid and pausing 2 s (attach `perf record -g -p PID` then).
 #include <grpcpp/grpcpp.h>
@@ -62,8 +63,13 @@ using namespace std::chrono_literals;
 
 namespace {
 
-constexpr int kChannels = 30;
-constexpr std::size_t kSamples = 12001;
+// The record's shape: 30 channels of 12,001 samples, or (`fetch_bench FETCHES grpc
+// CHANNELS`) the same 360,030 samples in CHANNELS channels (a divisor: 6 channels of 60,005
+// samples are 6 messages of 480 KB instead of 30 of 96 KB, the stream a message holding
+// several channels would give).
+constexpr std::size_t kTotalSamples = 360030;
+int record_channels = 30;
+std::size_t record_samples = kTotalSamples / 30;
 
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
@@ -137,7 +143,7 @@ void measure(const std::string& path, int count, const std::function<Fetched()>&
       const std::size_t values = fetched.values;
       latencies.ms.push_back(ms(Clock::now() - s));
       first.ms.push_back(fetched.first_ms);
-      if (values != kChannels * kSamples) {
+      if (values != kTotalSamples) {
         std::fprintf(stderr, "fetch returned %zu values\n", values);
         std::exit(1);
       }
@@ -188,7 +194,7 @@ void measure(const std::string& path, int count, const std::function<Fetched()>&
 class DecompositionWriter {
  public:
   explicit DecompositionWriter(const std::filesystem::path& data_dir) : store_(data_dir) {
-    for (const auto& c : basintwin::testing::synthetic_pair_member(0.0, kChannels, kSamples)) {
+    for (const auto& c : basintwin::testing::synthetic_pair_member(0.0, 30, kTotalSamples / 30)) {
       for (const char* part : {".odd", ".even"}) {
         parts_.push_back(bs::Channel{c.name + part, c.start, c.dt, c.values});
       }
@@ -218,7 +224,8 @@ bs::UploadRequest upload_request(double phase, std::optional<std::int64_t> batch
   request.phase_deg = phase;
   request.batch_id = batch;
   request.new_batch_kind = bs::BatchKind::kPair;
-  for (auto& c : basintwin::testing::synthetic_pair_member(phase, kChannels, kSamples)) {
+  for (auto& c :
+       basintwin::testing::synthetic_pair_member(phase, record_channels, record_samples)) {
     request.channels.push_back(bs::Channel{c.name, c.start, c.dt, std::move(c.values)});
   }
   return request;
@@ -287,11 +294,14 @@ void check(const grpc::Status& s, const char* what) {
   }
 }
 
+// An upload of the fetched record's shape, or (write_load) of the write loads' record: always
+// 30 channels of 12,001 samples, whatever the fetched record's shape.
 v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t batch,
-                            v1::BatchKind kind = v1::BATCH_KIND_PAIR) {
+                            v1::BatchKind kind = v1::BATCH_KIND_PAIR, bool write_load = false) {
   grpc::ClientContext context;
   limit(context);
-  const auto channels = basintwin::testing::synthetic_pair_member(phase, kChannels, kSamples);
+  const auto channels = basintwin::testing::synthetic_pair_member(
+      phase, write_load ? 30 : record_channels, write_load ? kTotalSamples / 30 : record_samples);
   v1::UploadMetadata metadata;
   metadata.set_case_name("fetch-bench");
   metadata.set_phase_deg(phase);
@@ -357,16 +367,52 @@ void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, b
   std::unique_ptr<DecompositionWriter> decompositions;
   if (loads) {
     decompositions = std::make_unique<DecompositionWriter>(dir / "data");
-    writes = {{"uploads", [&] { upload30(*writer_stub, 0, 0, v1::BATCH_KIND_SINGLE); }},
+    writes = {{"uploads", [&] { upload30(*writer_stub, 0, 0, v1::BATCH_KIND_SINGLE, true); }},
               {"decompositions", [&] { decompositions->write(); }},
               {"pair uploads", [&] {
-                 const auto a = upload30(*writer_stub, 0, 0);
-                 upload30(*writer_stub, 180, a.batch().id());
+                 const auto a = upload30(*writer_stub, 0, 0, v1::BATCH_KIND_PAIR, true);
+                 upload30(*writer_stub, 180, a.batch().id(), v1::BATCH_KIND_PAIR, true);
                }}};
   }
   measure("gRPC StreamSeries" + (chunk_samples > 0 ? ", chunks of " + std::to_string(chunk_samples)
                                                    : std::string(", default chunks")),
           count, fetch, writes, server.pid());
+  server.stop();
+}
+
+// `fetch_bench COUNT uploads`: the uploads' own cost, COUNT single-run uploads of the
+// 30-channel record one after the other through the test bed, nothing else running: p50 /
+// p99 of an upload's wall time and the server's CPU per upload (parsing, checks, checksums,
+// SQLite, fsync), after printing the server's pid and pausing 2 s (attach `perf record -g -p
+// PID` then).
+void upload_rows(const std::filesystem::path& dir, int count) {
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "data");
+  basintwin::testing::ServerProcess server(
+      basintwin::testing::project_binary("basintwin-server-testbed"),
+      {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
+       "--workers", "2"},
+      dir / "server.log");
+  auto stub =
+      v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
+  for (int i = 0; i < 3; ++i) upload30(*stub, 0, 0, v1::BATCH_KIND_SINGLE, true);
+  std::fprintf(stderr, "fetch_bench: test bed pid %d; uploading in 2 s\n",
+               static_cast<int>(server.pid()));
+  std::this_thread::sleep_for(2s);
+  Latencies wall;
+  const double own_before = own_cpu_ms();
+  const double before = process_cpu_ms(server.pid());
+  for (int i = 0; i < count; ++i) {
+    const auto start = Clock::now();
+    upload30(*stub, 0, 0, v1::BATCH_KIND_SINGLE, true);
+    wall.ms.push_back(ms(Clock::now() - start));
+  }
+  const double server_cpu = (process_cpu_ms(server.pid()) - before) / count;
+  const double client_cpu = (own_cpu_ms() - own_before) / count;
+  std::printf(
+      "| gRPC UploadMeasuredRun, 30 x 12,001 samples | %.1f | %.1f | %.1f | CPU per "
+      "upload: client %.1f ms, server %.1f ms |\n",
+      wall.percentile(0.5), wall.percentile(0.99), wall.percentile(1.0), client_cpu, server_cpu);
   server.stop();
 }
 
@@ -389,10 +435,25 @@ int main(int argc, char** argv) {
         std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
     ::setenv("BASINTWIN_BIN_DIR", bin.c_str(), 1);
   }
+  if (argc > 3) {
+    const int channels = std::atoi(argv[3]);
+    if (channels <= 0 || kTotalSamples % static_cast<std::size_t>(channels) != 0) {
+      std::fprintf(stderr, "fetch_bench: CHANNELS = %s: must divide %zu\n", argv[3], kTotalSamples);
+      return 2;
+    }
+    record_channels = channels;
+    record_samples = kTotalSamples / static_cast<std::size_t>(channels);
+  }
   const auto dir =
       std::filesystem::temp_directory_path() / ("basintwin-fetch-" + std::to_string(::getpid()));
   std::printf("fetch_bench: %u cores, %d fetches per row of a %d-channel, %zu-sample run\n\n",
-              std::thread::hardware_concurrency(), count, kChannels, kSamples);
+              std::thread::hardware_concurrency(), count, record_channels, record_samples);
+  if (argc > 2 && std::string(argv[2]) == "uploads") {
+    std::printf("| path | p50 [ms] | p99 [ms] | max [ms] | notes |\n|---|---|---|---|---|\n");
+    upload_rows(dir / "uploads", count);
+    std::filesystem::remove_all(dir);
+    return 0;
+  }
   if (argc > 2 && std::string(argv[2]) == "profile") {
     grpc_rows(dir / "grpc-profile", count, 0, false, true);
     std::filesystem::remove_all(dir);
