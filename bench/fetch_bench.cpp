@@ -435,7 +435,8 @@ int main(int argc, char** argv) {
         std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
     ::setenv("BASINTWIN_BIN_DIR", bin.c_str(), 1);
   }
-  if (argc > 3) {
+  // CHANNELS only after a count and `grpc` (other arguments are Google Benchmark flags).
+  if (counted && argc > 3 && std::string(argv[2]) == "grpc") {
     const int channels = std::atoi(argv[3]);
     if (channels <= 0 || kTotalSamples % static_cast<std::size_t>(channels) != 0) {
       std::fprintf(stderr, "fetch_bench: CHANNELS = %s: must divide %zu\n", argv[3], kTotalSamples);
