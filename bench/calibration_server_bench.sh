@@ -13,16 +13,8 @@ set -euo pipefail
 build=${1:-build}
 repeats=${2:-3}
 here=$(cd "$(dirname "$0")" && pwd)
-server=$build/bin/basintwin-server
-cli=$build/bin/basintwin
-work=$(mktemp -d)
-pid=
-cleanup() {
-  if [ -n "$pid" ]; then kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; fi
-  rm -rf "$work"
-}
-trap cleanup EXIT
-now() { date +%s.%N; }
+# shellcheck source=bench/server_bench_lib.sh
+. "$here/server_bench_lib.sh"
 echo "nproc $(nproc), load $(cut -d' ' -f1-3 /proc/loadavg), commit $(git -C "$here" rev-parse --short HEAD)"
 
 for i in $(seq "$repeats"); do
@@ -34,10 +26,8 @@ for i in $(seq "$repeats"); do
 done
 
 port=$((20000 + RANDOM % 20000))
-"$server" serve --data-dir "$work/data" --grpc-listen 127.0.0.1:$port --workers 2 \
-  --calibration-threads 2 > "$work/server.log" 2>&1 &
-pid=$!
-for _ in $(seq 100); do grep -q "listening on" "$work/server.log" && break; sleep 0.1; done
+start_server "$work/server.log" --data-dir "$work/data" --grpc-listen 127.0.0.1:$port \
+  --workers 2 --calibration-threads 2
 for i in $(seq "$repeats"); do
   spec="$work/spec-$i.json"
   python3 -c "import json; d=json.load(open('$here/data/spar-recovery.json')); d['calibrated_id']='bench-$i'; json.dump(d, open('$spec', 'w'))"

@@ -11,27 +11,14 @@ set -euo pipefail
 build=${1:-build}
 repeats=${2:-1}
 here=$(cd "$(dirname "$0")" && pwd)
-server=$build/bin/basintwin-server
-cli=$build/bin/basintwin
-work=$(mktemp -d)
-pid=
-cleanup() {
-  if [ -n "$pid" ]; then kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; fi
-  rm -rf "$work"
-}
-trap cleanup EXIT
-now() { date +%s.%N; }
+# shellcheck source=bench/server_bench_lib.sh
+. "$here/server_bench_lib.sh"
 echo "nproc $(nproc), commit $(git -C "$here" rev-parse --short HEAD)"
 
 for i in $(seq "$repeats"); do
   port=$((50900 + i))
-  "$server" serve --data-dir "$work/data-$i" --grpc-listen "127.0.0.1:$port" --workers 2 \
-    > "$work/serve-$i.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 100); do
-    grep -q "listening on" "$work/serve-$i.log" 2>/dev/null && break
-    sleep 0.1
-  done
+  start_server "$work/serve-$i.log" --data-dir "$work/data-$i" --grpc-listen "127.0.0.1:$port" \
+    --workers 2
   echo "repeat $i: load before $(cut -d' ' -f1-3 /proc/loadavg)"
   t0=$(now)
   "$cli" --server "127.0.0.1:$port" batch --matrix paper --wait > "$work/batch-$i.log"
@@ -39,7 +26,5 @@ for i in $(seq "$repeats"); do
   echo "repeat $i: $(awk "BEGIN { printf \"%.1f\", $t1 - $t0 }") s from submission to the last decomposition," \
     "load after $(cut -d' ' -f1-3 /proc/loadavg)"
   grep -E "SUCCEEDED in" "$work/serve-$i.log" | sed 's/^[^ ]* core: /  /'
-  kill "$pid"
-  wait "$pid" 2>/dev/null || true
-  pid=
+  stop_server
 done
