@@ -61,8 +61,16 @@ Subscription Publisher::watch_batch(std::int64_t batch_id, WatchHub::BatchCallba
   return hub_.subscribe_batch(batch_id, std::move(callback));
 }
 
-Subscription Publisher::watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch) {
-  return hub_.subscribe_all(std::move(on_run), std::move(on_batch));
+Subscription Publisher::watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch,
+                                  WatchHub::DeletedCallback on_deleted) {
+  return hub_.subscribe_all(std::move(on_run), std::move(on_batch), std::move(on_deleted));
+}
+
+void Publisher::publish_deleted(const DeletionReport& report) {
+  if (report.dry_run || (report.batch_ids.empty() && report.run_ids.empty())) return;
+  std::lock_guard lock(publish_mutex_);
+  for (const auto id : report.run_ids) published_versions_.erase(id);
+  hub_.publish(DeletedRecords{report.batch_ids, report.run_ids});
 }
 
 void Publisher::log_state(const RunRecord& run) {

@@ -38,8 +38,12 @@ class Publisher {
   // every change, until the subscription ends.
   Subscription watch_run(std::int64_t run_id, WatchHub::RunCallback callback);
   Subscription watch_batch(std::int64_t batch_id, WatchHub::BatchCallback callback);
-  // Every change of every run and batch; no initial snapshot.
-  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch);
+  // Every change of every run and batch, and (optional) every deletion; no initial snapshot.
+  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch,
+                         WatchHub::DeletedCallback on_deleted = {});
+  // A deletion's batches and runs to the watchers of everything (nothing for a dry run or a
+  // deletion of nothing).
+  void publish_deleted(const DeletionReport& report);
 
  private:
   Store& store_;

@@ -149,8 +149,9 @@ class ServiceCore : private CoreEvents {
   // Every change of state or progress of every run and batch, including the creation of
   // new ones (QUEUED, or SUCCEEDED when reused or uploaded). No initial snapshot: a client
   // subscribes first, then lists, so that nothing changes unseen in between.
-  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch) {
-    return publisher_.watch_all(std::move(on_run), std::move(on_batch));
+  Subscription watch_all(WatchHub::RunCallback on_run, WatchHub::BatchCallback on_batch,
+                         WatchHub::DeletedCallback on_deleted = {}) {
+    return publisher_.watch_all(std::move(on_run), std::move(on_batch), std::move(on_deleted));
   }
 
   // --- Results (results.hpp) --------------------------------------------------------------
@@ -197,10 +198,17 @@ class ServiceCore : private CoreEvents {
   }
 
   // --- Retention (retention.hpp) ----------------------------------------------------------
+  // What was deleted is published to the watchers of everything (watch_all's on_deleted).
   DeletionReport delete_runs(const DeleteRequest& request) {
-    return retention_.delete_runs(request);
+    DeletionReport report = retention_.delete_runs(request);
+    publisher_.publish_deleted(report);
+    return report;
   }
-  DeletionReport prune(const PruneRequest& request) { return retention_.prune(request); }
+  DeletionReport prune(const PruneRequest& request) {
+    DeletionReport report = retention_.prune(request);
+    publisher_.publish_deleted(report);
+    return report;
+  }
 
   // --- Uploads (uploads.hpp) --------------------------------------------------------------
   UploadResult upload_measured(const UploadRequest& request) {

@@ -559,6 +559,14 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
                        ErrorCode::kFailedPrecondition, "nothing was deleted");
   EXPECT_NO_THROW(core_->get_batch(pair.batch.id));
 
+  // The watchers of everything hear of each deletion (none of a refusal or a dry run).
+  std::mutex mutex;
+  std::vector<DeletedRecords> deletions;
+  Subscription all = core_->watch_all([](const RunRecord&) {}, [](const BatchRecord&) {},
+                                      [&](const DeletedRecords& deleted) {
+                                        std::lock_guard lock(mutex);
+                                        deletions.push_back(deleted);
+                                      });
   // A dry run names what would go; then the pair and its reuser go together.
   const auto dry = core_->delete_runs({.run_ids = {pair.runs[0].id, pair.runs[1].id},
                                        .batch_ids = {single.batch.id},
@@ -574,6 +582,13 @@ TEST_F(ServiceTest, DeleteTakesWholeBatchesAndRefusesWhatMustStay) {
             (std::vector<std::int64_t>{pair.runs[0].id, pair.runs[1].id, single.runs[0].id}));
   EXPECT_SERVICE_ERROR(core_->get_batch(pair.batch.id), ErrorCode::kNotFound, "no batch");
   EXPECT_SERVICE_ERROR(core_->get_run(single.runs[0].id), ErrorCode::kNotFound, "no run");
+  {
+    std::lock_guard lock(mutex);
+    ASSERT_EQ(deletions.size(), 1u);
+    EXPECT_EQ(deletions[0].batch_ids, done.batch_ids);
+    EXPECT_EQ(deletions[0].run_ids, done.run_ids);
+  }
+  all.reset();
   // A new submission of the deleted spec runs afresh (nothing left to reuse).
   const auto again = core_->submit_run({.spec_json = f11(0.05)});
   EXPECT_EQ(again.reused_runs, 0);

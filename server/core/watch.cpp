@@ -64,10 +64,12 @@ Subscription WatchHub::subscribe_batch(std::int64_t batch_id, BatchCallback call
   return Subscription(unsubscriber(state_, &State::batches, batch_id, id, entry));
 }
 
-Subscription WatchHub::subscribe_all(RunCallback on_run, BatchCallback on_batch) {
+Subscription WatchHub::subscribe_all(RunCallback on_run, BatchCallback on_batch,
+                                     DeletedCallback on_deleted) {
   auto entry = std::make_shared<AllEntry>();
   entry->on_run = std::move(on_run);
   entry->on_batch = std::move(on_batch);
+  entry->on_deleted = std::move(on_deleted);
   std::lock_guard lock(state_->mutex);
   const std::uint64_t id = state_->next_id++;
   state_->all.emplace(id, entry);
@@ -97,7 +99,7 @@ template <typename Entries, typename Member, typename Record>
 void deliver_all(const Entries& entries, Member member, const Record& record) {
   for (const auto& entry : entries) {
     std::lock_guard lock(entry->mutex);
-    if (!entry->active) continue;
+    if (!entry->active || !((*entry).*member)) continue;
     try {
       ((*entry).*member)(record);
     } catch (const std::exception& e) {
@@ -134,6 +136,15 @@ void WatchHub::publish(const BatchRecord& batch) {
   }
   deliver(entries, batch);
   deliver_all(all, &AllEntry::on_batch, batch);
+}
+
+void WatchHub::publish(const DeletedRecords& deleted) {
+  std::vector<std::shared_ptr<AllEntry>> all;
+  {
+    std::lock_guard lock(state_->mutex);
+    for (const auto& [id, entry] : state_->all) all.push_back(entry);
+  }
+  deliver_all(all, &AllEntry::on_deleted, deleted);
 }
 
 }  // namespace basintwin::server

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 #include "server/storage/records.hpp"
 
@@ -48,21 +49,31 @@ class Subscription {
   std::function<void()> cancel_;
 };
 
+// Batches deleted together, with their runs (a retention's deletion or prune).
+struct DeletedRecords {
+  std::vector<std::int64_t> batch_ids;
+  std::vector<std::int64_t> run_ids;
+};
+
 class WatchHub {
  public:
   using RunCallback = std::function<void(const RunRecord&)>;
   using BatchCallback = std::function<void(const BatchRecord&)>;
+  using DeletedCallback = std::function<void(const DeletedRecords&)>;
 
   Subscription subscribe_run(std::int64_t run_id, RunCallback callback);
   Subscription subscribe_batch(std::int64_t batch_id, BatchCallback callback);
   // Every run and every batch, existing or created later: both callbacks get every
-  // publish().
-  Subscription subscribe_all(RunCallback on_run, BatchCallback on_batch);
+  // publish(); `on_deleted` (optional) every deletion.
+  Subscription subscribe_all(RunCallback on_run, BatchCallback on_batch,
+                             DeletedCallback on_deleted = {});
   bool has_run_watchers(std::int64_t run_id) const;
   // True when someone watches this batch, or everything.
   bool has_batch_watchers(std::int64_t batch_id) const;
   void publish(const RunRecord& run);
   void publish(const BatchRecord& batch);
+  // To the subscribers of everything only (a deleted run or batch changes no more).
+  void publish(const DeletedRecords& deleted);
 
  private:
   template <typename Callback>
@@ -80,6 +91,7 @@ class WatchHub {
     bool active = true;
     RunCallback on_run;
     BatchCallback on_batch;
+    DeletedCallback on_deleted;
   };
 
   // Shared with the subscriptions (weakly), so a subscription may outlive the hub.

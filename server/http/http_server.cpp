@@ -1,6 +1,7 @@
 #include "server/http/http_server.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/ssl.hpp>
@@ -208,7 +209,8 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
   // stream's header; each update is one event "run", "batch" or "calibration" whose data is
   // the JSON mapping of basintwin.v1.Run, Batch or Calibration (without details). Throws
   // (before anything is written) for a bad or unknown id. With none of them: every run and
-  // batch, with no initial snapshot.
+  // batch, with no initial snapshot, and every deletion as an event "deleted" whose data is
+  // {"batchIds": [...], "runIds": [...]}.
   void start_events(const Query& query) {
     allow_only_parameters(query, {"run", "batch", "calibration"});
     const auto runs = split_list(query_value(query, "run").value_or(""), ',');
@@ -237,9 +239,25 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       post_event(io, self, "calibration:" + std::to_string(record.id), "calibration",
                  message_json(calibration));
     };
+    // A deletion's batches and runs (the all-changes stream only), int64 ids as strings as in
+    // the JSON of Run and Batch. Each deletion its own event: none replaces another unsent.
+    const auto on_deleted = [self = this->weak_from_this(), &io = shared_.io,
+                             count = std::make_shared<std::atomic<std::uint64_t>>(0)](
+                                const DeletedRecords& deleted) {
+      const auto ids = [](const std::vector<std::int64_t>& values) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < values.size(); ++i) {
+          out += (i ? ",\"" : "\"") + std::to_string(values[i]) + "\"";
+        }
+        return out + "]";
+      };
+      post_event(
+          io, self, "deleted:" + std::to_string(++*count), "deleted",
+          "{\"batchIds\":" + ids(deleted.batch_ids) + ",\"runIds\":" + ids(deleted.run_ids) + "}");
+    };
     std::vector<Subscription> subscriptions;
     if (runs.empty() && batches.empty() && calibrations.empty()) {
-      subscriptions.push_back(shared_.core.watch_all(on_run, on_batch));
+      subscriptions.push_back(shared_.core.watch_all(on_run, on_batch, on_deleted));
     }
     for (const auto& text : runs) {
       subscriptions.push_back(shared_.core.watch_run(parse_query_id("run", text), on_run));

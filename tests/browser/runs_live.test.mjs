@@ -79,6 +79,20 @@ test("the run list shows a pair appear, run and finish without a reload", async 
     assert.ok(cancelled.progress < 1, `the cancelled run reached progress ${cancelled.progress}`);
     assert.equal(await page.evaluate(() => performance.timeOrigin), origin, "the page reloaded");
 
+    // Deleting the finished pair's batch (as another client would: over the API) takes its
+    // rows off the open list, from the stream's deletion event, still without a reload; the
+    // cancelled run's row stays.
+    const pairBatch = submitted.batch.id;
+    await page.waitForSelector(`#batches tr[data-batch-id="${pairBatch}"]`);
+    const deleted = await api(server.base, "POST", "/api/v1/delete", { batchIds: [pairBatch] });
+    assert.deepEqual([...deleted.runIds].sort(), [...runIds].sort());
+    for (const id of runIds) {
+      await page.waitForSelector(`#runs tr[data-run-id="${id}"]`, { state: "detached", timeout: 10_000 });
+    }
+    await page.waitForSelector(`#batches tr[data-batch-id="${pairBatch}"]`, { state: "detached", timeout: 10_000 });
+    assert.ok(await page.$(`#runs tr[data-run-id="${longId}"]`), "the cancelled run's row went too");
+    assert.equal(await page.evaluate(() => performance.timeOrigin), origin, "the page reloaded");
+
     // Its run page says it was cancelled.
     await page.click(`#runs tr[data-run-id="${longId}"] td:first-child a`);
     await page.waitForSelector(".page-run [data-state=CANCELLED]");

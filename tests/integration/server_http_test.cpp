@@ -1190,6 +1190,10 @@ TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
       get("/api/v1/batches?page_token=" + page.at("nextPageToken").get<std::string>());
   EXPECT_EQ(stale_token.status, 400) << stale_token.body;
 
+  // The all-changes stream, opened before the deletions, reports each one (and no dry run).
+  EventStream stream(http_port_, "/api/v1/events");
+  ASSERT_TRUE(stream.read_until(
+      [](const std::string& text) { return text.find("text/event-stream") != std::string::npos; }));
   // A dry run deletes nothing; DELETE of the batch then removes it.
   const HttpReply dry = http_request(http_port_, http::verb::delete_,
                                      "/api/v1/batches/" + batches[0] + "?dry_run=true");
@@ -1219,6 +1223,21 @@ TEST_F(ServerHttpTest, NewestFirstListingAndDeleteAndPruneOverHttp) {
   EXPECT_EQ(pruned.parsed().at("batchIds"), json({batches[1], batches[2]}));
   const HttpReply nothing = post("/api/v1/prune", "{}");
   EXPECT_EQ(nothing.status, 400) << nothing.body;
+  // The stream's deletions: the DELETE's, then the prune's, each with the ids it answered.
+  ASSERT_TRUE(stream.read_until([](const std::string& text) {
+    std::size_t count = 0;
+    for (auto at = text.find("event: deleted\n"); at != std::string::npos;
+         at = text.find("event: deleted\n", at + 1)) {
+      ++count;
+    }
+    return count >= 2 && text.rfind("\n\n") + 2 == text.size();
+  })) << stream.text();
+  const auto deletions = stream.events("deleted");
+  ASSERT_EQ(deletions.size(), 2u) << stream.text();
+  EXPECT_EQ(deletions[0].at("batchIds"), json({batches[0]}));
+  EXPECT_EQ(deletions[0].at("runIds"), gone.parsed().at("runIds"));
+  EXPECT_EQ(deletions[1].at("batchIds"), json({batches[1], batches[2]}));
+  EXPECT_EQ(deletions[1].at("runIds"), pruned.parsed().at("runIds"));
   EXPECT_EQ(post("/api/v1/runs/" + blocked.parsed().at("runs").at(0).at("id").get<std::string>() +
                      ":cancel",
                  "")

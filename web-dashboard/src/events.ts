@@ -62,10 +62,13 @@ export function batchMatches(batch: Batch, filter: BatchFilter): boolean {
   return !filter.state || batch.state === filter.state;
 }
 
+// An event held until the list arrives: a record, or the ids a deletion removed.
+type Held<T> = { record: T } | { deleted: string[] };
+
 // The records a list shows, keyed by id, newest id first.
 export class LiveCollection<T extends Record> {
   private readonly items = new Map<string, T>();
-  private pending: T[] | undefined = [];
+  private pending: Held<T>[] | undefined = [];
 
   constructor(private readonly matches: (item: T) => boolean) {}
 
@@ -81,13 +84,16 @@ export class LiveCollection<T extends Record> {
     for (const item of items) if (this.matches(item)) this.items.set(item.id, item);
     const held = this.pending ?? [];
     this.pending = undefined;
-    for (const event of held) this.apply(event);
+    for (const event of held) {
+      if ("record" in event) this.apply(event.record);
+      else this.remove(event.deleted);
+    }
   }
 
   // One event. Returns whether the shown items changed.
   apply(event: T): boolean {
     if (this.pending) {
-      this.pending.push(event);
+      this.pending.push({ record: event });
       return false;
     }
     // The server's rule (docs/server.md, Events): the later state is current, and the
@@ -100,6 +106,19 @@ export class LiveCollection<T extends Record> {
     }
     this.items.set(event.id, event);
     return true;
+  }
+
+  // A deletion (the server's "deleted" event): the records with these ids go. Held, like
+  // records, until the list arrives (a list read before the deletion still has them).
+  // Returns whether the shown items changed.
+  remove(ids: string[]): boolean {
+    if (this.pending) {
+      this.pending.push({ deleted: [...ids] });
+      return false;
+    }
+    let changed = false;
+    for (const id of ids) changed = this.items.delete(id) || changed;
+    return changed;
   }
 
   get snapshotTaken(): boolean {

@@ -79,6 +79,16 @@ describe("merging the list with live events", () => {
     expect(c.get("2")!.state).toBe("RUN_STATE_SUCCEEDED");
   });
 
+  it("removes deleted records, holding a deletion until the list arrives", () => {
+    const c = new LiveCollection<Run>(() => true);
+    expect(c.remove(["1"])).toBe(false); // held: the list may have been read before it
+    c.setSnapshot([run("1", "RUN_STATE_SUCCEEDED", 1), run("2", "RUN_STATE_SUCCEEDED", 1)]);
+    expect(c.list().map((r) => r.id)).toEqual(["2"]);
+    expect(c.remove(["2", "7"])).toBe(true);
+    expect(c.list()).toEqual([]);
+    expect(c.remove(["7"])).toBe(false); // nothing shown changed
+  });
+
   it("drops a record that leaves the filter and adds one that enters it", () => {
     const c = new LiveCollection<Run>((r) => runMatches(r, { state: "RUN_STATE_RUNNING" }));
     c.setSnapshot([run("1", "RUN_STATE_RUNNING", 0.3), run("2", "RUN_STATE_SUCCEEDED", 1)]);

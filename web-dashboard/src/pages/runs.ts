@@ -363,6 +363,11 @@ export function runsPage(state: RunsView, nav: Navigator): Page {
           if (runs.apply(JSON.parse(event.data) as Run)) schedule();
         } else if (event.type === "batch") {
           if (batches.apply(JSON.parse(event.data) as Batch)) schedule();
+        } else if (event.type === "deleted") {
+          // Batches deleted (here or by another client): their rows go without a reload.
+          const deleted = JSON.parse(event.data) as { batchIds: string[]; runIds: string[] };
+          const changedRuns = runs.remove(deleted.runIds);
+          if (batches.remove(deleted.batchIds) || changedRuns) schedule();
         }
       } catch {
         // a malformed event: ignore it, the next one carries the full record
