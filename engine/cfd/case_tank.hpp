@@ -32,7 +32,7 @@ std::vector<double> snake_stroke_series(const waves::WaveField& field, double y,
 std::size_t tank_samples(const cases::CaseSpec& spec);
 
 // The version of what makes a tank run's results: the engine's (its paddle signal drives the
-// flap) and the tank generator's revision, "basintwin-engine 0.1.0 physics 3; tank 3".
+// flap) and the tank generator's revision, "basintwin-engine 0.1.0 physics 3; tank 4".
 std::string tank_engine_version();
 
 }  // namespace basintwin::cfd

@@ -29,8 +29,14 @@ constexpr double kMaxDeltaTPeriods = 0.01;
 constexpr double kBeachResistance[] = {2.0, 5.4, 14.7, 40.0};
 // Emulated flap: the inlet velocity is given at this rate [Hz] (linear in time in between).
 constexpr double kEmulatedRateHz = 20.0;
-// The y thickness of the one-cell 2D mesh, in working-section cells.
-constexpr double kThicknessCells = 1.0;
+// The y thickness of the one-cell 2D mesh [m] (tank revision 4; before it, one
+// working-section cell, dx). Nothing physical depends on it (the front and back are `empty`),
+// but OpenFOAM v1912's interFoam-family solvers do: on a slab one dx thick they cannot hold
+// still water on cells sheared as the moving flap shears them (at M150, dx = 0.052 m, 1.5-2
+// degrees diverge within steps), the moving flap's checkerboard and its divergence at M150H4
+// (18.5 s for F14) come from it; on a 3 m slab the same mesh sheared by 9.5 degrees, F14's
+// largest flap angle, holds (docs/cfd.md, "The 2D slab's thickness").
+constexpr double kSlabThickness2d = 3.0;
 // Moving flap: the mesh deforms between the flap and this many flap arms (h - l) from it; the
 // bed and the top beyond are fixed for the mesh motion, so the working section, its gauge
 // columns and the beach stand still (a mesh translating with the flap would carry the gauges
@@ -799,7 +805,7 @@ TankLayout tank_layout(const TankInput& in) {
     lay.dy = in.width / lay.ny;
   } else {
     lay.ny = 1;
-    lay.width = kThicknessCells * lay.dx;
+    lay.width = kSlabThickness2d;
     lay.dy = lay.width;
   }
   lay.x.edges.push_back(0.0);

@@ -21,7 +21,7 @@ namespace basintwin::cfd {
 // The tank generator's revision: bump it whenever a change of the files it writes can change
 // a tank run's results (it enters a tank run's engine version, so stored tank results of an
 // earlier generator are not reused; docs/cfd.md).
-inline constexpr int kTankGeneratorRevision = 3;
+inline constexpr int kTankGeneratorRevision = 4;
 
 // A named mesh resolution "M<c>H<v>": c cells per peak wavelength along the waves, v cells
 // per significant wave height in the band around the still water level (the paper's
@@ -139,7 +139,7 @@ struct TankLayout {
   Axis x, z;
   int dimensions = 2;
   int ny = 1;                     // cells across y (1 in 2D)
-  double dy = 0.0;                // cell width in y [m] (2D: the slab's thickness)
+  double dy = 0.0;                // cell width in y [m] (2D: the slab's thickness, 3 m)
   double width = 0.0;             // y extent of the mesh [m]
   double top = 0.0;               // z of the atmosphere patch [m]
   double depth = 0.0;             // still water depth h [m]

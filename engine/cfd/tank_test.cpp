@@ -130,6 +130,15 @@ TEST(TankLayout, BasinGeometryAndCellCountsFromTheResolution) {
     }
   }
   EXPECT_EQ(lay.cells, lay.x.total_cells() * lay.z.total_cells());
+  // y: one cell, a 3 m slab whatever the mesh (tank revision 4; one dx until revision 3). On a
+  // slab one dx thick OpenFOAM v1912's interIsoFoam could not hold still water on cells sheared
+  // as the moving flap shears them: at M150 (dx = 0.052 m) 1.5-2 degrees diverged within steps,
+  // on a 3 m slab 9.5 degrees (F14's largest flap angle) held (docs/cfd.md, "The 2D slab's
+  // thickness").
+  EXPECT_EQ(lay.ny, 1);
+  EXPECT_DOUBLE_EQ(lay.width, 3.0);
+  EXPECT_DOUBLE_EQ(lay.dy, 3.0);
+  EXPECT_DOUBLE_EQ(still.width, 3.0);
   // Halving dx doubles the working section's columns; doubling cells per Hs halves dz.
   bf::TankInput finer = in;
   finer.mesh = {80, 8};
@@ -137,6 +146,7 @@ TEST(TankLayout, BasinGeometryAndCellCountsFromTheResolution) {
   EXPECT_EQ(lay2.x.cells[0] + lay2.x.cells[1], 144);
   EXPECT_NEAR(lay2.dz, lay.dz / 2.0, kGeometryTol);
   EXPECT_GT(lay2.cells, 3 * lay.cells);
+  EXPECT_DOUBLE_EQ(lay2.width, 3.0);
 }
 
 TEST(TankLayout, GaugeColumnsStraddleEachGauge) {
@@ -223,6 +233,14 @@ TEST(TankFiles, BlockMeshPatchesAndFlapTable) {
   EXPECT_EQ(static_cast<std::size_t>(count(bm.substr(vstart, vend - vstart), "\n    (")),
             2 * nxv * nzv);
   EXPECT_EQ(static_cast<std::size_t>(count(bm, "hex (")), (nxv - 1) * (nzv - 1));
+  // The slab is 3 m thick: half the vertices at y = 3, and the still water (setFields) and
+  // every gauge column and beach zone (topoSet) span it.
+  EXPECT_EQ(static_cast<std::size_t>(count(bm.substr(vstart, vend - vstart), " 3 ")), nxv * nzv);
+  EXPECT_NE(file(t, "system/setFieldsDict").text.find("box (-1 -1 -1) (21 4 3);"),
+            std::string::npos);
+  const std::string& topo = file(t, "system/topoSetDict").text;
+  EXPECT_EQ(count(topo, " -1 -1) ("), count(topo, " 4 4.654)"));
+  EXPECT_EQ(count(topo, "box ("), count(topo, " 4 4.654)"));
   for (const char* patch : {"flap", "flapBase", "outlet", "bottom", "bottomFar", "atmosphere",
                             "atmosphereFar", "frontAndBack"}) {
     EXPECT_NE(bm.find(std::string("    ") + patch + "\n    {"), std::string::npos) << patch;
