@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "engine/cases/catalog.hpp"
+#include "server/app/allocator.hpp"
 #include "server/app/serve_command.hpp"
 #include "server/app/worker_command.hpp"
 #include "server/bridge/calibration_engine.hpp"
@@ -17,6 +18,7 @@
 #endif
 
 int main(int argc, char** argv) {
+  basintwin::server::keep_freed_memory();
   CLI::App app{
       "BasinTwin server: focused-wave harmonic-separation campaigns as a service.\n"
       "Offline tools run the engine and the analysis without a server."};

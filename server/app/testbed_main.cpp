@@ -9,12 +9,14 @@
 
 #include <iostream>
 
+#include "server/app/allocator.hpp"
 #include "server/app/serve_command.hpp"
 #include "server/app/worker_command.hpp"
 #include "server/bridge/engine_adapter.hpp"
 #include "server/core/test_doubles.hpp"
 
 int main(int argc, char** argv) {
+  basintwin::server::keep_freed_memory();
   namespace bs = basintwin::server;
   CLI::App app{"BasinTwin server test bed (tests only): serve over a deterministic sine engine"};
   app.require_subcommand(1);
