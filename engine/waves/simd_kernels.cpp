@@ -45,6 +45,12 @@ void rotate_and_sum(double*, double*, const double*, const double*, std::size_t,
   std::abort();
 }
 void free_wave_pairs(const FreeWavePairs&, const FreeWaveLists&) { std::abort(); }
+void cell_rotations(const FirstOrderCells&, double, double, double*, double*) { std::abort(); }
+void chained_first_order_sums(const FirstOrderCells&, const double*, const double*, double, double,
+                              const double*, const double*, const double*, const double*, double*,
+                              double*, double*) {
+  std::abort();
+}
 #endif
 
 }  // namespace basintwin::waves::detail

@@ -85,6 +85,19 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
                               const double* wr, const double* wi, double* pr, double* pi,
                               double* sums);
 
+// Points along a line (a Morison member's equally spaced strips): the phasors of a point from
+// those of the point before it, P_c = P_prev,c R_c (1 + i eps_c), with the cell rotations
+// R_c = e^{i (kx_c sx + ky_c sy)} of the spacing (sx, sy) (cell_rotations) and the first-order
+// correction eps_c = kx_c ex + ky_c ey for a spacing that differs from (sx, sy) by (ex, ey): the
+// caller keeps max |eps_c| <= kChainMaxResidual, where the omitted eps^2 / 2 is below 5e-17.
+// P is written to pr, pi (n_cells each), then the sums of tracked_first_order_sums from it.
+inline constexpr double kChainMaxResidual = 1e-8;
+void cell_rotations(const FirstOrderCells& cells, double sx, double sy, double* rr, double* ri);
+void chained_first_order_sums(const FirstOrderCells& cells, const double* rr, const double* ri,
+                              double ex, double ey, const double* prev_r, const double* prev_i,
+                              const double* wr, const double* wi, double* pr, double* pi,
+                              double* sums);
+
 // e^x for n arguments with |x| <= 700, as first_order_profiles computes it (exp_avx2: a
 // reduction by ln 2 and a Taylor polynomial of degree 13, no division; within 2 units in the
 // last place of libm in sincos_test).

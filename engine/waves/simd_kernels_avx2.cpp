@@ -424,6 +424,81 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
   }
 }
 
+void cell_rotations(const FirstOrderCells& cells, double sx, double sy, double* rr, double* ri) {
+  const std::size_t n = cells.n_directions * cells.n_freq;
+  const Batch vx(sx), vy(sy);
+  const double bound =
+      cells.max_abs_kx * __builtin_fabs(sx) + cells.max_abs_ky * __builtin_fabs(sy);
+  for (std::size_t i = 0; i < n; i += kLanes) {
+    const Batch e = xsimd::fma(Batch::load_unaligned(cells.kx + i), vx,
+                               Batch::load_unaligned(cells.ky + i) * vy);
+    Batch sn, cs;
+    if (bound <= kTrackMaxAngle) {
+      // The Taylor polynomials of tracked_first_order_sums (no reduction needed).
+      const Batch z = e * e;
+      Batch pc(1.0 / factorial(8));
+      pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(6)));
+      pc = xsimd::fma(pc, z, Batch(1.0 / factorial(4)));
+      pc = xsimd::fma(pc, z, Batch(-1.0 / factorial(2)));
+      cs = xsimd::fma(z, pc, Batch(1.0));
+      Batch ps(1.0 / factorial(9));
+      ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(7)));
+      ps = xsimd::fma(ps, z, Batch(1.0 / factorial(5)));
+      ps = xsimd::fma(ps, z, Batch(-1.0 / factorial(3)));
+      sn = xsimd::fma(e * z, ps, e);
+    } else if (bound <= 0.5 * kSincosVectorLimit) {
+      sincos4_short(e, sn, cs);
+    } else {
+      sincos4_checked(e, sn, cs);
+    }
+    cs.store_unaligned(rr + i);
+    sn.store_unaligned(ri + i);
+  }
+}
+
+void chained_first_order_sums(const FirstOrderCells& cells, const double* rr, const double* ri,
+                              double ex, double ey, const double* prev_r, const double* prev_i,
+                              const double* wr, const double* wi, double* pr, double* pi,
+                              double* sums) {
+  const std::size_t nf = cells.n_freq;
+  const bool correct = ex != 0.0 || ey != 0.0;
+  const Batch vex(ex), vey(ey);
+  for (std::size_t f = 0; f < nf; f += kLanes) {
+    Batch sr(0.0), si(0.0), xr(0.0), xi(0.0), yr(0.0), yi(0.0);
+    for (std::size_t d = 0; d < cells.n_directions; ++d) {
+      const std::size_t i = d * nf + f;
+      const Batch kx = Batch::load_unaligned(cells.kx + i);
+      const Batch ky = Batch::load_unaligned(cells.ky + i);
+      Batch r_r = Batch::load_unaligned(rr + i), r_i = Batch::load_unaligned(ri + i);
+      if (correct) {
+        // R (1 + i eps)
+        const Batch eps = xsimd::fma(kx, vex, ky * vey);
+        const Batch cr = xsimd::fnma(r_i, eps, r_r);
+        r_i = xsimd::fma(r_r, eps, r_i);
+        r_r = cr;
+      }
+      const Batch q_r = Batch::load_unaligned(prev_r + i), q_i = Batch::load_unaligned(prev_i + i);
+      const Batch p_r = xsimd::fms(q_r, r_r, q_i * r_i);
+      const Batch p_i = xsimd::fma(q_r, r_i, q_i * r_r);
+      p_r.store_unaligned(pr + i);
+      p_i.store_unaligned(pi + i);
+      sr = sr + p_r;
+      si = si + p_i;
+      xr = xsimd::fma(kx, p_r, xr);
+      xi = xsimd::fma(kx, p_i, xi);
+      yr = xsimd::fma(ky, p_r, yr);
+      yi = xsimd::fma(ky, p_i, yi);
+    }
+    const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
+    xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
+    xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
+    xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
+    xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
+    xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
+    xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+  }
+}
+
 void exp_avx2(const double* x, double* y, std::size_t n) {
   std::size_t i = 0;
   for (; i + kLanes <= n; i += kLanes)

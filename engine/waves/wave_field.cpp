@@ -908,20 +908,70 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
   const detail::FirstOrderCells grid = first_order_cells();
   thread_local std::vector<double> sums;
   sums.resize(detail::kFirstOrderSums * first_nf_);
+  // Points along a line: the cell rotations of the spacing (rot_sx, rot_sy), the phasors of
+  // the point before (prev_r, prev_i: its track's or a scratch buffer's; null when it was not
+  // tracked) and two scratch buffers taken in turn.
+  thread_local std::vector<double> chain_r, chain_i, scratch;
+  chain_r.resize(cells);
+  chain_i.resize(cells);
+  scratch.resize(4 * cells);
+  bool have_rotation = false;
+  double rot_sx = 0.0, rot_sy = 0.0, prev_x = 0.0, prev_y = 0.0;
+  const double* prev_r = nullptr;
+  const double* prev_i = nullptr;
+  int buffer = 0;
+  auto residual = [this](double ex, double ey) {
+    return first_max_[0] * std::abs(ex) + first_max_[1] * std::abs(ey);
+  };
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double x = points[i].x(), y = points[i].y();
     if (!std::isfinite(x) || !std::isfinite(y)) {
       out[i] = sample_with(points[i], t, nullptr, nullptr);
       tr->since_exact[i] = -1;
+      prev_r = prev_i = nullptr;
       continue;
     }
+    // Points along a line ("Points along a line" in docs/waves.md): from the point before it
+    // when the spacing is the rotation's (to a residual below detail::kChainMaxResidual), or
+    // when the next point continues this spacing (then the rotations of this spacing first).
+    bool chained = false;
+    if (prev_r != nullptr) {
+      const double sx = x - prev_x, sy = y - prev_y;
+      if (have_rotation && residual(sx - rot_sx, sy - rot_sy) <= detail::kChainMaxResidual) {
+        chained = true;
+      } else if (i + 1 < points.size()) {
+        const double nx = points[i + 1].x() - x, ny = points[i + 1].y() - y;
+        if (residual(nx - sx, ny - sy) <= detail::kChainMaxResidual) {
+          detail::cell_rotations(grid, sx, sy, chain_r.data(), chain_i.data());
+          have_rotation = true;
+          rot_sx = sx;
+          rot_sy = sy;
+          chained = true;
+        }
+      }
+      if (chained) {
+        double* cr = scratch.data() + static_cast<std::size_t>(buffer) * 2 * cells;
+        double* ci = cr + cells;
+        buffer ^= 1;
+        detail::chained_first_order_sums(grid, chain_r.data(), chain_i.data(), sx - rot_sx,
+                                         sy - rot_sy, prev_r, prev_i, tr->wr.data(), tr->wi.data(),
+                                         cr, ci, sums.data());
+        tr->since_exact[i] = -1;  // its own phasors were not carried: exact when next needed
+        prev_r = cr;
+        prev_i = ci;
+      }
+    }
+    prev_x = x;
+    prev_y = y;
     double* pr = tr->pr.data() + i * cells;
     double* pi = tr->pi.data() + i * cells;
     const double dx = x - tr->x[i], dy = y - tr->y[i];
     const bool moved = dx != 0.0 || dy != 0.0;
     const double angle = first_max_[0] * std::abs(dx) + first_max_[1] * std::abs(dy);
-    if (tr->since_exact[i] < 0 ||
-        (moved && (tr->since_exact[i] >= kTrackResync || !(angle <= detail::kTrackMaxAngle)))) {
+    if (chained) {
+      // the sums are this point's
+    } else if (tr->since_exact[i] < 0 || (moved && (tr->since_exact[i] >= kTrackResync ||
+                                                    !(angle <= detail::kTrackMaxAngle)))) {
       detail::first_order_phasors(grid, x, y, pr, pi);
       tr->x[i] = x;
       tr->y[i] = y;
@@ -936,6 +986,10 @@ void WaveField::sample_tracked(std::span<const Eigen::Vector3d> points, double t
         tr->y[i] = y;
         ++tr->since_exact[i];
       }
+    }
+    if (!chained) {
+      prev_r = pr;
+      prev_i = pi;
     }
     // The point's anchor: the one found last while the point stays within 0.49 of that
     // anchor's distance to its nearest other anchor (then no other is as near: the scan of

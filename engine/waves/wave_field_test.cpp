@@ -18,6 +18,7 @@
 //    rotated phasors, 1e-10 relative).
 #include "engine/waves/wave_field.hpp"
 
+#include <Eigen/Geometry>
 #include <unsupported/Eigen/FFT>
 
 #include <algorithm>
@@ -545,6 +546,76 @@ TEST(WaveField, TrackedPointsAgreeWithSampleWithinTheirBound) {
       std::invalid_argument);
   const bw::WaveField other(components, basin, options(bw::Generation::kFlap));
   EXPECT_THROW(other.sample_tracked(pts, 30.0, track.get(), tracked), std::invalid_argument);
+}
+
+TEST(WaveField, PointsAlongALineAgreeWithSampleWithinTheTrackedBound) {
+  // sample_tracked takes a point whose spacing from the point before continues a line's
+  // (docs/waves.md, "Points along a line") from that point's phasors times the cell rotations
+  // R = e^{i k.s} of the spacing s and the first-order correction 1 + i k.(s_i - s) of its
+  // residual (below 1e-8 rad, the omitted term below 5e-17): per component a relative error of
+  // a few units in the last place per point along the line (10 points: about 10 x 4.4e-16 on
+  // top of the tracked head's 1.4e-14), so the samples stay within the tracked points' 1e-13 of
+  // the largest value of each quantity of sample()'s. Spread F14, flap, second order; a member
+  // of ten strips 0.25 m apart (rotations by sincos), a column of eight strips 0.1 m apart
+  // tilted by the body's pitch (rotations by the polynomial), a lone point, a non-finite point
+  // that breaks the line, and a line whose spacing changes by 1e-3 m from its fifth point (a
+  // new rotation there); the body turns and moves on the 25 ms grid.
+  if (!bw::detail::simd_kernels_available()) GTEST_SKIP() << "no AVX2 + FMA on this CPU";
+  const bw::Basin basin;
+  const auto components = bw::focused_group_components(group(kF14, 0.0, 20.0, 15, 108), basin);
+  bw::WaveField w(components, basin, options(bw::Generation::kFlap));
+  const Eigen::Vector3d centre(7.73, 15.0, 0.0);
+  std::vector<Eigen::Vector3d> body;  // body frame
+  for (int m = 0; m < 10; ++m) body.emplace_back(-1.25 + 0.25 * m, 0.3 * (0.25 * m), -0.3);
+  for (int m = 0; m < 8; ++m) body.emplace_back(1.5, -0.5, -0.45 + 0.1 * m);
+  body.emplace_back(0.2, 0.9, -0.2);
+  body.emplace_back(0.0, 0.0, 0.0);  // made non-finite below
+  for (int m = 0; m < 9; ++m) body.emplace_back(-1.0, 1.0 + 0.2 * m + (m >= 5 ? 1e-3 : 0.0), -0.1);
+  const std::size_t broken = 19;
+  std::vector<Eigen::Vector3d> anchors;
+  for (const auto& q : body) anchors.push_back(centre + q);
+  anchors.erase(anchors.begin() + broken);
+  w.prepare_points(anchors);
+  const auto track = w.track(body.size());
+  ASSERT_NE(track, nullptr);
+  std::vector<bw::KinematicsSample> tracked(body.size());
+  auto values = [](const bw::KinematicsSample& k) {
+    return std::array<double, 8>{k.elevation,        k.velocity.x(),     k.velocity.y(),
+                                 k.velocity.z(),     k.acceleration.x(), k.acceleration.y(),
+                                 k.acceleration.z(), k.dynamic_pressure};
+  };
+  double scale[8] = {}, worst[8] = {};
+  std::vector<Eigen::Vector3d> pts(body.size());
+  for (int j = 0; j < 300; ++j) {
+    const double t = 24.0 + 0.025 * j;
+    const Eigen::Matrix3d rot =
+        (Eigen::AngleAxisd(0.02 * std::sin(1.3 * t), Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(0.03 * std::sin(1.1 * t), Eigen::Vector3d::UnitY()))
+            .toRotationMatrix();
+    const Eigen::Vector3d shift(0.05 * std::sin(2.8 * t) + 0.002 * t, 0.03 * std::cos(3.1 * t),
+                                0.02 * std::sin(2.5 * t));
+    for (std::size_t i = 0; i < body.size(); ++i) pts[i] = centre + shift + rot * body[i];
+    pts[broken] = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+    w.sample_tracked(pts, t, track.get(), tracked);
+    for (std::size_t i = 0; i < body.size(); ++i) {
+      if (i == broken) continue;
+      const auto a = values(tracked[i]);
+      const auto b = values(w.sample(pts[i], t));
+      for (int q = 0; q < 8; ++q) {
+        scale[q] = std::max(scale[q], std::abs(b[q]));
+        worst[q] = std::max(worst[q], std::abs(a[q] - b[q]));
+      }
+    }
+  }
+  double worst_rel = 0.0;
+  for (int q = 0; q < 8; ++q) {
+    EXPECT_GT(scale[q], 0.0) << "quantity " << q;
+    EXPECT_LE(worst[q], 1e-13 * scale[q]) << "quantity " << q;
+    worst_rel = std::max(worst_rel, worst[q] / scale[q]);
+  }
+  EXPECT_GT(scale[1], 0.01);
+  std::printf("points along lines: largest difference %.3g of the quantity's largest value\n",
+              worst_rel);
 }
 
 TEST(WaveField, WheelerStretchingAtTheCrestEqualsTheSurfaceValueOfLinearTheory) {
