@@ -494,6 +494,31 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
       w[b] += mul(t.potential * fs, s0);
     }
   };
+  // The depth factors of the entries within one frequency (per delta q, and the component with
+  // itself at nq), each formed once per frequency instead of once per direction pair: the
+  // same function of the same arguments.
+  thread_local std::vector<double> within_fc, within_fs;
+  thread_local std::vector<int> within_fa;
+  within_fc.assign(2 * static_cast<std::size_t>(nq + 1), 0.0);
+  within_fs.assign(within_fc.size(), 0.0);
+  within_fa.assign(within_fc.size(), -1);
+  auto apply_within = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
+                          Complex sx, Complex sy, int fa, std::size_t slot) {
+    eta[b] += mul(t.eta, s0);
+    if constexpr (kKinematics) {
+      if (within_fa[slot] != fa) {
+        depth_factors(dp.k, dp.e2, dp.inv, z, h, &within_fc[slot], &within_fs[slot]);
+        within_fa[slot] = fa;
+      }
+      const double fc = within_fc[slot], fs = within_fs[slot];
+      const Complex cf = t.potential * fc;
+      const Complex cu = mul(cf, sx), cv = mul(cf, sy);
+      phi[b] += mul(cf, s0);
+      u[b] += Complex(-cu.imag(), cu.real());  // i cf sx
+      v[b] += Complex(-cv.imag(), cv.real());
+      w[b] += mul(t.potential * fs, s0);
+    }
+  };
   for (int fa = 0; fa < nf; ++fa) {
     poll_interrupt();
     // Pairs within the frequency fa: cells da <= db (the component with itself on da == db).
@@ -505,14 +530,17 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
         const Complex b(zr[db * row + fa], zi[db * row + fa]);
         if (b == Complex(0.0, 0.0)) continue;
         const double kxb = pt.gkx[db * row + fa], kyb = pt.gky[db * row + fa];
-        const int e =
-            da == db ? table.self_entry(fa) : table.pair_entry(fa, fa, table.delta_index(da, db));
+        const int q = da == db ? nq : table.delta_index(da, db);
+        const int e = da == db ? table.self_entry(fa) : table.pair_entry(fa, fa, q);
         const BoundPairKernel& kern = table.entry(static_cast<std::size_t>(e));
         const Complex zs = mul(a, b);
-        apply(kern.sum, pt.dsum[e], 2 * pt.ubin[fa], zs, (kxa + kxb) * zs, (kya + kyb) * zs);
+        const std::size_t slot = 2 * static_cast<std::size_t>(q);
+        apply_within(kern.sum, pt.dsum[e], 2 * pt.ubin[fa], zs, (kxa + kxb) * zs, (kya + kyb) * zs,
+                     fa, slot);
         if (da != db) {
           const Complex zd = mul(b, std::conj(a));
-          apply(kern.difference, pt.ddiff[e], 0, zd, (kxb - kxa) * zd, (kyb - kya) * zd);
+          apply_within(kern.difference, pt.ddiff[e], 0, zd, (kxb - kxa) * zd, (kyb - kya) * zd, fa,
+                       slot + 1);
         }
       }
     }
