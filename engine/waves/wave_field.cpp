@@ -424,6 +424,7 @@ WaveField::WaveField(std::vector<LinearComponent> components, const Basin& basin
             static_cast<int>(std::llround(f.omega / (2.0 * std::numbers::pi * df_))));
         free_kx_.push_back(f.k * std::cos(f.direction));
         free_ky_.push_back(f.k * std::sin(f.direction));
+        free_g_over_omega_.push_back(g / f.omega);
       }
       free_in_field_ = options_.generation == Generation::kFlap;
     }
@@ -650,7 +651,7 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
     zc[n] = amp_[n] * std::polar(1.0, kx_[n] * x + ky_[n] * y);
     if (include_linear) bins->eta[bin_[n]] += zc[n];
   }
-  const double h = basin_.depth, g = options_.gravity;
+  const double h = basin_.depth;
   const double z_eval = std::min(z, 0.0);
   if (pairs_ && pairs_->use_grid) {
     if (kinematics) {
@@ -735,18 +736,22 @@ std::shared_ptr<WaveField::PointBins> WaveField::compute_bins(double x, double y
       free_phase[q] = free_waves_[q].phase + free_kx_[q] * x + free_ky_[q] * y;
     }
     detail::sincos_array(free_phase, free_sin, free_cos);
+    // The linear potential at z = 0, phi = (-i g / omega) zf, and i kx phi cz, i ky phi cz, as
+    // their real and imaginary parts (the products of the complex forms less their zero terms:
+    // the same values).
     for (std::size_t q = 0; q < n_free; ++q) {
       const auto& f = free_waves_[q];
       const Complex zf(f.amplitude * free_cos[q], f.amplitude * free_sin[q]);
       const int b = free_bin_[q];
       bins->eta[b] += zf;
       if (kinematics) {
-        const Complex phi = (-kI * g / f.omega) * zf;  // linear potential at z = 0
-        const Complex pc = phi * cz[b];
-        bins->phi[b] += pc;
-        bins->u[b] += kI * free_kx_[q] * pc;
-        bins->v[b] += kI * free_ky_[q] * pc;
-        bins->w[b] += phi * sz[b];
+        const double gw = free_g_over_omega_[q];
+        const double phi_r = gw * zf.imag(), phi_i = -(gw * zf.real());
+        const double pc_r = phi_r * cz[b], pc_i = phi_i * cz[b];
+        bins->phi[b] += Complex(pc_r, pc_i);
+        bins->u[b] += Complex(-(free_kx_[q] * pc_i), free_kx_[q] * pc_r);
+        bins->v[b] += Complex(-(free_ky_[q] * pc_i), free_ky_[q] * pc_r);
+        bins->w[b] += Complex(phi_r * sz[b], phi_i * sz[b]);
       }
     }
   }

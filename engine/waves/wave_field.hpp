@@ -156,7 +156,7 @@ class WaveField final : public WaveKinematics {
   std::unique_ptr<PairTable> pairs_;
   std::vector<LinearComponent> free_waves_;
   std::vector<int> free_bin_;
-  std::vector<double> free_kx_, free_ky_;
+  std::vector<double> free_kx_, free_ky_, free_g_over_omega_;
   bool free_in_field_ = false;
   // The first-order data on the (direction, frequency) grid for the SIMD kernels of sample()
   // (detail::first_order_sums): per cell d * first_nf_ + f (first_nf_ the frequency count
