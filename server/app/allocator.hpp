@@ -4,8 +4,9 @@
 // it page faults on freshly mapped receive buffers and copies, and 14.6 to 17.3 ms with these
 // settings (docs/server.md, "The fetch while uploads are written"); a decomposition's parts
 // are faulted in the same way (docs/analysis.md). Blocks under 64 MiB come from the heap, and
-// up to 256 MiB of free heap is kept before any is returned: at most that much more resident
-// memory for a process that serves requests of a few to tens of MB.
+// up to 256 MiB of free heap is kept before any is returned, per malloc arena (glibc gives
+// threads several): more resident memory, bounded by that, for a process that serves requests
+// of a few to tens of MB on a machine of gigabytes.
 #pragma once
 
 #if __has_include(<malloc.h>)
