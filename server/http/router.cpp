@@ -11,6 +11,7 @@
 
 #include "server/api/convert.hpp"
 #include "server/common/log.hpp"
+#include "server/http/series_json.hpp"
 #include "server/net/bearer.hpp"
 
 namespace basintwin::server {
@@ -275,22 +276,14 @@ ChannelWindow window_of(const Query& query) {
 }
 
 // {"series": [SeriesChunk, ...]}: one chunk per channel holding all its (windowed,
-// decimated) samples, in the JSON mapping of basintwin.v1.SeriesChunk.
+// decimated) samples, in the JSON mapping of basintwin.v1.SeriesChunk (series_json.hpp).
 template <typename Read>
 std::string series_json(const std::vector<std::string>& names, Read read) {
   std::string out = "{\"series\":[";
   for (std::size_t i = 0; i < names.size(); ++i) {
     const Channel channel = read(names[i]);
-    v1::SeriesChunk chunk;
-    chunk.set_channel(channel.name);
-    chunk.set_start_time_s(channel.start_time);
-    chunk.set_dt_s(channel.dt);
-    chunk.set_first_index(0);
-    chunk.set_total_samples(static_cast<std::int64_t>(channel.values.size()));
-    chunk.mutable_values()->Add(channel.values.begin(), channel.values.end());
-    chunk.set_last(true);
     if (i > 0) out += ',';
-    out += to_json(chunk);
+    append_series_chunk_json(out, channel);
   }
   return out + "]}";
 }
