@@ -315,17 +315,23 @@ v1::UploadResponse upload30(v1::Runs::Stub& stub, double phase, std::int64_t bat
   return response;
 }
 
-// The gRPC rows (chunk_samples 0: the server's default). `profile`: only `count` idle
-// fetches, after printing the server's pid and pausing for a profiler to attach.
-void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, bool loads,
-               bool profile = false) {
+// The test bed (the serve code over the sine engine) on a fresh data folder in `dir`, gRPC on
+// a free loopback port, two workers, its log in dir/server.log.
+basintwin::testing::ServerProcess start_test_bed(const std::filesystem::path& dir) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "data");
-  basintwin::testing::ServerProcess server(
+  return basintwin::testing::ServerProcess(
       basintwin::testing::project_binary("basintwin-server-testbed"),
       {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
        "--workers", "2"},
       dir / "server.log");
+}
+
+// The gRPC rows (chunk_samples 0: the server's default). `profile`: only `count` idle
+// fetches, after printing the server's pid and pausing for a profiler to attach.
+void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, bool loads,
+               bool profile = false) {
+  basintwin::testing::ServerProcess server = start_test_bed(dir);
   const auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
   auto stub = v1::Runs::NewStub(channel);
   const auto crest = upload30(*stub, 0, 0);
@@ -386,13 +392,7 @@ void grpc_rows(const std::filesystem::path& dir, int count, int chunk_samples, b
 // SQLite, fsync), after printing the server's pid and pausing 2 s (attach `perf record -g -p
 // PID` then).
 void upload_rows(const std::filesystem::path& dir, int count) {
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir / "data");
-  basintwin::testing::ServerProcess server(
-      basintwin::testing::project_binary("basintwin-server-testbed"),
-      {"serve", "--data-dir", (dir / "data").string(), "--grpc-listen", "127.0.0.1:{port}",
-       "--workers", "2"},
-      dir / "server.log");
+  basintwin::testing::ServerProcess server = start_test_bed(dir);
   auto stub =
       v1::Runs::NewStub(grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials()));
   for (int i = 0; i < 3; ++i) upload30(*stub, 0, 0, v1::BATCH_KIND_SINGLE, true);

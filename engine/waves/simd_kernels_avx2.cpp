@@ -20,6 +20,21 @@ using Batch = xsimd::batch<double, Arch>;
 constexpr std::size_t kLanes = Batch::size;
 static_assert(kLanes == 4);
 
+// The six first-order sums of four frequencies f.. of a tracked point, each phasor sum (s, and
+// its k_x- and k_y-weighted sums x, y) times the frequencies' time factor w = e^{-i omega t}:
+// sums[0..5][f] = Re(s w), Im(s w), Re(x w), Re(y w), Im(x w), Im(y w) (rows nf apart).
+inline void store_tracked_sums(double* sums, std::size_t nf, std::size_t f, const double* wr,
+                               const double* wi, Batch sr, Batch si, Batch xr, Batch xi, Batch yr,
+                               Batch yi) {
+  const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
+  xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
+  xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
+  xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
+  xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
+  xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
+  xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+}
+
 constexpr double factorial(int n) {
   double f = 1.0;  // exact up to 22! in binary64
   for (int i = 2; i <= n; ++i) f *= i;
@@ -414,13 +429,7 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
       yr = xsimd::fma(ky, p_r, yr);
       yi = xsimd::fma(ky, p_i, yi);
     }
-    const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
-    xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
-    xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
-    xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
-    xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
-    xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
-    xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+    store_tracked_sums(sums, nf, f, wr, wi, sr, si, xr, xi, yr, yi);
   }
 }
 
@@ -489,13 +498,7 @@ void chained_first_order_sums(const FirstOrderCells& cells, const double* rr, co
       yr = xsimd::fma(ky, p_r, yr);
       yi = xsimd::fma(ky, p_i, yi);
     }
-    const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
-    xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
-    xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
-    xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
-    xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
-    xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
-    xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+    store_tracked_sums(sums, nf, f, wr, wi, sr, si, xr, xi, yr, yi);
   }
 }
 
