@@ -20,20 +20,34 @@ using Batch = xsimd::batch<double, Arch>;
 constexpr std::size_t kLanes = Batch::size;
 static_assert(kLanes == 4);
 
-// The six first-order sums of four frequencies f.. of a tracked point, each phasor sum (s, and
-// its k_x- and k_y-weighted sums x, y) times the frequencies' time factor w = e^{-i omega t}:
-// sums[0..5][f] = Re(s w), Im(s w), Re(x w), Re(y w), Im(x w), Im(y w) (rows nf apart).
-inline void store_tracked_sums(double* sums, std::size_t nf, std::size_t f, const double* wr,
-                               const double* wi, Batch sr, Batch si, Batch xr, Batch xi, Batch yr,
-                               Batch yi) {
-  const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
-  xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
-  xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
-  xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
-  xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
-  xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
-  xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
-}
+// The first-order sums of four frequencies of a tracked point: its phasors p summed over the
+// directions (s), weighted by k_x (x) and by k_y (y); store() writes them times the
+// frequencies' time factor w = e^{-i omega t} as the six rows (nf apart) Re(s w), Im(s w),
+// Re(x w), Re(y w), Im(x w), Im(y w).
+struct TrackedSums {
+  Batch sr = Batch(0.0), si = Batch(0.0), xr = Batch(0.0), xi = Batch(0.0), yr = Batch(0.0),
+        yi = Batch(0.0);
+
+  void add(Batch kx, Batch ky, Batch p_r, Batch p_i) {
+    sr = sr + p_r;
+    si = si + p_i;
+    xr = xsimd::fma(kx, p_r, xr);
+    xi = xsimd::fma(kx, p_i, xi);
+    yr = xsimd::fma(ky, p_r, yr);
+    yi = xsimd::fma(ky, p_i, yi);
+  }
+
+  void store(double* sums, std::size_t nf, std::size_t f, const double* wr,
+             const double* wi) const {
+    const Batch w_r = Batch::load_unaligned(wr + f), w_i = Batch::load_unaligned(wi + f);
+    xsimd::fms(sr, w_r, si * w_i).store_unaligned(sums + f);
+    xsimd::fma(sr, w_i, si * w_r).store_unaligned(sums + nf + f);
+    xsimd::fms(xr, w_r, xi * w_i).store_unaligned(sums + 2 * nf + f);
+    xsimd::fms(yr, w_r, yi * w_i).store_unaligned(sums + 3 * nf + f);
+    xsimd::fma(xr, w_i, xi * w_r).store_unaligned(sums + 4 * nf + f);
+    xsimd::fma(yr, w_i, yi * w_r).store_unaligned(sums + 5 * nf + f);
+  }
+};
 
 constexpr double factorial(int n) {
   double f = 1.0;  // exact up to 22! in binary64
@@ -396,7 +410,7 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
   const std::size_t nf = cells.n_freq;
   const Batch vdx(dx), vdy(dy);
   for (std::size_t f = 0; f < nf; f += kLanes) {
-    Batch sr(0.0), si(0.0), xr(0.0), xi(0.0), yr(0.0), yi(0.0);
+    TrackedSums sums_f;
     for (std::size_t d = 0; d < cells.n_directions; ++d) {
       const std::size_t i = d * nf + f;
       const Batch kx = Batch::load_unaligned(cells.kx + i);
@@ -422,14 +436,9 @@ void tracked_first_order_sums(const FirstOrderCells& cells, bool rotate, double 
         p_r.store_unaligned(pr + i);
         p_i.store_unaligned(pi + i);
       }
-      sr = sr + p_r;
-      si = si + p_i;
-      xr = xsimd::fma(kx, p_r, xr);
-      xi = xsimd::fma(kx, p_i, xi);
-      yr = xsimd::fma(ky, p_r, yr);
-      yi = xsimd::fma(ky, p_i, yi);
+      sums_f.add(kx, ky, p_r, p_i);
     }
-    store_tracked_sums(sums, nf, f, wr, wi, sr, si, xr, xi, yr, yi);
+    sums_f.store(sums, nf, f, wr, wi);
   }
 }
 
@@ -473,7 +482,7 @@ void chained_first_order_sums(const FirstOrderCells& cells, const double* rr, co
   const bool correct = ex != 0.0 || ey != 0.0;
   const Batch vex(ex), vey(ey);
   for (std::size_t f = 0; f < nf; f += kLanes) {
-    Batch sr(0.0), si(0.0), xr(0.0), xi(0.0), yr(0.0), yi(0.0);
+    TrackedSums sums_f;
     for (std::size_t d = 0; d < cells.n_directions; ++d) {
       const std::size_t i = d * nf + f;
       const Batch kx = Batch::load_unaligned(cells.kx + i);
@@ -491,14 +500,9 @@ void chained_first_order_sums(const FirstOrderCells& cells, const double* rr, co
       const Batch p_i = xsimd::fma(q_r, r_i, q_i * r_r);
       p_r.store_unaligned(pr + i);
       p_i.store_unaligned(pi + i);
-      sr = sr + p_r;
-      si = si + p_i;
-      xr = xsimd::fma(kx, p_r, xr);
-      xi = xsimd::fma(kx, p_i, xi);
-      yr = xsimd::fma(ky, p_r, yr);
-      yi = xsimd::fma(ky, p_i, yi);
+      sums_f.add(kx, ky, p_r, p_i);
     }
-    store_tracked_sums(sums, nf, f, wr, wi, sr, si, xr, xi, yr, yi);
+    sums_f.store(sums, nf, f, wr, wi);
   }
 }
 

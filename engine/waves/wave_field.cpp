@@ -480,13 +480,12 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
     v = bins->v.data();
     w = bins->w.data();
   }
-  // Adds kernel term t (sum or difference) of entry e with sums (s0, sx, sy) into bin b.
-  auto apply = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
-                   Complex sx, Complex sy) {
+  // Adds kernel term t (sum or difference) with sums (s0, sx, sy) into bin b, the potential's
+  // depth factors fc (cosh) and fs (sinh) given.
+  auto add_term = [&](const SecondOrderTerm& t, int b, Complex s0, Complex sx, Complex sy,
+                      double fc, double fs) {
     eta[b] += mul(t.eta, s0);
     if constexpr (kKinematics) {
-      double fc = 0.0, fs = 0.0;
-      depth_factors(dp.k, dp.e2, dp.inv, z, h, &fc, &fs);
       const Complex cf = t.potential * fc;
       const Complex cu = mul(cf, sx), cv = mul(cf, sy);
       phi[b] += mul(cf, s0);
@@ -494,6 +493,13 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
       v[b] += Complex(-cv.imag(), cv.real());
       w[b] += mul(t.potential * fs, s0);
     }
+  };
+  // The same with entry e's depth factors formed here.
+  auto apply = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
+                   Complex sx, Complex sy) {
+    double fc = 0.0, fs = 0.0;
+    if constexpr (kKinematics) depth_factors(dp.k, dp.e2, dp.inv, z, h, &fc, &fs);
+    add_term(t, b, s0, sx, sy, fc, fs);
   };
   // The depth factors of the entries within one frequency (per delta q, and the component with
   // itself at nq), each formed once per frequency instead of once per direction pair: the
@@ -505,20 +511,13 @@ void WaveField::grid_pair_sums(const std::vector<std::complex<double>>& zc, doub
   within_fa.assign(within_fc.size(), -1);
   auto apply_within = [&](const SecondOrderTerm& t, const PairTable::Depth& dp, int b, Complex s0,
                           Complex sx, Complex sy, int fa, std::size_t slot) {
-    eta[b] += mul(t.eta, s0);
     if constexpr (kKinematics) {
       if (within_fa[slot] != fa) {
         depth_factors(dp.k, dp.e2, dp.inv, z, h, &within_fc[slot], &within_fs[slot]);
         within_fa[slot] = fa;
       }
-      const double fc = within_fc[slot], fs = within_fs[slot];
-      const Complex cf = t.potential * fc;
-      const Complex cu = mul(cf, sx), cv = mul(cf, sy);
-      phi[b] += mul(cf, s0);
-      u[b] += Complex(-cu.imag(), cu.real());  // i cf sx
-      v[b] += Complex(-cv.imag(), cv.real());
-      w[b] += mul(t.potential * fs, s0);
     }
+    add_term(t, b, s0, sx, sy, within_fc[slot], within_fs[slot]);
   };
   for (int fa = 0; fa < nf; ++fa) {
     poll_interrupt();
